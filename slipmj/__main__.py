@@ -1,0 +1,5 @@
+import sys
+
+from slipmj.cli import main
+
+sys.exit(main())

@@ -1,0 +1,60 @@
+"""Pareto fronts of two objectives, both minimised (here MNF and TSD)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def pareto_mask(points) -> np.ndarray:
+    """Which rows of ``points`` are non-dominated, ``(n,)`` bool.
+
+    Args:
+      points: ``(n, 2)`` objective values, both minimised. Rows with a NaN are never
+        on the front (a diverged or missing run).
+
+    A row is dominated if another row is <= in both objectives and < in at least one.
+    Identical rows do not dominate each other, so duplicates on the front are all
+    kept; of rows tied in the first objective only the smallest second one survives.
+    O(n log n): sort by (f1, f2), then a row is on the front iff its f2 is below the
+    smallest f2 of every row sorted before its group of identical rows.
+    """
+    points = np.asarray(points, dtype=float)
+    if points.ndim != 2 or points.shape[1] != 2:
+        raise ValueError(f"points must have shape (n, 2), got {points.shape}")
+    n = points.shape[0]
+    mask = np.zeros(n, dtype=bool)
+    valid = np.flatnonzero(np.all(np.isfinite(points), axis=1))
+    if valid.size == 0:
+        return mask
+    f1, f2 = points[valid, 0], points[valid, 1]
+    order = np.lexsort((f2, f1))
+    s1, s2 = f1[order], f2[order]
+    new_group = np.ones(order.size, dtype=bool)
+    new_group[1:] = (s1[1:] != s1[:-1]) | (s2[1:] != s2[:-1])
+    group_start = np.maximum.accumulate(np.where(new_group, np.arange(order.size), 0))
+    best_before = np.concatenate(([np.inf], np.minimum.accumulate(s2)))[group_start]
+    mask[valid[order[s2 < best_before]]] = True
+    return mask
+
+
+def pareto_front(points) -> np.ndarray:
+    """Indices of the non-dominated rows of ``points``, ordered by the first objective."""
+    points = np.asarray(points, dtype=float)
+    idx = np.flatnonzero(pareto_mask(points))
+    return idx[np.lexsort((points[idx, 1], points[idx, 0]))]
+
+
+def pareto_mask_brute_force(points) -> np.ndarray:
+    """O(n^2) reference for :func:`pareto_mask`, straight from the definition."""
+    points = np.asarray(points, dtype=float)
+    n = points.shape[0]
+    mask = np.zeros(n, dtype=bool)
+    for i in range(n):
+        if not np.all(np.isfinite(points[i])):
+            continue
+        others = points[np.all(np.isfinite(points), axis=1)]
+        dominated = np.any(
+            np.all(others <= points[i], axis=1) & np.any(others < points[i], axis=1)
+        )
+        mask[i] = not dominated
+    return mask
