@@ -24,6 +24,14 @@ class _Parser(argparse.ArgumentParser):
     def error(self, message):
         raise UsageError(f"{self.prog}: error: {message}")
 
+    def parse_args(self, args=None, namespace=None):
+        # Unknown options are reported by the subcommand that was given them.
+        args, extra = self.parse_known_args(args, namespace)
+        if extra:
+            prog = f"slipmj {args.command}" if getattr(args, "command", None) else self.prog
+            raise UsageError(f"{prog}: error: unrecognized arguments: {' '.join(extra)}")
+        return args
+
 
 def _number(text: str) -> float:
     try:
@@ -199,6 +207,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="integrator on a strided grid instead of the full paper grid")
     p.add_argument("--nsim", type=int, default=1000, help="MuJoCo simulations per batch (%(default)s)")
     p.set_defaults(func=_cmd_bench)
+    __import__("slipmj.experiment_runner").experiment_runner.register(sub)  # slipmj run
+    __import__("slipmj.feasible").feasible.register(sub)  # slipmj feasible
+    __import__("slipmj.report").report.register(sub)  # slipmj report
     return parser
 
 

@@ -114,11 +114,15 @@ class _Dynamics:
         out.peak = np.maximum(out.peak, raw)
         return out
 
-    def event(self, kp, ki, s: _State, w):
-        """> 0 while the current mode holds, <= 0 once it must end."""
+    def mode_ended(self, kp, ki, s: _State, w):
+        """True where the current mode can no longer hold, (k,) bool.
+
+        Sliding ends when the velocity reaches 0 (or changes sign); sticking ends when
+        static friction ``mu_static f_n`` drops strictly below ``|m g + f_d|``.
+        """
         f, _, _ = self.applied(kp, ki, s, w)
-        stick_margin = self.plant.mu_static * f - abs(self.force_drive)
-        return np.where(s.mode != 0, s.mode * s.v, stick_margin + 0.0 * s.v)
+        slips_free = self.plant.mu_static * f < abs(self.force_drive)
+        return np.where(s.mode != 0, s.mode * s.v <= 0, slips_free)
 
     def transition(self, kp, ki, s: _State, w) -> None:
         """At an event: stick if static friction can hold the body, else slide off."""
@@ -147,7 +151,8 @@ def simulate(
       kp, ki: gains, N s/m and N/m, scalars or ``(n,)``.
       plant: body, friction, actuator lag and sensor noise.
       duration: length of the run, s.
-      dt: integration step, s; shortened so that it divides the noise sample time.
+      dt: integration step, s; shortened to at most tau / 4 and so that it divides
+        the noise sample time.
       record: also return the time series (velocity, slip, force), ``(n, nt)``.
       record_dt: spacing of the recorded samples, s (default: every step).
       progress: optional callable ``progress(fraction_done)``.
@@ -156,6 +161,8 @@ def simulate(
     n = controller.n
     if dt <= 0 or duration <= 0:
         raise ValueError("dt and duration must be > 0 s")
+    if plant.tau > 0:  # RK4 resolves the lag's own time scale only with a few steps per tau
+        dt = min(dt, plant.tau / 4)
     if plant.noise_psd > 0:
         per_sample = max(1, math.ceil(plant.noise_dt / dt - 1e-9))
         dt = plant.noise_dt / per_sample
@@ -163,9 +170,9 @@ def simulate(
     noise = BandLimitedWhiteNoise(plant.noise_psd, plant.noise_dt, duration, plant.seed)
     dyn = _Dynamics(controller, plant)
 
-    v0 = np.full(n, plant.v0)
+    v0 = np.full(n, float(plant.v0))
     u0 = controller.reset(v0 + noise(0.0))  # the fingers apply the first command at t = 0
-    state = _State(
+    state = _State(  # float arrays throughout: put() must never truncate
         x=np.zeros(n),
         v=v0.copy(),
         h=np.zeros(n),
@@ -178,17 +185,19 @@ def simulate(
         dyn.transition(controller.kp, controller.ki, state, noise(0.0))
         stop_time[state.mode == 0] = 0.0
     mnf = dyn.applied(controller.kp, controller.ki, state, noise(0.0))[0].copy()
-    diverged = np.zeros(n, bool)
+    diverged = ~np.isfinite(mnf) | (np.abs(mnf) > _RUNAWAY)
 
     every = 1 if record_dt is None else max(1, int(round(record_dt / dt)))
     rec_t, rec = [0.0], [(state.v.copy(), state.x.copy(), mnf.copy())] if record else None
 
     # Simulations that can no longer change (stuck, no noise, no lag) are set aside.
     can_freeze = plant.noise_psd == 0 and not dyn.lag
-    active = np.arange(n)
+    active = np.flatnonzero(~diverged)
     work = state.take(active)
     t = 0.0
     for step in range(steps):
+        if len(active) == 0:
+            break
         h = min(dt, duration - t)
         w = float(noise(t + 0.5 * h))
         kp_a, ki_a = dyn.gains(active)
@@ -217,8 +226,6 @@ def simulate(
             state.put(active, work)
             keep = ~drop
             active, work = active[keep], work.take(keep)
-            if len(active) == 0:
-                break
         if progress is not None and step % 100 == 0:
             progress((step + 1) / steps)
     state.put(active, work)
@@ -272,7 +279,7 @@ def _advance(dyn: _Dynamics, kp, ki, s: _State, w: float, h: float, t0: float):
         kp_s, ki_s = kp[todo], ki[todo]
         h_s = remaining[todo]
         trial = dyn.rk4(kp_s, ki_s, sub, w, h_s)
-        hit = dyn.event(kp_s, ki_s, trial, w) <= 0
+        hit = dyn.mode_ended(kp_s, ki_s, trial, w)
         hit &= ~((sub.mode != 0) & (sub.v == 0) & (trial.mode * trial.v >= 0))  # sliding off rest
         ok = ~hit
         out.put(todo[ok], trial.take(ok))
@@ -284,8 +291,7 @@ def _advance(dyn: _Dynamics, kp, ki, s: _State, w: float, h: float, t0: float):
         lo, hi = np.zeros(len(idx)), np.ones(len(idx))
         for _ in range(_EVENT_ITERATIONS):
             mid = 0.5 * (lo + hi)
-            ev = dyn.event(kp_e, ki_e, dyn.rk4(kp_e, ki_e, base, w, mid * h_e), w)
-            before = ev > 0
+            before = ~dyn.mode_ended(kp_e, ki_e, dyn.rk4(kp_e, ki_e, base, w, mid * h_e), w)
             lo = np.where(before, mid, lo)
             hi = np.where(before, hi, mid)
         at_event = dyn.rk4(kp_e, ki_e, base, w, hi * h_e)

@@ -87,6 +87,7 @@ class Plant:
                 raise PlantError(field.name, f"expected a number, got {value!r}")
             if not math.isfinite(value):
                 raise PlantError(field.name, f"expected a finite number, got {value!r}")
+            object.__setattr__(self, field.name, float(value))  # 2 and 2.0 behave alike
         positive = {"mass": "kg", "mu": "(-)", "noise_dt": "s"}
         for key, unit in positive.items():
             if getattr(self, key) <= 0:

@@ -1,0 +1,95 @@
+"""The exact 1-D solution against checked values, its own ODE and the integrator."""
+
+import numpy as np
+import pytest
+
+from slipmj import closed_form, integrator
+from slipmj.grids import paper_grid
+from slipmj.plant import Plant
+
+
+# Values of the exact 1-D model quoted in shared/FACTS.md (nominal plant), given there to
+# six significant digits: the tolerance is half a unit in the last digit.
+@pytest.mark.parametrize(
+    "kind, kp, ki, mnf, tsd, stop",
+    [("pi", 10, 30, 17.1926, 0.48069, 0.9139), ("mpi", 20, 30, 20.0, 0.119332, 0.238663)],
+)
+def test_matches_checked_values(kind, kp, ki, mnf, tsd, stop):
+    r = closed_form.solve(kind, kp, ki)
+    assert r.mnf[0] == pytest.approx(mnf, abs=5e-5)
+    assert r.tsd[0] == pytest.approx(tsd, abs=5e-6)
+    assert r.stop_time[0] == pytest.approx(stop, abs=5e-5)
+
+
+@pytest.mark.parametrize("kind", ["pi", "mpi"])
+@pytest.mark.parametrize("kp, ki", [(10, 30), (20, 30), (20, 70), (100, 10), (100, 500), (60, 200)])
+def test_time_series_obeys_the_equation_of_motion(kind, kp, ki):
+    """m v' = m g - mu f_n while sliding and x' = v, by central differences on the series."""
+    plant = Plant()
+    t = np.linspace(0, 10, 100001)
+    r = closed_form.solve(kind, kp, ki, plant, t_eval=t)
+    v, x, f = r.velocity[0], r.slip[0], r.normal_force[0]
+    dt = t[1] - t[0]
+    dv = (v[2:] - v[:-2]) / (2 * dt)
+    dx = (x[2:] - x[:-2]) / (2 * dt)
+    sliding = (v[:-2] > 1e-3) & (v[2:] > 1e-3)  # both neighbours sliding: no kink inside
+    residual = plant.mass * dv - (plant.driving_force - plant.mu * f[1:-1])
+    # A central difference errs by g''' dt^2 / 6, and the fastest mode decays at most
+    # at rate a = mu K_P / m, so |v'''| <= a^3 v0 and |x'''| <= a^2 v0 (up to a factor 2).
+    a = plant.mu * kp / plant.mass
+    assert np.max(np.abs(residual[sliding])) < 2 * plant.mass * a**3 * plant.v0 * dt**2 / 6
+    assert np.max(np.abs(dx - v[1:-1])[sliding]) < 2 * a**2 * plant.v0 * dt**2 / 6
+    assert np.max(f) == pytest.approx(r.mnf[0], rel=1e-6)
+    assert x[-1] == pytest.approx(r.tsd[0], rel=1e-12)
+    if kind == "mpi":
+        assert np.all(np.diff(f) >= -1e-9), "MPI force must never decrease"
+
+
+@pytest.mark.parametrize("kind", ["pi", "mpi"])
+def test_integrator_matches_closed_form_on_the_whole_paper_grid(kind):
+    """Two independent solvers of the same model agree to 1e-4 on all 44,681 gain pairs."""
+    kp, ki = paper_grid()
+    exact = closed_form.solve(kind, kp, ki)
+    numeric = integrator.simulate(kind, kp, ki)
+    assert not numeric.diverged.any()
+    np.testing.assert_allclose(numeric.mnf, exact.mnf, rtol=1e-4)
+    np.testing.assert_allclose(numeric.tsd, exact.tsd, rtol=1e-4)
+    # Stop times agree to 1e-4 s wherever the velocity reaches 0 well above round-off.
+    # Near critical damping v creeps to 0 below 1e-12 m/s, where "the instant it
+    # reaches 0" is not defined in floating point; those cases are excluded by name.
+    # MPI's velocity falls linearly to 0, so its stop is always sharp; PI's is not
+    # always: near critical damping v creeps to 0 below 1e-12 m/s, where "the instant
+    # it reaches 0" is not defined in floating point. Those are left out here.
+    slide = closed_form._Sliding(kp, ki, Plant())
+    probe = np.nan_to_num(np.clip(exact.stop_time - 0.05, 0, None))
+    sharp = np.isfinite(exact.stop_time)
+    if kind == "pi":
+        sharp &= np.abs(slide.velocity(probe)) > 1e-9
+    both = sharp
+    assert np.all(np.isfinite(numeric.stop_time[both]))
+    np.testing.assert_allclose(numeric.stop_time[both], exact.stop_time[both], atol=1e-4)
+    assert both.sum() > 0.3 * kp.size
+
+
+def test_fig3_overdamped_cases_never_stop():
+    """Overdamped PI (a^2 > 4b) approaches 0 exponentially: no finite stop, finite slip."""
+    r = closed_form.solve("pi", [20, 30], 30)
+    assert np.all(np.isnan(r.stop_time)) and np.all(r.finite_slip)
+    # the slip tends to x* = m g / (mu K_I) = 0.467143 m
+    assert r.tsd == pytest.approx(9.81 / (0.7 * 30), rel=1e-4)
+
+
+def test_disturbance_acts_as_extra_driving_force():
+    """f_d enters only through m g + f_d: a disturbance equal to 0.2 m g equals g * 1.2."""
+    a = closed_form.solve("mpi", [15, 40], [25, 300], Plant(disturbance=0.2 * 9.81))
+    b = closed_form.solve("mpi", [15, 40], [25, 300], Plant(gravity=1.2 * 9.81))
+    np.testing.assert_allclose(a.mnf, b.mnf, rtol=1e-12)
+    np.testing.assert_allclose(a.tsd, b.tsd, rtol=1e-12)
+
+
+def test_refuses_what_it_cannot_solve():
+    for plant in (Plant(tau=0.05), Plant(noise_psd=1e-5), Plant(disturbance=-20)):
+        with pytest.raises(closed_form.ClosedFormNotApplicable):
+            closed_form.solve("pi", 10, 30, plant)
+    with pytest.raises(closed_form.ClosedFormNotApplicable):
+        closed_form.solve("pi", 10, 0)

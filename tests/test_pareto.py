@@ -1,0 +1,39 @@
+"""Pareto fronts against brute force."""
+
+import numpy as np
+import pytest
+
+from slipmj.pareto import pareto_front, pareto_mask, pareto_mask_brute_force
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_matches_brute_force_on_random_sets(seed):
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 200))
+    if seed % 2:  # small integer grid: many duplicates and ties in either objective
+        points = rng.integers(0, 8, size=(n, 2)).astype(float)
+    else:
+        points = rng.random((n, 2))
+    if seed % 5 == 0:
+        points[rng.integers(0, n, size=3)] = np.nan
+    np.testing.assert_array_equal(pareto_mask(points), pareto_mask_brute_force(points))
+
+
+def test_duplicates_and_ties():
+    points = np.array([[1, 5], [1, 5], [1, 6], [2, 4], [3, 4], [0, 9], [np.nan, 0.0]])
+    assert list(pareto_mask(points)) == [True, True, False, True, False, True, False]
+    assert list(pareto_front(points)) == [5, 0, 1, 3]
+
+
+def test_front_of_the_mnf_tsd_trade_off_is_monotone():
+    """Sorted by MNF, the front's TSD strictly falls (otherwise a point is dominated)."""
+    rng = np.random.default_rng(7)
+    points = rng.random((5000, 2))
+    front = pareto_front(points)
+    assert np.all(np.diff(points[front, 0]) >= 0)
+    assert np.all(np.diff(points[front, 1]) < 0)
+
+
+def test_rejects_wrong_shape():
+    with pytest.raises(ValueError, match=r"\(n, 2\)"):
+        pareto_mask(np.zeros((4, 3)))
