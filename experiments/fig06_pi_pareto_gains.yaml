@@ -1,0 +1,11 @@
+name: fig06_pi_pareto_gains
+description: PI, Pareto-optimal K_P and K_I against MNF and TSD, v0 = 1 m/s (paper Fig. 6)
+kind: sweep
+backend: 1d
+controller: pi
+plant: {mass: 1.0, mu: 0.7, mu_static: 1.0, v0: 1.0, tau: 0.0, noise_psd: 0.0}
+duration: 10.0   # (s)
+sweep:
+  kp: {start: 10, stop: 100, num: 91}    # (N s/m), step 1
+  ki: {start: 10, stop: 500, num: 491}   # (N/m), step 1
+figures: [gains_vs_objectives]
