@@ -1,0 +1,59 @@
+"""``slipmj report``: one self-contained page with figures, tables and configs."""
+
+from __future__ import annotations
+
+import base64
+import json
+import re
+import shutil
+from pathlib import Path
+
+from slipmj.cli import main
+
+EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+def test_report_embeds_everything(tmp_path, capsys):
+    one_d = tmp_path / "fig15_1d"
+    assert main(["run", str(EXPERIMENTS / "fig15_mpi_feasible.yaml"), "--out", str(one_d),
+                 "--quiet", "--set", "sweep.kp.num=10", "--set", "sweep.ki.num=3"]) == 0
+    # A stand-in for a MuJoCo run of the same experiment (same name, other backend).
+    mj = tmp_path / "fig15_mujoco"
+    shutil.copytree(one_d, mj)
+    cfg = (mj / "config.yaml").read_text().replace("backend: 1d", "backend: mujoco")
+    (mj / "config.yaml").write_text(cfg)
+    (mj / "snapshots").mkdir()
+    snap = (one_d / "figures" / "feasible.png").read_bytes()
+    (mj / "snapshots" / "frame_000.png").write_bytes(snap)
+    (mj / "crossval.json").write_text(json.dumps(
+        [{"kp": 20, "ki": 30, "mnf_1d": 20.0, "mnf_mujoco": 20.6, "rel_err": 0.03}]))
+    other = tmp_path / "fig03"
+    assert main(["run", str(EXPERIMENTS / "fig03_pi_kp.yaml"), "--out", str(other),
+                 "--quiet"]) == 0
+    page_path = tmp_path / "report.html"
+    capsys.readouterr()
+    assert main(["report", str(mj), str(one_d), str(other), "--out", str(page_path)]) == 0
+    assert "report of 3 run(s)" in capsys.readouterr().out
+    page = page_path.read_text()
+
+    images = re.findall(r'src="data:image/png;base64,([A-Za-z0-9+/=]+)"', page)
+    # fig15: feasible.png twice (both backends) + 1 snapshot; fig03: time_response.png
+    assert len(images) == 4
+    assert all(base64.b64decode(i).startswith(PNG) for i in images)
+    assert base64.b64encode(snap).decode() in images
+    assert "src=\"http" not in page and "<link" not in page, "self-contained"
+    # side by side, 1-D before MuJoCo whatever the order given
+    assert page.index('id="fig03_pi_kp"') < page.index('id="fig15_mpi_feasible"'), "by name"
+    sec = page[page.index('id="fig15_mpi_feasible"'):]
+    assert sec.index("<h3>1-D model</h3>") < sec.index("<h3>MuJoCo</h3>")
+    assert "Cross-validation (crossval.json)" in page and "mnf_mujoco" in page
+    assert "frame_000.png" in page
+    assert "max_force: 40.0" in page, "the config is shown"
+    assert "Feasible gains" in page and "best first" in page
+
+
+def test_report_errors(tmp_path, capsys):
+    assert main(["report", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "no config.yaml" in err and err.count("\n") == 1
