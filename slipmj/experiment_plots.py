@@ -136,13 +136,15 @@ def pareto_gains(exp, groups, path) -> Path:
 
 def _gain_lines(groups, axes_mnf, axes_tsd, *, by_case: bool):
     """K_P (row 0) and K_I (row 1) along each front, against MNF and TSD."""
-    styles = ["-", "--", ":", "-."]
+    # Markers only: MPI fronts hold ties (every K_I with the same K_P can give the same
+    # MNF and TSD when the PI output peaks at t = 0), which a line would zigzag through.
+    markers = [".", "x", "+", "1"]
     for k, g in enumerate(groups):
         r, f = g.result, g.front
         colour = f"C{k}"
         name = (_case_name(g) if by_case else g.controller.value.upper())
         for row, gains in enumerate((r.kp, r.ki)):
-            kw = dict(color=colour, ls=styles[row], marker=".", ms=3, lw=1, label=name)
+            kw = dict(color=colour, ls="none", marker=markers[k % 4], ms=3, label=name)
             if axes_mnf is not None:
                 axes_mnf[row].plot(r.mnf[f], gains[f], **kw)
             if axes_tsd is not None:

@@ -327,3 +327,20 @@ def test_fig08_runs_on_mujoco_tiny(tmp_path):
     # MuJoCo against the exact 1-D model: FACTS.md measured TSD within 0.1 %, MNF 2-4 % high.
     np.testing.assert_allclose([r["tsd"] for r in rows], ref.tsd, rtol=0.05)
     np.testing.assert_allclose([r["mnf"] for r in rows], ref.mnf, rtol=0.1)
+
+
+def test_progress_bar_draws_only_when_asked():
+    import io
+
+    from slipmj.progress import ProgressBar
+
+    quiet = io.StringIO()  # not a TTY: nothing drawn
+    with ProgressBar(10, "x", stream=quiet) as bar:
+        bar.update(10)
+    assert quiet.getvalue() == ""
+    loud = io.StringIO()
+    with ProgressBar(10, "sweep", stream=loud, enabled=True, width=10) as bar:
+        bar.update(5)
+        bar.update(10)
+    assert "\rsweep [#####.....]  50%  5/10 pairs" in loud.getvalue()
+    assert loud.getvalue().endswith("100%  10/10 pairs  0 s\n")
