@@ -124,11 +124,12 @@ def _compute(exp: Experiment, chunk: Chunk, progress=None) -> dict:
             record=exp.kind is ExperimentKind.TIME_RESPONSE, method=exp.method, dt=exp.dt,
             progress=progress,
         )
-    except ModuleNotFoundError as err:
-        if err.name and err.name.startswith("slipmj"):
+    except ImportError as err:  # "from slipmj import mujoco_sim" before that module exists
+        missing = getattr(err, "name", None) or ""
+        if missing.startswith("slipmj") and ("mujoco_sim" in str(err) or missing != "slipmj"):
             raise ConfigError(exp.source, "backend",
                               f"the {exp.backend.value} backend is not available here "
-                              f"({err.name} is missing)") from None
+                              f"({err})") from None
         raise
     arrays = {k: np.asarray(getattr(result, k)) for k in _METRICS}
     arrays["method"] = np.array(result.method)

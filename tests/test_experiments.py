@@ -344,3 +344,13 @@ def test_progress_bar_draws_only_when_asked():
         bar.update(10)
     assert "\rsweep [#####.....]  50%  5/10 pairs" in loud.getvalue()
     assert loud.getvalue().endswith("100%  10/10 pairs  0 s\n")
+
+
+@pytest.mark.skipif(importlib.util.find_spec("slipmj.mujoco_sim") is not None,
+                    reason="the MuJoCo backend exists")
+def test_missing_mujoco_backend_is_one_line(tmp_path, capsys):
+    assert main(["run", str(EXPERIMENTS / "fig08_mpi_pareto.yaml"), "--out", str(tmp_path),
+                 "--quiet", "--set", "backend=mujoco", "--set", "sweep.kp=[20]",
+                 "--set", "sweep.ki=[30]"]) == 2
+    err = capsys.readouterr().err
+    assert "backend: the mujoco backend is not available here" in err and err.count("\n") == 1
