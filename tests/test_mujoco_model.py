@@ -1,0 +1,129 @@
+"""The MuJoCo gripper: model hygiene, determinism, batch == single, grasp start."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from slipmj import mujoco_model as mm
+from slipmj.mujoco_sim import PlantArrays, simulate, simulate_single, simulate_variants
+from slipmj.plant import Plant
+
+SCENES = [mm.SCENE_PATH, mm.GRIPPER_PATH]
+
+
+@pytest.mark.parametrize("path", SCENES, ids=lambda p: p.name)
+def test_scene_compiles_and_steps_under_random_controls_without_warnings(path):
+    model = mm.load_model(path)
+    data = mujoco.MjData(model)
+    if model.nkey:
+        mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+    rng = np.random.default_rng(0)
+    low, high = model.actuator_ctrlrange.T
+    for _ in range(20):
+        data.ctrl[:] = rng.uniform(low, np.minimum(high, 200.0))  # up to 200 N squeeze
+        mujoco.mj_step(model, data, nstep=100)
+    counts = {mujoco.mjtWarning(i).name: data.warning[i].number for i in range(len(data.warning))}
+    assert not any(counts.values()), f"MuJoCo warnings in {path.name}: {counts}"
+    assert np.all(np.isfinite(data.qpos))
+
+
+@pytest.mark.parametrize("path", SCENES, ids=lambda p: p.name)
+def test_everything_is_named(path):
+    model = mm.load_model(path)
+    kinds = {
+        "body": (model.nbody, mujoco.mjtObj.mjOBJ_BODY, 1),  # body 0 is the world
+        "joint": (model.njnt, mujoco.mjtObj.mjOBJ_JOINT, 0),
+        "geom": (model.ngeom, mujoco.mjtObj.mjOBJ_GEOM, 0),
+        "site": (model.nsite, mujoco.mjtObj.mjOBJ_SITE, 0),
+        "sensor": (model.nsensor, mujoco.mjtObj.mjOBJ_SENSOR, 0),
+        "actuator": (model.nu, mujoco.mjtObj.mjOBJ_ACTUATOR, 0),
+        "tendon": (model.ntendon, mujoco.mjtObj.mjOBJ_TENDON, 0),
+        "camera": (model.ncam, mujoco.mjtObj.mjOBJ_CAMERA, 0),
+        "light": (model.nlight, mujoco.mjtObj.mjOBJ_LIGHT, 0),
+    }
+    for kind, (count, objtype, first) in kinds.items():
+        for i in range(first, count):
+            assert mujoco.mj_id2name(model, objtype, i), f"unnamed {kind} {i} in {path.name}"
+
+
+def test_scene_names_what_slipmj_reads():
+    model = mm.load_model()
+    index = mm.GripperIndex.of(model)
+    assert index.usable_slip == pytest.approx(3.035, abs=1e-9)
+    for cam in mm.CAMERAS:
+        model.camera(cam)
+    assert model.key("home").id == 0
+
+
+def test_home_keyframe_holds_the_bar_without_creep():
+    """noslip 3: a held bar must not creep (0.0098 mm/s without noslip)."""
+    model = mm.load_model()
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+    mujoco.mj_step(model, data, nstep=5000)  # 0.5 s
+    x0 = mm.slip(data)
+    mujoco.mj_step(model, data, nstep=5000)
+    creep = (mm.slip(data) - x0) / 0.5
+    assert abs(creep) < 1e-8, f"creep {creep * 1e3:.3g} mm/s"
+    assert mm.pad_normal_forces(data) == pytest.approx([10.0, 10.0], rel=1e-6)
+    assert mm.friction_force(model, data) == pytest.approx(-9.81, rel=1e-6)  # holds m g
+
+
+def test_grasp_starts_settled():
+    """At t = 0 the pads already push K_P v0 in total, the bar slips at v0."""
+    r = simulate("pi", [10.0, 100.0], [30.0, 500.0], Plant(v0=2.0), duration=0.01, record=True)
+    assert r.velocity[:, 0] == pytest.approx([2.0, 2.0])
+    assert r.slip[:, 0] == pytest.approx([0.0, 0.0])
+    assert r.normal_force[:, 0] == pytest.approx([20.0, 200.0])
+    contact = r.extras["contact_normal_force"]
+    assert contact[:, 0] == pytest.approx([20.0, 200.0], rel=1e-6)
+
+
+NOISY = Plant(tau=0.05, noise_psd=1e-4, noise_dt=0.01, seed=3)
+
+
+def test_same_seed_same_trajectory_and_another_seed_differs():
+    a = simulate("mpi", [20.0], [30.0], NOISY, duration=0.5, record=True)
+    b = simulate("mpi", [20.0], [30.0], NOISY, duration=0.5, record=True)
+    c = simulate("mpi", [20.0], [30.0], NOISY.replace(seed=4), duration=0.5, record=True)
+    np.testing.assert_array_equal(a.velocity, b.velocity)
+    np.testing.assert_array_equal(a.normal_force, b.normal_force)
+    assert not np.array_equal(a.velocity, c.velocity)
+
+
+@pytest.mark.parametrize("kind", ["pi", "mpi"])
+def test_batch_equals_single_run_bit_for_bit(kind):
+    kp, ki = np.array([20.0, 60.0]), np.array([30.0, 400.0])
+    batch = simulate(kind, kp, ki, NOISY, duration=0.5, record=True, nthread=2)
+    for i in range(2):
+        single = simulate_single(kind, kp[i], ki[i], NOISY, duration=0.5, record=True)
+        for key in ("mnf", "tsd", "stop_time"):
+            np.testing.assert_array_equal(getattr(single, key), getattr(batch, key)[i : i + 1])
+        np.testing.assert_array_equal(single.velocity[0], batch.velocity[i])
+        np.testing.assert_array_equal(single.normal_force[0], batch.normal_force[i])
+
+
+def test_per_simulation_plants_equal_separate_runs():
+    plants = [Plant(mass=0.8, tau=0.0), Plant(mass=1.2, mu=0.56, mu_static=0.8, tau=0.1, v0=3.0)]
+    both = simulate_variants("mpi", [20.0, 20.0], [30.0, 30.0], plants, duration=0.3)
+    for i, plant in enumerate(plants):
+        alone = simulate("mpi", 20.0, 30.0, plant, duration=0.3)
+        assert alone.tsd[0] == both.tsd[i] and alone.mnf[0] == both.mnf[i]
+    assert both.extras["mass"].tolist() == [0.8, 1.2]
+
+
+def test_weak_grip_drops_the_bar():
+    r = simulate("pi", 10.0, 10.0, Plant(mu=0.01, mu_static=0.01), duration=1.2)
+    assert r.extras["dropped"][0] and not r.finite_slip[0]
+    assert np.isnan(r.stop_time[0])
+
+
+def test_bad_inputs_raise_clear_errors():
+    with pytest.raises(ValueError, match="shape mismatch|broadcast"):
+        simulate("pi", [1.0, 2.0], [1.0, 2.0, 3.0], duration=0.01)
+    with pytest.raises(ValueError, match="noise_psd must be the same"):
+        PlantArrays.of([Plant(), Plant(noise_psd=1e-5)], 2)
+    with pytest.raises(ValueError, match="duration"):
+        simulate("pi", 1.0, 1.0, duration=0.0)
+    with pytest.raises(ValueError, match="timestep"):
+        mm.load_model(timestep=-1.0)
