@@ -146,8 +146,8 @@ def _feasible_html(info: RunInfo) -> str:
 def _run_column(info: RunInfo) -> str:
     run = info.run
     meta = (f"<p><code>{html.escape(str(info.path))}</code> &mdash; "
-            f"{run.get('pairs', '?')} gain pairs per controller and variation x chunks "
-            f"{run.get('chunks', '?')}, last run {run.get('seconds', '?')} s "
+            f"{run.get('pairs', '?')} simulations in {run.get('chunks', '?')} chunks, "
+            f"last run {run.get('seconds', '?')} s "
             f"({run.get('computed_chunks', '?')} computed, {run.get('reused_chunks', '?')} "
             f"reused), finished {html.escape(str(run.get('finished', '?')))}</p>")
     out = [meta]
