@@ -127,3 +127,11 @@ def test_bad_inputs_raise_clear_errors():
         simulate("pi", 1.0, 1.0, duration=0.0)
     with pytest.raises(ValueError, match="timestep"):
         mm.load_model(timestep=-1.0)
+
+
+def test_bench_reports_all_three_rates():
+    from slipmj.mujoco_bench import bench
+
+    out = bench(nsim=4, duration=0.002, nthread=1, loop_sims=2)
+    for key in ("batch_steps_per_s", "rollout_steps_per_s", "loop_steps_per_s", "paper_grid_hours"):
+        assert np.isfinite(out[key]) and out[key] > 0, key
