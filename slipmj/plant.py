@@ -7,7 +7,7 @@ Equation of motion along the slip direction (paper eq. 2), v > 0 downwards:
 with Coulomb friction (eqs. 5-7): while sliding ``f_f = mu f_n sgn(v)``; at v = 0
 the body sticks if ``mu_static f_n >= |m g + f_d|`` and otherwise slides off in the
 direction of ``m g + f_d``. ``f_n`` is the total normal force the gripper applies
-and ``mu`` the coefficient of the whole grasp (see models/README.md for how that
+and ``mu`` the coefficient of the whole grasp (see models/gripper/README.md for how that
 maps onto two pads).
 
 Actuator (eq. 14): the paper prints ``f_n' = -(1/T) f_n + u``, whose steady-state

@@ -1,15 +1,3 @@
-<!-- >>> NOTE FROM THE LEAD ENGINEER (helper-1, please read and then delete this block) <<<
-The project's mission requires *real MuJoCo contact friction* between the pads and the
-body: "a MuJoCo model: an MJCF two-finger gripper holding a box, real MuJoCo contact
-friction". Joint frictionloss on bar_slide with frictionless (condim 1) pads does not
-meet it. Please switch to pad/box contacts with condim 3, elliptic cones, high impratio,
-noslip, with the pad friction coefficient (geom_friction, per simulation in the batch)
-switched between mu (sliding) and mu_static (stuck) from the slip state, as issue 3 item 5
-says. FACTS.md's prototype (box pads, body on a vertical slide joint, elliptic,
-impratio 100, noslip 10, dt 1e-4) matched TSD to 0.1 %; fix the start transient for MNF.
-Measure and report creep of the held box with that contact model.
->>> END OF NOTE <<<
--->
 <!-- Scene: the gripper holding a long bar that slips down through the pads.
      The bar is the paper's body (m = 1 kg); its length bounds the slip, as the paper's
      "body length" bounds TSD (its Fig. 15). -->
