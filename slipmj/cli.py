@@ -210,6 +210,7 @@ def build_parser() -> argparse.ArgumentParser:
     __import__("slipmj.experiment_runner").experiment_runner.register(sub)  # slipmj run
     __import__("slipmj.feasible").feasible.register(sub)  # slipmj feasible
     __import__("slipmj.report").report.register(sub)  # slipmj report
+    __import__("slipmj.render").render.register(sub)  # slipmj render
     return parser
 
 

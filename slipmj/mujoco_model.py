@@ -44,6 +44,8 @@ PAD_GEOMS = ("pad_left", "pad_right")
 PAD_SENSORS = ("pad_left_force", "pad_right_force")
 FINGER_JOINTS = ("finger_left_slide", "finger_right_slide")
 CAMERAS = ("side", "front")
+#: Site on the bar at the pads' centre height at t = 0 (the initial contact).
+BAR_MARK_SITE = "bar_mark"
 
 
 class ModelError(ValueError):

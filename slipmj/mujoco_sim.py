@@ -60,6 +60,13 @@ SATURATION_TOL = 1e-3  # (-)
 V_DIVERGED = 1e3  # (m/s)
 #: Target spacing of recorded samples.
 RECORD_DT = 1e-3  # (s)
+#: A deterministic run (no noise) whose every simulation has been stuck this long, with
+#: the actuator force settled on its (then constant) command, can change no more: the
+#: batch ends there instead of stepping on to ``duration``. Creep of a held bar is 0 with
+#: noslip (README), so the metrics are those at ``duration``.
+SETTLED_HOLD = 0.02  # (s)
+#: The actuator force counts as settled within this fraction of the command.
+SETTLED_FORCE_TOL = 1e-9  # (-)
 
 _BAD_WARNINGS = tuple(int(w) for w in (
     mujoco.mjtWarning.mjWARN_BADQPOS,
@@ -219,10 +226,14 @@ class _Loop:
         self.runaway = np.zeros(n, bool)
         self.record_every = max(1, int(round(RECORD_DT / dt)))
         self.series = None
+        self.qpos = None  # (nt, nq) joint positions, recorded on a single MjData for rendering
+        self.ended_at = duration
         if record:
             nt = self.nstep // self.record_every + 1
             self.series = {k: np.zeros((n, nt)) for k in ("velocity", "slip", "force", "contact")}
             self.t = np.arange(nt) * self.record_every * dt
+            if isinstance(backend, _SingleBackend):
+                self.qpos = np.zeros((nt, backend.model.nq))
         self._settle()
 
     def _normal(self):
@@ -252,6 +263,8 @@ class _Loop:
         if self.series is not None:
             s = self.series
             s["velocity"][:, i], s["slip"][:, i], s["force"][:, i], s["contact"][:, i] = v, x, f, n
+        if self.qpos is not None:
+            self.qpos[i] = self.be.data.qpos
 
     def advance(self) -> bool:
         """One control + physics step; False once the run is over."""
@@ -281,7 +294,29 @@ class _Loop:
         self.runaway |= ~np.isfinite(v) | (np.abs(v) > V_DIVERGED)
         if self.series is not None and self.k % self.record_every == 0:
             self._record(self.k // self.record_every, v, x, force, self.normal)
+        if self.k % self.record_every == 0 and self._settled(t, force, u):
+            self._hold_to_end()
+            return False
         return True
+
+    def _settled(self, t, force, u) -> bool:
+        """True once nothing can change any more (see ``SETTLED_HOLD``)."""
+        if self.p.noise_psd > 0 or not self.stuck.all():
+            return False
+        held = t - self.stuck_since >= SETTLED_HOLD
+        steady = np.abs(force - u) <= SETTLED_FORCE_TOL * np.maximum(u, 1.0)
+        return bool(np.all(held & steady))
+
+    def _hold_to_end(self):
+        """Ends the run early: the recorded series keep their last values to the end."""
+        if self.series is not None:
+            last = self.k // self.record_every
+            for values in self.series.values():
+                values[:, last + 1 :] = values[:, last : last + 1]
+            if self.qpos is not None:
+                self.qpos[last + 1 :] = self.qpos[last]
+        self.ended_at = self.k * self.dt
+        self.k = self.nstep
 
     def result(self, kind, method: str, duration: float) -> RunResult:
         c, be = self.controller, self.be
@@ -295,12 +330,15 @@ class _Loop:
             "mnf_contact": self.mnf_contact.copy(),
             "dropped": self.dropped.copy(),
             "timestep": self.dt,
+            "simulated_until": self.ended_at,  # s; < duration if every run had settled
         }
         series = {}
         if self.series is not None:
             s = self.series
             series = dict(t=self.t, velocity=s["velocity"], slip=s["slip"], normal_force=s["force"])
             extras["contact_normal_force"] = s["contact"]
+        if self.qpos is not None:
+            extras["qpos"] = self.qpos
         return RunResult(
             controller=ControllerKind(kind), kp=c.kp.copy(), ki=c.ki.copy(), mnf=mnf, tsd=tsd,
             stop_time=stop, finite_slip=finite, diverged=diverged, method=method,
@@ -408,6 +446,9 @@ def simulate_single(
     Args:
       callback: called as ``callback(model, data)`` after every physics step, e.g. to
         sync a viewer (the settling steps before t = 0 included).
+
+    With ``record=True``, ``extras['qpos']`` holds the joint positions ``(nt, nq)`` at
+    the recorded times (what :mod:`slipmj.render` draws).
     """
     kp, ki, params, model = _prepare(kp, ki, plant, timestep, duration)
     if kp.shape[0] != 1:

@@ -74,6 +74,6 @@ class RunResult:
         }
         for key, values in self.extras.items():
             values = np.asarray(values)
-            if values.shape[:1] == (self.n,):
+            if values.shape == (self.n,):  # per-simulation scalars only, not series
                 out[key] = number(values[i]) if values.dtype.kind == "f" else values[i].item()
         return out

@@ -1,3 +1,17 @@
+"""Shared test set-up: headless matplotlib and MuJoCo GL, figures closed after each test."""
+
+import os
+
+# MuJoCo reads MUJOCO_GL once, at import: choose a headless backend before any test
+# imports mujoco (rendering tests skip where none works).
+if "MUJOCO_GL" not in os.environ:
+    from slipmj.gl import GLUnavailable, select_backend
+
+    try:
+        select_backend()
+    except GLUnavailable:
+        os.environ["MUJOCO_GL"] = "disable"
+
 import matplotlib
 
 matplotlib.use("Agg")

@@ -22,6 +22,9 @@
              width="256" height="256"/>
     <material name="grid" texture="grid" texrepeat="8 8"/>
     <material name="bar" rgba="0.85 0.6 0.3 1"/>
+    <!-- Gradient sky: offscreen pictures get a background instead of black. -->
+    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.55 0.65 0.8" rgb2="0.1 0.12 0.18"
+             width="256" height="256"/>
   </asset>
 
   <worldbody>
@@ -44,7 +47,14 @@
            this size; only the slide moves, so it does not enter the dynamics. -->
       <inertial pos="0 0 0" mass="1" diaginertia="0.80 0.80 2.2e-4"/>
       <geom name="bar" type="box" size="0.015 0.02 1.55" material="bar" group="3"/>
-      <site name="bar_mark" pos="0 -0.021 -1.5" size="0.004" type="sphere" rgba="1 0 0 1" group="2"/>
+      <!-- What the cameras see of the bar (group 2, no collisions), same box. -->
+      <geom name="bar_visual" type="box" size="0.015 0.02 1.55" material="bar" group="2"
+            contype="0" conaffinity="0" density="0"/>
+      <!-- bar_mark: a dark stripe around the bar at the pads' centre height at t = 0
+           (z = 5.0 - 1.5 = 3.5, the palm's height): the initial contact. Its distance below
+           the red world marker that slipmj render draws there is the slip. -->
+      <site name="bar_mark" pos="0 0 -1.5" size="0.0165 0.0215 0.004" type="box"
+            rgba="0.1 0.1 0.1 1" group="2"/>
     </body>
   </worldbody>
 

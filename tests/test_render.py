@@ -1,0 +1,100 @@
+"""Offscreen snapshots and clips of a MuJoCo run (skipped where no GL context exists)."""
+
+import json
+import os
+import sys
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from slipmj import gl
+from slipmj.cli import main
+from slipmj.plant import Plant
+
+pytestmark = pytest.mark.skipif(
+    os.environ.get("MUJOCO_GL") in (None, "disable"), reason="no headless OpenGL backend"
+)
+
+
+@pytest.fixture(scope="module")
+def rendered(tmp_path_factory):
+    """PI K_P = 10, K_I = 30: slips 0.48 m and stops at 0.91 s; 2 s rendered."""
+    from slipmj.render import render_run
+
+    out = tmp_path_factory.mktemp("render")
+    result = render_run("pi", 10.0, 30.0, Plant(), 2.0, out / "snapshots", width=320,
+                        height=240, video=out / "clip.gif", fps=10.0)
+    return out, result
+
+
+def load(path):
+    return np.asarray(Image.open(path).convert("RGB"), dtype=float)
+
+
+def test_snapshots_at_the_moments_that_matter(rendered):
+    out, result = rendered
+    names = sorted(p.name for p in result.snapshots)
+    expected = sorted(f"{m}_{c}.png" for m in ("start", "peak_force", "stop", "end")
+                      for c in ("side", "front"))
+    assert names == expected
+
+
+def test_images_have_the_size_asked_for_and_are_not_blank(rendered):
+    out, result = rendered
+    for path in result.snapshots:
+        image = load(path)
+        assert image.shape == (240, 320, 3)
+        assert image.std() > 10.0, f"{path.name} is (nearly) uniform"
+
+
+def test_the_slip_shows_between_start_and_end(rendered):
+    """The bar moved 0.48 m: the pictures at t = 0 and at the end differ visibly."""
+    out, result = rendered
+    start, end = (load(out / "snapshots" / f"{m}_side.png") for m in ("start", "end"))
+    changed = np.abs(start - end).max(axis=2) > 30
+    assert changed.mean() > 0.005, f"only {changed.mean():.4%} of the pixels changed"
+    assert result.result.tsd[0] == pytest.approx(0.4807, rel=2e-3)
+
+
+def test_clip_has_one_frame_per_period(rendered):
+    """2 s at 10 fps: a frame at t = 0 and one every 0.1 s, 21 in all."""
+    out, result = rendered
+    with Image.open(out / "clip.gif") as clip:
+        assert clip.n_frames == result.clip_frames == 21
+        assert clip.size == (320, 240)
+
+
+def test_cli_writes_an_mp4(tmp_path, capsys):
+    pytest.importorskip("imageio_ffmpeg")
+    import imageio.v2 as imageio
+
+    video = tmp_path / "run.mp4"
+    code = main(["render", "--controller", "mpi", "--kp", "20", "--ki", "30", "--duration", "0.5",
+                 "--out", str(tmp_path / "snaps"), "--camera", "side", "--width", "160",
+                 "--height", "120", "--video", str(video), "--fps", "20", "--json"])
+    assert code == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["video_frames"] == 11 and len(report["snapshots"]) == 4
+    reader = imageio.get_reader(str(video))
+    assert reader.count_frames() == 11
+    assert reader.get_data(0).shape == (120, 160, 3)
+
+
+@pytest.mark.parametrize("argv, fragment", [
+    (["--video", "x.avi"], "argument --video: expected a .mp4 or .gif"),
+    (["--camera", "top"], "camera 'top' is not in the scene"),
+    (["--mass", "-1"], "argument --mass: expected a value > 0 kg"),
+])
+def test_bad_render_arguments(tmp_path, capsys, argv, fragment):
+    assert main(["render", "--duration", "0.05", "--out", str(tmp_path), *argv]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and fragment in err
+
+
+def test_no_gl_is_a_clear_error(monkeypatch):
+    monkeypatch.delenv("MUJOCO_GL", raising=False)
+    monkeypatch.setattr(gl, "backend_works", lambda name, timeout=60.0: False)
+    monkeypatch.delitem(sys.modules, "mujoco")
+    with pytest.raises(gl.GLUnavailable, match="libegl1 and libgl1-mesa-dri"):
+        gl.select_backend()
