@@ -77,7 +77,7 @@ _VARY_SYMBOLS = {"plant.v0": "$v_0$", "plant.tau": "$T_{act}$", "plant.mass": "$
                  "plant.mu": r"$\mu$", "plant.mu_static": r"$\mu_{st}$"}
 
 _TOP_KEYS = ("name", "description", "kind", "backend", "controller", "plant", "duration",
-             "sweep", "vary", "bounds", "figures", "method", "dt", "chunk_size")
+             "sweep", "vary", "bounds", "figures", "method", "dt", "chunk_size", "snapshots")
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 
 
@@ -161,6 +161,20 @@ class Bounds:
 
 
 @dataclass(frozen=True)
+class Snapshots:
+    """Pictures of the MuJoCo grasp for each gain pair of a time response (slipmj render).
+
+    Attributes:
+      width, height: pixels.
+      cameras: camera names of the scene; empty = all of them.
+    """
+
+    width: int = 480
+    height: int = 360
+    cameras: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
 class Case:
     """One (variation value, plant) of an experiment; ``label`` is "" without ``vary``."""
 
@@ -190,6 +204,7 @@ class Experiment:
     dt: float | None
     chunk_size: int
     source: str = "<string>"
+    snapshots: Snapshots | None = None
 
     def gains(self):
         """All (kp, ki) pairs, K_P-major, each ``(n,)``."""
@@ -225,6 +240,10 @@ class Experiment:
             out["vary"] = self.vary.to_dict()
         if self.bounds is not None:
             out["bounds"] = dataclasses.asdict(self.bounds)
+        if self.snapshots is not None:
+            snaps = dataclasses.asdict(self.snapshots)
+            snaps["cameras"] = list(self.snapshots.cameras)
+            out["snapshots"] = snaps
         return out
 
     def to_yaml(self) -> str:
@@ -449,8 +468,28 @@ def from_mapping(raw, source: str = "<string>", *, overridden=()) -> Experiment:
     dt = None if raw.get("dt") is None else c.number(raw["dt"], "dt", low=0, low_open=True)
     chunk = c.number(raw.get("chunk_size", DEFAULT_CHUNK_SIZE), "chunk_size", low=1,
                      integer=True)
+    snapshots = _snapshots(c, raw.get("snapshots"), kind)
     return Experiment(name, description, kind, backend, controllers, plant, duration, kp, ki,
-                      vary, bounds, figures, method, dt, chunk, str(source))
+                      vary, bounds, figures, method, dt, chunk, str(source), snapshots)
+
+
+def _snapshots(c: _Checker, value, kind) -> Snapshots | None:
+    """``snapshots: true`` or ``{width, height, cameras}``; time responses only."""
+    if value is None or value is False:
+        return None
+    if kind is not ExperimentKind.TIME_RESPONSE:
+        c.fail("snapshots", "expected only in a time_response experiment (one picture set "
+                            "per gain pair)")
+    if value is True:
+        return Snapshots()
+    m = c.mapping(value, "snapshots", ("width", "height", "cameras"))
+    d = Snapshots()
+    width = c.number(m.get("width", d.width), "snapshots.width", low=1, integer=True)
+    height = c.number(m.get("height", d.height), "snapshots.height", low=1, integer=True)
+    cams = m.get("cameras", [])
+    if not isinstance(cams, list) or not all(isinstance(x, str) for x in cams):
+        c.fail("snapshots.cameras", f"expected a list of camera names, got {_show(cams)}")
+    return Snapshots(int(width), int(height), tuple(cams))
 
 
 def _default_figures(kind, vary, bounds) -> tuple[str, ...]:

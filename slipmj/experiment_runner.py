@@ -24,6 +24,7 @@ import hashlib
 import io
 import json
 import os
+import re
 import sys
 import tempfile
 import time
@@ -328,13 +329,50 @@ def run_experiment(exp: Experiment, out_dir=None, *, progress=None, on_chunk=Non
         from slipmj import experiment_plots
 
         drawn = experiment_plots.draw(exp, groups, out / "figures")
+    snapshots = _snapshots(exp, out) if exp.snapshots is not None else []
     seconds = time.perf_counter() - t0
     info = {"name": exp.name, "backend": exp.backend.value, "pairs": total,
             "chunks": len(chunks), "computed_chunks": computed, "reused_chunks": reused,
             "seconds": round(seconds, 3), "figures": [str(p.relative_to(out)) for p in drawn],
+            "snapshots": [str(p.relative_to(out)) for p in snapshots],
             "finished": time.strftime("%Y-%m-%dT%H:%M:%S")}
     atomic_write(out / "run.json", json.dumps(info, indent=2) + "\n")
     return RunOutcome(out, groups, computed, reused, seconds, drawn)
+
+
+def _snapshots(exp: Experiment, out: Path) -> list[Path]:
+    """Renders the MuJoCo grasp of every (case, controller, gain pair) into snapshots/.
+
+    Pictures are always of the MuJoCo model, whatever the experiment's backend. A gain
+    pair whose pictures are all there already is not rendered again.
+    """
+    from slipmj.gl import GLUnavailable, select_backend
+
+    try:
+        select_backend()
+    except GLUnavailable as err:
+        print(f"slipmj run: warning: no snapshots: {err}", file=sys.stderr)
+        return []
+    from slipmj import render
+
+    folder = out / "snapshots"
+    written = []
+    kp_all, ki_all = exp.gains()
+    for case in exp.cases():
+        for ctrl in exp.controllers:
+            for kp, ki in zip(kp_all, ki_all):
+                tag = f"{case.label + '_' if case.label else ''}{ctrl.value}_kp{kp:g}_ki{ki:g}_"
+                tag = re.sub(r"[^A-Za-z0-9_.+-]+", "-", tag)  # a safe file name
+                done = sorted(folder.glob(f"{tag}*.png"))
+                if done:
+                    written.extend(done)
+                    continue
+                result = render.render_run(
+                    ctrl, kp, ki, case.plant, exp.duration, folder, prefix=tag,
+                    cameras=exp.snapshots.cameras or None, width=exp.snapshots.width,
+                    height=exp.snapshots.height)
+                written.extend(result.snapshots)
+    return written
 
 
 # -- command line ---------------------------------------------------------------------

@@ -123,8 +123,9 @@ class Painter:
         return media.caption(image, lines)
 
 
-def snapshots(model, recording: Recording, out_dir, *, cameras, width=640, height=480) -> list[Path]:
-    """Writes one PNG per moment and camera into ``out_dir``; returns their paths."""
+def snapshots(model, recording: Recording, out_dir, *, cameras, width=640, height=480,
+              prefix: str = "") -> list[Path]:
+    """Writes ``<prefix><moment>_<camera>.png`` into ``out_dir``; returns their paths."""
     out_dir = Path(out_dir)
     painter = Painter(model, recording, width, height)
     paths = []
@@ -132,7 +133,7 @@ def snapshots(model, recording: Recording, out_dir, *, cameras, width=640, heigh
         for moment, time in recording.moments().items():
             for camera in cameras:
                 image = painter.frame(time, camera, label=moment.replace("_", " "))
-                paths.append(media.write_png(image, out_dir / f"{moment}_{camera}.png"))
+                paths.append(media.write_png(image, out_dir / f"{prefix}{moment}_{camera}.png"))
     finally:
         painter.close()
     return paths
@@ -169,7 +170,7 @@ class RenderOutput:
 
 
 def render_run(kind, kp, ki, plant, duration, out_dir, *, cameras=None, width=640, height=480,
-               video=None, fps=30.0, timestep=None) -> RenderOutput:
+               video=None, fps=30.0, timestep=None, prefix: str = "") -> RenderOutput:
     """Simulates one gain pair in MuJoCo and draws it (see the module doc).
 
     Args:
@@ -179,6 +180,7 @@ def render_run(kind, kp, ki, plant, duration, out_dir, *, cameras=None, width=64
       width, height: pixels.
       video: optional ``.mp4`` or ``.gif`` path for a clip of the whole run.
       fps: frames per simulated second of the clip.
+      prefix: put before every snapshot file name.
     """
     from slipmj import mujoco_model as mm
     from slipmj import mujoco_sim
@@ -199,7 +201,8 @@ def render_run(kind, kp, ki, plant, duration, out_dir, *, cameras=None, width=64
         stop_time=float(result.stop_time[0]),
         mark_site=mm.BAR_MARK_SITE,
     )
-    paths = snapshots(model, recording, out_dir, cameras=cameras, width=width, height=height)
+    paths = snapshots(model, recording, out_dir, cameras=cameras, width=width, height=height,
+                      prefix=prefix)
     clip_path, frames = None, 0
     if video is not None:
         clip_path, frames = clip(model, recording, video, camera=cameras[0], fps=fps,

@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 import importlib.util
 import math
+import os
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +25,8 @@ from slipmj.plant import Plant
 EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
 FILES = sorted(EXPERIMENTS.glob("*.yaml"))
 SMALL = ["sweep.kp.num=3", "sweep.ki.num=4", "duration=3"]
+#: Time responses keep their gains; a 1.5 s run keeps their MuJoCo snapshots quick.
+SHORT = ["duration=1.5"]
 
 
 @pytest.fixture(autouse=True)
@@ -36,7 +39,7 @@ def _close_figures():
 
 def _small(path: Path) -> list[str]:
     raw = yaml.safe_load(path.read_text())
-    return [] if raw.get("kind") == "time_response" else SMALL
+    return SHORT if raw.get("kind") == "time_response" else SMALL
 
 
 def _rows_by_group(rows):
@@ -83,6 +86,11 @@ def test_every_file_runs_on_a_small_grid(path, tmp_path):
     for fig in exp.figures:
         png = out / "figures" / f"{fig}.png"
         assert png.is_file() and png.read_bytes()[:4] == b"\x89PNG", png
+    if exp.snapshots is not None and os.environ.get("MUJOCO_GL") not in (None, "disable"):
+        # start, peak force, end (and stop where the body stops) for every gain pair
+        snaps = sorted((out / "snapshots").glob("*.png"))
+        per_pair = len(exp.snapshots.cameras) * 3
+        assert len(snaps) >= exp.n_pairs * len(exp.controllers) * per_pair, snaps
 
 
 # -- numbers against independent references ---------------------------------------------
@@ -265,6 +273,9 @@ BAD = [
     (GOOD.replace("name: t\n", ""), "name", "missing"),
     (GOOD.replace("num: 3", "num: 5") + "kind: time_response\n", "sweep", "at most 20 gain pairs"),
     (GOOD + "figures: [pareto, feasible]\n", "bounds", "feasible figure needs"),
+    (GOOD + "snapshots: true\n", "snapshots", "only in a time_response"),
+    (GOOD + "kind: time_response\nsnapshots: {width: 0}\n",
+     "snapshots.width", "expected an integer >= 1"),
 ]
 
 
