@@ -211,6 +211,7 @@ def build_parser() -> argparse.ArgumentParser:
     __import__("slipmj.feasible").feasible.register(sub)  # slipmj feasible
     __import__("slipmj.report").report.register(sub)  # slipmj report
     __import__("slipmj.render").render.register(sub)  # slipmj render
+    __import__("slipmj.crossval").crossval.register(sub)  # slipmj crossval
     return parser
 
 

@@ -1,24 +1,48 @@
-"""Cross-validation of the MuJoCo gripper against the exact 1-D closed form.
+"""Cross-validation of the MuJoCo gripper against the 1-D Coulomb model.
 
-For a grid of gains, runs :func:`slipmj.mujoco_sim.simulate` and
-:func:`slipmj.closed_form.solve` on the same plant and compares MNF and TSD:
+For a grid of gains, runs :func:`slipmj.mujoco_sim.simulate_variants` and the 1-D model
+(:func:`slipmj.backends.simulate`: the exact closed form where it applies, the
+event-exact integrator with lag or noise) on the same plants and compares MNF and TSD:
 
-    rel = MuJoCo / exact - 1        (signed relative difference)
+    rel = MuJoCo / 1-D - 1        (signed relative difference)
 
-The closed form needs tau = 0 and no noise; with lag or noise there is no exact
-reference (compare with the 1-D integrator instead).
+:data:`PAPER_VARIATIONS` are the plants of the paper's robustness study (Figs. 10-14);
+``slipmj crossval`` prints the table for all of them.
 """
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import numpy as np
 
-from slipmj import closed_form
+from slipmj import backends
 from slipmj.controllers import ControllerKind
-from slipmj.mujoco_sim import simulate
+from slipmj.grids import gain_grid
 from slipmj.plant import NOMINAL_DURATION, Plant
 
 _METRICS = ("mnf", "tsd")
+
+#: The test grid: the paper's corners plus the two checked gain pairs of FACTS.md.
+DEFAULT_KP = (10.0, 20.0, 55.0, 100.0)  # (N s/m)
+DEFAULT_KI = (10.0, 30.0, 140.0, 500.0)  # (N/m)
+
+_NOMINAL = Plant()
+#: label -> plant: the nominal plant and each variation of the paper (Figs. 10-14).
+PAPER_VARIATIONS = {
+    "nominal": _NOMINAL,
+    "v0 = 2 m/s": _NOMINAL.replace(v0=2.0),
+    "v0 = 3 m/s": _NOMINAL.replace(v0=3.0),
+    "T_act = 0.05 s": _NOMINAL.replace(tau=0.05),
+    "T_act = 0.1 s": _NOMINAL.replace(tau=0.1),
+    "m = 0.8 kg": _NOMINAL.replace(mass=0.8),
+    "m = 1.2 kg": _NOMINAL.replace(mass=1.2),
+    "friction -20 %": _NOMINAL.scaled_friction(0.8),
+    "friction +20 %": _NOMINAL.scaled_friction(1.2),
+    "noise PSD 1e-5": _NOMINAL.replace(noise_psd=1e-5),
+    "noise PSD 1e-4": _NOMINAL.replace(noise_psd=1e-4),
+}
 
 
 def crossval(
@@ -31,56 +55,156 @@ def crossval(
     timestep: float | None = None,
     nthread: int | None = None,
 ) -> dict:
-    """Relative differences of MNF and TSD, MuJoCo vs closed form, on a gain grid.
+    """Relative differences of MNF and TSD, MuJoCo vs the 1-D model, on a gain grid.
 
     Args:
       kind: "pi" or "mpi".
       kp_grid: K_P values, N s/m, ``(a,)``; ki_grid: K_I values, N/m, ``(b,)``. Every
         pair of the ``a x b`` grid is simulated.
-      plant: must satisfy :func:`slipmj.closed_form.check_applicable`.
+      plant: the plant of both models.
       duration, timestep, nthread: passed to :func:`slipmj.mujoco_sim.simulate`.
 
     Returns:
-      A dict: ``kind``, ``kp``, ``ki`` (the pairs, ``(n,)``), for m in (mnf, tsd):
-      ``m_mujoco``, ``m_exact``, ``rel_m`` (``(n,)``), ``median_m`` and ``worst_m``
-      (of |rel|), ``worst_m_at`` ((kp, ki) of the worst), and ``stop_time_mujoco``,
-      ``stop_time_exact``, ``dropped``, ``diverged``, ``timestep``, ``duration``.
+      A dict: ``kind``, ``reference`` (the 1-D method), ``kp``, ``ki`` (the pairs,
+      ``(n,)``), for m in (mnf, tsd): ``m_mujoco``, ``m_exact`` (the 1-D value),
+      ``rel_m`` (``(n,)``), ``median_m`` and ``worst_m`` (of |rel|), ``worst_m_at``
+      ((kp, ki) of the worst); and ``stop_time_mujoco``, ``stop_time_exact``,
+      ``dropped``, ``diverged``, ``timestep``, ``duration``.
     """
+    return crossval_variants(kind, kp_grid, ki_grid, {"": plant}, duration,
+                             timestep=timestep, nthread=nthread)[""]
+
+
+def crossval_variants(kind, kp_grid, ki_grid, plants: dict, duration=NOMINAL_DURATION, *,
+                      timestep=None, nthread=None, progress=None) -> dict:
+    """:func:`crossval` for several plants, ``{label: Plant}`` -> ``{label: result}``.
+
+    Plants that share their noise settings run in one MuJoCo batch.
+    """
+    from slipmj import mujoco_sim
+
     kind = ControllerKind(kind)
-    closed_form.check_applicable(plant, np.asarray(ki_grid, float))
-    kp, ki = np.meshgrid(np.asarray(kp_grid, float), np.asarray(ki_grid, float), indexing="ij")
-    kp, ki = kp.ravel(), ki.ravel()
-    sim = simulate(kind, kp, ki, plant, duration, timestep=timestep, nthread=nthread)
-    exact = closed_form.solve(kind, kp, ki, plant, duration)
-    out = {"kind": kind.value, "kp": kp, "ki": ki, "timestep": sim.extras["timestep"],
-           "duration": float(duration)}
-    for m in _METRICS:
-        a, b = getattr(sim, m), getattr(exact, m)
-        rel = a / b - 1.0
-        worst = int(np.nanargmax(np.abs(rel)))
-        out.update({
-            f"{m}_mujoco": a, f"{m}_exact": b, f"rel_{m}": rel,
-            f"median_{m}": float(np.median(np.abs(rel))),
-            f"worst_{m}": float(np.abs(rel[worst])),
-            f"worst_{m}_at": (float(kp[worst]), float(ki[worst])),
-        })
-    out.update({"stop_time_mujoco": sim.stop_time, "stop_time_exact": exact.stop_time,
-                "dropped": sim.extras["dropped"], "diverged": sim.diverged})
+    kp, ki = gain_grid(kp_grid, ki_grid)
+    n = kp.size
+    labels = list(plants)
+    batches: dict[tuple, list[str]] = {}
+    for label in labels:
+        p = plants[label]
+        batches.setdefault((p.gravity, p.noise_psd, p.noise_dt, p.seed), []).append(label)
+    sims = {}
+    for group in batches.values():
+        tiled = [plants[label] for label in group for _ in range(n)]
+        result = mujoco_sim.simulate_variants(
+            kind, np.tile(kp, len(group)), np.tile(ki, len(group)), tiled, duration,
+            timestep=timestep, nthread=nthread)
+        for j, label in enumerate(group):
+            part = slice(j * n, (j + 1) * n)
+            sims[label] = {
+                "mnf": result.mnf[part], "tsd": result.tsd[part],
+                "stop_time": result.stop_time[part], "dropped": result.extras["dropped"][part],
+                "diverged": result.diverged[part], "timestep": result.extras["timestep"],
+            }
+        if progress is not None:
+            progress(len(sims) / len(labels))
+    out = {}
+    for label in labels:
+        plant, sim = plants[label], sims[label]
+        ref = backends.simulate("1d", kind, kp, ki, plant, duration)
+        row = {"kind": kind.value, "reference": ref.method, "kp": kp, "ki": ki,
+               "timestep": sim["timestep"], "duration": float(duration)}
+        for m in _METRICS:
+            a, b = sim[m], getattr(ref, m)
+            rel = a / b - 1.0
+            worst = int(np.nanargmax(np.abs(rel)))
+            row.update({
+                f"{m}_mujoco": a, f"{m}_exact": b, f"rel_{m}": rel,
+                f"median_{m}": float(np.nanmedian(np.abs(rel))),
+                f"worst_{m}": float(np.abs(rel[worst])),
+                f"worst_{m}_at": (float(kp[worst]), float(ki[worst])),
+            })
+        row.update({"stop_time_mujoco": sim["stop_time"], "stop_time_exact": ref.stop_time,
+                    "dropped": sim["dropped"], "diverged": sim["diverged"]})
+        out[label] = row
     return out
 
 
-def format_table(results) -> str:
-    """A plain-text table of one or several :func:`crossval` results."""
-    results = [results] if isinstance(results, dict) else list(results)
-    head = (f"{'kind':<5} {'n':>4} {'dt (s)':>8} {'metric':<6} {'median |rel|':>12} "
-            f"{'worst |rel|':>11} {'worst at (K_P, K_I)':>20}")
-    lines = [head, "-" * len(head)]
-    for r in results:
+def summary_rows(results: dict) -> list[dict]:
+    """One flat, JSON-ready row per (variation, metric) of ``{label: crossval result}``."""
+    rows = []
+    for label, r in results.items():
         for m in _METRICS:
             kp, ki = r[f"worst_{m}_at"]
-            lines.append(
-                f"{r['kind']:<5} {len(r['kp']):>4} {r['timestep']:>8.1e} {m.upper():<6} "
-                f"{100 * r[f'median_{m}']:>11.3f}% {100 * r[f'worst_{m}']:>10.3f}% "
-                f"{f'({kp:g}, {ki:g})':>20}"
-            )
+            rows.append({
+                "variation": label or "nominal", "controller": r["kind"], "metric": m.upper(),
+                "n": int(len(r["kp"])), "reference": r["reference"],
+                "median_rel_pct": round(100 * r[f"median_{m}"], 4),
+                "worst_rel_pct": round(100 * r[f"worst_{m}"], 4),
+                "worst_at_kp": kp, "worst_at_ki": ki,
+            })
+    return rows
+
+
+def format_table(results) -> str:
+    """A plain-text table of one or several :func:`crossval` results (or a dict of them)."""
+    if isinstance(results, dict) and "kind" in results:
+        results = {"": results}
+    elif not isinstance(results, dict):
+        results = {"": r for r in results} if len(results) == 1 else {
+            f"#{i}": r for i, r in enumerate(results)}
+    rows = summary_rows(results)
+    head = (f"{'variation':<16} {'kind':<4} {'n':>4} {'metric':<6} {'median |rel|':>12} "
+            f"{'worst |rel|':>11} {'worst at (K_P, K_I)':>20}  1-D reference")
+    lines = [head, "-" * len(head)]
+    for r in rows:
+        at = f"({r['worst_at_kp']:g}, {r['worst_at_ki']:g})"
+        lines.append(
+            f"{r['variation']:<16} {r['controller']:<4} {r['n']:>4} {r['metric']:<6} "
+            f"{r['median_rel_pct']:>11.3f}% {r['worst_rel_pct']:>10.3f}% {at:>20}  "
+            f"{r['reference']}")
     return "\n".join(lines)
+
+
+def register(subparsers) -> None:
+    """Adds ``slipmj crossval`` to the CLI."""
+    from slipmj.cli import _nonnegative, _positive
+
+    p = subparsers.add_parser("crossval", help="MuJoCo vs the 1-D model on a gain grid")
+    p.add_argument("--controller", nargs="+", choices=["pi", "mpi"], default=["pi", "mpi"])
+    p.add_argument("--kp", nargs="+", type=_nonnegative, default=list(DEFAULT_KP),
+                   help="K_P values, N s/m (%(default)s)")
+    p.add_argument("--ki", nargs="+", type=_nonnegative, default=list(DEFAULT_KI),
+                   help="K_I values, N/m (%(default)s)")
+    p.add_argument("--variations", action="store_true",
+                   help="also every variation of the paper (v0, lag, mass, friction, noise)")
+    p.add_argument("--duration", type=_positive, default=NOMINAL_DURATION, help="s (%(default)s)")
+    p.add_argument("--timestep", type=_positive, default=None, help="MuJoCo timestep, s")
+    p.add_argument("--out", default="runs/crossval",
+                   help="folder for crossval.json, read by slipmj report (%(default)s)")
+    p.add_argument("--json", action="store_true", help="print the rows as JSON")
+    p.set_defaults(func=_cmd_crossval)
+
+
+def _cmd_crossval(args) -> int:
+    from slipmj.experiment_runner import atomic_write
+
+    plants = PAPER_VARIATIONS if args.variations else {"nominal": Plant()}
+    rows = []
+    for kind in args.controller:
+        results = crossval_variants(kind, args.kp, args.ki, plants, args.duration,
+                                    timestep=args.timestep)
+        rows.extend(summary_rows(results))
+        if not args.json:
+            print(format_table(results), flush=True)
+    out = Path(args.out)
+    config = {"name": "crossval", "backend": "mujoco vs 1d", "controller": args.controller,
+              "sweep": {"kp": {"values": list(args.kp)}, "ki": {"values": list(args.ki)}},
+              "duration": args.duration, "variations": list(plants)}
+    import yaml
+
+    atomic_write(out / "config.yaml", yaml.safe_dump(config, sort_keys=False))
+    atomic_write(out / "crossval.json", json.dumps({"rows": rows}, indent=1) + "\n")
+    if args.json:
+        print(json.dumps({"rows": rows}))
+    else:
+        print(f"written to {out / 'crossval.json'}")
+    return 0

@@ -35,6 +35,7 @@ from the contact sensors) and ``dropped`` (the bar slipped past the pads).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import time
@@ -65,6 +66,9 @@ RECORD_DT = 1e-3  # (s)
 #: batch ends there instead of stepping on to ``duration``. Creep of a held bar is 0 with
 #: noslip (README), so the metrics are those at ``duration``.
 SETTLED_HOLD = 0.02  # (s)
+#: Simulations per batch of a large sweep (sorted by expected stop time, see
+#: ``_by_expected_stop``); large enough that mujoco.batch runs at full speed.
+SUB_BATCH = 1024
 #: The actuator force counts as settled within this fraction of the command.
 SETTLED_FORCE_TOL = 1e-9  # (-)
 
@@ -384,16 +388,76 @@ def simulate_variants(
     """
     kp, ki, params, model = _prepare(kp, ki, plants, timestep, duration)
     nthread = default_nthread() if nthread is None else int(nthread)
-    backend = _BatchBackend(model, params, kp.shape[0], nthread)
-    loop = _Loop(backend, kind, kp, ki, params, duration, model.opt.timestep, record)
-    every = max(1, loop.nstep // 100)
-    while loop.advance():
-        if progress is not None and loop.k % every == 0:
-            progress(loop.k / loop.nstep)
-    result = loop.result(kind, "mujoco-batch", duration)
+    order = _by_expected_stop(kind, kp, ki, params, duration)
+    parts = [order[i : i + SUB_BATCH] for i in range(0, order.size, SUB_BATCH)]
+    results = []
+    for j, idx in enumerate(parts):
+        sub = _subset(params, idx)
+        backend = _BatchBackend(model, sub, idx.size, nthread)
+        loop = _Loop(backend, kind, kp[idx], ki[idx], sub, duration, model.opt.timestep, record)
+        every = max(1, loop.nstep // 100)
+        while loop.advance():
+            if progress is not None and loop.k % every == 0:
+                progress((j + loop.k / loop.nstep) / len(parts))
+        results.append(loop.result(kind, "mujoco-batch", duration))
+    result = _merge(results, np.concatenate(parts), duration)
     result.extras.update({k: getattr(params, k) for k in PlantArrays.PER_SIM})
-    result.extras["nthread"] = backend.batch.nthread
+    result.extras["nthread"] = nthread
     return result
+
+
+def _by_expected_stop(kind, kp, ki, params: PlantArrays, duration) -> np.ndarray:
+    """Simulation indices sorted by when the 1-D model expects them to stop.
+
+    A batch ends once all its simulations have settled, so sub-batches of simulations
+    that stop at similar times end early together; those that never stop (over-damped
+    PI) share the full-length batches. The order changes no result, only the run time.
+    The closed form (no lag, no noise) is only a guess here; if it does not apply the
+    order stays as given.
+    """
+    n = kp.size
+    same = all(np.all(getattr(params, k) == getattr(params, k)[0]) for k in PlantArrays.PER_SIM)
+    if n <= SUB_BATCH or not same:
+        return np.arange(n)
+    from slipmj import closed_form
+
+    plant = Plant(mass=params.mass[0], gravity=params.gravity, mu=params.mu[0],
+                  mu_static=params.mu_static[0], v0=params.v0[0],
+                  disturbance=params.disturbance[0])
+    if not closed_form.applies(plant, ki):
+        return np.arange(n)
+    guess = closed_form.solve(kind, kp, ki, plant, duration).stop_time
+    return np.argsort(np.nan_to_num(guess, nan=np.inf), kind="stable")
+
+
+def _subset(params: PlantArrays, idx) -> PlantArrays:
+    per_sim = {k: getattr(params, k)[idx] for k in PlantArrays.PER_SIM}
+    return dataclasses.replace(params, **per_sim)
+
+
+def _merge(results: list[RunResult], order: np.ndarray, duration: float) -> RunResult:
+    """One RunResult from sub-batch results whose rows are ``order`` of the original."""
+    if len(results) == 1 and np.array_equal(order, np.arange(order.size)):
+        return results[0]
+    back = np.empty_like(order)
+    back[order] = np.arange(order.size)
+
+    def cat(arrays):
+        return np.concatenate(arrays)[back]
+
+    first = results[0]
+    fields = {k: cat([getattr(r, k) for r in results])
+              for k in ("kp", "ki", "mnf", "tsd", "stop_time", "finite_slip", "diverged")}
+    extras = {k: cat([r.extras[k] for r in results])
+              for k in first.extras if np.ndim(first.extras[k]) >= 1}
+    extras["timestep"] = first.extras["timestep"]
+    extras["simulated_until"] = max(r.extras["simulated_until"] for r in results)
+    series = {}
+    if first.t is not None:
+        series = {"t": first.t, **{k: cat([getattr(r, k) for r in results])
+                                   for k in ("velocity", "slip", "normal_force")}}
+    return RunResult(controller=first.controller, method=first.method, duration=float(duration),
+                     extras=extras, **fields, **series)
 
 
 def simulate(
