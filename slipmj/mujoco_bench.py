@@ -41,7 +41,9 @@ def bench(nsim: int = 1000, duration: float = 0.05, nthread: int = 2, *, loop_si
 
     Returns:
       dict with the three rates, their ratios, the time estimate for the paper's grid
-      (``paper_grid_hours``: 44,681 pairs x PI and MPI x 10 s, batched), and the setup.
+      (``paper_grid_hours``: 44,681 pairs x PI and MPI x 10 s, batched;
+      ``paper_grid_hours_early_end_{pi,mpi}``: as :func:`slipmj.mujoco_sim.simulate`
+      runs it, each sub-batch ending once its simulations have stopped), and the setup.
     """
     from mujoco import rollout
 
@@ -115,6 +117,7 @@ def bench(nsim: int = 1000, duration: float = 0.05, nthread: int = 2, *, loop_si
 
     nsettle = max(1, int(round(mujoco_sim.SETTLE_TIME / dt)))
     grid_steps = PAPER_GRID_PAIRS * 2 * (round(PAPER_DURATION / dt) + nsettle)
+    early = {kind: paper_grid_steps_with_early_end(kind, dt) for kind in ("pi", "mpi")}
     return {
         "nsim": nsim,
         "nthread": nthread,
@@ -129,7 +132,31 @@ def bench(nsim: int = 1000, duration: float = 0.05, nthread: int = 2, *, loop_si
         "batch_over_scalar_loop": batch_rate / scalar_rate,
         "us_per_step_batch": 1e6 / batch_rate,
         "paper_grid_hours": grid_steps / batch_rate / 3600.0,
+        "paper_grid_hours_early_end_pi": early["pi"] / batch_rate / 3600.0,
+        "paper_grid_hours_early_end_mpi": early["mpi"] / batch_rate / 3600.0,
     }
+
+
+def paper_grid_steps_with_early_end(kind: str, dt: float) -> int:
+    """Simulation-steps of the paper grid as :func:`slipmj.mujoco_sim.simulate` runs it.
+
+    It sorts the pairs by the closed form's stop time into sub-batches of
+    ``SUB_BATCH`` and ends each once all of its simulations have been stuck for
+    ``SETTLED_HOLD``; a sub-batch holding a pair that never stops runs the full 10 s.
+    """
+    from slipmj import closed_form
+    from slipmj.grids import paper_grid
+
+    kp, ki = paper_grid()
+    stop = closed_form.solve(kind, kp, ki).stop_time
+    stop = np.sort(np.nan_to_num(stop, nan=np.inf))
+    nsettle = max(1, int(round(mujoco_sim.SETTLE_TIME / dt)))
+    steps = 0
+    for i in range(0, stop.size, mujoco_sim.SUB_BATCH):
+        chunk = stop[i : i + mujoco_sim.SUB_BATCH]
+        until = min(PAPER_DURATION, chunk.max() + mujoco_sim.SETTLED_HOLD + mujoco_sim.RECORD_DT)
+        steps += chunk.size * (int(round(until / dt)) + nsettle)
+    return steps
 
 
 def main() -> None:

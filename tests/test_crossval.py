@@ -51,3 +51,29 @@ def test_checked_values_of_facts(result):
 def test_format_table_lists_both_metrics(result):
     text = format_table([result])
     assert "MNF" in text and "TSD" in text and result["kind"] in text
+
+
+@pytest.fixture(scope="module")
+def variations():
+    """MPI under the paper's lag, noise and initial-velocity variations, 3 x 3 grid.
+
+    4 s runs: every MPI run of this grid stops by about 1.6 s; noise (which never lets
+    a batch end early) then costs 4 s, not 10 s, of simulated time.
+    """
+    from slipmj.crossval import PAPER_VARIATIONS, crossval_variants
+
+    plants = {k: PAPER_VARIATIONS[k] for k in ("T_act = 0.1 s", "noise PSD 1e-4", "v0 = 3 m/s")}
+    return crossval_variants("mpi", [10.0, 55.0, 100.0], [10.0, 140.0, 500.0], plants, 4.0)
+
+
+@pytest.mark.parametrize("label", ["T_act = 0.1 s", "noise PSD 1e-4", "v0 = 3 m/s"])
+def test_variations_agree_with_the_1d_integrator(variations, label):
+    """Lag and noise have no closed form: the reference is the event-exact integrator.
+
+    Both models read the same noise realisation and the same unity-gain lag, so the same
+    tolerances as at the nominal plant hold (measured worst: TSD 0.60 %, 0.60 %, 0.67 %).
+    """
+    r = variations[label]
+    assert r["reference"].startswith("rk4" if label != "v0 = 3 m/s" else "closed-form")
+    for m in ("mnf", "tsd"):
+        assert r[f"median_{m}"] <= 0.01 and r[f"worst_{m}"] <= 0.03, (label, m, r[f"worst_{m}"])
