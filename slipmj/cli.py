@@ -117,6 +117,15 @@ def _cmd_simulate(args) -> int:
 
     plant = plant_from_args(args)
     record = bool(args.plot)
+    if args.view:
+        if args.backend != "mujoco":
+            raise UsageError(f"{args.prog}: error: argument --view: needs --backend mujoco")
+        from slipmj import mujoco_sim
+
+        result = mujoco_sim.view(args.controller, args.kp, args.ki, plant, args.duration,
+                                 timestep=args.dt)
+        print(json.dumps(result.summary(0)) if args.json else result.summary(0))
+        return 0
     try:
         result = backends.simulate(
             args.backend, args.controller, args.kp, args.ki, plant, args.duration,
@@ -198,6 +207,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="integration step (1-D) or MuJoCo timestep, s")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", metavar="FILE.png", help="draw v, slip and f_n over time")
+    p.add_argument("--view", action="store_true",
+                   help="MuJoCo only: watch the run in MuJoCo's passive viewer (needs a display)")
     p.set_defaults(func=_cmd_simulate)
 
     p = sub.add_parser("bench", help="speed figures of both models")

@@ -73,3 +73,29 @@ def test_console_script_runs():
     out = subprocess.run([sys.executable, "-m", "slipmj", "simulate", "--json"],
                          capture_output=True, text=True, check=True).stdout
     assert json.loads(out)["mnf"] == pytest.approx(20.0)
+
+
+def test_mujoco_backend_prints_the_same_keys(capsys):
+    """--backend mujoco answers with the 1-D keys; at the nominal plant, within 1 %."""
+    mj = run_json(capsys, "--backend", "mujoco", "--controller", "mpi", "--kp", "20",
+                  "--ki", "30", "--duration", "1")
+    one_d = run_json(capsys, "--controller", "mpi", "--kp", "20", "--ki", "30", "--duration", "1")
+    for key in ("mnf", "tsd", "stop_time"):
+        assert key in mj
+    assert mj["mnf"] == pytest.approx(one_d["mnf"], rel=0.01)
+    assert mj["tsd"] == pytest.approx(one_d["tsd"], rel=0.01)
+    assert mj["stop_time"] == pytest.approx(one_d["stop_time"], abs=2e-3)
+    assert mj["method"] == "mujoco-batch" and mj["mnf_contact"] == pytest.approx(20.0, rel=1e-3)
+
+
+def test_mujoco_plot_overlays_the_1d_answer(tmp_path, capsys):
+    png = tmp_path / "mj.png"
+    assert main(["simulate", "--backend", "mujoco", "--controller", "pi", "--kp", "10",
+                 "--ki", "30", "--duration", "1.5", "--plot", str(png)]) == 0
+    out = capsys.readouterr().out
+    assert "1-D reference: MNF 17.19" in out and png.stat().st_size > 10_000
+
+
+def test_view_needs_mujoco(capsys):
+    assert main(["simulate", "--view"]) == 2
+    assert "argument --view: needs --backend mujoco" in capsys.readouterr().err
