@@ -184,9 +184,12 @@ def solve(
     else:
         holds = t_peak < np.minimum(t_zero, T)
         t_h = np.where(holds, t_peak, 0.0)
-        force_h = slide.force(t_h)
-        v_h = slide.velocity(t_h)
-        x_h = slide.slip(t_h)
+        # At t = 0 use the exact start, not the formulas' round-off: a hold from t = 0
+        # must not depend on K_I at all (Pareto ties, see slipmj.pareto).
+        at_start = t_h == 0
+        force_h = np.where(at_start, kp * plant.v0, slide.force(t_h))
+        v_h = np.where(at_start, plant.v0, slide.velocity(t_h))
+        x_h = np.where(at_start, 0.0, slide.slip(t_h))
         decel = (mu * force_h - F) / m  # > 0 after a peak; guarded below
         with np.errstate(divide="ignore", invalid="ignore"):
             t_rest = np.where(decel > 0, t_h + v_h / decel, np.inf)

@@ -4,13 +4,32 @@ from __future__ import annotations
 
 import numpy as np
 
+#: Objective values equal to this many significant digits count as equal. Simulated
+#: MNF and TSD that are equal in exact arithmetic (e.g. MPI holding K_P v0 from t = 0,
+#: whatever K_I) differ by round-off (~1e-15); without this, round-off would decide
+#: which of them is "dominated".
+SIGNIFICANT_DIGITS = 12
 
-def pareto_mask(points) -> np.ndarray:
+
+def quantize(values, digits: int | None = SIGNIFICANT_DIGITS) -> np.ndarray:
+    """``values`` rounded to ``digits`` significant digits (None: unchanged)."""
+    values = np.asarray(values, dtype=float)
+    if digits is None:
+        return values
+    with np.errstate(divide="ignore", invalid="ignore"):
+        exponent = np.floor(np.log10(np.abs(values)))
+        scale = 10.0 ** np.where(np.isfinite(exponent), exponent - (digits - 1), 0.0)
+        return np.where(values == 0, 0.0, np.round(values / scale) * scale)
+
+
+def pareto_mask(points, digits: int | None = SIGNIFICANT_DIGITS) -> np.ndarray:
     """Which rows of ``points`` are non-dominated, ``(n,)`` bool.
 
     Args:
       points: ``(n, 2)`` objective values, both minimised. Rows with a NaN are never
         on the front (a diverged or missing run).
+      digits: compare values rounded to this many significant digits
+        (:data:`SIGNIFICANT_DIGITS`); None compares them exactly.
 
     A row is dominated if another row is <= in both objectives and < in at least one.
     Identical rows do not dominate each other, so duplicates on the front are all
@@ -21,6 +40,7 @@ def pareto_mask(points) -> np.ndarray:
     points = np.asarray(points, dtype=float)
     if points.ndim != 2 or points.shape[1] != 2:
         raise ValueError(f"points must have shape (n, 2), got {points.shape}")
+    points = quantize(points, digits)
     n = points.shape[0]
     mask = np.zeros(n, dtype=bool)
     valid = np.flatnonzero(np.all(np.isfinite(points), axis=1))
@@ -37,16 +57,16 @@ def pareto_mask(points) -> np.ndarray:
     return mask
 
 
-def pareto_front(points) -> np.ndarray:
+def pareto_front(points, digits: int | None = SIGNIFICANT_DIGITS) -> np.ndarray:
     """Indices of the non-dominated rows of ``points``, ordered by the first objective."""
     points = np.asarray(points, dtype=float)
-    idx = np.flatnonzero(pareto_mask(points))
+    idx = np.flatnonzero(pareto_mask(points, digits))
     return idx[np.lexsort((points[idx, 1], points[idx, 0]))]
 
 
-def pareto_mask_brute_force(points) -> np.ndarray:
+def pareto_mask_brute_force(points, digits: int | None = SIGNIFICANT_DIGITS) -> np.ndarray:
     """O(n^2) reference for :func:`pareto_mask`, straight from the definition."""
-    points = np.asarray(points, dtype=float)
+    points = quantize(points, digits)
     n = points.shape[0]
     mask = np.zeros(n, dtype=bool)
     for i in range(n):

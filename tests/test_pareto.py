@@ -37,3 +37,18 @@ def test_front_of_the_mnf_tsd_trade_off_is_monotone():
 def test_rejects_wrong_shape():
     with pytest.raises(ValueError, match=r"\(n, 2\)"):
         pareto_mask(np.zeros((4, 3)))
+
+
+def test_round_off_does_not_decide_dominance():
+    """Values equal to 12 significant digits tie; exactly compared, round-off would rank them."""
+    a = np.array([[20.0, 0.119332], [20.0 * (1 + 1e-15), 0.119332], [30.0, 0.05]])
+    assert list(pareto_mask(a)) == [True, True, True]  # a tie: both kept
+    assert list(pareto_mask(a, digits=None)) == [True, False, True]
+
+
+def test_mpi_holding_from_the_start_ties_across_ki():
+    """MPI whose PI output peaks at t = 0 holds K_P v0: MNF and TSD do not depend on K_I."""
+    from slipmj import closed_form
+
+    r = closed_form.solve("mpi", 60.0, [10.0, 100.0, 300.0, 500.0])
+    assert np.all(r.mnf == 60.0) and np.all(r.tsd == r.tsd[0])
