@@ -98,7 +98,8 @@ def test_every_file_runs_on_a_small_grid(path, tmp_path):
 
 def test_fig03_metrics_equal_the_closed_form(tmp_path):
     out = tmp_path / "fig03"
-    assert main(["run", str(EXPERIMENTS / "fig03_pi_kp.yaml"), "--out", str(out), "--quiet"]) == 0
+    assert main(["run", str(EXPERIMENTS / "fig03_pi_kp.yaml"), "--out", str(out), "--quiet",
+                 "--set", "snapshots=null"]) == 0
     rows = experiment_runner.read_table(out / "results.csv")
     kp = np.array([r["kp"] for r in rows])
     ki = np.array([r["ki"] for r in rows])

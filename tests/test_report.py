@@ -30,7 +30,11 @@ def test_report_embeds_everything(tmp_path, capsys):
         [{"kp": 20, "ki": 30, "mnf_1d": 20.0, "mnf_mujoco": 20.6, "rel_err": 0.03}]))
     other = tmp_path / "fig03"
     assert main(["run", str(EXPERIMENTS / "fig03_pi_kp.yaml"), "--out", str(other),
-                 "--quiet"]) == 0
+                 "--quiet", "--set", "duration=1.5"]) == 0
+    # fig03 asks for MuJoCo snapshots (side camera): start, peak force, end for each of its
+    # 3 gain pairs, and stop for K_P = 10, the one that stops within 1.5 s (none without GL).
+    snapshots = sorted((other / "snapshots").glob("*.png"))
+    assert len(snapshots) in (0, 10)
     page_path = tmp_path / "report.html"
     capsys.readouterr()
     assert main(["report", str(mj), str(one_d), str(other), "--out", str(page_path)]) == 0
@@ -39,7 +43,8 @@ def test_report_embeds_everything(tmp_path, capsys):
 
     images = re.findall(r'src="data:image/png;base64,([A-Za-z0-9+/=]+)"', page)
     # fig15: feasible.png twice (both backends) + 1 snapshot; fig03: time_response.png
-    assert len(images) == 4
+    # and its snapshots
+    assert len(images) == 4 + len(snapshots)
     assert all(base64.b64decode(i).startswith(PNG) for i in images)
     assert base64.b64encode(snap).decode() in images
     assert "src=\"http" not in page and "<link" not in page, "self-contained"
