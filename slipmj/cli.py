@@ -169,7 +169,8 @@ def _print_summary(s: dict, reference=None) -> None:
         f"  stop time                 {stop}",
         f"  finite slip distance      {'yes' if s['finite_slip'] else 'no'}",
     ]
-    for key, label, unit in (("measured_mnf", "measured contact MNF", "N"),):
+    for key, label, unit in (("mnf_command", "commanded MNF", "N"),
+                             ("mnf_contact", "measured contact MNF", "N")):
         if s.get(key) is not None:
             lines.append(f"  {label:<25} {s[key]:.6g} {unit}")
     if s.get("dropped"):
