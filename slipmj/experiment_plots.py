@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from slipmj import plotting
+from slipmj.pareto import distinct_points
 from slipmj.plotting import plt, save_figure
 
 _TSD = "total slip distance TSD (m)"
@@ -179,7 +180,8 @@ def fronts(exp, groups, path) -> Path:
         for k, g in enumerate(gs):
             r, f = g.result, g.front
             ax.plot(r.tsd[f], r.mnf[f], "o-", ms=2.5, lw=1, color=f"C{k}",
-                    label=f"{_case_name(g)} ({f.size} points)")
+                    label=f"{_case_name(g)} ({f.size} gain pairs, "
+                          f"{distinct_points(np.column_stack([r.mnf, r.tsd]), f)} distinct)")
         ax.set_xscale("log")
         ax.set_xlabel(_TSD)
         ax.set_ylabel(_MNF)

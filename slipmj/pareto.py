@@ -78,3 +78,13 @@ def pareto_mask_brute_force(points, digits: int | None = SIGNIFICANT_DIGITS) -> 
         )
         mask[i] = not dominated
     return mask
+
+
+def distinct_points(points, idx, digits: int | None = SIGNIFICANT_DIGITS) -> int:
+    """How many different objective pairs the rows ``idx`` of ``points`` hold.
+
+    A front can hold many gain pairs with the same (MNF, TSD): for MPI whose PI output
+    peaks at t = 0, every K_I gives the same run.
+    """
+    front = quantize(np.asarray(points, dtype=float)[idx], digits)
+    return int(np.unique(front, axis=0).shape[0]) if front.size else 0

@@ -16,7 +16,7 @@ matplotlib.use("Agg")  # headless: slipmj never opens a window
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from slipmj.pareto import pareto_front  # noqa: E402
+from slipmj.pareto import distinct_points, pareto_front  # noqa: E402
 from slipmj.results import RunResult  # noqa: E402
 
 
@@ -101,7 +101,8 @@ def plot_sweep(result: RunResult, path, *, title: str = "", ax=None) -> Path | N
     front = pareto_front(points)
     ax.scatter(result.tsd, result.mnf, s=3, color="0.65", label="all gain pairs", rasterized=True)
     ax.plot(result.tsd[front], result.mnf[front], "o-", color="C3", ms=3, lw=1,
-            label=f"Pareto front ({front.size} points)")
+            label=f"Pareto front ({front.size} gain pairs, "
+                  f"{distinct_points(points, front)} distinct points)")
     ax.set_xlabel("total slip distance TSD (m)")
     ax.set_ylabel("maximum normal force MNF (N)")
     ax.set_xscale("log")

@@ -52,3 +52,10 @@ def test_mpi_holding_from_the_start_ties_across_ki():
 
     r = closed_form.solve("mpi", 60.0, [10.0, 100.0, 300.0, 500.0])
     assert np.all(r.mnf == 60.0) and np.all(r.tsd == r.tsd[0])
+
+
+def test_distinct_points_counts_each_objective_pair_once():
+    from slipmj.pareto import distinct_points
+
+    points = np.array([[1.0, 5.0], [1.0, 5.0], [2.0, 4.0], [1.0, 5.0 * (1 + 1e-15)]])
+    assert distinct_points(points, pareto_front(points)) == 2
