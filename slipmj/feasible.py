@@ -89,14 +89,17 @@ def describe(f: Feasibility, title: str = "", *, limit: int | None = None) -> st
     bounds = f"MNF <= {f.max_force:g} N and TSD <= {f.max_slip:g} m"
     head = f"{title}: " if title else ""
     if f.feasible:
-        lines = [f"{head}{len(f.gains)} Pareto-optimal gain pair(s) inside {bounds}, best first:",
-                 f"  {'K_P (N s/m)':>12} {'K_I (N/m)':>10} {'MNF (N)':>10} {'TSD (m)':>11} "
+        rows = _same_run_groups(f.gains)
+        lines = [f"{head}{len(f.gains)} Pareto-optimal gain pair(s) inside {bounds}, best first"
+                 f" (K_I ranges: every K_I listed gives the same MNF and TSD):",
+                 f"  {'K_P (N s/m)':>12} {'K_I (N/m)':>14} {'MNF (N)':>10} {'TSD (m)':>11} "
                  f"{'margin':>7}"]
-        for g in f.gains[:limit]:
-            lines.append(f"  {g['kp']:12g} {g['ki']:10g} {g['mnf']:10.4g} {g['tsd']:11.4g} "
+        for g, kis in rows[:limit]:
+            ki = f"{kis[0]:g}" if len(kis) == 1 else f"{kis[0]:g}-{kis[-1]:g} ({len(kis)})"
+            lines.append(f"  {g['kp']:12g} {ki:>14} {g['mnf']:10.6g} {g['tsd']:11.6g} "
                          f"{g['margin']:7.3f}")
-        if limit is not None and len(f.gains) > limit:
-            lines.append(f"  ... and {len(f.gains) - limit} more (--limit 0 lists all)")
+        if limit is not None and len(rows) > limit:
+            lines.append(f"  ... and {len(rows) - limit} more rows (--limit 0 lists all)")
         return "\n".join(lines)
     if f.nearest is None:
         return f"{head}slip suppression is impossible: no finite MNF/TSD point to judge"
@@ -115,6 +118,21 @@ def describe(f: Feasibility, title: str = "", *, limit: int | None = None) -> st
                  f"TSD = {f.slip_needed:.4g} m" if f.slip_needed is not None else
                  f"  every gain pair on the grid needs MNF > {f.max_force:g} N")
     return "\n".join(lines)
+
+
+def _same_run_groups(gains: list) -> list:
+    """Consecutive gain rows with the same K_P, MNF and TSD as ``(first row, [K_I...])``.
+
+    MPI whose PI output peaks at t = 0 holds K_P v0 whatever K_I is, so a whole range of
+    K_I gives one and the same run.
+    """
+    groups = []
+    for g in gains:
+        if groups and all(groups[-1][0][k] == g[k] for k in ("kp", "mnf", "tsd")):
+            groups[-1][1].append(g["ki"])
+        else:
+            groups.append((g, [g["ki"]]))
+    return groups
 
 
 def analyse_run(run_dir, *, max_force: float, max_slip: float, controller=None, label=None):

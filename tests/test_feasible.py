@@ -62,7 +62,7 @@ def test_bounds_default_to_the_config(run_dir, capsys):
     assert main(["feasible", str(run_dir), "--limit", "2"]) == 0
     text = capsys.readouterr().out
     assert "inside MNF <= 40 N and TSD <= 0.05 m, best first" in text
-    assert "more (--limit 0 lists all)" in text
+    assert "more rows (--limit 0 lists all)" in text
 
 
 def test_impossible_bounds_are_said_plainly(run_dir, capsys):
@@ -85,3 +85,14 @@ def test_bad_input(tmp_path, run_dir, capsys):
     assert "--max-force" in capsys.readouterr().err
     assert main(["feasible", str(run_dir), "--controller", "pi"]) == 2
     assert "no Pareto front" in capsys.readouterr().err
+
+
+def test_listing_merges_k_i_that_give_the_same_run():
+    """MPI holding K_P v0 from t = 0: K_I 10..12 give one run, listed as one row."""
+    from slipmj.feasible import analyse, describe
+
+    f = analyse([32, 32, 32, 40], [10, 11, 12, 10], [32.0, 32.0, 32.0, 40.0],
+                [0.0397, 0.0397, 0.0397, 0.03], max_force=50, max_slip=0.05)
+    text = describe(f, "MPI")
+    assert "10-12 (3)" in text and len(f.gains) == 4
+    assert text.count("\n") == 3  # verdict, header, two rows
