@@ -185,7 +185,7 @@ def register(subparsers) -> None:
 
 
 def _cmd_crossval(args) -> int:
-    from slipmj.experiment_runner import atomic_write
+    from slipmj.atomic import atomic_write
 
     plants = PAPER_VARIATIONS if args.variations else {"nominal": Plant()}
     rows = []

@@ -23,10 +23,8 @@ import dataclasses
 import hashlib
 import io
 import json
-import os
 import re
 import sys
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from slipmj import backends
+from slipmj.atomic import atomic_write
 from slipmj.controllers import ControllerKind
 from slipmj.experiment_config import Case, ConfigError, Experiment, ExperimentKind
 from slipmj.pareto import pareto_front
@@ -43,27 +42,9 @@ from slipmj.results import RunResult
 PART_FORMAT = 1
 _METRICS = ("kp", "ki", "mnf", "tsd", "stop_time", "finite_slip", "diverged")
 _SERIES = ("t", "velocity", "slip", "normal_force")
-_UMASK = os.umask(0)
-os.umask(_UMASK)
 
 
 # -- atomic files ---------------------------------------------------------------------
-
-
-def atomic_write(path, data: bytes | str) -> Path:
-    """Writes ``data`` to ``path`` through a temporary file and a rename."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=path.suffix)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data.encode("utf-8") if isinstance(data, str) else data)
-        os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes 0600; give the usual permissions
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-    return path
 
 
 def _save_npz(path, arrays: dict) -> None:

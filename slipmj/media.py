@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
+
+from slipmj.atomic import atomic_path
 
 
 def caption(frame: np.ndarray, lines: list[str]) -> np.ndarray:
@@ -28,23 +28,10 @@ def caption(frame: np.ndarray, lines: list[str]) -> np.ndarray:
     return np.asarray(image)
 
 
-def _atomic_target(path: Path):
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=path.suffix, prefix=".tmp-")
-    os.close(fd)
-    return tmp
-
-
 def write_png(frame: np.ndarray, path) -> Path:
-    path = Path(path)
-    tmp = _atomic_target(path)
-    try:
+    with atomic_path(path) as tmp:
         Image.fromarray(frame).save(tmp, format="PNG")
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-    return path
+    return Path(path)
 
 
 def write_clip(frames: list[np.ndarray], path, fps: float) -> Path:
@@ -58,8 +45,7 @@ def write_clip(frames: list[np.ndarray], path, fps: float) -> Path:
     suffix = path.suffix.lower()
     if suffix not in (".mp4", ".gif"):
         raise ValueError(f"{path}: expected a .mp4 or .gif file name")
-    tmp = _atomic_target(path)
-    try:
+    with atomic_path(path) as tmp:
         if suffix == ".gif":
             images = [Image.fromarray(f) for f in frames]
             images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
@@ -77,8 +63,4 @@ def write_clip(frames: list[np.ndarray], path, fps: float) -> Path:
                                     macro_block_size=1, pixelformat="yuv420p") as w:
                 for f in frames:
                     w.append_data(f)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
     return path

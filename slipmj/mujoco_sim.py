@@ -46,6 +46,7 @@ import mujoco
 import numpy as np
 
 from slipmj import mujoco_model as mm
+from slipmj.backends import RECORD_DT  # one spacing of recorded samples for both models
 from slipmj.controllers import ControllerKind, PIController
 from slipmj.noise import BandLimitedWhiteNoise
 from slipmj.plant import NOMINAL_DURATION, Plant
@@ -59,8 +60,6 @@ V_STICK = 1e-4  # (m/s)
 SATURATION_TOL = 1e-3  # (-)
 #: Speeds above this are a blown-up simulation.
 V_DIVERGED = 1e3  # (m/s)
-#: Target spacing of recorded samples.
-RECORD_DT = 1e-3  # (s)
 #: A deterministic run (no noise) whose every simulation has been stuck this long, with
 #: the actuator force settled on its (then constant) command, can change no more: the
 #: batch ends there instead of stepping on to ``duration``. Creep of a held bar is 0 with

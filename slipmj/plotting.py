@@ -6,8 +6,6 @@ simulates. Every function writes one PNG and closes its figure.
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import matplotlib
@@ -16,24 +14,19 @@ matplotlib.use("Agg")  # headless: slipmj never opens a window
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from slipmj.atomic import atomic_path  # noqa: E402
 from slipmj.pareto import distinct_points, pareto_front  # noqa: E402
 from slipmj.results import RunResult  # noqa: E402
 
 
 def save_figure(fig, path) -> Path:
     """Writes ``fig`` to ``path`` atomically (temporary file, then rename) and closes it."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=path.suffix, prefix=".tmp-")
-    os.close(fd)
     try:
-        fig.savefig(tmp, dpi=120, bbox_inches="tight")
-        os.replace(tmp, path)
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=120, bbox_inches="tight")
     finally:
         plt.close(fig)
-        if os.path.exists(tmp):
-            os.remove(tmp)
-    return path
+    return Path(path)
 
 
 def _gain_label(result: RunResult, i: int) -> str:

@@ -234,7 +234,7 @@ def register(subparsers) -> None:
 
 def _cmd_report(args) -> int:
     from slipmj.cli import UsageError
-    from slipmj.experiment_runner import atomic_write
+    from slipmj.atomic import atomic_write
 
     dirs = [Path(d) for d in args.run_dirs] or find_runs()
     if not dirs:
