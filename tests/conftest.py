@@ -5,10 +5,10 @@ import os
 # MuJoCo reads MUJOCO_GL once, at import: choose a headless backend before any test
 # imports mujoco (rendering tests skip where none works).
 if "MUJOCO_GL" not in os.environ:
-    from slipmj.gl import GLUnavailable, select_backend
+    from slipmj.gripper.gl import GLUnavailable, select_gl_library
 
     try:
-        select_backend()
+        select_gl_library()
     except GLUnavailable:
         os.environ["MUJOCO_GL"] = "disable"
 

@@ -6,9 +6,9 @@ import sys
 
 import pytest
 
-from slipmj import closed_form, integrator
 from slipmj.cli import main
-from slipmj.plant import Plant
+from slipmj.core.plant import Plant
+from slipmj.onedim import closed_form, integrator
 
 
 def run_json(capsys, *argv):

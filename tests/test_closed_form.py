@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from slipmj import closed_form, integrator
-from slipmj.grids import paper_grid
-from slipmj.plant import Plant
+from slipmj.core.grids import paper_grid
+from slipmj.core.plant import Plant
+from slipmj.onedim import closed_form, integrator
 
 
 # Values of the exact 1-D model quoted in shared/FACTS.md (nominal plant), given there to

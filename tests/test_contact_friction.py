@@ -10,11 +10,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from slipmj import mujoco_model as mm
+from slipmj.gripper import model as mm
 
 
 def _gripper(contact_friction: bool) -> mujoco.MjModel:
-    spec = mujoco.MjSpec.from_file(str(mm.SCENE_PATH))
+    spec = mm.load_spec()
     if contact_friction:
         for name in mm.PAD_GEOMS:
             geom = spec.geom(name)

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from slipmj.controllers import PIController
+from slipmj.core.controllers import PIController
 
 
 def test_pi_step_integrates_with_the_trapezoidal_rule():

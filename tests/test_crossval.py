@@ -9,7 +9,7 @@ biases the slip by -v0 dt / 2 = -0.05 mm, 0.6 % of the smallest TSD here (8.3 mm
 import numpy as np
 import pytest
 
-from slipmj.crossval import crossval, format_table
+from slipmj.analysis.crossval import crossval, format_table
 
 KP = [10.0, 20.0, 55.0, 100.0]
 KI = [10.0, 30.0, 140.0, 500.0]
@@ -60,7 +60,7 @@ def variations():
     4 s runs: every MPI run of this grid stops by about 1.6 s; noise (which never lets
     a batch end early) then costs 4 s, not 10 s, of simulated time.
     """
-    from slipmj.crossval import PAPER_VARIATIONS, crossval_variants
+    from slipmj.analysis.crossval import PAPER_VARIATIONS, crossval_variants
 
     plants = {k: PAPER_VARIATIONS[k] for k in ("T_act = 0.1 s", "noise PSD 1e-4", "v0 = 3 m/s")}
     return crossval_variants("mpi", [10.0, 55.0, 100.0], [10.0, 140.0, 500.0], plants, 4.0)

@@ -7,7 +7,6 @@ stays within a few tens of seconds on a shared 2-core machine.
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
 import math
 import os
 from pathlib import Path
@@ -15,12 +14,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from oracles import pareto_mask_brute_force
 
-from slipmj import closed_form, experiment_config, experiment_runner
 from slipmj.cli import main
-from slipmj.experiment_config import ConfigError
-from slipmj.pareto import pareto_mask_brute_force
-from slipmj.plant import Plant
+from slipmj.core.plant import Plant
+from slipmj.experiments import runner as experiment_runner
+from slipmj.experiments import schema as experiment_config
+from slipmj.experiments.schema import ConfigError
+from slipmj.experiments.store import read_table
+from slipmj.onedim import closed_form
 
 EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
 FILES = sorted(EXPERIMENTS.glob("*.yaml"))
@@ -77,7 +79,7 @@ def test_every_file_runs_on_a_small_grid(path, tmp_path):
     exp = experiment_config.load(out / "config.yaml")  # the resolved config validates
     want = experiment_config.load(path, _small(path))
     assert dataclasses.replace(exp, source="") == dataclasses.replace(want, source="")
-    rows = experiment_runner.read_table(out / "results.csv")
+    rows = read_table(out / "results.csv")
     assert len(rows) == exp.n_pairs * len(exp.controllers) * len(exp.cases())
     for key in ("kp", "ki", "mnf", "tsd", "stop_time", "finite_slip", "diverged"):
         assert key in rows[0]
@@ -100,7 +102,7 @@ def test_fig03_metrics_equal_the_closed_form(tmp_path):
     out = tmp_path / "fig03"
     assert main(["run", str(EXPERIMENTS / "fig03_pi_kp.yaml"), "--out", str(out), "--quiet",
                  "--set", "snapshots=null"]) == 0
-    rows = experiment_runner.read_table(out / "results.csv")
+    rows = read_table(out / "results.csv")
     kp = np.array([r["kp"] for r in rows])
     ki = np.array([r["ki"] for r in rows])
     np.testing.assert_array_equal(kp, [10, 20, 30])
@@ -122,8 +124,8 @@ def test_pareto_table_equals_brute_force_over_the_csv(tmp_path):
     assert main(["run", str(EXPERIMENTS / "fig10_mpi_v0.yaml"), "--out", str(out), "--quiet",
                  "--set", "sweep.kp.num=7", "--set", "sweep.ki.num=9",
                  "--set", "controller=[mpi, pi]"]) == 0
-    rows = _rows_by_group(experiment_runner.read_table(out / "results.csv"))
-    fronts = _rows_by_group(experiment_runner.read_table(out / "pareto.csv"))
+    rows = _rows_by_group(read_table(out / "results.csv"))
+    fronts = _rows_by_group(read_table(out / "pareto.csv"))
     assert len(rows) == 6  # 3 values of v0 x 2 controllers
     for key, group in rows.items():
         pts = np.array([[r["mnf"], r["tsd"]] for r in group])
@@ -154,13 +156,13 @@ def test_interrupted_run_resumes_without_recomputing(tmp_path, monkeypatch):
     chunks = experiment_runner.plan(exp)
     assert len(chunks) == 9  # 3 masses x ceil(30 / 10)
     calls = []
-    real = experiment_runner.backends.simulate
+    real = experiment_runner.simulation.simulate
 
     def counting(*args, **kwargs):
         calls.append(np.asarray(args[2]).copy())
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(experiment_runner.backends, "simulate", counting)
+    monkeypatch.setattr(experiment_runner.simulation, "simulate", counting)
 
     def interrupt_after(n):
         seen = []
@@ -193,7 +195,7 @@ def test_interrupted_run_resumes_without_recomputing(tmp_path, monkeypatch):
     assert (out / "results.csv").read_text() == first
 
     # The resumed table equals an uninterrupted run in a fresh folder.
-    monkeypatch.setattr(experiment_runner.backends, "simulate", real)
+    monkeypatch.setattr(experiment_runner.simulation, "simulate", real)
     experiment_runner.run_experiment(exp, tmp_path / "fresh", figures=False)
     assert (tmp_path / "fresh" / "results.csv").read_text() == first
 
@@ -326,15 +328,13 @@ def test_resolved_config_round_trips():
 # -- MuJoCo (only once its backend exists) ------------------------------------------------------
 
 
-@pytest.mark.skipif(importlib.util.find_spec("slipmj.mujoco_sim") is None,
-                    reason="slipmj/mujoco_sim.py is not there yet")
 def test_fig08_runs_on_mujoco_tiny(tmp_path):
     out = tmp_path / "mj"
     assert main(["run", str(EXPERIMENTS / "fig08_mpi_pareto.yaml"), "--out", str(out), "--quiet",
                  "--set", "backend=mujoco", "--set", "sweep.kp=[20, 40]",
                  "--set", "sweep.ki=[30]", "--set", "duration=0.5",
                  "--set", "controller=mpi"]) == 0
-    rows = experiment_runner.read_table(out / "results.csv")
+    rows = read_table(out / "results.csv")
     ref = closed_form.solve("mpi", [20.0, 40.0], [30.0, 30.0], Plant(), 0.5)
     # MuJoCo against the exact 1-D model: FACTS.md measured TSD within 0.1 %, MNF 2-4 % high.
     np.testing.assert_allclose([r["tsd"] for r in rows], ref.tsd, rtol=0.05)
@@ -344,7 +344,7 @@ def test_fig08_runs_on_mujoco_tiny(tmp_path):
 def test_progress_bar_draws_only_when_asked():
     import io
 
-    from slipmj.progress import ProgressBar
+    from slipmj.cli.progress import ProgressBar
 
     quiet = io.StringIO()  # not a TTY: nothing drawn
     with ProgressBar(10, "x", stream=quiet) as bar:
@@ -358,11 +358,15 @@ def test_progress_bar_draws_only_when_asked():
     assert loud.getvalue().endswith("100%  10/10 pairs  0 s\n")
 
 
-@pytest.mark.skipif(importlib.util.find_spec("slipmj.mujoco_sim") is not None,
-                    reason="the MuJoCo backend exists")
-def test_missing_mujoco_backend_is_one_line(tmp_path, capsys):
+def test_missing_mujoco_is_one_line(tmp_path, capsys, monkeypatch):
+    """Without the mujoco package the MuJoCo backend is a one-line error, not a traceback."""
+    import sys
+
+    for name in [m for m in sys.modules if m == "mujoco" or m.startswith(("mujoco.", "slipmj.gripper"))]:
+        monkeypatch.delitem(sys.modules, name)
+    monkeypatch.setitem(sys.modules, "mujoco", None)  # import mujoco -> ImportError
     assert main(["run", str(EXPERIMENTS / "fig08_mpi_pareto.yaml"), "--out", str(tmp_path),
                  "--quiet", "--set", "backend=mujoco", "--set", "sweep.kp=[20]",
                  "--set", "sweep.ki=[30]"]) == 2
     err = capsys.readouterr().err
-    assert "backend: the mujoco backend is not available here" in err and err.count("\n") == 1
+    assert "the mujoco backend needs the mujoco package" in err and err.count("\n") == 1, err

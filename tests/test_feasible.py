@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from slipmj import experiment_runner
 from slipmj.cli import main
-from slipmj.feasible import analyse
+from slipmj.core.feasible import analyse
+from slipmj.experiments.store import read_table
 
 EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
 
@@ -45,7 +45,7 @@ def test_run_dir_gains_equal_brute_force_over_the_csv(run_dir, capsys):
     assert out["feasible"] is True and len(out["fronts"]) == 1
     got = {(g["kp"], g["ki"]) for g in out["fronts"][0]["gains"]}
     # Reference straight from the definition: non-dominated rows of results.csv inside F x L.
-    rows = experiment_runner.read_table(run_dir / "results.csv")
+    rows = read_table(run_dir / "results.csv")
     pts = np.array([[r["mnf"], r["tsd"]] for r in rows])
     want = set()
     for r, p in zip(rows, pts):
@@ -73,7 +73,7 @@ def test_impossible_bounds_are_said_plainly(run_dir, capsys):
     assert main(["feasible", str(run_dir), "--max-force", "15", "--max-slip", "0.01",
                  "--json"]) == 0
     f = json.loads(capsys.readouterr().out)["fronts"][0]
-    rows = experiment_runner.read_table(run_dir / "pareto.csv")
+    rows = read_table(run_dir / "pareto.csv")
     scale = min(max(r["mnf"] / 15, r["tsd"] / 0.01) for r in rows)
     assert f["feasible"] is False and f["scale"] == pytest.approx(scale, rel=1e-12) and scale > 1
 
@@ -89,7 +89,7 @@ def test_bad_input(tmp_path, run_dir, capsys):
 
 def test_listing_merges_k_i_that_give_the_same_run():
     """MPI holding K_P v0 from t = 0: K_I 10..12 give one run, listed as one row."""
-    from slipmj.feasible import analyse, describe
+    from slipmj.core.feasible import analyse, describe
 
     f = analyse([32, 32, 32, 40], [10, 11, 12, 10], [32.0, 32.0, 32.0, 40.0],
                 [0.0397, 0.0397, 0.0397, 0.03], max_force=50, max_slip=0.05)

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from slipmj import integrator
-from slipmj.noise import BandLimitedWhiteNoise
-from slipmj.plant import Plant
+from slipmj.core.noise import BandLimitedWhiteNoise
+from slipmj.core.plant import Plant
+from slipmj.onedim import integrator
 
 
 def test_converges_at_fourth_order_with_lag():

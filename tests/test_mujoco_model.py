@@ -4,11 +4,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from slipmj import mujoco_model as mm
-from slipmj.mujoco_sim import PlantArrays, simulate, simulate_single, simulate_variants
-from slipmj.plant import Plant
+from slipmj.core.plant import Plant
+from slipmj.gripper import model as mm
+from slipmj.gripper.simulate import PlantArrays, simulate, simulate_single, simulate_variants
 
-SCENES = [mm.SCENE_PATH, mm.GRIPPER_PATH]
+SCENES = [mm.MODEL_FILES / mm.SCENE_FILE, mm.MODEL_FILES / mm.GRIPPER_FILE]
 
 
 @pytest.mark.parametrize("path", SCENES, ids=lambda p: p.name)
@@ -130,7 +130,7 @@ def test_bad_inputs_raise_clear_errors():
 
 
 def test_bench_reports_all_three_rates():
-    from slipmj.mujoco_bench import bench
+    from slipmj.gripper.bench import bench
 
     out = bench(nsim=4, duration=0.002, nthread=1, loop_sims=2)
     for key in ("batch_steps_per_s", "rollout_steps_per_s", "loop_steps_per_s", "paper_grid_hours"):

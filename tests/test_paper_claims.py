@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from slipmj import closed_form, integrator
+from slipmj.onedim import closed_form, integrator
 
 SOLVERS = {"closed form": closed_form.solve, "integrator": integrator.simulate}
 

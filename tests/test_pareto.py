@@ -2,8 +2,9 @@
 
 import numpy as np
 import pytest
+from oracles import pareto_mask_brute_force
 
-from slipmj.pareto import pareto_front, pareto_mask, pareto_mask_brute_force
+from slipmj.core.pareto import pareto_front, pareto_mask
 
 
 @pytest.mark.parametrize("seed", range(40))
@@ -48,14 +49,14 @@ def test_round_off_does_not_decide_dominance():
 
 def test_mpi_holding_from_the_start_ties_across_ki():
     """MPI whose PI output peaks at t = 0 holds K_P v0: MNF and TSD do not depend on K_I."""
-    from slipmj import closed_form
+    from slipmj.onedim import closed_form
 
     r = closed_form.solve("mpi", 60.0, [10.0, 100.0, 300.0, 500.0])
     assert np.all(r.mnf == 60.0) and np.all(r.tsd == r.tsd[0])
 
 
 def test_distinct_points_counts_each_objective_pair_once():
-    from slipmj.pareto import distinct_points
+    from slipmj.core.pareto import distinct_points
 
     points = np.array([[1.0, 5.0], [1.0, 5.0], [2.0, 4.0], [1.0, 5.0 * (1 + 1e-15)]])
     assert distinct_points(points, pareto_front(points)) == 2

@@ -8,19 +8,19 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from slipmj import gl
 from slipmj.cli import main
-from slipmj.plant import Plant
+from slipmj.core.plant import Plant
+from slipmj.gripper import gl
 
 pytestmark = pytest.mark.skipif(
-    os.environ.get("MUJOCO_GL") in (None, "disable"), reason="no headless OpenGL backend"
+    os.environ.get("MUJOCO_GL") in (None, "disable"), reason="no headless OpenGL library"
 )
 
 
 @pytest.fixture(scope="module")
 def rendered(tmp_path_factory):
     """PI K_P = 10, K_I = 30: slips 0.48 m and stops at 0.91 s; 2 s rendered."""
-    from slipmj.render import render_run
+    from slipmj.gripper.render import render_run
 
     out = tmp_path_factory.mktemp("render")
     result = render_run("pi", 10.0, 30.0, Plant(), 2.0, out / "snapshots", width=320,
@@ -94,7 +94,7 @@ def test_bad_render_arguments(tmp_path, capsys, argv, fragment):
 
 def test_no_gl_is_a_clear_error(monkeypatch):
     monkeypatch.delenv("MUJOCO_GL", raising=False)
-    monkeypatch.setattr(gl, "backend_works", lambda name, timeout=60.0: False)
+    monkeypatch.setattr(gl, "gl_library_works", lambda name, timeout=60.0: False)
     monkeypatch.delitem(sys.modules, "mujoco")
     with pytest.raises(gl.GLUnavailable, match="libegl1 and libgl1-mesa-dri"):
-        gl.select_backend()
+        gl.select_gl_library()

@@ -1,0 +1,61 @@
+"""``slipmj crossval``: MuJoCo against the 1-D model on a gain grid, per paper variation."""
+
+from __future__ import annotations
+
+import json
+
+import yaml
+
+from slipmj.analysis.crossval import (
+    DEFAULT_KI,
+    DEFAULT_KP,
+    PAPER_VARIATIONS,
+    crossval_variants,
+    format_table,
+    summary_rows,
+)
+from slipmj.cli.options import nonnegative, positive
+from slipmj.core.plant import NOMINAL_DURATION, Plant
+from slipmj.experiments.store import RunFolder
+
+#: What slipmj report reads from the crossval folder.
+CROSSVAL_FILE = "crossval.json"
+
+
+def register(sub) -> None:
+    p = sub.add_parser("crossval", help="MuJoCo vs the 1-D model on a gain grid")
+    p.add_argument("--controller", nargs="+", choices=["pi", "mpi"], default=["pi", "mpi"])
+    p.add_argument("--kp", nargs="+", type=nonnegative, default=list(DEFAULT_KP),
+                   help="K_P values, N s/m (%(default)s)")
+    p.add_argument("--ki", nargs="+", type=nonnegative, default=list(DEFAULT_KI),
+                   help="K_I values, N/m (%(default)s)")
+    p.add_argument("--variations", action="store_true",
+                   help="also every variation of the paper (v0, lag, mass, friction, noise)")
+    p.add_argument("--duration", type=positive, default=NOMINAL_DURATION, help="s (%(default)s)")
+    p.add_argument("--timestep", type=positive, default=None, help="MuJoCo timestep, s")
+    p.add_argument("--out", default="runs/crossval",
+                   help=f"folder for {CROSSVAL_FILE}, read by slipmj report (%(default)s)")
+    p.add_argument("--json", action="store_true", help="print the rows as JSON")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    plants = PAPER_VARIATIONS if args.variations else {"nominal": Plant()}
+    rows = []
+    for kind in args.controller:
+        results = crossval_variants(kind, args.kp, args.ki, plants, args.duration,
+                                    timestep=args.timestep)
+        rows.extend(summary_rows(results))
+        if not args.json:
+            print(format_table(results), flush=True)
+    folder = RunFolder(args.out)
+    config = {"name": "crossval", "backend": "mujoco vs 1d", "controller": args.controller,
+              "sweep": {"kp": {"values": list(args.kp)}, "ki": {"values": list(args.ki)}},
+              "duration": args.duration, "variations": list(plants)}
+    folder.write_config(yaml.safe_dump(config, sort_keys=False))
+    folder.write_table(CROSSVAL_FILE, json.dumps({"rows": rows}, indent=1) + "\n")
+    if args.json:
+        print(json.dumps({"rows": rows}))
+    else:
+        print(f"written to {folder.file(CROSSVAL_FILE)}")
+    return 0

@@ -1,0 +1,63 @@
+"""``slipmj feasible``: Pareto-optimal gains inside force / slip bounds (paper Sec. V)."""
+
+from __future__ import annotations
+
+import json
+
+from slipmj.cli.options import UsageError, positive
+from slipmj.core.feasible import analyse_fronts, describe
+from slipmj.errors import DamagedFileError
+from slipmj.experiments.store import CONFIG, PARETO, RunFolder
+
+
+def register(sub) -> None:
+    p = sub.add_parser("feasible", help="Pareto-optimal gains inside force/slip bounds")
+    p.add_argument("run_dir", metavar="RUN_DIR", help="a folder written by slipmj run")
+    p.add_argument("--max-force", type=positive, help="largest allowed MNF, N "
+                   "(default: bounds.max_force of the run's config)")
+    p.add_argument("--max-slip", type=positive, help="largest allowed TSD (body length), m "
+                   "(default: bounds.max_slip of the run's config)")
+    p.add_argument("--controller", choices=["pi", "mpi"], help="only this controller's fronts")
+    p.add_argument("--label", help="only the front of this variation label")
+    p.add_argument("--limit", type=int, default=20,
+                   help="gain rows listed per front, 0 = all (%(default)s; --json lists all)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    folder = RunFolder(args.run_dir)
+    if not folder.has(PARETO):
+        raise UsageError(f"{args.prog}: error: {folder.path}: no {PARETO} (not a finished "
+                         "slipmj run folder)")
+    config = folder.config() if folder.has(CONFIG) else {}
+    bounds = config.get("bounds") or {}
+    if not isinstance(bounds, dict):
+        raise DamagedFileError(folder.file(CONFIG), "bounds: expected a mapping")
+    max_force = args.max_force if args.max_force is not None else bounds.get("max_force")
+    max_slip = args.max_slip if args.max_slip is not None else bounds.get("max_slip")
+    for value, option in ((max_force, "--max-force"), (max_slip, "--max-slip")):
+        if value is None:
+            raise UsageError(f"{args.prog}: error: argument {option}: required (the run's "
+                             "config has no bounds)")
+    results = analyse_fronts(folder.read_table(PARETO), max_force=float(max_force),
+                             max_slip=float(max_slip), controller=args.controller,
+                             label=args.label)
+    if not results:
+        raise UsageError(f"{args.prog}: error: no Pareto front in {folder.path} matches "
+                         "--controller/--label")
+    if args.json:
+        print(json.dumps({
+            "run_dir": str(folder.path), "name": config.get("name"),
+            "backend": config.get("backend"),
+            "max_force": float(max_force), "max_slip": float(max_slip),
+            "feasible": any(f.feasible for _, f in results),
+            "fronts": [{**g, **f.to_dict()} for g, f in results],
+        }))
+        return 0
+    blocks = []
+    for g, f in results:
+        title = g["controller"].upper() + (f" ({g['label']})" if g["label"] else "")
+        blocks.append(describe(f, title, limit=args.limit if args.limit > 0 else None))
+    print("\n".join(blocks))
+    return 0

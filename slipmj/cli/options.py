@@ -1,0 +1,104 @@
+"""Pieces every ``slipmj`` subcommand shares: the parser class, number types, and the
+plant and gain options (made from the plant's own field descriptions)."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+
+from slipmj.core.controllers import ControllerKind
+from slipmj.core.plant import NOMINAL_DURATION, Plant, quantity
+from slipmj.errors import PlantError
+
+
+class UsageError(Exception):
+    """Bad command-line input: printed as one line, exit status 2."""
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse, but errors are one line without the usage block."""
+
+    def error(self, message):
+        raise UsageError(f"{self.prog}: error: {message}")
+
+    def parse_args(self, args=None, namespace=None):
+        # Unknown options are reported by the subcommand that was given them.
+        args, extra = self.parse_known_args(args, namespace)
+        if extra:
+            prog = f"slipmj {args.command}" if getattr(args, "command", None) else self.prog
+            raise UsageError(f"{prog}: error: unrecognized arguments: {' '.join(extra)}")
+        return args
+
+
+def number(text: str) -> float:
+    """argparse type: a finite float."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return value
+
+
+def nonnegative(text: str) -> float:
+    """argparse type: a finite float >= 0."""
+    value = number(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}")
+    return value
+
+
+def positive(text: str) -> float:
+    """argparse type: a finite float > 0."""
+    value = number(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}")
+    return value
+
+
+def positive_int(text: str) -> int:
+    """argparse type: an integer >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}")
+    return value
+
+
+def plant_option(field: str) -> str:
+    """The command-line option of plant field ``field`` (``mu_static`` -> ``--mu-static``)."""
+    return "--" + field.replace("_", "-")
+
+
+def add_plant_options(parser: argparse.ArgumentParser) -> None:
+    """One option per plant field (defaults: the paper's nominal plant), and --duration."""
+    g = parser.add_argument_group("plant (defaults: the paper's nominal values)")
+    for f in dataclasses.fields(Plant):
+        q = quantity(f.name)
+        unit = f", {q.unit}" if q.unit else ""
+        g.add_argument(plant_option(f.name), dest=f.name, type=int if q.integer else number,
+                       default=f.default, help=f"{q.help}{unit} (%(default)s)")
+    parser.add_argument("--duration", type=positive, default=NOMINAL_DURATION,
+                        help="run length, s (%(default)s)")
+
+
+def plant_from_args(args) -> Plant:
+    """The Plant of the plant options; a bad value names the option the user typed."""
+    try:
+        return Plant(**{f.name: getattr(args, f.name) for f in dataclasses.fields(Plant)})
+    except PlantError as err:
+        raise UsageError(f"{args.prog}: error: argument {plant_option(err.key)}: "
+                         f"{err.reason}") from None
+
+
+def add_gain_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--controller", choices=[k.value for k in ControllerKind], default="mpi",
+                        help="PI, or monotonic PI (%(default)s)")
+    parser.add_argument("--kp", type=nonnegative, default=20.0,
+                        help="proportional gain K_P, N s/m (%(default)s)")
+    parser.add_argument("--ki", type=nonnegative, default=30.0,
+                        help="integral gain K_I, N/m (%(default)s)")

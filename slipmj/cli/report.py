@@ -1,0 +1,31 @@
+"""``slipmj report``: one self-contained HTML page of run folders."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from slipmj.analysis.report import build_html, find_runs
+from slipmj.atomic import atomic_write
+from slipmj.cli.options import UsageError
+
+
+def register(sub) -> None:
+    p = sub.add_parser("report", help="one self-contained HTML page of run folders")
+    p.add_argument("run_dirs", metavar="RUN_DIR", nargs="*",
+                   help="run folders (default: every folder in runs/)")
+    p.add_argument("--out", metavar="FILE.html",
+                   help="output (default: RUN_DIR/report.html for one folder, else "
+                        "report.html)")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    dirs = [Path(d) for d in args.run_dirs] or find_runs()
+    if not dirs:
+        raise UsageError(f"{args.prog}: error: no run folders given and none found in runs/")
+    page = build_html(dirs)
+    out = Path(args.out) if args.out else (dirs[0] / "report.html" if len(dirs) == 1
+                                           else Path("report.html"))
+    atomic_write(out, page)
+    print(f"report of {len(dirs)} run(s) written to {out}")
+    return 0

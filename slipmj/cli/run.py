@@ -1,0 +1,30 @@
+"""``slipmj run``: an experiment file into a run folder, resumably, with a progress bar."""
+
+from __future__ import annotations
+
+from slipmj.cli.progress import ProgressBar
+from slipmj.experiments import schema
+from slipmj.experiments.runner import run_experiment
+
+
+def register(sub) -> None:
+    p = sub.add_parser("run", help="run an experiment file (experiments/*.yaml)")
+    p.add_argument("file", metavar="FILE.yaml", help="experiment file")
+    p.add_argument("--out", metavar="DIR", help="run folder (runs/<name>_<backend>)")
+    p.add_argument("--set", dest="overrides", metavar="KEY=VALUE", action="append", default=[],
+                   help="override a key by its dotted path, e.g. sweep.kp.num=5 or "
+                        "backend=mujoco (repeatable)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--no-figures", action="store_true", help="tables only")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    exp = schema.load(args.file, args.overrides)
+    total = exp.n_pairs * len(exp.controllers) * len(exp.cases())
+    with ProgressBar(total, exp.name, enabled=False if args.quiet else None) as bar:
+        outcome = run_experiment(exp, args.out, progress=lambda done, _total: bar.update(done),
+                                 figures=not args.no_figures)
+    print(f"{exp.name}: {outcome.computed} chunk(s) computed, {outcome.reused} reused, "
+          f"{outcome.seconds:.1f} s -> {outcome.out_dir}")
+    return 0

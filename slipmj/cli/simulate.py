@@ -1,0 +1,99 @@
+"""``slipmj simulate``: one run of PI or MPI on either model; MNF, TSD, stop time."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+from slipmj import simulation
+from slipmj.cli.options import (
+    UsageError,
+    add_gain_options,
+    add_plant_options,
+    plant_from_args,
+    positive,
+)
+from slipmj.core.choices import Backend, Method
+from slipmj.errors import NotApplicableError, SimulationError
+
+
+def register(sub) -> None:
+    p = sub.add_parser("simulate", help="one run of PI or MPI; prints MNF, TSD, stop time")
+    p.add_argument("--backend", choices=[b.value for b in Backend], default="1d",
+                   help="model (%(default)s)")
+    add_gain_options(p)
+    add_plant_options(p)
+    p.add_argument("--method", choices=[m.value for m in Method], default="auto",
+                   help="1-D only: exact solver where it applies, else the integrator")
+    p.add_argument("--dt", type=positive, default=None,
+                   help="integration step (1-D) or MuJoCo timestep, s")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--plot", metavar="FILE.png", help="draw v, slip and f_n over time")
+    p.add_argument("--view", action="store_true",
+                   help="MuJoCo only: watch the run in MuJoCo's passive viewer (needs a display)")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    plant = plant_from_args(args)
+    if args.view:
+        if args.backend != "mujoco":
+            raise UsageError(f"{args.prog}: error: argument --view: needs --backend mujoco")
+        from slipmj.gripper.viewer import view
+
+        result = view(args.controller, args.kp, args.ki, plant, args.duration, timestep=args.dt)
+        print(json.dumps(result.summary(0)) if args.json else result.summary(0))
+        return 0
+    try:
+        result = simulation.simulate(
+            args.backend, args.controller, args.kp, args.ki, plant, args.duration,
+            record=bool(args.plot), method=args.method, dt=args.dt,
+        )
+    except NotApplicableError as err:
+        raise UsageError(f"{args.prog}: error: argument --method: {err}") from None
+    if result.diverged[0]:
+        raise SimulationError(f"the simulation diverged (kp={args.kp:g}, ki={args.ki:g}); "
+                              "try a smaller --dt or smaller gains")
+    summary = result.summary(0)
+    summary["backend"] = args.backend
+    summary["plant"] = dataclasses.asdict(plant)
+    reference = None
+    if args.plot:
+        from slipmj.figures.runs import plot_time_response
+
+        runs = [("MuJoCo" if args.backend == "mujoco" else "1-D", result)]
+        if args.backend == "mujoco":  # overlay the 1-D answer for the same gains and plant
+            reference = simulation.simulate("1d", args.controller, args.kp, args.ki, plant,
+                                            args.duration, record=True)
+            runs.append(("1-D", reference))
+        title = f"{args.controller.upper()}, v0 = {plant.v0:g} m/s, m = {plant.mass:g} kg"
+        plot_time_response(runs, args.plot, title=title)
+        summary["plot"] = args.plot
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(format_summary(summary, reference))
+    return 0
+
+
+def format_summary(s: dict, reference=None) -> str:
+    stop = "never (still slipping at the end)" if s["stop_time"] is None else f"{s['stop_time']:.6g} s"
+    lines = [
+        f"{s['controller'].upper()} on the {s['backend']} model ({s['method']}), "
+        f"K_P = {s['kp']:g} N s/m, K_I = {s['ki']:g} N/m, {s['duration']:g} s",
+        f"  maximum normal force MNF  {s['mnf']:.6g} N",
+        f"  total slip distance TSD   {s['tsd']:.6g} m",
+        f"  stop time                 {stop}",
+        f"  finite slip distance      {'yes' if s['finite_slip'] else 'no'}",
+    ]
+    for key, label, unit in (("mnf_command", "commanded MNF", "N"),
+                             ("mnf_contact", "measured contact MNF", "N")):
+        if s.get(key) is not None:
+            lines.append(f"  {label:<25} {s[key]:.6g} {unit}")
+    if s.get("dropped"):
+        lines.append("  the body left the grasp: the numbers above are not meaningful")
+    if reference is not None:
+        lines.append(f"  1-D reference: MNF {reference.mnf[0]:.6g} N, TSD {reference.tsd[0]:.6g} m")
+    if s.get("plot"):
+        lines.append(f"  plot written to {s['plot']}")
+    return "\n".join(lines)

@@ -1,0 +1,24 @@
+"""The names a user picks a model and a solver by (experiment files, the command line).
+
+They live here, apart from the code they select, so that reading an experiment file
+imports no solver.
+"""
+
+from __future__ import annotations
+
+from enum import Enum
+
+
+class Backend(str, Enum):
+    """Which model simulates: the exact 1-D Coulomb model or the MuJoCo gripper."""
+
+    ONE_D = "1d"
+    MUJOCO = "mujoco"
+
+
+class Method(str, Enum):
+    """How the 1-D model is solved."""
+
+    AUTO = "auto"  # the exact solver where it applies, else the integrator
+    CLOSED_FORM = "closed-form"
+    INTEGRATOR = "integrator"

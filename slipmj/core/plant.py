@@ -1,0 +1,156 @@
+"""The paper's physical setup: a body held by two fingers, slipping under gravity.
+
+Equation of motion along the slip direction (paper eq. 2), v > 0 downwards:
+
+    m v' = m g + f_d - f_f
+
+with Coulomb friction (eqs. 5-7): while sliding ``f_f = mu f_n sgn(v)``; at v = 0
+the body sticks if ``mu_static f_n >= |m g + f_d|`` and otherwise slides off in the
+direction of ``m g + f_d``. ``f_n`` is the total normal force the gripper applies
+and ``mu`` the coefficient of the whole grasp (see models/gripper/README.md for how that
+maps onto two pads). The paper's eq. 5 writes the stick test with ``f_d`` alone; with
+``f_d = 0`` that would let a stuck body fall, so slipmj uses ``|m g + f_d|``.
+
+Actuator (eq. 14): the paper prints ``f_n' = -(1/T) f_n + u``, whose steady-state
+gain is T rather than 1, so a commanded 10 N would settle at 0.5 N with T = 0.05 s.
+slipmj implements the unity-gain first-order lag ``T f_n' = u - f_n`` instead (the
+usual reading of "actuator with time constant T"); ``tau = 0`` is the ideal
+actuator, ``f_n = u``.
+
+Sensor: the controller sees ``v + w`` where ``w`` is band-limited white noise
+(:mod:`slipmj.core.noise`).
+
+Each field of :class:`Plant` carries its unit, range and help text as metadata
+(:class:`Quantity`): the command-line options, the experiment schema and the figure
+labels are all made from it, so a field is described once.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+from slipmj.errors import PlantError
+
+#: Nominal values of the paper (Sec. III-B); g is slipmj's choice (the paper gives none).
+NOMINAL_MASS = 1.0  # (kg)
+NOMINAL_GRAVITY = 9.81  # (m/s^2)
+NOMINAL_MU = 0.7  # sliding friction coefficient (-)
+NOMINAL_MU_STATIC = 1.0  # static friction coefficient (-)
+NOMINAL_V0 = 1.0  # initial slip velocity (m/s)
+NOMINAL_DURATION = 10.0  # length of one run (s)
+#: Sample time of the band-limited white noise. The paper does not state it; 0.1 s
+#: is the default of Simulink's "Band-Limited White Noise" block, which the paper's
+#: wording ("band-limited white noise" with a power spectral density) names.
+DEFAULT_NOISE_DT = 0.1  # (s)
+
+
+@dataclass(frozen=True)
+class Quantity:
+    """What one plant field means: unit, allowed range, help text, plot symbol.
+
+    Attributes:
+      unit: SI unit ("" for dimensionless).
+      help: one phrase for option help and messages.
+      low: lower bound, or None; ``low_open`` makes it strict (> instead of >=).
+      integer: the value must be an integer (the seed).
+      symbol: how figures label it (matplotlib mathtext).
+    """
+
+    unit: str
+    help: str
+    low: float | None = None
+    low_open: bool = False
+    integer: bool = False
+    symbol: str = ""
+
+    def check(self, key: str, value):
+        """``value`` as float (int for integers), or PlantError naming ``key``."""
+        if self.integer:
+            if not isinstance(value, int) or isinstance(value, bool):
+                raise PlantError(key, f"expected an integer, got {value!r}")
+        elif isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise PlantError(key, f"expected a number, got {value!r}")
+        elif not math.isfinite(value):
+            raise PlantError(key, f"expected a finite number, got {value!r}")
+        if self.low is not None and (value <= self.low if self.low_open else value < self.low):
+            op = ">" if self.low_open else ">="
+            unit = f" {self.unit}" if self.unit else ""
+            raise PlantError(key, f"expected a value {op} {self.low:g}{unit}, got {value!r}")
+        return int(value) if self.integer else float(value)
+
+
+def _field(default, unit: str, help: str, **bounds):
+    return dataclasses.field(default=default, metadata={"quantity": Quantity(unit, help, **bounds)})
+
+
+@dataclass(frozen=True)
+class Plant:
+    """Body, friction, actuator and sensor of one simulation (SI units throughout).
+
+    Construct with keywords; every field is checked against its :class:`Quantity`
+    (:func:`quantity`), and ``mu_static >= mu``. Errors are :class:`PlantError`.
+    """
+
+    mass: float = _field(NOMINAL_MASS, "kg", "body mass m", low=0, low_open=True, symbol="$m$")
+    gravity: float = _field(NOMINAL_GRAVITY, "m/s^2", "gravitational acceleration g", low=0,
+                            symbol="$g$")
+    mu: float = _field(NOMINAL_MU, "", "sliding friction coefficient", low=0, low_open=True,
+                       symbol=r"$\mu$")
+    mu_static: float = _field(NOMINAL_MU_STATIC, "", "static friction coefficient (>= mu)",
+                              low=0, low_open=True, symbol=r"$\mu_{st}$")
+    v0: float = _field(NOMINAL_V0, "m/s", "initial slip velocity", low=0, symbol="$v_0$")
+    disturbance: float = _field(0.0, "N", "constant extra force along the slip", symbol="$f_d$")
+    tau: float = _field(0.0, "s", "actuator time constant T_act; 0 = ideal actuator", low=0,
+                        symbol="$T_{act}$")
+    noise_psd: float = _field(0.0, "(m/s)^2/Hz",
+                              "velocity-sensor noise PSD (paper: 1e-5, 1e-4)", low=0,
+                              symbol="PSD")
+    noise_dt: float = _field(DEFAULT_NOISE_DT, "s", "sample (hold) time of the noise", low=0,
+                             low_open=True, symbol=r"$T_s$")
+    seed: int = _field(0, "", "seed of the noise generator", low=0, integer=True, symbol="seed")
+
+    def __post_init__(self):
+        for f in dataclasses.fields(self):
+            value = f.metadata["quantity"].check(f.name, getattr(self, f.name))
+            object.__setattr__(self, f.name, value)  # 2 and 2.0 behave alike
+        if self.mu_static < self.mu:
+            raise PlantError(
+                "mu_static",
+                f"expected a value >= mu = {self.mu} (static friction is at least sliding "
+                f"friction), got {self.mu_static!r}",
+            )
+
+    @property
+    def driving_force(self) -> float:
+        """m g + f_d, the force that makes the body slip, N."""
+        return self.mass * self.gravity + self.disturbance
+
+    @property
+    def is_deterministic(self) -> bool:
+        """True when the sensor is noise-free."""
+        return self.noise_psd == 0.0
+
+    def replace(self, **changes) -> Plant:
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    def scaled_friction(self, factor: float) -> Plant:
+        """Both friction coefficients times ``factor`` (the paper's +-20 % study)."""
+        return self.replace(mu=self.mu * factor, mu_static=self.mu_static * factor)
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+#: Names of the plant fields, in order.
+FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(Plant))
+
+
+def quantity(name: str) -> Quantity:
+    """The :class:`Quantity` of plant field ``name``."""
+    for f in dataclasses.fields(Plant):
+        if f.name == name:
+            return f.metadata["quantity"]
+    raise KeyError(name)

@@ -1,0 +1,3 @@
+"""Figures, drawn from finished results (nothing here simulates): time responses and
+sweeps of RunResults (:mod:`.runs`), and the figures of an experiment run
+(:mod:`.experiment`). matplotlib without pyplot (:mod:`.canvas`)."""

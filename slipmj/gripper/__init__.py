@@ -1,0 +1,5 @@
+"""The MuJoCo gripper: the MJCF model (package data), stepping a batch or one MjData, the
+closed control loop, sweeps over gains and plants, headless rendering and the viewer.
+
+Importing this package imports ``mujoco``; the 1-D model never does.
+"""
