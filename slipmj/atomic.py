@@ -8,12 +8,10 @@ from __future__ import annotations
 
 import contextlib
 import os
-import tempfile
+import secrets
 from pathlib import Path
 
-# The process umask, read once (os.umask can only be read by setting it).
-_UMASK = os.umask(0)
-os.umask(_UMASK)
+from slipmj.errors import InputError
 
 
 @contextlib.contextmanager
@@ -21,19 +19,27 @@ def atomic_path(path):
     """Yields a temporary path beside ``path``; on success it is renamed to ``path``.
 
     The temporary file keeps ``path``'s suffix (writers that pick a format from it
-    work) and gets the usual permissions (mkstemp would leave 0600). On an exception
-    the temporary file is removed and ``path`` is untouched.
+    work) and is created with mode 0666 minus the process umask, as ``open`` would
+    make the final file. On an exception the temporary file is removed and ``path``
+    is untouched.
+
+    Raises:
+      InputError: ``path`` is an existing folder (nothing is renamed onto a folder).
+      OSError: the folder cannot be made or written (before anything is computed by
+        the caller's writer, since the temporary file is made first).
     """
     path = Path(path)
+    if path.is_dir():
+        raise InputError(f"{path}: is a folder, expected a file name")
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=path.suffix)
+    tmp = path.with_name(f".tmp-{secrets.token_hex(6)}-{path.name}")
+    fd = os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666)  # umask applies
     os.close(fd)
     try:
-        yield tmp
-        os.chmod(tmp, 0o666 & ~_UMASK)
+        yield str(tmp)
         os.replace(tmp, path)
     finally:
-        if os.path.exists(tmp):
+        with contextlib.suppress(FileNotFoundError):
             os.remove(tmp)
 
 

@@ -78,7 +78,7 @@ def test_every_file_runs_on_a_small_grid(path, tmp_path):
         (["--set", s] for s in _small(path)), [])]) == 0
     exp = experiment_config.load(out / "config.yaml")  # the resolved config validates
     want = experiment_config.load(path, _small(path))
-    assert dataclasses.replace(exp, source="") == dataclasses.replace(want, source="")
+    assert exp.replace(source="") == want.replace(source="")
     rows = read_table(out / "results.csv")
     assert len(rows) == exp.n_pairs * len(exp.controllers) * len(exp.cases())
     for key in ("kp", "ki", "mnf", "tsd", "stop_time", "finite_slip", "diverged"):
@@ -309,7 +309,7 @@ def test_bad_override_names_the_key(tmp_path, capsys):
     path = EXPERIMENTS / "fig08_mpi_pareto.yaml"
     assert main(["run", str(path), "--set", "plant.mass=-2", "--quiet"]) == 2
     err = capsys.readouterr().err
-    assert f"{path}: plant.mass: expected a value > 0 kg, got -2.0 (set with --set)" in err, err
+    assert f"{path}: plant.mass: expected a value > 0 kg, got -2 (set with --set)" in err, err
     assert main(["run", str(path), "--set", "sweep.kp.nmu=3", "--quiet"]) == 2
     assert "sweep.kp.nmu: unknown key" in capsys.readouterr().err
     assert main(["run", str(path), "--set", "nokey", "--quiet"]) == 2

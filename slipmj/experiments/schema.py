@@ -16,14 +16,20 @@ Shape of a file (``experiments/fig08_mpi_pareto.yaml``)::
     bounds: {max_force: 40, max_slip: 0.05} # optional: the feasible rectangle (N, m)
     figures: [pareto, pareto_gains]         # optional: which figures to draw
 
-``vary`` takes one key: ``plant.v0``, ``plant.tau``, ``plant.mass``, ``plant.noise_psd``
-(or any other plant field) or ``plant.friction_scale``, which multiplies both ``mu`` and
-``mu_static``. Its value is a list, or ``{values: [...], labels: [...]}`` to name the
-curves (``Model-``, ``Model_n``, ``Model+``).
+``plant`` takes the fields of :class:`slipmj.core.plant.Plant`, each checked against
+its own description (unit, range). ``vary`` takes one key: a plant field (``plant.v0``,
+``plant.tau``, ``plant.noise_dt``, ``plant.seed``, ...) or ``plant.friction_scale``,
+which multiplies both ``mu`` and ``mu_static``. Its value is a list, or
+``{values: [...], labels: [...]}`` to name the curves.
 
-Every problem raises :class:`ConfigError`, one line: ``FILE: KEY.PATH: what was
-expected``. ``--set KEY=VALUE`` overrides (:func:`apply_overrides`) act on the raw
-mapping before validation, so they are checked exactly like the file.
+Every problem raises :class:`~slipmj.errors.ConfigError`, one line:
+``FILE: KEY.PATH: what was expected``. ``--set KEY=VALUE`` overrides
+(:func:`apply_overrides`) act on the raw mapping before validation, so they are checked
+exactly like the file.
+
+The schema is a set of pydantic models (strict: no strings read as numbers, no
+booleans as integers). :func:`_message` turns pydantic's errors into slipmj's wording;
+checks that need slipmj's own words raise :class:`_Invalid` with the key they concern.
 
 YAML note: PyYAML follows YAML 1.1, where ``1e-5`` (no dot) is a string. The loader
 here is ``yaml.SafeLoader`` with the YAML 1.2 float rule added, so ``noise_psd: 1e-5``
@@ -32,20 +38,24 @@ means the number.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
-import math
 import re
-from dataclasses import dataclass
 from enum import Enum
 from pathlib import Path
+from typing import Annotated, Any, Union
 
 import numpy as np
 import yaml
+from pydantic import (
+    BaseModel, BeforeValidator, ConfigDict, Discriminator, Field, Tag, ValidationError,
+    field_validator, model_validator)
 
 from slipmj.core.choices import Backend, Method
 from slipmj.core.controllers import ControllerKind
 from slipmj.core.grids import gain_grid
-from slipmj.core.plant import NOMINAL_DURATION, Plant
+from slipmj.core.plant import FIELDS as PLANT_FIELDS
+from slipmj.core.plant import NOMINAL_DURATION, Plant, quantity
 from slipmj.errors import ConfigError, PlantError
 
 #: Gain pairs a ``time_response`` experiment may record (each keeps ~10^4 samples).
@@ -59,75 +69,109 @@ class ExperimentKind(str, Enum):
     TIME_RESPONSE = "time_response"  # a few gain pairs with their time series
 
 
-#: Figures each kind can draw (experiment_plots draws them).
+#: Figures each kind can draw (slipmj.figures.experiment draws them).
 FIGURES = {
     ExperimentKind.TIME_RESPONSE: ("time_response",),
     ExperimentKind.SWEEP: ("pareto", "pareto_gains", "gains_vs_objectives", "fronts",
                            "front_gains", "feasible"),
 }
-
-#: Plant fields and their units, for labels and messages.
-PLANT_UNITS = {
-    "mass": "kg", "gravity": "m/s^2", "mu": "", "mu_static": "", "v0": "m/s",
-    "disturbance": "N", "tau": "s", "noise_psd": "(m/s)^2/Hz", "noise_dt": "s", "seed": "",
-}
 #: What ``vary`` may change: plant fields, and the friction scale.
-VARY_KEYS = tuple(f"plant.{f}" for f in PLANT_UNITS) + ("plant.friction_scale",)
-_VARY_SYMBOLS = {"plant.v0": "$v_0$", "plant.tau": "$T_{act}$", "plant.mass": "$m$",
-                 "plant.noise_psd": "PSD", "plant.friction_scale": "friction x",
-                 "plant.mu": r"$\mu$", "plant.mu_static": r"$\mu_{st}$"}
-
-_TOP_KEYS = ("name", "description", "kind", "backend", "controller", "plant", "duration",
-             "sweep", "vary", "bounds", "figures", "method", "dt", "chunk_size", "snapshots")
+VARY_KEYS = tuple(f"plant.{f}" for f in PLANT_FIELDS) + ("plant.friction_scale",)
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 
 
-class _Loader(yaml.SafeLoader):
-    """SafeLoader that also reads ``1e-5`` as a float (YAML 1.2)."""
+class _Invalid(ValueError):
+    """Raised inside a validator: ``key`` (relative to the value checked) and ``reason``."""
+
+    def __init__(self, key: str, reason: str):
+        super().__init__(reason)
+        self.key, self.reason = key, reason
 
 
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
-                   |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
-                   |\.[0-9_]+(?:[eE][-+][0-9]+)?
-                   |[-+]?\.(?:inf|Inf|INF)
-                   |\.(?:nan|NaN|NAN))$""", re.X),
-    list("-+0123456789."),
-)
+# -- the models ---------------------------------------------------------------------
 
 
-def parse_yaml(text: str, source: str = "<string>"):
-    """YAML text -> Python objects (safe loader); syntax errors become ConfigError."""
-    try:
-        return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
-    except yaml.YAMLError as err:
-        mark = getattr(err, "problem_mark", None)
-        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "?"
-        problem = getattr(err, "problem", None) or str(err).splitlines()[0]
-        raise ConfigError(source, "", f"YAML syntax error at {where}: {problem}") from None
+class _Spec(BaseModel):
+    """Strict, frozen, and unknown keys are errors that list the known ones."""
+
+    model_config = ConfigDict(strict=True, frozen=True, allow_inf_nan=False, extra="ignore")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _known_keys(cls, value):
+        if isinstance(value, dict):
+            for key in value:
+                if key not in cls.model_fields:
+                    raise _Invalid(str(key), "unknown key (expected one of: "
+                                             f"{', '.join(cls.model_fields)})")
+        return value
 
 
-# -- typed pieces -------------------------------------------------------------------
+def _as_tuple(value):
+    """YAML gives lists; the frozen config keeps tuples."""
+    return tuple(value) if isinstance(value, list) else value
 
 
-@dataclass(frozen=True)
-class GainAxis:
-    """Values of one gain, from ``{start, stop, num}`` (inclusive) or ``values``."""
+_Gain = Annotated[float, Field(ge=0, allow_inf_nan=False)]
 
-    values: tuple[float, ...]
-    start: float | None = None
-    stop: float | None = None
-    num: int | None = None
 
-    def to_dict(self):
-        if self.num is not None:
-            return {"start": self.start, "stop": self.stop, "num": self.num}
+class GainRange(_Spec):
+    """``num`` gains evenly spaced from ``start`` to ``stop`` (inclusive)."""
+
+    start: _Gain
+    stop: _Gain
+    num: Annotated[int, Field(ge=1)]
+
+    @model_validator(mode="after")
+    def _ordered(self):
+        if self.stop < self.start:
+            raise _Invalid("stop", f"expected a number >= {self.start:g}, got {self.stop!r}")
+        if self.num == 1 and self.stop != self.start:
+            raise _Invalid("num", "expected num >= 2 when stop != start")
+        return self
+
+    @property
+    def values(self) -> tuple[float, ...]:
+        return tuple(float(v) for v in np.linspace(self.start, self.stop, self.num))
+
+    def to_dict(self) -> dict:
+        return {"start": self.start, "stop": self.stop, "num": self.num}
+
+
+class GainValues(_Spec):
+    """An explicit list of gains."""
+
+    values: Annotated[tuple[_Gain, ...], Field(min_length=1), BeforeValidator(_as_tuple)]
+
+    def to_dict(self) -> dict:
         return {"values": list(self.values)}
 
 
-@dataclass(frozen=True)
-class Variation:
+def _axis_form(value):
+    """``[10, 20]`` and ``10`` mean ``{values: [...]}``; a mapping picks its own form."""
+    if isinstance(value, (list, int, float)) and not isinstance(value, bool):
+        return {"values": value if isinstance(value, list) else [value]}
+    if isinstance(value, dict) and "values" in value:
+        extra = sorted(set(value) & {"start", "stop", "num"})
+        if extra:
+            raise _Invalid(extra[0], "give either values or start/stop/num, not both")
+    return value
+
+
+GainAxis = Annotated[
+    Union[Annotated[GainRange, Tag("range")], Annotated[GainValues, Tag("values")]],
+    Discriminator(lambda v: "values" if isinstance(v, dict) and "values" in v
+                  else "range" if isinstance(v, dict) else None),
+    BeforeValidator(_axis_form),
+]
+
+
+class Sweep(_Spec):
+    kp: GainAxis  # (N s/m)
+    ki: GainAxis  # (N/m)
+
+
+class Variation(_Spec):
     """One front per value of ``key`` (``plant.v0``, ``plant.friction_scale``, ...)."""
 
     key: str
@@ -138,22 +182,27 @@ class Variation:
         field = self.key.split(".", 1)[1]
         if field == "friction_scale":
             return plant.scaled_friction(value)
-        return plant.replace(**{field: value})
+        return plant.replace(**{field: int(value) if field == "seed" else value})
 
-    def to_dict(self):
+    def to_dict(self) -> dict:
         return {self.key: {"values": list(self.values), "labels": list(self.labels)}}
 
 
-@dataclass(frozen=True)
-class Bounds:
+class Bounds(_Spec):
     """The feasible rectangle of Sec. V: MNF <= max_force (N), TSD <= max_slip (m)."""
 
-    max_force: float
-    max_slip: float
+    max_force: Annotated[float, Field(gt=0, allow_inf_nan=False)]
+    max_slip: Annotated[float, Field(gt=0, allow_inf_nan=False)]
 
 
-@dataclass(frozen=True)
-class Snapshots:
+def _snapshots_form(value):
+    """``snapshots: true`` asks for the default pictures; ``false`` for none."""
+    if value is True:
+        return Snapshots()
+    return None if value is False else value
+
+
+class Snapshots(_Spec):
     """Pictures of the MuJoCo grasp for each gain pair of a time response (slipmj render).
 
     Attributes:
@@ -161,12 +210,19 @@ class Snapshots:
       cameras: camera names of the scene; empty = all of them.
     """
 
-    width: int = 480
-    height: int = 360
+    width: Annotated[int, Field(ge=1)] = 480
+    height: Annotated[int, Field(ge=1)] = 360
     cameras: tuple[str, ...] = ()
 
+    @field_validator("cameras", mode="before")
+    @classmethod
+    def _listed(cls, value):
+        if not isinstance(value, list) or not all(isinstance(x, str) for x in value):
+            raise _Invalid("", f"expected a list of camera names, got {_show(value)}")
+        return tuple(value)
 
-@dataclass(frozen=True)
+
+@dataclasses.dataclass(frozen=True)
 class Case:
     """One (variation value, plant) of an experiment; ``label`` is "" without ``vary``."""
 
@@ -176,27 +232,172 @@ class Case:
     plant: Plant
 
 
-@dataclass(frozen=True)
-class Experiment:
+def _plant_form(value):
+    """A mapping of plant fields -> :class:`Plant`, each field checked by its Quantity."""
+    if value is None:
+        return Plant()
+    if isinstance(value, Plant):
+        return value
+    if not isinstance(value, dict):
+        raise _Invalid("", f"expected a mapping with keys {', '.join(PLANT_FIELDS)}, "
+                           f"got {_show(value)}")
+    for key in value:
+        if key not in PLANT_FIELDS:
+            raise _Invalid(str(key), f"unknown key (expected one of: {', '.join(PLANT_FIELDS)})")
+    try:
+        return Plant(**value)
+    except PlantError as err:
+        raise _Invalid(err.key, err.reason) from None
+
+
+class Experiment(_Spec):
     """A validated experiment file. ``source`` is the file it came from."""
 
+    model_config = ConfigDict(strict=True, frozen=True, allow_inf_nan=False,
+                              arbitrary_types_allowed=True)
+
     name: str
-    description: str
-    kind: ExperimentKind
-    backend: Backend
-    controllers: tuple[ControllerKind, ...]
-    plant: Plant
-    duration: float
-    kp: GainAxis
-    ki: GainAxis
-    vary: Variation | None
-    bounds: Bounds | None
-    figures: tuple[str, ...]
-    method: Method
-    dt: float | None
-    chunk_size: int
-    source: str = "<string>"
-    snapshots: Snapshots | None = None
+    description: str = ""
+    kind: ExperimentKind = ExperimentKind.SWEEP
+    backend: Backend = Backend.ONE_D
+    controllers: Annotated[tuple[ControllerKind, ...], Field(alias="controller")]
+    plant: Annotated[Plant, BeforeValidator(_plant_form)] = Plant()
+    duration: Annotated[float, Field(gt=0, allow_inf_nan=False)] = NOMINAL_DURATION
+    sweep: Sweep
+    vary: Variation | None = None
+    bounds: Bounds | None = None
+    figures: tuple[str, ...] = ()
+    method: Method = Method.AUTO
+    dt: Annotated[float, Field(gt=0, allow_inf_nan=False)] | None = None
+    chunk_size: Annotated[int, Field(ge=1)] = DEFAULT_CHUNK_SIZE
+    snapshots: Annotated[Snapshots | None, BeforeValidator(_snapshots_form)] = None
+    source: str = Field(default="<string>", exclude=True)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _known_keys(cls, value):
+        if isinstance(value, dict):
+            allowed = [("controller" if k == "controllers" else k) for k in cls.model_fields
+                       if k != "source"]
+            for key in value:
+                if key not in allowed and key != "source":
+                    raise _Invalid(str(key), f"unknown key (expected one of: {', '.join(allowed)})")
+            for required in ("name", "controller", "sweep"):
+                if required not in value:
+                    raise _Invalid(required, "missing (required key)")
+        return value
+
+    @field_validator("kind", "backend", "method", mode="before")
+    @classmethod
+    def _choice(cls, value, info):
+        enum = cls.model_fields[info.field_name].annotation
+        return _enum(enum, value, "")
+
+    @field_validator("controllers", mode="before")
+    @classmethod
+    def _controllers(cls, value):
+        if isinstance(value, list):
+            if not value:
+                raise _Invalid("", "expected pi, mpi or a list of them, got an empty list")
+            kinds = tuple(_enum(ControllerKind, v, f"[{i}]") for i, v in enumerate(value))
+            if len(set(kinds)) != len(kinds):
+                raise _Invalid("", "expected each controller at most once")
+            return kinds
+        return (_enum(ControllerKind, value, ""),)
+
+    @field_validator("name")
+    @classmethod
+    def _name(cls, value):
+        if not _NAME.match(value):
+            raise _Invalid("", f"expected letters, digits, '_', '-' or '.', got {value!r}")
+        return value
+
+    @field_validator("description", mode="before")
+    @classmethod
+    def _description(cls, value):
+        return "" if value is None else value
+
+    @field_validator("figures", mode="before")
+    @classmethod
+    def _figure_list(cls, value):
+        if value is None:
+            return ()
+        if not isinstance(value, list) or not value:
+            raise _Invalid("", f"expected a list of figure names, got {_show(value)}")
+        return tuple(value)
+
+    @field_validator("vary", mode="before")
+    @classmethod
+    def _vary_form(cls, value, info):
+        if value is None or value == {}:
+            return None
+        if not isinstance(value, dict):
+            raise _Invalid("", f"expected a mapping of one key to its values, got {_show(value)}")
+        for key in value:
+            if key not in VARY_KEYS:
+                raise _Invalid(str(key), f"unknown key (expected one of: {', '.join(VARY_KEYS)})")
+        if len(value) != 1:
+            raise _Invalid("", f"expected one key, got {len(value)} ({', '.join(value)})")
+        (key, spec), = value.items()
+        labels = None
+        values_key = key
+        if isinstance(spec, dict):
+            for k in spec:
+                if k not in ("values", "labels"):
+                    raise _Invalid(f"{key}.{k}", "unknown key (expected one of: values, labels)")
+            if "values" not in spec:
+                raise _Invalid(f"{key}.values", "missing (expected a list of numbers)")
+            labels, spec, values_key = spec.get("labels"), spec["values"], f"{key}.values"
+        values = _number_list(spec, values_key, integer=key == "plant.seed")
+        if labels is not None:
+            if (not isinstance(labels, list) or len(labels) != len(values)
+                    or not all(isinstance(s, str) for s in labels)):
+                raise _Invalid(f"{key}.labels", f"expected a list of {len(values)} strings, "
+                                                f"one per value, got {_show(labels)}")
+        else:
+            labels = [_default_label(key, v) for v in values]
+        if len(set(labels)) != len(values) or len(set(values)) != len(values):
+            raise _Invalid(key, "expected distinct values (and labels)")
+        variation = Variation(key=key, values=values, labels=tuple(labels))
+        plant = info.data.get("plant")
+        for i, v in enumerate(values):
+            try:
+                variation.apply(plant, v)
+            except PlantError as err:
+                raise _Invalid(f"{values_key}[{i}]", f"plant.{err.key}: {err.reason}") from None
+        return variation
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        n_pairs = len(self.kp.values) * len(self.ki.values)
+        if self.kind is ExperimentKind.TIME_RESPONSE and n_pairs > MAX_TIME_RESPONSE_PAIRS:
+            raise _Invalid("sweep", f"expected at most {MAX_TIME_RESPONSE_PAIRS} gain pairs "
+                                    f"for a time_response, got {n_pairs}")
+        allowed = FIGURES[self.kind]
+        for i, f in enumerate(self.figures):
+            if f not in allowed:
+                raise _Invalid(f"figures[{i}]", f"expected one of {', '.join(allowed)} for kind "
+                                                f"{self.kind.value}, got {_show(f)}")
+        if not self.figures:
+            object.__setattr__(self, "figures", _default_figures(self.kind, self.vary,
+                                                                 self.bounds))
+        object.__setattr__(self, "figures", tuple(dict.fromkeys(self.figures)))
+        if "feasible" in self.figures and self.bounds is None:
+            raise _Invalid("bounds", "missing (the feasible figure needs max_force and max_slip)")
+        if self.snapshots is not None and self.kind is not ExperimentKind.TIME_RESPONSE:
+            raise _Invalid("snapshots", "expected only in a time_response experiment (one "
+                                        "picture set per gain pair)")
+        return self
+
+    # -- what the runner uses -----------------------------------------------------------
+
+    @property
+    def kp(self) -> GainRange | GainValues:
+        return self.sweep.kp
+
+    @property
+    def ki(self) -> GainRange | GainValues:
+        return self.sweep.ki
 
     def gains(self):
         """All (kp, ki) pairs, K_P-major, each ``(n,)``."""
@@ -220,7 +421,7 @@ class Experiment:
             "kind": self.kind.value,
             "backend": self.backend.value,
             "controller": [c.value for c in self.controllers],
-            "plant": dataclasses.asdict(self.plant),
+            "plant": self.plant.to_dict(),
             "duration": self.duration,
             "sweep": {"kp": self.kp.to_dict(), "ki": self.ki.to_dict()},
             "figures": list(self.figures),
@@ -231,74 +432,21 @@ class Experiment:
         if self.vary is not None:
             out["vary"] = self.vary.to_dict()
         if self.bounds is not None:
-            out["bounds"] = dataclasses.asdict(self.bounds)
+            out["bounds"] = self.bounds.model_dump()
         if self.snapshots is not None:
-            snaps = dataclasses.asdict(self.snapshots)
-            snaps["cameras"] = list(self.snapshots.cameras)
-            out["snapshots"] = snaps
+            out["snapshots"] = {**self.snapshots.model_dump(),
+                                "cameras": list(self.snapshots.cameras)}
         return out
 
     def to_yaml(self) -> str:
         return yaml.safe_dump(self.to_dict(), sort_keys=False)
 
+    def replace(self, **changes) -> "Experiment":
+        """A copy with some fields changed (not validated again)."""
+        return self.model_copy(update=changes)
 
-# -- validation ---------------------------------------------------------------------
 
-
-class _Checker:
-    def __init__(self, source: str, overridden=()):
-        self.source = source
-        self.overridden = tuple(overridden)
-
-    def fail(self, key: str, message: str):
-        if any(key == o or key.startswith(o + ".") or key.startswith(o + "[")
-               for o in self.overridden):
-            message += " (set with --set)"
-        raise ConfigError(self.source, key, message)
-
-    def mapping(self, value, key: str, allowed) -> dict:
-        if not isinstance(value, dict):
-            self.fail(key, f"expected a mapping with keys {', '.join(allowed)}, "
-                           f"got {_show(value)}")
-        for k in value:
-            if k not in allowed:
-                path = f"{key}.{k}" if key else str(k)
-                self.fail(path, f"unknown key (expected one of: {', '.join(allowed)})")
-        return value
-
-    def number(self, value, key: str, *, low=None, low_open=False, integer=False):
-        if integer:
-            ok = isinstance(value, int) and not isinstance(value, bool)
-            what = "an integer"
-        else:
-            ok = isinstance(value, (int, float)) and not isinstance(value, bool)
-            what = "a number"
-        if not ok:
-            self.fail(key, f"expected {what}, got {_show(value)}")
-        if not math.isfinite(value):
-            self.fail(key, f"expected a finite number, got {value!r}")
-        if low is not None and (value <= low if low_open else value < low):
-            self.fail(key, f"expected {what} {'>' if low_open else '>='} {low:g}, got {value!r}")
-        return value if integer else float(value)
-
-    def string(self, value, key: str) -> str:
-        if not isinstance(value, str):
-            self.fail(key, f"expected a string, got {_show(value)}")
-        return value
-
-    def choice(self, value, key: str, enum):
-        names = [e.value for e in enum]
-        if not isinstance(value, str) or value not in names:
-            self.fail(key, f"expected one of {', '.join(names)}, got {_show(value)}")
-        return enum(value)
-
-    def number_list(self, value, key: str, *, low=None, low_open=False) -> tuple[float, ...]:
-        if isinstance(value, (int, float)) and not isinstance(value, bool):
-            value = [value]
-        if not isinstance(value, list) or not value:
-            self.fail(key, f"expected a non-empty list of numbers, got {_show(value)}")
-        return tuple(self.number(v, f"{key}[{i}]", low=low, low_open=low_open)
-                     for i, v in enumerate(value))
+# -- small helpers of the validators ----------------------------------------------------
 
 
 def _show(value) -> str:
@@ -311,177 +459,34 @@ def _show(value) -> str:
     return f"{type(value).__name__} {value!r}"
 
 
-def _axis(c: _Checker, value, key: str) -> GainAxis:
-    if isinstance(value, (list, int, float)) and not isinstance(value, bool):
-        return GainAxis(c.number_list(value, key, low=0))
-    c.mapping(value, key, ("start", "stop", "num", "values"))
-    if "values" in value:
-        extra = sorted(set(value) & {"start", "stop", "num"})
-        if extra:
-            c.fail(f"{key}.{extra[0]}", "give either values or start/stop/num, not both")
-        return GainAxis(c.number_list(value["values"], f"{key}.values", low=0))
-    for k in ("start", "stop", "num"):
-        if k not in value:
-            c.fail(f"{key}.{k}", "missing (expected start, stop and num, or values)")
-    start = c.number(value["start"], f"{key}.start", low=0)
-    stop = c.number(value["stop"], f"{key}.stop", low=start)
-    num = c.number(value["num"], f"{key}.num", low=1, integer=True)
-    if num == 1 and stop != start:
-        c.fail(f"{key}.num", "expected num >= 2 when stop != start")
-    values = tuple(float(v) for v in np.linspace(start, stop, num))
-    return GainAxis(values, start, stop, num)
+def _enum(enum, value, key: str):
+    names = [e.value for e in enum]
+    if not isinstance(value, str) or value not in names:
+        if isinstance(value, enum):
+            return value
+        raise _Invalid(key, f"expected one of {', '.join(names)}, got {_show(value)}")
+    return enum(value)
 
 
-def _plant(c: _Checker, value, key: str = "plant") -> Plant:
-    if value is None:
-        return Plant()
-    fields = tuple(f.name for f in dataclasses.fields(Plant))
-    c.mapping(value, key, fields)
-    kwargs = {}
-    for k, v in value.items():
-        if k == "seed":
-            kwargs[k] = c.number(v, f"{key}.seed", low=0, integer=True)
-        else:
-            kwargs[k] = c.number(v, f"{key}.{k}")
-    try:
-        return Plant(**kwargs)
-    except PlantError as err:
-        c.fail(f"{key}.{err.key}", err.reason)
+def _number_list(value, key: str, *, integer: bool = False) -> tuple:
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        value = [value]
+    if not isinstance(value, list) or not value:
+        raise _Invalid(key, f"expected a non-empty list of numbers, got {_show(value)}")
+    for i, v in enumerate(value):
+        ok = isinstance(v, int) if integer else isinstance(v, (int, float))
+        if isinstance(v, bool) or not ok or not np.isfinite(v):
+            raise _Invalid(f"{key}[{i}]", f"expected {'an integer' if integer else 'a number'}"
+                                          f", got {_show(v)}")
+    return tuple(float(v) for v in value)
 
 
 def _default_label(key: str, value: float) -> str:
-    unit = PLANT_UNITS.get(key.split(".", 1)[1], "")
-    symbol = _VARY_SYMBOLS.get(key, key.split(".", 1)[1])
-    if key == "plant.friction_scale":
+    field = key.split(".", 1)[1]
+    if field == "friction_scale":
         return f"friction x {value:g}"
-    return f"{symbol} = {value:g} {unit}".strip()
-
-
-def _vary(c: _Checker, value, plant: Plant) -> Variation | None:
-    if value is None or value == {}:
-        return None
-    c.mapping(value, "vary", VARY_KEYS)
-    if len(value) != 1:
-        c.fail("vary", f"expected one key, got {len(value)} ({', '.join(value)})")
-    (key, spec), = value.items()
-    path = f"vary.{key}"
-    labels = None
-    if isinstance(spec, dict):
-        c.mapping(spec, path, ("values", "labels"))
-        if "values" not in spec:
-            c.fail(f"{path}.values", "missing (expected a list of numbers)")
-        values = c.number_list(spec["values"], f"{path}.values")
-        if spec.get("labels") is not None:
-            labels = spec["labels"]
-            if (not isinstance(labels, list) or len(labels) != len(values)
-                    or not all(isinstance(s, str) for s in labels)):
-                c.fail(f"{path}.labels", f"expected a list of {len(values)} strings, "
-                                         f"one per value, got {_show(labels)}")
-            labels = tuple(labels)
-        values_key = f"{path}.values"
-    else:
-        values = c.number_list(spec, path)
-        values_key = path
-    if key == "plant.seed":
-        c.fail(path, "expected a physical parameter (vary the seed by running again)")
-    variation = Variation(key, values, labels or tuple(_default_label(key, v) for v in values))
-    for i, v in enumerate(values):
-        try:
-            variation.apply(plant, v)
-        except PlantError as err:
-            c.fail(f"{values_key}[{i}]", f"plant.{err.key}: {err.reason}")
-    if len(set(variation.labels)) != len(values):
-        c.fail(path, "expected distinct values (and labels)")
-    return variation
-
-
-def from_mapping(raw, source: str = "<string>", *, overridden=()) -> Experiment:
-    """Validates the parsed YAML ``raw`` (a dict) into an :class:`Experiment`."""
-    c = _Checker(source, overridden)
-    if raw is None:
-        c.fail("", "the file is empty (expected a mapping with name, controller, sweep)")
-    c.mapping(raw, "", _TOP_KEYS)
-    for required in ("name", "controller", "sweep"):
-        if required not in raw:
-            c.fail(required, "missing (required key)")
-    name = c.string(raw["name"], "name")
-    if not _NAME.match(name):
-        c.fail("name", f"expected letters, digits, '_', '-' or '.', got {name!r}")
-    description = c.string(raw.get("description", ""), "description") if raw.get(
-        "description") is not None else ""
-    kind = c.choice(raw.get("kind", "sweep"), "kind", ExperimentKind)
-    backend = c.choice(raw.get("backend", "1d"), "backend", Backend)
-    ctrl = raw["controller"]
-    if isinstance(ctrl, list):
-        if not ctrl:
-            c.fail("controller", "expected pi, mpi or a list of them, got an empty list")
-        controllers = tuple(c.choice(v, f"controller[{i}]", ControllerKind)
-                            for i, v in enumerate(ctrl))
-        if len(set(controllers)) != len(controllers):
-            c.fail("controller", "expected each controller at most once")
-    else:
-        controllers = (c.choice(ctrl, "controller", ControllerKind),)
-    plant = _plant(c, raw.get("plant"))
-    duration = c.number(raw.get("duration", NOMINAL_DURATION), "duration", low=0,
-                        low_open=True)
-    sweep = c.mapping(raw["sweep"], "sweep", ("kp", "ki"))
-    for k in ("kp", "ki"):
-        if k not in sweep:
-            c.fail(f"sweep.{k}", "missing (expected {start, stop, num} or {values: [...]})")
-    kp, ki = _axis(c, sweep["kp"], "sweep.kp"), _axis(c, sweep["ki"], "sweep.ki")
-    n_pairs = len(kp.values) * len(ki.values)
-    if kind is ExperimentKind.TIME_RESPONSE and n_pairs > MAX_TIME_RESPONSE_PAIRS:
-        c.fail("sweep", f"expected at most {MAX_TIME_RESPONSE_PAIRS} gain pairs for a "
-                        f"time_response, got {n_pairs}")
-    vary = _vary(c, raw.get("vary"), plant)
-    bounds = None
-    if raw.get("bounds") is not None:
-        b = c.mapping(raw["bounds"], "bounds", ("max_force", "max_slip"))
-        for k in ("max_force", "max_slip"):
-            if k not in b:
-                c.fail(f"bounds.{k}", "missing (expected max_force in N and max_slip in m)")
-        bounds = Bounds(c.number(b["max_force"], "bounds.max_force", low=0, low_open=True),
-                        c.number(b["max_slip"], "bounds.max_slip", low=0, low_open=True))
-    allowed = FIGURES[kind]
-    if raw.get("figures") is None:
-        figures = _default_figures(kind, vary, bounds)
-    else:
-        figs = raw["figures"]
-        if not isinstance(figs, list) or not figs:
-            c.fail("figures", f"expected a list from {', '.join(allowed)}, got {_show(figs)}")
-        for i, f in enumerate(figs):
-            if f not in allowed:
-                c.fail(f"figures[{i}]", f"expected one of {', '.join(allowed)} for kind "
-                                        f"{kind.value}, got {_show(f)}")
-        if "feasible" in figs and bounds is None:
-            c.fail("bounds", "missing (the feasible figure needs max_force and max_slip)")
-        figures = tuple(dict.fromkeys(figs))
-    method = c.choice(raw.get("method", "auto"), "method", Method)
-    dt = None if raw.get("dt") is None else c.number(raw["dt"], "dt", low=0, low_open=True)
-    chunk = c.number(raw.get("chunk_size", DEFAULT_CHUNK_SIZE), "chunk_size", low=1,
-                     integer=True)
-    snapshots = _snapshots(c, raw.get("snapshots"), kind)
-    return Experiment(name, description, kind, backend, controllers, plant, duration, kp, ki,
-                      vary, bounds, figures, method, dt, chunk, str(source), snapshots)
-
-
-def _snapshots(c: _Checker, value, kind) -> Snapshots | None:
-    """``snapshots: true`` or ``{width, height, cameras}``; time responses only."""
-    if value is None or value is False:
-        return None
-    if kind is not ExperimentKind.TIME_RESPONSE:
-        c.fail("snapshots", "expected only in a time_response experiment (one picture set "
-                            "per gain pair)")
-    if value is True:
-        return Snapshots()
-    m = c.mapping(value, "snapshots", ("width", "height", "cameras"))
-    d = Snapshots()
-    width = c.number(m.get("width", d.width), "snapshots.width", low=1, integer=True)
-    height = c.number(m.get("height", d.height), "snapshots.height", low=1, integer=True)
-    cams = m.get("cameras", [])
-    if not isinstance(cams, list) or not all(isinstance(x, str) for x in cams):
-        c.fail("snapshots.cameras", f"expected a list of camera names, got {_show(cams)}")
-    return Snapshots(int(width), int(height), tuple(cams))
+    q = quantity(field)
+    return f"{q.symbol or field} = {value:g} {q.unit}".strip()
 
 
 def _default_figures(kind, vary, bounds) -> tuple[str, ...]:
@@ -492,10 +497,98 @@ def _default_figures(kind, vary, bounds) -> tuple[str, ...]:
     return figs + (("feasible",) if bounds is not None else ())
 
 
-# -- overrides and loading ------------------------------------------------------------
+# -- pydantic's errors in slipmj's words -------------------------------------------------
+
+_WHAT = {"float_type": "a number", "int_type": "an integer", "string_type": "a string",
+         "dict_type": "a mapping", "model_type": "a mapping", "list_type": "a list",
+         "tuple_type": "a list", "finite_number": "a finite number",
+         "int_from_float": "an integer", "bool_type": "true or false"}
 
 
-def parse_override(text: str, source: str = "--set") -> tuple[str, object]:
+def _path(loc) -> str:
+    """``("sweep", "kp", "range", "num")`` -> ``"sweep.kp.num"``; list indices as ``[i]``."""
+    if len(loc) >= 3 and loc[0] == "sweep" and loc[2] in ("range", "values"):
+        loc = loc[:2] + loc[3:]  # the tag of the gain-axis union is not a key of the file
+    out = ""
+    for part in loc:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+    return out
+
+
+def _message(error: dict) -> tuple[str, str]:
+    """(key path, reason) of one pydantic error, in the wording of slipmj's messages."""
+    kind, ctx = error["type"], error.get("ctx") or {}
+    cause = ctx.get("error")
+    key = _path(error["loc"])
+    if isinstance(cause, _Invalid):
+        sub = cause.key
+        if sub:
+            key = f"{key}{sub}" if sub.startswith("[") else (f"{key}.{sub}" if key else sub)
+        return key, cause.reason
+    given = error.get("input")
+    if kind == "missing":
+        return key, "missing (required key)"
+    if kind in ("greater_than", "greater_than_equal"):
+        bound = ctx.get("gt", ctx.get("ge"))
+        what = "an integer" if isinstance(bound, int) and not isinstance(bound, bool) else "a number"
+        op = ">" if kind == "greater_than" else ">="
+        return key, f"expected {what} {op} {bound:g}, got {given!r}"
+    if kind == "too_short":
+        return key, f"expected a non-empty list, got {_show(given)}"
+    if kind in ("union_tag_invalid", "union_tag_not_found"):
+        return key, ("expected {start, stop, num}, {values: [...]} or a list of numbers, got "
+                     f"{_show(given)}")
+    if kind in _WHAT:
+        return key, f"expected {_WHAT[kind]}, got {_show(given)}"
+    return key, error["msg"]
+
+
+def from_mapping(raw, source: str = "<string>", *, overridden=()) -> Experiment:
+    """Validates the parsed YAML ``raw`` (a dict) into an :class:`Experiment`."""
+    if raw is None:
+        raise ConfigError(source, "", "the file is empty (expected a mapping with name, "
+                                      "controller, sweep)")
+    if not isinstance(raw, dict):
+        raise ConfigError(source, "", f"expected a mapping at the top, got {_show(raw)}")
+    try:
+        return Experiment.model_validate({**raw, "source": str(source)})
+    except ValidationError as err:
+        key, reason = _message(err.errors(include_url=False)[0])
+        if any(key == o or key.startswith((o + ".", o + "[")) for o in overridden):
+            reason += " (set with --set)"
+        raise ConfigError(source, key, reason) from None
+
+
+# -- YAML, overrides and loading --------------------------------------------------------
+
+
+class _Loader(yaml.SafeLoader):
+    """SafeLoader that also reads ``1e-5`` as a float (YAML 1.2)."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+                   |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+                   |\.[0-9_]+(?:[eE][-+][0-9]+)?
+                   |[-+]?\.(?:inf|Inf|INF)
+                   |\.(?:nan|NaN|NAN))$""", re.VERBOSE),
+    list("-+0123456789."),
+)
+
+
+def parse_yaml(text: str, source: str = "<string>"):
+    """YAML text -> Python objects (safe loader); syntax errors become ConfigError."""
+    try:
+        return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "?"
+        problem = getattr(err, "problem", None) or str(err).splitlines()[0]
+        raise ConfigError(source, "", f"YAML syntax error at {where}: {problem}") from None
+
+
+def parse_override(text: str, source: str = "--set") -> tuple[str, Any]:
     """``"sweep.kp.num=5"`` -> ``("sweep.kp.num", 5)``; the value is read as YAML."""
     key, sep, value = text.partition("=")
     key = key.strip()
@@ -514,8 +607,6 @@ def apply_overrides(raw: dict, overrides, source: str = "<string>") -> dict:
     ``vary.plant.v0=[1, 2]`` replaces the variation (a file has at most one);
     ``vary=null`` removes it. Other paths create mappings as needed.
     """
-    import copy
-
     raw = copy.deepcopy(raw) if isinstance(raw, dict) else {}
     for key, value in overrides:
         parts = key.split(".")
@@ -558,6 +649,9 @@ def load(path, overrides=()) -> Experiment:
         text = Path(path).read_text(encoding="utf-8")
     except OSError as err:
         raise ConfigError(source, "", f"cannot read the file ({err.strerror or err})") from None
+    except UnicodeDecodeError as err:
+        raise ConfigError(source, "", f"not UTF-8 text (byte {err.start}): expected a YAML "
+                                      "experiment file") from None
     raw = parse_yaml(text, source)
     pairs = [parse_override(o, source) if isinstance(o, str) else tuple(o) for o in overrides]
     if pairs:
