@@ -43,7 +43,7 @@ import dataclasses
 import re
 from enum import Enum
 from pathlib import Path
-from typing import Annotated, Any, Union
+from typing import Annotated, Any, ClassVar, Union
 
 import numpy as np
 import yaml
@@ -92,18 +92,19 @@ class _Invalid(ValueError):
 
 
 class _Spec(BaseModel):
-    """Strict, frozen, and unknown keys are errors that list the known ones."""
+    """Strict, frozen; an unknown key is an error that lists the known ones."""
 
-    model_config = ConfigDict(strict=True, frozen=True, allow_inf_nan=False, extra="ignore")
+    model_config = ConfigDict(strict=True, frozen=True, allow_inf_nan=False)
+    _internal: ClassVar[tuple[str, ...]] = ()
 
     @model_validator(mode="before")
     @classmethod
     def _known_keys(cls, value):
         if isinstance(value, dict):
+            known = [k for k in cls.model_fields if k not in cls._internal]
             for key in value:
-                if key not in cls.model_fields:
-                    raise _Invalid(str(key), "unknown key (expected one of: "
-                                             f"{', '.join(cls.model_fields)})")
+                if key not in known:
+                    raise _Invalid(str(key), f"unknown key (expected one of: {', '.join(known)})")
         return value
 
 
@@ -112,7 +113,9 @@ def _as_tuple(value):
     return tuple(value) if isinstance(value, list) else value
 
 
-_Gain = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+_Gain = Annotated[float, Field(ge=0)]
+_Positive = Annotated[float, Field(gt=0)]
+_Choice = Field(strict=False)  # enums from their names ("mpi"), as YAML gives them
 
 
 class GainRange(_Spec):
@@ -135,7 +138,7 @@ class GainRange(_Spec):
         return tuple(float(v) for v in np.linspace(self.start, self.stop, self.num))
 
     def to_dict(self) -> dict:
-        return {"start": self.start, "stop": self.stop, "num": self.num}
+        return self.model_dump()
 
 
 class GainValues(_Spec):
@@ -160,8 +163,8 @@ def _axis_form(value):
 
 GainAxis = Annotated[
     Union[Annotated[GainRange, Tag("range")], Annotated[GainValues, Tag("values")]],
-    Discriminator(lambda v: "values" if isinstance(v, dict) and "values" in v
-                  else "range" if isinstance(v, dict) else None),
+    Discriminator(lambda v: None if not isinstance(v, dict) else
+                  "values" if "values" in v else "range"),
     BeforeValidator(_axis_form),
 ]
 
@@ -191,35 +194,22 @@ class Variation(_Spec):
 class Bounds(_Spec):
     """The feasible rectangle of Sec. V: MNF <= max_force (N), TSD <= max_slip (m)."""
 
-    max_force: Annotated[float, Field(gt=0, allow_inf_nan=False)]
-    max_slip: Annotated[float, Field(gt=0, allow_inf_nan=False)]
+    max_force: _Positive
+    max_slip: _Positive
 
 
 def _snapshots_form(value):
     """``snapshots: true`` asks for the default pictures; ``false`` for none."""
-    if value is True:
-        return Snapshots()
-    return None if value is False else value
+    return Snapshots() if value is True else None if value is False else value
 
 
 class Snapshots(_Spec):
-    """Pictures of the MuJoCo grasp for each gain pair of a time response (slipmj render).
-
-    Attributes:
-      width, height: pixels.
-      cameras: camera names of the scene; empty = all of them.
-    """
+    """Pictures of the MuJoCo grasp for each gain pair of a time response (slipmj render):
+    ``width`` x ``height`` pixels from ``cameras`` (empty = every camera of the scene)."""
 
     width: Annotated[int, Field(ge=1)] = 480
     height: Annotated[int, Field(ge=1)] = 360
-    cameras: tuple[str, ...] = ()
-
-    @field_validator("cameras", mode="before")
-    @classmethod
-    def _listed(cls, value):
-        if not isinstance(value, list) or not all(isinstance(x, str) for x in value):
-            raise _Invalid("", f"expected a list of camera names, got {_show(value)}")
-        return tuple(value)
+    cameras: Annotated[tuple[str, ...], BeforeValidator(_as_tuple)] = ()
 
 
 @dataclasses.dataclass(frozen=True)
@@ -234,13 +224,10 @@ class Case:
 
 def _plant_form(value):
     """A mapping of plant fields -> :class:`Plant`, each field checked by its Quantity."""
-    if value is None:
-        return Plant()
-    if isinstance(value, Plant):
-        return value
+    if value is None or isinstance(value, Plant):
+        return value or Plant()
     if not isinstance(value, dict):
-        raise _Invalid("", f"expected a mapping with keys {', '.join(PLANT_FIELDS)}, "
-                           f"got {_show(value)}")
+        raise _Invalid("", f"expected a mapping of plant fields, got {_show(value)}")
     for key in value:
         if key not in PLANT_FIELDS:
             raise _Invalid(str(key), f"unknown key (expected one of: {', '.join(PLANT_FIELDS)})")
@@ -250,60 +237,42 @@ def _plant_form(value):
         raise _Invalid(err.key, err.reason) from None
 
 
+def _controllers_form(value):
+    """``mpi`` means ``[mpi]``; each controller at most once."""
+    if not isinstance(value, list):
+        names = [k.value for k in ControllerKind]
+        if value not in names and not isinstance(value, ControllerKind):
+            raise _Invalid("", f"expected one of {', '.join(names)}, got {_show(value)}")
+        return (value,)
+    if len(set(map(str, value))) != len(value):
+        raise _Invalid("", "expected each controller at most once")
+    return tuple(value)
+
+
 class Experiment(_Spec):
-    """A validated experiment file. ``source`` is the file it came from."""
+    """A validated experiment file; ``source`` is the file it came from."""
 
     model_config = ConfigDict(strict=True, frozen=True, allow_inf_nan=False,
                               arbitrary_types_allowed=True)
+    _internal: ClassVar[tuple[str, ...]] = ("source",)
 
     name: str
-    description: str = ""
-    kind: ExperimentKind = ExperimentKind.SWEEP
-    backend: Backend = Backend.ONE_D
-    controllers: Annotated[tuple[ControllerKind, ...], Field(alias="controller")]
+    description: Annotated[str, BeforeValidator(lambda v: "" if v is None else v)] = ""
+    kind: Annotated[ExperimentKind, _Choice] = ExperimentKind.SWEEP
+    backend: Annotated[Backend, _Choice] = Backend.ONE_D
+    controller: Annotated[tuple[Annotated[ControllerKind, _Choice], ...], Field(min_length=1),
+                          BeforeValidator(_controllers_form)]
     plant: Annotated[Plant, BeforeValidator(_plant_form)] = Plant()
-    duration: Annotated[float, Field(gt=0, allow_inf_nan=False)] = NOMINAL_DURATION
+    duration: _Positive = NOMINAL_DURATION
     sweep: Sweep
     vary: Variation | None = None
     bounds: Bounds | None = None
-    figures: tuple[str, ...] = ()
-    method: Method = Method.AUTO
-    dt: Annotated[float, Field(gt=0, allow_inf_nan=False)] | None = None
+    figures: Annotated[tuple[str, ...], BeforeValidator(_as_tuple)] = ()
+    method: Annotated[Method, _Choice] = Method.AUTO
+    dt: _Positive | None = None
     chunk_size: Annotated[int, Field(ge=1)] = DEFAULT_CHUNK_SIZE
     snapshots: Annotated[Snapshots | None, BeforeValidator(_snapshots_form)] = None
     source: str = Field(default="<string>", exclude=True)
-
-    @model_validator(mode="before")
-    @classmethod
-    def _known_keys(cls, value):
-        if isinstance(value, dict):
-            allowed = [("controller" if k == "controllers" else k) for k in cls.model_fields
-                       if k != "source"]
-            for key in value:
-                if key not in allowed and key != "source":
-                    raise _Invalid(str(key), f"unknown key (expected one of: {', '.join(allowed)})")
-            for required in ("name", "controller", "sweep"):
-                if required not in value:
-                    raise _Invalid(required, "missing (required key)")
-        return value
-
-    @field_validator("kind", "backend", "method", mode="before")
-    @classmethod
-    def _choice(cls, value, info):
-        enum = cls.model_fields[info.field_name].annotation
-        return _enum(enum, value, "")
-
-    @field_validator("controllers", mode="before")
-    @classmethod
-    def _controllers(cls, value):
-        if isinstance(value, list):
-            if not value:
-                raise _Invalid("", "expected pi, mpi or a list of them, got an empty list")
-            kinds = tuple(_enum(ControllerKind, v, f"[{i}]") for i, v in enumerate(value))
-            if len(set(kinds)) != len(kinds):
-                raise _Invalid("", "expected each controller at most once")
-            return kinds
-        return (_enum(ControllerKind, value, ""),)
 
     @field_validator("name")
     @classmethod
@@ -312,25 +281,12 @@ class Experiment(_Spec):
             raise _Invalid("", f"expected letters, digits, '_', '-' or '.', got {value!r}")
         return value
 
-    @field_validator("description", mode="before")
-    @classmethod
-    def _description(cls, value):
-        return "" if value is None else value
-
-    @field_validator("figures", mode="before")
-    @classmethod
-    def _figure_list(cls, value):
-        if value is None:
-            return ()
-        if not isinstance(value, list) or not value:
-            raise _Invalid("", f"expected a list of figure names, got {_show(value)}")
-        return tuple(value)
-
     @field_validator("vary", mode="before")
     @classmethod
     def _vary_form(cls, value, info):
-        if value is None or value == {}:
-            return None
+        """``{plant.mass: [..]}`` or ``{plant.mass: {values: [..], labels: [..]}}``."""
+        if value is None or value == {} or isinstance(value, Variation):
+            return value or None
         if not isinstance(value, dict):
             raise _Invalid("", f"expected a mapping of one key to its values, got {_show(value)}")
         for key in value:
@@ -339,49 +295,43 @@ class Experiment(_Spec):
         if len(value) != 1:
             raise _Invalid("", f"expected one key, got {len(value)} ({', '.join(value)})")
         (key, spec), = value.items()
-        labels = None
-        values_key = key
+        labels, at = None, key
         if isinstance(spec, dict):
             for k in spec:
                 if k not in ("values", "labels"):
                     raise _Invalid(f"{key}.{k}", "unknown key (expected one of: values, labels)")
             if "values" not in spec:
                 raise _Invalid(f"{key}.values", "missing (expected a list of numbers)")
-            labels, spec, values_key = spec.get("labels"), spec["values"], f"{key}.values"
-        values = _number_list(spec, values_key, integer=key == "plant.seed")
-        if labels is not None:
-            if (not isinstance(labels, list) or len(labels) != len(values)
-                    or not all(isinstance(s, str) for s in labels)):
-                raise _Invalid(f"{key}.labels", f"expected a list of {len(values)} strings, "
-                                                f"one per value, got {_show(labels)}")
-        else:
+            labels, spec, at = spec.get("labels"), spec["values"], f"{key}.values"
+        values = _number_list(spec, at, integer=key == "plant.seed")
+        if labels is None:
             labels = [_default_label(key, v) for v in values]
+        elif (not isinstance(labels, list) or len(labels) != len(values)
+              or not all(isinstance(x, str) for x in labels)):
+            raise _Invalid(f"{key}.labels", f"expected a list of {len(values)} strings, one "
+                                            f"per value, got {_show(labels)}")
         if len(set(labels)) != len(values) or len(set(values)) != len(values):
             raise _Invalid(key, "expected distinct values (and labels)")
         variation = Variation(key=key, values=values, labels=tuple(labels))
-        plant = info.data.get("plant")
         for i, v in enumerate(values):
             try:
-                variation.apply(plant, v)
+                variation.apply(info.data.get("plant", Plant()), v)
             except PlantError as err:
-                raise _Invalid(f"{values_key}[{i}]", f"plant.{err.key}: {err.reason}") from None
+                raise _Invalid(f"{at}[{i}]", f"plant.{err.key}: {err.reason}") from None
         return variation
 
     @model_validator(mode="after")
     def _consistent(self):
-        n_pairs = len(self.kp.values) * len(self.ki.values)
-        if self.kind is ExperimentKind.TIME_RESPONSE and n_pairs > MAX_TIME_RESPONSE_PAIRS:
+        if self.kind is ExperimentKind.TIME_RESPONSE and self.n_pairs > MAX_TIME_RESPONSE_PAIRS:
             raise _Invalid("sweep", f"expected at most {MAX_TIME_RESPONSE_PAIRS} gain pairs "
-                                    f"for a time_response, got {n_pairs}")
+                                    f"for a time_response, got {self.n_pairs}")
         allowed = FIGURES[self.kind]
         for i, f in enumerate(self.figures):
             if f not in allowed:
                 raise _Invalid(f"figures[{i}]", f"expected one of {', '.join(allowed)} for kind "
                                                 f"{self.kind.value}, got {_show(f)}")
-        if not self.figures:
-            object.__setattr__(self, "figures", _default_figures(self.kind, self.vary,
-                                                                 self.bounds))
-        object.__setattr__(self, "figures", tuple(dict.fromkeys(self.figures)))
+        figures = self.figures or _default_figures(self.kind, self.vary, self.bounds)
+        object.__setattr__(self, "figures", tuple(dict.fromkeys(figures)))
         if "feasible" in self.figures and self.bounds is None:
             raise _Invalid("bounds", "missing (the feasible figure needs max_force and max_slip)")
         if self.snapshots is not None and self.kind is not ExperimentKind.TIME_RESPONSE:
@@ -390,6 +340,10 @@ class Experiment(_Spec):
         return self
 
     # -- what the runner uses -----------------------------------------------------------
+
+    @property
+    def controllers(self) -> tuple[ControllerKind, ...]:
+        return self.controller
 
     @property
     def kp(self) -> GainRange | GainValues:
@@ -415,33 +369,19 @@ class Experiment(_Spec):
 
     def to_dict(self) -> dict:
         """The resolved config as plain data; :func:`from_mapping` reads it back unchanged."""
-        out = {
-            "name": self.name,
-            "description": self.description,
-            "kind": self.kind.value,
-            "backend": self.backend.value,
-            "controller": [c.value for c in self.controllers],
-            "plant": self.plant.to_dict(),
-            "duration": self.duration,
-            "sweep": {"kp": self.kp.to_dict(), "ki": self.ki.to_dict()},
-            "figures": list(self.figures),
-            "method": self.method.value,
-            "dt": self.dt,
-            "chunk_size": self.chunk_size,
-        }
+        out = self.model_dump(mode="json", exclude={"vary", "plant", "sweep"},
+                              exclude_none=True)
+        out["plant"] = self.plant.to_dict()
+        out["sweep"] = {"kp": self.kp.to_dict(), "ki": self.ki.to_dict()}
+        out["dt"] = self.dt
         if self.vary is not None:
             out["vary"] = self.vary.to_dict()
-        if self.bounds is not None:
-            out["bounds"] = self.bounds.model_dump()
-        if self.snapshots is not None:
-            out["snapshots"] = {**self.snapshots.model_dump(),
-                                "cameras": list(self.snapshots.cameras)}
         return out
 
     def to_yaml(self) -> str:
         return yaml.safe_dump(self.to_dict(), sort_keys=False)
 
-    def replace(self, **changes) -> "Experiment":
+    def replace(self, **changes) -> Experiment:
         """A copy with some fields changed (not validated again)."""
         return self.model_copy(update=changes)
 
@@ -450,22 +390,9 @@ class Experiment(_Spec):
 
 
 def _show(value) -> str:
-    if isinstance(value, dict):
-        return "a mapping"
-    if isinstance(value, list):
-        return "a list"
-    if value is None:
-        return "nothing (null)"
-    return f"{type(value).__name__} {value!r}"
-
-
-def _enum(enum, value, key: str):
-    names = [e.value for e in enum]
-    if not isinstance(value, str) or value not in names:
-        if isinstance(value, enum):
-            return value
-        raise _Invalid(key, f"expected one of {', '.join(names)}, got {_show(value)}")
-    return enum(value)
+    if isinstance(value, (dict, list)):
+        return "a mapping" if isinstance(value, dict) else "a list"
+    return "nothing (null)" if value is None else f"{type(value).__name__} {value!r}"
 
 
 def _number_list(value, key: str, *, integer: bool = False) -> tuple:
@@ -500,9 +427,8 @@ def _default_figures(kind, vary, bounds) -> tuple[str, ...]:
 # -- pydantic's errors in slipmj's words -------------------------------------------------
 
 _WHAT = {"float_type": "a number", "int_type": "an integer", "string_type": "a string",
-         "dict_type": "a mapping", "model_type": "a mapping", "list_type": "a list",
-         "tuple_type": "a list", "finite_number": "a finite number",
-         "int_from_float": "an integer", "bool_type": "true or false"}
+         "dict_type": "a mapping", "model_type": "a mapping", "tuple_type": "a list",
+         "finite_number": "a finite number", "int_from_float": "an integer"}
 
 
 def _path(loc) -> str:
@@ -517,27 +443,27 @@ def _path(loc) -> str:
 
 def _message(error: dict) -> tuple[str, str]:
     """(key path, reason) of one pydantic error, in the wording of slipmj's messages."""
-    kind, ctx = error["type"], error.get("ctx") or {}
-    cause = ctx.get("error")
-    key = _path(error["loc"])
-    if isinstance(cause, _Invalid):
-        sub = cause.key
-        if sub:
-            key = f"{key}{sub}" if sub.startswith("[") else (f"{key}.{sub}" if key else sub)
+    kind, ctx, given = error["type"], error.get("ctx") or {}, error.get("input")
+    key, cause = _path(error["loc"]), ctx.get("error")
+    if isinstance(cause, _Invalid):  # our own check: it names its key relative to loc
+        if cause.key:
+            key = f"{key}{cause.key}" if cause.key.startswith("[") or not key else \
+                f"{key}.{cause.key}"
         return key, cause.reason
-    given = error.get("input")
     if kind == "missing":
         return key, "missing (required key)"
     if kind in ("greater_than", "greater_than_equal"):
         bound = ctx.get("gt", ctx.get("ge"))
-        what = "an integer" if isinstance(bound, int) and not isinstance(bound, bool) else "a number"
-        op = ">" if kind == "greater_than" else ">="
-        return key, f"expected {what} {op} {bound:g}, got {given!r}"
+        what = "an integer" if isinstance(bound, int) else "a number"
+        return key, f"expected {what} {'>' if 'gt' in ctx else '>='} {bound:g}, got {given!r}"
+    if kind == "enum":
+        names = ctx["expected"].replace("'", "").replace(" or ", ", ")
+        return key, f"expected one of {names}, got {_show(given)}"
     if kind == "too_short":
         return key, f"expected a non-empty list, got {_show(given)}"
     if kind in ("union_tag_invalid", "union_tag_not_found"):
-        return key, ("expected {start, stop, num}, {values: [...]} or a list of numbers, got "
-                     f"{_show(given)}")
+        return key, ("expected {start, stop, num}, {values: [...]} or a list of numbers, "
+                     f"got {_show(given)}")
     if kind in _WHAT:
         return key, f"expected {_WHAT[kind]}, got {_show(given)}"
     return key, error["msg"]
@@ -551,7 +477,7 @@ def from_mapping(raw, source: str = "<string>", *, overridden=()) -> Experiment:
     if not isinstance(raw, dict):
         raise ConfigError(source, "", f"expected a mapping at the top, got {_show(raw)}")
     try:
-        return Experiment.model_validate({**raw, "source": str(source)})
+        return Experiment.model_validate(raw).replace(source=str(source))
     except ValidationError as err:
         key, reason = _message(err.errors(include_url=False)[0])
         if any(key == o or key.startswith((o + ".", o + "[")) for o in overridden):
