@@ -10,7 +10,7 @@ from pathlib import Path
 
 from slipmj.cli import main
 
-EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
+EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 PNG = b"\x89PNG\r\n\x1a\n"
 
 

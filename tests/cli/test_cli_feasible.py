@@ -12,7 +12,7 @@ from slipmj.cli import main
 from slipmj.core.feasible import analyse
 from slipmj.experiments.store import read_table
 
-EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
+EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 
 
 @pytest.fixture(scope="module")

@@ -24,7 +24,7 @@ from slipmj.experiments.schema import ConfigError
 from slipmj.experiments.store import read_table
 from slipmj.onedim import closed_form
 
-EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
+EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 FILES = sorted(EXPERIMENTS.glob("*.yaml"))
 SMALL = ["sweep.kp.num=3", "sweep.ki.num=4", "duration=3"]
 #: Time responses keep their gains; a 1.5 s run keeps their MuJoCo snapshots quick.
