@@ -43,13 +43,21 @@ import dataclasses
 import re
 from enum import Enum
 from pathlib import Path
-from typing import Annotated, Any, ClassVar, Union
+from typing import Annotated, Any, ClassVar
 
 import numpy as np
 import yaml
 from pydantic import (
-    BaseModel, BeforeValidator, ConfigDict, Discriminator, Field, Tag, ValidationError,
-    field_validator, model_validator)
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Discriminator,
+    Field,
+    Tag,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 from slipmj.core.choices import Backend, Method
 from slipmj.core.controllers import ControllerKind
@@ -162,7 +170,7 @@ def _axis_form(value):
 
 
 GainAxis = Annotated[
-    Union[Annotated[GainRange, Tag("range")], Annotated[GainValues, Tag("values")]],
+    Annotated[GainRange, Tag("range")] | Annotated[GainValues, Tag("values")],
     Discriminator(lambda v: None if not isinstance(v, dict) else
                   "values" if "values" in v else "range"),
     BeforeValidator(_axis_form),

@@ -13,12 +13,13 @@ What makes the slip visible in every picture:
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from slipmj.errors import InputError
+from slipmj.errors import InputError, UnavailableError
 from slipmj.gripper import media
 
 #: Colour of the initial-contact-height marker (RGBA).
@@ -77,7 +78,13 @@ class Painter:
         self.model = model
         self.rec = recording
         self.data = mujoco.MjData(model)
-        self.renderer = mujoco.Renderer(model, height, width)
+        try:
+            self.renderer = mujoco.Renderer(model, height, width)
+        except (mujoco.FatalError, RuntimeError, OSError, ImportError, AttributeError) as err:
+            # A GL library that loads but cannot make a context (no EGL device, a broken
+            # Mesa): what the user can fix is the library, so say which one was used.
+            raise UnavailableError(f"cannot render with MUJOCO_GL="
+                                   f"{os.environ.get('MUJOCO_GL', '')!r}: {err}") from None
         self.mark = model.site(recording.mark_site).id
         self._pose(0)
         self.mark_start = self.data.site_xpos[self.mark].copy()

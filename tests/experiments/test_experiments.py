@@ -6,7 +6,6 @@ stays within a few tens of seconds on a shared 2-core machine.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import os
 from pathlib import Path
