@@ -1,19 +1,27 @@
 """Figures of an experiment run (paper Figs. 3-15), drawn from finished results.
 
 Nothing here simulates: every function reads the :class:`~slipmj.experiments.runner.Group`
-list of a run (results per variation and controller, with their Pareto fronts) and
-writes one PNG through :func:`slipmj.figures.canvas.save_figure` (atomic). Axes are MNF (N)
-up and TSD (m) across on a log scale, as in the paper.
+list of a run (results per variation and controller, with their Pareto fronts). Each
+``build_*`` returns one Figure holding all panels of the paper's figure, lettered as the
+paper letters them; :func:`draw` writes them through
+:func:`slipmj.figures.canvas.save_figure` (atomic). The first controller of an
+experiment is the paper's; panels for the others are titled ``extra:``. TSD axes are
+logarithmic, as in the paper.
 
 Figures (``figures:`` in an experiment file):
-  time_response        v, slip distance, f_n over time and the MNF/TSD points, one
+  time_response        a) v, b) slip distance, c) f_n over time, d) MNF and TSD, one
                        column per controller (Figs. 3, 4, 7)
-  pareto               all sweep points, Pareto front highlighted (Figs. 5a, 8a)
-  pareto_gains         K_P vs K_I of the Pareto-optimal pairs, coloured by MNF (5b, 8b)
-  gains_vs_objectives  K_P and K_I along the front against MNF and TSD (Figs. 6, 9)
-  fronts               overlaid fronts, one per variation (Figs. 10a-14a)
-  front_gains          K_P and K_I along each variation's front against MNF (10b-14b)
-  feasible             the front with the feasible rectangle (Fig. 15)
+  pareto               a) all MNF/TSD points, the front highlighted, with the fronts of
+                       the other controllers; b) the Pareto-optimal gains in the
+                       K_P-K_I plane (Figs. 5, 8)
+  gains_vs_objectives  Pareto-optimal K_P and K_I against a) MNF and b) TSD (Figs. 6, 9)
+  fronts               a) one front per variation; b) the Pareto-optimal gains of each
+                       variation in the K_P-K_I plane, and their K_I range per K_P
+                       side by side (Figs. 10-14)
+  feasible             the front and the feasible rectangle (Fig. 15)
+
+Tied gain pairs (the same MNF and TSD) are drawn as intervals of K_I
+(:mod:`slipmj.figures.gains`), never as overlapping points.
 """
 
 from __future__ import annotations
@@ -21,22 +29,70 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from matplotlib.colors import Normalize
+from matplotlib.lines import Line2D
 
 from slipmj.core.feasible import analyse
-from slipmj.core.pareto import distinct_points
+from slipmj.core.pareto import distinct_points, quantize
+from slipmj.figures import gains as tied
 from slipmj.figures import runs as plotting
-from slipmj.figures.canvas import colours as colour_cycle
-from slipmj.figures.canvas import new_figure, save_figure
+from slipmj.figures.canvas import (
+    caption,
+    legend_outside,
+    new_figure,
+    new_mosaic,
+    panel_title,
+    save_figure,
+)
 
-_TSD = "total slip distance TSD (m)"
-_MNF = "maximum normal force MNF (N)"
+_TSD = plotting.TSD_LABEL
+_MNF = plotting.MNF_LABEL
 _KP = "$K_P$ (N s/m)"
 _KI = "$K_I$ (N/m)"
-_BACKEND = {"1d": "1-D model", "mujoco": "MuJoCo"}
+_BACKEND = {"1d": "1-D model", "mujoco": "MuJoCo gripper"}
+_STYLES = ["-", "--", ":", "-."]
+_MARKERS = ["o", "s", "^", "D"]
+
+
+# -- what every figure says ------------------------------------------------------------
 
 
 def _title(exp) -> str:
     return f"{exp.description or exp.name}  [{_BACKEND.get(exp.backend.value, exp.backend.value)}]"
+
+
+def _grid_steps(exp) -> str:
+    steps = []
+    for name, axis, unit in (("K_P", exp.kp.values, "N s/m"), ("K_I", exp.ki.values, "N/m")):
+        d = np.unique(np.round(np.diff(axis), 9))
+        steps.append(f"${name}$ step {d[0]:g} {unit}" if d.size == 1 else
+                     f"{len(axis)} values of ${name}$")
+    return ", ".join(steps)
+
+
+def deviations(exp, *, sweep: bool) -> str:
+    """The caption: where this figure's model departs from, or adds to, the paper."""
+    plants = [c.plant for c in exp.cases()]
+    parts = []
+    if exp.backend.value == "1d":
+        parts.append(r"1-D model. Stick test $\mu_{st}f_n\geq|mg+f_d|$, a correction: the "
+                     r"paper's eq. 5 tests $|f_d|$ alone, which with $f_d=0$ would let a held "
+                     "body fall.")
+    else:
+        parts.append("MuJoCo gripper (slipmj/models/gripper): $f_n$ is the total normal "
+                     r"force of both pads, $\mu f_n$ the friction.")
+    parts.append(r"$g=9.81$ m/s$^2$ is slipmj's choice (the paper gives none).")
+    if sweep:
+        parts.append(f"Gain grid: {_grid_steps(exp)} (the step is slipmj's choice; the paper "
+                     "gives only the ranges).")
+    if any(p.tau > 0 for p in plants):
+        parts.append(r"$T_{act}$: the unity-gain lag $Tf_n'=u-f_n$ (the paper's eq. 14 prints "
+                     "a lag of steady-state gain $T$).")
+    if any(p.noise_psd > 0 for p in plants):
+        parts.append(f"Noise: band-limited white noise held for {plants[-1].noise_dt:g} s "
+                     "(Simulink's default; the paper gives no sample time), one realisation "
+                     "for every run.")
+    return " ".join(parts)
 
 
 def _by_controller(exp, groups):
@@ -47,214 +103,313 @@ def _case_name(g) -> str:
     return g.label or "nominal"
 
 
+def _who(ctrl, g=None) -> str:
+    return ctrl.value.upper() + (f", {g.label}" if g is not None and g.label else "")
+
+
+def _nominal(exp, gs):
+    """The group of the unvaried plant (the experiment's own), else the first."""
+    return next((g for g in gs if g.case.plant == exp.plant), gs[0])
+
+
 def draw(exp, groups, fig_dir) -> list[Path]:
     """Draws every figure named in ``exp.figures`` into ``fig_dir``; returns the paths."""
     fig_dir = Path(fig_dir)
-    paths = []
-    for name in exp.figures:
-        paths.append(_DRAW[name](exp, groups, fig_dir / f"{name}.png"))
-    return paths
+    return [save_figure(BUILD[name](exp, groups), fig_dir / f"{name}.png")
+            for name in exp.figures]
 
 
-def time_response(exp, groups, path) -> Path:
+# -- time responses (Figs. 3, 4, 7) ---------------------------------------------------------
+
+
+def build_time_response(exp, groups):
     cols = _by_controller(exp, groups)
-    fig, axes = new_figure(4, len(cols), figsize=(5.5 * len(cols), 12), squeeze=False)
-    styles = ["-", "--", ":", "-."]
-    colours = colour_cycle()
-    stops = [s for g in groups for s in g.result.stop_time if np.isfinite(s)]
-    t_show = min(exp.duration, 3.0 * max(stops)) if stops else exp.duration
+    ncol = len(cols)
+    if ncol == 1:  # a) b) / c) d), as a page would print them
+        fig, grid = new_figure(2, 2, figsize=(11, 8.5))
+        axes = grid.reshape(4, 1)
+    else:  # one column per controller, so each row compares them
+        fig, axes = new_figure(4, ncol, figsize=(5.6 * ncol, 13), squeeze=False)
+    t_show = plotting.shown_until([g.result for g in groups])  # one range for all panels
+    curves = []
     for j, (ctrl, gs) in enumerate(cols):
-        ax_v, ax_x, ax_f, ax_p = axes[:, j]
-        for g in gs:
-            r, ls = g.result, styles[g.case.index % len(styles)]
-            for i in range(r.n):
-                c = colours[i % len(colours)]
-                lab = f"$K_P$={r.kp[i]:g}, $K_I$={r.ki[i]:g}"
-                if g.label:
-                    lab += f" ({g.label})"
-                ax_v.plot(r.t, r.velocity[i], ls, color=c, label=lab)
-                ax_x.plot(r.t, r.slip[i], ls, color=c)
-                ax_f.plot(r.t, r.normal_force[i], ls, color=c)
-                ax_p.plot(r.tsd[i], r.mnf[i], "o", color=c, ms=8, label=lab)
-        for ax, ylabel, letter in ((ax_v, "slip velocity $v$ (m/s)", "a"),
-                                   (ax_x, r"slip distance $\delta$ (m)", "b"),
-                                   (ax_f, "normal force $f_n$ (N)", "c")):
-            ax.set_xlabel("time $t$ (s)")
-            ax.set_ylabel(ylabel)
-            ax.set_xlim(0, t_show)
-            ax.grid(alpha=0.3)
-            ax.set_title(f"{letter}) {ctrl.value.upper()}", loc="left")
-        ax_p.set_xlabel(_TSD)
-        ax_p.set_ylabel(_MNF)
-        ax_p.grid(alpha=0.3)
-        ax_p.set_title(f"d) {ctrl.value.upper()}: MNF and TSD", loc="left")
-        ax_v.legend(fontsize=8)
-    if len(cols) > 1:  # same scales, so PI and MPI compare at a glance
-        for row in axes:
-            lo = min(a.get_ylim()[0] for a in row)
-            hi = max(a.get_ylim()[1] for a in row)
-            for a in row:
-                a.set_ylim(lo, hi)
+        entries = [(g.result, _STYLES[g.case.index % 4], _MARKERS[g.case.index % 4],
+                    _who(ctrl, g)) for g in gs]
+        curves += plotting.draw_time_response(axes[:, j], entries, t_show, letters=j == 0,
+                                              who=ctrl.value.upper())
+    if ncol > 1:  # same scales, so the controllers compare at a glance
+        for row in axes[:3]:
+            plotting.same_limits(row, x=False)
+        plotting.same_limits(axes[3])
+    handles, texts = plotting.legend_entries(curves, by_gains=True)
+    marker, marker_text = plotting.stop_marker_handle(axes[0, 0])
+    legend_outside(axes[3, 0], where="below", handles=handles + [marker],
+                   labels=texts + [marker_text], ncols=1)
     fig.suptitle(_title(exp))
-    fig.tight_layout()
-    return save_figure(fig, path)
+    caption(fig, f"Each run is shown until it has stopped (FTC, marked) or its slip is within "
+                 f"{100 * plotting.SETTLED_FRACTION:g} % of its TSD. " + _fsd_note(exp) + " "
+            + deviations(exp, sweep=False))
+    return fig
 
 
-def pareto(exp, groups, path) -> Path:
+def _fsd_note(exp) -> str:
+    plants = [c.plant for c in exp.cases()]
+    if exp.backend.value == "1d" and all(p.tau == 0 and p.noise_psd == 0 for p in plants):
+        return ("Finite slip is proven here: with K_I > 0 the sliding phase is eq. 13, "
+                "whose positive coefficients make v decay exponentially.")
+    return ("Finite slip is inferred (stopped, or K_I > 0), not proven, for this model.")
+
+
+# -- a sweep's cloud and its gains (Figs. 5, 8) -------------------------------------------
+
+
+def _gain_panel(ax, g, *, norm, letter, ctrl, exp):
+    iv = tied.intervals(g.result, g.front)
+    bars = tied.draw_bars(ax, iv, tied.grid_step(exp.kp.values), norm=norm)
+    ax.set_xlabel(_KP)
+    ax.set_ylabel(_KI)
+    _gain_limits(ax, exp)
+    ax.grid(alpha=0.3)
+    panel_title(ax, letter, f"Pareto-optimal gains ({_who(ctrl, g)}): {g.front.size:,} pairs, "
+                            f"{distinct_points(_points(g.result), g.front):,} distinct runs")
+    proxy = Line2D([], [], color="0.4", lw=4)
+    legend_outside(ax, where="below", handles=[proxy], ncols=1,
+                   labels=["one bar per set of $K_I$ giving the same run (MNF and TSD) "
+                           "at that $K_P$; colour: its MNF"])
+    return bars
+
+
+def _gain_limits(ax, exp):
+    kp, ki = exp.kp.values, exp.ki.values
+    dkp = (max(kp) - min(kp)) / 50 or 1.0
+    dki = (max(ki) - min(ki)) / 50 or 1.0
+    ax.set_xlim(min(kp) - dkp, max(kp) + dkp)
+    ax.set_ylim(min(ki) - dki, max(ki) + dki)
+
+
+def _points(r):
+    return np.column_stack([r.mnf, r.tsd])
+
+
+def _mnf_norm(groups):
+    mnf = np.concatenate([g.result.mnf[g.front] for g in groups])
+    mnf = mnf[np.isfinite(mnf)]
+    return Normalize(float(mnf.min()), float(mnf.max())) if mnf.size else None
+
+
+def build_pareto(exp, groups):
     cols = _by_controller(exp, groups)
-    nrows = len(exp.cases())
-    fig, axes = new_figure(nrows, len(cols), figsize=(6 * len(cols), 4.8 * nrows),
-                             squeeze=False, sharex=True, sharey=True)
-    for j, (ctrl, gs) in enumerate(cols):
-        for i, g in enumerate(gs):
-            title = f"{ctrl.value.upper()}" + (f", {g.label}" if g.label else "")
-            plotting.plot_sweep(g.result, None, ax=axes[i, j], title=title)
+    cases = exp.cases()
+    rows_per_case = len(cols)
+    fig, axes = new_figure(rows_per_case * len(cases), 2,
+                           figsize=(13, 5.2 * rows_per_case * len(cases)), squeeze=False)
+    norm = _mnf_norm(groups)
+    clouds = []
+    for c, case in enumerate(cases):
+        here = [(ctrl, next(g for g in gs if g.case.index == case.index)) for ctrl, gs in cols]
+        for j, (ctrl, g) in enumerate(here):
+            ax_cloud, ax_gain = axes[c * rows_per_case + j]
+            paper = j == 0
+            plotting.plot_sweep(ax_cloud, g.result, g.front, colour=f"C{j}", name=_who(ctrl))
+            if paper:  # the paper highlights every controller's front together (Fig. 8a)
+                for k, (other, og) in enumerate(here[1:], start=1):
+                    plotting.draw_front(ax_cloud, og.result, og.front, colour=f"C{k}",
+                                        name=_who(other), ls=_STYLES[k % 4],
+                                        marker=_MARKERS[k % 4])
+            suffix = f" ({case.label})" if case.label else ""
+            panel_title(ax_cloud, "a" if paper else None,
+                        ("MNF and TSD of every gain pair, fronts highlighted" if paper else
+                         f"{_who(ctrl)}: MNF and TSD of every gain pair") + suffix)
+            legend_outside(ax_cloud, where="below", ncols=1, markerscale=3)
+            clouds.append(ax_cloud)
+            bars = _gain_panel(ax_gain, g, norm=norm, letter="b" if paper else None, ctrl=ctrl,
+                               exp=exp)
+            fig.colorbar(bars, ax=ax_gain, label=_MNF)
+    plotting.same_limits(clouds)
     fig.suptitle(_title(exp))
-    fig.tight_layout()
-    return save_figure(fig, path)
+    caption(fig, deviations(exp, sweep=True))
+    return fig
 
 
-def pareto_gains(exp, groups, path) -> Path:
+# -- gains against the objectives (Figs. 6, 9) ------------------------------------------
+
+
+def build_gains_vs_objectives(exp, groups):
     cols = _by_controller(exp, groups)
-    fig, axes = new_figure(1, len(cols), figsize=(6 * len(cols), 4.8), squeeze=False)
+    fig, axes = new_figure(2, 2 * len(cols), figsize=(6.2 * len(cols) * 2 / 1.6, 9),
+                           squeeze=False)
+    tsd_axes, mnf_axes = [], []
     for j, (ctrl, gs) in enumerate(cols):
-        ax = axes[0, j]
-        markers = ["o", "s", "^", "D"]
-        for g in gs:
-            r, f = g.result, g.front
-            sc = ax.scatter(r.kp[f], r.ki[f], c=r.mnf[f], s=14, cmap="viridis",
-                            marker=markers[g.case.index % 4], label=_case_name(g))
-        fig.colorbar(sc, ax=ax, label=_MNF)
-        ax.set_xlabel(_KP)
-        ax.set_ylabel(_KI)
-        ax.set_xlim(min(exp.kp.values) - 1, max(exp.kp.values) + 1)
-        ax.set_ylim(min(exp.ki.values) - 5, max(exp.ki.values) + 5)
-        ax.grid(alpha=0.3)
-        ax.legend(title="Pareto-optimal gains", fontsize=8)
-        ax.set_title(f"b) {ctrl.value.upper()}", loc="left")
-    fig.suptitle(_title(exp))
-    fig.tight_layout()
-    return save_figure(fig, path)
-
-
-def _gain_lines(groups, axes_mnf, axes_tsd, *, by_case: bool):
-    """K_P (row 0) and K_I (row 1) along each front, against MNF and TSD."""
-    # Markers only: MPI fronts hold ties (every K_I with the same K_P can give the same
-    # MNF and TSD when the PI output peaks at t = 0), which a line would zigzag through.
-    markers = [".", "x", "+", "1"]
-    for k, g in enumerate(groups):
-        r, f = g.result, g.front
-        colour = f"C{k}"
-        name = (_case_name(g) if by_case else g.controller.value.upper())
-        for row, gains in enumerate((r.kp, r.ki)):
-            kw = dict(color=colour, ls="none", marker=markers[k % 4], ms=3, label=name)
-            if axes_mnf is not None:
-                axes_mnf[row].plot(r.mnf[f], gains[f], **kw)
-            if axes_tsd is not None:
-                axes_tsd[row].plot(r.tsd[f], gains[f], **kw)
-
-
-def gains_vs_objectives(exp, groups, path) -> Path:
-    fig, axes = new_figure(2, 2, figsize=(11, 8))
-    _gain_lines(groups, axes[:, 0], axes[:, 1], by_case=False)
-    for row, ylabel in enumerate((_KP, _KI)):
-        axes[row, 0].set_xlabel(_MNF)
-        axes[row, 1].set_xlabel(_TSD)
-        axes[row, 1].set_xscale("log")
-        for col in range(2):
-            ax = axes[row, col]
-            ax.set_ylabel(f"Pareto-optimal {ylabel}")
-            ax.grid(alpha=0.3, which="both")
-            ax.legend(fontsize=8)
-    axes[0, 0].set_title("a) gains vs MNF", loc="left")
-    axes[0, 1].set_title("b) gains vs TSD", loc="left")
-    fig.suptitle(_title(exp))
-    fig.tight_layout()
-    return save_figure(fig, path)
-
-
-def fronts(exp, groups, path) -> Path:
-    cols = _by_controller(exp, groups)
-    fig, axes = new_figure(1, len(cols), figsize=(6.5 * len(cols), 5), squeeze=False,
-                             sharey=True)
-    for j, (ctrl, gs) in enumerate(cols):
-        ax = axes[0, j]
+        paper = j == 0
         for k, g in enumerate(gs):
-            r, f = g.result, g.front
-            ax.plot(r.tsd[f], r.mnf[f], "o-", ms=2.5, lw=1, color=f"C{k}",
-                    label=f"{_case_name(g)} ({f.size} gain pairs, "
-                          f"{distinct_points(np.column_stack([r.mnf, r.tsd]), f)} distinct)")
-        ax.set_xscale("log")
-        ax.set_xlabel(_TSD)
-        ax.set_ylabel(_MNF)
-        ax.grid(alpha=0.3, which="both")
-        ax.legend(title="Pareto-optimal front", fontsize=8)
-        ax.set_title(f"a) {ctrl.value.upper()}", loc="left")
+            iv = tied.intervals(g.result, g.front)
+            colour, name = f"C{j + k}", _who(ctrl, g)
+            for col, x in ((2 * j, iv.mnf), (2 * j + 1, iv.tsd)):
+                ax_kp, ax_ki = axes[0, col], axes[1, col]
+                ax_kp.plot(x, iv.kp, ls="none", marker=".", ms=3, color=colour,
+                           label=f"{name}: Pareto-optimal $K_P$")
+                # a tied set is one x: its K_I form a bar there, not a pile of points
+                ax_ki.vlines(x, iv.ki_lo, iv.ki_hi, color=colour, lw=1.2,
+                             label=f"{name}: Pareto-optimal $K_I$ (a bar: the $K_I$ of one "
+                                   "tied set)")
+                ax_ki.plot(x[iv.count == 1], iv.ki_lo[iv.count == 1], ls="none", marker=".",
+                           ms=2, color=colour)
+        for col, what in ((2 * j, "MNF"), (2 * j + 1, "TSD")):
+            letter = ("a" if what == "MNF" else "b") if paper else None
+            for row, gain in enumerate(("$K_P$", "$K_I$")):
+                ax = axes[row, col]
+                ax.set_xlabel(_MNF if what == "MNF" else _TSD)
+                ax.set_ylabel(f"Pareto-optimal {(_KP, _KI)[row]}")
+                ax.grid(alpha=0.3, which="both")
+                panel_title(ax, letter, f"{ctrl.value.upper()}: {gain} against {what}")
+                (mnf_axes if what == "MNF" else tsd_axes).append(ax)
+            for ax in axes[:, col]:
+                if what == "TSD":
+                    ax.set_xscale("log")
+        handles = [h for ax in axes[:, 2 * j] for h in ax.get_legend_handles_labels()[0]]
+        legend_outside(axes[1, 2 * j], where="below", ncols=1, handles=handles)
+    for ax_list in (mnf_axes, tsd_axes):  # every controller on the same scales
+        plotting.same_limits(ax_list[0::2])
+        plotting.same_limits(ax_list[1::2])
     fig.suptitle(_title(exp))
-    fig.tight_layout()
-    return save_figure(fig, path)
+    caption(fig, "Panels follow the paper's captions of Figs. 6 and 9 (a: against MNF, b: "
+                 "against TSD); its text (Sec. III-B) names them the other way round. A "
+                 "vertical bar: the $K_I$ of one tied set (pairs with the same MNF and TSD). "
+            + deviations(exp, sweep=True))
+    return fig
 
 
-def front_gains(exp, groups, path) -> Path:
+# -- one front per variation (Figs. 10-14) -----------------------------------------------
+
+
+def build_fronts(exp, groups):
     cols = _by_controller(exp, groups)
-    fig, axes = new_figure(2, len(cols), figsize=(6.5 * len(cols), 8), squeeze=False,
-                             sharex=True)
+    k = len(exp.cases())
+    ncol = k + 1
+    wide = (ncol + 1) // 2
+    mosaic = []
+    for j in range(len(cols)):
+        mosaic.append([f"a{j}"] * wide + [f"d{j}"] * (ncol - wide))
+        mosaic.append([f"b{j}_{i}" for i in range(k)] + [f"e{j}"])
+    fig, ax = new_mosaic(mosaic, figsize=(4.6 * ncol, 10 * len(cols)))
     for j, (ctrl, gs) in enumerate(cols):
-        _gain_lines(gs, axes[:, j], None, by_case=True)
-        for row, ylabel in enumerate((_KP, _KI)):
-            ax = axes[row, j]
-            ax.set_ylabel(f"Pareto-optimal {ylabel}")
-            ax.grid(alpha=0.3)
-            ax.legend(fontsize=8)
-        axes[1, j].set_xlabel(_MNF)
-        axes[0, j].set_title(f"b) {ctrl.value.upper()}: gains along each front", loc="left")
+        paper = j == 0
+        who = ctrl.value.upper()
+        ref = _nominal(exp, gs)
+        ref_curve = plotting.front_curve(ref.result, ref.front)
+        ax_a, ax_d, ax_e = ax[f"a{j}"], ax[f"d{j}"], ax[f"e{j}"]
+        for i, g in enumerate(gs):
+            colour = f"C{i}"
+            # thick and pale first, thin on top: fronts that coincide all stay visible
+            width = 1.0 + 2.5 * (k - 1 - i) / max(k - 1, 1)
+            plotting.draw_front(ax_a, g.result, g.front, colour=colour, name=_case_name(g),
+                                ls=_STYLES[i % 4], marker="", lw=width,
+                                alpha=0.55 if i < k - 1 else 1.0)
+            curve = plotting.front_curve(g.result, g.front)
+            rel_tsd, rel = plotting.relative_to(curve, ref_curve)
+            ax_d.step(rel_tsd, 100 * rel, where="post", color=colour, ls=_STYLES[i % 4],
+                      lw=width, alpha=0.55 if i < k - 1 else 1.0, label=_case_name(g))
+            iv = tied.intervals(g.result, g.front)
+            ax_b = ax[f"b{j}_{i}"]
+            tied.draw_bars(ax_b, iv, tied.grid_step(exp.kp.values), colour=colour)
+            ax_b.set_xlabel(_KP)
+            ax_b.set_ylabel(_KI)
+            _gain_limits(ax_b, exp)
+            ax_b.grid(alpha=0.3)
+            panel_title(ax_b, "b" if paper else None,
+                        f"{who}, {_case_name(g)}: {g.front.size:,} Pareto-optimal pairs",
+                        fontsize=9)
+            kps, lo, hi = tied.envelope(iv)
+            shared = tied.shared_fraction(tied.pairs(g.result, g.front),
+                                          tied.pairs(ref.result, ref.front))
+            name = _case_name(g) + ("" if g is ref else f": {100 * shared:.0f} % shared")
+            for edge in (lo, hi):
+                ax_e.step(kps, edge, where="mid", color=colour, ls=_STYLES[i % 4], lw=1.3,
+                          label=name if edge is lo else None)
+        ax_a.set_xscale("log")
+        ax_a.set_xlabel(_TSD)
+        ax_a.set_ylabel(_MNF)
+        ax_a.grid(alpha=0.3, which="both")
+        panel_title(ax_a, "a" if paper else None, f"{who}: Pareto-optimal fronts")
+        legend_outside(ax_a, where="below", ncols=1)
+        ax_d.set_xscale("log")
+        ax_d.set_xlabel(_TSD)
+        ax_d.set_ylabel(f"MNF needed, relative to {_case_name(ref)} (%)")
+        ax_d.grid(alpha=0.3, which="both")
+        panel_title(ax_d, None, f"{who}: least MNF that keeps TSD within a bound, relative "
+                                f"to {_case_name(ref)}")
+        legend_outside(ax_d, where="below", ncols=1)
+        ax_e.set_xlabel(_KP)
+        ax_e.set_ylabel(_KI)
+        _gain_limits(ax_e, exp)
+        ax_e.grid(alpha=0.3)
+        panel_title(ax_e, "b" if paper else None, f"{who}: all, lowest and highest $K_I$",
+                    fontsize=9)
+        legend_outside(ax_e, where="below", ncols=1,
+                       title=f"shared with {_case_name(ref)}:\n"
+                             r"$|A \cap B|\,/\,|A \cup B|$ of the gain pairs")
     fig.suptitle(_title(exp))
-    fig.tight_layout()
-    return save_figure(fig, path)
+    caption(fig, "b): the Pareto-optimal $K_I$ at each $K_P$, one bar per set of $K_I$ that "
+                 "gives one and the same run (MPI ties most gain pairs), one panel per "
+                 "variation; the last panel overlays every variation's lowest and highest "
+                 "Pareto-optimal $K_I$ per $K_P$. " + deviations(exp, sweep=True))
+    return fig
 
 
-def feasible(exp, groups, path) -> Path:
-    from matplotlib.patches import Rectangle
+# -- the feasible rectangle (Fig. 15) -----------------------------------------------------
 
+
+def build_feasible(exp, groups):
     F, L = exp.bounds.max_force, exp.bounds.max_slip
     cols = _by_controller(exp, groups)
-    fig, axes = new_figure(1, len(cols), figsize=(6.5 * len(cols), 5), squeeze=False,
-                             sharey=True)
+    fig, axes = new_figure(1, len(cols), figsize=(9.5 * len(cols), 5.4), squeeze=False,
+                           sharey=True)
     for j, (ctrl, gs) in enumerate(cols):
         ax = axes[0, j]
         verdicts = []
         for k, g in enumerate(gs):
             r, f = g.result, g.front
-            ax.plot(r.tsd[f], r.mnf[f], "-", lw=1, color=f"C{k}",
-                    label=f"POF {_case_name(g)}" if g.label else "Pareto-optimal front (POF)")
+            plotting.draw_front(ax, r, f, colour=f"C{k}", name=_who(ctrl, g),
+                                ls=_STYLES[k % 4], marker="")
             res = analyse(r.kp[f], r.ki[f], r.mnf[f], r.tsd[f], max_force=F, max_slip=L)
-            inside = (r.mnf[f] <= F) & (r.tsd[f] <= L)
-            ax.plot(r.tsd[f][inside], r.mnf[f][inside], "o", ms=4, color="C2",
-                    label="feasible POF" if k == 0 else None)
-            verdicts.append(f"{_case_name(g)}: {len(res.gains)} feasible" if res.feasible else
-                            f"{_case_name(g)}: infeasible (x{res.scale:.2f})")
-        x_lo = min(np.nanmin(g.result.tsd[g.front]) for g in gs)
-        ax.add_patch(Rectangle((x_lo * 0.5, 0), L - x_lo * 0.5, F, fill=True, alpha=0.12,
-                               color="C2", label=f"MNF <= {F:g} N, TSD <= {L:g} m"))
+            inside = f[(r.mnf[f] <= F) & (r.tsd[f] <= L)]
+            n_in = distinct_points(_points(r), inside)
+            if n_in:
+                pts = np.unique(quantize(_points(r)[inside]), axis=0)
+                ax.plot(pts[:, 1], pts[:, 0], "o", ms=4, color="C2", zorder=3,
+                        label=f"feasible POF{', ' + g.label if g.label else ''}: "
+                              f"{n_in:,} distinct points ({inside.size:,} gain pairs)")
+            head = f"{g.label}: " if g.label else ""
+            verdicts.append(f"{head}{n_in:,} feasible distinct points ({inside.size:,} gain "
+                            "pairs)" if res.feasible else
+                            f"{head}infeasible (both bounds x{res.scale:.2f} needed)")
+        ax.set_xscale("log")
+        x_lo, x_hi = ax.get_xlim()
+        # The rectangle is TSD <= L and MNF <= F: it has no lower TSD edge, so it is drawn
+        # to the axis' left edge (the log axis cannot show TSD = 0).
+        ax.fill_between([x_lo, L], 0, F, color="C2", alpha=0.12, lw=0, zorder=0,
+                        label=f"feasible rectangle: MNF <= {F:g} N, TSD <= {L:g} m "
+                              "(continues to TSD = 0)")
         ax.axhline(F, color="C2", lw=0.8, ls="--")
         ax.axvline(L, color="C2", lw=0.8, ls="--")
-        ax.set_xscale("log")
+        ax.set_xlim(x_lo, x_hi)
+        ax.set_ylim(bottom=0)
         ax.set_xlabel(_TSD)
         ax.set_ylabel(_MNF)
         ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=8)
-        ax.set_title(f"{ctrl.value.upper()}: " + "; ".join(verdicts), loc="left", fontsize=9)
+        legend_outside(ax, where="below", ncols=1)
+        panel_title(ax, None if j else "", f"{ctrl.value.upper()}: " + "; ".join(verdicts),
+                    fontsize=9)
     fig.suptitle(_title(exp))
-    fig.tight_layout()
-    return save_figure(fig, path)
+    caption(fig, "The bounds are examples (the paper gives no numbers): the largest force the "
+                 "gripper may apply and the body length. " + deviations(exp, sweep=True))
+    return fig
 
 
-_DRAW = {
-    "time_response": time_response,
-    "pareto": pareto,
-    "pareto_gains": pareto_gains,
-    "gains_vs_objectives": gains_vs_objectives,
-    "fronts": fronts,
-    "front_gains": front_gains,
-    "feasible": feasible,
+BUILD = {
+    "time_response": build_time_response,
+    "pareto": build_pareto,
+    "gains_vs_objectives": build_gains_vs_objectives,
+    "fronts": build_fronts,
+    "feasible": build_feasible,
 }

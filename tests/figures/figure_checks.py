@@ -1,0 +1,137 @@
+"""What a reader needs of every figure, measured on the drawn figure (Agg canvas).
+
+* :func:`panels`: the titled panels, by their letter (``a)``) or ``extra:``;
+* :func:`unlabelled_axes`: data axes without an x or y label, or without a unit;
+* :func:`missing_from_legends`: labelled artists that no legend explains;
+* :func:`legend_overlaps`: data a legend covers, found from display coordinates: each
+  legend's ``get_window_extent()`` against every plotted vertex (lines densified, so a
+  segment crossing a legend counts), marker and bar, after ``fig.canvas.draw()``.
+"""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+from matplotlib.collections import Collection
+from matplotlib.lines import Line2D
+
+UNIT = re.compile(r"\(([^()]*|\$[^$]*\$)\)\s*$")  # "... (N)", "... (N s/m)", "... (%)"
+
+
+def data_axes(fig):
+    """Axes that plot data (not colour bars)."""
+    return [ax for ax in fig.axes if not hasattr(ax, "_colorbar")
+            and ax.get_label() != "<colorbar>" and (ax.lines or ax.collections)]
+
+
+def panels(fig) -> dict[str, list[str]]:
+    """``{"a": [titles...], ..., "extra": [titles...]}`` from the left titles of the axes."""
+    out: dict[str, list[str]] = {}
+    for ax in fig.axes:
+        title = ax.get_title(loc="left")
+        m = re.match(r"^([a-z])\) ", title)
+        if m:
+            out.setdefault(m.group(1), []).append(title)
+        elif title.startswith("extra:"):
+            out.setdefault("extra", []).append(title)
+        elif title:
+            out.setdefault("", []).append(title)
+    return out
+
+
+def unlabelled_axes(fig) -> list[str]:
+    """A line per data axes that lacks an x or y label, or a unit in it."""
+    bad = []
+    for ax in data_axes(fig):
+        for which, label in (("x", ax.get_xlabel()), ("y", ax.get_ylabel())):
+            if not label.strip():
+                bad.append(f"{ax.get_title(loc='left')!r}: no {which} label")
+            elif not UNIT.search(label):
+                bad.append(f"{ax.get_title(loc='left')!r}: {which} label {label!r} has no unit")
+    return bad
+
+
+def _legends(fig):
+    return [ax.get_legend() for ax in fig.axes if ax.get_legend() is not None] + fig.legends
+
+
+def missing_from_legends(fig) -> list[str]:
+    """Labels of plotted artists that appear in no legend of the figure."""
+    shown = {t.get_text() for leg in _legends(fig) for t in leg.get_texts()}
+    missing = []
+    for ax in fig.axes:
+        for artist in [*ax.lines, *ax.collections, *ax.patches]:
+            label = artist.get_label()
+            if label and not label.startswith("_") and label not in shown:
+                missing.append(label)
+    return missing
+
+
+def _densify(xy: np.ndarray, step_px: float = 2.0) -> np.ndarray:
+    """Points along a polyline (display coordinates) at most ``step_px`` apart."""
+    xy = xy[np.all(np.isfinite(xy), axis=1)]
+    if len(xy) < 2:
+        return xy
+    seg = np.diff(xy, axis=0)
+    n = np.maximum(1, np.ceil(np.hypot(*seg.T) / step_px).astype(int))
+    n = np.minimum(n, 2000)  # a line across the whole figure: 2000 samples suffice
+    parts = [xy[:-1][i] + seg[i] * np.linspace(0, 1, k, endpoint=False)[:, None]
+             for i, k in enumerate(n)]
+    return np.vstack(parts + [xy[-1:]])
+
+
+def _drawn_points(ax, artist) -> np.ndarray:
+    """Display coordinates of what ``artist`` paints, clipped to the axes."""
+    if not artist.get_visible():
+        return np.empty((0, 2))
+    if isinstance(artist, Line2D):
+        xy = artist.get_xydata()
+        if len(xy) == 0:
+            return np.empty((0, 2))
+        disp = artist.get_transform().transform(xy)
+        pts = _densify(disp) if artist.get_linestyle() not in ("None", "none", "") else disp
+    elif isinstance(artist, Collection):
+        pieces = []
+        offsets = artist.get_offsets()
+        paths = artist.get_paths()
+        if len(offsets) and not (len(offsets) == 1 and np.allclose(offsets, 0)):
+            pieces.append(artist.get_offset_transform().transform(offsets))
+        if paths and (len(offsets) <= 1 or len(paths) > 1):  # bars, lines, fills
+            tr = artist.get_transform()
+            for p in paths:
+                v = tr.transform(p.vertices)
+                if len(v):
+                    lo, hi = v.min(axis=0), v.max(axis=0)  # a bar: its whole area
+                    gx = np.linspace(lo[0], hi[0], max(2, int((hi[0] - lo[0]) / 3) + 1))
+                    gy = np.linspace(lo[1], hi[1], max(2, int((hi[1] - lo[1]) / 3) + 1))
+                    if len(gx) * len(gy) <= 40000:
+                        pieces.append(np.array(np.meshgrid(gx, gy)).reshape(2, -1).T)
+                    else:
+                        pieces.append(_densify(v))
+        pts = np.vstack(pieces) if pieces else np.empty((0, 2))
+    else:
+        return np.empty((0, 2))
+    box = ax.get_window_extent()
+    inside = ((pts[:, 0] >= box.x0) & (pts[:, 0] <= box.x1)
+              & (pts[:, 1] >= box.y0) & (pts[:, 1] <= box.y1))
+    return pts[inside]
+
+
+def legend_overlaps(fig) -> list[str]:
+    """A line per (legend, artist) where the legend covers plotted data."""
+    fig.canvas.draw()
+    found = []
+    for leg in _legends(fig):
+        box = leg.get_window_extent()
+        for ax in data_axes(fig):
+            for artist in [*ax.lines, *ax.collections]:
+                pts = _drawn_points(ax, artist)
+                hit = ((pts[:, 0] > box.x0) & (pts[:, 0] < box.x1)
+                       & (pts[:, 1] > box.y0) & (pts[:, 1] < box.y1))
+                if hit.any():
+                    title = ax.get_title(loc="left")
+                    texts = [t.get_text() for t in leg.get_texts()][:2]
+                    found.append(f"legend {texts} covers {int(hit.sum())} point(s) of "
+                                 f"{artist.get_label() or type(artist).__name__!r} in {title!r}")
+    return found

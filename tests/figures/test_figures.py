@@ -1,0 +1,194 @@
+"""Every experiment's figures, measured as a reader would see them.
+
+Each experiment file runs on a reduced grid (1-D model), its figures are built, laid out
+on the Agg canvas and checked: the paper's panels are all there with the quantities the
+paper's captions give them, every data axes is labelled with units, every labelled curve
+is in a legend, and no legend covers data (window extents against display coordinates;
+:mod:`figure_checks`). The checks themselves are shown to fail on figures that break
+each rule.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+from figure_checks import legend_overlaps, missing_from_legends, panels, unlabelled_axes
+
+from slipmj.core.pareto import quantize
+from slipmj.experiments import schema
+from slipmj.experiments.runner import run_experiment
+from slipmj.figures import experiment as figures
+from slipmj.figures.canvas import legend_outside, new_figure
+
+EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
+FILES = sorted(EXPERIMENTS.glob("*.yaml"))
+#: Enough gains for fronts with ties and several K_I per K_P, small enough to be quick.
+REDUCED = ["sweep.kp.num=10", "sweep.ki.num=15"]
+
+#: The paper's panels (from its captions): letter -> (words of the x label, of the y label).
+PAPER_PANELS = {
+    "time_response": {"a": ("time", "slip velocity"), "b": ("time", "slip distance"),
+                      "c": ("time", "normal force"), "d": ("TSD", "MNF")},   # Figs. 3, 4, 7
+    "pareto": {"a": ("TSD", "MNF"), "b": ("K_P", "K_I")},                    # Figs. 5, 8
+    "gains_vs_objectives": {"a": ("MNF", "K_"), "b": ("TSD", "K_")},         # Figs. 6, 9
+    "fronts": {"a": ("TSD", "MNF"), "b": ("K_P", "K_I")},                    # Figs. 10-14
+    "feasible": {"": ("TSD", "MNF")},                                        # Fig. 15
+}
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    """(experiment, groups) of every experiment file, computed once."""
+    out = {}
+    for path in FILES:
+        exp = schema.load(path, [] if "time_response" in path.read_text() else REDUCED)
+        exp = exp.replace(snapshots=None)
+        outcome = run_experiment(exp, tmp_path_factory.mktemp(path.stem), figures=False)
+        out[path.stem] = (exp, outcome.groups)
+    return out
+
+
+CASES = [(p.stem, name) for p in FILES for name in schema.load(p).figures]
+
+
+@pytest.fixture(scope="module")
+def built(runs):
+    """Every figure of every experiment, built and laid out once."""
+    out = {}
+    for stem, name in CASES:
+        exp, groups = runs[stem]
+        fig = figures.BUILD[name](exp, groups)
+        fig.canvas.draw()
+        out[(stem, name)] = fig
+    return out
+
+
+def _words(label: str) -> str:
+    return label.replace("$", "").replace("{", "").replace("}", "")
+
+
+@pytest.mark.parametrize("stem, name", CASES, ids=[f"{s}-{n}" for s, n in CASES])
+def test_figure_a_reader_can_trust(built, runs, stem, name):
+    fig = built[(stem, name)]
+    exp = runs[stem][0]
+    found = panels(fig)
+    for letter, (xword, yword) in PAPER_PANELS[name].items():
+        axes = [ax for ax in fig.axes if (ax.get_title(loc="left").startswith(f"{letter}) ")
+                                         if letter else ax.get_title(loc="left")
+                                         and not re.match(r"^([a-z]\)|extra:)",
+                                                          ax.get_title(loc="left")))]
+        assert axes, f"{stem}/{name}: panel {letter or '(unlettered)'}) is missing: {found}"
+        assert any(xword in _words(ax.get_xlabel()) and yword in _words(ax.get_ylabel())
+                   for ax in axes), (f"{stem}/{name}: panel {letter}) should plot {yword} "
+                                     f"against {xword}")
+    if len(exp.controllers) > 1:
+        assert found.get("extra"), f"{stem}/{name}: the second controller's panels are extra"
+    letters = set(found) - {"extra", ""}
+    assert letters <= set(PAPER_PANELS[name]), f"{stem}/{name}: letters the paper lacks: {letters}"
+    assert not unlabelled_axes(fig), unlabelled_axes(fig)
+    assert fig.legends or any(ax.get_legend() for ax in fig.axes), f"{stem}/{name}: no legend"
+    assert not missing_from_legends(fig), missing_from_legends(fig)
+    assert not legend_overlaps(fig), legend_overlaps(fig)
+    assert fig.get_suptitle(), f"{stem}/{name}: no title"
+
+
+def _caption(fig) -> str:
+    label = fig._supxlabel  # the caption (slipmj.figures.canvas.caption)
+    return " ".join(label.get_text().split()) if label is not None else ""
+
+
+@pytest.mark.parametrize("stem, name", CASES, ids=[f"{s}-{n}" for s, n in CASES])
+def test_the_caption_states_the_deviations(built, runs, stem, name):
+    text = _words(_caption(built[(stem, name)]))
+    assert "9.81" in text and "slipmj's choice" in text
+    assert "a correction" in text and "|m g + f_d|".replace(" ", "") in text.replace(" ", "")
+    exp = runs[stem][0]
+    if exp.kind.value == "sweep":  # the grid the figure was computed on
+        assert f"K_P step {exp.kp.values[1] - exp.kp.values[0]:g} N s/m" in text
+    if name == "gains_vs_objectives":
+        assert "caption" in text and "other way round" in text
+
+
+def test_time_responses_show_every_run_settled(built, runs):
+    """Fig. 3: K_P = 30 never stops; its slip at the right edge is its TSD (within 0.5 %),
+    and every time panel has the same range."""
+    fig = built[("fig03_pi_kp", "time_response")]
+    (group,) = runs["fig03_pi_kp"][1]
+    r = group.result
+    time_axes = [ax for ax in fig.axes if "time" in ax.get_xlabel()]
+    assert len(time_axes) == 3 and len({ax.get_xlim() for ax in time_axes}) == 1
+    t_end = time_axes[0].get_xlim()[1]
+    k = np.searchsorted(r.t, t_end) - 1
+    assert np.all(r.slip[:, k] >= 0.995 * r.tsd), (r.slip[:, k], r.tsd)
+    assert np.isnan(r.stop_time[2]) and r.kp[2] == 30  # the run that never stops
+
+
+def test_fig07_panels_compare_on_one_time_range(built):
+    fig = built[("fig07_mpi_ki", "time_response")]
+    ranges = {ax.get_xlim() for ax in fig.axes if "time" in ax.get_xlabel()}
+    assert len(ranges) == 1, ranges
+
+
+def test_fig15_rectangle_has_no_made_up_edge_and_counts_distinct_points(built, runs):
+    fig = built[("fig15_mpi_feasible", "feasible")]
+    exp, (group,) = runs["fig15_mpi_feasible"]
+    (ax,) = [a for a in fig.axes if a.collections]
+    (shade,) = [c for c in ax.collections if "feasible rectangle" in c.get_label()]
+    x, y = shade.get_paths()[0].vertices.T
+    assert x.min() == pytest.approx(ax.get_xlim()[0]), "the rectangle reaches the left edge"
+    assert x.max() == pytest.approx(exp.bounds.max_slip)
+    assert y.max() == pytest.approx(exp.bounds.max_force) and y.min() == 0
+    # count the feasible distinct points independently of the figure code
+    r, f = group.result, group.front
+    inside = f[(r.mnf[f] <= exp.bounds.max_force) & (r.tsd[f] <= exp.bounds.max_slip)]
+    distinct = {tuple(p) for p in quantize(np.column_stack([r.mnf, r.tsd])[inside]).tolist()}
+    title = ax.get_title(loc="left")
+    assert f"{len(distinct):,} feasible distinct points ({inside.size:,} gain pairs)" in title
+
+
+def test_fronts_draw_ties_as_intervals(built, runs):
+    """Fig. 10 b): one panel per variation; bars, not one marker per tied pair."""
+    fig = built[("fig10_mpi_v0", "fronts")]
+    exp, groups = runs["fig10_mpi_v0"]
+    b_panels = [ax for ax in fig.axes if ax.get_title(loc="left").startswith("b) MPI, ")]
+    assert [ax.get_title(loc="left").split(":")[0] for ax in b_panels] == \
+        [f"b) MPI, {c.label}" for c in exp.cases()]
+    for ax, g in zip(b_panels, groups):
+        bars = ax.collections[0]
+        assert len(bars.get_paths()) < g.front.size, "tied pairs share a bar"
+
+
+# -- the checks catch what they are meant to catch ----------------------------------------
+
+
+def _broken(*, legend_loc="center", xlabel="time $t$ (s)", ylabel="slip $v$ (m/s)"):
+    fig, ax = new_figure(figsize=(4, 3))
+    t = np.linspace(0, 1, 200)
+    ax.plot(t, np.sin(6 * t), label="sin")
+    ax.plot(t, np.cos(6 * t), label="cos")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title("a) test", loc="left")
+    if legend_loc == "outside":
+        legend_outside(ax, where="right")
+    elif legend_loc is not None:
+        ax.legend(loc=legend_loc)
+    return fig
+
+
+def test_checks_fail_on_a_legend_over_data():
+    assert legend_overlaps(_broken(legend_loc="center"))
+    assert not legend_overlaps(_broken(legend_loc="outside"))
+
+
+def test_checks_fail_on_a_missing_legend_or_label():
+    assert missing_from_legends(_broken(legend_loc=None)) == ["sin", "cos"]
+    assert unlabelled_axes(_broken(xlabel="")) == ["'a) test': no x label"]
+    assert unlabelled_axes(_broken(ylabel="slip")) == ["'a) test': y label 'slip' has no unit"]
+
+
+def test_checks_fail_on_a_missing_panel():
+    assert panels(_broken()) == {"a": ["a) test"]}
