@@ -8,4 +8,4 @@ duration: 10.0   # (s)
 sweep:
   kp: {start: 10, stop: 100, num: 91}    # (N s/m), step 1
   ki: {start: 10, stop: 500, num: 491}   # (N/m), step 1
-figures: [pareto, pareto_gains]
+figures: [pareto]

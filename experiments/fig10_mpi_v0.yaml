@@ -10,4 +10,4 @@ sweep:
   ki: {start: 10, stop: 500, num: 491}   # (N/m), step 1
 vary:
   plant.v0: {values: [1.0, 2.0, 3.0], labels: ["v0 = 1 m/s", "v0 = 2 m/s", "v0 = 3 m/s"]}
-figures: [fronts, front_gains]
+figures: [fronts]

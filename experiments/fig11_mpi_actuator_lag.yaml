@@ -10,4 +10,4 @@ sweep:
   ki: {start: 10, stop: 500, num: 491}   # (N/m), step 1
 vary:   # unity-gain lag T f_n' = u - f_n (see slipmj/plant.py); T > 0 uses the integrator
   plant.tau: {values: [0.0, 0.05, 0.1], labels: ["T_act = 0 s", "T_act = 0.05 s", "T_act = 0.1 s"]}
-figures: [fronts, front_gains]
+figures: [fronts]

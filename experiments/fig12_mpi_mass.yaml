@@ -10,4 +10,4 @@ sweep:
   ki: {start: 10, stop: 500, num: 491}   # (N/m), step 1
 vary:
   plant.mass: {values: [0.8, 1.0, 1.2], labels: ["m = 0.8 kg", "m = 1 kg", "m = 1.2 kg"]}
-figures: [fronts, front_gains]
+figures: [fronts]

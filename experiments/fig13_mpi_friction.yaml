@@ -9,5 +9,5 @@ sweep:
   kp: {start: 10, stop: 100, num: 91}    # (N s/m), step 1
   ki: {start: 10, stop: 500, num: 491}   # (N/m), step 1
 vary:   # scales mu and mu_static together
-  plant.friction_scale: {values: [0.8, 1.0, 1.2], labels: [Model-, Model_n, Model+]}
-figures: [fronts, front_gains]
+  plant.friction_scale: {values: [0.8, 1.0, 1.2], labels: ["Model- (friction -20 %)", "Model_n (nominal)", "Model+ (friction +20 %)"]}
+figures: [fronts]

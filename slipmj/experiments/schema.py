@@ -14,7 +14,7 @@ Shape of a file (``experiments/fig08_mpi_pareto.yaml``)::
       ki: {start: 10, stop: 500, num: 491}  # (N/m)
     vary: {plant.v0: [1, 2, 3]}             # optional: one front per value
     bounds: {max_force: 40, max_slip: 0.05} # optional: the feasible rectangle (N, m)
-    figures: [pareto, pareto_gains]         # optional: which figures to draw
+    figures: [pareto]                       # optional: which figures to draw
 
 ``plant`` takes the fields of :class:`slipmj.core.plant.Plant`, each checked against
 its own description (unit, range). ``vary`` takes one key: a plant field (``plant.v0``,
@@ -80,8 +80,7 @@ class ExperimentKind(str, Enum):
 #: Figures each kind can draw (slipmj.figures.experiment draws them).
 FIGURES = {
     ExperimentKind.TIME_RESPONSE: ("time_response",),
-    ExperimentKind.SWEEP: ("pareto", "pareto_gains", "gains_vs_objectives", "fronts",
-                           "front_gains", "feasible"),
+    ExperimentKind.SWEEP: ("pareto", "gains_vs_objectives", "fronts", "feasible"),
 }
 #: What ``vary`` may change: plant fields, and the friction scale.
 VARY_KEYS = tuple(f"plant.{f}" for f in PLANT_FIELDS) + ("plant.friction_scale",)
@@ -427,8 +426,7 @@ def _default_label(key: str, value: float) -> str:
 def _default_figures(kind, vary, bounds) -> tuple[str, ...]:
     if kind is ExperimentKind.TIME_RESPONSE:
         return ("time_response",)
-    figs = ("fronts", "front_gains") if vary is not None else (
-        "pareto", "pareto_gains", "gains_vs_objectives")
+    figs = ("fronts",) if vary is not None else ("pareto", "gains_vs_objectives")
     return figs + (("feasible",) if bounds is not None else ())
 
 

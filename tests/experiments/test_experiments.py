@@ -139,7 +139,7 @@ def test_pareto_table_equals_brute_force_over_the_csv(tmp_path):
 def test_vary_applies_to_the_plant():
     exp = experiment_config.load(EXPERIMENTS / "fig13_mpi_friction.yaml")
     plants = [c.plant for c in exp.cases()]
-    assert [c.label for c in exp.cases()] == ["Model-", "Model_n", "Model+"]
+    assert [c.label.split()[0] for c in exp.cases()] == ["Model-", "Model_n", "Model+"]
     np.testing.assert_allclose([p.mu for p in plants], [0.56, 0.7, 0.84], rtol=1e-12)
     np.testing.assert_allclose([p.mu_static for p in plants], [0.8, 1.0, 1.2], rtol=1e-12)
     exp = experiment_config.load(EXPERIMENTS / "fig14_mpi_noise.yaml")
