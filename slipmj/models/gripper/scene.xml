@@ -32,6 +32,10 @@
     <geom name="floor" type="plane" size="2 2 0.05" material="grid"/>
     <camera name="side" pos="0 -1.2 3.6" xyaxes="1 0 0 0 0.08 1" fovy="45"/>
     <camera name="front" pos="1.2 0 3.6" xyaxes="0 1 0 -0.08 0 1" fovy="45"/>
+    <!-- closeup: the pads and the bar between them fill the frame (about 12 x 9 cm at 4:3, from
+         0.22 m, slightly in front and above); it aims at the palm's origin, the pads' centre.
+         Snapshots draw MuJoCo's contact points and forces in it (slipmj/gripper/render.py). -->
+    <camera name="closeup" mode="targetbody" target="palm" pos="0.07 -0.2 3.55" fovy="24"/>
     <!-- Bar 30 x 40 mm, 3.1 m long (half-sizes 0.015 0.02 1.55). Centre at z = 5.0 = 3.5 (palm)
          - 0.05 + 1.55: the bar's bottom end hangs 5 cm below the pads' centres, its top end
          3.035 m above the pads' upper edges (the usable slip). -->
