@@ -25,6 +25,9 @@ def register(sub) -> None:
     p.add_argument("--video", metavar="FILE.mp4|FILE.gif", help="also write a clip of the run")
     p.add_argument("--fps", type=positive, default=30.0,
                    help="clip frames per simulated second (%(default)s)")
+    p.add_argument("--series", action="store_true",
+                   help="also each snapshot beside the run's slip velocity, slip and f_n, "
+                        "with a cursor at its instant (*_series.png)")
     p.add_argument("--timestep", type=positive, default=None, help="MuJoCo timestep, s")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
@@ -40,9 +43,12 @@ def run(args) -> int:
     gl_library = select_gl_library()  # before mujoco is imported
     from slipmj.gripper.render import render_run
 
+    beside = None
+    if args.series:
+        from slipmj.figures.grasp import frame_beside_series as beside
     out = render_run(args.controller, args.kp, args.ki, plant, args.duration, args.out,
                      cameras=args.camera, width=args.width, height=args.height,
-                     video=args.video, fps=args.fps, timestep=args.timestep)
+                     video=args.video, fps=args.fps, timestep=args.timestep, beside=beside)
     summary = out.result.summary(0)
     report = {
         "gl_library": gl_library,

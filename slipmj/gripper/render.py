@@ -1,14 +1,28 @@
 """Offscreen pictures of the grasp: snapshots at the moments that matter, and clips.
 
-Rendering only reads a recorded MuJoCo trajectory (times and ``qpos``); it never
-simulates. Call :func:`slipmj.gripper.gl.select_gl_library` (the ``slipmj render`` command does)
-before ``mujoco`` is imported so that a headless GL library is used.
+Rendering only reads a recorded MuJoCo trajectory (times, ``qpos``, slip velocity and
+applied force); it never steps the simulation. Call
+:func:`slipmj.gripper.gl.select_gl_library` (the ``slipmj render`` command does) before
+``mujoco`` is imported so that a headless GL library is used.
 
-What makes the slip visible in every picture:
+What makes the slip and the grasp visible in every picture:
 
 * a red bar fixed in the world at the height the body's mark had at t = 0 (where the
   pads first touched it), so the slip is the gap between it and the mark on the body;
-* a caption with the time, the slip distance and the normal force at that instant.
+* a caption with the time, the slip distance and the normal force at that instant;
+* the pads (collision geoms, hidden by MuJoCo's default geom groups) are drawn;
+* MuJoCo's own contact points and contact forces (``mjVIS_CONTACTPOINT``,
+  ``mjVIS_CONTACTFORCE``). A recording holds positions, not the solver's state, so at
+  each frame the contact forces are recomputed by ``mj_forward`` from the recorded
+  positions, slip velocity and applied actuator force (finger velocities taken as 0:
+  the fingers barely move). The arrows share one scale over the run: the largest
+  contact force of the run, at its peak grip force, is :data:`ARROW_LENGTH` long.
+* the ``closeup`` camera sees the bar translucent, so the contacts between the pads
+  and the bar show through it.
+
+:func:`snapshots` can also hand each frame to a ``beside`` function that puts it next to
+the run's time series (``slipmj.figures.grasp.frame_beside_series``); this module does
+not draw plots itself.
 """
 
 from __future__ import annotations
@@ -24,6 +38,21 @@ from slipmj.gripper import media
 
 #: Colour of the initial-contact-height marker (RGBA).
 MARKER_RGBA = (0.9, 0.1, 0.1, 1.0)
+#: Length of the arrow of the run's largest contact force (m): the pad face is 30 mm.
+ARROW_LENGTH = 0.025  # (m)
+#: Arrow shaft width and contact-point disc size drawn in the pictures (m).
+ARROW_WIDTH = 0.0015  # (m)
+CONTACT_SIZE = 0.003  # (m)
+#: Cameras that see the bar translucent (its alpha), so the pad contacts show.
+TRANSLUCENT_CAMERAS = {"closeup": 0.35}
+#: Half-sizes of the initial-height marker (m): wide enough to see in the distant
+#: cameras, a thin line in the close-up (where a slab would hide the contacts).
+MARKER_SIZE = {"closeup": (0.045, 0.0008, 0.0008)}
+MARKER_SIZE_DEFAULT = (0.06, 0.035, 0.002)
+#: Geoms drawn although their group is hidden by default (the pads are collision geoms).
+SHOWN_GEOMS = ("pad_left", "pad_right")
+#: The geom whose colour the translucent cameras change.
+BAR_VISUAL = "bar_visual"
 
 
 @dataclass(frozen=True)
@@ -37,6 +66,8 @@ class Recording:
       normal_force: applied normal force, N, ``(nt,)``.
       stop_time: when the body stopped, s, or NaN.
       mark_site: name of the site on the body marking the initial contact.
+      velocity: slip velocity, m/s, ``(nt,)``, or None (then taken as 0 for the contact
+        forces, and not plotted beside a frame).
     """
 
     t: np.ndarray
@@ -45,13 +76,15 @@ class Recording:
     normal_force: np.ndarray
     stop_time: float
     mark_site: str
+    velocity: np.ndarray | None = None
 
     def index_at(self, time: float) -> int:
         return int(np.clip(np.searchsorted(self.t, time - 1e-12), 0, self.t.size - 1))
 
     def moments(self) -> dict[str, float]:
         """The times worth a picture, s: start, peak force, stop (if any), end."""
-        out = {"start": float(self.t[0]), "peak_force": float(self.t[int(np.argmax(self.normal_force))])}
+        peak = int(np.argmax(self.normal_force))
+        out = {"start": float(self.t[0]), "peak_force": float(self.t[peak])}
         if np.isfinite(self.stop_time):
             out["stop"] = float(self.stop_time)
         out["end"] = float(self.t[-1])
@@ -59,10 +92,11 @@ class Recording:
 
 
 class Painter:
-    """Renders frames of one model with the initial-height marker and captions.
+    """Renders frames of one model with the initial-height marker, contacts and captions.
 
     Args:
-      model: the compiled scene.
+      model: the compiled scene; the painter shows its pads (``SHOWN_GEOMS``) and sets
+        its force-arrow scale, so give it a model of its own (``render_run`` does).
       recording: the trajectory to draw.
       width, height: image size in pixels (at most the model's offscreen buffer).
     """
@@ -86,6 +120,21 @@ class Painter:
             raise UnavailableError(f"cannot render with MUJOCO_GL="
                                    f"{os.environ.get('MUJOCO_GL', '')!r}: {err}") from None
         self.mark = model.site(recording.mark_site).id
+        self.grip_act = int(model.actuator_actadr[model.actuator("grip").id])
+        self.grip = model.actuator("grip").id
+        self.bar_dof = int(model.joint("bar_slide").dofadr[0])
+        self.bar_geom = model.geom(BAR_VISUAL).id
+        self.bar_rgba = model.geom_rgba[self.bar_geom].copy()
+        matid = int(model.geom_matid[self.bar_geom])
+        # a geom's rgba overrides its material's only when it is not MuJoCo's default, so
+        # the translucent bar takes its material's colour with a lower alpha
+        self.bar_seen = (model.mat_rgba[matid] if matid >= 0 else self.bar_rgba).copy()
+        for name in SHOWN_GEOMS:
+            model.geom_group[model.geom(name).id] = 2
+        self.option = mujoco.MjvOption()
+        self.option.flags[mujoco.mjtVisFlag.mjVIS_CONTACTPOINT] = True
+        self.option.flags[mujoco.mjtVisFlag.mjVIS_CONTACTFORCE] = True
+        self._scale_arrows()
         self._pose(0)
         self.mark_start = self.data.site_xpos[self.mark].copy()
 
@@ -93,13 +142,46 @@ class Painter:
         self.renderer.close()
 
     def _pose(self, i: int):
+        """The recorded state at sample ``i``, with MuJoCo's contact forces for it."""
         import mujoco
 
-        self.data.qpos[:] = self.rec.qpos[i]
-        mujoco.mj_kinematics(self.model, self.data)
-        mujoco.mj_camlight(self.model, self.data)  # cameras follow their bodies
+        d = self.data
+        d.qpos[:] = self.rec.qpos[i]
+        d.qvel[:] = 0.0
+        if self.rec.velocity is not None:
+            d.qvel[self.bar_dof] = self.rec.velocity[i]
+        if self.grip_act >= 0:
+            d.act[self.grip_act] = self.rec.normal_force[i]
+        d.ctrl[self.grip] = self.rec.normal_force[i]
+        mujoco.mj_forward(self.model, d)  # contacts and their forces; cameras follow
 
-    def _add_marker(self):
+    def contact_forces(self, i: int) -> np.ndarray:
+        """The force of each contact at sample ``i`` (N, ``(ncon, 3)``, contact frame)."""
+        import mujoco
+
+        self._pose(i)
+        out = np.zeros((self.data.ncon, 3))
+        wrench = np.zeros(6)
+        for c in range(self.data.ncon):
+            mujoco.mj_contactForce(self.model, self.data, c, wrench)
+            out[c] = wrench[:3]
+        return out
+
+    def _scale_arrows(self):
+        # MuJoCo draws a force F as an arrow F * map.force / meanmass long (m); widths
+        # and sizes are fractions of meansize (1.3 m here, from the 3.1 m bar).
+        vis, stat = self.model.vis, self.model.stat
+        peak = int(np.argmax(self.rec.normal_force))
+        forces = self.contact_forces(peak)
+        largest = float(np.max(np.linalg.norm(forces, axis=1))) if len(forces) else 0.0
+        if not largest > 0:
+            largest = max(float(self.rec.normal_force[peak]) / 2, 1.0)
+        vis.map.force = ARROW_LENGTH * stat.meanmass / largest
+        vis.scale.forcewidth = ARROW_WIDTH / stat.meansize
+        vis.scale.contactwidth = CONTACT_SIZE / stat.meansize
+        vis.scale.contactheight = 0.3 * CONTACT_SIZE / stat.meansize
+
+    def _add_marker(self, camera: str):
         import mujoco
 
         scene = self.renderer.scene
@@ -109,20 +191,30 @@ class Painter:
         mujoco.mjv_initGeom(
             geom,
             mujoco.mjtGeom.mjGEOM_BOX,
-            np.array([0.06, 0.035, 0.002]),
+            np.array(MARKER_SIZE.get(camera, MARKER_SIZE_DEFAULT)),
             self.mark_start,
             np.eye(3).ravel(),
             np.array(MARKER_RGBA, dtype=np.float32),
         )
         scene.ngeom += 1
 
-    def frame(self, time: float, camera: str, label: str = "") -> np.ndarray:
-        """The picture at ``time`` (s) from ``camera``, captioned, (H, W, 3) uint8."""
+    def render(self, time: float, camera: str) -> np.ndarray:
+        """The uncaptioned picture at ``time`` (s) from ``camera``, (H, W, 3) uint8."""
         i = self.rec.index_at(time)
         self._pose(i)
-        self.renderer.update_scene(self.data, camera=camera)
-        self._add_marker()
-        image = self.renderer.render()
+        rgba = self.bar_rgba
+        if camera in TRANSLUCENT_CAMERAS:
+            rgba = self.bar_seen.copy()
+            rgba[3] = TRANSLUCENT_CAMERAS[camera]
+        self.model.geom_rgba[self.bar_geom] = rgba
+        self.renderer.update_scene(self.data, camera=camera, scene_option=self.option)
+        self._add_marker(camera)
+        return self.renderer.render()
+
+    def frame(self, time: float, camera: str, label: str = "") -> np.ndarray:
+        """The picture at ``time`` (s) from ``camera``, captioned, (H, W, 3) uint8."""
+        image = self.render(time, camera)
+        i = self.rec.index_at(time)
         lines = [
             f"{label + '  ' if label else ''}t = {self.rec.t[i]:.3f} s   camera {camera}",
             f"slip {1000 * self.rec.slip[i]:.1f} mm   f_n {self.rec.normal_force[i]:.2f} N",
@@ -131,16 +223,29 @@ class Painter:
 
 
 def snapshots(model, recording: Recording, out_dir, *, cameras, width=640, height=480,
-              prefix: str = "") -> list[Path]:
-    """Writes ``<prefix><moment>_<camera>.png`` into ``out_dir``; returns their paths."""
+              prefix: str = "", beside=None, title: str = "") -> list[Path]:
+    """Writes ``<prefix><moment>_<camera>.png`` into ``out_dir``; returns their paths.
+
+    Args:
+      beside: optional ``beside(image, recording, time, title, path) -> Path``; for each
+        picture it also writes ``<prefix><moment>_<camera>_series.png``, the frame beside
+        the run's time series (``slipmj.figures.grasp.frame_beside_series``).
+      title: what the run is (e.g. its controller and gains), for ``beside``'s title.
+    """
     out_dir = Path(out_dir)
     painter = Painter(model, recording, width, height)
     paths = []
     try:
         for moment, time in recording.moments().items():
             for camera in cameras:
-                image = painter.frame(time, camera, label=moment.replace("_", " "))
+                name = moment.replace("_", " ")
+                image = painter.frame(time, camera, label=name)
                 paths.append(media.write_png(image, out_dir / f"{prefix}{moment}_{camera}.png"))
+                if beside is not None:
+                    head = f"{title}: " if title else ""
+                    paths.append(beside(painter.render(time, camera), recording, time,
+                                        f"{head}{name}, camera {camera}",
+                                        out_dir / f"{prefix}{moment}_{camera}_series.png"))
     finally:
         painter.close()
     return paths
@@ -177,7 +282,8 @@ class RenderOutput:
 
 
 def render_run(kind, kp, ki, plant, duration, out_dir, *, cameras=None, width=640, height=480,
-               video=None, fps=30.0, timestep=None, prefix: str = "") -> RenderOutput:
+               video=None, fps=30.0, timestep=None, prefix: str = "",
+               beside=None) -> RenderOutput:
     """Simulates one gain pair in MuJoCo and draws it (see the module doc).
 
     Args:
@@ -188,6 +294,7 @@ def render_run(kind, kp, ki, plant, duration, out_dir, *, cameras=None, width=64
       video: optional ``.mp4`` or ``.gif`` path for a clip of the whole run.
       fps: frames per simulated second of the clip.
       prefix: put before every snapshot file name.
+      beside: see :func:`snapshots` (a frame beside the time series, per snapshot).
     """
     from slipmj.gripper import model as mm
     from slipmj.gripper.simulate import simulate_single
@@ -207,9 +314,12 @@ def render_run(kind, kp, ki, plant, duration, out_dir, *, cameras=None, width=64
         normal_force=result.normal_force[0],
         stop_time=float(result.stop_time[0]),
         mark_site=mm.BAR_MARK_SITE,
+        velocity=result.velocity[0],
     )
+    who = (f"{str(getattr(kind, 'value', kind)).upper()}, K_P = {kp:g} N s/m, "
+           f"K_I = {ki:g} N/m (MuJoCo)")
     paths = snapshots(model, recording, out_dir, cameras=cameras, width=width, height=height,
-                      prefix=prefix)
+                      prefix=prefix, beside=beside, title=who)
     clip_path, frames = None, 0
     if video is not None:
         clip_path, frames = clip(model, recording, video, camera=cameras[0], fps=fps,

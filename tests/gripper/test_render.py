@@ -3,6 +3,7 @@
 import json
 import os
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -36,7 +37,7 @@ def test_snapshots_at_the_moments_that_matter(rendered):
     out, result = rendered
     names = sorted(p.name for p in result.snapshots)
     expected = sorted(f"{m}_{c}.png" for m in ("start", "peak_force", "stop", "end")
-                      for c in ("side", "front"))
+                      for c in ("side", "front", "closeup"))
     assert names == expected
 
 
@@ -98,3 +99,91 @@ def test_no_gl_is_a_clear_error(monkeypatch):
     monkeypatch.delitem(sys.modules, "mujoco")
     with pytest.raises(gl.GLUnavailable, match="libegl1 and libgl1-mesa-dri"):
         gl.select_gl_library()
+
+
+# -- the close-up, MuJoCo's contact display, the frame beside the series ------------------
+
+
+def _grasp_fraction(camera: str, width=480, height=360) -> float:
+    """Share of the frame's pixels that show the pads, fingers or bar (segmentation)."""
+    import mujoco
+
+    from slipmj.gripper import model as mm
+
+    model = mm.load_model()
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    option = mujoco.MjvOption()
+    option.geomgroup[3] = True  # the pads are collision geoms
+    with mujoco.Renderer(model, height, width) as r:
+        r.enable_segmentation_rendering()
+        r.update_scene(data, camera=camera, scene_option=option)
+        ids = r.render()[..., 0]
+    grasp = [model.geom(n).id for n in ("pad_left", "pad_right", "bar", "bar_visual", "palm_visual",
+                                        "finger_left_visual", "finger_right_visual")]
+    return float(np.isin(ids, grasp).mean())
+
+
+def test_the_closeup_is_filled_by_pads_and_bar():
+    """The side camera shows the grasp as a sliver; the close-up is mostly grasp."""
+    assert _grasp_fraction("side") < 0.03
+    assert _grasp_fraction("closeup") > 0.4
+
+
+def _painter(result, camera_size=(160, 120)):
+    from slipmj.gripper import model as mm
+    from slipmj.gripper.render import Painter, Recording
+
+    rec = Recording(t=result.t, qpos=result.extras["qpos"], slip=result.slip[0],
+                    normal_force=result.normal_force[0], stop_time=float(result.stop_time[0]),
+                    mark_site=mm.BAR_MARK_SITE, velocity=result.velocity[0])
+    return Painter(mm.load_model(), rec, *camera_size)
+
+
+def test_contact_forces_drawn_are_the_applied_grip(rendered):
+    """The contacts the pictures draw carry the recorded normal force f_n in total (the
+    friction convention: f_n / 2 per pad), at the start, the peak and the end."""
+    out, rendered_run = rendered
+    result = rendered_run.result
+    painter = _painter(result)
+    try:
+        for i in (0, int(np.argmax(result.normal_force[0])), result.t.size - 1):
+            forces = painter.contact_forces(i)
+            assert forces.shape[0] >= 2, "both pads touch the bar"
+            assert forces[:, 0].sum() == pytest.approx(result.normal_force[0, i], rel=0.01)
+    finally:
+        painter.close()
+
+
+def test_contact_points_and_forces_are_drawn(rendered):
+    import mujoco
+
+    out, rendered_run = rendered
+    painter = _painter(rendered_run.result, (320, 240))
+    try:
+        shown = painter.render(0.3, "closeup").astype(float)
+        for flag in (mujoco.mjtVisFlag.mjVIS_CONTACTPOINT, mujoco.mjtVisFlag.mjVIS_CONTACTFORCE):
+            painter.option.flags[flag] = False
+        hidden = painter.render(0.3, "closeup").astype(float)
+    finally:
+        painter.close()
+    changed = np.abs(shown - hidden).max(axis=2) > 30
+    assert changed.mean() > 0.01, f"contact display changes {changed.mean():.2%} of the pixels"
+
+
+def test_run_writes_snapshots_without_mujoco_gl(tmp_path):
+    """``slipmj run`` on the MuJoCo backend imports mujoco for the sweep; the GL library
+    must be chosen before that, with nothing set by the user."""
+    import subprocess
+
+    env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM")}
+    out = tmp_path / "run"
+    proc = subprocess.run(
+        [sys.executable, "-m", "slipmj", "run", "experiments/fig03_pi_kp.yaml", "--quiet",
+         "--out", str(out), "--set", "backend=mujoco", "--set", "duration=0.5",
+         "--set", "sweep.kp=[10]", "--set", "snapshots.series=false"],
+        cwd=Path(__file__).resolve().parents[2], env=env, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert "warning" not in proc.stderr, proc.stderr
+    names = sorted(p.name for p in (out / "snapshots").glob("*.png"))
+    assert names == [f"pi_kp10_ki30_{m}_closeup.png" for m in ("end", "peak_force", "start")]
