@@ -8,4 +8,4 @@ duration: 10.0   # (s)
 sweep:
   kp: {values: [10]}           # (N s/m)
   ki: {values: [10, 20, 30]}   # (N/m)
-snapshots: {width: 480, height: 360, cameras: [side]}   # pictures of the MuJoCo grasp per gain pair
+snapshots: {width: 480, height: 360, cameras: [closeup], series: true}   # MuJoCo grasp per gain pair, beside its time series

@@ -214,6 +214,7 @@ def run_experiment(exp: Experiment, out_dir=None, *, progress=None, on_chunk=Non
       figures: draw the figures (experiment_plots) after the tables.
     """
     t0 = time.perf_counter()
+    gl_error = _choose_gl(exp)  # before a MuJoCo sweep imports mujoco (see _choose_gl)
     out = Path(out_dir) if out_dir is not None else default_out_dir(exp)
     folder = RunFolder(out)
     folder.write_config(exp.to_yaml())
@@ -258,7 +259,7 @@ def run_experiment(exp: Experiment, out_dir=None, *, progress=None, on_chunk=Non
         from slipmj.figures import experiment as figures_of
 
         drawn = figures_of.draw(exp, groups, folder.figures_dir)
-    snapshots = _snapshots(exp, folder) if exp.snapshots is not None else []
+    snapshots = _snapshots(exp, folder, gl_error) if exp.snapshots is not None else []
     seconds = time.perf_counter() - t0
     info = {"name": exp.name, "backend": exp.backend.value, "pairs": total,
             "chunks": len(chunks), "computed_chunks": computed, "reused_chunks": reused,
@@ -269,20 +270,37 @@ def run_experiment(exp: Experiment, out_dir=None, *, progress=None, on_chunk=Non
     return RunOutcome(out, groups, computed, reused, seconds, drawn)
 
 
-def _snapshots(exp: Experiment, folder: RunFolder) -> list[Path]:
-    """Renders the MuJoCo grasp of every (case, controller, gain pair) into snapshots/.
+def _choose_gl(exp: Experiment) -> UnavailableError | None:
+    """Chooses MuJoCo's GL library if ``exp`` asks for snapshots; the error if none works.
 
-    Pictures are always of the MuJoCo model, whatever the experiment's backend. A gain
-    pair whose pictures are all there already is not rendered again.
+    MuJoCo reads ``MUJOCO_GL`` once, when it is imported, and a MuJoCo sweep imports it:
+    choosing after the sweep would be too late (the user would have to set MUJOCO_GL).
     """
+    if exp.snapshots is None:
+        return None
     from slipmj.gripper.gl import select_gl_library
 
     try:
         select_gl_library()
     except UnavailableError as err:
-        warnings.warn(f"no snapshots: {err}", stacklevel=2)
+        return err
+    return None
+
+
+def _snapshots(exp: Experiment, folder: RunFolder, gl_error=None) -> list[Path]:
+    """Renders the MuJoCo grasp of every (case, controller, gain pair) into snapshots/.
+
+    Pictures are always of the MuJoCo model, whatever the experiment's backend. A gain
+    pair whose pictures are all there already is not rendered again.
+    """
+    if gl_error is not None:
+        warnings.warn(f"no snapshots: {gl_error}", stacklevel=2)
         return []
     from slipmj.gripper import render
+
+    beside = None
+    if exp.snapshots.series:
+        from slipmj.figures.grasp import frame_beside_series as beside
 
     snap_dir = folder.snapshots_dir
     written = []
@@ -299,6 +317,6 @@ def _snapshots(exp: Experiment, folder: RunFolder) -> list[Path]:
                 result = render.render_run(
                     ctrl, kp, ki, case.plant, exp.duration, snap_dir, prefix=tag,
                     cameras=exp.snapshots.cameras or None, width=exp.snapshots.width,
-                    height=exp.snapshots.height)
+                    height=exp.snapshots.height, beside=beside)
                 written.extend(result.snapshots)
     return written

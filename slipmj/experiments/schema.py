@@ -212,11 +212,14 @@ def _snapshots_form(value):
 
 class Snapshots(_Spec):
     """Pictures of the MuJoCo grasp for each gain pair of a time response (slipmj render):
-    ``width`` x ``height`` pixels from ``cameras`` (empty = every camera of the scene)."""
+    ``width`` x ``height`` pixels from ``cameras`` (empty = every camera of the scene);
+    ``series``: also each picture beside the run's time series, with a cursor at its
+    instant (``*_series.png``)."""
 
     width: Annotated[int, Field(ge=1)] = 480
     height: Annotated[int, Field(ge=1)] = 360
     cameras: Annotated[tuple[str, ...], BeforeValidator(_as_tuple)] = ()
+    series: bool = False
 
 
 @dataclasses.dataclass(frozen=True)

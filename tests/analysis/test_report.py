@@ -31,10 +31,11 @@ def test_report_embeds_everything(tmp_path, capsys):
     other = tmp_path / "fig03"
     assert main(["run", str(EXPERIMENTS / "fig03_pi_kp.yaml"), "--out", str(other),
                  "--quiet", "--set", "duration=1.5"]) == 0
-    # fig03 asks for MuJoCo snapshots (side camera): start, peak force, end for each of its
-    # 3 gain pairs, and stop for K_P = 10, the one that stops within 1.5 s (none without GL).
+    # fig03 asks for MuJoCo snapshots (closeup camera, each also beside the time series):
+    # start, peak force, end for each of its 3 gain pairs, and stop for K_P = 10, the one
+    # that stops within 1.5 s: 10 pictures, twice (none without GL).
     snapshots = sorted((other / "snapshots").glob("*.png"))
-    assert len(snapshots) in (0, 10)
+    assert len(snapshots) in (0, 20)
     page_path = tmp_path / "report.html"
     capsys.readouterr()
     assert main(["report", str(mj), str(one_d), str(other), "--out", str(page_path)]) == 0
