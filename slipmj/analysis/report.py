@@ -174,8 +174,23 @@ overflow-x:auto;font-size:85%}
 """
 
 
-def build_html(run_dirs) -> str:
-    """The report page for ``run_dirs`` (paths of run folders)."""
+@dataclass(frozen=True)
+class Lead:
+    """A section at the top of the page, before the runs: a heading, a paragraph and
+    images ``[(path, caption)]`` (what ``slipmj quickstart`` shows first)."""
+
+    title: str
+    text: str = ""
+    images: tuple = ()
+
+    def html(self) -> str:
+        figs = "".join(f"<figure>{_img(Path(p), c)}<figcaption>{html.escape(c)}</figcaption>"
+                       "</figure>" for p, c in self.images)
+        return (f"<h2>{html.escape(self.title)}</h2><p>{html.escape(self.text)}</p>{figs}")
+
+
+def build_html(run_dirs, *, lead=()) -> str:
+    """The report page for ``run_dirs`` (paths of run folders), after ``lead`` sections."""
     infos = [collect(d) for d in run_dirs]
     by_name: dict[str, list[RunInfo]] = {}
     for info in infos:
@@ -206,6 +221,7 @@ def build_html(run_dirs) -> str:
                         f'<div class="row">{details}</div>')
     return ("<!DOCTYPE html><html><head><meta charset='utf-8'><title>slipmj report</title>"
             f"<style>{_CSS}</style></head><body><h1>slipmj report</h1>"
+            f"{''.join(section.html() for section in lead)}"
             f"<ul>{''.join(toc)}</ul>{''.join(sections)}</body></html>")
 
 

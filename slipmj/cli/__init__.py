@@ -18,12 +18,12 @@ import os
 import sys
 import warnings
 
-from slipmj.cli import bench, crossval, feasible, render, report, run, simulate
+from slipmj.cli import bench, crossval, feasible, quickstart, render, report, run, simulate
 from slipmj.cli.options import Parser, UsageError
 from slipmj.errors import SimulationError, SlipmjError
 
 #: The subcommands, in the order ``slipmj --help`` lists them.
-COMMANDS = (simulate, run, feasible, report, render, crossval, bench)
+COMMANDS = (quickstart, simulate, run, feasible, report, render, crossval, bench)
 
 
 def build_parser() -> Parser:
