@@ -1,7 +1,10 @@
-"""Atomic file writes: a file appears complete at its final name, or not at all.
+"""Atomic file writes, and the check that an output place can be written at all.
 
-An interrupted run (Ctrl-C, a crash, a full disk) then never leaves a half-written
-result, figure or clip behind for a resumed run to trust.
+A file appears complete at its final name, or not at all: an interrupted run (Ctrl-C, a
+crash, a full disk) then never leaves a half-written result, figure or clip behind for a
+resumed run to trust. :func:`check_output_file` and :func:`check_output_folder` are
+called before the work that produces an output starts, so an output that cannot be
+written fails in seconds, not after an hour of computing.
 """
 
 from __future__ import annotations
@@ -11,7 +14,58 @@ import os
 import secrets
 from pathlib import Path
 
-from slipmj.errors import InputError
+from slipmj.errors import OutputError
+
+
+def _reason(err: OSError) -> str:
+    return err.strerror or str(err)
+
+
+def _nearest_existing(folder: Path) -> Path:
+    """``folder`` or its nearest ancestor that exists (every missing level is made later)."""
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent
+    return folder
+
+
+def _check_folder(folder: Path, what: str) -> None:
+    existing = _nearest_existing(folder)
+    if not existing.is_dir():
+        raise OutputError(f"{existing}: is a file, expected a folder ({what})")
+    # A real probe, not os.access: it also sees read-only mounts and ACLs, and is right
+    # for root (whose access() says yes to everything but read-only mounts).
+    probe = existing / f".probe-{secrets.token_hex(6)}"
+    try:
+        os.close(os.open(probe, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o600))
+        os.remove(probe)
+    except OSError as err:
+        where = folder if existing == folder else f"{folder} (in {existing})"
+        raise OutputError(f"{where}: cannot write here ({_reason(err)})") from None
+
+
+def check_output_file(path) -> Path:
+    """Raises :class:`OutputError` unless a file can be written at ``path``.
+
+    ``path`` must not be a folder, and its folder (or the nearest one of its ancestors
+    that exists, if some are still to be made) must be a writable folder. Nothing is
+    left behind.
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise OutputError(f"{path}: is a folder, expected a file name")
+    if path.exists() and not path.is_file():
+        raise OutputError(f"{path}: is not a regular file, expected a file name")
+    _check_folder(path.parent, f"to hold {path.name}")
+    return path
+
+
+def check_output_folder(path) -> Path:
+    """Raises :class:`OutputError` unless ``path`` is, or can be made as, a writable folder."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise OutputError(f"{path}: is a file, expected a folder")
+    _check_folder(path, "an output folder")
+    return path
 
 
 @contextlib.contextmanager
@@ -24,20 +78,27 @@ def atomic_path(path):
     is untouched.
 
     Raises:
-      InputError: ``path`` is an existing folder (nothing is renamed onto a folder).
-      OSError: the folder cannot be made or written (before anything is computed by
-        the caller's writer, since the temporary file is made first).
+      OutputError: ``path`` is an existing folder (nothing is renamed onto a folder),
+        or it cannot be written (read-only folder, full disk); the message names
+        ``path``, not the temporary file.
     """
     path = Path(path)
     if path.is_dir():
-        raise InputError(f"{path}: is a folder, expected a file name")
-    path.parent.mkdir(parents=True, exist_ok=True)
+        raise OutputError(f"{path}: is a folder, expected a file name")
     tmp = path.with_name(f".tmp-{secrets.token_hex(6)}-{path.name}")
-    fd = os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666)  # umask applies
-    os.close(fd)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd = os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666)  # umask applies
+        os.close(fd)
+    except OSError as err:
+        raise OutputError(f"{path}: cannot write ({_reason(err)})") from None
     try:
         yield str(tmp)
         os.replace(tmp, path)
+    except OSError as err:  # e.g. the disk filled while the writer wrote
+        if isinstance(err, OutputError):
+            raise
+        raise OutputError(f"{path}: cannot write ({_reason(err)})") from None
     finally:
         with contextlib.suppress(FileNotFoundError):
             os.remove(tmp)

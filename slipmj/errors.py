@@ -62,6 +62,12 @@ class DamagedFileError(SlipmjError, ValueError):
         super().__init__(f"{path}: {reason}")
 
 
+class OutputError(SlipmjError, OSError):
+    """An output place cannot be written: a folder where a file name is expected (or the
+    other way round), a read-only folder, a full disk. Raised before the work starts
+    where it can be foreseen (:func:`slipmj.atomic.check_output_file`)."""
+
+
 class RunFolderError(SlipmjError):
     """A run folder is in use by another writer, or holds another run's results."""
 
