@@ -1,19 +1,27 @@
 """One entry point for both models: the exact 1-D Coulomb model and the MuJoCo gripper.
 
 "Backend" in slipmj means only this choice of model: ``"1d"`` or ``"mujoco"``. How the
-1-D model is solved is its :class:`~slipmj.core.choices.Method`; how MuJoCo is stepped is the gripper's
-business (:mod:`slipmj.gripper.stepping`).
+1-D model is solved is its :class:`~slipmj.core.choices.Method`; how MuJoCo is stepped is
+the gripper's business (:mod:`slipmj.gripper.stepping`). :func:`estimate` says what a
+call would cost, and :func:`simulate` refuses work past the limits of
+:mod:`slipmj.core.budget` before it starts.
 """
 
 from __future__ import annotations
 
+import functools
+import math
+
 import numpy as np
 
+from slipmj.core import budget
+from slipmj.core.budget import FLOAT, Estimate
 from slipmj.core.choices import Backend, Method
 from slipmj.core.controllers import ControllerKind
+from slipmj.core.noise import sample_count
 from slipmj.core.plant import NOMINAL_DURATION, Plant
 from slipmj.core.results import RECORD_DT, RunResult
-from slipmj.errors import UnavailableError
+from slipmj.errors import InputError, UnavailableError
 from slipmj.onedim import closed_form, integrator
 
 
@@ -29,6 +37,7 @@ def simulate(
     method: Method | str = Method.AUTO,
     dt: float | None = None,
     progress=None,
+    force: bool = False,
 ) -> RunResult:
     """Runs PI or MPI for every gain pair ``(kp[i], ki[i])`` on one model.
 
@@ -42,25 +51,30 @@ def simulate(
       method: for the 1-D model only, see :class:`~slipmj.core.choices.Method`.
       dt: integration step (1-D integrator) or MuJoCo timestep, s; None = default.
       progress: optional callable ``progress(fraction_done)``.
+      force: skip the size and time limits (:mod:`slipmj.core.budget`).
+
+    Raises:
+      LimitError: the run would not fit in memory or not finish in
+        :data:`~slipmj.core.budget.MAX_SECONDS` (see :func:`estimate`), unless ``force``.
     """
     backend, kind, method = Backend(backend), ControllerKind(kind), Method(method)
+    if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0):
+        raise InputError(f"duration: expected a number > 0 s, got {duration!r}")
+    if dt is not None and not (math.isfinite(dt) and dt > 0):
+        raise InputError(f"dt: expected a number > 0 s, got {dt!r}")
+    n = np.broadcast(np.atleast_1d(kp), np.atleast_1d(ki)).size
+    budget.check(estimate(backend, n, plant, duration, record=record, method=method, dt=dt,
+                          ki=ki), force=force)
     if backend is Backend.MUJOCO:
-        try:  # lazily: the 1-D model needs no MuJoCo
-            from slipmj.gripper import simulate as gripper
-        except ImportError as err:
-            if err.name != "mujoco":
-                raise
-            raise UnavailableError("the mujoco backend needs the mujoco package "
-                                   "(pip install 'mujoco>=4.0')") from None
+        gripper = _gripper("simulate")
         return gripper.simulate(
             kind, kp, ki, plant, duration, record=record, timestep=dt, progress=progress
         )
-    if method is Method.AUTO:
-        method = Method.CLOSED_FORM if closed_form.applies(plant, ki) else Method.INTEGRATOR
+    method = resolve_method(method, plant, ki)
     if method is Method.CLOSED_FORM:
         t_eval = None
         if record:
-            t_eval = np.linspace(0.0, duration, int(round(duration / RECORD_DT)) + 1)
+            t_eval = np.linspace(0.0, duration, _record_count(duration))
         result = closed_form.solve(kind, kp, ki, plant, duration, t_eval=t_eval)
         if progress is not None:
             progress(1.0)
@@ -76,3 +90,75 @@ def simulate(
         record_dt=RECORD_DT if record else None,
         progress=progress,
     )
+
+
+def resolve_method(method: Method | str, plant: Plant, ki) -> Method:
+    """The 1-D solver ``method`` means here: ``auto`` is the closed form where it applies."""
+    method = Method(method)
+    if method is Method.AUTO:
+        return Method.CLOSED_FORM if closed_form.applies(plant, ki) else Method.INTEGRATOR
+    return method
+
+
+def _record_count(duration: float) -> int:
+    """Samples of a recorded series over ``duration`` s (every RECORD_DT, both ends)."""
+    return int(round(duration / RECORD_DT)) + 1
+
+
+def _gripper(module: str):
+    """A module of slipmj.gripper, imported lazily: the 1-D model needs no MuJoCo."""
+    import importlib
+
+    try:
+        return importlib.import_module(f"slipmj.gripper.{module}")
+    except ImportError as err:
+        if err.name != "mujoco":
+            raise
+        raise UnavailableError("the mujoco backend needs the mujoco package "
+                               "(pip install 'mujoco>=4.0')") from None
+
+
+#: MuJoCo costs, measured on the project's shared 2-core machine: a fixed cost per step
+#: of a sub-batch (the Python control loop), a cost per simulation-step, and the memory
+#: of one simulation's MjData (resident; most of its arena is never touched).
+_MJ_SECONDS_PER_STEP = 1e-4
+_MJ_SECONDS_PER_SIMULATION_STEP = 1e-5
+_MJ_BYTES_PER_SIMULATION = 64 * 2**10
+
+
+@functools.lru_cache(maxsize=1)
+def _mujoco_timestep() -> float:
+    return float(_gripper("model").load_model().opt.timestep)
+
+
+def estimate(backend: Backend | str, n: int, plant: Plant = Plant(),
+             duration: float = NOMINAL_DURATION, *, record: bool = False,
+             method: Method | str = Method.AUTO, dt: float | None = None,
+             ki=1.0) -> Estimate:
+    """What :func:`simulate` of ``n`` gain pairs would cost, without simulating.
+
+    ``ki`` (the gains, or any value with their sign) only picks the 1-D method.
+    """
+    backend = Backend(backend)
+    if backend is Backend.ONE_D:
+        method = resolve_method(method, plant, ki)
+        if method is Method.CLOSED_FORM:
+            return closed_form.estimate(n, duration, _record_count(duration) if record else 0)
+        return integrator.estimate(n, plant, duration, dt=dt or integrator.DEFAULT_DT,
+                                   record=record, record_dt=RECORD_DT if record else None)
+    loop = _gripper("loop")
+    h = dt if dt is not None else _mujoco_timestep()
+    steps = max(1, int(round(duration / h)))
+    settle = max(1, int(round(loop.SETTLE_TIME / h)))
+    batches = math.ceil(n / loop.SUB_BATCH)
+    # the noise value of every step (and its index arrays), each batch's MjData, series
+    memory = 4 * FLOAT * (steps + 1) + _MJ_BYTES_PER_SIMULATION * min(n, loop.SUB_BATCH)
+    if plant.noise_psd > 0:
+        memory += FLOAT * sample_count(plant.noise_dt, duration)
+    if record:
+        every = max(1, int(round(RECORD_DT / h)))
+        memory += 4 * FLOAT * n * (steps // every + 1)
+    seconds = (steps + settle) * (batches * _MJ_SECONDS_PER_STEP
+                                  + n * _MJ_SECONDS_PER_SIMULATION_STEP)
+    what = f"{n:,} simulation(s) x {steps:.3g} steps (MuJoCo, timestep {h:g} s over {duration:g} s)"
+    return Estimate(what, seconds, memory)

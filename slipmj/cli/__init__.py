@@ -3,8 +3,9 @@
 This package alone turns errors into messages and exit codes. Every error is one line on
 stderr, ``slipmj <command>: error: <what>: <why>``:
 
-* bad arguments, bad experiment files, damaged or unwritable files, anything a user
-  can fix: exit status 2;
+* bad arguments, bad experiment files, damaged or unwritable files, a run folder in
+  use, work past a size or time limit (``--force`` lifts it), anything a user can fix:
+  exit status 2;
 * a simulation that blew up: exit status 1;
 * Ctrl-C: ``slipmj: interrupted``, exit status 130 (finished chunks stay stored);
 * a closed pipe (``slipmj feasible ... | head -1``): quietly, exit status 141.
@@ -20,7 +21,7 @@ import warnings
 
 from slipmj.cli import bench, crossval, feasible, render, report, run, simulate
 from slipmj.cli.options import Parser, UsageError
-from slipmj.errors import SimulationError, SlipmjError
+from slipmj.errors import LimitError, SimulationError, SlipmjError
 
 #: The subcommands, in the order ``slipmj --help`` lists them.
 COMMANDS = (simulate, run, feasible, report, render, crossval, bench)
@@ -55,7 +56,11 @@ def main(argv=None) -> int:
             warnings.showwarning = show_warning
             args = build_parser().parse_args(argv)
             prog = args.prog = f"slipmj {args.command}"
-            return args.func(args)
+            status = args.func(args)
+            # A reader that went away shows here, inside the handlers below, and not as
+            # a traceback from Python's own flush at exit.
+            sys.stdout.flush()
+            return status
     except UsageError as err:
         print(err, file=sys.stderr)
         return 2
@@ -68,8 +73,15 @@ def main(argv=None) -> int:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 141
+    except LimitError as err:
+        print(f"{prog}: error: {err}; --force runs it anyway", file=sys.stderr)
+        return 2
     except SlipmjError as err:
         print(f"{prog}: error: {err}", file=sys.stderr)
+        return 2
+    except MemoryError:
+        print(f"{prog}: error: out of memory (the estimate was too low): use a smaller grid, "
+              "a shorter run or a larger step", file=sys.stderr)
         return 2
     except UnicodeDecodeError as err:
         print(f"{prog}: error: not UTF-8 text ({err.reason} at byte {err.start})",

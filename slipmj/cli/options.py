@@ -102,3 +102,10 @@ def add_gain_options(parser: argparse.ArgumentParser) -> None:
                         help="proportional gain K_P, N s/m (%(default)s)")
     parser.add_argument("--ki", type=nonnegative, default=30.0,
                         help="integral gain K_I, N/m (%(default)s)")
+
+
+def add_force_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--force", action="store_true",
+                        help="run even past the size and time limits (slipmj refuses work "
+                             "estimated to need over half this machine's memory, more than "
+                             "2 days, or more disk than is free)")

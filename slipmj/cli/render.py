@@ -3,15 +3,20 @@
 from __future__ import annotations
 
 import json
+import math
 
+from slipmj import simulation
+from slipmj.atomic import check_output_file, check_output_folder
 from slipmj.cli.options import (
     UsageError,
+    add_force_option,
     add_gain_options,
     add_plant_options,
     plant_from_args,
     positive,
     positive_int,
 )
+from slipmj.core import budget
 
 
 def register(sub) -> None:
@@ -27,7 +32,19 @@ def register(sub) -> None:
                    help="clip frames per simulated second (%(default)s)")
     p.add_argument("--timestep", type=positive, default=None, help="MuJoCo timestep, s")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_force_option(p)
     p.set_defaults(func=run)
+
+
+def estimate(args, plant) -> budget.Estimate:
+    """The run, recorded, and every frame of the clip held in memory before it is encoded."""
+    est = simulation.estimate("mujoco", 1, plant, args.duration, record=True, dt=args.timestep)
+    if not args.video:
+        return est
+    frames = math.floor(args.duration * args.fps + 1e-9) + 1
+    what = f"a clip of {frames:,} frames of {args.width} x {args.height} pixels"
+    return est.then(budget.Estimate(what, memory_bytes=3.0 * frames * args.width * args.height),
+                    what)
 
 
 def run(args) -> int:
@@ -37,6 +54,11 @@ def run(args) -> int:
     if args.video and not args.video.lower().endswith((".mp4", ".gif")):
         raise UsageError(f"{args.prog}: error: argument --video: expected a .mp4 or .gif file "
                          f"name, got {args.video!r}")
+    # Before anything is rendered: outputs that cannot be written, and work past a limit.
+    check_output_folder(args.out)
+    if args.video:
+        check_output_file(args.video)
+    budget.check(estimate(args, plant), force=args.force)
     gl_library = select_gl_library()  # before mujoco is imported
     from slipmj.gripper.render import render_run
 

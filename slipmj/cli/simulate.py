@@ -6,13 +6,16 @@ import dataclasses
 import json
 
 from slipmj import simulation
+from slipmj.atomic import check_output_file
 from slipmj.cli.options import (
     UsageError,
+    add_force_option,
     add_gain_options,
     add_plant_options,
     plant_from_args,
     positive,
 )
+from slipmj.core import budget
 from slipmj.core.choices import Backend, Method
 from slipmj.errors import NotApplicableError, SimulationError
 
@@ -31,23 +34,31 @@ def register(sub) -> None:
     p.add_argument("--plot", metavar="FILE.png", help="draw v, slip and f_n over time")
     p.add_argument("--view", action="store_true",
                    help="MuJoCo only: watch the run in MuJoCo's passive viewer (needs a display)")
+    add_force_option(p)
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     plant = plant_from_args(args)
+    if args.plot:  # before the run: a plot that cannot be written fails now, not after it
+        from slipmj.figures.canvas import image_format
+
+        check_output_file(args.plot)
+        image_format(args.plot)
     if args.view:
         if args.backend != "mujoco":
             raise UsageError(f"{args.prog}: error: argument --view: needs --backend mujoco")
         from slipmj.gripper.viewer import view
 
+        budget.check(simulation.estimate("mujoco", 1, plant, args.duration, dt=args.dt),
+                     force=args.force)
         result = view(args.controller, args.kp, args.ki, plant, args.duration, timestep=args.dt)
         print(json.dumps(result.summary(0)) if args.json else result.summary(0))
         return 0
     try:
         result = simulation.simulate(
             args.backend, args.controller, args.kp, args.ki, plant, args.duration,
-            record=bool(args.plot), method=args.method, dt=args.dt,
+            record=bool(args.plot), method=args.method, dt=args.dt, force=args.force,
         )
     except NotApplicableError as err:
         raise UsageError(f"{args.prog}: error: argument --method: {err}") from None
@@ -64,7 +75,7 @@ def run(args) -> int:
         runs = [("MuJoCo" if args.backend == "mujoco" else "1-D", result)]
         if args.backend == "mujoco":  # overlay the 1-D answer for the same gains and plant
             reference = simulation.simulate("1d", args.controller, args.kp, args.ki, plant,
-                                            args.duration, record=True)
+                                            args.duration, record=True, force=args.force)
             runs.append(("1-D", reference))
         title = f"{args.controller.upper()}, v0 = {plant.v0:g} m/s, m = {plant.mass:g} kg"
         plot_time_response(runs, args.plot, title=title)
@@ -77,7 +88,8 @@ def run(args) -> int:
 
 
 def format_summary(s: dict, reference=None) -> str:
-    stop = "never (still slipping at the end)" if s["stop_time"] is None else f"{s['stop_time']:.6g} s"
+    stop = ("never (still slipping at the end)" if s["stop_time"] is None
+            else f"{s['stop_time']:.6g} s")
     lines = [
         f"{s['controller'].upper()} on the {s['backend']} model ({s['method']}), "
         f"K_P = {s['kp']:g} N s/m, K_I = {s['ki']:g} N/m, {s['duration']:g} s",

@@ -19,6 +19,11 @@ import numpy as np
 from slipmj.errors import InputError
 
 
+def sample_count(sample_time: float, duration: float) -> int:
+    """Samples of one realisation covering ``[0, duration]`` s (what it holds in memory)."""
+    return int(math.ceil(duration / sample_time + 1e-9)) + 1
+
+
 class BandLimitedWhiteNoise:
     """Piecewise-constant Gaussian noise, m/s.
 
@@ -34,10 +39,12 @@ class BandLimitedWhiteNoise:
             raise InputError("noise: expected psd >= 0, sample_time > 0 s and duration >= 0 s")
         self.psd = float(psd)
         self.sample_time = float(sample_time)
-        count = int(math.ceil(duration / sample_time + 1e-9)) + 1
-        std = math.sqrt(self.psd / self.sample_time)
+        if psd == 0:  # silence is one zero held for ever: no memory for a tiny sample time
+            self.samples = np.zeros(1)
+            return
+        count = sample_count(sample_time, duration)
         rng = np.random.default_rng(seed)
-        self.samples = std * rng.standard_normal(count) if psd > 0 else np.zeros(count)
+        self.samples = self.std * rng.standard_normal(count)
 
     @property
     def std(self) -> float:

@@ -36,6 +36,9 @@ def _prepare(kp, ki, plants, timestep, duration):
         raise InputError(f"duration: expected a number > 0 s, got {duration!r}")
     params = PlantArrays.of(plants, kp.shape[0])
     model = mm.load_model(timestep=timestep)
+    if round(duration / model.opt.timestep) < 1:  # zero steps would report the start as a result
+        raise InputError(f"duration: expected at least one MuJoCo timestep "
+                         f"({model.opt.timestep:g} s), got {duration!r} s")
     model.opt.gravity[:] = (0.0, 0.0, -params.gravity)
     return kp, ki, params, model
 

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from slipmj.core.budget import FLOAT, Estimate
 from slipmj.core.controllers import ControllerKind
 from slipmj.core.plant import NOMINAL_DURATION, Plant
 from slipmj.core.results import RunResult
@@ -137,6 +138,23 @@ class _Sliding:
 
     def force(self, t):
         return self.ki * self.slip(t) + self.kp * self.velocity(t)
+
+
+#: Float arrays alive at once per gain pair, for the metrics and for each recorded sample
+#: (the damping-regime formulas make many temporaries); seconds per pair and per sample,
+#: measured on the project's shared 2-core machine.
+_ARRAYS_PER_PAIR = 100
+_ARRAYS_PER_SAMPLE = 20
+_SECONDS_PER_PAIR = 2e-6
+_SECONDS_PER_SAMPLE = 2e-7
+
+
+def estimate(n: int, duration: float = NOMINAL_DURATION, nt: int = 0) -> Estimate:
+    """Time and memory of :func:`solve` for ``n`` gain pairs and ``nt`` recorded times."""
+    memory = FLOAT * n * (_ARRAYS_PER_PAIR + _ARRAYS_PER_SAMPLE * nt)
+    seconds = n * (_SECONDS_PER_PAIR + _SECONDS_PER_SAMPLE * nt)
+    what = f"{n:,} simulation(s) (1-D closed form{f', {nt:,} recorded samples' if nt else ''})"
+    return Estimate(what, seconds, memory)
 
 
 def solve(

@@ -27,8 +27,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from slipmj.core.budget import FLOAT, Estimate
 from slipmj.core.controllers import ControllerKind, PIController
-from slipmj.core.noise import BandLimitedWhiteNoise
+from slipmj.core.noise import BandLimitedWhiteNoise, sample_count
 from slipmj.core.plant import NOMINAL_DURATION, Plant
 from slipmj.core.results import RunResult
 from slipmj.errors import InputError
@@ -133,6 +134,52 @@ class _Dynamics:
         s.mode = np.where(holds, 0, np.sign(self.force_drive)).astype(s.mode.dtype)
 
 
+#: Compute time of one step: a fixed cost, and a cost per simulation held (s), measured on
+#: the project's shared 2-core machine (see :mod:`slipmj.core.budget`).
+_SECONDS_PER_STEP = 1e-4
+_SECONDS_PER_SIMULATION_STEP = 2e-7
+#: Float arrays of length n alive at once in a step (state, RK4 stages, events).
+_ARRAYS_PER_SIMULATION = 60
+
+
+def step_size(plant: Plant, dt: float = DEFAULT_DT) -> float:
+    """The step the integrator takes for ``plant`` when asked for ``dt``, s.
+
+    At most tau / 4 (RK4 resolves the lag's own time scale only with a few steps per
+    tau), and with noise a whole fraction of its sample time, so that the noise is
+    constant within each step.
+    """
+    if plant.tau > 0:
+        dt = min(dt, plant.tau / 4)
+    if plant.noise_psd > 0:
+        per_sample = max(1, math.ceil(plant.noise_dt / dt - 1e-9))
+        dt = plant.noise_dt / per_sample
+    return dt
+
+
+def step_count(duration: float, dt: float) -> int:
+    """Steps to cover ``duration`` s: at least one, however short the run."""
+    return max(1, math.ceil(duration / dt - 1e-9))
+
+
+def estimate(n: int, plant: Plant = Plant(), duration: float = NOMINAL_DURATION, *,
+             dt: float = DEFAULT_DT, record: bool = False,
+             record_dt: float | None = None) -> Estimate:
+    """Time and memory of :func:`simulate` for ``n`` gain pairs (no work is done)."""
+    h = step_size(plant, dt)
+    steps = step_count(duration, h)
+    memory = _ARRAYS_PER_SIMULATION * FLOAT * n
+    if plant.noise_psd > 0:
+        memory += FLOAT * sample_count(plant.noise_dt, duration)
+    if record:  # a list of per-step copies, then stacked: twice the series
+        every = 1 if record_dt is None else max(1, int(round(record_dt / h)))
+        memory += 2 * 3 * FLOAT * n * (steps // every + 2)
+    seconds = steps * (_SECONDS_PER_STEP + _SECONDS_PER_SIMULATION_STEP * n)
+    what = (f"{n:,} simulation(s) x {steps:.3g} steps (1-D RK4, dt {h:g} s over "
+            f"{duration:g} s)")
+    return Estimate(what, seconds, memory)
+
+
 def simulate(
     kind: ControllerKind | str,
     kp,
@@ -162,12 +209,8 @@ def simulate(
     n = controller.n
     if dt <= 0 or duration <= 0:
         raise InputError(f"dt and duration: expected values > 0 s, got {dt!r} and {duration!r}")
-    if plant.tau > 0:  # RK4 resolves the lag's own time scale only with a few steps per tau
-        dt = min(dt, plant.tau / 4)
-    if plant.noise_psd > 0:
-        per_sample = max(1, math.ceil(plant.noise_dt / dt - 1e-9))
-        dt = plant.noise_dt / per_sample
-    steps = max(1, math.ceil(duration / dt - 1e-9))
+    dt = step_size(plant, dt)
+    steps = step_count(duration, dt)  # the last step is shortened to end at duration
     noise = BandLimitedWhiteNoise(plant.noise_psd, plant.noise_dt, duration, plant.seed)
     dyn = _Dynamics(controller, plant)
 
