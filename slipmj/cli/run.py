@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from slipmj.cli.options import add_force_option
 from slipmj.cli.progress import ProgressBar
 from slipmj.experiments import schema
 from slipmj.experiments.runner import run_experiment
@@ -16,6 +17,10 @@ def register(sub) -> None:
                         "backend=mujoco (repeatable)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--no-figures", action="store_true", help="tables only")
+    p.add_argument("--wait", action="store_true",
+                   help="if another run is writing the run folder, wait for it to end "
+                        "(default: refuse)")
+    add_force_option(p)
     p.set_defaults(func=run)
 
 
@@ -24,7 +29,9 @@ def run(args) -> int:
     total = exp.n_pairs * len(exp.controllers) * len(exp.cases())
     with ProgressBar(total, exp.name, enabled=False if args.quiet else None) as bar:
         outcome = run_experiment(exp, args.out, progress=lambda done, _total: bar.update(done),
-                                 figures=not args.no_figures)
-    print(f"{exp.name}: {outcome.computed} chunk(s) computed, {outcome.reused} reused, "
+                                 figures=not args.no_figures, force=args.force, wait=args.wait)
+    again = (f" ({outcome.rejected} of them replacing stored chunks that did not verify)"
+             if outcome.rejected else "")
+    print(f"{exp.name}: {outcome.computed} chunk(s) computed{again}, {outcome.reused} reused, "
           f"{outcome.seconds:.1f} s -> {outcome.out_dir}")
     return 0

@@ -2,10 +2,21 @@
 
 The files of a run folder are :mod:`slipmj.experiments.store`'s business.
 
+Before anything is computed, the run folder is checked for writing, the whole run is
+estimated (:func:`estimate_run`: time, memory, disk) and refused past a limit unless
+``force``, and the folder's writer lock is taken (a second writer refuses, or waits).
+
 Work is split into chunks: one per (variation, controller) and at most ``chunk_size``
 gain pairs each. A chunk is written atomically once it is finished, so an interrupted
 run started again skips every finished chunk and recomputes only the rest. Changing
 any input of a chunk (plant, gains, duration, backend, method, dt) changes its hash.
+A stored chunk is reused only if it verifies (:func:`verify_part`: its stored hash,
+its gains, its shapes, no NaN outside diverged runs); one that does not is computed
+again, and the count is reported (``RunOutcome.rejected``, run.json).
+
+The config, tables, figures and run.json are written when all chunks are done, and the
+manifest last (:mod:`slipmj.experiments.store`): an interrupted run never leaves a
+config beside tables it did not make.
 """
 
 from __future__ import annotations
@@ -24,16 +35,33 @@ from pathlib import Path
 import numpy as np
 
 from slipmj import simulation
+from slipmj.core import budget
+from slipmj.core.budget import FLOAT, Estimate
 from slipmj.core.choices import Backend
 from slipmj.core.controllers import ControllerKind
 from slipmj.core.pareto import pareto_front
-from slipmj.core.results import RunResult
+from slipmj.core.results import RECORD_DT, RunResult
 from slipmj.errors import UnavailableError
 from slipmj.experiments.schema import Case, Experiment, ExperimentKind
-from slipmj.experiments.store import RunFolder
+from slipmj.experiments.store import (
+    CONFIG,
+    PARETO,
+    RESULTS,
+    RUN_INFO,
+    TIMESERIES,
+    RunFolder,
+    sha256,
+)
 
-#: Bumped when the content of a part file changes meaning.
-PART_FORMAT = 1
+#: Bumped when the content of a part file changes meaning (2: it stores its own key).
+PART_FORMAT = 2
+#: Memory per simulation of a run beyond its chunks' own: the gain grid, the metrics
+#: of every group, the CSV text and the figures' points (bytes, generous).
+_MEMORY_PER_SIMULATION = 800
+#: Disk per simulation: its results.csv row, at most one pareto.csv row, its part.
+_DISK_PER_SIMULATION = 300
+#: Rejected chunks listed by name in run.json (the count is always there).
+_REJECTED_LISTED = 20
 _METRICS = ("kp", "ki", "mnf", "tsd", "stop_time", "finite_slip", "diverged")
 _SERIES = ("t", "velocity", "slip", "normal_force")
 
@@ -82,13 +110,76 @@ def plan(exp: Experiment) -> list[Chunk]:
     return chunks
 
 
+def estimate_run(exp: Experiment) -> Estimate:
+    """Time, peak memory and disk of running ``exp`` from nothing (no grid is made).
+
+    Chunks run one after the other, so the peak is that of the largest chunk plus what
+    the run holds for the tables (:data:`_MEMORY_PER_SIMULATION`).
+    """
+    pairs, record = exp.n_pairs, exp.kind is ExperimentKind.TIME_RESPONSE
+    sizes = [(pairs // exp.chunk_size, exp.chunk_size), (1, pairs % exp.chunk_size)]
+    ki = np.asarray(exp.ki.values)
+    cases = exp.cases()
+    total = pairs * len(cases) * len(exp.controllers)
+    est = Estimate("")
+    for case in cases:
+        for _ in exp.controllers:
+            for count, n in sizes:
+                if count and n:
+                    one = simulation.estimate(exp.backend, n, case.plant, exp.duration,
+                                              record=record, method=exp.method, dt=exp.dt, ki=ki)
+                    first = est.what or one.what
+                    est = est.then(Estimate(first, count * one.seconds, one.memory_bytes,
+                                            count * one.disk_bytes), first)
+    disk = _DISK_PER_SIMULATION * total
+    if record:  # the series, in the parts and in timeseries.npz
+        disk += 2 * 3 * FLOAT * total * (int(exp.duration / RECORD_DT) + 1)
+    grid = f"{len(exp.kp.values)} x {len(exp.ki.values)} gain pairs"
+    if len(cases) > 1:
+        grid += f" x {len(cases)} variations"
+    if len(exp.controllers) > 1:
+        grid += f" x {len(exp.controllers)} controllers"
+    what = f"{exp.source}: {grid} = {total:,} simulations, in chunks of {est.what},"
+    return Estimate(what, est.seconds, est.memory_bytes + _MEMORY_PER_SIMULATION * total,
+                    est.disk_bytes + disk)
+
+
+def verify_part(exp: Experiment, chunk: Chunk, part: dict, kp, ki) -> str | None:
+    """Why the stored ``part`` cannot be ``chunk``'s result, or None if it can.
+
+    ``kp``, ``ki``: the whole gain grid of ``exp``. Its stored key was checked on load.
+    """
+    n = chunk.n
+    for k in (*_METRICS, "method"):
+        if k not in part:
+            return f"incomplete (no {k})"
+    for k in _METRICS:
+        a = part[k]
+        if a.shape != (n,) or a.dtype.kind not in "fiub":
+            return f"holds {a.shape} {a.dtype} values of {k}, expected {n} numbers"
+    if not (np.array_equal(part["kp"], kp[chunk.start:chunk.stop])
+            and np.array_equal(part["ki"], ki[chunk.start:chunk.stop])):
+        return "its gains are not the chunk's"
+    diverged = part["diverged"].astype(bool)
+    for k in ("mnf", "tsd"):
+        if np.any(~np.isfinite(part[k]) & ~diverged):
+            return f"holds NaN or infinite {k} for runs that did not diverge"
+    if exp.kind is ExperimentKind.TIME_RESPONSE:
+        if "t" not in part or part["t"].ndim != 1:
+            return "incomplete (no recorded times)"
+        for k in _SERIES[1:]:
+            if k not in part or part[k].shape != (n, part["t"].size):
+                return f"incomplete (no recorded {k} of shape ({n}, {part['t'].size}))"
+    return None
+
+
 def _compute(exp: Experiment, chunk: Chunk, progress=None) -> dict:
     kp, ki = exp.gains()
     result = simulation.simulate(
         exp.backend, chunk.controller, kp[chunk.start:chunk.stop], ki[chunk.start:chunk.stop],
         chunk.case.plant, exp.duration,
         record=exp.kind is ExperimentKind.TIME_RESPONSE, method=exp.method, dt=exp.dt,
-        progress=progress,
+        progress=progress, force=True,  # the whole run was checked by estimate_run
     )
     arrays = {k: np.asarray(getattr(result, k)) for k in _METRICS}
     arrays["method"] = np.array(result.method)
@@ -124,10 +215,11 @@ class Group:
 class RunOutcome:
     out_dir: Path
     groups: list
-    computed: int  # chunks computed by this invocation
+    computed: int  # chunks computed by this invocation (rejected ones included)
     reused: int  # chunks found finished in parts/
     seconds: float
     figures: list
+    rejected: int = 0  # stored chunks that did not verify, so were computed again
 
 
 def _group(exp: Experiment, case: Case, controller, parts: list[dict]) -> Group:
@@ -201,7 +293,7 @@ def default_out_dir(exp: Experiment) -> Path:
 
 
 def run_experiment(exp: Experiment, out_dir=None, *, progress=None, on_chunk=None,
-                   figures: bool = True) -> RunOutcome:
+                   figures: bool = True, force: bool = False, wait: bool = False) -> RunOutcome:
     """Computes every missing chunk of ``exp``, then writes the tables and figures.
 
     Args:
@@ -212,19 +304,44 @@ def run_experiment(exp: Experiment, out_dir=None, *, progress=None, on_chunk=Non
         (``computed`` False when it was already there). An exception from it stops
         the run; what is stored stays stored.
       figures: draw the figures (experiment_plots) after the tables.
+      force: run even past the limits of :func:`estimate_run`.
+      wait: wait for another writer of the folder to finish instead of refusing.
+
+    Raises:
+      OutputError: the folder cannot be written (before anything is computed).
+      LimitError: the run is estimated past a limit (:mod:`slipmj.core.budget`).
+      RunFolderError: another run is writing the folder (and ``wait`` is False).
     """
     t0 = time.perf_counter()
     out = Path(out_dir) if out_dir is not None else default_out_dir(exp)
     folder = RunFolder(out)
-    folder.write_config(exp.to_yaml())
+    folder.check_writable()
+    budget.check(estimate_run(exp), force=force, disk_free=folder.free_bytes())
+    with folder.lock(wait=wait):
+        return _run_locked(exp, folder, t0, progress, on_chunk, figures)
+
+
+def _run_locked(exp: Experiment, folder: RunFolder, t0: float, progress, on_chunk,
+                figures: bool) -> RunOutcome:
+    out = folder.path
+    config_text = exp.to_yaml()
+    same_config = folder.recorded_sha256(CONFIG) == sha256(config_text.encode("utf-8"))
     chunks = plan(exp)
+    kp, ki = exp.gains()
     total = sum(c.n for c in chunks)
     done = 0
     computed = reused = 0
+    rejected: list[str] = []
     loaded: dict[tuple, list] = {}
     for chunk in chunks:
-        part = folder.load_part(chunk.key)
-        fresh = part is None
+        part, why = folder.load_part(chunk.key)
+        if part is not None:
+            why = verify_part(exp, chunk, part, kp, ki)
+        if why is not None:
+            name = folder.part_path(chunk.key).relative_to(out)
+            rejected.append(f"{name}: {why}")
+            warnings.warn(f"{out / name}: {why}; computing it again", stacklevel=2)
+        fresh = part is None or why is not None
         if fresh:
             def within(fraction, _base=done, _n=chunk.n):
                 if progress is not None:
@@ -243,8 +360,12 @@ def run_experiment(exp: Experiment, out_dir=None, *, progress=None, on_chunk=Non
             on_chunk(chunk, fresh)
     groups = [_group(exp, case, ctrl, loaded[(case.index, ctrl)])
               for case in exp.cases() for ctrl in exp.controllers]
-    folder.write_table("results.csv", results_table(exp, groups))
-    folder.write_table("pareto.csv", pareto_table(exp, groups))
+    # Everything below is written only now, and the manifest last: until it is, readers
+    # see the previous finished run (or files that do not match it, and say so).
+    folder.write_config(config_text)
+    folder.write_table(RESULTS, results_table(exp, groups))
+    folder.write_table(PARETO, pareto_table(exp, groups))
+    written = [CONFIG, RESULTS, PARETO]
     if exp.kind is ExperimentKind.TIME_RESPONSE:
         arrays = {}
         for g in groups:
@@ -253,27 +374,33 @@ def run_experiment(exp: Experiment, out_dir=None, *, progress=None, on_chunk=Non
                 arrays[f"{k}_{tag}"] = getattr(g.result, k)
             arrays[f"kp_{tag}"], arrays[f"ki_{tag}"] = g.result.kp, g.result.ki
         folder.write_timeseries(arrays)
+        written.append(TIMESERIES)
     drawn = []
     if figures:
         from slipmj.figures import experiment as figures_of
 
         drawn = figures_of.draw(exp, groups, folder.figures_dir)
-    snapshots = _snapshots(exp, folder) if exp.snapshots is not None else []
+    snapshots = (_snapshots(exp, folder, reuse=same_config) if exp.snapshots is not None
+                 else [])
     seconds = time.perf_counter() - t0
+    pictures = [str(p.relative_to(out).as_posix()) for p in (*drawn, *snapshots)]
     info = {"name": exp.name, "backend": exp.backend.value, "pairs": total,
             "chunks": len(chunks), "computed_chunks": computed, "reused_chunks": reused,
-            "seconds": round(seconds, 3), "figures": [str(p.relative_to(out)) for p in drawn],
-            "snapshots": [str(p.relative_to(out)) for p in snapshots],
+            "rejected_chunks": len(rejected), "rejected": rejected[:_REJECTED_LISTED],
+            "seconds": round(seconds, 3), "figures": pictures[:len(drawn)],
+            "snapshots": pictures[len(drawn):],
             "finished": time.strftime("%Y-%m-%dT%H:%M:%S")}
     folder.write_run_info(info)
-    return RunOutcome(out, groups, computed, reused, seconds, drawn)
+    folder.write_manifest([*written, *pictures, RUN_INFO])
+    return RunOutcome(out, groups, computed, reused, seconds, drawn, len(rejected))
 
 
-def _snapshots(exp: Experiment, folder: RunFolder) -> list[Path]:
+def _snapshots(exp: Experiment, folder: RunFolder, *, reuse: bool) -> list[Path]:
     """Renders the MuJoCo grasp of every (case, controller, gain pair) into snapshots/.
 
-    Pictures are always of the MuJoCo model, whatever the experiment's backend. A gain
-    pair whose pictures are all there already is not rendered again.
+    Pictures are always of the MuJoCo model, whatever the experiment's backend. With
+    ``reuse`` (the folder's last finished run had this very config), a gain pair whose
+    pictures are there already is not rendered again; otherwise they show another run.
     """
     from slipmj.gripper.gl import select_gl_library
 
@@ -292,7 +419,7 @@ def _snapshots(exp: Experiment, folder: RunFolder) -> list[Path]:
             for kp, ki in zip(kp_all, ki_all):
                 tag = f"{case.label + '_' if case.label else ''}{ctrl.value}_kp{kp:g}_ki{ki:g}_"
                 tag = re.sub(r"[^A-Za-z0-9_.+-]+", "-", tag)  # a safe file name
-                done = sorted(snap_dir.glob(f"{tag}*.png"))
+                done = sorted(snap_dir.glob(f"{tag}*.png")) if reuse else []
                 if done:
                     written.extend(done)
                     continue

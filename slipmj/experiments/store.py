@@ -8,36 +8,60 @@ A run folder (default ``runs/<name>_<backend>``) holds::
     timeseries.npz  recorded v, slip, f_n (time_response experiments only)
     figures/*.png   the figures (slipmj.figures.experiment)
     snapshots/*.png pictures of the MuJoCo grasp (experiments with ``snapshots:``)
-    run.json        what the last invocation computed and reused, and how long it took
+    run.json        what the last invocation computed, reused and rejected, and how long
+    manifest.json   size and SHA-256 of each file above: written last, it makes them one run
     parts/*.npz     finished chunks, named by a hash of everything that determines them
+    .lock           held by the run writing the folder (one writer at a time)
 
-Every file is written atomically (:mod:`slipmj.atomic`). Readers raise
-:class:`~slipmj.errors.DamagedFileError` naming the file that cannot be read.
+Why a manifest: a run writes its config and tables when it ends, file by file. A run
+interrupted while writing them, two runs into one folder, or a file damaged or cut
+later would otherwise leave a config beside tables it did not make, and readers would
+take them for one run. Readers (``slipmj feasible``, ``slipmj report``) read each file
+through :meth:`RunFolder.read_bytes`, which checks it against the manifest and raises
+:class:`~slipmj.errors.DamagedFileError` naming the file that does not match (or
+:class:`~slipmj.errors.RunFolderError` while a run is writing the folder).
+
+Every file is written atomically (:mod:`slipmj.atomic`).
 """
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import fcntl
+import hashlib
 import io
 import json
-import zipfile
+import os
+import shutil
+import warnings
 from pathlib import Path
 
 import numpy as np
 import yaml
 
-from slipmj.atomic import atomic_write
-from slipmj.errors import DamagedFileError
+from slipmj.atomic import atomic_write, check_output_folder
+from slipmj.errors import DamagedFileError, OutputError, RunFolderError
 
 CONFIG = "config.yaml"
 RESULTS = "results.csv"
 PARETO = "pareto.csv"
 TIMESERIES = "timeseries.npz"
 RUN_INFO = "run.json"
+MANIFEST = "manifest.json"
+LOCK = ".lock"
+#: Bumped when manifest.json changes meaning.
+MANIFEST_FORMAT = 1
 
 #: Columns of results.csv / pareto.csv that hold text, and those that hold integers.
 _TEXT_COLUMNS = {"label", "vary_key", "controller"}
 _INT_COLUMNS = {"case", "rank", "stopped", "finite_slip", "diverged", "pareto"}
+#: Columns every reader of a table relies on.
+REQUIRED_COLUMNS = ("case", "label", "controller", "kp", "ki", "mnf", "tsd")
+
+
+def sha256(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
 
 
 class RunFolder:
@@ -45,6 +69,8 @@ class RunFolder:
 
     def __init__(self, path):
         self.path = Path(path)
+        self._manifest: dict | None = None
+        self._manifest_read = False
 
     def __repr__(self) -> str:
         return f"RunFolder({str(self.path)!r})"
@@ -72,17 +98,107 @@ class RunFolder:
     def has(self, name: str) -> bool:
         return self.file(name).is_file()
 
+    def require_folder(self) -> None:
+        """Raises :class:`RunFolderError` unless the folder exists (for readers)."""
+        if not self.path.exists():
+            raise RunFolderError(f"{self.path}: no such folder")
+        if not self.path.is_dir():
+            raise RunFolderError(f"{self.path}: is a file, expected a run folder")
+
+    # -- writers: check, lock --------------------------------------------------------
+
+    def check_writable(self) -> None:
+        """Raises :class:`OutputError` unless the folder and its subfolders can be written.
+
+        Called before a run computes anything.
+        """
+        check_output_folder(self.path)
+        for sub in (self.parts_dir, self.figures_dir, self.snapshots_dir):
+            if sub.exists():
+                check_output_folder(sub)
+        for name in (CONFIG, RESULTS, PARETO, TIMESERIES, RUN_INFO, MANIFEST):
+            if self.file(name).is_dir():
+                raise OutputError(f"{self.file(name)}: is a folder, expected a file name")
+
+    def free_bytes(self) -> float | None:
+        """Free bytes on the disk that holds (or will hold) the folder."""
+        place = self.path
+        while not place.exists() and place != place.parent:
+            place = place.parent
+        try:
+            return float(shutil.disk_usage(place).free)
+        except OSError:
+            return None
+
+    @contextlib.contextmanager
+    def lock(self, *, wait: bool = False):
+        """Holds the folder's writer lock for the ``with`` block.
+
+        The lock is an ``flock`` on ``.lock``: the system drops it when its process
+        ends, however it ends, so a crashed run never leaves the folder locked.
+
+        Args:
+          wait: wait for another writer to finish instead of refusing.
+
+        Raises:
+          RunFolderError: another process holds the lock (and ``wait`` is False).
+        """
+        self.path.mkdir(parents=True, exist_ok=True)
+        fd = os.open(self.file(LOCK), os.O_RDWR | os.O_CREAT, 0o666)
+        try:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                if not wait:
+                    raise RunFolderError(
+                        f"{self.path}: in use by another slipmj run{self._holder(fd)}; wait "
+                        "for it to end, pass --wait to wait for it, or choose another --out"
+                    ) from None
+                fcntl.flock(fd, fcntl.LOCK_EX)  # Ctrl-C still interrupts the wait
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+            yield self
+        finally:
+            os.close(fd)  # releases the lock
+
+    @staticmethod
+    def _holder(fd: int) -> str:
+        with contextlib.suppress(OSError, ValueError):
+            return f" (pid {int(os.pread(fd, 32, 0).decode().strip())})"
+        return ""
+
+    def writer(self) -> str | None:
+        """`` (pid N)`` if a run holds the writer lock now, else None (never blocks)."""
+        try:
+            fd = os.open(self.file(LOCK), os.O_RDONLY)
+        except OSError:
+            return None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+            return None
+        except BlockingIOError:
+            return self._holder(fd) or " (pid unknown)"
+        except OSError:
+            return None
+        finally:
+            os.close(fd)
+
     # -- config ----------------------------------------------------------------------
 
     def write_config(self, text: str) -> None:
         atomic_write(self.file(CONFIG), text)
 
     def config_text(self) -> str:
-        return _read_text(self.file(CONFIG))
+        return _decode(self.file(CONFIG), self.read_bytes(CONFIG))
 
-    def config(self) -> dict:
-        """config.yaml as a mapping (not validated: see slipmj.experiments.schema)."""
+    def config(self, *, missing_ok: bool = False) -> dict:
+        """config.yaml as a mapping (not validated: see slipmj.experiments.schema).
+
+        ``missing_ok``: {} for a folder without one (unless the manifest lists it).
+        """
         path = self.file(CONFIG)
+        if missing_ok and not path.exists() and CONFIG not in (self.manifest() or {}):
+            return {}
         try:
             data = yaml.safe_load(self.config_text())
         except yaml.YAMLError as err:
@@ -96,20 +212,29 @@ class RunFolder:
     # -- chunks ----------------------------------------------------------------------
 
     def save_part(self, key: str, arrays: dict) -> None:
+        """Stores a finished chunk; ``key`` (its inputs' hash) is stored inside too, so a
+        file copied in under another chunk's name is recognised."""
         buf = io.BytesIO()
-        np.savez(buf, **arrays)
+        np.savez(buf, **arrays, part_key=np.array(key))
         atomic_write(self.part_path(key), buf.getvalue())
 
-    def load_part(self, key: str) -> dict | None:
-        """The arrays of a finished chunk, or None if it is missing or cannot be read."""
+    def load_part(self, key: str) -> tuple[dict | None, str | None]:
+        """``(arrays, None)`` for a stored chunk ``key``; ``(None, None)`` if there is
+        none; ``(None, why)`` if the file cannot be read or is another chunk's."""
         path = self.part_path(key)
         if not path.is_file():
-            return None
+            return None, None
         try:
             with np.load(path, allow_pickle=False) as data:
-                return {k: data[k] for k in data.files}
-        except (OSError, ValueError, EOFError, zipfile.BadZipFile):
-            return None  # damaged: the caller computes it again
+                arrays = {k: data[k] for k in data.files}
+        # A damaged zip fails in many ways (BadZipFile, EOFError, zlib.error, ValueError,
+        # KeyError, struct.error, ...): any failure to read it means "compute it again".
+        except Exception as err:  # noqa: BLE001
+            return None, f"cannot be read, truncated or damaged ({type(err).__name__})"
+        stored = arrays.pop("part_key", None)
+        if stored is None or stored.shape != () or str(stored) != key:
+            return None, "holds another chunk (its inputs' hash differs from its name)"
+        return arrays, None
 
     # -- tables ----------------------------------------------------------------------
 
@@ -118,7 +243,8 @@ class RunFolder:
 
     def read_table(self, name: str) -> list[dict]:
         """Rows of results.csv or pareto.csv, numbers as floats (flags as ints)."""
-        return read_table(self.file(name))
+        path = self.file(name)
+        return parse_table(path, _decode(path, self.read_bytes(name)))
 
     def write_timeseries(self, arrays: dict) -> None:
         buf = io.BytesIO()
@@ -131,36 +257,139 @@ class RunFolder:
         atomic_write(self.file(RUN_INFO), json.dumps(info, indent=2) + "\n")
 
     def run_info(self) -> dict:
-        path = self.file(RUN_INFO)
-        if not path.is_file():
+        if not self.has(RUN_INFO):
             return {}
+        return _json_object(self.file(RUN_INFO), self.read_bytes(RUN_INFO))
+
+    # -- the manifest ----------------------------------------------------------------
+
+    def write_manifest(self, names) -> None:
+        """Records the size and hash of each file ``names`` (relative to the folder, all
+        written already); written last, it is what makes them one finished run."""
+        files = {}
+        for name in names:
+            data = self.file(name).read_bytes()
+            files[name] = {"bytes": len(data), "sha256": sha256(data)}
+        atomic_write(self.file(MANIFEST), json.dumps(
+            {"format": MANIFEST_FORMAT, "files": files}, indent=1) + "\n")
+
+    def _read_manifest(self) -> dict | None:
+        path = self.file(MANIFEST)
+        if not path.is_file():
+            return None
+        data = _json_object(path, path.read_bytes())
+        files = data.get("files")
+        if data.get("format") != MANIFEST_FORMAT or not isinstance(files, dict) or not all(
+                isinstance(v, dict) and isinstance(v.get("bytes"), int)
+                and isinstance(v.get("sha256"), str) for v in files.values()):
+            raise DamagedFileError(path, f"expected format {MANIFEST_FORMAT} with a size and "
+                                         "sha256 per file")
+        return files
+
+    def manifest(self) -> dict | None:
+        """``{name: {bytes, sha256}}`` of the finished run, or None if the folder has no
+        manifest (written by slipmj < 0.3: a warning says its files go unchecked)."""
+        if not self._manifest_read:
+            self._manifest = self._read_manifest()
+            if self._manifest is None and any(self.has(n) for n in (RESULTS, PARETO, RUN_INFO)):
+                warnings.warn(f"{self.path}: no {MANIFEST} (written by slipmj < 0.3?): its "
+                              "files cannot be checked against each other; rerun slipmj run "
+                              "to add it", stacklevel=2)
+            self._manifest_read = True
+        return self._manifest
+
+    def recorded_sha256(self, name: str) -> str | None:
+        """The hash the last finished run recorded for ``name``; None if there is none
+        (for a writer deciding what it may reuse: a damaged manifest counts as none)."""
         try:
-            data = json.loads(_read_text(path))
-        except ValueError as err:
-            raise DamagedFileError(path, f"not valid JSON ({err})") from None
-        if not isinstance(data, dict):
-            raise DamagedFileError(path, "expected a JSON object")
+            entry = (self._read_manifest() or {}).get(name)
+        except DamagedFileError:
+            return None
+        return entry["sha256"] if entry else None
+
+    def listed(self, prefix: str = "") -> list[str]:
+        """Names in the manifest that start with ``prefix`` (e.g. ``figures/``)."""
+        return sorted(n for n in (self.manifest() or {}) if n.startswith(prefix))
+
+    def read_bytes(self, name: str) -> bytes:
+        """The content of file ``name``, checked against the manifest (where there is one).
+
+        Raises:
+          DamagedFileError: the file is missing, cut, or not the one the finished run
+            wrote (it names the file).
+          RunFolderError: a run is writing the folder right now.
+        """
+        path = self.file(name)
+        manifest = self.manifest()
+        try:
+            data = path.read_bytes()
+        except FileNotFoundError:
+            if manifest is not None and name in manifest:
+                self._mismatch(path, f"missing (listed in {MANIFEST})")
+            raise
+        if manifest is None:
+            return data
+        want = manifest.get(name)
+        if want is None:
+            self._mismatch(path, f"not written by the run that {MANIFEST} records")
+        elif len(data) < want["bytes"]:
+            self._mismatch(path, f"cut: {len(data):,} of the {want['bytes']:,} bytes the run "
+                                 "wrote")
+        elif sha256(data) != want["sha256"]:
+            self._mismatch(path, f"changed since the run wrote it (its content differs from "
+                                 f"the hash in {MANIFEST}: another run, or damaged)")
         return data
+
+    def _mismatch(self, path: Path, reason: str):
+        writer = self.writer()
+        if writer is not None:
+            raise RunFolderError(f"{self.path}: a slipmj run{writer} is writing it now; read "
+                                 "it when that run ends")
+        raise DamagedFileError(path, f"{reason}; rerun slipmj run into this folder to "
+                                     "rewrite it")
 
     # -- pictures --------------------------------------------------------------------
 
     def figures(self) -> list[Path]:
-        return sorted(self.figures_dir.glob("*.png")) if self.figures_dir.is_dir() else []
+        """The finished run's figures (all PNGs of figures/ in a folder without manifest)."""
+        return self._pictures("figures/", self.figures_dir)
 
     def snapshots(self) -> list[Path]:
-        d = self.snapshots_dir
-        return sorted(d.glob("*.png")) if d.is_dir() else []
+        return self._pictures("snapshots/", self.snapshots_dir)
+
+    def _pictures(self, prefix: str, folder: Path) -> list[Path]:
+        if self.manifest() is not None:
+            names = [n for n in self.listed(prefix) if n.endswith(".png")]
+            for n in names:
+                self.read_bytes(n)  # checked now: a report must not embed another run's
+            return [self.file(n) for n in names]
+        return sorted(folder.glob("*.png")) if folder.is_dir() else []
 
 
 def read_table(path) -> list[dict]:
     """Rows of a results.csv or pareto.csv file, numbers as floats (flags as ints)."""
     path = Path(path)
-    rows = list(csv.DictReader(io.StringIO(_read_text(path))))
+    return parse_table(path, _decode(path, path.read_bytes()))
+
+
+def parse_table(path: Path, text: str) -> list[dict]:
+    """Rows of the CSV ``text`` of file ``path``; a damaged file names its line."""
+    try:
+        reader = csv.DictReader(io.StringIO(text))
+        header = reader.fieldnames
+        rows = list(reader)
+    except csv.Error as err:
+        raise DamagedFileError(path, f"not valid CSV ({err})") from None
+    if not header:
+        raise DamagedFileError(path, "empty (expected a header line)")
+    missing = [c for c in REQUIRED_COLUMNS if c not in header]
+    if missing:
+        raise DamagedFileError(path, f"line 1: missing column(s) {', '.join(missing)}")
     out = []
     for line, row in enumerate(rows, start=2):
         if None in row or any(v is None for v in row.values()):
-            raise DamagedFileError(path, f"line {line}: expected {len(row) - (None in row)} "
-                                         "columns (the file is cut or damaged)")
+            raise DamagedFileError(path, f"line {line}: expected {len(header)} columns (the "
+                                         "file is cut or damaged)")
         parsed = {}
         try:
             for k, v in row.items():
@@ -177,8 +406,18 @@ def read_table(path) -> list[dict]:
     return out
 
 
-def _read_text(path: Path) -> str:
+def _decode(path: Path, data: bytes) -> str:
     try:
-        return path.read_text(encoding="utf-8")
+        return data.decode("utf-8")
     except UnicodeDecodeError as err:
         raise DamagedFileError(path, f"not UTF-8 text (byte {err.start})") from None
+
+
+def _json_object(path: Path, data: bytes) -> dict:
+    try:
+        value = json.loads(_decode(path, data))
+    except ValueError as err:
+        raise DamagedFileError(path, f"not valid JSON ({err})") from None
+    if not isinstance(value, dict):
+        raise DamagedFileError(path, "expected a JSON object")
+    return value
