@@ -50,8 +50,13 @@ class RunInfo:
 
 
 def collect(run_dir) -> RunInfo:
-    """Everything the report shows about one run folder."""
+    """Everything the report shows about one run folder.
+
+    Every file is read through the folder's manifest (:meth:`RunFolder.read_bytes`), so
+    a damaged file, or one another run left there, is an error that names it.
+    """
     folder = RunFolder(run_dir)
+    folder.require_folder()
     path = folder.path
     if not folder.has(CONFIG):
         raise RunFolderError(f"{path}: no {CONFIG} (not a slipmj run folder)")
@@ -59,13 +64,15 @@ def collect(run_dir) -> RunInfo:
     info.run = folder.run_info()
     info.figures = folder.figures()
     info.snapshots = folder.snapshots()
-    for candidate in sorted(path.glob("crossval*.json")):
+    listed = folder.listed("crossval") if folder.manifest() is not None else None
+    names = listed if listed is not None else sorted(p.name for p in path.glob("crossval*.json"))
+    for name in [n for n in names if n.endswith(".json")][:1]:
+        data = folder.read_bytes(name)
         try:
-            info.crossval = json.loads(candidate.read_text())
-            info.crossval_name = candidate.name
-        except (OSError, ValueError) as err:
-            info.crossval, info.crossval_name = {"error": f"unreadable: {err}"}, candidate.name
-        break
+            info.crossval = json.loads(data.decode("utf-8"))
+        except ValueError as err:  # UnicodeDecodeError is a ValueError too
+            raise DamagedFileError(path / name, f"not valid JSON ({err})") from None
+        info.crossval_name = name
     if folder.has(PARETO):
         info.pareto = folder.read_table(PARETO)
         info.fronts = _front_summary(info.pareto)
@@ -77,7 +84,7 @@ def _front_summary(pareto_rows: list[dict]) -> list[dict]:
     for r in pareto_rows:
         groups.setdefault((r["case"], r["label"], r["controller"]), []).append(r)
     out = []
-    for (case, label, ctrl), rows in groups.items():
+    for (_case, label, ctrl), rows in groups.items():
         mnf = [r["mnf"] for r in rows]
         tsd = [r["tsd"] for r in rows]
         out.append({"controller": ctrl.upper(), "variation": label or "nominal",
@@ -129,7 +136,11 @@ def _feasible_html(info: RunInfo) -> str:
     if not bounds or not info.pareto:
         return ""
     try:
+        if not isinstance(bounds, dict):
+            raise TypeError
         max_force, max_slip = float(bounds["max_force"]), float(bounds["max_slip"])
+        if not (max_force > 0 and max_slip > 0):
+            raise ValueError
     except (KeyError, TypeError, ValueError):
         raise DamagedFileError(info.path / CONFIG, "bounds: expected max_force and max_slip "
                                                    "numbers") from None

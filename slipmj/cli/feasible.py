@@ -6,7 +6,7 @@ import json
 
 from slipmj.cli.options import UsageError, positive
 from slipmj.core.feasible import analyse_fronts, describe
-from slipmj.errors import DamagedFileError
+from slipmj.errors import DamagedFileError, RunFolderError
 from slipmj.experiments.store import CONFIG, PARETO, RunFolder
 
 
@@ -27,22 +27,28 @@ def register(sub) -> None:
 
 def run(args) -> int:
     folder = RunFolder(args.run_dir)
+    folder.require_folder()
     if not folder.has(PARETO):
-        raise UsageError(f"{args.prog}: error: {folder.path}: no {PARETO} (not a finished "
-                         "slipmj run folder)")
-    config = folder.config() if folder.has(CONFIG) else {}
+        raise RunFolderError(f"{folder.path}: no {PARETO} (not a finished slipmj run folder)")
+    # Both files are read through the manifest: a config beside tables it did not make,
+    # or a cut pareto.csv, is an error naming the file, never a quiet answer.
+    config = folder.config(missing_ok=True)
+    rows = folder.read_table(PARETO)
     bounds = config.get("bounds") or {}
     if not isinstance(bounds, dict):
         raise DamagedFileError(folder.file(CONFIG), "bounds: expected a mapping")
     max_force = args.max_force if args.max_force is not None else bounds.get("max_force")
     max_slip = args.max_slip if args.max_slip is not None else bounds.get("max_slip")
-    for value, option in ((max_force, "--max-force"), (max_slip, "--max-slip")):
+    for value, option, key in ((max_force, "--max-force", "max_force"),
+                               (max_slip, "--max-slip", "max_slip")):
         if value is None:
             raise UsageError(f"{args.prog}: error: argument {option}: required (the run's "
                              "config has no bounds)")
-    results = analyse_fronts(folder.read_table(PARETO), max_force=float(max_force),
-                             max_slip=float(max_slip), controller=args.controller,
-                             label=args.label)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
+            raise DamagedFileError(folder.file(CONFIG), f"bounds.{key}: expected a number "
+                                                        f"> 0, got {value!r}")
+    results = analyse_fronts(rows, max_force=float(max_force), max_slip=float(max_slip),
+                             controller=args.controller, label=args.label)
     if not results:
         raise UsageError(f"{args.prog}: error: no Pareto front in {folder.path} matches "
                          "--controller/--label")

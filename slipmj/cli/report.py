@@ -5,8 +5,9 @@ from __future__ import annotations
 from pathlib import Path
 
 from slipmj.analysis.report import build_html, find_runs
-from slipmj.atomic import atomic_write
+from slipmj.atomic import atomic_write, check_output_file
 from slipmj.cli.options import UsageError
+from slipmj.errors import OutputError
 
 
 def register(sub) -> None:
@@ -23,9 +24,15 @@ def run(args) -> int:
     dirs = [Path(d) for d in args.run_dirs] or find_runs()
     if not dirs:
         raise UsageError(f"{args.prog}: error: no run folders given and none found in runs/")
-    page = build_html(dirs)
     out = Path(args.out) if args.out else (dirs[0] / "report.html" if len(dirs) == 1
                                            else Path("report.html"))
+    try:  # before reading every run: a page that cannot be written fails now
+        check_output_file(out)
+    except OutputError as err:
+        if args.out:
+            raise
+        raise OutputError(f"{err}; write the page elsewhere with --out FILE.html") from None
+    page = build_html(dirs)
     atomic_write(out, page)
     print(f"report of {len(dirs)} run(s) written to {out}")
     return 0

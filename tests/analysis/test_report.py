@@ -9,6 +9,7 @@ import shutil
 from pathlib import Path
 
 from slipmj.cli import main
+from slipmj.experiments.store import RunFolder
 
 EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -28,6 +29,11 @@ def test_report_embeds_everything(tmp_path, capsys):
     (mj / "snapshots" / "frame_000.png").write_bytes(snap)
     (mj / "crossval.json").write_text(json.dumps(
         [{"kp": 20, "ki": 30, "mnf_1d": 20.0, "mnf_mujoco": 20.6, "rel_err": 0.03}]))
+    # Files changed or added by hand are one run again only once the manifest says so
+    # (without this, report refuses the changed config.yaml: test_store.py checks that).
+    RunFolder(mj).write_manifest(["config.yaml", "results.csv", "pareto.csv", "run.json",
+                                  "figures/feasible.png", "snapshots/frame_000.png",
+                                  "crossval.json"])
     other = tmp_path / "fig03"
     assert main(["run", str(EXPERIMENTS / "fig03_pi_kp.yaml"), "--out", str(other),
                  "--quiet", "--set", "duration=1.5"]) == 0
