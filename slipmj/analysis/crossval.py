@@ -15,6 +15,8 @@ from __future__ import annotations
 import numpy as np
 
 from slipmj import simulation
+from slipmj.core import budget
+from slipmj.core.budget import Estimate
 from slipmj.core.controllers import ControllerKind
 from slipmj.core.grids import gain_grid
 from slipmj.core.plant import NOMINAL_DURATION, Plant
@@ -72,24 +74,47 @@ def crossval(
                              timestep=timestep, nthread=nthread)[""]
 
 
+def _batches(plants: dict) -> list[list[str]]:
+    """Labels of the plants that can share one MuJoCo batch (same gravity and noise)."""
+    batches: dict[tuple, list[str]] = {}
+    for label, p in plants.items():
+        batches.setdefault((p.gravity, p.noise_psd, p.noise_dt, p.seed), []).append(label)
+    return list(batches.values())
+
+
+def estimate(kp_grid, ki_grid, plants: dict, duration=NOMINAL_DURATION, *,
+             timestep=None) -> Estimate:
+    """Time and memory of :func:`crossval_variants` (both models), without running it."""
+    n = len(kp_grid) * len(ki_grid)
+    est = Estimate("")
+    for group in _batches(plants):
+        one = simulation.estimate("mujoco", n * len(group), plants[group[0]], duration,
+                                  dt=timestep)
+        est = est.then(one, est.what or one.what)
+    for plant in plants.values():
+        est = est.then(simulation.estimate("1d", n, plant, duration, ki=np.asarray(ki_grid)))
+    what = (f"cross-validation of {len(kp_grid)} x {len(ki_grid)} gain pairs x "
+            f"{len(plants)} plant(s), in batches of {est.what},")
+    return Estimate(what, est.seconds, est.memory_bytes)
+
+
 def crossval_variants(kind, kp_grid, ki_grid, plants: dict, duration=NOMINAL_DURATION, *,
-                      timestep=None, nthread=None, progress=None) -> dict:
+                      timestep=None, nthread=None, progress=None, force=False) -> dict:
     """:func:`crossval` for several plants, ``{label: Plant}`` -> ``{label: result}``.
 
-    Plants that share their noise settings run in one MuJoCo batch.
+    Plants that share their noise settings run in one MuJoCo batch. ``force``: run even
+    past the limits of :mod:`slipmj.core.budget` (:func:`estimate`).
     """
+    budget.check(estimate(kp_grid, ki_grid, plants, duration, timestep=timestep), force=force)
     from slipmj.gripper.simulate import simulate_variants  # imports mujoco
 
     kind = ControllerKind(kind)
     kp, ki = gain_grid(kp_grid, ki_grid)
     n = kp.size
     labels = list(plants)
-    batches: dict[tuple, list[str]] = {}
-    for label in labels:
-        p = plants[label]
-        batches.setdefault((p.gravity, p.noise_psd, p.noise_dt, p.seed), []).append(label)
+    batches = _batches(plants)
     sims = {}
-    for group in batches.values():
+    for group in batches:
         tiled = [plants[label] for label in group for _ in range(n)]
         result = simulate_variants(
             kind, np.tile(kp, len(group)), np.tile(ki, len(group)), tiled, duration,
@@ -106,7 +131,7 @@ def crossval_variants(kind, kp_grid, ki_grid, plants: dict, duration=NOMINAL_DUR
     out = {}
     for label in labels:
         plant, sim = plants[label], sims[label]
-        ref = simulation.simulate("1d", kind, kp, ki, plant, duration)
+        ref = simulation.simulate("1d", kind, kp, ki, plant, duration, force=True)
         row = {"kind": kind.value, "reference": ref.method, "kp": kp, "ki": ki,
                "timestep": sim["timestep"], "duration": float(duration)}
         for m in _METRICS:
@@ -146,7 +171,7 @@ def format_table(results) -> str:
     if isinstance(results, dict) and "kind" in results:
         results = {"": results}
     elif not isinstance(results, dict):
-        results = {"": r for r in results} if len(results) == 1 else {
+        results = {"": results[0]} if len(results) == 1 else {
             f"#{i}": r for i, r in enumerate(results)}
     rows = summary_rows(results)
     head = (f"{'variation':<16} {'kind':<4} {'n':>4} {'metric':<6} {'median |rel|':>12} "

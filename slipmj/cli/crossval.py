@@ -14,9 +14,9 @@ from slipmj.analysis.crossval import (
     format_table,
     summary_rows,
 )
-from slipmj.cli.options import nonnegative, positive
+from slipmj.cli.options import add_force_option, nonnegative, positive
 from slipmj.core.plant import NOMINAL_DURATION, Plant
-from slipmj.experiments.store import RunFolder
+from slipmj.experiments.store import CONFIG, RunFolder
 
 #: What slipmj report reads from the crossval folder.
 CROSSVAL_FILE = "crossval.json"
@@ -36,24 +36,30 @@ def register(sub) -> None:
     p.add_argument("--out", default="runs/crossval",
                    help=f"folder for {CROSSVAL_FILE}, read by slipmj report (%(default)s)")
     p.add_argument("--json", action="store_true", help="print the rows as JSON")
+    p.add_argument("--wait", action="store_true",
+                   help="if another run is writing --out, wait for it to end (default: refuse)")
+    add_force_option(p)
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     plants = PAPER_VARIATIONS if args.variations else {"nominal": Plant()}
-    rows = []
-    for kind in args.controller:
-        results = crossval_variants(kind, args.kp, args.ki, plants, args.duration,
-                                    timestep=args.timestep)
-        rows.extend(summary_rows(results))
-        if not args.json:
-            print(format_table(results), flush=True)
     folder = RunFolder(args.out)
-    config = {"name": "crossval", "backend": "mujoco vs 1d", "controller": args.controller,
-              "sweep": {"kp": {"values": list(args.kp)}, "ki": {"values": list(args.ki)}},
-              "duration": args.duration, "variations": list(plants)}
-    folder.write_config(yaml.safe_dump(config, sort_keys=False))
-    folder.write_table(CROSSVAL_FILE, json.dumps({"rows": rows}, indent=1) + "\n")
+    folder.check_writable()  # before an hour of MuJoCo, not after it
+    rows = []
+    with folder.lock(wait=args.wait):
+        for kind in args.controller:
+            results = crossval_variants(kind, args.kp, args.ki, plants, args.duration,
+                                        timestep=args.timestep, force=args.force)
+            rows.extend(summary_rows(results))
+            if not args.json:
+                print(format_table(results), flush=True)
+        config = {"name": "crossval", "backend": "mujoco vs 1d", "controller": args.controller,
+                  "sweep": {"kp": {"values": list(args.kp)}, "ki": {"values": list(args.ki)}},
+                  "duration": args.duration, "variations": list(plants)}
+        folder.write_config(yaml.safe_dump(config, sort_keys=False))
+        folder.write_table(CROSSVAL_FILE, json.dumps({"rows": rows}, indent=1) + "\n")
+        folder.write_manifest([CONFIG, CROSSVAL_FILE])
     if args.json:
         print(json.dumps({"rows": rows}))
     else:
