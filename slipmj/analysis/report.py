@@ -58,7 +58,7 @@ def collect(run_dir) -> RunInfo:
     folder = RunFolder(run_dir)
     folder.require_folder()
     path = folder.path
-    if not folder.has(CONFIG):
+    if not folder.expects(CONFIG):
         raise RunFolderError(f"{path}: no {CONFIG} (not a slipmj run folder)")
     info = RunInfo(path, folder.config(), folder.config_text())
     info.run = folder.run_info()
@@ -73,7 +73,7 @@ def collect(run_dir) -> RunInfo:
         except ValueError as err:  # UnicodeDecodeError is a ValueError too
             raise DamagedFileError(path / name, f"not valid JSON ({err})") from None
         info.crossval_name = name
-    if folder.has(PARETO):
+    if folder.expects(PARETO):
         info.pareto = folder.read_table(PARETO)
         info.fronts = _front_summary(info.pareto)
     return info

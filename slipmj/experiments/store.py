@@ -98,6 +98,11 @@ class RunFolder:
     def has(self, name: str) -> bool:
         return self.file(name).is_file()
 
+    def expects(self, name: str) -> bool:
+        """True if file ``name`` is there, or the finished run's manifest says it should
+        be (reading it then says it is missing)."""
+        return self.has(name) or name in (self.manifest() or {})
+
     def require_folder(self) -> None:
         """Raises :class:`RunFolderError` unless the folder exists (for readers)."""
         if not self.path.exists():
@@ -197,7 +202,7 @@ class RunFolder:
         ``missing_ok``: {} for a folder without one (unless the manifest lists it).
         """
         path = self.file(CONFIG)
-        if missing_ok and not path.exists() and CONFIG not in (self.manifest() or {}):
+        if missing_ok and not self.expects(CONFIG):
             return {}
         try:
             data = yaml.safe_load(self.config_text())
@@ -257,7 +262,8 @@ class RunFolder:
         atomic_write(self.file(RUN_INFO), json.dumps(info, indent=2) + "\n")
 
     def run_info(self) -> dict:
-        if not self.has(RUN_INFO):
+        """run.json; {} for a folder without one (unless the manifest lists it)."""
+        if not self.expects(RUN_INFO):
             return {}
         return _json_object(self.file(RUN_INFO), self.read_bytes(RUN_INFO))
 
@@ -288,13 +294,13 @@ class RunFolder:
 
     def manifest(self) -> dict | None:
         """``{name: {bytes, sha256}}`` of the finished run, or None if the folder has no
-        manifest (written by slipmj < 0.3: a warning says its files go unchecked)."""
+        manifest (written by an older slipmj: a warning says its files go unchecked)."""
         if not self._manifest_read:
             self._manifest = self._read_manifest()
             if self._manifest is None and any(self.has(n) for n in (RESULTS, PARETO, RUN_INFO)):
-                warnings.warn(f"{self.path}: no {MANIFEST} (written by slipmj < 0.3?): its "
-                              "files cannot be checked against each other; rerun slipmj run "
-                              "to add it", stacklevel=2)
+                warnings.warn(f"{self.path}: no {MANIFEST} (written by an older slipmj?): "
+                              "its files cannot be checked against each other; rerun slipmj "
+                              "run to add it", stacklevel=2)
             self._manifest_read = True
         return self._manifest
 
