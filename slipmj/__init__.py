@@ -25,6 +25,7 @@ from slipmj.errors import (
     InputError,
     LimitError,
     ModelError,
+    OutputError,
     PlantError,
     RunFolderError,
     SimulationError,
@@ -39,9 +40,10 @@ from slipmj.simulation import simulate
 
 __all__ = [
     "Backend", "ConfigError", "ControllerKind", "DamagedFileError", "Experiment",
-    "Feasibility", "InputError", "LimitError", "Method", "ModelError", "PIController", "Plant",
-    "PlantError", "RunFolder", "RunFolderError", "RunResult", "SimulationError", "SlipmjError",
-    "UnavailableError", "feasible_gains", "gain_grid", "load_experiment", "paper_grid",
-    "pareto_front", "pareto_mask", "run_experiment", "simulate",
+    "Feasibility", "InputError", "LimitError", "Method", "ModelError", "OutputError",
+    "PIController", "Plant", "PlantError", "RunFolder", "RunFolderError", "RunResult",
+    "SimulationError", "SlipmjError", "UnavailableError", "feasible_gains", "gain_grid",
+    "load_experiment", "paper_grid", "pareto_front", "pareto_mask", "run_experiment",
+    "simulate",
 ]
 __version__ = "0.2.0"

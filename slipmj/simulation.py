@@ -66,7 +66,7 @@ def simulate(
     budget.check(estimate(backend, n, plant, duration, record=record, method=method, dt=dt,
                           ki=ki), force=force)
     if backend is Backend.MUJOCO:
-        gripper = _gripper("simulate")
+        gripper = _gripper()[2]
         return gripper.simulate(
             kind, kp, ki, plant, duration, record=record, timestep=dt, progress=progress
         )
@@ -105,17 +105,17 @@ def _record_count(duration: float) -> int:
     return int(round(duration / RECORD_DT)) + 1
 
 
-def _gripper(module: str):
-    """A module of slipmj.gripper, imported lazily: the 1-D model needs no MuJoCo."""
-    import importlib
-
+def _gripper():
+    """slipmj.gripper's loop, model and simulate modules, imported lazily: the 1-D model
+    needs no MuJoCo."""
     try:
-        return importlib.import_module(f"slipmj.gripper.{module}")
+        from slipmj.gripper import loop, model, simulate
     except ImportError as err:
         if err.name != "mujoco":
             raise
         raise UnavailableError("the mujoco backend needs the mujoco package "
                                "(pip install 'mujoco>=4.0')") from None
+    return loop, model, simulate
 
 
 #: MuJoCo costs, measured on the project's shared 2-core machine: a fixed cost per step
@@ -128,7 +128,7 @@ _MJ_BYTES_PER_SIMULATION = 64 * 2**10
 
 @functools.lru_cache(maxsize=1)
 def _mujoco_timestep() -> float:
-    return float(_gripper("model").load_model().opt.timestep)
+    return float(_gripper()[1].load_model().opt.timestep)
 
 
 def estimate(backend: Backend | str, n: int, plant: Plant = Plant(),
@@ -146,7 +146,7 @@ def estimate(backend: Backend | str, n: int, plant: Plant = Plant(),
             return closed_form.estimate(n, duration, _record_count(duration) if record else 0)
         return integrator.estimate(n, plant, duration, dt=dt or integrator.DEFAULT_DT,
                                    record=record, record_dt=RECORD_DT if record else None)
-    loop = _gripper("loop")
+    loop = _gripper()[0]
     h = dt if dt is not None else _mujoco_timestep()
     steps = max(1, int(round(duration / h)))
     settle = max(1, int(round(loop.SETTLE_TIME / h)))
