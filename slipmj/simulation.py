@@ -123,11 +123,12 @@ def _gripper():
 #: of one simulation's MjData (resident; most of its arena is never touched).
 _MJ_SECONDS_PER_STEP = 1e-4
 _MJ_SECONDS_PER_SIMULATION_STEP = 1e-5
-_MJ_BYTES_PER_SIMULATION = 64 * 2**10
+MJ_BYTES_PER_SIMULATION = 64 * 2**10
 
 
 @functools.lru_cache(maxsize=1)
-def _mujoco_timestep() -> float:
+def mujoco_timestep() -> float:
+    """The packaged scene's timestep, s (what MuJoCo runs use without ``dt``)."""
     return float(_gripper()[1].load_model().opt.timestep)
 
 
@@ -147,12 +148,12 @@ def estimate(backend: Backend | str, n: int, plant: Plant = Plant(),
         return integrator.estimate(n, plant, duration, dt=dt or integrator.DEFAULT_DT,
                                    record=record, record_dt=RECORD_DT if record else None)
     loop = _gripper()[0]
-    h = dt if dt is not None else _mujoco_timestep()
+    h = dt if dt is not None else mujoco_timestep()
     steps = max(1, int(round(duration / h)))
     settle = max(1, int(round(loop.SETTLE_TIME / h)))
     batches = math.ceil(n / loop.SUB_BATCH)
     # the noise value of every step (and its index arrays), each batch's MjData, series
-    memory = 4 * FLOAT * (steps + 1) + _MJ_BYTES_PER_SIMULATION * min(n, loop.SUB_BATCH)
+    memory = 4 * FLOAT * (steps + 1) + MJ_BYTES_PER_SIMULATION * min(n, loop.SUB_BATCH)
     if plant.noise_psd > 0:
         memory += FLOAT * sample_count(plant.noise_dt, duration)
     if record:

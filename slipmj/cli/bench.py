@@ -4,7 +4,12 @@ from __future__ import annotations
 
 import json
 
-from slipmj.cli.options import positive_int
+from slipmj import simulation
+from slipmj.cli.options import add_force_option, positive_int
+from slipmj.core import budget
+
+#: Simulated time per MuJoCo run of the benchmark (slipmj.gripper.bench's default), s.
+BENCH_DURATION = 0.05
 
 
 def register(sub) -> None:
@@ -15,12 +20,21 @@ def register(sub) -> None:
                    help="integrator on a strided grid instead of the full paper grid")
     p.add_argument("--nsim", type=positive_int, default=1000,
                    help="MuJoCo simulations per batch (%(default)s)")
+    add_force_option(p)
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     from slipmj.analysis import bench
 
+    if args.only != "1d":
+        # Three ways of stepping --nsim simulations; the batch and the rollout each hold
+        # all of them at once (MjData, and the rollout's controls for every step).
+        one = simulation.estimate("mujoco", args.nsim, duration=BENCH_DURATION)
+        steps = max(1, round(BENCH_DURATION / simulation.mujoco_timestep()))
+        memory = 2 * args.nsim * (simulation.MJ_BYTES_PER_SIMULATION + budget.FLOAT * steps)
+        budget.check(budget.Estimate(f"a benchmark of {one.what}", 3 * one.seconds, memory),
+                     force=args.force)
     figures = bench.run(only=args.only, quick=args.quick, nsim=args.nsim)
     if args.json:
         print(json.dumps(figures))

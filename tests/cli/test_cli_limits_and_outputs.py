@@ -108,6 +108,15 @@ def test_bench_without_simulations(capsys):
     assert "argument --nsim: expected an integer >= 1, got '0'" in error_line(capsys, "bench")
 
 
+def test_bench_of_too_many_simulations(capsys, monkeypatch):
+    from slipmj.analysis import bench
+
+    monkeypatch.setattr(bench, "run", lambda **kw: pytest.fail("benchmarked past the limit"))
+    assert main(["bench", "--only", "mujoco", "--nsim", "100000000"]) == 2
+    err = error_line(capsys, "bench")
+    assert "a benchmark of 100,000,000 simulation(s) x 500 steps" in err and "memory" in err
+
+
 # -- size and time limits ------------------------------------------------------------------
 
 
