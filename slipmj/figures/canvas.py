@@ -28,6 +28,7 @@ from matplotlib.figure import Figure
 from matplotlib.transforms import offset_copy
 
 from slipmj.atomic import atomic_path
+from slipmj.errors import InputError
 
 #: Prefix of the title of a panel the paper does not have.
 EXTRA = "extra:"
@@ -90,8 +91,8 @@ def caption(fig: Figure, text: str, *, width: int | None = None) -> None:
     """``text`` in small type under the panels, wrapped to the figure's width.
 
     It is the figure's supxlabel, for which constrained layout makes room below every
-    panel and axes legend; figure legends therefore go at the top (``outside upper
-    center``), under the title.
+    panel and axes legend (a figure legend ``outside lower center`` would collide with
+    it, so slipmj's legends belong to axes).
     """
     if width is None:
         width = int(fig.get_figwidth() * 15)  # ~characters per line at 8 pt
@@ -99,8 +100,26 @@ def caption(fig: Figure, text: str, *, width: int | None = None) -> None:
     fig.supxlabel("\n".join(lines), fontsize=8, ha="left", x=0.01, color="0.25")
 
 
+def image_format(path) -> str:
+    """The image format ``path`` asks for by its suffix ("png" without one).
+
+    Raises:
+      InputError: a suffix matplotlib cannot write (checked before anything is drawn).
+    """
+    suffix = Path(path).suffix.lower().lstrip(".")
+    if not suffix:
+        return "png"
+    formats = Figure().canvas.get_supported_filetypes()
+    if suffix not in formats:
+        raise InputError(f"{path}: cannot draw a .{suffix} file (expected "
+                         f"{', '.join('.' + f for f in sorted(formats))}, or no suffix for PNG)")
+    return suffix
+
+
 def save_figure(fig: Figure, path, *, dpi: int = 120) -> Path:
-    """Writes ``fig`` as PNG to ``path`` atomically (temporary file, then rename)."""
+    """Writes ``fig`` to ``path`` atomically (temporary file, then rename), in the format
+    of its suffix (:func:`image_format`: PNG without one)."""
+    fmt = image_format(path)
     with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=dpi, bbox_inches="tight", format="png")
+        fig.savefig(tmp, dpi=dpi, bbox_inches="tight", format=fmt)
     return Path(path)
