@@ -56,6 +56,8 @@ FIG08 = {
 }
 #: Sample of the grid run in MuJoCo: every 5th K_P (N s/m) and 98th K_I (N/m).
 KP_STEP, KI_STEP = 5, 98
+#: The comparison file in the MuJoCo run folder (``slipmj report`` shows it).
+CROSSVAL = "crossval.json"
 #: Camera and picture size of the grasp snapshot.
 SNAPSHOT_CAMERA, SNAPSHOT_SIZE = "closeup", (480, 360)
 
@@ -92,6 +94,15 @@ class Outcome:
     pairs_mujoco: int = 0
     seconds: dict = field(default_factory=dict)
     agreement: list = field(default_factory=list)
+
+
+def _seal(folder: RunFolder, names) -> None:
+    """Adds the files ``names`` (written into ``folder`` after its run) to its manifest,
+    so readers take them as part of that run (:mod:`slipmj.experiments.store`)."""
+    folder = RunFolder(folder.path)  # a fresh reader: a RunFolder caches its manifest
+    with folder.lock():
+        listed = list(folder.manifest() or {})
+        folder.write_manifest(list(dict.fromkeys(listed + list(names))))
 
 
 def _rows_of(result: RunResult, kp, ki) -> RunResult:
@@ -176,9 +187,10 @@ def run(out_dir="runs/quickstart", *, kp_step: int = KP_STEP, ki_step: int = KI_
     exact_sample = _rows_of(exact, mujoco.kp, mujoco.ki)
     agreement = agreement_rows(exact_sample, mujoco)
     mj_folder = RunFolder(mj.out_dir)
-    atomic_write(mj_folder.file("crossval.json"), json.dumps(
+    atomic_write(mj_folder.file(CROSSVAL), json.dumps(
         {"compared_with": "1-D model (closed form), same gain pairs", "rows": agreement},
         indent=2) + "\n")
+    _seal(mj_folder, [CROSSVAL])
 
     from slipmj.figures.canvas import save_figure
     from slipmj.figures.models import build_models_front
@@ -210,6 +222,7 @@ def run(out_dir="runs/quickstart", *, kp_step: int = KP_STEP, ki_step: int = KI_
                            mj_folder.snapshots_dir, cameras=[SNAPSHOT_CAMERA],
                            width=SNAPSHOT_SIZE[0], height=SNAPSHOT_SIZE[1], prefix=tag,
                            beside=frame_beside_series).snapshots
+        _seal(mj_folder, [p.relative_to(mj_folder.path).as_posix() for p in snaps])
         seconds["snapshot"] = round(time.perf_counter() - t0, 1)
         say(f"snapshot of the grasp, MPI K_P = {pair[0]:g}, K_I = {pair[1]:g}: "
             f"{len(snaps)} pictures in {seconds['snapshot']:.1f} s")
