@@ -218,7 +218,8 @@ def build_pareto(exp, groups):
                                         marker=_MARKERS[k % 4])
             suffix = f" ({case.label})" if case.label else ""
             panel_title(ax_cloud, "a" if paper else None,
-                        ("MNF and TSD of every gain pair, fronts highlighted" if paper else
+                        (f"MNF and TSD of every gain pair, "
+                         f"{'fronts' if len(here) > 1 else 'front'} highlighted" if paper else
                          f"{_who(ctrl)}: MNF and TSD of every gain pair") + suffix)
             legend_outside(ax_cloud, where="below", ncols=1, markerscale=3)
             clouds.append(ax_cloud)
@@ -322,7 +323,7 @@ def build_fronts(exp, groups):
             kps, lo, hi = tied.envelope(iv)
             shared = tied.shared_fraction(tied.pairs(g.result, g.front),
                                           tied.pairs(ref.result, ref.front))
-            name = _case_name(g) + ("" if g is ref else f": {100 * shared:.0f} % shared")
+            name = _case_name(g) + ("" if g is ref else f": {100 * shared:.1f} % shared")
             for edge in (lo, hi):
                 ax_e.step(kps, edge, where="mid", color=colour, ls=_STYLES[i % 4], lw=1.3,
                           label=name if edge is lo else None)

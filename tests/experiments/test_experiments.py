@@ -26,8 +26,9 @@ from slipmj.onedim import closed_form
 EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 FILES = sorted(EXPERIMENTS.glob("*.yaml"))
 SMALL = ["sweep.kp.num=3", "sweep.ki.num=4", "duration=3"]
-#: Time responses keep their gains; a 1.5 s run keeps their MuJoCo snapshots quick.
-SHORT = ["duration=1.5"]
+#: Time responses keep their gains; a 1.5 s run keeps their MuJoCo snapshots quick, and
+#: the pictures beside the time series (tests/figures, tests/gripper) are left out here.
+SHORT = ["duration=1.5", "snapshots.series=false"]
 
 
 @pytest.fixture(autouse=True)

@@ -25,8 +25,9 @@ from slipmj.figures.canvas import legend_outside, new_figure
 
 EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 FILES = sorted(EXPERIMENTS.glob("*.yaml"))
-#: Enough gains for fronts with ties and several K_I per K_P, small enough to be quick.
-REDUCED = ["sweep.kp.num=10", "sweep.ki.num=15"]
+#: Enough gains for fronts with ties and several K_I per K_P, small enough to be quick;
+#: 3 s runs (every MPI run has stopped by 1.6 s).
+REDUCED = ["sweep.kp.num=10", "sweep.ki.num=15", "duration=3"]
 
 #: The paper's panels (from its captions): letter -> (words of the x label, of the y label).
 PAPER_PANELS = {

@@ -181,9 +181,10 @@ def test_run_writes_snapshots_without_mujoco_gl(tmp_path):
     proc = subprocess.run(
         [sys.executable, "-m", "slipmj", "run", "experiments/fig03_pi_kp.yaml", "--quiet",
          "--out", str(out), "--set", "backend=mujoco", "--set", "duration=0.5",
-         "--set", "sweep.kp=[10]", "--set", "snapshots.series=false"],
+         "--set", "sweep.kp=[10]"],
         cwd=Path(__file__).resolve().parents[2], env=env, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     assert "warning" not in proc.stderr, proc.stderr
     names = sorted(p.name for p in (out / "snapshots").glob("*.png"))
-    assert names == [f"pi_kp10_ki30_{m}_closeup.png" for m in ("end", "peak_force", "start")]
+    assert names == [f"pi_kp10_ki30_{m}_closeup{s}.png" for m in ("end", "peak_force", "start")
+                     for s in ("", "_series")]  # fig03's file asks for the series beside
