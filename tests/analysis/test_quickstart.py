@@ -60,6 +60,7 @@ def test_main_job_writes_the_report_and_says_where(tmp_path, capsys):
     assert base64.b64encode((out / "two_models.png").read_bytes()).decode() in images
     assert page.index("Paper Fig. 8 in the exact model and in MuJoCo") < \
         page.index('id="fig08_mpi_pareto"'), "the two-model figure comes first"
+    assert "Cross-validation (crossval.json)" in page, "sealed into the MuJoCo run"
     # The MuJoCo sample against the 1-D model on the same pairs: the README's agreement
     rows = {r["metric"]: r for r in yaml.safe_load((out / "fig08_mujoco" / "crossval.json")
                                                    .read_text())["rows"]}
