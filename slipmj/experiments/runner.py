@@ -313,16 +313,17 @@ def run_experiment(exp: Experiment, out_dir=None, *, progress=None, on_chunk=Non
       RunFolderError: another run is writing the folder (and ``wait`` is False).
     """
     t0 = time.perf_counter()
+    gl_error = _choose_gl(exp)  # before a MuJoCo sweep imports mujoco (see _choose_gl)
     out = Path(out_dir) if out_dir is not None else default_out_dir(exp)
     folder = RunFolder(out)
     folder.check_writable()
     budget.check(estimate_run(exp), force=force, disk_free=folder.free_bytes())
     with folder.lock(wait=wait):
-        return _run_locked(exp, folder, t0, progress, on_chunk, figures)
+        return _run_locked(exp, folder, t0, progress, on_chunk, figures, gl_error)
 
 
 def _run_locked(exp: Experiment, folder: RunFolder, t0: float, progress, on_chunk,
-                figures: bool) -> RunOutcome:
+                figures: bool, gl_error: UnavailableError | None = None) -> RunOutcome:
     out = folder.path
     config_text = exp.to_yaml()
     same_config = folder.recorded_sha256(CONFIG) == sha256(config_text.encode("utf-8"))
@@ -380,8 +381,8 @@ def _run_locked(exp: Experiment, folder: RunFolder, t0: float, progress, on_chun
         from slipmj.figures import experiment as figures_of
 
         drawn = figures_of.draw(exp, groups, folder.figures_dir)
-    snapshots = (_snapshots(exp, folder, reuse=same_config) if exp.snapshots is not None
-                 else [])
+    snapshots = (_snapshots(exp, folder, reuse=same_config, gl_error=gl_error)
+                 if exp.snapshots is not None else [])
     seconds = time.perf_counter() - t0
     pictures = [str(p.relative_to(out).as_posix()) for p in (*drawn, *snapshots)]
     info = {"name": exp.name, "backend": exp.backend.value, "pairs": total,
@@ -395,21 +396,40 @@ def _run_locked(exp: Experiment, folder: RunFolder, t0: float, progress, on_chun
     return RunOutcome(out, groups, computed, reused, seconds, drawn, len(rejected))
 
 
-def _snapshots(exp: Experiment, folder: RunFolder, *, reuse: bool) -> list[Path]:
-    """Renders the MuJoCo grasp of every (case, controller, gain pair) into snapshots/.
+def _choose_gl(exp: Experiment) -> UnavailableError | None:
+    """Chooses MuJoCo's GL library if ``exp`` asks for snapshots; the error if none works.
 
-    Pictures are always of the MuJoCo model, whatever the experiment's backend. With
-    ``reuse`` (the folder's last finished run had this very config), a gain pair whose
-    pictures are there already is not rendered again; otherwise they show another run.
+    MuJoCo reads ``MUJOCO_GL`` once, when it is imported, and a MuJoCo sweep imports it:
+    choosing after the sweep would be too late (the user would have to set MUJOCO_GL).
     """
+    if exp.snapshots is None:
+        return None
     from slipmj.gripper.gl import select_gl_library
 
     try:
         select_gl_library()
     except UnavailableError as err:
-        warnings.warn(f"no snapshots: {err}", stacklevel=2)
+        return err
+    return None
+
+
+def _snapshots(exp: Experiment, folder: RunFolder, *, reuse: bool,
+               gl_error: UnavailableError | None = None) -> list[Path]:
+    """Renders the MuJoCo grasp of every (case, controller, gain pair) into snapshots/.
+
+    Pictures are always of the MuJoCo model, whatever the experiment's backend. With
+    ``reuse`` (the folder's last finished run had this very config), a gain pair whose
+    pictures are there already is not rendered again; otherwise they show another run.
+    ``gl_error``: why no GL library works (:func:`_choose_gl`), then there are none.
+    """
+    if gl_error is not None:
+        warnings.warn(f"no snapshots: {gl_error}", stacklevel=2)
         return []
     from slipmj.gripper import render
+
+    beside = None
+    if exp.snapshots.series:
+        from slipmj.figures.grasp import frame_beside_series as beside
 
     snap_dir = folder.snapshots_dir
     written = []
@@ -426,6 +446,6 @@ def _snapshots(exp: Experiment, folder: RunFolder, *, reuse: bool) -> list[Path]
                 result = render.render_run(
                     ctrl, kp, ki, case.plant, exp.duration, snap_dir, prefix=tag,
                     cameras=exp.snapshots.cameras or None, width=exp.snapshots.width,
-                    height=exp.snapshots.height)
+                    height=exp.snapshots.height, beside=beside)
                 written.extend(result.snapshots)
     return written
