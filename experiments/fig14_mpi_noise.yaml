@@ -8,6 +8,6 @@ duration: 10.0   # (s)
 sweep:
   kp: {start: 10, stop: 100, num: 91}    # (N s/m), step 1
   ki: {start: 10, stop: 500, num: 491}   # (N/m), step 1
-vary:   # band-limited white noise, held for plant.noise_dt = 0.1 s (slipmj/noise.py)
+vary:   # band-limited white noise, held for plant.noise_dt = 0.1 s (slipmj/core/noise.py); piecewise-exact solver
   plant.noise_psd: {values: [0.0, 1.0e-5, 1.0e-4], labels: [no noise, "level 1 (PSD 1e-5)", "level 2 (PSD 1e-4)"]}
 figures: [fronts]

@@ -22,7 +22,7 @@ from slipmj.core.noise import sample_count
 from slipmj.core.plant import NOMINAL_DURATION, Plant
 from slipmj.core.results import RECORD_DT, RunResult
 from slipmj.errors import InputError, UnavailableError
-from slipmj.onedim import closed_form, integrator
+from slipmj.onedim import closed_form, integrator, piecewise_exact
 
 
 def simulate(
@@ -49,7 +49,8 @@ def simulate(
       duration: run length, s.
       record: also return time series sampled every :data:`~slipmj.core.results.RECORD_DT`.
       method: for the 1-D model only, see :class:`~slipmj.core.choices.Method`.
-      dt: integration step (1-D integrator) or MuJoCo timestep, s; None = default.
+      dt: integration step (1-D integrator) or MuJoCo timestep, s; None = default (the
+        exact solvers take no step).
       progress: optional callable ``progress(fraction_done)``.
       force: skip the size and time limits (:mod:`slipmj.core.budget`).
 
@@ -71,11 +72,12 @@ def simulate(
             kind, kp, ki, plant, duration, record=record, timestep=dt, progress=progress
         )
     method = resolve_method(method, plant, ki)
-    if method is Method.CLOSED_FORM:
+    if method in (Method.CLOSED_FORM, Method.PIECEWISE_EXACT):
         t_eval = None
         if record:
             t_eval = np.linspace(0.0, duration, _record_count(duration))
-        result = closed_form.solve(kind, kp, ki, plant, duration, t_eval=t_eval)
+        solver = closed_form if method is Method.CLOSED_FORM else piecewise_exact
+        result = solver.solve(kind, kp, ki, plant, duration, t_eval=t_eval)
         if progress is not None:
             progress(1.0)
         return result
@@ -93,10 +95,11 @@ def simulate(
 
 
 def resolve_method(method: Method | str, plant: Plant, ki) -> Method:
-    """The 1-D solver ``method`` means here: ``auto`` is the closed form where it applies."""
+    """The 1-D solver ``method`` means here: ``auto`` is the closed form where it applies,
+    else the piecewise-exact solver (exact too, with lag, noise and disturbance)."""
     method = Method(method)
     if method is Method.AUTO:
-        return Method.CLOSED_FORM if closed_form.applies(plant, ki) else Method.INTEGRATOR
+        return Method.CLOSED_FORM if closed_form.applies(plant, ki) else Method.PIECEWISE_EXACT
     return method
 
 
@@ -143,8 +146,11 @@ def estimate(backend: Backend | str, n: int, plant: Plant = Plant(),
     backend = Backend(backend)
     if backend is Backend.ONE_D:
         method = resolve_method(method, plant, ki)
+        nt = _record_count(duration) if record else 0
         if method is Method.CLOSED_FORM:
-            return closed_form.estimate(n, duration, _record_count(duration) if record else 0)
+            return closed_form.estimate(n, duration, nt)
+        if method is Method.PIECEWISE_EXACT:
+            return piecewise_exact.estimate(n, plant, duration, nt)
         return integrator.estimate(n, plant, duration, dt=dt or integrator.DEFAULT_DT,
                                    record=record, record_dt=RECORD_DT if record else None)
     loop = _gripper()[0]

@@ -80,8 +80,9 @@ def add_plant_options(parser: argparse.ArgumentParser) -> None:
     for f in dataclasses.fields(Plant):
         q = quantity(f.name)
         unit = f", {q.unit}" if q.unit else ""
-        g.add_argument(plant_option(f.name), dest=f.name, type=int if q.integer else number,
-                       default=f.default, help=f"{q.help}{unit} (%(default)s)")
+        kind = {"choices": q.choices} if q.choices else {"type": int if q.integer else number}
+        g.add_argument(plant_option(f.name), dest=f.name, default=f.default,
+                       help=f"{q.help}{unit} (%(default)s)", **kind)
     parser.add_argument("--duration", type=positive, default=NOMINAL_DURATION,
                         help="run length, s (%(default)s)")
 

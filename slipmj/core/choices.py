@@ -19,6 +19,7 @@ class Backend(str, Enum):
 class Method(str, Enum):
     """How the 1-D model is solved."""
 
-    AUTO = "auto"  # the exact solver where it applies, else the integrator
-    CLOSED_FORM = "closed-form"
-    INTEGRATOR = "integrator"
+    AUTO = "auto"  # the closed form where it applies, else the piecewise-exact solver
+    CLOSED_FORM = "closed-form"  # no lag, no noise: the piecewise closed form
+    PIECEWISE_EXACT = "piecewise-exact"  # lag, noise, any disturbance: exact, event-driven
+    INTEGRATOR = "integrator"  # fixed-step RK4 with exact events: the independent check

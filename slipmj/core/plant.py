@@ -17,6 +17,16 @@ slipmj implements the unity-gain first-order lag ``T f_n' = u - f_n`` instead (t
 usual reading of "actuator with time constant T"); ``tau = 0`` is the ideal
 actuator, ``f_n = u``.
 
+Initial state of the lag (``lag_start``, only with ``tau > 0``):
+
+* ``"zero"`` (default): ``f_n(0) = 0``. The fingers start from no force and the lag
+  builds it up, as a first-order transfer function in Simulink (where the paper modelled
+  its plant) starts from zero state. This is what a lag changes: the body first
+  accelerates under gravity while the force catches up with the command.
+* ``"command"``: ``f_n(0) = u(0) = K_P (v0 + w(0))``, the actuator already charged with
+  the controller's first output. The lag then only filters later changes of the command;
+  for most MPI gains (whose PI output falls at once) it changes nothing at all.
+
 Sensor: the controller sees ``v + w`` where ``w`` is band-limited white noise
 (:mod:`slipmj.core.noise`).
 
@@ -44,6 +54,8 @@ NOMINAL_DURATION = 10.0  # length of one run (s)
 #: is the default of Simulink's "Band-Limited White Noise" block, which the paper's
 #: wording ("band-limited white noise" with a power spectral density) names.
 DEFAULT_NOISE_DT = 0.1  # (s)
+#: Initial states of the actuator lag (see the module doc); the first is the default.
+LAG_STARTS = ("zero", "command")
 
 
 @dataclass(frozen=True)
@@ -55,6 +67,7 @@ class Quantity:
       help: one phrase for option help and messages.
       low: lower bound, or None; ``low_open`` makes it strict (> instead of >=).
       integer: the value must be an integer (the seed).
+      choices: the value is one of these names instead of a number (lag_start).
       symbol: how figures label it (matplotlib mathtext).
     """
 
@@ -63,10 +76,19 @@ class Quantity:
     low: float | None = None
     low_open: bool = False
     integer: bool = False
+    choices: tuple[str, ...] = ()
     symbol: str = ""
 
+    @property
+    def numeric(self) -> bool:
+        return not self.choices
+
     def check(self, key: str, value):
-        """``value`` as float (int for integers), or PlantError naming ``key``."""
+        """``value`` as float (int for integers, str for choices), or PlantError naming ``key``."""
+        if self.choices:
+            if value not in self.choices:
+                raise PlantError(key, f"expected one of {', '.join(self.choices)}, got {value!r}")
+            return value
         if self.integer:
             if not isinstance(value, int) or isinstance(value, bool):
                 raise PlantError(key, f"expected an integer, got {value!r}")
@@ -104,6 +126,8 @@ class Plant:
     disturbance: float = _field(0.0, "N", "constant extra force along the slip", symbol="$f_d$")
     tau: float = _field(0.0, "s", "actuator time constant T_act; 0 = ideal actuator", low=0,
                         symbol="$T_{act}$")
+    lag_start: str = _field(LAG_STARTS[0], "", "applied force at t = 0 with lag: zero, or "
+                            "the first command", choices=LAG_STARTS, symbol="lag start")
     noise_psd: float = _field(0.0, "(m/s)^2/Hz",
                               "velocity-sensor noise PSD (paper: 1e-5, 1e-4)", low=0,
                               symbol="PSD")

@@ -17,8 +17,9 @@ Shape of a file (``experiments/fig08_mpi_pareto.yaml``)::
     figures: [pareto]                       # optional: which figures to draw
 
 ``plant`` takes the fields of :class:`slipmj.core.plant.Plant`, each checked against
-its own description (unit, range). ``vary`` takes one key: a plant field (``plant.v0``,
-``plant.tau``, ``plant.noise_dt``, ``plant.seed``, ...) or ``plant.friction_scale``,
+its own description (unit, range; ``lag_start`` is ``zero`` or ``command``). ``vary``
+takes one key: a numeric plant field (``plant.v0``, ``plant.tau``, ``plant.noise_dt``,
+``plant.seed``, ...) or ``plant.friction_scale``,
 which multiplies both ``mu`` and ``mu_static``. Its value is a list, or
 ``{values: [...], labels: [...]}`` to name the curves.
 
@@ -83,7 +84,8 @@ FIGURES = {
     ExperimentKind.SWEEP: ("pareto", "gains_vs_objectives", "fronts", "feasible"),
 }
 #: What ``vary`` may change: plant fields, and the friction scale.
-VARY_KEYS = tuple(f"plant.{f}" for f in PLANT_FIELDS) + ("plant.friction_scale",)
+VARY_KEYS = tuple(f"plant.{f}" for f in PLANT_FIELDS if quantity(f).numeric) + (
+    "plant.friction_scale",)
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 
 
@@ -195,7 +197,8 @@ class Variation(_Spec):
         return plant.replace(**{field: int(value) if field == "seed" else value})
 
     def to_dict(self) -> dict:
-        return {self.key: {"values": list(self.values), "labels": list(self.labels)}}
+        values = [int(v) if self.key == "plant.seed" else v for v in self.values]
+        return {self.key: {"values": values, "labels": list(self.labels)}}
 
 
 class Bounds(_Spec):

@@ -17,11 +17,14 @@ Every control step (= every physics step, ``timestep``), for each simulation:
 3. the controller sees ``v + w(t)`` (band-limited white noise, one realisation shared
    by every simulation) and its output becomes ``ctrl``, the requested total normal force.
 
-Start of the grasp (t = 0): the bar slips at v0 and the fingers already squeeze with the
-controller's first output ``u0 = K_P (v0 + w(0))``: actuator activation = u0, and before
-t = 0 the contact is settled for ``SETTLE_TIME`` with the bar held at slip 0, velocity
-v0, so the pad penetration, the contact force (= u0) and the solver's warm start are
-those of the sliding grasp. The clock and the slip are then set to 0.
+Start of the grasp (t = 0): the bar slips at v0 and the controller's first output is
+``u0 = K_P (v0 + w(0))``. Before t = 0 the contact is settled for ``SETTLE_TIME`` with
+the actuator charged (activation = u0) and the bar held at slip 0, velocity v0, so the
+pad penetration and the solver's warm start are those of the sliding grasp. The clock and
+the slip are then set to 0. Without lag, or with ``plant.lag_start == "command"``, the
+fingers go on squeezing with u0. With lag and ``lag_start == "zero"`` (the default) the
+actuator state is then set to 0, as the 1-D model's f_n(0) = 0: the lag builds the force
+up from nothing, and the first step's friction limit is 0.
 
 MNF is defined on the *applied* normal force: the actuator force after its lag, the
 paper's f_n (equal to the command when tau = 0). ``extras`` adds ``mnf_command`` (max of
@@ -117,10 +120,16 @@ class ClosedLoop:
         be.velocity[:] = p.v0
         be.reset_clock()
         self.normal = self._normal()
-        self.mnf = u0.copy()
+        # lag_start zero: the actuator's force starts from 0 at t = 0 and the lag builds it
+        # up; the contact (settled under u0 above) then carries no load either.
+        zero = (p.tau > 0) & p.lag_zero
+        f0 = np.where(zero, 0.0, u0)
+        be.act[:] = np.where(zero, 0.0, be.act)
+        self.normal = np.where(zero, 0.0, self.normal)
+        self.mnf = f0.copy()
         self.mnf_command = u0.copy()
         self.mnf_contact = self.normal.copy()
-        self._record(0, p.v0, np.zeros_like(u0), u0, self.normal)
+        self._record(0, p.v0, np.zeros_like(u0), f0, self.normal)
 
     def _record(self, i, v, x, f, n):
         if self.series is not None:

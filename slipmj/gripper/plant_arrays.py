@@ -16,8 +16,9 @@ class PlantArrays:
     """Per-simulation plant parameters, each of shape ``(n,)``, plus shared ones.
 
     mass (kg), mu, mu_static (-), v0 (m/s), tau (s) and disturbance (N) may differ
-    between simulations of one batch; gravity and the noise (psd, dt, seed) are shared,
-    because the noise realisation is common to the sweep.
+    between simulations of one batch, and so may the lag's initial state (``lag_zero``);
+    gravity and the noise (psd, dt, seed) are shared, because the noise realisation is
+    common to the sweep.
     """
 
     mass: np.ndarray
@@ -30,6 +31,7 @@ class PlantArrays:
     noise_psd: float
     noise_dt: float
     seed: int
+    lag_zero: np.ndarray | None = None  # (n,) bool: lag_start "zero" (else "command")
 
     PER_SIM = ("mass", "mu", "mu_static", "v0", "tau", "disturbance")
     SHARED = ("gravity", "noise_psd", "noise_dt", "seed")
@@ -52,4 +54,5 @@ class PlantArrays:
             key: np.broadcast_to(np.array([getattr(p, key) for p in plants], float), (n,)).copy()
             for key in cls.PER_SIM
         }
-        return cls(**arrays, **{key: getattr(first, key) for key in cls.SHARED})
+        zero = np.broadcast_to(np.array([p.lag_start == "zero" for p in plants]), (n,)).copy()
+        return cls(**arrays, **{key: getattr(first, key) for key in cls.SHARED}, lag_zero=zero)

@@ -108,7 +108,7 @@ def _by_expected_stop(kind, kp, ki, params: PlantArrays, duration) -> np.ndarray
 
 def _subset(params: PlantArrays, idx) -> PlantArrays:
     per_sim = {k: getattr(params, k)[idx] for k in PlantArrays.PER_SIM}
-    return dataclasses.replace(params, **per_sim)
+    return dataclasses.replace(params, **per_sim, lag_zero=params.lag_zero[idx])
 
 
 def _merge(results: list[RunResult], order: np.ndarray, duration: float) -> RunResult:

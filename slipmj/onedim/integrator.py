@@ -17,7 +17,8 @@ whose kink is at a smooth peak).
 
 State per simulation: slip distance x (m), velocity v (m/s), controller integral h
 (m; integral of the *measured* velocity), applied force f_n (N; only with lag),
-MPI peak (N) and mode (0 stuck, +1/-1 sliding down/up).
+MPI peak (N) and mode (0 stuck, +1/-1 sliding down/up). With lag, f_n(0) follows
+``plant.lag_start``: 0 ("zero") or the first command ("command").
 """
 
 from __future__ import annotations
@@ -215,12 +216,14 @@ def simulate(
     dyn = _Dynamics(controller, plant)
 
     v0 = np.full(n, float(plant.v0))
-    u0 = controller.reset(v0 + noise(0.0))  # the fingers apply the first command at t = 0
+    u0 = controller.reset(v0 + noise(0.0))  # the controller's first command at t = 0
+    # With lag the applied force starts from plant.lag_start: 0, or charged with u0.
+    fn0 = np.zeros(n) if dyn.lag and plant.lag_start == "zero" else u0.copy()
     state = _State(  # float arrays throughout: put() must never truncate
         x=np.zeros(n),
         v=v0.copy(),
         h=np.zeros(n),
-        fn=u0.copy(),
+        fn=fn0,
         peak=controller.peak.copy(),
         mode=np.ones(n, dtype=np.int8),
     )
@@ -239,12 +242,18 @@ def simulate(
     active = np.flatnonzero(~diverged)
     work = state.take(active)
     t = 0.0
+    w_prev = float(noise(0.0))
     for step in range(steps):
         if len(active) == 0:
             break
         h = min(dt, duration - t)
         w = float(noise(t + 0.5 * h))
         kp_a, ki_a = dyn.gains(active)
+        if w != w_prev:  # a new noise sample: the PI output jumps by K_P (w - w_prev) now
+            _, raw = dyn.commanded(kp_a, ki_a, work, w)
+            work.peak = np.maximum(work.peak, raw)  # MPI holds the value right after the jump
+            mnf[active] = np.fmax(mnf[active], dyn.applied(kp_a, ki_a, work, w)[0])
+            w_prev = w
         work, events_at = _advance(dyn, kp_a, ki_a, work, w, h, t)
         for local, t_event, new_mode in events_at:
             gi = active[local]

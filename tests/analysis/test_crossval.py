@@ -68,12 +68,12 @@ def variations():
 
 @pytest.mark.parametrize("label", ["T_act = 0.1 s", "noise PSD 1e-4", "v0 = 3 m/s"])
 def test_variations_agree_with_the_1d_integrator(variations, label):
-    """Lag and noise have no closed form: the reference is the event-exact integrator.
+    """Lag and noise have no closed form: the reference is the piecewise-exact solver.
 
     Both models read the same noise realisation and the same unity-gain lag, so the same
     tolerances as at the nominal plant hold (measured worst: TSD 0.60 %, 0.60 %, 0.67 %).
     """
     r = variations[label]
-    assert r["reference"].startswith("rk4" if label != "v0 = 3 m/s" else "closed-form")
+    assert r["reference"] == ("piecewise-exact" if label != "v0 = 3 m/s" else "closed-form")
     for m in ("mnf", "tsd"):
         assert r[f"median_{m}"] <= 0.01 and r[f"worst_{m}"] <= 0.03, (label, m, r[f"worst_{m}"])

@@ -3,6 +3,7 @@ ends in one line and exit status 2 before any work, or in a correct result."""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import pytest
@@ -10,7 +11,7 @@ import pytest
 from slipmj import simulation
 from slipmj.cli import main
 from slipmj.core.plant import Plant
-from slipmj.onedim import closed_form, integrator
+from slipmj.onedim import closed_form, integrator, piecewise_exact
 
 EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -132,17 +133,32 @@ def test_a_31623_x_31623_grid_is_refused_with_its_estimate(tmp_path, capsys, no_
 
 
 @pytest.mark.parametrize("argv, words", [
-    (["--duration", "1e7", "--tau", "0.05"], "x 1e+10 steps (1-D RK4, dt 0.001 s over 1e+07 s) "
-                                             "would take about"),
-    (["--noise-dt", "1e-9", "--noise-psd", "1e-5"], "dt 1e-09 s over 10 s) would need about"),
+    (["--duration", "1e7", "--tau", "0.05", "--method", "integrator"],
+     "x 1e+10 steps (1-D RK4, dt 0.001 s over 1e+07 s) would take about"),
+    (["--noise-dt", "1e-9", "--noise-psd", "1e-5", "--method", "integrator"],
+     "dt 1e-09 s over 10 s) would need about"),
+    (["--noise-dt", "1e-9", "--noise-psd", "1e-5"],
+     "(1-D piecewise-exact, up to 10,000,000,009 intervals each) would"),
     (["--dt", "1e-12", "--method", "integrator"], "x 1e+13 steps (1-D RK4, dt 1e-12 s"),
     (["--dt", "1e-12", "--backend", "mujoco"], "x 1e+13 steps (MuJoCo, timestep 1e-12 s"),
-], ids=["duration 1e7 with lag", "noise-dt 1e-9", "dt 1e-12", "mujoco dt 1e-12"])
+], ids=["duration 1e7 with lag, RK4", "noise-dt 1e-9, RK4", "noise-dt 1e-9, exact", "dt 1e-12",
+        "mujoco dt 1e-12"])
 def test_runs_that_cannot_finish_or_fit_are_refused(capsys, argv, words):
     assert main(["simulate", *argv]) == 2
     err = error_line(capsys, "simulate")
     assert words in err and "more than the limit of" in err, err
     assert err.endswith("; --force runs it anyway\n")
+
+
+def test_a_long_run_with_lag_is_exact_and_quick(capsys):
+    """The exact solver takes no steps: 1e7 s with lag is the answer of a 10 s run."""
+    assert main(["simulate", "--duration", "1e7", "--tau", "0.05", "--json"]) == 0
+    long = json.loads(capsys.readouterr().out)
+    assert main(["simulate", "--duration", "10", "--tau", "0.05", "--json"]) == 0
+    short = json.loads(capsys.readouterr().out)
+    assert long["method"] == "piecewise-exact" and long["stopped"]
+    for key in ("mnf", "tsd", "stop_time"):
+        assert long[key] == pytest.approx(short[key], rel=1e-12), key
 
 
 def test_force_lifts_the_limit(monkeypatch, capsys):
@@ -163,12 +179,10 @@ def test_force_lifts_the_limit(monkeypatch, capsys):
 
 def test_a_tiny_noise_sample_time_without_noise_is_the_exact_answer(capsys):
     """noise_dt means nothing while noise_psd = 0: no samples are made, the answer is exact."""
-    import json
-
     assert main(["simulate", "--noise-dt", "1e-9", "--json", "--tau", "0.05",
                  "--duration", "2"]) == 0
     got = json.loads(capsys.readouterr().out)
-    ref = integrator.simulate("mpi", 20, 30, Plant(tau=0.05), 2.0)
+    ref = piecewise_exact.solve("mpi", 20, 30, Plant(tau=0.05), 2.0)
     assert got["mnf"] == pytest.approx(ref.mnf[0], rel=1e-12)
     assert got["tsd"] == pytest.approx(ref.tsd[0], rel=1e-12)
 

@@ -3,12 +3,13 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
 from slipmj.cli import main
 from slipmj.core.plant import Plant
-from slipmj.onedim import closed_form, integrator
+from slipmj.onedim import closed_form, integrator, piecewise_exact
 
 
 def run_json(capsys, *argv):
@@ -28,14 +29,26 @@ def test_json_holds_the_closed_form_answer(capsys, kind, kp, ki):
         assert out["stop_time"] is None
 
 
+OPTIONS = ("--controller", "mpi", "--kp", "30", "--ki", "80", "--tau", "0.05", "--mass", "1.2",
+           "--mu", "0.56", "--mu-static", "0.8", "--v0", "2", "--noise-psd", "1e-5",
+           "--noise-dt", "0.05", "--seed", "4", "--disturbance", "0.5", "--duration", "4",
+           "--lag-start", "command")
+OPTIONS_PLANT = Plant(mass=1.2, mu=0.56, mu_static=0.8, v0=2, tau=0.05, noise_psd=1e-5,
+                      noise_dt=0.05, seed=4, disturbance=0.5, lag_start="command")
+
+
+def test_options_reach_the_exact_solver(capsys):
+    """Lag and noise: auto picks the piecewise-exact solver, with every option passed on."""
+    out = run_json(capsys, *OPTIONS)
+    ref = piecewise_exact.solve("mpi", 30, 80, OPTIONS_PLANT, 4.0)
+    assert out["mnf"] == pytest.approx(ref.mnf[0], rel=1e-12)
+    assert out["tsd"] == pytest.approx(ref.tsd[0], rel=1e-12)
+    assert out["method"] == "piecewise-exact" and out["plant"]["lag_start"] == "command"
+
+
 def test_options_reach_the_integrator(capsys):
-    out = run_json(capsys, "--controller", "mpi", "--kp", "30", "--ki", "80", "--tau", "0.05",
-                   "--mass", "1.2", "--mu", "0.56", "--mu-static", "0.8", "--v0", "2",
-                   "--noise-psd", "1e-5", "--noise-dt", "0.05", "--seed", "4",
-                   "--disturbance", "0.5", "--duration", "4")
-    plant = Plant(mass=1.2, mu=0.56, mu_static=0.8, v0=2, tau=0.05, noise_psd=1e-5,
-                  noise_dt=0.05, seed=4, disturbance=0.5)
-    ref = integrator.simulate("mpi", 30, 80, plant, 4.0)
+    out = run_json(capsys, *OPTIONS, "--method", "integrator")
+    ref = integrator.simulate("mpi", 30, 80, OPTIONS_PLANT, 4.0)
     assert out["mnf"] == pytest.approx(ref.mnf[0], rel=1e-12)
     assert out["tsd"] == pytest.approx(ref.tsd[0], rel=1e-12)
     assert out["method"].startswith("rk4")
@@ -99,3 +112,26 @@ def test_mujoco_plot_overlays_the_1d_answer(tmp_path, capsys):
 def test_view_needs_mujoco(capsys):
     assert main(["simulate", "--view"]) == 2
     assert "argument --view: needs --backend mujoco" in capsys.readouterr().err
+
+
+FIG11 = Path(__file__).resolve().parents[2] / "experiments" / "fig11_mpi_actuator_lag.yaml"
+
+
+def test_lag_start_option_and_experiment_key(capsys, tmp_path):
+    from slipmj.experiments import schema as experiment_config
+
+    assert main(["simulate", "--kp", "30", "--ki", "300", "--tau", "0.1", "--json"]) == 0
+    zero = capsys.readouterr().out
+    assert main(["simulate", "--kp", "30", "--ki", "300", "--tau", "0.1", "--lag-start",
+                 "command", "--json"]) == 0
+    command = capsys.readouterr().out
+    assert '"mnf": 58.03' in zero and '"mnf": 30.0' in command
+    assert main(["simulate", "--lag-start", "full"]) == 2
+    assert "argument --lag-start: invalid choice" in capsys.readouterr().err
+    exp = experiment_config.load(FIG11)
+    assert [c.plant.lag_start for c in exp.cases()] == ["zero"] * 3
+    exp = experiment_config.load(FIG11,
+                                 ["plant.lag_start=command"])
+    assert exp.plant.lag_start == "command"
+    with pytest.raises(experiment_config.ConfigError, match="plant.lag_start: expected one of"):
+        experiment_config.load(FIG11, ["plant.lag_start=1"])

@@ -25,6 +25,7 @@ from slipmj.onedim import closed_form
 
 EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 FILES = sorted(EXPERIMENTS.glob("*.yaml"))
+PAPER_FILES = sorted(EXPERIMENTS.glob("fig*.yaml"))  # one per paper figure; others are studies
 SMALL = ["sweep.kp.num=3", "sweep.ki.num=4", "duration=3"]
 #: Time responses keep their gains; a 1.5 s run keeps their MuJoCo snapshots quick, and
 #: the pictures beside the time series (tests/figures, tests/gripper) are left out here.
@@ -55,8 +56,8 @@ def _rows_by_group(rows):
 
 
 def test_one_file_per_paper_figure():
-    numbers = sorted(int(p.name[3:5]) for p in FILES)
-    assert numbers == list(range(3, 16)), [p.name for p in FILES]
+    numbers = sorted(int(p.name[3:5]) for p in PAPER_FILES)
+    assert numbers == list(range(3, 16)), [p.name for p in PAPER_FILES]
     for p in FILES:
         exp = experiment_config.load(p)
         assert exp.name == p.stem, f"{p.name}: name {exp.name!r} differs from the file name"
@@ -68,7 +69,9 @@ def test_sweep_files_use_the_paper_grid(path):
     exp = experiment_config.load(path)
     np.testing.assert_array_equal(exp.kp.values, np.arange(10.0, 101.0))
     np.testing.assert_array_equal(exp.ki.values, np.arange(10.0, 501.0))
-    assert exp.duration == 10.0 and exp.plant == Plant()
+    noise = {k: getattr(exp.plant, k) for k in ("noise_psd", "noise_dt")}  # what studies vary
+    nominal = Plant() if path in PAPER_FILES else Plant(**noise)
+    assert exp.duration == 10.0 and exp.plant == nominal
 
 
 @pytest.mark.parametrize("path", FILES, ids=lambda p: p.stem)

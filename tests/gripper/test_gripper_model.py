@@ -7,6 +7,7 @@ import pytest
 from slipmj.core.plant import Plant
 from slipmj.gripper import model as mm
 from slipmj.gripper.simulate import PlantArrays, simulate, simulate_single, simulate_variants
+from slipmj.onedim import piecewise_exact
 
 SCENES = [mm.MODEL_FILES / mm.SCENE_FILE, mm.MODEL_FILES / mm.GRIPPER_FILE]
 
@@ -135,3 +136,15 @@ def test_bench_reports_all_three_rates():
     out = bench(nsim=4, duration=0.002, nthread=1, loop_sims=2)
     for key in ("batch_steps_per_s", "rollout_steps_per_s", "loop_steps_per_s", "paper_grid_hours"):
         assert np.isfinite(out[key]) and out[key] > 0, key
+
+
+def test_mujoco_actuator_starts_from_zero_force():
+    """MuJoCo's lag state follows lag_start: 0 N at t = 0 and rising, or the first command."""
+    plants = [Plant(tau=0.1), Plant(tau=0.1, lag_start="command")]
+    r = simulate_variants("mpi", [30.0, 30.0], [300.0, 300.0], plants, 0.02,
+                                     record=True)
+    f = r.normal_force
+    assert f[0, 0] == 0.0 and 0 < f[0, 10] < 30.0 * 0.2 and np.all(np.diff(f[0]) >= 0)
+    assert f[1, 0] == pytest.approx(30.0) and f[1, -1] == pytest.approx(30.0, rel=1e-6)
+    exact = piecewise_exact.solve("mpi", 30.0, 300.0, plants[0], 0.02, t_eval=r.t)
+    np.testing.assert_allclose(f[0], exact.normal_force[0], rtol=0, atol=0.05)

@@ -12,9 +12,10 @@ def test_converges_at_fourth_order_with_lag():
     """With lag there is no closed form: the error against a fine step falls ~dt^4.
 
     Event times are located to round-off, so the stick transition does not spoil the
-    order: halving the step must cut the error by at least 2^3.5.
+    order: halving the step must cut the error by at least 2^3.5. (A lag charged at t = 0;
+    from zero force see tests/onedim/test_piecewise_exact.py.)
     """
-    plant = Plant(tau=0.05)
+    plant = Plant(tau=0.05, lag_start="command")
     kp, ki = np.array([10.0, 40.0, 90.0]), np.array([30.0, 200.0, 450.0])
     ref = integrator.simulate("pi", kp, ki, plant, dt=2.5e-4)
     errors = []

@@ -1,0 +1,1089 @@
+"""Exact piecewise solution of the 1-D model with actuator lag, sensor noise and disturbance.
+
+Covers everything :mod:`slipmj.onedim.integrator` covers (PI and MPI; unity-gain lag
+``T f_n' = u - f_n`` from either ``plant.lag_start``; band-limited noise held for
+``noise_dt``; any constant disturbance), without a time step.
+
+Between events the model is linear with a constant input. With the state
+
+    y = (x, v, h, f_n, 1)     slip (m), velocity (m/s), controller integral (m),
+                              applied force (N, lag only), and the constant 1
+
+every mode is ``y' = M y`` for a 5 x 5 matrix ``M`` per gain pair, fixed by the body's
+mode (sliding down, up, stuck), the command's form (``u = p = K_I h + K_P (v + w)``, a
+held constant, or the clamp ``u = 0``) and the noise sample ``w`` held in that interval
+(``h' = v + w`` grows linearly while the body is stuck). Each interval is solved with
+the matrix exponential of ``M``; no eigen-decomposition is used, so repeated or complex
+eigenvalues (critical damping, the lag's third pole) need no special case.
+
+Events are roots of scalar functions ``g = c . y`` (each positive while its mode lasts):
+
+=================  =============================================  ==================
+event              g                                              then
+=================  =============================================  ==================
+stop               s v  (s = +1 sliding down, -1 up)              stick if mu_st f_n
+                                                                  >= |m g + f_d|,
+                                                                  else slide off
+break-away         mu_st f_n - |m g + f_d|  (stuck; event if < 0) slide along m g + f_d
+MPI peak           p'  (while tracking the PI output)             hold the peak
+MPI release        peak - p  (while holding)                      track p again
+clamp (PI)         p, or -p while clamped at 0                    u = 0, or u = p
+MPI clamp          -p  (tracking a negative running maximum)      u = p
+new noise sample   (interval boundary, k noise_dt)                w, p and u jump
+=================  =============================================  ==================
+
+Root finding, per interval and vectorised over all gain pairs: the interval is cut into
+sub-steps of ``h = 1 / rho`` (``rho`` estimates the largest eigenvalue modulus to within a
+factor 2, so no mode turns by more than two radians in a sub-step) and ``y`` is propagated
+exactly from sub-step to sub-step with ``expm(M h)`` (scaling and squaring of a Taylor
+series on a balanced matrix). A root is bracketed where ``g`` changes sign between
+sub-step ends, or where ``g'`` goes from negative to positive (a minimum inside the
+sub-step) and ``g`` at that minimum is <= 0 (for the stop: <= round-off, a tangency): a
+double root, or a dip below zero between two positive samples, is not missed. Inside the
+sub-step ``y`` is a Taylor polynomial (exact to round-off; checked against ``expm``), and
+the root is refined on it by bisection and Newton steps to round-off (about 1e-16 of the
+sub-step). A function that is 0 when its mode starts (v after a break-away, peak - p
+after the peak) is decided by its first non-zero derivative: it rises (the mode stands),
+stays 0 (the event is off) or falls (the event is now).
+
+While the body slides under ``u = p`` the state is taken relative to the mode's rest
+point (v* = -w, h* = (m g + f_d) / (mu K_I), f_n* = (m g + f_d) / mu), so a velocity that
+creeps towards 0 (over-damped PI) keeps its own relative precision and does not reach 0
+through round-off of the large h.
+
+The maximum normal force is the maximum of the applied force: at sub-step ends, at events,
+at interior maxima of ``f_n`` (where ``f_n'`` turns negative inside a sub-step, PI) and
+at the end. MPI's force never decreases, so once an MPI body sticks it stays stuck
+(static friction only grows) and the rest of its run (the noise can still raise the
+held peak) is summed over the remaining noise samples in closed form.
+
+Same results as the integrator at a fine step (tests/test_piecewise_exact.py) and as
+the closed form where both apply (to ~1e-12).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from slipmj.core.budget import FLOAT, Estimate
+from slipmj.core.controllers import ControllerKind
+from slipmj.core.noise import BandLimitedWhiteNoise, sample_count
+from slipmj.core.plant import NOMINAL_DURATION, Plant
+from slipmj.core.results import RunResult
+from slipmj.errors import InputError, SlipmjError
+
+METHOD = "piecewise-exact"
+
+# State layout.
+X, V, H, FN, ONE = range(5)
+_DIM = 5
+# Command forms.
+PI_POS, PI_NEG, TRACK_POS, TRACK_NEG, HOLD = range(5)
+# Event slots: 0 the body (stop or break-away), 1 and 2 the command.
+_NEV = 3
+
+#: Sub-step: rho h <= _THETA, rho a bound on the eigenvalue moduli of the mode.
+_THETA = 1.0
+#: Taylor terms of expm on a matrix scaled to norm <= 1/2 (remainder < 2^-19 / 19! ~ 2e-23).
+_EXPM_TERMS = 18
+#: Taylor terms of the state polynomial inside a sub-step, used to refine roots.
+_POLY_TERMS = 26
+#: Bisections before the Newton steps of a root refinement, and Newton steps.
+_BISECTIONS = 30
+_NEWTON_STEPS = 6
+#: Event functions within this fraction of their scale count as 0 at an interval start.
+_ZERO_TOL = 1e-12
+#: Consecutive events at the same instant before the solver gives up (a logic error).
+_MAX_ZERO_STEPS = 64
+#: Gain pairs x noise samples held at once in the closed-form finish of stuck MPI runs.
+_BULK_CELLS = 2_000_000
+
+
+class SolverError(SlipmjError, RuntimeError):
+    """The event logic did not advance (should not happen; report it)."""
+
+
+def applies(plant: Plant, ki=None) -> bool:
+    """True: the piecewise-exact solver covers every plant and gain pair >= 0."""
+    return True
+
+
+#: Rough cost, measured on the project's 2-core machine (full paper grid, MPI): seconds per
+#: gain pair and interval between events (a noise sample, a stick, a peak), and the float
+#: arrays held per gain pair.
+_SECONDS_PER_PAIR_INTERVAL = 2e-6
+_ARRAYS_PER_PAIR = 200
+
+
+def estimate(n: int, plant: Plant = Plant(), duration: float = NOMINAL_DURATION,
+             nt: int = 0) -> Estimate:
+    """Time and memory of :func:`solve` for ``n`` gain pairs and ``nt`` recorded times.
+
+    Pessimistic about noise: every run is taken to live through every noise sample of
+    ``duration`` (most MPI runs stop within 0.1 s and skip the rest in closed form).
+    """
+    samples = sample_count(plant.noise_dt, duration) if plant.noise_psd > 0 else 0
+    intervals = 8 + samples
+    seconds = n * intervals * _SECONDS_PER_PAIR_INTERVAL
+    memory = FLOAT * (n * (_ARRAYS_PER_PAIR + 3 * nt) + samples)  # + the noise realisation
+    what = (f"{n:,} simulation(s) (1-D piecewise-exact, up to {intervals:,} intervals each"
+            f"{f', {nt:,} recorded samples' if nt else ''})")
+    return Estimate(what, seconds, memory)
+
+
+# -- matrix helpers, batched over the first axis -------------------------------------------
+
+
+def _matvec(A, y):
+    return np.matmul(A, y[..., None])[..., 0]
+
+
+def _expm(A):
+    """expm of each matrix of ``A`` (n, d, d): scaling and squaring of a Taylor series."""
+    d = A.shape[-1]
+    norm = np.abs(A).sum(axis=1).max(axis=1)  # 1-norm
+    with np.errstate(divide="ignore"):
+        q = np.where(norm > 0.5, np.ceil(np.log2(np.maximum(norm, 1e-300) / 0.5)), 0.0)
+    q = q.astype(int)
+    As = A * np.exp2(-q)[:, None, None]
+    eye = np.broadcast_to(np.eye(d), A.shape)
+    P = eye.copy()
+    for j in range(_EXPM_TERMS, 0, -1):
+        P = eye + np.matmul(As, P) / j
+    for r in range(1, int(q.max(initial=0)) + 1):
+        sel = np.flatnonzero(q >= r)
+        P[sel] = np.matmul(P[sel], P[sel])
+    return P
+
+
+def _balance(M, sweeps=4):
+    """Diagonal scales s (powers of 2) with ``M * s_j / s_i`` balanced (Osborne).
+
+    Balances the dynamic states v, h, f_n (rows and columns, the input column counted in
+    the row sums); x takes the scale of v (nothing depends on x) and the constant 1 keeps 1.
+    """
+    A = np.abs(M)
+    s = np.ones(M.shape[:2])
+    for _ in range(sweeps):
+        for i in (V, H, FN):
+            # off-diagonal column and row sums of |B| = |M| s_j / s_i at index i
+            c = s[:, i] * np.einsum("nj,nj->n", A[:, :, i], 1.0 / s) - A[:, i, i]
+            r = np.einsum("nj,nj->n", A[:, i, :], s) / s[:, i] - A[:, i, i]
+            ok = (c > 0) & (r > 0)
+            ratio = np.where(ok, r / np.where(ok, c, 1.0), 1.0)
+            s[:, i] *= np.exp2(np.round(0.5 * np.log2(ratio)))
+    s[:, X] = s[:, V]
+    return s
+
+
+def _rate_bound(M):
+    """The moduli of the eigenvalues of the (v, h, f_n) block, to within a factor 2.
+
+    Half Fujiwara's bound on the roots of the characteristic polynomial: at most 2 times
+    too small, so rho_true h <= 2 _THETA in a sub-step.
+    """
+    A = M[:, V:FN + 1, V:FN + 1]
+    tr = np.trace(A, axis1=1, axis2=2)
+    minors = (A[:, 0, 0] * A[:, 1, 1] - A[:, 0, 1] * A[:, 1, 0]
+              + A[:, 0, 0] * A[:, 2, 2] - A[:, 0, 2] * A[:, 2, 0]
+              + A[:, 1, 1] * A[:, 2, 2] - A[:, 1, 2] * A[:, 2, 1])
+    det = np.linalg.det(A)
+    return np.maximum.reduce([np.abs(tr), np.sqrt(np.abs(minors)), np.cbrt(np.abs(det) / 2)])
+
+
+def _horner(a, s):
+    """Polynomials a[:, 0] + a[:, 1] s + ... at s (n,)."""
+    v = a[:, -1].copy()
+    for j in range(a.shape[1] - 2, -1, -1):
+        v = v * s + a[:, j]
+    return v
+
+
+def _deriv(a):
+    return a[:, 1:] * np.arange(1, a.shape[1])
+
+
+def _crossing(a, lo, hi, strict):
+    """First point of each polynomial's crossing into ``<= 0`` (``< 0`` if strict) in (lo, hi].
+
+    ``a`` (n, terms) is positive at lo (or counted as such) and on the event side at hi.
+    Bisection, then Newton steps kept inside the bracket; returns the point reached,
+    within round-off of the root.
+    """
+    lo, hi = lo.copy(), hi.copy()
+    strict = np.broadcast_to(strict, lo.shape)
+
+    def positive(v):
+        return np.where(strict, v >= 0, v > 0)
+
+    for _ in range(_BISECTIONS):
+        mid = 0.5 * (lo + hi)
+        pos = positive(_horner(a, mid))
+        lo = np.where(pos, mid, lo)
+        hi = np.where(pos, hi, mid)
+    da = _deriv(a)
+    x = 0.5 * (lo + hi)
+    for _ in range(_NEWTON_STEPS):
+        v = _horner(a, x)
+        d = _horner(da, x)
+        pos = positive(v)
+        lo = np.where(pos, np.maximum(lo, x), lo)
+        hi = np.where(pos, hi, np.minimum(hi, x))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            step = x - v / d
+        inside = np.isfinite(step) & (step > lo) & (step < hi)
+        x = np.where(inside, step, 0.5 * (lo + hi))
+    pos = positive(_horner(a, x))
+    return np.where(pos, hi, x)
+
+
+# -- the solver ------------------------------------------------------------------------------
+
+
+class _Solver:
+    def __init__(self, kind, kp, ki, plant: Plant, duration: float, dense: bool):
+        self.mpi = ControllerKind(kind) is ControllerKind.MPI
+        self.kp, self.ki = kp, ki
+        self.n = n = kp.size
+        self.plant = plant
+        self.T = float(duration)
+        self.F = plant.driving_force
+        self.absF = abs(self.F)
+        self.sF = float(np.sign(self.F))
+        self.lag = plant.tau > 0
+        self.tau = plant.tau
+        self.noisy = plant.noise_psd > 0
+        if self.noisy:
+            noise = BandLimitedWhiteNoise(plant.noise_psd, plant.noise_dt, duration, plant.seed)
+            self.Ts = plant.noise_dt
+            count = max(1, math.ceil(self.T / self.Ts - 1e-9))  # samples used in [0, T)
+            self.w = noise.samples[:count].astype(float)
+        else:
+            self.Ts = math.inf
+            self.w = np.zeros(1)
+        self.dense = dense
+        self.log = [] if dense else None
+        # per-pair state
+        self.t = np.zeros(n)
+        self.y = np.zeros((n, _DIM))
+        self.y[:, V] = plant.v0
+        self.y[:, ONE] = 1.0
+        self.k = np.zeros(n, dtype=np.int64)
+        self.m = np.zeros(n)  # MPI: running maximum of p (while tracking: updated at ends)
+        self.body = np.ones(n, dtype=np.int8)
+        self.cmd = np.zeros(n, dtype=np.int8)
+        self.mnf = np.zeros(n)
+        self.stop = np.full(n, np.nan)
+        self.done = np.zeros(n, bool)
+        self.zero_steps = np.zeros(n, dtype=np.int64)
+
+    # -- per-mode linear system -------------------------------------------------------------
+
+    def _system(self, idx, body, cmd, m):
+        """M (na, 5, 5) and the functionals of p, u and the applied force f_n, (na, 5)."""
+        pl = self.plant
+        kp, ki = self.kp[idx], self.ki[idx]
+        w = self.w[self.k[idx]]
+        na = idx.size
+        cp = np.zeros((na, _DIM))
+        cp[:, V], cp[:, H], cp[:, ONE] = kp, ki, kp * w
+        usep = (cmd == PI_POS) | (cmd == TRACK_POS)
+        cu = np.where(usep[:, None], cp, 0.0)
+        hold = cmd == HOLD
+        cu[hold, ONE] = np.maximum(m[hold], 0.0)
+        if self.lag:
+            cf = np.zeros((na, _DIM))
+            cf[:, FN] = 1.0
+        else:
+            cf = cu
+        M = np.zeros((na, _DIM, _DIM))
+        sliding = body != 0
+        M[:, X, V] = sliding
+        M[:, V, :] = (-(body * pl.mu / pl.mass))[:, None] * cf
+        M[:, V, ONE] += self.F / pl.mass
+        M[~sliding, V, :] = 0.0
+        M[:, H, V] = 1.0
+        M[:, H, ONE] = w
+        if self.lag:
+            M[:, FN, :] = cu / self.tau
+            M[:, FN, FN] -= 1.0 / self.tau
+        M[~sliding, :, V] = 0.0  # v = 0 while stuck
+        return M, cp, cu, cf
+
+    def _equilibrium(self, idx, body, cmd):
+        """Rest point (v*, h*, f_n*) of a body sliding under u = p, else 0; (na, 5).
+
+        b mu f* = m g + f_d; with K_I > 0: v* = -w, h* = f* / K_I; with K_I = 0 and K_P > 0:
+        v* = f* / K_P - w and h drifts (h* = 0). x always drifts.
+        """
+        z = np.zeros((idx.size, _DIM))
+        kp, ki = self.kp[idx], self.ki[idx]
+        w = self.w[self.k[idx]]
+        ok = (body != 0) & ((cmd == PI_POS) | (cmd == TRACK_POS)) & ((ki > 0) | (kp > 0))
+        fstar = body * self.F / self.plant.mu
+        with np.errstate(divide="ignore", invalid="ignore"):
+            z[:, V] = np.where(ki > 0, -w, fstar / kp - w)
+            z[:, H] = np.where(ki > 0, fstar / ki, 0.0)
+        if self.lag:
+            z[:, FN] = fstar
+        z[~ok] = 0.0
+        return z, ok
+
+    def _p(self, idx, y=None):
+        y = self.y[idx] if y is None else y
+        return self.ki[idx] * y[:, H] + self.kp[idx] * (y[:, V] + self.w[self.k[idx]])
+
+    def _force(self, idx, y=None):
+        """Applied force now, with the stored modes."""
+        y = self.y[idx] if y is None else y
+        if self.lag:
+            return y[:, FN].copy()
+        _, _, cu, _ = self._system(idx, self.body[idx], self.cmd[idx], self.m[idx])
+        return np.einsum("ij,ij->i", cu, y)
+
+    @staticmethod
+    def _sign_after(c, M, y, orders=4):
+        """Sign of the first derivative of ``c . y`` (orders 1..4) that is not 0 (0 if none)."""
+        sign = np.zeros(y.shape[0])
+        z, za = y, np.abs(y)
+        Ma, ca = np.abs(M), np.abs(c)
+        for _ in range(orders):
+            z, za = _matvec(M, z), _matvec(Ma, za)
+            d = np.einsum("ij,ij->i", c, z)
+            scale = np.einsum("ij,ij->i", ca, za)
+            clear = (sign == 0) & (np.abs(d) > _ZERO_TOL * scale)
+            sign = np.where(clear, np.sign(d), sign)
+        return sign
+
+    # -- mode decisions ------------------------------------------------------------------------
+
+    def _decide_command(self, idx):
+        """PI: u = p or clamped; MPI: track or hold, given self.m = running max incl. p now."""
+        y = self.y[idx]
+        p = self._p(idx, y)
+        body = self.body[idx]
+        if not self.mpi:
+            cmd = np.where(p > 0, PI_POS, PI_NEG).astype(np.int8)
+            edge = p == 0
+            if edge.any():
+                sub = idx[edge]
+                M, cp, _, _ = self._system(sub, body[edge], np.full(sub.size, PI_POS), p[edge])
+                up = self._sign_after(cp, M, y[edge]) > 0
+                cmd[edge] = np.where(up, PI_POS, PI_NEG)
+            self.cmd[idx] = cmd
+            return
+        m = np.maximum(self.m[idx], p)
+        self.m[idx] = m
+        at_max = p >= m
+        cmd = np.full(idx.size, HOLD, dtype=np.int8)
+        if at_max.any():
+            sub = idx[at_max]
+            trial = np.where(m[at_max] >= 0, TRACK_POS, TRACK_NEG).astype(np.int8)
+            M, cp, _, _ = self._system(sub, body[at_max], trial, m[at_max])
+            up = self._sign_after(cp, M, y[at_max]) > 0
+            cmd[at_max] = np.where(up, trial, HOLD)
+        self.cmd[idx] = cmd
+
+    def _holds(self, idx):
+        """Static friction holds the body at rest (with the stored command), (na,) bool."""
+        return self.plant.mu_static * self._force(idx) >= self.absF
+
+    def _settle_body(self, idx, t_now):
+        """At v = 0 (a stop, a start from rest): stick if static friction holds, else slide."""
+        self.y[idx, V] = 0.0
+        holds = self._holds(idx) | (self.sF == 0)
+        self.body[idx] = np.where(holds, 0, self.sF).astype(np.int8)
+        self.stop[idx] = np.where(holds, t_now[idx] if np.ndim(t_now) else t_now, np.nan)
+
+    def _redecide_tracking(self, idx):
+        """MPI: after a change of the body's mode, p' changes: track or hold again."""
+        if self.mpi and idx.size:
+            tracking = (self.cmd[idx] == TRACK_POS) | (self.cmd[idx] == TRACK_NEG)
+            self._decide_command(idx[tracking])
+
+    # -- main loop ---------------------------------------------------------------------------
+
+    def start(self):
+        pl = self.plant
+        idx = np.arange(self.n)
+        p0 = self._p(idx)
+        self.m[:] = p0
+        if self.lag:
+            self.y[:, FN] = 0.0 if pl.lag_start == "zero" else np.maximum(p0, 0.0)
+        self._decide_command(idx)
+        if pl.v0 == 0:
+            self._settle_body(idx, 0.0)
+            self._redecide_tracking(idx)
+        self.mnf[:] = self._force(idx)
+
+    def run(self):
+        self.start()
+        for _ in range(10_000_000):
+            self._finish_settled()
+            idx = np.flatnonzero(~self.done)
+            if idx.size == 0:
+                break
+            self._segment(idx)
+        return self
+
+    def _segment_end(self, idx):
+        if not self.noisy:
+            return np.full(idx.size, self.T)
+        end = (self.k[idx] + 1) * self.Ts
+        last = (self.k[idx] + 1 >= self.w.size) | (end >= self.T - 1e-9 * self.Ts)
+        return np.where(last, self.T, end)
+
+    def _segment(self, idx):
+        t0 = self.t[idx]
+        t_end = self._segment_end(idx)
+        L = np.maximum(t_end - t0, 0.0)
+        body, cmd, m = self.body[idx], self.cmd[idx], self.m[idx]
+        M, cp, _, cf = self._system(idx, body, cmd, m)
+        y0 = self.y[idx]
+        # event functionals
+        na = idx.size
+        C = np.zeros((na, _NEV, _DIM))
+        active = np.zeros((na, _NEV), bool)
+        strict = np.zeros((na, _NEV), bool)
+        sliding = body != 0
+        C[sliding, 0, V] = body[sliding]
+        C[~sliding, 0, :] = self.plant.mu_static * cf[~sliding]
+        C[~sliding, 0, ONE] -= self.absF
+        strict[~sliding, 0] = True
+        active[:, 0] = True
+        pdot = np.einsum("ij,ijk->ik", cp, M)
+        for form, row in ((PI_POS, cp), (PI_NEG, -cp), (TRACK_POS, pdot), (TRACK_NEG, pdot)):
+            sel = cmd == form
+            C[sel, 1] = row[sel]
+            active[sel, 1] = True
+        sel = cmd == HOLD
+        C[sel, 1] = -cp[sel]
+        C[sel, 1, ONE] += m[sel]
+        active[sel, 1] = True
+        sel = cmd == TRACK_NEG
+        C[sel, 2] = -cp[sel]
+        active[sel, 2] = True
+        monitor = np.zeros(na, bool) if self.mpi else np.ones(na, bool)
+        # Coordinates relative to the equilibrium, where the mode has one: a velocity
+        # creeping to 0 is then computed to its own relative precision, not to that of h.
+        z, rest = self._equilibrium(idx, body, cmd)
+        y0 = y0 - z
+        M = M.copy()
+        M[:, :, ONE] += _matvec(M, z)
+        # at the rest point v', f_n' (and h' if K_I > 0) vanish: exactly, not to round-off
+        M[rest, V, ONE] = 0.0
+        M[rest, FN, ONE] = 0.0
+        M[rest & (self.ki[idx] > 0), H, ONE] = 0.0
+        C[:, :, ONE] += np.einsum("ied,id->ie", C, z)
+        cf = cf.copy()
+        cf[:, ONE] += np.einsum("id,id->i", cf, z)
+        # An event function that is 0 at the start is on for good only if it rises; one
+        # that stays 0 (all derivatives 0) is off; one that falls is an event right now.
+        G0 = np.einsum("ied,id->ie", C, y0)
+        scale = np.einsum("ied,id->ie", np.abs(C), np.abs(y0))
+        at_zero = active & (np.abs(G0) <= _ZERO_TOL * scale)
+        now = np.full(na, -1)
+        for e in range(_NEV - 1, -1, -1):
+            zr = np.flatnonzero(at_zero[:, e])
+            if zr.size:
+                sign = self._sign_after(C[zr, e], M[zr], y0[zr])
+                active[zr[sign == 0], e] = False
+                now[zr[sign < 0]] = e
+        go = (now < 0) & (L > 0)
+        ev = np.where(now >= 0, now, -1)
+        s = np.zeros(na)
+        y1 = y0.copy()
+        fmax = np.einsum("id,id->i", cf, y0)
+        if go.any():
+            g = np.flatnonzero(go)
+            ev[g], s[g], y1[g], fmax[g] = _walk(M[g], y0[g], L[g], C[g], active[g], strict[g],
+                                                cf[g], monitor[g], at_zero[g])
+
+        moved = s > 0
+        self.zero_steps[idx] = np.where(moved, 0, self.zero_steps[idx] + 1)
+        if np.any(self.zero_steps[idx] > _MAX_ZERO_STEPS):
+            bad = idx[self.zero_steps[idx] > _MAX_ZERO_STEPS][:3]
+            raise SolverError(f"no progress at t = {self.t[bad]} for kp = {self.kp[bad]}, "
+                              f"ki = {self.ki[bad]} (modes {self.body[bad]}, {self.cmd[bad]})")
+        if self.log is not None:
+            self.log.append((idx, t0, y0, M, cf, np.where(ev >= 0, s, L), z))
+        hit = ev >= 0
+        self.t[idx] = np.where(hit, t0 + s, t_end)
+        self.y[idx] = y1 + z
+        self.y[idx, ONE] = 1.0
+        self.mnf[idx] = np.fmax(self.mnf[idx], fmax)
+        if self.mpi:
+            tracking = (cmd == TRACK_POS) | (cmd == TRACK_NEG)
+            self.m[idx] = np.where(tracking, np.maximum(m, self._p(idx)), m)
+        self._events(idx[hit], ev[hit], body[hit], cmd[hit])
+        self._boundaries(idx[~hit])
+
+    def _events(self, idx, ev, body, cmd):
+        if idx.size == 0:
+            return
+        # body events
+        b = ev == 0
+        stop = idx[b & (body != 0)]
+        if stop.size:
+            self._settle_body(stop, self.t)
+        brk = idx[b & (body == 0)]
+        if brk.size:
+            self.y[brk, V] = 0.0
+            self.body[brk] = np.int8(self.sF)
+            self.stop[brk] = np.nan
+        self._redecide_tracking(idx[b])
+        # command events
+        c = ev >= 1
+        for form, to in ((PI_POS, PI_NEG), (PI_NEG, PI_POS)):
+            sel = idx[c & (cmd == form)]
+            self.cmd[sel] = to
+        sel = idx[(ev == 1) & ((cmd == TRACK_POS) | (cmd == TRACK_NEG))]
+        self.cmd[sel] = HOLD  # the peak: m holds p's value there (set at the segment end)
+        sel = idx[(ev == 1) & (cmd == HOLD)]
+        if sel.size:
+            self.m[sel] = np.maximum(self.m[sel], self._p(sel))
+            self.cmd[sel] = np.where(self.m[sel] >= 0, TRACK_POS, TRACK_NEG)
+        sel = idx[(ev == 2) & (cmd == TRACK_NEG)]
+        self.cmd[sel] = TRACK_POS
+        f = self._force(idx)
+        self.mnf[idx] = np.fmax(self.mnf[idx], f)
+
+    def _boundaries(self, idx):
+        """Interval ends without an event: the end of the run, or a new noise sample."""
+        if idx.size == 0:
+            return
+        end = self.t[idx] >= self.T
+        self.done[idx[end]] = True
+        idx = idx[~end]
+        if idx.size == 0:
+            return
+        self.k[idx] += 1  # (MPI: the running max already holds p just before the jump)
+        self._decide_command(idx)  # p jumps by K_P (w_new - w_old); MPI: m = max(m, p_new)
+        stuck = idx[self.body[idx] == 0]
+        if stuck.size:
+            free = stuck[~self._holds(stuck)]
+            if free.size:
+                self.body[free] = np.int8(self.sF)
+                self.stop[free] = np.nan
+                self._redecide_tracking(free)
+        self.mnf[idx] = np.fmax(self.mnf[idx], self._force(idx))
+
+    # -- runs that can no longer change, finished in closed form -----------------------------
+
+    def _finish_settled(self):
+        if self.dense:
+            return
+        idx = np.flatnonzero(~self.done & (self.body == 0))
+        if idx.size == 0:
+            return
+        if self.mpi:
+            self._finish_mpi_stuck(idx)
+        else:
+            self._finish_pi_stuck(idx)
+
+    def _finish_pi_stuck(self, idx):
+        """PI at rest without noise: the command is constant; stuck for good if f_n never
+        falls below |m g + f_d| / mu_st on its way to it. With noise (no lag): see
+        :meth:`_pi_stuck_noise`."""
+        if self.noisy:
+            if not self.lag:
+                # most runs break loose again soon: scan the samples a window at a time
+                span = 256
+                while idx.size:
+                    per_chunk = max(1, _BULK_CELLS // span)
+                    rest = [self._pi_stuck_noise(idx[i:i + per_chunk], span)
+                            for i in range(0, idx.size, per_chunk)]
+                    idx = np.concatenate(rest)
+                    span = min(4 * span, self.w.size)
+            return
+        u = np.maximum(self._p(idx), 0.0)
+        if not self.lag:
+            self.done[idx] = True  # nothing changes any more
+            return
+        f = self.y[idx, FN]
+        safe = self.plant.mu_static * np.minimum(u, f) >= self.absF
+        idx, u, f = idx[safe], u[safe], f[safe]
+        decay = np.exp(-(self.T - self.t[idx]) / self.tau)
+        self.y[idx, FN] = u + (f - u) * decay
+        self.mnf[idx] = np.fmax(self.mnf[idx], self.y[idx, FN])
+        self.t[idx] = self.T
+        self.done[idx] = True
+
+    def _finish_mpi_stuck(self, idx):
+        """MPI at rest: its command never falls, so neither does f_n: stuck for good.
+
+        Only the force still changes (the noise can raise the running maximum): MNF is
+        the force at the end, summed over the remaining noise samples in closed form.
+        """
+        p = self._p(idx)
+        tracking = (self.cmd[idx] == TRACK_POS) | (self.cmd[idx] == TRACK_NEG)
+        m = np.where(tracking, np.maximum(self.m[idx], p), self.m[idx])
+        ok = m > 0
+        if self.lag:
+            ok &= self.y[idx, FN] <= m * (1 + 1e-12)
+        idx, m, p = idx[ok], m[ok], p[ok]
+        if idx.size == 0:
+            return
+        if not self.noisy:
+            if self.lag:
+                decay = np.exp(-(self.T - self.t[idx]) / self.tau)
+                f = self.y[idx, FN]
+                self.y[idx, FN] = m + (f - m) * decay
+                self.mnf[idx] = np.fmax(self.mnf[idx], self.y[idx, FN])
+            else:
+                self.mnf[idx] = np.fmax(self.mnf[idx], m)
+            self.t[idx] = self.T
+            self.done[idx] = True
+            return
+        per_chunk = max(1, _BULK_CELLS // max(1, self.w.size))
+        for start in range(0, idx.size, per_chunk):
+            sl = slice(start, start + per_chunk)
+            self._bulk_noise(idx[sl], m[sl], p[sl])
+
+    def _intervals(self, idx, stop=None):
+        """The noise samples after each pair's current one, as (n, stop - j0) arrays.
+
+        Returns cols (the sample numbers j0..stop-1, stop = J by default), later (j > k, per
+        pair), p at the start
+        and at the end of each later sample (h' = w: h(tb[j]) = c + W[j] per pair), and the
+        current, partial sample: its length d0 and p at its end.
+        """
+        Ts, T, w = self.Ts, self.T, self.w
+        J = w.size
+        tb = np.arange(J) * Ts
+        te = np.minimum(tb + Ts, T)
+        te[-1] = T
+        W = np.concatenate(([0.0], np.cumsum(w * (te - tb))))  # integral of w up to tb[j]
+        kp, ki, ks = self.kp[idx], self.ki[idx], self.k[idx]
+        d0 = np.maximum(te[ks] - self.t[idx], 0.0)
+        p = self._p(idx)
+        p_end0 = p + ki * w[ks] * d0
+        c = self.y[idx, H] + w[ks] * d0 - W[ks + 1]
+        cols = np.arange(int(ks.min()) + 1, J if stop is None else min(stop, J))
+        later = cols[None, :] > ks[:, None]
+        p_start = np.where(later, ki[:, None] * (c[:, None] + W[None, cols])
+                           + kp[:, None] * w[None, cols], -np.inf)
+        p_stop = np.where(later, ki[:, None] * (c[:, None] + W[None, cols + 1])
+                          + kp[:, None] * w[None, cols], -np.inf)
+        return {"tb": tb, "te": te, "W": W, "cols": cols, "later": later, "p": p,
+                "p_start": p_start, "p_stop": p_stop, "d0": d0, "p_end0": p_end0, "c": c}
+
+    def _pi_stuck_noise(self, idx, span):
+        """PI at rest with noise, no lag: f_n = max(p, 0) with p affine in each sample.
+
+        The body breaks away at the first instant p < |m g + f_d| / mu_st: at a jump
+        (a sample's start) or where p falls through it inside a sample. Before that only
+        MNF changes. Runs that break away go back to the event loop from that instant.
+        Scans the samples up to ``span`` past the latest current one; returns the runs
+        still stuck at the end of that window (moved there, to be scanned on).
+        """
+        stop = int(self.k[idx].max()) + 1 + span
+        q = self._intervals(idx, stop)
+        ki, ks, w = self.ki[idx], self.k[idx], self.w
+        thr = self.absF / self.plant.mu_static
+        cols, later, p_start, p_stop = q["cols"], q["later"], q["p_start"], q["p_stop"]
+        top = np.maximum(p_start, p_stop)
+        if self.absF == 0:  # nothing can pull the body loose
+            best = np.max(top, axis=1, initial=-np.inf)
+            self.mnf[idx] = np.fmax(self.mnf[idx], np.maximum.reduce([best, q["p_end0"], 0 * best]))
+            if stop < w.size:
+                self.y[idx, H] = q["c"] + q["W"][stop]
+                self.t[idx] = q["tb"][stop]
+                self.k[idx] = stop
+                return idx
+            self.t[idx] = self.T
+            self.done[idx] = True
+            return idx[:0]
+        # the current, partial sample
+        slope0 = ki * w[ks]
+        now = q["p"] < thr
+        inside0 = ~now & (q["p_end0"] < thr)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t0_cross = self.t[idx] + (q["p"] - thr) / -slope0
+        # later samples
+        at_jump = later & (p_start < thr)
+        inside = later & ~at_jump & (p_stop < thr)
+        hit = at_jump | inside
+        has = hit.any(axis=1)
+        rows = np.arange(idx.size)
+        j = np.zeros(idx.size, int)
+        t_break = np.full(idx.size, np.inf)
+        if cols.size:
+            first = np.argmax(hit, axis=1)
+            j = cols[first]
+            ps = p_start[rows, first]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t_in = q["tb"][j] + (ps - thr) / -(ki * w[j])
+            t_break = np.where(has, np.where(at_jump[rows, first], q["tb"][j], t_in), np.inf)
+            before = cols[None, :] < np.where(has, j, cols[-1] + 1)[:, None]
+            mnf_later = np.max(np.where(before, top, -np.inf), axis=1, initial=-np.inf)
+            mnf_later = np.where(has, np.maximum(mnf_later, ps), mnf_later)
+        else:
+            mnf_later = np.full(idx.size, -np.inf)
+        # break in the current sample first, else in a later one, else never
+        t_break = np.where(now, self.t[idx], np.where(inside0, t0_cross, t_break))
+        k_break = np.where(now | inside0, ks, j)
+        mnf_run = np.where(now, -np.inf, np.where(inside0, q["p"], np.maximum.reduce(
+            [q["p"], q["p_end0"], mnf_later])))
+        self.mnf[idx] = np.fmax(self.mnf[idx], mnf_run)
+        free = np.isfinite(t_break)
+        stay, go = idx[~free], idx[free]
+        if stop < w.size:  # not resolved yet: stuck at the start of sample `stop`
+            fs = ~free
+            self.y[stay, H] = q["c"][fs] + q["W"][stop]
+            self.t[stay] = q["tb"][stop]
+            self.k[stay] = stop
+        else:
+            self.t[stay] = self.T
+            self.done[stay] = True
+        if go.size:
+            tb = t_break[free]
+            kb = k_break[free]
+            # h at the break: h(t) = h_s + w_ks (t - t_s) inside the current sample, else
+            # c + W[kb] + w_kb (t - tb[kb])
+            cur = (now | inside0)[free]
+            h_cur = self.y[go, H] + w[ks[free]] * (tb - self.t[go])
+            h_later = q["c"][free] + q["W"][kb] + w[kb] * (tb - q["tb"][kb])
+            self.y[go, H] = np.where(cur, h_cur, h_later)
+            self.t[go] = tb
+            self.k[go] = kb
+            self.y[go, V] = 0.0
+            self.body[go] = np.int8(self.sF)
+            self.stop[go] = np.nan
+            self._decide_command(go)
+            self.mnf[go] = np.fmax(self.mnf[go], self._force(go))
+        return stay if stop < w.size else idx[:0]
+
+    def _bulk_noise(self, idx, m, p):
+        """Stuck MPI with noise: p(t) = K_I h(t) + K_P w(t), h' = w, u = max_{s<=t} p(s)."""
+        Ts, T, w = self.Ts, self.T, self.w
+        J = w.size
+        tb = np.arange(J) * Ts
+        te = np.minimum(tb + Ts, T)
+        te[-1] = T
+        dur = te - tb
+        W = np.concatenate(([0.0], np.cumsum(w * dur)))  # integral of w up to tb[j] (J + 1)
+        kp, ki = self.kp[idx], self.ki[idx]
+        ks = self.k[idx]
+        ts = self.t[idx]
+        # the current, partial interval [ts, te[ks])
+        d0 = np.maximum(te[ks] - ts, 0.0)
+        slope0 = ki * w[ks]
+        p_end0 = p + slope0 * d0
+        c = self.y[idx, H] + w[ks] * d0 - W[ks + 1]  # h(tb[j]) = c + W[j] for j > ks
+        j0 = int(ks.min()) + 1
+        cols = np.arange(j0, J)
+        later = cols[None, :] > ks[:, None]  # (na, J - j0)
+        ninf = -np.inf
+        p_start = np.where(later, ki[:, None] * (c[:, None] + W[None, cols])
+                           + kp[:, None] * w[None, cols], ninf)
+        p_stop = np.where(later, ki[:, None] * (c[:, None] + W[None, cols + 1])
+                          + kp[:, None] * w[None, cols], ninf)
+        m_end0 = np.maximum(m, p_end0)
+        if not self.lag:
+            top = np.max(np.maximum(p_start, p_stop), axis=1, initial=ninf)
+            self.mnf[idx] = np.fmax(self.mnf[idx], np.maximum(m_end0, top))
+            self.t[idx] = T
+            self.done[idx] = True
+            return
+        tau = self.tau
+        # running max at each later interval's start: max(m_end0, p_start_i (i <= j),
+        # p_stop_i (i < j))
+        prev_stop = np.concatenate((np.full((idx.size, 1), ninf), p_stop[:, :-1]), axis=1)
+        run = np.maximum(np.maximum(p_start, prev_stop), m_end0[:, None])
+        m_start = np.maximum.accumulate(run, axis=1)
+        # lag over the current interval, then each later one; forced responses b_j
+        f0 = self.y[idx, FN]
+        f_cur = _lag_interval(f0, m, p, slope0, d0, tau)
+        slope = ki[:, None] * w[None, cols]
+        dj = dur[None, cols]
+        b = _lag_interval(0.0, m_start, p_start, slope, dj, tau)
+        b = np.where(later, b, 0.0)
+        # f(T) = f_cur e^{-(T - te[ks])/tau} + sum_j b_j e^{-(T - te_j)/tau}
+        f_T = f_cur * np.exp(-(T - te[ks]) / tau)
+        f_T = f_T + np.sum(b * np.exp(-(T - te[None, cols]) / tau), axis=1)
+        self.y[idx, FN] = f_T
+        self.mnf[idx] = np.fmax(self.mnf[idx], f_T)
+        self.t[idx] = T
+        self.done[idx] = True
+
+    # -- output --------------------------------------------------------------------------------
+
+    def series(self, t_eval):
+        """Velocity, slip and applied force at ``t_eval`` for every pair, each (n, nt)."""
+        t_eval = np.asarray(t_eval, float)
+        n, nt = self.n, t_eval.size
+        out = {k: np.zeros((n, nt)) for k in ("velocity", "slip", "normal_force")}
+        # per pair, the segments in time order
+        rows = [[] for _ in range(n)]
+        for entry_no, (idx, t0, _, _, _, dur, _) in enumerate(self.log):
+            for local, i in enumerate(idx):
+                rows[i].append((t0[local], dur[local], entry_no, local))
+        which_entry, which_local, dt = [], [], []
+        for i in range(n):
+            segs = rows[i]
+            starts = np.array([s[0] for s in segs])
+            j = np.clip(np.searchsorted(starts, t_eval, side="right") - 1, 0, len(segs) - 1)
+            which_entry.append(np.array([segs[q][2] for q in j]))
+            which_local.append(np.array([segs[q][3] for q in j]))
+            dt.append(np.minimum(t_eval - starts[j], np.array([segs[q][1] for q in j])))
+        entry = np.stack(which_entry)
+        local = np.stack(which_local)
+        delta = np.maximum(np.stack(dt), 0.0)
+        for e, (idx, t0, y0, M, cf, _, z) in enumerate(self.log):
+            sel = np.nonzero(entry == e)
+            if sel[0].size == 0:
+                continue
+            loc = local[sel]
+            A = M[loc] * delta[sel][:, None, None]
+            yt = _matvec(_expm(A), y0[loc])
+            f = np.einsum("ij,ij->i", cf[loc], yt)
+            y = yt + z[loc]
+            out["velocity"][sel] = y[:, V]
+            out["slip"][sel] = y[:, X]
+            out["normal_force"][sel] = f
+        return {"t": t_eval, **out}
+
+
+def _phi2(z):
+    """z - (1 - e^{-z}) = z + expm1(-z), accurate for small z."""
+    z = np.asarray(z, float)
+    small = z < 1e-3
+    series = z * z / 2 * (1 - z / 3 * (1 - z / 4))
+    return np.where(small, series, z + np.expm1(-np.where(small, 1.0, z)))
+
+
+def _lag_interval(f0, m_start, p_start, slope, dur, tau):
+    """Lag output after ``dur`` from f0, with u = max(m_start, p_start + slope s)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_cross = np.where(slope > 0, (m_start - p_start) / slope, np.inf)
+    t_cross = np.clip(t_cross, 0.0, None)
+    ramp = np.maximum(dur - t_cross, 0.0)  # time spent tracking the rising p
+    decay = np.exp(-dur / tau)
+    ramp_part = np.where(ramp > 0, slope * tau * _phi2(ramp / tau), 0.0)
+    forced = m_start * -np.expm1(-dur / tau) + ramp_part
+    return f0 * decay + forced
+
+
+def _walk(M, y0, L, C, active, strict, cf, monitor, at_zero):
+    """Advances every pair through ``y' = M y`` for up to L seconds, to the first event.
+
+    Returns (event slot or -1, time advanced, state there, max of f_n on the way).
+    """
+    na = L.size
+    s = _balance(M)
+    B = M * (s[:, None, :] / s[:, :, None])
+    rho = np.maximum(_rate_bound(M), 1e-300)
+    K = np.maximum(1, np.ceil(L * rho / _THETA - 1e-9)).astype(np.int64)
+    h = L / K
+    Bh = B * h[:, None, None]
+    Phi = _expm(Bh)
+    Cb = C * s[:, None, :]
+    dC = np.matmul(Cb, B)  # time derivatives of the event functions
+    cfb = cf * s
+    dcf = _matvec(np.swapaxes(B, 1, 2), cfb)  # f_n'
+    # rows: events, their derivatives, f_n, f_n'
+    Dall = np.concatenate((Cb, dC, cfb[:, None, :], dcf[:, None, :]), axis=1)
+    E = _NEV
+    yb = y0 / s
+    Z = _matvec(Dall, yb)
+    # functions that start at 0 and rise (see _segment) count as positive and rising
+    at_zero = at_zero & active
+    Z[:, :E] = np.where(at_zero, np.abs(Z[:, :E]) + 0.0, Z[:, :E])
+    Z[:, E:2 * E] = np.where(at_zero, np.abs(Z[:, E:2 * E]), Z[:, E:2 * E])
+    first_zero = at_zero.copy()
+    # a slope that is 0 at the start takes the sign of the curvature, so that a dip of an
+    # event function, or a maximum of f_n (a lag charged with the command: f_n(0) = u(0)),
+    # inside the first sub-step is still seen
+    dz = Z[:, E:2 * E]
+    flat_e = active & ~at_zero & (np.abs(dz) <= _ZERO_TOL * np.einsum(
+        "ned,nd->ne", np.abs(dC), np.abs(yb)))
+    if flat_e.any():
+        r, e = np.nonzero(flat_e)
+        d2 = np.einsum("nd,nd->n", dC[r, e], _matvec(B[r], yb[r]))
+        Z[r, E + e] = np.where(d2 < 0, -np.finfo(float).tiny, 0.0)
+    df = Z[:, 2 * E + 1]
+    flat = monitor & (np.abs(df) <= _ZERO_TOL * (np.abs(dcf) * np.abs(yb)).sum(axis=1))
+    if flat.any():
+        d2 = np.einsum("nd,nd->n", dcf[flat], _matvec(B[flat], yb[flat]))
+        Z[flat, 2 * E + 1] = np.where(d2 > 0, np.finfo(float).tiny, 0.0)
+
+    ev = np.full(na, -1)
+    s_ev = L.copy()
+    y_out = y0.copy()
+    fmax = Z[:, 2 * E].copy()
+    step = np.zeros(na, dtype=np.int64)
+    pending = np.arange(na)
+    Zp = Z
+    while pending.size:
+        cur = pending
+        ycur = yb[cur]
+        Zcur = Zp[cur]
+        stepc = step[cur]
+        # walk until a candidate sub-step or the end
+        walking = np.arange(cur.size)
+        cand_rows = []
+        while walking.size:
+            g = cur[walking]
+            yn = _matvec(Phi[g], ycur[walking])
+            Zn = _matvec(Dall[g], yn)
+            Z0 = Zcur[walking]
+            act = active[g]
+            G1 = Zn[:, :E]
+            cross = act & np.where(strict[g], G1 < 0, G1 <= 0)
+            dip = act & (Z0[:, E:2 * E] < 0) & (Zn[:, E:2 * E] > 0) & ~cross
+            peak = monitor[g] & (Z0[:, 2 * E + 1] > 0) & (Zn[:, 2 * E + 1] < 0)
+            cand = cross.any(axis=1) | dip.any(axis=1) | peak
+            if cand.any():
+                cand_rows.append(walking[cand])
+            ok = ~cand
+            adv = walking[ok]
+            ycur[adv] = yn[ok]
+            Zcur[adv] = Zn[ok]
+            stepc[adv] += 1
+            fmax[cur[adv]] = np.fmax(fmax[cur[adv]], Zn[ok, 2 * E])
+            walking = adv[stepc[adv] < K[cur[adv]]]
+        yb[cur] = ycur
+        Zp[cur] = Zcur
+        step[cur] = stepc
+        finished = cur[step[cur] >= K[cur]]
+        y_out[finished] = yb[finished] * s[finished]
+        s_ev[finished] = L[finished]
+        pending = np.array([], dtype=np.int64)
+        if cand_rows:
+            rows = cur[np.concatenate(cand_rows)]
+            again = _refine(rows, Bh, yb, Zp, Phi, Dall, Cb, cfb, active, strict, first_zero,
+                            step, h, s, ev, s_ev, y_out, fmax, monitor)
+            pending = again[step[again] < K[again]]
+            done_now = again[step[again] >= K[again]]
+            y_out[done_now] = yb[done_now] * s[done_now]
+            s_ev[done_now] = L[done_now]
+        first_zero &= (step == 0)[:, None]
+    return ev, np.where(ev >= 0, s_ev, L), y_out, fmax
+
+
+def _refine(rows, Bh, yb, Zp, Phi, Dall, Cb, cfb, active, strict, first_zero, step, h, s,
+            ev, s_ev, y_out, fmax, monitor):
+    """Locates the earliest event in each candidate sub-step; returns the rows to walk on."""
+    E = _NEV
+    nr = rows.size
+    # Taylor coefficients of y over the sub-step, in sigma = (t - t_k) / h in [0, 1]
+    Y = np.empty((nr, _POLY_TERMS, _DIM))
+    Y[:, 0] = yb[rows]
+    for j in range(1, _POLY_TERMS):
+        Y[:, j] = _matvec(Bh[rows], Y[:, j - 1]) / j
+    best = np.full(nr, np.inf)
+    best_ev = np.full(nr, -1)
+    one = np.ones(nr)
+    zero = np.zeros(nr)
+    Z0 = Zp[rows]
+    for e in range(E):
+        act = active[rows, e]
+        if not act.any():
+            continue
+        a = np.einsum("rjd,rd->rj", Y, Cb[rows, e])
+        a[first_zero[rows, e], 0] = np.abs(a[first_zero[rows, e], 0])
+        st = strict[rows, e]
+        g1 = _horner(a, one)
+        cross = act & np.where(st, g1 < 0, g1 <= 0)
+        root = np.full(nr, np.inf)
+        if cross.any():
+            r = _crossing(a[cross], zero[cross], one[cross], st[cross])
+            root[cross] = r
+        da = _deriv(a)
+        dip = act & ~cross & (Z0[:, E + e] < 0) & (_horner(da, one) > 0)
+        if dip.any():
+            # the minimum: root of the derivative (negative at 0, positive at 1)
+            smin = _crossing(-da[dip], zero[dip], one[dip], False)
+            gmin = _horner(a[dip], smin)
+            tol = 8 * np.finfo(float).eps * np.abs(a[dip]).sum(axis=1) if e == 0 else 0.0
+            below = np.where(st[dip], gmin < 0, gmin <= tol)
+            r = np.full(smin.shape, np.inf)
+            hard = below & np.where(st[dip], gmin < 0, gmin <= 0)
+            if hard.any():
+                sub = np.flatnonzero(dip)[hard]
+                r[hard] = _crossing(a[sub], zero[sub], smin[hard], st[sub])
+            touch = below & ~hard  # a tangency within round-off: the event at the minimum
+            r[touch] = smin[touch]
+            root[dip] = r
+        earlier = root < best
+        best = np.where(earlier, root, best)
+        best_ev = np.where(earlier, e, best_ev)
+    hit = np.isfinite(best)
+    sig_end = np.where(hit, best, 1.0)
+    # force maxima inside [0, sig_end]
+    fa = np.einsum("rjd,rd->rj", Y, cfb[rows])
+    dfa = _deriv(fa)
+    mon = monitor[rows] & (Z0[:, 2 * E + 1] > 0) & (_horner(dfa, sig_end) < 0)
+    if mon.any():
+        smax = _crossing(dfa[mon], zero[mon], sig_end[mon], False)
+        fmax[rows[mon]] = np.fmax(fmax[rows[mon]], _horner(fa[mon], smax))
+    # events: state at the event
+    hr = rows[hit]
+    if hr.size:
+        sig = best[hit]
+        powers = sig[:, None] ** np.arange(_POLY_TERMS)
+        ye = np.einsum("rj,rjd->rd", powers, Y[hit])
+        y_out[hr] = ye * s[hr]
+        s_ev[hr] = (step[hr] + sig) * h[hr]
+        ev[hr] = best_ev[hit]
+        fmax[hr] = np.fmax(fmax[hr], np.einsum("rd,rd->r", ye, cfb[hr]))
+    # no event after all: step over the sub-step and walk on
+    go = rows[~hit]
+    if go.size:
+        yn = _matvec(Phi[go], yb[go])
+        yb[go] = yn
+        Zp[go] = _matvec(Dall[go], yn)
+        step[go] += 1
+        fmax[go] = np.fmax(fmax[go], Zp[go, 2 * E])
+    return go
+
+
+def solve(
+    kind: ControllerKind | str,
+    kp,
+    ki,
+    plant: Plant = Plant(),
+    duration: float = NOMINAL_DURATION,
+    *,
+    t_eval=None,
+) -> RunResult:
+    """Exact MNF, TSD and stop time of PI or MPI for every gain pair, any plant.
+
+    Args:
+      kind: "pi" or "mpi".
+      kp, ki: gains, N s/m and N/m, scalars or ``(n,)``, each >= 0.
+      plant: the plant: lag (either ``lag_start``), noise, disturbance, any v0 >= 0.
+      duration: length of the run, s.
+      t_eval: optional times ``(nt,)`` in [0, duration] at which to also return the
+        velocity, slip distance and applied normal force.
+    """
+    kind = ControllerKind(kind)
+    kp, ki = (np.atleast_1d(np.asarray(g, dtype=float)) for g in (kp, ki))
+    kp, ki = (np.array(g) for g in np.broadcast_arrays(kp, ki))
+    if kp.ndim != 1:
+        raise InputError(f"gains: expected scalars or 1-D arrays, got shape {kp.shape}")
+    if not (np.all(np.isfinite(kp)) and np.all(np.isfinite(ki))):
+        raise InputError("gains: expected finite numbers")
+    if np.any(kp < 0) or np.any(ki < 0):
+        raise InputError("gains: expected values >= 0 (kp in N s/m, ki in N/m)")
+    if not (duration > 0 and math.isfinite(duration)):
+        raise InputError(f"duration: expected a number > 0 s, got {duration!r}")
+    solver = _Solver(kind, kp, ki, plant, duration, dense=t_eval is not None).run()
+    stop = np.where(solver.body == 0, solver.stop, np.nan)
+    series = {} if t_eval is None else solver.series(t_eval)
+    return RunResult(
+        controller=kind,
+        kp=kp,
+        ki=ki,
+        mnf=solver.mnf.copy(),
+        tsd=solver.y[:, X].copy(),
+        stop_time=stop,
+        finite_slip=np.isfinite(stop) | (ki > 0),
+        diverged=np.zeros(kp.shape, bool),
+        method=METHOD,
+        duration=float(duration),
+        **series,
+    )
