@@ -21,13 +21,14 @@ from slipmj.core.controllers import ControllerKind
 from slipmj.core.noise import sample_count
 from slipmj.core.plant import NOMINAL_DURATION, Plant
 from slipmj.core.results import RECORD_DT, RunResult
-from slipmj.errors import InputError, UnavailableError
+from slipmj.core.user_controllers import ControllerSpec, controller_spec
+from slipmj.errors import InputError, NotApplicableError, UnavailableError
 from slipmj.onedim import closed_form, integrator, piecewise_exact
 
 
 def simulate(
     backend: Backend | str,
-    kind: ControllerKind | str,
+    kind: ControllerKind | ControllerSpec | str,
     kp,
     ki,
     plant: Plant = Plant(),
@@ -39,11 +40,15 @@ def simulate(
     progress=None,
     force: bool = False,
 ) -> RunResult:
-    """Runs PI or MPI for every gain pair ``(kp[i], ki[i])`` on one model.
+    """Runs a controller for every gain pair ``(kp[i], ki[i])`` on one model.
 
     Args:
       backend: "1d" or "mujoco".
-      kind: "pi" or "mpi".
+      kind: "pi", "mpi", or a user's controller: a
+        :class:`~slipmj.core.user_controllers.ControllerSpec` or its name
+        (``path/to/file.py:ClassName``, ``package.module:ClassName``). In the 1-D model a
+        user's controller runs on the integrator, stepped every ``dt`` (default
+        :data:`~slipmj.onedim.integrator.SAMPLED_DT`).
       kp, ki: gains, N s/m and N/m, scalars or ``(n,)``.
       plant: the physical setup.
       duration: run length, s.
@@ -58,20 +63,22 @@ def simulate(
       LimitError: the run would not fit in memory or not finish in
         :data:`~slipmj.core.budget.MAX_SECONDS` (see :func:`estimate`), unless ``force``.
     """
-    backend, kind, method = Backend(backend), ControllerKind(kind), Method(method)
+    backend, method = Backend(backend), Method(method)
+    spec = controller_spec(kind)
+    kind = spec.kind or spec
     if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0):
         raise InputError(f"duration: expected a number > 0 s, got {duration!r}")
     if dt is not None and not (math.isfinite(dt) and dt > 0):
         raise InputError(f"dt: expected a number > 0 s, got {dt!r}")
     n = np.broadcast(np.atleast_1d(kp), np.atleast_1d(ki)).size
     budget.check(estimate(backend, n, plant, duration, record=record, method=method, dt=dt,
-                          ki=ki), force=force)
+                          ki=ki, controller=spec), force=force)
     if backend is Backend.MUJOCO:
         gripper = _gripper()[2]
         return gripper.simulate(
             kind, kp, ki, plant, duration, record=record, timestep=dt, progress=progress
         )
-    method = resolve_method(method, plant, ki)
+    method = resolve_method(method, plant, ki, kind)
     if method in (Method.CLOSED_FORM, Method.PIECEWISE_EXACT):
         t_eval = None
         if record:
@@ -87,17 +94,23 @@ def simulate(
         ki,
         plant,
         duration,
-        dt=dt or integrator.DEFAULT_DT,
+        dt=dt or (integrator.DEFAULT_DT if spec.kind else integrator.SAMPLED_DT),
         record=record,
         record_dt=RECORD_DT if record else None,
         progress=progress,
     )
 
 
-def resolve_method(method: Method | str, plant: Plant, ki) -> Method:
+def resolve_method(method: Method | str, plant: Plant, ki, controller="pi") -> Method:
     """The 1-D solver ``method`` means here: ``auto`` is the closed form where it applies,
-    else the piecewise-exact solver (exact too, with lag, noise and disturbance)."""
+    else the piecewise-exact solver (exact too, with lag, noise and disturbance); a user's
+    controller has no exact solution: the integrator."""
     method = Method(method)
+    if controller_spec(controller).kind is None:
+        if method not in (Method.AUTO, Method.INTEGRATOR):
+            raise NotApplicableError(f"the {method.value} solver covers only the built-in "
+                                     "pi and mpi; a user's controller runs on the integrator")
+        return Method.INTEGRATOR
     if method is Method.AUTO:
         return Method.CLOSED_FORM if closed_form.applies(plant, ki) else Method.PIECEWISE_EXACT
     return method
@@ -138,20 +151,23 @@ def mujoco_timestep() -> float:
 def estimate(backend: Backend | str, n: int, plant: Plant = Plant(),
              duration: float = NOMINAL_DURATION, *, record: bool = False,
              method: Method | str = Method.AUTO, dt: float | None = None,
-             ki=1.0) -> Estimate:
+             ki=1.0, controller="pi") -> Estimate:
     """What :func:`simulate` of ``n`` gain pairs would cost, without simulating.
 
-    ``ki`` (the gains, or any value with their sign) only picks the 1-D method.
+    ``ki`` (the gains, or any value with their sign) and ``controller`` only pick the 1-D
+    method.
     """
     backend = Backend(backend)
     if backend is Backend.ONE_D:
-        method = resolve_method(method, plant, ki)
+        method = resolve_method(method, plant, ki, controller)
         nt = _record_count(duration) if record else 0
         if method is Method.CLOSED_FORM:
             return closed_form.estimate(n, duration, nt)
         if method is Method.PIECEWISE_EXACT:
             return piecewise_exact.estimate(n, plant, duration, nt)
-        return integrator.estimate(n, plant, duration, dt=dt or integrator.DEFAULT_DT,
+        default = integrator.DEFAULT_DT if controller_spec(controller).kind else \
+            integrator.SAMPLED_DT
+        return integrator.estimate(n, plant, duration, dt=dt or default,
                                    record=record, record_dt=RECORD_DT if record else None)
     loop = _gripper()[0]
     h = dt if dt is not None else mujoco_timestep()

@@ -7,9 +7,9 @@ import argparse
 import dataclasses
 import math
 
-from slipmj.core.controllers import ControllerKind
 from slipmj.core.plant import NOMINAL_DURATION, Plant, quantity
-from slipmj.errors import PlantError
+from slipmj.core.user_controllers import controller_spec, load_class
+from slipmj.errors import InputError, PlantError
 
 
 class UsageError(Exception):
@@ -96,9 +96,38 @@ def plant_from_args(args) -> Plant:
                          f"{err.reason}") from None
 
 
+def controller_from_args(args):
+    """The controller of ``--controller`` and ``--param``; a bad one names the option."""
+    import yaml
+
+    params = {}
+    for text in args.params:
+        key, sep, value = text.partition("=")
+        if not sep or not key.strip():
+            raise UsageError(f"{args.prog}: error: argument --param: expected KEY=VALUE, "
+                             f"got {text!r}")
+        try:
+            params[key.strip()] = yaml.safe_load(value)
+        except yaml.YAMLError:
+            params[key.strip()] = value
+    try:
+        spec = controller_spec(args.controller, params)
+        if spec.kind is None:
+            load_class(spec.name)
+    except InputError as err:
+        raise UsageError(f"{args.prog}: error: argument --controller: "
+                         f"{str(err).removeprefix('controller: ')}") from None
+    return spec
+
+
 def add_gain_options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--controller", choices=[k.value for k in ControllerKind], default="mpi",
-                        help="PI, or monotonic PI (%(default)s)")
+    parser.add_argument("--controller", default="mpi", metavar="NAME",
+                        help="pi, mpi (monotonic PI), or a user's controller class "
+                             "path/to/file.py:ClassName or package.module:ClassName "
+                             "(%(default)s)")
+    parser.add_argument("--param", dest="params", metavar="KEY=VALUE", action="append",
+                        default=[], help="keyword argument of a user's controller class, the "
+                                         "value read as YAML (repeatable)")
     parser.add_argument("--kp", type=nonnegative, default=20.0,
                         help="proportional gain K_P, N s/m (%(default)s)")
     parser.add_argument("--ki", type=nonnegative, default=30.0,

@@ -12,6 +12,7 @@ from slipmj.cli.options import (
     add_force_option,
     add_gain_options,
     add_plant_options,
+    controller_from_args,
     plant_from_args,
     positive,
 )
@@ -40,6 +41,7 @@ def register(sub) -> None:
 
 def run(args) -> int:
     plant = plant_from_args(args)
+    controller = controller_from_args(args)
     if args.plot:  # before the run: a plot that cannot be written fails now, not after it
         from slipmj.figures.canvas import image_format
 
@@ -52,12 +54,12 @@ def run(args) -> int:
 
         budget.check(simulation.estimate("mujoco", 1, plant, args.duration, dt=args.dt),
                      force=args.force)
-        result = view(args.controller, args.kp, args.ki, plant, args.duration, timestep=args.dt)
+        result = view(controller, args.kp, args.ki, plant, args.duration, timestep=args.dt)
         print(json.dumps(result.summary(0)) if args.json else result.summary(0))
         return 0
     try:
         result = simulation.simulate(
-            args.backend, args.controller, args.kp, args.ki, plant, args.duration,
+            args.backend, controller, args.kp, args.ki, plant, args.duration,
             record=bool(args.plot), method=args.method, dt=args.dt, force=args.force,
         )
     except NotApplicableError as err:
@@ -66,6 +68,9 @@ def run(args) -> int:
         raise SimulationError(f"the simulation diverged (kp={args.kp:g}, ki={args.ki:g}); "
                               "try a smaller --dt or smaller gains")
     summary = result.summary(0)
+    summary["controller_label"] = controller.label
+    if controller.params:
+        summary["params"] = dict(controller.params)
     summary["backend"] = args.backend
     summary["plant"] = dataclasses.asdict(plant)
     reference = None
@@ -74,10 +79,10 @@ def run(args) -> int:
 
         runs = [("MuJoCo" if args.backend == "mujoco" else "1-D", result)]
         if args.backend == "mujoco":  # overlay the 1-D answer for the same gains and plant
-            reference = simulation.simulate("1d", args.controller, args.kp, args.ki, plant,
+            reference = simulation.simulate("1d", controller, args.kp, args.ki, plant,
                                             args.duration, record=True, force=args.force)
             runs.append(("1-D", reference))
-        title = f"{args.controller.upper()}, v0 = {plant.v0:g} m/s, m = {plant.mass:g} kg"
+        title = f"{controller.label}, v0 = {plant.v0:g} m/s, m = {plant.mass:g} kg"
         plot_time_response(runs, args.plot, title=title)
         summary["plot"] = args.plot
     if args.json:
@@ -91,7 +96,7 @@ def format_summary(s: dict, reference=None) -> str:
     stop = ("never (still slipping at the end)" if s["stop_time"] is None
             else f"{s['stop_time']:.6g} s")
     lines = [
-        f"{s['controller'].upper()} on the {s['backend']} model ({s['method']}), "
+        f"{s['controller_label']} on the {s['backend']} model ({s['method']}), "
         f"K_P = {s['kp']:g} N s/m, K_I = {s['ki']:g} N/m, {s['duration']:g} s",
         f"  maximum normal force MNF  {s['mnf']:.6g} N",
         f"  total slip distance TSD   {s['tsd']:.6g} m",

@@ -18,11 +18,16 @@ Two ways to use the same law:
 * Discrete time (MuJoCo, a real gripper): :meth:`PIController.reset` then
   :meth:`PIController.step` once per control period; the object keeps ``integral``
   and ``peak`` as explicit state.
+
+The discrete form is the :class:`SlipController` protocol: any class with ``reset`` and
+``step`` on ``(n,)`` arrays, built as ``Class(kp=..., ki=..., **params)``, runs in both
+models (:mod:`slipmj.core.user_controllers` loads a user's class by name).
 """
 
 from __future__ import annotations
 
 from enum import Enum
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
@@ -34,6 +39,37 @@ class ControllerKind(str, Enum):
 
     PI = "pi"
     MPI = "mpi"
+
+    @property
+    def label(self) -> str:
+        """How figures and tables name it: "PI", "MPI"."""
+        return self.value.upper()
+
+
+@runtime_checkable
+class SlipController(Protocol):
+    """What slipmj needs of a slip controller, in the 1-D model and in MuJoCo alike.
+
+    A controller drives ``n`` simulations at once. It is built as
+    ``Class(kp=kp, ki=ki, **params)`` with ``kp`` (N s/m) and ``ki`` (N/m) float arrays of
+    shape ``(n,)`` (a controller may ignore them) and the experiment's ``params``, and has
+    two methods, each taking the *measured* slip velocity (m/s, positive = slipping along
+    gravity) of every simulation, ``(n,)``, and returning the commanded total normal force
+    (N), ``(n,)`` finite:
+
+    * ``reset(velocity)``: clears the state at t = 0 and returns the first command (the
+      fingers apply it at t = 0, through the actuator's lag if there is one);
+    * ``step(velocity, dt)``: advances the state by one control period ``dt`` (s) and
+      returns the command held over the next period.
+
+    The gripper only pushes: a negative command is applied as 0 N. :class:`PIController`
+    follows this protocol; ``examples/user_pi.py`` is the same law written outside the
+    package.
+    """
+
+    def reset(self, velocity: np.ndarray) -> np.ndarray: ...
+
+    def step(self, velocity: np.ndarray, dt: float) -> np.ndarray: ...
 
 
 class PIController:

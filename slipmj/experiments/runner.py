@@ -89,6 +89,9 @@ def plan(exp: Experiment) -> list[Chunk]:
     kp, ki = exp.gains()
     record = exp.kind is ExperimentKind.TIME_RESPONSE
     chunks = []
+    # A user's controller is identified by its name, params and source (an edit recomputes).
+    identity = {c.value: (c.value if isinstance(c, ControllerKind) else c.fingerprint())
+                for c in exp.controllers}
     for case in exp.cases():
         for controller in exp.controllers:
             for start in range(0, kp.size, exp.chunk_size):
@@ -96,7 +99,7 @@ def plan(exp: Experiment) -> list[Chunk]:
                 ident = {
                     "format": PART_FORMAT,
                     "backend": exp.backend.value,
-                    "controller": controller.value,
+                    "controller": identity[controller.value],
                     "plant": dataclasses.asdict(case.plant),
                     "duration": exp.duration,
                     "method": exp.method.value if exp.backend is Backend.ONE_D else None,

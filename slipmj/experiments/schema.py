@@ -6,7 +6,8 @@ Shape of a file (``experiments/fig08_mpi_pareto.yaml``)::
     description: MPI, Pareto front of MNF vs TSD, v0 = 1 m/s (paper Fig. 8)
     kind: sweep                 # sweep | time_response
     backend: 1d                 # 1d | mujoco
-    controller: [mpi, pi]       # pi | mpi, or a list of both
+    controller: [mpi, pi]       # pi | mpi | path/to/file.py:ClassName, or a list of them
+    params: {}                  # keyword arguments of a user's controller class
     plant: {mass: 1.0, mu: 0.7, mu_static: 1.0, v0: 1.0, tau: 0.0, noise_psd: 0.0}
     duration: 10.0              # (s)
     sweep:
@@ -65,7 +66,8 @@ from slipmj.core.controllers import ControllerKind
 from slipmj.core.grids import gain_grid
 from slipmj.core.plant import FIELDS as PLANT_FIELDS
 from slipmj.core.plant import NOMINAL_DURATION, Plant, quantity
-from slipmj.errors import ConfigError, PlantError
+from slipmj.core.user_controllers import ControllerSpec, controller_spec, load_class
+from slipmj.errors import ConfigError, InputError, PlantError
 
 #: Gain pairs a ``time_response`` experiment may record (each keeps ~10^4 samples).
 MAX_TIME_RESPONSE_PAIRS = 20
@@ -251,15 +253,26 @@ def _plant_form(value):
 
 
 def _controllers_form(value):
-    """``mpi`` means ``[mpi]``; each controller at most once."""
-    if not isinstance(value, list):
-        names = [k.value for k in ControllerKind]
-        if value not in names and not isinstance(value, ControllerKind):
-            raise _Invalid("", f"expected one of {', '.join(names)}, got {_show(value)}")
-        return (value,)
-    if len(set(map(str, value))) != len(value):
+    """``mpi`` means ``[mpi]``; each controller at most once; a user's class must load."""
+    listed = isinstance(value, list)
+    names = value if listed else [value]
+    for i, name in enumerate(names):
+        where = f"[{i}]" if listed else ""
+        name = name.value if isinstance(name, ControllerKind) else name
+        if not isinstance(name, str) or (":" not in name and name not in _BUILTIN):
+            raise _Invalid(where, f"expected one of {', '.join(_BUILTIN)} or "
+                                  f"path/to/file.py:ClassName, got {_show(name)}")
+        if ":" in name:
+            try:
+                load_class(name)
+            except InputError as err:
+                raise _Invalid(where, str(err).removeprefix("controller: ")) from None
+    if len(set(map(str, names))) != len(names):
         raise _Invalid("", "expected each controller at most once")
-    return tuple(value)
+    return tuple(n.value if isinstance(n, ControllerKind) else n for n in names)
+
+
+_BUILTIN = tuple(k.value for k in ControllerKind)
 
 
 class Experiment(_Spec):
@@ -273,8 +286,9 @@ class Experiment(_Spec):
     description: Annotated[str, BeforeValidator(lambda v: "" if v is None else v)] = ""
     kind: Annotated[ExperimentKind, _Choice] = ExperimentKind.SWEEP
     backend: Annotated[Backend, _Choice] = Backend.ONE_D
-    controller: Annotated[tuple[Annotated[ControllerKind, _Choice], ...], Field(min_length=1),
+    controller: Annotated[tuple[str, ...], Field(min_length=1),
                           BeforeValidator(_controllers_form)]
+    params: dict[str, Any] = Field(default_factory=dict)  # for a user's controller class
     plant: Annotated[Plant, BeforeValidator(_plant_form)] = Plant()
     duration: _Positive = NOMINAL_DURATION
     sweep: Sweep
@@ -350,13 +364,19 @@ class Experiment(_Spec):
         if self.snapshots is not None and self.kind is not ExperimentKind.TIME_RESPONSE:
             raise _Invalid("snapshots", "expected only in a time_response experiment (one "
                                         "picture set per gain pair)")
+        if self.params and all(c in _BUILTIN for c in self.controller):
+            raise _Invalid("params", "expected only with a user's controller class (pi and "
+                                     "mpi take none)")
         return self
 
     # -- what the runner uses -----------------------------------------------------------
 
     @property
-    def controllers(self) -> tuple[ControllerKind, ...]:
-        return self.controller
+    def controllers(self) -> tuple[ControllerKind | ControllerSpec, ...]:
+        """The built-in laws as ControllerKind, a user's class as a ControllerSpec with
+        ``params``."""
+        return tuple(ControllerKind(c) if c in _BUILTIN else controller_spec(c, self.params)
+                     for c in self.controller)
 
     @property
     def kp(self) -> GainRange | GainValues:
@@ -384,6 +404,8 @@ class Experiment(_Spec):
         """The resolved config as plain data; :func:`from_mapping` reads it back unchanged."""
         out = self.model_dump(mode="json", exclude={"vary", "plant", "sweep"},
                               exclude_none=True)
+        if not self.params:
+            del out["params"]
         out["plant"] = self.plant.to_dict()
         out["sweep"] = {"kp": self.kp.to_dict(), "ki": self.ki.to_dict()}
         out["dt"] = self.dt

@@ -104,7 +104,7 @@ def _case_name(g) -> str:
 
 
 def _who(ctrl, g=None) -> str:
-    return ctrl.value.upper() + (f", {g.label}" if g is not None and g.label else "")
+    return ctrl.label + (f", {g.label}" if g is not None and g.label else "")
 
 
 def _nominal(exp, gs):
@@ -136,7 +136,7 @@ def build_time_response(exp, groups):
         entries = [(g.result, _STYLES[g.case.index % 4], _MARKERS[g.case.index % 4],
                     _who(ctrl, g)) for g in gs]
         curves += plotting.draw_time_response(axes[:, j], entries, t_show, letters=j == 0,
-                                              who=ctrl.value.upper())
+                                              who=ctrl.label)
     if ncol > 1:  # same scales, so the controllers compare at a glance
         for row in axes[:3]:
             plotting.same_limits(row, x=False)
@@ -262,7 +262,7 @@ def build_gains_vs_objectives(exp, groups):
                 ax.set_xlabel(_MNF if what == "MNF" else _TSD)
                 ax.set_ylabel(f"Pareto-optimal {(_KP, _KI)[row]}")
                 ax.grid(alpha=0.3, which="both")
-                panel_title(ax, letter, f"{ctrl.value.upper()}: {gain} against {what}")
+                panel_title(ax, letter, f"{ctrl.label}: {gain} against {what}")
                 (mnf_axes if what == "MNF" else tsd_axes).append(ax)
             for ax in axes[:, col]:
                 if what == "TSD":
@@ -295,7 +295,7 @@ def build_fronts(exp, groups):
     fig, ax = new_mosaic(mosaic, figsize=(4.6 * ncol, 10 * len(cols)))
     for j, (ctrl, gs) in enumerate(cols):
         paper = j == 0
-        who = ctrl.value.upper()
+        who = ctrl.label
         ref = _nominal(exp, gs)
         ref_curve = plotting.front_curve(ref.result, ref.front)
         ax_a, ax_d, ax_e = ax[f"a{j}"], ax[f"d{j}"], ax[f"e{j}"]
@@ -399,7 +399,7 @@ def build_feasible(exp, groups):
         ax.set_ylabel(_MNF)
         ax.grid(alpha=0.3, which="both")
         legend_outside(ax, where="below", ncols=1)
-        panel_title(ax, None if j else "", f"{ctrl.value.upper()}: " + "; ".join(verdicts),
+        panel_title(ax, None if j else "", f"{ctrl.label}: " + "; ".join(verdicts),
                     fontsize=9)
     fig.suptitle(_title(exp))
     caption(fig, "The bounds are examples (the paper gives no numbers): the largest force the "

@@ -33,7 +33,7 @@ def build_models_front(exact, exact_sample, mujoco_sample, *, title: str = "",
             and np.array_equal(exact_sample.ki, mujoco_sample.ki)):
         raise ValueError("the sample's 1-D and MuJoCo results must hold the same gain pairs")
     fig, (ax_a, ax_d) = new_figure(1, 2, figsize=(13, 5.6))
-    who = exact.controller.value.upper()
+    who = exact.controller.label
     ax_a.scatter(mujoco_sample.tsd, mujoco_sample.mnf, s=10, color="0.75", lw=0,
                  label=f"MuJoCo: all {mujoco_sample.n} sampled gain pairs")
     draw_front(ax_a, exact, _front(exact), colour="C0", marker="", lw=2.5,

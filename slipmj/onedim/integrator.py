@@ -29,15 +29,18 @@ from dataclasses import dataclass
 import numpy as np
 
 from slipmj.core.budget import FLOAT, Estimate
-from slipmj.core.controllers import ControllerKind, PIController
 from slipmj.core.noise import BandLimitedWhiteNoise, sample_count
 from slipmj.core.plant import NOMINAL_DURATION, Plant
 from slipmj.core.results import RunResult
+from slipmj.core.user_controllers import controller_spec
 from slipmj.errors import InputError
 
 #: Default integration step, s. RK4 at 1 ms matches the closed form to < 1e-6
 #: relative over the paper's grid (benchmark: ``slipmj bench --1d``).
 DEFAULT_DT = 1e-3
+#: Default step of a user's (sampled) controller: its control period, s. The MuJoCo
+#: scene's timestep, so that both models sample a controller alike.
+SAMPLED_DT = 1e-4
 #: Bisection iterations for an event time: 2^-40 of a step, far below round-off.
 _EVENT_ITERATIONS = 40
 #: A run whose force or velocity leaves this range is reported as diverged.
@@ -67,18 +70,27 @@ class _State:
 
 
 class _Dynamics:
-    """Right-hand side and event functions for a subset of simulations."""
+    """Right-hand side and event functions for a subset of simulations.
 
-    def __init__(self, controller: PIController, plant: Plant):
+    ``sampled``: the controller is a :class:`~slipmj.core.controllers.SlipController`
+    stepped once per integration step (a sampled-data loop, as in MuJoCo); its command is
+    held over the step in the state's ``peak`` slot. Otherwise the built-in PI/MPI law is
+    evaluated continuously.
+    """
+
+    def __init__(self, controller, plant: Plant, *, sampled: bool = False):
         self.ctrl = controller
         self.plant = plant
         self.lag = plant.tau > 0
         self.force_drive = plant.driving_force
+        self.sampled = sampled
 
     def gains(self, idx):
         return self.ctrl.kp[idx], self.ctrl.ki[idx]
 
     def commanded(self, kp, ki, s: _State, w):
+        if self.sampled:  # the command of the last control step, held
+            return np.maximum(s.peak, 0.0), s.peak
         raw = ki * s.h + kp * (s.v + w)
         if self.ctrl.monotonic:
             raw = np.maximum(raw, s.peak)
@@ -182,7 +194,7 @@ def estimate(n: int, plant: Plant = Plant(), duration: float = NOMINAL_DURATION,
 
 
 def simulate(
-    kind: ControllerKind | str,
+    kind,
     kp,
     ki,
     plant: Plant = Plant(),
@@ -196,7 +208,10 @@ def simulate(
     """Integrates the 1-D model for every gain pair.
 
     Args:
-      kind: "pi" or "mpi".
+      kind: "pi" or "mpi" (the law evaluated continuously), or a
+        :class:`~slipmj.core.user_controllers.ControllerSpec` of a user's controller,
+        stepped once every ``dt`` with the measured velocity at the step's start and its
+        command held over the step (a sampled-data loop; see ``SAMPLED_DT``).
       kp, ki: gains, N s/m and N/m, scalars or ``(n,)``.
       plant: body, friction, actuator lag and sensor noise.
       duration: length of the run, s.
@@ -206,17 +221,19 @@ def simulate(
       record_dt: spacing of the recorded samples, s (default: every step).
       progress: optional callable ``progress(fraction_done)``.
     """
-    controller = PIController.of_kind(kind, kp, ki)
+    spec = controller_spec(kind)
+    sampled = spec.kind is None
+    controller = spec.build(kp, ki)
     n = controller.n
     if dt <= 0 or duration <= 0:
         raise InputError(f"dt and duration: expected values > 0 s, got {dt!r} and {duration!r}")
     dt = step_size(plant, dt)
     steps = step_count(duration, dt)  # the last step is shortened to end at duration
     noise = BandLimitedWhiteNoise(plant.noise_psd, plant.noise_dt, duration, plant.seed)
-    dyn = _Dynamics(controller, plant)
+    dyn = _Dynamics(controller, plant, sampled=sampled)
 
     v0 = np.full(n, float(plant.v0))
-    u0 = controller.reset(v0 + noise(0.0))  # the controller's first command at t = 0
+    u0 = np.maximum(controller.reset(v0 + noise(0.0)), 0.0)  # the first command, at t = 0
     # With lag the applied force starts from plant.lag_start: 0, or charged with u0.
     fn0 = np.zeros(n) if dyn.lag and plant.lag_start == "zero" else u0.copy()
     state = _State(  # float arrays throughout: put() must never truncate
@@ -224,7 +241,7 @@ def simulate(
         v=v0.copy(),
         h=np.zeros(n),
         fn=fn0,
-        peak=controller.peak.copy(),
+        peak=u0.copy() if sampled else controller.peak.copy(),
         mode=np.ones(n, dtype=np.int8),
     )
     stop_time = np.full(n, np.nan)
@@ -237,8 +254,9 @@ def simulate(
     every = 1 if record_dt is None else max(1, int(round(record_dt / dt)))
     rec_t, rec = [0.0], [(state.v.copy(), state.x.copy(), mnf.copy())] if record else None
 
-    # Simulations that can no longer change (stuck, no noise, no lag) are set aside.
-    can_freeze = plant.noise_psd == 0 and not dyn.lag
+    # Simulations that can no longer change (stuck, no noise, no lag) are set aside; a
+    # user's controller may change its command while stuck, so it sees every simulation.
+    can_freeze = plant.noise_psd == 0 and not dyn.lag and not sampled
     active = np.flatnonzero(~diverged)
     work = state.take(active)
     t = 0.0
@@ -249,7 +267,7 @@ def simulate(
         h = min(dt, duration - t)
         w = float(noise(t + 0.5 * h))
         kp_a, ki_a = dyn.gains(active)
-        if w != w_prev:  # a new noise sample: the PI output jumps by K_P (w - w_prev) now
+        if w != w_prev and not sampled:  # a new sample: the PI output jumps by K_P dw now
             _, raw = dyn.commanded(kp_a, ki_a, work, w)
             work.peak = np.maximum(work.peak, raw)  # MPI holds the value right after the jump
             mnf[active] = np.fmax(mnf[active], dyn.applied(kp_a, ki_a, work, w)[0])
@@ -265,6 +283,11 @@ def simulate(
             diverged[active[bad]] = True
             f = np.where(bad, np.nan, f)
         mnf[active] = np.fmax(mnf[active], f)
+        if sampled and step < steps - 1:  # the next control step, on every simulation
+            state.put(active, work)
+            u = controller.step(state.v + float(noise(t)), h)
+            work.peak = u[active]
+            mnf[active] = np.fmax(mnf[active], dyn.applied(kp_a, ki_a, work, w)[0])
         if record and ((step + 1) % every == 0 or step == steps - 1):
             state.put(active, work)
             f_all = mnf * np.nan
@@ -303,7 +326,7 @@ def simulate(
             "normal_force": np.stack([r[2] for r in rec], axis=1),
         }
     return RunResult(
-        controller=controller.kind,
+        controller=spec if sampled else controller.kind,
         kp=controller.kp,
         ki=controller.ki,
         mnf=mnf,
@@ -311,7 +334,7 @@ def simulate(
         stop_time=stop_time,
         finite_slip=finite,
         diverged=diverged,
-        method=f"rk4 dt={dt:g}s",
+        method=f"rk4 dt={dt:g}s" + (" sampled" if sampled else ""),
         duration=float(duration),
         **series,
     )

@@ -1,0 +1,188 @@
+"""Which controller a run uses: a built-in law (``pi``, ``mpi``) or a user's class.
+
+A user's controller is named ``path/to/file.py:ClassName`` (a file, relative to the
+current folder) or ``package.module:ClassName`` (an importable module), and follows
+:class:`~slipmj.core.controllers.SlipController`. :class:`ControllerSpec` is the name
+with the ``params`` its constructor gets; :meth:`ControllerSpec.build` makes the object
+for ``n`` gain pairs and wraps a user's class in :class:`CheckedController`, which turns a
+wrong shape or a non-finite command into one clear error naming the class.
+
+Problems with the name (no such file, no such class, a missing method, a constructor that
+refuses the arguments) are :class:`~slipmj.errors.InputError`, one line.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import importlib.util
+import inspect
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from slipmj.core.controllers import ControllerKind, PIController
+from slipmj.errors import InputError, SimulationError
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """A controller by name, and the keyword arguments its constructor gets.
+
+    Attributes:
+      name: ``"pi"``, ``"mpi"``, ``"path/to/file.py:ClassName"`` or
+        ``"package.module:ClassName"``.
+      params: ``(key, value)`` pairs passed as ``Class(kp=..., ki=..., **params)``;
+        built-in laws take none.
+    """
+
+    name: str
+    params: tuple[tuple[str, object], ...] = ()
+
+    def __post_init__(self):
+        if self.kind is None and ":" not in self.name:
+            names = ", ".join(k.value for k in ControllerKind)
+            raise InputError(f"controller: expected {names}, path/to/file.py:ClassName or "
+                             f"package.module:ClassName, got {self.name!r}")
+        if self.kind is not None and self.params:
+            raise InputError(f"controller: {self.name} takes no params (they are for a "
+                             "user's controller class)")
+
+    @property
+    def kind(self) -> ControllerKind | None:
+        """The built-in law, or None for a user's class."""
+        try:
+            return ControllerKind(self.name)
+        except ValueError:
+            return None
+
+    @property
+    def value(self) -> str:
+        """The name, as tables and file names write it."""
+        return self.name
+
+    @property
+    def label(self) -> str:
+        """How figures name it: "PI", "MPI", or the class name."""
+        return self.kind.label if self.kind is not None else self.name.rpartition(":")[2]
+
+    def fingerprint(self) -> dict:
+        """What identifies the controller's behaviour, for chunk keys: the name, the params
+        and, for a user's class, the SHA-256 of its source file (an edited controller is a
+        new computation)."""
+        out = {"name": self.name, "params": [[k, v] for k, v in self.params]}
+        if self.kind is None:
+            cls = load_class(self.name)
+            try:
+                source = Path(inspect.getfile(cls)).read_bytes()
+            except (OSError, TypeError):
+                source = self.name.encode()
+            out["source_sha256"] = hashlib.sha256(source).hexdigest()
+        return out
+
+    def build(self, kp, ki):
+        """The controller object for gains ``kp``, ``ki`` (each ``(n,)``)."""
+        if self.kind is not None:
+            return PIController.of_kind(self.kind, kp, ki)
+        cls = load_class(self.name)
+        kp, ki = (np.array(g, dtype=float) for g in np.broadcast_arrays(
+            np.atleast_1d(np.asarray(kp, float)), np.atleast_1d(np.asarray(ki, float))))
+        try:
+            obj = cls(kp=kp.copy(), ki=ki.copy(), **dict(self.params))
+        except TypeError as err:
+            raise InputError(f"controller: {self.name}: cannot be built as "
+                             f"{cls.__name__}(kp=..., ki=..., **params): {err}") from None
+        return CheckedController(obj, self.name, kp, ki)
+
+
+def controller_spec(controller, params=None) -> ControllerSpec:
+    """A :class:`ControllerSpec` from a spec, a :class:`ControllerKind` or a name."""
+    if isinstance(controller, ControllerSpec):
+        if params:
+            raise InputError("controller: params given twice")
+        return controller
+    if isinstance(controller, ControllerKind):
+        controller = controller.value
+    if not isinstance(controller, str):
+        raise InputError(f"controller: expected a name, got {controller!r}")
+    pairs = tuple(sorted((params or {}).items()))
+    return ControllerSpec(controller, pairs)
+
+
+def load_class(name: str):
+    """The class named ``file.py:ClassName`` or ``module:ClassName``; InputError if not."""
+    where, sep, cls_name = name.rpartition(":")
+    if not sep or not where or not cls_name.isidentifier():
+        raise InputError(f"controller: expected path/to/file.py:ClassName or "
+                         f"package.module:ClassName, got {name!r}")
+    module = _load_file(where) if where.endswith(".py") else _import(where)
+    cls = getattr(module, cls_name, None)
+    if not inspect.isclass(cls):
+        raise InputError(f"controller: {where} has no class {cls_name!r}")
+    for method, signature in (("reset", "reset(velocity)"), ("step", "step(velocity, dt)")):
+        if not callable(getattr(cls, method, None)):
+            raise InputError(f"controller: {cls_name} has no method {signature} "
+                             "(see slipmj.core.controllers.SlipController)")
+    return cls
+
+
+def _load_file(path: str):
+    file = Path(path)
+    if not file.is_file():
+        raise InputError(f"controller: {path}: no such file")
+    key = "slipmj_user_controller_" + hashlib.sha256(
+        str(file.resolve()).encode()).hexdigest()[:12]
+    if key in sys.modules:
+        return sys.modules[key]
+    spec = importlib.util.spec_from_file_location(key, file)
+    module = importlib.util.module_from_spec(spec)
+    try:
+        spec.loader.exec_module(module)
+    except Exception as err:  # the user's file: whatever it raises, say where
+        raise InputError(f"controller: {path}: cannot be loaded "
+                         f"({type(err).__name__}: {err})") from None
+    sys.modules[key] = module
+    return module
+
+
+def _import(module_name: str):
+    try:
+        return importlib.import_module(module_name)
+    except ImportError as err:
+        raise InputError(f"controller: cannot import {module_name} ({err})") from None
+
+
+class CheckedController:
+    """A user's controller whose every command is checked: shape ``(n,)``, finite.
+
+    Attributes ``kp``, ``ki`` are the gains it was built with (for the results).
+    """
+
+    def __init__(self, inner, name: str, kp: np.ndarray, ki: np.ndarray):
+        self.inner, self.name = inner, name
+        self.kp, self.ki = kp, ki
+        self.n = kp.shape[0]
+
+    def _checked(self, force, method: str) -> np.ndarray:
+        try:
+            force = np.asarray(force, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(f"controller: {self.name}.{method} returned "
+                             f"{type(force).__name__}, expected a float array of shape "
+                             f"({self.n},)") from None
+        if force.shape != (self.n,):
+            raise InputError(f"controller: {self.name}.{method} returned shape "
+                             f"{force.shape}, expected ({self.n},): one force per simulation")
+        if not np.all(np.isfinite(force)):
+            bad = int(np.sum(~np.isfinite(force)))
+            raise SimulationError(f"controller: {self.name}.{method} returned a non-finite "
+                                  f"force for {bad} of {self.n} simulation(s)")
+        return force
+
+    def reset(self, velocity) -> np.ndarray:
+        return self._checked(self.inner.reset(np.array(velocity, dtype=float)), "reset")
+
+    def step(self, velocity, dt: float) -> np.ndarray:
+        return self._checked(self.inner.step(np.array(velocity, dtype=float), dt), "step")
