@@ -119,7 +119,7 @@ def test_a_non_finite_command_is_a_simulation_error(tmp_path):
 
 def test_params_reach_the_constructor(capsys):
     assert main(["simulate", "--controller", USER_PI, "--param", "monotonic=true",
-                 "--kp", "20", "--ki", "30", "--json"]) == 0
+                 "--kp", "20", "--ki", "30", "--duration", "1", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["params"] == {"monotonic": True}
     assert out["tsd"] == pytest.approx(0.119332, rel=1e-4)  # MPI 20/30 (FACTS.md)
