@@ -39,6 +39,7 @@ def simulate(
     dt: float | None = None,
     progress=None,
     force: bool = False,
+    nthread: int | None = None,
 ) -> RunResult:
     """Runs a controller for every gain pair ``(kp[i], ki[i])`` on one model.
 
@@ -58,6 +59,7 @@ def simulate(
         exact solvers take no step).
       progress: optional callable ``progress(fraction_done)``.
       force: skip the size and time limits (:mod:`slipmj.core.budget`).
+      nthread: MuJoCo only: threads of its batch (None: the machine's cores, up to 2).
 
     Raises:
       LimitError: the run would not fit in memory or not finish in
@@ -76,7 +78,8 @@ def simulate(
     if backend is Backend.MUJOCO:
         gripper = _gripper()[2]
         return gripper.simulate(
-            kind, kp, ki, plant, duration, record=record, timestep=dt, progress=progress
+            kind, kp, ki, plant, duration, record=record, timestep=dt, progress=progress,
+            nthread=nthread,
         )
     method = resolve_method(method, plant, ki, kind)
     if method in (Method.CLOSED_FORM, Method.PIECEWISE_EXACT):

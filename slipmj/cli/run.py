@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from slipmj.cli.options import add_force_option
+from slipmj.cli.options import add_force_option, positive_int
 from slipmj.cli.progress import ProgressBar
 from slipmj.experiments import schema
 from slipmj.experiments.runner import run_experiment
@@ -20,6 +20,12 @@ def register(sub) -> None:
     p.add_argument("--wait", action="store_true",
                    help="if another run is writing the run folder, wait for it to end "
                         "(default: refuse)")
+    cluster = p.add_mutually_exclusive_group()
+    cluster.add_argument("--scheduler", metavar="ADDRESS",
+                         help="compute the chunks on this Dask scheduler's workers, e.g. "
+                              "tcp://10.0.0.5:8786 (needs slipmj[distributed])")
+    cluster.add_argument("--workers", type=positive_int, metavar="N",
+                         help="compute the chunks on N local Dask worker processes")
     add_force_option(p)
     p.set_defaults(func=run)
 
@@ -27,9 +33,22 @@ def register(sub) -> None:
 def run(args) -> int:
     exp = schema.load(args.file, args.overrides)
     total = exp.n_pairs * len(exp.controllers) * len(exp.cases())
-    with ProgressBar(total, exp.name, enabled=False if args.quiet else None) as bar:
-        outcome = run_experiment(exp, args.out, progress=lambda done, _total: bar.update(done),
-                                 figures=not args.no_figures, force=args.force, wait=args.wait)
+    pool = None
+    if args.scheduler or args.workers:
+        from slipmj.experiments.pool import DaskPool
+
+        pool = DaskPool(address=args.scheduler, workers=args.workers)
+    try:
+        if pool is not None and not args.quiet:
+            print(f"{exp.name}: chunks on {pool.describe()}")
+        with ProgressBar(total, exp.name, enabled=False if args.quiet else None) as bar:
+            outcome = run_experiment(exp, args.out,
+                                     progress=lambda done, _total: bar.update(done),
+                                     figures=not args.no_figures, force=args.force,
+                                     wait=args.wait, pool=pool)
+    finally:
+        if pool is not None:
+            pool.close()
     again = (f" ({outcome.rejected} of them replacing stored chunks that did not verify)"
              if outcome.rejected else "")
     print(f"{exp.name}: {outcome.computed} chunk(s) computed{again}, {outcome.reused} reused, "

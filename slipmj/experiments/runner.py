@@ -42,6 +42,7 @@ from slipmj.core.controllers import ControllerKind
 from slipmj.core.pareto import pareto_front
 from slipmj.core.results import RECORD_DT, RunResult
 from slipmj.errors import UnavailableError
+from slipmj.experiments.pool import SerialPool
 from slipmj.experiments.schema import Case, Experiment, ExperimentKind
 from slipmj.experiments.store import (
     CONFIG,
@@ -176,13 +177,15 @@ def verify_part(exp: Experiment, chunk: Chunk, part: dict, kp, ki) -> str | None
     return None
 
 
-def _compute(exp: Experiment, chunk: Chunk, progress=None) -> dict:
+def _compute(exp: Experiment, chunk: Chunk, progress=None, nthread: int | None = None) -> dict:
+    """The arrays of one chunk (what its part file holds); runs on a pool's worker too."""
     kp, ki = exp.gains()
     result = simulation.simulate(
         exp.backend, chunk.controller, kp[chunk.start:chunk.stop], ki[chunk.start:chunk.stop],
         chunk.case.plant, exp.duration,
         record=exp.kind is ExperimentKind.TIME_RESPONSE, method=exp.method, dt=exp.dt,
         progress=progress, force=True,  # the whole run was checked by estimate_run
+        nthread=nthread,
     )
     arrays = {k: np.asarray(getattr(result, k)) for k in _METRICS}
     arrays["method"] = np.array(result.method)
@@ -296,7 +299,8 @@ def default_out_dir(exp: Experiment) -> Path:
 
 
 def run_experiment(exp: Experiment, out_dir=None, *, progress=None, on_chunk=None,
-                   figures: bool = True, force: bool = False, wait: bool = False) -> RunOutcome:
+                   figures: bool = True, force: bool = False, wait: bool = False,
+                   pool=None) -> RunOutcome:
     """Computes every missing chunk of ``exp``, then writes the tables and figures.
 
     Args:
@@ -309,6 +313,8 @@ def run_experiment(exp: Experiment, out_dir=None, *, progress=None, on_chunk=Non
       figures: draw the figures (experiment_plots) after the tables.
       force: run even past the limits of :func:`estimate_run`.
       wait: wait for another writer of the folder to finish instead of refusing.
+      pool: where chunks are computed (:mod:`slipmj.experiments.pool`): None for this
+        process, or a DaskPool. The files written do not depend on it.
 
     Raises:
       OutputError: the folder cannot be written (before anything is computed).
@@ -322,11 +328,12 @@ def run_experiment(exp: Experiment, out_dir=None, *, progress=None, on_chunk=Non
     folder.check_writable()
     budget.check(estimate_run(exp), force=force, disk_free=folder.free_bytes())
     with folder.lock(wait=wait):
-        return _run_locked(exp, folder, t0, progress, on_chunk, figures, gl_error)
+        return _run_locked(exp, folder, t0, progress, on_chunk, figures, gl_error,
+                           pool or SerialPool())
 
 
 def _run_locked(exp: Experiment, folder: RunFolder, t0: float, progress, on_chunk,
-                figures: bool, gl_error: UnavailableError | None = None) -> RunOutcome:
+                figures: bool, gl_error: UnavailableError | None, pool) -> RunOutcome:
     out = folder.path
     config_text = exp.to_yaml()
     same_config = folder.recorded_sha256(CONFIG) == sha256(config_text.encode("utf-8"))
@@ -336,8 +343,8 @@ def _run_locked(exp: Experiment, folder: RunFolder, t0: float, progress, on_chun
     done = 0
     computed = reused = 0
     rejected: list[str] = []
-    loaded: dict[tuple, list] = {}
-    for chunk in chunks:
+    parts: list = [None] * len(chunks)
+    for i, chunk in enumerate(chunks):  # what is stored and verifies is reused
         part, why = folder.load_part(chunk.key)
         if part is not None:
             why = verify_part(exp, chunk, part, kp, ki)
@@ -345,23 +352,30 @@ def _run_locked(exp: Experiment, folder: RunFolder, t0: float, progress, on_chun
             name = folder.part_path(chunk.key).relative_to(out)
             rejected.append(f"{name}: {why}")
             warnings.warn(f"{out / name}: {why}; computing it again", stacklevel=2)
-        fresh = part is None or why is not None
-        if fresh:
-            def within(fraction, _base=done, _n=chunk.n):
-                if progress is not None:
-                    progress(_base + fraction * _n, total)
-
-            part = _compute(exp, chunk, within)
-            folder.save_part(chunk.key, part)
-            computed += 1
-        else:
+        if part is not None and why is None:
+            parts[i] = part
             reused += 1
+            done += chunk.n
+            if progress is not None:
+                progress(done, total)
+            if on_chunk is not None:
+                on_chunk(chunk, False)
+    todo = [i for i, part in enumerate(parts) if part is None]
+    tasks = [(exp, chunks[i], _progress_within(pool, progress, done, chunks, todo, k, total),
+              pool.nthread) for k, i in enumerate(todo)]
+    for j, part in pool.run(_compute, tasks):
+        chunk = chunks[todo[j]]
+        folder.save_part(chunk.key, part)  # stored at once: an interrupted run resumes
+        parts[todo[j]] = part
+        computed += 1
         done += chunk.n
         if progress is not None:
             progress(done, total)
-        loaded.setdefault((chunk.case.index, chunk.controller), []).append(part)
         if on_chunk is not None:
-            on_chunk(chunk, fresh)
+            on_chunk(chunk, True)
+    loaded: dict[tuple, list] = {}
+    for chunk, part in zip(chunks, parts):  # plan order, whatever order they finished in
+        loaded.setdefault((chunk.case.index, chunk.controller), []).append(part)
     groups = [_group(exp, case, ctrl, loaded[(case.index, ctrl)])
               for case in exp.cases() for ctrl in exp.controllers]
     # Everything below is written only now, and the manifest last: until it is, readers
@@ -397,6 +411,17 @@ def _run_locked(exp: Experiment, folder: RunFolder, t0: float, progress, on_chun
     folder.write_run_info(info)
     folder.write_manifest([*written, *pictures, RUN_INFO])
     return RunOutcome(out, groups, computed, reused, seconds, drawn, len(rejected))
+
+
+def _progress_within(pool, progress, done: int, chunks, todo, k: int, total: int):
+    """A chunk's own progress callback, in this process only (a cluster's tasks report
+    when they finish): the ``k``-th chunk to compute starts after ``done`` pairs and the
+    chunks computed before it."""
+    if progress is None or not isinstance(pool, SerialPool):
+        return None
+    start = done + sum(chunks[i].n for i in todo[:k])
+    n = chunks[todo[k]].n
+    return lambda fraction: progress(start + fraction * n, total)
 
 
 def _choose_gl(exp: Experiment) -> UnavailableError | None:
