@@ -107,7 +107,8 @@ def simulate(
 def resolve_method(method: Method | str, plant: Plant, ki, controller="pi") -> Method:
     """The 1-D solver ``method`` means here: ``auto`` is the closed form where it applies,
     else the piecewise-exact solver (exact too, with lag, noise and disturbance); a user's
-    controller has no exact solution: the integrator."""
+    controller, a Stribeck law or viscous friction have no exact solution: the
+    integrator."""
     method = Method(method)
     if controller_spec(controller).kind is None:
         if method not in (Method.AUTO, Method.INTEGRATOR):
@@ -115,7 +116,13 @@ def resolve_method(method: Method | str, plant: Plant, ki, controller="pi") -> M
                                      "pi and mpi; a user's controller runs on the integrator")
         return Method.INTEGRATOR
     if method is Method.AUTO:
-        return Method.CLOSED_FORM if closed_form.applies(plant, ki) else Method.PIECEWISE_EXACT
+        if closed_form.applies(plant, ki):
+            return Method.CLOSED_FORM
+        return Method.PIECEWISE_EXACT if piecewise_exact.applies(plant, ki) else \
+            Method.INTEGRATOR
+    if method is Method.PIECEWISE_EXACT and not piecewise_exact.applies(plant, ki):
+        raise NotApplicableError("the piecewise-exact solver needs Coulomb friction without "
+                                 "a viscous term; use the integrator")
     return method
 
 

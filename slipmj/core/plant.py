@@ -6,7 +6,19 @@ Equation of motion along the slip direction (paper eq. 2), v > 0 downwards:
 
 with Coulomb friction (eqs. 5-7): while sliding ``f_f = mu f_n sgn(v)``; at v = 0
 the body sticks if ``mu_static f_n >= |m g + f_d|`` and otherwise slides off in the
-direction of ``m g + f_d``. ``f_n`` is the total normal force the gripper applies
+direction of ``m g + f_d``.
+
+Friction laws beyond the paper (``friction``; the paper names them as future work):
+
+* ``"coulomb"`` (default): as above.
+* ``"stribeck"``: while sliding ``f_f = (mu + (mu_static - mu) exp(-(v / v_stribeck)^2))
+  f_n sgn(v)``: the coefficient falls smoothly from mu_static at rest to mu once the slip
+  is much faster than ``v_stribeck`` (m/s); sticking is as Coulomb's (mu_static at v = 0).
+
+Either law may add a viscous term ``viscous * v`` (``viscous`` = sigma_2 in N s/m,
+independent of the normal force). Only Coulomb without viscous friction is linear between
+events, so only it has exact solutions (:mod:`slipmj.onedim`); the others run on the
+integrator. ``f_n`` is the total normal force the gripper applies
 and ``mu`` the coefficient of the whole grasp (see models/gripper/README.md for how that
 maps onto two pads). The paper's eq. 5 writes the stick test with ``f_d`` alone; with
 ``f_d = 0`` that would let a stuck body fall, so slipmj uses ``|m g + f_d|``.
@@ -41,6 +53,8 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from slipmj.errors import PlantError
 
 #: Nominal values of the paper (Sec. III-B); g is slipmj's choice (the paper gives none).
@@ -56,6 +70,11 @@ NOMINAL_DURATION = 10.0  # length of one run (s)
 DEFAULT_NOISE_DT = 0.1  # (s)
 #: Initial states of the actuator lag (see the module doc); the first is the default.
 LAG_STARTS = ("zero", "command")
+#: Friction laws (see the module doc); the first, the paper's, is the default.
+FRICTION_LAWS = ("coulomb", "stribeck")
+#: Stribeck velocity: the slip speed over which friction falls from static to sliding.
+#: A common order of magnitude for dry contacts (1 cm/s); the paper has no Stribeck law.
+DEFAULT_V_STRIBECK = 0.01  # (m/s)
 
 
 @dataclass(frozen=True)
@@ -122,6 +141,13 @@ class Plant:
                        symbol=r"$\mu$")
     mu_static: float = _field(NOMINAL_MU_STATIC, "", "static friction coefficient (>= mu)",
                               low=0, low_open=True, symbol=r"$\mu_{st}$")
+    friction: str = _field(FRICTION_LAWS[0], "", "friction law: coulomb (the paper's), or "
+                           "stribeck (mu falls from mu_static to mu over v_stribeck)",
+                           choices=FRICTION_LAWS, symbol="friction")
+    v_stribeck: float = _field(DEFAULT_V_STRIBECK, "m/s", "Stribeck velocity of the "
+                               "stribeck law", low=0, low_open=True, symbol="$v_s$")
+    viscous: float = _field(0.0, "N s/m", "viscous friction coefficient sigma_2, any law",
+                            low=0, symbol=r"$\sigma_2$")
     v0: float = _field(NOMINAL_V0, "m/s", "initial slip velocity", low=0, symbol="$v_0$")
     disturbance: float = _field(0.0, "N", "constant extra force along the slip", symbol="$f_d$")
     tau: float = _field(0.0, "s", "actuator time constant T_act; 0 = ideal actuator", low=0,
@@ -150,6 +176,18 @@ class Plant:
     def driving_force(self) -> float:
         """m g + f_d, the force that makes the body slip, N."""
         return self.mass * self.gravity + self.disturbance
+
+    @property
+    def is_coulomb(self) -> bool:
+        """True for the paper's friction: Coulomb, no viscous term (exact solvers apply)."""
+        return self.friction == "coulomb" and self.viscous == 0.0
+
+    def sliding_friction(self, speed, normal):
+        """Friction force while sliding at ``speed`` >= 0 (m/s) under ``normal`` (N), N."""
+        mu = self.mu
+        if self.friction == "stribeck":
+            mu = mu + (self.mu_static - mu) * np.exp(-(np.asarray(speed) / self.v_stribeck) ** 2)
+        return mu * normal + self.viscous * speed
 
     @property
     def is_deterministic(self) -> bool:

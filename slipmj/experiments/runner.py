@@ -251,6 +251,8 @@ def _group(exp: Experiment, case: Case, controller, parts: list[dict]) -> Group:
 
 
 def _number(x) -> str:
+    if isinstance(x, str):  # a varied choice field (plant.friction: stribeck)
+        return x
     x = float(x)
     return repr(x) if np.isfinite(x) else ("nan" if np.isnan(x) else repr(x))
 

@@ -19,8 +19,8 @@ Shape of a file (``experiments/fig08_mpi_pareto.yaml``)::
 
 ``plant`` takes the fields of :class:`slipmj.core.plant.Plant`, each checked against
 its own description (unit, range; ``lag_start`` is ``zero`` or ``command``). ``vary``
-takes one key: a numeric plant field (``plant.v0``, ``plant.tau``, ``plant.noise_dt``,
-``plant.seed``, ...) or ``plant.friction_scale``,
+takes one key: a plant field (``plant.v0``, ``plant.tau``, ``plant.noise_dt``,
+``plant.seed``, ``plant.friction`` with names, ...) or ``plant.friction_scale``,
 which multiplies both ``mu`` and ``mu_static``. Its value is a list, or
 ``{values: [...], labels: [...]}`` to name the curves.
 
@@ -86,7 +86,7 @@ FIGURES = {
     ExperimentKind.SWEEP: ("pareto", "gains_vs_objectives", "fronts", "feasible"),
 }
 #: What ``vary`` may change: plant fields, and the friction scale.
-VARY_KEYS = tuple(f"plant.{f}" for f in PLANT_FIELDS if quantity(f).numeric) + (
+VARY_KEYS = tuple(f"plant.{f}" for f in PLANT_FIELDS if f != "lag_start") + (
     "plant.friction_scale",)
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 
@@ -189,7 +189,7 @@ class Variation(_Spec):
     """One front per value of ``key`` (``plant.v0``, ``plant.friction_scale``, ...)."""
 
     key: str
-    values: tuple[float, ...]
+    values: tuple[float | str, ...]  # str for a choice field (plant.friction)
     labels: tuple[str, ...]
 
     def apply(self, plant: Plant, value) -> Plant:
@@ -330,7 +330,11 @@ class Experiment(_Spec):
             if "values" not in spec:
                 raise _Invalid(f"{key}.values", "missing (expected a list of numbers)")
             labels, spec, at = spec.get("labels"), spec["values"], f"{key}.values"
-        values = _number_list(spec, at, integer=key == "plant.seed")
+        field = key.split(".", 1)[1]
+        if field in PLANT_FIELDS and not quantity(field).numeric:
+            values = _choice_list(spec, at, quantity(field).choices)
+        else:
+            values = _number_list(spec, at, integer=key == "plant.seed")
         if labels is None:
             labels = [_default_label(key, v) for v in values]
         elif (not isinstance(labels, list) or len(labels) != len(values)
@@ -430,6 +434,14 @@ def _show(value) -> str:
     return "nothing (null)" if value is None else f"{type(value).__name__} {value!r}"
 
 
+def _choice_list(value, key: str, choices) -> tuple:
+    value = value if isinstance(value, list) else [value]
+    for i, v in enumerate(value):
+        if v not in choices:
+            raise _Invalid(f"{key}[{i}]", f"expected one of {', '.join(choices)}, got {_show(v)}")
+    return tuple(value)
+
+
 def _number_list(value, key: str, *, integer: bool = False) -> tuple:
     if isinstance(value, (int, float)) and not isinstance(value, bool):
         value = [value]
@@ -447,6 +459,8 @@ def _default_label(key: str, value: float) -> str:
     field = key.split(".", 1)[1]
     if field == "friction_scale":
         return f"friction x {value:g}"
+    if isinstance(value, str):
+        return f"{field} {value}"
     q = quantity(field)
     return f"{q.symbol or field} = {value:g} {q.unit}".strip()
 

@@ -401,6 +401,8 @@ def parse_table(path: Path, text: str) -> list[dict]:
             for k, v in row.items():
                 if k in _TEXT_COLUMNS:
                     parsed[k] = v
+                elif k == "vary_value":  # a number, or a name (plant.friction: stribeck)
+                    parsed[k] = _number_or_name(v)
                 elif k in _INT_COLUMNS:
                     parsed[k] = int(v)
                 else:
@@ -410,6 +412,15 @@ def parse_table(path: Path, text: str) -> list[dict]:
                                          f"got {v!r}") from None
         out.append(parsed)
     return out
+
+
+def _number_or_name(text: str):
+    if text == "":
+        return None
+    try:
+        return float(text)
+    except ValueError:
+        return text
 
 
 def _decode(path: Path, data: bytes) -> str:

@@ -42,6 +42,9 @@ class ClosedFormNotApplicable(NotApplicableError):
 
 def check_applicable(plant: Plant, ki) -> None:
     """Raises :class:`ClosedFormNotApplicable` unless the closed form is exact here."""
+    if not plant.is_coulomb:
+        raise ClosedFormNotApplicable("the closed form needs Coulomb friction without a "
+                                      "viscous term")
     if plant.tau != 0:
         raise ClosedFormNotApplicable("the closed form needs tau = 0 (no actuator lag)")
     if plant.noise_psd != 0:

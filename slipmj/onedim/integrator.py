@@ -105,7 +105,8 @@ class _Dynamics:
         p = self.plant
         f, u, _ = self.applied(kp, ki, s, w)
         sliding = s.mode != 0
-        dv = np.where(sliding, (self.force_drive - s.mode * p.mu * f) / p.mass, 0.0)
+        friction = p.sliding_friction(np.abs(s.v), f)  # Coulomb, Stribeck, + viscous
+        dv = np.where(sliding, (self.force_drive - s.mode * friction) / p.mass, 0.0)
         dfn = (u - s.fn) / p.tau if self.lag else np.zeros_like(f)
         return s.v, dv, s.v + w, dfn
 

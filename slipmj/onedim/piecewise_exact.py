@@ -106,8 +106,9 @@ class SolverError(SlipmjError, RuntimeError):
 
 
 def applies(plant: Plant, ki=None) -> bool:
-    """True: the piecewise-exact solver covers every plant and gain pair >= 0."""
-    return True
+    """True where the model is linear between events: Coulomb friction, no viscous term
+    (any lag, noise, disturbance and gains >= 0)."""
+    return plant.is_coulomb
 
 
 #: Rough cost, measured on the project's 2-core machine (full paper grid, MPI): seconds per

@@ -25,7 +25,8 @@ from slipmj.onedim import closed_form
 
 EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 FILES = sorted(EXPERIMENTS.glob("*.yaml"))
-PAPER_FILES = sorted(EXPERIMENTS.glob("fig*.yaml"))  # one per paper figure; others are studies
+#: One file per paper figure (Figs. 3-15); fig16 and the noise studies go beyond the paper.
+PAPER_FILES = sorted(p for p in EXPERIMENTS.glob("fig*.yaml") if int(p.name[3:5]) <= 15)
 SMALL = ["sweep.kp.num=3", "sweep.ki.num=4", "duration=3"]
 #: Time responses keep their gains; a 1.5 s run keeps their MuJoCo snapshots quick, and
 #: the pictures beside the time series (tests/figures, tests/gripper) are left out here.
