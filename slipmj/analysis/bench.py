@@ -29,7 +29,7 @@ def bench_1d(quick: bool = False) -> dict:
     figures = {"grid_pairs": int(kp.size)}
     total = 0.0
     for kind in ("pi", "mpi"):
-        seconds, exact = _best_of(3, lambda: closed_form.solve(kind, kp, ki))
+        seconds, exact = _best_of(3, lambda k=kind: closed_form.solve(k, kp, ki))
         figures[f"closed_form_{kind}_grid_s"] = round(seconds, 4)
         total += seconds
         sub = slice(None) if not quick else slice(None, None, 17)

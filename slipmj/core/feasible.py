@@ -59,7 +59,8 @@ def analyse(kp, ki, mnf, tsd, *, max_force: float, max_slip: float) -> Feasibili
       max_slip: bound on TSD, m (> 0).
     """
     if not (max_force > 0 and max_slip > 0):
-        raise InputError(f"bounds: expected max_force > 0 N and max_slip > 0 m, got {max_force!r} and {max_slip!r}")
+        raise InputError(f"bounds: expected max_force > 0 N and max_slip > 0 m, got "
+                         f"{max_force!r} and {max_slip!r}")
     kp, ki, mnf, tsd = (np.asarray(a, dtype=float) for a in (kp, ki, mnf, tsd))
     ok = np.isfinite(mnf) & np.isfinite(tsd)
     kp, ki, mnf, tsd = kp[ok], ki[ok], mnf[ok], tsd[ok]

@@ -833,7 +833,7 @@ class _Solver:
         entry = np.stack(which_entry)
         local = np.stack(which_local)
         delta = np.maximum(np.stack(dt), 0.0)
-        for e, (idx, t0, y0, M, cf, _, z) in enumerate(self.log):
+        for e, (_idx, _t0, y0, M, cf, _, z) in enumerate(self.log):
             sel = np.nonzero(entry == e)
             if sel[0].size == 0:
                 continue
