@@ -61,8 +61,8 @@ def run(args) -> int:
     check_output_folder(args.out)
     if args.video:
         check_output_file(args.video)
+    gl_library = select_gl_library()  # before mujoco is imported (the estimate imports it)
     budget.check(estimate(args, plant), force=args.force)
-    gl_library = select_gl_library()  # before mujoco is imported
     from slipmj.gripper.render import render_run
 
     beside = None
