@@ -6,11 +6,13 @@
 
   <!-- timestep 1e-4 s: Euler's position update makes the slip a right Riemann sum of the
        velocity, biased by -v0 dt / 2 = -0.05 mm, 0.6 % of the grid's smallest TSD (8.3 mm).
-       cone/impratio only matter for frictional contacts, which this scene has none of; they are
-       set to MuJoCo's recommended values for anyone who adds some.
-       noslip_iterations 3: the friction rows are solved again without softness, so a held bar
-       does not creep (measured 0.0098 mm/s without noslip, 0.0 with it). -->
-  <option timestep="1e-4" integrator="Euler" cone="elliptic" impratio="10" noslip_iterations="3"/>
+       cone elliptic, impratio 1e-4, noslip_iterations 1 (README, "Contact friction"): the main
+       solver's friction rows are made so soft (effective impratio 1e-4 / 10^2 = 1e-6, see the
+       pairs' y coefficient) that they never reach their cone, so MuJoCo's velocity-level coupling
+       of normal and friction never pushes the pads apart; one noslip pass then solves the friction
+       rows without softness on the pairs' cone: Coulomb friction at the contact's normal force,
+       mu N while sliding, anything inside the cone while stuck, no creep. Newton, its defaults. -->
+  <option timestep="1e-4" integrator="Euler" cone="elliptic" impratio="1e-4" noslip_iterations="1"/>
 
   <visual>
     <global offwidth="1280" offheight="960" azimuth="120" elevation="-15"/>
@@ -38,15 +40,11 @@
     <camera name="closeup" mode="targetbody" target="palm" pos="0.07 -0.2 3.55" fovy="24"/>
     <!-- Bar 30 x 40 mm, 3.1 m long (half-sizes 0.015 0.02 1.55). Centre at z = 5.0 = 3.5 (palm)
          - 0.05 + 1.55: the bar's bottom end hangs 5 cm below the pads' centres, its top end
-         3.035 m above the pads' upper edges (the usable slip). -->
+         3.045 m above the tops of the pad spheres (the usable slip). -->
     <body name="bar" pos="0 0 5.0">
-      <!-- Axis 0 0 -1: qpos = slip distance, qvel = slip velocity, positive along gravity.
-           frictionloss: the Coulomb friction limit mu_eff f_n (N), set by slipmj every step; the
-           file's 20 N (mu_st 1 x 20 N, the home squeeze) holds the bar in the viewer.
-           solreffriction 0.0002 1 (2 x timestep): slip decays within ~1 ms once friction can
-           hold the bar, so the stop is sharp. solimpfriction 0.99: hard friction. -->
-      <joint name="bar_slide" type="slide" axis="0 0 -1" frictionloss="20"
-             solreffriction="0.0002 1" solimpfriction="0.99 0.99 0.001 0.5 2"/>
+      <!-- Axis 0 0 -1: qpos = slip distance, qvel = slip velocity, positive along gravity. No
+           frictionloss: the bar is held only by the pads' contact friction. -->
+      <joint name="bar_slide" type="slide" axis="0 0 -1"/>
       <!-- Mass 1 kg (paper nominal; slipmj sets it per simulation). Inertia of a 1 kg box of
            this size; only the slide moves, so it does not enter the dynamics. -->
       <inertial pos="0 0 0" mass="1" diaginertia="0.80 0.80 2.2e-4"/>
@@ -62,18 +60,40 @@
     </body>
   </worldbody>
 
+  <contact>
+    <!-- The only contacts of the pads (their geoms have contype = conaffinity = 0). condim 3,
+         elliptic cone. friction = [mu_y, mu_z, torsion, roll, roll] in the contact frame, whose
+         normal is world x, first tangent world y and second tangent world z, the slip (slipmj
+         checks this frame when it loads the model). mu_z = 0.7 is the paper's mu (per pad:
+         friction mu f_n / 2 on a normal force f_n / 2). mu_y = 10 mu carries no load (nothing
+         moves along y) and is there for noslip: that axis's zero diagonal is clamped to 1e-10 and
+         MuJoCo's 2-D cone solver gives up when 1e-10 mu_y^2 mu_z^2 / m_bar < 1e-10, so with
+         mu_y = mu it would do nothing at mu = 0.7. MuJoCo softens the z row by (mu_y / mu_z)^2,
+         hence the option's impratio 1e-4 = 1e-6 x 10^2. slipmj rewrites [mu_y, mu_z] per
+         simulation every step (mu_static while the bar is stuck, mu while it slides).
+         solref 0.0002 1: time constant 2 x timestep, the stiffest MuJoCo's refsafe accepts,
+         critically damped (load_model(timestep=...) keeps 2 steps). solimp 0.99 0.99 0.001:
+         constant impedance 0.99, a hard contact. -->
+    <pair name="pad_left_bar" geom1="pad_left" geom2="bar" condim="3"
+          friction="7 0.7 0.005 0.0001 0.0001" solref="0.0002 1" solimp="0.99 0.99 0.001 0.5 2"/>
+    <pair name="pad_right_bar" geom1="pad_right" geom2="bar" condim="3"
+          friction="7 0.7 0.005 0.0001 0.0001" solref="0.0002 1" solimp="0.99 0.99 0.001 0.5 2"/>
+  </contact>
+
   <sensor>
     <jointpos name="slip" joint="bar_slide"/>
     <jointvel name="slip_vel" joint="bar_slide"/>
     <!-- Net force of each pad on the bar in the world frame: found, fx, fy, fz. |fx| is the
-         measured normal force (acceleration stage: it describes the last step). -->
+         measured normal force, fz the friction along the slip (acceleration stage: they describe
+         the last step). -->
     <contact name="pad_left_force" geom1="pad_left" geom2="bar" data="found force" reduce="netforce"/>
     <contact name="pad_right_force" geom1="pad_right" geom2="bar" data="found force" reduce="netforce"/>
   </sensor>
 
   <keyframe>
-    <!-- home: the bar at rest, squeezed with 20 N (10 N per pad); finger qpos = the measured
-         equilibrium penetration 2.1e-8 m of 10 N. -->
-    <key name="home" qpos="2.1e-8 2.1e-8 0" qvel="0 0 0" act="20" ctrl="20"/>
+    <!-- home: the bar at rest, squeezed with 20 N (10 N per pad; friction up to 0.7 x 20 = 14 N
+         against the 9.81 N weight); finger qpos = the measured equilibrium penetration 8.4e-8 m
+         of 10 N. -->
+    <key name="home" qpos="8.4e-8 8.4e-8 0" qvel="0 0 0" act="20" ctrl="20"/>
   </keyframe>
 </mujoco>

@@ -1,0 +1,100 @@
+"""Static and sliding friction of the pad contacts: the coefficient MuJoCo gets each
+step, and when the bar counts as stuck.
+
+MuJoCo has one friction coefficient per contact and no static coefficient, so slipmj
+writes the pairs' coefficient before every step, per simulation
+(``pair_friction``, expanded in a batch). Three small functions make the law:
+
+* :func:`coefficient` picks the coefficient for the next step from the stuck state,
+  the slip speed and the plant: Coulomb's mu_static while stuck, mu while sliding
+  (paper eqs. 5-7). It is the one place a friction law lives; another law (Stribeck,
+  issue 14) replaces this function and nothing else.
+* :func:`update_stuck` decides stuck or sliding from what the contacts did in the step
+  just taken: the pads' total friction F against the cone mu_used N of their total
+  normal force N, both from the netforce contact sensors. With the noslip solver the
+  friction is exactly on the cone while the bar slides and strictly inside it once the
+  cone can hold the bar, so "strictly inside" (F < (1 - ``CONE_TOL``) mu_used N) is the
+  stick, at the velocity's real zero crossing: no velocity threshold, no 1-D solution.
+  A stuck bar slides again when F reaches the cone of mu_static.
+* :func:`tangent_coefficients` turns a coefficient into the pair's two tangential
+  coefficients (the contact frame's y and z, models/gripper/README.md).
+
+The totals, not each contact, are compared with the cone: noslip may spread a held load
+unevenly over redundant contacts, while the total is exact.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: Friction within this fraction of its cone counts as on the cone: sliding (-). The
+#: friction of a sliding contact is on the cone to round-off; a held bar at its
+#: borderline stop (PI 10/20) sits at 99.99 % of it, so 1e-3 would call it sliding.
+CONE_TOL = 1e-6  # (-)
+#: The pair's y coefficient is this times its z (slip) coefficient (models/gripper/README.md).
+MU_Y_FACTOR = 10.0  # (-)
+#: noslip's 2-D cone solve gives up unless mu_y^2 mu_z^2 / m_bar >= 1 (kg^-1 kg); the y
+#: coefficient is raised where needed so that this holds with this margin (-).
+NOSLIP_GUARD_MARGIN = 2.0  # (-)
+
+
+def coefficient(stuck: np.ndarray, speed: np.ndarray, plant) -> np.ndarray:
+    """The contacts' friction coefficient for the next step, per simulation (-).
+
+    Coulomb's law: ``mu_static`` while stuck, ``mu`` while sliding (paper eqs. 5-7).
+
+    Args:
+      stuck: True where the bar is stuck, ``(n,)``.
+      speed: |slip velocity| after the step just taken, m/s, ``(n,)`` (Coulomb's law does
+        not use it; a velocity-dependent law would).
+      plant: the per-simulation plants (:class:`~slipmj.gripper.plant_arrays.PlantArrays`:
+        ``mu``, ``mu_static``, ... of shape ``(n,)``).
+    """
+    del speed  # Coulomb: independent of the slip speed
+    return np.where(stuck, plant.mu_static, plant.mu)
+
+
+def on_cone(friction: np.ndarray, normal: np.ndarray, mu_used: np.ndarray) -> np.ndarray:
+    """True where the contacts' total friction (N) is on the cone ``mu_used * normal`` (N).
+
+    Without normal force there is no cone, and the bar counts as sliding.
+    """
+    return (normal <= 0.0) | (friction >= (1.0 - CONE_TOL) * mu_used * normal)
+
+
+def update_stuck(stuck: np.ndarray, friction: np.ndarray, normal: np.ndarray,
+                 mu_used: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The stuck state after a step, and where it changed.
+
+    Args:
+      stuck: before the step, ``(n,)`` bool.
+      friction: the pads' total friction along the slip in that step, N, ``(n,)`` (>= 0).
+      normal: their total normal force, N, ``(n,)``.
+      mu_used: the coefficient that step was taken with, ``(n,)``.
+
+    Returns:
+      ``(stuck, entered, left)``: the new state, where it became stuck, where it broke
+      loose.
+    """
+    sliding = on_cone(friction, normal, mu_used)
+    entered = ~stuck & ~sliding
+    left = stuck & sliding & (normal > 0.0)  # a step without contact changes nothing
+    return (stuck | entered) & ~left, entered, left
+
+
+def y_floor(mass: np.ndarray) -> np.ndarray:
+    """The least mu_y * mu_z for which noslip acts on a bar of ``mass`` kg, ``(n,)``."""
+    return np.sqrt(NOSLIP_GUARD_MARGIN * np.asarray(mass, dtype=float))
+
+
+def tangent_coefficients(mu: np.ndarray, floor: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The pair's (mu_y, mu_z) for a friction coefficient ``mu``, ``(n,)`` each.
+
+    mu_z = mu acts along the slip. mu_y carries no load (nothing moves along y) and is
+    ``MU_Y_FACTOR * mu``, raised to ``floor / mu`` (:func:`y_floor`) where a light
+    coefficient or a heavy bar would leave noslip's guard unmet; a raised mu_y only makes
+    the main solver's friction softer still.
+    """
+    mu = np.asarray(mu, dtype=float)
+    lifted = np.divide(floor, mu, out=np.zeros_like(mu), where=mu > 0)
+    return np.maximum(MU_Y_FACTOR * mu, lifted), mu

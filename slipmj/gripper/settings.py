@@ -1,0 +1,104 @@
+"""What a MuJoCo run may choose about the gripper itself, beyond the paper's plant.
+
+The :class:`~slipmj.core.plant.Plant` is the paper's plant, shared with the 1-D model. A
+MuJoCo gripper has more to it: the mass of its fingers, how MuJoCo solves the pads'
+contact friction, and the time step. :class:`GripperSettings` holds those three; the
+model is built with them (:func:`slipmj.gripper.model.load_model`), and the simulation
+functions, ``crossval`` and ``bench`` take one.
+
+The two contact solvers (``CONTACT_SOLVERS``; models/gripper/README.md derives them):
+
+* ``"noslip"`` (default): the main solver's friction is made so soft that it stays
+  inside its cone (effective impratio 1e-6), so MuJoCo's velocity-level coupling of
+  normal and friction force never acts; one noslip pass then computes the friction
+  without softness on the pair's cone. The contact force equals the actuator force and
+  the results do not depend on the finger mass: Coulomb friction, in MuJoCo's contacts.
+* ``"coupled"``: MuJoCo's standard hard elliptic-cone friction (effective impratio 100,
+  noslip_iterations 20). A sliding contact is pushed apart at about mu times its slip
+  speed, so force-controlled fingers bounce and the normal force chatters; how far the
+  results move from Coulomb's grows with the finger mass (``slipmj crossval
+  --finger-mass ... --contact coupled`` measures it).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+from slipmj.errors import InputError
+from slipmj.gripper.friction import MU_Y_FACTOR
+
+#: Each finger's mass in gripper.xml (kg).
+DEFAULT_FINGER_MASS = 0.05  # (kg)
+
+
+@dataclass(frozen=True)
+class ContactSolver:
+    """MuJoCo solver options of one way to solve the pads' contact friction.
+
+    Attributes:
+      impratio: MJCF's ``option/impratio`` (-). MuJoCo softens a pair's slip (z) friction
+        rows by ``(mu_y / mu_z)^2`` = ``MU_Y_FACTOR``^2 = 100 beyond it, so their
+        effective impratio (the ratio of the normal row's softness to theirs) is
+        ``impratio / 100`` (:attr:`effective_impratio`).
+      noslip_iterations: noslip passes per step (-).
+    """
+
+    impratio: float
+    noslip_iterations: int
+
+    @property
+    def effective_impratio(self) -> float:
+        return self.impratio / MU_Y_FACTOR**2
+
+
+CONTACT_SOLVERS = {
+    "noslip": ContactSolver(impratio=1e-4, noslip_iterations=1),  # effective 1e-6
+    "coupled": ContactSolver(impratio=1e4, noslip_iterations=20),  # effective 100
+}
+
+
+@dataclass(frozen=True)
+class GripperSettings:
+    """The gripper's own choices for a MuJoCo run (validated on construction).
+
+    Attributes:
+      finger_mass: mass of each finger, kg (> 0).
+      contact: a name of ``CONTACT_SOLVERS``: "noslip" (Coulomb) or "coupled" (MuJoCo's
+        standard friction, with its finger-mass-dependent chatter).
+      timestep: physics = control step, s, or None for the scene's 1e-4 s.
+    """
+
+    finger_mass: float = DEFAULT_FINGER_MASS
+    contact: str = "noslip"
+    timestep: float | None = None
+
+    def __post_init__(self):
+        m = self.finger_mass
+        if isinstance(m, bool) or not isinstance(m, (int, float)) or not (math.isfinite(m)
+                                                                           and m > 0):
+            raise InputError(f"finger_mass: expected a number > 0 kg, got {m!r}")
+        object.__setattr__(self, "finger_mass", float(m))
+        if self.contact not in CONTACT_SOLVERS:
+            raise InputError(f"contact: expected one of {', '.join(CONTACT_SOLVERS)}, "
+                             f"got {self.contact!r}")
+        dt = self.timestep
+        if dt is not None:
+            if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not (
+                    math.isfinite(dt) and dt > 0):
+                raise InputError(f"timestep: expected a number > 0 s, got {dt!r}")
+            object.__setattr__(self, "timestep", float(dt))
+
+    @property
+    def solver(self) -> ContactSolver:
+        return CONTACT_SOLVERS[self.contact]
+
+    def replace(self, **changes) -> GripperSettings:
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    def with_timestep(self, timestep: float | None) -> GripperSettings:
+        """These settings, with ``timestep`` if it is not None (an explicit argument
+        wins over the settings' own)."""
+        return self if timestep is None else self.replace(timestep=timestep)
