@@ -3,9 +3,9 @@
 All figures are simulation-steps per second (one ``mj_step`` of one simulation = 1):
 
 * ``batch_steps_per_s``: the loop of :func:`slipmj.gripper.simulate.simulate` (closed loop: MPI
-  and the friction law in NumPy between ``mujoco.batch`` steps), after the settling;
+  and the contact friction law in NumPy between ``mujoco.batch`` steps), after the settling;
 * ``rollout_steps_per_s``: ``mujoco.rollout`` (open loop, controls fixed in advance, all
-  in C) from the same settled states;
+  in C) from the same settled states, the pairs' friction held at the sliding mu;
 * ``loop_steps_per_s``: a Python loop of ``mj_step`` per simulation with the package's
   PIController (the loop of :func:`~slipmj.gripper.simulate.simulate_single`), measured on
   ``min(nsim, loop_sims)`` simulations and scaled;
@@ -21,13 +21,16 @@ import time
 import mujoco
 import numpy as np
 
+from slipmj.core.controllers import PIController
 from slipmj.core.grids import paper_grid
 from slipmj.core.plant import Plant
 from slipmj.core.results import RECORD_DT
+from slipmj.gripper import friction
 from slipmj.gripper import loop as mj_loop
 from slipmj.gripper import model as mm
 from slipmj.gripper.loop import ClosedLoop
 from slipmj.gripper.plant_arrays import PlantArrays
+from slipmj.gripper.settings import GripperSettings
 from slipmj.gripper.stepping import BatchStepper, SingleStepper, default_nthread
 from slipmj.onedim import closed_form
 
@@ -36,7 +39,8 @@ PAPER_GRID_PAIRS = 91 * 491  # 44,681
 PAPER_DURATION = 10.0  # (s)
 
 
-def bench(nsim: int = 1000, duration: float = 0.05, nthread: int = 2, *, loop_sims: int = 20) -> dict:
+def bench(nsim: int = 1000, duration: float = 0.05, nthread: int = 2, *, loop_sims: int = 20,
+          settings: GripperSettings | None = None) -> dict:
     """Measures the three throughputs on the scene at its default time step.
 
     Args:
@@ -44,6 +48,7 @@ def bench(nsim: int = 1000, duration: float = 0.05, nthread: int = 2, *, loop_si
       duration: simulated time per run, s (plus the settling before t = 0 for batch).
       nthread: threads for batch and rollout.
       loop_sims: simulations for the naive loop (scaled: per-step cost is per simulation).
+      settings: the gripper's settings (default: the packaged model).
 
     Returns:
       dict with the three rates, their ratios, the time estimate for the paper's grid
@@ -53,7 +58,8 @@ def bench(nsim: int = 1000, duration: float = 0.05, nthread: int = 2, *, loop_si
     """
     from mujoco import rollout
 
-    model = mm.load_model()
+    settings = settings or GripperSettings()
+    model = mm.load_model(settings=settings)
     dt = model.opt.timestep
     nstep = int(round(duration / dt))
     rng = np.random.default_rng(0)
@@ -63,7 +69,8 @@ def bench(nsim: int = 1000, duration: float = 0.05, nthread: int = 2, *, loop_si
 
     # Batch, closed loop: settle every grasp (untimed), then time the control loop.
     backend = BatchStepper(model, params, nsim, nthread)
-    loop = ClosedLoop(backend, "mpi", kp, ki, params, duration, dt, record=False)
+    loop = ClosedLoop(backend, PIController.of_kind("mpi", kp, ki), params, duration, dt,
+                      record=False)
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     initial = np.empty((nsim, mujoco.mj_stateSize(model, spec)))
     for i in range(nsim):  # the settled t = 0 states, for the other two methods
@@ -75,9 +82,11 @@ def bench(nsim: int = 1000, duration: float = 0.05, nthread: int = 2, *, loop_si
     batch_rate = nsim * nstep / (time.perf_counter() - t0)
 
     # Rollout, open loop from the same states: each grasp's first command held, and the
-    # friction limit of the sliding start (one model, so one value: mu times the mean).
-    model.dof_frictionloss[:] = 0.0
-    model.dof_frictionloss[backend.index.bar_dof] = plant.mu * float(np.mean(u0))
+    # pairs' friction of the sliding start (one model, so one value: mu).
+    mu_y, mu_z = friction.tangent_coefficients(np.array([plant.mu]),
+                                               friction.y_floor(np.array([plant.mass])))
+    pairs = list(backend.index.pairs)
+    model.pair_friction[pairs, 0], model.pair_friction[pairs, 1] = mu_y[0], mu_z[0]
     control = np.repeat(u0[:, None, None], nstep, axis=1)
     datas = [mujoco.MjData(model) for _ in range(nthread)]
     with rollout.Rollout(nthread=nthread) as runner:
@@ -92,16 +101,16 @@ def bench(nsim: int = 1000, duration: float = 0.05, nthread: int = 2, *, loop_si
     elapsed = 0.0
     one_plant = PlantArrays.of(plant, 1)
     for i in range(nloop):
-        single = SingleStepper(mm.load_model(), one_plant, None)
-        one = ClosedLoop(single, "mpi", kp[i : i + 1], ki[i : i + 1], one_plant, duration, dt,
-                               record=False)
+        single = SingleStepper(mm.load_model(settings=settings), one_plant, None)
+        one = ClosedLoop(single, PIController.of_kind("mpi", kp[i : i + 1], ki[i : i + 1]),
+                         one_plant, duration, dt, record=False)
         t0 = time.perf_counter()
         while one.advance():
             pass
         elapsed += time.perf_counter() - t0
     loop_rate = nloop * nstep / elapsed
 
-    # The leanest Python loop: scalar Python PI and friction law, no NumPy.
+    # The leanest Python loop: scalar Python PI and friction coefficient, no NumPy.
     bar = backend.index.bar_dof
     d = mujoco.MjData(model)
     t0 = time.perf_counter()
@@ -109,10 +118,7 @@ def bench(nsim: int = 1000, duration: float = 0.05, nthread: int = 2, *, loop_si
         mujoco.mj_setState(model, d, initial[i], spec)
         h, last, peak = 0.0, plant.v0, kp[i] * plant.v0
         for _ in range(nstep):
-            model.dof_frictionloss[bar] = plant.mu * (
-                abs(d.sensordata[backend.index.pad_sensor_adr[0] + 1])
-                + abs(d.sensordata[backend.index.pad_sensor_adr[1] + 1])
-            )
+            model.pair_friction[pairs, 1] = plant.mu  # the sliding coefficient, every step
             mujoco.mj_step(model, d)
             v = d.qvel[bar]
             h += 0.5 * dt * (last + v)

@@ -1,96 +1,123 @@
-"""The control loop of a MuJoCo run: controller and friction law between physics steps.
+"""The control loop of a MuJoCo run: the controller and the friction law between steps.
 
 :class:`ClosedLoop` drives a stepper (:mod:`slipmj.gripper.stepping`: a batch of
-simulations or one ``MjData``) with one vectorised
-:class:`~slipmj.core.controllers.PIController`, the same object the 1-D model uses.
+simulations or one ``MjData``) with one vectorised controller: any object with
+``reset(velocity) -> force`` and ``step(velocity, dt) -> force`` on ``(n,)`` arrays
+(m/s in, N out), today :class:`~slipmj.core.controllers.PIController`, the same object
+the 1-D model uses.
 
 Every control step (= every physics step, ``timestep``), for each simulation:
 
-1. read the slip velocity v (the ``bar_slide`` qvel, which is what the ``slip_vel``
-   sensor reports; reading the state avoids an extra forward pass), the applied force
-   and the measured pad normal forces of the step just taken;
-2. the plant's Coulomb law (paper eq. 5-7): the bar's friction limit for the next step is
-   ``mu_eff * N`` with N the measured sum of pad normal forces and ``mu_eff`` = mu while
-   sliding, mu_static while stuck (stuck: |v| < ``V_STICK`` and friction below its limit;
-   it slides again once friction reaches its limit), written to the per-simulation
-   ``dof_frictionloss``;
-3. the controller sees ``v + w(t)`` (band-limited white noise, one realisation shared
-   by every simulation) and its output becomes ``ctrl``, the requested total normal force.
+1. write the pad pairs' friction coefficient chosen after the previous step and step
+   the physics. The bar is held only by MuJoCo's contact friction;
+2. read the slip velocity v (the ``bar_slide`` qvel, which the ``slip_vel`` sensor
+   reports; reading the state avoids an extra forward pass), the applied actuator force,
+   and from the pads' netforce contact sensors the total normal force N and the total
+   friction F of the step just taken;
+3. stuck or sliding, from F against the cone of the coefficient that step used
+   (:func:`slipmj.gripper.friction.update_stuck`), and the coefficient for the next step
+   (:func:`slipmj.gripper.friction.coefficient`: mu_static stuck, mu sliding);
+4. the controller sees ``v + w(t)`` (band-limited white noise, one realisation shared by
+   every simulation) and its output becomes ``ctrl``, the requested total normal force;
+   MuJoCo clamps it to the actuator's ctrlrange.
 
 Start of the grasp (t = 0): the bar slips at v0 and the controller's first output is
 ``u0 = K_P (v0 + w(0))``. Before t = 0 the contact is settled for ``SETTLE_TIME`` with
-the actuator charged (activation = u0) and the bar held at slip 0, velocity v0, so the
-pad penetration and the solver's warm start are those of the sliding grasp. The clock and
-the slip are then set to 0. Without lag, or with ``plant.lag_start == "command"``, the
-fingers go on squeezing with u0. With lag and ``lag_start == "zero"`` (the default) the
-actuator state is then set to 0, as the 1-D model's f_n(0) = 0: the lag builds the force
-up from nothing, and the first step's friction limit is 0.
+the actuator charged (activation = u0, clamped to the ctrlrange) and the bar held at
+slip 0, velocity v0, so the pads' penetration and the solver's warm start are those of
+the sliding grasp. The clock and the slip are then set to 0. Without lag, or with
+``plant.lag_start == "command"``, the fingers go on squeezing with u0. With lag and
+``lag_start == "zero"`` (the default) the actuator state is set to 0, as the 1-D
+model's f_n(0) = 0, and the fingers are put back to just touching the bar (at rest), so
+the released contact does not throw them off; the lag builds the force up from nothing.
 
-MNF is defined on the *applied* normal force: the actuator force after its lag, the
-paper's f_n (equal to the command when tau = 0). ``extras`` adds ``mnf_command`` (max of
-the controller's output), ``mnf_contact`` (max of the measured pad normal force sum,
-from the contact sensors) and ``dropped`` (the bar slipped past the pads).
+Metrics: MNF is the maximum of the *applied* normal force: the actuator force after its
+lag and the actuator's clamp (the paper's f_n; the command itself when tau = 0 and the
+command is within range). TSD is the bar's slip as MuJoCo integrates it (Euler, a right
+Riemann sum of v). ``extras`` adds:
+
+* ``tsd_trapezoid``: the trapezoid rule of the velocity samples, which for Euler is
+  ``tsd + dt (v0 - v_end) / 2`` exactly; it removes Euler's ``-v0 dt / 2`` bias (for
+  larger time steps);
+* ``mnf_command``: max of the controller's output (beyond the ctrlrange where it
+  saturated; ``saturated`` marks those, and the simulate functions warn);
+* ``mnf_contact``: max of the *measured* normal force, the pads' contact-sensor sum
+  averaged over each recording interval (``RECORD_DT``), the series
+  ``contact_normal_force`` being those interval means;
+* ``contact_force_rms_dev``: rms over the sliding steps (v > 1 mm/s) of
+  (contact normal force - applied force) / applied force, step by step: how much the
+  contact force chatters (0 with the noslip solver);
+* ``dropped`` (the bar slipped past the pads), ``timestep``, ``simulated_until``.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from slipmj.core.controllers import ControllerKind, PIController
+from slipmj.core.controllers import ControllerKind
 from slipmj.core.noise import BandLimitedWhiteNoise
 from slipmj.core.results import RECORD_DT, RunResult
+from slipmj.gripper import friction
 from slipmj.gripper.plant_arrays import PlantArrays
 from slipmj.gripper.stepping import SingleStepper
 
 #: Contact settling before t = 0 (s): 100 contact time constants at the default step.
 SETTLE_TIME = 0.02  # (s)
-#: Below this slip speed, with friction under its limit, the bar counts as stuck.
-V_STICK = 1e-4  # (m/s)
-#: Friction within this fraction of its limit counts as saturated (sliding).
-SATURATION_TOL = 1e-3  # (-)
 #: Speeds above this are a blown-up simulation.
 V_DIVERGED = 1e3  # (m/s)
-#: A deterministic run (no noise) whose every simulation has been stuck this long, with
-#: the actuator force settled on its (then constant) command, can change no more: the
-#: batch ends there instead of stepping on to ``duration``. Creep of a held bar is 0 with
-#: noslip (README), so the metrics are those at ``duration``.
+#: A deterministic run (no noise) whose every simulation has been stuck this long, at
+#: rest (|v| < ``V_FROZEN``), with the actuator force settled on its (then constant)
+#: command, can change no more: the batch ends there instead of stepping on to
+#: ``duration``. A held bar does not creep (README), so the metrics are those at
+#: ``duration``.
 SETTLED_HOLD = 0.02  # (s)
+#: A stuck bar moves at 1e-19 m/s or less 20 ms after its stop (measured).
+V_FROZEN = 1e-12  # (m/s)
 #: Simulations per batch of a large sweep (sorted by expected stop time, see
 #: ``_by_expected_stop``); large enough that mujoco.batch runs at full speed.
 SUB_BATCH = 1024
 #: The actuator force counts as settled within this fraction of the command.
 SETTLED_FORCE_TOL = 1e-9  # (-)
+#: Slip speed above which a step counts as sliding for ``contact_force_rms_dev``.
+V_SLIDING = 1e-3  # (m/s)
 
 
 class ClosedLoop:
-    """The controller and the bar's friction law between physics steps, on a stepper.
+    """The controller and the contact friction law between physics steps, on a stepper.
 
-    Construction settles the grasp (see the module doc);
-    each :meth:`advance` runs one control + physics step and returns False once the run
-    is over; :meth:`result` gives the metrics as a RunResult.
+    Construction settles the grasp (see the module doc); each :meth:`advance` runs one
+    control + physics step and returns False once the run is over; :meth:`result` gives
+    the metrics as a RunResult.
 
     Args:
       backend: a :class:`~slipmj.gripper.stepping.BatchStepper` or ``SingleStepper``.
-      kind, kp, ki: the controller and its gains, ``(n,)``.
+      controller: ``reset(velocity) -> force`` and ``step(velocity, dt) -> force`` on
+        ``(n,)`` arrays (m/s, N); its ``kp``/``ki`` (if any) go into the result.
       params: the per-simulation plants.
       duration: run length, s; dt: physics = control step, s.
       record: keep time series every ``RECORD_DT``.
     """
 
-    def __init__(self, backend, kind, kp, ki, params: PlantArrays, duration: float,
+    def __init__(self, backend, controller, params: PlantArrays, duration: float,
                  dt: float, record: bool):
         self.be, self.p, self.dt = backend, params, dt
-        self.controller = PIController.of_kind(kind, kp, ki)
-        n = self.controller.n
+        self.controller = controller
+        n = backend.velocity.shape[0]
         self.nstep = int(round(duration / dt))
         noise = BandLimitedWhiteNoise(params.noise_psd, params.noise_dt, duration, params.seed)
         self.noise = noise(np.arange(self.nstep + 1) * dt)  # w(t_k), shared, (nstep+1,)
         self.k = 0
         self.stuck = np.zeros(n, bool)
         self.stuck_since = np.full(n, np.nan)
+        # the coefficient of the next (then: last) step; the bar starts sliding at v0
+        self.mu_used = friction.coefficient(self.stuck, np.abs(params.v0), params)
+        self.y_floor = friction.y_floor(params.mass)
         self.dropped = np.zeros(n, bool)
         self.runaway = np.zeros(n, bool)
         self.record_every = max(1, int(round(RECORD_DT / dt)))
+        self.contact_sum = np.zeros(n)  # N summed over the current recording interval
+        self.dev2_sum = np.zeros(n)  # for contact_force_rms_dev
+        self.sliding_steps = np.zeros(n)
         self.series = None
         self.qpos = None  # (nt, nq) joint positions, recorded on a single MjData for rendering
         self.ended_at = duration
@@ -105,13 +132,17 @@ class ClosedLoop:
     def _normal(self):
         return np.abs(self.be.normal_l) + np.abs(self.be.normal_r)
 
+    def _write_friction(self):
+        self.be.set_friction(*friction.tangent_coefficients(self.mu_used, self.y_floor))
+
     def _settle(self):
         be, p = self.be, self.p
-        u0 = self.controller.reset(p.v0 + self.noise[0])
+        u0 = np.asarray(self.controller.reset(p.v0 + self.noise[0]), dtype=float)
+        f0 = np.minimum(u0, be.index.grip_max)  # what the actuator can apply
         be.ctrl[:] = u0
-        be.act[:] = u0  # the actuator force is already built (no lag transient)
+        be.act[:] = f0  # the actuator force is already built (no lag transient)
         be.applied[:] = p.disturbance
-        be.frictionloss[:] = p.mu * u0
+        self._write_friction()  # mu: the bar slides at v0
         for _ in range(max(1, int(round(SETTLE_TIME / self.dt)))):
             be.slip[:] = 0.0
             be.velocity[:] = p.v0
@@ -119,17 +150,22 @@ class ClosedLoop:
         be.slip[:] = 0.0
         be.velocity[:] = p.v0
         be.reset_clock()
-        self.normal = self._normal()
+        normal = self._normal()
         # lag_start zero: the actuator's force starts from 0 at t = 0 and the lag builds it
-        # up; the contact (settled under u0 above) then carries no load either.
+        # up. The fingers go back to touching without penetration, at rest: left where
+        # the settle under u0 put them, the released contact would throw them off.
         zero = (p.tau > 0) & p.lag_zero
-        f0 = np.where(zero, 0.0, u0)
-        be.act[:] = np.where(zero, 0.0, be.act)
-        self.normal = np.where(zero, 0.0, self.normal)
+        if zero.any():
+            be.act[:] = np.where(zero, 0.0, be.act)
+            for q, dq in zip(be.finger_qpos, be.finger_qvel):
+                q[:] = np.where(zero, 0.0, q)
+                dq[:] = np.where(zero, 0.0, dq)
+            normal = np.where(zero, 0.0, normal)
+            f0 = np.where(zero, 0.0, f0)
         self.mnf = f0.copy()
         self.mnf_command = u0.copy()
-        self.mnf_contact = self.normal.copy()
-        self._record(0, p.v0, np.zeros_like(u0), f0, self.normal)
+        self.mnf_contact = normal.copy()
+        self._record(0, p.v0, np.zeros_like(u0), f0, normal)
 
     def _record(self, i, v, x, f, n):
         if self.series is not None:
@@ -143,41 +179,49 @@ class ClosedLoop:
         if self.k >= self.nstep:
             return False
         be, p = self.be, self.p
-        limit = np.where(self.stuck, p.mu_static, p.mu) * self.normal
-        be.frictionloss[:] = limit
+        self._write_friction()
         be.step()
         self.k += 1
         t = self.k * self.dt
-        v, x = be.velocity.copy(), be.slip.copy()
+        v = be.velocity.copy()
         force = be.force.copy()  # applied during the step just taken
-        self.normal = self._normal()
-        saturated = np.abs(be.friction) >= (1.0 - SATURATION_TOL) * limit
-        slow = np.abs(v) < V_STICK
-        enter = ~self.stuck & slow & ~saturated
-        leave = self.stuck & saturated
-        self.stuck = (self.stuck | enter) & ~leave
-        self.stuck_since = np.where(enter, t, np.where(leave, np.nan, self.stuck_since))
+        normal = self._normal()
+        total_friction = np.abs(be.friction_l + be.friction_r)
+        self.stuck, entered, left = friction.update_stuck(self.stuck, total_friction, normal,
+                                                          self.mu_used)
+        if entered.any() or left.any():
+            self.stuck_since = np.where(entered, t, np.where(left, np.nan, self.stuck_since))
+        self.mu_used = friction.coefficient(self.stuck, np.abs(v), p)
         u = self.controller.step(v + self.noise[self.k], self.dt)
         be.ctrl[:] = u
         np.maximum(self.mnf, force, out=self.mnf)
         np.maximum(self.mnf_command, u, out=self.mnf_command)
-        np.maximum(self.mnf_contact, self.normal, out=self.mnf_contact)
-        self.dropped |= x > be.index.usable_slip
+        self.contact_sum += normal
+        sliding = (v > V_SLIDING) & (force > 0)
+        dev = (normal - force) / np.where(sliding, force, 1.0)
+        self.dev2_sum += np.where(sliding, dev * dev, 0.0)
+        self.sliding_steps += sliding
         self.runaway |= ~np.isfinite(v) | (np.abs(v) > V_DIVERGED)
-        if self.series is not None and self.k % self.record_every == 0:
-            self._record(self.k // self.record_every, v, x, force, self.normal)
-        if self.k % self.record_every == 0 and self._settled(t, force, u):
-            self._hold_to_end()
-            return False
+        if self.k % self.record_every == 0:
+            measured = self.contact_sum / self.record_every  # the interval's mean
+            self.contact_sum[:] = 0.0
+            np.maximum(self.mnf_contact, measured, out=self.mnf_contact)
+            x = be.slip.copy()
+            self.dropped |= x > be.index.usable_slip
+            if self.series is not None:
+                self._record(self.k // self.record_every, v, x, force, measured)
+            if self._settled(t, v, force, u):
+                self._hold_to_end()
+                return False
         return True
 
-    def _settled(self, t, force, u) -> bool:
+    def _settled(self, t, v, force, u) -> bool:
         """True once nothing can change any more (see ``SETTLED_HOLD``)."""
         if self.p.noise_psd > 0 or not self.stuck.all():
             return False
         held = t - self.stuck_since >= SETTLED_HOLD
         steady = np.abs(force - u) <= SETTLED_FORCE_TOL * np.maximum(u, 1.0)
-        return bool(np.all(held & steady))
+        return bool(np.all(held & steady & (np.abs(v) < V_FROZEN)))
 
     def _hold_to_end(self):
         """Ends the run early: the recorded series keep their last values to the end."""
@@ -191,15 +235,24 @@ class ClosedLoop:
         self.k = self.nstep
 
     def result(self, kind, method: str, duration: float) -> RunResult:
-        c, be = self.controller, self.be
+        c, be, p = self.controller, self.be, self.p
+        n = self.mnf.shape[0]
+        kp = np.asarray(getattr(c, "kp", np.full(n, np.nan)), dtype=float).copy()
+        ki = np.asarray(getattr(c, "ki", np.full(n, np.nan)), dtype=float).copy()
         diverged = self.runaway | be.bad_warnings()
-        tsd = np.where(diverged, np.nan, be.slip.copy())
+        slip, v_end = be.slip.copy(), be.velocity.copy()
+        self.dropped |= slip > be.index.usable_slip
+        tsd = np.where(diverged, np.nan, slip)
         mnf = np.where(diverged, np.nan, self.mnf)
         stop = np.where(self.stuck & ~diverged & ~self.dropped, self.stuck_since, np.nan)
-        finite = (np.isfinite(stop) | (c.ki > 0)) & ~self.dropped & ~diverged
+        finite = (np.isfinite(stop) | (ki > 0)) & ~self.dropped & ~diverged
         extras = {
+            # Euler: slip_N = dt sum_{k=1..N} v_k, so the trapezoid of v_0..v_N is this
+            "tsd_trapezoid": tsd + 0.5 * self.dt * (p.v0 - v_end),
             "mnf_command": self.mnf_command.copy(),
+            "saturated": self.mnf_command > be.index.grip_max,
             "mnf_contact": self.mnf_contact.copy(),
+            "contact_force_rms_dev": np.sqrt(self.dev2_sum / np.maximum(self.sliding_steps, 1)),
             "dropped": self.dropped.copy(),
             "timestep": self.dt,
             "simulated_until": self.ended_at,  # s; < duration if every run had settled
@@ -212,7 +265,7 @@ class ClosedLoop:
         if self.qpos is not None:
             extras["qpos"] = self.qpos
         return RunResult(
-            controller=ControllerKind(kind), kp=c.kp.copy(), ki=c.ki.copy(), mnf=mnf, tsd=tsd,
+            controller=ControllerKind(kind), kp=kp, ki=ki, mnf=mnf, tsd=tsd,
             stop_time=stop, finite_slip=finite, diverged=diverged, method=method,
             duration=float(duration), extras=extras, **series,
         )

@@ -10,7 +10,8 @@ What makes the slip and the grasp visible in every picture:
 * a red bar fixed in the world at the height the body's mark had at t = 0 (where the
   pads first touched it), so the slip is the gap between it and the mark on the body;
 * a caption with the time, the slip distance and the normal force at that instant;
-* the pads (collision geoms, hidden by MuJoCo's default geom groups) are drawn;
+* the pads: their box-shaped visual geoms (``pad_*_visual``, group 2); the 5 mm contact
+  spheres inside them are collision geoms, hidden, and touch the bar at the boxes' faces;
 * MuJoCo's own contact points and contact forces (``mjVIS_CONTACTPOINT``,
   ``mjVIS_CONTACTFORCE``). A recording holds positions, not the solver's state, so at
   each frame the contact forces are recomputed by ``mj_forward`` from the recorded
@@ -49,8 +50,9 @@ TRANSLUCENT_CAMERAS = {"closeup": 0.35}
 #: cameras, a thin line in the close-up (where a slab would hide the contacts).
 MARKER_SIZE = {"closeup": (0.045, 0.0008, 0.0008)}
 MARKER_SIZE_DEFAULT = (0.06, 0.035, 0.002)
-#: Geoms drawn although their group is hidden by default (the pads are collision geoms).
-SHOWN_GEOMS = ("pad_left", "pad_right")
+#: Geoms drawn although their group is hidden by default (none: the pads have visual
+#: geoms of their own).
+SHOWN_GEOMS: tuple[str, ...] = ()
 #: The geom whose colour the translucent cameras change.
 BAR_VISUAL = "bar_visual"
 

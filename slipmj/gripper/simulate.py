@@ -4,7 +4,14 @@
 simulations); :func:`simulate_variants` gives each simulation its own plant;
 :func:`simulate_single` runs one gain pair on one ``MjData`` and gives the same numbers
 bit for bit. All three drive :class:`slipmj.gripper.loop.ClosedLoop` (its module doc
-says what happens in a step and at the start of the grasp).
+says what happens in a step and at the start of the grasp) and take a
+:class:`~slipmj.gripper.settings.GripperSettings` (finger mass, contact solver, time
+step), applied when the model is built.
+
+What the model cannot represent is said, never returned as a quiet number: a command
+beyond the actuator's range is clamped (MNF is the applied force) with a warning; a
+plant the solver cannot hold (a bar too light for its contacts, see
+:mod:`slipmj.gripper.sanity`) is refused; durations shorter than one step are refused.
 """
 
 from __future__ import annotations
@@ -16,17 +23,19 @@ from collections.abc import Callable, Sequence
 import mujoco
 import numpy as np
 
-from slipmj.core.controllers import ControllerKind
+from slipmj.core.controllers import ControllerKind, PIController
 from slipmj.core.plant import NOMINAL_DURATION, Plant
 from slipmj.core.results import RunResult
 from slipmj.errors import InputError
 from slipmj.gripper import model as mm
+from slipmj.gripper import sanity
 from slipmj.gripper.loop import SUB_BATCH, ClosedLoop
 from slipmj.gripper.plant_arrays import PlantArrays
+from slipmj.gripper.settings import GripperSettings
 from slipmj.gripper.stepping import BatchStepper, SingleStepper, default_nthread
 
 
-def _prepare(kp, ki, plants, timestep, duration):
+def _prepare(kp, ki, plants, timestep, duration, settings):
     kp = np.atleast_1d(np.asarray(kp, dtype=float))
     ki = np.atleast_1d(np.asarray(ki, dtype=float))
     kp, ki = (np.array(g) for g in np.broadcast_arrays(kp, ki))
@@ -35,12 +44,24 @@ def _prepare(kp, ki, plants, timestep, duration):
     if not (duration > 0 and math.isfinite(duration)):
         raise InputError(f"duration: expected a number > 0 s, got {duration!r}")
     params = PlantArrays.of(plants, kp.shape[0])
-    model = mm.load_model(timestep=timestep)
+    settings = (settings or GripperSettings()).with_timestep(timestep)
+    model = mm.load_model(settings=settings)
     if round(duration / model.opt.timestep) < 1:  # zero steps would report the start as a result
         raise InputError(f"duration: expected at least one MuJoCo timestep "
                          f"({model.opt.timestep:g} s), got {duration!r} s")
+    sanity.check_plants(params, settings)
+    sanity.check_loop(kp, ki, params, model.opt.timestep)
     model.opt.gravity[:] = (0.0, 0.0, -params.gravity)
-    return kp, ki, params, model
+    return kp, ki, params, model, settings
+
+
+def _finish(result: RunResult, params: PlantArrays, settings: GripperSettings) -> RunResult:
+    """Adds the settings to the extras; warns where a command saturated or a bar went up."""
+    result.extras["finger_mass"] = settings.finger_mass
+    result.extras["contact"] = settings.contact
+    sanity.warn_saturation(result)
+    sanity.flag_backwards(result, params)
+    return result
 
 
 def simulate_variants(
@@ -54,6 +75,7 @@ def simulate_variants(
     nthread: int | None = None,
     timestep: float | None = None,
     progress: Callable[[float], None] | None = None,
+    settings: GripperSettings | None = None,
 ) -> RunResult:
     """Like :func:`simulate`, with a plant per simulation.
 
@@ -62,7 +84,7 @@ def simulate_variants(
         mu_static, v0, tau and disturbance may differ; gravity, noise_psd, noise_dt and
         seed must be equal (InputError otherwise).
     """
-    kp, ki, params, model = _prepare(kp, ki, plants, timestep, duration)
+    kp, ki, params, model, settings = _prepare(kp, ki, plants, timestep, duration, settings)
     nthread = default_nthread() if nthread is None else int(nthread)
     order = _by_expected_stop(kind, kp, ki, params, duration)
     parts = [order[i : i + SUB_BATCH] for i in range(0, order.size, SUB_BATCH)]
@@ -70,7 +92,8 @@ def simulate_variants(
     for j, idx in enumerate(parts):
         sub = _subset(params, idx)
         backend = BatchStepper(model, sub, idx.size, nthread)
-        loop = ClosedLoop(backend, kind, kp[idx], ki[idx], sub, duration, model.opt.timestep, record)
+        controller = PIController.of_kind(kind, kp[idx], ki[idx])
+        loop = ClosedLoop(backend, controller, sub, duration, model.opt.timestep, record)
         every = max(1, loop.nstep // 100)
         while loop.advance():
             if progress is not None and loop.k % every == 0:
@@ -79,7 +102,7 @@ def simulate_variants(
     result = _merge(results, np.concatenate(parts), duration)
     result.extras.update({k: getattr(params, k) for k in PlantArrays.PER_SIM})
     result.extras["nthread"] = nthread
-    return result
+    return _finish(result, params, settings)
 
 
 def _by_expected_stop(kind, kp, ki, params: PlantArrays, duration) -> np.ndarray:
@@ -126,7 +149,7 @@ def _merge(results: list[RunResult], order: np.ndarray, duration: float) -> RunR
               for k in ("kp", "ki", "mnf", "tsd", "stop_time", "finite_slip", "diverged")}
     extras = {k: cat([r.extras[k] for r in results])
               for k in first.extras if np.ndim(first.extras[k]) >= 1}
-    extras["timestep"] = first.extras["timestep"]
+    extras.update({k: v for k, v in first.extras.items() if np.ndim(v) == 0})
     extras["simulated_until"] = max(r.extras["simulated_until"] for r in results)
     series = {}
     if first.t is not None:
@@ -147,6 +170,7 @@ def simulate(
     nthread: int | None = None,
     timestep: float | None = None,
     progress: Callable[[float], None] | None = None,
+    settings: GripperSettings | None = None,
 ) -> RunResult:
     """PI or MPI on the MuJoCo gripper, one simulation per gain pair, in one batch.
 
@@ -158,16 +182,23 @@ def simulate(
       record: also return t ``(nt,)`` and velocity, slip, normal_force ``(n, nt)``
         sampled every ~``RECORD_DT`` (and ``extras['contact_normal_force']``).
       nthread: batch threads; default min(2, CPUs).
-      timestep: physics = control step, s; default that of scene.xml (1e-4 s).
+      timestep: physics = control step, s; default the settings' (else scene.xml's,
+        1e-4 s).
       progress: called with the fraction done, about 100 times.
+      settings: finger mass, contact solver, time step (default: the packaged model).
 
     Returns:
-      A RunResult; ``mnf`` is the max of the applied actuator force (see the module doc),
-      ``tsd`` the slip at the end, ``stop_time`` the start of the final stuck interval or
-      NaN; extras: ``mnf_command``, ``mnf_contact``, ``dropped`` (all ``(n,)``).
+      A RunResult; ``mnf`` is the max of the applied (clamped) actuator force, ``tsd``
+      the slip at the end, ``stop_time`` the start of the final stuck interval or NaN;
+      extras (:mod:`slipmj.gripper.loop`): ``tsd_trapezoid``, ``mnf_command``,
+      ``saturated``, ``mnf_contact``, ``contact_force_rms_dev``, ``dropped`` (all
+      ``(n,)``), and ``finger_mass``, ``contact``, ``timestep``.
+
+    Warns:
+      UserWarning: some command exceeded the actuator's range (it was clamped).
     """
     return simulate_variants(kind, kp, ki, plant, duration, record=record, nthread=nthread,
-                             timestep=timestep, progress=progress)
+                             timestep=timestep, progress=progress, settings=settings)
 
 
 def simulate_single(
@@ -180,6 +211,7 @@ def simulate_single(
     record: bool = False,
     timestep: float | None = None,
     callback: Callable[[mujoco.MjModel, mujoco.MjData], None] | None = None,
+    settings: GripperSettings | None = None,
 ) -> RunResult:
     """One gain pair with a plain ``mj_step`` loop (same numbers as :func:`simulate`).
 
@@ -190,11 +222,12 @@ def simulate_single(
     With ``record=True``, ``extras['qpos']`` holds the joint positions ``(nt, nq)`` at
     the recorded times (what :mod:`slipmj.render` draws).
     """
-    kp, ki, params, model = _prepare(kp, ki, plant, timestep, duration)
+    kp, ki, params, model, settings = _prepare(kp, ki, plant, timestep, duration, settings)
     if kp.shape[0] != 1:
         raise InputError(f"simulate_single runs one gain pair, got {kp.shape[0]}")
     backend = SingleStepper(model, params, callback)
-    loop = ClosedLoop(backend, kind, kp, ki, params, duration, model.opt.timestep, record)
+    controller = PIController.of_kind(kind, kp, ki)
+    loop = ClosedLoop(backend, controller, params, duration, model.opt.timestep, record)
     while loop.advance():
         pass
-    return loop.result(kind, "mujoco-single", duration)
+    return _finish(loop.result(kind, "mujoco-single", duration), params, settings)

@@ -27,17 +27,38 @@ def default_nthread() -> int:
     return max(1, min(2, os.cpu_count() or 1))
 
 
+class _Fields:
+    """What both steppers expose, as writable views of shape ``(n,)``: ``slip`` (m),
+    ``velocity`` (m/s), ``ctrl`` (commanded f_n, N), ``act`` (actuator state, N),
+    ``applied`` (extra force on the bar, N), ``force`` (applied actuator force, N),
+    ``normal_l``/``normal_r`` (each pad's contact normal force on the bar, N, signed),
+    ``friction_l``/``friction_r`` (each pad's friction on the bar along world z, N),
+    ``finger_qpos``/``finger_qvel`` (one view per finger slide, m and m/s); and
+    ``pair_friction``, ``(n, npair, 5)``, the pad pairs' friction coefficients."""
 
-class BatchStepper:
-    """n simulations in one ``mujoco.batch.Batch``; fields are live (n, ...) arrays.
+    def _bind(self, qpos, qvel, ctrl, act, qfrc_applied, actuator_force, sensordata):
+        ix = self.index
+        self.slip, self.velocity = qpos[:, ix.bar_qpos], qvel[:, ix.bar_dof]
+        self.ctrl, self.act = ctrl[:, ix.grip], act[:, ix.grip]
+        self.applied = qfrc_applied[:, ix.bar_dof]
+        self.force = actuator_force[:, ix.grip]
+        self.normal_l, self.normal_r = (sensordata[:, a + 1] for a in ix.pad_sensor_adr)
+        self.friction_l, self.friction_r = (sensordata[:, a + 3] for a in ix.pad_sensor_adr)
+        self.finger_qpos = [qpos[:, a] for a in ix.finger_qpos]
+        self.finger_qvel = [qvel[:, a] for a in ix.finger_dof]
 
-    Attributes (each a writable view of shape ``(n,)``): ``slip`` (m), ``velocity`` (m/s),
-    ``ctrl`` (commanded f_n, N), ``act`` (actuator state, N), ``applied`` (extra force on
-    the bar, N), ``force`` (applied actuator force, N), ``friction`` (friction force on the
-    bar, N), ``normal_l``/``normal_r`` (measured pad normal forces, N, signed), and
-    ``frictionloss`` (the bar's friction limit, N). :meth:`step` advances every
-    simulation that has not failed by one timestep.
-    """
+    def set_friction(self, mu_y: np.ndarray, mu_z: np.ndarray) -> None:
+        """Writes the pad pairs' tangential coefficients for the next step, ``(n,)`` each
+        (:func:`slipmj.gripper.friction.tangent_coefficients`)."""
+        pairs = list(self.index.pairs)
+        self.pair_friction[:, pairs, 0] = mu_y[:, None]  # contact frame t1 = world y
+        self.pair_friction[:, pairs, 1] = mu_z[:, None]  # t2 = world z, the slip
+
+
+class BatchStepper(_Fields):
+    """n simulations in one ``mujoco.batch.Batch``; fields are live (n, ...) arrays
+    (see ``_Fields``). :meth:`step` advances every simulation that has not failed by one
+    timestep."""
 
     def __init__(self, model: mujoco.MjModel, params: PlantArrays, n: int, nthread: int):
         from mujoco import batch as mjbatch
@@ -49,17 +70,11 @@ class BatchStepper:
         b.body(mm.BAR_BODY).mass = params.mass[:, None]
         b.set_const()  # body_mass feeds invweight0, hence the constraint softness
         b.expand("actuator_dynprm")[:, ix.grip, 0] = params.tau
-        self.frictionloss = b.expand("dof_frictionloss")[:, ix.bar_dof]
+        self.pair_friction = b.expand("pair_friction")
         b.reset(keyframe=model.key("home").id)
-        qpos, qvel = b.bind("qpos"), b.bind("qvel")
-        self.slip, self.velocity = qpos[:, ix.bar_qpos], qvel[:, ix.bar_dof]
         self._time = b.bind("time")
-        self.ctrl, self.act = b.bind("ctrl")[:, ix.grip], b.bind("act")[:, ix.grip]
-        self.applied = b.bind("qfrc_applied")[:, ix.bar_dof]
-        self.force = b.bind("actuator_force")[:, ix.grip]
-        self.friction = b.bind("qfrc_constraint")[:, ix.bar_dof]
-        sd = b.bind("sensordata")
-        self.normal_l, self.normal_r = (sd[:, a + 1] for a in ix.pad_sensor_adr)
+        self._bind(b.bind("qpos"), b.bind("qvel"), b.bind("ctrl"), b.bind("act"),
+                   b.bind("qfrc_applied"), b.bind("actuator_force"), b.bind("sensordata"))
         self.failed = np.zeros(n, bool)
 
     def reset_clock(self):
@@ -81,10 +96,11 @@ class BatchStepper:
         return (w[:, list(BAD_WARNINGS), 1] > 0).any(axis=1) | self.failed
 
 
-class SingleStepper:
+class SingleStepper(_Fields):
     """One simulation on one ``MjData`` stepped with ``mj_step``; the same attributes as
     :class:`BatchStepper`, as ``(1,)`` views, and ``data`` / ``model`` for a viewer or a
-    renderer. ``callback(model, data)`` runs after every step."""
+    renderer. ``callback(model, data)`` runs after every step. The model is this run's
+    own: its pair friction is rewritten every step."""
 
     def __init__(self, model: mujoco.MjModel, params: PlantArrays, callback=None):
         self.index = ix = mm.GripperIndex.of(model)
@@ -93,16 +109,11 @@ class SingleStepper:
         self.data = d = mujoco.MjData(m)
         mujoco.mj_setConst(m, d)
         m.actuator_dynprm[ix.grip, 0] = params.tau[0]
-        self.frictionloss = m.dof_frictionloss[ix.bar_dof : ix.bar_dof + 1]
+        self.pair_friction = m.pair_friction[None]
         mujoco.mj_resetDataKeyframe(m, d, m.key("home").id)
         mujoco.mj_forward(m, d)  # as Batch.reset's default stage
-        one = lambda array, i: array[i : i + 1]  # noqa: E731  (a writable (1,) view)
-        self.slip, self.velocity = one(d.qpos, ix.bar_qpos), one(d.qvel, ix.bar_dof)
-        self.ctrl, self.act = one(d.ctrl, ix.grip), one(d.act, ix.grip)
-        self.applied = one(d.qfrc_applied, ix.bar_dof)
-        self.force = one(d.actuator_force, ix.grip)
-        self.friction = one(d.qfrc_constraint, ix.bar_dof)
-        self.normal_l, self.normal_r = (one(d.sensordata, a + 1) for a in ix.pad_sensor_adr)
+        self._bind(d.qpos[None], d.qvel[None], d.ctrl[None], d.act[None],
+                   d.qfrc_applied[None], d.actuator_force[None], d.sensordata[None])
         self.callback = callback
 
     def reset_clock(self):

@@ -5,7 +5,10 @@ import numpy as np
 import pytest
 
 from slipmj.core.plant import Plant
+from slipmj.errors import ModelError
+from slipmj.gripper import friction
 from slipmj.gripper import model as mm
+from slipmj.gripper.settings import GripperSettings
 from slipmj.gripper.simulate import PlantArrays, simulate, simulate_single, simulate_variants
 from slipmj.onedim import piecewise_exact
 
@@ -50,14 +53,59 @@ def test_everything_is_named(path):
 def test_scene_names_what_slipmj_reads():
     model = mm.load_model()
     index = mm.GripperIndex.of(model)
-    assert index.usable_slip == pytest.approx(3.035, abs=1e-9)
+    # the bar's top end (5.0 + 1.55 m) passes the pad spheres' tops (3.5 + 0.005 m)
+    assert index.usable_slip == pytest.approx(6.55 - 3.505, abs=1e-9)
+    assert index.grip_max == 5000.0
     for cam in mm.CAMERAS:
         model.camera(cam)
     assert model.key("home").id == 0
 
 
+def test_default_settings_are_what_the_files_say():
+    """load_model applies GripperSettings() as MjSpec edits: they must change nothing."""
+    files = mujoco.MjSpec.from_string(
+        (mm.MODEL_FILES / mm.SCENE_FILE).read_text(),
+        include={mm.GRIPPER_FILE: (mm.MODEL_FILES / mm.GRIPPER_FILE).read_bytes()}).compile()
+    built = mm.load_model()
+    for field in ("body_mass", "body_inertia", "pair_friction", "pair_solref", "pair_solimp",
+                  "geom_size", "dof_frictionloss"):
+        np.testing.assert_array_equal(getattr(built, field), getattr(files, field), err_msg=field)
+    for option in ("timestep", "impratio", "noslip_iterations", "cone", "integrator"):
+        assert getattr(built.opt, option) == getattr(files.opt, option), option
+    assert not built.dof_frictionloss.any()  # the bar is held by the pads alone
+
+
+def test_settings_reach_the_model():
+    """Finger mass, contact solver and time step (with the pairs' 2-step time constant)."""
+    model = mm.load_model(settings=GripperSettings(finger_mass=1e-3, contact="coupled",
+                                                   timestep=5e-4))
+    for body in mm.FINGER_BODIES:
+        assert model.body(body).mass[0] == 1e-3
+    assert model.opt.impratio == pytest.approx(100 * friction.MU_Y_FACTOR**2)
+    assert model.opt.noslip_iterations == 20
+    assert model.opt.timestep == 5e-4
+    np.testing.assert_array_equal(model.pair_solref[:, 0], [1e-3, 1e-3])
+    assert mm.load_model(timestep=2e-4).pair_solref[0, 0] == pytest.approx(4e-4)
+    for bad in (dict(finger_mass=0.0), dict(contact="soft"), dict(timestep=-1.0)):
+        with pytest.raises(ValueError, match=next(iter(bad))):
+            GripperSettings(**bad)
+
+
+def test_contact_frame_is_checked():
+    """The pairs' [mu_y, mu_z] assume the contact frame (x, y, z): the packaged scene has
+    it, and a scene turned 90 degrees about the vertical (pads pressing along y) is refused."""
+    mm.check_contact_frame(mm.load_model())
+    spec = mm.load_spec()
+    turn = [np.cos(np.pi / 4), 0.0, 0.0, np.sin(np.pi / 4)]
+    spec.body("palm").quat = turn
+    spec.body(mm.BAR_BODY).quat = turn
+    with pytest.raises(ModelError, match="frame"):
+        mm.check_contact_frame(spec.compile())
+
+
 def test_home_keyframe_holds_the_bar_without_creep():
-    """noslip 3: a held bar must not creep (0.0098 mm/s without noslip)."""
+    """The pads' contact friction holds the bar at rest: measured creep 1.7e-19 m/s (the
+    bound, 1e-15 m/s, is 1e-12 mm/s); the pads carry 10 N each and friction m g in total."""
     model = mm.load_model()
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
@@ -65,9 +113,9 @@ def test_home_keyframe_holds_the_bar_without_creep():
     x0 = mm.slip(data)
     mujoco.mj_step(model, data, nstep=5000)
     creep = (mm.slip(data) - x0) / 0.5
-    assert abs(creep) < 1e-8, f"creep {creep * 1e3:.3g} mm/s"
+    assert abs(creep) < 1e-15, f"creep {creep * 1e3:.3g} mm/s"
     assert mm.pad_normal_forces(data) == pytest.approx([10.0, 10.0], rel=1e-6)
-    assert mm.friction_force(model, data) == pytest.approx(-9.81, rel=1e-6)  # holds m g
+    assert mm.friction_force(data) == pytest.approx(9.81, rel=1e-9)  # holds m g, upwards
 
 
 def test_grasp_starts_settled():

@@ -1,0 +1,118 @@
+"""What the MuJoCo gripper cannot represent, said out loud instead of returned as a number.
+
+* **A bar too light for its fingers** (:func:`check_plants`, an error). MuJoCo softens a
+  contact by the inverse masses of both bodies, and the bar's inverse mass also softens
+  the pad's normal row, which pushes only the finger. Below ``MIN_BAR_TO_FINGER`` times
+  the finger mass the contact cannot follow the finger and the normal force chatters.
+  Measured with scaled gains (same dynamics as nominal): clean at a bar 1/170 of a finger,
+  a chattering normal force (rms 50 % of the applied force) at 1/500, an MPI TSD 30 % short
+  at 1/1700, a PI TSD five times too long at 1/50,000 (a 1 mg bar with 50 g fingers).
+  Lighter fingers lift the limit.
+* **A loop faster than the step** (:func:`check_loop`, a warning). The controller acts
+  one step late and Euler's position update under-counts the slip by ``v0 dt / 2``;
+  relative to a stop that takes about the loop's time constant ``m / (mu K_P)``, both
+  are about ``r = dt mu K_P / m``. Above ``LOOP_WARN`` (3 %, the cross-validation's
+  worst-case tolerance) the results are off by about r; from r = 1 on, the bar stops
+  within one step and MuJoCo's answer is meaningless (measured: a 1 g bar under MPI
+  K_P = 20, r = 1.4, slipped -1 um, i.e. upwards).
+* **Commands beyond the actuator's range** (:func:`warn_saturation`): MuJoCo clamps the
+  command to the ctrlrange; MNF is the force applied, the warning says how many
+  simulations saturated and the largest command.
+* **Slip against the driving force** (:func:`flag_backwards`): the bar cannot move up
+  while m g + f_d >= 0; where MuJoCo says it did, the run is marked diverged (its
+  numbers NaN) and a warning says so.
+* **The coupled solver where noslip's guard needs a larger y coefficient**
+  (:func:`check_plants`, a warning): light friction or a heavy bar, see
+  :func:`slipmj.gripper.friction.tangent_coefficients`; the coupled solver's cone
+  coupling is then weaker than its nominal impratio says.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from slipmj.errors import PlantError
+from slipmj.gripper import friction
+from slipmj.gripper.plant_arrays import PlantArrays
+from slipmj.gripper.settings import GripperSettings
+
+#: The bar must weigh at least this fraction of one finger (-), see the module doc.
+MIN_BAR_TO_FINGER = 0.01  # (-)
+#: dt / (loop time constant) above which the results are off by about that ratio (-).
+LOOP_WARN = 0.03  # (-)
+#: A slip below this (m) with a downward driving force is the solver pushing the bar up.
+BACKWARDS_SLIP = -1e-9  # (m)
+
+
+def check_plants(params: PlantArrays, settings: GripperSettings) -> None:
+    """Refuses bars too light for the fingers; warns where the coupled solver's y
+    coefficient must be raised. Raises PlantError (key ``mass``)."""
+    light = params.mass < MIN_BAR_TO_FINGER * settings.finger_mass
+    if light.any():
+        raise PlantError(
+            "mass", f"{float(params.mass[light].min()):g} kg is too light for the MuJoCo "
+            f"gripper's {settings.finger_mass:g} kg fingers: the bar must weigh at least "
+            f"{MIN_BAR_TO_FINGER:g} of a finger ({MIN_BAR_TO_FINGER * settings.finger_mass:g} "
+            "kg), or the contact cannot follow the fingers (models/gripper/README.md); give "
+            "lighter fingers (GripperSettings(finger_mass=...))")
+    if settings.contact == "coupled":
+        floor = friction.y_floor(params.mass)
+        mu = np.minimum(params.mu, params.mu_static)
+        lifted = friction.tangent_coefficients(mu, floor)[0] > friction.MU_Y_FACTOR * mu
+        if lifted.any():
+            warnings.warn(
+                f"contact 'coupled': {int(lifted.sum())} simulation(s) have friction so low or "
+                "a bar so heavy that noslip needs a larger y coefficient, which weakens the "
+                "coupled solver's cone coupling below its impratio (models/gripper/README.md)",
+                stacklevel=3)
+
+
+def loop_ratio(kp, ki, params: PlantArrays, dt: float) -> np.ndarray:
+    """dt over the loop's fastest time constant, ``(n,)`` (-): max of ``dt mu K_P / m``
+    and ``dt sqrt(mu K_I / m)``."""
+    rate = np.maximum(params.mu * np.asarray(kp) / params.mass,
+                      np.sqrt(params.mu * np.asarray(ki) / params.mass))
+    return dt * rate
+
+
+def check_loop(kp, ki, params: PlantArrays, dt: float) -> None:
+    """Warns where the closed loop is too fast for the time step (see the module doc)."""
+    r = loop_ratio(kp, ki, params, dt)
+    fast = r > LOOP_WARN
+    if fast.any():
+        worst = float(r.max())
+        what = ("MuJoCo's answer is meaningless (the bar stops within one step)" if worst >= 1
+                else f"expect errors of about {100 * worst:.2g} %")
+        warnings.warn(
+            f"{int(fast.sum())} simulation(s) have a control loop faster than the MuJoCo "
+            f"step allows: dt mu K_P / m up to {worst:.3g} (> {LOOP_WARN:g}); {what}; use a "
+            f"timestep below {dt * LOOP_WARN / worst:.2g} s", stacklevel=3)
+
+
+def warn_saturation(result) -> None:
+    """One warning if any command exceeded the actuator's range (MNF is the clamped force)."""
+    saturated = np.asarray(result.extras.get("saturated", ()), dtype=bool)
+    if saturated.any():
+        largest = float(np.max(result.extras["mnf_command"][saturated]))
+        warnings.warn(
+            f"{int(saturated.sum())} of {saturated.size} simulation(s) commanded more than the "
+            f"actuator's range (largest command {largest:.4g} N); their MNF is the force it "
+            "applied, at most the top of its ctrlrange", stacklevel=3)
+
+
+def flag_backwards(result, params: PlantArrays) -> None:
+    """Marks runs whose bar moved up against a downward driving force as diverged (NaN
+    metrics), with a warning. Changes ``result``'s arrays in place."""
+    down = params.mass * params.gravity + params.disturbance >= 0
+    back = down & (result.tsd < BACKWARDS_SLIP) & ~result.diverged
+    if back.any():
+        warnings.warn(
+            f"{int(back.sum())} simulation(s) slipped upwards (least TSD "
+            f"{float(result.tsd[back].min()):.3g} m) against the driving force m g + f_d: "
+            "MuJoCo's solver cannot represent them; marked diverged", stacklevel=3)
+        result.diverged[back] = True
+        for values in (result.mnf, result.tsd, result.stop_time, result.extras["tsd_trapezoid"]):
+            values[back] = np.nan
+        result.finite_slip[back] = False
