@@ -2,12 +2,17 @@
 
 For a grid of gains, runs :func:`slipmj.gripper.simulate.simulate_variants` and the 1-D
 model (:func:`slipmj.simulation.simulate`: the exact closed form where it applies, the
-event-exact integrator with lag or noise) on the same plants and compares MNF and TSD:
+piecewise-exact solver with lag or noise) on the same plants and compares MNF and TSD:
 
     rel = MuJoCo / 1-D - 1        (signed relative difference)
 
+TSD is MuJoCo's slip as it integrates it (Euler); ``tsd_trapezoid`` (the trapezoid rule
+of its velocity samples, free of Euler's -v0 dt / 2) is compared too. Stops: whether
+both models say the body stopped within the run, and how far apart the stop times are.
+
 :data:`PAPER_VARIATIONS` are the plants of the paper's robustness study (Figs. 10-14);
-``slipmj crossval`` prints the table for all of them.
+``slipmj crossval`` prints the table for all of them, and for several finger masses
+(:func:`finger_mass_study`) with either contact solver.
 """
 
 from __future__ import annotations
@@ -20,8 +25,9 @@ from slipmj.core.budget import Estimate
 from slipmj.core.controllers import ControllerKind
 from slipmj.core.grids import gain_grid
 from slipmj.core.plant import NOMINAL_DURATION, Plant
+from slipmj.gripper.settings import GripperSettings
 
-_METRICS = ("mnf", "tsd")
+_METRICS = ("mnf", "tsd", "tsd_trapezoid")
 
 #: The test grid: the paper's corners plus the two checked gain pairs of FACTS.md.
 DEFAULT_KP = (10.0, 20.0, 55.0, 100.0)  # (N s/m)
@@ -53,6 +59,7 @@ def crossval(
     *,
     timestep: float | None = None,
     nthread: int | None = None,
+    settings=None,
 ) -> dict:
     """Relative differences of MNF and TSD, MuJoCo vs the 1-D model, on a gain grid.
 
@@ -61,17 +68,23 @@ def crossval(
       kp_grid: K_P values, N s/m, ``(a,)``; ki_grid: K_I values, N/m, ``(b,)``. Every
         pair of the ``a x b`` grid is simulated.
       plant: the plant of both models.
-      duration, timestep, nthread: passed to :func:`slipmj.gripper.simulate.simulate`.
+      duration, timestep, nthread, settings: passed to
+        :func:`slipmj.gripper.simulate.simulate` (settings: a
+        :class:`~slipmj.gripper.settings.GripperSettings`, finger mass and contact solver).
 
     Returns:
       A dict: ``kind``, ``reference`` (the 1-D method), ``kp``, ``ki`` (the pairs,
-      ``(n,)``), for m in (mnf, tsd): ``m_mujoco``, ``m_exact`` (the 1-D value),
-      ``rel_m`` (``(n,)``), ``median_m`` and ``worst_m`` (of |rel|), ``worst_m_at``
-      ((kp, ki) of the worst); and ``stop_time_mujoco``, ``stop_time_exact``,
-      ``dropped``, ``diverged``, ``timestep``, ``duration``.
+      ``(n,)``), for m in (mnf, tsd, tsd_trapezoid): ``m_mujoco``, ``m_exact`` (the 1-D
+      value; the 1-D TSD for both TSDs), ``rel_m`` (``(n,)``), ``median_m`` and
+      ``worst_m`` (of |rel|), ``worst_m_at`` ((kp, ki) of the worst); stops:
+      ``stop_time_mujoco``, ``stop_time_exact``, ``stops_agree`` (how many pairs have
+      the same stop / no-stop answer), ``stop_error_max``, ``stop_error_median`` (s, over
+      the pairs where both stop; NaN if none); ``contact_force_rms_dev`` (``(n,)``, how
+      much MuJoCo's contact force chatters, see :mod:`slipmj.gripper.loop`);
+      ``dropped``, ``diverged``, ``timestep``, ``duration``, ``finger_mass``, ``contact``.
     """
     return crossval_variants(kind, kp_grid, ki_grid, {"": plant}, duration,
-                             timestep=timestep, nthread=nthread)[""]
+                             timestep=timestep, nthread=nthread, settings=settings)[""]
 
 
 def _batches(plants: dict) -> list[list[str]]:
@@ -99,7 +112,8 @@ def estimate(kp_grid, ki_grid, plants: dict, duration=NOMINAL_DURATION, *,
 
 
 def crossval_variants(kind, kp_grid, ki_grid, plants: dict, duration=NOMINAL_DURATION, *,
-                      timestep=None, nthread=None, progress=None, force=False) -> dict:
+                      timestep=None, nthread=None, progress=None, force=False,
+                      settings=None) -> dict:
     """:func:`crossval` for several plants, ``{label: Plant}`` -> ``{label: result}``.
 
     Plants that share their noise settings run in one MuJoCo batch. ``force``: run even
@@ -118,13 +132,16 @@ def crossval_variants(kind, kp_grid, ki_grid, plants: dict, duration=NOMINAL_DUR
         tiled = [plants[label] for label in group for _ in range(n)]
         result = simulate_variants(
             kind, np.tile(kp, len(group)), np.tile(ki, len(group)), tiled, duration,
-            timestep=timestep, nthread=nthread)
+            timestep=timestep, nthread=nthread, settings=settings)
         for j, label in enumerate(group):
             part = slice(j * n, (j + 1) * n)
             sims[label] = {
                 "mnf": result.mnf[part], "tsd": result.tsd[part],
+                "tsd_trapezoid": result.extras["tsd_trapezoid"][part],
                 "stop_time": result.stop_time[part], "dropped": result.extras["dropped"][part],
-                "diverged": result.diverged[part], "timestep": result.extras["timestep"],
+                "diverged": result.diverged[part],
+                "contact_force_rms_dev": result.extras["contact_force_rms_dev"][part],
+                **{k: result.extras[k] for k in ("timestep", "finger_mass", "contact")},
             }
         if progress is not None:
             progress(len(sims) / len(labels))
@@ -133,9 +150,10 @@ def crossval_variants(kind, kp_grid, ki_grid, plants: dict, duration=NOMINAL_DUR
         plant, sim = plants[label], sims[label]
         ref = simulation.simulate("1d", kind, kp, ki, plant, duration, force=True)
         row = {"kind": kind.value, "reference": ref.method, "kp": kp, "ki": ki,
-               "timestep": sim["timestep"], "duration": float(duration)}
+               "duration": float(duration),
+               **{k: sim[k] for k in ("timestep", "finger_mass", "contact")}}
         for m in _METRICS:
-            a, b = sim[m], getattr(ref, m)
+            a, b = sim[m], getattr(ref, "tsd" if m == "tsd_trapezoid" else m)
             rel = a / b - 1.0
             worst = int(np.nanargmax(np.abs(rel)))
             row.update({
@@ -144,43 +162,103 @@ def crossval_variants(kind, kp_grid, ki_grid, plants: dict, duration=NOMINAL_DUR
                 f"worst_{m}": float(np.abs(rel[worst])),
                 f"worst_{m}_at": (float(kp[worst]), float(ki[worst])),
             })
-        row.update({"stop_time_mujoco": sim["stop_time"], "stop_time_exact": ref.stop_time,
-                    "dropped": sim["dropped"], "diverged": sim["diverged"]})
+        row.update(_stops(sim["stop_time"], ref.stop_time))
+        row.update({k: sim[k] for k in ("contact_force_rms_dev", "dropped", "diverged")})
         out[label] = row
     return out
 
 
+def _stops(mujoco_stop, exact_stop) -> dict:
+    """Stop / no-stop agreement and the stop-time error (s) where both stop."""
+    both = np.isfinite(mujoco_stop) & np.isfinite(exact_stop)
+    error = np.abs(mujoco_stop - exact_stop)[both]
+    return {
+        "stop_time_mujoco": mujoco_stop, "stop_time_exact": exact_stop,
+        "stops_agree": int(np.sum(np.isfinite(mujoco_stop) == np.isfinite(exact_stop))),
+        "stops_both": int(both.sum()),
+        "stop_error_max": float(error.max()) if error.size else float("nan"),
+        "stop_error_median": float(np.median(error)) if error.size else float("nan"),
+    }
+
+
+def finger_mass_study(kind, kp_grid, ki_grid, finger_masses, *, contact="noslip",
+                      plant: Plant = Plant(), duration=NOMINAL_DURATION, timestep=None,
+                      nthread=None, force=False) -> dict:
+    """:func:`crossval` at the plant for each finger mass (kg), one contact solver:
+    ``{"finger 0.1 g": result, ...}``. With ``contact="coupled"`` it shows how far
+    MuJoCo's standard contact friction departs from Coulomb's as the finger grows."""
+    out = {}
+    for mass in finger_masses:
+        settings = GripperSettings(finger_mass=mass, contact=contact, timestep=timestep)
+        result = crossval_variants(kind, kp_grid, ki_grid, {"": plant}, duration,
+                                   timestep=timestep, nthread=nthread, force=force,
+                                   settings=settings)[""]
+        out[finger_label(mass)] = result
+    return out
+
+
+def finger_label(mass: float) -> str:
+    """``finger 0.1 g`` for 1e-4 kg."""
+    return f"finger {mass * 1e3:g} g"
+
+
+def _pct(x) -> float | None:
+    return round(100 * float(x), 4) if np.isfinite(x) else None
+
+
+def _ms(x) -> float | None:
+    return round(1e3 * float(x), 3) if np.isfinite(x) else None
+
+
 def summary_rows(results: dict) -> list[dict]:
-    """One flat, JSON-ready row per (variation, metric) of ``{label: crossval result}``."""
+    """One flat, JSON-ready row per variation of ``{label: crossval result}``: median and
+    worst |rel| (%) of MNF, TSD and the trapezoid TSD, where the worst are, the stops'
+    agreement and time error (ms), and the contact force's chatter."""
     rows = []
     for label, r in results.items():
+        row = {"variation": label or "nominal", "controller": r["kind"],
+               "contact": r["contact"], "finger_mass_g": round(1e3 * r["finger_mass"], 6),
+               "n": int(len(r["kp"])), "reference": r["reference"]}
         for m in _METRICS:
             kp, ki = r[f"worst_{m}_at"]
-            rows.append({
-                "variation": label or "nominal", "controller": r["kind"], "metric": m.upper(),
-                "n": int(len(r["kp"])), "reference": r["reference"],
-                "median_rel_pct": round(100 * r[f"median_{m}"], 4),
-                "worst_rel_pct": round(100 * r[f"worst_{m}"], 4),
-                "worst_at_kp": kp, "worst_at_ki": ki,
-            })
+            row.update({f"{m}_median_pct": _pct(r[f"median_{m}"]),
+                        f"{m}_worst_pct": _pct(r[f"worst_{m}"]),
+                        f"{m}_worst_at": [kp, ki]})
+        row.update({"stops_agree": r["stops_agree"], "stops_both": r["stops_both"],
+                    "stop_error_max_ms": _ms(r["stop_error_max"]),
+                    "stop_error_median_ms": _ms(r["stop_error_median"]),
+                    "contact_force_rms_dev_median": float(np.median(r["contact_force_rms_dev"])),
+                    "dropped": int(np.sum(r["dropped"])), "diverged": int(np.sum(r["diverged"]))})
+        rows.append(row)
     return rows
 
 
 def format_table(results) -> str:
-    """A plain-text table of one or several :func:`crossval` results (or a dict of them)."""
+    """A plain-text table of one or several :func:`crossval` results (or a dict of them):
+    one line per variation, |rel| in %, stops as agreeing / all and the largest stop-time
+    error, the median rms chatter of the contact force relative to the applied force."""
     if isinstance(results, dict) and "kind" in results:
         results = {"": results}
     elif not isinstance(results, dict):
         results = {"": results[0]} if len(results) == 1 else {
             f"#{i}": r for i, r in enumerate(results)}
     rows = summary_rows(results)
-    head = (f"{'variation':<16} {'kind':<4} {'n':>4} {'metric':<6} {'median |rel|':>12} "
-            f"{'worst |rel|':>11} {'worst at (K_P, K_I)':>20}  1-D reference")
+    width = max([16] + [len(r["variation"]) for r in rows])
+    head = (f"{'variation':<{width}} {'kind':<4} {'n':>3}  {'MNF med / worst %':>17}  "
+            f"{'TSD med / worst %':>17} {'(at K_P, K_I)':>13}  {'trapezoid %':>15}  "
+            f"{'stops':>5} {'err ms':>6}  {'chatter':>7}  1-D reference")
     lines = [head, "-" * len(head)]
+
+    def pair(row, m):
+        return f"{row[f'{m}_median_pct']:.3f} / {row[f'{m}_worst_pct']:.3f}"
+
     for r in rows:
-        at = f"({r['worst_at_kp']:g}, {r['worst_at_ki']:g})"
+        at = "({:g}, {:g})".format(*r["tsd_worst_at"])
+        err = "-" if r["stop_error_max_ms"] is None else f"{r['stop_error_max_ms']:.2f}"
+        flags = "".join(f"  {r[k]} {k}" for k in ("dropped", "diverged") if r[k])
         lines.append(
-            f"{r['variation']:<16} {r['controller']:<4} {r['n']:>4} {r['metric']:<6} "
-            f"{r['median_rel_pct']:>11.3f}% {r['worst_rel_pct']:>10.3f}% {at:>20}  "
-            f"{r['reference']}")
+            f"{r['variation']:<{width}} {r['controller']:<4} {r['n']:>3}  "
+            f"{pair(r, 'mnf'):>17}  {pair(r, 'tsd'):>17} {at:>13}  "
+            f"{pair(r, 'tsd_trapezoid'):>15}  {r['stops_agree']:>2}/{r['n']:<2} {err:>6}  "
+            f"{r['contact_force_rms_dev_median']:>7.2g}  {r['reference']}{flags}")
     return "\n".join(lines)

@@ -1,4 +1,5 @@
-"""``slipmj crossval``: MuJoCo against the 1-D model on a gain grid, per paper variation."""
+"""``slipmj crossval``: MuJoCo against the 1-D model on a gain grid, per paper variation,
+and per finger mass (``--finger-mass``) with either contact solver (``--contact``)."""
 
 from __future__ import annotations
 
@@ -11,12 +12,14 @@ from slipmj.analysis.crossval import (
     DEFAULT_KP,
     PAPER_VARIATIONS,
     crossval_variants,
+    finger_label,
     format_table,
     summary_rows,
 )
 from slipmj.cli.options import add_force_option, nonnegative, positive
 from slipmj.core.plant import NOMINAL_DURATION, Plant
 from slipmj.experiments.store import CONFIG, RunFolder
+from slipmj.gripper.settings import CONTACT_SOLVERS, DEFAULT_FINGER_MASS, GripperSettings
 
 #: What slipmj report reads from the crossval folder.
 CROSSVAL_FILE = "crossval.json"
@@ -33,6 +36,13 @@ def register(sub) -> None:
                    help="also every variation of the paper (v0, lag, mass, friction, noise)")
     p.add_argument("--duration", type=positive, default=NOMINAL_DURATION, help="s (%(default)s)")
     p.add_argument("--timestep", type=positive, default=None, help="MuJoCo timestep, s")
+    p.add_argument("--finger-mass", nargs="+", type=positive, default=[DEFAULT_FINGER_MASS],
+                   metavar="KG", help="each finger's mass, kg; several: one table per mass "
+                   "(e.g. 1e-4 1e-3 1e-2 5e-2) (%(default)s)")
+    p.add_argument("--contact", choices=list(CONTACT_SOLVERS), default="noslip",
+                   help="MuJoCo's contact solver: noslip (Coulomb friction) or coupled "
+                   "(MuJoCo's standard friction, chatters more with heavier fingers) "
+                   "(%(default)s)")
     p.add_argument("--out", default="runs/crossval",
                    help=f"folder for {CROSSVAL_FILE}, read by slipmj report (%(default)s)")
     p.add_argument("--json", action="store_true", help="print the rows as JSON")
@@ -44,19 +54,31 @@ def register(sub) -> None:
 
 def run(args) -> int:
     plants = PAPER_VARIATIONS if args.variations else {"nominal": Plant()}
+    masses = list(dict.fromkeys(args.finger_mass))
     folder = RunFolder(args.out)
     folder.check_writable()  # before an hour of MuJoCo, not after it
     rows = []
     with folder.lock(wait=args.wait):
         for kind in args.controller:
-            results = crossval_variants(kind, args.kp, args.ki, plants, args.duration,
-                                        timestep=args.timestep, force=args.force)
+            results = {}
+            for mass in masses:
+                settings = GripperSettings(finger_mass=mass, contact=args.contact,
+                                           timestep=args.timestep)
+                part = crossval_variants(kind, args.kp, args.ki, plants, args.duration,
+                                         timestep=args.timestep, force=args.force,
+                                         settings=settings)
+                if len(masses) > 1:
+                    part = {f"{label}, {finger_label(mass)}" if args.variations
+                            else finger_label(mass): r for label, r in part.items()}
+                results.update(part)
             rows.extend(summary_rows(results))
             if not args.json:
                 print(format_table(results), flush=True)
         config = {"name": "crossval", "backend": "mujoco vs 1d", "controller": args.controller,
                   "sweep": {"kp": {"values": list(args.kp)}, "ki": {"values": list(args.ki)}},
-                  "duration": args.duration, "variations": list(plants)}
+                  "duration": args.duration, "variations": list(plants),
+                  "gripper": {"finger_mass": masses, "contact": args.contact,
+                              "timestep": args.timestep}}
         folder.write_config(yaml.safe_dump(config, sort_keys=False))
         folder.write_table(CROSSVAL_FILE, json.dumps({"rows": rows}, indent=1) + "\n")
         folder.write_manifest([CONFIG, CROSSVAL_FILE])
