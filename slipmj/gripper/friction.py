@@ -36,6 +36,8 @@ MU_Y_FACTOR = 10.0  # (-)
 #: noslip's 2-D cone solve gives up unless mu_y^2 mu_z^2 / m_bar >= 1 (kg^-1 kg); the y
 #: coefficient is raised where needed so that this holds with this margin (-).
 NOSLIP_GUARD_MARGIN = 2.0  # (-)
+#: MuJoCo's floor on friction coefficients (mjMINMU): a smaller one acts as this (-).
+MJ_MIN_MU = 1e-5  # (-)
 
 
 def coefficient(stuck: np.ndarray, speed: np.ndarray, plant) -> np.ndarray:
@@ -93,8 +95,7 @@ def tangent_coefficients(mu: np.ndarray, floor: np.ndarray) -> tuple[np.ndarray,
     mu_z = mu acts along the slip. mu_y carries no load (nothing moves along y) and is
     ``MU_Y_FACTOR * mu``, raised to ``floor / mu`` (:func:`y_floor`) where a light
     coefficient or a heavy bar would leave noslip's guard unmet; a raised mu_y only makes
-    the main solver's friction softer still.
+    the main solver's friction softer still. Below ``MJ_MIN_MU`` MuJoCo clamps a
+    coefficient to it, and so does the guard here.
     """
-    mu = np.asarray(mu, dtype=float)
-    lifted = np.divide(floor, mu, out=np.zeros_like(mu), where=mu > 0)
-    return np.maximum(MU_Y_FACTOR * mu, lifted), mu
+    return np.maximum(MU_Y_FACTOR * mu, floor / np.maximum(mu, MJ_MIN_MU)), mu

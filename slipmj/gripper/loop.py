@@ -201,8 +201,9 @@ class ClosedLoop:
         dev = (normal - force) / np.where(sliding, force, 1.0)
         self.dev2_sum += np.where(sliding, dev * dev, 0.0)
         self.sliding_steps += sliding
-        self.runaway |= ~np.isfinite(v) | (np.abs(v) > V_DIVERGED)
         if self.k % self.record_every == 0:
+            # a blown-up state stays blown up: checking once an interval is enough
+            self.runaway |= ~np.isfinite(v) | (np.abs(v) > V_DIVERGED)
             measured = self.contact_sum / self.record_every  # the interval's mean
             self.contact_sum[:] = 0.0
             np.maximum(self.mnf_contact, measured, out=self.mnf_contact)
@@ -239,8 +240,9 @@ class ClosedLoop:
         n = self.mnf.shape[0]
         kp = np.asarray(getattr(c, "kp", np.full(n, np.nan)), dtype=float).copy()
         ki = np.asarray(getattr(c, "ki", np.full(n, np.nan)), dtype=float).copy()
-        diverged = self.runaway | be.bad_warnings()
         slip, v_end = be.slip.copy(), be.velocity.copy()
+        self.runaway |= ~np.isfinite(v_end) | (np.abs(v_end) > V_DIVERGED)
+        diverged = self.runaway | be.bad_warnings()
         self.dropped |= slip > be.index.usable_slip
         tsd = np.where(diverged, np.nan, slip)
         mnf = np.where(diverged, np.nan, self.mnf)

@@ -46,11 +46,14 @@ class _Fields:
         self.friction_l, self.friction_r = (sensordata[:, a + 3] for a in ix.pad_sensor_adr)
         self.finger_qpos = [qpos[:, a] for a in ix.finger_qpos]
         self.finger_qvel = [qvel[:, a] for a in ix.finger_dof]
+        first, last = min(ix.pairs), max(ix.pairs)  # a slice when contiguous (it is cheaper)
+        contiguous = sorted(ix.pairs) == list(range(first, last + 1))
+        self._pairs = slice(first, last + 1) if contiguous else list(ix.pairs)
 
     def set_friction(self, mu_y: np.ndarray, mu_z: np.ndarray) -> None:
         """Writes the pad pairs' tangential coefficients for the next step, ``(n,)`` each
         (:func:`slipmj.gripper.friction.tangent_coefficients`)."""
-        pairs = list(self.index.pairs)
+        pairs = self._pairs
         self.pair_friction[:, pairs, 0] = mu_y[:, None]  # contact frame t1 = world y
         self.pair_friction[:, pairs, 1] = mu_z[:, None]  # t2 = world z, the slip
 

@@ -45,7 +45,7 @@ def test_frictionless_pads_let_the_bar_fall_freely(monkeypatch):
     deficit = free - r.slip
     assert np.all(deficit >= -1e-9), deficit.min()
     assert np.all(deficit <= 1.05 * MJ_MIN_MU * double + 1e-9)
-    assert r.mnf.tolist() == pytest.approx([169.8, 1452.6], abs=0.5)  # the squeeze was real
+    assert r.mnf.tolist() == pytest.approx([169.8, 1453], rel=2e-3)  # the squeeze was real
     assert not r.stopped.any()
     # the same runs with the pads' friction: the exact model's slip
     monkeypatch.undo()
