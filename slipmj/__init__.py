@@ -36,14 +36,14 @@ from slipmj.experiments.runner import run_experiment
 from slipmj.experiments.schema import Experiment
 from slipmj.experiments.schema import load as load_experiment
 from slipmj.experiments.store import RunFolder
+from slipmj.gripper.settings import GripperSettings
 from slipmj.simulation import simulate
 
 __all__ = [
-    "Backend", "ConfigError", "ControllerKind", "DamagedFileError", "Experiment",
-    "Feasibility", "InputError", "LimitError", "Method", "ModelError", "OutputError",
+    "Backend", "ConfigError", "ControllerKind", "DamagedFileError", "Experiment", "Feasibility",
+    "GripperSettings", "InputError", "LimitError", "Method", "ModelError", "OutputError",
     "PIController", "Plant", "PlantError", "RunFolder", "RunFolderError", "RunResult",
     "SimulationError", "SlipmjError", "UnavailableError", "feasible_gains", "gain_grid",
-    "load_experiment", "paper_grid", "pareto_front", "pareto_mask", "run_experiment",
-    "simulate",
+    "load_experiment", "paper_grid", "pareto_front", "pareto_mask", "run_experiment", "simulate",
 ]
 __version__ = "0.2.0"

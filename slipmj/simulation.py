@@ -38,6 +38,7 @@ def simulate(
     dt: float | None = None,
     progress=None,
     force: bool = False,
+    gripper=None,
 ) -> RunResult:
     """Runs PI or MPI for every gain pair ``(kp[i], ki[i])`` on one model.
 
@@ -53,6 +54,8 @@ def simulate(
         exact solvers take no step).
       progress: optional callable ``progress(fraction_done)``.
       force: skip the size and time limits (:mod:`slipmj.core.budget`).
+      gripper: MuJoCo only, a :class:`~slipmj.gripper.settings.GripperSettings` (finger
+        mass, contact solver, timestep; ``dt`` wins over its timestep).
 
     Raises:
       LimitError: the run would not fit in memory or not finish in
@@ -63,13 +66,16 @@ def simulate(
         raise InputError(f"duration: expected a number > 0 s, got {duration!r}")
     if dt is not None and not (math.isfinite(dt) and dt > 0):
         raise InputError(f"dt: expected a number > 0 s, got {dt!r}")
+    if gripper is not None and backend is not Backend.MUJOCO:
+        raise InputError("gripper: the gripper's settings apply to the mujoco backend only")
     n = np.broadcast(np.atleast_1d(kp), np.atleast_1d(ki)).size
-    budget.check(estimate(backend, n, plant, duration, record=record, method=method, dt=dt,
+    step = dt if dt is not None or gripper is None else gripper.timestep
+    budget.check(estimate(backend, n, plant, duration, record=record, method=method, dt=step,
                           ki=ki), force=force)
     if backend is Backend.MUJOCO:
-        gripper = _gripper()[2]
-        return gripper.simulate(
-            kind, kp, ki, plant, duration, record=record, timestep=dt, progress=progress
+        return _gripper()[2].simulate(
+            kind, kp, ki, plant, duration, record=record, timestep=dt, progress=progress,
+            settings=gripper,
         )
     method = resolve_method(method, plant, ki)
     if method in (Method.CLOSED_FORM, Method.PIECEWISE_EXACT):

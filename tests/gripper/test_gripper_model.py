@@ -91,6 +91,17 @@ def test_settings_reach_the_model():
             GripperSettings(**bad)
 
 
+def test_the_one_entry_point_passes_the_settings_to_mujoco_only():
+    from slipmj import simulation
+
+    s = GripperSettings(finger_mass=1e-3, contact="coupled", timestep=2e-4)
+    r = simulation.simulate("mujoco", "mpi", 20.0, 30.0, duration=0.01, gripper=s)
+    assert (r.extras["finger_mass"], r.extras["contact"], r.extras["timestep"]) == (
+        1e-3, "coupled", 2e-4)
+    with pytest.raises(ValueError, match="mujoco backend only"):
+        simulation.simulate("1d", "mpi", 20.0, 30.0, gripper=s)
+
+
 def test_contact_frame_is_checked():
     """The pairs' [mu_y, mu_z] assume the contact frame (x, y, z): the packaged scene has
     it, and a scene turned 90 degrees about the vertical (pads pressing along y) is refused."""
