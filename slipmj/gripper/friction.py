@@ -6,9 +6,10 @@ writes the pairs' coefficient before every step, per simulation
 (``pair_friction``, expanded in a batch). Three small functions make the law:
 
 * :func:`coefficient` picks the coefficient for the next step from the stuck state,
-  the slip speed and the plant: Coulomb's mu_static while stuck, mu while sliding
-  (paper eqs. 5-7). It is the one place a friction law lives; another law (Stribeck,
-  issue 14) replaces this function and nothing else.
+  the slip speed, the normal force and the plant: mu_static while stuck; while sliding,
+  Coulomb's mu (paper eqs. 5-7) or the Stribeck curve at the slip speed, plus a viscous
+  term as its share of the normal force (``plant.friction``, ``viscous``;
+  :mod:`slipmj.core.plant`). It is the one place a friction law lives.
 * :func:`update_stuck` decides stuck or sliding from what the contacts did in the step
   just taken: the pads' total friction F against the cone mu_used N of their total
   normal force N, both from the netforce contact sensors. With the noslip solver the
@@ -40,20 +41,35 @@ NOSLIP_GUARD_MARGIN = 2.0  # (-)
 MJ_MIN_MU = 1e-5  # (-)
 
 
-def coefficient(stuck: np.ndarray, speed: np.ndarray, plant) -> np.ndarray:
+def coefficient(stuck: np.ndarray, speed: np.ndarray, plant, normal: np.ndarray) -> np.ndarray:
     """The contacts' friction coefficient for the next step, per simulation (-).
 
-    Coulomb's law: ``mu_static`` while stuck, ``mu`` while sliding (paper eqs. 5-7).
+    ``mu_static`` while stuck. While sliding, Coulomb's ``mu`` (paper eqs. 5-7), or with
+    ``plant.stribeck`` the Stribeck curve ``mu + (mu_static - mu) exp(-(speed /
+    v_stribeck)^2)`` at the slip speed of the step just taken; a viscous term
+    ``viscous * speed`` (N) is added as its share of the contacts' normal force, so that
+    the contacts' friction is ``coefficient * normal``. The coefficient of a step is that
+    of the speed at its start: at dt = 1e-4 s the Stribeck curve moves by less than 1e-4
+    of itself per step (measured against the 1-D integrator, tests/gripper).
 
     Args:
       stuck: True where the bar is stuck, ``(n,)``.
-      speed: |slip velocity| after the step just taken, m/s, ``(n,)`` (Coulomb's law does
-        not use it; a velocity-dependent law would).
+      speed: |slip velocity| after the step just taken, m/s, ``(n,)``.
       plant: the per-simulation plants (:class:`~slipmj.gripper.plant_arrays.PlantArrays`:
-        ``mu``, ``mu_static``, ... of shape ``(n,)``).
+        ``mu``, ``mu_static``, ``stribeck``, ``v_stribeck``, ``viscous``, each ``(n,)``).
+      normal: the contacts' total normal force in that step, N, ``(n,)`` (0: none yet,
+        and then no viscous share).
     """
-    del speed  # Coulomb: independent of the slip speed
-    return np.where(stuck, plant.mu_static, plant.mu)
+    sliding = plant.mu
+    if plant.stribeck is not None and plant.stribeck.any():
+        drop = np.exp(-(speed / plant.v_stribeck) ** 2)
+        sliding = np.where(plant.stribeck, plant.mu + (plant.mu_static - plant.mu) * drop,
+                           plant.mu)
+    if plant.viscous is not None and plant.viscous.any():
+        with np.errstate(divide="ignore", invalid="ignore"):
+            share = np.where(normal > 0, plant.viscous * speed / normal, 0.0)
+        sliding = sliding + share
+    return np.where(stuck, plant.mu_static, sliding)
 
 
 def on_cone(friction: np.ndarray, normal: np.ndarray, mu_used: np.ndarray) -> np.ndarray:

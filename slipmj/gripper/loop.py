@@ -54,9 +54,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from slipmj.core.controllers import ControllerKind
 from slipmj.core.noise import BandLimitedWhiteNoise
 from slipmj.core.results import RECORD_DT, RunResult
+from slipmj.core.user_controllers import controller_spec
 from slipmj.gripper import friction
 from slipmj.gripper.plant_arrays import PlantArrays
 from slipmj.gripper.stepping import SingleStepper
@@ -110,7 +110,8 @@ class ClosedLoop:
         self.stuck = np.zeros(n, bool)
         self.stuck_since = np.full(n, np.nan)
         # the coefficient of the next (then: last) step; the bar starts sliding at v0
-        self.mu_used = friction.coefficient(self.stuck, np.abs(params.v0), params)
+        self.mu_used = friction.coefficient(self.stuck, np.abs(params.v0), params,
+                                            np.zeros(n))
         self.y_floor = friction.y_floor(params.mass)
         self.dropped = np.zeros(n, bool)
         self.runaway = np.zeros(n, bool)
@@ -191,7 +192,7 @@ class ClosedLoop:
                                                           self.mu_used)
         if entered.any() or left.any():
             self.stuck_since = np.where(entered, t, np.where(left, np.nan, self.stuck_since))
-        self.mu_used = friction.coefficient(self.stuck, np.abs(v), p)
+        self.mu_used = friction.coefficient(self.stuck, np.abs(v), p, normal)
         u = self.controller.step(v + self.noise[self.k], self.dt)
         be.ctrl[:] = u
         np.maximum(self.mnf, force, out=self.mnf)
@@ -267,7 +268,8 @@ class ClosedLoop:
         if self.qpos is not None:
             extras["qpos"] = self.qpos
         return RunResult(
-            controller=ControllerKind(kind), kp=kp, ki=ki, mnf=mnf, tsd=tsd,
+            controller=controller_spec(kind).kind or controller_spec(kind), kp=kp, ki=ki,
+            mnf=mnf, tsd=tsd,
             stop_time=stop, finite_slip=finite, diverged=diverged, method=method,
             duration=float(duration), extras=extras, **series,
         )

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -31,9 +32,14 @@ class PlantArrays:
     noise_psd: float
     noise_dt: float
     seed: int
+    v_stribeck: np.ndarray | None = None
+    viscous: np.ndarray | None = None
     lag_zero: np.ndarray | None = None  # (n,) bool: lag_start "zero" (else "command")
+    stribeck: np.ndarray | None = None  # (n,) bool: friction "stribeck" (else "coulomb")
 
-    PER_SIM = ("mass", "mu", "mu_static", "v0", "tau", "disturbance")
+    PER_SIM = ("mass", "mu", "mu_static", "v0", "tau", "disturbance", "v_stribeck", "viscous")
+    #: Per-simulation flags made from a plant's choice fields.
+    FLAGS = ("lag_zero", "stribeck")
     SHARED = ("gravity", "noise_psd", "noise_dt", "seed")
 
     @classmethod
@@ -54,5 +60,14 @@ class PlantArrays:
             key: np.broadcast_to(np.array([getattr(p, key) for p in plants], float), (n,)).copy()
             for key in cls.PER_SIM
         }
-        zero = np.broadcast_to(np.array([p.lag_start == "zero" for p in plants]), (n,)).copy()
-        return cls(**arrays, **{key: getattr(first, key) for key in cls.SHARED}, lag_zero=zero)
+        def flag(test):
+            return np.broadcast_to(np.array([test(p) for p in plants]), (n,)).copy()
+
+        return cls(**arrays, **{key: getattr(first, key) for key in cls.SHARED},
+                   lag_zero=flag(lambda p: p.lag_start == "zero"),
+                   stribeck=flag(lambda p: p.friction == "stribeck"))
+
+    def subset(self, idx) -> PlantArrays:
+        """The plants of simulations ``idx`` (the shared fields unchanged)."""
+        per_sim = {k: getattr(self, k)[idx] for k in (*self.PER_SIM, *self.FLAGS)}
+        return dataclasses.replace(self, **per_sim)

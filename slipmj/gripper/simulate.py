@@ -16,16 +16,16 @@ plant the solver cannot hold (a bar too light for its contacts, see
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Callable, Sequence
 
 import mujoco
 import numpy as np
 
-from slipmj.core.controllers import ControllerKind, PIController
+from slipmj.core.controllers import ControllerKind
 from slipmj.core.plant import NOMINAL_DURATION, Plant
 from slipmj.core.results import RunResult
+from slipmj.core.user_controllers import controller_spec
 from slipmj.errors import InputError
 from slipmj.gripper import model as mm
 from slipmj.gripper import sanity
@@ -90,9 +90,9 @@ def simulate_variants(
     parts = [order[i : i + SUB_BATCH] for i in range(0, order.size, SUB_BATCH)]
     results = []
     for j, idx in enumerate(parts):
-        sub = _subset(params, idx)
+        sub = params.subset(idx)
         backend = BatchStepper(model, sub, idx.size, nthread)
-        controller = PIController.of_kind(kind, kp[idx], ki[idx])
+        controller = controller_spec(kind).build(kp[idx], ki[idx])
         loop = ClosedLoop(backend, controller, sub, duration, model.opt.timestep, record)
         every = max(1, loop.nstep // 100)
         while loop.advance():
@@ -127,11 +127,6 @@ def _by_expected_stop(kind, kp, ki, params: PlantArrays, duration) -> np.ndarray
         return np.arange(n)
     guess = closed_form.solve(kind, kp, ki, plant, duration).stop_time
     return np.argsort(np.nan_to_num(guess, nan=np.inf), kind="stable")
-
-
-def _subset(params: PlantArrays, idx) -> PlantArrays:
-    per_sim = {k: getattr(params, k)[idx] for k in PlantArrays.PER_SIM}
-    return dataclasses.replace(params, **per_sim, lag_zero=params.lag_zero[idx])
 
 
 def _merge(results: list[RunResult], order: np.ndarray, duration: float) -> RunResult:
@@ -226,7 +221,7 @@ def simulate_single(
     if kp.shape[0] != 1:
         raise InputError(f"simulate_single runs one gain pair, got {kp.shape[0]}")
     backend = SingleStepper(model, params, callback)
-    controller = PIController.of_kind(kind, kp, ki)
+    controller = controller_spec(kind).build(kp, ki)
     loop = ClosedLoop(backend, controller, params, duration, model.opt.timestep, record)
     while loop.advance():
         pass

@@ -31,7 +31,7 @@ def test_frictionless_pads_let_the_bar_fall_freely(monkeypatch):
     falls short of Euler's free fall by that amount to 0.3 % (0.56 mm after 1.73 m, at
     up to 1450 N): all the friction there is comes through the contacts' coefficient.
     """
-    def frictionless(stuck, speed, plant):
+    def frictionless(stuck, speed, plant, normal):
         return np.zeros_like(plant.mu)
 
     monkeypatch.setattr(friction, "coefficient", frictionless)
