@@ -149,11 +149,14 @@ def _gripper():
     return loop, model, simulate
 
 
-#: MuJoCo costs, measured on the project's shared 2-core machine: a fixed cost per step
-#: of a sub-batch (the Python control loop), a cost per simulation-step, and the memory
-#: of one simulation's MjData (resident; most of its arena is never touched).
-_MJ_SECONDS_PER_STEP = 1e-4
-_MJ_SECONDS_PER_SIMULATION_STEP = 1e-5
+#: MuJoCo costs, measured on the project's shared 2-core machine (``slipmj bench --only
+#: mujoco``: 150-230 us of Python per step of a sub-batch, 2.7-3.3 us per
+#: simulation-step, rounded up), and the memory of one simulation's MjData (resident;
+#: most of its arena is never touched). The estimate steps every simulation to the end:
+#: an upper bound, as runs that are done end early (mean 2.4 s of 10 s for the paper's
+#: PI grid, 0.09 s for MPI).
+_MJ_SECONDS_PER_STEP = 2.5e-4
+_MJ_SECONDS_PER_SIMULATION_STEP = 4e-6
 MJ_BYTES_PER_SIMULATION = 64 * 2**10
 
 

@@ -97,4 +97,6 @@ def run(*, only: str | None = None, quick: bool = False, nsim: int = 1000) -> di
         from slipmj.gripper import bench as mujoco_bench
 
         figures.update(mujoco_bench.bench(nsim=nsim))
+        stride = mujoco_bench.QUICK_STRIDE if quick else mujoco_bench.SWEEP_STRIDE
+        figures.update(mujoco_bench.bench_sweep(stride))
     return figures

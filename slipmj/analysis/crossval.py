@@ -6,8 +6,9 @@ piecewise-exact solver with lag or noise) on the same plants and compares MNF an
 
     rel = MuJoCo / 1-D - 1        (signed relative difference)
 
-TSD is MuJoCo's slip as it integrates it (Euler); ``tsd_trapezoid`` (the trapezoid rule
-of its velocity samples, free of Euler's -v0 dt / 2) is compared too. Stops: whether
+TSD is the trapezoid rule of MuJoCo's slip-velocity samples (what MuJoCo runs report,
+:mod:`slipmj.gripper.loop`); ``tsd_euler``, MuJoCo's own slip (Euler, short by about
+v0 dt / 2), is compared too. Stops: whether
 both models say the body stopped within the run, and how far apart the stop times are.
 
 :data:`PAPER_VARIATIONS` are the plants of the paper's robustness study (Figs. 10-14);
@@ -27,7 +28,7 @@ from slipmj.core.grids import gain_grid
 from slipmj.core.plant import NOMINAL_DURATION, Plant
 from slipmj.gripper.settings import GripperSettings
 
-_METRICS = ("mnf", "tsd", "tsd_trapezoid")
+_METRICS = ("mnf", "tsd", "tsd_euler")
 
 #: The test grid: the paper's corners plus the two checked gain pairs of FACTS.md.
 DEFAULT_KP = (10.0, 20.0, 55.0, 100.0)  # (N s/m)
@@ -74,7 +75,7 @@ def crossval(
 
     Returns:
       A dict: ``kind``, ``reference`` (the 1-D method), ``kp``, ``ki`` (the pairs,
-      ``(n,)``), for m in (mnf, tsd, tsd_trapezoid): ``m_mujoco``, ``m_exact`` (the 1-D
+      ``(n,)``), for m in (mnf, tsd, tsd_euler): ``m_mujoco``, ``m_exact`` (the 1-D
       value; the 1-D TSD for both TSDs), ``rel_m`` (``(n,)``), ``median_m`` and
       ``worst_m`` (of |rel|), ``worst_m_at`` ((kp, ki) of the worst); stops:
       ``stop_time_mujoco``, ``stop_time_exact``, ``stops_agree`` (how many pairs have
@@ -137,7 +138,7 @@ def crossval_variants(kind, kp_grid, ki_grid, plants: dict, duration=NOMINAL_DUR
             part = slice(j * n, (j + 1) * n)
             sims[label] = {
                 "mnf": result.mnf[part], "tsd": result.tsd[part],
-                "tsd_trapezoid": result.extras["tsd_trapezoid"][part],
+                "tsd_euler": result.extras["tsd_euler"][part],
                 "stop_time": result.stop_time[part], "dropped": result.extras["dropped"][part],
                 "diverged": result.diverged[part],
                 "contact_force_rms_dev": result.extras["contact_force_rms_dev"][part],
@@ -153,7 +154,7 @@ def crossval_variants(kind, kp_grid, ki_grid, plants: dict, duration=NOMINAL_DUR
                "duration": float(duration),
                **{k: sim[k] for k in ("timestep", "finger_mass", "contact")}}
         for m in _METRICS:
-            a, b = sim[m], getattr(ref, "tsd" if m == "tsd_trapezoid" else m)
+            a, b = sim[m], getattr(ref, "tsd" if m == "tsd_euler" else m)
             rel = a / b - 1.0
             worst = int(np.nanargmax(np.abs(rel)))
             row.update({
@@ -212,7 +213,7 @@ def _ms(x) -> float | None:
 
 def summary_rows(results: dict) -> list[dict]:
     """One flat, JSON-ready row per variation of ``{label: crossval result}``: median and
-    worst |rel| (%) of MNF, TSD and the trapezoid TSD, where the worst are, the stops'
+    worst |rel| (%) of MNF, TSD and MuJoCo's Euler slip, where the worst are, the stops'
     agreement and time error (ms), and the contact force's chatter."""
     rows = []
     for label, r in results.items():
@@ -245,7 +246,7 @@ def format_table(results) -> str:
     rows = summary_rows(results)
     width = max([16] + [len(r["variation"]) for r in rows])
     head = (f"{'variation':<{width}} {'kind':<4} {'n':>3}  {'MNF med / worst %':>17}  "
-            f"{'TSD med / worst %':>17} {'(at K_P, K_I)':>13}  {'trapezoid %':>15}  "
+            f"{'TSD med / worst %':>17} {'(at K_P, K_I)':>13}  {'Euler slip %':>15}  "
             f"{'stops':>5} {'err ms':>6}  {'chatter':>7}  1-D reference")
     lines = [head, "-" * len(head)]
 
@@ -259,6 +260,6 @@ def format_table(results) -> str:
         lines.append(
             f"{r['variation']:<{width}} {r['controller']:<4} {r['n']:>3}  "
             f"{pair(r, 'mnf'):>17}  {pair(r, 'tsd'):>17} {at:>13}  "
-            f"{pair(r, 'tsd_trapezoid'):>15}  {r['stops_agree']:>2}/{r['n']:<2} {err:>6}  "
+            f"{pair(r, 'tsd_euler'):>15}  {r['stops_agree']:>2}/{r['n']:<2} {err:>6}  "
             f"{r['contact_force_rms_dev_median']:>7.2g}  {r['reference']}{flags}")
     return "\n".join(lines)

@@ -8,8 +8,9 @@ from slipmj import simulation
 from slipmj.cli.options import add_force_option, positive_int
 from slipmj.core import budget
 
-#: Simulated time per MuJoCo run of the benchmark (slipmj.gripper.bench's default), s.
-BENCH_DURATION = 0.05
+#: Simulated time per MuJoCo run of the stepping benchmark (slipmj.gripper.bench's
+#: default), s.
+BENCH_DURATION = 0.5
 
 
 def register(sub) -> None:
@@ -17,7 +18,8 @@ def register(sub) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--only", choices=["1d", "mujoco"], help="benchmark one model only")
     p.add_argument("--quick", action="store_true",
-                   help="integrator on a strided grid instead of the full paper grid")
+                   help="integrator on a strided grid instead of the full paper grid, "
+                        "MuJoCo's sweep on 951 pairs instead of 6,383")
     p.add_argument("--nsim", type=positive_int, default=1000,
                    help="MuJoCo simulations per batch (%(default)s)")
     add_force_option(p)

@@ -1,6 +1,19 @@
-"""Throughput of the three ways to run many gripper simulations, on one model.
+"""Speed of the MuJoCo gripper, measured side by side in one run.
 
-All figures are simulation-steps per second (one ``mj_step`` of one simulation = 1):
+Two parts, all rates in simulation-steps per second (one ``mj_step`` of one
+simulation = 1) or gain pairs per second:
+
+:func:`bench_sweep`, the figure that matters: a uniform sample of the paper's grid (every
+``stride``-th of its 44,681 pairs, 10 s runs) through the real sweep path
+(:func:`slipmj.gripper.simulate.simulate`: sorted sub-batches, each simulation ending
+once it is done, only live ones stepped), for PI and MPI: pairs per second, the
+projected time of the full grid, the share of the time outside MuJoCo's step (the
+Python controller and bookkeeping), and the ratio to *brute force*: every pair stepped
+for the whole 10 s at ``mujoco.rollout``'s speed (open loop, all in C) on the same
+scene, measured in the same run, at the same timestep and at the 0.1 ms step of the
+earlier model.
+
+:func:`bench`, the stepping itself on ``nsim`` simulations:
 
 * ``batch_steps_per_s``: the loop of :func:`slipmj.gripper.simulate.simulate` (closed loop: MPI
   and the contact friction law in NumPy between ``mujoco.batch`` steps), after the settling;
@@ -11,11 +24,12 @@ All figures are simulation-steps per second (one ``mj_step`` of one simulation =
   ``min(nsim, loop_sims)`` simulations and scaled;
 * ``loop_scalar_steps_per_s``: the leanest such loop, a scalar Python PI without NumPy.
 
-Run ``python -m slipmj.gripper.bench`` to print them.
+Run ``python -m slipmj.gripper.bench`` (or ``slipmj bench --only mujoco``) to print them.
 """
 
 from __future__ import annotations
 
+import copy
 import time
 
 import mujoco
@@ -24,24 +38,23 @@ import numpy as np
 from slipmj.core.controllers import PIController
 from slipmj.core.grids import paper_grid
 from slipmj.core.plant import Plant
-from slipmj.core.results import RECORD_DT
 from slipmj.gripper import friction
 from slipmj.gripper import loop as mj_loop
 from slipmj.gripper import model as mm
 from slipmj.gripper.loop import ClosedLoop
+from slipmj.gripper.model import GripperIndex
 from slipmj.gripper.plant_arrays import PlantArrays
 from slipmj.gripper.settings import GripperSettings
 from slipmj.gripper.stepping import BatchStepper, SingleStepper, default_nthread
-from slipmj.onedim import closed_form
 
 #: The paper's grid: K_P 10..100 step 1 (91) x K_I 10..500 step 1 (491).
 PAPER_GRID_PAIRS = 91 * 491  # 44,681
 PAPER_DURATION = 10.0  # (s)
 
 
-def bench(nsim: int = 1000, duration: float = 0.05, nthread: int = 2, *, loop_sims: int = 20,
+def bench(nsim: int = 1000, duration: float = 0.5, nthread: int = 2, *, loop_sims: int = 20,
           settings: GripperSettings | None = None) -> dict:
-    """Measures the three throughputs on the scene at its default time step.
+    """Measures the four stepping rates on the scene at its default time step.
 
     Args:
       nsim: simulations in the batch and the rollout.
@@ -51,13 +64,8 @@ def bench(nsim: int = 1000, duration: float = 0.05, nthread: int = 2, *, loop_si
       settings: the gripper's settings (default: the packaged model).
 
     Returns:
-      dict with the three rates, their ratios, the time estimate for the paper's grid
-      (``paper_grid_hours``: 44,681 pairs x PI and MPI x 10 s, batched;
-      ``paper_grid_hours_early_end_{pi,mpi}``: as :func:`slipmj.gripper.simulate.simulate`
-      runs it, each sub-batch ending once its simulations have stopped), and the setup.
+      dict with the four rates, their ratios and the setup.
     """
-    from mujoco import rollout
-
     settings = settings or GripperSettings()
     model = mm.load_model(settings=settings)
     dt = model.opt.timestep
@@ -76,24 +84,13 @@ def bench(nsim: int = 1000, duration: float = 0.05, nthread: int = 2, *, loop_si
     for i in range(nsim):  # the settled t = 0 states, for the other two methods
         mujoco.mj_getState(model, backend.batch.get_data(i), initial[i], spec)
     u0 = backend.ctrl.copy()
+    done = backend.stats["sim_steps"]  # the settling's
     t0 = time.perf_counter()
-    while loop.advance():
+    while loop.advance():  # (a run that has stopped and settled is no longer stepped)
         pass
-    batch_rate = nsim * nstep / (time.perf_counter() - t0)
+    batch_rate = (backend.stats["sim_steps"] - done) / (time.perf_counter() - t0)
 
-    # Rollout, open loop from the same states: each grasp's first command held, and the
-    # pairs' friction of the sliding start (one model, so one value: mu).
-    mu_y, mu_z = friction.tangent_coefficients(np.array([plant.mu]),
-                                               friction.y_floor(np.array([plant.mass])))
-    pairs = list(backend.index.pairs)
-    model.pair_friction[pairs, 0], model.pair_friction[pairs, 1] = mu_y[0], mu_z[0]
-    control = np.repeat(u0[:, None, None], nstep, axis=1)
-    datas = [mujoco.MjData(model) for _ in range(nthread)]
-    with rollout.Rollout(nthread=nthread) as runner:
-        runner.rollout(model, datas, initial[:2], control[:2, :2])  # start the pool
-        t0 = time.perf_counter()
-        runner.rollout(model, datas, initial, control)
-        rollout_rate = nsim * nstep / (time.perf_counter() - t0)
+    rollout_rate = _rollout_rate(model, initial, u0, nstep, nthread, plant)
 
     # Per-simulation Python loop: simulate_single's mj_step loop with the package's
     # PIController, one simulation after the other (settling untimed).
@@ -111,7 +108,7 @@ def bench(nsim: int = 1000, duration: float = 0.05, nthread: int = 2, *, loop_si
     loop_rate = nloop * nstep / elapsed
 
     # The leanest Python loop: scalar Python PI and friction coefficient, no NumPy.
-    bar = backend.index.bar_dof
+    bar, pairs = backend.index.bar_dof, list(backend.index.pairs)
     d = mujoco.MjData(model)
     t0 = time.perf_counter()
     for i in range(nloop):
@@ -127,9 +124,6 @@ def bench(nsim: int = 1000, duration: float = 0.05, nthread: int = 2, *, loop_si
             d.ctrl[0] = max(peak, 0.0)
     scalar_rate = nloop * nstep / (time.perf_counter() - t0)
 
-    nsettle = max(1, int(round(mj_loop.SETTLE_TIME / dt)))
-    grid_steps = PAPER_GRID_PAIRS * 2 * (round(PAPER_DURATION / dt) + nsettle)
-    early = {kind: paper_grid_steps_with_early_end(kind, dt) for kind in ("pi", "mpi")}
     return {
         "nsim": nsim,
         "nthread": nthread,
@@ -143,29 +137,114 @@ def bench(nsim: int = 1000, duration: float = 0.05, nthread: int = 2, *, loop_si
         "batch_over_loop": batch_rate / loop_rate,
         "batch_over_scalar_loop": batch_rate / scalar_rate,
         "us_per_step_batch": 1e6 / batch_rate,
-        "paper_grid_hours": grid_steps / batch_rate / 3600.0,
-        "paper_grid_hours_early_end_pi": early["pi"] / batch_rate / 3600.0,
-        "paper_grid_hours_early_end_mpi": early["mpi"] / batch_rate / 3600.0,
     }
 
 
-def paper_grid_steps_with_early_end(kind: str, dt: float) -> int:
-    """Simulation-steps of the paper grid as :func:`slipmj.gripper.simulate.simulate` runs it.
+def _settled_states(model, nsim: int, nthread: int):
+    """The settled t = 0 states of ``nsim`` MPI grasps (random gains) and their first
+    commands, as :func:`slipmj.gripper.simulate.simulate` starts them."""
+    rng = np.random.default_rng(0)
+    kp, ki = rng.uniform(10, 100, nsim), rng.uniform(10, 500, nsim)
+    params = PlantArrays.of(Plant(), nsim)
+    backend = BatchStepper(model, params, nsim, min(2, nsim))
+    ClosedLoop(backend, PIController.of_kind("mpi", kp, ki), params, 1.0,
+               model.opt.timestep, record=False)
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    initial = np.empty((nsim, mujoco.mj_stateSize(model, spec)))
+    for i in range(nsim):
+        mujoco.mj_getState(model, backend.batch.get_data(i), initial[i], spec)
+    return initial, backend.ctrl.copy()
 
-    It sorts the pairs by the closed form's stop time into sub-batches of
-    ``SUB_BATCH`` and ends each once all of its simulations have been stuck for
-    ``SETTLED_HOLD``; a sub-batch holding a pair that never stops runs the full 10 s.
+
+def _rollout_rate(model, initial, u0, nstep: int, nthread: int, plant: Plant) -> float:
+    """Simulation-steps per second of ``mujoco.rollout``, open loop from ``initial``:
+    each grasp's first command held, the pairs' friction of the sliding start (one model,
+    so one value: mu). Brute force's speed."""
+    from mujoco import rollout
+
+    model = copy.copy(model)  # its pair friction is changed here
+    index = GripperIndex.of(model)
+    mu_y, mu_z = friction.tangent_coefficients(np.array([plant.mu]),
+                                               friction.y_floor(np.array([plant.mass])))
+    pairs = list(index.pairs)
+    model.pair_friction[pairs, 0], model.pair_friction[pairs, 1] = mu_y[0], mu_z[0]
+    control = np.repeat(u0[:, None, None], nstep, axis=1)
+    datas = [mujoco.MjData(model) for _ in range(nthread)]
+    with rollout.Rollout(nthread=nthread) as runner:
+        runner.rollout(model, datas, initial[:2], control[:2, :2])  # start the pool
+        t0 = time.perf_counter()
+        runner.rollout(model, datas, initial, control)
+        return initial.shape[0] * nstep / (time.perf_counter() - t0)
+
+
+#: Every this many pairs of the paper grid make the sweep's sample (6,383 pairs).
+SWEEP_STRIDE = 7
+#: The coarser sample of ``--quick`` (951 pairs).
+QUICK_STRIDE = 47
+#: The earlier model's timestep (s), brute force's second reference.
+FINE_TIMESTEP = 1e-4  # (s)
+
+
+def bench_sweep(stride: int = SWEEP_STRIDE, nthread: int = 2, *,
+                settings: GripperSettings | None = None, rollout_nsim: int = 256,
+                rollout_duration: float = 0.2) -> dict:
+    """The paper grid's PI and MPI sweeps on a uniform sample, against brute force.
+
+    Args:
+      stride: every ``stride``-th pair of :func:`slipmj.core.grids.paper_grid` (its
+        44,681 pairs in K_P-major order, so the sample covers every K_P row).
+      nthread: threads of the batches and the rollouts.
+      settings: the gripper (default: the packaged model, its 1 ms step).
+      rollout_nsim, rollout_duration: size of the rollouts that measure brute force's
+        rate (s of simulated time each).
+
+    Returns:
+      ``sweep_{pi,mpi}_*``: ``pairs``, ``seconds``, ``pairs_per_s``,
+      ``projected_grid_min`` (44,681 pairs at that rate), ``mean_simulated_s`` (how long
+      a simulation ran before it ended, of 10 s), ``us_per_sim_step`` (all the time over
+      the simulation-steps done), ``python_share`` (the time outside MuJoCo's step),
+      ``speedup_vs_brute_force`` and ``speedup_vs_brute_force_fine`` (brute force's grid
+      time over the projected one); ``brute_force_grid_min`` at the scene's step and at
+      ``FINE_TIMESTEP``, with the rollout rates they come from.
     """
+    from slipmj.gripper.simulate import simulate_variants
+
+    settings = settings or GripperSettings()
+    model = mm.load_model(settings=settings)
+    dt = model.opt.timestep
+    fine = mm.load_model(settings=settings.replace(timestep=FINE_TIMESTEP))
     kp, ki = paper_grid()
-    stop = closed_form.solve(kind, kp, ki).stop_time
-    stop = np.sort(np.nan_to_num(stop, nan=np.inf))
-    nsettle = max(1, int(round(mj_loop.SETTLE_TIME / dt)))
-    steps = 0
-    for i in range(0, stop.size, mj_loop.SUB_BATCH):
-        chunk = stop[i : i + mj_loop.SUB_BATCH]
-        until = min(PAPER_DURATION, chunk.max() + mj_loop.SETTLED_HOLD + RECORD_DT)
-        steps += chunk.size * (int(round(until / dt)) + nsettle)
-    return steps
+    kp, ki = kp[::stride], ki[::stride]
+    plant = Plant()
+    figures = {"timestep": dt, "nthread": nthread, "grid_pairs": PAPER_GRID_PAIRS}
+    brute = {}
+    for name, m in (("", model), ("_fine", fine)):
+        nstep = max(2, int(round(rollout_duration / m.opt.timestep)))
+        initial, u0 = _settled_states(m, rollout_nsim, nthread)
+        rate = _rollout_rate(m, initial, u0, nstep, nthread, plant)
+        steps = PAPER_DURATION / m.opt.timestep + int(round(mj_loop.SETTLE_TIME / m.opt.timestep))
+        brute[name] = PAPER_GRID_PAIRS * steps / rate
+        figures[f"rollout{name}_steps_per_s"] = rate
+        figures[f"brute_force{name}_grid_min"] = brute[name] / 60.0
+    figures["fine_timestep"] = FINE_TIMESTEP
+    for kind in ("pi", "mpi"):
+        stats = {}
+        r = simulate_variants(kind, kp, ki, plant, PAPER_DURATION, nthread=nthread,
+                              settings=settings, stats=stats)
+        seconds = stats["seconds"]
+        projected = PAPER_GRID_PAIRS * seconds / kp.size
+        figures.update({
+            f"sweep_{kind}_pairs": int(kp.size),
+            f"sweep_{kind}_seconds": seconds,
+            f"sweep_{kind}_pairs_per_s": kp.size / seconds,
+            f"sweep_{kind}_projected_grid_min": projected / 60.0,
+            f"sweep_{kind}_mean_simulated_s": float(np.mean(r.extras["ended_at"])),
+            f"sweep_{kind}_us_per_sim_step": 1e6 * seconds / stats["sim_steps"],
+            f"sweep_{kind}_python_share": 1.0 - stats["step_seconds"] / seconds,
+            f"sweep_{kind}_speedup_vs_brute_force": brute[""] / projected,
+            f"sweep_{kind}_speedup_vs_brute_force_fine": brute["_fine"] / projected,
+        })
+    return figures
 
 
 def main() -> None:
@@ -173,11 +252,14 @@ def main() -> None:
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--nsim", type=int, default=1000)
-    parser.add_argument("--duration", type=float, default=0.05)
+    parser.add_argument("--duration", type=float, default=0.5)
     parser.add_argument("--nthread", type=int, default=default_nthread())
+    parser.add_argument("--stride", type=int, default=SWEEP_STRIDE)
     args = parser.parse_args()
-    for key, value in bench(args.nsim, args.duration, args.nthread).items():
-        print(f"{key:>22}: {value:.4g}" if isinstance(value, float) else f"{key:>22}: {value}")
+    figures = {**bench(args.nsim, args.duration, args.nthread),
+               **bench_sweep(args.stride, args.nthread)}
+    for key, value in figures.items():
+        print(f"{key:>40}: {value:.4g}" if isinstance(value, float) else f"{key:>40}: {value}")
 
 
 if __name__ == "__main__":

@@ -31,14 +31,33 @@ the sliding grasp. The clock and the slip are then set to 0. Without lag, or wit
 model's f_n(0) = 0, and the fingers are put back to just touching the bar (at rest), so
 the released contact does not throw them off; the lag builds the force up from nothing.
 
+Each simulation ends on its own, and only the live ones are stepped
+(``BatchStepper.step(live)``):
+
+* **settled**: stuck for ``SETTLED_HOLD``, at rest (|v| < ``V_FROZEN``), the actuator
+  force on a command that no longer changes, and no noise: nothing can change any more (a
+  held bar does not creep, README), so the metrics are those at ``duration``, exactly;
+* **tail bound** (``end_early``, not while recording series): for the built-in linear PI
+  without lag, noise or a friction law other than Coulomb, once the slip still to come
+  is provably at most ``TAIL_TOL`` of the slip so far, the force still to come at most
+  ``TAIL_TOL`` above the MNF so far, and the run certainly never sticks, so its stop time
+  stays "none" (:mod:`slipmj.core.tail_bound`: the loop's modes and an energy bound, from
+  the plant and the gains). The over-damped PI runs that never stop approach their final
+  slip ``m g / (mu K_I)`` exponentially; they end here instead of at ``duration``. The
+  reported metrics are then within ``TAIL_TOL`` of the full-length run's (tests check it
+  against full-length runs), and ``extras['slip_bound']`` says by how much at most.
+
 Metrics: MNF is the maximum of the *applied* normal force: the actuator force after its
 lag and the actuator's clamp (the paper's f_n; the command itself when tau = 0 and the
-command is within range). TSD is the bar's slip as MuJoCo integrates it (Euler, a right
-Riemann sum of v). ``extras`` adds:
+command is within range). TSD is the trapezoid rule of the slip-velocity samples, which
+for MuJoCo's Euler step is ``slip + dt (v0 - v_end) / 2`` exactly: MuJoCo's own slip is a
+right Riemann sum of v and under-counts by ``v0 dt / 2`` (0.5 mm at 1 ms, 6 % of the
+grid's smallest TSD); the trapezoid removes that bias. ``extras`` adds:
 
-* ``tsd_trapezoid``: the trapezoid rule of the velocity samples, which for Euler is
-  ``tsd + dt (v0 - v_end) / 2`` exactly; it removes Euler's ``-v0 dt / 2`` bias (for
-  larger time steps);
+* ``tsd_euler``: the bar's slip as MuJoCo integrates it (the joint position), m;
+* ``ended_at``: when the simulation stopped being stepped, s (``duration`` if it ran
+  to the end); ``slip_bound``: the most its TSD could still have grown after that, m (0
+  when it ran to the end or ended settled);
 * ``mnf_command``: max of the controller's output (beyond the ctrlrange where it
   saturated; ``saturated`` marks those, and the simulate functions warn);
 * ``mnf_contact``: max of the *measured* normal force, the pads' contact-sensor sum
@@ -47,13 +66,15 @@ Riemann sum of v). ``extras`` adds:
 * ``contact_force_rms_dev``: rms over the sliding steps (v > 1 mm/s) of
   (contact normal force - applied force) / applied force, step by step: how much the
   contact force chatters (0 with the noslip solver);
-* ``dropped`` (the bar slipped past the pads), ``timestep``, ``simulated_until``.
+* ``dropped`` (the bar slipped past the pads), ``timestep``.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from slipmj.core import tail_bound
+from slipmj.core.controllers import PIController
 from slipmj.core.noise import BandLimitedWhiteNoise
 from slipmj.core.results import RECORD_DT, RunResult
 from slipmj.core.user_controllers import controller_spec
@@ -73,9 +94,17 @@ V_DIVERGED = 1e3  # (m/s)
 SETTLED_HOLD = 0.02  # (s)
 #: A stuck bar moves at 1e-19 m/s or less 20 ms after its stop (measured).
 V_FROZEN = 1e-12  # (m/s)
-#: Simulations per batch of a large sweep (sorted by expected stop time, see
-#: ``_by_expected_stop``); large enough that mujoco.batch runs at full speed.
+#: Simulations per batch of a large sweep (sorted by when they are expected to end, see
+#: ``slipmj.gripper.simulate``); large enough that mujoco.batch runs at full speed.
 SUB_BATCH = 1024
+#: Relative tolerance of the tail-bound end (-): the slip still to come at most this
+#: fraction of the TSD so far, the force still to come at most this fraction above the
+#: MNF so far. 1e-3 is a tenth of the cross-validation's median agreement (1 %).
+TAIL_TOL = 1e-3  # (-)
+#: How often the loop looks for simulations that are done (s): a multiple of
+#: ``RECORD_DT``; a simulation runs at most this much longer than it needs to, and the
+#: check's own cost stays a few % of the step's.
+END_CHECK_DT = 5e-3  # (s)
 #: The actuator force counts as settled within this fraction of the command.
 SETTLED_FORCE_TOL = 1e-9  # (-)
 #: Slip speed above which a step counts as sliding for ``contact_force_rms_dev``.
@@ -96,10 +125,11 @@ class ClosedLoop:
       params: the per-simulation plants.
       duration: run length, s; dt: physics = control step, s.
       record: keep time series every ``RECORD_DT``.
+      end_early: end simulations by the tail bound (never while recording).
     """
 
     def __init__(self, backend, controller, params: PlantArrays, duration: float,
-                 dt: float, record: bool):
+                 dt: float, record: bool, end_early: bool = True):
         self.be, self.p, self.dt = backend, params, dt
         self.controller = controller
         n = backend.velocity.shape[0]
@@ -116,12 +146,24 @@ class ClosedLoop:
         self.dropped = np.zeros(n, bool)
         self.runaway = np.zeros(n, bool)
         self.record_every = max(1, int(round(RECORD_DT / dt)))
+        self.check_every = self.record_every * max(1, int(round(END_CHECK_DT / RECORD_DT)))
         self.contact_sum = np.zeros(n)  # N summed over the current recording interval
         self.dev2_sum = np.zeros(n)  # for contact_force_rms_dev
         self.sliding_steps = np.zeros(n)
         self.series = None
         self.qpos = None  # (nt, nq) joint positions, recorded on a single MjData for rendering
-        self.ended_at = duration
+        self.live = np.ones(n, bool)
+        self._all_live = True  # then every simulation is stepped (no ids to pass)
+        self.ended_at = np.full(n, float(duration))
+        self.slip_bound = np.zeros(n)
+        self.last_check = np.zeros(n)  # the command at the previous end check, N
+        self.ended_index = np.full(n, -1)  # last recorded sample of an ended simulation
+        self.tail = None  # (n,) bool: where the tail bound applies
+        if end_early and not record and isinstance(controller, PIController):
+            mask = tail_bound.applies(monotonic=controller.monotonic, tau=params.tau,
+                                      viscous=params.viscous, stribeck=params.stribeck,
+                                      noise_psd=params.noise_psd)
+            self.tail = mask if mask.any() else None
         if record:
             nt = self.nstep // self.record_every + 1
             self.series = {k: np.zeros((n, nt)) for k in ("velocity", "slip", "force", "contact")}
@@ -179,9 +221,9 @@ class ClosedLoop:
         """One control + physics step; False once the run is over."""
         if self.k >= self.nstep:
             return False
-        be, p = self.be, self.p
+        be, p, live = self.be, self.p, self.live
         self._write_friction()
-        be.step()
+        be.step(None if self._all_live else live)
         self.k += 1
         t = self.k * self.dt
         v = be.velocity.copy()
@@ -195,10 +237,13 @@ class ClosedLoop:
         self.mu_used = friction.coefficient(self.stuck, np.abs(v), p, normal)
         u = self.controller.step(v + self.noise[self.k], self.dt)
         be.ctrl[:] = u
+        # an ended simulation is not stepped: its force, velocity and contact stay as they
+        # were, but the controller's state moves on; its command must not count
         np.maximum(self.mnf, force, out=self.mnf)
-        np.maximum(self.mnf_command, u, out=self.mnf_command)
+        np.maximum(self.mnf_command, u if self._all_live else np.where(live, u, -np.inf),
+                   out=self.mnf_command)
         self.contact_sum += normal
-        sliding = (v > V_SLIDING) & (force > 0)
+        sliding = (v > V_SLIDING) & (force > 0) & live
         dev = (normal - force) / np.where(sliding, force, 1.0)
         self.dev2_sum += np.where(sliding, dev * dev, 0.0)
         self.sliding_steps += sliding
@@ -212,31 +257,62 @@ class ClosedLoop:
             self.dropped |= x > be.index.usable_slip
             if self.series is not None:
                 self._record(self.k // self.record_every, v, x, force, measured)
-            if self._settled(t, v, force, u):
-                self._hold_to_end()
+        if self.k % self.check_every == 0:
+            self._end_where_done(t, v, force, u, be.slip.copy())
+            if not self.live.any():
+                self.k = self.nstep
                 return False
         return True
 
-    def _settled(self, t, v, force, u) -> bool:
-        """True once nothing can change any more (see ``SETTLED_HOLD``)."""
-        if self.p.noise_psd > 0 or not self.stuck.all():
-            return False
-        held = t - self.stuck_since >= SETTLED_HOLD
-        steady = np.abs(force - u) <= SETTLED_FORCE_TOL * np.maximum(u, 1.0)
-        return bool(np.all(held & steady & (np.abs(v) < V_FROZEN)))
+    def _end_where_done(self, t, v, force, u, x) -> None:
+        """Ends the live simulations that are done (see the module doc)."""
+        live = self.live
+        scale = np.maximum(np.abs(u), 1.0)
+        done = np.zeros_like(live)
+        if self.p.noise_psd == 0:
+            held = self.stuck & (t - self.stuck_since >= SETTLED_HOLD)
+            steady = (np.abs(force - u) <= SETTLED_FORCE_TOL * scale) & (
+                np.abs(u - self.last_check) <= SETTLED_FORCE_TOL * scale)
+            done = live & held & steady & (np.abs(v) < V_FROZEN)
+        self.last_check = u.copy()
+        bound = np.zeros_like(v)
+        if self.tail is not None:
+            c, p = self.controller, self.p
+            tsd = x + 0.5 * self.dt * (p.v0 - v)
+            state = (c.kp, c.ki, p.mass, p.mu, p.mass * p.gravity + p.disturbance,
+                     c.integral, v)
+            # only runs that will not stop later (or their stop time would be lost)
+            tail = self.tail & live & ~done & ~self.stuck & tail_bound.pi_will_not_stop(*state)
+            _, most_force = tail_bound.pi_tail(*state)
+            remaining = tail_bound.pi_creep_remaining(c.ki, p.mu, state[4], c.integral)
+            tail &= (remaining <= TAIL_TOL * tsd) & (most_force <= (1.0 + TAIL_TOL) * self.mnf)
+            bound = np.where(tail, remaining, 0.0)
+            done |= tail
+        # a blown-up or failed simulation gives NaN metrics whenever it ends: end it now
+        done |= live & self.runaway
+        failed = getattr(self.be, "failed", None)
+        if failed is not None:
+            done |= live & failed
+        if done.any():
+            self.live = live & ~done
+            self._all_live = False
+            self.ended_at[done] = t
+            self.slip_bound[done] = bound[done]
+            self.ended_index[done] = self.k // self.record_every
 
-    def _hold_to_end(self):
-        """Ends the run early: the recorded series keep their last values to the end."""
-        if self.series is not None:
-            last = self.k // self.record_every
+    def _fill_ended(self) -> None:
+        """The recorded series of an ended simulation keep their last values to the end."""
+        if self.series is None:
+            return
+        for i in np.flatnonzero(self.ended_index >= 0):
+            last = self.ended_index[i]
             for values in self.series.values():
-                values[:, last + 1 :] = values[:, last : last + 1]
-            if self.qpos is not None:
-                self.qpos[last + 1 :] = self.qpos[last]
-        self.ended_at = self.k * self.dt
-        self.k = self.nstep
+                values[i, last + 1 :] = values[i, last]
+        if self.qpos is not None and self.ended_index[0] >= 0:
+            self.qpos[self.ended_index[0] + 1 :] = self.qpos[self.ended_index[0]]
 
     def result(self, kind, method: str, duration: float) -> RunResult:
+        self._fill_ended()
         c, be, p = self.controller, self.be, self.p
         n = self.mnf.shape[0]
         kp = np.asarray(getattr(c, "kp", np.full(n, np.nan)), dtype=float).copy()
@@ -245,20 +321,21 @@ class ClosedLoop:
         self.runaway |= ~np.isfinite(v_end) | (np.abs(v_end) > V_DIVERGED)
         diverged = self.runaway | be.bad_warnings()
         self.dropped |= slip > be.index.usable_slip
-        tsd = np.where(diverged, np.nan, slip)
+        # Euler: slip_N = dt sum_{k=1..N} v_k, so the trapezoid of v_0..v_N is this
+        tsd = np.where(diverged, np.nan, slip + 0.5 * self.dt * (p.v0 - v_end))
         mnf = np.where(diverged, np.nan, self.mnf)
         stop = np.where(self.stuck & ~diverged & ~self.dropped, self.stuck_since, np.nan)
         finite = (np.isfinite(stop) | (ki > 0)) & ~self.dropped & ~diverged
         extras = {
-            # Euler: slip_N = dt sum_{k=1..N} v_k, so the trapezoid of v_0..v_N is this
-            "tsd_trapezoid": tsd + 0.5 * self.dt * (p.v0 - v_end),
+            "tsd_euler": np.where(diverged, np.nan, slip),
             "mnf_command": self.mnf_command.copy(),
             "saturated": self.mnf_command > be.index.grip_max,
             "mnf_contact": self.mnf_contact.copy(),
             "contact_force_rms_dev": np.sqrt(self.dev2_sum / np.maximum(self.sliding_steps, 1)),
             "dropped": self.dropped.copy(),
             "timestep": self.dt,
-            "simulated_until": self.ended_at,  # s; < duration if every run had settled
+            "ended_at": self.ended_at.copy(),
+            "slip_bound": self.slip_bound.copy(),
         }
         series = {}
         if self.series is not None:

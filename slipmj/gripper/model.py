@@ -44,8 +44,8 @@ MODEL_FILES = importlib.resources.files("slipmj") / "models" / "gripper"
 SCENE_FILE = "scene.xml"
 GRIPPER_FILE = "gripper.xml"
 
-#: Time step of scene.xml (s); accuracy study in the README.
-DEFAULT_TIMESTEP = 1e-4  # (s)
+#: Time step of scene.xml (s); accuracy and speed study in the README ("Speed").
+DEFAULT_TIMESTEP = 1e-3  # (s)
 #: Contact and friction time constants are this many time steps (refsafe's floor is 2).
 TIMECONST_STEPS = 2.0  # (-)
 

@@ -9,12 +9,14 @@
   at 1/1700, a PI TSD five times too long at 1/50,000 (a 1 mg bar with 50 g fingers).
   Lighter fingers lift the limit.
 * **A loop faster than the step** (:func:`check_loop`, a warning). The controller acts
-  one step late and Euler's position update under-counts the slip by ``v0 dt / 2``;
-  relative to a stop that takes about the loop's time constant ``m / (mu K_P)``, both
-  are about ``r = dt mu K_P / m``. Above ``LOOP_WARN`` (3 %, the cross-validation's
-  worst-case tolerance) the results are off by about r; from r = 1 on, the bar stops
-  within one step and MuJoCo's answer is meaningless (measured: a 1 g bar under MPI
-  K_P = 20, r = 1.4, slipped -1 um, i.e. upwards).
+  one step late; relative to a stop that takes about the loop's time constant
+  ``m / (mu K_P)``, that is about ``r = dt mu K_P / m``. (Euler's slip bias, as large,
+  is removed by the trapezoid TSD.) Measured over the paper's variations (``slipmj
+  crossval --variations --timestep``): worst TSD error about 0.4 r (1.4 % at
+  r = 0.035, 2.8 % at r = 0.07, both at v0 = 3 m/s), MNF about 0.1 r. Above ``LOOP_WARN`` that reaches
+  3 %, the cross-validation's worst-case tolerance; from r = 1 on, the bar stops within
+  one step and MuJoCo's answer is meaningless (measured: a 1 g bar under MPI K_P = 20,
+  r = 1.4, slipped -1 um, i.e. upwards).
 * **Commands beyond the actuator's range** (:func:`warn_saturation`): MuJoCo clamps the
   command to the ctrlrange; MNF is the force applied, the warning says how many
   simulations saturated and the largest command.
@@ -40,8 +42,10 @@ from slipmj.gripper.settings import GripperSettings
 
 #: The bar must weigh at least this fraction of one finger (-), see the module doc.
 MIN_BAR_TO_FINGER = 0.01  # (-)
-#: dt / (loop time constant) above which the results are off by about that ratio (-).
-LOOP_WARN = 0.03  # (-)
+#: dt / (loop time constant) beyond the measured range (worst TSD 2.8 % up to 0.0875) (-).
+LOOP_WARN = 0.1  # (-)
+#: Worst TSD error per unit of that ratio, measured (-).
+LOOP_ERROR_PER_RATIO = 0.4  # (-)
 #: A slip below this (m) with a downward driving force is the solver pushing the bar up.
 BACKWARDS_SLIP = -1e-9  # (m)
 
@@ -84,7 +88,7 @@ def check_loop(kp, ki, params: PlantArrays, dt: float) -> None:
     if fast.any():
         worst = float(r.max())
         what = ("MuJoCo's answer is meaningless (the bar stops within one step)" if worst >= 1
-                else f"expect errors of about {100 * worst:.2g} %")
+                else f"expect TSD errors up to about {100 * LOOP_ERROR_PER_RATIO * worst:.2g} %")
         warnings.warn(
             f"{int(fast.sum())} simulation(s) have a control loop faster than the MuJoCo "
             f"step allows: dt mu K_P / m up to {worst:.3g} (> {LOOP_WARN:g}); {what}; use a "
@@ -106,13 +110,14 @@ def flag_backwards(result, params: PlantArrays) -> None:
     """Marks runs whose bar moved up against a downward driving force as diverged (NaN
     metrics), with a warning. Changes ``result``'s arrays in place."""
     down = params.mass * params.gravity + params.disturbance >= 0
-    back = down & (result.tsd < BACKWARDS_SLIP) & ~result.diverged
+    slip = result.extras["tsd_euler"]  # the bar's position, not the trapezoid estimate
+    back = down & (slip < BACKWARDS_SLIP) & ~result.diverged
     if back.any():
         warnings.warn(
-            f"{int(back.sum())} simulation(s) slipped upwards (least TSD "
-            f"{float(result.tsd[back].min()):.3g} m) against the driving force m g + f_d: "
+            f"{int(back.sum())} simulation(s) slipped upwards (least slip "
+            f"{float(slip[back].min()):.3g} m) against the driving force m g + f_d: "
             "MuJoCo's solver cannot represent them; marked diverged", stacklevel=3)
         result.diverged[back] = True
-        for values in (result.mnf, result.tsd, result.stop_time, result.extras["tsd_trapezoid"]):
+        for values in (result.mnf, result.tsd, result.stop_time, result.extras["tsd_euler"]):
             values[back] = np.nan
         result.finite_slip[back] = False

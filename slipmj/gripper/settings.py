@@ -67,7 +67,7 @@ class GripperSettings:
       finger_mass: mass of each finger, kg (> 0).
       contact: a name of ``CONTACT_SOLVERS``: "noslip" (Coulomb) or "coupled" (MuJoCo's
         standard friction, with its finger-mass-dependent chatter).
-      timestep: physics = control step, s, or None for the scene's 1e-4 s.
+      timestep: physics = control step, s, or None for the scene's 1e-3 s.
     """
 
     finger_mass: float = DEFAULT_FINGER_MASS

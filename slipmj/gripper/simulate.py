@@ -17,6 +17,7 @@ plant the solver cannot hold (a bar too light for its contacts, see
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable, Sequence
 
 import mujoco
@@ -29,7 +30,7 @@ from slipmj.core.user_controllers import controller_spec
 from slipmj.errors import InputError
 from slipmj.gripper import model as mm
 from slipmj.gripper import sanity
-from slipmj.gripper.loop import SUB_BATCH, ClosedLoop
+from slipmj.gripper.loop import SUB_BATCH, TAIL_TOL, ClosedLoop
 from slipmj.gripper.plant_arrays import PlantArrays
 from slipmj.gripper.settings import GripperSettings
 from slipmj.gripper.stepping import BatchStepper, SingleStepper, default_nthread
@@ -76,6 +77,8 @@ def simulate_variants(
     timestep: float | None = None,
     progress: Callable[[float], None] | None = None,
     settings: GripperSettings | None = None,
+    end_early: bool = True,
+    stats: dict | None = None,
 ) -> RunResult:
     """Like :func:`simulate`, with a plant per simulation.
 
@@ -83,36 +86,49 @@ def simulate_variants(
       plants: one Plant for all, or ``n`` Plants (one per gain pair): mass, mu,
         mu_static, v0, tau and disturbance may differ; gravity, noise_psd, noise_dt and
         seed must be equal (InputError otherwise).
+      stats: if given, a dict that gets the work done: ``batch_steps`` (calls of
+        ``Batch.step``), ``sim_steps`` (simulation-steps, settling included),
+        ``step_seconds`` (wall time inside MuJoCo's step, s), ``seconds`` (all of it).
     """
+    t0 = time.perf_counter()
     kp, ki, params, model, settings = _prepare(kp, ki, plants, timestep, duration, settings)
     nthread = default_nthread() if nthread is None else int(nthread)
-    order = _by_expected_stop(kind, kp, ki, params, duration)
+    order = _by_expected_end(kind, kp, ki, params, duration)
     parts = [order[i : i + SUB_BATCH] for i in range(0, order.size, SUB_BATCH)]
     results = []
     for j, idx in enumerate(parts):
         sub = params.subset(idx)
         backend = BatchStepper(model, sub, idx.size, nthread)
         controller = controller_spec(kind).build(kp[idx], ki[idx])
-        loop = ClosedLoop(backend, controller, sub, duration, model.opt.timestep, record)
+        loop = ClosedLoop(backend, controller, sub, duration, model.opt.timestep, record,
+                          end_early=end_early)
         every = max(1, loop.nstep // 100)
         while loop.advance():
             if progress is not None and loop.k % every == 0:
                 progress((j + loop.k / loop.nstep) / len(parts))
         results.append(loop.result(kind, "mujoco-batch", duration))
+        if stats is not None:
+            for key, value in backend.stats.items():
+                stats[key] = stats.get(key, 0) + value
     result = _merge(results, np.concatenate(parts), duration)
     result.extras.update({k: getattr(params, k) for k in PlantArrays.PER_SIM})
     result.extras["nthread"] = nthread
+    if stats is not None:
+        stats["seconds"] = stats.get("seconds", 0.0) + time.perf_counter() - t0
     return _finish(result, params, settings)
 
 
-def _by_expected_stop(kind, kp, ki, params: PlantArrays, duration) -> np.ndarray:
-    """Simulation indices sorted by when the 1-D model expects them to stop.
+def _by_expected_end(kind, kp, ki, params: PlantArrays, duration) -> np.ndarray:
+    """Simulation indices sorted by when each is expected to end.
 
-    A batch ends once all its simulations have settled, so sub-batches of simulations
-    that stop at similar times end early together; those that never stop (over-damped
-    PI) share the full-length batches. The order changes no result, only the run time.
-    The closed form (no lag, no noise) is only a guess here; if it does not apply the
-    order stays as given.
+    Each simulation ends on its own (:mod:`slipmj.gripper.loop`), but a sub-batch is
+    stepped until its last one has ended, and fewer live simulations keep MuJoCo's
+    threads less busy for the same Python work per step: so simulations that end at
+    similar times go together. The 1-D model's closed form gives the stop time; a PI run
+    that never stops ends by the tail bound, after about ``ln(1 / TAIL_TOL)`` times its
+    slow time constant (the slower root of ``m s^2 + mu K_P s + mu K_I``). The order
+    changes no result, only the run time; where the closed form does not apply (lag,
+    noise, plants that differ) the order stays as given.
     """
     n = kp.size
     same = all(np.all(getattr(params, k) == getattr(params, k)[0]) for k in PlantArrays.PER_SIM)
@@ -125,8 +141,14 @@ def _by_expected_stop(kind, kp, ki, params: PlantArrays, duration) -> np.ndarray
                   disturbance=params.disturbance[0])
     if not closed_form.applies(plant, ki):
         return np.arange(n)
-    guess = closed_form.solve(kind, kp, ki, plant, duration).stop_time
-    return np.argsort(np.nan_to_num(guess, nan=np.inf), kind="stable")
+    expected = closed_form.solve(kind, kp, ki, plant, duration).stop_time
+    m, mu = plant.mass, plant.mu
+    disc = (mu * kp) ** 2 - 4.0 * m * mu * ki
+    with np.errstate(divide="ignore", invalid="ignore"):
+        slow = (mu * kp - np.sqrt(np.maximum(disc, 0.0))) / (2.0 * m)  # 1/s, >= 0
+        tail = np.log(1.0 / TAIL_TOL) / slow
+    expected = np.where(np.isfinite(expected), expected, np.minimum(duration, tail))
+    return np.argsort(np.nan_to_num(expected, nan=duration), kind="stable")
 
 
 def _merge(results: list[RunResult], order: np.ndarray, duration: float) -> RunResult:
@@ -145,7 +167,6 @@ def _merge(results: list[RunResult], order: np.ndarray, duration: float) -> RunR
     extras = {k: cat([r.extras[k] for r in results])
               for k in first.extras if np.ndim(first.extras[k]) >= 1}
     extras.update({k: v for k, v in first.extras.items() if np.ndim(v) == 0})
-    extras["simulated_until"] = max(r.extras["simulated_until"] for r in results)
     series = {}
     if first.t is not None:
         series = {"t": first.t, **{k: cat([getattr(r, k) for r in results])
@@ -166,6 +187,7 @@ def simulate(
     timestep: float | None = None,
     progress: Callable[[float], None] | None = None,
     settings: GripperSettings | None = None,
+    end_early: bool = True,
 ) -> RunResult:
     """PI or MPI on the MuJoCo gripper, one simulation per gain pair, in one batch.
 
@@ -178,22 +200,27 @@ def simulate(
         sampled every ~``RECORD_DT`` (and ``extras['contact_normal_force']``).
       nthread: batch threads; default min(2, CPUs).
       timestep: physics = control step, s; default the settings' (else scene.xml's,
-        1e-4 s).
+        1e-3 s).
       progress: called with the fraction done, about 100 times.
       settings: finger mass, contact solver, time step (default: the packaged model).
+      end_early: let PI runs end by the tail bound (False: every simulation that does
+        not settle is stepped to ``duration``; settled ones end either way, exactly).
 
     Returns:
       A RunResult; ``mnf`` is the max of the applied (clamped) actuator force, ``tsd``
       the slip at the end, ``stop_time`` the start of the final stuck interval or NaN;
-      extras (:mod:`slipmj.gripper.loop`): ``tsd_trapezoid``, ``mnf_command``,
-      ``saturated``, ``mnf_contact``, ``contact_force_rms_dev``, ``dropped`` (all
-      ``(n,)``), and ``finger_mass``, ``contact``, ``timestep``.
+      extras (:mod:`slipmj.gripper.loop`): ``tsd_euler``, ``mnf_command``,
+      ``saturated``, ``mnf_contact``, ``contact_force_rms_dev``, ``dropped``,
+      ``ended_at``, ``slip_bound`` (all ``(n,)``), and ``finger_mass``, ``contact``,
+      ``timestep``. Each simulation ends once it is done (settled, or PI's tail bound:
+      its metrics then within ``TAIL_TOL`` of the full run's, see the loop's doc).
 
     Warns:
       UserWarning: some command exceeded the actuator's range (it was clamped).
     """
     return simulate_variants(kind, kp, ki, plant, duration, record=record, nthread=nthread,
-                             timestep=timestep, progress=progress, settings=settings)
+                             timestep=timestep, progress=progress, settings=settings,
+                             end_early=end_early)
 
 
 def simulate_single(

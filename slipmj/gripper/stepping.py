@@ -7,6 +7,7 @@ and the single path give the same numbers bit for bit (a test checks it).
 from __future__ import annotations
 
 import os
+import time
 
 import mujoco
 import numpy as np
@@ -79,20 +80,31 @@ class BatchStepper(_Fields):
         self._bind(b.bind("qpos"), b.bind("qvel"), b.bind("ctrl"), b.bind("act"),
                    b.bind("qfrc_applied"), b.bind("actuator_force"), b.bind("sensordata"))
         self.failed = np.zeros(n, bool)
+        self.stats = {"batch_steps": 0, "sim_steps": 0, "step_seconds": 0.0}
 
     def reset_clock(self):
         self._time[:] = 0.0
 
-    def step(self):
+    def step(self, live: np.ndarray | None = None):
+        """One timestep of every simulation, or of those where ``live`` (``(n,)`` bool)
+        is True; a simulation that failed is not stepped again. ``stats`` counts the
+        calls, the simulation-steps and the wall time inside MuJoCo (s)."""
         from mujoco import batch as mjbatch
 
+        stats = self.stats
+        t0 = time.perf_counter()
         try:
-            if self.failed.any():
-                self.batch.step(ids=np.flatnonzero(~self.failed))
+            if live is not None or self.failed.any():
+                ids = np.flatnonzero(~self.failed if live is None else live & ~self.failed)
+                stats["sim_steps"] += ids.size
+                self.batch.step(ids=ids)
             else:
+                stats["sim_steps"] += self.failed.size
                 self.batch.step()
         except mjbatch.SimulationError as error:  # those keep their state; mark them
             self.failed[np.asarray(error.ids, int)] = True
+        stats["step_seconds"] += time.perf_counter() - t0
+        stats["batch_steps"] += 1
 
     def bad_warnings(self) -> np.ndarray:
         w = np.asarray(self.batch.warning)
@@ -122,7 +134,8 @@ class SingleStepper(_Fields):
     def reset_clock(self):
         self.data.time = 0.0
 
-    def step(self):
+    def step(self, live: np.ndarray | None = None):
+        """One timestep (``live``, if given, is ``[True]``: the loop steps only live runs)."""
         mujoco.mj_step(self.model, self.data)
         if self.callback is not None:
             self.callback(self.model, self.data)

@@ -6,10 +6,12 @@ and all but the slowest PI stops are within them; the 1-D model runs 4 s too). T
 reference is the closed form, or the piecewise-exact solver with lag or noise (same noise
 realisation, same unity-gain lag from zero force).
 
-Tolerances (issue 8): median |rel| <= 1 % and worst <= 3 % on MNF and TSD, the same stop /
-no-stop answer, stop times within 2 ms. Measured with ``slipmj crossval --variations``
-(10 s): worst MNF 0.05 %, worst TSD 0.78 % (MPI K_P = 100: Euler's -v0 dt / 2 on an 8 mm
-slip), stop times within 1.1 ms.
+Tolerances (issues 8 and 10): median |rel| <= 1 % and worst <= 3 % on MNF and TSD, the
+same stop / no-stop answer, stop times within 6 ms, at the scene's 1 ms step. Measured
+with ``slipmj crossval --variations`` (10 s runs, 1 ms): worst MNF 0.66 %, worst TSD
+2.79 % (PI K_P = 100, K_I = 500 at v0 = 3 m/s: the controller's one-step delay), largest
+median 0.60 %, stop times within 5.6 ms (the contact's 2 ms time constant and the 1 ms
+sampling).
 """
 
 import json
@@ -42,22 +44,24 @@ def test_agreement_within_tolerance(results, label):
 
 @pytest.mark.parametrize("label", list(PAPER_VARIATIONS))
 def test_same_stops_at_the_same_times(results, label):
-    """Stop / no-stop agrees for every pair; stop times within 2 ms (measured <= 1.1 ms)."""
+    """Stop / no-stop agrees for every pair; stop times within 6 ms (measured <= 5.6 ms)."""
     r = results[label]
     mj, ex = r["stop_time_mujoco"], r["stop_time_exact"]
     np.testing.assert_array_equal(np.isnan(mj), np.isnan(ex))
     assert r["stops_agree"] == len(KP) * len(KI)
     both = np.isfinite(mj)
-    np.testing.assert_allclose(mj[both], ex[both], atol=2e-3)
+    np.testing.assert_allclose(mj[both], ex[both], atol=6e-3)
     assert r["stop_error_max"] == pytest.approx(np.max(np.abs(mj - ex)[both]))
 
 
 def test_trapezoid_tsd_removes_euler_bias(results):
-    """The trapezoid TSD adds back dt (v0 - v_end) / 2; at the nominal plant it is the
-    exact model's to 0.3 % (measured 0.07 % PI, 0.05 % MPI), tighter than Euler's."""
+    """TSD is the trapezoid of the velocity samples, MuJoCo's Euler slip plus
+    dt (v0 - v_end) / 2; at the nominal plant it is the exact model's to 1 % (measured
+    0.72 % PI, 0.50 % MPI), where Euler's own slip is off by up to 6 % (MPI K_P = 100:
+    v0 dt / 2 = 0.5 mm on an 8 mm slip)."""
     r = results["nominal"]
-    assert r["worst_tsd_trapezoid"] <= 0.003
-    assert r["worst_tsd_trapezoid"] < r["worst_tsd"]
+    assert r["worst_tsd"] <= 0.01
+    assert r["worst_tsd_euler"] > 2 * r["worst_tsd"]
 
 
 def test_checked_values_of_facts(results):

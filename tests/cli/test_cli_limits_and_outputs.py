@@ -116,6 +116,7 @@ def test_bench_of_too_many_simulations(capsys, monkeypatch):
     assert main(["bench", "--only", "mujoco", "--nsim", "100000000"]) == 2
     err = error_line(capsys, "bench")
     assert "a benchmark of 100,000,000 simulation(s) x 500 steps" in err and "memory" in err
+    assert "timestep 0.001 s over 0.5 s" in err
 
 
 # -- size and time limits ------------------------------------------------------------------

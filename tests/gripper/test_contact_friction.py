@@ -13,13 +13,23 @@ from slipmj.core.plant import Plant
 from slipmj.errors import PlantError
 from slipmj.gripper import friction, loop
 from slipmj.gripper.settings import GripperSettings
-from slipmj.gripper.simulate import simulate, simulate_variants
+from slipmj.gripper import simulate as _simulate
 from slipmj.onedim import closed_form
 
 G = 9.81  # (m/s^2), Plant's default
-DT = 1e-4  # (s), the scene's timestep
+#: These physics checks run at 0.1 ms, ten times finer than the scene's step, where the
+#: controller's one-step delay is small against the tolerances checked here.
+DT = 1e-4  # (s)
 #: MuJoCo's floor on friction coefficients (mjMINMU): a pair of friction 0 keeps this.
 MJ_MIN_MU = 1e-5
+
+
+def simulate(*args, **kwargs):
+    return _simulate.simulate(*args, **{"timestep": DT, **kwargs})
+
+
+def simulate_variants(*args, **kwargs):
+    return _simulate.simulate_variants(*args, **{"timestep": DT, **kwargs})
 
 
 def test_frictionless_pads_let_the_bar_fall_freely(monkeypatch):
@@ -51,7 +61,7 @@ def test_frictionless_pads_let_the_bar_fall_freely(monkeypatch):
     monkeypatch.undo()
     held = simulate("mpi", [20.0, 100.0], [30.0, 500.0], duration=0.5)
     exact = closed_form.solve("mpi", [20.0, 100.0], [30.0, 500.0], Plant(), 0.5)
-    np.testing.assert_allclose(held.extras["tsd_trapezoid"], exact.tsd, rtol=1e-3)
+    np.testing.assert_allclose(held.tsd, exact.tsd, rtol=1e-3)
 
 
 @pytest.fixture()
@@ -70,7 +80,7 @@ def test_a_stopped_bar_does_not_creep(no_early_end):
         assert np.abs(r.velocity[0, after]).max() < 1e-15
         creep = (r.slip[0, -1] - r.slip[0, after][0]) / (r.t[-1] - r.t[after][0])
         assert abs(creep) < 1e-15, f"{kind}: creep {creep:.3g} m/s"
-        assert r.extras["simulated_until"] == 1.5
+        assert r.extras["ended_at"][0] == 1.5
 
 
 def test_borderline_stop_of_pi_10_20():
@@ -82,7 +92,7 @@ def test_borderline_stop_of_pi_10_20():
     r = simulate("pi", 10.0, 20.0, duration=3.0)
     assert exact.stop_time[0] == pytest.approx(2.21860, abs=1e-5)
     assert r.stop_time[0] == pytest.approx(exact.stop_time[0], abs=3e-3)
-    assert r.extras["tsd_trapezoid"][0] == pytest.approx(exact.tsd[0], rel=1e-4)
+    assert r.tsd[0] == pytest.approx(exact.tsd[0], rel=1e-4)
 
 
 def test_noslip_results_do_not_depend_on_the_finger_mass():
@@ -100,7 +110,7 @@ def test_noslip_results_do_not_depend_on_the_finger_mass():
         assert heavy.extras["contact_force_rms_dev"][0] < 1e-6
         exact = closed_form.solve(heavy.controller, heavy.kp, heavy.ki, Plant(), 1.0)
         np.testing.assert_allclose(heavy.mnf, exact.mnf, rtol=5e-4)
-        np.testing.assert_allclose(heavy.extras["tsd_trapezoid"], exact.tsd, rtol=5e-4)
+        np.testing.assert_allclose(heavy.tsd, exact.tsd, rtol=5e-4)
 
 
 def test_coupled_friction_departs_more_as_the_finger_grows():
@@ -148,4 +158,4 @@ def test_non_physical_plants_are_refused_or_flagged():
     s = GripperSettings(finger_mass=1e-4)
     light = simulate_variants("mpi", 0.02, 0.03, Plant(mass=1e-3), duration=0.5, settings=s)
     exact = closed_form.solve("mpi", 0.02, 0.03, Plant(mass=1e-3), 0.5)
-    np.testing.assert_allclose(light.extras["tsd_trapezoid"], exact.tsd, rtol=1e-3)
+    np.testing.assert_allclose(light.tsd, exact.tsd, rtol=1e-3)

@@ -120,9 +120,10 @@ def test_home_keyframe_holds_the_bar_without_creep():
     model = mm.load_model()
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
-    mujoco.mj_step(model, data, nstep=5000)  # 0.5 s
+    half_second = int(round(0.5 / model.opt.timestep))
+    mujoco.mj_step(model, data, nstep=half_second)
     x0 = mm.slip(data)
-    mujoco.mj_step(model, data, nstep=5000)
+    mujoco.mj_step(model, data, nstep=half_second)
     creep = (mm.slip(data) - x0) / 0.5
     assert abs(creep) < 1e-15, f"creep {creep * 1e3:.3g} mm/s"
     assert mm.pad_normal_forces(data) == pytest.approx([10.0, 10.0], rel=1e-6)
@@ -130,13 +131,15 @@ def test_home_keyframe_holds_the_bar_without_creep():
 
 
 def test_grasp_starts_settled():
-    """At t = 0 the pads already push K_P v0 in total, the bar slips at v0."""
+    """At t = 0 the pads already push K_P v0 in total, the bar slips at v0; the contact
+    force has settled on it to 1.5e-5 (measured at the 1 ms step: 20 settling steps, 10
+    contact time constants)."""
     r = simulate("pi", [10.0, 100.0], [30.0, 500.0], Plant(v0=2.0), duration=0.01, record=True)
     assert r.velocity[:, 0] == pytest.approx([2.0, 2.0])
     assert r.slip[:, 0] == pytest.approx([0.0, 0.0])
     assert r.normal_force[:, 0] == pytest.approx([20.0, 200.0])
     contact = r.extras["contact_normal_force"]
-    assert contact[:, 0] == pytest.approx([20.0, 200.0], rel=1e-6)
+    assert contact[:, 0] == pytest.approx([20.0, 200.0], rel=1e-4)
 
 
 NOISY = Plant(tau=0.05, noise_psd=1e-4, noise_dt=0.01, seed=3)
@@ -189,19 +192,43 @@ def test_bad_inputs_raise_clear_errors():
         mm.load_model(timestep=-1.0)
 
 
-def test_bench_reports_all_three_rates():
+def test_bench_reports_all_four_rates():
     from slipmj.gripper.bench import bench
 
-    out = bench(nsim=4, duration=0.002, nthread=1, loop_sims=2)
-    for key in ("batch_steps_per_s", "rollout_steps_per_s", "loop_steps_per_s", "paper_grid_hours"):
+    out = bench(nsim=4, duration=0.01, nthread=1, loop_sims=2)
+    for key in ("batch_steps_per_s", "rollout_steps_per_s", "loop_steps_per_s",
+                "loop_scalar_steps_per_s"):
         assert np.isfinite(out[key]) and out[key] > 0, key
 
 
+def test_sweep_bench_counts_what_it_ran(monkeypatch):
+    """The sweep bench's figures are consistent with each other and with its sample:
+    brute force's time is pairs x steps / the rollout's rate, the projection scales the
+    sample's time by 44,681 / pairs."""
+    from slipmj.gripper import bench
+
+    monkeypatch.setattr(bench, "PAPER_DURATION", 0.2)
+    out = bench.bench_sweep(stride=4001, nthread=1, rollout_nsim=4, rollout_duration=0.01)
+    assert out["sweep_pi_pairs"] == out["sweep_mpi_pairs"] == 12
+    for kind in ("pi", "mpi"):
+        seconds = out[f"sweep_{kind}_seconds"]
+        assert out[f"sweep_{kind}_projected_grid_min"] == pytest.approx(
+            44681 * seconds / 12 / 60)
+        assert 0 < out[f"sweep_{kind}_python_share"] < 1
+        assert 0 < out[f"sweep_{kind}_mean_simulated_s"] <= 0.2 + 1e-12
+        assert out[f"sweep_{kind}_speedup_vs_brute_force"] == pytest.approx(
+            out["brute_force_grid_min"] / out[f"sweep_{kind}_projected_grid_min"])
+    steps = 0.2 / 1e-3 + 20  # the runs and the settling, at the scene's 1 ms
+    assert out["brute_force_grid_min"] == pytest.approx(
+        44681 * steps / out["rollout_steps_per_s"] / 60)
+
+
 def test_mujoco_actuator_starts_from_zero_force():
-    """MuJoCo's lag state follows lag_start: 0 N at t = 0 and rising, or the first command."""
+    """MuJoCo's lag state follows lag_start: 0 N at t = 0 and rising, or the first command
+    (at 0.1 ms, where the controller's one-step delay stays below the 0.05 N compared)."""
     plants = [Plant(tau=0.1), Plant(tau=0.1, lag_start="command")]
-    r = simulate_variants("mpi", [30.0, 30.0], [300.0, 300.0], plants, 0.02,
-                                     record=True)
+    r = simulate_variants("mpi", [30.0, 30.0], [300.0, 300.0], plants, 0.02, record=True,
+                          timestep=1e-4)
     f = r.normal_force
     assert f[0, 0] == 0.0 and 0 < f[0, 10] < 30.0 * 0.2 and np.all(np.diff(f[0]) >= 0)
     assert f[1, 0] == pytest.approx(30.0) and f[1, -1] == pytest.approx(30.0, rel=1e-6)

@@ -38,12 +38,16 @@ def test_fig3_pi_varying_kp(pi):
 
 def test_fig4_pi_varying_ki(pi):
     """K_P = 10: K_I in {20, 30} stop, 10 does not; larger K_I, larger MNF, smaller TSD;
-    the stops within 2 ms of the exact model's (2.2186 s and 0.9139 s)."""
+    the stops near the exact model's (2.2186 s and 0.9139 s). K_I = 20's stop is
+    borderline (static friction only just holds, v and v' are both near 0 there), so its
+    time is ill-conditioned: measured 0.9 ms late at a 0.1 ms step, 9.4 ms at the scene's
+    1 ms, while its TSD and MNF agree to 2e-4 (test_contact_friction checks it at 0.1 ms)."""
     assert list(pi.stopped[FIG4]) == [False, True, True]
     assert np.all(np.diff(pi.mnf[FIG4]) > 0)
     assert np.all(np.diff(pi.tsd[FIG4]) < 0)
     exact = closed_form.solve("pi", np.array(KP)[FIG4], np.array(KI)[FIG4], Plant(), 10.0)
-    np.testing.assert_allclose(pi.stop_time[FIG4][1:], exact.stop_time[1:], atol=2e-3)
+    np.testing.assert_allclose(pi.stop_time[FIG4][1:], exact.stop_time[1:], atol=1.2e-2)
+    np.testing.assert_allclose(pi.tsd[FIG4][1:], exact.tsd[1:], rtol=1e-3)
 
 
 def test_fig7_mpi_stops_always_with_less_slip_and_the_same_force(pi, mpi):

@@ -4,15 +4,19 @@
 <mujoco model="slip_gripper scene">
   <include file="gripper.xml"/>
 
-  <!-- timestep 1e-4 s: Euler's position update makes the slip a right Riemann sum of the
-       velocity, biased by -v0 dt / 2 = -0.05 mm, 0.6 % of the grid's smallest TSD (8.3 mm).
+  <!-- timestep 1 ms: the largest step that keeps the cross-validation against the 1-D model
+       within 1 % median and 3 % worst on every variation of the paper (README, "Speed";
+       slipmj crossval --variations --timestep DT measures it), 10 times cheaper than 0.1 ms.
+       Euler's position update makes the slip a right Riemann sum of the velocity, short by
+       v0 dt / 2 = 0.5 mm; slipmj reports the trapezoid of the velocity samples instead, which
+       removes that bias exactly. The remaining error is the controller's one-step delay.
        cone elliptic, impratio 1e-4, noslip_iterations 1 (README, "Contact friction"): the main
        solver's friction rows are made so soft (effective impratio 1e-4 / 10^2 = 1e-6, see the
        pairs' y coefficient) that they never reach their cone, so MuJoCo's velocity-level coupling
        of normal and friction never pushes the pads apart; one noslip pass then solves the friction
        rows without softness on the pairs' cone: Coulomb friction at the contact's normal force,
        mu N while sliding, anything inside the cone while stuck, no creep. Newton, its defaults. -->
-  <option timestep="1e-4" integrator="Euler" cone="elliptic" impratio="1e-4" noslip_iterations="1"/>
+  <option timestep="1e-3" integrator="Euler" cone="elliptic" impratio="1e-4" noslip_iterations="1"/>
 
   <visual>
     <global offwidth="1280" offheight="960" azimuth="120" elevation="-15"/>
@@ -71,13 +75,13 @@
          mu_y = mu it would do nothing at mu = 0.7. MuJoCo softens the z row by (mu_y / mu_z)^2,
          hence the option's impratio 1e-4 = 1e-6 x 10^2. slipmj rewrites [mu_y, mu_z] per
          simulation every step (mu_static while the bar is stuck, mu while it slides).
-         solref 0.0002 1: time constant 2 x timestep, the stiffest MuJoCo's refsafe accepts,
+         solref 0.002 1: time constant 2 x timestep, the stiffest MuJoCo's refsafe accepts,
          critically damped (load_model(timestep=...) keeps 2 steps). solimp 0.99 0.99 0.001:
          constant impedance 0.99, a hard contact. -->
     <pair name="pad_left_bar" geom1="pad_left" geom2="bar" condim="3"
-          friction="7 0.7 0.005 0.0001 0.0001" solref="0.0002 1" solimp="0.99 0.99 0.001 0.5 2"/>
+          friction="7 0.7 0.005 0.0001 0.0001" solref="0.002 1" solimp="0.99 0.99 0.001 0.5 2"/>
     <pair name="pad_right_bar" geom1="pad_right" geom2="bar" condim="3"
-          friction="7 0.7 0.005 0.0001 0.0001" solref="0.0002 1" solimp="0.99 0.99 0.001 0.5 2"/>
+          friction="7 0.7 0.005 0.0001 0.0001" solref="0.002 1" solimp="0.99 0.99 0.001 0.5 2"/>
   </contact>
 
   <sensor>

@@ -1,0 +1,81 @@
+"""Each MuJoCo simulation ends once it is done, and that changes no result beyond the
+stated tolerance.
+
+Reference: the same simulations stepped to the full duration (``end_early=False`` and
+no settled end), in the same batch layout. Pairs: a uniform sample of the paper grid
+plus the corners and the borderline stops of Figs. 3-4, 10 s runs at the scene's step.
+"""
+
+import numpy as np
+import pytest
+
+from slipmj.core.grids import paper_grid
+from slipmj.gripper import loop
+from slipmj.gripper.simulate import simulate
+
+DURATION = 10.0  # (s)
+
+
+def _pairs():
+    kp, ki = paper_grid()
+    kp, ki = kp[::541], ki[::541]  # 83 pairs over every K_P row
+    extra_kp, extra_ki = [10.0, 10.0, 10.0, 100.0, 100.0, 30.0], [10.0, 20.0, 30.0, 10.0,
+                                                                   500.0, 30.0]
+    return np.concatenate([kp, extra_kp]), np.concatenate([ki, extra_ki])
+
+
+KP, KI = _pairs()
+
+
+@pytest.fixture(scope="module", params=["pi", "mpi"])
+def runs(request):
+    kind = request.param
+    early = simulate(kind, KP, KI, duration=DURATION)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(loop, "SETTLED_HOLD", np.inf)  # no settled end either
+        full = simulate(kind, KP, KI, duration=DURATION, end_early=False)
+    return kind, early, full
+
+
+def test_ended_runs_keep_their_metrics_within_the_tolerance(runs):
+    kind, early, full = runs
+    assert np.all(full.extras["ended_at"] == DURATION)
+    tol = loop.TAIL_TOL
+    gap = full.tsd - early.tsd
+    assert np.all(gap >= -1e-12) and np.all(gap <= early.extras["slip_bound"] + 1e-9)
+    assert np.all(early.extras["slip_bound"] <= tol * early.tsd)
+    np.testing.assert_allclose(early.mnf, full.mnf, rtol=tol)
+    np.testing.assert_array_equal(early.stop_time, full.stop_time)
+    np.testing.assert_array_equal(early.finite_slip, full.finite_slip)
+
+
+def test_settled_runs_are_exact_and_the_others_untouched(runs):
+    """A run that ended stuck and at rest has the full run's metrics bit for bit (a held
+    bar does not creep); a run stepped to the end is bit for bit the same as in a batch
+    where none ended (stepping only the live simulations does not disturb them)."""
+    kind, early, full = runs
+    ended = early.extras["ended_at"] < DURATION
+    settled = ended & (early.extras["slip_bound"] == 0)
+    whole = ~ended
+    for key in ("mnf", "tsd", "stop_time"):
+        a, b = getattr(early, key), getattr(full, key)
+        np.testing.assert_array_equal(a[settled | whole], b[settled | whole], err_msg=key)
+    if kind == "mpi":  # MPI always stops: every run ends settled, soon
+        assert np.all(settled) and np.max(early.extras["ended_at"]) < 2.0
+    else:  # PI: the stopping ones settle, the creeping ones end by the tail bound
+        assert settled.sum() >= 20 and (ended & ~settled).sum() >= 30 and whole.sum() >= 3
+
+
+def test_ending_early_saves_most_of_the_steps(runs):
+    kind, early, full = runs
+    saved = 1 - early.extras["ended_at"].sum() / full.extras["ended_at"].sum()
+    assert saved > {"pi": 0.6, "mpi": 0.95}[kind], saved
+
+
+def test_the_tail_bound_waits_while_series_are_recorded():
+    """Recorded series are filled with their last value after an end, which is only
+    exact for a settled run: with ``record=True`` the tail bound does not end runs."""
+    r = simulate("pi", [100.0, 10.0], [50.0, 30.0], duration=3.0, record=True)
+    assert r.extras["ended_at"][0] == 3.0 and r.extras["slip_bound"][0] == 0.0
+    assert r.extras["ended_at"][1] < 3.0  # PI 10/30 stops at 0.95 s and settles
+    np.testing.assert_array_equal(r.slip[1, -5:], r.slip[1, -1])
