@@ -19,6 +19,7 @@ def test_written_file_has_the_umask_permissions(tmp_path):
 def test_failure_leaves_neither_target_nor_temporary(tmp_path):
     target = tmp_path / "fig.png"
     with pytest.raises(RuntimeError), atomic_path(target) as tmp:
-        open(tmp, "w").write("half")
+        with open(tmp, "w") as half:
+            half.write("half")
         raise RuntimeError("interrupted")
     assert list(tmp_path.iterdir()) == []

@@ -55,7 +55,8 @@ def test_mujoco_runs_from_any_folder(installed):
 
 
 def test_an_experiment_runs_from_any_folder(installed):
-    out = _run(installed, "-m", "slipmj", "run", str(REPO / "experiments" / "fig08_mpi_pareto.yaml"),
+    experiment = REPO / "experiments" / "fig08_mpi_pareto.yaml"
+    out = _run(installed, "-m", "slipmj", "run", str(experiment),
                "--set", "sweep.kp=[20, 40]", "--set", "sweep.ki=[30]", "--set", "backend=mujoco",
                "--set", "duration=0.3", "--set", "controller=mpi", "--quiet", "--no-figures")
     assert out.returncode == 0, out.stderr

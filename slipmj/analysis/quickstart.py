@@ -1,9 +1,10 @@
-"""The main job (``slipmj quickstart``): the paper's Fig. 8 in both models, in minutes.
+"""The main job (``slipmj quickstart``): the paper's Fig. 8 in both models, in seconds.
 
 1. The exact 1-D model on the paper's whole grid, MPI and PI (:data:`FIG08`, the same
    experiment as ``experiments/fig08_mpi_pareto.yaml``): closed form, seconds.
-2. The MuJoCo gripper, MPI, on a sample of the same grid: every ``kp_step``-th K_P and
-   ``ki_step``-th K_I (default 5 N s/m and 98 N/m: 19 x 6 = 114 gain pairs).
+2. The MuJoCo gripper, MPI, on the same grid or a sample of it: every ``kp_step``-th
+   K_P and ``ki_step``-th K_I (default 1 and 1: the whole grid, 44,681 gain pairs, about
+   16 s; ``--kp-step 5 --ki-step 98`` gives 19 x 6 = 114 pairs in about a second).
 3. One figure: the exact front of the whole grid, with the exact and the MuJoCo fronts of
    the sample drawn over it, and MuJoCo against the exact model pair by pair.
 4. A close-up of the MuJoCo grasp for one Pareto-optimal pair of the sample, beside its
@@ -54,8 +55,9 @@ FIG08 = {
               "ki": {"start": 10, "stop": 500, "num": 491}},
     "figures": ["pareto"],
 }
-#: Sample of the grid run in MuJoCo: every 5th K_P (N s/m) and 98th K_I (N/m).
-KP_STEP, KI_STEP = 5, 98
+#: Sample of the grid run in MuJoCo: every K_P and every K_I, the whole grid (a few
+#: seconds per controller since each MuJoCo run ends when it is done).
+KP_STEP, KI_STEP = 1, 1
 #: The comparison file in the MuJoCo run folder (``slipmj report`` shows it).
 CROSSVAL = "crossval.json"
 #: Camera and picture size of the grasp snapshot.

@@ -13,7 +13,7 @@ def register(sub) -> None:
     from slipmj.analysis.quickstart import KI_STEP, KP_STEP
 
     p = sub.add_parser("quickstart", help="the main job: paper Fig. 8 in both models, a "
-                                          "snapshot, one HTML report (a few minutes)")
+                                          "snapshot, one HTML report (about 25 s)")
     p.add_argument("--out", default="runs/quickstart", help="folder (%(default)s)")
     p.add_argument("--kp-step", type=positive_int, default=KP_STEP,
                    help="MuJoCo sample: every N-th K_P of the paper grid (%(default)s)")

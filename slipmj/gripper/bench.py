@@ -78,7 +78,7 @@ def bench(nsim: int = 1000, duration: float = 0.5, nthread: int = 2, *, loop_sim
     # Batch, closed loop: settle every grasp (untimed), then time the control loop.
     backend = BatchStepper(model, params, nsim, nthread)
     loop = ClosedLoop(backend, PIController.of_kind("mpi", kp, ki), params, duration, dt,
-                      record=False)
+                      record=False, end_early=False, end_settled=False)  # step them all
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     initial = np.empty((nsim, mujoco.mj_stateSize(model, spec)))
     for i in range(nsim):  # the settled t = 0 states, for the other two methods
@@ -86,7 +86,7 @@ def bench(nsim: int = 1000, duration: float = 0.5, nthread: int = 2, *, loop_sim
     u0 = backend.ctrl.copy()
     done = backend.stats["sim_steps"]  # the settling's
     t0 = time.perf_counter()
-    while loop.advance():  # (a run that has stopped and settled is no longer stepped)
+    while loop.advance():
         pass
     batch_rate = (backend.stats["sim_steps"] - done) / (time.perf_counter() - t0)
 
@@ -95,17 +95,19 @@ def bench(nsim: int = 1000, duration: float = 0.5, nthread: int = 2, *, loop_sim
     # Per-simulation Python loop: simulate_single's mj_step loop with the package's
     # PIController, one simulation after the other (settling untimed).
     nloop = min(nsim, loop_sims)
-    elapsed = 0.0
+    elapsed, looped = 0.0, 0
     one_plant = PlantArrays.of(plant, 1)
     for i in range(nloop):
         single = SingleStepper(mm.load_model(settings=settings), one_plant, None)
         one = ClosedLoop(single, PIController.of_kind("mpi", kp[i : i + 1], ki[i : i + 1]),
-                         one_plant, duration, dt, record=False)
+                         one_plant, duration, dt, record=False, end_early=False,
+                         end_settled=False)
         t0 = time.perf_counter()
         while one.advance():
             pass
         elapsed += time.perf_counter() - t0
-    loop_rate = nloop * nstep / elapsed
+        looped += int(round(one.ended_at[0] / dt))  # a settled run ends early
+    loop_rate = looped / elapsed
 
     # The leanest Python loop: scalar Python PI and friction coefficient, no NumPy.
     bar, pairs = backend.index.bar_dof, list(backend.index.pairs)
@@ -204,8 +206,9 @@ def bench_sweep(stride: int = SWEEP_STRIDE, nthread: int = 2, *,
       a simulation ran before it ended, of 10 s), ``us_per_sim_step`` (all the time over
       the simulation-steps done), ``python_share`` (the time outside MuJoCo's step),
       ``speedup_vs_brute_force`` and ``speedup_vs_brute_force_fine`` (brute force's grid
-      time over the projected one); ``brute_force_grid_min`` at the scene's step and at
-      ``FINE_TIMESTEP``, with the rollout rates they come from.
+      time over the projected one); ``brute_force_grid_min`` at the scene's step and
+      ``brute_force_fine_grid_min`` at ``FINE_TIMESTEP``, with the rollout rates they
+      come from (``brute_force[_fine]_rollout_steps_per_s``).
     """
     from slipmj.gripper.simulate import simulate_variants
 
@@ -224,7 +227,7 @@ def bench_sweep(stride: int = SWEEP_STRIDE, nthread: int = 2, *,
         rate = _rollout_rate(m, initial, u0, nstep, nthread, plant)
         steps = PAPER_DURATION / m.opt.timestep + int(round(mj_loop.SETTLE_TIME / m.opt.timestep))
         brute[name] = PAPER_GRID_PAIRS * steps / rate
-        figures[f"rollout{name}_steps_per_s"] = rate
+        figures[f"brute_force{name}_rollout_steps_per_s"] = rate
         figures[f"brute_force{name}_grid_min"] = brute[name] / 60.0
     figures["fine_timestep"] = FINE_TIMESTEP
     for kind in ("pi", "mpi"):

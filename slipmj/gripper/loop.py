@@ -86,10 +86,10 @@ from slipmj.gripper.stepping import SingleStepper
 SETTLE_TIME = 0.02  # (s)
 #: Speeds above this are a blown-up simulation.
 V_DIVERGED = 1e3  # (m/s)
-#: A deterministic run (no noise) whose every simulation has been stuck this long, at
-#: rest (|v| < ``V_FROZEN``), with the actuator force settled on its (then constant)
-#: command, can change no more: the batch ends there instead of stepping on to
-#: ``duration``. A held bar does not creep (README), so the metrics are those at
+#: A simulation of a deterministic run (no noise) that has been stuck this long, at rest
+#: (|v| < ``V_FROZEN``), with the actuator force settled on a command that no longer
+#: changes, can change no more: it ends there instead of being stepped on to
+#: ``duration``. A held bar does not creep (README), so its metrics are those at
 #: ``duration``.
 SETTLED_HOLD = 0.02  # (s)
 #: A stuck bar moves at 1e-19 m/s or less 20 ms after its stop (measured).
@@ -126,10 +126,12 @@ class ClosedLoop:
       duration: run length, s; dt: physics = control step, s.
       record: keep time series every ``RECORD_DT``.
       end_early: end simulations by the tail bound (never while recording).
+      end_settled: end simulations once settled (False: step all to ``duration``, as a
+        benchmark of the stepping itself wants).
     """
 
     def __init__(self, backend, controller, params: PlantArrays, duration: float,
-                 dt: float, record: bool, end_early: bool = True):
+                 dt: float, record: bool, end_early: bool = True, end_settled: bool = True):
         self.be, self.p, self.dt = backend, params, dt
         self.controller = controller
         n = backend.velocity.shape[0]
@@ -158,6 +160,7 @@ class ClosedLoop:
         self.slip_bound = np.zeros(n)
         self.last_check = np.zeros(n)  # the command at the previous end check, N
         self.ended_index = np.full(n, -1)  # last recorded sample of an ended simulation
+        self.end_settled = end_settled
         self.tail = None  # (n,) bool: where the tail bound applies
         if end_early and not record and isinstance(controller, PIController):
             mask = tail_bound.applies(monotonic=controller.monotonic, tau=params.tau,
@@ -269,7 +272,7 @@ class ClosedLoop:
         live = self.live
         scale = np.maximum(np.abs(u), 1.0)
         done = np.zeros_like(live)
-        if self.p.noise_psd == 0:
+        if self.p.noise_psd == 0 and self.end_settled:
             held = self.stuck & (t - self.stuck_since >= SETTLED_HOLD)
             steady = (np.abs(force - u) <= SETTLED_FORCE_TOL * scale) & (
                 np.abs(u - self.last_check) <= SETTLED_FORCE_TOL * scale)

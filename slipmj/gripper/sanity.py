@@ -13,10 +13,10 @@
   ``m / (mu K_P)``, that is about ``r = dt mu K_P / m``. (Euler's slip bias, as large,
   is removed by the trapezoid TSD.) Measured over the paper's variations (``slipmj
   crossval --variations --timestep``): worst TSD error about 0.4 r (1.4 % at
-  r = 0.035, 2.8 % at r = 0.07, both at v0 = 3 m/s), MNF about 0.1 r. Above ``LOOP_WARN`` that reaches
-  3 %, the cross-validation's worst-case tolerance; from r = 1 on, the bar stops within
-  one step and MuJoCo's answer is meaningless (measured: a 1 g bar under MPI K_P = 20,
-  r = 1.4, slipped -1 um, i.e. upwards).
+  r = 0.035, 2.8 % at r = 0.07, both at v0 = 3 m/s), MNF about 0.1 r. ``LOOP_WARN``
+  (0.1) is past the measured range, where TSD may leave the cross-validation's 3 %;
+  from r = 1 on, the bar stops within one step and MuJoCo's answer is meaningless
+  (measured: a 1 g bar under MPI K_P = 20, r = 1.4, slipped -1 um, i.e. upwards).
 * **Commands beyond the actuator's range** (:func:`warn_saturation`): MuJoCo clamps the
   command to the ctrlrange; MNF is the force applied, the warning says how many
   simulations saturated and the largest command.

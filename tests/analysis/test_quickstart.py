@@ -30,8 +30,10 @@ def test_the_built_in_fig08_is_the_experiment_file():
 
 
 def test_the_sample_is_on_the_paper_grid():
-    kp, ki = quickstart.sample()
+    kp, ki = quickstart.sample(5, 98)
     assert kp == list(range(10, 101, 5)) and ki == [10, 108, 206, 304, 402, 500]
+    kp, ki = quickstart.sample()  # the default: the whole grid
+    assert kp == list(range(10, 101)) and ki == list(range(10, 501))
     with pytest.raises(quickstart.InputError, match="kp_step: expected an integer >= 1"):
         quickstart.sample(0, 1)
 

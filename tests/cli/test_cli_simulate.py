@@ -71,8 +71,10 @@ def test_plot_is_written(tmp_path, capsys):
         (["--mass", "-1"], "argument --mass: expected a value > 0 kg"),
         (["--mu", "0"], "argument --mu: expected a value > 0"),
         (["--mu-static", "0.5"], "argument --mu-static: expected a value >= mu"),
-        (["--controller", "pid"], "argument --controller: expected pi, mpi, path/to/file.py:ClassName"),
-        (["--tau", "0.1", "--method", "closed-form"], "argument --method: the closed form needs tau = 0"),
+        (["--controller", "pid"],
+         "argument --controller: expected pi, mpi, path/to/file.py:ClassName"),
+        (["--tau", "0.1", "--method", "closed-form"],
+         "argument --method: the closed form needs tau = 0"),
         (["--bogus"], "unrecognized arguments: --bogus"),
     ],
 )

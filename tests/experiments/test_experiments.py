@@ -366,7 +366,8 @@ def test_missing_mujoco_is_one_line(tmp_path, capsys, monkeypatch):
     """Without the mujoco package the MuJoCo backend is a one-line error, not a traceback."""
     import sys
 
-    for name in [m for m in sys.modules if m == "mujoco" or m.startswith(("mujoco.", "slipmj.gripper"))]:
+    for name in [m for m in sys.modules
+                 if m == "mujoco" or m.startswith(("mujoco.", "slipmj.gripper"))]:
         monkeypatch.delitem(sys.modules, name)
     monkeypatch.setitem(sys.modules, "mujoco", None)  # import mujoco -> ImportError
     assert main(["run", str(EXPERIMENTS / "fig08_mpi_pareto.yaml"), "--out", str(tmp_path),

@@ -12,8 +12,8 @@ import pytest
 from slipmj.core.plant import Plant
 from slipmj.errors import PlantError
 from slipmj.gripper import friction, loop
-from slipmj.gripper.settings import GripperSettings
 from slipmj.gripper import simulate as _simulate
+from slipmj.gripper.settings import GripperSettings
 from slipmj.onedim import closed_form
 
 G = 9.81  # (m/s^2), Plant's default

@@ -220,7 +220,7 @@ def test_sweep_bench_counts_what_it_ran(monkeypatch):
             out["brute_force_grid_min"] / out[f"sweep_{kind}_projected_grid_min"])
     steps = 0.2 / 1e-3 + 20  # the runs and the settling, at the scene's 1 ms
     assert out["brute_force_grid_min"] == pytest.approx(
-        44681 * steps / out["rollout_steps_per_s"] / 60)
+        44681 * steps / out["brute_force_rollout_steps_per_s"] / 60)
 
 
 def test_mujoco_actuator_starts_from_zero_force():
