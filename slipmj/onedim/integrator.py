@@ -36,10 +36,11 @@ from slipmj.core.user_controllers import controller_spec
 from slipmj.errors import InputError
 
 #: Default integration step, s. RK4 at 1 ms matches the closed form to < 1e-6
-#: relative over the paper's grid (benchmark: ``slipmj bench --1d``).
+#: relative over the paper's grid (benchmark: ``slipmj bench --only 1d``).
 DEFAULT_DT = 1e-3
-#: Default step of a user's (sampled) controller: its control period, s. The MuJoCo
-#: scene's timestep, so that both models sample a controller alike.
+#: Default step of a user's (sampled) controller: its control period, s. 0.1 ms, ten
+#: times finer than the MuJoCo scene's 1 ms step, so that the 1-D reference of a user's
+#: law stays within 1e-4 of the law in continuous time (README).
 SAMPLED_DT = 1e-4
 #: Bisection iterations for an event time: 2^-40 of a step, far below round-off.
 _EVENT_ITERATIONS = 40
