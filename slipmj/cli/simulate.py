@@ -19,6 +19,7 @@ from slipmj.cli.options import (
 from slipmj.core import budget
 from slipmj.core.choices import Backend, Method
 from slipmj.errors import NotApplicableError, SimulationError
+from slipmj.gripper.settings import CONTACT_SOLVERS, GripperSettings
 
 
 def register(sub) -> None:
@@ -31,6 +32,11 @@ def register(sub) -> None:
                    help="1-D only: exact solver where it applies, else the integrator")
     p.add_argument("--dt", type=positive, default=None,
                    help="integration step (1-D) or MuJoCo timestep, s")
+    p.add_argument("--finger-mass", type=positive, default=None, metavar="KG",
+                   help="MuJoCo only: each finger's mass, kg (the model's 0.05)")
+    p.add_argument("--contact", choices=list(CONTACT_SOLVERS), default=None,
+                   help="MuJoCo only: contact solver, noslip (Coulomb friction, the "
+                   "default) or coupled (MuJoCo's standard friction)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", metavar="FILE.png", help="draw v, slip and f_n over time")
     p.add_argument("--view", action="store_true",
@@ -39,9 +45,22 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
+def _gripper(args) -> GripperSettings | None:
+    """The gripper's settings from --finger-mass and --contact (None: the model's)."""
+    chosen = {k: v for k, v in (("finger_mass", args.finger_mass), ("contact", args.contact))
+              if v is not None}
+    if not chosen:
+        return None
+    if args.backend != "mujoco":
+        flag = "--" + next(iter(chosen)).replace("_", "-")
+        raise UsageError(f"{args.prog}: error: argument {flag}: needs --backend mujoco")
+    return GripperSettings(**chosen)
+
+
 def run(args) -> int:
     plant = plant_from_args(args)
     controller = controller_from_args(args)
+    gripper = _gripper(args)
     if args.plot:  # before the run: a plot that cannot be written fails now, not after it
         from slipmj.figures.canvas import image_format
 
@@ -54,13 +73,15 @@ def run(args) -> int:
 
         budget.check(simulation.estimate("mujoco", 1, plant, args.duration, dt=args.dt),
                      force=args.force)
-        result = view(controller, args.kp, args.ki, plant, args.duration, timestep=args.dt)
+        result = view(controller, args.kp, args.ki, plant, args.duration, timestep=args.dt,
+                      settings=gripper)
         print(json.dumps(result.summary(0)) if args.json else result.summary(0))
         return 0
     try:
         result = simulation.simulate(
             args.backend, controller, args.kp, args.ki, plant, args.duration,
             record=bool(args.plot), method=args.method, dt=args.dt, force=args.force,
+            gripper=gripper,
         )
     except NotApplicableError as err:
         raise UsageError(f"{args.prog}: error: argument --method: {err}") from None
@@ -72,6 +93,8 @@ def run(args) -> int:
     if controller.params:
         summary["params"] = dict(controller.params)
     summary["backend"] = args.backend
+    if args.backend == "mujoco":
+        summary["gripper"] = {k: result.extras[k] for k in ("finger_mass", "contact", "timestep")}
     summary["plant"] = dataclasses.asdict(plant)
     reference = None
     if args.plot:

@@ -19,11 +19,13 @@ def view(
     *,
     timestep: float | None = None,
     slowdown: float = 1.0,
+    settings=None,
 ) -> RunResult:
     """Runs :func:`simulate_single` in MuJoCo's passive viewer (needs a display).
 
     Args:
       slowdown: wall-clock seconds per simulated second (1 = real time).
+      settings: the gripper's :class:`~slipmj.gripper.settings.GripperSettings`.
     """
     import mujoco.viewer
 
@@ -42,7 +44,8 @@ def view(
             time.sleep(ahead)
 
     try:
-        return simulate_single(kind, kp, ki, plant, duration, timestep=timestep, callback=sync)
+        return simulate_single(kind, kp, ki, plant, duration, timestep=timestep, callback=sync,
+                               settings=settings)
     finally:
         if state["viewer"] is not None:
             state["viewer"].close()

@@ -137,3 +137,20 @@ def test_lag_start_option_and_experiment_key(capsys, tmp_path):
     assert exp.plant.lag_start == "command"
     with pytest.raises(experiment_config.ConfigError, match="plant.lag_start: expected one of"):
         experiment_config.load(FIG11, ["plant.lag_start=1"])
+
+
+def test_gripper_settings_from_the_command_line(capsys):
+    """--finger-mass and --contact reach the MuJoCo model: with the coupled solver a 1 g
+    finger shortens MPI 20/30's slip (measured -1.8 % at the 1 ms step), the default
+    noslip solver gives the exact model's to 0.1 %; on the 1-D model they are refused."""
+    exact = closed_form.solve("mpi", 20.0, 30.0, Plant(), 1.0).tsd[0]
+    base = ["--backend", "mujoco", "--controller", "mpi", "--kp", "20", "--ki", "30",
+            "--duration", "1"]
+    noslip = run_json(capsys, *base)
+    coupled = run_json(capsys, *base, "--finger-mass", "0.001", "--contact", "coupled")
+    assert noslip["gripper"] == {"finger_mass": 0.05, "contact": "noslip", "timestep": 1e-3}
+    assert coupled["gripper"]["finger_mass"] == 0.001 and coupled["gripper"]["contact"] == "coupled"
+    assert noslip["tsd"] == pytest.approx(exact, rel=1e-3)
+    assert coupled["tsd"] / exact - 1 < -0.005
+    assert main(["simulate", "--finger-mass", "0.001"]) == 2
+    assert "argument --finger-mass: needs --backend mujoco" in capsys.readouterr().err
