@@ -10,6 +10,7 @@ call would cost, and :func:`simulate` refuses work past the limits of
 from __future__ import annotations
 
 import functools
+import hashlib
 import math
 
 import numpy as np
@@ -41,6 +42,7 @@ def simulate(
     force: bool = False,
     nthread: int | None = None,
     gripper=None,
+    end_early: bool = True,
 ) -> RunResult:
     """Runs a controller for every gain pair ``(kp[i], ki[i])`` on one model.
 
@@ -63,6 +65,8 @@ def simulate(
       nthread: MuJoCo only: threads of its batch (None: the machine's cores, up to 2).
       gripper: MuJoCo only, a :class:`~slipmj.gripper.settings.GripperSettings` (finger
         mass, contact solver, timestep; ``dt`` wins over its timestep).
+      end_early: MuJoCo only: each simulation ends once it is done (stuck and at rest,
+        or PI's tail bound, :mod:`slipmj.gripper.loop`); False steps all to ``duration``.
 
     Raises:
       LimitError: the run would not fit in memory or not finish in
@@ -84,7 +88,7 @@ def simulate(
     if backend is Backend.MUJOCO:
         return _gripper()[2].simulate(
             kind, kp, ki, plant, duration, record=record, timestep=dt, progress=progress,
-            nthread=nthread, settings=gripper,
+            nthread=nthread, settings=gripper, end_early=end_early,
         )
     method = resolve_method(method, plant, ki, kind)
     if method in (Method.CLOSED_FORM, Method.PIECEWISE_EXACT):
@@ -153,8 +157,8 @@ def _gripper():
 #: mujoco``: 150-230 us of Python per step of a sub-batch, 2.7-3.3 us per
 #: simulation-step, rounded up), and the memory of one simulation's MjData (resident;
 #: most of its arena is never touched). The estimate steps every simulation to the end:
-#: an upper bound, as runs that are done end early (mean 2.4 s of 10 s for the paper's
-#: PI grid, 0.09 s for MPI).
+#: an upper bound, as runs that are done end early (mean 2.18 s of 10 s for the paper's
+#: PI grid, 0.086 s for MPI).
 _MJ_SECONDS_PER_STEP = 2.5e-4
 _MJ_SECONDS_PER_SIMULATION_STEP = 4e-6
 MJ_BYTES_PER_SIMULATION = 64 * 2**10
@@ -164,6 +168,17 @@ MJ_BYTES_PER_SIMULATION = 64 * 2**10
 def mujoco_timestep() -> float:
     """The packaged scene's timestep, s (what MuJoCo runs use without ``dt``)."""
     return float(_gripper()[1].load_model().opt.timestep)
+
+
+@functools.lru_cache(maxsize=1)
+def mujoco_model_digest() -> str:
+    """SHA-256 of the packaged model files (scene and gripper MJCF): a stored MuJoCo
+    result is only reused for the model that made it."""
+    model = _gripper()[1]
+    digest = hashlib.sha256()
+    for name in (model.SCENE_FILE, model.GRIPPER_FILE):
+        digest.update((model.MODEL_FILES / name).read_bytes())
+    return digest.hexdigest()
 
 
 def estimate(backend: Backend | str, n: int, plant: Plant = Plant(),

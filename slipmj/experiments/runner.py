@@ -54,8 +54,9 @@ from slipmj.experiments.store import (
     sha256,
 )
 
-#: Bumped when the content of a part file changes meaning (2: it stores its own key).
-PART_FORMAT = 2
+#: Bumped when the content of a part file changes meaning (2: it stores its own key; 3:
+#: MuJoCo's TSD is the trapezoid of its velocity samples and runs end when done).
+PART_FORMAT = 3
 #: Memory per simulation of a run beyond its chunks' own: the gain grid, the metrics
 #: of every group, the CSV text and the figures' points (bytes, generous).
 _MEMORY_PER_SIMULATION = 800
@@ -93,6 +94,11 @@ def plan(exp: Experiment) -> list[Chunk]:
     # A user's controller is identified by its name, params and source (an edit recomputes).
     identity = {c.value: (c.value if isinstance(c, ControllerKind) else c.fingerprint())
                 for c in exp.controllers}
+    # A MuJoCo result belongs to its model files and its step (the scene's when dt is None).
+    model = None
+    if exp.backend is Backend.MUJOCO:
+        model = {"files": simulation.mujoco_model_digest(),
+                 "timestep": exp.dt or simulation.mujoco_timestep()}
     for case in exp.cases():
         for controller in exp.controllers:
             for start in range(0, kp.size, exp.chunk_size):
@@ -105,6 +111,7 @@ def plan(exp: Experiment) -> list[Chunk]:
                     "duration": exp.duration,
                     "method": exp.method.value if exp.backend is Backend.ONE_D else None,
                     "dt": exp.dt,
+                    "model": model,
                     "record": record,
                     "kp": kp[start:stop].tolist(),
                     "ki": ki[start:stop].tolist(),

@@ -34,18 +34,25 @@ the released contact does not throw them off; the lag builds the force up from n
 Each simulation ends on its own, and only the live ones are stepped
 (``BatchStepper.step(live)``):
 
-* **settled**: stuck for ``SETTLED_HOLD``, at rest (|v| < ``V_FROZEN``), the actuator
-  force on a command that no longer changes, and no noise: nothing can change any more (a
-  held bar does not creep, README), so the metrics are those at ``duration``, exactly;
+* **settled** (the built-in PI and MPI): stuck for ``SETTLED_HOLD``, at rest
+  (|v| < ``V_FROZEN``), the actuator force on a command that no longer changes, and no
+  noise: nothing can change any more (a held bar does not creep, README), so the metrics
+  are those at ``duration`` to round-off (measured: at most 2e-11 relative on TSD, 1e-9 on
+  MNF with a lag, ``SETTLED_FORCE_TOL``). A user's controller might change its command
+  while the bar is held, so its runs are stepped to the end;
 * **tail bound** (``end_early``, not while recording series): for the built-in linear PI
   without lag, noise or a friction law other than Coulomb, once the slip still to come
   is provably at most ``TAIL_TOL`` of the slip so far, the force still to come at most
   ``TAIL_TOL`` above the MNF so far, and the run certainly never sticks, so its stop time
   stays "none" (:mod:`slipmj.core.tail_bound`: the loop's modes and an energy bound, from
   the plant and the gains). The over-damped PI runs that never stop approach their final
-  slip ``m g / (mu K_I)`` exponentially; they end here instead of at ``duration``. The
-  reported metrics are then within ``TAIL_TOL`` of the full-length run's (tests check it
-  against full-length runs), and ``extras['slip_bound']`` says by how much at most.
+  slip ``m g / (mu K_I)`` exponentially; they end here instead of at ``duration`` (never
+  while that slip would take the bar off the pads: a drop is always seen). MNF and TSD
+  are then within ``TAIL_TOL`` of the full-length run's and the stop time is the same
+  (tests check it against full-length runs); ``extras['slip_bound']`` says by how much TSD
+  could still grow. ``contact_force_rms_dev`` counts only the steps taken.
+
+``end_early=False`` steps every simulation to ``duration`` (neither end applies).
 
 Metrics: MNF is the maximum of the *applied* normal force: the actuator force after its
 lag and the actuator's clamp (the paper's f_n; the command itself when tau = 0 and the
@@ -82,7 +89,8 @@ from slipmj.gripper import friction
 from slipmj.gripper.plant_arrays import PlantArrays
 from slipmj.gripper.stepping import SingleStepper
 
-#: Contact settling before t = 0 (s): 100 contact time constants at the default step.
+#: Contact settling before t = 0 (s): 10 contact time constants (2 steps each) at the
+#: scene's 1 ms step, 20 steps.
 SETTLE_TIME = 0.02  # (s)
 #: Speeds above this are a blown-up simulation.
 V_DIVERGED = 1e3  # (m/s)
@@ -126,8 +134,8 @@ class ClosedLoop:
       duration: run length, s; dt: physics = control step, s.
       record: keep time series every ``RECORD_DT``.
       end_early: end simulations by the tail bound (never while recording).
-      end_settled: end simulations once settled (False: step all to ``duration``, as a
-        benchmark of the stepping itself wants).
+      end_settled: end simulations once settled (only with the built-in controllers;
+        False: step all to ``duration``, as a benchmark of the stepping itself wants).
     """
 
     def __init__(self, backend, controller, params: PlantArrays, duration: float,
@@ -160,7 +168,9 @@ class ClosedLoop:
         self.slip_bound = np.zeros(n)
         self.last_check = np.zeros(n)  # the command at the previous end check, N
         self.ended_index = np.full(n, -1)  # last recorded sample of an ended simulation
-        self.end_settled = end_settled
+        # A user's controller may change its command while the bar is held (a time
+        # dependence), so only the built-in law's runs end settled.
+        self.end_settled = end_settled and isinstance(controller, PIController)
         self.tail = None  # (n,) bool: where the tail bound applies
         if end_early and not record and isinstance(controller, PIController):
             mask = tail_bound.applies(monotonic=controller.monotonic, tau=params.tau,
@@ -289,6 +299,8 @@ class ClosedLoop:
             _, most_force = tail_bound.pi_tail(*state)
             remaining = tail_bound.pi_creep_remaining(c.ki, p.mu, state[4], c.integral)
             tail &= (remaining <= TAIL_TOL * tsd) & (most_force <= (1.0 + TAIL_TOL) * self.mnf)
+            # and a bar that would still slip off the pads' end must be seen to drop
+            tail &= tsd + remaining < self.be.index.usable_slip
             bound = np.where(tail, remaining, 0.0)
             done |= tail
         # a blown-up or failed simulation gives NaN metrics whenever it ends: end it now

@@ -101,7 +101,7 @@ def simulate_variants(
         backend = BatchStepper(model, sub, idx.size, nthread)
         controller = controller_spec(kind).build(kp[idx], ki[idx])
         loop = ClosedLoop(backend, controller, sub, duration, model.opt.timestep, record,
-                          end_early=end_early)
+                          end_early=end_early, end_settled=end_early)
         every = max(1, loop.nstep // 100)
         while loop.advance():
             if progress is not None and loop.k % every == 0:
@@ -203,8 +203,8 @@ def simulate(
         1e-3 s).
       progress: called with the fraction done, about 100 times.
       settings: finger mass, contact solver, time step (default: the packaged model).
-      end_early: let PI runs end by the tail bound (False: every simulation that does
-        not settle is stepped to ``duration``; settled ones end either way, exactly).
+      end_early: let each simulation end once it is done (settled, or PI's tail bound;
+        False: every simulation is stepped to ``duration``).
 
     Returns:
       A RunResult; ``mnf`` is the max of the applied (clamped) actuator force, ``tsd``
@@ -234,6 +234,7 @@ def simulate_single(
     timestep: float | None = None,
     callback: Callable[[mujoco.MjModel, mujoco.MjData], None] | None = None,
     settings: GripperSettings | None = None,
+    end_early: bool = True,
 ) -> RunResult:
     """One gain pair with a plain ``mj_step`` loop (same numbers as :func:`simulate`).
 
@@ -249,7 +250,8 @@ def simulate_single(
         raise InputError(f"simulate_single runs one gain pair, got {kp.shape[0]}")
     backend = SingleStepper(model, params, callback)
     controller = controller_spec(kind).build(kp, ki)
-    loop = ClosedLoop(backend, controller, params, duration, model.opt.timestep, record)
+    loop = ClosedLoop(backend, controller, params, duration, model.opt.timestep, record,
+                      end_early=end_early, end_settled=end_early)
     while loop.advance():
         pass
     return _finish(loop.result(kind, "mujoco-single", duration), params, settings)

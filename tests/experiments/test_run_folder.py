@@ -341,3 +341,21 @@ def test_the_table_reader_names_a_missing_column(tmp_path):
     path.write_text("case,label,controller,kp,ki,mnf\n0,,pi,10,10,1\n")
     with pytest.raises(DamagedFileError, match=r"line 1: missing column\(s\) tsd"):
         read_table(path)
+
+
+def test_a_mujoco_chunk_belongs_to_its_model_and_step(monkeypatch):
+    """A stored MuJoCo result is reused only for the model files and the time step that
+    made it: another scene (its digest) or another step gives other chunk keys; the 1-D
+    model's keys do not depend on them."""
+    from slipmj import simulation
+    from slipmj.core.choices import Backend
+    from slipmj.experiments import runner, schema
+
+    exp = schema.load(FIG08).replace(backend=Backend.MUJOCO)
+    keys = [c.key for c in runner.plan(exp)]
+    assert keys == [c.key for c in runner.plan(exp)]
+    assert set(keys).isdisjoint(c.key for c in runner.plan(exp.replace(dt=5e-4)))
+    one_d = [c.key for c in runner.plan(exp.replace(backend=Backend.ONE_D))]
+    monkeypatch.setattr(simulation, "mujoco_model_digest", lambda: "another scene")
+    assert set(keys).isdisjoint(c.key for c in runner.plan(exp))
+    assert one_d == [c.key for c in runner.plan(exp.replace(backend=Backend.ONE_D))]

@@ -1,8 +1,8 @@
 """Each MuJoCo simulation ends once it is done, and that changes no result beyond the
 stated tolerance.
 
-Reference: the same simulations stepped to the full duration (``end_early=False`` and
-no settled end), in the same batch layout. Pairs: a uniform sample of the paper grid
+Reference: the same simulations stepped to the full duration (``end_early=False``), in
+the same batch layout. Pairs: a uniform sample of the paper grid
 plus the corners and the borderline stops of Figs. 3-4, 10 s runs at the scene's step.
 """
 
@@ -31,9 +31,7 @@ KP, KI = _pairs()
 def runs(request):
     kind = request.param
     early = simulate(kind, KP, KI, duration=DURATION)
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(loop, "SETTLED_HOLD", np.inf)  # no settled end either
-        full = simulate(kind, KP, KI, duration=DURATION, end_early=False)
+    full = simulate(kind, KP, KI, duration=DURATION, end_early=False)  # no end at all
     return kind, early, full
 
 
@@ -79,3 +77,33 @@ def test_the_tail_bound_waits_while_series_are_recorded():
     assert r.extras["ended_at"][0] == 3.0 and r.extras["slip_bound"][0] == 0.0
     assert r.extras["ended_at"][1] < 3.0  # PI 10/30 stops at 0.95 s and settles
     np.testing.assert_array_equal(r.slip[1, -5:], r.slip[1, -1])
+
+
+def test_a_bar_that_would_slip_off_the_pads_is_seen_to_drop():
+    """PI whose final slip m g / (mu K_I) (with a disturbance) lies just past the pads'
+    end: the tail bound must not end it before the drop (found in review: it reported a
+    held bar with TSD 3.044 m where the full run drops it)."""
+    from slipmj.core.plant import Plant
+
+    plant = Plant(disturbance=90.19)
+    early = simulate("pi", 23.15, 46.88, plant, duration=5.0)
+    full = simulate("pi", 23.15, 46.88, plant, duration=5.0, end_early=False)
+    assert full.extras["dropped"][0] and early.extras["dropped"][0]
+    assert not early.finite_slip[0] and not full.finite_slip[0]
+
+
+def test_a_users_controller_is_stepped_to_the_end():
+    """Only the built-in laws end early: a user's class might change its command while
+    the bar is held. examples/user_pi.py (the built-in PI's law) then gives the built-in's
+    numbers bit for bit when the built-in is stepped to the end too."""
+    from pathlib import Path
+
+    from slipmj.core.user_controllers import controller_spec
+
+    path = Path(__file__).resolve().parents[2] / "examples" / "user_pi.py"
+    user = controller_spec(f"{path}:UserPI")
+    got = simulate(user, [10.0, 100.0], [30.0, 300.0], duration=2.0)
+    built_in = simulate("pi", [10.0, 100.0], [30.0, 300.0], duration=2.0, end_early=False)
+    assert np.all(got.extras["ended_at"] == 2.0)
+    for key in ("mnf", "tsd", "stop_time"):
+        np.testing.assert_array_equal(getattr(got, key), getattr(built_in, key))
