@@ -72,6 +72,26 @@ class SlipController(Protocol):
     def step(self, velocity: np.ndarray, dt: float) -> np.ndarray: ...
 
 
+def gain_arrays(kp, ki, *, check_values: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """The gains as two new float arrays of one shape ``(n,)``, from scalars or arrays.
+
+    Raises InputError for any other shape and, with ``check_values``, for gains that are
+    not finite or negative (the laws of this module need K_P, K_I >= 0; a user's
+    controller may take any value).
+    """
+    kp = np.atleast_1d(np.asarray(kp, dtype=float))
+    ki = np.atleast_1d(np.asarray(ki, dtype=float))
+    kp, ki = (np.array(g) for g in np.broadcast_arrays(kp, ki))
+    if kp.ndim != 1:
+        raise InputError(f"gains: expected scalars or 1-D arrays, got shape {kp.shape}")
+    if check_values:
+        if not (np.all(np.isfinite(kp)) and np.all(np.isfinite(ki))):
+            raise InputError("gains: expected finite numbers")
+        if np.any(kp < 0) or np.any(ki < 0):
+            raise InputError("gains: expected values >= 0 (kp in N s/m, ki in N/m)")
+    return kp, ki
+
+
 class PIController:
     """PI (``monotonic=False``) or MPI (``monotonic=True``) slip controller.
 
@@ -87,19 +107,9 @@ class PIController:
     """
 
     def __init__(self, kp, ki, *, monotonic: bool = False):
-        kp = np.atleast_1d(np.asarray(kp, dtype=float))
-        ki = np.atleast_1d(np.asarray(ki, dtype=float))
-        kp, ki = np.broadcast_arrays(kp, ki)
-        if kp.ndim != 1:
-            raise InputError(f"gains: expected scalars or 1-D arrays, got shape {kp.shape}")
-        if not (np.all(np.isfinite(kp)) and np.all(np.isfinite(ki))):
-            raise InputError("gains: expected finite numbers")
-        if np.any(kp < 0) or np.any(ki < 0):
-            raise InputError("gains: expected values >= 0 (kp in N s/m, ki in N/m)")
-        self.kp = kp.copy()
-        self.ki = ki.copy()
+        self.kp, self.ki = gain_arrays(kp, ki)
         self.monotonic = bool(monotonic)
-        n = kp.shape[0]
+        n = self.kp.shape[0]
         self.integral = np.zeros(n)
         self.peak = np.full(n, -np.inf)
         self.last_velocity = np.zeros(n)

@@ -66,6 +66,16 @@ FAST_SHARE = 0.1  # (-)
 ZETA2_MIN = 1.05  # (-)
 
 
+def pi_modes(kp, ki, mass, mu) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The sliding PI loop's rates, roots of ``m s^2 + mu K_P s + mu K_I`` (1/s), and
+    its discriminant: ``(s_fast, s_slow, disc)``. With complex roots (``disc < 0``)
+    both rates are their real part ``-mu K_P / (2 m)``."""
+    damping, stiffness = mu * kp, mu * ki  # N s/m, N/m
+    disc = damping * damping - 4.0 * mass * stiffness
+    root = np.sqrt(np.maximum(disc, 0.0))
+    return (-damping - root) / (2 * mass), (-damping + root) / (2 * mass), disc
+
+
 def pi_will_not_stop(kp, ki, mass, mu, drive, integral, velocity) -> np.ndarray:
     """True where the sliding PI loop is certain never to reach v = 0 (never stick),
     ``(n,)`` bool: over-damped with margin and its fast mode gone (module doc). Same
@@ -73,10 +83,8 @@ def pi_will_not_stop(kp, ki, mass, mu, drive, integral, velocity) -> np.ndarray:
     kp, ki, mass, mu, drive, h, v = np.broadcast_arrays(
         *(np.asarray(a, dtype=float) for a in (kp, ki, mass, mu, drive, integral, velocity)))
     with np.errstate(divide="ignore", invalid="ignore"):
-        damping, stiffness = mu * kp, mu * ki  # N s/m, N/m
-        disc = damping * damping - 4.0 * mass * stiffness
-        root = np.sqrt(np.maximum(disc, 0.0))
-        s_fast, s_slow = (-damping - root) / (2 * mass), (-damping + root) / (2 * mass)
+        s_fast, s_slow, disc = pi_modes(kp, ki, mass, mu)
+        stiffness = mu * ki  # N/m
         e = h - drive / stiffness
         # e = c_f + c_s, v = c_f s_fast + c_s s_slow; a_* = c_* s_* is each mode's share of v
         a_fast = s_fast * (v - s_slow * e) / (s_fast - s_slow)

@@ -70,19 +70,11 @@ def bench(nsim: int = 1000, duration: float = 0.5, nthread: int = 2, *, loop_sim
     model = mm.load_model(settings=settings)
     dt = model.opt.timestep
     nstep = int(round(duration / dt))
-    rng = np.random.default_rng(0)
-    kp, ki = rng.uniform(10, 100, nsim), rng.uniform(10, 500, nsim)
     plant = Plant()
-    params = PlantArrays.of(plant, nsim)
 
     # Batch, closed loop: settle every grasp (untimed), then time the control loop.
-    backend = BatchStepper(model, params, nsim, nthread)
-    loop = ClosedLoop(backend, PIController.of_kind("mpi", kp, ki), params, duration, dt,
-                      record=False, end_early=False, end_settled=False)  # step them all
-    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
-    initial = np.empty((nsim, mujoco.mj_stateSize(model, spec)))
-    for i in range(nsim):  # the settled t = 0 states, for the other two methods
-        mujoco.mj_getState(model, backend.batch.get_data(i), initial[i], spec)
+    loop, initial = _settled_batch(model, nsim, nthread, duration)
+    backend, (kp, ki) = loop.be, (loop.controller.kp, loop.controller.ki)
     u0 = backend.ctrl.copy()
     done = backend.stats["sim_steps"]  # the settling's
     t0 = time.perf_counter()
@@ -112,6 +104,7 @@ def bench(nsim: int = 1000, duration: float = 0.5, nthread: int = 2, *, loop_sim
     # The leanest Python loop: scalar Python PI and friction coefficient, no NumPy.
     bar, pairs = backend.index.bar_dof, list(backend.index.pairs)
     d = mujoco.MjData(model)
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS  # initial's
     t0 = time.perf_counter()
     for i in range(nloop):
         mujoco.mj_setState(model, d, initial[i], spec)
@@ -142,20 +135,22 @@ def bench(nsim: int = 1000, duration: float = 0.5, nthread: int = 2, *, loop_sim
     }
 
 
-def _settled_states(model, nsim: int, nthread: int):
-    """The settled t = 0 states of ``nsim`` MPI grasps (random gains) and their first
-    commands, as :func:`slipmj.gripper.simulate.simulate` starts them."""
+def _settled_batch(model, nsim: int, nthread: int, duration: float):
+    """``nsim`` MPI grasps (random gains, the nominal plant) settled in a batch, as
+    :func:`slipmj.gripper.simulate.simulate` starts them: their ClosedLoop, which steps
+    every simulation to ``duration``, and their t = 0 states ``(nsim, nstate)``
+    (``mjSTATE_FULLPHYSICS``), for the methods that start from the same states."""
     rng = np.random.default_rng(0)
     kp, ki = rng.uniform(10, 100, nsim), rng.uniform(10, 500, nsim)
     params = PlantArrays.of(Plant(), nsim)
-    backend = BatchStepper(model, params, nsim, min(2, nsim))
-    ClosedLoop(backend, PIController.of_kind("mpi", kp, ki), params, 1.0,
-               model.opt.timestep, record=False)
+    backend = BatchStepper(model, params, nsim, nthread)
+    loop = ClosedLoop(backend, PIController.of_kind("mpi", kp, ki), params, duration,
+                      model.opt.timestep, record=False, end_early=False, end_settled=False)
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     initial = np.empty((nsim, mujoco.mj_stateSize(model, spec)))
     for i in range(nsim):
         mujoco.mj_getState(model, backend.batch.get_data(i), initial[i], spec)
-    return initial, backend.ctrl.copy()
+    return loop, initial
 
 
 def _rollout_rate(model, initial, u0, nstep: int, nthread: int, plant: Plant) -> float:
@@ -223,8 +218,8 @@ def bench_sweep(stride: int = SWEEP_STRIDE, nthread: int = 2, *,
     brute = {}
     for name, m in (("", model), ("_fine", fine)):
         nstep = max(2, int(round(rollout_duration / m.opt.timestep)))
-        initial, u0 = _settled_states(m, rollout_nsim, nthread)
-        rate = _rollout_rate(m, initial, u0, nstep, nthread, plant)
+        settled, initial = _settled_batch(m, rollout_nsim, nthread, rollout_duration)
+        rate = _rollout_rate(m, initial, settled.be.ctrl.copy(), nstep, nthread, plant)
         steps = PAPER_DURATION / m.opt.timestep + int(round(mj_loop.SETTLE_TIME / m.opt.timestep))
         brute[name] = PAPER_GRID_PAIRS * steps / rate
         figures[f"brute_force{name}_rollout_steps_per_s"] = rate

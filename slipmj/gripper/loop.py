@@ -270,11 +270,11 @@ class ClosedLoop:
             self.dropped |= x > be.index.usable_slip
             if self.series is not None:
                 self._record(self.k // self.record_every, v, x, force, measured)
-        if self.k % self.check_every == 0:
-            self._end_where_done(t, v, force, u, be.slip.copy())
-            if not self.live.any():
-                self.k = self.nstep
-                return False
+            if self.k % self.check_every == 0:  # a multiple of record_every
+                self._end_where_done(t, v, force, u, x)
+                if not self.live.any():
+                    self.k = self.nstep
+                    return False
         return True
 
     def _end_where_done(self, t, v, force, u, x) -> None:

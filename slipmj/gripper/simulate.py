@@ -23,7 +23,8 @@ from collections.abc import Callable, Sequence
 import mujoco
 import numpy as np
 
-from slipmj.core.controllers import ControllerKind
+from slipmj.core import tail_bound
+from slipmj.core.controllers import ControllerKind, gain_arrays
 from slipmj.core.plant import NOMINAL_DURATION, Plant
 from slipmj.core.results import RunResult
 from slipmj.core.user_controllers import controller_spec
@@ -37,11 +38,7 @@ from slipmj.gripper.stepping import BatchStepper, SingleStepper, default_nthread
 
 
 def _prepare(kp, ki, plants, timestep, duration, settings):
-    kp = np.atleast_1d(np.asarray(kp, dtype=float))
-    ki = np.atleast_1d(np.asarray(ki, dtype=float))
-    kp, ki = (np.array(g) for g in np.broadcast_arrays(kp, ki))
-    if kp.ndim != 1:
-        raise InputError(f"gains: expected scalars or 1-D arrays, got shape {kp.shape}")
+    kp, ki = gain_arrays(kp, ki, check_values=False)  # the controller checks its values
     if not (duration > 0 and math.isfinite(duration)):
         raise InputError(f"duration: expected a number > 0 s, got {duration!r}")
     params = PlantArrays.of(plants, kp.shape[0])
@@ -142,11 +139,9 @@ def _by_expected_end(kind, kp, ki, params: PlantArrays, duration) -> np.ndarray:
     if not closed_form.applies(plant, ki):
         return np.arange(n)
     expected = closed_form.solve(kind, kp, ki, plant, duration).stop_time
-    m, mu = plant.mass, plant.mu
-    disc = (mu * kp) ** 2 - 4.0 * m * mu * ki
+    _, s_slow, _ = tail_bound.pi_modes(kp, ki, plant.mass, plant.mu)
     with np.errstate(divide="ignore", invalid="ignore"):
-        slow = (mu * kp - np.sqrt(np.maximum(disc, 0.0))) / (2.0 * m)  # 1/s, >= 0
-        tail = np.log(1.0 / TAIL_TOL) / slow
+        tail = np.log(1.0 / TAIL_TOL) / np.abs(s_slow)  # s_slow <= 0
     expected = np.where(np.isfinite(expected), expected, np.minimum(duration, tail))
     return np.argsort(np.nan_to_num(expected, nan=duration), kind="stable")
 

@@ -68,7 +68,7 @@ import math
 import numpy as np
 
 from slipmj.core.budget import FLOAT, Estimate
-from slipmj.core.controllers import ControllerKind
+from slipmj.core.controllers import ControllerKind, gain_arrays
 from slipmj.core.noise import BandLimitedWhiteNoise, sample_count
 from slipmj.core.plant import NOMINAL_DURATION, Plant
 from slipmj.core.results import RunResult
@@ -1062,14 +1062,7 @@ def solve(
         velocity, slip distance and applied normal force.
     """
     kind = ControllerKind(kind)
-    kp, ki = (np.atleast_1d(np.asarray(g, dtype=float)) for g in (kp, ki))
-    kp, ki = (np.array(g) for g in np.broadcast_arrays(kp, ki))
-    if kp.ndim != 1:
-        raise InputError(f"gains: expected scalars or 1-D arrays, got shape {kp.shape}")
-    if not (np.all(np.isfinite(kp)) and np.all(np.isfinite(ki))):
-        raise InputError("gains: expected finite numbers")
-    if np.any(kp < 0) or np.any(ki < 0):
-        raise InputError("gains: expected values >= 0 (kp in N s/m, ki in N/m)")
+    kp, ki = gain_arrays(kp, ki)
     if not (duration > 0 and math.isfinite(duration)):
         raise InputError(f"duration: expected a number > 0 s, got {duration!r}")
     solver = _Solver(kind, kp, ki, plant, duration, dense=t_eval is not None).run()
