@@ -12,7 +12,7 @@ the figures load them when first used.
 """
 
 from slipmj.core.choices import Backend, Method
-from slipmj.core.controllers import ControllerKind, PIController
+from slipmj.core.controllers import MPI, PI, Controller, PIController
 from slipmj.core.feasible import Feasibility
 from slipmj.core.feasible import analyse as feasible_gains
 from slipmj.core.grids import gain_grid, paper_grid
@@ -40,10 +40,11 @@ from slipmj.gripper.settings import GripperSettings
 from slipmj.simulation import simulate
 
 __all__ = [
-    "Backend", "ConfigError", "ControllerKind", "DamagedFileError", "Experiment", "Feasibility",
-    "GripperSettings", "InputError", "LimitError", "Method", "ModelError", "OutputError",
-    "PIController", "Plant", "PlantError", "RunFolder", "RunFolderError", "RunResult",
-    "SimulationError", "SlipmjError", "UnavailableError", "feasible_gains", "gain_grid",
-    "load_experiment", "paper_grid", "pareto_front", "pareto_mask", "run_experiment", "simulate",
+    "MPI", "PI", "Backend", "ConfigError", "Controller", "DamagedFileError", "Experiment",
+    "Feasibility", "GripperSettings", "InputError", "LimitError", "Method", "ModelError",
+    "OutputError", "PIController", "Plant", "PlantError", "RunFolder", "RunFolderError",
+    "RunResult", "SimulationError", "SlipmjError", "UnavailableError", "feasible_gains",
+    "gain_grid", "load_experiment", "paper_grid", "pareto_front", "pareto_mask",
+    "run_experiment", "simulate",
 ]
 __version__ = "0.2.0"

@@ -18,18 +18,17 @@ import numpy as np
 from slipmj.core import budget
 from slipmj.core.budget import FLOAT, Estimate
 from slipmj.core.choices import Backend, Method
-from slipmj.core.controllers import ControllerKind
+from slipmj.core.controllers import PI, Controller
 from slipmj.core.noise import sample_count
 from slipmj.core.plant import NOMINAL_DURATION, Plant
 from slipmj.core.results import RECORD_DT, RunResult
-from slipmj.core.user_controllers import ControllerSpec, controller_spec
 from slipmj.errors import InputError, NotApplicableError, UnavailableError
 from slipmj.onedim import closed_form, integrator, piecewise_exact
 
 
 def simulate(
     backend: Backend | str,
-    kind: ControllerKind | ControllerSpec | str,
+    controller: Controller | str,
     kp,
     ki,
     plant: Plant = Plant(),
@@ -48,9 +47,9 @@ def simulate(
 
     Args:
       backend: "1d" or "mujoco".
-      kind: "pi", "mpi", or a user's controller: a
-        :class:`~slipmj.core.user_controllers.ControllerSpec` or its name
-        (``path/to/file.py:ClassName``, ``package.module:ClassName``). In the 1-D model a
+      controller: :data:`~slipmj.core.controllers.PI`, ``MPI`` or a user's
+        :class:`~slipmj.core.controllers.Controller`, or its name ("pi", "mpi",
+        ``path/to/file.py:ClassName``, ``package.module:ClassName``). In the 1-D model a
         user's controller runs on the integrator, stepped every ``dt`` (default
         :data:`~slipmj.onedim.integrator.SAMPLED_DT`).
       kp, ki: gains, N s/m and N/m, scalars or ``(n,)``.
@@ -73,8 +72,7 @@ def simulate(
         :data:`~slipmj.core.budget.MAX_SECONDS` (see :func:`estimate`), unless ``force``.
     """
     backend, method = Backend(backend), Method(method)
-    spec = controller_spec(kind)
-    kind = spec.kind or spec
+    controller = Controller.of(controller)
     if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0):
         raise InputError(f"duration: expected a number > 0 s, got {duration!r}")
     if dt is not None and not (math.isfinite(dt) and dt > 0):
@@ -84,42 +82,43 @@ def simulate(
     n = np.broadcast(np.atleast_1d(kp), np.atleast_1d(ki)).size
     step = dt if dt is not None or gripper is None else gripper.timestep
     budget.check(estimate(backend, n, plant, duration, record=record, method=method, dt=step,
-                          ki=ki, controller=spec), force=force)
+                          ki=ki, controller=controller), force=force)
     if backend is Backend.MUJOCO:
         return _gripper()[2].simulate(
-            kind, kp, ki, plant, duration, record=record, timestep=dt, progress=progress,
+            controller, kp, ki, plant, duration, record=record, timestep=dt, progress=progress,
             nthread=nthread, settings=gripper, end_early=end_early,
         )
-    method = resolve_method(method, plant, ki, kind)
+    method = resolve_method(method, plant, ki, controller)
     if method in (Method.CLOSED_FORM, Method.PIECEWISE_EXACT):
         t_eval = None
         if record:
             t_eval = np.linspace(0.0, duration, _record_count(duration))
         solver = closed_form if method is Method.CLOSED_FORM else piecewise_exact
-        result = solver.solve(kind, kp, ki, plant, duration, t_eval=t_eval)
+        result = solver.solve(controller, kp, ki, plant, duration, t_eval=t_eval)
         if progress is not None:
             progress(1.0)
         return result
     return integrator.simulate(
-        kind,
+        controller,
         kp,
         ki,
         plant,
         duration,
-        dt=dt or (integrator.DEFAULT_DT if spec.kind else integrator.SAMPLED_DT),
+        dt=dt or (integrator.DEFAULT_DT if controller.builtin else integrator.SAMPLED_DT),
         record=record,
         record_dt=RECORD_DT if record else None,
         progress=progress,
     )
 
 
-def resolve_method(method: Method | str, plant: Plant, ki, controller="pi") -> Method:
+def resolve_method(method: Method | str, plant: Plant, ki,
+                   controller: Controller | str = PI) -> Method:
     """The 1-D solver ``method`` means here: ``auto`` is the closed form where it applies,
     else the piecewise-exact solver (exact too, with lag, noise and disturbance); a user's
     controller, a Stribeck law or viscous friction have no exact solution: the
     integrator."""
     method = Method(method)
-    if controller_spec(controller).kind is None:
+    if not Controller.of(controller).builtin:
         if method not in (Method.AUTO, Method.INTEGRATOR):
             raise NotApplicableError(f"the {method.value} solver covers only the built-in "
                                      "pi and mpi; a user's controller runs on the integrator")
@@ -184,7 +183,7 @@ def mujoco_model_digest() -> str:
 def estimate(backend: Backend | str, n: int, plant: Plant = Plant(),
              duration: float = NOMINAL_DURATION, *, record: bool = False,
              method: Method | str = Method.AUTO, dt: float | None = None,
-             ki=1.0, controller="pi") -> Estimate:
+             ki=1.0, controller: Controller | str = PI) -> Estimate:
     """What :func:`simulate` of ``n`` gain pairs would cost, without simulating.
 
     ``ki`` (the gains, or any value with their sign) and ``controller`` only pick the 1-D
@@ -198,7 +197,7 @@ def estimate(backend: Backend | str, n: int, plant: Plant = Plant(),
             return closed_form.estimate(n, duration, nt)
         if method is Method.PIECEWISE_EXACT:
             return piecewise_exact.estimate(n, plant, duration, nt)
-        default = integrator.DEFAULT_DT if controller_spec(controller).kind else \
+        default = integrator.DEFAULT_DT if Controller.of(controller).builtin else \
             integrator.SAMPLED_DT
         return integrator.estimate(n, plant, duration, dt=dt or default,
                                    record=record, record_dt=RECORD_DT if record else None)

@@ -23,7 +23,7 @@ import numpy as np
 from slipmj import simulation
 from slipmj.core import budget
 from slipmj.core.budget import Estimate
-from slipmj.core.controllers import ControllerKind
+from slipmj.core.controllers import Controller, builtin
 from slipmj.core.grids import gain_grid
 from slipmj.core.plant import NOMINAL_DURATION, Plant
 from slipmj.gripper.settings import GripperSettings
@@ -52,7 +52,7 @@ PAPER_VARIATIONS = {
 
 
 def crossval(
-    kind: ControllerKind | str,
+    controller: Controller | str,
     kp_grid,
     ki_grid,
     plant: Plant = Plant(),
@@ -65,7 +65,7 @@ def crossval(
     """Relative differences of MNF and TSD, MuJoCo vs the 1-D model, on a gain grid.
 
     Args:
-      kind: "pi" or "mpi".
+      controller: PI or MPI (:mod:`slipmj.core.controllers`), or "pi", "mpi".
       kp_grid: K_P values, N s/m, ``(a,)``; ki_grid: K_I values, N/m, ``(b,)``. Every
         pair of the ``a x b`` grid is simulated.
       plant: the plant of both models.
@@ -74,7 +74,7 @@ def crossval(
         :class:`~slipmj.gripper.settings.GripperSettings`, finger mass and contact solver).
 
     Returns:
-      A dict: ``kind``, ``reference`` (the 1-D method), ``kp``, ``ki`` (the pairs,
+      A dict: ``controller`` (its name), ``reference`` (the 1-D method), ``kp``, ``ki`` (the pairs,
       ``(n,)``), for m in (mnf, tsd, tsd_euler): ``m_mujoco``, ``m_exact`` (the 1-D
       value; the 1-D TSD for both TSDs), ``rel_m`` (``(n,)``), ``median_m`` and
       ``worst_m`` (of |rel|), ``worst_m_at`` ((kp, ki) of the worst); stops:
@@ -84,7 +84,7 @@ def crossval(
       much MuJoCo's contact force chatters, see :mod:`slipmj.gripper.loop`);
       ``dropped``, ``diverged``, ``timestep``, ``duration``, ``finger_mass``, ``contact``.
     """
-    return crossval_variants(kind, kp_grid, ki_grid, {"": plant}, duration,
+    return crossval_variants(controller, kp_grid, ki_grid, {"": plant}, duration,
                              timestep=timestep, nthread=nthread, settings=settings)[""]
 
 
@@ -112,7 +112,7 @@ def estimate(kp_grid, ki_grid, plants: dict, duration=NOMINAL_DURATION, *,
     return Estimate(what, est.seconds, est.memory_bytes)
 
 
-def crossval_variants(kind, kp_grid, ki_grid, plants: dict, duration=NOMINAL_DURATION, *,
+def crossval_variants(controller, kp_grid, ki_grid, plants: dict, duration=NOMINAL_DURATION, *,
                       timestep=None, nthread=None, progress=None, force=False,
                       settings=None) -> dict:
     """:func:`crossval` for several plants, ``{label: Plant}`` -> ``{label: result}``.
@@ -123,7 +123,7 @@ def crossval_variants(kind, kp_grid, ki_grid, plants: dict, duration=NOMINAL_DUR
     budget.check(estimate(kp_grid, ki_grid, plants, duration, timestep=timestep), force=force)
     from slipmj.gripper.simulate import simulate_variants  # imports mujoco
 
-    kind = ControllerKind(kind)
+    controller = builtin(controller)
     kp, ki = gain_grid(kp_grid, ki_grid)
     n = kp.size
     labels = list(plants)
@@ -132,7 +132,7 @@ def crossval_variants(kind, kp_grid, ki_grid, plants: dict, duration=NOMINAL_DUR
     for group in batches:
         tiled = [plants[label] for label in group for _ in range(n)]
         result = simulate_variants(
-            kind, np.tile(kp, len(group)), np.tile(ki, len(group)), tiled, duration,
+            controller, np.tile(kp, len(group)), np.tile(ki, len(group)), tiled, duration,
             timestep=timestep, nthread=nthread, settings=settings)
         for j, label in enumerate(group):
             part = slice(j * n, (j + 1) * n)
@@ -149,8 +149,8 @@ def crossval_variants(kind, kp_grid, ki_grid, plants: dict, duration=NOMINAL_DUR
     out = {}
     for label in labels:
         plant, sim = plants[label], sims[label]
-        ref = simulation.simulate("1d", kind, kp, ki, plant, duration, force=True)
-        row = {"kind": kind.value, "reference": ref.method, "kp": kp, "ki": ki,
+        ref = simulation.simulate("1d", controller, kp, ki, plant, duration, force=True)
+        row = {"controller": controller.name, "reference": ref.method, "kp": kp, "ki": ki,
                "duration": float(duration),
                **{k: sim[k] for k in ("timestep", "finger_mass", "contact")}}
         for m in _METRICS:
@@ -182,7 +182,7 @@ def _stops(mujoco_stop, exact_stop) -> dict:
     }
 
 
-def finger_mass_study(kind, kp_grid, ki_grid, finger_masses, *, contact="noslip",
+def finger_mass_study(controller, kp_grid, ki_grid, finger_masses, *, contact="noslip",
                       plant: Plant = Plant(), duration=NOMINAL_DURATION, timestep=None,
                       nthread=None, force=False) -> dict:
     """:func:`crossval` at the plant for each finger mass (kg), one contact solver:
@@ -191,7 +191,7 @@ def finger_mass_study(kind, kp_grid, ki_grid, finger_masses, *, contact="noslip"
     out = {}
     for mass in finger_masses:
         settings = GripperSettings(finger_mass=mass, contact=contact, timestep=timestep)
-        result = crossval_variants(kind, kp_grid, ki_grid, {"": plant}, duration,
+        result = crossval_variants(controller, kp_grid, ki_grid, {"": plant}, duration,
                                    timestep=timestep, nthread=nthread, force=force,
                                    settings=settings)[""]
         out[finger_label(mass)] = result
@@ -217,7 +217,7 @@ def summary_rows(results: dict) -> list[dict]:
     agreement and time error (ms), and the contact force's chatter."""
     rows = []
     for label, r in results.items():
-        row = {"variation": label or "nominal", "controller": r["kind"],
+        row = {"variation": label or "nominal", "controller": r["controller"],
                "contact": r["contact"], "finger_mass_g": round(1e3 * r["finger_mass"], 6),
                "n": int(len(r["kp"])), "reference": r["reference"]}
         for m in _METRICS:
@@ -238,7 +238,7 @@ def format_table(results) -> str:
     """A plain-text table of one or several :func:`crossval` results (or a dict of them):
     one line per variation, |rel| in %, stops as agreeing / all and the largest stop-time
     error, the median rms chatter of the contact force relative to the applied force."""
-    if isinstance(results, dict) and "kind" in results:
+    if isinstance(results, dict) and "controller" in results:
         results = {"": results}
     elif not isinstance(results, dict):
         results = {"": results[0]} if len(results) == 1 else {

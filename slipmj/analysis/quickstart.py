@@ -30,7 +30,7 @@ import numpy as np
 
 from slipmj.analysis.report import Lead, build_html
 from slipmj.atomic import atomic_write
-from slipmj.core.controllers import ControllerKind
+from slipmj.core.controllers import MPI
 from slipmj.core.grids import PAPER_KI, PAPER_KP
 from slipmj.core.pareto import pareto_front
 from slipmj.core.results import RunResult
@@ -137,13 +137,13 @@ def agreement_rows(exact: RunResult, mujoco: RunResult) -> list[dict]:
         rel = getattr(mujoco, m) / getattr(exact, m) - 1.0
         ok = np.isfinite(rel)
         worst = int(np.flatnonzero(ok)[np.argmax(np.abs(rel[ok]))])
-        rows.append({"controller": mujoco.controller.value, "metric": m.upper(),
+        rows.append({"controller": mujoco.controller.name, "metric": m.upper(),
                      "pairs": int(ok.sum()),
                      "median_rel_pct": round(100 * float(np.median(np.abs(rel[ok]))), 4),
                      "worst_rel_pct": round(100 * float(abs(rel[worst])), 4),
                      "worst_at_kp": float(exact.kp[worst]), "worst_at_ki": float(exact.ki[worst])})
     stops = np.isfinite(exact.stop_time) == np.isfinite(mujoco.stop_time)
-    rows.append({"controller": mujoco.controller.value, "metric": "same stop / no stop",
+    rows.append({"controller": mujoco.controller.name, "metric": "same stop / no stop",
                  "pairs": int(stops.size), "median_rel_pct": None, "worst_rel_pct": None,
                  "agree": int(stops.sum())})
     return rows
@@ -184,7 +184,7 @@ def run(out_dir="runs/quickstart", *, kp_step: int = KP_STEP, ki_step: int = KI_
 
     one_d = stage("1-D model, paper grid", exact_exp, out / "fig08_1d")
     mj = stage("MuJoCo gripper, sample", mujoco_exp, out / "fig08_mujoco")
-    exact = next(g.result for g in one_d.groups if g.controller is ControllerKind.MPI)
+    exact = next(g.result for g in one_d.groups if g.controller == MPI)
     mujoco = mj.groups[0].result
     exact_sample = _rows_of(exact, mujoco.kp, mujoco.ki)
     agreement = agreement_rows(exact_sample, mujoco)

@@ -59,12 +59,12 @@ def run(args) -> int:
     folder.check_writable()  # before an hour of MuJoCo, not after it
     rows = []
     with folder.lock(wait=args.wait):
-        for kind in args.controller:
+        for controller in args.controller:
             results = {}
             for mass in masses:
                 settings = GripperSettings(finger_mass=mass, contact=args.contact,
                                            timestep=args.timestep)
-                part = crossval_variants(kind, args.kp, args.ki, plants, args.duration,
+                part = crossval_variants(controller, args.kp, args.ki, plants, args.duration,
                                          timestep=args.timestep, force=args.force,
                                          settings=settings)
                 if len(masses) > 1:

@@ -7,8 +7,9 @@ import argparse
 import dataclasses
 import math
 
+from slipmj.core.controllers import Controller
 from slipmj.core.plant import NOMINAL_DURATION, Plant, quantity
-from slipmj.core.user_controllers import controller_spec, load_class
+from slipmj.core.user_controllers import load_class
 from slipmj.errors import InputError, PlantError
 
 
@@ -111,13 +112,13 @@ def controller_from_args(args):
         except yaml.YAMLError:
             params[key.strip()] = value
     try:
-        spec = controller_spec(args.controller, params)
-        if spec.kind is None:
-            load_class(spec.name)
+        controller = Controller(args.controller, params)
+        if not controller.builtin:
+            load_class(controller.name)
     except InputError as err:
         raise UsageError(f"{args.prog}: error: argument --controller: "
                          f"{str(err).removeprefix('controller: ')}") from None
-    return spec
+    return controller
 
 
 def add_gain_options(parser: argparse.ArgumentParser) -> None:

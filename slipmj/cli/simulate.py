@@ -91,7 +91,7 @@ def run(args) -> int:
     summary = result.summary(0)
     summary["controller_label"] = controller.label
     if controller.params:
-        summary["params"] = dict(controller.params)
+        summary["params"] = controller.params.thaw()
     summary["backend"] = args.backend
     if args.backend == "mujoco":
         summary["gripper"] = {k: result.extras[k] for k in ("finger_mass", "contact", "timestep")}

@@ -22,28 +22,192 @@ Two ways to use the same law:
 The discrete form is the :class:`SlipController` protocol: any class with ``reset`` and
 ``step`` on ``(n,)`` arrays, built as ``Class(kp=..., ki=..., **params)``, runs in both
 models (:mod:`slipmj.core.user_controllers` loads a user's class by name).
+
+Which controller a run uses is one frozen, hashable value, :class:`Controller`: the
+built-in laws are the constants :data:`PI` and :data:`MPI`, a user's class is
+``Controller("path/to/file.py:ClassName", {"key": value})`` with its params frozen.
+Two values built from the same name and params are equal and hash alike, so they key
+dicts and compare with ``==`` wherever they were made.
 """
 
 from __future__ import annotations
 
-from enum import Enum
-from typing import Protocol, runtime_checkable
+import hashlib
+import inspect
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
 from slipmj.errors import InputError
 
+#: The names of the built-in laws, in the order tables and messages list them.
+BUILTIN_NAMES = ("pi", "mpi")
 
-class ControllerKind(str, Enum):
-    """The two control laws of the paper."""
 
-    PI = "pi"
-    MPI = "mpi"
+class FrozenParams(Mapping):
+    """A read-only, hashable mapping of a user's controller's keyword arguments.
+
+    Values are frozen on the way in (a list becomes a tuple, a mapping a FrozenParams,
+    NumPy scalars and arrays plain numbers and tuples) and :meth:`thaw` gives them back
+    as plain lists and dicts, as YAML wrote them. Equality and hash are by value and
+    ignore the order of the keys.
+    """
+
+    __slots__ = ("_items", "_hash")
+
+    def __init__(self, items: Mapping | None = None, *, _where: str = "params"):
+        if items is not None and not isinstance(items, Mapping):
+            raise InputError(f"{_where}: expected a mapping, got {type(items).__name__}")
+        self._items = {k: _freeze(v, f"{_where}.{k}") for k, v in (items or {}).items()}
+        self._hash = hash(frozenset(self._items.items()))
+
+    def __getitem__(self, key):
+        return self._items[key]
+
+    def __iter__(self) -> Iterator:
+        return iter(self._items)
+
+    def __len__(self) -> int:
+        return len(self._items)
+
+    def __hash__(self) -> int:
+        return self._hash
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, Mapping) and dict(self.items()) == dict(other.items())
+
+    def __repr__(self) -> str:
+        return f"FrozenParams({self.thaw()!r})"
+
+    def thaw(self) -> dict:
+        """The params as plain data (dicts, lists, scalars): what the constructor gets."""
+        return {k: _thaw(v) for k, v in self._items.items()}
+
+
+def _freeze(value, where: str):
+    if value is None or isinstance(value, (bool, int, float, str)):
+        return value
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, Mapping):
+        return FrozenParams(value, _where=where)
+    if isinstance(value, (list, tuple, np.ndarray)):
+        items = value.tolist() if isinstance(value, np.ndarray) else value
+        return tuple(_freeze(v, f"{where}[{i}]") for i, v in enumerate(items))
+    raise InputError(f"{where}: expected numbers, strings, booleans, lists or mappings, "
+                     f"got {type(value).__name__}")
+
+
+def _thaw(value):
+    if isinstance(value, FrozenParams):
+        return value.thaw()
+    if isinstance(value, tuple):
+        return [_thaw(v) for v in value]
+    return value
+
+
+@dataclass(frozen=True)
+class Controller:
+    """Which controller a run uses: a built-in law or a user's class, by value.
+
+    Attributes:
+      name: ``"pi"``, ``"mpi"``, ``"path/to/file.py:ClassName"`` (a file, relative to
+        the current folder) or ``"package.module:ClassName"``; what tables and file
+        names write.
+      params: keyword arguments of a user's class (``Class(kp=..., ki=..., **params)``),
+        frozen (:class:`FrozenParams`); the built-in laws take none.
+
+    Equal names and params make equal values with equal hashes. Build one with
+    ``Controller(name, params)`` or :meth:`of` (which also takes a Controller).
+    """
+
+    name: str
+    params: FrozenParams = field(default_factory=FrozenParams)
+
+    def __post_init__(self):
+        if not isinstance(self.name, str):
+            raise InputError(f"controller: expected a name, got {self.name!r}")
+        if not isinstance(self.params, FrozenParams):
+            object.__setattr__(self, "params", FrozenParams(self.params))
+        if not self.builtin and ":" not in self.name:
+            raise InputError(f"controller: expected {', '.join(BUILTIN_NAMES)}, "
+                             "path/to/file.py:ClassName or package.module:ClassName, got "
+                             f"{self.name!r}")
+        if self.builtin and self.params:
+            raise InputError(f"controller: {self.name} takes no params (they are for a "
+                             "user's controller class)")
+
+    @classmethod
+    def of(cls, value: Controller | str, params: Mapping | None = None) -> Controller:
+        """``value`` as a Controller: a Controller itself, or a name with ``params``."""
+        if isinstance(value, Controller):
+            if params:
+                raise InputError("controller: params given twice")
+            return value
+        return cls(value, FrozenParams(params))
+
+    def __str__(self) -> str:
+        return self.name
+
+    @property
+    def builtin(self) -> bool:
+        """True for the paper's laws (PI, MPI), False for a user's class."""
+        return self.name in BUILTIN_NAMES
+
+    @property
+    def monotonic(self) -> bool:
+        """True for MPI (the commanded force never decreases)."""
+        return self.name == "mpi"
 
     @property
     def label(self) -> str:
-        """How figures and tables name it: "PI", "MPI"."""
-        return self.value.upper()
+        """How figures name it: "PI", "MPI", or the class name."""
+        return self.name.upper() if self.builtin else self.name.rpartition(":")[2]
+
+    def fingerprint(self) -> dict:
+        """What identifies the controller's behaviour, for chunk keys: the name, the params
+        and, for a user's class, the SHA-256 of its source file (an edited controller is a
+        new computation). JSON-ready."""
+        if self.builtin:
+            return {"name": self.name}
+        from slipmj.core.user_controllers import load_class
+
+        cls = load_class(self.name)
+        try:
+            source = Path(inspect.getfile(cls)).read_bytes()
+        except (OSError, TypeError):
+            source = self.name.encode()
+        return {"name": self.name, "params": self.params.thaw(),
+                "source_sha256": hashlib.sha256(source).hexdigest()}
+
+    def build(self, kp, ki) -> Any:
+        """The controller object for gains ``kp``, ``ki`` (each scalar or ``(n,)``): a
+        :class:`PIController`, or the user's class wrapped in
+        :class:`~slipmj.core.user_controllers.CheckedController`."""
+        if self.builtin:
+            return PIController(kp, ki, monotonic=self.monotonic)
+        from slipmj.core.user_controllers import build_user
+
+        return build_user(self.name, self.params.thaw(), kp, ki)
+
+
+#: The paper's linear PI law (paper eqs. 8-9), f = max(K_I h + K_P v, 0).
+PI = Controller("pi")
+#: The monotonic PI law: the running maximum of the PI output (the force never drops).
+MPI = Controller("mpi")
+
+
+def builtin(controller: Controller | str) -> Controller:
+    """:data:`PI` or :data:`MPI` from ``controller`` (or its name); InputError for a
+    user's class (for the solvers that know only the paper's laws)."""
+    controller = Controller.of(controller)
+    if not controller.builtin:
+        raise InputError(f"controller: {controller.name} is not a built-in law "
+                         f"(expected {', '.join(BUILTIN_NAMES)})")
+    return controller
 
 
 @runtime_checkable
@@ -115,14 +279,14 @@ class PIController:
         self.last_velocity = np.zeros(n)
 
     @classmethod
-    def of_kind(cls, kind: ControllerKind | str, kp, ki) -> PIController:
-        """Builds the controller named ``kind`` ("pi" or "mpi")."""
-        kind = ControllerKind(kind)
-        return cls(kp, ki, monotonic=kind is ControllerKind.MPI)
+    def of(cls, controller: Controller | str, kp, ki) -> PIController:
+        """The law ``controller`` (:data:`PI`, :data:`MPI` or their names) for these gains."""
+        return cls(kp, ki, monotonic=builtin(controller).monotonic)
 
     @property
-    def kind(self) -> ControllerKind:
-        return ControllerKind.MPI if self.monotonic else ControllerKind.PI
+    def controller(self) -> Controller:
+        """:data:`MPI` or :data:`PI`."""
+        return MPI if self.monotonic else PI
 
     @property
     def n(self) -> int:

@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from slipmj.core.controllers import ControllerKind
+from slipmj.core.controllers import Controller
 
 #: Spacing of recorded time series, s, in both models: fine enough to draw a 10 s run.
 RECORD_DT = 1e-3  # (s)
@@ -30,7 +30,7 @@ class RunResult:
     ``(n, nt)``: slip velocity (m/s), slip distance (m), applied normal force (N).
     """
 
-    controller: ControllerKind
+    controller: Controller
     kp: np.ndarray
     ki: np.ndarray
     mnf: np.ndarray
@@ -63,7 +63,7 @@ class RunResult:
             return x if np.isfinite(x) else None
 
         out = {
-            "controller": self.controller.value,
+            "controller": self.controller.name,
             "kp": number(self.kp[i]),
             "ki": number(self.ki[i]),
             "mnf": number(self.mnf[i]),

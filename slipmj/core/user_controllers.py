@@ -2,10 +2,11 @@
 
 A user's controller is named ``path/to/file.py:ClassName`` (a file, relative to the
 current folder) or ``package.module:ClassName`` (an importable module), and follows
-:class:`~slipmj.core.controllers.SlipController`. :class:`ControllerSpec` is the name
-with the ``params`` its constructor gets; :meth:`ControllerSpec.build` makes the object
-for ``n`` gain pairs and wraps a user's class in :class:`CheckedController`, which turns a
-wrong shape or a non-finite command into one clear error naming the class.
+:class:`~slipmj.core.controllers.SlipController`. The value that names it, with the
+``params`` its constructor gets, is :class:`~slipmj.core.controllers.Controller`;
+:func:`build_user` makes the object for ``n`` gain pairs and wraps it in
+:class:`CheckedController`, which turns a wrong shape or a non-finite command into one
+clear error naming the class.
 
 Problems with the name (no such file, no such class, a missing method, a constructor that
 refuses the arguments) are :class:`~slipmj.errors.InputError`, one line.
@@ -18,97 +19,25 @@ import importlib
 import importlib.util
 import inspect
 import sys
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from slipmj.core.controllers import ControllerKind, PIController
 from slipmj.errors import InputError, SimulationError
 
 
-@dataclass(frozen=True)
-class ControllerSpec:
-    """A controller by name, and the keyword arguments its constructor gets.
-
-    Attributes:
-      name: ``"pi"``, ``"mpi"``, ``"path/to/file.py:ClassName"`` or
-        ``"package.module:ClassName"``.
-      params: ``(key, value)`` pairs passed as ``Class(kp=..., ki=..., **params)``;
-        built-in laws take none.
-    """
-
-    name: str
-    params: tuple[tuple[str, object], ...] = ()
-
-    def __post_init__(self):
-        if self.kind is None and ":" not in self.name:
-            names = ", ".join(k.value for k in ControllerKind)
-            raise InputError(f"controller: expected {names}, path/to/file.py:ClassName or "
-                             f"package.module:ClassName, got {self.name!r}")
-        if self.kind is not None and self.params:
-            raise InputError(f"controller: {self.name} takes no params (they are for a "
-                             "user's controller class)")
-
-    @property
-    def kind(self) -> ControllerKind | None:
-        """The built-in law, or None for a user's class."""
-        try:
-            return ControllerKind(self.name)
-        except ValueError:
-            return None
-
-    @property
-    def value(self) -> str:
-        """The name, as tables and file names write it."""
-        return self.name
-
-    @property
-    def label(self) -> str:
-        """How figures name it: "PI", "MPI", or the class name."""
-        return self.kind.label if self.kind is not None else self.name.rpartition(":")[2]
-
-    def fingerprint(self) -> dict:
-        """What identifies the controller's behaviour, for chunk keys: the name, the params
-        and, for a user's class, the SHA-256 of its source file (an edited controller is a
-        new computation)."""
-        out = {"name": self.name, "params": [[k, v] for k, v in self.params]}
-        if self.kind is None:
-            cls = load_class(self.name)
-            try:
-                source = Path(inspect.getfile(cls)).read_bytes()
-            except (OSError, TypeError):
-                source = self.name.encode()
-            out["source_sha256"] = hashlib.sha256(source).hexdigest()
-        return out
-
-    def build(self, kp, ki):
-        """The controller object for gains ``kp``, ``ki`` (each ``(n,)``)."""
-        if self.kind is not None:
-            return PIController.of_kind(self.kind, kp, ki)
-        cls = load_class(self.name)
-        kp, ki = (np.array(g, dtype=float) for g in np.broadcast_arrays(
-            np.atleast_1d(np.asarray(kp, float)), np.atleast_1d(np.asarray(ki, float))))
-        try:
-            obj = cls(kp=kp.copy(), ki=ki.copy(), **dict(self.params))
-        except TypeError as err:
-            raise InputError(f"controller: {self.name}: cannot be built as "
-                             f"{cls.__name__}(kp=..., ki=..., **params): {err}") from None
-        return CheckedController(obj, self.name, kp, ki)
-
-
-def controller_spec(controller, params=None) -> ControllerSpec:
-    """A :class:`ControllerSpec` from a spec, a :class:`ControllerKind` or a name."""
-    if isinstance(controller, ControllerSpec):
-        if params:
-            raise InputError("controller: params given twice")
-        return controller
-    if isinstance(controller, ControllerKind):
-        controller = controller.value
-    if not isinstance(controller, str):
-        raise InputError(f"controller: expected a name, got {controller!r}")
-    pairs = tuple(sorted((params or {}).items()))
-    return ControllerSpec(controller, pairs)
+def build_user(name: str, params: dict, kp, ki) -> CheckedController:
+    """The user's class ``name`` built for gains ``kp``, ``ki`` (each ``(n,)``) as
+    ``Class(kp=..., ki=..., **params)``, wrapped in :class:`CheckedController`."""
+    cls = load_class(name)
+    kp, ki = (np.array(g, dtype=float) for g in np.broadcast_arrays(
+        np.atleast_1d(np.asarray(kp, float)), np.atleast_1d(np.asarray(ki, float))))
+    try:
+        obj = cls(kp=kp.copy(), ki=ki.copy(), **params)
+    except TypeError as err:
+        raise InputError(f"controller: {name}: cannot be built as "
+                         f"{cls.__name__}(kp=..., ki=..., **params): {err}") from None
+    return CheckedController(obj, name, kp, ki)
 
 
 def load_class(name: str):

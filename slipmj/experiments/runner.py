@@ -38,7 +38,7 @@ from slipmj import simulation
 from slipmj.core import budget
 from slipmj.core.budget import FLOAT, Estimate
 from slipmj.core.choices import Backend
-from slipmj.core.controllers import ControllerKind
+from slipmj.core.controllers import Controller
 from slipmj.core.pareto import pareto_front
 from slipmj.core.results import RECORD_DT, RunResult
 from slipmj.errors import UnavailableError
@@ -76,7 +76,7 @@ class Chunk:
     """Gain pairs ``[start, stop)`` of one case and controller; ``key`` names its part file."""
 
     case: Case
-    controller: ControllerKind
+    controller: Controller
     start: int
     stop: int
     key: str
@@ -92,8 +92,7 @@ def plan(exp: Experiment) -> list[Chunk]:
     record = exp.kind is ExperimentKind.TIME_RESPONSE
     chunks = []
     # A user's controller is identified by its name, params and source (an edit recomputes).
-    identity = {c.value: (c.value if isinstance(c, ControllerKind) else c.fingerprint())
-                for c in exp.controllers}
+    identity = {c: c.name if c.builtin else c.fingerprint() for c in exp.controllers}
     # A MuJoCo result belongs to its model files and its step (the scene's when dt is None).
     model = None
     if exp.backend is Backend.MUJOCO:
@@ -106,7 +105,7 @@ def plan(exp: Experiment) -> list[Chunk]:
                 ident = {
                     "format": PART_FORMAT,
                     "backend": exp.backend.value,
-                    "controller": identity[controller.value],
+                    "controller": identity[controller],
                     "plant": dataclasses.asdict(case.plant),
                     "duration": exp.duration,
                     "method": exp.method.value if exp.backend is Backend.ONE_D else None,
@@ -215,7 +214,7 @@ class Group:
     ``front``, the indices of its Pareto-optimal pairs ordered by MNF."""
 
     case: Case
-    controller: ControllerKind
+    controller: Controller
     result: RunResult
     front: np.ndarray
 
@@ -278,7 +277,7 @@ def results_table(exp: Experiment, groups) -> str:
         on_front[g.front] = True
         value = "" if g.case.value is None else _number(g.case.value)
         for i in range(r.n):
-            w.writerow([g.case.index, g.label, vary_key, value, g.controller.value,
+            w.writerow([g.case.index, g.label, vary_key, value, g.controller.name,
                         _number(r.kp[i]), _number(r.ki[i]), _number(r.mnf[i]), _number(r.tsd[i]),
                         _number(r.stop_time[i]), int(r.stopped[i]), int(r.finite_slip[i]),
                         int(r.diverged[i]), int(on_front[i]),
@@ -297,7 +296,7 @@ def pareto_table(exp: Experiment, groups) -> str:
         r = g.result
         value = "" if g.case.value is None else _number(g.case.value)
         for rank, i in enumerate(g.front):
-            w.writerow([g.case.index, g.label, vary_key, value, g.controller.value, rank,
+            w.writerow([g.case.index, g.label, vary_key, value, g.controller.name, rank,
                         _number(r.kp[i]), _number(r.ki[i]), _number(r.mnf[i]), _number(r.tsd[i]),
                         _number(r.stop_time[i])])
     return out.getvalue()
@@ -396,7 +395,7 @@ def _run_locked(exp: Experiment, folder: RunFolder, t0: float, progress, on_chun
     if exp.kind is ExperimentKind.TIME_RESPONSE:
         arrays = {}
         for g in groups:
-            tag = f"{g.case.index}_{g.controller.value}"
+            tag = f"{g.case.index}_{g.controller.name}"
             for k in _SERIES:
                 arrays[f"{k}_{tag}"] = getattr(g.result, k)
             arrays[f"kp_{tag}"], arrays[f"ki_{tag}"] = g.result.kp, g.result.ki
@@ -474,7 +473,7 @@ def _snapshots(exp: Experiment, folder: RunFolder, *, reuse: bool,
     for case in exp.cases():
         for ctrl in exp.controllers:
             for kp, ki in zip(kp_all, ki_all):
-                tag = f"{case.label + '_' if case.label else ''}{ctrl.value}_kp{kp:g}_ki{ki:g}_"
+                tag = f"{case.label + '_' if case.label else ''}{ctrl.name}_kp{kp:g}_ki{ki:g}_"
                 tag = re.sub(r"[^A-Za-z0-9_.+-]+", "-", tag)  # a safe file name
                 done = sorted(snap_dir.glob(f"{tag}*.png")) if reuse else []
                 if done:

@@ -62,11 +62,11 @@ from pydantic import (
 )
 
 from slipmj.core.choices import Backend, Method
-from slipmj.core.controllers import ControllerKind
+from slipmj.core.controllers import BUILTIN_NAMES, Controller, FrozenParams
 from slipmj.core.grids import gain_grid
 from slipmj.core.plant import FIELDS as PLANT_FIELDS
 from slipmj.core.plant import NOMINAL_DURATION, Plant, quantity
-from slipmj.core.user_controllers import ControllerSpec, controller_spec, load_class
+from slipmj.core.user_controllers import load_class
 from slipmj.errors import ConfigError, InputError, PlantError
 
 #: Gain pairs a ``time_response`` experiment may record (each keeps ~10^4 samples).
@@ -258,7 +258,7 @@ def _controllers_form(value):
     names = value if listed else [value]
     for i, name in enumerate(names):
         where = f"[{i}]" if listed else ""
-        name = name.value if isinstance(name, ControllerKind) else name
+        name = name.name if isinstance(name, Controller) else name
         if not isinstance(name, str) or (":" not in name and name not in _BUILTIN):
             raise _Invalid(where, f"expected one of {', '.join(_BUILTIN)} or "
                                   f"path/to/file.py:ClassName, got {_show(name)}")
@@ -269,10 +269,10 @@ def _controllers_form(value):
                 raise _Invalid(where, str(err).removeprefix("controller: ")) from None
     if len(set(map(str, names))) != len(names):
         raise _Invalid("", "expected each controller at most once")
-    return tuple(n.value if isinstance(n, ControllerKind) else n for n in names)
+    return tuple(n.name if isinstance(n, Controller) else n for n in names)
 
 
-_BUILTIN = tuple(k.value for k in ControllerKind)
+_BUILTIN = BUILTIN_NAMES
 
 
 class Experiment(_Spec):
@@ -306,6 +306,16 @@ class Experiment(_Spec):
     def _name(cls, value):
         if not _NAME.match(value):
             raise _Invalid("", f"expected letters, digits, '_', '-' or '.', got {value!r}")
+        return value
+
+    @field_validator("params")
+    @classmethod
+    def _params(cls, value):
+        try:
+            FrozenParams(value)  # what the controller value will hold: plain data only
+        except InputError as err:
+            where, _, reason = str(err).partition(": ")  # "params.w[0]: expected ..."
+            raise _Invalid(where.removeprefix("params").lstrip("."), reason) from None
         return value
 
     @field_validator("vary", mode="before")
@@ -376,10 +386,10 @@ class Experiment(_Spec):
     # -- what the runner uses -----------------------------------------------------------
 
     @property
-    def controllers(self) -> tuple[ControllerKind | ControllerSpec, ...]:
-        """The built-in laws as ControllerKind, a user's class as a ControllerSpec with
-        ``params``."""
-        return tuple(ControllerKind(c) if c in _BUILTIN else controller_spec(c, self.params)
+    def controllers(self) -> tuple[Controller, ...]:
+        """The controllers as values: PI, MPI, or a user's class with ``params`` (equal
+        on every call, so they key dicts and compare with ``==``)."""
+        return tuple(Controller(c, {} if c in _BUILTIN else self.params)
                      for c in self.controller)
 
     @property

@@ -96,7 +96,7 @@ def deviations(exp, *, sweep: bool) -> str:
 
 
 def _by_controller(exp, groups):
-    return [(c, [g for g in groups if g.controller is c]) for c in exp.controllers]
+    return [(c, [g for g in groups if g.controller == c]) for c in exp.controllers]
 
 
 def _case_name(g) -> str:

@@ -91,7 +91,7 @@ def bench(nsim: int = 1000, duration: float = 0.5, nthread: int = 2, *, loop_sim
     one_plant = PlantArrays.of(plant, 1)
     for i in range(nloop):
         single = SingleStepper(mm.load_model(settings=settings), one_plant, None)
-        one = ClosedLoop(single, PIController.of_kind("mpi", kp[i : i + 1], ki[i : i + 1]),
+        one = ClosedLoop(single, PIController(kp[i : i + 1], ki[i : i + 1], monotonic=True),
                          one_plant, duration, dt, record=False, end_early=False,
                          end_settled=False)
         t0 = time.perf_counter()
@@ -144,7 +144,7 @@ def _settled_batch(model, nsim: int, nthread: int, duration: float):
     kp, ki = rng.uniform(10, 100, nsim), rng.uniform(10, 500, nsim)
     params = PlantArrays.of(Plant(), nsim)
     backend = BatchStepper(model, params, nsim, nthread)
-    loop = ClosedLoop(backend, PIController.of_kind("mpi", kp, ki), params, duration,
+    loop = ClosedLoop(backend, PIController(kp, ki, monotonic=True), params, duration,
                       model.opt.timestep, record=False, end_early=False, end_settled=False)
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     initial = np.empty((nsim, mujoco.mj_stateSize(model, spec)))

@@ -81,10 +81,9 @@ from __future__ import annotations
 import numpy as np
 
 from slipmj.core import tail_bound
-from slipmj.core.controllers import PIController
+from slipmj.core.controllers import Controller, PIController
 from slipmj.core.noise import BandLimitedWhiteNoise
 from slipmj.core.results import RECORD_DT, RunResult
-from slipmj.core.user_controllers import controller_spec
 from slipmj.gripper import friction
 from slipmj.gripper.plant_arrays import PlantArrays
 from slipmj.gripper.stepping import SingleStepper
@@ -326,7 +325,7 @@ class ClosedLoop:
         if self.qpos is not None and self.ended_index[0] >= 0:
             self.qpos[self.ended_index[0] + 1 :] = self.qpos[self.ended_index[0]]
 
-    def result(self, kind, method: str, duration: float) -> RunResult:
+    def result(self, controller: Controller, method: str, duration: float) -> RunResult:
         self._fill_ended()
         c, be, p = self.controller, self.be, self.p
         n = self.mnf.shape[0]
@@ -360,7 +359,7 @@ class ClosedLoop:
         if self.qpos is not None:
             extras["qpos"] = self.qpos
         return RunResult(
-            controller=controller_spec(kind).kind or controller_spec(kind), kp=kp, ki=ki,
+            controller=Controller.of(controller), kp=kp, ki=ki,
             mnf=mnf, tsd=tsd,
             stop_time=stop, finite_slip=finite, diverged=diverged, method=method,
             duration=float(duration), extras=extras, **series,

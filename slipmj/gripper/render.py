@@ -283,13 +283,13 @@ class RenderOutput:
     result: object  # the RunResult of the rendered MuJoCo run
 
 
-def render_run(kind, kp, ki, plant, duration, out_dir, *, cameras=None, width=640, height=480,
+def render_run(controller, kp, ki, plant, duration, out_dir, *, cameras=None, width=640, height=480,
                video=None, fps=30.0, timestep=None, prefix: str = "",
                beside=None) -> RenderOutput:
     """Simulates one gain pair in MuJoCo and draws it (see the module doc).
 
     Args:
-      kind, kp, ki, plant, duration: as :func:`slipmj.gripper.simulate.simulate_single`.
+      controller, kp, ki, plant, duration: as :func:`slipmj.gripper.simulate.simulate_single`.
       out_dir: folder for the snapshots ``<moment>_<camera>.png``.
       cameras: camera names (default: every camera of the scene).
       width, height: pixels.
@@ -301,7 +301,7 @@ def render_run(kind, kp, ki, plant, duration, out_dir, *, cameras=None, width=64
     from slipmj.gripper import model as mm
     from slipmj.gripper.simulate import simulate_single
 
-    result = simulate_single(kind, kp, ki, plant, duration, record=True,
+    result = simulate_single(controller, kp, ki, plant, duration, record=True,
                                         timestep=timestep)
     model = mm.load_model(timestep=timestep)
     names = [model.camera(i).name for i in range(model.ncam)]
@@ -318,7 +318,7 @@ def render_run(kind, kp, ki, plant, duration, out_dir, *, cameras=None, width=64
         mark_site=mm.BAR_MARK_SITE,
         velocity=result.velocity[0],
     )
-    who = (f"{str(getattr(kind, 'value', kind)).upper()}, K_P = {kp:g} N s/m, "
+    who = (f"{result.controller.label}, K_P = {kp:g} N s/m, "
            f"K_I = {ki:g} N/m (MuJoCo)")
     paths = snapshots(model, recording, out_dir, cameras=cameras, width=width, height=height,
                       prefix=prefix, beside=beside, title=who)

@@ -24,10 +24,9 @@ import mujoco
 import numpy as np
 
 from slipmj.core import tail_bound
-from slipmj.core.controllers import ControllerKind, gain_arrays
+from slipmj.core.controllers import Controller, gain_arrays
 from slipmj.core.plant import NOMINAL_DURATION, Plant
 from slipmj.core.results import RunResult
-from slipmj.core.user_controllers import controller_spec
 from slipmj.errors import InputError
 from slipmj.gripper import model as mm
 from slipmj.gripper import sanity
@@ -63,7 +62,7 @@ def _finish(result: RunResult, params: PlantArrays, settings: GripperSettings) -
 
 
 def simulate_variants(
-    kind: ControllerKind | str,
+    controller: Controller | str,
     kp,
     ki,
     plants: Plant | Sequence[Plant],
@@ -88,22 +87,22 @@ def simulate_variants(
         ``step_seconds`` (wall time inside MuJoCo's step, s), ``seconds`` (all of it).
     """
     t0 = time.perf_counter()
+    controller = Controller.of(controller)
     kp, ki, params, model, settings = _prepare(kp, ki, plants, timestep, duration, settings)
     nthread = default_nthread() if nthread is None else int(nthread)
-    order = _by_expected_end(kind, kp, ki, params, duration)
+    order = _by_expected_end(controller, kp, ki, params, duration)
     parts = [order[i : i + SUB_BATCH] for i in range(0, order.size, SUB_BATCH)]
     results = []
     for j, idx in enumerate(parts):
         sub = params.subset(idx)
         backend = BatchStepper(model, sub, idx.size, nthread)
-        controller = controller_spec(kind).build(kp[idx], ki[idx])
-        loop = ClosedLoop(backend, controller, sub, duration, model.opt.timestep, record,
-                          end_early=end_early, end_settled=end_early)
+        loop = ClosedLoop(backend, controller.build(kp[idx], ki[idx]), sub, duration,
+                          model.opt.timestep, record, end_early=end_early, end_settled=end_early)
         every = max(1, loop.nstep // 100)
         while loop.advance():
             if progress is not None and loop.k % every == 0:
                 progress((j + loop.k / loop.nstep) / len(parts))
-        results.append(loop.result(kind, "mujoco-batch", duration))
+        results.append(loop.result(controller, "mujoco-batch", duration))
         if stats is not None:
             for key, value in backend.stats.items():
                 stats[key] = stats.get(key, 0) + value
@@ -115,7 +114,8 @@ def simulate_variants(
     return _finish(result, params, settings)
 
 
-def _by_expected_end(kind, kp, ki, params: PlantArrays, duration) -> np.ndarray:
+def _by_expected_end(controller: Controller, kp, ki, params: PlantArrays,
+                     duration) -> np.ndarray:
     """Simulation indices sorted by when each is expected to end.
 
     Each simulation ends on its own (:mod:`slipmj.gripper.loop`), but a sub-batch is
@@ -129,7 +129,7 @@ def _by_expected_end(kind, kp, ki, params: PlantArrays, duration) -> np.ndarray:
     """
     n = kp.size
     same = all(np.all(getattr(params, k) == getattr(params, k)[0]) for k in PlantArrays.PER_SIM)
-    if n <= SUB_BATCH or not same:
+    if n <= SUB_BATCH or not same or not controller.builtin:
         return np.arange(n)
     from slipmj.onedim import closed_form
 
@@ -138,7 +138,7 @@ def _by_expected_end(kind, kp, ki, params: PlantArrays, duration) -> np.ndarray:
                   disturbance=params.disturbance[0])
     if not closed_form.applies(plant, ki):
         return np.arange(n)
-    expected = closed_form.solve(kind, kp, ki, plant, duration).stop_time
+    expected = closed_form.solve(controller, kp, ki, plant, duration).stop_time
     _, s_slow, _ = tail_bound.pi_modes(kp, ki, plant.mass, plant.mu)
     with np.errstate(divide="ignore", invalid="ignore"):
         tail = np.log(1.0 / TAIL_TOL) / np.abs(s_slow)  # s_slow <= 0
@@ -171,7 +171,7 @@ def _merge(results: list[RunResult], order: np.ndarray, duration: float) -> RunR
 
 
 def simulate(
-    kind: ControllerKind | str,
+    controller: Controller | str,
     kp,
     ki,
     plant: Plant = Plant(),
@@ -187,7 +187,8 @@ def simulate(
     """PI or MPI on the MuJoCo gripper, one simulation per gain pair, in one batch.
 
     Args:
-      kind: "pi" or "mpi".
+      controller: PI, MPI (:mod:`slipmj.core.controllers`) or a user's
+        :class:`~slipmj.core.controllers.Controller`, or its name.
       kp, ki: gains, N s/m and N/m, scalars or ``(n,)``.
       plant: the plant (all simulations).
       duration: length of each run, s.
@@ -213,13 +214,13 @@ def simulate(
     Warns:
       UserWarning: some command exceeded the actuator's range (it was clamped).
     """
-    return simulate_variants(kind, kp, ki, plant, duration, record=record, nthread=nthread,
+    return simulate_variants(controller, kp, ki, plant, duration, record=record, nthread=nthread,
                              timestep=timestep, progress=progress, settings=settings,
                              end_early=end_early)
 
 
 def simulate_single(
-    kind: ControllerKind | str,
+    controller: Controller | str,
     kp: float,
     ki: float,
     plant: Plant = Plant(),
@@ -244,9 +245,9 @@ def simulate_single(
     if kp.shape[0] != 1:
         raise InputError(f"simulate_single runs one gain pair, got {kp.shape[0]}")
     backend = SingleStepper(model, params, callback)
-    controller = controller_spec(kind).build(kp, ki)
-    loop = ClosedLoop(backend, controller, params, duration, model.opt.timestep, record,
-                      end_early=end_early, end_settled=end_early)
+    controller = Controller.of(controller)
+    loop = ClosedLoop(backend, controller.build(kp, ki), params, duration, model.opt.timestep,
+                      record, end_early=end_early, end_settled=end_early)
     while loop.advance():
         pass
-    return _finish(loop.result(kind, "mujoco-single", duration), params, settings)
+    return _finish(loop.result(controller, "mujoco-single", duration), params, settings)

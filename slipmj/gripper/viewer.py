@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import time
 
-from slipmj.core.controllers import ControllerKind
+from slipmj.core.controllers import MPI, Controller
 from slipmj.core.plant import NOMINAL_DURATION, Plant
 from slipmj.core.results import RunResult
 from slipmj.gripper.simulate import simulate_single
 
 
 def view(
-    kind: ControllerKind | str = "mpi",
+    controller: Controller | str = MPI,
     kp: float = 20.0,
     ki: float = 30.0,
     plant: Plant = Plant(),
@@ -44,8 +44,8 @@ def view(
             time.sleep(ahead)
 
     try:
-        return simulate_single(kind, kp, ki, plant, duration, timestep=timestep, callback=sync,
-                               settings=settings)
+        return simulate_single(controller, kp, ki, plant, duration, timestep=timestep,
+                               callback=sync, settings=settings)
     finally:
         if state["viewer"] is not None:
             state["viewer"].close()

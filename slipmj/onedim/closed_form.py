@@ -26,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 
 from slipmj.core.budget import FLOAT, Estimate
-from slipmj.core.controllers import ControllerKind
+from slipmj.core.controllers import MPI, PI, Controller, builtin
 from slipmj.core.plant import NOMINAL_DURATION, Plant
 from slipmj.core.results import RunResult
 from slipmj.errors import NotApplicableError
@@ -161,7 +161,7 @@ def estimate(n: int, duration: float = NOMINAL_DURATION, nt: int = 0) -> Estimat
 
 
 def solve(
-    kind: ControllerKind | str,
+    controller: Controller | str,
     kp,
     ki,
     plant: Plant = Plant(),
@@ -172,14 +172,15 @@ def solve(
     """Exact MNF, TSD and stop time of PI or MPI for every gain pair.
 
     Args:
-      kind: "pi" or "mpi".
+      controller: :data:`~slipmj.core.controllers.PI` or
+        :data:`~slipmj.core.controllers.MPI` (or "pi", "mpi").
       kp, ki: gains, N s/m and N/m, scalars or ``(n,)``.
       plant: the plant; must satisfy :func:`check_applicable`.
       duration: length of the run, s.
       t_eval: optional times ``(nt,)`` in [0, duration] at which to also return the
         velocity, slip distance and normal force.
     """
-    kind = ControllerKind(kind)
+    controller = builtin(controller)
     kp, ki = (np.atleast_1d(np.asarray(g, dtype=float)) for g in (kp, ki))
     kp, ki = (np.array(g) for g in np.broadcast_arrays(kp, ki))
     if np.any(kp < 0):
@@ -195,7 +196,7 @@ def solve(
     if plant.v0 == 0 and F == 0:  # nothing moves: the body is at rest from the start
         t_zero = np.zeros_like(kp)
 
-    if kind is ControllerKind.PI:
+    if controller == PI:
         t_end = np.minimum(t_zero, T)
         candidates = [slide.force(0.0), slide.force(t_end)]
         candidates.append(np.where(t_peak < t_end, slide.force(np.minimum(t_peak, t_end)), 0.0))
@@ -230,9 +231,9 @@ def solve(
     finite = np.isfinite(stop) | (ki > 0)
     series = {}
     if t_eval is not None:
-        series = _time_series(kind, plant, kp, ki, np.asarray(t_eval, float), t_zero, hold)
+        series = _time_series(controller, plant, kp, ki, np.asarray(t_eval, float), t_zero, hold)
     return RunResult(
-        controller=kind,
+        controller=controller,
         kp=kp,
         ki=ki,
         mnf=mnf,
@@ -246,7 +247,7 @@ def solve(
     )
 
 
-def _time_series(kind, plant: Plant, kp, ki, t, t_zero, hold):
+def _time_series(controller: Controller, plant: Plant, kp, ki, t, t_zero, hold):
     """Velocity, slip and normal force at times ``t`` for every simulation, (n, nt)."""
     tt = t[None, :]
     col = lambda x: np.asarray(x)[:, None]  # noqa: E731  (n,) -> (n, 1)
@@ -255,7 +256,7 @@ def _time_series(kind, plant: Plant, kp, ki, t, t_zero, hold):
     v = np.where(tt < col(t_zero), slide.velocity(ts), 0.0)
     x = slide.slip(ts)
     f = slide.force(ts)
-    if kind is ControllerKind.MPI:
+    if controller == MPI:
         holds, t_h, force_h, v_h, x_h, decel, t_rest = (col(a) for a in hold)
         dt = np.clip(tt, t_h, t_rest) - t_h
         v_hold = np.where(tt < t_rest, v_h - decel * dt, 0.0)

@@ -29,10 +29,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from slipmj.core.budget import FLOAT, Estimate
+from slipmj.core.controllers import Controller
 from slipmj.core.noise import BandLimitedWhiteNoise, sample_count
 from slipmj.core.plant import NOMINAL_DURATION, Plant
 from slipmj.core.results import RunResult
-from slipmj.core.user_controllers import controller_spec
 from slipmj.errors import InputError
 
 #: Default integration step, s. RK4 at 1 ms matches the closed form to < 1e-6
@@ -196,7 +196,7 @@ def estimate(n: int, plant: Plant = Plant(), duration: float = NOMINAL_DURATION,
 
 
 def simulate(
-    kind,
+    controller: Controller | str,
     kp,
     ki,
     plant: Plant = Plant(),
@@ -210,8 +210,8 @@ def simulate(
     """Integrates the 1-D model for every gain pair.
 
     Args:
-      kind: "pi" or "mpi" (the law evaluated continuously), or a
-        :class:`~slipmj.core.user_controllers.ControllerSpec` of a user's controller,
+      controller: PI or MPI (the law evaluated continuously), or a
+        :class:`~slipmj.core.controllers.Controller` of a user's class (or its name),
         stepped once every ``dt`` with the measured velocity at the step's start and its
         command held over the step (a sampled-data loop; see ``SAMPLED_DT``).
       kp, ki: gains, N s/m and N/m, scalars or ``(n,)``.
@@ -223,19 +223,19 @@ def simulate(
       record_dt: spacing of the recorded samples, s (default: every step).
       progress: optional callable ``progress(fraction_done)``.
     """
-    spec = controller_spec(kind)
-    sampled = spec.kind is None
-    controller = spec.build(kp, ki)
-    n = controller.n
+    controller = Controller.of(controller)
+    sampled = not controller.builtin
+    law = controller.build(kp, ki)
+    n = law.n
     if dt <= 0 or duration <= 0:
         raise InputError(f"dt and duration: expected values > 0 s, got {dt!r} and {duration!r}")
     dt = step_size(plant, dt)
     steps = step_count(duration, dt)  # the last step is shortened to end at duration
     noise = BandLimitedWhiteNoise(plant.noise_psd, plant.noise_dt, duration, plant.seed)
-    dyn = _Dynamics(controller, plant, sampled=sampled)
+    dyn = _Dynamics(law, plant, sampled=sampled)
 
     v0 = np.full(n, float(plant.v0))
-    u0 = np.maximum(controller.reset(v0 + noise(0.0)), 0.0)  # the first command, at t = 0
+    u0 = np.maximum(law.reset(v0 + noise(0.0)), 0.0)  # the first command, at t = 0
     # With lag the applied force starts from plant.lag_start: 0, or charged with u0.
     fn0 = np.zeros(n) if dyn.lag and plant.lag_start == "zero" else u0.copy()
     state = _State(  # float arrays throughout: put() must never truncate
@@ -243,14 +243,14 @@ def simulate(
         v=v0.copy(),
         h=np.zeros(n),
         fn=fn0,
-        peak=u0.copy() if sampled else controller.peak.copy(),
+        peak=u0.copy() if sampled else law.peak.copy(),
         mode=np.ones(n, dtype=np.int8),
     )
     stop_time = np.full(n, np.nan)
     if plant.v0 == 0:  # starts at rest: does static friction hold it?
-        dyn.transition(controller.kp, controller.ki, state, noise(0.0))
+        dyn.transition(law.kp, law.ki, state, noise(0.0))
         stop_time[state.mode == 0] = 0.0
-    mnf = dyn.applied(controller.kp, controller.ki, state, noise(0.0))[0].copy()
+    mnf = dyn.applied(law.kp, law.ki, state, noise(0.0))[0].copy()
     diverged = ~np.isfinite(mnf) | (np.abs(mnf) > _RUNAWAY)
 
     every = 1 if record_dt is None else max(1, int(round(record_dt / dt)))
@@ -287,7 +287,7 @@ def simulate(
         mnf[active] = np.fmax(mnf[active], f)
         if sampled and step < steps - 1:  # the next control step, on every simulation
             state.put(active, work)
-            u = controller.step(state.v + float(noise(t)), h)
+            u = law.step(state.v + float(noise(t)), h)
             work.peak = u[active]
             mnf[active] = np.fmax(mnf[active], dyn.applied(kp_a, ki_a, work, w)[0])
         if record and ((step + 1) % every == 0 or step == steps - 1):
@@ -314,7 +314,7 @@ def simulate(
     tsd = np.where(diverged, np.nan, state.x)
     mnf = np.where(diverged, np.nan, mnf)
     stopped = np.isfinite(stop_time)
-    finite = (stopped | (controller.ki > 0)) & ~diverged
+    finite = (stopped | (law.ki > 0)) & ~diverged
     series = {}
     if record:
         if len(rec_t) < steps + 1 and len(active) == 0:  # all frozen early: hold the last values
@@ -328,9 +328,9 @@ def simulate(
             "normal_force": np.stack([r[2] for r in rec], axis=1),
         }
     return RunResult(
-        controller=spec if sampled else controller.kind,
-        kp=controller.kp,
-        ki=controller.ki,
+        controller=controller,
+        kp=law.kp,
+        ki=law.ki,
         mnf=mnf,
         tsd=tsd,
         stop_time=stop_time,

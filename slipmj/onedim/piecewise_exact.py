@@ -68,7 +68,7 @@ import math
 import numpy as np
 
 from slipmj.core.budget import FLOAT, Estimate
-from slipmj.core.controllers import ControllerKind, gain_arrays
+from slipmj.core.controllers import MPI, Controller, builtin, gain_arrays
 from slipmj.core.noise import BandLimitedWhiteNoise, sample_count
 from slipmj.core.plant import NOMINAL_DURATION, Plant
 from slipmj.core.results import RunResult
@@ -244,8 +244,8 @@ def _crossing(a, lo, hi, strict):
 
 
 class _Solver:
-    def __init__(self, kind, kp, ki, plant: Plant, duration: float, dense: bool):
-        self.mpi = ControllerKind(kind) is ControllerKind.MPI
+    def __init__(self, controller, kp, ki, plant: Plant, duration: float, dense: bool):
+        self.mpi = builtin(controller) == MPI
         self.kp, self.ki = kp, ki
         self.n = n = kp.size
         self.plant = plant
@@ -1043,7 +1043,7 @@ def _refine(rows, Bh, yb, Zp, Phi, Dall, Cb, cfb, active, strict, first_zero, st
 
 
 def solve(
-    kind: ControllerKind | str,
+    controller: Controller | str,
     kp,
     ki,
     plant: Plant = Plant(),
@@ -1054,22 +1054,22 @@ def solve(
     """Exact MNF, TSD and stop time of PI or MPI for every gain pair, any plant.
 
     Args:
-      kind: "pi" or "mpi".
+      controller: PI or MPI (:mod:`slipmj.core.controllers`), or "pi", "mpi".
       kp, ki: gains, N s/m and N/m, scalars or ``(n,)``, each >= 0.
       plant: the plant: lag (either ``lag_start``), noise, disturbance, any v0 >= 0.
       duration: length of the run, s.
       t_eval: optional times ``(nt,)`` in [0, duration] at which to also return the
         velocity, slip distance and applied normal force.
     """
-    kind = ControllerKind(kind)
+    controller = builtin(controller)
     kp, ki = gain_arrays(kp, ki)
     if not (duration > 0 and math.isfinite(duration)):
         raise InputError(f"duration: expected a number > 0 s, got {duration!r}")
-    solver = _Solver(kind, kp, ki, plant, duration, dense=t_eval is not None).run()
+    solver = _Solver(controller, kp, ki, plant, duration, dense=t_eval is not None).run()
     stop = np.where(solver.body == 0, solver.stop, np.nan)
     series = {} if t_eval is None else solver.series(t_eval)
     return RunResult(
-        controller=kind,
+        controller=controller,
         kp=kp,
         ki=ki,
         mnf=solver.mnf.copy(),

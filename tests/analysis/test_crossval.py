@@ -67,9 +67,9 @@ def test_trapezoid_tsd_removes_euler_bias(results):
 def test_checked_values_of_facts(results):
     """FACTS.md: PI (10, 30): MNF 17.1926 N, TSD 0.48069 m; MPI (20, 30): 20 N, 0.119332 m."""
     result = results["nominal"]
-    kind = result["kind"]
+    controller = result["controller"]
     checked = {"pi": (10.0, 30.0, 17.1926, 0.48069), "mpi": (20.0, 30.0, 20.0, 0.119332)}
-    kp, ki, mnf, tsd = checked[kind]
+    kp, ki, mnf, tsd = checked[controller]
     i = int(np.flatnonzero((result["kp"] == kp) & (result["ki"] == ki))[0])
     assert result["mnf_mujoco"][i] == pytest.approx(mnf, rel=2e-3)
     assert result["tsd_mujoco"][i] == pytest.approx(tsd, rel=2e-3)

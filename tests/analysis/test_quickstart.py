@@ -13,7 +13,7 @@ import yaml
 
 from slipmj.analysis import quickstart
 from slipmj.cli import main
-from slipmj.core.controllers import ControllerKind
+from slipmj.core.controllers import MPI
 from slipmj.core.results import RunResult
 from slipmj.experiments import schema
 
@@ -44,7 +44,7 @@ def test_balanced_pair_is_the_front_knee():
     mnf = np.array([10.0, 100.0, np.sqrt(1000.0), 1000.0, 200.0])
     tsd = 10.0 / mnf
     tsd[4] = 1.0  # dominated
-    r = RunResult(controller=ControllerKind.MPI, kp=np.arange(5.0), ki=np.ones(5), mnf=mnf,
+    r = RunResult(controller=MPI, kp=np.arange(5.0), ki=np.ones(5), mnf=mnf,
                   tsd=tsd, stop_time=np.zeros(5), finite_slip=np.ones(5, bool),
                   diverged=np.zeros(5, bool), method="test", duration=1.0)
     assert quickstart.balanced_pair(r) == 1

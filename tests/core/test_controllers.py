@@ -38,7 +38,7 @@ def test_mpi_is_the_running_maximum_of_pi():
 
 
 def test_first_command_is_the_proportional_term():
-    c = PIController.of_kind("mpi", [10.0, 20.0], [30.0, 30.0])
+    c = PIController.of("mpi", [10.0, 20.0], [30.0, 30.0])
     np.testing.assert_allclose(c.reset(1.0), [10.0, 20.0])
 
 

@@ -16,8 +16,8 @@ import pytest
 
 from slipmj import simulate
 from slipmj.cli import main
-from slipmj.core.controllers import SlipController
-from slipmj.core.user_controllers import ControllerSpec, controller_spec, load_class
+from slipmj.core.controllers import PI, Controller, SlipController
+from slipmj.core.user_controllers import load_class
 from slipmj.errors import InputError, SimulationError
 from slipmj.experiments import schema
 from slipmj.experiments.store import read_table
@@ -30,7 +30,7 @@ KI = np.array([30.0, 30.0, 140.0, 500.0, 10.0, 250.0])
 
 @pytest.mark.parametrize("kind", ["pi", "mpi"])
 def test_a_user_pi_reproduces_the_built_in_law(kind):
-    user = controller_spec(USER_PI, {"monotonic": kind == "mpi"})
+    user = Controller(USER_PI, {"monotonic": kind == "mpi"})
     got = simulate("1d", user, KP, KI, duration=3.0)
     exact = simulate("1d", kind, KP, KI, duration=3.0)
     assert got.method == "rk4 dt=0.0001s sampled" and exact.method == "closed-form"
@@ -102,7 +102,7 @@ def test_missing_file_class_and_bad_names(tmp_path, capsys):
         err = capsys.readouterr().err
         assert words in err and err.count("\n") == 1, err
     with pytest.raises(InputError, match="expected pi, mpi"):
-        ControllerSpec("lqr")
+        Controller("lqr")
 
 
 def test_a_non_finite_command_is_a_simulation_error(tmp_path):
@@ -139,9 +139,9 @@ def test_an_experiment_runs_a_user_controller_and_an_edit_recomputes(tmp_path):
     for kp in (10.0, 20.0):
         assert by[(name, kp)]["tsd"] == pytest.approx(by[("pi", kp)]["tsd"], rel=5e-4)
     exp = schema.load(out / "config.yaml")
-    assert exp.controllers[1] == controller_spec(name)
+    assert exp.controllers[1] == Controller(name)
     from slipmj.experiments.runner import plan
 
     keys = {c.key for c in plan(exp)}
     ctl.write_text(ctl.read_text() + "\n# edited\n")
-    assert {c.key for c in plan(exp)} & keys == {c.key for c in plan(exp) if c.controller == "pi"}
+    assert {c.key for c in plan(exp)} & keys == {c.key for c in plan(exp) if c.controller == PI}

@@ -242,7 +242,7 @@ def test_overrides_by_dotted_path():
         "vary.plant.tau=[0, 0.05]", "sweep.ki=[30, 40]", "plant.noise_psd=1e-5"])
     assert exp.backend.value == "mujoco" and exp.kp.values == (10.0, 32.5, 55.0, 77.5, 100.0)
     assert exp.plant.mass == 1.2 and exp.plant.noise_psd == 1e-5
-    assert [c.value for c in exp.controllers] == ["pi", "mpi"]
+    assert [c.name for c in exp.controllers] == ["pi", "mpi"]
     assert exp.vary.key == "plant.tau" and exp.vary.values == (0.0, 0.05)
     assert exp.ki.values == (30.0, 40.0)
     assert experiment_config.load(EXPERIMENTS / "fig10_mpi_v0.yaml", ["vary=null"]).vary is None

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from slipmj.core.controllers import ControllerKind
+from slipmj.core.controllers import MPI
 from slipmj.core.grids import gain_grid
 from slipmj.core.results import RunResult
 from slipmj.figures.gains import intervals, shared_fraction
@@ -12,7 +12,7 @@ from slipmj.figures.gains import intervals, shared_fraction
 
 def _result(mnf, tsd, kp, ki):
     n = kp.size
-    return RunResult(controller=ControllerKind.MPI, kp=kp, ki=ki, mnf=np.asarray(mnf, float),
+    return RunResult(controller=MPI, kp=kp, ki=ki, mnf=np.asarray(mnf, float),
                      tsd=np.asarray(tsd, float), stop_time=np.zeros(n),
                      finite_slip=np.ones(n, bool), diverged=np.zeros(n, bool), method="test",
                      duration=1.0)

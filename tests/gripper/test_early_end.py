@@ -98,10 +98,10 @@ def test_a_users_controller_is_stepped_to_the_end():
     numbers bit for bit when the built-in is stepped to the end too."""
     from pathlib import Path
 
-    from slipmj.core.user_controllers import controller_spec
+    from slipmj.core.controllers import Controller
 
     path = Path(__file__).resolve().parents[2] / "examples" / "user_pi.py"
-    user = controller_spec(f"{path}:UserPI")
+    user = Controller(f"{path}:UserPI")
     got = simulate(user, [10.0, 100.0], [30.0, 300.0], duration=2.0)
     built_in = simulate("pi", [10.0, 100.0], [30.0, 300.0], duration=2.0, end_early=False)
     assert np.all(got.extras["ended_at"] == 2.0)

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from slipmj import simulate
+from slipmj.core.controllers import Controller
 from slipmj.core.plant import Plant
-from slipmj.core.user_controllers import controller_spec
 from slipmj.gripper import simulate as gripper
 
 USER_PI = f"{Path(__file__).resolve().parents[2] / 'examples' / 'user_pi.py'}:UserPI"
@@ -18,7 +18,7 @@ KI = np.array([30.0, 30.0, 140.0, 500.0])
 
 @pytest.mark.parametrize("kind", ["pi", "mpi"])
 def test_a_user_pi_in_mujoco_is_the_built_in_bit_for_bit(kind):
-    user = controller_spec(USER_PI, {"monotonic": kind == "mpi"})
+    user = Controller(USER_PI, {"monotonic": kind == "mpi"})
     got = simulate("mujoco", user, KP, KI, duration=1.5)
     # a user's class never ends by the built-in PI's tail bound: step both to the end
     built_in = gripper.simulate(kind, KP, KI, duration=1.5, end_early=False)
