@@ -135,15 +135,7 @@ def crossval_variants(controller, kp_grid, ki_grid, plants: dict, duration=NOMIN
             controller, np.tile(kp, len(group)), np.tile(ki, len(group)), tiled, duration,
             timestep=timestep, nthread=nthread, settings=settings)
         for j, label in enumerate(group):
-            part = slice(j * n, (j + 1) * n)
-            sims[label] = {
-                "mnf": result.mnf[part], "tsd": result.tsd[part],
-                "tsd_euler": result.extras["tsd_euler"][part],
-                "stop_time": result.stop_time[part], "dropped": result.extras["dropped"][part],
-                "diverged": result.diverged[part],
-                "contact_force_rms_dev": result.extras["contact_force_rms_dev"][part],
-                **{k: result.extras[k] for k in ("timestep", "finger_mass", "contact")},
-            }
+            sims[label] = result.take(slice(j * n, (j + 1) * n))
         if progress is not None:
             progress(len(sims) / len(labels))
     out = {}
@@ -152,9 +144,10 @@ def crossval_variants(controller, kp_grid, ki_grid, plants: dict, duration=NOMIN
         ref = simulation.simulate("1d", controller, kp, ki, plant, duration, force=True)
         row = {"controller": controller.name, "reference": ref.method, "kp": kp, "ki": ki,
                "duration": float(duration),
-               **{k: sim[k] for k in ("timestep", "finger_mass", "contact")}}
+               **{k: sim.extras[k] for k in ("timestep", "finger_mass", "contact")}}
+        measured = {"mnf": sim.mnf, "tsd": sim.tsd, "tsd_euler": sim.extras["tsd_euler"]}
         for m in _METRICS:
-            a, b = sim[m], getattr(ref, "tsd" if m == "tsd_euler" else m)
+            a, b = measured[m], getattr(ref, "tsd" if m == "tsd_euler" else m)
             rel = a / b - 1.0
             worst = int(np.nanargmax(np.abs(rel)))
             row.update({
@@ -163,8 +156,9 @@ def crossval_variants(controller, kp_grid, ki_grid, plants: dict, duration=NOMIN
                 f"worst_{m}": float(np.abs(rel[worst])),
                 f"worst_{m}_at": (float(kp[worst]), float(ki[worst])),
             })
-        row.update(_stops(sim["stop_time"], ref.stop_time))
-        row.update({k: sim[k] for k in ("contact_force_rms_dev", "dropped", "diverged")})
+        row.update(_stops(sim.stop_time, ref.stop_time))
+        row.update(contact_force_rms_dev=sim.extras["contact_force_rms_dev"],
+                   dropped=sim.extras["dropped"], diverged=sim.diverged)
         out[label] = row
     return out
 

@@ -112,10 +112,7 @@ def _rows_of(result: RunResult, kp, ki) -> RunResult:
     index = {(a, b): i for i, (a, b) in enumerate(zip(result.kp.tolist(), result.ki.tolist()))}
     rows = np.array([index[(a, b)] for a, b in zip(np.asarray(kp).tolist(),
                                                     np.asarray(ki).tolist())])
-    pick = {k: getattr(result, k)[rows] for k in
-            ("kp", "ki", "mnf", "tsd", "stop_time", "finite_slip", "diverged")}
-    return RunResult(controller=result.controller, method=result.method,
-                     duration=result.duration, **pick)
+    return result.take(rows)
 
 
 def balanced_pair(result: RunResult) -> int:

@@ -1,7 +1,16 @@
-"""What one sweep of simulations returns: metrics per gain pair and optional time series."""
+"""What one sweep of simulations returns: metrics per gain pair and optional time series.
+
+A :class:`RunResult` has its own algebra, so no caller lists its fields again:
+:meth:`RunResult.take` picks rows, :meth:`RunResult.concat` joins results of one
+controller, and :meth:`RunResult.to_arrays` / :meth:`RunResult.from_arrays` turn it into a
+flat dict of NumPy arrays and back (what a run folder's chunk files hold).
+"""
 
 from __future__ import annotations
 
+import dataclasses
+import json
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -28,7 +37,17 @@ class RunResult:
 
     Time series (None unless recorded), ``t`` of shape ``(nt,)`` and the others
     ``(n, nt)``: slip velocity (m/s), slip distance (m), applied normal force (N).
+
+    ``extras``: what a model reports beyond these. An array whose first axis has length
+    ``n`` is per simulation (:meth:`take` picks its rows); anything else (a scalar, a
+    string) describes the whole run.
     """
+
+    #: The per-simulation metrics, each ``(n,)``, and the recorded series.
+    METRICS = ("kp", "ki", "mnf", "tsd", "stop_time", "finite_slip", "diverged")
+    SERIES = ("t", "velocity", "slip", "normal_force")
+    #: Prefix of the extras' keys in :meth:`to_arrays`.
+    EXTRA = "extra_"
 
     controller: Controller
     kp: np.ndarray
@@ -49,6 +68,101 @@ class RunResult:
     @property
     def n(self) -> int:
         return self.kp.shape[0]
+
+    def _per_simulation(self, value) -> bool:
+        return np.ndim(value) >= 1 and np.shape(value)[0] == self.n
+
+    def per_simulation_extras(self) -> dict[str, np.ndarray]:
+        """The extras that hold one scalar per simulation, each ``(n,)`` (table columns)."""
+        return {k: np.asarray(v) for k, v in self.extras.items() if np.shape(v) == (self.n,)}
+
+    def take(self, indices) -> RunResult:
+        """The simulations ``indices`` (an index array, a boolean mask or a slice), in that
+        order, with their series and per-simulation extras; the rest is kept as is."""
+        idx = indices if isinstance(indices, slice) else np.asarray(indices)
+        rows = {k: np.asarray(getattr(self, k))[idx] for k in self.METRICS}
+        series = {}
+        if self.t is not None:
+            series = {"t": self.t, **{k: getattr(self, k)[idx] for k in self.SERIES[1:]}}
+        extras = {k: (np.asarray(v)[idx] if self._per_simulation(v) else v)
+                  for k, v in self.extras.items()}
+        return dataclasses.replace(self, **rows, **series, extras=extras)
+
+    @classmethod
+    def concat(cls, results: Sequence[RunResult]) -> RunResult:
+        """One result holding the simulations of ``results`` one after the other.
+
+        They must share the controller, the duration and (if recorded) the sample
+        times; ``method`` joins their distinct methods with ``+``. An extra is kept if
+        every result has it: per-simulation ones concatenated, the others from the first.
+        """
+        if not results:
+            raise ValueError("concat: expected at least one RunResult")
+        first = results[0]
+        for r in results[1:]:
+            if r.controller != first.controller or r.duration != first.duration:
+                raise ValueError(f"concat: expected one controller and duration, got "
+                                 f"{first.controller.name} {first.duration:g} s and "
+                                 f"{r.controller.name} {r.duration:g} s")
+            if (r.t is None) != (first.t is None) or (
+                    r.t is not None and not np.array_equal(r.t, first.t)):
+                raise ValueError("concat: expected the same recorded times in every result")
+        if len(results) == 1:
+            return first
+        rows = {k: np.concatenate([getattr(r, k) for r in results]) for k in cls.METRICS}
+        series = {}
+        if first.t is not None:
+            series = {"t": first.t, **{k: np.concatenate([getattr(r, k) for r in results])
+                                       for k in cls.SERIES[1:]}}
+        extras = {}
+        for k, v in first.extras.items():
+            if not all(k in r.extras for r in results):
+                continue
+            if all(r._per_simulation(r.extras[k]) for r in results):
+                extras[k] = np.concatenate([np.asarray(r.extras[k]) for r in results])
+            else:
+                extras[k] = v
+        methods = "+".join(sorted({m for r in results for m in r.method.split("+")}))
+        return dataclasses.replace(first, **rows, **series, method=methods, extras=extras)
+
+    def to_arrays(self) -> dict[str, np.ndarray]:
+        """The result as a flat dict of NumPy arrays (no objects: ``np.savez`` and
+        ``np.load(allow_pickle=False)`` keep it): the metrics and series under their
+        names, ``method``, ``duration``, ``controller`` (its name) and
+        ``controller_params`` (JSON) as 0-d arrays, each extra as ``extra_<key>``.
+        :meth:`from_arrays` reads it back equal."""
+        out = {k: np.asarray(getattr(self, k)) for k in self.METRICS}
+        for k in self.SERIES:
+            if getattr(self, k) is not None:
+                out[k] = np.asarray(getattr(self, k))
+        out["method"] = np.array(self.method)
+        out["duration"] = np.array(float(self.duration))
+        out["controller"] = np.array(self.controller.name)
+        out["controller_params"] = np.array(json.dumps(self.controller.params.thaw(),
+                                                       sort_keys=True))
+        for k, v in self.extras.items():
+            out[self.EXTRA + k] = np.asarray(v)
+        return out
+
+    @classmethod
+    def from_arrays(cls, arrays: Mapping[str, np.ndarray]) -> RunResult:
+        """The RunResult of :meth:`to_arrays`' dict (KeyError names a missing array)."""
+        def text(key):
+            return str(np.asarray(arrays[key]).item())
+
+        extras = {}
+        for k, v in arrays.items():
+            if k.startswith(cls.EXTRA):  # a 0-d array was a plain scalar (a step, a name)
+                v = np.asarray(v)
+                extras[k[len(cls.EXTRA):]] = v.item() if v.ndim == 0 else v
+        controller = Controller(text("controller"), json.loads(text("controller_params")))
+        return cls(
+            controller=controller, method=text("method"),
+            duration=float(np.asarray(arrays["duration"])),
+            **{k: np.asarray(arrays[k]) for k in cls.METRICS},
+            **{k: np.asarray(arrays[k]) for k in cls.SERIES if k in arrays},
+            extras=extras,
+        )
 
     @property
     def stopped(self) -> np.ndarray:

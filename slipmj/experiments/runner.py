@@ -55,8 +55,9 @@ from slipmj.experiments.store import (
 )
 
 #: Bumped when the content of a part file changes meaning (2: it stores its own key; 3:
-#: MuJoCo's TSD is the trapezoid of its velocity samples and runs end when done).
-PART_FORMAT = 3
+#: MuJoCo's TSD is the trapezoid of its velocity samples and runs end when done; 4: it is
+#: RunResult.to_arrays, every extra and the controller included).
+PART_FORMAT = 4
 #: Memory per simulation of a run beyond its chunks' own: the gain grid, the metrics
 #: of every group, the CSV text and the figures' points (bytes, generous).
 _MEMORY_PER_SIMULATION = 800
@@ -64,8 +65,7 @@ _MEMORY_PER_SIMULATION = 800
 _DISK_PER_SIMULATION = 300
 #: Rejected chunks listed by name in run.json (the count is always there).
 _REJECTED_LISTED = 20
-_METRICS = ("kp", "ki", "mnf", "tsd", "stop_time", "finite_slip", "diverged")
-_SERIES = ("t", "velocity", "slip", "normal_force")
+_METRICS, _SERIES = RunResult.METRICS, RunResult.SERIES
 
 
 # -- chunks ---------------------------------------------------------------------------
@@ -160,9 +160,12 @@ def verify_part(exp: Experiment, chunk: Chunk, part: dict, kp, ki) -> str | None
     ``kp``, ``ki``: the whole gain grid of ``exp``. Its stored key was checked on load.
     """
     n = chunk.n
-    for k in (*_METRICS, "method"):
-        if k not in part:
-            return f"incomplete (no {k})"
+    try:
+        stored = RunResult.from_arrays(part)
+    except (KeyError, ValueError, TypeError) as err:
+        return f"incomplete or damaged ({type(err).__name__}: {err})"
+    if stored.controller != chunk.controller or stored.duration != exp.duration:
+        return "holds another controller's or duration's results"
     for k in _METRICS:
         a = part[k]
         if a.shape != (n,) or a.dtype.kind not in "fiub":
@@ -184,7 +187,8 @@ def verify_part(exp: Experiment, chunk: Chunk, part: dict, kp, ki) -> str | None
 
 
 def _compute(exp: Experiment, chunk: Chunk, progress=None, nthread: int | None = None) -> dict:
-    """The arrays of one chunk (what its part file holds); runs on a pool's worker too."""
+    """The arrays of one chunk (what its part file holds: :meth:`RunResult.to_arrays`);
+    runs on a pool's worker too."""
     kp, ki = exp.gains()
     result = simulation.simulate(
         exp.backend, chunk.controller, kp[chunk.start:chunk.stop], ki[chunk.start:chunk.stop],
@@ -193,16 +197,7 @@ def _compute(exp: Experiment, chunk: Chunk, progress=None, nthread: int | None =
         progress=progress, force=True,  # the whole run was checked by estimate_run
         nthread=nthread,
     )
-    arrays = {k: np.asarray(getattr(result, k)) for k in _METRICS}
-    arrays["method"] = np.array(result.method)
-    for k in _SERIES:
-        if getattr(result, k) is not None:
-            arrays[k] = np.asarray(getattr(result, k))
-    for k, v in result.extras.items():
-        v = np.asarray(v)
-        if v.shape[:1] == (result.n,) and v.ndim == 1 and v.dtype.kind in "fib":
-            arrays[f"extra_{k}"] = v
-    return arrays
+    return result.to_arrays()
 
 
 # -- results --------------------------------------------------------------------------
@@ -235,23 +230,7 @@ class RunOutcome:
 
 
 def _group(exp: Experiment, case: Case, controller, parts: list[dict]) -> Group:
-    cat = {k: np.concatenate([p[k] for p in parts]) for k in _METRICS}
-    extras = {}
-    for k in parts[0]:
-        if k.startswith("extra_") and all(k in p for p in parts):
-            extras[k[len("extra_"):]] = np.concatenate([p[k] for p in parts])
-    series = {}
-    if all("t" in p for p in parts):
-        series["t"] = parts[0]["t"]
-        for k in ("velocity", "slip", "normal_force"):
-            series[k] = np.concatenate([p[k] for p in parts])
-    methods = sorted({str(p["method"]) for p in parts})
-    result = RunResult(
-        controller=controller, kp=cat["kp"], ki=cat["ki"], mnf=cat["mnf"], tsd=cat["tsd"],
-        stop_time=cat["stop_time"], finite_slip=cat["finite_slip"].astype(bool),
-        diverged=cat["diverged"].astype(bool), method="+".join(methods),
-        duration=exp.duration, extras=extras, **series,
-    )
+    result = RunResult.concat([RunResult.from_arrays(p) for p in parts])
     front = pareto_front(np.column_stack([result.mnf, result.tsd]))
     return Group(case, controller, result, front)
 
@@ -264,14 +243,17 @@ def _number(x) -> str:
 
 
 def results_table(exp: Experiment, groups) -> str:
-    """results.csv: one row per (variation, controller, gain pair)."""
-    extras = sorted({k for g in groups for k in g.result.extras})
+    """results.csv: one row per (variation, controller, gain pair), with a column for
+    each numeric per-simulation extra."""
+    columns = [{k: v for k, v in g.result.per_simulation_extras().items()
+                if v.dtype.kind in "fiub"} for g in groups]
+    extras = sorted({k for c in columns for k in c})
     out = io.StringIO()
     w = csv.writer(out, lineterminator="\n")
     w.writerow(["case", "label", "vary_key", "vary_value", "controller", "kp", "ki", "mnf", "tsd",
                 "stop_time", "stopped", "finite_slip", "diverged", "pareto", *extras])
     vary_key = exp.vary.key if exp.vary else ""
-    for g in groups:
+    for g, extra in zip(groups, columns):
         r = g.result
         on_front = np.zeros(r.n, bool)
         on_front[g.front] = True
@@ -281,7 +263,7 @@ def results_table(exp: Experiment, groups) -> str:
                         _number(r.kp[i]), _number(r.ki[i]), _number(r.mnf[i]), _number(r.tsd[i]),
                         _number(r.stop_time[i]), int(r.stopped[i]), int(r.finite_slip[i]),
                         int(r.diverged[i]), int(on_front[i]),
-                        *(_number(r.extras[k][i]) if k in r.extras else "" for k in extras)])
+                        *(_number(extra[k][i]) if k in extra else "" for k in extras)])
     return out.getvalue()
 
 
@@ -396,9 +378,8 @@ def _run_locked(exp: Experiment, folder: RunFolder, t0: float, progress, on_chun
         arrays = {}
         for g in groups:
             tag = f"{g.case.index}_{g.controller.name}"
-            for k in _SERIES:
-                arrays[f"{k}_{tag}"] = getattr(g.result, k)
-            arrays[f"kp_{tag}"], arrays[f"ki_{tag}"] = g.result.kp, g.result.ki
+            stored = g.result.to_arrays()
+            arrays.update({f"{k}_{tag}": stored[k] for k in ("kp", "ki", *_SERIES)})
         folder.write_timeseries(arrays)
         written.append(TIMESERIES)
     drawn = []

@@ -106,7 +106,7 @@ def simulate_variants(
         if stats is not None:
             for key, value in backend.stats.items():
                 stats[key] = stats.get(key, 0) + value
-    result = _merge(results, np.concatenate(parts), duration)
+    result = _merge(results, np.concatenate(parts))
     result.extras.update({k: getattr(params, k) for k in PlantArrays.PER_SIM})
     result.extras["nthread"] = nthread
     if stats is not None:
@@ -146,28 +146,12 @@ def _by_expected_end(controller: Controller, kp, ki, params: PlantArrays,
     return np.argsort(np.nan_to_num(expected, nan=duration), kind="stable")
 
 
-def _merge(results: list[RunResult], order: np.ndarray, duration: float) -> RunResult:
+def _merge(results: list[RunResult], order: np.ndarray) -> RunResult:
     """One RunResult from sub-batch results whose rows are ``order`` of the original."""
-    if len(results) == 1 and np.array_equal(order, np.arange(order.size)):
-        return results[0]
     back = np.empty_like(order)
     back[order] = np.arange(order.size)
-
-    def cat(arrays):
-        return np.concatenate(arrays)[back]
-
-    first = results[0]
-    fields = {k: cat([getattr(r, k) for r in results])
-              for k in ("kp", "ki", "mnf", "tsd", "stop_time", "finite_slip", "diverged")}
-    extras = {k: cat([r.extras[k] for r in results])
-              for k in first.extras if np.ndim(first.extras[k]) >= 1}
-    extras.update({k: v for k, v in first.extras.items() if np.ndim(v) == 0})
-    series = {}
-    if first.t is not None:
-        series = {"t": first.t, **{k: cat([getattr(r, k) for r in results])
-                                   for k in ("velocity", "slip", "normal_force")}}
-    return RunResult(controller=first.controller, method=first.method, duration=float(duration),
-                     extras=extras, **fields, **series)
+    merged = RunResult.concat(results)
+    return merged if np.array_equal(back, np.arange(order.size)) else merged.take(back)
 
 
 def simulate(
