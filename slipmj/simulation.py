@@ -2,9 +2,13 @@
 
 "Backend" in slipmj means only this choice of model: ``"1d"`` or ``"mujoco"``. How the
 1-D model is solved is its :class:`~slipmj.core.choices.Method`; how MuJoCo is stepped is
-the gripper's business (:mod:`slipmj.gripper.stepping`). :func:`estimate` says what a
-call would cost, and :func:`simulate` refuses work past the limits of
-:mod:`slipmj.core.budget` before it starts.
+the gripper's business (:mod:`slipmj.gripper.stepping`).
+
+Every way to simulate is one :class:`Solver` of the table :data:`SOLVERS` (as
+``scipy.integrate.solve_ivp`` keeps its ``METHODS``): where it applies, what a call
+costs, and how it runs. :func:`simulate` and :func:`estimate` both pick the solver with
+:func:`choose_solver`, so what is estimated is what runs; :func:`simulate` refuses work
+past the limits of :mod:`slipmj.core.budget` before it starts.
 """
 
 from __future__ import annotations
@@ -12,6 +16,9 @@ from __future__ import annotations
 import functools
 import hashlib
 import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -26,117 +33,103 @@ from slipmj.errors import InputError, NotApplicableError, UnavailableError
 from slipmj.onedim import closed_form, integrator, piecewise_exact
 
 
-def simulate(
-    backend: Backend | str,
-    controller: Controller | str,
-    kp,
-    ki,
-    plant: Plant = Plant(),
-    duration: float = NOMINAL_DURATION,
-    *,
-    record: bool = False,
-    method: Method | str = Method.AUTO,
-    dt: float | None = None,
-    progress=None,
-    force: bool = False,
-    nthread: int | None = None,
-    gripper=None,
-    end_early: bool = True,
-) -> RunResult:
-    """Runs a controller for every gain pair ``(kp[i], ki[i])`` on one model.
+@dataclass(frozen=True)
+class Options:
+    """How a solver runs, beyond the gains and plants (see :func:`simulate`'s arguments)."""
 
-    Args:
-      backend: "1d" or "mujoco".
-      controller: :data:`~slipmj.core.controllers.PI`, ``MPI`` or a user's
-        :class:`~slipmj.core.controllers.Controller`, or its name ("pi", "mpi",
-        ``path/to/file.py:ClassName``, ``package.module:ClassName``). In the 1-D model a
-        user's controller runs on the integrator, stepped every ``dt`` (default
-        :data:`~slipmj.onedim.integrator.SAMPLED_DT`).
-      kp, ki: gains, N s/m and N/m, scalars or ``(n,)``.
-      plant: the physical setup.
-      duration: run length, s.
-      record: also return time series sampled every :data:`~slipmj.core.results.RECORD_DT`.
-      method: for the 1-D model only, see :class:`~slipmj.core.choices.Method`.
-      dt: integration step (1-D integrator) or MuJoCo timestep, s; None = default (the
-        exact solvers take no step).
-      progress: optional callable ``progress(fraction_done)``.
-      force: skip the size and time limits (:mod:`slipmj.core.budget`).
-      nthread: MuJoCo only: threads of its batch (None: the machine's cores, up to 2).
-      gripper: MuJoCo only, a :class:`~slipmj.gripper.settings.GripperSettings` (finger
-        mass, contact solver, timestep; ``dt`` wins over its timestep).
-      end_early: MuJoCo only: each simulation ends once it is done (stuck and at rest,
-        or PI's tail bound, :mod:`slipmj.gripper.loop`); False steps all to ``duration``.
+    record: bool = False
+    dt: float | None = None
+    progress: Callable[[float], None] | None = None
+    nthread: int | None = None
+    gripper: Any = None  # a GripperSettings (MuJoCo only)
+    end_early: bool = True
 
-    Raises:
-      LimitError: the run would not fit in memory or not finish in
-        :data:`~slipmj.core.budget.MAX_SECONDS` (see :func:`estimate`), unless ``force``.
+
+@dataclass(frozen=True)
+class Solver:
+    """One way to simulate, as :data:`SOLVERS` lists them.
+
+    Attributes:
+      name: the :class:`~slipmj.core.choices.Method` value of a 1-D solver, or "mujoco".
+      backend: the model it simulates.
+      why_not: ``why_not(plant, controller, ki)``: None where the solver applies (exactly,
+        for the exact ones), else the reason in words.
+      estimate: ``estimate(n, plant, duration, controller, options)`` -> Estimate of a
+        call on ``n`` gain pairs, without simulating.
+      run: ``run(controller, kp, ki, plants, duration, options)`` -> RunResult;
+        ``plants`` is one Plant, or (MuJoCo) one per simulation.
     """
-    backend, method = Backend(backend), Method(method)
-    controller = Controller.of(controller)
-    if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0):
-        raise InputError(f"duration: expected a number > 0 s, got {duration!r}")
-    if dt is not None and not (math.isfinite(dt) and dt > 0):
-        raise InputError(f"dt: expected a number > 0 s, got {dt!r}")
-    if gripper is not None and backend is not Backend.MUJOCO:
-        raise InputError("gripper: the gripper's settings apply to the mujoco backend only")
-    n = np.broadcast(np.atleast_1d(kp), np.atleast_1d(ki)).size
-    step = dt if dt is not None or gripper is None else gripper.timestep
-    budget.check(estimate(backend, n, plant, duration, record=record, method=method, dt=step,
-                          ki=ki, controller=controller), force=force)
-    if backend is Backend.MUJOCO:
-        return _gripper()[2].simulate(
-            controller, kp, ki, plant, duration, record=record, timestep=dt, progress=progress,
-            nthread=nthread, settings=gripper, end_early=end_early,
-        )
-    method = resolve_method(method, plant, ki, controller)
-    if method in (Method.CLOSED_FORM, Method.PIECEWISE_EXACT):
-        t_eval = None
-        if record:
-            t_eval = np.linspace(0.0, duration, _record_count(duration))
-        solver = closed_form if method is Method.CLOSED_FORM else piecewise_exact
-        result = solver.solve(controller, kp, ki, plant, duration, t_eval=t_eval)
-        if progress is not None:
-            progress(1.0)
-        return result
-    return integrator.simulate(
-        controller,
-        kp,
-        ki,
-        plant,
-        duration,
-        dt=dt or (integrator.DEFAULT_DT if controller.builtin else integrator.SAMPLED_DT),
-        record=record,
-        record_dt=RECORD_DT if record else None,
-        progress=progress,
-    )
+
+    name: str
+    backend: Backend
+    why_not: Callable[[Plant, Controller, Any], str | None]
+    estimate: Callable[[int, Plant, float, Controller, Options], Estimate]
+    run: Callable[..., RunResult]
+
+    def applies(self, plant: Plant, controller: Controller | str, ki=1.0) -> bool:
+        return self.why_not(plant, Controller.of(controller), ki) is None
 
 
-def resolve_method(method: Method | str, plant: Plant, ki,
-                   controller: Controller | str = PI) -> Method:
-    """The 1-D solver ``method`` means here: ``auto`` is the closed form where it applies,
-    else the piecewise-exact solver (exact too, with lag, noise and disturbance); a user's
-    controller, a Stribeck law or viscous friction have no exact solution: the
-    integrator."""
-    method = Method(method)
-    if not Controller.of(controller).builtin:
-        if method not in (Method.AUTO, Method.INTEGRATOR):
-            raise NotApplicableError(f"the {method.value} solver covers only the built-in "
-                                     "pi and mpi; a user's controller runs on the integrator")
-        return Method.INTEGRATOR
-    if method is Method.AUTO:
-        if closed_form.applies(plant, ki):
-            return Method.CLOSED_FORM
-        return Method.PIECEWISE_EXACT if piecewise_exact.applies(plant, ki) else \
-            Method.INTEGRATOR
-    if method is Method.PIECEWISE_EXACT and not piecewise_exact.applies(plant, ki):
-        raise NotApplicableError("the piecewise-exact solver needs Coulomb friction without "
-                                 "a viscous term; use the integrator")
-    return method
+# -- the 1-D solvers ------------------------------------------------------------------
 
 
 def _record_count(duration: float) -> int:
     """Samples of a recorded series over ``duration`` s (every RECORD_DT, both ends)."""
     return int(round(duration / RECORD_DT)) + 1
+
+
+def _built_in_only(name: str, controller: Controller) -> str | None:
+    if controller.builtin:
+        return None
+    return (f"the {name} solver covers only the built-in pi and mpi; a user's controller "
+            "runs on the integrator")
+
+
+def _closed_form_why_not(plant: Plant, controller: Controller, ki) -> str | None:
+    try:
+        closed_form.check_applicable(plant, ki)
+    except NotApplicableError as err:
+        return _built_in_only("closed-form", controller) or str(err)
+    return _built_in_only("closed-form", controller)
+
+
+def _piecewise_why_not(plant: Plant, controller: Controller, ki) -> str | None:
+    if not piecewise_exact.applies(plant, ki):
+        return (_built_in_only("piecewise-exact", controller) or "the piecewise-exact solver "
+                "needs Coulomb friction without a viscous term; use the integrator")
+    return _built_in_only("piecewise-exact", controller)
+
+
+def _exact_run(module):
+    def run(controller, kp, ki, plant, duration, options: Options) -> RunResult:
+        t_eval = np.linspace(0.0, duration, _record_count(duration)) if options.record else None
+        result = module.solve(controller, kp, ki, plant, duration, t_eval=t_eval)
+        if options.progress is not None:
+            options.progress(1.0)
+        return result
+    return run
+
+
+def _integrator_dt(controller: Controller, options: Options) -> float:
+    """The step: the caller's, else RK4's for the built-in laws and the control period of
+    a user's (sampled) class."""
+    return options.dt or (integrator.DEFAULT_DT if controller.builtin else integrator.SAMPLED_DT)
+
+
+def _integrator_estimate(n, plant, duration, controller, options: Options) -> Estimate:
+    return integrator.estimate(n, plant, duration, dt=_integrator_dt(controller, options),
+                               record=options.record,
+                               record_dt=RECORD_DT if options.record else None)
+
+
+def _integrator_run(controller, kp, ki, plant, duration, options: Options) -> RunResult:
+    return integrator.simulate(controller, kp, ki, plant, duration,
+                               dt=_integrator_dt(controller, options), record=options.record,
+                               record_dt=RECORD_DT if options.record else None,
+                               progress=options.progress)
+
+
+# -- MuJoCo ---------------------------------------------------------------------------
 
 
 def _gripper():
@@ -180,29 +173,17 @@ def mujoco_model_digest() -> str:
     return digest.hexdigest()
 
 
-def estimate(backend: Backend | str, n: int, plant: Plant = Plant(),
-             duration: float = NOMINAL_DURATION, *, record: bool = False,
-             method: Method | str = Method.AUTO, dt: float | None = None,
-             ki=1.0, controller: Controller | str = PI) -> Estimate:
-    """What :func:`simulate` of ``n`` gain pairs would cost, without simulating.
+def _mujoco_step(options: Options) -> float:
+    if options.dt is not None:
+        return options.dt
+    if options.gripper is not None and options.gripper.timestep is not None:
+        return options.gripper.timestep
+    return mujoco_timestep()
 
-    ``ki`` (the gains, or any value with their sign) and ``controller`` only pick the 1-D
-    method.
-    """
-    backend = Backend(backend)
-    if backend is Backend.ONE_D:
-        method = resolve_method(method, plant, ki, controller)
-        nt = _record_count(duration) if record else 0
-        if method is Method.CLOSED_FORM:
-            return closed_form.estimate(n, duration, nt)
-        if method is Method.PIECEWISE_EXACT:
-            return piecewise_exact.estimate(n, plant, duration, nt)
-        default = integrator.DEFAULT_DT if Controller.of(controller).builtin else \
-            integrator.SAMPLED_DT
-        return integrator.estimate(n, plant, duration, dt=dt or default,
-                                   record=record, record_dt=RECORD_DT if record else None)
+
+def _mujoco_estimate(n, plant, duration, controller, options: Options) -> Estimate:
     loop = _gripper()[0]
-    h = dt if dt is not None else mujoco_timestep()
+    h = _mujoco_step(options)
     steps = max(1, int(round(duration / h)))
     settle = max(1, int(round(loop.SETTLE_TIME / h)))
     batches = math.ceil(n / loop.SUB_BATCH)
@@ -210,10 +191,203 @@ def estimate(backend: Backend | str, n: int, plant: Plant = Plant(),
     memory = 4 * FLOAT * (steps + 1) + MJ_BYTES_PER_SIMULATION * min(n, loop.SUB_BATCH)
     if plant.noise_psd > 0:
         memory += FLOAT * sample_count(plant.noise_dt, duration)
-    if record:
+    if options.record:
         every = max(1, int(round(RECORD_DT / h)))
         memory += 4 * FLOAT * n * (steps // every + 1)
     seconds = (steps + settle) * (batches * _MJ_SECONDS_PER_STEP
                                   + n * _MJ_SECONDS_PER_SIMULATION_STEP)
     what = f"{n:,} simulation(s) x {steps:.3g} steps (MuJoCo, timestep {h:g} s over {duration:g} s)"
     return Estimate(what, seconds, memory)
+
+
+def _mujoco_run(controller, kp, ki, plants, duration, options: Options) -> RunResult:
+    return _gripper()[2].simulate_variants(
+        controller, kp, ki, plants, duration, record=options.record, timestep=options.dt,
+        progress=options.progress, nthread=options.nthread, settings=options.gripper,
+        end_early=options.end_early)
+
+
+def _always(plant, controller, ki) -> None:
+    return None
+
+
+#: Every solver, by name; a backend's ``auto`` takes the first of :data:`AUTO_ORDER`
+#: that applies.
+SOLVERS: dict[str, Solver] = {s.name: s for s in (
+    Solver(Method.CLOSED_FORM.value, Backend.ONE_D, _closed_form_why_not,
+           lambda n, plant, duration, controller, o: closed_form.estimate(
+               n, duration, _record_count(duration) if o.record else 0),
+           _exact_run(closed_form)),
+    Solver(Method.PIECEWISE_EXACT.value, Backend.ONE_D, _piecewise_why_not,
+           lambda n, plant, duration, controller, o: piecewise_exact.estimate(
+               n, plant, duration, _record_count(duration) if o.record else 0),
+           _exact_run(piecewise_exact)),
+    Solver(Method.INTEGRATOR.value, Backend.ONE_D, _always, _integrator_estimate,
+           _integrator_run),
+    Solver("mujoco", Backend.MUJOCO, _always, _mujoco_estimate, _mujoco_run),
+)}
+AUTO_ORDER = {
+    Backend.ONE_D: (Method.CLOSED_FORM.value, Method.PIECEWISE_EXACT.value,
+                    Method.INTEGRATOR.value),
+    Backend.MUJOCO: ("mujoco",),
+}
+
+
+def choose_solver(backend: Backend | str, method: Method | str, plant: Plant, ki,
+                  controller: Controller | str = PI) -> Solver:
+    """The solver that runs ``controller`` on ``plant`` (``ki``: the gains, or any value
+    with their sign). ``auto``: the closed form where it applies, else the piecewise-exact
+    solver (exact too, with lag, noise and disturbance), else the integrator (a user's
+    controller, a Stribeck law, viscous friction); MuJoCo has one solver and ignores
+    ``method``.
+
+    Raises:
+      NotApplicableError: the ``method`` asked for does not apply here (it says why).
+    """
+    backend, method, controller = Backend(backend), Method(method), Controller.of(controller)
+    if backend is Backend.MUJOCO or method is Method.AUTO:
+        for name in AUTO_ORDER[backend]:
+            if SOLVERS[name].why_not(plant, controller, ki) is None:
+                return SOLVERS[name]
+        raise AssertionError("the last solver of AUTO_ORDER applies everywhere")
+    solver = SOLVERS[method.value]
+    why = solver.why_not(plant, controller, ki)
+    if why is not None:
+        raise NotApplicableError(why)
+    return solver
+
+
+def resolve_method(method: Method | str, plant: Plant, ki,
+                   controller: Controller | str = PI) -> Method:
+    """The 1-D :class:`Method` ``method`` means here (:func:`choose_solver`)."""
+    return Method(choose_solver(Backend.ONE_D, method, plant, ki, controller).name)
+
+
+# -- the front door -------------------------------------------------------------------
+
+
+def _plant_groups(plants: Plant | Sequence[Plant], n: int) -> list[tuple[Plant, np.ndarray]]:
+    """``(plant, indices)`` for each distinct plant of ``plants`` (one, or ``n``)."""
+    if isinstance(plants, Plant):
+        return [(plants, np.arange(n))]
+    plants = list(plants)
+    if len(plants) != n or not all(isinstance(p, Plant) for p in plants):
+        raise InputError(f"plant: expected one Plant or {n} of them (one per simulation), "
+                         f"got {len(plants)} item(s)")
+    groups: dict[Plant, list[int]] = {}
+    for i, p in enumerate(plants):
+        groups.setdefault(p, []).append(i)
+    return [(p, np.array(idx)) for p, idx in groups.items()]
+
+
+def _rows(gains, idx: np.ndarray, n: int):
+    """The gains of simulations ``idx``; a value that is not one per simulation (a sign,
+    a grid axis) as it is."""
+    gains = np.asarray(gains, dtype=float)
+    return gains[idx] if gains.shape == (n,) else gains
+
+
+def simulate(
+    backend: Backend | str,
+    controller: Controller | str,
+    kp,
+    ki,
+    plant: Plant | Sequence[Plant] = Plant(),
+    duration: float = NOMINAL_DURATION,
+    *,
+    record: bool = False,
+    method: Method | str = Method.AUTO,
+    dt: float | None = None,
+    progress=None,
+    force: bool = False,
+    nthread: int | None = None,
+    gripper=None,
+    end_early: bool = True,
+) -> RunResult:
+    """Runs a controller for every gain pair ``(kp[i], ki[i])`` on one model.
+
+    Args:
+      backend: "1d" or "mujoco".
+      controller: :data:`~slipmj.core.controllers.PI`, ``MPI`` or a user's
+        :class:`~slipmj.core.controllers.Controller`, or its name ("pi", "mpi",
+        ``path/to/file.py:ClassName``, ``package.module:ClassName``). In the 1-D model a
+        user's controller runs on the integrator, stepped every ``dt`` (default
+        :data:`~slipmj.onedim.integrator.SAMPLED_DT`).
+      kp, ki: gains, N s/m and N/m, scalars or ``(n,)``.
+      plant: the physical setup: one Plant, or ``n`` Plants (one per simulation; the 1-D
+        model solves each distinct plant with its own solver, MuJoCo runs them in one
+        batch, which needs the same gravity and noise settings).
+      duration: run length, s.
+      record: also return time series sampled every :data:`~slipmj.core.results.RECORD_DT`.
+      method: for the 1-D model only, see :class:`~slipmj.core.choices.Method`.
+      dt: integration step (1-D integrator) or MuJoCo timestep, s; None = default (the
+        exact solvers take no step).
+      progress: optional callable ``progress(fraction_done)``.
+      force: skip the size and time limits (:mod:`slipmj.core.budget`).
+      nthread: MuJoCo only: threads of its batch (None: the machine's cores, up to 2).
+      gripper: MuJoCo only, a :class:`~slipmj.gripper.settings.GripperSettings` (finger
+        mass, contact solver, timestep; ``dt`` wins over its timestep).
+      end_early: MuJoCo only: each simulation ends once it is done (stuck and at rest,
+        or PI's tail bound, :mod:`slipmj.gripper.loop`); False steps all to ``duration``.
+
+    Raises:
+      LimitError: the run would not fit in memory or not finish in
+        :data:`~slipmj.core.budget.MAX_SECONDS` (see :func:`estimate`), unless ``force``.
+      NotApplicableError: ``method`` does not apply to this plant or controller.
+    """
+    backend, controller = Backend(backend), Controller.of(controller)
+    if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0):
+        raise InputError(f"duration: expected a number > 0 s, got {duration!r}")
+    if dt is not None and not (math.isfinite(dt) and dt > 0):
+        raise InputError(f"dt: expected a number > 0 s, got {dt!r}")
+    if gripper is not None and backend is not Backend.MUJOCO:
+        raise InputError("gripper: the gripper's settings apply to the mujoco backend only")
+    n = np.broadcast(np.atleast_1d(kp), np.atleast_1d(ki)).size
+    options = Options(record=record, dt=dt, progress=progress, nthread=nthread,
+                      gripper=gripper, end_early=end_early)
+    groups = _plant_groups(plant, n)
+    budget.check(_estimate(backend, n, groups, duration, method, ki, controller, options),
+                 force=force)
+    if backend is Backend.MUJOCO:  # one batch, whatever the plants
+        return SOLVERS["mujoco"].run(controller, kp, ki, plant, duration, options)
+    if len(groups) == 1:
+        solver = choose_solver(backend, method, groups[0][0], ki, controller)
+        return solver.run(controller, kp, ki, groups[0][0], duration, options)
+    kp, ki = (np.broadcast_to(np.atleast_1d(np.asarray(g, float)), (n,)) for g in (kp, ki))
+    parts, order = [], np.concatenate([idx for _, idx in groups])
+    for k, (p, idx) in enumerate(groups):
+        within = None if progress is None else (
+            lambda f, k=k: progress((k + f) / len(groups)))
+        solver = choose_solver(backend, method, p, ki[idx], controller)
+        parts.append(solver.run(controller, kp[idx], ki[idx], p, duration,
+                                Options(record=record, dt=dt, progress=within)))
+    back = np.empty_like(order)
+    back[order] = np.arange(n)
+    return RunResult.concat(parts).take(back)
+
+
+def _estimate(backend: Backend, n: int, groups, duration: float, method, ki,
+              controller: Controller, options: Options) -> Estimate:
+    if backend is Backend.MUJOCO:
+        return SOLVERS["mujoco"].estimate(n, groups[0][0], duration, controller, options)
+    est = Estimate("")
+    for plant, idx in groups:
+        solver = choose_solver(backend, method, plant, _rows(ki, idx, n), controller)
+        one = solver.estimate(idx.size, plant, duration, controller, options)
+        est = est.then(one, est.what or one.what)
+    return est
+
+
+def estimate(backend: Backend | str, n: int, plant: Plant | Sequence[Plant] = Plant(),
+             duration: float = NOMINAL_DURATION, *, record: bool = False,
+             method: Method | str = Method.AUTO, dt: float | None = None,
+             ki=1.0, controller: Controller | str = PI, gripper=None) -> Estimate:
+    """What :func:`simulate` of ``n`` gain pairs would cost, without simulating: the
+    estimate of the very solver it would run (:func:`choose_solver`).
+
+    ``ki`` (the gains, or any value with their sign) and ``controller`` pick the 1-D
+    solver; a user's controller runs on the integrator at its control period.
+    """
+    options = Options(record=record, dt=dt, gripper=gripper)
+    return _estimate(Backend(backend), n, _plant_groups(plant, n), duration, method, ki,
+                     Controller.of(controller), options)

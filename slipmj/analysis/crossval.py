@@ -1,8 +1,9 @@
 """Cross-validation of the MuJoCo gripper against the 1-D Coulomb model.
 
-For a grid of gains, runs :func:`slipmj.gripper.simulate.simulate_variants` and the 1-D
-model (:func:`slipmj.simulation.simulate`: the exact closed form where it applies, the
-piecewise-exact solver with lag or noise) on the same plants and compares MNF and TSD:
+For a grid of gains, runs both models through :func:`slipmj.simulation.simulate` (MuJoCo
+with one plant per simulation, so several plants share a batch; the 1-D model by its
+exact closed form where it applies, the piecewise-exact solver with lag or noise) on the
+same plants and compares MNF and TSD:
 
     rel = MuJoCo / 1-D - 1        (signed relative difference)
 
@@ -69,14 +70,15 @@ def crossval(
       kp_grid: K_P values, N s/m, ``(a,)``; ki_grid: K_I values, N/m, ``(b,)``. Every
         pair of the ``a x b`` grid is simulated.
       plant: the plant of both models.
-      duration, timestep, nthread, settings: passed to
-        :func:`slipmj.gripper.simulate.simulate` (settings: a
-        :class:`~slipmj.gripper.settings.GripperSettings`, finger mass and contact solver).
+      duration, timestep, nthread, settings: passed to MuJoCo's
+        :func:`slipmj.simulation.simulate` as ``duration``, ``dt``, ``nthread`` and
+        ``gripper`` (a :class:`~slipmj.gripper.settings.GripperSettings`, finger mass and
+        contact solver).
 
     Returns:
-      A dict: ``controller`` (its name), ``reference`` (the 1-D method), ``kp``, ``ki`` (the pairs,
-      ``(n,)``), for m in (mnf, tsd, tsd_euler): ``m_mujoco``, ``m_exact`` (the 1-D
-      value; the 1-D TSD for both TSDs), ``rel_m`` (``(n,)``), ``median_m`` and
+      A dict: ``controller`` (its name), ``reference`` (the 1-D method), ``kp``,
+      ``ki`` (the pairs, ``(n,)``), for m in (mnf, tsd, tsd_euler): ``m_mujoco``,
+      ``m_exact`` (the 1-D value; the 1-D TSD for both TSDs), ``rel_m`` (``(n,)``), ``median_m`` and
       ``worst_m`` (of |rel|), ``worst_m_at`` ((kp, ki) of the worst); stops:
       ``stop_time_mujoco``, ``stop_time_exact``, ``stops_agree`` (how many pairs have
       the same stop / no-stop answer), ``stop_error_max``, ``stop_error_median`` (s, over
@@ -102,8 +104,8 @@ def estimate(kp_grid, ki_grid, plants: dict, duration=NOMINAL_DURATION, *,
     n = len(kp_grid) * len(ki_grid)
     est = Estimate("")
     for group in _batches(plants):
-        one = simulation.estimate("mujoco", n * len(group), plants[group[0]], duration,
-                                  dt=timestep)
+        tiled = [plants[label] for label in group for _ in range(n)]
+        one = simulation.estimate("mujoco", len(tiled), tiled, duration, dt=timestep)
         est = est.then(one, est.what or one.what)
     for plant in plants.values():
         est = est.then(simulation.estimate("1d", n, plant, duration, ki=np.asarray(ki_grid)))
@@ -121,8 +123,6 @@ def crossval_variants(controller, kp_grid, ki_grid, plants: dict, duration=NOMIN
     past the limits of :mod:`slipmj.core.budget` (:func:`estimate`).
     """
     budget.check(estimate(kp_grid, ki_grid, plants, duration, timestep=timestep), force=force)
-    from slipmj.gripper.simulate import simulate_variants  # imports mujoco
-
     controller = builtin(controller)
     kp, ki = gain_grid(kp_grid, ki_grid)
     n = kp.size
@@ -131,9 +131,9 @@ def crossval_variants(controller, kp_grid, ki_grid, plants: dict, duration=NOMIN
     sims = {}
     for group in batches:
         tiled = [plants[label] for label in group for _ in range(n)]
-        result = simulate_variants(
-            controller, np.tile(kp, len(group)), np.tile(ki, len(group)), tiled, duration,
-            timestep=timestep, nthread=nthread, settings=settings)
+        result = simulation.simulate(
+            "mujoco", controller, np.tile(kp, len(group)), np.tile(ki, len(group)), tiled,
+            duration, dt=timestep, nthread=nthread, gripper=settings, force=True)
         for j, label in enumerate(group):
             sims[label] = result.take(slice(j * n, (j + 1) * n))
         if progress is not None:

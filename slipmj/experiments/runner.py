@@ -133,11 +133,12 @@ def estimate_run(exp: Experiment) -> Estimate:
     total = pairs * len(cases) * len(exp.controllers)
     est = Estimate("")
     for case in cases:
-        for _ in exp.controllers:
+        for controller in exp.controllers:  # a user's class runs on another solver
             for count, n in sizes:
                 if count and n:
                     one = simulation.estimate(exp.backend, n, case.plant, exp.duration,
-                                              record=record, method=exp.method, dt=exp.dt, ki=ki)
+                                              record=record, method=exp.method, dt=exp.dt, ki=ki,
+                                              controller=controller)
                     first = est.what or one.what
                     est = est.then(Estimate(first, count * one.seconds, one.memory_bytes,
                                             count * one.disk_bytes), first)
