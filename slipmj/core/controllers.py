@@ -35,7 +35,7 @@ from __future__ import annotations
 import hashlib
 import inspect
 from collections.abc import Iterator, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
 
@@ -56,13 +56,12 @@ class FrozenParams(Mapping):
     ignore the order of the keys.
     """
 
-    __slots__ = ("_items", "_hash")
+    __slots__ = ("_items",)
 
     def __init__(self, items: Mapping | None = None, *, _where: str = "params"):
         if items is not None and not isinstance(items, Mapping):
             raise InputError(f"{_where}: expected a mapping, got {type(items).__name__}")
         self._items = {k: _freeze(v, f"{_where}.{k}") for k, v in (items or {}).items()}
-        self._hash = hash(frozenset(self._items.items()))
 
     def __getitem__(self, key):
         return self._items[key]
@@ -73,8 +72,8 @@ class FrozenParams(Mapping):
     def __len__(self) -> int:
         return len(self._items)
 
-    def __hash__(self) -> int:
-        return self._hash
+    def __hash__(self) -> int:  # not cached: a pickled copy lives in another process
+        return hash(frozenset(self._items.items()))
 
     def __eq__(self, other) -> bool:
         return isinstance(other, Mapping) and dict(self.items()) == dict(other.items())
@@ -109,7 +108,7 @@ def _thaw(value):
     return value
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class Controller:
     """Which controller a run uses: a built-in law or a user's class, by value.
 
@@ -125,13 +124,14 @@ class Controller:
     """
 
     name: str
-    params: FrozenParams = field(default_factory=FrozenParams)
+    params: FrozenParams
 
-    def __post_init__(self):
-        if not isinstance(self.name, str):
-            raise InputError(f"controller: expected a name, got {self.name!r}")
-        if not isinstance(self.params, FrozenParams):
-            object.__setattr__(self, "params", FrozenParams(self.params))
+    def __init__(self, name: str, params: Mapping[str, Any] | None = None):
+        if not isinstance(name, str):
+            raise InputError(f"controller: expected a name, got {name!r}")
+        object.__setattr__(self, "name", name)
+        object.__setattr__(self, "params", params if isinstance(params, FrozenParams)
+                           else FrozenParams(params))
         if not self.builtin and ":" not in self.name:
             raise InputError(f"controller: expected {', '.join(BUILTIN_NAMES)}, "
                              "path/to/file.py:ClassName or package.module:ClassName, got "
@@ -147,7 +147,7 @@ class Controller:
             if params:
                 raise InputError("controller: params given twice")
             return value
-        return cls(value, FrozenParams(params))
+        return cls(value, params)
 
     def __str__(self) -> str:
         return self.name

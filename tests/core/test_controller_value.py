@@ -113,3 +113,22 @@ def test_list_params_reach_the_class_as_lists(tmp_path):
         assert r["mnf"] == pytest.approx(30.0, rel=1e-12)
         assert r["tsd"] == pytest.approx(plant.v0**2 / (2 * a), rel=2e-3)
         assert r["stop_time"] == pytest.approx(plant.v0 / a, abs=2e-4)
+
+
+def test_a_controller_from_another_process_is_the_same_key():
+    """Chunks travel to a pool's worker processes pickled, each with its own string-hash
+    seed: a hash computed in one process must not come back stale in another."""
+    import os
+    import pickle
+    import subprocess
+    import sys
+
+    code = ("import pickle, sys; from slipmj.core.controllers import Controller; "
+            "sys.stdout.buffer.write(pickle.dumps(Controller('ctl.py:C', {'w': [1, 2], "
+            "'opt': {'mode': 'fast'}})))")
+    env = {**os.environ, "PYTHONHASHSEED": "12345",
+           "PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")])}
+    theirs = pickle.loads(subprocess.run([sys.executable, "-c", code], env=env, check=True,
+                                         capture_output=True).stdout)
+    ours = Controller("ctl.py:C", {"opt": {"mode": "fast"}, "w": [1, 2]})
+    assert {ours: "found"}[theirs] == "found" and hash(theirs) == hash(ours)
