@@ -19,7 +19,7 @@ from slipmj.core.budget import Estimate
 from slipmj.core.controllers import MPI, PI, Controller
 from slipmj.core.plant import Plant
 from slipmj.errors import InputError, LimitError, NotApplicableError
-from slipmj.experiments import runner, schema
+from slipmj.experiments import chunks, schema
 from slipmj.onedim import piecewise_exact
 
 REPO = Path(__file__).resolve().parents[1]
@@ -44,7 +44,7 @@ def test_a_user_controllers_estimate_exceeds_the_built_ins(n):
 def test_an_experiment_with_a_user_controller_is_estimated_as_it_runs():
     mpi = schema.load(FIG08, ["controller=mpi"])
     user = schema.load(FIG08, [f"controller='{USER_PI.name}'", "params={monotonic: true}"])
-    assert runner.estimate_run(user).seconds > 100 * runner.estimate_run(mpi).seconds
+    assert chunks.estimate_run(user).seconds > 100 * chunks.estimate_run(mpi).seconds
 
 
 CASES = [  # controller, plant, the solver auto picks, the method its result names

@@ -35,7 +35,7 @@ from slipmj.core.grids import PAPER_KI, PAPER_KP
 from slipmj.core.pareto import pareto_front
 from slipmj.core.results import RunResult
 from slipmj.errors import InputError, UnavailableError
-from slipmj.experiments import schema
+from slipmj.experiments import products, schema
 from slipmj.experiments.runner import run_experiment
 from slipmj.experiments.store import RunFolder
 
@@ -101,10 +101,8 @@ class Outcome:
 def _seal(folder: RunFolder, names) -> None:
     """Adds the files ``names`` (written into ``folder`` after its run) to its manifest,
     so readers take them as part of that run (:mod:`slipmj.experiments.store`)."""
-    folder = RunFolder(folder.path)  # a fresh reader: a RunFolder caches its manifest
     with folder.lock():
-        listed = list(folder.manifest() or {})
-        folder.write_manifest(list(dict.fromkeys(listed + list(names))))
+        products.seal(folder, names)
 
 
 def _rows_of(result: RunResult, kp, ki) -> RunResult:

@@ -12,6 +12,7 @@ import dataclasses
 import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -80,8 +81,8 @@ class RunResult:
         """The simulations ``indices`` (an index array, a boolean mask or a slice), in that
         order, with their series and per-simulation extras; the rest is kept as is."""
         idx = indices if isinstance(indices, slice) else np.asarray(indices)
-        rows = {k: np.asarray(getattr(self, k))[idx] for k in self.METRICS}
-        series = {}
+        rows: dict[str, Any] = {k: np.asarray(getattr(self, k))[idx] for k in self.METRICS}
+        series: dict[str, Any] = {}
         if self.t is not None:
             series = {"t": self.t, **{k: getattr(self, k)[idx] for k in self.SERIES[1:]}}
         extras = {k: (np.asarray(v)[idx] if self._per_simulation(v) else v)
@@ -105,12 +106,13 @@ class RunResult:
                                  f"{first.controller.name} {first.duration:g} s and "
                                  f"{r.controller.name} {r.duration:g} s")
             if (r.t is None) != (first.t is None) or (
-                    r.t is not None and not np.array_equal(r.t, first.t)):
+                    r.t is not None and not np.array_equal(r.t, np.asarray(first.t))):
                 raise ValueError("concat: expected the same recorded times in every result")
         if len(results) == 1:
             return first
-        rows = {k: np.concatenate([getattr(r, k) for r in results]) for k in cls.METRICS}
-        series = {}
+        rows: dict[str, Any] = {k: np.concatenate([getattr(r, k) for r in results])
+                                for k in cls.METRICS}
+        series: dict[str, Any] = {}
         if first.t is not None:
             series = {"t": first.t, **{k: np.concatenate([getattr(r, k) for r in results])
                                        for k in cls.SERIES[1:]}}

@@ -27,7 +27,6 @@ Every file is written atomically (:mod:`slipmj.atomic`).
 from __future__ import annotations
 
 import contextlib
-import csv
 import fcntl
 import hashlib
 import io
@@ -42,6 +41,8 @@ import yaml
 
 from slipmj.atomic import atomic_write, check_output_folder
 from slipmj.errors import DamagedFileError, OutputError, RunFolderError
+from slipmj.experiments.tables import decode_utf8 as _decode
+from slipmj.experiments.tables import parse_table
 
 CONFIG = "config.yaml"
 RESULTS = "results.csv"
@@ -52,12 +53,6 @@ MANIFEST = "manifest.json"
 LOCK = ".lock"
 #: Bumped when manifest.json changes meaning.
 MANIFEST_FORMAT = 1
-
-#: Columns of results.csv / pareto.csv that hold text, and those that hold integers.
-_TEXT_COLUMNS = {"label", "vary_key", "controller"}
-_INT_COLUMNS = {"case", "rank", "stopped", "finite_slip", "diverged", "pareto"}
-#: Columns every reader of a table relies on.
-REQUIRED_COLUMNS = ("case", "label", "controller", "kp", "ki", "mnf", "tsd")
 
 
 def sha256(data: bytes) -> str:
@@ -247,7 +242,8 @@ class RunFolder:
         atomic_write(self.file(name), text)
 
     def read_table(self, name: str) -> list[dict]:
-        """Rows of results.csv or pareto.csv, numbers as floats (flags as ints)."""
+        """Rows of results.csv or pareto.csv (:func:`~slipmj.experiments.tables.parse_table`),
+        checked against the manifest."""
         path = self.file(name)
         return parse_table(path, _decode(path, self.read_bytes(name)))
 
@@ -370,64 +366,6 @@ class RunFolder:
                 self.read_bytes(n)  # checked now: a report must not embed another run's
             return [self.file(n) for n in names]
         return sorted(folder.glob("*.png")) if folder.is_dir() else []
-
-
-def read_table(path) -> list[dict]:
-    """Rows of a results.csv or pareto.csv file, numbers as floats (flags as ints)."""
-    path = Path(path)
-    return parse_table(path, _decode(path, path.read_bytes()))
-
-
-def parse_table(path: Path, text: str) -> list[dict]:
-    """Rows of the CSV ``text`` of file ``path``; a damaged file names its line."""
-    try:
-        reader = csv.DictReader(io.StringIO(text))
-        header = reader.fieldnames
-        rows = list(reader)
-    except csv.Error as err:
-        raise DamagedFileError(path, f"not valid CSV ({err})") from None
-    if not header:
-        raise DamagedFileError(path, "empty (expected a header line)")
-    missing = [c for c in REQUIRED_COLUMNS if c not in header]
-    if missing:
-        raise DamagedFileError(path, f"line 1: missing column(s) {', '.join(missing)}")
-    out = []
-    for line, row in enumerate(rows, start=2):
-        if None in row or any(v is None for v in row.values()):
-            raise DamagedFileError(path, f"line {line}: expected {len(header)} columns (the "
-                                         "file is cut or damaged)")
-        parsed = {}
-        try:
-            for k, v in row.items():
-                if k in _TEXT_COLUMNS:
-                    parsed[k] = v
-                elif k == "vary_value":  # a number, or a name (plant.friction: stribeck)
-                    parsed[k] = _number_or_name(v)
-                elif k in _INT_COLUMNS:
-                    parsed[k] = int(v)
-                else:
-                    parsed[k] = float(v) if v != "" else None
-        except ValueError:
-            raise DamagedFileError(path, f"line {line}: column {k}: expected a number, "
-                                         f"got {v!r}") from None
-        out.append(parsed)
-    return out
-
-
-def _number_or_name(text: str):
-    if text == "":
-        return None
-    try:
-        return float(text)
-    except ValueError:
-        return text
-
-
-def _decode(path: Path, data: bytes) -> str:
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError as err:
-        raise DamagedFileError(path, f"not UTF-8 text (byte {err.start})") from None
 
 
 def _json_object(path: Path, data: bytes) -> dict:

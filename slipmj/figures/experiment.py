@@ -1,6 +1,6 @@
 """Figures of an experiment run (paper Figs. 3-15), drawn from finished results.
 
-Nothing here simulates: every function reads the :class:`~slipmj.experiments.runner.Group`
+Nothing here simulates: every function reads the :class:`~slipmj.core.groups.Group`
 list of a run (results per variation and controller, with their Pareto fronts). Each
 ``build_*`` returns one Figure holding all panels of the paper's figure, lettered as the
 paper letters them; :func:`draw` writes them through
@@ -26,6 +26,7 @@ Tied gain pairs (the same MNF and TSD) are drawn as intervals of K_I
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -33,6 +34,7 @@ from matplotlib.colors import Normalize
 from matplotlib.lines import Line2D
 
 from slipmj.core.feasible import analyse
+from slipmj.core.groups import Group
 from slipmj.core.pareto import distinct_points, quantize
 from slipmj.figures import gains as tied
 from slipmj.figures import runs as plotting
@@ -95,24 +97,24 @@ def deviations(exp, *, sweep: bool) -> str:
     return " ".join(parts)
 
 
-def _by_controller(exp, groups):
+def _by_controller(exp, groups: Sequence[Group]):
     return [(c, [g for g in groups if g.controller == c]) for c in exp.controllers]
 
 
-def _case_name(g) -> str:
+def _case_name(g: Group) -> str:
     return g.label or "nominal"
 
 
-def _who(ctrl, g=None) -> str:
+def _who(ctrl, g: Group | None = None) -> str:
     return ctrl.label + (f", {g.label}" if g is not None and g.label else "")
 
 
-def _nominal(exp, gs):
+def _nominal(exp, gs: Sequence[Group]) -> Group:
     """The group of the unvaried plant (the experiment's own), else the first."""
     return next((g for g in gs if g.case.plant == exp.plant), gs[0])
 
 
-def draw(exp, groups, fig_dir) -> list[Path]:
+def draw(exp, groups: Sequence[Group], fig_dir) -> list[Path]:
     """Draws every figure named in ``exp.figures`` into ``fig_dir``; returns the paths."""
     fig_dir = Path(fig_dir)
     return [save_figure(BUILD[name](exp, groups), fig_dir / f"{name}.png")
@@ -122,7 +124,7 @@ def draw(exp, groups, fig_dir) -> list[Path]:
 # -- time responses (Figs. 3, 4, 7) ---------------------------------------------------------
 
 
-def build_time_response(exp, groups):
+def build_time_response(exp, groups: Sequence[Group]):
     cols = _by_controller(exp, groups)
     ncol = len(cols)
     if ncol == 1:  # a) b) / c) d), as a page would print them
@@ -163,7 +165,7 @@ def _fsd_note(exp) -> str:
 # -- a sweep's cloud and its gains (Figs. 5, 8) -------------------------------------------
 
 
-def _gain_panel(ax, g, *, norm, letter, ctrl, exp):
+def _gain_panel(ax, g: Group, *, norm, letter, ctrl, exp):
     iv = tied.intervals(g.result, g.front)
     bars = tied.draw_bars(ax, iv, tied.grid_step(exp.kp.values), norm=norm)
     ax.set_xlabel(_KP)
@@ -191,13 +193,13 @@ def _points(r):
     return np.column_stack([r.mnf, r.tsd])
 
 
-def _mnf_norm(groups):
+def _mnf_norm(groups: Sequence[Group]):
     mnf = np.concatenate([g.result.mnf[g.front] for g in groups])
     mnf = mnf[np.isfinite(mnf)]
     return Normalize(float(mnf.min()), float(mnf.max())) if mnf.size else None
 
 
-def build_pareto(exp, groups):
+def build_pareto(exp, groups: Sequence[Group]):
     cols = _by_controller(exp, groups)
     cases = exp.cases()
     rows_per_case = len(cols)
@@ -235,11 +237,12 @@ def build_pareto(exp, groups):
 # -- gains against the objectives (Figs. 6, 9) ------------------------------------------
 
 
-def build_gains_vs_objectives(exp, groups):
+def build_gains_vs_objectives(exp, groups: Sequence[Group]):
     cols = _by_controller(exp, groups)
     fig, axes = new_figure(2, 2 * len(cols), figsize=(6.2 * len(cols) * 2 / 1.6, 9),
                            squeeze=False)
-    tsd_axes, mnf_axes = [], []
+    tsd_axes: list = []
+    mnf_axes: list = []
     for j, (ctrl, gs) in enumerate(cols):
         paper = j == 0
         for k, g in enumerate(gs):
@@ -283,7 +286,7 @@ def build_gains_vs_objectives(exp, groups):
 # -- one front per variation (Figs. 10-14) -----------------------------------------------
 
 
-def build_fronts(exp, groups):
+def build_fronts(exp, groups: Sequence[Group]):
     cols = _by_controller(exp, groups)
     k = len(exp.cases())
     ncol = k + 1
@@ -360,7 +363,7 @@ def build_fronts(exp, groups):
 # -- the feasible rectangle (Fig. 15) -----------------------------------------------------
 
 
-def build_feasible(exp, groups):
+def build_feasible(exp, groups: Sequence[Group]):
     F, L = exp.bounds.max_force, exp.bounds.max_slip
     cols = _by_controller(exp, groups)
     fig, axes = new_figure(1, len(cols), figsize=(9.5 * len(cols), 5.4), squeeze=False,

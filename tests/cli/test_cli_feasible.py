@@ -10,7 +10,7 @@ import pytest
 
 from slipmj.cli import main
 from slipmj.core.feasible import analyse
-from slipmj.experiments.store import read_table
+from slipmj.experiments.tables import read_table
 
 EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 

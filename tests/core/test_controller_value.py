@@ -14,7 +14,7 @@ from slipmj.core.controllers import MPI, PI, Controller, FrozenParams, PIControl
 from slipmj.core.plant import Plant
 from slipmj.errors import InputError
 from slipmj.experiments import schema
-from slipmj.experiments.store import read_table
+from slipmj.experiments.tables import read_table
 from slipmj.onedim import closed_form
 
 REPO = Path(__file__).resolve().parents[2]

@@ -17,10 +17,11 @@ from oracles import pareto_mask_brute_force
 
 from slipmj.cli import main
 from slipmj.core.plant import Plant
+from slipmj.experiments import chunks as experiment_chunks
 from slipmj.experiments import runner as experiment_runner
 from slipmj.experiments import schema as experiment_config
 from slipmj.experiments.schema import ConfigError
-from slipmj.experiments.store import read_table
+from slipmj.experiments.tables import read_table
 from slipmj.onedim import closed_form
 
 EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
@@ -157,16 +158,16 @@ def test_vary_applies_to_the_plant():
 def test_interrupted_run_resumes_without_recomputing(tmp_path, monkeypatch):
     exp = experiment_config.load(EXPERIMENTS / "fig12_mpi_mass.yaml",
                                  ["sweep.kp.num=5", "sweep.ki.num=6", "chunk_size=10"])
-    chunks = experiment_runner.plan(exp)
+    chunks = experiment_chunks.plan(exp)
     assert len(chunks) == 9  # 3 masses x ceil(30 / 10)
     calls = []
-    real = experiment_runner.simulation.simulate
+    real = experiment_chunks.simulation.simulate
 
     def counting(*args, **kwargs):
         calls.append(np.asarray(args[2]).copy())
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(experiment_runner.simulation, "simulate", counting)
+    monkeypatch.setattr(experiment_chunks.simulation, "simulate", counting)
 
     def interrupt_after(n):
         seen = []
@@ -199,7 +200,7 @@ def test_interrupted_run_resumes_without_recomputing(tmp_path, monkeypatch):
     assert (out / "results.csv").read_text() == first
 
     # The resumed table equals an uninterrupted run in a fresh folder.
-    monkeypatch.setattr(experiment_runner.simulation, "simulate", real)
+    monkeypatch.setattr(experiment_chunks.simulation, "simulate", real)
     experiment_runner.run_experiment(exp, tmp_path / "fresh", figures=False)
     assert (tmp_path / "fresh" / "results.csv").read_text() == first
 
@@ -209,7 +210,7 @@ def test_cli_interrupt_then_resume(tmp_path, monkeypatch, capsys):
     path = str(EXPERIMENTS / "fig05_pi_pareto.yaml")
     args = ["run", path, "--out", str(tmp_path), "--quiet", "--set", "sweep.kp.num=4",
             "--set", "sweep.ki.num=5", "--set", "chunk_size=7", "--no-figures"]
-    real = experiment_runner._compute
+    real = experiment_chunks.compute
     count = []
 
     def once(*a, **k):
@@ -218,9 +219,9 @@ def test_cli_interrupt_then_resume(tmp_path, monkeypatch, capsys):
         count.append(1)
         return real(*a, **k)
 
-    monkeypatch.setattr(experiment_runner, "_compute", once)
+    monkeypatch.setattr(experiment_chunks, "compute", once)
     assert main(args) == 130
-    monkeypatch.setattr(experiment_runner, "_compute", real)
+    monkeypatch.setattr(experiment_chunks, "compute", real)
     capsys.readouterr()
     assert main(args) == 0
     assert "2 chunk(s) computed, 1 reused" in capsys.readouterr().out
@@ -229,8 +230,8 @@ def test_cli_interrupt_then_resume(tmp_path, monkeypatch, capsys):
 def test_changed_input_is_a_new_chunk(tmp_path):
     a = experiment_config.load(EXPERIMENTS / "fig05_pi_pareto.yaml", SMALL)
     b = experiment_config.load(EXPERIMENTS / "fig05_pi_pareto.yaml", SMALL + ["plant.mass=1.1"])
-    assert {c.key for c in experiment_runner.plan(a)}.isdisjoint(
-        c.key for c in experiment_runner.plan(b))
+    assert {c.key for c in experiment_chunks.plan(a)}.isdisjoint(
+        c.key for c in experiment_chunks.plan(b))
 
 
 # -- --set ----------------------------------------------------------------------------------

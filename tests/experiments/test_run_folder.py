@@ -18,7 +18,8 @@ import pytest
 from helpers import make_read_only, make_writable, run_slipmj
 
 from slipmj.cli import main
-from slipmj.experiments.store import RunFolder, read_table
+from slipmj.experiments.store import RunFolder
+from slipmj.experiments.tables import read_table
 
 EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 FIG08 = str(EXPERIMENTS / "fig08_mpi_pareto.yaml")  # MPI and PI
@@ -161,9 +162,9 @@ def test_a_cut_pareto_front_without_manifest_is_still_noticed_by_the_columns(fol
 
 def test_an_interrupted_rerun_with_other_settings_leaves_the_old_run_readable(
         folder, finished, capsys, monkeypatch):
-    from slipmj.experiments import runner
+    from slipmj.experiments import chunks
 
-    real = runner._compute
+    real = chunks.compute
     calls = []
 
     def interrupted(*args, **kwargs):
@@ -172,7 +173,7 @@ def test_an_interrupted_rerun_with_other_settings_leaves_the_old_run_readable(
             raise KeyboardInterrupt
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(runner, "_compute", interrupted)
+    monkeypatch.setattr(chunks, "compute", interrupted)
     assert run(folder, "--set", "plant.mass=1.5") == 130
     # The folder still holds the first run, whole: its config, its tables.
     assert (folder / "config.yaml").read_bytes() == (finished / "config.yaml").read_bytes()
@@ -349,13 +350,13 @@ def test_a_mujoco_chunk_belongs_to_its_model_and_step(monkeypatch):
     model's keys do not depend on them."""
     from slipmj import simulation
     from slipmj.core.choices import Backend
-    from slipmj.experiments import runner, schema
+    from slipmj.experiments import chunks, schema
 
     exp = schema.load(FIG08).replace(backend=Backend.MUJOCO)
-    keys = [c.key for c in runner.plan(exp)]
-    assert keys == [c.key for c in runner.plan(exp)]
-    assert set(keys).isdisjoint(c.key for c in runner.plan(exp.replace(dt=5e-4)))
-    one_d = [c.key for c in runner.plan(exp.replace(backend=Backend.ONE_D))]
+    keys = [c.key for c in chunks.plan(exp)]
+    assert keys == [c.key for c in chunks.plan(exp)]
+    assert set(keys).isdisjoint(c.key for c in chunks.plan(exp.replace(dt=5e-4)))
+    one_d = [c.key for c in chunks.plan(exp.replace(backend=Backend.ONE_D))]
     monkeypatch.setattr(simulation, "mujoco_model_digest", lambda: "another scene")
-    assert set(keys).isdisjoint(c.key for c in runner.plan(exp))
-    assert one_d == [c.key for c in runner.plan(exp.replace(backend=Backend.ONE_D))]
+    assert set(keys).isdisjoint(c.key for c in chunks.plan(exp))
+    assert one_d == [c.key for c in chunks.plan(exp.replace(backend=Backend.ONE_D))]

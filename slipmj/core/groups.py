@@ -1,0 +1,50 @@
+"""The results of an experiment, grouped as its figures and tables show them.
+
+An experiment runs every controller on every case (one value of its ``vary``, or the
+plant itself): a :class:`Group` is the results of one (case, controller) over the whole
+gain grid, with the indices of its Pareto-optimal gain pairs. Tables
+(:mod:`slipmj.experiments.tables`) and figures (:mod:`slipmj.figures.experiment`) read
+groups; they live here, below both.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from slipmj.core.controllers import Controller
+from slipmj.core.pareto import pareto_front
+from slipmj.core.plant import Plant
+from slipmj.core.results import RunResult
+
+
+@dataclass(frozen=True)
+class Case:
+    """One (variation value, plant) of an experiment; ``label`` is "" without ``vary``."""
+
+    index: int
+    label: str
+    value: float | str | None
+    plant: Plant
+
+
+@dataclass(frozen=True)
+class Group:
+    """All results of one (case, controller): ``result`` over the whole gain grid and
+    ``front``, the indices of its Pareto-optimal pairs ordered by MNF."""
+
+    case: Case
+    controller: Controller
+    result: RunResult
+    front: np.ndarray
+
+    @classmethod
+    def of(cls, case: Case, controller: Controller, result: RunResult) -> Group:
+        """The group of ``result``, its Pareto front (MNF and TSD minimised) computed."""
+        return cls(case, controller, result,
+                   pareto_front(np.column_stack([result.mnf, result.tsd])))
+
+    @property
+    def label(self) -> str:
+        return self.case.label

@@ -1,0 +1,181 @@
+"""The chunks of an experiment: what is computed, stored and reused as one piece.
+
+Work is split into chunks: one per (variation, controller) and at most ``chunk_size``
+gain pairs each (:func:`plan`). A chunk's key hashes every input that determines it
+(plant, gains, duration, backend, method, dt, the controller and, for a user's class, its
+source; for MuJoCo the model files and the step), so a changed input is a new chunk. Its
+part file holds :meth:`~slipmj.core.results.RunResult.to_arrays` of its result
+(:func:`compute`); a stored part is reused only if it verifies (:func:`verify_part`).
+:func:`estimate_run` says what the whole run costs, chunk by chunk, before anything runs.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+from dataclasses import dataclass
+
+import numpy as np
+
+from slipmj import simulation
+from slipmj.core.budget import FLOAT, Estimate
+from slipmj.core.choices import Backend
+from slipmj.core.controllers import Controller
+from slipmj.core.groups import Case, Group
+from slipmj.core.results import RECORD_DT, RunResult
+from slipmj.experiments.schema import Experiment, ExperimentKind
+
+#: Bumped when the content of a part file changes meaning (2: it stores its own key; 3:
+#: MuJoCo's TSD is the trapezoid of its velocity samples and runs end when done; 4: it is
+#: RunResult.to_arrays, every extra and the controller included).
+PART_FORMAT = 4
+#: Memory per simulation of a run beyond its chunks' own: the gain grid, the metrics
+#: of every group, the CSV text and the figures' points (bytes, generous).
+_MEMORY_PER_SIMULATION = 800
+#: Disk per simulation: its results.csv row, at most one pareto.csv row, its part.
+_DISK_PER_SIMULATION = 300
+
+
+@dataclass(frozen=True)
+class Chunk:
+    """Gain pairs ``[start, stop)`` of one case and controller; ``key`` names its part file."""
+
+    case: Case
+    controller: Controller
+    start: int
+    stop: int
+    key: str
+
+    @property
+    def n(self) -> int:
+        return self.stop - self.start
+
+
+def _records(exp: Experiment) -> bool:
+    return exp.kind is ExperimentKind.TIME_RESPONSE
+
+
+def plan(exp: Experiment) -> list[Chunk]:
+    """The chunks of ``exp`` in the order they are computed."""
+    kp, ki = exp.gains()
+    chunks = []
+    # A user's controller is identified by its name, params and source (an edit recomputes).
+    identity = {c: c.name if c.builtin else c.fingerprint() for c in exp.controllers}
+    # A MuJoCo result belongs to its model files and its step (the scene's when dt is None).
+    model = None
+    if exp.backend is Backend.MUJOCO:
+        model = {"files": simulation.mujoco_model_digest(),
+                 "timestep": exp.dt or simulation.mujoco_timestep()}
+    for case in exp.cases():
+        for controller in exp.controllers:
+            for start in range(0, kp.size, exp.chunk_size):
+                stop = min(start + exp.chunk_size, kp.size)
+                ident = {
+                    "format": PART_FORMAT,
+                    "backend": exp.backend.value,
+                    "controller": identity[controller],
+                    "plant": dataclasses.asdict(case.plant),
+                    "duration": exp.duration,
+                    "method": exp.method.value if exp.backend is Backend.ONE_D else None,
+                    "dt": exp.dt,
+                    "model": model,
+                    "record": _records(exp),
+                    "kp": kp[start:stop].tolist(),
+                    "ki": ki[start:stop].tolist(),
+                }
+                key = hashlib.sha256(json.dumps(ident, sort_keys=True).encode()).hexdigest()[:20]
+                chunks.append(Chunk(case, controller, start, stop, key))
+    return chunks
+
+
+def estimate_run(exp: Experiment) -> Estimate:
+    """Time, peak memory and disk of running ``exp`` from nothing (no grid is made).
+
+    Chunks run one after the other, so the peak is that of the largest chunk plus what
+    the run holds for the tables (:data:`_MEMORY_PER_SIMULATION`). Each chunk is
+    estimated by the solver that will run it (a user's class: the integrator).
+    """
+    pairs, record = exp.n_pairs, _records(exp)
+    sizes = [(pairs // exp.chunk_size, exp.chunk_size), (1, pairs % exp.chunk_size)]
+    ki = np.asarray(exp.ki.values)
+    cases = exp.cases()
+    total = pairs * len(cases) * len(exp.controllers)
+    est = Estimate("")
+    for case in cases:
+        for controller in exp.controllers:
+            for count, n in sizes:
+                if count and n:
+                    one = simulation.estimate(exp.backend, n, case.plant, exp.duration,
+                                              record=record, method=exp.method, dt=exp.dt,
+                                              ki=ki, controller=controller)
+                    first = est.what or one.what
+                    est = est.then(Estimate(first, count * one.seconds, one.memory_bytes,
+                                            count * one.disk_bytes), first)
+    disk = _DISK_PER_SIMULATION * total
+    if record:  # the series, in the parts and in timeseries.npz
+        disk += 2 * 3 * FLOAT * total * (int(exp.duration / RECORD_DT) + 1)
+    grid = f"{len(exp.kp.values)} x {len(exp.ki.values)} gain pairs"
+    if len(cases) > 1:
+        grid += f" x {len(cases)} variations"
+    if len(exp.controllers) > 1:
+        grid += f" x {len(exp.controllers)} controllers"
+    what = f"{exp.source}: {grid} = {total:,} simulations, in chunks of {est.what},"
+    return Estimate(what, est.seconds, est.memory_bytes + _MEMORY_PER_SIMULATION * total,
+                    est.disk_bytes + disk)
+
+
+def verify_part(exp: Experiment, chunk: Chunk, part: dict, kp, ki) -> str | None:
+    """Why the stored ``part`` cannot be ``chunk``'s result, or None if it can.
+
+    ``kp``, ``ki``: the whole gain grid of ``exp``. Its stored key was checked on load.
+    """
+    n = chunk.n
+    try:
+        stored = RunResult.from_arrays(part)
+    except (KeyError, ValueError, TypeError) as err:
+        return f"incomplete or damaged ({type(err).__name__}: {err})"
+    if stored.controller != chunk.controller or stored.duration != exp.duration:
+        return "holds another controller's or duration's results"
+    for k in RunResult.METRICS:
+        a = part[k]
+        if a.shape != (n,) or a.dtype.kind not in "fiub":
+            return f"holds {a.shape} {a.dtype} values of {k}, expected {n} numbers"
+    if not (np.array_equal(part["kp"], kp[chunk.start:chunk.stop])
+            and np.array_equal(part["ki"], ki[chunk.start:chunk.stop])):
+        return "its gains are not the chunk's"
+    diverged = part["diverged"].astype(bool)
+    for k in ("mnf", "tsd"):
+        if np.any(~np.isfinite(part[k]) & ~diverged):
+            return f"holds NaN or infinite {k} for runs that did not diverge"
+    if _records(exp):
+        if "t" not in part or part["t"].ndim != 1:
+            return "incomplete (no recorded times)"
+        for k in RunResult.SERIES[1:]:
+            if k not in part or part[k].shape != (n, part["t"].size):
+                return f"incomplete (no recorded {k} of shape ({n}, {part['t'].size}))"
+    return None
+
+
+def compute(exp: Experiment, chunk: Chunk, progress=None, nthread: int | None = None) -> dict:
+    """The arrays of one chunk (what its part file holds: :meth:`RunResult.to_arrays`);
+    runs on a pool's worker too."""
+    kp, ki = exp.gains()
+    result = simulation.simulate(
+        exp.backend, chunk.controller, kp[chunk.start:chunk.stop], ki[chunk.start:chunk.stop],
+        chunk.case.plant, exp.duration, record=_records(exp), method=exp.method, dt=exp.dt,
+        progress=progress, force=True,  # the whole run was checked by estimate_run
+        nthread=nthread,
+    )
+    return result.to_arrays()
+
+
+def groups(exp: Experiment, chunks: list[Chunk], parts: list[dict]) -> list[Group]:
+    """The results of every (case, controller), from the parts of ``chunks`` (plan order,
+    whatever order they were computed in), each with its Pareto front."""
+    by: dict[tuple, list] = {}
+    for chunk, part in zip(chunks, parts):
+        by.setdefault((chunk.case.index, chunk.controller), []).append(part)
+    return [Group.of(case, ctrl, RunResult.concat([RunResult.from_arrays(p)
+                                                   for p in by[(case.index, ctrl)]]))
+            for case in exp.cases() for ctrl in exp.controllers]

@@ -1,0 +1,139 @@
+"""Reading an experiment file: YAML, ``--set KEY=VALUE`` overrides, validation.
+
+``--set`` overrides (:func:`apply_overrides`) act on the raw mapping before validation,
+so they are checked exactly like the file. Every problem raises
+:class:`~slipmj.errors.ConfigError`, one line: ``FILE: KEY.PATH: what was expected``.
+
+YAML note: PyYAML follows YAML 1.1, where ``1e-5`` (no dot) is a string. The loader
+here is ``yaml.SafeLoader`` with the YAML 1.2 float rule added, so ``noise_psd: 1e-5``
+means the number.
+"""
+
+from __future__ import annotations
+
+import copy
+import re
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import ValidationError
+
+from slipmj.errors import ConfigError
+from slipmj.experiments.schema.messages import first, message, show
+from slipmj.experiments.schema.models import Experiment
+
+
+def from_mapping(raw, source: str = "<string>", *, overridden=()) -> Experiment:
+    """Validates the parsed YAML ``raw`` (a dict) into an :class:`Experiment`;
+    ``overridden``: the keys ``--set`` gave (a message about one says so)."""
+    if raw is None:
+        raise ConfigError(source, "", "the file is empty (expected a mapping with name, "
+                                      "controller, sweep)")
+    if not isinstance(raw, dict):
+        raise ConfigError(source, "", f"expected a mapping at the top, got {show(raw)}")
+    try:
+        return Experiment.model_validate(raw).replace(source=str(source))
+    except ValidationError as err:
+        key, reason = message(first(err.errors(include_url=False)), Experiment)
+        if any(key == o or key.startswith((o + ".", o + "[")) for o in overridden):
+            reason += " (set with --set)"
+        raise ConfigError(source, key, reason) from None
+
+
+class _Loader(yaml.SafeLoader):
+    """SafeLoader that also reads ``1e-5`` as a float (YAML 1.2)."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+                   |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+                   |\.[0-9_]+(?:[eE][-+][0-9]+)?
+                   |[-+]?\.(?:inf|Inf|INF)
+                   |\.(?:nan|NaN|NAN))$""", re.VERBOSE),
+    list("-+0123456789."),
+)
+
+
+def parse_yaml(text: str, source: str = "<string>"):
+    """YAML text -> Python objects (safe loader); syntax errors become ConfigError."""
+    try:
+        return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "?"
+        problem = getattr(err, "problem", None) or str(err).splitlines()[0]
+        raise ConfigError(source, "", f"YAML syntax error at {where}: {problem}") from None
+
+
+def parse_override(text: str, source: str = "--set") -> tuple[str, Any]:
+    """``"sweep.kp.num=5"`` -> ``("sweep.kp.num", 5)``; the value is read as YAML."""
+    key, sep, value = text.partition("=")
+    key = key.strip()
+    if not sep or not key:
+        raise ConfigError(source, "--set", f"expected KEY=VALUE, got {text!r}")
+    try:
+        parsed = yaml.load(value, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.YAMLError:
+        parsed = value
+    return key, parsed
+
+
+def apply_overrides(raw: dict, overrides, source: str = "<string>") -> dict:
+    """Sets each ``(dotted.key, value)`` in a copy of ``raw``.
+
+    ``vary.plant.v0=[1, 2]`` replaces the variation (a file has at most one);
+    ``vary=null`` removes it. Other paths create mappings as needed.
+    """
+    raw = copy.deepcopy(raw) if isinstance(raw, dict) else {}
+    for key, value in overrides:
+        parts = key.split(".")
+        if parts[0] == "vary" and len(parts) > 1:
+            vkey = ".".join(parts[1:])
+            current = raw.get("vary") or {}
+            head = next((k for k in current if vkey == k or vkey.startswith(k + ".")), None)
+            if head is not None and head != vkey:  # vary.plant.v0.labels=[...]
+                spec = current[head]
+                if not isinstance(spec, dict):
+                    spec = {"values": spec}
+                spec[vkey[len(head) + 1:]] = value
+                raw["vary"] = {head: spec}
+            else:
+                raw["vary"] = {vkey: value}
+            continue
+        node = raw
+        for i, part in enumerate(parts[:-1]):
+            nxt = node.get(part)
+            if nxt is None:
+                nxt = node[part] = {}
+            if not isinstance(nxt, dict):
+                raise ConfigError(source, ".".join(parts[: i + 1]),
+                                  f"--set {key}: expected a mapping here, got {show(nxt)}")
+            node = nxt
+        node[parts[-1]] = value
+    return raw
+
+
+def load(path, overrides=()) -> Experiment:
+    """Reads, overrides and validates an experiment file.
+
+    Args:
+      path: the YAML file.
+      overrides: ``["KEY=VALUE", ...]`` strings or ``(key, value)`` pairs.
+    """
+    source = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except OSError as err:
+        raise ConfigError(source, "", f"cannot read the file ({err.strerror or err})") from None
+    except UnicodeDecodeError as err:
+        raise ConfigError(source, "", f"not UTF-8 text (byte {err.start}): expected a YAML "
+                                      "experiment file") from None
+    raw = parse_yaml(text, source)
+    pairs = [parse_override(o, source) if isinstance(o, str) else tuple(o) for o in overrides]
+    if pairs:
+        if raw is not None and not isinstance(raw, dict):
+            raise ConfigError(source, "", f"expected a mapping at the top, got {show(raw)}")
+        raw = apply_overrides(raw or {}, pairs, source)
+    return from_mapping(raw, source, overridden=[k for k, _ in pairs])

@@ -1,0 +1,149 @@
+"""The tables of a run folder, written and read in one place: ``results.csv`` (one row
+per variation, controller and gain pair) and ``pareto.csv`` (the rows on their group's
+Pareto front, by increasing MNF).
+
+Numbers are written with ``repr`` (they read back bit for bit) and ``nan`` for a run that
+never stopped; :func:`parse_table` reads them back as floats (flags as ints, names as
+text) and names the line and column of anything it cannot read.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from slipmj.core.groups import Group
+from slipmj.core.results import RunResult
+from slipmj.errors import DamagedFileError
+
+#: The columns that say which group a row is of; then each table's own.
+_GROUP_COLUMNS = ("case", "label", "vary_key", "vary_value", "controller")
+RESULTS_COLUMNS = (*_GROUP_COLUMNS, "kp", "ki", "mnf", "tsd", "stop_time", "stopped",
+                   "finite_slip", "diverged", "pareto")
+PARETO_COLUMNS = (*_GROUP_COLUMNS, "rank", "kp", "ki", "mnf", "tsd", "stop_time")
+#: Columns of results.csv / pareto.csv that hold text, and those that hold integers.
+_TEXT_COLUMNS = {"label", "vary_key", "controller"}
+_INT_COLUMNS = {"case", "rank", "stopped", "finite_slip", "diverged", "pareto"}
+#: Columns every reader of a table relies on.
+REQUIRED_COLUMNS = ("case", "label", "controller", "kp", "ki", "mnf", "tsd")
+
+
+def _number(x) -> str:
+    if isinstance(x, str):  # a varied choice field (plant.friction: stribeck)
+        return x
+    x = float(x)
+    return repr(x) if np.isfinite(x) else ("nan" if np.isnan(x) else repr(x))
+
+
+def _group_cells(g: Group, vary_key: str) -> list:
+    value = "" if g.case.value is None else _number(g.case.value)
+    return [g.case.index, g.label, vary_key, value, g.controller.name]
+
+
+def results_table(groups: Sequence[Group], vary_key: str = "") -> str:
+    """results.csv: one row per (variation, controller, gain pair), with a column for
+    each numeric per-simulation extra; ``vary_key``: the experiment's ``vary`` key."""
+    columns = [{k: v for k, v in g.result.per_simulation_extras().items()
+                if v.dtype.kind in "fiub"} for g in groups]
+    extras = sorted({k for c in columns for k in c})
+    out = io.StringIO()
+    w = csv.writer(out, lineterminator="\n")
+    w.writerow([*RESULTS_COLUMNS, *extras])
+    for g, extra in zip(groups, columns):
+        r, head = g.result, _group_cells(g, vary_key)
+        on_front = np.zeros(r.n, bool)
+        on_front[g.front] = True
+        for i in range(r.n):
+            w.writerow([*head, *map(_number, (r.kp[i], r.ki[i], r.mnf[i], r.tsd[i],
+                                               r.stop_time[i])),
+                        int(r.stopped[i]), int(r.finite_slip[i]), int(r.diverged[i]),
+                        int(on_front[i]),
+                        *(_number(extra[k][i]) if k in extra else "" for k in extras)])
+    return out.getvalue()
+
+
+def pareto_table(groups: Sequence[Group], vary_key: str = "") -> str:
+    """pareto.csv: the Pareto-optimal rows of each group, by increasing MNF."""
+    out = io.StringIO()
+    w = csv.writer(out, lineterminator="\n")
+    w.writerow(PARETO_COLUMNS)
+    for g in groups:
+        r, head = g.result, _group_cells(g, vary_key)
+        for rank, i in enumerate(g.front):
+            w.writerow([*head, rank, *map(_number, (r.kp[i], r.ki[i], r.mnf[i], r.tsd[i],
+                                                     r.stop_time[i]))])
+    return out.getvalue()
+
+
+def read_table(path) -> list[dict]:
+    """Rows of a results.csv or pareto.csv file, numbers as floats (flags as ints)."""
+    path = Path(path)
+    return parse_table(path, decode_utf8(path, path.read_bytes()))
+
+
+def parse_table(path: Path, text: str) -> list[dict]:
+    """Rows of the CSV ``text`` of file ``path``; a damaged file names its line."""
+    try:
+        reader = csv.DictReader(io.StringIO(text))
+        header = reader.fieldnames
+        rows = list(reader)
+    except csv.Error as err:
+        raise DamagedFileError(path, f"not valid CSV ({err})") from None
+    if not header:
+        raise DamagedFileError(path, "empty (expected a header line)")
+    missing = [c for c in REQUIRED_COLUMNS if c not in header]
+    if missing:
+        raise DamagedFileError(path, f"line 1: missing column(s) {', '.join(missing)}")
+    out = []
+    for line, row in enumerate(rows, start=2):
+        if None in row or any(v is None for v in row.values()):
+            raise DamagedFileError(path, f"line {line}: expected {len(header)} columns (the "
+                                         "file is cut or damaged)")
+        parsed: dict = {}
+        try:
+            for k, v in row.items():
+                if k in _TEXT_COLUMNS:
+                    parsed[k] = v
+                elif k == "vary_value":  # a number, or a name (plant.friction: stribeck)
+                    parsed[k] = _number_or_name(v)
+                elif k in _INT_COLUMNS:
+                    parsed[k] = int(v)
+                else:
+                    parsed[k] = float(v) if v != "" else None
+        except ValueError:
+            raise DamagedFileError(path, f"line {line}: column {k}: expected a number, "
+                                         f"got {v!r}") from None
+        out.append(parsed)
+    return out
+
+
+def _number_or_name(text: str):
+    if text == "":
+        return None
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def decode_utf8(path: Path, data: bytes) -> str:
+    """``data`` of file ``path`` as text; DamagedFileError (naming the byte) if not UTF-8."""
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise DamagedFileError(path, f"not UTF-8 text (byte {err.start})") from None
+
+
+def timeseries(groups: Sequence[Group]) -> dict[str, np.ndarray]:
+    """timeseries.npz of a time response: ``t``, ``velocity``, ``slip``, ``normal_force``,
+    ``kp`` and ``ki`` of each group, keyed ``<name>_<case>_<controller>``."""
+    arrays = {}
+    for g in groups:
+        tag = f"{g.case.index}_{g.controller.name}"
+        stored = g.result.to_arrays()
+        arrays.update({f"{k}_{tag}": stored[k] for k in ("kp", "ki", *RunResult.SERIES)})
+    return arrays
