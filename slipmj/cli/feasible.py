@@ -11,7 +11,14 @@ from slipmj.experiments.store import CONFIG, PARETO, RunFolder
 
 
 def register(sub) -> None:
-    p = sub.add_parser("feasible", help="Pareto-optimal gains inside force/slip bounds")
+    p = sub.add_parser(
+        "feasible", help="Pareto-optimal gains inside force/slip bounds",
+        description="Lists the Pareto-optimal gain pairs of a finished run folder whose MNF "
+        "and TSD lie inside MNF <= --max-force and TSD <= --max-slip (paper Sec. V), or says "
+        "how far the front misses. The margin column is max(MNF / max_force, TSD / "
+        "max_slip): the larger of the two shares of its budgets a pair uses (at most 1 "
+        "inside the bounds); rows are listed by increasing margin, so the pair that leaves "
+        "the most of both budgets unused comes first.")
     p.add_argument("run_dir", metavar="RUN_DIR", help="a folder written by slipmj run")
     p.add_argument("--max-force", type=positive, help="largest allowed MNF, N "
                    "(default: bounds.max_force of the run's config)")

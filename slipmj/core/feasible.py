@@ -94,12 +94,16 @@ def describe(f: Feasibility, title: str = "", *, limit: int | None = None) -> st
                  f" (K_I ranges: every K_I listed gives the same MNF and TSD):",
                  f"  {'K_P (N s/m)':>12} {'K_I (N/m)':>14} {'MNF (N)':>10} {'TSD (m)':>11} "
                  f"{'margin':>7}"]
+        # Said in the output itself: the column is not a standard term (issue 24).
+        legend = ("  margin = max(MNF / max_force, TSD / max_slip), the larger share of a "
+                  "budget the pair uses")
         for g, kis in rows[:limit]:
             ki = f"{kis[0]:g}" if len(kis) == 1 else f"{kis[0]:g}-{kis[-1]:g} ({len(kis)})"
             lines.append(f"  {g['kp']:12g} {ki:>14} {g['mnf']:10.6g} {g['tsd']:11.6g} "
                          f"{g['margin']:7.3f}")
         if limit is not None and len(rows) > limit:
             lines.append(f"  ... and {len(rows) - limit} more rows (--limit 0 lists all)")
+        lines.append(legend)
         return "\n".join(lines)
     if f.nearest is None:
         return f"{head}slip suppression is impossible: no finite MNF/TSD point to judge"

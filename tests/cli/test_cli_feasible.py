@@ -95,4 +95,24 @@ def test_listing_merges_k_i_that_give_the_same_run():
                 [0.0397, 0.0397, 0.0397, 0.03], max_force=50, max_slip=0.05)
     text = describe(f, "MPI")
     assert "10-12 (3)" in text and len(f.gains) == 4
-    assert text.count("\n") == 3  # verdict, header, two rows
+    assert text.count("\n") == 4  # verdict, header, two rows, the margin legend
+
+
+def test_margin_column_is_explained_and_is_what_it_says(run_dir, capsys):
+    """--help and the table both define margin; each printed margin is that formula of the
+    row's own MNF and TSD (issue 24: the column was unexplained)."""
+    with pytest.raises(SystemExit):
+        main(["feasible", "--help"])
+    assert "max(MNF / max_force, TSD / max_slip)" in " ".join(capsys.readouterr().out.split())
+    F, L = 40.0, 0.05
+    assert main(["feasible", str(run_dir), "--max-force", str(F), "--max-slip", str(L),
+                 "--limit", "0"]) == 0
+    text = capsys.readouterr().out
+    assert "margin = max(MNF / max_force, TSD / max_slip)" in text
+    rows = [line.split() for line in text.splitlines()
+            if line.strip() and line.split()[0].replace(".", "").isdigit()]
+    assert rows
+    for r in rows:  # K_P, K_I (or a range and its count), MNF, TSD, margin
+        mnf, tsd, margin = float(r[-3]), float(r[-2]), float(r[-1])
+        assert margin == pytest.approx(max(mnf / F, tsd / L), abs=6e-4)
+        assert margin <= 1.0
