@@ -61,3 +61,17 @@ def test_an_experiment_runs_from_any_folder(installed):
                "--set", "duration=0.3", "--set", "controller=mpi", "--quiet", "--no-figures")
     assert out.returncode == 0, out.stderr
     assert (installed[2] / "runs" / "fig08_mpi_pareto_mujoco" / "results.csv").is_file()
+
+
+def test_the_version_is_written_once(installed):
+    """pyproject.toml reads the version from slipmj.__version__: the installed metadata and
+    the imported module agree, and pyproject.toml states no version of its own."""
+    out = _run(installed, "-c", "import importlib.metadata as m, slipmj; "
+               "print(m.version('slipmj'), slipmj.__version__)")
+    assert out.returncode == 0, out.stderr
+    metadata, module = out.stdout.split()
+    assert metadata == module
+    tomllib = pytest.importorskip("tomllib", reason="tomllib is Python 3.11+")
+    config = tomllib.loads((REPO / "pyproject.toml").read_text(encoding="utf-8"))
+    assert "version" not in config["project"] and "version" in config["project"]["dynamic"]
+    assert config["tool"]["setuptools"]["dynamic"]["version"] == {"attr": "slipmj.__version__"}
