@@ -1,0 +1,41 @@
+# The documentation site: `mkdocs build --strict` (pip install -e '.[docs]'), or
+# `mkdocs serve` to read it locally. tests/test_docs.py runs the strict build.
+site_name: slipmj
+site_description: Slip-suppression grip control in an exact 1-D Coulomb model and in MuJoCo
+docs_dir: docs
+site_dir: site
+strict: true
+theme:
+  name: mkdocs  # MkDocs' own theme: enough for these pages, no extra package
+# gen_reference.py makes reference.md from the schema, shows the gripper's README and the
+# changelog as pages, and puts pages the nav does not list under "More".
+hooks:
+  - docs/gen_reference.py
+exclude_docs: |
+  *.py
+validation:
+  omitted_files: warn
+  absolute_links: warn
+  unrecognized_links: warn
+  anchors: warn
+markdown_extensions:
+  - toc:
+      permalink: true
+  - tables
+  - fenced_code
+# A new page: add it here where it belongs (one line); until then it appears under "More".
+nav:
+  - Home: index.md
+  - Tutorial: tutorial.md
+  - User guide: guide.md
+  - Experiment files: experiments.md
+  - Experiment-file reference: reference.md
+  - Beyond the paper: beyond.md
+  - The models: models.md
+  - The MuJoCo gripper: gripper.md
+  - How far the models agree: agreement.md
+  - The paper's claims: paper.md
+  - When things go wrong: errors.md
+  - Speed: speed.md
+  - Code layout and tooling: layout.md
+  - Changelog: changelog.md
