@@ -32,19 +32,15 @@ MPI clamp          -p  (tracking a negative running maximum)      u = p
 new noise sample   (interval boundary, k noise_dt)                w, p and u jump
 =================  =============================================  ==================
 
-Root finding, per interval and vectorised over all gain pairs: the interval is cut into
-sub-steps of ``h = 1 / rho`` (``rho`` estimates the largest eigenvalue modulus to within a
-factor 2, so no mode turns by more than two radians in a sub-step) and ``y`` is propagated
-exactly from sub-step to sub-step with ``expm(M h)`` (scaling and squaring of a Taylor
-series on a balanced matrix). A root is bracketed where ``g`` changes sign between
-sub-step ends, or where ``g'`` goes from negative to positive (a minimum inside the
-sub-step) and ``g`` at that minimum is <= 0 (for the stop: <= round-off, a tangency): a
-double root, or a dip below zero between two positive samples, is not missed. Inside the
-sub-step ``y`` is a Taylor polynomial (exact to round-off; checked against ``expm``), and
-the root is refined on it by bisection and Newton steps to round-off (about 1e-16 of the
-sub-step). A function that is 0 when its mode starts (v after a break-away, peak - p
-after the peak) is decided by its first non-zero derivative: it rises (the mode stands),
-stays 0 (the event is off) or falls (the event is now).
+Root finding, per interval and vectorised over all gain pairs, is
+:func:`slipmj.onedim.event_walk.walk` (sub-steps of ``1 / rho`` propagated with the
+matrix exponential of :mod:`slipmj.onedim.batched_linalg`, roots bracketed by sign
+changes and dips and refined on the Taylor polynomial of the sub-step to round-off,
+:mod:`slipmj.onedim.taylor_roots`). This module holds the modes: which matrix, which
+event functions, and what happens at each event. A function that is 0 when its mode
+starts (v after a break-away, peak - p after the peak) is decided by its first non-zero
+derivative: it rises (the mode stands), stays 0 (the event is off) or falls (the event
+is now).
 
 While the body slides under ``u = p`` the state is taken relative to the mode's rest
 point (v* = -w, h* = (m g + f_d) / (mu K_I), f_n* = (m g + f_d) / mu), so a velocity that
@@ -73,6 +69,8 @@ from slipmj.core.noise import BandLimitedWhiteNoise, sample_count
 from slipmj.core.plant import NOMINAL_DURATION, Plant
 from slipmj.core.results import RunResult
 from slipmj.errors import InputError, SlipmjError
+from slipmj.onedim import event_walk
+from slipmj.onedim.batched_linalg import balance, expm, matvec, rate_bound
 
 METHOD = "piecewise-exact"
 
@@ -84,17 +82,8 @@ PI_POS, PI_NEG, TRACK_POS, TRACK_NEG, HOLD = range(5)
 # Event slots: 0 the body (stop or break-away), 1 and 2 the command.
 _NEV = 3
 
-#: Sub-step: rho h <= _THETA, rho a bound on the eigenvalue moduli of the mode.
-_THETA = 1.0
-#: Taylor terms of expm on a matrix scaled to norm <= 1/2 (remainder < 2^-19 / 19! ~ 2e-23).
-_EXPM_TERMS = 18
-#: Taylor terms of the state polynomial inside a sub-step, used to refine roots.
-_POLY_TERMS = 26
-#: Bisections before the Newton steps of a root refinement, and Newton steps.
-_BISECTIONS = 30
-_NEWTON_STEPS = 6
 #: Event functions within this fraction of their scale count as 0 at an interval start.
-_ZERO_TOL = 1e-12
+_ZERO_TOL = event_walk.ZERO_TOL
 #: Consecutive events at the same instant before the solver gives up (a logic error).
 _MAX_ZERO_STEPS = 64
 #: Gain pairs x noise samples held at once in the closed-form finish of stuck MPI runs.
@@ -134,112 +123,6 @@ def estimate(n: int, plant: Plant = Plant(), duration: float = NOMINAL_DURATION,
     return Estimate(what, seconds, memory)
 
 
-# -- matrix helpers, batched over the first axis -------------------------------------------
-
-
-def _matvec(A, y):
-    return np.matmul(A, y[..., None])[..., 0]
-
-
-def _expm(A):
-    """expm of each matrix of ``A`` (n, d, d): scaling and squaring of a Taylor series."""
-    d = A.shape[-1]
-    norm = np.abs(A).sum(axis=1).max(axis=1)  # 1-norm
-    with np.errstate(divide="ignore"):
-        q = np.where(norm > 0.5, np.ceil(np.log2(np.maximum(norm, 1e-300) / 0.5)), 0.0)
-    q = q.astype(int)
-    As = A * np.exp2(-q)[:, None, None]
-    eye = np.broadcast_to(np.eye(d), A.shape)
-    P = eye.copy()
-    for j in range(_EXPM_TERMS, 0, -1):
-        P = eye + np.matmul(As, P) / j
-    for r in range(1, int(q.max(initial=0)) + 1):
-        sel = np.flatnonzero(q >= r)
-        P[sel] = np.matmul(P[sel], P[sel])
-    return P
-
-
-def _balance(M, sweeps=4):
-    """Diagonal scales s (powers of 2) with ``M * s_j / s_i`` balanced (Osborne).
-
-    Balances the dynamic states v, h, f_n (rows and columns, the input column counted in
-    the row sums); x takes the scale of v (nothing depends on x) and the constant 1 keeps 1.
-    """
-    A = np.abs(M)
-    s = np.ones(M.shape[:2])
-    for _ in range(sweeps):
-        for i in (V, H, FN):
-            # off-diagonal column and row sums of |B| = |M| s_j / s_i at index i
-            c = s[:, i] * np.einsum("nj,nj->n", A[:, :, i], 1.0 / s) - A[:, i, i]
-            r = np.einsum("nj,nj->n", A[:, i, :], s) / s[:, i] - A[:, i, i]
-            ok = (c > 0) & (r > 0)
-            ratio = np.where(ok, r / np.where(ok, c, 1.0), 1.0)
-            s[:, i] *= np.exp2(np.round(0.5 * np.log2(ratio)))
-    s[:, X] = s[:, V]
-    return s
-
-
-def _rate_bound(M):
-    """The moduli of the eigenvalues of the (v, h, f_n) block, to within a factor 2.
-
-    Half Fujiwara's bound on the roots of the characteristic polynomial: at most 2 times
-    too small, so rho_true h <= 2 _THETA in a sub-step.
-    """
-    A = M[:, V:FN + 1, V:FN + 1]
-    tr = np.trace(A, axis1=1, axis2=2)
-    minors = (A[:, 0, 0] * A[:, 1, 1] - A[:, 0, 1] * A[:, 1, 0]
-              + A[:, 0, 0] * A[:, 2, 2] - A[:, 0, 2] * A[:, 2, 0]
-              + A[:, 1, 1] * A[:, 2, 2] - A[:, 1, 2] * A[:, 2, 1])
-    det = np.linalg.det(A)
-    return np.maximum.reduce([np.abs(tr), np.sqrt(np.abs(minors)), np.cbrt(np.abs(det) / 2)])
-
-
-def _horner(a, s):
-    """Polynomials a[:, 0] + a[:, 1] s + ... at s (n,)."""
-    v = a[:, -1].copy()
-    for j in range(a.shape[1] - 2, -1, -1):
-        v = v * s + a[:, j]
-    return v
-
-
-def _deriv(a):
-    return a[:, 1:] * np.arange(1, a.shape[1])
-
-
-def _crossing(a, lo, hi, strict):
-    """First point of each polynomial's crossing into ``<= 0`` (``< 0`` if strict) in (lo, hi].
-
-    ``a`` (n, terms) is positive at lo (or counted as such) and on the event side at hi.
-    Bisection, then Newton steps kept inside the bracket; returns the point reached,
-    within round-off of the root.
-    """
-    lo, hi = lo.copy(), hi.copy()
-    strict = np.broadcast_to(strict, lo.shape)
-
-    def positive(v):
-        return np.where(strict, v >= 0, v > 0)
-
-    for _ in range(_BISECTIONS):
-        mid = 0.5 * (lo + hi)
-        pos = positive(_horner(a, mid))
-        lo = np.where(pos, mid, lo)
-        hi = np.where(pos, hi, mid)
-    da = _deriv(a)
-    x = 0.5 * (lo + hi)
-    for _ in range(_NEWTON_STEPS):
-        v = _horner(a, x)
-        d = _horner(da, x)
-        pos = positive(v)
-        lo = np.where(pos, np.maximum(lo, x), lo)
-        hi = np.where(pos, hi, np.minimum(hi, x))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            step = x - v / d
-        inside = np.isfinite(step) & (step > lo) & (step < hi)
-        x = np.where(inside, step, 0.5 * (lo + hi))
-    pos = positive(_horner(a, x))
-    return np.where(pos, hi, x)
-
-
 # -- the solver ------------------------------------------------------------------------------
 
 
@@ -265,7 +148,7 @@ class _Solver:
             self.Ts = math.inf
             self.w = np.zeros(1)
         self.dense = dense
-        self.log = [] if dense else None
+        self.log: list[tuple] | None = [] if dense else None  # the segments, for series
         # per-pair state
         self.t = np.zeros(n)
         self.y = np.zeros((n, _DIM))
@@ -351,7 +234,7 @@ class _Solver:
         z, za = y, np.abs(y)
         Ma, ca = np.abs(M), np.abs(c)
         for _ in range(orders):
-            z, za = _matvec(M, z), _matvec(Ma, za)
+            z, za = matvec(M, z), matvec(Ma, za)
             d = np.einsum("ij,ij->i", c, z)
             scale = np.einsum("ij,ij->i", ca, za)
             clear = (sign == 0) & (np.abs(d) > _ZERO_TOL * scale)
@@ -472,7 +355,7 @@ class _Solver:
         z, rest = self._equilibrium(idx, body, cmd)
         y0 = y0 - z
         M = M.copy()
-        M[:, :, ONE] += _matvec(M, z)
+        M[:, :, ONE] += matvec(M, z)
         # at the rest point v', f_n' (and h' if K_I > 0) vanish: exactly, not to round-off
         M[rest, V, ONE] = 0.0
         M[rest, FN, ONE] = 0.0
@@ -499,8 +382,13 @@ class _Solver:
         fmax = np.einsum("id,id->i", cf, y0)
         if go.any():
             g = np.flatnonzero(go)
-            ev[g], s[g], y1[g], fmax[g] = _walk(M[g], y0[g], L[g], C[g], active[g], strict[g],
-                                                cf[g], monitor[g], at_zero[g])
+            Mg = M[g]
+            scale = balance(Mg, (V, H, FN))
+            scale[:, X] = scale[:, V]  # nothing depends on x
+            ev[g], s[g], y1[g], fmax[g] = event_walk.walk(
+                Mg, y0[g], L[g], C[g], active=active[g], strict=strict[g], at_zero=at_zero[g],
+                force=cf[g], monitor=monitor[g], scale=scale,
+                rate=rate_bound(Mg[:, V:FN + 1, V:FN + 1]))
 
         moved = s > 0
         self.zero_steps[idx] = np.where(moved, 0, self.zero_steps[idx] + 1)
@@ -814,6 +702,7 @@ class _Solver:
 
     def series(self, t_eval):
         """Velocity, slip and applied force at ``t_eval`` for every pair, each (n, nt)."""
+        assert self.log is not None, "series needs a solver made with dense=True"
         t_eval = np.asarray(t_eval, float)
         n, nt = self.n, t_eval.size
         out = {k: np.zeros((n, nt)) for k in ("velocity", "slip", "normal_force")}
@@ -839,7 +728,7 @@ class _Solver:
                 continue
             loc = local[sel]
             A = M[loc] * delta[sel][:, None, None]
-            yt = _matvec(_expm(A), y0[loc])
+            yt = matvec(expm(A), y0[loc])
             f = np.einsum("ij,ij->i", cf[loc], yt)
             y = yt + z[loc]
             out["velocity"][sel] = y[:, V]
@@ -866,180 +755,6 @@ def _lag_interval(f0, m_start, p_start, slope, dur, tau):
     ramp_part = np.where(ramp > 0, slope * tau * _phi2(ramp / tau), 0.0)
     forced = m_start * -np.expm1(-dur / tau) + ramp_part
     return f0 * decay + forced
-
-
-def _walk(M, y0, L, C, active, strict, cf, monitor, at_zero):
-    """Advances every pair through ``y' = M y`` for up to L seconds, to the first event.
-
-    Returns (event slot or -1, time advanced, state there, max of f_n on the way).
-    """
-    na = L.size
-    s = _balance(M)
-    B = M * (s[:, None, :] / s[:, :, None])
-    rho = np.maximum(_rate_bound(M), 1e-300)
-    K = np.maximum(1, np.ceil(L * rho / _THETA - 1e-9)).astype(np.int64)
-    h = L / K
-    Bh = B * h[:, None, None]
-    Phi = _expm(Bh)
-    Cb = C * s[:, None, :]
-    dC = np.matmul(Cb, B)  # time derivatives of the event functions
-    cfb = cf * s
-    dcf = _matvec(np.swapaxes(B, 1, 2), cfb)  # f_n'
-    # rows: events, their derivatives, f_n, f_n'
-    Dall = np.concatenate((Cb, dC, cfb[:, None, :], dcf[:, None, :]), axis=1)
-    E = _NEV
-    yb = y0 / s
-    Z = _matvec(Dall, yb)
-    # functions that start at 0 and rise (see _segment) count as positive and rising
-    at_zero = at_zero & active
-    Z[:, :E] = np.where(at_zero, np.abs(Z[:, :E]) + 0.0, Z[:, :E])
-    Z[:, E:2 * E] = np.where(at_zero, np.abs(Z[:, E:2 * E]), Z[:, E:2 * E])
-    first_zero = at_zero.copy()
-    # a slope that is 0 at the start takes the sign of the curvature, so that a dip of an
-    # event function, or a maximum of f_n (a lag charged with the command: f_n(0) = u(0)),
-    # inside the first sub-step is still seen
-    dz = Z[:, E:2 * E]
-    flat_e = active & ~at_zero & (np.abs(dz) <= _ZERO_TOL * np.einsum(
-        "ned,nd->ne", np.abs(dC), np.abs(yb)))
-    if flat_e.any():
-        r, e = np.nonzero(flat_e)
-        d2 = np.einsum("nd,nd->n", dC[r, e], _matvec(B[r], yb[r]))
-        Z[r, E + e] = np.where(d2 < 0, -np.finfo(float).tiny, 0.0)
-    df = Z[:, 2 * E + 1]
-    flat = monitor & (np.abs(df) <= _ZERO_TOL * (np.abs(dcf) * np.abs(yb)).sum(axis=1))
-    if flat.any():
-        d2 = np.einsum("nd,nd->n", dcf[flat], _matvec(B[flat], yb[flat]))
-        Z[flat, 2 * E + 1] = np.where(d2 > 0, np.finfo(float).tiny, 0.0)
-
-    ev = np.full(na, -1)
-    s_ev = L.copy()
-    y_out = y0.copy()
-    fmax = Z[:, 2 * E].copy()
-    step = np.zeros(na, dtype=np.int64)
-    pending = np.arange(na)
-    Zp = Z
-    while pending.size:
-        cur = pending
-        ycur = yb[cur]
-        Zcur = Zp[cur]
-        stepc = step[cur]
-        # walk until a candidate sub-step or the end
-        walking = np.arange(cur.size)
-        cand_rows = []
-        while walking.size:
-            g = cur[walking]
-            yn = _matvec(Phi[g], ycur[walking])
-            Zn = _matvec(Dall[g], yn)
-            Z0 = Zcur[walking]
-            act = active[g]
-            G1 = Zn[:, :E]
-            cross = act & np.where(strict[g], G1 < 0, G1 <= 0)
-            dip = act & (Z0[:, E:2 * E] < 0) & (Zn[:, E:2 * E] > 0) & ~cross
-            peak = monitor[g] & (Z0[:, 2 * E + 1] > 0) & (Zn[:, 2 * E + 1] < 0)
-            cand = cross.any(axis=1) | dip.any(axis=1) | peak
-            if cand.any():
-                cand_rows.append(walking[cand])
-            ok = ~cand
-            adv = walking[ok]
-            ycur[adv] = yn[ok]
-            Zcur[adv] = Zn[ok]
-            stepc[adv] += 1
-            fmax[cur[adv]] = np.fmax(fmax[cur[adv]], Zn[ok, 2 * E])
-            walking = adv[stepc[adv] < K[cur[adv]]]
-        yb[cur] = ycur
-        Zp[cur] = Zcur
-        step[cur] = stepc
-        finished = cur[step[cur] >= K[cur]]
-        y_out[finished] = yb[finished] * s[finished]
-        s_ev[finished] = L[finished]
-        pending = np.array([], dtype=np.int64)
-        if cand_rows:
-            rows = cur[np.concatenate(cand_rows)]
-            again = _refine(rows, Bh, yb, Zp, Phi, Dall, Cb, cfb, active, strict, first_zero,
-                            step, h, s, ev, s_ev, y_out, fmax, monitor)
-            pending = again[step[again] < K[again]]
-            done_now = again[step[again] >= K[again]]
-            y_out[done_now] = yb[done_now] * s[done_now]
-            s_ev[done_now] = L[done_now]
-        first_zero &= (step == 0)[:, None]
-    return ev, np.where(ev >= 0, s_ev, L), y_out, fmax
-
-
-def _refine(rows, Bh, yb, Zp, Phi, Dall, Cb, cfb, active, strict, first_zero, step, h, s,
-            ev, s_ev, y_out, fmax, monitor):
-    """Locates the earliest event in each candidate sub-step; returns the rows to walk on."""
-    E = _NEV
-    nr = rows.size
-    # Taylor coefficients of y over the sub-step, in sigma = (t - t_k) / h in [0, 1]
-    Y = np.empty((nr, _POLY_TERMS, _DIM))
-    Y[:, 0] = yb[rows]
-    for j in range(1, _POLY_TERMS):
-        Y[:, j] = _matvec(Bh[rows], Y[:, j - 1]) / j
-    best = np.full(nr, np.inf)
-    best_ev = np.full(nr, -1)
-    one = np.ones(nr)
-    zero = np.zeros(nr)
-    Z0 = Zp[rows]
-    for e in range(E):
-        act = active[rows, e]
-        if not act.any():
-            continue
-        a = np.einsum("rjd,rd->rj", Y, Cb[rows, e])
-        a[first_zero[rows, e], 0] = np.abs(a[first_zero[rows, e], 0])
-        st = strict[rows, e]
-        g1 = _horner(a, one)
-        cross = act & np.where(st, g1 < 0, g1 <= 0)
-        root = np.full(nr, np.inf)
-        if cross.any():
-            r = _crossing(a[cross], zero[cross], one[cross], st[cross])
-            root[cross] = r
-        da = _deriv(a)
-        dip = act & ~cross & (Z0[:, E + e] < 0) & (_horner(da, one) > 0)
-        if dip.any():
-            # the minimum: root of the derivative (negative at 0, positive at 1)
-            smin = _crossing(-da[dip], zero[dip], one[dip], False)
-            gmin = _horner(a[dip], smin)
-            tol = 8 * np.finfo(float).eps * np.abs(a[dip]).sum(axis=1) if e == 0 else 0.0
-            below = np.where(st[dip], gmin < 0, gmin <= tol)
-            r = np.full(smin.shape, np.inf)
-            hard = below & np.where(st[dip], gmin < 0, gmin <= 0)
-            if hard.any():
-                sub = np.flatnonzero(dip)[hard]
-                r[hard] = _crossing(a[sub], zero[sub], smin[hard], st[sub])
-            touch = below & ~hard  # a tangency within round-off: the event at the minimum
-            r[touch] = smin[touch]
-            root[dip] = r
-        earlier = root < best
-        best = np.where(earlier, root, best)
-        best_ev = np.where(earlier, e, best_ev)
-    hit = np.isfinite(best)
-    sig_end = np.where(hit, best, 1.0)
-    # force maxima inside [0, sig_end]
-    fa = np.einsum("rjd,rd->rj", Y, cfb[rows])
-    dfa = _deriv(fa)
-    mon = monitor[rows] & (Z0[:, 2 * E + 1] > 0) & (_horner(dfa, sig_end) < 0)
-    if mon.any():
-        smax = _crossing(dfa[mon], zero[mon], sig_end[mon], False)
-        fmax[rows[mon]] = np.fmax(fmax[rows[mon]], _horner(fa[mon], smax))
-    # events: state at the event
-    hr = rows[hit]
-    if hr.size:
-        sig = best[hit]
-        powers = sig[:, None] ** np.arange(_POLY_TERMS)
-        ye = np.einsum("rj,rjd->rd", powers, Y[hit])
-        y_out[hr] = ye * s[hr]
-        s_ev[hr] = (step[hr] + sig) * h[hr]
-        ev[hr] = best_ev[hit]
-        fmax[hr] = np.fmax(fmax[hr], np.einsum("rd,rd->r", ye, cfb[hr]))
-    # no event after all: step over the sub-step and walk on
-    go = rows[~hit]
-    if go.size:
-        yn = _matvec(Phi[go], yb[go])
-        yb[go] = yn
-        Zp[go] = _matvec(Dall[go], yn)
-        step[go] += 1
-        fmax[go] = np.fmax(fmax[go], Zp[go, 2 * E])
-    return go
 
 
 def solve(

@@ -1,0 +1,221 @@
+"""The event walker: advances linear systems ``y' = M y``, batched over a leading axis, to
+the first root of any of their event functions.
+
+Each of ``n`` systems has a state ``y`` (d,), a matrix ``M`` (d, d), a time limit ``L`` and
+``E`` event functions ``g_e = C_e . y``, each positive while the system's mode lasts (an
+event is ``g_e <= 0``, or ``g_e < 0`` where ``strict``), and one monitored functional
+``f = force . y`` whose maximum on the way is returned. Nothing here knows what the states
+or events mean: :mod:`slipmj.onedim.piecewise_exact` builds the systems of the 1-D model.
+
+Root finding: the interval is cut into ``K`` sub-steps of ``h = L / K`` with ``rate h <=``
+:data:`THETA` (``rate`` bounds the eigenvalue moduli of ``M`` to within a factor 2, so no
+mode turns by more than two radians in a sub-step), and ``y`` is propagated exactly from
+sub-step to sub-step with ``expm(B h)``, ``B`` the balanced ``M``. A root is bracketed
+where ``g`` changes sign between sub-step ends, or where ``g'`` goes from negative to
+positive (a minimum inside the sub-step) and ``g`` at that minimum is <= 0 (for event 0:
+<= round-off, a tangency): a double root, or a dip below zero between two positive
+samples, is not missed. Inside the sub-step ``y`` is a Taylor polynomial of
+:data:`POLY_TERMS` terms (exact to round-off), and the root is refined on it
+(:func:`slipmj.onedim.taylor_roots.crossing`) to about 1e-16 of the sub-step. Interior
+maxima of ``f`` (where ``f'`` turns negative inside a sub-step) are located the same way.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from slipmj.onedim.batched_linalg import expm, matvec
+from slipmj.onedim.taylor_roots import crossing, deriv, horner, taylor
+
+#: Sub-step: rate h <= THETA, rate a bound on the eigenvalue moduli of the mode.
+THETA = 1.0
+#: Taylor terms of the state polynomial inside a sub-step, used to refine roots.
+POLY_TERMS = 26
+#: Event functions within this fraction of their scale count as 0 at an interval start.
+ZERO_TOL = 1e-12
+
+
+def walk(M, y0, L, C, *, active, strict, at_zero, force, monitor, scale, rate):
+    """Advances every system through ``y' = M y`` for up to ``L`` seconds, to its first event.
+
+    Args:
+      M: (n, d, d) the systems; y0: (n, d) their states at the start; L: (n,) s.
+      C: (n, E, d) the event functions' rows, ``g_e = C[:, e] . y``.
+      active: (n, E) bool, the events watched; strict: (n, E) bool, the event is ``g < 0``
+        (else ``g <= 0``).
+      at_zero: (n, E) bool, functions that are 0 at the start and rise (the caller has
+        decided so from their derivatives): counted as positive and rising.
+      force: (n, d) the monitored functional ``f``; monitor: (n,) bool, also find the
+        maxima of ``f`` inside sub-steps (else only at sub-step ends and events).
+      scale: (n, d) diagonal balancing scales, powers of 2 (``B = M s_j / s_i``).
+      rate: (n,) a bound on ``M``'s eigenvalue moduli within a factor 2, 1/s.
+
+    Returns (event number or -1, time advanced (s), state there, max of ``f`` on the way).
+    """
+    na = L.size
+    s = scale
+    B = M * (s[:, None, :] / s[:, :, None])
+    rho = np.maximum(rate, 1e-300)
+    K = np.maximum(1, np.ceil(L * rho / THETA - 1e-9)).astype(np.int64)
+    h = L / K
+    Bh = B * h[:, None, None]
+    Phi = expm(Bh)
+    Cb = C * s[:, None, :]
+    dC = np.matmul(Cb, B)  # time derivatives of the event functions
+    cfb = force * s
+    dcf = matvec(np.swapaxes(B, 1, 2), cfb)  # f'
+    # rows: events, their derivatives, f, f'
+    Dall = np.concatenate((Cb, dC, cfb[:, None, :], dcf[:, None, :]), axis=1)
+    E = C.shape[1]
+    yb = y0 / s
+    Z = matvec(Dall, yb)
+    # functions that start at 0 and rise (decided by the caller) count as positive and rising
+    at_zero = at_zero & active
+    Z[:, :E] = np.where(at_zero, np.abs(Z[:, :E]) + 0.0, Z[:, :E])
+    Z[:, E:2 * E] = np.where(at_zero, np.abs(Z[:, E:2 * E]), Z[:, E:2 * E])
+    first_zero = at_zero.copy()
+    # a slope that is 0 at the start takes the sign of the curvature, so that a dip of an
+    # event function, or a maximum of f (in the 1-D model a lag charged with the command),
+    # inside the first sub-step is still seen
+    dz = Z[:, E:2 * E]
+    flat_e = active & ~at_zero & (np.abs(dz) <= ZERO_TOL * np.einsum(
+        "ned,nd->ne", np.abs(dC), np.abs(yb)))
+    if flat_e.any():
+        r, e = np.nonzero(flat_e)
+        d2 = np.einsum("nd,nd->n", dC[r, e], matvec(B[r], yb[r]))
+        Z[r, E + e] = np.where(d2 < 0, -np.finfo(float).tiny, 0.0)
+    df = Z[:, 2 * E + 1]
+    flat = monitor & (np.abs(df) <= ZERO_TOL * (np.abs(dcf) * np.abs(yb)).sum(axis=1))
+    if flat.any():
+        d2 = np.einsum("nd,nd->n", dcf[flat], matvec(B[flat], yb[flat]))
+        Z[flat, 2 * E + 1] = np.where(d2 > 0, np.finfo(float).tiny, 0.0)
+
+    ev = np.full(na, -1)
+    s_ev = L.copy()
+    y_out = y0.copy()
+    fmax = Z[:, 2 * E].copy()
+    step = np.zeros(na, dtype=np.int64)
+    pending = np.arange(na)
+    Zp = Z
+    while pending.size:
+        cur = pending
+        ycur = yb[cur]
+        Zcur = Zp[cur]
+        stepc = step[cur]
+        # walk until a candidate sub-step or the end
+        walking = np.arange(cur.size)
+        cand_rows = []
+        while walking.size:
+            g = cur[walking]
+            yn = matvec(Phi[g], ycur[walking])
+            Zn = matvec(Dall[g], yn)
+            Z0 = Zcur[walking]
+            act = active[g]
+            G1 = Zn[:, :E]
+            cross = act & np.where(strict[g], G1 < 0, G1 <= 0)
+            dip = act & (Z0[:, E:2 * E] < 0) & (Zn[:, E:2 * E] > 0) & ~cross
+            peak = monitor[g] & (Z0[:, 2 * E + 1] > 0) & (Zn[:, 2 * E + 1] < 0)
+            cand = cross.any(axis=1) | dip.any(axis=1) | peak
+            if cand.any():
+                cand_rows.append(walking[cand])
+            ok = ~cand
+            adv = walking[ok]
+            ycur[adv] = yn[ok]
+            Zcur[adv] = Zn[ok]
+            stepc[adv] += 1
+            fmax[cur[adv]] = np.fmax(fmax[cur[adv]], Zn[ok, 2 * E])
+            walking = adv[stepc[adv] < K[cur[adv]]]
+        yb[cur] = ycur
+        Zp[cur] = Zcur
+        step[cur] = stepc
+        finished = cur[step[cur] >= K[cur]]
+        y_out[finished] = yb[finished] * s[finished]
+        s_ev[finished] = L[finished]
+        pending = np.array([], dtype=np.int64)
+        if cand_rows:
+            rows = cur[np.concatenate(cand_rows)]
+            again = _refine(rows, Bh, yb, Zp, Phi, Dall, Cb, cfb, active, strict, first_zero,
+                            step, h, s, ev, s_ev, y_out, fmax, monitor)
+            pending = again[step[again] < K[again]]
+            done_now = again[step[again] >= K[again]]
+            y_out[done_now] = yb[done_now] * s[done_now]
+            s_ev[done_now] = L[done_now]
+        first_zero &= (step == 0)[:, None]
+    return ev, np.where(ev >= 0, s_ev, L), y_out, fmax
+
+
+def _refine(rows, Bh, yb, Zp, Phi, Dall, Cb, cfb, active, strict, first_zero, step, h, s,
+            ev, s_ev, y_out, fmax, monitor):
+    """Locates the earliest event in each candidate sub-step (updating ev, s_ev, y_out and
+    fmax in place); returns the rows that had none, stepped over it, to walk on."""
+    E = Cb.shape[1]
+    nr = rows.size
+    # Taylor coefficients of y over the sub-step, in sigma = (t - t_k) / h in [0, 1]
+    Y = taylor(Bh[rows], yb[rows], POLY_TERMS)
+    best = np.full(nr, np.inf)
+    best_ev = np.full(nr, -1)
+    one = np.ones(nr)
+    zero = np.zeros(nr)
+    Z0 = Zp[rows]
+    for e in range(E):
+        act = active[rows, e]
+        if not act.any():
+            continue
+        a = np.einsum("rjd,rd->rj", Y, Cb[rows, e])
+        a[first_zero[rows, e], 0] = np.abs(a[first_zero[rows, e], 0])
+        st = strict[rows, e]
+        g1 = horner(a, one)
+        cross = act & np.where(st, g1 < 0, g1 <= 0)
+        root = np.full(nr, np.inf)
+        if cross.any():
+            r = crossing(a[cross], zero[cross], one[cross], st[cross])
+            root[cross] = r
+        da = deriv(a)
+        dip = act & ~cross & (Z0[:, E + e] < 0) & (horner(da, one) > 0)
+        if dip.any():
+            # the minimum: root of the derivative (negative at 0, positive at 1)
+            smin = crossing(-da[dip], zero[dip], one[dip], False)
+            gmin = horner(a[dip], smin)
+            tol = 8 * np.finfo(float).eps * np.abs(a[dip]).sum(axis=1) if e == 0 else 0.0
+            below = np.where(st[dip], gmin < 0, gmin <= tol)
+            r = np.full(smin.shape, np.inf)
+            hard = below & np.where(st[dip], gmin < 0, gmin <= 0)
+            if hard.any():
+                sub = np.flatnonzero(dip)[hard]
+                r[hard] = crossing(a[sub], zero[sub], smin[hard], st[sub])
+            touch = below & ~hard  # a tangency within round-off: the event at the minimum
+            r[touch] = smin[touch]
+            root[dip] = r
+        earlier = root < best
+        best = np.where(earlier, root, best)
+        best_ev = np.where(earlier, e, best_ev)
+    hit = np.isfinite(best)
+    sig_end = np.where(hit, best, 1.0)
+    # force maxima inside [0, sig_end]
+    fa = np.einsum("rjd,rd->rj", Y, cfb[rows])
+    dfa = deriv(fa)
+    mon = monitor[rows] & (Z0[:, 2 * E + 1] > 0) & (horner(dfa, sig_end) < 0)
+    if mon.any():
+        smax = crossing(dfa[mon], zero[mon], sig_end[mon], False)
+        fmax[rows[mon]] = np.fmax(fmax[rows[mon]], horner(fa[mon], smax))
+    # events: state at the event
+    hr = rows[hit]
+    if hr.size:
+        sig = best[hit]
+        powers = sig[:, None] ** np.arange(POLY_TERMS)
+        ye = np.einsum("rj,rjd->rd", powers, Y[hit])
+        y_out[hr] = ye * s[hr]
+        s_ev[hr] = (step[hr] + sig) * h[hr]
+        ev[hr] = best_ev[hit]
+        fmax[hr] = np.fmax(fmax[hr], np.einsum("rd,rd->r", ye, cfb[hr]))
+    # no event after all: step over the sub-step and walk on
+    go = rows[~hit]
+    if go.size:
+        yn = matvec(Phi[go], yb[go])
+        yb[go] = yn
+        Zp[go] = matvec(Dall[go], yn)
+        step[go] += 1
+        fmax[go] = np.fmax(fmax[go], Zp[go, 2 * E])
+    return go
+
+
