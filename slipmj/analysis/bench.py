@@ -5,7 +5,9 @@ Timed here, not in tests: the machine is shared and timings are noisy.
 
 from __future__ import annotations
 
+import itertools
 import time
+from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
@@ -87,12 +89,77 @@ def bench_exact(quick: bool = False) -> dict:
     return figures
 
 
+#: The uncertainty set of issue 20's speed goal: 3 x 3 x 3 x 3 = 81 plants with actuator lag
+#: (mu x mass x v0 x T_act), each solved by the piecewise-exact solver.
+ROBUST_MU = (0.5, 0.7, 0.9)  # (-)
+ROBUST_MASS = (0.8, 1.0, 1.2)  # (kg)
+ROBUST_V0 = (0.5, 1.0, 1.5)  # (m/s)
+ROBUST_TAU = (0.02, 0.05, 0.1)  # (s)
+#: Gain pairs of the paper grid used for the set: every 9th (4,965 pairs, over every K_P
+#: row), every 41st with --quick; the full grid's time is projected from it.
+ROBUST_STRIDE = 9
+ROBUST_QUICK_STRIDE = 41
+
+
+def robust_set() -> list[Plant]:
+    """The 81 plants of the set, mu-major."""
+    return [Plant(mu=mu, mass=m, v0=v0, tau=tau) for mu, m, v0, tau in
+            itertools.product(ROBUST_MU, ROBUST_MASS, ROBUST_V0, ROBUST_TAU)]
+
+
+def _solve_member(args) -> float:
+    """CPU seconds of PI and MPI for one member (run in a worker process)."""
+    plant, stride = args
+    kp, ki = (g[::stride] for g in paper_grid())
+    t0 = time.process_time()
+    for kind in ("pi", "mpi"):
+        piecewise_exact.solve(kind, kp, ki, plant)
+    return time.process_time() - t0
+
+
+def bench_robust_exact(quick: bool = False, workers: int = 2) -> dict:
+    """The piecewise-exact solver on issue 20's 81-member set with T_act, PI and MPI.
+
+    One member (the nominal plant with T_act = 0.05 s) on the full paper grid, each
+    controller; then the 81 members on a uniform sample of the grid, on ``workers``
+    processes: wall time, the CPU time per run, and the full grid's wall time projected
+    from the sample (issue 20's goal: <= 60 s for both controllers on 2 cores).
+    """
+    kp, ki = paper_grid()
+    nominal = Plant(tau=0.05)
+    figures = {}
+    for kind in ("pi", "mpi"):
+        t0 = time.perf_counter()
+        piecewise_exact.solve(kind, kp, ki, nominal)
+        seconds = time.perf_counter() - t0
+        figures[f"exact_set_one_member_{kind}_grid_s"] = round(seconds, 2)
+        figures[f"exact_set_one_member_{kind}_us_per_pair"] = round(seconds / kp.size * 1e6, 1)
+    stride = ROBUST_QUICK_STRIDE if quick else ROBUST_STRIDE
+    members = robust_set()
+    pairs = kp[::stride].size
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        cpu = sum(pool.map(_solve_member, [(p, stride) for p in members]))
+    wall = time.perf_counter() - t0
+    runs = 2 * len(members) * pairs
+    figures["exact_set_members"] = len(members)
+    figures["exact_set_sample_pairs"] = pairs
+    figures["exact_set_workers"] = workers
+    figures["exact_set_sample_wall_s"] = round(wall, 1)
+    figures["exact_set_us_per_run_cpu"] = round(cpu / runs * 1e6, 1)
+    figures["exact_set_full_grid_projected_s"] = round(wall * kp.size / pairs, 0)
+    return figures
+
+
 def run(*, only: str | None = None, quick: bool = False, nsim: int = 1000) -> dict:
-    """Every speed figure: the 1-D solvers (``only="1d"``), MuJoCo (``"mujoco"``) or both."""
+    """Every speed figure: the 1-D solvers (``only="1d"``, ``"robust"`` for the uncertainty
+    set alone), MuJoCo (``"mujoco"``) or all."""
     figures = {}
     if only in (None, "1d"):
         figures.update(bench_1d(quick=quick))
         figures.update(bench_exact(quick=quick))
+    if only in (None, "1d", "robust"):
+        figures.update(bench_robust_exact(quick=quick))
     if only in (None, "mujoco"):
         from slipmj.gripper import bench as mujoco_bench
 

@@ -8,40 +8,64 @@ what the states mean. :mod:`slipmj.onedim.event_walk` propagates states with the
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from itertools import combinations
 
 import numpy as np
 
-#: Taylor terms of expm on a matrix scaled to 1-norm <= 1/2 (remainder < 2^-19 / 19! ~ 2e-23).
-EXPM_TERMS = 18
+#: Degree of the Taylor polynomial of expm on a matrix scaled to 1-norm <= 1 (remainder
+#: below e / 19! ~ 2e-17 of the result).
+EXPM_DEGREE = 18
+#: The Taylor polynomial is evaluated in powers of A^EXPM_BLOCK (Paterson-Stockmeyer):
+#: 3 products for A^2..A^4 and 4 for the Horner steps in A^4, instead of 18.
+EXPM_BLOCK = 4
 
 
 def matvec(A: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """``A[i] @ y[i]`` for each i: A (n, r, d), y (n, d) -> (n, r)."""
-    return np.matmul(A, y[..., None])[..., 0]
+    """``A[i] @ y[i]`` for each i: A (n, r, d), y (n, d) -> (n, r).
+
+    (einsum: about twice as fast as ``matmul(A, y[..., None])`` for such small matrices.)
+    """
+    return np.einsum("nij,nj->ni", A, y)
 
 
 def expm(A: np.ndarray) -> np.ndarray:
     """``exp(A[i])`` for each matrix of ``A`` (n, d, d): scaling and squaring of a Taylor
-    series.
+    polynomial.
 
-    Each matrix is scaled by ``2^-q`` to 1-norm <= 1/2, its Taylor series summed to
-    :data:`EXPM_TERMS` terms (Horner), and the result squared ``q`` times; ``q`` is chosen
-    per matrix, so a batch of mixed norms costs each matrix only its own squarings.
-    Accurate to a few ulp times the condition of the squaring for the matrices met here
-    (eigenvalue moduli times the step <= 2).
+    Each matrix is scaled by ``2^-q`` to 1-norm <= 1, its Taylor polynomial of degree
+    :data:`EXPM_DEGREE` evaluated by Paterson-Stockmeyer (7 matrix products), and the
+    result squared ``q`` times; ``q`` is chosen per matrix, so a batch of mixed norms
+    costs each matrix only its own squarings. Accurate to a few ulp times the condition
+    of the squaring for the matrices met here (eigenvalue moduli times the step <= 2).
     """
     d = A.shape[-1]
     norm = np.abs(A).sum(axis=1).max(axis=1)  # 1-norm
     with np.errstate(divide="ignore"):
-        q = np.where(norm > 0.5, np.ceil(np.log2(np.maximum(norm, 1e-300) / 0.5)), 0.0)
+        q = np.where(norm > 1.0, np.ceil(np.log2(np.maximum(norm, 1e-300))), 0.0)
     q = q.astype(int)
     As = A * np.exp2(-q)[:, None, None]
     eye = np.broadcast_to(np.eye(d), A.shape)
-    P = eye.copy()
-    for j in range(EXPM_TERMS, 0, -1):
-        P = eye + np.matmul(As, P) / j
+    powers = [eye, As]
+    for _ in range(2, EXPM_BLOCK + 1):
+        powers.append(np.matmul(powers[-1], As) if len(powers) % 2 else
+                      np.matmul(powers[len(powers) // 2], powers[len(powers) // 2]))
+    coef = [1.0 / math.factorial(j) for j in range(EXPM_DEGREE + 1)]
+    top = powers[EXPM_BLOCK]
+
+    def block(k):  # sum_i coef[4k + i] A^i, i < 4 (fewer at the top)
+        out = coef[EXPM_BLOCK * k] * eye
+        for i in range(1, EXPM_BLOCK):
+            j = EXPM_BLOCK * k + i
+            if j <= EXPM_DEGREE:
+                out = out + coef[j] * powers[i]
+        return out
+
+    k_top = EXPM_DEGREE // EXPM_BLOCK
+    P = block(k_top)
+    for k in range(k_top - 1, -1, -1):
+        P = np.matmul(P, top) + block(k)
     for r in range(1, int(q.max(initial=0)) + 1):
         sel = np.flatnonzero(q >= r)
         P[sel] = np.matmul(P[sel], P[sel])

@@ -33,9 +33,15 @@ THETA = 1.0
 POLY_TERMS = 26
 #: Event functions within this fraction of their scale count as 0 at an interval start.
 ZERO_TOL = 1e-12
+#: Sub-steps between the questions to ``tail`` (a certificate costs about one sub-step).
+CHECK_EVERY = 16
+#: The walking systems are gathered into compact arrays again when fewer than this
+#: fraction of the gathered rows is still walking (gathering costs about one sub-step).
+COMPACT = 0.7
 
 
-def walk(M, y0, L, C, *, active, strict, at_zero, force, monitor, scale, rate):
+def walk(M, y0, L, C, *, active, strict, at_zero, force, monitor, scale, rate, tail=None,
+         check_every=CHECK_EVERY):
     """Advances every system through ``y' = M y`` for up to ``L`` seconds, to its first event.
 
     Args:
@@ -49,6 +55,11 @@ def walk(M, y0, L, C, *, active, strict, at_zero, force, monitor, scale, rate):
         maxima of ``f`` inside sub-steps (else only at sub-step ends and events).
       scale: (n, d) diagonal balancing scales, powers of 2 (``B = M s_j / s_i``).
       rate: (n,) a bound on ``M``'s eigenvalue moduli within a factor 2, 1/s.
+      tail: optional ``tail(rows, y) -> bool (len(rows),)``, asked every ``check_every``
+        sub-steps about the systems still walking (``rows`` into the n systems, ``y``
+        their states): True certifies that no event comes and ``f`` is monotone from
+        there to ``L`` (for any time, e.g. :mod:`slipmj.onedim.modal_bound`); those
+        systems jump to ``L`` with one exact ``expm(M (L - t))``.
 
     Returns (event number or -1, time advanced (s), state there, max of ``f`` on the way).
     """
@@ -99,41 +110,14 @@ def walk(M, y0, L, C, *, active, strict, at_zero, force, monitor, scale, rate):
     Zp = Z
     while pending.size:
         cur = pending
-        ycur = yb[cur]
-        Zcur = Zp[cur]
-        stepc = step[cur]
-        # walk until a candidate sub-step or the end
-        walking = np.arange(cur.size)
-        cand_rows = []
-        while walking.size:
-            g = cur[walking]
-            yn = matvec(Phi[g], ycur[walking])
-            Zn = matvec(Dall[g], yn)
-            Z0 = Zcur[walking]
-            act = active[g]
-            G1 = Zn[:, :E]
-            cross = act & np.where(strict[g], G1 < 0, G1 <= 0)
-            dip = act & (Z0[:, E:2 * E] < 0) & (Zn[:, E:2 * E] > 0) & ~cross
-            peak = monitor[g] & (Z0[:, 2 * E + 1] > 0) & (Zn[:, 2 * E + 1] < 0)
-            cand = cross.any(axis=1) | dip.any(axis=1) | peak
-            if cand.any():
-                cand_rows.append(walking[cand])
-            ok = ~cand
-            adv = walking[ok]
-            ycur[adv] = yn[ok]
-            Zcur[adv] = Zn[ok]
-            stepc[adv] += 1
-            fmax[cur[adv]] = np.fmax(fmax[cur[adv]], Zn[ok, 2 * E])
-            walking = adv[stepc[adv] < K[cur[adv]]]
-        yb[cur] = ycur
-        Zp[cur] = Zcur
-        step[cur] = stepc
+        cand_rows = _walk_on(cur, Phi, Dall, yb, Zp, step, K, fmax, active, strict, monitor, E,
+                             tail, check_every, M, L, h, s, force)
         finished = cur[step[cur] >= K[cur]]
         y_out[finished] = yb[finished] * s[finished]
         s_ev[finished] = L[finished]
         pending = np.array([], dtype=np.int64)
-        if cand_rows:
-            rows = cur[np.concatenate(cand_rows)]
+        if cand_rows.size:
+            rows = cand_rows
             again = _refine(rows, Bh, yb, Zp, Phi, Dall, Cb, cfb, active, strict, first_zero,
                             step, h, s, ev, s_ev, y_out, fmax, monitor)
             pending = again[step[again] < K[again]]
@@ -142,6 +126,61 @@ def walk(M, y0, L, C, *, active, strict, at_zero, force, monitor, scale, rate):
             s_ev[done_now] = L[done_now]
         first_zero &= (step == 0)[:, None]
     return ev, np.where(ev >= 0, s_ev, L), y_out, fmax
+
+
+def _walk_on(cur, Phi, Dall, yb, Zp, step, K, fmax, active, strict, monitor, E, tail,
+             check_every, M, L, h, s, force):
+    """Steps the systems ``cur`` from sub-step end to sub-step end until each reaches a
+    candidate sub-step (a sign change, a dip, or a maximum of f inside) or its end K;
+    updates yb, Zp, step and fmax in place and returns the candidates' rows.
+
+    The walking rows are held in compact copies (gathered once, not every sub-step); rows
+    that stop walking stay in them, masked, until fewer than :data:`COMPACT` walk.
+    """
+    cand_rows = []
+    rows = cur
+    it = 0
+    while rows.size:
+        wPhi, wD = Phi[rows], Dall[rows]
+        wy, wZ, wstep, wf = yb[rows], Zp[rows], step[rows], fmax[rows]
+        wact, wstrict, wmon, wK = active[rows], strict[rows], monitor[rows], K[rows]
+        live = wstep < wK
+        n_live = int(live.sum())
+        while n_live >= COMPACT * rows.size and n_live:
+            it += 1
+            if tail is not None and it % check_every == 0:
+                lv = np.flatnonzero(live)
+                g = rows[lv]
+                sure = tail(g, wy[lv] * s[g])
+                if sure.any():
+                    wc, gc = lv[sure], g[sure]
+                    rest = L[gc] - wstep[wc] * h[gc]
+                    y_end = matvec(expm(M[gc] * rest[:, None, None]), wy[wc] * s[gc])
+                    wf[wc] = np.fmax(wf[wc], np.einsum("rd,rd->r", force[gc], y_end))
+                    wy[wc] = y_end / s[gc]
+                    wstep[wc] = wK[wc]
+                    live[wc] = False
+                    n_live -= wc.size
+                    continue
+            yn = matvec(wPhi, wy)
+            Zn = matvec(wD, yn)
+            G1 = Zn[:, :E]
+            cross = wact & np.where(wstrict, G1 < 0, G1 <= 0)
+            dip = wact & (wZ[:, E:2 * E] < 0) & (Zn[:, E:2 * E] > 0) & ~cross
+            peak = wmon & (wZ[:, 2 * E + 1] > 0) & (Zn[:, 2 * E + 1] < 0)
+            cand = live & (cross.any(axis=1) | dip.any(axis=1) | peak)
+            if cand.any():
+                cand_rows.append(rows[cand])
+            adv = live & ~cand
+            wy[adv] = yn[adv]
+            wZ[adv] = Zn[adv]
+            wstep[adv] += 1
+            wf[adv] = np.fmax(wf[adv], Zn[adv, 2 * E])
+            live = adv & (wstep < wK)
+            n_live = int(live.sum())
+        yb[rows], Zp[rows], step[rows], fmax[rows] = wy, wZ, wstep, wf
+        rows = rows[live]
+    return np.concatenate(cand_rows) if cand_rows else np.array([], dtype=np.int64)
 
 
 def _refine(rows, Bh, yb, Zp, Phi, Dall, Cb, cfb, active, strict, first_zero, step, h, s,

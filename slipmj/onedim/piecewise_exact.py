@@ -69,7 +69,7 @@ from slipmj.core.noise import BandLimitedWhiteNoise, sample_count
 from slipmj.core.plant import NOMINAL_DURATION, Plant
 from slipmj.core.results import RunResult
 from slipmj.errors import InputError, SlipmjError
-from slipmj.onedim import event_walk
+from slipmj.onedim import event_walk, modal_bound
 from slipmj.onedim.batched_linalg import balance, expm, matvec, rate_bound
 
 METHOD = "piecewise-exact"
@@ -86,6 +86,8 @@ _NEV = 3
 _ZERO_TOL = event_walk.ZERO_TOL
 #: Consecutive events at the same instant before the solver gives up (a logic error).
 _MAX_ZERO_STEPS = 64
+#: Gain pairs solved in one batch (measured: 10,000 pairs cost less per pair than 44,681).
+CHUNK = 8192
 #: Gain pairs x noise samples held at once in the closed-form finish of stuck MPI runs.
 _BULK_CELLS = 2_000_000
 
@@ -388,7 +390,8 @@ class _Solver:
             ev[g], s[g], y1[g], fmax[g] = event_walk.walk(
                 Mg, y0[g], L[g], C[g], active=active[g], strict=strict[g], at_zero=at_zero[g],
                 force=cf[g], monitor=monitor[g], scale=scale,
-                rate=rate_bound(Mg[:, V:FN + 1, V:FN + 1]))
+                rate=rate_bound(Mg[:, V:FN + 1, V:FN + 1]),
+                tail=self._tail(Mg, C[g], active[g], cf[g], rest[g] & (self.ki[idx[g]] > 0)))
 
         moved = s > 0
         self.zero_steps[idx] = np.where(moved, 0, self.zero_steps[idx] + 1)
@@ -408,6 +411,38 @@ class _Solver:
             self.m[idx] = np.where(tracking, np.maximum(m, self._p(idx)), m)
         self._events(idx[hit], ev[hit], body[hit], cmd[hit])
         self._boundaries(idx[~hit])
+
+    def _tail(self, M, C, active, cf, settles):
+        """The walker's certificate for bodies sliding to their rest point (``settles``, in
+        coordinates relative to it): no event left and a monotone force, from the modes of
+        the (v, h, f_n) block (:mod:`slipmj.onedim.modal_bound`).
+
+        Relative to the rest point with K_I > 0 that block is autonomous (v', h', f_n' have
+        no constant term and nothing depends on x), and each event function is a constant
+        (its ``1`` column) plus a functional of the block.
+        """
+        if not settles.any():
+            return None
+        dyn = [V, H, FN] if self.lag else [V, H]
+        modes = modal_bound.Modes(M[:, dyn][:, :, dyn])
+        dforce = np.einsum("nd,nde->ne", cf, M)[:, dyn]  # f_n' as a functional of the block
+
+        def tail(rows, y):
+            ok = settles[rows]
+            rows, z = rows[ok], y[ok][:, dyn]
+            sure = np.zeros(ok.size, bool)
+            if rows.size == 0:
+                return sure
+            modes.ensure(rows)
+            good = modes.keeps_sign(rows, dforce[rows], z)
+            for e in range(_NEV):
+                on = active[rows, e]
+                c = C[rows, e]
+                good &= ~on | modes.stays_positive(rows, c[:, dyn], c[:, ONE], z)
+            sure[np.flatnonzero(ok)] = good
+            return sure
+
+        return tail
 
     def _events(self, idx, ev, body, cmd):
         if idx.size == 0:
@@ -780,15 +815,27 @@ def solve(
     kp, ki = gain_arrays(kp, ki)
     if not (duration > 0 and math.isfinite(duration)):
         raise InputError(f"duration: expected a number > 0 s, got {duration!r}")
-    solver = _Solver(kind, kp, ki, plant, duration, dense=t_eval is not None).run()
-    stop = np.where(solver.body == 0, solver.stop, np.nan)
-    series = {} if t_eval is None else solver.series(t_eval)
+    mnf, tsd, stop = np.empty(kp.size), np.empty(kp.size), np.empty(kp.size)
+    series = {}
+    # Chunks: every batched step runs until the slowest pair of its batch is done, over
+    # arrays that stop fitting in cache beyond some 10,000 pairs (each pair's result does
+    # not depend on its batch). Dense output is for a few pairs: one batch.
+    size = kp.size if t_eval is not None else CHUNK
+    for start in range(0, kp.size, max(size, 1)):
+        part = slice(start, start + size)
+        solver = _Solver(kind, kp[part], ki[part], plant, duration,
+                         dense=t_eval is not None).run()
+        mnf[part] = solver.mnf
+        tsd[part] = solver.y[:, X]
+        stop[part] = np.where(solver.body == 0, solver.stop, np.nan)
+        if t_eval is not None:
+            series = solver.series(t_eval)
     return RunResult(
         controller=kind,
         kp=kp,
         ki=ki,
-        mnf=solver.mnf.copy(),
-        tsd=solver.y[:, X].copy(),
+        mnf=mnf,
+        tsd=tsd,
         stop_time=stop,
         finite_slip=np.isfinite(stop) | (ki > 0),
         diverged=np.zeros(kp.shape, bool),

@@ -33,9 +33,8 @@ def test_horner_and_deriv_against_polyval():
 
 
 def test_crossing_finds_the_first_root_to_round_off():
-    """g = (r - s)(s + 2)(3 - s) is positive on [0, r) and changes sign at r: found to 1e-10
-    of the bracket, on the event side (g <= 0 for a non-strict event, g < 0 for a strict
-    one)."""
+    """g = (r - s)(s + 2)(3 - s) is positive on [0, r) and changes sign at r: found to 4 ulp
+    of 1, on the event side (g <= 0 for a non-strict event, g < 0 for a strict one)."""
     r = np.array([1e-9, 0.1, 0.5, 0.73, 0.999])
     a = np.stack([6 * r, r - 6, -(r + 1), np.ones_like(r)], axis=1)
     s = np.linspace(0, 1, 7)
@@ -45,9 +44,20 @@ def test_crossing_finds_the_first_root_to_round_off():
     zero, one = np.zeros(5), np.ones(5)
     for strict in (False, True):
         got = crossing(a, zero, one, strict)
-        np.testing.assert_allclose(got, r, rtol=0, atol=1e-10)
+        np.testing.assert_allclose(got, r, rtol=0, atol=4 * np.finfo(float).eps)
         g = horner(a, got)
         assert np.all(g < 0) if strict else np.all(g <= 0), g
     # a bracket that starts inside: (lo, hi] = (0.2, 1] finds the root 0.73 as well
     got = crossing(a[3:4], np.array([0.2]), np.array([1.0]), False)
-    assert abs(got[0] - 0.73) <= 1e-10
+    assert abs(got[0] - 0.73) <= 4 * np.finfo(float).eps
+
+
+def test_crossing_near_a_double_root():
+    """g = (s - c)^2 - e^2 with e = 1e-6: two roots 2e apart; the first, c - e, is found (Newton
+    converges linearly far from it, then quadratically) to its condition: the round-off of
+    g (about eps c^2) over the slope there (2 e), on the event side."""
+    c, e = 0.6, 1e-6
+    a = np.array([[c * c - e * e, -2 * c, 1.0]])
+    got = crossing(a, np.zeros(1), np.array([c]), False)
+    condition = 4 * np.finfo(float).eps * np.abs(a).sum() / (2 * e)
+    assert abs(got[0] - (c - e)) <= condition and horner(a, got)[0] <= 0
