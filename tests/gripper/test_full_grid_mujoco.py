@@ -1,7 +1,8 @@
 """The whole paper grid in MuJoCo (MPI, 44,681 runs of 10 s), against the closed form.
 
 This is the sweep path at scale: sorted sub-batches, each run ending when it is done. It
-takes about 16 s on the project's 2-core machine. Measured (``slipmj run
+takes about 16 s on the project's 2-core machine (``-m slow``; the default suite runs the
+same checks on a sample of the grid). Measured (``slipmj run
 experiments/fig08_mpi_pareto.yaml --set backend=mujoco``): MNF median / worst 0.00 /
 0.52 %, TSD 0.02 / 0.50 %, every stop / no-stop answer the same, stop times within
 1.1 ms, 37,588 of the 37,592 Pareto-optimal pairs and no other.
@@ -15,10 +16,15 @@ from slipmj.core.pareto import pareto_mask
 from slipmj.gripper.simulate import simulate
 from slipmj.onedim import closed_form
 
+#: The whole grid (``-m slow``) and, in the default suite, every 61st pair (733 pairs over
+#: every K_P row; 61 is prime to the 491 K_I values of a row).
+GRIDS = [pytest.param(1, marks=pytest.mark.slow, id="whole grid"),
+         pytest.param(61, id="every 61st pair")]
 
-@pytest.fixture(scope="module")
-def grid():
-    kp, ki = paper_grid()
+
+@pytest.fixture(scope="module", params=GRIDS)
+def grid(request):
+    kp, ki = (g[::request.param] for g in paper_grid())
     return simulate("mpi", kp, ki, duration=10.0), closed_form.solve("mpi", kp, ki)
 
 
@@ -41,4 +47,6 @@ def test_the_pareto_optimal_gains_are_the_exact_models(grid):
     ours = pareto_mask(np.column_stack([mj.mnf, mj.tsd]))
     theirs = pareto_mask(np.column_stack([exact.mnf, exact.tsd]))
     assert not np.any(ours & ~theirs)
-    assert ours.sum() >= 0.999 * theirs.sum()
+    # measured on the whole grid: 4 of 37,592 missed; on a sample one borderline pair (two
+    # neighbours within MuJoCo's 0.5 % of each other) may be the sample's whole miss
+    assert ours.sum() >= 0.999 * theirs.sum() - 1

@@ -45,18 +45,14 @@ def test_time_series_obeys_the_equation_of_motion(kind, kp, ki):
         assert np.all(np.diff(f) >= -1e-9), "MPI force must never decrease"
 
 
-@pytest.mark.parametrize("kind", ["pi", "mpi"])
-def test_integrator_matches_closed_form_on_the_whole_paper_grid(kind):
-    """Two independent solvers of the same model agree to 1e-4 on all 44,681 gain pairs."""
-    kp, ki = paper_grid()
-    exact = closed_form.solve(kind, kp, ki)
-    numeric = integrator.simulate(kind, kp, ki)
+def _integrator_matches_closed_form(kind, kp, ki, duration=10.0):
+    """The integrator (default step) and the closed form agree to 1e-4 on the pairs given."""
+    exact = closed_form.solve(kind, kp, ki, duration=duration)
+    numeric = integrator.simulate(kind, kp, ki, duration=duration)
     assert not numeric.diverged.any()
     np.testing.assert_allclose(numeric.mnf, exact.mnf, rtol=1e-4)
     np.testing.assert_allclose(numeric.tsd, exact.tsd, rtol=1e-4)
     # Stop times agree to 1e-4 s wherever the velocity reaches 0 well above round-off.
-    # Near critical damping v creeps to 0 below 1e-12 m/s, where "the instant it
-    # reaches 0" is not defined in floating point; those cases are excluded by name.
     # MPI's velocity falls linearly to 0, so its stop is always sharp; PI's is not
     # always: near critical damping v creeps to 0 below 1e-12 m/s, where "the instant
     # it reaches 0" is not defined in floating point. Those are left out here.
@@ -65,10 +61,31 @@ def test_integrator_matches_closed_form_on_the_whole_paper_grid(kind):
     sharp = np.isfinite(exact.stop_time)
     if kind == "pi":
         sharp &= np.abs(slide.velocity(probe)) > 1e-9
-    both = sharp
-    assert np.all(np.isfinite(numeric.stop_time[both]))
-    np.testing.assert_allclose(numeric.stop_time[both], exact.stop_time[both], atol=1e-4)
-    assert both.sum() > 0.3 * kp.size
+    assert np.all(np.isfinite(numeric.stop_time[sharp]))
+    np.testing.assert_allclose(numeric.stop_time[sharp], exact.stop_time[sharp], atol=1e-4)
+    assert sharp.sum() > 0.3 * kp.size
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", ["pi", "mpi"])
+def test_integrator_matches_closed_form_on_the_whole_paper_grid(kind):
+    """Two independent solvers of the same model agree to 1e-4 on all 44,681 gain pairs
+    (about 90 s for PI: ``-m slow``)."""
+    _integrator_matches_closed_form(kind, *paper_grid())
+
+
+@pytest.mark.parametrize("kind", ["pi", "mpi"])
+def test_integrator_matches_closed_form_on_a_sample_of_the_grid(kind):
+    """The same on every 89th pair (503 pairs over every K_P row and 400-odd K_I values: 89
+    is prime to the 491 K_I values of a row) and the grid's four corners, where the modes
+    are fastest and slowest, over 2 s (the integrator's cost is per step, hardly per
+    pair: the whole grid's 10 s is behind ``-m slow``). By 2 s most runs have stopped;
+    the others are compared mid-creep, where the slip is still changing."""
+    kp, ki = paper_grid()
+    kp = np.concatenate([kp[::89], [10.0, 10.0, 100.0, 100.0]])
+    ki = np.concatenate([ki[::89], [10.0, 500.0, 10.0, 500.0]])
+    assert np.unique(ki).size > 350 and np.unique(kp).size == 91
+    _integrator_matches_closed_form(kind, kp, ki, duration=2.0)
 
 
 def test_fig3_overdamped_cases_never_stop():
