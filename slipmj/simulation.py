@@ -164,20 +164,26 @@ _MJ_SECONDS_PER_SIMULATION_STEP = 4e-6
 MJ_BYTES_PER_SIMULATION = 64 * 2**10
 
 
-@functools.lru_cache(maxsize=1)
-def mujoco_timestep() -> float:
-    """The packaged scene's timestep, s (what MuJoCo runs use without ``dt``)."""
-    return float(_gripper()[1].load_model().opt.timestep)
+@functools.lru_cache(maxsize=8)
+def mujoco_timestep(scene: str | None = None) -> float:
+    """The scene's timestep, s (what MuJoCo runs use without ``dt``); None = the bar."""
+    return float(_gripper()[1].load_model(scene=scene).opt.timestep)
 
 
-@functools.lru_cache(maxsize=1)
-def mujoco_model_digest() -> str:
-    """SHA-256 of the packaged model files (scene and gripper MJCF): a stored MuJoCo
-    result is only reused for the model that made it."""
+@functools.lru_cache(maxsize=8)
+def mujoco_model_digest(scene: str | None = None) -> str:
+    """SHA-256 of the model files: a stored MuJoCo result is only reused for the model
+    that made it. None: the packaged bar scene's MJCF (the digest it always had); a scene
+    (short name or file): its description and the MJCF files it compiles from."""
     model = _gripper()[1]
     digest = hashlib.sha256()
-    for name in (model.SCENE_FILE, model.GRIPPER_FILE):
-        digest.update((model.MODEL_FILES / name).read_bytes())
+    if scene is None:
+        for name in (model.SCENE_FILE, model.GRIPPER_FILE):
+            digest.update((model.MODEL_FILES / name).read_bytes())
+    else:
+        from slipmj.gripper import scene as sc
+
+        digest.update(sc.resolve(scene).digest_bytes())
     return digest.hexdigest()
 
 

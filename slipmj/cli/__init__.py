@@ -19,12 +19,22 @@ import os
 import sys
 import warnings
 
-from slipmj.cli import bench, crossval, feasible, quickstart, render, report, run, simulate
+from slipmj.cli import (
+    bench,
+    crossval,
+    feasible,
+    quickstart,
+    render,
+    report,
+    run,
+    scenes,
+    simulate,
+)
 from slipmj.cli.options import Parser, UsageError
 from slipmj.errors import LimitError, SimulationError, SlipmjError
 
 #: The subcommands, in the order ``slipmj --help`` lists them.
-COMMANDS = (quickstart, simulate, run, feasible, report, render, crossval, bench)
+COMMANDS = (quickstart, simulate, run, feasible, report, render, crossval, bench, scenes)
 
 
 def build_parser() -> Parser:

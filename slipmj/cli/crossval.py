@@ -16,7 +16,13 @@ from slipmj.analysis.crossval import (
     format_table,
     summary_rows,
 )
-from slipmj.cli.options import add_force_option, nonnegative, positive
+from slipmj.cli.options import (
+    add_force_option,
+    add_scene_option,
+    nonnegative,
+    positive,
+    scene_from_args,
+)
 from slipmj.core.plant import NOMINAL_DURATION, Plant
 from slipmj.experiments.store import CONFIG, RunFolder
 from slipmj.gripper.settings import CONTACT_SOLVERS, DEFAULT_FINGER_MASS, GripperSettings
@@ -43,6 +49,7 @@ def register(sub) -> None:
                    help="MuJoCo's contact solver: noslip (Coulomb friction) or coupled "
                    "(MuJoCo's standard friction, chatters more with heavier fingers) "
                    "(%(default)s)")
+    add_scene_option(p)
     p.add_argument("--out", default="runs/crossval",
                    help=f"folder for {CROSSVAL_FILE}, read by slipmj report (%(default)s)")
     p.add_argument("--json", action="store_true", help="print the rows as JSON")
@@ -54,6 +61,7 @@ def register(sub) -> None:
 
 def run(args) -> int:
     plants = PAPER_VARIATIONS if args.variations else {"nominal": Plant()}
+    scene = scene_from_args(args) or "bar"
     masses = list(dict.fromkeys(args.finger_mass))
     folder = RunFolder(args.out)
     folder.check_writable()  # before an hour of MuJoCo, not after it
@@ -63,7 +71,7 @@ def run(args) -> int:
             results = {}
             for mass in masses:
                 settings = GripperSettings(finger_mass=mass, contact=args.contact,
-                                           timestep=args.timestep)
+                                           timestep=args.timestep, scene=scene)
                 part = crossval_variants(kind, args.kp, args.ki, plants, args.duration,
                                          timestep=args.timestep, force=args.force,
                                          settings=settings)
@@ -78,7 +86,7 @@ def run(args) -> int:
                   "sweep": {"kp": {"values": list(args.kp)}, "ki": {"values": list(args.ki)}},
                   "duration": args.duration, "variations": list(plants),
                   "gripper": {"finger_mass": masses, "contact": args.contact,
-                              "timestep": args.timestep}}
+                              "timestep": args.timestep, "scene": scene}}
         folder.write_config(yaml.safe_dump(config, sort_keys=False))
         folder.write_table(CROSSVAL_FILE, json.dumps({"rows": rows}, indent=1) + "\n")
         folder.write_manifest([CONFIG, CROSSVAL_FILE])

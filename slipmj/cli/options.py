@@ -139,3 +139,24 @@ def add_force_option(parser: argparse.ArgumentParser) -> None:
                         help="run even past the size and time limits (slipmj refuses work "
                              "estimated to need over half this machine's memory, more than "
                              "2 days, or more disk than is free)")
+
+
+def add_scene_option(parser: argparse.ArgumentParser) -> None:
+    """``--scene NAME|FILE``: a shipped scene's short name (``slipmj scenes``) or a scene
+    description / its MJCF (MuJoCo only)."""
+    parser.add_argument("--scene", default=None, metavar="NAME|FILE",
+                        help="MuJoCo only: a shipped scene (slipmj scenes lists them) or a "
+                             "scene description .yaml / its MJCF .xml (default: bar)")
+
+
+def scene_from_args(args) -> str | None:
+    """The --scene value, checked now (one line naming the file and entry) and made
+    absolute where it is a file, or None."""
+    if getattr(args, "scene", None) is None:
+        return None
+    from pathlib import Path
+
+    from slipmj.gripper import scene as sc
+
+    scene = sc.resolve(args.scene)  # raises SceneError, one line
+    return scene.name if args.scene in sc.shipped() else str(Path(args.scene).resolve())

@@ -12,9 +12,11 @@ from slipmj.cli.options import (
     add_force_option,
     add_gain_options,
     add_plant_options,
+    add_scene_option,
     plant_from_args,
     positive,
     positive_int,
+    scene_from_args,
 )
 from slipmj.core import budget
 
@@ -34,6 +36,7 @@ def register(sub) -> None:
                    help="also each snapshot beside the run's slip velocity, slip and f_n, "
                         "with a cursor at its instant (*_series.png)")
     p.add_argument("--timestep", type=positive, default=None, help="MuJoCo timestep, s")
+    add_scene_option(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     add_force_option(p)
     p.set_defaults(func=run)
@@ -61,16 +64,19 @@ def run(args) -> int:
     check_output_folder(args.out)
     if args.video:
         check_output_file(args.video)
+    scene = scene_from_args(args)
     gl_library = select_gl_library()  # before mujoco is imported (the estimate imports it)
     budget.check(estimate(args, plant), force=args.force)
     from slipmj.gripper.render import render_run
+    from slipmj.gripper.settings import GripperSettings
 
     beside = None
     if args.series:
         from slipmj.figures.grasp import frame_beside_series as beside
     out = render_run(args.controller, args.kp, args.ki, plant, args.duration, args.out,
                      cameras=args.camera, width=args.width, height=args.height,
-                     video=args.video, fps=args.fps, timestep=args.timestep, beside=beside)
+                     video=args.video, fps=args.fps, timestep=args.timestep, beside=beside,
+                     settings=None if scene is None else GripperSettings(scene=scene))
     summary = out.result.summary(0)
     report = {
         "gl_library": gl_library,

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from slipmj.cli.options import add_force_option, positive_int
+from slipmj.cli.options import add_force_option, add_scene_option, positive_int
 from slipmj.cli.progress import ProgressBar
 from slipmj.experiments import schema
 from slipmj.experiments.runner import run_experiment
@@ -15,6 +15,7 @@ def register(sub) -> None:
     p.add_argument("--set", dest="overrides", metavar="KEY=VALUE", action="append", default=[],
                    help="override a key by its dotted path, e.g. sweep.kp.num=5 or "
                         "backend=mujoco (repeatable)")
+    add_scene_option(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--no-figures", action="store_true", help="tables only")
     p.add_argument("--wait", action="store_true",
@@ -31,7 +32,10 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    exp = schema.load(args.file, args.overrides)
+    overrides = list(args.overrides)
+    if args.scene is not None:  # the same as --set scene=...; checked with the file
+        overrides.append(f"scene={args.scene}")
+    exp = schema.load(args.file, overrides)
     total = exp.n_pairs * len(exp.controllers) * len(exp.cases())
     pool = None
     if args.scheduler or args.workers:

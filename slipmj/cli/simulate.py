@@ -12,9 +12,11 @@ from slipmj.cli.options import (
     add_force_option,
     add_gain_options,
     add_plant_options,
+    add_scene_option,
     controller_from_args,
     plant_from_args,
     positive,
+    scene_from_args,
 )
 from slipmj.core import budget
 from slipmj.core.choices import Backend, Method
@@ -37,6 +39,7 @@ def register(sub) -> None:
     p.add_argument("--contact", choices=list(CONTACT_SOLVERS), default=None,
                    help="MuJoCo only: contact solver, noslip (Coulomb friction, the "
                    "default) or coupled (MuJoCo's standard friction)")
+    add_scene_option(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", metavar="FILE.png", help="draw v, slip and f_n over time")
     p.add_argument("--view", action="store_true",
@@ -47,13 +50,15 @@ def register(sub) -> None:
 
 def _gripper(args) -> GripperSettings | None:
     """The gripper's settings from --finger-mass and --contact (None: the model's)."""
-    chosen = {k: v for k, v in (("finger_mass", args.finger_mass), ("contact", args.contact))
-              if v is not None}
+    chosen = {k: v for k, v in (("finger_mass", args.finger_mass), ("contact", args.contact),
+                                ("scene", args.scene)) if v is not None}
     if not chosen:
         return None
     if args.backend != "mujoco":
         flag = "--" + next(iter(chosen)).replace("_", "-")
         raise UsageError(f"{args.prog}: error: argument {flag}: needs --backend mujoco")
+    if "scene" in chosen:
+        chosen["scene"] = scene_from_args(args)
     return GripperSettings(**chosen)
 
 
@@ -94,7 +99,8 @@ def run(args) -> int:
         summary["params"] = dict(controller.params)
     summary["backend"] = args.backend
     if args.backend == "mujoco":
-        summary["gripper"] = {k: result.extras[k] for k in ("finger_mass", "contact", "timestep")}
+        summary["gripper"] = {k: result.extras[k]
+                              for k in ("finger_mass", "contact", "timestep", "scene")}
     summary["plant"] = dataclasses.asdict(plant)
     reference = None
     if args.plot:

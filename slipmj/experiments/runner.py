@@ -97,8 +97,13 @@ def plan(exp: Experiment) -> list[Chunk]:
     # A MuJoCo result belongs to its model files and its step (the scene's when dt is None).
     model = None
     if exp.backend is Backend.MUJOCO:
-        model = {"files": simulation.mujoco_model_digest(),
-                 "timestep": exp.dt or simulation.mujoco_timestep()}
+        gripper = exp.gripper_settings()
+        scene = gripper.scene if gripper is not None and exp.scene is not None else None
+        model = {"files": simulation.mujoco_model_digest(scene),
+                 "timestep": exp.dt or (gripper and gripper.timestep)
+                 or simulation.mujoco_timestep(scene)}
+        if gripper is not None:  # a file that names none keeps its old keys
+            model["gripper"] = {"finger_mass": gripper.finger_mass, "contact": gripper.contact}
     for case in exp.cases():
         for controller in exp.controllers:
             for start in range(0, kp.size, exp.chunk_size):
@@ -192,7 +197,7 @@ def _compute(exp: Experiment, chunk: Chunk, progress=None, nthread: int | None =
         chunk.case.plant, exp.duration,
         record=exp.kind is ExperimentKind.TIME_RESPONSE, method=exp.method, dt=exp.dt,
         progress=progress, force=True,  # the whole run was checked by estimate_run
-        nthread=nthread,
+        nthread=nthread, gripper=exp.gripper_settings(),
     )
     arrays = {k: np.asarray(getattr(result, k)) for k in _METRICS}
     arrays["method"] = np.array(result.method)

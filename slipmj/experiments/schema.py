@@ -45,7 +45,7 @@ import dataclasses
 import re
 from enum import Enum
 from pathlib import Path
-from typing import Annotated, Any, ClassVar
+from typing import Annotated, Any, ClassVar, Literal
 
 import numpy as np
 import yaml
@@ -275,6 +275,15 @@ def _controllers_form(value):
 _BUILTIN = tuple(k.value for k in ControllerKind)
 
 
+class GripperSpec(_Spec):
+    """``gripper:`` of an experiment file: the MuJoCo gripper's own settings
+    (:class:`slipmj.gripper.settings.GripperSettings`)."""
+
+    finger_mass: _Positive = 0.05  # (kg)
+    contact: Literal["noslip", "coupled"] = "noslip"
+    timestep: _Positive | None = None  # (s); ``dt`` wins over it
+
+
 class Experiment(_Spec):
     """A validated experiment file; ``source`` is the file it came from."""
 
@@ -299,6 +308,10 @@ class Experiment(_Spec):
     dt: _Positive | None = None
     chunk_size: Annotated[int, Field(ge=1)] = DEFAULT_CHUNK_SIZE
     snapshots: Annotated[Snapshots | None, BeforeValidator(_snapshots_form)] = None
+    #: MuJoCo only: a shipped scene's short name or a scene description / MJCF file
+    #: (relative to the experiment file), and the gripper's settings.
+    scene: str | None = None
+    gripper: GripperSpec | None = None
     source: str = Field(default="<string>", exclude=True)
 
     @field_validator("name")
@@ -368,6 +381,9 @@ class Experiment(_Spec):
         if self.snapshots is not None and self.kind is not ExperimentKind.TIME_RESPONSE:
             raise _Invalid("snapshots", "expected only in a time_response experiment (one "
                                         "picture set per gain pair)")
+        for key in ("scene", "gripper"):
+            if getattr(self, key) is not None and self.backend is not Backend.MUJOCO:
+                raise _Invalid(key, "expected only with backend mujoco")
         if self.params and all(c in _BUILTIN for c in self.controller):
             raise _Invalid("params", "expected only with a user's controller class (pi and "
                                      "mpi take none)")
@@ -381,6 +397,27 @@ class Experiment(_Spec):
         ``params``."""
         return tuple(ControllerKind(c) if c in _BUILTIN else controller_spec(c, self.params)
                      for c in self.controller)
+
+    def gripper_settings(self):
+        """The MuJoCo gripper's settings (``scene`` and ``gripper``), or None when the file
+        names neither. A scene path is read relative to the experiment file."""
+        if self.scene is None and self.gripper is None:
+            return None
+        from slipmj.gripper import scene as sc
+        from slipmj.gripper.settings import GripperSettings
+
+        chosen = {} if self.gripper is None else self.gripper.model_dump()
+        if self.scene is not None:
+            name = self.scene
+            if name not in sc.shipped() and not Path(name).is_absolute():
+                beside = Path(self.source).parent / name
+                name = str(beside.resolve()) if beside.exists() else name
+            try:
+                sc.resolve(name)
+            except InputError as err:
+                raise ConfigError(self.source, "scene", str(err)) from None
+            chosen["scene"] = name
+        return GripperSettings(**chosen)
 
     @property
     def kp(self) -> GainRange | GainValues:

@@ -186,25 +186,27 @@ class ClosedLoop:
         self._settle()
 
     def _normal(self):
-        return np.abs(self.be.normal_l) + np.abs(self.be.normal_r)
+        return self.be.normal()
 
     def _write_friction(self):
-        self.be.set_friction(*friction.tangent_coefficients(self.mu_used, self.y_floor))
+        if self.be.index.lifted:
+            self.be.set_friction(*friction.tangent_coefficients(self.mu_used, self.y_floor))
+        else:  # both tangents carry the slip's coefficient (a free object may move across)
+            self.be.set_friction(self.mu_used, self.mu_used)
+        self.be.set_impratio(self.stuck)
 
     def _settle(self):
         be, p = self.be, self.p
         u0 = np.asarray(self.controller.reset(p.v0 + self.noise[0]), dtype=float)
         f0 = np.minimum(u0, be.index.grip_max)  # what the actuator can apply
-        be.ctrl[:] = u0
-        be.act[:] = f0  # the actuator force is already built (no lag transient)
-        be.applied[:] = p.disturbance
+        be.set_ctrl(u0)
+        be.set_act(f0)  # the actuator force is already built (no lag transient)
+        be.set_disturbance(p.disturbance)
         self._write_friction()  # mu: the bar slides at v0
         for _ in range(max(1, int(round(SETTLE_TIME / self.dt)))):
-            be.slip[:] = 0.0
-            be.velocity[:] = p.v0
+            be.hold(p.v0)
             be.step()
-        be.slip[:] = 0.0
-        be.velocity[:] = p.v0
+        be.hold(p.v0)
         be.reset_clock()
         normal = self._normal()
         # lag_start zero: the actuator's force starts from 0 at t = 0 and the lag builds it
@@ -212,10 +214,8 @@ class ClosedLoop:
         # the settle under u0 put them, the released contact would throw them off.
         zero = (p.tau > 0) & p.lag_zero
         if zero.any():
-            be.act[:] = np.where(zero, 0.0, be.act)
-            for q, dq in zip(be.finger_qpos, be.finger_qvel):
-                q[:] = np.where(zero, 0.0, q)
-                dq[:] = np.where(zero, 0.0, dq)
+            be.set_act(np.where(zero, 0.0, be.act))
+            be.release_fingers(zero)
             normal = np.where(zero, 0.0, normal)
             f0 = np.where(zero, 0.0, f0)
         self.mnf = f0.copy()
@@ -242,14 +242,14 @@ class ClosedLoop:
         v = be.velocity.copy()
         force = be.force.copy()  # applied during the step just taken
         normal = self._normal()
-        total_friction = np.abs(be.friction_l + be.friction_r)
+        total_friction = np.abs(be.friction())
         self.stuck, entered, left = friction.update_stuck(self.stuck, total_friction, normal,
                                                           self.mu_used)
         if entered.any() or left.any():
             self.stuck_since = np.where(entered, t, np.where(left, np.nan, self.stuck_since))
         self.mu_used = friction.coefficient(self.stuck, np.abs(v), p, normal)
         u = self.controller.step(v + self.noise[self.k], self.dt)
-        be.ctrl[:] = u
+        be.set_ctrl(u)
         # an ended simulation is not stepped: its force, velocity and contact stay as they
         # were, but the controller's state moves on; its command must not count
         np.maximum(self.mnf, force, out=self.mnf)

@@ -29,12 +29,13 @@ from __future__ import annotations
 
 import importlib.resources
 import pathlib
-from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
 from slipmj.errors import ModelError
+from slipmj.gripper import scene as sc
+from slipmj.gripper.scene import Scene
 from slipmj.gripper.settings import GripperSettings
 
 #: The model files ship inside the package (``slipmj/models/gripper/``, package data;
@@ -64,38 +65,70 @@ BAR_MARK_SITE = "bar_mark"
 
 
 def load_model(path: str | pathlib.Path | None = None, *, timestep: float | None = None,
-               settings: GripperSettings | None = None) -> mujoco.MjModel:
-    """Compiles the scene (or the MJCF file ``path``) with the gripper's settings.
+               settings: GripperSettings | None = None,
+               scene: str | pathlib.Path | Scene | None = None) -> mujoco.MjModel:
+    """Compiles a scene with the gripper's settings.
 
     Args:
-      path: an MJCF file, or None for the packaged scene (``scene.xml``, which includes
-        ``gripper.xml``).
+      path: an MJCF file to compile as it is (no scene description: e.g. ``gripper.xml``
+        alone), or None for a scene (below).
       timestep: new ``opt.timestep`` in s, or None for the settings' (then the file's);
-        it wins over ``settings.timestep``. The pairs' contact time constant
+        it wins over ``settings.timestep``. The pad contacts' time constant
         (``solref[0]``) follows it as ``TIMECONST_STEPS`` steps, the stiffest setting
         that MuJoCo's ``refsafe`` accepts.
-      settings: finger mass, contact solver and time step (:func:`apply_settings`);
+      settings: finger mass, contact solver, time step and scene (:func:`apply_settings`);
         None = the defaults, which are what the packaged files say.
+      scene: a :class:`~slipmj.gripper.scene.Scene`, a shipped scene's short name or a
+        description / MJCF file; None = ``settings.scene`` (default the bar).
 
     Raises:
-      ModelError: the file cannot be read or compiled, or the pad contacts' frame is not
-        the one the pairs' friction order assumes.
+      ModelError: the file cannot be read or compiled, or the scene description does not
+        fit the model (:class:`~slipmj.gripper.scene.SceneError`, one line).
     """
     settings = (settings or GripperSettings()).with_timestep(timestep)
-    spec = load_spec(path)
-    apply_settings(spec, settings)
-    try:
-        model = spec.compile()
-    except ValueError as err:  # mujoco reports compile errors as ValueError
-        where = path if path is not None else f"the packaged {SCENE_FILE}"
-        raise ModelError(f"{where}: cannot compile the MuJoCo model ({str(err).strip()})") from None
-    if _has(model, mujoco.mjtObj.mjOBJ_PAIR, PAD_PAIRS[0]):
-        check_contact_frame(model)
+    if path is not None:
+        spec = load_spec(path)
+        apply_settings(spec, settings)
+        return _compile(spec, path)
+    described = sc.resolve(scene if scene is not None else settings.scene)
+    spec = described.spec()
+    apply_settings(spec, settings, described)
+    spec.add_text(name=SCENE_TEXT, data=str(described.path.resolve()))
+    model = _compile(spec, described.model_path)
+    sc.SceneIndex.of(model, described)  # refuses a description that does not fit
     return model
 
 
+def _compile(spec: mujoco.MjSpec, where) -> mujoco.MjModel:
+    try:
+        return spec.compile()
+    except ValueError as err:  # mujoco reports compile errors as ValueError
+        raise ModelError(f"{where}: cannot compile the MuJoCo model ({str(err).strip()})") \
+            from None
+
+
+#: The custom text element that names a compiled model's scene description (its path).
+SCENE_TEXT = "slipmj_scene"
+
+
+def scene_of(model: mujoco.MjModel) -> Scene:
+    """The scene a model was compiled from by :func:`load_model`."""
+    i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TEXT, SCENE_TEXT)
+    if i < 0:
+        raise ModelError("this model was not built by slipmj.gripper.model.load_model (no "
+                         "scene description attached)")
+    start = int(model.text_adr[i])
+    path = bytes(model.text_data[start : start + int(model.text_size[i]) - 1]).decode()
+    return sc.resolve(path)
+
+
+def index_of(model: mujoco.MjModel) -> sc.SceneIndex:
+    """The scene's addresses and directions in a model built by :func:`load_model`."""
+    return sc.SceneIndex.of(model, scene_of(model))
+
+
 def load_spec(path: str | pathlib.Path | None = None) -> mujoco.MjSpec:
-    """The packaged scene (or the MJCF file ``path``) as an editable ``MjSpec``."""
+    """The packaged bar scene (or the MJCF file ``path``) as an editable ``MjSpec``."""
     try:
         if path is None:
             include = {GRIPPER_FILE: (MODEL_FILES / GRIPPER_FILE).read_bytes()}
@@ -107,27 +140,43 @@ def load_spec(path: str | pathlib.Path | None = None) -> mujoco.MjSpec:
         raise ModelError(f"{where}: cannot load the MuJoCo model ({str(err).strip()})") from None
 
 
-def apply_settings(spec: mujoco.MjSpec, settings: GripperSettings) -> None:
-    """Edits ``spec`` for ``settings``: the fingers' mass, the contact solver's options and
-    the time step with the pairs' time constant. Elements the file lacks (gripper.xml
-    alone has no bar and no pairs) are left out; the defaults reproduce the packaged
-    files exactly (a test checks it)."""
-    solver = settings.solver
+def apply_settings(spec: mujoco.MjSpec, settings: GripperSettings,
+                   scene: Scene | None = None) -> None:
+    """Edits ``spec`` for ``settings``: the fingers' mass (the bodies carrying the pads;
+    their inertia scaled with it), the contact solver's options (the scene's solver
+    table) and the time step with the pad contacts' time constant. Without a scene (an
+    MJCF alone) the bar scene's names are used where the file has them. The defaults
+    reproduce the packaged files exactly (a test checks it)."""
+    if scene is None:
+        solver = sc.BAR_SOLVERS[settings.contact]
+        fingers = [spec.body(n) for n in FINGER_BODIES]
+        pairs = [spec.pair(n) for n in PAD_PAIRS]
+        geoms: list = []
+    else:
+        solver = scene.solver(settings.contact)
+        d = scene.description
+        pads = [spec.geom(p.geom) for p in d.pads]
+        fingers = list({id(g.parent): g.parent for g in pads}.values())
+        pairs = [spec.pair(n) for p in d.pads for n in p.pairs]
+        geoms = pads if d.contacts == "geoms" else []
+        if geoms:  # the pad's coefficient, solref and solimp are the contact's
+            top = max(g.priority for g in spec.body(d.object.body).geoms)
+            for g in geoms:
+                g.priority = max(g.priority, top + 1)
     spec.option.impratio = solver.impratio
     spec.option.noslip_iterations = solver.noslip_iterations
-    for name in FINGER_BODIES:
-        body = spec.body(name)
-        if body is not None:
+    for body in fingers:
+        if body is not None and body.mass != settings.finger_mass:
+            # the finger's inertia scales with its mass (for a sliding finger it does not
+            # enter; for a hinged jaw its effective mass at the pad does)
+            scale = settings.finger_mass / body.mass if body.mass > 0 else 1.0
+            body.inertia = [x * scale for x in body.inertia]
             body.mass = settings.finger_mass
-            # a point-like finger: its inertia does not enter (it only slides); this keeps
-            # the file's 1e-5 kg m^2 at 50 g
-            body.inertia = [settings.finger_mass * 2e-4] * 3
     if settings.timestep is not None:
         spec.option.timestep = settings.timestep
-    for name in PAD_PAIRS:
-        pair = spec.pair(name)
-        if pair is not None:
-            pair.solref = [TIMECONST_STEPS * spec.option.timestep, pair.solref[1]]
+    for item in (*pairs, *geoms):
+        if item is not None:
+            item.solref = [TIMECONST_STEPS * spec.option.timestep, item.solref[1]]
 
 
 def check_contact_frame(model: mujoco.MjModel) -> None:
@@ -167,59 +216,11 @@ def _id(model, objtype, name) -> int:
     return i
 
 
-@dataclass(frozen=True)
 class GripperIndex:
-    """Addresses of the named elements in one compiled scene (resolved once).
+    """The resolved scene of a compiled model (:class:`slipmj.gripper.scene.SceneIndex`);
+    kept for the callers that knew the bar scene's index by this name."""
 
-    Attributes:
-      bar_qpos, bar_dof: qpos and dof address of ``bar_slide``.
-      grip: actuator id of ``grip``; grip_max: the top of its ctrlrange, N.
-      pad_sensor_adr: sensordata address of each pad's contact sensor (found, fx, fy, fz).
-      pairs: ids of the pad-bar contact pairs.
-      finger_qpos, finger_dof: qpos and dof addresses of the finger slides.
-      usable_slip: slip (m) at which the bar's top end passes the pad spheres' tops;
-        beyond it the bar leaves the grasp (``dropped``).
-    """
-
-    bar_qpos: int
-    bar_dof: int
-    grip: int
-    grip_max: float
-    pad_sensor_adr: tuple[int, int]
-    pairs: tuple[int, int]
-    finger_qpos: tuple[int, int]
-    finger_dof: tuple[int, int]
-    usable_slip: float
-
-    @classmethod
-    def of(cls, model: mujoco.MjModel) -> GripperIndex:
-        joint = _id(model, mujoco.mjtObj.mjOBJ_JOINT, BAR_JOINT)
-        grip = _id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, GRIP_ACTUATOR)
-        adr = tuple(
-            int(model.sensor_adr[_id(model, mujoco.mjtObj.mjOBJ_SENSOR, s)]) for s in PAD_SENSORS
-        )
-        pairs = tuple(_id(model, mujoco.mjtObj.mjOBJ_PAIR, p) for p in PAD_PAIRS)
-        fingers = [_id(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in FINGER_JOINTS]
-        data = mujoco.MjData(model)
-        mujoco.mj_kinematics(model, data)
-        bar_geom = _id(model, mujoco.mjtObj.mjOBJ_GEOM, BAR_BODY)
-        bar_top = data.geom_xpos[bar_geom, 2] + model.geom_size[bar_geom, 2]
-        pad_top = max(  # geom_aabb: the geom's local bounding box (centre, half-sizes)
-            data.geom_xpos[g, 2] + model.geom_aabb[g, 5]
-            for g in (_id(model, mujoco.mjtObj.mjOBJ_GEOM, p) for p in PAD_GEOMS)
-        )
-        top = model.actuator_ctrlrange[grip, 1] if model.actuator_ctrllimited[grip] else np.inf
-        return cls(
-            bar_qpos=int(model.jnt_qposadr[joint]),
-            bar_dof=int(model.jnt_dofadr[joint]),
-            grip=grip,
-            grip_max=float(top),
-            pad_sensor_adr=adr,  # type: ignore[arg-type]
-            pairs=pairs,  # type: ignore[arg-type]
-            finger_qpos=tuple(int(model.jnt_qposadr[j]) for j in fingers),  # type: ignore[arg-type]
-            finger_dof=tuple(int(model.jnt_dofadr[j]) for j in fingers),  # type: ignore[arg-type]
-            usable_slip=float(bar_top - pad_top),
-        )
+    of = staticmethod(index_of)
 
 
 # -- named accessors on one MjData (the batch path reads the same fields as columns) --

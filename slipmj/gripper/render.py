@@ -121,11 +121,15 @@ class Painter:
             # Mesa): what the user can fix is the library, so say which one was used.
             raise UnavailableError(f"cannot render with MUJOCO_GL="
                                    f"{os.environ.get('MUJOCO_GL', '')!r}: {err}") from None
+        from slipmj.gripper import model as mm
+
+        self.index = ix = mm.index_of(model)  # the scene's object, actuators and slip
         self.mark = model.site(recording.mark_site).id
-        self.grip_act = int(model.actuator_actadr[model.actuator("grip").id])
-        self.grip = model.actuator("grip").id
-        self.bar_dof = int(model.joint("bar_slide").dofadr[0])
-        self.bar_geom = model.geom(BAR_VISUAL).id
+        self.bar_dof = ix.obj_dof
+        # the geom the translucent cameras change: the bar's visual copy, else the
+        # object's first geom that touches the pads
+        visual = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, BAR_VISUAL)
+        self.bar_geom = visual if visual >= 0 else ix.object_geoms[0]
         self.bar_rgba = model.geom_rgba[self.bar_geom].copy()
         matid = int(model.geom_matid[self.bar_geom])
         # a geom's rgba overrides its material's only when it is not MuJoCo's default, so
@@ -150,11 +154,16 @@ class Painter:
         d = self.data
         d.qpos[:] = self.rec.qpos[i]
         d.qvel[:] = 0.0
+        ix = self.index
         if self.rec.velocity is not None:
-            d.qvel[self.bar_dof] = self.rec.velocity[i]
-        if self.grip_act >= 0:
-            d.act[self.grip_act] = self.rec.normal_force[i]
-        d.ctrl[self.grip] = self.rec.normal_force[i]
+            if ix.free:
+                d.qvel[ix.obj_dof : ix.obj_dof + 3] = self.rec.velocity[i] * ix.direction
+            else:
+                d.qvel[ix.obj_dof] = ix.slide_sign * self.rec.velocity[i]
+        for a, share in zip(ix.grip, ix.shares):  # each actuator its share of f_n
+            if self.model.actuator_actadr[a] >= 0:
+                d.act[self.model.actuator_actadr[a]] = share * self.rec.normal_force[i]
+            d.ctrl[a] = share * self.rec.normal_force[i]
         mujoco.mj_forward(self.model, d)  # contacts and their forces; cameras follow
 
     def contact_forces(self, i: int) -> np.ndarray:
@@ -195,7 +204,7 @@ class Painter:
             mujoco.mjtGeom.mjGEOM_BOX,
             np.array(MARKER_SIZE.get(camera, MARKER_SIZE_DEFAULT)),
             self.mark_start,
-            np.eye(3).ravel(),
+            _across(self.index.direction).ravel(),
             np.array(MARKER_RGBA, dtype=np.float32),
         )
         scene.ngeom += 1
@@ -285,7 +294,7 @@ class RenderOutput:
 
 def render_run(kind, kp, ki, plant, duration, out_dir, *, cameras=None, width=640, height=480,
                video=None, fps=30.0, timestep=None, prefix: str = "",
-               beside=None) -> RenderOutput:
+               beside=None, settings=None) -> RenderOutput:
     """Simulates one gain pair in MuJoCo and draws it (see the module doc).
 
     Args:
@@ -297,15 +306,17 @@ def render_run(kind, kp, ki, plant, duration, out_dir, *, cameras=None, width=64
       fps: frames per simulated second of the clip.
       prefix: put before every snapshot file name.
       beside: see :func:`snapshots` (a frame beside the time series, per snapshot).
+      settings: the gripper's settings, its scene included (default: the bar scene).
     """
     from slipmj.gripper import model as mm
     from slipmj.gripper.simulate import simulate_single
 
     result = simulate_single(kind, kp, ki, plant, duration, record=True,
-                                        timestep=timestep)
-    model = mm.load_model(timestep=timestep)
+                             timestep=timestep, settings=settings)
+    model = mm.load_model(timestep=timestep, settings=settings)
+    scene = mm.scene_of(model).description
     names = [model.camera(i).name for i in range(model.ncam)]
-    cameras = list(cameras or names)
+    cameras = list(cameras or scene.cameras or names)
     unknown = [c for c in cameras if c not in names]
     if unknown:
         raise InputError(f"camera {unknown[0]!r} is not in the scene (it has {', '.join(names)})")
@@ -315,7 +326,7 @@ def render_run(kind, kp, ki, plant, duration, out_dir, *, cameras=None, width=64
         slip=result.slip[0],
         normal_force=result.normal_force[0],
         stop_time=float(result.stop_time[0]),
-        mark_site=mm.BAR_MARK_SITE,
+        mark_site=scene.mark_site or _object_site(model),
         velocity=result.velocity[0],
     )
     who = (f"{str(getattr(kind, 'value', kind)).upper()}, K_P = {kp:g} N s/m, "
@@ -327,3 +338,25 @@ def render_run(kind, kp, ki, plant, duration, out_dir, *, cameras=None, width=64
         clip_path, frames = clip(model, recording, video, camera=cameras[0], fps=fps,
                                  width=width, height=height, duration=duration)
     return RenderOutput(paths, clip_path, frames, result)
+
+
+def _object_site(model) -> str:
+    """A site on the held object to mark its start (the scene names none): its first."""
+    from slipmj.gripper import model as mm
+
+    body = mm.index_of(model).object_body
+    sites = [i for i in range(model.nsite) if model.site_bodyid[i] == body]
+    if not sites:
+        raise InputError(f"{mm.scene_of(model).path}: mark_site: the held object has no site "
+                         "to mark its start; add one and name it in mark_site")
+    return model.site(sites[0]).name
+
+
+def _across(direction: np.ndarray) -> np.ndarray:
+    """A rotation whose third axis is the slip direction: the marker is thin along it."""
+    d = np.asarray(direction, float)
+    if abs(abs(d[2]) - 1.0) < 1e-12:
+        return np.eye(3)
+    x = np.cross([0.0, 0.0, 1.0], d)
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(d, x), d])

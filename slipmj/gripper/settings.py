@@ -68,11 +68,14 @@ class GripperSettings:
       contact: a name of ``CONTACT_SOLVERS``: "noslip" (Coulomb) or "coupled" (MuJoCo's
         standard friction, with its finger-mass-dependent chatter).
       timestep: physics = control step, s, or None for the scene's 1e-3 s.
+      scene: the scene (:mod:`slipmj.gripper.scene`): a shipped scene's short name
+        (``slipmj scenes`` lists them) or a description / MJCF file; default the bar.
     """
 
     finger_mass: float = DEFAULT_FINGER_MASS
     contact: str = "noslip"
     timestep: float | None = None
+    scene: str = "bar"
 
     def __post_init__(self):
         m = self.finger_mass
@@ -89,6 +92,8 @@ class GripperSettings:
                     math.isfinite(dt) and dt > 0):
                 raise InputError(f"timestep: expected a number > 0 s, got {dt!r}")
             object.__setattr__(self, "timestep", float(dt))
+        if not isinstance(self.scene, str) or not self.scene:
+            object.__setattr__(self, "scene", str(self.scene))
 
     @property
     def solver(self) -> ContactSolver:

@@ -49,7 +49,8 @@ def _prepare(kp, ki, plants, timestep, duration, settings):
                          f"({model.opt.timestep:g} s), got {duration!r} s")
     sanity.check_plants(params, settings)
     sanity.check_loop(kp, ki, params, model.opt.timestep)
-    model.opt.gravity[:] = (0.0, 0.0, -params.gravity)
+    # the load that slips the object: gravity along the scene's slip direction
+    model.opt.gravity[:] = params.gravity * mm.index_of(model).direction
     return kp, ki, params, model, settings
 
 
@@ -57,6 +58,7 @@ def _finish(result: RunResult, params: PlantArrays, settings: GripperSettings) -
     """Adds the settings to the extras; warns where a command saturated or a bar went up."""
     result.extras["finger_mass"] = settings.finger_mass
     result.extras["contact"] = settings.contact
+    result.extras["scene"] = settings.scene
     sanity.warn_saturation(result)
     sanity.flag_backwards(result, params)
     return result

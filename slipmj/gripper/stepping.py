@@ -8,12 +8,14 @@ from __future__ import annotations
 
 import os
 import time
+from typing import Any
 
 import mujoco
 import numpy as np
 
 from slipmj.gripper import model as mm
 from slipmj.gripper.plant_arrays import PlantArrays
+from slipmj.gripper.scene import SceneIndex
 
 #: MuJoCo warnings that mean a simulation blew up.
 BAD_WARNINGS = tuple(int(w) for w in (
@@ -28,35 +30,161 @@ def default_nthread() -> int:
     return max(1, min(2, os.cpu_count() or 1))
 
 
+def _column(block: np.ndarray, vec: np.ndarray) -> np.ndarray:
+    """``block @ vec`` for ``block`` ``(n, 3)``; a view (or its negation) when ``vec`` is a
+    world axis, so the bar scene reads one column exactly, as before scenes existed."""
+    nonzero = np.flatnonzero(vec)
+    if nonzero.size == 1 and abs(vec[nonzero[0]]) == 1.0:
+        col = block[:, nonzero[0]]
+        return col if vec[nonzero[0]] > 0 else -col
+    return block @ vec
+
+
 class _Fields:
-    """What both steppers expose, as writable views of shape ``(n,)``: ``slip`` (m),
-    ``velocity`` (m/s), ``ctrl`` (commanded f_n, N), ``act`` (actuator state, N),
-    ``applied`` (extra force on the bar, N), ``force`` (applied actuator force, N),
-    ``normal_l``/``normal_r`` (each pad's contact normal force on the bar, N, signed),
-    ``friction_l``/``friction_r`` (each pad's friction on the bar along world z, N),
-    ``finger_qpos``/``finger_qvel`` (one view per finger slide, m and m/s); and
-    ``pair_friction``, ``(n, npair, 5)``, the pad pairs' friction coefficients."""
+    """What both steppers expose, per simulation, ``(n,)`` arrays read through the scene
+    (:class:`slipmj.gripper.scene.SceneIndex`): ``slip`` (m) and ``velocity`` (m/s) along
+    the slip direction (a free object: relative to the pads), ``ctrl`` (commanded total
+    normal force, N), ``act`` (the actuators' total state, N), ``force`` (applied total
+    actuator force, N), :meth:`normal` (the pads' total contact normal force, N) and
+    :meth:`friction` (their total friction along the slip, N); the writes go through
+    :meth:`hold`, :meth:`set_ctrl`, :meth:`set_act`, :meth:`set_disturbance`,
+    :meth:`release_fingers`, :meth:`set_friction` and :meth:`set_impratio`."""
+
+    index: SceneIndex
+    model: mujoco.MjModel
+    pair_friction: np.ndarray  # (n, npair, 5)
+    geom_friction: np.ndarray  # (n, ngeom, 3)
+    _impratio: Any  # (n,) per-simulation impratio (a batch field, or the one model's)
 
     def _bind(self, qpos, qvel, ctrl, act, qfrc_applied, actuator_force, sensordata):
         ix = self.index
-        self.slip, self.velocity = qpos[:, ix.bar_qpos], qvel[:, ix.bar_dof]
-        self.ctrl, self.act = ctrl[:, ix.grip], act[:, ix.grip]
-        self.applied = qfrc_applied[:, ix.bar_dof]
-        self.force = actuator_force[:, ix.grip]
-        self.normal_l, self.normal_r = (sensordata[:, a + 1] for a in ix.pad_sensor_adr)
-        self.friction_l, self.friction_r = (sensordata[:, a + 3] for a in ix.pad_sensor_adr)
-        self.finger_qpos = [qpos[:, a] for a in ix.finger_qpos]
-        self.finger_qvel = [qvel[:, a] for a in ix.finger_dof]
-        first, last = min(ix.pairs), max(ix.pairs)  # a slice when contiguous (it is cheaper)
+        self._qpos, self._qvel, self._ctrl, self._act = qpos, qvel, ctrl, act
+        self._qfrc, self._afrc = qfrc_applied, actuator_force
+        self._grip = list(ix.grip)
+        self._shares = np.array(ix.shares)
+        actadr = [int(self.model.actuator_actadr[a]) for a in ix.grip]
+        self._actadr = [(a, s) for a, s in zip(actadr, ix.shares) if a >= 0]
+        self._pad_force = [sensordata[:, a : a + 3] for a in ix.pad_sensor_adr]
+        self._pad_normal = list(zip(self._pad_force, ix.pad_normals))
+        self._qpos0 = np.array(self.model.qpos0)
+        if ix.free:
+            self._pos = qpos[:, ix.obj_qpos : ix.obj_qpos + 3]
+        first, last = min(ix.pairs, default=0), max(ix.pairs, default=0)
         contiguous = sorted(ix.pairs) == list(range(first, last + 1))
         self._pairs = slice(first, last + 1) if contiguous else list(ix.pairs)
 
+    @property
+    def slip(self) -> np.ndarray:
+        ix = self.index
+        if ix.free:
+            return (self._pos - ix.start_pos) @ ix.direction
+        x = self._qpos[:, ix.obj_qpos]
+        return x if ix.slide_sign > 0 else -x
+
+    @property
+    def velocity(self) -> np.ndarray:
+        ix = self.index
+        if ix.free:
+            v = _column(self._qvel[:, ix.obj_dof : ix.obj_dof + 3], ix.direction)
+            return v - self._qvel @ ix.pad_weights if ix.pads_move_along_slip else v
+        v = self._qvel[:, ix.obj_dof]
+        return v if ix.slide_sign > 0 else -v
+
+    def hold(self, velocity: np.ndarray) -> None:
+        """Puts the object back at slip 0 (its keyframe pose), moving at ``velocity`` (m/s)
+        along the slip, without rotation."""
+        ix = self.index
+        if ix.free:
+            self._pos[:] = ix.start_pos
+            self._qpos[:, ix.obj_qpos + 3 : ix.obj_qpos + 7] = ix.start_quat
+            self._qvel[:, ix.obj_dof : ix.obj_dof + 6] = 0.0
+            self._qvel[:, ix.obj_dof : ix.obj_dof + 3] = (
+                np.asarray(velocity, float)[:, None] * ix.direction)
+        else:
+            self._qpos[:, ix.obj_qpos] = 0.0
+            self._qvel[:, ix.obj_dof] = ix.slide_sign * velocity
+
+    @property
+    def ctrl(self) -> np.ndarray:
+        return self._ctrl[:, self._grip[0]] / self._shares[0]
+
+    def set_ctrl(self, u: np.ndarray) -> None:
+        """The controller's total normal force u (N), shared out over the actuators."""
+        if len(self._grip) == 1:
+            self._ctrl[:, self._grip[0]] = u
+        else:
+            self._ctrl[:, self._grip] = np.asarray(u)[:, None] * self._shares
+
+    @property
+    def act(self) -> np.ndarray:
+        total = None
+        for a, _ in self._actadr:
+            total = self._act[:, a] if total is None else total + self._act[:, a]
+        return total if total is not None else self.force
+
+    def set_act(self, f: np.ndarray) -> None:
+        """The actuators' state for a total force f (N), each its share."""
+        for a, share in self._actadr:
+            self._act[:, a] = f if share == 1.0 else share * np.asarray(f)
+
+    @property
+    def force(self) -> np.ndarray:
+        f = self._afrc[:, self._grip[0]]
+        for a in self._grip[1:]:
+            f = f + self._afrc[:, a]
+        return f
+
+    def set_disturbance(self, force: np.ndarray) -> None:
+        """An extra force (N) on the object along the slip."""
+        ix = self.index
+        if ix.free:
+            self._qfrc[:, ix.obj_dof : ix.obj_dof + 3] = (
+                np.asarray(force, float)[:, None] * ix.direction)
+        else:
+            self._qfrc[:, ix.obj_dof] = ix.slide_sign * force
+
+    def normal(self) -> np.ndarray:
+        """The pads' total contact normal force of the step just taken, N, ``(n,)``."""
+        (f, n), *rest = self._pad_normal
+        total = np.abs(_column(f, n))  # read now: a negated column is a copy
+        for f, n in rest:
+            total = total + np.abs(_column(f, n))
+        return total
+
+    def friction(self) -> np.ndarray:
+        """The pads' total friction on the object along the slip, N, ``(n,)`` (signed)."""
+        d = self.index.direction
+        total = _column(self._pad_force[0], d)
+        for f in self._pad_force[1:]:
+            total = total + _column(f, d)
+        return total
+
+    def release_fingers(self, where: np.ndarray) -> None:
+        """Where True, the joints that move the pads go back to the model's reference
+        position (``qpos0``: the pads just touching), at rest."""
+        for q, dq in zip(self.index.finger_qpos, self.index.finger_dof):
+            self._qpos[:, q] = np.where(where, self._qpos0[q], self._qpos[:, q])
+            self._qvel[:, dq] = np.where(where, 0.0, self._qvel[:, dq])
+
     def set_friction(self, mu_y: np.ndarray, mu_z: np.ndarray) -> None:
-        """Writes the pad pairs' tangential coefficients for the next step, ``(n,)`` each
-        (:func:`slipmj.gripper.friction.tangent_coefficients`)."""
-        pairs = self._pairs
-        self.pair_friction[:, pairs, 0] = mu_y[:, None]  # contact frame t1 = world y
-        self.pair_friction[:, pairs, 1] = mu_z[:, None]  # t2 = world z, the slip
+        """Writes every pad contact's coefficients for the next step, ``(n,)`` each: along
+        the slip ``mu_z``, across it ``mu_y``
+        (:func:`slipmj.gripper.friction.tangent_coefficients`); ``contacts: geoms``: the
+        pad geoms' (isotropic) coefficient ``mu_z``."""
+        ix = self.index
+        if ix.pairs:
+            pairs, along = self._pairs, ix.slip_index
+            self.pair_friction[:, pairs, 1 - along] = mu_y[:, None]
+            self.pair_friction[:, pairs, along] = mu_z[:, None]
+        else:
+            self.geom_friction[:, list(ix.pad_geoms), 0] = mu_z[:, None]
+
+    def set_impratio(self, stuck: np.ndarray) -> None:
+        """The scene's impratio per simulation: ``impratio_stuck`` where stuck (if the
+        scene's solver has one)."""
+        ix = self.index
+        if ix.impratio_stuck is not None:
+            self._impratio[:] = np.where(stuck, ix.impratio_stuck, ix.impratio)
 
 
 class BatchStepper(_Fields):
@@ -67,15 +195,24 @@ class BatchStepper(_Fields):
     def __init__(self, model: mujoco.MjModel, params: PlantArrays, n: int, nthread: int):
         from mujoco import batch as mjbatch
 
-        self.index = mm.GripperIndex.of(model)
+        self.index = ix = mm.index_of(model)
         self.model = model
         self.batch = b = mjbatch.Batch(model, n, nthread=nthread)
-        ix = self.index
-        b.body(mm.BAR_BODY).mass = params.mass[:, None]
+        b.body(model.body(ix.object_body).name).mass = params.mass[:, None]
+        if ix.free:  # a free object's inertia scales with its mass (it may turn)
+            scale = (params.mass / model.body_mass[ix.object_body])[:, None]
+            b.expand("body_inertia")[:, ix.object_body] = model.body_inertia[ix.object_body] * scale
         b.set_const()  # body_mass feeds invweight0, hence the constraint softness
-        b.expand("actuator_dynprm")[:, ix.grip, 0] = params.tau
-        self.pair_friction = b.expand("pair_friction")
-        b.reset(keyframe=model.key("home").id)
+        dynprm = b.expand("actuator_dynprm")
+        for a in ix.grip:
+            dynprm[:, a, 0] = params.tau
+        if ix.pairs:
+            self.pair_friction = b.expand("pair_friction")
+        else:
+            self.geom_friction = b.expand("geom_friction")
+        if ix.impratio_stuck is not None:
+            self._impratio = b.expand("opt.impratio")
+        b.reset(keyframe=ix.keyframe)
         self._time = b.bind("time")
         self._bind(b.bind("qpos"), b.bind("qvel"), b.bind("ctrl"), b.bind("act"),
                    b.bind("qfrc_applied"), b.bind("actuator_force"), b.bind("sensordata"))
@@ -111,6 +248,16 @@ class BatchStepper(_Fields):
         return (w[:, list(BAD_WARNINGS), 1] > 0).any(axis=1) | self.failed
 
 
+class _OptionView:
+    """``[:] = values`` on a model option, as a batch's expanded ``(1,)`` field."""
+
+    def __init__(self, opt, name: str):
+        self.opt, self.name = opt, name
+
+    def __setitem__(self, key, values) -> None:
+        setattr(self.opt, self.name, float(np.asarray(values).reshape(-1)[0]))
+
+
 class SingleStepper(_Fields):
     """One simulation on one ``MjData`` stepped with ``mj_step``; the same attributes as
     :class:`BatchStepper`, as ``(1,)`` views, and ``data`` / ``model`` for a viewer or a
@@ -118,14 +265,19 @@ class SingleStepper(_Fields):
     own: its pair friction is rewritten every step."""
 
     def __init__(self, model: mujoco.MjModel, params: PlantArrays, callback=None):
-        self.index = ix = mm.GripperIndex.of(model)
+        self.index = ix = mm.index_of(model)
         self.model = m = model
-        m.body(mm.BAR_BODY).mass[:] = params.mass[0]
+        if ix.free:
+            m.body_inertia[ix.object_body] *= params.mass[0] / m.body_mass[ix.object_body]
+        m.body_mass[ix.object_body] = params.mass[0]
         self.data = d = mujoco.MjData(m)
         mujoco.mj_setConst(m, d)
-        m.actuator_dynprm[ix.grip, 0] = params.tau[0]
+        for a in ix.grip:
+            m.actuator_dynprm[a, 0] = params.tau[0]
         self.pair_friction = m.pair_friction[None]
-        mujoco.mj_resetDataKeyframe(m, d, m.key("home").id)
+        self.geom_friction = m.geom_friction[None]
+        self._impratio = _OptionView(m.opt, "impratio")
+        mujoco.mj_resetDataKeyframe(m, d, ix.keyframe)
         mujoco.mj_forward(m, d)  # as Batch.reset's default stage
         self._bind(d.qpos[None], d.qvel[None], d.ctrl[None], d.act[None],
                    d.qfrc_applied[None], d.actuator_force[None], d.sensordata[None])

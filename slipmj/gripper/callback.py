@@ -1,0 +1,148 @@
+"""slipmj's controller and friction law in your own MuJoCo loop: ``mj_step`` and the viewer.
+
+:class:`ControlCallbacks` turns a controller (any object with ``reset(v)`` / ``step(v, dt)``
+on ``(1,)`` arrays, e.g. :class:`~slipmj.core.controllers.PIController`) and a scene into
+the two functions MuJoCo calls inside every ``mj_step``:
+
+* :meth:`~ControlCallbacks.control`, for ``mujoco.set_mjcb_control``: reads the slip
+  velocity through the scene (after the previous step's integration) and sets the grip
+  actuators' ``ctrl`` to the controller's total normal force, shared out;
+* :meth:`~ControlCallbacks.sensor`, for ``mujoco.set_mjcb_sensor`` (the scene's model has
+  a user sensor of the acceleration stage, so MuJoCo calls it once the step's contact
+  forces are known): the friction law, stuck or sliding from the pads' total friction
+  against their cone, and the coefficient (mu_static / mu) and impratio written into the
+  model for the next step's contacts. It runs there because MuJoCo builds a step's
+  contacts before its control callback: a coefficient written from ``mjcb_control`` would
+  act one step late, and a stuck object would slip on for a step.
+
+Both run in the order of slipmj's own loop (:mod:`slipmj.gripper.loop`), so the results
+are the same (a test checks MNF and TSD against ``simulate_single``). Construction
+settles the grasp exactly as the loop does (the object slipping at v0, the actuator
+charged); then::
+
+    cb = ControlCallbacks(PIController(False, [10.0], [30.0]), Plant(), duration=1.0)
+    with cb.installed():                 # set_mjcb_control / set_mjcb_sensor, and back
+        while cb.data.time < 1.0 - 1e-9:
+            mujoco.mj_step(cb.model, cb.data)
+    cb.metrics()                          # {'mnf': ..., 'tsd': ..., 'stop_time': ...}
+
+``cb.model`` / ``cb.data`` also go to ``mujoco.viewer.launch_passive``. The callbacks
+are process-global in MuJoCo and take the GIL every call: fine for one run or the viewer,
+slow for sweeps (use ``slipmj.gripper.simulate``). A forward pass without a step (a viewer
+redraw) does not count: each callback acts once per simulation time.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+
+import mujoco
+import numpy as np
+
+from slipmj.core.plant import Plant
+from slipmj.gripper import friction
+from slipmj.gripper import model as mm
+from slipmj.gripper.loop import ClosedLoop
+from slipmj.gripper.plant_arrays import PlantArrays
+from slipmj.gripper.settings import GripperSettings
+from slipmj.gripper.stepping import SingleStepper
+
+
+class ControlCallbacks:
+    """A controller and slipmj's friction law as MuJoCo callbacks on one scene.
+
+    Args:
+      controller: ``reset(v) -> force`` and ``step(v, dt) -> force`` on ``(1,)`` arrays
+        (m/s in, N out).
+      plant: the plant (mass, mu, mu_static, v0, lag, noise, disturbance).
+      duration: the run's length, s (the noise realisation is drawn for it).
+      settings: finger mass, contact solver, time step and scene (default: the bar).
+
+    Attributes:
+      model, data: the scene's model (this run's own) and its state at t = 0.
+    """
+
+    def __init__(self, controller, plant: Plant = Plant(), *, duration: float,
+                 settings: GripperSettings | None = None):
+        settings = settings or GripperSettings()
+        self.model = model = mm.load_model(settings=settings)
+        self.params = params = PlantArrays.of(plant, 1)
+        self.index = ix = mm.index_of(model)
+        model.opt.gravity[:] = params.gravity * ix.direction
+        self.be = SingleStepper(model, params)
+        self.data = self.be.data
+        self.dt = float(model.opt.timestep)
+        # the loop's own start: settle the grasp, then t = 0 (no callbacks installed yet)
+        self._loop = ClosedLoop(self.be, controller, params, duration, self.dt, record=False,
+                                end_early=False, end_settled=False)
+        self.controller = controller
+        self.noise = self._loop.noise
+        self.stuck = self._loop.stuck.copy()
+        self.stuck_since = np.full(1, np.nan)
+        self.mu_used = self._loop.mu_used.copy()
+        self.mnf = self._loop.mnf.copy()
+        self.k = 0  # steps taken since t = 0
+        self._control_time = self._sensor_time = -math.inf
+        self._loop._write_friction()  # mu for the first step, as the loop writes it
+
+    # -- the two callbacks --
+
+    def control(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        """For ``mujoco.set_mjcb_control``: the controller's command for this step."""
+        if data is not self.data or data.time == self._control_time:
+            return
+        self._control_time = data.time
+        if self.k == 0:
+            return  # the first step uses reset()'s command, set when the grasp settled
+        v = self.be.velocity.copy()
+        u = self.controller.step(v + self.noise[min(self.k, self.noise.size - 1)], self.dt)
+        self.be.set_ctrl(np.asarray(u, dtype=float))
+
+    def sensor(self, model: mujoco.MjModel, data: mujoco.MjData, stage) -> None:
+        """For ``mujoco.set_mjcb_sensor``: after the step's contact forces, the friction
+        law for the next step."""
+        if (data is not self.data or int(stage) != int(mujoco.mjtStage.mjSTAGE_ACC)
+                or data.time == self._sensor_time):
+            return
+        self._sensor_time = data.time
+        be, p = self.be, self.params
+        self.k += 1
+        force = be.force.copy()
+        normal = be.normal()
+        total = np.abs(be.friction())
+        self.stuck, entered, left = friction.update_stuck(self.stuck, total, normal,
+                                                          self.mu_used)
+        t = self.k * self.dt
+        self.stuck_since = np.where(entered, t, np.where(left, np.nan, self.stuck_since))
+        speed = np.abs(be.velocity + self.dt * self._acceleration())  # after this step
+        self.mu_used = friction.coefficient(self.stuck, speed, p, normal)
+        self._loop.mu_used, self._loop.stuck = self.mu_used, self.stuck
+        self._loop._write_friction()  # the coefficient and impratio of the next step
+        np.maximum(self.mnf, force, out=self.mnf)
+
+    def _acceleration(self) -> np.ndarray:
+        ix, qacc = self.index, self.data.qacc
+        if ix.free:
+            return np.array([qacc[ix.obj_dof : ix.obj_dof + 3] @ ix.direction])
+        return np.array([ix.slide_sign * qacc[ix.obj_dof]])
+
+    @contextlib.contextmanager
+    def installed(self):
+        """Installs both callbacks for the block and removes them after it."""
+        mujoco.set_mjcb_control(self.control)
+        mujoco.set_mjcb_sensor(self.sensor)
+        try:
+            yield self
+        finally:
+            mujoco.set_mjcb_control(None)
+            mujoco.set_mjcb_sensor(None)
+
+    def metrics(self) -> dict:
+        """MNF (N), TSD (m, the trapezoid of the slip velocity, as slipmj's loop reports it)
+        and stop time (s, NaN if the object is sliding) of the steps taken so far."""
+        slip, v = float(self.be.slip[0]), float(self.be.velocity[0])
+        tsd = slip + 0.5 * self.dt * (float(self.params.v0[0]) - v)
+        stop = float(self.stuck_since[0]) if self.stuck[0] else math.nan
+        return {"mnf": float(self.mnf[0]), "tsd": tsd, "stop_time": stop,
+                "time": self.k * self.dt}

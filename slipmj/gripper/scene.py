@@ -1,0 +1,708 @@
+"""A scene description: what slipmj needs to know about a gripper's MJCF, and nothing more.
+
+A scene is a plain MJCF file plus a small YAML description beside it (``scene.yaml`` beside
+``scene.xml``; docs/scenes.md lists the fields). The description *names* things: the held
+object (a body, on a slide joint or a free joint), the slip direction, the pads (geoms) and
+how their contacts with the object are found (explicit ``<pair>``s or any contact between a
+pad geom and the object's geoms), the grip actuator(s) with the share of the controller's
+total normal force each one gets, the keyframe and the cameras. Everything else is
+*computed* from the compiled model (:class:`SceneIndex`), never assumed:
+
+* the pads' contact normals and frames (from the contacts at the keyframe), which of a
+  pair's two tangential coefficients lies along the slip, and that the slip is tangent;
+* the usable slip: how far the object can slip along the slip direction before its
+  trailing end passes the pads' leading end, from each geom's exact extent along that
+  direction (box, sphere, capsule, cylinder, ellipsoid: closed forms; mesh: its vertices;
+  other types: their bounding box);
+* the slip velocity as a linear function of ``qvel`` (a slide joint: its velocity times the
+  sign of its axis on the slip direction; a free joint: its linear velocity on the slip
+  direction minus the pads' velocity on it, from their Jacobians at the keyframe);
+* which joints move the pads (the nonzero columns of the pads' Jacobians).
+
+:class:`Scene` loads and checks a description; every refusal is one line naming the
+description file and the entry (``scene.yaml: pads[1].geom: the model has no geom named
+'pad_x'``). Shipped scenes sit in ``slipmj/models/<gripper>/*.yaml`` and are addressed by
+their ``name`` (:func:`shipped`, :func:`resolve`).
+
+Units: m, kg, N, s.
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib.resources
+import math
+import pathlib
+from dataclasses import dataclass, field
+from typing import Literal
+
+import mujoco
+import numpy as np
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+
+from slipmj.errors import ModelError
+
+#: Where the shipped scenes live (package data).
+MODELS = importlib.resources.files("slipmj") / "models"
+#: The scene a run gets when none is named.
+DEFAULT_SCENE = "bar"
+#: Steps at the keyframe before the contacts are read (the contact settles in a few
+#: time constants of 2 steps).
+CHECK_STEPS = 20
+#: Contact-sensor name prefix slipmj adds, one sensor per pad.
+SENSOR_PREFIX = "slipmj_pad_force_"
+#: The user sensor slipmj adds (its callback slot runs the friction law, callback.py).
+USER_SENSOR = "slipmj_step"
+#: A direction within this of a world axis (or of another direction) counts as it (-).
+AXIS_TOL = 1e-6
+#: The grip actuators' force must reach the pads as their total normal force within this
+#: fraction at the keyframe (-).
+FORCE_MAP_TOL = 1e-2
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class ObjectEntry(_Strict):
+    """The held object: a body and its joint (a slide joint or a free joint)."""
+
+    body: str
+    joint: str
+
+
+class PadEntry(_Strict):
+    """A pad: a geom on a finger; with ``contacts: pairs``, the ``<pair>``s it touches the
+    object through."""
+
+    geom: str
+    pairs: tuple[str, ...] = ()
+
+
+class GripEntry(_Strict):
+    """A grip actuator and its share of the controller's total normal force (-)."""
+
+    actuator: str
+    share: float = Field(gt=0.0, le=1.0)
+
+
+class SolverEntry(_Strict):
+    """MuJoCo options of one contact solver (models/gripper/README.md derives the bar's).
+
+    ``impratio_stuck``: if given, the impratio of a simulation while its object is stuck
+    (written per simulation), ``impratio`` while it slides.
+    """
+
+    impratio: float = Field(gt=0.0)
+    noslip_iterations: int = Field(ge=0)
+    impratio_stuck: float | None = Field(default=None, gt=0.0)
+
+
+#: The bar scene's solvers (models/gripper/README.md, "Contact friction").
+BAR_SOLVERS = {
+    "noslip": SolverEntry(impratio=1e-4, noslip_iterations=1),  # effective 1e-6
+    "coupled": SolverEntry(impratio=1e4, noslip_iterations=20),  # effective 100
+}
+
+
+class SceneFile(_Strict):
+    """The YAML description, validated (extra keys are errors)."""
+
+    name: str = Field(pattern=r"^[a-z0-9][a-z0-9_-]*$")
+    gripper: str
+    model: str
+    object: ObjectEntry
+    slip: Literal["joint"] | tuple[float, float, float] = "joint"
+    contacts: Literal["pairs", "geoms"]
+    pads: tuple[PadEntry, ...] = Field(min_length=1)
+    grip: tuple[GripEntry, ...] = Field(min_length=1)
+    keyframe: str
+    cameras: tuple[str, ...] = ()
+    mark_site: str | None = None
+    #: "lifted": the pairs' coefficient across the slip is raised (the bar's noslip guard,
+    #: :func:`slipmj.gripper.friction.tangent_coefficients`); "equal": both tangential
+    #: coefficients are the slip's (isotropic friction, the only choice for ``geoms``).
+    cross_slip_friction: Literal["lifted", "equal"] = "equal"
+    solvers: dict[str, SolverEntry] = Field(default_factory=lambda: dict(BAR_SOLVERS))
+
+    @field_validator("grip")
+    @classmethod
+    def _shares_sum_to_one(cls, grip):
+        total = sum(g.share for g in grip)
+        if abs(total - 1.0) > 1e-9:
+            raise ValueError(f"the shares must sum to 1, got {total:g}")
+        return grip
+
+    @field_validator("solvers")
+    @classmethod
+    def _has_noslip(cls, solvers):
+        if "noslip" not in solvers:
+            raise ValueError("expected a solver named 'noslip' (the default)")
+        return solvers
+
+
+class SceneError(ModelError):
+    """A scene description that does not fit its model: ``FILE: ENTRY: reason``, one line."""
+
+    def __init__(self, source, entry: str, reason: str):
+        self.source, self.entry, self.reason = str(source), entry, reason
+        super().__init__(f"{self.source}: {entry}: {reason}" if entry else
+                         f"{self.source}: {reason}")
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A validated description and where it lies. Build with :func:`load` or
+    :func:`resolve`; :meth:`spec` gives the MJCF as an ``MjSpec`` with slipmj's sensors."""
+
+    description: SceneFile
+    path: pathlib.Path  # the description file
+
+    @property
+    def name(self) -> str:
+        return self.description.name
+
+    @property
+    def model_path(self) -> pathlib.Path:
+        return self.path.parent / self.description.model
+
+    def fail(self, entry: str, reason: str) -> SceneError:
+        return SceneError(self.path, entry, reason)
+
+    def solver(self, contact: str) -> SolverEntry:
+        solvers = self.description.solvers
+        if contact not in solvers:
+            raise self.fail("solvers", f"no contact solver {contact!r} (this scene has "
+                            f"{', '.join(solvers)})")
+        return solvers[contact]
+
+    def model_files(self) -> list[pathlib.Path]:
+        """The description and every MJCF file it compiles from (for digests and copies)."""
+        files = [self.path, self.model_path]
+        folder = self.model_path.parent
+        files += sorted(p for p in folder.glob("*.xml") if p != self.model_path
+                        and p.name in self.model_path.read_text())
+        return files
+
+    def digest_bytes(self) -> bytes:
+        return b"".join(p.read_bytes() for p in self.model_files())
+
+    def spec(self) -> mujoco.MjSpec:
+        """The MJCF as an editable spec, with one netforce contact sensor per pad (pad geom
+        against the object's body, world frame) that the loop reads."""
+        try:
+            spec = mujoco.MjSpec.from_file(str(self.model_path))
+        except (OSError, ValueError) as err:  # mujoco reports XML errors as ValueError
+            raise self.fail("model", f"cannot load {self.model_path} ({str(err).strip()})") \
+                from None
+        d = self.description
+        for i, pad in enumerate(d.pads):
+            if spec.geom(pad.geom) is None:
+                raise self.fail(f"pads[{i}].geom", f"the model has no geom named {pad.geom!r}")
+        if spec.body(d.object.body) is None:
+            raise self.fail("object.body", f"the model has no body named {d.object.body!r}")
+        for i, pad in enumerate(d.pads):
+            spec.add_sensor(name=f"{SENSOR_PREFIX}{i}", type=mujoco.mjtSensor.mjSENS_CONTACT,
+                            objtype=mujoco.mjtObj.mjOBJ_GEOM, objname=pad.geom,
+                            reftype=mujoco.mjtObj.mjOBJ_BODY, refname=d.object.body,
+                            intprm=[_CONTACT_DATA, _NETFORCE, 1])
+        # a user sensor of the acceleration stage, so that MuJoCo calls mjcb_sensor once a
+        # step after the contact forces are known (slipmj.gripper.callback uses it)
+        spec.add_sensor(name=USER_SENSOR, type=mujoco.mjtSensor.mjSENS_USER, dim=1,
+                        needstage=mujoco.mjtStage.mjSTAGE_ACC)
+        return spec
+
+
+# contact sensor intprm: data bits (found = 1, force = 2), reduce (netforce = 3), num
+_CONTACT_DATA = 1 | 2
+_NETFORCE = 3
+
+
+def load(path: str | pathlib.Path) -> Scene:
+    """Reads and validates a description file (YAML). Raises SceneError (one line)."""
+    path = pathlib.Path(path)
+    try:
+        raw = yaml.safe_load(path.read_text())
+    except OSError as err:
+        raise SceneError(path, "", f"cannot read the scene description ({err.strerror})") \
+            from None
+    except yaml.YAMLError as err:
+        raise SceneError(path, "", f"not valid YAML ({str(err).splitlines()[0]})") from None
+    if not isinstance(raw, dict):
+        raise SceneError(path, "", "expected a mapping of the scene's fields")
+    try:
+        description = SceneFile.model_validate(raw)
+    except ValidationError as err:
+        first = err.errors()[0]
+        entry = ".".join(str(p) for p in first["loc"])
+        reason = first["msg"]
+        if first["type"] == "extra_forbidden":
+            reason = "unknown key (docs/scenes.md lists the fields)"
+        raise SceneError(path, entry, reason) from None
+    return Scene(description, path)
+
+
+@functools.lru_cache(maxsize=1)
+def shipped() -> dict[str, pathlib.Path]:
+    """Short name -> description file of every scene shipped in ``slipmj/models``."""
+    found: dict[str, pathlib.Path] = {}
+    for folder in sorted(pathlib.Path(str(MODELS)).iterdir()):
+        for path in sorted(folder.glob("*.yaml")):
+            found[load(path).name] = path
+    return found
+
+
+def resolve(scene: str | pathlib.Path | Scene | None) -> Scene:
+    """A Scene from a short name, a description file or its MJCF (the description beside
+    it: ``scene.xml`` -> ``scene.yaml``), or None for the default bar scene."""
+    if isinstance(scene, Scene):
+        return scene
+    if scene is None:
+        scene = DEFAULT_SCENE
+    text = str(scene)
+    names = shipped()
+    if text in names:
+        return _load_cached(str(names[text]))
+    path = pathlib.Path(text)
+    if path.suffix.lower() == ".xml":
+        beside = path.with_suffix(".yaml")
+        if not beside.exists():
+            raise SceneError(path, "", f"no scene description beside it (expected {beside})")
+        path = beside
+    if not path.exists():
+        raise SceneError(path, "", "no such scene description, and not a shipped scene "
+                         f"(shipped: {', '.join(names)})")
+    return load(path)
+
+
+@functools.lru_cache(maxsize=16)
+def _load_cached(path: str) -> Scene:
+    return load(path)
+
+
+# -- what is computed from the compiled model --
+
+
+@dataclass(frozen=True)
+class SceneIndex:
+    """Addresses and directions of one compiled scene (resolved once, checked on the way).
+
+    Attributes:
+      scene: the description.
+      free: the object is on a free joint (else a slide joint).
+      object_body: its body id; obj_qpos, obj_dof: its joint's qpos / dof address.
+      direction: the slip direction, world unit vector ``(3,)``.
+      slide_sign: slide joint: +1 or -1, its axis on the slip direction (free: 1).
+      start_pos, start_quat: free joint: the object's pose at the keyframe.
+      pad_weights: free joint: the pads' mean velocity on the slip direction as weights
+        on ``qvel``, ``(nv,)`` (zeros when the pads cannot move along the slip).
+      grip, shares: the grip actuators and their shares of the total normal force.
+      grip_max: the largest total normal force the actuators can apply, N.
+      pad_geoms, pad_sensor_adr: the pads and the sensordata address of each pad's
+        netforce sensor (force x, y, z in the world frame).
+      pad_normals: ``(npad, 3)`` each pad's contact normal, from pad into the object.
+      pairs: pair ids of every pad contact (``contacts: pairs``), else ().
+      slip_index: which of a pair's tangential coefficients (0 or 1) lies along the slip.
+      lifted: the coefficient across the slip is raised (``cross_slip_friction: lifted``).
+      finger_qpos, finger_dof: the joints that move the pads.
+      usable_slip: slip (m) at which the object's trailing end passes the pads.
+      keyframe: the keyframe id.
+      impratio, impratio_stuck: the contact solver's impratio while sliding and stuck
+        (None: never changed).
+    """
+
+    scene: Scene
+    free: bool
+    object_body: int
+    obj_qpos: int
+    obj_dof: int
+    direction: np.ndarray
+    slide_sign: float
+    start_pos: np.ndarray
+    start_quat: np.ndarray
+    pad_weights: np.ndarray
+    grip: tuple[int, ...]
+    shares: tuple[float, ...]
+    grip_max: float
+    pad_geoms: tuple[int, ...]
+    pad_sensor_adr: tuple[int, ...]
+    pad_normals: np.ndarray
+    pairs: tuple[int, ...]
+    slip_index: int
+    lifted: bool
+    finger_qpos: tuple[int, ...]
+    finger_dof: tuple[int, ...]
+    usable_slip: float
+    keyframe: int
+    impratio: float
+    impratio_stuck: float | None = None
+    object_geoms: tuple[int, ...] = field(default=())
+    contact_points: tuple[int, ...] = field(default=())  # per pad, at the settled keyframe
+
+    # names the bar-only code (bench, render) used
+    @property
+    def bar_dof(self) -> int:
+        return self.obj_dof
+
+    @property
+    def bar_qpos(self) -> int:
+        return self.obj_qpos
+
+    @property
+    def pads_move_along_slip(self) -> bool:
+        return bool(np.any(self.pad_weights != 0.0))
+
+    @classmethod
+    def of(cls, model: mujoco.MjModel, scene: Scene, *, check: bool = True,
+           impratio_stuck: float | None = None) -> SceneIndex:
+        return _resolve_index(model, scene, check, impratio_stuck)
+
+
+def _id(scene: Scene, model, objtype, name: str, entry: str) -> int:
+    i = mujoco.mj_name2id(model, objtype, name)
+    if i < 0:
+        raise scene.fail(entry, f"the model has no {objtype.name[6:].lower()} named {name!r}")
+    return i
+
+
+def _snap(v: np.ndarray) -> np.ndarray:
+    """A unit vector with round-off components (below AXIS_TOL) set to exactly 0, so that
+    a direction along a world axis reads one column exactly."""
+    v = np.where(np.abs(v) < AXIS_TOL, 0.0, v)
+    return v / np.linalg.norm(v)
+
+
+def geom_extent(model, data, g: int, d: np.ndarray) -> tuple[float, float]:
+    """(min, max) of ``p . d`` over the points p of geom ``g`` (world frame), m.
+
+    Exact for boxes, spheres, capsules, cylinders and ellipsoids, and for meshes (their
+    vertices); other types use their bounding box."""
+    c = data.geom_xpos[g] @ d
+    axes = data.geom_xmat[g].reshape(3, 3)  # columns: the geom's local axes in the world
+    local = axes.T @ d  # d in the geom's frame
+    s = model.geom_size[g]
+    kind = mujoco.mjtGeom(int(model.geom_type[g]))
+    t = mujoco.mjtGeom
+    if kind == t.mjGEOM_SPHERE:
+        r = s[0]
+    elif kind == t.mjGEOM_CAPSULE:
+        r = s[1] * abs(local[2]) + s[0]
+    elif kind == t.mjGEOM_CYLINDER:
+        r = s[1] * abs(local[2]) + s[0] * math.sqrt(max(0.0, 1.0 - local[2] ** 2))
+    elif kind == t.mjGEOM_ELLIPSOID:
+        r = float(np.sqrt(np.sum((s * local) ** 2)))
+    elif kind == t.mjGEOM_BOX:
+        r = float(np.sum(s * np.abs(local)))
+    elif kind == t.mjGEOM_MESH and model.geom_dataid[g] >= 0:
+        m = model.geom_dataid[g]
+        start, count = model.mesh_vertadr[m], model.mesh_vertnum[m]
+        vert = model.mesh_vert[start : start + count]  # in the geom's frame
+        proj = vert @ local
+        return float(c + proj.min()), float(c + proj.max())
+    else:  # plane, hfield, sdf: the geom's bounding box (centre, half-sizes, local frame)
+        centre, half = model.geom_aabb[g, :3], model.geom_aabb[g, 3:]
+        mid = c + centre @ local
+        r = float(np.sum(half * np.abs(local)))
+        return float(mid - r), float(mid + r)
+    return float(c - r), float(c + r)
+
+
+def _collides(model, g: int) -> bool:
+    return bool(model.geom_contype[g] or model.geom_conaffinity[g])
+
+
+def _resolve_index(model, scene: Scene, check: bool, impratio_stuck) -> SceneIndex:
+    d = scene.description
+    obj = mujoco.mjtObj
+    body = _id(scene, model, obj.mjOBJ_BODY, d.object.body, "object.body")
+    joint = _id(scene, model, obj.mjOBJ_JOINT, d.object.joint, "object.joint")
+    if model.jnt_bodyid[joint] != body:
+        raise scene.fail("object.joint", f"joint {d.object.joint!r} does not move body "
+                         f"{d.object.body!r}")
+    jtype = int(model.jnt_type[joint])
+    if jtype not in (int(mujoco.mjtJoint.mjJNT_SLIDE), int(mujoco.mjtJoint.mjJNT_FREE)):
+        raise scene.fail("object.joint", f"expected a slide joint or a free joint, got a "
+                         f"{mujoco.mjtJoint(jtype).name[6:].lower()} joint")
+    free = jtype == int(mujoco.mjtJoint.mjJNT_FREE)
+    key = _id(scene, model, obj.mjOBJ_KEY, d.keyframe, "keyframe")
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, key)
+    mujoco.mj_forward(model, data)
+    qadr, dadr = int(model.jnt_qposadr[joint]), int(model.jnt_dofadr[joint])
+
+    # slip direction
+    if d.slip == "joint":
+        if free:
+            raise scene.fail("slip", "a free object has no slide axis: give a world unit "
+                             "vector, e.g. [0, 0, -1]")
+        direction = _snap(np.array(data.xaxis[joint], float))
+    else:
+        v = np.array(d.slip, float)
+        if not abs(np.linalg.norm(v) - 1.0) < 1e-6:
+            raise scene.fail("slip", f"expected a unit vector, got {list(d.slip)} (norm "
+                             f"{np.linalg.norm(v):.6g})")
+        direction = _snap(v)
+    sign = 1.0
+    if not free:
+        along = float(np.dot(data.xaxis[joint], direction))
+        if abs(abs(along) - 1.0) > AXIS_TOL:
+            raise scene.fail("slip", f"the slide joint {d.object.joint!r} moves along "
+                             f"{np.round(data.xaxis[joint], 6).tolist()}, not along the slip "
+                             f"{direction.tolist()}")
+        sign = 1.0 if along > 0 else -1.0
+    g = np.array(model.opt.gravity, float)
+    if np.linalg.norm(g) > 0 and abs(np.dot(g / np.linalg.norm(g), direction) - 1.0) > AXIS_TOL:
+        raise scene.fail("slip", f"the model's gravity {g.tolist()} does not point along the "
+                         f"slip {direction.tolist()}: the load that slips the object is m g "
+                         "along the slip")
+
+    # pads and their contacts
+    pad_geoms = tuple(_id(scene, model, obj.mjOBJ_GEOM, p.geom, f"pads[{i}].geom")
+                      for i, p in enumerate(d.pads))
+    object_geoms = tuple(int(i) for i in np.flatnonzero(model.geom_bodyid == body))
+    for i, gid in enumerate(pad_geoms):
+        if model.geom_bodyid[gid] == body:
+            raise scene.fail(f"pads[{i}].geom", "a pad cannot be a geom of the held object")
+    pairs: list[int] = []
+    if d.contacts == "pairs":
+        for i, pad in enumerate(d.pads):
+            if not pad.pairs:
+                raise scene.fail(f"pads[{i}].pairs", "contacts: pairs needs the pad's pairs")
+            for j, name in enumerate(pad.pairs):
+                pid = _id(scene, model, obj.mjOBJ_PAIR, name, f"pads[{i}].pairs[{j}]")
+                ends = {int(model.pair_geom1[pid]), int(model.pair_geom2[pid])}
+                if pad_geoms[i] not in ends or not (ends - {pad_geoms[i]}) <= set(object_geoms):
+                    raise scene.fail(f"pads[{i}].pairs[{j}]", f"pair {name!r} does not join "
+                                     f"pad {pad.geom!r} and a geom of {d.object.body!r}")
+                if model.pair_dim[pid] == 1:
+                    raise scene.fail(f"pads[{i}].pairs[{j}]", f"pair {name!r} has condim 1: "
+                                     "its contacts carry no friction")
+                pairs.append(pid)
+    else:
+        for i, pad in enumerate(d.pads):
+            if pad.pairs:
+                raise scene.fail(f"pads[{i}].pairs", "pairs are only read with contacts: pairs")
+            if model.geom_condim[pad_geoms[i]] == 1:
+                raise scene.fail(f"pads[{i}].geom", f"geom {pad.geom!r} has condim 1: its "
+                                 "contacts carry no friction")
+        if d.cross_slip_friction != "equal":
+            raise scene.fail("cross_slip_friction", "contacts: geoms have isotropic friction: "
+                             "expected 'equal'")
+    for i, name in enumerate(d.cameras):
+        _id(scene, model, obj.mjOBJ_CAMERA, name, f"cameras[{i}]")
+    if d.mark_site is not None:
+        _id(scene, model, obj.mjOBJ_SITE, d.mark_site, "mark_site")
+
+    # grip actuators
+    grip = tuple(_id(scene, model, obj.mjOBJ_ACTUATOR, e.actuator, f"grip[{i}].actuator")
+                 for i, e in enumerate(d.grip))
+    shares = tuple(e.share for e in d.grip)
+    tops = [model.actuator_ctrlrange[a, 1] if model.actuator_ctrllimited[a] else np.inf
+            for a in grip]
+    grip_max = float(min(top / s for top, s in zip(tops, shares)))
+
+    # sensors slipmj added (Scene.spec)
+    adr = []
+    for i in range(len(pad_geoms)):
+        sid = mujoco.mj_name2id(model, obj.mjOBJ_SENSOR, f"{SENSOR_PREFIX}{i}")
+        if sid < 0:
+            raise scene.fail("", "the model was not built by Scene.spec (no pad sensors)")
+        adr.append(int(model.sensor_adr[sid]) + 1)  # after "found"
+
+    # joints that move the pads (the nonzero columns of their Jacobians), and how fast the
+    # pads move along the slip (free objects: the slip is relative to them)
+    jacp = np.zeros((3, model.nv))
+    moving = np.zeros(model.nv, bool)
+    weights = np.zeros(model.nv)
+    for gid in pad_geoms:
+        mujoco.mj_jac(model, data, jacp, None, data.geom_xpos[gid], model.geom_bodyid[gid])
+        moving |= np.any(np.abs(jacp) > 0, axis=0)
+        weights += (direction @ jacp) / len(pad_geoms)
+    obj_dofs = set(range(dadr, dadr + (6 if free else 1)))
+    finger_dofs = [i for i in np.flatnonzero(moving) if i not in obj_dofs]
+    finger_joints = sorted({int(model.dof_jntid[i]) for i in finger_dofs})
+    weights[list(obj_dofs)] = 0.0
+    weights = np.where(np.abs(weights) < 1e-12, 0.0, weights)
+    if not free and np.any(weights):
+        raise scene.fail("pads", "the pads can move along the slip: a slide object's slip is "
+                         "read from its joint alone; hold it with a free joint instead")
+
+    # usable slip: the object's trailing end against the pads' leading end
+    reach = [g for g in object_geoms if _collides(model, g) or g in
+             {int(x) for p in pairs for x in (model.pair_geom1[p], model.pair_geom2[p])}]
+    if not reach:
+        raise scene.fail("object.body", f"body {d.object.body!r} has no geom that can touch "
+                         "the pads")
+    trailing = min(geom_extent(model, data, g, direction)[0] for g in reach)
+    pad_lead = min(geom_extent(model, data, g, direction)[0] for g in pad_geoms)
+    usable = float(pad_lead - trailing)
+
+    solver = scene.solver("noslip")
+    index = SceneIndex(
+        scene=scene, free=free, object_body=body, obj_qpos=qadr, obj_dof=dadr,
+        direction=direction, slide_sign=sign,
+        start_pos=np.array(data.qpos[qadr : qadr + 3]) if free else np.zeros(3),
+        start_quat=np.array(data.qpos[qadr + 3 : qadr + 7]) if free else np.zeros(4),
+        pad_weights=weights, grip=grip, shares=shares, grip_max=grip_max,
+        pad_geoms=pad_geoms, pad_sensor_adr=tuple(adr), pad_normals=np.zeros((len(pad_geoms), 3)),
+        pairs=tuple(pairs), slip_index=1, lifted=d.cross_slip_friction == "lifted",
+        finger_qpos=tuple(int(model.jnt_qposadr[j]) for j in finger_joints),
+        finger_dof=tuple(int(model.jnt_dofadr[j]) for j in finger_joints),
+        usable_slip=usable, keyframe=key, impratio=float(model.opt.impratio),
+        impratio_stuck=impratio_stuck if impratio_stuck is not None else solver.impratio_stuck,
+        object_geoms=tuple(reach),
+    )
+    return _check_contacts(model, index) if check else index
+
+
+def _check_contacts(model, index: SceneIndex) -> SceneIndex:
+    """Reads the contacts at the keyframe: every pad touches the object, the slip is
+    tangent to every contact, the pads' normals, which pair coefficient lies along the
+    slip; each grip actuator squeezes; then, squeezed for ``CHECK_STEPS``, the actuators'
+    force reaches the pads as the total normal force. Returns the index with the normals,
+    the slip index and the contact points per pad filled in."""
+    scene, d = index.scene, index.scene.description
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, index.keyframe)
+    mujoco.mj_forward(model, data)
+    normals, _, slip_rows = _read_contacts(data, index)
+    _check_squeeze(model, index, normals)
+    _hold(model, data, index)
+    for _ in range(CHECK_STEPS):
+        mujoco.mj_step(model, data)
+        _hold(model, data, index)
+    mujoco.mj_forward(model, data)
+    _, counts, _ = _read_contacts(data, index, when="squeezed at")
+    # the force map: the applied total (the actuators' forces) is the pads' normal sum
+    applied = float(sum(data.actuator_force[a] for a in index.grip))
+    measured = 0.0
+    for a, n in zip(index.pad_sensor_adr, normals):
+        measured += abs(float(data.sensordata[a : a + 3] @ n))
+    if applied <= 0:
+        raise scene.fail("keyframe", f"the grip actuators apply {applied:g} N at keyframe "
+                         f"{d.keyframe!r}: give it a squeezing ctrl (and act)")
+    if abs(measured - applied) > FORCE_MAP_TOL * applied:
+        raise scene.fail("grip", f"the actuators apply {applied:.6g} N but the pads press "
+                         f"{measured:.6g} N in total at the keyframe: the actuator force must "
+                         "be the total normal force (gear, tendon coefficients, shares)")
+    return _replace(index, pad_normals=normals, slip_index=slip_rows.pop() if slip_rows else 1,
+                    contact_points=tuple(int(c) for c in counts))
+
+
+def _read_contacts(data, index: SceneIndex, when: str = "at"):
+    """(normals ``(npad, 3)``, contact points per pad, the set of pair coefficient indices
+    along the slip) of the pad-object contacts in ``data``; refuses what cannot work."""
+    scene, d = index.scene, index.scene.description
+    pads = {g: i for i, g in enumerate(index.pad_geoms)}
+    objects = set(index.object_geoms)
+    normals = np.zeros((len(pads), 3))
+    counts = np.zeros(len(pads), int)
+    slip_rows: set[int] = set()
+    direction = index.direction
+    for c in data.contact[: data.ncon]:
+        g1, g2 = int(c.geom[0]), int(c.geom[1])
+        if g1 in pads and g2 in objects:
+            k, sign = pads[g1], 1.0
+        elif g2 in pads and g1 in objects:
+            k, sign = pads[g2], -1.0
+        else:
+            continue
+        frame = np.asarray(c.frame).reshape(3, 3)  # rows: normal (geom1 -> geom2), t1, t2
+        if c.dim == 1:
+            raise scene.fail(f"pads[{k}].geom", "its contacts have condim 1: no friction")
+        if abs(frame[0] @ direction) > AXIS_TOL:
+            raise scene.fail("slip", f"the slip {direction.tolist()} is not tangent to pad "
+                             f"{d.pads[k].geom!r}'s contact (normal "
+                             f"{np.round(frame[0], 6).tolist()})")
+        if index.lifted:
+            rows = [r for r in (1, 2) if abs(abs(frame[r] @ direction) - 1.0) < AXIS_TOL]
+            if not rows:
+                raise scene.fail("cross_slip_friction", f"'lifted' needs a contact tangent "
+                                 f"along the slip; pad {d.pads[k].geom!r}'s are "
+                                 f"{np.round(frame[1:], 6).tolist()}")
+            slip_rows.add(rows[0] - 1)
+        normals[k] += sign * frame[0]
+        counts[k] += 1
+    for k, n in enumerate(counts):
+        if n == 0:
+            raise scene.fail(f"pads[{k}].geom", f"pad {d.pads[k].geom!r} does not touch "
+                             f"{d.object.body!r} {when} keyframe {d.keyframe!r}")
+    if len(slip_rows) > 1:
+        raise scene.fail("cross_slip_friction", "the pads' contact frames put the slip on "
+                         "different tangents; one pair coefficient cannot hold both")
+    return np.array([_snap(n) for n in normals]), counts, slip_rows
+
+
+def _replace(index: SceneIndex, **changes) -> SceneIndex:
+    import dataclasses
+
+    return dataclasses.replace(index, **changes)
+
+
+def _check_squeeze(model, index: SceneIndex, normals: np.ndarray) -> None:
+    """Each grip actuator, alone, must accelerate some pad into the object and none away."""
+    scene = index.scene
+    jacp = np.zeros((3, model.nv))
+    for j, a in enumerate(index.grip):
+        data = mujoco.MjData(model)
+        mujoco.mj_resetDataKeyframe(model, data, index.keyframe)
+        data.qvel[:] = 0.0
+        data.ctrl[:] = 0.0
+        data.act[:] = 0.0
+        data.ctrl[a] = 1.0
+        if model.actuator_actadr[a] >= 0:
+            data.act[model.actuator_actadr[a]] = 1.0
+        mujoco.mj_fwdPosition(model, data)
+        mujoco.mj_fwdVelocity(model, data)
+        mujoco.mj_fwdActuation(model, data)
+        qacc = np.zeros(model.nv)
+        mujoco.mj_solveM(model, data, qacc[None], np.array(data.qfrc_actuator)[None])
+        push = []
+        for gid, n in zip(index.pad_geoms, normals):
+            mujoco.mj_jac(model, data, jacp, None, data.geom_xpos[gid], model.geom_bodyid[gid])
+            push.append(float(n @ (jacp @ qacc)))
+        scale = max(1e-12, max(abs(p) for p in push))
+        if max(push) <= 1e-9 * scale or min(push) < -1e-9 * scale:
+            name = scene.description.grip[j].actuator
+            raise scene.fail(f"grip[{j}].actuator", f"actuator {name!r} does not squeeze: a "
+                             "positive force must push its pad(s) into the object (pad "
+                             f"accelerations along their normals {np.round(push, 6).tolist()})")
+
+
+def _hold(model, data, index: SceneIndex) -> None:
+    """Keeps the object at its keyframe pose, at rest (for the load check)."""
+    if index.free:
+        data.qpos[index.obj_qpos : index.obj_qpos + 3] = index.start_pos
+        data.qpos[index.obj_qpos + 3 : index.obj_qpos + 7] = index.start_quat
+        data.qvel[index.obj_dof : index.obj_dof + 6] = 0.0
+    else:
+        data.qvel[index.obj_dof] = 0.0
+
+
+def summary(scene: Scene) -> str:
+    """One line for ``slipmj scenes``: short name, gripper, held object and joint, contact
+    and sensing settings."""
+    from slipmj.gripper import model as mm
+
+    d = scene.description
+    model = mm.load_model(scene=scene)
+    index = SceneIndex.of(model, scene)
+    joint = "free" if index.free else "slide"
+    kinds = sorted({mujoco.mjtGeom(int(model.geom_type[g])).name[7:].lower()
+                    for g in index.object_geoms})
+    solver = scene.solver("noslip")
+    stuck = f", stuck {solver.impratio_stuck:g}" if solver.impratio_stuck else ""
+    counts = index.contact_points
+    return (f"{d.name:<13} {d.gripper}; object {d.object.body!r} ({'/'.join(kinds)}, {joint} "
+            f"joint, slip {_vec(index.direction)}, usable {index.usable_slip:.3f} m); "
+            f"contacts {d.contacts} ({'+'.join(str(c) for c in counts)} points, "
+            f"{model.opt.cone and 'elliptic' or 'pyramidal'} cone, impratio "
+            f"{solver.impratio:g}{stuck}, noslip {solver.noslip_iterations}, friction across "
+            f"slip {d.cross_slip_friction}); grip {'+'.join(e.actuator for e in d.grip)}; "
+            f"sensing: {'free-joint velocity' if index.free else 'slide qvel'} along the slip, "
+            "pad netforce sensors")
+
+
+def _vec(v) -> str:
+    return "[" + " ".join(f"{x:g}" for x in v) + "]"

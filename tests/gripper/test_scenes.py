@@ -1,0 +1,310 @@
+"""Scene descriptions (slipmj/gripper/scene.py): the shipped scenes, what is computed from
+the compiled model, the refusals, a renamed copy of the bar scene, and the agreement of
+every scene with the exact 1-D model where its physics reduce to it."""
+
+from __future__ import annotations
+
+import re
+import shutil
+
+import mujoco
+import numpy as np
+import pytest
+import yaml
+
+from slipmj.core.controllers import PIController
+from slipmj.core.grids import gain_grid
+from slipmj.core.plant import Plant
+from slipmj.gripper import model as mm
+from slipmj.gripper import scene as sc
+from slipmj.gripper.callback import ControlCallbacks
+from slipmj.gripper.settings import GripperSettings
+from slipmj.gripper.simulate import simulate, simulate_single
+from slipmj.onedim import closed_form
+
+SCENES = ("bar", "bar-capsule", "bar-cylinder", "jaws")
+BAR_FOLDER = sc.MODELS / "gripper"
+
+
+def test_the_shipped_scenes_are_listed_by_short_name():
+    assert set(SCENES) <= set(sc.shipped())
+    for name in SCENES:
+        assert sc.resolve(name).name == name
+        line = sc.summary(sc.resolve(name))
+        assert "\n" not in line and line.startswith(name)
+        assert ("free joint" if name == "jaws" else "slide joint") in line
+
+
+@pytest.mark.parametrize("name, usable", [
+    # by hand: bar top 5.0 + 1.55 m (capsule 1.535 + 0.015), pad sphere tops 3.5 + 0.005 m
+    ("bar", 3.045), ("bar-capsule", 3.045), ("bar-cylinder", 3.045),
+    # the crate's trailing end 1.6 m upstream, the capsule pads' upstream end 0.015 m
+    ("jaws", 1.585),
+])
+def test_usable_slip_is_computed_from_the_geometry(name, usable):
+    index = mm.index_of(mm.load_model(scene=name))
+    assert index.usable_slip == pytest.approx(usable, abs=1e-12)
+
+
+def test_geom_extent_against_brute_force_points():
+    """The closed-form extents of a turned box, capsule, cylinder, ellipsoid and a mesh
+    along a skew direction, against the extremes of many points on each surface."""
+    spec = mujoco.MjSpec()
+    rng = np.random.default_rng(3)
+    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * [
+        0.02, 0.03, 0.05]
+    spec.add_mesh(name="brick", uservert=corners.ravel().tolist())
+    kinds = [("box", [0.02, 0.03, 0.05]), ("capsule", [0.02, 0.05, 0]),
+             ("cylinder", [0.02, 0.05, 0]), ("ellipsoid", [0.02, 0.03, 0.05]), ("mesh", None)]
+    for i, (kind, size) in enumerate(kinds):
+        quat = rng.normal(size=4)
+        body = spec.worldbody.add_body(pos=[i * 0.3, 0.1, -0.2], quat=(quat / np.linalg.norm(
+            quat)).tolist())
+        g = body.add_geom(name=kind, type=getattr(mujoco.mjtGeom, f"mjGEOM_{kind.upper()}"))
+        if size is None:
+            g.meshname = "brick"
+        else:
+            g.size = size
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    d = np.array([0.3, -0.5, 0.8])
+    d /= np.linalg.norm(d)
+    u = rng.normal(size=(200_000, 3))
+    u /= np.linalg.norm(u, axis=1, keepdims=True)  # directions for surface points
+    for kind, _ in kinds:
+        gid = model.geom(kind).id
+        lo, hi = sc.geom_extent(model, data, gid, d)
+        local = _surface_points(kind, model.geom_size[gid], u, corners)
+        world = data.geom_xpos[gid] + local @ data.geom_xmat[gid].reshape(3, 3).T
+        proj = world @ d
+        # the sampled points reach within 1e-4 m of the true extremes, never beyond them
+        # (1e-9 m: MuJoCo re-centres a mesh on its own frame, in floating point)
+        assert proj.min() >= lo - 1e-9 and proj.min() - lo < 1e-4, kind
+        assert proj.max() <= hi + 1e-9 and hi - proj.max() < 1e-4, kind
+
+
+def _surface_points(kind, s, u, corners):
+    """Points on (or in) each shape, in its own frame."""
+    if kind == "box":
+        return np.sign(u) * s
+    if kind == "ellipsoid":
+        return u * s
+    if kind == "mesh":
+        return corners
+    r, h = s[0], s[1]
+    ring = u[:, :2] / np.linalg.norm(u[:, :2], axis=1, keepdims=True) * r
+    ends = np.where(u[:, 2:] > 0, h, -h)
+    if kind == "cylinder":
+        return np.column_stack([ring, ends[:, 0]])
+    return np.column_stack([u[:, :2] * r, ends[:, 0] + u[:, 2] * r])  # capsule: end spheres
+
+
+def test_index_reads_the_bar_scene_as_the_old_constants_did():
+    """What was hard-coded (pad normal world x, slip world z down, friction index 1, two
+    contacts) now comes out of the compiled model."""
+    index = mm.index_of(mm.load_model())
+    np.testing.assert_array_equal(index.direction, [0.0, 0.0, -1.0])
+    np.testing.assert_array_equal(index.pad_normals, [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])
+    assert index.slip_index == 1 and index.contact_points == (1, 1) and not index.free
+    jaws = mm.index_of(mm.load_model(scene="jaws"))
+    np.testing.assert_array_equal(jaws.direction, [1.0, 0.0, 0.0])
+    np.testing.assert_array_equal(jaws.pad_normals, [[0.0, 0.0, -1.0], [0.0, 0.0, 1.0]])
+    assert jaws.free and jaws.contact_points == (2, 2) and not jaws.pads_move_along_slip
+    assert jaws.grip_max == 5000.0  # 2500 N per jaw at share 0.5
+
+
+# -- agreement with the exact 1-D model: rigid pads, centred load --
+
+#: Worst |MuJoCo / exact - 1| measured on K_P {10, 55, 100} x K_I {10, 140, 500}, 2 s runs,
+#: 1 ms step: MNF 0.52 %, TSD 0.72 % (PI 55/500) for every scene, as the bar's crossval at
+#: this step (the sampled loop's error); stop times within 1.6 ms.
+AGREE_REL = 0.01
+AGREE_STOP = 2e-3  # (s)
+
+
+@pytest.mark.parametrize("name", SCENES)
+@pytest.mark.parametrize("kind", ["pi", "mpi"])
+def test_every_scene_agrees_with_the_exact_model(name, kind):
+    kp, ki = gain_grid([10.0, 55.0, 100.0], [10.0, 140.0, 500.0])
+    r = simulate(kind, kp, ki, duration=2.0, settings=GripperSettings(scene=name))
+    e = closed_form.solve(kind, kp, ki, Plant(), 2.0)
+    np.testing.assert_allclose(r.mnf, e.mnf, rtol=AGREE_REL)
+    np.testing.assert_allclose(r.tsd, e.tsd, rtol=AGREE_REL)
+    np.testing.assert_array_equal(np.isfinite(r.stop_time), np.isfinite(e.stop_time))
+    assert np.nanmax(np.abs(r.stop_time - e.stop_time)) < AGREE_STOP
+    assert not r.extras["dropped"].any() and not r.diverged.any()
+
+
+# -- refusals: one line naming the description file and the entry --
+
+
+def _copy_bar(tmp_path):
+    for name in ("scene.xml", "gripper.xml", "scene.yaml"):
+        shutil.copy(BAR_FOLDER / name, tmp_path / name)
+    return tmp_path / "scene.yaml"
+
+
+def _edit_yaml(path, change):
+    raw = yaml.safe_load(path.read_text())
+    change(raw)
+    path.write_text(yaml.safe_dump(raw))
+
+
+def _edit_xml(path, old, new):
+    text = path.read_text()
+    assert old in text, old
+    path.write_text(text.replace(old, new))
+
+
+def _refused(path, entry, words):
+    with pytest.raises(sc.SceneError) as err:
+        mm.load_model(scene=str(path))
+    message = str(err.value)
+    assert "\n" not in message
+    assert re.match(rf"{re.escape(str(path))}: {entry}: ", message), message
+    assert re.search(words, message), message
+
+
+def test_missing_body_geom_actuator_and_unknown_keys_are_refused(tmp_path):
+    desc = _copy_bar(tmp_path)
+    original = desc.read_text()
+    for change, entry, words in [
+        (lambda r: r["object"].update(body="rod"), "object.body", "no body named 'rod'"),
+        (lambda r: r["pads"][1].update(geom="pad_middle"), "pads.1.geom|pads\\[1\\].geom",
+         "no geom named 'pad_middle'"),
+        (lambda r: r["grip"][0].update(actuator="squeeze"), r"grip\[0\].actuator",
+         "no actuator named 'squeeze'"),
+        (lambda r: r["pads"][0].update(pairs=["nope"]), r"pads\[0\].pairs\[0\]",
+         "no pair named 'nope'"),
+        (lambda r: r.update(colour="red"), "colour", "unknown key"),
+        (lambda r: r["grip"][0].update(share=0.5), "grip", "sum to 1"),
+    ]:
+        desc.write_text(original)
+        _edit_yaml(desc, change)
+        with pytest.raises(sc.SceneError) as err:
+            mm.load_model(scene=str(desc))
+        message = str(err.value)
+        assert "\n" not in message and message.startswith(f"{desc}: "), message
+        assert re.match(entry, message[len(f"{desc}: "):]), message
+        assert words in message, message
+
+
+def test_pads_that_do_not_touch_at_the_keyframe_are_refused(tmp_path):
+    desc = _copy_bar(tmp_path)
+    # the right finger 2 mm open at the home keyframe
+    _edit_xml(tmp_path / "scene.xml", 'qpos="8.4e-8 8.4e-8 0"', 'qpos="8.4e-8 -0.002 0"')
+    _refused(desc, r"pads\[1\]\.geom", "does not touch 'bar' at keyframe 'home'")
+
+
+def test_a_slip_direction_not_tangent_to_the_contacts_is_refused(tmp_path):
+    for name in ("scene.xml", "gripper.xml", "scene.yaml"):
+        shutil.copy(sc.MODELS / "jaws" / name, tmp_path / name)
+    desc = tmp_path / "scene.yaml"
+    # the crate's slip along world z, the jaws' normal (gravity along it too)
+    _edit_yaml(desc, lambda r: r.update(slip=[0, 0, 1]))
+    _edit_xml(tmp_path / "scene.xml", 'gravity="9.81 0 0"', 'gravity="0 0 9.81"')
+    _refused(desc, "slip", "is not tangent to pad 'jaw_upper_pad'")
+    # and with gravity left along x, the load would not be along the slip
+    _edit_xml(tmp_path / "scene.xml", 'gravity="0 0 9.81"', 'gravity="9.81 0 0"')
+    _refused(desc, "slip", "gravity")
+    _edit_yaml(desc, lambda r: r.update(slip=[0, 0.6, 0.6]))
+    _refused(desc, "slip", "expected a unit vector")
+
+
+def test_an_actuator_that_cannot_squeeze_is_refused(tmp_path):
+    """Negative tendon coefficients: a positive force opens the fingers."""
+    desc = _copy_bar(tmp_path)
+    for side in ("left", "right"):
+        _edit_xml(tmp_path / "gripper.xml", f'joint="finger_{side}_slide" coef="0.5"',
+                  f'joint="finger_{side}_slide" coef="-0.5"')
+    _refused(desc, r"grip\[0\]\.actuator", "actuator 'grip' does not squeeze")
+
+
+def test_condim_1_contacts_are_refused(tmp_path):
+    desc = _copy_bar(tmp_path)
+    _edit_xml(tmp_path / "scene.xml", '<pair name="pad_right_bar" geom1="pad_right" geom2="bar" '
+              'condim="3"', '<pair name="pad_right_bar" geom1="pad_right" geom2="bar" condim="1"')
+    _refused(desc, r"pads\[1\]\.pairs\[0\]", "condim 1: its contacts carry no friction")
+
+
+def test_a_wrong_force_map_is_refused(tmp_path):
+    """A tendon of coefficient 1 per finger puts f_n on each pad: 2 f_n in total."""
+    desc = _copy_bar(tmp_path)
+    for side in ("left", "right"):
+        _edit_xml(tmp_path / "gripper.xml", f'joint="finger_{side}_slide" coef="0.5"',
+                  f'joint="finger_{side}_slide" coef="1"')
+    _refused(desc, "grip", "apply 20 N but the pads press 40")
+
+
+# -- a renamed copy gives the same results --
+
+
+def _renamed_copy(tmp_path):
+    """The bar scene with every identifier (elements, classes, files) renamed."""
+    texts = {n: (BAR_FOLDER / n).read_text() for n in ("scene.xml", "gripper.xml")}
+    names = set()
+    for text in texts.values():
+        names |= set(re.findall(r'\b(?:name|class|childclass)="([^"]+)"', text))
+    mapping = {n: f"q{i}_{n[::-1]}" for i, n in enumerate(sorted(names))}
+    attrs = ("name", "class", "childclass", "joint", "geom1", "geom2", "body", "tendon",
+             "actuator", "target", "material", "texture", "site")
+
+    def rename(match):
+        return f'{match.group(1)}="{" ".join(mapping.get(t, t) for t in match.group(2).split())}"'
+
+    pattern = re.compile(rf'\b({"|".join(attrs)})="([^"]*)"')
+    hand = pattern.sub(rename, texts["gripper.xml"])
+    world = pattern.sub(rename, texts["scene.xml"]).replace('file="gripper.xml"',
+                                                            'file="hand.xml"')
+    (tmp_path / "hand.xml").write_text(hand)
+    (tmp_path / "world.xml").write_text(world)
+    raw = yaml.safe_load((BAR_FOLDER / "scene.yaml").read_text())
+    raw.update(name="renamed", model="world.xml", keyframe=mapping[raw["keyframe"]],
+               cameras=[mapping[c] for c in raw["cameras"]], mark_site=mapping[raw["mark_site"]])
+    raw["object"] = {k: mapping[v] for k, v in raw["object"].items()}
+    raw["pads"] = [{"geom": mapping[p["geom"]], "pairs": [mapping[q] for q in p["pairs"]]}
+                   for p in raw["pads"]]
+    raw["grip"] = [{**g, "actuator": mapping[g["actuator"]]} for g in raw["grip"]]
+    path = tmp_path / "world.yaml"
+    path.write_text(yaml.safe_dump(raw))
+    return path, mapping
+
+
+def test_a_renamed_copy_of_the_bar_scene_gives_the_same_results(tmp_path):
+    path, mapping = _renamed_copy(tmp_path)
+    model = mm.load_model(scene=str(path))
+    assert mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "bar") < 0  # renamed indeed
+    kp, ki = gain_grid([10.0, 100.0], [30.0, 500.0])
+    for kind in ("pi", "mpi"):
+        ref = simulate(kind, kp, ki, Plant(tau=0.05), duration=1.0)
+        got = simulate(kind, kp, ki, Plant(tau=0.05), duration=1.0,
+                       settings=GripperSettings(scene=str(path)))
+        for field in ("mnf", "tsd", "stop_time"):
+            np.testing.assert_array_equal(getattr(got, field), getattr(ref, field), field)
+        np.testing.assert_array_equal(got.extras["mnf_contact"], ref.extras["mnf_contact"])
+    # its MJCF path finds the description beside it
+    assert sc.resolve(tmp_path / "world.xml").name == "renamed"
+
+
+# -- your own loop: the mjcb adapter --
+
+
+@pytest.mark.parametrize("name", ["bar", "jaws"])
+@pytest.mark.parametrize("kind, kp, ki", [("pi", 10.0, 30.0), ("mpi", 20.0, 30.0)])
+def test_mjcb_callbacks_give_the_loops_results(name, kind, kp, ki):
+    """Plain mj_step with the callbacks installed against slipmj's own loop on the same
+    scene: the same operations in the same order, so the same numbers (to 1e-12)."""
+    settings = GripperSettings(scene=name)
+    cb = ControlCallbacks(PIController([kp], [ki], monotonic=kind == "mpi"), Plant(),
+                          duration=1.0, settings=settings)
+    with cb.installed():
+        for _ in range(1000):
+            mujoco.mj_step(cb.model, cb.data)
+            mujoco.mj_forward(cb.model, cb.data)  # a viewer's redraw must not count
+    got = cb.metrics()
+    ref = simulate_single(kind, kp, ki, Plant(), 1.0, settings=settings, end_early=False)
+    assert got["time"] == pytest.approx(1.0)
+    assert got["mnf"] == pytest.approx(float(ref.mnf[0]), rel=1e-12)
+    assert got["tsd"] == pytest.approx(float(ref.tsd[0]), rel=1e-12)
+    assert got["stop_time"] == pytest.approx(float(ref.stop_time[0]), abs=1e-9)
