@@ -414,7 +414,7 @@ class Experiment(_Spec):
                 name = str(beside.resolve()) if beside.exists() else name
             try:
                 sc.resolve(name)
-            except InputError as err:
+            except sc.SceneError as err:
                 raise ConfigError(self.source, "scene", str(err)) from None
             chosen["scene"] = name
         return GripperSettings(**chosen)

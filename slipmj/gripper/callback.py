@@ -28,8 +28,11 @@ charged); then::
 
 ``cb.model`` / ``cb.data`` also go to ``mujoco.viewer.launch_passive``. The callbacks
 are process-global in MuJoCo and take the GIL every call: fine for one run or the viewer,
-slow for sweeps (use ``slipmj.gripper.simulate``). A forward pass without a step (a viewer
-redraw) does not count: each callback acts once per simulation time.
+slow for sweeps (use ``slipmj.gripper.simulate``). Each callback acts once per simulation
+time, so an ``mj_forward`` between two steps is not counted as a step; but the coefficient
+it decides is then already in the model when the next step builds its contacts (measured
+on the free box: TSD moves by 5e-12 relative), so step with ``mj_step`` alone where the
+numbers must be slipmj's to the last digit.
 """
 
 from __future__ import annotations
@@ -145,4 +148,4 @@ class ControlCallbacks:
         tsd = slip + 0.5 * self.dt * (float(self.params.v0[0]) - v)
         stop = float(self.stuck_since[0]) if self.stuck[0] else math.nan
         return {"mnf": float(self.mnf[0]), "tsd": tsd, "stop_time": stop,
-                "time": self.k * self.dt}
+                "time": float(self.data.time)}

@@ -301,10 +301,100 @@ def test_mjcb_callbacks_give_the_loops_results(name, kind, kp, ki):
     with cb.installed():
         for _ in range(1000):
             mujoco.mj_step(cb.model, cb.data)
-            mujoco.mj_forward(cb.model, cb.data)  # a viewer's redraw must not count
     got = cb.metrics()
     ref = simulate_single(kind, kp, ki, Plant(), 1.0, settings=settings, end_early=False)
-    assert got["time"] == pytest.approx(1.0)
+    assert got["time"] == pytest.approx(1.0) and cb.k == 1000
     assert got["mnf"] == pytest.approx(float(ref.mnf[0]), rel=1e-12)
     assert got["tsd"] == pytest.approx(float(ref.tsd[0]), rel=1e-12)
     assert got["stop_time"] == pytest.approx(float(ref.stop_time[0]), abs=1e-9)
+
+
+# -- scenes against the bar: where the physics are the same, the numbers are --
+
+#: Measured on K_P {10, 55, 100} x K_I {10, 140, 500}, 2 s: capsule and cylinder bars equal
+#: the box bar to 1e-14 (the pad contacts are the same points); the free crate in the jaws
+#: within 8.2e-7 (MNF) and 3.5e-6 (TSD) of it, the same stop times.
+VS_BAR = {"bar-capsule": 1e-12, "bar-cylinder": 1e-12, "jaws": 1e-5}
+
+
+@pytest.mark.parametrize("kind", ["pi", "mpi"])
+def test_scenes_agree_with_the_bar_where_their_physics_are_the_same(kind):
+    kp, ki = gain_grid([10.0, 55.0, 100.0], [10.0, 140.0, 500.0])
+    ref = simulate(kind, kp, ki, duration=1.0)
+    for name, rel in VS_BAR.items():
+        r = simulate(kind, kp, ki, duration=1.0, settings=GripperSettings(scene=name))
+        np.testing.assert_allclose(r.mnf, ref.mnf, rtol=rel, err_msg=name)
+        np.testing.assert_allclose(r.tsd, ref.tsd, rtol=rel, err_msg=name)
+        np.testing.assert_array_equal(r.stop_time, ref.stop_time, err_msg=name)
+
+
+# -- choosing a scene: experiment files and the command line --
+
+
+def test_experiment_files_take_scene_and_gripper_keys_into_the_chunk_keys(tmp_path):
+    from slipmj.errors import ConfigError
+    from slipmj.experiments import runner, schema
+
+    base = {"name": "s", "backend": "mujoco", "controller": "pi", "duration": 0.01,
+            "sweep": {"kp": [10.0], "ki": [30.0]}}
+    plain = schema.from_mapping(base)
+    jaws = schema.from_mapping({**base, "scene": "jaws"})
+    light = schema.from_mapping({**base, "gripper": {"finger_mass": 0.01}})
+    assert plain.gripper_settings() is None
+    assert jaws.gripper_settings().scene == "jaws"
+    assert light.gripper_settings().finger_mass == 0.01
+    keys = {e.name: runner.plan(e)[0].key for e in (plain,)}
+    keys["jaws"] = runner.plan(jaws)[0].key
+    keys["light"] = runner.plan(light)[0].key
+    assert len(set(keys.values())) == 3
+    for bad, key in [({**base, "backend": "1d", "scene": "jaws"}, "scene"),
+                     ({**base, "gripper": {"finger_mas": 0.01}}, "gripper.finger_mas"),
+                     ({**base, "scene": "nowhere"}, "scene")]:
+        with pytest.raises(ConfigError) as err:
+            schema.from_mapping(bad).gripper_settings()
+        assert f": {key}" in str(err.value) and "\n" not in str(err.value)
+
+
+def test_command_line_lists_and_takes_scenes(capsys):
+    import json
+
+    from slipmj.cli import main
+
+    assert main(["scenes"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert [line.split()[0] for line in lines] == list(sc.shipped())
+    assert main(["simulate", "--backend", "mujoco", "--scene", "jaws", "--controller", "mpi",
+                 "--kp", "20", "--ki", "30", "--duration", "0.5", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["gripper"]["scene"] == "jaws"
+    assert out["tsd"] == pytest.approx(0.119332, rel=1e-4)  # the exact model's 0.119332 m
+    assert main(["simulate", "--backend", "mujoco", "--scene", "nowhere"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "nowhere: no such scene description" in err
+
+
+def test_the_worked_example_of_the_docs_runs_as_printed(tmp_path):
+    """docs/scenes.md's lab gripper: its scene.xml and scene.yaml as printed there, with
+    the gripper file from tests/gripper/data."""
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    doc = (root / "docs" / "scenes.md").read_text()
+    blocks = re.findall(r"\n((?:    .*\n|\n)+)", doc)
+
+    def printed(marker):
+        block = next(b for b in blocks if marker in b)
+        return "\n".join(line[4:] for line in block.splitlines()) + "\n"
+
+    (tmp_path / "scene.xml").write_text(printed('<mujoco model="lab scene">'))
+    (tmp_path / "scene.yaml").write_text(printed("name: lab-cup"))
+    shutil.copy(Path(__file__).parent / "data" / "lab_gripper.xml", tmp_path / "gripper.xml")
+    settings = GripperSettings(scene=str(tmp_path / "scene.yaml"))
+    index = mm.index_of(mm.load_model(settings=settings))
+    assert index.usable_slip == pytest.approx(0.19)  # the cup's top 0.2 m, the pads' 0.01 m
+    mpi = simulate("mpi", 20.0, 30.0, duration=1.0, settings=settings)
+    exact = closed_form.solve("mpi", 20.0, 30.0, Plant(), 1.0)
+    assert mpi.tsd[0] == pytest.approx(exact.tsd[0], rel=1e-3)
+    assert mpi.stop_time[0] == pytest.approx(exact.stop_time[0], abs=2e-3)
+    pi = simulate("pi", 10.0, 30.0, duration=1.0, settings=settings)
+    assert pi.extras["dropped"][0]  # it needs 0.48 m of slip

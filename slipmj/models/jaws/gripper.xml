@@ -24,7 +24,7 @@
              pairs. slipmj gives the pads a priority above the box, so these are the contact's. -->
         <geom type="capsule" size="0.005 0.01" zaxis="1 0 0" contype="0" conaffinity="1"
               condim="4" friction="0.7 0.004 0.0001" solref="0.002 1"
-              solimp="0.99 0.99 0.001 0.5 2" group="3" rgba="0.85 0.35 0.2 1"/>
+              solimp="0.99 0.99 0.001 0.5 2" rgba="0.85 0.35 0.2 1"/>
       </default>
     </default>
   </default>
