@@ -64,8 +64,8 @@ def run(args) -> int:
     check_output_folder(args.out)
     if args.video:
         check_output_file(args.video)
-    gl_library = select_gl_library()
-    scene = scene_from_args(args)  # imports mujoco: after the GL library is chosen  # before mujoco is imported (the estimate imports it)
+    gl_library = select_gl_library()  # before mujoco is imported (the estimate imports it)
+    scene = scene_from_args(args)  # imports mujoco: after the GL library is chosen
     budget.check(estimate(args, plant), force=args.force)
     from slipmj.gripper.render import render_run
     from slipmj.gripper.settings import GripperSettings

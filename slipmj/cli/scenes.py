@@ -15,5 +15,36 @@ def run(args) -> int:
 
     names = args.scene or list(sc.shipped())
     for name in names:
-        print(sc.summary(sc.resolve(name)), flush=True)
+        print(summary(sc.resolve(name)), flush=True)
     return 0
+
+
+def summary(scene) -> str:
+    """One line for ``slipmj scenes``: short name, gripper, held object and joint, contact
+    and sensing settings."""
+    import mujoco
+
+    from slipmj.gripper import model as mm
+    from slipmj.gripper import scene as sc
+
+    d = scene.description
+    model = mm.load_model(scene=scene)
+    index = sc.SceneIndex.of(model, scene)
+    joint = "free" if index.free else "slide"
+    kinds = sorted({mujoco.mjtGeom(int(model.geom_type[g])).name[7:].lower()
+                    for g in index.object_geoms})
+    solver = scene.solver("noslip")
+    stuck = f", stuck {solver.impratio_stuck:g}" if solver.impratio_stuck else ""
+    counts = index.contact_points
+    return (f"{d.name:<13} {d.gripper}; object {d.object.body!r} ({'/'.join(kinds)}, {joint} "
+            f"joint, slip {_vec(index.direction)}, usable {index.usable_slip:.3f} m); "
+            f"contacts {d.contacts} ({'+'.join(str(c) for c in counts)} points, "
+            f"{model.opt.cone and 'elliptic' or 'pyramidal'} cone, impratio "
+            f"{solver.impratio:g}{stuck}, noslip {solver.noslip_iterations}, friction across "
+            f"slip {d.cross_slip_friction}); grip {'+'.join(e.actuator for e in d.grip)}; "
+            f"sensing: {'free-joint velocity' if index.free else 'slide qvel'} along the slip, "
+            "pad netforce sensors")
+
+
+def _vec(v) -> str:
+    return "[" + " ".join(f"{x:g}" for x in v) + "]"

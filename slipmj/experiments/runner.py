@@ -488,6 +488,7 @@ def _snapshots(exp: Experiment, folder: RunFolder, *, reuse: bool,
                 result = render.render_run(
                     ctrl, kp, ki, case.plant, exp.duration, snap_dir, prefix=tag,
                     cameras=exp.snapshots.cameras or None, width=exp.snapshots.width,
-                    height=exp.snapshots.height, beside=beside)
+                    height=exp.snapshots.height, beside=beside,
+                    timestep=exp.dt, settings=exp.gripper_settings())
                 written.extend(result.snapshots)
     return written

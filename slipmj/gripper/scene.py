@@ -678,31 +678,3 @@ def _hold(model, data, index: SceneIndex) -> None:
         data.qvel[index.obj_dof : index.obj_dof + 6] = 0.0
     else:
         data.qvel[index.obj_dof] = 0.0
-
-
-def summary(scene: Scene) -> str:
-    """One line for ``slipmj scenes``: short name, gripper, held object and joint, contact
-    and sensing settings."""
-    from slipmj.gripper import model as mm
-
-    d = scene.description
-    model = mm.load_model(scene=scene)
-    index = SceneIndex.of(model, scene)
-    joint = "free" if index.free else "slide"
-    kinds = sorted({mujoco.mjtGeom(int(model.geom_type[g])).name[7:].lower()
-                    for g in index.object_geoms})
-    solver = scene.solver("noslip")
-    stuck = f", stuck {solver.impratio_stuck:g}" if solver.impratio_stuck else ""
-    counts = index.contact_points
-    return (f"{d.name:<13} {d.gripper}; object {d.object.body!r} ({'/'.join(kinds)}, {joint} "
-            f"joint, slip {_vec(index.direction)}, usable {index.usable_slip:.3f} m); "
-            f"contacts {d.contacts} ({'+'.join(str(c) for c in counts)} points, "
-            f"{model.opt.cone and 'elliptic' or 'pyramidal'} cone, impratio "
-            f"{solver.impratio:g}{stuck}, noslip {solver.noslip_iterations}, friction across "
-            f"slip {d.cross_slip_friction}); grip {'+'.join(e.actuator for e in d.grip)}; "
-            f"sensing: {'free-joint velocity' if index.free else 'slide qvel'} along the slip, "
-            "pad netforce sensors")
-
-
-def _vec(v) -> str:
-    return "[" + " ".join(f"{x:g}" for x in v) + "]"

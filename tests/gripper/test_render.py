@@ -189,3 +189,18 @@ def test_run_writes_snapshots_without_mujoco_gl(tmp_path):
     names = sorted(p.name for p in (out / "snapshots").glob("*.png"))
     assert names == [f"pi_kp10_ki30_{m}_closeup{s}.png" for m in ("end", "peak_force", "start")
                      for s in ("", "_series")]  # fig03's file asks for the series beside
+
+
+def test_the_jaws_scene_renders_through_its_description(tmp_path):
+    """The second gripper: the description's cameras and mark site, a free box slipping
+    along world x."""
+    from slipmj.gripper.render import render_run
+    from slipmj.gripper.settings import GripperSettings
+
+    out = render_run("mpi", 20.0, 30.0, Plant(), 0.5, tmp_path, width=160, height=120,
+                     settings=GripperSettings(scene="jaws"))
+    names = sorted(p.name for p in out.snapshots)
+    assert names == sorted(f"{m}_{c}.png" for m in ("start", "peak_force", "stop", "end")
+                           for c in ("side", "closeup"))
+    assert all(load(p).std() > 10.0 for p in out.snapshots)  # not blank
+    assert out.result.tsd[0] == pytest.approx(0.119332, rel=1e-4)

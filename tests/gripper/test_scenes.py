@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 import yaml
 
+from slipmj.cli.scenes import summary
 from slipmj.core.controllers import PIController
 from slipmj.core.grids import gain_grid
 from slipmj.core.plant import Plant
@@ -30,7 +31,7 @@ def test_the_shipped_scenes_are_listed_by_short_name():
     assert set(SCENES) <= set(sc.shipped())
     for name in SCENES:
         assert sc.resolve(name).name == name
-        line = sc.summary(sc.resolve(name))
+        line = summary(sc.resolve(name))
         assert "\n" not in line and line.startswith(name)
         assert ("free joint" if name == "jaws" else "slide joint") in line
 
