@@ -45,6 +45,10 @@ def test_the_installed_copy_is_the_one_imported(installed):
     assert out.returncode == 0, out.stderr
     assert Path(out.stdout.strip()).is_relative_to(site), out.stdout
     assert (site / "slipmj" / "models" / "gripper" / "scene.xml").is_file()
+    # every shipped scene travels: its MJCF, its description and its README
+    for name in ("gripper/scene.yaml", "gripper/scene_capsule.xml", "jaws/scene.xml",
+                 "jaws/gripper.xml", "jaws/scene.yaml", "jaws/README.md"):
+        assert (site / "slipmj" / "models" / name).is_file(), name
 
 
 def test_mujoco_runs_from_any_folder(installed):

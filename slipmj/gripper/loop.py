@@ -8,12 +8,15 @@ the 1-D model uses.
 
 Every control step (= every physics step, ``timestep``), for each simulation:
 
-1. write the pad pairs' friction coefficient chosen after the previous step and step
-   the physics. The bar is held only by MuJoCo's contact friction;
-2. read the slip velocity v (the ``bar_slide`` qvel, which the ``slip_vel`` sensor
-   reports; reading the state avoids an extra forward pass), the applied actuator force,
-   and from the pads' netforce contact sensors the total normal force N and the total
-   friction F of the step just taken;
+1. write every pad contact's friction coefficient chosen after the previous step (and
+   the scene's impratio while stuck, if it has one) and step the physics. The object is
+   held only by MuJoCo's contact friction;
+2. read, through the scene (:mod:`slipmj.gripper.scene`), the slip velocity v (the
+   object's joint velocity along the slip direction, for a free object relative to the
+   pads; reading the state avoids an extra forward pass), the applied total actuator
+   force, and from the pads' netforce contact sensors (one per pad, over all its contact
+   points) the total normal force N and the total friction F along the slip of the step
+   just taken;
 3. stuck or sliding, from F against the cone of the coefficient that step used
    (:func:`slipmj.gripper.friction.update_stuck`), and the coefficient for the next step
    (:func:`slipmj.gripper.friction.coefficient`: mu_static stuck, mu sliding);
