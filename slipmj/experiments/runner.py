@@ -99,9 +99,10 @@ def plan(exp: Experiment) -> list[Chunk]:
     if exp.backend is Backend.MUJOCO:
         gripper = exp.gripper_settings()
         scene = gripper.scene if gripper is not None and exp.scene is not None else None
-        model = {"files": simulation.mujoco_model_digest(scene),
+        named = () if scene is None else (scene,)  # the bar: the calls as they always were
+        model = {"files": simulation.mujoco_model_digest(*named),
                  "timestep": exp.dt or (gripper and gripper.timestep)
-                 or simulation.mujoco_timestep(scene)}
+                 or simulation.mujoco_timestep(*named)}
         if gripper is not None:  # a file that names none keeps its old keys
             model["gripper"] = {"finger_mass": gripper.finger_mass, "contact": gripper.contact}
     for case in exp.cases():
