@@ -65,8 +65,14 @@ def plan(exp: Experiment) -> list[Chunk]:
     # A MuJoCo result belongs to its model files and its step (the scene's when dt is None).
     model = None
     if exp.backend is Backend.MUJOCO:
-        model = {"files": simulation.mujoco_model_digest(),
-                 "timestep": exp.dt or simulation.mujoco_timestep()}
+        gripper = exp.gripper_settings()
+        scene = gripper.scene if gripper is not None and exp.scene is not None else None
+        named = () if scene is None else (scene,)  # the bar: the calls as they always were
+        model = {"files": simulation.mujoco_model_digest(*named),
+                 "timestep": exp.dt or (gripper and gripper.timestep)
+                 or simulation.mujoco_timestep(*named)}
+        if gripper is not None:  # a file that names none keeps its old keys
+            model["gripper"] = {"finger_mass": gripper.finger_mass, "contact": gripper.contact}
     for case in exp.cases():
         for controller in exp.controllers:
             for start in range(0, kp.size, exp.chunk_size):
@@ -165,7 +171,7 @@ def compute(exp: Experiment, chunk: Chunk, progress=None, nthread: int | None = 
         exp.backend, chunk.controller, kp[chunk.start:chunk.stop], ki[chunk.start:chunk.stop],
         chunk.case.plant, exp.duration, record=_records(exp), method=exp.method, dt=exp.dt,
         progress=progress, force=True,  # the whole run was checked by estimate_run
-        nthread=nthread,
+        nthread=nthread, gripper=exp.gripper_settings(),
     )
     return result.to_arrays()
 

@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import re
 from enum import Enum
-from typing import Annotated, Any
+from pathlib import Path
+from typing import Annotated, Any, Literal
 
 import numpy as np
 import yaml
@@ -32,7 +33,7 @@ from slipmj.core.groups import Case
 from slipmj.core.plant import FIELDS as PLANT_FIELDS
 from slipmj.core.plant import NOMINAL_DURATION, Plant, quantity
 from slipmj.core.user_controllers import load_class
-from slipmj.errors import InputError, PlantError
+from slipmj.errors import ConfigError, InputError, PlantError
 from slipmj.experiments.schema.messages import Invalid, show
 
 #: Gain pairs a ``time_response`` experiment may record (each keeps ~10^4 samples).
@@ -211,6 +212,15 @@ def _controllers_form(value):
 _BUILTIN = BUILTIN_NAMES
 
 
+class GripperSpec(_Spec):
+    """``gripper:`` of an experiment file: the MuJoCo gripper's own settings
+    (:class:`slipmj.gripper.settings.GripperSettings`)."""
+
+    finger_mass: _Positive = 0.05  # (kg)
+    contact: Literal["noslip", "coupled"] = "noslip"
+    timestep: _Positive | None = None  # (s); ``dt`` wins over it
+
+
 class Experiment(_Spec):
     """A validated experiment file; ``source`` is the file it came from."""
 
@@ -231,6 +241,10 @@ class Experiment(_Spec):
     dt: _Positive | None = None
     chunk_size: Annotated[int, Field(ge=1)] = DEFAULT_CHUNK_SIZE
     snapshots: Annotated[Snapshots | None, BeforeValidator(_snapshots_form)] = None
+    #: MuJoCo only: a shipped scene's short name or a scene description / MJCF file
+    #: (relative to the experiment file), and the gripper's settings.
+    scene: str | None = None
+    gripper: GripperSpec | None = None
     source: str = Field(default="<string>", exclude=True)
 
     @field_validator("name")
@@ -310,6 +324,9 @@ class Experiment(_Spec):
         if self.snapshots is not None and self.kind is not ExperimentKind.TIME_RESPONSE:
             raise Invalid("snapshots", "expected only in a time_response experiment (one "
                                         "picture set per gain pair)")
+        for key in ("scene", "gripper"):
+            if getattr(self, key) is not None and self.backend is not Backend.MUJOCO:
+                raise Invalid(key, "expected only with backend mujoco")
         if self.params and all(c in _BUILTIN for c in self.controller):
             raise Invalid("params", "expected only with a user's controller class (pi and "
                                      "mpi take none)")
@@ -323,6 +340,27 @@ class Experiment(_Spec):
         on every call, so they key dicts and compare with ``==``)."""
         return tuple(Controller(c, {} if c in _BUILTIN else self.params)
                      for c in self.controller)
+
+    def gripper_settings(self):
+        """The MuJoCo gripper's settings (``scene`` and ``gripper``), or None when the file
+        names neither. A scene path is read relative to the experiment file."""
+        if self.scene is None and self.gripper is None:
+            return None
+        from slipmj.gripper import scene as sc
+        from slipmj.gripper.settings import GripperSettings
+
+        chosen = {} if self.gripper is None else self.gripper.model_dump()
+        if self.scene is not None:
+            name = self.scene
+            if name not in sc.shipped() and not Path(name).is_absolute():
+                beside = Path(self.source).parent / name
+                name = str(beside.resolve()) if beside.exists() else name
+            try:
+                sc.resolve(name)
+            except sc.SceneError as err:
+                raise ConfigError(self.source, "scene", str(err)) from None
+            chosen["scene"] = name
+        return GripperSettings(**chosen)
 
     @property
     def kp(self) -> GainRange | GainValues:
