@@ -28,7 +28,7 @@ def _best_of(repeats: int, fn):
 def bench_1d(quick: bool = False) -> dict:
     """Closed form and integrator over the paper grid, with the integrator's accuracy."""
     kp, ki = paper_grid()
-    figures = {"grid_pairs": int(kp.size)}
+    figures: dict[str, float] = {"grid_pairs": int(kp.size)}
     total = 0.0
     for kind in ("pi", "mpi"):
         seconds, exact = _best_of(3, lambda k=kind: closed_form.solve(k, kp, ki))
