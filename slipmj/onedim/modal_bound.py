@@ -84,7 +84,8 @@ class Modes:
         """``c0 + c . z(t) > 0`` for all t >= 0, certified (bool (len(rows),))."""
         alpha = self.amplitudes(rows, c, z)
         size = np.abs(alpha).sum(axis=1)
-        room = c0 - size * (1 + self.slack[rows])
+        with np.errstate(invalid="ignore"):  # 0 * inf for rows without modes: no certificate
+            room = c0 - size * (1 + self.slack[rows])
         decay = self.decaying[rows] & (room > 0)
         return self.usable[rows] & (decay | ((c0 >= 0) & self._dominant(rows, alpha, +1)))
 
@@ -101,4 +102,5 @@ class Modes:
         rest = np.abs(alpha).sum(axis=1) - np.abs(top)
         lead = top.real if sign > 0 else np.abs(top.real)
         size = np.abs(alpha).sum(axis=1)
-        return self.top_real[rows] & (lead - rest > 2 * self.slack[rows] * size)
+        with np.errstate(invalid="ignore"):  # 0 * inf for rows without modes: no certificate
+            return self.top_real[rows] & (lead - rest > 2 * self.slack[rows] * size)

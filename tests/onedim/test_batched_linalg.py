@@ -51,7 +51,8 @@ def test_expm_of_the_solvers_kinds_of_mode():
     exact_nil = np.eye(3) + nil + nil @ nil / 2
     for mine, exact, m in zip(got, (exact_jordan, exact_rot, exact_nil), (jordan, rot, nil)):
         np.testing.assert_allclose(mine, exact, rtol=0, atol=2e-15 * np.abs(exact).max())
-        np.testing.assert_allclose(mine, scipy_expm(m), rtol=0, atol=2e-15 * np.abs(exact).max())
+        # scipy's result is itself squared (Pade 13): the two agree to its round-off
+        np.testing.assert_allclose(mine, scipy_expm(m), rtol=0, atol=1e-14 * np.abs(exact).max())
 
 
 def test_matvec_is_the_product_of_each_pair():
