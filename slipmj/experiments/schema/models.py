@@ -195,8 +195,8 @@ def _controllers_form(value):
     for i, name in enumerate(names):
         where = f"[{i}]" if listed else ""
         name = name.name if isinstance(name, Controller) else name
-        if not isinstance(name, str) or (":" not in name and name not in _BUILTIN):
-            raise Invalid(where, f"expected one of {', '.join(_BUILTIN)} or "
+        if not isinstance(name, str) or (":" not in name and name not in BUILTIN_NAMES):
+            raise Invalid(where, f"expected one of {', '.join(BUILTIN_NAMES)} or "
                                   f"path/to/file.py:ClassName, got {show(name)}")
         if ":" in name:
             try:
@@ -206,9 +206,6 @@ def _controllers_form(value):
     if len(set(map(str, names))) != len(names):
         raise Invalid("", "expected each controller at most once")
     return tuple(n.name if isinstance(n, Controller) else n for n in names)
-
-
-_BUILTIN = BUILTIN_NAMES
 
 
 class Experiment(_Spec):
@@ -310,7 +307,7 @@ class Experiment(_Spec):
         if self.snapshots is not None and self.kind is not ExperimentKind.TIME_RESPONSE:
             raise Invalid("snapshots", "expected only in a time_response experiment (one "
                                         "picture set per gain pair)")
-        if self.params and all(c in _BUILTIN for c in self.controller):
+        if self.params and all(c in BUILTIN_NAMES for c in self.controller):
             raise Invalid("params", "expected only with a user's controller class (pi and "
                                      "mpi take none)")
         return self
@@ -321,7 +318,7 @@ class Experiment(_Spec):
     def controllers(self) -> tuple[Controller, ...]:
         """The controllers as values: PI, MPI, or a user's class with ``params`` (equal
         on every call, so they key dicts and compare with ``==``)."""
-        return tuple(Controller(c, {} if c in _BUILTIN else self.params)
+        return tuple(Controller(c, {} if c in BUILTIN_NAMES else self.params)
                      for c in self.controller)
 
     @property
