@@ -148,9 +148,12 @@ def test_gripper_settings_from_the_command_line(capsys):
             "--duration", "1"]
     noslip = run_json(capsys, *base)
     coupled = run_json(capsys, *base, "--finger-mass", "0.001", "--contact", "coupled")
-    assert noslip["gripper"] == {"finger_mass": 0.05, "contact": "noslip", "timestep": 1e-3}
+    assert noslip["gripper"] == {"finger_mass": 0.05, "contact": "noslip", "timestep": 1e-3,
+                                 "scene": "bar"}
     assert coupled["gripper"]["finger_mass"] == 0.001 and coupled["gripper"]["contact"] == "coupled"
     assert noslip["tsd"] == pytest.approx(exact, rel=1e-3)
     assert coupled["tsd"] / exact - 1 < -0.005
     assert main(["simulate", "--finger-mass", "0.001"]) == 2
     assert "argument --finger-mass: needs --backend mujoco" in capsys.readouterr().err
+    assert main(["simulate", "--scene", "jaws"]) == 2
+    assert "argument --scene: needs --backend mujoco" in capsys.readouterr().err
