@@ -10,6 +10,7 @@ import math
 from slipmj.core.plant import NOMINAL_DURATION, Plant, quantity
 from slipmj.core.user_controllers import controller_spec, load_class
 from slipmj.errors import InputError, PlantError
+from slipmj.safe_input import BoundedLoader, Refused
 
 
 class UsageError(Exception):
@@ -107,7 +108,10 @@ def controller_from_args(args):
             raise UsageError(f"{args.prog}: error: argument --param: expected KEY=VALUE, "
                              f"got {text!r}")
         try:
-            params[key.strip()] = yaml.safe_load(value)
+            params[key.strip()] = yaml.load(value, Loader=BoundedLoader)  # noqa: S506 - safe
+        except Refused as err:
+            raise UsageError(f"{args.prog}: error: argument --param: {key.strip()}: "
+                             f"{err.reason}") from None
         except yaml.YAMLError:
             params[key.strip()] = value
     try:

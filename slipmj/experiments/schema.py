@@ -44,7 +44,6 @@ import copy
 import dataclasses
 import re
 from enum import Enum
-from pathlib import Path
 from typing import Annotated, Any, ClassVar
 
 import numpy as np
@@ -68,11 +67,15 @@ from slipmj.core.plant import FIELDS as PLANT_FIELDS
 from slipmj.core.plant import NOMINAL_DURATION, Plant, quantity
 from slipmj.core.user_controllers import ControllerSpec, controller_spec, load_class
 from slipmj.errors import ConfigError, InputError, PlantError
+from slipmj.safe_input import BoundedLoader, Refused, load_yaml, read_yaml_file
 
 #: Gain pairs a ``time_response`` experiment may record (each keeps ~10^4 samples).
 MAX_TIME_RESPONSE_PAIRS = 20
 #: Gain pairs computed and stored together; a resumed run redoes at most one chunk.
 DEFAULT_CHUNK_SIZE = 5000
+#: Most gains on one sweep axis (80 MB of float64): more are refused before any grid is
+#: made; the run's estimate (slipmj.core.budget) then judges the whole grid.
+MAX_AXIS_GAINS = 10_000_000
 
 
 class ExperimentKind(str, Enum):
@@ -134,7 +137,7 @@ class GainRange(_Spec):
 
     start: _Gain
     stop: _Gain
-    num: Annotated[int, Field(ge=1)]
+    num: Annotated[int, Field(ge=1, le=MAX_AXIS_GAINS)]
 
     @model_validator(mode="after")
     def _ordered(self):
@@ -504,6 +507,8 @@ def _message(error: dict) -> tuple[str, str]:
         bound = ctx.get("gt", ctx.get("ge"))
         what = "an integer" if isinstance(bound, int) else "a number"
         return key, f"expected {what} {'>' if 'gt' in ctx else '>='} {bound:g}, got {given!r}"
+    if kind == "less_than_equal":
+        return key, f"expected at most {ctx['le']:,}, got {given!r}"
     if kind == "enum":
         names = ctx["expected"].replace("'", "").replace(" or ", ", ")
         return key, f"expected one of {names}, got {_show(given)}"
@@ -536,8 +541,8 @@ def from_mapping(raw, source: str = "<string>", *, overridden=()) -> Experiment:
 # -- YAML, overrides and loading --------------------------------------------------------
 
 
-class _Loader(yaml.SafeLoader):
-    """SafeLoader that also reads ``1e-5`` as a float (YAML 1.2)."""
+class _Loader(BoundedLoader):
+    """SafeLoader (with slipmj.safe_input's limits) that also reads ``1e-5`` as a float."""
 
 
 _Loader.add_implicit_resolver(
@@ -552,14 +557,8 @@ _Loader.add_implicit_resolver(
 
 
 def parse_yaml(text: str, source: str = "<string>"):
-    """YAML text -> Python objects (safe loader); syntax errors become ConfigError."""
-    try:
-        return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
-    except yaml.YAMLError as err:
-        mark = getattr(err, "problem_mark", None)
-        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "?"
-        problem = getattr(err, "problem", None) or str(err).splitlines()[0]
-        raise ConfigError(source, "", f"YAML syntax error at {where}: {problem}") from None
+    """YAML text -> Python objects (safe, bounded loader); errors become ConfigError."""
+    return load_yaml(text, source, _Loader)
 
 
 def parse_override(text: str, source: str = "--set") -> tuple[str, Any]:
@@ -570,6 +569,8 @@ def parse_override(text: str, source: str = "--set") -> tuple[str, Any]:
         raise ConfigError(source, "--set", f"expected KEY=VALUE, got {text!r}")
     try:
         parsed = yaml.load(value, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
+    except Refused as err:
+        raise ConfigError(source, key, f"--set: {err.reason}") from None
     except yaml.YAMLError:
         parsed = value
     return key, parsed
@@ -619,14 +620,7 @@ def load(path, overrides=()) -> Experiment:
       overrides: ``["KEY=VALUE", ...]`` strings or ``(key, value)`` pairs.
     """
     source = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except OSError as err:
-        raise ConfigError(source, "", f"cannot read the file ({err.strerror or err})") from None
-    except UnicodeDecodeError as err:
-        raise ConfigError(source, "", f"not UTF-8 text (byte {err.start}): expected a YAML "
-                                      "experiment file") from None
-    raw = parse_yaml(text, source)
+    raw = read_yaml_file(path, _Loader)  # regular files only, bounded (slipmj.safe_input)
     pairs = [parse_override(o, source) if isinstance(o, str) else tuple(o) for o in overrides]
     if pairs:
         if raw is not None and not isinstance(raw, dict):
