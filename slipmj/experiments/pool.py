@@ -18,6 +18,9 @@ them where the package and the files are installed alike.
 
 from __future__ import annotations
 
+import os
+import socket
+import struct
 from collections.abc import Callable, Iterator, Sequence
 
 from slipmj.errors import InputError, UnavailableError
@@ -25,6 +28,16 @@ from slipmj.errors import InputError, UnavailableError
 #: Times Dask runs a chunk again after an exception in it (a lost worker does not count:
 #: Dask reschedules those by itself).
 TASK_RETRIES = 1
+#: Seconds to connect to a scheduler and to receive its greeting (Dask's handshake, ~60
+#: bytes, sent as soon as it accepts): a scheduler answers in milliseconds.
+PROBE_TIMEOUT = 5.0
+#: Largest greeting believed, bytes: Dask's is under 100; a peer that announces more
+#: (garbage read as a length once announced 3 EiB) is not a Dask scheduler.
+MAX_GREETING_BYTES = 64 * 1024
+#: Local worker processes per core at most (each is a Python process of ~100 MB).
+MAX_WORKERS_PER_CORE = 4
+#: Dask's protocols that reach another process (not inproc); HOST:PORT means tcp.
+SCHEMES = ("tcp", "tls", "ucx", "ws", "wss")
 
 
 class SerialPool:
@@ -49,8 +62,11 @@ class DaskPool:
     worker processes (one thread each).
 
     Raises:
-      UnavailableError: dask.distributed is not installed, or the scheduler cannot be
-        reached.
+      UnavailableError: dask.distributed is not installed, the scheduler cannot be
+        reached, or what answers at ``address`` is not a Dask scheduler
+        (:func:`check_scheduler`, within :data:`PROBE_TIMEOUT`).
+      InputError: ``address`` is not a Dask address, or ``workers`` is past
+        :data:`MAX_WORKERS_PER_CORE` per core.
     """
 
     #: One MuJoCo thread per task: the cluster's parallelism is its workers.
@@ -66,19 +82,26 @@ class DaskPool:
             raise UnavailableError("running on a Dask cluster needs dask.distributed: pip "
                                    "install 'slipmj[distributed]'") from None
         self._cluster = None
+        if address is not None:
+            check_scheduler(address, timeout=min(timeout, PROBE_TIMEOUT))
+        else:
+            most = MAX_WORKERS_PER_CORE * (os.cpu_count() or 1)
+            if workers is None or not 1 <= workers <= most:
+                raise InputError(f"workers: expected a number from 1 to {most} ("
+                                 f"{MAX_WORKERS_PER_CORE} per core of this machine), got "
+                                 f"{workers}")
         try:
             if address is not None:
                 self.client = Client(address, timeout=timeout)
             else:
-                if workers < 1:
-                    raise InputError(f"workers: expected a number >= 1, got {workers}")
                 self._cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
                                              processes=True, dashboard_address=None)
                 self.client = Client(self._cluster)
-        except OSError as err:  # includes timeouts connecting to the scheduler
+        except Exception as err:  # noqa: BLE001 - whatever Dask raises (timeouts are OSError)
             self.close()
+            reason = " ".join(str(err).split()) or type(err).__name__
             raise UnavailableError(f"cannot reach the Dask scheduler at {address}: "
-                                   f"{err}") from None
+                                   f"{reason}") from None
         self.address = address
 
     def run(self, fn: Callable, tasks: Sequence[tuple]) -> Iterator[tuple[int, object]]:
@@ -104,3 +127,91 @@ class DaskPool:
         n = len(self.client.scheduler_info().get("workers", {}))
         where = f"the Dask scheduler at {self.address}" if self.address else "a local cluster"
         return f"{where} ({n} worker(s))"
+
+
+def check_scheduler(address: str, *, timeout: float = PROBE_TIMEOUT) -> None:
+    """Refuses, in one line, an ``address`` that is not a Dask scheduler's, before Dask
+    itself connects (Dask waits on a peer that says nothing, and believes the length a
+    peer sending garbage announces).
+
+    ``tcp://HOST:PORT`` (or ``HOST:PORT``) is probed: connected to within ``timeout``
+    seconds, it must send Dask's greeting (frames holding a msgpack mapping with
+    ``compression`` and ``python``) within ``timeout``. Other Dask protocols (tls, ucx,
+    ...) are left to Dask, with its own timeout.
+
+    Raises:
+      InputError: the address is not of a Dask protocol, or has no port.
+      UnavailableError: nothing answers there, or what answers is not Dask.
+    """
+    scheme, sep, rest = address.partition("://")
+    if not sep:
+        scheme, rest = "tcp", address
+    if scheme not in SCHEMES:
+        raise InputError(f"--scheduler {address}: unknown protocol {scheme!r} (expected "
+                         f"tcp://HOST:PORT; Dask also speaks {', '.join(SCHEMES[1:])})")
+    if scheme != "tcp":
+        return
+    host, colon, port = rest.rpartition(":")
+    host = host.strip("[]")  # [::1]:8786
+    if not colon or not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise InputError(f"--scheduler {address}: expected tcp://HOST:PORT (a port from 1 "
+                         "to 65535)")
+    where = f"the Dask scheduler at {address}"
+    received = [0]  # bytes the peer sent, for the message
+    try:
+        with socket.create_connection((host, int(port)), timeout=timeout) as conn:
+            conn.settimeout(timeout)
+            greeting = _read_greeting(conn, received)
+    except TimeoutError:
+        said = (f"sent {received[0]} byte(s), then nothing more," if received[0] else
+                "said nothing")
+        raise UnavailableError(f"{where} {said} within {timeout:g} s (a Dask scheduler "
+                               "greets at once): is it a Dask scheduler?") from None
+    except OSError as err:
+        raise UnavailableError(f"cannot reach {where}: {err.strerror or err}") from None
+    if greeting is None:
+        raise UnavailableError(f"{where} does not speak Dask's protocol (it answered "
+                               "something else): is it a Dask scheduler?")
+
+
+def _read_greeting(conn: socket.socket, received: list[int]) -> dict | None:
+    """Dask's handshake as sent by a server (distributed.comm.tcp): a length (uint64),
+    then frames: their count, their lengths (uint64 each), and the msgpack message. None
+    where the bytes are not that. ``received[0]`` counts the bytes read."""
+    head = _recv(conn, 8, received)
+    if head is None:
+        return None
+    (total,) = struct.unpack("Q", head)
+    if not 16 <= total <= MAX_GREETING_BYTES:
+        return None
+    body = _recv(conn, total, received)
+    if body is None:
+        return None
+    (nframes,) = struct.unpack_from("Q", body)
+    if not 1 <= nframes <= 16 or len(body) < 8 * (1 + nframes):
+        return None
+    lengths = struct.unpack_from(f"{nframes}Q", body, 8)
+    start = 8 * (1 + nframes)
+    if sum(lengths) != len(body) - start:
+        return None
+    try:
+        import msgpack  # type: ignore[import-untyped]  # Dask's own dependency
+
+        message = msgpack.unpackb(body[start:start + lengths[0]], raw=False)
+    except Exception:  # noqa: BLE001 - any failure to decode means "not Dask"
+        return None
+    if not isinstance(message, dict) or not {"compression", "python"} <= set(message):
+        return None
+    return message
+
+
+def _recv(conn: socket.socket, n: int, received: list[int]) -> bytes | None:
+    """Exactly ``n`` bytes, or None if the peer closes first."""
+    data = b""
+    while len(data) < n:
+        chunk = conn.recv(n - len(data))
+        if not chunk:
+            return None
+        data += chunk
+        received[0] += len(chunk)
+    return data
