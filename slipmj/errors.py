@@ -78,3 +78,15 @@ class UnavailableError(SlipmjError, RuntimeError):
 
 class SimulationError(SlipmjError, RuntimeError):
     """A simulation blew up or left the physical range it is valid in."""
+
+
+class ControllerError(SlipmjError, RuntimeError):
+    """A user's controller class raised or called ``sys.exit`` while being loaded, built,
+    reset or stepped; the message names the class, the method and the exception (the
+    original is its ``__cause__``, shown by ``slipmj --debug``)."""
+
+
+def one_line(text: str) -> str:
+    """``text`` with its line breaks (and runs of blanks) folded into single spaces: an
+    error from elsewhere (MuJoCo, a user's class) may span lines; slipmj's are one."""
+    return " ".join(str(text).split())

@@ -8,20 +8,28 @@ stderr, ``slipmj <command>: error: <what>: <why>``:
   exit status 2;
 * a simulation that blew up: exit status 1;
 * Ctrl-C: ``slipmj: interrupted``, exit status 130 (finished chunks stay stored);
-* a closed pipe (``slipmj feasible ... | head -1``): quietly, exit status 141.
+* a closed pipe (``slipmj feasible ... | head -1``): quietly, exit status 141;
+* an error slipmj did not foresee (a bug): ``unexpected error: <Type>: <what>``, exit
+  status 2, never a traceback.
+
+An error's text from elsewhere (MuJoCo, a user's controller) is folded into one line.
+``--debug`` (anywhere on the command line) or ``SLIPMJ_DEBUG=1`` prints the traceback
+before the line.
 
 Warnings (``warnings.warn`` in the domain) print as ``slipmj <command>: warning: ...``.
 """
 
 from __future__ import annotations
 
+import argparse
 import os
 import sys
+import traceback
 import warnings
 
 from slipmj.cli import bench, crossval, feasible, quickstart, render, report, run, simulate
 from slipmj.cli.options import Parser, UsageError
-from slipmj.errors import LimitError, SimulationError, SlipmjError
+from slipmj.errors import LimitError, SimulationError, SlipmjError, one_line
 
 #: The subcommands, in the order ``slipmj --help`` lists them.
 COMMANDS = (quickstart, simulate, run, feasible, report, render, crossval, bench)
@@ -30,10 +38,21 @@ COMMANDS = (quickstart, simulate, run, feasible, report, render, crossval, bench
 def build_parser() -> Parser:
     parser = Parser(prog="slipmj", description="Slip-suppression grip control (PI and "
                     "monotonic PI) in an exact 1-D Coulomb model and in MuJoCo.")
+    parser.add_argument("--debug", action="store_true", help="on an error, also print its "
+                        "traceback (or set SLIPMJ_DEBUG=1)")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
     for command in COMMANDS:
         command.register(sub)
+    for p in sub.choices.values():  # also after the subcommand; SUPPRESS keeps the top's
+        p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                       help=argparse.SUPPRESS)
     return parser
+
+
+def debugging(argv) -> bool:
+    """--debug anywhere in ``argv``, or SLIPMJ_DEBUG set to anything but "", "0"."""
+    args = sys.argv[1:] if argv is None else list(argv)
+    return "--debug" in args or os.environ.get("SLIPMJ_DEBUG", "") not in ("", "0")
 
 
 def describe_os_error(err: OSError) -> str:
@@ -47,26 +66,36 @@ def describe_os_error(err: OSError) -> str:
 
 def main(argv=None) -> int:
     prog = "slipmj"
+    debug = debugging(argv)
 
     def show_warning(message, category, filename, lineno, file=None, line=None):
-        print(f"{prog}: warning: {message}", file=sys.stderr)
+        print(f"{prog}: warning: {one_line(message)}", file=sys.stderr)
+
+    def fail(text: str, status: int, err: BaseException) -> int:
+        if debug:
+            traceback.print_exception(err, file=sys.stderr)
+        print(f"{prog}: error: {one_line(text)}", file=sys.stderr)
+        return status
 
     try:
         with warnings.catch_warnings():
             warnings.showwarning = show_warning
             args = build_parser().parse_args(argv)
             prog = args.prog = f"slipmj {args.command}"
-            status = args.func(args)
+            try:
+                status = args.func(args)
+            except SystemExit as err:  # deep inside a command (--help's exit is parse_args')
+                return fail(f"unexpected exit (sys.exit({err.code!r})) before the command "
+                            "finished", 2, err)
             # A reader that went away shows here, inside the handlers below, and not as
             # a traceback from Python's own flush at exit.
             sys.stdout.flush()
             return status
     except UsageError as err:
-        print(err, file=sys.stderr)
+        print(one_line(err), file=sys.stderr)
         return 2
     except SimulationError as err:
-        print(f"{prog}: error: {err}", file=sys.stderr)
-        return 1
+        return fail(str(err), 1, err)
     except BrokenPipeError:
         # The reader went away (``| head``): say nothing more, and keep Python's own
         # flush at exit from failing on the closed stdout.
@@ -74,25 +103,22 @@ def main(argv=None) -> int:
         os.dup2(devnull, sys.stdout.fileno())
         return 141
     except LimitError as err:
-        print(f"{prog}: error: {err}; --force runs it anyway", file=sys.stderr)
-        return 2
+        return fail(f"{err}; --force runs it anyway", 2, err)
     except SlipmjError as err:
-        print(f"{prog}: error: {err}", file=sys.stderr)
-        return 2
-    except MemoryError:
-        print(f"{prog}: error: out of memory (the estimate was too low): use a smaller grid, "
-              "a shorter run or a larger step", file=sys.stderr)
-        return 2
+        return fail(str(err), 2, err)
+    except MemoryError as err:
+        return fail("out of memory (the estimate was too low): use a smaller grid, a shorter "
+                    "run or a larger step", 2, err)
     except UnicodeDecodeError as err:
-        print(f"{prog}: error: not UTF-8 text ({err.reason} at byte {err.start})",
-              file=sys.stderr)
-        return 2
+        return fail(f"not UTF-8 text ({err.reason} at byte {err.start})", 2, err)
     except OSError as err:
-        print(f"{prog}: error: {describe_os_error(err)}", file=sys.stderr)
-        return 2
+        return fail(describe_os_error(err), 2, err)
     except KeyboardInterrupt:
         print("slipmj: interrupted", file=sys.stderr)
         return 130
+    except Exception as err:  # noqa: BLE001 - the last guard: one line, never a traceback
+        return fail(f"unexpected error: {type(err).__name__}: {err} (a bug in slipmj or "
+                    "below it; --debug shows where)", 2, err)
 
 
 if __name__ == "__main__":

@@ -13,6 +13,7 @@ refuses the arguments) are :class:`~slipmj.errors.InputError`, one line.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import importlib
 import importlib.util
@@ -24,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from slipmj.core.controllers import ControllerKind, PIController
-from slipmj.errors import InputError, SimulationError
+from slipmj.errors import ControllerError, InputError, SimulationError, SlipmjError, one_line
 
 
 @dataclass(frozen=True)
@@ -90,11 +91,50 @@ class ControllerSpec:
         kp, ki = (np.array(g, dtype=float) for g in np.broadcast_arrays(
             np.atleast_1d(np.asarray(kp, float)), np.atleast_1d(np.asarray(ki, float))))
         try:
-            obj = cls(kp=kp.copy(), ki=ki.copy(), **dict(self.params))
-        except TypeError as err:
+            with user_code(self.name, "__init__"):
+                obj = cls(kp=kp.copy(), ki=ki.copy(), **dict(self.params))
+        except ControllerError as err:
+            if not isinstance(err.__cause__, TypeError):
+                raise
             raise InputError(f"controller: {self.name}: cannot be built as "
-                             f"{cls.__name__}(kp=..., ki=..., **params): {err}") from None
+                             f"{cls.__name__}(kp=..., ki=..., **params): "
+                             f"{one_line(err.__cause__)}") from None
         return CheckedController(obj, self.name, kp, ki)
+
+
+class user_code:  # noqa: N801 - used as a context manager, like contextlib's
+    """Runs a user's code (``with user_code(name, method): ...``) so that it cannot break
+    slipmj's own output: what it prints goes to stderr (stdout may be ``--json``), and an
+    exception or ``sys.exit`` in it becomes :class:`~slipmj.errors.ControllerError`, one
+    line naming ``name``, ``method`` and the exception. slipmj's own errors (raised by
+    the checks inside) and Ctrl-C pass unchanged.
+
+    Cheap enough for every control step: two attribute writes and a ``try``.
+    """
+
+    __slots__ = ("name", "method", "_stdout")
+
+    def __init__(self, name: str, method: str):
+        self.name, self.method = name, method
+
+    def __enter__(self):
+        self._stdout = sys.stdout
+        sys.stdout = sys.stderr
+        return self
+
+    def __exit__(self, kind, err, tb) -> bool:
+        sys.stdout = self._stdout
+        if err is None or isinstance(err, (SlipmjError, KeyboardInterrupt)):
+            return False
+        if isinstance(err, SystemExit):
+            what = f"called sys.exit({err.code!r}) (a controller returns forces; it " \
+                   "cannot end slipmj)"
+        elif isinstance(err, Exception):
+            text = one_line(err)
+            what = f"raised {type(err).__name__}" + (f": {text}" if text else "")
+        else:
+            return False  # GeneratorExit and the like: Python's own business
+        raise ControllerError(f"controller: {self.name}: {self.method} {what}") from err
 
 
 def controller_spec(controller, params=None) -> ControllerSpec:
@@ -131,27 +171,43 @@ def load_class(name: str):
 def _load_file(path: str):
     file = Path(path)
     if not file.is_file():
-        raise InputError(f"controller: {path}: no such file")
+        what = "no such file" if not file.exists() else "not a regular file"
+        raise InputError(f"controller: {path}: {what}")
     key = "slipmj_user_controller_" + hashlib.sha256(
         str(file.resolve()).encode()).hexdigest()[:12]
     if key in sys.modules:
         return sys.modules[key]
     spec = importlib.util.spec_from_file_location(key, file)
     module = importlib.util.module_from_spec(spec)
-    try:
+    with _loading(path, imports_pass=False):
         spec.loader.exec_module(module)
-    except Exception as err:  # the user's file: whatever it raises, say where
-        raise InputError(f"controller: {path}: cannot be loaded "
-                         f"({type(err).__name__}: {err})") from None
     sys.modules[key] = module
     return module
 
 
 def _import(module_name: str):
     try:
-        return importlib.import_module(module_name)
+        with _loading(module_name, imports_pass=True):
+            return importlib.import_module(module_name)
     except ImportError as err:
-        raise InputError(f"controller: cannot import {module_name} ({err})") from None
+        raise InputError(f"controller: cannot import {module_name} ({one_line(err)})") from None
+
+
+@contextlib.contextmanager
+def _loading(where: str, *, imports_pass: bool):
+    """A user's file or module runs its top level: whatever it raises (or a sys.exit)
+    is one InputError naming ``where``; with ``imports_pass`` an ImportError passes, for
+    the caller to word."""
+    try:
+        with user_code(where, "loading"):
+            yield
+    except ControllerError as err:
+        cause = err.__cause__
+        if imports_pass and isinstance(cause, ImportError):
+            raise cause from None
+        why = (f"it calls sys.exit({cause.code!r})" if isinstance(cause, SystemExit) else
+               f"{type(cause).__name__}: {one_line(cause)}")
+        raise InputError(f"controller: {where}: cannot be loaded ({why})") from cause
 
 
 class CheckedController:
@@ -182,7 +238,9 @@ class CheckedController:
         return force
 
     def reset(self, velocity) -> np.ndarray:
-        return self._checked(self.inner.reset(np.array(velocity, dtype=float)), "reset")
+        with user_code(self.name, "reset"):
+            return self._checked(self.inner.reset(np.array(velocity, dtype=float)), "reset")
 
     def step(self, velocity, dt: float) -> np.ndarray:
-        return self._checked(self.inner.step(np.array(velocity, dtype=float), dt), "step")
+        with user_code(self.name, "step"):
+            return self._checked(self.inner.step(np.array(velocity, dtype=float), dt), "step")
