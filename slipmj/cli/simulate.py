@@ -28,8 +28,9 @@ def register(sub) -> None:
                    help="model (%(default)s)")
     add_gain_options(p)
     add_plant_options(p)
-    p.add_argument("--method", choices=[m.value for m in Method], default="auto",
-                   help="1-D only: exact solver where it applies, else the integrator")
+    p.add_argument("--method", choices=[m.value for m in Method], default=None,
+                   help="1-D only: exact solver where it applies, else the integrator "
+                        "(auto)")
     p.add_argument("--dt", type=positive, default=None,
                    help="integration step (1-D) or MuJoCo timestep, s")
     p.add_argument("--finger-mass", type=positive, default=None, metavar="KG",
@@ -61,6 +62,10 @@ def run(args) -> int:
     plant = plant_from_args(args)
     controller = controller_from_args(args)
     gripper = _gripper(args)
+    if args.method is not None and args.backend != "1d":  # the mirror of --finger-mass's
+        raise UsageError(f"{args.prog}: error: argument --method: needs --backend 1d (MuJoCo "
+                         "has one solver; its step is --dt)")
+    args.method = args.method or Method.AUTO.value
     if args.plot:  # before the run: a plot that cannot be written fails now, not after it
         from slipmj.figures.canvas import image_format
 

@@ -371,6 +371,9 @@ class Experiment(_Spec):
         if self.snapshots is not None and self.kind is not ExperimentKind.TIME_RESPONSE:
             raise _Invalid("snapshots", "expected only in a time_response experiment (one "
                                         "picture set per gain pair)")
+        if self.method is not Method.AUTO and self.backend is not Backend.ONE_D:
+            raise _Invalid("method", f"expected only with backend 1d (MuJoCo has one "
+                                     f"solver; its step is dt), got {self.method.value}")
         if self.params and all(c in _BUILTIN for c in self.controller):
             raise _Invalid("params", "expected only with a user's controller class (pi and "
                                      "mpi take none)")

@@ -141,8 +141,14 @@ def check_contact_frame(model: mujoco.MjModel) -> None:
     mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
     mujoco.mj_step(model, data, nstep=5)
     if data.ncon != len(PAD_PAIRS):
+        step = model.opt.timestep
+        # The packaged grasp holds up to 0.05 s steps and loses its pads from 0.1 s on
+        # (measured): past the file's step, the step is the likely cause, so name it.
+        hint = (f" at timestep {step:g} s: the step is too large for the grasp to settle "
+                f"(the model's is {DEFAULT_TIMESTEP:g} s); give a smaller timestep (--dt, "
+                "an experiment's dt)" if step > DEFAULT_TIMESTEP else "")
         raise ModelError(f"the pads make {data.ncon} contact(s) with the bar at the home "
-                         f"keyframe, expected {len(PAD_PAIRS)}")
+                         f"keyframe, expected {len(PAD_PAIRS)}{hint}")
     for i in range(data.ncon):
         frame = np.asarray(data.contact[i].frame).reshape(3, 3)  # rows: normal, t1, t2
         if not (abs(abs(frame[0, 0]) - 1) < 1e-9 and abs(abs(frame[1, 1]) - 1) < 1e-9

@@ -24,6 +24,7 @@ MPI peak (N) and mode (0 stuck, +1/-1 sliding down/up). With lag, f_n(0) follows
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -172,6 +173,47 @@ def step_size(plant: Plant, dt: float = DEFAULT_DT) -> float:
     return dt
 
 
+#: dt over the loop's fastest time constant (:func:`loop_ratio`) past which the
+#: integrator warns: the law evaluated continuously (RK4 with located events) and a
+#: user's class stepped every dt (a sampled-data loop, one step late like MuJoCo's).
+#: Measured against the closed form on a 10 x 10 grid of the paper's gains, PI and MPI,
+#: v0 = 1 and 3 m/s, dt 1 ms .. 0.5 s: RK4's worst MNF/TSD error stays below 0.5 % up
+#: to r = 0.3 (0.46 %), and is about 6 r^2 up to r = 1 (5.2 % at r < 1, 65 % at r < 3);
+#: the sampled loop's is about 0.4 r (examples/user_pi.py, 6 x 6 grid, dt 0.3 ms ..
+#: 0.1 s), like MuJoCo's (slipmj.gripper.sanity.LOOP_WARN).
+RK4_WARN = 0.3  # (-)
+RK4_ERROR_PER_RATIO2 = 0.06  # (-)
+SAMPLED_WARN = 0.1  # (-)
+SAMPLED_ERROR_PER_RATIO = 0.4  # (-)
+
+
+def loop_ratio(kp, ki, plant: Plant, dt: float) -> np.ndarray:
+    """dt over the loop's fastest time constant, ``(n,)`` (-): the larger of
+    ``dt mu K_P / m`` (the slip's decay) and ``dt sqrt(mu K_I / m)`` (its oscillation)."""
+    rate = np.maximum(plant.mu * np.abs(np.asarray(kp, float)) / plant.mass,
+                      np.sqrt(plant.mu * np.abs(np.asarray(ki, float)) / plant.mass))
+    return dt * np.atleast_1d(rate)
+
+
+def check_step(kp, ki, plant: Plant, dt: float, *, sampled: bool) -> None:
+    """Warns where the step ``dt`` (s) is too coarse for the loop (see :data:`RK4_WARN`),
+    with the error to expect and the step that would do."""
+    r = loop_ratio(kp, ki, plant, dt)
+    limit = SAMPLED_WARN if sampled else RK4_WARN
+    coarse = r > limit
+    if not coarse.any():
+        return
+    worst = float(r.max())
+    error = SAMPLED_ERROR_PER_RATIO * worst if sampled else RK4_ERROR_PER_RATIO2 * worst**2
+    what = ("the answer may be wrong by tens of percent or more" if error > 0.3 else
+            f"expect MNF and TSD errors up to about {100 * error:.2g} %")
+    warnings.warn(
+        f"{int(coarse.sum())} simulation(s) have a control loop too fast for the 1-D "
+        f"integrator's step dt = {dt:g} s: dt mu K_P / m (or dt sqrt(mu K_I / m)) up to "
+        f"{worst:.3g} (> {limit:g}); {what}; use a step (--dt, an experiment's dt) below "
+        f"{dt * limit / worst:.2g} s", stacklevel=3)
+
+
 def step_count(duration: float, dt: float) -> int:
     """Steps to cover ``duration`` s: at least one, however short the run."""
     return max(1, math.ceil(duration / dt - 1e-9))
@@ -230,6 +272,7 @@ def simulate(
     if dt <= 0 or duration <= 0:
         raise InputError(f"dt and duration: expected values > 0 s, got {dt!r} and {duration!r}")
     dt = step_size(plant, dt)
+    check_step(kp, ki, plant, dt, sampled=sampled)
     steps = step_count(duration, dt)  # the last step is shortened to end at duration
     noise = BandLimitedWhiteNoise(plant.noise_psd, plant.noise_dt, duration, plant.seed)
     dyn = _Dynamics(controller, plant, sampled=sampled)
