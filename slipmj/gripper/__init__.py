@@ -3,3 +3,7 @@ closed control loop, sweeps over gains and plants, headless rendering and the vi
 
 Importing this package imports ``mujoco``; the 1-D model never does.
 """
+
+from slipmj.gripper.gl import tolerate_bad_mujoco_gl
+
+tolerate_bad_mujoco_gl()  # before any module of this package imports mujoco

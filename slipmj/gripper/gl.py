@@ -36,6 +36,38 @@ class GLUnavailable(UnavailableError):
     """No OpenGL library can render offscreen here."""
 
 
+#: Values of MUJOCO_GL that ``import mujoco`` accepts on Linux (mujoco.rendering.classic.
+#: gl_context); any other value makes the import itself fail, even for a command that
+#: never renders.
+MUJOCO_GL_VALUES = ("egl", "osmesa", "glfw", "glx", "enable", "enabled", "on", "true", "1",
+                    "disable", "disabled", "off", "false", "0", "")
+#: What the user had set MUJOCO_GL to, where it was not a value MuJoCo knows (None: fine).
+_rejected: str | None = None
+
+
+def tolerate_bad_mujoco_gl() -> None:
+    """Lets ``import mujoco`` succeed whatever MUJOCO_GL says: an unknown value (which
+    makes the import raise) is replaced by ``disable`` (no rendering) and remembered, so
+    that only a command that renders fails, with one line naming the value
+    (:func:`select_gl_library`). Called when slipmj.gripper is imported, before mujoco."""
+    global _rejected
+    value = os.environ.get("MUJOCO_GL")
+    if value is None or value.strip().lower() in MUJOCO_GL_VALUES:
+        return
+    if "mujoco" not in sys.modules:
+        _rejected = value
+        os.environ["MUJOCO_GL"] = "disable"
+
+
+def check_gl_value() -> None:
+    """Raises GLUnavailable, naming the value, if MUJOCO_GL was one MuJoCo does not know."""
+    if _rejected is not None:
+        raise GLUnavailable(f"MUJOCO_GL={_rejected!r} is not a GL library MuJoCo knows "
+                            f"(expected one of {', '.join(GL_LIBRARIES)} for headless "
+                            "rendering, or glfw with a display; unset it to let slipmj "
+                            "choose)")
+
+
 def gl_library_works(name: str, timeout: float = 60.0) -> bool:
     """True if MuJoCo can create an offscreen context with backend ``name``."""
     env = dict(os.environ, MUJOCO_GL=name)
@@ -59,6 +91,7 @@ def select_gl_library() -> str:
       GLUnavailable: with the packages to install, if neither EGL nor OSMesa works,
         or if mujoco was imported before a backend could be chosen.
     """
+    check_gl_value()
     chosen = os.environ.get("MUJOCO_GL", "").strip().lower()
     if chosen:
         return chosen

@@ -106,6 +106,9 @@ class Painter:
     def __init__(self, model, recording: Recording, width: int, height: int):
         import mujoco  # after slipmj.gripper.gl.select_gl_library() has set MUJOCO_GL
 
+        from slipmj.gripper.gl import check_gl_value
+
+        check_gl_value()  # MUJOCO_GL=bogus: say so, not "cannot render with 'disable'"
         if width > model.vis.global_.offwidth or height > model.vis.global_.offheight:
             raise InputError(
                 f"image {width}x{height} exceeds the model's offscreen buffer "
