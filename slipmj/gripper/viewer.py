@@ -6,7 +6,7 @@ import re
 import time
 import warnings
 
-from slipmj.core.controllers import ControllerKind
+from slipmj.core.controllers import MPI, Controller
 from slipmj.core.plant import NOMINAL_DURATION, Plant
 from slipmj.core.results import RunResult
 from slipmj.errors import UnavailableError, one_line
@@ -14,7 +14,7 @@ from slipmj.gripper.simulate import simulate_single
 
 
 def view(
-    kind: ControllerKind | str = "mpi",
+    controller: Controller | str = MPI,
     kp: float = 20.0,
     ki: float = 30.0,
     plant: Plant = Plant(),
@@ -48,8 +48,8 @@ def view(
             time.sleep(ahead)
 
     try:
-        return simulate_single(kind, kp, ki, plant, duration, timestep=timestep, callback=sync,
-                               settings=settings)
+        return simulate_single(controller, kp, ki, plant, duration, timestep=timestep,
+                               callback=sync, settings=settings)
     finally:
         if state["viewer"] is not None:
             state["viewer"].close()

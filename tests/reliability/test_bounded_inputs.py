@@ -13,7 +13,7 @@ import yaml
 from slipmj import safe_input
 from slipmj.cli import main
 from slipmj.errors import ConfigError
-from slipmj.experiments import schema
+from slipmj.experiments.schema import models as schema
 
 EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 FIG08 = EXPERIMENTS / "fig08_mpi_pareto.yaml"
