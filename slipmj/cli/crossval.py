@@ -58,7 +58,7 @@ def run(args) -> int:
     folder = RunFolder(args.out)
     folder.check_writable()  # before an hour of MuJoCo, not after it
     rows = []
-    with folder.lock(wait=args.wait):
+    with folder.lock(wait=args.wait, command="crossval"):
         for controller in args.controller:
             results = {}
             for mass in masses:
@@ -79,6 +79,7 @@ def run(args) -> int:
                   "duration": args.duration, "variations": list(plants),
                   "gripper": {"finger_mass": masses, "contact": args.contact,
                               "timestep": args.timestep}}
+        folder.unseal()  # stopping while writing leaves no manifest, never a mix
         folder.write_config(yaml.safe_dump(config, sort_keys=False))
         folder.write_table(CROSSVAL_FILE, json.dumps({"rows": rows}, indent=1) + "\n")
         folder.write_manifest([CONFIG, CROSSVAL_FILE])

@@ -108,6 +108,7 @@ def _run_locked(exp: Experiment, folder: RunFolder, t0: float, progress, on_chun
     # Everything below is written only now, and the manifest after the numbers: until
     # it is, readers see the previous finished run (or files that do not match it).
     vary_key = exp.vary.key if exp.vary else ""
+    folder.unseal()  # a run that stops while writing leaves no manifest, never a mix
     folder.write_config(config_text)
     folder.write_table(RESULTS, tables.results_table(groups, vary_key))
     folder.write_table(PARETO, tables.pareto_table(groups, vary_key))

@@ -22,18 +22,33 @@ through :meth:`RunFolder.read_bytes`, which checks it against the manifest and r
 :class:`~slipmj.errors.RunFolderError` while a run is writing the folder).
 
 Every file is written atomically (:mod:`slipmj.atomic`).
+
+A run folder is slipmj's alone:
+
+* **No links.** A symbolic link among its files (``.lock``, a table, ``parts/`` or a
+  file in it) is refused before anything is written, and never followed when reading:
+  a link could make a run write outside the folder (a linked ``.lock`` once overwrote a
+  file elsewhere with a pid).
+* **One command per folder.** The writer that takes the lock first leaves ``.slipmj``
+  (``{"command": "run"}``), and the manifest names the command too; another command
+  (``slipmj crossval --out`` over a sweep) refuses to write there.
+* **Finished or refused.** A writer removes the manifest before it rewrites the tables,
+  so a run that fails midway leaves a folder without one; readers
+  (:meth:`RunFolder.require_folder`) refuse every folder without a manifest, saying
+  whether a run stopped there unfinished.
 """
 
 from __future__ import annotations
 
 import contextlib
+import errno
 import fcntl
 import hashlib
 import io
 import json
 import os
 import shutil
-import warnings
+import stat
 from pathlib import Path
 
 import numpy as np
@@ -43,6 +58,7 @@ from slipmj.atomic import atomic_write, check_output_folder
 from slipmj.errors import DamagedFileError, OutputError, RunFolderError
 from slipmj.experiments.tables import decode_utf8 as _decode
 from slipmj.experiments.tables import parse_table
+from slipmj.safe_input import BoundedLoader, NotRegularFile, Refused, read_file
 
 CONFIG = "config.yaml"
 RESULTS = "results.csv"
@@ -51,6 +67,13 @@ TIMESERIES = "timeseries.npz"
 RUN_INFO = "run.json"
 MANIFEST = "manifest.json"
 LOCK = ".lock"
+#: Left by the first command that writes the folder: ``{"command": "run"}``.
+OWNER = ".slipmj"
+#: Largest file of a run folder read back, bytes (the paper's grid: results.csv ~10 MB).
+MAX_RUN_FILE_BYTES = 4 << 30
+#: Names a run folder may hold (files and folders), each checked for links.
+_OWN_NAMES = (CONFIG, RESULTS, PARETO, TIMESERIES, RUN_INFO, MANIFEST, LOCK, OWNER,
+              "parts", "figures", "snapshots")
 #: Bumped when manifest.json changes meaning.
 MANIFEST_FORMAT = 1
 
@@ -66,6 +89,7 @@ class RunFolder:
         self.path = Path(path)
         self._manifest: dict | None = None
         self._manifest_read = False
+        self._command: str | None = None  # the command holding the lock, once claimed
 
     def __repr__(self) -> str:
         return f"RunFolder({str(self.path)!r})"
@@ -99,11 +123,38 @@ class RunFolder:
         return self.has(name) or name in (self.manifest() or {})
 
     def require_folder(self) -> None:
-        """Raises :class:`RunFolderError` unless the folder exists (for readers)."""
+        """Raises :class:`RunFolderError` unless the folder holds a finished run: it
+        exists, and has a manifest (for readers; a folder without one was made by hand,
+        by an older slipmj, or by a run that stopped before it finished)."""
         if not self.path.exists():
             raise RunFolderError(f"{self.path}: no such folder")
         if not self.path.is_dir():
             raise RunFolderError(f"{self.path}: is a file, expected a run folder")
+        _no_link(self.file(MANIFEST))
+        if self.manifest() is None:
+            writer = self.writer()
+            if writer is not None:
+                raise RunFolderError(f"{self.path}: a slipmj run{writer} is writing it now; "
+                                     "read it when that run ends")
+            why = ("the slipmj command that writes it stopped before it finished"
+                   if self.file(OWNER).is_file() else
+                   "not a finished slipmj run folder (made by hand or by an older slipmj)")
+            raise RunFolderError(f"{self.path}: no {MANIFEST}: {why}; rerun slipmj run into "
+                                 "it (finished chunks are reused)")
+
+    def check_no_links(self) -> None:
+        """Raises :class:`RunFolderError` if any of the folder's own names, or a file in
+        its ``parts/``, ``figures/`` or ``snapshots/``, is a symbolic link."""
+        if not self.path.is_dir():
+            return
+        for name in _OWN_NAMES:
+            _no_link(self.file(name))
+        for sub in (self.parts_dir, self.figures_dir, self.snapshots_dir):
+            if sub.is_dir():
+                with os.scandir(sub) as entries:
+                    for entry in entries:
+                        if entry.is_symlink():
+                            _no_link(Path(entry.path))
 
     # -- writers: check, lock --------------------------------------------------------
 
@@ -113,6 +164,7 @@ class RunFolder:
         Called before a run computes anything.
         """
         check_output_folder(self.path)
+        self.check_no_links()
         for sub in (self.parts_dir, self.figures_dir, self.snapshots_dir):
             if sub.exists():
                 check_output_folder(sub)
@@ -131,20 +183,35 @@ class RunFolder:
             return None
 
     @contextlib.contextmanager
-    def lock(self, *, wait: bool = False):
-        """Holds the folder's writer lock for the ``with`` block.
+    def lock(self, *, wait: bool = False, command: str = "run"):
+        """Holds the folder's writer lock for the ``with`` block, for ``command``.
 
         The lock is an ``flock`` on ``.lock``: the system drops it when its process
-        ends, however it ends, so a crashed run never leaves the folder locked.
+        ends, however it ends, so a crashed run never leaves the folder locked. It is
+        opened without following a link, and the folder is then claimed for
+        ``command`` (:meth:`claim`).
 
         Args:
           wait: wait for another writer to finish instead of refusing.
+          command: the slipmj command that writes (``run``, ``crossval``).
 
         Raises:
-          RunFolderError: another process holds the lock (and ``wait`` is False).
+          RunFolderError: another process holds the lock (and ``wait`` is False), the
+            lock is a link or not a file, or another command made the folder.
         """
         self.path.mkdir(parents=True, exist_ok=True)
-        fd = os.open(self.file(LOCK), os.O_RDWR | os.O_CREAT, 0o666)
+        self.check_no_links()
+        try:
+            fd = os.open(self.file(LOCK), os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW
+                         | os.O_NONBLOCK, 0o666)
+        except OSError as err:
+            if err.errno == errno.ELOOP:
+                _no_link(self.file(LOCK))
+            raise
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            os.close(fd)
+            raise RunFolderError(f"{self.file(LOCK)}: not a regular file (a run folder's "
+                                 "files are slipmj's alone): remove it")
         try:
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -157,9 +224,51 @@ class RunFolder:
                 fcntl.flock(fd, fcntl.LOCK_EX)  # Ctrl-C still interrupts the wait
             os.ftruncate(fd, 0)
             os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+            self.claim(command)
             yield self
         finally:
             os.close(fd)  # releases the lock
+
+    def owner(self) -> str | None:
+        """The command that made the folder: from ``.slipmj``, else from a manifest
+        (one written before ``.slipmj`` existed: ``run`` if it lists results.csv,
+        ``crossval`` if crossval.json), else None."""
+        marker = self.file(OWNER)
+        if marker.is_file():
+            try:
+                data = json.loads(read_file(marker, limit=4096, follow_links=False))
+                return str(data["command"])
+            except (ValueError, KeyError, TypeError, OSError, NotRegularFile):
+                raise DamagedFileError(marker, 'expected {"command": NAME}') from None
+        try:
+            listed = self._read_manifest_data()
+        except DamagedFileError:
+            return None
+        if listed is None:
+            return None
+        if listed.get("command"):
+            return str(listed["command"])
+        files = listed.get("files") or {}
+        return "run" if RESULTS in files else "crossval" if "crossval.json" in files else None
+
+    def claim(self, command: str) -> None:
+        """Marks the folder as ``command``'s, or refuses if another command made it.
+        The caller holds the lock."""
+        made_by = self.owner()
+        if made_by is not None and made_by != command:
+            raise RunFolderError(f"{self.path}: made by slipmj {made_by}; slipmj {command} "
+                                 "writes only into its own folders: choose another --out")
+        if made_by is None:
+            atomic_write(self.file(OWNER), json.dumps({"command": command}) + "\n")
+        self._command = command
+
+    def unseal(self) -> None:
+        """Removes the manifest before the finished run's files are rewritten: a writer
+        that stops midway leaves a folder readers refuse, never a mix. The caller holds
+        the lock."""
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(self.file(MANIFEST))
+        self._manifest, self._manifest_read = None, False
 
     @staticmethod
     def _holder(fd: int) -> str:
@@ -200,7 +309,9 @@ class RunFolder:
         if missing_ok and not self.expects(CONFIG):
             return {}
         try:
-            data = yaml.safe_load(self.config_text())
+            data = yaml.load(self.config_text(), Loader=BoundedLoader)  # noqa: S506 - safe
+        except Refused as err:
+            raise DamagedFileError(path, f"not a config slipmj writes ({err})") from None
         except yaml.YAMLError as err:
             raise DamagedFileError(path, f"not valid YAML ({str(err).splitlines()[0]})") from None
         if data is None:
@@ -222,6 +333,8 @@ class RunFolder:
         """``(arrays, None)`` for a stored chunk ``key``; ``(None, None)`` if there is
         none; ``(None, why)`` if the file cannot be read or is another chunk's."""
         path = self.part_path(key)
+        if path.is_symlink():
+            return None, "a symbolic link (not followed: a run folder's files are its own)"
         if not path.is_file():
             return None, None
         try:
@@ -270,16 +383,33 @@ class RunFolder:
         written already); written last, it is what makes them one finished run."""
         files = {}
         for name in names:
-            data = self.file(name).read_bytes()
+            data = self._read_own(name)
             files[name] = {"bytes": len(data), "sha256": sha256(data)}
+        command = self._command or self.owner() or "run"
         atomic_write(self.file(MANIFEST), json.dumps(
-            {"format": MANIFEST_FORMAT, "files": files}, indent=1) + "\n")
+            {"format": MANIFEST_FORMAT, "command": command, "files": files}, indent=1) + "\n")
+
+    def _read_own(self, name: str) -> bytes:
+        """File ``name`` of the folder, read without following a link, bounded."""
+        path = self.file(name)
+        try:
+            return read_file(path, limit=MAX_RUN_FILE_BYTES, follow_links=False,
+                             what="a file slipmj wrote")
+        except NotRegularFile as err:
+            raise DamagedFileError(path, f"{err.reason}; a run folder's files are "
+                                         "slipmj's alone") from None
+
+    def _read_manifest_data(self) -> dict | None:
+        path = self.file(MANIFEST)
+        if not path.is_file() and not path.is_symlink():
+            return None
+        return _json_object(path, self._read_own(MANIFEST))
 
     def _read_manifest(self) -> dict | None:
         path = self.file(MANIFEST)
-        if not path.is_file():
+        data = self._read_manifest_data()
+        if data is None:
             return None
-        data = _json_object(path, path.read_bytes())
         files = data.get("files")
         if data.get("format") != MANIFEST_FORMAT or not isinstance(files, dict) or not all(
                 isinstance(v, dict) and isinstance(v.get("bytes"), int)
@@ -290,13 +420,9 @@ class RunFolder:
 
     def manifest(self) -> dict | None:
         """``{name: {bytes, sha256}}`` of the finished run, or None if the folder has no
-        manifest (written by an older slipmj: a warning says its files go unchecked)."""
+        manifest (readers refuse such a folder: :meth:`require_folder`)."""
         if not self._manifest_read:
-            self._manifest = self._read_manifest()
-            if self._manifest is None and any(self.has(n) for n in (RESULTS, PARETO, RUN_INFO)):
-                warnings.warn(f"{self.path}: no {MANIFEST} (written by an older slipmj?): "
-                              "its files cannot be checked against each other; rerun slipmj "
-                              "run to add it", stacklevel=2)
+            self._manifest = self._read_manifest()  # readers refuse None: require_folder
             self._manifest_read = True
         return self._manifest
 
@@ -324,7 +450,7 @@ class RunFolder:
         path = self.file(name)
         manifest = self.manifest()
         try:
-            data = path.read_bytes()
+            data = self._read_own(name)
         except FileNotFoundError:
             if manifest is not None and name in manifest:
                 self._mismatch(path, f"missing (listed in {MANIFEST})")
@@ -376,3 +502,10 @@ def _json_object(path: Path, data: bytes) -> dict:
     if not isinstance(value, dict):
         raise DamagedFileError(path, "expected a JSON object")
     return value
+
+
+def _no_link(path: Path) -> None:
+    """Raises RunFolderError if ``path`` (inside a run folder) is a symbolic link."""
+    if path.is_symlink():
+        raise RunFolderError(f"{path}: a symbolic link inside a run folder (its files are "
+                             "slipmj's alone; links are never followed): remove it")

@@ -149,15 +149,16 @@ def test_a_deleted_pareto_csv(folder, capsys):
     assert f"{folder / 'pareto.csv'}: missing (listed in manifest.json)" in capsys.readouterr().err
 
 
-def test_a_cut_pareto_front_without_manifest_is_still_noticed_by_the_columns(folder, capsys):
-    """A folder of an older slipmj (no manifest): a warning, and a row cut inside fails."""
+def test_a_folder_without_manifest_is_refused_by_both_readers(folder, capsys):
+    """A folder of an older slipmj, or made by hand (no manifest): refused, not warned
+    about (issue 22: a hand-made folder with MNF -5 N was listed as feasible)."""
     (folder / "manifest.json").unlink()
-    path = folder / "pareto.csv"
-    path.write_text(path.read_text()[:-25])
+    (folder / ".slipmj").unlink()  # as an older slipmj left it
     status, got = feasible(folder, capsys)
-    assert status == 2, got
-    assert "warning: " in got.err and "no manifest.json" in got.err
-    assert f"{path}: line " in got.err and "the file is cut or damaged" in got.err
+    assert status == 2 and one_error_line(got.err), got
+    assert f"{folder}: no manifest.json: not a finished slipmj run folder" in got.err
+    assert main(["report", str(folder), "--out", str(folder.parent / "page.html")]) == 2
+    assert "no manifest.json" in capsys.readouterr().err
 
 
 def test_an_interrupted_rerun_with_other_settings_leaves_the_old_run_readable(
