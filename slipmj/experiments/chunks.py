@@ -24,6 +24,7 @@ from slipmj.core.choices import Backend
 from slipmj.core.controllers import Controller
 from slipmj.core.groups import Case, Group
 from slipmj.core.results import RECORD_DT, RunResult
+from slipmj.experiments import sense
 from slipmj.experiments.schema import Experiment, ExperimentKind
 
 #: Bumped when the content of a part file changes meaning (2: it stores its own key; 3:
@@ -154,7 +155,7 @@ def verify_part(exp: Experiment, chunk: Chunk, part: dict, kp, ki) -> str | None
         for k in RunResult.SERIES[1:]:
             if k not in part or part[k].shape != (n, part["t"].size):
                 return f"incomplete (no recorded {k} of shape ({n}, {part['t'].size}))"
-    return None
+    return sense.check_part(exp, chunk, stored)  # a kept hash proves no physics
 
 
 def compute(exp: Experiment, chunk: Chunk, progress=None, nthread: int | None = None) -> dict:

@@ -358,7 +358,28 @@ class RunFolder:
         """Rows of results.csv or pareto.csv (:func:`~slipmj.experiments.tables.parse_table`),
         checked against the manifest."""
         path = self.file(name)
-        return parse_table(path, _decode(path, self.read_bytes(name)))
+        rows = parse_table(path, _decode(path, self.read_bytes(name)))
+        self._check_sense(name, rows)
+        return rows
+
+    def _check_sense(self, name: str, rows: list[dict]) -> None:
+        """The tables checked for physical sense and pareto.csv against results.csv
+        (:mod:`slipmj.experiments.sense`): a hash proves only who wrote a file."""
+        from slipmj.experiments import sense
+
+        other = RESULTS if name == PARETO else PARETO if name == RESULTS else None
+        if other is None:
+            return
+        config = self.config(missing_ok=True)
+        duration = config.get("duration")
+        duration = float(duration) if isinstance(duration, (int, float)) else None
+        both = {name: rows}
+        if self.expects(other):
+            path = self.file(other)
+            both[other] = parse_table(path, _decode(path, self.read_bytes(other)))
+        sense.check_tables(self.file(RESULTS), both.get(RESULTS, []), self.file(PARETO),
+                           both.get(PARETO, []), duration=duration,
+                           first_command=sense.first_command_of(config))
 
     def write_timeseries(self, arrays: dict) -> None:
         buf = io.BytesIO()
