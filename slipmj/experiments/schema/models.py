@@ -8,6 +8,7 @@ concern; :mod:`.messages` turns the rest of pydantic's errors into slipmj's word
 from __future__ import annotations
 
 import re
+import unicodedata
 from enum import Enum
 from typing import Annotated, Any
 
@@ -191,6 +192,16 @@ def _plant_form(value):
         raise Invalid(err.key, err.reason) from None
 
 
+def control_character(text: str) -> str | None:
+    """The first control character of ``text`` as ``U+000D``, or None. Names and labels
+    go into the run's CSV tables, one row a line: a carriage return, a line separator or
+    any C0/C1 control would break a row (or a terminal's line), so they are refused."""
+    for ch in text:
+        if unicodedata.category(ch) in ("Cc", "Zl", "Zp"):
+            return f"U+{ord(ch):04X}"
+    return None
+
+
 def _controllers_form(value):
     """``mpi`` means ``[mpi]``; each controller at most once; a user's class must load."""
     listed = isinstance(value, list)
@@ -201,6 +212,10 @@ def _controllers_form(value):
         if not isinstance(name, str) or (":" not in name and name not in _BUILTIN):
             raise Invalid(where, f"expected one of {', '.join(_BUILTIN)} or "
                                   f"path/to/file.py:ClassName, got {show(name)}")
+        bad = control_character(name)
+        if bad is not None:
+            raise Invalid(where, f"expected a name without control characters, got {bad} "
+                                 f"in {name!r}")
         if ":" in name:
             try:
                 load_class(name)
@@ -286,6 +301,11 @@ class Experiment(_Spec):
               or not all(isinstance(x, str) for x in labels)):
             raise Invalid(f"{key}.labels", f"expected a list of {len(values)} strings, one "
                                             f"per value, got {show(labels)}")
+        for i, label in enumerate(labels):
+            bad = control_character(label)
+            if bad is not None:  # a carriage return once made the run's pareto.csv unreadable
+                raise Invalid(f"{key}.labels[{i}]", f"expected a label without control "
+                                                    f"characters, got {bad} in {label!r}")
         if len(set(labels)) != len(values) or len(set(values)) != len(values):
             raise Invalid(key, "expected distinct values (and labels)")
         variation = Variation(key=key, values=values, labels=tuple(labels))
