@@ -80,7 +80,7 @@ def test_impossible_bounds_are_said_plainly(run_dir, capsys):
 
 def test_bad_input(tmp_path, run_dir, capsys):
     assert main(["feasible", str(tmp_path), "--max-force", "1", "--max-slip", "1"]) == 2
-    assert "no pareto.csv" in capsys.readouterr().err
+    assert "not a finished slipmj run folder" in capsys.readouterr().err
     assert main(["feasible", str(run_dir), "--max-force", "-1", "--max-slip", "1"]) == 2
     assert "--max-force" in capsys.readouterr().err
     assert main(["feasible", str(run_dir), "--controller", "pi"]) == 2
