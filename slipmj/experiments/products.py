@@ -80,7 +80,8 @@ def snapshots(exp: Experiment, folder: RunFolder, *, reuse: bool,
                 result = render.render_run(
                     ctrl, kp, ki, case.plant, exp.duration, snap_dir, prefix=tag,
                     cameras=exp.snapshots.cameras or None, width=exp.snapshots.width,
-                    height=exp.snapshots.height, beside=beside)
+                    height=exp.snapshots.height, beside=beside,
+                    timestep=exp.dt, settings=exp.gripper_settings())
                 written.extend(result.snapshots)
     return written
 
