@@ -42,6 +42,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from slipmj.errors import ModelError
+from slipmj.safe_input import BoundedLoader, NotRegularFile, Refused, read_text
 
 #: Where the shipped scenes live (package data).
 MODELS = importlib.resources.files("slipmj") / "models"
@@ -222,8 +223,15 @@ _NETFORCE = 3
 def load(path: str | pathlib.Path) -> Scene:
     """Reads and validates a description file (YAML). Raises SceneError (one line)."""
     path = pathlib.Path(path)
-    try:
-        raw = yaml.safe_load(path.read_text())
+    try:  # a regular file, bounded, read with the experiment files' limits
+        raw = yaml.load(read_text(path, what="a YAML scene description"),  # noqa: S506
+                        Loader=BoundedLoader)
+    except NotRegularFile as err:
+        raise SceneError(path, "", err.reason) from None
+    except Refused as err:  # an alias bomb, deep nesting, a duplicate key, a huge integer
+        raise SceneError(path, "", str(err)) from None
+    except UnicodeDecodeError as err:
+        raise SceneError(path, "", f"not UTF-8 text (byte {err.start})") from None
     except OSError as err:
         raise SceneError(path, "", f"cannot read the scene description ({err.strerror})") \
             from None

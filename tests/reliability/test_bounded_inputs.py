@@ -209,3 +209,18 @@ def test_more_local_workers_than_the_machine_can_hold_are_refused(tmp_path, caps
     pytest.importorskip("distributed")
     status, err = run(capsys, FIG08, "--workers", workers, "--out", tmp_path / "o")
     assert status == 2 and "workers: expected a number from 1 to" in err, err
+
+
+@pytest.mark.parametrize(("text", "words"), [
+    (None, "a character device, expected a YAML scene description"),
+    ("name: a\nname: b\n", "line 2, column 1: duplicate key 'name'"),
+    (_bomb(8), "aliases expand to more than"),
+])
+def test_a_scene_description_is_read_with_the_same_bounds(tmp_path, capsys, text, words):
+    pytest.importorskip("mujoco")
+    path = Path("/dev/zero") if text is None else tmp_path / "scene.yaml"
+    if text is not None:
+        path.write_text(text if not text.startswith("  ") else "x:\n" + text)
+    status = main(["scenes", str(path)])
+    err = error_line(capsys, "scenes")
+    assert status == 2 and f"{path}: " in err and words in err, err
