@@ -86,7 +86,7 @@ class ControllerError(SlipmjError, RuntimeError):
     original is its ``__cause__``, shown by ``slipmj --debug``)."""
 
 
-def one_line(text: str) -> str:
+def one_line(text: object) -> str:
     """``text`` with its line breaks (and runs of blanks) folded into single spaces: an
     error from elsewhere (MuJoCo, a user's class) may span lines; slipmj's are one."""
     return " ".join(str(text).split())

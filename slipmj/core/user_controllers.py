@@ -65,10 +65,10 @@ class user_code:  # noqa: N801 - used as a context manager, like contextlib's
         sys.stdout = sys.stderr
         return self
 
-    def __exit__(self, kind, err, tb) -> bool:
+    def __exit__(self, kind, err, tb) -> None:
         sys.stdout = self._stdout
         if err is None or isinstance(err, (SlipmjError, KeyboardInterrupt)):
-            return False
+            return
         if isinstance(err, SystemExit):
             what = f"called sys.exit({err.code!r}) (a controller returns forces; it " \
                    "cannot end slipmj)"
@@ -76,7 +76,7 @@ class user_code:  # noqa: N801 - used as a context manager, like contextlib's
             text = one_line(err)
             what = f"raised {type(err).__name__}" + (f": {text}" if text else "")
         else:
-            return False  # GeneratorExit and the like: Python's own business
+            return  # GeneratorExit and the like: Python's own business
         raise ControllerError(f"controller: {self.name}: {self.method} {what}") from err
 
 
@@ -117,9 +117,10 @@ def _load_file(path: str):
 def _import(module_name: str):
     try:
         with _loading(module_name, imports_pass=True):
-            return importlib.import_module(module_name)
+            module = importlib.import_module(module_name)
     except ImportError as err:
         raise InputError(f"controller: cannot import {module_name} ({one_line(err)})") from None
+    return module
 
 
 @contextlib.contextmanager
