@@ -89,6 +89,8 @@ def message(error: Mapping[str, Any], root: type[BaseModel]) -> tuple[str, str]:
         bound = ctx.get("gt", ctx.get("ge"))
         what = "an integer" if isinstance(bound, int) else "a number"
         return key, f"expected {what} {'>' if 'gt' in ctx else '>='} {bound:g}, got {given!r}"
+    if kind == "less_than_equal":
+        return key, f"expected at most {ctx['le']:,}, got {given!r}"
     if kind == "enum":
         names = ctx["expected"].replace("'", "").replace(" or ", ", ")
         return key, f"expected one of {names}, got {show(given)}"

@@ -8,6 +8,7 @@ concern; :mod:`.messages` turns the rest of pydantic's errors into slipmj's word
 from __future__ import annotations
 
 import re
+import unicodedata
 from enum import Enum
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -40,6 +41,9 @@ from slipmj.experiments.schema.messages import Invalid, show
 MAX_TIME_RESPONSE_PAIRS = 20
 #: Gain pairs computed and stored together; a resumed run redoes at most one chunk.
 DEFAULT_CHUNK_SIZE = 5000
+#: Most gains on one sweep axis (80 MB of float64): more are refused before any grid is
+#: made; the run's estimate (slipmj.core.budget) then judges the whole grid.
+MAX_AXIS_GAINS = 10_000_000
 
 
 class ExperimentKind(str, Enum):
@@ -81,7 +85,7 @@ class GainRange(_Spec):
 
     start: _Gain
     stop: _Gain
-    num: Annotated[int, Field(ge=1)]
+    num: Annotated[int, Field(ge=1, le=MAX_AXIS_GAINS)]
 
     @model_validator(mode="after")
     def _ordered(self):
@@ -189,6 +193,16 @@ def _plant_form(value):
         raise Invalid(err.key, err.reason) from None
 
 
+def control_character(text: str) -> str | None:
+    """The first control character of ``text`` as ``U+000D``, or None. Names and labels
+    go into the run's CSV tables, one row a line: a carriage return, a line separator or
+    any C0/C1 control would break a row (or a terminal's line), so they are refused."""
+    for ch in text:
+        if unicodedata.category(ch) in ("Cc", "Zl", "Zp"):
+            return f"U+{ord(ch):04X}"
+    return None
+
+
 def _controllers_form(value):
     """``mpi`` means ``[mpi]``; each controller at most once; a user's class must load."""
     listed = isinstance(value, list)
@@ -199,6 +213,10 @@ def _controllers_form(value):
         if not isinstance(name, str) or (":" not in name and name not in BUILTIN_NAMES):
             raise Invalid(where, f"expected one of {', '.join(BUILTIN_NAMES)} or "
                                   f"path/to/file.py:ClassName, got {show(name)}")
+        bad = control_character(name)
+        if bad is not None:
+            raise Invalid(where, f"expected a name without control characters, got {bad} "
+                                 f"in {name!r}")
         if ":" in name:
             try:
                 load_class(name)
@@ -294,6 +312,11 @@ class Experiment(_Spec):
               or not all(isinstance(x, str) for x in labels)):
             raise Invalid(f"{key}.labels", f"expected a list of {len(values)} strings, one "
                                             f"per value, got {show(labels)}")
+        for i, label in enumerate(labels):
+            bad = control_character(label)
+            if bad is not None:  # a carriage return once made the run's pareto.csv unreadable
+                raise Invalid(f"{key}.labels[{i}]", f"expected a label without control "
+                                                    f"characters, got {bad} in {label!r}")
         if len(set(labels)) != len(values) or len(set(values)) != len(values):
             raise Invalid(key, "expected distinct values (and labels)")
         variation = Variation(key=key, values=values, labels=tuple(labels))
@@ -321,6 +344,9 @@ class Experiment(_Spec):
         if self.snapshots is not None and self.kind is not ExperimentKind.TIME_RESPONSE:
             raise Invalid("snapshots", "expected only in a time_response experiment (one "
                                         "picture set per gain pair)")
+        if self.method is not Method.AUTO and self.backend is not Backend.ONE_D:
+            raise Invalid("method", f"expected only with backend 1d (MuJoCo has one "
+                                    f"solver; its step is dt), got {self.method.value}")
         for key in ("scene", "gripper"):
             if getattr(self, key) is not None and self.backend is not Backend.MUJOCO:
                 raise Invalid(key, "expected only with backend mujoco")

@@ -5,15 +5,15 @@ so they are checked exactly like the file. Every problem raises
 :class:`~slipmj.errors.ConfigError`, one line: ``FILE: KEY.PATH: what was expected``.
 
 YAML note: PyYAML follows YAML 1.1, where ``1e-5`` (no dot) is a string. The loader
-here is ``yaml.SafeLoader`` with the YAML 1.2 float rule added, so ``noise_psd: 1e-5``
-means the number.
+here is a bounded ``yaml.SafeLoader`` (:mod:`slipmj.safe_input`: regular files only, a
+size cap, an alias budget, a depth limit, no duplicate keys, 64-bit integers) with the
+YAML 1.2 float rule added, so ``noise_psd: 1e-5`` means the number.
 """
 
 from __future__ import annotations
 
 import copy
 import re
-from pathlib import Path
 from typing import Any
 
 import yaml
@@ -22,6 +22,7 @@ from pydantic import ValidationError
 from slipmj.errors import ConfigError
 from slipmj.experiments.schema.messages import first, message, show
 from slipmj.experiments.schema.models import Experiment
+from slipmj.safe_input import BoundedLoader, Refused, load_yaml, read_yaml_file
 
 
 def from_mapping(raw, source: str = "<string>", *, overridden=()) -> Experiment:
@@ -41,8 +42,8 @@ def from_mapping(raw, source: str = "<string>", *, overridden=()) -> Experiment:
         raise ConfigError(source, key, reason) from None
 
 
-class _Loader(yaml.SafeLoader):
-    """SafeLoader that also reads ``1e-5`` as a float (YAML 1.2)."""
+class _Loader(BoundedLoader):
+    """SafeLoader (with slipmj.safe_input's limits) that also reads ``1e-5`` as a float."""
 
 
 _Loader.add_implicit_resolver(
@@ -57,14 +58,8 @@ _Loader.add_implicit_resolver(
 
 
 def parse_yaml(text: str, source: str = "<string>"):
-    """YAML text -> Python objects (safe loader); syntax errors become ConfigError."""
-    try:
-        return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
-    except yaml.YAMLError as err:
-        mark = getattr(err, "problem_mark", None)
-        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "?"
-        problem = getattr(err, "problem", None) or str(err).splitlines()[0]
-        raise ConfigError(source, "", f"YAML syntax error at {where}: {problem}") from None
+    """YAML text -> Python objects (safe, bounded loader); errors become ConfigError."""
+    return load_yaml(text, source, _Loader)
 
 
 def parse_override(text: str, source: str = "--set") -> tuple[str, Any]:
@@ -75,6 +70,8 @@ def parse_override(text: str, source: str = "--set") -> tuple[str, Any]:
         raise ConfigError(source, "--set", f"expected KEY=VALUE, got {text!r}")
     try:
         parsed = yaml.load(value, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
+    except Refused as err:
+        raise ConfigError(source, key, f"--set: {err.reason}") from None
     except yaml.YAMLError:
         parsed = value
     return key, parsed
@@ -123,14 +120,7 @@ def load(path, overrides=()) -> Experiment:
       overrides: ``["KEY=VALUE", ...]`` strings or ``(key, value)`` pairs.
     """
     source = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except OSError as err:
-        raise ConfigError(source, "", f"cannot read the file ({err.strerror or err})") from None
-    except UnicodeDecodeError as err:
-        raise ConfigError(source, "", f"not UTF-8 text (byte {err.start}): expected a YAML "
-                                      "experiment file") from None
-    raw = parse_yaml(text, source)
+    raw = read_yaml_file(path, _Loader)  # regular files only, bounded (slipmj.safe_input)
     pairs = [parse_override(o, source) if isinstance(o, str) else tuple(o) for o in overrides]
     if pairs:
         if raw is not None and not isinstance(raw, dict):
