@@ -87,9 +87,59 @@ def bench_exact(quick: bool = False) -> dict:
     return figures
 
 
-def run(*, only: str | None = None, quick: bool = False, nsim: int = 1000) -> dict:
-    """Every speed figure: the 1-D solvers (``only="1d"``), MuJoCo (``"mujoco"``) or both."""
+#: The search's quality figures: its budget per controller (the issue's goal: epsilon
+#: <= 1.01 with at most 900 of the grid's 44,681 simulations) and the seeds measured.
+SEARCH_BUDGET = 900
+SEARCH_SEEDS = (0,)
+
+
+def bench_search(*, budget: int = SEARCH_BUDGET, seeds=SEARCH_SEEDS, samplers=None) -> dict:
+    """The search's quality against the full paper grid in the 1-D model (closed form):
+    epsilon indicator, hypervolume ratio and front distance (:mod:`slipmj.core.front_quality`)
+    for PI and MPI, per sampler and seed, at ``budget`` evaluations, with the sampler's own
+    time (the closed form's share is negligible). ``samplers``: default TPE (kept), the
+    uniform random sample of the same budget (the baseline) and Optuna's NSGA-II, plus
+    pymoo's NSGA-II where pymoo is installed (the library comparison)."""
+    from slipmj.core import front_quality
+    from slipmj.search import SearchSettings, search
+    from slipmj.search.evaluate import simulator
+    from slipmj.search.samplers import Bounds
+
+    if samplers is None:
+        samplers = ["tpe", "random", "nsga2"]
+        try:
+            import pymoo  # noqa: F401
+        except ImportError:
+            pass
+        else:
+            samplers.append("pymoo-nsga2")
+    kp, ki = paper_grid()
+    bounds = Bounds(float(kp.min()), float(kp.max()), float(ki.min()), float(ki.max()))
+    figures: dict = {"search_budget": budget, "search_grid_pairs": int(kp.size)}
+    for ctrl in ("pi", "mpi"):
+        evaluate = simulator("1d", ctrl, Plant(), 10.0)
+        grid = evaluate(kp, ki)
+        reference = np.column_stack([grid["mnf"], grid["tsd"]])
+        for sampler in samplers:
+            for seed in seeds:
+                t0 = time.perf_counter()
+                found = search(evaluate, SearchSettings(bounds, budget, seed=seed,
+                                                        sampler=sampler))
+                tag = f"search_{ctrl}_{sampler}_seed{seed}"
+                figures[f"{tag}_s"] = round(time.perf_counter() - t0, 2)
+                for k, v in front_quality.quality(found.objectives, reference).items():
+                    if k != "reference_front_points":
+                        figures[f"{tag}_{k}"] = round(v, 5)
+    return figures
+
+
+def run(*, only: str | None = None, quick: bool = False, nsim: int = 1000,
+        seeds=SEARCH_SEEDS) -> dict:
+    """Every figure: the 1-D solvers (``only="1d"``), MuJoCo (``"mujoco"``), the search's
+    quality (``"search"``, not in the default set: it takes a minute), or the first two."""
     figures = {}
+    if only == "search":
+        return bench_search(budget=300 if quick else SEARCH_BUDGET, seeds=seeds)
     if only in (None, "1d"):
         figures.update(bench_1d(quick=quick))
         figures.update(bench_exact(quick=quick))

@@ -16,7 +16,11 @@ BENCH_DURATION = 0.5
 def register(sub) -> None:
     p = sub.add_parser("bench", help="speed figures of both models")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--only", choices=["1d", "mujoco"], help="benchmark one model only")
+    p.add_argument("--only", choices=["1d", "mujoco", "search"],
+                   help="one model only, or the search's quality against the 1-D paper grid "
+                        "(epsilon, hypervolume; not run by default)")
+    p.add_argument("--seeds", type=positive_int, default=1,
+                   help="--only search: seeds 0 to N-1 (%(default)s)")
     p.add_argument("--quick", action="store_true",
                    help="integrator on a strided grid instead of the full paper grid, "
                         "MuJoCo's sweep on 951 pairs instead of 6,383")
@@ -29,7 +33,7 @@ def register(sub) -> None:
 def run(args) -> int:
     from slipmj.analysis import bench
 
-    if args.only != "1d":
+    if args.only not in ("1d", "search"):
         # Three ways of stepping --nsim simulations; the batch and the rollout each hold
         # all of them at once (MjData, and the rollout's controls for every step).
         one = simulation.estimate("mujoco", args.nsim, duration=BENCH_DURATION)
@@ -37,10 +41,11 @@ def run(args) -> int:
         memory = 2 * args.nsim * (simulation.MJ_BYTES_PER_SIMULATION + budget.FLOAT * steps)
         budget.check(budget.Estimate(f"a benchmark of {one.what}", 3 * one.seconds, memory),
                      force=args.force)
-    figures = bench.run(only=args.only, quick=args.quick, nsim=args.nsim)
+    figures = bench.run(only=args.only, quick=args.quick, nsim=args.nsim,
+                        seeds=tuple(range(args.seeds)))
     if args.json:
         print(json.dumps(figures))
     else:
         for key, value in figures.items():
-            print(f"{key:32s} {value}")
+            print(f"{key:40s} {value}")
     return 0

@@ -51,6 +51,7 @@ def run(args) -> int:
             pool.close()
     again = (f" ({outcome.rejected} of them replacing stored chunks that did not verify)"
              if outcome.rejected else "")
-    print(f"{exp.name}: {outcome.computed} chunk(s) computed{again}, {outcome.reused} reused, "
+    unit = "search batch(es)" if exp.sweep.method.value == "search" else "chunk(s)"
+    print(f"{exp.name}: {outcome.computed} {unit} computed{again}, {outcome.reused} reused, "
           f"{outcome.seconds:.1f} s -> {outcome.out_dir}")
     return 0

@@ -43,7 +43,7 @@ from slipmj.core.pareto import pareto_front
 from slipmj.core.results import RECORD_DT, RunResult
 from slipmj.errors import UnavailableError
 from slipmj.experiments.pool import SerialPool
-from slipmj.experiments.schema import Case, Experiment, ExperimentKind
+from slipmj.experiments.schema import Case, Experiment, ExperimentKind, SweepMethod
 from slipmj.experiments.store import (
     CONFIG,
     PARETO,
@@ -127,6 +127,10 @@ def estimate_run(exp: Experiment) -> Estimate:
     Chunks run one after the other, so the peak is that of the largest chunk plus what
     the run holds for the tables (:data:`_MEMORY_PER_SIMULATION`).
     """
+    if exp.sweep.method is SweepMethod.SEARCH:
+        from slipmj.experiments import search_run
+
+        return search_run.estimate(exp)
     pairs, record = exp.n_pairs, exp.kind is ExperimentKind.TIME_RESPONSE
     sizes = [(pairs // exp.chunk_size, exp.chunk_size), (1, pairs % exp.chunk_size)]
     ki = np.asarray(exp.ki.values)
@@ -343,6 +347,10 @@ def run_experiment(exp: Experiment, out_dir=None, *, progress=None, on_chunk=Non
 
 def _run_locked(exp: Experiment, folder: RunFolder, t0: float, progress, on_chunk,
                 figures: bool, gl_error: UnavailableError | None, pool) -> RunOutcome:
+    if exp.sweep.method is SweepMethod.SEARCH:  # no grid: slipmj.experiments.search_run
+        from slipmj.experiments import search_run
+
+        return search_run.run_locked(exp, folder, t0, progress, figures)
     out = folder.path
     config_text = exp.to_yaml()
     same_config = folder.recorded_sha256(CONFIG) == sha256(config_text.encode("utf-8"))

@@ -180,9 +180,34 @@ GainAxis = Annotated[
 ]
 
 
+class SweepMethod(str, Enum):
+    GRID = "grid"  # every pair of the kp x ki grid
+    SEARCH = "search"  # a multi-objective search in the grid's box (slipmj.search)
+
+
+class Baseline(str, Enum):
+    RANDOM = "random"  # a uniform sample of the search's budget in the same box
+    NONE = "none"
+
+
 class Sweep(_Spec):
+    """The gains: a grid, or (``method: search``) the grid's box searched with ``budget``
+    simulations per controller and case (slipmj.experiments.search_run, docs/search.md)."""
+
     kp: GainAxis  # (N s/m)
     ki: GainAxis  # (N/m)
+    method: Annotated[SweepMethod, _Choice] = SweepMethod.GRID
+    budget: Annotated[int, Field(ge=1)] = 900  # simulations per controller and case
+    seed: int = 0
+    baseline: Annotated[Baseline, _Choice] = Baseline.RANDOM
+    reference: str = "auto"  # auto | none | a finished grid run's folder
+
+    def search_dict(self) -> dict:
+        """The search's settings, as the config records them (nothing for a grid)."""
+        if self.method is SweepMethod.GRID:
+            return {}
+        return {"method": self.method.value, "budget": self.budget, "seed": self.seed,
+                "baseline": self.baseline.value, "reference": self.reference}
 
 
 class Variation(_Spec):
@@ -368,6 +393,15 @@ class Experiment(_Spec):
         if self.snapshots is not None and self.kind is not ExperimentKind.TIME_RESPONSE:
             raise _Invalid("snapshots", "expected only in a time_response experiment (one "
                                         "picture set per gain pair)")
+        if self.sweep.method is SweepMethod.SEARCH:
+            if self.kind is not ExperimentKind.SWEEP:
+                raise _Invalid("sweep.method", "expected grid for a time_response (a search "
+                                               "is for sweeps)")
+            for axis in ("kp", "ki"):
+                values = getattr(self.sweep, axis).values
+                if not min(values) < max(values):
+                    raise _Invalid(f"sweep.{axis}", "expected a range (min < max) for "
+                                                    "method search, got one value")
         if self.params and all(c in _BUILTIN for c in self.controller):
             raise _Invalid("params", "expected only with a user's controller class (pi and "
                                      "mpi take none)")
@@ -411,7 +445,8 @@ class Experiment(_Spec):
         if not self.params:
             del out["params"]
         out["plant"] = self.plant.to_dict()
-        out["sweep"] = {"kp": self.kp.to_dict(), "ki": self.ki.to_dict()}
+        out["sweep"] = {"kp": self.kp.to_dict(), "ki": self.ki.to_dict(),
+                        **self.sweep.search_dict()}
         out["dt"] = self.dt
         if self.vary is not None:
             out["vary"] = self.vary.to_dict()

@@ -38,8 +38,8 @@ class Bounds:
 
     def __post_init__(self):
         for name, lo, hi in (("kp", self.kp_min, self.kp_max), ("ki", self.ki_min, self.ki_max)):
-            if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi):
-                raise InputError(f"bounds.{name}: expected 0 < min < max, got [{lo}, {hi}]")
+            if not (np.isfinite(lo) and np.isfinite(hi) and 0 <= lo < hi):
+                raise InputError(f"bounds.{name}: expected 0 <= min < max, got [{lo}, {hi}]")
 
     def to_dict(self) -> dict:
         return {"kp": [self.kp_min, self.kp_max], "ki": [self.ki_min, self.ki_max]}
@@ -82,7 +82,11 @@ class OptunaSampler:
     """
 
     def __init__(self, bounds: Bounds, seed: int, which: str, batch_size: int):
-        import optuna
+        try:
+            import optuna
+        except ImportError:
+            raise UnavailableError(f"the {which} sampler needs Optuna "
+                                   "(pip install 'slipmj[search]')") from None
 
         optuna.logging.set_verbosity(optuna.logging.WARNING)
         with warnings.catch_warnings():  # multivariate TPE is still flagged experimental

@@ -1,0 +1,280 @@
+"""A sweep with ``sweep.method: search``: the grid's box searched, not every grid pair run.
+
+For each (case, controller) the search (:mod:`slipmj.search`, TPE by default) spends
+``sweep.budget`` simulations in batches through :func:`slipmj.simulate`, and, with
+``sweep.baseline: random``, a uniform random sample of the same budget is run beside
+it in the same box (the baseline a search must beat). Each one's state is stored in
+the run folder's ``search/`` after every batch, so an interrupted run resumes where it
+stopped and ends with the same result (:mod:`slipmj.search.engine` verifies it).
+
+Files: results.csv holds every pair the search evaluated (grid columns plus ``batch``);
+pareto.csv the front found; baseline.csv the random sample's pairs; run.json the quality
+figures (:mod:`slipmj.core.front_quality`) of both against the reference front
+(``sweep.reference``: ``auto`` is the experiment's own grid where the 1-D model solves
+it exactly, so it costs seconds; a folder is a finished grid run of the same
+experiment, e.g. a MuJoCo grid run once; ``none``: quality against the union of what
+this run evaluated), and each one's hypervolume and epsilon after every batch; the
+figure ``search.png`` draws them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from pathlib import Path
+
+import numpy as np
+
+from slipmj import simulation
+from slipmj.core import front_quality
+from slipmj.core.budget import Estimate
+from slipmj.core.choices import Backend, Method
+from slipmj.core.controllers import ControllerKind
+from slipmj.core.pareto import pareto_front
+from slipmj.core.results import RunResult
+from slipmj.errors import ConfigError
+from slipmj.experiments.schema import Baseline, Experiment
+from slipmj.experiments.store import CONFIG, PARETO, RESULTS, RUN_INFO, RunFolder
+from slipmj.search import SearchSettings, search, state_file
+from slipmj.search.evaluate import simulator
+from slipmj.search.samplers import Bounds
+
+#: The random sample's pairs (results.csv's columns): the baseline beside the search.
+BASELINE = "baseline.csv"
+#: The folder of the searches' stored states, in the run folder.
+STATE_DIR = "search"
+#: Disk per simulation: its results.csv row and its share of the state file (bytes).
+_DISK_PER_SIMULATION = 600
+#: The sampler's own time per evaluation (TPE over 900 takes ~3.5 s idle), s.
+_SAMPLER_SECONDS = 0.004
+
+
+def bounds_of(exp: Experiment) -> Bounds:
+    """The search's box: the sweep's smallest and largest K_P and K_I."""
+    kp, ki = exp.kp.values, exp.ki.values
+    return Bounds(min(kp), max(kp), min(ki), max(ki))
+
+
+def samplers_of(exp: Experiment) -> list[str]:
+    return ["tpe"] + (["random"] if exp.sweep.baseline is Baseline.RANDOM else [])
+
+
+def estimate(exp: Experiment) -> Estimate:
+    """Time, memory and disk of the search's simulations (and the exact 1-D grid of the
+    reference, where ``auto`` computes it)."""
+    runs = exp.sweep.budget * len(samplers_of(exp))
+    est = Estimate("")
+    for case in exp.cases():
+        for ctrl in exp.controllers:
+            one = simulation.estimate(exp.backend, runs, case.plant, exp.duration,
+                                      method=exp.method, dt=exp.dt, controller=ctrl)
+            if _exact_grid(exp, case, ctrl):
+                one = one.then(simulation.estimate(exp.backend, exp.n_pairs, case.plant,
+                                                   exp.duration, method=exp.method,
+                                                   controller=ctrl), one.what)
+            est = est.then(one, est.what or one.what)
+    total = runs * len(exp.cases()) * len(exp.controllers)
+    what = (f"{exp.source}: a search of {exp.sweep.budget:,} simulations x "
+            f"{len(samplers_of(exp))} sampler(s) x {len(exp.cases())} case(s) x "
+            f"{len(exp.controllers)} controller(s) = {total:,} simulations, as {est.what},")
+    return Estimate(what, est.seconds + _SAMPLER_SECONDS * total, est.memory_bytes,
+                    est.disk_bytes + _DISK_PER_SIMULATION * total)
+
+
+def _exact_grid(exp: Experiment, case, ctrl) -> bool:
+    """True if ``reference: auto`` means the grid: the 1-D model solves it exactly."""
+    if exp.sweep.reference != "auto" or exp.backend is not Backend.ONE_D:
+        return False
+    if not isinstance(ctrl, ControllerKind):
+        return False
+    ki = np.asarray(exp.ki.values)
+    return simulation.resolve_method(exp.method, case.plant, ki, ctrl) in (
+        Method.CLOSED_FORM, Method.PIECEWISE_EXACT)
+
+
+def _identity(exp: Experiment, case, ctrl) -> dict:
+    """What a search's results depend on besides its settings (as a grid chunk's key)."""
+    model = None
+    if exp.backend is Backend.MUJOCO:
+        model = {"files": simulation.mujoco_model_digest(),
+                 "timestep": exp.dt or simulation.mujoco_timestep()}
+    return {"backend": exp.backend.value,
+            "controller": ctrl.value if isinstance(ctrl, ControllerKind) else ctrl.fingerprint(),
+            "plant": dataclasses.asdict(case.plant), "duration": exp.duration,
+            "method": exp.method.value if exp.backend is Backend.ONE_D else None,
+            "dt": exp.dt, "model": model}
+
+
+def _evaluate(exp: Experiment, case, ctrl):
+    options = {"method": exp.method, "dt": exp.dt} if exp.backend is Backend.ONE_D else \
+        {"dt": exp.dt}
+    return simulator(exp.backend, ctrl, case.plant, exp.duration, **options)
+
+
+# -- the reference front ------------------------------------------------------------
+
+
+def _reference_folder(exp: Experiment, path: Path) -> dict:
+    """(case index, controller value) -> (n, 2) MNF, TSD of a finished grid run at
+    ``path``, checked to be this experiment's grid (same backend, plants, duration)."""
+    from slipmj.experiments import schema
+
+    folder = RunFolder(path)
+    key = "sweep.reference"
+    try:
+        ref = schema.from_mapping(folder.config(), str(folder.file(CONFIG)))
+        rows = folder.read_table(RESULTS)
+    except Exception as err:  # noqa: BLE001 (any unreadable folder: one line, exit 2)
+        raise ConfigError(exp.source, key, f"{path}: expected a finished grid run ({err})") \
+            from None
+    if ref.sweep.search_dict():
+        raise ConfigError(exp.source, key, f"{path}: is a search run, expected a grid run")
+    mine = [(c.index, c.plant) for c in exp.cases()]
+    if (ref.backend, ref.duration, [(c.index, c.plant) for c in ref.cases()]) != (
+            exp.backend, exp.duration, mine):
+        raise ConfigError(exp.source, key, f"{path}: its backend, duration or plants differ "
+                                           "from this experiment's")
+    out: dict = {}
+    for row in rows:
+        out.setdefault((int(row["case"]), str(row["controller"])), []).append(
+            (row["mnf"], row["tsd"]))
+    return {k: np.asarray(v, dtype=float) for k, v in out.items()}
+
+
+def _references(exp: Experiment) -> tuple[dict, str]:
+    """The reference points of every (case, controller) and what they are."""
+    ref = exp.sweep.reference
+    if ref == "none":
+        return {}, "none"
+    if ref != "auto":
+        path = Path(ref)
+        return _reference_folder(exp, path), f"grid run {path.as_posix()}"
+    out = {}
+    kp, ki = exp.gains()
+    for case in exp.cases():
+        for ctrl in exp.controllers:
+            if _exact_grid(exp, case, ctrl):
+                r = _evaluate(exp, case, ctrl)(kp, ki)
+                out[(case.index, ctrl.value)] = np.column_stack([r["mnf"], r["tsd"]])
+    return out, "grid (exact 1-D)" if out else "none"
+
+
+# -- quality ---------------------------------------------------------------------------
+
+
+def _curve(points: np.ndarray, batch: np.ndarray, reference: np.ndarray) -> list:
+    """``[simulations, hypervolume ratio, epsilon]`` after each batch."""
+    out = []
+    for b in np.unique(batch):
+        upto = points[batch <= b]
+        if not np.any(np.all(np.isfinite(upto), axis=1)):
+            continue
+        q = front_quality.quality(upto, reference)
+        out.append([int(upto.shape[0]), round(q["hypervolume_ratio"], 6),
+                    round(q["epsilon"], 6)])
+    return out
+
+
+def _group_info(case, ctrl, found: dict, reference, source: str) -> dict:
+    """run.json's record of one (case, controller): each sampler's quality and curve."""
+    if reference is None:  # no grid: against everything this run evaluated
+        reference = np.vstack([r.objectives for r in found.values()])
+        source = "evaluated"
+    info: dict = {"case": case.index, "label": case.label, "controller": ctrl.value,
+                  "reference": source}
+    for name, r in found.items():
+        points = r.objectives
+        ok = np.all(np.isfinite(points), axis=1)
+        entry = {"evaluated": r.n, "reused_batches": r.reused,
+                 "computed_batches": r.evaluated, "diverged": int(np.sum(~ok)),
+                 "front_points": int(pareto_front(points).size)}
+        if r.rejected:
+            entry["rejected"] = r.rejected
+        if np.any(ok):
+            entry.update({k: round(v, 6) for k, v in
+                          front_quality.quality(points, reference).items()})
+            entry["curve"] = _curve(points, r.batch, reference)
+        info[name] = entry
+    return info
+
+
+# -- the run ---------------------------------------------------------------------------
+
+
+def _as_group(exp: Experiment, case, ctrl, r):
+    from slipmj.experiments.runner import Group
+
+    a = r.arrays
+    extras = {k[len("extra_"):]: v for k, v in a.items() if k.startswith("extra_")}
+    extras["batch"] = r.batch
+    method = exp.backend.value if exp.backend is Backend.MUJOCO else \
+        simulation.resolve_method(exp.method, case.plant, r.ki, ctrl).value
+    result = RunResult(controller=ctrl, kp=r.kp, ki=r.ki, mnf=a["mnf"], tsd=a["tsd"],
+                       stop_time=a["stop_time"], finite_slip=a["finite_slip"],
+                       diverged=a["diverged"], method=f"search:{r.settings.sampler}:{method}",
+                       duration=exp.duration, extras=extras)
+    return Group(case, ctrl, result, pareto_front(np.column_stack([result.mnf, result.tsd])))
+
+
+def run_locked(exp: Experiment, folder: RunFolder, t0: float, progress, figures: bool):
+    """Runs (or resumes) every search of ``exp`` in ``folder`` (locked by the caller) and
+    writes its tables, figures, run.json and manifest; returns a RunOutcome."""
+    from slipmj.experiments import runner
+
+    references, ref_source = _references(exp)
+    bounds = bounds_of(exp)
+    samplers = samplers_of(exp)
+    per = exp.sweep.budget
+    total = per * len(samplers) * len(exp.cases()) * len(exp.controllers)
+    state_dir = folder.path / STATE_DIR
+    groups, baseline, infos = [], [], []
+    done = reused = computed = 0
+    for case in exp.cases():
+        for ctrl in exp.controllers:
+            identity = _identity(exp, case, ctrl)
+            found = {}
+            for name in samplers:
+                settings = SearchSettings(bounds, per, seed=exp.sweep.seed, sampler=name)
+                start = done
+
+                def step(n, _budget, start=start):
+                    if progress is not None:
+                        progress(start + n, total)
+
+                r = search(_evaluate(exp, case, ctrl), settings, identity=identity,
+                           state_path=state_file(state_dir, settings, identity), on_batch=step)
+                found[name] = r
+                done += r.n
+                reused += r.reused
+                computed += r.evaluated
+            groups.append(_as_group(exp, case, ctrl, found["tpe"]))
+            if "random" in found:
+                baseline.append(_as_group(exp, case, ctrl, found["random"]))
+            infos.append(_group_info(case, ctrl, found, references.get((case.index, ctrl.value)),
+                                     ref_source))
+    folder.write_config(exp.to_yaml())
+    folder.write_table(RESULTS, runner.results_table(exp, groups))
+    folder.write_table(PARETO, runner.pareto_table(exp, groups))
+    written = [CONFIG, RESULTS, PARETO]
+    if baseline:
+        folder.write_table(BASELINE, runner.results_table(exp, baseline))
+        written.append(BASELINE)
+    drawn = []
+    if figures:
+        from slipmj.figures import experiment as figures_of
+        from slipmj.figures import search as search_figure
+
+        drawn = figures_of.draw(exp, groups, folder.figures_dir)
+        drawn.append(search_figure.draw(exp, groups, baseline, infos, references,
+                                        folder.figures_dir / "search.png"))
+    seconds = time.perf_counter() - t0
+    pictures = [p.relative_to(folder.path).as_posix() for p in drawn]
+    info = {"name": exp.name, "backend": exp.backend.value, "method": "search",
+            "pairs": total, "budget": per, "seed": exp.sweep.seed, "samplers": samplers,
+            "bounds": bounds.to_dict(), "reference": ref_source,
+            "computed_batches": computed, "reused_batches": reused,
+            "seconds": round(seconds, 3), "figures": pictures, "snapshots": [],
+            "search": infos, "finished": time.strftime("%Y-%m-%dT%H:%M:%S")}
+    folder.write_run_info(info)
+    folder.write_manifest([*written, *pictures, RUN_INFO])
+    return runner.RunOutcome(folder.path, groups, computed, reused, seconds, drawn)

@@ -1,0 +1,127 @@
+"""``sweep.method: search`` in a run folder: its tables and quality figures against an
+independent computation, its resumption, and its reference front."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from slipmj.core import front_quality
+from slipmj.core.grids import paper_grid
+from slipmj.core.pareto import pareto_front
+from slipmj.errors import ConfigError
+from slipmj.experiments import schema
+from slipmj.experiments.runner import estimate_run, run_experiment
+from slipmj.experiments.store import RunFolder
+from slipmj.onedim import closed_form
+
+EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
+SEARCH = ["sweep.method=search", "sweep.budget=100"]
+
+
+def _load(name, *overrides):
+    return schema.load(EXPERIMENTS / f"{name}.yaml", [*SEARCH, *overrides])
+
+
+def _points(rows, controller):
+    return np.array([(r["mnf"], r["tsd"]) for r in rows if r["controller"] == controller])
+
+
+@pytest.fixture(scope="module")
+def pi_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("search") / "run"
+    return run_experiment(_load("fig05_pi_pareto"), out, figures=True), out
+
+
+def test_tables_and_quality_match_an_independent_computation(pi_run):
+    outcome, out = pi_run
+    folder = RunFolder(out)
+    rows = folder.read_table("results.csv")
+    assert len(rows) == 100 and all(10 <= r["kp"] <= 100 and 10 <= r["ki"] <= 500 for r in rows)
+    # Each row is that gain pair's exact closed-form run (the batched path, nothing else).
+    kp = np.array([r["kp"] for r in rows])
+    ki = np.array([r["ki"] for r in rows])
+    exact = closed_form.solve("pi", kp, ki)
+    np.testing.assert_allclose(_points(rows, "pi"), np.column_stack([exact.mnf, exact.tsd]),
+                               rtol=1e-15)
+    # pareto.csv is the front of results.csv.
+    front = folder.read_table("pareto.csv")
+    found = _points(rows, "pi")
+    np.testing.assert_array_equal(_points(front, "pi"), found[pareto_front(found)])
+    # run.json's quality is front_quality's, against the whole paper grid.
+    grid = closed_form.solve("pi", *paper_grid())
+    expected = front_quality.quality(found, np.column_stack([grid.mnf, grid.tsd]))
+    info = folder.run_info()
+    (group,) = info["search"]
+    assert info["reference"] == "grid (exact 1-D)" and info["budget"] == 100
+    for k in ("epsilon", "hypervolume_ratio", "front_distance"):
+        assert group["tpe"][k] == pytest.approx(expected[k], abs=1e-6), k
+    assert group["tpe"]["curve"][-1] == [100, group["tpe"]["hypervolume_ratio"],
+                                         group["tpe"]["epsilon"]]
+    # The random sample of the same budget beside it, in its own table.
+    assert len(folder.read_table("baseline.csv")) == 100 and group["random"]["evaluated"] == 100
+    assert {"figures/search.png", "figures/pareto.png"} <= set(info["figures"])
+
+
+class _Stop(Exception):
+    pass
+
+
+def test_an_interrupted_search_run_resumes_to_the_same_tables(pi_run, tmp_path):
+    _, done = pi_run
+    exp = _load("fig05_pi_pareto")
+
+    def stop_after_first_batch(pairs, total):
+        if pairs >= 50:
+            raise _Stop
+
+    with pytest.raises(_Stop):
+        run_experiment(exp, tmp_path, progress=stop_after_first_batch, figures=False)
+    outcome = run_experiment(exp, tmp_path, figures=False)
+    assert outcome.reused == 1 and outcome.computed == 3  # TPE's first batch was stored
+    for table in ("results.csv", "pareto.csv", "baseline.csv"):
+        assert (tmp_path / table).read_bytes() == (done / table).read_bytes(), table
+
+
+def test_every_sweep_experiment_takes_the_search_overrides():
+    sweeps = [p for p in sorted(EXPERIMENTS.glob("*.yaml"))
+              if schema.load(p).kind is schema.ExperimentKind.SWEEP]
+    assert len(sweeps) >= 10
+    for path in sweeps:
+        exp = schema.load(path, ["sweep.method=search", "sweep.budget=900"])
+        est = estimate_run(exp)
+        assert "a search of 900 simulations" in est.what, path
+        # The config written reads back as the same search.
+        again = schema.from_mapping(exp.to_dict(), str(path))
+        assert again.sweep == exp.sweep
+
+
+def test_a_grid_run_folder_is_a_reference(tmp_path):
+    small = ["sweep.kp={start: 10, stop: 100, num: 10}", "sweep.ki={start: 10, stop: 500, num: 50}"]
+    grid = schema.load(EXPERIMENTS / "fig05_pi_pareto.yaml", small)
+    run_experiment(grid, tmp_path / "grid", figures=False)
+    exp = _load("fig05_pi_pareto", *small, f"sweep.reference={tmp_path / 'grid'}",
+                "sweep.baseline=none")
+    run_experiment(exp, tmp_path / "search", figures=False)
+    info = RunFolder(tmp_path / "search").run_info()
+    found = _points(RunFolder(tmp_path / "search").read_table("results.csv"), "pi")
+    ref = _points(RunFolder(tmp_path / "grid").read_table("results.csv"), "pi")
+    assert info["reference"] == f"grid run {(tmp_path / 'grid').as_posix()}"
+    assert info["search"][0]["tpe"]["epsilon"] == pytest.approx(
+        front_quality.epsilon(found, ref[pareto_front(ref)]), abs=1e-6)
+    assert "random" not in info["search"][0]
+    # A grid run of another plant is refused, naming the key.
+    other = _load("fig05_pi_pareto", *small, "plant.mass=2.0",
+                  f"sweep.reference={tmp_path / 'grid'}")
+    with pytest.raises(ConfigError, match="sweep.reference: .*plants differ"):
+        run_experiment(other, tmp_path / "other", figures=False)
+
+
+def test_a_search_needs_a_sweep_and_a_range():
+    with pytest.raises(ConfigError, match="sweep.method: expected grid for a time_response"):
+        schema.load(EXPERIMENTS / "fig03_pi_kp.yaml", ["sweep.method=search"])
+    with pytest.raises(ConfigError, match="sweep.kp: expected a range"):
+        _load("fig05_pi_pareto", "sweep.kp=[10]")
+    text = json.dumps(_load("fig05_pi_pareto").to_dict()["sweep"])
+    assert '"method": "search"' in text and '"budget": 100' in text
