@@ -82,7 +82,10 @@ def deviations(exp, *, sweep: bool) -> str:
         parts.append("MuJoCo gripper (slipmj/models/gripper): $f_n$ is the total normal "
                      r"force of both pads, $\mu f_n$ the friction.")
     parts.append(r"$g=9.81$ m/s$^2$ is slipmj's choice (the paper gives none).")
-    if sweep:
+    if sweep and exp.sweep.method.value == "search":
+        parts.append(f"Gains: {exp.sweep.budget} pairs per controller found by a search "
+                     "(sweep.method: search, docs/search.md) in the grid's ranges, not a grid.")
+    elif sweep:
         parts.append(f"Gain grid: {_grid_steps(exp)} (the step is slipmj's choice; the paper "
                      "gives only the ranges).")
     if any(p.tau > 0 for p in plants):

@@ -57,8 +57,8 @@ def build(exp, groups, baseline, infos, references):
                 ax_hv.plot(curve[:, 0], curve[:, 2], color=colour, ls=":",
                            label=f"{_NAMES[k]}: epsilon indicator")
         ax_hv.axhline(1.0, color="k", lw=0.8)
-        ax_hv.set_xlabel("simulations spent")
-        ax_hv.set_ylabel("against the reference front")
+        ax_hv.set_xlabel("simulations spent (per controller)")
+        ax_hv.set_ylabel("hypervolume ratio, epsilon (1)")
         panel_title(ax_hv, None, f"{who}: quality against simulations "
                                  f"(reference: {info['reference']})", fontsize=9)
         legend_outside(ax_hv, where="below", ncols=2)

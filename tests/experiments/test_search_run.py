@@ -125,3 +125,22 @@ def test_a_search_needs_a_sweep_and_a_range():
         _load("fig05_pi_pareto", "sweep.kp=[10]")
     text = json.dumps(_load("fig05_pi_pareto").to_dict()["sweep"])
     assert '"method": "search"' in text and '"budget": 100' in text
+
+
+def test_the_search_figure_a_reader_can_trust(tmp_path, monkeypatch):
+    monkeypatch.syspath_prepend(str(Path(__file__).resolve().parents[1] / "figures"))
+    from figure_checks import legend_overlaps, missing_from_legends, unlabelled_axes
+
+    from slipmj.figures import search as search_figure
+
+    built = []
+    real = search_figure.build
+    monkeypatch.setattr(search_figure, "build", lambda *a: built.append(real(*a)) or built[-1])
+    run_experiment(_load("fig08_mpi_pareto", "sweep.budget=50"), tmp_path)
+    (fig,) = built
+    fig.canvas.draw()
+    assert len([ax for ax in fig.axes if ax.get_title(loc="left").startswith("extra:")]) == 4
+    assert not unlabelled_axes(fig), unlabelled_axes(fig)
+    assert not missing_from_legends(fig), missing_from_legends(fig)
+    assert not legend_overlaps(fig), legend_overlaps(fig)
+    assert (tmp_path / "figures" / "search.png").stat().st_size > 10_000
