@@ -13,6 +13,8 @@ Shape of a file (``experiments/fig08_mpi_pareto.yaml``)::
     sweep:
       kp: {start: 10, stop: 100, num: 91}   # (N s/m); or {values: [10, 20]}, or [10, 20]
       ki: {start: 10, stop: 500, num: 491}  # (N/m)
+      method: grid                          # or search: budget, seed, baseline, reference
+                                            # (docs/search.md)
     vary: {plant.v0: [1, 2, 3]}             # optional: one front per value
     bounds: {max_force: 40, max_slip: 0.05} # optional: the feasible rectangle (N, m)
     figures: [pareto]                       # optional: which figures to draw
