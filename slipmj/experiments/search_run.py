@@ -29,11 +29,13 @@ from slipmj import simulation
 from slipmj.core import front_quality
 from slipmj.core.budget import Estimate
 from slipmj.core.choices import Backend, Method
-from slipmj.core.controllers import ControllerKind
+from slipmj.core.groups import Group
 from slipmj.core.pareto import pareto_front
 from slipmj.core.results import RunResult
 from slipmj.errors import ConfigError
-from slipmj.experiments.schema import Baseline, Experiment
+from slipmj.experiments import products, tables
+from slipmj.experiments.schema import Experiment
+from slipmj.experiments.schema.models import Baseline
 from slipmj.experiments.store import CONFIG, PARETO, RESULTS, RUN_INFO, RunFolder
 from slipmj.search import SearchSettings, search, state_file
 from slipmj.search.evaluate import simulator
@@ -85,7 +87,7 @@ def _exact_grid(exp: Experiment, case, ctrl) -> bool:
     """True if ``reference: auto`` means the grid: the 1-D model solves it exactly."""
     if exp.sweep.reference != "auto" or exp.backend is not Backend.ONE_D:
         return False
-    if not isinstance(ctrl, ControllerKind):
+    if not ctrl.builtin:
         return False
     ki = np.asarray(exp.ki.values)
     return simulation.resolve_method(exp.method, case.plant, ki, ctrl) in (
@@ -99,7 +101,7 @@ def _identity(exp: Experiment, case, ctrl) -> dict:
         model = {"files": simulation.mujoco_model_digest(),
                  "timestep": exp.dt or simulation.mujoco_timestep()}
     return {"backend": exp.backend.value,
-            "controller": ctrl.value if isinstance(ctrl, ControllerKind) else ctrl.fingerprint(),
+            "controller": ctrl.name if ctrl.builtin else ctrl.fingerprint(),
             "plant": dataclasses.asdict(case.plant), "duration": exp.duration,
             "method": exp.method.value if exp.backend is Backend.ONE_D else None,
             "dt": exp.dt, "model": model}
@@ -155,7 +157,7 @@ def _references(exp: Experiment) -> tuple[dict, str]:
         for ctrl in exp.controllers:
             if _exact_grid(exp, case, ctrl):
                 r = _evaluate(exp, case, ctrl)(kp, ki)
-                out[(case.index, ctrl.value)] = np.column_stack([r["mnf"], r["tsd"]])
+                out[(case.index, ctrl.name)] = np.column_stack([r["mnf"], r["tsd"]])
     return out, "grid (exact 1-D)" if out else "none"
 
 
@@ -180,7 +182,7 @@ def _group_info(case, ctrl, found: dict, reference, source: str) -> dict:
     if reference is None:  # no grid: against everything this run evaluated
         reference = np.vstack([r.objectives for r in found.values()])
         source = "evaluated"
-    info: dict = {"case": case.index, "label": case.label, "controller": ctrl.value,
+    info: dict = {"case": case.index, "label": case.label, "controller": ctrl.name,
                   "reference": source}
     for name, r in found.items():
         points = r.objectives
@@ -201,9 +203,7 @@ def _group_info(case, ctrl, found: dict, reference, source: str) -> dict:
 # -- the run ---------------------------------------------------------------------------
 
 
-def _as_group(exp: Experiment, case, ctrl, r):
-    from slipmj.experiments.runner import Group
-
+def _as_group(exp: Experiment, case, ctrl, r) -> Group:
     a = r.arrays
     extras = {k[len("extra_"):]: v for k, v in a.items() if k.startswith("extra_")}
     extras["batch"] = r.batch
@@ -213,13 +213,15 @@ def _as_group(exp: Experiment, case, ctrl, r):
                        stop_time=a["stop_time"], finite_slip=a["finite_slip"],
                        diverged=a["diverged"], method=f"search:{r.settings.sampler}:{method}",
                        duration=exp.duration, extras=extras)
-    return Group(case, ctrl, result, pareto_front(np.column_stack([result.mnf, result.tsd])))
+    return Group.of(case, ctrl, result)
 
 
-def run_locked(exp: Experiment, folder: RunFolder, t0: float, progress, figures: bool):
+def run_locked(exp: Experiment, folder: RunFolder, t0: float, progress,
+               figures: bool) -> tuple[list[Group], int, int, float, list[Path]]:
     """Runs (or resumes) every search of ``exp`` in ``folder`` (locked by the caller) and
-    writes its tables, figures, run.json and manifest; returns a RunOutcome."""
-    from slipmj.experiments import runner
+    writes its tables, figures, run.json and manifest. Returns the search's groups, the
+    batches computed and reused, the seconds since ``t0`` and the figures drawn (the
+    runner's RunOutcome)."""
 
     references, ref_source = _references(exp)
     bounds = bounds_of(exp)
@@ -250,31 +252,36 @@ def run_locked(exp: Experiment, folder: RunFolder, t0: float, progress, figures:
             groups.append(_as_group(exp, case, ctrl, found["tpe"]))
             if "random" in found:
                 baseline.append(_as_group(exp, case, ctrl, found["random"]))
-            infos.append(_group_info(case, ctrl, found, references.get((case.index, ctrl.value)),
+            infos.append(_group_info(case, ctrl, found, references.get((case.index, ctrl.name)),
                                      ref_source))
+    vary_key = exp.vary.key if exp.vary else ""
     folder.write_config(exp.to_yaml())
-    folder.write_table(RESULTS, runner.results_table(exp, groups))
-    folder.write_table(PARETO, runner.pareto_table(exp, groups))
+    folder.write_table(RESULTS, tables.results_table(groups, vary_key))
+    folder.write_table(PARETO, tables.pareto_table(groups, vary_key))
     written = [CONFIG, RESULTS, PARETO]
     if baseline:
-        folder.write_table(BASELINE, runner.results_table(exp, baseline))
+        folder.write_table(BASELINE, tables.results_table(baseline, vary_key))
         written.append(BASELINE)
-    drawn = []
-    if figures:
-        from slipmj.figures import experiment as figures_of
-        from slipmj.figures import search as search_figure
-
-        drawn = figures_of.draw(exp, groups, folder.figures_dir)
-        drawn.append(search_figure.draw(exp, groups, baseline, infos, references,
-                                        folder.figures_dir / "search.png"))
-    seconds = time.perf_counter() - t0
-    pictures = [p.relative_to(folder.path).as_posix() for p in drawn]
     info = {"name": exp.name, "backend": exp.backend.value, "method": "search",
             "pairs": total, "budget": per, "seed": exp.sweep.seed, "samplers": samplers,
             "bounds": bounds.to_dict(), "reference": ref_source,
-            "computed_batches": computed, "reused_batches": reused,
-            "seconds": round(seconds, 3), "figures": pictures, "snapshots": [],
-            "search": infos, "finished": time.strftime("%Y-%m-%dT%H:%M:%S")}
-    folder.write_run_info(info)
-    folder.write_manifest([*written, *pictures, RUN_INFO])
-    return runner.RunOutcome(folder.path, groups, computed, reused, seconds, drawn)
+            "computed_batches": computed, "reused_batches": reused, "search": infos}
+
+    def finish(drawn: list[Path]) -> float:
+        seconds = time.perf_counter() - t0
+        names = [p.relative_to(folder.path).as_posix() for p in drawn]
+        folder.write_run_info({**info, "seconds": round(seconds, 3), "figures": names,
+                               "snapshots": [], "finished": time.strftime("%Y-%m-%dT%H:%M:%S")})
+        folder.write_manifest([*written, *names, RUN_INFO])
+        return seconds
+
+    finish([])  # the numbers are one finished run now, whatever the drawing does
+    drawn: list[Path] = []
+    if figures:
+        from slipmj.figures import search as search_figure
+
+        drawn = products.figures(exp, groups, folder)
+        drawn.append(search_figure.draw(exp, groups, baseline, infos, references,
+                                        folder.figures_dir / "search.png"))
+    seconds = finish(drawn) if drawn else time.perf_counter() - t0
+    return groups, computed, reused, seconds, drawn

@@ -27,9 +27,9 @@ def build(exp, groups, baseline, infos, references):
     matching ``baseline`` group, run.json's ``infos`` and the reference points."""
     rows = len(groups)
     fig, axes = new_figure(rows, 2, figsize=(13, 4.8 * rows), squeeze=False)
-    random_of = {(g.case.index, g.controller.value): g for g in baseline}
+    random_of = {(g.case.index, g.controller.name): g for g in baseline}
     for (ax, ax_hv), g, info in zip(axes, groups, infos):
-        key = (g.case.index, g.controller.value)
+        key = (g.case.index, g.controller.name)
         ref = references.get(key)
         r = g.result
         found = np.column_stack([r.mnf, r.tsd])

@@ -25,9 +25,8 @@ def simulator(backend, controller, plant, duration: float, **options):
         out = {k: np.asarray(getattr(result, k)) for k in METRICS}
         out["finite_slip"] = out["finite_slip"].astype(bool)
         out["diverged"] = out["diverged"].astype(bool)
-        for k, v in result.extras.items():
-            v = np.asarray(v)
-            if v.shape == (result.n,) and v.dtype.kind in "fib":
+        for k, v in result.per_simulation_extras().items():
+            if v.dtype.kind in "fib":
                 out[f"extra_{k}"] = v
         return out
 

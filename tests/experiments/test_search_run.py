@@ -12,7 +12,7 @@ from slipmj.core.grids import paper_grid
 from slipmj.core.pareto import pareto_front
 from slipmj.errors import ConfigError
 from slipmj.experiments import schema
-from slipmj.experiments.runner import estimate_run, run_experiment
+from slipmj.experiments.runner import estimate, run_experiment
 from slipmj.experiments.store import RunFolder
 from slipmj.onedim import closed_form
 
@@ -90,7 +90,7 @@ def test_every_sweep_experiment_takes_the_search_overrides():
     assert len(sweeps) >= 10
     for path in sweeps:
         exp = schema.load(path, ["sweep.method=search", "sweep.budget=900"])
-        est = estimate_run(exp)
+        est = estimate(exp)
         assert "a search of 900 simulations" in est.what, path
         # The config written reads back as the same search.
         again = schema.from_mapping(exp.to_dict(), str(path))
