@@ -9,6 +9,7 @@ included. The layers, bottom to top (README, "Layout")::
     onedim                the exact 1-D model
     gripper, figures      MuJoCo / matplotlib, on core (gripper may use onedim)
     simulation            the one entry point to both models
+    search                multi-objective search of gains, evaluated through simulation
     experiments           schema, store, runner
     analysis              crossval, report, bench
     cli                   the command line
@@ -31,7 +32,7 @@ LAYERS = {
     "slipmj.core": 1,
     "slipmj.onedim": 2,
     "slipmj.gripper": 3, "slipmj.figures": 3,
-    "slipmj.simulation": 4,
+    "slipmj.simulation": 4, "slipmj.search": 4,
     "slipmj.experiments": 5,
     "slipmj.analysis": 6,
     "slipmj.cli": 7, "slipmj.__main__": 7,

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from slipmj.core import budget
+from slipmj.core.budget import Estimate
 from slipmj.core.groups import Group
 from slipmj.errors import UnavailableError
 from slipmj.experiments import chunks as chunking
@@ -33,6 +34,7 @@ from slipmj.experiments import products, tables
 from slipmj.experiments.chunks import Chunk, estimate_run, plan
 from slipmj.experiments.pool import SerialPool
 from slipmj.experiments.schema import Experiment, ExperimentKind
+from slipmj.experiments.schema.models import SweepMethod
 from slipmj.experiments.store import (
     CONFIG,
     PARETO,
@@ -43,7 +45,7 @@ from slipmj.experiments.store import (
     sha256,
 )
 
-__all__ = ["RunOutcome", "default_out_dir", "run_experiment"]
+__all__ = ["RunOutcome", "default_out_dir", "estimate", "run_experiment"]
 
 #: Rejected chunks listed by name in run.json (the count is always there).
 _REJECTED_LISTED = 20
@@ -62,6 +64,16 @@ class RunOutcome:
 
 def default_out_dir(exp: Experiment) -> Path:
     return Path("runs") / f"{exp.name}_{exp.backend.value}"
+
+
+def estimate(exp: Experiment) -> Estimate:
+    """What running ``exp`` from nothing costs: its grid's chunks
+    (:func:`~slipmj.experiments.chunks.estimate_run`) or its search's batches."""
+    if exp.sweep.method is SweepMethod.SEARCH:
+        from slipmj.experiments import search_run
+
+        return search_run.estimate(exp)
+    return estimate_run(exp)
 
 
 def run_experiment(exp: Experiment, out_dir=None, *, progress=None, on_chunk=None,
@@ -92,8 +104,13 @@ def run_experiment(exp: Experiment, out_dir=None, *, progress=None, on_chunk=Non
     out = Path(out_dir) if out_dir is not None else default_out_dir(exp)
     folder = RunFolder(out)
     folder.check_writable()
-    budget.check(estimate_run(exp), force=force, disk_free=folder.free_bytes())
+    budget.check(estimate(exp), force=force, disk_free=folder.free_bytes())
     with folder.lock(wait=wait):
+        if exp.sweep.method is SweepMethod.SEARCH:  # no grid; its batches run here
+            from slipmj.experiments import search_run
+
+            return RunOutcome(folder.path, *search_run.run_locked(exp, folder, t0, progress,
+                                                                  figures))
         return _run_locked(exp, folder, t0, progress, on_chunk, figures, gl_error,
                            pool or SerialPool())
 
