@@ -634,8 +634,14 @@ def _read_contacts(data, index: SceneIndex, when: str = "at"):
         counts[k] += 1
     for k, n in enumerate(counts):
         if n == 0:
+            # Past the packaged 1 ms step the step is the likely cause (the grasp holds up
+            # to 0.05 s steps, loses its pads from 0.1 s on, measured): name it and --dt.
+            step = float(data.model.opt.timestep)
+            hint = (f" at timestep {step:g} s: the step may be too large for the grasp to "
+                    "settle; give a smaller timestep (--dt, an experiment's dt)"
+                    if step > 1e-3 else "")
             raise scene.fail(f"pads[{k}].geom", f"pad {d.pads[k].geom!r} does not touch "
-                             f"{d.object.body!r} {when} keyframe {d.keyframe!r}")
+                             f"{d.object.body!r} {when} keyframe {d.keyframe!r}{hint}")
     if len(slip_rows) > 1:
         raise scene.fail("cross_slip_friction", "the pads' contact frames put the slip on "
                          "different tangents; one pair coefficient cannot hold both")

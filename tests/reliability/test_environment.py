@@ -69,17 +69,26 @@ def test_view_without_a_display_is_one_slipmj_line():
 
 
 def test_a_mujoco_message_with_newlines_is_one_line(tmp_path, monkeypatch, capsys):
-    # MuJoCo's XML errors span lines ("XML Error: ...\nElement 'bad', line 1\n").
-    from slipmj.cli import main
-    from slipmj.gripper import model
+    # MuJoCo's XML errors span lines ("XML Error: ...\nElement 'bad', line 1\n"): the
+    # real message, raised where the model is loaded, reaches the user as one line.
+    import mujoco
 
-    bad = tmp_path / "bad.xml"
-    bad.write_text("<mujoco><bad/></mujoco>")
-    monkeypatch.setattr(model, "SCENE_FILE", str(bad))
+    from slipmj import simulation
+    from slipmj.cli import main
+    from slipmj.errors import ModelError
+
+    def load_bad(*args, **kwargs):
+        try:
+            mujoco.MjSpec.from_string("<mujoco><bad/></mujoco>")
+        except ValueError as err:
+            assert "\n" in str(err).strip()  # the premise: MuJoCo's text has a newline
+            raise ModelError(f"bad.xml: cannot load the MuJoCo model ({err})") from None
+
+    monkeypatch.setattr(simulation, "simulate", load_bad)
     status = main(["simulate", "--backend", "mujoco", "--duration", "0.05"])
     err = capsys.readouterr().err
     assert status == 2 and err.count("\n") == 1, err
-    assert "Schema violation: unrecognized element Element 'bad', line 1)" in err, err
+    assert "Schema violation: unrecognized element Element 'bad', line 1" in err, err
 
 
 def test_warnings_with_newlines_are_one_line(capsys):
