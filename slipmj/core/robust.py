@@ -1,0 +1,213 @@
+"""Worst case of every gain pair over an uncertainty set, and what robustness costs.
+
+For gains ``(K_P, K_I)`` and a set of plants (:mod:`slipmj.core.uncertainty`) the gripper
+must keep the force and the slip inside their bounds whatever member it meets, so what
+counts is
+
+    mnf_worst = max over members of MNF (N),   tsd_worst = max over members of TSD (m),
+
+with ``stops_all`` (every member stops within the run) and ``worst_member_mnf`` /
+``worst_member_tsd`` (the index of the member that gives each worst value; the first one
+on a tie). The *robust front* is the Pareto front of ``(mnf_worst, tsd_worst)``: a gain
+pair off it is beaten, on both worst cases, by one on it.
+
+Members are run one after the other over the whole gain grid and folded into running
+maxima (:func:`worst_case`), so memory is one member's metrics, never the set's. A member
+that diverged (NaN) makes the pair's worst case NaN: such a pair is on no front.
+
+The *price of robustness* (:func:`price_of_robustness`) compares, for each slip bound S,
+the least force any gain pair needs when the plant is known (``min MNF`` with ``TSD <= S``
+on the nominal plant) with the least worst-case force when it is only known to lie in the
+set (``min mnf_worst`` with ``tsd_worst <= S``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from slipmj import simulation
+from slipmj.core.choices import Method
+from slipmj.core.pareto import pareto_front
+from slipmj.core.plant import NOMINAL_DURATION
+from slipmj.core.uncertainty import Member, UncertaintySet
+from slipmj.errors import InputError
+
+#: Columns of the worst case, as results.csv writes them after the nominal ones.
+WORST_COLUMNS = ("mnf_worst", "tsd_worst", "stops_all", "worst_member_mnf",
+                 "worst_member_tsd", "robust_pareto")
+
+
+@dataclass(frozen=True)
+class WorstCase:
+    """The worst case of ``n`` gain pairs over a set's members.
+
+    Attributes, each ``(n,)`` unless said:
+      kp, ki: the gains, N s/m and N/m.
+      mnf_worst: the largest MNF over the members, N (NaN if a member diverged).
+      tsd_worst: the largest TSD over the members, m (NaN if a member diverged).
+      stops_all: every member stopped within the run.
+      worst_member_mnf, worst_member_tsd: index into ``members`` of the member giving
+        each worst value (the first on a tie), int.
+      front: indices of the robust Pareto front, by increasing mnf_worst.
+      members: the set's members, ``(n_members,)``.
+      controller: the controller's name ("pi", "mpi", or a user's class).
+    """
+
+    controller: str
+    kp: np.ndarray
+    ki: np.ndarray
+    mnf_worst: np.ndarray
+    tsd_worst: np.ndarray
+    stops_all: np.ndarray
+    worst_member_mnf: np.ndarray
+    worst_member_tsd: np.ndarray
+    front: np.ndarray
+    members: tuple[Member, ...]
+
+    @property
+    def n(self) -> int:
+        return int(self.kp.shape[0])
+
+    def points(self) -> np.ndarray:
+        """``(n, 2)``: (mnf_worst, tsd_worst) of every pair."""
+        return np.column_stack([self.mnf_worst, self.tsd_worst])
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """The :data:`WORST_COLUMNS` as arrays ``(n,)``."""
+        on_front = np.zeros(self.n, bool)
+        on_front[self.front] = True
+        return {"mnf_worst": self.mnf_worst, "tsd_worst": self.tsd_worst,
+                "stops_all": self.stops_all, "worst_member_mnf": self.worst_member_mnf,
+                "worst_member_tsd": self.worst_member_tsd, "robust_pareto": on_front}
+
+
+def _name(controller) -> str:
+    return str(getattr(controller, "value", controller))
+
+
+def run_member(controller, kp, ki, member: Member, duration: float = NOMINAL_DURATION, *,
+               method: Method | str = Method.AUTO, dt: float | None = None):
+    """One member's :class:`~slipmj.core.results.RunResult` over the gains (1-D model)."""
+    return simulation.simulate("1d", controller, kp, ki, member.plant, duration,
+                               method=method, dt=dt, force=True)
+
+
+def worst_case(controller, kp, ki, members: UncertaintySet | tuple[Member, ...], duration:
+               float = NOMINAL_DURATION, *, method: Method | str = Method.AUTO,
+               dt: float | None = None, progress=None, run=run_member) -> WorstCase:
+    """The worst case of every gain pair over ``members``, streamed member by member.
+
+    Args:
+      controller: "pi", "mpi", or a user's controller (as :func:`slipmj.simulate`).
+      kp, ki: gains, N s/m and N/m, ``(n,)``.
+      members: an :class:`~slipmj.core.uncertainty.UncertaintySet` or its members.
+      duration: run length, s.
+      method, dt: the 1-D solver and its step (as :func:`slipmj.simulate`).
+      progress: optional ``progress(members_done, members_total)``.
+      run: ``run(controller, kp, ki, member, duration, method=, dt=)`` -> RunResult; the
+        1-D model by default (a test or a caller may pass another model).
+    """
+    members = tuple(members.members if isinstance(members, UncertaintySet) else members)
+    if not members:
+        raise InputError("uncertainty: expected at least one member")
+    kp, ki = (np.atleast_1d(np.asarray(g, dtype=float)) for g in (kp, ki))
+    n = kp.shape[0]
+    mnf = np.full(n, -np.inf)
+    tsd = np.full(n, -np.inf)
+    stops = np.ones(n, bool)
+    who_mnf = np.zeros(n, np.int64)
+    who_tsd = np.zeros(n, np.int64)
+    for j, member in enumerate(members):
+        r = run(controller, kp, ki, member, duration, method=method, dt=dt)
+        # NaN (a diverged run) wins and stays: "> or NaN" takes it, and nothing beats it.
+        new_mnf = ~np.isnan(mnf) & ((r.mnf > mnf) | np.isnan(r.mnf))
+        new_tsd = ~np.isnan(tsd) & ((r.tsd > tsd) | np.isnan(r.tsd))
+        mnf = np.where(new_mnf, r.mnf, mnf)
+        tsd = np.where(new_tsd, r.tsd, tsd)
+        who_mnf[new_mnf], who_tsd[new_tsd] = j, j
+        stops &= r.stopped
+        if progress is not None:
+            progress(j + 1, len(members))
+    front = pareto_front(np.column_stack([mnf, tsd]))
+    return WorstCase(_name(controller), kp, ki, mnf, tsd, stops, who_mnf, who_tsd, front,
+                     members)
+
+
+@dataclass(frozen=True)
+class MemberTable:
+    """Every member's metrics at some gain pairs: arrays ``(n_members * n_pairs,)``,
+    member-major; ``pair`` indexes the gains given."""
+
+    member: np.ndarray
+    pair: np.ndarray
+    kp: np.ndarray
+    ki: np.ndarray
+    mnf: np.ndarray
+    tsd: np.ndarray
+    stop_time: np.ndarray
+
+
+def member_table(controller, kp, ki, members, duration: float = NOMINAL_DURATION, *,
+                 method: Method | str = Method.AUTO, dt: float | None = None,
+                 run=run_member) -> MemberTable:
+    """Each member's MNF, TSD and stop time at the gains ``kp, ki`` (e.g. the robust front).
+
+    A second, small pass: the worst-case pass keeps no member's metrics.
+    """
+    members = tuple(members.members if isinstance(members, UncertaintySet) else members)
+    kp, ki = (np.atleast_1d(np.asarray(g, dtype=float)) for g in (kp, ki))
+    cols: dict[str, list] = {k: [] for k in ("member", "pair", "mnf", "tsd", "stop_time")}
+    for j, member in enumerate(members):
+        r = run(controller, kp, ki, member, duration, method=method, dt=dt)
+        cols["member"].append(np.full(kp.size, j))
+        cols["pair"].append(np.arange(kp.size))
+        for k in ("mnf", "tsd", "stop_time"):
+            cols[k].append(np.asarray(getattr(r, k), float))
+    cat = {k: np.concatenate(v) if v else np.zeros(0) for k, v in cols.items()}
+    return MemberTable(cat["member"].astype(np.int64), cat["pair"].astype(np.int64),
+                       kp[cat["pair"].astype(np.int64)], ki[cat["pair"].astype(np.int64)],
+                       cat["mnf"], cat["tsd"], cat["stop_time"])
+
+
+def force_needed(mnf, tsd, slips) -> np.ndarray:
+    """For each slip bound in ``slips`` (m), the least ``mnf`` (N) among the pairs with
+    ``tsd <= bound``; NaN where none reaches it. ``mnf, tsd``: ``(n,)``, NaN rows ignored."""
+    mnf, tsd = np.asarray(mnf, float), np.asarray(tsd, float)
+    ok = np.isfinite(mnf) & np.isfinite(tsd)
+    mnf, tsd = mnf[ok], tsd[ok]
+    slips = np.atleast_1d(np.asarray(slips, float))
+    if mnf.size == 0:
+        return np.full(slips.shape, np.nan)
+    order = np.argsort(tsd, kind="stable")
+    best = np.minimum.accumulate(mnf[order])  # least force among the k smallest slips
+    k = np.searchsorted(tsd[order], slips, side="right")  # pairs with tsd <= bound
+    return np.where(k > 0, best[np.maximum(k, 1) - 1], np.nan)
+
+
+@dataclass(frozen=True)
+class Price:
+    """The price of robustness at slip bounds ``slip`` (m), each ``(k,)``: the least
+    force with the plant known (``nominal``, N), with only the set known (``robust``, N),
+    their difference ``extra`` (N) and ratio ``ratio`` (NaN where either is missing)."""
+
+    slip: np.ndarray
+    nominal: np.ndarray
+    robust: np.ndarray
+
+    @property
+    def extra(self) -> np.ndarray:
+        return self.robust - self.nominal
+
+    @property
+    def ratio(self) -> np.ndarray:
+        return self.robust / self.nominal
+
+
+def price_of_robustness(nominal_mnf, nominal_tsd, worst: WorstCase, slips) -> Price:
+    """How much more force the robust choice needs than the nominal plant's, per slip
+    bound in ``slips`` (m)."""
+    slips = np.atleast_1d(np.asarray(slips, float))
+    return Price(slips, force_needed(nominal_mnf, nominal_tsd, slips),
+                 force_needed(worst.mnf_worst, worst.tsd_worst, slips))

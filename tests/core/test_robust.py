@@ -1,0 +1,109 @@
+"""Worst case over an uncertainty set against brute force: one slipmj.simulate call per
+member and gain pair, reduced with Python's own max."""
+
+import numpy as np
+import pytest
+
+import slipmj
+from slipmj.core import robust
+from slipmj.core.pareto import pareto_front
+from slipmj.core.plant import Plant
+from slipmj.core.uncertainty import parse
+
+KP = np.array([10.0, 10.0, 20.0, 40.0, 55.0, 100.0, 100.0])  # (N s/m)
+KI = np.array([30.0, 500.0, 30.0, 140.0, 10.0, 10.0, 500.0])  # (N/m)
+
+
+def brute_force(controller, members, duration=10.0):
+    """Per gain pair: (max MNF, argmax, max TSD, argmax, all stopped), member by member."""
+    out = []
+    for kp, ki in zip(KP, KI):
+        runs = [slipmj.simulate("1d", controller, kp, ki, m.plant, duration) for m in members]
+        mnf = [float(r.mnf[0]) for r in runs]
+        tsd = [float(r.tsd[0]) for r in runs]
+        out.append((max(mnf), mnf.index(max(mnf)), max(tsd), tsd.index(max(tsd)),
+                    all(bool(r.stopped[0]) for r in runs)))
+    return out
+
+
+@pytest.mark.parametrize("controller", ["pi", "mpi"])
+def test_worst_case_columns_match_per_member_runs(controller):
+    s = parse({"plant.mu": [0.5, 0.9], "plant.mass": [0.8, 1.2],
+               "plant.v0": {"min": 0.5, "max": 2.0, "num": 2}})
+    w = robust.worst_case(controller, KP, KI, s)
+    ref = brute_force(controller, s.members)
+    np.testing.assert_allclose(w.mnf_worst, [r[0] for r in ref], rtol=1e-12)
+    np.testing.assert_allclose(w.tsd_worst, [r[2] for r in ref], rtol=1e-12)
+    assert w.worst_member_mnf.tolist() == [r[1] for r in ref]
+    assert w.worst_member_tsd.tolist() == [r[3] for r in ref]
+    assert w.stops_all.tolist() == [r[4] for r in ref]
+    assert w.front.tolist() == pareto_front(w.points()).tolist()
+
+
+def test_worst_case_with_lag_in_the_set_uses_the_piecewise_exact_solver():
+    # T_act has no closed form: each member runs on the piecewise-exact solver.
+    s = parse({"plant.tau": [0.0, 0.05], "plant.mu": [0.6, 0.8]})
+    w = robust.worst_case("mpi", KP[:3], KI[:3], s, 3.0)
+    ref = []
+    for kp, ki in zip(KP[:3], KI[:3]):
+        tsd = [float(slipmj.simulate("1d", "mpi", kp, ki, m.plant, 3.0).tsd[0])
+               for m in s.members]
+        ref.append(max(tsd))
+    np.testing.assert_allclose(w.tsd_worst, ref, rtol=1e-12)
+
+
+def test_one_member_set_is_the_nominal_plant():
+    # The paper's checked values (FACTS.md): PI 10/30 MNF 17.1926 N, TSD 0.48069 m.
+    s = parse({"plant.mu": [0.7]})
+    w = robust.worst_case("pi", [10.0], [30.0], s)
+    assert w.mnf_worst[0] == pytest.approx(17.1926, abs=1e-4)
+    assert w.tsd_worst[0] == pytest.approx(0.48069, abs=1e-5)
+    assert bool(w.stops_all[0])
+
+
+def test_a_diverged_member_makes_the_pair_nan_and_off_the_front():
+    s = parse({"plant.mu": [0.5, 0.7, 0.9]})
+
+    def run(controller, kp, ki, member, duration, **kw):
+        r = robust.run_member(controller, kp, ki, member, duration, **kw)
+        if member.index == 1:  # pretend the middle member blew up for the first pair
+            r.mnf[0] = np.nan
+        return r
+
+    w = robust.worst_case("pi", KP, KI, s, run=run)
+    assert np.isnan(w.mnf_worst[0]) and 0 not in w.front
+    assert w.worst_member_mnf[0] == 1
+    assert np.all(np.isfinite(w.mnf_worst[1:]))
+
+
+def test_member_table_holds_each_members_own_run():
+    s = parse({"plant.mu": [0.5, 0.9], "plant.v0": [1.0, 2.0]})
+    t = robust.member_table("mpi", KP[:2], KI[:2], s)
+    assert t.member.tolist() == [0, 0, 1, 1, 2, 2, 3, 3]
+    for j, m in enumerate(s.members):
+        r = slipmj.simulate("1d", "mpi", KP[:2], KI[:2], m.plant)
+        np.testing.assert_array_equal(t.mnf[t.member == j], r.mnf)
+        np.testing.assert_array_equal(t.tsd[t.member == j], r.tsd)
+
+
+def test_force_needed_is_the_brute_force_minimum():
+    rng = np.random.default_rng(3)
+    mnf, tsd = rng.uniform(10, 50, 300), rng.uniform(0.01, 0.5, 300)
+    tsd[5] = np.nan
+    slips = np.array([0.005, 0.02, 0.1, 0.3, 1.0])
+    got = robust.force_needed(mnf, tsd, slips)
+    for s, g in zip(slips, got):
+        ok = np.isfinite(tsd) & (tsd <= s)
+        assert (np.isnan(g) and not ok.any()) or g == mnf[ok].min()
+
+
+def test_price_of_robustness_is_zero_for_the_one_member_nominal_set():
+    kp, ki = np.meshgrid(np.linspace(10, 100, 10), np.linspace(10, 500, 10))
+    kp, ki = kp.ravel(), ki.ravel()
+    nominal = slipmj.simulate("1d", "mpi", kp, ki, Plant())
+    w = robust.worst_case("mpi", kp, ki, parse({"plant.mu": [0.7]}))
+    price = robust.price_of_robustness(nominal.mnf, nominal.tsd, w, [0.05, 0.1, 0.2])
+    np.testing.assert_array_equal(price.extra, 0.0)
+    wider = robust.worst_case("mpi", kp, ki, parse({"plant.mu": [0.5, 0.7]}))
+    dearer = robust.price_of_robustness(nominal.mnf, nominal.tsd, wider, [0.05, 0.1, 0.2])
+    assert np.all(dearer.extra > 0)  # less friction in the set: more force for each bound
