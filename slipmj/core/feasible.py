@@ -84,13 +84,22 @@ def analyse(kp, ki, mnf, tsd, *, max_force: float, max_slip: float) -> Feasibili
     )
 
 
-def describe(f: Feasibility, title: str = "", *, limit: int | None = None) -> str:
-    """The plain-language verdict, several lines; at most ``limit`` gain rows."""
+def describe(f: Feasibility, title: str = "", *, limit: int | None = None,
+             members: int | None = None) -> str:
+    """The plain-language verdict, several lines; at most ``limit`` gain rows.
+
+    ``members``: the front is a robust one (:mod:`slipmj.core.robust`), its MNF and TSD
+    the worst case over this many plants; the verdict then speaks of the set.
+    """
     bounds = f"MNF <= {f.max_force:g} N and TSD <= {f.max_slip:g} m"
     head = f"{title}: " if title else ""
+    robust = members is not None
     if f.feasible:
         rows = _same_run_groups(f.gains)
-        lines = [f"{head}{len(f.gains)} Pareto-optimal gain pair(s) inside {bounds}, best first"
+        what = (f"robust Pareto-optimal gain pair(s) whose worst case over {members} plants "
+                f"lies inside {bounds}" if robust else
+                f"Pareto-optimal gain pair(s) inside {bounds}")
+        lines = [f"{head}{len(f.gains)} {what}, best first"
                  f" (K_I ranges: every K_I listed gives the same MNF and TSD):",
                  f"  {'K_P (N s/m)':>12} {'K_I (N/m)':>14} {'MNF (N)':>10} {'TSD (m)':>11} "
                  f"{'margin':>7}"]
@@ -105,6 +114,9 @@ def describe(f: Feasibility, title: str = "", *, limit: int | None = None) -> st
         return f"{head}slip suppression is impossible: no finite MNF/TSD point to judge"
     n = f.nearest
     lines = [
+        f"{head}slip suppression is impossible for this set ({members} plants) with "
+        f"{bounds}: the worst cases of the robust Pareto front miss the feasible rectangle."
+        if robust else
         f"{head}slip suppression is impossible for {bounds}: the Pareto front misses the "
         f"feasible rectangle.",
         f"  closest point: K_P = {n['kp']:g} N s/m, K_I = {n['ki']:g} N/m with MNF "

@@ -29,6 +29,7 @@ import numpy as np
 
 from slipmj import simulation
 from slipmj.core.choices import Method
+from slipmj.core.feasible import Feasibility, analyse
 from slipmj.core.pareto import pareto_front
 from slipmj.core.plant import NOMINAL_DURATION
 from slipmj.core.uncertainty import Member, UncertaintySet
@@ -211,3 +212,12 @@ def price_of_robustness(nominal_mnf, nominal_tsd, worst: WorstCase, slips) -> Pr
     slips = np.atleast_1d(np.asarray(slips, float))
     return Price(slips, force_needed(nominal_mnf, nominal_tsd, slips),
                  force_needed(worst.mnf_worst, worst.tsd_worst, slips))
+
+
+def feasibility(worst: WorstCase, *, max_force: float, max_slip: float) -> Feasibility:
+    """Robust feasible gains: the robust-front pairs whose worst case lies inside
+    MNF <= ``max_force`` (N), TSD <= ``max_slip`` (m)
+    (``describe(f, members=len(worst.members))`` says it in words)."""
+    i = worst.front
+    return analyse(worst.kp[i], worst.ki[i], worst.mnf_worst[i], worst.tsd_worst[i],
+                   max_force=max_force, max_slip=max_slip)

@@ -107,3 +107,39 @@ def test_price_of_robustness_is_zero_for_the_one_member_nominal_set():
     wider = robust.worst_case("mpi", kp, ki, parse({"plant.mu": [0.5, 0.7]}))
     dearer = robust.price_of_robustness(nominal.mnf, nominal.tsd, wider, [0.05, 0.1, 0.2])
     assert np.all(dearer.extra > 0)  # less friction in the set: more force for each bound
+
+
+@pytest.fixture(scope="module")
+def coarse_worst():
+    """MPI on a coarse grid over mu in {0.5, 0.9} x v0 in {1, 2} m/s, with each member's
+    own run kept for the brute-force verdicts."""
+    from slipmj.core.grids import gain_grid
+
+    kp, ki = gain_grid(np.linspace(10, 100, 10), np.linspace(10, 500, 8))
+    s = parse({"plant.mu": [0.5, 0.9], "plant.v0": [1.0, 2.0]})
+    runs = [slipmj.simulate("1d", "mpi", kp, ki, m.plant) for m in s.members]
+    return robust.worst_case("mpi", kp, ki, s), runs
+
+
+@pytest.mark.parametrize("max_force, max_slip, feasible", [
+    (40.0, 0.1, False), (100.0, 0.5, True), (60.0, 0.3, True), (45.0, 0.15, False)])
+def test_robust_feasible_gains_against_every_member(coarse_worst, max_force, max_slip,
+                                                    feasible):
+    from slipmj.core.feasible import describe
+
+    w, runs = coarse_worst
+    # Brute force: a pair is robustly feasible iff every member keeps both bounds.
+    every = np.all([(r.mnf <= max_force) & (r.tsd <= max_slip) for r in runs], axis=0)
+    f = robust.feasibility(w, max_force=max_force, max_slip=max_slip)
+    assert f.feasible is feasible is bool(every.any())
+    text = describe(f, "MPI", members=len(w.members))
+    if feasible:
+        for g in f.gains:  # each listed pair keeps the bounds on every member
+            i = np.flatnonzero((w.kp == g["kp"]) & (w.ki == g["ki"]))[0]
+            assert every[i]
+        assert "robust Pareto-optimal gain pair(s) whose worst case over 4 plants" in text
+    else:
+        assert "slip suppression is impossible for this set (4 plants)" in text
+        # The nearest miss is the front point needing the smallest common growth.
+        margin = np.maximum(w.mnf_worst / max_force, w.tsd_worst / max_slip)
+        assert f.scale == pytest.approx(margin.min(), rel=1e-12) and f.scale > 1
