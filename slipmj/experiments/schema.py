@@ -15,6 +15,7 @@ Shape of a file (``experiments/fig08_mpi_pareto.yaml``)::
       ki: {start: 10, stop: 500, num: 491}  # (N/m)
     vary: {plant.v0: [1, 2, 3]}             # optional: one front per value
     bounds: {max_force: 40, max_slip: 0.05} # optional: the feasible rectangle (N, m)
+    uncertainty: {plant.mu: {min: 0.5, max: 0.9, num: 5}}  # optional: robust gains
     figures: [pareto]                       # optional: which figures to draw
 
 ``plant`` takes the fields of :class:`slipmj.core.plant.Plant`, each checked against
@@ -66,6 +67,8 @@ from slipmj.core.controllers import ControllerKind
 from slipmj.core.grids import gain_grid
 from slipmj.core.plant import FIELDS as PLANT_FIELDS
 from slipmj.core.plant import NOMINAL_DURATION, Plant, quantity
+from slipmj.core.uncertainty import UncertaintyError, UncertaintySet
+from slipmj.core.uncertainty import parse as parse_uncertainty
 from slipmj.core.user_controllers import ControllerSpec, controller_spec, load_class
 from slipmj.errors import ConfigError, InputError, PlantError
 
@@ -294,6 +297,8 @@ class Experiment(_Spec):
     sweep: Sweep
     vary: Variation | None = None
     bounds: Bounds | None = None
+    # The plants the gains must hold for (slipmj.core.uncertainty), around ``plant``.
+    uncertainty: UncertaintySet | None = None
     figures: Annotated[tuple[str, ...], BeforeValidator(_as_tuple)] = ()
     method: Annotated[Method, _Choice] = Method.AUTO
     dt: _Positive | None = None
@@ -351,8 +356,23 @@ class Experiment(_Spec):
                 raise _Invalid(f"{at}[{i}]", f"plant.{err.key}: {err.reason}") from None
         return variation
 
+    @field_validator("uncertainty", mode="before")
+    @classmethod
+    def _uncertainty_form(cls, value, info):
+        if value is None or isinstance(value, UncertaintySet):
+            return value
+        return parse_uncertainty(value, info.data.get("plant", Plant()))
+
     @model_validator(mode="after")
     def _consistent(self):
+        if self.uncertainty is not None:
+            if self.vary is not None:
+                raise _Invalid("uncertainty", "expected no vary beside it (the set already "
+                                              "varies the plant)")
+            if self.backend is not Backend.ONE_D or self.kind is not ExperimentKind.SWEEP:
+                raise _Invalid("uncertainty", "expected only in a sweep on the 1d backend "
+                                              "(check chosen gains in MuJoCo with "
+                                              "slipmj.analysis.robust_mujoco)")
         if self.kind is ExperimentKind.TIME_RESPONSE and self.n_pairs > MAX_TIME_RESPONSE_PAIRS:
             raise _Invalid("sweep", f"expected at most {MAX_TIME_RESPONSE_PAIRS} gain pairs "
                                     f"for a time_response, got {self.n_pairs}")
@@ -406,7 +426,7 @@ class Experiment(_Spec):
 
     def to_dict(self) -> dict:
         """The resolved config as plain data; :func:`from_mapping` reads it back unchanged."""
-        out = self.model_dump(mode="json", exclude={"vary", "plant", "sweep"},
+        out = self.model_dump(mode="json", exclude={"vary", "plant", "sweep", "uncertainty"},
                               exclude_none=True)
         if not self.params:
             del out["params"]
@@ -415,6 +435,8 @@ class Experiment(_Spec):
         out["dt"] = self.dt
         if self.vary is not None:
             out["vary"] = self.vary.to_dict()
+        if self.uncertainty is not None:
+            out["uncertainty"] = self.uncertainty.spec.to_dict()
         return out
 
     def to_yaml(self) -> str:
@@ -493,6 +515,8 @@ def _message(error: dict) -> tuple[str, str]:
     """(key path, reason) of one pydantic error, in the wording of slipmj's messages."""
     kind, ctx, given = error["type"], error.get("ctx") or {}, error.get("input")
     key, cause = _path(error["loc"]), ctx.get("error")
+    if isinstance(cause, UncertaintyError):  # every bad entry of the set, one line each
+        return "", "\n".join(cause.lines)
     if isinstance(cause, _Invalid):  # our own check: it names its key relative to loc
         if cause.key:
             key = f"{key}{cause.key}" if cause.key.startswith("[") or not key else \
@@ -528,6 +552,8 @@ def from_mapping(raw, source: str = "<string>", *, overridden=()) -> Experiment:
         return Experiment.model_validate(raw).replace(source=str(source))
     except ValidationError as err:
         key, reason = _message(err.errors(include_url=False)[0])
+        if not key and "\n" in reason:  # one line per bad entry, each naming the file
+            reason = reason.replace("\n", f"\n{source}: ")
         if any(key == o or key.startswith((o + ".", o + "[")) for o in overridden):
             reason += " (set with --set)"
         raise ConfigError(source, key, reason) from None
@@ -598,6 +624,8 @@ def apply_overrides(raw: dict, overrides, source: str = "<string>") -> dict:
             else:
                 raw["vary"] = {vkey: value}
             continue
+        if parts[0] == "uncertainty" and len(parts) > 2 and parts[1] == "plant":
+            parts = [parts[0], f"plant.{parts[2]}", *parts[3:]]  # its keys hold a dot
         node = raw
         for i, part in enumerate(parts[:-1]):
             nxt = node.get(part)

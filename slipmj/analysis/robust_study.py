@@ -1,0 +1,234 @@
+"""The price of robustness, worked out for one controller and one uncertainty set.
+
+:func:`study` runs the nominal plant and the set over a gain grid (1-D model), finds the
+robust front, picks one gain pair on it (the knee, or the one given), takes every member's
+run at that pair (the cloud), and optionally places a controller that needs no mu (e.g.
+``examples/adaptive_mpi.py:AdaptiveMPI``) on the same plane: its worst case over the set
+at a few gain pairs. Nothing here draws; :mod:`slipmj.figures.robust` does.
+
+Command line (writes the figure and a JSON summary)::
+
+    python3 -m slipmj.analysis.robust_study experiments/robust_mpi.yaml \
+        --adaptive examples/adaptive_mpi.py:AdaptiveMPI --out runs/robust_mpi.png
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from dataclasses import dataclass
+
+import numpy as np
+
+from slipmj import simulation
+from slipmj.core import robust
+from slipmj.core.results import RunResult
+from slipmj.core.uncertainty import UncertaintySet
+
+#: Slip bounds of the price curve, m: log-spaced over the paper grid's TSD range.
+DEFAULT_SLIPS = np.geomspace(0.01, 1.0, 41)
+#: Run length and control period of the adaptive controller's runs (integrator), s: most
+#: MPI runs stop within 1 s on the sets shipped (a pair with a member still slipping at
+#: the end is left out of the comparison), and 1 ms is the MuJoCo scene's control period.
+ADAPTIVE_DURATION = 3.0
+ADAPTIVE_DT = 1e-3
+#: Gain pairs of the robust front the adaptive controller is run at (distinct points).
+ADAPTIVE_PAIRS = 12
+
+
+@dataclass(frozen=True)
+class Adaptive:
+    """A controller placed on the robust plane: its worst case at ``kp, ki`` over the
+    members it ran on, and its cloud at the chosen pair."""
+
+    name: str
+    worst: robust.WorstCase
+    cloud: robust.MemberTable
+    members: int
+    fixed: robust.WorstCase  # the fixed gains' worst case over the same members
+
+
+@dataclass(frozen=True)
+class RobustStudy:
+    controller: str
+    nominal: RunResult
+    worst: robust.WorstCase
+    price: robust.Price
+    chosen: int  # index into the gain grid
+    cloud: robust.MemberTable
+    adaptive: Adaptive | None = None
+
+    def summary(self) -> dict:
+        """The figures of the study as JSON-ready numbers."""
+        i, w = self.chosen, self.worst
+        ok = np.isfinite(self.price.extra)
+
+        def num(x):
+            return float(x) if np.isfinite(x) else None
+
+        out = {
+            "controller": self.controller, "members": len(w.members), "pairs": w.n,
+            "robust_front_pairs": int(w.front.size),
+            "chosen": {"kp": float(w.kp[i]), "ki": float(w.ki[i]),
+                       "mnf_nominal": float(self.nominal.mnf[i]),
+                       "tsd_nominal": float(self.nominal.tsd[i]),
+                       "mnf_worst": float(w.mnf_worst[i]), "tsd_worst": float(w.tsd_worst[i]),
+                       "worst_member_mnf": w.members[w.worst_member_mnf[i]].label,
+                       "worst_member_tsd": w.members[w.worst_member_tsd[i]].label},
+            "price": [{"max_slip": float(s), "force_nominal": num(n), "force_robust": num(r)}
+                      for s, n, r in zip(self.price.slip, self.price.nominal,
+                                         self.price.robust)],
+            "extra_force_median_N": num(np.median(self.price.extra[ok])) if ok.any() else None,
+            "ratio_median": num(np.median(self.price.ratio[ok])) if ok.any() else None,
+        }
+        if self.adaptive is not None:
+            a = self.adaptive
+            save = savings(self)
+            out["adaptive"] = {"name": a.name, "members": a.members, "beats_fixed": beats(self),
+                               "largest_saving": num(np.nanmax(save)) if
+                               np.isfinite(save).any() else None,
+                               "points": [{"kp": float(k), "ki": float(q), "mnf_worst": num(m),
+                                           "tsd_worst": num(t), "stops_all": bool(st),
+                                           "saving": num(sv)} for k, q, m, t, st, sv in
+                                          zip(a.worst.kp, a.worst.ki, a.worst.mnf_worst,
+                                              a.worst.tsd_worst, a.worst.stops_all, save)]}
+        return out
+
+
+def knee(worst: robust.WorstCase) -> int:
+    """The robust-front pair nearest the utopia point in log scale: least
+    ``(mnf_worst / min) * (tsd_worst / min)`` over the front; the smallest K_I on a tie."""
+    f = worst.front
+    m, t = worst.mnf_worst[f], worst.tsd_worst[f]
+    score = np.round(np.log(m / m.min()) + np.log(t / t.min()), 12)
+    return int(f[np.lexsort((worst.ki[f], score))[0]])
+
+
+#: An adaptive point beats the fixed gains if it needs this much less force than the
+#: fixed gains' robust front at its worst TSD (a grid's steps alone make smaller gaps).
+BEAT_MARGIN = 0.01
+
+
+def savings(s: RobustStudy) -> np.ndarray:
+    """Per adaptive point, ``1 - MNF / (least fixed-gain worst-case MNF with that worst
+    TSD or less)`` over the same members: > 0 where the adaptive controller needs less
+    force than any fixed gain pair of the grid for its slip; NaN where some member did
+    not stop within its run, or no fixed pair slips that little."""
+    if s.adaptive is None:
+        return np.zeros(0)
+    a, w = s.adaptive.worst, s.adaptive.fixed
+    need = robust.force_needed(w.mnf_worst, w.tsd_worst, a.tsd_worst)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out = 1.0 - a.mnf_worst / need
+    return np.where(a.stops_all, out, np.nan)
+
+
+def beats(s: RobustStudy) -> int:
+    """How many adaptive points need :data:`BEAT_MARGIN` less force than the fixed robust
+    gains for the same worst-case slip (0: fixed gains are as good wherever it ran)."""
+    return int(np.sum(savings(s) > BEAT_MARGIN))
+
+
+def chosen_pair(worst: robust.WorstCase, bounds=None) -> int:
+    """The gain pair shown with its cloud: with ``bounds`` (max_force N, max_slip m) the
+    best robust feasible pair, or the nearest miss; without, :func:`knee`."""
+    if bounds is None:
+        return knee(worst)
+    f = robust.feasibility(worst, max_force=bounds[0], max_slip=bounds[1])
+    g = f.gains[0] if f.gains else f.nearest
+    if g is None:
+        return knee(worst)
+    return int(np.flatnonzero((worst.kp == g["kp"]) & (worst.ki == g["ki"]))[0])
+
+
+def _spread(front: np.ndarray, worst: robust.WorstCase, k: int) -> np.ndarray:
+    """``k`` front pairs spread evenly along the front's distinct (MNF, TSD) points."""
+    pts = np.column_stack([worst.mnf_worst[front], worst.tsd_worst[front]])
+    _, first = np.unique(np.round(pts, 9), axis=0, return_index=True)
+    distinct = front[np.sort(first)]
+    take = np.unique(np.linspace(0, distinct.size - 1, min(k, distinct.size)).round().astype(int))
+    return distinct[take]
+
+
+def study(controller, kp, ki, uset: UncertaintySet, duration: float, *, chosen=None,
+          bounds=None,
+          slips=DEFAULT_SLIPS, adaptive: str | None = None, adaptive_members=None,
+          adaptive_pairs: int = ADAPTIVE_PAIRS, progress=None) -> RobustStudy:
+    """Nominal and robust fronts of ``controller`` over the gains, the price per slip bound,
+    the cloud at ``chosen`` (a ``(kp, ki)`` pair of the grid; default :func:`chosen_pair`
+    for ``bounds``), and
+    the ``adaptive`` controller's worst case over ``adaptive_members`` (default: every
+    member) at ``adaptive_pairs`` pairs spread along the robust front."""
+    kp, ki = np.asarray(kp, float), np.asarray(ki, float)
+    nominal = simulation.simulate("1d", controller, kp, ki, uset.nominal, duration, force=True)
+    worst = robust.worst_case(controller, kp, ki, uset, duration, progress=progress)
+    if chosen is None:
+        i = chosen_pair(worst, bounds)
+    else:
+        hits = np.flatnonzero((kp == chosen[0]) & (ki == chosen[1]))
+        if not hits.size:
+            raise ValueError(f"chosen: ({chosen[0]:g}, {chosen[1]:g}) is not on the gain grid")
+        i = int(hits[0])
+    cloud = robust.member_table(controller, kp[i:i + 1], ki[i:i + 1], uset, duration)
+    price = robust.price_of_robustness(nominal.mnf, nominal.tsd, worst, slips)
+    adapt = None
+    if adaptive is not None:
+        members = tuple(adaptive_members if adaptive_members is not None else uset.members)
+        at = _spread(worst.front, worst, adaptive_pairs)
+        at = np.unique(np.append(at, i))
+
+        def run(c, kp_, ki_, member, d, **kw):
+            return simulation.simulate("1d", c, kp_, ki_, member.plant, ADAPTIVE_DURATION,
+                                       dt=ADAPTIVE_DT, force=True)
+
+        a_worst = robust.worst_case(adaptive, kp[at], ki[at], members, ADAPTIVE_DURATION,
+                                    run=run)
+        a_cloud = robust.member_table(adaptive, kp[i:i + 1], ki[i:i + 1], members,
+                                      ADAPTIVE_DURATION, run=run)
+        fixed = robust.worst_case(controller, kp, ki, members, duration)
+        adapt = Adaptive(adaptive.rpartition(":")[2], a_worst, a_cloud, len(members), fixed)
+    return RobustStudy(str(getattr(controller, "value", controller)), nominal, worst, price,
+                       i, cloud, adapt)
+
+
+def main(argv=None) -> int:
+    from slipmj.experiments import schema
+    from slipmj.figures.robust import build_robust, save_figure
+
+    p = argparse.ArgumentParser(prog="python3 -m slipmj.analysis.robust_study",
+                                description=__doc__.split("\n\n")[0])
+    p.add_argument("experiment", help="an experiment file with an uncertainty: key")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    p.add_argument("--adaptive", help="a controller needing no mu, path.py:Class")
+    p.add_argument("--adaptive-members", choices=["all", "corners"], default="corners",
+                   help="members the adaptive controller runs on (%(default)s)")
+    p.add_argument("--chosen", nargs=2, type=float, metavar=("KP", "KI"))
+    p.add_argument("--out", required=True, help="the figure (PNG); a .json beside it")
+    args = p.parse_args(argv)
+    exp = schema.load(args.experiment, args.set)
+    uset = exp.uncertainty
+    if uset is None:
+        print(f"{args.experiment}: uncertainty: missing (expected a set)", file=sys.stderr)
+        return 2
+    kp, ki = exp.gains()
+    summaries, studies = [], []
+    for c in exp.controllers:
+        name = str(getattr(c, "value", c))
+        bounds = (exp.bounds.max_force, exp.bounds.max_slip) if exp.bounds else None
+        s = study(c, kp, ki, uset, exp.duration, chosen=args.chosen, bounds=bounds,
+                  adaptive=args.adaptive if args.adaptive and name == "mpi" else None,
+                  adaptive_members=(uset.corners() if args.adaptive_members == "corners"
+                                    else None))
+        studies.append(s)
+        summaries.append(s.summary())
+    save_figure(build_robust(studies, title=f"{exp.name}: {exp.description}"), args.out)
+    with open(str(args.out).rsplit(".", 1)[0] + ".json", "w", encoding="utf-8") as fh:
+        json.dump(summaries, fh, indent=1)
+    print(json.dumps([{k: v for k, v in s.items() if k != "price"} for s in summaries],
+                     indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

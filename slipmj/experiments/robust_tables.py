@@ -1,0 +1,83 @@
+"""The tables of a robust run (an experiment with ``uncertainty:``).
+
+* ``results.csv`` keeps one row per gain pair with the nominal plant's metrics and adds the
+  worst-case columns (:data:`slipmj.core.robust.WORST_COLUMNS`, through the result's
+  extras: :func:`worst_extras`);
+* ``robust_pareto.csv`` (:func:`robust_pareto_table`): the robust front, ``mnf`` and ``tsd``
+  being the worst case, as ``slipmj feasible`` reads it;
+* ``members.csv`` (:func:`members_table`): every member's own MNF, TSD and stop time at the
+  robust front's distinct points (one gain pair per distinct worst case, the smallest K_I;
+  MPI's front holds thousands of tied pairs), with the member's plant values.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+
+import numpy as np
+
+from slipmj.core import robust
+from slipmj.core.pareto import quantize
+from slipmj.core.uncertainty import UncertaintySet
+
+ROBUST_PARETO = "robust_pareto.csv"
+MEMBERS = "members.csv"
+
+
+def _num(x) -> str:
+    x = float(x)
+    return repr(x) if np.isfinite(x) else ("nan" if np.isnan(x) else repr(x))
+
+
+def worst_extras(worst: robust.WorstCase) -> dict[str, np.ndarray]:
+    """The worst-case columns as a RunResult's extras (results.csv writes extras)."""
+    return dict(worst.columns())
+
+
+def distinct_front(worst: robust.WorstCase) -> np.ndarray:
+    """The robust front's indices, one per distinct (mnf_worst, tsd_worst), smallest K_I."""
+    f = worst.front
+    if f.size == 0:
+        return f
+    pts = quantize(worst.points()[f])
+    order = np.lexsort((worst.ki[f], pts[:, 1], pts[:, 0]))
+    pts, f = pts[order], f[order]
+    first = np.ones(f.size, bool)
+    first[1:] = np.any(pts[1:] != pts[:-1], axis=1)
+    return f[first]
+
+
+def robust_pareto_table(worst: robust.WorstCase, case: int = 0, label: str = "") -> str:
+    """robust_pareto.csv text: the robust front by increasing worst MNF."""
+    out = io.StringIO()
+    w = csv.writer(out, lineterminator="\n")
+    w.writerow(["case", "label", "controller", "rank", "kp", "ki", "mnf", "tsd", "stops_all",
+                "worst_member_mnf", "worst_member_tsd", "members"])
+    for rank, i in enumerate(worst.front):
+        w.writerow([case, label, worst.controller, rank, _num(worst.kp[i]), _num(worst.ki[i]),
+                    _num(worst.mnf_worst[i]), _num(worst.tsd_worst[i]),
+                    int(worst.stops_all[i]), int(worst.worst_member_mnf[i]),
+                    int(worst.worst_member_tsd[i]), len(worst.members)])
+    return out.getvalue()
+
+
+def members_table(worst: robust.WorstCase, uset: UncertaintySet, duration: float = 10.0,
+                  *, header: bool = True, **run) -> str:
+    """members.csv text: each member at the robust front's distinct points (a second
+    pass over the members, at those pairs only)."""
+    at = distinct_front(worst)
+    t = robust.member_table(worst.controller, worst.kp[at], worst.ki[at], uset, duration,
+                            **run)
+    keys = uset.keys
+    out = io.StringIO()
+    w = csv.writer(out, lineterminator="\n")
+    if header:
+        w.writerow(["controller", "member", *(f"plant.{k}" for k in keys), "kp", "ki", "mnf",
+                    "tsd", "stop_time"])
+    values = [dict(m.values) for m in uset.members]
+    for j, kp, ki, mnf, tsd, stop in zip(t.member.tolist(), t.kp.tolist(), t.ki.tolist(),
+                                         t.mnf.tolist(), t.tsd.tolist(), t.stop_time.tolist()):
+        w.writerow([worst.controller, j, *(repr(values[j][k]) for k in keys), repr(kp),
+                    repr(ki), _num(mnf), _num(tsd), _num(stop)])
+    return out.getvalue()
