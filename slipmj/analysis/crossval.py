@@ -1,8 +1,9 @@
 """Cross-validation of the MuJoCo gripper against the 1-D Coulomb model.
 
-For a grid of gains, runs :func:`slipmj.gripper.simulate.simulate_variants` and the 1-D
-model (:func:`slipmj.simulation.simulate`: the exact closed form where it applies, the
-piecewise-exact solver with lag or noise) on the same plants and compares MNF and TSD:
+For a grid of gains, runs both models through :func:`slipmj.simulation.simulate` (MuJoCo
+with one plant per simulation, so several plants share a batch; the 1-D model by its
+exact closed form where it applies, the piecewise-exact solver with lag or noise) on the
+same plants and compares MNF and TSD:
 
     rel = MuJoCo / 1-D - 1        (signed relative difference)
 
@@ -23,7 +24,7 @@ import numpy as np
 from slipmj import simulation
 from slipmj.core import budget
 from slipmj.core.budget import Estimate
-from slipmj.core.controllers import ControllerKind
+from slipmj.core.controllers import Controller, builtin
 from slipmj.core.grids import gain_grid
 from slipmj.core.plant import NOMINAL_DURATION, Plant
 from slipmj.gripper.settings import GripperSettings
@@ -52,7 +53,7 @@ PAPER_VARIATIONS = {
 
 
 def crossval(
-    kind: ControllerKind | str,
+    controller: Controller | str,
     kp_grid,
     ki_grid,
     plant: Plant = Plant(),
@@ -65,18 +66,19 @@ def crossval(
     """Relative differences of MNF and TSD, MuJoCo vs the 1-D model, on a gain grid.
 
     Args:
-      kind: "pi" or "mpi".
+      controller: PI or MPI (:mod:`slipmj.core.controllers`), or "pi", "mpi".
       kp_grid: K_P values, N s/m, ``(a,)``; ki_grid: K_I values, N/m, ``(b,)``. Every
         pair of the ``a x b`` grid is simulated.
       plant: the plant of both models.
-      duration, timestep, nthread, settings: passed to
-        :func:`slipmj.gripper.simulate.simulate` (settings: a
-        :class:`~slipmj.gripper.settings.GripperSettings`, finger mass and contact solver).
+      duration, timestep, nthread, settings: passed to MuJoCo's
+        :func:`slipmj.simulation.simulate` as ``duration``, ``dt``, ``nthread`` and
+        ``gripper`` (a :class:`~slipmj.gripper.settings.GripperSettings`, finger mass and
+        contact solver).
 
     Returns:
-      A dict: ``kind``, ``reference`` (the 1-D method), ``kp``, ``ki`` (the pairs,
-      ``(n,)``), for m in (mnf, tsd, tsd_euler): ``m_mujoco``, ``m_exact`` (the 1-D
-      value; the 1-D TSD for both TSDs), ``rel_m`` (``(n,)``), ``median_m`` and
+      A dict: ``controller`` (its name), ``reference`` (the 1-D method), ``kp``,
+      ``ki`` (the pairs, ``(n,)``), for m in (mnf, tsd, tsd_euler): ``m_mujoco``,
+      ``m_exact`` (the 1-D value; the 1-D TSD for both TSDs), ``rel_m`` (``(n,)``), ``median_m`` and
       ``worst_m`` (of |rel|), ``worst_m_at`` ((kp, ki) of the worst); stops:
       ``stop_time_mujoco``, ``stop_time_exact``, ``stops_agree`` (how many pairs have
       the same stop / no-stop answer), ``stop_error_max``, ``stop_error_median`` (s, over
@@ -84,7 +86,7 @@ def crossval(
       much MuJoCo's contact force chatters, see :mod:`slipmj.gripper.loop`);
       ``dropped``, ``diverged``, ``timestep``, ``duration``, ``finger_mass``, ``contact``.
     """
-    return crossval_variants(kind, kp_grid, ki_grid, {"": plant}, duration,
+    return crossval_variants(controller, kp_grid, ki_grid, {"": plant}, duration,
                              timestep=timestep, nthread=nthread, settings=settings)[""]
 
 
@@ -102,8 +104,8 @@ def estimate(kp_grid, ki_grid, plants: dict, duration=NOMINAL_DURATION, *,
     n = len(kp_grid) * len(ki_grid)
     est = Estimate("")
     for group in _batches(plants):
-        one = simulation.estimate("mujoco", n * len(group), plants[group[0]], duration,
-                                  dt=timestep)
+        tiled = [plants[label] for label in group for _ in range(n)]
+        one = simulation.estimate("mujoco", len(tiled), tiled, duration, dt=timestep)
         est = est.then(one, est.what or one.what)
     for plant in plants.values():
         est = est.then(simulation.estimate("1d", n, plant, duration, ki=np.asarray(ki_grid)))
@@ -112,7 +114,7 @@ def estimate(kp_grid, ki_grid, plants: dict, duration=NOMINAL_DURATION, *,
     return Estimate(what, est.seconds, est.memory_bytes)
 
 
-def crossval_variants(kind, kp_grid, ki_grid, plants: dict, duration=NOMINAL_DURATION, *,
+def crossval_variants(controller, kp_grid, ki_grid, plants: dict, duration=NOMINAL_DURATION, *,
                       timestep=None, nthread=None, progress=None, force=False,
                       settings=None) -> dict:
     """:func:`crossval` for several plants, ``{label: Plant}`` -> ``{label: result}``.
@@ -121,9 +123,7 @@ def crossval_variants(kind, kp_grid, ki_grid, plants: dict, duration=NOMINAL_DUR
     past the limits of :mod:`slipmj.core.budget` (:func:`estimate`).
     """
     budget.check(estimate(kp_grid, ki_grid, plants, duration, timestep=timestep), force=force)
-    from slipmj.gripper.simulate import simulate_variants  # imports mujoco
-
-    kind = ControllerKind(kind)
+    controller = builtin(controller)
     kp, ki = gain_grid(kp_grid, ki_grid)
     n = kp.size
     labels = list(plants)
@@ -131,30 +131,23 @@ def crossval_variants(kind, kp_grid, ki_grid, plants: dict, duration=NOMINAL_DUR
     sims = {}
     for group in batches:
         tiled = [plants[label] for label in group for _ in range(n)]
-        result = simulate_variants(
-            kind, np.tile(kp, len(group)), np.tile(ki, len(group)), tiled, duration,
-            timestep=timestep, nthread=nthread, settings=settings)
+        result = simulation.simulate(
+            "mujoco", controller, np.tile(kp, len(group)), np.tile(ki, len(group)), tiled,
+            duration, dt=timestep, nthread=nthread, gripper=settings, force=True)
         for j, label in enumerate(group):
-            part = slice(j * n, (j + 1) * n)
-            sims[label] = {
-                "mnf": result.mnf[part], "tsd": result.tsd[part],
-                "tsd_euler": result.extras["tsd_euler"][part],
-                "stop_time": result.stop_time[part], "dropped": result.extras["dropped"][part],
-                "diverged": result.diverged[part],
-                "contact_force_rms_dev": result.extras["contact_force_rms_dev"][part],
-                **{k: result.extras[k] for k in ("timestep", "finger_mass", "contact")},
-            }
+            sims[label] = result.take(slice(j * n, (j + 1) * n))
         if progress is not None:
             progress(len(sims) / len(labels))
     out = {}
     for label in labels:
         plant, sim = plants[label], sims[label]
-        ref = simulation.simulate("1d", kind, kp, ki, plant, duration, force=True)
-        row = {"kind": kind.value, "reference": ref.method, "kp": kp, "ki": ki,
+        ref = simulation.simulate("1d", controller, kp, ki, plant, duration, force=True)
+        row = {"controller": controller.name, "reference": ref.method, "kp": kp, "ki": ki,
                "duration": float(duration),
-               **{k: sim[k] for k in ("timestep", "finger_mass", "contact")}}
+               **{k: sim.extras[k] for k in ("timestep", "finger_mass", "contact")}}
+        measured = {"mnf": sim.mnf, "tsd": sim.tsd, "tsd_euler": sim.extras["tsd_euler"]}
         for m in _METRICS:
-            a, b = sim[m], getattr(ref, "tsd" if m == "tsd_euler" else m)
+            a, b = measured[m], getattr(ref, "tsd" if m == "tsd_euler" else m)
             rel = a / b - 1.0
             worst = int(np.nanargmax(np.abs(rel)))
             row.update({
@@ -163,8 +156,9 @@ def crossval_variants(kind, kp_grid, ki_grid, plants: dict, duration=NOMINAL_DUR
                 f"worst_{m}": float(np.abs(rel[worst])),
                 f"worst_{m}_at": (float(kp[worst]), float(ki[worst])),
             })
-        row.update(_stops(sim["stop_time"], ref.stop_time))
-        row.update({k: sim[k] for k in ("contact_force_rms_dev", "dropped", "diverged")})
+        row.update(_stops(sim.stop_time, ref.stop_time))
+        row.update(contact_force_rms_dev=sim.extras["contact_force_rms_dev"],
+                   dropped=sim.extras["dropped"], diverged=sim.diverged)
         out[label] = row
     return out
 
@@ -182,7 +176,7 @@ def _stops(mujoco_stop, exact_stop) -> dict:
     }
 
 
-def finger_mass_study(kind, kp_grid, ki_grid, finger_masses, *, contact="noslip",
+def finger_mass_study(controller, kp_grid, ki_grid, finger_masses, *, contact="noslip",
                       plant: Plant = Plant(), duration=NOMINAL_DURATION, timestep=None,
                       nthread=None, force=False) -> dict:
     """:func:`crossval` at the plant for each finger mass (kg), one contact solver:
@@ -191,7 +185,7 @@ def finger_mass_study(kind, kp_grid, ki_grid, finger_masses, *, contact="noslip"
     out = {}
     for mass in finger_masses:
         settings = GripperSettings(finger_mass=mass, contact=contact, timestep=timestep)
-        result = crossval_variants(kind, kp_grid, ki_grid, {"": plant}, duration,
+        result = crossval_variants(controller, kp_grid, ki_grid, {"": plant}, duration,
                                    timestep=timestep, nthread=nthread, force=force,
                                    settings=settings)[""]
         out[finger_label(mass)] = result
@@ -217,7 +211,7 @@ def summary_rows(results: dict) -> list[dict]:
     agreement and time error (ms), and the contact force's chatter."""
     rows = []
     for label, r in results.items():
-        row = {"variation": label or "nominal", "controller": r["kind"],
+        row = {"variation": label or "nominal", "controller": r["controller"],
                "contact": r["contact"], "finger_mass_g": round(1e3 * r["finger_mass"], 6),
                "n": int(len(r["kp"])), "reference": r["reference"]}
         for m in _METRICS:
@@ -238,7 +232,7 @@ def format_table(results) -> str:
     """A plain-text table of one or several :func:`crossval` results (or a dict of them):
     one line per variation, |rel| in %, stops as agreeing / all and the largest stop-time
     error, the median rms chatter of the contact force relative to the applied force."""
-    if isinstance(results, dict) and "kind" in results:
+    if isinstance(results, dict) and "controller" in results:
         results = {"": results}
     elif not isinstance(results, dict):
         results = {"": results[0]} if len(results) == 1 else {

@@ -38,7 +38,7 @@ from slipmj import simulation
 from slipmj.core import budget
 from slipmj.core.budget import FLOAT, Estimate
 from slipmj.core.choices import Backend
-from slipmj.core.controllers import ControllerKind
+from slipmj.core.controllers import Controller
 from slipmj.core.pareto import pareto_front
 from slipmj.core.results import RECORD_DT, RunResult
 from slipmj.errors import UnavailableError
@@ -55,8 +55,9 @@ from slipmj.experiments.store import (
 )
 
 #: Bumped when the content of a part file changes meaning (2: it stores its own key; 3:
-#: MuJoCo's TSD is the trapezoid of its velocity samples and runs end when done).
-PART_FORMAT = 3
+#: MuJoCo's TSD is the trapezoid of its velocity samples and runs end when done; 4: it is
+#: RunResult.to_arrays, every extra and the controller included).
+PART_FORMAT = 4
 #: Memory per simulation of a run beyond its chunks' own: the gain grid, the metrics
 #: of every group, the CSV text and the figures' points (bytes, generous).
 _MEMORY_PER_SIMULATION = 800
@@ -64,8 +65,7 @@ _MEMORY_PER_SIMULATION = 800
 _DISK_PER_SIMULATION = 300
 #: Rejected chunks listed by name in run.json (the count is always there).
 _REJECTED_LISTED = 20
-_METRICS = ("kp", "ki", "mnf", "tsd", "stop_time", "finite_slip", "diverged")
-_SERIES = ("t", "velocity", "slip", "normal_force")
+_METRICS, _SERIES = RunResult.METRICS, RunResult.SERIES
 
 
 # -- chunks ---------------------------------------------------------------------------
@@ -76,7 +76,7 @@ class Chunk:
     """Gain pairs ``[start, stop)`` of one case and controller; ``key`` names its part file."""
 
     case: Case
-    controller: ControllerKind
+    controller: Controller
     start: int
     stop: int
     key: str
@@ -92,8 +92,7 @@ def plan(exp: Experiment) -> list[Chunk]:
     record = exp.kind is ExperimentKind.TIME_RESPONSE
     chunks = []
     # A user's controller is identified by its name, params and source (an edit recomputes).
-    identity = {c.value: (c.value if isinstance(c, ControllerKind) else c.fingerprint())
-                for c in exp.controllers}
+    identity = {c: c.name if c.builtin else c.fingerprint() for c in exp.controllers}
     # A MuJoCo result belongs to its model files and its step (the scene's when dt is None).
     model = None
     if exp.backend is Backend.MUJOCO:
@@ -106,7 +105,7 @@ def plan(exp: Experiment) -> list[Chunk]:
                 ident = {
                     "format": PART_FORMAT,
                     "backend": exp.backend.value,
-                    "controller": identity[controller.value],
+                    "controller": identity[controller],
                     "plant": dataclasses.asdict(case.plant),
                     "duration": exp.duration,
                     "method": exp.method.value if exp.backend is Backend.ONE_D else None,
@@ -134,11 +133,12 @@ def estimate_run(exp: Experiment) -> Estimate:
     total = pairs * len(cases) * len(exp.controllers)
     est = Estimate("")
     for case in cases:
-        for _ in exp.controllers:
+        for controller in exp.controllers:  # a user's class runs on another solver
             for count, n in sizes:
                 if count and n:
                     one = simulation.estimate(exp.backend, n, case.plant, exp.duration,
-                                              record=record, method=exp.method, dt=exp.dt, ki=ki)
+                                              record=record, method=exp.method, dt=exp.dt, ki=ki,
+                                              controller=controller)
                     first = est.what or one.what
                     est = est.then(Estimate(first, count * one.seconds, one.memory_bytes,
                                             count * one.disk_bytes), first)
@@ -161,9 +161,12 @@ def verify_part(exp: Experiment, chunk: Chunk, part: dict, kp, ki) -> str | None
     ``kp``, ``ki``: the whole gain grid of ``exp``. Its stored key was checked on load.
     """
     n = chunk.n
-    for k in (*_METRICS, "method"):
-        if k not in part:
-            return f"incomplete (no {k})"
+    try:
+        stored = RunResult.from_arrays(part)
+    except (KeyError, ValueError, TypeError) as err:
+        return f"incomplete or damaged ({type(err).__name__}: {err})"
+    if stored.controller != chunk.controller or stored.duration != exp.duration:
+        return "holds another controller's or duration's results"
     for k in _METRICS:
         a = part[k]
         if a.shape != (n,) or a.dtype.kind not in "fiub":
@@ -185,7 +188,8 @@ def verify_part(exp: Experiment, chunk: Chunk, part: dict, kp, ki) -> str | None
 
 
 def _compute(exp: Experiment, chunk: Chunk, progress=None, nthread: int | None = None) -> dict:
-    """The arrays of one chunk (what its part file holds); runs on a pool's worker too."""
+    """The arrays of one chunk (what its part file holds: :meth:`RunResult.to_arrays`);
+    runs on a pool's worker too."""
     kp, ki = exp.gains()
     result = simulation.simulate(
         exp.backend, chunk.controller, kp[chunk.start:chunk.stop], ki[chunk.start:chunk.stop],
@@ -194,16 +198,7 @@ def _compute(exp: Experiment, chunk: Chunk, progress=None, nthread: int | None =
         progress=progress, force=True,  # the whole run was checked by estimate_run
         nthread=nthread,
     )
-    arrays = {k: np.asarray(getattr(result, k)) for k in _METRICS}
-    arrays["method"] = np.array(result.method)
-    for k in _SERIES:
-        if getattr(result, k) is not None:
-            arrays[k] = np.asarray(getattr(result, k))
-    for k, v in result.extras.items():
-        v = np.asarray(v)
-        if v.shape[:1] == (result.n,) and v.ndim == 1 and v.dtype.kind in "fib":
-            arrays[f"extra_{k}"] = v
-    return arrays
+    return result.to_arrays()
 
 
 # -- results --------------------------------------------------------------------------
@@ -215,7 +210,7 @@ class Group:
     ``front``, the indices of its Pareto-optimal pairs ordered by MNF."""
 
     case: Case
-    controller: ControllerKind
+    controller: Controller
     result: RunResult
     front: np.ndarray
 
@@ -236,23 +231,7 @@ class RunOutcome:
 
 
 def _group(exp: Experiment, case: Case, controller, parts: list[dict]) -> Group:
-    cat = {k: np.concatenate([p[k] for p in parts]) for k in _METRICS}
-    extras = {}
-    for k in parts[0]:
-        if k.startswith("extra_") and all(k in p for p in parts):
-            extras[k[len("extra_"):]] = np.concatenate([p[k] for p in parts])
-    series = {}
-    if all("t" in p for p in parts):
-        series["t"] = parts[0]["t"]
-        for k in ("velocity", "slip", "normal_force"):
-            series[k] = np.concatenate([p[k] for p in parts])
-    methods = sorted({str(p["method"]) for p in parts})
-    result = RunResult(
-        controller=controller, kp=cat["kp"], ki=cat["ki"], mnf=cat["mnf"], tsd=cat["tsd"],
-        stop_time=cat["stop_time"], finite_slip=cat["finite_slip"].astype(bool),
-        diverged=cat["diverged"].astype(bool), method="+".join(methods),
-        duration=exp.duration, extras=extras, **series,
-    )
+    result = RunResult.concat([RunResult.from_arrays(p) for p in parts])
     front = pareto_front(np.column_stack([result.mnf, result.tsd]))
     return Group(case, controller, result, front)
 
@@ -265,24 +244,27 @@ def _number(x) -> str:
 
 
 def results_table(exp: Experiment, groups) -> str:
-    """results.csv: one row per (variation, controller, gain pair)."""
-    extras = sorted({k for g in groups for k in g.result.extras})
+    """results.csv: one row per (variation, controller, gain pair), with a column for
+    each numeric per-simulation extra."""
+    columns = [{k: v for k, v in g.result.per_simulation_extras().items()
+                if v.dtype.kind in "fiub"} for g in groups]
+    extras = sorted({k for c in columns for k in c})
     out = io.StringIO()
     w = csv.writer(out, lineterminator="\n")
     w.writerow(["case", "label", "vary_key", "vary_value", "controller", "kp", "ki", "mnf", "tsd",
                 "stop_time", "stopped", "finite_slip", "diverged", "pareto", *extras])
     vary_key = exp.vary.key if exp.vary else ""
-    for g in groups:
+    for g, extra in zip(groups, columns):
         r = g.result
         on_front = np.zeros(r.n, bool)
         on_front[g.front] = True
         value = "" if g.case.value is None else _number(g.case.value)
         for i in range(r.n):
-            w.writerow([g.case.index, g.label, vary_key, value, g.controller.value,
+            w.writerow([g.case.index, g.label, vary_key, value, g.controller.name,
                         _number(r.kp[i]), _number(r.ki[i]), _number(r.mnf[i]), _number(r.tsd[i]),
                         _number(r.stop_time[i]), int(r.stopped[i]), int(r.finite_slip[i]),
                         int(r.diverged[i]), int(on_front[i]),
-                        *(_number(r.extras[k][i]) if k in r.extras else "" for k in extras)])
+                        *(_number(extra[k][i]) if k in extra else "" for k in extras)])
     return out.getvalue()
 
 
@@ -297,7 +279,7 @@ def pareto_table(exp: Experiment, groups) -> str:
         r = g.result
         value = "" if g.case.value is None else _number(g.case.value)
         for rank, i in enumerate(g.front):
-            w.writerow([g.case.index, g.label, vary_key, value, g.controller.value, rank,
+            w.writerow([g.case.index, g.label, vary_key, value, g.controller.name, rank,
                         _number(r.kp[i]), _number(r.ki[i]), _number(r.mnf[i]), _number(r.tsd[i]),
                         _number(r.stop_time[i])])
     return out.getvalue()
@@ -396,10 +378,9 @@ def _run_locked(exp: Experiment, folder: RunFolder, t0: float, progress, on_chun
     if exp.kind is ExperimentKind.TIME_RESPONSE:
         arrays = {}
         for g in groups:
-            tag = f"{g.case.index}_{g.controller.value}"
-            for k in _SERIES:
-                arrays[f"{k}_{tag}"] = getattr(g.result, k)
-            arrays[f"kp_{tag}"], arrays[f"ki_{tag}"] = g.result.kp, g.result.ki
+            tag = f"{g.case.index}_{g.controller.name}"
+            stored = g.result.to_arrays()
+            arrays.update({f"{k}_{tag}": stored[k] for k in ("kp", "ki", *_SERIES)})
         folder.write_timeseries(arrays)
         written.append(TIMESERIES)
     drawn = []
@@ -474,7 +455,7 @@ def _snapshots(exp: Experiment, folder: RunFolder, *, reuse: bool,
     for case in exp.cases():
         for ctrl in exp.controllers:
             for kp, ki in zip(kp_all, ki_all):
-                tag = f"{case.label + '_' if case.label else ''}{ctrl.value}_kp{kp:g}_ki{ki:g}_"
+                tag = f"{case.label + '_' if case.label else ''}{ctrl.name}_kp{kp:g}_ki{ki:g}_"
                 tag = re.sub(r"[^A-Za-z0-9_.+-]+", "-", tag)  # a safe file name
                 done = sorted(snap_dir.glob(f"{tag}*.png")) if reuse else []
                 if done:
