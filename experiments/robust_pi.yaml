@@ -13,4 +13,4 @@ uncertainty:     # every gain pair is judged by its worst case over these 125 pl
   plant.mass: {min: 0.8, max: 1.2, num: 5}   # (kg)
   plant.v0: {min: 1.0, max: 2.0, num: 5}     # (m/s)
 bounds: {max_force: 60, max_slip: 0.2}       # (N, m): the feasible rectangle, as an example
-figures: [pareto]
+figures: [pareto, robust]

@@ -7,6 +7,7 @@ import json
 from slipmj.cli.options import UsageError, positive
 from slipmj.core.feasible import analyse_fronts, describe
 from slipmj.errors import DamagedFileError, RunFolderError
+from slipmj.experiments.robust_tables import ROBUST_PARETO
 from slipmj.experiments.store import CONFIG, PARETO, RunFolder
 
 
@@ -33,7 +34,10 @@ def run(args) -> int:
     # Both files are read through the manifest: a config beside tables it did not make,
     # or a cut pareto.csv, is an error naming the file, never a quiet answer.
     config = folder.config(missing_ok=True)
-    rows = folder.read_table(PARETO)
+    # A robust run (uncertainty:) is judged by its worst case over the set.
+    robust = folder.has(ROBUST_PARETO)
+    rows = folder.read_table(ROBUST_PARETO if robust else PARETO)
+    members = int(rows[0]["members"]) if robust and rows else None
     bounds = config.get("bounds") or {}
     if not isinstance(bounds, dict):
         raise DamagedFileError(folder.file(CONFIG), "bounds: expected a mapping")
@@ -57,6 +61,7 @@ def run(args) -> int:
             "run_dir": str(folder.path), "name": config.get("name"),
             "backend": config.get("backend"),
             "max_force": float(max_force), "max_slip": float(max_slip),
+            "robust_members": members,
             "feasible": any(f.feasible for _, f in results),
             "fronts": [{**g, **f.to_dict()} for g, f in results],
         }))
@@ -64,6 +69,7 @@ def run(args) -> int:
     blocks = []
     for g, f in results:
         title = g["controller"].upper() + (f" ({g['label']})" if g["label"] else "")
-        blocks.append(describe(f, title, limit=args.limit if args.limit > 0 else None))
+        blocks.append(describe(f, title, limit=args.limit if args.limit > 0 else None,
+                               members=members))
     print("\n".join(blocks))
     return 0

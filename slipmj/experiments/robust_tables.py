@@ -48,12 +48,14 @@ def distinct_front(worst: robust.WorstCase) -> np.ndarray:
     return f[first]
 
 
-def robust_pareto_table(worst: robust.WorstCase, case: int = 0, label: str = "") -> str:
+def robust_pareto_table(worst: robust.WorstCase, case: int = 0, label: str = "", *,
+                        header: bool = True) -> str:
     """robust_pareto.csv text: the robust front by increasing worst MNF."""
     out = io.StringIO()
     w = csv.writer(out, lineterminator="\n")
-    w.writerow(["case", "label", "controller", "rank", "kp", "ki", "mnf", "tsd", "stops_all",
-                "worst_member_mnf", "worst_member_tsd", "members"])
+    if header:
+        w.writerow(["case", "label", "controller", "rank", "kp", "ki", "mnf", "tsd", "stops_all",
+                    "worst_member_mnf", "worst_member_tsd", "members"])
     for rank, i in enumerate(worst.front):
         w.writerow([case, label, worst.controller, rank, _num(worst.kp[i]), _num(worst.ki[i]),
                     _num(worst.mnf_worst[i]), _num(worst.tsd_worst[i]),
@@ -63,7 +65,7 @@ def robust_pareto_table(worst: robust.WorstCase, case: int = 0, label: str = "")
 
 
 def members_table(worst: robust.WorstCase, uset: UncertaintySet, duration: float = 10.0,
-                  *, header: bool = True, **run) -> str:
+                  *, case: int = 0, label: str = "", header: bool = True, **run) -> str:
     """members.csv text: each member at the robust front's distinct points (a second
     pass over the members, at those pairs only)."""
     at = distinct_front(worst)
@@ -73,11 +75,11 @@ def members_table(worst: robust.WorstCase, uset: UncertaintySet, duration: float
     out = io.StringIO()
     w = csv.writer(out, lineterminator="\n")
     if header:
-        w.writerow(["controller", "member", *(f"plant.{k}" for k in keys), "kp", "ki", "mnf",
-                    "tsd", "stop_time"])
+        w.writerow(["case", "label", "controller", "member", *(f"plant.{k}" for k in keys),
+                    "kp", "ki", "mnf", "tsd", "stop_time"])
     values = [dict(m.values) for m in uset.members]
     for j, kp, ki, mnf, tsd, stop in zip(t.member.tolist(), t.kp.tolist(), t.ki.tolist(),
                                          t.mnf.tolist(), t.tsd.tolist(), t.stop_time.tolist()):
-        w.writerow([worst.controller, j, *(repr(values[j][k]) for k in keys), repr(kp),
+        w.writerow([case, label, worst.controller, j, *(repr(values[j][k]) for k in keys), repr(kp),
                     repr(ki), _num(mnf), _num(tsd), _num(stop)])
     return out.getvalue()

@@ -239,6 +239,8 @@ def _group(exp: Experiment, case: Case, controller, parts: list[dict]) -> Group:
 def _number(x) -> str:
     if isinstance(x, str):  # a varied choice field (plant.friction: stribeck)
         return x
+    if isinstance(x, (bool, np.bool_, np.integer)):  # flags and indices (stops_all, ...)
+        return str(int(x))
     x = float(x)
     return repr(x) if np.isfinite(x) else ("nan" if np.isnan(x) else repr(x))
 
@@ -372,9 +374,15 @@ def _run_locked(exp: Experiment, folder: RunFolder, t0: float, progress, on_chun
     # Everything below is written only now, and the manifest last: until it is, readers
     # see the previous finished run (or files that do not match it, and say so).
     folder.write_config(config_text)
+    robust_tables, robust_figures = [], []
+    if exp.uncertainty is not None:  # the worst case over the set (slipmj.core.robust)
+        from slipmj.experiments import robust_run
+
+        groups, robust_tables, robust_figures = robust_run.write(exp, folder, groups,
+                                                                 figures=figures)
     folder.write_table(RESULTS, results_table(exp, groups))
     folder.write_table(PARETO, pareto_table(exp, groups))
-    written = [CONFIG, RESULTS, PARETO]
+    written = [CONFIG, RESULTS, PARETO, *robust_tables]
     if exp.kind is ExperimentKind.TIME_RESPONSE:
         arrays = {}
         for g in groups:
@@ -387,7 +395,7 @@ def _run_locked(exp: Experiment, folder: RunFolder, t0: float, progress, on_chun
     if figures:
         from slipmj.figures import experiment as figures_of
 
-        drawn = figures_of.draw(exp, groups, folder.figures_dir)
+        drawn = figures_of.draw(exp, groups, folder.figures_dir) + robust_figures
     snapshots = (_snapshots(exp, folder, reuse=same_config, gl_error=gl_error)
                  if exp.snapshots is not None else [])
     seconds = time.perf_counter() - t0

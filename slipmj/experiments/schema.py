@@ -86,7 +86,7 @@ class ExperimentKind(str, Enum):
 #: Figures each kind can draw (slipmj.figures.experiment draws them).
 FIGURES = {
     ExperimentKind.TIME_RESPONSE: ("time_response",),
-    ExperimentKind.SWEEP: ("pareto", "gains_vs_objectives", "fronts", "feasible"),
+    ExperimentKind.SWEEP: ("pareto", "gains_vs_objectives", "fronts", "feasible", "robust"),
 }
 #: What ``vary`` may change: plant fields, and the friction scale.
 VARY_KEYS = tuple(f"plant.{f}" for f in PLANT_FIELDS if f != "lag_start") + (
@@ -375,6 +375,8 @@ class Experiment(_Spec):
 
     @model_validator(mode="after")
     def _consistent(self):
+        if "robust" in self.figures and self.uncertainty is None:
+            raise _Invalid("uncertainty", "missing (the robust figure needs a set)")
         if self.uncertainty is not None:
             if self.vary is not None:
                 raise _Invalid("uncertainty", "expected no vary beside it (the set already "
@@ -391,7 +393,8 @@ class Experiment(_Spec):
             if f not in allowed:
                 raise _Invalid(f"figures[{i}]", f"expected one of {', '.join(allowed)} for kind "
                                                 f"{self.kind.value}, got {_show(f)}")
-        figures = self.figures or _default_figures(self.kind, self.vary, self.bounds)
+        figures = self.figures or _default_figures(self.kind, self.vary, self.bounds) + (
+            ("robust",) if self.uncertainty is not None else ())
         object.__setattr__(self, "figures", tuple(dict.fromkeys(figures)))
         if "feasible" in self.figures and self.bounds is None:
             raise _Invalid("bounds", "missing (the feasible figure needs max_force and max_slip)")

@@ -55,7 +55,9 @@ MANIFEST_FORMAT = 1
 
 #: Columns of results.csv / pareto.csv that hold text, and those that hold integers.
 _TEXT_COLUMNS = {"label", "vary_key", "controller"}
-_INT_COLUMNS = {"case", "rank", "stopped", "finite_slip", "diverged", "pareto"}
+_INT_COLUMNS = {"case", "rank", "stopped", "finite_slip", "diverged", "pareto", "member",
+                "members", "stops_all", "worst_member_mnf", "worst_member_tsd",
+                "robust_pareto"}
 #: Columns every reader of a table relies on.
 REQUIRED_COLUMNS = ("case", "label", "controller", "kp", "ki", "mnf", "tsd")
 

@@ -116,7 +116,7 @@ def draw(exp, groups, fig_dir) -> list[Path]:
     """Draws every figure named in ``exp.figures`` into ``fig_dir``; returns the paths."""
     fig_dir = Path(fig_dir)
     return [save_figure(BUILD[name](exp, groups), fig_dir / f"{name}.png")
-            for name in exp.figures]
+            for name in exp.figures if name in BUILD]  # "robust": experiments.robust_run
 
 
 # -- time responses (Figs. 3, 4, 7) ---------------------------------------------------------
