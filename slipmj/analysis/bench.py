@@ -88,8 +88,13 @@ def bench_exact(quick: bool = False) -> dict:
 
 
 def run(*, only: str | None = None, quick: bool = False, nsim: int = 1000) -> dict:
-    """Every speed figure: the 1-D solvers (``only="1d"``), MuJoCo (``"mujoco"``) or both."""
+    """Every speed figure: the 1-D solvers (``only="1d"``), MuJoCo (``"mujoco"``), robust
+    runs (``"robust"``: :mod:`slipmj.analysis.robust_bench`) or all."""
     figures = {}
+    if only in (None, "robust"):
+        from slipmj.analysis import robust_bench
+
+        figures.update(robust_bench.bench())
     if only in (None, "1d"):
         figures.update(bench_1d(quick=quick))
         figures.update(bench_exact(quick=quick))

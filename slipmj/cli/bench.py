@@ -16,7 +16,8 @@ BENCH_DURATION = 0.5
 def register(sub) -> None:
     p = sub.add_parser("bench", help="speed figures of both models")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--only", choices=["1d", "mujoco"], help="benchmark one model only")
+    p.add_argument("--only", choices=["1d", "mujoco", "robust"],
+                   help="benchmark one model only, or robust runs (issue 20's 5 x 5 x 5 set)")
     p.add_argument("--quick", action="store_true",
                    help="integrator on a strided grid instead of the full paper grid, "
                         "MuJoCo's sweep on 951 pairs instead of 6,383")
@@ -29,7 +30,7 @@ def register(sub) -> None:
 def run(args) -> int:
     from slipmj.analysis import bench
 
-    if args.only != "1d":
+    if args.only not in ("1d", "robust"):
         # Three ways of stepping --nsim simulations; the batch and the rollout each hold
         # all of them at once (MjData, and the rollout's controls for every step).
         one = simulation.estimate("mujoco", args.nsim, duration=BENCH_DURATION)

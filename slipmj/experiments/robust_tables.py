@@ -20,14 +20,10 @@ import numpy as np
 from slipmj.core import robust
 from slipmj.core.pareto import quantize
 from slipmj.core.uncertainty import UncertaintySet
+from slipmj.experiments.runner import column_texts
 
 ROBUST_PARETO = "robust_pareto.csv"
 MEMBERS = "members.csv"
-
-
-def _num(x) -> str:
-    x = float(x)
-    return repr(x) if np.isfinite(x) else ("nan" if np.isnan(x) else repr(x))
 
 
 def worst_extras(worst: robust.WorstCase) -> dict[str, np.ndarray]:
@@ -56,11 +52,13 @@ def robust_pareto_table(worst: robust.WorstCase, case: int = 0, label: str = "",
     if header:
         w.writerow(["case", "label", "controller", "rank", "kp", "ki", "mnf", "tsd", "stops_all",
                     "worst_member_mnf", "worst_member_tsd", "members"])
-    for rank, i in enumerate(worst.front):
-        w.writerow([case, label, worst.controller, rank, _num(worst.kp[i]), _num(worst.ki[i]),
-                    _num(worst.mnf_worst[i]), _num(worst.tsd_worst[i]),
-                    int(worst.stops_all[i]), int(worst.worst_member_mnf[i]),
-                    int(worst.worst_member_tsd[i]), len(worst.members)])
+    f = worst.front
+    n = f.size
+    fixed = [[str(case)] * n, [label] * n, [worst.controller] * n, [str(k) for k in range(n)]]
+    cols = [column_texts(a[f]) for a in (worst.kp, worst.ki, worst.mnf_worst, worst.tsd_worst,
+                                         worst.stops_all, worst.worst_member_mnf,
+                                         worst.worst_member_tsd)]
+    w.writerows(zip(*fixed, *cols, [str(len(worst.members))] * n))
     return out.getvalue()
 
 
@@ -77,9 +75,11 @@ def members_table(worst: robust.WorstCase, uset: UncertaintySet, duration: float
     if header:
         w.writerow(["case", "label", "controller", "member", *(f"plant.{k}" for k in keys),
                     "kp", "ki", "mnf", "tsd", "stop_time"])
-    values = [dict(m.values) for m in uset.members]
-    for j, kp, ki, mnf, tsd, stop in zip(t.member.tolist(), t.kp.tolist(), t.ki.tolist(),
-                                         t.mnf.tolist(), t.tsd.tolist(), t.stop_time.tolist()):
-        w.writerow([case, label, worst.controller, j, *(repr(values[j][k]) for k in keys), repr(kp),
-                    repr(ki), _num(mnf), _num(tsd), _num(stop)])
+    n = t.member.size
+    values = np.array([[dict(m.values)[k] for k in keys] for m in uset.members]).reshape(
+        len(uset.members), len(keys))
+    fixed = [[str(case)] * n, [label] * n, [worst.controller] * n]
+    cols = [column_texts(a) for a in (t.member, *values[t.member].T, t.kp, t.ki, t.mnf, t.tsd,
+                                      t.stop_time)]
+    w.writerows(zip(*fixed, *cols))
     return out.getvalue()

@@ -245,6 +245,17 @@ def _number(x) -> str:
     return repr(x) if np.isfinite(x) else ("nan" if np.isnan(x) else repr(x))
 
 
+def column_texts(values) -> list[str]:
+    """Every value of a column as :func:`_number` writes it, the column at once (the
+    per-cell calls dominated a robust run's time)."""
+    a = np.asarray(values)
+    if a.dtype.kind in "biu":
+        return [str(v) for v in a.astype(np.int64).tolist()]
+    if a.dtype.kind == "f":  # repr of a Python float: 'nan', 'inf', '-inf' as _number
+        return [repr(v) for v in a.tolist()]
+    return [_number(v) for v in a.tolist()]
+
+
 def results_table(exp: Experiment, groups) -> str:
     """results.csv: one row per (variation, controller, gain pair), with a column for
     each numeric per-simulation extra."""
@@ -257,16 +268,16 @@ def results_table(exp: Experiment, groups) -> str:
                 "stop_time", "stopped", "finite_slip", "diverged", "pareto", *extras])
     vary_key = exp.vary.key if exp.vary else ""
     for g, extra in zip(groups, columns):
-        r = g.result
-        on_front = np.zeros(r.n, bool)
+        r, n = g.result, g.result.n
+        on_front = np.zeros(n, bool)
         on_front[g.front] = True
         value = "" if g.case.value is None else _number(g.case.value)
-        for i in range(r.n):
-            w.writerow([g.case.index, g.label, vary_key, value, g.controller.name,
-                        _number(r.kp[i]), _number(r.ki[i]), _number(r.mnf[i]), _number(r.tsd[i]),
-                        _number(r.stop_time[i]), int(r.stopped[i]), int(r.finite_slip[i]),
-                        int(r.diverged[i]), int(on_front[i]),
-                        *(_number(extra[k][i]) if k in extra else "" for k in extras)])
+        fixed = [[str(g.case.index)] * n, [g.label] * n, [vary_key] * n, [value] * n,
+                 [g.controller.name] * n]
+        cols = [column_texts(a) for a in (r.kp, r.ki, r.mnf, r.tsd, r.stop_time, r.stopped,
+                                    r.finite_slip, r.diverged, on_front)]
+        more = [column_texts(extra[k]) if k in extra else [""] * n for k in extras]
+        w.writerows(zip(*fixed, *cols, *more))
     return out.getvalue()
 
 
@@ -278,12 +289,13 @@ def pareto_table(exp: Experiment, groups) -> str:
                 "mnf", "tsd", "stop_time"])
     vary_key = exp.vary.key if exp.vary else ""
     for g in groups:
-        r = g.result
+        r, f = g.result, g.front
         value = "" if g.case.value is None else _number(g.case.value)
-        for rank, i in enumerate(g.front):
-            w.writerow([g.case.index, g.label, vary_key, value, g.controller.name, rank,
-                        _number(r.kp[i]), _number(r.ki[i]), _number(r.mnf[i]), _number(r.tsd[i]),
-                        _number(r.stop_time[i])])
+        n = f.size
+        fixed = [[str(g.case.index)] * n, [g.label] * n, [vary_key] * n, [value] * n,
+                 [g.controller.name] * n, [str(k) for k in range(n)]]
+        cols = [column_texts(np.asarray(a)[f]) for a in (r.kp, r.ki, r.mnf, r.tsd, r.stop_time)]
+        w.writerows(zip(*fixed, *cols))
     return out.getvalue()
 
 

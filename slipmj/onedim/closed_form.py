@@ -99,12 +99,39 @@ class _Homogeneous:
     def value(self, t):
         """g(t); ``t`` broadcasts against (n,) (use t[None, :] with a[:, None] for grids)."""
         t = np.asarray(t, dtype=float)
+        if t.ndim <= 1 and np.broadcast_shapes(t.shape, self.a.shape) == self.a.shape:
+            return self._value_by_regime(np.broadcast_to(t, self.a.shape))
         with np.errstate(over="ignore", invalid="ignore"):
             decay = np.exp(-self.sigma * t)
             under = decay * (self.g0 * np.cos(self.omega * t) + self.B * np.sin(self.omega * t))
             over = self.P * np.exp(self.r1 * t) + self.Q * np.exp(self.r2 * t)
             critical = decay * (self.g0 + self.C * t)
         return self._pick(under, over, critical)
+
+    def _value_by_regime(self, t):
+        """:meth:`value` at one time per element, each element's own regime formula only
+        (the same operations on fewer elements, so the same bits: a robust sweep calls
+        this 125 times per gain grid)."""
+        out = np.empty(self.a.shape)
+        with np.errstate(over="ignore", invalid="ignore"):
+            for mask, formula in ((self.under, self._under), (self.over, self._over),
+                                  (~(self.under | self.over), self._critical)):
+                if mask.all():
+                    out[...] = formula(t, slice(None))
+                elif mask.any():
+                    out[mask] = formula(t[mask], mask)
+        return out
+
+    def _under(self, t, i):
+        decay = np.exp(-self.sigma[i] * t)
+        w = self.omega[i] * t
+        return decay * (self.g0[i] * np.cos(w) + self.B[i] * np.sin(w))
+
+    def _over(self, t, i):
+        return self.P[i] * np.exp(self.r1[i] * t) + self.Q[i] * np.exp(self.r2[i] * t)
+
+    def _critical(self, t, i):
+        return np.exp(-self.sigma[i] * t) * (self.g0[i] + self.C[i] * t)
 
     def first_zero(self):
         """First t > 0 where g falls to 0, for g(0) >= 0; inf where it never does."""
