@@ -2,10 +2,10 @@
 
 The runner computes the nominal plant's chunks as for any sweep; then, for each
 controller, :func:`add_worst_case` streams the set's members over the same gain grid
-(:func:`slipmj.core.robust.worst_case`, one member's metrics in memory at a time), adds
-the worst-case columns to the group's results (results.csv), and writes
-``robust_pareto.csv`` and ``members.csv`` (:mod:`slipmj.experiments.robust_tables`) and,
-if asked, the ``robust`` figure (:mod:`slipmj.figures.robust`).
+(:func:`slipmj.core.robust.worst_case`, one member's metrics in memory at a time) and adds
+the worst-case columns to the group's results (results.csv); :func:`write_tables` writes
+``robust_pareto.csv`` and ``members.csv`` (:mod:`slipmj.experiments.robust_tables`), and
+:func:`draw`, if asked, the ``robust`` figure (:mod:`slipmj.figures.robust`).
 
 The members are not stored as chunks: on the closed form the whole 125-member set takes
 seconds, so a resumed run recomputes them.
@@ -24,60 +24,70 @@ from slipmj.experiments import robust_tables
 ROBUST_FIGURE = "robust"
 
 
-def add_worst_case(exp, groups) -> tuple[list, dict]:
-    """The groups with the worst-case columns in their results' extras, and the
-    :class:`~slipmj.core.robust.WorstCase` of each, keyed by controller name."""
+def add_worst_case(exp, groups) -> list:
+    """The groups with the worst-case columns (:data:`slipmj.core.robust.WORST_COLUMNS`)
+    in their results' extras: results.csv writes them, :func:`worst_of` reads them."""
     uset = exp.uncertainty
     kp, ki = exp.gains()
-    out, worsts = [], {}
+    out = []
     for g in groups:
         w = robust.worst_case(g.controller, kp, ki, uset, exp.duration, method=exp.method,
                               dt=exp.dt)
-        worsts[g.controller.name] = w
         result = dataclasses.replace(g.result,
                                      extras={**g.result.extras, **robust_tables.worst_extras(w)})
         out.append(dataclasses.replace(g, result=result))
-    return out, worsts
+    return out
 
 
-def write(exp, folder, groups, *, figures: bool = True) -> tuple[list, list[str], list[Path]]:
-    """Adds the worst case to ``groups``, writes the robust tables (and the robust figure
-    when ``exp.figures`` names it); returns the new groups, the table names written and
-    the figure paths."""
-    groups, worsts = add_worst_case(exp, groups)
-    pareto = "".join(robust_tables.robust_pareto_table(worsts[g.controller.name], g.case.index,
-                                                       g.label, header=not k)
-                     for k, g in enumerate(groups))
-    members = "".join(robust_tables.members_table(worsts[g.controller.name], exp.uncertainty,
-                                                  exp.duration, case=g.case.index,
-                                                  label=g.label, header=not k,
-                                                  method=exp.method, dt=exp.dt)
-                      for k, g in enumerate(groups))
+def worst_of(exp, group) -> robust.WorstCase:
+    """The :class:`~slipmj.core.robust.WorstCase` held in ``group``'s extras."""
+    r, x = group.result, group.result.extras
+    on_front = np.flatnonzero(np.asarray(x["robust_pareto"], bool))
+    front = on_front[np.lexsort((np.asarray(x["tsd_worst"])[on_front],
+                                 np.asarray(x["mnf_worst"])[on_front]))]
+    return robust.WorstCase(group.controller.name, r.kp, r.ki, np.asarray(x["mnf_worst"]),
+                            np.asarray(x["tsd_worst"]), np.asarray(x["stops_all"], bool),
+                            np.asarray(x["worst_member_mnf"], np.int64),
+                            np.asarray(x["worst_member_tsd"], np.int64), front,
+                            exp.uncertainty.members)
+
+
+def write_tables(exp, folder, groups) -> list[str]:
+    """Writes robust_pareto.csv and members.csv of ``groups`` (after
+    :func:`add_worst_case`); returns their names."""
+    worsts = [worst_of(exp, g) for g in groups]
+    pareto = "".join(robust_tables.robust_pareto_table(w, g.case.index, g.label, header=not k)
+                     for k, (g, w) in enumerate(zip(groups, worsts)))
+    members = "".join(robust_tables.members_table(w, exp.uncertainty, exp.duration,
+                                                  case=g.case.index, label=g.label,
+                                                  header=not k, method=exp.method, dt=exp.dt)
+                      for k, (g, w) in enumerate(zip(groups, worsts)))
     folder.write_table(robust_tables.ROBUST_PARETO, pareto)
     folder.write_table(robust_tables.MEMBERS, members)
-    drawn: list[Path] = []
-    if figures and ROBUST_FIGURE in exp.figures:
-        from slipmj.analysis.robust_study import RobustStudy, chosen_pair
-        from slipmj.figures.canvas import save_figure
-        from slipmj.figures.robust import build_robust
-
-        bounds = (exp.bounds.max_force, exp.bounds.max_slip) if exp.bounds else None
-        studies = []
-        for g in groups:
-            w = worsts[g.controller.name]
-            i = chosen_pair(w, bounds)
-            cloud = robust.member_table(g.controller, w.kp[i:i + 1], w.ki[i:i + 1],
-                                        exp.uncertainty, exp.duration, method=exp.method,
-                                        dt=exp.dt)
-            price = robust.price_of_robustness(g.result.mnf, g.result.tsd, w,
-                                               _slips(g.result.tsd, w.tsd_worst))
-            studies.append(RobustStudy(g.controller.name, g.result, w, price, i, cloud))
-        path = Path(folder.figures_dir) / f"{ROBUST_FIGURE}.png"
-        drawn.append(save_figure(build_robust(studies, title=f"{exp.name}: "
-                                                            f"{exp.description}"), path))
-    return groups, [robust_tables.ROBUST_PARETO, robust_tables.MEMBERS], drawn
+    return [robust_tables.ROBUST_PARETO, robust_tables.MEMBERS]
 
 
+def draw(exp, groups, fig_dir) -> list[Path]:
+    """The robust figure (:mod:`slipmj.figures.robust`) if ``exp.figures`` names it."""
+    if ROBUST_FIGURE not in exp.figures or exp.uncertainty is None:
+        return []
+    from slipmj.analysis.robust_study import RobustStudy, chosen_pair
+    from slipmj.figures.canvas import save_figure
+    from slipmj.figures.robust import build_robust
+
+    bounds = (exp.bounds.max_force, exp.bounds.max_slip) if exp.bounds else None
+    studies = []
+    for g in groups:
+        w = worst_of(exp, g)
+        i = chosen_pair(w, bounds)
+        cloud = robust.member_table(g.controller, w.kp[i:i + 1], w.ki[i:i + 1],
+                                    exp.uncertainty, exp.duration, method=exp.method,
+                                    dt=exp.dt)
+        price = robust.price_of_robustness(g.result.mnf, g.result.tsd, w,
+                                           _slips(g.result.tsd, w.tsd_worst))
+        studies.append(RobustStudy(g.controller.name, g.result, w, price, i, cloud))
+    fig = build_robust(studies, title=f"{exp.name}: {exp.description}")
+    return [save_figure(fig, Path(fig_dir) / f"{ROBUST_FIGURE}.png")]
 def _slips(*tsds) -> np.ndarray:
     """Slip bounds spanning the fronts' TSD range, log-spaced, m."""
     values = np.concatenate([np.asarray(t, float) for t in tsds])

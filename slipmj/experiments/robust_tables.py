@@ -20,7 +20,7 @@ import numpy as np
 from slipmj.core import robust
 from slipmj.core.pareto import quantize
 from slipmj.core.uncertainty import UncertaintySet
-from slipmj.experiments.runner import column_texts
+from slipmj.experiments.tables import column_texts
 
 ROBUST_PARETO = "robust_pareto.csv"
 MEMBERS = "members.csv"

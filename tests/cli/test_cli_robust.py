@@ -12,7 +12,7 @@ import pytest
 import slipmj
 from slipmj.cli import main
 from slipmj.core.plant import Plant
-from slipmj.experiments.store import read_table
+from slipmj.experiments.tables import read_table
 
 EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 #: A small set and grid: mu in {0.5, 0.9} x v0 in {1, 2} m/s, 10 x 8 gains, both laws.
