@@ -53,6 +53,10 @@ class AdaptiveMPI:
 
     def __init__(self, kp, ki, k_design=0.7, t_est=0.005, k_range=(0.25, 4.0),
                  min_force=0.5, min_speed=1e-4):
+        if not (k_design > 0 and t_est >= 0 and 0 < k_range[0] <= 1 <= k_range[1]):
+            raise ValueError(f"AdaptiveMPI: expected k_design > 0 1/kg, t_est >= 0 s and "
+                             f"k_range (low <= 1 <= high), got {k_design!r}, {t_est!r}, "
+                             f"{k_range!r}")
         self.kp = np.asarray(kp, dtype=float)
         self.ki = np.asarray(ki, dtype=float)
         self.k_design = float(k_design)
