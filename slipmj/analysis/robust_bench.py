@@ -14,8 +14,8 @@ from __future__ import annotations
 import tempfile
 import time
 
-from slipmj.core import robust
 from slipmj.core.grids import paper_grid
+from slipmj.experiments import robust
 from slipmj.onedim import closed_form
 
 #: The set of issue 20's speed goal (as in experiments/robust_*.yaml).

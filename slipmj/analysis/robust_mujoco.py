@@ -19,7 +19,7 @@ import numpy as np
 
 from slipmj.analysis.crossval import crossval_variants
 from slipmj.core.plant import NOMINAL_DURATION
-from slipmj.core.uncertainty import UncertaintySet
+from slipmj.experiments.uncertainty import UncertaintySet
 
 MEDIAN_TOLERANCE = 0.01
 WORST_TOLERANCE = 0.03

@@ -17,14 +17,13 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from dataclasses import dataclass
 
 import numpy as np
 
 from slipmj import simulation
-from slipmj.core import robust
-from slipmj.core.results import RunResult
-from slipmj.core.uncertainty import UncertaintySet
+from slipmj.experiments import robust
+from slipmj.experiments.robust import Adaptive, RobustStudy, chosen_pair
+from slipmj.experiments.uncertainty import UncertaintySet
 
 #: Slip bounds of the price curve, m: log-spaced over the paper grid's TSD range.
 DEFAULT_SLIPS = np.geomspace(0.01, 1.0, 41)
@@ -35,111 +34,6 @@ ADAPTIVE_DURATION = 3.0
 ADAPTIVE_DT = 1e-3
 #: Gain pairs of the robust front the adaptive controller is run at (distinct points).
 ADAPTIVE_PAIRS = 12
-
-
-@dataclass(frozen=True)
-class Adaptive:
-    """A controller placed on the robust plane: its worst case at ``kp, ki`` over the
-    members it ran on, and its cloud at the chosen pair."""
-
-    name: str
-    worst: robust.WorstCase
-    cloud: robust.MemberTable
-    members: int
-    fixed: robust.WorstCase  # the fixed gains' worst case over the same members
-
-
-@dataclass(frozen=True)
-class RobustStudy:
-    controller: str
-    nominal: RunResult
-    worst: robust.WorstCase
-    price: robust.Price
-    chosen: int  # index into the gain grid
-    cloud: robust.MemberTable
-    adaptive: Adaptive | None = None
-
-    def summary(self) -> dict:
-        """The figures of the study as JSON-ready numbers."""
-        i, w = self.chosen, self.worst
-        ok = np.isfinite(self.price.extra)
-
-        def num(x):
-            return float(x) if np.isfinite(x) else None
-
-        out = {
-            "controller": self.controller, "members": len(w.members), "pairs": w.n,
-            "robust_front_pairs": int(w.front.size),
-            "chosen": {"kp": float(w.kp[i]), "ki": float(w.ki[i]),
-                       "mnf_nominal": float(self.nominal.mnf[i]),
-                       "tsd_nominal": float(self.nominal.tsd[i]),
-                       "mnf_worst": float(w.mnf_worst[i]), "tsd_worst": float(w.tsd_worst[i]),
-                       "worst_member_mnf": w.members[w.worst_member_mnf[i]].label,
-                       "worst_member_tsd": w.members[w.worst_member_tsd[i]].label},
-            "price": [{"max_slip": float(s), "force_nominal": num(n), "force_robust": num(r)}
-                      for s, n, r in zip(self.price.slip, self.price.nominal,
-                                         self.price.robust)],
-            "extra_force_median_N": num(np.median(self.price.extra[ok])) if ok.any() else None,
-            "ratio_median": num(np.median(self.price.ratio[ok])) if ok.any() else None,
-        }
-        if self.adaptive is not None:
-            a = self.adaptive
-            save = savings(self)
-            out["adaptive"] = {"name": a.name, "members": a.members, "beats_fixed": beats(self),
-                               "largest_saving": num(np.nanmax(save)) if
-                               np.isfinite(save).any() else None,
-                               "points": [{"kp": float(k), "ki": float(q), "mnf_worst": num(m),
-                                           "tsd_worst": num(t), "stops_all": bool(st),
-                                           "saving": num(sv)} for k, q, m, t, st, sv in
-                                          zip(a.worst.kp, a.worst.ki, a.worst.mnf_worst,
-                                              a.worst.tsd_worst, a.worst.stops_all, save)]}
-        return out
-
-
-def knee(worst: robust.WorstCase) -> int:
-    """The robust-front pair nearest the utopia point in log scale: least
-    ``(mnf_worst / min) * (tsd_worst / min)`` over the front; the smallest K_I on a tie."""
-    f = worst.front
-    m, t = worst.mnf_worst[f], worst.tsd_worst[f]
-    score = np.round(np.log(m / m.min()) + np.log(t / t.min()), 12)
-    return int(f[np.lexsort((worst.ki[f], score))[0]])
-
-
-#: An adaptive point beats the fixed gains if it needs this much less force than the
-#: fixed gains' robust front at its worst TSD (a grid's steps alone make smaller gaps).
-BEAT_MARGIN = 0.01
-
-
-def savings(s: RobustStudy) -> np.ndarray:
-    """Per adaptive point, ``1 - MNF / (least fixed-gain worst-case MNF with that worst
-    TSD or less)`` over the same members: > 0 where the adaptive controller needs less
-    force than any fixed gain pair of the grid for its slip; NaN where some member did
-    not stop within its run, or no fixed pair slips that little."""
-    if s.adaptive is None:
-        return np.zeros(0)
-    a, w = s.adaptive.worst, s.adaptive.fixed
-    need = robust.force_needed(w.mnf_worst, w.tsd_worst, a.tsd_worst)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        out = 1.0 - a.mnf_worst / need
-    return np.where(a.stops_all, out, np.nan)
-
-
-def beats(s: RobustStudy) -> int:
-    """How many adaptive points need :data:`BEAT_MARGIN` less force than the fixed robust
-    gains for the same worst-case slip (0: fixed gains are as good wherever it ran)."""
-    return int(np.sum(savings(s) > BEAT_MARGIN))
-
-
-def chosen_pair(worst: robust.WorstCase, bounds=None) -> int:
-    """The gain pair shown with its cloud: with ``bounds`` (max_force N, max_slip m) the
-    best robust feasible pair, or the nearest miss; without, :func:`knee`."""
-    if bounds is None:
-        return knee(worst)
-    f = robust.feasibility(worst, max_force=bounds[0], max_slip=bounds[1])
-    g = f.gains[0] if f.gains else f.nearest
-    if g is None:
-        return knee(worst)
-    return int(np.flatnonzero((worst.kp == g["kp"]) & (worst.ki == g["ki"]))[0])
 
 
 def _spread(front: np.ndarray, worst: robust.WorstCase, k: int) -> np.ndarray:

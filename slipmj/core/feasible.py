@@ -88,7 +88,7 @@ def describe(f: Feasibility, title: str = "", *, limit: int | None = None,
              members: int | None = None) -> str:
     """The plain-language verdict, several lines; at most ``limit`` gain rows.
 
-    ``members``: the front is a robust one (:mod:`slipmj.core.robust`), its MNF and TSD
+    ``members``: the front is a robust one (:mod:`slipmj.experiments.robust`), its MNF and TSD
     the worst case over this many plants; the verdict then speaks of the set.
     """
     bounds = f"MNF <= {f.max_force:g} N and TSD <= {f.max_slip:g} m"

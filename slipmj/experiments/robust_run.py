@@ -2,7 +2,7 @@
 
 The runner computes the nominal plant's chunks as for any sweep; then, for each
 controller, :func:`add_worst_case` streams the set's members over the same gain grid
-(:func:`slipmj.core.robust.worst_case`, one member's metrics in memory at a time) and adds
+(:func:`slipmj.experiments.robust.worst_case`, one member's metrics in memory at a time) and adds
 the worst-case columns to the group's results (results.csv); :func:`write_tables` writes
 ``robust_pareto.csv`` and ``members.csv`` (:mod:`slipmj.experiments.robust_tables`), and
 :func:`draw`, if asked, the ``robust`` figure (:mod:`slipmj.figures.robust`).
@@ -18,14 +18,13 @@ from pathlib import Path
 
 import numpy as np
 
-from slipmj.core import robust
-from slipmj.experiments import robust_tables
+from slipmj.experiments import robust, robust_tables
 
 ROBUST_FIGURE = "robust"
 
 
 def add_worst_case(exp, groups) -> list:
-    """The groups with the worst-case columns (:data:`slipmj.core.robust.WORST_COLUMNS`)
+    """The groups with the worst-case columns (:data:`slipmj.experiments.robust.WORST_COLUMNS`)
     in their results' extras: results.csv writes them, :func:`worst_of` reads them."""
     uset = exp.uncertainty
     kp, ki = exp.gains()
@@ -40,7 +39,7 @@ def add_worst_case(exp, groups) -> list:
 
 
 def worst_of(exp, group) -> robust.WorstCase:
-    """The :class:`~slipmj.core.robust.WorstCase` held in ``group``'s extras."""
+    """The :class:`~slipmj.experiments.robust.WorstCase` held in ``group``'s extras."""
     r, x = group.result, group.result.extras
     on_front = np.flatnonzero(np.asarray(x["robust_pareto"], bool))
     front = on_front[np.lexsort((np.asarray(x["tsd_worst"])[on_front],
@@ -71,7 +70,6 @@ def draw(exp, groups, fig_dir) -> list[Path]:
     """The robust figure (:mod:`slipmj.figures.robust`) if ``exp.figures`` names it."""
     if ROBUST_FIGURE not in exp.figures or exp.uncertainty is None:
         return []
-    from slipmj.analysis.robust_study import RobustStudy, chosen_pair
     from slipmj.figures.canvas import save_figure
     from slipmj.figures.robust import build_robust
 
@@ -79,13 +77,13 @@ def draw(exp, groups, fig_dir) -> list[Path]:
     studies = []
     for g in groups:
         w = worst_of(exp, g)
-        i = chosen_pair(w, bounds)
+        i = robust.chosen_pair(w, bounds)
         cloud = robust.member_table(g.controller, w.kp[i:i + 1], w.ki[i:i + 1],
                                     exp.uncertainty, exp.duration, method=exp.method,
                                     dt=exp.dt)
         price = robust.price_of_robustness(g.result.mnf, g.result.tsd, w,
                                            _slips(g.result.tsd, w.tsd_worst))
-        studies.append(RobustStudy(g.controller.name, g.result, w, price, i, cloud))
+        studies.append(robust.RobustStudy(g.controller.name, g.result, w, price, i, cloud))
     fig = build_robust(studies, title=f"{exp.name}: {exp.description}")
     return [save_figure(fig, Path(fig_dir) / f"{ROBUST_FIGURE}.png")]
 def _slips(*tsds) -> np.ndarray:

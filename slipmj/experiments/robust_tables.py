@@ -1,7 +1,7 @@
 """The tables of a robust run (an experiment with ``uncertainty:``).
 
 * ``results.csv`` keeps one row per gain pair with the nominal plant's metrics and adds the
-  worst-case columns (:data:`slipmj.core.robust.WORST_COLUMNS`, through the result's
+  worst-case columns (:data:`slipmj.experiments.robust.WORST_COLUMNS`, through the result's
   extras: :func:`worst_extras`);
 * ``robust_pareto.csv`` (:func:`robust_pareto_table`): the robust front, ``mnf`` and ``tsd``
   being the worst case, as ``slipmj feasible`` reads it;
@@ -17,10 +17,10 @@ import io
 
 import numpy as np
 
-from slipmj.core import robust
 from slipmj.core.pareto import quantize
-from slipmj.core.uncertainty import UncertaintySet
+from slipmj.experiments import robust
 from slipmj.experiments.tables import column_texts
+from slipmj.experiments.uncertainty import UncertaintySet
 
 ROBUST_PARETO = "robust_pareto.csv"
 MEMBERS = "members.csv"

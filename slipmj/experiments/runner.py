@@ -105,7 +105,7 @@ def _run_locked(exp: Experiment, folder: RunFolder, t0: float, progress, on_chun
     todo = plan(exp)
     parts, counts = _parts(exp, folder, todo, progress, on_chunk, pool)
     groups = chunking.groups(exp, todo, parts)
-    if exp.uncertainty is not None:  # the worst case over the set (slipmj.core.robust)
+    if exp.uncertainty is not None:  # the worst case over the set (slipmj.experiments.robust)
         from slipmj.experiments import robust_run
 
         groups = robust_run.add_worst_case(exp, groups)

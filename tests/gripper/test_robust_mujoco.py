@@ -6,8 +6,8 @@ import pytest
 pytest.importorskip("mujoco")
 
 from slipmj.analysis.robust_mujoco import MEDIAN_TOLERANCE, WORST_TOLERANCE, verify  # noqa: E402
-from slipmj.core import robust  # noqa: E402
-from slipmj.core.uncertainty import parse  # noqa: E402
+from slipmj.experiments import robust  # noqa: E402
+from slipmj.experiments.uncertainty import parse  # noqa: E402
 
 
 @pytest.mark.parametrize("controller, kp, ki", [("mpi", 20.0, 150.0), ("pi", 30.0, 140.0)])

@@ -13,7 +13,7 @@ from typing import Any
 
 from pydantic import BaseModel, Tag
 
-from slipmj.core.uncertainty import UncertaintyError
+from slipmj.experiments.uncertainty import UncertaintyError
 
 
 class Invalid(ValueError):

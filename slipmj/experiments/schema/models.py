@@ -31,11 +31,11 @@ from slipmj.core.grids import gain_grid
 from slipmj.core.groups import Case
 from slipmj.core.plant import FIELDS as PLANT_FIELDS
 from slipmj.core.plant import NOMINAL_DURATION, Plant, quantity
-from slipmj.core.uncertainty import UncertaintySet
-from slipmj.core.uncertainty import parse as parse_uncertainty
 from slipmj.core.user_controllers import load_class
 from slipmj.errors import InputError, PlantError
 from slipmj.experiments.schema.messages import Invalid, show
+from slipmj.experiments.uncertainty import UncertaintySet
+from slipmj.experiments.uncertainty import parse as parse_uncertainty
 
 #: Gain pairs a ``time_response`` experiment may record (each keeps ~10^4 samples).
 MAX_TIME_RESPONSE_PAIRS = 20
@@ -228,7 +228,7 @@ class Experiment(_Spec):
     sweep: Sweep
     vary: Variation | None = None
     bounds: Bounds | None = None
-    # The plants the gains must hold for (slipmj.core.uncertainty), around ``plant``.
+    # The plants the gains must hold for (slipmj.experiments.uncertainty), around ``plant``.
     uncertainty: UncertaintySet | None = None
     figures: _Names = ()
     method: Annotated[Method, _Choice] = Method.AUTO

@@ -1,6 +1,6 @@
 """Worst case of every gain pair over an uncertainty set, and what robustness costs.
 
-For gains ``(K_P, K_I)`` and a set of plants (:mod:`slipmj.core.uncertainty`) the gripper
+For gains ``(K_P, K_I)`` and a set of plants (:mod:`slipmj.experiments.uncertainty`) the gripper
 must keep the force and the slip inside their bounds whatever member it meets, so what
 counts is
 
@@ -32,8 +32,9 @@ from slipmj.core.choices import Method
 from slipmj.core.feasible import Feasibility, analyse
 from slipmj.core.pareto import pareto_front
 from slipmj.core.plant import NOMINAL_DURATION
-from slipmj.core.uncertainty import Member, UncertaintySet
+from slipmj.core.results import RunResult
 from slipmj.errors import InputError
+from slipmj.experiments.uncertainty import Member, UncertaintySet
 
 #: Columns of the worst case, as results.csv writes them after the nominal ones.
 WORST_COLUMNS = ("mnf_worst", "tsd_worst", "stops_all", "worst_member_mnf",
@@ -103,7 +104,7 @@ def worst_case(controller, kp, ki, members: UncertaintySet | tuple[Member, ...],
     Args:
       controller: "pi", "mpi", or a user's controller (as :func:`slipmj.simulate`).
       kp, ki: gains, N s/m and N/m, ``(n,)``.
-      members: an :class:`~slipmj.core.uncertainty.UncertaintySet` or its members.
+      members: an :class:`~slipmj.experiments.uncertainty.UncertaintySet` or its members.
       duration: run length, s.
       method, dt: the 1-D solver and its step (as :func:`slipmj.simulate`).
       progress: optional ``progress(members_done, members_total)``.
@@ -221,3 +222,111 @@ def feasibility(worst: WorstCase, *, max_force: float, max_slip: float) -> Feasi
     i = worst.front
     return analyse(worst.kp[i], worst.ki[i], worst.mnf_worst[i], worst.tsd_worst[i],
                    max_force=max_force, max_slip=max_slip)
+
+
+# -- a study of one controller over a set, as the robust figure shows it ----------------
+
+
+@dataclass(frozen=True)
+class Adaptive:
+    """A controller placed on the robust plane: its worst case at ``kp, ki`` over the
+    members it ran on, and its cloud at the chosen pair."""
+
+    name: str
+    worst: WorstCase
+    cloud: MemberTable
+    members: int
+    fixed: WorstCase  # the fixed gains' worst case over the same members
+
+
+@dataclass(frozen=True)
+class RobustStudy:
+    controller: str
+    nominal: RunResult
+    worst: WorstCase
+    price: Price
+    chosen: int  # index into the gain grid
+    cloud: MemberTable
+    adaptive: Adaptive | None = None
+
+    def summary(self) -> dict:
+        """The figures of the study as JSON-ready numbers."""
+        i, w = self.chosen, self.worst
+        ok = np.isfinite(self.price.extra)
+
+        def num(x):
+            return float(x) if np.isfinite(x) else None
+
+        out = {
+            "controller": self.controller, "members": len(w.members), "pairs": w.n,
+            "robust_front_pairs": int(w.front.size),
+            "chosen": {"kp": float(w.kp[i]), "ki": float(w.ki[i]),
+                       "mnf_nominal": float(self.nominal.mnf[i]),
+                       "tsd_nominal": float(self.nominal.tsd[i]),
+                       "mnf_worst": float(w.mnf_worst[i]), "tsd_worst": float(w.tsd_worst[i]),
+                       "worst_member_mnf": w.members[w.worst_member_mnf[i]].label,
+                       "worst_member_tsd": w.members[w.worst_member_tsd[i]].label},
+            "price": [{"max_slip": float(s), "force_nominal": num(n), "force_robust": num(r)}
+                      for s, n, r in zip(self.price.slip, self.price.nominal,
+                                         self.price.robust)],
+            "extra_force_median_N": num(np.median(self.price.extra[ok])) if ok.any() else None,
+            "ratio_median": num(np.median(self.price.ratio[ok])) if ok.any() else None,
+        }
+        if self.adaptive is not None:
+            a = self.adaptive
+            save = savings(self)
+            out["adaptive"] = {"name": a.name, "members": a.members, "beats_fixed": beats(self),
+                               "largest_saving": num(np.nanmax(save)) if
+                               np.isfinite(save).any() else None,
+                               "points": [{"kp": float(k), "ki": float(q), "mnf_worst": num(m),
+                                           "tsd_worst": num(t), "stops_all": bool(st),
+                                           "saving": num(sv)} for k, q, m, t, st, sv in
+                                          zip(a.worst.kp, a.worst.ki, a.worst.mnf_worst,
+                                              a.worst.tsd_worst, a.worst.stops_all, save)]}
+        return out
+
+
+def knee(worst: WorstCase) -> int:
+    """The robust-front pair nearest the utopia point in log scale: least
+    ``(mnf_worst / min) * (tsd_worst / min)`` over the front; the smallest K_I on a tie."""
+    f = worst.front
+    m, t = worst.mnf_worst[f], worst.tsd_worst[f]
+    score = np.round(np.log(m / m.min()) + np.log(t / t.min()), 12)
+    return int(f[np.lexsort((worst.ki[f], score))[0]])
+
+
+#: An adaptive point beats the fixed gains if it needs this much less force than the
+#: fixed gains' robust front at its worst TSD (a grid's steps alone make smaller gaps).
+BEAT_MARGIN = 0.01
+
+
+def savings(s: RobustStudy) -> np.ndarray:
+    """Per adaptive point, ``1 - MNF / (least fixed-gain worst-case MNF with that worst
+    TSD or less)`` over the same members: > 0 where the adaptive controller needs less
+    force than any fixed gain pair of the grid for its slip; NaN where some member did
+    not stop within its run, or no fixed pair slips that little."""
+    if s.adaptive is None:
+        return np.zeros(0)
+    a, w = s.adaptive.worst, s.adaptive.fixed
+    need = force_needed(w.mnf_worst, w.tsd_worst, a.tsd_worst)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out = 1.0 - a.mnf_worst / need
+    return np.where(a.stops_all, out, np.nan)
+
+
+def beats(s: RobustStudy) -> int:
+    """How many adaptive points need :data:`BEAT_MARGIN` less force than the fixed robust
+    gains for the same worst-case slip (0: fixed gains are as good wherever it ran)."""
+    return int(np.sum(savings(s) > BEAT_MARGIN))
+
+
+def chosen_pair(worst: WorstCase, bounds=None) -> int:
+    """The gain pair shown with its cloud: with ``bounds`` (max_force N, max_slip m) the
+    best robust feasible pair, or the nearest miss; without, :func:`knee`."""
+    if bounds is None:
+        return knee(worst)
+    f = feasibility(worst, max_force=bounds[0], max_slip=bounds[1])
+    g = f.gains[0] if f.gains else f.nearest
+    if g is None:
+        return knee(worst)
+    return int(np.flatnonzero((worst.kp == g["kp"]) & (worst.ki == g["ki"]))[0])

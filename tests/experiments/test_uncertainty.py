@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from slipmj.core.plant import Plant
-from slipmj.core.uncertainty import MAX_MEMBERS, UncertaintyError, parse
+from slipmj.experiments.uncertainty import MAX_MEMBERS, UncertaintyError, parse
 
 
 def test_full_product_first_key_slowest_around_the_nominal_plant():

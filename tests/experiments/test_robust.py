@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 import slipmj
-from slipmj.core import robust
 from slipmj.core.pareto import pareto_front
 from slipmj.core.plant import Plant
-from slipmj.core.uncertainty import parse
+from slipmj.experiments import robust
+from slipmj.experiments.uncertainty import parse
 
 KP = np.array([10.0, 10.0, 20.0, 40.0, 55.0, 100.0, 100.0])  # (N s/m)
 KI = np.array([30.0, 500.0, 30.0, 140.0, 10.0, 10.0, 500.0])  # (N/m)
