@@ -151,7 +151,6 @@ def bench_robust_exact(quick: bool = False, workers: int = 2) -> dict:
     return figures
 
 
-
 #: The search's quality figures: its budget per controller (the issue's goal: epsilon
 #: <= 1.01 with at most 900 of the grid's 44,681 simulations) and the seeds measured.
 SEARCH_BUDGET = 900
@@ -200,12 +199,17 @@ def bench_search(*, budget: int = SEARCH_BUDGET, seeds=SEARCH_SEEDS, samplers=No
 
 def run(*, only: str | None = None, quick: bool = False, nsim: int = 1000,
         seeds=SEARCH_SEEDS) -> dict:
-    """Every figure: the 1-D solvers (``only="1d"``, ``"robust"`` for the uncertainty set
-    alone), MuJoCo (``"mujoco"``), the search's quality (``"search"``, not in the default
-    set: it takes a minute), or the first two."""
+    """Every figure: the 1-D solvers (``only="1d"``), the uncertainty sets (``"robust"``:
+    the closed-form set and its tables, :mod:`slipmj.analysis.robust_bench`, and the
+    81-member set with T_act), MuJoCo (``"mujoco"``), the search's quality (``"search"``,
+    not in the default set: it takes a minute), or all but the search."""
     figures = {}
     if only == "search":
         return bench_search(budget=300 if quick else SEARCH_BUDGET, seeds=seeds)
+    if only in (None, "robust"):
+        from slipmj.analysis import robust_bench
+
+        figures.update(robust_bench.bench())
     if only in (None, "1d"):
         figures.update(bench_1d(quick=quick))
         figures.update(bench_exact(quick=quick))

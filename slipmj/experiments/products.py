@@ -37,10 +37,13 @@ def choose_gl(exp: Experiment) -> UnavailableError | None:
 
 
 def figures(exp: Experiment, groups: Sequence[Group], folder: RunFolder) -> list[Path]:
-    """Draws the figures ``exp`` names (:mod:`slipmj.figures.experiment`) into figures/."""
+    """Draws the figures ``exp`` names (:mod:`slipmj.figures.experiment`, and the robust
+    one: :mod:`slipmj.experiments.robust_run`) into figures/."""
+    from slipmj.experiments import robust_run
     from slipmj.figures import experiment as figures_of
 
-    return figures_of.draw(exp, groups, folder.figures_dir)
+    return [*figures_of.draw(exp, groups, folder.figures_dir),
+            *robust_run.draw(exp, groups, folder.figures_dir)]
 
 
 def snapshots(exp: Experiment, folder: RunFolder, *, reuse: bool,

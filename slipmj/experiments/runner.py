@@ -122,6 +122,10 @@ def _run_locked(exp: Experiment, folder: RunFolder, t0: float, progress, on_chun
     todo = plan(exp)
     parts, counts = _parts(exp, folder, todo, progress, on_chunk, pool)
     groups = chunking.groups(exp, todo, parts)
+    if exp.uncertainty is not None:  # the worst case over the set (slipmj.experiments.robust)
+        from slipmj.experiments import robust_run
+
+        groups = robust_run.add_worst_case(exp, groups)
     # Everything below is written only now, and the manifest after the numbers: until
     # it is, readers see the previous finished run (or files that do not match it).
     vary_key = exp.vary.key if exp.vary else ""
@@ -130,6 +134,8 @@ def _run_locked(exp: Experiment, folder: RunFolder, t0: float, progress, on_chun
     folder.write_table(RESULTS, tables.results_table(groups, vary_key))
     folder.write_table(PARETO, tables.pareto_table(groups, vary_key))
     written = [CONFIG, RESULTS, PARETO]
+    if exp.uncertainty is not None:
+        written += robust_run.write_tables(exp, folder, groups)
     if exp.kind is ExperimentKind.TIME_RESPONSE:
         folder.write_timeseries(tables.timeseries(groups))
         written.append(TIMESERIES)

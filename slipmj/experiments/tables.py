@@ -27,7 +27,10 @@ RESULTS_COLUMNS = (*_GROUP_COLUMNS, "kp", "ki", "mnf", "tsd", "stop_time", "stop
 PARETO_COLUMNS = (*_GROUP_COLUMNS, "rank", "kp", "ki", "mnf", "tsd", "stop_time")
 #: Columns of results.csv / pareto.csv that hold text, and those that hold integers.
 _TEXT_COLUMNS = {"label", "vary_key", "controller"}
-_INT_COLUMNS = {"case", "rank", "stopped", "finite_slip", "diverged", "pareto"}
+_INT_COLUMNS = {"case", "rank", "stopped", "finite_slip", "diverged", "pareto",
+                # robust runs (slipmj.experiments.robust_tables)
+                "member", "members", "stops_all", "worst_member_mnf", "worst_member_tsd",
+                "robust_pareto"}
 #: Columns every reader of a table relies on.
 REQUIRED_COLUMNS = ("case", "label", "controller", "kp", "ki", "mnf", "tsd")
 
@@ -39,9 +42,24 @@ def _number(x) -> str:
     return repr(x) if np.isfinite(x) else ("nan" if np.isnan(x) else repr(x))
 
 
+def column_texts(values) -> list[str]:
+    """Every value of a column as :func:`_number` writes it, integers and flags as
+    integers, the whole column at once (per-cell calls dominated a robust run's time)."""
+    a = np.asarray(values)
+    if a.dtype.kind in "biu":
+        return [str(v) for v in a.astype(np.int64).tolist()]
+    if a.dtype.kind == "f":  # repr of a Python float: 'nan', 'inf', '-inf' as _number
+        return [repr(v) for v in a.tolist()]
+    return [_number(v) for v in a.tolist()]
+
+
 def _group_cells(g: Group, vary_key: str) -> list:
     value = "" if g.case.value is None else _number(g.case.value)
     return [g.case.index, g.label, vary_key, value, g.controller.name]
+
+
+def _repeated(cells: list, n: int) -> list[list]:
+    return [[str(c)] * n for c in cells]
 
 
 def results_table(groups: Sequence[Group], vary_key: str = "") -> str:
@@ -54,15 +72,13 @@ def results_table(groups: Sequence[Group], vary_key: str = "") -> str:
     w = csv.writer(out, lineterminator="\n")
     w.writerow([*RESULTS_COLUMNS, *extras])
     for g, extra in zip(groups, columns):
-        r, head = g.result, _group_cells(g, vary_key)
-        on_front = np.zeros(r.n, bool)
+        r, n = g.result, g.result.n
+        on_front = np.zeros(n, bool)
         on_front[g.front] = True
-        for i in range(r.n):
-            w.writerow([*head, *map(_number, (r.kp[i], r.ki[i], r.mnf[i], r.tsd[i],
-                                               r.stop_time[i])),
-                        int(r.stopped[i]), int(r.finite_slip[i]), int(r.diverged[i]),
-                        int(on_front[i]),
-                        *(_number(extra[k][i]) if k in extra else "" for k in extras)])
+        cols = [column_texts(a) for a in (r.kp, r.ki, r.mnf, r.tsd, r.stop_time, r.stopped,
+                                          r.finite_slip, r.diverged, on_front)]
+        more = [column_texts(extra[k]) if k in extra else [""] * n for k in extras]
+        w.writerows(zip(*_repeated(_group_cells(g, vary_key), n), *cols, *more))
     return out.getvalue()
 
 
@@ -72,10 +88,11 @@ def pareto_table(groups: Sequence[Group], vary_key: str = "") -> str:
     w = csv.writer(out, lineterminator="\n")
     w.writerow(PARETO_COLUMNS)
     for g in groups:
-        r, head = g.result, _group_cells(g, vary_key)
-        for rank, i in enumerate(g.front):
-            w.writerow([*head, rank, *map(_number, (r.kp[i], r.ki[i], r.mnf[i], r.tsd[i],
-                                                     r.stop_time[i]))])
+        r, f = g.result, g.front
+        cols = [column_texts(np.asarray(a)[f]) for a in (r.kp, r.ki, r.mnf, r.tsd,
+                                                          r.stop_time)]
+        w.writerows(zip(*_repeated(_group_cells(g, vary_key), f.size),
+                        [str(k) for k in range(f.size)], *cols))
     return out.getvalue()
 
 

@@ -17,6 +17,7 @@ Shape of a file (``experiments/fig08_mpi_pareto.yaml``)::
                                             # (docs/search.md)
     vary: {plant.v0: [1, 2, 3]}             # optional: one front per value
     bounds: {max_force: 40, max_slip: 0.05} # optional: the feasible rectangle (N, m)
+    uncertainty: {plant.mu: {min: 0.5, max: 0.9, num: 5}}  # optional: robust gains
     figures: [pareto]                       # optional: which figures to draw
 
 ``plant`` takes the fields of :class:`slipmj.core.plant.Plant`, each checked against

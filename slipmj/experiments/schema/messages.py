@@ -13,6 +13,8 @@ from typing import Any
 
 from pydantic import BaseModel, Tag
 
+from slipmj.experiments.uncertainty import UncertaintyError
+
 
 class Invalid(ValueError):
     """Raised inside a validator: ``key`` (relative to the value checked) and ``reason``."""
@@ -76,6 +78,8 @@ def message(error: Mapping[str, Any], root: type[BaseModel]) -> tuple[str, str]:
     """(key path, reason) of one pydantic error of a file validated by ``root``."""
     kind, ctx, given = error["type"], error.get("ctx") or {}, error.get("input")
     key, cause = _path(error["loc"]), ctx.get("error")
+    if isinstance(cause, UncertaintyError):  # every bad entry of the set, one line each
+        return "", "\n".join(cause.lines)
     if isinstance(cause, Invalid):  # our own check: it names its key relative to loc
         if cause.key:
             key = f"{key}{cause.key}" if cause.key.startswith("[") or not key else \

@@ -36,6 +36,8 @@ from slipmj.core.plant import NOMINAL_DURATION, Plant, quantity
 from slipmj.core.user_controllers import load_class
 from slipmj.errors import ConfigError, InputError, PlantError
 from slipmj.experiments.schema.messages import Invalid, show
+from slipmj.experiments.uncertainty import UncertaintySet
+from slipmj.experiments.uncertainty import parse as parse_uncertainty
 
 #: Gain pairs a ``time_response`` experiment may record (each keeps ~10^4 samples).
 MAX_TIME_RESPONSE_PAIRS = 20
@@ -54,7 +56,7 @@ class ExperimentKind(str, Enum):
 #: Figures each kind can draw (slipmj.figures.experiment draws them).
 FIGURES = {
     ExperimentKind.TIME_RESPONSE: ("time_response",),
-    ExperimentKind.SWEEP: ("pareto", "gains_vs_objectives", "fronts", "feasible"),
+    ExperimentKind.SWEEP: ("pareto", "gains_vs_objectives", "fronts", "feasible", "robust"),
 }
 #: What ``vary`` may change: plant fields, and the friction scale.
 VARY_KEYS = tuple(f"plant.{f}" for f in PLANT_FIELDS if f != "lag_start") + (
@@ -276,6 +278,8 @@ class Experiment(_Spec):
     sweep: Sweep
     vary: Variation | None = None
     bounds: Bounds | None = None
+    # The plants the gains must hold for (slipmj.experiments.uncertainty), around ``plant``.
+    uncertainty: UncertaintySet | None = None
     figures: _Names = ()
     method: Annotated[Method, _Choice] = Method.AUTO
     dt: _Positive | None = None
@@ -352,8 +356,26 @@ class Experiment(_Spec):
                 raise Invalid(f"{at}[{i}]", f"plant.{err.key}: {err.reason}") from None
         return variation
 
+    @field_validator("uncertainty", mode="before")
+    @classmethod
+    def _uncertainty_form(cls, value, info):
+        """A set around the validated ``plant``; UncertaintyError has a line per entry."""
+        if value is None or isinstance(value, UncertaintySet):
+            return value
+        return parse_uncertainty(value, info.data.get("plant", Plant()))
+
     @model_validator(mode="after")
     def _consistent(self):
+        if "robust" in self.figures and self.uncertainty is None:
+            raise Invalid("uncertainty", "missing (the robust figure needs a set)")
+        if self.uncertainty is not None:
+            if self.vary is not None:
+                raise Invalid("uncertainty", "expected no vary beside it (the set already "
+                                             "varies the plant)")
+            if self.backend is not Backend.ONE_D or self.kind is not ExperimentKind.SWEEP:
+                raise Invalid("uncertainty", "expected only in a sweep on the 1d backend "
+                                             "(check chosen gains in MuJoCo with "
+                                             "slipmj.analysis.robust_mujoco)")
         if self.kind is ExperimentKind.TIME_RESPONSE and self.n_pairs > MAX_TIME_RESPONSE_PAIRS:
             raise Invalid("sweep", f"expected at most {MAX_TIME_RESPONSE_PAIRS} gain pairs "
                                     f"for a time_response, got {self.n_pairs}")
@@ -362,7 +384,8 @@ class Experiment(_Spec):
             if f not in allowed:
                 raise Invalid(f"figures[{i}]", f"expected one of {', '.join(allowed)} for kind "
                                                 f"{self.kind.value}, got {show(f)}")
-        figures = self.figures or _default_figures(self.kind, self.vary, self.bounds)
+        figures = self.figures or _default_figures(self.kind, self.vary, self.bounds) + (
+            ("robust",) if self.uncertainty is not None else ())
         object.__setattr__(self, "figures", tuple(dict.fromkeys(figures)))
         if "feasible" in self.figures and self.bounds is None:
             raise Invalid("bounds", "missing (the feasible figure needs max_force and max_slip)")
@@ -443,7 +466,7 @@ class Experiment(_Spec):
 
     def to_dict(self) -> dict:
         """The resolved config as plain data; :func:`from_mapping` reads it back unchanged."""
-        out = self.model_dump(mode="json", exclude={"vary", "plant", "sweep"},
+        out = self.model_dump(mode="json", exclude={"vary", "plant", "sweep", "uncertainty"},
                               exclude_none=True)
         if not self.params:
             del out["params"]
@@ -453,6 +476,8 @@ class Experiment(_Spec):
         out["dt"] = self.dt
         if self.vary is not None:
             out["vary"] = self.vary.to_dict()
+        if self.uncertainty is not None:
+            out["uncertainty"] = self.uncertainty.spec.to_dict()
         return out
 
     def to_yaml(self) -> str:

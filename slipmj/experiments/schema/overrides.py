@@ -37,6 +37,8 @@ def from_mapping(raw, source: str = "<string>", *, overridden=()) -> Experiment:
         return Experiment.model_validate(raw).replace(source=str(source))
     except ValidationError as err:
         key, reason = message(first(err.errors(include_url=False)), Experiment)
+        if not key and "\n" in reason:  # one line per bad entry, each naming the file
+            reason = reason.replace("\n", f"\n{source}: ")
         if any(key == o or key.startswith((o + ".", o + "[")) for o in overridden):
             reason += " (set with --set)"
         raise ConfigError(source, key, reason) from None
@@ -99,6 +101,8 @@ def apply_overrides(raw: dict, overrides, source: str = "<string>") -> dict:
             else:
                 raw["vary"] = {vkey: value}
             continue
+        if parts[0] == "uncertainty" and len(parts) > 2 and parts[1] == "plant":
+            parts = [parts[0], f"plant.{parts[2]}", *parts[3:]]  # its keys hold a dot
         node = raw
         for i, part in enumerate(parts[:-1]):
             nxt = node.get(part)
