@@ -18,8 +18,9 @@ def register(sub) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--only", choices=["1d", "robust", "mujoco", "search"],
                    help="one model only (robust: issue 20's uncertainty sets, the 5 x 5 x 5 "
-                        "closed-form set and the 81-member set with T_act), or the search's quality against the "
-                        "1-D paper grid (epsilon, hypervolume; not run by default)")
+                        "closed-form set and the 81-member set with T_act), or the search's "
+                        "quality against the 1-D paper grid (epsilon, hypervolume; not run by "
+                        "default)")
     p.add_argument("--seeds", type=positive_int, default=1,
                    help="--only search: seeds 0 to N-1 (%(default)s)")
     p.add_argument("--quick", action="store_true",
