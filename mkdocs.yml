@@ -31,11 +31,16 @@ nav:
   - Experiment files: experiments.md
   - Experiment-file reference: reference.md
   - Beyond the paper: beyond.md
+  - Bring your own gripper: scenes.md
+  - Robust gains: robust.md
+  - Pareto search: search.md
   - The models: models.md
   - The MuJoCo gripper: gripper.md
+  - The piecewise-exact solver: piecewise-exact.md
   - How far the models agree: agreement.md
   - The paper's claims: paper.md
   - When things go wrong: errors.md
   - Speed: speed.md
   - Code layout and tooling: layout.md
+  - Core API: core-api.md
   - Changelog: changelog.md
