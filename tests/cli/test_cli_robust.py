@@ -103,3 +103,11 @@ def test_a_bad_set_names_every_bad_entry(tmp_path, capsys):
     assert any("mu.max: expected a number >= min = 0.5, got 0.3" in line for line in lines)
     assert any("mass.nm: unknown key (expected one of: min, max, num)" in line
                for line in lines)
+
+
+def test_the_run_draws_the_robust_figure(run_dir):
+    from slipmj.experiments.store import RunFolder
+
+    folder = RunFolder(run_dir)
+    assert "figures/robust.png" in folder.manifest()
+    assert (run_dir / "figures" / "robust.png").stat().st_size > 10_000

@@ -52,7 +52,10 @@ def runs(tmp_path_factory):
     return out
 
 
-CASES = [(p.stem, name) for p in FILES for name in schema.load(p).figures]
+# The robust figure needs the set's member runs: slipmj.experiments.robust_run draws it
+# (tests/cli/test_cli_robust.py checks the run's picture).
+CASES = [(p.stem, name) for p in FILES for name in schema.load(p).figures
+         if name in figures.BUILD]
 
 
 @pytest.fixture(scope="module")
