@@ -32,54 +32,53 @@ ROOT = Path(__file__).resolve().parents[1]
 #: section). The schema's own description is shown first when it has one.
 NOTES: dict[str, str] = {
     "name": "Names the run: the default run folder is `runs/<name>_<backend>`. Letters, "
-            "digits, `_`, `-` and `.`.",
+    "digits, `_`, `-` and `.`.",
     "description": "Free text, shown in the report.",
     "kind": "`sweep`: MNF and TSD of every gain pair (fronts, Pareto-optimal gains); "
-            "`time_response`: a few gain pairs (at most 20) with their time series.",
+    "`time_response`: a few gain pairs (at most 20) with their time series.",
     "backend": "The model that simulates: the exact 1-D model or the MuJoCo gripper.",
     "controller": "`pi`, `mpi`, or a user's class `path/to/file.py:ClassName` / "
-                  "`package.module:ClassName`; one name or a list of them, each at most "
-                  "once. The first is the figure's main controller.",
+    "`package.module:ClassName`; one name or a list of them, each at most "
+    "once. The first is the figure's main controller.",
     "params": "Keyword arguments of a user's controller class (refused with `pi` and "
-              "`mpi` alone), e.g. `{monotonic: true}`.",
+    "`mpi` alone), e.g. `{monotonic: true}`.",
     "plant": "A mapping of plant fields; each left out keeps its nominal value (section "
-             "below). Every value is checked against the field's unit and range.",
+    "below). Every value is checked against the field's unit and range.",
     "duration": "Length of every run, s.",
     "sweep": "The gain grid: every K_P with every K_I (K_P-major).",
     "sweep.kp": "K_P values, N s/m: `{start, stop, num}`, `{values: [...]}`, a list or a "
-                "single number.",
+    "single number.",
     "sweep.ki": "K_I values, N/m, in the same forms as `kp`.",
     "sweep.kp.start": "First gain (N s/m for K_P, N/m for K_I).",
     "sweep.kp.stop": "Last gain, included; at least `start`.",
     "sweep.kp.num": "Number of gains; 1 only when `stop` equals `start`.",
     "sweep.kp.values": "The gains, in the order given.",
     "vary": "Optional: one front per value of one key. Written `{plant.v0: [1, 2, 3]}` or "
-            "`{plant.v0: {values: [1, 2, 3], labels: [slow, medium, fast]}}`. The key is a "
-            "numeric plant field (`plant.v0`, `plant.tau`, `plant.mass`, `plant.noise_dt`, "
-            "`plant.seed`, ...), `plant.friction` with law names, or `plant.friction_scale`, "
-            "which multiplies both `mu` and `mu_static`.",
+    "`{plant.v0: {values: [1, 2, 3], labels: [slow, medium, fast]}}`. The key is a "
+    "numeric plant field (`plant.v0`, `plant.tau`, `plant.mass`, `plant.noise_dt`, "
+    "`plant.seed`, ...), `plant.friction` with law names, or `plant.friction_scale`, "
+    "which multiplies both `mu` and `mu_static`.",
     "vary.key": "`plant.<field>` or `plant.friction_scale` (the mapping's key in the file).",
     "vary.values": "The values, distinct; numbers, or names for `plant.friction`.",
-    "vary.labels": "One label per value, distinct (default: the field's symbol, value and "
-                   "unit).",
+    "vary.labels": "One label per value, distinct (default: the field's symbol, value and unit).",
     "bounds": "Optional: the feasible rectangle of the paper's Sec. V, read by the "
-              "`feasible` figure and by `slipmj feasible`.",
+    "`feasible` figure and by `slipmj feasible`.",
     "bounds.max_force": "Largest normal force the gripper may apply, N.",
     "bounds.max_slip": "Slip the body can afford (its length), m.",
     "figures": "Which figures to draw. `sweep`: `pareto`, `gains_vs_objectives`, `fronts`, "
-               "`feasible` (needs `bounds`); `time_response`: `time_response`. Default: "
-               "`pareto` and `gains_vs_objectives`, or `fronts` with `vary`, plus "
-               "`feasible` with `bounds`.",
+    "`feasible` (needs `bounds`); `time_response`: `time_response`. Default: "
+    "`pareto` and `gains_vs_objectives`, or `fronts` with `vary`, plus "
+    "`feasible` with `bounds`.",
     "method": "How the 1-D model is solved: `auto` picks the closed form where it applies "
-              "(no lag, no noise, Coulomb friction), else the piecewise-exact solver; "
-              "`integrator` is the RK4 check. Ignored by MuJoCo.",
+    "(no lag, no noise, Coulomb friction), else the piecewise-exact solver; "
+    "`integrator` is the RK4 check. Ignored by MuJoCo.",
     "dt": "Integration step of the 1-D integrator, or MuJoCo's timestep, s; null = the "
-          "default (the exact solvers take no step).",
+    "default (the exact solvers take no step).",
     "chunk_size": "Gain pairs computed and stored together; an interrupted run redoes at "
-                  "most one chunk.",
+    "most one chunk.",
     "snapshots": "Only in a `time_response`: MuJoCo pictures of each gain pair (start, peak "
-                 "force, stop, end). `true` asks for the defaults below, `false` or null "
-                 "for none.",
+    "force, stop, end). `true` asks for the defaults below, `false` or null "
+    "for none.",
     "snapshots.width": "Picture width, pixels.",
     "snapshots.height": "Picture height, pixels.",
     "snapshots.cameras": "Camera names of the scene; empty: every camera.",
@@ -87,8 +86,14 @@ NOTES: dict[str, str] = {
 }
 
 #: Sections of nested models, in the order they are shown: (dotted path, title).
-_SECTIONS = (("sweep", "sweep"), ("sweep.kp", "sweep.kp and sweep.ki"), ("vary", "vary"),
-             ("bounds", "bounds"), ("snapshots", "snapshots"), ("plant", "plant"))
+_SECTIONS = (
+    ("sweep", "sweep"),
+    ("sweep.kp", "sweep.kp and sweep.ki"),
+    ("vary", "vary"),
+    ("bounds", "bounds"),
+    ("snapshots", "snapshots"),
+    ("plant", "plant"),
+)
 
 
 def _schema_model():
@@ -110,8 +115,12 @@ def _resolve(node: dict, defs: dict) -> tuple[str | None, dict]:
 
 def _bounds(node: dict) -> str:
     parts = []
-    for key, op in (("minimum", ">="), ("exclusiveMinimum", ">"), ("maximum", "<="),
-                    ("exclusiveMaximum", "<")):
+    for key, op in (
+        ("minimum", ">="),
+        ("exclusiveMinimum", ">"),
+        ("maximum", "<="),
+        ("exclusiveMaximum", "<"),
+    ):
         if key in node:
             parts.append(f"{op} {node[key]:g}")
     if node.get("minItems"):
@@ -139,11 +148,18 @@ def _type(node: dict, defs: dict) -> str:
     elif kind == "object":
         text = "mapping"
     else:
-        text = {"number": "number", "integer": "integer", "string": "string",
-                "boolean": "true/false"}.get(kind, kind)
+        text = {
+            "number": "number",
+            "integer": "integer",
+            "string": "string",
+            "boolean": "true/false",
+        }.get(kind, kind)
     bounds = _bounds(node)
-    return f"{text} {bounds}".strip() if bounds and kind != "array" else (
-        f"{text}, {bounds}" if bounds else text)
+    return (
+        f"{text} {bounds}".strip()
+        if bounds and kind != "array"
+        else (f"{text}, {bounds}" if bounds else text)
+    )
 
 
 def _default(node: dict, required: bool, field=None) -> str:
@@ -213,8 +229,9 @@ def _table(schema: dict, defs: dict, prefix: str, model_fields=None) -> list[str
         if prefix == "plant":
             kind = _plant_type(key, kind)
         default = _default(node, key in required, field)
-        rows.append(f"| `{key}` | {_cell(kind)} | {default} | "
-                    f"{_cell(' '.join(w for w in words if w))} |")
+        rows.append(
+            f"| `{key}` | {_cell(kind)} | {default} | {_cell(' '.join(w for w in words if w))} |"
+        )
     return rows
 
 
@@ -279,24 +296,34 @@ def reference_markdown() -> str:
             continue  # the schema no longer has this section
         lines += ["", f"## {title}", ""]
         if path == "sweep.kp":  # a union: each form of the axis
-            lines += ["A mapping `{start, stop, num}` (`num` values evenly spaced from "
-                      "`start` to `stop`, both included), or `{values: [...]}`; a plain list "
-                      "or number means `{values: ...}`.", ""]
+            lines += [
+                "A mapping `{start, stop, num}` (`num` values evenly spaced from "
+                "`start` to `stop`, both included), or `{values: [...]}`; a plain list "
+                "or number means `{values: ...}`.",
+                "",
+            ]
             node = top
             for part in path.split("."):
                 node = _resolve(node["properties"][part], defs)[1]
             for option in node.get("oneOf", node.get("anyOf", [node])):
                 name, sub = _resolve(option, defs)
-                lines += [f"**{name}**: {_cell(sub.get('description', ''))}", "",
-                          *_table(sub, defs, path), ""]
+                lines += [
+                    f"**{name}**: {_cell(sub.get('description', ''))}",
+                    "",
+                    *_table(sub, defs, path),
+                    "",
+                ]
             continue
         if NOTES.get(path):
             lines += [NOTES[path], ""]
         elif schema.get("description"):
             lines += [_cell(schema["description"]), ""]
         if path == "plant":
-            lines += ["The defaults are the paper's nominal values (g = 9.81 m/s^2 is "
-                      "slipmj's choice; the paper gives none); `mu_static >= mu`.", ""]
+            lines += [
+                "The defaults are the paper's nominal values (g = 9.81 m/s^2 is "
+                "slipmj's choice; the paper gives none); `mu_static >= mu`.",
+                "",
+            ]
         lines += _table(schema, defs, path)
     return "\n".join(lines) + "\n"
 
@@ -307,7 +334,8 @@ def reference_markdown() -> str:
 _GENERATED = {
     "reference.md": reference_markdown,
     "gripper.md": lambda: (ROOT / "slipmj" / "models" / "gripper" / "README.md").read_text(
-        encoding="utf-8"),
+        encoding="utf-8"
+    ),
     "changelog.md": lambda: (ROOT / "CHANGELOG.md").read_text(encoding="utf-8"),
 }
 

@@ -53,8 +53,13 @@ def sliding(model, speed, steps=300, force=20.0):
         lost += n <= 0.0
         out_speed = max(out_speed, -min(data.qvel[f] for f in fingers))
     normal = np.array(normal)
-    return (float(np.mean(ratio)) if ratio else float("nan"),
-            float(normal.std() / normal.mean()), lost, out_speed, float(normal.max()))
+    return (
+        float(np.mean(ratio)) if ratio else float("nan"),
+        float(normal.std() / normal.mean()),
+        lost,
+        out_speed,
+        float(normal.max()),
+    )
 
 
 def held(model, seconds=0.5):
@@ -75,33 +80,45 @@ def main() -> None:
     model = mm.load_model()
     for v in (0.01, 0.1, 1.0, 3.0):
         r, chatter, lost, _, _ = sliding(model, v)
-        print(f"noslip, sliding at {v:g} m/s: friction / normal {r:.5f}, normal std/mean "
-              f"{chatter:.2g}, steps without contact {lost}")
+        print(
+            f"noslip, sliding at {v:g} m/s: friction / normal {r:.5f}, normal std/mean "
+            f"{chatter:.2g}, steps without contact {lost}"
+        )
     for eff in (1e-1, 1e-2, 1e-3, 1e-4, 1e-6, 1e-8):
         m = mm.load_model()
         m.opt.impratio = eff * friction.MU_Y_FACTOR**2
         r, chatter, lost, _, _ = sliding(m, 3.0)
-        print(f"impratio_eff {eff:g} at 3 m/s: friction / normal {r:.4f}, normal std/mean "
-              f"{chatter:.3g}, steps without contact {lost}")
+        print(
+            f"impratio_eff {eff:g} at 3 m/s: friction / normal {r:.4f}, normal std/mean "
+            f"{chatter:.3g}, steps without contact {lost}"
+        )
     coupled = mm.load_model(settings=GripperSettings(contact="coupled"))
     for v in (1.0,):
         r, chatter, lost, out, peak = sliding(coupled, v, steps=300)
-        print(f"coupled (impratio_eff 100), 50 g fingers, sliding at {v:g} m/s: fingers thrown "
-              f"out at up to {out:.3g} m/s, peak normal {peak:.4g} N against 20 N, "
-              f"{lost} of 300 steps without contact, friction / normal {r:.4f}")
+        print(
+            f"coupled (impratio_eff 100), 50 g fingers, sliding at {v:g} m/s: fingers thrown "
+            f"out at up to {out:.3g} m/s, peak normal {peak:.4g} N against 20 N, "
+            f"{lost} of 300 steps without contact, friction / normal {r:.4f}"
+        )
     # a lag started from zero force: the first steps of the contact (MPI 20/30, T 0.05 s)
     r = gsim.simulate("mpi", 20.0, 30.0, Plant(tau=0.05), duration=0.05, record=True)
     contact, applied = r.extras["contact_normal_force"][0], r.normal_force[0]
-    print("lag from zero, MPI 20/30, first 6 ms: applied "
-          f"{applied[:7].round(3).tolist()} N, contact {contact[:7].round(3).tolist()} N")
+    print(
+        "lag from zero, MPI 20/30, first 6 ms: applied "
+        f"{applied[:7].round(3).tolist()} N, contact {contact[:7].round(3).tolist()} N"
+    )
     rel = np.abs(contact[1:] - applied[1:]) / applied[1:]
-    print(f"  |contact - applied| / applied: steps 1-5 up to {rel[:5].max():.2g}, from 10 ms "
-          f"on up to {rel[10:].max():.2g}")
+    print(
+        f"  |contact - applied| / applied: steps 1-5 up to {rel[:5].max():.2g}, from 10 ms "
+        f"on up to {rel[10:].max():.2g}"
+    )
     # the held bar
     creep, pads, pen, data = held(model)
-    print(f"home: creep {creep:.2g} m/s, pad friction {pads.round(3).tolist()} N "
-          f"(sum {pads.sum():.4f}), finger penetration {pen:.3g} m at 10 N per pad "
-          f"({pen / 10:.3g} m per N)")
+    print(
+        f"home: creep {creep:.2g} m/s, pad friction {pads.round(3).tolist()} N "
+        f"(sum {pads.sum():.4f}), finger penetration {pen:.3g} m at 10 N per pad "
+        f"({pen / 10:.3g} m per N)"
+    )
     for dt in (1e-4, 5e-4):
         _, _, pen_dt, _ = held(mm.load_model(timestep=dt))
         print(f"home at dt = {dt:g} s: finger penetration {pen_dt:.3g} m at 10 N per pad")
@@ -120,9 +137,13 @@ def main() -> None:
     # simulations with changed options (the loop, the stick rule)
     runs = [("mpi", 20.0, 30.0), ("pi", 10.0, 20.0), ("pi", 100.0, 500.0)]
     base = [gsim.simulate(k, kp, ki, duration=3.0) for k, kp, ki in runs]
-    print("shipped: " + ", ".join(f"{k} {kp:g}/{ki:g} TSD {b.tsd[0]:.6f} MNF {b.mnf[0]:.5f} "
-                                  f"stop {b.stop_time[0]:.4f}"
-                                  for (k, kp, ki), b in zip(runs, base)))
+    print(
+        "shipped: "
+        + ", ".join(
+            f"{k} {kp:g}/{ki:g} TSD {b.tsd[0]:.6f} MNF {b.mnf[0]:.5f} stop {b.stop_time[0]:.4f}"
+            for (k, kp, ki), b in zip(runs, base)
+        )
+    )
     for iters in (3, 10, 20):
         gs.CONTACT_SOLVERS["noslip"] = gs.ContactSolver(impratio=1e-4, noslip_iterations=iters)
         got = [gsim.simulate(k, kp, ki, duration=3.0) for k, kp, ki in runs]
@@ -139,34 +160,40 @@ def main() -> None:
     for steps in (4.0, 10.0):
         mm.TIMECONST_STEPS = steps
         got = [gsim.simulate(k, kp, ki, duration=3.0) for k, kp, ki in runs]
-        worst = max(max(abs(g.tsd[0] / b.tsd[0] - 1), abs(g.mnf[0] / b.mnf[0] - 1))
-                    for g, b in zip(got, base))
+        worst = max(
+            max(abs(g.tsd[0] / b.tsd[0] - 1), abs(g.mnf[0] / b.mnf[0] - 1))
+            for g, b in zip(got, base)
+        )
         print(f"solref time constant {steps:g} dt: largest TSD or MNF change {worst:.2g}")
     mm.TIMECONST_STEPS = 2.0
     # after a dynamic stop the bar stays put
     r = gsim.simulate("mpi", 20.0, 30.0, duration=1.0, record=True, end_early=False)
     after = r.t > r.stop_time[0] + 0.02
-    print(f"MPI 20/30 stops at {r.stop_time[0]:.4f} s; from 20 ms later |v| <= "
-          f"{np.abs(r.velocity[0, after]).max():.2g} m/s")
+    print(
+        f"MPI 20/30 stops at {r.stop_time[0]:.4f} s; from 20 ms later |v| <= "
+        f"{np.abs(r.velocity[0, after]).max():.2g} m/s"
+    )
     # light friction: noslip's guard raises mu_y
     low = Plant(mu=0.3)
     r = gsim.simulate("pi", 10.0, 30.0, low, duration=10.0)
     exact = closed_form.solve("pi", np.array([10.0]), np.array([30.0]), low)
-    print(f"mu = 0.3, PI 10/30: TSD {r.tsd[0]:.6f} m, exact {float(exact.tsd[0]):.6f} m "
-          f"(rel {abs(r.tsd[0] / exact.tsd[0] - 1):.2g})")
+    print(
+        f"mu = 0.3, PI 10/30: TSD {r.tsd[0]:.6f} m, exact {float(exact.tsd[0]):.6f} m "
+        f"(rel {abs(r.tsd[0] / exact.tsd[0] - 1):.2g})"
+    )
     # a bar light against its fingers (the check bypassed), gains scaled with the mass so
     # that the dynamics are the nominal ones
     sanity.MIN_BAR_TO_FINGER = 0.0
     for ratio in (170, 500, 1700):
         mass = 0.05 / ratio
         plant = Plant(mass=mass)
-        got = gsim.simulate("mpi", 20.0 * mass, 30.0 * mass, plant, duration=1.0,
-                            record=True)
-        ref = closed_form.solve("mpi", np.array([20.0 * mass]), np.array([30.0 * mass]),
-                                plant)
-        print(f"bar 1/{ratio} of a finger, MPI scaled 20/30: TSD rel "
-              f"{got.tsd[0] / float(ref.tsd[0]) - 1:+.3g}, contact rms dev "
-              f"{got.extras['contact_force_rms_dev'][0]:.2g}")
+        got = gsim.simulate("mpi", 20.0 * mass, 30.0 * mass, plant, duration=1.0, record=True)
+        ref = closed_form.solve("mpi", np.array([20.0 * mass]), np.array([30.0 * mass]), plant)
+        print(
+            f"bar 1/{ratio} of a finger, MPI scaled 20/30: TSD rel "
+            f"{got.tsd[0] / float(ref.tsd[0]) - 1:+.3g}, contact rms dev "
+            f"{got.extras['contact_force_rms_dev'][0]:.2g}"
+        )
     sanity.MIN_BAR_TO_FINGER = 0.01
 
 

@@ -51,12 +51,15 @@ class AdaptiveMPI:
       min_speed: nor from one slower than this, m/s (the body may be stuck).
     """
 
-    def __init__(self, kp, ki, k_design=0.7, t_est=0.005, k_range=(0.25, 4.0),
-                 min_force=0.5, min_speed=1e-4):
+    def __init__(
+        self, kp, ki, k_design=0.7, t_est=0.005, k_range=(0.25, 4.0), min_force=0.5, min_speed=1e-4
+    ):
         if not (k_design > 0 and t_est >= 0 and 0 < k_range[0] <= 1 <= k_range[1]):
-            raise ValueError(f"AdaptiveMPI: expected k_design > 0 1/kg, t_est >= 0 s and "
-                             f"k_range (low <= 1 <= high), got {k_design!r}, {t_est!r}, "
-                             f"{k_range!r}")
+            raise ValueError(
+                f"AdaptiveMPI: expected k_design > 0 1/kg, t_est >= 0 s and "
+                f"k_range (low <= 1 <= high), got {k_design!r}, {t_est!r}, "
+                f"{k_range!r}"
+            )
         self.kp = np.asarray(kp, dtype=float)
         self.ki = np.asarray(ki, dtype=float)
         self.k_design = float(k_design)
@@ -76,8 +79,11 @@ class AdaptiveMPI:
 
     def step(self, velocity, dt):
         velocity = np.asarray(velocity, dtype=float)
-        sliding = (velocity > self.min_speed) & (self.last > self.min_speed) & \
-            (self.command > self.min_force)
+        sliding = (
+            (velocity > self.min_speed)
+            & (self.last > self.min_speed)
+            & (self.command > self.min_force)
+        )
         with np.errstate(divide="ignore", invalid="ignore"):
             k_meas = (GRAVITY - (velocity - self.last) / dt) / self.command
         gain = dt / (self.t_est + dt)  # one step of the first-order filter

@@ -38,9 +38,14 @@ MAX_DEPTH = 64
 #: Largest integer magnitude: numpy's int64.
 MAX_INT = 2**63 - 1
 
-_KINDS = ((stat.S_ISDIR, "a directory"), (stat.S_ISFIFO, "a FIFO (named pipe)"),
-          (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
-          (stat.S_ISSOCK, "a socket"), (stat.S_ISLNK, "a symbolic link"))
+_KINDS = (
+    (stat.S_ISDIR, "a directory"),
+    (stat.S_ISFIFO, "a FIFO (named pipe)"),
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+    (stat.S_ISSOCK, "a socket"),
+    (stat.S_ISLNK, "a symbolic link"),
+)
 
 
 def file_kind(mode: int) -> str:
@@ -56,8 +61,9 @@ class NotRegularFile(InputError):
         super().__init__(f"{path}: {reason}")
 
 
-def read_file(path, *, limit: int = MAX_FILE_BYTES, what: str = "a file",
-              follow_links: bool = True) -> bytes:
+def read_file(
+    path, *, limit: int = MAX_FILE_BYTES, what: str = "a file", follow_links: bool = True
+) -> bytes:
     """The content of the regular file ``path``, at most ``limit`` bytes.
 
     Args:
@@ -78,17 +84,20 @@ def read_file(path, *, limit: int = MAX_FILE_BYTES, what: str = "a file",
         fd = os.open(path, flags)
     except OSError as err:
         if not follow_links and os.path.islink(path):
-            raise NotRegularFile(path, f"a symbolic link, expected {what} (slipmj does not "
-                                       "follow links here)") from None
+            raise NotRegularFile(
+                path, f"a symbolic link, expected {what} (slipmj does not follow links here)"
+            ) from None
         raise err from None
     try:
         info = os.fstat(fd)
         if not stat.S_ISREG(info.st_mode):
-            raise NotRegularFile(path, f"{file_kind(info.st_mode)}, expected {what} "
-                                       "(only regular files are read)")
+            raise NotRegularFile(
+                path, f"{file_kind(info.st_mode)}, expected {what} (only regular files are read)"
+            )
         if info.st_size > limit:
-            raise NotRegularFile(path, f"{info.st_size:,} bytes, more than the "
-                                       f"{limit:,} read at most from {what}")
+            raise NotRegularFile(
+                path, f"{info.st_size:,} bytes, more than the {limit:,} read at most from {what}"
+            )
         chunks, total = [], 0
         while True:  # bounded even where st_size says 0 (/proc, a growing file)
             chunk = os.read(fd, min(1 << 16, limit + 1 - total))
@@ -97,15 +106,17 @@ def read_file(path, *, limit: int = MAX_FILE_BYTES, what: str = "a file",
             chunks.append(chunk)
             total += len(chunk)
             if total > limit:
-                raise NotRegularFile(path, f"more than the {limit:,} bytes read at most "
-                                           f"from {what}")
+                raise NotRegularFile(
+                    path, f"more than the {limit:,} bytes read at most from {what}"
+                )
         return b"".join(chunks)
     finally:
         os.close(fd)
 
 
-def read_text(path, *, limit: int = MAX_FILE_BYTES, what: str = "a file",
-              follow_links: bool = True) -> str:
+def read_text(
+    path, *, limit: int = MAX_FILE_BYTES, what: str = "a file", follow_links: bool = True
+) -> str:
     """:func:`read_file` decoded as UTF-8 (``UnicodeDecodeError`` if it is not)."""
     return read_file(path, limit=limit, what=what, follow_links=follow_links).decode("utf-8")
 
@@ -152,17 +163,21 @@ class BoundedLoader(yaml.SafeLoader):
             if target is not None:
                 self._expanded += self._size(target)
                 if self._expanded > MAX_ALIAS_NODES:
-                    raise Refused(event.start_mark, f"aliases expand to more than "
-                                                    f"{MAX_ALIAS_NODES:,} values (an alias "
-                                                    "bomb?): write the values out")
+                    raise Refused(
+                        event.start_mark,
+                        f"aliases expand to more than "
+                        f"{MAX_ALIAS_NODES:,} values (an alias "
+                        "bomb?): write the values out",
+                    )
             return super().compose_node(parent, index)
         if not self.check_event(yaml.SequenceStartEvent, yaml.MappingStartEvent):
             return super().compose_node(parent, index)  # a scalar: no deeper
         self._depth += 1
         try:
             if self._depth > MAX_DEPTH:
-                raise Refused(self.peek_event().start_mark,
-                              f"nested more than {MAX_DEPTH} levels deep")
+                raise Refused(
+                    self.peek_event().start_mark, f"nested more than {MAX_DEPTH} levels deep"
+                )
             return super().compose_node(parent, index)
         finally:
             self._depth -= 1
@@ -179,15 +194,20 @@ class BoundedLoader(yaml.SafeLoader):
                 except TypeError:
                     continue  # an unhashable key: SafeConstructor refuses it itself
                 if first is not key_node:
-                    raise Refused(key_node.start_mark, f"duplicate key {key!r} (first given "
-                                                       f"on line {first.start_mark.line + 1})")
+                    raise Refused(
+                        key_node.start_mark,
+                        f"duplicate key {key!r} (first given on line {first.start_mark.line + 1})",
+                    )
         return super().construct_mapping(node, deep=deep)
 
     def construct_yaml_int(self, node):
         value = super().construct_yaml_int(node)
         if abs(value) > MAX_INT:
-            raise Refused(node.start_mark, f"integer {_short(node.value)} is out of range "
-                                           f"(expected at most {MAX_INT:,} in magnitude)")
+            raise Refused(
+                node.start_mark,
+                f"integer {_short(node.value)} is out of range "
+                f"(expected at most {MAX_INT:,} in magnitude)",
+            )
         return value
 
 
@@ -215,8 +235,7 @@ def load_yaml(text: str, source: str = "<string>", loader: type = BoundedLoader)
         raise ConfigError(source, "", f"YAML syntax error at {where}: {problem}") from None
 
 
-def read_yaml_file(path, loader: type = BoundedLoader, *,
-                   what: str = "a YAML experiment file"):
+def read_yaml_file(path, loader: type = BoundedLoader, *, what: str = "a YAML experiment file"):
     """The YAML of the regular file ``path`` (see :func:`read_file`, :func:`load_yaml`).
 
     Raises:
@@ -231,6 +250,7 @@ def read_yaml_file(path, loader: type = BoundedLoader, *,
     except OSError as err:
         raise ConfigError(source, "", f"cannot read the file ({err.strerror or err})") from None
     except UnicodeDecodeError as err:
-        raise ConfigError(source, "", f"not UTF-8 text (byte {err.start}): expected "
-                                      f"{what}") from None
+        raise ConfigError(
+            source, "", f"not UTF-8 text (byte {err.start}): expected {what}"
+        ) from None
     return load_yaml(text, source, loader)

@@ -81,8 +81,10 @@ def _record_count(duration: float) -> int:
 def _built_in_only(name: str, controller: Controller) -> str | None:
     if controller.builtin:
         return None
-    return (f"the {name} solver covers only the built-in pi and mpi; a user's controller "
-            "runs on the integrator")
+    return (
+        f"the {name} solver covers only the built-in pi and mpi; a user's controller "
+        "runs on the integrator"
+    )
 
 
 def _closed_form_why_not(plant: Plant, controller: Controller, ki) -> str | None:
@@ -95,8 +97,11 @@ def _closed_form_why_not(plant: Plant, controller: Controller, ki) -> str | None
 
 def _piecewise_why_not(plant: Plant, controller: Controller, ki) -> str | None:
     if not piecewise_exact.applies(plant, ki):
-        return (_built_in_only("piecewise-exact", controller) or "the piecewise-exact solver "
-                "needs Coulomb friction without a viscous term; use the integrator")
+        return (
+            _built_in_only("piecewise-exact", controller)
+            or "the piecewise-exact solver "
+            "needs Coulomb friction without a viscous term; use the integrator"
+        )
     return _built_in_only("piecewise-exact", controller)
 
 
@@ -107,6 +112,7 @@ def _exact_run(module):
         if options.progress is not None:
             options.progress(1.0)
         return result
+
     return run
 
 
@@ -117,16 +123,28 @@ def _integrator_dt(controller: Controller, options: Options) -> float:
 
 
 def _integrator_estimate(n, plant, duration, controller, options: Options) -> Estimate:
-    return integrator.estimate(n, plant, duration, dt=_integrator_dt(controller, options),
-                               record=options.record,
-                               record_dt=RECORD_DT if options.record else None)
+    return integrator.estimate(
+        n,
+        plant,
+        duration,
+        dt=_integrator_dt(controller, options),
+        record=options.record,
+        record_dt=RECORD_DT if options.record else None,
+    )
 
 
 def _integrator_run(controller, kp, ki, plant, duration, options: Options) -> RunResult:
-    return integrator.simulate(controller, kp, ki, plant, duration,
-                               dt=_integrator_dt(controller, options), record=options.record,
-                               record_dt=RECORD_DT if options.record else None,
-                               progress=options.progress)
+    return integrator.simulate(
+        controller,
+        kp,
+        ki,
+        plant,
+        duration,
+        dt=_integrator_dt(controller, options),
+        record=options.record,
+        record_dt=RECORD_DT if options.record else None,
+        progress=options.progress,
+    )
 
 
 # -- MuJoCo ---------------------------------------------------------------------------
@@ -140,8 +158,9 @@ def _gripper():
     except ImportError as err:
         if err.name != "mujoco":
             raise
-        raise UnavailableError("the mujoco backend needs the mujoco package "
-                               "(pip install 'mujoco>=4.0')") from None
+        raise UnavailableError(
+            "the mujoco backend needs the mujoco package (pip install 'mujoco>=4.0')"
+        ) from None
     return loop, model, simulate
 
 
@@ -200,17 +219,27 @@ def _mujoco_estimate(n, plant, duration, controller, options: Options) -> Estima
     if options.record:
         every = max(1, int(round(RECORD_DT / h)))
         memory += 4 * FLOAT * n * (steps // every + 1)
-    seconds = (steps + settle) * (batches * _MJ_SECONDS_PER_STEP
-                                  + n * _MJ_SECONDS_PER_SIMULATION_STEP)
+    seconds = (steps + settle) * (
+        batches * _MJ_SECONDS_PER_STEP + n * _MJ_SECONDS_PER_SIMULATION_STEP
+    )
     what = f"{n:,} simulation(s) x {steps:.3g} steps (MuJoCo, timestep {h:g} s over {duration:g} s)"
     return Estimate(what, seconds, memory)
 
 
 def _mujoco_run(controller, kp, ki, plants, duration, options: Options) -> RunResult:
     return _gripper()[2].simulate_variants(
-        controller, kp, ki, plants, duration, record=options.record, timestep=options.dt,
-        progress=options.progress, nthread=options.nthread, settings=options.gripper,
-        end_early=options.end_early)
+        controller,
+        kp,
+        ki,
+        plants,
+        duration,
+        record=options.record,
+        timestep=options.dt,
+        progress=options.progress,
+        nthread=options.nthread,
+        settings=options.gripper,
+        end_early=options.end_early,
+    )
 
 
 def _always(plant, controller, ki) -> None:
@@ -219,28 +248,50 @@ def _always(plant, controller, ki) -> None:
 
 #: Every solver, by name; a backend's ``auto`` takes the first of :data:`AUTO_ORDER`
 #: that applies.
-SOLVERS: dict[str, Solver] = {s.name: s for s in (
-    Solver(Method.CLOSED_FORM.value, Backend.ONE_D, _closed_form_why_not,
-           lambda n, plant, duration, controller, o: closed_form.estimate(
-               n, duration, _record_count(duration) if o.record else 0),
-           _exact_run(closed_form)),
-    Solver(Method.PIECEWISE_EXACT.value, Backend.ONE_D, _piecewise_why_not,
-           lambda n, plant, duration, controller, o: piecewise_exact.estimate(
-               n, plant, duration, _record_count(duration) if o.record else 0),
-           _exact_run(piecewise_exact)),
-    Solver(Method.INTEGRATOR.value, Backend.ONE_D, _always, _integrator_estimate,
-           _integrator_run),
-    Solver("mujoco", Backend.MUJOCO, _always, _mujoco_estimate, _mujoco_run),
-)}
+SOLVERS: dict[str, Solver] = {
+    s.name: s
+    for s in (
+        Solver(
+            Method.CLOSED_FORM.value,
+            Backend.ONE_D,
+            _closed_form_why_not,
+            lambda n, plant, duration, controller, o: closed_form.estimate(
+                n, duration, _record_count(duration) if o.record else 0
+            ),
+            _exact_run(closed_form),
+        ),
+        Solver(
+            Method.PIECEWISE_EXACT.value,
+            Backend.ONE_D,
+            _piecewise_why_not,
+            lambda n, plant, duration, controller, o: piecewise_exact.estimate(
+                n, plant, duration, _record_count(duration) if o.record else 0
+            ),
+            _exact_run(piecewise_exact),
+        ),
+        Solver(
+            Method.INTEGRATOR.value, Backend.ONE_D, _always, _integrator_estimate, _integrator_run
+        ),
+        Solver("mujoco", Backend.MUJOCO, _always, _mujoco_estimate, _mujoco_run),
+    )
+}
 AUTO_ORDER = {
-    Backend.ONE_D: (Method.CLOSED_FORM.value, Method.PIECEWISE_EXACT.value,
-                    Method.INTEGRATOR.value),
+    Backend.ONE_D: (
+        Method.CLOSED_FORM.value,
+        Method.PIECEWISE_EXACT.value,
+        Method.INTEGRATOR.value,
+    ),
     Backend.MUJOCO: ("mujoco",),
 }
 
 
-def choose_solver(backend: Backend | str, method: Method | str, plant: Plant, ki,
-                  controller: Controller | str = PI) -> Solver:
+def choose_solver(
+    backend: Backend | str,
+    method: Method | str,
+    plant: Plant,
+    ki,
+    controller: Controller | str = PI,
+) -> Solver:
     """The solver that runs ``controller`` on ``plant`` (``ki``: the gains, or any value
     with their sign). ``auto``: the closed form where it applies, else the piecewise-exact
     solver (exact too, with lag, noise and disturbance), else the integrator (a user's
@@ -263,8 +314,9 @@ def choose_solver(backend: Backend | str, method: Method | str, plant: Plant, ki
     return solver
 
 
-def resolve_method(method: Method | str, plant: Plant, ki,
-                   controller: Controller | str = PI) -> Method:
+def resolve_method(
+    method: Method | str, plant: Plant, ki, controller: Controller | str = PI
+) -> Method:
     """The 1-D :class:`Method` ``method`` means here (:func:`choose_solver`)."""
     return Method(choose_solver(Backend.ONE_D, method, plant, ki, controller).name)
 
@@ -278,8 +330,10 @@ def _plant_groups(plants: Plant | Sequence[Plant], n: int) -> list[tuple[Plant, 
         return [(plants, np.arange(n))]
     plants = list(plants)
     if len(plants) != n or not all(isinstance(p, Plant) for p in plants):
-        raise InputError(f"plant: expected one Plant or {n} of them (one per simulation), "
-                         f"got {len(plants)} item(s)")
+        raise InputError(
+            f"plant: expected one Plant or {n} of them (one per simulation), "
+            f"got {len(plants)} item(s)"
+        )
     groups: dict[Plant, list[int]] = {}
     for i, p in enumerate(plants):
         groups.setdefault(p, []).append(i)
@@ -349,11 +403,18 @@ def simulate(
     if gripper is not None and backend is not Backend.MUJOCO:
         raise InputError("gripper: the gripper's settings apply to the mujoco backend only")
     n = np.broadcast(np.atleast_1d(kp), np.atleast_1d(ki)).size
-    options = Options(record=record, dt=dt, progress=progress, nthread=nthread,
-                      gripper=gripper, end_early=end_early)
+    options = Options(
+        record=record,
+        dt=dt,
+        progress=progress,
+        nthread=nthread,
+        gripper=gripper,
+        end_early=end_early,
+    )
     groups = _plant_groups(plant, n)
-    budget.check(_estimate(backend, n, groups, duration, method, ki, controller, options),
-                 force=force)
+    budget.check(
+        _estimate(backend, n, groups, duration, method, ki, controller, options), force=force
+    )
     if backend is Backend.MUJOCO:  # one batch, whatever the plants
         return SOLVERS["mujoco"].run(controller, kp, ki, plant, duration, options)
     if len(groups) == 1:
@@ -362,18 +423,33 @@ def simulate(
     kp, ki = (np.broadcast_to(np.atleast_1d(np.asarray(g, float)), (n,)) for g in (kp, ki))
     parts, order = [], np.concatenate([idx for _, idx in groups])
     for k, (p, idx) in enumerate(groups):
-        within = None if progress is None else (
-            lambda f, k=k: progress((k + f) / len(groups)))
+        within = None if progress is None else (lambda f, k=k: progress((k + f) / len(groups)))
         solver = choose_solver(backend, method, p, ki[idx], controller)
-        parts.append(solver.run(controller, kp[idx], ki[idx], p, duration,
-                                Options(record=record, dt=dt, progress=within)))
+        parts.append(
+            solver.run(
+                controller,
+                kp[idx],
+                ki[idx],
+                p,
+                duration,
+                Options(record=record, dt=dt, progress=within),
+            )
+        )
     back = np.empty_like(order)
     back[order] = np.arange(n)
     return RunResult.concat(parts).take(back)
 
 
-def _estimate(backend: Backend, n: int, groups, duration: float, method, ki,
-              controller: Controller, options: Options) -> Estimate:
+def _estimate(
+    backend: Backend,
+    n: int,
+    groups,
+    duration: float,
+    method,
+    ki,
+    controller: Controller,
+    options: Options,
+) -> Estimate:
     if backend is Backend.MUJOCO:
         return SOLVERS["mujoco"].estimate(n, groups[0][0], duration, controller, options)
     est = Estimate("")
@@ -384,10 +460,19 @@ def _estimate(backend: Backend, n: int, groups, duration: float, method, ki,
     return est
 
 
-def estimate(backend: Backend | str, n: int, plant: Plant | Sequence[Plant] = Plant(),
-             duration: float = NOMINAL_DURATION, *, record: bool = False,
-             method: Method | str = Method.AUTO, dt: float | None = None,
-             ki=1.0, controller: Controller | str = PI, gripper=None) -> Estimate:
+def estimate(
+    backend: Backend | str,
+    n: int,
+    plant: Plant | Sequence[Plant] = Plant(),
+    duration: float = NOMINAL_DURATION,
+    *,
+    record: bool = False,
+    method: Method | str = Method.AUTO,
+    dt: float | None = None,
+    ki=1.0,
+    controller: Controller | str = PI,
+    gripper=None,
+) -> Estimate:
     """What :func:`simulate` of ``n`` gain pairs would cost, without simulating: the
     estimate of the very solver it would run (:func:`choose_solver`).
 
@@ -395,5 +480,13 @@ def estimate(backend: Backend | str, n: int, plant: Plant | Sequence[Plant] = Pl
     solver; a user's controller runs on the integrator at its control period.
     """
     options = Options(record=record, dt=dt, gripper=gripper)
-    return _estimate(Backend(backend), n, _plant_groups(plant, n), duration, method, ki,
-                     Controller.of(controller), options)
+    return _estimate(
+        Backend(backend),
+        n,
+        _plant_groups(plant, n),
+        duration,
+        method,
+        ki,
+        Controller.of(controller),
+        options,
+    )

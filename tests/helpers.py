@@ -43,9 +43,15 @@ def run_slipmj(*args, as_plain_user: bool = False, cwd=None, timeout: float = 12
     bits (so a read-only folder is read-only to it); skips if that cannot be arranged.
     """
     preexec = _drop_root_override if as_plain_user and os.geteuid() == 0 else None
-    done = subprocess.run([sys.executable, "-m", "slipmj", *map(str, args)], cwd=cwd,
-                          env=slipmj_env(), capture_output=True, text=True, timeout=timeout,
-                          preexec_fn=preexec)
+    done = subprocess.run(
+        [sys.executable, "-m", "slipmj", *map(str, args)],
+        cwd=cwd,
+        env=slipmj_env(),
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        preexec_fn=preexec,
+    )
     if preexec is not None and done.returncode == 99:
         pytest.skip("cannot drop root's permission override here")
     return done

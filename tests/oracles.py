@@ -16,9 +16,7 @@ def pareto_mask_brute_force(points, digits: int | None = 12) -> np.ndarray:
         if not np.all(np.isfinite(points[i])):
             continue
         others = points[np.all(np.isfinite(points), axis=1)]
-        dominated = np.any(
-            np.all(others <= points[i], axis=1) & np.any(others < points[i], axis=1)
-        )
+        dominated = np.any(np.all(others <= points[i], axis=1) & np.any(others < points[i], axis=1))
         mask[i] = not dominated
     return mask
 

@@ -28,14 +28,19 @@ import pytest
 PACKAGE = Path(__file__).resolve().parents[1] / "slipmj"
 
 LAYERS = {
-    "slipmj.errors": 0, "slipmj.atomic": 0, "slipmj.safe_input": 0,
+    "slipmj.errors": 0,
+    "slipmj.atomic": 0,
+    "slipmj.safe_input": 0,
     "slipmj.core": 1,
     "slipmj.onedim": 2,
-    "slipmj.gripper": 3, "slipmj.figures": 3,
-    "slipmj.simulation": 4, "slipmj.search": 4,
+    "slipmj.gripper": 3,
+    "slipmj.figures": 3,
+    "slipmj.simulation": 4,
+    "slipmj.search": 4,
     "slipmj.experiments": 5,
     "slipmj.analysis": 6,
-    "slipmj.cli": 7, "slipmj.__main__": 7,
+    "slipmj.cli": 7,
+    "slipmj.__main__": 7,
     "slipmj": 8,
 }
 
@@ -62,11 +67,14 @@ def _imports(name: str, path: Path, known: set[str]) -> set[str]:
         elif isinstance(node, ast.ImportFrom):
             base = node.module or ""
             if node.level:
-                base = ".".join(package.split(".")[: len(package.split(".")) - node.level + 1]
-                                + ([base] if base else []))
+                base = ".".join(
+                    package.split(".")[: len(package.split(".")) - node.level + 1]
+                    + ([base] if base else [])
+                )
             # "from slipmj.x import y": y may be a module of its own
-            targets = [f"{base}.{a.name}" if f"{base}.{a.name}" in known else base
-                       for a in node.names]
+            targets = [
+                f"{base}.{a.name}" if f"{base}.{a.name}" in known else base for a in node.names
+            ]
         else:
             continue
         for t in targets:
@@ -95,14 +103,17 @@ def test_every_module_has_a_layer(graph):
 
 
 def test_imports_point_only_downward(graph):
-    upward = [(a, b) for a, deps in graph.items() for b in deps
-              if _layer(b) > _layer(a)]
+    upward = [(a, b) for a, deps in graph.items() for b in deps if _layer(b) > _layer(a)]
     assert not upward, f"imports that point up a layer: {upward}"
 
 
 def test_nothing_outside_the_command_line_imports_it(graph):
-    users = [(a, b) for a, deps in graph.items() for b in deps
-             if b.startswith("slipmj.cli") and not a.startswith(("slipmj.cli", "slipmj.__main__"))]
+    users = [
+        (a, b)
+        for a, deps in graph.items()
+        for b in deps
+        if b.startswith("slipmj.cli") and not a.startswith(("slipmj.cli", "slipmj.__main__"))
+    ]
     assert not users, users
 
 
@@ -127,19 +138,26 @@ def test_core_needs_nothing_but_numpy():
     for path in sorted((PACKAGE / "core").glob("*.py")):
         tree = ast.parse(path.read_text(encoding="utf-8"))
         for node in ast.walk(tree):
-            names = ([a.name for a in node.names] if isinstance(node, ast.Import) else
-                     [node.module or ""] if isinstance(node, ast.ImportFrom) and not node.level
-                     else [])
+            names = (
+                [a.name for a in node.names]
+                if isinstance(node, ast.Import)
+                else [node.module or ""]
+                if isinstance(node, ast.ImportFrom) and not node.level
+                else []
+            )
             for n in names:
                 top = n.split(".")[0]
-                assert top in {"slipmj", "numpy", "__future__"} or top in sys.stdlib_module_names, \
+                assert top in {"slipmj", "numpy", "__future__"} or top in sys.stdlib_module_names, (
                     f"{path.name} imports {n}"
+                )
 
 
 def test_importing_slipmj_has_no_side_effects():
     """No MuJoCo, no matplotlib (and so no backend choice) at ``import slipmj``."""
-    code = ("import sys, slipmj, slipmj.cli; "
-            "print(sorted({m.split('.')[0] for m in sys.modules} & {'mujoco', 'matplotlib'}))")
+    code = (
+        "import sys, slipmj, slipmj.cli; "
+        "print(sorted({m.split('.')[0] for m in sys.modules} & {'mujoco', 'matplotlib'}))"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]", out.stdout
     source = "\n".join(p.read_text(encoding="utf-8") for p in PACKAGE.rglob("*.py"))

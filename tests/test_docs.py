@@ -31,13 +31,19 @@ _FENCE = re.compile(r"^```([\w+-]*)[^\n]*\n(.*?)^```\s*$", re.S | re.M)
 def blocks(path: Path, language: str) -> list[tuple[int, str]]:
     """(line number, code) of each fenced block of ``language`` in ``path``."""
     text = path.read_text(encoding="utf-8")
-    return [(text.count("\n", 0, m.start()) + 1, m.group(2))
-            for m in _FENCE.finditer(text) if m.group(1) == language]
+    return [
+        (text.count("\n", 0, m.start()) + 1, m.group(2))
+        for m in _FENCE.finditer(text)
+        if m.group(1) == language
+    ]
 
 
 def _runnable(path: Path) -> list[tuple[int, str]]:
-    return [(line, code) for line, code in blocks(path, "python")
-            if not code.lstrip().startswith(NOT_RUN)]
+    return [
+        (line, code)
+        for line, code in blocks(path, "python")
+        if not code.lstrip().startswith(NOT_RUN)
+    ]
 
 
 RUNNABLE = [p for p in PAGES if _runnable(p)]
@@ -58,8 +64,9 @@ def test_python_blocks_run(page, tmp_path, monkeypatch):
         try:
             exec(compile(code, f"{page.name}:{line}", "exec"), namespace)  # noqa: S102
         except Exception as err:  # name the block, keep the traceback
-            raise AssertionError(f"{page.relative_to(REPO)}, block at line {line}: "
-                                 f"{type(err).__name__}: {err}") from err
+            raise AssertionError(
+                f"{page.relative_to(REPO)}, block at line {line}: {type(err).__name__}: {err}"
+            ) from err
 
 
 def test_unrun_python_blocks_say_why():
@@ -92,8 +99,10 @@ def test_every_command_line_parses():
             try:
                 build_parser().parse_args(argv)
             except SystemExit as exit_:
-                pytest.fail(f"{page.name}:{line}: slipmj {' '.join(argv)} does not parse "
-                            f"(exit {exit_.code})")
+                pytest.fail(
+                    f"{page.name}:{line}: slipmj {' '.join(argv)} does not parse "
+                    f"(exit {exit_.code})"
+                )
             seen += 1
     assert seen > 20, "expected the guide's commands to be found"
 
@@ -104,13 +113,13 @@ def test_feasible_comes_after_the_run_that_writes_its_folder():
         for line, argv in _commands(page):
             if argv[:1] == ["run"] and argv[1:2] and argv[1].endswith(".yaml"):
                 name = Path(argv[1]).stem
-                backend = next((a.split("=", 1)[1] for a in argv if a.startswith("backend=")),
-                               "1d")
+                backend = next((a.split("=", 1)[1] for a in argv if a.startswith("backend=")), "1d")
                 written.add(f"runs/{name}_{backend}")
             if argv[:1] == ["feasible"]:
                 assert argv[1].rstrip("/") in written, (
                     f"{page.name}:{line}: slipmj feasible {argv[1]} before a slipmj run "
-                    "writes that folder on this page")
+                    "writes that folder on this page"
+                )
 
 
 def test_readme_is_short_and_keeps_the_two_setup_commands():
@@ -153,11 +162,18 @@ def test_strict_docs_build(tmp_path):
         if os.environ.get("CI"):
             pytest.fail("CI installs the docs extra: mkdocs must be importable")
         pytest.skip("mkdocs is not installed (pip install -e '.[docs]')")
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
-        [str(REPO), *filter(None, [os.environ.get("PYTHONPATH")])])}
-    out = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir",
-                          str(tmp_path / "site")], cwd=REPO, env=env, capture_output=True,
-                         text=True, timeout=300)
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join([str(REPO), *filter(None, [os.environ.get("PYTHONPATH")])]),
+    }
+    out = subprocess.run(
+        [sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(tmp_path / "site")],
+        cwd=REPO,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert out.returncode == 0, out.stderr[-3000:]
     for page in ("reference", "gripper", "changelog", "tutorial"):
         assert (tmp_path / "site" / page / "index.html").is_file(), page

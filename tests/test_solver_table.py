@@ -66,19 +66,23 @@ def test_simulate_runs_the_solver_that_estimate_costs(controller, plant, name, m
 
 def test_simulate_checks_the_estimate_of_the_solver_it_runs(monkeypatch):
     """Make the integrator's estimate huge: only the runs that use it are refused."""
-    huge = dataclasses.replace(simulation.SOLVERS["integrator"],
-                               estimate=lambda *a: Estimate("a huge run", seconds=1e12))
+    huge = dataclasses.replace(
+        simulation.SOLVERS["integrator"], estimate=lambda *a: Estimate("a huge run", seconds=1e12)
+    )
     monkeypatch.setitem(simulation.SOLVERS, "integrator", huge)
     with pytest.raises(LimitError, match="a huge run"):
         simulation.simulate("1d", USER_PI, KP, KI, Plant(), 0.1)
     assert simulation.simulate("1d", MPI, KP, KI, Plant(), 0.1).method == "closed-form"
 
 
-@pytest.mark.parametrize("controller, plant, method, words", [
-    (MPI, Plant(tau=0.05), "closed-form", "the closed form needs tau = 0"),
-    (USER_PI, Plant(), "piecewise-exact", "covers only the built-in pi and mpi"),
-    (PI, Plant(viscous=1.0), "piecewise-exact", "needs Coulomb friction without a viscous"),
-])
+@pytest.mark.parametrize(
+    "controller, plant, method, words",
+    [
+        (MPI, Plant(tau=0.05), "closed-form", "the closed form needs tau = 0"),
+        (USER_PI, Plant(), "piecewise-exact", "covers only the built-in pi and mpi"),
+        (PI, Plant(viscous=1.0), "piecewise-exact", "needs Coulomb friction without a viscous"),
+    ],
+)
 def test_a_method_that_does_not_apply_says_why(controller, plant, method, words):
     with pytest.raises(NotApplicableError, match=words):
         simulation.simulate("1d", controller, KP, KI, plant, 0.1, method=method)
@@ -91,7 +95,8 @@ def test_one_plant_per_simulation_in_the_1d_model():
     for i, p in enumerate(plants):
         alone = simulation.simulate("1d", MPI, KP[i], KI[i], p, 2.0, record=True)
         for key in ("mnf", "tsd", "stop_time", "velocity"):
-            np.testing.assert_allclose(getattr(got, key)[i], getattr(alone, key)[0],
-                                       rtol=1e-12, atol=0, err_msg=key)
+            np.testing.assert_allclose(
+                getattr(got, key)[i], getattr(alone, key)[0], rtol=1e-12, atol=0, err_msg=key
+            )
     with pytest.raises(InputError, match="expected one Plant or 4 of them"):
         simulation.simulate("1d", MPI, KP, KI, plants[:3], 2.0)

@@ -40,9 +40,11 @@ def bench_1d(quick: bool = False) -> dict:
         figures[f"integrator_{kind}_grid_s"] = round(time.perf_counter() - t0, 2)
         figures[f"integrator_{kind}_pairs"] = int(numeric.n)
         figures[f"integrator_{kind}_max_rel_err_mnf"] = float(
-            np.max(np.abs(numeric.mnf / exact.mnf[sub] - 1)))
+            np.max(np.abs(numeric.mnf / exact.mnf[sub] - 1))
+        )
         figures[f"integrator_{kind}_max_rel_err_tsd"] = float(
-            np.max(np.abs(numeric.tsd / exact.tsd[sub] - 1)))
+            np.max(np.abs(numeric.tsd / exact.tsd[sub] - 1))
+        )
     figures["closed_form_grid_s"] = round(total, 4)
     figures["integrator_dt_s"] = integrator.DEFAULT_DT
     return figures
@@ -78,13 +80,16 @@ def bench_exact(quick: bool = False) -> dict:
         figures[f"integrator_mpi_{name}_sample_s"] = round(time.perf_counter() - t0, 2)
         for m in ("mnf", "tsd"):
             figures[f"exact_vs_integrator_{name}_max_rel_{m}"] = float(
-                np.max(np.abs(getattr(numeric, m) / getattr(exact, m)[sample] - 1)))
+                np.max(np.abs(getattr(numeric, m) / getattr(exact, m)[sample] - 1))
+            )
         stop_e, stop_n = exact.stop_time[sample], numeric.stop_time
         both = np.isfinite(stop_e) & np.isfinite(stop_n)
         figures[f"exact_vs_integrator_{name}_max_stop_s"] = float(
-            np.max(np.abs(stop_e - stop_n)[both], initial=0.0))
+            np.max(np.abs(stop_e - stop_n)[both], initial=0.0)
+        )
         figures[f"exact_vs_integrator_{name}_stop_mismatch"] = int(
-            np.sum(np.isnan(stop_e) != np.isnan(stop_n)))
+            np.sum(np.isnan(stop_e) != np.isnan(stop_n))
+        )
     figures["exact_sample_pairs"] = int(kp[sample].size)
     return figures
 
@@ -103,8 +108,10 @@ ROBUST_QUICK_STRIDE = 41
 
 def robust_set() -> list[Plant]:
     """The 81 plants of the set, mu-major."""
-    return [Plant(mu=mu, mass=m, v0=v0, tau=tau) for mu, m, v0, tau in
-            itertools.product(ROBUST_MU, ROBUST_MASS, ROBUST_V0, ROBUST_TAU)]
+    return [
+        Plant(mu=mu, mass=m, v0=v0, tau=tau)
+        for mu, m, v0, tau in itertools.product(ROBUST_MU, ROBUST_MASS, ROBUST_V0, ROBUST_TAU)
+    ]
 
 
 def _solve_member(args) -> float:
@@ -187,8 +194,7 @@ def bench_search(*, budget: int = SEARCH_BUDGET, seeds=SEARCH_SEEDS, samplers=No
         for sampler in samplers:
             for seed in seeds:
                 t0 = time.perf_counter()
-                found = search(evaluate, SearchSettings(bounds, budget, seed=seed,
-                                                        sampler=sampler))
+                found = search(evaluate, SearchSettings(bounds, budget, seed=seed, sampler=sampler))
                 tag = f"search_{ctrl}_{sampler}_seed{seed}"
                 figures[f"{tag}_s"] = round(time.perf_counter() - t0, 2)
                 for k, v in front_quality.quality(found.objectives, reference).items():
@@ -197,8 +203,9 @@ def bench_search(*, budget: int = SEARCH_BUDGET, seeds=SEARCH_SEEDS, samplers=No
     return figures
 
 
-def run(*, only: str | None = None, quick: bool = False, nsim: int = 1000,
-        seeds=SEARCH_SEEDS) -> dict:
+def run(
+    *, only: str | None = None, quick: bool = False, nsim: int = 1000, seeds=SEARCH_SEEDS
+) -> dict:
     """Every figure: the 1-D solvers (``only="1d"``), the uncertainty sets (``"robust"``:
     the closed-form set and its tables, :mod:`slipmj.analysis.robust_bench`, and the
     81-member set with T_act), MuJoCo (``"mujoco"``), the search's quality (``"search"``,

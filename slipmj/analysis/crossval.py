@@ -86,8 +86,16 @@ def crossval(
       much MuJoCo's contact force chatters, see :mod:`slipmj.gripper.loop`);
       ``dropped``, ``diverged``, ``timestep``, ``duration``, ``finger_mass``, ``contact``.
     """
-    return crossval_variants(controller, kp_grid, ki_grid, {"": plant}, duration,
-                             timestep=timestep, nthread=nthread, settings=settings)[""]
+    return crossval_variants(
+        controller,
+        kp_grid,
+        ki_grid,
+        {"": plant},
+        duration,
+        timestep=timestep,
+        nthread=nthread,
+        settings=settings,
+    )[""]
 
 
 def _batches(plants: dict) -> list[list[str]]:
@@ -98,8 +106,9 @@ def _batches(plants: dict) -> list[list[str]]:
     return list(batches.values())
 
 
-def estimate(kp_grid, ki_grid, plants: dict, duration=NOMINAL_DURATION, *,
-             timestep=None) -> Estimate:
+def estimate(
+    kp_grid, ki_grid, plants: dict, duration=NOMINAL_DURATION, *, timestep=None
+) -> Estimate:
     """Time and memory of :func:`crossval_variants` (both models), without running it."""
     n = len(kp_grid) * len(ki_grid)
     est = Estimate("")
@@ -109,14 +118,26 @@ def estimate(kp_grid, ki_grid, plants: dict, duration=NOMINAL_DURATION, *,
         est = est.then(one, est.what or one.what)
     for plant in plants.values():
         est = est.then(simulation.estimate("1d", n, plant, duration, ki=np.asarray(ki_grid)))
-    what = (f"cross-validation of {len(kp_grid)} x {len(ki_grid)} gain pairs x "
-            f"{len(plants)} plant(s), in batches of {est.what},")
+    what = (
+        f"cross-validation of {len(kp_grid)} x {len(ki_grid)} gain pairs x "
+        f"{len(plants)} plant(s), in batches of {est.what},"
+    )
     return Estimate(what, est.seconds, est.memory_bytes)
 
 
-def crossval_variants(controller, kp_grid, ki_grid, plants: dict, duration=NOMINAL_DURATION, *,
-                      timestep=None, nthread=None, progress=None, force=False,
-                      settings=None) -> dict:
+def crossval_variants(
+    controller,
+    kp_grid,
+    ki_grid,
+    plants: dict,
+    duration=NOMINAL_DURATION,
+    *,
+    timestep=None,
+    nthread=None,
+    progress=None,
+    force=False,
+    settings=None,
+) -> dict:
     """:func:`crossval` for several plants, ``{label: Plant}`` -> ``{label: result}``.
 
     Plants that share their noise settings run in one MuJoCo batch. ``force``: run even
@@ -132,8 +153,17 @@ def crossval_variants(controller, kp_grid, ki_grid, plants: dict, duration=NOMIN
     for group in batches:
         tiled = [plants[label] for label in group for _ in range(n)]
         result = simulation.simulate(
-            "mujoco", controller, np.tile(kp, len(group)), np.tile(ki, len(group)), tiled,
-            duration, dt=timestep, nthread=nthread, gripper=settings, force=True)
+            "mujoco",
+            controller,
+            np.tile(kp, len(group)),
+            np.tile(ki, len(group)),
+            tiled,
+            duration,
+            dt=timestep,
+            nthread=nthread,
+            gripper=settings,
+            force=True,
+        )
         for j, label in enumerate(group):
             sims[label] = result.take(slice(j * n, (j + 1) * n))
         if progress is not None:
@@ -142,23 +172,35 @@ def crossval_variants(controller, kp_grid, ki_grid, plants: dict, duration=NOMIN
     for label in labels:
         plant, sim = plants[label], sims[label]
         ref = simulation.simulate("1d", controller, kp, ki, plant, duration, force=True)
-        row = {"controller": controller.name, "reference": ref.method, "kp": kp, "ki": ki,
-               "duration": float(duration),
-               **{k: sim.extras[k] for k in ("timestep", "finger_mass", "contact")}}
+        row = {
+            "controller": controller.name,
+            "reference": ref.method,
+            "kp": kp,
+            "ki": ki,
+            "duration": float(duration),
+            **{k: sim.extras[k] for k in ("timestep", "finger_mass", "contact")},
+        }
         measured = {"mnf": sim.mnf, "tsd": sim.tsd, "tsd_euler": sim.extras["tsd_euler"]}
         for m in _METRICS:
             a, b = measured[m], getattr(ref, "tsd" if m == "tsd_euler" else m)
             rel = a / b - 1.0
             worst = int(np.nanargmax(np.abs(rel)))
-            row.update({
-                f"{m}_mujoco": a, f"{m}_exact": b, f"rel_{m}": rel,
-                f"median_{m}": float(np.nanmedian(np.abs(rel))),
-                f"worst_{m}": float(np.abs(rel[worst])),
-                f"worst_{m}_at": (float(kp[worst]), float(ki[worst])),
-            })
+            row.update(
+                {
+                    f"{m}_mujoco": a,
+                    f"{m}_exact": b,
+                    f"rel_{m}": rel,
+                    f"median_{m}": float(np.nanmedian(np.abs(rel))),
+                    f"worst_{m}": float(np.abs(rel[worst])),
+                    f"worst_{m}_at": (float(kp[worst]), float(ki[worst])),
+                }
+            )
         row.update(_stops(sim.stop_time, ref.stop_time))
-        row.update(contact_force_rms_dev=sim.extras["contact_force_rms_dev"],
-                   dropped=sim.extras["dropped"], diverged=sim.diverged)
+        row.update(
+            contact_force_rms_dev=sim.extras["contact_force_rms_dev"],
+            dropped=sim.extras["dropped"],
+            diverged=sim.diverged,
+        )
         out[label] = row
     return out
 
@@ -168,7 +210,8 @@ def _stops(mujoco_stop, exact_stop) -> dict:
     both = np.isfinite(mujoco_stop) & np.isfinite(exact_stop)
     error = np.abs(mujoco_stop - exact_stop)[both]
     return {
-        "stop_time_mujoco": mujoco_stop, "stop_time_exact": exact_stop,
+        "stop_time_mujoco": mujoco_stop,
+        "stop_time_exact": exact_stop,
         "stops_agree": int(np.sum(np.isfinite(mujoco_stop) == np.isfinite(exact_stop))),
         "stops_both": int(both.sum()),
         "stop_error_max": float(error.max()) if error.size else float("nan"),
@@ -176,18 +219,36 @@ def _stops(mujoco_stop, exact_stop) -> dict:
     }
 
 
-def finger_mass_study(controller, kp_grid, ki_grid, finger_masses, *, contact="noslip",
-                      plant: Plant = Plant(), duration=NOMINAL_DURATION, timestep=None,
-                      nthread=None, force=False) -> dict:
+def finger_mass_study(
+    controller,
+    kp_grid,
+    ki_grid,
+    finger_masses,
+    *,
+    contact="noslip",
+    plant: Plant = Plant(),
+    duration=NOMINAL_DURATION,
+    timestep=None,
+    nthread=None,
+    force=False,
+) -> dict:
     """:func:`crossval` at the plant for each finger mass (kg), one contact solver:
     ``{"finger 0.1 g": result, ...}``. With ``contact="coupled"`` it shows how far
     MuJoCo's standard contact friction departs from Coulomb's as the finger grows."""
     out = {}
     for mass in finger_masses:
         settings = GripperSettings(finger_mass=mass, contact=contact, timestep=timestep)
-        result = crossval_variants(controller, kp_grid, ki_grid, {"": plant}, duration,
-                                   timestep=timestep, nthread=nthread, force=force,
-                                   settings=settings)[""]
+        result = crossval_variants(
+            controller,
+            kp_grid,
+            ki_grid,
+            {"": plant},
+            duration,
+            timestep=timestep,
+            nthread=nthread,
+            force=force,
+            settings=settings,
+        )[""]
         out[finger_label(mass)] = result
     return out
 
@@ -211,19 +272,34 @@ def summary_rows(results: dict) -> list[dict]:
     agreement and time error (ms), and the contact force's chatter."""
     rows = []
     for label, r in results.items():
-        row = {"variation": label or "nominal", "controller": r["controller"],
-               "contact": r["contact"], "finger_mass_g": round(1e3 * r["finger_mass"], 6),
-               "n": int(len(r["kp"])), "reference": r["reference"]}
+        row = {
+            "variation": label or "nominal",
+            "controller": r["controller"],
+            "contact": r["contact"],
+            "finger_mass_g": round(1e3 * r["finger_mass"], 6),
+            "n": int(len(r["kp"])),
+            "reference": r["reference"],
+        }
         for m in _METRICS:
             kp, ki = r[f"worst_{m}_at"]
-            row.update({f"{m}_median_pct": _pct(r[f"median_{m}"]),
-                        f"{m}_worst_pct": _pct(r[f"worst_{m}"]),
-                        f"{m}_worst_at": [kp, ki]})
-        row.update({"stops_agree": r["stops_agree"], "stops_both": r["stops_both"],
-                    "stop_error_max_ms": _ms(r["stop_error_max"]),
-                    "stop_error_median_ms": _ms(r["stop_error_median"]),
-                    "contact_force_rms_dev_median": float(np.median(r["contact_force_rms_dev"])),
-                    "dropped": int(np.sum(r["dropped"])), "diverged": int(np.sum(r["diverged"]))})
+            row.update(
+                {
+                    f"{m}_median_pct": _pct(r[f"median_{m}"]),
+                    f"{m}_worst_pct": _pct(r[f"worst_{m}"]),
+                    f"{m}_worst_at": [kp, ki],
+                }
+            )
+        row.update(
+            {
+                "stops_agree": r["stops_agree"],
+                "stops_both": r["stops_both"],
+                "stop_error_max_ms": _ms(r["stop_error_max"]),
+                "stop_error_median_ms": _ms(r["stop_error_median"]),
+                "contact_force_rms_dev_median": float(np.median(r["contact_force_rms_dev"])),
+                "dropped": int(np.sum(r["dropped"])),
+                "diverged": int(np.sum(r["diverged"])),
+            }
+        )
         rows.append(row)
     return rows
 
@@ -235,13 +311,16 @@ def format_table(results) -> str:
     if isinstance(results, dict) and "controller" in results:
         results = {"": results}
     elif not isinstance(results, dict):
-        results = {"": results[0]} if len(results) == 1 else {
-            f"#{i}": r for i, r in enumerate(results)}
+        results = (
+            {"": results[0]} if len(results) == 1 else {f"#{i}": r for i, r in enumerate(results)}
+        )
     rows = summary_rows(results)
     width = max([16] + [len(r["variation"]) for r in rows])
-    head = (f"{'variation':<{width}} {'kind':<4} {'n':>3}  {'MNF med / worst %':>17}  "
-            f"{'TSD med / worst %':>17} {'(at K_P, K_I)':>13}  {'Euler slip %':>15}  "
-            f"{'stops':>5} {'err ms':>6}  {'chatter':>7}  1-D reference")
+    head = (
+        f"{'variation':<{width}} {'kind':<4} {'n':>3}  {'MNF med / worst %':>17}  "
+        f"{'TSD med / worst %':>17} {'(at K_P, K_I)':>13}  {'Euler slip %':>15}  "
+        f"{'stops':>5} {'err ms':>6}  {'chatter':>7}  1-D reference"
+    )
     lines = [head, "-" * len(head)]
 
     def pair(row, m):
@@ -255,5 +334,6 @@ def format_table(results) -> str:
             f"{r['variation']:<{width}} {r['controller']:<4} {r['n']:>3}  "
             f"{pair(r, 'mnf'):>17}  {pair(r, 'tsd'):>17} {at:>13}  "
             f"{pair(r, 'tsd_euler'):>15}  {r['stops_agree']:>2}/{r['n']:<2} {err:>6}  "
-            f"{r['contact_force_rms_dev_median']:>7.2g}  {r['reference']}{flags}")
+            f"{r['contact_force_rms_dev_median']:>7.2g}  {r['reference']}{flags}"
+        )
     return "\n".join(lines)

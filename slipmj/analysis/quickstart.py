@@ -48,11 +48,12 @@ FIG08 = {
     "kind": "sweep",
     "backend": "1d",
     "controller": ["mpi", "pi"],
-    "plant": {"mass": 1.0, "mu": 0.7, "mu_static": 1.0, "v0": 1.0, "tau": 0.0,
-              "noise_psd": 0.0},
+    "plant": {"mass": 1.0, "mu": 0.7, "mu_static": 1.0, "v0": 1.0, "tau": 0.0, "noise_psd": 0.0},
     "duration": 10.0,
-    "sweep": {"kp": {"start": 10, "stop": 100, "num": 91},
-              "ki": {"start": 10, "stop": 500, "num": 491}},
+    "sweep": {
+        "kp": {"start": 10, "stop": 100, "num": 91},
+        "ki": {"start": 10, "stop": 500, "num": 491},
+    },
     "figures": ["pareto"],
 }
 #: Sample of the grid run in MuJoCo: every K_P and every K_I, the whole grid (a few
@@ -77,10 +78,13 @@ def experiments(kp_step: int = KP_STEP, ki_step: int = KI_STEP):
     exact = schema.from_mapping(copy.deepcopy(FIG08), "slipmj quickstart (built in)")
     kp, ki = sample(kp_step, ki_step)
     raw = copy.deepcopy(FIG08)
-    raw.update(backend="mujoco", controller="mpi",
-               sweep={"kp": {"values": kp}, "ki": {"values": ki}},
-               description=f"MPI, Pareto front of MNF vs TSD on {len(kp)} x {len(ki)} gains of "
-                           "the paper's grid, v0 = 1 m/s (paper Fig. 8)")
+    raw.update(
+        backend="mujoco",
+        controller="mpi",
+        sweep={"kp": {"values": kp}, "ki": {"values": ki}},
+        description=f"MPI, Pareto front of MNF vs TSD on {len(kp)} x {len(ki)} gains of "
+        "the paper's grid, v0 = 1 m/s (paper Fig. 8)",
+    )
     return exact, schema.from_mapping(raw, "slipmj quickstart (built in)")
 
 
@@ -108,8 +112,9 @@ def _seal(folder: RunFolder, names) -> None:
 def _rows_of(result: RunResult, kp, ki) -> RunResult:
     """The rows of ``result`` with the gain pairs ``(kp[i], ki[i])``, in that order."""
     index = {(a, b): i for i, (a, b) in enumerate(zip(result.kp.tolist(), result.ki.tolist()))}
-    rows = np.array([index[(a, b)] for a, b in zip(np.asarray(kp).tolist(),
-                                                    np.asarray(ki).tolist())])
+    rows = np.array(
+        [index[(a, b)] for a, b in zip(np.asarray(kp).tolist(), np.asarray(ki).tolist())]
+    )
     return result.take(rows)
 
 
@@ -132,20 +137,40 @@ def agreement_rows(exact: RunResult, mujoco: RunResult) -> list[dict]:
         rel = getattr(mujoco, m) / getattr(exact, m) - 1.0
         ok = np.isfinite(rel)
         worst = int(np.flatnonzero(ok)[np.argmax(np.abs(rel[ok]))])
-        rows.append({"controller": mujoco.controller.name, "metric": m.upper(),
-                     "pairs": int(ok.sum()),
-                     "median_rel_pct": round(100 * float(np.median(np.abs(rel[ok]))), 4),
-                     "worst_rel_pct": round(100 * float(abs(rel[worst])), 4),
-                     "worst_at_kp": float(exact.kp[worst]), "worst_at_ki": float(exact.ki[worst])})
+        rows.append(
+            {
+                "controller": mujoco.controller.name,
+                "metric": m.upper(),
+                "pairs": int(ok.sum()),
+                "median_rel_pct": round(100 * float(np.median(np.abs(rel[ok]))), 4),
+                "worst_rel_pct": round(100 * float(abs(rel[worst])), 4),
+                "worst_at_kp": float(exact.kp[worst]),
+                "worst_at_ki": float(exact.ki[worst]),
+            }
+        )
     stops = np.isfinite(exact.stop_time) == np.isfinite(mujoco.stop_time)
-    rows.append({"controller": mujoco.controller.name, "metric": "same stop / no stop",
-                 "pairs": int(stops.size), "median_rel_pct": None, "worst_rel_pct": None,
-                 "agree": int(stops.sum())})
+    rows.append(
+        {
+            "controller": mujoco.controller.name,
+            "metric": "same stop / no stop",
+            "pairs": int(stops.size),
+            "median_rel_pct": None,
+            "worst_rel_pct": None,
+            "agree": int(stops.sum()),
+        }
+    )
     return rows
 
 
-def run(out_dir="runs/quickstart", *, kp_step: int = KP_STEP, ki_step: int = KI_STEP,
-        snapshot: bool = True, progress=None, say=print) -> Outcome:
+def run(
+    out_dir="runs/quickstart",
+    *,
+    kp_step: int = KP_STEP,
+    ki_step: int = KI_STEP,
+    snapshot: bool = True,
+    progress=None,
+    say=print,
+) -> Outcome:
     """Runs the main job into ``out_dir`` (see the module doc).
 
     Args:
@@ -172,9 +197,11 @@ def run(out_dir="runs/quickstart", *, kp_step: int = KP_STEP, ki_step: int = KI_
         cb = None if progress is None else (lambda d, n: progress(name, d, n))
         outcome = run_experiment(exp, folder, progress=cb)
         seconds[name] = round(time.perf_counter() - t0, 1)
-        say(f"{name}: {outcome.groups[0].result.n:,} gain pairs x {len(outcome.groups)} "
+        say(
+            f"{name}: {outcome.groups[0].result.n:,} gain pairs x {len(outcome.groups)} "
             f"run(s) in {seconds[name]:.1f} s ({outcome.reused} of "
-            f"{outcome.reused + outcome.computed} chunks reused) -> {outcome.out_dir}")
+            f"{outcome.reused + outcome.computed} chunks reused) -> {outcome.out_dir}"
+        )
         return outcome
 
     one_d = stage("1-D model, paper grid", exact_exp, out / "fig08_1d")
@@ -184,24 +211,35 @@ def run(out_dir="runs/quickstart", *, kp_step: int = KP_STEP, ki_step: int = KI_
     exact_sample = _rows_of(exact, mujoco.kp, mujoco.ki)
     agreement = agreement_rows(exact_sample, mujoco)
     mj_folder = RunFolder(mj.out_dir)
-    atomic_write(mj_folder.file(CROSSVAL), json.dumps(
-        {"compared_with": "1-D model (closed form), same gain pairs", "rows": agreement},
-        indent=2) + "\n")
+    atomic_write(
+        mj_folder.file(CROSSVAL),
+        json.dumps(
+            {"compared_with": "1-D model (closed form), same gain pairs", "rows": agreement},
+            indent=2,
+        )
+        + "\n",
+    )
     _seal(mj_folder, [CROSSVAL])
 
     from slipmj.figures.canvas import save_figure
     from slipmj.figures.models import build_models_front
     from slipmj.gripper.model import DEFAULT_TIMESTEP
 
-    figure = save_figure(build_models_front(
-        exact, exact_sample, mujoco,
-        title=f"Paper Fig. 8 (MPI): the exact model on the paper grid, MuJoCo on "
-              f"{mujoco.n} of its gain pairs",
-        note="The 1-D model is solved exactly (closed form); MuJoCo simulates the gripper at "
-             f"dt = {mujoco_exp.dt or DEFAULT_TIMESTEP:g} s. A front on a sample "
-             "can only lie on or above the front of the "
-             "whole grid: compare MuJoCo's crosses with the 1-D model's circles, the same "
-             "gain pairs."), out / "two_models.png")
+    figure = save_figure(
+        build_models_front(
+            exact,
+            exact_sample,
+            mujoco,
+            title=f"Paper Fig. 8 (MPI): the exact model on the paper grid, MuJoCo on "
+            f"{mujoco.n} of its gain pairs",
+            note="The 1-D model is solved exactly (closed form); MuJoCo simulates the gripper at "
+            f"dt = {mujoco_exp.dt or DEFAULT_TIMESTEP:g} s. A front on a sample "
+            "can only lie on or above the front of the "
+            "whole grid: compare MuJoCo's crosses with the 1-D model's circles, the same "
+            "gain pairs.",
+        ),
+        out / "two_models.png",
+    )
 
     snaps, pair = [], None
     if snapshot and gl_error is None:
@@ -215,30 +253,53 @@ def run(out_dir="runs/quickstart", *, kp_step: int = KP_STEP, ki_step: int = KI_
         for old in mj_folder.snapshots():  # of another sample's pair: not this report's
             if old.name.startswith("mpi_kp") and not old.name.startswith(tag):
                 old.unlink()
-        snaps = render_run("mpi", pair[0], pair[1], mujoco_exp.plant, mujoco_exp.duration,
-                           mj_folder.snapshots_dir, cameras=[SNAPSHOT_CAMERA],
-                           width=SNAPSHOT_SIZE[0], height=SNAPSHOT_SIZE[1], prefix=tag,
-                           beside=frame_beside_series).snapshots
+        snaps = render_run(
+            "mpi",
+            pair[0],
+            pair[1],
+            mujoco_exp.plant,
+            mujoco_exp.duration,
+            mj_folder.snapshots_dir,
+            cameras=[SNAPSHOT_CAMERA],
+            width=SNAPSHOT_SIZE[0],
+            height=SNAPSHOT_SIZE[1],
+            prefix=tag,
+            beside=frame_beside_series,
+        ).snapshots
         _seal(mj_folder, [p.relative_to(mj_folder.path).as_posix() for p in snaps])
         seconds["snapshot"] = round(time.perf_counter() - t0, 1)
-        say(f"snapshot of the grasp, MPI K_P = {pair[0]:g}, K_I = {pair[1]:g}: "
-            f"{len(snaps)} pictures in {seconds['snapshot']:.1f} s")
+        say(
+            f"snapshot of the grasp, MPI K_P = {pair[0]:g}, K_I = {pair[1]:g}: "
+            f"{len(snaps)} pictures in {seconds['snapshot']:.1f} s"
+        )
     elif snapshot:
         warnings.warn(f"no snapshot of the grasp: {gl_error}", stacklevel=2)
 
     images = [(figure, "Paper Fig. 8 in both models")]
-    series = [p for p in snaps if p.name.endswith("stop_closeup_series.png")] or \
-        [p for p in snaps if p.name.endswith("_series.png")][:1]
-    images += [(p, f"the MuJoCo grasp, MPI K_P = {pair[0]:g} N s/m, K_I = {pair[1]:g} N/m "
-                   "(a Pareto-optimal pair of the sample)") for p in series]
+    series = [p for p in snaps if p.name.endswith("stop_closeup_series.png")] or [
+        p for p in snaps if p.name.endswith("_series.png")
+    ][:1]
+    images += [
+        (
+            p,
+            f"the MuJoCo grasp, MPI K_P = {pair[0]:g} N s/m, K_I = {pair[1]:g} N/m "
+            "(a Pareto-optimal pair of the sample)",
+        )
+        for p in series
+    ]
     med = {r["metric"]: r for r in agreement}
-    lead = [Lead("Paper Fig. 8 in the exact model and in MuJoCo",
-                 f"MPI on the paper's grid ({exact.n:,} gain pairs) in the exact 1-D model, "
-                 f"and {mujoco.n} of those pairs in the MuJoCo gripper. MuJoCo against the "
-                 f"exact model on the same pairs: MNF median {med['MNF']['median_rel_pct']:.2f} "
-                 f"%, worst {med['MNF']['worst_rel_pct']:.2f} %; TSD median "
-                 f"{med['TSD']['median_rel_pct']:.2f} %, worst "
-                 f"{med['TSD']['worst_rel_pct']:.2f} %.", tuple(images))]
+    lead = [
+        Lead(
+            "Paper Fig. 8 in the exact model and in MuJoCo",
+            f"MPI on the paper's grid ({exact.n:,} gain pairs) in the exact 1-D model, "
+            f"and {mujoco.n} of those pairs in the MuJoCo gripper. MuJoCo against the "
+            f"exact model on the same pairs: MNF median {med['MNF']['median_rel_pct']:.2f} "
+            f"%, worst {med['MNF']['worst_rel_pct']:.2f} %; TSD median "
+            f"{med['TSD']['median_rel_pct']:.2f} %, worst "
+            f"{med['TSD']['worst_rel_pct']:.2f} %.",
+            tuple(images),
+        )
+    ]
     report = out / "report.html"
     atomic_write(report, build_html([one_d.out_dir, mj.out_dir], lead=lead))
     return Outcome(out, report, figure, snaps, pair, mujoco.n, seconds, agreement)

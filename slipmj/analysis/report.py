@@ -87,9 +87,15 @@ def _front_summary(pareto_rows: list[dict]) -> list[dict]:
     for (_case, label, ctrl), rows in groups.items():
         mnf = [r["mnf"] for r in rows]
         tsd = [r["tsd"] for r in rows]
-        out.append({"controller": ctrl.upper(), "variation": label or "nominal",
-                    "points": len(rows), "MNF range (N)": f"{min(mnf):.4g} .. {max(mnf):.4g}",
-                    "TSD range (m)": f"{min(tsd):.4g} .. {max(tsd):.4g}"})
+        out.append(
+            {
+                "controller": ctrl.upper(),
+                "variation": label or "nominal",
+                "points": len(rows),
+                "MNF range (N)": f"{min(mnf):.4g} .. {max(mnf):.4g}",
+                "TSD range (m)": f"{min(tsd):.4g} .. {max(tsd):.4g}",
+            }
+        )
     return out
 
 
@@ -105,7 +111,8 @@ def _table(rows: list[dict]) -> str:
     head = "".join(f"<th>{html.escape(str(k))}</th>" for k in keys)
     body = "".join(
         "<tr>" + "".join(f"<td>{html.escape(_cell(r.get(k)))}</td>" for k in keys) + "</tr>"
-        for r in rows)
+        for r in rows
+    )
     return f"<table><tr>{head}</tr>{body}</table>"
 
 
@@ -122,8 +129,9 @@ def _cell(v) -> str:
 def _crossval_html(data) -> str:
     if isinstance(data, dict) and isinstance(data.get("rows"), list):
         extra = {k: v for k, v in data.items() if k != "rows"}
-        return (_table([{"key": k, "value": v} for k, v in extra.items()]) if extra else "") + \
-            _crossval_html(data["rows"])
+        return (
+            _table([{"key": k, "value": v} for k, v in extra.items()]) if extra else ""
+        ) + _crossval_html(data["rows"])
     if isinstance(data, list) and all(isinstance(r, dict) for r in data):
         return _table(data)
     if isinstance(data, dict):
@@ -142,8 +150,9 @@ def _feasible_html(info: RunInfo) -> str:
         if not (max_force > 0 and max_slip > 0):
             raise ValueError
     except (KeyError, TypeError, ValueError):
-        raise DamagedFileError(info.path / CONFIG, "bounds: expected max_force and max_slip "
-                                                   "numbers") from None
+        raise DamagedFileError(
+            info.path / CONFIG, "bounds: expected max_force and max_slip numbers"
+        ) from None
     parts = []
     for g, f in analyse_fronts(info.pareto, max_force=max_force, max_slip=max_slip):
         title = g["controller"].upper() + (f" ({g['label']})" if g["label"] else "")
@@ -153,24 +162,35 @@ def _feasible_html(info: RunInfo) -> str:
 
 def _run_column(info: RunInfo) -> str:
     run = info.run
-    meta = (f"<p><code>{html.escape(str(info.path))}</code> &mdash; "
-            f"{run.get('pairs', '?')} simulations in {run.get('chunks', '?')} chunks, "
-            f"last run {run.get('seconds', '?')} s "
-            f"({run.get('computed_chunks', '?')} computed, {run.get('reused_chunks', '?')} "
-            f"reused), finished {html.escape(str(run.get('finished', '?')))}</p>")
+    meta = (
+        f"<p><code>{html.escape(str(info.path))}</code> &mdash; "
+        f"{run.get('pairs', '?')} simulations in {run.get('chunks', '?')} chunks, "
+        f"last run {run.get('seconds', '?')} s "
+        f"({run.get('computed_chunks', '?')} computed, {run.get('reused_chunks', '?')} "
+        f"reused), finished {html.escape(str(run.get('finished', '?')))}</p>"
+    )
     out = [meta]
     if info.fronts:
         out.append("<h4>Pareto fronts</h4>" + _table(info.fronts))
     out.append(_feasible_html(info))
     if info.crossval is not None:
-        out.append(f"<h4>Cross-validation ({html.escape(info.crossval_name)})</h4>"
-                   + _crossval_html(info.crossval))
+        out.append(
+            f"<h4>Cross-validation ({html.escape(info.crossval_name)})</h4>"
+            + _crossval_html(info.crossval)
+        )
     if info.snapshots:
-        out.append("<h4>Snapshots</h4>" + "".join(
-            f"<figure>{_img(p, p.name)}<figcaption>{html.escape(p.name)}</figcaption></figure>"
-            for p in info.snapshots))
-    out.append("<details><summary>config.yaml</summary><pre>"
-               + html.escape(info.config_text) + "</pre></details>")
+        out.append(
+            "<h4>Snapshots</h4>"
+            + "".join(
+                f"<figure>{_img(p, p.name)}<figcaption>{html.escape(p.name)}</figcaption></figure>"
+                for p in info.snapshots
+            )
+        )
+    out.append(
+        "<details><summary>config.yaml</summary><pre>"
+        + html.escape(info.config_text)
+        + "</pre></details>"
+    )
     return "".join(out)
 
 
@@ -195,9 +215,11 @@ class Lead:
     images: tuple = ()
 
     def html(self) -> str:
-        figs = "".join(f"<figure>{_img(Path(p), c)}<figcaption>{html.escape(c)}</figcaption>"
-                       "</figure>" for p, c in self.images)
-        return (f"<h2>{html.escape(self.title)}</h2><p>{html.escape(self.text)}</p>{figs}")
+        figs = "".join(
+            f"<figure>{_img(Path(p), c)}<figcaption>{html.escape(c)}</figcaption></figure>"
+            for p, c in self.images
+        )
+        return f"<h2>{html.escape(self.title)}</h2><p>{html.escape(self.text)}</p>{figs}"
 
 
 def build_html(run_dirs, *, lead=()) -> str:
@@ -212,28 +234,39 @@ def build_html(run_dirs, *, lead=()) -> str:
         runs = sorted(by_name[name], key=lambda r: (_BACKEND_ORDER.get(r.backend, 9), str(r.path)))
         anchor = html.escape(name)
         desc = html.escape(str(runs[0].config.get("description", "")))
-        toc.append(f'<li><a href="#{anchor}">{anchor}</a> &mdash; {desc} '
-                   f'({", ".join(_BACKEND_NAME.get(r.backend, r.backend) for r in runs)})</li>')
-        header = "".join(f'<div class="col"><h3>{_BACKEND_NAME.get(r.backend, r.backend)}</h3>'
-                         "</div>" for r in runs)
+        toc.append(
+            f'<li><a href="#{anchor}">{anchor}</a> &mdash; {desc} '
+            f"({', '.join(_BACKEND_NAME.get(r.backend, r.backend) for r in runs)})</li>"
+        )
+        header = "".join(
+            f'<div class="col"><h3>{_BACKEND_NAME.get(r.backend, r.backend)}</h3></div>'
+            for r in runs
+        )
         fig_names = list(dict.fromkeys(p.name for r in runs for p in r.figures))
         rows = []
         for fig in fig_names:
             cells = []
             for r in runs:
                 match = [p for p in r.figures if p.name == fig]
-                cells.append(f'<div class="col"><figure>{_img(match[0], fig)}<figcaption>'
-                             f"{html.escape(fig)}</figcaption></figure></div>" if match else
-                             '<div class="col"><p><em>not drawn</em></p></div>')
+                cells.append(
+                    f'<div class="col"><figure>{_img(match[0], fig)}<figcaption>'
+                    f"{html.escape(fig)}</figcaption></figure></div>"
+                    if match
+                    else '<div class="col"><p><em>not drawn</em></p></div>'
+                )
             rows.append(f'<div class="row">{"".join(cells)}</div>')
         details = "".join(f'<div class="col">{_run_column(r)}</div>' for r in runs)
-        sections.append(f'<h2 id="{anchor}">{anchor}</h2><p>{desc}</p>'
-                        f'<div class="row">{header}</div>{"".join(rows)}'
-                        f'<div class="row">{details}</div>')
-    return ("<!DOCTYPE html><html><head><meta charset='utf-8'><title>slipmj report</title>"
-            f"<style>{_CSS}</style></head><body><h1>slipmj report</h1>"
-            f"{''.join(section.html() for section in lead)}"
-            f"<ul>{''.join(toc)}</ul>{''.join(sections)}</body></html>")
+        sections.append(
+            f'<h2 id="{anchor}">{anchor}</h2><p>{desc}</p>'
+            f'<div class="row">{header}</div>{"".join(rows)}'
+            f'<div class="row">{details}</div>'
+        )
+    return (
+        "<!DOCTYPE html><html><head><meta charset='utf-8'><title>slipmj report</title>"
+        f"<style>{_CSS}</style></head><body><h1>slipmj report</h1>"
+        f"{''.join(section.html() for section in lead)}"
+        f"<ul>{''.join(toc)}</ul>{''.join(sections)}</body></html>"
+    )
 
 
 def find_runs(root="runs") -> list[Path]:

@@ -19,20 +19,30 @@ from slipmj.experiments import robust
 from slipmj.onedim import closed_form
 
 #: The set of issue 20's speed goal (as in experiments/robust_*.yaml).
-SET = {"plant.mu": {"min": 0.5, "max": 0.9, "num": 5},
-       "plant.mass": {"min": 0.8, "max": 1.2, "num": 5},
-       "plant.v0": {"min": 1.0, "max": 2.0, "num": 5}}
+SET = {
+    "plant.mu": {"min": 0.5, "max": 0.9, "num": 5},
+    "plant.mass": {"min": 0.8, "max": 1.2, "num": 5},
+    "plant.v0": {"min": 1.0, "max": 2.0, "num": 5},
+}
 
 
 def experiment():
     """The benchmark's experiment: both laws, the paper grid, :data:`SET`."""
     from slipmj.experiments import schema
 
-    return schema.from_mapping({
-        "name": "bench_robust", "controller": ["pi", "mpi"],
-        "sweep": {"kp": {"start": 10, "stop": 100, "num": 91},
-                  "ki": {"start": 10, "stop": 500, "num": 491}},
-        "uncertainty": SET, "figures": ["pareto"]}, "<bench>")
+    return schema.from_mapping(
+        {
+            "name": "bench_robust",
+            "controller": ["pi", "mpi"],
+            "sweep": {
+                "kp": {"start": 10, "stop": 100, "num": 91},
+                "ki": {"start": 10, "stop": 500, "num": 491},
+            },
+            "uncertainty": SET,
+            "figures": ["pareto"],
+        },
+        "<bench>",
+    )
 
 
 def bench() -> dict:
@@ -41,8 +51,11 @@ def bench() -> dict:
     exp = experiment()
     kp, ki = paper_grid()
     uset = exp.uncertainty
-    figures: dict = {"robust_members": len(uset), "robust_pairs": int(kp.size),
-                     "robust_runs": len(uset) * int(kp.size) * 2}
+    figures: dict = {
+        "robust_members": len(uset),
+        "robust_pairs": int(kp.size),
+        "robust_runs": len(uset) * int(kp.size) * 2,
+    }
     for kind in ("pi", "mpi"):
         t0 = time.perf_counter()
         closed_form.solve(kind, kp, ki)

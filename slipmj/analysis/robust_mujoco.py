@@ -25,8 +25,17 @@ MEDIAN_TOLERANCE = 0.01
 WORST_TOLERANCE = 0.03
 
 
-def verify(controller, kp, ki, uset: UncertaintySet, duration: float = NOMINAL_DURATION, *,
-           members=None, nthread: int | None = None, force: bool = False) -> dict:
+def verify(
+    controller,
+    kp,
+    ki,
+    uset: UncertaintySet,
+    duration: float = NOMINAL_DURATION,
+    *,
+    members=None,
+    nthread: int | None = None,
+    force: bool = False,
+) -> dict:
     """MuJoCo against the exact model at ``members`` (default :meth:`corners`) for each
     gain pair of ``kp, ki`` (``(n,)``, e.g. the robust feasible gains).
 
@@ -41,21 +50,34 @@ def verify(controller, kp, ki, uset: UncertaintySet, duration: float = NOMINAL_D
     plants = {m.label: m.plant for m in members}
     out: dict = {"members": list(plants), "kp": kp, "ki": ki}
     # crossval runs a K_P x K_I grid: one pair at a time is a 1 x 1 grid
-    rows = [crossval_variants(controller, kp[p:p + 1], ki[p:p + 1], plants, duration,
-                              nthread=nthread, force=force) for p in range(kp.size)]
+    rows = [
+        crossval_variants(
+            controller, kp[p : p + 1], ki[p : p + 1], plants, duration, nthread=nthread, force=force
+        )
+        for p in range(kp.size)
+    ]
     holds = True
     for metric in ("mnf", "tsd"):
         mj = np.array([[r[label][f"{metric}_mujoco"][0] for r in rows] for label in plants])
         ex = np.array([[r[label][f"{metric}_exact"][0] for r in rows] for label in plants])
         rel = mj / ex - 1.0
         worst_mj, worst_ex = mj.max(axis=0), ex.max(axis=0)
-        out.update({f"{metric}_mujoco": mj, f"{metric}_exact": ex, f"rel_{metric}": rel,
-                    f"median_{metric}": float(np.median(np.abs(rel))),
-                    f"worst_{metric}": float(np.max(np.abs(rel))),
-                    f"{metric}_worst_mujoco": worst_mj, f"{metric}_worst_exact": worst_ex,
-                    f"rel_{metric}_worst": worst_mj / worst_ex - 1.0})
-        holds &= (out[f"median_{metric}"] <= MEDIAN_TOLERANCE
-                  and out[f"worst_{metric}"] <= WORST_TOLERANCE
-                  and bool(np.all(np.abs(out[f"rel_{metric}_worst"]) <= WORST_TOLERANCE)))
+        out.update(
+            {
+                f"{metric}_mujoco": mj,
+                f"{metric}_exact": ex,
+                f"rel_{metric}": rel,
+                f"median_{metric}": float(np.median(np.abs(rel))),
+                f"worst_{metric}": float(np.max(np.abs(rel))),
+                f"{metric}_worst_mujoco": worst_mj,
+                f"{metric}_worst_exact": worst_ex,
+                f"rel_{metric}_worst": worst_mj / worst_ex - 1.0,
+            }
+        )
+        holds &= (
+            out[f"median_{metric}"] <= MEDIAN_TOLERANCE
+            and out[f"worst_{metric}"] <= WORST_TOLERANCE
+            and bool(np.all(np.abs(out[f"rel_{metric}_worst"]) <= WORST_TOLERANCE))
+        )
     out["holds"] = bool(holds)
     return out

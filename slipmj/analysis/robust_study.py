@@ -45,10 +45,21 @@ def _spread(front: np.ndarray, worst: robust.WorstCase, k: int) -> np.ndarray:
     return distinct[take]
 
 
-def study(controller, kp, ki, uset: UncertaintySet, duration: float, *, chosen=None,
-          bounds=None,
-          slips=DEFAULT_SLIPS, adaptive: str | None = None, adaptive_members=None,
-          adaptive_pairs: int = ADAPTIVE_PAIRS, progress=None) -> RobustStudy:
+def study(
+    controller,
+    kp,
+    ki,
+    uset: UncertaintySet,
+    duration: float,
+    *,
+    chosen=None,
+    bounds=None,
+    slips=DEFAULT_SLIPS,
+    adaptive: str | None = None,
+    adaptive_members=None,
+    adaptive_pairs: int = ADAPTIVE_PAIRS,
+    progress=None,
+) -> RobustStudy:
     """Nominal and robust fronts of ``controller`` over the gains, the price per slip bound,
     the cloud at ``chosen`` (a ``(kp, ki)`` pair of the grid; default :func:`chosen_pair`
     for ``bounds``), and
@@ -64,7 +75,7 @@ def study(controller, kp, ki, uset: UncertaintySet, duration: float, *, chosen=N
         if not hits.size:
             raise ValueError(f"chosen: ({chosen[0]:g}, {chosen[1]:g}) is not on the gain grid")
         i = int(hits[0])
-    cloud = robust.member_table(controller, kp[i:i + 1], ki[i:i + 1], uset, duration)
+    cloud = robust.member_table(controller, kp[i : i + 1], ki[i : i + 1], uset, duration)
     price = robust.price_of_robustness(nominal.mnf, nominal.tsd, worst, slips)
     adapt = None
     if adaptive is not None:
@@ -73,30 +84,37 @@ def study(controller, kp, ki, uset: UncertaintySet, duration: float, *, chosen=N
         at = np.unique(np.append(at, i))
 
         def run(c, kp_, ki_, member, d, **kw):
-            return simulation.simulate("1d", c, kp_, ki_, member.plant, ADAPTIVE_DURATION,
-                                       dt=ADAPTIVE_DT, force=True)
+            return simulation.simulate(
+                "1d", c, kp_, ki_, member.plant, ADAPTIVE_DURATION, dt=ADAPTIVE_DT, force=True
+            )
 
-        a_worst = robust.worst_case(adaptive, kp[at], ki[at], members, ADAPTIVE_DURATION,
-                                    run=run)
-        a_cloud = robust.member_table(adaptive, kp[i:i + 1], ki[i:i + 1], members,
-                                      ADAPTIVE_DURATION, run=run)
+        a_worst = robust.worst_case(adaptive, kp[at], ki[at], members, ADAPTIVE_DURATION, run=run)
+        a_cloud = robust.member_table(
+            adaptive, kp[i : i + 1], ki[i : i + 1], members, ADAPTIVE_DURATION, run=run
+        )
         fixed = robust.worst_case(controller, kp, ki, members, duration)
         adapt = Adaptive(adaptive.rpartition(":")[2], a_worst, a_cloud, len(members), fixed)
-    return RobustStudy(str(getattr(controller, "value", controller)), nominal, worst, price,
-                       i, cloud, adapt)
+    return RobustStudy(
+        str(getattr(controller, "value", controller)), nominal, worst, price, i, cloud, adapt
+    )
 
 
 def main(argv=None) -> int:
     from slipmj.experiments import schema
     from slipmj.figures.robust import build_robust, save_figure
 
-    p = argparse.ArgumentParser(prog="python3 -m slipmj.analysis.robust_study",
-                                description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(
+        prog="python3 -m slipmj.analysis.robust_study", description=__doc__.split("\n\n")[0]
+    )
     p.add_argument("experiment", help="an experiment file with an uncertainty: key")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     p.add_argument("--adaptive", help="a controller needing no mu, path.py:Class")
-    p.add_argument("--adaptive-members", choices=["all", "corners"], default="corners",
-                   help="members the adaptive controller runs on (%(default)s)")
+    p.add_argument(
+        "--adaptive-members",
+        choices=["all", "corners"],
+        default="corners",
+        help="members the adaptive controller runs on (%(default)s)",
+    )
     p.add_argument("--chosen", nargs=2, type=float, metavar=("KP", "KI"))
     p.add_argument("--out", required=True, help="the figure (PNG); a .json beside it")
     args = p.parse_args(argv)
@@ -110,17 +128,23 @@ def main(argv=None) -> int:
     for c in exp.controllers:
         name = str(getattr(c, "value", c))
         bounds = (exp.bounds.max_force, exp.bounds.max_slip) if exp.bounds else None
-        s = study(c, kp, ki, uset, exp.duration, chosen=args.chosen, bounds=bounds,
-                  adaptive=args.adaptive if args.adaptive and name == "mpi" else None,
-                  adaptive_members=(uset.corners() if args.adaptive_members == "corners"
-                                    else None))
+        s = study(
+            c,
+            kp,
+            ki,
+            uset,
+            exp.duration,
+            chosen=args.chosen,
+            bounds=bounds,
+            adaptive=args.adaptive if args.adaptive and name == "mpi" else None,
+            adaptive_members=(uset.corners() if args.adaptive_members == "corners" else None),
+        )
         studies.append(s)
         summaries.append(s.summary())
     save_figure(build_robust(studies, title=f"{exp.name}: {exp.description}"), args.out)
     with open(str(args.out).rsplit(".", 1)[0] + ".json", "w", encoding="utf-8") as fh:
         json.dump(summaries, fh, indent=1)
-    print(json.dumps([{k: v for k, v in s.items() if k != "price"} for s in summaries],
-                     indent=1))
+    print(json.dumps([{k: v for k, v in s.items() if k != "price"} for s in summaries], indent=1))
     return 0
 
 

@@ -46,16 +46,23 @@ COMMANDS = (quickstart, simulate, run, feasible, report, render, crossval, bench
 
 
 def build_parser() -> Parser:
-    parser = Parser(prog="slipmj", description="Slip-suppression grip control (PI and "
-                    "monotonic PI) in an exact 1-D Coulomb model and in MuJoCo.")
-    parser.add_argument("--debug", action="store_true", help="on an error, also print its "
-                        "traceback (or set SLIPMJ_DEBUG=1)")
+    parser = Parser(
+        prog="slipmj",
+        description="Slip-suppression grip control (PI and "
+        "monotonic PI) in an exact 1-D Coulomb model and in MuJoCo.",
+    )
+    parser.add_argument(
+        "--debug",
+        action="store_true",
+        help="on an error, also print its traceback (or set SLIPMJ_DEBUG=1)",
+    )
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
     for command in COMMANDS:
         command.register(sub)
     for p in sub.choices.values():  # also after the subcommand; SUPPRESS keeps the top's
-        p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
-                       help=argparse.SUPPRESS)
+        p.add_argument(
+            "--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS
+        )
     return parser
 
 
@@ -95,8 +102,9 @@ def main(argv=None) -> int:
             try:
                 status = args.func(args)
             except SystemExit as err:  # deep inside a command (--help's exit is parse_args')
-                return fail(f"unexpected exit (sys.exit({err.code!r})) before the command "
-                            "finished", 2, err)
+                return fail(
+                    f"unexpected exit (sys.exit({err.code!r})) before the command finished", 2, err
+                )
             # A reader that went away shows here, inside the handlers below, and not as
             # a traceback from Python's own flush at exit.
             sys.stdout.flush()
@@ -117,8 +125,12 @@ def main(argv=None) -> int:
     except SlipmjError as err:
         return fail(str(err), 2, err)
     except MemoryError as err:
-        return fail("out of memory (the estimate was too low): use a smaller grid, a shorter "
-                    "run or a larger step", 2, err)
+        return fail(
+            "out of memory (the estimate was too low): use a smaller grid, a shorter "
+            "run or a larger step",
+            2,
+            err,
+        )
     except UnicodeDecodeError as err:
         return fail(f"not UTF-8 text ({err.reason} at byte {err.start})", 2, err)
     except OSError as err:
@@ -127,8 +139,12 @@ def main(argv=None) -> int:
         print("slipmj: interrupted", file=sys.stderr)
         return 130
     except Exception as err:  # noqa: BLE001 - the last guard: one line, never a traceback
-        return fail(f"unexpected error: {type(err).__name__}: {err} (a bug in slipmj or "
-                    "below it; --debug shows where)", 2, err)
+        return fail(
+            f"unexpected error: {type(err).__name__}: {err} (a bug in slipmj or "
+            "below it; --debug shows where)",
+            2,
+            err,
+        )
 
 
 if __name__ == "__main__":

@@ -16,19 +16,27 @@ BENCH_DURATION = 0.5
 def register(sub) -> None:
     p = sub.add_parser("bench", help="speed figures of both models")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--only", choices=["1d", "robust", "mujoco", "search"],
-                   help="one model only (robust: issue 20's uncertainty sets, the 5 x 5 x 5 "
-                        "closed-form set and the 81-member set with T_act), or the search's "
-                        "quality against the 1-D paper grid (epsilon, hypervolume; not run by "
-                        "default)")
-    p.add_argument("--seeds", type=positive_int, default=1,
-                   help="--only search: seeds 0 to N-1 (%(default)s)")
-    p.add_argument("--quick", action="store_true",
-                   help="integrator on a strided grid instead of the full paper grid, "
-                        "MuJoCo's sweep on 951 pairs instead of 6,383, the uncertainty "
-                        "set on every 41st pair instead of every 9th")
-    p.add_argument("--nsim", type=positive_int, default=1000,
-                   help="MuJoCo simulations per batch (%(default)s)")
+    p.add_argument(
+        "--only",
+        choices=["1d", "robust", "mujoco", "search"],
+        help="one model only (robust: issue 20's uncertainty sets, the 5 x 5 x 5 "
+        "closed-form set and the 81-member set with T_act), or the search's "
+        "quality against the 1-D paper grid (epsilon, hypervolume; not run by "
+        "default)",
+    )
+    p.add_argument(
+        "--seeds", type=positive_int, default=1, help="--only search: seeds 0 to N-1 (%(default)s)"
+    )
+    p.add_argument(
+        "--quick",
+        action="store_true",
+        help="integrator on a strided grid instead of the full paper grid, "
+        "MuJoCo's sweep on 951 pairs instead of 6,383, the uncertainty "
+        "set on every 41st pair instead of every 9th",
+    )
+    p.add_argument(
+        "--nsim", type=positive_int, default=1000, help="MuJoCo simulations per batch (%(default)s)"
+    )
     add_force_option(p)
     p.set_defaults(func=run)
 
@@ -42,10 +50,12 @@ def run(args) -> int:
         one = simulation.estimate("mujoco", args.nsim, duration=BENCH_DURATION)
         steps = max(1, round(BENCH_DURATION / simulation.mujoco_timestep()))
         memory = 2 * args.nsim * (simulation.MJ_BYTES_PER_SIMULATION + budget.FLOAT * steps)
-        budget.check(budget.Estimate(f"a benchmark of {one.what}", 3 * one.seconds, memory),
-                     force=args.force)
-    figures = bench.run(only=args.only, quick=args.quick, nsim=args.nsim,
-                        seeds=tuple(range(args.seeds)))
+        budget.check(
+            budget.Estimate(f"a benchmark of {one.what}", 3 * one.seconds, memory), force=args.force
+        )
+    figures = bench.run(
+        only=args.only, quick=args.quick, nsim=args.nsim, seeds=tuple(range(args.seeds))
+    )
     if args.json:
         print(json.dumps(figures))
     else:

@@ -34,27 +34,56 @@ CROSSVAL_FILE = "crossval.json"
 def register(sub) -> None:
     p = sub.add_parser("crossval", help="MuJoCo vs the 1-D model on a gain grid")
     p.add_argument("--controller", nargs="+", choices=["pi", "mpi"], default=["pi", "mpi"])
-    p.add_argument("--kp", nargs="+", type=nonnegative, default=list(DEFAULT_KP),
-                   help="K_P values, N s/m (%(default)s)")
-    p.add_argument("--ki", nargs="+", type=nonnegative, default=list(DEFAULT_KI),
-                   help="K_I values, N/m (%(default)s)")
-    p.add_argument("--variations", action="store_true",
-                   help="also every variation of the paper (v0, lag, mass, friction, noise)")
+    p.add_argument(
+        "--kp",
+        nargs="+",
+        type=nonnegative,
+        default=list(DEFAULT_KP),
+        help="K_P values, N s/m (%(default)s)",
+    )
+    p.add_argument(
+        "--ki",
+        nargs="+",
+        type=nonnegative,
+        default=list(DEFAULT_KI),
+        help="K_I values, N/m (%(default)s)",
+    )
+    p.add_argument(
+        "--variations",
+        action="store_true",
+        help="also every variation of the paper (v0, lag, mass, friction, noise)",
+    )
     p.add_argument("--duration", type=positive, default=NOMINAL_DURATION, help="s (%(default)s)")
     p.add_argument("--timestep", type=positive, default=None, help="MuJoCo timestep, s")
-    p.add_argument("--finger-mass", nargs="+", type=positive, default=[DEFAULT_FINGER_MASS],
-                   metavar="KG", help="each finger's mass, kg; several: one table per mass "
-                   "(e.g. 1e-4 1e-3 1e-2 5e-2) (%(default)s)")
-    p.add_argument("--contact", choices=list(CONTACT_SOLVERS), default="noslip",
-                   help="MuJoCo's contact solver: noslip (Coulomb friction) or coupled "
-                   "(MuJoCo's standard friction, chatters more with heavier fingers) "
-                   "(%(default)s)")
+    p.add_argument(
+        "--finger-mass",
+        nargs="+",
+        type=positive,
+        default=[DEFAULT_FINGER_MASS],
+        metavar="KG",
+        help="each finger's mass, kg; several: one table per mass "
+        "(e.g. 1e-4 1e-3 1e-2 5e-2) (%(default)s)",
+    )
+    p.add_argument(
+        "--contact",
+        choices=list(CONTACT_SOLVERS),
+        default="noslip",
+        help="MuJoCo's contact solver: noslip (Coulomb friction) or coupled "
+        "(MuJoCo's standard friction, chatters more with heavier fingers) "
+        "(%(default)s)",
+    )
     add_scene_option(p)
-    p.add_argument("--out", default="runs/crossval",
-                   help=f"folder for {CROSSVAL_FILE}, read by slipmj report (%(default)s)")
+    p.add_argument(
+        "--out",
+        default="runs/crossval",
+        help=f"folder for {CROSSVAL_FILE}, read by slipmj report (%(default)s)",
+    )
     p.add_argument("--json", action="store_true", help="print the rows as JSON")
-    p.add_argument("--wait", action="store_true",
-                   help="if another run is writing --out, wait for it to end (default: refuse)")
+    p.add_argument(
+        "--wait",
+        action="store_true",
+        help="if another run is writing --out, wait for it to end (default: refuse)",
+    )
     add_force_option(p)
     p.set_defaults(func=run)
 
@@ -70,23 +99,44 @@ def run(args) -> int:
         for controller in args.controller:
             results = {}
             for mass in masses:
-                settings = GripperSettings(finger_mass=mass, contact=args.contact,
-                                           timestep=args.timestep, scene=scene)
-                part = crossval_variants(controller, args.kp, args.ki, plants, args.duration,
-                                         timestep=args.timestep, force=args.force,
-                                         settings=settings)
+                settings = GripperSettings(
+                    finger_mass=mass, contact=args.contact, timestep=args.timestep, scene=scene
+                )
+                part = crossval_variants(
+                    controller,
+                    args.kp,
+                    args.ki,
+                    plants,
+                    args.duration,
+                    timestep=args.timestep,
+                    force=args.force,
+                    settings=settings,
+                )
                 if len(masses) > 1:
-                    part = {f"{label}, {finger_label(mass)}" if args.variations
-                            else finger_label(mass): r for label, r in part.items()}
+                    part = {
+                        f"{label}, {finger_label(mass)}"
+                        if args.variations
+                        else finger_label(mass): r
+                        for label, r in part.items()
+                    }
                 results.update(part)
             rows.extend(summary_rows(results))
             if not args.json:
                 print(format_table(results), flush=True)
-        config = {"name": "crossval", "backend": "mujoco vs 1d", "controller": args.controller,
-                  "sweep": {"kp": {"values": list(args.kp)}, "ki": {"values": list(args.ki)}},
-                  "duration": args.duration, "variations": list(plants),
-                  "gripper": {"finger_mass": masses, "contact": args.contact,
-                              "timestep": args.timestep, "scene": scene}}
+        config = {
+            "name": "crossval",
+            "backend": "mujoco vs 1d",
+            "controller": args.controller,
+            "sweep": {"kp": {"values": list(args.kp)}, "ki": {"values": list(args.ki)}},
+            "duration": args.duration,
+            "variations": list(plants),
+            "gripper": {
+                "finger_mass": masses,
+                "contact": args.contact,
+                "timestep": args.timestep,
+                "scene": scene,
+            },
+        }
         folder.unseal()  # stopping while writing leaves no manifest, never a mix
         folder.write_config(yaml.safe_dump(config, sort_keys=False))
         folder.write_table(CROSSVAL_FILE, json.dumps({"rows": rows}, indent=1) + "\n")

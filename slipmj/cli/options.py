@@ -83,10 +83,16 @@ def add_plant_options(parser: argparse.ArgumentParser) -> None:
         q = quantity(f.name)
         unit = f", {q.unit}" if q.unit else ""
         kind = {"choices": q.choices} if q.choices else {"type": int if q.integer else number}
-        g.add_argument(plant_option(f.name), dest=f.name, default=f.default,
-                       help=f"{q.help}{unit} (%(default)s)", **kind)
-    parser.add_argument("--duration", type=positive, default=NOMINAL_DURATION,
-                        help="run length, s (%(default)s)")
+        g.add_argument(
+            plant_option(f.name),
+            dest=f.name,
+            default=f.default,
+            help=f"{q.help}{unit} (%(default)s)",
+            **kind,
+        )
+    parser.add_argument(
+        "--duration", type=positive, default=NOMINAL_DURATION, help="run length, s (%(default)s)"
+    )
 
 
 def plant_from_args(args) -> Plant:
@@ -94,8 +100,9 @@ def plant_from_args(args) -> Plant:
     try:
         return Plant(**{f.name: getattr(args, f.name) for f in dataclasses.fields(Plant)})
     except PlantError as err:
-        raise UsageError(f"{args.prog}: error: argument {plant_option(err.key)}: "
-                         f"{err.reason}") from None
+        raise UsageError(
+            f"{args.prog}: error: argument {plant_option(err.key)}: {err.reason}"
+        ) from None
 
 
 def controller_from_args(args):
@@ -106,13 +113,15 @@ def controller_from_args(args):
     for text in args.params:
         key, sep, value = text.partition("=")
         if not sep or not key.strip():
-            raise UsageError(f"{args.prog}: error: argument --param: expected KEY=VALUE, "
-                             f"got {text!r}")
+            raise UsageError(
+                f"{args.prog}: error: argument --param: expected KEY=VALUE, got {text!r}"
+            )
         try:
             params[key.strip()] = yaml.load(value, Loader=BoundedLoader)  # noqa: S506 - safe
         except Refused as err:
-            raise UsageError(f"{args.prog}: error: argument --param: {key.strip()}: "
-                             f"{err.reason}") from None
+            raise UsageError(
+                f"{args.prog}: error: argument --param: {key.strip()}: {err.reason}"
+            ) from None
         except yaml.YAMLError:
             params[key.strip()] = value
     try:
@@ -120,38 +129,57 @@ def controller_from_args(args):
         if not controller.builtin:
             load_class(controller.name)
     except InputError as err:
-        raise UsageError(f"{args.prog}: error: argument --controller: "
-                         f"{str(err).removeprefix('controller: ')}") from None
+        raise UsageError(
+            f"{args.prog}: error: argument --controller: {str(err).removeprefix('controller: ')}"
+        ) from None
     return controller
 
 
 def add_gain_options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--controller", default="mpi", metavar="NAME",
-                        help="pi, mpi (monotonic PI), or a user's controller class "
-                             "path/to/file.py:ClassName or package.module:ClassName "
-                             "(%(default)s)")
-    parser.add_argument("--param", dest="params", metavar="KEY=VALUE", action="append",
-                        default=[], help="keyword argument of a user's controller class, the "
-                                         "value read as YAML (repeatable)")
-    parser.add_argument("--kp", type=nonnegative, default=20.0,
-                        help="proportional gain K_P, N s/m (%(default)s)")
-    parser.add_argument("--ki", type=nonnegative, default=30.0,
-                        help="integral gain K_I, N/m (%(default)s)")
+    parser.add_argument(
+        "--controller",
+        default="mpi",
+        metavar="NAME",
+        help="pi, mpi (monotonic PI), or a user's controller class "
+        "path/to/file.py:ClassName or package.module:ClassName "
+        "(%(default)s)",
+    )
+    parser.add_argument(
+        "--param",
+        dest="params",
+        metavar="KEY=VALUE",
+        action="append",
+        default=[],
+        help="keyword argument of a user's controller class, the value read as YAML (repeatable)",
+    )
+    parser.add_argument(
+        "--kp", type=nonnegative, default=20.0, help="proportional gain K_P, N s/m (%(default)s)"
+    )
+    parser.add_argument(
+        "--ki", type=nonnegative, default=30.0, help="integral gain K_I, N/m (%(default)s)"
+    )
 
 
 def add_force_option(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--force", action="store_true",
-                        help="run even past the size and time limits (slipmj refuses work "
-                             "estimated to need over half this machine's memory, more than "
-                             "2 days, or more disk than is free)")
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="run even past the size and time limits (slipmj refuses work "
+        "estimated to need over half this machine's memory, more than "
+        "2 days, or more disk than is free)",
+    )
 
 
 def add_scene_option(parser: argparse.ArgumentParser) -> None:
     """``--scene NAME|FILE``: a shipped scene's short name (``slipmj scenes``) or a scene
     description / its MJCF (MuJoCo only)."""
-    parser.add_argument("--scene", default=None, metavar="NAME|FILE",
-                        help="MuJoCo only: a shipped scene (slipmj scenes lists them) or a "
-                             "scene description .yaml / its MJCF .xml (default: bar)")
+    parser.add_argument(
+        "--scene",
+        default=None,
+        metavar="NAME|FILE",
+        help="MuJoCo only: a shipped scene (slipmj scenes lists them) or a "
+        "scene description .yaml / its MJCF .xml (default: bar)",
+    )
 
 
 def scene_from_args(args) -> str | None:

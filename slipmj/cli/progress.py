@@ -20,8 +20,16 @@ class ProgressBar:
       width: characters of the bar itself.
     """
 
-    def __init__(self, total: int, label: str = "", *, stream=None, enabled: bool | None = None,
-                 width: int = 30, min_interval: float = 0.1):
+    def __init__(
+        self,
+        total: int,
+        label: str = "",
+        *,
+        stream=None,
+        enabled: bool | None = None,
+        width: int = 30,
+        min_interval: float = 0.1,
+    ):
         self.total = max(int(total), 1)
         self.label = label
         self.stream = stream if stream is not None else sys.stderr
@@ -46,8 +54,10 @@ class ProgressBar:
         frac = self.done / self.total
         filled = int(round(frac * self.width))
         bar = "#" * filled + "." * (self.width - filled)
-        text = (f"\r{self.label} [{bar}] {100 * frac:3.0f}%  {int(self.done)}/{self.total} pairs"
-                f"  {now - self._start:.0f} s")
+        text = (
+            f"\r{self.label} [{bar}] {100 * frac:3.0f}%  {int(self.done)}/{self.total} pairs"
+            f"  {now - self._start:.0f} s"
+        )
         self.stream.write(text)
         self.stream.flush()
 

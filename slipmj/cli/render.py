@@ -30,11 +30,15 @@ def register(sub) -> None:
     p.add_argument("--width", type=positive_int, default=640, help="pixels (%(default)s)")
     p.add_argument("--height", type=positive_int, default=480, help="pixels (%(default)s)")
     p.add_argument("--video", metavar="FILE.mp4|FILE.gif", help="also write a clip of the run")
-    p.add_argument("--fps", type=positive, default=30.0,
-                   help="clip frames per simulated second (%(default)s)")
-    p.add_argument("--series", action="store_true",
-                   help="also each snapshot beside the run's slip velocity, slip and f_n, "
-                        "with a cursor at its instant (*_series.png)")
+    p.add_argument(
+        "--fps", type=positive, default=30.0, help="clip frames per simulated second (%(default)s)"
+    )
+    p.add_argument(
+        "--series",
+        action="store_true",
+        help="also each snapshot beside the run's slip velocity, slip and f_n, "
+        "with a cursor at its instant (*_series.png)",
+    )
     p.add_argument("--timestep", type=positive, default=None, help="MuJoCo timestep, s")
     add_scene_option(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -49,8 +53,9 @@ def estimate(args, plant) -> budget.Estimate:
         return est
     frames = math.floor(args.duration * args.fps + 1e-9) + 1
     what = f"a clip of {frames:,} frames of {args.width} x {args.height} pixels"
-    return est.then(budget.Estimate(what, memory_bytes=3.0 * frames * args.width * args.height),
-                    what)
+    return est.then(
+        budget.Estimate(what, memory_bytes=3.0 * frames * args.width * args.height), what
+    )
 
 
 def run(args) -> int:
@@ -58,8 +63,10 @@ def run(args) -> int:
 
     plant = plant_from_args(args)
     if args.video and not args.video.lower().endswith((".mp4", ".gif")):
-        raise UsageError(f"{args.prog}: error: argument --video: expected a .mp4 or .gif file "
-                         f"name, got {args.video!r}")
+        raise UsageError(
+            f"{args.prog}: error: argument --video: expected a .mp4 or .gif file "
+            f"name, got {args.video!r}"
+        )
     # Before anything is rendered: outputs that cannot be written, and work past a limit.
     check_output_folder(args.out)
     if args.video:
@@ -73,10 +80,22 @@ def run(args) -> int:
     beside = None
     if args.series:
         from slipmj.figures.grasp import frame_beside_series as beside
-    out = render_run(args.controller, args.kp, args.ki, plant, args.duration, args.out,
-                     cameras=args.camera, width=args.width, height=args.height,
-                     video=args.video, fps=args.fps, timestep=args.timestep, beside=beside,
-                     settings=None if scene is None else GripperSettings(scene=scene))
+    out = render_run(
+        args.controller,
+        args.kp,
+        args.ki,
+        plant,
+        args.duration,
+        args.out,
+        cameras=args.camera,
+        width=args.width,
+        height=args.height,
+        video=args.video,
+        fps=args.fps,
+        timestep=args.timestep,
+        beside=beside,
+        settings=None if scene is None else GripperSettings(scene=scene),
+    )
     summary = out.result.summary(0)
     report = {
         "gl_library": gl_library,
@@ -91,8 +110,10 @@ def run(args) -> int:
     if args.json:
         print(json.dumps(report))
     else:
-        print(f"{len(out.snapshots)} snapshots in {args.out} (MUJOCO_GL={gl_library}); "
-              f"TSD {summary['tsd']:.4g} m, MNF {summary['mnf']:.4g} N")
+        print(
+            f"{len(out.snapshots)} snapshots in {args.out} (MUJOCO_GL={gl_library}); "
+            f"TSD {summary['tsd']:.4g} m, MNF {summary['mnf']:.4g} N"
+        )
         if out.clip:
             print(f"clip: {out.clip}, {out.clip_frames} frames at {args.fps:g} fps")
     return 0

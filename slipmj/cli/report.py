@@ -12,11 +12,17 @@ from slipmj.errors import OutputError
 
 def register(sub) -> None:
     p = sub.add_parser("report", help="one self-contained HTML page of run folders")
-    p.add_argument("run_dirs", metavar="RUN_DIR", nargs="*",
-                   help="run folders (default: every folder in runs/)")
-    p.add_argument("--out", metavar="FILE.html",
-                   help="output (default: RUN_DIR/report.html for one folder, else "
-                        "report.html)")
+    p.add_argument(
+        "run_dirs",
+        metavar="RUN_DIR",
+        nargs="*",
+        help="run folders (default: every folder in runs/)",
+    )
+    p.add_argument(
+        "--out",
+        metavar="FILE.html",
+        help="output (default: RUN_DIR/report.html for one folder, else report.html)",
+    )
     p.set_defaults(func=run)
 
 
@@ -24,8 +30,11 @@ def run(args) -> int:
     dirs = [Path(d) for d in args.run_dirs] or find_runs()
     if not dirs:
         raise UsageError(f"{args.prog}: error: no run folders given and none found in runs/")
-    out = Path(args.out) if args.out else (dirs[0] / "report.html" if len(dirs) == 1
-                                           else Path("report.html"))
+    out = (
+        Path(args.out)
+        if args.out
+        else (dirs[0] / "report.html" if len(dirs) == 1 else Path("report.html"))
+    )
     try:  # before reading every run: a page that cannot be written fails now
         check_output_file(out)
     except OutputError as err:

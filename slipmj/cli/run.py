@@ -12,21 +12,36 @@ def register(sub) -> None:
     p = sub.add_parser("run", help="run an experiment file (experiments/*.yaml)")
     p.add_argument("file", metavar="FILE.yaml", help="experiment file")
     p.add_argument("--out", metavar="DIR", help="run folder (runs/<name>_<backend>)")
-    p.add_argument("--set", dest="overrides", metavar="KEY=VALUE", action="append", default=[],
-                   help="override a key by its dotted path, e.g. sweep.kp.num=5 or "
-                        "backend=mujoco (repeatable)")
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        metavar="KEY=VALUE",
+        action="append",
+        default=[],
+        help="override a key by its dotted path, e.g. sweep.kp.num=5 or "
+        "backend=mujoco (repeatable)",
+    )
     add_scene_option(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--no-figures", action="store_true", help="tables only")
-    p.add_argument("--wait", action="store_true",
-                   help="if another run is writing the run folder, wait for it to end "
-                        "(default: refuse)")
+    p.add_argument(
+        "--wait",
+        action="store_true",
+        help="if another run is writing the run folder, wait for it to end (default: refuse)",
+    )
     cluster = p.add_mutually_exclusive_group()
-    cluster.add_argument("--scheduler", metavar="ADDRESS",
-                         help="compute the chunks on this Dask scheduler's workers, e.g. "
-                              "tcp://10.0.0.5:8786 (needs slipmj[distributed])")
-    cluster.add_argument("--workers", type=positive_int, metavar="N",
-                         help="compute the chunks on N local Dask worker processes")
+    cluster.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="compute the chunks on this Dask scheduler's workers, e.g. "
+        "tcp://10.0.0.5:8786 (needs slipmj[distributed])",
+    )
+    cluster.add_argument(
+        "--workers",
+        type=positive_int,
+        metavar="N",
+        help="compute the chunks on N local Dask worker processes",
+    )
     add_force_option(p)
     p.set_defaults(func=run)
 
@@ -46,16 +61,26 @@ def run(args) -> int:
         if pool is not None and not args.quiet:
             print(f"{exp.name}: chunks on {pool.describe()}")
         with ProgressBar(total, exp.name, enabled=False if args.quiet else None) as bar:
-            outcome = run_experiment(exp, args.out,
-                                     progress=lambda done, _total: bar.update(done),
-                                     figures=not args.no_figures, force=args.force,
-                                     wait=args.wait, pool=pool)
+            outcome = run_experiment(
+                exp,
+                args.out,
+                progress=lambda done, _total: bar.update(done),
+                figures=not args.no_figures,
+                force=args.force,
+                wait=args.wait,
+                pool=pool,
+            )
     finally:
         if pool is not None:
             pool.close()
-    again = (f" ({outcome.rejected} of them replacing stored chunks that did not verify)"
-             if outcome.rejected else "")
+    again = (
+        f" ({outcome.rejected} of them replacing stored chunks that did not verify)"
+        if outcome.rejected
+        else ""
+    )
     unit = "search batch(es)" if exp.sweep.method.value == "search" else "chunk(s)"
-    print(f"{exp.name}: {outcome.computed} {unit} computed{again}, {outcome.reused} reused, "
-          f"{outcome.seconds:.1f} s -> {outcome.out_dir}")
+    print(
+        f"{exp.name}: {outcome.computed} {unit} computed{again}, {outcome.reused} reused, "
+        f"{outcome.seconds:.1f} s -> {outcome.out_dir}"
+    )
     return 0

@@ -5,8 +5,12 @@ from __future__ import annotations
 
 def register(sub) -> None:
     p = sub.add_parser("scenes", help="list the shipped MuJoCo scenes (for --scene)")
-    p.add_argument("scene", nargs="*", metavar="NAME|FILE",
-                   help="describe these scenes instead (short names or description files)")
+    p.add_argument(
+        "scene",
+        nargs="*",
+        metavar="NAME|FILE",
+        help="describe these scenes instead (short names or description files)",
+    )
     p.set_defaults(func=run)
 
 
@@ -31,19 +35,22 @@ def summary(scene) -> str:
     model = mm.load_model(scene=scene)
     index = sc.SceneIndex.of(model, scene)
     joint = "free" if index.free else "slide"
-    kinds = sorted({mujoco.mjtGeom(int(model.geom_type[g])).name[7:].lower()
-                    for g in index.object_geoms})
+    kinds = sorted(
+        {mujoco.mjtGeom(int(model.geom_type[g])).name[7:].lower() for g in index.object_geoms}
+    )
     solver = scene.solver("noslip")
     stuck = f", stuck {solver.impratio_stuck:g}" if solver.impratio_stuck else ""
     counts = index.contact_points
-    return (f"{d.name:<13} {d.gripper}; object {d.object.body!r} ({'/'.join(kinds)}, {joint} "
-            f"joint, slip {_vec(index.direction)}, usable {index.usable_slip:.3f} m); "
-            f"contacts {d.contacts} ({'+'.join(str(c) for c in counts)} points, "
-            f"{model.opt.cone and 'elliptic' or 'pyramidal'} cone, impratio "
-            f"{solver.impratio:g}{stuck}, noslip {solver.noslip_iterations}, friction across "
-            f"slip {d.cross_slip_friction}); grip {'+'.join(e.actuator for e in d.grip)}; "
-            f"sensing: {'free-joint velocity' if index.free else 'slide qvel'} along the slip, "
-            "pad netforce sensors")
+    return (
+        f"{d.name:<13} {d.gripper}; object {d.object.body!r} ({'/'.join(kinds)}, {joint} "
+        f"joint, slip {_vec(index.direction)}, usable {index.usable_slip:.3f} m); "
+        f"contacts {d.contacts} ({'+'.join(str(c) for c in counts)} points, "
+        f"{model.opt.cone and 'elliptic' or 'pyramidal'} cone, impratio "
+        f"{solver.impratio:g}{stuck}, noslip {solver.noslip_iterations}, friction across "
+        f"slip {d.cross_slip_friction}); grip {'+'.join(e.actuator for e in d.grip)}; "
+        f"sensing: {'free-joint velocity' if index.free else 'slide qvel'} along the slip, "
+        "pad netforce sensors"
+    )
 
 
 def _vec(v) -> str:

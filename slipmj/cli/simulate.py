@@ -26,33 +26,57 @@ from slipmj.gripper.settings import CONTACT_SOLVERS, GripperSettings
 
 def register(sub) -> None:
     p = sub.add_parser("simulate", help="one run of PI or MPI; prints MNF, TSD, stop time")
-    p.add_argument("--backend", choices=[b.value for b in Backend], default="1d",
-                   help="model (%(default)s)")
+    p.add_argument(
+        "--backend", choices=[b.value for b in Backend], default="1d", help="model (%(default)s)"
+    )
     add_gain_options(p)
     add_plant_options(p)
-    p.add_argument("--method", choices=[m.value for m in Method], default=None,
-                   help="1-D only: exact solver where it applies, else the integrator "
-                        "(auto)")
-    p.add_argument("--dt", type=positive, default=None,
-                   help="integration step (1-D) or MuJoCo timestep, s")
-    p.add_argument("--finger-mass", type=positive, default=None, metavar="KG",
-                   help="MuJoCo only: each finger's mass, kg (the model's 0.05)")
-    p.add_argument("--contact", choices=list(CONTACT_SOLVERS), default=None,
-                   help="MuJoCo only: contact solver, noslip (Coulomb friction, the "
-                   "default) or coupled (MuJoCo's standard friction)")
+    p.add_argument(
+        "--method",
+        choices=[m.value for m in Method],
+        default=None,
+        help="1-D only: exact solver where it applies, else the integrator (auto)",
+    )
+    p.add_argument(
+        "--dt", type=positive, default=None, help="integration step (1-D) or MuJoCo timestep, s"
+    )
+    p.add_argument(
+        "--finger-mass",
+        type=positive,
+        default=None,
+        metavar="KG",
+        help="MuJoCo only: each finger's mass, kg (the model's 0.05)",
+    )
+    p.add_argument(
+        "--contact",
+        choices=list(CONTACT_SOLVERS),
+        default=None,
+        help="MuJoCo only: contact solver, noslip (Coulomb friction, the "
+        "default) or coupled (MuJoCo's standard friction)",
+    )
     add_scene_option(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", metavar="FILE.png", help="draw v, slip and f_n over time")
-    p.add_argument("--view", action="store_true",
-                   help="MuJoCo only: watch the run in MuJoCo's passive viewer (needs a display)")
+    p.add_argument(
+        "--view",
+        action="store_true",
+        help="MuJoCo only: watch the run in MuJoCo's passive viewer (needs a display)",
+    )
     add_force_option(p)
     p.set_defaults(func=run)
 
 
 def _gripper(args) -> GripperSettings | None:
     """The gripper's settings from --finger-mass and --contact (None: the model's)."""
-    chosen = {k: v for k, v in (("finger_mass", args.finger_mass), ("contact", args.contact),
-                                ("scene", args.scene)) if v is not None}
+    chosen = {
+        k: v
+        for k, v in (
+            ("finger_mass", args.finger_mass),
+            ("contact", args.contact),
+            ("scene", args.scene),
+        )
+        if v is not None
+    }
     if not chosen:
         return None
     if args.backend != "mujoco":
@@ -68,8 +92,10 @@ def run(args) -> int:
     controller = controller_from_args(args)
     gripper = _gripper(args)
     if args.method is not None and args.backend != "1d":  # the mirror of --finger-mass's
-        raise UsageError(f"{args.prog}: error: argument --method: needs --backend 1d (MuJoCo "
-                         "has one solver; its step is --dt)")
+        raise UsageError(
+            f"{args.prog}: error: argument --method: needs --backend 1d (MuJoCo "
+            "has one solver; its step is --dt)"
+        )
     args.method = args.method or Method.AUTO.value
     if args.plot:  # before the run: a plot that cannot be written fails now, not after it
         from slipmj.figures.canvas import image_format
@@ -81,31 +107,44 @@ def run(args) -> int:
             raise UsageError(f"{args.prog}: error: argument --view: needs --backend mujoco")
         from slipmj.gripper.viewer import view
 
-        budget.check(simulation.estimate("mujoco", 1, plant, args.duration, dt=args.dt),
-                     force=args.force)
-        result = view(controller, args.kp, args.ki, plant, args.duration, timestep=args.dt,
-                      settings=gripper)
+        budget.check(
+            simulation.estimate("mujoco", 1, plant, args.duration, dt=args.dt), force=args.force
+        )
+        result = view(
+            controller, args.kp, args.ki, plant, args.duration, timestep=args.dt, settings=gripper
+        )
         print(json.dumps(result.summary(0)) if args.json else result.summary(0))
         return 0
     try:
         result = simulation.simulate(
-            args.backend, controller, args.kp, args.ki, plant, args.duration,
-            record=bool(args.plot), method=args.method, dt=args.dt, force=args.force,
+            args.backend,
+            controller,
+            args.kp,
+            args.ki,
+            plant,
+            args.duration,
+            record=bool(args.plot),
+            method=args.method,
+            dt=args.dt,
+            force=args.force,
             gripper=gripper,
         )
     except NotApplicableError as err:
         raise UsageError(f"{args.prog}: error: argument --method: {err}") from None
     if result.diverged[0]:
-        raise SimulationError(f"the simulation diverged (kp={args.kp:g}, ki={args.ki:g}); "
-                              "try a smaller --dt or smaller gains")
+        raise SimulationError(
+            f"the simulation diverged (kp={args.kp:g}, ki={args.ki:g}); "
+            "try a smaller --dt or smaller gains"
+        )
     summary = result.summary(0)
     summary["controller_label"] = controller.label
     if controller.params:
         summary["params"] = controller.params.thaw()
     summary["backend"] = args.backend
     if args.backend == "mujoco":
-        summary["gripper"] = {k: result.extras[k]
-                              for k in ("finger_mass", "contact", "timestep", "scene")}
+        summary["gripper"] = {
+            k: result.extras[k] for k in ("finger_mass", "contact", "timestep", "scene")
+        }
     summary["plant"] = dataclasses.asdict(plant)
     reference = None
     if args.plot:
@@ -113,8 +152,16 @@ def run(args) -> int:
 
         runs = [("MuJoCo" if args.backend == "mujoco" else "1-D", result)]
         if args.backend == "mujoco":  # overlay the 1-D answer for the same gains and plant
-            reference = simulation.simulate("1d", controller, args.kp, args.ki, plant,
-                                            args.duration, record=True, force=args.force)
+            reference = simulation.simulate(
+                "1d",
+                controller,
+                args.kp,
+                args.ki,
+                plant,
+                args.duration,
+                record=True,
+                force=args.force,
+            )
             runs.append(("1-D", reference))
         title = f"{controller.label}, v0 = {plant.v0:g} m/s, m = {plant.mass:g} kg"
         plot_time_response(runs, args.plot, title=title)
@@ -127,8 +174,9 @@ def run(args) -> int:
 
 
 def format_summary(s: dict, reference=None) -> str:
-    stop = ("never (still slipping at the end)" if s["stop_time"] is None
-            else f"{s['stop_time']:.6g} s")
+    stop = (
+        "never (still slipping at the end)" if s["stop_time"] is None else f"{s['stop_time']:.6g} s"
+    )
     lines = [
         f"{s['controller_label']} on the {s['backend']} model ({s['method']}), "
         f"K_P = {s['kp']:g} N s/m, K_I = {s['ki']:g} N/m, {s['duration']:g} s",
@@ -137,8 +185,10 @@ def format_summary(s: dict, reference=None) -> str:
         f"  stop time                 {stop}",
         f"  finite slip distance      {'yes' if s['finite_slip'] else 'no'}",
     ]
-    for key, label, unit in (("mnf_command", "commanded MNF", "N"),
-                             ("mnf_contact", "measured contact MNF", "N")):
+    for key, label, unit in (
+        ("mnf_command", "commanded MNF", "N"),
+        ("mnf_contact", "measured contact MNF", "N"),
+    ):
         if s.get(key) is not None:
             lines.append(f"  {label:<25} {s[key]:.6g} {unit}")
     if s.get("dropped"):

@@ -50,9 +50,12 @@ class Estimate:
 
     def then(self, other: Estimate, what: str | None = None) -> Estimate:
         """This work followed by ``other``: times and disk add, memory peaks do not."""
-        return Estimate(what or self.what, self.seconds + other.seconds,
-                        max(self.memory_bytes, other.memory_bytes),
-                        self.disk_bytes + other.disk_bytes)
+        return Estimate(
+            what or self.what,
+            self.seconds + other.seconds,
+            max(self.memory_bytes, other.memory_bytes),
+            self.disk_bytes + other.disk_bytes,
+        )
 
     def plus_memory(self, nbytes: float) -> Estimate:
         """The same work while ``nbytes`` more are held (tables, a gain grid)."""
@@ -84,15 +87,21 @@ def check(est: Estimate, *, force: bool = False, disk_free: float | None = None)
         return
     limit = memory_limit()
     if limit is not None and est.memory_bytes > limit:
-        raise LimitError(f"{est.what} would need about {format_bytes(est.memory_bytes)} of "
-                         f"memory, more than the limit of {format_bytes(limit)} (half of this "
-                         "machine's)")
+        raise LimitError(
+            f"{est.what} would need about {format_bytes(est.memory_bytes)} of "
+            f"memory, more than the limit of {format_bytes(limit)} (half of this "
+            "machine's)"
+        )
     if est.seconds > MAX_SECONDS:
-        raise LimitError(f"{est.what} would take about {format_seconds(est.seconds)} to "
-                         f"compute, more than the limit of {format_seconds(MAX_SECONDS)}")
+        raise LimitError(
+            f"{est.what} would take about {format_seconds(est.seconds)} to "
+            f"compute, more than the limit of {format_seconds(MAX_SECONDS)}"
+        )
     if disk_free is not None and est.disk_bytes > disk_free:
-        raise LimitError(f"{est.what} would write about {format_bytes(est.disk_bytes)}, more "
-                         f"than the {format_bytes(disk_free)} free on its disk")
+        raise LimitError(
+            f"{est.what} would write about {format_bytes(est.disk_bytes)}, more "
+            f"than the {format_bytes(disk_free)} free on its disk"
+        )
 
 
 def format_bytes(n: float) -> str:
@@ -108,8 +117,12 @@ def format_seconds(s: float) -> str:
     if not math.isfinite(s):
         return "for ever"
     # (unit, its length in s, the least value shown in it: "36 h" rather than "1.5 days")
-    for unit, size, least in (("years", 365.25 * 86400, 2), ("days", 86400, 2),
-                              ("h", 3600, 1), ("min", 60, 1)):
+    for unit, size, least in (
+        ("years", 365.25 * 86400, 2),
+        ("days", 86400, 2),
+        ("h", 3600, 1),
+        ("min", 60, 1),
+    ):
         if s >= least * size:
             return f"{s / size:.3g} {unit}"
     return f"{s:.2g} s"

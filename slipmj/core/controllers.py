@@ -96,8 +96,10 @@ def _freeze(value, where: str):
     if isinstance(value, (list, tuple, np.ndarray)):
         items = value.tolist() if isinstance(value, np.ndarray) else value
         return tuple(_freeze(v, f"{where}[{i}]") for i, v in enumerate(items))
-    raise InputError(f"{where}: expected numbers, strings, booleans, lists or mappings, "
-                     f"got {type(value).__name__}")
+    raise InputError(
+        f"{where}: expected numbers, strings, booleans, lists or mappings, "
+        f"got {type(value).__name__}"
+    )
 
 
 def _thaw(value):
@@ -130,15 +132,19 @@ class Controller:
         if not isinstance(name, str):
             raise InputError(f"controller: expected a name, got {name!r}")
         object.__setattr__(self, "name", name)
-        object.__setattr__(self, "params", params if isinstance(params, FrozenParams)
-                           else FrozenParams(params))
+        object.__setattr__(
+            self, "params", params if isinstance(params, FrozenParams) else FrozenParams(params)
+        )
         if not self.builtin and ":" not in self.name:
-            raise InputError(f"controller: expected {', '.join(BUILTIN_NAMES)}, "
-                             "path/to/file.py:ClassName or package.module:ClassName, got "
-                             f"{self.name!r}")
+            raise InputError(
+                f"controller: expected {', '.join(BUILTIN_NAMES)}, "
+                "path/to/file.py:ClassName or package.module:ClassName, got "
+                f"{self.name!r}"
+            )
         if self.builtin and self.params:
-            raise InputError(f"controller: {self.name} takes no params (they are for a "
-                             "user's controller class)")
+            raise InputError(
+                f"controller: {self.name} takes no params (they are for a user's controller class)"
+            )
 
     @classmethod
     def of(cls, value: Controller | str, params: Mapping | None = None) -> Controller:
@@ -180,8 +186,11 @@ class Controller:
             source = Path(inspect.getfile(cls)).read_bytes()
         except (OSError, TypeError):
             source = self.name.encode()
-        return {"name": self.name, "params": self.params.thaw(),
-                "source_sha256": hashlib.sha256(source).hexdigest()}
+        return {
+            "name": self.name,
+            "params": self.params.thaw(),
+            "source_sha256": hashlib.sha256(source).hexdigest(),
+        }
 
     def build(self, kp, ki) -> Any:
         """The controller object for gains ``kp``, ``ki`` (each scalar or ``(n,)``): a
@@ -205,8 +214,10 @@ def builtin(controller: Controller | str) -> Controller:
     user's class (for the solvers that know only the paper's laws)."""
     controller = Controller.of(controller)
     if not controller.builtin:
-        raise InputError(f"controller: {controller.name} is not a built-in law "
-                         f"(expected {', '.join(BUILTIN_NAMES)})")
+        raise InputError(
+            f"controller: {controller.name} is not a built-in law "
+            f"(expected {', '.join(BUILTIN_NAMES)})"
+        )
     return controller
 
 

@@ -59,8 +59,10 @@ def analyse(kp, ki, mnf, tsd, *, max_force: float, max_slip: float) -> Feasibili
       max_slip: bound on TSD, m (> 0).
     """
     if not (max_force > 0 and max_slip > 0):
-        raise InputError(f"bounds: expected max_force > 0 N and max_slip > 0 m, got "
-                         f"{max_force!r} and {max_slip!r}")
+        raise InputError(
+            f"bounds: expected max_force > 0 N and max_slip > 0 m, got "
+            f"{max_force!r} and {max_slip!r}"
+        )
     kp, ki, mnf, tsd = (np.asarray(a, dtype=float) for a in (kp, ki, mnf, tsd))
     ok = np.isfinite(mnf) & np.isfinite(tsd)
     kp, ki, mnf, tsd = kp[ok], ki[ok], mnf[ok], tsd[ok]
@@ -69,23 +71,33 @@ def analyse(kp, ki, mnf, tsd, *, max_force: float, max_slip: float) -> Feasibili
     margin = np.maximum(mnf / max_force, tsd / max_slip)
 
     def row(i):
-        return {"kp": float(kp[i]), "ki": float(ki[i]), "mnf": float(mnf[i]),
-                "tsd": float(tsd[i]), "margin": float(margin[i])}
+        return {
+            "kp": float(kp[i]),
+            "ki": float(ki[i]),
+            "mnf": float(mnf[i]),
+            "tsd": float(tsd[i]),
+            "margin": float(margin[i]),
+        }
 
     inside = np.flatnonzero((mnf <= max_force) & (tsd <= max_slip))
     inside = inside[np.lexsort((mnf[inside], margin[inside]))]
     best = int(np.lexsort((mnf, margin))[0])
     slip_ok, force_ok = tsd <= max_slip, mnf <= max_force
     return Feasibility(
-        max_force, max_slip, bool(inside.size), [row(i) for i in inside],
-        float(margin[best]), row(best),
+        max_force,
+        max_slip,
+        bool(inside.size),
+        [row(i) for i in inside],
+        float(margin[best]),
+        row(best),
         float(mnf[slip_ok].min()) if slip_ok.any() else None,
         float(tsd[force_ok].min()) if force_ok.any() else None,
     )
 
 
-def describe(f: Feasibility, title: str = "", *, limit: int | None = None,
-             members: int | None = None) -> str:
+def describe(
+    f: Feasibility, title: str = "", *, limit: int | None = None, members: int | None = None
+) -> str:
     """The plain-language verdict, several lines; at most ``limit`` gain rows.
 
     ``members``: the front is a robust one (:mod:`slipmj.experiments.robust`), its MNF and TSD
@@ -96,20 +108,28 @@ def describe(f: Feasibility, title: str = "", *, limit: int | None = None,
     robust = members is not None
     if f.feasible:
         rows = _same_run_groups(f.gains)
-        what = (f"robust Pareto-optimal gain pair(s) whose worst case over {members} plants "
-                f"lies inside {bounds}" if robust else
-                f"Pareto-optimal gain pair(s) inside {bounds}")
-        lines = [f"{head}{len(f.gains)} {what}, best first"
-                 f" (K_I ranges: every K_I listed gives the same MNF and TSD):",
-                 f"  {'K_P (N s/m)':>12} {'K_I (N/m)':>14} {'MNF (N)':>10} {'TSD (m)':>11} "
-                 f"{'margin':>7}"]
+        what = (
+            f"robust Pareto-optimal gain pair(s) whose worst case over {members} plants "
+            f"lies inside {bounds}"
+            if robust
+            else f"Pareto-optimal gain pair(s) inside {bounds}"
+        )
+        lines = [
+            f"{head}{len(f.gains)} {what}, best first"
+            f" (K_I ranges: every K_I listed gives the same MNF and TSD):",
+            f"  {'K_P (N s/m)':>12} {'K_I (N/m)':>14} {'MNF (N)':>10} {'TSD (m)':>11} "
+            f"{'margin':>7}",
+        ]
         # Said in the output itself: the column is not a standard term (issue 24).
-        legend = ("  margin = max(MNF / max_force, TSD / max_slip), the larger share of a "
-                  "budget the pair uses")
+        legend = (
+            "  margin = max(MNF / max_force, TSD / max_slip), the larger share of a "
+            "budget the pair uses"
+        )
         for g, kis in rows[:limit]:
             ki = f"{kis[0]:g}" if len(kis) == 1 else f"{kis[0]:g}-{kis[-1]:g} ({len(kis)})"
-            lines.append(f"  {g['kp']:12g} {ki:>14} {g['mnf']:10.6g} {g['tsd']:11.6g} "
-                         f"{g['margin']:7.3f}")
+            lines.append(
+                f"  {g['kp']:12g} {ki:>14} {g['mnf']:10.6g} {g['tsd']:11.6g} {g['margin']:7.3f}"
+            )
         if limit is not None and len(rows) > limit:
             lines.append(f"  ... and {len(rows) - limit} more rows (--limit 0 lists all)")
         lines.append(legend)
@@ -120,19 +140,23 @@ def describe(f: Feasibility, title: str = "", *, limit: int | None = None,
     lines = [
         f"{head}slip suppression is impossible for this set ({members} plants) with "
         f"{bounds}: the worst cases of the robust Pareto front miss the feasible rectangle."
-        if robust else
-        f"{head}slip suppression is impossible for {bounds}: the Pareto front misses the "
+        if robust
+        else f"{head}slip suppression is impossible for {bounds}: the Pareto front misses the "
         f"feasible rectangle.",
         f"  closest point: K_P = {n['kp']:g} N s/m, K_I = {n['ki']:g} N/m with MNF "
         f"{n['mnf']:.4g} N and TSD {n['tsd']:.4g} m; both bounds would have to grow "
         f"x{f.scale:.3g}.",
     ]
-    lines.append(f"  with TSD <= {f.max_slip:g} m the front needs MNF >= {f.force_needed:.4g} N"
-                 if f.force_needed is not None else
-                 f"  no gain pair on the grid reaches TSD <= {f.max_slip:g} m")
-    lines.append(f"  with MNF <= {f.max_force:g} N the front slips at least "
-                 f"TSD = {f.slip_needed:.4g} m" if f.slip_needed is not None else
-                 f"  every gain pair on the grid needs MNF > {f.max_force:g} N")
+    lines.append(
+        f"  with TSD <= {f.max_slip:g} m the front needs MNF >= {f.force_needed:.4g} N"
+        if f.force_needed is not None
+        else f"  no gain pair on the grid reaches TSD <= {f.max_slip:g} m"
+    )
+    lines.append(
+        f"  with MNF <= {f.max_force:g} N the front slips at least TSD = {f.slip_needed:.4g} m"
+        if f.slip_needed is not None
+        else f"  every gain pair on the grid needs MNF > {f.max_force:g} N"
+    )
     return "\n".join(lines)
 
 
@@ -169,7 +193,13 @@ def analyse_fronts(rows, *, max_force: float, max_slip: float, controller=None, 
     for (case, lab, ctrl), sel in groups.items():
         if (controller is not None and ctrl != controller) or (label is not None and lab != label):
             continue
-        f = analyse([r["kp"] for r in sel], [r["ki"] for r in sel], [r["mnf"] for r in sel],
-                    [r["tsd"] for r in sel], max_force=max_force, max_slip=max_slip)
+        f = analyse(
+            [r["kp"] for r in sel],
+            [r["ki"] for r in sel],
+            [r["mnf"] for r in sel],
+            [r["tsd"] for r in sel],
+            max_force=max_force,
+            max_slip=max_slip,
+        )
         out.append(({"case": case, "label": lab, "controller": ctrl}, f))
     return out

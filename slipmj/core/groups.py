@@ -42,8 +42,9 @@ class Group:
     @classmethod
     def of(cls, case: Case, controller: Controller, result: RunResult) -> Group:
         """The group of ``result``, its Pareto front (MNF and TSD minimised) computed."""
-        return cls(case, controller, result,
-                   pareto_front(np.column_stack([result.mnf, result.tsd])))
+        return cls(
+            case, controller, result, pareto_front(np.column_stack([result.mnf, result.tsd]))
+        )
 
     @property
     def label(self) -> str:

@@ -135,30 +135,62 @@ class Plant:
     """
 
     mass: float = _field(NOMINAL_MASS, "kg", "body mass m", low=0, low_open=True, symbol="$m$")
-    gravity: float = _field(NOMINAL_GRAVITY, "m/s^2", "gravitational acceleration g", low=0,
-                            symbol="$g$")
-    mu: float = _field(NOMINAL_MU, "", "sliding friction coefficient", low=0, low_open=True,
-                       symbol=r"$\mu$")
-    mu_static: float = _field(NOMINAL_MU_STATIC, "", "static friction coefficient (>= mu)",
-                              low=0, low_open=True, symbol=r"$\mu_{st}$")
-    friction: str = _field(FRICTION_LAWS[0], "", "friction law: coulomb (the paper's), or "
-                           "stribeck (mu falls from mu_static to mu over v_stribeck)",
-                           choices=FRICTION_LAWS, symbol="friction")
-    v_stribeck: float = _field(DEFAULT_V_STRIBECK, "m/s", "Stribeck velocity of the "
-                               "stribeck law", low=0, low_open=True, symbol="$v_s$")
-    viscous: float = _field(0.0, "N s/m", "viscous friction coefficient sigma_2, any law",
-                            low=0, symbol=r"$\sigma_2$")
+    gravity: float = _field(
+        NOMINAL_GRAVITY, "m/s^2", "gravitational acceleration g", low=0, symbol="$g$"
+    )
+    mu: float = _field(
+        NOMINAL_MU, "", "sliding friction coefficient", low=0, low_open=True, symbol=r"$\mu$"
+    )
+    mu_static: float = _field(
+        NOMINAL_MU_STATIC,
+        "",
+        "static friction coefficient (>= mu)",
+        low=0,
+        low_open=True,
+        symbol=r"$\mu_{st}$",
+    )
+    friction: str = _field(
+        FRICTION_LAWS[0],
+        "",
+        "friction law: coulomb (the paper's), or "
+        "stribeck (mu falls from mu_static to mu over v_stribeck)",
+        choices=FRICTION_LAWS,
+        symbol="friction",
+    )
+    v_stribeck: float = _field(
+        DEFAULT_V_STRIBECK,
+        "m/s",
+        "Stribeck velocity of the stribeck law",
+        low=0,
+        low_open=True,
+        symbol="$v_s$",
+    )
+    viscous: float = _field(
+        0.0, "N s/m", "viscous friction coefficient sigma_2, any law", low=0, symbol=r"$\sigma_2$"
+    )
     v0: float = _field(NOMINAL_V0, "m/s", "initial slip velocity", low=0, symbol="$v_0$")
     disturbance: float = _field(0.0, "N", "constant extra force along the slip", symbol="$f_d$")
-    tau: float = _field(0.0, "s", "actuator time constant T_act; 0 = ideal actuator", low=0,
-                        symbol="$T_{act}$")
-    lag_start: str = _field(LAG_STARTS[0], "", "applied force at t = 0 with lag: zero, or "
-                            "the first command", choices=LAG_STARTS, symbol="lag start")
-    noise_psd: float = _field(0.0, "(m/s)^2/Hz",
-                              "velocity-sensor noise PSD (paper: 1e-5, 1e-4)", low=0,
-                              symbol="PSD")
-    noise_dt: float = _field(DEFAULT_NOISE_DT, "s", "sample (hold) time of the noise", low=0,
-                             low_open=True, symbol=r"$T_s$")
+    tau: float = _field(
+        0.0, "s", "actuator time constant T_act; 0 = ideal actuator", low=0, symbol="$T_{act}$"
+    )
+    lag_start: str = _field(
+        LAG_STARTS[0],
+        "",
+        "applied force at t = 0 with lag: zero, or the first command",
+        choices=LAG_STARTS,
+        symbol="lag start",
+    )
+    noise_psd: float = _field(
+        0.0, "(m/s)^2/Hz", "velocity-sensor noise PSD (paper: 1e-5, 1e-4)", low=0, symbol="PSD"
+    )
+    noise_dt: float = _field(
+        DEFAULT_NOISE_DT,
+        "s",
+        "sample (hold) time of the noise",
+        low=0,
+        low_open=True,
+        symbol=r"$T_s$",
+    )
     seed: int = _field(0, "", "seed of the noise generator", low=0, integer=True, symbol="seed")
 
     def __post_init__(self):
@@ -186,7 +218,7 @@ class Plant:
         """Friction force while sliding at ``speed`` >= 0 (m/s) under ``normal`` (N), N."""
         mu = self.mu
         if self.friction == "stribeck":
-            mu = mu + (self.mu_static - mu) * np.exp(-(np.asarray(speed) / self.v_stribeck) ** 2)
+            mu = mu + (self.mu_static - mu) * np.exp(-((np.asarray(speed) / self.v_stribeck) ** 2))
         return mu * normal + self.viscous * speed
 
     @property

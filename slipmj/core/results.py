@@ -85,8 +85,10 @@ class RunResult:
         series: dict[str, Any] = {}
         if self.t is not None:
             series = {"t": self.t, **{k: getattr(self, k)[idx] for k in self.SERIES[1:]}}
-        extras = {k: (np.asarray(v)[idx] if self._per_simulation(v) else v)
-                  for k, v in self.extras.items()}
+        extras = {
+            k: (np.asarray(v)[idx] if self._per_simulation(v) else v)
+            for k, v in self.extras.items()
+        }
         return dataclasses.replace(self, **rows, **series, extras=extras)
 
     @classmethod
@@ -102,20 +104,26 @@ class RunResult:
         first = results[0]
         for r in results[1:]:
             if r.controller != first.controller or r.duration != first.duration:
-                raise ValueError(f"concat: expected one controller and duration, got "
-                                 f"{first.controller.name} {first.duration:g} s and "
-                                 f"{r.controller.name} {r.duration:g} s")
+                raise ValueError(
+                    f"concat: expected one controller and duration, got "
+                    f"{first.controller.name} {first.duration:g} s and "
+                    f"{r.controller.name} {r.duration:g} s"
+                )
             if (r.t is None) != (first.t is None) or (
-                    r.t is not None and not np.array_equal(r.t, np.asarray(first.t))):
+                r.t is not None and not np.array_equal(r.t, np.asarray(first.t))
+            ):
                 raise ValueError("concat: expected the same recorded times in every result")
         if len(results) == 1:
             return first
-        rows: dict[str, Any] = {k: np.concatenate([getattr(r, k) for r in results])
-                                for k in cls.METRICS}
+        rows: dict[str, Any] = {
+            k: np.concatenate([getattr(r, k) for r in results]) for k in cls.METRICS
+        }
         series: dict[str, Any] = {}
         if first.t is not None:
-            series = {"t": first.t, **{k: np.concatenate([getattr(r, k) for r in results])
-                                       for k in cls.SERIES[1:]}}
+            series = {
+                "t": first.t,
+                **{k: np.concatenate([getattr(r, k) for r in results]) for k in cls.SERIES[1:]},
+            }
         extras = {}
         for k, v in first.extras.items():
             if not all(k in r.extras for r in results):
@@ -140,8 +148,9 @@ class RunResult:
         out["method"] = np.array(self.method)
         out["duration"] = np.array(float(self.duration))
         out["controller"] = np.array(self.controller.name)
-        out["controller_params"] = np.array(json.dumps(self.controller.params.thaw(),
-                                                       sort_keys=True))
+        out["controller_params"] = np.array(
+            json.dumps(self.controller.params.thaw(), sort_keys=True)
+        )
         for k, v in self.extras.items():
             out[self.EXTRA + k] = np.asarray(v)
         return out
@@ -149,6 +158,7 @@ class RunResult:
     @classmethod
     def from_arrays(cls, arrays: Mapping[str, np.ndarray]) -> RunResult:
         """The RunResult of :meth:`to_arrays`' dict (KeyError names a missing array)."""
+
         def text(key):
             return str(np.asarray(arrays[key]).item())
 
@@ -156,10 +166,11 @@ class RunResult:
         for k, v in arrays.items():
             if k.startswith(cls.EXTRA):  # a 0-d array was a plain scalar (a step, a name)
                 v = np.asarray(v)
-                extras[k[len(cls.EXTRA):]] = v.item() if v.ndim == 0 else v
+                extras[k[len(cls.EXTRA) :]] = v.item() if v.ndim == 0 else v
         controller = Controller(text("controller"), json.loads(text("controller_params")))
         return cls(
-            controller=controller, method=text("method"),
+            controller=controller,
+            method=text("method"),
             duration=float(np.asarray(arrays["duration"])),
             **{k: np.asarray(arrays[k]) for k in cls.METRICS},
             **{k: np.asarray(arrays[k]) for k in cls.SERIES if k in arrays},

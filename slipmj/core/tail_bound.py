@@ -52,8 +52,9 @@ def applies(*, monotonic: bool, tau, viscous, stribeck, noise_psd: float) -> np.
     no lag (``tau`` == 0 s), Coulomb friction (``stribeck`` False) without a viscous term
     (``viscous`` == 0 N s/m), no noise (``noise_psd`` == 0). K_I > 0 is
     :func:`pi_tail`'s to check."""
-    tau, viscous, stribeck = np.broadcast_arrays(np.asarray(tau, float), np.asarray(viscous, float),
-                                                 np.asarray(stribeck, bool))
+    tau, viscous, stribeck = np.broadcast_arrays(
+        np.asarray(tau, float), np.asarray(viscous, float), np.asarray(stribeck, bool)
+    )
     if monotonic or noise_psd != 0:
         return np.zeros(tau.shape, bool)
     return (tau == 0.0) & (viscous == 0.0) & ~stribeck
@@ -81,7 +82,8 @@ def pi_will_not_stop(kp, ki, mass, mu, drive, integral, velocity) -> np.ndarray:
     ``(n,)`` bool: over-damped with margin and its fast mode gone (module doc). Same
     arguments as :func:`pi_tail`."""
     kp, ki, mass, mu, drive, h, v = np.broadcast_arrays(
-        *(np.asarray(a, dtype=float) for a in (kp, ki, mass, mu, drive, integral, velocity)))
+        *(np.asarray(a, dtype=float) for a in (kp, ki, mass, mu, drive, integral, velocity))
+    )
     with np.errstate(divide="ignore", invalid="ignore"):
         s_fast, s_slow, disc = pi_modes(kp, ki, mass, mu)
         stiffness = mu * ki  # N/m
@@ -114,7 +116,8 @@ def pi_tail(kp, ki, mass, mu, drive, integral, velocity) -> tuple[np.ndarray, np
       force the PI law can still command (N); ``inf`` where K_I <= 0 (no equilibrium).
     """
     kp, ki, mass, mu, drive, h, v = np.broadcast_arrays(
-        *(np.asarray(a, dtype=float) for a in (kp, ki, mass, mu, drive, integral, velocity)))
+        *(np.asarray(a, dtype=float) for a in (kp, ki, mass, mu, drive, integral, velocity))
+    )
     with np.errstate(divide="ignore", invalid="ignore"):
         stiffness = mu * ki  # N/m, the friction's spring about h*
         e = h - drive / stiffness

@@ -31,17 +31,23 @@ def build_user(name: str, params: dict, kp, ki) -> CheckedController:
     """The user's class ``name`` built for gains ``kp``, ``ki`` (each ``(n,)``) as
     ``Class(kp=..., ki=..., **params)``, wrapped in :class:`CheckedController`."""
     cls = load_class(name)
-    kp, ki = (np.array(g, dtype=float) for g in np.broadcast_arrays(
-        np.atleast_1d(np.asarray(kp, float)), np.atleast_1d(np.asarray(ki, float))))
+    kp, ki = (
+        np.array(g, dtype=float)
+        for g in np.broadcast_arrays(
+            np.atleast_1d(np.asarray(kp, float)), np.atleast_1d(np.asarray(ki, float))
+        )
+    )
     try:
         with user_code(name, "__init__"):
             obj = cls(kp=kp.copy(), ki=ki.copy(), **params)
     except ControllerError as err:
         if not isinstance(err.__cause__, TypeError):
             raise
-        raise InputError(f"controller: {name}: cannot be built as "
-                         f"{cls.__name__}(kp=..., ki=..., **params): "
-                         f"{one_line(err.__cause__)}") from None
+        raise InputError(
+            f"controller: {name}: cannot be built as "
+            f"{cls.__name__}(kp=..., ki=..., **params): "
+            f"{one_line(err.__cause__)}"
+        ) from None
     return CheckedController(obj, name, kp, ki)
 
 
@@ -70,8 +76,9 @@ class user_code:  # noqa: N801 - used as a context manager, like contextlib's
         if err is None or isinstance(err, (SlipmjError, KeyboardInterrupt)):
             return
         if isinstance(err, SystemExit):
-            what = f"called sys.exit({err.code!r}) (a controller returns forces; it " \
-                   "cannot end slipmj)"
+            what = (
+                f"called sys.exit({err.code!r}) (a controller returns forces; it cannot end slipmj)"
+            )
         elif isinstance(err, Exception):
             text = one_line(err)
             what = f"raised {type(err).__name__}" + (f": {text}" if text else "")
@@ -84,16 +91,20 @@ def load_class(name: str):
     """The class named ``file.py:ClassName`` or ``module:ClassName``; InputError if not."""
     where, sep, cls_name = name.rpartition(":")
     if not sep or not where or not cls_name.isidentifier():
-        raise InputError(f"controller: expected path/to/file.py:ClassName or "
-                         f"package.module:ClassName, got {name!r}")
+        raise InputError(
+            f"controller: expected path/to/file.py:ClassName or "
+            f"package.module:ClassName, got {name!r}"
+        )
     module = _load_file(where) if where.endswith(".py") else _import(where)
     cls = getattr(module, cls_name, None)
     if not inspect.isclass(cls):
         raise InputError(f"controller: {where} has no class {cls_name!r}")
     for method, signature in (("reset", "reset(velocity)"), ("step", "step(velocity, dt)")):
         if not callable(getattr(cls, method, None)):
-            raise InputError(f"controller: {cls_name} has no method {signature} "
-                             "(see slipmj.core.controllers.SlipController)")
+            raise InputError(
+                f"controller: {cls_name} has no method {signature} "
+                "(see slipmj.core.controllers.SlipController)"
+            )
     return cls
 
 
@@ -102,8 +113,7 @@ def _load_file(path: str):
     if not file.is_file():
         what = "no such file" if not file.exists() else "not a regular file"
         raise InputError(f"controller: {path}: {what}")
-    key = "slipmj_user_controller_" + hashlib.sha256(
-        str(file.resolve()).encode()).hexdigest()[:12]
+    key = "slipmj_user_controller_" + hashlib.sha256(str(file.resolve()).encode()).hexdigest()[:12]
     if key in sys.modules:
         return sys.modules[key]
     spec = importlib.util.spec_from_file_location(key, file)
@@ -135,8 +145,11 @@ def _loading(where: str, *, imports_pass: bool):
         cause = err.__cause__
         if imports_pass and isinstance(cause, ImportError):
             raise cause from None
-        why = (f"it calls sys.exit({cause.code!r})" if isinstance(cause, SystemExit) else
-               f"{type(cause).__name__}: {one_line(cause)}")
+        why = (
+            f"it calls sys.exit({cause.code!r})"
+            if isinstance(cause, SystemExit)
+            else f"{type(cause).__name__}: {one_line(cause)}"
+        )
         raise InputError(f"controller: {where}: cannot be loaded ({why})") from cause
 
 
@@ -155,16 +168,22 @@ class CheckedController:
         try:
             force = np.asarray(force, dtype=float)
         except (TypeError, ValueError):
-            raise InputError(f"controller: {self.name}.{method} returned "
-                             f"{type(force).__name__}, expected a float array of shape "
-                             f"({self.n},)") from None
+            raise InputError(
+                f"controller: {self.name}.{method} returned "
+                f"{type(force).__name__}, expected a float array of shape "
+                f"({self.n},)"
+            ) from None
         if force.shape != (self.n,):
-            raise InputError(f"controller: {self.name}.{method} returned shape "
-                             f"{force.shape}, expected ({self.n},): one force per simulation")
+            raise InputError(
+                f"controller: {self.name}.{method} returned shape "
+                f"{force.shape}, expected ({self.n},): one force per simulation"
+            )
         if not np.all(np.isfinite(force)):
             bad = int(np.sum(~np.isfinite(force)))
-            raise SimulationError(f"controller: {self.name}.{method} returned a non-finite "
-                                  f"force for {bad} of {self.n} simulation(s)")
+            raise SimulationError(
+                f"controller: {self.name}.{method} returned a non-finite "
+                f"force for {bad} of {self.n} simulation(s)"
+            )
         return force
 
     def reset(self, velocity) -> np.ndarray:

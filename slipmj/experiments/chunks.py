@@ -69,9 +69,12 @@ def plan(exp: Experiment) -> list[Chunk]:
         gripper = exp.gripper_settings()
         scene = gripper.scene if gripper is not None and exp.scene is not None else None
         named = () if scene is None else (scene,)  # the bar: the calls as they always were
-        model = {"files": simulation.mujoco_model_digest(*named),
-                 "timestep": exp.dt or (gripper and gripper.timestep)
-                 or simulation.mujoco_timestep(*named)}
+        model = {
+            "files": simulation.mujoco_model_digest(*named),
+            "timestep": exp.dt
+            or (gripper and gripper.timestep)
+            or simulation.mujoco_timestep(*named),
+        }
         if gripper is not None:  # a file that names none keeps its old keys
             model["gripper"] = {"finger_mass": gripper.finger_mass, "contact": gripper.contact}
     for case in exp.cases():
@@ -113,12 +116,24 @@ def estimate_run(exp: Experiment) -> Estimate:
         for controller in exp.controllers:
             for count, n in sizes:
                 if count and n:
-                    one = simulation.estimate(exp.backend, n, case.plant, exp.duration,
-                                              record=record, method=exp.method, dt=exp.dt,
-                                              ki=ki, controller=controller)
+                    one = simulation.estimate(
+                        exp.backend,
+                        n,
+                        case.plant,
+                        exp.duration,
+                        record=record,
+                        method=exp.method,
+                        dt=exp.dt,
+                        ki=ki,
+                        controller=controller,
+                    )
                     first = est.what or one.what
-                    est = est.then(Estimate(first, count * one.seconds, one.memory_bytes,
-                                            count * one.disk_bytes), first)
+                    est = est.then(
+                        Estimate(
+                            first, count * one.seconds, one.memory_bytes, count * one.disk_bytes
+                        ),
+                        first,
+                    )
     disk = _DISK_PER_SIMULATION * total
     if record:  # the series, in the parts and in timeseries.npz
         disk += 2 * 3 * FLOAT * total * (int(exp.duration / RECORD_DT) + 1)
@@ -128,8 +143,9 @@ def estimate_run(exp: Experiment) -> Estimate:
     if len(exp.controllers) > 1:
         grid += f" x {len(exp.controllers)} controllers"
     what = f"{exp.source}: {grid} = {total:,} simulations, in chunks of {est.what},"
-    return Estimate(what, est.seconds, est.memory_bytes + _MEMORY_PER_SIMULATION * total,
-                    est.disk_bytes + disk)
+    return Estimate(
+        what, est.seconds, est.memory_bytes + _MEMORY_PER_SIMULATION * total, est.disk_bytes + disk
+    )
 
 
 def verify_part(exp: Experiment, chunk: Chunk, part: dict, kp, ki) -> str | None:
@@ -148,8 +164,10 @@ def verify_part(exp: Experiment, chunk: Chunk, part: dict, kp, ki) -> str | None
         a = part[k]
         if a.shape != (n,) or a.dtype.kind not in "fiub":
             return f"holds {a.shape} {a.dtype} values of {k}, expected {n} numbers"
-    if not (np.array_equal(part["kp"], kp[chunk.start:chunk.stop])
-            and np.array_equal(part["ki"], ki[chunk.start:chunk.stop])):
+    if not (
+        np.array_equal(part["kp"], kp[chunk.start : chunk.stop])
+        and np.array_equal(part["ki"], ki[chunk.start : chunk.stop])
+    ):
         return "its gains are not the chunk's"
     diverged = part["diverged"].astype(bool)
     for k in ("mnf", "tsd"):
@@ -169,10 +187,19 @@ def compute(exp: Experiment, chunk: Chunk, progress=None, nthread: int | None = 
     runs on a pool's worker too."""
     kp, ki = exp.gains()
     result = simulation.simulate(
-        exp.backend, chunk.controller, kp[chunk.start:chunk.stop], ki[chunk.start:chunk.stop],
-        chunk.case.plant, exp.duration, record=_records(exp), method=exp.method, dt=exp.dt,
-        progress=progress, force=True,  # the whole run was checked by estimate_run
-        nthread=nthread, gripper=exp.gripper_settings(),
+        exp.backend,
+        chunk.controller,
+        kp[chunk.start : chunk.stop],
+        ki[chunk.start : chunk.stop],
+        chunk.case.plant,
+        exp.duration,
+        record=_records(exp),
+        method=exp.method,
+        dt=exp.dt,
+        progress=progress,
+        force=True,  # the whole run was checked by estimate_run
+        nthread=nthread,
+        gripper=exp.gripper_settings(),
     )
     return result.to_arrays()
 
@@ -183,6 +210,10 @@ def groups(exp: Experiment, chunks: list[Chunk], parts: list[dict]) -> list[Grou
     by: dict[tuple, list] = {}
     for chunk, part in zip(chunks, parts):
         by.setdefault((chunk.case.index, chunk.controller), []).append(part)
-    return [Group.of(case, ctrl, RunResult.concat([RunResult.from_arrays(p)
-                                                   for p in by[(case.index, ctrl)]]))
-            for case in exp.cases() for ctrl in exp.controllers]
+    return [
+        Group.of(
+            case, ctrl, RunResult.concat([RunResult.from_arrays(p) for p in by[(case.index, ctrl)]])
+        )
+        for case in exp.cases()
+        for ctrl in exp.controllers
+    ]

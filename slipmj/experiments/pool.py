@@ -72,43 +72,52 @@ class DaskPool:
     #: One MuJoCo thread per task: the cluster's parallelism is its workers.
     nthread = 1
 
-    def __init__(self, *, address: str | None = None, workers: int | None = None,
-                 timeout: float = 30.0):
+    def __init__(
+        self, *, address: str | None = None, workers: int | None = None, timeout: float = 30.0
+    ):
         if (address is None) == (workers is None):
             raise InputError("pool: expected a scheduler address or a number of workers")
         try:
             from dask.distributed import Client, LocalCluster
         except ImportError:
-            raise UnavailableError("running on a Dask cluster needs dask.distributed: pip "
-                                   "install 'slipmj[distributed]'") from None
+            raise UnavailableError(
+                "running on a Dask cluster needs dask.distributed: pip "
+                "install 'slipmj[distributed]'"
+            ) from None
         self._cluster = None
         if address is not None:
             check_scheduler(address, timeout=min(timeout, PROBE_TIMEOUT))
         else:
             most = MAX_WORKERS_PER_CORE * (os.cpu_count() or 1)
             if workers is None or not 1 <= workers <= most:
-                raise InputError(f"workers: expected a number from 1 to {most} ("
-                                 f"{MAX_WORKERS_PER_CORE} per core of this machine), got "
-                                 f"{workers}")
+                raise InputError(
+                    f"workers: expected a number from 1 to {most} ("
+                    f"{MAX_WORKERS_PER_CORE} per core of this machine), got "
+                    f"{workers}"
+                )
         try:
             if address is not None:
                 self.client = Client(address, timeout=timeout)
             else:
-                self._cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
-                                             processes=True, dashboard_address=None)
+                self._cluster = LocalCluster(
+                    n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+                )
                 self.client = Client(self._cluster)
         except Exception as err:  # noqa: BLE001 - whatever Dask raises (timeouts are OSError)
             self.close()
             reason = " ".join(str(err).split()) or type(err).__name__
-            raise UnavailableError(f"cannot reach the Dask scheduler at {address}: "
-                                   f"{reason}") from None
+            raise UnavailableError(
+                f"cannot reach the Dask scheduler at {address}: {reason}"
+            ) from None
         self.address = address
 
     def run(self, fn: Callable, tasks: Sequence[tuple]) -> Iterator[tuple[int, object]]:
         from dask.distributed import as_completed
 
-        futures = {self.client.submit(fn, *args, pure=False, retries=TASK_RETRIES): i
-                   for i, args in enumerate(tasks)}
+        futures = {
+            self.client.submit(fn, *args, pure=False, retries=TASK_RETRIES): i
+            for i, args in enumerate(tasks)
+        }
         try:
             for future in as_completed(futures):
                 yield futures[future], future.result()
@@ -147,15 +156,18 @@ def check_scheduler(address: str, *, timeout: float = PROBE_TIMEOUT) -> None:
     if not sep:
         scheme, rest = "tcp", address
     if scheme not in SCHEMES:
-        raise InputError(f"--scheduler {address}: unknown protocol {scheme!r} (expected "
-                         f"tcp://HOST:PORT; Dask also speaks {', '.join(SCHEMES[1:])})")
+        raise InputError(
+            f"--scheduler {address}: unknown protocol {scheme!r} (expected "
+            f"tcp://HOST:PORT; Dask also speaks {', '.join(SCHEMES[1:])})"
+        )
     if scheme != "tcp":
         return
     host, colon, port = rest.rpartition(":")
     host = host.strip("[]")  # [::1]:8786
     if not colon or not host or not port.isdigit() or not 0 < int(port) < 65536:
-        raise InputError(f"--scheduler {address}: expected tcp://HOST:PORT (a port from 1 "
-                         "to 65535)")
+        raise InputError(
+            f"--scheduler {address}: expected tcp://HOST:PORT (a port from 1 to 65535)"
+        )
     where = f"the Dask scheduler at {address}"
     received = [0]  # bytes the peer sent, for the message
     try:
@@ -163,15 +175,18 @@ def check_scheduler(address: str, *, timeout: float = PROBE_TIMEOUT) -> None:
             conn.settimeout(timeout)
             greeting = _read_greeting(conn, received)
     except TimeoutError:
-        said = (f"sent {received[0]} byte(s), then nothing more," if received[0] else
-                "said nothing")
-        raise UnavailableError(f"{where} {said} within {timeout:g} s (a Dask scheduler "
-                               "greets at once): is it a Dask scheduler?") from None
+        said = f"sent {received[0]} byte(s), then nothing more," if received[0] else "said nothing"
+        raise UnavailableError(
+            f"{where} {said} within {timeout:g} s (a Dask scheduler "
+            "greets at once): is it a Dask scheduler?"
+        ) from None
     except OSError as err:
         raise UnavailableError(f"cannot reach {where}: {err.strerror or err}") from None
     if greeting is None:
-        raise UnavailableError(f"{where} does not speak Dask's protocol (it answered "
-                               "something else): is it a Dask scheduler?")
+        raise UnavailableError(
+            f"{where} does not speak Dask's protocol (it answered "
+            "something else): is it a Dask scheduler?"
+        )
 
 
 def _read_greeting(conn: socket.socket, received: list[int]) -> dict | None:
@@ -197,7 +212,7 @@ def _read_greeting(conn: socket.socket, received: list[int]) -> dict | None:
     try:
         import msgpack  # type: ignore[import-untyped]  # Dask's own dependency
 
-        message = msgpack.unpackb(body[start:start + lengths[0]], raw=False)
+        message = msgpack.unpackb(body[start : start + lengths[0]], raw=False)
     except Exception:  # noqa: BLE001 - any failure to decode means "not Dask"
         return None
     if not isinstance(message, dict) or not {"compression", "python"} <= set(message):

@@ -42,12 +42,15 @@ def figures(exp: Experiment, groups: Sequence[Group], folder: RunFolder) -> list
     from slipmj.experiments import robust_run
     from slipmj.figures import experiment as figures_of
 
-    return [*figures_of.draw(exp, groups, folder.figures_dir),
-            *robust_run.draw(exp, groups, folder.figures_dir)]
+    return [
+        *figures_of.draw(exp, groups, folder.figures_dir),
+        *robust_run.draw(exp, groups, folder.figures_dir),
+    ]
 
 
-def snapshots(exp: Experiment, folder: RunFolder, *, reuse: bool,
-              gl_error: UnavailableError | None = None) -> list[Path]:
+def snapshots(
+    exp: Experiment, folder: RunFolder, *, reuse: bool, gl_error: UnavailableError | None = None
+) -> list[Path]:
     """Renders the MuJoCo grasp of every (case, controller, gain pair) into snapshots/.
 
     Pictures are always of the MuJoCo model, whatever the experiment's backend. With
@@ -81,10 +84,20 @@ def snapshots(exp: Experiment, folder: RunFolder, *, reuse: bool,
                     written.extend(done)
                     continue
                 result = render.render_run(
-                    ctrl, kp, ki, case.plant, exp.duration, snap_dir, prefix=tag,
-                    cameras=exp.snapshots.cameras or None, width=exp.snapshots.width,
-                    height=exp.snapshots.height, beside=beside,
-                    timestep=exp.dt, settings=exp.gripper_settings())
+                    ctrl,
+                    kp,
+                    ki,
+                    case.plant,
+                    exp.duration,
+                    snap_dir,
+                    prefix=tag,
+                    cameras=exp.snapshots.cameras or None,
+                    width=exp.snapshots.width,
+                    height=exp.snapshots.height,
+                    beside=beside,
+                    timestep=exp.dt,
+                    settings=exp.gripper_settings(),
+                )
                 written.extend(result.snapshots)
     return written
 

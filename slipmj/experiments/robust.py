@@ -37,8 +37,14 @@ from slipmj.errors import InputError
 from slipmj.experiments.uncertainty import Member, UncertaintySet
 
 #: Columns of the worst case, as results.csv writes them after the nominal ones.
-WORST_COLUMNS = ("mnf_worst", "tsd_worst", "stops_all", "worst_member_mnf",
-                 "worst_member_tsd", "robust_pareto")
+WORST_COLUMNS = (
+    "mnf_worst",
+    "tsd_worst",
+    "stops_all",
+    "worst_member_mnf",
+    "worst_member_tsd",
+    "robust_pareto",
+)
 
 
 @dataclass(frozen=True)
@@ -80,25 +86,48 @@ class WorstCase:
         """The :data:`WORST_COLUMNS` as arrays ``(n,)``."""
         on_front = np.zeros(self.n, bool)
         on_front[self.front] = True
-        return {"mnf_worst": self.mnf_worst, "tsd_worst": self.tsd_worst,
-                "stops_all": self.stops_all, "worst_member_mnf": self.worst_member_mnf,
-                "worst_member_tsd": self.worst_member_tsd, "robust_pareto": on_front}
+        return {
+            "mnf_worst": self.mnf_worst,
+            "tsd_worst": self.tsd_worst,
+            "stops_all": self.stops_all,
+            "worst_member_mnf": self.worst_member_mnf,
+            "worst_member_tsd": self.worst_member_tsd,
+            "robust_pareto": on_front,
+        }
 
 
 def _name(controller) -> str:
     return str(getattr(controller, "value", controller))
 
 
-def run_member(controller, kp, ki, member: Member, duration: float = NOMINAL_DURATION, *,
-               method: Method | str = Method.AUTO, dt: float | None = None):
+def run_member(
+    controller,
+    kp,
+    ki,
+    member: Member,
+    duration: float = NOMINAL_DURATION,
+    *,
+    method: Method | str = Method.AUTO,
+    dt: float | None = None,
+):
     """One member's :class:`~slipmj.core.results.RunResult` over the gains (1-D model)."""
-    return simulation.simulate("1d", controller, kp, ki, member.plant, duration,
-                               method=method, dt=dt, force=True)
+    return simulation.simulate(
+        "1d", controller, kp, ki, member.plant, duration, method=method, dt=dt, force=True
+    )
 
 
-def worst_case(controller, kp, ki, members: UncertaintySet | tuple[Member, ...], duration:
-               float = NOMINAL_DURATION, *, method: Method | str = Method.AUTO,
-               dt: float | None = None, progress=None, run=run_member) -> WorstCase:
+def worst_case(
+    controller,
+    kp,
+    ki,
+    members: UncertaintySet | tuple[Member, ...],
+    duration: float = NOMINAL_DURATION,
+    *,
+    method: Method | str = Method.AUTO,
+    dt: float | None = None,
+    progress=None,
+    run=run_member,
+) -> WorstCase:
     """The worst case of every gain pair over ``members``, streamed member by member.
 
     Args:
@@ -133,8 +162,7 @@ def worst_case(controller, kp, ki, members: UncertaintySet | tuple[Member, ...],
         if progress is not None:
             progress(j + 1, len(members))
     front = pareto_front(np.column_stack([mnf, tsd]))
-    return WorstCase(_name(controller), kp, ki, mnf, tsd, stops, who_mnf, who_tsd, front,
-                     members)
+    return WorstCase(_name(controller), kp, ki, mnf, tsd, stops, who_mnf, who_tsd, front, members)
 
 
 @dataclass(frozen=True)
@@ -151,9 +179,17 @@ class MemberTable:
     stop_time: np.ndarray
 
 
-def member_table(controller, kp, ki, members, duration: float = NOMINAL_DURATION, *,
-                 method: Method | str = Method.AUTO, dt: float | None = None,
-                 run=run_member) -> MemberTable:
+def member_table(
+    controller,
+    kp,
+    ki,
+    members,
+    duration: float = NOMINAL_DURATION,
+    *,
+    method: Method | str = Method.AUTO,
+    dt: float | None = None,
+    run=run_member,
+) -> MemberTable:
     """Each member's MNF, TSD and stop time at the gains ``kp, ki`` (e.g. the robust front).
 
     A second, small pass: the worst-case pass keeps no member's metrics.
@@ -168,9 +204,15 @@ def member_table(controller, kp, ki, members, duration: float = NOMINAL_DURATION
         for k in ("mnf", "tsd", "stop_time"):
             cols[k].append(np.asarray(getattr(r, k), float))
     cat = {k: np.concatenate(v) if v else np.zeros(0) for k, v in cols.items()}
-    return MemberTable(cat["member"].astype(np.int64), cat["pair"].astype(np.int64),
-                       kp[cat["pair"].astype(np.int64)], ki[cat["pair"].astype(np.int64)],
-                       cat["mnf"], cat["tsd"], cat["stop_time"])
+    return MemberTable(
+        cat["member"].astype(np.int64),
+        cat["pair"].astype(np.int64),
+        kp[cat["pair"].astype(np.int64)],
+        ki[cat["pair"].astype(np.int64)],
+        cat["mnf"],
+        cat["tsd"],
+        cat["stop_time"],
+    )
 
 
 def force_needed(mnf, tsd, slips) -> np.ndarray:
@@ -211,8 +253,11 @@ def price_of_robustness(nominal_mnf, nominal_tsd, worst: WorstCase, slips) -> Pr
     """How much more force the robust choice needs than the nominal plant's, per slip
     bound in ``slips`` (m)."""
     slips = np.atleast_1d(np.asarray(slips, float))
-    return Price(slips, force_needed(nominal_mnf, nominal_tsd, slips),
-                 force_needed(worst.mnf_worst, worst.tsd_worst, slips))
+    return Price(
+        slips,
+        force_needed(nominal_mnf, nominal_tsd, slips),
+        force_needed(worst.mnf_worst, worst.tsd_worst, slips),
+    )
 
 
 def feasibility(worst: WorstCase, *, max_force: float, max_slip: float) -> Feasibility:
@@ -220,8 +265,14 @@ def feasibility(worst: WorstCase, *, max_force: float, max_slip: float) -> Feasi
     MNF <= ``max_force`` (N), TSD <= ``max_slip`` (m)
     (``describe(f, members=len(worst.members))`` says it in words)."""
     i = worst.front
-    return analyse(worst.kp[i], worst.ki[i], worst.mnf_worst[i], worst.tsd_worst[i],
-                   max_force=max_force, max_slip=max_slip)
+    return analyse(
+        worst.kp[i],
+        worst.ki[i],
+        worst.mnf_worst[i],
+        worst.tsd_worst[i],
+        max_force=max_force,
+        max_slip=max_slip,
+    )
 
 
 # -- a study of one controller over a set, as the robust figure shows it ----------------
@@ -258,31 +309,54 @@ class RobustStudy:
             return float(x) if np.isfinite(x) else None
 
         out = {
-            "controller": self.controller, "members": len(w.members), "pairs": w.n,
+            "controller": self.controller,
+            "members": len(w.members),
+            "pairs": w.n,
             "robust_front_pairs": int(w.front.size),
-            "chosen": {"kp": float(w.kp[i]), "ki": float(w.ki[i]),
-                       "mnf_nominal": float(self.nominal.mnf[i]),
-                       "tsd_nominal": float(self.nominal.tsd[i]),
-                       "mnf_worst": float(w.mnf_worst[i]), "tsd_worst": float(w.tsd_worst[i]),
-                       "worst_member_mnf": w.members[w.worst_member_mnf[i]].label,
-                       "worst_member_tsd": w.members[w.worst_member_tsd[i]].label},
-            "price": [{"max_slip": float(s), "force_nominal": num(n), "force_robust": num(r)}
-                      for s, n, r in zip(self.price.slip, self.price.nominal,
-                                         self.price.robust)],
+            "chosen": {
+                "kp": float(w.kp[i]),
+                "ki": float(w.ki[i]),
+                "mnf_nominal": float(self.nominal.mnf[i]),
+                "tsd_nominal": float(self.nominal.tsd[i]),
+                "mnf_worst": float(w.mnf_worst[i]),
+                "tsd_worst": float(w.tsd_worst[i]),
+                "worst_member_mnf": w.members[w.worst_member_mnf[i]].label,
+                "worst_member_tsd": w.members[w.worst_member_tsd[i]].label,
+            },
+            "price": [
+                {"max_slip": float(s), "force_nominal": num(n), "force_robust": num(r)}
+                for s, n, r in zip(self.price.slip, self.price.nominal, self.price.robust)
+            ],
             "extra_force_median_N": num(np.median(self.price.extra[ok])) if ok.any() else None,
             "ratio_median": num(np.median(self.price.ratio[ok])) if ok.any() else None,
         }
         if self.adaptive is not None:
             a = self.adaptive
             save = savings(self)
-            out["adaptive"] = {"name": a.name, "members": a.members, "beats_fixed": beats(self),
-                               "largest_saving": num(np.nanmax(save)) if
-                               np.isfinite(save).any() else None,
-                               "points": [{"kp": float(k), "ki": float(q), "mnf_worst": num(m),
-                                           "tsd_worst": num(t), "stops_all": bool(st),
-                                           "saving": num(sv)} for k, q, m, t, st, sv in
-                                          zip(a.worst.kp, a.worst.ki, a.worst.mnf_worst,
-                                              a.worst.tsd_worst, a.worst.stops_all, save)]}
+            out["adaptive"] = {
+                "name": a.name,
+                "members": a.members,
+                "beats_fixed": beats(self),
+                "largest_saving": num(np.nanmax(save)) if np.isfinite(save).any() else None,
+                "points": [
+                    {
+                        "kp": float(k),
+                        "ki": float(q),
+                        "mnf_worst": num(m),
+                        "tsd_worst": num(t),
+                        "stops_all": bool(st),
+                        "saving": num(sv),
+                    }
+                    for k, q, m, t, st, sv in zip(
+                        a.worst.kp,
+                        a.worst.ki,
+                        a.worst.mnf_worst,
+                        a.worst.tsd_worst,
+                        a.worst.stops_all,
+                        save,
+                    )
+                ],
+            }
         return out
 
 

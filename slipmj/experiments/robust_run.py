@@ -30,10 +30,12 @@ def add_worst_case(exp, groups) -> list:
     kp, ki = exp.gains()
     out = []
     for g in groups:
-        w = robust.worst_case(g.controller, kp, ki, uset, exp.duration, method=exp.method,
-                              dt=exp.dt)
-        result = dataclasses.replace(g.result,
-                                     extras={**g.result.extras, **robust_tables.worst_extras(w)})
+        w = robust.worst_case(
+            g.controller, kp, ki, uset, exp.duration, method=exp.method, dt=exp.dt
+        )
+        result = dataclasses.replace(
+            g.result, extras={**g.result.extras, **robust_tables.worst_extras(w)}
+        )
         out.append(dataclasses.replace(g, result=result))
     return out
 
@@ -42,25 +44,44 @@ def worst_of(exp, group) -> robust.WorstCase:
     """The :class:`~slipmj.experiments.robust.WorstCase` held in ``group``'s extras."""
     r, x = group.result, group.result.extras
     on_front = np.flatnonzero(np.asarray(x["robust_pareto"], bool))
-    front = on_front[np.lexsort((np.asarray(x["tsd_worst"])[on_front],
-                                 np.asarray(x["mnf_worst"])[on_front]))]
-    return robust.WorstCase(group.controller.name, r.kp, r.ki, np.asarray(x["mnf_worst"]),
-                            np.asarray(x["tsd_worst"]), np.asarray(x["stops_all"], bool),
-                            np.asarray(x["worst_member_mnf"], np.int64),
-                            np.asarray(x["worst_member_tsd"], np.int64), front,
-                            exp.uncertainty.members)
+    front = on_front[
+        np.lexsort((np.asarray(x["tsd_worst"])[on_front], np.asarray(x["mnf_worst"])[on_front]))
+    ]
+    return robust.WorstCase(
+        group.controller.name,
+        r.kp,
+        r.ki,
+        np.asarray(x["mnf_worst"]),
+        np.asarray(x["tsd_worst"]),
+        np.asarray(x["stops_all"], bool),
+        np.asarray(x["worst_member_mnf"], np.int64),
+        np.asarray(x["worst_member_tsd"], np.int64),
+        front,
+        exp.uncertainty.members,
+    )
 
 
 def write_tables(exp, folder, groups) -> list[str]:
     """Writes robust_pareto.csv and members.csv of ``groups`` (after
     :func:`add_worst_case`); returns their names."""
     worsts = [worst_of(exp, g) for g in groups]
-    pareto = "".join(robust_tables.robust_pareto_table(w, g.case.index, g.label, header=not k)
-                     for k, (g, w) in enumerate(zip(groups, worsts)))
-    members = "".join(robust_tables.members_table(w, exp.uncertainty, exp.duration,
-                                                  case=g.case.index, label=g.label,
-                                                  header=not k, method=exp.method, dt=exp.dt)
-                      for k, (g, w) in enumerate(zip(groups, worsts)))
+    pareto = "".join(
+        robust_tables.robust_pareto_table(w, g.case.index, g.label, header=not k)
+        for k, (g, w) in enumerate(zip(groups, worsts))
+    )
+    members = "".join(
+        robust_tables.members_table(
+            w,
+            exp.uncertainty,
+            exp.duration,
+            case=g.case.index,
+            label=g.label,
+            header=not k,
+            method=exp.method,
+            dt=exp.dt,
+        )
+        for k, (g, w) in enumerate(zip(groups, worsts))
+    )
     folder.write_table(robust_tables.ROBUST_PARETO, pareto)
     folder.write_table(robust_tables.MEMBERS, members)
     return [robust_tables.ROBUST_PARETO, robust_tables.MEMBERS]
@@ -78,14 +99,23 @@ def draw(exp, groups, fig_dir) -> list[Path]:
     for g in groups:
         w = worst_of(exp, g)
         i = robust.chosen_pair(w, bounds)
-        cloud = robust.member_table(g.controller, w.kp[i:i + 1], w.ki[i:i + 1],
-                                    exp.uncertainty, exp.duration, method=exp.method,
-                                    dt=exp.dt)
-        price = robust.price_of_robustness(g.result.mnf, g.result.tsd, w,
-                                           _slips(g.result.tsd, w.tsd_worst))
+        cloud = robust.member_table(
+            g.controller,
+            w.kp[i : i + 1],
+            w.ki[i : i + 1],
+            exp.uncertainty,
+            exp.duration,
+            method=exp.method,
+            dt=exp.dt,
+        )
+        price = robust.price_of_robustness(
+            g.result.mnf, g.result.tsd, w, _slips(g.result.tsd, w.tsd_worst)
+        )
         studies.append(robust.RobustStudy(g.controller.name, g.result, w, price, i, cloud))
     fig = build_robust(studies, title=f"{exp.name}: {exp.description}")
     return [save_figure(fig, Path(fig_dir) / f"{ROBUST_FIGURE}.png")]
+
+
 def _slips(*tsds) -> np.ndarray:
     """Slip bounds spanning the fronts' TSD range, log-spaced, m."""
     values = np.concatenate([np.asarray(t, float) for t in tsds])

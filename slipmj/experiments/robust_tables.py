@@ -44,42 +44,88 @@ def distinct_front(worst: robust.WorstCase) -> np.ndarray:
     return f[first]
 
 
-def robust_pareto_table(worst: robust.WorstCase, case: int = 0, label: str = "", *,
-                        header: bool = True) -> str:
+def robust_pareto_table(
+    worst: robust.WorstCase, case: int = 0, label: str = "", *, header: bool = True
+) -> str:
     """robust_pareto.csv text: the robust front by increasing worst MNF."""
     out = io.StringIO()
     w = csv.writer(out, lineterminator="\n")
     if header:
-        w.writerow(["case", "label", "controller", "rank", "kp", "ki", "mnf", "tsd", "stops_all",
-                    "worst_member_mnf", "worst_member_tsd", "members"])
+        w.writerow(
+            [
+                "case",
+                "label",
+                "controller",
+                "rank",
+                "kp",
+                "ki",
+                "mnf",
+                "tsd",
+                "stops_all",
+                "worst_member_mnf",
+                "worst_member_tsd",
+                "members",
+            ]
+        )
     f = worst.front
     n = f.size
     fixed = [[str(case)] * n, [label] * n, [worst.controller] * n, [str(k) for k in range(n)]]
-    cols = [column_texts(a[f]) for a in (worst.kp, worst.ki, worst.mnf_worst, worst.tsd_worst,
-                                         worst.stops_all, worst.worst_member_mnf,
-                                         worst.worst_member_tsd)]
+    cols = [
+        column_texts(a[f])
+        for a in (
+            worst.kp,
+            worst.ki,
+            worst.mnf_worst,
+            worst.tsd_worst,
+            worst.stops_all,
+            worst.worst_member_mnf,
+            worst.worst_member_tsd,
+        )
+    ]
     w.writerows(zip(*fixed, *cols, [str(len(worst.members))] * n))
     return out.getvalue()
 
 
-def members_table(worst: robust.WorstCase, uset: UncertaintySet, duration: float = 10.0,
-                  *, case: int = 0, label: str = "", header: bool = True, **run) -> str:
+def members_table(
+    worst: robust.WorstCase,
+    uset: UncertaintySet,
+    duration: float = 10.0,
+    *,
+    case: int = 0,
+    label: str = "",
+    header: bool = True,
+    **run,
+) -> str:
     """members.csv text: each member at the robust front's distinct points (a second
     pass over the members, at those pairs only)."""
     at = distinct_front(worst)
-    t = robust.member_table(worst.controller, worst.kp[at], worst.ki[at], uset, duration,
-                            **run)
+    t = robust.member_table(worst.controller, worst.kp[at], worst.ki[at], uset, duration, **run)
     keys = uset.keys
     out = io.StringIO()
     w = csv.writer(out, lineterminator="\n")
     if header:
-        w.writerow(["case", "label", "controller", "member", *(f"plant.{k}" for k in keys),
-                    "kp", "ki", "mnf", "tsd", "stop_time"])
+        w.writerow(
+            [
+                "case",
+                "label",
+                "controller",
+                "member",
+                *(f"plant.{k}" for k in keys),
+                "kp",
+                "ki",
+                "mnf",
+                "tsd",
+                "stop_time",
+            ]
+        )
     n = t.member.size
     values = np.array([[dict(m.values)[k] for k in keys] for m in uset.members]).reshape(
-        len(uset.members), len(keys))
+        len(uset.members), len(keys)
+    )
     fixed = [[str(case)] * n, [label] * n, [worst.controller] * n]
-    cols = [column_texts(a) for a in (t.member, *values[t.member].T, t.kp, t.ki, t.mnf, t.tsd,
-                                      t.stop_time)]
+    cols = [
+        column_texts(a)
+        for a in (t.member, *values[t.member].T, t.kp, t.ki, t.mnf, t.tsd, t.stop_time)
+    ]
     w.writerows(zip(*fixed, *cols))
     return out.getvalue()

@@ -76,9 +76,17 @@ def estimate(exp: Experiment) -> Estimate:
     return estimate_run(exp)
 
 
-def run_experiment(exp: Experiment, out_dir=None, *, progress=None, on_chunk=None,
-                   figures: bool = True, force: bool = False, wait: bool = False,
-                   pool=None) -> RunOutcome:
+def run_experiment(
+    exp: Experiment,
+    out_dir=None,
+    *,
+    progress=None,
+    on_chunk=None,
+    figures: bool = True,
+    force: bool = False,
+    wait: bool = False,
+    pool=None,
+) -> RunOutcome:
     """Computes every missing chunk of ``exp``, then writes the tables and figures.
 
     Args:
@@ -109,14 +117,24 @@ def run_experiment(exp: Experiment, out_dir=None, *, progress=None, on_chunk=Non
         if exp.sweep.method is SweepMethod.SEARCH:  # no grid; its batches run here
             from slipmj.experiments import search_run
 
-            return RunOutcome(folder.path, *search_run.run_locked(exp, folder, t0, progress,
-                                                                  figures))
-        return _run_locked(exp, folder, t0, progress, on_chunk, figures, gl_error,
-                           pool or SerialPool())
+            return RunOutcome(
+                folder.path, *search_run.run_locked(exp, folder, t0, progress, figures)
+            )
+        return _run_locked(
+            exp, folder, t0, progress, on_chunk, figures, gl_error, pool or SerialPool()
+        )
 
 
-def _run_locked(exp: Experiment, folder: RunFolder, t0: float, progress, on_chunk,
-                figures: bool, gl_error: UnavailableError | None, pool) -> RunOutcome:
+def _run_locked(
+    exp: Experiment,
+    folder: RunFolder,
+    t0: float,
+    progress,
+    on_chunk,
+    figures: bool,
+    gl_error: UnavailableError | None,
+    pool,
+) -> RunOutcome:
     config_text = exp.to_yaml()
     same_config = folder.recorded_sha256(CONFIG) == sha256(config_text.encode("utf-8"))
     todo = plan(exp)
@@ -139,17 +157,29 @@ def _run_locked(exp: Experiment, folder: RunFolder, t0: float, progress, on_chun
     if exp.kind is ExperimentKind.TIME_RESPONSE:
         folder.write_timeseries(tables.timeseries(groups))
         written.append(TIMESERIES)
-    info = {"name": exp.name, "backend": exp.backend.value, "pairs": sum(c.n for c in todo),
-            "chunks": len(todo), "computed_chunks": counts["computed"],
-            "reused_chunks": counts["reused"], "rejected_chunks": len(counts["rejected"]),
-            "rejected": counts["rejected"][:_REJECTED_LISTED]}
+    info = {
+        "name": exp.name,
+        "backend": exp.backend.value,
+        "pairs": sum(c.n for c in todo),
+        "chunks": len(todo),
+        "computed_chunks": counts["computed"],
+        "reused_chunks": counts["reused"],
+        "rejected_chunks": len(counts["rejected"]),
+        "rejected": counts["rejected"][:_REJECTED_LISTED],
+    }
 
     def finish(drawn: list[Path], snaps: list[Path]) -> float:
         seconds = time.perf_counter() - t0
         names = [p.relative_to(folder.path).as_posix() for p in (*drawn, *snaps)]
-        folder.write_run_info({**info, "seconds": round(seconds, 3),
-                               "figures": names[:len(drawn)], "snapshots": names[len(drawn):],
-                               "finished": time.strftime("%Y-%m-%dT%H:%M:%S")})
+        folder.write_run_info(
+            {
+                **info,
+                "seconds": round(seconds, 3),
+                "figures": names[: len(drawn)],
+                "snapshots": names[len(drawn) :],
+                "finished": time.strftime("%Y-%m-%dT%H:%M:%S"),
+            }
+        )
         folder.write_manifest([*written, *names, RUN_INFO])
         return seconds
 
@@ -157,12 +187,20 @@ def _run_locked(exp: Experiment, folder: RunFolder, t0: float, progress, on_chun
     drawn = products.figures(exp, groups, folder) if figures else []
     snaps = products.snapshots(exp, folder, reuse=same_config, gl_error=gl_error)
     seconds = finish(drawn, snaps) if drawn or snaps else time.perf_counter() - t0
-    return RunOutcome(folder.path, groups, counts["computed"], counts["reused"], seconds,
-                      drawn, len(counts["rejected"]))
+    return RunOutcome(
+        folder.path,
+        groups,
+        counts["computed"],
+        counts["reused"],
+        seconds,
+        drawn,
+        len(counts["rejected"]),
+    )
 
 
-def _parts(exp: Experiment, folder: RunFolder, todo: list[Chunk], progress, on_chunk,
-           pool) -> tuple[list[dict], dict]:
+def _parts(
+    exp: Experiment, folder: RunFolder, todo: list[Chunk], progress, on_chunk, pool
+) -> tuple[list[dict], dict]:
     """The part of every chunk: stored ones that verify, the others computed on ``pool``
     and stored as each finishes (an interrupted run resumes from them)."""
     kp, ki = exp.gains()
@@ -192,8 +230,15 @@ def _parts(exp: Experiment, folder: RunFolder, todo: list[Chunk], progress, on_c
             parts[i] = part
             advanced(chunk, False)
     missing = [i for i, part in enumerate(parts) if part is None]
-    tasks = [(exp, todo[i], _progress_within(pool, progress, done, todo, missing, k, total),
-              pool.nthread) for k, i in enumerate(missing)]
+    tasks = [
+        (
+            exp,
+            todo[i],
+            _progress_within(pool, progress, done, todo, missing, k, total),
+            pool.nthread,
+        )
+        for k, i in enumerate(missing)
+    ]
     for j, part in pool.run(chunking.compute, tasks):
         chunk = todo[missing[j]]
         folder.save_part(chunk.key, part)  # stored at once: an interrupted run resumes

@@ -68,19 +68,40 @@ def estimate(exp: Experiment) -> Estimate:
     est = Estimate("")
     for case in exp.cases():
         for ctrl in exp.controllers:
-            one = simulation.estimate(exp.backend, runs, case.plant, exp.duration,
-                                      method=exp.method, dt=exp.dt, controller=ctrl)
+            one = simulation.estimate(
+                exp.backend,
+                runs,
+                case.plant,
+                exp.duration,
+                method=exp.method,
+                dt=exp.dt,
+                controller=ctrl,
+            )
             if _exact_grid(exp, case, ctrl):
-                one = one.then(simulation.estimate(exp.backend, exp.n_pairs, case.plant,
-                                                   exp.duration, method=exp.method,
-                                                   controller=ctrl), one.what)
+                one = one.then(
+                    simulation.estimate(
+                        exp.backend,
+                        exp.n_pairs,
+                        case.plant,
+                        exp.duration,
+                        method=exp.method,
+                        controller=ctrl,
+                    ),
+                    one.what,
+                )
             est = est.then(one, est.what or one.what)
     total = runs * len(exp.cases()) * len(exp.controllers)
-    what = (f"{exp.source}: a search of {exp.sweep.budget:,} simulations x "
-            f"{len(samplers_of(exp))} sampler(s) x {len(exp.cases())} case(s) x "
-            f"{len(exp.controllers)} controller(s) = {total:,} simulations, as {est.what},")
-    return Estimate(what, est.seconds + _SAMPLER_SECONDS * total, est.memory_bytes,
-                    est.disk_bytes + _DISK_PER_SIMULATION * total)
+    what = (
+        f"{exp.source}: a search of {exp.sweep.budget:,} simulations x "
+        f"{len(samplers_of(exp))} sampler(s) x {len(exp.cases())} case(s) x "
+        f"{len(exp.controllers)} controller(s) = {total:,} simulations, as {est.what},"
+    )
+    return Estimate(
+        what,
+        est.seconds + _SAMPLER_SECONDS * total,
+        est.memory_bytes,
+        est.disk_bytes + _DISK_PER_SIMULATION * total,
+    )
 
 
 def _exact_grid(exp: Experiment, case, ctrl) -> bool:
@@ -91,25 +112,34 @@ def _exact_grid(exp: Experiment, case, ctrl) -> bool:
         return False
     ki = np.asarray(exp.ki.values)
     return simulation.resolve_method(exp.method, case.plant, ki, ctrl) in (
-        Method.CLOSED_FORM, Method.PIECEWISE_EXACT)
+        Method.CLOSED_FORM,
+        Method.PIECEWISE_EXACT,
+    )
 
 
 def _identity(exp: Experiment, case, ctrl) -> dict:
     """What a search's results depend on besides its settings (as a grid chunk's key)."""
     model = None
     if exp.backend is Backend.MUJOCO:
-        model = {"files": simulation.mujoco_model_digest(),
-                 "timestep": exp.dt or simulation.mujoco_timestep()}
-    return {"backend": exp.backend.value,
-            "controller": ctrl.name if ctrl.builtin else ctrl.fingerprint(),
-            "plant": dataclasses.asdict(case.plant), "duration": exp.duration,
-            "method": exp.method.value if exp.backend is Backend.ONE_D else None,
-            "dt": exp.dt, "model": model}
+        model = {
+            "files": simulation.mujoco_model_digest(),
+            "timestep": exp.dt or simulation.mujoco_timestep(),
+        }
+    return {
+        "backend": exp.backend.value,
+        "controller": ctrl.name if ctrl.builtin else ctrl.fingerprint(),
+        "plant": dataclasses.asdict(case.plant),
+        "duration": exp.duration,
+        "method": exp.method.value if exp.backend is Backend.ONE_D else None,
+        "dt": exp.dt,
+        "model": model,
+    }
 
 
 def _evaluate(exp: Experiment, case, ctrl):
-    options = {"method": exp.method, "dt": exp.dt} if exp.backend is Backend.ONE_D else \
-        {"dt": exp.dt}
+    options = (
+        {"method": exp.method, "dt": exp.dt} if exp.backend is Backend.ONE_D else {"dt": exp.dt}
+    )
     return simulator(exp.backend, ctrl, case.plant, exp.duration, **options)
 
 
@@ -127,19 +157,27 @@ def _reference_folder(exp: Experiment, path: Path) -> dict:
         ref = schema.from_mapping(folder.config(), str(folder.file(CONFIG)))
         rows = folder.read_table(RESULTS)
     except Exception as err:  # noqa: BLE001 (any unreadable folder: one line, exit 2)
-        raise ConfigError(exp.source, key, f"{path}: expected a finished grid run ({err})") \
-            from None
+        raise ConfigError(
+            exp.source, key, f"{path}: expected a finished grid run ({err})"
+        ) from None
     if ref.sweep.search_dict():
         raise ConfigError(exp.source, key, f"{path}: is a search run, expected a grid run")
     mine = [(c.index, c.plant) for c in exp.cases()]
     if (ref.backend, ref.duration, [(c.index, c.plant) for c in ref.cases()]) != (
-            exp.backend, exp.duration, mine):
-        raise ConfigError(exp.source, key, f"{path}: its backend, duration or plants differ "
-                                           "from this experiment's")
+        exp.backend,
+        exp.duration,
+        mine,
+    ):
+        raise ConfigError(
+            exp.source,
+            key,
+            f"{path}: its backend, duration or plants differ from this experiment's",
+        )
     out: dict = {}
     for row in rows:
         out.setdefault((int(row["case"]), str(row["controller"])), []).append(
-            (row["mnf"], row["tsd"]))
+            (row["mnf"], row["tsd"])
+        )
     return {k: np.asarray(v, dtype=float) for k, v in out.items()}
 
 
@@ -172,8 +210,7 @@ def _curve(points: np.ndarray, batch: np.ndarray, reference: np.ndarray) -> list
         if not np.any(np.all(np.isfinite(upto), axis=1)):
             continue
         q = front_quality.quality(upto, reference)
-        out.append([int(upto.shape[0]), round(q["hypervolume_ratio"], 6),
-                    round(q["epsilon"], 6)])
+        out.append([int(upto.shape[0]), round(q["hypervolume_ratio"], 6), round(q["epsilon"], 6)])
     return out
 
 
@@ -182,19 +219,28 @@ def _group_info(case, ctrl, found: dict, reference, source: str) -> dict:
     if reference is None:  # no grid: against everything this run evaluated
         reference = np.vstack([r.objectives for r in found.values()])
         source = "evaluated"
-    info: dict = {"case": case.index, "label": case.label, "controller": ctrl.name,
-                  "reference": source}
+    info: dict = {
+        "case": case.index,
+        "label": case.label,
+        "controller": ctrl.name,
+        "reference": source,
+    }
     for name, r in found.items():
         points = r.objectives
         ok = np.all(np.isfinite(points), axis=1)
-        entry = {"evaluated": r.n, "reused_batches": r.reused,
-                 "computed_batches": r.evaluated, "diverged": int(np.sum(~ok)),
-                 "front_points": int(pareto_front(points).size)}
+        entry = {
+            "evaluated": r.n,
+            "reused_batches": r.reused,
+            "computed_batches": r.evaluated,
+            "diverged": int(np.sum(~ok)),
+            "front_points": int(pareto_front(points).size),
+        }
         if r.rejected:
             entry["rejected"] = r.rejected
         if np.any(ok):
-            entry.update({k: round(v, 6) for k, v in
-                          front_quality.quality(points, reference).items()})
+            entry.update(
+                {k: round(v, 6) for k, v in front_quality.quality(points, reference).items()}
+            )
             entry["curve"] = _curve(points, r.batch, reference)
         info[name] = entry
     return info
@@ -205,19 +251,32 @@ def _group_info(case, ctrl, found: dict, reference, source: str) -> dict:
 
 def _as_group(exp: Experiment, case, ctrl, r) -> Group:
     a = r.arrays
-    extras = {k[len("extra_"):]: v for k, v in a.items() if k.startswith("extra_")}
+    extras = {k[len("extra_") :]: v for k, v in a.items() if k.startswith("extra_")}
     extras["batch"] = r.batch
-    method = exp.backend.value if exp.backend is Backend.MUJOCO else \
-        simulation.resolve_method(exp.method, case.plant, r.ki, ctrl).value
-    result = RunResult(controller=ctrl, kp=r.kp, ki=r.ki, mnf=a["mnf"], tsd=a["tsd"],
-                       stop_time=a["stop_time"], finite_slip=a["finite_slip"],
-                       diverged=a["diverged"], method=f"search:{r.settings.sampler}:{method}",
-                       duration=exp.duration, extras=extras)
+    method = (
+        exp.backend.value
+        if exp.backend is Backend.MUJOCO
+        else simulation.resolve_method(exp.method, case.plant, r.ki, ctrl).value
+    )
+    result = RunResult(
+        controller=ctrl,
+        kp=r.kp,
+        ki=r.ki,
+        mnf=a["mnf"],
+        tsd=a["tsd"],
+        stop_time=a["stop_time"],
+        finite_slip=a["finite_slip"],
+        diverged=a["diverged"],
+        method=f"search:{r.settings.sampler}:{method}",
+        duration=exp.duration,
+        extras=extras,
+    )
     return Group.of(case, ctrl, result)
 
 
-def run_locked(exp: Experiment, folder: RunFolder, t0: float, progress,
-               figures: bool) -> tuple[list[Group], int, int, float, list[Path]]:
+def run_locked(
+    exp: Experiment, folder: RunFolder, t0: float, progress, figures: bool
+) -> tuple[list[Group], int, int, float, list[Path]]:
     """Runs (or resumes) every search of ``exp`` in ``folder`` (locked by the caller) and
     writes its tables, figures, run.json and manifest. Returns the search's groups, the
     batches computed and reused, the seconds since ``t0`` and the figures drawn (the
@@ -243,8 +302,13 @@ def run_locked(exp: Experiment, folder: RunFolder, t0: float, progress,
                     if progress is not None:
                         progress(start + n, total)
 
-                r = search(_evaluate(exp, case, ctrl), settings, identity=identity,
-                           state_path=state_file(state_dir, settings, identity), on_batch=step)
+                r = search(
+                    _evaluate(exp, case, ctrl),
+                    settings,
+                    identity=identity,
+                    state_path=state_file(state_dir, settings, identity),
+                    on_batch=step,
+                )
                 found[name] = r
                 done += r.n
                 reused += r.reused
@@ -252,8 +316,9 @@ def run_locked(exp: Experiment, folder: RunFolder, t0: float, progress,
             groups.append(_as_group(exp, case, ctrl, found["tpe"]))
             if "random" in found:
                 baseline.append(_as_group(exp, case, ctrl, found["random"]))
-            infos.append(_group_info(case, ctrl, found, references.get((case.index, ctrl.name)),
-                                     ref_source))
+            infos.append(
+                _group_info(case, ctrl, found, references.get((case.index, ctrl.name)), ref_source)
+            )
     vary_key = exp.vary.key if exp.vary else ""
     folder.write_config(exp.to_yaml())
     folder.write_table(RESULTS, tables.results_table(groups, vary_key))
@@ -262,16 +327,33 @@ def run_locked(exp: Experiment, folder: RunFolder, t0: float, progress,
     if baseline:
         folder.write_table(BASELINE, tables.results_table(baseline, vary_key))
         written.append(BASELINE)
-    info = {"name": exp.name, "backend": exp.backend.value, "method": "search",
-            "pairs": total, "budget": per, "seed": exp.sweep.seed, "samplers": samplers,
-            "bounds": bounds.to_dict(), "reference": ref_source,
-            "computed_batches": computed, "reused_batches": reused, "search": infos}
+    info = {
+        "name": exp.name,
+        "backend": exp.backend.value,
+        "method": "search",
+        "pairs": total,
+        "budget": per,
+        "seed": exp.sweep.seed,
+        "samplers": samplers,
+        "bounds": bounds.to_dict(),
+        "reference": ref_source,
+        "computed_batches": computed,
+        "reused_batches": reused,
+        "search": infos,
+    }
 
     def finish(drawn: list[Path]) -> float:
         seconds = time.perf_counter() - t0
         names = [p.relative_to(folder.path).as_posix() for p in drawn]
-        folder.write_run_info({**info, "seconds": round(seconds, 3), "figures": names,
-                               "snapshots": [], "finished": time.strftime("%Y-%m-%dT%H:%M:%S")})
+        folder.write_run_info(
+            {
+                **info,
+                "seconds": round(seconds, 3),
+                "figures": names,
+                "snapshots": [],
+                "finished": time.strftime("%Y-%m-%dT%H:%M:%S"),
+            }
+        )
         folder.write_manifest([*written, *names, RUN_INFO])
         return seconds
 
@@ -281,7 +363,10 @@ def run_locked(exp: Experiment, folder: RunFolder, t0: float, progress,
         from slipmj.figures import search as search_figure
 
         drawn = products.figures(exp, groups, folder)
-        drawn.append(search_figure.draw(exp, groups, baseline, infos, references,
-                                        folder.figures_dir / "search.png"))
+        drawn.append(
+            search_figure.draw(
+                exp, groups, baseline, infos, references, folder.figures_dir / "search.png"
+            )
+        )
     seconds = finish(drawn) if drawn else time.perf_counter() - t0
     return groups, computed, reused, seconds, drawn

@@ -38,8 +38,19 @@ EXACT_METHODS = ("closed-form", "piecewise-exact")
 BUILTIN_LAWS = ("pi", "mpi")
 
 
-def check_values(*, kp, ki, mnf, tsd, stop_time, diverged, plant: Plant, duration: float,
-                 law_fixes_first_command: bool, exact: bool) -> str | None:
+def check_values(
+    *,
+    kp,
+    ki,
+    mnf,
+    tsd,
+    stop_time,
+    diverged,
+    plant: Plant,
+    duration: float,
+    law_fixes_first_command: bool,
+    exact: bool,
+) -> str | None:
     """Why these stored values (each ``(n,)``) cannot be results of ``plant`` over
     ``duration`` s, or None. ``law_fixes_first_command``: a built-in law on a plant
     without lag and noise (then MNF >= K_P v0)."""
@@ -59,19 +70,22 @@ def check_values(*, kp, ki, mnf, tsd, stop_time, diverged, plant: Plant, duratio
     if plant.driving_force >= 0:
         bad = live & (tsd < -SIGN_SLACK)
         if bad.any():
-            return (f"holds TSD {float(tsd[bad][0]):g} m < 0 (the bar cannot move up while "
-                    "m g + f_d >= 0)")
+            return (
+                f"holds TSD {float(tsd[bad][0]):g} m < 0 (the bar cannot move up while "
+                "m g + f_d >= 0)"
+            )
     if law_fixes_first_command and plant.v0 > 0:
         first = kp * plant.v0
         bad = live & (mnf < first * (1 - FIRST_COMMAND_SLACK))
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
-            return (f"holds MNF {mnf[i]:g} N for K_P = {kp[i]:g} N s/m, below the first "
-                    f"command K_P v0 = {first[i]:g} N that the law fixes")
+            return (
+                f"holds MNF {mnf[i]:g} N for K_P = {kp[i]:g} N s/m, below the first "
+                f"command K_P v0 = {first[i]:g} N that the law fixes"
+            )
     bad = live & ~np.isnan(stop) & ((stop < 0) | (stop > duration * (1 + 1e-12)))
     if bad.any():
-        return (f"holds stop time {float(stop[bad][0]):g} s outside the run's [0, "
-                f"{duration:g}] s")
+        return f"holds stop time {float(stop[bad][0]):g} s outside the run's [0, {duration:g}] s"
     return None
 
 
@@ -86,12 +100,20 @@ def check_part(exp, chunk, stored) -> str | None:
     plant = chunk.case.plant
     name = chunk.controller.name
     method = str(stored.method)
-    return check_values(kp=stored.kp, ki=stored.ki, mnf=stored.mnf, tsd=stored.tsd,
-                        stop_time=stored.stop_time, diverged=stored.diverged, plant=plant,
-                        duration=exp.duration,
-                        law_fixes_first_command=(exp.backend.value == "1d"
-                                                 and law_fixes_first_command(name, plant)),
-                        exact=any(method.startswith(m) for m in EXACT_METHODS))
+    return check_values(
+        kp=stored.kp,
+        ki=stored.ki,
+        mnf=stored.mnf,
+        tsd=stored.tsd,
+        stop_time=stored.stop_time,
+        diverged=stored.diverged,
+        plant=plant,
+        duration=exp.duration,
+        law_fixes_first_command=(
+            exp.backend.value == "1d" and law_fixes_first_command(name, plant)
+        ),
+        exact=any(method.startswith(m) for m in EXACT_METHODS),
+    )
 
 
 def _groups(rows) -> dict:
@@ -128,9 +150,15 @@ def first_command_of(config: dict):
     return bound
 
 
-def check_tables(results_path: Path, results: list[dict], pareto_path: Path,
-                 pareto: list[dict], *, duration: float | None = None,
-                 first_command=None) -> None:
+def check_tables(
+    results_path: Path,
+    results: list[dict],
+    pareto_path: Path,
+    pareto: list[dict],
+    *,
+    duration: float | None = None,
+    first_command=None,
+) -> None:
     """Raises :class:`DamagedFileError` where the tables make no sense: a value out of
     its range, MNF below the first command (``first_command``: :func:`first_command_of`
     the run's config), or pareto.csv other than the Pareto front of results.csv."""
@@ -142,39 +170,53 @@ def check_tables(results_path: Path, results: list[dict], pareto_path: Path,
             if r.get("diverged"):
                 continue
             if mnf is not None and not mnf >= 0:
-                raise DamagedFileError(path, f"line {line}: MNF {mnf:g} N < 0 (the command "
-                                             "is clipped at 0 N)")
-            first = first_command(r) if first_command is not None and mnf is not None \
-                else None
+                raise DamagedFileError(
+                    path, f"line {line}: MNF {mnf:g} N < 0 (the command is clipped at 0 N)"
+                )
+            first = first_command(r) if first_command is not None and mnf is not None else None
             if first is not None and mnf < first * (1 - FIRST_COMMAND_SLACK):
-                raise DamagedFileError(path, f"line {line}: MNF {mnf:g} N for K_P = "
-                                             f"{r['kp']:g} N s/m, below the first command "
-                                             f"K_P v0 = {first:g} N that the law fixes")
+                raise DamagedFileError(
+                    path,
+                    f"line {line}: MNF {mnf:g} N for K_P = "
+                    f"{r['kp']:g} N s/m, below the first command "
+                    f"K_P v0 = {first:g} N that the law fixes",
+                )
             if tsd is not None and tsd < -SIGN_SLACK:
                 raise DamagedFileError(path, f"line {line}: TSD {tsd:g} m < 0")
-            if (stop is not None and not np.isnan(stop) and duration is not None
-                    and not 0 <= stop <= duration * (1 + 1e-12)):
-                raise DamagedFileError(path, f"line {line}: stop time {stop:g} s outside "
-                                             f"the run's [0, {duration:g}] s")
+            if (
+                stop is not None
+                and not np.isnan(stop)
+                and duration is not None
+                and not 0 <= stop <= duration * (1 + 1e-12)
+            ):
+                raise DamagedFileError(
+                    path, f"line {line}: stop time {stop:g} s outside the run's [0, {duration:g}] s"
+                )
     by_group = _groups(results)
     for key, rows in _groups(pareto).items():
         full = by_group.get(key)
         if not full:
-            raise DamagedFileError(pareto_path, f"a front of case {key[0]}, controller "
-                                                f"{key[1]} that {results_path.name} lacks")
+            raise DamagedFileError(
+                pareto_path,
+                f"a front of case {key[0]}, controller {key[1]} that {results_path.name} lacks",
+            )
         # the front as the run computed it (slipmj.core.groups): of all the group's rows
         points = np.array([[r["mnf"], r["tsd"]] for r in full], dtype=float).reshape(-1, 2)
         front = pareto_front(points)
-        want = sorted((full[i]["kp"], full[i]["ki"], full[i]["mnf"], full[i]["tsd"])
-                      for i in front)
+        want = sorted((full[i]["kp"], full[i]["ki"], full[i]["mnf"], full[i]["tsd"]) for i in front)
         got = sorted((r["kp"], r["ki"], r["mnf"], r["tsd"]) for r in rows)
         if want != got:
-            raise DamagedFileError(pareto_path, f"the front of case {key[0]}, controller "
-                                                f"{key[1]} is not the Pareto front of "
-                                                f"{results_path.name} ({len(got)} rows, "
-                                                f"expected {len(want)})")
+            raise DamagedFileError(
+                pareto_path,
+                f"the front of case {key[0]}, controller "
+                f"{key[1]} is not the Pareto front of "
+                f"{results_path.name} ({len(got)} rows, "
+                f"expected {len(want)})",
+            )
     missing = set(by_group) - set(_groups(pareto))
     if pareto and missing:
         case, controller = sorted(missing)[0]
-        raise DamagedFileError(pareto_path, f"no front of case {case}, controller "
-                                            f"{controller} (results.csv has its rows)")
+        raise DamagedFileError(
+            pareto_path,
+            f"no front of case {case}, controller {controller} (results.csv has its rows)",
+        )

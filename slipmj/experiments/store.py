@@ -72,8 +72,19 @@ OWNER = ".slipmj"
 #: Largest file of a run folder read back, bytes (the paper's grid: results.csv ~10 MB).
 MAX_RUN_FILE_BYTES = 4 << 30
 #: Names a run folder may hold (files and folders), each checked for links.
-_OWN_NAMES = (CONFIG, RESULTS, PARETO, TIMESERIES, RUN_INFO, MANIFEST, LOCK, OWNER,
-              "parts", "figures", "snapshots")
+_OWN_NAMES = (
+    CONFIG,
+    RESULTS,
+    PARETO,
+    TIMESERIES,
+    RUN_INFO,
+    MANIFEST,
+    LOCK,
+    OWNER,
+    "parts",
+    "figures",
+    "snapshots",
+)
 #: Bumped when manifest.json changes meaning.
 MANIFEST_FORMAT = 1
 
@@ -134,13 +145,19 @@ class RunFolder:
         if self.manifest() is None:
             writer = self.writer()
             if writer is not None:
-                raise RunFolderError(f"{self.path}: a slipmj run{writer} is writing it now; "
-                                     "read it when that run ends")
-            why = ("the slipmj command that writes it stopped before it finished"
-                   if self.file(OWNER).is_file() else
-                   "not a finished slipmj run folder (made by hand or by an older slipmj)")
-            raise RunFolderError(f"{self.path}: no {MANIFEST}: {why}; rerun slipmj run into "
-                                 "it (finished chunks are reused)")
+                raise RunFolderError(
+                    f"{self.path}: a slipmj run{writer} is writing it now; "
+                    "read it when that run ends"
+                )
+            why = (
+                "the slipmj command that writes it stopped before it finished"
+                if self.file(OWNER).is_file()
+                else "not a finished slipmj run folder (made by hand or by an older slipmj)"
+            )
+            raise RunFolderError(
+                f"{self.path}: no {MANIFEST}: {why}; rerun slipmj run into "
+                "it (finished chunks are reused)"
+            )
 
     def check_no_links(self) -> None:
         """Raises :class:`RunFolderError` if any of the folder's own names, or a file in
@@ -202,16 +219,19 @@ class RunFolder:
         self.path.mkdir(parents=True, exist_ok=True)
         self.check_no_links()
         try:
-            fd = os.open(self.file(LOCK), os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW
-                         | os.O_NONBLOCK, 0o666)
+            fd = os.open(
+                self.file(LOCK), os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_NONBLOCK, 0o666
+            )
         except OSError as err:
             if err.errno == errno.ELOOP:
                 _no_link(self.file(LOCK))
             raise
         if not stat.S_ISREG(os.fstat(fd).st_mode):
             os.close(fd)
-            raise RunFolderError(f"{self.file(LOCK)}: not a regular file (a run folder's "
-                                 "files are slipmj's alone): remove it")
+            raise RunFolderError(
+                f"{self.file(LOCK)}: not a regular file (a run folder's "
+                "files are slipmj's alone): remove it"
+            )
         try:
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -256,8 +276,10 @@ class RunFolder:
         The caller holds the lock."""
         made_by = self.owner()
         if made_by is not None and made_by != command:
-            raise RunFolderError(f"{self.path}: made by slipmj {made_by}; slipmj {command} "
-                                 "writes only into its own folders: choose another --out")
+            raise RunFolderError(
+                f"{self.path}: made by slipmj {made_by}; slipmj {command} "
+                "writes only into its own folders: choose another --out"
+            )
         if made_by is None:
             atomic_write(self.file(OWNER), json.dumps({"command": command}) + "\n")
         self._command = command
@@ -377,9 +399,14 @@ class RunFolder:
         if self.expects(other):
             path = self.file(other)
             both[other] = parse_table(path, _decode(path, self.read_bytes(other)))
-        sense.check_tables(self.file(RESULTS), both.get(RESULTS, []), self.file(PARETO),
-                           both.get(PARETO, []), duration=duration,
-                           first_command=sense.first_command_of(config))
+        sense.check_tables(
+            self.file(RESULTS),
+            both.get(RESULTS, []),
+            self.file(PARETO),
+            both.get(PARETO, []),
+            duration=duration,
+            first_command=sense.first_command_of(config),
+        )
 
     def write_timeseries(self, arrays: dict) -> None:
         buf = io.BytesIO()
@@ -407,18 +434,23 @@ class RunFolder:
             data = self._read_own(name)
             files[name] = {"bytes": len(data), "sha256": sha256(data)}
         command = self._command or self.owner() or "run"
-        atomic_write(self.file(MANIFEST), json.dumps(
-            {"format": MANIFEST_FORMAT, "command": command, "files": files}, indent=1) + "\n")
+        atomic_write(
+            self.file(MANIFEST),
+            json.dumps({"format": MANIFEST_FORMAT, "command": command, "files": files}, indent=1)
+            + "\n",
+        )
 
     def _read_own(self, name: str) -> bytes:
         """File ``name`` of the folder, read without following a link, bounded."""
         path = self.file(name)
         try:
-            return read_file(path, limit=MAX_RUN_FILE_BYTES, follow_links=False,
-                             what="a file slipmj wrote")
+            return read_file(
+                path, limit=MAX_RUN_FILE_BYTES, follow_links=False, what="a file slipmj wrote"
+            )
         except NotRegularFile as err:
-            raise DamagedFileError(path, f"{err.reason}; a run folder's files are "
-                                         "slipmj's alone") from None
+            raise DamagedFileError(
+                path, f"{err.reason}; a run folder's files are slipmj's alone"
+            ) from None
 
     def _read_manifest_data(self) -> dict | None:
         path = self.file(MANIFEST)
@@ -432,11 +464,19 @@ class RunFolder:
         if data is None:
             return None
         files = data.get("files")
-        if data.get("format") != MANIFEST_FORMAT or not isinstance(files, dict) or not all(
-                isinstance(v, dict) and isinstance(v.get("bytes"), int)
-                and isinstance(v.get("sha256"), str) for v in files.values()):
-            raise DamagedFileError(path, f"expected format {MANIFEST_FORMAT} with a size and "
-                                         "sha256 per file")
+        if (
+            data.get("format") != MANIFEST_FORMAT
+            or not isinstance(files, dict)
+            or not all(
+                isinstance(v, dict)
+                and isinstance(v.get("bytes"), int)
+                and isinstance(v.get("sha256"), str)
+                for v in files.values()
+            )
+        ):
+            raise DamagedFileError(
+                path, f"expected format {MANIFEST_FORMAT} with a size and sha256 per file"
+            )
         return files
 
     def manifest(self) -> dict | None:
@@ -482,20 +522,22 @@ class RunFolder:
         if want is None:
             self._mismatch(path, f"not written by the run that {MANIFEST} records")
         elif len(data) < want["bytes"]:
-            self._mismatch(path, f"cut: {len(data):,} of the {want['bytes']:,} bytes the run "
-                                 "wrote")
+            self._mismatch(path, f"cut: {len(data):,} of the {want['bytes']:,} bytes the run wrote")
         elif sha256(data) != want["sha256"]:
-            self._mismatch(path, f"changed since the run wrote it (its content differs from "
-                                 f"the hash in {MANIFEST}: another run, or damaged)")
+            self._mismatch(
+                path,
+                f"changed since the run wrote it (its content differs from "
+                f"the hash in {MANIFEST}: another run, or damaged)",
+            )
         return data
 
     def _mismatch(self, path: Path, reason: str):
         writer = self.writer()
         if writer is not None:
-            raise RunFolderError(f"{self.path}: a slipmj run{writer} is writing it now; read "
-                                 "it when that run ends")
-        raise DamagedFileError(path, f"{reason}; rerun slipmj run into this folder to "
-                                     "rewrite it")
+            raise RunFolderError(
+                f"{self.path}: a slipmj run{writer} is writing it now; read it when that run ends"
+            )
+        raise DamagedFileError(path, f"{reason}; rerun slipmj run into this folder to rewrite it")
 
     # -- pictures --------------------------------------------------------------------
 
@@ -528,5 +570,7 @@ def _json_object(path: Path, data: bytes) -> dict:
 def _no_link(path: Path) -> None:
     """Raises RunFolderError if ``path`` (inside a run folder) is a symbolic link."""
     if path.is_symlink():
-        raise RunFolderError(f"{path}: a symbolic link inside a run folder (its files are "
-                             "slipmj's alone; links are never followed): remove it")
+        raise RunFolderError(
+            f"{path}: a symbolic link inside a run folder (its files are "
+            "slipmj's alone; links are never followed): remove it"
+        )

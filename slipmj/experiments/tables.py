@@ -22,15 +22,36 @@ from slipmj.errors import DamagedFileError
 
 #: The columns that say which group a row is of; then each table's own.
 _GROUP_COLUMNS = ("case", "label", "vary_key", "vary_value", "controller")
-RESULTS_COLUMNS = (*_GROUP_COLUMNS, "kp", "ki", "mnf", "tsd", "stop_time", "stopped",
-                   "finite_slip", "diverged", "pareto")
+RESULTS_COLUMNS = (
+    *_GROUP_COLUMNS,
+    "kp",
+    "ki",
+    "mnf",
+    "tsd",
+    "stop_time",
+    "stopped",
+    "finite_slip",
+    "diverged",
+    "pareto",
+)
 PARETO_COLUMNS = (*_GROUP_COLUMNS, "rank", "kp", "ki", "mnf", "tsd", "stop_time")
 #: Columns of results.csv / pareto.csv that hold text, and those that hold integers.
 _TEXT_COLUMNS = {"label", "vary_key", "controller"}
-_INT_COLUMNS = {"case", "rank", "stopped", "finite_slip", "diverged", "pareto",
-                # robust runs (slipmj.experiments.robust_tables)
-                "member", "members", "stops_all", "worst_member_mnf", "worst_member_tsd",
-                "robust_pareto"}
+_INT_COLUMNS = {
+    "case",
+    "rank",
+    "stopped",
+    "finite_slip",
+    "diverged",
+    "pareto",
+    # robust runs (slipmj.experiments.robust_tables)
+    "member",
+    "members",
+    "stops_all",
+    "worst_member_mnf",
+    "worst_member_tsd",
+    "robust_pareto",
+}
 #: Columns every reader of a table relies on.
 REQUIRED_COLUMNS = ("case", "label", "controller", "kp", "ki", "mnf", "tsd")
 
@@ -65,8 +86,10 @@ def _repeated(cells: list, n: int) -> list[list]:
 def results_table(groups: Sequence[Group], vary_key: str = "") -> str:
     """results.csv: one row per (variation, controller, gain pair), with a column for
     each numeric per-simulation extra; ``vary_key``: the experiment's ``vary`` key."""
-    columns = [{k: v for k, v in g.result.per_simulation_extras().items()
-                if v.dtype.kind in "fiub"} for g in groups]
+    columns = [
+        {k: v for k, v in g.result.per_simulation_extras().items() if v.dtype.kind in "fiub"}
+        for g in groups
+    ]
     extras = sorted({k for c in columns for k in c})
     out = io.StringIO()
     w = csv.writer(out, lineterminator="\n")
@@ -75,8 +98,20 @@ def results_table(groups: Sequence[Group], vary_key: str = "") -> str:
         r, n = g.result, g.result.n
         on_front = np.zeros(n, bool)
         on_front[g.front] = True
-        cols = [column_texts(a) for a in (r.kp, r.ki, r.mnf, r.tsd, r.stop_time, r.stopped,
-                                          r.finite_slip, r.diverged, on_front)]
+        cols = [
+            column_texts(a)
+            for a in (
+                r.kp,
+                r.ki,
+                r.mnf,
+                r.tsd,
+                r.stop_time,
+                r.stopped,
+                r.finite_slip,
+                r.diverged,
+                on_front,
+            )
+        ]
         more = [column_texts(extra[k]) if k in extra else [""] * n for k in extras]
         w.writerows(zip(*_repeated(_group_cells(g, vary_key), n), *cols, *more))
     return out.getvalue()
@@ -89,10 +124,14 @@ def pareto_table(groups: Sequence[Group], vary_key: str = "") -> str:
     w.writerow(PARETO_COLUMNS)
     for g in groups:
         r, f = g.result, g.front
-        cols = [column_texts(np.asarray(a)[f]) for a in (r.kp, r.ki, r.mnf, r.tsd,
-                                                          r.stop_time)]
-        w.writerows(zip(*_repeated(_group_cells(g, vary_key), f.size),
-                        [str(k) for k in range(f.size)], *cols))
+        cols = [column_texts(np.asarray(a)[f]) for a in (r.kp, r.ki, r.mnf, r.tsd, r.stop_time)]
+        w.writerows(
+            zip(
+                *_repeated(_group_cells(g, vary_key), f.size),
+                [str(k) for k in range(f.size)],
+                *cols,
+            )
+        )
     return out.getvalue()
 
 
@@ -118,8 +157,9 @@ def parse_table(path: Path, text: str) -> list[dict]:
     out = []
     for line, row in enumerate(rows, start=2):
         if None in row or any(v is None for v in row.values()):
-            raise DamagedFileError(path, f"line {line}: expected {len(header)} columns (the "
-                                         "file is cut or damaged)")
+            raise DamagedFileError(
+                path, f"line {line}: expected {len(header)} columns (the file is cut or damaged)"
+            )
         parsed: dict = {}
         try:
             for k, v in row.items():
@@ -132,8 +172,9 @@ def parse_table(path: Path, text: str) -> list[dict]:
                 else:
                     parsed[k] = float(v) if v != "" else None
         except ValueError:
-            raise DamagedFileError(path, f"line {line}: column {k}: expected a number, "
-                                         f"got {v!r}") from None
+            raise DamagedFileError(
+                path, f"line {line}: column {k}: expected a number, got {v!r}"
+            ) from None
         out.append(parsed)
     return out
 

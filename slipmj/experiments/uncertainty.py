@@ -34,8 +34,15 @@ from slipmj.errors import InputError, PlantError
 
 #: Plant keys an uncertainty set may cover (issue 20): friction, body, approach, actuator,
 #: sensor, disturbance.
-KEYS = ("plant.mu", "plant.mu_static", "plant.mass", "plant.v0", "plant.tau",
-        "plant.noise_psd", "plant.disturbance")
+KEYS = (
+    "plant.mu",
+    "plant.mu_static",
+    "plant.mass",
+    "plant.v0",
+    "plant.tau",
+    "plant.noise_psd",
+    "plant.disturbance",
+)
 #: Members a set may hold: each member is one run of the whole gain grid.
 MAX_MEMBERS = 10_000
 #: Bad members named one per line before "... and N more".
@@ -86,8 +93,9 @@ def _field(key: str):
 class UncertaintySpec(_Strict):
     """The validated file form of a set (see the module doc)."""
 
-    model_config = ConfigDict(extra="forbid", strict=True, frozen=True, allow_inf_nan=False,
-                              populate_by_name=True)
+    model_config = ConfigDict(
+        extra="forbid", strict=True, frozen=True, allow_inf_nan=False, populate_by_name=True
+    )
 
     mu: _Axis | None = _field("plant.mu")
     mu_static: _Axis | None = _field("plant.mu_static")
@@ -101,14 +109,18 @@ class UncertaintySpec(_Strict):
 
     def axes(self) -> dict[str, Range | list[float]]:
         """The given axes by plant field name, in the order of :data:`KEYS`."""
-        return {k.split(".", 1)[1]: getattr(self, k.split(".", 1)[1]) for k in KEYS
-                if getattr(self, k.split(".", 1)[1]) is not None}
+        return {
+            k.split(".", 1)[1]: getattr(self, k.split(".", 1)[1])
+            for k in KEYS
+            if getattr(self, k.split(".", 1)[1]) is not None
+        }
 
     def to_dict(self) -> dict:
         out: dict[str, Any] = {}
         for name, axis in self.axes().items():
-            out[f"plant.{name}"] = (axis.model_dump(exclude_none=True)
-                                    if isinstance(axis, Range) else list(axis))
+            out[f"plant.{name}"] = (
+                axis.model_dump(exclude_none=True) if isinstance(axis, Range) else list(axis)
+            )
         if self.sample is not None:
             out["sample"], out["seed"] = self.sample, self.seed
         return out
@@ -150,11 +162,14 @@ class UncertaintySet:
 
     def corners(self) -> list[Member]:
         """The members at the extremes of every axis (the box's corners present in the set)."""
-        lo_hi = {k: (min(v for m in self.members for n, v in m.values if n == k),
-                     max(v for m in self.members for n, v in m.values if n == k))
-                 for k in self.keys}
-        return [m for m in self.members
-                if all(v in lo_hi[n] for n, v in m.values)]
+        lo_hi = {
+            k: (
+                min(v for m in self.members for n, v in m.values if n == k),
+                max(v for m in self.members for n, v in m.values if n == k),
+            )
+            for k in self.keys
+        }
+        return [m for m in self.members if all(v in lo_hi[n] for n, v in m.values)]
 
 
 def _location(loc) -> str:
@@ -208,8 +223,9 @@ def parse(raw, nominal: Plant = Plant()) -> UncertaintySet:
     value out of its plant field's range, a member that is no valid plant.
     """
     if not isinstance(raw, dict):
-        raise UncertaintyError([f"uncertainty: expected a mapping of plant keys to values, "
-                                f"got {type(raw).__name__}"])
+        raise UncertaintyError(
+            [f"uncertainty: expected a mapping of plant keys to values, got {type(raw).__name__}"]
+        )
     try:
         spec = UncertaintySpec.model_validate(raw)
     except ValidationError as err:
@@ -232,8 +248,10 @@ def parse(raw, nominal: Plant = Plant()) -> UncertaintySet:
     if spec.sample is None and not lines:
         count = int(np.prod([len(_values(a)) for a in axes.values()]))
         if count > MAX_MEMBERS:
-            lines.append(f"uncertainty: the full product has {count:,} members, expected at "
-                         f"most {MAX_MEMBERS:,} (give sample: N)")
+            lines.append(
+                f"uncertainty: the full product has {count:,} members, expected at "
+                f"most {MAX_MEMBERS:,} (give sample: N)"
+            )
     if lines:
         raise UncertaintyError(lines)
     points = _points(spec, axes)
@@ -244,13 +262,15 @@ def parse(raw, nominal: Plant = Plant()) -> UncertaintySet:
         try:
             plant = nominal.replace(**dict(values))
         except PlantError as err:
-            bad.append(f"uncertainty: member {i} ({_show(values)}): plant.{err.key}: "
-                       f"{err.reason}")
+            bad.append(f"uncertainty: member {i} ({_show(values)}): plant.{err.key}: {err.reason}")
             continue
         members.append(Member(i, values, plant))
     if bad:
-        more = [f"uncertainty: ... and {len(bad) - _LISTED} more invalid members"] \
-            if len(bad) > _LISTED else []
+        more = (
+            [f"uncertainty: ... and {len(bad) - _LISTED} more invalid members"]
+            if len(bad) > _LISTED
+            else []
+        )
         raise UncertaintyError(bad[:_LISTED] + more)
     return UncertaintySet(spec, nominal, tuple(members))
 

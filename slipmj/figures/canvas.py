@@ -82,8 +82,13 @@ def legend_outside(ax, *, where: str = "right", **kw):
         kw.setdefault("ncols", 2)
         # a fixed distance under the axes, clear of its tick labels and x label
         under = offset_copy(ax.transAxes, fig=ax.figure, y=-BELOW_PT, units="points")
-        return ax.legend(loc="upper center", bbox_to_anchor=(0.5, 0.0), bbox_transform=under,
-                         borderaxespad=0, **kw)
+        return ax.legend(
+            loc="upper center",
+            bbox_to_anchor=(0.5, 0.0),
+            bbox_transform=under,
+            borderaxespad=0,
+            **kw,
+        )
     raise ValueError(f"where: expected 'right' or 'below', got {where!r}")
 
 
@@ -111,8 +116,10 @@ def image_format(path) -> str:
         return "png"
     formats = Figure().canvas.get_supported_filetypes()
     if suffix not in formats:
-        raise InputError(f"{path}: cannot draw a .{suffix} file (expected "
-                         f"{', '.join('.' + f for f in sorted(formats))}, or no suffix for PNG)")
+        raise InputError(
+            f"{path}: cannot draw a .{suffix} file (expected "
+            f"{', '.join('.' + f for f in sorted(formats))}, or no suffix for PNG)"
+        )
     return suffix
 
 

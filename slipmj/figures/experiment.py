@@ -67,8 +67,9 @@ def _grid_steps(exp) -> str:
     steps = []
     for name, axis, unit in (("K_P", exp.kp.values, "N s/m"), ("K_I", exp.ki.values, "N/m")):
         d = np.unique(np.round(np.diff(axis), 9))
-        steps.append(f"${name}$ step {d[0]:g} {unit}" if d.size == 1 else
-                     f"{len(axis)} values of ${name}$")
+        steps.append(
+            f"${name}$ step {d[0]:g} {unit}" if d.size == 1 else f"{len(axis)} values of ${name}$"
+        )
     return ", ".join(steps)
 
 
@@ -77,26 +78,38 @@ def deviations(exp, *, sweep: bool) -> str:
     plants = [c.plant for c in exp.cases()]
     parts = []
     if exp.backend.value == "1d":
-        parts.append(r"1-D model. Stick test $\mu_{st}f_n\geq|mg+f_d|$, a correction: the "
-                     r"paper's eq. 5 tests $|f_d|$ alone, which with $f_d=0$ would let a held "
-                     "body fall.")
+        parts.append(
+            r"1-D model. Stick test $\mu_{st}f_n\geq|mg+f_d|$, a correction: the "
+            r"paper's eq. 5 tests $|f_d|$ alone, which with $f_d=0$ would let a held "
+            "body fall."
+        )
     else:
-        parts.append("MuJoCo gripper (slipmj/models/gripper): $f_n$ is the total normal "
-                     r"force of both pads, $\mu f_n$ the friction.")
+        parts.append(
+            "MuJoCo gripper (slipmj/models/gripper): $f_n$ is the total normal "
+            r"force of both pads, $\mu f_n$ the friction."
+        )
     parts.append(r"$g=9.81$ m/s$^2$ is slipmj's choice (the paper gives none).")
     if sweep and exp.sweep.method.value == "search":
-        parts.append(f"Gains: {exp.sweep.budget} pairs per controller found by a search "
-                     "(sweep.method: search, docs/search.md) in the grid's ranges, not a grid.")
+        parts.append(
+            f"Gains: {exp.sweep.budget} pairs per controller found by a search "
+            "(sweep.method: search, docs/search.md) in the grid's ranges, not a grid."
+        )
     elif sweep:
-        parts.append(f"Gain grid: {_grid_steps(exp)} (the step is slipmj's choice; the paper "
-                     "gives only the ranges).")
+        parts.append(
+            f"Gain grid: {_grid_steps(exp)} (the step is slipmj's choice; the paper "
+            "gives only the ranges)."
+        )
     if any(p.tau > 0 for p in plants):
-        parts.append(r"$T_{act}$: the unity-gain lag $Tf_n'=u-f_n$ (the paper's eq. 14 prints "
-                     "a lag of steady-state gain $T$).")
+        parts.append(
+            r"$T_{act}$: the unity-gain lag $Tf_n'=u-f_n$ (the paper's eq. 14 prints "
+            "a lag of steady-state gain $T$)."
+        )
     if any(p.noise_psd > 0 for p in plants):
-        parts.append(f"Noise: band-limited white noise held for {plants[-1].noise_dt:g} s "
-                     "(Simulink's default; the paper gives no sample time), one realisation "
-                     "for every run.")
+        parts.append(
+            f"Noise: band-limited white noise held for {plants[-1].noise_dt:g} s "
+            "(Simulink's default; the paper gives no sample time), one realisation "
+            "for every run."
+        )
     return " ".join(parts)
 
 
@@ -120,8 +133,11 @@ def _nominal(exp, gs: Sequence[Group]) -> Group:
 def draw(exp, groups: Sequence[Group], fig_dir) -> list[Path]:
     """Draws every figure named in ``exp.figures`` into ``fig_dir``; returns the paths."""
     fig_dir = Path(fig_dir)
-    return [save_figure(BUILD[name](exp, groups), fig_dir / f"{name}.png")
-            for name in exp.figures if name in BUILD]  # "robust": experiments.robust_run
+    return [
+        save_figure(BUILD[name](exp, groups), fig_dir / f"{name}.png")
+        for name in exp.figures
+        if name in BUILD
+    ]  # "robust": experiments.robust_run
 
 
 # -- time responses (Figs. 3, 4, 7) ---------------------------------------------------------
@@ -138,31 +154,42 @@ def build_time_response(exp, groups: Sequence[Group]):
     t_show = plotting.shown_until([g.result for g in groups])  # one range for all panels
     curves = []
     for j, (ctrl, gs) in enumerate(cols):
-        entries = [(g.result, _STYLES[g.case.index % 4], _MARKERS[g.case.index % 4],
-                    _who(ctrl, g)) for g in gs]
-        curves += plotting.draw_time_response(axes[:, j], entries, t_show, letters=j == 0,
-                                              who=ctrl.label)
+        entries = [
+            (g.result, _STYLES[g.case.index % 4], _MARKERS[g.case.index % 4], _who(ctrl, g))
+            for g in gs
+        ]
+        curves += plotting.draw_time_response(
+            axes[:, j], entries, t_show, letters=j == 0, who=ctrl.label
+        )
     if ncol > 1:  # same scales, so the controllers compare at a glance
         for row in axes[:3]:
             plotting.same_limits(row, x=False)
         plotting.same_limits(axes[3])
     handles, texts = plotting.legend_entries(curves, by_gains=True)
     marker, marker_text = plotting.stop_marker_handle(axes[0, 0])
-    legend_outside(axes[3, 0], where="below", handles=handles + [marker],
-                   labels=texts + [marker_text], ncols=1)
+    legend_outside(
+        axes[3, 0], where="below", handles=handles + [marker], labels=texts + [marker_text], ncols=1
+    )
     fig.suptitle(_title(exp))
-    caption(fig, f"Each run is shown until it has stopped (FTC, marked) or its slip is within "
-                 f"{100 * plotting.SETTLED_FRACTION:g} % of its TSD. " + _fsd_note(exp) + " "
-            + deviations(exp, sweep=False))
+    caption(
+        fig,
+        f"Each run is shown until it has stopped (FTC, marked) or its slip is within "
+        f"{100 * plotting.SETTLED_FRACTION:g} % of its TSD. "
+        + _fsd_note(exp)
+        + " "
+        + deviations(exp, sweep=False),
+    )
     return fig
 
 
 def _fsd_note(exp) -> str:
     plants = [c.plant for c in exp.cases()]
     if exp.backend.value == "1d" and all(p.tau == 0 and p.noise_psd == 0 for p in plants):
-        return ("Finite slip is proven here: with K_I > 0 the sliding phase is eq. 13, "
-                "whose positive coefficients make v decay exponentially.")
-    return ("Finite slip is inferred (stopped, or K_I > 0), not proven, for this model.")
+        return (
+            "Finite slip is proven here: with K_I > 0 the sliding phase is eq. 13, "
+            "whose positive coefficients make v decay exponentially."
+        )
+    return "Finite slip is inferred (stopped, or K_I > 0), not proven, for this model."
 
 
 # -- a sweep's cloud and its gains (Figs. 5, 8) -------------------------------------------
@@ -175,12 +202,23 @@ def _gain_panel(ax, g: Group, *, norm, letter, ctrl, exp):
     ax.set_ylabel(_KI)
     _gain_limits(ax, exp)
     ax.grid(alpha=0.3)
-    panel_title(ax, letter, f"Pareto-optimal gains ({_who(ctrl, g)}): {g.front.size:,} pairs, "
-                            f"{distinct_points(_points(g.result), g.front):,} distinct runs")
+    panel_title(
+        ax,
+        letter,
+        f"Pareto-optimal gains ({_who(ctrl, g)}): {g.front.size:,} pairs, "
+        f"{distinct_points(_points(g.result), g.front):,} distinct runs",
+    )
     proxy = Line2D([], [], color="0.4", lw=4)
-    legend_outside(ax, where="below", handles=[proxy], ncols=1,
-                   labels=["one bar per set of $K_I$ giving the same run (MNF and TSD) "
-                           "at that $K_P$; colour: its MNF"])
+    legend_outside(
+        ax,
+        where="below",
+        handles=[proxy],
+        ncols=1,
+        labels=[
+            "one bar per set of $K_I$ giving the same run (MNF and TSD) "
+            "at that $K_P$; colour: its MNF"
+        ],
+    )
     return bars
 
 
@@ -206,8 +244,9 @@ def build_pareto(exp, groups: Sequence[Group]):
     cols = _by_controller(exp, groups)
     cases = exp.cases()
     rows_per_case = len(cols)
-    fig, axes = new_figure(rows_per_case * len(cases), 2,
-                           figsize=(13, 5.2 * rows_per_case * len(cases)), squeeze=False)
+    fig, axes = new_figure(
+        rows_per_case * len(cases), 2, figsize=(13, 5.2 * rows_per_case * len(cases)), squeeze=False
+    )
     norm = _mnf_norm(groups)
     clouds = []
     for c, case in enumerate(cases):
@@ -218,18 +257,32 @@ def build_pareto(exp, groups: Sequence[Group]):
             plotting.plot_sweep(ax_cloud, g.result, g.front, colour=f"C{j}", name=_who(ctrl))
             if paper:  # the paper highlights every controller's front together (Fig. 8a)
                 for k, (other, og) in enumerate(here[1:], start=1):
-                    plotting.draw_front(ax_cloud, og.result, og.front, colour=f"C{k}",
-                                        name=_who(other), ls=_STYLES[k % 4],
-                                        marker=_MARKERS[k % 4])
+                    plotting.draw_front(
+                        ax_cloud,
+                        og.result,
+                        og.front,
+                        colour=f"C{k}",
+                        name=_who(other),
+                        ls=_STYLES[k % 4],
+                        marker=_MARKERS[k % 4],
+                    )
             suffix = f" ({case.label})" if case.label else ""
-            panel_title(ax_cloud, "a" if paper else None,
-                        (f"MNF and TSD of every gain pair, "
-                         f"{'fronts' if len(here) > 1 else 'front'} highlighted" if paper else
-                         f"{_who(ctrl)}: MNF and TSD of every gain pair") + suffix)
+            panel_title(
+                ax_cloud,
+                "a" if paper else None,
+                (
+                    f"MNF and TSD of every gain pair, "
+                    f"{'fronts' if len(here) > 1 else 'front'} highlighted"
+                    if paper
+                    else f"{_who(ctrl)}: MNF and TSD of every gain pair"
+                )
+                + suffix,
+            )
             legend_outside(ax_cloud, where="below", ncols=1, markerscale=3)
             clouds.append(ax_cloud)
-            bars = _gain_panel(ax_gain, g, norm=norm, letter="b" if paper else None, ctrl=ctrl,
-                               exp=exp)
+            bars = _gain_panel(
+                ax_gain, g, norm=norm, letter="b" if paper else None, ctrl=ctrl, exp=exp
+            )
             fig.colorbar(bars, ax=ax_gain, label=_MNF)
     plotting.same_limits(clouds)
     fig.suptitle(_title(exp))
@@ -242,8 +295,7 @@ def build_pareto(exp, groups: Sequence[Group]):
 
 def build_gains_vs_objectives(exp, groups: Sequence[Group]):
     cols = _by_controller(exp, groups)
-    fig, axes = new_figure(2, 2 * len(cols), figsize=(6.2 * len(cols) * 2 / 1.6, 9),
-                           squeeze=False)
+    fig, axes = new_figure(2, 2 * len(cols), figsize=(6.2 * len(cols) * 2 / 1.6, 9), squeeze=False)
     tsd_axes: list = []
     mnf_axes: list = []
     for j, (ctrl, gs) in enumerate(cols):
@@ -253,14 +305,32 @@ def build_gains_vs_objectives(exp, groups: Sequence[Group]):
             colour, name = f"C{j + k}", _who(ctrl, g)
             for col, x in ((2 * j, iv.mnf), (2 * j + 1, iv.tsd)):
                 ax_kp, ax_ki = axes[0, col], axes[1, col]
-                ax_kp.plot(x, iv.kp, ls="none", marker=".", ms=3, color=colour,
-                           label=f"{name}: Pareto-optimal $K_P$")
+                ax_kp.plot(
+                    x,
+                    iv.kp,
+                    ls="none",
+                    marker=".",
+                    ms=3,
+                    color=colour,
+                    label=f"{name}: Pareto-optimal $K_P$",
+                )
                 # a tied set is one x: its K_I form a bar there, not a pile of points
-                ax_ki.vlines(x, iv.ki_lo, iv.ki_hi, color=colour, lw=1.2,
-                             label=f"{name}: Pareto-optimal $K_I$ (a bar: the $K_I$ of one "
-                                   "tied set)")
-                ax_ki.plot(x[iv.count == 1], iv.ki_lo[iv.count == 1], ls="none", marker=".",
-                           ms=2, color=colour)
+                ax_ki.vlines(
+                    x,
+                    iv.ki_lo,
+                    iv.ki_hi,
+                    color=colour,
+                    lw=1.2,
+                    label=f"{name}: Pareto-optimal $K_I$ (a bar: the $K_I$ of one tied set)",
+                )
+                ax_ki.plot(
+                    x[iv.count == 1],
+                    iv.ki_lo[iv.count == 1],
+                    ls="none",
+                    marker=".",
+                    ms=2,
+                    color=colour,
+                )
         for col, what in ((2 * j, "MNF"), (2 * j + 1, "TSD")):
             letter = ("a" if what == "MNF" else "b") if paper else None
             for row, gain in enumerate(("$K_P$", "$K_I$")):
@@ -279,10 +349,13 @@ def build_gains_vs_objectives(exp, groups: Sequence[Group]):
         plotting.same_limits(ax_list[0::2])
         plotting.same_limits(ax_list[1::2])
     fig.suptitle(_title(exp))
-    caption(fig, "Panels follow the paper's captions of Figs. 6 and 9 (a: against MNF, b: "
-                 "against TSD); its text (Sec. III-B) names them the other way round. A "
-                 "vertical bar: the $K_I$ of one tied set (pairs with the same MNF and TSD). "
-            + deviations(exp, sweep=True))
+    caption(
+        fig,
+        "Panels follow the paper's captions of Figs. 6 and 9 (a: against MNF, b: "
+        "against TSD); its text (Sec. III-B) names them the other way round. A "
+        "vertical bar: the $K_I$ of one tied set (pairs with the same MNF and TSD). "
+        + deviations(exp, sweep=True),
+    )
     return fig
 
 
@@ -309,13 +382,29 @@ def build_fronts(exp, groups: Sequence[Group]):
             colour = f"C{i}"
             # thick and pale first, thin on top: fronts that coincide all stay visible
             width = 1.0 + 2.5 * (k - 1 - i) / max(k - 1, 1)
-            plotting.draw_front(ax_a, g.result, g.front, colour=colour, name=_case_name(g),
-                                ls=_STYLES[i % 4], marker="", lw=width,
-                                alpha=0.55 if i < k - 1 else 1.0)
+            plotting.draw_front(
+                ax_a,
+                g.result,
+                g.front,
+                colour=colour,
+                name=_case_name(g),
+                ls=_STYLES[i % 4],
+                marker="",
+                lw=width,
+                alpha=0.55 if i < k - 1 else 1.0,
+            )
             curve = plotting.front_curve(g.result, g.front)
             rel_tsd, rel = plotting.relative_to(curve, ref_curve)
-            ax_d.step(rel_tsd, 100 * rel, where="post", color=colour, ls=_STYLES[i % 4],
-                      lw=width, alpha=0.55 if i < k - 1 else 1.0, label=_case_name(g))
+            ax_d.step(
+                rel_tsd,
+                100 * rel,
+                where="post",
+                color=colour,
+                ls=_STYLES[i % 4],
+                lw=width,
+                alpha=0.55 if i < k - 1 else 1.0,
+                label=_case_name(g),
+            )
             iv = tied.intervals(g.result, g.front)
             ax_b = ax[f"b{j}_{i}"]
             tied.draw_bars(ax_b, iv, tied.grid_step(exp.kp.values), colour=colour)
@@ -323,16 +412,27 @@ def build_fronts(exp, groups: Sequence[Group]):
             ax_b.set_ylabel(_KI)
             _gain_limits(ax_b, exp)
             ax_b.grid(alpha=0.3)
-            panel_title(ax_b, "b" if paper else None,
-                        f"{who}, {_case_name(g)}: {g.front.size:,} Pareto-optimal pairs",
-                        fontsize=9)
+            panel_title(
+                ax_b,
+                "b" if paper else None,
+                f"{who}, {_case_name(g)}: {g.front.size:,} Pareto-optimal pairs",
+                fontsize=9,
+            )
             kps, lo, hi = tied.envelope(iv)
-            shared = tied.shared_fraction(tied.pairs(g.result, g.front),
-                                          tied.pairs(ref.result, ref.front))
+            shared = tied.shared_fraction(
+                tied.pairs(g.result, g.front), tied.pairs(ref.result, ref.front)
+            )
             name = _case_name(g) + ("" if g is ref else f": {100 * shared:.1f} % shared")
             for edge in (lo, hi):
-                ax_e.step(kps, edge, where="mid", color=colour, ls=_STYLES[i % 4], lw=1.3,
-                          label=name if edge is lo else None)
+                ax_e.step(
+                    kps,
+                    edge,
+                    where="mid",
+                    color=colour,
+                    ls=_STYLES[i % 4],
+                    lw=1.3,
+                    label=name if edge is lo else None,
+                )
         ax_a.set_xscale("log")
         ax_a.set_xlabel(_TSD)
         ax_a.set_ylabel(_MNF)
@@ -343,23 +443,34 @@ def build_fronts(exp, groups: Sequence[Group]):
         ax_d.set_xlabel(_TSD)
         ax_d.set_ylabel(f"MNF needed, relative to {_case_name(ref)} (%)")
         ax_d.grid(alpha=0.3, which="both")
-        panel_title(ax_d, None, f"{who}: least MNF that keeps TSD within a bound, relative "
-                                f"to {_case_name(ref)}")
+        panel_title(
+            ax_d,
+            None,
+            f"{who}: least MNF that keeps TSD within a bound, relative to {_case_name(ref)}",
+        )
         legend_outside(ax_d, where="below", ncols=1)
         ax_e.set_xlabel(_KP)
         ax_e.set_ylabel(_KI)
         _gain_limits(ax_e, exp)
         ax_e.grid(alpha=0.3)
-        panel_title(ax_e, "b" if paper else None, f"{who}: all, lowest and highest $K_I$",
-                    fontsize=9)
-        legend_outside(ax_e, where="below", ncols=1,
-                       title=f"shared with {_case_name(ref)}:\n"
-                             r"$|A \cap B|\,/\,|A \cup B|$ of the gain pairs")
+        panel_title(
+            ax_e, "b" if paper else None, f"{who}: all, lowest and highest $K_I$", fontsize=9
+        )
+        legend_outside(
+            ax_e,
+            where="below",
+            ncols=1,
+            title=f"shared with {_case_name(ref)}:\n"
+            r"$|A \cap B|\,/\,|A \cup B|$ of the gain pairs",
+        )
     fig.suptitle(_title(exp))
-    caption(fig, "b): the Pareto-optimal $K_I$ at each $K_P$, one bar per set of $K_I$ that "
-                 "gives one and the same run (MPI ties most gain pairs), one panel per "
-                 "variation; the last panel overlays every variation's lowest and highest "
-                 "Pareto-optimal $K_I$ per $K_P$. " + deviations(exp, sweep=True))
+    caption(
+        fig,
+        "b): the Pareto-optimal $K_I$ at each $K_P$, one bar per set of $K_I$ that "
+        "gives one and the same run (MPI ties most gain pairs), one panel per "
+        "variation; the last panel overlays every variation's lowest and highest "
+        "Pareto-optimal $K_I$ per $K_P$. " + deviations(exp, sweep=True),
+    )
     return fig
 
 
@@ -369,34 +480,50 @@ def build_fronts(exp, groups: Sequence[Group]):
 def build_feasible(exp, groups: Sequence[Group]):
     F, L = exp.bounds.max_force, exp.bounds.max_slip
     cols = _by_controller(exp, groups)
-    fig, axes = new_figure(1, len(cols), figsize=(9.5 * len(cols), 5.4), squeeze=False,
-                           sharey=True)
+    fig, axes = new_figure(1, len(cols), figsize=(9.5 * len(cols), 5.4), squeeze=False, sharey=True)
     for j, (ctrl, gs) in enumerate(cols):
         ax = axes[0, j]
         verdicts = []
         for k, g in enumerate(gs):
             r, f = g.result, g.front
-            plotting.draw_front(ax, r, f, colour=f"C{k}", name=_who(ctrl, g),
-                                ls=_STYLES[k % 4], marker="")
+            plotting.draw_front(
+                ax, r, f, colour=f"C{k}", name=_who(ctrl, g), ls=_STYLES[k % 4], marker=""
+            )
             res = analyse(r.kp[f], r.ki[f], r.mnf[f], r.tsd[f], max_force=F, max_slip=L)
             inside = f[(r.mnf[f] <= F) & (r.tsd[f] <= L)]
             n_in = distinct_points(_points(r), inside)
             if n_in:
                 pts = np.unique(quantize(_points(r)[inside]), axis=0)
-                ax.plot(pts[:, 1], pts[:, 0], "o", ms=4, color="C2", zorder=3,
-                        label=f"feasible POF{', ' + g.label if g.label else ''}: "
-                              f"{n_in:,} distinct points ({inside.size:,} gain pairs)")
+                ax.plot(
+                    pts[:, 1],
+                    pts[:, 0],
+                    "o",
+                    ms=4,
+                    color="C2",
+                    zorder=3,
+                    label=f"feasible POF{', ' + g.label if g.label else ''}: "
+                    f"{n_in:,} distinct points ({inside.size:,} gain pairs)",
+                )
             head = f"{g.label}: " if g.label else ""
-            verdicts.append(f"{head}{n_in:,} feasible distinct points ({inside.size:,} gain "
-                            "pairs)" if res.feasible else
-                            f"{head}infeasible (both bounds x{res.scale:.2f} needed)")
+            verdicts.append(
+                f"{head}{n_in:,} feasible distinct points ({inside.size:,} gain pairs)"
+                if res.feasible
+                else f"{head}infeasible (both bounds x{res.scale:.2f} needed)"
+            )
         ax.set_xscale("log")
         x_lo, x_hi = ax.get_xlim()
         # The rectangle is TSD <= L and MNF <= F: it has no lower TSD edge, so it is drawn
         # to the axis' left edge (the log axis cannot show TSD = 0).
-        ax.fill_between([x_lo, L], 0, F, color="C2", alpha=0.12, lw=0, zorder=0,
-                        label=f"feasible rectangle: MNF <= {F:g} N, TSD <= {L:g} m "
-                              "(continues to TSD = 0)")
+        ax.fill_between(
+            [x_lo, L],
+            0,
+            F,
+            color="C2",
+            alpha=0.12,
+            lw=0,
+            zorder=0,
+            label=f"feasible rectangle: MNF <= {F:g} N, TSD <= {L:g} m (continues to TSD = 0)",
+        )
         ax.axhline(F, color="C2", lw=0.8, ls="--")
         ax.axvline(L, color="C2", lw=0.8, ls="--")
         ax.set_xlim(x_lo, x_hi)
@@ -405,11 +532,13 @@ def build_feasible(exp, groups: Sequence[Group]):
         ax.set_ylabel(_MNF)
         ax.grid(alpha=0.3, which="both")
         legend_outside(ax, where="below", ncols=1)
-        panel_title(ax, None if j else "", f"{ctrl.label}: " + "; ".join(verdicts),
-                    fontsize=9)
+        panel_title(ax, None if j else "", f"{ctrl.label}: " + "; ".join(verdicts), fontsize=9)
     fig.suptitle(_title(exp))
-    caption(fig, "The bounds are examples (the paper gives no numbers): the largest force the "
-                 "gripper may apply and the body length. " + deviations(exp, sweep=True))
+    caption(
+        fig,
+        "The bounds are examples (the paper gives no numbers): the largest force the "
+        "gripper may apply and the body length. " + deviations(exp, sweep=True),
+    )
     return fig
 
 

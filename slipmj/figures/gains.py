@@ -53,14 +53,19 @@ def intervals(result, front) -> Intervals:
     order = np.lexsort((pos, kp, run[:, 1], run[:, 0]))
     kp, pos, run = kp[order], pos[order], run[order]
     same = np.zeros(order.size, dtype=bool)
-    same[1:] = ((run[1:] == run[:-1]).all(axis=1) & (kp[1:] == kp[:-1])
-                & (pos[1:] == pos[:-1] + 1))
+    same[1:] = (run[1:] == run[:-1]).all(axis=1) & (kp[1:] == kp[:-1]) & (pos[1:] == pos[:-1] + 1)
     start = np.flatnonzero(~same)
     stop = np.append(start[1:], order.size) - 1
     rows = front[order]
-    return Intervals(kp=kp[start], ki_lo=grid[pos[start]], ki_hi=grid[pos[stop]],
-                     count=stop - start + 1, mnf=result.mnf[rows[start]],
-                     tsd=result.tsd[rows[start]], ki_step=step)
+    return Intervals(
+        kp=kp[start],
+        ki_lo=grid[pos[start]],
+        ki_hi=grid[pos[stop]],
+        count=stop - start + 1,
+        mnf=result.mnf[rows[start]],
+        tsd=result.tsd[rows[start]],
+        ki_step=step,
+    )
 
 
 def _rectangles(iv: Intervals, kp_step: float) -> np.ndarray:
@@ -70,24 +75,31 @@ def _rectangles(iv: Intervals, kp_step: float) -> np.ndarray:
     half_p = 0.5 * BAR_FILL * kp_step
     x0, x1 = iv.kp - half_p, iv.kp + half_p
     y0, y1 = iv.ki_lo - half_i, iv.ki_hi + half_i
-    return np.stack([np.column_stack(c) for c in ((x0, y0), (x1, y0), (x1, y1), (x0, y1))],
-                    axis=1)
+    return np.stack([np.column_stack(c) for c in ((x0, y0), (x1, y0), (x1, y1), (x0, y1))], axis=1)
 
 
-def draw_bars(ax, iv: Intervals, kp_step: float, *, colour=None, cmap="viridis", norm=None,
-              label=None) -> PolyCollection:
+def draw_bars(
+    ax, iv: Intervals, kp_step: float, *, colour=None, cmap="viridis", norm=None, label=None
+) -> PolyCollection:
     """The intervals of ``iv`` as bars in the K_P-K_I plane (``kp_step``: the sweep's K_P
     step, N s/m). Coloured by MNF (``cmap``, ``norm``) unless ``colour`` is given."""
-    bars = PolyCollection(_rectangles(iv, kp_step), linewidths=0, antialiased=False,
-                          label=label)
+    bars = PolyCollection(_rectangles(iv, kp_step), linewidths=0, antialiased=False, label=label)
     single = iv.count == 1  # a bar one grid step tall is too thin to see: mark it too
     if colour is None:
         bars.set_array(iv.mnf)
         bars.set_cmap(cmap)
         if norm is not None:
             bars.set_norm(norm)
-        ax.scatter(iv.kp[single], iv.ki_lo[single], c=iv.mnf[single], cmap=cmap, norm=norm,
-                   marker="s", s=5, lw=0)
+        ax.scatter(
+            iv.kp[single],
+            iv.ki_lo[single],
+            c=iv.mnf[single],
+            cmap=cmap,
+            norm=norm,
+            marker="s",
+            s=5,
+            lw=0,
+        )
     else:
         bars.set_facecolor(colour)
         ax.scatter(iv.kp[single], iv.ki_lo[single], color=colour, marker="s", s=5, lw=0)

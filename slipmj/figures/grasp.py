@@ -31,13 +31,18 @@ def build_frame_beside_series(image: np.ndarray, recording, time: float, title: 
     ``recording`` has ``t`` (s), ``slip`` (m), ``normal_force`` (N), ``stop_time`` (s or
     NaN) and optionally ``velocity`` (m/s, or None).
     """
-    series = [("velocity", "slip velocity $v$ (m/s)"), ("slip", r"slip $\delta$ (mm)"),
-              ("normal_force", "normal force $f_n$ (N)")]
+    series = [
+        ("velocity", "slip velocity $v$ (m/s)"),
+        ("slip", r"slip $\delta$ (mm)"),
+        ("normal_force", "normal force $f_n$ (N)"),
+    ]
     series = [(k, lab) for k, lab in series if getattr(recording, k, None) is not None]
     height, width = image.shape[:2]
-    fig, ax = new_mosaic([["frame", k] for k, _ in series],
-                         figsize=(5.0 * width / height + 5.5, 5.2),
-                         width_ratios=[width / height * 1.2, 1.0])
+    fig, ax = new_mosaic(
+        [["frame", k] for k, _ in series],
+        figsize=(5.0 * width / height + 5.5, 5.2),
+        width_ratios=[width / height * 1.2, 1.0],
+    )
     ax["frame"].imshow(image)
     ax["frame"].set_axis_off()
     t = recording.t
@@ -58,15 +63,17 @@ def build_frame_beside_series(image: np.ndarray, recording, time: float, title: 
             a.tick_params(labelbottom=False)
         else:
             a.set_xlabel("time $t$ (s)")
-    stop = (f", stops at {recording.stop_time:.3g} s (dotted)"
-            if np.isfinite(recording.stop_time) else ", never stops")
+    stop = (
+        f", stops at {recording.stop_time:.3g} s (dotted)"
+        if np.isfinite(recording.stop_time)
+        else ", never stops"
+    )
     ax[series[0][0]].set_title(f"t = {t[i]:.3f} s (red){stop}", loc="left", fontsize=9)
     if title:
         fig.suptitle(title, fontsize=10)
     return fig
 
 
-def frame_beside_series(image: np.ndarray, recording, time: float, title: str,
-                        path) -> Path:
+def frame_beside_series(image: np.ndarray, recording, time: float, title: str, path) -> Path:
     """Writes :func:`build_frame_beside_series` to ``path`` (PNG, atomically)."""
     return save_figure(build_frame_beside_series(image, recording, time, title), path)

@@ -19,8 +19,7 @@ def _count(result, front) -> str:
     return f"{n} distinct points, {front.size} gain pairs"
 
 
-def build_models_front(exact, exact_sample, mujoco_sample, *, title: str = "",
-                       note: str = ""):
+def build_models_front(exact, exact_sample, mujoco_sample, *, title: str = "", note: str = ""):
     """a) the fronts, extra) MuJoCo against the 1-D model pair by pair on the sample.
 
     Args:
@@ -29,22 +28,51 @@ def build_models_front(exact, exact_sample, mujoco_sample, *, title: str = "",
         the same order, from the 1-D model and from MuJoCo.
       title, note: the figure's title and caption.
     """
-    if not (np.array_equal(exact_sample.kp, mujoco_sample.kp)
-            and np.array_equal(exact_sample.ki, mujoco_sample.ki)):
+    if not (
+        np.array_equal(exact_sample.kp, mujoco_sample.kp)
+        and np.array_equal(exact_sample.ki, mujoco_sample.ki)
+    ):
         raise ValueError("the sample's 1-D and MuJoCo results must hold the same gain pairs")
     fig, (ax_a, ax_d) = new_figure(1, 2, figsize=(13, 5.6))
     who = exact.controller.label
-    ax_a.scatter(mujoco_sample.tsd, mujoco_sample.mnf, s=10, color="0.75", lw=0,
-                 label=f"MuJoCo: all {mujoco_sample.n} sampled gain pairs")
-    draw_front(ax_a, exact, _front(exact), colour="C0", marker="", lw=2.5,
-               name=f"1-D model, paper grid ({exact.n:,} pairs):")
+    ax_a.scatter(
+        mujoco_sample.tsd,
+        mujoco_sample.mnf,
+        s=10,
+        color="0.75",
+        lw=0,
+        label=f"MuJoCo: all {mujoco_sample.n} sampled gain pairs",
+    )
+    draw_front(
+        ax_a,
+        exact,
+        _front(exact),
+        colour="C0",
+        marker="",
+        lw=2.5,
+        name=f"1-D model, paper grid ({exact.n:,} pairs):",
+    )
     fe, fm = _front(exact_sample), _front(mujoco_sample)
-    ax_a.plot(exact_sample.tsd[fe], exact_sample.mnf[fe], "o", ms=6, mfc="none", color="C0",
-              label=f"1-D model, sample: Pareto-optimal front ({_count(exact_sample, fe)})")
+    ax_a.plot(
+        exact_sample.tsd[fe],
+        exact_sample.mnf[fe],
+        "o",
+        ms=6,
+        mfc="none",
+        color="C0",
+        label=f"1-D model, sample: Pareto-optimal front ({_count(exact_sample, fe)})",
+    )
     same = set(fe.tolist()) == set(fm.tolist())
-    ax_a.plot(mujoco_sample.tsd[fm], mujoco_sample.mnf[fm], "x", ms=6, mew=1.5, color="C3",
-              label=f"MuJoCo gripper, sample: Pareto-optimal front ({_count(mujoco_sample, fm)}"
-                    f"; {'the same' if same else 'not the same'} gain pairs as the 1-D model's)")
+    ax_a.plot(
+        mujoco_sample.tsd[fm],
+        mujoco_sample.mnf[fm],
+        "x",
+        ms=6,
+        mew=1.5,
+        color="C3",
+        label=f"MuJoCo gripper, sample: Pareto-optimal front ({_count(mujoco_sample, fm)}"
+        f"; {'the same' if same else 'not the same'} gain pairs as the 1-D model's)",
+    )
     ax_a.set_xscale("log")
     ax_a.set_xlabel(TSD_LABEL)
     ax_a.set_ylabel(MNF_LABEL)
@@ -55,9 +83,16 @@ def build_models_front(exact, exact_sample, mujoco_sample, *, title: str = "",
     for key, marker, colour in (("mnf", "o", "C0"), ("tsd", "s", "C1")):
         rel = 100 * (getattr(mujoco_sample, key) / getattr(exact_sample, key) - 1)
         ok = np.isfinite(rel)
-        ax_d.plot(exact_sample.tsd[ok], rel[ok], marker, ms=4, ls="none", color=colour,
-                  label=f"{key.upper()}: median |diff| {np.median(np.abs(rel[ok])):.2f} %, "
-                        f"worst {np.max(np.abs(rel[ok])):.2f} %")
+        ax_d.plot(
+            exact_sample.tsd[ok],
+            rel[ok],
+            marker,
+            ms=4,
+            ls="none",
+            color=colour,
+            label=f"{key.upper()}: median |diff| {np.median(np.abs(rel[ok])):.2f} %, "
+            f"worst {np.max(np.abs(rel[ok])):.2f} %",
+        )
     ax_d.axhline(0, color="0.3", lw=0.8)
     ax_d.set_xscale("log")
     ax_d.set_xlabel(f"1-D model's {TSD_LABEL}")

@@ -29,9 +29,11 @@ MARGIN = 0.1  # (-)
 TSD_LABEL = "total slip distance TSD (m)"
 MNF_LABEL = "maximum normal force MNF (N)"
 TIME_LABEL = "time $t$ (s)"
-SERIES = (("velocity", "slip velocity $v$ (m/s)", "slip velocity"),
-          ("slip", r"slip distance $\delta$ (m)", "slip distance"),
-          ("normal_force", "normal force $f_n$ (N)", "normal force"))
+SERIES = (
+    ("velocity", "slip velocity $v$ (m/s)", "slip velocity"),
+    ("slip", r"slip distance $\delta$ (m)", "slip distance"),
+    ("normal_force", "normal force $f_n$ (N)", "normal force"),
+)
 
 
 def gain_label(result: RunResult, i: int) -> str:
@@ -68,8 +70,11 @@ def describe_run(result: RunResult, i: int) -> str:
     if np.isfinite(stop):
         return f"stops at {stop:.3g} s"
     settled = settle_time(result, i)
-    return (f"never stops (slip within {100 * SETTLED_FRACTION:g} % of TSD at {settled:.2g} s)"
-            if np.isfinite(settled) else "still slipping at the end")
+    return (
+        f"never stops (slip within {100 * SETTLED_FRACTION:g} % of TSD at {settled:.2g} s)"
+        if np.isfinite(settled)
+        else "still slipping at the end"
+    )
 
 
 def draw_time_response(panels, entries, t_show: float, *, letters=True, who: str = ""):
@@ -93,15 +98,22 @@ def draw_time_response(panels, entries, t_show: float, *, letters=True, who: str
         for i in range(result.n):
             c = colours[i % len(colours)]
             for ax, (key, _, _) in zip((ax_v, ax_x, ax_f), SERIES):
-                line, = ax.plot(result.t, getattr(result, key)[i], ls=ls, color=c, lw=1.4)
+                (line,) = ax.plot(result.t, getattr(result, key)[i], ls=ls, color=c, lw=1.4)
                 if key == "velocity":
                     curves.append((line, tag, gain_label(result, i), describe_run(result, i)))
             stop = result.stop_time[i]
             if np.isfinite(stop):  # the stop instant: where v reaches 0 for good
                 ax_v.plot([stop], [0.0], marker="v", color=c, ms=7, mec="k", mew=0.5)
                 ax_x.plot([stop], [result.tsd[i]], marker="v", color=c, ms=7, mec="k", mew=0.5)
-            ax_p.plot(result.tsd[i], result.mnf[i], marker=marker, color=c, ms=8,
-                      mfc=c if ls == "-" else "none", ls="none")
+            ax_p.plot(
+                result.tsd[i],
+                result.mnf[i],
+                marker=marker,
+                color=c,
+                ms=8,
+                mfc=c if ls == "-" else "none",
+                ls="none",
+            )
     suffix = f" ({who})" if who else ""
     for k, (ax, (_, ylabel, name)) in enumerate(zip((ax_v, ax_x, ax_f), SERIES)):
         ax.set_xlabel(TIME_LABEL)
@@ -121,18 +133,22 @@ def legend_entries(curves, *, by_gains: bool):
     """Legend handles and texts: one per curve, or (``by_gains``) one per gain pair that
     says what each tag's run does, e.g. ``K_P = 10, K_I = 30: MPI stops at ...; PI ...``."""
     if not by_gains:
-        return ([c[0] for c in curves],
-                [f"{tag + ': ' if tag else ''}{gains}: {text}" for _, tag, gains, text in curves])
+        return (
+            [c[0] for c in curves],
+            [f"{tag + ': ' if tag else ''}{gains}: {text}" for _, tag, gains, text in curves],
+        )
     merged: dict[str, list] = {}
     for line, tag, gains, text in curves:
         merged.setdefault(gains, [line, []])[1].append(f"{tag} {text}" if tag else text)
-    return ([m[0] for m in merged.values()],
-            [f"{gains}:  " + ";  ".join(texts) for gains, (_, texts) in merged.items()])
+    return (
+        [m[0] for m in merged.values()],
+        [f"{gains}:  " + ";  ".join(texts) for gains, (_, texts) in merged.items()],
+    )
 
 
 def stop_marker_handle(ax):
     """A legend handle explaining the stop-instant marker."""
-    line, = ax.plot([], [], ls="none", marker="v", color="0.5", mec="k", mew=0.5, ms=7)
+    (line,) = ax.plot([], [], ls="none", marker="v", color="0.5", mec="k", mew=0.5, ms=7)
     return line, "stop instant (v = 0 for good)"
 
 
@@ -164,23 +180,35 @@ def plot_time_response(runs, path, *, title: str = "") -> Path:
     curves = draw_time_response(axes.ravel(), entries, t_show)
     handles, texts = legend_entries(curves, by_gains=False)
     marker, marker_text = stop_marker_handle(axes[0, 0])
-    legend_outside(axes[1, 1], where="below", handles=handles + [marker],
-                   labels=texts + [marker_text], ncols=1)
+    legend_outside(
+        axes[1, 1], where="below", handles=handles + [marker], labels=texts + [marker_text], ncols=1
+    )
     if title:
         fig.suptitle(title)
-    caption(fig, f"Shown until every run has stopped or its slip is within "
-                 f"{100 * SETTLED_FRACTION:g} % of its TSD.")
+    caption(
+        fig,
+        f"Shown until every run has stopped or its slip is within "
+        f"{100 * SETTLED_FRACTION:g} % of its TSD.",
+    )
     return save_figure(fig, path)
 
 
-def plot_sweep(ax, result: RunResult, front, *, colour="C3", name: str = "",
-               cloud: bool = True) -> None:
+def plot_sweep(
+    ax, result: RunResult, front, *, colour="C3", name: str = "", cloud: bool = True
+) -> None:
     """All (TSD, MNF) points of a sweep (grey) and its Pareto front (a line through its
     distinct points), on log TSD axes."""
     points = np.column_stack([result.mnf, result.tsd])
     if cloud:
-        ax.scatter(result.tsd, result.mnf, s=3, color="0.7", lw=0, rasterized=True,
-                   label=f"{name + ': ' if name else ''}all {result.n:,} gain pairs")
+        ax.scatter(
+            result.tsd,
+            result.mnf,
+            s=3,
+            color="0.7",
+            lw=0,
+            rasterized=True,
+            label=f"{name + ': ' if name else ''}all {result.n:,} gain pairs",
+        )
     draw_front(ax, result, front, colour=colour, name=name, points=points)
     ax.set_xlabel(TSD_LABEL)
     ax.set_ylabel(MNF_LABEL)
@@ -199,17 +227,29 @@ def front_curve(result: RunResult, front) -> tuple[np.ndarray, np.ndarray]:
     return result.tsd[idx], result.mnf[idx]
 
 
-def draw_front(ax, result: RunResult, front, *, colour, name: str = "", ls="-", marker="o",
-               points=None, lw: float = 1.2, ms: float = 2.5, alpha: float = 1.0):
+def draw_front(
+    ax,
+    result: RunResult,
+    front,
+    *,
+    colour,
+    name: str = "",
+    ls="-",
+    marker="o",
+    points=None,
+    lw: float = 1.2,
+    ms: float = 2.5,
+    alpha: float = 1.0,
+):
     """The front through its distinct (TSD, MNF) points; the label counts both."""
     if points is None:
         points = np.column_stack([result.mnf, result.tsd])
     n_distinct = distinct_points(points, front)
     tsd, mnf = front_curve(result, front)
-    label = (f"{name + ' ' if name else ''}Pareto-optimal front: {n_distinct:,} distinct points"
-             + (f" ({len(front):,} gain pairs)" if len(front) != n_distinct else ""))
-    ax.plot(tsd, mnf, ls=ls, marker=marker, ms=ms, lw=lw, color=colour, label=label,
-            alpha=alpha)
+    label = f"{name + ' ' if name else ''}Pareto-optimal front: {n_distinct:,} distinct points" + (
+        f" ({len(front):,} gain pairs)" if len(front) != n_distinct else ""
+    )
+    ax.plot(tsd, mnf, ls=ls, marker=marker, ms=ms, lw=lw, color=colour, label=label, alpha=alpha)
 
 
 def force_needed(curve, tsd) -> np.ndarray:

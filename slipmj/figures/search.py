@@ -39,35 +39,64 @@ def build(exp, groups, baseline, infos, references):
         _front_line(ax, found, color="C0", lw=1.5, label=_NAMES["tpe"], zorder=4)
         if key in random_of:
             rr = random_of[key].result
-            _front_line(ax, np.column_stack([rr.mnf, rr.tsd]), color="C1", lw=1.0, ls="--",
-                        label=_NAMES["random"], zorder=2)
+            _front_line(
+                ax,
+                np.column_stack([rr.mnf, rr.tsd]),
+                color="C1",
+                lw=1.0,
+                ls="--",
+                label=_NAMES["random"],
+                zorder=2,
+            )
         ax.set_yscale("log")
         ax.set_xlabel("MNF (N)")
         ax.set_ylabel("TSD (m)")
         who = g.controller.label + (f", {g.case.label}" if g.case.label else "")
-        eps = ", ".join(f"{_NAMES.get(k, k)} epsilon {info[k]['epsilon']:.4f}"
-                        for k in ("tpe", "random") if k in info and "epsilon" in info[k])
+        eps = ", ".join(
+            f"{_NAMES.get(k, k)} epsilon {info[k]['epsilon']:.4f}"
+            for k in ("tpe", "random")
+            if k in info and "epsilon" in info[k]
+        )
         panel_title(ax, None, f"{who}: fronts found ({eps})", fontsize=9)
         legend_outside(ax, where="below", ncols=2, markerscale=3)
         for k, colour in (("tpe", "C0"), ("random", "C1")):
             curve = np.asarray(info.get(k, {}).get("curve", []), dtype=float)
             if curve.size:
-                ax_hv.plot(curve[:, 0], curve[:, 1], color=colour, marker=".",
-                           label=f"{_NAMES[k]}: hypervolume ratio")
-                ax_hv.plot(curve[:, 0], curve[:, 2], color=colour, ls=":",
-                           label=f"{_NAMES[k]}: epsilon indicator")
+                ax_hv.plot(
+                    curve[:, 0],
+                    curve[:, 1],
+                    color=colour,
+                    marker=".",
+                    label=f"{_NAMES[k]}: hypervolume ratio",
+                )
+                ax_hv.plot(
+                    curve[:, 0],
+                    curve[:, 2],
+                    color=colour,
+                    ls=":",
+                    label=f"{_NAMES[k]}: epsilon indicator",
+                )
         ax_hv.axhline(1.0, color="k", lw=0.8)
         ax_hv.set_xlabel("simulations spent (per controller)")
         ax_hv.set_ylabel("hypervolume ratio, epsilon (1)")
-        panel_title(ax_hv, None, f"{who}: quality against simulations "
-                                 f"(reference: {info['reference']})", fontsize=9)
+        panel_title(
+            ax_hv,
+            None,
+            f"{who}: quality against simulations (reference: {info['reference']})",
+            fontsize=9,
+        )
         legend_outside(ax_hv, where="below", ncols=2)
-    fig.suptitle(f"{exp.description or exp.name}: multi-objective search, budget "
-                 f"{exp.sweep.budget} per controller, seed {exp.sweep.seed}")
-    caption(fig, "Hypervolume in (MNF, ln TSD) with the reference grid's worst MNF and TSD as "
-                 "reference point, as a ratio to the reference front's; epsilon: the smallest "
-                 "e such that every reference-front point has a found point at most e times "
-                 "it in both objectives (docs/search.md).")
+    fig.suptitle(
+        f"{exp.description or exp.name}: multi-objective search, budget "
+        f"{exp.sweep.budget} per controller, seed {exp.sweep.seed}"
+    )
+    caption(
+        fig,
+        "Hypervolume in (MNF, ln TSD) with the reference grid's worst MNF and TSD as "
+        "reference point, as a ratio to the reference front's; epsilon: the smallest "
+        "e such that every reference-front point has a found point at most e times "
+        "it in both objectives (docs/search.md).",
+    )
     return fig
 
 

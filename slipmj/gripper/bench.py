@@ -52,8 +52,14 @@ PAPER_GRID_PAIRS = 91 * 491  # 44,681
 PAPER_DURATION = 10.0  # (s)
 
 
-def bench(nsim: int = 1000, duration: float = 0.5, nthread: int = 2, *, loop_sims: int = 20,
-          settings: GripperSettings | None = None) -> dict:
+def bench(
+    nsim: int = 1000,
+    duration: float = 0.5,
+    nthread: int = 2,
+    *,
+    loop_sims: int = 20,
+    settings: GripperSettings | None = None,
+) -> dict:
     """Measures the four stepping rates on the scene at its default time step.
 
     Args:
@@ -91,9 +97,16 @@ def bench(nsim: int = 1000, duration: float = 0.5, nthread: int = 2, *, loop_sim
     one_plant = PlantArrays.of(plant, 1)
     for i in range(nloop):
         single = SingleStepper(mm.load_model(settings=settings), one_plant, None)
-        one = ClosedLoop(single, PIController(kp[i : i + 1], ki[i : i + 1], monotonic=True),
-                         one_plant, duration, dt, record=False, end_early=False,
-                         end_settled=False)
+        one = ClosedLoop(
+            single,
+            PIController(kp[i : i + 1], ki[i : i + 1], monotonic=True),
+            one_plant,
+            duration,
+            dt,
+            record=False,
+            end_early=False,
+            end_settled=False,
+        )
         t0 = time.perf_counter()
         while one.advance():
             pass
@@ -144,8 +157,16 @@ def _settled_batch(model, nsim: int, nthread: int, duration: float):
     kp, ki = rng.uniform(10, 100, nsim), rng.uniform(10, 500, nsim)
     params = PlantArrays.of(Plant(), nsim)
     backend = BatchStepper(model, params, nsim, nthread)
-    loop = ClosedLoop(backend, PIController(kp, ki, monotonic=True), params, duration,
-                      model.opt.timestep, record=False, end_early=False, end_settled=False)
+    loop = ClosedLoop(
+        backend,
+        PIController(kp, ki, monotonic=True),
+        params,
+        duration,
+        model.opt.timestep,
+        record=False,
+        end_early=False,
+        end_settled=False,
+    )
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     initial = np.empty((nsim, mujoco.mj_stateSize(model, spec)))
     for i in range(nsim):
@@ -161,8 +182,9 @@ def _rollout_rate(model, initial, u0, nstep: int, nthread: int, plant: Plant) ->
 
     model = copy.copy(model)  # its pair friction is changed here
     index = GripperIndex.of(model)
-    mu_y, mu_z = friction.tangent_coefficients(np.array([plant.mu]),
-                                               friction.y_floor(np.array([plant.mass])))
+    mu_y, mu_z = friction.tangent_coefficients(
+        np.array([plant.mu]), friction.y_floor(np.array([plant.mass]))
+    )
     pairs = list(index.pairs)
     model.pair_friction[pairs, 0], model.pair_friction[pairs, 1] = mu_y[0], mu_z[0]
     control = np.repeat(u0[:, None, None], nstep, axis=1)
@@ -182,9 +204,14 @@ QUICK_STRIDE = 47
 FINE_TIMESTEP = 1e-4  # (s)
 
 
-def bench_sweep(stride: int = SWEEP_STRIDE, nthread: int = 2, *,
-                settings: GripperSettings | None = None, rollout_nsim: int = 256,
-                rollout_duration: float = 0.2) -> dict:
+def bench_sweep(
+    stride: int = SWEEP_STRIDE,
+    nthread: int = 2,
+    *,
+    settings: GripperSettings | None = None,
+    rollout_nsim: int = 256,
+    rollout_duration: float = 0.2,
+) -> dict:
     """The paper grid's PI and MPI sweeps on a uniform sample, against brute force.
 
     Args:
@@ -227,21 +254,24 @@ def bench_sweep(stride: int = SWEEP_STRIDE, nthread: int = 2, *,
     figures["fine_timestep"] = FINE_TIMESTEP
     for kind in ("pi", "mpi"):
         stats = {}
-        r = simulate_variants(kind, kp, ki, plant, PAPER_DURATION, nthread=nthread,
-                              settings=settings, stats=stats)
+        r = simulate_variants(
+            kind, kp, ki, plant, PAPER_DURATION, nthread=nthread, settings=settings, stats=stats
+        )
         seconds = stats["seconds"]
         projected = PAPER_GRID_PAIRS * seconds / kp.size
-        figures.update({
-            f"sweep_{kind}_pairs": int(kp.size),
-            f"sweep_{kind}_seconds": seconds,
-            f"sweep_{kind}_pairs_per_s": kp.size / seconds,
-            f"sweep_{kind}_projected_grid_min": projected / 60.0,
-            f"sweep_{kind}_mean_simulated_s": float(np.mean(r.extras["ended_at"])),
-            f"sweep_{kind}_us_per_sim_step": 1e6 * seconds / stats["sim_steps"],
-            f"sweep_{kind}_python_share": 1.0 - stats["step_seconds"] / seconds,
-            f"sweep_{kind}_speedup_vs_brute_force": brute[""] / projected,
-            f"sweep_{kind}_speedup_vs_brute_force_fine": brute["_fine"] / projected,
-        })
+        figures.update(
+            {
+                f"sweep_{kind}_pairs": int(kp.size),
+                f"sweep_{kind}_seconds": seconds,
+                f"sweep_{kind}_pairs_per_s": kp.size / seconds,
+                f"sweep_{kind}_projected_grid_min": projected / 60.0,
+                f"sweep_{kind}_mean_simulated_s": float(np.mean(r.extras["ended_at"])),
+                f"sweep_{kind}_us_per_sim_step": 1e6 * seconds / stats["sim_steps"],
+                f"sweep_{kind}_python_share": 1.0 - stats["step_seconds"] / seconds,
+                f"sweep_{kind}_speedup_vs_brute_force": brute[""] / projected,
+                f"sweep_{kind}_speedup_vs_brute_force_fine": brute["_fine"] / projected,
+            }
+        )
     return figures
 
 
@@ -254,8 +284,10 @@ def main() -> None:
     parser.add_argument("--nthread", type=int, default=default_nthread())
     parser.add_argument("--stride", type=int, default=SWEEP_STRIDE)
     args = parser.parse_args()
-    figures = {**bench(args.nsim, args.duration, args.nthread),
-               **bench_sweep(args.stride, args.nthread)}
+    figures = {
+        **bench(args.nsim, args.duration, args.nthread),
+        **bench_sweep(args.stride, args.nthread),
+    }
     for key, value in figures.items():
         print(f"{key:>40}: {value:.4g}" if isinstance(value, float) else f"{key:>40}: {value}")
 

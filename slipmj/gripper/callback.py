@@ -66,8 +66,14 @@ class ControlCallbacks:
       model, data: the scene's model (this run's own) and its state at t = 0.
     """
 
-    def __init__(self, controller, plant: Plant = Plant(), *, duration: float,
-                 settings: GripperSettings | None = None):
+    def __init__(
+        self,
+        controller,
+        plant: Plant = Plant(),
+        *,
+        duration: float,
+        settings: GripperSettings | None = None,
+    ):
         settings = settings or GripperSettings()
         self.model = model = mm.load_model(settings=settings)
         self.params = params = PlantArrays.of(plant, 1)
@@ -77,8 +83,16 @@ class ControlCallbacks:
         self.data = self.be.data
         self.dt = float(model.opt.timestep)
         # the loop's own start: settle the grasp, then t = 0 (no callbacks installed yet)
-        self._loop = ClosedLoop(self.be, controller, params, duration, self.dt, record=False,
-                                end_early=False, end_settled=False)
+        self._loop = ClosedLoop(
+            self.be,
+            controller,
+            params,
+            duration,
+            self.dt,
+            record=False,
+            end_early=False,
+            end_settled=False,
+        )
         self.controller = controller
         self.noise = self._loop.noise
         self.stuck = self._loop.stuck.copy()
@@ -105,8 +119,11 @@ class ControlCallbacks:
     def sensor(self, model: mujoco.MjModel, data: mujoco.MjData, stage) -> None:
         """For ``mujoco.set_mjcb_sensor``: after the step's contact forces, the friction
         law for the next step."""
-        if (data is not self.data or int(stage) != int(mujoco.mjtStage.mjSTAGE_ACC)
-                or data.time == self._sensor_time):
+        if (
+            data is not self.data
+            or int(stage) != int(mujoco.mjtStage.mjSTAGE_ACC)
+            or data.time == self._sensor_time
+        ):
             return
         self._sensor_time = data.time
         be, p = self.be, self.params
@@ -114,8 +131,7 @@ class ControlCallbacks:
         force = be.force.copy()
         normal = be.normal()
         total = np.abs(be.friction())
-        self.stuck, entered, left = friction.update_stuck(self.stuck, total, normal,
-                                                          self.mu_used)
+        self.stuck, entered, left = friction.update_stuck(self.stuck, total, normal, self.mu_used)
         t = self.k * self.dt
         self.stuck_since = np.where(entered, t, np.where(left, np.nan, self.stuck_since))
         speed = np.abs(be.velocity + self.dt * self._acceleration())  # after this step
@@ -147,5 +163,9 @@ class ControlCallbacks:
         slip, v = float(self.be.slip[0]), float(self.be.velocity[0])
         tsd = slip + 0.5 * self.dt * (float(self.params.v0[0]) - v)
         stop = float(self.stuck_since[0]) if self.stuck[0] else math.nan
-        return {"mnf": float(self.mnf[0]), "tsd": tsd, "stop_time": stop,
-                "time": float(self.data.time)}
+        return {
+            "mnf": float(self.mnf[0]),
+            "tsd": tsd,
+            "stop_time": stop,
+            "time": float(self.data.time),
+        }

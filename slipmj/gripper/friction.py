@@ -62,9 +62,8 @@ def coefficient(stuck: np.ndarray, speed: np.ndarray, plant, normal: np.ndarray)
     """
     sliding = plant.mu
     if plant.stribeck is not None and plant.stribeck.any():
-        drop = np.exp(-(speed / plant.v_stribeck) ** 2)
-        sliding = np.where(plant.stribeck, plant.mu + (plant.mu_static - plant.mu) * drop,
-                           plant.mu)
+        drop = np.exp(-((speed / plant.v_stribeck) ** 2))
+        sliding = np.where(plant.stribeck, plant.mu + (plant.mu_static - plant.mu) * drop, plant.mu)
     if plant.viscous is not None and plant.viscous.any():
         with np.errstate(divide="ignore", invalid="ignore"):
             share = np.where(normal > 0, plant.viscous * speed / normal, 0.0)
@@ -80,8 +79,9 @@ def on_cone(friction: np.ndarray, normal: np.ndarray, mu_used: np.ndarray) -> np
     return (normal <= 0.0) | (friction >= (1.0 - CONE_TOL) * mu_used * normal)
 
 
-def update_stuck(stuck: np.ndarray, friction: np.ndarray, normal: np.ndarray,
-                 mu_used: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def update_stuck(
+    stuck: np.ndarray, friction: np.ndarray, normal: np.ndarray, mu_used: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The stuck state after a step, and where it changed.
 
     Args:

@@ -39,8 +39,23 @@ class GLUnavailable(UnavailableError):
 #: Values of MUJOCO_GL that ``import mujoco`` accepts on Linux (mujoco.rendering.classic.
 #: gl_context); any other value makes the import itself fail, even for a command that
 #: never renders.
-MUJOCO_GL_VALUES = ("egl", "osmesa", "glfw", "glx", "enable", "enabled", "on", "true", "1",
-                    "disable", "disabled", "off", "false", "0", "")
+MUJOCO_GL_VALUES = (
+    "egl",
+    "osmesa",
+    "glfw",
+    "glx",
+    "enable",
+    "enabled",
+    "on",
+    "true",
+    "1",
+    "disable",
+    "disabled",
+    "off",
+    "false",
+    "0",
+    "",
+)
 #: What the user had set MUJOCO_GL to, where it was not a value MuJoCo knows (None: fine).
 _rejected: str | None = None
 
@@ -62,10 +77,12 @@ def tolerate_bad_mujoco_gl() -> None:
 def check_gl_value() -> None:
     """Raises GLUnavailable, naming the value, if MUJOCO_GL was one MuJoCo does not know."""
     if _rejected is not None:
-        raise GLUnavailable(f"MUJOCO_GL={_rejected!r} is not a GL library MuJoCo knows "
-                            f"(expected one of {', '.join(GL_LIBRARIES)} for headless "
-                            "rendering, or glfw with a display; unset it to let slipmj "
-                            "choose)")
+        raise GLUnavailable(
+            f"MUJOCO_GL={_rejected!r} is not a GL library MuJoCo knows "
+            f"(expected one of {', '.join(GL_LIBRARIES)} for headless "
+            "rendering, or glfw with a display; unset it to let slipmj "
+            "choose)"
+        )
 
 
 def gl_library_works(name: str, timeout: float = 60.0) -> bool:
@@ -74,8 +91,9 @@ def gl_library_works(name: str, timeout: float = 60.0) -> bool:
     if name == "osmesa":
         env["PYOPENGL_PLATFORM"] = "osmesa"
     try:
-        probe = subprocess.run([sys.executable, "-c", _PROBE], env=env, timeout=timeout,
-                               capture_output=True)
+        probe = subprocess.run(
+            [sys.executable, "-c", _PROBE], env=env, timeout=timeout, capture_output=True
+        )
     except (subprocess.TimeoutExpired, OSError):
         return False
     return probe.returncode == 0

@@ -140,8 +140,17 @@ class ClosedLoop:
         False: step all to ``duration``, as a benchmark of the stepping itself wants).
     """
 
-    def __init__(self, backend, controller, params: PlantArrays, duration: float,
-                 dt: float, record: bool, end_early: bool = True, end_settled: bool = True):
+    def __init__(
+        self,
+        backend,
+        controller,
+        params: PlantArrays,
+        duration: float,
+        dt: float,
+        record: bool,
+        end_early: bool = True,
+        end_settled: bool = True,
+    ):
         self.be, self.p, self.dt = backend, params, dt
         self.controller = controller
         n = backend.velocity.shape[0]
@@ -152,8 +161,7 @@ class ClosedLoop:
         self.stuck = np.zeros(n, bool)
         self.stuck_since = np.full(n, np.nan)
         # the coefficient of the next (then: last) step; the bar starts sliding at v0
-        self.mu_used = friction.coefficient(self.stuck, np.abs(params.v0), params,
-                                            np.zeros(n))
+        self.mu_used = friction.coefficient(self.stuck, np.abs(params.v0), params, np.zeros(n))
         self.y_floor = friction.y_floor(params.mass)
         self.dropped = np.zeros(n, bool)
         self.runaway = np.zeros(n, bool)
@@ -175,9 +183,13 @@ class ClosedLoop:
         self.end_settled = end_settled and isinstance(controller, PIController)
         self.tail = None  # (n,) bool: where the tail bound applies
         if end_early and not record and isinstance(controller, PIController):
-            mask = tail_bound.applies(monotonic=controller.monotonic, tau=params.tau,
-                                      viscous=params.viscous, stribeck=params.stribeck,
-                                      noise_psd=params.noise_psd)
+            mask = tail_bound.applies(
+                monotonic=controller.monotonic,
+                tau=params.tau,
+                viscous=params.viscous,
+                stribeck=params.stribeck,
+                noise_psd=params.noise_psd,
+            )
             self.tail = mask if mask.any() else None
         if record:
             nt = self.nstep // self.record_every + 1
@@ -245,8 +257,9 @@ class ClosedLoop:
         force = be.force.copy()  # applied during the step just taken
         normal = self._normal()
         total_friction = np.abs(be.friction())
-        self.stuck, entered, left = friction.update_stuck(self.stuck, total_friction, normal,
-                                                          self.mu_used)
+        self.stuck, entered, left = friction.update_stuck(
+            self.stuck, total_friction, normal, self.mu_used
+        )
         if entered.any() or left.any():
             self.stuck_since = np.where(entered, t, np.where(left, np.nan, self.stuck_since))
         self.mu_used = friction.coefficient(self.stuck, np.abs(v), p, normal)
@@ -255,8 +268,11 @@ class ClosedLoop:
         # an ended simulation is not stepped: its force, velocity and contact stay as they
         # were, but the controller's state moves on; its command must not count
         np.maximum(self.mnf, force, out=self.mnf)
-        np.maximum(self.mnf_command, u if self._all_live else np.where(live, u, -np.inf),
-                   out=self.mnf_command)
+        np.maximum(
+            self.mnf_command,
+            u if self._all_live else np.where(live, u, -np.inf),
+            out=self.mnf_command,
+        )
         self.contact_sum += normal
         sliding = (v > V_SLIDING) & (force > 0) & live
         dev = (normal - force) / np.where(sliding, force, 1.0)
@@ -287,15 +303,15 @@ class ClosedLoop:
         if self.p.noise_psd == 0 and self.end_settled:
             held = self.stuck & (t - self.stuck_since >= SETTLED_HOLD)
             steady = (np.abs(force - u) <= SETTLED_FORCE_TOL * scale) & (
-                np.abs(u - self.last_check) <= SETTLED_FORCE_TOL * scale)
+                np.abs(u - self.last_check) <= SETTLED_FORCE_TOL * scale
+            )
             done = live & held & steady & (np.abs(v) < V_FROZEN)
         self.last_check = u.copy()
         bound = np.zeros_like(v)
         if self.tail is not None:
             c, p = self.controller, self.p
             tsd = x + 0.5 * self.dt * (p.v0 - v)
-            state = (c.kp, c.ki, p.mass, p.mu, p.mass * p.gravity + p.disturbance,
-                     c.integral, v)
+            state = (c.kp, c.ki, p.mass, p.mu, p.mass * p.gravity + p.disturbance, c.integral, v)
             # only runs that will not stop later (or their stop time would be lost)
             tail = self.tail & live & ~done & ~self.stuck & tail_bound.pi_will_not_stop(*state)
             _, most_force = tail_bound.pi_tail(*state)
@@ -362,8 +378,16 @@ class ClosedLoop:
         if self.qpos is not None:
             extras["qpos"] = self.qpos
         return RunResult(
-            controller=Controller.of(controller), kp=kp, ki=ki,
-            mnf=mnf, tsd=tsd,
-            stop_time=stop, finite_slip=finite, diverged=diverged, method=method,
-            duration=float(duration), extras=extras, **series,
+            controller=Controller.of(controller),
+            kp=kp,
+            ki=ki,
+            mnf=mnf,
+            tsd=tsd,
+            stop_time=stop,
+            finite_slip=finite,
+            diverged=diverged,
+            method=method,
+            duration=float(duration),
+            extras=extras,
+            **series,
         )

@@ -49,8 +49,14 @@ def write_clip(frames: list[np.ndarray], path, fps: float) -> Path:
     with atomic_path(path) as tmp:
         if suffix == ".gif":
             images = [Image.fromarray(f) for f in frames]
-            images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
-                           duration=int(round(1000 / fps)), loop=0)
+            images[0].save(
+                tmp,
+                format="GIF",
+                save_all=True,
+                append_images=images[1:],
+                duration=int(round(1000 / fps)),
+                loop=0,
+            )
         else:
             try:
                 import imageio.v2 as imageio
@@ -60,8 +66,14 @@ def write_clip(frames: list[np.ndarray], path, fps: float) -> Path:
                     "writing MP4 needs imageio and imageio-ffmpeg "
                     "(pip install 'slipmj[video]'), or ask for a .gif"
                 ) from err
-            with imageio.get_writer(tmp, format="FFMPEG", fps=fps, codec="libx264",
-                                    macro_block_size=1, pixelformat="yuv420p") as w:
+            with imageio.get_writer(
+                tmp,
+                format="FFMPEG",
+                fps=fps,
+                codec="libx264",
+                macro_block_size=1,
+                pixelformat="yuv420p",
+            ) as w:
                 for f in frames:
                     w.append_data(f)
     return path

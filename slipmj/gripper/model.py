@@ -64,9 +64,13 @@ CAMERAS = ("side", "front", "closeup")
 BAR_MARK_SITE = "bar_mark"
 
 
-def load_model(path: str | pathlib.Path | None = None, *, timestep: float | None = None,
-               settings: GripperSettings | None = None,
-               scene: str | pathlib.Path | Scene | None = None) -> mujoco.MjModel:
+def load_model(
+    path: str | pathlib.Path | None = None,
+    *,
+    timestep: float | None = None,
+    settings: GripperSettings | None = None,
+    scene: str | pathlib.Path | Scene | None = None,
+) -> mujoco.MjModel:
     """Compiles a scene with the gripper's settings.
 
     Args:
@@ -103,8 +107,7 @@ def _compile(spec: mujoco.MjSpec, where) -> mujoco.MjModel:
     try:
         return spec.compile()
     except ValueError as err:  # mujoco reports compile errors as ValueError
-        raise ModelError(f"{where}: cannot compile the MuJoCo model ({str(err).strip()})") \
-            from None
+        raise ModelError(f"{where}: cannot compile the MuJoCo model ({str(err).strip()})") from None
 
 
 #: The custom text element that names a compiled model's scene description (its path).
@@ -115,8 +118,10 @@ def scene_of(model: mujoco.MjModel) -> Scene:
     """The scene a model was compiled from by :func:`load_model`."""
     i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TEXT, SCENE_TEXT)
     if i < 0:
-        raise ModelError("this model was not built by slipmj.gripper.model.load_model (no "
-                         "scene description attached)")
+        raise ModelError(
+            "this model was not built by slipmj.gripper.model.load_model (no "
+            "scene description attached)"
+        )
     start = int(model.text_adr[i])
     path = bytes(model.text_data[start : start + int(model.text_size[i]) - 1]).decode()
     return sc.resolve(path)
@@ -132,16 +137,18 @@ def load_spec(path: str | pathlib.Path | None = None) -> mujoco.MjSpec:
     try:
         if path is None:
             include = {GRIPPER_FILE: (MODEL_FILES / GRIPPER_FILE).read_bytes()}
-            return mujoco.MjSpec.from_string((MODEL_FILES / SCENE_FILE).read_text(),
-                                             include=include)
+            return mujoco.MjSpec.from_string(
+                (MODEL_FILES / SCENE_FILE).read_text(), include=include
+            )
         return mujoco.MjSpec.from_file(str(path))
     except (OSError, ValueError) as err:  # mujoco reports XML errors as ValueError
         where = path if path is not None else f"the packaged {SCENE_FILE}"
         raise ModelError(f"{where}: cannot load the MuJoCo model ({str(err).strip()})") from None
 
 
-def apply_settings(spec: mujoco.MjSpec, settings: GripperSettings,
-                   scene: Scene | None = None) -> None:
+def apply_settings(
+    spec: mujoco.MjSpec, settings: GripperSettings, scene: Scene | None = None
+) -> None:
     """Edits ``spec`` for ``settings``: the fingers' mass (the bodies carrying the pads;
     their inertia scaled with it), the contact solver's options (the scene's solver
     table) and the time step with the pad contacts' time constant. Without a scene (an
@@ -193,17 +200,28 @@ def check_contact_frame(model: mujoco.MjModel) -> None:
         step = model.opt.timestep
         # The packaged grasp holds up to 0.05 s steps and loses its pads from 0.1 s on
         # (measured): past the file's step, the step is the likely cause, so name it.
-        hint = (f" at timestep {step:g} s: the step is too large for the grasp to settle "
-                f"(the model's is {DEFAULT_TIMESTEP:g} s); give a smaller timestep (--dt, "
-                "an experiment's dt)" if step > DEFAULT_TIMESTEP else "")
-        raise ModelError(f"the pads make {data.ncon} contact(s) with the bar at the home "
-                         f"keyframe, expected {len(PAD_PAIRS)}{hint}")
+        hint = (
+            f" at timestep {step:g} s: the step is too large for the grasp to settle "
+            f"(the model's is {DEFAULT_TIMESTEP:g} s); give a smaller timestep (--dt, "
+            "an experiment's dt)"
+            if step > DEFAULT_TIMESTEP
+            else ""
+        )
+        raise ModelError(
+            f"the pads make {data.ncon} contact(s) with the bar at the home "
+            f"keyframe, expected {len(PAD_PAIRS)}{hint}"
+        )
     for i in range(data.ncon):
         frame = np.asarray(data.contact[i].frame).reshape(3, 3)  # rows: normal, t1, t2
-        if not (abs(abs(frame[0, 0]) - 1) < 1e-9 and abs(abs(frame[1, 1]) - 1) < 1e-9
-                and abs(abs(frame[2, 2]) - 1) < 1e-9):
-            raise ModelError(f"pad contact frame {frame.round(6).tolist()} is not (x, y, z): "
-                             "the pairs' friction [mu_y, mu_z] would act on the wrong axes")
+        if not (
+            abs(abs(frame[0, 0]) - 1) < 1e-9
+            and abs(abs(frame[1, 1]) - 1) < 1e-9
+            and abs(abs(frame[2, 2]) - 1) < 1e-9
+        ):
+            raise ModelError(
+                f"pad contact frame {frame.round(6).tolist()} is not (x, y, z): "
+                "the pairs' friction [mu_y, mu_z] would act on the wrong axes"
+            )
 
 
 def scene_xml() -> str:

@@ -60,12 +60,16 @@ class PlantArrays:
             key: np.broadcast_to(np.array([getattr(p, key) for p in plants], float), (n,)).copy()
             for key in cls.PER_SIM
         }
+
         def flag(test):
             return np.broadcast_to(np.array([test(p) for p in plants]), (n,)).copy()
 
-        return cls(**arrays, **{key: getattr(first, key) for key in cls.SHARED},
-                   lag_zero=flag(lambda p: p.lag_start == "zero"),
-                   stribeck=flag(lambda p: p.friction == "stribeck"))
+        return cls(
+            **arrays,
+            **{key: getattr(first, key) for key in cls.SHARED},
+            lag_zero=flag(lambda p: p.lag_start == "zero"),
+            stribeck=flag(lambda p: p.friction == "stribeck"),
+        )
 
     def subset(self, idx) -> PlantArrays:
         """The plants of simulations ``idx`` (the shared fields unchanged)."""

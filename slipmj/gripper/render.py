@@ -122,8 +122,9 @@ class Painter:
         except (mujoco.FatalError, RuntimeError, OSError, ImportError, AttributeError) as err:
             # A GL library that loads but cannot make a context (no EGL device, a broken
             # Mesa): what the user can fix is the library, so say which one was used.
-            raise UnavailableError(f"cannot render with MUJOCO_GL="
-                                   f"{os.environ.get('MUJOCO_GL', '')!r}: {err}") from None
+            raise UnavailableError(
+                f"cannot render with MUJOCO_GL={os.environ.get('MUJOCO_GL', '')!r}: {err}"
+            ) from None
         from slipmj.gripper import model as mm
 
         self.index = ix = mm.index_of(model)  # the scene's object, actuators and slip
@@ -236,8 +237,18 @@ class Painter:
         return media.caption(image, lines)
 
 
-def snapshots(model, recording: Recording, out_dir, *, cameras, width=640, height=480,
-              prefix: str = "", beside=None, title: str = "") -> list[Path]:
+def snapshots(
+    model,
+    recording: Recording,
+    out_dir,
+    *,
+    cameras,
+    width=640,
+    height=480,
+    prefix: str = "",
+    beside=None,
+    title: str = "",
+) -> list[Path]:
     """Writes ``<prefix><moment>_<camera>.png`` into ``out_dir``; returns their paths.
 
     Args:
@@ -257,16 +268,23 @@ def snapshots(model, recording: Recording, out_dir, *, cameras, width=640, heigh
                 paths.append(media.write_png(image, out_dir / f"{prefix}{moment}_{camera}.png"))
                 if beside is not None:
                     head = f"{title}: " if title else ""
-                    paths.append(beside(painter.render(time, camera), recording, time,
-                                        f"{head}{name}, camera {camera}",
-                                        out_dir / f"{prefix}{moment}_{camera}_series.png"))
+                    paths.append(
+                        beside(
+                            painter.render(time, camera),
+                            recording,
+                            time,
+                            f"{head}{name}, camera {camera}",
+                            out_dir / f"{prefix}{moment}_{camera}_series.png",
+                        )
+                    )
     finally:
         painter.close()
     return paths
 
 
-def clip(model, recording: Recording, path, *, camera, fps=30.0, width=640, height=480,
-         duration=None) -> tuple[Path, int]:
+def clip(
+    model, recording: Recording, path, *, camera, fps=30.0, width=640, height=480, duration=None
+) -> tuple[Path, int]:
     """Writes the run as a clip at ``fps`` frames per simulated second.
 
     Returns the path and the number of frames: ``floor(duration * fps) + 1`` (a frame
@@ -295,9 +313,24 @@ class RenderOutput:
     result: object  # the RunResult of the rendered MuJoCo run
 
 
-def render_run(controller, kp, ki, plant, duration, out_dir, *, cameras=None, width=640, height=480,
-               video=None, fps=30.0, timestep=None, prefix: str = "",
-               beside=None, settings=None) -> RenderOutput:
+def render_run(
+    controller,
+    kp,
+    ki,
+    plant,
+    duration,
+    out_dir,
+    *,
+    cameras=None,
+    width=640,
+    height=480,
+    video=None,
+    fps=30.0,
+    timestep=None,
+    prefix: str = "",
+    beside=None,
+    settings=None,
+) -> RenderOutput:
     """Simulates one gain pair in MuJoCo and draws it (see the module doc).
 
     Args:
@@ -314,8 +347,9 @@ def render_run(controller, kp, ki, plant, duration, out_dir, *, cameras=None, wi
     from slipmj.gripper import model as mm
     from slipmj.gripper.simulate import simulate_single
 
-    result = simulate_single(controller, kp, ki, plant, duration, record=True,
-                             timestep=timestep, settings=settings)
+    result = simulate_single(
+        controller, kp, ki, plant, duration, record=True, timestep=timestep, settings=settings
+    )
     model = mm.load_model(timestep=timestep, settings=settings)
     scene = mm.scene_of(model).description
     names = [model.camera(i).name for i in range(model.ncam)]
@@ -332,14 +366,30 @@ def render_run(controller, kp, ki, plant, duration, out_dir, *, cameras=None, wi
         mark_site=scene.mark_site or _object_site(model),
         velocity=result.velocity[0],
     )
-    who = (f"{result.controller.label}, K_P = {kp:g} N s/m, "
-           f"K_I = {ki:g} N/m (MuJoCo)")
-    paths = snapshots(model, recording, out_dir, cameras=cameras, width=width, height=height,
-                      prefix=prefix, beside=beside, title=who)
+    who = f"{result.controller.label}, K_P = {kp:g} N s/m, K_I = {ki:g} N/m (MuJoCo)"
+    paths = snapshots(
+        model,
+        recording,
+        out_dir,
+        cameras=cameras,
+        width=width,
+        height=height,
+        prefix=prefix,
+        beside=beside,
+        title=who,
+    )
     clip_path, frames = None, 0
     if video is not None:
-        clip_path, frames = clip(model, recording, video, camera=cameras[0], fps=fps,
-                                 width=width, height=height, duration=duration)
+        clip_path, frames = clip(
+            model,
+            recording,
+            video,
+            camera=cameras[0],
+            fps=fps,
+            width=width,
+            height=height,
+            duration=duration,
+        )
     return RenderOutput(paths, clip_path, frames, result)
 
 
@@ -350,8 +400,10 @@ def _object_site(model) -> str:
     body = mm.index_of(model).object_body
     sites = [i for i in range(model.nsite) if model.site_bodyid[i] == body]
     if not sites:
-        raise InputError(f"{mm.scene_of(model).path}: mark_site: the held object has no site "
-                         "to mark its start; add one and name it in mark_site")
+        raise InputError(
+            f"{mm.scene_of(model).path}: mark_site: the held object has no site "
+            "to mark its start; add one and name it in mark_site"
+        )
     return model.site(sites[0]).name
 
 

@@ -56,11 +56,13 @@ def check_plants(params: PlantArrays, settings: GripperSettings) -> None:
     light = params.mass < MIN_BAR_TO_FINGER * settings.finger_mass
     if light.any():
         raise PlantError(
-            "mass", f"{float(params.mass[light].min()):g} kg is too light for the MuJoCo "
+            "mass",
+            f"{float(params.mass[light].min()):g} kg is too light for the MuJoCo "
             f"gripper's {settings.finger_mass:g} kg fingers: the bar must weigh at least "
             f"{MIN_BAR_TO_FINGER:g} of a finger ({MIN_BAR_TO_FINGER * settings.finger_mass:g} "
             "kg), or the contact cannot follow the fingers (models/gripper/README.md); give "
-            "lighter fingers (GripperSettings(finger_mass=...))")
+            "lighter fingers (GripperSettings(finger_mass=...))",
+        )
     if settings.contact == "coupled":
         floor = friction.y_floor(params.mass)
         mu = np.minimum(params.mu, params.mu_static)
@@ -70,14 +72,16 @@ def check_plants(params: PlantArrays, settings: GripperSettings) -> None:
                 f"contact 'coupled': {int(lifted.sum())} simulation(s) have friction so low or "
                 "a bar so heavy that noslip needs a larger y coefficient, which weakens the "
                 "coupled solver's cone coupling below its impratio (models/gripper/README.md)",
-                stacklevel=3)
+                stacklevel=3,
+            )
 
 
 def loop_ratio(kp, ki, params: PlantArrays, dt: float) -> np.ndarray:
     """dt over the loop's fastest time constant, ``(n,)`` (-): max of ``dt mu K_P / m``
     and ``dt sqrt(mu K_I / m)``."""
-    rate = np.maximum(params.mu * np.asarray(kp) / params.mass,
-                      np.sqrt(params.mu * np.asarray(ki) / params.mass))
+    rate = np.maximum(
+        params.mu * np.asarray(kp) / params.mass, np.sqrt(params.mu * np.asarray(ki) / params.mass)
+    )
     return dt * rate
 
 
@@ -87,12 +91,17 @@ def check_loop(kp, ki, params: PlantArrays, dt: float) -> None:
     fast = r > LOOP_WARN
     if fast.any():
         worst = float(r.max())
-        what = ("MuJoCo's answer is meaningless (the bar stops within one step)" if worst >= 1
-                else f"expect TSD errors up to about {100 * LOOP_ERROR_PER_RATIO * worst:.2g} %")
+        what = (
+            "MuJoCo's answer is meaningless (the bar stops within one step)"
+            if worst >= 1
+            else f"expect TSD errors up to about {100 * LOOP_ERROR_PER_RATIO * worst:.2g} %"
+        )
         warnings.warn(
             f"{int(fast.sum())} simulation(s) have a control loop faster than the MuJoCo "
             f"step allows: dt mu K_P / m up to {worst:.3g} (> {LOOP_WARN:g}); {what}; use a "
-            f"timestep below {dt * LOOP_WARN / worst:.2g} s", stacklevel=3)
+            f"timestep below {dt * LOOP_WARN / worst:.2g} s",
+            stacklevel=3,
+        )
 
 
 def warn_saturation(result) -> None:
@@ -103,7 +112,9 @@ def warn_saturation(result) -> None:
         warnings.warn(
             f"{int(saturated.sum())} of {saturated.size} simulation(s) commanded more than the "
             f"actuator's range (largest command {largest:.4g} N); their MNF is the force it "
-            "applied, at most the top of its ctrlrange", stacklevel=3)
+            "applied, at most the top of its ctrlrange",
+            stacklevel=3,
+        )
 
 
 def flag_backwards(result, params: PlantArrays) -> None:
@@ -116,7 +127,9 @@ def flag_backwards(result, params: PlantArrays) -> None:
         warnings.warn(
             f"{int(back.sum())} simulation(s) slipped upwards (least slip "
             f"{float(slip[back].min()):.3g} m) against the driving force m g + f_d: "
-            "MuJoCo's solver cannot represent them; marked diverged", stacklevel=3)
+            "MuJoCo's solver cannot represent them; marked diverged",
+            stacklevel=3,
+        )
         result.diverged[back] = True
         for values in (result.mnf, result.tsd, result.stop_time, result.extras["tsd_euler"]):
             values[back] = np.nan

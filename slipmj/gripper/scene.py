@@ -148,8 +148,9 @@ class SceneError(ModelError):
 
     def __init__(self, source, entry: str, reason: str):
         self.source, self.entry, self.reason = str(source), entry, reason
-        super().__init__(f"{self.source}: {entry}: {reason}" if entry else
-                         f"{self.source}: {reason}")
+        super().__init__(
+            f"{self.source}: {entry}: {reason}" if entry else f"{self.source}: {reason}"
+        )
 
 
 @dataclass(frozen=True)
@@ -174,16 +175,20 @@ class Scene:
     def solver(self, contact: str) -> SolverEntry:
         solvers = self.description.solvers
         if contact not in solvers:
-            raise self.fail("solvers", f"no contact solver {contact!r} (this scene has "
-                            f"{', '.join(solvers)})")
+            raise self.fail(
+                "solvers", f"no contact solver {contact!r} (this scene has {', '.join(solvers)})"
+            )
         return solvers[contact]
 
     def model_files(self) -> list[pathlib.Path]:
         """The description and every MJCF file it compiles from (for digests and copies)."""
         files = [self.path, self.model_path]
         folder = self.model_path.parent
-        files += sorted(p for p in folder.glob("*.xml") if p != self.model_path
-                        and p.name in self.model_path.read_text())
+        files += sorted(
+            p
+            for p in folder.glob("*.xml")
+            if p != self.model_path and p.name in self.model_path.read_text()
+        )
         return files
 
     def digest_bytes(self) -> bytes:
@@ -195,8 +200,9 @@ class Scene:
         try:
             spec = mujoco.MjSpec.from_file(str(self.model_path))
         except (OSError, ValueError) as err:  # mujoco reports XML errors as ValueError
-            raise self.fail("model", f"cannot load {self.model_path} ({str(err).strip()})") \
-                from None
+            raise self.fail(
+                "model", f"cannot load {self.model_path} ({str(err).strip()})"
+            ) from None
         d = self.description
         for i, pad in enumerate(d.pads):
             if spec.geom(pad.geom) is None:
@@ -204,14 +210,23 @@ class Scene:
         if spec.body(d.object.body) is None:
             raise self.fail("object.body", f"the model has no body named {d.object.body!r}")
         for i, pad in enumerate(d.pads):
-            spec.add_sensor(name=f"{SENSOR_PREFIX}{i}", type=mujoco.mjtSensor.mjSENS_CONTACT,
-                            objtype=mujoco.mjtObj.mjOBJ_GEOM, objname=pad.geom,
-                            reftype=mujoco.mjtObj.mjOBJ_BODY, refname=d.object.body,
-                            intprm=[_CONTACT_DATA, _NETFORCE, 1])
+            spec.add_sensor(
+                name=f"{SENSOR_PREFIX}{i}",
+                type=mujoco.mjtSensor.mjSENS_CONTACT,
+                objtype=mujoco.mjtObj.mjOBJ_GEOM,
+                objname=pad.geom,
+                reftype=mujoco.mjtObj.mjOBJ_BODY,
+                refname=d.object.body,
+                intprm=[_CONTACT_DATA, _NETFORCE, 1],
+            )
         # a user sensor of the acceleration stage, so that MuJoCo calls mjcb_sensor once a
         # step after the contact forces are known (slipmj.gripper.callback uses it)
-        spec.add_sensor(name=USER_SENSOR, type=mujoco.mjtSensor.mjSENS_USER, dim=1,
-                        needstage=mujoco.mjtStage.mjSTAGE_ACC)
+        spec.add_sensor(
+            name=USER_SENSOR,
+            type=mujoco.mjtSensor.mjSENS_USER,
+            dim=1,
+            needstage=mujoco.mjtStage.mjSTAGE_ACC,
+        )
         return spec
 
 
@@ -224,8 +239,10 @@ def load(path: str | pathlib.Path) -> Scene:
     """Reads and validates a description file (YAML). Raises SceneError (one line)."""
     path = pathlib.Path(path)
     try:  # a regular file, bounded, read with the experiment files' limits
-        raw = yaml.load(read_text(path, what="a YAML scene description"),  # noqa: S506
-                        Loader=BoundedLoader)
+        raw = yaml.load(
+            read_text(path, what="a YAML scene description"),  # noqa: S506
+            Loader=BoundedLoader,
+        )
     except NotRegularFile as err:
         raise SceneError(path, "", err.reason) from None
     except Refused as err:  # an alias bomb, deep nesting, a duplicate key, a huge integer
@@ -233,8 +250,7 @@ def load(path: str | pathlib.Path) -> Scene:
     except UnicodeDecodeError as err:
         raise SceneError(path, "", f"not UTF-8 text (byte {err.start})") from None
     except OSError as err:
-        raise SceneError(path, "", f"cannot read the scene description ({err.strerror})") \
-            from None
+        raise SceneError(path, "", f"cannot read the scene description ({err.strerror})") from None
     except yaml.YAMLError as err:
         raise SceneError(path, "", f"not valid YAML ({str(err).splitlines()[0]})") from None
     if not isinstance(raw, dict):
@@ -279,8 +295,11 @@ def resolve(scene: str | pathlib.Path | Scene | None) -> Scene:
             raise SceneError(path, "", f"no scene description beside it (expected {beside})")
         path = beside
     if not path.exists():
-        raise SceneError(path, "", "no such scene description, and not a shipped scene "
-                         f"(shipped: {', '.join(names)})")
+        raise SceneError(
+            path,
+            "",
+            f"no such scene description, and not a shipped scene (shipped: {', '.join(names)})",
+        )
     return load(path)
 
 
@@ -362,8 +381,14 @@ class SceneIndex:
         return bool(np.any(self.pad_weights != 0.0))
 
     @classmethod
-    def of(cls, model: mujoco.MjModel, scene: Scene, *, check: bool = True,
-           impratio_stuck: float | None = None) -> SceneIndex:
+    def of(
+        cls,
+        model: mujoco.MjModel,
+        scene: Scene,
+        *,
+        check: bool = True,
+        impratio_stuck: float | None = None,
+    ) -> SceneIndex:
         return _resolve_index(model, scene, check, impratio_stuck)
 
 
@@ -426,12 +451,16 @@ def _resolve_index(model, scene: Scene, check: bool, impratio_stuck) -> SceneInd
     body = _id(scene, model, obj.mjOBJ_BODY, d.object.body, "object.body")
     joint = _id(scene, model, obj.mjOBJ_JOINT, d.object.joint, "object.joint")
     if model.jnt_bodyid[joint] != body:
-        raise scene.fail("object.joint", f"joint {d.object.joint!r} does not move body "
-                         f"{d.object.body!r}")
+        raise scene.fail(
+            "object.joint", f"joint {d.object.joint!r} does not move body {d.object.body!r}"
+        )
     jtype = int(model.jnt_type[joint])
     if jtype not in (int(mujoco.mjtJoint.mjJNT_SLIDE), int(mujoco.mjtJoint.mjJNT_FREE)):
-        raise scene.fail("object.joint", f"expected a slide joint or a free joint, got a "
-                         f"{mujoco.mjtJoint(jtype).name[6:].lower()} joint")
+        raise scene.fail(
+            "object.joint",
+            f"expected a slide joint or a free joint, got a "
+            f"{mujoco.mjtJoint(jtype).name[6:].lower()} joint",
+        )
     free = jtype == int(mujoco.mjtJoint.mjJNT_FREE)
     key = _id(scene, model, obj.mjOBJ_KEY, d.keyframe, "keyframe")
     data = mujoco.MjData(model)
@@ -442,32 +471,41 @@ def _resolve_index(model, scene: Scene, check: bool, impratio_stuck) -> SceneInd
     # slip direction
     if d.slip == "joint":
         if free:
-            raise scene.fail("slip", "a free object has no slide axis: give a world unit "
-                             "vector, e.g. [0, 0, -1]")
+            raise scene.fail(
+                "slip", "a free object has no slide axis: give a world unit vector, e.g. [0, 0, -1]"
+            )
         direction = _snap(np.array(data.xaxis[joint], float))
     else:
         v = np.array(d.slip, float)
         if not abs(np.linalg.norm(v) - 1.0) < 1e-6:
-            raise scene.fail("slip", f"expected a unit vector, got {list(d.slip)} (norm "
-                             f"{np.linalg.norm(v):.6g})")
+            raise scene.fail(
+                "slip", f"expected a unit vector, got {list(d.slip)} (norm {np.linalg.norm(v):.6g})"
+            )
         direction = _snap(v)
     sign = 1.0
     if not free:
         along = float(np.dot(data.xaxis[joint], direction))
         if abs(abs(along) - 1.0) > AXIS_TOL:
-            raise scene.fail("slip", f"the slide joint {d.object.joint!r} moves along "
-                             f"{np.round(data.xaxis[joint], 6).tolist()}, not along the slip "
-                             f"{direction.tolist()}")
+            raise scene.fail(
+                "slip",
+                f"the slide joint {d.object.joint!r} moves along "
+                f"{np.round(data.xaxis[joint], 6).tolist()}, not along the slip "
+                f"{direction.tolist()}",
+            )
         sign = 1.0 if along > 0 else -1.0
     g = np.array(model.opt.gravity, float)
     if np.linalg.norm(g) > 0 and abs(np.dot(g / np.linalg.norm(g), direction) - 1.0) > AXIS_TOL:
-        raise scene.fail("slip", f"the model's gravity {g.tolist()} does not point along the "
-                         f"slip {direction.tolist()}: the load that slips the object is m g "
-                         "along the slip")
+        raise scene.fail(
+            "slip",
+            f"the model's gravity {g.tolist()} does not point along the "
+            f"slip {direction.tolist()}: the load that slips the object is m g "
+            "along the slip",
+        )
 
     # pads and their contacts
-    pad_geoms = tuple(_id(scene, model, obj.mjOBJ_GEOM, p.geom, f"pads[{i}].geom")
-                      for i, p in enumerate(d.pads))
+    pad_geoms = tuple(
+        _id(scene, model, obj.mjOBJ_GEOM, p.geom, f"pads[{i}].geom") for i, p in enumerate(d.pads)
+    )
     object_geoms = tuple(int(i) for i in np.flatnonzero(model.geom_bodyid == body))
     for i, gid in enumerate(pad_geoms):
         if model.geom_bodyid[gid] == body:
@@ -481,33 +519,44 @@ def _resolve_index(model, scene: Scene, check: bool, impratio_stuck) -> SceneInd
                 pid = _id(scene, model, obj.mjOBJ_PAIR, name, f"pads[{i}].pairs[{j}]")
                 ends = {int(model.pair_geom1[pid]), int(model.pair_geom2[pid])}
                 if pad_geoms[i] not in ends or not (ends - {pad_geoms[i]}) <= set(object_geoms):
-                    raise scene.fail(f"pads[{i}].pairs[{j}]", f"pair {name!r} does not join "
-                                     f"pad {pad.geom!r} and a geom of {d.object.body!r}")
+                    raise scene.fail(
+                        f"pads[{i}].pairs[{j}]",
+                        f"pair {name!r} does not join "
+                        f"pad {pad.geom!r} and a geom of {d.object.body!r}",
+                    )
                 if model.pair_dim[pid] == 1:
-                    raise scene.fail(f"pads[{i}].pairs[{j}]", f"pair {name!r} has condim 1: "
-                                     "its contacts carry no friction")
+                    raise scene.fail(
+                        f"pads[{i}].pairs[{j}]",
+                        f"pair {name!r} has condim 1: its contacts carry no friction",
+                    )
                 pairs.append(pid)
     else:
         for i, pad in enumerate(d.pads):
             if pad.pairs:
                 raise scene.fail(f"pads[{i}].pairs", "pairs are only read with contacts: pairs")
             if model.geom_condim[pad_geoms[i]] == 1:
-                raise scene.fail(f"pads[{i}].geom", f"geom {pad.geom!r} has condim 1: its "
-                                 "contacts carry no friction")
+                raise scene.fail(
+                    f"pads[{i}].geom",
+                    f"geom {pad.geom!r} has condim 1: its contacts carry no friction",
+                )
         if d.cross_slip_friction != "equal":
-            raise scene.fail("cross_slip_friction", "contacts: geoms have isotropic friction: "
-                             "expected 'equal'")
+            raise scene.fail(
+                "cross_slip_friction", "contacts: geoms have isotropic friction: expected 'equal'"
+            )
     for i, name in enumerate(d.cameras):
         _id(scene, model, obj.mjOBJ_CAMERA, name, f"cameras[{i}]")
     if d.mark_site is not None:
         _id(scene, model, obj.mjOBJ_SITE, d.mark_site, "mark_site")
 
     # grip actuators
-    grip = tuple(_id(scene, model, obj.mjOBJ_ACTUATOR, e.actuator, f"grip[{i}].actuator")
-                 for i, e in enumerate(d.grip))
+    grip = tuple(
+        _id(scene, model, obj.mjOBJ_ACTUATOR, e.actuator, f"grip[{i}].actuator")
+        for i, e in enumerate(d.grip)
+    )
     shares = tuple(e.share for e in d.grip)
-    tops = [model.actuator_ctrlrange[a, 1] if model.actuator_ctrllimited[a] else np.inf
-            for a in grip]
+    tops = [
+        model.actuator_ctrlrange[a, 1] if model.actuator_ctrllimited[a] else np.inf for a in grip
+    ]
     grip_max = float(min(top / s for top, s in zip(tops, shares)))
 
     # sensors slipmj added (Scene.spec)
@@ -533,31 +582,53 @@ def _resolve_index(model, scene: Scene, check: bool, impratio_stuck) -> SceneInd
     weights[list(obj_dofs)] = 0.0
     weights = np.where(np.abs(weights) < 1e-12, 0.0, weights)
     if not free and np.any(weights):
-        raise scene.fail("pads", "the pads can move along the slip: a slide object's slip is "
-                         "read from its joint alone; hold it with a free joint instead")
+        raise scene.fail(
+            "pads",
+            "the pads can move along the slip: a slide object's slip is "
+            "read from its joint alone; hold it with a free joint instead",
+        )
 
     # usable slip: the object's trailing end against the pads' leading end
-    reach = [g for g in object_geoms if _collides(model, g) or g in
-             {int(x) for p in pairs for x in (model.pair_geom1[p], model.pair_geom2[p])}]
+    reach = [
+        g
+        for g in object_geoms
+        if _collides(model, g)
+        or g in {int(x) for p in pairs for x in (model.pair_geom1[p], model.pair_geom2[p])}
+    ]
     if not reach:
-        raise scene.fail("object.body", f"body {d.object.body!r} has no geom that can touch "
-                         "the pads")
+        raise scene.fail(
+            "object.body", f"body {d.object.body!r} has no geom that can touch the pads"
+        )
     trailing = min(geom_extent(model, data, g, direction)[0] for g in reach)
     pad_lead = min(geom_extent(model, data, g, direction)[0] for g in pad_geoms)
     usable = float(pad_lead - trailing)
 
     solver = scene.solver("noslip")
     index = SceneIndex(
-        scene=scene, free=free, object_body=body, obj_qpos=qadr, obj_dof=dadr,
-        direction=direction, slide_sign=sign,
+        scene=scene,
+        free=free,
+        object_body=body,
+        obj_qpos=qadr,
+        obj_dof=dadr,
+        direction=direction,
+        slide_sign=sign,
         start_pos=np.array(data.qpos[qadr : qadr + 3]) if free else np.zeros(3),
         start_quat=np.array(data.qpos[qadr + 3 : qadr + 7]) if free else np.zeros(4),
-        pad_weights=weights, grip=grip, shares=shares, grip_max=grip_max,
-        pad_geoms=pad_geoms, pad_sensor_adr=tuple(adr), pad_normals=np.zeros((len(pad_geoms), 3)),
-        pairs=tuple(pairs), slip_index=1, lifted=d.cross_slip_friction == "lifted",
+        pad_weights=weights,
+        grip=grip,
+        shares=shares,
+        grip_max=grip_max,
+        pad_geoms=pad_geoms,
+        pad_sensor_adr=tuple(adr),
+        pad_normals=np.zeros((len(pad_geoms), 3)),
+        pairs=tuple(pairs),
+        slip_index=1,
+        lifted=d.cross_slip_friction == "lifted",
         finger_qpos=tuple(int(model.jnt_qposadr[j]) for j in finger_joints),
         finger_dof=tuple(int(model.jnt_dofadr[j]) for j in finger_joints),
-        usable_slip=usable, keyframe=key, impratio=float(model.opt.impratio),
+        usable_slip=usable,
+        keyframe=key,
+        impratio=float(model.opt.impratio),
         impratio_stuck=impratio_stuck if impratio_stuck is not None else solver.impratio_stuck,
         object_geoms=tuple(reach),
     )
@@ -588,14 +659,24 @@ def _check_contacts(model, index: SceneIndex) -> SceneIndex:
     for a, n in zip(index.pad_sensor_adr, normals):
         measured += abs(float(data.sensordata[a : a + 3] @ n))
     if applied <= 0:
-        raise scene.fail("keyframe", f"the grip actuators apply {applied:g} N at keyframe "
-                         f"{d.keyframe!r}: give it a squeezing ctrl (and act)")
+        raise scene.fail(
+            "keyframe",
+            f"the grip actuators apply {applied:g} N at keyframe "
+            f"{d.keyframe!r}: give it a squeezing ctrl (and act)",
+        )
     if abs(measured - applied) > FORCE_MAP_TOL * applied:
-        raise scene.fail("grip", f"the actuators apply {applied:.6g} N but the pads press "
-                         f"{measured:.6g} N in total at the keyframe: the actuator force must "
-                         "be the total normal force (gear, tendon coefficients, shares)")
-    return _replace(index, pad_normals=normals, slip_index=slip_rows.pop() if slip_rows else 1,
-                    contact_points=tuple(int(c) for c in counts))
+        raise scene.fail(
+            "grip",
+            f"the actuators apply {applied:.6g} N but the pads press "
+            f"{measured:.6g} N in total at the keyframe: the actuator force must "
+            "be the total normal force (gear, tendon coefficients, shares)",
+        )
+    return _replace(
+        index,
+        pad_normals=normals,
+        slip_index=slip_rows.pop() if slip_rows else 1,
+        contact_points=tuple(int(c) for c in counts),
+    )
 
 
 def _read_contacts(data, index: SceneIndex, when: str = "at"):
@@ -620,15 +701,21 @@ def _read_contacts(data, index: SceneIndex, when: str = "at"):
         if c.dim == 1:
             raise scene.fail(f"pads[{k}].geom", "its contacts have condim 1: no friction")
         if abs(frame[0] @ direction) > AXIS_TOL:
-            raise scene.fail("slip", f"the slip {direction.tolist()} is not tangent to pad "
-                             f"{d.pads[k].geom!r}'s contact (normal "
-                             f"{np.round(frame[0], 6).tolist()})")
+            raise scene.fail(
+                "slip",
+                f"the slip {direction.tolist()} is not tangent to pad "
+                f"{d.pads[k].geom!r}'s contact (normal "
+                f"{np.round(frame[0], 6).tolist()})",
+            )
         if index.lifted:
             rows = [r for r in (1, 2) if abs(abs(frame[r] @ direction) - 1.0) < AXIS_TOL]
             if not rows:
-                raise scene.fail("cross_slip_friction", f"'lifted' needs a contact tangent "
-                                 f"along the slip; pad {d.pads[k].geom!r}'s are "
-                                 f"{np.round(frame[1:], 6).tolist()}")
+                raise scene.fail(
+                    "cross_slip_friction",
+                    f"'lifted' needs a contact tangent "
+                    f"along the slip; pad {d.pads[k].geom!r}'s are "
+                    f"{np.round(frame[1:], 6).tolist()}",
+                )
             slip_rows.add(rows[0] - 1)
         normals[k] += sign * frame[0]
         counts[k] += 1
@@ -637,14 +724,23 @@ def _read_contacts(data, index: SceneIndex, when: str = "at"):
             # Past the packaged 1 ms step the step is the likely cause (the grasp holds up
             # to 0.05 s steps, loses its pads from 0.1 s on, measured): name it and --dt.
             step = float(data.model.opt.timestep)
-            hint = (f" at timestep {step:g} s: the step may be too large for the grasp to "
-                    "settle; give a smaller timestep (--dt, an experiment's dt)"
-                    if step > 1e-3 else "")
-            raise scene.fail(f"pads[{k}].geom", f"pad {d.pads[k].geom!r} does not touch "
-                             f"{d.object.body!r} {when} keyframe {d.keyframe!r}{hint}")
+            hint = (
+                f" at timestep {step:g} s: the step may be too large for the grasp to "
+                "settle; give a smaller timestep (--dt, an experiment's dt)"
+                if step > 1e-3
+                else ""
+            )
+            raise scene.fail(
+                f"pads[{k}].geom",
+                f"pad {d.pads[k].geom!r} does not touch "
+                f"{d.object.body!r} {when} keyframe {d.keyframe!r}{hint}",
+            )
     if len(slip_rows) > 1:
-        raise scene.fail("cross_slip_friction", "the pads' contact frames put the slip on "
-                         "different tangents; one pair coefficient cannot hold both")
+        raise scene.fail(
+            "cross_slip_friction",
+            "the pads' contact frames put the slip on "
+            "different tangents; one pair coefficient cannot hold both",
+        )
     return np.array([_snap(n) for n in normals]), counts, slip_rows
 
 
@@ -679,9 +775,12 @@ def _check_squeeze(model, index: SceneIndex, normals: np.ndarray) -> None:
         scale = max(1e-12, max(abs(p) for p in push))
         if max(push) <= 1e-9 * scale or min(push) < -1e-9 * scale:
             name = scene.description.grip[j].actuator
-            raise scene.fail(f"grip[{j}].actuator", f"actuator {name!r} does not squeeze: a "
-                             "positive force must push its pad(s) into the object (pad "
-                             f"accelerations along their normals {np.round(push, 6).tolist()})")
+            raise scene.fail(
+                f"grip[{j}].actuator",
+                f"actuator {name!r} does not squeeze: a "
+                "positive force must push its pad(s) into the object (pad "
+                f"accelerations along their normals {np.round(push, 6).tolist()})",
+            )
 
 
 def _hold(model, data, index: SceneIndex) -> None:

@@ -79,17 +79,24 @@ class GripperSettings:
 
     def __post_init__(self):
         m = self.finger_mass
-        if isinstance(m, bool) or not isinstance(m, (int, float)) or not (math.isfinite(m)
-                                                                           and m > 0):
+        if (
+            isinstance(m, bool)
+            or not isinstance(m, (int, float))
+            or not (math.isfinite(m) and m > 0)
+        ):
             raise InputError(f"finger_mass: expected a number > 0 kg, got {m!r}")
         object.__setattr__(self, "finger_mass", float(m))
         if self.contact not in CONTACT_SOLVERS:
-            raise InputError(f"contact: expected one of {', '.join(CONTACT_SOLVERS)}, "
-                             f"got {self.contact!r}")
+            raise InputError(
+                f"contact: expected one of {', '.join(CONTACT_SOLVERS)}, got {self.contact!r}"
+            )
         dt = self.timestep
         if dt is not None:
-            if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not (
-                    math.isfinite(dt) and dt > 0):
+            if (
+                isinstance(dt, bool)
+                or not isinstance(dt, (int, float))
+                or not (math.isfinite(dt) and dt > 0)
+            ):
                 raise InputError(f"timestep: expected a number > 0 s, got {dt!r}")
             object.__setattr__(self, "timestep", float(dt))
         if not isinstance(self.scene, str) or not self.scene:

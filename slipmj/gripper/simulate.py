@@ -44,8 +44,10 @@ def _prepare(kp, ki, plants, timestep, duration, settings):
     settings = (settings or GripperSettings()).with_timestep(timestep)
     model = mm.load_model(settings=settings)
     if round(duration / model.opt.timestep) < 1:  # zero steps would report the start as a result
-        raise InputError(f"duration: expected at least one MuJoCo timestep "
-                         f"({model.opt.timestep:g} s), got {duration!r} s")
+        raise InputError(
+            f"duration: expected at least one MuJoCo timestep "
+            f"({model.opt.timestep:g} s), got {duration!r} s"
+        )
     sanity.check_plants(params, settings)
     sanity.check_loop(kp, ki, params, model.opt.timestep)
     # the load that slips the object: gravity along the scene's slip direction
@@ -98,8 +100,16 @@ def simulate_variants(
     for j, idx in enumerate(parts):
         sub = params.subset(idx)
         backend = BatchStepper(model, sub, idx.size, nthread)
-        loop = ClosedLoop(backend, controller.build(kp[idx], ki[idx]), sub, duration,
-                          model.opt.timestep, record, end_early=end_early, end_settled=end_early)
+        loop = ClosedLoop(
+            backend,
+            controller.build(kp[idx], ki[idx]),
+            sub,
+            duration,
+            model.opt.timestep,
+            record,
+            end_early=end_early,
+            end_settled=end_early,
+        )
         every = max(1, loop.nstep // 100)
         while loop.advance():
             if progress is not None and loop.k % every == 0:
@@ -116,8 +126,7 @@ def simulate_variants(
     return _finish(result, params, settings)
 
 
-def _by_expected_end(controller: Controller, kp, ki, params: PlantArrays,
-                     duration) -> np.ndarray:
+def _by_expected_end(controller: Controller, kp, ki, params: PlantArrays, duration) -> np.ndarray:
     """Simulation indices sorted by when each is expected to end.
 
     Each simulation ends on its own (:mod:`slipmj.gripper.loop`), but a sub-batch is
@@ -135,9 +144,14 @@ def _by_expected_end(controller: Controller, kp, ki, params: PlantArrays,
         return np.arange(n)
     from slipmj.onedim import closed_form
 
-    plant = Plant(mass=params.mass[0], gravity=params.gravity, mu=params.mu[0],
-                  mu_static=params.mu_static[0], v0=params.v0[0],
-                  disturbance=params.disturbance[0])
+    plant = Plant(
+        mass=params.mass[0],
+        gravity=params.gravity,
+        mu=params.mu[0],
+        mu_static=params.mu_static[0],
+        v0=params.v0[0],
+        disturbance=params.disturbance[0],
+    )
     if not closed_form.applies(plant, ki):
         return np.arange(n)
     expected = closed_form.solve(controller, kp, ki, plant, duration).stop_time
@@ -200,9 +214,19 @@ def simulate(
     Warns:
       UserWarning: some command exceeded the actuator's range (it was clamped).
     """
-    return simulate_variants(controller, kp, ki, plant, duration, record=record, nthread=nthread,
-                             timestep=timestep, progress=progress, settings=settings,
-                             end_early=end_early)
+    return simulate_variants(
+        controller,
+        kp,
+        ki,
+        plant,
+        duration,
+        record=record,
+        nthread=nthread,
+        timestep=timestep,
+        progress=progress,
+        settings=settings,
+        end_early=end_early,
+    )
 
 
 def simulate_single(
@@ -232,8 +256,16 @@ def simulate_single(
         raise InputError(f"simulate_single runs one gain pair, got {kp.shape[0]}")
     backend = SingleStepper(model, params, callback)
     controller = Controller.of(controller)
-    loop = ClosedLoop(backend, controller.build(kp, ki), params, duration, model.opt.timestep,
-                      record, end_early=end_early, end_settled=end_early)
+    loop = ClosedLoop(
+        backend,
+        controller.build(kp, ki),
+        params,
+        duration,
+        model.opt.timestep,
+        record,
+        end_early=end_early,
+        end_settled=end_early,
+    )
     while loop.advance():
         pass
     return _finish(loop.result(controller, "mujoco-single", duration), params, settings)

@@ -18,11 +18,14 @@ from slipmj.gripper.plant_arrays import PlantArrays
 from slipmj.gripper.scene import SceneIndex
 
 #: MuJoCo warnings that mean a simulation blew up.
-BAD_WARNINGS = tuple(int(w) for w in (
-    mujoco.mjtWarning.mjWARN_BADQPOS,
-    mujoco.mjtWarning.mjWARN_BADQVEL,
-    mujoco.mjtWarning.mjWARN_BADQACC,
-))
+BAD_WARNINGS = tuple(
+    int(w)
+    for w in (
+        mujoco.mjtWarning.mjWARN_BADQPOS,
+        mujoco.mjtWarning.mjWARN_BADQVEL,
+        mujoco.mjtWarning.mjWARN_BADQACC,
+    )
+)
 
 
 def default_nthread() -> int:
@@ -99,7 +102,8 @@ class _Fields:
             self._qpos[:, ix.obj_qpos + 3 : ix.obj_qpos + 7] = ix.start_quat
             self._qvel[:, ix.obj_dof : ix.obj_dof + 6] = 0.0
             self._qvel[:, ix.obj_dof : ix.obj_dof + 3] = (
-                np.asarray(velocity, float)[:, None] * ix.direction)
+                np.asarray(velocity, float)[:, None] * ix.direction
+            )
         else:
             self._qpos[:, ix.obj_qpos] = 0.0
             self._qvel[:, ix.obj_dof] = ix.slide_sign * velocity
@@ -139,7 +143,8 @@ class _Fields:
         ix = self.index
         if ix.free:
             self._qfrc[:, ix.obj_dof : ix.obj_dof + 3] = (
-                np.asarray(force, float)[:, None] * ix.direction)
+                np.asarray(force, float)[:, None] * ix.direction
+            )
         else:
             self._qfrc[:, ix.obj_dof] = ix.slide_sign * force
 
@@ -214,8 +219,15 @@ class BatchStepper(_Fields):
             self._impratio = b.expand("opt.impratio")
         b.reset(keyframe=ix.keyframe)
         self._time = b.bind("time")
-        self._bind(b.bind("qpos"), b.bind("qvel"), b.bind("ctrl"), b.bind("act"),
-                   b.bind("qfrc_applied"), b.bind("actuator_force"), b.bind("sensordata"))
+        self._bind(
+            b.bind("qpos"),
+            b.bind("qvel"),
+            b.bind("ctrl"),
+            b.bind("act"),
+            b.bind("qfrc_applied"),
+            b.bind("actuator_force"),
+            b.bind("sensordata"),
+        )
         self.failed = np.zeros(n, bool)
         self.stats = {"batch_steps": 0, "sim_steps": 0, "step_seconds": 0.0}
 
@@ -279,8 +291,15 @@ class SingleStepper(_Fields):
         self._impratio = _OptionView(m.opt, "impratio")
         mujoco.mj_resetDataKeyframe(m, d, ix.keyframe)
         mujoco.mj_forward(m, d)  # as Batch.reset's default stage
-        self._bind(d.qpos[None], d.qvel[None], d.ctrl[None], d.act[None],
-                   d.qfrc_applied[None], d.actuator_force[None], d.sensordata[None])
+        self._bind(
+            d.qpos[None],
+            d.qvel[None],
+            d.ctrl[None],
+            d.act[None],
+            d.qfrc_applied[None],
+            d.actuator_force[None],
+            d.sensordata[None],
+        )
         self.callback = callback
 
     def reset_clock(self):

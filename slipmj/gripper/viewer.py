@@ -48,8 +48,9 @@ def view(
             time.sleep(ahead)
 
     try:
-        return simulate_single(controller, kp, ki, plant, duration, timestep=timestep,
-                               callback=sync, settings=settings)
+        return simulate_single(
+            controller, kp, ki, plant, duration, timestep=timestep, callback=sync, settings=settings
+        )
     finally:
         if state["viewer"] is not None:
             state["viewer"].close()
@@ -74,9 +75,15 @@ def check_display() -> None:
             ok, said = False, [warnings.WarningMessage(err, UserWarning, "", 0)]
     if not ok:
         # GLFW's complaints read "(65550) b'X11: The DISPLAY ... is missing'"
-        why = "; ".join(re.sub(r"^\(\d+\) b?['\"](.*)['\"]$", r"\1", one_line(w.message))
-                        for w in said) or "GLFW cannot start"
-        raise UnavailableError(f"--view needs a display, and MuJoCo's viewer cannot open a "
-                               f"window here ({why}); run without --view, or use slipmj "
-                               "render for pictures")
+        why = (
+            "; ".join(
+                re.sub(r"^\(\d+\) b?['\"](.*)['\"]$", r"\1", one_line(w.message)) for w in said
+            )
+            or "GLFW cannot start"
+        )
+        raise UnavailableError(
+            f"--view needs a display, and MuJoCo's viewer cannot open a "
+            f"window here ({why}); run without --view, or use slipmj "
+            "render for pictures"
+        )
     glfw.terminate()

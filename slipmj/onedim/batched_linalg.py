@@ -49,8 +49,11 @@ def expm(A: np.ndarray) -> np.ndarray:
     eye = np.broadcast_to(np.eye(d), A.shape)
     powers = [eye, As]
     for _ in range(2, EXPM_BLOCK + 1):
-        powers.append(np.matmul(powers[-1], As) if len(powers) % 2 else
-                      np.matmul(powers[len(powers) // 2], powers[len(powers) // 2]))
+        powers.append(
+            np.matmul(powers[-1], As)
+            if len(powers) % 2
+            else np.matmul(powers[len(powers) // 2], powers[len(powers) // 2])
+        )
     coef = [1.0 / math.factorial(j) for j in range(EXPM_DEGREE + 1)]
     top = powers[EXPM_BLOCK]
 
@@ -106,8 +109,9 @@ def principal_minor_sums(A: np.ndarray) -> list[np.ndarray]:
             e2 = e2 - A[:, i, j] * A[:, j, i]
         sums.append(e2)
     for k in range(3, d):
-        sums.append(sum(np.linalg.det(A[:, list(c)][:, :, list(c)])
-                        for c in combinations(range(d), k)))
+        sums.append(
+            sum(np.linalg.det(A[:, list(c)][:, :, list(c)]) for c in combinations(range(d), k))
+        )
     if d >= 3:
         sums.append(np.linalg.det(A))
     return sums
@@ -126,6 +130,7 @@ def rate_bound(A: np.ndarray) -> np.ndarray:
     for k, e_k in enumerate(sums, start=1):
         e = np.abs(e_k) / 2.0 if k == d and k > 1 else np.abs(e_k)
         # sqrt and cbrt are correctly rounded where a general power is not
-        terms.append(e if k == 1 else np.sqrt(e) if k == 2 else np.cbrt(e) if k == 3
-                     else e ** (1.0 / k))
+        terms.append(
+            e if k == 1 else np.sqrt(e) if k == 2 else np.cbrt(e) if k == 3 else e ** (1.0 / k)
+        )
     return np.maximum.reduce(terms)

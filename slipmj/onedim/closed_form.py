@@ -43,8 +43,9 @@ class ClosedFormNotApplicable(NotApplicableError):
 def check_applicable(plant: Plant, ki) -> None:
     """Raises :class:`ClosedFormNotApplicable` unless the closed form is exact here."""
     if not plant.is_coulomb:
-        raise ClosedFormNotApplicable("the closed form needs Coulomb friction without a "
-                                      "viscous term")
+        raise ClosedFormNotApplicable(
+            "the closed form needs Coulomb friction without a viscous term"
+        )
     if plant.tau != 0:
         raise ClosedFormNotApplicable("the closed form needs tau = 0 (no actuator lag)")
     if plant.noise_psd != 0:
@@ -114,8 +115,11 @@ class _Homogeneous:
         this 125 times per gain grid)."""
         out = np.empty(self.a.shape)
         with np.errstate(over="ignore", invalid="ignore"):
-            for mask, formula in ((self.under, self._under), (self.over, self._over),
-                                  (~(self.under | self.over), self._critical)):
+            for mask, formula in (
+                (self.under, self._under),
+                (self.over, self._over),
+                (~(self.under | self.over), self._critical),
+            ):
                 if mask.all():
                     out[...] = formula(t, slice(None))
                 elif mask.any():

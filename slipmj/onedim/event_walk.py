@@ -40,8 +40,22 @@ CHECK_EVERY = 16
 COMPACT = 0.7
 
 
-def walk(M, y0, L, C, *, active, strict, at_zero, force, monitor, scale, rate, tail=None,
-         check_every=CHECK_EVERY):
+def walk(
+    M,
+    y0,
+    L,
+    C,
+    *,
+    active,
+    strict,
+    at_zero,
+    force,
+    monitor,
+    scale,
+    rate,
+    tail=None,
+    check_every=CHECK_EVERY,
+):
     """Advances every system through ``y' = M y`` for up to ``L`` seconds, to its first event.
 
     Args:
@@ -83,14 +97,17 @@ def walk(M, y0, L, C, *, active, strict, at_zero, force, monitor, scale, rate, t
     # functions that start at 0 and rise (decided by the caller) count as positive and rising
     at_zero = at_zero & active
     Z[:, :E] = np.where(at_zero, np.abs(Z[:, :E]) + 0.0, Z[:, :E])
-    Z[:, E:2 * E] = np.where(at_zero, np.abs(Z[:, E:2 * E]), Z[:, E:2 * E])
+    Z[:, E : 2 * E] = np.where(at_zero, np.abs(Z[:, E : 2 * E]), Z[:, E : 2 * E])
     first_zero = at_zero.copy()
     # a slope that is 0 at the start takes the sign of the curvature, so that a dip of an
     # event function, or a maximum of f (in the 1-D model a lag charged with the command),
     # inside the first sub-step is still seen
-    dz = Z[:, E:2 * E]
-    flat_e = active & ~at_zero & (np.abs(dz) <= ZERO_TOL * np.einsum(
-        "ned,nd->ne", np.abs(dC), np.abs(yb)))
+    dz = Z[:, E : 2 * E]
+    flat_e = (
+        active
+        & ~at_zero
+        & (np.abs(dz) <= ZERO_TOL * np.einsum("ned,nd->ne", np.abs(dC), np.abs(yb)))
+    )
     if flat_e.any():
         r, e = np.nonzero(flat_e)
         d2 = np.einsum("nd,nd->n", dC[r, e], matvec(B[r], yb[r]))
@@ -110,16 +127,54 @@ def walk(M, y0, L, C, *, active, strict, at_zero, force, monitor, scale, rate, t
     Zp = Z
     while pending.size:
         cur = pending
-        cand_rows = _walk_on(cur, Phi, Dall, yb, Zp, step, K, fmax, active, strict, monitor, E,
-                             tail, check_every, M, L, h, s, force)
+        cand_rows = _walk_on(
+            cur,
+            Phi,
+            Dall,
+            yb,
+            Zp,
+            step,
+            K,
+            fmax,
+            active,
+            strict,
+            monitor,
+            E,
+            tail,
+            check_every,
+            M,
+            L,
+            h,
+            s,
+            force,
+        )
         finished = cur[step[cur] >= K[cur]]
         y_out[finished] = yb[finished] * s[finished]
         s_ev[finished] = L[finished]
         pending = np.array([], dtype=np.int64)
         if cand_rows.size:
             rows = cand_rows
-            again = _refine(rows, Bh, yb, Zp, Phi, Dall, Cb, cfb, active, strict, first_zero,
-                            step, h, s, ev, s_ev, y_out, fmax, monitor)
+            again = _refine(
+                rows,
+                Bh,
+                yb,
+                Zp,
+                Phi,
+                Dall,
+                Cb,
+                cfb,
+                active,
+                strict,
+                first_zero,
+                step,
+                h,
+                s,
+                ev,
+                s_ev,
+                y_out,
+                fmax,
+                monitor,
+            )
             pending = again[step[again] < K[again]]
             done_now = again[step[again] >= K[again]]
             y_out[done_now] = yb[done_now] * s[done_now]
@@ -128,8 +183,27 @@ def walk(M, y0, L, C, *, active, strict, at_zero, force, monitor, scale, rate, t
     return ev, np.where(ev >= 0, s_ev, L), y_out, fmax
 
 
-def _walk_on(cur, Phi, Dall, yb, Zp, step, K, fmax, active, strict, monitor, E, tail,
-             check_every, M, L, h, s, force):
+def _walk_on(
+    cur,
+    Phi,
+    Dall,
+    yb,
+    Zp,
+    step,
+    K,
+    fmax,
+    active,
+    strict,
+    monitor,
+    E,
+    tail,
+    check_every,
+    M,
+    L,
+    h,
+    s,
+    force,
+):
     """Steps the systems ``cur`` from sub-step end to sub-step end until each reaches a
     candidate sub-step (a sign change, a dip, or a maximum of f inside) or its end K;
     updates yb, Zp, step and fmax in place and returns the candidates' rows.
@@ -166,7 +240,7 @@ def _walk_on(cur, Phi, Dall, yb, Zp, step, K, fmax, active, strict, monitor, E, 
             Zn = matvec(wD, yn)
             G1 = Zn[:, :E]
             cross = wact & np.where(wstrict, G1 < 0, G1 <= 0)
-            dip = wact & (wZ[:, E:2 * E] < 0) & (Zn[:, E:2 * E] > 0) & ~cross
+            dip = wact & (wZ[:, E : 2 * E] < 0) & (Zn[:, E : 2 * E] > 0) & ~cross
             peak = wmon & (wZ[:, 2 * E + 1] > 0) & (Zn[:, 2 * E + 1] < 0)
             cand = live & (cross.any(axis=1) | dip.any(axis=1) | peak)
             if cand.any():
@@ -183,8 +257,27 @@ def _walk_on(cur, Phi, Dall, yb, Zp, step, K, fmax, active, strict, monitor, E, 
     return np.concatenate(cand_rows) if cand_rows else np.array([], dtype=np.int64)
 
 
-def _refine(rows, Bh, yb, Zp, Phi, Dall, Cb, cfb, active, strict, first_zero, step, h, s,
-            ev, s_ev, y_out, fmax, monitor):
+def _refine(
+    rows,
+    Bh,
+    yb,
+    Zp,
+    Phi,
+    Dall,
+    Cb,
+    cfb,
+    active,
+    strict,
+    first_zero,
+    step,
+    h,
+    s,
+    ev,
+    s_ev,
+    y_out,
+    fmax,
+    monitor,
+):
     """Locates the earliest event in each candidate sub-step (updating ev, s_ev, y_out and
     fmax in place); returns the rows that had none, stepped over it, to walk on."""
     E = Cb.shape[1]
@@ -256,5 +349,3 @@ def _refine(rows, Bh, yb, Zp, Phi, Dall, Cb, cfb, active, strict, first_zero, st
         step[go] += 1
         fmax[go] = np.fmax(fmax[go], Zp[go, 2 * E])
     return go
-
-

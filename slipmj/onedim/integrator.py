@@ -190,8 +190,10 @@ SAMPLED_ERROR_PER_RATIO = 0.4  # (-)
 def loop_ratio(kp, ki, plant: Plant, dt: float) -> np.ndarray:
     """dt over the loop's fastest time constant, ``(n,)`` (-): the larger of
     ``dt mu K_P / m`` (the slip's decay) and ``dt sqrt(mu K_I / m)`` (its oscillation)."""
-    rate = np.maximum(plant.mu * np.abs(np.asarray(kp, float)) / plant.mass,
-                      np.sqrt(plant.mu * np.abs(np.asarray(ki, float)) / plant.mass))
+    rate = np.maximum(
+        plant.mu * np.abs(np.asarray(kp, float)) / plant.mass,
+        np.sqrt(plant.mu * np.abs(np.asarray(ki, float)) / plant.mass),
+    )
     return dt * np.atleast_1d(rate)
 
 
@@ -205,13 +207,18 @@ def check_step(kp, ki, plant: Plant, dt: float, *, sampled: bool) -> None:
         return
     worst = float(r.max())
     error = SAMPLED_ERROR_PER_RATIO * worst if sampled else RK4_ERROR_PER_RATIO2 * worst**2
-    what = ("the answer may be wrong by tens of percent or more" if error > 0.3 else
-            f"expect MNF and TSD errors up to about {100 * error:.2g} %")
+    what = (
+        "the answer may be wrong by tens of percent or more"
+        if error > 0.3
+        else f"expect MNF and TSD errors up to about {100 * error:.2g} %"
+    )
     warnings.warn(
         f"{int(coarse.sum())} simulation(s) have a control loop too fast for the 1-D "
         f"integrator's step dt = {dt:g} s: dt mu K_P / m (or dt sqrt(mu K_I / m)) up to "
         f"{worst:.3g} (> {limit:g}); {what}; use a step (--dt, an experiment's dt) below "
-        f"{dt * limit / worst:.2g} s", stacklevel=3)
+        f"{dt * limit / worst:.2g} s",
+        stacklevel=3,
+    )
 
 
 def step_count(duration: float, dt: float) -> int:
@@ -219,9 +226,15 @@ def step_count(duration: float, dt: float) -> int:
     return max(1, math.ceil(duration / dt - 1e-9))
 
 
-def estimate(n: int, plant: Plant = Plant(), duration: float = NOMINAL_DURATION, *,
-             dt: float = DEFAULT_DT, record: bool = False,
-             record_dt: float | None = None) -> Estimate:
+def estimate(
+    n: int,
+    plant: Plant = Plant(),
+    duration: float = NOMINAL_DURATION,
+    *,
+    dt: float = DEFAULT_DT,
+    record: bool = False,
+    record_dt: float | None = None,
+) -> Estimate:
     """Time and memory of :func:`simulate` for ``n`` gain pairs (no work is done)."""
     h = step_size(plant, dt)
     steps = step_count(duration, h)
@@ -232,8 +245,7 @@ def estimate(n: int, plant: Plant = Plant(), duration: float = NOMINAL_DURATION,
         every = 1 if record_dt is None else max(1, int(round(record_dt / h)))
         memory += 2 * 3 * FLOAT * n * (steps // every + 2)
     seconds = steps * (_SECONDS_PER_STEP + _SECONDS_PER_SIMULATION_STEP * n)
-    what = (f"{n:,} simulation(s) x {steps:.3g} steps (1-D RK4, dt {h:g} s over "
-            f"{duration:g} s)")
+    what = f"{n:,} simulation(s) x {steps:.3g} steps (1-D RK4, dt {h:g} s over {duration:g} s)"
     return Estimate(what, seconds, memory)
 
 

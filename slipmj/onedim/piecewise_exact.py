@@ -109,8 +109,9 @@ _SECONDS_PER_PAIR_INTERVAL = 2e-6
 _ARRAYS_PER_PAIR = 200
 
 
-def estimate(n: int, plant: Plant = Plant(), duration: float = NOMINAL_DURATION,
-             nt: int = 0) -> Estimate:
+def estimate(
+    n: int, plant: Plant = Plant(), duration: float = NOMINAL_DURATION, nt: int = 0
+) -> Estimate:
     """Time and memory of :func:`solve` for ``n`` gain pairs and ``nt`` recorded times.
 
     Pessimistic about noise: every run is taken to live through every noise sample of
@@ -120,8 +121,10 @@ def estimate(n: int, plant: Plant = Plant(), duration: float = NOMINAL_DURATION,
     intervals = 8 + samples
     seconds = n * intervals * _SECONDS_PER_PAIR_INTERVAL
     memory = FLOAT * (n * (_ARRAYS_PER_PAIR + 3 * nt) + samples)  # + the noise realisation
-    what = (f"{n:,} simulation(s) (1-D piecewise-exact, up to {intervals:,} intervals each"
-            f"{f', {nt:,} recorded samples' if nt else ''})")
+    what = (
+        f"{n:,} simulation(s) (1-D piecewise-exact, up to {intervals:,} intervals each"
+        f"{f', {nt:,} recorded samples' if nt else ''})"
+    )
     return Estimate(what, seconds, memory)
 
 
@@ -388,17 +391,28 @@ class _Solver:
             scale = balance(Mg, (V, H, FN))
             scale[:, X] = scale[:, V]  # nothing depends on x
             ev[g], s[g], y1[g], fmax[g] = event_walk.walk(
-                Mg, y0[g], L[g], C[g], active=active[g], strict=strict[g], at_zero=at_zero[g],
-                force=cf[g], monitor=monitor[g], scale=scale,
-                rate=rate_bound(Mg[:, V:FN + 1, V:FN + 1]),
-                tail=self._tail(Mg, C[g], active[g], cf[g], rest[g] & (self.ki[idx[g]] > 0)))
+                Mg,
+                y0[g],
+                L[g],
+                C[g],
+                active=active[g],
+                strict=strict[g],
+                at_zero=at_zero[g],
+                force=cf[g],
+                monitor=monitor[g],
+                scale=scale,
+                rate=rate_bound(Mg[:, V : FN + 1, V : FN + 1]),
+                tail=self._tail(Mg, C[g], active[g], cf[g], rest[g] & (self.ki[idx[g]] > 0)),
+            )
 
         moved = s > 0
         self.zero_steps[idx] = np.where(moved, 0, self.zero_steps[idx] + 1)
         if np.any(self.zero_steps[idx] > _MAX_ZERO_STEPS):
             bad = idx[self.zero_steps[idx] > _MAX_ZERO_STEPS][:3]
-            raise SolverError(f"no progress at t = {self.t[bad]} for kp = {self.kp[bad]}, "
-                              f"ki = {self.ki[bad]} (modes {self.body[bad]}, {self.cmd[bad]})")
+            raise SolverError(
+                f"no progress at t = {self.t[bad]} for kp = {self.kp[bad]}, "
+                f"ki = {self.ki[bad]} (modes {self.body[bad]}, {self.cmd[bad]})"
+            )
         if self.log is not None:
             self.log.append((idx, t0, y0, M, cf, np.where(ev >= 0, s, L), z))
         hit = ev >= 0
@@ -517,8 +531,10 @@ class _Solver:
                 span = 256
                 while idx.size:
                     per_chunk = max(1, _BULK_CELLS // span)
-                    rest = [self._pi_stuck_noise(idx[i:i + per_chunk], span)
-                            for i in range(0, idx.size, per_chunk)]
+                    rest = [
+                        self._pi_stuck_noise(idx[i : i + per_chunk], span)
+                        for i in range(0, idx.size, per_chunk)
+                    ]
                     idx = np.concatenate(rest)
                     span = min(4 * span, self.w.size)
             return
@@ -587,12 +603,27 @@ class _Solver:
         c = self.y[idx, H] + w[ks] * d0 - W[ks + 1]
         cols = np.arange(int(ks.min()) + 1, J if stop is None else min(stop, J))
         later = cols[None, :] > ks[:, None]
-        p_start = np.where(later, ki[:, None] * (c[:, None] + W[None, cols])
-                           + kp[:, None] * w[None, cols], -np.inf)
-        p_stop = np.where(later, ki[:, None] * (c[:, None] + W[None, cols + 1])
-                          + kp[:, None] * w[None, cols], -np.inf)
-        return {"tb": tb, "te": te, "W": W, "cols": cols, "later": later, "p": p,
-                "p_start": p_start, "p_stop": p_stop, "d0": d0, "p_end0": p_end0, "c": c}
+        p_start = np.where(
+            later, ki[:, None] * (c[:, None] + W[None, cols]) + kp[:, None] * w[None, cols], -np.inf
+        )
+        p_stop = np.where(
+            later,
+            ki[:, None] * (c[:, None] + W[None, cols + 1]) + kp[:, None] * w[None, cols],
+            -np.inf,
+        )
+        return {
+            "tb": tb,
+            "te": te,
+            "W": W,
+            "cols": cols,
+            "later": later,
+            "p": p,
+            "p_start": p_start,
+            "p_stop": p_stop,
+            "d0": d0,
+            "p_end0": p_end0,
+            "c": c,
+        }
 
     def _pi_stuck_noise(self, idx, span):
         """PI at rest with noise, no lag: f_n = max(p, 0) with p affine in each sample.
@@ -649,8 +680,11 @@ class _Solver:
         # break in the current sample first, else in a later one, else never
         t_break = np.where(now, self.t[idx], np.where(inside0, t0_cross, t_break))
         k_break = np.where(now | inside0, ks, j)
-        mnf_run = np.where(now, -np.inf, np.where(inside0, q["p"], np.maximum.reduce(
-            [q["p"], q["p_end0"], mnf_later])))
+        mnf_run = np.where(
+            now,
+            -np.inf,
+            np.where(inside0, q["p"], np.maximum.reduce([q["p"], q["p_end0"], mnf_later])),
+        )
         self.mnf[idx] = np.fmax(self.mnf[idx], mnf_run)
         free = np.isfinite(t_break)
         stay, go = idx[~free], idx[free]
@@ -701,10 +735,14 @@ class _Solver:
         cols = np.arange(j0, J)
         later = cols[None, :] > ks[:, None]  # (na, J - j0)
         ninf = -np.inf
-        p_start = np.where(later, ki[:, None] * (c[:, None] + W[None, cols])
-                           + kp[:, None] * w[None, cols], ninf)
-        p_stop = np.where(later, ki[:, None] * (c[:, None] + W[None, cols + 1])
-                          + kp[:, None] * w[None, cols], ninf)
+        p_start = np.where(
+            later, ki[:, None] * (c[:, None] + W[None, cols]) + kp[:, None] * w[None, cols], ninf
+        )
+        p_stop = np.where(
+            later,
+            ki[:, None] * (c[:, None] + W[None, cols + 1]) + kp[:, None] * w[None, cols],
+            ninf,
+        )
         m_end0 = np.maximum(m, p_end0)
         if not self.lag:
             top = np.max(np.maximum(p_start, p_stop), axis=1, initial=ninf)
@@ -823,8 +861,9 @@ def solve(
     size = kp.size if t_eval is not None else CHUNK
     for start in range(0, kp.size, max(size, 1)):
         part = slice(start, start + size)
-        solver = _Solver(controller, kp[part], ki[part], plant, duration,
-                         dense=t_eval is not None).run()
+        solver = _Solver(
+            controller, kp[part], ki[part], plant, duration, dense=t_eval is not None
+        ).run()
         mnf[part] = solver.mnf
         tsd[part] = solver.y[:, X]
         stop[part] = np.where(solver.body == 0, solver.stop, np.nan)

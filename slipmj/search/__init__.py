@@ -16,5 +16,12 @@ from slipmj.search.engine import (
 )
 from slipmj.search.samplers import SAMPLERS, Bounds
 
-__all__ = ["DEFAULT_BATCH_SIZE", "SAMPLERS", "Bounds", "SearchResult", "SearchSettings",
-           "search", "state_file"]
+__all__ = [
+    "DEFAULT_BATCH_SIZE",
+    "SAMPLERS",
+    "Bounds",
+    "SearchResult",
+    "SearchSettings",
+    "search",
+    "state_file",
+]

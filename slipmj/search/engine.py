@@ -51,8 +51,9 @@ class SearchSettings:
         if not isinstance(self.seed, int):
             raise InputError(f"seed: expected a whole number, got {self.seed!r}")
         if self.sampler not in SAMPLERS:
-            raise InputError(f"sampler: expected one of {', '.join(SAMPLERS)}, "
-                             f"got {self.sampler!r}")
+            raise InputError(
+                f"sampler: expected one of {', '.join(SAMPLERS)}, got {self.sampler!r}"
+            )
 
     def batch_sizes(self) -> list[int]:
         """Pairs of each batch: ``batch_size`` each, the last one what is left."""
@@ -63,9 +64,14 @@ class SearchSettings:
         """Names the stored state: everything but the budget (a larger budget reuses
         the batches of a smaller one, which the same seed asks first), and the problem
         ``identity`` (any JSON value: plant, controller, model...)."""
-        ident = {"format": stored.STATE_FORMAT, "bounds": self.bounds.to_dict(),
-                 "seed": self.seed, "batch_size": self.batch_size, "sampler": self.sampler,
-                 "problem": identity}
+        ident = {
+            "format": stored.STATE_FORMAT,
+            "bounds": self.bounds.to_dict(),
+            "seed": self.seed,
+            "batch_size": self.batch_size,
+            "sampler": self.sampler,
+            "problem": identity,
+        }
         return hashlib.sha256(json.dumps(ident, sort_keys=True).encode()).hexdigest()[:20]
 
 
@@ -107,8 +113,14 @@ def _evaluated(evaluate: Evaluate, kp, ki) -> dict:
     return out
 
 
-def search(evaluate: Evaluate, settings: SearchSettings, *, state_path=None, identity=None,
-           on_batch: Callable[[int, int], None] | None = None) -> SearchResult:
+def search(
+    evaluate: Evaluate,
+    settings: SearchSettings,
+    *,
+    state_path=None,
+    identity=None,
+    on_batch: Callable[[int, int], None] | None = None,
+) -> SearchResult:
     """Runs the search ``settings`` describes, evaluating batches with ``evaluate``.
 
     Args:
@@ -124,7 +136,7 @@ def search(evaluate: Evaluate, settings: SearchSettings, *, state_path=None, ide
       OutputError: the state cannot be written.
     """
     key = settings.key(identity)
-    batches, why = (stored.load(state_path, key) if state_path is not None else ([], None))
+    batches, why = stored.load(state_path, key) if state_path is not None else ([], None)
     sampler = make_sampler(settings.sampler, settings.bounds, settings.seed, settings.batch_size)
     done: list[stored.Batch] = []
     reused = 0
@@ -133,10 +145,13 @@ def search(evaluate: Evaluate, settings: SearchSettings, *, state_path=None, ide
         kp, ki = sampler.ask(size)
         j = len(done)
         replay = batches[j] if j < len(batches) and rejected is None else None
-        if replay is not None and not (np.array_equal(replay.kp, kp)
-                                       and np.array_equal(replay.ki, ki)):
-            rejected = (f"batch {j} of the stored state is not what the sampler asks now; "
-                        f"batches {j} to {len(batches) - 1} evaluated again")
+        if replay is not None and not (
+            np.array_equal(replay.kp, kp) and np.array_equal(replay.ki, ki)
+        ):
+            rejected = (
+                f"batch {j} of the stored state is not what the sampler asks now; "
+                f"batches {j} to {len(batches) - 1} evaluated again"
+            )
             replay = None
         if replay is not None:
             batch = replay
@@ -147,7 +162,7 @@ def search(evaluate: Evaluate, settings: SearchSettings, *, state_path=None, ide
         done.append(batch)
         if replay is None and state_path is not None:
             # Never shorter than what is stored: a smaller budget keeps a larger one's work.
-            keep = done + (batches[len(done):] if rejected is None else [])
+            keep = done + (batches[len(done) :] if rejected is None else [])
             stored.save(state_path, key, keep)
         if on_batch is not None:
             on_batch(sum(b.n for b in done), settings.budget)
@@ -157,9 +172,13 @@ def search(evaluate: Evaluate, settings: SearchSettings, *, state_path=None, ide
     arrays = {k: np.concatenate([b.arrays[k] for b in done]) for k in names}
     return SearchResult(
         settings=settings,
-        kp=np.concatenate([b.kp for b in done]), ki=np.concatenate([b.ki for b in done]),
-        arrays=arrays, batch=np.concatenate([np.full(b.n, i) for i, b in enumerate(done)]),
-        reused=reused, evaluated=len(done) - reused, rejected=rejected,
+        kp=np.concatenate([b.kp for b in done]),
+        ki=np.concatenate([b.ki for b in done]),
+        arrays=arrays,
+        batch=np.concatenate([np.full(b.n, i) for i, b in enumerate(done)]),
+        reused=reused,
+        evaluated=len(done) - reused,
+        rejected=rejected,
     )
 
 

@@ -18,10 +18,18 @@ def simulator(backend, controller, plant, duration: float, **options):
     whole search is checked against the limits by its caller, so each batch is run with
     ``force``. Returns :data:`METRICS` and the model's per-pair extras (``extra_*``).
     """
+
     def evaluate(kp, ki) -> dict:
-        result = simulation.simulate(backend, controller, np.asarray(kp, float),
-                                     np.asarray(ki, float), plant, duration, force=True,
-                                     **options)
+        result = simulation.simulate(
+            backend,
+            controller,
+            np.asarray(kp, float),
+            np.asarray(ki, float),
+            plant,
+            duration,
+            force=True,
+            **options,
+        )
         out = {k: np.asarray(getattr(result, k)) for k in METRICS}
         out["finite_slip"] = out["finite_slip"].astype(bool)
         out["diverged"] = out["diverged"].astype(bool)

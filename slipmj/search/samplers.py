@@ -67,8 +67,10 @@ class RandomSampler:
     def ask(self, n: int) -> tuple[np.ndarray, np.ndarray]:
         b = self._bounds
         u = self._rng.random((n, 2))  # both columns from one draw: one stream
-        return (b.kp_min + u[:, 0] * (b.kp_max - b.kp_min),
-                b.ki_min + u[:, 1] * (b.ki_max - b.ki_min))
+        return (
+            b.kp_min + u[:, 0] * (b.kp_max - b.kp_min),
+            b.ki_min + u[:, 1] * (b.ki_max - b.ki_min),
+        )
 
     def tell(self, mnf, tsd) -> None:
         pass
@@ -85,16 +87,18 @@ class OptunaSampler:
         try:
             import optuna
         except ImportError:
-            raise UnavailableError(f"the {which} sampler needs Optuna "
-                                   "(pip install 'slipmj[search]')") from None
+            raise UnavailableError(
+                f"the {which} sampler needs Optuna (pip install 'slipmj[search]')"
+            ) from None
 
         optuna.logging.set_verbosity(optuna.logging.WARNING)
         with warnings.catch_warnings():  # multivariate TPE is still flagged experimental
             warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
             sampler: optuna.samplers.BaseSampler
             if which == "tpe":
-                sampler = optuna.samplers.TPESampler(multivariate=True, constant_liar=True,
-                                                     seed=seed)
+                sampler = optuna.samplers.TPESampler(
+                    multivariate=True, constant_liar=True, seed=seed
+                )
             else:
                 sampler = optuna.samplers.NSGAIISampler(population_size=batch_size, seed=seed)
         self._study = optuna.create_study(directions=["minimize", "minimize"], sampler=sampler)
@@ -111,8 +115,10 @@ class OptunaSampler:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
             self._asked = [self._study.ask(self._space) for _ in range(n)]
-        return (np.array([t.params["kp"] for t in self._asked]),
-                np.array([t.params["ki"] for t in self._asked]))
+        return (
+            np.array([t.params["kp"] for t in self._asked]),
+            np.array([t.params["ki"] for t in self._asked]),
+        )
 
     def tell(self, mnf, tsd) -> None:
         for trial, m, s in zip(self._asked, mnf, tsd):
@@ -132,10 +138,15 @@ class PymooNSGA2:
             from pymoo.algorithms.moo.nsga2 import NSGA2  # type: ignore[import-untyped,import-not-found]
             from pymoo.core.problem import Problem  # type: ignore[import-untyped,import-not-found]
         except ImportError:
-            raise UnavailableError("the pymoo-nsga2 sampler needs pymoo "
-                                   "(pip install pymoo)") from None
-        problem = Problem(n_var=2, n_obj=2, xl=np.array([bounds.kp_min, bounds.ki_min]),
-                          xu=np.array([bounds.kp_max, bounds.ki_max]))
+            raise UnavailableError(
+                "the pymoo-nsga2 sampler needs pymoo (pip install pymoo)"
+            ) from None
+        problem = Problem(
+            n_var=2,
+            n_obj=2,
+            xl=np.array([bounds.kp_min, bounds.ki_min]),
+            xu=np.array([bounds.kp_max, bounds.ki_max]),
+        )
         self._problem = problem
         self._algorithm = NSGA2(pop_size=batch_size)
         self._algorithm.setup(problem, seed=seed, termination=("n_gen", 10**9))

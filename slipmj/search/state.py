@@ -44,9 +44,17 @@ class Batch:
 
 
 def _encode(batches: list[Batch]) -> list:
-    return [{"kp": b.kp.tolist(), "ki": b.ki.tolist(),
-             "arrays": {k: {"dtype": str(v.dtype), "values": v.tolist()}
-                        for k, v in sorted(b.arrays.items())}} for b in batches]
+    return [
+        {
+            "kp": b.kp.tolist(),
+            "ki": b.ki.tolist(),
+            "arrays": {
+                k: {"dtype": str(v.dtype), "values": v.tolist()}
+                for k, v in sorted(b.arrays.items())
+            },
+        }
+        for b in batches
+    ]
 
 
 def _digest(encoded: list) -> str:
@@ -56,16 +64,18 @@ def _digest(encoded: list) -> str:
 def save(path, key: str, batches: list[Batch]) -> None:
     """Writes ``batches`` to ``path`` atomically (all of it, or the previous file stays)."""
     encoded = _encode(batches)
-    text = json.dumps({"format": STATE_FORMAT, "key": key, "sha256": _digest(encoded),
-                       "batches": encoded})
+    text = json.dumps(
+        {"format": STATE_FORMAT, "key": key, "sha256": _digest(encoded), "batches": encoded}
+    )
     atomic_write(path, text)
 
 
 def _decode_batch(raw) -> Batch:
     kp = np.asarray(raw["kp"], dtype=float)
     ki = np.asarray(raw["ki"], dtype=float)
-    arrays = {k: np.asarray(v["values"], dtype=np.dtype(v["dtype"]))
-              for k, v in raw["arrays"].items()}
+    arrays = {
+        k: np.asarray(v["values"], dtype=np.dtype(v["dtype"])) for k, v in raw["arrays"].items()
+    }
     if kp.ndim != 1 or ki.shape != kp.shape:
         raise ValueError("gains of different lengths")
     for k, v in arrays.items():

@@ -93,9 +93,27 @@ def test_cli_finger_mass_study(tmp_path, capsys):
     """``slipmj crossval --finger-mass ... --contact coupled``: one row per mass; MuJoCo's
     coupled friction departs from Coulomb's more with the heavier finger (MPI 20/30: TSD
     -0.07 % at 0.1 g, -11 % at 50 g, measured) and its contact force chatters more."""
-    code = main(["crossval", "--controller", "mpi", "--kp", "20", "--ki", "30", "--duration",
-                 "1", "--finger-mass", "1e-4", "5e-2", "--contact", "coupled", "--json",
-                 "--out", str(tmp_path / "cv")])
+    code = main(
+        [
+            "crossval",
+            "--controller",
+            "mpi",
+            "--kp",
+            "20",
+            "--ki",
+            "30",
+            "--duration",
+            "1",
+            "--finger-mass",
+            "1e-4",
+            "5e-2",
+            "--contact",
+            "coupled",
+            "--json",
+            "--out",
+            str(tmp_path / "cv"),
+        ]
+    )
     assert code == 0
     rows = json.loads(capsys.readouterr().out)["rows"]
     assert [r["variation"] for r in rows] == ["finger 0.1 g", "finger 50 g"]

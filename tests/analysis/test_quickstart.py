@@ -44,9 +44,18 @@ def test_balanced_pair_is_the_front_knee():
     mnf = np.array([10.0, 100.0, np.sqrt(1000.0), 1000.0, 200.0])
     tsd = 10.0 / mnf
     tsd[4] = 1.0  # dominated
-    r = RunResult(controller=MPI, kp=np.arange(5.0), ki=np.ones(5), mnf=mnf,
-                  tsd=tsd, stop_time=np.zeros(5), finite_slip=np.ones(5, bool),
-                  diverged=np.zeros(5, bool), method="test", duration=1.0)
+    r = RunResult(
+        controller=MPI,
+        kp=np.arange(5.0),
+        ki=np.ones(5),
+        mnf=mnf,
+        tsd=tsd,
+        stop_time=np.zeros(5),
+        finite_slip=np.ones(5, bool),
+        diverged=np.zeros(5, bool),
+        method="test",
+        duration=1.0,
+    )
     assert quickstart.balanced_pair(r) == 1
 
 
@@ -60,12 +69,15 @@ def test_main_job_writes_the_report_and_says_where(tmp_path, capsys):
     page = (out / "report.html").read_text()
     images = re.findall(r'src="data:image/png;base64,([A-Za-z0-9+/=]+)"', page)
     assert base64.b64encode((out / "two_models.png").read_bytes()).decode() in images
-    assert page.index("Paper Fig. 8 in the exact model and in MuJoCo") < \
-        page.index('id="fig08_mpi_pareto"'), "the two-model figure comes first"
+    assert page.index("Paper Fig. 8 in the exact model and in MuJoCo") < page.index(
+        'id="fig08_mpi_pareto"'
+    ), "the two-model figure comes first"
     assert "Cross-validation (crossval.json)" in page, "sealed into the MuJoCo run"
     # The MuJoCo sample against the 1-D model on the same pairs: the README's agreement
-    rows = {r["metric"]: r for r in yaml.safe_load((out / "fig08_mujoco" / "crossval.json")
-                                                   .read_text())["rows"]}
+    rows = {
+        r["metric"]: r
+        for r in yaml.safe_load((out / "fig08_mujoco" / "crossval.json").read_text())["rows"]
+    }
     assert rows["MNF"]["pairs"] == 9 and rows["MNF"]["median_rel_pct"] < 1.0
     assert rows["TSD"]["worst_rel_pct"] < 3.0
     if GL:

@@ -17,8 +17,22 @@ PNG = b"\x89PNG\r\n\x1a\n"
 
 def test_report_embeds_everything(tmp_path, capsys):
     one_d = tmp_path / "fig15_1d"
-    assert main(["run", str(EXPERIMENTS / "fig15_mpi_feasible.yaml"), "--out", str(one_d),
-                 "--quiet", "--set", "sweep.kp.num=10", "--set", "sweep.ki.num=3"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                str(EXPERIMENTS / "fig15_mpi_feasible.yaml"),
+                "--out",
+                str(one_d),
+                "--quiet",
+                "--set",
+                "sweep.kp.num=10",
+                "--set",
+                "sweep.ki.num=3",
+            ]
+        )
+        == 0
+    )
     # A stand-in for a MuJoCo run of the same experiment (same name, other backend).
     mj = tmp_path / "fig15_mujoco"
     shutil.copytree(one_d, mj)
@@ -27,16 +41,37 @@ def test_report_embeds_everything(tmp_path, capsys):
     (mj / "snapshots").mkdir()
     snap = (one_d / "figures" / "feasible.png").read_bytes()
     (mj / "snapshots" / "frame_000.png").write_bytes(snap)
-    (mj / "crossval.json").write_text(json.dumps(
-        [{"kp": 20, "ki": 30, "mnf_1d": 20.0, "mnf_mujoco": 20.6, "rel_err": 0.03}]))
+    (mj / "crossval.json").write_text(
+        json.dumps([{"kp": 20, "ki": 30, "mnf_1d": 20.0, "mnf_mujoco": 20.6, "rel_err": 0.03}])
+    )
     # Files changed or added by hand are one run again only once the manifest says so
     # (without this, report refuses the changed config.yaml: test_store.py checks that).
-    RunFolder(mj).write_manifest(["config.yaml", "results.csv", "pareto.csv", "run.json",
-                                  "figures/feasible.png", "snapshots/frame_000.png",
-                                  "crossval.json"])
+    RunFolder(mj).write_manifest(
+        [
+            "config.yaml",
+            "results.csv",
+            "pareto.csv",
+            "run.json",
+            "figures/feasible.png",
+            "snapshots/frame_000.png",
+            "crossval.json",
+        ]
+    )
     other = tmp_path / "fig03"
-    assert main(["run", str(EXPERIMENTS / "fig03_pi_kp.yaml"), "--out", str(other),
-                 "--quiet", "--set", "duration=1.5"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                str(EXPERIMENTS / "fig03_pi_kp.yaml"),
+                "--out",
+                str(other),
+                "--quiet",
+                "--set",
+                "duration=1.5",
+            ]
+        )
+        == 0
+    )
     # fig03 asks for MuJoCo snapshots (closeup camera, each also beside the time series):
     # start, peak force, end for each of its 3 gain pairs, and stop for K_P = 10, the one
     # that stops within 1.5 s: 10 pictures, twice (none without GL).
@@ -54,10 +89,10 @@ def test_report_embeds_everything(tmp_path, capsys):
     assert len(images) == 4 + len(snapshots)
     assert all(base64.b64decode(i).startswith(PNG) for i in images)
     assert base64.b64encode(snap).decode() in images
-    assert "src=\"http" not in page and "<link" not in page, "self-contained"
+    assert 'src="http' not in page and "<link" not in page, "self-contained"
     # side by side, 1-D before MuJoCo whatever the order given
     assert page.index('id="fig03_pi_kp"') < page.index('id="fig15_mpi_feasible"'), "by name"
-    sec = page[page.index('id="fig15_mpi_feasible"'):]
+    sec = page[page.index('id="fig15_mpi_feasible"') :]
     assert sec.index("<h3>1-D model</h3>") < sec.index("<h3>MuJoCo</h3>")
     assert "Cross-validation (crossval.json)" in page and "mnf_mujoco" in page
     assert "frame_000.png" in page

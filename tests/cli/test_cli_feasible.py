@@ -18,8 +18,22 @@ EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("fig15")
-    assert main(["run", str(EXPERIMENTS / "fig15_mpi_feasible.yaml"), "--out", str(out),
-                 "--quiet", "--set", "sweep.kp.num=10", "--set", "sweep.ki.num=8"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                str(EXPERIMENTS / "fig15_mpi_feasible.yaml"),
+                "--out",
+                str(out),
+                "--quiet",
+                "--set",
+                "sweep.kp.num=10",
+                "--set",
+                "sweep.ki.num=8",
+            ]
+        )
+        == 0
+    )
     return out
 
 
@@ -39,8 +53,9 @@ def test_known_answer():
 
 def test_run_dir_gains_equal_brute_force_over_the_csv(run_dir, capsys):
     F, L = 40.0, 0.05
-    assert main(["feasible", str(run_dir), "--max-force", str(F), "--max-slip", str(L),
-                 "--json"]) == 0
+    assert (
+        main(["feasible", str(run_dir), "--max-force", str(F), "--max-slip", str(L), "--json"]) == 0
+    )
     out = json.loads(capsys.readouterr().out)
     assert out["feasible"] is True and len(out["fronts"]) == 1
     got = {(g["kp"], g["ki"]) for g in out["fronts"][0]["gains"]}
@@ -70,8 +85,9 @@ def test_impossible_bounds_are_said_plainly(run_dir, capsys):
     text = capsys.readouterr().out
     assert "slip suppression is impossible for MNF <= 15 N and TSD <= 0.01 m" in text
     assert "both bounds would have to grow" in text
-    assert main(["feasible", str(run_dir), "--max-force", "15", "--max-slip", "0.01",
-                 "--json"]) == 0
+    assert (
+        main(["feasible", str(run_dir), "--max-force", "15", "--max-slip", "0.01", "--json"]) == 0
+    )
     f = json.loads(capsys.readouterr().out)["fronts"][0]
     rows = read_table(run_dir / "pareto.csv")
     scale = min(max(r["mnf"] / 15, r["tsd"] / 0.01) for r in rows)
@@ -91,8 +107,14 @@ def test_listing_merges_k_i_that_give_the_same_run():
     """MPI holding K_P v0 from t = 0: K_I 10..12 give one run, listed as one row."""
     from slipmj.core.feasible import analyse, describe
 
-    f = analyse([32, 32, 32, 40], [10, 11, 12, 10], [32.0, 32.0, 32.0, 40.0],
-                [0.0397, 0.0397, 0.0397, 0.03], max_force=50, max_slip=0.05)
+    f = analyse(
+        [32, 32, 32, 40],
+        [10, 11, 12, 10],
+        [32.0, 32.0, 32.0, 40.0],
+        [0.0397, 0.0397, 0.0397, 0.03],
+        max_force=50,
+        max_slip=0.05,
+    )
     text = describe(f, "MPI")
     assert "10-12 (3)" in text and len(f.gains) == 4
     assert text.count("\n") == 4  # verdict, header, two rows, the margin legend
@@ -105,12 +127,19 @@ def test_margin_column_is_explained_and_is_what_it_says(run_dir, capsys):
         main(["feasible", "--help"])
     assert "max(MNF / max_force, TSD / max_slip)" in " ".join(capsys.readouterr().out.split())
     F, L = 40.0, 0.05
-    assert main(["feasible", str(run_dir), "--max-force", str(F), "--max-slip", str(L),
-                 "--limit", "0"]) == 0
+    assert (
+        main(
+            ["feasible", str(run_dir), "--max-force", str(F), "--max-slip", str(L), "--limit", "0"]
+        )
+        == 0
+    )
     text = capsys.readouterr().out
     assert "margin = max(MNF / max_force, TSD / max_slip)" in text
-    rows = [line.split() for line in text.splitlines()
-            if line.strip() and line.split()[0].replace(".", "").isdigit()]
+    rows = [
+        line.split()
+        for line in text.splitlines()
+        if line.strip() and line.split()[0].replace(".", "").isdigit()
+    ]
     assert rows
     for r in rows:  # K_P, K_I (or a range and its count), MNF, TSD, margin
         mnf, tsd, margin = float(r[-3]), float(r[-2]), float(r[-1])

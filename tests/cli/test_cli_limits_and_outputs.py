@@ -27,6 +27,7 @@ def error_line(capsys, command: str) -> str:
 @pytest.fixture
 def no_simulation(monkeypatch):
     """Fails the test if anything is simulated: the error must come before the work."""
+
     def refuse(*args, **kwargs):
         raise AssertionError("simulated before the error")
 
@@ -53,8 +54,7 @@ def test_plot_suffix_picks_the_format(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("kind", ["folder", "file as folder", "unknown suffix"])
-def test_plot_that_cannot_be_written_fails_before_the_run(tmp_path, capsys, no_simulation,
-                                                          kind):
+def test_plot_that_cannot_be_written_fails_before_the_run(tmp_path, capsys, no_simulation, kind):
     if kind == "folder":
         target, words = tmp_path, f"{tmp_path}: is a folder, expected a file name"
     elif kind == "file as folder":
@@ -67,12 +67,16 @@ def test_plot_that_cannot_be_written_fails_before_the_run(tmp_path, capsys, no_s
     assert words in error_line(capsys, "simulate")
 
 
-@pytest.mark.parametrize("argv", [
-    ["run", str(EXPERIMENTS / "fig08_mpi_pareto.yaml"), "--quiet", "--out"],
-    ["crossval", "--kp", "20", "--ki", "30", "--out"],
-    ["render", "--out"],
-    ["report", str(EXPERIMENTS), "--out"],
-], ids=["run", "crossval", "render", "report"])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["run", str(EXPERIMENTS / "fig08_mpi_pareto.yaml"), "--quiet", "--out"],
+        ["crossval", "--kp", "20", "--ki", "30", "--out"],
+        ["render", "--out"],
+        ["report", str(EXPERIMENTS), "--out"],
+    ],
+    ids=["run", "crossval", "render", "report"],
+)
 def test_out_of_the_wrong_kind(tmp_path, capsys, no_simulation, argv):
     command = argv[0]
     if command == "report":  # a file is expected: give a folder
@@ -87,8 +91,9 @@ def test_out_of_the_wrong_kind(tmp_path, capsys, no_simulation, argv):
 
 def test_video_onto_a_folder(tmp_path, capsys, no_simulation):
     (tmp_path / "clip.gif").mkdir()
-    assert main(["render", "--out", str(tmp_path / "s"), "--video",
-                 str(tmp_path / "clip.gif")]) == 2
+    assert (
+        main(["render", "--out", str(tmp_path / "s"), "--video", str(tmp_path / "clip.gif")]) == 2
+    )
     assert f"{tmp_path / 'clip.gif'}: is a folder" in error_line(capsys, "render")
 
 
@@ -124,26 +129,55 @@ def test_bench_of_too_many_simulations(capsys, monkeypatch):
 
 def test_a_31623_x_31623_grid_is_refused_with_its_estimate(tmp_path, capsys, no_simulation):
     out = tmp_path / "big"
-    assert main(["run", str(EXPERIMENTS / "fig05_pi_pareto.yaml"), "--out", str(out),
-                 "--set", "sweep.kp.num=31623", "--set", "sweep.ki.num=31623"]) == 2
+    assert (
+        main(
+            [
+                "run",
+                str(EXPERIMENTS / "fig05_pi_pareto.yaml"),
+                "--out",
+                str(out),
+                "--set",
+                "sweep.kp.num=31623",
+                "--set",
+                "sweep.ki.num=31623",
+            ]
+        )
+        == 2
+    )
     err = error_line(capsys, "run")
     assert "31623 x 31623 gain pairs = 1,000,014,129 simulations" in err, err
     assert "GiB of memory, more than the limit of" in err and err.endswith(
-        "; --force runs it anyway\n"), err
+        "; --force runs it anyway\n"
+    ), err
     assert not out.exists()
 
 
-@pytest.mark.parametrize("argv, words", [
-    (["--duration", "1e7", "--tau", "0.05", "--method", "integrator"],
-     "x 1e+10 steps (1-D RK4, dt 0.001 s over 1e+07 s) would take about"),
-    (["--noise-dt", "1e-9", "--noise-psd", "1e-5", "--method", "integrator"],
-     "dt 1e-09 s over 10 s) would need about"),
-    (["--noise-dt", "1e-9", "--noise-psd", "1e-5"],
-     "(1-D piecewise-exact, up to 10,000,000,009 intervals each) would"),
-    (["--dt", "1e-12", "--method", "integrator"], "x 1e+13 steps (1-D RK4, dt 1e-12 s"),
-    (["--dt", "1e-12", "--backend", "mujoco"], "x 1e+13 steps (MuJoCo, timestep 1e-12 s"),
-], ids=["duration 1e7 with lag, RK4", "noise-dt 1e-9, RK4", "noise-dt 1e-9, exact", "dt 1e-12",
-        "mujoco dt 1e-12"])
+@pytest.mark.parametrize(
+    "argv, words",
+    [
+        (
+            ["--duration", "1e7", "--tau", "0.05", "--method", "integrator"],
+            "x 1e+10 steps (1-D RK4, dt 0.001 s over 1e+07 s) would take about",
+        ),
+        (
+            ["--noise-dt", "1e-9", "--noise-psd", "1e-5", "--method", "integrator"],
+            "dt 1e-09 s over 10 s) would need about",
+        ),
+        (
+            ["--noise-dt", "1e-9", "--noise-psd", "1e-5"],
+            "(1-D piecewise-exact, up to 10,000,000,009 intervals each) would",
+        ),
+        (["--dt", "1e-12", "--method", "integrator"], "x 1e+13 steps (1-D RK4, dt 1e-12 s"),
+        (["--dt", "1e-12", "--backend", "mujoco"], "x 1e+13 steps (MuJoCo, timestep 1e-12 s"),
+    ],
+    ids=[
+        "duration 1e7 with lag, RK4",
+        "noise-dt 1e-9, RK4",
+        "noise-dt 1e-9, exact",
+        "dt 1e-12",
+        "mujoco dt 1e-12",
+    ],
+)
 def test_runs_that_cannot_finish_or_fit_are_refused(capsys, argv, words):
     assert main(["simulate", *argv]) == 2
     err = error_line(capsys, "simulate")
@@ -180,8 +214,9 @@ def test_force_lifts_the_limit(monkeypatch, capsys):
 
 def test_a_tiny_noise_sample_time_without_noise_is_the_exact_answer(capsys):
     """noise_dt means nothing while noise_psd = 0: no samples are made, the answer is exact."""
-    assert main(["simulate", "--noise-dt", "1e-9", "--json", "--tau", "0.05",
-                 "--duration", "2"]) == 0
+    assert (
+        main(["simulate", "--noise-dt", "1e-9", "--json", "--tau", "0.05", "--duration", "2"]) == 0
+    )
     got = json.loads(capsys.readouterr().out)
     ref = piecewise_exact.solve("mpi", 20, 30, Plant(tau=0.05), 2.0)
     assert got["mnf"] == pytest.approx(ref.mnf[0], rel=1e-12)
@@ -206,15 +241,15 @@ def test_1d_run_shorter_than_its_step_is_one_short_step(capsys):
 def test_1d_closed_form_is_exact_for_any_duration(capsys):
     import json
 
-    assert main(["simulate", "--controller", "pi", "--kp", "10", "--duration", "1e-6",
-                 "--json"]) == 0
+    assert (
+        main(["simulate", "--controller", "pi", "--kp", "10", "--duration", "1e-6", "--json"]) == 0
+    )
     got = json.loads(capsys.readouterr().out)
     ref = closed_form.solve("pi", 10, 30, Plant(), 1e-6)
     assert got["tsd"] == pytest.approx(ref.tsd[0], rel=1e-12) and got["tsd"] > 0
 
 
-@pytest.mark.parametrize("argv", [["--duration", "5e-5"], ["--dt", "0.01", "--duration",
-                                                            "0.004"]])
+@pytest.mark.parametrize("argv", [["--duration", "5e-5"], ["--dt", "0.01", "--duration", "0.004"]])
 def test_mujoco_run_shorter_than_its_timestep_is_refused(capsys, argv):
     assert main(["simulate", "--backend", "mujoco", *argv]) == 2
     err = error_line(capsys, "simulate")

@@ -16,16 +16,33 @@ from slipmj.experiments.tables import read_table
 
 EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 #: A small set and grid: mu in {0.5, 0.9} x v0 in {1, 2} m/s, 10 x 8 gains, both laws.
-SMALL = ["sweep.kp.num=10", "sweep.ki.num=8", "controller=[mpi, pi]", "uncertainty=null",
-         "uncertainty.plant.mu=[0.5, 0.9]", "uncertainty.plant.v0=[1.0, 2.0]"]
+SMALL = [
+    "sweep.kp.num=10",
+    "sweep.ki.num=8",
+    "controller=[mpi, pi]",
+    "uncertainty=null",
+    "uncertainty.plant.mu=[0.5, 0.9]",
+    "uncertainty.plant.v0=[1.0, 2.0]",
+]
 MEMBERS = [Plant(mu=mu, v0=v0) for mu in (0.5, 0.9) for v0 in (1.0, 2.0)]
 
 
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("robust")
-    assert main(["run", str(EXPERIMENTS / "robust_mpi.yaml"), "--out", str(out), "--quiet",
-                 *sum((["--set", s] for s in SMALL), [])]) == 0
+    assert (
+        main(
+            [
+                "run",
+                str(EXPERIMENTS / "robust_mpi.yaml"),
+                "--out",
+                str(out),
+                "--quiet",
+                *sum((["--set", s] for s in SMALL), []),
+            ]
+        )
+        == 0
+    )
     return out
 
 
@@ -40,8 +57,12 @@ def per_member(run_dir):
         kp = np.array([r["kp"] for r in sel])
         ki = np.array([r["ki"] for r in sel])
         runs = [slipmj.simulate("1d", ctrl, kp, ki, p) for p in MEMBERS]
-        out[ctrl] = (sel, np.array([r.mnf for r in runs]), np.array([r.tsd for r in runs]),
-                     np.array([r.stopped for r in runs]))
+        out[ctrl] = (
+            sel,
+            np.array([r.mnf for r in runs]),
+            np.array([r.tsd for r in runs]),
+            np.array([r.stopped for r in runs]),
+        )
     return out
 
 
@@ -64,16 +85,22 @@ def test_members_csv_holds_each_members_run(run_dir, per_member):
     for r in rows:
         sel, mnf, tsd, _ = per_member[r["controller"]]
         i = next(k for k, s in enumerate(sel) if (s["kp"], s["ki"]) == (r["kp"], r["ki"]))
-        assert (r["plant.mu"], r["plant.v0"]) == (MEMBERS[r["member"]].mu,
-                                                  MEMBERS[r["member"]].v0)
+        assert (r["plant.mu"], r["plant.v0"]) == (MEMBERS[r["member"]].mu, MEMBERS[r["member"]].v0)
         assert r["mnf"] == mnf[r["member"], i] and r["tsd"] == tsd[r["member"], i]
 
 
-@pytest.mark.parametrize("max_force, max_slip, feasible", [(40.0, 0.1, False),
-                                                           (60.0, 0.3, True)])
+@pytest.mark.parametrize("max_force, max_slip, feasible", [(40.0, 0.1, False), (60.0, 0.3, True)])
 def test_feasible_on_a_robust_run(run_dir, per_member, capsys, max_force, max_slip, feasible):
-    args = ["feasible", str(run_dir), "--max-force", str(max_force), "--max-slip",
-            str(max_slip), "--controller", "mpi"]
+    args = [
+        "feasible",
+        str(run_dir),
+        "--max-force",
+        str(max_force),
+        "--max-slip",
+        str(max_slip),
+        "--controller",
+        "mpi",
+    ]
     assert main([*args, "--json"]) == 0
     report = json.loads(capsys.readouterr().out)
     sel, mnf, tsd, _ = per_member["mpi"]
@@ -93,16 +120,25 @@ def test_feasible_on_a_robust_run(run_dir, per_member, capsys, max_force, max_sl
 
 
 def test_a_bad_set_names_every_bad_entry(tmp_path, capsys):
-    code = main(["run", str(EXPERIMENTS / "robust_pi.yaml"), "--out", str(tmp_path / "r"),
-                 "--quiet", "--set", "uncertainty.plant.mu.max=0.3", "--set",
-                 "uncertainty.plant.mass.nm=3"])
+    code = main(
+        [
+            "run",
+            str(EXPERIMENTS / "robust_pi.yaml"),
+            "--out",
+            str(tmp_path / "r"),
+            "--quiet",
+            "--set",
+            "uncertainty.plant.mu.max=0.3",
+            "--set",
+            "uncertainty.plant.mass.nm=3",
+        ]
+    )
     assert code == 2
     lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 2, lines
     assert all("robust_pi.yaml: uncertainty.plant." in line for line in lines)
     assert any("mu.max: expected a number >= min = 0.5, got 0.3" in line for line in lines)
-    assert any("mass.nm: unknown key (expected one of: min, max, num)" in line
-               for line in lines)
+    assert any("mass.nm: unknown key (expected one of: min, max, num)" in line for line in lines)
 
 
 def test_the_run_draws_the_robust_figure(run_dir):

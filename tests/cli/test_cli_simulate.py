@@ -29,12 +29,48 @@ def test_json_holds_the_closed_form_answer(capsys, kind, kp, ki):
         assert out["stop_time"] is None
 
 
-OPTIONS = ("--controller", "mpi", "--kp", "30", "--ki", "80", "--tau", "0.05", "--mass", "1.2",
-           "--mu", "0.56", "--mu-static", "0.8", "--v0", "2", "--noise-psd", "1e-5",
-           "--noise-dt", "0.05", "--seed", "4", "--disturbance", "0.5", "--duration", "4",
-           "--lag-start", "command")
-OPTIONS_PLANT = Plant(mass=1.2, mu=0.56, mu_static=0.8, v0=2, tau=0.05, noise_psd=1e-5,
-                      noise_dt=0.05, seed=4, disturbance=0.5, lag_start="command")
+OPTIONS = (
+    "--controller",
+    "mpi",
+    "--kp",
+    "30",
+    "--ki",
+    "80",
+    "--tau",
+    "0.05",
+    "--mass",
+    "1.2",
+    "--mu",
+    "0.56",
+    "--mu-static",
+    "0.8",
+    "--v0",
+    "2",
+    "--noise-psd",
+    "1e-5",
+    "--noise-dt",
+    "0.05",
+    "--seed",
+    "4",
+    "--disturbance",
+    "0.5",
+    "--duration",
+    "4",
+    "--lag-start",
+    "command",
+)
+OPTIONS_PLANT = Plant(
+    mass=1.2,
+    mu=0.56,
+    mu_static=0.8,
+    v0=2,
+    tau=0.05,
+    noise_psd=1e-5,
+    noise_dt=0.05,
+    seed=4,
+    disturbance=0.5,
+    lag_start="command",
+)
 
 
 def test_options_reach_the_exact_solver(capsys):
@@ -56,8 +92,10 @@ def test_options_reach_the_integrator(capsys):
 
 def test_plot_is_written(tmp_path, capsys):
     png = tmp_path / "fig3.png"
-    assert main(["simulate", "--controller", "pi", "--kp", "10", "--ki", "30",
-                 "--plot", str(png)]) == 0
+    assert (
+        main(["simulate", "--controller", "pi", "--kp", "10", "--ki", "30", "--plot", str(png)])
+        == 0
+    )
     assert png.stat().st_size > 10_000
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "MNF" in capsys.readouterr().out
@@ -71,10 +109,14 @@ def test_plot_is_written(tmp_path, capsys):
         (["--mass", "-1"], "argument --mass: expected a value > 0 kg"),
         (["--mu", "0"], "argument --mu: expected a value > 0"),
         (["--mu-static", "0.5"], "argument --mu-static: expected a value >= mu"),
-        (["--controller", "pid"],
-         "argument --controller: expected pi, mpi, path/to/file.py:ClassName"),
-        (["--tau", "0.1", "--method", "closed-form"],
-         "argument --method: the closed form needs tau = 0"),
+        (
+            ["--controller", "pid"],
+            "argument --controller: expected pi, mpi, path/to/file.py:ClassName",
+        ),
+        (
+            ["--tau", "0.1", "--method", "closed-form"],
+            "argument --method: the closed form needs tau = 0",
+        ),
         (["--bogus"], "unrecognized arguments: --bogus"),
     ],
 )
@@ -85,15 +127,30 @@ def test_bad_arguments_give_one_line_and_exit_2(capsys, argv, fragment):
 
 
 def test_console_script_runs():
-    out = subprocess.run([sys.executable, "-m", "slipmj", "simulate", "--json"],
-                         capture_output=True, text=True, check=True).stdout
+    out = subprocess.run(
+        [sys.executable, "-m", "slipmj", "simulate", "--json"],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
     assert json.loads(out)["mnf"] == pytest.approx(20.0)
 
 
 def test_mujoco_backend_prints_the_same_keys(capsys):
     """--backend mujoco answers with the 1-D keys; at the nominal plant, within 1 %."""
-    mj = run_json(capsys, "--backend", "mujoco", "--controller", "mpi", "--kp", "20",
-                  "--ki", "30", "--duration", "1")
+    mj = run_json(
+        capsys,
+        "--backend",
+        "mujoco",
+        "--controller",
+        "mpi",
+        "--kp",
+        "20",
+        "--ki",
+        "30",
+        "--duration",
+        "1",
+    )
     one_d = run_json(capsys, "--controller", "mpi", "--kp", "20", "--ki", "30", "--duration", "1")
     for key in ("mnf", "tsd", "stop_time"):
         assert key in mj
@@ -105,8 +162,26 @@ def test_mujoco_backend_prints_the_same_keys(capsys):
 
 def test_mujoco_plot_overlays_the_1d_answer(tmp_path, capsys):
     png = tmp_path / "mj.png"
-    assert main(["simulate", "--backend", "mujoco", "--controller", "pi", "--kp", "10",
-                 "--ki", "30", "--duration", "1.5", "--plot", str(png)]) == 0
+    assert (
+        main(
+            [
+                "simulate",
+                "--backend",
+                "mujoco",
+                "--controller",
+                "pi",
+                "--kp",
+                "10",
+                "--ki",
+                "30",
+                "--duration",
+                "1.5",
+                "--plot",
+                str(png),
+            ]
+        )
+        == 0
+    )
     out = capsys.readouterr().out
     assert "1-D reference: MNF 17.19" in out and png.stat().st_size > 10_000
 
@@ -124,16 +199,30 @@ def test_lag_start_option_and_experiment_key(capsys, tmp_path):
 
     assert main(["simulate", "--kp", "30", "--ki", "300", "--tau", "0.1", "--json"]) == 0
     zero = capsys.readouterr().out
-    assert main(["simulate", "--kp", "30", "--ki", "300", "--tau", "0.1", "--lag-start",
-                 "command", "--json"]) == 0
+    assert (
+        main(
+            [
+                "simulate",
+                "--kp",
+                "30",
+                "--ki",
+                "300",
+                "--tau",
+                "0.1",
+                "--lag-start",
+                "command",
+                "--json",
+            ]
+        )
+        == 0
+    )
     command = capsys.readouterr().out
     assert '"mnf": 58.03' in zero and '"mnf": 30.0' in command
     assert main(["simulate", "--lag-start", "full"]) == 2
     assert "argument --lag-start: invalid choice" in capsys.readouterr().err
     exp = experiment_config.load(FIG11)
     assert [c.plant.lag_start for c in exp.cases()] == ["zero"] * 3
-    exp = experiment_config.load(FIG11,
-                                 ["plant.lag_start=command"])
+    exp = experiment_config.load(FIG11, ["plant.lag_start=command"])
     assert exp.plant.lag_start == "command"
     with pytest.raises(experiment_config.ConfigError, match="plant.lag_start: expected one of"):
         experiment_config.load(FIG11, ["plant.lag_start=1"])
@@ -144,12 +233,26 @@ def test_gripper_settings_from_the_command_line(capsys):
     finger shortens MPI 20/30's slip (measured -1.8 % at the 1 ms step), the default
     noslip solver gives the exact model's to 0.1 %; on the 1-D model they are refused."""
     exact = closed_form.solve("mpi", 20.0, 30.0, Plant(), 1.0).tsd[0]
-    base = ["--backend", "mujoco", "--controller", "mpi", "--kp", "20", "--ki", "30",
-            "--duration", "1"]
+    base = [
+        "--backend",
+        "mujoco",
+        "--controller",
+        "mpi",
+        "--kp",
+        "20",
+        "--ki",
+        "30",
+        "--duration",
+        "1",
+    ]
     noslip = run_json(capsys, *base)
     coupled = run_json(capsys, *base, "--finger-mass", "0.001", "--contact", "coupled")
-    assert noslip["gripper"] == {"finger_mass": 0.05, "contact": "noslip", "timestep": 1e-3,
-                                 "scene": "bar"}
+    assert noslip["gripper"] == {
+        "finger_mass": 0.05,
+        "contact": "noslip",
+        "timestep": 1e-3,
+        "scene": "bar",
+    }
     assert coupled["gripper"]["finger_mass"] == 0.001 and coupled["gripper"]["contact"] == "coupled"
     assert noslip["tsd"] == pytest.approx(exact, rel=1e-3)
     assert coupled["tsd"] / exact - 1 < -0.005

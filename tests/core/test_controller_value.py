@@ -41,12 +41,15 @@ def test_the_built_in_laws_are_constants():
     assert PIController.of("mpi", 1.0, 1.0).controller == MPI
 
 
-@pytest.mark.parametrize("name, params, words", [
-    ("lqr", {}, "expected pi, mpi, path/to/file.py:ClassName"),
-    ("pi", {"x": 1}, "pi takes no params"),
-    ("ctl.py:C", {"f": object()}, "params.f: expected numbers, strings, booleans, lists"),
-    ("ctl.py:C", {"w": [1, {"deep": {1, 2}}]}, "params.w[1].deep: expected numbers"),
-])
+@pytest.mark.parametrize(
+    "name, params, words",
+    [
+        ("lqr", {}, "expected pi, mpi, path/to/file.py:ClassName"),
+        ("pi", {"x": 1}, "pi takes no params"),
+        ("ctl.py:C", {"f": object()}, "params.f: expected numbers, strings, booleans, lists"),
+        ("ctl.py:C", {"w": [1, {"deep": {1, 2}}]}, "params.w[1].deep: expected numbers"),
+    ],
+)
 def test_bad_controllers_say_what_is_wrong(name, params, words):
     with pytest.raises(InputError, match=words.replace("[", r"\[").replace("]", r"\]")):
         Controller(name, params)
@@ -67,8 +70,18 @@ def test_an_experiment_s_controllers_are_equal_on_every_call():
 
 def _run(tmp_path, *overrides, figures: bool = True) -> list[dict]:
     out = tmp_path / "run"
-    argv = ["run", str(FIG08), "--out", str(out), "--quiet", *([] if figures else ["--no-figures"]),
-            "--set", "sweep.kp=[10, 20]", "--set", "sweep.ki=[30, 140]"]
+    argv = [
+        "run",
+        str(FIG08),
+        "--out",
+        str(out),
+        "--quiet",
+        *([] if figures else ["--no-figures"]),
+        "--set",
+        "sweep.kp=[10, 20]",
+        "--set",
+        "sweep.ki=[30, 140]",
+    ]
     for o in overrides:
         argv += ["--set", o]
     assert main(argv) == 0
@@ -93,7 +106,8 @@ def test_list_params_reach_the_class_as_lists(tmp_path):
     chunk was computed. This class holds a constant force F = 10 (w[0] + w[1]) = 30 N,
     so the body stops after v0 / a with a = mu F / m - g (Coulomb): TSD = v0^2 / (2 a)."""
     ctl = tmp_path / "constant.py"
-    ctl.write_text(textwrap.dedent("""
+    ctl.write_text(
+        textwrap.dedent("""
         import numpy as np
         class Constant:
             def __init__(self, kp, ki, w):
@@ -104,9 +118,11 @@ def test_list_params_reach_the_class_as_lists(tmp_path):
                 return self.force
             def step(self, velocity, dt):
                 return self.force
-        """))
-    rows = _run(tmp_path, f"controller={ctl}:Constant", "params={w: [1, 2]}", "duration=0.2",
-                figures=False)
+        """)
+    )
+    rows = _run(
+        tmp_path, f"controller={ctl}:Constant", "params={w: [1, 2]}", "duration=0.2", figures=False
+    )
     plant = Plant()
     a = plant.mu * 30.0 / plant.mass - plant.gravity  # (m/s^2)
     for r in rows:
@@ -123,12 +139,20 @@ def test_a_controller_from_another_process_is_the_same_key():
     import subprocess
     import sys
 
-    code = ("import pickle, sys; from slipmj.core.controllers import Controller; "
-            "sys.stdout.buffer.write(pickle.dumps(Controller('ctl.py:C', {'w': [1, 2], "
-            "'opt': {'mode': 'fast'}})))")
-    env = {**os.environ, "PYTHONHASHSEED": "12345",
-           "PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")])}
-    theirs = pickle.loads(subprocess.run([sys.executable, "-c", code], env=env, check=True,
-                                         capture_output=True).stdout)
+    code = (
+        "import pickle, sys; from slipmj.core.controllers import Controller; "
+        "sys.stdout.buffer.write(pickle.dumps(Controller('ctl.py:C', {'w': [1, 2], "
+        "'opt': {'mode': 'fast'}})))"
+    )
+    env = {
+        **os.environ,
+        "PYTHONHASHSEED": "12345",
+        "PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")]),
+    }
+    theirs = pickle.loads(
+        subprocess.run(
+            [sys.executable, "-c", code], env=env, check=True, capture_output=True
+        ).stdout
+    )
     ours = Controller("ctl.py:C", {"opt": {"mode": "fast"}, "w": [1, 2]})
     assert {ours: "found"}[theirs] == "found" and hash(theirs) == hash(ours)

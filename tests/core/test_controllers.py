@@ -45,8 +45,9 @@ def test_pi_and_mpi_follow_the_hand_written_recurrence():
     out_mpi = _outputs(PIController(kp, ki, monotonic=True), v, dt)
     scale = np.abs(raw).max()
     np.testing.assert_allclose(out_pi, np.maximum(raw, 0), rtol=0, atol=1e-12 * scale)
-    np.testing.assert_allclose(out_mpi, np.maximum(np.maximum.accumulate(raw, axis=0), 0),
-                               rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(
+        out_mpi, np.maximum(np.maximum.accumulate(raw, axis=0), 0), rtol=0, atol=1e-12 * scale
+    )
     assert np.all(np.diff(out_mpi, axis=0) >= 0)
     assert np.any(raw < 0) and np.any(np.diff(raw, axis=0) < 0)  # the clamp and the hold act
 

@@ -17,9 +17,11 @@ def _brute_epsilon(found, ref):
 def _brute_distance(found, ref):
     """Every found point on the found front (checked by definition) against every
     reference point: max over r of min(f/r), the largest over the found front."""
-    front = [f for f in found
-             if not any(g[0] <= f[0] and g[1] <= f[1] and (g[0] < f[0] or g[1] < f[1])
-                        for g in found)]
+    front = [
+        f
+        for f in found
+        if not any(g[0] <= f[0] and g[1] <= f[1] and (g[0] < f[0] or g[1] < f[1]) for g in found)
+    ]
     return max(max(min(f[0] / r[0], f[1] / r[1]) for r in ref) for f in front)
 
 
@@ -53,7 +55,8 @@ def test_indicators_match_brute_force_on_random_fronts(seed):
     assert fq.front_distance(found, ref) == pytest.approx(_brute_distance(found, ref), rel=1e-12)
     for pts in (found, ref):
         assert fq.hypervolume(pts, ref_point) == pytest.approx(
-            _brute_hypervolume(pts, ref_point), rel=1e-12)
+            _brute_hypervolume(pts, ref_point), rel=1e-12
+        )
 
 
 def test_hand_made_epsilon():

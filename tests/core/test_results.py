@@ -43,10 +43,17 @@ def _assert_same(a: RunResult, b: RunResult):
 
 def _with_extras(r: RunResult) -> RunResult:
     n = r.n
-    return dataclasses.replace(r, extras={
-        "ended_at": np.linspace(0, 1, n), "dropped": np.arange(n) % 2 == 0,
-        "contact_normal_force": np.ones((n, T.size)), "timestep": 1e-3, "contact": "noslip",
-        "nthread": 2})
+    return dataclasses.replace(
+        r,
+        extras={
+            "ended_at": np.linspace(0, 1, n),
+            "dropped": np.arange(n) % 2 == 0,
+            "contact_normal_force": np.ones((n, T.size)),
+            "timestep": 1e-3,
+            "contact": "noslip",
+            "nthread": 2,
+        },
+    )
 
 
 def test_take_is_solving_those_pairs_alone():
@@ -81,8 +88,9 @@ def test_concat_joins_methods_and_refuses_a_mix():
         RunResult.concat([a, closed_form.solve(MPI, KP, KI, Plant(), 2.0)])
 
 
-@pytest.mark.parametrize("controller", [MPI, Controller("ctl.py:C", {"w": [1, 2.5],
-                                                                    "opt": {"on": True}})])
+@pytest.mark.parametrize(
+    "controller", [MPI, Controller("ctl.py:C", {"w": [1, 2.5], "opt": {"on": True}})]
+)
 def test_arrays_round_trip_through_a_file(controller):
     r = dataclasses.replace(_with_extras(_solve(MPI)), controller=controller)
     buf = io.BytesIO()

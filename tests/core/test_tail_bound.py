@@ -81,10 +81,15 @@ def test_will_not_stop_is_never_said_of_a_run_that_stops_later(runs):
 
 
 def test_applies_only_to_the_linear_coulomb_loop():
-    one = dict(tau=[0.0, 0.1, 0.0, 0.0], viscous=[0.0, 0.0, 1.0, 0.0],
-               stribeck=[False, False, False, True])
+    one = dict(
+        tau=[0.0, 0.1, 0.0, 0.0], viscous=[0.0, 0.0, 1.0, 0.0], stribeck=[False, False, False, True]
+    )
     assert tail_bound.applies(monotonic=False, noise_psd=0.0, **one).tolist() == [
-        True, False, False, False]
+        True,
+        False,
+        False,
+        False,
+    ]
     assert not tail_bound.applies(monotonic=True, noise_psd=0.0, **one).any()
     assert not tail_bound.applies(monotonic=False, noise_psd=1e-5, **one).any()
 

@@ -61,24 +61,33 @@ def _write(tmp_path, body: str) -> str:
 
 
 BAD_CLASSES = {
-    "no step": ("""
+    "no step": (
+        """
         class C:
             def __init__(self, kp, ki): pass
             def reset(self, velocity): return velocity
-        """, "C has no method step(velocity, dt)"),
-    "refuses its arguments": ("""
+        """,
+        "C has no method step(velocity, dt)",
+    ),
+    "refuses its arguments": (
+        """
         class C:
             def __init__(self): pass
             def reset(self, velocity): return velocity
             def step(self, velocity, dt): return velocity
-        """, "cannot be built as C(kp=..., ki=..., **params)"),
-    "wrong shape": ("""
+        """,
+        "cannot be built as C(kp=..., ki=..., **params)",
+    ),
+    "wrong shape": (
+        """
         import numpy as np
         class C:
             def __init__(self, kp, ki): self.n = len(kp)
             def reset(self, velocity): return np.zeros(self.n + 1)
             def step(self, velocity, dt): return np.zeros(self.n)
-        """, "C.reset returned shape (2,), expected (1,)"),
+        """,
+        "C.reset returned shape (2,), expected (1,)",
+    ),
     "syntax error": ("class C(:\n", "cannot be loaded (SyntaxError"),
 }
 
@@ -94,10 +103,12 @@ def test_a_broken_controller_is_one_line(tmp_path, capsys, name):
 
 def test_missing_file_class_and_bad_names(tmp_path, capsys):
     path = _write(tmp_path, "class D:\n    pass\n")
-    for argv, words in ((["--controller", "nowhere.py:C"], "nowhere.py: no such file"),
-                        (["--controller", f"{path}:C"], "has no class 'C'"),
-                        (["--controller", "no.such.module:C"], "cannot import no.such.module"),
-                        (["--controller", "pi", "--param", "x=1"], "pi takes no params")):
+    for argv, words in (
+        (["--controller", "nowhere.py:C"], "nowhere.py: no such file"),
+        (["--controller", f"{path}:C"], "has no class 'C'"),
+        (["--controller", "no.such.module:C"], "cannot import no.such.module"),
+        (["--controller", "pi", "--param", "x=1"], "pi takes no params"),
+    ):
         assert main(["simulate", *argv]) == 2
         err = capsys.readouterr().err
         assert words in err and err.count("\n") == 1, err
@@ -106,20 +117,40 @@ def test_missing_file_class_and_bad_names(tmp_path, capsys):
 
 
 def test_a_non_finite_command_is_a_simulation_error(tmp_path):
-    path = _write(tmp_path, """
+    path = _write(
+        tmp_path,
+        """
         import numpy as np
         class C:
             def __init__(self, kp, ki): self.kp = kp
             def reset(self, velocity): return self.kp * velocity
             def step(self, velocity, dt): return self.kp * np.nan
-        """)
+        """,
+    )
     with pytest.raises(SimulationError, match="returned a non-finite force for 2 of 2"):
         simulate("1d", f"{path}:C", [10.0, 20.0], [30.0, 30.0], duration=0.01)
 
 
 def test_params_reach_the_constructor(capsys):
-    assert main(["simulate", "--controller", USER_PI, "--param", "monotonic=true",
-                 "--kp", "20", "--ki", "30", "--duration", "1", "--json"]) == 0
+    assert (
+        main(
+            [
+                "simulate",
+                "--controller",
+                USER_PI,
+                "--param",
+                "monotonic=true",
+                "--kp",
+                "20",
+                "--ki",
+                "30",
+                "--duration",
+                "1",
+                "--json",
+            ]
+        )
+        == 0
+    )
     out = json.loads(capsys.readouterr().out)
     assert out["params"] == {"monotonic": True}
     assert out["tsd"] == pytest.approx(0.119332, rel=1e-4)  # MPI 20/30 (FACTS.md)
@@ -129,11 +160,28 @@ def test_an_experiment_runs_a_user_controller_and_an_edit_recomputes(tmp_path):
     ctl = tmp_path / "my_pi.py"
     ctl.write_text((REPO / "examples" / "user_pi.py").read_text())
     name = f"{ctl}:UserPI"
-    overrides = [f"controller=[pi, '{name}']", "sweep.kp=[10, 20]", "sweep.ki=[30]",
-                 "duration=2", "chunk_size=1"]
+    overrides = [
+        f"controller=[pi, '{name}']",
+        "sweep.kp=[10, 20]",
+        "sweep.ki=[30]",
+        "duration=2",
+        "chunk_size=1",
+    ]
     out = tmp_path / "run"
-    assert main(["run", str(REPO / "experiments" / "fig05_pi_pareto.yaml"), "--out", str(out),
-                 "--quiet", "--no-figures", *sum((["--set", o] for o in overrides), [])]) == 0
+    assert (
+        main(
+            [
+                "run",
+                str(REPO / "experiments" / "fig05_pi_pareto.yaml"),
+                "--out",
+                str(out),
+                "--quiet",
+                "--no-figures",
+                *sum((["--set", o] for o in overrides), []),
+            ]
+        )
+        == 0
+    )
     rows = read_table(out / "results.csv")
     by = {(r["controller"], r["kp"]): r for r in rows}
     for kp in (10.0, 20.0):

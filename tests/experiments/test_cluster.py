@@ -31,7 +31,7 @@ SMALL = ["sweep.kp.num=6", "sweep.ki.num=7", "duration=3", "chunk_size=5"]
 #: A user's PI that ends its own worker process the first time it runs, where the marker
 #: file named by SLIPMJ_TEST_DIE_ONCE does not exist yet (only the workers have that
 #: variable: the serial run in the test process never dies).
-DYING_PI = '''
+DYING_PI = """
 import os
 import sys
 
@@ -46,13 +46,17 @@ class DyingPI(UserPI):
             open(marker, "w").close()
             os._exit(1)  # the worker process dies in the middle of a chunk
         return super().reset(velocity)
-'''
+"""
 
 
 def _dask(*args, env=None, cwd=None):
-    return subprocess.Popen([sys.executable, "-m", "distributed.cli." + args[0], *args[1:]],
-                            env={**os.environ, **(env or {})}, cwd=cwd,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return subprocess.Popen(
+        [sys.executable, "-m", "distributed.cli." + args[0], *args[1:]],
+        env={**os.environ, **(env or {})},
+        cwd=cwd,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
 
 
 @pytest.fixture(scope="module")
@@ -61,17 +65,39 @@ def cluster(tmp_path_factory):
     root = tmp_path_factory.mktemp("cluster")
     info = root / "scheduler.json"
     marker = root / "died"
-    procs = [_dask("dask_scheduler", "--scheduler-file", str(info), "--port", "0",
-                   "--no-dashboard", "--host", "127.0.0.1")]
+    procs = [
+        _dask(
+            "dask_scheduler",
+            "--scheduler-file",
+            str(info),
+            "--port",
+            "0",
+            "--no-dashboard",
+            "--host",
+            "127.0.0.1",
+        )
+    ]
     try:
         for _ in range(300):
             if info.exists() and info.read_text().strip():
                 break
             time.sleep(0.1)
         address = json.loads(info.read_text())["address"]
-        procs.append(_dask("dask_worker", address, "--nworkers", "2", "--nthreads", "1",
-                           "--no-dashboard", "--host", "127.0.0.1",
-                           env={"SLIPMJ_TEST_DIE_ONCE": str(marker)}, cwd=str(REPO)))
+        procs.append(
+            _dask(
+                "dask_worker",
+                address,
+                "--nworkers",
+                "2",
+                "--nthreads",
+                "1",
+                "--no-dashboard",
+                "--host",
+                "127.0.0.1",
+                env={"SLIPMJ_TEST_DIE_ONCE": str(marker)},
+                cwd=str(REPO),
+            )
+        )
         pool = DaskPool(address=address)
         for _ in range(300):
             if len(pool.client.scheduler_info()["workers"]) == 2:
@@ -104,20 +130,27 @@ def test_a_dying_worker_loses_only_its_chunk(cluster, tmp_path):
     address, marker, root = cluster
     ctl = root / "dying_pi.py"
     ctl.write_text(textwrap.dedent(DYING_PI.format(examples=str(REPO / "examples"))))
-    exp = schema.load(FIG08, [*SMALL, f"controller='{ctl}:DyingPI'", "sweep.kp.num=2",
-                              "duration=0.5"])
+    exp = schema.load(
+        FIG08, [*SMALL, f"controller='{ctl}:DyingPI'", "sweep.kp.num=2", "duration=0.5"]
+    )
     serial = run_experiment(exp, tmp_path / "serial", figures=False)
     pool = DaskPool(address=address)
     try:
         seen = []
-        done = run_experiment(exp, tmp_path / "dask", figures=False, pool=pool,
-                              progress=lambda d, t: seen.append((d, t)))
+        done = run_experiment(
+            exp,
+            tmp_path / "dask",
+            figures=False,
+            pool=pool,
+            progress=lambda d, t: seen.append((d, t)),
+        )
     finally:
         pool.close()
     assert marker.exists(), "no worker died: the test tested nothing"
     assert done.computed == serial.computed == 3
-    assert (tmp_path / "dask" / "results.csv").read_bytes() == \
-        (tmp_path / "serial" / "results.csv").read_bytes()
+    assert (tmp_path / "dask" / "results.csv").read_bytes() == (
+        tmp_path / "serial" / "results.csv"
+    ).read_bytes()
     assert seen[-1] == (14, 14) and len(seen) == 3  # progress per finished chunk
 
 
@@ -144,6 +177,7 @@ def test_an_interrupted_cluster_run_resumes(cluster, tmp_path):
 def test_without_a_scheduler_the_error_is_one_line():
     from slipmj.errors import UnavailableError
 
-    with pytest.raises(UnavailableError, match="cannot reach the Dask scheduler at "
-                                               "tcp://127.0.0.1:9"):
+    with pytest.raises(
+        UnavailableError, match="cannot reach the Dask scheduler at tcp://127.0.0.1:9"
+    ):
         DaskPool(address="tcp://127.0.0.1:9", timeout=2)

@@ -65,8 +65,9 @@ def test_one_file_per_paper_figure():
         assert exp.name == p.stem, f"{p.name}: name {exp.name!r} differs from the file name"
 
 
-@pytest.mark.parametrize("path", [p for p in FILES if "time_response" not in p.read_text()],
-                         ids=lambda p: p.stem)
+@pytest.mark.parametrize(
+    "path", [p for p in FILES if "time_response" not in p.read_text()], ids=lambda p: p.stem
+)
 def test_sweep_files_use_the_paper_grid(path):
     exp = experiment_config.load(path)
     np.testing.assert_array_equal(exp.kp.values, np.arange(10.0, 101.0))
@@ -79,8 +80,19 @@ def test_sweep_files_use_the_paper_grid(path):
 @pytest.mark.parametrize("path", FILES, ids=lambda p: p.stem)
 def test_every_file_runs_on_a_small_grid(path, tmp_path):
     out = tmp_path / "run"
-    assert main(["run", str(path), "--out", str(out), "--quiet", *sum(
-        (["--set", s] for s in _small(path)), [])]) == 0
+    assert (
+        main(
+            [
+                "run",
+                str(path),
+                "--out",
+                str(out),
+                "--quiet",
+                *sum((["--set", s] for s in _small(path)), []),
+            ]
+        )
+        == 0
+    )
     exp = experiment_config.load(out / "config.yaml")  # the resolved config validates
     want = experiment_config.load(path, _small(path))
     assert exp.replace(source="") == want.replace(source="")
@@ -105,8 +117,20 @@ def test_every_file_runs_on_a_small_grid(path, tmp_path):
 
 def test_fig03_metrics_equal_the_closed_form(tmp_path):
     out = tmp_path / "fig03"
-    assert main(["run", str(EXPERIMENTS / "fig03_pi_kp.yaml"), "--out", str(out), "--quiet",
-                 "--set", "snapshots=null"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                str(EXPERIMENTS / "fig03_pi_kp.yaml"),
+                "--out",
+                str(out),
+                "--quiet",
+                "--set",
+                "snapshots=null",
+            ]
+        )
+        == 0
+    )
     rows = read_table(out / "results.csv")
     kp = np.array([r["kp"] for r in rows])
     ki = np.array([r["ki"] for r in rows])
@@ -115,8 +139,13 @@ def test_fig03_metrics_equal_the_closed_form(tmp_path):
     ref = closed_form.solve("pi", kp, ki, Plant(), 10.0)
     for key in ("mnf", "tsd", "stop_time"):
         got = np.array([r[key] for r in rows])
-        np.testing.assert_allclose(got, getattr(ref, key), rtol=1e-9, atol=0,
-                                   err_msg=f"{key} of the CSV vs closed_form.solve")
+        np.testing.assert_allclose(
+            got,
+            getattr(ref, key),
+            rtol=1e-9,
+            atol=0,
+            err_msg=f"{key} of the CSV vs closed_form.solve",
+        )
     # The paper-checked value (FACTS.md): PI K_P=10, K_I=30 gives MNF 17.1926 N, TSD 0.48069 m.
     assert rows[0]["mnf"] == pytest.approx(17.1926, abs=1e-4)
     assert rows[0]["tsd"] == pytest.approx(0.48069, abs=1e-5)
@@ -126,9 +155,24 @@ def test_fig03_metrics_equal_the_closed_form(tmp_path):
 
 def test_pareto_table_equals_brute_force_over_the_csv(tmp_path):
     out = tmp_path / "fig10"
-    assert main(["run", str(EXPERIMENTS / "fig10_mpi_v0.yaml"), "--out", str(out), "--quiet",
-                 "--set", "sweep.kp.num=7", "--set", "sweep.ki.num=9",
-                 "--set", "controller=[mpi, pi]"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                str(EXPERIMENTS / "fig10_mpi_v0.yaml"),
+                "--out",
+                str(out),
+                "--quiet",
+                "--set",
+                "sweep.kp.num=7",
+                "--set",
+                "sweep.ki.num=9",
+                "--set",
+                "controller=[mpi, pi]",
+            ]
+        )
+        == 0
+    )
     rows = _rows_by_group(read_table(out / "results.csv"))
     fronts = _rows_by_group(read_table(out / "pareto.csv"))
     assert len(rows) == 6  # 3 values of v0 x 2 controllers
@@ -156,8 +200,9 @@ def test_vary_applies_to_the_plant():
 
 
 def test_interrupted_run_resumes_without_recomputing(tmp_path, monkeypatch):
-    exp = experiment_config.load(EXPERIMENTS / "fig12_mpi_mass.yaml",
-                                 ["sweep.kp.num=5", "sweep.ki.num=6", "chunk_size=10"])
+    exp = experiment_config.load(
+        EXPERIMENTS / "fig12_mpi_mass.yaml", ["sweep.kp.num=5", "sweep.ki.num=6", "chunk_size=10"]
+    )
     chunks = experiment_chunks.plan(exp)
     assert len(chunks) == 9  # 3 masses x ceil(30 / 10)
     calls = []
@@ -176,6 +221,7 @@ def test_interrupted_run_resumes_without_recomputing(tmp_path, monkeypatch):
             seen.append(chunk)
             if len(seen) == n:
                 raise KeyboardInterrupt
+
         return hook
 
     out = tmp_path / "run"
@@ -189,7 +235,8 @@ def test_interrupted_run_resumes_without_recomputing(tmp_path, monkeypatch):
     calls.clear()
     done = []
     outcome = experiment_runner.run_experiment(
-        exp, out, on_chunk=lambda c, computed: done.append(computed), figures=False)
+        exp, out, on_chunk=lambda c, computed: done.append(computed), figures=False
+    )
     assert len(calls) == 5 and (outcome.computed, outcome.reused) == (5, 4)
     assert done == [False] * 4 + [True] * 5
     first = (out / "results.csv").read_text()
@@ -208,8 +255,20 @@ def test_interrupted_run_resumes_without_recomputing(tmp_path, monkeypatch):
 def test_cli_interrupt_then_resume(tmp_path, monkeypatch, capsys):
     """``slipmj run`` stopped by Ctrl-C exits 130; the rerun reports what it reused."""
     path = str(EXPERIMENTS / "fig05_pi_pareto.yaml")
-    args = ["run", path, "--out", str(tmp_path), "--quiet", "--set", "sweep.kp.num=4",
-            "--set", "sweep.ki.num=5", "--set", "chunk_size=7", "--no-figures"]
+    args = [
+        "run",
+        path,
+        "--out",
+        str(tmp_path),
+        "--quiet",
+        "--set",
+        "sweep.kp.num=4",
+        "--set",
+        "sweep.ki.num=5",
+        "--set",
+        "chunk_size=7",
+        "--no-figures",
+    ]
     real = experiment_chunks.compute
     count = []
 
@@ -231,16 +290,26 @@ def test_changed_input_is_a_new_chunk(tmp_path):
     a = experiment_config.load(EXPERIMENTS / "fig05_pi_pareto.yaml", SMALL)
     b = experiment_config.load(EXPERIMENTS / "fig05_pi_pareto.yaml", SMALL + ["plant.mass=1.1"])
     assert {c.key for c in experiment_chunks.plan(a)}.isdisjoint(
-        c.key for c in experiment_chunks.plan(b))
+        c.key for c in experiment_chunks.plan(b)
+    )
 
 
 # -- --set ----------------------------------------------------------------------------------
 
 
 def test_overrides_by_dotted_path():
-    exp = experiment_config.load(EXPERIMENTS / "fig10_mpi_v0.yaml", [
-        "backend=mujoco", "sweep.kp.num=5", "plant.mass=1.2", "controller=[pi, mpi]",
-        "vary.plant.tau=[0, 0.05]", "sweep.ki=[30, 40]", "plant.noise_psd=1e-5"])
+    exp = experiment_config.load(
+        EXPERIMENTS / "fig10_mpi_v0.yaml",
+        [
+            "backend=mujoco",
+            "sweep.kp.num=5",
+            "plant.mass=1.2",
+            "controller=[pi, mpi]",
+            "vary.plant.tau=[0, 0.05]",
+            "sweep.ki=[30, 40]",
+            "plant.noise_psd=1e-5",
+        ],
+    )
     assert exp.backend.value == "mujoco" and exp.kp.values == (10.0, 32.5, 55.0, 77.5, 100.0)
     assert exp.plant.mass == 1.2 and exp.plant.noise_psd == 1e-5
     assert [c.name for c in exp.controllers] == ["pi", "mpi"]
@@ -282,8 +351,11 @@ BAD = [
     (GOOD.replace("num: 3", "num: 5") + "kind: time_response\n", "sweep", "at most 20 gain pairs"),
     (GOOD + "figures: [pareto, feasible]\n", "bounds", "feasible figure needs"),
     (GOOD + "snapshots: true\n", "snapshots", "only in a time_response"),
-    (GOOD + "kind: time_response\nsnapshots: {width: 0}\n",
-     "snapshots.width", "expected an integer >= 1"),
+    (
+        GOOD + "kind: time_response\nsnapshots: {width: 0}\n",
+        "snapshots.width",
+        "expected an integer >= 1",
+    ),
 ]
 
 
@@ -335,10 +407,28 @@ def test_resolved_config_round_trips():
 
 def test_fig08_runs_on_mujoco_tiny(tmp_path):
     out = tmp_path / "mj"
-    assert main(["run", str(EXPERIMENTS / "fig08_mpi_pareto.yaml"), "--out", str(out), "--quiet",
-                 "--set", "backend=mujoco", "--set", "sweep.kp=[20, 40]",
-                 "--set", "sweep.ki=[30]", "--set", "duration=0.5",
-                 "--set", "controller=mpi"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                str(EXPERIMENTS / "fig08_mpi_pareto.yaml"),
+                "--out",
+                str(out),
+                "--quiet",
+                "--set",
+                "backend=mujoco",
+                "--set",
+                "sweep.kp=[20, 40]",
+                "--set",
+                "sweep.ki=[30]",
+                "--set",
+                "duration=0.5",
+                "--set",
+                "controller=mpi",
+            ]
+        )
+        == 0
+    )
     rows = read_table(out / "results.csv")
     ref = closed_form.solve("mpi", [20.0, 40.0], [30.0, 30.0], Plant(), 0.5)
     # MuJoCo against the exact 1-D model: FACTS.md measured TSD within 0.1 %, MNF 2-4 % high.
@@ -367,12 +457,28 @@ def test_missing_mujoco_is_one_line(tmp_path, capsys, monkeypatch):
     """Without the mujoco package the MuJoCo backend is a one-line error, not a traceback."""
     import sys
 
-    for name in [m for m in sys.modules
-                 if m == "mujoco" or m.startswith(("mujoco.", "slipmj.gripper"))]:
+    for name in [
+        m for m in sys.modules if m == "mujoco" or m.startswith(("mujoco.", "slipmj.gripper"))
+    ]:
         monkeypatch.delitem(sys.modules, name)
     monkeypatch.setitem(sys.modules, "mujoco", None)  # import mujoco -> ImportError
-    assert main(["run", str(EXPERIMENTS / "fig08_mpi_pareto.yaml"), "--out", str(tmp_path),
-                 "--quiet", "--set", "backend=mujoco", "--set", "sweep.kp=[20]",
-                 "--set", "sweep.ki=[30]"]) == 2
+    assert (
+        main(
+            [
+                "run",
+                str(EXPERIMENTS / "fig08_mpi_pareto.yaml"),
+                "--out",
+                str(tmp_path),
+                "--quiet",
+                "--set",
+                "backend=mujoco",
+                "--set",
+                "sweep.kp=[20]",
+                "--set",
+                "sweep.ki=[30]",
+            ]
+        )
+        == 2
+    )
     err = capsys.readouterr().err
     assert "the mujoco backend needs the mujoco package" in err and err.count("\n") == 1, err

@@ -21,15 +21,27 @@ def brute_force(controller, members, duration=10.0):
         runs = [slipmj.simulate("1d", controller, kp, ki, m.plant, duration) for m in members]
         mnf = [float(r.mnf[0]) for r in runs]
         tsd = [float(r.tsd[0]) for r in runs]
-        out.append((max(mnf), mnf.index(max(mnf)), max(tsd), tsd.index(max(tsd)),
-                    all(bool(r.stopped[0]) for r in runs)))
+        out.append(
+            (
+                max(mnf),
+                mnf.index(max(mnf)),
+                max(tsd),
+                tsd.index(max(tsd)),
+                all(bool(r.stopped[0]) for r in runs),
+            )
+        )
     return out
 
 
 @pytest.mark.parametrize("controller", ["pi", "mpi"])
 def test_worst_case_columns_match_per_member_runs(controller):
-    s = parse({"plant.mu": [0.5, 0.9], "plant.mass": [0.8, 1.2],
-               "plant.v0": {"min": 0.5, "max": 2.0, "num": 2}})
+    s = parse(
+        {
+            "plant.mu": [0.5, 0.9],
+            "plant.mass": [0.8, 1.2],
+            "plant.v0": {"min": 0.5, "max": 2.0, "num": 2},
+        }
+    )
     w = robust.worst_case(controller, KP, KI, s)
     ref = brute_force(controller, s.members)
     np.testing.assert_allclose(w.mnf_worst, [r[0] for r in ref], rtol=1e-12)
@@ -46,8 +58,7 @@ def test_worst_case_with_lag_in_the_set_uses_the_piecewise_exact_solver():
     w = robust.worst_case("mpi", KP[:3], KI[:3], s, 3.0)
     ref = []
     for kp, ki in zip(KP[:3], KI[:3]):
-        tsd = [float(slipmj.simulate("1d", "mpi", kp, ki, m.plant, 3.0).tsd[0])
-               for m in s.members]
+        tsd = [float(slipmj.simulate("1d", "mpi", kp, ki, m.plant, 3.0).tsd[0]) for m in s.members]
         ref.append(max(tsd))
     np.testing.assert_allclose(w.tsd_worst, ref, rtol=1e-12)
 
@@ -121,10 +132,11 @@ def coarse_worst():
     return robust.worst_case("mpi", kp, ki, s), runs
 
 
-@pytest.mark.parametrize("max_force, max_slip, feasible", [
-    (40.0, 0.1, False), (100.0, 0.5, True), (60.0, 0.3, True), (45.0, 0.15, False)])
-def test_robust_feasible_gains_against_every_member(coarse_worst, max_force, max_slip,
-                                                    feasible):
+@pytest.mark.parametrize(
+    "max_force, max_slip, feasible",
+    [(40.0, 0.1, False), (100.0, 0.5, True), (60.0, 0.3, True), (45.0, 0.15, False)],
+)
+def test_robust_feasible_gains_against_every_member(coarse_worst, max_force, max_slip, feasible):
     from slipmj.core.feasible import describe
 
     w, runs = coarse_worst

@@ -24,8 +24,16 @@ from slipmj.experiments.tables import read_table
 EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 FIG08 = str(EXPERIMENTS / "fig08_mpi_pareto.yaml")  # MPI and PI
 #: 20 gain pairs in chunks of 7: 3 chunks per controller, the last one short.
-SMALL = ["--set", "sweep.kp.num=4", "--set", "sweep.ki.num=5", "--set", "chunk_size=7",
-         "--quiet", "--no-figures"]
+SMALL = [
+    "--set",
+    "sweep.kp.num=4",
+    "--set",
+    "sweep.ki.num=5",
+    "--set",
+    "chunk_size=7",
+    "--quiet",
+    "--no-figures",
+]
 
 
 def run(out, *extra) -> int:
@@ -65,8 +73,7 @@ def parts(folder: Path) -> list[Path]:
 
 
 @pytest.mark.parametrize("damage", ["truncated", "another chunk", "NaN"])
-def test_a_stored_chunk_that_does_not_verify_is_computed_again(folder, finished, capsys,
-                                                               damage):
+def test_a_stored_chunk_that_does_not_verify_is_computed_again(folder, finished, capsys, damage):
     victim, other = parts(folder)[0], parts(folder)[1]
     if damage == "truncated":
         victim.write_bytes(victim.read_bytes()[:300])
@@ -84,11 +91,14 @@ def test_a_stored_chunk_that_does_not_verify_is_computed_again(folder, finished,
     assert run(folder) == 0
     out, err = capsys.readouterr()
     assert f"{victim}: {why}; computing it again" in err and err.count("\n") == 1, err
-    assert "1 chunk(s) computed (1 of them replacing stored chunks that did not verify), " \
-           "5 reused" in out, out
+    assert (
+        "1 chunk(s) computed (1 of them replacing stored chunks that did not verify), "
+        "5 reused" in out
+    ), out
     info = json.loads((folder / "run.json").read_text())
     assert info["rejected_chunks"] == 1 and info["rejected"][0].startswith(
-        f"parts/{victim.name}: {why}")
+        f"parts/{victim.name}: {why}"
+    )
     # The tables are those of the untouched run, byte for byte.
     for name in ("results.csv", "pareto.csv"):
         assert (folder / name).read_bytes() == (finished / name).read_bytes(), name
@@ -110,18 +120,31 @@ def cut_before_pi(path: Path) -> None:
 DAMAGES = {
     "pareto.csv cut at a row boundary": ("pareto.csv", cut_before_pi, "cut: "),
     "pareto.csv with garbage": (
-        "pareto.csv", lambda p: p.write_bytes(p.read_bytes().replace(b",mpi,", b",m\xffi,", 1)),
-        "changed since the run wrote it"),
+        "pareto.csv",
+        lambda p: p.write_bytes(p.read_bytes().replace(b",mpi,", b",m\xffi,", 1)),
+        "changed since the run wrote it",
+    ),
     "config.yaml of another run": (
-        "config.yaml", lambda p: p.write_text(p.read_text().replace("mass: 1.0", "mass: 2.0")),
-        "changed since the run wrote it"),
-    "config.yaml not UTF-8": ("config.yaml", lambda p: p.write_bytes(b"\xff" + p.read_bytes()[1:]),
-                              "changed since the run wrote it"),
-    "config.yaml deleted": ("config.yaml", lambda p: p.unlink(),
-                            "missing (listed in manifest.json)"),
+        "config.yaml",
+        lambda p: p.write_text(p.read_text().replace("mass: 1.0", "mass: 2.0")),
+        "changed since the run wrote it",
+    ),
+    "config.yaml not UTF-8": (
+        "config.yaml",
+        lambda p: p.write_bytes(b"\xff" + p.read_bytes()[1:]),
+        "changed since the run wrote it",
+    ),
+    "config.yaml deleted": (
+        "config.yaml",
+        lambda p: p.unlink(),
+        "missing (listed in manifest.json)",
+    ),
     "run.json cut": ("run.json", lambda p: p.write_text(p.read_text()[:40]), "cut: "),
-    "manifest.json damaged": ("manifest.json", lambda p: p.write_text('{"format": 1, "fi'),
-                              "not valid JSON"),
+    "manifest.json damaged": (
+        "manifest.json",
+        lambda p: p.write_text('{"format": 1, "fi'),
+        "not valid JSON",
+    ),
 }
 
 
@@ -162,7 +185,8 @@ def test_a_folder_without_manifest_is_refused_by_both_readers(folder, capsys):
 
 
 def test_an_interrupted_rerun_with_other_settings_leaves_the_old_run_readable(
-        folder, finished, capsys, monkeypatch):
+    folder, finished, capsys, monkeypatch
+):
     from slipmj.experiments import chunks
 
     real = chunks.compute
@@ -182,16 +206,18 @@ def test_an_interrupted_rerun_with_other_settings_leaves_the_old_run_readable(
     assert status == 0 and "PI" in got.out and "MPI" in got.out
     # Had the rerun died while writing its files, the config would not match its tables:
     # readers refuse that mix.
-    (folder / "config.yaml").write_text((folder / "config.yaml").read_text()
-                                        .replace("mass: 1.0", "mass: 1.5"))
+    (folder / "config.yaml").write_text(
+        (folder / "config.yaml").read_text().replace("mass: 1.0", "mass: 1.5")
+    )
     status, got = feasible(folder, capsys)
     assert status == 2 and "config.yaml: changed since the run wrote it" in got.err
 
 
 def test_report_reads_only_what_the_run_wrote(folder, capsys):
     """A figure dropped into figures/ by hand is not shown as the run's."""
-    assert main(["run", FIG08, "--out", str(folder), *SMALL[:-1],
-                 "--set", "figures=[pareto]"]) == 0  # draws figures/pareto.png
+    assert (
+        main(["run", FIG08, "--out", str(folder), *SMALL[:-1], "--set", "figures=[pareto]"]) == 0
+    )  # draws figures/pareto.png
     png = (folder / "figures" / "pareto.png").read_bytes()
     (folder / "figures" / "stranger.png").write_bytes(png)
     page = folder.parent / "page.html"
@@ -218,8 +244,10 @@ def test_damaged_crossval_json_is_named(tmp_path, capsys):
 def test_a_file_given_as_run_folder(tmp_path, capsys):
     path = tmp_path / "results.csv"
     path.write_text("x\n")
-    for command in (["feasible", str(path), "--max-force", "1", "--max-slip", "1"],
-                    ["report", str(path), "--out", str(tmp_path / "r.html")]):
+    for command in (
+        ["feasible", str(path), "--max-force", "1", "--max-slip", "1"],
+        ["report", str(path), "--out", str(tmp_path / "r.html")],
+    ):
         assert main(command) == 2
         err = one_error_line(capsys.readouterr().err)
         assert f"{path}: is a file, expected a run folder" in err, err
@@ -287,8 +315,10 @@ def test_a_disk_that_fills_during_the_writes_names_the_file(tmp_path, capsys, mo
     monkeypatch.setattr(os, "replace", full)
     assert run(tmp_path / "out") == 2
     err = one_error_line(capsys.readouterr().err)
-    assert err == (f"slipmj run: error: {tmp_path / 'out' / 'results.csv'}: cannot write "
-                   "(No space left on device)\n")
+    assert err == (
+        f"slipmj run: error: {tmp_path / 'out' / 'results.csv'}: cannot write "
+        "(No space left on device)\n"
+    )
     assert not list((tmp_path / "out").glob(".tmp-*")), "no temporary file left behind"
 
 
@@ -296,23 +326,34 @@ def test_read_only_run_folder(folder, tmp_path):
     """Reading a read-only run folder works; writing into it fails before any work."""
     make_read_only(folder)
     try:
-        done = run_slipmj("feasible", folder, "--max-force", "40", "--max-slip", "0.1",
-                          as_plain_user=True)
+        done = run_slipmj(
+            "feasible", folder, "--max-force", "40", "--max-slip", "0.1", as_plain_user=True
+        )
         assert done.returncode == 0 and "Pareto-optimal gain pair(s)" in done.stdout, done
         assert done.stderr == ""
         done = run_slipmj("report", folder, as_plain_user=True)  # default: into the folder
         assert done.returncode == 2 and done.stdout == ""
-        assert done.stderr == (f"slipmj report: error: {folder}: cannot write here "
-                               "(Permission denied); write the page elsewhere with "
-                               "--out FILE.html\n"), done.stderr
-        done = run_slipmj("report", folder, "--out", tmp_path / "page.html",
-                          as_plain_user=True)
+        assert done.stderr == (
+            f"slipmj report: error: {folder}: cannot write here "
+            "(Permission denied); write the page elsewhere with "
+            "--out FILE.html\n"
+        ), done.stderr
+        done = run_slipmj("report", folder, "--out", tmp_path / "page.html", as_plain_user=True)
         assert done.returncode == 0 and (tmp_path / "page.html").stat().st_size > 1000, done
-        done = run_slipmj("run", FIG08, "--out", folder, *SMALL[:-2], "--set",
-                          "plant.mass=1.5", as_plain_user=True)
+        done = run_slipmj(
+            "run",
+            FIG08,
+            "--out",
+            folder,
+            *SMALL[:-2],
+            "--set",
+            "plant.mass=1.5",
+            as_plain_user=True,
+        )
         assert done.returncode == 2, done
-        assert done.stderr == f"slipmj run: error: {folder}: cannot write here " \
-                              "(Permission denied)\n", done.stderr
+        assert (
+            done.stderr == f"slipmj run: error: {folder}: cannot write here (Permission denied)\n"
+        ), done.stderr
     finally:
         make_writable(folder)
 
@@ -326,9 +367,13 @@ def test_closed_pipe_ends_quietly(finished, tmp_path):
     cmd = f"python3 -m slipmj feasible {finished} --max-force 40 --max-slip 0.1 --limit 0"
     for reader, statuses in (("head -1", {0, 141}), ("true", {141})):
         # "true" exits before slipmj writes: the write must meet a closed pipe.
-        done = subprocess.run(["bash", "-c", f"{cmd} 2>{tmp_path}/err | {reader}; "
-                               "echo ${PIPESTATUS[0]}"], capture_output=True, text=True,
-                              env=slipmj_env(), timeout=120)
+        done = subprocess.run(
+            ["bash", "-c", f"{cmd} 2>{tmp_path}/err | {reader}; echo ${{PIPESTATUS[0]}}"],
+            capture_output=True,
+            text=True,
+            env=slipmj_env(),
+            timeout=120,
+        )
         lines = done.stdout.splitlines()
         assert int(lines[-1]) in statuses, (reader, done.stdout)
         assert (tmp_path / "err").read_text() == "", (reader, (tmp_path / "err").read_text())

@@ -43,8 +43,9 @@ def test_tables_and_quality_match_an_independent_computation(pi_run):
     kp = np.array([r["kp"] for r in rows])
     ki = np.array([r["ki"] for r in rows])
     exact = closed_form.solve("pi", kp, ki)
-    np.testing.assert_allclose(_points(rows, "pi"), np.column_stack([exact.mnf, exact.tsd]),
-                               rtol=1e-15)
+    np.testing.assert_allclose(
+        _points(rows, "pi"), np.column_stack([exact.mnf, exact.tsd]), rtol=1e-15
+    )
     # pareto.csv is the front of results.csv.
     front = folder.read_table("pareto.csv")
     found = _points(rows, "pi")
@@ -57,8 +58,11 @@ def test_tables_and_quality_match_an_independent_computation(pi_run):
     assert info["reference"] == "grid (exact 1-D)" and info["budget"] == 100
     for k in ("epsilon", "hypervolume_ratio", "front_distance"):
         assert group["tpe"][k] == pytest.approx(expected[k], abs=1e-6), k
-    assert group["tpe"]["curve"][-1] == [100, group["tpe"]["hypervolume_ratio"],
-                                         group["tpe"]["epsilon"]]
+    assert group["tpe"]["curve"][-1] == [
+        100,
+        group["tpe"]["hypervolume_ratio"],
+        group["tpe"]["epsilon"],
+    ]
     # The random sample of the same budget beside it, in its own table.
     assert len(folder.read_table("baseline.csv")) == 100 and group["random"]["evaluated"] == 100
     assert {"figures/search.png", "figures/pareto.png"} <= set(info["figures"])
@@ -85,8 +89,11 @@ def test_an_interrupted_search_run_resumes_to_the_same_tables(pi_run, tmp_path):
 
 
 def test_every_sweep_experiment_takes_the_search_overrides():
-    sweeps = [p for p in sorted(EXPERIMENTS.glob("*.yaml"))
-              if schema.load(p).kind is schema.ExperimentKind.SWEEP]
+    sweeps = [
+        p
+        for p in sorted(EXPERIMENTS.glob("*.yaml"))
+        if schema.load(p).kind is schema.ExperimentKind.SWEEP
+    ]
     assert len(sweeps) >= 10
     for path in sweeps:
         exp = schema.load(path, ["sweep.method=search", "sweep.budget=900"])
@@ -101,19 +108,22 @@ def test_a_grid_run_folder_is_a_reference(tmp_path):
     small = ["sweep.kp={start: 10, stop: 100, num: 10}", "sweep.ki={start: 10, stop: 500, num: 50}"]
     grid = schema.load(EXPERIMENTS / "fig05_pi_pareto.yaml", small)
     run_experiment(grid, tmp_path / "grid", figures=False)
-    exp = _load("fig05_pi_pareto", *small, f"sweep.reference={tmp_path / 'grid'}",
-                "sweep.baseline=none")
+    exp = _load(
+        "fig05_pi_pareto", *small, f"sweep.reference={tmp_path / 'grid'}", "sweep.baseline=none"
+    )
     run_experiment(exp, tmp_path / "search", figures=False)
     info = RunFolder(tmp_path / "search").run_info()
     found = _points(RunFolder(tmp_path / "search").read_table("results.csv"), "pi")
     ref = _points(RunFolder(tmp_path / "grid").read_table("results.csv"), "pi")
     assert info["reference"] == f"grid run {(tmp_path / 'grid').as_posix()}"
     assert info["search"][0]["tpe"]["epsilon"] == pytest.approx(
-        front_quality.epsilon(found, ref[pareto_front(ref)]), abs=1e-6)
+        front_quality.epsilon(found, ref[pareto_front(ref)]), abs=1e-6
+    )
     assert "random" not in info["search"][0]
     # A grid run of another plant is refused, naming the key.
-    other = _load("fig05_pi_pareto", *small, "plant.mass=2.0",
-                  f"sweep.reference={tmp_path / 'grid'}")
+    other = _load(
+        "fig05_pi_pareto", *small, "plant.mass=2.0", f"sweep.reference={tmp_path / 'grid'}"
+    )
     with pytest.raises(ConfigError, match="sweep.reference: .*plants differ"):
         run_experiment(other, tmp_path / "other", figures=False)
 

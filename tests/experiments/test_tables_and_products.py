@@ -35,20 +35,23 @@ KI = np.array([30.0, 30.0, 140.0, 500.0, 1e-3])  # the last one never stops in 2
 
 def _groups() -> list[Group]:
     plants = [Case(0, "m = 1 kg", 1.0, Plant()), Case(1, "m = 1.2 kg", 1.2, Plant(mass=1.2))]
-    return [Group.of(case, c, closed_form.solve(c, KP, KI, case.plant, 2.0))
-            for case in plants for c in (MPI, PI)]
+    return [
+        Group.of(case, c, closed_form.solve(c, KP, KI, case.plant, 2.0))
+        for case in plants
+        for c in (MPI, PI)
+    ]
 
 
 def test_results_table_reads_back_bit_for_bit():
     groups = _groups()
     rows = parse_table(Path("results.csv"), results_table(groups, "plant.mass"))
-    assert list(rows[0])[:len(RESULTS_COLUMNS)] == list(RESULTS_COLUMNS)
+    assert list(rows[0])[: len(RESULTS_COLUMNS)] == list(RESULTS_COLUMNS)
     assert len(rows) == sum(g.result.n for g in groups)
     for g, block in zip(groups, np.split(np.arange(len(rows)), len(groups))):
         got = [rows[i] for i in block]
-        assert {(r["case"], r["label"], r["controller"], r["vary_key"], r["vary_value"])
-                for r in got} == {(g.case.index, g.label, g.controller.name, "plant.mass",
-                                   g.case.value)}
+        assert {
+            (r["case"], r["label"], r["controller"], r["vary_key"], r["vary_value"]) for r in got
+        } == {(g.case.index, g.label, g.controller.name, "plant.mass", g.case.value)}
         for key in ("kp", "ki", "mnf", "tsd", "stop_time"):
             np.testing.assert_array_equal([r[key] for r in got], getattr(g.result, key))
         assert [r["stopped"] for r in got] == g.result.stopped.astype(int).tolist()
@@ -61,8 +64,9 @@ def test_pareto_table_is_each_front_by_rank():
     rows = parse_table(Path("pareto.csv"), pareto_table(groups))
     assert list(rows[0]) == list(PARETO_COLUMNS)
     for g in groups:
-        mine = [r for r in rows if (r["case"], r["controller"]) == (g.case.index,
-                                                                    g.controller.name)]
+        mine = [
+            r for r in rows if (r["case"], r["controller"]) == (g.case.index, g.controller.name)
+        ]
         assert [r["rank"] for r in mine] == list(range(len(g.front)))
         np.testing.assert_array_equal([r["mnf"] for r in mine], g.result.mnf[g.front])
         assert all(r["vary_key"] == "" for r in mine)
@@ -80,8 +84,7 @@ def test_a_figure_that_fails_leaves_a_finished_run(tmp_path, monkeypatch):
     folder = RunFolder(tmp_path)
     rows = folder.read_table(RESULTS)  # checked against the manifest: one finished run
     exact = closed_form.solve(MPI, [10.0, 20.0], [30.0, 30.0], Plant(), 2.0)
-    np.testing.assert_array_equal([r["tsd"] for r in rows if r["controller"] == "mpi"],
-                                  exact.tsd)
+    np.testing.assert_array_equal([r["tsd"] for r in rows if r["controller"] == "mpi"], exact.tsd)
     assert folder.run_info()["figures"] == [] and folder.figures() == []
     monkeypatch.undo()
     outcome = run_experiment(exp, tmp_path)  # drawn now, and sealed into the manifest

@@ -21,8 +21,13 @@ UNIT = re.compile(r"\(([^()]*|\$[^$]*\$)\)\s*$")  # "... (N)", "... (N s/m)", ".
 
 def data_axes(fig):
     """Axes that plot data (not colour bars)."""
-    return [ax for ax in fig.axes if not hasattr(ax, "_colorbar")
-            and ax.get_label() != "<colorbar>" and (ax.lines or ax.collections)]
+    return [
+        ax
+        for ax in fig.axes
+        if not hasattr(ax, "_colorbar")
+        and ax.get_label() != "<colorbar>"
+        and (ax.lines or ax.collections)
+    ]
 
 
 def panels(fig) -> dict[str, list[str]]:
@@ -76,8 +81,9 @@ def _densify(xy: np.ndarray, step_px: float = 2.0) -> np.ndarray:
     seg = np.diff(xy, axis=0)
     n = np.maximum(1, np.ceil(np.hypot(*seg.T) / step_px).astype(int))
     n = np.minimum(n, 2000)  # a line across the whole figure: 2000 samples suffice
-    parts = [xy[:-1][i] + seg[i] * np.linspace(0, 1, k, endpoint=False)[:, None]
-             for i, k in enumerate(n)]
+    parts = [
+        xy[:-1][i] + seg[i] * np.linspace(0, 1, k, endpoint=False)[:, None] for i, k in enumerate(n)
+    ]
     return np.vstack(parts + [xy[-1:]])
 
 
@@ -113,8 +119,12 @@ def _drawn_points(ax, artist) -> np.ndarray:
     else:
         return np.empty((0, 2))
     box = ax.get_window_extent()
-    inside = ((pts[:, 0] >= box.x0) & (pts[:, 0] <= box.x1)
-              & (pts[:, 1] >= box.y0) & (pts[:, 1] <= box.y1))
+    inside = (
+        (pts[:, 0] >= box.x0)
+        & (pts[:, 0] <= box.x1)
+        & (pts[:, 1] >= box.y0)
+        & (pts[:, 1] <= box.y1)
+    )
     return pts[inside]
 
 
@@ -127,11 +137,17 @@ def legend_overlaps(fig) -> list[str]:
         for ax in data_axes(fig):
             for artist in [*ax.lines, *ax.collections]:
                 pts = _drawn_points(ax, artist)
-                hit = ((pts[:, 0] > box.x0) & (pts[:, 0] < box.x1)
-                       & (pts[:, 1] > box.y0) & (pts[:, 1] < box.y1))
+                hit = (
+                    (pts[:, 0] > box.x0)
+                    & (pts[:, 0] < box.x1)
+                    & (pts[:, 1] > box.y0)
+                    & (pts[:, 1] < box.y1)
+                )
                 if hit.any():
                     title = ax.get_title(loc="left")
                     texts = [t.get_text() for t in leg.get_texts()][:2]
-                    found.append(f"legend {texts} covers {int(hit.sum())} point(s) of "
-                                 f"{artist.get_label() or type(artist).__name__!r} in {title!r}")
+                    found.append(
+                        f"legend {texts} covers {int(hit.sum())} point(s) of "
+                        f"{artist.get_label() or type(artist).__name__!r} in {title!r}"
+                    )
     return found

@@ -31,12 +31,16 @@ REDUCED = ["sweep.kp.num=10", "sweep.ki.num=15", "duration=3"]
 
 #: The paper's panels (from its captions): letter -> (words of the x label, of the y label).
 PAPER_PANELS = {
-    "time_response": {"a": ("time", "slip velocity"), "b": ("time", "slip distance"),
-                      "c": ("time", "normal force"), "d": ("TSD", "MNF")},   # Figs. 3, 4, 7
-    "pareto": {"a": ("TSD", "MNF"), "b": ("K_P", "K_I")},                    # Figs. 5, 8
-    "gains_vs_objectives": {"a": ("MNF", "K_"), "b": ("TSD", "K_")},         # Figs. 6, 9
-    "fronts": {"a": ("TSD", "MNF"), "b": ("K_P", "K_I")},                    # Figs. 10-14
-    "feasible": {"": ("TSD", "MNF")},                                        # Fig. 15
+    "time_response": {
+        "a": ("time", "slip velocity"),
+        "b": ("time", "slip distance"),
+        "c": ("time", "normal force"),
+        "d": ("TSD", "MNF"),
+    },  # Figs. 3, 4, 7
+    "pareto": {"a": ("TSD", "MNF"), "b": ("K_P", "K_I")},  # Figs. 5, 8
+    "gains_vs_objectives": {"a": ("MNF", "K_"), "b": ("TSD", "K_")},  # Figs. 6, 9
+    "fronts": {"a": ("TSD", "MNF"), "b": ("K_P", "K_I")},  # Figs. 10-14
+    "feasible": {"": ("TSD", "MNF")},  # Fig. 15
 }
 
 
@@ -54,8 +58,7 @@ def runs(tmp_path_factory):
 
 # The robust figure needs the set's member runs: slipmj.experiments.robust_run draws it
 # (tests/cli/test_cli_robust.py checks the run's picture).
-CASES = [(p.stem, name) for p in FILES for name in schema.load(p).figures
-         if name in figures.BUILD]
+CASES = [(p.stem, name) for p in FILES for name in schema.load(p).figures if name in figures.BUILD]
 
 
 @pytest.fixture(scope="module")
@@ -80,14 +83,20 @@ def test_figure_a_reader_can_trust(built, runs, stem, name):
     exp = runs[stem][0]
     found = panels(fig)
     for letter, (xword, yword) in PAPER_PANELS[name].items():
-        axes = [ax for ax in fig.axes if (ax.get_title(loc="left").startswith(f"{letter}) ")
-                                         if letter else ax.get_title(loc="left")
-                                         and not re.match(r"^([a-z]\)|extra:)",
-                                                          ax.get_title(loc="left")))]
+        axes = [
+            ax
+            for ax in fig.axes
+            if (
+                ax.get_title(loc="left").startswith(f"{letter}) ")
+                if letter
+                else ax.get_title(loc="left")
+                and not re.match(r"^([a-z]\)|extra:)", ax.get_title(loc="left"))
+            )
+        ]
         assert axes, f"{stem}/{name}: panel {letter or '(unlettered)'}) is missing: {found}"
-        assert any(xword in _words(ax.get_xlabel()) and yword in _words(ax.get_ylabel())
-                   for ax in axes), (f"{stem}/{name}: panel {letter}) should plot {yword} "
-                                     f"against {xword}")
+        assert any(
+            xword in _words(ax.get_xlabel()) and yword in _words(ax.get_ylabel()) for ax in axes
+        ), f"{stem}/{name}: panel {letter}) should plot {yword} against {xword}"
     if len(exp.controllers) > 1:
         assert found.get("extra"), f"{stem}/{name}: the second controller's panels are extra"
     letters = set(found) - {"extra", ""}
@@ -158,8 +167,9 @@ def test_fronts_draw_ties_as_intervals(built, runs):
     fig = built[("fig10_mpi_v0", "fronts")]
     exp, groups = runs["fig10_mpi_v0"]
     b_panels = [ax for ax in fig.axes if ax.get_title(loc="left").startswith("b) MPI, ")]
-    assert [ax.get_title(loc="left").split(":")[0] for ax in b_panels] == \
-        [f"b) MPI, {c.label}" for c in exp.cases()]
+    assert [ax.get_title(loc="left").split(":")[0] for ax in b_panels] == [
+        f"b) MPI, {c.label}" for c in exp.cases()
+    ]
     for ax, g in zip(b_panels, groups):
         bars = ax.collections[0]
         assert len(bars.get_paths()) < g.front.size, "tied pairs share a bar"

@@ -12,10 +12,18 @@ from slipmj.figures.gains import intervals, shared_fraction
 
 def _result(mnf, tsd, kp, ki):
     n = kp.size
-    return RunResult(controller=MPI, kp=kp, ki=ki, mnf=np.asarray(mnf, float),
-                     tsd=np.asarray(tsd, float), stop_time=np.zeros(n),
-                     finite_slip=np.ones(n, bool), diverged=np.zeros(n, bool), method="test",
-                     duration=1.0)
+    return RunResult(
+        controller=MPI,
+        kp=kp,
+        ki=ki,
+        mnf=np.asarray(mnf, float),
+        tsd=np.asarray(tsd, float),
+        stop_time=np.zeros(n),
+        finite_slip=np.ones(n, bool),
+        diverged=np.zeros(n, bool),
+        method="test",
+        duration=1.0,
+    )
 
 
 def test_intervals_are_the_maximal_runs_of_identical_results():
@@ -28,8 +36,14 @@ def test_intervals_are_the_maximal_runs_of_identical_results():
     front = np.arange(r.n)
     iv = intervals(r, front)
     got = sorted(zip(iv.kp, iv.ki_lo, iv.ki_hi, iv.count))
-    assert got == [(10, 10, 10, 1), (10, 20, 50, 4), (20, 10, 10, 1), (20, 20, 20, 1),
-                   (20, 30, 30, 1), (20, 40, 50, 2)]
+    assert got == [
+        (10, 10, 10, 1),
+        (10, 20, 50, 4),
+        (20, 10, 10, 1),
+        (20, 20, 20, 1),
+        (20, 30, 30, 1),
+        (20, 40, 50, 2),
+    ]
     assert iv.ki_step == 10
 
 

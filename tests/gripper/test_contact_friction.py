@@ -41,6 +41,7 @@ def test_frictionless_pads_let_the_bar_fall_freely(monkeypatch):
     falls short of Euler's free fall by that amount to 0.3 % (0.56 mm after 1.73 m, at
     up to 1450 N): all the friction there is comes through the contacts' coefficient.
     """
+
     def frictionless(stuck, speed, plant, normal):
         return np.zeros_like(plant.mu)
 
@@ -48,10 +49,20 @@ def test_frictionless_pads_let_the_bar_fall_freely(monkeypatch):
     r = simulate("mpi", [20.0, 100.0], [30.0, 500.0], duration=0.5, record=True)
     t = r.t
     free = 1.0 * t + 0.5 * G * t**2 + 0.5 * G * t * DT
-    impulse = np.concatenate([np.zeros((2, 1)), np.cumsum(
-        0.5 * np.diff(t) * (r.normal_force[:, 1:] + r.normal_force[:, :-1]), axis=1)], axis=1)
-    double = np.concatenate([np.zeros((2, 1)), np.cumsum(
-        0.5 * np.diff(t) * (impulse[:, 1:] + impulse[:, :-1]), axis=1)], axis=1)
+    impulse = np.concatenate(
+        [
+            np.zeros((2, 1)),
+            np.cumsum(0.5 * np.diff(t) * (r.normal_force[:, 1:] + r.normal_force[:, :-1]), axis=1),
+        ],
+        axis=1,
+    )
+    double = np.concatenate(
+        [
+            np.zeros((2, 1)),
+            np.cumsum(0.5 * np.diff(t) * (impulse[:, 1:] + impulse[:, :-1]), axis=1),
+        ],
+        axis=1,
+    )
     deficit = free - r.slip
     assert np.all(deficit >= -1e-9), deficit.min()
     assert np.all(deficit <= 1.05 * MJ_MIN_MU * double + 1e-9)
@@ -102,8 +113,10 @@ def test_noslip_results_do_not_depend_on_the_finger_mass():
     runs = {}
     for mass in (1e-4, 5e-2):
         s = GripperSettings(finger_mass=mass)
-        runs[mass] = [simulate(kind, kp, ki, duration=1.0, settings=s)
-                      for kind, kp, ki in (("pi", 10.0, 30.0), ("mpi", 20.0, 30.0))]
+        runs[mass] = [
+            simulate(kind, kp, ki, duration=1.0, settings=s)
+            for kind, kp, ki in (("pi", 10.0, 30.0), ("mpi", 20.0, 30.0))
+        ]
     for light, heavy in zip(runs[1e-4], runs[5e-2]):
         np.testing.assert_allclose(light.mnf, heavy.mnf, rtol=1e-6)
         np.testing.assert_allclose(light.tsd, heavy.tsd, rtol=1e-6)
@@ -122,8 +135,13 @@ def test_coupled_friction_departs_more_as_the_finger_grows():
     exact = closed_form.solve("mpi", 20.0, 30.0, Plant(), 1.0).tsd[0]
     errors, chatter = [], []
     for mass in (1e-4, 1e-3, 1e-2, 5e-2):
-        r = simulate("mpi", 20.0, 30.0, duration=1.0,
-                     settings=GripperSettings(finger_mass=mass, contact="coupled"))
+        r = simulate(
+            "mpi",
+            20.0,
+            30.0,
+            duration=1.0,
+            settings=GripperSettings(finger_mass=mass, contact="coupled"),
+        )
         errors.append(r.tsd[0] / exact - 1)
         chatter.append(r.extras["contact_force_rms_dev"][0])
     assert np.all(np.diff(np.abs(errors)) > 0), errors

@@ -19,8 +19,10 @@ DURATION = 10.0  # (s)
 def _pairs():
     kp, ki = paper_grid()
     kp, ki = kp[::541], ki[::541]  # 83 pairs over every K_P row
-    extra_kp, extra_ki = [10.0, 10.0, 10.0, 100.0, 100.0, 30.0], [10.0, 20.0, 30.0, 10.0,
-                                                                   500.0, 30.0]
+    extra_kp, extra_ki = (
+        [10.0, 10.0, 10.0, 100.0, 100.0, 30.0],
+        [10.0, 20.0, 30.0, 10.0, 500.0, 30.0],
+    )
     return np.concatenate([kp, extra_kp]), np.concatenate([ki, extra_ki])
 
 

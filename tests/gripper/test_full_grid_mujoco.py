@@ -18,13 +18,15 @@ from slipmj.onedim import closed_form
 
 #: The whole grid (``-m slow``) and, in the default suite, every 61st pair (733 pairs over
 #: every K_P row; 61 is prime to the 491 K_I values of a row).
-GRIDS = [pytest.param(1, marks=pytest.mark.slow, id="whole grid"),
-         pytest.param(61, id="every 61st pair")]
+GRIDS = [
+    pytest.param(1, marks=pytest.mark.slow, id="whole grid"),
+    pytest.param(61, id="every 61st pair"),
+]
 
 
 @pytest.fixture(scope="module", params=GRIDS)
 def grid(request):
-    kp, ki = (g[::request.param] for g in paper_grid())
+    kp, ki = (g[:: request.param] for g in paper_grid())
     return simulate("mpi", kp, ki, duration=10.0), closed_form.solve("mpi", kp, ki)
 
 

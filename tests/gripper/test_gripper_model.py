@@ -65,10 +65,18 @@ def test_default_settings_are_what_the_files_say():
     """load_model applies GripperSettings() as MjSpec edits: they must change nothing."""
     files = mujoco.MjSpec.from_string(
         (mm.MODEL_FILES / mm.SCENE_FILE).read_text(),
-        include={mm.GRIPPER_FILE: (mm.MODEL_FILES / mm.GRIPPER_FILE).read_bytes()}).compile()
+        include={mm.GRIPPER_FILE: (mm.MODEL_FILES / mm.GRIPPER_FILE).read_bytes()},
+    ).compile()
     built = mm.load_model()
-    for field in ("body_mass", "body_inertia", "pair_friction", "pair_solref", "pair_solimp",
-                  "geom_size", "dof_frictionloss"):
+    for field in (
+        "body_mass",
+        "body_inertia",
+        "pair_friction",
+        "pair_solref",
+        "pair_solimp",
+        "geom_size",
+        "dof_frictionloss",
+    ):
         np.testing.assert_array_equal(getattr(built, field), getattr(files, field), err_msg=field)
     for option in ("timestep", "impratio", "noslip_iterations", "cone", "integrator"):
         assert getattr(built.opt, option) == getattr(files.opt, option), option
@@ -77,8 +85,9 @@ def test_default_settings_are_what_the_files_say():
 
 def test_settings_reach_the_model():
     """Finger mass, contact solver and time step (with the pairs' 2-step time constant)."""
-    model = mm.load_model(settings=GripperSettings(finger_mass=1e-3, contact="coupled",
-                                                   timestep=5e-4))
+    model = mm.load_model(
+        settings=GripperSettings(finger_mass=1e-3, contact="coupled", timestep=5e-4)
+    )
     for body in mm.FINGER_BODIES:
         assert model.body(body).mass[0] == 1e-3
     assert model.opt.impratio == pytest.approx(100 * friction.MU_Y_FACTOR**2)
@@ -97,7 +106,10 @@ def test_the_one_entry_point_passes_the_settings_to_mujoco_only():
     s = GripperSettings(finger_mass=1e-3, contact="coupled", timestep=2e-4)
     r = simulation.simulate("mujoco", "mpi", 20.0, 30.0, duration=0.01, gripper=s)
     assert (r.extras["finger_mass"], r.extras["contact"], r.extras["timestep"]) == (
-        1e-3, "coupled", 2e-4)
+        1e-3,
+        "coupled",
+        2e-4,
+    )
     with pytest.raises(ValueError, match="mujoco backend only"):
         simulation.simulate("1d", "mpi", 20.0, 30.0, gripper=s)
 
@@ -196,8 +208,12 @@ def test_bench_reports_all_four_rates():
     from slipmj.gripper.bench import bench
 
     out = bench(nsim=4, duration=0.01, nthread=1, loop_sims=2)
-    for key in ("batch_steps_per_s", "rollout_steps_per_s", "loop_steps_per_s",
-                "loop_scalar_steps_per_s"):
+    for key in (
+        "batch_steps_per_s",
+        "rollout_steps_per_s",
+        "loop_steps_per_s",
+        "loop_scalar_steps_per_s",
+    ):
         assert np.isfinite(out[key]) and out[key] > 0, key
 
 
@@ -212,23 +228,25 @@ def test_sweep_bench_counts_what_it_ran(monkeypatch):
     assert out["sweep_pi_pairs"] == out["sweep_mpi_pairs"] == 12
     for kind in ("pi", "mpi"):
         seconds = out[f"sweep_{kind}_seconds"]
-        assert out[f"sweep_{kind}_projected_grid_min"] == pytest.approx(
-            44681 * seconds / 12 / 60)
+        assert out[f"sweep_{kind}_projected_grid_min"] == pytest.approx(44681 * seconds / 12 / 60)
         assert 0 < out[f"sweep_{kind}_python_share"] < 1
         assert 0 < out[f"sweep_{kind}_mean_simulated_s"] <= 0.2 + 1e-12
         assert out[f"sweep_{kind}_speedup_vs_brute_force"] == pytest.approx(
-            out["brute_force_grid_min"] / out[f"sweep_{kind}_projected_grid_min"])
+            out["brute_force_grid_min"] / out[f"sweep_{kind}_projected_grid_min"]
+        )
     steps = 0.2 / 1e-3 + 20  # the runs and the settling, at the scene's 1 ms
     assert out["brute_force_grid_min"] == pytest.approx(
-        44681 * steps / out["brute_force_rollout_steps_per_s"] / 60)
+        44681 * steps / out["brute_force_rollout_steps_per_s"] / 60
+    )
 
 
 def test_mujoco_actuator_starts_from_zero_force():
     """MuJoCo's lag state follows lag_start: 0 N at t = 0 and rising, or the first command
     (at 0.1 ms, where the controller's one-step delay stays below the 0.05 N compared)."""
     plants = [Plant(tau=0.1), Plant(tau=0.1, lag_start="command")]
-    r = simulate_variants("mpi", [30.0, 30.0], [300.0, 300.0], plants, 0.02, record=True,
-                          timestep=1e-4)
+    r = simulate_variants(
+        "mpi", [30.0, 30.0], [300.0, 300.0], plants, 0.02, record=True, timestep=1e-4
+    )
     f = r.normal_force
     assert f[0, 0] == 0.0 and 0 < f[0, 10] < 30.0 * 0.2 and np.all(np.diff(f[0]) >= 0)
     assert f[1, 0] == pytest.approx(30.0) and f[1, -1] == pytest.approx(30.0, rel=1e-6)

@@ -24,8 +24,18 @@ def rendered(tmp_path_factory):
     from slipmj.gripper.render import render_run
 
     out = tmp_path_factory.mktemp("render")
-    result = render_run("pi", 10.0, 30.0, Plant(), 2.0, out / "snapshots", width=320,
-                        height=240, video=out / "clip.gif", fps=10.0)
+    result = render_run(
+        "pi",
+        10.0,
+        30.0,
+        Plant(),
+        2.0,
+        out / "snapshots",
+        width=320,
+        height=240,
+        video=out / "clip.gif",
+        fps=10.0,
+    )
     return out, result
 
 
@@ -36,8 +46,11 @@ def load(path):
 def test_snapshots_at_the_moments_that_matter(rendered):
     out, result = rendered
     names = sorted(p.name for p in result.snapshots)
-    expected = sorted(f"{m}_{c}.png" for m in ("start", "peak_force", "stop", "end")
-                      for c in ("side", "front", "closeup"))
+    expected = sorted(
+        f"{m}_{c}.png"
+        for m in ("start", "peak_force", "stop", "end")
+        for c in ("side", "front", "closeup")
+    )
     assert names == expected
 
 
@@ -71,9 +84,32 @@ def test_cli_writes_an_mp4(tmp_path, capsys):
     import imageio.v2 as imageio
 
     video = tmp_path / "run.mp4"
-    code = main(["render", "--controller", "mpi", "--kp", "20", "--ki", "30", "--duration", "0.5",
-                 "--out", str(tmp_path / "snaps"), "--camera", "side", "--width", "160",
-                 "--height", "120", "--video", str(video), "--fps", "20", "--json"])
+    code = main(
+        [
+            "render",
+            "--controller",
+            "mpi",
+            "--kp",
+            "20",
+            "--ki",
+            "30",
+            "--duration",
+            "0.5",
+            "--out",
+            str(tmp_path / "snaps"),
+            "--camera",
+            "side",
+            "--width",
+            "160",
+            "--height",
+            "120",
+            "--video",
+            str(video),
+            "--fps",
+            "20",
+            "--json",
+        ]
+    )
     assert code == 0
     report = json.loads(capsys.readouterr().out)
     assert report["video_frames"] == 11 and len(report["snapshots"]) == 4
@@ -82,11 +118,14 @@ def test_cli_writes_an_mp4(tmp_path, capsys):
     assert reader.get_data(0).shape == (120, 160, 3)
 
 
-@pytest.mark.parametrize("argv, fragment", [
-    (["--video", "x.avi"], "argument --video: expected a .mp4 or .gif"),
-    (["--camera", "top"], "camera 'top' is not in the scene"),
-    (["--mass", "-1"], "argument --mass: expected a value > 0 kg"),
-])
+@pytest.mark.parametrize(
+    "argv, fragment",
+    [
+        (["--video", "x.avi"], "argument --video: expected a .mp4 or .gif"),
+        (["--camera", "top"], "camera 'top' is not in the scene"),
+        (["--mass", "-1"], "argument --mass: expected a value > 0 kg"),
+    ],
+)
 def test_bad_render_arguments(tmp_path, capsys, argv, fragment):
     assert main(["render", "--duration", "0.05", "--out", str(tmp_path), *argv]) == 2
     err = capsys.readouterr().err
@@ -119,8 +158,18 @@ def _grasp_fraction(camera: str, width=480, height=360) -> float:
         r.enable_segmentation_rendering()
         r.update_scene(data, camera=camera, scene_option=option)
         ids = r.render()[..., 0]
-    grasp = [model.geom(n).id for n in ("pad_left", "pad_right", "bar", "bar_visual", "palm_visual",
-                                        "finger_left_visual", "finger_right_visual")]
+    grasp = [
+        model.geom(n).id
+        for n in (
+            "pad_left",
+            "pad_right",
+            "bar",
+            "bar_visual",
+            "palm_visual",
+            "finger_left_visual",
+            "finger_right_visual",
+        )
+    ]
     return float(np.isin(ids, grasp).mean())
 
 
@@ -134,9 +183,15 @@ def _painter(result, camera_size=(160, 120)):
     from slipmj.gripper import model as mm
     from slipmj.gripper.render import Painter, Recording
 
-    rec = Recording(t=result.t, qpos=result.extras["qpos"], slip=result.slip[0],
-                    normal_force=result.normal_force[0], stop_time=float(result.stop_time[0]),
-                    mark_site=mm.BAR_MARK_SITE, velocity=result.velocity[0])
+    rec = Recording(
+        t=result.t,
+        qpos=result.extras["qpos"],
+        slip=result.slip[0],
+        normal_force=result.normal_force[0],
+        stop_time=float(result.stop_time[0]),
+        mark_site=mm.BAR_MARK_SITE,
+        velocity=result.velocity[0],
+    )
     return Painter(mm.load_model(), rec, *camera_size)
 
 
@@ -180,15 +235,35 @@ def test_run_writes_snapshots_without_mujoco_gl(tmp_path):
     env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM")}
     out = tmp_path / "run"
     proc = subprocess.run(
-        [sys.executable, "-m", "slipmj", "run", "experiments/fig03_pi_kp.yaml", "--quiet",
-         "--out", str(out), "--set", "backend=mujoco", "--set", "duration=0.5",
-         "--set", "sweep.kp=[10]"],
-        cwd=Path(__file__).resolve().parents[2], env=env, capture_output=True, text=True)
+        [
+            sys.executable,
+            "-m",
+            "slipmj",
+            "run",
+            "experiments/fig03_pi_kp.yaml",
+            "--quiet",
+            "--out",
+            str(out),
+            "--set",
+            "backend=mujoco",
+            "--set",
+            "duration=0.5",
+            "--set",
+            "sweep.kp=[10]",
+        ],
+        cwd=Path(__file__).resolve().parents[2],
+        env=env,
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode == 0, proc.stderr
     assert "warning" not in proc.stderr, proc.stderr
     names = sorted(p.name for p in (out / "snapshots").glob("*.png"))
-    assert names == [f"pi_kp10_ki30_{m}_closeup{s}.png" for m in ("end", "peak_force", "start")
-                     for s in ("", "_series")]  # fig03's file asks for the series beside
+    assert names == [
+        f"pi_kp10_ki30_{m}_closeup{s}.png"
+        for m in ("end", "peak_force", "start")
+        for s in ("", "_series")
+    ]  # fig03's file asks for the series beside
 
 
 def test_the_jaws_scene_renders_through_its_description(tmp_path):
@@ -197,10 +272,20 @@ def test_the_jaws_scene_renders_through_its_description(tmp_path):
     from slipmj.gripper.render import render_run
     from slipmj.gripper.settings import GripperSettings
 
-    out = render_run("mpi", 20.0, 30.0, Plant(), 0.5, tmp_path, width=160, height=120,
-                     settings=GripperSettings(scene="jaws"))
+    out = render_run(
+        "mpi",
+        20.0,
+        30.0,
+        Plant(),
+        0.5,
+        tmp_path,
+        width=160,
+        height=120,
+        settings=GripperSettings(scene="jaws"),
+    )
     names = sorted(p.name for p in out.snapshots)
-    assert names == sorted(f"{m}_{c}.png" for m in ("start", "peak_force", "stop", "end")
-                           for c in ("side", "closeup"))
+    assert names == sorted(
+        f"{m}_{c}.png" for m in ("start", "peak_force", "stop", "end") for c in ("side", "closeup")
+    )
     assert all(load(p).std() > 10.0 for p in out.snapshots)  # not blank
     assert out.result.tsd[0] == pytest.approx(0.119332, rel=1e-4)

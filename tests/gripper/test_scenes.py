@@ -36,12 +36,17 @@ def test_the_shipped_scenes_are_listed_by_short_name():
         assert ("free joint" if name == "jaws" else "slide joint") in line
 
 
-@pytest.mark.parametrize("name, usable", [
-    # by hand: bar top 5.0 + 1.55 m (capsule 1.535 + 0.015), pad sphere tops 3.5 + 0.005 m
-    ("bar", 3.045), ("bar-capsule", 3.045), ("bar-cylinder", 3.045),
-    # the crate's trailing end 1.6 m upstream, the capsule pads' upstream end 0.015 m
-    ("jaws", 1.585),
-])
+@pytest.mark.parametrize(
+    "name, usable",
+    [
+        # by hand: bar top 5.0 + 1.55 m (capsule 1.535 + 0.015), pad sphere tops 3.5 + 0.005 m
+        ("bar", 3.045),
+        ("bar-capsule", 3.045),
+        ("bar-cylinder", 3.045),
+        # the crate's trailing end 1.6 m upstream, the capsule pads' upstream end 0.015 m
+        ("jaws", 1.585),
+    ],
+)
 def test_usable_slip_is_computed_from_the_geometry(name, usable):
     index = mm.index_of(mm.load_model(scene=name))
     assert index.usable_slip == pytest.approx(usable, abs=1e-12)
@@ -53,14 +58,23 @@ def test_geom_extent_against_brute_force_points():
     spec = mujoco.MjSpec()
     rng = np.random.default_rng(3)
     corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * [
-        0.02, 0.03, 0.05]
+        0.02,
+        0.03,
+        0.05,
+    ]
     spec.add_mesh(name="brick", uservert=corners.ravel().tolist())
-    kinds = [("box", [0.02, 0.03, 0.05]), ("capsule", [0.02, 0.05, 0]),
-             ("cylinder", [0.02, 0.05, 0]), ("ellipsoid", [0.02, 0.03, 0.05]), ("mesh", None)]
+    kinds = [
+        ("box", [0.02, 0.03, 0.05]),
+        ("capsule", [0.02, 0.05, 0]),
+        ("cylinder", [0.02, 0.05, 0]),
+        ("ellipsoid", [0.02, 0.03, 0.05]),
+        ("mesh", None),
+    ]
     for i, (kind, size) in enumerate(kinds):
         quat = rng.normal(size=4)
-        body = spec.worldbody.add_body(pos=[i * 0.3, 0.1, -0.2], quat=(quat / np.linalg.norm(
-            quat)).tolist())
+        body = spec.worldbody.add_body(
+            pos=[i * 0.3, 0.1, -0.2], quat=(quat / np.linalg.norm(quat)).tolist()
+        )
         g = body.add_geom(name=kind, type=getattr(mujoco.mjtGeom, f"mjGEOM_{kind.upper()}"))
         if size is None:
             g.meshname = "brick"
@@ -172,12 +186,21 @@ def test_missing_body_geom_actuator_and_unknown_keys_are_refused(tmp_path):
     original = desc.read_text()
     for change, entry, words in [
         (lambda r: r["object"].update(body="rod"), "object.body", "no body named 'rod'"),
-        (lambda r: r["pads"][1].update(geom="pad_middle"), "pads.1.geom|pads\\[1\\].geom",
-         "no geom named 'pad_middle'"),
-        (lambda r: r["grip"][0].update(actuator="squeeze"), r"grip\[0\].actuator",
-         "no actuator named 'squeeze'"),
-        (lambda r: r["pads"][0].update(pairs=["nope"]), r"pads\[0\].pairs\[0\]",
-         "no pair named 'nope'"),
+        (
+            lambda r: r["pads"][1].update(geom="pad_middle"),
+            "pads.1.geom|pads\\[1\\].geom",
+            "no geom named 'pad_middle'",
+        ),
+        (
+            lambda r: r["grip"][0].update(actuator="squeeze"),
+            r"grip\[0\].actuator",
+            "no actuator named 'squeeze'",
+        ),
+        (
+            lambda r: r["pads"][0].update(pairs=["nope"]),
+            r"pads\[0\].pairs\[0\]",
+            "no pair named 'nope'",
+        ),
         (lambda r: r.update(colour="red"), "colour", "unknown key"),
         (lambda r: r["grip"][0].update(share=0.5), "grip", "sum to 1"),
     ]:
@@ -187,7 +210,7 @@ def test_missing_body_geom_actuator_and_unknown_keys_are_refused(tmp_path):
             mm.load_model(scene=str(desc))
         message = str(err.value)
         assert "\n" not in message and message.startswith(f"{desc}: "), message
-        assert re.match(entry, message[len(f"{desc}: "):]), message
+        assert re.match(entry, message[len(f"{desc}: ") :]), message
         assert words in message, message
 
 
@@ -217,15 +240,21 @@ def test_an_actuator_that_cannot_squeeze_is_refused(tmp_path):
     """Negative tendon coefficients: a positive force opens the fingers."""
     desc = _copy_bar(tmp_path)
     for side in ("left", "right"):
-        _edit_xml(tmp_path / "gripper.xml", f'joint="finger_{side}_slide" coef="0.5"',
-                  f'joint="finger_{side}_slide" coef="-0.5"')
+        _edit_xml(
+            tmp_path / "gripper.xml",
+            f'joint="finger_{side}_slide" coef="0.5"',
+            f'joint="finger_{side}_slide" coef="-0.5"',
+        )
     _refused(desc, r"grip\[0\]\.actuator", "actuator 'grip' does not squeeze")
 
 
 def test_condim_1_contacts_are_refused(tmp_path):
     desc = _copy_bar(tmp_path)
-    _edit_xml(tmp_path / "scene.xml", '<pair name="pad_right_bar" geom1="pad_right" geom2="bar" '
-              'condim="3"', '<pair name="pad_right_bar" geom1="pad_right" geom2="bar" condim="1"')
+    _edit_xml(
+        tmp_path / "scene.xml",
+        '<pair name="pad_right_bar" geom1="pad_right" geom2="bar" condim="3"',
+        '<pair name="pad_right_bar" geom1="pad_right" geom2="bar" condim="1"',
+    )
     _refused(desc, r"pads\[1\]\.pairs\[0\]", "condim 1: its contacts carry no friction")
 
 
@@ -233,8 +262,11 @@ def test_a_wrong_force_map_is_refused(tmp_path):
     """A tendon of coefficient 1 per finger puts f_n on each pad: 2 f_n in total."""
     desc = _copy_bar(tmp_path)
     for side in ("left", "right"):
-        _edit_xml(tmp_path / "gripper.xml", f'joint="finger_{side}_slide" coef="0.5"',
-                  f'joint="finger_{side}_slide" coef="1"')
+        _edit_xml(
+            tmp_path / "gripper.xml",
+            f'joint="finger_{side}_slide" coef="0.5"',
+            f'joint="finger_{side}_slide" coef="1"',
+        )
     _refused(desc, "grip", "apply 20 N but the pads press 40")
 
 
@@ -248,24 +280,42 @@ def _renamed_copy(tmp_path):
     for text in texts.values():
         names |= set(re.findall(r'\b(?:name|class|childclass)="([^"]+)"', text))
     mapping = {n: f"q{i}_{n[::-1]}" for i, n in enumerate(sorted(names))}
-    attrs = ("name", "class", "childclass", "joint", "geom1", "geom2", "body", "tendon",
-             "actuator", "target", "material", "texture", "site")
+    attrs = (
+        "name",
+        "class",
+        "childclass",
+        "joint",
+        "geom1",
+        "geom2",
+        "body",
+        "tendon",
+        "actuator",
+        "target",
+        "material",
+        "texture",
+        "site",
+    )
 
     def rename(match):
         return f'{match.group(1)}="{" ".join(mapping.get(t, t) for t in match.group(2).split())}"'
 
     pattern = re.compile(rf'\b({"|".join(attrs)})="([^"]*)"')
     hand = pattern.sub(rename, texts["gripper.xml"])
-    world = pattern.sub(rename, texts["scene.xml"]).replace('file="gripper.xml"',
-                                                            'file="hand.xml"')
+    world = pattern.sub(rename, texts["scene.xml"]).replace('file="gripper.xml"', 'file="hand.xml"')
     (tmp_path / "hand.xml").write_text(hand)
     (tmp_path / "world.xml").write_text(world)
     raw = yaml.safe_load((BAR_FOLDER / "scene.yaml").read_text())
-    raw.update(name="renamed", model="world.xml", keyframe=mapping[raw["keyframe"]],
-               cameras=[mapping[c] for c in raw["cameras"]], mark_site=mapping[raw["mark_site"]])
+    raw.update(
+        name="renamed",
+        model="world.xml",
+        keyframe=mapping[raw["keyframe"]],
+        cameras=[mapping[c] for c in raw["cameras"]],
+        mark_site=mapping[raw["mark_site"]],
+    )
     raw["object"] = {k: mapping[v] for k, v in raw["object"].items()}
-    raw["pads"] = [{"geom": mapping[p["geom"]], "pairs": [mapping[q] for q in p["pairs"]]}
-                   for p in raw["pads"]]
+    raw["pads"] = [
+        {"geom": mapping[p["geom"]], "pairs": [mapping[q] for q in p["pairs"]]} for p in raw["pads"]
+    ]
     raw["grip"] = [{**g, "actuator": mapping[g["actuator"]]} for g in raw["grip"]]
     path = tmp_path / "world.yaml"
     path.write_text(yaml.safe_dump(raw))
@@ -279,8 +329,9 @@ def test_a_renamed_copy_of_the_bar_scene_gives_the_same_results(tmp_path):
     kp, ki = gain_grid([10.0, 100.0], [30.0, 500.0])
     for kind in ("pi", "mpi"):
         ref = simulate(kind, kp, ki, Plant(tau=0.05), duration=1.0)
-        got = simulate(kind, kp, ki, Plant(tau=0.05), duration=1.0,
-                       settings=GripperSettings(scene=str(path)))
+        got = simulate(
+            kind, kp, ki, Plant(tau=0.05), duration=1.0, settings=GripperSettings(scene=str(path))
+        )
         for field in ("mnf", "tsd", "stop_time"):
             np.testing.assert_array_equal(getattr(got, field), getattr(ref, field), field)
         np.testing.assert_array_equal(got.extras["mnf_contact"], ref.extras["mnf_contact"])
@@ -297,8 +348,9 @@ def test_mjcb_callbacks_give_the_loops_results(name, kind, kp, ki):
     """Plain mj_step with the callbacks installed against slipmj's own loop on the same
     scene: the same operations in the same order, so the same numbers (to 1e-12)."""
     settings = GripperSettings(scene=name)
-    cb = ControlCallbacks(PIController([kp], [ki], monotonic=kind == "mpi"), Plant(),
-                          duration=1.0, settings=settings)
+    cb = ControlCallbacks(
+        PIController([kp], [ki], monotonic=kind == "mpi"), Plant(), duration=1.0, settings=settings
+    )
     with cb.installed():
         for _ in range(1000):
             mujoco.mj_step(cb.model, cb.data)
@@ -336,8 +388,13 @@ def test_experiment_files_take_scene_and_gripper_keys_into_the_chunk_keys(tmp_pa
     from slipmj.errors import ConfigError
     from slipmj.experiments import runner, schema
 
-    base = {"name": "s", "backend": "mujoco", "controller": "pi", "duration": 0.01,
-            "sweep": {"kp": [10.0], "ki": [30.0]}}
+    base = {
+        "name": "s",
+        "backend": "mujoco",
+        "controller": "pi",
+        "duration": 0.01,
+        "sweep": {"kp": [10.0], "ki": [30.0]},
+    }
     plain = schema.from_mapping(base)
     jaws = schema.from_mapping({**base, "scene": "jaws"})
     light = schema.from_mapping({**base, "gripper": {"finger_mass": 0.01}})
@@ -348,9 +405,11 @@ def test_experiment_files_take_scene_and_gripper_keys_into_the_chunk_keys(tmp_pa
     keys["jaws"] = runner.plan(jaws)[0].key
     keys["light"] = runner.plan(light)[0].key
     assert len(set(keys.values())) == 3
-    for bad, key in [({**base, "backend": "1d", "scene": "jaws"}, "scene"),
-                     ({**base, "gripper": {"finger_mas": 0.01}}, "gripper.finger_mas"),
-                     ({**base, "scene": "nowhere"}, "scene")]:
+    for bad, key in [
+        ({**base, "backend": "1d", "scene": "jaws"}, "scene"),
+        ({**base, "gripper": {"finger_mas": 0.01}}, "gripper.finger_mas"),
+        ({**base, "scene": "nowhere"}, "scene"),
+    ]:
         with pytest.raises(ConfigError) as err:
             schema.from_mapping(bad).gripper_settings()
         assert f": {key}" in str(err.value) and "\n" not in str(err.value)
@@ -364,8 +423,27 @@ def test_command_line_lists_and_takes_scenes(capsys):
     assert main(["scenes"]) == 0
     lines = capsys.readouterr().out.strip().splitlines()
     assert [line.split()[0] for line in lines] == list(sc.shipped())
-    assert main(["simulate", "--backend", "mujoco", "--scene", "jaws", "--controller", "mpi",
-                 "--kp", "20", "--ki", "30", "--duration", "0.5", "--json"]) == 0
+    assert (
+        main(
+            [
+                "simulate",
+                "--backend",
+                "mujoco",
+                "--scene",
+                "jaws",
+                "--controller",
+                "mpi",
+                "--kp",
+                "20",
+                "--ki",
+                "30",
+                "--duration",
+                "0.5",
+                "--json",
+            ]
+        )
+        == 0
+    )
     out = json.loads(capsys.readouterr().out)
     assert out["gripper"]["scene"] == "jaws"
     assert out["tsd"] == pytest.approx(0.119332, rel=1e-4)  # the exact model's 0.119332 m

@@ -35,10 +35,15 @@ def test_a_user_pi_agrees_between_the_two_models():
     np.testing.assert_allclose(mj.mnf, one_d.mnf, rtol=2e-3)
 
 
-@pytest.mark.parametrize("plant", [Plant(friction="stribeck", v_stribeck=0.1),
-                                   Plant(friction="stribeck", v_stribeck=0.01, viscous=1.0),
-                                   Plant(viscous=2.0)],
-                         ids=["stribeck 10 cm/s", "stribeck 1 cm/s + viscous", "viscous"])
+@pytest.mark.parametrize(
+    "plant",
+    [
+        Plant(friction="stribeck", v_stribeck=0.1),
+        Plant(friction="stribeck", v_stribeck=0.01, viscous=1.0),
+        Plant(viscous=2.0),
+    ],
+    ids=["stribeck 10 cm/s", "stribeck 1 cm/s + viscous", "viscous"],
+)
 def test_friction_laws_agree_with_the_1d_integrator(plant):
     """The contacts' coefficient follows the law each step (measured: TSD within 3e-4,
     MNF within 5e-5, stops within 0.1 ms on this grid)."""

@@ -58,8 +58,9 @@ def test_expm_of_the_solvers_kinds_of_mode():
 def test_matvec_is_the_product_of_each_pair():
     rng = np.random.default_rng(2)
     A, y = rng.standard_normal((7, 8, 5)), rng.standard_normal((7, 5))
-    np.testing.assert_allclose(matvec(A, y), np.stack([a @ v for a, v in zip(A, y)]),
-                               rtol=1e-15, atol=1e-15)
+    np.testing.assert_allclose(
+        matvec(A, y), np.stack([a @ v for a, v in zip(A, y)]), rtol=1e-15, atol=1e-15
+    )
 
 
 @pytest.mark.parametrize("d", [1, 2, 3, 4])
@@ -94,5 +95,6 @@ def test_balance_is_a_power_of_two_similarity_that_evens_rows_and_columns():
     for i in (0, 1, 2):
         ratio = off[:, i, :].sum(axis=1) / off[:, :, i].sum(axis=1)
         assert np.all((ratio > 1 / 8) & (ratio < 8)), ratio
-    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(B)),
-                               np.sort_complex(np.linalg.eigvals(M)), rtol=1e-9)
+    np.testing.assert_allclose(
+        np.sort_complex(np.linalg.eigvals(B)), np.sort_complex(np.linalg.eigvals(M)), rtol=1e-9
+    )

@@ -22,9 +22,19 @@ def _oscillator(w, zeta=0.0, a=0.0):
 def _walk(M, y0, L, C, strict=False, force=None, monitor=False):
     n, E = C.shape[:2]
     force = np.zeros((n, 3)) if force is None else force
-    return walk(M, y0, L, C, active=np.ones((n, E), bool), strict=np.full((n, E), strict),
-                at_zero=np.zeros((n, E), bool), force=force, monitor=np.full(n, monitor),
-                scale=np.ones((n, 3)), rate=rate_bound(M[:, :2, :2]))
+    return walk(
+        M,
+        y0,
+        L,
+        C,
+        active=np.ones((n, E), bool),
+        strict=np.full((n, E), strict),
+        at_zero=np.zeros((n, E), bool),
+        force=force,
+        monitor=np.full(n, monitor),
+        scale=np.ones((n, 3)),
+        rate=rate_bound(M[:, :2, :2]),
+    )
 
 
 def _start(n, v0=1.0):
@@ -69,8 +79,9 @@ def test_a_dip_between_sub_step_ends_is_not_missed():
     ev, t, y, _ = _walk(_oscillator(W), _start(n), L, C)
     np.testing.assert_array_equal(ev, -1)
     np.testing.assert_array_equal(t, L)
-    np.testing.assert_allclose(y[:, :2], np.stack([np.sin(W * L) / W, np.cos(W * L)], 1),
-                               rtol=0, atol=1e-12)
+    np.testing.assert_allclose(
+        y[:, :2], np.stack([np.sin(W * L) / W, np.cos(W * L)], 1), rtol=0, atol=1e-12
+    )
 
 
 def test_damped_oscillator_stops_at_its_closed_form_time_and_keeps_the_maximum():

@@ -37,8 +37,7 @@ def test_a_certified_sign_holds_and_an_uncertified_one_fails():
     w = np.full(6, 10.0)
     A = _damped(w, 2.0)
     # slow mode (lam = -w (2 - sqrt 3)) dominates x when v0 is small against x0
-    z = np.array([[1.0, 0.0], [1.0, -2.0], [1.0, -30.0], [1.0, -37.0], [1.0, -200.0],
-                  [-1.0, 1.0]])
+    z = np.array([[1.0, 0.0], [1.0, -2.0], [1.0, -30.0], [1.0, -37.0], [1.0, -200.0], [-1.0, 1.0]])
     c = np.tile([1.0, 0.0], (6, 1))
     modes = Modes(A)
     rows = np.arange(6)
@@ -92,12 +91,19 @@ def test_the_walkers_early_end_changes_nothing():
         asked.append(rows.size)
         modes.ensure(rows)
         z = y[:, :2]
-        return (modes.stays_positive(rows, C[rows, 0, :2], C[rows, 0, 2], z)
-                & modes.keeps_sign(rows, np.einsum("nd,nde->ne", force, M)[rows, :2], z))
+        return modes.stays_positive(rows, C[rows, 0, :2], C[rows, 0, 2], z) & modes.keeps_sign(
+            rows, np.einsum("nd,nde->ne", force, M)[rows, :2], z
+        )
 
-    common = dict(active=np.ones((n, 1), bool), strict=np.zeros((n, 1), bool),
-                  at_zero=np.zeros((n, 1), bool), force=force, monitor=np.ones(n, bool),
-                  scale=np.ones((n, 3)), rate=rate_bound(M[:, :2, :2]))
+    common = dict(
+        active=np.ones((n, 1), bool),
+        strict=np.zeros((n, 1), bool),
+        at_zero=np.zeros((n, 1), bool),
+        force=force,
+        monitor=np.ones(n, bool),
+        scale=np.ones((n, 3)),
+        rate=rate_bound(M[:, :2, :2]),
+    )
     full = walk(M, y0, L, C, **common)
     early = walk(M, y0, L, C, tail=tail, **common)
     assert asked and sum(asked) >= n  # the certificate was asked and ended the walks

@@ -48,11 +48,14 @@ def _agree(exact, numeric, *, rel=1e-4, stop_abs=1e-4):
 # -- the values quoted in issue 9 and FACTS.md ------------------------------------------------
 
 
-@pytest.mark.parametrize("start, values", [
-    # (K_P, K_I, MNF, its last quoted digit, TSD, its last quoted digit)
-    ("zero", [(30, 300, 58.0, 0.1, 0.129, 1e-3), (100, 500, 116, 1, 0.056, 1e-3)]),
-    ("command", [(30, 300, 30.0, 0.1, 0.0447, 1e-4), (100, 500, 100, 1, 0.0083, 1e-4)]),
-])
+@pytest.mark.parametrize(
+    "start, values",
+    [
+        # (K_P, K_I, MNF, its last quoted digit, TSD, its last quoted digit)
+        ("zero", [(30, 300, 58.0, 0.1, 0.129, 1e-3), (100, 500, 116, 1, 0.056, 1e-3)]),
+        ("command", [(30, 300, 30.0, 0.1, 0.0447, 1e-4), (100, 500, 100, 1, 0.0083, 1e-4)]),
+    ],
+)
 def test_issue9_values_for_tau_0_1(start, values):
     """T_act = 0.1 s, MPI: from zero force 58.0 N / 0.129 m and 116 N / 0.056 m; charged
     with the first command 30.0 N / 0.0447 m and 100 N / 0.0083 m (to the quoted digits)."""
@@ -66,9 +69,10 @@ def test_issue9_values_for_tau_0_1(start, values):
     _agree(piecewise_exact.solve("mpi", kp, ki, plant, 3.0), q, rel=1e-6, stop_abs=1e-7)
 
 
-@pytest.mark.parametrize("kind, kp, ki, mnf, tsd, stop",
-                         [("pi", 10, 30, 17.1926, 0.48069, 0.9139),
-                          ("mpi", 20, 30, 20.0, 0.119332, 0.238663)])
+@pytest.mark.parametrize(
+    "kind, kp, ki, mnf, tsd, stop",
+    [("pi", 10, 30, 17.1926, 0.48069, 0.9139), ("mpi", 20, 30, 20.0, 0.119332, 0.238663)],
+)
 def test_checked_values_of_facts(kind, kp, ki, mnf, tsd, stop):
     """FACTS.md's values of the exact 1-D model hold for this solver too."""
     r = piecewise_exact.solve(kind, kp, ki)
@@ -81,8 +85,11 @@ def test_checked_values_of_facts(kind, kp, ki, mnf, tsd, stop):
 
 
 @pytest.mark.parametrize("kind, stride", [("mpi", 3), ("pi", 7)])
-@pytest.mark.parametrize("plant", [NOMINAL, Plant(v0=3.0), Plant(mass=0.8, disturbance=2.0)],
-                         ids=["nominal", "v0 3", "m 0.8 + 2 N"])
+@pytest.mark.parametrize(
+    "plant",
+    [NOMINAL, Plant(v0=3.0), Plant(mass=0.8, disturbance=2.0)],
+    ids=["nominal", "v0 3", "m 0.8 + 2 N"],
+)
 def test_agrees_with_the_closed_form(kind, stride, plant):
     """No lag, no noise: the same numbers to ~1e-12 (a third of the paper grid for MPI)."""
     kp, ki = (g[::stride] for g in paper_grid())
@@ -119,9 +126,15 @@ def test_agrees_with_the_integrator(kind, label):
     _agree(exact, numeric)
 
 
-@pytest.mark.parametrize("plant", [Plant(tau=0.05, lag_start="command"), Plant(tau=0.1),
-                                   Plant(tau=0.05, noise_psd=1e-4, noise_dt=0.02, seed=2)],
-                         ids=["charged lag", "lag from zero", "lag + noise"])
+@pytest.mark.parametrize(
+    "plant",
+    [
+        Plant(tau=0.05, lag_start="command"),
+        Plant(tau=0.1),
+        Plant(tau=0.05, noise_psd=1e-4, noise_dt=0.02, seed=2),
+    ],
+    ids=["charged lag", "lag from zero", "lag + noise"],
+)
 def test_mnf_is_the_maximum_of_the_force(plant):
     """PI's force has interior maxima: MNF is the largest, not a sub-step sample of it.
 
@@ -153,8 +166,16 @@ def test_integrator_converges_to_it_from_zero_force():
 def test_time_series_with_lag_follow_the_integrator():
     """Dense output with lag and noise: v, slip and f_n at the integrator's samples."""
     plant = Plant(tau=0.05, noise_psd=1e-4, noise_dt=0.02, seed=1)
-    q = integrator.simulate("mpi", [20.0, 70.0], [50.0, 400.0], plant, duration=0.6, dt=2.5e-4,
-                            record=True, record_dt=1e-3)
+    q = integrator.simulate(
+        "mpi",
+        [20.0, 70.0],
+        [50.0, 400.0],
+        plant,
+        duration=0.6,
+        dt=2.5e-4,
+        record=True,
+        record_dt=1e-3,
+    )
     r = piecewise_exact.solve("mpi", [20.0, 70.0], [50.0, 400.0], plant, 0.6, t_eval=q.t)
     assert r.normal_force[:, 0].tolist() == [0.0, 0.0]  # lag_start zero
     for key, scale in (("velocity", 1.0), ("slip", 0.1), ("normal_force", 50.0)):
@@ -190,6 +211,7 @@ def designed_noise(monkeypatch):
         _Designed.samples_to_use = samples
         for module in (piecewise_exact, integrator):
             monkeypatch.setattr(module, "BandLimitedWhiteNoise", _Designed)
+
     return use
 
 
@@ -201,8 +223,12 @@ def test_noise_jumps_inside_a_sliding_interval(designed_noise):
     kp, ki = np.array([15.0, 40.0, 80.0, 20.0]), np.array([40.0, 120.0, 450.0, 300.0])
     for kind in ("mpi", "pi"):
         exact = piecewise_exact.solve(kind, kp, ki, plant, duration=1.2)
-        _agree(exact, integrator.simulate(kind, kp, ki, plant, duration=1.2, dt=2e-4), rel=1e-5,
-               stop_abs=1e-6)
+        _agree(
+            exact,
+            integrator.simulate(kind, kp, ki, plant, duration=1.2, dt=2e-4),
+            rel=1e-5,
+            stop_abs=1e-6,
+        )
     # MPI 15/40 tracks its rising PI output: at t = 0.02 s the force jumps by K_P * 0.15
     r = piecewise_exact.solve("mpi", 15.0, 40.0, plant, duration=0.03, t_eval=[0.0199, 0.02])
     f_before, f_after = r.normal_force[0]
@@ -215,8 +241,9 @@ def test_noise_jump_breaks_a_stuck_body_loose(designed_noise):
     # PI 10/30 stops at 0.914 s without noise; w = 0 until 1.0 s, then -0.5 m/s for 0.1 s
     designed_noise([0.0] * 10 + [-0.5] + [0.0] * 10)
     plant = Plant(noise_psd=1.0, noise_dt=0.1)
-    exact = piecewise_exact.solve("pi", 10.0, 30.0, plant, duration=1.6,
-                                  t_eval=[0.99, 0.9999, 1.0, 1.001, 1.01])
+    exact = piecewise_exact.solve(
+        "pi", 10.0, 30.0, plant, duration=1.6, t_eval=[0.99, 0.9999, 1.0, 1.001, 1.01]
+    )
     v = exact.velocity[0]
     assert v[0] == 0 and v[1] == 0 and v[2] == 0 and v[3] > 0 and v[4] > v[3]
     assert 1.0 < exact.stop_time[0] < 1.6  # stuck again, later
@@ -250,14 +277,20 @@ def test_noise_after_an_mpi_stop_raises_the_held_force(designed_noise):
 
 def test_upward_disturbance_and_start_from_rest():
     """|f_d| > m g upwards: stops, cannot hold, slides up; v0 = 0: slides off at once."""
-    cases = [(Plant(disturbance=-2 * 9.81), "pi", [20.0, 30.0], [0.0, 50.0]),
-             (Plant(v0=0.0), "mpi", [30.0, 80.0], [100.0, 400.0]),
-             (Plant(v0=0.0, tau=0.05, lag_start="command"), "pi", [30.0], [100.0]),
-             (Plant(v0=0.0, gravity=0.0), "mpi", [30.0], [100.0])]
+    cases = [
+        (Plant(disturbance=-2 * 9.81), "pi", [20.0, 30.0], [0.0, 50.0]),
+        (Plant(v0=0.0), "mpi", [30.0, 80.0], [100.0, 400.0]),
+        (Plant(v0=0.0, tau=0.05, lag_start="command"), "pi", [30.0], [100.0]),
+        (Plant(v0=0.0, gravity=0.0), "mpi", [30.0], [100.0]),
+    ]
     for plant, kind, kp, ki in cases:
         exact = piecewise_exact.solve(kind, kp, ki, plant, duration=1.5)
-        _agree(exact, integrator.simulate(kind, kp, ki, plant, duration=1.5, dt=2.5e-4),
-               rel=1e-6, stop_abs=1e-6)
+        _agree(
+            exact,
+            integrator.simulate(kind, kp, ki, plant, duration=1.5, dt=2.5e-4),
+            rel=1e-6,
+            stop_abs=1e-6,
+        )
     r = piecewise_exact.solve("mpi", 30.0, 100.0, Plant(v0=0.0, gravity=0.0), duration=2.0)
     assert r.tsd[0] == 0.0 and r.stop_time[0] == 0.0
 
@@ -286,8 +319,12 @@ def test_a_sweep_equals_its_runs_one_by_one():
 
 
 def test_backends_pick_the_exact_solvers():
-    picks = {Plant(): "closed-form", Plant(tau=0.05): "piecewise-exact",
-             Plant(noise_psd=1e-5): "piecewise-exact", Plant(disturbance=-20.0): "piecewise-exact"}
+    picks = {
+        Plant(): "closed-form",
+        Plant(tau=0.05): "piecewise-exact",
+        Plant(noise_psd=1e-5): "piecewise-exact",
+        Plant(disturbance=-20.0): "piecewise-exact",
+    }
     for plant, method in picks.items():
         assert backends.simulate("1d", "mpi", 20.0, 30.0, plant, 1.0).method == method
     r = backends.simulate("1d", "mpi", 20.0, 30.0, Plant(tau=0.05), 1.0, method="integrator")

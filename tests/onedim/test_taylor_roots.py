@@ -39,8 +39,9 @@ def test_crossing_finds_the_first_root_to_round_off():
     a = np.stack([6 * r, r - 6, -(r + 1), np.ones_like(r)], axis=1)
     s = np.linspace(0, 1, 7)
     for row, root in zip(a, r):  # the coefficients are the product above
-        np.testing.assert_allclose(np.polyval(row[::-1], s), (root - s) * (s + 2) * (3 - s),
-                                   rtol=0, atol=1e-14)
+        np.testing.assert_allclose(
+            np.polyval(row[::-1], s), (root - s) * (s + 2) * (3 - s), rtol=0, atol=1e-14
+        )
     zero, one = np.zeros(5), np.ones(5)
     for strict in (False, True):
         got = crossing(a, zero, one, strict)

@@ -39,11 +39,14 @@ def run(capsys, *argv) -> tuple[int, str]:
 # -- only regular files, of a bounded size ------------------------------------------------
 
 
-@pytest.mark.parametrize(("make", "kind"), [
-    (lambda tmp: Path("/dev/zero"), "a character device"),
-    (lambda tmp: tmp, "a directory"),
-    (lambda tmp: (os.mkfifo(tmp / "fifo"), tmp / "fifo")[1], "a FIFO"),
-])
+@pytest.mark.parametrize(
+    ("make", "kind"),
+    [
+        (lambda tmp: Path("/dev/zero"), "a character device"),
+        (lambda tmp: tmp, "a directory"),
+        (lambda tmp: (os.mkfifo(tmp / "fifo"), tmp / "fifo")[1], "a FIFO"),
+    ],
+)
 def test_only_regular_files_are_read(tmp_path, capsys, make, kind):
     # A FIFO without a writer would block open() and /dev/zero would be read for ever:
     # both must be refused at once, by what they are.
@@ -90,8 +93,10 @@ def _bomb(levels: int, width: int = 10) -> str:
 
 def test_an_alias_bomb_in_params_is_refused_before_it_expands(tmp_path, capsys):
     f = tmp_path / "bomb.yaml"
-    f.write_text(f"name: bomb\ncontroller: {EXPERIMENTS.parent}/examples/user_pi.py:UserPI\n"
-                 f"sweep: {{kp: [10], ki: [30]}}\nparams:\n{_bomb(9)}")
+    f.write_text(
+        f"name: bomb\ncontroller: {EXPERIMENTS.parent}/examples/user_pi.py:UserPI\n"
+        f"sweep: {{kp: [10], ki: [30]}}\nparams:\n{_bomb(9)}"
+    )
     status, err = run(capsys, f, "--out", tmp_path / "out")
     assert status == 2 and "aliases expand to more than" in err, err
 
@@ -123,8 +128,11 @@ def test_the_alias_budget_counts_expanded_nodes():
 @pytest.mark.parametrize("style", ["flow", "block"])
 def test_deep_nesting_is_one_line_not_a_recursion_error(tmp_path, capsys, style):
     depth = 5000 if style == "flow" else 300
-    body = ("x: " + "[" * depth + "]" * depth + "\n" if style == "flow" else
-            "".join(" " * i + f"k{i}:\n" for i in range(depth)) + " " * depth + "1\n")
+    body = (
+        "x: " + "[" * depth + "]" * depth + "\n"
+        if style == "flow"
+        else "".join(" " * i + f"k{i}:\n" for i in range(depth)) + " " * depth + "1\n"
+    )
     f = tmp_path / "deep.yaml"
     f.write_text("name: deep\n" + body)
     status, err = run(capsys, f, "--out", tmp_path / "out")
@@ -139,12 +147,18 @@ def test_nesting_up_to_the_limit_is_read():
     assert got == 1
 
 
-@pytest.mark.parametrize(("text", "key", "line"), [
-    ("name: a\nname: b\ncontroller: pi\nsweep: {kp: [10], ki: [30]}\n", "'name'", 2),
-    ("name: a\ncontroller: pi\nsweep: {kp: [10], ki: [30], kp: [20]}\n", "'kp'", 3),
-    ("name: a\ncontroller: pi\nsweep: {kp: [10], ki: [30]}\nplant:\n  mass: 1\n  mass: 2\n",
-     "'mass'", 6),
-])
+@pytest.mark.parametrize(
+    ("text", "key", "line"),
+    [
+        ("name: a\nname: b\ncontroller: pi\nsweep: {kp: [10], ki: [30]}\n", "'name'", 2),
+        ("name: a\ncontroller: pi\nsweep: {kp: [10], ki: [30], kp: [20]}\n", "'kp'", 3),
+        (
+            "name: a\ncontroller: pi\nsweep: {kp: [10], ki: [30]}\nplant:\n  mass: 1\n  mass: 2\n",
+            "'mass'",
+            6,
+        ),
+    ],
+)
 def test_a_duplicate_key_is_refused_not_taken_silently(tmp_path, capsys, text, key, line):
     f = tmp_path / "dup.yaml"
     f.write_text(text)
@@ -155,8 +169,9 @@ def test_a_duplicate_key_is_refused_not_taken_silently(tmp_path, capsys, text, k
 # -- integers past every limit ---------------------------------------------------------------
 
 
-@pytest.mark.parametrize("value", ["99999999999999999999999999", "9223372036854775808",
-                                   "-9223372036854775809"])
+@pytest.mark.parametrize(
+    "value", ["99999999999999999999999999", "9223372036854775808", "-9223372036854775809"]
+)
 @pytest.mark.parametrize("key", ["sweep.kp.num", "sweep.ki.num", "chunk_size", "plant.seed"])
 def test_integers_past_64_bits_are_refused(tmp_path, capsys, no_grid, key, value):
     status, err = run(capsys, FIG08, "--set", f"{key}={value}", "--out", tmp_path / "o")
@@ -173,6 +188,7 @@ def test_integers_past_64_bits_in_a_file_name_the_line(tmp_path, capsys):
 @pytest.fixture
 def no_grid(monkeypatch):
     """Fails the test if a gain axis is made: the refusal must come first."""
+
     def refuse(*args, **kwargs):
         raise AssertionError("a gain axis was made before the refusal")
 
@@ -180,26 +196,45 @@ def no_grid(monkeypatch):
 
 
 @pytest.mark.parametrize("value", [10_000_000_000, schema.MAX_AXIS_GAINS + 1, 2**63 - 1])
-def test_a_gain_axis_past_its_limit_is_refused_before_it_is_made(tmp_path, capsys, no_grid,
-                                                                  value):
+def test_a_gain_axis_past_its_limit_is_refused_before_it_is_made(tmp_path, capsys, no_grid, value):
     status, err = run(capsys, FIG08, "--set", f"sweep.ki.num={value}", "--out", tmp_path / "o")
     assert status == 2, err
     assert f"sweep.ki.num: expected at most {schema.MAX_AXIS_GAINS:,}, got {value}" in err
 
 
 def test_a_grid_within_the_axis_limit_gets_the_estimate_s_refusal(tmp_path, capsys):
-    status = main(["run", str(FIG08), "--set", f"sweep.kp.num={schema.MAX_AXIS_GAINS}",
-                   "--out", str(tmp_path / "o")])
+    status = main(
+        [
+            "run",
+            str(FIG08),
+            "--set",
+            f"sweep.kp.num={schema.MAX_AXIS_GAINS}",
+            "--out",
+            str(tmp_path / "o"),
+        ]
+    )
     err = error_line(capsys)
     n = schema.MAX_AXIS_GAINS * 491 * 2
     assert status == 2 and f"= {n:,} simulations" in err and "--force runs it" in err, err
 
 
 def test_an_alias_bomb_in_a_param_option_is_refused(capsys):
-    value = "[" + ", ".join(f"&l{i} [" + ", ".join([f"*l{i - 1}" if i else "1"] * 10) + "]"
-                            for i in range(8)) + "]"
-    status = main(["simulate", "--controller",
-                   f"{EXPERIMENTS.parent}/examples/user_pi.py:UserPI", "--param", f"x={value}"])
+    value = (
+        "["
+        + ", ".join(
+            f"&l{i} [" + ", ".join([f"*l{i - 1}" if i else "1"] * 10) + "]" for i in range(8)
+        )
+        + "]"
+    )
+    status = main(
+        [
+            "simulate",
+            "--controller",
+            f"{EXPERIMENTS.parent}/examples/user_pi.py:UserPI",
+            "--param",
+            f"x={value}",
+        ]
+    )
     err = error_line(capsys, "simulate")
     assert status == 2 and "--param: x: " in err and "aliases expand" in err, err
 
@@ -211,11 +246,14 @@ def test_more_local_workers_than_the_machine_can_hold_are_refused(tmp_path, caps
     assert status == 2 and "workers: expected a number from 1 to" in err, err
 
 
-@pytest.mark.parametrize(("text", "words"), [
-    (None, "a character device, expected a YAML scene description"),
-    ("name: a\nname: b\n", "line 2, column 1: duplicate key 'name'"),
-    (_bomb(8), "aliases expand to more than"),
-])
+@pytest.mark.parametrize(
+    ("text", "words"),
+    [
+        (None, "a character device, expected a YAML scene description"),
+        ("name: a\nname: b\n", "line 2, column 1: duplicate key 'name'"),
+        (_bomb(8), "aliases expand to more than"),
+    ],
+)
 def test_a_scene_description_is_read_with_the_same_bounds(tmp_path, capsys, text, words):
     pytest.importorskip("mujoco")
     path = Path("/dev/zero") if text is None else tmp_path / "scene.yaml"

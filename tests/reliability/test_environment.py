@@ -19,30 +19,51 @@ def slipmj(*args, env: dict, as_plain_user: bool = False, timeout: float = 300):
     """``python -m slipmj ARGS`` in a child with ``env`` added (MuJoCo reads MUJOCO_GL
     once per process, so each case needs its own)."""
     preexec = _drop_root_override if as_plain_user and os.geteuid() == 0 else None
-    done = subprocess.run([sys.executable, "-m", "slipmj", *map(str, args)],
-                          env=slipmj_env(**env), capture_output=True, text=True,
-                          timeout=timeout, preexec_fn=preexec)
+    done = subprocess.run(
+        [sys.executable, "-m", "slipmj", *map(str, args)],
+        env=slipmj_env(**env),
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        preexec_fn=preexec,
+    )
     if preexec is not None and done.returncode == 99:
         pytest.skip("cannot drop root's permission override here")
     return done
 
 
 def test_a_bogus_mujoco_gl_does_not_stop_a_mujoco_simulation():
-    done = slipmj("simulate", "--backend", "mujoco", "--duration", "0.05", "--json",
-                  env={"MUJOCO_GL": "bogus"})
+    done = slipmj(
+        "simulate",
+        "--backend",
+        "mujoco",
+        "--duration",
+        "0.05",
+        "--json",
+        env={"MUJOCO_GL": "bogus"},
+    )
     assert done.returncode == 0 and done.stderr == "", done.stderr
     # the same run as with a valid value: MUJOCO_GL only picks the GL library
-    ref = slipmj("simulate", "--backend", "mujoco", "--duration", "0.05", "--json",
-                 env={"MUJOCO_GL": "disable"})
+    ref = slipmj(
+        "simulate",
+        "--backend",
+        "mujoco",
+        "--duration",
+        "0.05",
+        "--json",
+        env={"MUJOCO_GL": "disable"},
+    )
     assert json.loads(done.stdout)["mnf"] == json.loads(ref.stdout)["mnf"]
 
 
 def test_a_bogus_mujoco_gl_stops_a_render_in_one_line(tmp_path):
-    done = slipmj("render", "--out", tmp_path / "x.png", "--duration", "0.05",
-                  env={"MUJOCO_GL": "bogus"})
+    done = slipmj(
+        "render", "--out", tmp_path / "x.png", "--duration", "0.05", env={"MUJOCO_GL": "bogus"}
+    )
     assert done.returncode == 2 and done.stdout == "" and done.stderr.count("\n") == 1
-    assert done.stderr.startswith("slipmj render: error: MUJOCO_GL='bogus' is not a GL "
-                                  "library MuJoCo knows"), done.stderr
+    assert done.stderr.startswith(
+        "slipmj render: error: MUJOCO_GL='bogus' is not a GL library MuJoCo knows"
+    ), done.stderr
     assert not (tmp_path / "x.png").exists()
 
 
@@ -51,8 +72,15 @@ def test_an_unwritable_matplotlib_folder_gives_no_raw_lines(tmp_path):
     locked.mkdir()
     make_read_only(locked)
     try:
-        done = slipmj("simulate", "--duration", "0.05", "--plot", tmp_path / "p.png",
-                      env={"MPLCONFIGDIR": str(locked / "mpl")}, as_plain_user=True)
+        done = slipmj(
+            "simulate",
+            "--duration",
+            "0.05",
+            "--plot",
+            tmp_path / "p.png",
+            env={"MPLCONFIGDIR": str(locked / "mpl")},
+            as_plain_user=True,
+        )
     finally:
         make_writable(locked)
     assert done.returncode == 0 and done.stderr == "", done.stderr

@@ -62,12 +62,28 @@ def bad(tmp_path):
         path = tmp_path / "bad.py"
         path.write_text(BAD.format(top=top))
         return f"{path}:Bad"
+
     return make
 
 
 def simulate(capsys, name, *extra, backend="1d"):
-    status = main(["simulate", "--backend", backend, "--duration", "0.02", "--kp", "10",
-                   "--ki", "0", "--controller", name, "--json", *extra])
+    status = main(
+        [
+            "simulate",
+            "--backend",
+            backend,
+            "--duration",
+            "0.02",
+            "--kp",
+            "10",
+            "--ki",
+            "0",
+            "--controller",
+            name,
+            "--json",
+            *extra,
+        ]
+    )
     out, err = capsys.readouterr()
     return status, out, err
 
@@ -82,8 +98,9 @@ def one_error_line(err: str, command: str = "simulate") -> str:
 @pytest.mark.parametrize("backend", ["1d", "mujoco"])
 @pytest.mark.parametrize("where", ["__init__", "reset", "step"])
 def test_what_a_controller_prints_goes_to_stderr(bad, capsys, backend, where):
-    status, out, err = simulate(capsys, bad(), "--param", f"where={where}",
-                                "--param", "what=print", backend=backend)
+    status, out, err = simulate(
+        capsys, bad(), "--param", f"where={where}", "--param", "what=print", backend=backend
+    )
     assert status == 0, err
     result = json.loads(out)  # stdout is the JSON document and nothing else
     assert "NOISE" not in out and f"NOISE from {where}" in err and "more NOISE" in err
@@ -109,28 +126,36 @@ def test_printing_at_import_goes_to_stderr(bad, capsys):
 
 @pytest.mark.parametrize("backend", ["1d", "mujoco"])
 @pytest.mark.parametrize("where", ["__init__", "reset", "step"])
-@pytest.mark.parametrize(("what", "words"), [
-    ("exit", "called sys.exit(0)"),
-    ("systemexit", "called sys.exit(0)"),
-    ("exit3", "called sys.exit(3)"),
-    ("raise", "raised ValueError: boom second line"),
-])
-def test_exits_and_exceptions_are_one_line_naming_class_and_method(bad, capsys, backend,
-                                                                    where, what, words):
+@pytest.mark.parametrize(
+    ("what", "words"),
+    [
+        ("exit", "called sys.exit(0)"),
+        ("systemexit", "called sys.exit(0)"),
+        ("exit3", "called sys.exit(3)"),
+        ("raise", "raised ValueError: boom second line"),
+    ],
+)
+def test_exits_and_exceptions_are_one_line_naming_class_and_method(
+    bad, capsys, backend, where, what, words
+):
     name = bad()
-    status, out, err = simulate(capsys, name, "--param", f"where={where}",
-                                "--param", f"what={what}", backend=backend)
+    status, out, err = simulate(
+        capsys, name, "--param", f"where={where}", "--param", f"what={what}", backend=backend
+    )
     line = one_error_line(err)
     assert status == 2 and out == "", (out, err)
     assert f"controller: {name}: {where} {words}" in line, line
 
 
-@pytest.mark.parametrize(("top", "words"), [
-    ("sys.exit(0)", "cannot be loaded (it calls sys.exit(0))"),
-    ("raise SystemExit(0)", "cannot be loaded (it calls sys.exit(0))"),
-    ("raise RuntimeError('at import')", "cannot be loaded (RuntimeError: at import)"),
-    ("import no_such_module_slipmj", "cannot be loaded (ModuleNotFoundError: No module named"),
-])
+@pytest.mark.parametrize(
+    ("top", "words"),
+    [
+        ("sys.exit(0)", "cannot be loaded (it calls sys.exit(0))"),
+        ("raise SystemExit(0)", "cannot be loaded (it calls sys.exit(0))"),
+        ("raise RuntimeError('at import')", "cannot be loaded (RuntimeError: at import)"),
+        ("import no_such_module_slipmj", "cannot be loaded (ModuleNotFoundError: No module named"),
+    ],
+)
 def test_a_file_that_exits_or_raises_at_import_is_one_line(bad, capsys, top, words):
     name = bad(top=top)
     status, out, err = simulate(capsys, name)
@@ -141,8 +166,10 @@ def test_a_file_that_exits_or_raises_at_import_is_one_line(bad, capsys, top, wor
 def test_in_a_sweep_the_error_names_the_class_and_method(bad, tmp_path, capsys):
     name = bad()
     exp = tmp_path / "exp.yaml"
-    exp.write_text(f"name: bad\ncontroller: {name}\nparams: {{where: step, what: raise}}\n"
-                   "duration: 0.02\nsweep: {kp: [10, 20], ki: [0]}\n")
+    exp.write_text(
+        f"name: bad\ncontroller: {name}\nparams: {{where: step, what: raise}}\n"
+        "duration: 0.02\nsweep: {kp: [10, 20], ki: [0]}\n"
+    )
     status = main(["run", str(exp), "--out", str(tmp_path / "run"), "--quiet"])
     out, err = capsys.readouterr()
     line = one_error_line(err, "run")
@@ -152,8 +179,17 @@ def test_in_a_sweep_the_error_names_the_class_and_method(bad, tmp_path, capsys):
 @pytest.mark.parametrize("how", ["flag", "flag after the command", "environment"])
 def test_debug_shows_the_traceback_then_the_line(bad, capsys, monkeypatch, how):
     name = bad()
-    argv = ["simulate", "--duration", "0.02", "--controller", name,
-            "--param", "where=step", "--param", "what=raise"]
+    argv = [
+        "simulate",
+        "--duration",
+        "0.02",
+        "--controller",
+        name,
+        "--param",
+        "where=step",
+        "--param",
+        "what=raise",
+    ]
     if how == "flag":
         argv = ["--debug", *argv]
     elif how == "flag after the command":
@@ -169,8 +205,7 @@ def test_debug_shows_the_traceback_then_the_line(bad, capsys, monkeypatch, how):
 
 def test_without_debug_there_is_no_traceback(bad, capsys, monkeypatch):
     monkeypatch.setenv("SLIPMJ_DEBUG", "0")
-    status, out, err = simulate(capsys, bad(), "--param", "where=reset", "--param",
-                                "what=raise")
+    status, out, err = simulate(capsys, bad(), "--param", "where=reset", "--param", "what=raise")
     assert status == 2 and "Traceback" not in err and err.count("\n") == 1
 
 

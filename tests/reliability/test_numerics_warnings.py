@@ -25,8 +25,9 @@ def simulate(capsys, *argv):
 
 def test_a_coarse_integrator_step_warns_and_is_indeed_wrong(capsys):
     # The case: PI 10/30 at dt 0.5 s. The closed form is the reference.
-    status, out, err = simulate(capsys, "--controller", "pi", "--kp", 10, "--ki", 30,
-                                "--method", "integrator", "--dt", 0.5)
+    status, out, err = simulate(
+        capsys, "--controller", "pi", "--kp", 10, "--ki", 30, "--method", "integrator", "--dt", 0.5
+    )
     assert status == 0
     exact = float(closed_form.solve("pi", 10.0, 30.0, Plant()).mnf[0])
     import json
@@ -38,13 +39,13 @@ def test_a_coarse_integrator_step_warns_and_is_indeed_wrong(capsys):
 
 
 def test_the_default_step_is_quiet_and_right(capsys):
-    status, out, err = simulate(capsys, "--controller", "pi", "--kp", 10, "--ki", 30,
-                                "--method", "integrator")
+    status, out, err = simulate(
+        capsys, "--controller", "pi", "--kp", 10, "--ki", 30, "--method", "integrator"
+    )
     import json
 
     exact = float(closed_form.solve("pi", 10.0, 30.0, Plant()).mnf[0])
-    assert status == 0 and err == "" and json.loads(out)["mnf"] == pytest.approx(exact,
-                                                                                  rel=5e-3)
+    assert status == 0 and err == "" and json.loads(out)["mnf"] == pytest.approx(exact, rel=5e-3)
 
 
 @pytest.mark.parametrize("kind", ["pi", "mpi"])
@@ -79,8 +80,19 @@ def test_the_warning_s_error_estimate_bounds_the_error():
 
 
 def test_a_user_s_sampled_controller_warns_at_a_coarse_step(capsys):
-    status, out, err = simulate(capsys, "--controller", f"{EXAMPLES}/user_pi.py:UserPI",
-                                "--kp", 20, "--ki", 30, "--dt", 0.05, "--duration", 2)
+    status, out, err = simulate(
+        capsys,
+        "--controller",
+        f"{EXAMPLES}/user_pi.py:UserPI",
+        "--kp",
+        20,
+        "--ki",
+        30,
+        "--dt",
+        0.05,
+        "--duration",
+        2,
+    )
     assert status == 0 and "slipmj simulate: warning: " in err and "dt = 0.05 s" in err, err
     # the warning's estimate (0.4 r) against the closed form
     import json
@@ -101,17 +113,21 @@ def test_a_mujoco_step_too_large_names_dt(capsys, dt):
 @pytest.mark.parametrize("method", ["integrator", "auto", "closed-form"])
 def test_method_with_mujoco_is_refused_like_finger_mass_with_1d(capsys, method):
     status, out, err = simulate(capsys, "--backend", "mujoco", "--method", method)
-    assert status == 2 and err.strip() == ("slipmj simulate: error: argument --method: needs "
-                                           "--backend 1d (MuJoCo has one solver; its step "
-                                           "is --dt)"), err
+    assert status == 2 and err.strip() == (
+        "slipmj simulate: error: argument --method: needs "
+        "--backend 1d (MuJoCo has one solver; its step "
+        "is --dt)"
+    ), err
     status, out, err = simulate(capsys, "--finger-mass", "0.1")
     assert status == 2 and "argument --finger-mass: needs --backend mujoco" in err
 
 
 def test_method_with_mujoco_in_an_experiment_file_is_refused(tmp_path, capsys):
     f = tmp_path / "e.yaml"
-    f.write_text("name: e\nbackend: mujoco\nmethod: integrator\ncontroller: pi\n"
-                 "sweep: {kp: [10], ki: [30]}\n")
+    f.write_text(
+        "name: e\nbackend: mujoco\nmethod: integrator\ncontroller: pi\n"
+        "sweep: {kp: [10], ki: [30]}\n"
+    )
     status = main(["run", str(f), "--out", str(tmp_path / "o")])
     err = capsys.readouterr().err
     assert status == 2 and f"{f}: method: expected only with backend 1d" in err, err

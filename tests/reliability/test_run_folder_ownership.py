@@ -12,8 +12,10 @@ import pytest
 
 from slipmj.cli import main
 
-SMALL = ("name: small\ncontroller: [pi, mpi]\nduration: 2\n"
-         "sweep: {kp: [10, 20], ki: [30, 60]}\nbounds: {max_force: 40, max_slip: 0.05}\n")
+SMALL = (
+    "name: small\ncontroller: [pi, mpi]\nduration: 2\n"
+    "sweep: {kp: [10, 20], ki: [30, 60]}\nbounds: {max_force: 40, max_slip: 0.05}\n"
+)
 
 
 @pytest.fixture(scope="module")
@@ -21,8 +23,7 @@ def finished(tmp_path_factory) -> Path:
     base = tmp_path_factory.mktemp("own")
     (base / "exp.yaml").write_text(SMALL)
     out = base / "run"
-    assert main(["run", str(base / "exp.yaml"), "--out", str(out), "--quiet",
-                 "--no-figures"]) == 0
+    assert main(["run", str(base / "exp.yaml"), "--out", str(out), "--quiet", "--no-figures"]) == 0
     return out
 
 
@@ -35,8 +36,17 @@ def folder(finished, tmp_path) -> Path:
 
 
 def rerun(folder: Path, capsys, *extra) -> tuple[int, str]:
-    status = main(["run", str(folder.parent / "exp.yaml"), "--out", str(folder), "--quiet",
-                   "--no-figures", *extra])
+    status = main(
+        [
+            "run",
+            str(folder.parent / "exp.yaml"),
+            "--out",
+            str(folder),
+            "--quiet",
+            "--no-figures",
+            *extra,
+        ]
+    )
     return status, capsys.readouterr().err
 
 
@@ -45,10 +55,13 @@ def one_line(err: str) -> str:
     return err
 
 
-@pytest.mark.parametrize("name", [".lock", "results.csv", "pareto.csv", "config.yaml",
-                                  "manifest.json", "run.json", "parts"])
-def test_a_link_inside_the_folder_is_refused_and_its_target_untouched(folder, tmp_path,
-                                                                       capsys, name):
+@pytest.mark.parametrize(
+    "name",
+    [".lock", "results.csv", "pareto.csv", "config.yaml", "manifest.json", "run.json", "parts"],
+)
+def test_a_link_inside_the_folder_is_refused_and_its_target_untouched(
+    folder, tmp_path, capsys, name
+):
     victim = tmp_path / "victim"
     if name == "parts":
         victim.mkdir()
@@ -92,12 +105,15 @@ def test_readers_do_not_follow_a_link_either(folder, tmp_path, capsys, name):
 def test_crossval_does_not_write_into_a_sweep_s_folder(folder, capsys):
     pytest.importorskip("mujoco")
     before = {p.name: p.read_bytes() for p in folder.iterdir() if p.is_file()}
-    status = main(["crossval", "--out", str(folder), "--kp", "10", "--ki", "30",
-                   "--duration", "0.05"])
+    status = main(
+        ["crossval", "--out", str(folder), "--kp", "10", "--ki", "30", "--duration", "0.05"]
+    )
     err = capsys.readouterr().err
     assert status == 2, err
-    assert f"{folder}: made by slipmj run; slipmj crossval writes only into its own " \
-           "folders" in one_line(err)
+    assert (
+        f"{folder}: made by slipmj run; slipmj crossval writes only into its own "
+        "folders" in one_line(err)
+    )
     assert {p.name: p.read_bytes() for p in folder.iterdir() if p.is_file()} == before
 
 
@@ -107,8 +123,9 @@ def test_a_sweep_of_an_older_slipmj_is_still_known_as_a_run_s(folder, capsys):
     manifest = json.loads((folder / "manifest.json").read_text())
     del manifest["command"]
     (folder / "manifest.json").write_text(json.dumps(manifest))
-    status = main(["crossval", "--out", str(folder), "--kp", "10", "--ki", "30",
-                   "--duration", "0.05"])
+    status = main(
+        ["crossval", "--out", str(folder), "--kp", "10", "--ki", "30", "--duration", "0.05"]
+    )
     assert status == 2 and "made by slipmj run" in capsys.readouterr().err
     status, err = rerun(folder, capsys)
     assert status == 0, err  # and slipmj run itself may write there
@@ -119,8 +136,7 @@ def test_the_manifest_names_the_command(folder):
     assert json.loads((folder / ".slipmj").read_text()) == {"command": "run"}
 
 
-def test_a_run_that_fails_while_writing_leaves_a_folder_readers_refuse(folder, capsys,
-                                                                       monkeypatch):
+def test_a_run_that_fails_while_writing_leaves_a_folder_readers_refuse(folder, capsys, monkeypatch):
     from slipmj.experiments import tables
 
     def broken(*args, **kwargs):
@@ -135,8 +151,10 @@ def test_a_run_that_fails_while_writing_leaves_a_folder_readers_refuse(folder, c
     status = main(["feasible", str(folder)])
     err = capsys.readouterr().err
     assert status == 2, err
-    assert f"{folder}: no manifest.json: the slipmj command that writes it stopped before " \
-           "it finished" in one_line(err)
+    assert (
+        f"{folder}: no manifest.json: the slipmj command that writes it stopped before "
+        "it finished" in one_line(err)
+    )
     status, err = rerun(folder, capsys)
     assert status == 0 and main(["feasible", str(folder)]) == 0  # a rerun mends it
 
@@ -144,12 +162,15 @@ def test_a_run_that_fails_while_writing_leaves_a_folder_readers_refuse(folder, c
 def test_a_run_stopped_during_its_chunks_is_refused_by_readers(tmp_path, capsys):
     exp = tmp_path / "exp.yaml"
     bad = tmp_path / "bad.py"
-    bad.write_text("import numpy as np\n\nclass Bad:\n    def __init__(self, kp, ki):\n"
-                   "        self.kp = np.asarray(kp)\n    def reset(self, v):\n"
-                   "        return self.kp * v\n    def step(self, v, dt):\n"
-                   "        raise RuntimeError('stop')\n")
-    exp.write_text(f"name: x\ncontroller: {bad}:Bad\nduration: 0.01\n"
-                   "sweep: {kp: [10], ki: [30]}\n")
+    bad.write_text(
+        "import numpy as np\n\nclass Bad:\n    def __init__(self, kp, ki):\n"
+        "        self.kp = np.asarray(kp)\n    def reset(self, v):\n"
+        "        return self.kp * v\n    def step(self, v, dt):\n"
+        "        raise RuntimeError('stop')\n"
+    )
+    exp.write_text(
+        f"name: x\ncontroller: {bad}:Bad\nduration: 0.01\nsweep: {{kp: [10], ki: [30]}}\n"
+    )
     out = tmp_path / "run"
     assert main(["run", str(exp), "--out", str(out), "--quiet"]) == 2
     capsys.readouterr()

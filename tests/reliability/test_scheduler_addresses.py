@@ -62,8 +62,7 @@ def tcp_server(greeting: bytes | None) -> Iterator[str]:
 
 @contextmanager
 def http_server() -> Iterator[str]:
-    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0),
-                                             http.server.SimpleHTTPRequestHandler)
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), http.server.SimpleHTTPRequestHandler)
     thread = threading.Thread(target=server.serve_forever, daemon=True)
     thread.start()
     try:
@@ -96,12 +95,15 @@ def test_an_http_server_is_not_a_scheduler():
     assert seconds < TIMEOUT + 2, seconds
 
 
-@pytest.mark.parametrize("garbage", [
-    b"\xff" * 64,  # read as Dask's length: 2^64 - 1 bytes (it tried to allocate 3 EiB)
-    b"HTTP/1.0 200 OK\r\n\r\nhello",  # a server that talks first, in another protocol
-    struct.pack("Q", 40) + b"\x00" * 40,  # a plausible length, then no frames
-    dask_greeting({"hello": 1}),  # Dask's framing, not its handshake
-])
+@pytest.mark.parametrize(
+    "garbage",
+    [
+        b"\xff" * 64,  # read as Dask's length: 2^64 - 1 bytes (it tried to allocate 3 EiB)
+        b"HTTP/1.0 200 OK\r\n\r\nhello",  # a server that talks first, in another protocol
+        struct.pack("Q", 40) + b"\x00" * 40,  # a plausible length, then no frames
+        dask_greeting({"hello": 1}),  # Dask's framing, not its handshake
+    ],
+)
 def test_a_peer_sending_garbage_is_not_a_scheduler(garbage):
     with tcp_server(garbage) as address:
         seconds, err = probe(address)
@@ -131,13 +133,16 @@ def test_dask_s_greeting_is_accepted():
         pool.check_scheduler(address, timeout=TIMEOUT)  # no error
 
 
-@pytest.mark.parametrize(("address", "words"), [
-    ("bogus://x", "unknown protocol 'bogus'"),
-    ("inproc://x", "unknown protocol 'inproc'"),
-    ("tcp://127.0.0.1", "expected tcp://HOST:PORT"),
-    ("tcp://127.0.0.1:99999", "expected tcp://HOST:PORT"),
-    ("tcp://:8786", "expected tcp://HOST:PORT"),
-])
+@pytest.mark.parametrize(
+    ("address", "words"),
+    [
+        ("bogus://x", "unknown protocol 'bogus'"),
+        ("inproc://x", "unknown protocol 'inproc'"),
+        ("tcp://127.0.0.1", "expected tcp://HOST:PORT"),
+        ("tcp://127.0.0.1:99999", "expected tcp://HOST:PORT"),
+        ("tcp://:8786", "expected tcp://HOST:PORT"),
+    ],
+)
 def test_addresses_that_are_not_addresses(address, words):
     _, err = probe(address)
     assert isinstance(err, InputError) and words in str(err), err
@@ -148,8 +153,9 @@ def test_the_command_line_says_it_in_one_line(tmp_path, capsys):
         status = main(["run", str(FIG08), "--scheduler", address, "--out", str(tmp_path)])
     out, err = capsys.readouterr()
     assert status == 2 and out == "" and err.count("\n") == 1, err
-    assert err.startswith(f"slipmj run: error: the Dask scheduler at {address} does not "
-                          "speak Dask's protocol")
+    assert err.startswith(
+        f"slipmj run: error: the Dask scheduler at {address} does not speak Dask's protocol"
+    )
     status = main(["run", str(FIG08), "--scheduler", "bogus://x", "--out", str(tmp_path)])
     out, err = capsys.readouterr()
     assert status == 2 and err.count("\n") == 1 and "unknown protocol 'bogus'" in err, err

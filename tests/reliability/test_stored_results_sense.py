@@ -17,16 +17,20 @@ from slipmj.core.plant import Plant
 from slipmj.onedim import closed_form
 
 #: PI and MPI on a 2 x 2 grid, 2 s: the closed form is the reference (exact solver).
-SMALL = ("name: small\ncontroller: [pi, mpi]\nduration: 2\n"
-         "sweep: {kp: [10, 20], ki: [10, 60]}\nbounds: {max_force: 40, max_slip: 0.5}\n")
+SMALL = (
+    "name: small\ncontroller: [pi, mpi]\nduration: 2\n"
+    "sweep: {kp: [10, 20], ki: [10, 60]}\nbounds: {max_force: 40, max_slip: 0.5}\n"
+)
 
 
 @pytest.fixture(scope="module")
 def finished(tmp_path_factory) -> Path:
     base = tmp_path_factory.mktemp("sense")
     (base / "exp.yaml").write_text(SMALL)
-    assert main(["run", str(base / "exp.yaml"), "--out", str(base / "run"), "--quiet",
-                 "--no-figures"]) == 0
+    assert (
+        main(["run", str(base / "exp.yaml"), "--out", str(base / "run"), "--quiet", "--no-figures"])
+        == 0
+    )
     return base / "run"
 
 
@@ -55,8 +59,9 @@ def edit_part(path: Path, **changes) -> None:
 
 
 def rerun(folder: Path, capsys) -> tuple[int, str]:
-    status = main(["run", str(folder.parent / "exp.yaml"), "--out", str(folder), "--quiet",
-                   "--no-figures"])
+    status = main(
+        ["run", str(folder.parent / "exp.yaml"), "--out", str(folder), "--quiet", "--no-figures"]
+    )
     return status, capsys.readouterr().err
 
 
@@ -64,18 +69,25 @@ def pi_mnf_from_results(folder: Path) -> dict:
     import csv
 
     with open(folder / "results.csv") as f:
-        return {(float(r["kp"]), float(r["ki"])): float(r["mnf"]) for r in csv.DictReader(f)
-                if r["controller"] == "pi"}
+        return {
+            (float(r["kp"]), float(r["ki"])): float(r["mnf"])
+            for r in csv.DictReader(f)
+            if r["controller"] == "pi"
+        }
 
 
 EDITS = {
     "MNF below K_P v0": (dict(mnf=lambda a: np.ones_like(a)), "below the first command"),
     "negative TSD": (dict(tsd=lambda a: -a), "TSD"),
-    "MNF truncated to integers": (dict(mnf=lambda a: a.astype(np.int64)),
-                                  "expected floating-point"),
+    "MNF truncated to integers": (
+        dict(mnf=lambda a: a.astype(np.int64)),
+        "expected floating-point",
+    ),
     "all diverged": (dict(diverged=lambda a: np.ones_like(a)), "an exact solver never"),
-    "stop time past the duration": (dict(stop_time=lambda a: np.full_like(a, 5.0)),
-                                    "outside the run's [0, 2] s"),
+    "stop time past the duration": (
+        dict(stop_time=lambda a: np.full_like(a, 5.0)),
+        "outside the run's [0, 2] s",
+    ),
 }
 
 
@@ -128,8 +140,10 @@ def test_an_edited_pareto_csv_with_a_matching_manifest_is_refused(folder, capsys
     rewrite_manifest(folder, "pareto.csv")
     status, err = feasible(folder, capsys)
     assert status == 2 and err.count("\n") == 1, err
-    assert f"{folder / 'pareto.csv'}: the front of case 0, controller pi is not the Pareto " \
-           "front of results.csv" in err
+    assert (
+        f"{folder / 'pareto.csv'}: the front of case 0, controller pi is not the Pareto "
+        "front of results.csv" in err
+    )
 
 
 def test_both_tables_edited_below_the_first_command_are_refused(folder, capsys):
@@ -137,13 +151,19 @@ def test_both_tables_edited_below_the_first_command_are_refused(folder, capsys):
         edit_table(folder / name, "mnf", lambda v: "1.0")
     rewrite_manifest(folder, "results.csv", "pareto.csv")
     status, err = feasible(folder, capsys)
-    assert status == 2 and "MNF 1 N for K_P = 10 N s/m, below the first command K_P v0 = " \
-                           "10 N" in err, err
+    assert (
+        status == 2 and "MNF 1 N for K_P = 10 N s/m, below the first command K_P v0 = 10 N" in err
+    ), err
 
 
-@pytest.mark.parametrize(("column", "value", "words"), [
-    ("mnf", "-5.0", "MNF -5 N < 0"), ("tsd", "-0.1", "TSD -0.1 m < 0"),
-    ("stop_time", "7.0", "stop time 7 s outside the run's [0, 2] s")])
+@pytest.mark.parametrize(
+    ("column", "value", "words"),
+    [
+        ("mnf", "-5.0", "MNF -5 N < 0"),
+        ("tsd", "-0.1", "TSD -0.1 m < 0"),
+        ("stop_time", "7.0", "stop time 7 s outside the run's [0, 2] s"),
+    ],
+)
 def test_impossible_values_in_the_tables_are_refused(folder, capsys, column, value, words):
     for name in ("results.csv", "pareto.csv"):
         edit_table(folder / name, column, lambda v: value, controller="mpi")
@@ -171,9 +191,11 @@ def test_runs_where_the_law_does_not_fix_the_first_command_still_read(tmp_path, 
     # With lag the applied force starts at 0 (lag_start: zero): MNF may be below K_P v0
     # and must not be taken for damage; with noise the first command moves too.
     f = tmp_path / "lag.yaml"
-    f.write_text("name: lag\ncontroller: [pi, mpi]\nduration: 1\nplant: {tau: 0.05}\n"
-                 "sweep: {kp: [10, 80], ki: [10, 400]}\n"
-                 "bounds: {max_force: 40, max_slip: 0.5}\n")
+    f.write_text(
+        "name: lag\ncontroller: [pi, mpi]\nduration: 1\nplant: {tau: 0.05}\n"
+        "sweep: {kp: [10, 80], ki: [10, 400]}\n"
+        "bounds: {max_force: 40, max_slip: 0.5}\n"
+    )
     assert main(["run", str(f), "--out", str(tmp_path / "run"), "--quiet", "--no-figures"]) == 0
     assert main(["run", str(f), "--out", str(tmp_path / "run"), "--quiet", "--no-figures"]) == 0
     err = capsys.readouterr().err

@@ -52,8 +52,10 @@ def test_search_beats_the_random_sample_of_its_budget(grids, pi_200):
     # Measured at seed 0, budget 200: TPE epsilon 1.0915, hypervolume 0.9922; the
     # uniform sample of 200 pairs 1.1090, 0.9810. Bounds leave ~0.5 % of slack.
     q = fq.quality(pi_200.objectives, grids["pi"])
-    rnd = search(simulator("1d", "pi", Plant(), 10.0),
-                 SearchSettings(PAPER_BOUNDS, 200, seed=0, sampler="random"))
+    rnd = search(
+        simulator("1d", "pi", Plant(), 10.0),
+        SearchSettings(PAPER_BOUNDS, 200, seed=0, sampler="random"),
+    )
     q_rnd = fq.quality(rnd.objectives, grids["pi"])
     assert pi_200.n == 200 and q["epsilon"] <= 1.095, q
     assert q["hypervolume_ratio"] >= 0.99, q
@@ -64,13 +66,16 @@ def test_search_beats_the_random_sample_of_its_budget(grids, pi_200):
 
 
 def test_rerun_is_identical_bit_for_bit_in_a_fresh_process(pi_200, tmp_path):
-    code = ("import json, sys; from slipmj.search import *; from slipmj.core.plant import Plant;"
-            "from slipmj.search.evaluate import simulator;"
-            "r = search(simulator('1d', 'pi', Plant(), 10.0),"
-            " SearchSettings(Bounds(10.0, 100.0, 10.0, 500.0), 200, seed=0));"
-            "json.dump([r.kp.tolist(), r.ki.tolist(), r.arrays['tsd'].tolist()], sys.stdout)")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True).stdout
+    code = (
+        "import json, sys; from slipmj.search import *; from slipmj.core.plant import Plant;"
+        "from slipmj.search.evaluate import simulator;"
+        "r = search(simulator('1d', 'pi', Plant(), 10.0),"
+        " SearchSettings(Bounds(10.0, 100.0, 10.0, 500.0), 200, seed=0));"
+        "json.dump([r.kp.tolist(), r.ki.tolist(), r.arrays['tsd'].tolist()], sys.stdout)"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    ).stdout
     kp, ki, tsd = json.loads(out)
     assert kp == pi_200.kp.tolist() and ki == pi_200.ki.tolist()
     assert tsd == pi_200.arrays["tsd"].tolist()
@@ -138,8 +143,11 @@ def test_a_larger_budget_reuses_a_smaller_ones_batches(pi_200, tmp_path):
     path = state_file(tmp_path, small)
     first = search(simulator("1d", "pi", Plant(), 10.0), small, state_path=path)
     assert state_file(tmp_path, SearchSettings(PAPER_BOUNDS, 200, seed=0)) == path
-    more = search(simulator("1d", "pi", Plant(), 10.0), SearchSettings(PAPER_BOUNDS, 200, seed=0),
-                  state_path=path)
+    more = search(
+        simulator("1d", "pi", Plant(), 10.0),
+        SearchSettings(PAPER_BOUNDS, 200, seed=0),
+        state_path=path,
+    )
     assert (more.reused, more.evaluated) == (2, 2)
     _same(more, pi_200)
     assert np.array_equal(first.kp, pi_200.kp[:100])

@@ -34,10 +34,8 @@ The parts: :mod:`.models` (the pydantic models), :mod:`.messages` (their errors 
 slipmj's words), :mod:`.overrides` (YAML, ``--set KEY=VALUE`` and loading).
 """
 
-
 from slipmj.errors import ConfigError
 from slipmj.experiments.schema.models import Experiment, ExperimentKind
 from slipmj.experiments.schema.overrides import apply_overrides, from_mapping, load
 
-__all__ = ["ConfigError", "Experiment", "ExperimentKind", "apply_overrides", "from_mapping",
-           "load"]
+__all__ = ["ConfigError", "Experiment", "ExperimentKind", "apply_overrides", "from_mapping", "load"]

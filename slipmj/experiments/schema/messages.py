@@ -31,10 +31,17 @@ def show(value) -> str:
     return "nothing (null)" if value is None else f"{type(value).__name__} {value!r}"
 
 
-_WHAT = {"float_type": "a number", "int_type": "an integer", "string_type": "a string",
-         "dict_type": "a mapping", "model_type": "a mapping", "tuple_type": "a list",
-         "bool_type": "true or false", "finite_number": "a finite number",
-         "int_from_float": "an integer"}
+_WHAT = {
+    "float_type": "a number",
+    "int_type": "an integer",
+    "string_type": "a string",
+    "dict_type": "a mapping",
+    "model_type": "a mapping",
+    "tuple_type": "a list",
+    "bool_type": "true or false",
+    "finite_number": "a finite number",
+    "int_from_float": "an integer",
+}
 #: Tags of the gain axis' tagged union: in an error's location, not the file's.
 _TAGS = ("range", "values")
 
@@ -69,8 +76,12 @@ def known_keys(root: type[BaseModel], loc) -> list[str]:
         if tagged:  # a tagged union's member: its tag is in loc, not in the file
             models = tagged
         elif not isinstance(part, int):  # (an int: a list item, of the same type)
-            models = [found for _, m in models if part in m.model_fields
-                      for found in _models(m.model_fields[part].annotation)]
+            models = [
+                found
+                for _, m in models
+                if part in m.model_fields
+                for found in _models(m.model_fields[part].annotation)
+            ]
     return [k for k, f in models[0][1].model_fields.items() if not f.exclude] if models else []
 
 
@@ -82,8 +93,11 @@ def message(error: Mapping[str, Any], root: type[BaseModel]) -> tuple[str, str]:
         return "", "\n".join(cause.lines)
     if isinstance(cause, Invalid):  # our own check: it names its key relative to loc
         if cause.key:
-            key = f"{key}{cause.key}" if cause.key.startswith("[") or not key else \
-                f"{key}.{cause.key}"
+            key = (
+                f"{key}{cause.key}"
+                if cause.key.startswith("[") or not key
+                else f"{key}.{cause.key}"
+            )
         return key, cause.reason
     if kind == "extra_forbidden":
         return key, f"unknown key (expected one of: {', '.join(known_keys(root, error['loc']))})"
@@ -101,8 +115,10 @@ def message(error: Mapping[str, Any], root: type[BaseModel]) -> tuple[str, str]:
     if kind == "too_short":
         return key, f"expected a non-empty list, got {show(given)}"
     if kind in ("union_tag_invalid", "union_tag_not_found"):
-        return key, ("expected {start, stop, num}, {values: [...]} or a list of numbers, "
-                     f"got {show(given)}")
+        return key, (
+            "expected {start, stop, num}, {values: [...]} or a list of numbers, "
+            f"got {show(given)}"
+        )
     if kind in _WHAT:
         return key, f"expected {_WHAT[kind]}, got {show(given)}"
     return key, error["msg"]

@@ -60,7 +60,8 @@ FIGURES = {
 }
 #: What ``vary`` may change: plant fields, and the friction scale.
 VARY_KEYS = tuple(f"plant.{f}" for f in PLANT_FIELDS if f != "lag_start") + (
-    "plant.friction_scale",)
+    "plant.friction_scale",
+)
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 
 
@@ -70,8 +71,9 @@ _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 class _Spec(BaseModel):
     """Strict, frozen, closed: an unknown key is an error (messages list the known ones)."""
 
-    model_config = ConfigDict(strict=True, frozen=True, allow_inf_nan=False, extra="forbid",
-                              arbitrary_types_allowed=True)
+    model_config = ConfigDict(
+        strict=True, frozen=True, allow_inf_nan=False, extra="forbid", arbitrary_types_allowed=True
+    )
 
 
 _Gain = Annotated[float, Field(ge=0)]
@@ -127,8 +129,9 @@ def _axis_form(value):
 
 GainAxis = Annotated[
     Annotated[GainRange, Tag("range")] | Annotated[GainValues, Tag("values")],
-    Discriminator(lambda v: None if not isinstance(v, dict) else
-                  "values" if "values" in v else "range"),
+    Discriminator(
+        lambda v: None if not isinstance(v, dict) else "values" if "values" in v else "range"
+    ),
     BeforeValidator(_axis_form),
 ]
 
@@ -159,8 +162,13 @@ class Sweep(_Spec):
         """The search's settings, as the config records them (nothing for a grid)."""
         if self.method is SweepMethod.GRID:
             return {}
-        return {"method": self.method.value, "budget": self.budget, "seed": self.seed,
-                "baseline": self.baseline.value, "reference": self.reference}
+        return {
+            "method": self.method.value,
+            "budget": self.budget,
+            "seed": self.seed,
+            "baseline": self.baseline.value,
+            "reference": self.reference,
+        }
 
 
 class Variation(_Spec):
@@ -238,12 +246,16 @@ def _controllers_form(value):
         where = f"[{i}]" if listed else ""
         name = name.name if isinstance(name, Controller) else name
         if not isinstance(name, str) or (":" not in name and name not in BUILTIN_NAMES):
-            raise Invalid(where, f"expected one of {', '.join(BUILTIN_NAMES)} or "
-                                  f"path/to/file.py:ClassName, got {show(name)}")
+            raise Invalid(
+                where,
+                f"expected one of {', '.join(BUILTIN_NAMES)} or "
+                f"path/to/file.py:ClassName, got {show(name)}",
+            )
         bad = control_character(name)
         if bad is not None:
-            raise Invalid(where, f"expected a name without control characters, got {bad} "
-                                 f"in {name!r}")
+            raise Invalid(
+                where, f"expected a name without control characters, got {bad} in {name!r}"
+            )
         if ":" in name:
             try:
                 load_class(name)
@@ -270,8 +282,7 @@ class Experiment(_Spec):
     description: Annotated[str, BeforeValidator(lambda v: "" if v is None else v)] = ""
     kind: Annotated[ExperimentKind, _Choice] = ExperimentKind.SWEEP
     backend: Annotated[Backend, _Choice] = Backend.ONE_D
-    controller: Annotated[tuple[str, ...], Field(min_length=1),
-                          BeforeValidator(_controllers_form)]
+    controller: Annotated[tuple[str, ...], Field(min_length=1), BeforeValidator(_controllers_form)]
     params: dict[str, Any] = Field(default_factory=dict)  # for a user's controller class
     plant: Annotated[Plant, BeforeValidator(_plant_form)] = Plant()
     duration: _Positive = NOMINAL_DURATION
@@ -321,7 +332,7 @@ class Experiment(_Spec):
                 raise Invalid(str(key), f"unknown key (expected one of: {', '.join(VARY_KEYS)})")
         if len(value) != 1:
             raise Invalid("", f"expected one key, got {len(value)} ({', '.join(value)})")
-        (key, spec), = value.items()
+        ((key, spec),) = value.items()
         labels, at = None, key
         if isinstance(spec, dict):
             for k in spec:
@@ -337,15 +348,22 @@ class Experiment(_Spec):
             values = _number_list(spec, at, integer=key == "plant.seed")
         if labels is None:
             labels = [_default_label(key, v) for v in values]
-        elif (not isinstance(labels, list) or len(labels) != len(values)
-              or not all(isinstance(x, str) for x in labels)):
-            raise Invalid(f"{key}.labels", f"expected a list of {len(values)} strings, one "
-                                            f"per value, got {show(labels)}")
+        elif (
+            not isinstance(labels, list)
+            or len(labels) != len(values)
+            or not all(isinstance(x, str) for x in labels)
+        ):
+            raise Invalid(
+                f"{key}.labels",
+                f"expected a list of {len(values)} strings, one per value, got {show(labels)}",
+            )
         for i, label in enumerate(labels):
             bad = control_character(label)
             if bad is not None:  # a carriage return once made the run's pareto.csv unreadable
-                raise Invalid(f"{key}.labels[{i}]", f"expected a label without control "
-                                                    f"characters, got {bad} in {label!r}")
+                raise Invalid(
+                    f"{key}.labels[{i}]",
+                    f"expected a label without control characters, got {bad} in {label!r}",
+                )
         if len(set(labels)) != len(values) or len(set(values)) != len(values):
             raise Invalid(key, "expected distinct values (and labels)")
         variation = Variation(key=key, values=values, labels=tuple(labels))
@@ -370,46 +388,66 @@ class Experiment(_Spec):
             raise Invalid("uncertainty", "missing (the robust figure needs a set)")
         if self.uncertainty is not None:
             if self.vary is not None:
-                raise Invalid("uncertainty", "expected no vary beside it (the set already "
-                                             "varies the plant)")
+                raise Invalid(
+                    "uncertainty", "expected no vary beside it (the set already varies the plant)"
+                )
             if self.backend is not Backend.ONE_D or self.kind is not ExperimentKind.SWEEP:
-                raise Invalid("uncertainty", "expected only in a sweep on the 1d backend "
-                                             "(check chosen gains in MuJoCo with "
-                                             "slipmj.analysis.robust_mujoco)")
+                raise Invalid(
+                    "uncertainty",
+                    "expected only in a sweep on the 1d backend "
+                    "(check chosen gains in MuJoCo with "
+                    "slipmj.analysis.robust_mujoco)",
+                )
         if self.kind is ExperimentKind.TIME_RESPONSE and self.n_pairs > MAX_TIME_RESPONSE_PAIRS:
-            raise Invalid("sweep", f"expected at most {MAX_TIME_RESPONSE_PAIRS} gain pairs "
-                                    f"for a time_response, got {self.n_pairs}")
+            raise Invalid(
+                "sweep",
+                f"expected at most {MAX_TIME_RESPONSE_PAIRS} gain pairs "
+                f"for a time_response, got {self.n_pairs}",
+            )
         allowed = FIGURES[self.kind]
         for i, f in enumerate(self.figures):
             if f not in allowed:
-                raise Invalid(f"figures[{i}]", f"expected one of {', '.join(allowed)} for kind "
-                                                f"{self.kind.value}, got {show(f)}")
+                raise Invalid(
+                    f"figures[{i}]",
+                    f"expected one of {', '.join(allowed)} for kind "
+                    f"{self.kind.value}, got {show(f)}",
+                )
         figures = self.figures or _default_figures(self.kind, self.vary, self.bounds) + (
-            ("robust",) if self.uncertainty is not None else ())
+            ("robust",) if self.uncertainty is not None else ()
+        )
         object.__setattr__(self, "figures", tuple(dict.fromkeys(figures)))
         if "feasible" in self.figures and self.bounds is None:
             raise Invalid("bounds", "missing (the feasible figure needs max_force and max_slip)")
         if self.snapshots is not None and self.kind is not ExperimentKind.TIME_RESPONSE:
-            raise Invalid("snapshots", "expected only in a time_response experiment (one "
-                                        "picture set per gain pair)")
+            raise Invalid(
+                "snapshots",
+                "expected only in a time_response experiment (one picture set per gain pair)",
+            )
         if self.method is not Method.AUTO and self.backend is not Backend.ONE_D:
-            raise Invalid("method", f"expected only with backend 1d (MuJoCo has one "
-                                    f"solver; its step is dt), got {self.method.value}")
+            raise Invalid(
+                "method",
+                f"expected only with backend 1d (MuJoCo has one "
+                f"solver; its step is dt), got {self.method.value}",
+            )
         for key in ("scene", "gripper"):
             if getattr(self, key) is not None and self.backend is not Backend.MUJOCO:
                 raise Invalid(key, "expected only with backend mujoco")
         if self.sweep.method is SweepMethod.SEARCH:
             if self.kind is not ExperimentKind.SWEEP:
-                raise Invalid("sweep.method", "expected grid for a time_response (a search "
-                                              "is for sweeps)")
+                raise Invalid(
+                    "sweep.method", "expected grid for a time_response (a search is for sweeps)"
+                )
             for axis in ("kp", "ki"):
                 values = getattr(self.sweep, axis).values
                 if not min(values) < max(values):
-                    raise Invalid(f"sweep.{axis}", "expected a range (min < max) for "
-                                                   "method search, got one value")
+                    raise Invalid(
+                        f"sweep.{axis}",
+                        "expected a range (min < max) for method search, got one value",
+                    )
         if self.params and all(c in BUILTIN_NAMES for c in self.controller):
-            raise Invalid("params", "expected only with a user's controller class (pi and "
-                                     "mpi take none)")
+            raise Invalid(
+                "params", "expected only with a user's controller class (pi and mpi take none)"
+            )
         return self
 
     # -- what the runner uses -----------------------------------------------------------
@@ -418,8 +456,9 @@ class Experiment(_Spec):
     def controllers(self) -> tuple[Controller, ...]:
         """The controllers as values: PI, MPI, or a user's class with ``params`` (equal
         on every call, so they key dicts and compare with ``==``)."""
-        return tuple(Controller(c, {} if c in BUILTIN_NAMES else self.params)
-                     for c in self.controller)
+        return tuple(
+            Controller(c, {} if c in BUILTIN_NAMES else self.params) for c in self.controller
+        )
 
     def gripper_settings(self):
         """The MuJoCo gripper's settings (``scene`` and ``gripper``), or None when the file
@@ -461,18 +500,24 @@ class Experiment(_Spec):
     def cases(self) -> list[Case]:
         if self.vary is None:
             return [Case(0, "", None, self.plant)]
-        return [Case(i, label, value, self.vary.apply(self.plant, value))
-                for i, (label, value) in enumerate(zip(self.vary.labels, self.vary.values))]
+        return [
+            Case(i, label, value, self.vary.apply(self.plant, value))
+            for i, (label, value) in enumerate(zip(self.vary.labels, self.vary.values))
+        ]
 
     def to_dict(self) -> dict:
         """The resolved config as plain data; :func:`from_mapping` reads it back unchanged."""
-        out = self.model_dump(mode="json", exclude={"vary", "plant", "sweep", "uncertainty"},
-                              exclude_none=True)
+        out = self.model_dump(
+            mode="json", exclude={"vary", "plant", "sweep", "uncertainty"}, exclude_none=True
+        )
         if not self.params:
             del out["params"]
         out["plant"] = self.plant.to_dict()
-        out["sweep"] = {"kp": self.kp.to_dict(), "ki": self.ki.to_dict(),
-                        **self.sweep.search_dict()}
+        out["sweep"] = {
+            "kp": self.kp.to_dict(),
+            "ki": self.ki.to_dict(),
+            **self.sweep.search_dict(),
+        }
         out["dt"] = self.dt
         if self.vary is not None:
             out["vary"] = self.vary.to_dict()
@@ -507,8 +552,9 @@ def _number_list(value, key: str, *, integer: bool = False) -> tuple:
     for i, v in enumerate(value):
         ok = isinstance(v, int) if integer else isinstance(v, (int, float))
         if isinstance(v, bool) or not ok or not np.isfinite(v):
-            raise Invalid(f"{key}[{i}]", f"expected {'an integer' if integer else 'a number'}"
-                                          f", got {show(v)}")
+            raise Invalid(
+                f"{key}[{i}]", f"expected {'an integer' if integer else 'a number'}, got {show(v)}"
+            )
     return tuple(float(v) for v in value)
 
 
@@ -527,5 +573,3 @@ def _default_figures(kind, vary, bounds) -> tuple[str, ...]:
         return ("time_response",)
     figs = ("fronts",) if vary is not None else ("pareto", "gains_vs_objectives")
     return figs + (("feasible",) if bounds is not None else ())
-
-

@@ -29,8 +29,9 @@ def from_mapping(raw, source: str = "<string>", *, overridden=()) -> Experiment:
     """Validates the parsed YAML ``raw`` (a dict) into an :class:`Experiment`;
     ``overridden``: the keys ``--set`` gave (a message about one says so)."""
     if raw is None:
-        raise ConfigError(source, "", "the file is empty (expected a mapping with name, "
-                                      "controller, sweep)")
+        raise ConfigError(
+            source, "", "the file is empty (expected a mapping with name, controller, sweep)"
+        )
     if not isinstance(raw, dict):
         raise ConfigError(source, "", f"expected a mapping at the top, got {show(raw)}")
     try:
@@ -50,11 +51,14 @@ class _Loader(BoundedLoader):
 
 _Loader.add_implicit_resolver(
     "tag:yaml.org,2002:float",
-    re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+    re.compile(
+        r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
                    |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
                    |\.[0-9_]+(?:[eE][-+][0-9]+)?
                    |[-+]?\.(?:inf|Inf|INF)
-                   |\.(?:nan|NaN|NAN))$""", re.VERBOSE),
+                   |\.(?:nan|NaN|NAN))$""",
+        re.VERBOSE,
+    ),
     list("-+0123456789."),
 )
 
@@ -96,7 +100,7 @@ def apply_overrides(raw: dict, overrides, source: str = "<string>") -> dict:
                 spec = current[head]
                 if not isinstance(spec, dict):
                     spec = {"values": spec}
-                spec[vkey[len(head) + 1:]] = value
+                spec[vkey[len(head) + 1 :]] = value
                 raw["vary"] = {head: spec}
             else:
                 raw["vary"] = {vkey: value}
@@ -109,8 +113,11 @@ def apply_overrides(raw: dict, overrides, source: str = "<string>") -> dict:
             if nxt is None:
                 nxt = node[part] = {}
             if not isinstance(nxt, dict):
-                raise ConfigError(source, ".".join(parts[: i + 1]),
-                                  f"--set {key}: expected a mapping here, got {show(nxt)}")
+                raise ConfigError(
+                    source,
+                    ".".join(parts[: i + 1]),
+                    f"--set {key}: expected a mapping here, got {show(nxt)}",
+                )
             node = nxt
         node[parts[-1]] = value
     return raw
