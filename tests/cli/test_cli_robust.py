@@ -134,11 +134,13 @@ def test_a_bad_set_names_every_bad_entry(tmp_path, capsys):
         ]
     )
     assert code == 2
-    lines = capsys.readouterr().err.strip().splitlines()
-    assert len(lines) == 2, lines
-    assert all("robust_pi.yaml: uncertainty.plant." in line for line in lines)
-    assert any("mu.max: expected a number >= min = 0.5, got 0.3" in line for line in lines)
-    assert any("mass.nm: unknown key (expected one of: min, max, num)" in line for line in lines)
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1, err  # one line, every bad entry in it
+    entries = err.strip().split("; ")
+    assert len(entries) == 2, entries
+    assert all("robust_pi.yaml: uncertainty.plant." in e for e in entries)
+    assert "mu.max: expected a number >= min = 0.5, got 0.3" in entries[0]
+    assert "mass.nm: unknown key (expected one of: min, max, num)" in entries[1]
 
 
 def test_the_run_draws_the_robust_figure(run_dir):

@@ -38,8 +38,8 @@ def from_mapping(raw, source: str = "<string>", *, overridden=()) -> Experiment:
         return Experiment.model_validate(raw).replace(source=str(source))
     except ValidationError as err:
         key, reason = message(first(err.errors(include_url=False)), Experiment)
-        if not key and "\n" in reason:  # one line per bad entry, each naming the file
-            reason = reason.replace("\n", f"\n{source}: ")
+        if not key and "\n" in reason:  # every bad entry, each naming the file, in one line
+            reason = reason.replace("\n", f"; {source}: ")
         if any(key == o or key.startswith((o + ".", o + "[")) for o in overridden):
             reason += " (set with --set)"
         raise ConfigError(source, key, reason) from None
