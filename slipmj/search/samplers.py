@@ -135,8 +135,8 @@ class PymooNSGA2:
 
     def __init__(self, bounds: Bounds, seed: int, batch_size: int):
         try:
-            from pymoo.algorithms.moo.nsga2 import NSGA2  # type: ignore[import-untyped,import-not-found]
-            from pymoo.core.problem import Problem  # type: ignore[import-untyped,import-not-found]
+            from pymoo.algorithms.moo.nsga2 import NSGA2
+            from pymoo.core.problem import Problem
         except ImportError:
             raise UnavailableError(
                 "the pymoo-nsga2 sampler needs pymoo (pip install pymoo)"
@@ -161,8 +161,8 @@ class PymooNSGA2:
         return x[:, 0].copy(), x[:, 1].copy()
 
     def tell(self, mnf, tsd) -> None:
-        from pymoo.core.evaluator import Evaluator  # type: ignore[import-untyped,import-not-found]
-        from pymoo.problems.static import StaticProblem  # type: ignore[import-untyped,import-not-found]
+        from pymoo.core.evaluator import Evaluator
+        from pymoo.problems.static import StaticProblem
 
         f = np.column_stack([mnf, tsd]).astype(float)
         f[~np.isfinite(f)] = np.finfo(float).max  # pymoo has no failed state
