@@ -279,14 +279,16 @@ def run(
     series = [p for p in snaps if p.name.endswith("stop_closeup_series.png")] or [
         p for p in snaps if p.name.endswith("_series.png")
     ][:1]
-    images += [
-        (
-            p,
-            f"the MuJoCo grasp, MPI K_P = {pair[0]:g} N s/m, K_I = {pair[1]:g} N/m "
-            "(a Pareto-optimal pair of the sample)",
-        )
-        for p in series
-    ]
+    if series:  # pictures made only by the snapshot branch above, which set the pair
+        assert pair is not None
+        images += [
+            (
+                p,
+                f"the MuJoCo grasp, MPI K_P = {pair[0]:g} N s/m, K_I = {pair[1]:g} N/m "
+                "(a Pareto-optimal pair of the sample)",
+            )
+            for p in series
+        ]
     med = {r["metric"]: r for r in agreement}
     lead = [
         Lead(

@@ -74,6 +74,7 @@ def run(args) -> int:
             raise DamagedFileError(
                 folder.file(CONFIG), f"bounds.{key}: expected a number > 0, got {value!r}"
             )
+    assert max_force is not None and max_slip is not None  # the loop above raised otherwise
     results = analyse_fronts(
         rows,
         max_force=float(max_force),

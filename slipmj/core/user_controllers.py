@@ -117,6 +117,8 @@ def _load_file(path: str):
     if key in sys.modules:
         return sys.modules[key]
     spec = importlib.util.spec_from_file_location(key, file)
+    # A path ending in .py (the only kind that reaches here) always gets a spec with a loader.
+    assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
     with _loading(path, imports_pass=False):
         spec.loader.exec_module(module)

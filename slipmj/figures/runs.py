@@ -44,6 +44,7 @@ def settle_time(result: RunResult, i: int, fraction: float = SETTLED_FRACTION) -
     """When run ``i`` has settled (see the module doc), s; NaN if not by its end."""
     if np.isfinite(result.stop_time[i]):
         return float(result.stop_time[i])
+    assert result.slip is not None and result.t is not None, "settle_time needs a recorded run"
     slip, tsd = result.slip[i], result.tsd[i]
     if not np.isfinite(tsd) or tsd <= 0:
         return float("nan")

@@ -34,6 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
+from slipmj.core.results import RunResult
 from slipmj.errors import InputError, UnavailableError
 from slipmj.gripper import media
 
@@ -310,7 +311,7 @@ class RenderOutput:
     snapshots: list
     clip: Path | None
     clip_frames: int
-    result: object  # the RunResult of the rendered MuJoCo run
+    result: RunResult  # of the rendered MuJoCo run
 
 
 def render_run(
@@ -357,6 +358,9 @@ def render_run(
     unknown = [c for c in cameras if c not in names]
     if unknown:
         raise InputError(f"camera {unknown[0]!r} is not in the scene (it has {', '.join(names)})")
+    # Recorded (record=True), so the series are there.
+    assert result.t is not None and result.slip is not None
+    assert result.normal_force is not None and result.velocity is not None
     recording = Recording(
         t=result.t,
         qpos=result.extras["qpos"],

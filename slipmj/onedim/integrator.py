@@ -26,6 +26,7 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -87,7 +88,7 @@ class _Dynamics:
         self.force_drive = plant.driving_force
         self.sampled = sampled
 
-    def gains(self, idx):
+    def gains(self, idx) -> tuple[np.ndarray, np.ndarray]:
         return self.ctrl.kp[idx], self.ctrl.ki[idx]
 
     def commanded(self, kp, ki, s: _State, w):
@@ -352,6 +353,7 @@ def simulate(
             if len(active) < n:
                 frozen = np.setdiff1d(np.arange(n), active)
                 f_all[frozen] = dyn.applied(*dyn.gains(frozen), state.take(frozen), w)[0]
+            assert rec is not None  # recorded from the start when ``record``
             rec_t.append(t)
             rec.append((state.v.copy(), state.x.copy(), f_all))
         drop = bad | ((work.mode == 0) if can_freeze else np.zeros(len(active), bool))
@@ -370,8 +372,10 @@ def simulate(
     mnf = np.where(diverged, np.nan, mnf)
     stopped = np.isfinite(stop_time)
     finite = (stopped | (law.ki > 0)) & ~diverged
-    series = {}
+    # Any: unpacked into RunResult's keyword arguments, which mypy cannot match by key.
+    series: dict[str, Any] = {}
     if record:
+        assert rec is not None  # recorded from the start when ``record``
         if len(rec_t) < steps + 1 and len(active) == 0:  # all frozen early: hold the last values
             end_t = np.arange(len(rec_t), steps // every + 1) * dt * every
             rec_t.extend(np.minimum(end_t, duration))
