@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable
+from pathlib import Path
 
 from slipmj import simulation
 from slipmj.atomic import check_output_file, check_output_folder
@@ -77,7 +79,7 @@ def run(args) -> int:
     from slipmj.gripper.render import render_run
     from slipmj.gripper.settings import GripperSettings
 
-    beside = None
+    beside: Callable[..., Path] | None = None  # draws a frame beside the series, writes a PNG
     if args.series:
         from slipmj.figures.grasp import frame_beside_series as beside
     out = render_run(

@@ -166,7 +166,7 @@ def _same_run_groups(gains: list) -> list:
     MPI whose PI output peaks at t = 0 holds K_P v0 whatever K_I is, so a whole range of
     K_I gives one and the same run.
     """
-    groups = []
+    groups: list[tuple[dict, list]] = []
     for g in gains:
         if groups and all(groups[-1][0][k] == g[k] for k in ("kp", "mnf", "tsd")):
             groups[-1][1].append(g["ki"])

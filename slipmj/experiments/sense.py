@@ -127,7 +127,8 @@ def first_command_of(config: dict):
     """``row -> K_P v0`` (N) for the rows whose law fixes the first command (a built-in
     law on the 1-D model, no lag, no noise; the row's variation applied), else None."""
     backend = config.get("backend", "1d")
-    plant = config.get("plant") if isinstance(config.get("plant"), dict) else {}
+    given = config.get("plant")
+    plant = given if isinstance(given, dict) else {}
     nominal = Plant()
 
     def bound(row: dict) -> float | None:

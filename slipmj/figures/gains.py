@@ -83,7 +83,9 @@ def draw_bars(
 ) -> PolyCollection:
     """The intervals of ``iv`` as bars in the K_P-K_I plane (``kp_step``: the sweep's K_P
     step, N s/m). Coloured by MNF (``cmap``, ``norm``) unless ``colour`` is given."""
-    bars = PolyCollection(_rectangles(iv, kp_step), linewidths=0, antialiased=False, label=label)
+    # The stubs ask for a Sequence of polygons; an (n, 4, 2) array is what matplotlib documents.
+    verts = _rectangles(iv, kp_step)
+    bars = PolyCollection(verts, linewidths=0, antialiased=False, label=label)  # type: ignore[arg-type]
     single = iv.count == 1  # a bar one grid step tall is too thin to see: mark it too
     if colour is None:
         bars.set_array(iv.mnf)

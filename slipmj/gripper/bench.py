@@ -253,7 +253,7 @@ def bench_sweep(
         figures[f"brute_force{name}_grid_min"] = brute[name] / 60.0
     figures["fine_timestep"] = FINE_TIMESTEP
     for kind in ("pi", "mpi"):
-        stats = {}
+        stats: dict[str, float] = {}
         r = simulate_variants(
             kind, kp, ki, plant, PAPER_DURATION, nthread=nthread, settings=settings, stats=stats
         )

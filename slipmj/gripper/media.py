@@ -20,7 +20,7 @@ def caption(frame: np.ndarray, lines: list[str]) -> np.ndarray:
         font = ImageFont.load_default(size=size)
     except TypeError:  # Pillow < 10.1 has only the small bitmap font
         font = ImageFont.load_default()
-    y = 4
+    y: float = 4  # px; Pillow's stubs type textbbox's corners as floats
     for line in lines:
         box = draw.textbbox((6, y), line, font=font)
         draw.rectangle((box[0] - 3, box[1] - 2, box[2] + 3, box[3] + 2), fill=(0, 0, 0))
@@ -75,5 +75,7 @@ def write_clip(frames: list[np.ndarray], path, fps: float) -> Path:
                 pixelformat="yuv420p",
             ) as w:
                 for f in frames:
-                    w.append_data(f)
+                    # imageio's stubs type get_writer as the common reader/writer base;
+                    # in write mode ("I") it is a Writer, which has append_data.
+                    w.append_data(f)  # type: ignore[attr-defined]
     return path

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -56,7 +57,8 @@ class PlantArrays:
                         f"plants: {key} must be the same for every simulation of a batch "
                         f"({getattr(first, key)!r} != {getattr(p, key)!r})"
                     )
-        arrays = {
+        # Any: keyword arguments unpacked from a dict; mypy cannot tie each key to its field.
+        arrays: dict[str, Any] = {
             key: np.broadcast_to(np.array([getattr(p, key) for p in plants], float), (n,)).copy()
             for key in cls.PER_SIM
         }

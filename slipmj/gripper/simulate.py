@@ -251,14 +251,15 @@ def simulate_single(
     With ``record=True``, ``extras['qpos']`` holds the joint positions ``(nt, nq)`` at
     the recorded times (what :mod:`slipmj.render` draws).
     """
-    kp, ki, params, model, settings = _prepare(kp, ki, plant, timestep, duration, settings)
-    if kp.shape[0] != 1:
-        raise InputError(f"simulate_single runs one gain pair, got {kp.shape[0]}")
+    # The gains as (1,) arrays (new names: the parameters are typed as the scalars they are).
+    kps, kis, params, model, settings = _prepare(kp, ki, plant, timestep, duration, settings)
+    if kps.shape[0] != 1:
+        raise InputError(f"simulate_single runs one gain pair, got {kps.shape[0]}")
     backend = SingleStepper(model, params, callback)
     controller = Controller.of(controller)
     loop = ClosedLoop(
         backend,
-        controller.build(kp, ki),
+        controller.build(kps, kis),
         params,
         duration,
         model.opt.timestep,

@@ -72,7 +72,8 @@ def check_display() -> None:
         try:
             ok = glfw.init()
         except Exception as err:  # noqa: BLE001 - a library without its shared object
-            ok, said = False, [warnings.WarningMessage(err, UserWarning, "", 0)]
+            # The error stands in for a warning's message: only one_line(str) reads it, below.
+            ok, said = False, [warnings.WarningMessage(err, UserWarning, "", 0)]  # type: ignore[arg-type]
     if not ok:
         # GLFW's complaints read "(65550) b'X11: The DISPLAY ... is missing'"
         why = (
