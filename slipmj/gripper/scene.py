@@ -121,6 +121,9 @@ class SceneFile(_Strict):
     keyframe: str
     cameras: tuple[str, ...] = ()
     mark_site: str | None = None
+    #: MuJoCo ``tactile`` sensors, one per pad body (their taxels' speeds are what
+    #: ``GripperSettings(slip_sensor="tactile")`` reads); none: that choice is refused.
+    tactile: tuple[str, ...] = ()
     #: "lifted": the pairs' coefficient across the slip is raised (the bar's noslip guard,
     #: :func:`slipmj.gripper.friction.tangent_coefficients`); "equal": both tangential
     #: coefficients are the slip's (isotropic friction, the only choice for ``geoms``).
@@ -366,6 +369,12 @@ class SceneIndex:
     impratio_stuck: float | None = None
     object_geoms: tuple[int, ...] = field(default=())
     contact_points: tuple[int, ...] = field(default=())  # per pad, at the settled keyframe
+    #: per tactile sensor: (sensordata address, taxel count); its data are the taxels'
+    #: depths, then |v . y|, then |v . z| of the sensor geom's frame (3 blocks of count)
+    tactile: tuple[tuple[int, int], ...] = field(default=())
+    #: per tactile sensor: which of its two speed channels (0: the geom's y, 1: its z) lies
+    #: along the slip (the other must be across it)
+    tactile_channel: tuple[int, ...] = field(default=())
 
     # names the bar-only code (bench, render) used
     @property
@@ -547,6 +556,7 @@ def _resolve_index(model, scene: Scene, check: bool, impratio_stuck) -> SceneInd
         _id(scene, model, obj.mjOBJ_CAMERA, name, f"cameras[{i}]")
     if d.mark_site is not None:
         _id(scene, model, obj.mjOBJ_SITE, d.mark_site, "mark_site")
+    tactile, channels = _tactile_sensors(scene, model, data, d, direction)
 
     # grip actuators
     grip = tuple(
@@ -631,8 +641,35 @@ def _resolve_index(model, scene: Scene, check: bool, impratio_stuck) -> SceneInd
         impratio=float(model.opt.impratio),
         impratio_stuck=impratio_stuck if impratio_stuck is not None else solver.impratio_stuck,
         object_geoms=tuple(reach),
+        tactile=tactile,
+        tactile_channel=channels,
     )
     return _check_contacts(model, index) if check else index
+
+
+def _tactile_sensors(scene: Scene, model, data, d: SceneFile, direction: np.ndarray):
+    """(address, taxel count) of each named tactile sensor and which of its speed channels
+    lies along the slip: the sensor geom's y or z axis must be the slip direction (its speeds
+    are magnitudes along those axes, so one of them must carry the slip alone)."""
+    found, channels = [], []
+    for i, name in enumerate(d.tactile):
+        sid = _id(scene, model, mujoco.mjtObj.mjOBJ_SENSOR, name, f"tactile[{i}]")
+        if model.sensor_type[sid] != mujoco.mjtSensor.mjSENS_TACTILE:
+            raise scene.fail(f"tactile[{i}]", f"sensor {name!r} is not a tactile sensor")
+        count = int(model.sensor_dim[sid]) // 3
+        geom = int(model.sensor_objid[sid])
+        axes = np.asarray(data.geom_xmat[geom]).reshape(3, 3)  # columns: the geom's axes
+        along = [abs(float(axes[:, c] @ direction)) for c in (1, 2)]
+        rows = [k for k, a in enumerate(along) if abs(a - 1.0) < AXIS_TOL]
+        if not rows:
+            raise scene.fail(
+                f"tactile[{i}]",
+                f"sensor {name!r}: neither its geom's y nor z axis lies along the slip "
+                f"{direction.tolist()} (its speeds are magnitudes along those axes)",
+            )
+        found.append((int(model.sensor_adr[sid]), count))
+        channels.append(rows[0])
+    return tuple(found), tuple(channels)
 
 
 def _check_contacts(model, index: SceneIndex) -> SceneIndex:
