@@ -57,6 +57,16 @@ def _records(exp: Experiment) -> bool:
     return exp.kind is ExperimentKind.TIME_RESPONSE
 
 
+#: GripperSettings fields of the realism ladder and their defaults (chunk keys carry them
+#: only when they differ).
+LADDER_DEFAULTS = {
+    "slip_sensor": "state",
+    "control_period": None,
+    "com_offset": 0.0,
+    "finger_stiffness": None,
+}
+
+
 def plan(exp: Experiment) -> list[Chunk]:
     """The chunks of ``exp`` in the order they are computed."""
     kp, ki = exp.gains()
@@ -77,6 +87,10 @@ def plan(exp: Experiment) -> list[Chunk]:
         }
         if gripper is not None:  # a file that names none keeps its old keys
             model["gripper"] = {"finger_mass": gripper.finger_mass, "contact": gripper.contact}
+            # the ladder's settings enter the key only when set, so older keys stay valid
+            for name, default in LADDER_DEFAULTS.items():
+                if getattr(gripper, name) != default:
+                    model["gripper"][name] = getattr(gripper, name)
     for case in exp.cases():
         for controller in exp.controllers:
             for start in range(0, kp.size, exp.chunk_size):

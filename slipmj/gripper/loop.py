@@ -89,6 +89,7 @@ from slipmj.core.noise import BandLimitedWhiteNoise
 from slipmj.core.results import RECORD_DT, RunResult
 from slipmj.gripper import friction
 from slipmj.gripper.plant_arrays import PlantArrays
+from slipmj.gripper.settings import GripperSettings
 from slipmj.gripper.stepping import SingleStepper
 
 #: Contact settling before t = 0 (s): 10 contact time constants (2 steps each) at the
@@ -117,6 +118,14 @@ TAIL_TOL = 1e-3  # (-)
 END_CHECK_DT = 5e-3  # (s)
 #: The actuator force counts as settled within this fraction of the command.
 SETTLED_FORCE_TOL = 1e-9  # (-)
+#: A held free box creeps: 9.9e-12 m/s 20 ms after MPI 20/30's stop on the patch scene
+#: (Newton's solver holding 8 coupled contacts at impratio 1e4; measured). Below this it
+#: counts as at rest: over a 10 s run it could slip 1e-8 m more, 1e-6 of the grid's least
+#: TSD (m/s).
+V_FROZEN_FREE = 1e-9  # (m/s)
+#: A held free object turning slower than this counts as at rest (rad/s): 1e-8 rad more
+#: over 10 s.
+W_FROZEN = 1e-9  # (rad/s)
 #: Slip speed above which a step counts as sliding for ``contact_force_rms_dev``.
 V_SLIDING = 1e-3  # (m/s)
 
@@ -150,9 +159,16 @@ class ClosedLoop:
         record: bool,
         end_early: bool = True,
         end_settled: bool = True,
+        settings: GripperSettings | None = None,
     ):
         self.be, self.p, self.dt = backend, params, dt
         self.controller = controller
+        settings = settings or GripperSettings()
+        # the controller's own rate (ZOH) and sensor (module doc, "Sampling and sensing")
+        self.every = settings.control_steps(dt)
+        self.control_dt = self.every * dt
+        self.tactile = settings.slip_sensor == "tactile"
+        self.sensor_delay = (dt if self.tactile else 0.0) + 0.5 * self.control_dt
         n = backend.velocity.shape[0]
         self.nstep = int(round(duration / dt))
         noise = BandLimitedWhiteNoise(params.noise_psd, params.noise_dt, duration, params.seed)
@@ -170,6 +186,10 @@ class ClosedLoop:
         self.contact_sum = np.zeros(n)  # N summed over the current recording interval
         self.dev2_sum = np.zeros(n)  # for contact_force_rms_dev
         self.sliding_steps = np.zeros(n)
+        self.points_sum = np.zeros(n)  # pad contact points summed over the sliding steps
+        self.free = bool(backend.index.free)
+        self.max_rotation = np.zeros(n)  # rad
+        self.u = np.zeros(n)  # the command held until the next control sample, N
         self.series = None
         self.qpos = None  # (nt, nq) joint positions, recorded on a single MjData for rendering
         self.live = np.ones(n, bool)
@@ -182,7 +202,10 @@ class ClosedLoop:
         # dependence), so only the built-in law's runs end settled.
         self.end_settled = end_settled and isinstance(controller, PIController)
         self.tail = None  # (n,) bool: where the tail bound applies
-        if end_early and not record and isinstance(controller, PIController):
+        # the tail bound is the per-step PI read from the state; a sampled or tactile
+        # loop is another system, so only the settled end (exact on any rung) is kept
+        exact_loop = self.every == 1 and not self.tactile
+        if end_early and not record and exact_loop and isinstance(controller, PIController):
             mask = tail_bound.applies(
                 monotonic=controller.monotonic,
                 tau=params.tau,
@@ -214,7 +237,9 @@ class ClosedLoop:
         u0 = np.asarray(self.controller.reset(p.v0 + self.noise[0]), dtype=float)
         f0 = np.minimum(u0, be.index.grip_max)  # what the actuator can apply
         be.set_ctrl(u0)
+        self.u = u0
         be.set_act(f0)  # the actuator force is already built (no lag transient)
+        be.preload_springs(f0)  # finger springs (if any) carry it already
         be.set_disturbance(p.disturbance)
         self._write_friction()  # mu: the bar slides at v0
         for _ in range(max(1, int(round(SETTLE_TIME / self.dt)))):
@@ -256,15 +281,23 @@ class ClosedLoop:
         v = be.velocity.copy()
         force = be.force.copy()  # applied during the step just taken
         normal = self._normal()
-        total_friction = np.abs(be.friction())
+        # a free object: every contact's whole cone use (a twist takes part of it), else
+        # the friction along the slip
+        total_friction = be.cone_friction(self.mu_used) if be.per_contact else np.abs(be.friction())
         self.stuck, entered, left = friction.update_stuck(
             self.stuck, total_friction, normal, self.mu_used
         )
         if entered.any() or left.any():
             self.stuck_since = np.where(entered, t, np.where(left, np.nan, self.stuck_since))
         self.mu_used = friction.coefficient(self.stuck, np.abs(v), p, normal)
-        u = self.controller.step(v + self.noise[self.k], self.dt)
-        be.set_ctrl(u)
+        if self.k % self.every == 0:  # a control sample; between samples the command holds
+            measured = be.tactile_velocity() if self.tactile else v
+            self.u = u = self.controller.step(measured + self.noise[self.k], self.control_dt)
+            be.set_ctrl(u)
+        else:
+            u = self.u
+        if self.free:
+            np.maximum(self.max_rotation, be.rotation(), out=self.max_rotation)
         # an ended simulation is not stepped: its force, velocity and contact stay as they
         # were, but the controller's state moves on; its command must not count
         np.maximum(self.mnf, force, out=self.mnf)
@@ -278,6 +311,7 @@ class ClosedLoop:
         dev = (normal - force) / np.where(sliding, force, 1.0)
         self.dev2_sum += np.where(sliding, dev * dev, 0.0)
         self.sliding_steps += sliding
+        self.points_sum += np.where(sliding, be.contact_points(), 0.0)
         if self.k % self.record_every == 0:
             # a blown-up state stays blown up: checking once an interval is enough
             self.runaway |= ~np.isfinite(v) | (np.abs(v) > V_DIVERGED)
@@ -305,7 +339,11 @@ class ClosedLoop:
             steady = (np.abs(force - u) <= SETTLED_FORCE_TOL * scale) & (
                 np.abs(u - self.last_check) <= SETTLED_FORCE_TOL * scale
             )
-            done = live & held & steady & (np.abs(v) < V_FROZEN)
+            if self.free:  # a held free box creeps a little; an off-centre one may turn
+                rest = (np.abs(v) < V_FROZEN_FREE) & (self.be.angular_speed() < W_FROZEN)
+            else:
+                rest = np.abs(v) < V_FROZEN
+            done = live & held & steady & rest
         self.last_check = u.copy()
         bound = np.zeros_like(v)
         if self.tail is not None:
@@ -369,6 +407,14 @@ class ClosedLoop:
             "timestep": self.dt,
             "ended_at": self.ended_at.copy(),
             "slip_bound": self.slip_bound.copy(),
+            "max_rotation": self.max_rotation.copy() if self.free else np.full(n, np.nan),
+            "contact_points": np.where(
+                self.sliding_steps > 0,
+                self.points_sum / np.maximum(self.sliding_steps, 1),
+                np.nan,
+            ),
+            "sensor_delay": self.sensor_delay,
+            "control_period": self.control_dt,
         }
         series = {}
         if self.series is not None:

@@ -33,7 +33,8 @@ import pathlib
 import mujoco
 import numpy as np
 
-from slipmj.errors import ModelError
+from slipmj.errors import InputError, ModelError
+from slipmj.gripper import compliance
 from slipmj.gripper import scene as sc
 from slipmj.gripper.scene import Scene
 from slipmj.gripper.settings import GripperSettings
@@ -99,8 +100,36 @@ def load_model(
     apply_settings(spec, settings, described)
     spec.add_text(name=SCENE_TEXT, data=str(described.path.resolve()))
     model = _compile(spec, described.model_path)
-    sc.SceneIndex.of(model, described)  # refuses a description that does not fit
+    index = sc.SceneIndex.of(model, described, check=False)
+    if settings.finger_stiffness is not None:
+        springs = compliance.Springs.of(model, index.grip, index.shares)
+        compliance.check_springs(model, springs, described.name)
+        # the keyframe starts in equilibrium: each spring deflected by its share of the
+        # keyframe's squeeze
+        squeeze = sum(float(model.key_ctrl[index.keyframe, a]) for a in index.grip)
+        compliance.preload(model.key_qpos[index.keyframe : index.keyframe + 1], springs, squeeze)
+    index = sc.SceneIndex.of(model, described)  # refuses a description that does not fit
+    _check_ladder_settings(settings, index)
+    if settings.com_offset != 0.0:
+        shift = compliance.offset_direction(index.direction, index.pad_normals[0])
+        model.body_ipos[index.object_body] += settings.com_offset * shift
+        mujoco.mj_setConst(model, mujoco.MjData(model))
     return model
+
+
+def _check_ladder_settings(settings: GripperSettings, index: sc.SceneIndex) -> None:
+    """Refuses the ladder's settings on a scene that cannot carry them (one line)."""
+    name = index.scene.name
+    if settings.slip_sensor == "tactile" and not index.tactile:
+        raise InputError(
+            f"slip_sensor: scene {name!r} declares no tactile sensors (its scene.yaml "
+            "'tactile' list; scene 'patch' has them): expected 'state'"
+        )
+    if settings.com_offset != 0.0 and not index.free:
+        raise InputError(
+            f"com_offset: scene {name!r} holds its object on a slide joint, which cannot "
+            "turn: expected 0 (or a free-object scene: patch, jaws)"
+        )
 
 
 def _compile(spec: mujoco.MjSpec, where) -> mujoco.MjModel:
@@ -179,6 +208,10 @@ def apply_settings(
             scale = settings.finger_mass / body.mass if body.mass > 0 else 1.0
             body.inertia = [x * scale for x in body.inertia]
             body.mass = settings.finger_mass
+    if settings.finger_stiffness is not None:
+        if scene is None:
+            raise InputError("finger_stiffness: needs a scene whose pads sit on a carriage")
+        compliance.add_finger_springs(spec, fingers, settings.finger_stiffness, scene.name)
     if settings.timestep is not None:
         spec.option.timestep = settings.timestep
     for item in (*pairs, *geoms):

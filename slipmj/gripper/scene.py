@@ -42,6 +42,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from slipmj.errors import ModelError
+from slipmj.gripper.compliance import SPRING_PREFIX
 from slipmj.safe_input import BoundedLoader, NotRegularFile, Refused, read_text
 
 #: Where the shipped scenes live (package data).
@@ -53,6 +54,10 @@ DEFAULT_SCENE = "bar"
 CHECK_STEPS = 20
 #: Contact-sensor name prefix slipmj adds, one sensor per pad.
 SENSOR_PREFIX = "slipmj_pad_force_"
+#: Per-contact sensor name prefix slipmj adds to a free object's pads, one per pad, with
+#: ``CONE_SLOTS`` slots of (found, force in the contact frame, torque in it).
+CONE_PREFIX = "slipmj_pad_cone_"
+CONE_SLOTS = 4
 #: The user sensor slipmj adds (its callback slot runs the friction law, callback.py).
 USER_SENSOR = "slipmj_step"
 #: A direction within this of a world axis (or of another direction) counts as it (-).
@@ -222,6 +227,20 @@ class Scene:
                 refname=d.object.body,
                 intprm=[_CONTACT_DATA, _NETFORCE, 1],
             )
+        joint = spec.joint(d.object.joint)
+        if joint is not None and joint.type == mujoco.mjtJoint.mjJNT_FREE:
+            # a free object: each pad's contacts one by one (contact frame), so that the
+            # stuck test can see every contact's whole cone use, twist included
+            for i, pad in enumerate(d.pads):
+                spec.add_sensor(
+                    name=f"{CONE_PREFIX}{i}",
+                    type=mujoco.mjtSensor.mjSENS_CONTACT,
+                    objtype=mujoco.mjtObj.mjOBJ_GEOM,
+                    objname=pad.geom,
+                    reftype=mujoco.mjtObj.mjOBJ_BODY,
+                    refname=d.object.body,
+                    intprm=[_FOUND_FORCE_TORQUE, 0, CONE_SLOTS],
+                )
         # a user sensor of the acceleration stage, so that MuJoCo calls mjcb_sensor once a
         # step after the contact forces are known (slipmj.gripper.callback uses it)
         spec.add_sensor(
@@ -233,9 +252,11 @@ class Scene:
         return spec
 
 
-# contact sensor intprm: data bits (found = 1, force = 2), reduce (netforce = 3), num
+# contact sensor intprm: data bits (found = 1, force = 2, torque = 4), reduce (none = 0,
+# netforce = 3), num
 _CONTACT_DATA = 1 | 2
 _NETFORCE = 3
+_FOUND_FORCE_TORQUE = 1 | 2 | 4
 
 
 def load(path: str | pathlib.Path) -> Scene:
@@ -375,6 +396,8 @@ class SceneIndex:
     #: per tactile sensor: which of its two speed channels (0: the geom's y, 1: its z) lies
     #: along the slip (the other must be across it)
     tactile_channel: tuple[int, ...] = field(default=())
+    #: free object: each pad's per-contact sensor address (CONE_SLOTS slots of 7)
+    cone_sensor_adr: tuple[int, ...] = field(default=())
 
     # names the bar-only code (bench, render) used
     @property
@@ -576,6 +599,11 @@ def _resolve_index(model, scene: Scene, check: bool, impratio_stuck) -> SceneInd
         if sid < 0:
             raise scene.fail("", "the model was not built by Scene.spec (no pad sensors)")
         adr.append(int(model.sensor_adr[sid]) + 1)  # after "found"
+    cone_adr = []
+    for i in range(len(pad_geoms) if free else 0):
+        sid = mujoco.mj_name2id(model, obj.mjOBJ_SENSOR, f"{CONE_PREFIX}{i}")
+        if sid >= 0:
+            cone_adr.append(int(model.sensor_adr[sid]))
 
     # joints that move the pads (the nonzero columns of their Jacobians), and how fast the
     # pads move along the slip (free objects: the slip is relative to them)
@@ -643,22 +671,28 @@ def _resolve_index(model, scene: Scene, check: bool, impratio_stuck) -> SceneInd
         object_geoms=tuple(reach),
         tactile=tactile,
         tactile_channel=channels,
+        cone_sensor_adr=tuple(cone_adr),
     )
     return _check_contacts(model, index) if check else index
 
 
 def _tactile_sensors(scene: Scene, model, data, d: SceneFile, direction: np.ndarray):
     """(address, taxel count) of each named tactile sensor and which of its speed channels
-    lies along the slip: the sensor geom's y or z axis must be the slip direction (its speeds
-    are magnitudes along those axes, so one of them must carry the slip alone)."""
+    lies along the slip: the sensor geom's y or z axis (as written in the MJCF) must be the
+    slip direction (its speeds are magnitudes along those axes, measured in mujoco 4.1.0;
+    the plate's normal is its z, so in practice y)."""
     found, channels = [], []
     for i, name in enumerate(d.tactile):
         sid = _id(scene, model, mujoco.mjtObj.mjOBJ_SENSOR, name, f"tactile[{i}]")
         if model.sensor_type[sid] != mujoco.mjtSensor.mjSENS_TACTILE:
             raise scene.fail(f"tactile[{i}]", f"sensor {name!r} is not a tactile sensor")
         count = int(model.sensor_dim[sid]) // 3
-        geom = int(model.sensor_objid[sid])
-        axes = np.asarray(data.geom_xmat[geom]).reshape(3, 3)  # columns: the geom's axes
+        geom = int(model.sensor_refid[sid])  # its object is the mesh, its reference the geom
+        # the channels are along the geom's axes as the MJCF places it; the compiler turned
+        # the geom by its mesh's frame (mesh_quat), which is undone here
+        turn = np.zeros(9)
+        mujoco.mju_quat2Mat(turn, model.mesh_quat[model.geom_dataid[geom]])
+        axes = np.asarray(data.geom_xmat[geom]).reshape(3, 3) @ turn.reshape(3, 3).T
         along = [abs(float(axes[:, c] @ direction)) for c in (1, 2)]
         rows = [k for k, a in enumerate(along) if abs(a - 1.0) < AXIS_TOL]
         if not rows:
@@ -791,6 +825,11 @@ def _check_squeeze(model, index: SceneIndex, normals: np.ndarray) -> None:
     """Each grip actuator, alone, must accelerate some pad into the object and none away."""
     scene = index.scene
     jacp = np.zeros((3, model.nv))
+    springs = [
+        int(model.jnt_dofadr[j])
+        for j in range(model.njnt)
+        if model.joint(j).name.startswith(SPRING_PREFIX)
+    ]
     for j, a in enumerate(index.grip):
         data = mujoco.MjData(model)
         mujoco.mj_resetDataKeyframe(model, data, index.keyframe)
@@ -808,6 +847,9 @@ def _check_squeeze(model, index: SceneIndex, normals: np.ndarray) -> None:
         push = []
         for gid, n in zip(index.pad_geoms, normals):
             mujoco.mj_jac(model, data, jacp, None, data.geom_xpos[gid], model.geom_bodyid[gid])
+            # a finger spring (slipmj.gripper.compliance) passes the push on only once it
+            # is compressed: the pad moves as its carriage does
+            jacp[:, springs] = 0.0
             push.append(float(n @ (jacp @ qacc)))
         scale = max(1e-12, max(abs(p) for p in push))
         if max(push) <= 1e-9 * scale or min(push) < -1e-9 * scale:

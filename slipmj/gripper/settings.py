@@ -59,6 +59,16 @@ CONTACT_SOLVERS = {
 }
 
 
+#: Where the controller's slip velocity comes from (GripperSettings.slip_sensor):
+#: "state": the object's velocity relative to the pads, from qvel through the scene;
+#: "tactile": the scene's MuJoCo tactile sensors (slipmj.gripper.tactile).
+SLIP_SENSORS = ("state", "tactile")
+
+
+def _positive(x) -> bool:
+    return not isinstance(x, bool) and isinstance(x, (int, float)) and math.isfinite(x) and x > 0
+
+
 @dataclass(frozen=True)
 class GripperSettings:
     """The gripper's own choices for a MuJoCo run (validated on construction).
@@ -70,12 +80,30 @@ class GripperSettings:
       timestep: physics = control step, s, or None for the scene's 1e-3 s.
       scene: the scene (:mod:`slipmj.gripper.scene`): a shipped scene's short name
         (``slipmj scenes`` lists them) or a description / MJCF file; default the bar.
+      slip_sensor: where the controller reads the slip velocity (``SLIP_SENSORS``):
+        "state" (the object's velocity relative to the pads) or "tactile" (the scene's
+        MuJoCo tactile sensors; a scene without them is refused).
+      control_period: s, or None = the controller runs every physics step. Otherwise it
+        samples the slip every ``control_period`` (a whole number of timesteps, else
+        refused) and its output is held until the next sample (zero-order hold; the
+        command from the sample at t_k acts from t_k to t_k + control_period: the one
+        sample of delay of a digital loop, as the per-step loop's one step).
+      com_offset: m; a free object's centre of mass moved by this much in the pad plane,
+        perpendicular to the slip (gravity then twists it between the pads); refused on
+        a slide-joint object.
+      finger_stiffness: N/m, or None = rigid fingers. A spring of this stiffness between
+        each pad and the finger carriage its actuator drives (slipmj.gripper.compliance;
+        scenes whose pad bodies are welded to a sliding carriage, e.g. ``patch``).
     """
 
     finger_mass: float = DEFAULT_FINGER_MASS
     contact: str = "noslip"
     timestep: float | None = None
     scene: str = "bar"
+    slip_sensor: str = "state"
+    control_period: float | None = None
+    com_offset: float = 0.0
+    finger_stiffness: float | None = None
 
     def __post_init__(self):
         m = self.finger_mass
@@ -101,6 +129,39 @@ class GripperSettings:
             object.__setattr__(self, "timestep", float(dt))
         if not isinstance(self.scene, str) or not self.scene:
             object.__setattr__(self, "scene", str(self.scene))
+        if self.slip_sensor not in SLIP_SENSORS:
+            raise InputError(
+                f"slip_sensor: expected one of {', '.join(SLIP_SENSORS)}, got {self.slip_sensor!r}"
+            )
+        for name, low in (("control_period", "> 0 s"), ("finger_stiffness", "> 0 N/m")):
+            value = getattr(self, name)
+            if value is not None:
+                if not _positive(value):
+                    raise InputError(f"{name}: expected a number {low} or null, got {value!r}")
+                object.__setattr__(self, name, float(value))
+        c = self.com_offset
+        if isinstance(c, bool) or not isinstance(c, (int, float)) or not math.isfinite(c):
+            raise InputError(f"com_offset: expected a number of metres, got {c!r}")
+        object.__setattr__(self, "com_offset", float(c))
+
+    @property
+    def rigid(self) -> bool:
+        """The fingers are rigid (no ``finger_stiffness``)."""
+        return self.finger_stiffness is None
+
+    def control_steps(self, timestep: float) -> int:
+        """Physics steps per control sample at ``timestep`` s (1 without
+        ``control_period``); refuses a period that is not a whole number of steps."""
+        if self.control_period is None:
+            return 1
+        ratio = self.control_period / timestep
+        steps = int(round(ratio))
+        if steps < 1 or abs(ratio - steps) > 1e-9 * steps:
+            raise InputError(
+                f"control_period: expected a whole multiple of the timestep "
+                f"{timestep:g} s, got {self.control_period:g} s ({ratio:.6g} steps)"
+            )
+        return steps
 
     @property
     def solver(self) -> ContactSolver:

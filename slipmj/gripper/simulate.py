@@ -49,7 +49,9 @@ def _prepare(kp, ki, plants, timestep, duration, settings):
             f"({model.opt.timestep:g} s), got {duration!r} s"
         )
     sanity.check_plants(params, settings)
-    sanity.check_loop(kp, ki, params, model.opt.timestep)
+    # refuses a control period off the step grid; the loop's speed limit is its own step
+    steps = settings.control_steps(model.opt.timestep)
+    sanity.check_loop(kp, ki, params, steps * model.opt.timestep)
     # the load that slips the object: gravity along the scene's slip direction
     model.opt.gravity[:] = params.gravity * mm.index_of(model).direction
     return kp, ki, params, model, settings
@@ -60,6 +62,7 @@ def _finish(result: RunResult, params: PlantArrays, settings: GripperSettings) -
     result.extras["finger_mass"] = settings.finger_mass
     result.extras["contact"] = settings.contact
     result.extras["scene"] = settings.scene
+    result.extras["slip_sensor"] = settings.slip_sensor
     sanity.warn_saturation(result)
     sanity.flag_backwards(result, params)
     return result
@@ -109,6 +112,7 @@ def simulate_variants(
             record,
             end_early=end_early,
             end_settled=end_early,
+            settings=settings,
         )
         every = max(1, loop.nstep // 100)
         while loop.advance():
@@ -266,6 +270,7 @@ def simulate_single(
         record,
         end_early=end_early,
         end_settled=end_early,
+        settings=settings,
     )
     while loop.advance():
         pass

@@ -13,7 +13,9 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from slipmj.gripper import compliance
 from slipmj.gripper import model as mm
+from slipmj.gripper import scene as sc
 from slipmj.gripper.plant_arrays import PlantArrays
 from slipmj.gripper.scene import SceneIndex
 
@@ -72,6 +74,28 @@ class _Fields:
         self._qpos0 = np.array(self.model.qpos0)
         if ix.free:
             self._pos = qpos[:, ix.obj_qpos : ix.obj_qpos + 3]
+        # the netforce sensors' "found": how many contact points each pad has
+        self._pad_found = [sensordata[:, a - 1] for a in ix.pad_sensor_adr]
+        self._tactile = [
+            (
+                sensordata[:, a : a + count],  # depths, m
+                sensordata[:, a + (1 + c) * count : a + (2 + c) * count],  # |v| along slip
+            )
+            for (a, count), c in zip(ix.tactile, ix.tactile_channel)
+        ]
+        self._springs = compliance.Springs.of(self.model, ix.grip, ix.shares)
+        slots = sc.CONE_SLOTS
+        # per pad: (slots, 7) = found, force (normal, t1, t2), torque (torsion, ...)
+        self._cones = [
+            sensordata[:, a : a + 7 * slots].reshape(-1, slots, 7) for a in ix.cone_sensor_adr
+        ]
+        # each pad geom's torsional coefficient (it wins the contact's: pad priority), m
+        self._torsion = [float(self.model.geom_friction[g, 1]) for g in ix.pad_geoms]
+        if ix.free:
+            self._quat = qpos[:, ix.obj_qpos + 3 : ix.obj_qpos + 7]
+            self._omega = qvel[:, ix.obj_dof + 3 : ix.obj_dof + 6]
+            # the inverse of the start orientation (a unit quaternion's conjugate)
+            self._quat0_inv = np.asarray(ix.start_quat, float) * [1.0, -1.0, -1.0, -1.0]
         first, last = min(ix.pairs, default=0), max(ix.pairs, default=0)
         contiguous = sorted(ix.pairs) == list(range(first, last + 1))
         self._pairs = slice(first, last + 1) if contiguous else list(ix.pairs)
@@ -163,6 +187,72 @@ class _Fields:
         for f in self._pad_force[1:]:
             total = total + _column(f, d)
         return total
+
+    @property
+    def per_contact(self) -> bool:
+        """The pads' contacts are read one by one (a free object)."""
+        return bool(self._cones)
+
+    def cone_friction(self, mu: np.ndarray) -> np.ndarray:
+        """A free object's friction as used of its cones, N, ``(n,)``: ``mu`` times the sum
+        over every pad contact of ``|(f_1 / mu, f_2 / mu, tau / mu_t)|``, MuJoCo's
+        elliptic cone of condim 4 (tangential forces f_1, f_2, torsional moment tau,
+        torsional coefficient mu_t). It equals ``mu N`` exactly when every contact is on
+        its cone (sliding, in any direction, twisting or not) and is below it when any
+        contact holds: the stuck test of :func:`slipmj.gripper.friction.update_stuck`
+        with it sees a box that slides while it turns as sliding, which the friction along
+        the slip alone (part of the cone spent on the twist) would not."""
+        mu = np.asarray(mu, float)[:, None]
+        total = np.zeros(self._qpos.shape[0])
+        for slots, mu_t in zip(self._cones, self._torsion):
+            f = slots[:, :, 1:4]
+            tau = slots[:, :, 4]
+            used = np.sqrt((f[:, :, 1] ** 2 + f[:, :, 2] ** 2) / mu**2 + (tau / mu_t) ** 2)
+            total += used.sum(axis=1)
+        return mu[:, 0] * total
+
+    def contact_points(self) -> np.ndarray:
+        """The pads' contact points with the object in the step just taken, ``(n,)``."""
+        total = self._pad_found[0].copy()
+        for found in self._pad_found[1:]:
+            total += found
+        return total
+
+    def tactile_velocity(self) -> np.ndarray:
+        """The slip velocity the scene's tactile sensors report, m/s, ``(n,)``: the mean,
+        over every taxel in contact (depth > 0) of every sensor, of its speed along the
+        slip (0 where no taxel touches). MuJoCo gives speeds as magnitudes; the sign is
+        the slip's (+, along gravity): held by friction alone the object never moves
+        against the load that slips it, so the speed is the slip velocity. MuJoCo
+        evaluates the sensor in the step's forward pass, so after a step it reads the
+        state at that step's start: one step old."""
+        total = np.zeros(self._qpos.shape[0])
+        count = np.zeros_like(total)
+        for depth, speed in self._tactile:
+            touching = depth > 0.0
+            total += np.where(touching, speed, 0.0).sum(axis=1)
+            count += touching.sum(axis=1)
+        return np.where(count > 0, total / np.maximum(count, 1), 0.0)
+
+    def rotation(self) -> np.ndarray:
+        """A free object's rotation from its start orientation, rad, ``(n,)``: the angle
+        of ``q0^-1 q``, as ``2 atan2(|vector part|, |scalar part|)`` (exact near 0)."""
+        a, q = self._quat0_inv, self._quat
+        w = a[0] * q[:, 0] - a[1] * q[:, 1] - a[2] * q[:, 2] - a[3] * q[:, 3]
+        x = a[0] * q[:, 1] + a[1] * q[:, 0] + a[2] * q[:, 3] - a[3] * q[:, 2]
+        y = a[0] * q[:, 2] - a[1] * q[:, 3] + a[2] * q[:, 0] + a[3] * q[:, 1]
+        z = a[0] * q[:, 3] + a[1] * q[:, 2] - a[2] * q[:, 1] + a[3] * q[:, 0]
+        return 2.0 * np.arctan2(np.sqrt(x * x + y * y + z * z), np.abs(w))
+
+    def angular_speed(self) -> np.ndarray:
+        """A free object's angular speed, rad/s, ``(n,)``."""
+        return np.sqrt((self._omega**2).sum(axis=1))
+
+    def preload_springs(self, force: np.ndarray) -> None:
+        """Finger springs (if any) deflected statically for a total grip force ``force``
+        (N, ``(n,)``), the pads left where they are (:func:`compliance.preload`)."""
+        if self._springs:
+            compliance.preload(self._qpos, self._springs, force)
 
     def release_fingers(self, where: np.ndarray) -> None:
         """Where True, the joints that move the pads go back to the model's reference

@@ -273,6 +273,11 @@ class GripperSpec(_Spec):
     finger_mass: _Positive = 0.05  # (kg)
     contact: Literal["noslip", "coupled"] = "noslip"
     timestep: _Positive | None = None  # (s); ``dt`` wins over it
+    # the realism ladder's rungs (docs/ladder-physics.md); GripperSettings checks the rest
+    slip_sensor: Literal["state", "tactile"] = "state"
+    control_period: _Positive | None = None  # (s), a whole number of timesteps
+    com_offset: float = 0.0  # (m), free objects only
+    finger_stiffness: _Positive | None = None  # (N/m); None = rigid
 
 
 class Experiment(_Spec):

@@ -10,8 +10,8 @@
   <compiler angle="radian" autolimits="true"/>
 
   <asset>
-    <!-- 2 x 2 taxels at (y, z) = (+-7.5, +-7.5) mm in the geom's y-z plane (the plate's
-         normal is the geom's x axis): the builtin plate of resolution 2 2 at scale 0.015. -->
+    <!-- 2 x 2 taxels at (x, y) = (+-7.5, +-7.5) mm in the plate's x-y plane (its normal is
+         its z axis): the builtin plate of resolution 2 2 at scale 0.015. -->
     <mesh name="taxels" builtin="plate" params="2 2" scale="0.015 0.015 0.001"/>
   </asset>
 
@@ -36,8 +36,12 @@
       </default>
       <default class="patch_taxels">
         <!-- The tactile sensor's surface: non-colliding (the sensor is activated by the
-             contacts of any geom of its body). Its y axis lies along the slip (world z): the
-             sensor's two speed channels are |v . y| and |v . z| of this frame. -->
+             contacts of any geom of its body). MuJoCo's two speed channels are |v . y| and
+             |v . z| of this geom's frame as written here, and the plate's normal is its z:
+             so only y can carry a tangential speed, and y lies along the slip (world z),
+             z into the box (slip FACTS; slipmj checks it, scene.yaml tactile). The compiler
+             puts the plate 1 mm behind the geom's origin (the mesh's own frame), so the
+             origin is 1 mm inside the box face and the taxels lie on it. -->
         <geom type="mesh" mesh="taxels" contype="0" conaffinity="0" group="4" density="0"/>
       </default>
     </default>
@@ -65,7 +69,7 @@
           <geom class="patch_point" name="pad_left_pm" pos="0 0.0075 -0.0075"/>
           <geom class="patch_point" name="pad_left_mp" pos="0 -0.0075 0.0075"/>
           <geom class="patch_point" name="pad_left_mm" pos="0 -0.0075 -0.0075"/>
-          <geom class="patch_taxels" name="pad_left_taxels" pos="0.002 0 0" xyaxes="1 0 0 0 0 1"/>
+          <geom class="patch_taxels" name="pad_left_taxels" pos="0.003 0 0" xyaxes="0 1 0 0 0 1"/>
         </body>
       </body>
       <body name="carriage_right" pos="0.017 0 0">
@@ -81,8 +85,8 @@
           <geom class="patch_point" name="pad_right_pm" pos="0 0.0075 -0.0075"/>
           <geom class="patch_point" name="pad_right_mp" pos="0 -0.0075 0.0075"/>
           <geom class="patch_point" name="pad_right_mm" pos="0 -0.0075 -0.0075"/>
-          <geom class="patch_taxels" name="pad_right_taxels" pos="-0.002 0 0"
-                xyaxes="-1 0 0 0 0 1"/>
+          <geom class="patch_taxels" name="pad_right_taxels" pos="-0.003 0 0"
+                xyaxes="0 -1 0 0 0 1"/>
         </body>
       </body>
     </body>
