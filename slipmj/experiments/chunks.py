@@ -86,11 +86,12 @@ def plan(exp: Experiment) -> list[Chunk]:
             or simulation.mujoco_timestep(*named),
         }
         if gripper is not None:  # a file that names none keeps its old keys
-            model["gripper"] = {"finger_mass": gripper.finger_mass, "contact": gripper.contact}
+            chosen = {"finger_mass": gripper.finger_mass, "contact": gripper.contact}
             # the ladder's settings enter the key only when set, so older keys stay valid
             for name, default in LADDER_DEFAULTS.items():
                 if getattr(gripper, name) != default:
-                    model["gripper"][name] = getattr(gripper, name)
+                    chosen[name] = getattr(gripper, name)
+            model["gripper"] = chosen
     for case in exp.cases():
         for controller in exp.controllers:
             for start in range(0, kp.size, exp.chunk_size):

@@ -24,6 +24,20 @@ Every control step (= every physics step, ``timestep``), for each simulation:
    every simulation) and its output becomes ``ctrl``, the requested total normal force;
    MuJoCo clamps it to the actuator's ctrlrange.
 
+Sampling and sensing (``GripperSettings``; docs/ladder-physics.md): with a
+``control_period`` of N timesteps, steps 1-3 run every physics step and step 4 only every
+N-th: the controller samples at t_k = k N dt and its output is held (zero-order hold)
+until the next sample, the command from the sample at t_k acting from t_k on, as the
+per-step loop's one step of delay (N = 1 is that loop, bit for bit). With
+``slip_sensor="tactile"`` the controller's v is the scene's tactile sensors' reading
+(:meth:`~slipmj.gripper.stepping.BatchStepper.tactile_velocity`: the taxels' speeds along
+the slip, one physics step old), never the state; the friction law keeps reading the
+state, as physics does. ``extras['sensor_delay']`` = the sensor's lag (0, or one physics
+step for the tactile sensor) + half the control period (the hold's mean delay), s. A
+free object's stuck test uses every pad contact's whole cone use
+(:meth:`~slipmj.gripper.stepping.BatchStepper.cone_friction`), so a box that slides
+while it turns counts as sliding.
+
 Start of the grasp (t = 0): the bar slips at v0 and the controller's first output is
 ``u0 = K_P (v0 + w(0))``. Before t = 0 the contact is settled for ``SETTLE_TIME`` with
 the actuator charged (activation = u0, clamped to the ctrlrange) and the bar held at
@@ -76,7 +90,14 @@ grid's smallest TSD); the trapezoid removes that bias. ``extras`` adds:
 * ``contact_force_rms_dev``: rms over the sliding steps (v > 1 mm/s) of
   (contact normal force - applied force) / applied force, step by step: how much the
   contact force chatters (0 with the noslip solver);
-* ``dropped`` (the bar slipped past the pads), ``timestep``.
+* ``dropped`` (the bar slipped past the pads), ``timestep``;
+* ``max_rotation``: a free object's largest rotation from its start orientation, rad
+  (NaN for a slide joint); ``contact_points``: the mean number of pad contact points over
+  the sliding steps (NaN if none); ``sensor_delay`` and ``control_period``, s.
+
+With a control period above one step or the tactile sensor, the tail bound (exact only
+for the per-step loop on the state) is not used; the settled end is (a held free object:
+``V_FROZEN_FREE``, ``W_FROZEN``).
 """
 
 from __future__ import annotations

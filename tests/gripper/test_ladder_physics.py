@@ -280,3 +280,34 @@ def test_ladder_settings_are_refused_where_the_scene_cannot_carry_them():
         with pytest.raises(InputError) as err:
             GripperSettings(**bad)
         assert str(err.value).startswith(next(iter(bad)) + ": expected")
+
+
+def test_experiment_files_take_the_ladder_settings_into_the_chunk_keys():
+    from slipmj.experiments import runner, schema
+
+    base = {
+        "name": "s",
+        "backend": "mujoco",
+        "controller": "pi",
+        "duration": 0.01,
+        "scene": "patch",
+        "sweep": {"kp": [10.0], "ki": [30.0]},
+        "gripper": {"finger_mass": 0.05},
+    }
+    ladder = {
+        "slip_sensor": "tactile",
+        "control_period": 1e-3,
+        "com_offset": 0.01,
+        "finger_stiffness": 2e4,
+    }
+    plain = schema.from_mapping(base)
+    keys = {"plain": runner.plan(plain)[0].key}
+    for name, value in ladder.items():
+        exp = schema.from_mapping({**base, "gripper": {"finger_mass": 0.05, name: value}})
+        assert getattr(exp.gripper_settings(), name) == value
+        keys[name] = runner.plan(exp)[0].key
+    assert len(set(keys.values())) == 5
+    # the defaults, written out, keep the key of a file that does not name them
+    defaults = {"slip_sensor": "state", "control_period": None, "com_offset": 0.0}
+    same = schema.from_mapping({**base, "gripper": {"finger_mass": 0.05, **defaults}})
+    assert runner.plan(same)[0].key == keys["plain"]
