@@ -14,6 +14,7 @@ from slipmj.cli.options import (
     add_plant_options,
     add_scene_option,
     controller_from_args,
+    number,
     plant_from_args,
     positive,
     scene_from_args,
@@ -21,7 +22,7 @@ from slipmj.cli.options import (
 from slipmj.core import budget
 from slipmj.core.choices import Backend, Method
 from slipmj.errors import NotApplicableError, SimulationError
-from slipmj.gripper.settings import CONTACT_SOLVERS, GripperSettings
+from slipmj.gripper.settings import CONTACT_SOLVERS, SLIP_SENSORS, GripperSettings
 
 
 def register(sub) -> None:
@@ -55,6 +56,34 @@ def register(sub) -> None:
         "default) or coupled (MuJoCo's standard friction)",
     )
     add_scene_option(p)
+    ladder = p.add_argument_group("MuJoCo realism ladder (docs/ladder-physics.md)")
+    ladder.add_argument(
+        "--slip-sensor",
+        choices=list(SLIP_SENSORS),
+        default=None,
+        help="where the controller reads the slip: state (default) or tactile",
+    )
+    ladder.add_argument(
+        "--control-period",
+        type=positive,
+        default=None,
+        metavar="S",
+        help="controller sample period, a whole number of timesteps (default: every step)",
+    )
+    ladder.add_argument(
+        "--com-offset",
+        type=number,
+        default=None,
+        metavar="M",
+        help="free object: centre of mass moved across the slip in the pad plane, m",
+    )
+    ladder.add_argument(
+        "--finger-stiffness",
+        type=positive,
+        default=None,
+        metavar="N/M",
+        help="a finger spring of this stiffness (default: rigid)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", metavar="FILE.png", help="draw v, slip and f_n over time")
     p.add_argument(
@@ -74,6 +103,10 @@ def _gripper(args) -> GripperSettings | None:
             ("finger_mass", args.finger_mass),
             ("contact", args.contact),
             ("scene", args.scene),
+            ("slip_sensor", args.slip_sensor),
+            ("control_period", args.control_period),
+            ("com_offset", args.com_offset),
+            ("finger_stiffness", args.finger_stiffness),
         )
         if v is not None
     }
