@@ -311,3 +311,21 @@ def test_experiment_files_take_the_ladder_settings_into_the_chunk_keys():
     defaults = {"slip_sensor": "state", "control_period": None, "com_offset": 0.0}
     same = schema.from_mapping({**base, "gripper": {"finger_mass": 0.05, **defaults}})
     assert runner.plan(same)[0].key == keys["plain"]
+
+
+def test_simulate_command_takes_the_ladder_settings(capsys):
+    import json
+
+    from slipmj.cli import main
+
+    argv = ["simulate", "--backend", "mujoco", "--scene", "patch", "--controller", "mpi"]
+    argv += ["--kp", "20", "--ki", "30", "--duration", "0.3", "--json"]
+    assert main([*argv, "--slip-sensor", "tactile"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    direct = simulate(
+        "mpi", 20.0, 30.0, duration=0.3, settings=PATCH.replace(slip_sensor="tactile")
+    )
+    assert out["tsd"] == pytest.approx(float(direct.tsd[0]), rel=1e-12)
+    assert main([*argv, "--control-period", "1.5e-3"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "control_period: expected a whole multiple" in err
