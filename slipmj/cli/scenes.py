@@ -50,6 +50,12 @@ def summary(scene) -> str:
         f"slip {d.cross_slip_friction}); grip {'+'.join(e.actuator for e in d.grip)}; "
         f"sensing: {'free-joint velocity' if index.free else 'slide qvel'} along the slip, "
         "pad netforce sensors"
+        + (
+            f", {len(index.tactile)} tactile sensors "
+            f"({'+'.join(str(c) for _, c in index.tactile)} taxels)"
+            if index.tactile
+            else ""
+        )
     )
 
 
