@@ -36,6 +36,7 @@ from matplotlib.lines import Line2D
 from slipmj.core.feasible import analyse
 from slipmj.core.groups import Group
 from slipmj.core.pareto import distinct_points, quantize
+from slipmj.figures import captions
 from slipmj.figures import gains as tied
 from slipmj.figures import runs as plotting
 from slipmj.figures.canvas import (
@@ -73,8 +74,9 @@ def _grid_steps(exp) -> str:
     return ", ".join(steps)
 
 
-def deviations(exp, *, sweep: bool) -> str:
-    """The caption: where this figure's model departs from, or adds to, the paper."""
+def deviations(exp, *, sweep: bool, groups: Sequence[Group] = ()) -> str:
+    """The caption: where this figure's model departs from, or adds to, the paper, and
+    every setting of this run that changes its numbers (:mod:`slipmj.figures.captions`)."""
     plants = [c.plant for c in exp.cases()]
     parts = []
     if exp.backend.value == "1d":
@@ -104,12 +106,7 @@ def deviations(exp, *, sweep: bool) -> str:
             r"$T_{act}$: the unity-gain lag $Tf_n'=u-f_n$ (the paper's eq. 14 prints "
             "a lag of steady-state gain $T$)."
         )
-    if any(p.noise_psd > 0 for p in plants):
-        parts.append(
-            f"Noise: band-limited white noise held for {plants[-1].noise_dt:g} s "
-            "(Simulink's default; the paper gives no sample time), one realisation "
-            "for every run."
-        )
+    parts.append(captions.settings(exp, groups))
     return " ".join(parts)
 
 
@@ -177,7 +174,7 @@ def build_time_response(exp, groups: Sequence[Group]):
         f"{100 * plotting.SETTLED_FRACTION:g} % of its TSD. "
         + _fsd_note(exp)
         + " "
-        + deviations(exp, sweep=False),
+        + deviations(exp, sweep=False, groups=groups),
     )
     return fig
 
@@ -202,23 +199,20 @@ def _gain_panel(ax, g: Group, *, norm, letter, ctrl, exp):
     ax.set_ylabel(_KI)
     _gain_limits(ax, exp)
     ax.grid(alpha=0.3)
+    n_runs = distinct_points(_points(g.result), g.front)
     panel_title(
         ax,
         letter,
-        f"Pareto-optimal gains ({_who(ctrl, g)}): {g.front.size:,} pairs, "
-        f"{distinct_points(_points(g.result), g.front):,} distinct runs",
+        f"Pareto-optimal gains ({_who(ctrl, g)}): {g.front.size:,} pairs, {n_runs:,} distinct runs",
     )
     proxy = Line2D([], [], color="0.4", lw=4)
-    legend_outside(
-        ax,
-        where="below",
-        handles=[proxy],
-        ncols=1,
-        labels=[
-            "one bar per set of $K_I$ giving the same run (MNF and TSD) "
-            "at that $K_P$; colour: its MNF"
-        ],
+    # what a bar is depends on this front: with no ties every bar is one pair
+    what = (
+        "one bar per set of $K_I$ giving the same run (MNF and TSD) at that $K_P$"
+        if n_runs < g.front.size
+        else "one cell per gain pair (no two give the same run)"
     )
+    legend_outside(ax, where="below", handles=[proxy], ncols=1, labels=[f"{what}; colour: its MNF"])
     return bars
 
 
@@ -240,6 +234,23 @@ def _mnf_norm(groups: Sequence[Group]):
     return Normalize(float(mnf.min()), float(mnf.max())) if mnf.size else None
 
 
+def _letter(letter: str, case: int, n_cases: int) -> str:
+    """The paper's letter, numbered per case when one figure repeats it (a1, a2, ...)."""
+    return f"{letter}{case + 1}" if n_cases > 1 else letter
+
+
+def _draw_floors(ax, floors, *, horizontal: bool = False) -> None:
+    """The PI front's TSD floor (:func:`slipmj.figures.captions.pi_floors`) as a line."""
+    for f in floors:
+        (ax.axhline if horizontal else ax.axvline)(
+            f.floor,
+            color="0.3",
+            lw=1.0,
+            ls=(0, (4, 2, 1, 2)),
+            label=f"{f.controller} floor $m g/(\\mu K_{{I,max}})$ = {1000 * f.floor:.2f} mm",
+        )
+
+
 def build_pareto(exp, groups: Sequence[Group]):
     cols = _by_controller(exp, groups)
     cases = exp.cases()
@@ -251,10 +262,20 @@ def build_pareto(exp, groups: Sequence[Group]):
     clouds = []
     for c, case in enumerate(cases):
         here = [(ctrl, next(g for g in gs if g.case.index == case.index)) for ctrl, gs in cols]
+        floors = captions.pi_floors([g for _, g in here])
         for j, (ctrl, g) in enumerate(here):
             ax_cloud, ax_gain = axes[c * rows_per_case + j]
             paper = j == 0
-            plotting.plot_sweep(ax_cloud, g.result, g.front, colour=f"C{j}", name=_who(ctrl))
+            # one controller, one colour, line style and marker in every panel
+            plotting.plot_sweep(
+                ax_cloud,
+                g.result,
+                g.front,
+                colour=f"C{j}",
+                name=_who(ctrl),
+                ls=_STYLES[j % 4],
+                marker=_MARKERS[j % 4],
+            )
             if paper:  # the paper highlights every controller's front together (Fig. 8a)
                 for k, (other, og) in enumerate(here[1:], start=1):
                     plotting.draw_front(
@@ -266,10 +287,12 @@ def build_pareto(exp, groups: Sequence[Group]):
                         ls=_STYLES[k % 4],
                         marker=_MARKERS[k % 4],
                     )
+            if paper or ctrl.name == "pi":
+                _draw_floors(ax_cloud, floors)
             suffix = f" ({case.label})" if case.label else ""
             panel_title(
                 ax_cloud,
-                "a" if paper else None,
+                _letter("a", c, len(cases)) if paper else None,
                 (
                     f"MNF and TSD of every gain pair, "
                     f"{'fronts' if len(here) > 1 else 'front'} highlighted"
@@ -281,12 +304,18 @@ def build_pareto(exp, groups: Sequence[Group]):
             legend_outside(ax_cloud, where="below", ncols=1, markerscale=3)
             clouds.append(ax_cloud)
             bars = _gain_panel(
-                ax_gain, g, norm=norm, letter="b" if paper else None, ctrl=ctrl, exp=exp
+                ax_gain,
+                g,
+                norm=norm,
+                letter=_letter("b", c, len(cases)) if paper else None,
+                ctrl=ctrl,
+                exp=exp,
             )
             fig.colorbar(bars, ax=ax_gain, label=_MNF)
     plotting.same_limits(clouds)
     fig.suptitle(_title(exp))
-    caption(fig, deviations(exp, sweep=True))
+    note = captions.pi_floor_text(captions.pi_floors(groups))
+    caption(fig, (note + " " if note else "") + deviations(exp, sweep=True, groups=groups))
     return fig
 
 
@@ -300,9 +329,11 @@ def build_gains_vs_objectives(exp, groups: Sequence[Group]):
     mnf_axes: list = []
     for j, (ctrl, gs) in enumerate(cols):
         paper = j == 0
+        floors = captions.pi_floors(gs)
         for k, g in enumerate(gs):
             iv = tied.intervals(g.result, g.front)
             colour, name = f"C{j + k}", _who(ctrl, g)
+            ties = bool((iv.count > 1).any())
             for col, x in ((2 * j, iv.mnf), (2 * j + 1, iv.tsd)):
                 ax_kp, ax_ki = axes[0, col], axes[1, col]
                 ax_kp.plot(
@@ -314,22 +345,40 @@ def build_gains_vs_objectives(exp, groups: Sequence[Group]):
                     color=colour,
                     label=f"{name}: Pareto-optimal $K_P$",
                 )
-                # a tied set is one x: its K_I form a bar there, not a pile of points
-                ax_ki.vlines(
+                if not ties:  # one K_I per run: a point each
+                    ax_ki.plot(
+                        x,
+                        iv.ki_lo,
+                        ls="none",
+                        marker=".",
+                        ms=3,
+                        color=colour,
+                        label=f"{name}: Pareto-optimal $K_I$",
+                    )
+                    continue
+                # A tied set is one x with an interval of K_I (contiguous on the grid).
+                # Bars side by side filled the panel solid (Fig. 9 b); its two ends, as
+                # marker series, say the same and keep the shape visible.
+                ax_ki.plot(
                     x,
                     iv.ki_lo,
-                    iv.ki_hi,
-                    color=colour,
-                    lw=1.2,
-                    label=f"{name}: Pareto-optimal $K_I$ (a bar: the $K_I$ of one tied set)",
-                )
-                ax_ki.plot(
-                    x[iv.count == 1],
-                    iv.ki_lo[iv.count == 1],
                     ls="none",
-                    marker=".",
-                    ms=2,
+                    marker="v",
+                    ms=3,
                     color=colour,
+                    label=f"{name}: lowest Pareto-optimal $K_I$ of a tied set",
+                )
+                wide = iv.count > 1
+                ax_ki.plot(
+                    x[wide],
+                    iv.ki_hi[wide],
+                    ls="none",
+                    marker="^",
+                    ms=3,
+                    mfc="none",
+                    mew=0.6,
+                    color=colour,
+                    label=f"{name}: highest $K_I$ of a tied set (all between give the same run)",
                 )
         for col, what in ((2 * j, "MNF"), (2 * j + 1, "TSD")):
             letter = ("a" if what == "MNF" else "b") if paper else None
@@ -338,23 +387,37 @@ def build_gains_vs_objectives(exp, groups: Sequence[Group]):
                 ax.set_xlabel(_MNF if what == "MNF" else _TSD)
                 ax.set_ylabel(f"Pareto-optimal {(_KP, _KI)[row]}")
                 ax.grid(alpha=0.3, which="both")
-                panel_title(ax, letter, f"{ctrl.label}: {gain} against {what}")
+                # the paper's a) is a column of two panels: a1) K_P, a2) K_I
+                panel_title(
+                    ax,
+                    f"{letter}{row + 1}" if letter else None,
+                    f"{ctrl.label}: {gain} against {what}",
+                )
+                if what == "TSD":
+                    _draw_floors(ax, floors)
                 (mnf_axes if what == "MNF" else tsd_axes).append(ax)
             for ax in axes[:, col]:
                 if what == "TSD":
                     ax.set_xscale("log")
-        handles = [h for ax in axes[:, 2 * j] for h in ax.get_legend_handles_labels()[0]]
+        handles = [
+            h
+            for ax in (*axes[:, 2 * j], axes[1, 2 * j + 1])
+            for h in ax.get_legend_handles_labels()[0]
+        ]
+        handles = list({h.get_label(): h for h in handles}.values())
         legend_outside(axes[1, 2 * j], where="below", ncols=1, handles=handles)
     for ax_list in (mnf_axes, tsd_axes):  # every controller on the same scales
         plotting.same_limits(ax_list[0::2])
         plotting.same_limits(ax_list[1::2])
     fig.suptitle(_title(exp))
+    note = captions.pi_floor_text(captions.pi_floors(groups))
     caption(
         fig,
         "Panels follow the paper's captions of Figs. 6 and 9 (a: against MNF, b: "
-        "against TSD); its text (Sec. III-B) names them the other way round. A "
-        "vertical bar: the $K_I$ of one tied set (pairs with the same MNF and TSD). "
-        + deviations(exp, sweep=True),
+        "against TSD; 1: $K_P$, 2: $K_I$); its text (Sec. III-B) names them the other way "
+        "round. A tied set: the gain pairs of one $K_P$ with the same MNF and TSD. "
+        + (note + " " if note else "")
+        + deviations(exp, sweep=True, groups=groups),
     )
     return fig
 
@@ -362,59 +425,84 @@ def build_gains_vs_objectives(exp, groups: Sequence[Group]):
 # -- one front per variation (Figs. 10-14) -----------------------------------------------
 
 
+#: Line styles of the fronts of Figs. 10-14, by place (the reference case first): no
+#: dotted line, which at the thin end of the widths fades away.
+_FRONT_STYLES = ["-", "--", "-.", (0, (6, 1.5, 1, 1.5, 1, 1.5)), (0, (8, 2))]
+#: Line widths of those fronts (pt): thick and pale under, thin and opaque on top.
+_FRONT_WIDTH = (3.6, 1.8)
+#: At most this many gain panels side by side (noise_seed's five seeds made it 3,325 px).
+_MAX_COLUMNS = 4
+
+
+def _front_style(place: int, count: int) -> dict:
+    """Colour, style and width of the front in ``place`` (0: the reference case)."""
+    thick, thin = _FRONT_WIDTH
+    return {
+        "color": f"C{place}",
+        "ls": _FRONT_STYLES[place % len(_FRONT_STYLES)],
+        "lw": thick - (thick - thin) * place / max(count - 1, 1),
+        "alpha": 0.6 if place < count - 1 else 1.0,
+    }
+
+
+def _fronts_mosaic(n_ctrl: int, k: int) -> tuple[list[list[str]], int, int]:
+    """The layout of :func:`build_fronts`: per controller a row of a) and d), then the
+    ``k`` gain panels and the overlay wrapped into rows of at most _MAX_COLUMNS."""
+    panels = k + 1
+    ncol = panels if panels <= _MAX_COLUMNS else min(_MAX_COLUMNS, (panels + 1) // 2)
+    rows = -(-panels // ncol)
+    wide = (ncol + 1) // 2
+    mosaic = []
+    for j in range(n_ctrl):
+        mosaic.append([f"a{j}"] * wide + [f"d{j}"] * (ncol - wide))
+        cells = [f"b{j}_{i}" for i in range(k)] + [f"e{j}"]
+        cells += ["."] * (rows * ncol - panels)
+        mosaic += [cells[r * ncol : (r + 1) * ncol] for r in range(rows)]
+    return mosaic, ncol, rows
+
+
 def build_fronts(exp, groups: Sequence[Group]):
     cols = _by_controller(exp, groups)
     k = len(exp.cases())
-    ncol = k + 1
-    wide = (ncol + 1) // 2
-    mosaic = []
-    for j in range(len(cols)):
-        mosaic.append([f"a{j}"] * wide + [f"d{j}"] * (ncol - wide))
-        mosaic.append([f"b{j}_{i}" for i in range(k)] + [f"e{j}"])
-    fig, ax = new_mosaic(mosaic, figsize=(4.6 * ncol, 10 * len(cols)))
+    mosaic, ncol, rows = _fronts_mosaic(len(cols), k)
+    fig, ax = new_mosaic(mosaic, figsize=(4.6 * ncol, 5 * (1 + rows) * len(cols)))
     for j, (ctrl, gs) in enumerate(cols):
         paper = j == 0
         who = ctrl.label
         ref = _nominal(exp, gs)
+        # the reference case looks the same in every figure: first colour, solid, under
+        order = [ref] + [g for g in gs if g is not ref]
         ref_curve = plotting.front_curve(ref.result, ref.front)
         ax_a, ax_d, ax_e = ax[f"a{j}"], ax[f"d{j}"], ax[f"e{j}"]
         for i, g in enumerate(gs):
-            colour = f"C{i}"
-            # thick and pale first, thin on top: fronts that coincide all stay visible
-            width = 1.0 + 2.5 * (k - 1 - i) / max(k - 1, 1)
+            place = order.index(g)
+            style = _front_style(place, k)
             plotting.draw_front(
                 ax_a,
                 g.result,
                 g.front,
-                colour=colour,
+                colour=style["color"],
                 name=_case_name(g),
-                ls=_STYLES[i % 4],
+                ls=style["ls"],
                 marker="",
-                lw=width,
-                alpha=0.55 if i < k - 1 else 1.0,
+                lw=style["lw"],
+                alpha=style["alpha"],
             )
+            ax_a.lines[-1].set_zorder(2 + place)  # thick ones under, thin on top
             curve = plotting.front_curve(g.result, g.front)
             rel_tsd, rel = plotting.relative_to(curve, ref_curve)
-            ax_d.step(
-                rel_tsd,
-                100 * rel,
-                where="post",
-                color=colour,
-                ls=_STYLES[i % 4],
-                lw=width,
-                alpha=0.55 if i < k - 1 else 1.0,
-                label=_case_name(g),
-            )
+            ax_d.step(rel_tsd, 100 * rel, where="post", label=_case_name(g), **style)
+            ax_d.lines[-1].set_zorder(2 + place)
             iv = tied.intervals(g.result, g.front)
             ax_b = ax[f"b{j}_{i}"]
-            tied.draw_bars(ax_b, iv, tied.grid_step(exp.kp.values), colour=colour)
+            tied.draw_bars(ax_b, iv, tied.grid_step(exp.kp.values), colour=style["color"])
             ax_b.set_xlabel(_KP)
             ax_b.set_ylabel(_KI)
             _gain_limits(ax_b, exp)
             ax_b.grid(alpha=0.3)
             panel_title(
                 ax_b,
-                "b" if paper else None,
+                f"b{i + 1}" if paper else None,
                 f"{who}, {_case_name(g)}: {g.front.size:,} Pareto-optimal pairs",
                 fontsize=9,
             )
@@ -428,8 +516,8 @@ def build_fronts(exp, groups: Sequence[Group]):
                     kps,
                     edge,
                     where="mid",
-                    color=colour,
-                    ls=_STYLES[i % 4],
+                    color=style["color"],
+                    ls=style["ls"],
                     lw=1.3,
                     label=name if edge is lo else None,
                 )
@@ -454,7 +542,10 @@ def build_fronts(exp, groups: Sequence[Group]):
         _gain_limits(ax_e, exp)
         ax_e.grid(alpha=0.3)
         panel_title(
-            ax_e, "b" if paper else None, f"{who}: all, lowest and highest $K_I$", fontsize=9
+            ax_e,
+            f"b{k + 1}" if paper else None,
+            f"{who}: all, lowest and highest $K_I$",
+            fontsize=9,
         )
         legend_outside(
             ax_e,
@@ -466,10 +557,10 @@ def build_fronts(exp, groups: Sequence[Group]):
     fig.suptitle(_title(exp))
     caption(
         fig,
-        "b): the Pareto-optimal $K_I$ at each $K_P$, one bar per set of $K_I$ that "
+        f"b1)-b{k}): the Pareto-optimal $K_I$ at each $K_P$, one bar per set of $K_I$ that "
         "gives one and the same run (MPI ties most gain pairs), one panel per "
-        "variation; the last panel overlays every variation's lowest and highest "
-        "Pareto-optimal $K_I$ per $K_P$. " + deviations(exp, sweep=True),
+        f"variation; b{k + 1}) overlays every variation's lowest and highest "
+        "Pareto-optimal $K_I$ per $K_P$. " + deviations(exp, sweep=True, groups=groups),
     )
     return fig
 
@@ -537,7 +628,7 @@ def build_feasible(exp, groups: Sequence[Group]):
     caption(
         fig,
         "The bounds are examples (the paper gives no numbers): the largest force the "
-        "gripper may apply and the body length. " + deviations(exp, sweep=True),
+        "gripper may apply and the body length. " + deviations(exp, sweep=True, groups=groups),
     )
     return fig
 

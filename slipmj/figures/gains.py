@@ -69,9 +69,12 @@ def intervals(result, front) -> Intervals:
 
 
 def _rectangles(iv: Intervals, kp_step: float) -> np.ndarray:
-    # Each bar covers its grid cells: half a K_I step beyond its first and last K_I, and
-    # BAR_FILL of a K_P step across, so neighbouring K_P stay apart.
-    half_i = 0.5 * (iv.ki_step if np.isfinite(iv.ki_step) else 1.0)
+    # Each bar covers BAR_FILL of its grid cells in both directions: BAR_FILL of a K_P
+    # step across, so neighbouring K_P stay apart, and from BAR_FILL of half a K_I step
+    # below its first K_I to as far above its last, so that two bars of one K_P (two
+    # tied sets, or two pairs that tie with none) stay apart too instead of merging
+    # into one block that reads as one set.
+    half_i = 0.5 * BAR_FILL * (iv.ki_step if np.isfinite(iv.ki_step) else 1.0)
     half_p = 0.5 * BAR_FILL * kp_step
     x0, x1 = iv.kp - half_p, iv.kp + half_p
     y0, y1 = iv.ki_lo - half_i, iv.ki_hi + half_i

@@ -195,7 +195,15 @@ def plot_time_response(runs, path, *, title: str = "") -> Path:
 
 
 def plot_sweep(
-    ax, result: RunResult, front, *, colour="C3", name: str = "", cloud: bool = True
+    ax,
+    result: RunResult,
+    front,
+    *,
+    colour="C3",
+    name: str = "",
+    cloud: bool = True,
+    ls="-",
+    marker="o",
 ) -> None:
     """All (TSD, MNF) points of a sweep (grey) and its Pareto front (a line through its
     distinct points), on log TSD axes."""
@@ -210,7 +218,7 @@ def plot_sweep(
             rasterized=True,
             label=f"{name + ': ' if name else ''}all {result.n:,} gain pairs",
         )
-    draw_front(ax, result, front, colour=colour, name=name, points=points)
+    draw_front(ax, result, front, colour=colour, name=name, points=points, ls=ls, marker=marker)
     ax.set_xlabel(TSD_LABEL)
     ax.set_ylabel(MNF_LABEL)
     ax.set_xscale("log")

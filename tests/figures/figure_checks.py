@@ -3,6 +3,8 @@
 * :func:`panels`: the titled panels, by their letter (``a)``) or ``extra:``;
 * :func:`unlabelled_axes`: data axes without an x or y label, or without a unit;
 * :func:`missing_from_legends`: labelled artists that no legend explains;
+* :func:`duplicated_panels`: a panel tag (``a)``, ``b2)``) that titles two panels;
+* :func:`solid_blocks`: panels where one colour fills a square that hides the data;
 * :func:`legend_overlaps`: data a legend covers, found from display coordinates: each
   legend's ``get_window_extent()`` against every plotted vertex (lines densified, so a
   segment crossing a legend counts), marker and bar, after ``fig.canvas.draw()``.
@@ -31,11 +33,12 @@ def data_axes(fig):
 
 
 def panels(fig) -> dict[str, list[str]]:
-    """``{"a": [titles...], ..., "extra": [titles...]}`` from the left titles of the axes."""
+    """``{"a": [titles...], ..., "extra": [titles...]}`` from the left titles of the axes
+    (``a1)`` and ``a2)``, two panels of the paper's a), count as ``a``)."""
     out: dict[str, list[str]] = {}
     for ax in fig.axes:
         title = ax.get_title(loc="left")
-        m = re.match(r"^([a-z])\) ", title)
+        m = re.match(r"^([a-z])\d*\) ", title)
         if m:
             out.setdefault(m.group(1), []).append(title)
         elif title.startswith("extra:"):
@@ -150,4 +153,71 @@ def legend_overlaps(fig) -> list[str]:
                         f"legend {texts} covers {int(hit.sum())} point(s) of "
                         f"{artist.get_label() or type(artist).__name__!r} in {title!r}"
                     )
+    return found
+
+
+def duplicated_panels(fig) -> list[str]:
+    """Panel tags (``a``, ``b2``) that title more than one axes of ``fig``."""
+    tags = [
+        m.group(1)
+        for ax in fig.axes
+        if (m := re.match(r"^([a-z]\d*)\) ", ax.get_title(loc="left")))
+    ]
+    return sorted({t for t in tags if tags.count(t) > 1})
+
+
+#: A panel is "filled" when one colour other than the background covers a square whose
+#: side is more than this fraction of the panel's shorter side: a block that big hides
+#: whatever structure the data have (Fig. 9 b once drew 300 tied K_I bars side by side,
+#: a solid rectangle 22 % of the panel wide and its whole height). Bars of one K_P step
+#: on the sweeps' grids are at most 7 % of it.
+SOLID_LIMIT = 0.15  # (-)
+
+
+def _largest_square(mask: np.ndarray) -> int:
+    """Side (px) of the largest square of True in ``mask`` (summed-area table, bisection)."""
+    area = np.zeros((mask.shape[0] + 1, mask.shape[1] + 1), dtype=np.int64)
+    area[1:, 1:] = mask.cumsum(0).cumsum(1)
+
+    def fits(s: int) -> bool:
+        block = area[s:, s:] - area[:-s, s:] - area[s:, :-s] + area[:-s, :-s]
+        return bool((block == s * s).any())
+
+    lo, hi = 0, min(mask.shape)
+    while lo < hi:
+        mid = (lo + hi + 1) // 2
+        lo, hi = (mid, hi) if fits(mid) else (lo, mid - 1)
+    return lo
+
+
+def solid_blocks(fig, limit: float = SOLID_LIMIT) -> list[str]:
+    """A line per data axes in which one colour (not white or the axes' background) fills
+    a square larger than ``limit`` of the panel's shorter side (module doc)."""
+    fig.canvas.draw()
+    image = np.asarray(fig.canvas.buffer_rgba())[:, :, :3]
+    height = image.shape[0]
+    found = []
+    for ax in data_axes(fig):
+        box = ax.get_window_extent()
+        y0, y1 = int(height - box.y1) + 2, int(height - box.y0) - 2  # inside the spines
+        x0, x1 = int(box.x0) + 2, int(box.x1) - 2
+        crop = image[max(y0, 0) : y1, max(x0, 0) : x1]
+        if crop.size == 0:
+            continue
+        flat = crop.reshape(-1, 3)
+        colours, counts = np.unique(flat, axis=0, return_counts=True)
+        background = np.round(np.asarray(ax.get_facecolor()[:3]) * 255)
+        for k in np.argsort(counts)[::-1][:3]:  # the most common colours
+            c = colours[k]
+            # white, the background, and pale tints (a region's shading, e.g. Fig. 15's
+            # feasible rectangle) are not data
+            if np.all(c >= 200) or np.all(np.abs(c - background) <= 2):
+                continue
+            side = _largest_square(np.all(crop == c, axis=2))
+            share = side / min(crop.shape[:2])
+            if share > limit:
+                found.append(
+                    f"{ax.get_title(loc='left')!r}: colour {tuple(int(v) for v in c)} fills a "
+                    f"square {100 * share:.0f} % of the panel's side (limit {100 * limit:g} %)"
+                )
     return found

@@ -15,7 +15,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from figure_checks import legend_overlaps, missing_from_legends, panels, unlabelled_axes
+from figure_checks import (
+    duplicated_panels,
+    legend_overlaps,
+    missing_from_legends,
+    panels,
+    solid_blocks,
+    unlabelled_axes,
+)
 
 from slipmj.core.pareto import quantize
 from slipmj.experiments import schema
@@ -87,7 +94,7 @@ def test_figure_a_reader_can_trust(built, runs, stem, name):
             ax
             for ax in fig.axes
             if (
-                ax.get_title(loc="left").startswith(f"{letter}) ")
+                re.match(rf"^{letter}\d*\) ", ax.get_title(loc="left"))
                 if letter
                 else ax.get_title(loc="left")
                 and not re.match(r"^([a-z]\)|extra:)", ax.get_title(loc="left"))
@@ -105,6 +112,8 @@ def test_figure_a_reader_can_trust(built, runs, stem, name):
     assert fig.legends or any(ax.get_legend() for ax in fig.axes), f"{stem}/{name}: no legend"
     assert not missing_from_legends(fig), missing_from_legends(fig)
     assert not legend_overlaps(fig), legend_overlaps(fig)
+    assert not duplicated_panels(fig), f"{stem}/{name}: {duplicated_panels(fig)} twice"
+    assert not solid_blocks(fig), solid_blocks(fig)
     assert fig.get_suptitle(), f"{stem}/{name}: no title"
 
 
@@ -166,9 +175,9 @@ def test_fronts_draw_ties_as_intervals(built, runs):
     """Fig. 10 b): one panel per variation; bars, not one marker per tied pair."""
     fig = built[("fig10_mpi_v0", "fronts")]
     exp, groups = runs["fig10_mpi_v0"]
-    b_panels = [ax for ax in fig.axes if ax.get_title(loc="left").startswith("b) MPI, ")]
+    b_panels = [ax for ax in fig.axes if re.match(r"^b\d\) MPI, ", ax.get_title(loc="left"))]
     assert [ax.get_title(loc="left").split(":")[0] for ax in b_panels] == [
-        f"b) MPI, {c.label}" for c in exp.cases()
+        f"b{i + 1}) MPI, {c.label}" for i, c in enumerate(exp.cases())
     ]
     for ax, g in zip(b_panels, groups):
         bars = ax.collections[0]
