@@ -1,11 +1,14 @@
 """One self-contained HTML page for one or more run folders (``slipmj report``).
 
 Images are embedded as base64 PNG, so the page can be mailed or archived alone.
-Runs of the same experiment (same ``name``) on different backends are shown side by
-side, 1-D first, then MuJoCo. Per run the page shows every figure in ``figures/``,
-the Pareto summary, the feasible gains if the config has bounds, the PNG snapshots in
-``snapshots/`` (optional), a cross-validation table from ``crossval.json`` (optional)
-and the resolved config.
+Runs of the same experiment (same ``name``) form one section, 1-D first, then MuJoCo;
+each figure is shown once per run, one run per row at full width, captioned with the
+figure's own title and caption (the PNG's text chunks, written by
+:func:`slipmj.figures.canvas.save_figure`). Per run the page then shows the Pareto
+summary (gain pairs and distinct points), the feasible gains if the config has bounds,
+the snapshots in ``snapshots/`` in time order as a strip of thumbnails that open full
+size when clicked (no script), a cross-validation table from ``crossval.json``
+(optional) and the resolved config. A folder given twice is shown once.
 
 ``crossval.json`` may hold a list of flat objects (one table row each), an object
 with such a list under ``rows``, or a flat object (shown as key/value rows).
@@ -15,11 +18,16 @@ from __future__ import annotations
 
 import base64
 import html
+import io
 import json
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from slipmj.core.feasible import analyse_fronts, describe
+from slipmj.core.pareto import quantize
 from slipmj.errors import DamagedFileError, RunFolderError
 from slipmj.experiments.store import CONFIG, PARETO, RunFolder
 
@@ -87,11 +95,14 @@ def _front_summary(pareto_rows: list[dict]) -> list[dict]:
     for (_case, label, ctrl), rows in groups.items():
         mnf = [r["mnf"] for r in rows]
         tsd = [r["tsd"] for r in rows]
+        # as the figures count them: a tied set of gain pairs is one distinct point
+        distinct = len(np.unique(quantize(np.column_stack([mnf, tsd])), axis=0))
         out.append(
             {
                 "controller": ctrl.upper(),
                 "variation": label or "nominal",
-                "points": len(rows),
+                "gain pairs": len(rows),
+                "distinct points": distinct,
                 "MNF range (N)": f"{min(mnf):.4g} .. {max(mnf):.4g}",
                 "TSD range (m)": f"{min(tsd):.4g} .. {max(tsd):.4g}",
             }
@@ -99,9 +110,72 @@ def _front_summary(pareto_rows: list[dict]) -> list[dict]:
     return out
 
 
-def _img(path: Path, alt: str) -> str:
+def _img(path: Path, alt: str, cls: str = "") -> str:
     data = base64.b64encode(path.read_bytes()).decode("ascii")
-    return f'<img alt="{html.escape(alt)}" src="data:image/png;base64,{data}">'
+    klass = f' class="{cls}"' if cls else ""
+    return f'<img{klass} alt="{html.escape(alt)}" src="data:image/png;base64,{data}">'
+
+
+def png_text(path: Path) -> dict[str, str]:
+    """The text chunks of a PNG (``Title``, ``Description``, ``Time``); {} if none."""
+    try:
+        from PIL import Image
+
+        with Image.open(io.BytesIO(path.read_bytes())) as image:
+            return {str(k): str(v) for k, v in getattr(image, "text", {}).items()}
+    except (OSError, ValueError, SyntaxError):  # not a PNG we can read: no caption
+        return {}
+
+
+def figure_caption(path: Path) -> str:
+    """What a figure's <figcaption> says: its title and caption, else its file name."""
+    text = png_text(path)
+    said = ". ".join(t for t in (text.get("Title", ""), text.get("Description", "")) if t)
+    return said or path.name
+
+
+#: Snapshot moments in time order (slipmj.gripper.render.Recording.moments).
+_MOMENTS = ("start", "peak_force", "stop", "end")
+_SNAPSHOT = re.compile(r"^(?P<run>.*?)(?P<moment>" + "|".join(_MOMENTS) + r")_(?P<rest>.*)$")
+
+
+def snapshot_order(paths) -> list[Path]:
+    """Snapshots grouped by run (gain pair), each run's pictures in time order, each
+    picture followed by its version beside the time series. The moments of a file name
+    are in time order (the peak force is the first maximum, so it comes no later than
+    the stop); a name without one goes last."""
+
+    def key(p: Path):
+        m = _SNAPSHOT.match(p.stem)
+        if m is None:
+            return (p.stem, len(_MOMENTS), "")
+        return (m["run"], _MOMENTS.index(m["moment"]), m["rest"])
+
+    return sorted(paths, key=key)
+
+
+def _snapshots_html(paths) -> str:
+    """A strip of thumbnails per run; clicking one shows it full size (a checkbox and
+    CSS, so the page needs no script and holds each picture once)."""
+    groups: dict[str, list[Path]] = {}
+    for p in snapshot_order(paths):
+        m = _SNAPSHOT.match(p.stem)
+        groups.setdefault(m["run"].rstrip("_") if m else "", []).append(p)
+    out = [
+        f"<p>{sum(len(v) for v in groups.values())} pictures, in time order per run; "
+        "click one to see it full size, again to shrink it.</p>"
+    ]
+    for run, items in groups.items():
+        cells = "".join(
+            f'<label class="snap"><input type="checkbox">{_img(p, p.name)}'
+            f"<span>{html.escape(png_text(p).get('Title', '') or p.name)} "
+            f"<code>{html.escape(p.name)}</code></span></label>"
+            for p in items
+        )
+        out.append(
+            (f"<h5>{html.escape(run)}</h5>" if run else "") + f'<div class="strip">{cells}</div>'
+        )
+    return "".join(out)
 
 
 def _table(rows: list[dict]) -> str:
@@ -179,13 +253,7 @@ def _run_column(info: RunInfo) -> str:
             + _crossval_html(info.crossval)
         )
     if info.snapshots:
-        out.append(
-            "<h4>Snapshots</h4>"
-            + "".join(
-                f"<figure>{_img(p, p.name)}<figcaption>{html.escape(p.name)}</figcaption></figure>"
-                for p in info.snapshots
-            )
-        )
+        out.append("<h4>Snapshots</h4>" + _snapshots_html(info.snapshots))
     out.append(
         "<details><summary>config.yaml</summary><pre>"
         + html.escape(info.config_text)
@@ -199,9 +267,14 @@ body{font-family:sans-serif;margin:1.5em;max-width:1800px}
 h2{border-bottom:1px solid #999;margin-top:2em}
 table{border-collapse:collapse;margin:.5em 0}td,th{border:1px solid #ccc;padding:2px 6px;
 font-size:90%;text-align:right}th{background:#eee}
-.row{display:flex;gap:1em;align-items:flex-start}.col{flex:1;min-width:0}
-img{max-width:100%;height:auto}figure{margin:.5em 0}pre{background:#f6f6f6;padding:.5em;
-overflow-x:auto;font-size:85%}
+img{max-width:100%;height:auto}figure{margin:.5em 0 1.5em}pre{background:#f6f6f6;
+padding:.5em;overflow-x:auto;font-size:85%}
+figcaption{font-size:90%;color:#333;max-width:75em}h4.run{margin-bottom:.2em}
+.strip{display:flex;flex-wrap:wrap;gap:6px;align-items:flex-start}
+.snap{cursor:pointer;width:170px;font-size:75%;color:#444}.snap input{display:none}
+.snap img{width:170px;border:1px solid #ccc}
+.snap:has(input:checked){width:100%}.snap input:checked+img{width:auto;max-width:100%}
+.top{font-size:85%}
 """
 
 
@@ -222,50 +295,67 @@ class Lead:
         return f"<h2>{html.escape(self.title)}</h2><p>{html.escape(self.text)}</p>{figs}"
 
 
+def _run_names(runs: list[RunInfo]) -> list[str]:
+    """What each run of a section is called: its model, and its folder where two runs
+    share a model (Fig. 8 once read "1-D model | 1-D model | MuJoCo")."""
+    models = [_BACKEND_NAME.get(r.backend, r.backend) for r in runs]
+    return [m if models.count(m) == 1 else f"{m} ({r.path.name})" for m, r in zip(models, runs)]
+
+
+def unique_runs(run_dirs) -> list[Path]:
+    """``run_dirs`` without repeats (the same folder, however spelt), in order."""
+    seen: dict[Path, Path] = {}
+    for d in run_dirs:
+        seen.setdefault(Path(d).resolve(), Path(d))
+    return list(seen.values())
+
+
+def sections(run_dirs) -> dict[str, list[RunInfo]]:
+    """The runs of ``run_dirs`` by experiment name (one section each), sorted by name,
+    each section's runs 1-D first."""
+    by_name: dict[str, list[RunInfo]] = {}
+    for info in (collect(d) for d in unique_runs(run_dirs)):
+        by_name.setdefault(info.name, []).append(info)
+    return {
+        name: sorted(by_name[name], key=lambda r: (_BACKEND_ORDER.get(r.backend, 9), str(r.path)))
+        for name in sorted(by_name)
+    }
+
+
 def build_html(run_dirs, *, lead=()) -> str:
     """The report page for ``run_dirs`` (paths of run folders), after ``lead`` sections."""
-    infos = [collect(d) for d in run_dirs]
-    by_name: dict[str, list[RunInfo]] = {}
-    for info in infos:
-        by_name.setdefault(info.name, []).append(info)
-    sections = []
+    parts = []
     toc = []
-    for name in sorted(by_name):
-        runs = sorted(by_name[name], key=lambda r: (_BACKEND_ORDER.get(r.backend, 9), str(r.path)))
+    for name, runs in sections(run_dirs).items():
         anchor = html.escape(name)
         desc = html.escape(str(runs[0].config.get("description", "")))
+        names = _run_names(runs)
         toc.append(
             f'<li><a href="#{anchor}">{anchor}</a> &mdash; {desc} '
-            f"({', '.join(_BACKEND_NAME.get(r.backend, r.backend) for r in runs)})</li>"
-        )
-        header = "".join(
-            f'<div class="col"><h3>{_BACKEND_NAME.get(r.backend, r.backend)}</h3></div>'
-            for r in runs
+            f"({', '.join(html.escape(n) for n in names)})</li>"
         )
         fig_names = list(dict.fromkeys(p.name for r in runs for p in r.figures))
         rows = []
-        for fig in fig_names:
-            cells = []
-            for r in runs:
+        for fig in fig_names:  # one run per row, full width: the figures are wide
+            for r, run_name in zip(runs, names):
                 match = [p for p in r.figures if p.name == fig]
-                cells.append(
-                    f'<div class="col"><figure>{_img(match[0], fig)}<figcaption>'
-                    f"{html.escape(fig)}</figcaption></figure></div>"
+                head = f'<h4 class="run">{html.escape(run_name)}: {html.escape(fig)}</h4>'
+                rows.append(
+                    f"{head}<figure>{_img(match[0], fig)}<figcaption>"
+                    f"{html.escape(figure_caption(match[0]))}</figcaption></figure>"
                     if match
-                    else '<div class="col"><p><em>not drawn</em></p></div>'
+                    else f"{head}<p><em>not drawn</em></p>"
                 )
-            rows.append(f'<div class="row">{"".join(cells)}</div>')
-        details = "".join(f'<div class="col">{_run_column(r)}</div>' for r in runs)
-        sections.append(
-            f'<h2 id="{anchor}">{anchor}</h2><p>{desc}</p>'
-            f'<div class="row">{header}</div>{"".join(rows)}'
-            f'<div class="row">{details}</div>'
+        details = "".join(f"<h3>{html.escape(n)}</h3>{_run_column(r)}" for r, n in zip(runs, names))
+        parts.append(
+            f'<h2 id="{anchor}">{anchor}</h2><p>{desc}</p>{"".join(rows)}{details}'
+            '<p class="top"><a href="#top">back to top</a></p>'
         )
     return (
         "<!DOCTYPE html><html><head><meta charset='utf-8'><title>slipmj report</title>"
-        f"<style>{_CSS}</style></head><body><h1>slipmj report</h1>"
+        f'<style>{_CSS}</style></head><body><h1 id="top">slipmj report</h1>'
         f"{''.join(section.html() for section in lead)}"
-        f"<ul>{''.join(toc)}</ul>{''.join(sections)}</body></html>"
+        f"<ul>{''.join(toc)}</ul>{''.join(parts)}</body></html>"
     )
 
 

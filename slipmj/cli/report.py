@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from slipmj.analysis.report import build_html, find_runs
+from slipmj.analysis.report import build_html, find_runs, unique_runs
 from slipmj.atomic import atomic_write, check_output_file
 from slipmj.cli.options import UsageError
 from slipmj.errors import OutputError
@@ -41,7 +41,9 @@ def run(args) -> int:
         if args.out:
             raise
         raise OutputError(f"{err}; write the page elsewhere with --out FILE.html") from None
+    dirs = unique_runs(dirs)  # `slipmj report A A` is one run, one section
     page = build_html(dirs)
     atomic_write(out, page)
-    print(f"report of {len(dirs)} run(s) written to {out}")
+    n_sections = page.count('<h2 id="')
+    print(f"report of {len(dirs)} run(s) in {n_sections} section(s) written to {out}")
     return 0

@@ -127,6 +127,22 @@ def save_figure(fig: Figure, path, *, dpi: int = 120) -> Path:
     """Writes ``fig`` to ``path`` atomically (temporary file, then rename), in the format
     of its suffix (:func:`image_format`: PNG without one)."""
     fmt = image_format(path)
+    # A PNG carries its title and caption as text chunks, so a report can caption it
+    # with the figure's own words (slipmj.analysis.report) without a file beside it.
+    metadata = describe(fig) if fmt == "png" else None
     with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=dpi, bbox_inches="tight", format=fmt)
+        fig.savefig(tmp, dpi=dpi, bbox_inches="tight", format=fmt, metadata=metadata)
     return Path(path)
+
+
+def describe(fig: Figure) -> dict[str, str]:
+    """``{"Title": ..., "Description": ...}``: the figure's title and caption as plain text
+    (the PNG text chunks :func:`save_figure` writes); empty ones left out."""
+    from slipmj.figures.captions import plain
+
+    label = fig._supxlabel  # the caption (:func:`caption`); matplotlib has no getter
+    text = {
+        "Title": fig.get_suptitle(),
+        "Description": " ".join(label.get_text().split()) if label is not None else "",
+    }
+    return {k: plain(v) for k, v in text.items() if v}

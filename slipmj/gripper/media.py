@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
+from PIL.PngImagePlugin import PngInfo
 
 from slipmj.atomic import atomic_path
 from slipmj.errors import InputError, UnavailableError
@@ -29,9 +30,16 @@ def caption(frame: np.ndarray, lines: list[str]) -> np.ndarray:
     return np.asarray(image)
 
 
-def write_png(frame: np.ndarray, path) -> Path:
+def write_png(frame: np.ndarray, path, text: dict[str, str] | None = None) -> Path:
+    """Writes ``frame`` as a PNG; ``text``: its text chunks (e.g. ``Title``, ``Time``,
+    which a report reads to caption and order snapshots)."""
+    info = None
+    if text:
+        info = PngInfo()
+        for key, value in text.items():
+            info.add_text(key, value)
     with atomic_path(path) as tmp:
-        Image.fromarray(frame).save(tmp, format="PNG")
+        Image.fromarray(frame).save(tmp, format="PNG", pnginfo=info)
     return Path(path)
 
 

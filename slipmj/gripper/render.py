@@ -266,7 +266,15 @@ def snapshots(
             for camera in cameras:
                 name = moment.replace("_", " ")
                 image = painter.frame(time, camera, label=name)
-                paths.append(media.write_png(image, out_dir / f"{prefix}{moment}_{camera}.png"))
+                shown = float(recording.t[recording.index_at(time)])
+                text = {
+                    "Title": f"{title + ': ' if title else ''}{name} at t = {shown:.3f} s, "
+                    f"camera {camera}",
+                    "Time": f"{shown:.9g}",
+                }
+                paths.append(
+                    media.write_png(image, out_dir / f"{prefix}{moment}_{camera}.png", text)
+                )
                 if beside is not None:
                     head = f"{title}: " if title else ""
                     paths.append(
