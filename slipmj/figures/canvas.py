@@ -140,7 +140,7 @@ def describe(fig: Figure) -> dict[str, str]:
     (the PNG text chunks :func:`save_figure` writes); empty ones left out."""
     from slipmj.figures.captions import plain
 
-    label = fig._supxlabel  # the caption (:func:`caption`); matplotlib has no getter
+    label = getattr(fig, "_supxlabel", None)  # the caption (:func:`caption`); no getter
     text = {
         "Title": fig.get_suptitle(),
         "Description": " ".join(label.get_text().split()) if label is not None else "",
