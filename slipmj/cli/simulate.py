@@ -163,8 +163,13 @@ def run(args) -> int:
                 force=args.force,
             )
             runs.append(("1-D", reference))
-        title = f"{controller.label}, v0 = {plant.v0:g} m/s, m = {plant.mass:g} kg"
-        plot_time_response(runs, args.plot, title=title)
+        from slipmj.figures import captions
+
+        title = f"{controller.label}, " + captions.headline(plant)
+        note = " ".join(
+            [captions.plant([plant]), captions.actuator([plant]), captions.noise([plant])]
+        )
+        plot_time_response(runs, args.plot, title=title, note=note)
         summary["plot"] = args.plot
     if args.json:
         print(json.dumps(summary))

@@ -143,6 +143,26 @@ def noise(plants: Sequence[Plant]) -> str:
     )
 
 
+def headline(plant: Plant) -> str:
+    """The plant in a title's few words: what differs from the paper's nominal run is
+    said, lag and noise always when present (``simulate --plot``'s title)."""
+    parts = [f"v0 = {plant.v0:g} m/s", f"m = {plant.mass:g} kg", f"mu = {plant.mu:g}"]
+    if plant.friction != "coulomb":
+        parts.append(f"{plant.friction} friction (v_s = {plant.v_stribeck:g} m/s)")
+    if plant.viscous:
+        parts.append(f"viscous {plant.viscous:g} N s/m")
+    if plant.disturbance:
+        parts.append(f"f_d = {plant.disturbance:g} N")
+    start = "zero force" if plant.lag_start == "zero" else "the first command"
+    parts.append(f"lag T_act = {plant.tau:g} s from {start}" if plant.tau > 0 else "no lag")
+    parts.append(
+        f"noise PSD {plant.noise_psd:g} held {plant.noise_dt:g} s, seed {plant.seed}"
+        if plant.noise_psd > 0
+        else "no noise"
+    )
+    return ", ".join(parts)
+
+
 def settings(exp, groups: Sequence = ()) -> str:
     """Every setting that changes this run's numbers (module doc), as caption text."""
     plants = [c.plant for c in exp.cases()]

@@ -150,6 +150,7 @@ def build_time_response(exp, groups: Sequence[Group]):
         fig, axes = new_figure(4, ncol, figsize=(5.6 * ncol, 13), squeeze=False)
     t_show = plotting.shown_until([g.result for g in groups])  # one range for all panels
     curves = []
+    points: dict[str, object] = {}  # panel d's markers, for the legend
     for j, (ctrl, gs) in enumerate(cols):
         entries = [
             (g.result, _STYLES[g.case.index % 4], _MARKERS[g.case.index % 4], _who(ctrl, g))
@@ -158,6 +159,8 @@ def build_time_response(exp, groups: Sequence[Group]):
         curves += plotting.draw_time_response(
             axes[:, j], entries, t_show, letters=j == 0, who=ctrl.label
         )
+        for h, text in zip(*plotting.point_handles(entries)):
+            points.setdefault(text, h)
     if ncol > 1:  # same scales, so the controllers compare at a glance
         for row in axes[:3]:
             plotting.same_limits(row, x=False)
@@ -165,7 +168,11 @@ def build_time_response(exp, groups: Sequence[Group]):
     handles, texts = plotting.legend_entries(curves, by_gains=True)
     marker, marker_text = plotting.stop_marker_handle(axes[0, 0])
     legend_outside(
-        axes[3, 0], where="below", handles=handles + [marker], labels=texts + [marker_text], ncols=1
+        axes[3, 0],
+        where="below",
+        handles=handles + [marker] + list(points.values()),
+        labels=texts + [marker_text] + list(points),
+        ncols=1,
     )
     fig.suptitle(_title(exp))
     caption(

@@ -15,6 +15,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+from matplotlib.lines import Line2D
 
 from slipmj.core.pareto import distinct_points, quantize
 from slipmj.core.results import RunResult
@@ -126,8 +127,37 @@ def draw_time_response(panels, entries, t_show: float, *, letters=True, who: str
     ax_p.set_ylabel(MNF_LABEL)
     ax_p.grid(alpha=0.3)
     ax_p.margins(0.15)
+    _readable_limits(ax_p)
     panel_title(ax_p, "d" if letters else None, "MNF and TSD" + suffix)
     return curves
+
+
+#: Panel d spans at least this fraction of its values on each side: two models that
+#: agree to 1e-7 otherwise get an axis in offset notation ("1e-7+1.1933e-1").
+MIN_SPAN = 0.02  # (-)
+
+
+def _readable_limits(ax) -> None:
+    """Plain tick labels on the MNF/TSD panel: no offset, at least MIN_SPAN around."""
+    for get, put in ((ax.get_xlim, ax.set_xlim), (ax.get_ylim, ax.set_ylim)):
+        lo, hi = get()
+        mid = 0.5 * (lo + hi)
+        half = max(0.5 * (hi - lo), MIN_SPAN * abs(mid))
+        if half > 0:
+            put(mid - half, mid + half)
+    ax.ticklabel_format(axis="both", style="plain", useOffset=False)
+
+
+def point_handles(entries) -> tuple[list, list[str]]:
+    """Legend handles for panel d's markers, one per ``(result, ls, marker, tag)``."""
+    handles, texts = [], []
+    for _, ls, marker, tag in entries:
+        h = Line2D([], [], ls="none", marker=marker, color="0.4", ms=7)
+        if ls != "-":
+            h.set_markerfacecolor("none")
+        handles.append(h)
+        texts.append(f"{tag + ': ' if tag else ''}MNF and TSD (d), colour: its gains")
+    return handles, texts
 
 
 def legend_entries(curves, *, by_gains: bool):
@@ -165,14 +195,19 @@ def same_limits(axes, *, x: bool = True, y: bool = True):
             getattr(a, put)(lo, hi)
 
 
-def plot_time_response(runs, path, *, title: str = "") -> Path:
-    """Slip velocity, slip distance, normal force over time, and MNF vs TSD (one file).
+def plot_time_response(runs, path, *, title: str = "", note: str = "") -> Path:
+    """:func:`build_time_plot` written to ``path``."""
+    return save_figure(build_time_plot(runs, title=title, note=note), path)
+
+
+def build_time_plot(runs, *, title: str = "", note: str = ""):
+    """Slip velocity, slip distance, normal force over time, and MNF vs TSD (one figure).
 
     Args:
       runs: list of ``(label, RunResult)``; every simulation of every result with
         recorded time series becomes one curve. The label (e.g. "1-D", "MuJoCo")
         picks the line style, the gains pick the colour.
-      path: PNG file to write.
+      title: the figure's title; note: added to its caption (the run's settings).
     """
     fig, axes = new_figure(2, 2, figsize=(11, 8))
     styles, markers = ["-", "--", ":", "-."], ["o", "s", "^", "D"]
@@ -181,17 +216,22 @@ def plot_time_response(runs, path, *, title: str = "") -> Path:
     curves = draw_time_response(axes.ravel(), entries, t_show)
     handles, texts = legend_entries(curves, by_gains=False)
     marker, marker_text = stop_marker_handle(axes[0, 0])
+    points, point_texts = point_handles(entries)
     legend_outside(
-        axes[1, 1], where="below", handles=handles + [marker], labels=texts + [marker_text], ncols=1
+        axes[1, 1],
+        where="below",
+        handles=handles + [marker] + points,
+        labels=texts + [marker_text] + point_texts,
+        ncols=1,
     )
     if title:
         fig.suptitle(title)
     caption(
         fig,
         f"Shown until every run has stopped or its slip is within "
-        f"{100 * SETTLED_FRACTION:g} % of its TSD.",
+        f"{100 * SETTLED_FRACTION:g} % of its TSD." + (f" {note}" if note else ""),
     )
-    return save_figure(fig, path)
+    return fig
 
 
 def plot_sweep(
