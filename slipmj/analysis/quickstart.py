@@ -205,7 +205,8 @@ def run(
         return outcome
 
     one_d = stage("1-D model, paper grid", exact_exp, out / "fig08_1d")
-    mj = stage("MuJoCo gripper, sample", mujoco_exp, out / "fig08_mujoco")
+    mj_name = "MuJoCo gripper, " + ("paper grid" if (kp_step, ki_step) == (1, 1) else "sample")
+    mj = stage(mj_name, mujoco_exp, out / "fig08_mujoco")
     exact = next(g.result for g in one_d.groups if g.controller == MPI)
     mujoco = mj.groups[0].result
     exact_sample = _rows_of(exact, mujoco.kp, mujoco.ki)
@@ -222,21 +223,31 @@ def run(
     _seal(mj_folder, [CROSSVAL])
 
     from slipmj.figures.canvas import save_figure
-    from slipmj.figures.models import build_models_front
+    from slipmj.figures.models import build_models_front, is_whole_grid
     from slipmj.gripper.model import DEFAULT_TIMESTEP
 
+    whole = is_whole_grid(exact, exact_sample)
+    step = f"dt = {mujoco_exp.dt or DEFAULT_TIMESTEP:g} s. "
     figure = save_figure(
         build_models_front(
             exact,
             exact_sample,
             mujoco,
-            title=f"Paper Fig. 8 (MPI): the exact model on the paper grid, MuJoCo on "
-            f"{mujoco.n} of its gain pairs",
-            note="The 1-D model is solved exactly (closed form); MuJoCo simulates the gripper at "
-            f"dt = {mujoco_exp.dt or DEFAULT_TIMESTEP:g} s. A front on a sample "
-            "can only lie on or above the front of the "
-            "whole grid: compare MuJoCo's crosses with the 1-D model's circles, the same "
-            "gain pairs.",
+            title="Paper Fig. 8 (MPI): the exact model and MuJoCo, both on the paper's whole "
+            f"grid ({mujoco.n:,} gain pairs)"
+            if whole
+            else f"Paper Fig. 8 (MPI): the exact model on the paper grid, MuJoCo on a sample "
+            f"of {mujoco.n:,} of its gain pairs (every {kp_step}-th K_P, {ki_step}-th K_I)",
+            note="The 1-D model is solved exactly (closed form); MuJoCo simulates the gripper "
+            "at "
+            + step
+            + (
+                "Compare MuJoCo's crosses with the 1-D model's circles: the same gain pairs."
+                if whole
+                else "A front on a sample can only lie on or above the front of the whole "
+                "grid: compare MuJoCo's crosses with the 1-D model's circles on the sample, "
+                "the same gain pairs."
+            ),
         ),
         out / "two_models.png",
     )
@@ -285,7 +296,7 @@ def run(
             (
                 p,
                 f"the MuJoCo grasp, MPI K_P = {pair[0]:g} N s/m, K_I = {pair[1]:g} N/m "
-                "(a Pareto-optimal pair of the sample)",
+                f"(a Pareto-optimal pair of the {'grid' if whole else 'sample'})",
             )
             for p in series
         ]
@@ -294,7 +305,12 @@ def run(
         Lead(
             "Paper Fig. 8 in the exact model and in MuJoCo",
             f"MPI on the paper's grid ({exact.n:,} gain pairs) in the exact 1-D model, "
-            f"and {mujoco.n} of those pairs in the MuJoCo gripper. MuJoCo against the "
+            + (
+                "and the same pairs in the MuJoCo gripper. "
+                if whole
+                else f"and {mujoco.n:,} of those pairs in the MuJoCo gripper. "
+            )
+            + "MuJoCo against the "
             f"exact model on the same pairs: MNF median {med['MNF']['median_rel_pct']:.2f} "
             f"%, worst {med['MNF']['worst_rel_pct']:.2f} %; TSD median "
             f"{med['TSD']['median_rel_pct']:.2f} %, worst "

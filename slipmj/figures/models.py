@@ -1,5 +1,7 @@
 """One front in two models: the exact 1-D front of the paper's grid with the MuJoCo
-gripper's front on a sample of the same grid drawn over it (the main job's figure)."""
+gripper's front on the same grid, or on a sample of it, drawn over it (the main job's
+figure). When MuJoCo ran the whole grid the figure says so and shows the 1-D front
+once; only a true sample gets a 1-D front of its own (the pairs MuJoCo ran)."""
 
 from __future__ import annotations
 
@@ -19,6 +21,14 @@ def _count(result, front) -> str:
     return f"{n} distinct points, {front.size} gain pairs"
 
 
+def is_whole_grid(exact, sample) -> bool:
+    """True when ``sample`` holds every gain pair of ``exact`` (MuJoCo ran the grid)."""
+    if sample.n != exact.n:
+        return False
+    pairs = {(float(a), float(b)) for a, b in zip(exact.kp, exact.ki)}
+    return pairs == {(float(a), float(b)) for a, b in zip(sample.kp, sample.ki)}
+
+
 def build_models_front(exact, exact_sample, mujoco_sample, *, title: str = "", note: str = ""):
     """a) the fronts, extra) MuJoCo against the 1-D model pair by pair on the sample.
 
@@ -35,33 +45,48 @@ def build_models_front(exact, exact_sample, mujoco_sample, *, title: str = "", n
         raise ValueError("the sample's 1-D and MuJoCo results must hold the same gain pairs")
     fig, (ax_a, ax_d) = new_figure(1, 2, figsize=(13, 5.6))
     who = exact.controller.label
+    whole = is_whole_grid(exact, exact_sample)
+    ran = "the same grid" if whole else "sample"
     ax_a.scatter(
         mujoco_sample.tsd,
         mujoco_sample.mnf,
         s=10,
         color="0.75",
         lw=0,
-        label=f"MuJoCo: all {mujoco_sample.n} sampled gain pairs",
-    )
-    draw_front(
-        ax_a,
-        exact,
-        _front(exact),
-        colour="C0",
-        marker="",
-        lw=2.5,
-        name=f"1-D model, paper grid ({exact.n:,} pairs):",
+        label=f"MuJoCo: all {mujoco_sample.n:,} {'' if whole else 'sampled '}gain pairs",
     )
     fe, fm = _front(exact_sample), _front(mujoco_sample)
-    ax_a.plot(
-        exact_sample.tsd[fe],
-        exact_sample.mnf[fe],
-        "o",
-        ms=6,
-        mfc="none",
-        color="C0",
-        label=f"1-D model, sample: Pareto-optimal front ({_count(exact_sample, fe)})",
-    )
+    if whole:  # one 1-D front: the sample's would be the same front listed twice
+        draw_front(
+            ax_a,
+            exact,
+            _front(exact),
+            colour="C0",
+            marker="o",
+            ms=6,
+            lw=1.5,
+            name=f"1-D model, paper grid ({exact.n:,} pairs):",
+        )
+        ax_a.lines[-1].set_markerfacecolor("none")
+    else:
+        draw_front(
+            ax_a,
+            exact,
+            _front(exact),
+            colour="C0",
+            marker="",
+            lw=2.5,
+            name=f"1-D model, paper grid ({exact.n:,} pairs):",
+        )
+        ax_a.plot(
+            exact_sample.tsd[fe],
+            exact_sample.mnf[fe],
+            "o",
+            ms=6,
+            mfc="none",
+            color="C0",
+            label=f"1-D model, sample: Pareto-optimal front ({_count(exact_sample, fe)})",
+        )
     same = set(fe.tolist()) == set(fm.tolist())
     ax_a.plot(
         mujoco_sample.tsd[fm],
@@ -70,7 +95,7 @@ def build_models_front(exact, exact_sample, mujoco_sample, *, title: str = "", n
         ms=6,
         mew=1.5,
         color="C3",
-        label=f"MuJoCo gripper, sample: Pareto-optimal front ({_count(mujoco_sample, fm)}"
+        label=f"MuJoCo gripper, {ran}: Pareto-optimal front ({_count(mujoco_sample, fm)}"
         f"; {'the same' if same else 'not the same'} gain pairs as the 1-D model's)",
     )
     ax_a.set_xscale("log")
@@ -98,7 +123,11 @@ def build_models_front(exact, exact_sample, mujoco_sample, *, title: str = "", n
     ax_d.set_xlabel(f"1-D model's {TSD_LABEL}")
     ax_d.set_ylabel("MuJoCo / 1-D model - 1 (%)")
     ax_d.grid(alpha=0.3, which="both")
-    panel_title(ax_d, None, "each sampled gain pair: MuJoCo against the exact model")
+    panel_title(
+        ax_d,
+        None,
+        f"each {'' if whole else 'sampled '}gain pair: MuJoCo against the exact model",
+    )
     legend_outside(ax_d, where="below", ncols=1)
     if title:
         fig.suptitle(title)

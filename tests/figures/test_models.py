@@ -40,3 +40,22 @@ def test_the_sample_must_hold_the_same_pairs(fronts):
     shifted = dataclasses.replace(other, ki=other.ki + 1)
     with pytest.raises(ValueError, match="same gain pairs"):
         build_models_front(exact, sample, shifted)
+
+
+def test_a_whole_grid_is_not_called_a_sample(fronts):
+    """quickstart's default runs MuJoCo on the whole grid: one 1-D front in the legend
+    (not the same front twice) and no "sample" anywhere."""
+    exact = fronts[0]
+    other = dataclasses.replace(exact, tsd=exact.tsd * 1.001)
+    fig = build_models_front(exact, exact, other, title="t", note="n")
+    texts = [t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().texts]
+    one_d = [t for t in texts if t.startswith("1-D model")]
+    assert len(one_d) == 1, texts
+    assert not any("sample" in t for t in texts), texts
+    assert any("MuJoCo gripper, the same grid" in t for t in texts)
+    assert not any("sample" in ax.get_title(loc="left") for ax in fig.axes)
+    assert not missing_from_legends(fig) and not legend_overlaps(fig)
+    # a true sample keeps its own 1-D front
+    fig = build_models_front(*fronts, title="t", note="n")
+    texts = [t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().texts]
+    assert len([t for t in texts if t.startswith("1-D model")]) == 2
