@@ -30,6 +30,28 @@ def caption(frame: np.ndarray, lines: list[str]) -> np.ndarray:
     return np.asarray(image)
 
 
+def key(frame: np.ndarray, entries) -> np.ndarray:
+    """A copy of ``frame`` with a key bottom left: a colour swatch and a text per entry of
+    ``entries`` (``((r, g, b), text)``), on a dark box, in smaller type than the caption."""
+    image = Image.fromarray(frame)
+    draw = ImageDraw.Draw(image)
+    size = max(8, frame.shape[0] // 32)
+    try:
+        font = ImageFont.load_default(size=size)
+    except TypeError:  # Pillow < 10.1
+        font = ImageFont.load_default()
+    line = size + 3  # px per entry
+    width = max(draw.textlength(text, font=font) for _, text in entries) + size + 12
+    top = frame.shape[0] - 4 - line * len(entries)
+    draw.rectangle((2, top - 3, 2 + width, frame.shape[0] - 2), fill=(0, 0, 0))
+    for k, (rgb, text) in enumerate(entries):
+        y = top + k * line
+        # a light rim, so a dark swatch shows on the dark box
+        draw.rectangle((6, y + 1, 6 + size - 2, y + size - 1), fill=tuple(rgb), outline=(200,) * 3)
+        draw.text((6 + size + 4, y), text, fill=(255, 255, 255), font=font)
+    return np.asarray(image)
+
+
 def write_png(frame: np.ndarray, path, text: dict[str, str] | None = None) -> Path:
     """Writes ``frame`` as a PNG; ``text``: its text chunks (e.g. ``Title``, ``Time``,
     which a report reads to caption and order snapshots)."""

@@ -7,17 +7,23 @@ applied force); it never steps the simulation. Call
 
 What makes the slip and the grasp visible in every picture:
 
-* a red bar fixed in the world at the height the body's mark had at t = 0 (where the
-  pads first touched it), so the slip is the gap between it and the mark on the body;
-* a caption with the time, the slip distance and the normal force at that instant;
+* a red bar fixed in the world at the height the body's mark had at t = 0, and the
+  mark on the body, both drawn :data:`MARK_OFFSET` below the scene's mark site (which
+  sits on the contacts' height, where a dark band hid them), so the slip is the gap
+  between the two;
+* a caption with the time, the slip distance and the normal force at that instant, and
+  a key of the glyphs (:data:`KEY`). The slip shown is the trapezoid rule of the slip
+  velocity, as MuJoCo's TSD is computed (:mod:`slipmj.gripper.loop`): at the end it is
+  the TSD the commands print, not MuJoCo's Euler slip, 0.5 v0 dt shorter;
 * the pads: their box-shaped visual geoms (``pad_*_visual``, group 2); the 5 mm contact
   spheres inside them are collision geoms, hidden, and touch the bar at the boxes' faces;
-* MuJoCo's own contact points and contact forces (``mjVIS_CONTACTPOINT``,
-  ``mjVIS_CONTACTFORCE``). A recording holds positions, not the solver's state, so at
-  each frame the contact forces are recomputed by ``mj_forward`` from the recorded
-  positions, slip velocity and applied actuator force (finger velocities taken as 0:
-  the fingers barely move). The arrows share one scale over the run: the largest
-  contact force of the run, at its peak grip force, is :data:`ARROW_LENGTH` long.
+* MuJoCo's own contact points (green discs) and contact forces (magenta arrows;
+  ``mjVIS_CONTACTPOINT``, ``mjVIS_CONTACTFORCE``). A recording holds positions, not the
+  solver's state, so at each frame the contact forces are recomputed by ``mj_forward``
+  from the recorded positions, slip velocity and applied actuator force (finger
+  velocities taken as 0: the fingers barely move). The arrows share one scale over the
+  run: the largest contact force of the run, at its peak grip force, is
+  :data:`ARROW_LENGTH` long.
 * the ``closeup`` camera sees the bar translucent, so the contacts between the pads
   and the bar show through it.
 
@@ -40,6 +46,25 @@ from slipmj.gripper import media
 
 #: Colour of the initial-contact-height marker (RGBA).
 MARKER_RGBA = (0.9, 0.1, 0.1, 1.0)
+#: Contact-force arrows and contact-point discs: colours that stand out against the
+#: beige bar and the blue pads (MuJoCo's default pale yellow arrows vanished on the bar).
+CONTACT_FORCE_RGBA = (0.85, 0.0, 0.85, 1.0)  # magenta
+CONTACT_POINT_RGBA = (0.0, 0.85, 0.2, 1.0)  # green
+#: The mark on the body and the red marker are drawn this far along the slip from the
+#: scene's mark site (m): at the site, on the contacts' height, the dark band hid the
+#: contacts at t = 0. Both move by the same amount, so the gap (the slip) is unchanged.
+MARK_OFFSET = 0.025  # (m): beyond the 15 mm half-height of the pads
+#: Colour of the mark on the body (RGBA): the scene's site, drawn shifted.
+BODY_MARK_RGBA = (0.1, 0.1, 0.1, 1.0)
+#: The key each picture carries: what the glyphs are (RGB 0-255, text).
+KEY = (
+    ((217, 0, 217), "arrow: contact force"),
+    ((0, 217, 51), "disc: contact point"),
+    ((26, 115, 217), "blue: pads"),
+    ((230, 26, 26), "red line: mark height at t = 0"),
+    ((26, 26, 26), "dark band: mark on the body"),
+    ((217, 153, 77), "beige: the body (see-through in close-up)"),
+)
 #: Length of the arrow of the run's largest contact force (m): the pad face is 30 mm.
 ARROW_LENGTH = 0.025  # (m)
 #: Arrow shaft width and contact-point disc size drawn in the pictures (m).
@@ -145,9 +170,15 @@ class Painter:
         self.option = mujoco.MjvOption()
         self.option.flags[mujoco.mjtVisFlag.mjVIS_CONTACTPOINT] = True
         self.option.flags[mujoco.mjtVisFlag.mjVIS_CONTACTFORCE] = True
+        model.vis.rgba.contactforce[:] = CONTACT_FORCE_RGBA
+        model.vis.rgba.contactpoint[:] = CONTACT_POINT_RGBA
+        # the site is hidden and drawn shifted off the contacts (MARK_OFFSET)
+        self.mark_size = model.site_size[self.mark].copy()
+        model.site_rgba[self.mark, 3] = 0.0
+        self.shift = MARK_OFFSET * np.asarray(ix.direction, float)
         self._scale_arrows()
         self._pose(0)
-        self.mark_start = self.data.site_xpos[self.mark].copy()
+        self.mark_start = self.data.site_xpos[self.mark].copy() + self.shift
 
     def close(self):
         self.renderer.close()
@@ -201,18 +232,24 @@ class Painter:
         import mujoco
 
         scene = self.renderer.scene
-        if scene.ngeom >= scene.maxgeom:
-            return
-        geom = scene.geoms[scene.ngeom]
-        mujoco.mjv_initGeom(
-            geom,
-            mujoco.mjtGeom.mjGEOM_BOX,
-            np.array(MARKER_SIZE.get(camera, MARKER_SIZE_DEFAULT)),
-            self.mark_start,
-            _across(self.index.direction).ravel(),
-            np.array(MARKER_RGBA, dtype=np.float32),
-        )
-        scene.ngeom += 1
+        shapes = [  # the red world marker, and the body's mark where it is now
+            (MARKER_SIZE.get(camera, MARKER_SIZE_DEFAULT), self.mark_start,
+             _across(self.index.direction), MARKER_RGBA),
+            (self.mark_size, self.data.site_xpos[self.mark] + self.shift,
+             self.data.site_xmat[self.mark].reshape(3, 3), BODY_MARK_RGBA),
+        ]  # fmt: skip
+        for size, pos, mat, rgba in shapes:
+            if scene.ngeom >= scene.maxgeom:
+                return
+            mujoco.mjv_initGeom(
+                scene.geoms[scene.ngeom],
+                mujoco.mjtGeom.mjGEOM_BOX,
+                np.asarray(size, float),
+                np.asarray(pos, float),
+                np.asarray(mat, float).ravel(),
+                np.array(rgba, dtype=np.float32),
+            )
+            scene.ngeom += 1
 
     def render(self, time: float, camera: str) -> np.ndarray:
         """The uncaptioned picture at ``time`` (s) from ``camera``, (H, W, 3) uint8."""
@@ -227,15 +264,18 @@ class Painter:
         self._add_marker(camera)
         return self.renderer.render()
 
-    def frame(self, time: float, camera: str, label: str = "") -> np.ndarray:
-        """The picture at ``time`` (s) from ``camera``, captioned, (H, W, 3) uint8."""
-        image = self.render(time, camera)
+    def lines(self, time: float, camera: str, label: str = "") -> list[str]:
+        """The caption of the picture at ``time`` (s): time, camera, slip and f_n."""
         i = self.rec.index_at(time)
-        lines = [
+        return [
             f"{label + '  ' if label else ''}t = {self.rec.t[i]:.3f} s   camera {camera}",
             f"slip {1000 * self.rec.slip[i]:.1f} mm   f_n {self.rec.normal_force[i]:.2f} N",
         ]
-        return media.caption(image, lines)
+
+    def frame(self, time: float, camera: str, label: str = "") -> np.ndarray:
+        """The picture at ``time`` (s) from ``camera``, captioned, (H, W, 3) uint8."""
+        image = self.render(time, camera)
+        return media.key(media.caption(image, self.lines(time, camera, label)), KEY)
 
 
 def snapshots(
@@ -271,6 +311,7 @@ def snapshots(
                     "Title": f"{title + ': ' if title else ''}{name} at t = {shown:.3f} s, "
                     f"camera {camera}",
                     "Time": f"{shown:.9g}",
+                    "Caption": "\n".join(painter.lines(time, camera, label=name)),
                 }
                 paths.append(
                     media.write_png(image, out_dir / f"{prefix}{moment}_{camera}.png", text)
@@ -291,22 +332,60 @@ def snapshots(
     return paths
 
 
+#: The clip runs in real time until this long after the run has settled (s) ...
+CLIP_HOLD = 0.5  # (s)
+#: ... and then, the bar at rest, this many times faster to the run's end, saying so.
+CLIP_SPEEDUP = 10.0  # (-)
+#: A run that never stops has settled once its slip is within this fraction of the end's.
+CLIP_SETTLED = 0.005  # (-)
+#: The camera clips use when the caller names none and the scene has it: in the side
+#: view the gripper is some 25 px wide.
+CLIP_CAMERA = "closeup"
+
+
+def settled_at(recording: Recording) -> float:
+    """When the run has settled, s: its stop, else when its slip is within CLIP_SETTLED
+    of the slip at the end (the end if never)."""
+    if np.isfinite(recording.stop_time):
+        return float(recording.stop_time)
+    final = float(recording.slip[-1])
+    k = int(np.argmax(final - recording.slip <= CLIP_SETTLED * abs(final)))
+    return float(recording.t[k])
+
+
+def clip_times(recording: Recording, fps: float, end: float) -> list[tuple[float, bool]]:
+    """``(time, sped_up)`` of each frame: one every 1/fps s (real time) until
+    CLIP_HOLD after :func:`settled_at`, then one every CLIP_SPEEDUP/fps s to ``end``
+    (the last frame at ``end``)."""
+    real_end = min(end, settled_at(recording) + CLIP_HOLD)
+    count = int(np.floor(real_end * fps + 1e-9)) + 1
+    times = [(k / fps, False) for k in range(count)]
+    t, step = times[-1][0], CLIP_SPEEDUP / fps
+    while t + step < end - 1e-9:
+        t += step
+        times.append((t, True))
+    if times[-1][0] < end - 1e-9:
+        times.append((end, True))
+    return times
+
+
 def clip(
     model, recording: Recording, path, *, camera, fps=30.0, width=640, height=480, duration=None
 ) -> tuple[Path, int]:
-    """Writes the run as a clip at ``fps`` frames per simulated second.
+    """Writes the run as a clip at ``fps`` frames per simulated second while anything
+    moves, then sped up (:func:`clip_times`: the frames say so).
 
-    Returns the path and the number of frames: ``floor(duration * fps) + 1`` (a frame
-    at t = 0 and then one every 1/fps s).
+    Returns the path and the number of frames.
     """
     end = float(recording.t[-1] if duration is None else duration)
-    count = int(np.floor(end * fps + 1e-9)) + 1
+    times = clip_times(recording, fps, end)
     painter = Painter(model, recording, width, height)
+    fast = f"x{CLIP_SPEEDUP:g} speed: at rest"
     try:
-        frames = [painter.frame(k / fps, camera) for k in range(count)]
+        frames = [painter.frame(t, camera, label=fast if sped else "") for t, sped in times]
     finally:
         painter.close()
-    return media.write_clip(frames, path, fps), count
+    return media.write_clip(frames, path, fps), len(frames)
 
 
 # -- running and drawing one MuJoCo simulation --------------------------------------------
@@ -339,6 +418,7 @@ def render_run(
     prefix: str = "",
     beside=None,
     settings=None,
+    clip_camera: str | None = None,
 ) -> RenderOutput:
     """Simulates one gain pair in MuJoCo and draws it (see the module doc).
 
@@ -347,8 +427,11 @@ def render_run(
       out_dir: folder for the snapshots ``<moment>_<camera>.png``.
       cameras: camera names (default: every camera of the scene).
       width, height: pixels.
-      video: optional ``.mp4`` or ``.gif`` path for a clip of the whole run.
+      video: optional ``.mp4`` or ``.gif`` path for a clip of the whole run (real time
+        while it moves, then sped up: :func:`clip`).
       fps: frames per simulated second of the clip.
+      clip_camera: the clip's camera (default: :data:`CLIP_CAMERA` if among
+        ``cameras``, else the first of them).
       prefix: put before every snapshot file name.
       beside: see :func:`snapshots` (a frame beside the time series, per snapshot).
       settings: the gripper's settings, its scene included (default: the bar scene).
@@ -363,16 +446,19 @@ def render_run(
     scene = mm.scene_of(model).description
     names = [model.camera(i).name for i in range(model.ncam)]
     cameras = list(cameras or scene.cameras or names)
-    unknown = [c for c in cameras if c not in names]
+    unknown = [c for c in [*cameras, *([clip_camera] if clip_camera else [])] if c not in names]
     if unknown:
         raise InputError(f"camera {unknown[0]!r} is not in the scene (it has {', '.join(names)})")
     # Recorded (record=True), so the series are there.
     assert result.t is not None and result.slip is not None
     assert result.normal_force is not None and result.velocity is not None
+    # The trapezoid slip: MuJoCo's Euler slip + dt (v0 - v) / 2, which at the end is the
+    # run's TSD (slipmj.gripper.loop), the number the commands print.
+    step = float(result.extras.get("timestep", model.opt.timestep))
     recording = Recording(
         t=result.t,
         qpos=result.extras["qpos"],
-        slip=result.slip[0],
+        slip=result.slip[0] + 0.5 * step * (plant.v0 - result.velocity[0]),
         normal_force=result.normal_force[0],
         stop_time=float(result.stop_time[0]),
         mark_site=scene.mark_site or _object_site(model),
@@ -396,7 +482,7 @@ def render_run(
             model,
             recording,
             video,
-            camera=cameras[0],
+            camera=clip_camera or (CLIP_CAMERA if CLIP_CAMERA in cameras else cameras[0]),
             fps=fps,
             width=width,
             height=height,

@@ -71,11 +71,15 @@ def test_the_slip_shows_between_start_and_end(rendered):
     assert result.result.tsd[0] == pytest.approx(0.4807, rel=2e-3)
 
 
-def test_clip_has_one_frame_per_period(rendered):
-    """2 s at 10 fps: a frame at t = 0 and one every 0.1 s, 21 in all."""
+def test_clip_has_one_frame_per_period_while_it_moves(rendered):
+    """2 s at 10 fps: a frame at t = 0 and one every 0.1 s until 0.5 s after the stop
+    (0.91 s): 15 frames to t = 1.4 s; then 10 times faster, so one more frame, at 2 s."""
     out, result = rendered
+    stop = float(result.result.stop_time[0])
+    real = int(np.floor((stop + 0.5) * 10 + 1e-9)) + 1
+    assert real == 15
     with Image.open(out / "clip.gif") as clip:
-        assert clip.n_frames == result.clip_frames == 21
+        assert clip.n_frames == result.clip_frames == real + 1
         assert clip.size == (320, 240)
 
 
