@@ -3,7 +3,8 @@ description: MPI, Pareto fronts and gains for actuator lag T_act in {0, 0.05, 0.
 kind: sweep
 backend: 1d
 controller: mpi
-# lag_start zero: f_n(0) = 0, the lag builds the force up (Simulink's transfer function);
+# lag_start zero: f_n(0) = 0, the lag builds the force up (a first-order lag from rest; the paper
+# does not say where it starts);
 # --set plant.lag_start=command starts it charged with the first command K_P v0
 plant: {mass: 1.0, mu: 0.7, mu_static: 1.0, v0: 1.0, tau: 0.0, noise_psd: 0.0, lag_start: zero}
 duration: 10.0   # (s)

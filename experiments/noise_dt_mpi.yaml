@@ -10,6 +10,6 @@ duration: 10.0   # (s)
 sweep:
   kp: {start: 10, stop: 100, num: 91}    # (N s/m), step 1
   ki: {start: 10, stop: 500, num: 491}   # (N/m), step 1
-vary:   # Simulink's default 0.1 s (Fig. 14) and two shorter holds: the same PSD, more samples
+vary:   # slipmj's default hold 0.1 s (Fig. 14; the paper gives no sample time) and two shorter: the same PSD, more samples
   plant.noise_dt: {values: [0.1, 0.01, 0.001], labels: ["noise_dt = 0.1 s", "noise_dt = 10 ms", "noise_dt = 1 ms"]}
 figures: [fronts]

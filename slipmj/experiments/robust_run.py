@@ -112,7 +112,16 @@ def draw(exp, groups, fig_dir) -> list[Path]:
             g.result.mnf, g.result.tsd, w, _slips(g.result.tsd, w.tsd_worst)
         )
         studies.append(robust.RobustStudy(g.controller.name, g.result, w, price, i, cloud))
-    fig = build_robust(studies, title=f"{exp.name}: {exp.description}")
+    from slipmj.figures.captions import settings
+
+    ranges = [
+        f"{key} {v['min']:g} to {v['max']:g} ({v['num']} values)"
+        if isinstance(v, dict) and {"min", "max", "num"} <= set(v)
+        else f"{key} {v}"
+        for key, v in exp.uncertainty.spec.to_dict().items()
+    ]
+    note = f"Uncertainty set: {', '.join(ranges)}. Nominal run: " + settings(exp, groups)
+    fig = build_robust(studies, title=f"{exp.name}: {exp.description}", note=note)
     return [save_figure(fig, Path(fig_dir) / f"{ROBUST_FIGURE}.png")]
 
 

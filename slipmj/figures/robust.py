@@ -28,7 +28,7 @@ def _front_line(ax, mnf, tsd, idx, **kw):
     ax.plot(tsd[order], mnf[order], **kw)
 
 
-def build_robust(studies, *, title: str = ""):
+def build_robust(studies, *, title: str = "", note: str = ""):
     """The figure for ``studies`` (one :class:`RobustStudy` per controller)."""
     from slipmj.core.pareto import pareto_front
 
@@ -165,6 +165,6 @@ def build_robust(studies, *, title: str = ""):
         "1-D exact model. The robust front is the Pareto front of each gain pair's "
         "worst MNF and worst TSD over the set (both maxima, possibly from different "
         "plants). Where the robust curve stops, no gain pair of the grid keeps the "
-        "worst case within that slip bound.",
+        "worst case within that slip bound." + (f" {note}" if note else ""),
     )
     return fig

@@ -147,3 +147,16 @@ def test_checks_fail_on_a_duplicated_panel_letter():
     panel_title(axes[2], "b2", "t")
     panel_title(axes[1], "b1", "t")
     assert duplicated_panels(fig) == []
+
+
+def test_the_robust_caption_states_the_set_and_the_nominal_run(tmp_path):
+    from PIL import Image
+
+    exp = schema.load(EXPERIMENTS / "robust_mpi.yaml", TINY)
+    out = tmp_path / "robust"
+    run_experiment(exp, out, figures=True)
+    with Image.open(out / "figures" / "robust.png") as image:
+        text = image.text["Description"]
+    for key, spec in exp.uncertainty.spec.to_dict().items():
+        assert f"{key} {spec['min']:g} to {spec['max']:g} ({spec['num']} values)" in text, text
+    assert "Nominal run: Solved by" in text and "Ideal actuator" in text
