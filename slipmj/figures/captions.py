@@ -54,16 +54,25 @@ def _state(plants: Sequence[Plant], name: str, symbol: str, unit: str = "") -> s
 def solver(exp, groups: Sequence = ()) -> str:
     """Which model ran and how it was stepped, e.g. "1-D model solved by ..."."""
     if exp.backend.value == "1d":
-        methods = list(dict.fromkeys(g.result.method for g in groups)) or [exp.method.value]
+        # which cases each solver ran, so a reader knows which front is exact
+        by_method: dict[str, list[str]] = {}
+        for g in groups:
+            by_method.setdefault(g.result.method, [])
+            label = g.label or "nominal"
+            if label not in by_method[g.result.method]:
+                by_method[g.result.method].append(label)
+        if not by_method:
+            by_method = {exp.method.value: []}
         said = []
-        for m in methods:
+        for m, cases in by_method.items():
             if m in _SOLVERS:
-                said.append(_SOLVERS[m])
+                text = _SOLVERS[m]
             elif m.startswith("rk4"):  # "rk4 dt=0.0001s [sampled]"
                 step = m.split("dt=", 1)[1].split("s", 1)[0] if "dt=" in m else "?"
-                said.append(f"the RK4 integrator with step {step} s (exact events)")
+                text = f"the RK4 integrator with step {step} s (exact events)"
             else:
-                said.append(f"method {m}")
+                text = f"method {m}"
+            said.append(text + (f" ({', '.join(cases)})" if len(by_method) > 1 else ""))
         return "Solved by " + " and ".join(said) + "."
     settings = exp.gripper
     scene = exp.scene or "bar (the default)"

@@ -75,9 +75,10 @@ def test_the_caption_names_the_friction_law_and_the_solver(tmp_path):
     # Stribeck is not linear between events: it runs on the integrator, whose step is said
     methods = {g.result.method for g in groups}
     assert any(m.startswith("rk4") for m in methods), methods
-    step = re.search(r"RK4 integrator with step (\S+) s", text)
+    step = re.search(r"RK4 integrator with step (\S+) s \(exact events\) \(Stribeck", text)
     assert step is not None, text
     assert any(f"dt={step.group(1)}s" in m for m in methods)
+    assert "closed form (exact, no time step) (Coulomb)" in text, "which front is exact"
 
 
 def test_a_mujoco_caption_names_the_scene_and_its_timestep():
