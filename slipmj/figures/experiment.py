@@ -159,7 +159,9 @@ def build_time_response(exp, groups: Sequence[Group]):
         curves += plotting.draw_time_response(
             axes[:, j], entries, t_show, letters=j == 0, who=ctrl.label
         )
-        for h, text in zip(*plotting.point_handles(entries)):
+        # the marker is the case's (each column says its controller): one entry per case
+        by_case = [(r, ls, m, g.label) for (r, ls, m, _), g in zip(entries, gs)]
+        for h, text in zip(*plotting.point_handles(by_case)):
             points.setdefault(text, h)
     if ncol > 1:  # same scales, so the controllers compare at a glance
         for row in axes[:3]:
