@@ -285,8 +285,8 @@ def pi_floor_text(floors: Sequence[PIFloor]) -> str:
     return (
         "The paper says PI's TSD approaches zero as MNF grows; on this grid "
         + "; ".join(said)
-        + r". Reason: a sliding PI run has $f_n = K_P v + K_I\delta$, so $v$ cannot reach "
-        r"0 before $\mu K_I\delta = m g$ (it would still be accelerating): "
+        + r". Reason: a sliding PI run has $f_n = K_P v + K_I \delta$, so $v$ cannot reach "
+        r"0 before $\mu K_I \delta = m g$ (it would still be accelerating): "
         r"TSD $\geq m g/(\mu K_I)$ whatever $K_P$, and a larger $K_P$ only adds force. "
         "TSD tends to zero only as $K_I$ grows without bound."
     )
