@@ -77,8 +77,8 @@ def solver(exp, groups: Sequence = ()) -> str:
     settings = exp.gripper
     scene = exp.scene or "bar (the default)"
     contact = settings.contact if settings is not None else "noslip"
-    step = exp.dt or (settings.timestep if settings is not None else None)
-    if step is None:
+    timestep = exp.dt or (settings.timestep if settings is not None else None)
+    if timestep is None:
         try:
             from slipmj.simulation import mujoco_timestep
 
@@ -86,7 +86,7 @@ def solver(exp, groups: Sequence = ()) -> str:
         except Exception:  # noqa: BLE001 - no MuJoCo here: the caption still names the source
             step_text = "the scene's timestep"
     else:
-        step_text = f"timestep {step:g} s"
+        step_text = f"timestep {timestep:g} s"
     return f"MuJoCo scene {scene}, contact mode {contact}, {step_text}."
 
 
