@@ -61,7 +61,12 @@ _MARKERS = ["o", "s", "^", "D"]
 
 
 def _title(exp) -> str:
-    return f"{exp.description or exp.name}  [{_BACKEND.get(exp.backend.value, exp.backend.value)}]"
+    head = f"{exp.description or exp.name}  [{_BACKEND.get(exp.backend.value, exp.backend.value)}"
+    # where the lag starts changes Fig. 11 threefold: the title says it, not only the caption
+    if any(c.plant.tau > 0 for c in exp.cases()):
+        start = "zero force" if exp.plant.lag_start == "zero" else "the first command"
+        head += f", lag from {start}"
+    return head + "]"
 
 
 def _grid_steps(exp) -> str:

@@ -40,15 +40,19 @@ def _caption(fig) -> str:
 def test_fig11_caption_says_where_the_lag_starts(tmp_path):
     """Zero start vs charged start changes Fig. 11 by a factor of three: the title is the
     same, so the caption must tell them apart."""
-    texts = {}
+    texts, titles = {}, {}
     for start in ("zero", "command"):
         exp, groups = _run(tmp_path, "fig11_mpi_actuator_lag", [f"plant.lag_start={start}"])
-        texts[start] = captions.plain(_caption(figures.build_fronts(exp, groups)))
+        fig = figures.build_fronts(exp, groups)
+        texts[start] = captions.plain(_caption(fig))
+        titles[start] = fig.get_suptitle()
         assert "T_act = 0, 0.05, 0.1 s" in texts[start], texts[start]
         assert f"lag_start: {start}" in texts[start]
     assert "f_n(0) = 0" in texts["zero"] and "f_n(0) = 0" not in texts["command"]
     assert "u(0) = K_P v_0" in texts["command"]
     assert texts["zero"] != texts["command"]
+    assert titles["zero"].endswith("lag from zero force]"), titles
+    assert titles["command"].endswith("lag from the first command]"), titles
 
 
 def test_noise_captions_state_each_hold_and_never_simulink(tmp_path):
