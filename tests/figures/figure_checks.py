@@ -166,12 +166,17 @@ def duplicated_panels(fig) -> list[str]:
     return sorted({t for t in tags if tags.count(t) > 1})
 
 
-#: A panel is "filled" when one colour other than the background covers a square whose
-#: side is more than this fraction of the panel's shorter side: a block that big hides
-#: whatever structure the data have (Fig. 9 b once drew 300 tied K_I bars side by side,
-#: a solid rectangle 22 % of the panel wide and its whole height). Bars of one K_P step
-#: on the sweeps' grids are at most 7 % of it.
+#: A panel is "filled" when ink (pixels clearly off the background, whatever their
+#: colour: antialiased lines crowded side by side blend into many shades) covers a
+#: square whose side is more than this fraction of the panel's shorter side: a block
+#: that big hides whatever structure the data have. Fig. 9 b) once drew ~300 tied K_I
+#: bars side by side on the paper's grid, a block measured at 22 % of the panel's side
+#: (4 % with the tied sets drawn as their ends);
+#: a gain bar of one K_P step on the tests' 10-value grids is at most 8 %.
 SOLID_LIMIT = 0.15  # (-)
+#: A pixel is ink when it differs from the axes' background by more than this RGB
+#: distance (0-441): pale tints (Fig. 15's feasible rectangle, 40 from white) are not.
+INK = 60.0
 
 
 def _largest_square(mask: np.ndarray) -> int:
@@ -191,33 +196,25 @@ def _largest_square(mask: np.ndarray) -> int:
 
 
 def solid_blocks(fig, limit: float = SOLID_LIMIT) -> list[str]:
-    """A line per data axes in which one colour (not white or the axes' background) fills
-    a square larger than ``limit`` of the panel's shorter side (module doc)."""
+    """A line per data axes in which ink fills a square larger than ``limit`` of the
+    panel's shorter side (module doc)."""
     fig.canvas.draw()
-    image = np.asarray(fig.canvas.buffer_rgba())[:, :, :3]
+    image = np.asarray(fig.canvas.buffer_rgba())[:, :, :3].astype(float)
     height = image.shape[0]
     found = []
     for ax in data_axes(fig):
         box = ax.get_window_extent()
-        y0, y1 = int(height - box.y1) + 2, int(height - box.y0) - 2  # inside the spines
-        x0, x1 = int(box.x0) + 2, int(box.x1) - 2
+        y0, y1 = int(height - box.y1) + 3, int(height - box.y0) - 3  # inside the spines
+        x0, x1 = int(box.x0) + 3, int(box.x1) - 3
         crop = image[max(y0, 0) : y1, max(x0, 0) : x1]
         if crop.size == 0:
             continue
-        flat = crop.reshape(-1, 3)
-        colours, counts = np.unique(flat, axis=0, return_counts=True)
-        background = np.round(np.asarray(ax.get_facecolor()[:3]) * 255)
-        for k in np.argsort(counts)[::-1][:3]:  # the most common colours
-            c = colours[k]
-            # white, the background, and pale tints (a region's shading, e.g. Fig. 15's
-            # feasible rectangle) are not data
-            if np.all(c >= 200) or np.all(np.abs(c - background) <= 2):
-                continue
-            side = _largest_square(np.all(crop == c, axis=2))
-            share = side / min(crop.shape[:2])
-            if share > limit:
-                found.append(
-                    f"{ax.get_title(loc='left')!r}: colour {tuple(int(v) for v in c)} fills a "
-                    f"square {100 * share:.0f} % of the panel's side (limit {100 * limit:g} %)"
-                )
+        background = np.asarray(ax.get_facecolor()[:3]) * 255
+        ink = np.linalg.norm(crop - background, axis=2) > INK
+        share = _largest_square(ink) / min(crop.shape[:2])
+        if share > limit:
+            found.append(
+                f"{ax.get_title(loc='left')!r}: ink fills a square {100 * share:.0f} % of "
+                f"the panel's side (limit {100 * limit:g} %)"
+            )
     return found
