@@ -78,13 +78,15 @@ def solver(exp, groups: Sequence = ()) -> str:
     scene = exp.scene or "bar (the default)"
     contact = settings.contact if settings is not None else "noslip"
     timestep = exp.dt or (settings.timestep if settings is not None else None)
-    if timestep is None:
-        try:
-            from slipmj.simulation import mujoco_timestep
-
-            step_text = f"the scene's timestep {mujoco_timestep(exp.scene):g} s"
-        except Exception:  # noqa: BLE001 - no MuJoCo here: the caption still names the source
-            step_text = "the scene's timestep"
+    # what the runs used (MuJoCo results record it), else what the config asks for
+    used = sorted({float(np.ravel(g.result.extras["timestep"])[0]) for g in groups
+                   if "timestep" in g.result.extras})  # fmt: skip
+    if used:
+        step_text = f"timestep {', '.join(f'{h:g}' for h in used)} s"
+        if timestep is None:
+            step_text += " (the scene's)"
+    elif timestep is None:
+        step_text = "the scene's timestep"
     else:
         step_text = f"timestep {timestep:g} s"
     return f"MuJoCo scene {scene}, contact mode {contact}, {step_text}."

@@ -85,14 +85,16 @@ def test_the_caption_names_the_friction_law_and_the_solver(tmp_path):
     assert "closed form (exact, no time step) (Coulomb)" in text, "which front is exact"
 
 
-def test_a_mujoco_caption_names_the_scene_and_its_timestep():
+def test_a_mujoco_caption_names_the_scene_and_its_timestep(tmp_path):
     pytest.importorskip("mujoco")
     from slipmj.simulation import mujoco_timestep
 
-    exp = schema.load(EXPERIMENTS / "fig08_mpi_pareto.yaml", ["backend=mujoco"])
-    text = captions.solver(exp)
-    assert f"the scene's timestep {mujoco_timestep(None):g} s" in text, text
-    assert "scene bar (the default)" in text
+    exp, groups = _run(
+        tmp_path, "fig08_mpi_pareto", ["backend=mujoco", "sweep.kp.num=2", "sweep.ki.num=2"]
+    )
+    text = captions.solver(exp, groups)
+    assert f"timestep {mujoco_timestep(None):g} s (the scene's)" in text, text
+    assert "scene bar (the default)" in text and "contact mode noslip" in text
     exp = schema.load(EXPERIMENTS / "fig08_mpi_pareto.yaml", ["backend=mujoco", "dt=0.0005"])
     assert "timestep 0.0005 s" in captions.solver(exp)
 
