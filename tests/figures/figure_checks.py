@@ -3,6 +3,8 @@
 * :func:`panels`: the titled panels, by their letter (``a)``) or ``extra:``;
 * :func:`unlabelled_axes`: data axes without an x or y label, or without a unit;
 * :func:`missing_from_legends`: labelled artists that no legend explains;
+* :func:`duplicated_panels`: a panel tag (``a)``, ``b2)``) that titles two panels;
+* :func:`solid_blocks`: panels where one colour fills a square that hides the data;
 * :func:`legend_overlaps`: data a legend covers, found from display coordinates: each
   legend's ``get_window_extent()`` against every plotted vertex (lines densified, so a
   segment crossing a legend counts), marker and bar, after ``fig.canvas.draw()``.
@@ -31,11 +33,12 @@ def data_axes(fig):
 
 
 def panels(fig) -> dict[str, list[str]]:
-    """``{"a": [titles...], ..., "extra": [titles...]}`` from the left titles of the axes."""
+    """``{"a": [titles...], ..., "extra": [titles...]}`` from the left titles of the axes
+    (``a1)`` and ``a2)``, two panels of the paper's a), count as ``a``)."""
     out: dict[str, list[str]] = {}
     for ax in fig.axes:
         title = ax.get_title(loc="left")
-        m = re.match(r"^([a-z])\) ", title)
+        m = re.match(r"^([a-z])\d*\) ", title)
         if m:
             out.setdefault(m.group(1), []).append(title)
         elif title.startswith("extra:"):
@@ -150,4 +153,68 @@ def legend_overlaps(fig) -> list[str]:
                         f"legend {texts} covers {int(hit.sum())} point(s) of "
                         f"{artist.get_label() or type(artist).__name__!r} in {title!r}"
                     )
+    return found
+
+
+def duplicated_panels(fig) -> list[str]:
+    """Panel tags (``a``, ``b2``) that title more than one axes of ``fig``."""
+    tags = [
+        m.group(1)
+        for ax in fig.axes
+        if (m := re.match(r"^([a-z]\d*)\) ", ax.get_title(loc="left")))
+    ]
+    return sorted({t for t in tags if tags.count(t) > 1})
+
+
+#: A panel is "filled" when ink (pixels clearly off the background, whatever their
+#: colour: antialiased lines crowded side by side blend into many shades) covers a
+#: square whose side is more than this fraction of the panel's shorter side: a block
+#: that big hides whatever structure the data have. Fig. 9 b) once drew ~300 tied K_I
+#: bars side by side on the paper's grid, a block measured at 22 % of the panel's side
+#: (4 % with the tied sets drawn as their ends);
+#: a gain bar of one K_P step on the tests' 10-value grids is at most 8 %.
+SOLID_LIMIT = 0.15  # (-)
+#: A pixel is ink when it differs from the axes' background by more than this RGB
+#: distance (0-441): pale tints (Fig. 15's feasible rectangle, 40 from white) are not.
+INK = 60.0
+
+
+def _largest_square(mask: np.ndarray) -> int:
+    """Side (px) of the largest square of True in ``mask`` (summed-area table, bisection)."""
+    area = np.zeros((mask.shape[0] + 1, mask.shape[1] + 1), dtype=np.int64)
+    area[1:, 1:] = mask.cumsum(0).cumsum(1)
+
+    def fits(s: int) -> bool:
+        block = area[s:, s:] - area[:-s, s:] - area[s:, :-s] + area[:-s, :-s]
+        return bool((block == s * s).any())
+
+    lo, hi = 0, min(mask.shape)
+    while lo < hi:
+        mid = (lo + hi + 1) // 2
+        lo, hi = (mid, hi) if fits(mid) else (lo, mid - 1)
+    return lo
+
+
+def solid_blocks(fig, limit: float = SOLID_LIMIT) -> list[str]:
+    """A line per data axes in which ink fills a square larger than ``limit`` of the
+    panel's shorter side (module doc)."""
+    fig.canvas.draw()
+    image = np.asarray(fig.canvas.buffer_rgba())[:, :, :3].astype(float)
+    height = image.shape[0]
+    found = []
+    for ax in data_axes(fig):
+        box = ax.get_window_extent()
+        y0, y1 = int(height - box.y1) + 3, int(height - box.y0) - 3  # inside the spines
+        x0, x1 = int(box.x0) + 3, int(box.x1) - 3
+        crop = image[max(y0, 0) : y1, max(x0, 0) : x1]
+        if crop.size == 0:
+            continue
+        background = np.asarray(ax.get_facecolor()[:3]) * 255
+        ink = np.linalg.norm(crop - background, axis=2) > INK
+        share = _largest_square(ink) / min(crop.shape[:2])
+        if share > limit:
+            found.append(
+                f"{ax.get_title(loc='left')!r}: ink fills a square {100 * share:.0f} % of "
+                f"the panel's side (limit {100 * limit:g} %)"
+            )
     return found
