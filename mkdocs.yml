@@ -28,6 +28,7 @@ nav:
   - Home: index.md
   - Tutorial: tutorial.md
   - User guide: guide.md
+  - Reading the figures: reading-figures.md
   - Experiment files: experiments.md
   - Experiment-file reference: reference.md
   - Beyond the paper: beyond.md
@@ -38,6 +39,8 @@ nav:
   - The MuJoCo gripper: gripper.md
   - The piecewise-exact solver: piecewise-exact.md
   - How far the models agree: agreement.md
+  - The realism ladder: ladder.md
+  - The ladder's mechanisms: ladder-physics.md
   - The paper's claims: paper.md
   - When things go wrong: errors.md
   - Speed: speed.md

@@ -1,9 +1,9 @@
 """Band-limited white noise on the measured slip velocity.
 
-This is Simulink's "Band-Limited White Noise" block, which the paper uses: zero-mean
-Gaussian samples, each held for a sample time ``Ts``, with variance ``PSD / Ts`` so
-that the process approximates white noise of the given power spectral density for
-dynamics slower than ``1/Ts``.
+The paper's noise is "band-limited white noise" of a given power spectral density (PSD);
+slipmj makes it concrete as zero-mean Gaussian samples, each held for a sample time
+``Ts``, with variance ``PSD / Ts``, so that the process approximates white noise of that
+PSD for dynamics slower than ``1/Ts``.
 
 One realisation is drawn per seed and shared by every simulation of a sweep (common
 random numbers): differences between gain pairs then come from the gains, not from

@@ -32,9 +32,9 @@ actuator, ``f_n = u``.
 Initial state of the lag (``lag_start``, only with ``tau > 0``):
 
 * ``"zero"`` (default): ``f_n(0) = 0``. The fingers start from no force and the lag
-  builds it up, as a first-order transfer function in Simulink (where the paper modelled
-  its plant) starts from zero state. This is what a lag changes: the body first
-  accelerates under gravity while the force catches up with the command.
+  builds it up, as a first-order transfer function starts from zero state. This is
+  what a lag changes: the body first accelerates under gravity while the force catches
+  up with the command.
 * ``"command"``: ``f_n(0) = u(0) = K_P (v0 + w(0))``, the actuator already charged with
   the controller's first output. The lag then only filters later changes of the command;
   for most MPI gains (whose PI output falls at once) it changes nothing at all.
@@ -64,9 +64,9 @@ NOMINAL_MU = 0.7  # sliding friction coefficient (-)
 NOMINAL_MU_STATIC = 1.0  # static friction coefficient (-)
 NOMINAL_V0 = 1.0  # initial slip velocity (m/s)
 NOMINAL_DURATION = 10.0  # length of one run (s)
-#: Sample time of the band-limited white noise. The paper does not state it; 0.1 s
-#: is the default of Simulink's "Band-Limited White Noise" block, which the paper's
-#: wording ("band-limited white noise" with a power spectral density) names.
+#: Sample time of the band-limited white noise. The paper says "band-limited white
+#: noise" with a power spectral density and gives no sample time: 0.1 s is slipmj's
+#: choice (``noise_dt`` changes it; experiments/noise_dt_mpi.yaml shows its effect).
 DEFAULT_NOISE_DT = 0.1  # (s)
 #: Initial states of the actuator lag (see the module doc); the first is the default.
 LAG_STARTS = ("zero", "command")
