@@ -19,7 +19,7 @@ import numpy as np
 
 from slipmj.core.pareto import quantize
 from slipmj.experiments import robust
-from slipmj.experiments.tables import column_texts
+from slipmj.experiments.tables import column_texts, csv_lines
 from slipmj.experiments.uncertainty import UncertaintySet
 
 ROBUST_PARETO = "robust_pareto.csv"
@@ -49,9 +49,8 @@ def robust_pareto_table(
 ) -> str:
     """robust_pareto.csv text: the robust front by increasing worst MNF."""
     out = io.StringIO()
-    w = csv.writer(out, lineterminator="\n")
     if header:
-        w.writerow(
+        csv.writer(out, lineterminator="\n").writerow(
             [
                 "case",
                 "label",
@@ -69,20 +68,23 @@ def robust_pareto_table(
         )
     f = worst.front
     n = f.size
-    fixed = [[str(case)] * n, [label] * n, [worst.controller] * n, [str(k) for k in range(n)]]
     cols = [
-        column_texts(a[f])
-        for a in (
-            worst.kp,
-            worst.ki,
-            worst.mnf_worst,
-            worst.tsd_worst,
-            worst.stops_all,
-            worst.worst_member_mnf,
-            worst.worst_member_tsd,
-        )
+        column_texts(np.arange(n)),
+        *(
+            column_texts(a[f])
+            for a in (
+                worst.kp,
+                worst.ki,
+                worst.mnf_worst,
+                worst.tsd_worst,
+                worst.stops_all,
+                worst.worst_member_mnf,
+                worst.worst_member_tsd,
+            )
+        ),
+        [str(len(worst.members))] * n,
     ]
-    w.writerows(zip(*fixed, *cols, [str(len(worst.members))] * n))
+    out.write(csv_lines([case, label, worst.controller], cols))
     return out.getvalue()
 
 
@@ -102,9 +104,8 @@ def members_table(
     t = robust.member_table(worst.controller, worst.kp[at], worst.ki[at], uset, duration, **run)
     keys = uset.keys
     out = io.StringIO()
-    w = csv.writer(out, lineterminator="\n")
     if header:
-        w.writerow(
+        csv.writer(out, lineterminator="\n").writerow(
             [
                 "case",
                 "label",
@@ -118,14 +119,21 @@ def members_table(
                 "stop_time",
             ]
         )
-    n = t.member.size
+    # The table is member-major over the same pairs: each member's own cells (its number
+    # and plant values) and each pair's gains are formatted once and repeated.
     values = np.array([[dict(m.values)[k] for k in keys] for m in uset.members]).reshape(
         len(uset.members), len(keys)
     )
-    fixed = [[str(case)] * n, [label] * n, [worst.controller] * n]
+    own = [column_texts(np.arange(len(uset.members))), *(column_texts(v) for v in values.T)]
+    per_member = np.array([",".join(c) for c in zip(*own)], dtype=object)
+    gains = np.array(
+        [",".join(c) for c in zip(column_texts(worst.kp[at]), column_texts(worst.ki[at]))],
+        dtype=object,
+    )
     cols = [
-        column_texts(a)
-        for a in (t.member, *values[t.member].T, t.kp, t.ki, t.mnf, t.tsd, t.stop_time)
+        per_member[t.member].tolist(),
+        gains[t.pair].tolist(),
+        *(column_texts(a) for a in (t.mnf, t.tsd, t.stop_time)),
     ]
-    w.writerows(zip(*fixed, *cols))
+    out.write(csv_lines([case, label, worst.controller], cols))
     return out.getvalue()

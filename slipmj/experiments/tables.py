@@ -63,24 +63,51 @@ def _number(x) -> str:
     return repr(x) if np.isfinite(x) else ("nan" if np.isnan(x) else repr(x))
 
 
+#: Integer columns whose values all lie in [0, this) are written through a table of
+#: their texts (flags, member numbers), not one ``str`` call per cell.
+_SMALL_INTS = 4096
+
+
 def column_texts(values) -> list[str]:
     """Every value of a column as :func:`_number` writes it, integers and flags as
-    integers, the whole column at once (per-cell calls dominated a robust run's time)."""
+    integers, the whole column at once (per-cell calls dominated a robust run's time).
+    Text is quoted as the csv module quotes it, so :func:`csv_lines` can join cells."""
     a = np.asarray(values)
     if a.dtype.kind in "biu":
-        return [str(v) for v in a.astype(np.int64).tolist()]
+        a = a.astype(np.int64)
+        if a.size and a.min() >= 0 and a.max() < _SMALL_INTS:
+            texts = np.array([str(k) for k in range(int(a.max()) + 1)], dtype=object)
+            return texts[a].tolist()
+        return list(map(str, a.tolist()))
     if a.dtype.kind == "f":  # repr of a Python float: 'nan', 'inf', '-inf' as _number
-        return [repr(v) for v in a.tolist()]
-    return [_number(v) for v in a.tolist()]
+        return list(map(repr, a.tolist()))
+    return [quote(_number(v)) for v in a.tolist()]
+
+
+def quote(text: str) -> str:
+    """One cell as ``csv.writer`` (minimal quoting, ``"\n"`` line ends) writes it in a row
+    of several cells."""
+    if any(c in text for c in ',"\r\n'):
+        return '"' + text.replace('"', '""') + '"'
+    return text
+
+
+def csv_lines(cells: Sequence, columns: Sequence[Sequence[str]]) -> str:
+    """CSV lines, each the constant ``cells`` (any values, quoted here) then one text of
+    each of ``columns`` (as :func:`column_texts` gives them): the text ``csv.writer``
+    writes for those rows, joined in C rather than row by row (a robust run writes
+    millions of cells)."""
+    head = ",".join(quote(str(c)) for c in cells)
+    if not columns or not len(columns[0]):
+        return ""
+    rows = zip(*columns)
+    lines = map(",".join, rows) if not cells else (head + "," + r for r in map(",".join, rows))
+    return "\n".join(lines) + "\n"
 
 
 def _group_cells(g: Group, vary_key: str) -> list:
     value = "" if g.case.value is None else _number(g.case.value)
     return [g.case.index, g.label, vary_key, value, g.controller.name]
-
-
-def _repeated(cells: list, n: int) -> list[list]:
-    return [[str(c)] * n for c in cells]
 
 
 def results_table(groups: Sequence[Group], vary_key: str = "") -> str:
@@ -92,8 +119,7 @@ def results_table(groups: Sequence[Group], vary_key: str = "") -> str:
     ]
     extras = sorted({k for c in columns for k in c})
     out = io.StringIO()
-    w = csv.writer(out, lineterminator="\n")
-    w.writerow([*RESULTS_COLUMNS, *extras])
+    csv.writer(out, lineterminator="\n").writerow([*RESULTS_COLUMNS, *extras])
     for g, extra in zip(groups, columns):
         r, n = g.result, g.result.n
         on_front = np.zeros(n, bool)
@@ -113,25 +139,18 @@ def results_table(groups: Sequence[Group], vary_key: str = "") -> str:
             )
         ]
         more = [column_texts(extra[k]) if k in extra else [""] * n for k in extras]
-        w.writerows(zip(*_repeated(_group_cells(g, vary_key), n), *cols, *more))
+        out.write(csv_lines(_group_cells(g, vary_key), [*cols, *more]))
     return out.getvalue()
 
 
 def pareto_table(groups: Sequence[Group], vary_key: str = "") -> str:
     """pareto.csv: the Pareto-optimal rows of each group, by increasing MNF."""
     out = io.StringIO()
-    w = csv.writer(out, lineterminator="\n")
-    w.writerow(PARETO_COLUMNS)
+    csv.writer(out, lineterminator="\n").writerow(PARETO_COLUMNS)
     for g in groups:
         r, f = g.result, g.front
         cols = [column_texts(np.asarray(a)[f]) for a in (r.kp, r.ki, r.mnf, r.tsd, r.stop_time)]
-        w.writerows(
-            zip(
-                *_repeated(_group_cells(g, vary_key), f.size),
-                [str(k) for k in range(f.size)],
-                *cols,
-            )
-        )
+        out.write(csv_lines(_group_cells(g, vary_key), [column_texts(np.arange(f.size)), *cols]))
     return out.getvalue()
 
 

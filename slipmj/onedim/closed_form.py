@@ -217,7 +217,36 @@ def solve(
     if np.any(kp < 0):
         raise ClosedFormNotApplicable("the closed form needs kp >= 0")
     check_applicable(plant, ki)
-    F, mu, m, T = plant.driving_force, plant.mu, plant.mass, float(duration)
+    T = float(duration)
+    mnf, tsd, stop = metrics(controller, kp, ki, plant, T)
+    series = {}
+    if t_eval is not None:
+        series = _time_series(controller, plant, kp, ki, np.asarray(t_eval, float), T)
+    finite = np.isfinite(stop) | (ki > 0)
+    return RunResult(
+        controller=controller,
+        kp=kp,
+        ki=ki,
+        mnf=mnf,
+        tsd=tsd,
+        stop_time=stop,
+        finite_slip=finite,
+        diverged=np.zeros(kp.shape, bool),
+        method="closed-form",
+        duration=T,
+        **series,
+    )
+
+
+def general(controller: Controller, kp, ki, plant: Plant, T: float):
+    """MNF, TSD and stop time from the general formulas (every damping regime's formula
+    evaluated and picked per element, each time of interest evaluated on its own), with
+    the intermediates the time series needs: ``(mnf, tsd, stop, t_zero, hold)``.
+
+    :func:`metrics` gives the same bits faster; this stays as its reference and for
+    :func:`_time_series`.
+    """
+    F, mu, m = plant.driving_force, plant.mu, plant.mass
     slide = _Sliding(kp, ki, plant)
 
     # First peak of the PI output: p' falls through 0, or t = 0 if p starts falling.
@@ -258,28 +287,207 @@ def solve(
         t_stop = np.where(holds, t_rest, t_zero)
         stop = np.where(t_stop <= T, t_stop, np.nan)
         hold = (holds, t_h, force_h, v_h, x_h, decel, t_rest)
-
-    finite = np.isfinite(stop) | (ki > 0)
-    series = {}
-    if t_eval is not None:
-        series = _time_series(controller, plant, kp, ki, np.asarray(t_eval, float), t_zero, hold)
-    return RunResult(
-        controller=controller,
-        kp=kp,
-        ki=ki,
-        mnf=mnf,
-        tsd=tsd,
-        stop_time=stop,
-        finite_slip=finite,
-        diverged=np.zeros(kp.shape, bool),
-        method="closed-form",
-        duration=T,
-        **series,
-    )
+    return mnf, tsd, stop, t_zero, hold
 
 
-def _time_series(controller: Controller, plant: Plant, kp, ki, t, t_zero, hold):
+# -- the same metrics, one damping regime at a time ----------------------------------------
+#
+# Every metric of a gain pair depends on that pair alone, so the grid can be cut by damping
+# regime and each part solved with its own formula only: no formula is evaluated for pairs
+# of another regime, the three solutions (y, v, p') share their exponentials and sines at
+# each time, and each time of interest is evaluated once. The operations on each element
+# are those of :func:`general`, in the same order, so the results are the same bits (tested).
+
+
+class _Under:
+    """Underdamped: g = e^{-sigma t} (g0 cos wt + B sin wt)."""
+
+    def __init__(self, sigma, root):
+        self.sigma, self.omega = sigma, root
+
+    def take(self, i):
+        return _Under(self.sigma[i], self.omega[i])
+
+    def coeffs(self, g0, g1):
+        return g0, (g1 + self.sigma * g0) / self.omega
+
+    def basis(self, t):
+        w = self.omega * t
+        return np.exp(-self.sigma * t), np.cos(w), np.sin(w)
+
+    @staticmethod
+    def value(c, basis):
+        (g0, B), (decay, cw, sw) = c, basis
+        return decay * (g0 * cw + B * sw)
+
+    def first_zero(self, c):
+        g0, B = c
+        return np.arctan2(g0, -B) / self.omega
+
+
+class _Over:
+    """Overdamped: g = P e^{r1 t} + Q e^{r2 t}, r1 > r2."""
+
+    def __init__(self, sigma, root):
+        self.r1 = -sigma + root
+        self.r2 = -sigma - root
+        self.spread = self.r1 - self.r2
+
+    def take(self, i):
+        out = _Over.__new__(_Over)
+        out.r1, out.r2, out.spread = self.r1[i], self.r2[i], self.spread[i]
+        return out
+
+    def coeffs(self, g0, g1):
+        P = (g1 - self.r2 * g0) / self.spread
+        return P, g0 - P
+
+    def basis(self, t):
+        return np.exp(self.r1 * t), np.exp(self.r2 * t)
+
+    @staticmethod
+    def value(c, basis):
+        (P, Q), (e1, e2) = c, basis
+        return P * e1 + Q * e2
+
+    def first_zero(self, c):
+        P, Q = c
+        return np.where(P < 0, np.log(Q / -P) / (self.r1 - self.r2), np.inf)
+
+
+class _Critical:
+    """Critical: g = e^{-sigma t} (g0 + C t)."""
+
+    def __init__(self, sigma, root):
+        self.sigma = sigma
+
+    def take(self, i):
+        return _Critical(self.sigma[i], None)
+
+    def coeffs(self, g0, g1):
+        return g0, g1 + self.sigma * g0
+
+    def basis(self, t):
+        return np.exp(-self.sigma * t), t
+
+    @staticmethod
+    def value(c, basis):
+        (g0, C), (decay, t) = c, basis
+        return decay * (g0 + C * t)
+
+    def first_zero(self, c):
+        g0, C = c
+        return np.where(C < 0, -g0 / C, np.inf)
+
+
+def _regimes(a, b):
+    """``[(formulas class, indices)]`` of the gain pairs in each damping regime, as
+    :class:`_Homogeneous` classifies them."""
+    disc = a**2 - 4 * b
+    scale = a**2 + 4 * b
+    critical = np.abs(disc) <= _CRITICAL_TOLERANCE * scale
+    under = (disc < 0) & ~critical
+    over = (disc > 0) & ~critical
+    rest = ~(under | over)
+    return [
+        (cls, np.flatnonzero(mask))
+        for cls, mask in ((_Under, under), (_Over, over), (_Critical, rest))
+    ]
+
+
+def metrics(controller: Controller, kp, ki, plant: Plant, T: float):
+    """``(mnf, tsd, stop)`` of every gain pair: :func:`general`'s bits, faster."""
+    m, mu = plant.mass, plant.mu
+    a = mu * kp / m
+    b = mu * ki / m
+    mnf, tsd, stop = np.empty(kp.shape), np.empty(kp.shape), np.empty(kp.shape)
+    for cls, i in _regimes(a, b):
+        if i.size == kp.size:  # one regime only: no gather
+            i = slice(None)
+        elif i.size == 0:
+            continue
+        mnf[i], tsd[i], stop[i] = _part(controller, cls, kp[i], ki[i], a[i], b[i], plant, T)
+    return mnf, tsd, stop
+
+
+def _part(controller, cls, kp, ki, a, b, plant: Plant, T: float):
+    """:func:`general` on gain pairs of one damping regime (formulas ``cls``)."""
+    F, mu, m, v0 = plant.driving_force, plant.mu, plant.mass, plant.v0
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        sigma = a / 2
+        root = np.sqrt(np.abs(a**2 - 4 * b)) / 2
+        f = cls(sigma, root)
+        x_eq = F / (mu * ki)
+        accel0 = (F - mu * kp * v0) / m
+        jerk0 = -a * accel0 - b * v0
+        full = np.ones(kp.shape)
+        cy = f.coeffs(-x_eq, v0 * full)
+        cv = f.coeffs(v0 * full, accel0)
+        dp0 = kp * accel0 + ki * v0
+        cdp = f.coeffs(dp0, kp * jerk0 + ki * accel0)
+
+        def first_zero(c):
+            t = f.first_zero(c)
+            return np.where(np.isfinite(t) & (t >= 0), t, np.inf)
+
+        def state(t, i=None):
+            """Slip, force and velocity at times ``t``, one per pair (of the pairs ``i``)."""
+            if i is None or i.size == kp.size:
+                g, y, v, k_i, k_p, xe = f, cy, cv, ki, kp, x_eq
+            else:
+                g, k_i, k_p, xe = f.take(i), ki[i], kp[i], x_eq[i]
+                y, v = (tuple(c[i] for c in cc) for cc in (cy, cv))
+            basis = g.basis(t)
+            x = g.value(y, basis) + xe
+            vel = g.value(v, basis)
+            return x, k_i * x + k_p * vel, vel
+
+        t_peak = np.where(dp0 > 0, first_zero(cdp), 0.0)
+        t_zero = first_zero(cv)
+        if v0 == 0 and F == 0:
+            t_zero = np.zeros_like(kp)
+        zero = np.zeros(kp.shape)
+        if controller == PI:
+            t_end = np.minimum(t_zero, T)
+            _, force0, _ = state(zero)
+            tsd, force_end, _ = state(t_end)
+            peak = np.zeros(kp.shape)
+            early = np.flatnonzero(t_peak < t_end)
+            if early.size:
+                peak[early] = state(t_peak[early], early)[1]
+            mnf = np.maximum(np.maximum(force0, force_end), peak)
+            stop = np.where(t_zero <= T, t_zero, np.nan)
+            return mnf, tsd, stop
+        t_end_pi = np.minimum(t_zero, T)
+        holds = t_peak < t_end_pi
+        t_h = np.where(holds, t_peak, 0.0)
+        at_start = t_h == 0
+        # each pair evaluated where it needs to be only: at its peak if it holds from
+        # there, else at 0 and at the end of its PI run
+        force_h, v_h, x_h = kp * v0, v0 * full, zero.copy()
+        peaked = np.flatnonzero(~at_start)
+        if peaked.size:
+            x_h[peaked], force_h[peaked], v_h[peaked] = state(t_h[peaked], peaked)
+        decel = (mu * force_h - F) / m
+        t_rest = np.where(decel > 0, t_h + v_h / decel, np.inf)
+        pi_mnf, pi_tsd = zero.copy(), zero.copy()
+        pi = np.flatnonzero(~holds)
+        if pi.size:
+            _, force0, _ = state(zero[pi], pi)
+            pi_tsd[pi], force_end, _ = state(t_end_pi[pi], pi)
+            pi_mnf[pi] = np.maximum(force0, force_end)
+        tau_end = np.minimum(t_rest, T) - t_h
+        hold_tsd = x_h + v_h * tau_end - 0.5 * np.maximum(decel, 0) * tau_end**2
+        mnf = np.where(holds, force_h, pi_mnf)
+        tsd = np.where(holds, hold_tsd, pi_tsd)
+        t_stop = np.where(holds, t_rest, t_zero)
+        stop = np.where(t_stop <= T, t_stop, np.nan)
+        return mnf, tsd, stop
+
+
+def _time_series(controller: Controller, plant: Plant, kp, ki, t, T: float):
     """Velocity, slip and normal force at times ``t`` for every simulation, (n, nt)."""
+    _, _, _, t_zero, hold = general(controller, kp, ki, plant, T)
     tt = t[None, :]
     col = lambda x: np.asarray(x)[:, None]  # noqa: E731  (n,) -> (n, 1)
     slide = _Sliding(col(kp), col(ki), plant)  # the same formulas on an (n, nt) grid

@@ -91,3 +91,25 @@ def test_a_figure_that_fails_leaves_a_finished_run(tmp_path, monkeypatch):
     assert outcome.reused == 2 and outcome.computed == 0
     assert [p.name for p in RunFolder(tmp_path).figures()] == ["pareto.png"]
     assert RunFolder(tmp_path).run_info()["figures"] == ["figures/pareto.png"]
+
+
+def test_csv_lines_are_what_the_csv_module_writes():
+    """The bulk writer joins cells in C; the csv module (minimal quoting) is the reference,
+    text cells that need quoting included."""
+    import csv
+    import io
+
+    from slipmj.experiments.tables import column_texts, csv_lines
+
+    values = np.array([0.1, np.nan, -np.inf, 1e-300, 3.0, 2.5e17])
+    flags = np.array([True, False, True, False, True, False])
+    big = np.array([0, 7, 4095, 4096, -3, 2**40])
+    names = np.array(["stribeck", "a,b", 'say "hi"', "two\nlines", "", "plain"], dtype=object)
+    cells = [3, 'label, with "quotes"', "", "mpi"]
+    cols = [column_texts(a) for a in (values, flags, big, names)]
+    out = io.StringIO()
+    csv.writer(out, lineterminator="\n").writerows(
+        [[*cells, v, int(f), int(b), n] for v, f, b, n in zip(values, flags, big, names)]
+    )
+    assert csv_lines(cells, cols) == out.getvalue()
+    assert csv_lines([], cols[:1]) == "".join(f"{v!r}\n" for v in values.tolist())

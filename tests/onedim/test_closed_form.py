@@ -110,3 +110,38 @@ def test_refuses_what_it_cannot_solve():
             closed_form.solve("pi", 10, 30, plant)
     with pytest.raises(closed_form.ClosedFormNotApplicable):
         closed_form.solve("pi", 10, 0)
+
+
+# The metrics solve each damping regime on its own (one formula, shared exponentials);
+# the general path evaluates every regime's formula and picks per element. Same bits.
+_EDGE_KP = np.array([0.0, 0.0, 5.0, 1e-3, 2 * np.sqrt(0.7 * 30 / 1.0) / 0.7])
+_EDGE_KI = np.array([1.0, 1e-6, 1e-9, 1e3, 30.0])  # the last pair: critical damping
+
+
+@pytest.mark.parametrize("kind", ["pi", "mpi"])
+@pytest.mark.parametrize(
+    "plant",
+    [
+        Plant(),
+        Plant(mu=0.5, mass=0.8, v0=1.0),
+        Plant(mu=0.9, mass=1.2, v0=2.0),
+        Plant(v0=0.0),
+        Plant(disturbance=-9.81),  # m g + f_d = 0: nothing drives the body
+        Plant(disturbance=3.0, v0=0.3),
+    ],
+)
+def test_metrics_are_the_general_formulas_bit_for_bit(kind, plant):
+    from slipmj.core.controllers import builtin
+
+    kp, ki = paper_grid()
+    kp, ki = np.concatenate([kp, _EDGE_KP]), np.concatenate([ki, _EDGE_KI])
+    controller = builtin(kind)
+    reference = closed_form.general(controller, kp, ki, plant, 10.0)[:3]
+    fast = closed_form.metrics(controller, kp, ki, plant, 10.0)
+    regimes = [
+        i.size
+        for _, i in closed_form._regimes(plant.mu * kp / plant.mass, plant.mu * ki / plant.mass)
+    ]
+    assert min(regimes[:2]) > 1000  # both main regimes are exercised
+    for want, got in zip(reference, fast):
+        np.testing.assert_array_equal(got, want)
