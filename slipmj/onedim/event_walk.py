@@ -22,6 +22,8 @@ maxima of ``f`` (where ``f'`` turns negative inside a sub-step) are located the 
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from slipmj.onedim.batched_linalg import expm, matvec
@@ -118,106 +120,112 @@ def walk(
         d2 = np.einsum("nd,nd->n", dcf[flat], matvec(B[flat], yb[flat]))
         Z[flat, 2 * E + 1] = np.where(d2 > 0, np.finfo(float).tiny, 0.0)
 
-    ev = np.full(na, -1)
-    s_ev = L.copy()
-    y_out = y0.copy()
-    fmax = Z[:, 2 * E].copy()
-    step = np.zeros(na, dtype=np.int64)
+    w = _Walk(
+        M=M,
+        L=L,
+        h=h,
+        s=s,
+        K=K,
+        Bh=Bh,
+        Phi=Phi,
+        Dall=Dall,
+        Cb=Cb,
+        cfb=cfb,
+        force=force,
+        active=active,
+        strict=strict,
+        monitor=monitor,
+        first_zero=first_zero,
+        yb=yb,
+        Zp=Z,
+        fmax=Z[:, 2 * E].copy(),
+        step=np.zeros(na, dtype=np.int64),
+        ev=np.full(na, -1),
+        s_ev=L.copy(),
+        y_out=y0.copy(),
+    )
     pending = np.arange(na)
-    Zp = Z
     while pending.size:
         cur = pending
-        cand_rows = _walk_on(
-            cur,
-            Phi,
-            Dall,
-            yb,
-            Zp,
-            step,
-            K,
-            fmax,
-            active,
-            strict,
-            monitor,
-            E,
-            tail,
-            check_every,
-            M,
-            L,
-            h,
-            s,
-            force,
-        )
-        finished = cur[step[cur] >= K[cur]]
-        y_out[finished] = yb[finished] * s[finished]
-        s_ev[finished] = L[finished]
+        cand_rows = _walk_on(w, cur, tail, check_every)
+        w.finish(cur[w.step[cur] >= K[cur]])
         pending = np.array([], dtype=np.int64)
         if cand_rows.size:
-            rows = cand_rows
-            again = _refine(
-                rows,
-                Bh,
-                yb,
-                Zp,
-                Phi,
-                Dall,
-                Cb,
-                cfb,
-                active,
-                strict,
-                first_zero,
-                step,
-                h,
-                s,
-                ev,
-                s_ev,
-                y_out,
-                fmax,
-                monitor,
-            )
-            pending = again[step[again] < K[again]]
-            done_now = again[step[again] >= K[again]]
-            y_out[done_now] = yb[done_now] * s[done_now]
-            s_ev[done_now] = L[done_now]
-        first_zero &= (step == 0)[:, None]
-    return ev, np.where(ev >= 0, s_ev, L), y_out, fmax
+            again = _refine(w, cand_rows)
+            pending = again[w.step[again] < K[again]]
+            w.finish(again[w.step[again] >= K[again]])
+        w.first_zero &= (w.step == 0)[:, None]
+    return w.ev, np.where(w.ev >= 0, w.s_ev, L), w.y_out, w.fmax
 
 
-def _walk_on(
-    cur,
-    Phi,
-    Dall,
-    yb,
-    Zp,
-    step,
-    K,
-    fmax,
-    active,
-    strict,
-    monitor,
-    E,
-    tail,
-    check_every,
-    M,
-    L,
-    h,
-    s,
-    force,
-):
+@dataclass
+class _Walk:
+    """The walk of ``n`` systems: what :func:`walk` set up (read only) and where each
+    system is (updated in place by :func:`_walk_on` and :func:`_refine`); arrays over the
+    n systems, in the balanced coordinates ``yb = y / s`` where said.
+
+    Set up: M (n, d, d), L (n,) s, h (n,) the sub-step, s (n, d) the scales, K (n,) the
+    sub-steps, Bh (n, d, d) the balanced M times h, Phi (n, d, d) = expm(Bh), Dall
+    (n, 2E + 2, d) the rows of the events, their slopes, f and f' (balanced), Cb (n, E, d)
+    the balanced event rows, cfb (n, d) the balanced force row, force (n, d) the force
+    row, active / strict (n, E), monitor (n,).
+
+    State: first_zero (n, E) the events that started at 0 (first sub-step only), yb
+    (n, d) the balanced state at the current sub-step end, Zp (n, 2E + 2) Dall . yb there,
+    fmax (n,) the largest force so far, step (n,) the sub-steps done; the results: ev
+    (n,) the event (or -1), s_ev (n,) its time, y_out (n, d) the state there.
+    """
+
+    M: np.ndarray
+    L: np.ndarray
+    h: np.ndarray
+    s: np.ndarray
+    K: np.ndarray
+    Bh: np.ndarray
+    Phi: np.ndarray
+    Dall: np.ndarray
+    Cb: np.ndarray
+    cfb: np.ndarray
+    force: np.ndarray
+    active: np.ndarray
+    strict: np.ndarray
+    monitor: np.ndarray
+    first_zero: np.ndarray
+    yb: np.ndarray
+    Zp: np.ndarray
+    fmax: np.ndarray
+    step: np.ndarray
+    ev: np.ndarray
+    s_ev: np.ndarray
+    y_out: np.ndarray
+
+    @property
+    def E(self) -> int:
+        return self.Cb.shape[1]
+
+    def finish(self, rows):
+        """Systems ``rows`` reached L without an event."""
+        self.y_out[rows] = self.yb[rows] * self.s[rows]
+        self.s_ev[rows] = self.L[rows]
+
+
+def _walk_on(w: _Walk, cur, tail, check_every):
     """Steps the systems ``cur`` from sub-step end to sub-step end until each reaches a
     candidate sub-step (a sign change, a dip, or a maximum of f inside) or its end K;
-    updates yb, Zp, step and fmax in place and returns the candidates' rows.
+    updates ``w.yb``, ``w.Zp``, ``w.step`` and ``w.fmax`` in place and returns the
+    candidates' rows.
 
     The walking rows are held in compact copies (gathered once, not every sub-step); rows
     that stop walking stay in them, masked, until fewer than :data:`COMPACT` walk.
     """
+    E, s, h, L = w.E, w.s, w.h, w.L
     cand_rows = []
     rows = cur
     it = 0
     while rows.size:
-        wPhi, wD = Phi[rows], Dall[rows]
-        wy, wZ, wstep, wf = yb[rows], Zp[rows], step[rows], fmax[rows]
-        wact, wstrict, wmon, wK = active[rows], strict[rows], monitor[rows], K[rows]
+        wPhi, wD = w.Phi[rows], w.Dall[rows]
+        wy, wZ, wstep, wf = w.yb[rows], w.Zp[rows], w.step[rows], w.fmax[rows]
+        wact, wstrict, wmon, wK = w.active[rows], w.strict[rows], w.monitor[rows], w.K[rows]
         live = wstep < wK
         n_live = int(live.sum())
         while n_live >= COMPACT * rows.size and n_live:
@@ -229,8 +237,8 @@ def _walk_on(
                 if sure.any():
                     wc, gc = lv[sure], g[sure]
                     rest = L[gc] - wstep[wc] * h[gc]
-                    y_end = matvec(expm(M[gc] * rest[:, None, None]), wy[wc] * s[gc])
-                    wf[wc] = np.fmax(wf[wc], np.einsum("rd,rd->r", force[gc], y_end))
+                    y_end = matvec(expm(w.M[gc] * rest[:, None, None]), wy[wc] * s[gc])
+                    wf[wc] = np.fmax(wf[wc], np.einsum("rd,rd->r", w.force[gc], y_end))
                     wy[wc] = y_end / s[gc]
                     wstep[wc] = wK[wc]
                     live[wc] = False
@@ -245,42 +253,27 @@ def _walk_on(
             cand = live & (cross.any(axis=1) | dip.any(axis=1) | peak)
             if cand.any():
                 cand_rows.append(rows[cand])
-            adv = live & ~cand
-            wy[adv] = yn[adv]
-            wZ[adv] = Zn[adv]
-            wstep[adv] += 1
-            wf[adv] = np.fmax(wf[adv], Zn[adv, 2 * E])
+                adv = live & ~cand
+            else:
+                adv = live
+            # masked copies (not fancy assignments): the same values, without gathering
+            np.copyto(wy, yn, where=adv[:, None])
+            np.copyto(wZ, Zn, where=adv[:, None])
+            wstep += adv
+            np.copyto(wf, np.fmax(wf, Zn[:, 2 * E]), where=adv)
             live = adv & (wstep < wK)
             n_live = int(live.sum())
-        yb[rows], Zp[rows], step[rows], fmax[rows] = wy, wZ, wstep, wf
+        w.yb[rows], w.Zp[rows], w.step[rows], w.fmax[rows] = wy, wZ, wstep, wf
         rows = rows[live]
     return np.concatenate(cand_rows) if cand_rows else np.array([], dtype=np.int64)
 
 
-def _refine(
-    rows,
-    Bh,
-    yb,
-    Zp,
-    Phi,
-    Dall,
-    Cb,
-    cfb,
-    active,
-    strict,
-    first_zero,
-    step,
-    h,
-    s,
-    ev,
-    s_ev,
-    y_out,
-    fmax,
-    monitor,
-):
+def _refine(w: _Walk, rows):
     """Locates the earliest event in each candidate sub-step (updating ev, s_ev, y_out and
     fmax in place); returns the rows that had none, stepped over it, to walk on."""
-    E = Cb.shape[1]
+    E, yb, Zp, Cb, cfb, step, h, s = w.E, w.yb, w.Zp, w.Cb, w.cfb, w.step, w.h, w.s
+    active, strict, first_zero, monitor, fmax = w.active, w.strict, w.first_zero, w.monitor, w.fmax
+    Bh, Phi, Dall = w.Bh, w.Phi, w.Dall
     nr = rows.size
     # Taylor coefficients of y over the sub-step, in sigma = (t - t_k) / h in [0, 1]
     Y = taylor(Bh[rows], yb[rows], POLY_TERMS)
@@ -323,22 +316,26 @@ def _refine(
         best_ev = np.where(earlier, e, best_ev)
     hit = np.isfinite(best)
     sig_end = np.where(hit, best, 1.0)
-    # force maxima inside [0, sig_end]
-    fa = np.einsum("rjd,rd->rj", Y, cfb[rows])
-    dfa = deriv(fa)
-    mon = monitor[rows] & (Z0[:, 2 * E + 1] > 0) & (horner(dfa, sig_end) < 0)
-    if mon.any():
-        smax = crossing(dfa[mon], zero[mon], sig_end[mon], False)
-        fmax[rows[mon]] = np.fmax(fmax[rows[mon]], horner(fa[mon], smax))
+    # force maxima inside [0, sig_end], on the monitored rows whose f rose at the start
+    # (the force's polynomial only for those: MPI monitors none)
+    rising = np.flatnonzero(monitor[rows] & (Z0[:, 2 * E + 1] > 0))
+    if rising.size:
+        fa = np.einsum("rjd,rd->rj", Y[rising], cfb[rows[rising]])
+        dfa = deriv(fa)
+        falls = horner(dfa, sig_end[rising]) < 0
+        if falls.any():
+            mon = rows[rising[falls]]
+            smax = crossing(dfa[falls], zero[rising[falls]], sig_end[rising[falls]], False)
+            fmax[mon] = np.fmax(fmax[mon], horner(fa[falls], smax))
     # events: state at the event
     hr = rows[hit]
     if hr.size:
         sig = best[hit]
         powers = sig[:, None] ** np.arange(POLY_TERMS)
         ye = np.einsum("rj,rjd->rd", powers, Y[hit])
-        y_out[hr] = ye * s[hr]
-        s_ev[hr] = (step[hr] + sig) * h[hr]
-        ev[hr] = best_ev[hit]
+        w.y_out[hr] = ye * s[hr]
+        w.s_ev[hr] = (step[hr] + sig) * h[hr]
+        w.ev[hr] = best_ev[hit]
         fmax[hr] = np.fmax(fmax[hr], np.einsum("rd,rd->r", ye, cfb[hr]))
     # no event after all: step over the sub-step and walk on
     go = rows[~hit]

@@ -23,12 +23,16 @@ NUDGES = 16
 
 def taylor(Bh: np.ndarray, y0: np.ndarray, terms: int) -> np.ndarray:
     """Taylor coefficients of ``y(sigma) = expm(Bh sigma) y0``: ``Y[:, j] = Bh^j y0 / j!``,
-    (n, terms, d), for Bh (n, d, d) and y0 (n, d)."""
-    Y = np.empty((y0.shape[0], terms, y0.shape[1]))
-    Y[:, 0] = y0
+    (n, terms, d), for Bh (n, d, d) and y0 (n, d).
+
+    Built term-major, each term a contiguous (n, d) block (strided terms made the
+    products about twice as slow), and returned as an (n, terms, d) view of it.
+    """
+    Y = np.empty((terms, y0.shape[0], y0.shape[1]))
+    Y[0] = y0
     for j in range(1, terms):
-        Y[:, j] = matvec(Bh, Y[:, j - 1]) / j
-    return Y
+        np.divide(matvec(Bh, Y[j - 1]), j, out=Y[j])
+    return np.moveaxis(Y, 0, 1)
 
 
 def horner(a: np.ndarray, s: np.ndarray) -> np.ndarray:
