@@ -144,13 +144,49 @@ def worst_case(
     if not members:
         raise InputError("uncertainty: expected at least one member")
     kp, ki = (np.atleast_1d(np.asarray(g, dtype=float)) for g in (kp, ki))
+    folded = fold_members(
+        controller,
+        kp,
+        ki,
+        members,
+        duration=duration,
+        method=method,
+        dt=dt,
+        progress=progress,
+        run=run,
+    )
+    return from_folded(controller, kp, ki, members, folded)
+
+
+#: The arrays of a fold over members (:func:`fold_members`), each ``(n,)``.
+FOLDED = ("mnf_worst", "tsd_worst", "stops_all", "worst_member_mnf", "worst_member_tsd")
+
+
+def fold_members(
+    controller,
+    kp,
+    ki,
+    members,
+    start: int = 0,
+    duration: float = NOMINAL_DURATION,
+    *,
+    method: Method | str = Method.AUTO,
+    dt: float | None = None,
+    progress=None,
+    run=run_member,
+) -> dict[str, np.ndarray]:
+    """The running worst case over ``members`` (the set's members ``start``,
+    ``start + 1``, ...), one member's metrics in memory at a time: the :data:`FOLDED`
+    arrays, member numbers counted from the set's first. Folds of consecutive slices of
+    a set, joined in order by :func:`join`, equal the fold of the whole set."""
+    kp, ki = (np.atleast_1d(np.asarray(g, dtype=float)) for g in (kp, ki))
     n = kp.shape[0]
     mnf = np.full(n, -np.inf)
     tsd = np.full(n, -np.inf)
     stops = np.ones(n, bool)
     who_mnf = np.zeros(n, np.int64)
     who_tsd = np.zeros(n, np.int64)
-    for j, member in enumerate(members):
+    for j, member in enumerate(members, start=start):
         r = run(controller, kp, ki, member, duration, method=method, dt=dt)
         # NaN (a diverged run) wins and stays: "> or NaN" takes it, and nothing beats it.
         new_mnf = ~np.isnan(mnf) & ((r.mnf > mnf) | np.isnan(r.mnf))
@@ -160,9 +196,40 @@ def worst_case(
         who_mnf[new_mnf], who_tsd[new_tsd] = j, j
         stops &= r.stopped
         if progress is not None:
-            progress(j + 1, len(members))
+            progress(j - start + 1, len(members))
+    return dict(zip(FOLDED, (mnf, tsd, stops, who_mnf, who_tsd)))
+
+
+def join(earlier: dict[str, np.ndarray], later: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The fold of two consecutive slices of members (``earlier``'s members first): the
+    rule of :func:`fold_members` with ``later``'s worst case as one member (a NaN stays,
+    a tie keeps the earlier member)."""
+    out = {}
+    for value, who in (("mnf_worst", "worst_member_mnf"), ("tsd_worst", "worst_member_tsd")):
+        a, b = earlier[value], later[value]
+        new = ~np.isnan(a) & ((b > a) | np.isnan(b))
+        out[value] = np.where(new, b, a)
+        out[who] = np.where(new, later[who], earlier[who])
+    out["stops_all"] = earlier["stops_all"] & later["stops_all"]
+    return out
+
+
+def from_folded(controller, kp, ki, members, folded: dict[str, np.ndarray]) -> WorstCase:
+    """The :class:`WorstCase` of a fold over every member (its robust front found here)."""
+    mnf, tsd = folded["mnf_worst"], folded["tsd_worst"]
     front = pareto_front(np.column_stack([mnf, tsd]))
-    return WorstCase(_name(controller), kp, ki, mnf, tsd, stops, who_mnf, who_tsd, front, members)
+    return WorstCase(
+        _name(controller),
+        kp,
+        ki,
+        mnf,
+        tsd,
+        np.asarray(folded["stops_all"], bool),
+        np.asarray(folded["worst_member_mnf"], np.int64),
+        np.asarray(folded["worst_member_tsd"], np.int64),
+        front,
+        tuple(members),
+    )
 
 
 @dataclass(frozen=True)

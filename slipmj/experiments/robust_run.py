@@ -7,13 +7,23 @@ the worst-case columns to the group's results (results.csv); :func:`write_tables
 ``robust_pareto.csv`` and ``members.csv`` (:mod:`slipmj.experiments.robust_tables`), and
 :func:`draw`, if asked, the ``robust`` figure (:mod:`slipmj.figures.robust`).
 
-The members are not stored as chunks: on the closed form the whole 125-member set takes
-seconds, so a resumed run recomputes them.
+The worst case is computed in *member chunks* (:func:`member_chunks`: consecutive
+members, about :data:`RUNS_PER_CHUNK` runs each), each stored in ``parts/`` as soon as it
+is done (its fold, :func:`slipmj.experiments.robust.fold_members`) under a hash of
+everything that determines it, like the nominal chunks: an interrupted robust run started
+again reuses the stored member chunks and computes only the rest, and the folds joined in
+member order (:func:`slipmj.experiments.robust.join`) equal the uninterrupted run's bit for
+bit. The second pass for members.csv (every member at the front's distinct points) is
+small and is recomputed.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import hashlib
+import json
+import warnings
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -21,18 +31,105 @@ import numpy as np
 from slipmj.experiments import robust, robust_tables
 
 ROBUST_FIGURE = "robust"
+#: Bumped when a member chunk's part changes meaning.
+MEMBER_PART_FORMAT = 1
+#: Runs (members x gain pairs) per member chunk: the paper grid's 44,681 pairs make 22
+#: members a chunk (a few seconds on the closed form, about a minute with lag).
+RUNS_PER_CHUNK = 1_000_000
 
 
-def add_worst_case(exp, groups) -> list:
+@dataclass(frozen=True)
+class MemberChunk:
+    """Members ``[start, stop)`` of the set for one controller; ``key`` names its part."""
+
+    controller: object
+    start: int
+    stop: int
+    key: str
+
+
+def member_chunks(exp, controller, kp, ki) -> list[MemberChunk]:
+    """The member chunks of ``controller``'s worst case, in member order."""
+    members = exp.uncertainty.members
+    per = max(1, RUNS_PER_CHUNK // max(1, kp.size))
+    ident_base = {
+        "format": MEMBER_PART_FORMAT,
+        "what": "robust members",
+        "controller": controller.name if controller.builtin else controller.fingerprint(),
+        "duration": exp.duration,
+        "method": exp.method.value,
+        "dt": exp.dt,
+        "gains": hashlib.sha256(kp.tobytes() + ki.tobytes()).hexdigest(),
+    }
+    out = []
+    for start in range(0, len(members), per):
+        stop = min(start + per, len(members))
+        ident = {
+            **ident_base,
+            "start": start,
+            "plants": [dataclasses.asdict(m.plant) for m in members[start:stop]],
+        }
+        key = hashlib.sha256(json.dumps(ident, sort_keys=True).encode()).hexdigest()[:20]
+        out.append(MemberChunk(controller, start, stop, key))
+    return out
+
+
+def _verify(part: dict, chunk: MemberChunk, n: int) -> str | None:
+    """Why a stored member chunk cannot be ``chunk``'s fold over ``n`` pairs, or None."""
+    for k in robust.FOLDED:
+        if k not in part or part[k].shape != (n,) or part[k].dtype.kind not in "fiub":
+            return f"incomplete or damaged (no {n} values of {k})"
+    for k in ("worst_member_mnf", "worst_member_tsd"):
+        who = part[k]
+        if np.any((who < chunk.start) | (who >= chunk.stop)):
+            return f"{k} names members outside {chunk.start}..{chunk.stop - 1}"
+    return None
+
+
+def fold(exp, controller, kp, ki, folder=None) -> dict[str, np.ndarray]:
+    """``controller``'s fold over every member, chunk by chunk; with a run ``folder``,
+    stored member chunks that verify are reused and the others stored as each is done."""
+    members = exp.uncertainty.members
+    total = None
+    for chunk in member_chunks(exp, controller, kp, ki):
+        part = None
+        if folder is not None:
+            part, why = folder.load_part(chunk.key)
+            if part is not None:
+                why = _verify(part, chunk, kp.size)
+            if why is not None:
+                path = folder.part_path(chunk.key)
+                warnings.warn(f"{path}: {why}; computing it again", stacklevel=2)
+                part = None
+        if part is None:
+            part = robust.fold_members(
+                controller,
+                kp,
+                ki,
+                members[chunk.start : chunk.stop],
+                chunk.start,
+                exp.duration,
+                method=exp.method,
+                dt=exp.dt,
+                run=robust.run_member,
+            )
+            if folder is not None:
+                folder.save_part(chunk.key, part)  # stored at once: a rerun resumes here
+        total = part if total is None else robust.join(total, part)
+    assert total is not None  # a set has at least one member
+    return total
+
+
+def add_worst_case(exp, groups, folder=None) -> list:
     """The groups with the worst-case columns (:data:`slipmj.experiments.robust.WORST_COLUMNS`)
-    in their results' extras: results.csv writes them, :func:`worst_of` reads them."""
+    in their results' extras: results.csv writes them, :func:`worst_of` reads them.
+    ``folder``: the run folder whose ``parts/`` keeps the member chunks (:func:`fold`)."""
     uset = exp.uncertainty
     kp, ki = exp.gains()
     out = []
     for g in groups:
-        w = robust.worst_case(
-            g.controller, kp, ki, uset, exp.duration, method=exp.method, dt=exp.dt
-        )
+        folded = fold(exp, g.controller, kp, ki, folder)
+        w = robust.from_folded(g.controller, kp, ki, uset.members, folded)
         result = dataclasses.replace(
             g.result, extras={**g.result.extras, **robust_tables.worst_extras(w)}
         )

@@ -1,6 +1,8 @@
 """Worst case over an uncertainty set against brute force: one slipmj.simulate call per
 member and gain pair, reduced with Python's own max."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -155,3 +157,83 @@ def test_robust_feasible_gains_against_every_member(coarse_worst, max_force, max
         # The nearest miss is the front point needing the smallest common growth.
         margin = np.maximum(w.mnf_worst / max_force, w.tsd_worst / max_slip)
         assert f.scale == pytest.approx(margin.min(), rel=1e-12) and f.scale > 1
+
+
+def test_folds_of_member_slices_join_to_the_whole_fold():
+    """A NaN member and ties included: the set folded in slices of 1, 2 and 3 members and
+    joined in order equals the fold of the whole set, member numbers included."""
+    s = parse({"plant.mu": [0.5, 0.7, 0.9], "plant.mass": [0.8, 1.2]})
+    members = s.members
+    kp, ki = np.concatenate([KP, KP[:2]]), np.concatenate([KI, KI[:2]])  # ties: repeated pairs
+
+    def run(controller, kp, ki, member, duration, **kw):
+        r = robust.run_member(controller, kp, ki, member, duration, **kw)
+        if member is members[3]:  # one member diverges on one pair
+            r = dataclasses.replace(r, mnf=np.where(np.arange(kp.size) == 2, np.nan, r.mnf))
+        if member is members[4]:  # and one ties with the member before it
+            r = robust.run_member(controller, kp, ki, members[3], duration, **kw)
+        return r
+
+    whole = robust.fold_members("pi", kp, ki, members, run=run)
+    for size in (1, 2, 3):
+        joined = None
+        for start in range(0, len(members), size):
+            part = robust.fold_members("pi", kp, ki, members[start : start + size], start, run=run)
+            joined = part if joined is None else robust.join(joined, part)
+        for k in robust.FOLDED:
+            np.testing.assert_array_equal(joined[k], whole[k], err_msg=k)
+    assert np.isnan(whole["mnf_worst"][2]) and whole["worst_member_mnf"][2] == 3
+
+
+def test_an_interrupted_robust_run_resumes_to_identical_tables(tmp_path, monkeypatch):
+    """Member chunks of 3 members: a run stopped in its fourth member chunk keeps the three
+    before it in parts/; run again, it computes only the rest, and its tables equal those
+    of an uninterrupted run in a fresh folder byte for byte."""
+    from slipmj.experiments import robust_run, runner, schema
+
+    spec = {
+        "name": "robust_resume",
+        "controller": ["pi", "mpi"],
+        "sweep": {
+            "kp": {"start": 10, "stop": 100, "num": 4},
+            "ki": {"start": 10, "stop": 500, "num": 5},
+        },
+        "uncertainty": {"plant.mu": [0.5, 0.7, 0.9], "plant.mass": [0.8, 1.0, 1.2]},
+        "figures": [],
+    }
+    exp = schema.from_mapping(spec, "<test>")
+    monkeypatch.setattr(robust_run, "RUNS_PER_CHUNK", 3 * 20)  # 3 members a chunk
+    real = robust.run_member
+    calls = []
+
+    def counting(controller, kp, ki, member, *args, **kwargs):
+        calls.append(member.index)
+        if stop_after is not None and len(calls) > stop_after:
+            raise KeyboardInterrupt
+        return real(controller, kp, ki, member, *args, **kwargs)
+
+    monkeypatch.setattr(robust, "run_member", counting)
+    out = tmp_path / "run"
+    stop_after = 10  # PI's chunks 0-2 (9 members), then one member into MPI's first chunk
+    with pytest.raises(KeyboardInterrupt):
+        runner.run_experiment(exp, out, figures=False)
+    kp, ki = exp.gains()
+    assert len(robust_run.member_chunks(exp, exp.controllers[0], kp, ki)) == 3
+    assert len(list((out / "parts").glob("*.npz"))) == 2 + 3  # nominal chunks + PI's 3
+    assert not (out / "results.csv").exists()
+
+    calls.clear()
+    stop_after = None
+    runner.run_experiment(exp, out, figures=False)
+    assert len(calls) == 9  # MPI's 9 members only
+    tables = ("results.csv", "robust_pareto.csv", "members.csv")
+    resumed = {t: (out / t).read_text() for t in tables}
+
+    calls.clear()
+    runner.run_experiment(exp, out, figures=False)
+    assert calls == []  # everything reused
+
+    monkeypatch.setattr(robust, "run_member", real)
+    runner.run_experiment(exp, tmp_path / "fresh", figures=False)
+    for t in tables:
+        assert (tmp_path / "fresh" / t).read_text() == resumed[t], t
