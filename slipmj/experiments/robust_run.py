@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from slipmj.experiments import robust, robust_tables
+from slipmj.experiments.pool import SerialPool
 
 ROBUST_FIGURE = "robust"
 #: Bumped when a member chunk's part changes meaning.
@@ -86,49 +87,60 @@ def _verify(part: dict, chunk: MemberChunk, n: int) -> str | None:
     return None
 
 
-def fold(exp, controller, kp, ki, folder=None) -> dict[str, np.ndarray]:
+def compute_member_chunk(exp, chunk: MemberChunk) -> dict[str, np.ndarray]:
+    """The fold of one member chunk over the whole gain grid (runs on a pool's worker too)."""
+    kp, ki = exp.gains()
+    return robust.fold_members(
+        chunk.controller,
+        kp,
+        ki,
+        exp.uncertainty.members[chunk.start : chunk.stop],
+        chunk.start,
+        exp.duration,
+        method=exp.method,
+        dt=exp.dt,
+        run=robust.run_member,
+    )
+
+
+def fold(exp, controller, kp, ki, folder=None, pool=None) -> dict[str, np.ndarray]:
     """``controller``'s fold over every member, chunk by chunk; with a run ``folder``,
-    stored member chunks that verify are reused and the others stored as each is done."""
-    members = exp.uncertainty.members
-    total = None
-    for chunk in member_chunks(exp, controller, kp, ki):
-        part = None
+    stored member chunks that verify are reused and the others stored as each is done;
+    ``pool`` (:mod:`slipmj.experiments.pool`, default this process) computes them."""
+    chunks = member_chunks(exp, controller, kp, ki)
+    parts: list = [None] * len(chunks)
+    for i, chunk in enumerate(chunks):
+        if folder is None:
+            break
+        part, why = folder.load_part(chunk.key)
+        if part is not None:
+            why = _verify(part, chunk, kp.size)
+        if why is not None:
+            warnings.warn(f"{folder.part_path(chunk.key)}: {why}; computing it again", stacklevel=2)
+        elif part is not None:
+            parts[i] = part
+    missing = [i for i, part in enumerate(parts) if part is None]
+    pool = pool or SerialPool()
+    for j, part in pool.run(compute_member_chunk, [(exp, chunks[i]) for i in missing]):
         if folder is not None:
-            part, why = folder.load_part(chunk.key)
-            if part is not None:
-                why = _verify(part, chunk, kp.size)
-            if why is not None:
-                path = folder.part_path(chunk.key)
-                warnings.warn(f"{path}: {why}; computing it again", stacklevel=2)
-                part = None
-        if part is None:
-            part = robust.fold_members(
-                controller,
-                kp,
-                ki,
-                members[chunk.start : chunk.stop],
-                chunk.start,
-                exp.duration,
-                method=exp.method,
-                dt=exp.dt,
-                run=robust.run_member,
-            )
-            if folder is not None:
-                folder.save_part(chunk.key, part)  # stored at once: a rerun resumes here
-        total = part if total is None else robust.join(total, part)
-    assert total is not None  # a set has at least one member
+            folder.save_part(chunks[missing[j]].key, part)  # stored at once: a rerun resumes
+        parts[missing[j]] = part
+    total = parts[0]
+    for part in parts[1:]:
+        total = robust.join(total, part)
     return total
 
 
-def add_worst_case(exp, groups, folder=None) -> list:
+def add_worst_case(exp, groups, folder=None, pool=None) -> list:
     """The groups with the worst-case columns (:data:`slipmj.experiments.robust.WORST_COLUMNS`)
     in their results' extras: results.csv writes them, :func:`worst_of` reads them.
-    ``folder``: the run folder whose ``parts/`` keeps the member chunks (:func:`fold`)."""
+    ``folder``: the run folder whose ``parts/`` keeps the member chunks, ``pool`` where
+    they are computed (:func:`fold`)."""
     uset = exp.uncertainty
     kp, ki = exp.gains()
     out = []
     for g in groups:
-        folded = fold(exp, g.controller, kp, ki, folder)
+        folded = fold(exp, g.controller, kp, ki, folder, pool)
         w = robust.from_folded(g.controller, kp, ki, uset.members, folded)
         result = dataclasses.replace(
             g.result, extras={**g.result.extras, **robust_tables.worst_extras(w)}

@@ -143,7 +143,7 @@ def _run_locked(
     if exp.uncertainty is not None:  # the worst case over the set (slipmj.experiments.robust)
         from slipmj.experiments import robust_run
 
-        groups = robust_run.add_worst_case(exp, groups, folder)
+        groups = robust_run.add_worst_case(exp, groups, folder, pool)
     # Everything below is written only now, and the manifest after the numbers: until
     # it is, readers see the previous finished run (or files that do not match it).
     vary_key = exp.vary.key if exp.vary else ""

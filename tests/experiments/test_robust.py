@@ -237,3 +237,32 @@ def test_an_interrupted_robust_run_resumes_to_identical_tables(tmp_path, monkeyp
     runner.run_experiment(exp, tmp_path / "fresh", figures=False)
     for t in tables:
         assert (tmp_path / "fresh" / t).read_text() == resumed[t], t
+
+
+def test_member_chunks_on_a_pool_that_finishes_them_out_of_order(tmp_path, monkeypatch):
+    """A pool yields member chunks as they finish, in any order: the folds are joined in
+    member order, so the tables equal those of this process's serial run."""
+    from slipmj.experiments import robust_run, runner, schema
+    from slipmj.experiments.pool import SerialPool
+
+    class Backwards(SerialPool):
+        def run(self, fn, tasks):
+            for i in reversed(range(len(tasks))):
+                yield i, fn(*tasks[i])
+
+    spec = {
+        "name": "robust_pool",
+        "controller": ["mpi"],
+        "sweep": {
+            "kp": {"start": 10, "stop": 100, "num": 4},
+            "ki": {"start": 10, "stop": 500, "num": 5},
+        },
+        "uncertainty": {"plant.mu": [0.5, 0.6, 0.7, 0.8, 0.9], "plant.v0": [0.5, 2.0]},
+        "figures": [],
+    }
+    exp = schema.from_mapping(spec, "<test>")
+    monkeypatch.setattr(robust_run, "RUNS_PER_CHUNK", 3 * 20)  # 4 chunks: 3 + 3 + 3 + 1
+    runner.run_experiment(exp, tmp_path / "serial", figures=False)
+    runner.run_experiment(exp, tmp_path / "pool", figures=False, pool=Backwards())
+    for t in ("results.csv", "robust_pareto.csv", "members.csv"):
+        assert (tmp_path / "pool" / t).read_text() == (tmp_path / "serial" / t).read_text(), t
