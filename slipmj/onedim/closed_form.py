@@ -302,6 +302,9 @@ def general(controller: Controller, kp, ki, plant: Plant, T: float):
 class _Under:
     """Underdamped: g = e^{-sigma t} (g0 cos wt + B sin wt)."""
 
+    #: :meth:`basis` at t = 0, exactly (exp(0) = cos(0) = 1, sin(0) = 0 in any libm).
+    AT_ZERO = (1.0, 1.0, 0.0)
+
     def __init__(self, sigma, root):
         self.sigma, self.omega = sigma, root
 
@@ -327,6 +330,8 @@ class _Under:
 
 class _Over:
     """Overdamped: g = P e^{r1 t} + Q e^{r2 t}, r1 > r2."""
+
+    AT_ZERO = (1.0, 1.0)
 
     def __init__(self, sigma, root):
         self.r1 = -sigma + root
@@ -358,6 +363,8 @@ class _Over:
 class _Critical:
     """Critical: g = e^{-sigma t} (g0 + C t)."""
 
+    AT_ZERO = (1.0, 0.0)
+
     def __init__(self, sigma, root):
         self.sigma = sigma
 
@@ -382,17 +389,15 @@ class _Critical:
 
 def _regimes(a, b):
     """``[(formulas class, indices)]`` of the gain pairs in each damping regime, as
-    :class:`_Homogeneous` classifies them."""
+    :class:`_Homogeneous` classifies them, and the discriminant a^2 - 4 b."""
     disc = a**2 - 4 * b
     scale = a**2 + 4 * b
     critical = np.abs(disc) <= _CRITICAL_TOLERANCE * scale
     under = (disc < 0) & ~critical
     over = (disc > 0) & ~critical
     rest = ~(under | over)
-    return [
-        (cls, np.flatnonzero(mask))
-        for cls, mask in ((_Under, under), (_Over, over), (_Critical, rest))
-    ]
+    parts = [(_Under, under), (_Over, over), (_Critical, rest)]
+    return [(cls, np.flatnonzero(mask)) for cls, mask in parts], disc
 
 
 def metrics(controller: Controller, kp, ki, plant: Plant, T: float):
@@ -401,21 +406,25 @@ def metrics(controller: Controller, kp, ki, plant: Plant, T: float):
     a = mu * kp / m
     b = mu * ki / m
     mnf, tsd, stop = np.empty(kp.shape), np.empty(kp.shape), np.empty(kp.shape)
-    for cls, i in _regimes(a, b):
+    parts, disc = _regimes(a, b)
+    for cls, i in parts:
         if i.size == kp.size:  # one regime only: no gather
             i = slice(None)
         elif i.size == 0:
             continue
-        mnf[i], tsd[i], stop[i] = _part(controller, cls, kp[i], ki[i], a[i], b[i], plant, T)
+        mnf[i], tsd[i], stop[i] = _part(
+            controller, cls, kp[i], ki[i], a[i], b[i], disc[i], plant, T
+        )
     return mnf, tsd, stop
 
 
-def _part(controller, cls, kp, ki, a, b, plant: Plant, T: float):
-    """:func:`general` on gain pairs of one damping regime (formulas ``cls``)."""
+def _part(controller, cls, kp, ki, a, b, disc, plant: Plant, T: float):
+    """:func:`general` on gain pairs of one damping regime (formulas ``cls``); ``disc``:
+    a^2 - 4 b."""
     F, mu, m, v0 = plant.driving_force, plant.mu, plant.mass, plant.v0
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         sigma = a / 2
-        root = np.sqrt(np.abs(a**2 - 4 * b)) / 2
+        root = np.sqrt(np.abs(disc)) / 2
         f = cls(sigma, root)
         x_eq = F / (mu * ki)
         accel0 = (F - mu * kp * v0) / m
@@ -431,13 +440,14 @@ def _part(controller, cls, kp, ki, a, b, plant: Plant, T: float):
             return np.where(np.isfinite(t) & (t >= 0), t, np.inf)
 
         def state(t, i=None):
-            """Slip, force and velocity at times ``t``, one per pair (of the pairs ``i``)."""
+            """Slip, force and velocity at times ``t``, one per pair (of the pairs ``i``;
+            ``t`` None: at t = 0)."""
             if i is None or i.size == kp.size:
                 g, y, v, k_i, k_p, xe = f, cy, cv, ki, kp, x_eq
             else:
                 g, k_i, k_p, xe = f.take(i), ki[i], kp[i], x_eq[i]
                 y, v = (tuple(c[i] for c in cc) for cc in (cy, cv))
-            basis = g.basis(t)
+            basis = cls.AT_ZERO if t is None else g.basis(t)
             x = g.value(y, basis) + xe
             vel = g.value(v, basis)
             return x, k_i * x + k_p * vel, vel
@@ -449,7 +459,7 @@ def _part(controller, cls, kp, ki, a, b, plant: Plant, T: float):
         zero = np.zeros(kp.shape)
         if controller == PI:
             t_end = np.minimum(t_zero, T)
-            _, force0, _ = state(zero)
+            _, force0, _ = state(None)
             tsd, force_end, _ = state(t_end)
             peak = np.zeros(kp.shape)
             early = np.flatnonzero(t_peak < t_end)
@@ -473,7 +483,7 @@ def _part(controller, cls, kp, ki, a, b, plant: Plant, T: float):
         pi_mnf, pi_tsd = zero.copy(), zero.copy()
         pi = np.flatnonzero(~holds)
         if pi.size:
-            _, force0, _ = state(zero[pi], pi)
+            _, force0, _ = state(None, pi)
             pi_tsd[pi], force_end, _ = state(t_end_pi[pi], pi)
             pi_mnf[pi] = np.maximum(force0, force_end)
         tau_end = np.minimum(t_rest, T) - t_h

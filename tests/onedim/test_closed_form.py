@@ -140,7 +140,7 @@ def test_metrics_are_the_general_formulas_bit_for_bit(kind, plant):
     fast = closed_form.metrics(controller, kp, ki, plant, 10.0)
     regimes = [
         i.size
-        for _, i in closed_form._regimes(plant.mu * kp / plant.mass, plant.mu * ki / plant.mass)
+        for _, i in closed_form._regimes(plant.mu * kp / plant.mass, plant.mu * ki / plant.mass)[0]
     ]
     assert min(regimes[:2]) > 1000  # both main regimes are exercised
     for want, got in zip(reference, fast):
