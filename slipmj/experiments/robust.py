@@ -29,11 +29,12 @@ import numpy as np
 
 from slipmj import simulation
 from slipmj.core.choices import Method
+from slipmj.core.controllers import builtin
 from slipmj.core.feasible import Feasibility, analyse
 from slipmj.core.pareto import pareto_front
 from slipmj.core.plant import NOMINAL_DURATION
 from slipmj.core.results import RunResult
-from slipmj.errors import InputError
+from slipmj.errors import InputError, NotApplicableError
 from slipmj.experiments.uncertainty import Member, UncertaintySet
 
 #: Columns of the worst case, as results.csv writes them after the nominal ones.
@@ -116,6 +117,10 @@ def run_member(
     )
 
 
+#: :func:`run_member` itself (a caller's own ``run``, or a wrapper of it, is called as given).
+_RUN_1D = run_member
+
+
 def worst_case(
     controller,
     kp,
@@ -179,25 +184,87 @@ def fold_members(
     ``start + 1``, ...), one member's metrics in memory at a time: the :data:`FOLDED`
     arrays, member numbers counted from the set's first. Folds of consecutive slices of
     a set, joined in order by :func:`join`, equal the fold of the whole set."""
+    return fold_many(
+        (controller,),
+        kp,
+        ki,
+        members,
+        start,
+        duration,
+        method=method,
+        dt=dt,
+        progress=progress,
+        run=run,
+    )[0]
+
+
+def _closed_form_together(controllers, member: Member, ki, method, run) -> bool:
+    """The built-in PI and MPI both on the closed form here, run by :func:`run_member`:
+    solved in one call (:func:`slipmj.onedim.closed_form.metrics_of`)."""
+    if run is not _RUN_1D or len(controllers) < 2:
+        return False
+    try:
+        chosen = [simulation.resolve_method(method, member.plant, ki, c) for c in controllers]
+    except NotApplicableError:
+        return False
+    return all(m is Method.CLOSED_FORM for m in chosen)
+
+
+def fold_many(
+    controllers,
+    kp,
+    ki,
+    members,
+    start: int = 0,
+    duration: float = NOMINAL_DURATION,
+    *,
+    method: Method | str = Method.AUTO,
+    dt: float | None = None,
+    progress=None,
+    run=run_member,
+) -> list[dict[str, np.ndarray]]:
+    """:func:`fold_members` of each of ``controllers`` over the same members, member by
+    member: where the built-in PI and MPI both take the closed form they are solved
+    together (the same bits, about half the work of two calls)."""
+    from slipmj.onedim import closed_form
+
     kp, ki = (np.atleast_1d(np.asarray(g, dtype=float)) for g in (kp, ki))
     n = kp.shape[0]
-    mnf = np.full(n, -np.inf)
-    tsd = np.full(n, -np.inf)
-    stops = np.ones(n, bool)
-    who_mnf = np.zeros(n, np.int64)
-    who_tsd = np.zeros(n, np.int64)
+    folds = []
+    for _ in controllers:
+        folds.append(
+            {
+                "mnf_worst": np.full(n, -np.inf),
+                "tsd_worst": np.full(n, -np.inf),
+                "stops_all": np.ones(n, bool),
+                "worst_member_mnf": np.zeros(n, np.int64),
+                "worst_member_tsd": np.zeros(n, np.int64),
+            }
+        )
     for j, member in enumerate(members, start=start):
-        r = run(controller, kp, ki, member, duration, method=method, dt=dt)
-        # NaN (a diverged run) wins and stays: "> or NaN" takes it, and nothing beats it.
-        new_mnf = ~np.isnan(mnf) & ((r.mnf > mnf) | np.isnan(r.mnf))
-        new_tsd = ~np.isnan(tsd) & ((r.tsd > tsd) | np.isnan(r.tsd))
-        mnf = np.where(new_mnf, r.mnf, mnf)
-        tsd = np.where(new_tsd, r.tsd, tsd)
-        who_mnf[new_mnf], who_tsd[new_tsd] = j, j
-        stops &= r.stopped
+        if _closed_form_together(controllers, member, ki, method, run):
+            both = closed_form.metrics_of(
+                [builtin(c) for c in controllers], kp, ki, member.plant, float(duration)
+            )
+            runs = [both[builtin(c)] for c in controllers]
+        else:
+            runs = []
+            for c in controllers:
+                r = run(c, kp, ki, member, duration, method=method, dt=dt)
+                runs.append((r.mnf, r.tsd, r.stop_time))
+        for acc, (r_mnf, r_tsd, r_stop) in zip(folds, runs):
+            mnf, tsd = acc["mnf_worst"], acc["tsd_worst"]
+            # NaN (a diverged run) wins and stays: "> or NaN" takes it, and nothing beats it.
+            new_mnf = ~np.isnan(mnf) & ((r_mnf > mnf) | np.isnan(r_mnf))
+            new_tsd = ~np.isnan(tsd) & ((r_tsd > tsd) | np.isnan(r_tsd))
+            acc["mnf_worst"] = np.where(new_mnf, r_mnf, mnf)
+            acc["tsd_worst"] = np.where(new_tsd, r_tsd, tsd)
+            acc["worst_member_mnf"][new_mnf] = j
+            acc["worst_member_tsd"][new_tsd] = j
+            acc["stops_all"] &= np.isfinite(r_stop)
         if progress is not None:
             progress(j - start + 1, len(members))
-    return dict(zip(FOLDED, (mnf, tsd, stops, who_mnf, who_tsd)))
+    return folds
 
 
 def join(earlier: dict[str, np.ndarray], later: dict[str, np.ndarray]) -> dict[str, np.ndarray]:

@@ -87,15 +87,18 @@ def _verify(part: dict, chunk: MemberChunk, n: int) -> str | None:
     return None
 
 
-def compute_member_chunk(exp, chunk: MemberChunk) -> dict[str, np.ndarray]:
-    """The fold of one member chunk over the whole gain grid (runs on a pool's worker too)."""
+def compute_member_chunks(exp, chunks: list[MemberChunk]) -> list[dict[str, np.ndarray]]:
+    """The folds of member chunks of the same members (one per controller) over the whole
+    gain grid, solved together (:func:`slipmj.experiments.robust.fold_many`); runs on a
+    pool's worker too."""
     kp, ki = exp.gains()
-    return robust.fold_members(
-        chunk.controller,
+    first = chunks[0]
+    return robust.fold_many(
+        [c.controller for c in chunks],
         kp,
         ki,
-        exp.uncertainty.members[chunk.start : chunk.stop],
-        chunk.start,
+        exp.uncertainty.members[first.start : first.stop],
+        first.start,
         exp.duration,
         method=exp.method,
         dt=exp.dt,
@@ -103,32 +106,44 @@ def compute_member_chunk(exp, chunk: MemberChunk) -> dict[str, np.ndarray]:
     )
 
 
-def fold(exp, controller, kp, ki, folder=None, pool=None) -> dict[str, np.ndarray]:
-    """``controller``'s fold over every member, chunk by chunk; with a run ``folder``,
-    stored member chunks that verify are reused and the others stored as each is done;
-    ``pool`` (:mod:`slipmj.experiments.pool`, default this process) computes them."""
-    chunks = member_chunks(exp, controller, kp, ki)
-    parts: list = [None] * len(chunks)
-    for i, chunk in enumerate(chunks):
-        if folder is None:
-            break
-        part, why = folder.load_part(chunk.key)
-        if part is not None:
-            why = _verify(part, chunk, kp.size)
-        if why is not None:
-            warnings.warn(f"{folder.part_path(chunk.key)}: {why}; computing it again", stacklevel=2)
-        elif part is not None:
-            parts[i] = part
-    missing = [i for i, part in enumerate(parts) if part is None]
-    pool = pool or SerialPool()
-    for j, part in pool.run(compute_member_chunk, [(exp, chunks[i]) for i in missing]):
-        if folder is not None:
-            folder.save_part(chunks[missing[j]].key, part)  # stored at once: a rerun resumes
-        parts[missing[j]] = part
-    total = parts[0]
-    for part in parts[1:]:
-        total = robust.join(total, part)
-    return total
+def fold(exp, controllers, kp, ki, folder=None, pool=None) -> list[dict[str, np.ndarray]]:
+    """Each of ``controllers``' fold over every member, chunk by chunk; with a run
+    ``folder``, stored member chunks that verify are reused and the others stored as each
+    is done; ``pool`` (:mod:`slipmj.experiments.pool`, default this process) computes
+    them, the controllers' chunks of the same members in one task."""
+    plans = [member_chunks(exp, c, kp, ki) for c in controllers]
+    parts: dict[tuple[int, int], dict] = {}
+    for ci, chunks in enumerate(plans):
+        for k, chunk in enumerate(chunks):
+            if folder is None:
+                break
+            part, why = folder.load_part(chunk.key)
+            if part is not None:
+                why = _verify(part, chunk, kp.size)
+            if why is not None:
+                warnings.warn(
+                    f"{folder.part_path(chunk.key)}: {why}; computing it again", stacklevel=2
+                )
+            elif part is not None:
+                parts[ci, k] = part
+    tasks, owners = [], []
+    for k in range(len(plans[0])):
+        todo = [ci for ci in range(len(controllers)) if (ci, k) not in parts]
+        if todo:
+            tasks.append((exp, [plans[ci][k] for ci in todo]))
+            owners.append([(ci, k) for ci in todo])
+    for j, folds in (pool or SerialPool()).run(compute_member_chunks, tasks):
+        for (ci, k), part in zip(owners[j], folds):
+            if folder is not None:
+                folder.save_part(plans[ci][k].key, part)  # stored at once: a rerun resumes
+            parts[ci, k] = part
+    out = []
+    for ci, chunks in enumerate(plans):
+        total = parts[ci, 0]
+        for k in range(1, len(chunks)):
+            total = robust.join(total, parts[ci, k])
+        out.append(total)
+    return out
 
 
 def add_worst_case(exp, groups, folder=None, pool=None) -> list:
@@ -138,10 +153,11 @@ def add_worst_case(exp, groups, folder=None, pool=None) -> list:
     they are computed (:func:`fold`)."""
     uset = exp.uncertainty
     kp, ki = exp.gains()
+    controllers = list(dict.fromkeys(g.controller for g in groups))
+    folds = dict(zip(controllers, fold(exp, controllers, kp, ki, folder, pool)))
     out = []
     for g in groups:
-        folded = fold(exp, g.controller, kp, ki, folder, pool)
-        w = robust.from_folded(g.controller, kp, ki, uset.members, folded)
+        w = robust.from_folded(g.controller, kp, ki, uset.members, folds[g.controller])
         result = dataclasses.replace(
             g.result, extras={**g.result.extras, **robust_tables.worst_extras(w)}
         )

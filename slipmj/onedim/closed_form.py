@@ -402,26 +402,35 @@ def _regimes(a, b):
 
 def metrics(controller: Controller, kp, ki, plant: Plant, T: float):
     """``(mnf, tsd, stop)`` of every gain pair: :func:`general`'s bits, faster."""
+    return metrics_of((controller,), kp, ki, plant, T)[controller]
+
+
+def metrics_of(controllers, kp, ki, plant: Plant, T: float) -> dict:
+    """``{controller: (mnf, tsd, stop)}`` for PI and/or MPI on the same gains and plant,
+    sharing what they have in common (the PI solution up to MPI's peak): the two together
+    cost little more than one."""
     m, mu = plant.mass, plant.mu
     a = mu * kp / m
     b = mu * ki / m
-    mnf, tsd, stop = np.empty(kp.shape), np.empty(kp.shape), np.empty(kp.shape)
+    out = {c: tuple(np.empty(kp.shape) for _ in range(3)) for c in controllers}
     parts, disc = _regimes(a, b)
     for cls, i in parts:
         if i.size == kp.size:  # one regime only: no gather
             i = slice(None)
         elif i.size == 0:
             continue
-        mnf[i], tsd[i], stop[i] = _part(
-            controller, cls, kp[i], ki[i], a[i], b[i], disc[i], plant, T
-        )
-    return mnf, tsd, stop
+        got = _part(controllers, cls, kp[i], ki[i], a[i], b[i], disc[i], plant, T)
+        for c, arrays in got.items():
+            for whole, piece in zip(out[c], arrays):
+                whole[i] = piece
+    return out
 
 
-def _part(controller, cls, kp, ki, a, b, disc, plant: Plant, T: float):
-    """:func:`general` on gain pairs of one damping regime (formulas ``cls``); ``disc``:
-    a^2 - 4 b."""
+def _part(controllers, cls, kp, ki, a, b, disc, plant: Plant, T: float) -> dict:
+    """:func:`general` on gain pairs of one damping regime (formulas ``cls``) for each of
+    ``controllers``; ``disc``: a^2 - 4 b."""
     F, mu, m, v0 = plant.driving_force, plant.mu, plant.mass, plant.v0
+    n = kp.shape
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         sigma = a / 2
         root = np.sqrt(np.abs(disc)) / 2
@@ -429,7 +438,7 @@ def _part(controller, cls, kp, ki, a, b, disc, plant: Plant, T: float):
         x_eq = F / (mu * ki)
         accel0 = (F - mu * kp * v0) / m
         jerk0 = -a * accel0 - b * v0
-        full = np.ones(kp.shape)
+        full = np.ones(n)
         cy = f.coeffs(-x_eq, v0 * full)
         cv = f.coeffs(v0 * full, accel0)
         dp0 = kp * accel0 + ki * v0
@@ -452,47 +461,61 @@ def _part(controller, cls, kp, ki, a, b, disc, plant: Plant, T: float):
             vel = g.value(v, basis)
             return x, k_i * x + k_p * vel, vel
 
+        def states(t, i):
+            """:func:`state` of the pairs ``i`` (indices, or None for all) in arrays of
+            every pair (0 elsewhere)."""
+            if i is None:
+                return state(t)
+            got = state(None if t is None else t[i], i)
+            whole = tuple(np.zeros(n) for _ in got)
+            for w, g in zip(whole, got):
+                w[i] = g
+            return whole
+
         t_peak = np.where(dp0 > 0, first_zero(cdp), 0.0)
         t_zero = first_zero(cv)
         if v0 == 0 and F == 0:
             t_zero = np.zeros_like(kp)
-        zero = np.zeros(kp.shape)
-        if controller == PI:
-            t_end = np.minimum(t_zero, T)
-            _, force0, _ = state(None)
-            tsd, force_end, _ = state(t_end)
-            peak = np.zeros(kp.shape)
-            early = np.flatnonzero(t_peak < t_end)
-            if early.size:
-                peak[early] = state(t_peak[early], early)[1]
-            mnf = np.maximum(np.maximum(force0, force_end), peak)
-            stop = np.where(t_zero <= T, t_zero, np.nan)
-            return mnf, tsd, stop
-        t_end_pi = np.minimum(t_zero, T)
-        holds = t_peak < t_end_pi
-        t_h = np.where(holds, t_peak, 0.0)
+        zero = np.zeros(n)
+        t_end = np.minimum(t_zero, T)
+        early = t_peak < t_end  # PI: its output peaks within the run; MPI: it holds
+        t_h = np.where(early, t_peak, 0.0)
         at_start = t_h == 0
-        # each pair evaluated where it needs to be only: at its peak if it holds from
-        # there, else at 0 and at the end of its PI run
+        # Each pair is evaluated only where a controller asked for needs it: PI at 0, at
+        # its end and at an early peak; MPI at its peak if it holds from one after t = 0,
+        # else at 0 and at the end of its PI run.
+        if PI in controllers:
+            rest, peaks = None, np.flatnonzero(early)
+        else:
+            rest, peaks = np.flatnonzero(~early), np.flatnonzero(~at_start)
+        _, force0, _ = states(None, rest)
+        x_end, force_end, _ = states(t_end, rest)
+        x_pk, force_pk, v_pk = states(t_peak, peaks)
+        out = {}
+        if PI in controllers:
+            peak = np.zeros(n)
+            peak[peaks] = force_pk[peaks]
+            mnf = np.maximum(np.maximum(force0, force_end), peak)
+            out[PI] = (mnf, x_end, np.where(t_zero <= T, t_zero, np.nan))
+        if MPI not in controllers:
+            return out
+        holds = early
         force_h, v_h, x_h = kp * v0, v0 * full, zero.copy()
         peaked = np.flatnonzero(~at_start)
-        if peaked.size:
-            x_h[peaked], force_h[peaked], v_h[peaked] = state(t_h[peaked], peaked)
+        x_h[peaked], force_h[peaked], v_h[peaked] = x_pk[peaked], force_pk[peaked], v_pk[peaked]
         decel = (mu * force_h - F) / m
         t_rest = np.where(decel > 0, t_h + v_h / decel, np.inf)
         pi_mnf, pi_tsd = zero.copy(), zero.copy()
         pi = np.flatnonzero(~holds)
-        if pi.size:
-            _, force0, _ = state(None, pi)
-            pi_tsd[pi], force_end, _ = state(t_end_pi[pi], pi)
-            pi_mnf[pi] = np.maximum(force0, force_end)
+        pi_tsd[pi] = x_end[pi]
+        pi_mnf[pi] = np.maximum(force0[pi], force_end[pi])
         tau_end = np.minimum(t_rest, T) - t_h
         hold_tsd = x_h + v_h * tau_end - 0.5 * np.maximum(decel, 0) * tau_end**2
         mnf = np.where(holds, force_h, pi_mnf)
         tsd = np.where(holds, hold_tsd, pi_tsd)
         t_stop = np.where(holds, t_rest, t_zero)
-        stop = np.where(t_stop <= T, t_stop, np.nan)
-        return mnf, tsd, stop
+        out[MPI] = (mnf, tsd, np.where(t_stop <= T, t_stop, np.nan))
+        return out
 
 
 def _time_series(controller: Controller, plant: Plant, kp, ki, t, T: float):

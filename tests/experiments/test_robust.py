@@ -186,9 +186,10 @@ def test_folds_of_member_slices_join_to_the_whole_fold():
 
 
 def test_an_interrupted_robust_run_resumes_to_identical_tables(tmp_path, monkeypatch):
-    """Member chunks of 3 members: a run stopped in its fourth member chunk keeps the three
-    before it in parts/; run again, it computes only the rest, and its tables equal those
-    of an uninterrupted run in a fresh folder byte for byte."""
+    """Member chunks of 3 members, PI's and MPI's of the same members computed together: a
+    run stopped in the second pair of chunks keeps the first pair in parts/; run again, it
+    computes only the rest, and its tables equal those of an uninterrupted run in a fresh
+    folder byte for byte."""
     from slipmj.experiments import robust_run, runner, schema
 
     spec = {
@@ -214,18 +215,18 @@ def test_an_interrupted_robust_run_resumes_to_identical_tables(tmp_path, monkeyp
 
     monkeypatch.setattr(robust, "run_member", counting)
     out = tmp_path / "run"
-    stop_after = 10  # PI's chunks 0-2 (9 members), then one member into MPI's first chunk
+    stop_after = 8  # members 0-2 for both controllers, then one member into the next chunks
     with pytest.raises(KeyboardInterrupt):
         runner.run_experiment(exp, out, figures=False)
     kp, ki = exp.gains()
     assert len(robust_run.member_chunks(exp, exp.controllers[0], kp, ki)) == 3
-    assert len(list((out / "parts").glob("*.npz"))) == 2 + 3  # nominal chunks + PI's 3
+    assert len(list((out / "parts").glob("*.npz"))) == 2 + 2  # nominal chunks + 2 member chunks
     assert not (out / "results.csv").exists()
 
     calls.clear()
     stop_after = None
     runner.run_experiment(exp, out, figures=False)
-    assert len(calls) == 9  # MPI's 9 members only
+    assert sorted(calls) == sorted(2 * list(range(3, 9)))  # members 3-8, both controllers
     tables = ("results.csv", "robust_pareto.csv", "members.csv")
     resumed = {t: (out / t).read_text() for t in tables}
 
@@ -266,3 +267,19 @@ def test_member_chunks_on_a_pool_that_finishes_them_out_of_order(tmp_path, monke
     runner.run_experiment(exp, tmp_path / "pool", figures=False, pool=Backwards())
     for t in ("results.csv", "robust_pareto.csv", "members.csv"):
         assert (tmp_path / "pool" / t).read_text() == (tmp_path / "serial" / t).read_text(), t
+
+
+def test_pi_and_mpi_folded_together_equal_their_own_folds():
+    """On the closed form the two laws are solved in one call per member; the reference is
+    each law's own fold through simulate (a wrapper of run_member takes that path)."""
+    s = parse({"plant.mu": [0.5, 0.9], "plant.v0": [0.5, 2.0], "plant.mass": [0.8, 1.2]})
+    kp, ki = np.repeat(np.linspace(10, 100, 7), 9), np.tile(np.linspace(10, 500, 9), 7)
+
+    def own(*args, **kwargs):
+        return robust.run_member(*args, **kwargs)
+
+    together = robust.fold_many(["pi", "mpi"], kp, ki, s.members)
+    for law, joint in zip(["pi", "mpi"], together):
+        alone = robust.fold_members(law, kp, ki, s.members, run=own)
+        for k in robust.FOLDED:
+            np.testing.assert_array_equal(joint[k], alone[k], err_msg=f"{law} {k}")

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from slipmj.core.controllers import MPI, PI
 from slipmj.core.grids import paper_grid
 from slipmj.core.plant import Plant
 from slipmj.onedim import closed_form, integrator
@@ -138,10 +139,12 @@ def test_metrics_are_the_general_formulas_bit_for_bit(kind, plant):
     controller = builtin(kind)
     reference = closed_form.general(controller, kp, ki, plant, 10.0)[:3]
     fast = closed_form.metrics(controller, kp, ki, plant, 10.0)
+    both = closed_form.metrics_of((PI, MPI), kp, ki, plant, 10.0)[controller]  # shared work
     regimes = [
         i.size
         for _, i in closed_form._regimes(plant.mu * kp / plant.mass, plant.mu * ki / plant.mass)[0]
     ]
     assert min(regimes[:2]) > 1000  # both main regimes are exercised
-    for want, got in zip(reference, fast):
+    for want, got, joint in zip(reference, fast, both):
         np.testing.assert_array_equal(got, want)
+        np.testing.assert_array_equal(joint, want)
