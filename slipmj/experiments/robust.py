@@ -330,6 +330,12 @@ def member_table(
     """
     members = tuple(members.members if isinstance(members, UncertaintySet) else members)
     kp, ki = (np.atleast_1d(np.asarray(g, dtype=float)) for g in (kp, ki))
+    if (
+        kp.size
+        and np.all(kp >= 0)
+        and _closed_form_everywhere(controller, members, ki, method, run)
+    ):
+        return _stacked_member_table(controller, kp, ki, members, duration)
     cols: dict[str, list] = {k: [] for k in ("member", "pair", "mnf", "tsd", "stop_time")}
     for j, member in enumerate(members):
         r = run(controller, kp, ki, member, duration, method=method, dt=dt)
@@ -346,6 +352,48 @@ def member_table(
         cat["mnf"],
         cat["tsd"],
         cat["stop_time"],
+    )
+
+
+#: Runs (members x gain pairs) solved in one closed-form call of :func:`member_table`.
+_STACKED_RUNS = 200_000
+
+
+def _closed_form_everywhere(controller, members, ki, method, run) -> bool:
+    """Every member runs ``controller`` on the closed form through :func:`run_member`."""
+    if run is not _RUN_1D:
+        return False
+    try:
+        chosen = {simulation.resolve_method(method, m.plant, ki, controller) for m in members}
+    except NotApplicableError:
+        return False
+    return chosen == {Method.CLOSED_FORM}
+
+
+def _stacked_member_table(controller, kp, ki, members, duration) -> MemberTable:
+    """:func:`member_table` on the closed form, many members per call (each member's
+    plant repeated over the gains: the same bits as one call per member)."""
+    from slipmj.onedim import closed_form
+
+    law = builtin(controller)
+    per = max(1, _STACKED_RUNS // kp.size)
+    cols: dict[str, list] = {"mnf": [], "tsd": [], "stop_time": []}
+    for start in range(0, len(members), per):
+        group = members[start : start + per]
+        plants = closed_form.PlantArrays.stack([m.plant for m in group], kp.size)
+        k = len(group)
+        got = closed_form.metrics_of(
+            (law,), np.tile(kp, k), np.tile(ki, k), plants, float(duration)
+        )[law]
+        for name, values in zip(cols, got):
+            cols[name].append(values)
+    pair = np.tile(np.arange(kp.size), len(members))
+    return MemberTable(
+        np.repeat(np.arange(len(members), dtype=np.int64), kp.size),
+        pair,
+        kp[pair],
+        ki[pair],
+        *(np.concatenate(cols[k]) for k in ("mnf", "tsd", "stop_time")),
     )
 
 

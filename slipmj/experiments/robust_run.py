@@ -133,6 +133,7 @@ def fold(exp, controllers, kp, ki, folder=None, pool=None) -> list[dict[str, np.
             tasks.append((exp, [plans[ci][k] for ci in todo]))
             owners.append([(ci, k) for ci in todo])
     for j, folds in (pool or SerialPool()).run(compute_member_chunks, tasks):
+        assert isinstance(folds, list)  # compute_member_chunks' list of folds
         for (ci, k), part in zip(owners[j], folds):
             if folder is not None:
                 folder.save_part(plans[ci][k].key, part)  # stored at once: a rerun resumes

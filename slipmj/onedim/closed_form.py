@@ -23,6 +23,9 @@ falls after its peak, so the hold is never released.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import Any
+
 import numpy as np
 
 from slipmj.core.budget import FLOAT, Estimate
@@ -405,13 +408,18 @@ def metrics(controller: Controller, kp, ki, plant: Plant, T: float):
     return metrics_of((controller,), kp, ki, plant, T)[controller]
 
 
-def metrics_of(controllers, kp, ki, plant: Plant, T: float) -> dict:
+def metrics_of(controllers, kp, ki, plant, T: float) -> dict:
     """``{controller: (mnf, tsd, stop)}`` for PI and/or MPI on the same gains and plant,
     sharing what they have in common (the PI solution up to MPI's peak): the two together
-    cost little more than one."""
-    m, mu = plant.mass, plant.mu
-    a = mu * kp / m
-    b = mu * ki / m
+    cost little more than one.
+
+    ``plant``: a :class:`Plant` the closed form applies to, or one plant per gain pair as
+    :class:`PlantArrays` (many plants in one call: the same bits as one call per plant).
+    """
+    if isinstance(plant, Plant):
+        plant = PlantArrays.of(plant)
+    a = plant.mu * kp / plant.mass
+    b = plant.mu * ki / plant.mass
     out = {c: tuple(np.empty(kp.shape) for _ in range(3)) for c in controllers}
     parts, disc = _regimes(a, b)
     for cls, i in parts:
@@ -419,14 +427,39 @@ def metrics_of(controllers, kp, ki, plant: Plant, T: float) -> dict:
             i = slice(None)
         elif i.size == 0:
             continue
-        got = _part(controllers, cls, kp[i], ki[i], a[i], b[i], disc[i], plant, T)
+        got = _part(controllers, cls, kp[i], ki[i], a[i], b[i], disc[i], plant.take(i), T)
         for c, arrays in got.items():
             for whole, piece in zip(out[c], arrays):
                 whole[i] = piece
     return out
 
 
-def _part(controllers, cls, kp, ki, a, b, disc, plant: Plant, T: float) -> dict:
+@dataclass(frozen=True)
+class PlantArrays:
+    """What the closed form reads of a plant: each a number, or ``(n,)`` values, one per
+    gain pair. mass (kg), mu (-), driving_force m g + f_d (N), v0 (m/s)."""
+
+    mass: Any
+    mu: Any
+    driving_force: Any
+    v0: Any
+
+    @staticmethod
+    def of(plant: Plant) -> PlantArrays:
+        return PlantArrays(plant.mass, plant.mu, plant.driving_force, plant.v0)
+
+    @staticmethod
+    def stack(plants, n: int) -> PlantArrays:
+        """``plants`` each repeated for ``n`` consecutive gain pairs (plant-major)."""
+        cols = [[p.mass, p.mu, p.driving_force, p.v0] for p in plants]
+        return PlantArrays(*(np.repeat(np.asarray(c, float), n) for c in zip(*cols)))
+
+    def take(self, i) -> PlantArrays:
+        pick = lambda x: x[i] if np.ndim(x) else x  # noqa: E731
+        return PlantArrays(*(pick(x) for x in (self.mass, self.mu, self.driving_force, self.v0)))
+
+
+def _part(controllers, cls, kp, ki, a, b, disc, plant: PlantArrays, T: float) -> dict:
     """:func:`general` on gain pairs of one damping regime (formulas ``cls``) for each of
     ``controllers``; ``disc``: a^2 - 4 b."""
     F, mu, m, v0 = plant.driving_force, plant.mu, plant.mass, plant.v0
@@ -474,7 +507,10 @@ def _part(controllers, cls, kp, ki, a, b, disc, plant: Plant, T: float) -> dict:
 
         t_peak = np.where(dp0 > 0, first_zero(cdp), 0.0)
         t_zero = first_zero(cv)
-        if v0 == 0 and F == 0:
+        at_rest = (v0 == 0) & (F == 0)  # nothing moves: the body is at rest from the start
+        if np.ndim(at_rest):
+            t_zero = np.where(at_rest, 0.0, t_zero)
+        elif at_rest:
             t_zero = np.zeros_like(kp)
         zero = np.zeros(n)
         t_end = np.minimum(t_zero, T)

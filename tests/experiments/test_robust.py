@@ -283,3 +283,23 @@ def test_pi_and_mpi_folded_together_equal_their_own_folds():
         alone = robust.fold_members(law, kp, ki, s.members, run=own)
         for k in robust.FOLDED:
             np.testing.assert_array_equal(joint[k], alone[k], err_msg=f"{law} {k}")
+
+
+def test_member_table_on_the_closed_form_stacks_members_to_the_same_bits(monkeypatch):
+    """Members solved many per call (their plants repeated over the gains), in groups of
+    a few: the same numbers as one simulate call per member."""
+    s = parse({"plant.mu": [0.5, 0.9], "plant.v0": [0.0, 2.0], "plant.disturbance": [-9.81, 1.0]})
+    kp, ki = np.repeat(np.linspace(10, 100, 5), 6), np.tile(np.linspace(10, 500, 6), 5)
+
+    def own(*args, **kwargs):
+        return robust.run_member(*args, **kwargs)
+
+    monkeypatch.setattr(robust, "_STACKED_RUNS", 3 * kp.size)  # 3 members a call
+    real, used = robust._stacked_member_table, []
+    monkeypatch.setattr(robust, "_stacked_member_table", lambda *a: used.append(1) or real(*a))
+    for law in ("pi", "mpi"):
+        stacked = robust.member_table(law, kp, ki, s)
+        looped = robust.member_table(law, kp, ki, s, run=own)
+        for k in ("member", "pair", "kp", "ki", "mnf", "tsd", "stop_time"):
+            np.testing.assert_array_equal(getattr(stacked, k), getattr(looped, k), err_msg=k)
+    assert len(used) == 2  # the stacked path ran, once per law
