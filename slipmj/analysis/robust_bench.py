@@ -67,7 +67,9 @@ def bench() -> dict:
         figures[f"robust_{kind}_one_member_s"] = round(one, 4)
         figures[f"robust_{kind}_ratio_to_members_x_one"] = round(reduce / (one * len(uset)), 3)
     with tempfile.TemporaryDirectory() as out:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         runner.run_experiment(exp, out, figures=False, force=True)
         figures["robust_run_both_s"] = round(time.perf_counter() - t0, 3)
+        # CPU seconds of this process: on a shared machine the steadier figure
+        figures["robust_run_both_cpu_s"] = round(time.process_time() - c0, 3)
     return figures
