@@ -33,6 +33,7 @@ nav:
   - Beyond the paper: beyond.md
   - Bring your own gripper: scenes.md
   - Robust gains: robust.md
+  - Robust runs, speed and resume: robust-speed.md
   - Pareto search: search.md
   - The models: models.md
   - The MuJoCo gripper: gripper.md
