@@ -7,32 +7,158 @@ the worst-case columns to the group's results (results.csv); :func:`write_tables
 ``robust_pareto.csv`` and ``members.csv`` (:mod:`slipmj.experiments.robust_tables`), and
 :func:`draw`, if asked, the ``robust`` figure (:mod:`slipmj.figures.robust`).
 
-The members are not stored as chunks: on the closed form the whole 125-member set takes
-seconds, so a resumed run recomputes them.
+The worst case is computed in *member chunks* (:func:`member_chunks`: consecutive
+members, about :data:`RUNS_PER_CHUNK` runs each), each stored in ``parts/`` as soon as it
+is done (its fold, :func:`slipmj.experiments.robust.fold_members`) under a hash of
+everything that determines it, like the nominal chunks: an interrupted robust run started
+again reuses the stored member chunks and computes only the rest, and the folds joined in
+member order (:func:`slipmj.experiments.robust.join`) equal the uninterrupted run's bit for
+bit. The second pass for members.csv (every member at the front's distinct points) is
+small and is recomputed.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import hashlib
+import json
+import warnings
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from slipmj.experiments import robust, robust_tables
+from slipmj.experiments.pool import SerialPool
 
 ROBUST_FIGURE = "robust"
+#: Bumped when a member chunk's part changes meaning.
+MEMBER_PART_FORMAT = 1
+#: Runs (members x gain pairs) per member chunk: the paper grid's 44,681 pairs make 22
+#: members a chunk (a few seconds on the closed form, about a minute with lag).
+RUNS_PER_CHUNK = 1_000_000
 
 
-def add_worst_case(exp, groups) -> list:
+@dataclass(frozen=True)
+class MemberChunk:
+    """Members ``[start, stop)`` of the set for one controller; ``key`` names its part."""
+
+    controller: object
+    start: int
+    stop: int
+    key: str
+
+
+def member_chunks(exp, controller, kp, ki) -> list[MemberChunk]:
+    """The member chunks of ``controller``'s worst case, in member order."""
+    members = exp.uncertainty.members
+    per = max(1, RUNS_PER_CHUNK // max(1, kp.size))
+    ident_base = {
+        "format": MEMBER_PART_FORMAT,
+        "what": "robust members",
+        "controller": controller.name if controller.builtin else controller.fingerprint(),
+        "duration": exp.duration,
+        "method": exp.method.value,
+        "dt": exp.dt,
+        "gains": hashlib.sha256(kp.tobytes() + ki.tobytes()).hexdigest(),
+    }
+    out = []
+    for start in range(0, len(members), per):
+        stop = min(start + per, len(members))
+        ident = {
+            **ident_base,
+            "start": start,
+            "plants": [dataclasses.asdict(m.plant) for m in members[start:stop]],
+        }
+        key = hashlib.sha256(json.dumps(ident, sort_keys=True).encode()).hexdigest()[:20]
+        out.append(MemberChunk(controller, start, stop, key))
+    return out
+
+
+def _verify(part: dict, chunk: MemberChunk, n: int) -> str | None:
+    """Why a stored member chunk cannot be ``chunk``'s fold over ``n`` pairs, or None."""
+    for k in robust.FOLDED:
+        if k not in part or part[k].shape != (n,) or part[k].dtype.kind not in "fiub":
+            return f"incomplete or damaged (no {n} values of {k})"
+    for k in ("worst_member_mnf", "worst_member_tsd"):
+        who = part[k]
+        if np.any((who < chunk.start) | (who >= chunk.stop)):
+            return f"{k} names members outside {chunk.start}..{chunk.stop - 1}"
+    return None
+
+
+def compute_member_chunks(exp, chunks: list[MemberChunk]) -> list[dict[str, np.ndarray]]:
+    """The folds of member chunks of the same members (one per controller) over the whole
+    gain grid, solved together (:func:`slipmj.experiments.robust.fold_many`); runs on a
+    pool's worker too."""
+    kp, ki = exp.gains()
+    first = chunks[0]
+    return robust.fold_many(
+        [c.controller for c in chunks],
+        kp,
+        ki,
+        exp.uncertainty.members[first.start : first.stop],
+        first.start,
+        exp.duration,
+        method=exp.method,
+        dt=exp.dt,
+        run=robust.run_member,
+    )
+
+
+def fold(exp, controllers, kp, ki, folder=None, pool=None) -> list[dict[str, np.ndarray]]:
+    """Each of ``controllers``' fold over every member, chunk by chunk; with a run
+    ``folder``, stored member chunks that verify are reused and the others stored as each
+    is done; ``pool`` (:mod:`slipmj.experiments.pool`, default this process) computes
+    them, the controllers' chunks of the same members in one task."""
+    plans = [member_chunks(exp, c, kp, ki) for c in controllers]
+    parts: dict[tuple[int, int], dict] = {}
+    for ci, chunks in enumerate(plans):
+        for k, chunk in enumerate(chunks):
+            if folder is None:
+                break
+            part, why = folder.load_part(chunk.key)
+            if part is not None:
+                why = _verify(part, chunk, kp.size)
+            if why is not None:
+                warnings.warn(
+                    f"{folder.part_path(chunk.key)}: {why}; computing it again", stacklevel=2
+                )
+            elif part is not None:
+                parts[ci, k] = part
+    tasks, owners = [], []
+    for k in range(len(plans[0])):
+        todo = [ci for ci in range(len(controllers)) if (ci, k) not in parts]
+        if todo:
+            tasks.append((exp, [plans[ci][k] for ci in todo]))
+            owners.append([(ci, k) for ci in todo])
+    for j, folds in (pool or SerialPool()).run(compute_member_chunks, tasks):
+        assert isinstance(folds, list)  # compute_member_chunks' list of folds
+        for (ci, k), part in zip(owners[j], folds):
+            if folder is not None:
+                folder.save_part(plans[ci][k].key, part)  # stored at once: a rerun resumes
+            parts[ci, k] = part
+    out = []
+    for ci, chunks in enumerate(plans):
+        total = parts[ci, 0]
+        for k in range(1, len(chunks)):
+            total = robust.join(total, parts[ci, k])
+        out.append(total)
+    return out
+
+
+def add_worst_case(exp, groups, folder=None, pool=None) -> list:
     """The groups with the worst-case columns (:data:`slipmj.experiments.robust.WORST_COLUMNS`)
-    in their results' extras: results.csv writes them, :func:`worst_of` reads them."""
+    in their results' extras: results.csv writes them, :func:`worst_of` reads them.
+    ``folder``: the run folder whose ``parts/`` keeps the member chunks, ``pool`` where
+    they are computed (:func:`fold`)."""
     uset = exp.uncertainty
     kp, ki = exp.gains()
+    controllers = list(dict.fromkeys(g.controller for g in groups))
+    folds = dict(zip(controllers, fold(exp, controllers, kp, ki, folder, pool)))
     out = []
     for g in groups:
-        w = robust.worst_case(
-            g.controller, kp, ki, uset, exp.duration, method=exp.method, dt=exp.dt
-        )
+        w = robust.from_folded(g.controller, kp, ki, uset.members, folds[g.controller])
         result = dataclasses.replace(
             g.result, extras={**g.result.extras, **robust_tables.worst_extras(w)}
         )

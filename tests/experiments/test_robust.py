@@ -1,6 +1,8 @@
 """Worst case over an uncertainty set against brute force: one slipmj.simulate call per
 member and gain pair, reduced with Python's own max."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -155,3 +157,149 @@ def test_robust_feasible_gains_against_every_member(coarse_worst, max_force, max
         # The nearest miss is the front point needing the smallest common growth.
         margin = np.maximum(w.mnf_worst / max_force, w.tsd_worst / max_slip)
         assert f.scale == pytest.approx(margin.min(), rel=1e-12) and f.scale > 1
+
+
+def test_folds_of_member_slices_join_to_the_whole_fold():
+    """A NaN member and ties included: the set folded in slices of 1, 2 and 3 members and
+    joined in order equals the fold of the whole set, member numbers included."""
+    s = parse({"plant.mu": [0.5, 0.7, 0.9], "plant.mass": [0.8, 1.2]})
+    members = s.members
+    kp, ki = np.concatenate([KP, KP[:2]]), np.concatenate([KI, KI[:2]])  # ties: repeated pairs
+
+    def run(controller, kp, ki, member, duration, **kw):
+        r = robust.run_member(controller, kp, ki, member, duration, **kw)
+        if member is members[3]:  # one member diverges on one pair
+            r = dataclasses.replace(r, mnf=np.where(np.arange(kp.size) == 2, np.nan, r.mnf))
+        if member is members[4]:  # and one ties with the member before it
+            r = robust.run_member(controller, kp, ki, members[3], duration, **kw)
+        return r
+
+    whole = robust.fold_members("pi", kp, ki, members, run=run)
+    for size in (1, 2, 3):
+        joined = None
+        for start in range(0, len(members), size):
+            part = robust.fold_members("pi", kp, ki, members[start : start + size], start, run=run)
+            joined = part if joined is None else robust.join(joined, part)
+        for k in robust.FOLDED:
+            np.testing.assert_array_equal(joined[k], whole[k], err_msg=k)
+    assert np.isnan(whole["mnf_worst"][2]) and whole["worst_member_mnf"][2] == 3
+
+
+def test_an_interrupted_robust_run_resumes_to_identical_tables(tmp_path, monkeypatch):
+    """Member chunks of 3 members, PI's and MPI's of the same members computed together: a
+    run stopped in the second pair of chunks keeps the first pair in parts/; run again, it
+    computes only the rest, and its tables equal those of an uninterrupted run in a fresh
+    folder byte for byte."""
+    from slipmj.experiments import robust_run, runner, schema
+
+    spec = {
+        "name": "robust_resume",
+        "controller": ["pi", "mpi"],
+        "sweep": {
+            "kp": {"start": 10, "stop": 100, "num": 4},
+            "ki": {"start": 10, "stop": 500, "num": 5},
+        },
+        "uncertainty": {"plant.mu": [0.5, 0.7, 0.9], "plant.mass": [0.8, 1.0, 1.2]},
+        "figures": [],
+    }
+    exp = schema.from_mapping(spec, "<test>")
+    monkeypatch.setattr(robust_run, "RUNS_PER_CHUNK", 3 * 20)  # 3 members a chunk
+    real = robust.run_member
+    calls = []
+
+    def counting(controller, kp, ki, member, *args, **kwargs):
+        calls.append(member.index)
+        if stop_after is not None and len(calls) > stop_after:
+            raise KeyboardInterrupt
+        return real(controller, kp, ki, member, *args, **kwargs)
+
+    monkeypatch.setattr(robust, "run_member", counting)
+    out = tmp_path / "run"
+    stop_after = 8  # members 0-2 for both controllers, then one member into the next chunks
+    with pytest.raises(KeyboardInterrupt):
+        runner.run_experiment(exp, out, figures=False)
+    kp, ki = exp.gains()
+    assert len(robust_run.member_chunks(exp, exp.controllers[0], kp, ki)) == 3
+    assert len(list((out / "parts").glob("*.npz"))) == 2 + 2  # nominal chunks + 2 member chunks
+    assert not (out / "results.csv").exists()
+
+    calls.clear()
+    stop_after = None
+    runner.run_experiment(exp, out, figures=False)
+    assert sorted(calls) == sorted(2 * list(range(3, 9)))  # members 3-8, both controllers
+    tables = ("results.csv", "robust_pareto.csv", "members.csv")
+    resumed = {t: (out / t).read_text() for t in tables}
+
+    calls.clear()
+    runner.run_experiment(exp, out, figures=False)
+    assert calls == []  # everything reused
+
+    monkeypatch.setattr(robust, "run_member", real)
+    runner.run_experiment(exp, tmp_path / "fresh", figures=False)
+    for t in tables:
+        assert (tmp_path / "fresh" / t).read_text() == resumed[t], t
+
+
+def test_member_chunks_on_a_pool_that_finishes_them_out_of_order(tmp_path, monkeypatch):
+    """A pool yields member chunks as they finish, in any order: the folds are joined in
+    member order, so the tables equal those of this process's serial run."""
+    from slipmj.experiments import robust_run, runner, schema
+    from slipmj.experiments.pool import SerialPool
+
+    class Backwards(SerialPool):
+        def run(self, fn, tasks):
+            for i in reversed(range(len(tasks))):
+                yield i, fn(*tasks[i])
+
+    spec = {
+        "name": "robust_pool",
+        "controller": ["mpi"],
+        "sweep": {
+            "kp": {"start": 10, "stop": 100, "num": 4},
+            "ki": {"start": 10, "stop": 500, "num": 5},
+        },
+        "uncertainty": {"plant.mu": [0.5, 0.6, 0.7, 0.8, 0.9], "plant.v0": [0.5, 2.0]},
+        "figures": [],
+    }
+    exp = schema.from_mapping(spec, "<test>")
+    monkeypatch.setattr(robust_run, "RUNS_PER_CHUNK", 3 * 20)  # 4 chunks: 3 + 3 + 3 + 1
+    runner.run_experiment(exp, tmp_path / "serial", figures=False)
+    runner.run_experiment(exp, tmp_path / "pool", figures=False, pool=Backwards())
+    for t in ("results.csv", "robust_pareto.csv", "members.csv"):
+        assert (tmp_path / "pool" / t).read_text() == (tmp_path / "serial" / t).read_text(), t
+
+
+def test_pi_and_mpi_folded_together_equal_their_own_folds():
+    """On the closed form the two laws are solved in one call per member; the reference is
+    each law's own fold through simulate (a wrapper of run_member takes that path)."""
+    s = parse({"plant.mu": [0.5, 0.9], "plant.v0": [0.5, 2.0], "plant.mass": [0.8, 1.2]})
+    kp, ki = np.repeat(np.linspace(10, 100, 7), 9), np.tile(np.linspace(10, 500, 9), 7)
+
+    def own(*args, **kwargs):
+        return robust.run_member(*args, **kwargs)
+
+    together = robust.fold_many(["pi", "mpi"], kp, ki, s.members)
+    for law, joint in zip(["pi", "mpi"], together):
+        alone = robust.fold_members(law, kp, ki, s.members, run=own)
+        for k in robust.FOLDED:
+            np.testing.assert_array_equal(joint[k], alone[k], err_msg=f"{law} {k}")
+
+
+def test_member_table_on_the_closed_form_stacks_members_to_the_same_bits(monkeypatch):
+    """Members solved many per call (their plants repeated over the gains), in groups of
+    a few: the same numbers as one simulate call per member."""
+    s = parse({"plant.mu": [0.5, 0.9], "plant.v0": [0.0, 2.0], "plant.disturbance": [-9.81, 1.0]})
+    kp, ki = np.repeat(np.linspace(10, 100, 5), 6), np.tile(np.linspace(10, 500, 6), 5)
+
+    def own(*args, **kwargs):
+        return robust.run_member(*args, **kwargs)
+
+    monkeypatch.setattr(robust, "_STACKED_RUNS", 3 * kp.size)  # 3 members a call
+    real, used = robust._stacked_member_table, []
+    monkeypatch.setattr(robust, "_stacked_member_table", lambda *a: used.append(1) or real(*a))
+    for law in ("pi", "mpi"):
+        stacked = robust.member_table(law, kp, ki, s)
+        looped = robust.member_table(law, kp, ki, s, run=own)
+        for k in ("member", "pair", "kp", "ki", "mnf", "tsd", "stop_time"):
+            np.testing.assert_array_equal(getattr(stacked, k), getattr(looped, k), err_msg=k)
+    assert len(used) == 2  # the stacked path ran, once per law
