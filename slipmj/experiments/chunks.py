@@ -76,7 +76,7 @@ def plan(exp: Experiment) -> list[Chunk]:
             or simulation.mujoco_timestep(*named),
         }
         if gripper is not None:  # a file that names none keeps its old keys
-            model["gripper"] = {"finger_mass": gripper.finger_mass, "contact": gripper.contact}
+            model["gripper"] = gripper_key(gripper)
     for case in exp.cases():
         for controller in exp.controllers:
             for start in range(0, kp.size, exp.chunk_size):
@@ -97,6 +97,21 @@ def plan(exp: Experiment) -> list[Chunk]:
                 key = hashlib.sha256(json.dumps(ident, sort_keys=True).encode()).hexdigest()[:20]
                 chunks.append(Chunk(case, controller, start, stop, key))
     return chunks
+
+
+def gripper_key(gripper) -> dict:
+    """What of a run's GripperSettings its chunk keys hash: the finger mass and contact
+    (as they always did) and every other field that is not at its default (so files that
+    set none keep their old keys); the scene and the step are in the model's files/step."""
+    out = {"finger_mass": gripper.finger_mass, "contact": gripper.contact}
+    default = type(gripper)()
+    for f in dataclasses.fields(gripper):
+        if f.name in out or f.name in ("scene", "timestep"):
+            continue
+        value = getattr(gripper, f.name)
+        if value != getattr(default, f.name):
+            out[f.name] = value
+    return out
 
 
 def estimate_run(exp: Experiment) -> Estimate:

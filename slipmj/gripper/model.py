@@ -35,6 +35,7 @@ import numpy as np
 
 from slipmj.errors import ModelError
 from slipmj.gripper import scene as sc
+from slipmj.gripper import soft_contact
 from slipmj.gripper.scene import Scene
 from slipmj.gripper.settings import GripperSettings
 
@@ -93,14 +94,34 @@ def load_model(
     if path is not None:
         spec = load_spec(path)
         apply_settings(spec, settings)
-        return _compile(spec, path)
+        model = _compile(spec, path)
+        _apply_pads(model, settings, None)
+        return model
     described = sc.resolve(scene if scene is not None else settings.scene)
     spec = described.spec()
     apply_settings(spec, settings, described)
     spec.add_text(name=SCENE_TEXT, data=str(described.path.resolve()))
     model = _compile(spec, described.model_path)
+    _apply_pads(model, settings, described)
     sc.SceneIndex.of(model, described)  # refuses a description that does not fit
     return model
+
+
+def _apply_pads(model: mujoco.MjModel, settings: GripperSettings, scene: Scene | None) -> None:
+    """With ``contact="soft"``, the pads' stated stiffness and damping as solref/solimp
+    (:mod:`slipmj.gripper.soft_contact`; it needs the compiled inverse weights)."""
+    if not settings.soft:
+        return
+    names = PAD_PAIRS if scene is None else [n for p in scene.description.pads for n in p.pairs]
+    pairs = [i for n in names if (i := mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_PAIR, n)) >= 0]
+    geoms = []
+    if scene is not None and scene.description.contacts == "geoms":
+        body = _id(model, mujoco.mjtObj.mjOBJ_BODY, scene.description.object.body)
+        geoms = [
+            (_id(model, mujoco.mjtObj.mjOBJ_GEOM, p.geom), body) for p in scene.description.pads
+        ]
+    stiffness, damping = settings.pad()
+    soft_contact.apply(model, stiffness, damping, settings.finger_mass, pairs, geoms)
 
 
 def _compile(spec: mujoco.MjSpec, where) -> mujoco.MjModel:

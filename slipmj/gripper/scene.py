@@ -51,6 +51,9 @@ DEFAULT_SCENE = "bar"
 #: Steps at the keyframe before the contacts are read (the contact settles in a few
 #: time constants of 2 steps).
 CHECK_STEPS = 20
+#: ... and for at least this long (s): a soft pad (contact "soft", rung L1) settles in a
+#: few of its own time constants, 1 / sqrt(k / m) = 2.2 ms at 1e4 N/m on 50 g fingers.
+CHECK_TIME = 0.02  # (s)
 #: Contact-sensor name prefix slipmj adds, one sensor per pad.
 SENSOR_PREFIX = "slipmj_pad_force_"
 #: The user sensor slipmj adds (its callback slot runs the friction law, callback.py).
@@ -104,6 +107,7 @@ class SolverEntry(_Strict):
 BAR_SOLVERS = {
     "noslip": SolverEntry(impratio=1e-4, noslip_iterations=1),  # effective 1e-6
     "coupled": SolverEntry(impratio=1e4, noslip_iterations=20),  # effective 100
+    "soft": SolverEntry(impratio=1e2, noslip_iterations=0),  # effective 1 (rung L1)
 }
 
 
@@ -648,7 +652,7 @@ def _check_contacts(model, index: SceneIndex) -> SceneIndex:
     normals, _, slip_rows = _read_contacts(data, index)
     _check_squeeze(model, index, normals)
     _hold(model, data, index)
-    for _ in range(CHECK_STEPS):
+    for _ in range(max(CHECK_STEPS, int(round(CHECK_TIME / model.opt.timestep)))):
         mujoco.mj_step(model, data)
         _hold(model, data, index)
     mujoco.mj_forward(model, data)

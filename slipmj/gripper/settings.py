@@ -18,6 +18,11 @@ The two contact solvers (``CONTACT_SOLVERS``; models/gripper/README.md derives t
   speed, so force-controlled fingers bounce and the normal force chatters; how far the
   results move from Coulomb's grows with the finger mass (``slipmj crossval
   --finger-mass ... --contact coupled`` measures it).
+* ``"soft"``: MuJoCo's standard soft contact, the realism ladder's rung L1
+  (docs/ladder.md): no noslip pass, effective impratio 1 (MuJoCo's default), and the pads'
+  solref/solimp from a stated ``pad_stiffness`` (N/m) and ``pad_damping`` (N s/m)
+  (:mod:`slipmj.gripper.soft_contact` derives the conversion). The normal force is a
+  spring-damper's, so it chatters, and a held object creeps.
 """
 
 from __future__ import annotations
@@ -28,6 +33,7 @@ from dataclasses import dataclass
 
 from slipmj.errors import InputError
 from slipmj.gripper.friction import MU_Y_FACTOR
+from slipmj.gripper.soft_contact import DEFAULT_PAD_STIFFNESS, critical_damping
 
 #: Each finger's mass in gripper.xml (kg).
 DEFAULT_FINGER_MASS = 0.05  # (kg)
@@ -56,7 +62,10 @@ class ContactSolver:
 CONTACT_SOLVERS = {
     "noslip": ContactSolver(impratio=1e-4, noslip_iterations=1),  # effective 1e-6
     "coupled": ContactSolver(impratio=1e4, noslip_iterations=20),  # effective 100
+    "soft": ContactSolver(impratio=1e2, noslip_iterations=0),  # effective 1, MuJoCo's default
 }
+#: The contact solvers that take the pads' stiffness and damping.
+SOFT_CONTACTS = ("soft",)
 
 
 @dataclass(frozen=True)
@@ -70,12 +79,18 @@ class GripperSettings:
       timestep: physics = control step, s, or None for the scene's 1e-3 s.
       scene: the scene (:mod:`slipmj.gripper.scene`): a shipped scene's short name
         (``slipmj scenes`` lists them) or a description / MJCF file; default the bar.
+      pad_stiffness: with ``contact="soft"``, each pad's normal stiffness, N/m (> 0), or
+        None for ``DEFAULT_PAD_STIFFNESS`` (1e5 N/m); refused with another contact.
+      pad_damping: with ``contact="soft"``, each pad's damping, N s/m (>= 0), or None for
+        critical damping of the finger's mass, 2 sqrt(k m_finger); refused otherwise.
     """
 
     finger_mass: float = DEFAULT_FINGER_MASS
     contact: str = "noslip"
     timestep: float | None = None
     scene: str = "bar"
+    pad_stiffness: float | None = None
+    pad_damping: float | None = None
 
     def __post_init__(self):
         m = self.finger_mass
@@ -101,10 +116,39 @@ class GripperSettings:
             object.__setattr__(self, "timestep", float(dt))
         if not isinstance(self.scene, str) or not self.scene:
             object.__setattr__(self, "scene", str(self.scene))
+        for name, least in (("pad_stiffness", "> 0 N/m"), ("pad_damping", ">= 0 N s/m")):
+            value = getattr(self, name)
+            if value is None:
+                continue
+            if self.contact not in SOFT_CONTACTS:
+                raise InputError(
+                    f"{name}: expected only with contact {' or '.join(SOFT_CONTACTS)} "
+                    f"(the pads of contact {self.contact!r} are rigid), got {value!r}"
+                )
+            ok = (
+                not isinstance(value, bool)
+                and isinstance(value, (int, float))
+                and math.isfinite(value)
+                and (value > 0 if name == "pad_stiffness" else value >= 0)
+            )
+            if not ok:
+                raise InputError(f"{name}: expected a number {least}, got {value!r}")
+            object.__setattr__(self, name, float(value))
 
     @property
     def solver(self) -> ContactSolver:
         return CONTACT_SOLVERS[self.contact]
+
+    @property
+    def soft(self) -> bool:
+        """True where the pads are a stated spring-damper (``contact="soft"``)."""
+        return self.contact in SOFT_CONTACTS
+
+    def pad(self) -> tuple[float, float]:
+        """The pads' (stiffness N/m, damping N s/m) with the defaults filled in."""
+        k = DEFAULT_PAD_STIFFNESS if self.pad_stiffness is None else self.pad_stiffness
+        c = critical_damping(k, self.finger_mass) if self.pad_damping is None else self.pad_damping
+        return k, c
 
     def replace(self, **changes) -> GripperSettings:
         """A copy with some fields changed (validated again)."""

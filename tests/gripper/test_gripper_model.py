@@ -95,7 +95,7 @@ def test_settings_reach_the_model():
     assert model.opt.timestep == 5e-4
     np.testing.assert_array_equal(model.pair_solref[:, 0], [1e-3, 1e-3])
     assert mm.load_model(timestep=2e-4).pair_solref[0, 0] == pytest.approx(4e-4)
-    for bad in (dict(finger_mass=0.0), dict(contact="soft"), dict(timestep=-1.0)):
+    for bad in (dict(finger_mass=0.0), dict(contact="rigid"), dict(timestep=-1.0)):
         with pytest.raises(ValueError, match=next(iter(bad))):
             GripperSettings(**bad)
 

@@ -271,8 +271,18 @@ class GripperSpec(_Spec):
     (:class:`slipmj.gripper.settings.GripperSettings`)."""
 
     finger_mass: _Positive = 0.05  # (kg)
-    contact: Literal["noslip", "coupled"] = "noslip"
+    contact: Literal["noslip", "coupled", "soft"] = "noslip"
     timestep: _Positive | None = None  # (s); ``dt`` wins over it
+    #: contact "soft" only (rung L1, docs/ladder.md): the pads' stiffness and damping
+    pad_stiffness: _Positive | None = None  # (N/m); None = 1e5
+    pad_damping: Annotated[float, Field(ge=0)] | None = None  # (N s/m); None = critical
+
+    @model_validator(mode="after")
+    def _pads_only_soft(self):
+        for key in ("pad_stiffness", "pad_damping"):
+            if getattr(self, key) is not None and self.contact != "soft":
+                raise Invalid(key, f"expected only with contact soft, got contact {self.contact}")
+        return self
 
 
 class Experiment(_Spec):

@@ -26,3 +26,4 @@ cross_slip_friction: lifted
 solvers:
   noslip: {impratio: 1.0e-4, noslip_iterations: 1}     # effective impratio 1e-6
   coupled: {impratio: 1.0e+4, noslip_iterations: 20}   # effective impratio 100
+  soft: {impratio: 1.0e+2, noslip_iterations: 0}       # effective 1: MuJoCo's soft contact (L1)
