@@ -10,6 +10,7 @@ groups; they live here, below both.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -21,12 +22,15 @@ from slipmj.core.results import RunResult
 
 @dataclass(frozen=True)
 class Case:
-    """One (variation value, plant) of an experiment; ``label`` is "" without ``vary``."""
+    """One (variation value, plant) of an experiment; ``label`` is "" without ``vary``.
+    ``settings``: the MuJoCo gripper's own settings where the variation chooses them (a
+    rung of the realism ladder, ``vary: {rung: [...]}``), else None (the experiment's)."""
 
     index: int
     label: str
     value: float | str | None
     plant: Plant
+    settings: Any = None  # a slipmj.gripper.settings.GripperSettings
 
 
 @dataclass(frozen=True)

@@ -64,19 +64,7 @@ def plan(exp: Experiment) -> list[Chunk]:
     # A user's controller is identified by its name, params and source (an edit recomputes).
     identity = {c: c.name if c.builtin else c.fingerprint() for c in exp.controllers}
     # A MuJoCo result belongs to its model files and its step (the scene's when dt is None).
-    model = None
-    if exp.backend is Backend.MUJOCO:
-        gripper = exp.gripper_settings()
-        scene = gripper.scene if gripper is not None and exp.scene is not None else None
-        named = () if scene is None else (scene,)  # the bar: the calls as they always were
-        model = {
-            "files": simulation.mujoco_model_digest(*named),
-            "timestep": exp.dt
-            or (gripper and gripper.timestep)
-            or simulation.mujoco_timestep(*named),
-        }
-        if gripper is not None:  # a file that names none keeps its old keys
-            model["gripper"] = gripper_key(gripper)
+    model = _model_key(exp, exp.gripper_settings(), exp.scene is not None)
     for case in exp.cases():
         for controller in exp.controllers:
             for start in range(0, kp.size, exp.chunk_size):
@@ -89,7 +77,7 @@ def plan(exp: Experiment) -> list[Chunk]:
                     "duration": exp.duration,
                     "method": exp.method.value if exp.backend is Backend.ONE_D else None,
                     "dt": exp.dt,
-                    "model": model,
+                    "model": model if case.settings is None else _model_key(exp, case.settings),
                     "record": _records(exp),
                     "kp": kp[start:stop].tolist(),
                     "ki": ki[start:stop].tolist(),
@@ -97,6 +85,23 @@ def plan(exp: Experiment) -> list[Chunk]:
                 key = hashlib.sha256(json.dumps(ident, sort_keys=True).encode()).hexdigest()[:20]
                 chunks.append(Chunk(case, controller, start, stop, key))
     return chunks
+
+
+def _model_key(exp: Experiment, gripper, named: bool = True) -> dict | None:
+    """What of the MuJoCo model a chunk's key hashes: the model files, the step and the
+    gripper's settings (:func:`gripper_key`); None for the 1-D backend. ``named``: the
+    settings' scene is hashed by name (False: the bar's files, as the keys always were)."""
+    if exp.backend is not Backend.MUJOCO:
+        return None
+    scene = gripper.scene if gripper is not None and named else None
+    given = () if scene is None else (scene,)  # the bar: the calls as they always were
+    model: dict = {
+        "files": simulation.mujoco_model_digest(*given),
+        "timestep": exp.dt or (gripper and gripper.timestep) or simulation.mujoco_timestep(*given),
+    }
+    if gripper is not None:  # a file that names none keeps its old keys
+        model["gripper"] = gripper_key(gripper)
+    return model
 
 
 def gripper_key(gripper) -> dict:
@@ -214,7 +219,7 @@ def compute(exp: Experiment, chunk: Chunk, progress=None, nthread: int | None = 
         progress=progress,
         force=True,  # the whole run was checked by estimate_run
         nthread=nthread,
-        gripper=exp.gripper_settings(),
+        gripper=chunk.case.settings if chunk.case.settings is not None else exp.gripper_settings(),
     )
     return result.to_arrays()
 

@@ -96,7 +96,7 @@ def snapshots(
                     height=exp.snapshots.height,
                     beside=beside,
                     timestep=exp.dt,
-                    settings=exp.gripper_settings(),
+                    settings=case.settings or exp.gripper_settings(),
                 )
                 written.extend(result.snapshots)
     return written

@@ -19,6 +19,8 @@ Figures (``figures:`` in an experiment file):
                        variation in the K_P-K_I plane, and their K_I range per K_P
                        side by side (Figs. 10-14)
   feasible             the front and the feasible rectangle (Fig. 15)
+  ladder               every rung's front, one panel per controller (the realism
+                       ladder, vary: {rung: [...]}; slipmj.figures.ladder)
 
 Tied gain pairs (the same MNF and TSD) are drawn as intervals of K_I
 (:mod:`slipmj.figures.gains`), never as overlapping points.
@@ -542,7 +544,14 @@ def build_feasible(exp, groups: Sequence[Group]):
     return fig
 
 
+def build_ladder(exp, groups: Sequence[Group]):
+    from slipmj.figures.ladder import build_ladder as build
+
+    return build(exp, groups)
+
+
 BUILD = {
+    "ladder": build_ladder,
     "time_response": build_time_response,
     "pareto": build_pareto,
     "gains_vs_objectives": build_gains_vs_objectives,

@@ -56,11 +56,21 @@ class ExperimentKind(str, Enum):
 #: Figures each kind can draw (slipmj.figures.experiment draws them).
 FIGURES = {
     ExperimentKind.TIME_RESPONSE: ("time_response",),
-    ExperimentKind.SWEEP: ("pareto", "gains_vs_objectives", "fronts", "feasible", "robust"),
+    ExperimentKind.SWEEP: (
+        "pareto",
+        "gains_vs_objectives",
+        "fronts",
+        "feasible",
+        "robust",
+        "ladder",
+    ),
 }
-#: What ``vary`` may change: plant fields, and the friction scale.
+#: What ``vary`` may change: plant fields, the friction scale, and (MuJoCo) the rung of
+#: the realism ladder: its scene and gripper settings (slipmj.ladder.rungs).
+RUNG_KEY = "rung"
 VARY_KEYS = tuple(f"plant.{f}" for f in PLANT_FIELDS if f != "lag_start") + (
     "plant.friction_scale",
+    RUNG_KEY,
 )
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 
@@ -179,6 +189,8 @@ class Variation(_Spec):
     labels: tuple[str, ...]
 
     def apply(self, plant: Plant, value) -> Plant:
+        if self.key == RUNG_KEY:  # a rung changes the gripper, not the plant
+            return plant
         field = self.key.split(".", 1)[1]
         if field == "friction_scale":
             return plant.scaled_friction(value)
@@ -351,8 +363,10 @@ class Experiment(_Spec):
             if "values" not in spec:
                 raise Invalid(f"{key}.values", "missing (expected a list of numbers)")
             labels, spec, at = spec.get("labels"), spec["values"], f"{key}.values"
-        field = key.split(".", 1)[1]
-        if field in PLANT_FIELDS and not quantity(field).numeric:
+        field = key.split(".", 1)[-1]
+        if key == RUNG_KEY:
+            values = _rung_list(spec, at)
+        elif field in PLANT_FIELDS and not quantity(field).numeric:
             values = _choice_list(spec, at, quantity(field).choices)
         else:
             values = _number_list(spec, at, integer=key == "plant.seed")
@@ -426,6 +440,9 @@ class Experiment(_Spec):
             ("robust",) if self.uncertainty is not None else ()
         )
         object.__setattr__(self, "figures", tuple(dict.fromkeys(figures)))
+        rung_vary = self.vary is not None and self.vary.key == RUNG_KEY
+        if "ladder" in self.figures and not rung_vary:
+            raise Invalid("figures", "expected ladder only with vary.rung (one front per rung)")
         if "feasible" in self.figures and self.bounds is None:
             raise Invalid("bounds", "missing (the feasible figure needs max_force and max_slip)")
         if self.snapshots is not None and self.kind is not ExperimentKind.TIME_RESPONSE:
@@ -442,6 +459,12 @@ class Experiment(_Spec):
         for key in ("scene", "gripper"):
             if getattr(self, key) is not None and self.backend is not Backend.MUJOCO:
                 raise Invalid(key, "expected only with backend mujoco")
+        if self.vary is not None and self.vary.key == RUNG_KEY:
+            if self.backend is not Backend.MUJOCO:
+                raise Invalid("vary.rung", "expected only with backend mujoco")
+            for key in ("scene", "gripper"):
+                if getattr(self, key) is not None:
+                    raise Invalid(key, "expected none beside vary.rung (each rung sets its own)")
         if self.sweep.method is SweepMethod.SEARCH:
             if self.kind is not ExperimentKind.SWEEP:
                 raise Invalid(
@@ -510,8 +533,15 @@ class Experiment(_Spec):
     def cases(self) -> list[Case]:
         if self.vary is None:
             return [Case(0, "", None, self.plant)]
+        rungs = self.vary.key == RUNG_KEY
         return [
-            Case(i, label, value, self.vary.apply(self.plant, value))
+            Case(
+                i,
+                label,
+                value,
+                self.vary.apply(self.plant, value),
+                _rung_settings(value) if rungs else None,
+            )
             for i, (label, value) in enumerate(zip(self.vary.labels, self.vary.values))
         ]
 
@@ -568,7 +598,31 @@ def _number_list(value, key: str, *, integer: bool = False) -> tuple:
     return tuple(float(v) for v in value)
 
 
+def _rung_list(value, key: str) -> tuple:
+    """Rung names, each known and available on this build (slipmj.ladder.rungs)."""
+    from slipmj.ladder import rungs
+
+    value = value if isinstance(value, list) else [value]
+    for i, v in enumerate(value):
+        if not isinstance(v, str) or v not in rungs.BY_NAME:
+            raise Invalid(
+                f"{key}[{i}]", f"expected one of {', '.join(rungs.BY_NAME)}, got {show(v)}"
+            )
+        why = rungs.unavailable(rungs.BY_NAME[v])
+        if why is not None:
+            raise Invalid(f"{key}[{i}]", f"rung {v} is not available on this build ({why})")
+    return tuple(value)
+
+
+def _rung_settings(name):
+    from slipmj.ladder import rungs
+
+    return rungs.BY_NAME[name].gripper()
+
+
 def _default_label(key: str, value: float) -> str:
+    if key == RUNG_KEY:
+        return str(value)
     field = key.split(".", 1)[1]
     if field == "friction_scale":
         return f"friction x {value:g}"
@@ -581,5 +635,7 @@ def _default_label(key: str, value: float) -> str:
 def _default_figures(kind, vary, bounds) -> tuple[str, ...]:
     if kind is ExperimentKind.TIME_RESPONSE:
         return ("time_response",)
+    if vary is not None and vary.key == RUNG_KEY:
+        return ("ladder", "fronts") + (("feasible",) if bounds is not None else ())
     figs = ("fronts",) if vary is not None else ("pareto", "gains_vs_objectives")
     return figs + (("feasible",) if bounds is not None else ())

@@ -1,0 +1,156 @@
+"""The rungs of the realism ladder: each a scene and its GripperSettings, one line each.
+
+A rung is named in an experiment file by ``vary: {rung: [L0, L1, ...]}`` (one front per
+rung, :mod:`slipmj.experiments.schema.models`). L2 and L3 use GripperSettings fields and
+a scene that the physics side of issue 19 adds (``slip_sensor``, ``control_period``,
+``com_offset``, ``finger_stiffness``; the ``patch`` scene): on a build without them
+:func:`unavailable` says why and the rung is "not available on this build".
+
+Every number here is stated physically, not fitted to the paper's results:
+
+* L1's pad: 1e5 N/m (0.1 mm in at 10 N per pad, a rubber-covered fingertip), critically
+  damped on the finger's own 50 g (141 N s/m); a 0.25 ms step resolves it (omega dt 0.35,
+  :func:`slipmj.gripper.soft_contact.max_timestep`).
+* L2: control at 1 kHz (zero-order hold, one sample of delay) over a 0.25 ms physics step,
+  the slip from MuJoCo's tactile sensor.
+* L3: the box's centre of mass 1, 2, 4 cm off the grasp axis (the issue's offsets); a
+  finger compliance of 1e4 N/m (1 mm at 10 N, a compliant fingertip mount); the second
+  gripper (``jaws``: hinged jaws, a free box, two contact points per pad).
+
+Units: m, N/m, N s/m, s.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from slipmj.errors import InputError, ModelError
+
+#: The physics step of the rungs that need a finer one than the scenes' 1 ms (s).
+FINE_STEP = 2.5e-4  # (s)
+#: L2/L3's control period (s): 1 kHz.
+CONTROL_PERIOD = 1e-3  # (s)
+#: L1's pad stiffness (N/m); its damping is critical for the finger's mass (None).
+PAD_STIFFNESS = 1e5  # (N/m)
+#: L3's finger compliance (N/m).
+FINGER_STIFFNESS = 1e4  # (N/m)
+
+
+@dataclass(frozen=True)
+class Rung:
+    """One rung: ``name`` (as experiment files give it), a one-line ``description`` and
+    the keyword arguments of its :class:`~slipmj.gripper.settings.GripperSettings`
+    (``scene`` included); ``deciding``: the settings that make it this rung, for captions."""
+
+    name: str
+    description: str
+    settings: dict = field(default_factory=dict)
+    deciding: str = ""
+
+    def gripper(self):
+        """The rung's GripperSettings. Raises :class:`RungUnavailable` where this build
+        lacks a field or the scene (one line)."""
+        why = unavailable(self)
+        if why is not None:
+            raise RungUnavailable(f"rung {self.name}: not available on this build ({why})")
+        from slipmj.gripper.settings import GripperSettings
+
+        return GripperSettings(**self.settings)
+
+
+class RungUnavailable(InputError):
+    """A rung whose settings this build cannot make (a field or a scene it lacks)."""
+
+
+def unavailable(rung: Rung) -> str | None:
+    """Why ``rung`` cannot run on this build, or None: a GripperSettings field it does not
+    have, a settings value it refuses, or a scene it does not ship."""
+    import dataclasses
+
+    from slipmj.gripper import scene as sc
+    from slipmj.gripper.settings import GripperSettings
+
+    known = {f.name for f in dataclasses.fields(GripperSettings)}
+    missing = sorted(set(rung.settings) - known)
+    if missing:
+        return f"GripperSettings has no field {', '.join(missing)}"
+    try:
+        GripperSettings(**rung.settings)
+        sc.resolve(rung.settings.get("scene", "bar"))
+    except (InputError, ModelError) as err:
+        return str(err)
+    return None
+
+
+_L2 = {
+    "scene": "patch",
+    "slip_sensor": "tactile",
+    "control_period": CONTROL_PERIOD,
+    "timestep": FINE_STEP,
+}
+_L2_TEXT = "patch scene, tactile slip, 1 kHz control over 0.25 ms physics"
+
+#: The ladder, in order (docs/ladder.md has the table).
+RUNGS: tuple[Rung, ...] = (
+    Rung(
+        "L0",
+        "bar on a slide joint, point pads, rigid Coulomb friction (noslip), slip from the joint",
+        {},
+        "bar, noslip, 1 ms",
+    ),
+    Rung(
+        "L1",
+        "L0 with MuJoCo's soft contact: pads of 1e5 N/m, critically damped, no noslip",
+        {"contact": "soft", "pad_stiffness": PAD_STIFFNESS, "timestep": FINE_STEP},
+        "bar, soft pads 1e5 N/m, 141 N s/m, 0.25 ms",
+    ),
+    Rung(
+        "L2",
+        "free box between flat pads, patch contact, condim 4, " + _L2_TEXT,
+        dict(_L2),
+        _L2_TEXT,
+    ),
+    *(
+        Rung(
+            f"L3-com{round(1000 * off)}mm",
+            f"L2 with the box's centre of mass {100 * off:g} cm off the grasp axis",
+            {**_L2, "com_offset": off},
+            f"L2, com offset {100 * off:g} cm",
+        )
+        for off in (0.01, 0.02, 0.04)
+    ),
+    Rung(
+        "L3-finger",
+        "L2 with a finger compliance of 1e4 N/m between actuator and pad",
+        {**_L2, "finger_stiffness": FINGER_STIFFNESS},
+        "L2, finger 1e4 N/m",
+    ),
+    Rung(
+        "L3-jaws",
+        "the second gripper: hinged jaws, a free box, two contact points per pad (noslip)",
+        {"scene": "jaws"},
+        "jaws scene, noslip, 1 ms",
+    ),
+)
+BY_NAME = {r.name: r for r in RUNGS}
+#: The rung every other is compared with.
+REFERENCE = "L0"
+
+
+def rung(name: str) -> Rung:
+    """The rung called ``name``; one line naming the known ones otherwise."""
+    if name not in BY_NAME:
+        raise InputError(f"rung: expected one of {', '.join(BY_NAME)}, got {name!r}")
+    return BY_NAME[name]
+
+
+def table() -> list[tuple[str, str, str]]:
+    """(name, description, "available" or why not) of every rung."""
+    return [
+        (
+            r.name,
+            r.description,
+            unavailable(r) and f"not available on this build: {unavailable(r)}" or "available",
+        )
+        for r in RUNGS
+    ]

@@ -1,0 +1,103 @@
+"""The ladder's experiment files: ``vary: {rung: [...]}`` validates, refuses what cannot run
+in one line, routes each rung's settings to its simulations, and a tiny run writes the
+claims table and the ladder figure."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from slipmj.cli import main
+from slipmj.experiments import chunks
+from slipmj.experiments.schema import ConfigError, from_mapping, load
+from slipmj.experiments.tables import read_table
+from slipmj.gripper.simulate import simulate
+from slipmj.ladder import claims, report, rungs
+from slipmj.ladder.run_tables import CLAIMS_CSV, CLAIMS_MD
+
+FILES = Path(__file__).resolve().parents[2] / "experiments" / "ladder"
+SOFT = FILES / "ladder_soft.yaml"
+TINY = [
+    "sweep.kp=[10]",
+    "sweep.ki=[30]",
+    "duration=0.3",
+    "vary.rung=[L0, L1]",
+    "figures=[ladder]",
+]
+
+
+def _raw(**changes) -> dict:
+    raw = yaml.safe_load(SOFT.read_text())
+    raw.update(changes)
+    return raw
+
+
+def test_the_soft_file_holds_every_gain_the_claims_need():
+    exp = load(SOFT)
+    assert set(exp.vary.values) == {"L0", "L1", "L3-jaws"}
+    kp, ki = set(exp.kp.values), set(exp.ki.values)
+    assert {10, 20, 30, 55, 100} <= kp and {10, 20, 30} <= ki
+    assert min(kp) == 10 and max(kp) == 100 and min(ki) == 10 and max(ki) == 500
+    l1 = exp.cases()[1].settings
+    assert (l1.contact, l1.pad_stiffness, l1.timestep) == ("soft", 1e5, 2.5e-4)
+    assert exp.cases()[0].settings == rungs.rung("L0").gripper()
+    assert "ladder" in exp.figures
+
+
+def test_the_full_ladder_validates_or_names_the_missing_rung():
+    try:
+        exp = load(FILES / "ladder.yaml")
+    except ConfigError as err:
+        assert "vary.rung[2]: rung L2 is not available on this build" in str(err)
+        assert "\n" not in str(err)
+    else:  # a build with the physics side of issue 19
+        assert [c.label for c in exp.cases()][:3] == ["L0", "L1", "L2"]
+
+
+@pytest.mark.parametrize(
+    "changes, message",
+    [
+        ({"vary": {"rung": ["L9"]}}, "vary.rung[0]: expected one of L0, L1"),
+        ({"backend": "1d"}, "expected only with backend mujoco"),
+        ({"gripper": {"contact": "soft"}}, "gripper: expected none beside vary.rung"),
+        ({"vary": {"plant.v0": [1, 2]}, "figures": ["ladder"]}, "expected ladder only with"),
+    ],
+)
+def test_refusals_are_one_line(changes, message):
+    with pytest.raises(ConfigError, match=message.replace("[", r"\[").replace("]", r"\]")):
+        from_mapping(_raw(**changes), "ladder_soft.yaml")
+
+
+def test_each_rung_has_its_own_chunk_keys():
+    exp = load(SOFT, TINY)
+    keys = [c.key for c in chunks.plan(exp)]
+    assert len(set(keys)) == len(keys) == 4  # 2 rungs x 2 controllers
+    assert keys == [c.key for c in chunks.plan(load(SOFT, TINY))]  # and stable
+
+
+def test_a_tiny_ladder_runs_with_each_rungs_settings(tmp_path):
+    out = tmp_path / "run"
+    args = ["run", str(SOFT), "--out", str(out), "--quiet"]
+    assert main([*args, *sum((["--set", s] for s in TINY), [])]) == 0
+    rows = read_table(out / "results.csv")
+    assert [(r["label"], r["controller"]) for r in rows] == [
+        ("L0", "pi"),
+        ("L0", "mpi"),
+        ("L1", "pi"),
+        ("L1", "mpi"),
+    ]
+    # the reference: each rung's settings run directly
+    for r in rows:
+        direct = simulate(
+            r["controller"], [10.0], [30.0], duration=0.3, settings=rungs.rung(r["label"]).gripper()
+        )
+        assert r["mnf"] == direct.mnf[0] and r["tsd"] == direct.tsd[0], r
+    assert rows[2]["contact_force_rms_dev"] > 0.1 > rows[0]["contact_force_rms_dev"]
+    assert (out / "figures" / "ladder.png").read_bytes()[:4] == b"\x89PNG"
+    table = (out / CLAIMS_CSV).read_text().splitlines()
+    assert table[0].startswith("rung,claim,paper,L0,rung_value,verdict")
+    assert {line.split(",")[0] for line in table[1:]} == {"L0", "L1"}
+    assert claims.to_markdown(report.claims_of_folder(out)) == (out / CLAIMS_MD).read_text()
+    assert report.main([str(tmp_path / "nothing")]) == 2
+    np.testing.assert_array_equal([r["kp"] for r in rows], [10.0] * 4)
