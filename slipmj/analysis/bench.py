@@ -209,10 +209,15 @@ def run(
     """Every figure: the 1-D solvers (``only="1d"``), the uncertainty sets (``"robust"``:
     the closed-form set and its tables, :mod:`slipmj.analysis.robust_bench`, and the
     81-member set with T_act), MuJoCo (``"mujoco"``), the search's quality (``"search"``,
-    not in the default set: it takes a minute), or all but the search."""
+    not in the default set: it takes a minute), each rung of the realism ladder
+    (``"ladder"``, not in the default set either), or all but those two."""
     figures = {}
     if only == "search":
         return bench_search(budget=300 if quick else SEARCH_BUDGET, seeds=seeds)
+    if only == "ladder":  # each rung of the realism ladder (docs/ladder.md)
+        from slipmj.ladder import bench as ladder_bench
+
+        return ladder_bench.bench(duration=0.1 if quick else ladder_bench.BENCH_DURATION)
     if only in (None, "robust"):
         from slipmj.analysis import robust_bench
 

@@ -18,11 +18,12 @@ def register(sub) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument(
         "--only",
-        choices=["1d", "robust", "mujoco", "search"],
+        choices=["1d", "robust", "mujoco", "search", "ladder"],
         help="one model only (robust: issue 20's uncertainty sets, the 5 x 5 x 5 "
         "closed-form set and the 81-member set with T_act), or the search's "
         "quality against the 1-D paper grid (epsilon, hypervolume; not run by "
-        "default)",
+        "default), or each rung of the realism ladder: its cost per step and its "
+        "experiment's projected time (docs/ladder.md; not run by default)",
     )
     p.add_argument(
         "--seeds", type=positive_int, default=1, help="--only search: seeds 0 to N-1 (%(default)s)"
@@ -44,7 +45,7 @@ def register(sub) -> None:
 def run(args) -> int:
     from slipmj.analysis import bench
 
-    if args.only not in ("1d", "robust", "search"):
+    if args.only not in ("1d", "robust", "search", "ladder"):
         # Three ways of stepping --nsim simulations; the batch and the rollout each hold
         # all of them at once (MjData, and the rollout's controls for every step).
         one = simulation.estimate("mujoco", args.nsim, duration=BENCH_DURATION)

@@ -107,7 +107,9 @@ def simulate_variants(
             duration,
             model.opt.timestep,
             record,
-            end_early=end_early,
+            # PI's tail bound is the 1-D Coulomb plant's: not exact on soft pads (their
+            # normal force chatters); "settled" stays exact (nothing can change any more)
+            end_early=end_early and not settings.soft,
             end_settled=end_early,
         )
         every = max(1, loop.nstep // 100)
@@ -264,7 +266,7 @@ def simulate_single(
         duration,
         model.opt.timestep,
         record,
-        end_early=end_early,
+        end_early=end_early and not settings.soft,  # as simulate_variants
         end_settled=end_early,
     )
     while loop.advance():

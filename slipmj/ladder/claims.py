@@ -21,8 +21,10 @@ Given a rung's PI and MPI results over a sub-grid (and L0's on the same gains),
   the share of L0's Pareto-optimal gain pairs still Pareto-optimal on the rung;
   the explaining quantities of the run (median over the gains of the extras
   ``max_rotation`` rad, ``contact_points``, ``contact_force_rms_dev``, ``sensor_delay`` s,
-  and ``creep_speed`` m/s: the slip speed left at the end of the runs that count as
-  stopped, from ``tsd - tsd_euler = dt (v0 - v_end) / 2``), NaN where the run has none.
+  ``creep_speed`` m/s: the slip speed left at the end of the runs that count as
+  stopped, from ``tsd - tsd_euler = dt (v0 - v_end) / 2``, and ``creep_slip`` m: that
+  speed times the time after the stop, the share of TSD the creep adds), NaN where the
+  run has none.
 
 "Stops" is the result's ``stopped``: the pads' friction strictly inside its cone at the
 end (:mod:`slipmj.gripper.friction`). On a soft rung a stopped object may still creep;
@@ -72,6 +74,8 @@ class Runs:
     stopped: np.ndarray
     extras: Mapping[str, np.ndarray] = field(default_factory=dict)
     v0: float = 1.0  # (m/s), for the creep speed
+    stop_time: np.ndarray | None = None  # (s), NaN where it never stopped
+    duration: float = math.nan  # (s), of the runs
 
     @classmethod
     def of(cls, result, v0: float = 1.0) -> Runs:
@@ -84,6 +88,8 @@ class Runs:
             np.asarray(result.stopped, bool),
             dict(result.per_simulation_extras()) | _scalars(result.extras),
             v0,
+            np.asarray(result.stop_time, float),
+            float(result.duration),
         )
 
     def index(self, kp: float, ki: float) -> int | None:
@@ -109,6 +115,13 @@ class Runs:
             return np.full(self.kp.shape, np.nan)
         v_end = self.v0 - 2.0 * (self.tsd - np.asarray(euler, float)) / np.asarray(dt, float)
         return np.where(self.stopped, np.abs(v_end), np.nan)
+
+    def creep_slip(self) -> np.ndarray:
+        """Slip after the stop at the creep speed, m: ``creep_speed (duration - stop_time)``
+        (a held object creeps at a constant speed on the soft rung), NaN where unknown."""
+        if self.stop_time is None:
+            return np.full(self.kp.shape, np.nan)
+        return self.creep_speed() * (self.duration - self.stop_time)
 
 
 def _scalars(extras: Mapping) -> dict:
@@ -304,9 +317,11 @@ def claim_rows(rung: str, pi: Runs, mpi: Runs, ref_pi: Runs, ref_mpi: Runs) -> l
                 "-",
             )
         )
-        for extra in (*EXPLAINING, "creep_speed"):
-            values = runs.creep_speed() if extra == "creep_speed" else runs.extra(extra)
-            base_values = ref.creep_speed() if extra == "creep_speed" else ref.extra(extra)
+        for extra in (*EXPLAINING, "creep_speed", "creep_slip"):
+            values, base_values = (
+                (getattr(r, extra)() if extra.startswith("creep") else r.extra(extra))
+                for r in (runs, ref)
+            )
             rows.append(
                 Row(
                     rung,
@@ -368,7 +383,10 @@ def _floats(values) -> np.ndarray:
 
 
 def runs_of_rows(
-    rows, timesteps: Mapping[str, float] | None = None, v0: float = 1.0
+    rows,
+    timesteps: Mapping[str, float] | None = None,
+    v0: float = 1.0,
+    duration: float = math.nan,
 ) -> dict[str, dict[str, Runs]]:
     """The same from a run folder's results.csv rows
     (:func:`slipmj.experiments.tables.read_table`); ``timesteps``: each rung's physics step
@@ -398,5 +416,7 @@ def runs_of_rows(
             col["stopped"].astype(bool),
             extras,
             v0,
+            col["stop_time"].astype(float),
+            duration,
         )
     return out

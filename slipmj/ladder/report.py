@@ -30,7 +30,7 @@ def claims_of_folder(path) -> list:
             from slipmj import simulation
 
             steps[case.label] = simulation.mujoco_timestep(s.scene)
-    runs = claims.runs_of_rows(folder.read_table(RESULTS), steps, exp.plant.v0)
+    runs = claims.runs_of_rows(folder.read_table(RESULTS), steps, exp.plant.v0, exp.duration)
     reference = REFERENCE if REFERENCE in runs else next(iter(runs))
     return claims.ladder_rows(runs, reference)
 

@@ -140,7 +140,21 @@ def test_explaining_quantities_are_nan_where_absent_and_creep_from_the_trapezoid
     dt = 1e-3
     v_end = np.linspace(0.0, 0.04, pi.kp.size)
     euler = pi.tsd - 0.5 * dt * (1.0 - v_end)  # the trapezoid's offset from Euler's slip
-    creeping = Runs(pi.kp, pi.ki, pi.mnf, pi.tsd, pi.stopped, {"tsd_euler": euler, "timestep": dt})
+    stop = np.where(pi.stopped, 2.0, np.nan)
+    creeping = Runs(
+        pi.kp,
+        pi.ki,
+        pi.mnf,
+        pi.tsd,
+        pi.stopped,
+        {"tsd_euler": euler, "timestep": dt},
+        stop_time=stop,
+        duration=10.0,
+    )
+    # the creep after a stop at 2 s of a 10 s run: 8 s at the end speed
+    np.testing.assert_allclose(
+        creeping.creep_slip()[pi.stopped], 8.0 * v_end[pi.stopped], atol=1e-11
+    )
     got = creeping.creep_speed()
     np.testing.assert_allclose(got[pi.stopped], v_end[pi.stopped], atol=1e-12)
     assert np.all(np.isnan(got[~pi.stopped]))

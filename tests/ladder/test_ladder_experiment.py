@@ -101,3 +101,24 @@ def test_a_tiny_ladder_runs_with_each_rungs_settings(tmp_path):
     assert claims.to_markdown(report.claims_of_folder(out)) == (out / CLAIMS_MD).read_text()
     assert report.main([str(tmp_path / "nothing")]) == 2
     np.testing.assert_array_equal([r["kp"] for r in rows], [10.0] * 4)
+
+
+def test_bench_reports_each_available_rung_and_projects_its_experiment():
+    """The projection is the measured batch step times the experiment's steps (both
+    controllers, 10 s at the rung's step plus the settling); rungs this build lacks say why."""
+    from slipmj.ladder import bench
+
+    figures = bench.bench(duration=0.01)
+    assert figures["ladder_pairs"] == 64
+    for name in ("L0", "L1"):
+        dt = figures[f"ladder_{name}_timestep_s"]
+        steps = 10.0 / dt + round(0.02 / dt)
+        per_step = figures[f"ladder_{name}_us_per_batch_step"] * 1e-6
+        assert figures[f"ladder_{name}_projected_experiment_s"] == pytest.approx(
+            2 * steps * per_step, rel=0.01, abs=1.0
+        )
+    assert figures["ladder_L1_timestep_s"] == 2.5e-4
+    assert figures["ladder_L0_step_cost_over_L0"] == 1.0
+    for r in rungs.RUNGS:
+        if rungs.unavailable(r) is not None:
+            assert figures[f"ladder_{r.name}"].startswith("not available on this build")
