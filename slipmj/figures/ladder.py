@@ -33,7 +33,10 @@ def build_ladder(exp, groups: Sequence[Group]):
     labels = [c.label for c in exp.cases()]
     for j, ctrl in enumerate(controllers):
         ax = axes[0, j]
-        for i, g in enumerate(g for g in groups if g.controller == ctrl):
+        mine = [g for g in groups if g.controller == ctrl]
+        k = len(mine)
+        for i, g in enumerate(mine):
+            # thick and pale first, thin on top: rungs whose fronts coincide stay visible
             plotting.draw_front(
                 ax,
                 g.result,
@@ -42,8 +45,9 @@ def build_ladder(exp, groups: Sequence[Group]):
                 name=g.label,
                 ls=_STYLES[i % len(_STYLES)],
                 marker=_MARKERS[i % len(_MARKERS)],
-                ms=3.5,
-                lw=1.4,
+                ms=3.0 + 3.0 * (k - 1 - i) / max(k - 1, 1),
+                lw=1.0 + 2.5 * (k - 1 - i) / max(k - 1, 1),
+                alpha=0.55 if i < k - 1 else 1.0,
             )
         ax.set_xscale("log")
         ax.set_xlabel(plotting.TSD_LABEL)
