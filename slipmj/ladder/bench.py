@@ -3,7 +3,9 @@ time of its part of the ladder experiment, measured side by side in one run.
 
 For every rung available on this build, the ladder file's whole sub-grid (one batch, as
 the experiment runs it) is stepped closed-loop (PI, the paper's nominal plant) for
-``duration`` simulated seconds with no early end, so every step is timed. Reported per
+``duration`` simulated seconds with no early end, so every step is timed; the rungs take
+turns for ``REPEATS`` rounds and each keeps its best (the load of a shared machine
+drifts within a run). Reported per
 rung: the wall time per batch step and per simulation-step, its ratio to L0's (same run,
 same load), and the projected wall time of the rung's experiment: both controllers, the
 batch stepped to the file's duration (plus the settling). That projection is an upper
@@ -25,6 +27,8 @@ LADDER_FILE = Path(__file__).resolve().parents[2] / "experiments" / "ladder" / "
 BENCH_DURATION = 0.25  # (s)
 #: Steps of each rung's loop left out of the timing (the first calls warm up).
 WARM_STEPS = 20
+#: Rounds over every rung; each rung's best round is reported.
+REPEATS = 3
 
 
 def _grid():
@@ -38,57 +42,75 @@ def _grid():
     return kk.ravel(), ii.ravel(), float(raw["duration"]), len(raw["controller"])
 
 
-def bench(duration: float = BENCH_DURATION, nthread: int | None = None) -> dict:
-    """The figures of every rung (module doc); unavailable rungs are listed with why."""
+def _batch_step(rung, kp, ki, duration: float, nthread: int) -> tuple[float, float]:
+    """(wall seconds per batch step, the rung's timestep) of the closed loop (PI) over
+    ``kp``, ``ki`` in one batch for ``duration`` simulated seconds, no early end."""
     from slipmj.core.controllers import PIController
     from slipmj.core.plant import Plant
     from slipmj.gripper import loop as mj_loop
     from slipmj.gripper import model as mm
     from slipmj.gripper.plant_arrays import PlantArrays
-    from slipmj.gripper.stepping import BatchStepper, default_nthread
+    from slipmj.gripper.stepping import BatchStepper
+
+    model = mm.load_model(settings=rung.gripper())
+    dt = float(model.opt.timestep)
+    params = PlantArrays.of(Plant(), kp.size)
+    model.opt.gravity[:] = params.gravity * mm.index_of(model).direction
+    backend = BatchStepper(model, params, kp.size, nthread)
+    run = mj_loop.ClosedLoop(
+        backend,
+        PIController(kp, ki),
+        params,
+        duration,
+        dt,
+        False,
+        end_early=False,
+        end_settled=False,
+    )
+    for _ in range(min(WARM_STEPS, run.nstep // 2)):  # first calls warm up, untimed
+        run.advance()
+    done = backend.stats["sim_steps"]  # the settling's and the warm-up's, untimed
+    t0 = time.perf_counter()
+    while run.advance():
+        pass
+    wall = time.perf_counter() - t0
+    return wall / ((backend.stats["sim_steps"] - done) / kp.size), dt
+
+
+def bench(
+    duration: float = BENCH_DURATION, nthread: int | None = None, repeats: int = REPEATS
+) -> dict:
+    """The figures of every rung (module doc); unavailable rungs are listed with why."""
+    from slipmj.gripper import loop as mj_loop
+    from slipmj.gripper.stepping import default_nthread
     from slipmj.ladder import rungs
 
     kp, ki, exp_duration, ncontrollers = _grid()
     nthread = default_nthread() if nthread is None else nthread
     figures: dict = {"ladder_pairs": int(kp.size), "ladder_bench_simulated_s": duration}
     per_step: dict[str, float] = {}
+    available = []
     for rung in rungs.RUNGS:
         why = rungs.unavailable(rung)
-        if why is not None:
+        if why is None:
+            available.append(rung)
+        else:
             figures[f"ladder_{rung.name}"] = f"not available on this build ({why})"
-            continue
-        settings = rung.gripper()
-        model = mm.load_model(settings=settings)
-        dt = float(model.opt.timestep)
-        params = PlantArrays.of(Plant(), kp.size)
-        model.opt.gravity[:] = params.gravity * mm.index_of(model).direction
-        backend = BatchStepper(model, params, kp.size, nthread)
-        run = mj_loop.ClosedLoop(
-            backend,
-            PIController(kp, ki),
-            params,
-            duration,
-            dt,
-            False,
-            end_early=False,
-            end_settled=False,
-        )
-        for _ in range(min(WARM_STEPS, run.nstep // 2)):  # first calls warm up, untimed
-            run.advance()
-        done = backend.stats["sim_steps"]  # the settling's and the warm-up's, untimed
-        t0 = time.perf_counter()
-        while run.advance():
-            pass
-        wall = time.perf_counter() - t0
-        batch_steps = (backend.stats["sim_steps"] - done) / kp.size
-        per_batch_step = wall / batch_steps
-        per_step[rung.name] = per_batch_step
+    # rounds over every rung, the best of each kept: a shared machine's load changes
+    # within a run, and each round meets it on every rung alike
+    for _ in range(repeats):
+        for rung in available:
+            cost, dt = _batch_step(rung, kp, ki, duration, nthread)
+            per_step[rung.name] = min(per_step.get(rung.name, np.inf), cost)
+            figures[f"ladder_{rung.name}_timestep_s"] = dt
+    for rung in available:
+        dt = figures[f"ladder_{rung.name}_timestep_s"]
+        cost = per_step[rung.name]
         steps = exp_duration / dt + round(mj_loop.SETTLE_TIME / dt)
         tag = f"ladder_{rung.name}"
-        figures[f"{tag}_timestep_s"] = dt
-        figures[f"{tag}_us_per_batch_step"] = round(1e6 * per_batch_step, 1)
-        figures[f"{tag}_us_per_simulation_step"] = round(1e6 * per_batch_step / kp.size, 2)
-        figures[f"{tag}_projected_experiment_s"] = round(ncontrollers * steps * per_batch_step, 0)
+        figures[f"{tag}_us_per_batch_step"] = round(1e6 * cost, 1)
+        figures[f"{tag}_us_per_simulation_step"] = round(1e6 * cost / kp.size, 2)
+        figures[f"{tag}_projected_experiment_s"] = round(ncontrollers * steps * cost, 0)
     if "L0" in per_step:
         for name, cost in per_step.items():
             figures[f"ladder_{name}_step_cost_over_L0"] = round(cost / per_step["L0"], 2)

@@ -108,7 +108,7 @@ def test_bench_reports_each_available_rung_and_projects_its_experiment():
     controllers, 10 s at the rung's step plus the settling); rungs this build lacks say why."""
     from slipmj.ladder import bench
 
-    figures = bench.bench(duration=0.01)
+    figures = bench.bench(duration=0.01, repeats=1)
     assert figures["ladder_pairs"] == 64
     for name in ("L0", "L1"):
         dt = figures[f"ladder_{name}_timestep_s"]
