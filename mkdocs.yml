@@ -38,6 +38,7 @@ nav:
   - The MuJoCo gripper: gripper.md
   - The piecewise-exact solver: piecewise-exact.md
   - How far the models agree: agreement.md
+  - The realism ladder: ladder.md
   - The paper's claims: paper.md
   - When things go wrong: errors.md
   - Speed: speed.md
