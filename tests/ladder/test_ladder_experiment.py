@@ -62,6 +62,10 @@ def test_the_full_ladder_validates_or_names_the_missing_rung():
         ({"backend": "1d"}, "expected only with backend mujoco"),
         ({"gripper": {"contact": "soft"}}, "gripper: expected none beside vary.rung"),
         ({"vary": {"plant.v0": [1, 2]}, "figures": ["ladder"]}, "expected ladder only with"),
+        (
+            {"sweep": {"kp": [10, 20], "ki": [10, 30], "method": "search"}},
+            "sweep.method: expected grid with vary.rung",
+        ),
     ],
 )
 def test_refusals_are_one_line(changes, message):

@@ -465,6 +465,10 @@ class Experiment(_Spec):
             for key in ("scene", "gripper"):
                 if getattr(self, key) is not None:
                     raise Invalid(key, "expected none beside vary.rung (each rung sets its own)")
+            if self.sweep.method is not SweepMethod.GRID:
+                raise Invalid(
+                    "sweep.method", "expected grid with vary.rung (a search runs one gripper)"
+                )
         if self.sweep.method is SweepMethod.SEARCH:
             if self.kind is not ExperimentKind.SWEEP:
                 raise Invalid(
