@@ -146,11 +146,14 @@ def rung(name: str) -> Rung:
 
 def table() -> list[tuple[str, str, str]]:
     """(name, description, "available" or why not) of every rung."""
-    return [
-        (
-            r.name,
-            r.description,
-            unavailable(r) and f"not available on this build: {unavailable(r)}" or "available",
+    out = []
+    for r in RUNGS:
+        why = unavailable(r)
+        out.append(
+            (
+                r.name,
+                r.description,
+                "available" if why is None else f"not available on this build: {why}",
+            )
         )
-        for r in RUNGS
-    ]
+    return out

@@ -126,3 +126,28 @@ def test_bench_reports_each_available_rung_and_projects_its_experiment():
     for r in rungs.RUNGS:
         if rungs.unavailable(r) is not None:
             assert figures[f"ladder_{r.name}"].startswith("not available on this build")
+
+
+def test_the_rung_table_says_what_runs_on_this_build():
+    table = {name: status for name, _, status in rungs.table()}
+    assert list(table) == [
+        "L0",
+        "L1",
+        "L2",
+        "L3-com10mm",
+        "L3-com20mm",
+        "L3-com40mm",
+        "L3-finger",
+        "L3-jaws",
+    ]
+    for name in ("L0", "L1", "L3-jaws"):
+        assert table[name] == "available"
+    for name in ("L2", "L3-finger"):  # available once the physics side is merged
+        assert table[name] == "available" or table[name].startswith("not available on this")
+    if table["L2"] == "available":
+        assert rungs.rung("L2").gripper().scene == "patch"
+    else:
+        with pytest.raises(rungs.RungUnavailable, match="rung L2: not available on this build"):
+            rungs.rung("L2").gripper()
+    with pytest.raises(Exception, match="rung: expected one of L0, L1"):
+        rungs.rung("L9")
