@@ -68,9 +68,10 @@ def register(sub) -> None:
         "--contact",
         choices=list(CONTACT_SOLVERS),
         default="noslip",
-        help="MuJoCo's contact solver: noslip (Coulomb friction) or coupled "
-        "(MuJoCo's standard friction, chatters more with heavier fingers) "
-        "(%(default)s)",
+        help="MuJoCo's contact solver: noslip (Coulomb friction), coupled "
+        "(MuJoCo's standard friction, chatters more with heavier fingers) or soft "
+        "(MuJoCo's soft contact, pads of 1e5 N/m: needs --timestep 2.5e-4; "
+        "docs/ladder.md) (%(default)s)",
     )
     add_scene_option(p)
     p.add_argument(

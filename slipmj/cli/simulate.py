@@ -52,7 +52,8 @@ def register(sub) -> None:
         choices=list(CONTACT_SOLVERS),
         default=None,
         help="MuJoCo only: contact solver, noslip (Coulomb friction, the "
-        "default) or coupled (MuJoCo's standard friction)",
+        "default), coupled (MuJoCo's standard friction) or soft (MuJoCo's soft "
+        "contact, pads of 1e5 N/m: needs --dt 2.5e-4; docs/ladder.md)",
     )
     add_scene_option(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
