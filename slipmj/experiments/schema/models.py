@@ -7,6 +7,7 @@ concern; :mod:`.messages` turns the rest of pydantic's errors into slipmj's word
 
 from __future__ import annotations
 
+import functools
 import re
 import unicodedata
 from enum import Enum
@@ -618,7 +619,10 @@ def _rung_list(value, key: str) -> tuple:
     return tuple(value)
 
 
+@functools.lru_cache(maxsize=64)
 def _rung_settings(name):
+    """The rung's GripperSettings (cached: cases() is called often, and the check that
+    the rung's scene exists reads its description)."""
     from slipmj.ladder import rungs
 
     return rungs.BY_NAME[name].gripper()
