@@ -8,6 +8,7 @@ included. The layers, bottom to top (README, "Layout")::
     core                  NumPy: plant, controllers, noise, results, Pareto, feasible
     onedim                the exact 1-D model
     gripper, figures      MuJoCo / matplotlib, on core (gripper may use onedim)
+    ladder                the realism ladder's rungs, claims, bench (on gripper, core)
     simulation            the one entry point to both models
     search                multi-objective search of gains, evaluated through simulation
     experiments           schema, store, runner
@@ -35,6 +36,7 @@ LAYERS = {
     "slipmj.onedim": 2,
     "slipmj.gripper": 3,
     "slipmj.figures": 3,
+    "slipmj.ladder": 3,
     "slipmj.simulation": 4,
     "slipmj.search": 4,
     "slipmj.experiments": 5,

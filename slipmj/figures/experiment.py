@@ -547,7 +547,7 @@ def build_feasible(exp, groups: Sequence[Group]):
 def build_ladder(exp, groups: Sequence[Group]):
     from slipmj.figures.ladder import build_ladder as build
 
-    return build(exp, groups)
+    return build(exp, groups, deviations(exp, sweep=True))
 
 
 BUILD = {

@@ -23,9 +23,8 @@ def rung_caption(labels: Sequence[str]) -> str:
     return "Rungs: " + "; ".join(parts) + "." if parts else ""
 
 
-def build_ladder(exp, groups: Sequence[Group]):
-    from slipmj.figures.experiment import deviations
-
+def build_ladder(exp, groups: Sequence[Group], note: str = ""):
+    """The figure; ``note``: the caption's closing text (what the model departs from)."""
     controllers = list(exp.controllers)
     fig, axes = new_figure(
         1, len(controllers), figsize=(7.5 * len(controllers), 6.2), squeeze=False, sharey=True
@@ -63,6 +62,6 @@ def build_ladder(exp, groups: Sequence[Group]):
         f"{', '.join(f'{v:g}' for v in exp.kp.values)} N s/m; K_I "
         f"{', '.join(f'{v:g}' for v in exp.ki.values)} N/m), {exp.duration:g} s runs. "
         "The claims table (claims.md in the run folder) checks the paper's Figs. 3, 4, 7, 8 "
-        "and 15 on each rung. " + deviations(exp, sweep=True),
+        "and 15 on each rung. " + note,
     )
     return fig

@@ -36,11 +36,14 @@ Units: N/m, N s/m, kg, s.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
-import mujoco
 import numpy as np
 
 from slipmj.errors import ModelError
+
+if TYPE_CHECKING:  # importing slipmj must not import MuJoCo (settings.py imports this)
+    import mujoco
 
 #: The pads' constant impedance d (-): MuJoCo's regularisation adds d / (1 - d) = 5.3 % to
 #: the contact's effective mass (module doc).

@@ -8,12 +8,13 @@ import numpy as np
 import pytest
 import yaml
 
+from slipmj.analysis import ladder_report as report
 from slipmj.cli import main
 from slipmj.experiments import chunks
 from slipmj.experiments.schema import ConfigError, from_mapping, load
 from slipmj.experiments.tables import read_table
 from slipmj.gripper.simulate import simulate
-from slipmj.ladder import claims, report, rungs
+from slipmj.ladder import claims, rungs
 from slipmj.ladder.run_tables import CLAIMS_CSV, CLAIMS_MD
 
 FILES = Path(__file__).resolve().parents[2] / "experiments" / "ladder"

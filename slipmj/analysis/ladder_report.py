@@ -1,5 +1,5 @@
 """Prints the claims table of a finished ladder run, recomputed from its results.csv:
-``python3 -m slipmj.ladder.report RUN_FOLDER [--csv]`` (the run itself writes claims.md and
+``python3 -m slipmj.analysis.ladder_report RUN_FOLDER [--csv]`` (the run itself writes claims.md and
 claims.csv, :mod:`slipmj.ladder.run_tables`). Bad input: one line, exit 2."""
 
 from __future__ import annotations
@@ -38,14 +38,16 @@ def claims_of_folder(path) -> list:
 def main(argv=None) -> int:
     from slipmj.ladder import claims
 
-    parser = argparse.ArgumentParser(prog="python3 -m slipmj.ladder.report", description=__doc__)
+    parser = argparse.ArgumentParser(
+        prog="python3 -m slipmj.analysis.ladder_report", description=__doc__
+    )
     parser.add_argument("run", help="a finished ladder run's folder")
     parser.add_argument("--csv", action="store_true", help="CSV instead of Markdown")
     args = parser.parse_args(argv)
     try:
         rows = claims_of_folder(args.run)
     except (SlipmjError, OSError) as err:
-        print(f"python3 -m slipmj.ladder.report: error: {err}", file=sys.stderr)
+        print(f"python3 -m slipmj.analysis.ladder_report: error: {err}", file=sys.stderr)
         return 2
     print(claims.to_csv(rows) if args.csv else claims.to_markdown(rows), end="")
     return 0
