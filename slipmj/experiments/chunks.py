@@ -57,16 +57,6 @@ def _records(exp: Experiment) -> bool:
     return exp.kind is ExperimentKind.TIME_RESPONSE
 
 
-#: GripperSettings fields of the realism ladder and their defaults (chunk keys carry them
-#: only when they differ).
-LADDER_DEFAULTS = {
-    "slip_sensor": "state",
-    "control_period": None,
-    "com_offset": 0.0,
-    "finger_stiffness": None,
-}
-
-
 def plan(exp: Experiment) -> list[Chunk]:
     """The chunks of ``exp`` in the order they are computed."""
     kp, ki = exp.gains()
@@ -74,24 +64,7 @@ def plan(exp: Experiment) -> list[Chunk]:
     # A user's controller is identified by its name, params and source (an edit recomputes).
     identity = {c: c.name if c.builtin else c.fingerprint() for c in exp.controllers}
     # A MuJoCo result belongs to its model files and its step (the scene's when dt is None).
-    model = None
-    if exp.backend is Backend.MUJOCO:
-        gripper = exp.gripper_settings()
-        scene = gripper.scene if gripper is not None and exp.scene is not None else None
-        named = () if scene is None else (scene,)  # the bar: the calls as they always were
-        model = {
-            "files": simulation.mujoco_model_digest(*named),
-            "timestep": exp.dt
-            or (gripper and gripper.timestep)
-            or simulation.mujoco_timestep(*named),
-        }
-        if gripper is not None:  # a file that names none keeps its old keys
-            chosen = {"finger_mass": gripper.finger_mass, "contact": gripper.contact}
-            # the ladder's settings enter the key only when set, so older keys stay valid
-            for name, default in LADDER_DEFAULTS.items():
-                if getattr(gripper, name) != default:
-                    chosen[name] = getattr(gripper, name)
-            model["gripper"] = chosen
+    model = _model_key(exp, exp.gripper_settings(), exp.scene is not None)
     for case in exp.cases():
         for controller in exp.controllers:
             for start in range(0, kp.size, exp.chunk_size):
@@ -104,7 +77,7 @@ def plan(exp: Experiment) -> list[Chunk]:
                     "duration": exp.duration,
                     "method": exp.method.value if exp.backend is Backend.ONE_D else None,
                     "dt": exp.dt,
-                    "model": model,
+                    "model": model if case.settings is None else _model_key(exp, case.settings),
                     "record": _records(exp),
                     "kp": kp[start:stop].tolist(),
                     "ki": ki[start:stop].tolist(),
@@ -112,6 +85,38 @@ def plan(exp: Experiment) -> list[Chunk]:
                 key = hashlib.sha256(json.dumps(ident, sort_keys=True).encode()).hexdigest()[:20]
                 chunks.append(Chunk(case, controller, start, stop, key))
     return chunks
+
+
+def _model_key(exp: Experiment, gripper, named: bool = True) -> dict | None:
+    """What of the MuJoCo model a chunk's key hashes: the model files, the step and the
+    gripper's settings (:func:`gripper_key`); None for the 1-D backend. ``named``: the
+    settings' scene is hashed by name (False: the bar's files, as the keys always were)."""
+    if exp.backend is not Backend.MUJOCO:
+        return None
+    scene = gripper.scene if gripper is not None and named else None
+    given = () if scene is None else (scene,)  # the bar: the calls as they always were
+    model: dict = {
+        "files": simulation.mujoco_model_digest(*given),
+        "timestep": exp.dt or (gripper and gripper.timestep) or simulation.mujoco_timestep(*given),
+    }
+    if gripper is not None:  # a file that names none keeps its old keys
+        model["gripper"] = gripper_key(gripper)
+    return model
+
+
+def gripper_key(gripper) -> dict:
+    """What of a run's GripperSettings its chunk keys hash: the finger mass and contact
+    (as they always did) and every other field that is not at its default (so files that
+    set none keep their old keys); the scene and the step are in the model's files/step."""
+    out = {"finger_mass": gripper.finger_mass, "contact": gripper.contact}
+    default = type(gripper)()
+    for f in dataclasses.fields(gripper):
+        if f.name in out or f.name in ("scene", "timestep"):
+            continue
+        value = getattr(gripper, f.name)
+        if value != getattr(default, f.name):
+            out[f.name] = value
+    return out
 
 
 def estimate_run(exp: Experiment) -> Estimate:
@@ -214,7 +219,7 @@ def compute(exp: Experiment, chunk: Chunk, progress=None, nthread: int | None = 
         progress=progress,
         force=True,  # the whole run was checked by estimate_run
         nthread=nthread,
-        gripper=exp.gripper_settings(),
+        gripper=chunk.case.settings if chunk.case.settings is not None else exp.gripper_settings(),
     )
     return result.to_arrays()
 

@@ -34,7 +34,7 @@ import mujoco
 import numpy as np
 
 from slipmj.errors import InputError, ModelError
-from slipmj.gripper import compliance
+from slipmj.gripper import compliance, soft_contact
 from slipmj.gripper import scene as sc
 from slipmj.gripper.scene import Scene
 from slipmj.gripper.settings import GripperSettings
@@ -94,7 +94,9 @@ def load_model(
     if path is not None:
         spec = load_spec(path)
         apply_settings(spec, settings)
-        return _compile(spec, path)
+        model = _compile(spec, path)
+        _apply_pads(model, settings, None)
+        return model
     described = sc.resolve(scene if scene is not None else settings.scene)
     spec = described.spec()
     apply_settings(spec, settings, described)
@@ -114,6 +116,7 @@ def load_model(
         shift = compliance.offset_direction(index.direction, index.pad_normals[0])
         model.body_ipos[index.object_body] += settings.com_offset * shift
         mujoco.mj_setConst(model, mujoco.MjData(model))
+    _apply_pads(model, settings, described)
     return model
 
 
@@ -130,6 +133,23 @@ def _check_ladder_settings(settings: GripperSettings, index: sc.SceneIndex) -> N
             f"com_offset: scene {name!r} holds its object on a slide joint, which cannot "
             "turn: expected 0 (or a free-object scene: patch, jaws)"
         )
+
+
+def _apply_pads(model: mujoco.MjModel, settings: GripperSettings, scene: Scene | None) -> None:
+    """With ``contact="soft"``, the pads' stated stiffness and damping as solref/solimp
+    (:mod:`slipmj.gripper.soft_contact`; it needs the compiled inverse weights)."""
+    if not settings.soft:
+        return
+    names = PAD_PAIRS if scene is None else [n for p in scene.description.pads for n in p.pairs]
+    pairs = [i for n in names if (i := mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_PAIR, n)) >= 0]
+    geoms = []
+    if scene is not None and scene.description.contacts == "geoms":
+        body = _id(model, mujoco.mjtObj.mjOBJ_BODY, scene.description.object.body)
+        geoms = [
+            (_id(model, mujoco.mjtObj.mjOBJ_GEOM, p.geom), body) for p in scene.description.pads
+        ]
+    stiffness, damping = settings.pad()
+    soft_contact.apply(model, stiffness, damping, settings.finger_mass, pairs, geoms)
 
 
 def _compile(spec: mujoco.MjSpec, where) -> mujoco.MjModel:
