@@ -434,8 +434,9 @@ class ClosedLoop:
                 self.points_sum / np.maximum(self.sliding_steps, 1),
                 np.nan,
             ),
-            "sensor_delay": self.sensor_delay,
-            "control_period": self.control_dt,
+            # per simulation (not scalars), so results.csv carries them for the claims table
+            "sensor_delay": np.full(n, self.sensor_delay),
+            "control_period": np.full(n, self.control_dt),
         }
         series = {}
         if self.series is not None:
