@@ -168,22 +168,17 @@ def bench_search(*, budget: int = SEARCH_BUDGET, seeds=SEARCH_SEEDS, samplers=No
     """The search's quality against the full paper grid in the 1-D model (closed form):
     epsilon indicator, hypervolume ratio and front distance (:mod:`slipmj.core.front_quality`)
     for PI and MPI, per sampler and seed, at ``budget`` evaluations, with the sampler's own
-    time (the closed form's share is negligible). ``samplers``: default TPE (kept), the
-    uniform random sample of the same budget (the baseline) and Optuna's NSGA-II, plus
-    pymoo's NSGA-II where pymoo is installed (the library comparison)."""
+    time (the closed form's share is negligible). ``samplers``: default the kept one
+    (TPE with gap filling) and the uniform random sample of the same budget (the
+    baseline); ``tpe``, ``nsga2`` and ``pymoo-nsga2`` (where pymoo is installed) are the
+    comparison docs/search.md reports."""
     from slipmj.core import front_quality
     from slipmj.search import SearchSettings, search
     from slipmj.search.evaluate import simulator
-    from slipmj.search.samplers import Bounds
+    from slipmj.search.samplers import KEPT, Bounds
 
     if samplers is None:
-        samplers = ["tpe", "random", "nsga2"]
-        try:
-            import pymoo  # noqa: F401
-        except ImportError:
-            pass
-        else:
-            samplers.append("pymoo-nsga2")
+        samplers = [KEPT, "random"]
     kp, ki = paper_grid()
     bounds = Bounds(float(kp.min()), float(kp.max()), float(ki.min()), float(ki.max()))
     figures: dict = {"search_budget": budget, "search_grid_pairs": int(kp.size)}
@@ -204,7 +199,12 @@ def bench_search(*, budget: int = SEARCH_BUDGET, seeds=SEARCH_SEEDS, samplers=No
 
 
 def run(
-    *, only: str | None = None, quick: bool = False, nsim: int = 1000, seeds=SEARCH_SEEDS
+    *,
+    only: str | None = None,
+    quick: bool = False,
+    nsim: int = 1000,
+    seeds=SEARCH_SEEDS,
+    samplers=None,
 ) -> dict:
     """Every figure: the 1-D solvers (``only="1d"``), the uncertainty sets (``"robust"``:
     the closed-form set and its tables, :mod:`slipmj.analysis.robust_bench`, and the
@@ -212,7 +212,8 @@ def run(
     not in the default set: it takes a minute), or all but the search."""
     figures = {}
     if only == "search":
-        return bench_search(budget=300 if quick else SEARCH_BUDGET, seeds=seeds)
+        budget = 300 if quick else SEARCH_BUDGET
+        return bench_search(budget=budget, seeds=seeds, samplers=samplers)
     if only in (None, "robust"):
         from slipmj.analysis import robust_bench
 

@@ -28,6 +28,14 @@ def register(sub) -> None:
         "--seeds", type=positive_int, default=1, help="--only search: seeds 0 to N-1 (%(default)s)"
     )
     p.add_argument(
+        "--samplers",
+        type=_sampler_list,
+        default=None,
+        metavar="LIST",
+        help="--only search: comma-separated samplers (default: the kept one, tpe-fill, and "
+        "the random sample of its budget; also tpe, nsga2, pymoo-nsga2)",
+    )
+    p.add_argument(
         "--quick",
         action="store_true",
         help="integrator on a strided grid instead of the full paper grid, "
@@ -39,6 +47,20 @@ def register(sub) -> None:
     )
     add_force_option(p)
     p.set_defaults(func=run)
+
+
+def _sampler_list(text: str) -> list[str]:
+    import argparse
+
+    from slipmj.search.samplers import SAMPLERS
+
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    bad = [n for n in names if n not in SAMPLERS]
+    if bad or not names:
+        raise argparse.ArgumentTypeError(
+            f"expected names among {', '.join(SAMPLERS)}, got {text!r}"
+        )
+    return names
 
 
 def run(args) -> int:
@@ -54,7 +76,11 @@ def run(args) -> int:
             budget.Estimate(f"a benchmark of {one.what}", 3 * one.seconds, memory), force=args.force
         )
     figures = bench.run(
-        only=args.only, quick=args.quick, nsim=args.nsim, seeds=tuple(range(args.seeds))
+        only=args.only,
+        quick=args.quick,
+        nsim=args.nsim,
+        seeds=tuple(range(args.seeds)),
+        samplers=args.samplers,
     )
     if args.json:
         print(json.dumps(figures))

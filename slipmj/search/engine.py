@@ -22,7 +22,7 @@ import numpy as np
 
 from slipmj.errors import InputError
 from slipmj.search import state as stored
-from slipmj.search.samplers import SAMPLERS, Bounds, make_sampler
+from slipmj.search.samplers import KEPT, SAMPLERS, Bounds, make_sampler
 
 #: Gain pairs asked at once: one batched simulation each (one MuJoCo batch), and the
 #: measured sweet spot of TPE with the constant liar (FACTS: 50 at a time).
@@ -41,7 +41,7 @@ class SearchSettings:
     budget: int  # evaluations (simulations) in all
     seed: int = 0
     batch_size: int = DEFAULT_BATCH_SIZE
-    sampler: str = "tpe"  # a key of slipmj.search.samplers.SAMPLERS
+    sampler: str = KEPT  # a key of slipmj.search.samplers.SAMPLERS
 
     def __post_init__(self):
         if not (isinstance(self.budget, int) and self.budget >= 1):

@@ -5,10 +5,13 @@ objectives (:meth:`Sampler.tell`), batch after batch. Given its seed and the sam
 objectives told in the same order, it proposes the same gains bit for bit: that is what
 lets :mod:`slipmj.search.engine` rebuild it on resume by replaying the stored batches.
 
+- ``tpe-fill`` (:data:`KEPT`): ``tpe``, with every 4th batch after the 8th filling the
+  largest gaps of the front found so far (:mod:`slipmj.search.fill`). On the paper's
+  problem it reaches epsilon <= 1.01 at 900 evaluations for PI and MPI, where ``tpe``
+  does for PI only and NSGA-II for neither (docs/search.md, ``slipmj bench --only
+  search``).
 - ``tpe``: Optuna's multivariate TPE, a batch asked at once with the constant liar (the
-  pairs still running count as bad, so a batch spreads out). The one slipmj keeps: on
-  the paper's problem it reaches epsilon ~1.01 at 900 evaluations, where NSGA-II does
-  not (docs/search.md, ``slipmj bench --only search``).
+  pairs still running count as bad, so a batch spreads out).
 - ``random``: uniform in the bounds (numpy), the baseline every search must beat.
 - ``nsga2``: Optuna's NSGA-II, one generation per batch.
 - ``pymoo-nsga2``: pymoo's NSGA-II (measured against TPE; pymoo is not a dependency).
@@ -129,6 +132,74 @@ class OptunaSampler:
         self._asked = []
 
 
+class FrontFillSampler:
+    """Multivariate TPE (:class:`OptunaSampler`), with every ``every``-th batch from batch
+    ``warmup`` on asked of :func:`slipmj.search.fill.propose` instead: gain pairs in the
+    largest gaps of the front found so far (in the worst-case epsilon between
+    neighbours) and around its two ends. TPE is told those pairs too (enqueued as its
+    own trials), so both learn from every evaluation.
+
+    Why: TPE models where good pairs are, not where the found front is thin; at 900
+    evaluations its MPI front kept gaps of 1-2 % (epsilon 1.010-1.012 at seeds 0 and 2)
+    that TPE fills only by 1,300. The schedule counts batches, not the budget, so a
+    larger budget still asks a smaller one's batches first (the state is reused).
+    """
+
+    def __init__(self, bounds: Bounds, seed: int, batch_size: int, warmup: int, every: int):
+        import optuna
+
+        self._tpe = OptunaSampler(bounds, seed, "tpe", batch_size)
+        self._bounds = bounds
+        # Its own stream, apart from TPE's: the fill's draws never shift TPE's.
+        self._rng = np.random.default_rng([seed, 1])
+        self._warmup, self._every = warmup, every
+        self._batch = 0  # batches asked so far
+        self._told: list[np.ndarray] = []  # rows kp, ki, mnf, tsd of every pair told
+        self._asked: tuple[np.ndarray, np.ndarray] | None = None
+        self._optuna = optuna
+
+    def fills(self, batch: int) -> bool:
+        """True if batch number ``batch`` (from 0) is asked of the gap filling."""
+        return batch >= self._warmup and (batch - self._warmup) % self._every == 0
+
+    def ask(self, n: int) -> tuple[np.ndarray, np.ndarray]:
+        if not (self.fills(self._batch) and self._told):
+            kp, ki = self._tpe.ask(n)
+        else:
+            from slipmj.search import fill
+
+            told = np.vstack(self._told)
+            kp, ki = fill.propose(
+                told[:, 0], told[:, 1], told[:, 2], told[:, 3], n, self._bounds, self._rng
+            )
+            tpe = self._tpe
+            with warnings.catch_warnings():  # enqueue_trial is flagged experimental
+                warnings.simplefilter("ignore", self._optuna.exceptions.ExperimentalWarning)
+                for p, i in zip(kp, ki):
+                    tpe._study.enqueue_trial({"kp": float(p), "ki": float(i)})
+                tpe._asked = [tpe._study.ask(tpe._space) for _ in range(n)]
+            # What Optuna stored is what is evaluated (a float round trip, checked).
+            got = np.array([[t.params["kp"], t.params["ki"]] for t in tpe._asked])
+            kp, ki = got[:, 0], got[:, 1]
+        self._batch += 1
+        self._asked = (kp, ki)
+        return kp, ki
+
+    def tell(self, mnf, tsd) -> None:
+        assert self._asked is not None, "tell before ask"
+        kp, ki = self._asked
+        self._told.append(np.column_stack([kp, ki, mnf, tsd]).astype(float))
+        self._tpe.tell(mnf, tsd)
+        self._asked = None
+
+
+#: The kept sampler's gap-filling schedule: TPE alone for its first 8 batches (400
+#: evaluations at 50 a batch, a front to fill), then every 4th batch fills gaps (3 of
+#: the 18 batches of 900 evaluations). Measured on MPI (docs/search.md).
+FILL_WARMUP_BATCHES = 8
+FILL_EVERY_BATCHES = 4
+
+
 class PymooNSGA2:
     """pymoo's NSGA-II through its ask-and-tell interface, one generation per batch
     (the batch size is its population). For the library comparison only."""
@@ -170,8 +241,14 @@ class PymooNSGA2:
         self._algorithm.tell(infills=self._pop)
 
 
+#: The sampler slipmj keeps (a search's default; ``sweep.method: search`` runs it).
+KEPT = "tpe-fill"
+
 #: Every sampler by name: ``make(bounds, seed, batch_size)``.
 SAMPLERS: dict[str, Callable[[Bounds, int, int], Sampler]] = {
+    "tpe-fill": lambda b, seed, batch: FrontFillSampler(
+        b, seed, batch, FILL_WARMUP_BATCHES, FILL_EVERY_BATCHES
+    ),
     "tpe": lambda b, seed, batch: OptunaSampler(b, seed, "tpe", batch),
     "random": lambda b, seed, batch: RandomSampler(b, seed),
     "nsga2": lambda b, seed, batch: OptunaSampler(b, seed, "nsga2", batch),

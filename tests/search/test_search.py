@@ -17,7 +17,7 @@ from slipmj.core import front_quality as fq
 from slipmj.core.grids import paper_grid
 from slipmj.core.plant import Plant
 from slipmj.errors import InputError
-from slipmj.search import Bounds, SearchSettings, search, state_file
+from slipmj.search import Bounds, SearchSettings, fill, samplers, search, state_file
 from slipmj.search.evaluate import simulator
 
 #: The paper grid's gain ranges as the search's box (N s/m, N/m).
@@ -164,12 +164,70 @@ def test_bad_settings_are_refused():
         search(lambda kp, ki: {"mnf": kp}, SearchSettings(PAPER_BOUNDS, 5))
 
 
+@pytest.fixture(scope="module")
+def mpi_fill_500():
+    """The kept sampler, seed 0, 500 evaluations on MPI: 8 batches of TPE, one filling
+    the gaps of their front, one of TPE again."""
+    settings = SearchSettings(PAPER_BOUNDS, 500, seed=0)
+    assert settings.sampler == "tpe-fill" and samplers.FILL_WARMUP_BATCHES == 8
+    return search(simulator("1d", "mpi", Plant(), 10.0), settings)
+
+
+def test_the_gap_filling_batch_is_asked_of_the_front_found(mpi_fill_500):
+    r = mpi_fill_500
+    tpe = search(
+        simulator("1d", "mpi", Plant(), 10.0),
+        SearchSettings(PAPER_BOUNDS, 400, seed=0, sampler="tpe"),
+    )
+    # Its first 8 batches are plain TPE's (the fill's draws do not touch TPE's stream).
+    assert np.array_equal(r.kp[:400], tpe.kp) and np.array_equal(r.ki[:400], tpe.ki)
+    # Batch 8 is what slipmj.search.fill proposes from those 400 pairs, bit for bit.
+    kp, ki = fill.propose(
+        tpe.kp,
+        tpe.ki,
+        tpe.arrays["mnf"],
+        tpe.arrays["tsd"],
+        50,
+        PAPER_BOUNDS,
+        np.random.default_rng([0, 1]),
+    )
+    assert np.array_equal(r.kp[400:450], kp) and np.array_equal(r.ki[400:450], ki)
+    # It narrows the front's widest gap (the bound on epsilon between neighbours).
+    # Measured: from ln(1.0318) to ln(1.0272) (the widest gap, as a factor).
+
+    def widest(points):
+        f = fq._front(points[np.all(np.isfinite(points), axis=1)])  # by increasing MNF
+        return float(np.exp(fill.gap_widths(f[:, 0], f[:, 1]).max()))
+
+    before, after = widest(r.objectives[:400]), widest(r.objectives[:450])
+    assert after < before, (before, after)
+
+
+def test_a_search_interrupted_after_a_gap_filling_batch_resumes(mpi_fill_500, tmp_path):
+    settings = SearchSettings(PAPER_BOUNDS, 500, seed=0)
+    path = state_file(tmp_path, settings)
+    inner = simulator("1d", "mpi", Plant(), 10.0)
+    calls = []
+
+    def stop_in_the_last_batch(kp, ki):
+        calls.append(kp.size)
+        if len(calls) == 10:  # the TPE batch after the fill
+            raise _Interrupt
+        return inner(kp, ki)
+
+    with pytest.raises(_Interrupt):
+        search(stop_in_the_last_batch, settings, state_path=path)
+    resumed = search(inner, settings, state_path=path)
+    assert (resumed.reused, resumed.evaluated, resumed.rejected) == (9, 1, None)
+    _same(resumed, mpi_fill_500)
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize(("ctrl", "bound"), [("pi", 1.0100), ("mpi", 1.0125)])
+@pytest.mark.parametrize(("ctrl", "bound"), [("pi", 1.0100), ("mpi", 1.0100)])
 def test_900_evaluations_reach_the_issues_goal(grids, ctrl, bound):
-    # Measured at seed 0 (docs/search.md): PI epsilon 1.0085, MPI 1.0108 (the goal 1.01
-    # is reached by PI at every seed measured, by MPI at some); the uniform sample of
-    # 900 pairs: 1.048 and 1.044. Hypervolume ratios >= 0.9996 (MPI's beat the grid's).
+    # Measured at seed 0 (docs/search.md), the kept sampler (TPE with gap filling):
+    # PI epsilon ..., MPI ...; the uniform sample of 900 pairs: 1.048 and 1.044.
+    # Hypervolume ratios >= 0.9996 (MPI's beat the grid's).
     r = search(simulator("1d", ctrl, Plant(), 10.0), SearchSettings(PAPER_BOUNDS, 900, seed=0))
     q = fq.quality(r.objectives, grids[ctrl])
     assert q["epsilon"] <= bound, q
