@@ -53,6 +53,10 @@ class SerialPool:
     def close(self) -> None:
         pass
 
+    def workers(self) -> int:
+        """Tasks it runs at once: one."""
+        return 1
+
     def describe(self) -> str:
         return "this process"
 
@@ -131,6 +135,10 @@ class DaskPool:
             client.close()
         if self._cluster is not None:
             self._cluster.close()
+
+    def workers(self) -> int:
+        """Tasks it runs at once: its workers now (at least 1; a cluster may grow)."""
+        return max(1, len(self.client.scheduler_info().get("workers", {})))
 
     def describe(self) -> str:
         n = len(self.client.scheduler_info().get("workers", {}))

@@ -114,11 +114,11 @@ def run_experiment(
     folder.check_writable()
     budget.check(estimate(exp), force=force, disk_free=folder.free_bytes())
     with folder.lock(wait=wait):
-        if exp.sweep.method is SweepMethod.SEARCH:  # no grid; its batches run here
+        if exp.sweep.method is SweepMethod.SEARCH:  # no grid: batches, parts on the pool
             from slipmj.experiments import search_run
 
             return RunOutcome(
-                folder.path, *search_run.run_locked(exp, folder, t0, progress, figures)
+                folder.path, *search_run.run_locked(exp, folder, t0, progress, figures, pool)
             )
         return _run_locked(
             exp, folder, t0, progress, on_chunk, figures, gl_error, pool or SerialPool()

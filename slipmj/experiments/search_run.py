@@ -1,6 +1,6 @@
 """A sweep with ``sweep.method: search``: the grid's box searched, not every grid pair run.
 
-For each (case, controller) the search (:mod:`slipmj.search`, TPE by default) spends
+For each (case, controller) the search (:mod:`slipmj.search`, TPE with gap filling) spends
 ``sweep.budget`` simulations in batches through :func:`slipmj.simulate`, and, with
 ``sweep.baseline: random``, a uniform random sample of the same budget is run beside
 it in the same box (the baseline a search must beat). Each one's state is stored in
@@ -34,12 +34,13 @@ from slipmj.core.pareto import pareto_front
 from slipmj.core.results import RunResult
 from slipmj.errors import ConfigError
 from slipmj.experiments import products, tables
+from slipmj.experiments.pool import SerialPool
 from slipmj.experiments.schema import Experiment
 from slipmj.experiments.schema.models import Baseline
 from slipmj.experiments.store import CONFIG, PARETO, RESULTS, RUN_INFO, RunFolder
 from slipmj.search import SearchSettings, search, state_file
 from slipmj.search.evaluate import simulator
-from slipmj.search.samplers import Bounds
+from slipmj.search.samplers import KEPT, Bounds
 
 #: The random sample's pairs (results.csv's columns): the baseline beside the search.
 BASELINE = "baseline.csv"
@@ -58,7 +59,7 @@ def bounds_of(exp: Experiment) -> Bounds:
 
 
 def samplers_of(exp: Experiment) -> list[str]:
-    return ["tpe"] + (["random"] if exp.sweep.baseline is Baseline.RANDOM else [])
+    return [KEPT] + (["random"] if exp.sweep.baseline is Baseline.RANDOM else [])
 
 
 def estimate(exp: Experiment) -> Estimate:
@@ -136,11 +137,38 @@ def _identity(exp: Experiment, case, ctrl) -> dict:
     }
 
 
-def _evaluate(exp: Experiment, case, ctrl):
+def _evaluate(exp: Experiment, case, ctrl, nthread: int | None = None):
     options = (
-        {"method": exp.method, "dt": exp.dt} if exp.backend is Backend.ONE_D else {"dt": exp.dt}
+        {"method": exp.method, "dt": exp.dt}
+        if exp.backend is Backend.ONE_D
+        else {"dt": exp.dt, "nthread": nthread}
     )
     return simulator(exp.backend, ctrl, case.plant, exp.duration, **options)
+
+
+def evaluate_part(exp: Experiment, case, ctrl, kp, ki, nthread: int | None) -> dict:
+    """One part of a batch, on a pool's worker: :func:`_evaluate` of these pairs."""
+    return _evaluate(exp, case, ctrl, nthread)(kp, ki)
+
+
+def _pooled(exp: Experiment, case, ctrl, pool):
+    """The search's ``evaluate`` on ``pool``: each batch split into one part per worker,
+    the parts computed at once and joined in order. Every simulation's result depends on
+    its own gain pair only (tests/experiments/test_search_run.py checks it for the
+    1-D methods, ..._mujoco for MuJoCo), so the split changes no bit, and the search,
+    which asks each batch from all before it, stays the same whatever the pool."""
+    if isinstance(pool, SerialPool):
+        return _evaluate(exp, case, ctrl)
+
+    def evaluate(kp, ki) -> dict:
+        parts = np.array_split(np.arange(kp.size), max(1, min(pool.workers(), kp.size)))
+        tasks = [(exp, case, ctrl, kp[i], ki[i], pool.nthread) for i in parts]
+        out: list = [None] * len(tasks)
+        for j, part in pool.run(evaluate_part, tasks):
+            out[j] = part
+        return {k: np.concatenate([o[k] for o in out]) for k in out[0]}
+
+    return evaluate
 
 
 # -- the reference front ------------------------------------------------------------
@@ -252,7 +280,7 @@ def _group_info(case, ctrl, found: dict, reference, source: str) -> dict:
 def _as_group(exp: Experiment, case, ctrl, r) -> Group:
     a = r.arrays
     extras = {k[len("extra_") :]: v for k, v in a.items() if k.startswith("extra_")}
-    extras["batch"] = r.batch
+    extras["batch"] = r.batch.astype(np.int64)  # a whole number in results.csv
     method = (
         exp.backend.value
         if exp.backend is Backend.MUJOCO
@@ -275,12 +303,15 @@ def _as_group(exp: Experiment, case, ctrl, r) -> Group:
 
 
 def run_locked(
-    exp: Experiment, folder: RunFolder, t0: float, progress, figures: bool
+    exp: Experiment, folder: RunFolder, t0: float, progress, figures: bool, pool=None
 ) -> tuple[list[Group], int, int, float, list[Path]]:
     """Runs (or resumes) every search of ``exp`` in ``folder`` (locked by the caller) and
-    writes its tables, figures, run.json and manifest. Returns the search's groups, the
-    batches computed and reused, the seconds since ``t0`` and the figures drawn (the
-    runner's RunOutcome)."""
+    writes its tables, figures, run.json and manifest. ``pool``
+    (:mod:`slipmj.experiments.pool`, None: this process) computes each batch's parts;
+    the files do not depend on it. Returns the search's groups, the batches computed
+    and reused, the seconds since ``t0`` and the figures drawn (the runner's
+    RunOutcome)."""
+    pool = pool or SerialPool()
 
     references, ref_source = _references(exp)
     bounds = bounds_of(exp)
@@ -303,7 +334,7 @@ def run_locked(
                         progress(start + n, total)
 
                 r = search(
-                    _evaluate(exp, case, ctrl),
+                    _pooled(exp, case, ctrl, pool),
                     settings,
                     identity=identity,
                     state_path=state_file(state_dir, settings, identity),
@@ -313,7 +344,7 @@ def run_locked(
                 done += r.n
                 reused += r.reused
                 computed += r.evaluated
-            groups.append(_as_group(exp, case, ctrl, found["tpe"]))
+            groups.append(_as_group(exp, case, ctrl, found[KEPT]))
             if "random" in found:
                 baseline.append(_as_group(exp, case, ctrl, found["random"]))
             infos.append(

@@ -51,6 +51,8 @@ _INT_COLUMNS = {
     "worst_member_mnf",
     "worst_member_tsd",
     "robust_pareto",
+    # searches (slipmj.experiments.search_run): the batch a pair was asked in
+    "batch",
 }
 #: Columns every reader of a table relies on.
 REQUIRED_COLUMNS = ("case", "label", "controller", "kp", "ki", "mnf", "tsd")

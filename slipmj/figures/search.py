@@ -13,8 +13,9 @@ import numpy as np
 
 from slipmj.core.pareto import pareto_front
 from slipmj.figures.canvas import caption, legend_outside, new_figure, panel_title, save_figure
+from slipmj.search.samplers import KEPT
 
-_NAMES = {"tpe": "search (TPE)", "random": "random sample"}
+_NAMES = {KEPT: "search (TPE + gaps)", "random": "random sample"}
 
 
 def _front_line(ax, points, **kw):
@@ -36,7 +37,7 @@ def build(exp, groups, baseline, infos, references):
         ax.scatter(r.mnf, r.tsd, s=5, color="0.6", label=f"pairs evaluated ({r.n})", zorder=1)
         if ref is not None:
             _front_line(ax, ref, color="k", lw=1.2, label="grid front (reference)", zorder=3)
-        _front_line(ax, found, color="C0", lw=1.5, label=_NAMES["tpe"], zorder=4)
+        _front_line(ax, found, color="C0", lw=1.5, label=_NAMES[KEPT], zorder=4)
         if key in random_of:
             rr = random_of[key].result
             _front_line(
@@ -54,12 +55,12 @@ def build(exp, groups, baseline, infos, references):
         who = g.controller.label + (f", {g.case.label}" if g.case.label else "")
         eps = ", ".join(
             f"{_NAMES.get(k, k)} epsilon {info[k]['epsilon']:.4f}"
-            for k in ("tpe", "random")
+            for k in (KEPT, "random")
             if k in info and "epsilon" in info[k]
         )
         panel_title(ax, None, f"{who}: fronts found ({eps})", fontsize=9)
         legend_outside(ax, where="below", ncols=2, markerscale=3)
-        for k, colour in (("tpe", "C0"), ("random", "C1")):
+        for k, colour in ((KEPT, "C0"), ("random", "C1")):
             curve = np.asarray(info.get(k, {}).get("curve", []), dtype=float)
             if curve.size:
                 ax_hv.plot(

@@ -57,14 +57,21 @@ def test_tables_and_quality_match_an_independent_computation(pi_run):
     (group,) = info["search"]
     assert info["reference"] == "grid (exact 1-D)" and info["budget"] == 100
     for k in ("epsilon", "hypervolume_ratio", "front_distance"):
-        assert group["tpe"][k] == pytest.approx(expected[k], abs=1e-6), k
-    assert group["tpe"]["curve"][-1] == [
+        assert group["tpe-fill"][k] == pytest.approx(expected[k], abs=1e-6), k
+    assert group["tpe-fill"]["curve"][-1] == [
         100,
-        group["tpe"]["hypervolume_ratio"],
-        group["tpe"]["epsilon"],
+        group["tpe-fill"]["hypervolume_ratio"],
+        group["tpe-fill"]["epsilon"],
     ]
     # The random sample of the same budget beside it, in its own table.
     assert len(folder.read_table("baseline.csv")) == 100 and group["random"]["evaluated"] == 100
+    # batch: the batch of 50 each pair was asked in, a whole number in the file and read.
+    for table in ("results.csv", "baseline.csv"):
+        lines = (out / table).read_text().splitlines()
+        at = lines[0].split(",").index("batch")
+        assert [line.split(",")[at] for line in lines[1:]] == ["0"] * 50 + ["1"] * 50, table
+    assert [r["batch"] for r in rows] == [0] * 50 + [1] * 50
+    assert all(type(r["batch"]) is int for r in rows)
     assert {"figures/search.png", "figures/pareto.png"} <= set(info["figures"])
 
 
@@ -116,7 +123,7 @@ def test_a_grid_run_folder_is_a_reference(tmp_path):
     found = _points(RunFolder(tmp_path / "search").read_table("results.csv"), "pi")
     ref = _points(RunFolder(tmp_path / "grid").read_table("results.csv"), "pi")
     assert info["reference"] == f"grid run {(tmp_path / 'grid').as_posix()}"
-    assert info["search"][0]["tpe"]["epsilon"] == pytest.approx(
+    assert info["search"][0]["tpe-fill"]["epsilon"] == pytest.approx(
         front_quality.epsilon(found, ref[pareto_front(ref)]), abs=1e-6
     )
     assert "random" not in info["search"][0]
@@ -154,3 +161,75 @@ def test_the_search_figure_a_reader_can_trust(tmp_path, monkeypatch):
     assert not missing_from_legends(fig), missing_from_legends(fig)
     assert not legend_overlaps(fig), legend_overlaps(fig)
     assert (tmp_path / "figures" / "search.png").stat().st_size > 10_000
+
+
+def test_local_workers_compute_the_batches_to_the_same_bit(tmp_path, monkeypatch):
+    # --workers 2 splits each batch of 50 in two parts on two processes; --workers 1
+    # computes it whole on one; neither may change a bit of what a serial run writes.
+    pytest.importorskip("distributed")
+    from slipmj.cli import main
+    from slipmj.experiments.pool import DaskPool
+
+    parts = []  # the parts of each batch sent to the workers, and their sizes
+    real_run = DaskPool.run
+
+    def counted(pool, fn, tasks):
+        parts.append([t[3].size for t in tasks])
+        return real_run(pool, fn, tasks)
+
+    monkeypatch.setattr(DaskPool, "run", counted)
+
+    small = ["sweep.budget=60", "duration=3"]  # a last batch of 10 too
+    args = sum((["--set", s] for s in [*SEARCH[:1], *small]), [])
+    fig08 = str(EXPERIMENTS / "fig08_mpi_pareto.yaml")
+    for name, extra in (("serial", []), ("one", ["--workers", "1"]), ("two", ["--workers", "2"])):
+        code = main(
+            ["run", fig08, "--out", str(tmp_path / name), "--quiet", "--no-figures", *args, *extra]
+        )
+        assert code == 0, name
+        if extra:  # 2 controllers x 2 samplers x batches of 50 and 10, split per worker
+            expected = [[50], [10]] if extra[1] == "1" else [[25, 25], [5, 5]]
+            assert parts == expected * 4, (name, parts)
+            parts.clear()
+    for table in ("results.csv", "pareto.csv", "baseline.csv"):
+        serial = (tmp_path / "serial" / table).read_bytes()
+        assert (tmp_path / "one" / table).read_bytes() == serial, table
+        assert (tmp_path / "two" / table).read_bytes() == serial, table
+    rows = RunFolder(tmp_path / "two").read_table("results.csv")
+    assert len(rows) == 120 and {r["controller"] for r in rows} == {"mpi", "pi"}
+
+
+@pytest.mark.parametrize(
+    ("backend", "ctrl", "tau", "options"),
+    [
+        ("1d", "pi", 0.0, {}),  # closed form
+        ("1d", "mpi", 0.05, {}),  # piecewise-exact (actuator lag)
+        ("1d", "pi", 0.0, {"method": "integrator", "dt": 1e-3}),
+        ("mujoco", "mpi", 0.0, {}),
+    ],
+)
+def test_a_batch_split_in_parts_gives_each_pair_the_same_bits(backend, ctrl, tau, options):
+    # What lets a pool split a search's batch: a pair's result does not depend on the
+    # other pairs of its simulate call (nor, in MuJoCo, on the batch's threads).
+    import dataclasses
+
+    from slipmj.core.plant import Plant
+    from slipmj.search.evaluate import simulator
+
+    rng = np.random.default_rng(1)
+    kp, ki = 10 + 90 * rng.random(12), 10 + 490 * rng.random(12)
+    duration = 0.5 if backend == "mujoco" else 10.0
+    plant = dataclasses.replace(Plant(), tau=tau)
+    evaluate = simulator(backend, ctrl, plant, duration, **options)
+    whole = evaluate(kp, ki)
+    if backend == "mujoco":
+        split = [
+            simulator(backend, ctrl, plant, duration, nthread=1)(kp[s], ki[s])
+            for s in (slice(0, 5), slice(5, 12))
+        ]
+    else:
+        split = [evaluate(kp[s], ki[s]) for s in (slice(0, 5), slice(5, 12))]
+    assert whole.keys() == split[0].keys()
+    for k in whole:
+        joined = np.concatenate([p[k] for p in split])
+        assert np.array_equal(whole[k], joined, equal_nan=True), k
