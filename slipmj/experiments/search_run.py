@@ -121,11 +121,18 @@ def _exact_grid(exp: Experiment, case, ctrl) -> bool:
 def _identity(exp: Experiment, case, ctrl) -> dict:
     """What a search's results depend on besides its settings (as a grid chunk's key)."""
     model = None
-    if exp.backend is Backend.MUJOCO:
+    if exp.backend is Backend.MUJOCO:  # as a grid chunk's (slipmj.experiments.chunks.plan)
+        gripper = exp.gripper_settings()
+        scene = gripper.scene if gripper is not None and exp.scene is not None else None
+        named = () if scene is None else (scene,)  # the bar: the calls as they always were
         model = {
-            "files": simulation.mujoco_model_digest(),
-            "timestep": exp.dt or simulation.mujoco_timestep(),
+            "files": simulation.mujoco_model_digest(*named),
+            "timestep": exp.dt
+            or (gripper and gripper.timestep)
+            or simulation.mujoco_timestep(*named),
         }
+        if gripper is not None:
+            model["gripper"] = {"finger_mass": gripper.finger_mass, "contact": gripper.contact}
     return {
         "backend": exp.backend.value,
         "controller": ctrl.name if ctrl.builtin else ctrl.fingerprint(),
@@ -141,7 +148,7 @@ def _evaluate(exp: Experiment, case, ctrl, nthread: int | None = None):
     options = (
         {"method": exp.method, "dt": exp.dt}
         if exp.backend is Backend.ONE_D
-        else {"dt": exp.dt, "nthread": nthread}
+        else {"dt": exp.dt, "nthread": nthread, "gripper": exp.gripper_settings()}
     )
     return simulator(exp.backend, ctrl, case.plant, exp.duration, **options)
 

@@ -233,3 +233,29 @@ def test_a_batch_split_in_parts_gives_each_pair_the_same_bits(backend, ctrl, tau
     for k in whole:
         joined = np.concatenate([p[k] for p in split])
         assert np.array_equal(whole[k], joined, equal_nan=True), k
+
+
+def test_a_mujoco_search_runs_the_scene_it_names(tmp_path):
+    # A search on --scene jaws simulates the jaws (checked against simulate with the
+    # experiment's gripper settings), and its stored state is not the bar scene's.
+    from slipmj import simulation
+    from slipmj.experiments.search_run import STATE_DIR
+
+    short = ["backend=mujoco", "duration=0.3", "sweep.budget=4", "sweep.baseline=none"]
+    runs = {}
+    for scene in ("bar", "jaws"):
+        exp = _load("fig05_pi_pareto", *short, "sweep.reference=none", f"scene={scene}")
+        run_experiment(exp, tmp_path / scene, figures=False)
+        rows = RunFolder(tmp_path / scene).read_table("results.csv")
+        kp, ki = np.array([r["kp"] for r in rows]), np.array([r["ki"] for r in rows])
+        (case,) = exp.cases()
+        direct = simulation.simulate(
+            "mujoco", "pi", kp, ki, case.plant, 0.3, gripper=exp.gripper_settings()
+        )
+        np.testing.assert_array_equal(
+            _points(rows, "pi"), np.column_stack([direct.mnf, direct.tsd])
+        )
+        runs[scene] = (kp, _points(rows, "pi"), sorted((tmp_path / scene / STATE_DIR).iterdir()))
+    assert np.array_equal(runs["bar"][0], runs["jaws"][0])  # the same seed asks the same gains
+    assert not np.array_equal(runs["bar"][1], runs["jaws"][1])  # of another gripper
+    assert runs["bar"][2][0].name != runs["jaws"][2][0].name
