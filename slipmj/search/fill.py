@@ -10,8 +10,10 @@ the gap that is widest after its share (water filling).
 
 A gap's pairs are drawn on the segment between the gains of its two ends, one in each of
 ``k`` equal strata (the front is the image of a curve in the gains, and neighbours on the
-front are near each other on it), and each front end gets pairs around its own gains
-(the front may go on past it: nothing above bounds those gaps). No knowledge of the true
+front are near each other on it), every other one moved off the segment: neighbours can
+lie in two regimes (MPI: one holds MNF = K_P v0, the next does not), and then the gains
+between them map elsewhere. Each front end gets pairs around its own gains (the front
+may go on past it: nothing above bounds those gaps). No knowledge of the true
 front is used: only the points evaluated so far.
 """
 
@@ -25,6 +27,8 @@ from slipmj.core.pareto import pareto_front
 END_SHARE = 0.1
 #: Spread of the pairs around a front end: this fraction of the box's width, per gain.
 END_SPREAD = 0.02
+#: Spread of every other gap pair around its segment, as a fraction of the box's width.
+GAP_SPREAD = 0.005
 
 
 def gap_widths(mnf: np.ndarray, tsd: np.ndarray) -> np.ndarray:
@@ -64,7 +68,11 @@ def propose(kp, ki, mnf, tsd, n: int, bounds, rng: np.random.Generator):
         for j in np.flatnonzero(k):
             t = (np.arange(k[j]) + rng.random(k[j])) / k[j]
             a, b = gains[front[j]], gains[front[j + 1]]
-            pieces.append(a + t[:, None] * (b - a))
+            on = a + t[:, None] * (b - a)
+            # Every other one around the segment: the front may leave it (a regime
+            # change between a and b: the gains in between map elsewhere).
+            off = rng.normal(size=on.shape) * GAP_SPREAD * (hi - lo)
+            pieces.append(on + off * (np.arange(k[j]) % 2 == 1)[:, None])
         ends = gains[front[[0, -1]]]
         which = np.arange(n_ends) % 2  # alternately the low-MNF and the low-TSD end
         pieces.append(ends[which] + rng.normal(size=(n_ends, 2)) * END_SPREAD * (hi - lo))

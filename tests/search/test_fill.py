@@ -55,14 +55,20 @@ def test_proposals_lie_between_front_neighbours_in_the_box():
     p, i = fill.propose(kp, ki, mnf, tsd, 20, BOX, np.random.default_rng(1))
     assert p.shape == i.shape == (20,)
     assert np.all((p >= 10) & (p <= 100) & (i >= 10) & (i <= 500))
-    # 18 fill gaps (2 go around the ends, off the line): each on the segment of two
-    # neighbours (ki = 5 kp on this front), as many in each gap as the shares say.
+    # 18 fill gaps (2 go around the ends), as many in each gap as the shares say: the
+    # first, third... on the segment of its two neighbours (ki = 5 kp on this front),
+    # the others around it (off the line, within 5 spreads).
     on_line = np.isclose(i, 5 * p, rtol=1e-12)
-    assert on_line.sum() == 18
     widths = fill.gap_widths(mnf[:5], tsd[:5])
     k = fill.shares(widths, 18)
+    assert on_line.sum() == np.sum((k + 1) // 2)
     counts = [np.sum(on_line & (p > kp[j]) & (p < kp[j + 1])) for j in range(4)]
-    assert counts == list(k), (counts, k)
+    assert counts == list((k + 1) // 2), (counts, k)
+    # |ki - 5 kp| of a pair moved by (d kp, d ki) off the line is |d ki - 5 d kp|; the
+    # gap's (not the ends') are the smallest, within 5 of their standard deviations.
+    sd = fill.GAP_SPREAD * np.hypot(490, 5 * 90)
+    gap_off = np.sort(np.abs(i - 5 * p)[~on_line])[: 18 - on_line.sum()]
+    assert gap_off.max() < 5 * sd
     # Deterministic given the generator's state.
     again = fill.propose(kp, ki, mnf, tsd, 20, BOX, np.random.default_rng(1))
     assert np.array_equal(again[0], p) and np.array_equal(again[1], i)

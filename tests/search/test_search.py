@@ -193,7 +193,7 @@ def test_the_gap_filling_batch_is_asked_of_the_front_found(mpi_fill_500):
     )
     assert np.array_equal(r.kp[400:450], kp) and np.array_equal(r.ki[400:450], ki)
     # It narrows the front's widest gap (the bound on epsilon between neighbours).
-    # Measured: from ln(1.0318) to ln(1.0272) (the widest gap, as a factor).
+    # Measured: from ln(1.0318) to ln(1.0230) (the widest gap, as a factor).
 
     def widest(points):
         f = fq._front(points[np.all(np.isfinite(points), axis=1)])  # by increasing MNF
@@ -226,8 +226,8 @@ def test_a_search_interrupted_after_a_gap_filling_batch_resumes(mpi_fill_500, tm
 @pytest.mark.parametrize(("ctrl", "bound"), [("pi", 1.0100), ("mpi", 1.0100)])
 def test_900_evaluations_reach_the_issues_goal(grids, ctrl, bound):
     # Measured at seed 0 (docs/search.md), the kept sampler (TPE with gap filling):
-    # PI epsilon ..., MPI ...; the uniform sample of 900 pairs: 1.048 and 1.044.
-    # Hypervolume ratios >= 0.9996 (MPI's beat the grid's).
+    # PI epsilon 1.0072, MPI 1.0088 (plain TPE: 1.0085, 1.0108); the uniform sample of
+    # 900 pairs: 1.048 and 1.044. Hypervolume ratios >= 0.9998 (MPI's beat the grid's).
     r = search(simulator("1d", ctrl, Plant(), 10.0), SearchSettings(PAPER_BOUNDS, 900, seed=0))
     q = fq.quality(r.objectives, grids[ctrl])
     assert q["epsilon"] <= bound, q
