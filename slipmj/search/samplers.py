@@ -7,9 +7,9 @@ lets :mod:`slipmj.search.engine` rebuild it on resume by replaying the stored ba
 
 - ``tpe-fill`` (:data:`KEPT`): ``tpe``, with every 4th batch after the 8th filling the
   largest gaps of the front found so far (:mod:`slipmj.search.fill`). On the paper's
-  problem it reaches epsilon <= 1.01 at 900 evaluations for PI and MPI, where ``tpe``
-  does for PI only and NSGA-II for neither (docs/search.md, ``slipmj bench --only
-  search``).
+  problem, at 900 evaluations, it reaches epsilon <= 1.01 at 9 of 10 seeds on PI and 8
+  of 10 on MPI, none past 1.013 (``tpe``: 8 and 3 of 10; NSGA-II: none), docs/search.md,
+  ``slipmj bench --only search``.
 - ``tpe``: Optuna's multivariate TPE, a batch asked at once with the constant liar (the
   pairs still running count as bad, so a batch spreads out).
 - ``random``: uniform in the bounds (numpy), the baseline every search must beat.
