@@ -316,8 +316,10 @@ def format_table(results) -> str:
         )
     rows = summary_rows(results)
     width = max([16] + [len(r["variation"]) for r in rows])
+    # a user's controller is named by its file path: the column is as wide as its name
+    cw = max([len("controller")] + [len(r["controller"]) for r in rows])
     head = (
-        f"{'variation':<{width}} {'kind':<4} {'n':>3}  {'MNF med / worst %':>17}  "
+        f"{'variation':<{width}} {'controller':<{cw}} {'n':>3}  {'MNF med / worst %':>17}  "
         f"{'TSD med / worst %':>17} {'(at K_P, K_I)':>13}  {'Euler slip %':>15}  "
         f"{'stops':>5} {'err ms':>6}  {'chatter':>7}  1-D reference"
     )
@@ -331,7 +333,7 @@ def format_table(results) -> str:
         err = "-" if r["stop_error_max_ms"] is None else f"{r['stop_error_max_ms']:.2f}"
         flags = "".join(f"  {r[k]} {k}" for k in ("dropped", "diverged") if r[k])
         lines.append(
-            f"{r['variation']:<{width}} {r['controller']:<4} {r['n']:>3}  "
+            f"{r['variation']:<{width}} {r['controller']:<{cw}} {r['n']:>3}  "
             f"{pair(r, 'mnf'):>17}  {pair(r, 'tsd'):>17} {at:>13}  "
             f"{pair(r, 'tsd_euler'):>15}  {r['stops_agree']:>2}/{r['n']:<2} {err:>6}  "
             f"{r['contact_force_rms_dev_median']:>7.2g}  {r['reference']}{flags}"

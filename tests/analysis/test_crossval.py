@@ -87,6 +87,11 @@ def test_format_table_has_a_line_per_variation(results):
     assert len(lines) == 2 + len(PAPER_VARIATIONS)
     assert "MNF" in lines[0] and "TSD" in lines[0] and "stops" in lines[0]
     assert "16/16" in lines[2]
+    # the second column names the controller (issue 23: it was headed "kind"), its value
+    # starting right under the header
+    assert lines[0].split()[1] == "controller"
+    at = lines[0].index("controller")
+    assert lines[2][at:].split()[0] == results["nominal"]["controller"]
 
 
 def test_cli_finger_mass_study(tmp_path, capsys):
