@@ -68,15 +68,23 @@ def test_report_embeds_everything(tmp_path, capsys):
                 "--quiet",
                 "--set",
                 "duration=1.5",
+                # one gain pair, small frames: the page must embed every snapshot of a
+                # run, however many (tests/gripper/test_render.py checks the pictures)
+                "--set",
+                "sweep.kp=[10]",
+                "--set",
+                "snapshots.width=160",
+                "--set",
+                "snapshots.height=120",
             ]
         )
         == 0
     )
     # fig03 asks for MuJoCo snapshots (closeup camera, each also beside the time series):
-    # start, peak force, end for each of its 3 gain pairs, and stop for K_P = 10, the one
-    # that stops within 1.5 s: 10 pictures, twice (none without GL).
+    # start, peak force, stop and end of K_P = 10, which stops within 1.5 s: 4 pictures,
+    # twice (none without GL).
     snapshots = sorted((other / "snapshots").glob("*.png"))
-    assert len(snapshots) in (0, 20)
+    assert len(snapshots) in (0, 8)
     page_path = tmp_path / "report.html"
     capsys.readouterr()
     assert main(["report", str(mj), str(one_d), str(other), "--out", str(page_path)]) == 0

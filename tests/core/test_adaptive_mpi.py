@@ -29,9 +29,11 @@ def test_estimate_converges_to_mu_over_m_under_a_held_force():
 
 def test_on_the_design_plant_it_is_mpi():
     # k_hat stays at k_design = mu/m = 0.7: the closed-form MPI, to the 1 ms sampling.
+    # 1 s runs: the three stop by 0.24 s (closed form), and MPI holds its force after.
     kp, ki = np.array([20.0, 30.0, 10.0]), np.array([30.0, 140.0, 300.0])
-    a = slipmj.simulate("1d", SPEC, kp, ki, Plant(), 2.0, dt=1e-4)
-    exact = slipmj.simulate("1d", "mpi", kp, ki, Plant(), 2.0)
+    a = slipmj.simulate("1d", SPEC, kp, ki, Plant(), 1.0, dt=1e-4)
+    exact = slipmj.simulate("1d", "mpi", kp, ki, Plant(), 1.0)
+    assert np.all(exact.stop_time < 0.25) and np.all(np.isfinite(a.stop_time))
     np.testing.assert_allclose(a.mnf, exact.mnf, rtol=2e-3)
     np.testing.assert_allclose(a.tsd, exact.tsd, rtol=2e-3)
 

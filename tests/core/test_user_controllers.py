@@ -2,7 +2,9 @@
 
 The reference is the built-in PI/MPI solved exactly: a user's controller runs as a
 sampled-data loop (stepped every 1e-4 s, its command held over the step), so it differs
-from the continuous law by O(dt): measured 5e-5 on MNF, 1e-5 on TSD, 1e-4 s on stop times.
+from the continuous law by O(dt): measured 5e-5 on MNF, 3e-5 on TSD, 1e-4 s on stop times.
+The runs last 1.5 s: every MPI pair and PI 10/30 have stopped by 0.92 s and the other PI
+pairs still creep, as in 10 s runs (3 s runs measure the same errors, TSD's 1e-5).
 """
 
 from __future__ import annotations
@@ -31,8 +33,8 @@ KI = np.array([30.0, 30.0, 140.0, 500.0, 10.0, 250.0])
 @pytest.mark.parametrize("kind", ["pi", "mpi"])
 def test_a_user_pi_reproduces_the_built_in_law(kind):
     user = Controller(USER_PI, {"monotonic": kind == "mpi"})
-    got = simulate("1d", user, KP, KI, duration=3.0)
-    exact = simulate("1d", kind, KP, KI, duration=3.0)
+    got = simulate("1d", user, KP, KI, duration=1.5)
+    exact = simulate("1d", kind, KP, KI, duration=1.5)
     assert got.method == "rk4 dt=0.0001s sampled" and exact.method == "closed-form"
     np.testing.assert_allclose(got.mnf, exact.mnf, rtol=5e-4)
     np.testing.assert_allclose(got.tsd, exact.tsd, rtol=5e-4)
@@ -145,7 +147,7 @@ def test_params_reach_the_constructor(capsys):
                 "--ki",
                 "30",
                 "--duration",
-                "1",
+                "0.5",  # MPI 20/30 stops at 0.239 s: its whole slip
                 "--json",
             ]
         )
@@ -164,7 +166,7 @@ def test_an_experiment_runs_a_user_controller_and_an_edit_recomputes(tmp_path):
         f"controller=[pi, '{name}']",
         "sweep.kp=[10, 20]",
         "sweep.ki=[30]",
-        "duration=2",
+        "duration=1",  # PI 10/30 stops at 0.91 s, 20/30 creeps
         "chunk_size=1",
     ]
     out = tmp_path / "run"

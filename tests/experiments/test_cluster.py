@@ -130,8 +130,10 @@ def test_a_dying_worker_loses_only_its_chunk(cluster, tmp_path):
     address, marker, root = cluster
     ctl = root / "dying_pi.py"
     ctl.write_text(textwrap.dedent(DYING_PI.format(examples=str(REPO / "examples"))))
+    # 0.2 s runs: a user's class is stepped every 1e-4 s; how long a chunk computes does
+    # not matter to what is lost when its worker dies
     exp = schema.load(
-        FIG08, [*SMALL, f"controller='{ctl}:DyingPI'", "sweep.kp.num=2", "duration=0.5"]
+        FIG08, [*SMALL, f"controller='{ctl}:DyingPI'", "sweep.kp.num=2", "duration=0.2"]
     )
     serial = run_experiment(exp, tmp_path / "serial", figures=False)
     pool = DaskPool(address=address)

@@ -28,6 +28,16 @@ FILES = sorted(EXPERIMENTS.glob("*.yaml"))
 #: Enough gains for fronts with ties and several K_I per K_P, small enough to be quick;
 #: 3 s runs (every MPI run has stopped by 1.6 s).
 REDUCED = ["sweep.kp.num=10", "sweep.ki.num=15", "duration=3"]
+#: Noisy sweeps run the piecewise-exact solver, 100 times the closed form's cost per pair:
+#: a coarser grid of the same kind (fronts of several K_I per K_P), the same figure checks.
+REDUCED_NOISY = ["sweep.kp.num=5", "sweep.ki.num=8", "duration=3"]
+
+
+def _reduced(path: Path) -> list[str]:
+    if "time_response" in path.read_text():
+        return []
+    return REDUCED_NOISY if schema.load(path).plant.noise_psd > 0 else REDUCED
+
 
 #: The paper's panels (from its captions): letter -> (words of the x label, of the y label).
 PAPER_PANELS = {
@@ -49,7 +59,7 @@ def runs(tmp_path_factory):
     """(experiment, groups) of every experiment file, computed once."""
     out = {}
     for path in FILES:
-        exp = schema.load(path, [] if "time_response" in path.read_text() else REDUCED)
+        exp = schema.load(path, _reduced(path))
         exp = exp.replace(snapshots=None)
         outcome = run_experiment(exp, tmp_path_factory.mktemp(path.stem), figures=False)
         out[path.stem] = (exp, outcome.groups)

@@ -14,13 +14,17 @@ def test_converges_at_fourth_order_with_lag():
     Event times are located to round-off, so the stick transition does not spoil the
     order: halving the step must cut the error by at least 2^3.5. (A lag charged at t = 0;
     from zero force see tests/onedim/test_piecewise_exact.py.)
+
+    3 s runs: the slip of every pair is over by then (PI 10/30 stops at 0.78 s, the others
+    have slipped all but 1e-8 of their 10 s TSD), and both errors are those of 10 s runs to
+    every digit (measured: 2.32e-9 and 1.49e-10, a ratio of 15.5).
     """
     plant = Plant(tau=0.05, lag_start="command")
     kp, ki = np.array([10.0, 40.0, 90.0]), np.array([30.0, 200.0, 450.0])
-    ref = integrator.simulate("pi", kp, ki, plant, dt=2.5e-4)
+    ref = integrator.simulate("pi", kp, ki, plant, duration=3.0, dt=2.5e-4)
     errors = []
     for dt in (8e-3, 4e-3):
-        r = integrator.simulate("pi", kp, ki, plant, dt=dt)
+        r = integrator.simulate("pi", kp, ki, plant, duration=3.0, dt=dt)
         errors.append(np.max(np.abs(r.tsd - ref.tsd) / ref.tsd))
     assert errors[1] < errors[0] / 2**3.5, errors
     assert errors[1] < 1e-6, errors
@@ -87,22 +91,28 @@ def test_noise_is_band_limited_white_noise():
 
 
 def test_noisy_runs_are_reproducible_and_seed_dependent():
+    """3 s runs (30 noise samples of 0.1 s): both MPI pairs stop within 0.25 s."""
     kp, ki = np.array([20.0, 80.0]), np.array([50.0, 400.0])
-    a = integrator.simulate("mpi", kp, ki, Plant(noise_psd=1e-4, seed=1))
-    b = integrator.simulate("mpi", kp, ki, Plant(noise_psd=1e-4, seed=1))
-    c = integrator.simulate("mpi", kp, ki, Plant(noise_psd=1e-4, seed=2))
+    a = integrator.simulate("mpi", kp, ki, Plant(noise_psd=1e-4, seed=1), duration=3.0)
+    b = integrator.simulate("mpi", kp, ki, Plant(noise_psd=1e-4, seed=1), duration=3.0)
+    c = integrator.simulate("mpi", kp, ki, Plant(noise_psd=1e-4, seed=2), duration=3.0)
+    assert np.all(a.stop_time < 3.0) and np.all(c.stop_time < 3.0)
     np.testing.assert_array_equal(a.tsd, b.tsd)
     np.testing.assert_array_equal(a.mnf, b.mnf)
     assert not np.array_equal(a.mnf, c.mnf)
 
 
 def test_one_simulation_equals_the_same_inside_a_sweep():
-    """Vectorisation changes nothing: run i of a sweep equals a run of gains i alone."""
+    """Vectorisation changes nothing: run i of a sweep equals a run of gains i alone.
+
+    3 s runs: each of the three stops within them (the slowest, MPI 10/20, at 0.62 s),
+    so every event of the runs is compared."""
     kp, ki = np.array([10.0, 35.0, 90.0]), np.array([20.0, 150.0, 480.0])
     plant = Plant(tau=0.05, noise_psd=1e-5)
-    sweep = integrator.simulate("mpi", kp, ki, plant)
+    sweep = integrator.simulate("mpi", kp, ki, plant, duration=3.0)
+    assert np.all(sweep.stop_time < 3.0)
     for i in range(3):
-        alone = integrator.simulate("mpi", kp[i], ki[i], plant)
+        alone = integrator.simulate("mpi", kp[i], ki[i], plant, duration=3.0)
         assert alone.tsd[0] == sweep.tsd[i] and alone.mnf[0] == sweep.mnf[i]
 
 
