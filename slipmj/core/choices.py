@@ -23,3 +23,8 @@ class Method(str, Enum):
     CLOSED_FORM = "closed-form"  # no lag, no noise: the piecewise closed form
     PIECEWISE_EXACT = "piecewise-exact"  # lag, noise, any disturbance: exact, event-driven
     INTEGRATOR = "integrator"  # fixed-step RK4 with exact events: the independent check
+
+
+#: The Pareto search's kept sampler (``slipmj.search.samplers``; a search's default): named
+#: here, below the search layer, so that figures can key a run's tables by it.
+KEPT_SAMPLER = "tpe-fill"

@@ -11,9 +11,9 @@ from pathlib import Path
 
 import numpy as np
 
+from slipmj.core.choices import KEPT_SAMPLER as KEPT
 from slipmj.core.pareto import pareto_front
 from slipmj.figures.canvas import caption, legend_outside, new_figure, panel_title, save_figure
-from slipmj.search.samplers import KEPT
 
 _NAMES = {KEPT: "search (TPE + gaps)", "random": "random sample"}
 

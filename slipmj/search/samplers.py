@@ -26,6 +26,7 @@ from typing import Protocol
 
 import numpy as np
 
+from slipmj.core.choices import KEPT_SAMPLER
 from slipmj.errors import InputError, UnavailableError
 
 
@@ -242,7 +243,7 @@ class PymooNSGA2:
 
 
 #: The sampler slipmj keeps (a search's default; ``sweep.method: search`` runs it).
-KEPT = "tpe-fill"
+KEPT = KEPT_SAMPLER
 
 #: Every sampler by name: ``make(bounds, seed, batch_size)``.
 SAMPLERS: dict[str, Callable[[Bounds, int, int], Sampler]] = {

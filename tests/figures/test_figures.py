@@ -35,9 +35,10 @@ FILES = sorted(EXPERIMENTS.glob("*.yaml"))
 #: Enough gains for fronts with ties and several K_I per K_P, small enough to be quick;
 #: 3 s runs (every MPI run has stopped by 1.6 s).
 REDUCED = ["sweep.kp.num=10", "sweep.ki.num=15", "duration=3"]
-#: Noisy sweeps run the piecewise-exact solver, 100 times the closed form's cost per pair:
-#: a coarser grid of the same kind (fronts of several K_I per K_P), the same figure checks.
-REDUCED_NOISY = ["sweep.kp.num=5", "sweep.ki.num=8", "duration=3"]
+#: Noisy sweeps run the piecewise-exact solver, 100 times the closed form's cost per pair,
+#: but on a coarser grid their gain panels' bars grow into solid blocks that the figure
+#: checks (rightly) refuse, so they take the same grid.
+REDUCED_NOISY = REDUCED
 
 
 def _reduced(path: Path) -> list[str]:
