@@ -14,7 +14,9 @@ def test_full_product_first_key_slowest_around_the_nominal_plant():
     s = parse({"plant.mu": {"min": 0.5, "max": 0.9, "num": 3}, "plant.mass": [0.8, 1.2]}, nominal)
     expected = list(itertools.product([0.5, 0.7, 0.9], [0.8, 1.2]))
     got = [(m.plant.mu, m.plant.mass) for m in s.members]
-    assert got == pytest.approx(expected, abs=1e-15)
+    # pytest 9's approx takes no nested sequences: compare member by member
+    assert len(got) == len(expected)
+    assert all(g == pytest.approx(e, abs=1e-15) for g, e in zip(got, expected)), got
     assert all(m.plant.v0 == 2.0 for m in s.members)  # the other fields are the nominal's
     assert s.keys == ("mu", "mass")
     assert s.members[1].label == "mu = 0.5, mass = 1.2 kg"
