@@ -59,6 +59,11 @@ _STYLES = ["-", "--", ":", "-."]
 _MARKERS = ["o", "s", "^", "D"]
 
 
+def _style(j: int) -> dict:
+    """The colour, line style and marker of the j-th controller, the same in every panel."""
+    return {"colour": f"C{j}", "ls": _STYLES[j % 4], "marker": _MARKERS[j % 4]}
+
+
 # -- what every figure says ------------------------------------------------------------
 
 
@@ -283,25 +288,11 @@ def build_pareto(exp, groups: Sequence[Group]):
             ax_cloud, ax_gain = axes[c * rows_per_case + j]
             paper = j == 0
             # one controller, one colour, line style and marker in every panel
-            plotting.plot_sweep(
-                ax_cloud,
-                g.result,
-                g.front,
-                colour=f"C{j}",
-                name=_who(ctrl),
-                ls=_STYLES[j % 4],
-                marker=_MARKERS[j % 4],
-            )
+            plotting.plot_sweep(ax_cloud, g.result, g.front, name=_who(ctrl), **_style(j))
             if paper:  # the paper highlights every controller's front together (Fig. 8a)
                 for k, (other, og) in enumerate(here[1:], start=1):
                     plotting.draw_front(
-                        ax_cloud,
-                        og.result,
-                        og.front,
-                        colour=f"C{k}",
-                        name=_who(other),
-                        ls=_STYLES[k % 4],
-                        marker=_MARKERS[k % 4],
+                        ax_cloud, og.result, og.front, name=_who(other), **_style(k)
                     )
             if paper or ctrl.name == "pi":
                 _draw_floors(ax_cloud, floors)
