@@ -1,17 +1,16 @@
 """Pydantic's validation errors in slipmj's words: one ``(key path, reason)`` each.
 
-A validator that needs slipmj's own words raises :class:`Invalid` with the key it
-concerns (relative to the value it checks); :func:`message` reads it back. Everything
-else is pydantic's own error, reworded: ``expected a number, got str 'fast'``.
+A check that needs slipmj's own words raises :class:`Invalid` with the key it concerns
+(relative to the value it checks); :func:`message` reads it back. Everything else is
+pydantic's own error (its ``type``, ``loc`` and ``ctx``), reworded:
+``expected a number, got str 'fast'``.
 """
 
 from __future__ import annotations
 
-import typing
-from collections.abc import Mapping, Sequence
+import unicodedata
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
-
-from pydantic import BaseModel, Tag
 
 from slipmj.experiments.uncertainty import UncertaintyError
 
@@ -26,9 +25,27 @@ class Invalid(ValueError):
 
 def show(value) -> str:
     """How a message names a value the user gave."""
-    if isinstance(value, (dict, list)):
+    if isinstance(value, (dict, list, tuple)):
         return "a mapping" if isinstance(value, dict) else "a list"
     return "nothing (null)" if value is None else f"{type(value).__name__} {value!r}"
+
+
+def known_keys(mapping: Mapping, known: Iterable[str], prefix: str = "") -> None:
+    """Refuses the first key of ``mapping`` that is not ``known``, listing those."""
+    known = tuple(known)
+    for key in mapping:
+        if key not in known:
+            raise Invalid(f"{prefix}{key}", f"unknown key (expected one of: {', '.join(known)})")
+
+
+def plain_text(text: str, key: str, what: str) -> None:
+    """Refuses a control character in ``text``: names and labels go into the run's CSV
+    tables, one row a line, and a carriage return, a line separator or any C0/C1
+    control would break a row (or a terminal's line)."""
+    for ch in text:
+        if unicodedata.category(ch) in ("Cc", "Zl", "Zp"):
+            bad = f"U+{ord(ch):04X}"
+            raise Invalid(key, f"expected {what} without control characters, got {bad} in {text!r}")
 
 
 _WHAT = {
@@ -56,51 +73,17 @@ def _path(loc) -> str:
     return out
 
 
-def _models(hint, tag=None) -> list[tuple[str | None, type[BaseModel]]]:
-    """The pydantic models a field's type hint holds (through Annotated, unions, tuples),
-    each with the tag that names it in a tagged union."""
-    if isinstance(hint, type) and issubclass(hint, BaseModel):
-        return [(tag, hint)]
-    if typing.get_origin(hint) is typing.Annotated:
-        tags = [m.tag for m in hint.__metadata__ if isinstance(m, Tag)]
-        return _models(typing.get_args(hint)[0], tags[0] if tags else tag)
-    return [m for arg in typing.get_args(hint) for m in _models(arg)]
-
-
-def known_keys(root: type[BaseModel], loc) -> list[str]:
-    """The keys of the mapping at ``loc[:-1]`` (the location of an unknown key ``loc[-1]``)
-    in a file validated by ``root``: the fields of the model found there."""
-    models: list[tuple[str | None, type[BaseModel]]] = [(None, root)]
-    for part in loc[:-1]:
-        tagged = [(t, m) for t, m in models if t == part]
-        if tagged:  # a tagged union's member: its tag is in loc, not in the file
-            models = tagged
-        elif not isinstance(part, int):  # (an int: a list item, of the same type)
-            models = [
-                found
-                for _, m in models
-                if part in m.model_fields
-                for found in _models(m.model_fields[part].annotation)
-            ]
-    return [k for k, f in models[0][1].model_fields.items() if not f.exclude] if models else []
-
-
-def message(error: Mapping[str, Any], root: type[BaseModel]) -> tuple[str, str]:
-    """(key path, reason) of one pydantic error of a file validated by ``root``."""
+def message(error: Mapping[str, Any]) -> tuple[str, str]:
+    """(key path, reason) of one pydantic error."""
     kind, ctx, given = error["type"], error.get("ctx") or {}, error.get("input")
     key, cause = _path(error["loc"]), ctx.get("error")
     if isinstance(cause, UncertaintyError):  # every bad entry of the set, one line each
         return "", "\n".join(cause.lines)
     if isinstance(cause, Invalid):  # our own check: it names its key relative to loc
         if cause.key:
-            key = (
-                f"{key}{cause.key}"
-                if cause.key.startswith("[") or not key
-                else f"{key}.{cause.key}"
-            )
+            sep = "" if cause.key.startswith("[") or not key else "."
+            key = f"{key}{sep}{cause.key}"
         return key, cause.reason
-    if kind == "extra_forbidden":
-        return key, f"unknown key (expected one of: {', '.join(known_keys(root, error['loc']))})"
     if kind == "missing":
         return key, "missing (required key)"
     if kind in ("greater_than", "greater_than_equal"):
@@ -109,7 +92,7 @@ def message(error: Mapping[str, Any], root: type[BaseModel]) -> tuple[str, str]:
         return key, f"expected {what} {'>' if 'gt' in ctx else '>='} {bound:g}, got {given!r}"
     if kind == "less_than_equal":
         return key, f"expected at most {ctx['le']:,}, got {given!r}"
-    if kind == "enum":
+    if kind in ("enum", "literal_error"):
         names = ctx["expected"].replace("'", "").replace(" or ", ", ")
         return key, f"expected one of {names}, got {show(given)}"
     if kind == "too_short":
@@ -127,4 +110,5 @@ def message(error: Mapping[str, Any], root: type[BaseModel]) -> tuple[str, str]:
 def first(errors: Sequence[Mapping[str, Any]]) -> Mapping[str, Any]:
     """The error to report: an unknown key first (a misspelt key also makes its right
     spelling "missing"; the unknown key says what happened)."""
-    return next((e for e in errors if e["type"] == "extra_forbidden"), errors[0])
+    unknown = (e for e in errors if str((e.get("ctx") or {}).get("error")).startswith("unknown"))
+    return next(unknown, errors[0])

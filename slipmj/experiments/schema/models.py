@@ -1,15 +1,14 @@
 """The experiment schema: pydantic models, strict (no strings read as numbers, no booleans
-as integers), frozen, and closed (an unknown key is an error).
+as integers), frozen, and closed (an unknown key is an error that lists the known ones).
 
-Checks that need slipmj's own words raise :class:`~.messages.Invalid` with the key they
-concern; :mod:`.messages` turns the rest of pydantic's errors into slipmj's wording.
+Pydantic checks types, bounds and required keys (:mod:`.messages` words its errors);
+what it cannot say (a key's meaning depends on another's) raises :class:`~.messages.Invalid`.
 """
 
 from __future__ import annotations
 
 import functools
 import re
-import unicodedata
 from enum import Enum
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -36,7 +35,7 @@ from slipmj.core.plant import FIELDS as PLANT_FIELDS
 from slipmj.core.plant import NOMINAL_DURATION, Plant, quantity
 from slipmj.core.user_controllers import load_class
 from slipmj.errors import ConfigError, InputError, PlantError
-from slipmj.experiments.schema.messages import Invalid, show
+from slipmj.experiments.schema.messages import Invalid, known_keys, plain_text, show
 from slipmj.experiments.uncertainty import UncertaintySet
 from slipmj.experiments.uncertainty import parse as parse_uncertainty
 
@@ -69,14 +68,9 @@ FIGURES = {
 #: What ``vary`` may change: plant fields, the friction scale, and (MuJoCo) the rung of
 #: the realism ladder: its scene and gripper settings (slipmj.ladder.rungs).
 RUNG_KEY = "rung"
-VARY_KEYS = tuple(f"plant.{f}" for f in PLANT_FIELDS if f != "lag_start") + (
-    "plant.friction_scale",
-    RUNG_KEY,
-)
+VARY_KEYS = (*(f"plant.{f}" for f in PLANT_FIELDS if f != "lag_start"), "plant.friction_scale")
+VARY_KEYS += (RUNG_KEY,)
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
-
-
-# -- the models ---------------------------------------------------------------------
 
 
 class _Spec(BaseModel):
@@ -86,12 +80,20 @@ class _Spec(BaseModel):
         strict=True, frozen=True, allow_inf_nan=False, extra="forbid", arbitrary_types_allowed=True
     )
 
+    @model_validator(mode="before")
+    @classmethod
+    def _closed(cls, value):
+        if isinstance(value, dict):  # what extra="forbid" refuses, with the known keys
+            known_keys(value, [k for k, f in cls.model_fields.items() if not f.exclude])
+        return value
+
 
 _Gain = Annotated[float, Field(ge=0)]
 #: YAML lists kept as tuples (frozen), their items strict.
 _Gains = Annotated[tuple[Annotated[_Gain, Strict()], ...], Field(strict=False, min_length=1)]
 _Names = Annotated[tuple[Annotated[str, Strict()], ...], Field(strict=False)]
 _Positive = Annotated[float, Field(gt=0)]
+_Count = Annotated[int, Field(ge=1)]
 _Choice = Field(strict=False)  # enums from their names ("mpi"), as YAML gives them
 
 
@@ -114,17 +116,11 @@ class GainRange(_Spec):
     def values(self) -> tuple[float, ...]:
         return tuple(float(v) for v in np.linspace(self.start, self.stop, self.num))
 
-    def to_dict(self) -> dict:
-        return self.model_dump()
-
 
 class GainValues(_Spec):
     """An explicit list of gains."""
 
     values: _Gains
-
-    def to_dict(self) -> dict:
-        return {"values": list(self.values)}
 
 
 def _axis_form(value):
@@ -138,11 +134,15 @@ def _axis_form(value):
     return value
 
 
+def _axis_tag(value) -> str | None:
+    """The form of a gain axis: a mapping (or model) with ``values`` or without."""
+    keys = value if isinstance(value, dict) else getattr(type(value), "model_fields", None)
+    return None if keys is None else "values" if "values" in keys else "range"
+
+
 GainAxis = Annotated[
     Annotated[GainRange, Tag("range")] | Annotated[GainValues, Tag("values")],
-    Discriminator(
-        lambda v: None if not isinstance(v, dict) else "values" if "values" in v else "range"
-    ),
+    Discriminator(_axis_tag),
     BeforeValidator(_axis_form),
 ]
 
@@ -164,22 +164,15 @@ class Sweep(_Spec):
     kp: GainAxis  # (N s/m)
     ki: GainAxis  # (N/m)
     method: Annotated[SweepMethod, _Choice] = SweepMethod.GRID
-    budget: Annotated[int, Field(ge=1)] = 900  # simulations per controller and case
+    budget: _Count = 900  # simulations per controller and case
     seed: int = 0
     baseline: Annotated[Baseline, _Choice] = Baseline.RANDOM
     reference: str = "auto"  # auto | none | a finished grid run's folder
 
     def search_dict(self) -> dict:
         """The search's settings, as the config records them (nothing for a grid)."""
-        if self.method is SweepMethod.GRID:
-            return {}
-        return {
-            "method": self.method.value,
-            "budget": self.budget,
-            "seed": self.seed,
-            "baseline": self.baseline.value,
-            "reference": self.reference,
-        }
+        grid = self.method is SweepMethod.GRID
+        return {} if grid else self.model_dump(mode="json", exclude={"kp", "ki"})
 
 
 class Variation(_Spec):
@@ -209,19 +202,14 @@ class Bounds(_Spec):
     max_slip: _Positive
 
 
-def _snapshots_form(value):
-    """``snapshots: true`` asks for the default pictures; ``false`` for none."""
-    return Snapshots() if value is True else None if value is False else value
-
-
 class Snapshots(_Spec):
     """Pictures of the MuJoCo grasp for each gain pair of a time response (slipmj render):
     ``width`` x ``height`` pixels from ``cameras`` (empty = every camera of the scene);
     ``series``: also each picture beside the run's time series, with a cursor at its
     instant (``*_series.png``)."""
 
-    width: Annotated[int, Field(ge=1)] = 480
-    height: Annotated[int, Field(ge=1)] = 360
+    width: _Count = 480
+    height: _Count = 360
     cameras: _Names = ()
     series: bool = False
 
@@ -232,51 +220,33 @@ def _plant_form(value):
         return value or Plant()
     if not isinstance(value, dict):
         raise Invalid("", f"expected a mapping of plant fields, got {show(value)}")
-    for key in value:
-        if key not in PLANT_FIELDS:
-            raise Invalid(str(key), f"unknown key (expected one of: {', '.join(PLANT_FIELDS)})")
+    known_keys(value, PLANT_FIELDS)
     try:
         return Plant(**value)
     except PlantError as err:
         raise Invalid(err.key, err.reason) from None
 
 
-def control_character(text: str) -> str | None:
-    """The first control character of ``text`` as ``U+000D``, or None. Names and labels
-    go into the run's CSV tables, one row a line: a carriage return, a line separator or
-    any C0/C1 control would break a row (or a terminal's line), so they are refused."""
-    for ch in text:
-        if unicodedata.category(ch) in ("Cc", "Zl", "Zp"):
-            return f"U+{ord(ch):04X}"
-    return None
-
-
 def _controllers_form(value):
     """``mpi`` means ``[mpi]``; each controller at most once; a user's class must load."""
-    listed = isinstance(value, list)
-    names = value if listed else [value]
+    names = value if isinstance(value, list) else [value]
     for i, name in enumerate(names):
-        where = f"[{i}]" if listed else ""
-        name = name.name if isinstance(name, Controller) else name
+        where = f"[{i}]" if isinstance(value, list) else ""
         if not isinstance(name, str) or (":" not in name and name not in BUILTIN_NAMES):
             raise Invalid(
                 where,
                 f"expected one of {', '.join(BUILTIN_NAMES)} or "
                 f"path/to/file.py:ClassName, got {show(name)}",
             )
-        bad = control_character(name)
-        if bad is not None:
-            raise Invalid(
-                where, f"expected a name without control characters, got {bad} in {name!r}"
-            )
+        plain_text(name, where, "a name")
         if ":" in name:
             try:
                 load_class(name)
             except InputError as err:
                 raise Invalid(where, str(err).removeprefix("controller: ")) from None
-    if len(set(map(str, names))) != len(names):
+    if len(set(names)) != len(names):
         raise Invalid("", "expected each controller at most once")
-    return tuple(n.name if isinstance(n, Controller) else n for n in names)
+    return tuple(names)
 
 
 class GripperSpec(_Spec):
@@ -322,8 +292,10 @@ class Experiment(_Spec):
     figures: _Names = ()
     method: Annotated[Method, _Choice] = Method.AUTO
     dt: _Positive | None = None
-    chunk_size: Annotated[int, Field(ge=1)] = DEFAULT_CHUNK_SIZE
-    snapshots: Annotated[Snapshots | None, BeforeValidator(_snapshots_form)] = None
+    chunk_size: _Count = DEFAULT_CHUNK_SIZE
+    snapshots: Annotated[  # ``true``: the default pictures; ``false``: none
+        Snapshots | None, BeforeValidator(lambda v: {} if v is True else None if v is False else v)
+    ] = None
     #: MuJoCo only: a shipped scene's short name or a scene description / MJCF file
     #: (relative to the experiment file), and the gripper's settings.
     scene: str | None = None
@@ -351,49 +323,31 @@ class Experiment(_Spec):
     @classmethod
     def _vary_form(cls, value, info):
         """``{plant.mass: [..]}`` or ``{plant.mass: {values: [..], labels: [..]}}``."""
-        if value is None or value == {} or isinstance(value, Variation):
-            return value or None
+        if value is None or value == {}:
+            return None
         if not isinstance(value, dict):
             raise Invalid("", f"expected a mapping of one key to its values, got {show(value)}")
-        for key in value:
-            if key not in VARY_KEYS:
-                raise Invalid(str(key), f"unknown key (expected one of: {', '.join(VARY_KEYS)})")
+        known_keys(value, VARY_KEYS)
         if len(value) != 1:
             raise Invalid("", f"expected one key, got {len(value)} ({', '.join(value)})")
         ((key, spec),) = value.items()
-        labels, at = None, key
-        if isinstance(spec, dict):
-            for k in spec:
-                if k not in ("values", "labels"):
-                    raise Invalid(f"{key}.{k}", "unknown key (expected one of: values, labels)")
-            if "values" not in spec:
-                raise Invalid(f"{key}.values", "missing (expected a list of numbers)")
-            labels, spec, at = spec.get("labels"), spec["values"], f"{key}.values"
-        field = key.split(".", 1)[-1]
-        if key == RUNG_KEY:
-            values = _rung_list(spec, at)
-        elif field in PLANT_FIELDS and not quantity(field).numeric:
-            values = _choice_list(spec, at, quantity(field).choices)
-        else:
-            values = _number_list(spec, at, integer=key == "plant.seed")
+        spec, at = (spec, f"{key}.values") if isinstance(spec, dict) else ({"values": spec}, key)
+        known_keys(spec, ("values", "labels"), f"{key}.")
+        if "values" not in spec:
+            raise Invalid(at, "missing (expected a list of numbers)")
+        values = _vary_values(key, spec["values"], at)
+        labels = spec.get("labels")
         if labels is None:
             labels = [_default_label(key, v) for v in values]
-        elif (
-            not isinstance(labels, list)
-            or len(labels) != len(values)
-            or not all(isinstance(x, str) for x in labels)
+        elif not (isinstance(labels, list) and len(labels) == len(values)) or not all(
+            isinstance(x, str) for x in labels
         ):
             raise Invalid(
                 f"{key}.labels",
                 f"expected a list of {len(values)} strings, one per value, got {show(labels)}",
             )
-        for i, label in enumerate(labels):
-            bad = control_character(label)
-            if bad is not None:  # a carriage return once made the run's pareto.csv unreadable
-                raise Invalid(
-                    f"{key}.labels[{i}]",
-                    f"expected a label without control characters, got {bad} in {label!r}",
-                )
+        for i, label in enumerate(labels):  # a carriage return once broke the run's pareto.csv
+            plain_text(label, f"{key}.labels[{i}]", "a label")
         if len(set(labels)) != len(values) or len(set(values)) != len(values):
             raise Invalid(key, "expected distinct values (and labels)")
         variation = Variation(key=key, values=values, labels=tuple(labels))
@@ -408,89 +362,15 @@ class Experiment(_Spec):
     @classmethod
     def _uncertainty_form(cls, value, info):
         """A set around the validated ``plant``; UncertaintyError has a line per entry."""
-        if value is None or isinstance(value, UncertaintySet):
-            return value
-        return parse_uncertainty(value, info.data.get("plant", Plant()))
+        return None if value is None else parse_uncertainty(value, info.data.get("plant", Plant()))
 
     @model_validator(mode="after")
     def _consistent(self):
-        if "robust" in self.figures and self.uncertainty is None:
-            raise Invalid("uncertainty", "missing (the robust figure needs a set)")
-        if self.uncertainty is not None:
-            if self.vary is not None:
-                raise Invalid(
-                    "uncertainty", "expected no vary beside it (the set already varies the plant)"
-                )
-            if self.backend is not Backend.ONE_D or self.kind is not ExperimentKind.SWEEP:
-                raise Invalid(
-                    "uncertainty",
-                    "expected only in a sweep on the 1d backend "
-                    "(check chosen gains in MuJoCo with "
-                    "slipmj.analysis.robust_mujoco)",
-                )
-        if self.kind is ExperimentKind.TIME_RESPONSE and self.n_pairs > MAX_TIME_RESPONSE_PAIRS:
-            raise Invalid(
-                "sweep",
-                f"expected at most {MAX_TIME_RESPONSE_PAIRS} gain pairs "
-                f"for a time_response, got {self.n_pairs}",
-            )
-        allowed = FIGURES[self.kind]
-        for i, f in enumerate(self.figures):
-            if f not in allowed:
-                raise Invalid(
-                    f"figures[{i}]",
-                    f"expected one of {', '.join(allowed)} for kind "
-                    f"{self.kind.value}, got {show(f)}",
-                )
-        figures = self.figures or _default_figures(self.kind, self.vary, self.bounds) + (
-            ("robust",) if self.uncertainty is not None else ()
-        )
-        object.__setattr__(self, "figures", tuple(dict.fromkeys(figures)))
-        rung_vary = self.vary is not None and self.vary.key == RUNG_KEY
-        if "ladder" in self.figures and not rung_vary:
-            raise Invalid("figures", "expected ladder only with vary.rung (one front per rung)")
-        if "feasible" in self.figures and self.bounds is None:
-            raise Invalid("bounds", "missing (the feasible figure needs max_force and max_slip)")
-        if self.snapshots is not None and self.kind is not ExperimentKind.TIME_RESPONSE:
-            raise Invalid(
-                "snapshots",
-                "expected only in a time_response experiment (one picture set per gain pair)",
-            )
-        if self.method is not Method.AUTO and self.backend is not Backend.ONE_D:
-            raise Invalid(
-                "method",
-                f"expected only with backend 1d (MuJoCo has one "
-                f"solver; its step is dt), got {self.method.value}",
-            )
-        for key in ("scene", "gripper"):
-            if getattr(self, key) is not None and self.backend is not Backend.MUJOCO:
-                raise Invalid(key, "expected only with backend mujoco")
-        if self.vary is not None and self.vary.key == RUNG_KEY:
-            if self.backend is not Backend.MUJOCO:
-                raise Invalid("vary.rung", "expected only with backend mujoco")
-            for key in ("scene", "gripper"):
-                if getattr(self, key) is not None:
-                    raise Invalid(key, "expected none beside vary.rung (each rung sets its own)")
-            if self.sweep.method is not SweepMethod.GRID:
-                raise Invalid(
-                    "sweep.method", "expected grid with vary.rung (a search runs one gripper)"
-                )
-        if self.sweep.method is SweepMethod.SEARCH:
-            if self.kind is not ExperimentKind.SWEEP:
-                raise Invalid(
-                    "sweep.method", "expected grid for a time_response (a search is for sweeps)"
-                )
-            for axis in ("kp", "ki"):
-                values = getattr(self.sweep, axis).values
-                if not min(values) < max(values):
-                    raise Invalid(
-                        f"sweep.{axis}",
-                        "expected a range (min < max) for method search, got one value",
-                    )
-        if self.params and all(c in BUILTIN_NAMES for c in self.controller):
-            raise Invalid(
-                "params", "expected only with a user's controller class (pi and mpi take none)"
-            )
+        object.__setattr__(self, "figures", self.figures or _default_figures(self))
+        broken = next(_broken_rules(self), None)
+        if broken is not None:
+            raise Invalid(*broken)
+        object.__setattr__(self, "figures", tuple(dict.fromkeys(self.figures)))
         return self
 
     # -- what the runner uses -----------------------------------------------------------
@@ -545,14 +425,8 @@ class Experiment(_Spec):
             return [Case(0, "", None, self.plant)]
         rungs = self.vary.key == RUNG_KEY
         return [
-            Case(
-                i,
-                label,
-                value,
-                self.vary.apply(self.plant, value),
-                _rung_settings(value) if rungs else None,
-            )
-            for i, (label, value) in enumerate(zip(self.vary.labels, self.vary.values))
+            Case(i, label, v, self.vary.apply(self.plant, v), _rung_settings(v) if rungs else None)
+            for i, (label, v) in enumerate(zip(self.vary.labels, self.vary.values))
         ]
 
     def to_dict(self) -> dict:
@@ -563,11 +437,8 @@ class Experiment(_Spec):
         if not self.params:
             del out["params"]
         out["plant"] = self.plant.to_dict()
-        out["sweep"] = {
-            "kp": self.kp.to_dict(),
-            "ki": self.ki.to_dict(),
-            **self.sweep.search_dict(),
-        }
+        out["sweep"] = self.sweep.model_dump(mode="json", include={"kp", "ki"})
+        out["sweep"].update(self.sweep.search_dict())
         out["dt"] = self.dt
         if self.vary is not None:
             out["vary"] = self.vary.to_dict()
@@ -583,45 +454,108 @@ class Experiment(_Spec):
         return self.model_copy(update=changes)
 
 
-# -- small helpers of the validators ----------------------------------------------------
+# -- what the validators share ----------------------------------------------------------
 
 
-def _choice_list(value, key: str, choices) -> tuple:
-    value = value if isinstance(value, list) else [value]
-    for i, v in enumerate(value):
-        if v not in choices:
-            raise Invalid(f"{key}[{i}]", f"expected one of {', '.join(choices)}, got {show(v)}")
-    return tuple(value)
-
-
-def _number_list(value, key: str, *, integer: bool = False) -> tuple:
-    if isinstance(value, (int, float)) and not isinstance(value, bool):
-        value = [value]
-    if not isinstance(value, list) or not value:
-        raise Invalid(key, f"expected a non-empty list of numbers, got {show(value)}")
-    for i, v in enumerate(value):
-        ok = isinstance(v, int) if integer else isinstance(v, (int, float))
-        if isinstance(v, bool) or not ok or not np.isfinite(v):
-            raise Invalid(
-                f"{key}[{i}]", f"expected {'an integer' if integer else 'a number'}, got {show(v)}"
+def _broken_rules(e: Experiment):
+    """(key, what was expected) of each rule between keys that ``e`` breaks, in the order
+    they are reported."""
+    one_d, mujoco = e.backend is Backend.ONE_D, e.backend is Backend.MUJOCO
+    sweep, search = e.kind is ExperimentKind.SWEEP, e.sweep.method is SweepMethod.SEARCH
+    rung = e.vary is not None and e.vary.key == RUNG_KEY
+    if "robust" in e.figures and e.uncertainty is None:
+        yield "uncertainty", "missing (the robust figure needs a set)"
+    if e.uncertainty is not None and e.vary is not None:
+        yield "uncertainty", "expected no vary beside it (the set already varies the plant)"
+    if e.uncertainty is not None and not (one_d and sweep):
+        yield (
+            "uncertainty",
+            (
+                "expected only in a sweep on the 1d backend "
+                "(check chosen gains in MuJoCo with slipmj.analysis.robust_mujoco)"
+            ),
+        )
+    if not sweep and e.n_pairs > MAX_TIME_RESPONSE_PAIRS:
+        yield (
+            "sweep",
+            (
+                f"expected at most {MAX_TIME_RESPONSE_PAIRS} gain pairs "
+                f"for a time_response, got {e.n_pairs}"
+            ),
+        )
+    allowed = FIGURES[e.kind]
+    for i, f in enumerate(e.figures):
+        if f not in allowed:
+            yield (
+                f"figures[{i}]",
+                (f"expected one of {', '.join(allowed)} for kind {e.kind.value}, got {show(f)}"),
             )
-    return tuple(float(v) for v in value)
+    if "ladder" in e.figures and not rung:
+        yield "figures", "expected ladder only with vary.rung (one front per rung)"
+    if "feasible" in e.figures and e.bounds is None:
+        yield "bounds", "missing (the feasible figure needs max_force and max_slip)"
+    if e.snapshots is not None and sweep:
+        yield (
+            "snapshots",
+            "expected only in a time_response experiment (one picture set per gain pair)",
+        )
+    if e.method is not Method.AUTO and not one_d:
+        yield (
+            "method",
+            (
+                f"expected only with backend 1d (MuJoCo has one solver; its step is dt), "
+                f"got {e.method.value}"
+            ),
+        )
+    for key in ("scene", "gripper"):
+        if getattr(e, key) is not None and not mujoco:
+            yield key, "expected only with backend mujoco"
+    if rung and not mujoco:
+        yield "vary.rung", "expected only with backend mujoco"
+    for key in ("scene", "gripper"):
+        if rung and getattr(e, key) is not None:
+            yield key, "expected none beside vary.rung (each rung sets its own)"
+    if rung and search:
+        yield "sweep.method", "expected grid with vary.rung (a search runs one gripper)"
+    if search and not sweep:
+        yield "sweep.method", "expected grid for a time_response (a search is for sweeps)"
+    for axis in ("kp", "ki"):
+        values = getattr(e.sweep, axis).values
+        if search and not min(values) < max(values):
+            yield f"sweep.{axis}", "expected a range (min < max) for method search, got one value"
+    if e.params and all(c in BUILTIN_NAMES for c in e.controller):
+        yield "params", "expected only with a user's controller class (pi and mpi take none)"
 
 
-def _rung_list(value, key: str) -> tuple:
-    """Rung names, each known and available on this build (slipmj.ladder.rungs)."""
-    from slipmj.ladder import rungs
+def _vary_values(key: str, value, at: str) -> tuple:
+    """The values ``vary`` gives ``key``, one meaning a list of one: rung names (each
+    available on this build), a choice field's names, or numbers (integers for
+    ``plant.seed``, kept as floats)."""
+    field = key.split(".", 1)[-1]
+    if key == RUNG_KEY:
+        from slipmj.ladder import rungs
 
-    value = value if isinstance(value, list) else [value]
-    for i, v in enumerate(value):
-        if not isinstance(v, str) or v not in rungs.BY_NAME:
-            raise Invalid(
-                f"{key}[{i}]", f"expected one of {', '.join(rungs.BY_NAME)}, got {show(v)}"
-            )
-        why = rungs.unavailable(rungs.BY_NAME[v])
-        if why is not None:
-            raise Invalid(f"{key}[{i}]", f"rung {v} is not available on this build ({why})")
-    return tuple(value)
+        choices = tuple(rungs.BY_NAME)
+    else:
+        choices = quantity(field).choices if field in PLANT_FIELDS else ()
+    items = value if isinstance(value, list) else [value]
+    number = isinstance(value, (int, float)) and not isinstance(value, bool)
+    if not items or not (choices or number or isinstance(value, list)):
+        what = "names" if choices else "numbers"
+        raise Invalid(at, f"expected a non-empty list of {what}, got {show(value)}")
+    integer = key == "plant.seed"
+    for i, v in enumerate(items):
+        if choices:
+            ok, want = isinstance(v, str) and v in choices, f"one of {', '.join(choices)}"
+        else:
+            number = isinstance(v, int if integer else (int, float)) and not isinstance(v, bool)
+            ok, want = number and bool(np.isfinite(v)), "an integer" if integer else "a number"
+        if not ok:
+            raise Invalid(f"{at}[{i}]", f"expected {want}, got {show(v)}")
+        why = key == RUNG_KEY and rungs.unavailable(rungs.BY_NAME[v])
+        if why:
+            raise Invalid(f"{at}[{i}]", f"rung {v} is not available on this build ({why})")
+    return tuple(items) if choices else tuple(float(v) for v in items)
 
 
 @functools.lru_cache(maxsize=64)
@@ -645,10 +579,15 @@ def _default_label(key: str, value: float) -> str:
     return f"{q.symbol or field} = {value:g} {q.unit}".strip()
 
 
-def _default_figures(kind, vary, bounds) -> tuple[str, ...]:
-    if kind is ExperimentKind.TIME_RESPONSE:
+def _default_figures(e: Experiment) -> tuple[str, ...]:
+    if e.kind is ExperimentKind.TIME_RESPONSE:
         return ("time_response",)
-    if vary is not None and vary.key == RUNG_KEY:
-        return ("ladder", "fronts") + (("feasible",) if bounds is not None else ())
-    figs = ("fronts",) if vary is not None else ("pareto", "gains_vs_objectives")
-    return figs + (("feasible",) if bounds is not None else ())
+    rung = e.vary is not None and e.vary.key == RUNG_KEY
+    figs = (
+        ("ladder", "fronts")
+        if rung
+        else ("fronts",)
+        if e.vary
+        else ("pareto", "gains_vs_objectives")
+    )
+    return figs + ("feasible",) * (e.bounds is not None) + ("robust",) * (e.uncertainty is not None)

@@ -22,7 +22,7 @@ from pydantic import ValidationError
 from slipmj.errors import ConfigError
 from slipmj.experiments.schema.messages import first, message, show
 from slipmj.experiments.schema.models import Experiment
-from slipmj.safe_input import BoundedLoader, Refused, load_yaml, read_yaml_file
+from slipmj.safe_input import BoundedLoader, Refused, read_yaml_file
 
 
 def from_mapping(raw, source: str = "<string>", *, overridden=()) -> Experiment:
@@ -37,7 +37,7 @@ def from_mapping(raw, source: str = "<string>", *, overridden=()) -> Experiment:
     try:
         return Experiment.model_validate(raw).replace(source=str(source))
     except ValidationError as err:
-        key, reason = message(first(err.errors(include_url=False)), Experiment)
+        key, reason = message(first(err.errors(include_url=False)))
         if not key and "\n" in reason:  # every bad entry, each naming the file, in one line
             reason = reason.replace("\n", f"; {source}: ")
         if any(key == o or key.startswith((o + ".", o + "[")) for o in overridden):
@@ -61,11 +61,6 @@ _Loader.add_implicit_resolver(
     ),
     list("-+0123456789."),
 )
-
-
-def parse_yaml(text: str, source: str = "<string>"):
-    """YAML text -> Python objects (safe, bounded loader); errors become ConfigError."""
-    return load_yaml(text, source, _Loader)
 
 
 def parse_override(text: str, source: str = "--set") -> tuple[str, Any]:
