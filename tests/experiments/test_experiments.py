@@ -6,6 +6,9 @@ stays within a few tens of seconds on a shared 2-core machine.
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
+import json
 import math
 import os
 from pathlib import Path
@@ -292,6 +295,38 @@ def test_changed_input_is_a_new_chunk(tmp_path):
     assert {c.key for c in experiment_chunks.plan(a)}.isdisjoint(
         c.key for c in experiment_chunks.plan(b)
     )
+
+
+def _key(**ident) -> str:
+    text = json.dumps({"format": experiment_chunks.PART_FORMAT, **ident}, sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:20]
+
+
+def test_shipped_files_keep_their_chunk_keys():
+    """The keys of two shipped files (a range grid with a vary, a time response of listed
+    gains), built here from the numbers the files state, not through the schema: a schema
+    change that altered what a key hashes would make every stored run recompute."""
+    common = {"backend": "1d", "duration": 10.0, "method": "auto", "dt": None, "model": None}
+    kp, ki = np.meshgrid(np.linspace(10, 100, 91), np.linspace(10, 500, 491), indexing="ij")
+    kp, ki = kp.ravel().tolist(), ki.ravel().tolist()  # K_P-major, as the paper's grid
+    want = [
+        _key(
+            **common,
+            controller="mpi",
+            plant=dataclasses.asdict(Plant(mass=mass)),
+            record=False,
+            kp=kp[start : start + 5000],
+            ki=ki[start : start + 5000],
+        )
+        for mass in (0.8, 1.0, 1.2)  # vary: {plant.mass: {values: [0.8, 1.0, 1.2]}}
+        for start in range(0, len(kp), 5000)  # the default chunk_size
+    ]
+    exp = experiment_config.load(EXPERIMENTS / "fig12_mpi_mass.yaml")
+    assert [c.key for c in experiment_chunks.plan(exp)] == want
+    fig03 = dict(common, controller="pi", plant=dataclasses.asdict(Plant()), record=True)
+    want = [_key(**fig03, kp=[10.0, 20.0, 30.0], ki=[30.0, 30.0, 30.0])]
+    exp = experiment_config.load(EXPERIMENTS / "fig03_pi_kp.yaml")
+    assert [c.key for c in experiment_chunks.plan(exp)] == want
 
 
 # -- --set ----------------------------------------------------------------------------------

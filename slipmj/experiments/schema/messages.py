@@ -95,6 +95,8 @@ def message(error: Mapping[str, Any]) -> tuple[str, str]:
     if kind in ("enum", "literal_error"):
         names = ctx["expected"].replace("'", "").replace(" or ", ", ")
         return key, f"expected one of {names}, got {show(given)}"
+    if kind == "string_pattern_mismatch":  # the one pattern: models.NAME
+        return key, f"expected letters, digits, '_', '-' or '.', got {given!r}"
     if kind == "too_short":
         return key, f"expected a non-empty list, got {show(given)}"
     if kind in ("union_tag_invalid", "union_tag_not_found"):

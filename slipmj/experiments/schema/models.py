@@ -8,7 +8,6 @@ what it cannot say (a key's meaning depends on another's) raises :class:`~.messa
 from __future__ import annotations
 
 import functools
-import re
 from enum import Enum
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -54,23 +53,15 @@ class ExperimentKind(str, Enum):
 
 
 #: Figures each kind can draw (slipmj.figures.experiment draws them).
-FIGURES = {
-    ExperimentKind.TIME_RESPONSE: ("time_response",),
-    ExperimentKind.SWEEP: (
-        "pareto",
-        "gains_vs_objectives",
-        "fronts",
-        "feasible",
-        "robust",
-        "ladder",
-    ),
-}
+_SWEEP_FIGURES = ("pareto", "gains_vs_objectives", "fronts", "feasible", "robust", "ladder")
+FIGURES = {ExperimentKind.TIME_RESPONSE: ("time_response",), ExperimentKind.SWEEP: _SWEEP_FIGURES}
 #: What ``vary`` may change: plant fields, the friction scale, and (MuJoCo) the rung of
 #: the realism ladder: its scene and gripper settings (slipmj.ladder.rungs).
 RUNG_KEY = "rung"
 VARY_KEYS = (*(f"plant.{f}" for f in PLANT_FIELDS if f != "lag_start"), "plant.friction_scale")
 VARY_KEYS += (RUNG_KEY,)
-_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
+#: An experiment's name (its run folder's): letters, digits, '_', '-' or '.'.
+NAME = r"^[A-Za-z0-9][A-Za-z0-9_.-]*$"
 
 
 class _Spec(BaseModel):
@@ -276,7 +267,7 @@ class GripperSpec(_Spec):
 class Experiment(_Spec):
     """A validated experiment file; ``source`` is the file it came from."""
 
-    name: str
+    name: Annotated[str, Field(pattern=NAME)]  # the run folder's: messages.py words it
     description: Annotated[str, BeforeValidator(lambda v: "" if v is None else v)] = ""
     kind: Annotated[ExperimentKind, _Choice] = ExperimentKind.SWEEP
     backend: Annotated[Backend, _Choice] = Backend.ONE_D
@@ -301,13 +292,6 @@ class Experiment(_Spec):
     scene: str | None = None
     gripper: GripperSpec | None = None
     source: str = Field(default="<string>", exclude=True)
-
-    @field_validator("name")
-    @classmethod
-    def _name(cls, value):
-        if not _NAME.match(value):
-            raise Invalid("", f"expected letters, digits, '_', '-' or '.', got {value!r}")
-        return value
 
     @field_validator("params")
     @classmethod
