@@ -321,11 +321,9 @@ class Experiment(_Spec):
             raise Invalid(at, "missing (expected a list of numbers)")
         values = _vary_values(key, spec["values"], at)
         labels = spec.get("labels")
-        if labels is None:
-            labels = [_default_label(key, v) for v in values]
-        elif not (isinstance(labels, list) and len(labels) == len(values)) or not all(
-            isinstance(x, str) for x in labels
-        ):
+        labels = [_default_label(key, v) for v in values] if labels is None else labels
+        strings = isinstance(labels, list) and all(isinstance(x, str) for x in labels)
+        if not strings or len(labels) != len(values):
             raise Invalid(
                 f"{key}.labels",
                 f"expected a list of {len(values)} strings, one per value, got {show(labels)}",
@@ -353,7 +351,7 @@ class Experiment(_Spec):
         object.__setattr__(self, "figures", self.figures or _default_figures(self))
         broken = next(_broken_rules(self), None)
         if broken is not None:
-            raise Invalid(*broken)
+            raise Invalid(*broken.split(": ", 1))
         object.__setattr__(self, "figures", tuple(dict.fromkeys(self.figures)))
         return self
 
@@ -442,73 +440,63 @@ class Experiment(_Spec):
 
 
 def _broken_rules(e: Experiment):
-    """(key, what was expected) of each rule between keys that ``e`` breaks, in the order
-    they are reported."""
+    """``"key: what was expected"`` for each rule between keys that ``e`` breaks, in the
+    order they are reported."""
     one_d, mujoco = e.backend is Backend.ONE_D, e.backend is Backend.MUJOCO
     sweep, search = e.kind is ExperimentKind.SWEEP, e.sweep.method is SweepMethod.SEARCH
     rung = e.vary is not None and e.vary.key == RUNG_KEY
     if "robust" in e.figures and e.uncertainty is None:
-        yield "uncertainty", "missing (the robust figure needs a set)"
+        yield "uncertainty: missing (the robust figure needs a set)"
     if e.uncertainty is not None and e.vary is not None:
-        yield "uncertainty", "expected no vary beside it (the set already varies the plant)"
+        yield "uncertainty: expected no vary beside it (the set already varies the plant)"
     if e.uncertainty is not None and not (one_d and sweep):
         yield (
-            "uncertainty",
-            (
-                "expected only in a sweep on the 1d backend "
-                "(check chosen gains in MuJoCo with slipmj.analysis.robust_mujoco)"
-            ),
+            "uncertainty: expected only in a sweep on the 1d backend "
+            "(check chosen gains in MuJoCo with slipmj.analysis.robust_mujoco)"
         )
     if not sweep and e.n_pairs > MAX_TIME_RESPONSE_PAIRS:
         yield (
-            "sweep",
-            (
-                f"expected at most {MAX_TIME_RESPONSE_PAIRS} gain pairs "
-                f"for a time_response, got {e.n_pairs}"
-            ),
+            f"sweep: expected at most {MAX_TIME_RESPONSE_PAIRS} gain pairs "
+            f"for a time_response, got {e.n_pairs}"
         )
     allowed = FIGURES[e.kind]
     for i, f in enumerate(e.figures):
         if f not in allowed:
             yield (
-                f"figures[{i}]",
-                (f"expected one of {', '.join(allowed)} for kind {e.kind.value}, got {show(f)}"),
+                f"figures[{i}]: expected one of {', '.join(allowed)} "
+                f"for kind {e.kind.value}, got {show(f)}"
             )
     if "ladder" in e.figures and not rung:
-        yield "figures", "expected ladder only with vary.rung (one front per rung)"
+        yield "figures: expected ladder only with vary.rung (one front per rung)"
     if "feasible" in e.figures and e.bounds is None:
-        yield "bounds", "missing (the feasible figure needs max_force and max_slip)"
+        yield "bounds: missing (the feasible figure needs max_force and max_slip)"
     if e.snapshots is not None and sweep:
         yield (
-            "snapshots",
-            "expected only in a time_response experiment (one picture set per gain pair)",
+            "snapshots: expected only in a time_response experiment (one picture set per gain pair)"
         )
     if e.method is not Method.AUTO and not one_d:
         yield (
-            "method",
-            (
-                f"expected only with backend 1d (MuJoCo has one solver; its step is dt), "
-                f"got {e.method.value}"
-            ),
+            "method: expected only with backend 1d (MuJoCo has one solver; its step is dt), "
+            f"got {e.method.value}"
         )
     for key in ("scene", "gripper"):
         if getattr(e, key) is not None and not mujoco:
-            yield key, "expected only with backend mujoco"
+            yield f"{key}: expected only with backend mujoco"
     if rung and not mujoco:
-        yield "vary.rung", "expected only with backend mujoco"
+        yield "vary.rung: expected only with backend mujoco"
     for key in ("scene", "gripper"):
         if rung and getattr(e, key) is not None:
-            yield key, "expected none beside vary.rung (each rung sets its own)"
+            yield f"{key}: expected none beside vary.rung (each rung sets its own)"
     if rung and search:
-        yield "sweep.method", "expected grid with vary.rung (a search runs one gripper)"
+        yield "sweep.method: expected grid with vary.rung (a search runs one gripper)"
     if search and not sweep:
-        yield "sweep.method", "expected grid for a time_response (a search is for sweeps)"
+        yield "sweep.method: expected grid for a time_response (a search is for sweeps)"
     for axis in ("kp", "ki"):
         values = getattr(e.sweep, axis).values
         if search and not min(values) < max(values):
-            yield f"sweep.{axis}", "expected a range (min < max) for method search, got one value"
+            yield f"sweep.{axis}: expected a range (min < max) for method search, got one value"
     if e.params and all(c in BUILTIN_NAMES for c in e.controller):
-        yield "params", "expected only with a user's controller class (pi and mpi take none)"
+        yield "params: expected only with a user's controller class (pi and mpi take none)"
 
 
 def _vary_values(key: str, value, at: str) -> tuple:
@@ -566,12 +554,8 @@ def _default_label(key: str, value: float) -> str:
 def _default_figures(e: Experiment) -> tuple[str, ...]:
     if e.kind is ExperimentKind.TIME_RESPONSE:
         return ("time_response",)
-    rung = e.vary is not None and e.vary.key == RUNG_KEY
-    figs = (
-        ("ladder", "fronts")
-        if rung
-        else ("fronts",)
-        if e.vary
-        else ("pareto", "gains_vs_objectives")
-    )
+    if e.vary is None:
+        figs: tuple[str, ...] = ("pareto", "gains_vs_objectives")
+    else:
+        figs = ("ladder", "fronts") if e.vary.key == RUNG_KEY else ("fronts",)
     return figs + ("feasible",) * (e.bounds is not None) + ("robust",) * (e.uncertainty is not None)
