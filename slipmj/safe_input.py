@@ -15,11 +15,15 @@ Two jobs, each bounded before any work is done:
   give a key twice (PyYAML keeps the last one silently), and an integer must fit in 64
   bits (every number ends in numpy). A refusal is :class:`Refused`; :func:`load_yaml`
   turns it and YAML syntax errors into one :class:`~slipmj.errors.ConfigError` line.
+  PyYAML follows YAML 1.1, where ``1e-5`` (no dot) is a string; the loader adds YAML
+  1.2's float rule, so ``noise_psd: 1e-5`` (an experiment file, a scene description, a
+  ``--param``) means the number.
 """
 
 from __future__ import annotations
 
 import os
+import re
 import stat
 from pathlib import Path
 from typing import Any
@@ -212,6 +216,18 @@ class BoundedLoader(yaml.SafeLoader):
 
 
 BoundedLoader.add_constructor("tag:yaml.org,2002:int", BoundedLoader.construct_yaml_int)
+BoundedLoader.add_implicit_resolver(  # YAML 1.2's floats: 1e-5 as well as 1.0e-5
+    "tag:yaml.org,2002:float",
+    re.compile(
+        r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+                   |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+                   |\.[0-9_]+(?:[eE][-+][0-9]+)?
+                   |[-+]?\.(?:inf|Inf|INF)
+                   |\.(?:nan|NaN|NAN))$""",
+        re.VERBOSE,
+    ),
+    list("-+0123456789."),
+)
 
 
 def _short(text: str, n: int = 40) -> str:

@@ -239,6 +239,22 @@ def test_an_alias_bomb_in_a_param_option_is_refused(capsys):
     assert status == 2 and "--param: x: " in err and "aliases expand" in err, err
 
 
+def test_every_reader_takes_yaml_1_2_floats():
+    """``1e-5`` is a number in an experiment file, a ``--param`` and a scene description
+    alike (PyYAML's YAML 1.1 reads it as a string); Python's float() is the reference."""
+    from argparse import Namespace
+
+    from slipmj.cli.options import controller_from_args
+
+    text = "{a: 1e-5, b: -2E3, c: .5, d: 10, e: 1e5x}"
+    want = {"a": float("1e-5"), "b": float("-2E3"), "c": 0.5, "d": 10, "e": "1e5x"}
+    got = yaml.load(text, Loader=safe_input.BoundedLoader)  # noqa: S506 - a SafeLoader
+    assert got == want and type(got["d"]) is int, got
+    user = f"{EXPERIMENTS.parent}/examples/user_pi.py:UserPI"
+    args = Namespace(prog="slipmj simulate", controller=user, params=["w=1e-5"])
+    assert controller_from_args(args).params["w"] == float("1e-5")
+
+
 @pytest.mark.parametrize("workers", ["9223372036854775808", "100000"])
 def test_more_local_workers_than_the_machine_can_hold_are_refused(tmp_path, capsys, workers):
     pytest.importorskip("distributed")

@@ -4,16 +4,14 @@
 so they are checked exactly like the file. Every problem raises
 :class:`~slipmj.errors.ConfigError`, one line: ``FILE: KEY.PATH: what was expected``.
 
-YAML note: PyYAML follows YAML 1.1, where ``1e-5`` (no dot) is a string. The loader
-here is a bounded ``yaml.SafeLoader`` (:mod:`slipmj.safe_input`: regular files only, a
-size cap, an alias budget, a depth limit, no duplicate keys, 64-bit integers) with the
-YAML 1.2 float rule added, so ``noise_psd: 1e-5`` means the number.
+The YAML is read by :class:`slipmj.safe_input.BoundedLoader` (regular files only, a size
+cap, an alias budget, a depth limit, no duplicate keys, 64-bit integers, and YAML 1.2's
+floats, so ``noise_psd: 1e-5`` means the number).
 """
 
 from __future__ import annotations
 
 import copy
-import re
 from typing import Any
 
 import yaml
@@ -45,24 +43,6 @@ def from_mapping(raw, source: str = "<string>", *, overridden=()) -> Experiment:
         raise ConfigError(source, key, reason) from None
 
 
-class _Loader(BoundedLoader):
-    """SafeLoader (with slipmj.safe_input's limits) that also reads ``1e-5`` as a float."""
-
-
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(
-        r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
-                   |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
-                   |\.[0-9_]+(?:[eE][-+][0-9]+)?
-                   |[-+]?\.(?:inf|Inf|INF)
-                   |\.(?:nan|NaN|NAN))$""",
-        re.VERBOSE,
-    ),
-    list("-+0123456789."),
-)
-
-
 def parse_override(text: str, source: str = "--set") -> tuple[str, Any]:
     """``"sweep.kp.num=5"`` -> ``("sweep.kp.num", 5)``; the value is read as YAML."""
     key, sep, value = text.partition("=")
@@ -70,7 +50,7 @@ def parse_override(text: str, source: str = "--set") -> tuple[str, Any]:
     if not sep or not key:
         raise ConfigError(source, "--set", f"expected KEY=VALUE, got {text!r}")
     try:
-        parsed = yaml.load(value, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
+        parsed = yaml.load(value, Loader=BoundedLoader)  # noqa: S506 - a SafeLoader subclass
     except Refused as err:
         raise ConfigError(source, key, f"--set: {err.reason}") from None
     except yaml.YAMLError:
@@ -126,7 +106,7 @@ def load(path, overrides=()) -> Experiment:
       overrides: ``["KEY=VALUE", ...]`` strings or ``(key, value)`` pairs.
     """
     source = str(path)
-    raw = read_yaml_file(path, _Loader)  # regular files only, bounded (slipmj.safe_input)
+    raw = read_yaml_file(path, BoundedLoader)  # regular files only, bounded (slipmj.safe_input)
     pairs = [parse_override(o, source) if isinstance(o, str) else tuple(o) for o in overrides]
     if pairs:
         if raw is not None and not isinstance(raw, dict):
