@@ -4,16 +4,14 @@
 so they are checked exactly like the file. Every problem raises
 :class:`~slipmj.errors.ConfigError`, one line: ``FILE: KEY.PATH: what was expected``.
 
-YAML note: PyYAML follows YAML 1.1, where ``1e-5`` (no dot) is a string. The loader
-here is a bounded ``yaml.SafeLoader`` (:mod:`slipmj.safe_input`: regular files only, a
-size cap, an alias budget, a depth limit, no duplicate keys, 64-bit integers) with the
-YAML 1.2 float rule added, so ``noise_psd: 1e-5`` means the number.
+The YAML is read by :class:`slipmj.safe_input.BoundedLoader` (regular files only, a size
+cap, an alias budget, a depth limit, no duplicate keys, 64-bit integers, and YAML 1.2's
+floats, so ``noise_psd: 1e-5`` means the number).
 """
 
 from __future__ import annotations
 
 import copy
-import re
 from typing import Any
 
 import yaml
@@ -22,7 +20,7 @@ from pydantic import ValidationError
 from slipmj.errors import ConfigError
 from slipmj.experiments.schema.messages import first, message, show
 from slipmj.experiments.schema.models import Experiment
-from slipmj.safe_input import BoundedLoader, Refused, load_yaml, read_yaml_file
+from slipmj.safe_input import BoundedLoader, Refused, read_yaml_file
 
 
 def from_mapping(raw, source: str = "<string>", *, overridden=()) -> Experiment:
@@ -37,35 +35,12 @@ def from_mapping(raw, source: str = "<string>", *, overridden=()) -> Experiment:
     try:
         return Experiment.model_validate(raw).replace(source=str(source))
     except ValidationError as err:
-        key, reason = message(first(err.errors(include_url=False)), Experiment)
+        key, reason = message(first(err.errors(include_url=False)))
         if not key and "\n" in reason:  # every bad entry, each naming the file, in one line
             reason = reason.replace("\n", f"; {source}: ")
         if any(key == o or key.startswith((o + ".", o + "[")) for o in overridden):
             reason += " (set with --set)"
         raise ConfigError(source, key, reason) from None
-
-
-class _Loader(BoundedLoader):
-    """SafeLoader (with slipmj.safe_input's limits) that also reads ``1e-5`` as a float."""
-
-
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(
-        r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
-                   |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
-                   |\.[0-9_]+(?:[eE][-+][0-9]+)?
-                   |[-+]?\.(?:inf|Inf|INF)
-                   |\.(?:nan|NaN|NAN))$""",
-        re.VERBOSE,
-    ),
-    list("-+0123456789."),
-)
-
-
-def parse_yaml(text: str, source: str = "<string>"):
-    """YAML text -> Python objects (safe, bounded loader); errors become ConfigError."""
-    return load_yaml(text, source, _Loader)
 
 
 def parse_override(text: str, source: str = "--set") -> tuple[str, Any]:
@@ -75,7 +50,7 @@ def parse_override(text: str, source: str = "--set") -> tuple[str, Any]:
     if not sep or not key:
         raise ConfigError(source, "--set", f"expected KEY=VALUE, got {text!r}")
     try:
-        parsed = yaml.load(value, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
+        parsed = yaml.load(value, Loader=BoundedLoader)  # noqa: S506 - a SafeLoader subclass
     except Refused as err:
         raise ConfigError(source, key, f"--set: {err.reason}") from None
     except yaml.YAMLError:
@@ -131,7 +106,7 @@ def load(path, overrides=()) -> Experiment:
       overrides: ``["KEY=VALUE", ...]`` strings or ``(key, value)`` pairs.
     """
     source = str(path)
-    raw = read_yaml_file(path, _Loader)  # regular files only, bounded (slipmj.safe_input)
+    raw = read_yaml_file(path, BoundedLoader)  # regular files only, bounded (slipmj.safe_input)
     pairs = [parse_override(o, source) if isinstance(o, str) else tuple(o) for o in overrides]
     if pairs:
         if raw is not None and not isinstance(raw, dict):
