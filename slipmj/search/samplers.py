@@ -5,10 +5,11 @@ objectives (:meth:`Sampler.tell`), batch after batch. Given its seed and the sam
 objectives told in the same order, it proposes the same gains bit for bit: that is what
 lets :mod:`slipmj.search.engine` rebuild it on resume by replaying the stored batches.
 
-- ``tpe-fill`` (:data:`KEPT`): ``tpe``, with every 4th batch after the 8th filling the
-  largest gaps of the front found so far (:mod:`slipmj.search.fill`). On the paper's
-  problem, at 900 evaluations, it reaches epsilon <= 1.01 at 9 of 10 seeds on PI and 8
-  of 10 on MPI, none past 1.013 (``tpe``: 8 and 3 of 10; NSGA-II: none), docs/search.md,
+- ``tpe-fill`` (:data:`KEPT`): ``tpe``, with every 2nd batch from batch 7 (from 0) asked of
+  :mod:`slipmj.search.fill`: pairs in the largest gaps of the front found so far, around
+  its points and on the box's edge near them. On the paper's problem, at 900
+  evaluations, it reaches epsilon <= 1.01 at 10 of 10 seeds on PI and 8 of 10 on MPI,
+  none past 1.013 (``tpe``: 8 and 3 of 10; NSGA-II: none), docs/search.md,
   ``slipmj bench --only search``.
 - ``tpe``: Optuna's multivariate TPE, a batch asked at once with the constant liar (the
   pairs still running count as bad, so a batch spreads out).
@@ -137,13 +138,14 @@ class FrontFillSampler:
     """Multivariate TPE (:class:`OptunaSampler`), with every ``every``-th batch from batch
     ``warmup`` on asked of :func:`slipmj.search.fill.propose` instead: gain pairs in the
     largest gaps of the front found so far (in the worst-case epsilon between
-    neighbours) and around its two ends. TPE is told those pairs too (enqueued as its
-    own trials), so both learn from every evaluation.
+    neighbours), around its points and its two ends. TPE is told those pairs too
+    (enqueued as its own trials), so both learn from every evaluation.
 
     Why: TPE models where good pairs are, not where the found front is thin; at 900
     evaluations its MPI front kept gaps of 1-2 % (epsilon 1.010-1.012 at seeds 0 and 2)
-    that TPE fills only by 1,300. The schedule counts batches, not the budget, so a
-    larger budget still asks a smaller one's batches first (the state is reused).
+    that TPE fills only by 1,300. TPE's own batches are what bring PI's front forward,
+    so they alternate with the filling. The schedule counts batches, not the budget, so
+    a larger budget still asks a smaller one's batches first (the state is reused).
     """
 
     def __init__(self, bounds: Bounds, seed: int, batch_size: int, warmup: int, every: int):
@@ -194,11 +196,13 @@ class FrontFillSampler:
         self._asked = None
 
 
-#: The kept sampler's gap-filling schedule: TPE alone for its first 8 batches (400
-#: evaluations at 50 a batch, a front to fill), then every 4th batch fills gaps (3 of
-#: the 18 batches of 900 evaluations). Measured on MPI (docs/search.md).
-FILL_WARMUP_BATCHES = 8
-FILL_EVERY_BATCHES = 4
+#: The kept sampler's gap-filling schedule: TPE alone for its first 7 batches (350
+#: evaluations at 50 a batch, a front to fill), then every 2nd batch fills gaps (7, 9,
+#: ..., 17: 6 of the 18 batches of 900 evaluations, the last one among them). Every
+#: batch filling from the 7th leaves PI's front behind (TPE's batches are what bring
+#: it forward), every 4th from the 8th leaves MPI's gaps open (docs/search.md).
+FILL_WARMUP_BATCHES = 7
+FILL_EVERY_BATCHES = 2
 
 
 class PymooNSGA2:

@@ -47,7 +47,8 @@ def test_shares_minimise_the_widest_piece_like_brute_force():
 
 
 def test_proposals_lie_between_front_neighbours_in_the_box():
-    # Evaluated pairs whose objectives put pairs 0..4 on a front (by kp) and 5..9 off it.
+    # Evaluated pairs whose objectives put pairs 0..4 on a front (by kp) and 5..9 off it;
+    # the front's gains lie on the line ki = 5 kp, away from the box's edges.
     kp = np.array([20, 30, 40, 50, 60, 25, 35, 45, 55, 65], float)
     ki = np.array([100, 150, 200, 250, 300, 400, 400, 400, 400, 400], float)
     mnf = np.array([10, 11, 15, 16, 30, 40, 40, 40, 40, np.nan])
@@ -55,23 +56,62 @@ def test_proposals_lie_between_front_neighbours_in_the_box():
     p, i = fill.propose(kp, ki, mnf, tsd, 20, BOX, np.random.default_rng(1))
     assert p.shape == i.shape == (20,)
     assert np.all((p >= 10) & (p <= 100) & (i >= 10) & (i <= 500))
-    # 18 fill gaps (2 go around the ends), as many in each gap as the shares say: the
-    # first, third... on the segment of its two neighbours (ki = 5 kp on this front),
-    # the others around it (off the line, within 5 spreads).
-    on_line = np.isclose(i, 5 * p, rtol=1e-12)
-    widths = fill.gap_widths(mnf[:5], tsd[:5])
-    k = fill.shares(widths, 18)
-    assert on_line.sum() == np.sum((k + 1) // 2)
-    counts = [np.sum(on_line & (p > kp[j]) & (p < kp[j + 1])) for j in range(4)]
-    assert counts == list((k + 1) // 2), (counts, k)
-    # |ki - 5 kp| of a pair moved by (d kp, d ki) off the line is |d ki - 5 d kp|; the
-    # gap's (not the ends') are the smallest, within 5 of their standard deviations.
-    sd = fill.GAP_SPREAD * np.hypot(490, 5 * 90)
-    gap_off = np.sort(np.abs(i - 5 * p)[~on_line])[: 18 - on_line.sum()]
-    assert gap_off.max() < 5 * sd
+    # 20 pairs: 2 around the ends, 6 around front points, 12 in the gaps, as many in
+    # each as the shares say, all on the line (every segment joins two front points).
+    n_gap, n_local = 20 - 2 - 6, 6
+    k = fill.shares(fill.gap_widths(mnf[:5], tsd[:5]), n_gap)
+    gp, gi = p[:n_gap], i[:n_gap]
+    assert np.allclose(gi, 5 * gp, rtol=1e-12)
+    row = 0
+    for j in np.flatnonzero(k):
+        for s in range(k[j]):
+            x = gp[row]
+            if s % 2 == 0:  # on the gap's own segment, in the middle half of stratum s
+                t = (x - kp[j]) / (kp[j + 1] - kp[j])
+                assert (s + 0.25) / k[j] <= t <= (s + 0.75) / k[j], (j, s, t)
+            else:  # on a segment of front points up to 3 places either side
+                assert kp[max(j - 2, 0)] <= x <= kp[min(j + 3, 4)], (j, s, x)
+            row += 1
+    # The local pairs lie around front points, within 5 of their standard deviations.
+    lp, li = p[n_gap : n_gap + n_local], i[n_gap : n_gap + n_local]
+    d_kp = np.abs(lp[:, None] - kp[None, :5]) / 90  # in box widths
+    d_ki = np.abs(li[:, None] - ki[None, :5]) / 490
+    dist = np.min(np.maximum(d_kp, d_ki), axis=1)
+    assert dist.max() < 5 * fill.LOCAL_SPREAD
     # Deterministic given the generator's state.
     again = fill.propose(kp, ki, mnf, tsd, 20, BOX, np.random.default_rng(1))
     assert np.array_equal(again[0], p) and np.array_equal(again[1], i)
+
+
+def test_every_other_pair_near_the_box_s_edge_is_put_on_it():
+    # A front along K_I = 495 (1 % of the box below its top): no pair between its points
+    # reaches K_I = 500, where (PI's case) the true front lies.
+    kp = np.linspace(40, 60, 8)
+    ki = np.full(8, 495.0)
+    mnf = kp.copy()
+    tsd = 1.0 / kp
+    p, i = fill.propose(kp, ki, mnf, tsd, 50, BOX, np.random.default_rng(2))
+    odd = np.arange(50) % 2 == 1
+    near = i > 500 - fill.SNAP * 490
+    assert np.all(i[odd & near] == 500) and np.sum(odd & near) >= 20
+    # The other gap pairs stay on their segments, at K_I = 495.
+    assert np.all(i[:30][~odd[:30]] == 495)
+    # K_P is far from its edges (40-60 of 10-100): never moved.
+    assert not np.any(p == 10) and not np.any(p == 100)
+
+
+def test_off_segment_gap_pairs_reach_a_regime_the_neighbours_miss():
+    # Two regimes interleaved along the front: points 0, 2, 4 have K_I 100, points
+    # 1, 3, 5 300 (MPI: one holds MNF = K_P v0, the next not). The segment of a
+    # gap joins the two regimes; the moved pairs also join points of one regime.
+    kp = np.array([20.0, 22, 24, 26, 28, 30])
+    ki = np.array([100.0, 300, 100, 300, 100, 300])
+    mnf = kp.copy()
+    tsd = 1.0 / kp**2
+    p, i = fill.propose(kp, ki, mnf, tsd, 50, BOX, np.random.default_rng(4))
+    gap = slice(0, 50 - 5 - 15)
+    one_regime = (np.abs(i[gap] - 100) < 1e-9) | (np.abs(i[gap] - 300) < 1e-9)
+    assert one_regime.sum() >= 3, i[gap]
 
 
 def test_with_no_finite_point_the_proposals_are_uniform_in_the_box():

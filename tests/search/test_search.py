@@ -166,10 +166,11 @@ def test_bad_settings_are_refused():
 
 @pytest.fixture(scope="module")
 def mpi_fill_500():
-    """The kept sampler, seed 0, 500 evaluations on MPI: 8 batches of TPE, one filling
-    the gaps of their front, one of TPE again."""
+    """The kept sampler, seed 0, 500 evaluations on MPI: 7 batches of TPE, then
+    filling, TPE, filling (batches 7, 8, 9)."""
     settings = SearchSettings(PAPER_BOUNDS, 500, seed=0)
-    assert settings.sampler == "tpe-fill" and samplers.FILL_WARMUP_BATCHES == 8
+    assert settings.sampler == "tpe-fill"
+    assert (samplers.FILL_WARMUP_BATCHES, samplers.FILL_EVERY_BATCHES) == (7, 2)
     return search(simulator("1d", "mpi", Plant(), 10.0), settings)
 
 
@@ -177,11 +178,11 @@ def test_the_gap_filling_batch_is_asked_of_the_front_found(mpi_fill_500):
     r = mpi_fill_500
     tpe = search(
         simulator("1d", "mpi", Plant(), 10.0),
-        SearchSettings(PAPER_BOUNDS, 400, seed=0, sampler="tpe"),
+        SearchSettings(PAPER_BOUNDS, 350, seed=0, sampler="tpe"),
     )
-    # Its first 8 batches are plain TPE's (the fill's draws do not touch TPE's stream).
-    assert np.array_equal(r.kp[:400], tpe.kp) and np.array_equal(r.ki[:400], tpe.ki)
-    # Batch 8 is what slipmj.search.fill proposes from those 400 pairs, bit for bit.
+    # Its first 7 batches are plain TPE's (the fill's draws do not touch TPE's stream).
+    assert np.array_equal(r.kp[:350], tpe.kp) and np.array_equal(r.ki[:350], tpe.ki)
+    # Batch 7 is what slipmj.search.fill proposes from those 350 pairs, bit for bit.
     kp, ki = fill.propose(
         tpe.kp,
         tpe.ki,
@@ -191,16 +192,32 @@ def test_the_gap_filling_batch_is_asked_of_the_front_found(mpi_fill_500):
         PAPER_BOUNDS,
         np.random.default_rng([0, 1]),
     )
-    assert np.array_equal(r.kp[400:450], kp) and np.array_equal(r.ki[400:450], ki)
+    assert np.array_equal(r.kp[350:400], kp) and np.array_equal(r.ki[350:400], ki)
     # It narrows the front's widest gap (the bound on epsilon between neighbours).
-    # Measured: from ln(1.0318) to ln(1.0230) (the widest gap, as a factor).
+    # Measured: from ln(1.0491) to ln(1.0225) (the widest gap, as a factor).
 
     def widest(points):
         f = fq._front(points[np.all(np.isfinite(points), axis=1)])  # by increasing MNF
         return float(np.exp(fill.gap_widths(f[:, 0], f[:, 1]).max()))
 
-    before, after = widest(r.objectives[:400]), widest(r.objectives[:450])
+    before, after = widest(r.objectives[:350]), widest(r.objectives[:400])
     assert after < before, (before, after)
+
+
+def test_the_filling_brings_mpi_closer_to_the_exact_front_than_tpe_alone(grids, mpi_fill_500):
+    # Measured at seed 0, 500 evaluations (two filling batches of the ten): epsilon
+    # 1.01285, hypervolume ratio 1.00127; plain TPE 1.01496, 1.00085. Bounds leave
+    # about 0.05 % of slack; the filling must beat TPE alone at the same budget.
+    q = fq.quality(mpi_fill_500.objectives, grids["mpi"])
+    tpe = search(
+        simulator("1d", "mpi", Plant(), 10.0),
+        SearchSettings(PAPER_BOUNDS, 500, seed=0, sampler="tpe"),
+    )
+    q_tpe = fq.quality(tpe.objectives, grids["mpi"])
+    assert q["epsilon"] <= 1.0135, q
+    assert q["hypervolume_ratio"] >= 1.0010, q
+    assert q["epsilon"] < q_tpe["epsilon"], (q, q_tpe)
+    assert q["hypervolume_ratio"] > q_tpe["hypervolume_ratio"], (q, q_tpe)
 
 
 def test_a_search_interrupted_after_a_gap_filling_batch_resumes(mpi_fill_500, tmp_path):
@@ -226,7 +243,7 @@ def test_a_search_interrupted_after_a_gap_filling_batch_resumes(mpi_fill_500, tm
 @pytest.mark.parametrize(("ctrl", "bound"), [("pi", 1.0100), ("mpi", 1.0100)])
 def test_900_evaluations_reach_the_issues_goal(grids, ctrl, bound):
     # Measured at seed 0 (docs/search.md), the kept sampler (TPE with gap filling):
-    # PI epsilon 1.0072, MPI 1.0088 (plain TPE: 1.0085, 1.0108); the uniform sample of
+    # PI epsilon 1.0084, MPI 1.0072 (plain TPE: 1.0085, 1.0108); the uniform sample of
     # 900 pairs: 1.048 and 1.044. Hypervolume ratios >= 0.9998 (MPI's beat the grid's).
     r = search(simulator("1d", ctrl, Plant(), 10.0), SearchSettings(PAPER_BOUNDS, 900, seed=0))
     q = fq.quality(r.objectives, grids[ctrl])
