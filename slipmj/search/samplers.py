@@ -8,9 +8,9 @@ lets :mod:`slipmj.search.engine` rebuild it on resume by replaying the stored ba
 - ``tpe-fill`` (:data:`KEPT`): ``tpe``, with every 2nd batch from batch 7 (from 0) asked of
   :mod:`slipmj.search.fill`: pairs in the largest gaps of the front found so far, around
   its points and on the box's edge near them. On the paper's problem, at 900
-  evaluations, it reaches epsilon <= 1.01 at 10 of 10 seeds on PI and 8 of 10 on MPI,
-  none past 1.013 (``tpe``: 8 and 3 of 10; NSGA-II: none), docs/search.md,
-  ``slipmj bench --only search``.
+  evaluations, it reaches epsilon <= 1.01 at seeds 0-9 on 10 of 10 for PI and 8 of 10
+  for MPI, none past 1.013 (``tpe``: 8 and 3 of 10; NSGA-II: none), at seeds 10-19 on
+  9 and 7 of 10, up to 1.016: docs/search.md, ``slipmj bench --only search``.
 - ``tpe``: Optuna's multivariate TPE, a batch asked at once with the constant liar (the
   pairs still running count as bad, so a batch spreads out).
 - ``random``: uniform in the bounds (numpy), the baseline every search must beat.
