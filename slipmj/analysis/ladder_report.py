@@ -12,6 +12,7 @@ from slipmj.errors import SlipmjError
 
 def claims_of_folder(path) -> list:
     """The claims rows of the run folder ``path`` (a ladder experiment's)."""
+    from slipmj.experiments.plan import cases_of
     from slipmj.experiments.schema import from_mapping
     from slipmj.experiments.store import RESULTS, RunFolder
     from slipmj.ladder import claims
@@ -22,7 +23,7 @@ def claims_of_folder(path) -> list:
     if exp.vary is None or exp.vary.key != "rung":
         raise SlipmjError(f"{path}: config.yaml: vary: expected rung (a ladder run)")
     steps = {}
-    for case in exp.cases():
+    for case in cases_of(exp):
         s = case.settings
         if exp.dt is not None or s.timestep is not None:
             steps[case.label] = exp.dt or s.timestep

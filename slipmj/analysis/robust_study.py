@@ -22,6 +22,7 @@ import numpy as np
 
 from slipmj import simulation
 from slipmj.experiments import robust
+from slipmj.experiments.plan import controllers_of, gains_of
 from slipmj.experiments.robust import Adaptive, RobustStudy, chosen_pair
 from slipmj.experiments.uncertainty import UncertaintySet
 
@@ -123,9 +124,9 @@ def main(argv=None) -> int:
     if uset is None:
         print(f"{args.experiment}: uncertainty: missing (expected a set)", file=sys.stderr)
         return 2
-    kp, ki = exp.gains()
+    kp, ki = gains_of(exp)
     summaries, studies = [], []
-    for c in exp.controllers:
+    for c in controllers_of(exp):
         name = str(getattr(c, "value", c))
         bounds = (exp.bounds.max_force, exp.bounds.max_slip) if exp.bounds else None
         s = study(

@@ -5,6 +5,7 @@ from __future__ import annotations
 from slipmj.cli.options import add_force_option, add_scene_option, positive_int
 from slipmj.cli.progress import ProgressBar
 from slipmj.experiments import schema
+from slipmj.experiments.plan import cases_of, controllers_of
 from slipmj.experiments.runner import run_experiment
 
 
@@ -51,7 +52,7 @@ def run(args) -> int:
     if args.scene is not None:  # the same as --set scene=...; checked with the file
         overrides.append(f"scene={args.scene}")
     exp = schema.load(args.file, overrides)
-    total = exp.n_pairs * len(exp.controllers) * len(exp.cases())
+    total = exp.n_pairs * len(controllers_of(exp)) * len(cases_of(exp))
     pool = None
     if args.scheduler or args.workers:
         from slipmj.experiments.pool import DaskPool

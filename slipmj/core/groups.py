@@ -9,6 +9,7 @@ groups; they live here, below both.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -53,3 +54,14 @@ class Group:
     @property
     def label(self) -> str:
         return self.case.label
+
+
+def cases_in(groups: Sequence[Group]) -> list[Case]:
+    """The cases of ``groups``, each once, in their order (a run's groups hold every case
+    with every controller, in the order of slipmj.experiments.plan)."""
+    return list({g.case.index: g.case for g in groups}.values())
+
+
+def controllers_in(groups: Sequence[Group]) -> list[Controller]:
+    """The controllers of ``groups``, each once, in their order."""
+    return list(dict.fromkeys(g.controller for g in groups))

@@ -25,6 +25,7 @@ from slipmj.core.controllers import Controller
 from slipmj.core.groups import Case, Group
 from slipmj.core.results import RECORD_DT, RunResult
 from slipmj.experiments import sense
+from slipmj.experiments.plan import cases_of, controllers_of, gains_of, gripper_of
 from slipmj.experiments.schema import Experiment, ExperimentKind
 
 #: Bumped when the content of a part file changes meaning (2: it stores its own key; 3:
@@ -59,14 +60,14 @@ def _records(exp: Experiment) -> bool:
 
 def plan(exp: Experiment) -> list[Chunk]:
     """The chunks of ``exp`` in the order they are computed."""
-    kp, ki = exp.gains()
+    kp, ki = gains_of(exp)
     chunks = []
     # A user's controller is identified by its name, params and source (an edit recomputes).
-    identity = {c: c.name if c.builtin else c.fingerprint() for c in exp.controllers}
+    identity = {c: c.name if c.builtin else c.fingerprint() for c in controllers_of(exp)}
     # A MuJoCo result belongs to its model files and its step (the scene's when dt is None).
-    model = _model_key(exp, exp.gripper_settings(), exp.scene is not None)
-    for case in exp.cases():
-        for controller in exp.controllers:
+    model = _model_key(exp, gripper_of(exp), exp.scene is not None)
+    for case in cases_of(exp):
+        for controller in controllers_of(exp):
             for start in range(0, kp.size, exp.chunk_size):
                 stop = min(start + exp.chunk_size, kp.size)
                 ident = {
@@ -129,11 +130,11 @@ def estimate_run(exp: Experiment) -> Estimate:
     pairs, record = exp.n_pairs, _records(exp)
     sizes = [(pairs // exp.chunk_size, exp.chunk_size), (1, pairs % exp.chunk_size)]
     ki = np.asarray(exp.ki.values)
-    cases = exp.cases()
-    total = pairs * len(cases) * len(exp.controllers)
+    cases = cases_of(exp)
+    total = pairs * len(cases) * len(controllers_of(exp))
     est = Estimate("")
     for case in cases:
-        for controller in exp.controllers:
+        for controller in controllers_of(exp):
             for count, n in sizes:
                 if count and n:
                     one = simulation.estimate(
@@ -160,8 +161,8 @@ def estimate_run(exp: Experiment) -> Estimate:
     grid = f"{len(exp.kp.values)} x {len(exp.ki.values)} gain pairs"
     if len(cases) > 1:
         grid += f" x {len(cases)} variations"
-    if len(exp.controllers) > 1:
-        grid += f" x {len(exp.controllers)} controllers"
+    if len(controllers_of(exp)) > 1:
+        grid += f" x {len(controllers_of(exp))} controllers"
     what = f"{exp.source}: {grid} = {total:,} simulations, in chunks of {est.what},"
     return Estimate(
         what, est.seconds, est.memory_bytes + _MEMORY_PER_SIMULATION * total, est.disk_bytes + disk
@@ -205,7 +206,7 @@ def verify_part(exp: Experiment, chunk: Chunk, part: dict, kp, ki) -> str | None
 def compute(exp: Experiment, chunk: Chunk, progress=None, nthread: int | None = None) -> dict:
     """The arrays of one chunk (what its part file holds: :meth:`RunResult.to_arrays`);
     runs on a pool's worker too."""
-    kp, ki = exp.gains()
+    kp, ki = gains_of(exp)
     result = simulation.simulate(
         exp.backend,
         chunk.controller,
@@ -219,7 +220,7 @@ def compute(exp: Experiment, chunk: Chunk, progress=None, nthread: int | None = 
         progress=progress,
         force=True,  # the whole run was checked by estimate_run
         nthread=nthread,
-        gripper=chunk.case.settings if chunk.case.settings is not None else exp.gripper_settings(),
+        gripper=chunk.case.settings if chunk.case.settings is not None else gripper_of(exp),
     )
     return result.to_arrays()
 
@@ -234,6 +235,6 @@ def groups(exp: Experiment, chunks: list[Chunk], parts: list[dict]) -> list[Grou
         Group.of(
             case, ctrl, RunResult.concat([RunResult.from_arrays(p) for p in by[(case.index, ctrl)]])
         )
-        for case in exp.cases()
-        for ctrl in exp.controllers
+        for case in cases_of(exp)
+        for ctrl in controllers_of(exp)
     ]

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from slipmj.core.groups import Group
 from slipmj.errors import UnavailableError
+from slipmj.experiments.plan import cases_of, controllers_of, gains_of, gripper_of
 from slipmj.experiments.schema import Experiment
 from slipmj.experiments.store import RunFolder
 
@@ -73,9 +74,9 @@ def snapshots(
 
     snap_dir = folder.snapshots_dir
     written: list[Path] = []
-    kp_all, ki_all = exp.gains()
-    for case in exp.cases():
-        for ctrl in exp.controllers:
+    kp_all, ki_all = gains_of(exp)
+    for case in cases_of(exp):
+        for ctrl in controllers_of(exp):
             for kp, ki in zip(kp_all, ki_all):
                 tag = f"{case.label + '_' if case.label else ''}{ctrl.name}_kp{kp:g}_ki{ki:g}_"
                 tag = re.sub(r"[^A-Za-z0-9_.+-]+", "-", tag)  # a safe file name
@@ -96,7 +97,7 @@ def snapshots(
                     height=exp.snapshots.height,
                     beside=beside,
                     timestep=exp.dt,
-                    settings=case.settings or exp.gripper_settings(),
+                    settings=case.settings or gripper_of(exp),
                 )
                 written.extend(result.snapshots)
     return written

@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from slipmj.experiments import robust, robust_tables
+from slipmj.experiments.plan import cases_of, gains_of
 from slipmj.experiments.pool import SerialPool
 
 ROBUST_FIGURE = "robust"
@@ -91,7 +92,7 @@ def compute_member_chunks(exp, chunks: list[MemberChunk]) -> list[dict[str, np.n
     """The folds of member chunks of the same members (one per controller) over the whole
     gain grid, solved together (:func:`slipmj.experiments.robust.fold_many`); runs on a
     pool's worker too."""
-    kp, ki = exp.gains()
+    kp, ki = gains_of(exp)
     first = chunks[0]
     return robust.fold_many(
         [c.controller for c in chunks],
@@ -153,7 +154,7 @@ def add_worst_case(exp, groups, folder=None, pool=None) -> list:
     ``folder``: the run folder whose ``parts/`` keeps the member chunks, ``pool`` where
     they are computed (:func:`fold`)."""
     uset = exp.uncertainty
-    kp, ki = exp.gains()
+    kp, ki = gains_of(exp)
     controllers = list(dict.fromkeys(g.controller for g in groups))
     folds = dict(zip(controllers, fold(exp, controllers, kp, ki, folder, pool)))
     out = []
@@ -246,7 +247,8 @@ def draw(exp, groups, fig_dir) -> list[Path]:
         else f"{key} {v}"
         for key, v in exp.uncertainty.spec.to_dict().items()
     ]
-    note = f"Uncertainty set: {', '.join(ranges)}. Nominal run: " + settings(exp, groups)
+    plants = [c.plant for c in cases_of(exp)]
+    note = f"Uncertainty set: {', '.join(ranges)}. Nominal run: " + settings(exp, plants, groups)
     fig = build_robust(studies, title=f"{exp.name}: {exp.description}", note=note)
     return [save_figure(fig, Path(fig_dir) / f"{ROBUST_FIGURE}.png")]
 

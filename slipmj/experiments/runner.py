@@ -32,6 +32,7 @@ from slipmj.errors import UnavailableError
 from slipmj.experiments import chunks as chunking
 from slipmj.experiments import products, tables
 from slipmj.experiments.chunks import Chunk, estimate_run, plan
+from slipmj.experiments.plan import gains_of
 from slipmj.experiments.pool import SerialPool
 from slipmj.experiments.schema import Experiment, ExperimentKind
 from slipmj.experiments.schema.models import SweepMethod
@@ -207,7 +208,7 @@ def _parts(
 ) -> tuple[list[dict], dict]:
     """The part of every chunk: stored ones that verify, the others computed on ``pool``
     and stored as each finishes (an interrupted run resumes from them)."""
-    kp, ki = exp.gains()
+    kp, ki = gains_of(exp)
     total = sum(c.n for c in todo)
     done = 0
     counts: dict = {"computed": 0, "reused": 0, "rejected": []}

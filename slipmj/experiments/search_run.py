@@ -34,6 +34,7 @@ from slipmj.core.pareto import pareto_front
 from slipmj.core.results import RunResult
 from slipmj.errors import ConfigError
 from slipmj.experiments import products, tables
+from slipmj.experiments.plan import cases_of, controllers_of, gains_of, gripper_of
 from slipmj.experiments.pool import SerialPool
 from slipmj.experiments.schema import Experiment
 from slipmj.experiments.schema.models import Baseline
@@ -67,8 +68,8 @@ def estimate(exp: Experiment) -> Estimate:
     reference, where ``auto`` computes it)."""
     runs = exp.sweep.budget * len(samplers_of(exp))
     est = Estimate("")
-    for case in exp.cases():
-        for ctrl in exp.controllers:
+    for case in cases_of(exp):
+        for ctrl in controllers_of(exp):
             one = simulation.estimate(
                 exp.backend,
                 runs,
@@ -91,11 +92,11 @@ def estimate(exp: Experiment) -> Estimate:
                     one.what,
                 )
             est = est.then(one, est.what or one.what)
-    total = runs * len(exp.cases()) * len(exp.controllers)
+    total = runs * len(cases_of(exp)) * len(controllers_of(exp))
     what = (
         f"{exp.source}: a search of {exp.sweep.budget:,} simulations x "
-        f"{len(samplers_of(exp))} sampler(s) x {len(exp.cases())} case(s) x "
-        f"{len(exp.controllers)} controller(s) = {total:,} simulations, as {est.what},"
+        f"{len(samplers_of(exp))} sampler(s) x {len(cases_of(exp))} case(s) x "
+        f"{len(controllers_of(exp))} controller(s) = {total:,} simulations, as {est.what},"
     )
     return Estimate(
         what,
@@ -122,7 +123,7 @@ def _identity(exp: Experiment, case, ctrl) -> dict:
     """What a search's results depend on besides its settings (as a grid chunk's key)."""
     model = None
     if exp.backend is Backend.MUJOCO:  # as a grid chunk's (slipmj.experiments.chunks.plan)
-        gripper = exp.gripper_settings()
+        gripper = gripper_of(exp)
         scene = gripper.scene if gripper is not None and exp.scene is not None else None
         named = () if scene is None else (scene,)  # the bar: the calls as they always were
         model = {
@@ -148,7 +149,7 @@ def _evaluate(exp: Experiment, case, ctrl, nthread: int | None = None):
     options = (
         {"method": exp.method, "dt": exp.dt}
         if exp.backend is Backend.ONE_D
-        else {"dt": exp.dt, "nthread": nthread, "gripper": exp.gripper_settings()}
+        else {"dt": exp.dt, "nthread": nthread, "gripper": gripper_of(exp)}
     )
     return simulator(exp.backend, ctrl, case.plant, exp.duration, **options)
 
@@ -197,8 +198,8 @@ def _reference_folder(exp: Experiment, path: Path) -> dict:
         ) from None
     if ref.sweep.search_dict():
         raise ConfigError(exp.source, key, f"{path}: is a search run, expected a grid run")
-    mine = [(c.index, c.plant) for c in exp.cases()]
-    if (ref.backend, ref.duration, [(c.index, c.plant) for c in ref.cases()]) != (
+    mine = [(c.index, c.plant) for c in cases_of(exp)]
+    if (ref.backend, ref.duration, [(c.index, c.plant) for c in cases_of(ref)]) != (
         exp.backend,
         exp.duration,
         mine,
@@ -225,9 +226,9 @@ def _references(exp: Experiment) -> tuple[dict, str]:
         path = Path(ref)
         return _reference_folder(exp, path), f"grid run {path.as_posix()}"
     out = {}
-    kp, ki = exp.gains()
-    for case in exp.cases():
-        for ctrl in exp.controllers:
+    kp, ki = gains_of(exp)
+    for case in cases_of(exp):
+        for ctrl in controllers_of(exp):
             if _exact_grid(exp, case, ctrl):
                 r = _evaluate(exp, case, ctrl)(kp, ki)
                 out[(case.index, ctrl.name)] = np.column_stack([r["mnf"], r["tsd"]])
@@ -324,12 +325,12 @@ def run_locked(
     bounds = bounds_of(exp)
     samplers = samplers_of(exp)
     per = exp.sweep.budget
-    total = per * len(samplers) * len(exp.cases()) * len(exp.controllers)
+    total = per * len(samplers) * len(cases_of(exp)) * len(controllers_of(exp))
     state_dir = folder.path / STATE_DIR
     groups, baseline, infos = [], [], []
     done = reused = computed = 0
-    for case in exp.cases():
-        for ctrl in exp.controllers:
+    for case in cases_of(exp):
+        for ctrl in controllers_of(exp):
             identity = _identity(exp, case, ctrl)
             found = {}
             for name in samplers:

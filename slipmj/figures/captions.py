@@ -174,9 +174,9 @@ def headline(plant: Plant) -> str:
     return ", ".join(parts)
 
 
-def settings(exp, groups: Sequence = ()) -> str:
-    """Every setting that changes this run's numbers (module doc), as caption text."""
-    plants = [c.plant for c in exp.cases()]
+def settings(exp, plants: Sequence[Plant], groups: Sequence = ()) -> str:
+    """Every setting that changes this run's numbers (module doc), as caption text;
+    ``plants``: the run's (one per case)."""
     return " ".join(
         [
             solver(exp, groups),

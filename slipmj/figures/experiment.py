@@ -36,7 +36,7 @@ from matplotlib.colors import Normalize
 from matplotlib.lines import Line2D
 
 from slipmj.core.feasible import analyse
-from slipmj.core.groups import Group
+from slipmj.core.groups import Case, Group, cases_in, controllers_in
 from slipmj.core.pareto import distinct_points, quantize
 from slipmj.figures import captions
 from slipmj.figures import gains as tied
@@ -67,10 +67,10 @@ def _style(j: int) -> dict:
 # -- what every figure says ------------------------------------------------------------
 
 
-def _title(exp) -> str:
+def _title(exp, groups: Sequence[Group]) -> str:
     head = f"{exp.description or exp.name}  [{_BACKEND.get(exp.backend.value, exp.backend.value)}"
     # where the lag starts changes Fig. 11 threefold: the title says it, not only the caption
-    if any(c.plant.tau > 0 for c in exp.cases()):
+    if any(c.plant.tau > 0 for c in cases_in(groups)):
         start = "zero force" if exp.plant.lag_start == "zero" else "the first command"
         head += f", lag from {start}"
     return head + "]"
@@ -86,10 +86,11 @@ def _grid_steps(exp) -> str:
     return ", ".join(steps)
 
 
-def deviations(exp, *, sweep: bool, groups: Sequence[Group] = ()) -> str:
+def deviations(exp, cases: Sequence[Case], *, sweep: bool, groups: Sequence[Group] = ()) -> str:
     """The caption: where this figure's model departs from, or adds to, the paper, and
-    every setting of this run that changes its numbers (:mod:`slipmj.figures.captions`)."""
-    plants = [c.plant for c in exp.cases()]
+    every setting of this run that changes its numbers (:mod:`slipmj.figures.captions`);
+    ``cases``: the run's, ``groups``: the results the solver's line reads."""
+    plants = [c.plant for c in cases]
     parts = []
     if exp.backend.value == "1d":
         parts.append(
@@ -118,12 +119,12 @@ def deviations(exp, *, sweep: bool, groups: Sequence[Group] = ()) -> str:
             r"$T_{act}$: the unity-gain lag $Tf_n'=u-f_n$ (the paper's eq. 14 prints "
             "a lag of steady-state gain $T$)."
         )
-    parts.append(captions.settings(exp, groups))
+    parts.append(captions.settings(exp, plants, groups))
     return " ".join(parts)
 
 
-def _by_controller(exp, groups: Sequence[Group]):
-    return [(c, [g for g in groups if g.controller == c]) for c in exp.controllers]
+def _by_controller(groups: Sequence[Group]):
+    return [(c, [g for g in groups if g.controller == c]) for c in controllers_in(groups)]
 
 
 def _case_name(g: Group) -> str:
@@ -153,7 +154,7 @@ def draw(exp, groups: Sequence[Group], fig_dir) -> list[Path]:
 
 
 def build_time_response(exp, groups: Sequence[Group]):
-    cols = _by_controller(exp, groups)
+    cols = _by_controller(groups)
     ncol = len(cols)
     if ncol == 1:  # a) b) / c) d), as a page would print them
         fig, grid = new_figure(2, 2, figsize=(11, 8.5))
@@ -188,20 +189,20 @@ def build_time_response(exp, groups: Sequence[Group]):
         labels=texts + [marker_text] + list(points),
         ncols=1,
     )
-    fig.suptitle(_title(exp))
+    fig.suptitle(_title(exp, groups))
     caption(
         fig,
         f"Each run is shown until it has stopped (FTC, marked) or its slip is within "
         f"{100 * plotting.SETTLED_FRACTION:g} % of its TSD. "
-        + _fsd_note(exp)
+        + _fsd_note(exp, groups)
         + " "
-        + deviations(exp, sweep=False, groups=groups),
+        + deviations(exp, cases_in(groups), sweep=False, groups=groups),
     )
     return fig
 
 
-def _fsd_note(exp) -> str:
-    plants = [c.plant for c in exp.cases()]
+def _fsd_note(exp, groups: Sequence[Group]) -> str:
+    plants = [c.plant for c in cases_in(groups)]
     if exp.backend.value == "1d" and all(p.tau == 0 and p.noise_psd == 0 for p in plants):
         return (
             "Finite slip is proven here: with K_I > 0 the sliding phase is eq. 13, "
@@ -273,8 +274,8 @@ def _draw_floors(ax, floors, *, horizontal: bool = False) -> None:
 
 
 def build_pareto(exp, groups: Sequence[Group]):
-    cols = _by_controller(exp, groups)
-    cases = exp.cases()
+    cols = _by_controller(groups)
+    cases = cases_in(groups)
     rows_per_case = len(cols)
     fig, axes = new_figure(
         rows_per_case * len(cases), 2, figsize=(13, 5.2 * rows_per_case * len(cases)), squeeze=False
@@ -320,9 +321,12 @@ def build_pareto(exp, groups: Sequence[Group]):
             )
             fig.colorbar(bars, ax=ax_gain, label=_MNF)
     plotting.same_limits(clouds)
-    fig.suptitle(_title(exp))
+    fig.suptitle(_title(exp, groups))
     note = captions.pi_floor_text(captions.pi_floors(groups))
-    caption(fig, (note + " " if note else "") + deviations(exp, sweep=True, groups=groups))
+    caption(
+        fig,
+        (note + " " if note else "") + deviations(exp, cases_in(groups), sweep=True, groups=groups),
+    )
     return fig
 
 
@@ -330,7 +334,7 @@ def build_pareto(exp, groups: Sequence[Group]):
 
 
 def build_gains_vs_objectives(exp, groups: Sequence[Group]):
-    cols = _by_controller(exp, groups)
+    cols = _by_controller(groups)
     fig, axes = new_figure(2, 2 * len(cols), figsize=(6.2 * len(cols) * 2 / 1.6, 9), squeeze=False)
     tsd_axes: list = []
     mnf_axes: list = []
@@ -416,7 +420,7 @@ def build_gains_vs_objectives(exp, groups: Sequence[Group]):
     for ax_list in (mnf_axes, tsd_axes):  # every controller on the same scales
         plotting.same_limits(ax_list[0::2])
         plotting.same_limits(ax_list[1::2])
-    fig.suptitle(_title(exp))
+    fig.suptitle(_title(exp, groups))
     note = captions.pi_floor_text(captions.pi_floors(groups))
     caption(
         fig,
@@ -424,7 +428,7 @@ def build_gains_vs_objectives(exp, groups: Sequence[Group]):
         "against TSD; 1: $K_P$, 2: $K_I$); its text (Sec. III-B) names them the other way "
         "round. A tied set: the gain pairs of one $K_P$ with the same MNF and TSD. "
         + (note + " " if note else "")
-        + deviations(exp, sweep=True, groups=groups),
+        + deviations(exp, cases_in(groups), sweep=True, groups=groups),
     )
     return fig
 
@@ -469,8 +473,8 @@ def _fronts_mosaic(n_ctrl: int, k: int) -> tuple[list[list[str]], int, int]:
 
 
 def build_fronts(exp, groups: Sequence[Group]):
-    cols = _by_controller(exp, groups)
-    k = len(exp.cases())
+    cols = _by_controller(groups)
+    k = len(cases_in(groups))
     mosaic, ncol, rows = _fronts_mosaic(len(cols), k)
     fig, ax = new_mosaic(mosaic, figsize=(4.6 * ncol, 5 * (1 + rows) * len(cols)))
     for j, (ctrl, gs) in enumerate(cols):
@@ -561,13 +565,14 @@ def build_fronts(exp, groups: Sequence[Group]):
             title=f"shared with {_case_name(ref)}:\n"
             r"$|A \cap B|\,/\,|A \cup B|$ of the gain pairs",
         )
-    fig.suptitle(_title(exp))
+    fig.suptitle(_title(exp, groups))
     caption(
         fig,
         f"b1)-b{k}): the Pareto-optimal $K_I$ at each $K_P$, one bar per set of $K_I$ that "
         "gives one and the same run (MPI ties most gain pairs), one panel per "
         f"variation; b{k + 1}) overlays every variation's lowest and highest "
-        "Pareto-optimal $K_I$ per $K_P$. " + deviations(exp, sweep=True, groups=groups),
+        "Pareto-optimal $K_I$ per $K_P$. "
+        + deviations(exp, cases_in(groups), sweep=True, groups=groups),
     )
     return fig
 
@@ -577,7 +582,7 @@ def build_fronts(exp, groups: Sequence[Group]):
 
 def build_feasible(exp, groups: Sequence[Group]):
     F, L = exp.bounds.max_force, exp.bounds.max_slip
-    cols = _by_controller(exp, groups)
+    cols = _by_controller(groups)
     fig, axes = new_figure(1, len(cols), figsize=(9.5 * len(cols), 5.4), squeeze=False, sharey=True)
     for j, (ctrl, gs) in enumerate(cols):
         ax = axes[0, j]
@@ -631,11 +636,12 @@ def build_feasible(exp, groups: Sequence[Group]):
         ax.grid(alpha=0.3, which="both")
         legend_outside(ax, where="below", ncols=1)
         panel_title(ax, None if j else "", f"{ctrl.label}: " + "; ".join(verdicts), fontsize=9)
-    fig.suptitle(_title(exp))
+    fig.suptitle(_title(exp, groups))
     caption(
         fig,
         "The bounds are examples (the paper gives no numbers): the largest force the "
-        "gripper may apply and the body length. " + deviations(exp, sweep=True, groups=groups),
+        "gripper may apply and the body length. "
+        + deviations(exp, cases_in(groups), sweep=True, groups=groups),
     )
     return fig
 
@@ -643,7 +649,7 @@ def build_feasible(exp, groups: Sequence[Group]):
 def build_ladder(exp, groups: Sequence[Group]):
     from slipmj.figures.ladder import build_ladder as build
 
-    return build(exp, groups, deviations(exp, sweep=True))
+    return build(exp, groups, deviations(exp, cases_in(groups), sweep=True))
 
 
 BUILD = {

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from slipmj.core.groups import Group
+from slipmj.core.groups import Group, cases_in, controllers_in
 from slipmj.figures import runs as plotting
 from slipmj.figures.canvas import caption, legend_outside, new_figure, panel_title
 
@@ -25,11 +25,11 @@ def rung_caption(labels: Sequence[str]) -> str:
 
 def build_ladder(exp, groups: Sequence[Group], note: str = ""):
     """The figure; ``note``: the caption's closing text (what the model departs from)."""
-    controllers = list(exp.controllers)
+    controllers = controllers_in(groups)
     fig, axes = new_figure(
         1, len(controllers), figsize=(7.5 * len(controllers), 6.2), squeeze=False, sharey=True
     )
-    labels = [c.label for c in exp.cases()]
+    labels = [c.label for c in cases_in(groups)]
     for j, ctrl in enumerate(controllers):
         ax = axes[0, j]
         mine = [g for g in groups if g.controller == ctrl]

@@ -23,6 +23,7 @@ from slipmj.core.plant import Plant
 from slipmj.experiments import chunks as experiment_chunks
 from slipmj.experiments import runner as experiment_runner
 from slipmj.experiments import schema as experiment_config
+from slipmj.experiments.plan import cases_of, controllers_of
 from slipmj.experiments.schema import ConfigError
 from slipmj.experiments.tables import read_table
 from slipmj.onedim import closed_form
@@ -100,7 +101,7 @@ def test_every_file_runs_on_a_small_grid(path, tmp_path):
     want = experiment_config.load(path, _small(path))
     assert exp.replace(source="") == want.replace(source="")
     rows = read_table(out / "results.csv")
-    assert len(rows) == exp.n_pairs * len(exp.controllers) * len(exp.cases())
+    assert len(rows) == exp.n_pairs * len(controllers_of(exp)) * len(cases_of(exp))
     for key in ("kp", "ki", "mnf", "tsd", "stop_time", "finite_slip", "diverged"):
         assert key in rows[0]
     assert all(math.isfinite(r["mnf"]) and math.isfinite(r["tsd"]) for r in rows)
@@ -112,7 +113,7 @@ def test_every_file_runs_on_a_small_grid(path, tmp_path):
         # start, peak force, end (and stop where the body stops) for every gain pair
         snaps = sorted((out / "snapshots").glob("*.png"))
         per_pair = len(exp.snapshots.cameras) * 3
-        assert len(snaps) >= exp.n_pairs * len(exp.controllers) * per_pair, snaps
+        assert len(snaps) >= exp.n_pairs * len(controllers_of(exp)) * per_pair, snaps
 
 
 # -- numbers against independent references ---------------------------------------------
@@ -191,12 +192,12 @@ def test_pareto_table_equals_brute_force_over_the_csv(tmp_path):
 
 def test_vary_applies_to_the_plant():
     exp = experiment_config.load(EXPERIMENTS / "fig13_mpi_friction.yaml")
-    plants = [c.plant for c in exp.cases()]
-    assert [c.label.split()[0] for c in exp.cases()] == ["Model-", "Model_n", "Model+"]
+    plants = [c.plant for c in cases_of(exp)]
+    assert [c.label.split()[0] for c in cases_of(exp)] == ["Model-", "Model_n", "Model+"]
     np.testing.assert_allclose([p.mu for p in plants], [0.56, 0.7, 0.84], rtol=1e-12)
     np.testing.assert_allclose([p.mu_static for p in plants], [0.8, 1.0, 1.2], rtol=1e-12)
     exp = experiment_config.load(EXPERIMENTS / "fig14_mpi_noise.yaml")
-    assert [c.plant.noise_psd for c in exp.cases()] == [0.0, 1e-5, 1e-4]
+    assert [c.plant.noise_psd for c in cases_of(exp)] == [0.0, 1e-5, 1e-4]
 
 
 # -- resume -------------------------------------------------------------------------------
@@ -347,7 +348,7 @@ def test_overrides_by_dotted_path():
     )
     assert exp.backend.value == "mujoco" and exp.kp.values == (10.0, 32.5, 55.0, 77.5, 100.0)
     assert exp.plant.mass == 1.2 and exp.plant.noise_psd == 1e-5
-    assert [c.name for c in exp.controllers] == ["pi", "mpi"]
+    assert [c.name for c in controllers_of(exp)] == ["pi", "mpi"]
     assert exp.vary.key == "plant.tau" and exp.vary.values == (0.0, 0.05)
     assert exp.ki.values == (30.0, 40.0)
     assert experiment_config.load(EXPERIMENTS / "fig10_mpi_v0.yaml", ["vary=null"]).vary is None

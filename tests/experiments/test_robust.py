@@ -10,6 +10,7 @@ import slipmj
 from slipmj.core.pareto import pareto_front
 from slipmj.core.plant import Plant
 from slipmj.experiments import robust
+from slipmj.experiments.plan import controllers_of, gains_of
 from slipmj.experiments.uncertainty import parse
 
 KP = np.array([10.0, 10.0, 20.0, 40.0, 55.0, 100.0, 100.0])  # (N s/m)
@@ -218,8 +219,8 @@ def test_an_interrupted_robust_run_resumes_to_identical_tables(tmp_path, monkeyp
     stop_after = 8  # members 0-2 for both controllers, then one member into the next chunks
     with pytest.raises(KeyboardInterrupt):
         runner.run_experiment(exp, out, figures=False)
-    kp, ki = exp.gains()
-    assert len(robust_run.member_chunks(exp, exp.controllers[0], kp, ki)) == 3
+    kp, ki = gains_of(exp)
+    assert len(robust_run.member_chunks(exp, controllers_of(exp)[0], kp, ki)) == 3
     assert len(list((out / "parts").glob("*.npz"))) == 2 + 2  # nominal chunks + 2 member chunks
     assert not (out / "results.csv").exists()
 

@@ -12,6 +12,7 @@ from slipmj.core.grids import paper_grid
 from slipmj.core.pareto import pareto_front
 from slipmj.errors import ConfigError
 from slipmj.experiments import schema
+from slipmj.experiments.plan import cases_of, gripper_of
 from slipmj.experiments.runner import estimate, run_experiment
 from slipmj.experiments.store import RunFolder
 from slipmj.onedim import closed_form
@@ -248,9 +249,9 @@ def test_a_mujoco_search_runs_the_scene_it_names(tmp_path):
         run_experiment(exp, tmp_path / scene, figures=False)
         rows = RunFolder(tmp_path / scene).read_table("results.csv")
         kp, ki = np.array([r["kp"] for r in rows]), np.array([r["ki"] for r in rows])
-        (case,) = exp.cases()
+        (case,) = cases_of(exp)
         direct = simulation.simulate(
-            "mujoco", "pi", kp, ki, case.plant, 0.3, gripper=exp.gripper_settings()
+            "mujoco", "pi", kp, ki, case.plant, 0.3, gripper=gripper_of(exp)
         )
         np.testing.assert_array_equal(
             _points(rows, "pi"), np.column_stack([direct.mnf, direct.tsd])

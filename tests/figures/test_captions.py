@@ -16,6 +16,7 @@ import pytest
 from figure_checks import duplicated_panels, solid_blocks
 
 from slipmj.experiments import schema
+from slipmj.experiments.plan import cases_of
 from slipmj.experiments.runner import run_experiment
 from slipmj.figures import captions
 from slipmj.figures import experiment as figures
@@ -60,7 +61,7 @@ def test_noise_captions_state_each_hold_and_never_simulink(tmp_path):
     text = captions.plain(_caption(figures.build_fronts(exp, groups)))
     assert "Simulink" not in text
     # every hold of the run, in the legend's order, and what the paper leaves open
-    holds = ", ".join(f"{c.plant.noise_dt:g}" for c in exp.cases())
+    holds = ", ".join(f"{c.plant.noise_dt:g}" for c in cases_of(exp))
     assert holds == "0.1, 0.01, 0.001"
     assert f"T_s = {holds} s" in text, text
     assert "no sample time and no seed" in text and "zero mean" in text

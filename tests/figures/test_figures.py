@@ -26,6 +26,7 @@ from figure_checks import (
 
 from slipmj.core.pareto import quantize
 from slipmj.experiments import schema
+from slipmj.experiments.plan import cases_of, controllers_of
 from slipmj.experiments.runner import run_experiment
 from slipmj.figures import experiment as figures
 from slipmj.figures.canvas import legend_outside, new_figure
@@ -115,7 +116,7 @@ def test_figure_a_reader_can_trust(built, runs, stem, name):
         assert any(
             xword in _words(ax.get_xlabel()) and yword in _words(ax.get_ylabel()) for ax in axes
         ), f"{stem}/{name}: panel {letter}) should plot {yword} against {xword}"
-    if len(exp.controllers) > 1:
+    if len(controllers_of(exp)) > 1:
         assert found.get("extra"), f"{stem}/{name}: the second controller's panels are extra"
     letters = set(found) - {"extra", ""}
     assert letters <= set(PAPER_PANELS[name]), f"{stem}/{name}: letters the paper lacks: {letters}"
@@ -188,7 +189,7 @@ def test_fronts_draw_ties_as_intervals(built, runs):
     exp, groups = runs["fig10_mpi_v0"]
     b_panels = [ax for ax in fig.axes if re.match(r"^b\d\) MPI, ", ax.get_title(loc="left"))]
     assert [ax.get_title(loc="left").split(":")[0] for ax in b_panels] == [
-        f"b{i + 1}) MPI, {c.label}" for i, c in enumerate(exp.cases())
+        f"b{i + 1}) MPI, {c.label}" for i, c in enumerate(cases_of(exp))
     ]
     for ax, g in zip(b_panels, groups):
         bars = ax.collections[0]

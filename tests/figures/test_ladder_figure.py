@@ -8,6 +8,7 @@ from figure_checks import legend_overlaps, missing_from_legends, panels, unlabel
 from slipmj.core.controllers import Controller
 from slipmj.core.groups import Group
 from slipmj.core.results import RunResult
+from slipmj.experiments.plan import cases_of, controllers_of, gains_of
 from slipmj.experiments.schema import load
 from slipmj.figures.experiment import BUILD
 from slipmj.figures.ladder import rung_caption
@@ -18,10 +19,10 @@ SOFT = REPO / "experiments" / "ladder" / "ladder_soft.yaml"
 
 
 def _groups(exp):
-    kp, ki = exp.gains()
+    kp, ki = gains_of(exp)
     out = []
-    for case in exp.cases():
-        for k, ctrl in enumerate(exp.controllers):
+    for case in cases_of(exp):
+        for k, ctrl in enumerate(controllers_of(exp)):
             mnf = kp + ki / 10.0 + case.index
             tsd = (1.0 + k + case.index) / mnf
             n = kp.size

@@ -284,6 +284,7 @@ def test_ladder_settings_are_refused_where_the_scene_cannot_carry_them():
 
 def test_experiment_files_take_the_ladder_settings_into_the_chunk_keys():
     from slipmj.experiments import runner, schema
+    from slipmj.experiments.plan import gripper_of
 
     base = {
         "name": "s",
@@ -304,7 +305,7 @@ def test_experiment_files_take_the_ladder_settings_into_the_chunk_keys():
     keys = {"plain": runner.plan(plain)[0].key}
     for name, value in ladder.items():
         exp = schema.from_mapping({**base, "gripper": {"finger_mass": 0.05, name: value}})
-        assert getattr(exp.gripper_settings(), name) == value
+        assert getattr(gripper_of(exp), name) == value
         keys[name] = runner.plan(exp)[0].key
     assert len(set(keys.values())) == 5
     # the defaults, written out, keep the key of a file that does not name them

@@ -387,6 +387,7 @@ def test_scenes_agree_with_the_bar_where_their_physics_are_the_same(kind):
 def test_experiment_files_take_scene_and_gripper_keys_into_the_chunk_keys(tmp_path):
     from slipmj.errors import ConfigError
     from slipmj.experiments import runner, schema
+    from slipmj.experiments.plan import gripper_of
 
     base = {
         "name": "s",
@@ -398,9 +399,9 @@ def test_experiment_files_take_scene_and_gripper_keys_into_the_chunk_keys(tmp_pa
     plain = schema.from_mapping(base)
     jaws = schema.from_mapping({**base, "scene": "jaws"})
     light = schema.from_mapping({**base, "gripper": {"finger_mass": 0.01}})
-    assert plain.gripper_settings() is None
-    assert jaws.gripper_settings().scene == "jaws"
-    assert light.gripper_settings().finger_mass == 0.01
+    assert gripper_of(plain) is None
+    assert gripper_of(jaws).scene == "jaws"
+    assert gripper_of(light).finger_mass == 0.01
     keys = {e.name: runner.plan(e)[0].key for e in (plain,)}
     keys["jaws"] = runner.plan(jaws)[0].key
     keys["light"] = runner.plan(light)[0].key
@@ -411,7 +412,7 @@ def test_experiment_files_take_scene_and_gripper_keys_into_the_chunk_keys(tmp_pa
         ({**base, "scene": "nowhere"}, "scene"),
     ]:
         with pytest.raises(ConfigError) as err:
-            schema.from_mapping(bad).gripper_settings()
+            gripper_of(schema.from_mapping(bad))
         assert f": {key}" in str(err.value) and "\n" not in str(err.value)
 
 

@@ -11,6 +11,7 @@ import yaml
 from slipmj.analysis import ladder_report as report
 from slipmj.cli import main
 from slipmj.experiments import chunks
+from slipmj.experiments.plan import cases_of
 from slipmj.experiments.schema import ConfigError, from_mapping, load
 from slipmj.experiments.tables import read_table
 from slipmj.gripper.simulate import simulate
@@ -40,9 +41,9 @@ def test_the_soft_file_holds_every_gain_the_claims_need():
     kp, ki = set(exp.kp.values), set(exp.ki.values)
     assert {10, 20, 30, 55, 100} <= kp and {10, 20, 30} <= ki
     assert min(kp) == 10 and max(kp) == 100 and min(ki) == 10 and max(ki) == 500
-    l1 = exp.cases()[1].settings
+    l1 = cases_of(exp)[1].settings
     assert (l1.contact, l1.pad_stiffness, l1.timestep) == ("soft", 1e5, 2.5e-4)
-    assert exp.cases()[0].settings == rungs.rung("L0").gripper()
+    assert cases_of(exp)[0].settings == rungs.rung("L0").gripper()
     assert "ladder" in exp.figures
 
 
@@ -53,7 +54,7 @@ def test_the_full_ladder_validates_or_names_the_missing_rung():
         assert "vary.rung[2]: rung L2 is not available on this build" in str(err)
         assert "\n" not in str(err)
     else:  # a build with the physics side of issue 19
-        assert [c.label for c in exp.cases()][:3] == ["L0", "L1", "L2"]
+        assert [c.label for c in cases_of(exp)][:3] == ["L0", "L1", "L2"]
 
 
 @pytest.mark.parametrize(

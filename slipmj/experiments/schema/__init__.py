@@ -5,7 +5,8 @@ docs/reference.md, generated from these models (docs/gen_reference.py). Every pr
 raises :class:`~slipmj.errors.ConfigError`, one line: ``FILE: KEY.PATH: what was expected``.
 
 The parts: :mod:`.models` (the pydantic models), :mod:`.messages` (their errors in
-slipmj's words), :mod:`.overrides` (YAML, ``--set KEY=VALUE`` and loading).
+slipmj's words), :mod:`.overrides` (YAML, ``--set KEY=VALUE`` and loading). What a run
+computes from a validated file is :mod:`slipmj.experiments.plan`'s.
 """
 
 from slipmj.errors import ConfigError

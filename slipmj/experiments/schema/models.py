@@ -7,9 +7,7 @@ what it cannot say (a key's meaning depends on another's) raises :class:`~.messa
 
 from __future__ import annotations
 
-import functools
 from enum import Enum
-from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
@@ -27,13 +25,11 @@ from pydantic import (
 )
 
 from slipmj.core.choices import Backend, Method
-from slipmj.core.controllers import BUILTIN_NAMES, Controller, FrozenParams
-from slipmj.core.grids import gain_grid
-from slipmj.core.groups import Case
+from slipmj.core.controllers import BUILTIN_NAMES, FrozenParams
 from slipmj.core.plant import FIELDS as PLANT_FIELDS
 from slipmj.core.plant import NOMINAL_DURATION, Plant, quantity
 from slipmj.core.user_controllers import load_class
-from slipmj.errors import ConfigError, InputError, PlantError
+from slipmj.errors import InputError, PlantError
 from slipmj.experiments.schema.messages import Invalid, known_keys, plain_text, show
 from slipmj.experiments.uncertainty import UncertaintySet
 from slipmj.experiments.uncertainty import parse as parse_uncertainty
@@ -355,37 +351,6 @@ class Experiment(_Spec):
         object.__setattr__(self, "figures", tuple(dict.fromkeys(self.figures)))
         return self
 
-    # -- what the runner uses -----------------------------------------------------------
-
-    @property
-    def controllers(self) -> tuple[Controller, ...]:
-        """The controllers as values: PI, MPI, or a user's class with ``params`` (equal
-        on every call, so they key dicts and compare with ``==``)."""
-        return tuple(
-            Controller(c, {} if c in BUILTIN_NAMES else self.params) for c in self.controller
-        )
-
-    def gripper_settings(self):
-        """The MuJoCo gripper's settings (``scene`` and ``gripper``), or None when the file
-        names neither. A scene path is read relative to the experiment file."""
-        if self.scene is None and self.gripper is None:
-            return None
-        from slipmj.gripper import scene as sc
-        from slipmj.gripper.settings import GripperSettings
-
-        chosen = {} if self.gripper is None else self.gripper.model_dump()
-        if self.scene is not None:
-            name = self.scene
-            if name not in sc.shipped() and not Path(name).is_absolute():
-                beside = Path(self.source).parent / name
-                name = str(beside.resolve()) if beside.exists() else name
-            try:
-                sc.resolve(name)
-            except sc.SceneError as err:
-                raise ConfigError(self.source, "scene", str(err)) from None
-            chosen["scene"] = name
-        return GripperSettings(**chosen)
-
     @property
     def kp(self) -> GainRange | GainValues:
         return self.sweep.kp
@@ -394,22 +359,9 @@ class Experiment(_Spec):
     def ki(self) -> GainRange | GainValues:
         return self.sweep.ki
 
-    def gains(self):
-        """All (kp, ki) pairs, K_P-major, each ``(n,)``."""
-        return gain_grid(self.kp.values, self.ki.values)
-
     @property
     def n_pairs(self) -> int:
         return len(self.kp.values) * len(self.ki.values)
-
-    def cases(self) -> list[Case]:
-        if self.vary is None:
-            return [Case(0, "", None, self.plant)]
-        rungs = self.vary.key == RUNG_KEY
-        return [
-            Case(i, label, v, self.vary.apply(self.plant, v), _rung_settings(v) if rungs else None)
-            for i, (label, v) in enumerate(zip(self.vary.labels, self.vary.values))
-        ]
 
     def to_dict(self) -> dict:
         """The resolved config as plain data; :func:`from_mapping` reads it back unchanged."""
@@ -528,15 +480,6 @@ def _vary_values(key: str, value, at: str) -> tuple:
         if why:
             raise Invalid(f"{at}[{i}]", f"rung {v} is not available on this build ({why})")
     return tuple(items) if choices else tuple(float(v) for v in items)
-
-
-@functools.lru_cache(maxsize=64)
-def _rung_settings(name):
-    """The rung's GripperSettings (cached: cases() is called often, and the check that
-    the rung's scene exists reads its description)."""
-    from slipmj.ladder import rungs
-
-    return rungs.BY_NAME[name].gripper()
 
 
 def _default_label(key: str, value: float) -> str:

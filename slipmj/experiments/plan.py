@@ -1,0 +1,75 @@
+"""The plan of a run: what a validated :class:`~slipmj.experiments.schema.Experiment` asks
+to compute.
+
+The schema describes and validates the file; this module reads it as work: every
+controller (:func:`controllers_of`) on every case (:func:`cases_of`, one per value of
+``vary``) over the gain grid (:func:`gains_of`), on the MuJoCo gripper of
+:func:`gripper_of` where the file names one. :func:`slipmj.experiments.chunks.plan` cuts
+that work into chunks.
+"""
+
+from __future__ import annotations
+
+import functools
+from pathlib import Path
+
+from slipmj.core.controllers import BUILTIN_NAMES, Controller
+from slipmj.core.grids import gain_grid
+from slipmj.core.groups import Case
+from slipmj.errors import ConfigError
+from slipmj.experiments.schema import Experiment
+from slipmj.experiments.schema.models import RUNG_KEY
+
+
+def controllers_of(exp: Experiment) -> tuple[Controller, ...]:
+    """The controllers as values: PI, MPI, or a user's class with ``params`` (equal on
+    every call, so they key dicts and compare with ``==``)."""
+    return tuple(Controller(c, {} if c in BUILTIN_NAMES else exp.params) for c in exp.controller)
+
+
+def gains_of(exp: Experiment):
+    """All (kp, ki) pairs, K_P-major, each ``(n,)``."""
+    return gain_grid(exp.kp.values, exp.ki.values)
+
+
+def cases_of(exp: Experiment) -> list[Case]:
+    """One case per value of ``vary`` (its plant, and a rung's gripper settings), or the
+    plant alone."""
+    if exp.vary is None:
+        return [Case(0, "", None, exp.plant)]
+    rungs = exp.vary.key == RUNG_KEY
+    return [
+        Case(i, label, v, exp.vary.apply(exp.plant, v), _rung_settings(v) if rungs else None)
+        for i, (label, v) in enumerate(zip(exp.vary.labels, exp.vary.values))
+    ]
+
+
+def gripper_of(exp: Experiment):
+    """The MuJoCo gripper's settings (``scene`` and ``gripper``), or None when the file
+    names neither. A scene path is read relative to the experiment file."""
+    if exp.scene is None and exp.gripper is None:
+        return None
+    from slipmj.gripper import scene as sc  # MuJoCo's graphics set-up: only when needed
+    from slipmj.gripper.settings import GripperSettings
+
+    chosen = {} if exp.gripper is None else exp.gripper.model_dump()
+    if exp.scene is not None:
+        name = exp.scene
+        if name not in sc.shipped() and not Path(name).is_absolute():
+            beside = Path(exp.source).parent / name
+            name = str(beside.resolve()) if beside.exists() else name
+        try:
+            sc.resolve(name)
+        except sc.SceneError as err:
+            raise ConfigError(exp.source, "scene", str(err)) from None
+        chosen["scene"] = name
+    return GripperSettings(**chosen)
+
+
+@functools.lru_cache(maxsize=64)
+def _rung_settings(name):
+    """The rung's GripperSettings (cached: cases_of() is called often, and the check that
+    the rung's scene exists reads its description)."""
+    from slipmj.ladder import rungs
+
+    return rungs.BY_NAME[name].gripper()
