@@ -438,6 +438,25 @@ def test_resolved_config_round_trips():
         assert again == exp, p.name
 
 
+def test_the_files_gripper_keys_are_the_gripper_settings():
+    """``gripper:`` (schema.models.GripperSpec, pydantic, the file's words) and
+    slipmj.gripper.settings.GripperSettings (the run's value) are written twice, so the
+    schema need not import slipmj.gripper; they must keep the same keys and defaults
+    (the scene is the file's own ``scene:`` key)."""
+    from typing import get_args
+
+    from slipmj.experiments.schema.models import GripperSpec
+    from slipmj.gripper.settings import CONTACT_SOLVERS, SLIP_SENSORS, GripperSettings
+
+    settings = {f.name: f.default for f in dataclasses.fields(GripperSettings)}
+    del settings["scene"]
+    assert GripperSpec().model_dump() == settings
+    choices = {
+        k: get_args(GripperSpec.model_fields[k].annotation) for k in ("contact", "slip_sensor")
+    }
+    assert choices == {"contact": tuple(CONTACT_SOLVERS), "slip_sensor": SLIP_SENSORS}
+
+
 # -- MuJoCo (only once its backend exists) ------------------------------------------------------
 
 

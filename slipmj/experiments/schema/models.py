@@ -236,6 +236,8 @@ def _controllers_form(value):
     return tuple(names)
 
 
+# GripperSettings' keys and defaults again (a test keeps them equal): importing
+# slipmj.gripper here would run its MUJOCO_GL fix-up (slipmj.gripper.gl) on import slipmj.
 class GripperSpec(_Spec):
     """``gripper:`` of an experiment file: the MuJoCo gripper's own settings
     (:class:`slipmj.gripper.settings.GripperSettings`)."""
