@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from slipmj.onedim import compiled_walk
 from slipmj.onedim.batched_linalg import expm, matvec
 from slipmj.onedim.taylor_roots import crossing, deriv, horner, taylor
 
@@ -81,6 +82,18 @@ def walk(
     """
     na = L.size
     s = scale
+    E = C.shape[1]
+    if compiled_walk.ENABLED:
+        K, h, Bh, Phi, Dall, Cb, cfb, yb, Z, first_zero = compiled_walk.setup(
+            M, y0, L, C, active, at_zero, force, monitor, s, rate, THETA, ZERO_TOL
+        )
+        w = _Walk(M=M, L=L, h=h, s=s, K=K, Bh=Bh, Phi=Phi, Dall=Dall, Cb=Cb, cfb=cfb,
+                  force=force, active=active, strict=strict, monitor=monitor,
+                  first_zero=first_zero, yb=yb, Zp=Z, fmax=Z[:, 2 * E].copy(),
+                  step=np.zeros(na, dtype=np.int64), ev=np.full(na, -1), s_ev=L.copy(),
+                  y_out=y0.copy())  # fmt: skip
+        _walk_compiled(w, tail, check_every)
+        return w.ev, np.where(w.ev >= 0, w.s_ev, L), w.y_out, w.fmax
     B = M * (s[:, None, :] / s[:, :, None])
     rho = np.maximum(rate, 1e-300)
     K = np.maximum(1, np.ceil(L * rho / THETA - 1e-9)).astype(np.int64)
@@ -93,7 +106,6 @@ def walk(
     dcf = matvec(np.swapaxes(B, 1, 2), cfb)  # f'
     # rows: events, their derivatives, f, f'
     Dall = np.concatenate((Cb, dC, cfb[:, None, :], dcf[:, None, :]), axis=1)
-    E = C.shape[1]
     yb = y0 / s
     Z = matvec(Dall, yb)
     # functions that start at 0 and rise (decided by the caller) count as positive and rising
@@ -207,6 +219,37 @@ class _Walk:
         """Systems ``rows`` reached L without an event."""
         self.y_out[rows] = self.yb[rows] * self.s[rows]
         self.s_ev[rows] = self.L[rows]
+
+
+def _walk_compiled(w: _Walk, tail, check_every):
+    """The walk with the compiled loop (:func:`slipmj.onedim.compiled_walk.walk_rows`):
+    each system is walked and refined on its own up to ``check_every`` sub-steps at a time;
+    in between, the systems still walking are offered to ``tail`` (NumPy) as in
+    :func:`_walk_on`, and the certified ones jump to their end."""
+    rows = np.arange(w.L.size)
+    # the sub-step at which each system is offered to tail next (-1: never)
+    check = np.full(rows.size, check_every - 1 if tail is not None else -1, dtype=np.int64)
+    every = check_every if tail is not None else 0
+    while rows.size:
+        compiled_walk.walk_rows(
+            rows, check, every, POLY_TERMS, w.Phi, w.Bh, w.Dall, w.Cb, w.cfb, w.active,
+            w.strict, w.first_zero, w.monitor, w.K, w.h, w.L, w.s, w.yb, w.Zp, w.fmax,
+            w.step, w.ev, w.s_ev, w.y_out,
+        )  # fmt: skip
+        rows = rows[(w.ev[rows] < 0) & (w.step[rows] < w.K[rows])]
+        if tail is None or rows.size == 0:
+            break
+        sure = tail(rows, w.yb[rows] * w.s[rows])
+        g = rows[sure]
+        if g.size:
+            rest = w.L[g] - w.step[g] * w.h[g]
+            y_end = matvec(compiled_walk.expm(w.M[g] * rest[:, None, None]), w.yb[g] * w.s[g])
+            w.fmax[g] = np.fmax(w.fmax[g], np.einsum("rd,rd->r", w.force[g], y_end))
+            w.yb[g] = y_end / w.s[g]
+            w.step[g] = w.K[g]
+            w.finish(g)
+        rows = rows[~sure]
+        check[rows] += check_every
 
 
 def _walk_on(w: _Walk, cur, tail, check_every):

@@ -1,0 +1,474 @@
+"""Compiled twins of the event walker's hot loops (numba; the optional extra ``fast``).
+
+:mod:`slipmj.onedim.event_walk` advances thousands of small systems at once with NumPy,
+and most of its time is NumPy's cost per call, not arithmetic: a sub-step of a 5 x 5
+system is some 65 multiplications, but the batched loop runs until the slowest system of
+the batch is done, over ever fewer rows, and every root refinement runs its Newton loop
+until the slowest root converges. Here the same steps run one system at a time, compiled:
+
+* :func:`expm`: the matrix exponential of :func:`slipmj.onedim.batched_linalg.expm`
+  (scaling and squaring, degree-18 Taylor by Paterson-Stockmeyer), per matrix;
+* :func:`walk_rows`: the sub-step loop of :func:`slipmj.onedim.event_walk._walk_on` and
+  the refinement of :func:`slipmj.onedim.event_walk._refine` (Taylor polynomial,
+  bisection, safeguarded Newton and nudges of
+  :func:`slipmj.onedim.taylor_roots.crossing`), per system, up to a sub-step limit so that
+  the walker can ask its tail certificate (NumPy, eigen-decompositions) in between.
+
+Same algorithm, same decisions, step for step; only the order of the additions inside a
+dot product may differ from NumPy's (einsum and BLAS sum in their own order), so results
+agree to round-off, not bit for bit: ``tests/onedim/test_compiled_walk.py`` checks both
+paths against each other. Without numba, or with ``SLIPMJ_COMPILED=0`` in the
+environment, :data:`ENABLED` is False and the walker uses NumPy only.
+
+The compiled code is cached on disk (numba's ``cache=True``: ``__pycache__`` beside this
+file, or numba's user-wide cache directory where that is not writable, or
+``NUMBA_CACHE_DIR``), so only the first process compiles (some seconds, see
+docs/piecewise-exact.md); where no cache location is writable at all, every process
+compiles on its first call.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+
+try:  # optional: the NumPy walker is the fallback and the reference
+    import numba
+except ImportError:  # pragma: no cover - depends on the environment
+    numba = None
+
+#: The compiled path is used (numba is importable and SLIPMJ_COMPILED is not "0").
+ENABLED = numba is not None and os.environ.get("SLIPMJ_COMPILED", "1") != "0"
+
+_EPS = float(np.finfo(float).eps)
+# Newton and bisection settings: those of slipmj.onedim.taylor_roots (imported there too,
+# so that the two paths cannot drift apart).
+from slipmj.onedim.taylor_roots import BISECTIONS, MAX_NEWTON_STEPS, NUDGES  # noqa: E402
+from slipmj.onedim.batched_linalg import EXPM_BLOCK, EXPM_DEGREE  # noqa: E402
+
+
+def _jit(fn):
+    """numba.njit with NumPy's float semantics (x / 0 is inf or nan, as in the NumPy
+    walker, not an exception) and an on-disk cache where one can be written."""
+    if numba is None:
+        return fn
+    try:
+        return numba.njit(cache=True, error_model="numpy")(fn)
+    except RuntimeError:  # no writable cache location: compile in each process instead
+        return numba.njit(error_model="numpy")(fn)
+
+
+# -- linear algebra (twins of slipmj.onedim.batched_linalg) ---------------------------------
+
+
+@_jit
+def _matvec_into(A, x, out):
+    for i in range(A.shape[0]):
+        acc = 0.0
+        for j in range(A.shape[1]):
+            acc += A[i, j] * x[j]
+        out[i] = acc
+
+
+@_jit
+def _matmul_into(A, B, out):
+    n = A.shape[0]
+    for i in range(n):
+        for j in range(n):
+            acc = 0.0
+            for k in range(n):
+                acc += A[i, k] * B[k, j]
+            out[i, j] = acc
+
+
+@_jit
+def _add_block(k, coef, powers, out):
+    """out += sum_i coef[4k + i] A^i, i < 4 (fewer at the top), in batched_linalg's order."""
+    d = out.shape[0]
+    for r in range(d):
+        for c in range(d):
+            blk = coef[EXPM_BLOCK * k] * powers[0, r, c]
+            for i in range(1, EXPM_BLOCK):
+                j = EXPM_BLOCK * k + i
+                if j <= EXPM_DEGREE:
+                    blk = blk + coef[j] * powers[i, r, c]
+            out[r, c] += blk
+
+
+@_jit
+def _expm_one(A, coef, powers, P, tmp):
+    """exp(A) into P; powers (EXPM_BLOCK + 1, d, d) and tmp (d, d) are scratch."""
+    d = A.shape[0]
+    norm = 0.0  # the 1-norm
+    for j in range(d):
+        col = 0.0
+        for i in range(d):
+            col += abs(A[i, j])
+        norm = max(norm, col)
+    q = int(math.ceil(math.log2(norm))) if norm > 1.0 else 0
+    scale = 2.0**-q
+    for i in range(d):
+        for j in range(d):
+            powers[0, i, j] = 1.0 if i == j else 0.0
+            powers[1, i, j] = A[i, j] * scale
+    # A^2 = A A, A^3 = A^2 A, A^4 = A^2 A^2: the order of batched_linalg.expm
+    for p in range(2, EXPM_BLOCK + 1):
+        if p % 2:
+            _matmul_into(powers[p - 1], powers[1], powers[p])
+        else:
+            _matmul_into(powers[p // 2], powers[p // 2], powers[p])
+    k_top = EXPM_DEGREE // EXPM_BLOCK
+    P[:, :] = 0.0
+    _add_block(k_top, coef, powers, P)
+    for k in range(k_top - 1, -1, -1):  # Horner in A^4
+        _matmul_into(P, powers[EXPM_BLOCK], tmp)
+        P[:, :] = tmp
+        _add_block(k, coef, powers, P)
+    for _ in range(q):
+        _matmul_into(P, P, tmp)
+        P[:, :] = tmp
+
+
+@_jit
+def _expm_many(A, coef, out):
+    d = A.shape[1]
+    powers = np.empty((EXPM_BLOCK + 1, d, d))
+    tmp = np.empty((d, d))
+    for r in range(A.shape[0]):
+        _expm_one(A[r], coef, powers, out[r], tmp)
+
+
+_COEF = np.array([1.0 / math.factorial(j) for j in range(EXPM_DEGREE + 1)])
+
+
+def expm(A: np.ndarray) -> np.ndarray:
+    """``exp(A[i])`` for each matrix of ``A`` (n, d, d), compiled; the algorithm of
+    :func:`slipmj.onedim.batched_linalg.expm` (which see), one matrix at a time."""
+    A = np.ascontiguousarray(A, dtype=float)
+    out = np.empty_like(A)
+    _expm_many(A, _COEF, out)
+    return out
+
+
+# -- polynomials (twins of slipmj.onedim.taylor_roots) ----------------------------------------
+
+
+@_jit
+def _horner(a, n, s):
+    v = a[n - 1]
+    for j in range(n - 2, -1, -1):
+        v = v * s + a[j]
+    return v
+
+
+@_jit
+def _positive(v, strict):
+    return v >= 0 if strict else v > 0
+
+
+@_jit
+def _crossing(a, n, lo, hi, strict):
+    """taylor_roots.crossing for one polynomial a[:n]: bisections, safeguarded Newton,
+    then nudges onto the event side."""
+    for _ in range(BISECTIONS):
+        mid = 0.5 * (lo + hi)
+        if _positive(_horner(a, n, mid), strict):
+            lo = mid
+        else:
+            hi = mid
+    x = 0.5 * (lo + hi)
+    noise = 0.0
+    for j in range(n):
+        noise += abs(a[j])
+    noise *= 4 * _EPS
+    v = 0.0
+    d = 0.0
+    for _ in range(MAX_NEWTON_STEPS):
+        # horner_with_slope
+        v = a[n - 1]
+        d = 0.0
+        for j in range(n - 2, -1, -1):
+            d = d * x + v
+            v = v * x + a[j]
+        if _positive(v, strict):
+            lo = max(lo, x)
+        else:
+            hi = min(hi, x)
+        step = x - v / d
+        inside = math.isfinite(step) and lo < step < hi
+        xn = step if inside else 0.5 * (lo + hi)
+        tiny = 2 * np.spacing(max(abs(xn), abs(hi)))
+        if abs(xn - x) <= tiny or hi - lo <= tiny or abs(v) <= noise:
+            break  # a converged root keeps the point it evaluated (v and d belong to it)
+        x = xn
+    if not _positive(v, strict):
+        return x
+    # Newton from the positive side stays there: step past the root
+    push = 2 * abs(v / d) + 2 * np.spacing(abs(x))
+    if not math.isfinite(push):
+        push = hi - x
+    for k in range(NUDGES):
+        cand = min(x + push * 4.0**k, hi)
+        if not _positive(_horner(a, n, cand), strict):
+            return cand
+    return hi
+
+
+@_jit
+def _fmax(a, b):
+    """np.fmax: the larger, ignoring a NaN."""
+    if a != a:
+        return b
+    if b != b:
+        return a
+    return a if a >= b else b
+
+
+# -- the walk (twin of event_walk._walk_on and event_walk._refine) --------------------------
+
+
+@_jit
+def _refine_row(r, Y, a, da, Bh, yb, Zp, Cb, cfb, active, strict, first_zero, monitor,
+                step, h, s, fmax, ev, s_ev, y_out):  # fmt: skip
+    """event_walk._refine for system r: the earliest event in its sub-step (True, with
+    ev, s_ev, y_out set) or none (False); fmax takes the force's interior maximum."""
+    terms, d = Y.shape
+    E = Cb.shape[1]
+    # Taylor coefficients of y over the sub-step, sigma in [0, 1]
+    for i in range(d):
+        Y[0, i] = yb[r, i]
+    for j in range(1, terms):
+        for i in range(d):
+            acc = 0.0
+            for k in range(d):
+                acc += Bh[r, i, k] * Y[j - 1, k]
+            Y[j, i] = acc / j
+    best = math.inf
+    best_ev = -1
+    for e in range(E):
+        if not active[r, e]:
+            continue
+        st = strict[r, e]
+        for j in range(terms):
+            acc = 0.0
+            for i in range(d):
+                acc += Y[j, i] * Cb[r, e, i]
+            a[j] = acc
+        if first_zero[r, e] and step[r] == 0:
+            a[0] = abs(a[0])
+        g1 = _horner(a, terms, 1.0)
+        cross = g1 < 0 if st else g1 <= 0
+        root = math.inf
+        if cross:
+            root = _crossing(a, terms, 0.0, 1.0, st)
+        for j in range(terms - 1):
+            da[j] = a[j + 1] * (j + 1)
+        if not cross and Zp[r, E + e] < 0 and _horner(da, terms - 1, 1.0) > 0:
+            # a dip: the minimum is the root of the derivative (negative at 0, positive at 1)
+            for j in range(terms - 1):
+                da[j] = -da[j]
+            smin = _crossing(da, terms - 1, 0.0, 1.0, False)
+            gmin = _horner(a, terms, smin)
+            tol = 0.0
+            if e == 0:
+                for j in range(terms):
+                    tol += abs(a[j])
+                tol *= 8 * _EPS
+            below = gmin < 0 if st else gmin <= tol
+            hard = below and (gmin < 0 if st else gmin <= 0)
+            if hard:
+                root = _crossing(a, terms, 0.0, smin, st)
+            elif below:
+                root = smin  # a tangency within round-off: the event at the minimum
+        if root < best:
+            best = root
+            best_ev = e
+    hit = math.isfinite(best)
+    sig_end = best if hit else 1.0
+    # force maxima inside [0, sig_end] where f rose at the start
+    if monitor[r] and Zp[r, 2 * E + 1] > 0:
+        for j in range(terms):
+            acc = 0.0
+            for i in range(d):
+                acc += Y[j, i] * cfb[r, i]
+            a[j] = acc
+        for j in range(terms - 1):
+            da[j] = a[j + 1] * (j + 1)
+        if _horner(da, terms - 1, sig_end) < 0:
+            smax = _crossing(da, terms - 1, 0.0, sig_end, False)
+            fmax[r] = _fmax(fmax[r], _horner(a, terms, smax))
+    if not hit:
+        return False
+    for j in range(terms):
+        a[j] = best ** float(j)  # pow(), as NumPy's sigma ** arange(terms)
+    f = 0.0
+    for i in range(d):
+        ye = 0.0
+        for j in range(terms):
+            ye += a[j] * Y[j, i]
+        y_out[r, i] = ye * s[r, i]
+        f += ye * cfb[r, i]
+    s_ev[r] = (step[r] + best) * h[r]
+    ev[r] = best_ev
+    fmax[r] = _fmax(fmax[r], f)
+    return True
+
+
+@_jit
+def walk_rows(rows, check, every, terms, Phi, Bh, Dall, Cb, cfb, active, strict, first_zero,
+              monitor, K, h, L, s, yb, Zp, fmax, step, ev, s_ev, y_out):  # fmt: skip
+    """Walks each system of ``rows`` from sub-step end to sub-step end, refining every
+    candidate sub-step, until its event, its end K (then finished: y_out, s_ev = L) or
+    its next tail check (``step == check``); updates the walk's arrays (those of
+    event_walk._Walk) and ``check`` in place.
+
+    The checks come where event_walk._walk_on asks them: ``every - 1`` sub-steps after
+    the start or after a refined sub-step without an event, then every ``every``
+    sub-steps (the caller adds those), so that both paths jump from the same states."""
+    d = yb.shape[1]
+    E = Cb.shape[1]
+    nz = Dall.shape[1]
+    yn = np.empty(d)
+    Zn = np.empty(nz)
+    Y = np.empty((terms, d))
+    a = np.empty(terms)
+    da = np.empty(terms)
+    for r in rows:
+        while step[r] < K[r] and step[r] != check[r]:
+            for i in range(d):  # yn = Phi yb (indices, not views: no reference counting)
+                acc = 0.0
+                for j in range(d):
+                    acc += Phi[r, i, j] * yb[r, j]
+                yn[i] = acc
+            for i in range(nz):  # Zn = Dall yn
+                acc = 0.0
+                for j in range(d):
+                    acc += Dall[r, i, j] * yn[j]
+                Zn[i] = acc
+            cand = monitor[r] and Zp[r, 2 * E + 1] > 0 and Zn[2 * E + 1] < 0
+            for e in range(E):
+                if active[r, e]:
+                    g = Zn[e]
+                    if (g < 0) if strict[r, e] else (g <= 0):
+                        cand = True
+                    elif Zp[r, E + e] < 0 and Zn[E + e] > 0:
+                        cand = True
+            if cand and _refine_row(r, Y, a, da, Bh, yb, Zp, Cb, cfb, active, strict,
+                                    first_zero, monitor, step, h, s, fmax, ev, s_ev,
+                                    y_out):  # fmt: skip
+                break
+            # no event (or no candidate): on to the sub-step's end
+            for i in range(d):
+                yb[r, i] = yn[i]
+            for i in range(nz):
+                Zp[r, i] = Zn[i]
+            step[r] += 1
+            fmax[r] = _fmax(fmax[r], Zn[2 * E])
+            if cand and every > 0:  # the NumPy walker starts a new round here
+                check[r] = step[r] + every - 1
+        if ev[r] < 0 and step[r] >= K[r]:
+            for i in range(d):
+                y_out[r, i] = yb[r, i] * s[r, i]
+            s_ev[r] = L[r]
+
+
+@_jit
+def setup_rows(M, y0, L, C, active, at_zero, force, monitor, s, rate, theta, zero_tol, coef,
+               K, h, Bh, Phi, Dall, Cb, cfb, yb, Z, first_zero):  # fmt: skip
+    """The set-up of event_walk.walk, per system, into the given arrays: the sub-steps K
+    and h, the balanced ``B h`` and ``expm(B h)``, the rows of the events, their slopes,
+    f and f' (Dall), the balanced state and Dall . yb (functions that start at 0 and rise
+    counted as positive and rising, a flat start given the sign of the curvature)."""
+    n, d, _ = M.shape
+    E = C.shape[1]
+    B = np.empty((d, d))
+    By = np.empty(d)
+    powers = np.empty((EXPM_BLOCK + 1, d, d))
+    tmp = np.empty((d, d))
+    tiny = np.finfo(np.float64).tiny
+    for r in range(n):
+        for i in range(d):
+            for j in range(d):
+                B[i, j] = M[r, i, j] * (s[r, j] / s[r, i])
+        rho = max(rate[r], 1e-300)
+        K[r] = max(1, int(math.ceil(L[r] * rho / theta - 1e-9)))
+        h[r] = L[r] / K[r]
+        for i in range(d):
+            for j in range(d):
+                Bh[r, i, j] = B[i, j] * h[r]
+        _expm_one(Bh[r], coef, powers, Phi[r], tmp)
+        for j in range(d):
+            cfb[r, j] = force[r, j] * s[r, j]
+            yb[r, j] = y0[r, j] / s[r, j]
+            for e in range(E):
+                Cb[r, e, j] = C[r, e, j] * s[r, j]
+        for e in range(E):  # Dall: Cb, then Cb B, then cfb, then B^T cfb
+            for j in range(d):
+                Dall[r, e, j] = Cb[r, e, j]
+                acc = 0.0
+                for k in range(d):
+                    acc += Cb[r, e, k] * B[k, j]
+                Dall[r, E + e, j] = acc
+        for j in range(d):
+            Dall[r, 2 * E, j] = cfb[r, j]
+            acc = 0.0
+            for i in range(d):
+                acc += B[i, j] * cfb[r, i]
+            Dall[r, 2 * E + 1, j] = acc
+        for i in range(2 * E + 2):
+            acc = 0.0
+            for j in range(d):
+                acc += Dall[r, i, j] * yb[r, j]
+            Z[r, i] = acc
+        for i in range(d):  # B yb, for the curvature of a flat start
+            acc = 0.0
+            for j in range(d):
+                acc += B[i, j] * yb[r, j]
+            By[i] = acc
+        for e in range(E):
+            first_zero[r, e] = at_zero[r, e] and active[r, e]
+            if first_zero[r, e]:
+                Z[r, e] = abs(Z[r, e]) + 0.0
+                Z[r, E + e] = abs(Z[r, E + e])
+            elif active[r, e]:
+                size = 0.0
+                for j in range(d):
+                    size += abs(Dall[r, E + e, j]) * abs(yb[r, j])
+                if abs(Z[r, E + e]) <= zero_tol * size:
+                    d2 = 0.0
+                    for j in range(d):
+                        d2 += Dall[r, E + e, j] * By[j]
+                    Z[r, E + e] = -tiny if d2 < 0 else 0.0
+        if monitor[r]:
+            size = 0.0
+            for j in range(d):
+                size += abs(Dall[r, 2 * E + 1, j]) * abs(yb[r, j])
+            if abs(Z[r, 2 * E + 1]) <= zero_tol * size:
+                d2 = 0.0
+                for j in range(d):
+                    d2 += Dall[r, 2 * E + 1, j] * By[j]
+                Z[r, 2 * E + 1] = tiny if d2 > 0 else 0.0
+
+
+def setup(M, y0, L, C, active, at_zero, force, monitor, scale, rate, theta, zero_tol):
+    """:func:`setup_rows` for all systems: returns K, h, Bh, Phi, Dall, Cb, cfb, yb, Z and
+    first_zero (the arrays of event_walk._Walk)."""
+    n, d, _ = M.shape
+    E = C.shape[1]
+    K = np.empty(n, np.int64)
+    h = np.empty(n)
+    Bh, Phi = np.empty((n, d, d)), np.empty((n, d, d))
+    Dall, Cb = np.empty((n, 2 * E + 2, d)), np.empty((n, E, d))
+    cfb, yb = np.empty((n, d)), np.empty((n, d))
+    Z = np.empty((n, 2 * E + 2))
+    first_zero = np.empty((n, E), bool)
+    f64 = np.ascontiguousarray
+    setup_rows(
+        f64(M, float), f64(y0, float), f64(L, float), f64(C, float), f64(active, bool),
+        f64(at_zero, bool), f64(force, float), f64(monitor, bool), f64(scale, float),
+        f64(rate, float), float(theta), float(zero_tol), _COEF, K, h, Bh, Phi, Dall, Cb,
+        cfb, yb, Z, first_zero,
+    )  # fmt: skip
+    return K, h, Bh, Phi, Dall, Cb, cfb, yb, Z, first_zero
