@@ -31,9 +31,14 @@ from __future__ import annotations
 
 import math
 import os
+from types import ModuleType
 
 import numpy as np
 
+from slipmj.onedim.batched_linalg import EXPM_BLOCK, EXPM_DEGREE
+from slipmj.onedim.taylor_roots import BISECTIONS, MAX_NEWTON_STEPS, NUDGES
+
+numba: ModuleType | None
 try:  # optional: the NumPy walker is the fallback and the reference
     import numba
 except ImportError:  # pragma: no cover - depends on the environment
@@ -43,10 +48,11 @@ except ImportError:  # pragma: no cover - depends on the environment
 ENABLED = numba is not None and os.environ.get("SLIPMJ_COMPILED", "1") != "0"
 
 _EPS = float(np.finfo(float).eps)
-# Newton and bisection settings: those of slipmj.onedim.taylor_roots (imported there too,
-# so that the two paths cannot drift apart).
-from slipmj.onedim.taylor_roots import BISECTIONS, MAX_NEWTON_STEPS, NUDGES  # noqa: E402
-from slipmj.onedim.batched_linalg import EXPM_BLOCK, EXPM_DEGREE  # noqa: E402
+#: The state dimension the kernels are compiled for: the 1-D model's (x, v, h, f_n, 1). A
+#: constant, so that the compiler unrolls the 5 x 5 products (measured: about twice as
+#: fast as loops of a run-time length); smaller systems are padded with zeros, which
+#: changes no sum (see :func:`pad`).
+D = 5
 
 
 def _jit(fn):
@@ -64,17 +70,8 @@ def _jit(fn):
 
 
 @_jit
-def _matvec_into(A, x, out):
-    for i in range(A.shape[0]):
-        acc = 0.0
-        for j in range(A.shape[1]):
-            acc += A[i, j] * x[j]
-        out[i] = acc
-
-
-@_jit
 def _matmul_into(A, B, out):
-    n = A.shape[0]
+    n = D
     for i in range(n):
         for j in range(n):
             acc = 0.0
@@ -86,7 +83,7 @@ def _matmul_into(A, B, out):
 @_jit
 def _add_block(k, coef, powers, out):
     """out += sum_i coef[4k + i] A^i, i < 4 (fewer at the top), in batched_linalg's order."""
-    d = out.shape[0]
+    d = D
     for r in range(d):
         for c in range(d):
             blk = coef[EXPM_BLOCK * k] * powers[0, r, c]
@@ -99,8 +96,8 @@ def _add_block(k, coef, powers, out):
 
 @_jit
 def _expm_one(A, coef, powers, P, tmp):
-    """exp(A) into P; powers (EXPM_BLOCK + 1, d, d) and tmp (d, d) are scratch."""
-    d = A.shape[0]
+    """exp(A) into P; powers (EXPM_BLOCK + 1, D, D) and tmp (D, D) are scratch."""
+    d = D
     norm = 0.0  # the 1-norm
     for j in range(d):
         col = 0.0
@@ -133,7 +130,7 @@ def _expm_one(A, coef, powers, P, tmp):
 
 @_jit
 def _expm_many(A, coef, out):
-    d = A.shape[1]
+    d = D
     powers = np.empty((EXPM_BLOCK + 1, d, d))
     tmp = np.empty((d, d))
     for r in range(A.shape[0]):
@@ -143,13 +140,26 @@ def _expm_many(A, coef, out):
 _COEF = np.array([1.0 / math.factorial(j) for j in range(EXPM_DEGREE + 1)])
 
 
+def pad(a: np.ndarray, axes) -> np.ndarray:
+    """``a`` with its ``axes`` (the state axes, length d <= D) padded with zeros to D,
+    float and C-contiguous. A padded state stays 0 and adds exact zeros to every sum, so a
+    padded system gives the same numbers as the system itself."""
+    a = np.asarray(a)
+    if all(a.shape[ax] == D for ax in axes):
+        return np.ascontiguousarray(a, dtype=a.dtype if a.dtype == bool else float)
+    width = [(0, D - a.shape[ax]) if ax in axes else (0, 0) for ax in range(a.ndim)]
+    return np.pad(a.astype(a.dtype if a.dtype == bool else float), width)
+
+
 def expm(A: np.ndarray) -> np.ndarray:
-    """``exp(A[i])`` for each matrix of ``A`` (n, d, d), compiled; the algorithm of
-    :func:`slipmj.onedim.batched_linalg.expm` (which see), one matrix at a time."""
-    A = np.ascontiguousarray(A, dtype=float)
-    out = np.empty_like(A)
-    _expm_many(A, _COEF, out)
-    return out
+    """``exp(A[i])`` for each matrix of ``A`` (n, d, d), d <= :data:`D`, compiled; the
+    algorithm of :func:`slipmj.onedim.batched_linalg.expm` (which see), one matrix at a
+    time."""
+    d = A.shape[-1]
+    Ap = pad(A, (1, 2))
+    out = np.empty_like(Ap)
+    _expm_many(Ap, _COEF, out)
+    return out[:, :d, :d]
 
 
 # -- polynomials (twins of slipmj.onedim.taylor_roots) ----------------------------------------
@@ -234,7 +244,8 @@ def _refine_row(r, Y, a, da, Bh, yb, Zp, Cb, cfb, active, strict, first_zero, mo
                 step, h, s, fmax, ev, s_ev, y_out):  # fmt: skip
     """event_walk._refine for system r: the earliest event in its sub-step (True, with
     ev, s_ev, y_out set) or none (False); fmax takes the force's interior maximum."""
-    terms, d = Y.shape
+    terms = Y.shape[0]
+    d = D
     E = Cb.shape[1]
     # Taylor coefficients of y over the sub-step, sigma in [0, 1]
     for i in range(d):
@@ -327,7 +338,7 @@ def walk_rows(rows, check, every, terms, Phi, Bh, Dall, Cb, cfb, active, strict,
     The checks come where event_walk._walk_on asks them: ``every - 1`` sub-steps after
     the start or after a refined sub-step without an event, then every ``every``
     sub-steps (the caller adds those), so that both paths jump from the same states."""
-    d = yb.shape[1]
+    d = D
     E = Cb.shape[1]
     nz = Dall.shape[1]
     yn = np.empty(d)
@@ -351,10 +362,9 @@ def walk_rows(rows, check, every, terms, Phi, Bh, Dall, Cb, cfb, active, strict,
             for e in range(E):
                 if active[r, e]:
                     g = Zn[e]
-                    if (g < 0) if strict[r, e] else (g <= 0):
-                        cand = True
-                    elif Zp[r, E + e] < 0 and Zn[E + e] > 0:
-                        cand = True
+                    crossed = (g < 0) if strict[r, e] else (g <= 0)
+                    dipped = Zp[r, E + e] < 0 and Zn[E + e] > 0  # g' from - to +
+                    cand = cand or crossed or dipped
             if cand and _refine_row(r, Y, a, da, Bh, yb, Zp, Cb, cfb, active, strict,
                                     first_zero, monitor, step, h, s, fmax, ev, s_ev,
                                     y_out):  # fmt: skip
@@ -381,7 +391,8 @@ def setup_rows(M, y0, L, C, active, at_zero, force, monitor, s, rate, theta, zer
     and h, the balanced ``B h`` and ``expm(B h)``, the rows of the events, their slopes,
     f and f' (Dall), the balanced state and Dall . yb (functions that start at 0 and rise
     counted as positive and rising, a flat start given the sign of the curvature)."""
-    n, d, _ = M.shape
+    n = M.shape[0]
+    d = D
     E = C.shape[1]
     B = np.empty((d, d))
     By = np.empty(d)
@@ -472,3 +483,29 @@ def setup(M, y0, L, C, active, at_zero, force, monitor, scale, rate, theta, zero
         cfb, yb, Z, first_zero,
     )  # fmt: skip
     return K, h, Bh, Phi, Dall, Cb, cfb, yb, Z, first_zero
+
+
+def warm() -> None:
+    """Compiles (or loads from the cache) every kernel, on a tiny system."""
+    M = np.zeros((1, D, D))
+    M[0, 0, 1] = 1.0
+    y0 = np.zeros((1, D))
+    y0[0, 1] = 1.0
+    C = np.zeros((1, 1, D))
+    C[0, 0, 1] = 1.0
+    one = np.ones((1, 1), bool)
+    K, h, Bh, Phi, Dall, Cb, cfb, yb, Z, first_zero = setup(
+        M, y0, np.ones(1), C, one, ~one, y0, np.ones(1, bool), np.ones((1, D)), np.ones(1),
+        1.0, 1e-12,
+    )  # fmt: skip
+    walk_rows(
+        np.arange(1), np.full(1, -1), 0, 26, Phi, Bh, Dall, Cb, cfb, one, ~one, first_zero,
+        np.ones(1, bool), K, h, np.ones(1), np.ones((1, D)), yb, Z, Z[:, 2].copy(),
+        np.zeros(1, np.int64), np.full(1, -1), np.ones(1), y0.copy(),
+    )  # fmt: skip
+    expm(M)
+
+
+if __name__ == "__main__":  # python3 -m slipmj.onedim.compiled_walk: fill the cache
+    if ENABLED:
+        warm()

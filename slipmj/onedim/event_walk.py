@@ -83,7 +83,12 @@ def walk(
     na = L.size
     s = scale
     E = C.shape[1]
-    if compiled_walk.ENABLED:
+    d = M.shape[-1]
+    if compiled_walk.ENABLED and d <= compiled_walk.D:
+        # the compiled kernels work on D states: pad (exactly: see compiled_walk.pad)
+        pad = compiled_walk.pad
+        M, y0, C, force = pad(M, (1, 2)), pad(y0, (1,)), pad(C, (2,)), pad(force, (1,))
+        s = np.pad(s, ((0, 0), (0, compiled_walk.D - d)), constant_values=1.0)
         K, h, Bh, Phi, Dall, Cb, cfb, yb, Z, first_zero = compiled_walk.setup(
             M, y0, L, C, active, at_zero, force, monitor, s, rate, THETA, ZERO_TOL
         )
@@ -92,8 +97,8 @@ def walk(
                   first_zero=first_zero, yb=yb, Zp=Z, fmax=Z[:, 2 * E].copy(),
                   step=np.zeros(na, dtype=np.int64), ev=np.full(na, -1), s_ev=L.copy(),
                   y_out=y0.copy())  # fmt: skip
-        _walk_compiled(w, tail, check_every)
-        return w.ev, np.where(w.ev >= 0, w.s_ev, L), w.y_out, w.fmax
+        _walk_compiled(w, _unpadded(tail, d), check_every)
+        return w.ev, np.where(w.ev >= 0, w.s_ev, L), w.y_out[:, :d], w.fmax
     B = M * (s[:, None, :] / s[:, :, None])
     rho = np.maximum(rate, 1e-300)
     K = np.maximum(1, np.ceil(L * rho / THETA - 1e-9)).astype(np.int64)
@@ -219,6 +224,13 @@ class _Walk:
         """Systems ``rows`` reached L without an event."""
         self.y_out[rows] = self.yb[rows] * self.s[rows]
         self.s_ev[rows] = self.L[rows]
+
+
+def _unpadded(tail, d):
+    """``tail`` asked about the first ``d`` states of padded systems (None stays None)."""
+    if tail is None:
+        return None
+    return lambda rows, y: tail(rows, y[:, :d])
 
 
 def _walk_compiled(w: _Walk, tail, check_every):
