@@ -128,19 +128,23 @@ def bench_robust_exact(quick: bool = False, workers: int = 2) -> dict:
     """The piecewise-exact solver on issue 20's 81-member set with T_act, PI and MPI.
 
     One member (the nominal plant with T_act = 0.05 s) on the full paper grid, each
-    controller; then the 81 members on a uniform sample of the grid, on ``workers``
-    processes: wall time, the CPU time per run, and the full grid's wall time projected
-    from the sample (issue 20's goal: <= 60 s for both controllers on 2 cores).
+    controller (wall and CPU seconds); then the 81 members on a uniform sample of the
+    grid, on ``workers`` processes: wall time, the CPU time per run, and the full grid's
+    wall time projected from the sample (issue 20's goal: <= 60 s for both controllers
+    on 2 cores).
     """
     kp, ki = paper_grid()
     nominal = Plant(tau=0.05)
     figures = {}
+    piecewise_exact.solve("pi", kp[:10], ki[:10], nominal)  # loads the compiled walker
     for kind in ("pi", "mpi"):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         piecewise_exact.solve(kind, kp, ki, nominal)
         seconds = time.perf_counter() - t0
         figures[f"exact_set_one_member_{kind}_grid_s"] = round(seconds, 2)
         figures[f"exact_set_one_member_{kind}_us_per_pair"] = round(seconds / kp.size * 1e6, 1)
+        # CPU seconds too: on a loaded machine the wall time says little
+        figures[f"exact_set_one_member_{kind}_cpu_s"] = round(time.process_time() - c0, 2)
     stride = ROBUST_QUICK_STRIDE if quick else ROBUST_STRIDE
     members = robust_set()
     pairs = kp[::stride].size
