@@ -142,3 +142,24 @@ def test_solver_with_the_compiled_walker_equals_the_numpy_one(kind, name, numpy_
     ref = numpy_walker(piecewise_exact.solve, kind, kp, ki, plant)
     for key in ("mnf", "tsd", "stop_time"):
         assert _rel(getattr(got, key), getattr(ref, key)) <= RTOL, key
+
+
+def test_without_a_writable_cache_the_kernels_still_compile(monkeypatch):
+    """numba refuses cache=True at decoration (RuntimeError "no locator available") where
+    no cache directory can be written: _jit then compiles without a cache."""
+    numba = compiled_walk.numba
+    real = numba.njit
+
+    def refusing(*args, **kwargs):
+        if kwargs.get("cache"):
+            raise RuntimeError("cannot cache function: no locator available for file")
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(numba, "njit", refusing)
+
+    def halve(x):
+        return x / 0.0 if x == 0 else x / 2  # NumPy's float semantics: 0 / 0 is nan
+
+    kernel = compiled_walk._jit(halve)
+    assert kernel is not halve and kernel(3.0) == 1.5
+    assert np.isnan(kernel(0.0))
