@@ -8,11 +8,18 @@ until the slowest root converges. Here the same steps run one system at a time, 
 
 * :func:`expm`: the matrix exponential of :func:`slipmj.onedim.batched_linalg.expm`
   (scaling and squaring, degree-18 Taylor by Paterson-Stockmeyer), per matrix;
+* :func:`setup`: the set-up of :func:`slipmj.onedim.event_walk.walk` (sub-steps, the
+  balanced ``B h`` and its exponential, the rows of the events, their slopes, the force
+  and its slope, their values at the start);
 * :func:`walk_rows`: the sub-step loop of :func:`slipmj.onedim.event_walk._walk_on` and
   the refinement of :func:`slipmj.onedim.event_walk._refine` (Taylor polynomial,
   bisection, safeguarded Newton and nudges of
-  :func:`slipmj.onedim.taylor_roots.crossing`), per system, up to a sub-step limit so that
-  the walker can ask its tail certificate (NumPy, eigen-decompositions) in between.
+  :func:`slipmj.onedim.taylor_roots.crossing`), per system, up to the sub-step where the
+  NumPy walker would ask its tail certificate (NumPy, eigen-decompositions), which the
+  caller then asks.
+
+The kernels are compiled for :data:`D` = 5 states (the 1-D model's); smaller systems are
+padded with zeros (:func:`pad`).
 
 Same algorithm, same decisions, step for step; only the order of the additions inside a
 dot product may differ from NumPy's (einsum and BLAS sum in their own order), so results
@@ -504,8 +511,3 @@ def warm() -> None:
         np.zeros(1, np.int64), np.full(1, -1), np.ones(1), y0.copy(),
     )  # fmt: skip
     expm(M)
-
-
-if __name__ == "__main__":  # python3 -m slipmj.onedim.compiled_walk: fill the cache
-    if ENABLED:
-        warm()
