@@ -11,14 +11,29 @@ MuJoCo batch) and compares
 
 The cross-validation's tolerances apply (issues 8 and 10): median |rel| <= 1 % and worst
 <= 3 % (:data:`MEDIAN_TOLERANCE`, :data:`WORST_TOLERANCE`).
+
+The MuJoCo side is any scene the gripper settings make: by default L0 (the bar scene), or
+a rung of the realism ladder (``rung="L2"``: the free box between patch pads, the tactile
+slip sensor, 1 kHz control over 0.25 ms physics; :mod:`slipmj.ladder.rungs`), or explicit
+:class:`~slipmj.gripper.settings.GripperSettings`.
+
+Command line (prints the per-member and worst-case figures as JSON; ``--out`` writes them)::
+
+    python3 -m slipmj.analysis.robust_mujoco experiments/robust_pi.yaml \
+        --gains 25 208 --rung L2 --out runs/robust_pi_L2.json
 """
 
 from __future__ import annotations
+
+import argparse
+import json
+import sys
 
 import numpy as np
 
 from slipmj.analysis.crossval import crossval_variants
 from slipmj.core.plant import NOMINAL_DURATION
+from slipmj.errors import InputError
 from slipmj.experiments.uncertainty import UncertaintySet
 
 MEDIAN_TOLERANCE = 0.01
@@ -35,27 +50,44 @@ def verify(
     members=None,
     nthread: int | None = None,
     force: bool = False,
+    rung: str | None = None,
+    settings=None,
 ) -> dict:
     """MuJoCo against the exact model at ``members`` (default :meth:`corners`) for each
     gain pair of ``kp, ki`` (``(n,)``, e.g. the robust feasible gains).
 
+    The MuJoCo scene: ``rung`` (a ladder rung's name, e.g. "L2") or ``settings`` (a
+    :class:`~slipmj.gripper.settings.GripperSettings`), not both; neither is L0.
+
     Returns a dict: ``members`` (labels), for m in (mnf, tsd): ``m_mujoco`` and
     ``m_exact`` (``(n_members, n)``), ``rel_m``, ``median_m``, ``worst_m`` (of |rel| over
     every member and pair), ``m_worst_mujoco`` / ``m_worst_exact`` (``(n,)``, the max over
-    the members), ``rel_m_worst`` (``(n,)``), and ``holds`` (every figure within the
-    tolerances).
+    the members), ``rel_m_worst`` (``(n,)``), ``holds`` (every figure within the
+    tolerances), ``rung`` (its name, "L0" by default) and ``timestep`` (s, MuJoCo's
+    physics step).
     """
+    label = rung or ("L0" if settings is None else "custom settings")
+    settings = _settings(rung, settings)
     members = list(members if members is not None else uset.corners())
     kp, ki = np.atleast_1d(np.asarray(kp, float)), np.atleast_1d(np.asarray(ki, float))
     plants = {m.label: m.plant for m in members}
-    out: dict = {"members": list(plants), "kp": kp, "ki": ki}
+    out: dict = {"members": list(plants), "kp": kp, "ki": ki, "rung": label}
     # crossval runs a K_P x K_I grid: one pair at a time is a 1 x 1 grid
     rows = [
         crossval_variants(
-            controller, kp[p : p + 1], ki[p : p + 1], plants, duration, nthread=nthread, force=force
+            controller,
+            kp[p : p + 1],
+            ki[p : p + 1],
+            plants,
+            duration,
+            nthread=nthread,
+            force=force,
+            settings=settings,
         )
         for p in range(kp.size)
     ]
+    # the MuJoCo physics step the settings gave (s): says which scene settings ran
+    out["timestep"] = float(rows[0][members[0].label]["timestep"]) if rows else None
     holds = True
     for metric in ("mnf", "tsd"):
         mj = np.array([[r[label][f"{metric}_mujoco"][0] for r in rows] for label in plants])
@@ -81,3 +113,92 @@ def verify(
         )
     out["holds"] = bool(holds)
     return out
+
+
+def _settings(rung: str | None, settings):
+    """The GripperSettings of ``rung`` or ``settings`` (None: the default scene, L0)."""
+    if rung is not None and settings is not None:
+        raise InputError("verify: give a rung or gripper settings, not both")
+    if rung is None:
+        return settings
+    from slipmj.ladder.rungs import rung as named
+
+    return named(rung).gripper()
+
+
+def summary(r: dict) -> dict:
+    """:func:`verify`'s result as plain numbers for JSON: per pair, per member MuJoCo,
+    exact and rel of MNF (N) and TSD (m), the worst case of each, and the overall figures."""
+    pairs = []
+    for p, (kp, ki) in enumerate(zip(r["kp"], r["ki"])):
+        row: dict = {"kp": float(kp), "ki": float(ki), "members": {}}
+        for j, label in enumerate(r["members"]):
+            row["members"][label] = {
+                f"{m}_{side}": float(r[f"{m}_{side}"][j, p])
+                for m in ("mnf", "tsd")
+                for side in ("mujoco", "exact")
+            } | {f"rel_{m}": float(r[f"rel_{m}"][j, p]) for m in ("mnf", "tsd")}
+        for m in ("mnf", "tsd"):
+            row[f"{m}_worst_mujoco"] = float(r[f"{m}_worst_mujoco"][p])
+            row[f"{m}_worst_exact"] = float(r[f"{m}_worst_exact"][p])
+            row[f"rel_{m}_worst"] = float(r[f"rel_{m}_worst"][p])
+        pairs.append(row)
+    return {
+        "rung": r["rung"],
+        "timestep": r["timestep"],
+        "pairs": pairs,
+        **{f"{k}_{m}": r[f"{k}_{m}"] for k in ("median", "worst") for m in ("mnf", "tsd")},
+        "holds": r["holds"],
+    }
+
+
+def main(argv=None) -> int:
+    from slipmj.experiments import schema
+
+    p = argparse.ArgumentParser(
+        prog="python3 -m slipmj.analysis.robust_mujoco", description=__doc__.split("\n\n")[0]
+    )
+    p.add_argument("experiment", help="an experiment file with an uncertainty: key")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    p.add_argument(
+        "--gains", nargs=2, type=float, action="append", required=True, metavar=("KP", "KI")
+    )
+    p.add_argument("--rung", help="a realism-ladder rung (default L0: the bar scene)")
+    p.add_argument(
+        "--members",
+        choices=["corners", "all"],
+        default="corners",
+        help="the set's members to run (%(default)s)",
+    )
+    p.add_argument("--duration", type=float, help="s (default: the experiment's)")
+    p.add_argument("--out", help="write the JSON here too")
+    args = p.parse_args(argv)
+    exp = schema.load(args.experiment, args.set)
+    uset = exp.uncertainty
+    if uset is None:
+        print(f"{args.experiment}: uncertainty: missing (expected a set)", file=sys.stderr)
+        return 2
+    kp, ki = np.array(args.gains).T
+    members = uset.corners() if args.members == "corners" else list(uset.members)
+    out = []
+    for c in exp.controllers:
+        r = verify(
+            c,
+            kp,
+            ki,
+            uset,
+            args.duration if args.duration is not None else exp.duration,
+            members=members,
+            rung=args.rung,
+        )
+        out.append({"controller": str(getattr(c, "value", c))} | summary(r))
+    text = json.dumps(out, indent=1)
+    if args.out:
+        with open(args.out, "w", encoding="utf-8") as fh:
+            fh.write(text + "\n")
+    print(text)
+    return 0 if all(o["holds"] for o in out) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
