@@ -183,7 +183,8 @@ def _pooled(exp: Experiment, case, ctrl, pool):
 
 def _reference_folder(exp: Experiment, path: Path) -> dict:
     """(case index, controller value) -> (n, 2) MNF, TSD of a finished grid run at
-    ``path``, checked to be this experiment's grid (same backend, plants, duration)."""
+    ``path``, checked to be this experiment's grid (same backend, plants, duration, and on
+    MuJoCo the same step and gripper: scene and settings, e.g. a ladder rung's)."""
     from slipmj.experiments import schema
 
     folder = RunFolder(path)
@@ -197,16 +198,24 @@ def _reference_folder(exp: Experiment, path: Path) -> dict:
         ) from None
     if ref.sweep.search_dict():
         raise ConfigError(exp.source, key, f"{path}: is a search run, expected a grid run")
-    mine = [(c.index, c.plant) for c in exp.cases()]
-    if (ref.backend, ref.duration, [(c.index, c.plant) for c in ref.cases()]) != (
-        exp.backend,
-        exp.duration,
-        mine,
-    ):
+
+    def model(e: Experiment) -> tuple:
+        # what decides a run's results besides the gains: a grid of another gripper
+        # (the bar against a ladder rung's free box) is not this search's reference
+        return (
+            e.backend,
+            e.duration,
+            e.dt,
+            e.scene,  # as the file names it: a relative path reads the same in both
+            e.gripper,
+            [(c.index, c.plant) for c in e.cases()],
+        )
+
+    if model(ref) != model(exp):
         raise ConfigError(
             exp.source,
             key,
-            f"{path}: its backend, duration or plants differ from this experiment's",
+            f"{path}: its backend, duration, step, gripper or plants differ from this experiment's",
         )
     out: dict = {}
     for row in rows:

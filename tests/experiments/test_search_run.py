@@ -259,3 +259,21 @@ def test_a_mujoco_search_runs_the_scene_it_names(tmp_path):
     assert np.array_equal(runs["bar"][0], runs["jaws"][0])  # the same seed asks the same gains
     assert not np.array_equal(runs["bar"][1], runs["jaws"][1])  # of another gripper
     assert runs["bar"][2][0].name != runs["jaws"][2][0].name
+
+
+def test_a_grid_of_another_gripper_is_refused_as_reference(tmp_path):
+    # A MuJoCo grid on the bar scene is not the reference of a search on the jaws, nor of
+    # one with another physics step: the refusal names the key.
+    short = ["backend=mujoco", "duration=0.05", "sweep.kp=[10, 100]", "sweep.ki=[10, 500]"]
+    grid = schema.load(EXPERIMENTS / "fig05_pi_pareto.yaml", short)
+    run_experiment(grid, tmp_path / "grid", figures=False)
+    ref = f"sweep.reference={tmp_path / 'grid'}"
+    base = ["sweep.budget=4", "sweep.baseline=none", ref]
+    for other in ("scene=jaws", "gripper.timestep=0.0005"):
+        exp = _load("fig05_pi_pareto", *short, *base, other)
+        with pytest.raises(ConfigError, match="sweep.reference: .*gripper or plants differ"):
+            run_experiment(exp, tmp_path / other.split("=")[0], figures=False)
+    # The same gripper is accepted: the search's epsilon is against that grid's front.
+    run_experiment(_load("fig05_pi_pareto", *short, *base), tmp_path / "same", figures=False)
+    info = RunFolder(tmp_path / "same").run_info()
+    assert info["reference"] == f"grid run {(tmp_path / 'grid').as_posix()}"
