@@ -34,6 +34,7 @@ from slipmj.core.pareto import pareto_front
 from slipmj.core.results import RunResult
 from slipmj.errors import ConfigError
 from slipmj.experiments import products, tables
+from slipmj.experiments.chunks import gripper_key
 from slipmj.experiments.pool import SerialPool
 from slipmj.experiments.schema import Experiment
 from slipmj.experiments.schema.models import Baseline
@@ -132,7 +133,9 @@ def _identity(exp: Experiment, case, ctrl) -> dict:
             or simulation.mujoco_timestep(*named),
         }
         if gripper is not None:
-            model["gripper"] = {"finger_mass": gripper.finger_mass, "contact": gripper.contact}
+            # every setting a grid chunk's key hashes (the ladder's slip sensor, control
+            # period, com offset, ...): a search's stored batches are of one gripper only
+            model["gripper"] = gripper_key(gripper)
     return {
         "backend": exp.backend.value,
         "controller": ctrl.name if ctrl.builtin else ctrl.fingerprint(),

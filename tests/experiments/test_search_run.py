@@ -277,3 +277,26 @@ def test_a_grid_of_another_gripper_is_refused_as_reference(tmp_path):
     run_experiment(_load("fig05_pi_pareto", *short, *base), tmp_path / "same", figures=False)
     info = RunFolder(tmp_path / "same").run_info()
     assert info["reference"] == f"grid run {(tmp_path / 'grid').as_posix()}"
+
+
+def test_a_search_rerun_with_another_ladder_setting_simulates_again(tmp_path):
+    # The stored batches are keyed by every gripper setting (as a grid chunk's): a rerun
+    # in the same folder with the box's centre of mass moved must not reuse the batches
+    # of the centred box, and its results are those of simulate with the new settings.
+    from slipmj import simulation
+
+    short = ["backend=mujoco", "duration=0.05", "sweep.budget=3", "sweep.baseline=none"]
+    short += ["sweep.reference=none", "scene=patch"]
+    out = tmp_path / "run"
+    for offset, computed in ((0.0, 1), (0.0, 0), (0.04, 1)):
+        exp = _load("fig05_pi_pareto", *short, f"gripper.com_offset={offset}")
+        run_experiment(exp, out, figures=False)
+        info = RunFolder(out).run_info()["search"][0]["tpe-fill"]
+        assert info["computed_batches"] == computed, (offset, info)
+    rows = RunFolder(out).read_table("results.csv")
+    kp, ki = np.array([r["kp"] for r in rows]), np.array([r["ki"] for r in rows])
+    (case,) = exp.cases()
+    direct = simulation.simulate(
+        "mujoco", "pi", kp, ki, case.plant, 0.05, gripper=exp.gripper_settings()
+    )
+    np.testing.assert_array_equal(_points(rows, "pi"), np.column_stack([direct.mnf, direct.tsd]))
