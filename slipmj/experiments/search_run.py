@@ -34,6 +34,7 @@ from slipmj.core.pareto import pareto_front
 from slipmj.core.results import RunResult
 from slipmj.errors import ConfigError
 from slipmj.experiments import products, tables
+from slipmj.experiments.chunks import gripper_key
 from slipmj.experiments.plan import cases_of, controllers_of, gains_of, gripper_of
 from slipmj.experiments.pool import SerialPool
 from slipmj.experiments.schema import Experiment
@@ -133,7 +134,9 @@ def _identity(exp: Experiment, case, ctrl) -> dict:
             or simulation.mujoco_timestep(*named),
         }
         if gripper is not None:
-            model["gripper"] = {"finger_mass": gripper.finger_mass, "contact": gripper.contact}
+            # every setting a grid chunk's key hashes (the ladder's slip sensor, control
+            # period, com offset, ...): a search's stored batches are of one gripper only
+            model["gripper"] = gripper_key(gripper)
     return {
         "backend": exp.backend.value,
         "controller": ctrl.name if ctrl.builtin else ctrl.fingerprint(),
@@ -184,7 +187,8 @@ def _pooled(exp: Experiment, case, ctrl, pool):
 
 def _reference_folder(exp: Experiment, path: Path) -> dict:
     """(case index, controller value) -> (n, 2) MNF, TSD of a finished grid run at
-    ``path``, checked to be this experiment's grid (same backend, plants, duration)."""
+    ``path``, checked to be this experiment's grid (same backend, plants, duration, and on
+    MuJoCo the same step and gripper: scene and settings, e.g. a ladder rung's)."""
     from slipmj.experiments import schema
 
     folder = RunFolder(path)
@@ -198,16 +202,24 @@ def _reference_folder(exp: Experiment, path: Path) -> dict:
         ) from None
     if ref.sweep.search_dict():
         raise ConfigError(exp.source, key, f"{path}: is a search run, expected a grid run")
-    mine = [(c.index, c.plant) for c in cases_of(exp)]
-    if (ref.backend, ref.duration, [(c.index, c.plant) for c in cases_of(ref)]) != (
-        exp.backend,
-        exp.duration,
-        mine,
-    ):
+
+    def model(e: Experiment) -> tuple:
+        # what decides a run's results besides the gains: a grid of another gripper
+        # (the bar against a ladder rung's free box) is not this search's reference
+        return (
+            e.backend,
+            e.duration,
+            e.dt,
+            e.scene,  # as the file names it: a relative path reads the same in both
+            e.gripper,
+            [(c.index, c.plant) for c in cases_of(e)],
+        )
+
+    if model(ref) != model(exp):
         raise ConfigError(
             exp.source,
             key,
-            f"{path}: its backend, duration or plants differ from this experiment's",
+            f"{path}: its backend, duration, step, gripper or plants differ from this experiment's",
         )
     out: dict = {}
     for row in rows:

@@ -260,3 +260,44 @@ def test_a_mujoco_search_runs_the_scene_it_names(tmp_path):
     assert np.array_equal(runs["bar"][0], runs["jaws"][0])  # the same seed asks the same gains
     assert not np.array_equal(runs["bar"][1], runs["jaws"][1])  # of another gripper
     assert runs["bar"][2][0].name != runs["jaws"][2][0].name
+
+
+def test_a_grid_of_another_gripper_is_refused_as_reference(tmp_path):
+    # A MuJoCo grid on the bar scene is not the reference of a search on the jaws, nor of
+    # one with another physics step: the refusal names the key.
+    short = ["backend=mujoco", "duration=0.05", "sweep.kp=[10, 100]", "sweep.ki=[10, 500]"]
+    grid = schema.load(EXPERIMENTS / "fig05_pi_pareto.yaml", short)
+    run_experiment(grid, tmp_path / "grid", figures=False)
+    ref = f"sweep.reference={tmp_path / 'grid'}"
+    base = ["sweep.budget=4", "sweep.baseline=none", ref]
+    for other in ("scene=jaws", "gripper.timestep=0.0005"):
+        exp = _load("fig05_pi_pareto", *short, *base, other)
+        with pytest.raises(ConfigError, match="sweep.reference: .*gripper or plants differ"):
+            run_experiment(exp, tmp_path / other.split("=")[0], figures=False)
+    # The same gripper is accepted: the search's epsilon is against that grid's front.
+    run_experiment(_load("fig05_pi_pareto", *short, *base), tmp_path / "same", figures=False)
+    info = RunFolder(tmp_path / "same").run_info()
+    assert info["reference"] == f"grid run {(tmp_path / 'grid').as_posix()}"
+
+
+def test_a_search_rerun_with_another_ladder_setting_simulates_again(tmp_path):
+    # The stored batches are keyed by every gripper setting (as a grid chunk's): a rerun
+    # in the same folder with the box's centre of mass moved must not reuse the batches
+    # of the centred box, and its results are those of simulate with the new settings.
+    from slipmj import simulation
+
+    short = ["backend=mujoco", "duration=0.05", "sweep.budget=3", "sweep.baseline=none"]
+    short += ["sweep.reference=none", "scene=patch"]
+    out = tmp_path / "run"
+    for offset, computed in ((0.0, 1), (0.0, 0), (0.04, 1)):
+        exp = _load("fig05_pi_pareto", *short, f"gripper.com_offset={offset}")
+        run_experiment(exp, out, figures=False)
+        info = RunFolder(out).run_info()["search"][0]["tpe-fill"]
+        assert info["computed_batches"] == computed, (offset, info)
+    rows = RunFolder(out).read_table("results.csv")
+    kp, ki = np.array([r["kp"] for r in rows]), np.array([r["ki"] for r in rows])
+    (case,) = cases_of(exp)
+    direct = simulation.simulate(
+        "mujoco", "pi", kp, ki, case.plant, 0.05, gripper=gripper_of(exp)
+    )
+    np.testing.assert_array_equal(_points(rows, "pi"), np.column_stack([direct.mnf, direct.tsd]))
