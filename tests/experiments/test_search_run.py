@@ -297,7 +297,5 @@ def test_a_search_rerun_with_another_ladder_setting_simulates_again(tmp_path):
     rows = RunFolder(out).read_table("results.csv")
     kp, ki = np.array([r["kp"] for r in rows]), np.array([r["ki"] for r in rows])
     (case,) = cases_of(exp)
-    direct = simulation.simulate(
-        "mujoco", "pi", kp, ki, case.plant, 0.05, gripper=gripper_of(exp)
-    )
+    direct = simulation.simulate("mujoco", "pi", kp, ki, case.plant, 0.05, gripper=gripper_of(exp))
     np.testing.assert_array_equal(_points(rows, "pi"), np.column_stack([direct.mnf, direct.tsd]))
