@@ -8,6 +8,11 @@
 * :func:`legend_overlaps`: data a legend covers, found from display coordinates: each
   legend's ``get_window_extent()`` against every plotted vertex (lines densified, so a
   segment crossing a legend counts), marker and bar, after ``fig.canvas.draw()``.
+
+The checks measure the figure as drawn: one that is drawn and unchanged since
+(``fig.stale`` is false) is not drawn again. A draw with constrained layout costs 1-3 s
+here, and a second one only moves the layout's converging iteration (up to 1.5 px, then
+< 0.001 px): the first draw is the one ``savefig`` makes, the figure a reader gets.
 """
 
 from __future__ import annotations
@@ -84,10 +89,12 @@ def _densify(xy: np.ndarray, step_px: float = 2.0) -> np.ndarray:
     seg = np.diff(xy, axis=0)
     n = np.maximum(1, np.ceil(np.hypot(*seg.T) / step_px).astype(int))
     n = np.minimum(n, 2000)  # a line across the whole figure: 2000 samples suffice
-    parts = [
-        xy[:-1][i] + seg[i] * np.linspace(0, 1, k, endpoint=False)[:, None] for i, k in enumerate(n)
-    ]
-    return np.vstack(parts + [xy[-1:]])
+    # segment i contributes xy[i] + seg[i] * j / n[i] for j = 0 .. n[i] - 1 (one array
+    # operation for all segments: a time series has tens of thousands of them)
+    which = np.repeat(np.arange(len(n)), n)
+    j = np.arange(which.size) - np.repeat(np.cumsum(n) - n, n)
+    points = xy[:-1][which] + seg[which] * (j / n[which])[:, None]
+    return np.vstack([points, xy[-1:]])
 
 
 def _drawn_points(ax, artist) -> np.ndarray:
@@ -131,9 +138,15 @@ def _drawn_points(ax, artist) -> np.ndarray:
     return pts[inside]
 
 
+def _drawn(fig) -> None:
+    """Draw ``fig`` on its canvas unless it is drawn and unchanged since (module doc)."""
+    if fig.stale:
+        fig.canvas.draw()
+
+
 def legend_overlaps(fig) -> list[str]:
     """A line per (legend, artist) where the legend covers plotted data."""
-    fig.canvas.draw()
+    _drawn(fig)
     found = []
     for leg in _legends(fig):
         box = leg.get_window_extent()
@@ -198,7 +211,7 @@ def _largest_square(mask: np.ndarray) -> int:
 def solid_blocks(fig, limit: float = SOLID_LIMIT) -> list[str]:
     """A line per data axes in which ink fills a square larger than ``limit`` of the
     panel's shorter side (module doc)."""
-    fig.canvas.draw()
+    _drawn(fig)
     image = np.asarray(fig.canvas.buffer_rgba())[:, :, :3].astype(float)
     height = image.shape[0]
     found = []
