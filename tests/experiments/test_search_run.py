@@ -218,7 +218,9 @@ def test_a_batch_split_in_parts_gives_each_pair_the_same_bits(backend, ctrl, tau
 
     rng = np.random.default_rng(1)
     kp, ki = 10 + 90 * rng.random(12), 10 + 490 * rng.random(12)
-    duration = 0.5 if backend == "mujoco" else 10.0
+    # RK4's cost is its step count: in 3 s the three pairs that stop have stopped (by
+    # 0.27 s, closed form) and the others creep on, the same mix as in 10 s runs
+    duration = {"mujoco": 0.5, "integrator": 3.0}.get(options.get("method", backend), 10.0)
     plant = dataclasses.replace(Plant(), tau=tau)
     evaluate = simulator(backend, ctrl, plant, duration, **options)
     whole = evaluate(kp, ki)
