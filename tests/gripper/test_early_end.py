@@ -3,7 +3,10 @@ stated tolerance.
 
 Reference: the same simulations stepped to the full duration (``end_early=False``), in
 the same batch layout. Pairs: a uniform sample of the paper grid
-plus the corners and the borderline stops of Figs. 3-4, 10 s runs at the scene's step.
+plus the corners and the borderline stops of Figs. 3-4, at the scene's step; 10 s PI runs
+(the creeping ones end by the tail bound, late) and 5 s MPI runs (every MPI run ends
+settled by 1.54 s: the other 3.5 s show that a held bar does not creep, at half the
+cost of the full 10 s reference).
 """
 
 import numpy as np
@@ -13,7 +16,7 @@ from slipmj.core.grids import paper_grid
 from slipmj.gripper import loop
 from slipmj.gripper.simulate import simulate
 
-DURATION = 10.0  # (s)
+DURATION = {"pi": 10.0, "mpi": 5.0}  # (s)
 
 
 def _pairs():
@@ -32,14 +35,14 @@ KP, KI = _pairs()
 @pytest.fixture(scope="module", params=["pi", "mpi"])
 def runs(request):
     kind = request.param
-    early = simulate(kind, KP, KI, duration=DURATION)
-    full = simulate(kind, KP, KI, duration=DURATION, end_early=False)  # no end at all
+    early = simulate(kind, KP, KI, duration=DURATION[kind])
+    full = simulate(kind, KP, KI, duration=DURATION[kind], end_early=False)  # no end at all
     return kind, early, full
 
 
 def test_ended_runs_keep_their_metrics_within_the_tolerance(runs):
     kind, early, full = runs
-    assert np.all(full.extras["ended_at"] == DURATION)
+    assert np.all(full.extras["ended_at"] == DURATION[kind])
     tol = loop.TAIL_TOL
     gap = full.tsd - early.tsd
     assert np.all(gap >= -1e-12) and np.all(gap <= early.extras["slip_bound"] + 1e-9)
@@ -54,7 +57,7 @@ def test_settled_runs_are_exact_and_the_others_untouched(runs):
     bar does not creep); a run stepped to the end is bit for bit the same as in a batch
     where none ended (stepping only the live simulations does not disturb them)."""
     kind, early, full = runs
-    ended = early.extras["ended_at"] < DURATION
+    ended = early.extras["ended_at"] < DURATION[kind]
     settled = ended & (early.extras["slip_bound"] == 0)
     whole = ~ended
     for key in ("mnf", "tsd", "stop_time"):
