@@ -16,7 +16,13 @@ def test_worst_case_over_corners_holds_in_mujoco(controller, kp, ki):
     corners = [m for m in s.corners() if m.plant.mass == 1.2]  # 4 of the 8, to keep it short
     r = verify(controller, [kp], [ki], s, 3.0, members=corners)
     # The exact side is the reduction of core.robust over the same members.
-    w = robust.worst_case(controller, [kp], [ki], corners, 3.0)
+    _assert_holds(r, robust.worst_case(controller, [kp], [ki], corners, 3.0))
+
+
+def _assert_holds(r, w):
+    """``verify``'s result ``r`` against the exact worst case ``w`` (core.robust's
+    reduction over the same members): the exact side equal to round-off, and MuJoCo's
+    figures within the cross-validation's tolerances."""
     np.testing.assert_allclose(r["mnf_worst_exact"], w.mnf_worst, rtol=1e-12)
     np.testing.assert_allclose(r["tsd_worst_exact"], w.tsd_worst, rtol=1e-12)
     for m in ("mnf", "tsd"):
@@ -40,14 +46,7 @@ def test_worst_case_holds_on_ladder_rung_l2():
     assert len(corners) == 2
     r = verify("pi", [25.0], [208.0], s, 2.0, rung="L2")
     assert r["rung"] == "L2" and r["timestep"] == pytest.approx(2.5e-4, rel=1e-12)
-    w = robust.worst_case("pi", [25.0], [208.0], corners, 2.0)
-    np.testing.assert_allclose(r["mnf_worst_exact"], w.mnf_worst, rtol=1e-12)
-    np.testing.assert_allclose(r["tsd_worst_exact"], w.tsd_worst, rtol=1e-12)
-    for m in ("mnf", "tsd"):
-        assert r[f"median_{m}"] <= MEDIAN_TOLERANCE, r
-        assert r[f"worst_{m}"] <= WORST_TOLERANCE, r
-        assert np.all(np.abs(r[f"rel_{m}_worst"]) <= WORST_TOLERANCE), r
-    assert r["holds"]
+    _assert_holds(r, robust.worst_case("pi", [25.0], [208.0], corners, 2.0))
 
 
 def test_command_line_runs_the_rung_and_reports_what_verify_does(tmp_path, capsys):
