@@ -34,6 +34,8 @@ PROBE_TIMEOUT = 5.0
 #: Largest greeting believed, bytes: Dask's is under 100; a peer that announces more
 #: (garbage read as a length once announced 3 EiB) is not a Dask scheduler.
 MAX_GREETING_BYTES = 64 * 1024
+#: Dask's setting of the environment its local workers start with (see DaskPool).
+TRIM_KEY = "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_"
 #: Local worker processes per core at most (each is a Python process of ~100 MB).
 MAX_WORKERS_PER_CORE = 4
 #: Dask's protocols that reach another process (not inproc); HOST:PORT means tcp.
@@ -103,9 +105,21 @@ class DaskPool:
             if address is not None:
                 self.client = Client(address, timeout=timeout)
             else:
-                self._cluster = LocalCluster(
-                    n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
-                )
+                import dask
+
+                # Dask starts its workers with MALLOC_TRIM_THRESHOLD_=65536, so glibc hands
+                # freed memory back to the kernel at once; the solvers free and allocate
+                # (n, 5, 5) temporaries all the time and then pay page faults for them:
+                # measured on the piecewise-exact fold, 1.4-1.7x the CPU of the same task
+                # outside Dask, most of it system time. glibc's own default is kept here
+                # (None unsets Dask's value; a value in the environment still wins).
+                with dask.config.set({TRIM_KEY: None}):
+                    self._cluster = LocalCluster(
+                        n_workers=workers,
+                        threads_per_worker=1,
+                        processes=True,
+                        dashboard_address=None,
+                    )
                 self.client = Client(self._cluster)
         except Exception as err:  # noqa: BLE001 - whatever Dask raises (timeouts are OSError)
             self.close()

@@ -183,3 +183,26 @@ def test_without_a_scheduler_the_error_is_one_line():
         UnavailableError, match="cannot reach the Dask scheduler at tcp://127.0.0.1:9"
     ):
         DaskPool(address="tcp://127.0.0.1:9", timeout=2)
+
+
+def _trim_threshold():
+    return os.environ.get("MALLOC_TRIM_THRESHOLD_")
+
+
+def test_local_workers_keep_glibc_s_trim_threshold(monkeypatch):
+    """Dask starts local workers with MALLOC_TRIM_THRESHOLD_=65536, under which the
+    piecewise-exact fold took 1.4-1.7x its CPU outside Dask (page faults on every freed
+    temporary); DaskPool's local workers start without it, and a value the user sets in
+    the environment still reaches them."""
+    monkeypatch.delenv("MALLOC_TRIM_THRESHOLD_", raising=False)
+    pool = DaskPool(workers=1)
+    try:
+        assert [v for _, v in pool.run(_trim_threshold, [()])] == [None]
+    finally:
+        pool.close()
+    monkeypatch.setenv("MALLOC_TRIM_THRESHOLD_", "1048576")
+    pool = DaskPool(workers=1)
+    try:
+        assert [v for _, v in pool.run(_trim_threshold, [()])] == ["1048576"]
+    finally:
+        pool.close()
