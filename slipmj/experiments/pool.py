@@ -112,8 +112,10 @@ class DaskPool:
                 # (n, 5, 5) temporaries all the time and then pay page faults for them:
                 # measured on the piecewise-exact fold, 1.4-1.7x the CPU of the same task
                 # outside Dask, most of it system time. glibc's own default is kept here
-                # (None unsets Dask's value; a value in the environment still wins).
-                with dask.config.set({TRIM_KEY: None}):
+                # (None unsets Dask's value; a value in the environment still wins). Its
+                # statistical profiler, which samples the workers' stacks every 10 ms for a
+                # dashboard this pool does not open, cost 11 % of the CPU of a lag-set run.
+                with dask.config.set({TRIM_KEY: None, "distributed.worker.profile.enabled": False}):
                     self._cluster = LocalCluster(
                         n_workers=workers,
                         threads_per_worker=1,

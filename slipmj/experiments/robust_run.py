@@ -35,9 +35,12 @@ from slipmj.experiments.pool import SerialPool
 ROBUST_FIGURE = "robust"
 #: Bumped when a member chunk's part changes meaning.
 MEMBER_PART_FORMAT = 1
-#: Runs (members x gain pairs) per member chunk: the paper grid's 44,681 pairs make 22
-#: members a chunk (a few seconds on the closed form, about a minute with lag).
-RUNS_PER_CHUNK = 1_000_000
+#: Runs (members x gain pairs) per member chunk: the paper grid's 44,681 pairs make 5
+#: members a chunk (under a second on the closed form, about 7 CPU-seconds with lag for
+#: both controllers). Small enough that 2 workers share the 81-member lag set evenly (17
+#: tasks; with 22 members a chunk its 4 tasks of 23-36 s left one worker idle for a
+#: quarter of the run: 88 s against 77 s, measured one after the other).
+RUNS_PER_CHUNK = 250_000
 
 
 @dataclass(frozen=True)
