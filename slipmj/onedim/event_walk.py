@@ -226,6 +226,15 @@ class _Walk:
         self.s_ev[rows] = self.L[rows]
 
 
+def _certified_end(w: _Walk, rows, rest, y, expm_of):
+    """Where systems ``rows``, certified by the tail never to meet an event again, end:
+    their state ``y`` (unscaled) carried over the ``rest`` of their interval (s) in one
+    matrix exponential (``expm_of``: the walk's own, compiled or NumPy), and the applied
+    force there (N), the last candidate for the maximum."""
+    y_end = matvec(expm_of(w.M[rows] * rest[:, None, None]), y)
+    return y_end, np.einsum("rd,rd->r", w.force[rows], y_end)
+
+
 def _unpadded(tail, d):
     """``tail`` asked about the first ``d`` states of padded systems (None stays None)."""
     if tail is None:
@@ -255,8 +264,8 @@ def _walk_compiled(w: _Walk, tail, check_every):
         g = rows[sure]
         if g.size:
             rest = w.L[g] - w.step[g] * w.h[g]
-            y_end = matvec(compiled_walk.expm(w.M[g] * rest[:, None, None]), w.yb[g] * w.s[g])
-            w.fmax[g] = np.fmax(w.fmax[g], np.einsum("rd,rd->r", w.force[g], y_end))
+            y_end, f_end = _certified_end(w, g, rest, w.yb[g] * w.s[g], compiled_walk.expm)
+            w.fmax[g] = np.fmax(w.fmax[g], f_end)
             w.yb[g] = y_end / w.s[g]
             w.step[g] = w.K[g]
             w.finish(g)
@@ -292,8 +301,8 @@ def _walk_on(w: _Walk, cur, tail, check_every):
                 if sure.any():
                     wc, gc = lv[sure], g[sure]
                     rest = L[gc] - wstep[wc] * h[gc]
-                    y_end = matvec(expm(w.M[gc] * rest[:, None, None]), wy[wc] * s[gc])
-                    wf[wc] = np.fmax(wf[wc], np.einsum("rd,rd->r", w.force[gc], y_end))
+                    y_end, f_end = _certified_end(w, gc, rest, wy[wc] * s[gc], expm)
+                    wf[wc] = np.fmax(wf[wc], f_end)
                     wy[wc] = y_end / s[gc]
                     wstep[wc] = wK[wc]
                     live[wc] = False
