@@ -130,11 +130,11 @@ def estimate_run(exp: Experiment) -> Estimate:
     pairs, record = exp.n_pairs, _records(exp)
     sizes = [(pairs // exp.chunk_size, exp.chunk_size), (1, pairs % exp.chunk_size)]
     ki = np.asarray(exp.ki.values)
-    cases = cases_of(exp)
-    total = pairs * len(cases) * len(controllers_of(exp))
+    cases, controllers = cases_of(exp), controllers_of(exp)
+    total = pairs * len(cases) * len(controllers)
     est = Estimate("")
     for case in cases:
-        for controller in controllers_of(exp):
+        for controller in controllers:
             for count, n in sizes:
                 if count and n:
                     one = simulation.estimate(
@@ -161,8 +161,8 @@ def estimate_run(exp: Experiment) -> Estimate:
     grid = f"{len(exp.kp.values)} x {len(exp.ki.values)} gain pairs"
     if len(cases) > 1:
         grid += f" x {len(cases)} variations"
-    if len(controllers_of(exp)) > 1:
-        grid += f" x {len(controllers_of(exp))} controllers"
+    if len(controllers) > 1:
+        grid += f" x {len(controllers)} controllers"
     what = f"{exp.source}: {grid} = {total:,} simulations, in chunks of {est.what},"
     return Estimate(
         what, est.seconds, est.memory_bytes + _MEMORY_PER_SIMULATION * total, est.disk_bytes + disk

@@ -93,11 +93,12 @@ def estimate(exp: Experiment) -> Estimate:
                     one.what,
                 )
             est = est.then(one, est.what or one.what)
-    total = runs * len(cases_of(exp)) * len(controllers_of(exp))
+    n_cases, n_controllers = len(cases_of(exp)), len(controllers_of(exp))
+    total = runs * n_cases * n_controllers
     what = (
         f"{exp.source}: a search of {exp.sweep.budget:,} simulations x "
-        f"{len(samplers_of(exp))} sampler(s) x {len(cases_of(exp))} case(s) x "
-        f"{len(controllers_of(exp))} controller(s) = {total:,} simulations, as {est.what},"
+        f"{len(samplers_of(exp))} sampler(s) x {n_cases} case(s) x "
+        f"{n_controllers} controller(s) = {total:,} simulations, as {est.what},"
     )
     return Estimate(
         what,
