@@ -13,8 +13,8 @@ is done (its fold, :func:`slipmj.experiments.robust.fold_members`) under a hash 
 everything that determines it, like the nominal chunks: an interrupted robust run started
 again reuses the stored member chunks and computes only the rest, and the folds joined in
 member order (:func:`slipmj.experiments.robust.join`) equal the uninterrupted run's bit for
-bit. The second pass for members.csv (every member at the front's distinct points) is
-small and is recomputed.
+bit. The second pass for members.csv (every member at the front's distinct points,
+:func:`member_tables`) is small, recomputed, and shared out on the same pool.
 """
 
 from __future__ import annotations
@@ -41,6 +41,8 @@ MEMBER_PART_FORMAT = 1
 #: tasks; with 22 members a chunk its 4 tasks of 23-36 s left one worker idle for a
 #: quarter of the run: 88 s against 77 s, measured one after the other).
 RUNS_PER_CHUNK = 250_000
+#: members.csv's pass is split into at least this many slices of members per group.
+MEMBER_SLICES = 8
 
 
 @dataclass(frozen=True)
@@ -191,26 +193,70 @@ def worst_of(exp, group) -> robust.WorstCase:
     )
 
 
-def write_tables(exp, folder, groups) -> list[str]:
+def _member_slice(exp, controller, kp, ki, start: int, stop: int) -> robust.MemberTable:
+    """Members ``[start, stop)`` of the set at the gains ``kp, ki``
+    (:func:`slipmj.experiments.robust.member_table`), numbered from the set's first; runs
+    on a pool's worker too."""
+    t = robust.member_table(
+        controller,
+        kp,
+        ki,
+        exp.uncertainty.members[start:stop],
+        exp.duration,
+        method=exp.method,
+        dt=exp.dt,
+    )
+    return dataclasses.replace(t, member=t.member + start)
+
+
+def member_tables(exp, groups, worsts, pool=None) -> list[robust.MemberTable]:
+    """members.csv's second pass: for each group, every member at its robust front's
+    distinct points (:func:`slipmj.experiments.robust_tables.distinct_front`), computed
+    on ``pool`` in slices of members (about :data:`RUNS_PER_CHUNK` runs, at least
+    :data:`MEMBER_SLICES` slices a group, so that a pool's workers share it: on the
+    81-member lag set it is some 7 CPU-seconds) and joined in member order."""
+    members = exp.uncertainty.members
+    tasks, owner = [], []
+    for k, (g, w) in enumerate(zip(groups, worsts)):
+        at = robust_tables.distinct_front(w)
+        per = min(max(1, RUNS_PER_CHUNK // max(1, at.size)), -(-len(members) // MEMBER_SLICES))
+        for start in range(0, len(members), per):
+            stop = min(start + per, len(members))
+            tasks.append((exp, g.controller, w.kp[at], w.ki[at], start, stop))
+            owner.append(k)
+    got: dict[int, robust.MemberTable] = {}
+    for j, t in (pool or SerialPool()).run(_member_slice, tasks):
+        assert isinstance(t, robust.MemberTable)
+        got[j] = t
+    out = []
+    for k in range(len(groups)):
+        parts = [got[j] for j in range(len(tasks)) if owner[j] == k]
+        out.append(
+            robust.MemberTable(
+                *(
+                    np.concatenate([getattr(p, f.name) for p in parts])
+                    for f in dataclasses.fields(robust.MemberTable)
+                )
+            )
+        )
+    return out
+
+
+def write_tables(exp, folder, groups, pool=None) -> list[str]:
     """Writes robust_pareto.csv and members.csv of ``groups`` (after
-    :func:`add_worst_case`); returns their names."""
+    :func:`add_worst_case`), members.csv's pass computed on ``pool``
+    (:func:`member_tables`); returns their names."""
     worsts = [worst_of(exp, g) for g in groups]
     pareto = "".join(
         robust_tables.robust_pareto_table(w, g.case.index, g.label, header=not k)
         for k, (g, w) in enumerate(zip(groups, worsts))
     )
+    tables = member_tables(exp, groups, worsts, pool)
     members = "".join(
         robust_tables.members_table(
-            w,
-            exp.uncertainty,
-            exp.duration,
-            case=g.case.index,
-            label=g.label,
-            header=not k,
-            method=exp.method,
-            dt=exp.dt,
+            w, exp.uncertainty, t, case=g.case.index, label=g.label, header=not k
         )
-        for k, (g, w) in enumerate(zip(groups, worsts))
+        for k, (g, w, t) in enumerate(zip(groups, worsts, tables))
     )
     folder.write_table(robust_tables.ROBUST_PARETO, pareto)
     folder.write_table(robust_tables.MEMBERS, members)

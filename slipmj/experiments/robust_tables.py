@@ -91,17 +91,16 @@ def robust_pareto_table(
 def members_table(
     worst: robust.WorstCase,
     uset: UncertaintySet,
-    duration: float = 10.0,
+    t: robust.MemberTable,
     *,
     case: int = 0,
     label: str = "",
     header: bool = True,
-    **run,
 ) -> str:
-    """members.csv text: each member at the robust front's distinct points (a second
-    pass over the members, at those pairs only)."""
+    """members.csv text: each member at the robust front's distinct points
+    (:func:`distinct_front`), from ``t``, the second pass over the members at those
+    pairs (:func:`slipmj.experiments.robust.member_table`, its ``pair`` indexing them)."""
     at = distinct_front(worst)
-    t = robust.member_table(worst.controller, worst.kp[at], worst.ki[at], uset, duration, **run)
     keys = uset.keys
     out = io.StringIO()
     if header:

@@ -154,7 +154,7 @@ def _run_locked(
     folder.write_table(PARETO, tables.pareto_table(groups, vary_key))
     written = [CONFIG, RESULTS, PARETO]
     if exp.uncertainty is not None:
-        written += robust_run.write_tables(exp, folder, groups)
+        written += robust_run.write_tables(exp, folder, groups, pool)
     if exp.vary is not None and exp.vary.key == "rung":  # the realism ladder's claims
         from slipmj.ladder import run_tables
 
