@@ -14,7 +14,7 @@ everything that determines it, like the nominal chunks: an interrupted robust ru
 again reuses the stored member chunks and computes only the rest, and the folds joined in
 member order (:func:`slipmj.experiments.robust.join`) equal the uninterrupted run's bit for
 bit. The second pass for members.csv (every member at the front's distinct points,
-:func:`member_tables`) is small, recomputed, and shared out on the same pool.
+:func:`members_text`) is small, recomputed, and shared out on the same pool.
 """
 
 from __future__ import annotations
@@ -193,10 +193,11 @@ def worst_of(exp, group) -> robust.WorstCase:
     )
 
 
-def _member_slice(exp, controller, kp, ki, start: int, stop: int) -> robust.MemberTable:
-    """Members ``[start, stop)`` of the set at the gains ``kp, ki``
-    (:func:`slipmj.experiments.robust.member_table`), numbered from the set's first; runs
-    on a pool's worker too."""
+def _member_rows(exp, controller, kp, ki, start: int, stop: int, cells: dict) -> str:
+    """members.csv's rows of members ``[start, stop)`` of the set at the gains ``kp, ki``
+    (:func:`slipmj.experiments.robust.member_table`, then
+    :func:`slipmj.experiments.robust_tables.members_rows` with ``cells``, the group's
+    case, label and controller name); runs on a pool's worker too."""
     t = robust.member_table(
         controller,
         kp,
@@ -206,60 +207,44 @@ def _member_slice(exp, controller, kp, ki, start: int, stop: int) -> robust.Memb
         method=exp.method,
         dt=exp.dt,
     )
-    return dataclasses.replace(t, member=t.member + start)
+    t = dataclasses.replace(t, member=t.member + start)
+    return robust_tables.members_rows(t, exp.uncertainty, kp, ki, **cells)
 
 
-def member_tables(exp, groups, worsts, pool=None) -> list[robust.MemberTable]:
-    """members.csv's second pass: for each group, every member at its robust front's
-    distinct points (:func:`slipmj.experiments.robust_tables.distinct_front`), computed
-    on ``pool`` in slices of members (about :data:`RUNS_PER_CHUNK` runs, at least
-    :data:`MEMBER_SLICES` slices a group, so that a pool's workers share it: on the
-    81-member lag set it is some 7 CPU-seconds) and joined in member order."""
+def members_text(exp, groups, worsts, pool=None) -> str:
+    """members.csv: for each group, every member at its robust front's distinct points
+    (:func:`slipmj.experiments.robust_tables.distinct_front`), a second pass over the
+    members computed (and formatted) on ``pool`` in slices of members (about
+    :data:`RUNS_PER_CHUNK` runs, at least :data:`MEMBER_SLICES` slices a group, so that a
+    pool's workers share it: on the 81-member lag set it is some 9 CPU-seconds), joined
+    in group and member order."""
     members = exp.uncertainty.members
-    tasks, owner = [], []
-    for k, (g, w) in enumerate(zip(groups, worsts)):
+    tasks = []
+    for g, w in zip(groups, worsts):
         at = robust_tables.distinct_front(w)
+        cells = {"case": g.case.index, "label": g.label, "controller": w.controller}
         per = min(max(1, RUNS_PER_CHUNK // max(1, at.size)), -(-len(members) // MEMBER_SLICES))
         for start in range(0, len(members), per):
             stop = min(start + per, len(members))
-            tasks.append((exp, g.controller, w.kp[at], w.ki[at], start, stop))
-            owner.append(k)
-    got: dict[int, robust.MemberTable] = {}
-    for j, t in (pool or SerialPool()).run(_member_slice, tasks):
-        assert isinstance(t, robust.MemberTable)
-        got[j] = t
-    out = []
-    for k in range(len(groups)):
-        parts = [got[j] for j in range(len(tasks)) if owner[j] == k]
-        out.append(
-            robust.MemberTable(
-                *(
-                    np.concatenate([getattr(p, f.name) for p in parts])
-                    for f in dataclasses.fields(robust.MemberTable)
-                )
-            )
-        )
-    return out
+            tasks.append((exp, g.controller, w.kp[at], w.ki[at], start, stop, cells))
+    rows: list[str] = [""] * len(tasks)
+    for j, text in (pool or SerialPool()).run(_member_rows, tasks):
+        assert isinstance(text, str)
+        rows[j] = text
+    return robust_tables.members_header(exp.uncertainty) + "".join(rows)
 
 
 def write_tables(exp, folder, groups, pool=None) -> list[str]:
     """Writes robust_pareto.csv and members.csv of ``groups`` (after
     :func:`add_worst_case`), members.csv's pass computed on ``pool``
-    (:func:`member_tables`); returns their names."""
+    (:func:`members_text`); returns their names."""
     worsts = [worst_of(exp, g) for g in groups]
     pareto = "".join(
         robust_tables.robust_pareto_table(w, g.case.index, g.label, header=not k)
         for k, (g, w) in enumerate(zip(groups, worsts))
     )
-    tables = member_tables(exp, groups, worsts, pool)
-    members = "".join(
-        robust_tables.members_table(
-            w, exp.uncertainty, t, case=g.case.index, label=g.label, header=not k
-        )
-        for k, (g, w, t) in enumerate(zip(groups, worsts, tables))
-    )
     folder.write_table(robust_tables.ROBUST_PARETO, pareto)
-    folder.write_table(robust_tables.MEMBERS, members)
+    folder.write_table(robust_tables.MEMBERS, members_text(exp, groups, worsts, pool))
     return [robust_tables.ROBUST_PARETO, robust_tables.MEMBERS]
 
 

@@ -5,9 +5,10 @@
   extras: :func:`worst_extras`);
 * ``robust_pareto.csv`` (:func:`robust_pareto_table`): the robust front, ``mnf`` and ``tsd``
   being the worst case, as ``slipmj feasible`` reads it;
-* ``members.csv`` (:func:`members_table`): every member's own MNF, TSD and stop time at the
-  robust front's distinct points (one gain pair per distinct worst case, the smallest K_I;
-  MPI's front holds thousands of tied pairs), with the member's plant values.
+* ``members.csv`` (:func:`members_header`, :func:`members_rows`): every member's own
+  MNF, TSD and stop time at the robust front's distinct points (one gain pair per
+  distinct worst case, the smallest K_I; MPI's front holds thousands of tied pairs),
+  with the member's plant values.
 """
 
 from __future__ import annotations
@@ -88,51 +89,38 @@ def robust_pareto_table(
     return out.getvalue()
 
 
-def members_table(
-    worst: robust.WorstCase,
-    uset: UncertaintySet,
+def members_header(uset: UncertaintySet) -> str:
+    """members.csv's header line."""
+    out = io.StringIO()
+    cols = ["case", "label", "controller", "member", *(f"plant.{k}" for k in uset.keys)]
+    csv.writer(out, lineterminator="\n").writerow([*cols, "kp", "ki", "mnf", "tsd", "stop_time"])
+    return out.getvalue()
+
+
+def members_rows(
     t: robust.MemberTable,
+    uset: UncertaintySet,
+    kp: np.ndarray,
+    ki: np.ndarray,
     *,
     case: int = 0,
     label: str = "",
-    header: bool = True,
+    controller: str = "",
 ) -> str:
-    """members.csv text: each member at the robust front's distinct points
-    (:func:`distinct_front`), from ``t``, the second pass over the members at those
-    pairs (:func:`slipmj.experiments.robust.member_table`, its ``pair`` indexing them)."""
-    at = distinct_front(worst)
-    keys = uset.keys
-    out = io.StringIO()
-    if header:
-        csv.writer(out, lineterminator="\n").writerow(
-            [
-                "case",
-                "label",
-                "controller",
-                "member",
-                *(f"plant.{k}" for k in keys),
-                "kp",
-                "ki",
-                "mnf",
-                "tsd",
-                "stop_time",
-            ]
-        )
+    """members.csv's rows of ``t``: members at the gains ``kp, ki`` (N s/m, N/m; the
+    robust front's distinct points, :func:`distinct_front`), from the second pass over
+    the members (:func:`slipmj.experiments.robust.member_table`, whose ``pair`` indexes
+    ``kp, ki`` and ``member`` the set's members)."""
     # The table is member-major over the same pairs: each member's own cells (its number
     # and plant values) and each pair's gains are formatted once and repeated.
-    values = np.array([[dict(m.values)[k] for k in keys] for m in uset.members]).reshape(
-        len(uset.members), len(keys)
-    )
-    own = [column_texts(np.arange(len(uset.members))), *(column_texts(v) for v in values.T)]
-    per_member = np.array([",".join(c) for c in zip(*own)], dtype=object)
-    gains = np.array(
-        [",".join(c) for c in zip(column_texts(worst.kp[at]), column_texts(worst.ki[at]))],
-        dtype=object,
-    )
+    seen = np.unique(t.member)
+    values = np.array([[dict(uset.members[j].values)[k] for k in uset.keys] for j in seen])
+    own = [column_texts(seen), *(column_texts(v) for v in values.reshape(seen.size, -1).T)]
+    per_member = dict(zip(seen.tolist(), (",".join(c) for c in zip(*own))))
+    gains = np.array([",".join(c) for c in zip(column_texts(kp), column_texts(ki))], dtype=object)
     cols = [
-        per_member[t.member].tolist(),
+        [per_member[j] for j in t.member.tolist()],
         gains[t.pair].tolist(),
         *(column_texts(a) for a in (t.mnf, t.tsd, t.stop_time)),
     ]
-    out.write(csv_lines([case, label, worst.controller], cols))
-    return out.getvalue()
+    return csv_lines([case, label, controller], cols)
