@@ -27,6 +27,7 @@ import sys
 import traceback
 import warnings
 
+from slipmj import allocator
 from slipmj.cli import (
     bench,
     crossval,
@@ -84,6 +85,7 @@ def describe_os_error(err: OSError) -> str:
 def main(argv=None) -> int:
     prog = "slipmj"
     debug = debugging(argv)
+    allocator.keep_freed_memory()  # fewer page faults in the solvers (slipmj.allocator)
 
     def show_warning(message, category, filename, lineno, file=None, line=None):
         print(f"{prog}: warning: {one_line(message)}", file=sys.stderr)

@@ -23,6 +23,7 @@ import socket
 import struct
 from collections.abc import Callable, Iterator, Sequence
 
+from slipmj import allocator
 from slipmj.errors import InputError, UnavailableError
 
 #: Times Dask runs a chunk again after an exception in it (a lost worker does not count:
@@ -35,7 +36,7 @@ PROBE_TIMEOUT = 5.0
 #: (garbage read as a length once announced 3 EiB) is not a Dask scheduler.
 MAX_GREETING_BYTES = 64 * 1024
 #: Dask's setting of the environment its local workers start with (see DaskPool).
-TRIM_KEY = "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_"
+SPAWN_ENVIRON = "distributed.nanny.pre-spawn-environ"
 #: Local worker processes per core at most (each is a Python process of ~100 MB).
 MAX_WORKERS_PER_CORE = 4
 #: Dask's protocols that reach another process (not inproc); HOST:PORT means tcp.
@@ -111,11 +112,16 @@ class DaskPool:
                 # freed memory back to the kernel at once; the solvers free and allocate
                 # (n, 5, 5) temporaries all the time and then pay page faults for them:
                 # measured on the piecewise-exact fold, 1.4-1.7x the CPU of the same task
-                # outside Dask, most of it system time. glibc's own default is kept here
-                # (None unsets Dask's value; a value in the environment still wins). Its
-                # statistical profiler, which samples the workers' stacks every 10 ms for a
-                # dashboard this pool does not open, cost 11 % of the CPU of a lag-set run.
-                with dask.config.set({TRIM_KEY: None, "distributed.worker.profile.enabled": False}):
+                # outside Dask, most of it system time. The workers start instead with
+                # slipmj.allocator's thresholds (glibc keeps up to 256 MiB of freed memory:
+                # another 10 % of the fold's CPU, see that module); a value the user set in
+                # the environment still wins (None unsets Dask's, and the worker inherits
+                # the user's). Its statistical profiler, which samples the workers' stacks
+                # every 10 ms for a dashboard this pool does not open, cost 11 % of the CPU
+                # of a lag-set run.
+                mine = allocator.worker_environ()
+                environ = {f"{SPAWN_ENVIRON}.{k}": mine.get(k) for k in allocator.ENVIRON}
+                with dask.config.set({**environ, "distributed.worker.profile.enabled": False}):
                     self._cluster = LocalCluster(
                         n_workers=workers,
                         threads_per_worker=1,

@@ -19,6 +19,7 @@ import pytest
 
 pytest.importorskip("distributed")
 
+from slipmj import allocator  # noqa: E402
 from slipmj.cli import main  # noqa: E402
 from slipmj.experiments import schema  # noqa: E402
 from slipmj.experiments.pool import DaskPool  # noqa: E402
@@ -185,24 +186,26 @@ def test_without_a_scheduler_the_error_is_one_line():
         DaskPool(address="tcp://127.0.0.1:9", timeout=2)
 
 
-def _trim_threshold():
-    return os.environ.get("MALLOC_TRIM_THRESHOLD_")
+def _thresholds():
+    return os.environ.get("MALLOC_TRIM_THRESHOLD_"), os.environ.get("MALLOC_MMAP_THRESHOLD_")
 
 
-def test_local_workers_keep_glibc_s_trim_threshold(monkeypatch):
+def test_local_workers_start_with_slipmj_s_allocator_thresholds(monkeypatch):
     """Dask starts local workers with MALLOC_TRIM_THRESHOLD_=65536, under which the
     piecewise-exact fold took 1.4-1.7x its CPU outside Dask (page faults on every freed
-    temporary); DaskPool's local workers start without it, and a value the user sets in
-    the environment still reaches them."""
-    monkeypatch.delenv("MALLOC_TRIM_THRESHOLD_", raising=False)
+    temporary); DaskPool's local workers start with slipmj.allocator's thresholds
+    instead, and a value the user sets in the environment still reaches them."""
+    for key in allocator.ENVIRON:
+        monkeypatch.delenv(key, raising=False)
+    keep = str(allocator.KEEP_BYTES)
     pool = DaskPool(workers=1)
     try:
-        assert [v for _, v in pool.run(_trim_threshold, [()])] == [None]
+        assert [v for _, v in pool.run(_thresholds, [()])] == [(keep, keep)]
     finally:
         pool.close()
     monkeypatch.setenv("MALLOC_TRIM_THRESHOLD_", "1048576")
     pool = DaskPool(workers=1)
     try:
-        assert [v for _, v in pool.run(_trim_threshold, [()])] == ["1048576"]
+        assert [v for _, v in pool.run(_thresholds, [()])] == [("1048576", keep)]
     finally:
         pool.close()
