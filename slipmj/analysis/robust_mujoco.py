@@ -33,8 +33,9 @@ import numpy as np
 
 from slipmj.analysis.crossval import crossval_variants
 from slipmj.core.plant import NOMINAL_DURATION
-from slipmj.errors import InputError
+from slipmj.errors import InputError, SlipmjError, one_line
 from slipmj.experiments.plan import controllers_of
+from slipmj.experiments.robust_run import load_robust
 from slipmj.experiments.uncertainty import UncertaintySet
 
 MEDIAN_TOLERANCE = 0.01
@@ -154,8 +155,6 @@ def summary(r: dict) -> dict:
 
 
 def main(argv=None) -> int:
-    from slipmj.experiments import schema
-
     p = argparse.ArgumentParser(
         prog="python3 -m slipmj.analysis.robust_mujoco", description=__doc__.split("\n\n")[0]
     )
@@ -174,11 +173,12 @@ def main(argv=None) -> int:
     p.add_argument("--duration", type=float, help="s (default: the experiment's)")
     p.add_argument("--out", help="write the JSON here too")
     args = p.parse_args(argv)
-    exp = schema.load(args.experiment, args.set)
-    uset = exp.uncertainty
-    if uset is None:
-        print(f"{args.experiment}: uncertainty: missing (expected a set)", file=sys.stderr)
+    try:
+        exp = load_robust(args.experiment, args.set)
+    except SlipmjError as err:
+        print(f"{p.prog}: error: {one_line(err)}", file=sys.stderr)
         return 2
+    uset = exp.uncertainty
     kp, ki = np.array(args.gains).T
     members = uset.corners() if args.members == "corners" else list(uset.members)
     out = []

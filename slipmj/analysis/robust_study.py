@@ -21,9 +21,11 @@ import sys
 import numpy as np
 
 from slipmj import simulation
+from slipmj.errors import SlipmjError, one_line
 from slipmj.experiments import robust
 from slipmj.experiments.plan import controllers_of, gains_of
 from slipmj.experiments.robust import Adaptive, RobustStudy, chosen_pair
+from slipmj.experiments.robust_run import load_robust
 from slipmj.experiments.uncertainty import UncertaintySet
 
 #: Slip bounds of the price curve, m: log-spaced over the paper grid's TSD range.
@@ -101,7 +103,6 @@ def study(
 
 
 def main(argv=None) -> int:
-    from slipmj.experiments import schema
     from slipmj.figures.robust import build_robust, save_figure
 
     p = argparse.ArgumentParser(
@@ -119,11 +120,12 @@ def main(argv=None) -> int:
     p.add_argument("--chosen", nargs=2, type=float, metavar=("KP", "KI"))
     p.add_argument("--out", required=True, help="the figure (PNG); a .json beside it")
     args = p.parse_args(argv)
-    exp = schema.load(args.experiment, args.set)
-    uset = exp.uncertainty
-    if uset is None:
-        print(f"{args.experiment}: uncertainty: missing (expected a set)", file=sys.stderr)
+    try:
+        exp = load_robust(args.experiment, args.set)
+    except SlipmjError as err:
+        print(f"{p.prog}: error: {one_line(err)}", file=sys.stderr)
         return 2
+    uset = exp.uncertainty
     kp, ki = gains_of(exp)
     summaries, studies = [], []
     for c in controllers_of(exp):

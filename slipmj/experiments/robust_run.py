@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from slipmj.errors import InputError
 from slipmj.experiments import robust, robust_tables
 from slipmj.experiments.plan import cases_of, gains_of
 from slipmj.experiments.pool import SerialPool
@@ -53,6 +54,21 @@ class MemberChunk:
     start: int
     stop: int
     key: str
+
+
+def load_robust(path, overrides=()):
+    """The experiment file ``path`` with its ``--set`` ``overrides``
+    (:func:`slipmj.experiments.schema.load`), which must have an ``uncertainty:`` set.
+
+    Raises:
+      InputError: the file does not load, or has no set (one line naming the file).
+    """
+    from slipmj.experiments import schema
+
+    exp = schema.load(path, overrides)
+    if exp.uncertainty is None:
+        raise InputError(f"{path}: uncertainty: missing (expected a set of plants)")
+    return exp
 
 
 def member_chunks(exp, controller, kp, ki) -> list[MemberChunk]:

@@ -2,6 +2,7 @@
 member and gain pair, reduced with Python's own max."""
 
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -9,9 +10,12 @@ import pytest
 import slipmj
 from slipmj.core.pareto import pareto_front
 from slipmj.core.plant import Plant
+from slipmj.errors import InputError
 from slipmj.experiments import robust
 from slipmj.experiments.plan import controllers_of, gains_of
 from slipmj.experiments.uncertainty import parse
+
+REPO = Path(__file__).resolve().parents[2]
 
 KP = np.array([10.0, 10.0, 20.0, 40.0, 55.0, 100.0, 100.0])  # (N s/m)
 KI = np.array([30.0, 500.0, 30.0, 140.0, 10.0, 10.0, 500.0])  # (N/m)
@@ -304,3 +308,30 @@ def test_member_table_on_the_closed_form_stacks_members_to_the_same_bits(monkeyp
         for k in ("member", "pair", "kp", "ki", "mnf", "tsd", "stop_time"):
             np.testing.assert_array_equal(getattr(stacked, k), getattr(looped, k), err_msg=k)
     assert len(used) == 2  # the stacked path ran, once per law
+
+
+@pytest.mark.parametrize("module", ["robust_mujoco", "robust_study"])
+@pytest.mark.parametrize(
+    "argv, says",
+    [
+        (["fig08_mpi_pareto.yaml"], "fig08_mpi_pareto.yaml: uncertainty: missing"),
+        (["robust_mpi.yaml", "--set", "bogus=1"], "bogus: unknown key"),
+    ],
+)
+def test_robust_scripts_refuse_a_file_in_one_line(module, argv, says, capsys, tmp_path):
+    """Both robust command lines load their file with robust_run.load_robust: a file
+    without a set, or a bad key, is one line on stderr and exit status 2."""
+    import importlib
+
+    from slipmj.experiments.robust_run import load_robust
+
+    main = importlib.import_module(f"slipmj.analysis.{module}").main
+    path = str(REPO / "experiments" / argv[0])
+    extra = (
+        ["--gains", "10", "20"] if module == "robust_mujoco" else ["--out", str(tmp_path / "f.png")]
+    )
+    assert main([path, *argv[1:], *extra]) == 2
+    err = capsys.readouterr().err
+    assert says in err and err.count("\n") == 1
+    with pytest.raises(InputError, match=says):
+        load_robust(path, argv[2:])

@@ -24,7 +24,11 @@ def test_converges_at_fourth_order_with_lag():
     ref = integrator.simulate("pi", kp, ki, plant, duration=3.0, dt=2.5e-4)
     errors = []
     for dt in (8e-3, 4e-3):
-        r = integrator.simulate("pi", kp, ki, plant, duration=3.0, dt=dt)
+        if dt * 0.7 * kp.max() > 0.3:  # the coarse step is meant: its warning is the point
+            with pytest.warns(UserWarning, match="control loop too fast"):
+                r = integrator.simulate("pi", kp, ki, plant, duration=3.0, dt=dt)
+        else:
+            r = integrator.simulate("pi", kp, ki, plant, duration=3.0, dt=dt)
         errors.append(np.max(np.abs(r.tsd - ref.tsd) / ref.tsd))
     assert errors[1] < errors[0] / 2**3.5, errors
     assert errors[1] < 1e-6, errors
@@ -123,6 +127,7 @@ def test_runaway_is_reported_as_diverged(monkeypatch):
     to exercise the reporting path with a 10 kN command.
     """
     monkeypatch.setattr(integrator, "_RUNAWAY", 1e3)
-    r = integrator.simulate("pi", [20.0, 1e4], [30.0, 30.0], duration=1.0)
+    with pytest.warns(UserWarning, match="control loop too fast"):  # K_P = 1e4 at dt 1 ms
+        r = integrator.simulate("pi", [20.0, 1e4], [30.0, 30.0], duration=1.0)
     assert not r.diverged[0] and r.diverged[1]
     assert np.isnan(r.tsd[1]) and np.isnan(r.mnf[1]) and np.isfinite(r.tsd[0])
