@@ -132,9 +132,12 @@ class DaskPool:
         except Exception as err:  # noqa: BLE001 - whatever Dask raises (timeouts are OSError)
             self.close()
             reason = " ".join(str(err).split()) or type(err).__name__
-            raise UnavailableError(
-                f"cannot reach the Dask scheduler at {address}: {reason}"
-            ) from None
+            where = (
+                f"cannot reach the Dask scheduler at {address}"
+                if address is not None
+                else f"cannot start a local Dask cluster of {workers} worker(s)"
+            )
+            raise UnavailableError(f"{where}: {reason}") from None
         self.address = address
 
     def run(self, fn: Callable, tasks: Sequence[tuple]) -> Iterator[tuple[int, object]]:

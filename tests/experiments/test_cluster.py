@@ -209,3 +209,21 @@ def test_local_workers_start_with_slipmj_s_allocator_thresholds(monkeypatch):
         assert [v for _, v in pool.run(_thresholds, [()])] == [("1048576", keep)]
     finally:
         pool.close()
+
+
+def test_a_local_cluster_that_does_not_start_is_one_line_naming_it(monkeypatch):
+    """A local cluster's failure (here a stand-in for Dask's "Nanny failed to start") is
+    named as one: there is no scheduler address to blame."""
+    import dask.distributed
+
+    def refuse(**kwargs):
+        raise OSError("Nanny failed\nto start.")
+
+    monkeypatch.setattr(dask.distributed, "LocalCluster", refuse)
+    from slipmj.errors import UnavailableError
+
+    with pytest.raises(UnavailableError) as err:
+        DaskPool(workers=2)
+    assert str(err.value) == (
+        "cannot start a local Dask cluster of 2 worker(s): Nanny failed to start."
+    )
