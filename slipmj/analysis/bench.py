@@ -212,7 +212,8 @@ def run(
 ) -> dict:
     """Every figure: the 1-D solvers (``only="1d"``), the uncertainty sets (``"robust"``:
     the closed-form set and its tables, :mod:`slipmj.analysis.robust_bench`, and the
-    81-member set with T_act), MuJoCo (``"mujoco"``), the search's quality (``"search"``,
+    81-member set with T_act: a sample, and without ``quick`` its whole run on 2 local
+    Dask workers), MuJoCo (``"mujoco"``), the search's quality (``"search"``,
     not in the default set: it takes a minute), each rung of the realism ladder
     (``"ladder"``, not in the default set either), or all but those two."""
     figures = {}
@@ -232,6 +233,10 @@ def run(
         figures.update(bench_exact(quick=quick))
     if only in (None, "1d", "robust"):
         figures.update(bench_robust_exact(quick=quick))
+    if only in (None, "robust") and not quick:  # a minute: the goal's own figure
+        from slipmj.analysis import robust_bench
+
+        figures.update(robust_bench.bench_lag_run())
     if only in (None, "mujoco"):
         from slipmj.gripper import bench as mujoco_bench
 

@@ -12,7 +12,7 @@ from slipmj.core.pareto import pareto_front
 from slipmj.core.plant import Plant
 from slipmj.errors import InputError
 from slipmj.experiments import robust
-from slipmj.experiments.plan import controllers_of, gains_of
+from slipmj.experiments.plan import cases_of, controllers_of, gains_of
 from slipmj.experiments.uncertainty import parse
 
 REPO = Path(__file__).resolve().parents[2]
@@ -335,3 +335,24 @@ def test_robust_scripts_refuse_a_file_in_one_line(module, argv, says, capsys, tm
     assert says in err and err.count("\n") == 1
     with pytest.raises(InputError, match=says):
         load_robust(path, argv[2:])
+
+
+def test_the_bench_s_lag_set_is_experiments_robust_lag_yaml():
+    """``slipmj bench --only robust`` times the lag set it builds itself: the same plants,
+    gains, controllers, duration and bounds as the shipped file the docs time."""
+    from slipmj.analysis.robust_bench import lag_experiment
+    from slipmj.experiments.robust_run import load_robust
+
+    shipped, built = load_robust(REPO / "experiments" / "robust_lag.yaml"), lag_experiment()
+    assert [m.plant for m in built.uncertainty.members] == [
+        m.plant for m in shipped.uncertainty.members
+    ]
+    for a, b in zip(gains_of(built), gains_of(shipped)):
+        np.testing.assert_array_equal(a, b)
+    assert controllers_of(built) == controllers_of(shipped)
+    assert [c.plant for c in cases_of(built)] == [c.plant for c in cases_of(shipped)]
+    assert (built.duration, built.bounds, built.method) == (
+        shipped.duration,
+        shipped.bounds,
+        shipped.method,
+    )
