@@ -169,6 +169,106 @@ def expm(A: np.ndarray) -> np.ndarray:
     return out[:, :d, :d]
 
 
+# -- balancing and the eigenvalue bound (twins of batched_linalg.balance, rate_bound) ----
+
+
+@_jit
+def _dot_pairs(a0, a1, a2, a3, a4, b0, b1, b2, b3, b4):
+    """a . b over 5 terms in the order of numpy.einsum on contiguous operands (two lanes,
+    even and odd terms, then summed), so that a twin gives einsum's bits, not only its
+    value to round-off."""
+    return ((a0 * b0 + a2 * b2) + a4 * b4) + (a1 * b1 + a3 * b3)
+
+
+@_jit
+def _round_half_even(x):
+    """numpy.round of a float to an integer value (ties to even)."""
+    r = math.floor(x + 0.5)
+    if r - x == 0.5 and r % 2.0 != 0.0:
+        r -= 1.0
+    return r
+
+
+@_jit
+def _balance_rows(M, states, sweeps, s):
+    """batched_linalg.balance per matrix, into s (n, D): the same sweeps, sums and
+    roundings (the column sum strided, so einsum sums it in index order; the row sum in
+    einsum's order for contiguous operands, :func:`_dot_pairs`)."""
+    n = M.shape[0]
+    d = D
+    A = np.empty((d, d))
+    inv = np.empty(d)
+    for r in range(n):
+        for i in range(d):
+            s[r, i] = 1.0
+            for j in range(d):
+                A[i, j] = abs(M[r, i, j])
+        for _ in range(sweeps):
+            for i in states:
+                for j in range(d):
+                    inv[j] = 1.0 / s[r, j]
+                col = 0.0
+                for j in range(d):
+                    col += A[j, i] * inv[j]
+                c = s[r, i] * col - A[i, i]
+                row = _dot_pairs(A[i, 0], A[i, 1], A[i, 2], A[i, 3], A[i, 4],
+                                 s[r, 0], s[r, 1], s[r, 2], s[r, 3], s[r, 4])  # fmt: skip
+                rr = row / s[r, i] - A[i, i]
+                if c > 0 and rr > 0:
+                    k = _round_half_even(0.5 * math.log2(rr / c))
+                    if abs(k) < 2048:
+                        s[r, i] = math.ldexp(s[r, i], int(k))  # exact: s times 2^k
+                    else:  # an overflowing ratio: inf or 0, as NumPy's exp2
+                        s[r, i] *= 2.0**k
+
+
+def balance(M: np.ndarray, states, sweeps: int = 4) -> np.ndarray:
+    """Compiled :func:`slipmj.onedim.batched_linalg.balance` for (n, D, D) stacks: the same
+    scales (powers of 2)."""
+    if M.shape[1:] != (D, D):
+        raise ValueError(f"balance: expected (n, {D}, {D}) matrices, got {M.shape}")
+    s = np.empty(M.shape[:2])
+    _balance_rows(np.ascontiguousarray(M, float), np.asarray(states, np.int64), sweeps, s)
+    return s
+
+
+@_jit
+def _rate_rows3(A, out):
+    """batched_linalg.rate_bound for 3 x 3 matrices: max(|E1|, |E2|^(1/2), (|E3| / 2)^(1/3))
+    from the principal minor sums (E3 the determinant, by cofactors: not LAPACK's
+    bits, so the bound may differ from the NumPy one by an ulp)."""
+    for r in range(A.shape[0]):
+        a = A[r]
+        e1 = a[0, 0] + a[1, 1] + a[2, 2]
+        e2 = 0.0
+        for i in range(3):
+            for j in range(i + 1, 3):
+                e2 = e2 + a[i, i] * a[j, j]
+                e2 = e2 - a[i, j] * a[j, i]
+        e3 = (
+            a[0, 0] * (a[1, 1] * a[2, 2] - a[1, 2] * a[2, 1])
+            - a[0, 1] * (a[1, 0] * a[2, 2] - a[1, 2] * a[2, 0])
+            + a[0, 2] * (a[1, 0] * a[2, 1] - a[1, 1] * a[2, 0])
+        )
+        t1, t2, t3 = abs(e1), math.sqrt(abs(e2)), np.cbrt(abs(e3) / 2.0)
+        if t1 != t1 or t2 != t2 or t3 != t3:
+            out[r] = math.nan  # as numpy.maximum: a NaN wins
+        else:
+            out[r] = max(t1, t2, t3)
+
+
+def rate_bound(A: np.ndarray) -> np.ndarray:
+    """Compiled :func:`slipmj.onedim.batched_linalg.rate_bound` for (n, 3, 3) stacks (the
+    solver's (v, h, f_n) block); other sizes go to the NumPy one."""
+    if A.shape[1:] != (3, 3):
+        from slipmj.onedim.batched_linalg import rate_bound as numpy_rate_bound
+
+        return numpy_rate_bound(A)
+    out = np.empty(A.shape[0])
+    _rate_rows3(np.ascontiguousarray(A, float), out)
+    return out
+
+
 # -- polynomials (twins of slipmj.onedim.taylor_roots) ----------------------------------------
 
 

@@ -69,8 +69,8 @@ from slipmj.core.noise import BandLimitedWhiteNoise, sample_count
 from slipmj.core.plant import NOMINAL_DURATION, Plant
 from slipmj.core.results import RunResult
 from slipmj.errors import InputError, SlipmjError
-from slipmj.onedim import event_walk, modal_bound
-from slipmj.onedim.batched_linalg import balance, expm, matvec, rate_bound
+from slipmj.onedim import batched_linalg, compiled_walk, event_walk, modal_bound
+from slipmj.onedim.batched_linalg import expm, matvec
 
 METHOD = "piecewise-exact"
 
@@ -388,7 +388,10 @@ class _Solver:
         if go.any():
             g = np.flatnonzero(go)
             Mg = M[g]
-            scale = balance(Mg, (V, H, FN))
+            # the compiled twins where the walk is compiled (the same scales; the rate to
+            # an ulp, which moves no sub-step count K in practice: docs/piecewise-exact.md)
+            linalg = compiled_walk if compiled_walk.ENABLED else batched_linalg
+            scale = linalg.balance(Mg, (V, H, FN))
             scale[:, X] = scale[:, V]  # nothing depends on x
             ev[g], s[g], y1[g], fmax[g] = event_walk.walk(
                 Mg,
@@ -401,7 +404,7 @@ class _Solver:
                 force=cf[g],
                 monitor=monitor[g],
                 scale=scale,
-                rate=rate_bound(Mg[:, V : FN + 1, V : FN + 1]),
+                rate=linalg.rate_bound(Mg[:, V : FN + 1, V : FN + 1]),
                 tail=self._tail(Mg, C[g], active[g], cf[g], rest[g] & (self.ki[idx[g]] > 0)),
             )
 
