@@ -78,22 +78,32 @@ def _jit(fn):
 
 @_jit
 def _matmul_into(A, B, out):
-    n = D
-    for i in range(n):
-        for j in range(n):
-            acc = 0.0
-            for k in range(n):
-                acc += A[i, k] * B[k, j]
-            out[i, j] = acc
+    """out = A B (D x D; out not A or B): each entry summed from 0.0 in the order of k, as
+    a loop over k would, with a row of B at a time (which the compiler vectorises)."""
+    for i in range(D):
+        r0 = r1 = r2 = r3 = r4 = 0.0
+        for k in range(D):
+            x = A[i, k]
+            r0 += x * B[k, 0]
+            r1 += x * B[k, 1]
+            r2 += x * B[k, 2]
+            r3 += x * B[k, 3]
+            r4 += x * B[k, 4]
+        out[i, 0] = r0
+        out[i, 1] = r1
+        out[i, 2] = r2
+        out[i, 3] = r3
+        out[i, 4] = r4
 
 
 @_jit
 def _add_block(k, coef, powers, out):
-    """out += sum_i coef[4k + i] A^i, i < 4 (fewer at the top), in batched_linalg's order."""
+    """out += sum_i coef[4k + i] A^i, i < 4 (fewer at the top), in batched_linalg's order
+    (A^0 the identity: coef[4k] or 0, the products NumPy forms with it)."""
     d = D
     for r in range(d):
         for c in range(d):
-            blk = coef[EXPM_BLOCK * k] * powers[0, r, c]
+            blk = coef[EXPM_BLOCK * k] if r == c else 0.0
             for i in range(1, EXPM_BLOCK):
                 j = EXPM_BLOCK * k + i
                 if j <= EXPM_DEGREE:
@@ -103,7 +113,8 @@ def _add_block(k, coef, powers, out):
 
 @_jit
 def _expm_one(A, coef, powers, P, tmp):
-    """exp(A) into P; powers (EXPM_BLOCK + 1, D, D) and tmp (D, D) are scratch."""
+    """exp(A) into P; powers (EXPM_BLOCK + 1, D, D) and tmp (D, D) are scratch (P and tmp
+    take turns as the product's target: no copies)."""
     d = D
     norm = 0.0  # the 1-norm
     for j in range(d):
@@ -115,7 +126,6 @@ def _expm_one(A, coef, powers, P, tmp):
     scale = 2.0**-q
     for i in range(d):
         for j in range(d):
-            powers[0, i, j] = 1.0 if i == j else 0.0
             powers[1, i, j] = A[i, j] * scale
     # A^2 = A A, A^3 = A^2 A, A^4 = A^2 A^2: the order of batched_linalg.expm
     for p in range(2, EXPM_BLOCK + 1):
@@ -124,14 +134,17 @@ def _expm_one(A, coef, powers, P, tmp):
         else:
             _matmul_into(powers[p // 2], powers[p // 2], powers[p])
     k_top = EXPM_DEGREE // EXPM_BLOCK
-    P[:, :] = 0.0
-    _add_block(k_top, coef, powers, P)
+    cur, other = P, tmp
+    cur[:, :] = 0.0
+    _add_block(k_top, coef, powers, cur)
     for k in range(k_top - 1, -1, -1):  # Horner in A^4
-        _matmul_into(P, powers[EXPM_BLOCK], tmp)
-        P[:, :] = tmp
-        _add_block(k, coef, powers, P)
+        _matmul_into(cur, powers[EXPM_BLOCK], other)
+        cur, other = other, cur
+        _add_block(k, coef, powers, cur)
     for _ in range(q):
-        _matmul_into(P, P, tmp)
+        _matmul_into(cur, cur, other)
+        cur, other = other, cur
+    if (k_top + q) % 2:  # the result is in tmp
         P[:, :] = tmp
 
 
@@ -190,6 +203,21 @@ def _round_half_even(x):
 
 
 @_jit
+def _half_log2_rounded(x):
+    """numpy.round(0.5 * numpy.log2(x)) for x > 0, without the logarithm where the answer
+    does not hang on its last bit: with x = f 2^p (f in [0.5, 1)), 0.5 log2 x lies in
+    [(p - 1) / 2, p / 2), which holds one integer, p // 2; only near the ties, x = 2^odd,
+    is the rounded logarithm asked (within 1e-12 relative: far wider than its error)."""
+    if not (x < math.inf) or x <= 0.0:
+        return _round_half_even(0.5 * math.log2(x))
+    f, p = math.frexp(x)
+    # the ties: 2^(p - 1) with p - 1 odd (f = 0.5) or 2^p with p odd (f -> 1)
+    if (p % 2 == 0 and f < 0.5 * (1 + 1e-12)) or (p % 2 == 1 and f > 1 - 1e-12):
+        return _round_half_even(0.5 * math.log2(x))
+    return float(p // 2)
+
+
+@_jit
 def _balance_rows(M, states, sweeps, s):
     """batched_linalg.balance per matrix, into s (n, D): the same sweeps, sums and
     roundings (the column sum strided, so einsum sums it in index order; the row sum in
@@ -215,7 +243,7 @@ def _balance_rows(M, states, sweeps, s):
                                  s[r, 0], s[r, 1], s[r, 2], s[r, 3], s[r, 4])  # fmt: skip
                 rr = row / s[r, i] - A[i, i]
                 if c > 0 and rr > 0:
-                    k = _round_half_even(0.5 * math.log2(rr / c))
+                    k = _half_log2_rounded(rr / c)
                     if abs(k) < 2048:
                         s[r, i] = math.ldexp(s[r, i], int(k))  # exact: s times 2^k
                     else:  # an overflowing ratio: inf or 0, as NumPy's exp2
@@ -269,6 +297,53 @@ def rate_bound(A: np.ndarray) -> np.ndarray:
     return out
 
 
+@_jit
+def _sign_after_rows(c, M, y, orders, zero_tol, sign):
+    """piecewise_exact._Solver._sign_after per system, into sign: the same sums in
+    einsum's order (:func:`_dot_pairs`), the same tests."""
+    d = D
+    z = np.empty(d)
+    za = np.empty(d)
+    zn = np.empty(d)
+    zan = np.empty(d)
+    for r in range(c.shape[0]):
+        for j in range(d):
+            z[j] = y[r, j]
+            za[j] = abs(y[r, j])
+        sign[r] = 0.0
+        for _ in range(orders):
+            for i in range(d):
+                zn[i] = _dot_pairs(M[r, i, 0], M[r, i, 1], M[r, i, 2], M[r, i, 3], M[r, i, 4],
+                                   z[0], z[1], z[2], z[3], z[4])  # fmt: skip
+                zan[i] = _dot_pairs(abs(M[r, i, 0]), abs(M[r, i, 1]), abs(M[r, i, 2]),
+                                    abs(M[r, i, 3]), abs(M[r, i, 4]),
+                                    za[0], za[1], za[2], za[3], za[4])  # fmt: skip
+            for j in range(d):
+                z[j] = zn[j]
+                za[j] = zan[j]
+            dv = _dot_pairs(c[r, 0], c[r, 1], c[r, 2], c[r, 3], c[r, 4],
+                            z[0], z[1], z[2], z[3], z[4])  # fmt: skip
+            scale = _dot_pairs(abs(c[r, 0]), abs(c[r, 1]), abs(c[r, 2]), abs(c[r, 3]),
+                               abs(c[r, 4]), za[0], za[1], za[2], za[3], za[4])  # fmt: skip
+            if sign[r] == 0 and abs(dv) > zero_tol * scale:
+                sign[r] = 1.0 if dv > 0 else -1.0
+
+
+def sign_after(c, M, y, orders: int, zero_tol: float):
+    """Compiled ``piecewise_exact._Solver._sign_after`` (which see) for C-contiguous
+    (n, D) rows, (n, D, D) matrices and (n, D) states: the sign (-1, 0, +1) of the first
+    derivative of ``c . y`` that is not 0 within ``zero_tol``, or None where the arrays
+    are not of that layout (then NumPy, whose summation order depends on it)."""
+    arrays = (c, M, y)
+    if not all(a.flags.c_contiguous and a.dtype == np.float64 for a in arrays):
+        return None
+    if c.shape[1:] != (D,) or M.shape[1:] != (D, D) or y.shape[1:] != (D,):
+        return None
+    sign = np.empty(c.shape[0])
+    _sign_after_rows(c, M, y, orders, zero_tol, sign)
+    return sign
+
+
 # -- polynomials (twins of slipmj.onedim.taylor_roots) ----------------------------------------
 
 
@@ -286,15 +361,50 @@ def _positive(v, strict):
 
 
 @_jit
-def _crossing(a, n, lo, hi, strict):
-    """taylor_roots.crossing for one polynomial a[:n]: bisections, safeguarded Newton,
-    then nudges onto the event side."""
-    for _ in range(BISECTIONS):
+def _horner3(a, n, x0, x1, x2):
+    """_horner at three points, the three chains side by side (each the same operations)."""
+    v0 = v1 = v2 = a[n - 1]
+    for j in range(n - 2, -1, -1):
+        c = a[j]
+        v0 = v0 * x0 + c
+        v1 = v1 * x1 + c
+        v2 = v2 * x2 + c
+    return v0, v1, v2
+
+
+@_jit
+def _bisect(a, n, lo, hi, strict):
+    """The BISECTIONS bisections of taylor_roots.crossing on a[:n], two at a time: the
+    midpoint and both midpoints the next bisection could take (each 0.5 (lo + hi) of its
+    own bracket, the number the sequential bisection forms) evaluated side by side, so
+    the same brackets result bit for bit in half the Horner latency."""
+    for _ in range(BISECTIONS // 2):
+        mid = 0.5 * (lo + hi)
+        left = 0.5 * (lo + mid)
+        right = 0.5 * (mid + hi)
+        v, v_left, v_right = _horner3(a, n, mid, left, right)
+        if _positive(v, strict):
+            lo, mid2, v2 = mid, right, v_right
+        else:
+            hi, mid2, v2 = mid, left, v_left
+        if _positive(v2, strict):
+            lo = mid2
+        else:
+            hi = mid2
+    for _ in range(BISECTIONS % 2):
         mid = 0.5 * (lo + hi)
         if _positive(_horner(a, n, mid), strict):
             lo = mid
         else:
             hi = mid
+    return lo, hi
+
+
+@_jit
+def _crossing(a, n, lo, hi, strict):
+    """taylor_roots.crossing for one polynomial a[:n]: bisections, safeguarded Newton,
+    then nudges onto the event side."""
+    lo, hi = _bisect(a, n, lo, hi, strict)
     x = 0.5 * (lo + hi)
     noise = 0.0
     for j in range(n):
@@ -347,6 +457,31 @@ def _fmax(a, b):
 
 
 @_jit
+def _taylor_into(Bh, r, yb, Y):
+    """Y[j] = Bh[r] Y[j - 1] / j from Y[0] = yb[r]: the Taylor coefficients of the state
+    over the sub-step (sigma in [0, 1]), each entry summed from 0.0 in the order of k and
+    then divided by j, as taylor_roots.taylor does. The matrix and the previous
+    coefficients are held in scalars (registers): stores to Y cannot then force their
+    reloads, which made the chain of 25 terms twice as slow."""
+    b00, b01, b02, b03, b04 = Bh[r, 0, 0], Bh[r, 0, 1], Bh[r, 0, 2], Bh[r, 0, 3], Bh[r, 0, 4]
+    b10, b11, b12, b13, b14 = Bh[r, 1, 0], Bh[r, 1, 1], Bh[r, 1, 2], Bh[r, 1, 3], Bh[r, 1, 4]
+    b20, b21, b22, b23, b24 = Bh[r, 2, 0], Bh[r, 2, 1], Bh[r, 2, 2], Bh[r, 2, 3], Bh[r, 2, 4]
+    b30, b31, b32, b33, b34 = Bh[r, 3, 0], Bh[r, 3, 1], Bh[r, 3, 2], Bh[r, 3, 3], Bh[r, 3, 4]
+    b40, b41, b42, b43, b44 = Bh[r, 4, 0], Bh[r, 4, 1], Bh[r, 4, 2], Bh[r, 4, 3], Bh[r, 4, 4]
+    y0, y1, y2, y3, y4 = yb[r, 0], yb[r, 1], yb[r, 2], yb[r, 3], yb[r, 4]
+    Y[0, 0], Y[0, 1], Y[0, 2], Y[0, 3], Y[0, 4] = y0, y1, y2, y3, y4
+    for j in range(1, Y.shape[0]):
+        n0 = ((((0.0 + b00 * y0) + b01 * y1) + b02 * y2) + b03 * y3) + b04 * y4
+        n1 = ((((0.0 + b10 * y0) + b11 * y1) + b12 * y2) + b13 * y3) + b14 * y4
+        n2 = ((((0.0 + b20 * y0) + b21 * y1) + b22 * y2) + b23 * y3) + b24 * y4
+        n3 = ((((0.0 + b30 * y0) + b31 * y1) + b32 * y2) + b33 * y3) + b34 * y4
+        n4 = ((((0.0 + b40 * y0) + b41 * y1) + b42 * y2) + b43 * y3) + b44 * y4
+        fj = float(j)
+        y0, y1, y2, y3, y4 = n0 / fj, n1 / fj, n2 / fj, n3 / fj, n4 / fj
+        Y[j, 0], Y[j, 1], Y[j, 2], Y[j, 3], Y[j, 4] = y0, y1, y2, y3, y4
+
+
+@_jit
 def _refine_row(r, Y, a, da, Bh, yb, Zp, Cb, cfb, active, strict, first_zero, monitor,
                 step, h, s, fmax, ev, s_ev, y_out):  # fmt: skip
     """event_walk._refine for system r: the earliest event in its sub-step (True, with
@@ -355,14 +490,7 @@ def _refine_row(r, Y, a, da, Bh, yb, Zp, Cb, cfb, active, strict, first_zero, mo
     d = D
     E = Cb.shape[1]
     # Taylor coefficients of y over the sub-step, sigma in [0, 1]
-    for i in range(d):
-        Y[0, i] = yb[r, i]
-    for j in range(1, terms):
-        for i in range(d):
-            acc = 0.0
-            for k in range(d):
-                acc += Bh[r, i, k] * Y[j - 1, k]
-            Y[j, i] = acc / j
+    _taylor_into(Bh, r, yb, Y)
     best = math.inf
     best_ev = -1
     for e in range(E):
@@ -611,3 +739,6 @@ def warm() -> None:
         np.zeros(1, np.int64), np.full(1, -1), np.ones(1), y0.copy(),
     )  # fmt: skip
     expm(M)
+    balance(M, (1, 2, 3))
+    rate_bound(M[:, 1:4, 1:4])
+    sign_after(y0, M, y0, 4, 1e-12)

@@ -29,11 +29,17 @@ MAX_CONDITION = 1e8
 
 class Modes:
     """Eigen-decompositions of matrices ``A`` (n, k, k), made on demand per row
-    (:meth:`ensure`) and kept for repeated tests."""
+    (:meth:`ensure`) and kept for repeated tests.
 
-    def __init__(self, A: np.ndarray):
+    With ``block`` (k indices), the matrices are the ``block`` x ``block`` sub-matrices of
+    ``A`` (n, d, d), cut out only for the rows decomposed (most rows of a walk never
+    are)."""
+
+    def __init__(self, A: np.ndarray, block=None):
         self.A = A
-        n, k = A.shape[:2]
+        self.block = None if block is None else np.asarray(block)
+        n = A.shape[0]
+        k = A.shape[1] if block is None else len(block)
         self.ready = np.zeros(n, bool)
         self.lam = np.zeros((n, k), complex)
         self.V = np.zeros((n, k, k), complex)
@@ -51,6 +57,8 @@ class Modes:
             return
         self.ready[rows] = True
         A = self.A[rows]
+        if self.block is not None:
+            A = A[:, self.block][:, :, self.block]
         ok = np.isfinite(A).all(axis=(1, 2))
         rows, A = rows[ok], A[ok]
         if rows.size == 0:

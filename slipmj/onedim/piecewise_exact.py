@@ -235,6 +235,10 @@ class _Solver:
     @staticmethod
     def _sign_after(c, M, y, orders=4):
         """Sign of the first derivative of ``c . y`` (orders 1..4) that is not 0 (0 if none)."""
+        if compiled_walk.ENABLED:
+            sign = compiled_walk.sign_after(c, M, y, orders, _ZERO_TOL)
+            if sign is not None:
+                return sign
         sign = np.zeros(y.shape[0])
         z, za = y, np.abs(y)
         Ma, ca = np.abs(M), np.abs(c)
@@ -393,19 +397,20 @@ class _Solver:
             linalg = compiled_walk if compiled_walk.ENABLED else batched_linalg
             scale = linalg.balance(Mg, (V, H, FN))
             scale[:, X] = scale[:, V]  # nothing depends on x
+            Cg, active_g, cf_g = C[g], active[g], cf[g]
             ev[g], s[g], y1[g], fmax[g] = event_walk.walk(
                 Mg,
                 y0[g],
                 L[g],
-                C[g],
-                active=active[g],
+                Cg,
+                active=active_g,
                 strict=strict[g],
                 at_zero=at_zero[g],
-                force=cf[g],
+                force=cf_g,
                 monitor=monitor[g],
                 scale=scale,
                 rate=linalg.rate_bound(Mg[:, V : FN + 1, V : FN + 1]),
-                tail=self._tail(Mg, C[g], active[g], cf[g], rest[g] & (self.ki[idx[g]] > 0)),
+                tail=self._tail(Mg, Cg, active_g, cf_g, rest[g] & (self.ki[idx[g]] > 0)),
             )
 
         moved = s > 0
@@ -441,8 +446,8 @@ class _Solver:
         if not settles.any():
             return None
         dyn = [V, H, FN] if self.lag else [V, H]
-        modes = modal_bound.Modes(M[:, dyn][:, :, dyn])
-        dforce = np.einsum("nd,nde->ne", cf, M)[:, dyn]  # f_n' as a functional of the block
+        # the blocks and f_n' of the rows asked only (most rows meet an event first)
+        modes = modal_bound.Modes(M, block=dyn)
 
         def tail(rows, y):
             ok = settles[rows]
@@ -451,7 +456,8 @@ class _Solver:
             if rows.size == 0:
                 return sure
             modes.ensure(rows)
-            good = modes.keeps_sign(rows, dforce[rows], z)
+            dforce = np.einsum("nd,nde->ne", cf[rows], M[rows])[:, dyn]  # f_n' on the block
+            good = modes.keeps_sign(rows, dforce, z)
             for e in range(_NEV):
                 on = active[rows, e]
                 c = C[rows, e]
