@@ -188,9 +188,9 @@ def expm(A: np.ndarray) -> np.ndarray:
 @_jit
 def _dot_pairs(a0, a1, a2, a3, a4, b0, b1, b2, b3, b4):
     """a . b over 5 terms in the order of numpy.einsum on contiguous operands (two lanes,
-    even and odd terms, then summed), so that a twin gives einsum's bits, not only its
-    value to round-off."""
-    return ((a0 * b0 + a2 * b2) + a4 * b4) + (a1 * b1 + a3 * b3)
+    even and odd terms, then summed, into an output that starts at 0: a sum of -0 terms
+    is +0), so that a twin gives einsum's bits, not only its value to round-off."""
+    return (((a0 * b0 + a2 * b2) + a4 * b4) + (a1 * b1 + a3 * b3)) + 0.0
 
 
 @_jit
@@ -231,10 +231,9 @@ def _balance_rows(M, states, sweeps, s):
             s[r, i] = 1.0
             for j in range(d):
                 A[i, j] = abs(M[r, i, j])
+            inv[i] = 1.0
         for _ in range(sweeps):
-            for i in states:
-                for j in range(d):
-                    inv[j] = 1.0 / s[r, j]
+            for i in states:  # (inv = 1 / s, kept up to date: the same numbers)
                 col = 0.0
                 for j in range(d):
                     col += A[j, i] * inv[j]
@@ -248,6 +247,7 @@ def _balance_rows(M, states, sweeps, s):
                         s[r, i] = math.ldexp(s[r, i], int(k))  # exact: s times 2^k
                     else:  # an overflowing ratio: inf or 0, as NumPy's exp2
                         s[r, i] *= 2.0**k
+                    inv[i] = 1.0 / s[r, i]
 
 
 def balance(M: np.ndarray, states, sweeps: int = 4) -> np.ndarray:
@@ -457,51 +457,60 @@ def _fmax(a, b):
 
 
 @_jit
-def _taylor_into(Bh, r, yb, Y):
+def _taylor_into(Bh, r, yb, Y, Cb, cfb, P):
     """Y[j] = Bh[r] Y[j - 1] / j from Y[0] = yb[r]: the Taylor coefficients of the state
     over the sub-step (sigma in [0, 1]), each entry summed from 0.0 in the order of k and
-    then divided by j, as taylor_roots.taylor does. The matrix and the previous
-    coefficients are held in scalars (registers): stores to Y cannot then force their
-    reloads, which made the chain of 25 terms twice as slow."""
+    then divided by j, as taylor_roots.taylor does; and with them the coefficients of the
+    event functions, P[e, j] = Y[j] . Cb[r, e], and of the force, P[E, j] = Y[j] . cfb[r]
+    (summed from 0.0 in the order of i, as the separate loops did).
+
+    The chain of 25 terms is latency-bound (a product, five sums and a division a term):
+    the projections run in its shadow, and the matrix and the last coefficients are held
+    in scalars (registers), so that stores to Y and P cannot force their reloads."""
+    E = Cb.shape[1]
     b00, b01, b02, b03, b04 = Bh[r, 0, 0], Bh[r, 0, 1], Bh[r, 0, 2], Bh[r, 0, 3], Bh[r, 0, 4]
     b10, b11, b12, b13, b14 = Bh[r, 1, 0], Bh[r, 1, 1], Bh[r, 1, 2], Bh[r, 1, 3], Bh[r, 1, 4]
     b20, b21, b22, b23, b24 = Bh[r, 2, 0], Bh[r, 2, 1], Bh[r, 2, 2], Bh[r, 2, 3], Bh[r, 2, 4]
     b30, b31, b32, b33, b34 = Bh[r, 3, 0], Bh[r, 3, 1], Bh[r, 3, 2], Bh[r, 3, 3], Bh[r, 3, 4]
     b40, b41, b42, b43, b44 = Bh[r, 4, 0], Bh[r, 4, 1], Bh[r, 4, 2], Bh[r, 4, 3], Bh[r, 4, 4]
+    f0, f1, f2, f3, f4 = cfb[r, 0], cfb[r, 1], cfb[r, 2], cfb[r, 3], cfb[r, 4]
     y0, y1, y2, y3, y4 = yb[r, 0], yb[r, 1], yb[r, 2], yb[r, 3], yb[r, 4]
-    Y[0, 0], Y[0, 1], Y[0, 2], Y[0, 3], Y[0, 4] = y0, y1, y2, y3, y4
-    for j in range(1, Y.shape[0]):
-        n0 = ((((0.0 + b00 * y0) + b01 * y1) + b02 * y2) + b03 * y3) + b04 * y4
-        n1 = ((((0.0 + b10 * y0) + b11 * y1) + b12 * y2) + b13 * y3) + b14 * y4
-        n2 = ((((0.0 + b20 * y0) + b21 * y1) + b22 * y2) + b23 * y3) + b24 * y4
-        n3 = ((((0.0 + b30 * y0) + b31 * y1) + b32 * y2) + b33 * y3) + b34 * y4
-        n4 = ((((0.0 + b40 * y0) + b41 * y1) + b42 * y2) + b43 * y3) + b44 * y4
-        fj = float(j)
-        y0, y1, y2, y3, y4 = n0 / fj, n1 / fj, n2 / fj, n3 / fj, n4 / fj
+    for j in range(Y.shape[0]):
+        if j > 0:
+            n0 = ((((0.0 + b00 * y0) + b01 * y1) + b02 * y2) + b03 * y3) + b04 * y4
+            n1 = ((((0.0 + b10 * y0) + b11 * y1) + b12 * y2) + b13 * y3) + b14 * y4
+            n2 = ((((0.0 + b20 * y0) + b21 * y1) + b22 * y2) + b23 * y3) + b24 * y4
+            n3 = ((((0.0 + b30 * y0) + b31 * y1) + b32 * y2) + b33 * y3) + b34 * y4
+            n4 = ((((0.0 + b40 * y0) + b41 * y1) + b42 * y2) + b43 * y3) + b44 * y4
+            fj = float(j)
+            y0, y1, y2, y3, y4 = n0 / fj, n1 / fj, n2 / fj, n3 / fj, n4 / fj
         Y[j, 0], Y[j, 1], Y[j, 2], Y[j, 3], Y[j, 4] = y0, y1, y2, y3, y4
+        for e in range(E):
+            P[e, j] = (
+                (((0.0 + y0 * Cb[r, e, 0]) + y1 * Cb[r, e, 1]) + y2 * Cb[r, e, 2])
+                + y3 * Cb[r, e, 3]
+            ) + y4 * Cb[r, e, 4]
+        P[E, j] = ((((0.0 + y0 * f0) + y1 * f1) + y2 * f2) + y3 * f3) + y4 * f4
 
 
 @_jit
-def _refine_row(r, Y, a, da, Bh, yb, Zp, Cb, cfb, active, strict, first_zero, monitor,
+def _refine_row(r, Y, P, da, Bh, yb, Zp, Cb, cfb, active, strict, first_zero, monitor,
                 step, h, s, fmax, ev, s_ev, y_out):  # fmt: skip
     """event_walk._refine for system r: the earliest event in its sub-step (True, with
-    ev, s_ev, y_out set) or none (False); fmax takes the force's interior maximum."""
+    ev, s_ev, y_out set) or none (False); fmax takes the force's interior maximum.
+    Y (terms, D), P (E + 1, terms) and da (terms,) are scratch."""
     terms = Y.shape[0]
     d = D
     E = Cb.shape[1]
-    # Taylor coefficients of y over the sub-step, sigma in [0, 1]
-    _taylor_into(Bh, r, yb, Y)
+    # Taylor coefficients of y over the sub-step, sigma in [0, 1], and of the events
+    _taylor_into(Bh, r, yb, Y, Cb, cfb, P)
     best = math.inf
     best_ev = -1
     for e in range(E):
         if not active[r, e]:
             continue
         st = strict[r, e]
-        for j in range(terms):
-            acc = 0.0
-            for i in range(d):
-                acc += Y[j, i] * Cb[r, e, i]
-            a[j] = acc
+        a = P[e]
         if first_zero[r, e] and step[r] == 0:
             a[0] = abs(a[0])
         g1 = _horner(a, terms, 1.0)
@@ -509,8 +518,9 @@ def _refine_row(r, Y, a, da, Bh, yb, Zp, Cb, cfb, active, strict, first_zero, mo
         root = math.inf
         if cross:
             root = _crossing(a, terms, 0.0, 1.0, st)
-        for j in range(terms - 1):
-            da[j] = a[j + 1] * (j + 1)
+        if not cross and Zp[r, E + e] < 0:
+            for j in range(terms - 1):
+                da[j] = a[j + 1] * (j + 1)
         if not cross and Zp[r, E + e] < 0 and _horner(da, terms - 1, 1.0) > 0:
             # a dip: the minimum is the root of the derivative (negative at 0, positive at 1)
             for j in range(terms - 1):
@@ -535,11 +545,7 @@ def _refine_row(r, Y, a, da, Bh, yb, Zp, Cb, cfb, active, strict, first_zero, mo
     sig_end = best if hit else 1.0
     # force maxima inside [0, sig_end] where f rose at the start
     if monitor[r] and Zp[r, 2 * E + 1] > 0:
-        for j in range(terms):
-            acc = 0.0
-            for i in range(d):
-                acc += Y[j, i] * cfb[r, i]
-            a[j] = acc
+        a = P[E]
         for j in range(terms - 1):
             da[j] = a[j + 1] * (j + 1)
         if _horner(da, terms - 1, sig_end) < 0:
@@ -547,15 +553,25 @@ def _refine_row(r, Y, a, da, Bh, yb, Zp, Cb, cfb, active, strict, first_zero, mo
             fmax[r] = _fmax(fmax[r], _horner(a, terms, smax))
     if not hit:
         return False
-    for j in range(terms):
-        a[j] = best ** float(j)  # pow(), as NumPy's sigma ** arange(terms)
-    f = 0.0
-    for i in range(d):
-        ye = 0.0
-        for j in range(terms):
-            ye += a[j] * Y[j, i]
-        y_out[r, i] = ye * s[r, i]
-        f += ye * cfb[r, i]
+    # the state there, each component's polynomial by Horner in sigma (five chains side
+    # by side; NumPy's walker sums sigma^j Y[j] with powers from pow(), which cost 26
+    # calls of the library's pow a root: the two agree to round-off, not bit for bit)
+    e0 = Y[terms - 1, 0]
+    e1 = Y[terms - 1, 1]
+    e2 = Y[terms - 1, 2]
+    e3 = Y[terms - 1, 3]
+    e4 = Y[terms - 1, 4]
+    for j in range(terms - 2, -1, -1):
+        e0 = e0 * best + Y[j, 0]
+        e1 = e1 * best + Y[j, 1]
+        e2 = e2 * best + Y[j, 2]
+        e3 = e3 * best + Y[j, 3]
+        e4 = e4 * best + Y[j, 4]
+    y_out[r, 0], y_out[r, 1], y_out[r, 2] = e0 * s[r, 0], e1 * s[r, 1], e2 * s[r, 2]
+    y_out[r, 3], y_out[r, 4] = e3 * s[r, 3], e4 * s[r, 4]
+    f = ((((0.0 + e0 * cfb[r, 0]) + e1 * cfb[r, 1]) + e2 * cfb[r, 2]) + e3 * cfb[r, 3]) + e4 * cfb[
+        r, 4
+    ]
     s_ev[r] = (step[r] + best) * h[r]
     ev[r] = best_ev
     fmax[r] = _fmax(fmax[r], f)
@@ -579,7 +595,7 @@ def walk_rows(rows, check, every, terms, Phi, Bh, Dall, Cb, cfb, active, strict,
     yn = np.empty(d)
     Zn = np.empty(nz)
     Y = np.empty((terms, d))
-    a = np.empty(terms)
+    P = np.empty((E + 1, terms))
     da = np.empty(terms)
     for r in rows:
         while step[r] < K[r] and step[r] != check[r]:
@@ -600,7 +616,7 @@ def walk_rows(rows, check, every, terms, Phi, Bh, Dall, Cb, cfb, active, strict,
                     crossed = (g < 0) if strict[r, e] else (g <= 0)
                     dipped = Zp[r, E + e] < 0 and Zn[E + e] > 0  # g' from - to +
                     cand = cand or crossed or dipped
-            if cand and _refine_row(r, Y, a, da, Bh, yb, Zp, Cb, cfb, active, strict,
+            if cand and _refine_row(r, Y, P, da, Bh, yb, Zp, Cb, cfb, active, strict,
                                     first_zero, monitor, step, h, s, fmax, ev, s_ev,
                                     y_out):  # fmt: skip
                 break
@@ -721,7 +737,8 @@ def setup(M, y0, L, C, active, at_zero, force, monitor, scale, rate, theta, zero
 
 
 def warm() -> None:
-    """Compiles (or loads from the cache) every kernel, on a tiny system."""
+    """Compiles (or loads from the cache) every kernel, on a tiny system (those of
+    :mod:`slipmj.onedim.compiled_modes` too)."""
     M = np.zeros((1, D, D))
     M[0, 0, 1] = 1.0
     y0 = np.zeros((1, D))
@@ -742,3 +759,6 @@ def warm() -> None:
     balance(M, (1, 2, 3))
     rate_bound(M[:, 1:4, 1:4])
     sign_after(y0, M, y0, 4, 1e-12)
+    from slipmj.onedim import compiled_modes  # (it imports this module)
+
+    compiled_modes.warm()

@@ -69,7 +69,13 @@ from slipmj.core.noise import BandLimitedWhiteNoise, sample_count
 from slipmj.core.plant import NOMINAL_DURATION, Plant
 from slipmj.core.results import RunResult
 from slipmj.errors import InputError, SlipmjError
-from slipmj.onedim import batched_linalg, compiled_walk, event_walk, modal_bound
+from slipmj.onedim import (
+    batched_linalg,
+    compiled_modes,
+    compiled_walk,
+    event_walk,
+    modal_bound,
+)
 from slipmj.onedim.batched_linalg import expm, matvec
 
 METHOD = "piecewise-exact"
@@ -335,48 +341,17 @@ class _Solver:
         body, cmd, m = self.body[idx], self.cmd[idx], self.m[idx]
         M, cp, _, cf = self._system(idx, body, cmd, m)
         y0 = self.y[idx]
-        # event functionals
         na = idx.size
-        C = np.zeros((na, _NEV, _DIM))
-        active = np.zeros((na, _NEV), bool)
-        strict = np.zeros((na, _NEV), bool)
-        sliding = body != 0
-        C[sliding, 0, V] = body[sliding]
-        C[~sliding, 0, :] = self.plant.mu_static * cf[~sliding]
-        C[~sliding, 0, ONE] -= self.absF
-        strict[~sliding, 0] = True
-        active[:, 0] = True
-        pdot = np.einsum("ij,ijk->ik", cp, M)
-        for form, row in ((PI_POS, cp), (PI_NEG, -cp), (TRACK_POS, pdot), (TRACK_NEG, pdot)):
-            sel = cmd == form
-            C[sel, 1] = row[sel]
-            active[sel, 1] = True
-        sel = cmd == HOLD
-        C[sel, 1] = -cp[sel]
-        C[sel, 1, ONE] += m[sel]
-        active[sel, 1] = True
-        sel = cmd == TRACK_NEG
-        C[sel, 2] = -cp[sel]
-        active[sel, 2] = True
-        monitor = np.zeros(na, bool) if self.mpi else np.ones(na, bool)
         # Coordinates relative to the equilibrium, where the mode has one: a velocity
         # creeping to 0 is then computed to its own relative precision, not to that of h.
         z, rest = self._equilibrium(idx, body, cmd)
-        y0 = y0 - z
-        M = M.copy()
-        M[:, :, ONE] += matvec(M, z)
-        # at the rest point v', f_n' (and h' if K_I > 0) vanish: exactly, not to round-off
-        M[rest, V, ONE] = 0.0
-        M[rest, FN, ONE] = 0.0
-        M[rest & (self.ki[idx] > 0), H, ONE] = 0.0
-        C[:, :, ONE] += np.einsum("ied,id->ie", C, z)
-        cf = cf.copy()
-        cf[:, ONE] += np.einsum("id,id->i", cf, z)
-        # An event function that is 0 at the start is on for good only if it rises; one
-        # that stays 0 (all derivatives 0) is off; one that falls is an event right now.
-        G0 = np.einsum("ied,id->ie", C, y0)
-        scale = np.einsum("ied,id->ie", np.abs(C), np.abs(y0))
-        at_zero = active & (np.abs(G0) <= _ZERO_TOL * scale)
+        settle_h = rest & (self.ki[idx] > 0)
+        args = (M, cp, cf, body, cmd, m, z, rest, settle_h, y0)
+        rows = compiled_modes.event_rows(*args, self.plant.mu_static, self.absF, _ZERO_TOL)
+        if rows is None:  # the NumPy path (no numba, or SLIPMJ_COMPILED=0)
+            rows = self._event_rows(*args)
+        M, C, active, strict, cf, y0, at_zero = rows
+        monitor = np.zeros(na, bool) if self.mpi else np.ones(na, bool)
         now = np.full(na, -1)
         for e in range(_NEV - 1, -1, -1):
             zr = np.flatnonzero(at_zero[:, e])
@@ -433,6 +408,54 @@ class _Solver:
             self.m[idx] = np.where(tracking, np.maximum(m, self._p(idx)), m)
         self._events(idx[hit], ev[hit], body[hit], cmd[hit])
         self._boundaries(idx[~hit])
+
+    def _event_rows(self, M, cp, cf, body, cmd, m, z, rest, settle_h, y0):
+        """A segment's event functionals and its system relative to the rest point ``z``.
+
+        Returns M (with the rest point's offsets in its ``1`` column; exactly 0 for v', f_n'
+        and, where ``settle_h``, h'), C (na, 3, 5) the event rows, active and strict (na,
+        3), the force row cf, the state y0 - z, and at_zero (na, 3): the active functions
+        that are 0 at the start (to :data:`_ZERO_TOL` of their scale).
+        (:func:`slipmj.onedim.compiled_modes.event_rows` is its compiled twin.)
+        """
+        na = body.size
+        C = np.zeros((na, _NEV, _DIM))
+        active = np.zeros((na, _NEV), bool)
+        strict = np.zeros((na, _NEV), bool)
+        sliding = body != 0
+        C[sliding, 0, V] = body[sliding]
+        C[~sliding, 0, :] = self.plant.mu_static * cf[~sliding]
+        C[~sliding, 0, ONE] -= self.absF
+        strict[~sliding, 0] = True
+        active[:, 0] = True
+        pdot = np.einsum("ij,ijk->ik", cp, M)
+        for form, row in ((PI_POS, cp), (PI_NEG, -cp), (TRACK_POS, pdot), (TRACK_NEG, pdot)):
+            sel = cmd == form
+            C[sel, 1] = row[sel]
+            active[sel, 1] = True
+        sel = cmd == HOLD
+        C[sel, 1] = -cp[sel]
+        C[sel, 1, ONE] += m[sel]
+        active[sel, 1] = True
+        sel = cmd == TRACK_NEG
+        C[sel, 2] = -cp[sel]
+        active[sel, 2] = True
+        y0 = y0 - z
+        M = M.copy()
+        M[:, :, ONE] += matvec(M, z)
+        # at the rest point v', f_n' (and h' if K_I > 0) vanish: exactly, not to round-off
+        M[rest, V, ONE] = 0.0
+        M[rest, FN, ONE] = 0.0
+        M[settle_h, H, ONE] = 0.0
+        C[:, :, ONE] += np.einsum("ied,id->ie", C, z)
+        cf = cf.copy()
+        cf[:, ONE] += np.einsum("id,id->i", cf, z)
+        # An event function that is 0 at the start is on for good only if it rises; one
+        # that stays 0 (all derivatives 0) is off; one that falls is an event right now.
+        G0 = np.einsum("ied,id->ie", C, y0)
+        scale = np.einsum("ied,id->ie", np.abs(C), np.abs(y0))
+        at_zero = active & (np.abs(G0) <= _ZERO_TOL * scale)
+        return M, C, active, strict, cf, y0, at_zero
 
     def _tail(self, M, C, active, cf, settles):
         """The walker's certificate for bodies sliding to their rest point (``settles``, in
