@@ -20,13 +20,15 @@ import numpy as np
 
 from slipmj import simulation
 from slipmj.core.budget import FLOAT, Estimate
-from slipmj.core.choices import Backend
+from slipmj.core.choices import Backend, Method
 from slipmj.core.controllers import Controller
 from slipmj.core.groups import Case, Group
 from slipmj.core.results import RECORD_DT, RunResult
+from slipmj.errors import SlipmjError
 from slipmj.experiments import sense
 from slipmj.experiments.plan import cases_of, controllers_of, gains_of, gripper_of
 from slipmj.experiments.schema import Experiment, ExperimentKind
+from slipmj.onedim import piecewise_exact
 
 #: Bumped when the content of a part file changes meaning (2: it stores its own key; 3:
 #: MuJoCo's TSD is the trapezoid of its velocity samples and runs end when done; 4: it is
@@ -83,9 +85,24 @@ def plan(exp: Experiment) -> list[Chunk]:
                     "kp": kp[start:stop].tolist(),
                     "ki": ki[start:stop].tolist(),
                 }
+                numerics = _numerics(exp, case.plant, ki[start:stop], controller)
+                if numerics is not None:  # (absent from the other chunks' keys: unchanged)
+                    ident["numerics"] = numerics
                 key = hashlib.sha256(json.dumps(ident, sort_keys=True).encode()).hexdigest()[:20]
                 chunks.append(Chunk(case, controller, start, stop, key))
     return chunks
+
+
+def _numerics(exp: Experiment, plant, ki, controller) -> int | None:
+    """The piecewise-exact solver's numerics version where it solves the chunk (a
+    change of its round-off recomputes those chunks only), else None."""
+    if exp.backend is not Backend.ONE_D:
+        return None
+    try:
+        method = simulation.resolve_method(exp.method, plant, ki, controller)
+    except SlipmjError:  # the method does not apply: the chunk says so when computed
+        return None
+    return piecewise_exact.NUMERICS if method is Method.PIECEWISE_EXACT else None
 
 
 def _model_key(exp: Experiment, gripper, named: bool = True) -> dict | None:

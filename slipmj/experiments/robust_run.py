@@ -33,8 +33,9 @@ from slipmj.experiments.plan import cases_of, gains_of
 from slipmj.experiments.pool import SerialPool
 
 ROBUST_FIGURE = "robust"
-#: Bumped when a member chunk's part changes meaning.
-MEMBER_PART_FORMAT = 1
+#: Bumped when a member chunk's part changes meaning, or the solvers' numbers change by
+#: round-off (2: piecewise_exact.NUMERICS 2).
+MEMBER_PART_FORMAT = 2
 #: Runs (members x gain pairs) per member chunk: the paper grid's 44,681 pairs make 5
 #: members a chunk (under a second on the closed form, about 7 CPU-seconds with lag for
 #: both controllers). Small enough that 2 workers share the 81-member lag set evenly (17

@@ -61,12 +61,12 @@ def _event_rows_kernel(M, cp, cf, body, cmd, m, z, rest, settle_h, y0, mu_static
         if form == _PI_POS:
             for j in range(d):
                 C[r, 1, j] = cp[r, j]
-        elif form == _PI_NEG or form == _HOLD:
+        elif form in (_PI_NEG, _HOLD):
             for j in range(d):
                 C[r, 1, j] = -cp[r, j]
             if form == _HOLD:
                 C[r, 1, _ONE] += m[r]
-        elif form == _TRACK_POS or form == _TRACK_NEG:
+        elif form in (_TRACK_POS, _TRACK_NEG):
             for k in range(d):  # p' = cp . M, summed down the column in index order
                 acc = 0.0
                 for j in range(d):

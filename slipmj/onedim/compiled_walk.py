@@ -210,6 +210,8 @@ def _half_log2_rounded(x):
     is the rounded logarithm asked (within 1e-12 relative: far wider than its error)."""
     if not (x < math.inf) or x <= 0.0:
         return _round_half_even(0.5 * math.log2(x))
+    if 0.5 * (1 + 1e-12) < x < 2.0 * (1 - 1e-12):
+        return 0.0  # (p = 0 or 1), the common case once balanced, without frexp
     f, p = math.frexp(x)
     # the ties: 2^(p - 1) with p - 1 odd (f = 0.5) or 2^p with p odd (f -> 1)
     if (p % 2 == 0 and f < 0.5 * (1 + 1e-12)) or (p % 2 == 1 and f > 1 - 1e-12):
@@ -243,6 +245,8 @@ def _balance_rows(M, states, sweeps, s):
                 rr = row / s[r, i] - A[i, i]
                 if c > 0 and rr > 0:
                     k = _half_log2_rounded(rr / c)
+                    if k == 0.0:
+                        continue  # balanced already: s stays
                     if abs(k) < 2048:
                         s[r, i] = math.ldexp(s[r, i], int(k))  # exact: s times 2^k
                     else:  # an overflowing ratio: inf or 0, as NumPy's exp2
@@ -500,7 +504,6 @@ def _refine_row(r, Y, P, da, Bh, yb, Zp, Cb, cfb, active, strict, first_zero, mo
     ev, s_ev, y_out set) or none (False); fmax takes the force's interior maximum.
     Y (terms, D), P (E + 1, terms) and da (terms,) are scratch."""
     terms = Y.shape[0]
-    d = D
     E = Cb.shape[1]
     # Taylor coefficients of y over the sub-step, sigma in [0, 1], and of the events
     _taylor_into(Bh, r, yb, Y, Cb, cfb, P)

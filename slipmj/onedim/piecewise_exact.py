@@ -79,6 +79,10 @@ from slipmj.onedim import (
 from slipmj.onedim.batched_linalg import expm, matvec
 
 METHOD = "piecewise-exact"
+#: Bumped when the solver's numbers change by round-off, so that stored results
+#: (experiment chunks, robust member parts) are computed again, not mixed with new ones
+#: (2: the compiled walker forms the state at an event by Horner, not with pow()).
+NUMERICS = 2
 
 # State layout.
 X, V, H, FN, ONE = range(5)
@@ -365,7 +369,9 @@ class _Solver:
         y1 = y0.copy()
         fmax = np.einsum("id,id->i", cf, y0)
         if go.any():
-            g = np.flatnonzero(go)
+            # all of them, mostly: then the arrays themselves, not gathered copies (the
+            # walk only reads them)
+            g = slice(None) if go.all() else np.flatnonzero(go)
             Mg = M[g]
             # the compiled twins where the walk is compiled (the same scales; the rate to
             # an ulp, which moves no sub-step count K in practice: docs/piecewise-exact.md)

@@ -298,6 +298,24 @@ def test_changed_input_is_a_new_chunk(tmp_path):
     )
 
 
+def test_a_change_of_the_exact_solvers_numerics_recomputes_its_chunks_only(monkeypatch):
+    """fig11 (actuator lag 0, 0.05, 0.1 s): its lag chunks, solved by the piecewise-exact
+    solver, change key with piecewise_exact.NUMERICS; its lag-free ones (closed form) and
+    every chunk of fig05 (closed form) keep theirs."""
+    from slipmj.onedim import piecewise_exact
+
+    lag = experiment_config.load(EXPERIMENTS / "fig11_mpi_actuator_lag.yaml", SMALL)
+    nominal = experiment_config.load(EXPERIMENTS / "fig05_pi_pareto.yaml", SMALL)
+    before = [(c.case.plant.tau, c.key) for c in experiment_chunks.plan(lag)]
+    before_nominal = [c.key for c in experiment_chunks.plan(nominal)]
+    monkeypatch.setattr(piecewise_exact, "NUMERICS", piecewise_exact.NUMERICS + 1)
+    after = [(c.case.plant.tau, c.key) for c in experiment_chunks.plan(lag)]
+    assert {tau for tau, _ in before} == {0.0, 0.05, 0.1}
+    for (tau, old), (_, new) in zip(before, after, strict=True):
+        assert (old != new) == (tau > 0), tau
+    assert [c.key for c in experiment_chunks.plan(nominal)] == before_nominal
+
+
 def _key(**ident) -> str:
     text = json.dumps({"format": experiment_chunks.PART_FORMAT, **ident}, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:20]

@@ -163,3 +163,28 @@ def test_without_a_writable_cache_the_kernels_still_compile(monkeypatch):
     kernel = compiled_walk._jit(halve)
     assert kernel is not halve and kernel(3.0) == 1.5
     assert np.isnan(kernel(0.0))
+
+
+def test_compiled_crossing_is_the_numpy_one():
+    """The compiled root refinement (its bisections two at a time) against
+    taylor_roots.crossing on cubics with known roots r in (0, 1] (strict and not): the
+    same point but for the order of one sum (to 8 ulp), and within 4 ulp of 1 (the
+    sub-step) of r."""
+    import numba
+
+    from slipmj.onedim.taylor_roots import crossing
+
+    @numba.njit
+    def compiled(a, lo, hi, strict, out):
+        for i in range(a.shape[0]):
+            out[i] = compiled_walk._crossing(a[i], a.shape[1], lo[i], hi[i], strict)
+
+    r = np.array([1e-9, 0.1, 0.3, 0.5, 0.73, 0.999, 1.0])
+    a = np.stack([6 * r, r - 6, -(r + 1), np.ones_like(r)], axis=1)  # (r - s)(s + 2)(3 - s)
+    lo, hi = np.zeros(r.size), np.ones(r.size)
+    for strict in (False, True):
+        got = np.empty(r.size)
+        compiled(a, lo, hi, strict, got)
+        ref = crossing(a, lo, hi, strict)
+        np.testing.assert_allclose(got, ref, rtol=8 * np.finfo(float).eps, atol=0)
+        np.testing.assert_allclose(got, r, rtol=0, atol=4 * np.finfo(float).eps)
