@@ -108,6 +108,78 @@ def _event_rows_kernel(M, cp, cf, body, cmd, m, z, rest, settle_h, y0, mu_static
             at_zero[r, e] = active[r, e] and abs(g0) <= zero_tol * scale
 
 
+@_jit
+def _system_kernel(kp, ki, w, body, cmd, m, mu, mass, F, tau, lag, M, cp, cf, z, rest):
+    d = D
+    for r in range(kp.shape[0]):
+        for j in range(d):
+            cp[r, j] = 0.0
+            cf[r, j] = 0.0
+            z[r, j] = 0.0
+            for i in range(d):
+                M[r, i, j] = 0.0
+        cp[r, _V], cp[r, _H], cp[r, _ONE] = kp[r], ki[r], kp[r] * w[r]
+        form = cmd[r]
+        usep = form in (_PI_POS, _TRACK_POS)
+        cu0, cu1, cu2, cu3, cu4 = 0.0, 0.0, 0.0, 0.0, 0.0  # u's row: p's, a held value or 0
+        if usep:
+            cu0, cu1, cu2, cu3, cu4 = cp[r, 0], cp[r, 1], cp[r, 2], cp[r, 3], cp[r, 4]
+        if form == _HOLD:
+            held = m[r]
+            cu4 = held if (held != held or held > 0.0) else 0.0  # numpy.maximum(m, 0)
+        if lag:
+            cf[r, _FN] = 1.0
+        else:
+            cf[r, 0], cf[r, 1], cf[r, 2], cf[r, 3], cf[r, 4] = cu0, cu1, cu2, cu3, cu4
+        sliding = body[r] != 0
+        M[r, _X, _V] = 1.0 if sliding else 0.0
+        if sliding:
+            a = -(body[r] * mu / mass)
+            for j in range(d):
+                M[r, _V, j] = a * cf[r, j]
+            M[r, _V, _ONE] += F / mass
+        M[r, _H, _V] = 1.0
+        M[r, _H, _ONE] = w[r]
+        if lag:
+            M[r, _FN, 0], M[r, _FN, 1], M[r, _FN, 2] = cu0 / tau, cu1 / tau, cu2 / tau
+            M[r, _FN, 3], M[r, _FN, 4] = cu3 / tau, cu4 / tau
+            M[r, _FN, _FN] -= 1.0 / tau
+        if not sliding:
+            for i in range(d):
+                M[r, i, _V] = 0.0
+        # the rest point of a body sliding under u = p
+        ok = sliding and usep and (ki[r] > 0 or kp[r] > 0)
+        rest[r] = ok
+        if ok:
+            fstar = body[r] * F / mu
+            if ki[r] > 0:
+                z[r, _V] = -w[r]
+                z[r, _H] = fstar / ki[r]
+            else:
+                z[r, _V] = fstar / kp[r] - w[r]
+                z[r, _H] = 0.0
+            if lag:
+                z[r, _FN] = fstar
+
+
+def system(kp, ki, w, body, cmd, m, mu, mass, F, tau, lag):
+    """Compiled ``_Solver._system`` and ``_Solver._equilibrium`` of a segment (which see):
+    (M, cp, cf, z, rest), the same bits; None where the compiled path is off."""
+    if not compiled_walk.ENABLED:
+        return None
+    n = kp.shape[0]
+    M = np.empty((n, D, D))
+    cp, cf, z = np.empty((n, D)), np.empty((n, D)), np.empty((n, D))
+    rest = np.empty(n, bool)
+    f64 = np.ascontiguousarray
+    _system_kernel(
+        f64(kp, float), f64(ki, float), f64(w, float), f64(body, np.int8), f64(cmd, np.int8),
+        f64(m, float), float(mu), float(mass), float(F), float(tau), bool(lag), M, cp, cf, z,
+        rest,
+    )  # fmt: skip
+    return M, cp, cf, z, rest
+
+
 def event_rows(M, cp, cf, body, cmd, m, z, rest, settle_h, y0, mu_static, absF, zero_tol):
     """Compiled ``_Solver._event_rows`` (which see): (M, C, active, strict, cf, y0 - z,
     at_zero), or None where the compiled path is off or the arrays are not the solver's
@@ -136,7 +208,11 @@ def event_rows(M, cp, cf, body, cmd, m, z, rest, settle_h, y0, mu_static, absF, 
 
 
 def warm() -> None:
-    """Compiles (or loads from the cache) the kernel, on one pair."""
+    """Compiles (or loads from the cache) the kernels, on one pair."""
+    ones = np.ones(1)
+    for lag in (False, True):
+        system(ones, ones, ones * 0, np.ones(1, np.int8), np.zeros(1, np.int8), ones, 0.7, 1.0,
+               9.81, 0.05, lag)  # fmt: skip
     one = np.ones((1, D))
     M = np.zeros((1, D, D))
     flag = np.zeros(1, bool)

@@ -343,12 +343,20 @@ class _Solver:
         t_end = self._segment_end(idx)
         L = np.maximum(t_end - t0, 0.0)
         body, cmd, m = self.body[idx], self.cmd[idx], self.m[idx]
-        M, cp, _, cf = self._system(idx, body, cmd, m)
+        pl = self.plant
+        modes = compiled_modes.system(
+            self.kp[idx], self.ki[idx], self.w[self.k[idx]], body, cmd, m, pl.mu, pl.mass,
+            self.F, self.tau, self.lag,
+        )  # fmt: skip
+        if modes is not None:  # the compiled twin of the two calls below
+            M, cp, cf, z, rest = modes
+        else:
+            M, cp, _, cf = self._system(idx, body, cmd, m)
+            # Coordinates relative to the equilibrium, where the mode has one: a velocity
+            # creeping to 0 is then computed to its own relative precision, not to h's.
+            z, rest = self._equilibrium(idx, body, cmd)
         y0 = self.y[idx]
         na = idx.size
-        # Coordinates relative to the equilibrium, where the mode has one: a velocity
-        # creeping to 0 is then computed to its own relative precision, not to that of h.
-        z, rest = self._equilibrium(idx, body, cmd)
         settle_h = rest & (self.ki[idx] > 0)
         args = (M, cp, cf, body, cmd, m, z, rest, settle_h, y0)
         rows = compiled_modes.event_rows(*args, self.plant.mu_static, self.absF, _ZERO_TOL)

@@ -131,3 +131,34 @@ def test_event_rows_decline_arrays_of_another_layout():
     args = (M, one, one, np.ones(3, np.int8), np.zeros(3, np.int8), np.zeros(3), one, flag,
             flag, one, 1.0, 1.0, 1e-12)  # fmt: skip
     assert compiled_modes.event_rows(*args) is None
+
+
+@pytest.mark.parametrize("kind", ["pi", "mpi"])
+def test_compiled_system_is_numpys_bit_for_bit(kind, monkeypatch):
+    """Every segment's matrices, command and force rows, rest point and its flag from
+    compiled_modes.system and from _Solver._system and _equilibrium, on the plants above
+    plus a disturbance without lag from rest: the same bits."""
+    kp, ki = paper_grid()
+    kp, ki = kp[::97], ki[::97]
+    real = pe._Solver._segment
+    seen = {"segments": 0}
+
+    def both(self, idx):
+        body, cmd, m = self.body[idx], self.cmd[idx], self.m[idx]
+        M, cp, _, cf = self._system(idx, body, cmd, m)
+        z, rest = self._equilibrium(idx, body, cmd)
+        pl = self.plant
+        got = compiled_modes.system(self.kp[idx], self.ki[idx], self.w[self.k[idx]], body, cmd,
+                                    m, pl.mu, pl.mass, self.F, self.tau, self.lag)  # fmt: skip
+        for a, b in zip((M, cp, cf, z, rest), got, strict=True):
+            if a.dtype == bool:
+                np.testing.assert_array_equal(a, b)
+            else:
+                np.testing.assert_array_equal(_bits(a), _bits(b))
+        seen["segments"] += 1
+        return real(self, idx)
+
+    monkeypatch.setattr(pe._Solver, "_segment", both)
+    for plant in [*PLANTS, Plant(v0=0.0, disturbance=3.0)]:
+        pe.solve(kind, kp, ki, plant)
+    assert seen["segments"] >= 2 * len(PLANTS)
