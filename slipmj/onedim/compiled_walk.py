@@ -16,14 +16,19 @@ until the slowest root converges. Here the same steps run one system at a time, 
   bisection, safeguarded Newton and nudges of
   :func:`slipmj.onedim.taylor_roots.crossing`), per system, up to the sub-step where the
   NumPy walker would ask its tail certificate (NumPy, eigen-decompositions), which the
-  caller then asks.
+  caller then asks;
+* :func:`balance`, :func:`rate_bound` and :func:`sign_after`: twins of the solver's
+  per-segment NumPy work (balancing, the eigenvalue bound, the first non-zero derivative
+  of an event function), with einsum's summation order (:func:`_dot_pairs`), so the same
+  bits (the bound to an ulp: its determinant by cofactors).
 
 The kernels are compiled for :data:`D` = 5 states (the 1-D model's); smaller systems are
 padded with zeros (:func:`pad`).
 
 Same algorithm, same decisions, step for step; only the order of the additions inside a
-dot product may differ from NumPy's (einsum and BLAS sum in their own order), so results
-agree to round-off, not bit for bit: ``tests/onedim/test_compiled_walk.py`` checks both
+dot product may differ from NumPy's (BLAS sums in its own order), and the state at an
+event is the Taylor polynomial by Horner (NumPy: the sum of ``sigma ** j`` terms), so
+results agree to round-off, not bit for bit: ``tests/onedim/test_compiled_walk.py`` checks both
 paths against each other. Without numba, or with ``SLIPMJ_COMPILED=0`` in the
 environment, :data:`ENABLED` is False and the walker uses NumPy only.
 
