@@ -69,10 +69,20 @@ from slipmj.core.noise import BandLimitedWhiteNoise, sample_count
 from slipmj.core.plant import NOMINAL_DURATION, Plant
 from slipmj.core.results import RunResult
 from slipmj.errors import InputError, SlipmjError
-from slipmj.onedim import event_walk, modal_bound
-from slipmj.onedim.batched_linalg import balance, expm, matvec, rate_bound
+from slipmj.onedim import (
+    batched_linalg,
+    compiled_modes,
+    compiled_walk,
+    event_walk,
+    modal_bound,
+)
+from slipmj.onedim.batched_linalg import expm, matvec
 
 METHOD = "piecewise-exact"
+#: Bumped when the solver's numbers change by round-off, so that stored results
+#: (experiment chunks, robust member parts) are computed again, not mixed with new ones
+#: (2: the compiled walker forms the state at an event by Horner, not with pow()).
+NUMERICS = 2
 
 # State layout.
 X, V, H, FN, ONE = range(5)
@@ -235,6 +245,10 @@ class _Solver:
     @staticmethod
     def _sign_after(c, M, y, orders=4):
         """Sign of the first derivative of ``c . y`` (orders 1..4) that is not 0 (0 if none)."""
+        if compiled_walk.ENABLED:
+            sign = compiled_walk.sign_after(c, M, y, orders, _ZERO_TOL)
+            if sign is not None:
+                return sign
         sign = np.zeros(y.shape[0])
         z, za = y, np.abs(y)
         Ma, ca = np.abs(M), np.abs(c)
@@ -329,50 +343,27 @@ class _Solver:
         t_end = self._segment_end(idx)
         L = np.maximum(t_end - t0, 0.0)
         body, cmd, m = self.body[idx], self.cmd[idx], self.m[idx]
-        M, cp, _, cf = self._system(idx, body, cmd, m)
+        pl = self.plant
+        modes = compiled_modes.system(
+            self.kp[idx], self.ki[idx], self.w[self.k[idx]], body, cmd, m, pl.mu, pl.mass,
+            self.F, self.tau, self.lag,
+        )  # fmt: skip
+        if modes is not None:  # the compiled twin of the two calls below
+            M, cp, cf, z, rest = modes
+        else:
+            M, cp, _, cf = self._system(idx, body, cmd, m)
+            # Coordinates relative to the equilibrium, where the mode has one: a velocity
+            # creeping to 0 is then computed to its own relative precision, not to h's.
+            z, rest = self._equilibrium(idx, body, cmd)
         y0 = self.y[idx]
-        # event functionals
         na = idx.size
-        C = np.zeros((na, _NEV, _DIM))
-        active = np.zeros((na, _NEV), bool)
-        strict = np.zeros((na, _NEV), bool)
-        sliding = body != 0
-        C[sliding, 0, V] = body[sliding]
-        C[~sliding, 0, :] = self.plant.mu_static * cf[~sliding]
-        C[~sliding, 0, ONE] -= self.absF
-        strict[~sliding, 0] = True
-        active[:, 0] = True
-        pdot = np.einsum("ij,ijk->ik", cp, M)
-        for form, row in ((PI_POS, cp), (PI_NEG, -cp), (TRACK_POS, pdot), (TRACK_NEG, pdot)):
-            sel = cmd == form
-            C[sel, 1] = row[sel]
-            active[sel, 1] = True
-        sel = cmd == HOLD
-        C[sel, 1] = -cp[sel]
-        C[sel, 1, ONE] += m[sel]
-        active[sel, 1] = True
-        sel = cmd == TRACK_NEG
-        C[sel, 2] = -cp[sel]
-        active[sel, 2] = True
+        settle_h = rest & (self.ki[idx] > 0)
+        args = (M, cp, cf, body, cmd, m, z, rest, settle_h, y0)
+        rows = compiled_modes.event_rows(*args, self.plant.mu_static, self.absF, _ZERO_TOL)
+        if rows is None:  # the NumPy path (no numba, or SLIPMJ_COMPILED=0)
+            rows = self._event_rows(*args)
+        M, C, active, strict, cf, y0, at_zero = rows
         monitor = np.zeros(na, bool) if self.mpi else np.ones(na, bool)
-        # Coordinates relative to the equilibrium, where the mode has one: a velocity
-        # creeping to 0 is then computed to its own relative precision, not to that of h.
-        z, rest = self._equilibrium(idx, body, cmd)
-        y0 = y0 - z
-        M = M.copy()
-        M[:, :, ONE] += matvec(M, z)
-        # at the rest point v', f_n' (and h' if K_I > 0) vanish: exactly, not to round-off
-        M[rest, V, ONE] = 0.0
-        M[rest, FN, ONE] = 0.0
-        M[rest & (self.ki[idx] > 0), H, ONE] = 0.0
-        C[:, :, ONE] += np.einsum("ied,id->ie", C, z)
-        cf = cf.copy()
-        cf[:, ONE] += np.einsum("id,id->i", cf, z)
-        # An event function that is 0 at the start is on for good only if it rises; one
-        # that stays 0 (all derivatives 0) is off; one that falls is an event right now.
-        G0 = np.einsum("ied,id->ie", C, y0)
-        scale = np.einsum("ied,id->ie", np.abs(C), np.abs(y0))
-        at_zero = active & (np.abs(G0) <= _ZERO_TOL * scale)
         now = np.full(na, -1)
         for e in range(_NEV - 1, -1, -1):
             zr = np.flatnonzero(at_zero[:, e])
@@ -386,23 +377,29 @@ class _Solver:
         y1 = y0.copy()
         fmax = np.einsum("id,id->i", cf, y0)
         if go.any():
-            g = np.flatnonzero(go)
+            # all of them, mostly: then the arrays themselves, not gathered copies (the
+            # walk only reads them)
+            g = slice(None) if go.all() else np.flatnonzero(go)
             Mg = M[g]
-            scale = balance(Mg, (V, H, FN))
+            # the compiled twins where the walk is compiled (the same scales; the rate to
+            # an ulp, which moves no sub-step count K in practice: docs/piecewise-exact.md)
+            linalg = compiled_walk if compiled_walk.ENABLED else batched_linalg
+            scale = linalg.balance(Mg, (V, H, FN))
             scale[:, X] = scale[:, V]  # nothing depends on x
+            Cg, active_g, cf_g = C[g], active[g], cf[g]
             ev[g], s[g], y1[g], fmax[g] = event_walk.walk(
                 Mg,
                 y0[g],
                 L[g],
-                C[g],
-                active=active[g],
+                Cg,
+                active=active_g,
                 strict=strict[g],
                 at_zero=at_zero[g],
-                force=cf[g],
+                force=cf_g,
                 monitor=monitor[g],
                 scale=scale,
-                rate=rate_bound(Mg[:, V : FN + 1, V : FN + 1]),
-                tail=self._tail(Mg, C[g], active[g], cf[g], rest[g] & (self.ki[idx[g]] > 0)),
+                rate=linalg.rate_bound(Mg[:, V : FN + 1, V : FN + 1]),
+                tail=self._tail(Mg, Cg, active_g, cf_g, rest[g] & (self.ki[idx[g]] > 0)),
             )
 
         moved = s > 0
@@ -426,6 +423,54 @@ class _Solver:
         self._events(idx[hit], ev[hit], body[hit], cmd[hit])
         self._boundaries(idx[~hit])
 
+    def _event_rows(self, M, cp, cf, body, cmd, m, z, rest, settle_h, y0):
+        """A segment's event functionals and its system relative to the rest point ``z``.
+
+        Returns M (with the rest point's offsets in its ``1`` column; exactly 0 for v', f_n'
+        and, where ``settle_h``, h'), C (na, 3, 5) the event rows, active and strict (na,
+        3), the force row cf, the state y0 - z, and at_zero (na, 3): the active functions
+        that are 0 at the start (to :data:`_ZERO_TOL` of their scale).
+        (:func:`slipmj.onedim.compiled_modes.event_rows` is its compiled twin.)
+        """
+        na = body.size
+        C = np.zeros((na, _NEV, _DIM))
+        active = np.zeros((na, _NEV), bool)
+        strict = np.zeros((na, _NEV), bool)
+        sliding = body != 0
+        C[sliding, 0, V] = body[sliding]
+        C[~sliding, 0, :] = self.plant.mu_static * cf[~sliding]
+        C[~sliding, 0, ONE] -= self.absF
+        strict[~sliding, 0] = True
+        active[:, 0] = True
+        pdot = np.einsum("ij,ijk->ik", cp, M)
+        for form, row in ((PI_POS, cp), (PI_NEG, -cp), (TRACK_POS, pdot), (TRACK_NEG, pdot)):
+            sel = cmd == form
+            C[sel, 1] = row[sel]
+            active[sel, 1] = True
+        sel = cmd == HOLD
+        C[sel, 1] = -cp[sel]
+        C[sel, 1, ONE] += m[sel]
+        active[sel, 1] = True
+        sel = cmd == TRACK_NEG
+        C[sel, 2] = -cp[sel]
+        active[sel, 2] = True
+        y0 = y0 - z
+        M = M.copy()
+        M[:, :, ONE] += matvec(M, z)
+        # at the rest point v', f_n' (and h' if K_I > 0) vanish: exactly, not to round-off
+        M[rest, V, ONE] = 0.0
+        M[rest, FN, ONE] = 0.0
+        M[settle_h, H, ONE] = 0.0
+        C[:, :, ONE] += np.einsum("ied,id->ie", C, z)
+        cf = cf.copy()
+        cf[:, ONE] += np.einsum("id,id->i", cf, z)
+        # An event function that is 0 at the start is on for good only if it rises; one
+        # that stays 0 (all derivatives 0) is off; one that falls is an event right now.
+        G0 = np.einsum("ied,id->ie", C, y0)
+        scale = np.einsum("ied,id->ie", np.abs(C), np.abs(y0))
+        at_zero = active & (np.abs(G0) <= _ZERO_TOL * scale)
+        return M, C, active, strict, cf, y0, at_zero
+
     def _tail(self, M, C, active, cf, settles):
         """The walker's certificate for bodies sliding to their rest point (``settles``, in
         coordinates relative to it): no event left and a monotone force, from the modes of
@@ -438,8 +483,8 @@ class _Solver:
         if not settles.any():
             return None
         dyn = [V, H, FN] if self.lag else [V, H]
-        modes = modal_bound.Modes(M[:, dyn][:, :, dyn])
-        dforce = np.einsum("nd,nde->ne", cf, M)[:, dyn]  # f_n' as a functional of the block
+        # the blocks and f_n' of the rows asked only (most rows meet an event first)
+        modes = modal_bound.Modes(M, block=dyn)
 
         def tail(rows, y):
             ok = settles[rows]
@@ -448,7 +493,8 @@ class _Solver:
             if rows.size == 0:
                 return sure
             modes.ensure(rows)
-            good = modes.keeps_sign(rows, dforce[rows], z)
+            dforce = np.einsum("nd,nde->ne", cf[rows], M[rows])[:, dyn]  # f_n' on the block
+            good = modes.keeps_sign(rows, dforce, z)
             for e in range(_NEV):
                 on = active[rows, e]
                 c = C[rows, e]
