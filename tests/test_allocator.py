@@ -49,6 +49,8 @@ def test_kept_memory_faults_no_pages_again():
 
 
 def test_the_users_thresholds_win(monkeypatch):
+    for key in allocator.ENVIRON:  # (a Dask cluster started in this process sets them)
+        monkeypatch.delenv(key, raising=False)
     monkeypatch.setenv("MALLOC_TRIM_THRESHOLD_", "1048576")
     assert allocator.keep_freed_memory() is False
     assert allocator.worker_environ() == {"MALLOC_MMAP_THRESHOLD_": str(allocator.KEEP_BYTES)}

@@ -3,8 +3,8 @@
 Every ``import`` and ``from ... import`` in every module counts, function-local ones
 included. The layers, bottom to top (README, "Layout")::
 
-    errors, atomic,       stdlib only (safe_input: and PyYAML)
-    safe_input
+    errors, atomic,       stdlib only (safe_input: and PyYAML; allocator: ctypes)
+    safe_input, allocator
     core                  NumPy: plant, controllers, noise, results, Pareto, feasible
     onedim                the exact 1-D model
     gripper, figures      MuJoCo / matplotlib, on core (gripper may use onedim)
@@ -32,6 +32,7 @@ LAYERS = {
     "slipmj.errors": 0,
     "slipmj.atomic": 0,
     "slipmj.safe_input": 0,
+    "slipmj.allocator": 0,
     "slipmj.core": 1,
     "slipmj.onedim": 2,
     "slipmj.gripper": 3,

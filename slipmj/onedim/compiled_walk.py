@@ -745,8 +745,8 @@ def setup(M, y0, L, C, active, at_zero, force, monitor, scale, rate, theta, zero
 
 
 def warm() -> None:
-    """Compiles (or loads from the cache) every kernel, on a tiny system (those of
-    :mod:`slipmj.onedim.compiled_modes` too)."""
+    """Compiles (or loads from the cache) every kernel of this module, on a tiny system
+    (:func:`slipmj.onedim.compiled_modes.warm` does that module's)."""
     M = np.zeros((1, D, D))
     M[0, 0, 1] = 1.0
     y0 = np.zeros((1, D))
@@ -767,6 +767,3 @@ def warm() -> None:
     balance(M, (1, 2, 3))
     rate_bound(M[:, 1:4, 1:4])
     sign_after(y0, M, y0, 4, 1e-12)
-    from slipmj.onedim import compiled_modes  # (it imports this module)
-
-    compiled_modes.warm()
