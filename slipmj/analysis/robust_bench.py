@@ -31,23 +31,28 @@ SET = {
 }
 
 
-def experiment():
-    """The benchmark's experiment: both laws, the paper grid, :data:`SET`."""
+def _paper_grid_experiment(name: str, uncertainty: dict, **keys):
+    """Both laws over the paper grid around the paper's plant, with ``uncertainty``
+    (and any other experiment ``keys``)."""
     from slipmj.experiments import schema
 
-    return schema.from_mapping(
-        {
-            "name": "bench_robust",
-            "controller": ["pi", "mpi"],
-            "sweep": {
-                "kp": {"start": 10, "stop": 100, "num": 91},
-                "ki": {"start": 10, "stop": 500, "num": 491},
-            },
-            "uncertainty": SET,
-            "figures": ["pareto"],
+    spec = {
+        "name": name,
+        "controller": ["pi", "mpi"],
+        "sweep": {
+            "kp": {"start": 10, "stop": 100, "num": 91},
+            "ki": {"start": 10, "stop": 500, "num": 491},
         },
-        "<bench>",
-    )
+        "uncertainty": uncertainty,
+        "figures": ["pareto"],
+        **keys,
+    }
+    return schema.from_mapping(spec, "<bench>")
+
+
+def experiment():
+    """The benchmark's experiment: both laws, the paper grid, :data:`SET`."""
+    return _paper_grid_experiment("bench_robust", SET)
 
 
 #: The lag set (as experiments/robust_lag.yaml; a test checks they agree).
@@ -64,21 +69,8 @@ LAG_WORKERS = 2
 def lag_experiment():
     """experiments/robust_lag.yaml's experiment: both laws, the paper grid, :data:`LAG_SET`
     around the paper's plant."""
-    from slipmj.experiments import schema
-
-    return schema.from_mapping(
-        {
-            "name": "bench_robust_lag",
-            "controller": ["pi", "mpi"],
-            "sweep": {
-                "kp": {"start": 10, "stop": 100, "num": 91},
-                "ki": {"start": 10, "stop": 500, "num": 491},
-            },
-            "uncertainty": LAG_SET,
-            "bounds": {"max_force": 60, "max_slip": 0.2},
-            "figures": ["pareto"],
-        },
-        "<bench>",
+    return _paper_grid_experiment(
+        "bench_robust_lag", LAG_SET, bounds={"max_force": 60, "max_slip": 0.2}
     )
 
 
