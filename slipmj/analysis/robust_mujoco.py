@@ -32,10 +32,10 @@ import sys
 import numpy as np
 
 from slipmj.analysis.crossval import crossval_variants
+from slipmj.analysis.robust_study import experiment_for_main
 from slipmj.core.plant import NOMINAL_DURATION
-from slipmj.errors import InputError, SlipmjError, one_line
+from slipmj.errors import InputError
 from slipmj.experiments.plan import controllers_of
-from slipmj.experiments.robust_run import load_robust
 from slipmj.experiments.uncertainty import UncertaintySet
 
 MEDIAN_TOLERANCE = 0.01
@@ -173,10 +173,8 @@ def main(argv=None) -> int:
     p.add_argument("--duration", type=float, help="s (default: the experiment's)")
     p.add_argument("--out", help="write the JSON here too")
     args = p.parse_args(argv)
-    try:
-        exp = load_robust(args.experiment, args.set)
-    except SlipmjError as err:
-        print(f"{p.prog}: error: {one_line(err)}", file=sys.stderr)
+    exp = experiment_for_main(p.prog, args.experiment, args.set)
+    if exp is None:
         return 2
     uset = exp.uncertainty
     kp, ki = np.array(args.gains).T

@@ -102,6 +102,17 @@ def study(
     )
 
 
+def experiment_for_main(prog: str, path, overrides):
+    """A robust script's experiment file (:func:`slipmj.experiments.robust_run.load_robust`),
+    or None after its error as one line on stderr, ``prog: error: ...`` (the script then
+    exits with status 2)."""
+    try:
+        return load_robust(path, overrides)
+    except SlipmjError as err:
+        print(f"{prog}: error: {one_line(err)}", file=sys.stderr)
+        return None
+
+
 def main(argv=None) -> int:
     from slipmj.figures.robust import build_robust, save_figure
 
@@ -120,10 +131,8 @@ def main(argv=None) -> int:
     p.add_argument("--chosen", nargs=2, type=float, metavar=("KP", "KI"))
     p.add_argument("--out", required=True, help="the figure (PNG); a .json beside it")
     args = p.parse_args(argv)
-    try:
-        exp = load_robust(args.experiment, args.set)
-    except SlipmjError as err:
-        print(f"{p.prog}: error: {one_line(err)}", file=sys.stderr)
+    exp = experiment_for_main(p.prog, args.experiment, args.set)
+    if exp is None:
         return 2
     uset = exp.uncertainty
     kp, ki = gains_of(exp)
