@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
@@ -96,16 +97,18 @@ def write_clip(frames: list[np.ndarray], path, fps: float) -> Path:
                     "writing MP4 needs imageio and imageio-ffmpeg "
                     "(pip install 'slipmj[video]'), or ask for a .gif"
                 ) from err
-            with imageio.get_writer(
+            # imageio's stubs type get_writer as the common reader/writer base (some
+            # releases) or as the writer (others); in write mode it is a Writer, which has
+            # append_data. Typed as Any so that the verdict does not hang on the stubs.
+            writer: Any = imageio.get_writer(
                 tmp,
                 format="FFMPEG",
                 fps=fps,
                 codec="libx264",
                 macro_block_size=1,
                 pixelformat="yuv420p",
-            ) as w:
+            )
+            with writer as w:
                 for f in frames:
-                    # imageio's stubs type get_writer as the common reader/writer base;
-                    # in write mode ("I") it is a Writer, which has append_data.
-                    w.append_data(f)  # type: ignore[attr-defined]
+                    w.append_data(f)
     return path
