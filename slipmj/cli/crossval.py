@@ -69,9 +69,10 @@ def register(sub) -> None:
         choices=list(CONTACT_SOLVERS),
         default="noslip",
         help="MuJoCo's contact solver: noslip (Coulomb friction), coupled "
-        "(MuJoCo's standard friction, chatters more with heavier fingers) or soft "
-        "(MuJoCo's soft contact, pads of 1e5 N/m: needs --timestep 2.5e-4; "
-        "docs/ladder.md) (%(default)s)",
+        "(MuJoCo's standard friction, chatters more with heavier fingers), soft "
+        "(pads of 1e5 N/m, Coulomb friction: needs --timestep 2.5e-4; docs/ladder.md) "
+        "or soft-regularised (the same pads, MuJoCo's regularised friction: a held bar "
+        "creeps) (%(default)s)",
     )
     add_scene_option(p)
     p.add_argument(

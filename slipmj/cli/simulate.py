@@ -53,8 +53,9 @@ def register(sub) -> None:
         choices=list(CONTACT_SOLVERS),
         default=None,
         help="MuJoCo only: contact solver, noslip (Coulomb friction, the "
-        "default), coupled (MuJoCo's standard friction) or soft (MuJoCo's soft "
-        "contact, pads of 1e5 N/m: needs --dt 2.5e-4; docs/ladder.md)",
+        "default), coupled (MuJoCo's standard friction), soft (pads of 1e5 N/m, "
+        "Coulomb friction: needs --dt 2.5e-4; docs/ladder.md) or soft-regularised "
+        "(the same pads with MuJoCo's regularised friction: a held bar creeps)",
     )
     add_scene_option(p)
     ladder = p.add_argument_group("MuJoCo realism ladder (docs/ladder-physics.md)")

@@ -136,8 +136,9 @@ def _check_ladder_settings(settings: GripperSettings, index: sc.SceneIndex) -> N
 
 
 def _apply_pads(model: mujoco.MjModel, settings: GripperSettings, scene: Scene | None) -> None:
-    """With ``contact="soft"``, the pads' stated stiffness and damping as solref/solimp
-    (:mod:`slipmj.gripper.soft_contact`; it needs the compiled inverse weights)."""
+    """With a soft contact, the pads' stated stiffness and damping as solref/solimp, and
+    their friction rows resolved or regularised (:mod:`slipmj.gripper.soft_contact`; it
+    needs the compiled inverse weights)."""
     if not settings.soft:
         return
     names = PAD_PAIRS if scene is None else [n for p in scene.description.pads for n in p.pairs]
@@ -149,7 +150,9 @@ def _apply_pads(model: mujoco.MjModel, settings: GripperSettings, scene: Scene |
             (_id(model, mujoco.mjtObj.mjOBJ_GEOM, p.geom), body) for p in scene.description.pads
         ]
     stiffness, damping = settings.pad()
-    soft_contact.apply(model, stiffness, damping, settings.finger_mass, pairs, geoms)
+    soft_contact.apply(
+        model, stiffness, damping, settings.finger_mass, pairs, geoms, settings.pad_friction
+    )
 
 
 def _compile(spec: mujoco.MjSpec, where) -> mujoco.MjModel:

@@ -112,7 +112,10 @@ class SolverEntry(_Strict):
 BAR_SOLVERS = {
     "noslip": SolverEntry(impratio=1e-4, noslip_iterations=1),  # effective 1e-6
     "coupled": SolverEntry(impratio=1e4, noslip_iterations=20),  # effective 100
-    "soft": SolverEntry(impratio=1e2, noslip_iterations=0),  # effective 1 (rung L1)
+    # soft pads (rung L1): noslip's recipe; the pads' friction rows resolved (soft_contact)
+    "soft": SolverEntry(impratio=1e-4, noslip_iterations=1),
+    # soft pads, MuJoCo's regularised friction: effective impratio 1, no noslip
+    "soft-regularised": SolverEntry(impratio=1e2, noslip_iterations=0),
 }
 
 

@@ -18,11 +18,17 @@ The two contact solvers (``CONTACT_SOLVERS``; models/gripper/README.md derives t
   speed, so force-controlled fingers bounce and the normal force chatters; how far the
   results move from Coulomb's grows with the finger mass (``slipmj crossval
   --finger-mass ... --contact coupled`` measures it).
-* ``"soft"``: MuJoCo's standard soft contact, the realism ladder's rung L1
-  (docs/ladder.md): no noslip pass, effective impratio 1 (MuJoCo's default), and the pads'
-  solref/solimp from a stated ``pad_stiffness`` (N/m) and ``pad_damping`` (N s/m)
-  (:mod:`slipmj.gripper.soft_contact` derives the conversion). The normal force is a
-  spring-damper's, so it chatters, and a held object creeps.
+* ``"soft"``: pads of a stated normal ``pad_stiffness`` (N/m) and ``pad_damping`` (N s/m),
+  the realism ladder's rung L1 (docs/ladder.md), with Coulomb friction: the pads' friction
+  rows get a damping the step resolves (``b dt = 1``) and the scene's noslip recipe
+  computes the friction without softness, so a held object does not creep and the
+  normal force is the pad's spring-damper (:mod:`slipmj.gripper.soft_contact`).
+* ``"soft-regularised"``: the same pads with MuJoCo's regularised friction (no noslip
+  pass, effective impratio 1, the friction rows reusing the normal row's damping, which
+  no step resolves): a held object creeps at ``W / (n c)`` (34.7 mm/s for the 1 kg bar on
+  the default pad) at any squeeze, and the normal force chatters. That is a property of
+  MuJoCo's regularisation at this damping, not of soft fingers; kept to show what the
+  regularised model does (modeling.rst, "Slow slippage").
 """
 
 from __future__ import annotations
@@ -33,7 +39,12 @@ from dataclasses import dataclass
 
 from slipmj.errors import InputError
 from slipmj.gripper.friction import MU_Y_FACTOR
-from slipmj.gripper.soft_contact import DEFAULT_PAD_STIFFNESS, critical_damping
+from slipmj.gripper.soft_contact import (
+    DEFAULT_PAD_STIFFNESS,
+    REGULARISED,
+    RESOLVED,
+    critical_damping,
+)
 
 #: Each finger's mass in gripper.xml (kg).
 DEFAULT_FINGER_MASS = 0.05  # (kg)
@@ -62,10 +73,11 @@ class ContactSolver:
 CONTACT_SOLVERS = {
     "noslip": ContactSolver(impratio=1e-4, noslip_iterations=1),  # effective 1e-6
     "coupled": ContactSolver(impratio=1e4, noslip_iterations=20),  # effective 100
-    "soft": ContactSolver(impratio=1e2, noslip_iterations=0),  # effective 1, MuJoCo's default
+    "soft": ContactSolver(impratio=1e-4, noslip_iterations=1),  # noslip's, + the soft pads
+    "soft-regularised": ContactSolver(impratio=1e2, noslip_iterations=0),  # effective 1
 }
 #: The contact solvers that take the pads' stiffness and damping.
-SOFT_CONTACTS = ("soft",)
+SOFT_CONTACTS = ("soft", "soft-regularised")
 
 
 #: Where the controller's slip velocity comes from (GripperSettings.slip_sensor):
@@ -84,14 +96,17 @@ class GripperSettings:
 
     Attributes:
       finger_mass: mass of each finger, kg (> 0).
-      contact: a name of ``CONTACT_SOLVERS``: "noslip" (Coulomb) or "coupled" (MuJoCo's
-        standard friction, with its finger-mass-dependent chatter).
+      contact: a name of ``CONTACT_SOLVERS``: "noslip" (Coulomb), "coupled" (MuJoCo's
+        standard friction, with its finger-mass-dependent chatter), "soft" (pads of a
+        stated stiffness and damping, Coulomb friction) or "soft-regularised" (the same
+        pads, MuJoCo's regularised friction: a held object creeps).
       timestep: physics = control step, s, or None for the scene's 1e-3 s.
       scene: the scene (:mod:`slipmj.gripper.scene`): a shipped scene's short name
         (``slipmj scenes`` lists them) or a description / MJCF file; default the bar.
-      pad_stiffness: with ``contact="soft"``, each pad's normal stiffness, N/m (> 0), or
-        None for ``DEFAULT_PAD_STIFFNESS`` (1e5 N/m); refused with another contact.
-      pad_damping: with ``contact="soft"``, each pad's damping, N s/m (>= 0), or None for
+      pad_stiffness: with a soft contact (``SOFT_CONTACTS``), each pad's normal
+        stiffness, N/m (> 0), or None for ``DEFAULT_PAD_STIFFNESS`` (1e5 N/m); refused
+        with another contact.
+      pad_damping: with a soft contact, each pad's damping, N s/m (>= 0), or None for
         critical damping of the finger's mass, 2 sqrt(k m_finger); refused otherwise.
       slip_sensor: where the controller reads the slip velocity (``SLIP_SENSORS``):
         "state" (the object's velocity relative to the pads) or "tactile" (the scene's
@@ -202,8 +217,14 @@ class GripperSettings:
 
     @property
     def soft(self) -> bool:
-        """True where the pads are a stated spring-damper (``contact="soft"``)."""
+        """True where the pads are a stated spring-damper (``SOFT_CONTACTS``)."""
         return self.contact in SOFT_CONTACTS
+
+    @property
+    def pad_friction(self) -> str:
+        """How a soft pad's friction rows are solved: ``soft_contact.RESOLVED`` for
+        "soft", ``soft_contact.REGULARISED`` for "soft-regularised"."""
+        return RESOLVED if self.contact == "soft" else REGULARISED
 
     def pad(self) -> tuple[float, float]:
         """The pads' (stiffness N/m, damping N s/m) with the defaults filled in."""

@@ -10,7 +10,8 @@ Every number here is stated physically, not fitted to the paper's results:
 
 * L1's pad: 1e5 N/m (0.1 mm in at 10 N per pad, a rubber-covered fingertip), critically
   damped on the finger's own 50 g (141 N s/m); a 0.25 ms step resolves it (omega dt 0.35,
-  :func:`slipmj.gripper.soft_contact.max_timestep`).
+  :func:`slipmj.gripper.soft_contact.max_timestep`), and its friction rows (b dt = 1, the
+  scene's noslip pass: Coulomb friction, :mod:`slipmj.gripper.soft_contact`).
 * L2: control at 1 kHz (zero-order hold, one sample of delay) over a 0.25 ms physics step,
   the slip from MuJoCo's tactile sensor.
 * L3: the box's centre of mass 1, 2, 4 cm off the grasp axis (the issue's offsets); a
@@ -100,7 +101,7 @@ RUNGS: tuple[Rung, ...] = (
     ),
     Rung(
         "L1",
-        "L0 with MuJoCo's soft contact: pads of 1e5 N/m, critically damped, no noslip",
+        "L0 with soft pads: 1e5 N/m, critically damped, Coulomb friction (rows resolved)",
         {"contact": "soft", "pad_stiffness": PAD_STIFFNESS, "timestep": FINE_STEP},
         "bar, soft pads 1e5 N/m, 141 N s/m, 0.25 ms",
     ),

@@ -99,7 +99,9 @@ def test_a_tiny_ladder_runs_with_each_rungs_settings(tmp_path):
             r["controller"], [10.0], [30.0], duration=0.3, settings=rungs.rung(r["label"]).gripper()
         )
         assert r["mnf"] == direct.mnf[0] and r["tsd"] == direct.tsd[0], r
-    assert rows[2]["contact_force_rms_dev"] > 0.1 > rows[0]["contact_force_rms_dev"]
+    # L1 is its own run (0.25 ms, soft pads), whose pads keep the squeeze (1e-4 rms)
+    assert rows[2]["tsd"] != rows[0]["tsd"]
+    assert rows[2]["contact_force_rms_dev"] < 1e-3
     assert (out / "figures" / "ladder.png").read_bytes()[:4] == b"\x89PNG"
     table = (out / CLAIMS_CSV).read_text().splitlines()
     assert table[0].startswith("rung,claim,paper,L0,rung_value,verdict")

@@ -243,22 +243,27 @@ class GripperSpec(_Spec):
     (:class:`slipmj.gripper.settings.GripperSettings`)."""
 
     finger_mass: _Positive = 0.05  # (kg)
-    contact: Literal["noslip", "coupled", "soft"] = "noslip"
+    contact: Literal["noslip", "coupled", "soft", "soft-regularised"] = "noslip"
     timestep: _Positive | None = None  # (s); ``dt`` wins over it
     # the realism ladder's rungs (docs/ladder-physics.md); GripperSettings checks the rest
     slip_sensor: Literal["state", "tactile"] = "state"
     control_period: _Positive | None = None  # (s), a whole number of timesteps
     com_offset: float = 0.0  # (m), free objects only
     finger_stiffness: _Positive | None = None  # (N/m); None = rigid
-    #: contact "soft" only (rung L1, docs/ladder.md): the pads' stiffness and damping
+    #: contact "soft" or "soft-regularised" only (rung L1, docs/ladder.md): the pads'
+    #: stiffness and damping
     pad_stiffness: _Positive | None = None  # (N/m); None = 1e5
     pad_damping: Annotated[float, Field(ge=0)] | None = None  # (N s/m); None = critical
 
     @model_validator(mode="after")
     def _pads_only_soft(self):
         for key in ("pad_stiffness", "pad_damping"):
-            if getattr(self, key) is not None and self.contact != "soft":
-                raise Invalid(key, f"expected only with contact soft, got contact {self.contact}")
+            if getattr(self, key) is not None and not self.contact.startswith("soft"):
+                raise Invalid(
+                    key,
+                    "expected only with contact soft or soft-regularised, got contact "
+                    f"{self.contact}",
+                )
         return self
 
 

@@ -26,4 +26,7 @@ cross_slip_friction: lifted
 solvers:
   noslip: {impratio: 1.0e-4, noslip_iterations: 1}     # effective impratio 1e-6
   coupled: {impratio: 1.0e+4, noslip_iterations: 20}   # effective impratio 100
-  soft: {impratio: 1.0e+2, noslip_iterations: 0}       # effective 1: MuJoCo's soft contact (L1)
+  # soft pads (rung L1): noslip's recipe, the pads' friction rows resolved (b dt = 1)
+  soft: {impratio: 1.0e-4, noslip_iterations: 1}
+  # the same pads with MuJoCo's regularised friction: effective impratio 1, no noslip
+  soft-regularised: {impratio: 1.0e+2, noslip_iterations: 0}

@@ -22,4 +22,8 @@ cross_slip_friction: equal   # isotropic: the free box may move across the slip
 solvers:
   noslip: {impratio: 1.0e-6, noslip_iterations: 10, impratio_stuck: 1.0e+4}
   coupled: {impratio: 100, noslip_iterations: 20}
-  soft: {impratio: 1, noslip_iterations: 0}      # MuJoCo's soft contact (ladder L1)
+  # soft pads: noslip's recipe, the pads' impedance chosen so that their friction rows
+  # are resolved (b dt = 1; slipmj/gripper/soft_contact.py)
+  soft: {impratio: 1.0e-6, noslip_iterations: 10, impratio_stuck: 1.0e+4}
+  # the same pads with MuJoCo's regularised friction: impratio 1, no noslip
+  soft-regularised: {impratio: 1, noslip_iterations: 0}
