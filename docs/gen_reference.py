@@ -83,6 +83,17 @@ NOTES: dict[str, str] = {
     "snapshots.height": "Picture height, pixels.",
     "snapshots.cameras": "Camera names of the scene; empty: every camera.",
     "snapshots.series": "Also each picture beside the run's time series.",
+    "scene": "MuJoCo only: a shipped scene's short name (`slipmj scenes` lists them) or a "
+    "scene description `.yaml` / its MJCF `.xml`, a path relative to the experiment file; "
+    "null: the bar.",
+    "gripper": "MuJoCo only: the gripper's own settings (section below).",
+}
+#: Words that open a section, where its model's docstring speaks to Python readers.
+SECTION_NOTES = {
+    "gripper": "MuJoCo only: the gripper's own settings; each left out keeps its default. "
+    "Every setting is described once, in `slipmj.gripper.settings`: this table, the "
+    "`slipmj simulate` options and the realism ladder's rungs are made from it. The scene "
+    "is the file's own `scene:` key; `control_period` must be a whole number of timesteps.",
 }
 
 #: Sections of nested models, in the order they are shown: (dotted path, title).
@@ -93,7 +104,10 @@ _SECTIONS = (
     ("bounds", "bounds"),
     ("snapshots", "snapshots"),
     ("plant", "plant"),
+    ("gripper", "gripper"),
 )
+#: Sections whose fields carry their own description (a Quantity, slipmj.core.quantity).
+_DESCRIBED = ("plant", "gripper")
 
 
 def _schema_model():
@@ -176,33 +190,36 @@ def _default(node: dict, required: bool, field=None) -> str:
     return f"`{json.dumps(value)}`"
 
 
-def _quantity(field: str):
-    """The plant field's own description (slipmj.core.plant.quantity), or None."""
+def _quantity(prefix: str, field: str):
+    """The field's own description (its Quantity: slipmj.core.plant's for ``plant``,
+    slipmj.gripper.settings' for ``gripper``), or None."""
     try:
-        from slipmj.core.plant import quantity
+        from slipmj.core.plant import Plant
+        from slipmj.core.quantity import quantities
+        from slipmj.gripper.settings import GripperSettings
 
-        return quantity(field)
+        return quantities({"plant": Plant, "gripper": GripperSettings}[prefix]).get(field)
     except (ImportError, KeyError):
         return None
 
 
-def _plant_help(field: str) -> str:
-    q = _quantity(field)
-    return "" if q is None else q.help + (f" ({q.unit})" if q.unit else "")
+def _quantity_help(prefix: str, field: str) -> str:
+    q = _quantity(prefix, field)
+    if q is None:
+        return ""
+    none = f"; null: {q.none}" if q.none else ""
+    return q.help + (f" ({q.unit})" if q.unit else "") + none
 
 
-def _plant_type(field: str, fallback: str) -> str:
+def _quantity_type(prefix: str, field: str, fallback: str) -> str:
     """``number > 0`` or ``one of ...`` from the field's range, which the dataclass's JSON
     schema does not carry."""
-    q = _quantity(field)
+    q = _quantity(prefix, field)
     if q is None:
         return fallback
     if q.choices:
-        return "one of " + ", ".join(f"`{c}`" for c in q.choices)
-    text = "integer" if q.integer else "number"
-    if q.low is not None:
-        text += f" {'>' if q.low_open else '>='} {q.low:g}"
-    return text
+        return "one of " + ", ".join(f"`{c}`" for c in q.choices) + (" or null" if q.none else "")
+    return q.kind
 
 
 def _cell(text: str) -> str:
@@ -217,17 +234,19 @@ def _table(schema: dict, defs: dict, prefix: str, model_fields=None) -> list[str
         field = model_fields.get(key) if model_fields is not None else None
         if field is not None and field.exclude:  # not a key of the file (e.g. source)
             continue
+        if prefix == "gripper" and key == "scene":  # the file's own top-level scene:
+            continue
         path = f"{prefix}.{key}" if prefix else key
         _, target = _resolve(node, defs)
         words = [node.get("description") or ""]
-        if prefix == "plant":
-            words.append(_plant_help(key))
+        if prefix in _DESCRIBED:
+            words.append(_quantity_help(prefix, key))
         words.append(NOTES.get(path, ""))
         if not any(words) and target is not node:
             words.append(target.get("description", ""))
         kind = _type(node, defs)
-        if prefix == "plant":
-            kind = _plant_type(key, kind)
+        if prefix in _DESCRIBED:
+            kind = _quantity_type(prefix, key, kind)
         default = _default(node, key in required, field)
         rows.append(
             f"| `{key}` | {_cell(kind)} | {default} | {_cell(' '.join(w for w in words if w))} |"
@@ -314,7 +333,9 @@ def reference_markdown() -> str:
                     "",
                 ]
             continue
-        if NOTES.get(path):
+        if path in SECTION_NOTES:
+            lines += [SECTION_NOTES[path], ""]
+        elif NOTES.get(path):
             lines += [NOTES[path], ""]
         elif schema.get("description"):
             lines += [_cell(schema["description"]), ""]

@@ -10,20 +10,35 @@ at a set speed, the solver options' effect, the held bar, the penetration.
 from __future__ import annotations
 
 import sys
+import tempfile
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # measure this checkout
 
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
+import yaml  # noqa: E402
 
 from slipmj.core.plant import Plant  # noqa: E402
 from slipmj.gripper import friction, sanity  # noqa: E402
 from slipmj.gripper import model as mm  # noqa: E402
-from slipmj.gripper import settings as gs  # noqa: E402
+from slipmj.gripper import scene as sc  # noqa: E402
 from slipmj.gripper import simulate as gsim  # noqa: E402
 from slipmj.gripper.settings import GripperSettings  # noqa: E402
 from slipmj.onedim import closed_form  # noqa: E402
+
+
+def _bar_with_noslip_iterations(iterations: int, folder: Path) -> str:
+    """A scene description in ``folder``: the bar's, its noslip solver with ``iterations``
+    passes (a scene's solvers are its description's, slipmj.gripper.scene)."""
+    bar = sc.resolve("bar")
+    raw = yaml.safe_load(bar.path.read_text())
+    raw["name"] = f"bar-noslip-{iterations}"
+    raw["model"] = str(bar.model_path)
+    raw["solvers"]["noslip"]["noslip_iterations"] = iterations
+    path = folder / f"bar_noslip_{iterations}.yaml"
+    path.write_text(yaml.safe_dump(raw))
+    return str(path)
 
 
 def _home(model, force=20.0):
@@ -144,12 +159,13 @@ def main() -> None:
             for (k, kp, ki), b in zip(runs, base)
         )
     )
-    for iters in (3, 10, 20):
-        gs.CONTACT_SOLVERS["noslip"] = gs.ContactSolver(impratio=1e-4, noslip_iterations=iters)
-        got = [gsim.simulate(k, kp, ki, duration=3.0) for k, kp, ki in runs]
-        worst = max(abs(g.tsd[0] / b.tsd[0] - 1) for g, b in zip(got, base))
-        print(f"noslip_iterations {iters}: largest TSD change {worst:.2g}")
-    gs.CONTACT_SOLVERS["noslip"] = gs.ContactSolver(impratio=1e-4, noslip_iterations=1)
+    with tempfile.TemporaryDirectory() as folder:
+        for iters in (3, 10, 20):
+            settings = GripperSettings(scene=_bar_with_noslip_iterations(iters, Path(folder)))
+            got = [gsim.simulate(k, kp, ki, duration=3.0, settings=settings) for k, kp, ki in runs]
+            assert mm.load_model(settings=settings).opt.noslip_iterations == iters
+            worst = max(abs(g.tsd[0] / b.tsd[0] - 1) for g, b in zip(got, base))
+            print(f"noslip_iterations {iters}: largest TSD change {worst:.2g}")
     for tol in (1e-9, 1e-3):
         friction.CONE_TOL = tol
         r = gsim.simulate("pi", 10.0, 20.0, duration=3.0)

@@ -23,13 +23,18 @@ class InputError(SlipmjError, ValueError):
     """A value given by the user is out of range or of the wrong kind."""
 
 
-class PlantError(InputError):
-    """A plant parameter is out of its physical range; ``key`` names the field."""
+class FieldError(InputError):
+    """A field of a described parameter set (:mod:`slipmj.core.quantity`: the plant, the
+    gripper's settings) is out of its range or of the wrong kind; ``key`` names it."""
 
     def __init__(self, key: str, reason: str):
         super().__init__(f"{key}: {reason}")
         self.key = key
         self.reason = reason
+
+
+class PlantError(FieldError):
+    """A plant parameter is out of its physical range; ``key`` names the field."""
 
 
 class ConfigError(InputError):

@@ -125,7 +125,7 @@ def _settings(rung: str | None, settings):
         return settings
     from slipmj.ladder.rungs import rung as named
 
-    return named(rung).gripper()
+    return named(rung).settings
 
 
 def summary(r: dict) -> dict:

@@ -1,8 +1,10 @@
 """``slipmj crossval``: MuJoCo against the 1-D model on a gain grid, per paper variation,
-and per finger mass (``--finger-mass``) with either contact solver (``--contact``)."""
+and per finger mass (``--finger-mass``) with any of the gripper's settings (``--contact``,
+...; :func:`slipmj.cli.options.add_gripper_options`)."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import yaml
@@ -18,14 +20,15 @@ from slipmj.analysis.crossval import (
 )
 from slipmj.cli.options import (
     add_force_option,
+    add_gripper_options,
     add_scene_option,
+    gripper_from_args,
     nonnegative,
     positive,
-    scene_from_args,
 )
 from slipmj.core.plant import NOMINAL_DURATION, Plant
 from slipmj.experiments.store import CONFIG, RunFolder
-from slipmj.gripper.settings import CONTACT_SOLVERS, DEFAULT_FINGER_MASS, GripperSettings
+from slipmj.gripper.settings import GripperSettings
 
 #: What slipmj report reads from the crossval folder.
 CROSSVAL_FILE = "crossval.json"
@@ -54,24 +57,11 @@ def register(sub) -> None:
         help="also every variation of the paper (v0, lag, mass, friction, noise)",
     )
     p.add_argument("--duration", type=positive, default=NOMINAL_DURATION, help="s (%(default)s)")
-    p.add_argument("--timestep", type=positive, default=None, help="MuJoCo timestep, s")
-    p.add_argument(
-        "--finger-mass",
-        nargs="+",
-        type=positive,
-        default=[DEFAULT_FINGER_MASS],
-        metavar="KG",
-        help="each finger's mass, kg; several: one table per mass "
-        "(e.g. 1e-4 1e-3 1e-2 5e-2) (%(default)s)",
-    )
-    p.add_argument(
-        "--contact",
-        choices=list(CONTACT_SOLVERS),
-        default="noslip",
-        help="MuJoCo's contact solver: noslip (Coulomb friction), coupled "
-        "(MuJoCo's standard friction, chatters more with heavier fingers) or soft "
-        "(MuJoCo's soft contact, pads of 1e5 N/m: needs --timestep 2.5e-4; "
-        "docs/ladder.md) (%(default)s)",
+    add_gripper_options(
+        p,
+        several=("finger_mass",),
+        title="MuJoCo gripper (several --finger-mass values: one table per mass, e.g. "
+        "1e-4 1e-3 1e-2 5e-2)",
     )
     add_scene_option(p)
     p.add_argument(
@@ -91,8 +81,11 @@ def register(sub) -> None:
 
 def run(args) -> int:
     plants = PAPER_VARIATIONS if args.variations else {"nominal": Plant()}
-    scene = scene_from_args(args) or "bar"
-    masses = list(dict.fromkeys(args.finger_mass))
+    masses = list(dict.fromkeys(args.finger_mass or [GripperSettings().finger_mass]))
+    chosen = gripper_from_args(args, finger_mass=masses[0])
+    assert chosen is not None  # the finger mass is always given
+    for mass in masses:  # every mass checked before an hour of MuJoCo, not after it
+        gripper_from_args(args, finger_mass=mass)
     folder = RunFolder(args.out)
     folder.check_writable()  # before an hour of MuJoCo, not after it
     rows = []
@@ -100,16 +93,14 @@ def run(args) -> int:
         for controller in args.controller:
             results = {}
             for mass in masses:
-                settings = GripperSettings(
-                    finger_mass=mass, contact=args.contact, timestep=args.timestep, scene=scene
-                )
+                settings = chosen.replace(finger_mass=mass)
                 part = crossval_variants(
                     controller,
                     args.kp,
                     args.ki,
                     plants,
                     args.duration,
-                    timestep=args.timestep,
+                    timestep=settings.timestep,
                     force=args.force,
                     settings=settings,
                 )
@@ -131,12 +122,7 @@ def run(args) -> int:
             "sweep": {"kp": {"values": list(args.kp)}, "ki": {"values": list(args.ki)}},
             "duration": args.duration,
             "variations": list(plants),
-            "gripper": {
-                "finger_mass": masses,
-                "contact": args.contact,
-                "timestep": args.timestep,
-                "scene": scene,
-            },
+            "gripper": {**dataclasses.asdict(chosen), "finger_mass": masses},
         }
         folder.unseal()  # stopping while writing leaves no manifest, never a mix
         folder.write_config(yaml.safe_dump(config, sort_keys=False))

@@ -1,5 +1,6 @@
 """Pieces every ``slipmj`` subcommand shares: the parser class, number types, and the
-plant and gain options (made from the plant's own field descriptions)."""
+plant, gripper and gain options (made from the plant's and the gripper settings' own
+field descriptions, :mod:`slipmj.core.quantity`)."""
 
 from __future__ import annotations
 
@@ -9,8 +10,10 @@ import math
 
 from slipmj.core.controllers import Controller
 from slipmj.core.plant import NOMINAL_DURATION, Plant, quantity
+from slipmj.core.quantity import Quantity
 from slipmj.core.user_controllers import load_class
-from slipmj.errors import InputError, PlantError
+from slipmj.errors import FieldError, InputError, PlantError
+from slipmj.gripper.settings import SETTINGS, GripperSettings
 from slipmj.safe_input import BoundedLoader, Refused
 
 
@@ -72,8 +75,16 @@ def positive_int(text: str) -> int:
 
 
 def plant_option(field: str) -> str:
-    """The command-line option of plant field ``field`` (``mu_static`` -> ``--mu-static``)."""
+    """The command-line option of a plant field or gripper setting ``field``
+    (``mu_static`` -> ``--mu-static``)."""
     return "--" + field.replace("_", "-")
+
+
+def _metavar(q: Quantity) -> str | None:
+    """``KG``, ``N/M``, ``NS/M`` from the unit (None for names: argparse lists them)."""
+    if q.choices:
+        return None
+    return (q.unit.upper().replace(" ", "") or "VALUE") if not q.text else "NAME|FILE"
 
 
 def add_plant_options(parser: argparse.ArgumentParser) -> None:
@@ -100,6 +111,50 @@ def plant_from_args(args) -> Plant:
     try:
         return Plant(**{f.name: getattr(args, f.name) for f in dataclasses.fields(Plant)})
     except PlantError as err:
+        raise UsageError(
+            f"{args.prog}: error: argument {plant_option(err.key)}: {err.reason}"
+        ) from None
+
+
+def add_gripper_options(
+    parser: argparse.ArgumentParser, *, skip=(), several=(), title: str | None = None
+) -> None:
+    """One option per gripper setting (:data:`slipmj.gripper.settings.SETTINGS`, the one
+    definition), but the scene (:func:`add_scene_option`) and those in ``skip``; each
+    defaults to None (the setting's own default). ``several``: settings that take one or
+    more values (``--finger-mass 0.01 0.05``)."""
+    g = parser.add_argument_group(title or "MuJoCo gripper (docs/ladder-physics.md)")
+    default = GripperSettings()
+    for name, q in SETTINGS.items():
+        if name == "scene" or name in skip:
+            continue
+        unit = f", {q.unit}" if q.unit else ""
+        shown = getattr(default, name)
+        kind = {"choices": q.choices} if q.choices else {"type": int if q.integer else number}
+        g.add_argument(
+            plant_option(name),
+            dest=name,
+            default=None,
+            nargs="+" if name in several else None,
+            metavar=_metavar(q),
+            help=f"{q.help}{unit} (default: {q.none if shown is None else shown})",
+            **kind,
+        )
+
+
+def gripper_from_args(args, **given) -> GripperSettings | None:
+    """The GripperSettings of the gripper options the user gave, with ``given`` (a
+    setting's value by name; a --scene is made absolute, :func:`scene_from_args`), or
+    None where neither gives any; a bad value names the option the user typed."""
+    chosen = {n: getattr(args, n) for n in SETTINGS if getattr(args, n, None) is not None}
+    if "scene" in chosen:
+        chosen["scene"] = scene_from_args(args)
+    chosen.update(given)
+    if not chosen:
+        return None
+    try:
+        return GripperSettings(**chosen)
+    except FieldError as err:
         raise UsageError(
             f"{args.prog}: error: argument {plant_option(err.key)}: {err.reason}"
         ) from None
@@ -173,12 +228,12 @@ def add_force_option(parser: argparse.ArgumentParser) -> None:
 def add_scene_option(parser: argparse.ArgumentParser) -> None:
     """``--scene NAME|FILE``: a shipped scene's short name (``slipmj scenes``) or a scene
     description / its MJCF (MuJoCo only)."""
+    q = SETTINGS["scene"]
     parser.add_argument(
         "--scene",
         default=None,
-        metavar="NAME|FILE",
-        help="MuJoCo only: a shipped scene (slipmj scenes lists them) or a "
-        "scene description .yaml / its MJCF .xml (default: bar)",
+        metavar=_metavar(q),
+        help=f"MuJoCo only: {q.help} (default: {GripperSettings().scene})",
     )
 
 

@@ -11,18 +11,19 @@ from slipmj.cli.options import (
     UsageError,
     add_force_option,
     add_gain_options,
+    add_gripper_options,
     add_plant_options,
     add_scene_option,
     controller_from_args,
-    number,
+    gripper_from_args,
     plant_from_args,
+    plant_option,
     positive,
-    scene_from_args,
 )
 from slipmj.core import budget
 from slipmj.core.choices import Backend, Method
 from slipmj.errors import NotApplicableError, SimulationError
-from slipmj.gripper.settings import CONTACT_SOLVERS, SLIP_SENSORS, GripperSettings
+from slipmj.gripper.settings import SETTINGS, GripperSettings
 
 
 def register(sub) -> None:
@@ -41,49 +42,9 @@ def register(sub) -> None:
     p.add_argument(
         "--dt", type=positive, default=None, help="integration step (1-D) or MuJoCo timestep, s"
     )
-    p.add_argument(
-        "--finger-mass",
-        type=positive,
-        default=None,
-        metavar="KG",
-        help="MuJoCo only: each finger's mass, kg (the model's 0.05)",
-    )
-    p.add_argument(
-        "--contact",
-        choices=list(CONTACT_SOLVERS),
-        default=None,
-        help="MuJoCo only: contact solver, noslip (Coulomb friction, the "
-        "default), coupled (MuJoCo's standard friction) or soft (MuJoCo's soft "
-        "contact, pads of 1e5 N/m: needs --dt 2.5e-4; docs/ladder.md)",
-    )
     add_scene_option(p)
-    ladder = p.add_argument_group("MuJoCo realism ladder (docs/ladder-physics.md)")
-    ladder.add_argument(
-        "--slip-sensor",
-        choices=list(SLIP_SENSORS),
-        default=None,
-        help="where the controller reads the slip: state (default) or tactile",
-    )
-    ladder.add_argument(
-        "--control-period",
-        type=positive,
-        default=None,
-        metavar="S",
-        help="controller sample period, a whole number of timesteps (default: every step)",
-    )
-    ladder.add_argument(
-        "--com-offset",
-        type=number,
-        default=None,
-        metavar="M",
-        help="free object: centre of mass moved across the slip in the pad plane, m",
-    )
-    ladder.add_argument(
-        "--finger-stiffness",
-        type=positive,
-        default=None,
-        metavar="N/M",
-        help="a finger spring of this stiffness (default: rigid)",
+    add_gripper_options(
+        p, skip=("timestep",), title="MuJoCo gripper (needs --backend mujoco; the step is --dt)"
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", metavar="FILE.png", help="draw v, slip and f_n over time")
@@ -97,28 +58,14 @@ def register(sub) -> None:
 
 
 def _gripper(args) -> GripperSettings | None:
-    """The gripper's settings from --finger-mass and --contact (None: the model's)."""
-    chosen = {
-        k: v
-        for k, v in (
-            ("finger_mass", args.finger_mass),
-            ("contact", args.contact),
-            ("scene", args.scene),
-            ("slip_sensor", args.slip_sensor),
-            ("control_period", args.control_period),
-            ("com_offset", args.com_offset),
-            ("finger_stiffness", args.finger_stiffness),
+    """The gripper's settings from its options (None: the model's); MuJoCo only."""
+    settings = gripper_from_args(args)
+    if settings is not None and args.backend != "mujoco":
+        given = next(n for n in SETTINGS if getattr(args, n, None) is not None)
+        raise UsageError(
+            f"{args.prog}: error: argument {plant_option(given)}: needs --backend mujoco"
         )
-        if v is not None
-    }
-    if not chosen:
-        return None
-    if args.backend != "mujoco":
-        flag = "--" + next(iter(chosen)).replace("_", "-")
-        raise UsageError(f"{args.prog}: error: argument {flag}: needs --backend mujoco")
-    if "scene" in chosen:
-        chosen["scene"] = scene_from_args(args)
-    return GripperSettings(**chosen)
+    return settings
 
 
 def run(args) -> int:

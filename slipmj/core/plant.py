@@ -43,19 +43,19 @@ Sensor: the controller sees ``v + w`` where ``w`` is band-limited white noise
 (:mod:`slipmj.core.noise`).
 
 Each field of :class:`Plant` carries its unit, range and help text as metadata
-(:class:`Quantity`): the command-line options, the experiment schema and the figure
-labels are all made from it, so a field is described once.
+(:class:`~slipmj.core.quantity.Quantity`): the command-line options, the experiment
+schema and the figure labels are all made from it, so a field is described once.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from slipmj.errors import PlantError
+from slipmj.core.quantity import Quantity, checked, field, quantities
+from slipmj.errors import FieldError, PlantError
 
 #: Nominal values of the paper (Sec. III-B); g is slipmj's choice (the paper gives none).
 NOMINAL_MASS = 1.0  # (kg)
@@ -78,70 +78,21 @@ DEFAULT_V_STRIBECK = 0.01  # (m/s)
 
 
 @dataclass(frozen=True)
-class Quantity:
-    """What one plant field means: unit, allowed range, help text, plot symbol.
-
-    Attributes:
-      unit: SI unit ("" for dimensionless).
-      help: one phrase for option help and messages.
-      low: lower bound, or None; ``low_open`` makes it strict (> instead of >=).
-      integer: the value must be an integer (the seed).
-      choices: the value is one of these names instead of a number (lag_start).
-      symbol: how figures label it (matplotlib mathtext).
-    """
-
-    unit: str
-    help: str
-    low: float | None = None
-    low_open: bool = False
-    integer: bool = False
-    choices: tuple[str, ...] = ()
-    symbol: str = ""
-
-    @property
-    def numeric(self) -> bool:
-        return not self.choices
-
-    def check(self, key: str, value):
-        """``value`` as float (int for integers, str for choices), or PlantError naming ``key``."""
-        if self.choices:
-            if value not in self.choices:
-                raise PlantError(key, f"expected one of {', '.join(self.choices)}, got {value!r}")
-            return value
-        if self.integer:
-            if not isinstance(value, int) or isinstance(value, bool):
-                raise PlantError(key, f"expected an integer, got {value!r}")
-        elif isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise PlantError(key, f"expected a number, got {value!r}")
-        elif not math.isfinite(value):
-            raise PlantError(key, f"expected a finite number, got {value!r}")
-        if self.low is not None and (value <= self.low if self.low_open else value < self.low):
-            op = ">" if self.low_open else ">="
-            unit = f" {self.unit}" if self.unit else ""
-            raise PlantError(key, f"expected a value {op} {self.low:g}{unit}, got {value!r}")
-        return int(value) if self.integer else float(value)
-
-
-def _field(default, unit: str, help: str, **bounds):
-    return dataclasses.field(default=default, metadata={"quantity": Quantity(unit, help, **bounds)})
-
-
-@dataclass(frozen=True)
 class Plant:
     """Body, friction, actuator and sensor of one simulation (SI units throughout).
 
-    Construct with keywords; every field is checked against its :class:`Quantity`
+    Construct with keywords; every field is checked against its Quantity
     (:func:`quantity`), and ``mu_static >= mu``. Errors are :class:`PlantError`.
     """
 
-    mass: float = _field(NOMINAL_MASS, "kg", "body mass m", low=0, low_open=True, symbol="$m$")
-    gravity: float = _field(
+    mass: float = field(NOMINAL_MASS, "kg", "body mass m", low=0, low_open=True, symbol="$m$")
+    gravity: float = field(
         NOMINAL_GRAVITY, "m/s^2", "gravitational acceleration g", low=0, symbol="$g$"
     )
-    mu: float = _field(
+    mu: float = field(
         NOMINAL_MU, "", "sliding friction coefficient", low=0, low_open=True, symbol=r"$\mu$"
     )
-    mu_static: float = _field(
+    mu_static: float = field(
         NOMINAL_MU_STATIC,
         "",
         "static friction coefficient (>= mu)",
@@ -149,7 +100,7 @@ class Plant:
         low_open=True,
         symbol=r"$\mu_{st}$",
     )
-    friction: str = _field(
+    friction: str = field(
         FRICTION_LAWS[0],
         "",
         "friction law: coulomb (the paper's), or "
@@ -157,7 +108,7 @@ class Plant:
         choices=FRICTION_LAWS,
         symbol="friction",
     )
-    v_stribeck: float = _field(
+    v_stribeck: float = field(
         DEFAULT_V_STRIBECK,
         "m/s",
         "Stribeck velocity of the stribeck law",
@@ -165,25 +116,25 @@ class Plant:
         low_open=True,
         symbol="$v_s$",
     )
-    viscous: float = _field(
+    viscous: float = field(
         0.0, "N s/m", "viscous friction coefficient sigma_2, any law", low=0, symbol=r"$\sigma_2$"
     )
-    v0: float = _field(NOMINAL_V0, "m/s", "initial slip velocity", low=0, symbol="$v_0$")
-    disturbance: float = _field(0.0, "N", "constant extra force along the slip", symbol="$f_d$")
-    tau: float = _field(
+    v0: float = field(NOMINAL_V0, "m/s", "initial slip velocity", low=0, symbol="$v_0$")
+    disturbance: float = field(0.0, "N", "constant extra force along the slip", symbol="$f_d$")
+    tau: float = field(
         0.0, "s", "actuator time constant T_act; 0 = ideal actuator", low=0, symbol="$T_{act}$"
     )
-    lag_start: str = _field(
+    lag_start: str = field(
         LAG_STARTS[0],
         "",
         "applied force at t = 0 with lag: zero, or the first command",
         choices=LAG_STARTS,
         symbol="lag start",
     )
-    noise_psd: float = _field(
+    noise_psd: float = field(
         0.0, "(m/s)^2/Hz", "velocity-sensor noise PSD (paper: 1e-5, 1e-4)", low=0, symbol="PSD"
     )
-    noise_dt: float = _field(
+    noise_dt: float = field(
         DEFAULT_NOISE_DT,
         "s",
         "sample (hold) time of the noise",
@@ -191,12 +142,13 @@ class Plant:
         low_open=True,
         symbol=r"$T_s$",
     )
-    seed: int = _field(0, "", "seed of the noise generator", low=0, integer=True, symbol="seed")
+    seed: int = field(0, "", "seed of the noise generator", low=0, integer=True, symbol="seed")
 
     def __post_init__(self):
-        for f in dataclasses.fields(self):
-            value = f.metadata["quantity"].check(f.name, getattr(self, f.name))
-            object.__setattr__(self, f.name, value)  # 2 and 2.0 behave alike
+        try:
+            checked(self)
+        except FieldError as err:
+            raise PlantError(err.key, err.reason) from None
         if self.mu_static < self.mu:
             raise PlantError(
                 "mu_static",
@@ -221,11 +173,6 @@ class Plant:
             mu = mu + (self.mu_static - mu) * np.exp(-((np.asarray(speed) / self.v_stribeck) ** 2))
         return mu * normal + self.viscous * speed
 
-    @property
-    def is_deterministic(self) -> bool:
-        """True when the sensor is noise-free."""
-        return self.noise_psd == 0.0
-
     def replace(self, **changes) -> Plant:
         """A copy with some fields changed (validated again)."""
         return dataclasses.replace(self, **changes)
@@ -243,8 +190,5 @@ FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(Plant))
 
 
 def quantity(name: str) -> Quantity:
-    """The :class:`Quantity` of plant field ``name``."""
-    for f in dataclasses.fields(Plant):
-        if f.name == name:
-            return f.metadata["quantity"]
-    raise KeyError(name)
+    """The :class:`~slipmj.core.quantity.Quantity` of plant field ``name``."""
+    return quantities(Plant)[name]

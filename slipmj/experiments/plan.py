@@ -10,7 +10,6 @@ that work into chunks.
 
 from __future__ import annotations
 
-import functools
 from pathlib import Path
 
 from slipmj.core.controllers import BUILTIN_NAMES, Controller
@@ -19,6 +18,8 @@ from slipmj.core.groups import Case
 from slipmj.errors import ConfigError
 from slipmj.experiments.schema import Experiment
 from slipmj.experiments.schema.models import RUNG_KEY
+from slipmj.gripper.settings import GripperSettings
+from slipmj.ladder import rungs
 
 
 def controllers_of(exp: Experiment) -> tuple[Controller, ...]:
@@ -37,9 +38,15 @@ def cases_of(exp: Experiment) -> list[Case]:
     plant alone."""
     if exp.vary is None:
         return [Case(0, "", None, exp.plant)]
-    rungs = exp.vary.key == RUNG_KEY
+    ladder = exp.vary.key == RUNG_KEY
     return [
-        Case(i, label, v, exp.vary.apply(exp.plant, v), _rung_settings(v) if rungs else None)
+        Case(
+            i,
+            label,
+            v,
+            exp.vary.apply(exp.plant, v),
+            rungs.BY_NAME[str(v)].settings if ladder else None,
+        )
         for i, (label, v) in enumerate(zip(exp.vary.labels, exp.vary.values))
     ]
 
@@ -49,10 +56,9 @@ def gripper_of(exp: Experiment):
     names neither. A scene path is read relative to the experiment file."""
     if exp.scene is None and exp.gripper is None:
         return None
-    from slipmj.gripper import scene as sc  # MuJoCo's graphics set-up: only when needed
-    from slipmj.gripper.settings import GripperSettings
+    from slipmj.gripper import scene as sc  # MuJoCo itself: only when needed
 
-    chosen = {} if exp.gripper is None else exp.gripper.model_dump()
+    settings = exp.gripper or GripperSettings()
     if exp.scene is not None:
         name = exp.scene
         if name not in sc.shipped() and not Path(name).is_absolute():
@@ -62,14 +68,5 @@ def gripper_of(exp: Experiment):
             sc.resolve(name)
         except sc.SceneError as err:
             raise ConfigError(exp.source, "scene", str(err)) from None
-        chosen["scene"] = name
-    return GripperSettings(**chosen)
-
-
-@functools.lru_cache(maxsize=64)
-def _rung_settings(name):
-    """The rung's GripperSettings (cached: cases_of() is called often, and the check that
-    the rung's scene exists reads its description)."""
-    from slipmj.ladder import rungs
-
-    return rungs.BY_NAME[name].gripper()
+        settings = settings.replace(scene=name)
+    return settings

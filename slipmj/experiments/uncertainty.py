@@ -30,7 +30,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from slipmj.core.plant import Plant, quantity
-from slipmj.errors import InputError, PlantError
+from slipmj.errors import FieldError, InputError, PlantError
 
 #: Plant keys an uncertainty set may cover (issue 20): friction, body, approach, actuator,
 #: sensor, disturbance.
@@ -243,7 +243,7 @@ def parse(raw, nominal: Plant = Plant()) -> UncertaintySet:
             where = f"{key}.{('min', 'max')[i]}" if isinstance(axis, Range) else f"{key}[{i}]"
             try:
                 quantity(name).check(name, v)
-            except PlantError as err:
+            except FieldError as err:
                 lines.append(f"{where}: {err.reason}")
     if spec.sample is None and not lines:
         count = int(np.prod([len(_values(a)) for a in axes.values()]))

@@ -204,7 +204,7 @@ def apply_settings(
     MJCF alone) the bar scene's names are used where the file has them. The defaults
     reproduce the packaged files exactly (a test checks it)."""
     if scene is None:
-        solver = sc.BAR_SOLVERS[settings.contact]
+        solver = sc.bar_solvers()[settings.contact]
         fingers = [spec.body(n) for n in FINGER_BODIES]
         pairs = [spec.pair(n) for n in PAD_PAIRS]
         geoms: list = []

@@ -97,7 +97,10 @@ class GripEntry(_Strict):
 
 
 class SolverEntry(_Strict):
-    """MuJoCo options of one contact solver (models/gripper/README.md derives the bar's).
+    """MuJoCo options of one contact solver (``GripperSettings.contact`` names it); a
+    scene's description is the one place they are written (models/gripper/README.md
+    derives the bar's). A new solver option is a field here and one line of
+    :func:`slipmj.gripper.model.apply_settings`.
 
     ``impratio_stuck``: if given, the impratio of a simulation while its object is stuck
     (written per simulation), ``impratio`` while it slides.
@@ -108,12 +111,15 @@ class SolverEntry(_Strict):
     impratio_stuck: float | None = Field(default=None, gt=0.0)
 
 
-#: The bar scene's solvers (models/gripper/README.md, "Contact friction").
-BAR_SOLVERS = {
-    "noslip": SolverEntry(impratio=1e-4, noslip_iterations=1),  # effective 1e-6
-    "coupled": SolverEntry(impratio=1e4, noslip_iterations=20),  # effective 100
-    "soft": SolverEntry(impratio=1e2, noslip_iterations=0),  # effective 1 (rung L1)
-}
+#: The bar scene's description: its solvers are those of a description that gives none.
+BAR_DESCRIPTION = MODELS / "gripper" / "scene.yaml"
+
+
+@functools.lru_cache(maxsize=1)
+def bar_solvers() -> dict[str, SolverEntry]:
+    """The bar scene's solvers (its description's ``solvers:``; models/gripper/README.md,
+    "Contact friction")."""
+    return dict(load(pathlib.Path(str(BAR_DESCRIPTION))).description.solvers)
 
 
 class SceneFile(_Strict):
@@ -137,7 +143,8 @@ class SceneFile(_Strict):
     #: :func:`slipmj.gripper.friction.tangent_coefficients`); "equal": both tangential
     #: coefficients are the slip's (isotropic friction, the only choice for ``geoms``).
     cross_slip_friction: Literal["lifted", "equal"] = "equal"
-    solvers: dict[str, SolverEntry] = Field(default_factory=lambda: dict(BAR_SOLVERS))
+    #: the contact solvers by name; none given: the bar scene's (:func:`bar_solvers`)
+    solvers: dict[str, SolverEntry] = Field(default_factory=lambda: bar_solvers())
 
     @field_validator("grip")
     @classmethod
@@ -193,8 +200,11 @@ class Scene:
         return solvers[contact]
 
     def model_files(self) -> list[pathlib.Path]:
-        """The description and every MJCF file it compiles from (for digests and copies)."""
+        """The description, the bar's where this one takes its solvers, and every MJCF file
+        it compiles from (for digests and copies)."""
         files = [self.path, self.model_path]
+        if "solvers" not in self.description.model_fields_set:
+            files.insert(1, pathlib.Path(str(BAR_DESCRIPTION)))
         folder = self.model_path.parent
         files += sorted(
             p

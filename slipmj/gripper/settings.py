@@ -2,11 +2,31 @@
 
 The :class:`~slipmj.core.plant.Plant` is the paper's plant, shared with the 1-D model. A
 MuJoCo gripper has more to it: the mass of its fingers, how MuJoCo solves the pads'
-contact friction, and the time step. :class:`GripperSettings` holds those three; the
-model is built with them (:func:`slipmj.gripper.model.load_model`), and the simulation
-functions, ``crossval`` and ``bench`` take one.
+contact friction, the time step, the scene, and the realism ladder's mechanisms
+(docs/ladder-physics.md). :class:`GripperSettings` holds them; the model is built with
+them (:func:`slipmj.gripper.model.load_model`), and the simulation functions,
+``crossval`` and ``bench`` take one.
 
-The two contact solvers (``CONTACT_SOLVERS``; models/gripper/README.md derives them):
+This is the one definition of each setting. Its field carries a
+:class:`~slipmj.core.quantity.Quantity` (unit, range, what None means, help text), and
+from it are made: the experiment file's ``gripper:`` block
+(:mod:`slipmj.experiments.schema.models`), the ``slipmj simulate`` options
+(:func:`slipmj.cli.options.add_gripper_options`), the experiment-file reference
+(docs/gen_reference.py) and the check of every rung of the realism ladder
+(:mod:`slipmj.ladder.rungs`, whose rungs are GripperSettings values).
+
+**Adding a setting** is one field here: ``name: type = field(default, unit, help, ...)``
+with its range (``low``, ``low_open``, ``integer``, ``choices``), ``none="what None
+means"`` if it may be None and ``only_with=(other_field, values)`` if it applies only
+beside some values of another setting. The schema, the command line and the reference
+then know it; what remains is the code that reads ``settings.name`` (the model's edits in
+:func:`slipmj.gripper.model.apply_settings`, the loop) and a line in the CHANGELOG. A
+setting that changes results must also reach the chunk keys
+(:func:`slipmj.experiments.chunks.gripper_key` hashes every non-default field).
+
+The contact solvers (``CONTACTS``); their MuJoCo options are each scene's own, in its
+description's ``solvers:`` (the bar's: slipmj/models/gripper/scene.yaml; its README
+derives them), the one place those numbers are written:
 
 * ``"noslip"`` (default): the main solver's friction is made so soft that it stays
   inside its cone (effective impratio 1e-6), so MuJoCo's velocity-level coupling of
@@ -28,159 +48,111 @@ The two contact solvers (``CONTACT_SOLVERS``; models/gripper/README.md derives t
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass
 
+from slipmj.core.quantity import Quantity, checked, field, quantities
 from slipmj.errors import InputError
-from slipmj.gripper.friction import MU_Y_FACTOR
 from slipmj.gripper.soft_contact import DEFAULT_PAD_STIFFNESS, critical_damping
 
 #: Each finger's mass in gripper.xml (kg).
 DEFAULT_FINGER_MASS = 0.05  # (kg)
-
-
-@dataclass(frozen=True)
-class ContactSolver:
-    """MuJoCo solver options of one way to solve the pads' contact friction.
-
-    Attributes:
-      impratio: MJCF's ``option/impratio`` (-). MuJoCo softens a pair's slip (z) friction
-        rows by ``(mu_y / mu_z)^2`` = ``MU_Y_FACTOR``^2 = 100 beyond it, so their
-        effective impratio (the ratio of the normal row's softness to theirs) is
-        ``impratio / 100`` (:attr:`effective_impratio`).
-      noslip_iterations: noslip passes per step (-).
-    """
-
-    impratio: float
-    noslip_iterations: int
-
-    @property
-    def effective_impratio(self) -> float:
-        return self.impratio / MU_Y_FACTOR**2
-
-
-CONTACT_SOLVERS = {
-    "noslip": ContactSolver(impratio=1e-4, noslip_iterations=1),  # effective 1e-6
-    "coupled": ContactSolver(impratio=1e4, noslip_iterations=20),  # effective 100
-    "soft": ContactSolver(impratio=1e2, noslip_iterations=0),  # effective 1, MuJoCo's default
-}
+#: The ways to solve the pads' contact friction (module doc); the first is the default.
+CONTACTS = ("noslip", "coupled", "soft")
 #: The contact solvers that take the pads' stiffness and damping.
 SOFT_CONTACTS = ("soft",)
-
-
-#: Where the controller's slip velocity comes from (GripperSettings.slip_sensor):
+#: Where the controller's slip velocity comes from (the first is the default):
 #: "state": the object's velocity relative to the pads, from qvel through the scene;
 #: "tactile": the scene's MuJoCo tactile sensors (slipmj.gripper.tactile).
 SLIP_SENSORS = ("state", "tactile")
 
 
-def _positive(x) -> bool:
-    return not isinstance(x, bool) and isinstance(x, (int, float)) and math.isfinite(x) and x > 0
-
-
 @dataclass(frozen=True)
 class GripperSettings:
-    """The gripper's own choices for a MuJoCo run (validated on construction).
+    """The gripper's own choices for a MuJoCo run, each checked on construction against
+    its :class:`~slipmj.core.quantity.Quantity` (:data:`SETTINGS`); a bad value raises
+    :class:`~slipmj.errors.FieldError` (``finger_mass: expected a value > 0 kg, got -1``).
 
-    Attributes:
-      finger_mass: mass of each finger, kg (> 0).
-      contact: a name of ``CONTACT_SOLVERS``: "noslip" (Coulomb) or "coupled" (MuJoCo's
-        standard friction, with its finger-mass-dependent chatter).
-      timestep: physics = control step, s, or None for the scene's 1e-3 s.
-      scene: the scene (:mod:`slipmj.gripper.scene`): a shipped scene's short name
-        (``slipmj scenes`` lists them) or a description / MJCF file; default the bar.
-      pad_stiffness: with ``contact="soft"``, each pad's normal stiffness, N/m (> 0), or
-        None for ``DEFAULT_PAD_STIFFNESS`` (1e5 N/m); refused with another contact.
-      pad_damping: with ``contact="soft"``, each pad's damping, N s/m (>= 0), or None for
-        critical damping of the finger's mass, 2 sqrt(k m_finger); refused otherwise.
-      slip_sensor: where the controller reads the slip velocity (``SLIP_SENSORS``):
-        "state" (the object's velocity relative to the pads) or "tactile" (the scene's
-        MuJoCo tactile sensors; a scene without them is refused).
-      control_period: s, or None = the controller runs every physics step. Otherwise it
-        samples the slip every ``control_period`` (a whole number of timesteps, else
-        refused) and its output is held until the next sample (zero-order hold; the
-        command from the sample at t_k acts from t_k to t_k + control_period: the one
-        sample of delay of a digital loop, as the per-step loop's one step).
-      com_offset: m; a free object's centre of mass moved by this much in the pad plane,
-        perpendicular to the slip (gravity then twists it between the pads); refused on
-        a slide-joint object.
-      finger_stiffness: N/m, or None = rigid fingers. A spring of this stiffness between
-        each pad and the finger carriage its actuator drives (slipmj.gripper.compliance;
-        scenes whose pad bodies are welded to a sliding carriage, e.g. ``patch``).
+    ``control_period`` also has to be a whole number of timesteps: the timestep is known
+    only once the model is built, so :meth:`control_steps` refuses it then.
     """
 
-    finger_mass: float = DEFAULT_FINGER_MASS
-    contact: str = "noslip"
-    timestep: float | None = None
-    scene: str = "bar"
-    pad_stiffness: float | None = None
-    pad_damping: float | None = None
-    slip_sensor: str = "state"
-    control_period: float | None = None
-    com_offset: float = 0.0
-    finger_stiffness: float | None = None
+    finger_mass: float = field(
+        DEFAULT_FINGER_MASS, "kg", "each finger's mass", low=0, low_open=True
+    )
+    contact: str = field(
+        CONTACTS[0],
+        "",
+        "contact solver: noslip (Coulomb friction), coupled (MuJoCo's standard friction, "
+        "chatters more with heavier fingers) or soft (MuJoCo's soft contact, pads of "
+        "pad_stiffness: needs a 2.5e-4 s step; docs/ladder.md)",
+        choices=CONTACTS,
+    )
+    timestep: float | None = field(
+        None,
+        "s",
+        "physics = control step",
+        low=0,
+        low_open=True,
+        none="the scene's, 1 ms",
+    )
+    scene: str = field(
+        "bar",
+        "",
+        "a shipped scene (slipmj scenes lists them) or a scene description .yaml / its MJCF .xml",
+        text=True,
+    )
+    slip_sensor: str = field(
+        SLIP_SENSORS[0],
+        "",
+        "where the controller reads the slip: state (the object's velocity relative to "
+        "the pads) or tactile (the scene's MuJoCo tactile sensors; a scene without them "
+        "is refused)",
+        choices=SLIP_SENSORS,
+    )
+    control_period: float | None = field(
+        None,
+        "s",
+        "controller sample period, a whole number of timesteps; its output is held until "
+        "the next sample (zero-order hold, one sample of delay)",
+        low=0,
+        low_open=True,
+        none="every step",
+    )
+    com_offset: float = field(
+        0.0,
+        "m",
+        "free object: centre of mass moved across the slip in the pad plane (gravity "
+        "then twists it between the pads)",
+    )
+    finger_stiffness: float | None = field(
+        None,
+        "N/m",
+        "a spring of this stiffness between each pad and the finger carriage its "
+        "actuator drives (slipmj.gripper.compliance; scenes such as patch)",
+        low=0,
+        low_open=True,
+        none="rigid fingers",
+    )
+    pad_stiffness: float | None = field(
+        None,
+        "N/m",
+        "contact soft: each pad's normal stiffness",
+        low=0,
+        low_open=True,
+        none=f"{DEFAULT_PAD_STIFFNESS:g} N/m",
+        only_with=("contact", SOFT_CONTACTS),
+    )
+    pad_damping: float | None = field(
+        None,
+        "N s/m",
+        "contact soft: each pad's damping",
+        low=0,
+        none="critical damping of the finger's mass, 2 sqrt(k m_finger)",
+        only_with=("contact", SOFT_CONTACTS),
+    )
 
     def __post_init__(self):
-        m = self.finger_mass
-        if (
-            isinstance(m, bool)
-            or not isinstance(m, (int, float))
-            or not (math.isfinite(m) and m > 0)
-        ):
-            raise InputError(f"finger_mass: expected a number > 0 kg, got {m!r}")
-        object.__setattr__(self, "finger_mass", float(m))
-        if self.contact not in CONTACT_SOLVERS:
-            raise InputError(
-                f"contact: expected one of {', '.join(CONTACT_SOLVERS)}, got {self.contact!r}"
-            )
-        dt = self.timestep
-        if dt is not None:
-            if (
-                isinstance(dt, bool)
-                or not isinstance(dt, (int, float))
-                or not (math.isfinite(dt) and dt > 0)
-            ):
-                raise InputError(f"timestep: expected a number > 0 s, got {dt!r}")
-            object.__setattr__(self, "timestep", float(dt))
-        if not isinstance(self.scene, str) or not self.scene:
-            object.__setattr__(self, "scene", str(self.scene))
-        for name, least in (("pad_stiffness", "> 0 N/m"), ("pad_damping", ">= 0 N s/m")):
-            value = getattr(self, name)
-            if value is None:
-                continue
-            if self.contact not in SOFT_CONTACTS:
-                raise InputError(
-                    f"{name}: expected only with contact {' or '.join(SOFT_CONTACTS)} "
-                    f"(the pads of contact {self.contact!r} are rigid), got {value!r}"
-                )
-            ok = (
-                not isinstance(value, bool)
-                and isinstance(value, (int, float))
-                and math.isfinite(value)
-                and (value > 0 if name == "pad_stiffness" else value >= 0)
-            )
-            if not ok:
-                raise InputError(f"{name}: expected a number {least}, got {value!r}")
-            object.__setattr__(self, name, float(value))
-        if self.slip_sensor not in SLIP_SENSORS:
-            raise InputError(
-                f"slip_sensor: expected one of {', '.join(SLIP_SENSORS)}, got {self.slip_sensor!r}"
-            )
-        for name, low in (("control_period", "> 0 s"), ("finger_stiffness", "> 0 N/m")):
-            value = getattr(self, name)
-            if value is not None:
-                if not _positive(value):
-                    raise InputError(f"{name}: expected a number {low} or null, got {value!r}")
-                object.__setattr__(self, name, float(value))
-        c = self.com_offset
-        if isinstance(c, bool) or not isinstance(c, (int, float)) or not math.isfinite(c):
-            raise InputError(f"com_offset: expected a number of metres, got {c!r}")
-        object.__setattr__(self, "com_offset", float(c))
-
-    @property
-    def rigid(self) -> bool:
-        """The fingers are rigid (no ``finger_stiffness``)."""
-        return self.finger_stiffness is None
+        checked(self)
 
     def control_steps(self, timestep: float) -> int:
         """Physics steps per control sample at ``timestep`` s (1 without
@@ -195,10 +167,6 @@ class GripperSettings:
                 f"{timestep:g} s, got {self.control_period:g} s ({ratio:.6g} steps)"
             )
         return steps
-
-    @property
-    def solver(self) -> ContactSolver:
-        return CONTACT_SOLVERS[self.contact]
 
     @property
     def soft(self) -> bool:
@@ -219,3 +187,8 @@ class GripperSettings:
         """These settings, with ``timestep`` if it is not None (an explicit argument
         wins over the settings' own)."""
         return self if timestep is None else self.replace(timestep=timestep)
+
+
+#: Setting name -> its Quantity, in field order: what the schema, the command line and
+#: the reference are made from.
+SETTINGS: dict[str, Quantity] = quantities(GripperSettings)

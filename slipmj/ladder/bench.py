@@ -1,7 +1,7 @@
 """``slipmj bench --only ladder``: each rung's cost per simulation-step and the projected
 time of its part of the ladder experiment, measured side by side in one run.
 
-For every rung available on this build, the ladder file's whole sub-grid (one batch, as
+For every rung, the ladder file's whole sub-grid (one batch, as
 the experiment runs it) is stepped closed-loop (PI, the paper's nominal plant) for
 ``duration`` simulated seconds with no early end, so every step is timed; the rungs take
 turns for ``REPEATS`` rounds and each keeps its best (the load of a shared machine
@@ -52,7 +52,7 @@ def _batch_step(rung, kp, ki, duration: float, nthread: int) -> tuple[float, flo
     from slipmj.gripper.plant_arrays import PlantArrays
     from slipmj.gripper.stepping import BatchStepper
 
-    model = mm.load_model(settings=rung.gripper())
+    model = mm.load_model(settings=rung.settings)
     dt = float(model.opt.timestep)
     params = PlantArrays.of(Plant(), kp.size)
     model.opt.gravity[:] = params.gravity * mm.index_of(model).direction
@@ -80,7 +80,7 @@ def _batch_step(rung, kp, ki, duration: float, nthread: int) -> tuple[float, flo
 def bench(
     duration: float = BENCH_DURATION, nthread: int | None = None, repeats: int = REPEATS
 ) -> dict:
-    """The figures of every rung (module doc); unavailable rungs are listed with why."""
+    """The figures of every rung (module doc)."""
     from slipmj.gripper import loop as mj_loop
     from slipmj.gripper.stepping import default_nthread
     from slipmj.ladder import rungs
@@ -89,21 +89,14 @@ def bench(
     nthread = default_nthread() if nthread is None else nthread
     figures: dict = {"ladder_pairs": int(kp.size), "ladder_bench_simulated_s": duration}
     per_step: dict[str, float] = {}
-    available = []
-    for rung in rungs.RUNGS:
-        why = rungs.unavailable(rung)
-        if why is None:
-            available.append(rung)
-        else:
-            figures[f"ladder_{rung.name}"] = f"not available on this build ({why})"
     # rounds over every rung, the best of each kept: a shared machine's load changes
     # within a run, and each round meets it on every rung alike
     for _ in range(repeats):
-        for rung in available:
+        for rung in rungs.RUNGS:
             cost, dt = _batch_step(rung, kp, ki, duration, nthread)
             per_step[rung.name] = min(per_step.get(rung.name, np.inf), cost)
             figures[f"ladder_{rung.name}_timestep_s"] = dt
-    for rung in available:
+    for rung in rungs.RUNGS:
         dt = figures[f"ladder_{rung.name}_timestep_s"]
         cost = per_step[rung.name]
         steps = exp_duration / dt + round(mj_loop.SETTLE_TIME / dt)

@@ -1,10 +1,9 @@
-"""The rungs of the realism ladder: each a scene and its GripperSettings, one line each.
+"""The rungs of the realism ladder: each a name and its GripperSettings, one line each.
 
 A rung is named in an experiment file by ``vary: {rung: [L0, L1, ...]}`` (one front per
-rung, :mod:`slipmj.experiments.schema.models`). L2 and L3 use GripperSettings fields and
-a scene that the physics side of issue 19 adds (``slip_sensor``, ``control_period``,
-``com_offset``, ``finger_stiffness``; the ``patch`` scene): on a build without them
-:func:`unavailable` says why and the rung is "not available on this build".
+rung, :mod:`slipmj.experiments.schema.models`). Its settings are a
+:class:`~slipmj.gripper.settings.GripperSettings` value (the scene included), so each
+setting is checked by its one definition when this module is imported.
 
 Every number here is stated physically, not fitted to the paper's results:
 
@@ -22,9 +21,10 @@ Units: m, N/m, N s/m, s.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
-from slipmj.errors import InputError, ModelError
+from slipmj.errors import InputError
+from slipmj.gripper.settings import GripperSettings
 
 #: The physics step of the rungs that need a finer one than the scenes' 1 ms (s).
 FINE_STEP = 2.5e-4  # (s)
@@ -38,56 +38,19 @@ FINGER_STIFFNESS = 1e4  # (N/m)
 
 @dataclass(frozen=True)
 class Rung:
-    """One rung: ``name`` (as experiment files give it), a one-line ``description`` and
-    the keyword arguments of its :class:`~slipmj.gripper.settings.GripperSettings`
-    (``scene`` included); ``deciding``: the settings that make it this rung, for captions."""
+    """One rung: ``name`` (as experiment files give it), a one-line ``description``, its
+    ``settings`` (the scene included); ``deciding``: the settings that make it this
+    rung, for captions."""
 
     name: str
     description: str
-    settings: dict = field(default_factory=dict)
+    settings: GripperSettings = GripperSettings()
     deciding: str = ""
 
-    def gripper(self):
-        """The rung's GripperSettings. Raises :class:`RungUnavailable` where this build
-        lacks a field or the scene (one line)."""
-        why = unavailable(self)
-        if why is not None:
-            raise RungUnavailable(f"rung {self.name}: not available on this build ({why})")
-        from slipmj.gripper.settings import GripperSettings
 
-        return GripperSettings(**self.settings)
-
-
-class RungUnavailable(InputError):
-    """A rung whose settings this build cannot make (a field or a scene it lacks)."""
-
-
-def unavailable(rung: Rung) -> str | None:
-    """Why ``rung`` cannot run on this build, or None: a GripperSettings field it does not
-    have, a settings value it refuses, or a scene it does not ship."""
-    import dataclasses
-
-    from slipmj.gripper import scene as sc
-    from slipmj.gripper.settings import GripperSettings
-
-    known = {f.name for f in dataclasses.fields(GripperSettings)}
-    missing = sorted(set(rung.settings) - known)
-    if missing:
-        return f"GripperSettings has no field {', '.join(missing)}"
-    try:
-        GripperSettings(**rung.settings)
-        sc.resolve(rung.settings.get("scene", "bar"))
-    except (InputError, ModelError) as err:
-        return str(err)
-    return None
-
-
-_L2 = {
-    "scene": "patch",
-    "slip_sensor": "tactile",
-    "control_period": CONTROL_PERIOD,
-    "timestep": FINE_STEP,
-}
+_L2 = GripperSettings(
+    scene="patch", slip_sensor="tactile", control_period=CONTROL_PERIOD, timestep=FINE_STEP
+)
 _L2_TEXT = "patch scene, tactile slip, 1 kHz control over 0.25 ms physics"
 
 #: The ladder, in order (docs/ladder.md has the table).
@@ -95,26 +58,26 @@ RUNGS: tuple[Rung, ...] = (
     Rung(
         "L0",
         "bar on a slide joint, point pads, rigid Coulomb friction (noslip), slip from the joint",
-        {},
+        GripperSettings(),
         "bar, noslip, 1 ms",
     ),
     Rung(
         "L1",
         "L0 with MuJoCo's soft contact: pads of 1e5 N/m, critically damped, no noslip",
-        {"contact": "soft", "pad_stiffness": PAD_STIFFNESS, "timestep": FINE_STEP},
+        GripperSettings(contact="soft", pad_stiffness=PAD_STIFFNESS, timestep=FINE_STEP),
         "bar, soft pads 1e5 N/m, 141 N s/m, 0.25 ms",
     ),
     Rung(
         "L2",
         "free box between flat pads, patch contact, condim 4, " + _L2_TEXT,
-        dict(_L2),
+        _L2,
         _L2_TEXT,
     ),
     *(
         Rung(
             f"L3-com{round(1000 * off)}mm",
             f"L2 with the box's centre of mass {100 * off:g} cm off the grasp axis",
-            {**_L2, "com_offset": off},
+            _L2.replace(com_offset=off),
             f"L2, com offset {100 * off:g} cm",
         )
         for off in (0.01, 0.02, 0.04)
@@ -122,13 +85,13 @@ RUNGS: tuple[Rung, ...] = (
     Rung(
         "L3-finger",
         "L2 with a finger compliance of 1e4 N/m between actuator and pad",
-        {**_L2, "finger_stiffness": FINGER_STIFFNESS},
+        _L2.replace(finger_stiffness=FINGER_STIFFNESS),
         "L2, finger 1e4 N/m",
     ),
     Rung(
         "L3-jaws",
         "the second gripper: hinged jaws, a free box, two contact points per pad (noslip)",
-        {"scene": "jaws"},
+        GripperSettings(scene="jaws"),
         "jaws scene, noslip, 1 ms",
     ),
 )
@@ -142,18 +105,3 @@ def rung(name: str) -> Rung:
     if name not in BY_NAME:
         raise InputError(f"rung: expected one of {', '.join(BY_NAME)}, got {name!r}")
     return BY_NAME[name]
-
-
-def table() -> list[tuple[str, str, str]]:
-    """(name, description, "available" or why not) of every rung."""
-    out = []
-    for r in RUNGS:
-        why = unavailable(r)
-        out.append(
-            (
-                r.name,
-                r.description,
-                "available" if why is None else f"not available on this build: {why}",
-            )
-        )
-    return out

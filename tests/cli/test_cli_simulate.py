@@ -261,3 +261,41 @@ def test_gripper_settings_from_the_command_line(capsys):
     assert "argument --finger-mass: needs --backend mujoco" in capsys.readouterr().err
     assert main(["simulate", "--scene", "jaws"]) == 2
     assert "argument --scene: needs --backend mujoco" in capsys.readouterr().err
+
+
+def test_every_gripper_setting_is_an_option_made_from_its_definition(capsys):
+    """The gripper options come from the settings' one definition
+    (slipmj.gripper.settings.SETTINGS): every setting but the scene (--scene) and the
+    step (--dt) is an option, its value reaches GripperSettings, and a bad one names it."""
+    from slipmj.cli import build_parser
+    from slipmj.cli.options import gripper_from_args
+    from slipmj.gripper.settings import SETTINGS, GripperSettings
+
+    parser = build_parser()
+    simulate = parser._subparsers._group_actions[0].choices["simulate"]
+    flags = {f for action in simulate._actions for f in action.option_strings}
+    for name in set(SETTINGS) - {"scene", "timestep"}:
+        assert "--" + name.replace("_", "-") in flags, name
+    given = {
+        "finger_mass": 0.02,
+        "contact": "soft",
+        "slip_sensor": "tactile",
+        "control_period": 0.002,
+        "com_offset": 0.01,
+        "finger_stiffness": 2e4,
+        "pad_stiffness": 3e4,
+        "pad_damping": 5.0,
+    }
+    argv = ["simulate", "--backend", "mujoco"]
+    for name, value in given.items():
+        argv += ["--" + name.replace("_", "-"), str(value)]
+    args = parser.parse_args(argv)
+    args.prog = "slipmj simulate"
+    assert gripper_from_args(args) == GripperSettings(**given)
+    for argv, fragment in (
+        (["--finger-mass", "0"], "argument --finger-mass: expected a value > 0 kg, got 0.0"),
+        (["--pad-stiffness", "1e4"], "argument --pad-stiffness: expected only with contact soft"),
+    ):
+        assert main(["simulate", "--backend", "mujoco", *argv]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and fragment in err, err

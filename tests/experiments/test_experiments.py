@@ -456,23 +456,31 @@ def test_resolved_config_round_trips():
         assert again == exp, p.name
 
 
-def test_the_files_gripper_keys_are_the_gripper_settings():
-    """``gripper:`` (schema.models.GripperSpec, pydantic, the file's words) and
-    slipmj.gripper.settings.GripperSettings (the run's value) are written twice, so the
-    schema need not import slipmj.gripper; they must keep the same keys and defaults
-    (the scene is the file's own ``scene:`` key)."""
-    from typing import get_args
+def test_the_files_gripper_block_is_the_gripper_settings():
+    """``gripper:`` is read by the settings' one definition (slipmj.gripper.settings): its
+    keys are the settings' but the scene (the file's own ``scene:``), each checked by its
+    Quantity with the file and key path in the message."""
+    from slipmj.experiments.schema.models import GRIPPER_KEYS
+    from slipmj.gripper.settings import SETTINGS, GripperSettings
 
-    from slipmj.experiments.schema.models import GripperSpec
-    from slipmj.gripper.settings import CONTACT_SOLVERS, SLIP_SENSORS, GripperSettings
-
-    settings = {f.name: f.default for f in dataclasses.fields(GripperSettings)}
-    del settings["scene"]
-    assert GripperSpec().model_dump() == settings
-    choices = {
-        k: get_args(GripperSpec.model_fields[k].annotation) for k in ("contact", "slip_sensor")
+    assert tuple(k for k in SETTINGS if k != "scene") == GRIPPER_KEYS
+    raw = yaml.safe_load(GOOD) | {"backend": "mujoco", "gripper": {"contact": "soft"}}
+    exp = experiment_config.from_mapping(raw, "f.yaml")
+    assert exp.gripper == GripperSettings(contact="soft")
+    assert yaml.safe_load(exp.to_yaml())["gripper"] == {
+        "finger_mass": 0.05,
+        "contact": "soft",
+        "slip_sensor": "state",
+        "com_offset": 0.0,
     }
-    assert choices == {"contact": tuple(CONTACT_SOLVERS), "slip_sensor": SLIP_SENSORS}
+    for gripper, message in (
+        ({"finger_mass": -1}, "f.yaml: gripper.finger_mass: expected a value > 0 kg, got -1"),
+        ({"pad_damping": 1.0}, "f.yaml: gripper.pad_damping: expected only with contact soft"),
+        ({"scene": "bar"}, "f.yaml: gripper.scene: unknown key (expected one of: finger_mass"),
+    ):
+        with pytest.raises(experiment_config.ConfigError) as err:
+            experiment_config.from_mapping(raw | {"gripper": gripper}, "f.yaml")
+        assert str(err.value).startswith(message), str(err.value)
 
 
 # -- MuJoCo (only once its backend exists) ------------------------------------------------------

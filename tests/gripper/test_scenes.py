@@ -478,3 +478,24 @@ def test_the_worked_example_of_the_docs_runs_as_printed(tmp_path):
     assert mpi.stop_time[0] == pytest.approx(exact.stop_time[0], abs=2e-3)
     pi = simulate("pi", 10.0, 30.0, duration=1.0, settings=settings)
     assert pi.extras["dropped"][0]  # it needs 0.48 m of slip
+
+
+@pytest.mark.parametrize("name", sorted(sc.shipped()))
+def test_each_scenes_solvers_are_its_descriptions_and_its_mjcf_holds_the_default(name):
+    """A scene's contact solvers are written once, in its description (the capsule and
+    cylinder take the bar's and say so in their digest's files); load_model writes the
+    chosen one, and the MJCF's own <option> is the noslip row, so that MuJoCo alone opens
+    it as slipmj runs it by default."""
+    scene = sc.resolve(name)
+    solvers = scene.description.solvers
+    if "solvers" not in scene.description.model_fields_set:
+        assert solvers == sc.bar_solvers()
+        assert sc.resolve("bar").path in scene.model_files()
+    raw = mujoco.MjModel.from_xml_path(str(scene.model_path))
+    assert raw.opt.impratio == solvers["noslip"].impratio
+    assert raw.opt.noslip_iterations == solvers["noslip"].noslip_iterations
+    for contact, solver in solvers.items():
+        step = 2.5e-4 if contact == "soft" else None  # a soft pad's step (rung L1's)
+        built = mm.load_model(settings=GripperSettings(scene=name, contact=contact, timestep=step))
+        assert built.opt.impratio == solver.impratio, contact
+        assert built.opt.noslip_iterations == solver.noslip_iterations, contact

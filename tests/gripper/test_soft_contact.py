@@ -75,7 +75,7 @@ def test_conversion_formula_by_hand():
 def test_refusals_are_one_line():
     with pytest.raises(InputError, match="pad_stiffness: expected only with contact soft"):
         GripperSettings(pad_stiffness=1e5)
-    with pytest.raises(InputError, match="pad_damping: expected a number >= 0"):
+    with pytest.raises(InputError, match="pad_damping: expected a value >= 0 N s/m"):
         GripperSettings(contact="soft", pad_damping=-1.0)
     with pytest.raises(ModelError, match=r"needs a timestep <= 0.000354 s"):
         mm.load_model(settings=GripperSettings(contact="soft", timestep=1e-3))

@@ -43,18 +43,14 @@ def test_the_soft_file_holds_every_gain_the_claims_need():
     assert min(kp) == 10 and max(kp) == 100 and min(ki) == 10 and max(ki) == 500
     l1 = cases_of(exp)[1].settings
     assert (l1.contact, l1.pad_stiffness, l1.timestep) == ("soft", 1e5, 2.5e-4)
-    assert cases_of(exp)[0].settings == rungs.rung("L0").gripper()
+    assert cases_of(exp)[0].settings == rungs.rung("L0").settings
     assert "ladder" in exp.figures
 
 
-def test_the_full_ladder_validates_or_names_the_missing_rung():
-    try:
-        exp = load(FILES / "ladder.yaml")
-    except ConfigError as err:
-        assert "vary.rung[2]: rung L2 is not available on this build" in str(err)
-        assert "\n" not in str(err)
-    else:  # a build with the physics side of issue 19
-        assert [c.label for c in cases_of(exp)][:3] == ["L0", "L1", "L2"]
+def test_the_full_ladder_validates_with_every_rung():
+    exp = load(FILES / "ladder.yaml")
+    assert [c.label for c in cases_of(exp)] == [r.name for r in rungs.RUNGS]
+    assert [c.settings for c in cases_of(exp)] == [r.settings for r in rungs.RUNGS]
 
 
 @pytest.mark.parametrize(
@@ -96,7 +92,7 @@ def test_a_tiny_ladder_runs_with_each_rungs_settings(tmp_path):
     # the reference: each rung's settings run directly
     for r in rows:
         direct = simulate(
-            r["controller"], [10.0], [30.0], duration=0.3, settings=rungs.rung(r["label"]).gripper()
+            r["controller"], [10.0], [30.0], duration=0.3, settings=rungs.rung(r["label"]).settings
         )
         assert r["mnf"] == direct.mnf[0] and r["tsd"] == direct.tsd[0], r
     assert rows[2]["contact_force_rms_dev"] > 0.1 > rows[0]["contact_force_rms_dev"]
@@ -126,13 +122,13 @@ def test_bench_reports_each_available_rung_and_projects_its_experiment():
     assert figures["ladder_L1_timestep_s"] == 2.5e-4
     assert figures["ladder_L0_step_cost_over_L0"] == 1.0
     for r in rungs.RUNGS:
-        if rungs.unavailable(r) is not None:
-            assert figures[f"ladder_{r.name}"].startswith("not available on this build")
+        assert figures[f"ladder_{r.name}_projected_experiment_s"] > 0, r.name
 
 
-def test_the_rung_table_says_what_runs_on_this_build():
-    table = {name: status for name, _, status in rungs.table()}
-    assert list(table) == [
+def test_every_rungs_scene_is_shipped_and_its_settings_are_what_it_says():
+    from slipmj.gripper import scene as sc
+
+    assert [r.name for r in rungs.RUNGS] == [
         "L0",
         "L1",
         "L2",
@@ -142,14 +138,9 @@ def test_the_rung_table_says_what_runs_on_this_build():
         "L3-finger",
         "L3-jaws",
     ]
-    for name in ("L0", "L1", "L3-jaws"):
-        assert table[name] == "available"
-    for name in ("L2", "L3-finger"):  # available once the physics side is merged
-        assert table[name] == "available" or table[name].startswith("not available on this")
-    if table["L2"] == "available":
-        assert rungs.rung("L2").gripper().scene == "patch"
-    else:
-        with pytest.raises(rungs.RungUnavailable, match="rung L2: not available on this build"):
-            rungs.rung("L2").gripper()
+    for r in rungs.RUNGS:
+        assert r.settings.scene in sc.shipped(), r.name
+    assert rungs.rung("L2").settings.scene == "patch"
+    assert rungs.rung("L1").settings.pad() == pytest.approx((1e5, 2 * (1e5 * 0.05) ** 0.5))
     with pytest.raises(Exception, match="rung: expected one of L0, L1"):
         rungs.rung("L9")

@@ -8,7 +8,7 @@ what it cannot say (a key's meaning depends on another's) raises :class:`~.messa
 from __future__ import annotations
 
 from enum import Enum
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any
 
 import numpy as np
 import yaml
@@ -29,10 +29,12 @@ from slipmj.core.controllers import BUILTIN_NAMES, FrozenParams
 from slipmj.core.plant import FIELDS as PLANT_FIELDS
 from slipmj.core.plant import NOMINAL_DURATION, Plant, quantity
 from slipmj.core.user_controllers import load_class
-from slipmj.errors import InputError, PlantError
+from slipmj.errors import FieldError, InputError, PlantError
 from slipmj.experiments.schema.messages import Invalid, known_keys, plain_text, show
 from slipmj.experiments.uncertainty import UncertaintySet
 from slipmj.experiments.uncertainty import parse as parse_uncertainty
+from slipmj.gripper.settings import SETTINGS, GripperSettings
+from slipmj.ladder import rungs
 
 #: Gain pairs a ``time_response`` experiment may record (each keeps ~10^4 samples).
 MAX_TIME_RESPONSE_PAIRS = 20
@@ -236,30 +238,23 @@ def _controllers_form(value):
     return tuple(names)
 
 
-# GripperSettings' keys and defaults again (a test keeps them equal): importing
-# slipmj.gripper here would run its MUJOCO_GL fix-up (slipmj.gripper.gl) on import slipmj.
-class GripperSpec(_Spec):
-    """``gripper:`` of an experiment file: the MuJoCo gripper's own settings
-    (:class:`slipmj.gripper.settings.GripperSettings`)."""
+#: The keys of ``gripper:``: every gripper setting but the scene, which is the file's own
+#: ``scene:`` (a path in it is read relative to the file; plan.gripper_of joins them).
+GRIPPER_KEYS = tuple(k for k in SETTINGS if k != "scene")
 
-    finger_mass: _Positive = 0.05  # (kg)
-    contact: Literal["noslip", "coupled", "soft"] = "noslip"
-    timestep: _Positive | None = None  # (s); ``dt`` wins over it
-    # the realism ladder's rungs (docs/ladder-physics.md); GripperSettings checks the rest
-    slip_sensor: Literal["state", "tactile"] = "state"
-    control_period: _Positive | None = None  # (s), a whole number of timesteps
-    com_offset: float = 0.0  # (m), free objects only
-    finger_stiffness: _Positive | None = None  # (N/m); None = rigid
-    #: contact "soft" only (rung L1, docs/ladder.md): the pads' stiffness and damping
-    pad_stiffness: _Positive | None = None  # (N/m); None = 1e5
-    pad_damping: Annotated[float, Field(ge=0)] | None = None  # (N s/m); None = critical
 
-    @model_validator(mode="after")
-    def _pads_only_soft(self):
-        for key in ("pad_stiffness", "pad_damping"):
-            if getattr(self, key) is not None and self.contact != "soft":
-                raise Invalid(key, f"expected only with contact soft, got contact {self.contact}")
-        return self
+def _gripper_form(value):
+    """A mapping of gripper settings -> :class:`GripperSettings`, each setting checked by
+    its Quantity (slipmj.gripper.settings, the one definition)."""
+    if value is None or isinstance(value, GripperSettings):
+        return value
+    if not isinstance(value, dict):
+        raise Invalid("", f"expected a mapping of gripper settings, got {show(value)}")
+    known_keys(value, GRIPPER_KEYS)
+    try:
+        return GripperSettings(**value)
+    except FieldError as err:
+        raise Invalid(err.key, err.reason) from None
 
 
 class Experiment(_Spec):
@@ -288,7 +283,7 @@ class Experiment(_Spec):
     #: MuJoCo only: a shipped scene's short name or a scene description / MJCF file
     #: (relative to the experiment file), and the gripper's settings.
     scene: str | None = None
-    gripper: GripperSpec | None = None
+    gripper: Annotated[GripperSettings | None, BeforeValidator(_gripper_form)] = None
     source: str = Field(default="<string>", exclude=True)
 
     @field_validator("params")
@@ -368,7 +363,10 @@ class Experiment(_Spec):
     def to_dict(self) -> dict:
         """The resolved config as plain data; :func:`from_mapping` reads it back unchanged."""
         out = self.model_dump(
-            mode="json", exclude={"vary", "plant", "sweep", "uncertainty"}, exclude_none=True
+            mode="json",
+            exclude={k: True for k in ("vary", "plant", "sweep", "uncertainty")}
+            | {"gripper": {"scene"}},
+            exclude_none=True,
         )
         if not self.params:
             del out["params"]
@@ -454,13 +452,11 @@ def _broken_rules(e: Experiment):
 
 
 def _vary_values(key: str, value, at: str) -> tuple:
-    """The values ``vary`` gives ``key``, one meaning a list of one: rung names (each
-    available on this build), a choice field's names, or numbers (integers for
+    """The values ``vary`` gives ``key``, one meaning a list of one: rung names, a choice
+    field's names, or numbers (integers for
     ``plant.seed``, kept as floats)."""
     field = key.split(".", 1)[-1]
     if key == RUNG_KEY:
-        from slipmj.ladder import rungs
-
         choices = tuple(rungs.BY_NAME)
     else:
         choices = quantity(field).choices if field in PLANT_FIELDS else ()
@@ -478,9 +474,6 @@ def _vary_values(key: str, value, at: str) -> tuple:
             ok, want = number and bool(np.isfinite(v)), "an integer" if integer else "a number"
         if not ok:
             raise Invalid(f"{at}[{i}]", f"expected {want}, got {show(v)}")
-        why = key == RUNG_KEY and rungs.unavailable(rungs.BY_NAME[v])
-        if why:
-            raise Invalid(f"{at}[{i}]", f"rung {v} is not available on this build ({why})")
     return tuple(items) if choices else tuple(float(v) for v in items)
 
 

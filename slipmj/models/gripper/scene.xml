@@ -15,7 +15,9 @@
        pairs' y coefficient) that they never reach their cone, so MuJoCo's velocity-level coupling
        of normal and friction never pushes the pads apart; one noslip pass then solves the friction
        rows without softness on the pairs' cone: Coulomb friction at the contact's normal force,
-       mu N while sliding, anything inside the cone while stuck, no creep. Newton, its defaults. -->
+       mu N while sliding, anything inside the cone while stuck, no creep. Newton, its defaults.
+       impratio and noslip_iterations are scene.yaml's noslip solver (where slipmj reads the
+       solvers from), repeated so that MuJoCo alone opens this file as slipmj runs it. -->
   <option timestep="1e-3" integrator="Euler" cone="elliptic" impratio="1e-4" noslip_iterations="1"/>
 
   <visual>

@@ -23,6 +23,8 @@ mark_site: bar_mark
 # the pairs' coefficient across the slip is raised for noslip's 2-D cone solver
 # (README.md, "Contact friction")
 cross_slip_friction: lifted
+# The bar's contact solvers, written only here (the capsule and cylinder scenes take them;
+# scene.xml's <option> repeats the noslip row for MuJoCo alone, and a test keeps it equal).
 solvers:
   noslip: {impratio: 1.0e-4, noslip_iterations: 1}     # effective impratio 1e-6
   coupled: {impratio: 1.0e+4, noslip_iterations: 20}   # effective impratio 100

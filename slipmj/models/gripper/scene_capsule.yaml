@@ -23,7 +23,4 @@ mark_site: bar_mark
 # the pairs' coefficient across the slip is raised for noslip's 2-D cone solver
 # (README.md, "Contact friction")
 cross_slip_friction: lifted
-solvers:
-  noslip: {impratio: 1.0e-4, noslip_iterations: 1}     # effective impratio 1e-6
-  coupled: {impratio: 1.0e+4, noslip_iterations: 20}   # effective impratio 100
-  soft: {impratio: 1.0e+2, noslip_iterations: 0}       # effective 1: MuJoCo's soft contact (L1)
+# solvers: none given, so the bar's (scene.yaml)
