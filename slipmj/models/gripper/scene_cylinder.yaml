@@ -23,10 +23,4 @@ mark_site: bar_mark
 # the pairs' coefficient across the slip is raised for noslip's 2-D cone solver
 # (README.md, "Contact friction")
 cross_slip_friction: lifted
-solvers:
-  noslip: {impratio: 1.0e-4, noslip_iterations: 1}     # effective impratio 1e-6
-  coupled: {impratio: 1.0e+4, noslip_iterations: 20}   # effective impratio 100
-  # soft pads (rung L1): noslip's recipe, the pads' friction rows resolved (b dt = 1)
-  soft: {impratio: 1.0e-4, noslip_iterations: 1}
-  # the same pads with MuJoCo's regularised friction: effective impratio 1, no noslip
-  soft-regularised: {impratio: 1.0e+2, noslip_iterations: 0}
+# solvers: none given, so the bar's (scene.yaml)
