@@ -65,6 +65,13 @@ NOTES: dict[str, str] = {
     "`feasible` figure and by `slipmj feasible`.",
     "bounds.max_force": "Largest normal force the gripper may apply, N.",
     "bounds.max_slip": "Slip the body can afford (its length), m.",
+    "ladder": "Only with `vary: {rung: [...]}` (the realism ladder, docs/ladder.md): the "
+    "claims table's reference rung and the solver-sensitivity check.",
+    "ladder.reference": "The rung every other is compared with, one of `vary.rung`.",
+    "ladder.solver_check": "Also run every rung with the tighter solver (10x the "
+    "iterations, tolerance 1e-12 on the main solver and noslip, 10x the noslip passes, half "
+    "the step): claims.md then lists as findings only what holds under both. Refused beside "
+    "`dt`.",
     "figures": "Which figures to draw. `sweep`: `pareto`, `gains_vs_objectives`, `fronts`, "
     "`feasible` (needs `bounds`); `time_response`: `time_response`. Default: "
     "`pareto` and `gains_vs_objectives`, or `fronts` with `vary`, plus "
@@ -102,6 +109,7 @@ _SECTIONS = (
     ("sweep.kp", "sweep.kp and sweep.ki"),
     ("vary", "vary"),
     ("bounds", "bounds"),
+    ("ladder", "ladder"),
     ("snapshots", "snapshots"),
     ("plant", "plant"),
     ("gripper", "gripper"),

@@ -15,6 +15,9 @@ sweep:
 # (a build without it refuses this file, naming the rung and the missing field).
 vary:
   rung: [L0, L1, L2, L3-com10mm, L3-com20mm, L3-com40mm, L3-finger, L3-jaws]
+# The claims' reference rung; `--set ladder.solver_check=true` reruns every rung with the
+# tighter solver (the shipped rungs' chunks are reused) and claims.md then says what holds.
+ladder: {reference: L0}
 bounds:            # Fig. 15's rectangle, the fig15 file's example bounds
   max_force: 40.0  # (N)
   max_slip: 0.05   # (m)

@@ -14,6 +14,9 @@ sweep:
 # One front per rung (slipmj.ladder.rungs); ladder.yaml has every rung.
 vary:
   rung: [L0, L1, L3-jaws]
+# The claims' reference rung; `--set ladder.solver_check=true` reruns every rung with the
+# tighter solver (the shipped rungs' chunks are reused) and claims.md then says what holds.
+ladder: {reference: L0}
 bounds:            # Fig. 15's rectangle, the fig15 file's example bounds
   max_force: 40.0  # (N)
   max_slip: 0.05   # (m)

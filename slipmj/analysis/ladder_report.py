@@ -10,35 +10,53 @@ import sys
 from slipmj.errors import SlipmjError
 
 
-def claims_of_folder(path) -> list:
-    """The claims rows of the run folder ``path`` (a ladder experiment's)."""
-    from slipmj.experiments.plan import cases_of
+def _folder(path):
     from slipmj.experiments.schema import from_mapping
-    from slipmj.experiments.store import RESULTS, RunFolder
-    from slipmj.ladder import claims
-    from slipmj.ladder.rungs import REFERENCE
+    from slipmj.experiments.store import RunFolder
 
     folder = RunFolder(path)
     exp = from_mapping(folder.config(), str(folder.file("config.yaml")))
     if exp.vary is None or exp.vary.key != "rung":
         raise SlipmjError(f"{path}: config.yaml: vary: expected rung (a ladder run)")
-    steps = {}
+    return folder, exp
+
+
+def claims_of_folder(path) -> list:
+    """The claims rows of the run folder ``path`` (a ladder experiment's), with the solver
+    check where the run has one (:class:`slipmj.ladder.claims.Checked`)."""
+    from slipmj import simulation
+    from slipmj.experiments.plan import cases_of
+    from slipmj.experiments.store import RESULTS
+    from slipmj.ladder import claims, run_tables
+
+    folder, exp = _folder(path)
+    steps: dict[str, float] = {}
+    rung_of: dict[str, str] = {}
+    tight_of: dict[str, str] = {}
     for case in cases_of(exp):
         s = case.settings
-        if exp.dt is not None or s.timestep is not None:
-            steps[case.label] = exp.dt or s.timestep
-        else:
-            from slipmj import simulation
+        steps[case.label] = exp.dt or s.timestep or simulation.mujoco_timestep(s.scene)
+        (tight_of if run_tables.is_tight(case) else rung_of)[case.label] = str(case.value)
+    rows = folder.read_table(RESULTS)
+    v0, duration = exp.plant.v0, exp.duration
+    runs = claims.runs_of_rows(rows, rung_of, steps, v0, duration)
+    tight = claims.runs_of_rows(rows, tight_of, steps, v0, duration) if tight_of else None
+    return run_tables.checked_rows(
+        runs, tight, run_tables.reference_of(exp), run_tables.bounds_of(exp)
+    )
 
-            steps[case.label] = simulation.mujoco_timestep(s.scene)
-    runs = claims.runs_of_rows(folder.read_table(RESULTS), steps, exp.plant.v0, exp.duration)
-    reference = REFERENCE if REFERENCE in runs else next(iter(runs))
-    return claims.ladder_rows(runs, reference)
+
+def report_of_folder(path) -> tuple[str, str]:
+    """(claims.csv, claims.md) of the run folder ``path``, recomputed from its results.csv,
+    with the software versions its run.json recorded."""
+    from slipmj.ladder import run_tables
+
+    folder, exp = _folder(path)
+    versions = folder.run_info().get("versions") or {}
+    return run_tables.render(exp, claims_of_folder(path), versions)
 
 
 def main(argv=None) -> int:
-    from slipmj.ladder import claims
-
     parser = argparse.ArgumentParser(
         prog="python3 -m slipmj.analysis.ladder_report", description=__doc__
     )
@@ -46,11 +64,11 @@ def main(argv=None) -> int:
     parser.add_argument("--csv", action="store_true", help="CSV instead of Markdown")
     args = parser.parse_args(argv)
     try:
-        rows = claims_of_folder(args.run)
+        csv_text, md_text = report_of_folder(args.run)
     except (SlipmjError, OSError) as err:
         print(f"python3 -m slipmj.analysis.ladder_report: error: {err}", file=sys.stderr)
         return 2
-    print(claims.to_csv(rows) if args.csv else claims.to_markdown(rows), end="")
+    print(csv_text if args.csv else md_text, end="")
     return 0
 
 

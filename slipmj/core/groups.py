@@ -46,14 +46,26 @@ class Group:
 
     @classmethod
     def of(cls, case: Case, controller: Controller, result: RunResult) -> Group:
-        """The group of ``result``, its Pareto front (MNF and TSD minimised) computed."""
-        return cls(
-            case, controller, result, pareto_front(np.column_stack([result.mnf, result.tsd]))
-        )
+        """The group of ``result``, its Pareto front (MNF and TSD minimised) computed over
+        the runs that held the object: a MuJoCo run whose object left the grasp
+        (``extras["dropped"]``) is an outcome of its own, never on a front."""
+        points = np.column_stack([result.mnf, result.tsd]).astype(float)
+        points[dropped(result)] = np.nan  # rows with a NaN are never on the front
+        return cls(case, controller, result, pareto_front(points))
 
     @property
     def label(self) -> str:
         return self.case.label
+
+
+def dropped(result: RunResult) -> np.ndarray:
+    """True where the object left the grasp (a MuJoCo run's ``extras["dropped"]``), else
+    False, ``(n,)``."""
+    value = result.extras.get("dropped")
+    n = np.asarray(result.mnf).shape[0]
+    if value is None or np.ndim(value) != 1 or np.shape(value)[0] != n:
+        return np.zeros(n, bool)
+    return np.asarray(value, dtype=bool)
 
 
 def cases_in(groups: Sequence[Group]) -> list[Case]:

@@ -24,6 +24,7 @@ from slipmj.core.choices import Backend, Method
 from slipmj.core.controllers import Controller
 from slipmj.core.groups import Case, Group
 from slipmj.core.results import RECORD_DT, RunResult
+from slipmj.core.versions import software
 from slipmj.errors import SlipmjError
 from slipmj.experiments import sense
 from slipmj.experiments.plan import cases_of, controllers_of, gains_of, gripper_of
@@ -106,14 +107,17 @@ def _numerics(exp: Experiment, plant, ki, controller) -> int | None:
 
 
 def _model_key(exp: Experiment, gripper, named: bool = True) -> dict | None:
-    """What of the MuJoCo model a chunk's key hashes: the model files, the step and the
-    gripper's settings (:func:`gripper_key`); None for the 1-D backend. ``named``: the
-    settings' scene is hashed by name (False: the bar's files, as the keys always were)."""
+    """What of the MuJoCo model a chunk's key hashes: MuJoCo's version, the model files,
+    the step and the gripper's settings (:func:`gripper_key`); None for the 1-D backend.
+    ``named``: the settings' scene is hashed by name (False: the bar's files, as the keys
+    always were)."""
     if exp.backend is not Backend.MUJOCO:
         return None
     scene = gripper.scene if gripper is not None and named else None
     given = () if scene is None else (scene,)  # the bar: the calls as they always were
     model: dict = {
+        # a MuJoCo result is MuJoCo's version's: another version recomputes it
+        "mujoco": software()["mujoco"],
         "files": simulation.mujoco_model_digest(*given),
         "timestep": exp.dt or (gripper and gripper.timestep) or simulation.mujoco_timestep(*given),
     }

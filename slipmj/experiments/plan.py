@@ -10,6 +10,7 @@ that work into chunks.
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
 from slipmj.core.controllers import BUILTIN_NAMES, Controller
@@ -35,11 +36,12 @@ def gains_of(exp: Experiment):
 
 def cases_of(exp: Experiment) -> list[Case]:
     """One case per value of ``vary`` (its plant, and a rung's gripper settings), or the
-    plant alone."""
+    plant alone. A ladder with ``ladder.solver_check`` has each rung twice: as it is, then
+    (after every rung) under the tighter solver (:func:`tight_label`)."""
     if exp.vary is None:
         return [Case(0, "", None, exp.plant)]
     ladder = exp.vary.key == RUNG_KEY
-    return [
+    cases = [
         Case(
             i,
             label,
@@ -49,6 +51,27 @@ def cases_of(exp: Experiment) -> list[Case]:
         )
         for i, (label, v) in enumerate(zip(exp.vary.labels, exp.vary.values))
     ]
+    if ladder and exp.ladder is not None and exp.ladder.solver_check:
+        n = len(cases)
+        cases += [
+            Case(n + c.index, tight_label(c.label), c.value, c.plant, _tightened(c.settings))
+            for c in cases
+        ]
+    return cases
+
+
+def tight_label(label: str) -> str:
+    """The label of a rung's case under the solver-sensitivity check."""
+    return f"{label} (tight solver)"
+
+
+@functools.lru_cache(maxsize=64)
+def _tightened(settings):
+    """A rung's settings under the tighter solver, at half its step (the scene's step is
+    read from its model where the rung gives none; cached: cases_of() is called often)."""
+    from slipmj import simulation
+
+    return settings.tightened(simulation.mujoco_timestep(settings.scene))
 
 
 def gripper_of(exp: Experiment):

@@ -155,10 +155,13 @@ def _run_locked(
     written = [CONFIG, RESULTS, PARETO]
     if exp.uncertainty is not None:
         written += robust_run.write_tables(exp, folder, groups, pool)
+    shown = groups
     if exp.vary is not None and exp.vary.key == "rung":  # the realism ladder's claims
         from slipmj.ladder import run_tables
 
         written += run_tables.write_tables(exp, folder, groups)
+        # a solver check adds each rung under the tighter solver: in the tables only
+        shown = run_tables.shipped(groups)
     if exp.kind is ExperimentKind.TIME_RESPONSE:
         folder.write_timeseries(tables.timeseries(groups))
         written.append(TIMESERIES)
@@ -189,7 +192,7 @@ def _run_locked(
         return seconds
 
     finish([], [])  # the numbers are one finished run now, whatever the drawing does
-    drawn = products.figures(exp, groups, folder) if figures else []
+    drawn = products.figures(exp, shown, folder) if figures else []
     snaps = products.snapshots(exp, folder, reuse=same_config, gl_error=gl_error)
     seconds = finish(drawn, snaps) if drawn or snaps else time.perf_counter() - t0
     return RunOutcome(

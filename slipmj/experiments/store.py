@@ -9,7 +9,8 @@ A run folder (default ``runs/<name>_<backend>``) holds::
     figures/*.png   the figures (slipmj.figures.experiment)
     snapshots/*.png pictures of the MuJoCo grasp (experiments with ``snapshots:``)
     run.json        what the last invocation computed, reused and rejected, and how long
-    manifest.json   size and SHA-256 of each file above: written last, it makes them one run
+    manifest.json   size and SHA-256 of each file above, and the software versions (slipmj,
+                    MuJoCo, NumPy, Python): written last, it makes them one run
     parts/*.npz     finished chunks, named by a hash of everything that determines them
     .lock           held by the run writing the folder (one writer at a time)
 
@@ -55,6 +56,7 @@ import numpy as np
 import yaml
 
 from slipmj.atomic import atomic_write, check_output_folder
+from slipmj.core.versions import software
 from slipmj.errors import DamagedFileError, OutputError, RunFolderError
 from slipmj.experiments.tables import decode_utf8 as _decode
 from slipmj.experiments.tables import parse_table
@@ -416,6 +418,8 @@ class RunFolder:
     # -- run.json --------------------------------------------------------------------
 
     def write_run_info(self, info: dict) -> None:
+        """run.json: ``info`` and the software versions that computed it (``versions``)."""
+        info = {**info, "versions": info.get("versions") or software()}
         atomic_write(self.file(RUN_INFO), json.dumps(info, indent=2) + "\n")
 
     def run_info(self) -> dict:
@@ -436,7 +440,15 @@ class RunFolder:
         command = self._command or self.owner() or "run"
         atomic_write(
             self.file(MANIFEST),
-            json.dumps({"format": MANIFEST_FORMAT, "command": command, "files": files}, indent=1)
+            json.dumps(
+                {
+                    "format": MANIFEST_FORMAT,
+                    "command": command,
+                    "versions": software(),
+                    "files": files,
+                },
+                indent=1,
+            )
             + "\n",
         )
 

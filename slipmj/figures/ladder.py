@@ -1,13 +1,17 @@
 """The realism ladder's figure: every rung's Pareto-optimal front in one figure, one panel
 per controller (PI, MPI), drawn from the groups of an experiment with ``vary: {rung:
-[...]}`` (``figures: [ladder]``, docs/ladder.md). The caption names each rung's deciding
-settings (:data:`slipmj.ladder.rungs.RUNGS`)."""
+[...]}`` (``figures: [ladder]``, docs/ladder.md), and a last panel with the share of gain
+pairs that hold the object on each rung: a dropped run (the object left the grasp) is an
+outcome of its own, on no front (:meth:`slipmj.core.groups.Group.of`). The caption names
+each rung's deciding settings (:data:`slipmj.ladder.rungs.RUNGS`)."""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 
-from slipmj.core.groups import Group, cases_in, controllers_in
+import numpy as np
+
+from slipmj.core.groups import Group, cases_in, controllers_in, dropped
 from slipmj.figures import runs as plotting
 from slipmj.figures.canvas import caption, legend_outside, new_figure, panel_title
 
@@ -26,15 +30,24 @@ def rung_caption(labels: Sequence[str]) -> str:
 def build_ladder(exp, groups: Sequence[Group], note: str = ""):
     """The figure; ``note``: the caption's closing text (what the model departs from)."""
     controllers = controllers_in(groups)
+    n = len(controllers)
     fig, axes = new_figure(
-        1, len(controllers), figsize=(7.5 * len(controllers), 6.2), squeeze=False, sharey=True
+        1,
+        n + 1,
+        figsize=(7.5 * n + 4.0, 6.2),
+        squeeze=False,
+        gridspec_kw={"width_ratios": [3.0] * n + [1.6]},
     )
     labels = [c.label for c in cases_in(groups)]
     for j, ctrl in enumerate(controllers):
         ax = axes[0, j]
+        if j:
+            ax.sharey(axes[0, 0])
         mine = [g for g in groups if g.controller == ctrl]
         k = len(mine)
         for i, g in enumerate(mine):
+            drops = int(dropped(g.result).sum())
+            held = f" ({drops} of {len(g.result.mnf)} dropped, not on it)" if drops else ""
             # thick and pale first, thin on top: rungs whose fronts coincide stay visible
             plotting.draw_front(
                 ax,
@@ -48,12 +61,16 @@ def build_ladder(exp, groups: Sequence[Group], note: str = ""):
                 lw=1.0 + 2.5 * (k - 1 - i) / max(k - 1, 1),
                 alpha=0.55 if i < k - 1 else 1.0,
             )
+            if held:
+                line = ax.lines[-1]
+                line.set_label(line.get_label() + held)
         ax.set_xscale("log")
         ax.set_xlabel(plotting.TSD_LABEL)
         ax.set_ylabel(plotting.MNF_LABEL)
         ax.grid(alpha=0.3, which="both")
         panel_title(ax, None, f"{ctrl.label}: Pareto-optimal front of every rung")
         legend_outside(ax, where="below", ncols=1)
+    _draw_holding(axes[0, n], groups, controllers, labels)
     fig.suptitle(f"{exp.description or exp.name}  [MuJoCo, realism ladder]")
     grid = f"{len(exp.kp.values)} x {len(exp.ki.values)} gain pairs"
     caption(
@@ -65,3 +82,38 @@ def build_ladder(exp, groups: Sequence[Group], note: str = ""):
         "and 15 on each rung. " + note,
     )
     return fig
+
+
+_HATCHES = ["", "//", "..", "xx"]
+
+
+def _draw_holding(ax, groups: Sequence[Group], controllers, labels: Sequence[str]) -> None:
+    """Grouped bars: per rung, each controller's share of gain pairs whose object stayed
+    in the grasp (1 = none dropped), the count dropped written above."""
+    x = np.arange(len(labels))
+    width = 0.8 / max(len(controllers), 1)
+    for j, ctrl in enumerate(controllers):
+        shares, drops = [], []
+        for label in labels:
+            g = next(g for g in groups if g.controller == ctrl and g.label == label)
+            d = dropped(g.result)
+            shares.append(1.0 - float(d.mean()) if d.size else float("nan"))
+            drops.append(int(d.sum()))
+        pos = x - 0.4 + width * (j + 0.5)
+        ax.bar(
+            pos,
+            shares,
+            width,
+            color="0.75" if j % 2 else "0.45",
+            hatch=_HATCHES[j % len(_HATCHES)],
+            edgecolor="black",
+            label=f"{ctrl.label}: share of its gain pairs that hold",
+        )
+        for px, share, d in zip(pos, shares, drops):
+            ax.annotate(f"{d}", (px, share), ha="center", va="bottom", fontsize=7)
+    ax.set_xticks(x, labels, rotation=45, ha="right", fontsize=8)
+    ax.set_ylim(0.0, 1.12)
+    ax.set_xlabel("rung")
+    ax.set_ylabel("gain pairs that hold the object (-)")
+    panel_title(ax, None, "drops: number above each bar")
+    legend_outside(ax, where="below", ncols=1)

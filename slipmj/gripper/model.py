@@ -37,7 +37,7 @@ from slipmj.errors import InputError, ModelError
 from slipmj.gripper import compliance, soft_contact
 from slipmj.gripper import scene as sc
 from slipmj.gripper.scene import Scene
-from slipmj.gripper.settings import GripperSettings
+from slipmj.gripper.settings import TIGHT, GripperSettings
 
 #: The model files ship inside the package (``slipmj/models/gripper/``, package data;
 #: the repository's top-level ``models/`` is a link to ``slipmj/models/``), so a wheel or
@@ -203,9 +203,10 @@ def apply_settings(
 ) -> None:
     """Edits ``spec`` for ``settings``: the fingers' mass (the bodies carrying the pads;
     their inertia scaled with it), the contact solver's options (the scene's solver
-    table) and the time step with the pad contacts' time constant. Without a scene (an
-    MJCF alone) the bar scene's names are used where the file has them. The defaults
-    reproduce the packaged files exactly (a test checks it)."""
+    table, tightened with ``solver="tight"``) and the time step with the pad contacts'
+    time constant. Without a scene (an MJCF alone) the bar scene's names are used where
+    the file has them. The defaults reproduce the packaged files exactly (a test checks
+    it)."""
     if scene is None:
         solver = sc.bar_solvers()[settings.contact]
         fingers = [spec.body(n) for n in FINGER_BODIES]
@@ -224,6 +225,11 @@ def apply_settings(
                 g.priority = max(g.priority, top + 1)
     spec.option.impratio = solver.impratio
     spec.option.noslip_iterations = solver.noslip_iterations
+    if settings.solver == "tight":  # the solver-sensitivity check (settings.TIGHT)
+        spec.option.iterations *= TIGHT.iterations
+        spec.option.tolerance = TIGHT.tolerance
+        spec.option.noslip_iterations *= TIGHT.noslip_iterations
+        spec.option.noslip_tolerance = TIGHT.noslip_tolerance
     for body in fingers:
         if body is not None and body.mass != settings.finger_mass:
             # the finger's inertia scales with its mass (for a sliding finger it does not

@@ -71,10 +71,39 @@ DEFAULT_FINGER_MASS = 0.05  # (kg)
 CONTACTS = ("noslip", "coupled", "soft", "soft-regularised")
 #: The contact solvers that take the pads' stiffness and damping.
 SOFT_CONTACTS = ("soft", "soft-regularised")
+#: How hard MuJoCo's solvers work (the first is the default): "shipped", the scene's
+#: options; "tight", the solver-sensitivity check's (:data:`TIGHT`).
+SOLVERS = ("shipped", "tight")
 #: Where the controller's slip velocity comes from (the first is the default):
 #: "state": the object's velocity relative to the pads, from qvel through the scene;
 #: "tactile": the scene's MuJoCo tactile sensors (slipmj.gripper.tactile).
 SLIP_SENSORS = ("state", "tactile")
+
+
+@dataclass(frozen=True)
+class TightSolver:
+    """The solver-sensitivity check's solver (``solver="tight"``): a finding of a MuJoCo
+    run must hold with more iterations, a smaller tolerance and half the step.
+
+    Attributes:
+      iterations: factor on the main solver's iterations (-).
+      tolerance: the main solver's tolerance (-).
+      noslip_iterations: factor on the scene's noslip passes (-; none stay none: adding a
+        noslip pass would change the contact model, not its convergence).
+      noslip_tolerance: noslip's tolerance (-).
+      step: factor on the time step of the check (-; applied by :meth:`tightened`, the
+        timestep being its own setting).
+    """
+
+    iterations: int = 10
+    tolerance: float = 1e-12
+    noslip_iterations: int = 10
+    noslip_tolerance: float = 1e-12
+    step: float = 0.5
+
+
+#: The solver-sensitivity check's numbers, in this one place.
+TIGHT = TightSolver()
 
 
 @dataclass(frozen=True)
@@ -164,6 +193,16 @@ class GripperSettings:
         only_with=("contact", SOFT_CONTACTS),
     )
 
+    solver: str = field(
+        SOLVERS[0],
+        "",
+        "how hard MuJoCo's solvers work: shipped (the scene's options) or tight (the "
+        f"solver-sensitivity check's: {TIGHT.iterations}x the iterations, tolerance "
+        f"{TIGHT.tolerance:g} on the main solver and noslip, {TIGHT.noslip_iterations}x the "
+        "noslip passes; the check also halves the step)",
+        choices=SOLVERS,
+    )
+
     def __post_init__(self):
         checked(self)
 
@@ -201,6 +240,13 @@ class GripperSettings:
     def replace(self, **changes) -> GripperSettings:
         """A copy with some fields changed (validated again)."""
         return dataclasses.replace(self, **changes)
+
+    def tightened(self, scene_timestep: float) -> GripperSettings:
+        """These settings under the solver-sensitivity check: ``solver="tight"`` and
+        ``TIGHT.step`` times the step (``scene_timestep`` s where the settings give none);
+        the control period, a stated sample rate, stays."""
+        step = self.timestep if self.timestep is not None else scene_timestep
+        return self.replace(solver="tight", timestep=TIGHT.step * step)
 
     def with_timestep(self, timestep: float | None) -> GripperSettings:
         """These settings, with ``timestep`` if it is not None (an explicit argument

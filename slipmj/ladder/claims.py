@@ -1,12 +1,14 @@
-"""The paper's claims rechecked on one rung of the ladder, against L0 on the same gains.
+"""The paper's claims rechecked on one rung of the ladder, against a reference rung on the
+same gains, and whether each survives a tighter solver.
 
-Given a rung's PI and MPI results over a sub-grid (and L0's on the same gains),
-:func:`claim_rows` makes one row per claim or measure:
+Given a rung's PI and MPI results over a sub-grid (and the reference rung's on the same
+gains; L0 unless the experiment's ``ladder.reference`` names another), :func:`claim_rows`
+makes one row per claim or measure:
 
 * **fig3**: PI with K_I = 30 N/m stops only for K_P = 10 N s/m (K_P in {10, 20, 30} as in
-  the paper's Fig. 3, and 55, 100 where the sub-grid has them);
-* **fig4**: PI with K_P = 10 stops for K_I in {20, 30}, not 10;
-* **fig7**: MPI with K_P = 10 stops for K_I in {10, 20, 30};
+  the paper's Fig. 3 must be on the grid; 55 and 100 join where the sub-grid has them);
+* **fig4**: PI with K_P = 10 stops for K_I in {20, 30}, not 10 (all three needed);
+* **fig7**: MPI with K_P = 10 stops for K_I in {10, 20, 30} (all three needed);
 * **fig8-dominance**: MPI's front dominates PI's: the multiplicative epsilon indicator
   (:func:`slipmj.core.front_quality.epsilon`) of MPI's points against PI's front is <= 1
   (within ``EPS_TOL``): every PI Pareto point has an MPI point at most as large in both;
@@ -14,21 +16,37 @@ Given a rung's PI and MPI results over a sub-grid (and L0's on the same gains),
   every gain pair of its *front gap* ``ln D``, ``D = 1 / min over the front's r of
   max(r_mnf / mnf, r_tsd / tsd)`` (1 on the front; 1.1: the front does 10 % better in
   both), is smaller for MPI;
-* **fig15**: an arc of MPI's front lies in the feasible rectangle (MNF <= 40 N, TSD <=
-  0.05 m, the shipped fig15 file's example bounds): feasible, with the count of feasible
-  Pareto-optimal gains beside L0's (:func:`slipmj.core.feasible.analyse`);
-* measures without a verdict: the least MNF with TSD <= 5 cm (each controller, vs L0);
-  the share of L0's Pareto-optimal gain pairs still Pareto-optimal on the rung;
-  the explaining quantities of the run (median over the gains of the extras
-  ``max_rotation`` rad, ``contact_points``, ``contact_force_rms_dev``, ``sensor_delay`` s,
-  ``creep_speed`` m/s: the slip speed left at the end of the runs that count as
-  stopped, from ``tsd - tsd_euler = dt (v0 - v_end) / 2``, and ``creep_slip`` m: that
-  speed times the time after the stop, the share of TSD the creep adds), NaN where the
-  run has none.
+* **fig15**: an arc of MPI's front lies in the experiment's ``bounds:`` rectangle (MNF <=
+  max_force, TSD <= max_slip): feasible, with the count of feasible Pareto-optimal gains
+  beside the reference's (:func:`slipmj.core.feasible.analyse`);
+* measures without a verdict: the share of gains that hold the object (not ``dropped``);
+  the MNF and TSD change against the reference on the gains both hold (median and worst:
+  the *shifts* a rung reports); the least MNF with TSD <= max_slip; the share of the
+  reference's Pareto-optimal gain pairs still Pareto-optimal; the explaining quantities
+  of the run (median over the gains of the extras ``max_rotation`` rad,
+  ``contact_points``, ``contact_force_rms_dev``, ``sensor_delay`` s, ``creep_speed`` m/s:
+  the slip speed left at the end of the runs that count as stopped, from ``tsd -
+  tsd_euler = dt (v0 - v_end) / 2``, and ``creep_slip`` m: that speed times the time after
+  the stop), NaN where the run has none.
+
+**Dropped runs** (the object left the grasp) are an outcome of their own: they are left
+out of every front, of the dominance, clustering and Fig. 15 tests and of the shifts, and
+the stop claims list them apart (a dropped run never counts as stopped).
+
+**Not testable on this grid**: a claim whose gains the sub-grid lacks (Fig. 4 without K_I
+= 20), Fig. 15 where no MPI gain pair of the reference rung lies inside the rectangle (or
+the experiment has no ``bounds:``), the front tests where a controller holds nothing. Such
+a row is neither a pass nor a fail.
+
+**The solver check** (:func:`solver_check`): the same rows computed from every rung rerun
+with the tighter solver (:data:`slipmj.gripper.settings.TIGHT`, the tight rung against the
+tight reference). A claim *holds* where both give the same verdict on the same gains; a
+measure where its two values agree within ``tolerance`` (relative, or both below its
+floor); otherwise it is *solver-sensitive*: a solver setting, not a finding, and the
+tables show both values.
 
 "Stops" is the result's ``stopped``: the pads' friction strictly inside its cone at the
-end (:mod:`slipmj.gripper.friction`). On a soft rung a stopped object may still creep;
-``creep_speed`` says how fast.
+end (:mod:`slipmj.gripper.friction`).
 
 Units: N, m, s, rad.
 """
@@ -40,6 +58,7 @@ import io
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -48,19 +67,57 @@ from slipmj.core.feasible import analyse
 from slipmj.core.pareto import pareto_front
 from slipmj.errors import InputError
 
-#: The feasible rectangle of Fig. 15 (the shipped fig15 file's example bounds).
-MAX_FORCE = 40.0  # (N)
-MAX_SLIP = 0.05  # (m)
 #: Slack of the dominance test (-): MPI's MNF equals PI's to round-off on L0.
 EPS_TOL = 1e-6  # (-)
-#: The explaining extras read from a run (the physics side adds the first, second and
-#: fourth); ``creep_speed`` is derived here.
+#: The explaining extras read from a run; ``creep_*`` are derived here.
 EXPLAINING = ("max_rotation", "contact_points", "contact_force_rms_dev", "sensor_delay")
-#: Gains of the claims (N s/m, N/m).
-FIG3_KI, FIG3_KP, FIG3_STOPS = 30.0, (10.0, 20.0, 30.0, 55.0, 100.0), 10.0
+#: Gains of the claims (N s/m, N/m): the paper's, which the grid must hold, and extras
+#: used where the grid has them.
+FIG3_KI, FIG3_KP, FIG3_EXTRA_KP, FIG3_STOPS = 30.0, (10.0, 20.0, 30.0), (55.0, 100.0), 10.0
 FIG4_KP, FIG4_KI, FIG4_STOPS = 10.0, (10.0, 20.0, 30.0), (20.0, 30.0)
-#: Columns of the claims table.
-COLUMNS = ("rung", "claim", "paper", "L0", "rung_value", "verdict")
+#: Verdicts.
+PASS, FAIL, NOT_TESTABLE, MEASURE = "pass", "fail", "not testable on this grid", "-"
+#: Solver-check outcomes.
+HOLDS, SENSITIVE, UNCHECKED = "holds", "solver-sensitive", "not checked"
+#: A measure holds under the tighter solver where its two values agree within this
+#: fraction of the larger (-) ...
+SHIFT_RTOL = 0.25  # (-)
+#: ... or both lie below its floor (its unit): a relative MNF / TSD change of 1e-4
+#: (0.01 %), a share of 0.05 (3 of 64 gains), and per explaining quantity.
+CHANGE_FLOOR = 1e-4  # (-)
+SHARE_FLOOR = 0.05  # (-)
+EXPLAINING_FLOOR = {
+    "max_rotation": 1e-6,  # (rad)
+    "contact_points": 0.25,  # (-)
+    "contact_force_rms_dev": 1e-4,  # (-)
+    "sensor_delay": 0.0,  # (s)
+    "creep_speed": 1e-9,  # (m/s)
+    "creep_slip": 1e-6,  # (m)
+}
+#: Columns of claims.csv.
+COLUMNS = (
+    "rung",
+    "claim",
+    "paper",
+    "reference",
+    "rung_value",
+    "verdict",
+    "tight_reference",
+    "tight_value",
+    "tight_verdict",
+    "solver_check",
+    "reference_rung",
+    "mujoco",
+    "slipmj",
+)
+
+
+@dataclass(frozen=True)
+class Bounds:
+    """Fig. 15's rectangle, the experiment's ``bounds:`` (N, m)."""
+
+    max_force: float
+    max_slip: float
 
 
 @dataclass(frozen=True)
@@ -96,11 +153,32 @@ class Runs:
         hit = np.flatnonzero(np.isclose(self.kp, kp) & np.isclose(self.ki, ki))
         return int(hit[0]) if hit.size else None
 
+    @property
+    def dropped(self) -> np.ndarray:
+        """True where the object left the grasp (the result's ``dropped``), ``(n,)``."""
+        value = self.extras.get("dropped")
+        if value is None:
+            return np.zeros(self.kp.shape, bool)
+        value = np.broadcast_to(np.asarray(value, dtype=float), self.kp.shape)
+        return np.nan_to_num(value) != 0
+
+    @property
+    def held(self) -> np.ndarray:
+        return ~self.dropped
+
     def points(self) -> np.ndarray:
-        return np.column_stack([self.mnf, self.tsd])
+        """(MNF, TSD) of every gain pair, ``(n, 2)``; dropped ones NaN (no front, no
+        dominance, no gap: a drop is its own outcome)."""
+        pts = np.column_stack([self.mnf, self.tsd]).astype(float)
+        pts[self.dropped] = np.nan
+        return pts
 
     def front(self) -> np.ndarray:
-        return pareto_front(self.points())
+        """Indices of the Pareto-optimal held gain pairs."""
+        held = np.flatnonzero(self.held & np.isfinite(self.mnf) & np.isfinite(self.tsd))
+        if held.size == 0:
+            return held
+        return held[pareto_front(np.column_stack([self.mnf, self.tsd])[held])]
 
     def extra(self, name: str) -> np.ndarray:
         value = self.extras.get(name)
@@ -117,8 +195,8 @@ class Runs:
         return np.where(self.stopped, np.abs(v_end), np.nan)
 
     def creep_slip(self) -> np.ndarray:
-        """Slip after the stop at the creep speed, m: ``creep_speed (duration - stop_time)``
-        (a held object creeps at a constant speed on the soft rung), NaN where unknown."""
+        """Slip after the stop at the creep speed, m: ``creep_speed (duration - stop_time)``,
+        NaN where unknown."""
         if self.stop_time is None:
             return np.full(self.kp.shape, np.nan)
         return self.creep_speed() * (self.duration - self.stop_time)
@@ -130,39 +208,84 @@ def _scalars(extras: Mapping) -> dict:
 
 @dataclass(frozen=True)
 class Row:
+    """One claim or measure of one rung.
+
+    ``reference``, ``value``: the reference rung's and this rung's, as shown; ``verdict``:
+    pass | fail | not testable on this grid | - (a measure). ``key``: this rung's value
+    in a comparable form (the set of gains that stop, a number), and ``tol``: ``(rtol,
+    floor)`` where ``key`` is a number (None: the keys must be equal), for the solver
+    check.
+    """
+
     rung: str
     claim: str
     paper: str
-    reference: str  # L0's value
-    value: str  # the rung's
-    verdict: str  # pass | fail | - (a measure) | n/a (the sub-grid lacks the gains)
+    reference: str
+    value: str
+    verdict: str
+    key: Any = None
+    tol: tuple[float, float] | None = None
 
 
-def _stops(runs: Runs, gains: Sequence[tuple[float, float]]) -> list[bool] | None:
-    idx = [runs.index(kp, ki) for kp, ki in gains]
-    if any(i is None for i in idx):
-        return None
-    return [bool(runs.stopped[i]) for i in idx]
+@dataclass(frozen=True)
+class Checked:
+    """A row and, with the solver check, the same row under the tighter solver."""
+
+    row: Row
+    tight: Row | None = None
+
+    @property
+    def solver(self) -> str:
+        """holds | solver-sensitive | not checked (no check) | - (not testable in both)."""
+        row, tight = self.row, self.tight
+        if tight is None:
+            return UNCHECKED
+        if row.verdict == tight.verdict == NOT_TESTABLE:
+            return MEASURE
+        return HOLDS if row.verdict == tight.verdict and _agree(row, tight) else SENSITIVE
 
 
-def _which(values: Sequence[float], stops: list[bool] | None) -> str:
-    if stops is None:
-        return "gains missing"
-    hit = [f"{v:g}" for v, s in zip(values, stops) if s]
-    return "{" + ", ".join(hit) + "}"
+def _agree(a: Row, b: Row) -> bool:
+    if a.tol is None:
+        return a.key == b.key
+    x, y = float(a.key), float(b.key)
+    if math.isnan(x) or math.isnan(y):
+        return math.isnan(x) and math.isnan(y)
+    rtol, floor = a.tol
+    big = max(abs(x), abs(y))
+    return big <= floor or abs(x - y) <= rtol * big
 
 
-def _stop_claim(rung, name, paper, ref, runs, values, gains, expected) -> Row:
-    """Which of ``gains`` stop on the rung and on L0; pass if the rung's are ``expected``.
-    Gains the sub-grid lacks are left out (none left: n/a)."""
-    keep = [i for i, g in enumerate(gains) if runs.index(*g) is not None]
-    if not keep:
-        return Row(rung, name, paper, "gains missing", "gains missing", "n/a")
-    sub = [gains[i] for i in keep]
-    got, want = _stops(runs, sub), _stops(ref, sub)
-    shown = [values[i] for i in keep]
-    verdict = "pass" if got == [expected[i] for i in keep] else "fail"
-    return Row(rung, name, paper, _which(shown, want), _which(shown, got), verdict)
+def _gains_text(values: Sequence[float]) -> str:
+    return "{" + ", ".join(f"{v:g}" for v in values) + "}"
+
+
+def _stop_claim(rung, name, paper, ref, runs, axis, needed, extra, other, expected) -> Row:
+    """Which of the gains stop on the rung and on the reference: ``axis`` "kp" (K_I fixed
+    at ``other``) or "ki" (K_P at ``other``), over the ``needed`` values (all on the grid,
+    else not testable) and those of ``extra`` the grid has. Pass if the rung's stops are
+    ``expected(value)``. Dropped gains are shown apart and never stop."""
+
+    def pair(v):
+        return (v, other) if axis == "kp" else (other, v)
+
+    missing = [v for v in needed if runs.index(*pair(v)) is None]
+    if missing:
+        label = "K_P" if axis == "kp" else "K_I"
+        why = f"gains missing: {label} {', '.join(f'{v:g}' for v in missing)}"
+        return Row(rung, name, paper, why, why, NOT_TESTABLE, key=None)
+    values = [*needed, *(v for v in extra if runs.index(*pair(v)) is not None)]
+
+    def outcome(r: Runs):
+        idx = [r.index(*pair(v)) for v in values]
+        stops = [v for v, i in zip(values, idx) if r.stopped[i] and not r.dropped[i]]
+        drops = [v for v, i in zip(values, idx) if r.dropped[i]]
+        text = _gains_text(stops) + (f", dropped {_gains_text(drops)}" if drops else "")
+        return stops, drops, text
+
+    stops, drops, text = outcome(runs)
+    verdict = PASS if stops == [v for v in values if expected(v)] else FAIL
+    return Row(rung, name, paper, outcome(ref)[2], text, verdict, key=(stops, drops))
 
 
 def front_gap(points: np.ndarray) -> np.ndarray:
@@ -187,8 +310,12 @@ def _fmt(x, unit: str = "", digits: int = 4) -> str:
     return f"{x:.{digits}g}{(' ' + unit) if unit else ''}"
 
 
-def _least_force(runs: Runs, max_slip: float = MAX_SLIP) -> float:
-    ok = np.isfinite(runs.mnf) & (runs.tsd <= max_slip)
+def _pct(x: float) -> str:
+    return "nan" if not math.isfinite(x) else f"{100 * x:+.3g} %"
+
+
+def _least_force(runs: Runs, max_slip: float) -> float:
+    ok = runs.held & np.isfinite(runs.mnf) & (runs.tsd <= max_slip)
     return float(runs.mnf[ok].min()) if ok.any() else math.nan
 
 
@@ -202,8 +329,32 @@ def _median(values: np.ndarray) -> float:
     return float(np.median(values)) if values.size else math.nan
 
 
-def claim_rows(rung: str, pi: Runs, mpi: Runs, ref_pi: Runs, ref_mpi: Runs) -> list[Row]:
-    """Every claim and measure of ``rung`` (module doc); ``ref_*``: L0 on the same gains."""
+def _changes(runs: Runs, ref: Runs, metric: str) -> np.ndarray:
+    """Relative change ``rung / reference - 1`` of ``metric`` on the gains both hold."""
+    a, b = getattr(runs, metric), getattr(ref, metric)
+    both = runs.held & ref.held & np.isfinite(a) & np.isfinite(b) & (b != 0)
+    return np.where(both, a / np.where(b != 0, b, 1.0) - 1.0, np.nan)
+
+
+def _worst(values: np.ndarray) -> float:
+    """The value of largest magnitude (signed), NaN if none."""
+    values = np.asarray(values, float)
+    values = values[np.isfinite(values)]
+    return float(values[np.argmax(np.abs(values))]) if values.size else math.nan
+
+
+def claim_rows(
+    rung: str,
+    pi: Runs,
+    mpi: Runs,
+    ref_pi: Runs,
+    ref_mpi: Runs,
+    bounds: Bounds | None = None,
+    reference: str = "L0",
+) -> list[Row]:
+    """Every claim and measure of ``rung`` (module doc); ``ref_*``: the ``reference``
+    rung on the same gains; ``bounds``: the experiment's (None: Fig. 15 and the least MNF
+    are not testable)."""
     for what, a, b in (("pi", pi, ref_pi), ("mpi", mpi, ref_mpi)):
         if not (np.array_equal(a.kp, b.kp) and np.array_equal(a.ki, b.ki)):
             raise InputError(f"{rung} {what}: expected the reference rung's gains, got others")
@@ -214,9 +365,11 @@ def claim_rows(rung: str, pi: Runs, mpi: Runs, ref_pi: Runs, ref_mpi: Runs) -> l
             "{10}",
             ref_pi,
             pi,
+            "kp",
             FIG3_KP,
-            [(kp, FIG3_KI) for kp in FIG3_KP],
-            [kp == FIG3_STOPS for kp in FIG3_KP],
+            FIG3_EXTRA_KP,
+            FIG3_KI,
+            lambda kp: kp == FIG3_STOPS,
         ),
         _stop_claim(
             rung,
@@ -224,9 +377,11 @@ def claim_rows(rung: str, pi: Runs, mpi: Runs, ref_pi: Runs, ref_mpi: Runs) -> l
             "{20, 30}",
             ref_pi,
             pi,
+            "ki",
             FIG4_KI,
-            [(FIG4_KP, ki) for ki in FIG4_KI],
-            [ki in FIG4_STOPS for ki in FIG4_KI],
+            (),
+            FIG4_KP,
+            lambda ki: ki in FIG4_STOPS,
         ),
         _stop_claim(
             rung,
@@ -234,39 +389,64 @@ def claim_rows(rung: str, pi: Runs, mpi: Runs, ref_pi: Runs, ref_mpi: Runs) -> l
             "{10, 20, 30}",
             ref_mpi,
             mpi,
+            "ki",
             FIG4_KI,
-            [(FIG4_KP, ki) for ki in FIG4_KI],
-            [True] * len(FIG4_KI),
+            (),
+            FIG4_KP,
+            lambda ki: True,
         ),
     ]
-    eps = [
-        front_quality.epsilon(m.points(), p.points()[p.front()])
-        for m, p in ((ref_mpi, ref_pi), (mpi, pi))
-    ]
-    rows.append(
-        Row(
-            rung,
-            "fig8: MPI front dominates PI's (epsilon of MPI vs PI front)",
-            "<= 1",
-            _fmt(eps[0], digits=6),
-            _fmt(eps[1], digits=6),
-            "pass" if eps[1] <= 1 + EPS_TOL else "fail",
-        )
+    rows.append(_dominance(rung, pi, mpi, ref_pi, ref_mpi))
+    rows.append(_clustering(rung, pi, mpi, ref_pi, ref_mpi))
+    rows.append(_fig15(rung, mpi, ref_mpi, bounds))
+    for name, runs, ref in (("PI", pi, ref_pi), ("MPI", mpi, ref_mpi)):
+        rows += _measures(rung, name, runs, ref, bounds, reference)
+    return rows
+
+
+def _dominance(rung, pi, mpi, ref_pi, ref_mpi) -> Row:
+    name = "fig8: MPI front dominates PI's (epsilon of MPI vs PI front)"
+    eps = []
+    for m, p in ((ref_mpi, ref_pi), (mpi, pi)):
+        front, found = p.points()[p.front()], m.points()
+        found = found[np.all(np.isfinite(found), axis=1)]
+        eps.append(front_quality.epsilon(found, front) if len(front) and len(found) else math.nan)
+    if not math.isfinite(eps[1]):
+        why = "a controller holds no gain pair"
+        return Row(rung, name, "<= 1", _fmt(eps[0], digits=6), why, NOT_TESTABLE)
+    verdict = PASS if eps[1] <= 1 + EPS_TOL else FAIL
+    return Row(
+        rung,
+        name,
+        "<= 1",
+        _fmt(eps[0], digits=6),
+        _fmt(eps[1], digits=6),
+        verdict,
+        key=eps[1],
+        tol=(SHIFT_RTOL, 0.0),
     )
+
+
+def _clustering(rung, pi, mpi, ref_pi, ref_mpi) -> Row:
+    name = "fig8: median front gap ln D, MPI < PI (PI / MPI)"
     gaps = [
         (_median(front_gap(p.points())), _median(front_gap(m.points())))
         for p, m in ((ref_pi, ref_mpi), (pi, mpi))
     ]
-    rows.append(
-        Row(
-            rung,
-            "fig8: median front gap ln D, MPI < PI (PI / MPI)",
-            "MPI < PI",
-            f"{_fmt(gaps[0][0])} / {_fmt(gaps[0][1])}",
-            f"{_fmt(gaps[1][0])} / {_fmt(gaps[1][1])}",
-            "pass" if gaps[1][1] < gaps[1][0] else "fail",
-        )
-    )
+    shown = [f"{_fmt(a)} / {_fmt(b)}" for a, b in gaps]
+    pi_gap, mpi_gap = gaps[1]
+    if not (math.isfinite(pi_gap) and math.isfinite(mpi_gap)):
+        return Row(rung, name, "MPI < PI", shown[0], shown[1], NOT_TESTABLE)
+    verdict = PASS if mpi_gap < pi_gap else FAIL
+    return Row(rung, name, "MPI < PI", shown[0], shown[1], verdict, key=verdict)
+
+
+def _fig15(rung, mpi: Runs, ref_mpi: Runs, bounds: Bounds | None) -> Row:
+    if bounds is None:
+        name = "fig15: MPI Pareto gains in the bounds"
+        why = "no bounds: in the experiment"
+        return Row(rung, name, "feasible (an arc inside)", why, why, NOT_TESTABLE)
+    name = f"fig15: MPI Pareto gains in MNF<={bounds.max_force:g} N, TSD<={bounds.max_slip:g} m"
     feas = []
     for runs in (ref_mpi, mpi):
         f = runs.front()
@@ -276,68 +456,118 @@ def claim_rows(rung: str, pi: Runs, mpi: Runs, ref_pi: Runs, ref_mpi: Runs) -> l
                 runs.ki[f],
                 runs.mnf[f],
                 runs.tsd[f],
-                max_force=MAX_FORCE,
-                max_slip=MAX_SLIP,
+                max_force=bounds.max_force,
+                max_slip=bounds.max_slip,
             )
         )
+    inside = ref_mpi.held & (ref_mpi.mnf <= bounds.max_force) & (ref_mpi.tsd <= bounds.max_slip)
+    counts = [f"{len(x.gains)} gains" for x in feas]
+    if not inside.any():
+        why = "no gain pair of the reference rung inside the bounds"
+        return Row(rung, name, "feasible (an arc inside)", why, why, NOT_TESTABLE)
+    verdict = PASS if feas[1].feasible else FAIL
+    return Row(rung, name, "feasible (an arc inside)", counts[0], counts[1], verdict, key=verdict)
+
+
+def _measures(rung, name, runs: Runs, ref: Runs, bounds, reference) -> list[Row]:
+    rows = []
+    n = runs.kp.size
+    held = float(np.mean(runs.held)) if n else math.nan
     rows.append(
         Row(
             rung,
-            f"fig15: MPI Pareto gains in MNF<={MAX_FORCE:g} N, TSD<={MAX_SLIP:g} m",
-            "feasible (an arc inside)",
-            f"{len(feas[0].gains)} gains",
-            f"{len(feas[1].gains)} gains",
-            "pass" if feas[1].feasible else "fail",
+            f"{name}: share of gains that hold the object",
+            "-",
+            _fmt(float(np.mean(ref.held)) if n else math.nan, digits=3),
+            f"{_fmt(held, digits=3)} ({int(np.sum(runs.dropped))} of {n} dropped)",
+            MEASURE,
+            key=held,
+            tol=(0.0, SHARE_FLOOR),
         )
     )
-    for name, runs, ref in (("PI", pi, ref_pi), ("MPI", mpi, ref_mpi)):
-        need, base = _least_force(runs), _least_force(ref)
-        change = (
-            (need / base - 1) * 100 if math.isfinite(need) and math.isfinite(base) else math.nan
-        )
-        rows.append(
-            Row(
-                rung,
-                f"{name}: least MNF with TSD <= {100 * MAX_SLIP:g} cm",
-                "-",
-                _fmt(base, "N"),
-                f"{_fmt(need, 'N')} ({_fmt(change, digits=3)} %)",
-                "-",
-            )
-        )
-        kept = _pairs(ref, ref.front())
-        share = len(kept & _pairs(runs, runs.front())) / len(kept) if kept else math.nan
-        rows.append(
-            Row(
-                rung,
-                f"{name}: share of L0's Pareto gains still Pareto",
-                "-",
-                "1",
-                _fmt(share, digits=3),
-                "-",
-            )
-        )
-        for extra in (*EXPLAINING, "creep_speed", "creep_slip"):
-            values, base_values = (
-                (getattr(r, extra)() if extra.startswith("creep") else r.extra(extra))
-                for r in (runs, ref)
-            )
+    for metric, unit_name in (("tsd", "TSD"), ("mnf", "MNF")):
+        change = _changes(runs, ref, metric)
+        for what, value in (("median", _median(change)), ("worst", _worst(change))):
             rows.append(
                 Row(
                     rung,
-                    f"{name}: median {extra}",
+                    f"{name}: {unit_name} change vs {reference} (held gains), {what}",
                     "-",
-                    _fmt(_median(base_values)),
-                    _fmt(_median(values)),
-                    "-",
+                    "0",
+                    _pct(value),
+                    MEASURE,
+                    key=value,
+                    tol=(SHIFT_RTOL, CHANGE_FLOOR),
                 )
             )
+    if bounds is None:
+        rows.append(
+            Row(
+                rung,
+                f"{name}: least MNF with TSD within the bounds",
+                "-",
+                "no bounds",
+                "no bounds",
+                NOT_TESTABLE,
+            )
+        )
+    else:
+        need, base = _least_force(runs, bounds.max_slip), _least_force(ref, bounds.max_slip)
+        pct = (need / base - 1) * 100 if math.isfinite(need) and math.isfinite(base) else math.nan
+        rows.append(
+            Row(
+                rung,
+                f"{name}: least MNF with TSD <= {100 * bounds.max_slip:g} cm",
+                "-",
+                _fmt(base, "N"),
+                f"{_fmt(need, 'N')} ({_fmt(pct, digits=3)} %)",
+                MEASURE,
+                key=need,
+                tol=(SHIFT_RTOL, 0.0),
+            )
+        )
+    kept = _pairs(ref, ref.front())
+    share = len(kept & _pairs(runs, runs.front())) / len(kept) if kept else math.nan
+    rows.append(
+        Row(
+            rung,
+            f"{name}: share of {reference}'s Pareto gains still Pareto",
+            "-",
+            "1",
+            _fmt(share, digits=3),
+            MEASURE,
+            key=share,
+            tol=(0.0, SHARE_FLOOR),
+        )
+    )
+    for extra in (*EXPLAINING, "creep_speed", "creep_slip"):
+        values, base_values = (
+            (getattr(r, extra)() if extra.startswith("creep") else r.extra(extra))
+            for r in (runs, ref)
+        )
+        value = _median(values[runs.held])
+        rows.append(
+            Row(
+                rung,
+                f"{name}: median {extra}",
+                "-",
+                _fmt(_median(base_values[ref.held])),
+                _fmt(value),
+                MEASURE,
+                key=value,
+                tol=(SHIFT_RTOL, EXPLAINING_FLOOR[extra]),
+            )
+        )
     return rows
 
 
-def ladder_rows(runs: Mapping[str, Mapping[str, Runs]], reference: str = "L0") -> list[Row]:
+def ladder_rows(
+    runs: Mapping[str, Mapping[str, Runs]],
+    reference: str = "L0",
+    bounds: Bounds | None = None,
+) -> list[Row]:
     """The rows of every rung in ``runs`` (``{rung: {"pi": Runs, "mpi": Runs}}``), each
-    against ``reference``'s (which is itself a rung: its rows check the paper on L0)."""
+    against ``reference``'s (which is itself a rung: its rows check the paper on it)."""
     if reference not in runs:
         raise InputError(f"rungs: expected the reference rung {reference} among {', '.join(runs)}")
     for name, by in runs.items():
@@ -348,32 +578,129 @@ def ladder_rows(runs: Mapping[str, Mapping[str, Runs]], reference: str = "L0") -
     return [
         row
         for name, by in runs.items()
-        for row in claim_rows(name, by["pi"], by["mpi"], ref["pi"], ref["mpi"])
+        for row in claim_rows(name, by["pi"], by["mpi"], ref["pi"], ref["mpi"], bounds, reference)
     ]
 
 
-def to_csv(rows: Sequence[Row]) -> str:
+def solver_check(rows: Sequence[Row], tight: Sequence[Row] | None) -> list[Checked]:
+    """Each row beside the same (rung, claim) under the tighter solver (``tight``; None:
+    no check in this run)."""
+    if tight is None:
+        return [Checked(r) for r in rows]
+    by = {(r.rung, r.claim): r for r in tight}
+    return [Checked(r, by.get((r.rung, r.claim))) for r in rows]
+
+
+def _checked(rows) -> list[Checked]:
+    return [r if isinstance(r, Checked) else Checked(r) for r in rows]
+
+
+def to_csv(
+    rows: Sequence[Row | Checked], versions: Mapping[str, str] | None = None, reference="L0"
+) -> str:
+    """claims.csv: one line per (rung, claim), ``COLUMNS``."""
+    versions = versions or {}
     out = io.StringIO()
     w = csv.writer(out, lineterminator="\n")
     w.writerow(COLUMNS)
-    for r in rows:
-        w.writerow([r.rung, r.claim, r.paper, r.reference, r.value, r.verdict])
+    for c in _checked(rows):
+        r, t = c.row, c.tight
+        w.writerow(
+            [
+                r.rung,
+                r.claim,
+                r.paper,
+                r.reference,
+                r.value,
+                r.verdict,
+                "" if t is None else t.reference,
+                "" if t is None else t.value,
+                "" if t is None else t.verdict,
+                c.solver,
+                reference,
+                versions.get("mujoco", ""),
+                versions.get("slipmj", ""),
+            ]
+        )
     return out.getvalue()
 
 
-def to_markdown(rows: Sequence[Row]) -> str:
-    head = "| rung | claim / measure | paper | L0 | rung | verdict |\n|---|---|---|---|---|---|\n"
-    return head + "".join(
-        f"| {r.rung} | {r.claim} | {r.paper} | {r.reference} | {r.value} | {r.verdict} |\n"
-        for r in rows
+def _table(rows: Sequence[Checked], reference: str, tight: bool) -> str:
+    head = f"| rung | claim / measure | paper | {reference} | rung | verdict |"
+    rule = "|---|---|---|---|---|---|"
+    if tight:
+        head += f" {reference}, tight solver | rung, tight solver | verdict, tight solver |"
+        rule += "---|---|---|"
+    lines = [head, rule]
+    for c in rows:
+        r = c.row
+        line = f"| {r.rung} | {r.claim} | {r.paper} | {r.reference} | {r.value} | {r.verdict} |"
+        if tight:
+            t = c.tight
+            line += " - | - | - |" if t is None else f" {t.reference} | {t.value} | {t.verdict} |"
+        lines.append(line)
+    return "\n".join(lines) + "\n"
+
+
+def to_markdown(
+    rows: Sequence[Row | Checked],
+    versions: dict[str, str] | None = None,
+    reference: str = "L0",
+    bounds: Bounds | None = None,
+    check: str = "",
+) -> str:
+    """claims.md: a header (software versions, reference rung, bounds, the solver check),
+    then with the check the findings (what holds), the solver-sensitive rows (both values)
+    and what is not testable; without it one table, none of it yet a finding.
+    ``check``: one sentence saying what the tighter solver was."""
+    from slipmj.core.versions import line
+
+    checked = _checked(rows)
+    tight = any(c.tight is not None for c in checked)
+    rect = (
+        f"MNF <= {bounds.max_force:g} N, TSD <= {bounds.max_slip:g} m (the experiment's bounds)"
+        if bounds is not None
+        else "none (the experiment has no bounds:)"
     )
+    head = [
+        "# The paper's claims on each rung of the realism ladder",
+        "",
+        f"Computed with {line(versions)}." if versions else "",
+        f"Reference rung: {reference} (each value beside the reference's on the same gains).",
+        f"Fig. 15's rectangle: {rect}.",
+        "",
+    ]
+    out = "\n".join(x for x in head if x is not None) + "\n"
+    if not tight:
+        out += (
+            "No solver check in this run (`ladder: {solver_check: true}` reruns every rung "
+            "with a tighter solver): none of these is a finding yet.\n\n"
+        )
+        return out + _table(checked, reference, False)
+    out += (check + "\n\n") if check else ""
+    sections = (
+        ("Findings: hold under the tighter solver", HOLDS),
+        ("Solver-sensitive: not findings (both values shown)", SENSITIVE),
+    )
+    for title, outcome in sections:
+        chosen = [c for c in checked if c.solver == outcome and c.row.verdict != NOT_TESTABLE]
+        out += f"## {title}\n\n" + (_table(chosen, reference, True) if chosen else "None.\n") + "\n"
+    untestable = [
+        c for c in checked if NOT_TESTABLE in (c.row.verdict, getattr(c.tight, "verdict", ""))
+    ]
+    out += "## Not testable on this grid\n\n"
+    out += _table(untestable, reference, True) if untestable else "None.\n"
+    return out
 
 
 def runs_of_groups(groups) -> dict[str, dict[str, Runs]]:
-    """``{rung label: {controller name: Runs}}`` from an experiment's groups."""
+    """``{rung name: {controller name: Runs}}`` from an experiment's groups (the rung is
+    the case's value, never its label)."""
     out: dict[str, dict[str, Runs]] = {}
     for g in groups:
-        out.setdefault(g.label, {})[g.controller.name] = Runs.of(g.result, g.case.plant.v0)
+        out.setdefault(str(g.case.value), {})[g.controller.name] = Runs.of(
+            g.result, g.case.plant.v0
+        )
     return out
 
 
@@ -384,16 +711,19 @@ def _floats(values) -> np.ndarray:
 
 def runs_of_rows(
     rows,
+    rung_of: Mapping[str, str] | None = None,
     timesteps: Mapping[str, float] | None = None,
     v0: float = 1.0,
     duration: float = math.nan,
 ) -> dict[str, dict[str, Runs]]:
     """The same from a run folder's results.csv rows
-    (:func:`slipmj.experiments.tables.read_table`); ``timesteps``: each rung's physics step
-    (s), for the creep speed (results.csv holds per-simulation extras only)."""
+    (:func:`slipmj.experiments.tables.read_table`) of the labels in ``rung_of`` (label ->
+    rung name; None: every label, itself the rung); ``timesteps``: each label's physics
+    step (s), for the creep speed (results.csv holds per-simulation extras only)."""
     by: dict[tuple, list] = {}
     for r in rows:
-        by.setdefault((r["label"], r["controller"]), []).append(r)
+        if rung_of is None or r["label"] in rung_of:
+            by.setdefault((r["label"], r["controller"]), []).append(r)
     out: dict[str, dict[str, Runs]] = {}
     for (label, ctrl), rs in by.items():
         col = {
@@ -408,7 +738,8 @@ def runs_of_rows(
         }
         if timesteps and label in timesteps:
             extras["timestep"] = np.asarray(timesteps[label], float)
-        out.setdefault(label, {})[ctrl] = Runs(
+        name = label if rung_of is None else rung_of[label]
+        out.setdefault(name, {})[ctrl] = Runs(
             col["kp"].astype(float),
             col["ki"].astype(float),
             col["mnf"].astype(float),

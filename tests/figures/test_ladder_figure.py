@@ -1,6 +1,7 @@
 """The ladder figure: one panel per controller with every rung's front, checked like every
 figure (labels with units, legends that explain and do not cover data), from hand-built
-groups (no simulation): two rungs, a 3 x 3 grid each."""
+groups (no simulation): three rungs, a 3 x 3 grid each; on the last, gain pairs with K_I =
+10 drop their object (an outcome of its own: off the fronts, counted in the last panel)."""
 
 import numpy as np
 from figure_checks import legend_overlaps, missing_from_legends, panels, unlabelled_axes
@@ -26,6 +27,7 @@ def _groups(exp):
             mnf = kp + ki / 10.0 + case.index
             tsd = (1.0 + k + case.index) / mnf
             n = kp.size
+            drops = (ki == 10.0) & (case.value == "L3-jaws")
             result = RunResult(
                 Controller.of(ctrl),
                 kp,
@@ -37,6 +39,7 @@ def _groups(exp):
                 np.zeros(n, bool),
                 "hand-built",
                 exp.duration,
+                extras={"dropped": drops},
             )
             out.append(Group.of(case, ctrl, result))
     return out
@@ -46,11 +49,21 @@ def test_every_rung_front_in_one_figure_a_reader_can_trust():
     exp = load(SOFT, ["sweep.kp=[10, 55, 100]", "sweep.ki=[10, 30, 500]"])
     fig = BUILD["ladder"](exp, _groups(exp))
     titles = panels(fig)["extra"]
-    assert len(titles) == 2 and "PI" in titles[0] and "MPI" in titles[1]
-    for ax in fig.axes:  # one front per rung, named in the legend
+    assert len(titles) == 3 and "PI" in titles[0] and "MPI" in titles[1]
+    assert "drops" in titles[2]
+    groups = _groups(exp)
+    for j, ax in enumerate(fig.axes[:2]):  # one front per rung, named in the legend
         labels = [t.get_text() for t in ax.get_legend().get_texts()]
         assert [x.split(" ")[0] for x in labels] == ["L0", "L1", "L3-jaws"]
+        assert "3 of 9 dropped" in labels[2] and "dropped" not in labels[0]
         assert len(ax.lines) == 3
+        # the dropped pairs are on no front: L3-jaws' front has only K_I 30 and 500
+        jaws = [g for g in groups if g.label == "L3-jaws"][j]
+        assert set(jaws.result.ki[jaws.front]) <= {30.0, 500.0}
+    bars = fig.axes[2]
+    heights = [round(p.get_height(), 6) for p in bars.patches]
+    assert heights == [1.0, 1.0, round(6 / 9, 6)] * 2  # PI's three rungs, then MPI's
+    assert [t.get_text() for t in bars.get_xticklabels()] == ["L0", "L1", "L3-jaws"]
     assert not unlabelled_axes(fig), unlabelled_axes(fig)
     assert not missing_from_legends(fig), missing_from_legends(fig)
     assert not legend_overlaps(fig), legend_overlaps(fig)

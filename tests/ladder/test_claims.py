@@ -6,6 +6,8 @@ second rung breaks each claim on purpose. Each verdict, count and measure is the
 the construction says, computed here by hand.
 """
 
+import csv
+import io
 import math
 
 import numpy as np
@@ -15,6 +17,7 @@ from slipmj.errors import InputError
 from slipmj.ladder import claims
 from slipmj.ladder.claims import Runs, front_gap
 
+BOUNDS = claims.Bounds(max_force=40.0, max_slip=0.05)
 KP = np.array([10.0, 20.0, 30.0, 55.0, 100.0])
 KI = np.array([10.0, 20.0, 30.0, 140.0])
 
@@ -63,7 +66,7 @@ FIG15 = "fig15: MPI Pareto gains in MNF<=40 N, TSD<=0.05 m"
 
 def test_the_paper_rung_passes_every_claim():
     pi, mpi = _paper_rung()
-    rows = _by_claim(claims.claim_rows("L0", pi, mpi, pi, mpi))
+    rows = _by_claim(claims.claim_rows("L0", pi, mpi, pi, mpi, BOUNDS))
     for claim in (FIG3, FIG4, FIG7, DOMINATES, CLUSTER, FIG15):
         assert rows[claim].verdict == "pass", (claim, rows[claim])
     assert rows[FIG3].value == "{10}"
@@ -88,7 +91,7 @@ def test_a_broken_rung_fails_each_claim():
     stopped = np.ones(kp.size, bool)
     stopped[mpi0.index(10.0, 10.0)] = False
     mpi = Runs(kp, ki, pi0.mnf, 2 * pi0.tsd, stopped)
-    rows = _by_claim(claims.claim_rows("Lx", pi, mpi, pi0, mpi0))
+    rows = _by_claim(claims.claim_rows("Lx", pi, mpi, pi0, mpi0, BOUNDS))
     for claim in (FIG3, FIG4, FIG7, DOMINATES, CLUSTER, FIG15):
         assert rows[claim].verdict == "fail", (claim, rows[claim])
     assert (rows[FIG3].value, rows[FIG3].reference) == ("{10, 20}", "{10}")
@@ -106,7 +109,7 @@ def test_share_of_l0_pareto_gains_by_hand():
     worse = Runs(
         mpi.kp, mpi.ki, mpi.mnf, np.where(mpi.kp == 100, 100.0, 1.0) / mpi.mnf, mpi.stopped
     )
-    row = _by_claim(claims.claim_rows("Ly", pi, worse, pi, mpi))[
+    row = _by_claim(claims.claim_rows("Ly", pi, worse, pi, mpi, BOUNDS))[
         "MPI: share of L0's Pareto gains still Pareto"
     ]
     assert row.value == "0.8"
@@ -125,7 +128,7 @@ def test_clustering_measure_is_the_median_front_gap():
     """The paper rung: MPI all on its front (gap 0); PI's median gap is the brute-force
     median of ln D over its pairs."""
     pi, mpi = _paper_rung()
-    row = _by_claim(claims.claim_rows("Lx", pi, mpi, pi, mpi))[CLUSTER]
+    row = _by_claim(claims.claim_rows("Lx", pi, mpi, pi, mpi, BOUNDS))[CLUSTER]
     pi_gap, mpi_gap = (float(x) for x in row.value.split(" / "))
     pts = pi.points()
     front = pts[pi.front()]
@@ -158,7 +161,7 @@ def test_explaining_quantities_are_nan_where_absent_and_creep_from_the_trapezoid
     got = creeping.creep_speed()
     np.testing.assert_allclose(got[pi.stopped], v_end[pi.stopped], atol=1e-12)
     assert np.all(np.isnan(got[~pi.stopped]))
-    rows = _by_claim(claims.claim_rows("Lx", creeping, mpi, pi, mpi))
+    rows = _by_claim(claims.claim_rows("Lx", creeping, mpi, pi, mpi, BOUNDS))
     assert rows["PI: median max_rotation"].value == "nan"
     assert float(rows["PI: median creep_speed"].value) == pytest.approx(
         float(np.median(v_end[pi.stopped])), rel=1e-3
@@ -167,11 +170,18 @@ def test_explaining_quantities_are_nan_where_absent_and_creep_from_the_trapezoid
 
 def test_tables_and_refusals():
     pi, mpi = _paper_rung()
-    rows = claims.ladder_rows({"L0": {"pi": pi, "mpi": mpi}, "L1": {"pi": pi, "mpi": mpi}})
-    csv_text = claims.to_csv(rows)
-    assert csv_text.splitlines()[0] == ",".join(claims.COLUMNS)
-    assert len(csv_text.splitlines()) == 1 + len(rows)
-    assert claims.to_markdown(rows).count("\n") == 2 + len(rows)
+    both = {"L0": {"pi": pi, "mpi": mpi}, "L1": {"pi": pi, "mpi": mpi}}
+    rows = claims.ladder_rows(both, bounds=BOUNDS)
+    versions = {"mujoco": "4.2.0", "slipmj": "0.2.0", "numpy": "2", "python": "3.11"}
+    csv_text = claims.to_csv(rows, versions)
+    lines = csv_text.splitlines()
+    assert lines[0] == ",".join(claims.COLUMNS)
+    assert len(lines) == 1 + len(rows)
+    assert lines[1].endswith(",not checked,L0,4.2.0,0.2.0")
+    md = claims.to_markdown(rows, versions, bounds=BOUNDS)
+    assert "Computed with MuJoCo 4.2.0, slipmj 0.2.0" in md
+    assert "No solver check in this run" in md and "none of these is a finding yet" in md
+    assert md.count("\n| L") == len(rows)  # one table line per row
     with pytest.raises(InputError, match="reference rung L0"):
         claims.ladder_rows({"L1": {"pi": pi, "mpi": mpi}})
     with pytest.raises(InputError, match="expected pi and mpi"):
@@ -179,3 +189,122 @@ def test_tables_and_refusals():
     other = Runs(pi.kp[:-1], pi.ki[:-1], pi.mnf[:-1], pi.tsd[:-1], pi.stopped[:-1])
     with pytest.raises(InputError, match="reference rung's gains"):
         claims.claim_rows("Lx", other, mpi, pi, mpi)
+
+
+def _without(runs: Runs, keep: np.ndarray) -> Runs:
+    return Runs(runs.kp[keep], runs.ki[keep], runs.mnf[keep], runs.tsd[keep], runs.stopped[keep])
+
+
+def test_a_claim_whose_gains_the_grid_lacks_is_not_testable():
+    """Fig. 4 and 7 need K_I 10, 20 and 30 at K_P 10, Fig. 3 K_P 10, 20, 30 at K_I 30: a
+    sub-grid without K_I = 20 (or K_P = 20) says so instead of judging the rest."""
+    pi, mpi = _paper_rung()
+    keep = pi.ki != 20.0
+    rows = _by_claim(
+        claims.claim_rows("L0", *(_without(r, keep) for r in (pi, mpi, pi, mpi)), BOUNDS)
+    )
+    for claim in (FIG4, FIG7):
+        assert rows[claim].verdict == claims.NOT_TESTABLE
+        assert rows[claim].value == "gains missing: K_I 20"
+    assert rows[FIG3].verdict == "pass"  # K_I = 30 with K_P 10, 20, 30 is still there
+    keep = pi.kp != 20.0
+    rows = _by_claim(
+        claims.claim_rows("L0", *(_without(r, keep) for r in (pi, mpi, pi, mpi)), BOUNDS)
+    )
+    assert rows[FIG3].verdict == claims.NOT_TESTABLE and "K_P 20" in rows[FIG3].value
+    # the optional K_P 55 and 100 may be missing: Fig. 3 is judged on 10, 20, 30
+    keep = pi.kp <= 30.0
+    rows = _by_claim(
+        claims.claim_rows("L0", *(_without(r, keep) for r in (pi, mpi, pi, mpi)), BOUNDS)
+    )
+    assert (rows[FIG3].verdict, rows[FIG3].value) == ("pass", "{10}")
+
+
+def test_fig15_reads_the_experiments_bounds_and_needs_a_pair_inside_them():
+    """MPI's TSD is 1 / MNF: inside TSD <= 0.05 m from MNF 20 N on. Bounds of 15 N leave
+    no pair of the reference inside (not testable, not a fail; the least MNF within 5 cm
+    is still 21 N); 25 N hold the pairs counted by hand (every MPI pair is on its front);
+    no bounds at all: not testable."""
+    pi, mpi = _paper_rung()
+    tight = claims.Bounds(max_force=15.0, max_slip=0.05)
+    row = _by_claim(claims.claim_rows("L0", pi, mpi, pi, mpi, tight))
+    name = "fig15: MPI Pareto gains in MNF<=15 N, TSD<=0.05 m"
+    assert row[name].verdict == claims.NOT_TESTABLE
+    assert row[name].value == "no gain pair of the reference rung inside the bounds"
+    assert row["MPI: least MNF with TSD <= 5 cm"].key == 21.0
+    wider = claims.Bounds(max_force=25.0, max_slip=0.05)
+    row = _by_claim(claims.claim_rows("L0", pi, mpi, pi, mpi, wider))
+    name = "fig15: MPI Pareto gains in MNF<=25 N, TSD<=0.05 m"
+    inside = (mpi.mnf <= 25.0) & (mpi.tsd <= 0.05)
+    assert row[name].verdict == "pass" and row[name].value == f"{int(inside.sum())} gains"
+    none = _by_claim(claims.claim_rows("L0", pi, mpi, pi, mpi, None))
+    assert none["fig15: MPI Pareto gains in the bounds"].verdict == claims.NOT_TESTABLE
+
+
+def test_dropped_runs_are_their_own_outcome():
+    """On the rung, MPI's K_P = 10 runs drop their object: they leave its front (which is
+    then the other 16 pairs: every MPI pair is on the front), never count as stopped
+    (Fig. 7 fails, listing them), are left out of the shifts, and the share that holds is
+    16 / 20."""
+    pi, mpi = _paper_rung()
+    drops = mpi.kp == 10.0
+    dropping = Runs(
+        mpi.kp, mpi.ki, mpi.mnf, 3.0 * mpi.tsd, mpi.stopped, {"dropped": drops.astype(float)}
+    )
+    assert set(dropping.front()) == set(np.flatnonzero(~drops))
+    rows = _by_claim(claims.claim_rows("Lx", pi, dropping, pi, mpi, BOUNDS))
+    assert rows[FIG7].verdict == "fail" and rows[FIG7].value == "{}, dropped {10, 20, 30}"
+    held = rows["MPI: share of gains that hold the object"]
+    assert held.key == pytest.approx(16 / 20) and held.value == "0.8 (4 of 20 dropped)"
+    # every held pair slips 3 times more: +200 %, the dropped ones do not enter
+    change = rows["MPI: TSD change vs L0 (held gains), median"]
+    assert change.key == pytest.approx(2.0) and change.value == "+200 %"
+    assert rows["MPI: TSD change vs L0 (held gains), worst"].key == pytest.approx(2.0)
+    assert rows["MPI: MNF change vs L0 (held gains), worst"].key == pytest.approx(0.0)
+
+
+def test_the_reference_rung_is_the_one_named():
+    """Against L1 (slipping twice as far), L0's TSD change is -50 %; the rows name it."""
+    pi, mpi = _paper_rung()
+    slip2 = Runs(mpi.kp, mpi.ki, mpi.mnf, 2 * mpi.tsd, mpi.stopped)
+    runs = {"L0": {"pi": pi, "mpi": mpi}, "L1": {"pi": pi, "mpi": slip2}}
+    rows = _by_claim(r for r in claims.ladder_rows(runs, "L1", BOUNDS) if r.rung == "L0")
+    assert rows["MPI: TSD change vs L1 (held gains), median"].key == pytest.approx(-0.5)
+    assert "MPI: share of L1's Pareto gains still Pareto" in rows
+
+
+def test_solver_check_holds_only_what_both_solvers_give():
+    """The tighter solver's rows: identical ones hold; a flipped stop (PI 20/30 stops too)
+    makes Fig. 3 solver-sensitive; a TSD shift of +200 % that becomes +170 % holds (within
+    25 %), one that becomes +100 % does not; both values are in the tables."""
+    pi, mpi = _paper_rung()
+    far = Runs(mpi.kp, mpi.ki, mpi.mnf, 3.0 * mpi.tsd, mpi.stopped)
+    shipped = claims.ladder_rows(
+        {"L0": {"pi": pi, "mpi": mpi}, "L1": {"pi": pi, "mpi": far}}, bounds=BOUNDS
+    )
+    same = claims.solver_check(shipped, shipped)
+    assert {c.solver for c in same} <= {claims.HOLDS, claims.MEASURE}
+    stops = _stopped(pi.kp, pi.ki, PAPER_PI_STOPS | {(20.0, 30.0)})
+    flipped = Runs(pi.kp, pi.ki, pi.mnf, pi.tsd, stops)
+    for factor, outcome in ((2.7, claims.HOLDS), (2.0, claims.SENSITIVE)):
+        near = Runs(mpi.kp, mpi.ki, mpi.mnf, factor * mpi.tsd, mpi.stopped)
+        tight = claims.ladder_rows(
+            {"L0": {"pi": pi, "mpi": mpi}, "L1": {"pi": flipped, "mpi": near}}, bounds=BOUNDS
+        )
+        checked = {(c.row.rung, c.row.claim): c for c in claims.solver_check(shipped, tight)}
+        assert checked[("L1", FIG3)].solver == claims.SENSITIVE
+        assert checked[("L0", FIG3)].solver == claims.HOLDS
+        shift = checked[("L1", "MPI: TSD change vs L0 (held gains), median")]
+        assert shift.solver == outcome, factor
+        assert shift.row.value == "+200 %" and shift.tight.value == f"{100 * (factor - 1):+.3g} %"
+    md = claims.to_markdown(list(checked.values()), bounds=BOUNDS, check="Check: tight.")
+    findings, rest = md.split("## Solver-sensitive", 1)
+    sensitive, untestable = rest.split("## Not testable on this grid", 1)
+    assert "| L0 | " + FIG3 in findings and "| L1 | " + FIG3 in sensitive
+    assert "| L1 | MPI: TSD change vs L0 (held gains), median | - | 0 | +200 % | - |" in sensitive
+    assert "+100 %" in sensitive and "Check: tight." in md
+    table = list(csv.DictReader(io.StringIO(claims.to_csv(list(checked.values())))))
+    fig3 = next(r for r in table if (r["rung"], r["claim"]) == ("L1", FIG3))
+    assert (fig3["rung_value"], fig3["verdict"]) == ("{10}", "pass")
+    assert (fig3["tight_value"], fig3["tight_verdict"]) == ("{10, 20}", "fail")
+    assert (fig3["solver_check"], fig3["reference_rung"]) == ("solver-sensitive", "L0")

@@ -2,6 +2,9 @@
 in one line, routes each rung's settings to its simulations, and a tiny run writes the
 claims table and the ladder figure."""
 
+import csv
+import io
+import json
 from pathlib import Path
 
 import numpy as np
@@ -10,12 +13,13 @@ import yaml
 
 from slipmj.analysis import ladder_report as report
 from slipmj.cli import main
+from slipmj.core.versions import software
 from slipmj.experiments import chunks
 from slipmj.experiments.plan import cases_of
 from slipmj.experiments.schema import ConfigError, from_mapping, load
 from slipmj.experiments.tables import read_table
 from slipmj.gripper.simulate import simulate
-from slipmj.ladder import claims, rungs
+from slipmj.ladder import rungs
 from slipmj.ladder.run_tables import CLAIMS_CSV, CLAIMS_MD
 
 FILES = Path(__file__).resolve().parents[2] / "experiments" / "ladder"
@@ -64,11 +68,55 @@ def test_the_full_ladder_validates_with_every_rung():
             {"sweep": {"kp": [10, 20], "ki": [10, 30], "method": "search"}},
             "sweep.method: expected grid with vary.rung",
         ),
+        ({"ladder": {"reference": "L2"}}, "ladder.reference: expected one of the run's rungs"),
+        ({"ladder": {"solver_check": True}, "dt": 2.5e-4}, "dt: expected none beside ladder"),
+        ({"ladder": {"reference": "L0", "spare": 1}}, "ladder.spare"),
+        (
+            {"ladder": {"reference": "L0"}, "vary": {"plant.v0": [1, 2]}, "figures": ["fronts"]},
+            "ladder: expected only with vary.rung",
+        ),
     ],
 )
 def test_refusals_are_one_line(changes, message):
     with pytest.raises(ConfigError, match=message.replace("[", r"\[").replace("]", r"\]")):
         from_mapping(_raw(**changes), "ladder_soft.yaml")
+
+
+def test_the_solver_check_adds_each_rung_under_the_tight_solver_at_half_its_step():
+    exp = load(SOFT, [*TINY, "ladder.solver_check=true"])
+    cases = cases_of(exp)
+    assert [c.label for c in cases] == ["L0", "L1", "L0 (tight solver)", "L1 (tight solver)"]
+    assert [c.value for c in cases] == ["L0", "L1", "L0", "L1"]
+    l0, l1, t0, t1 = (c.settings for c in cases)
+    assert (t0.solver, t0.timestep) == ("tight", 5e-4)  # the bar scene's 1 ms, halved
+    assert (t1.solver, t1.timestep) == ("tight", 1.25e-4)  # L1's 0.25 ms, halved
+    assert t1.replace(solver="shipped", timestep=2.5e-4) == l1
+    keys = [c.key for c in chunks.plan(exp)]
+    assert len(set(keys)) == len(keys) == 8
+
+
+def test_the_tight_solver_is_ten_times_the_iterations_at_tolerance_1e_12():
+    """By hand: Newton's 100 iterations -> 1000, tolerance 1e-8 -> 1e-12, the bar's one
+    noslip pass -> 10 at tolerance 1e-12; a solver without noslip keeps none."""
+    from slipmj.gripper import model as mm
+    from slipmj.gripper.settings import GripperSettings
+
+    shipped = mm.load_model()
+    tight = mm.load_model(settings=GripperSettings(solver="tight"))
+    assert (shipped.opt.iterations, shipped.opt.tolerance) == (100, 1e-8)
+    assert (tight.opt.iterations, tight.opt.tolerance) == (1000, 1e-12)
+    assert (shipped.opt.noslip_iterations, tight.opt.noslip_iterations) == (1, 10)
+    assert tight.opt.noslip_tolerance == 1e-12
+    regularised = GripperSettings(contact="soft-regularised", timestep=2.5e-4, solver="tight")
+    assert mm.load_model(settings=regularised).opt.noslip_iterations == 0
+
+
+def test_a_mujoco_chunk_belongs_to_its_mujoco_version(monkeypatch):
+    exp = load(SOFT, TINY)
+    before = [c.key for c in chunks.plan(exp)]
+    other = {**chunks.software(), "mujoco": "0.0.0"}
+    monkeypatch.setattr(chunks, "software", lambda: other)
+    assert not set(before) & {c.key for c in chunks.plan(exp)}
 
 
 def test_each_rung_has_its_own_chunk_keys():
@@ -79,6 +127,11 @@ def test_each_rung_has_its_own_chunk_keys():
 
 
 def test_a_tiny_ladder_runs_with_each_rungs_settings(tmp_path):
+    """L0 and L1 on PI/MPI 10/30 for 0.3 s: each rung's settings reach its simulations,
+    the claims table and figure are written; rerun with the solver check, claims.md says
+    which rows hold (Figs. 3, 4, 7 are not testable on one gain pair) and with which
+    versions, run.json and the manifest record them, and the figure shows only the
+    shipped rungs."""
     out = tmp_path / "run"
     args = ["run", str(SOFT), "--out", str(out), "--quiet"]
     assert main([*args, *sum((["--set", s] for s in TINY), [])]) == 0
@@ -100,11 +153,41 @@ def test_a_tiny_ladder_runs_with_each_rungs_settings(tmp_path):
     assert rows[2]["contact_force_rms_dev"] < 1e-3
     assert (out / "figures" / "ladder.png").read_bytes()[:4] == b"\x89PNG"
     table = (out / CLAIMS_CSV).read_text().splitlines()
-    assert table[0].startswith("rung,claim,paper,L0,rung_value,verdict")
+    assert table[0].startswith("rung,claim,paper,reference,rung_value,verdict")
     assert {line.split(",")[0] for line in table[1:]} == {"L0", "L1"}
-    assert claims.to_markdown(report.claims_of_folder(out)) == (out / CLAIMS_MD).read_text()
+    assert report.report_of_folder(out)[1] == (out / CLAIMS_MD).read_text()
+    assert "No solver check in this run" in (out / CLAIMS_MD).read_text()
     assert report.main([str(tmp_path / "nothing")]) == 2
     np.testing.assert_array_equal([r["kp"] for r in rows], [10.0] * 4)
+    # the same run with the solver check: the shipped chunks are reused, the tight added
+    sets = sum((["--set", s] for s in [*TINY, "ladder.solver_check=true"]), [])
+    assert main(["run", str(SOFT), "--out", str(out), "--quiet", *sets]) == 0
+    rows = read_table(out / "results.csv")
+    assert [r["label"] for r in rows] == [
+        "L0",
+        "L0",
+        "L1",
+        "L1",
+        "L0 (tight solver)",
+        "L0 (tight solver)",
+        "L1 (tight solver)",
+        "L1 (tight solver)",
+    ]
+    md = (out / CLAIMS_MD).read_text()
+    versions = software()
+    assert f"Computed with MuJoCo {versions['mujoco']}, slipmj {versions['slipmj']}" in md
+    assert "## Findings: hold under the tighter solver" in md
+    findings = md.split("## Solver-sensitive")[0]
+    # one gain pair: the share that holds is 1 on both solvers, a finding
+    assert "| L1 | MPI: share of gains that hold the object |" in findings
+    untestable = md.split("## Not testable on this grid")[1]
+    assert "fig4: PI K_P=10, stops for K_I in" in untestable
+    assert json.loads((out / "run.json").read_text())["versions"] == versions
+    assert json.loads((out / "manifest.json").read_text())["versions"] == versions
+    table = list(csv.DictReader(io.StringIO((out / CLAIMS_CSV).read_text())))
+    assert {r["mujoco"] for r in table} == {versions["mujoco"]}
+    assert {r["solver_check"] for r in table} <= {"holds", "solver-sensitive", "-"}
+    assert report.report_of_folder(out)[1] == md
 
 
 def test_bench_reports_each_available_rung_and_projects_its_experiment():

@@ -191,6 +191,19 @@ class Bounds(_Spec):
     max_slip: _Positive
 
 
+class Ladder(_Spec):
+    """``ladder:`` of a realism-ladder experiment (``vary: {rung: [...]}``; docs/ladder.md).
+
+    ``reference``: the rung every other is compared with in the claims table, one of the
+    run's rungs (never chosen by a label). ``solver_check``: also run every rung with the
+    tighter solver (``GripperSettings(solver="tight")`` at half the step) and say, per
+    claim and per shift, whether it holds under both (slipmj.ladder.claims).
+    """
+
+    reference: str = "L0"
+    solver_check: bool = False
+
+
 class Snapshots(_Spec):
     """Pictures of the MuJoCo grasp for each gain pair of a time response (slipmj render):
     ``width`` x ``height`` pixels from ``cameras`` (empty = every camera of the scene);
@@ -271,6 +284,7 @@ class Experiment(_Spec):
     sweep: Sweep
     vary: Variation | None = None
     bounds: Bounds | None = None
+    ladder: Ladder | None = None  # vary.rung only: the claims' reference and solver check
     # The plants the gains must hold for (slipmj.experiments.uncertainty), around ``plant``.
     uncertainty: UncertaintySet | None = None
     figures: _Names = ()
@@ -439,6 +453,20 @@ def _broken_rules(e: Experiment):
     for key in ("scene", "gripper"):
         if rung and getattr(e, key) is not None:
             yield f"{key}: expected none beside vary.rung (each rung sets its own)"
+    if e.ladder is not None and not rung:
+        yield "ladder: expected only with vary.rung (the realism ladder's claims)"
+    if (
+        rung
+        and e.vary is not None
+        and e.ladder is not None
+        and e.ladder.reference not in e.vary.values
+    ):
+        yield (
+            f"ladder.reference: expected one of the run's rungs "
+            f"({', '.join(map(str, e.vary.values))}), got {show(e.ladder.reference)}"
+        )
+    if e.ladder is not None and e.ladder.solver_check and e.dt is not None:
+        yield "dt: expected none beside ladder.solver_check (the check halves each rung's step)"
     if rung and search:
         yield "sweep.method: expected grid with vary.rung (a search runs one gripper)"
     if search and not sweep:
