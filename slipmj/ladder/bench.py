@@ -9,7 +9,13 @@ drifts within a run). Reported per
 rung: the wall time per batch step and per simulation-step, its ratio to L0's (same run,
 same load), and the projected wall time of the rung's experiment: both controllers, the
 batch stepped to the file's duration (plus the settling). That projection is an upper
-bound: on L0 most runs end early (settled), on the soft rung none do (a held bar creeps).
+bound: on L0 and L1 most MPI runs end early (settled).
+
+Beside the rungs it times ``L1-regularised``: L1's pads with MuJoCo's regularised friction
+(``contact="soft-regularised"``, the setting L1 had before its friction rows were
+resolved), so the cost of the resolved friction (its noslip pass) is a side-by-side ratio.
+``..._mujoco_share`` is the part of the wall time spent inside MuJoCo's batch step (the
+rest is the loop's Python and NumPy work per step).
 
 Units: s, us.
 """
@@ -42,9 +48,10 @@ def _grid():
     return kk.ravel(), ii.ravel(), float(raw["duration"]), len(raw["controller"])
 
 
-def _batch_step(rung, kp, ki, duration: float, nthread: int) -> tuple[float, float]:
-    """(wall seconds per batch step, the rung's timestep) of the closed loop (PI) over
-    ``kp``, ``ki`` in one batch for ``duration`` simulated seconds, no early end."""
+def _batch_step(rung, kp, ki, duration: float, nthread: int) -> tuple[float, float, float]:
+    """(wall seconds per batch step, the rung's timestep, the share of the wall time inside
+    MuJoCo's step) of the closed loop (PI) over ``kp``, ``ki`` in one batch for
+    ``duration`` simulated seconds, no early end."""
     from slipmj.core.controllers import PIController
     from slipmj.core.plant import Plant
     from slipmj.gripper import loop as mj_loop
@@ -70,11 +77,26 @@ def _batch_step(rung, kp, ki, duration: float, nthread: int) -> tuple[float, flo
     for _ in range(min(WARM_STEPS, run.nstep // 2)):  # first calls warm up, untimed
         run.advance()
     done = backend.stats["sim_steps"]  # the settling's and the warm-up's, untimed
+    inside = backend.stats["step_seconds"]
     t0 = time.perf_counter()
     while run.advance():
         pass
     wall = time.perf_counter() - t0
-    return wall / ((backend.stats["sim_steps"] - done) / kp.size), dt
+    share = (backend.stats["step_seconds"] - inside) / wall
+    return wall / ((backend.stats["sim_steps"] - done) / kp.size), dt, share
+
+
+def _timed_rungs():
+    """The rungs, and L1 with MuJoCo's regularised friction (module doc)."""
+    from slipmj.ladder import rungs
+
+    l1 = rungs.rung("L1")
+    regularised = rungs.Rung(
+        "L1-regularised",
+        "L1's pads with MuJoCo's regularised friction",
+        l1.settings.replace(contact="soft-regularised"),
+    )
+    return (*rungs.RUNGS, regularised)
 
 
 def bench(
@@ -83,20 +105,22 @@ def bench(
     """The figures of every rung (module doc)."""
     from slipmj.gripper import loop as mj_loop
     from slipmj.gripper.stepping import default_nthread
-    from slipmj.ladder import rungs
 
     kp, ki, exp_duration, ncontrollers = _grid()
     nthread = default_nthread() if nthread is None else nthread
     figures: dict = {"ladder_pairs": int(kp.size), "ladder_bench_simulated_s": duration}
     per_step: dict[str, float] = {}
+    timed = _timed_rungs()
     # rounds over every rung, the best of each kept: a shared machine's load changes
     # within a run, and each round meets it on every rung alike
     for _ in range(repeats):
-        for rung in rungs.RUNGS:
-            cost, dt = _batch_step(rung, kp, ki, duration, nthread)
-            per_step[rung.name] = min(per_step.get(rung.name, np.inf), cost)
+        for rung in timed:
+            cost, dt, share = _batch_step(rung, kp, ki, duration, nthread)
+            if cost < per_step.get(rung.name, np.inf):
+                per_step[rung.name] = cost
+                figures[f"ladder_{rung.name}_mujoco_share"] = round(share, 2)
             figures[f"ladder_{rung.name}_timestep_s"] = dt
-    for rung in rungs.RUNGS:
+    for rung in timed:
         dt = figures[f"ladder_{rung.name}_timestep_s"]
         cost = per_step[rung.name]
         steps = exp_duration / dt + round(mj_loop.SETTLE_TIME / dt)

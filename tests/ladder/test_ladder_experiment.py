@@ -208,6 +208,10 @@ def test_bench_reports_each_available_rung_and_projects_its_experiment():
     assert figures["ladder_L0_step_cost_over_L0"] == 1.0
     for r in rungs.RUNGS:
         assert figures[f"ladder_{r.name}_projected_experiment_s"] > 0, r.name
+        assert 0 < figures[f"ladder_{r.name}_mujoco_share"] <= 1, r.name
+    # L1 before its friction rows were resolved, timed beside it
+    assert figures["ladder_L1-regularised_timestep_s"] == 2.5e-4
+    assert figures["ladder_L1-regularised_us_per_batch_step"] > 0
 
 
 def test_every_rungs_scene_is_shipped_and_its_settings_are_what_it_says():
