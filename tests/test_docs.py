@@ -81,7 +81,11 @@ def _commands(page: Path) -> list[tuple[int, list[str]]]:
     """(line, argv after 'slipmj') of each slipmj command line in the page's bash blocks."""
     out = []
     for line, code in blocks(page, "bash"):
-        for i, text in enumerate(code.splitlines()):
+        lines = code.splitlines()
+        for i, text in enumerate(lines):
+            while text.endswith("\\") and i + 1 < len(lines):  # a command over several lines
+                i += 1
+                text = text[:-1] + " " + lines[i]
             text = text.split(" #", 1)[0].split("|", 1)[0].split("&", 1)[0].strip()
             if text.startswith("slipmj "):
                 out.append((line + 1 + i, shlex.split(text)[1:]))

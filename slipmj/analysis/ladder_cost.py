@@ -10,13 +10,10 @@ that the machine's load falls on all alike; then their ratios to the bar's. A 1 
 control period over a 0.25 ms physics step takes four physics steps per control step:
 ``per_control_step_us`` says what a control step costs.
 
-    python3 -m slipmj.analysis.ladder_cost [--nsim 64] [--duration 0.3] [--rounds 2]
+    slipmj ladder cost [--nsim 64] [--duration 0.3] [--rounds 2]
 """
 
 from __future__ import annotations
-
-import argparse
-import json
 
 import numpy as np
 
@@ -67,27 +64,3 @@ def measure(nsim: int = 64, duration: float = 0.3, rounds: int = 2) -> dict:
         row["total_vs_bar"] = row["total_us"] / ref["total_us"]
         row["per_control_step_us"] = row["total_us"] * per_control
     return best
-
-
-def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python3 -m slipmj.analysis.ladder_cost", description=__doc__)
-    p.add_argument("--nsim", type=int, default=64)
-    p.add_argument("--duration", type=float, default=0.3, help="s of simulated time")
-    p.add_argument("--rounds", type=int, default=2)
-    p.add_argument("--json", action="store_true")
-    args = p.parse_args(argv)
-    rows = measure(args.nsim, args.duration, args.rounds)
-    if args.json:
-        print(json.dumps(rows))
-        return 0
-    print(f"{'configuration':56s} {'MuJoCo us':>10s} {'x bar':>6s} {'total us':>9s} {'x bar':>6s}")
-    for name, r in rows.items():
-        print(
-            f"{name:56s} {r['mujoco_us']:10.2f} {r['mujoco_vs_bar']:6.2f} "
-            f"{r['total_us']:9.2f} {r['total_vs_bar']:6.2f}"
-        )
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

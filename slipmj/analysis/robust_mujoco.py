@@ -19,23 +19,19 @@ slip sensor, 1 kHz control over 0.25 ms physics; :mod:`slipmj.ladder.rungs`), or
 
 Command line (prints the per-member and worst-case figures as JSON; ``--out`` writes them)::
 
-    python3 -m slipmj.analysis.robust_mujoco experiments/robust_pi.yaml \
+    slipmj robust verify experiments/robust_pi.yaml \
         --gains 25 208 --rung L2 --out runs/robust_pi_L2.json
 """
 
 from __future__ import annotations
 
-import argparse
-import json
-import sys
-
 import numpy as np
 
 from slipmj.analysis.crossval import crossval_variants
-from slipmj.analysis.robust_study import experiment_for_main
 from slipmj.core.plant import NOMINAL_DURATION
 from slipmj.errors import InputError
 from slipmj.experiments.plan import controllers_of
+from slipmj.experiments.robust_run import load_robust
 from slipmj.experiments.uncertainty import UncertaintySet
 
 MEDIAN_TOLERANCE = 0.01
@@ -154,31 +150,23 @@ def summary(r: dict) -> dict:
     }
 
 
-def main(argv=None) -> int:
-    p = argparse.ArgumentParser(
-        prog="python3 -m slipmj.analysis.robust_mujoco", description=__doc__.split("\n\n")[0]
-    )
-    p.add_argument("experiment", help="an experiment file with an uncertainty: key")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
-    p.add_argument(
-        "--gains", nargs=2, type=float, action="append", required=True, metavar=("KP", "KI")
-    )
-    p.add_argument("--rung", help="a realism-ladder rung (default L0: the bar scene)")
-    p.add_argument(
-        "--members",
-        choices=["corners", "all"],
-        default="corners",
-        help="the set's members to run (%(default)s)",
-    )
-    p.add_argument("--duration", type=float, help="s (default: the experiment's)")
-    p.add_argument("--out", help="write the JSON here too")
-    args = p.parse_args(argv)
-    exp = experiment_for_main(p.prog, args.experiment, args.set)
-    if exp is None:
-        return 2
+def verify_file(
+    path,
+    overrides=(),
+    gains=(),
+    *,
+    rung: str | None = None,
+    corners: bool = True,
+    duration: float | None = None,
+) -> list[dict]:
+    """:func:`summary` of :func:`verify` per controller of an experiment file with an
+    ``uncertainty:`` set (:func:`slipmj.experiments.robust_run.load_robust`), at ``gains``
+    (``(kp, ki)`` pairs), on the set's corners (``corners``) or every member, for
+    ``duration`` s (None: the file's)."""
+    exp = load_robust(path, overrides)
     uset = exp.uncertainty
-    kp, ki = np.array(args.gains).T
-    members = uset.corners() if args.members == "corners" else list(uset.members)
+    kp, ki = np.array(gains, float).reshape(-1, 2).T
+    members = uset.corners() if corners else list(uset.members)
     out = []
     for c in controllers_of(exp):
         r = verify(
@@ -186,18 +174,9 @@ def main(argv=None) -> int:
             kp,
             ki,
             uset,
-            args.duration if args.duration is not None else exp.duration,
+            duration if duration is not None else exp.duration,
             members=members,
-            rung=args.rung,
+            rung=rung,
         )
         out.append({"controller": str(getattr(c, "value", c))} | summary(r))
-    text = json.dumps(out, indent=1)
-    if args.out:
-        with open(args.out, "w", encoding="utf-8") as fh:
-            fh.write(text + "\n")
-    print(text)
-    return 0 if all(o["holds"] for o in out) else 1
-
-
-if __name__ == "__main__":
-    sys.exit(main())
+    return out

@@ -8,20 +8,15 @@ at a few gain pairs. Nothing here draws; :mod:`slipmj.figures.robust` does.
 
 Command line (writes the figure and a JSON summary)::
 
-    python3 -m slipmj.analysis.robust_study experiments/robust_mpi.yaml \
+    slipmj robust study experiments/robust_mpi.yaml \
         --adaptive examples/adaptive_mpi.py:AdaptiveMPI --out runs/robust_mpi.png
 """
 
 from __future__ import annotations
 
-import argparse
-import json
-import sys
-
 import numpy as np
 
 from slipmj import simulation
-from slipmj.errors import SlipmjError, one_line
 from slipmj.experiments import robust
 from slipmj.experiments.plan import controllers_of, gains_of
 from slipmj.experiments.robust import Adaptive, RobustStudy, chosen_pair
@@ -102,63 +97,31 @@ def study(
     )
 
 
-def experiment_for_main(prog: str, path, overrides):
-    """A robust script's experiment file (:func:`slipmj.experiments.robust_run.load_robust`),
-    or None after its error as one line on stderr, ``prog: error: ...`` (the script then
-    exits with status 2)."""
-    try:
-        return load_robust(path, overrides)
-    except SlipmjError as err:
-        print(f"{prog}: error: {one_line(err)}", file=sys.stderr)
-        return None
-
-
-def main(argv=None) -> int:
-    from slipmj.figures.robust import build_robust, save_figure
-
-    p = argparse.ArgumentParser(
-        prog="python3 -m slipmj.analysis.robust_study", description=__doc__.split("\n\n")[0]
-    )
-    p.add_argument("experiment", help="an experiment file with an uncertainty: key")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
-    p.add_argument("--adaptive", help="a controller needing no mu, path.py:Class")
-    p.add_argument(
-        "--adaptive-members",
-        choices=["all", "corners"],
-        default="corners",
-        help="members the adaptive controller runs on (%(default)s)",
-    )
-    p.add_argument("--chosen", nargs=2, type=float, metavar=("KP", "KI"))
-    p.add_argument("--out", required=True, help="the figure (PNG); a .json beside it")
-    args = p.parse_args(argv)
-    exp = experiment_for_main(p.prog, args.experiment, args.set)
-    if exp is None:
-        return 2
+def study_file(
+    path, overrides=(), *, adaptive: str | None = None, adaptive_corners=True, chosen=None
+) -> tuple[str, list[RobustStudy]]:
+    """(the figure's title, a :func:`study` per controller) of an experiment file with an
+    ``uncertainty:`` set (:func:`slipmj.experiments.robust_run.load_robust`), over its
+    gains, for its bounds; ``adaptive`` runs beside MPI only, on the set's corners
+    (``adaptive_corners``) or every member."""
+    exp = load_robust(path, overrides)
     uset = exp.uncertainty
     kp, ki = gains_of(exp)
-    summaries, studies = [], []
+    bounds = (exp.bounds.max_force, exp.bounds.max_slip) if exp.bounds else None
+    studies = []
     for c in controllers_of(exp):
         name = str(getattr(c, "value", c))
-        bounds = (exp.bounds.max_force, exp.bounds.max_slip) if exp.bounds else None
-        s = study(
-            c,
-            kp,
-            ki,
-            uset,
-            exp.duration,
-            chosen=args.chosen,
-            bounds=bounds,
-            adaptive=args.adaptive if args.adaptive and name == "mpi" else None,
-            adaptive_members=(uset.corners() if args.adaptive_members == "corners" else None),
+        studies.append(
+            study(
+                c,
+                kp,
+                ki,
+                uset,
+                exp.duration,
+                chosen=chosen,
+                bounds=bounds,
+                adaptive=adaptive if adaptive and name == "mpi" else None,
+                adaptive_members=uset.corners() if adaptive_corners else None,
+            )
         )
-        studies.append(s)
-        summaries.append(s.summary())
-    save_figure(build_robust(studies, title=f"{exp.name}: {exp.description}"), args.out)
-    with open(str(args.out).rsplit(".", 1)[0] + ".json", "w", encoding="utf-8") as fh:
-        json.dump(summaries, fh, indent=1)
-    print(json.dumps([{k: v for k, v in s.items() if k != "price"} for s in summaries], indent=1))
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())
+    return f"{exp.name}: {exp.description}", studies

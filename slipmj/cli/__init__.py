@@ -32,9 +32,11 @@ from slipmj.cli import (
     bench,
     crossval,
     feasible,
+    ladder,
     quickstart,
     render,
     report,
+    robust,
     run,
     scenes,
     simulate,
@@ -43,7 +45,19 @@ from slipmj.cli.options import Parser, UsageError
 from slipmj.errors import LimitError, SimulationError, SlipmjError, one_line
 
 #: The subcommands, in the order ``slipmj --help`` lists them.
-COMMANDS = (quickstart, simulate, run, feasible, report, render, crossval, bench, scenes)
+COMMANDS = (
+    quickstart,
+    simulate,
+    run,
+    feasible,
+    report,
+    render,
+    crossval,
+    bench,
+    scenes,
+    robust,
+    ladder,
+)
 
 
 def build_parser() -> Parser:
@@ -60,11 +74,26 @@ def build_parser() -> Parser:
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
     for command in COMMANDS:
         command.register(sub)
-    for p in sub.choices.values():  # also after the subcommand; SUPPRESS keeps the top's
+    for p in _subparsers(parser):  # also after the subcommand; SUPPRESS keeps the top's
         p.add_argument(
             "--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS
         )
     return parser
+
+
+def _subparsers(parser: argparse.ArgumentParser):
+    """Every subcommand's parser below ``parser`` (``slipmj ladder report``'s too)."""
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for p in action.choices.values():
+                yield p
+                yield from _subparsers(p)
+
+
+def command_name(args) -> str:
+    """``slipmj simulate``, ``slipmj ladder report``: what a message names."""
+    words = [getattr(args, k, None) for k in ("command", "subcommand")]
+    return " ".join(["slipmj", *(w for w in words if w)])
 
 
 def debugging(argv) -> bool:
@@ -100,7 +129,7 @@ def main(argv=None) -> int:
         with warnings.catch_warnings():
             warnings.showwarning = show_warning
             args = build_parser().parse_args(argv)
-            prog = args.prog = f"slipmj {args.command}"
+            prog = args.prog = command_name(args)
             try:
                 status = args.func(args)
             except SystemExit as err:  # deep inside a command (--help's exit is parse_args')

@@ -31,7 +31,8 @@ class Parser(argparse.ArgumentParser):
         # Unknown options are reported by the subcommand that was given them.
         args, extra = self.parse_known_args(args, namespace)
         if extra:
-            prog = f"slipmj {args.command}" if getattr(args, "command", None) else self.prog
+            words = [getattr(args, k, None) for k in ("command", "subcommand")]
+            prog = " ".join(["slipmj", *(w for w in words if w)]) if words[0] else self.prog
             raise UsageError(f"{prog}: error: unrecognized arguments: {' '.join(extra)}")
         return args
 

@@ -24,7 +24,7 @@ earlier model.
   ``min(nsim, loop_sims)`` simulations and scaled;
 * ``loop_scalar_steps_per_s``: the leanest such loop, a scalar Python PI without NumPy.
 
-Run ``python -m slipmj.gripper.bench`` (or ``slipmj bench --only mujoco``) to print them.
+``slipmj bench --only mujoco`` prints them.
 """
 
 from __future__ import annotations
@@ -45,7 +45,7 @@ from slipmj.gripper.loop import ClosedLoop
 from slipmj.gripper.model import GripperIndex
 from slipmj.gripper.plant_arrays import PlantArrays
 from slipmj.gripper.settings import GripperSettings
-from slipmj.gripper.stepping import BatchStepper, SingleStepper, default_nthread
+from slipmj.gripper.stepping import BatchStepper, SingleStepper
 
 #: The paper's grid: K_P 10..100 step 1 (91) x K_I 10..500 step 1 (491).
 PAPER_GRID_PAIRS = 91 * 491  # 44,681
@@ -273,24 +273,3 @@ def bench_sweep(
             }
         )
     return figures
-
-
-def main() -> None:
-    import argparse
-
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--nsim", type=int, default=1000)
-    parser.add_argument("--duration", type=float, default=0.5)
-    parser.add_argument("--nthread", type=int, default=default_nthread())
-    parser.add_argument("--stride", type=int, default=SWEEP_STRIDE)
-    args = parser.parse_args()
-    figures = {
-        **bench(args.nsim, args.duration, args.nthread),
-        **bench_sweep(args.stride, args.nthread),
-    }
-    for key, value in figures.items():
-        print(f"{key:>40}: {value:.4g}" if isinstance(value, float) else f"{key:>40}: {value}")
-
-
-if __name__ == "__main__":
-    main()

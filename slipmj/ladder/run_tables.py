@@ -1,6 +1,6 @@
 """The ladder's tables in a run folder: claims.csv and claims.md, written by ``slipmj run``
 beside results.csv for an experiment with ``vary: {rung: [...]}`` (and printed by
-``python3 -m slipmj.analysis.ladder_report RUN``)."""
+``slipmj ladder report RUN``)."""
 
 from __future__ import annotations
 

@@ -310,7 +310,7 @@ def test_member_table_on_the_closed_form_stacks_members_to_the_same_bits(monkeyp
     assert len(used) == 2  # the stacked path ran, once per law
 
 
-@pytest.mark.parametrize("module", ["robust_mujoco", "robust_study"])
+@pytest.mark.parametrize("tool", ["verify", "study"])
 @pytest.mark.parametrize(
     "argv, says",
     [
@@ -318,19 +318,15 @@ def test_member_table_on_the_closed_form_stacks_members_to_the_same_bits(monkeyp
         (["robust_mpi.yaml", "--set", "bogus=1"], "bogus: unknown key"),
     ],
 )
-def test_robust_scripts_refuse_a_file_in_one_line(module, argv, says, capsys, tmp_path):
-    """Both robust command lines load their file with robust_run.load_robust: a file
+def test_robust_tools_refuse_a_file_in_one_line(tool, argv, says, capsys, tmp_path):
+    """Both ``slipmj robust`` tools load their file with robust_run.load_robust: a file
     without a set, or a bad key, is one line on stderr and exit status 2."""
-    import importlib
-
+    from slipmj.cli import main
     from slipmj.experiments.robust_run import load_robust
 
-    main = importlib.import_module(f"slipmj.analysis.{module}").main
     path = str(REPO / "experiments" / argv[0])
-    extra = (
-        ["--gains", "10", "20"] if module == "robust_mujoco" else ["--out", str(tmp_path / "f.png")]
-    )
-    assert main([path, *argv[1:], *extra]) == 2
+    extra = ["--gains", "10", "20"] if tool == "verify" else ["--out", str(tmp_path / "f.png")]
+    assert main(["robust", tool, path, *argv[1:], *extra]) == 2
     err = capsys.readouterr().err
     assert says in err and err.count("\n") == 1
     with pytest.raises(InputError, match=says):
@@ -356,3 +352,35 @@ def test_the_bench_s_lag_set_is_experiments_robust_lag_yaml():
         shipped.bounds,
         shipped.method,
     )
+
+
+def test_robust_study_writes_the_figure_and_the_worst_case_of_every_member(tmp_path, capsys):
+    """``slipmj robust study`` on a small grid and set: the figure, and a JSON summary
+    whose worst case at the chosen pair is the largest MNF and TSD of the set's members
+    there, each member solved on its own by the closed form."""
+    import json
+
+    from slipmj.cli import main
+    from slipmj.onedim import closed_form
+
+    out = tmp_path / "study.png"
+    small = [
+        "sweep.kp=[10, 20, 40]",
+        "sweep.ki=[10, 30, 100]",
+        "uncertainty={plant.mu: [0.6, 0.8], plant.mass: [0.9, 1.1]}",
+    ]
+    sets = [x for s in small for x in ("--set", s)]
+    path = str(REPO / "experiments" / "robust_mpi.yaml")
+    assert main(["robust", "study", path, *sets, "--chosen", "20", "30", "--out", str(out)]) == 0
+    assert out.read_bytes()[:4] == b"\x89PNG"
+    (summary,) = json.loads(out.with_suffix(".json").read_text())
+    assert json.loads(capsys.readouterr().out)[0]["chosen"] == summary["chosen"]
+    chosen = summary["chosen"]
+    assert (chosen["kp"], chosen["ki"], summary["members"], summary["pairs"]) == (20, 30, 4, 9)
+    runs = [
+        closed_form.solve("mpi", 20.0, 30.0, Plant(mu=mu, mass=m), 10.0)
+        for mu in (0.6, 0.8)
+        for m in (0.9, 1.1)
+    ]
+    assert chosen["mnf_worst"] == pytest.approx(max(r.mnf[0] for r in runs), rel=1e-12)
+    assert chosen["tsd_worst"] == pytest.approx(max(r.tsd[0] for r in runs), rel=1e-12)

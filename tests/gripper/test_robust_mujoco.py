@@ -52,12 +52,13 @@ def test_worst_case_holds_on_ladder_rung_l2():
 def test_command_line_runs_the_rung_and_reports_what_verify_does(tmp_path, capsys):
     import json
 
-    from slipmj.analysis.robust_mujoco import main, summary
+    from slipmj.analysis.robust_mujoco import summary
+    from slipmj.cli import main
 
     out = tmp_path / "l2.json"
     sets = ["--set", "uncertainty.plant.mass=[1.2]", "--set", "uncertainty.plant.v0=[2.0]"]
-    argv = ["experiments/robust_mpi.yaml", *sets, "--gains", "25", "185", "--rung", "L2"]
-    assert main([*argv, "--duration", "2", "--out", str(out)]) == 0
+    argv = ["robust", "verify", "experiments/robust_mpi.yaml", *sets, "--gains", "25", "185"]
+    assert main([*argv, "--rung", "L2", "--duration", "2", "--out", str(out)]) == 0
     (got,) = json.loads(out.read_text())
     assert got["controller"] == "mpi" and got["rung"] == "L2"
     assert [p["kp"] for p in got["pairs"]] == [25.0] and len(got["pairs"][0]["members"]) == 2

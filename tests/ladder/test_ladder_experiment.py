@@ -78,7 +78,7 @@ def test_each_rung_has_its_own_chunk_keys():
     assert keys == [c.key for c in chunks.plan(load(SOFT, TINY))]  # and stable
 
 
-def test_a_tiny_ladder_runs_with_each_rungs_settings(tmp_path):
+def test_a_tiny_ladder_runs_with_each_rungs_settings(tmp_path, capsys):
     out = tmp_path / "run"
     args = ["run", str(SOFT), "--out", str(out), "--quiet"]
     assert main([*args, *sum((["--set", s] for s in TINY), [])]) == 0
@@ -101,7 +101,14 @@ def test_a_tiny_ladder_runs_with_each_rungs_settings(tmp_path):
     assert table[0].startswith("rung,claim,paper,L0,rung_value,verdict")
     assert {line.split(",")[0] for line in table[1:]} == {"L0", "L1"}
     assert claims.to_markdown(report.claims_of_folder(out)) == (out / CLAIMS_MD).read_text()
-    assert report.main([str(tmp_path / "nothing")]) == 2
+    capsys.readouterr()
+    assert main(["ladder", "report", str(out)]) == 0  # the claims again, from results.csv
+    assert capsys.readouterr().out == (out / CLAIMS_MD).read_text()
+    assert main(["ladder", "report", str(out), "--csv"]) == 0
+    assert capsys.readouterr().out == (out / CLAIMS_CSV).read_text()
+    assert main(["ladder", "report", str(tmp_path / "nothing")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("slipmj ladder report: error: ") and err.count("\n") == 1
     np.testing.assert_array_equal([r["kp"] for r in rows], [10.0] * 4)
 
 
@@ -144,3 +151,22 @@ def test_every_rungs_scene_is_shipped_and_its_settings_are_what_it_says():
     assert rungs.rung("L1").settings.pad() == pytest.approx((1e5, 2 * (1e5 * 0.05) ** 0.5))
     with pytest.raises(Exception, match="rung: expected one of L0, L1"):
         rungs.rung("L9")
+
+
+def test_ladder_cost_times_every_configuration_against_the_bar(capsys):
+    """``slipmj ladder cost``: one row per configuration, the bar's ratio 1, the Python
+    loop costing at least MuJoCo's step, and a control step at 1 ms over a 0.25 ms
+    physics step four physics steps."""
+    import json
+
+    from slipmj.analysis.ladder_cost import CONFIGS
+
+    argv = ["ladder", "cost", "--nsim", "2", "--duration", "0.01", "--rounds", "1", "--json"]
+    assert main(argv) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert list(rows) == list(CONFIGS)
+    assert rows["bar (L0)"]["mujoco_vs_bar"] == rows["bar (L0)"]["total_vs_bar"] == 1.0
+    for name, r in rows.items():
+        assert r["total_us"] >= r["mujoco_us"] > 0, name
+    held = rows["patch, state, 0.25 ms / control 1 ms"]
+    assert held["per_control_step_us"] == pytest.approx(4 * held["total_us"], rel=1e-12)

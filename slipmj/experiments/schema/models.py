@@ -404,7 +404,7 @@ def _broken_rules(e: Experiment):
     if e.uncertainty is not None and not (one_d and sweep):
         yield (
             "uncertainty: expected only in a sweep on the 1d backend "
-            "(check chosen gains in MuJoCo with slipmj.analysis.robust_mujoco)"
+            "(check chosen gains in MuJoCo with slipmj robust verify)"
         )
     if not sweep and e.n_pairs > MAX_TIME_RESPONSE_PAIRS:
         yield (
