@@ -1,11 +1,8 @@
-"""Prints the claims table of a finished ladder run, recomputed from its results.csv:
-``python3 -m slipmj.analysis.ladder_report RUN_FOLDER [--csv]`` (the run itself writes claims.md and
-claims.csv, :mod:`slipmj.ladder.run_tables`). Bad input: one line, exit 2."""
+"""The claims table of a finished ladder run, recomputed from its results.csv
+(``slipmj ladder report RUN [--csv]``; the run itself writes claims.md and claims.csv,
+:mod:`slipmj.ladder.run_tables`)."""
 
 from __future__ import annotations
-
-import argparse
-import sys
 
 from slipmj.errors import SlipmjError
 
@@ -54,23 +51,3 @@ def report_of_folder(path) -> tuple[str, str]:
     folder, exp = _folder(path)
     versions = folder.run_info().get("versions") or {}
     return run_tables.render(exp, claims_of_folder(path), versions)
-
-
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(
-        prog="python3 -m slipmj.analysis.ladder_report", description=__doc__
-    )
-    parser.add_argument("run", help="a finished ladder run's folder")
-    parser.add_argument("--csv", action="store_true", help="CSV instead of Markdown")
-    args = parser.parse_args(argv)
-    try:
-        csv_text, md_text = report_of_folder(args.run)
-    except (SlipmjError, OSError) as err:
-        print(f"python3 -m slipmj.analysis.ladder_report: error: {err}", file=sys.stderr)
-        return 2
-    print(csv_text if args.csv else md_text, end="")
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

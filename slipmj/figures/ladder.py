@@ -109,8 +109,8 @@ def _draw_holding(ax, groups: Sequence[Group], controllers, labels: Sequence[str
             edgecolor="black",
             label=f"{ctrl.label}: share of its gain pairs that hold",
         )
-        for px, share, d in zip(pos, shares, drops):
-            ax.annotate(f"{d}", (px, share), ha="center", va="bottom", fontsize=7)
+        for px, share, count in zip(pos, shares, drops):
+            ax.annotate(f"{count}", (px, share), ha="center", va="bottom", fontsize=7)
     ax.set_xticks(x, labels, rotation=45, ha="right", fontsize=8)
     ax.set_ylim(0.0, 1.12)
     ax.set_xlabel("rung")

@@ -1,6 +1,6 @@
 """The ladder's tables in a run folder: claims.csv and claims.md, written by ``slipmj run``
 beside results.csv for an experiment with ``vary: {rung: [...]}`` (and printed by
-``python3 -m slipmj.analysis.ladder_report RUN``).
+``slipmj ladder report RUN``).
 
 The reference rung is the experiment's ``ladder.reference`` (L0 by default), Fig. 15's
 rectangle its ``bounds:``. With ``ladder.solver_check`` the run holds every rung twice,
