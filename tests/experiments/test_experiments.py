@@ -472,6 +472,7 @@ def test_the_files_gripper_block_is_the_gripper_settings():
         "contact": "soft",
         "slip_sensor": "state",
         "com_offset": 0.0,
+        "solver": "shipped",
     }
     for gripper, message in (
         ({"finger_mass": -1}, "f.yaml: gripper.finger_mass: expected a value > 0 kg, got -1"),
