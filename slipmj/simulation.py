@@ -159,7 +159,7 @@ def _gripper():
         if err.name != "mujoco":
             raise
         raise UnavailableError(
-            "the mujoco backend needs the mujoco package (pip install 'mujoco>=4.0')"
+            "the mujoco backend needs the mujoco package (pip install 'mujoco>=4.1')"
         ) from None
     return loop, model, simulate
 

@@ -17,7 +17,7 @@ def claims_of_folder(path) -> list:
 
     folder = RunFolder(path)
     exp = from_mapping(folder.config(), str(folder.file("config.yaml")))
-    if exp.vary is None or exp.vary.key != "rung":
+    if not exp.is_ladder:
         raise SlipmjError(f"{path}: config.yaml: vary: expected rung (a ladder run)")
     steps = {}
     for case in cases_of(exp):

@@ -57,10 +57,6 @@ class Estimate:
             self.disk_bytes + other.disk_bytes,
         )
 
-    def plus_memory(self, nbytes: float) -> Estimate:
-        """The same work while ``nbytes`` more are held (tables, a gain grid)."""
-        return Estimate(self.what, self.seconds, self.memory_bytes + nbytes, self.disk_bytes)
-
 
 def physical_memory() -> float | None:
     """Bytes of physical memory of this machine, None where the OS does not say."""

@@ -17,7 +17,6 @@ from slipmj.core.grids import gain_grid
 from slipmj.core.groups import Case
 from slipmj.errors import ConfigError
 from slipmj.experiments.schema import Experiment
-from slipmj.experiments.schema.models import RUNG_KEY
 from slipmj.gripper.settings import GripperSettings
 from slipmj.ladder import rungs
 
@@ -38,14 +37,13 @@ def cases_of(exp: Experiment) -> list[Case]:
     plant alone."""
     if exp.vary is None:
         return [Case(0, "", None, exp.plant)]
-    ladder = exp.vary.key == RUNG_KEY
     return [
         Case(
             i,
             label,
             v,
             exp.vary.apply(exp.plant, v),
-            rungs.BY_NAME[str(v)].settings if ladder else None,
+            rungs.BY_NAME[str(v)].settings if exp.is_ladder else None,
         )
         for i, (label, v) in enumerate(zip(exp.vary.labels, exp.vary.values))
     ]

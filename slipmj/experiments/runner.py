@@ -155,7 +155,7 @@ def _run_locked(
     written = [CONFIG, RESULTS, PARETO]
     if exp.uncertainty is not None:
         written += robust_run.write_tables(exp, folder, groups, pool)
-    if exp.vary is not None and exp.vary.key == "rung":  # the realism ladder's claims
+    if exp.is_ladder:  # the realism ladder's claims
         from slipmj.ladder import run_tables
 
         written += run_tables.write_tables(exp, folder, groups)

@@ -42,7 +42,6 @@ from slipmj.gripper import friction
 from slipmj.gripper import loop as mj_loop
 from slipmj.gripper import model as mm
 from slipmj.gripper.loop import ClosedLoop
-from slipmj.gripper.model import GripperIndex
 from slipmj.gripper.plant_arrays import PlantArrays
 from slipmj.gripper.settings import GripperSettings
 from slipmj.gripper.stepping import BatchStepper, SingleStepper
@@ -115,7 +114,7 @@ def bench(
     loop_rate = looped / elapsed
 
     # The leanest Python loop: scalar Python PI and friction coefficient, no NumPy.
-    bar, pairs = backend.index.bar_dof, list(backend.index.pairs)
+    bar, pairs = backend.index.obj_dof, list(backend.index.pairs)
     d = mujoco.MjData(model)
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS  # initial's
     t0 = time.perf_counter()
@@ -181,7 +180,7 @@ def _rollout_rate(model, initial, u0, nstep: int, nthread: int, plant: Plant) ->
     from mujoco import rollout
 
     model = copy.copy(model)  # its pair friction is changed here
-    index = GripperIndex.of(model)
+    index = mm.index_of(model)
     mu_y, mu_z = friction.tangent_coefficients(
         np.array([plant.mu]), friction.y_floor(np.array([plant.mass]))
     )

@@ -277,27 +277,11 @@ def check_contact_frame(model: mujoco.MjModel) -> None:
             )
 
 
-def scene_xml() -> str:
-    """The packaged scene's MJCF text (what a run folder stores beside its results)."""
-    return (MODEL_FILES / SCENE_FILE).read_text()
-
-
-def _has(model, objtype, name) -> bool:
-    return mujoco.mj_name2id(model, objtype, name) >= 0
-
-
 def _id(model, objtype, name) -> int:
     i = mujoco.mj_name2id(model, objtype, name)
     if i < 0:
         raise ModelError(f"the model has no {objtype.name[6:].lower()} named {name!r}")
     return i
-
-
-class GripperIndex:
-    """The resolved scene of a compiled model (:class:`slipmj.gripper.scene.SceneIndex`);
-    kept for the callers that knew the bar scene's index by this name."""
-
-    of = staticmethod(index_of)
 
 
 # -- named accessors on one MjData (the batch path reads the same fields as columns) --
@@ -306,11 +290,6 @@ class GripperIndex:
 def slip(data: mujoco.MjData) -> float:
     """Slip distance of the bar relative to the pads, m (positive = down)."""
     return float(data.sensor("slip").data[0])
-
-
-def slip_velocity(data: mujoco.MjData) -> float:
-    """Slip velocity, m/s (positive = down)."""
-    return float(data.sensor("slip_vel").data[0])
 
 
 def grip_force(data: mujoco.MjData) -> float:

@@ -413,15 +413,6 @@ class SceneIndex:
     #: free object: each pad's per-contact sensor address (CONE_SLOTS slots of 7)
     cone_sensor_adr: tuple[int, ...] = field(default=())
 
-    # names the bar-only code (bench, render) used
-    @property
-    def bar_dof(self) -> int:
-        return self.obj_dof
-
-    @property
-    def bar_qpos(self) -> int:
-        return self.obj_qpos
-
     @property
     def pads_move_along_slip(self) -> bool:
         return bool(np.any(self.pad_weights != 0.0))

@@ -11,10 +11,6 @@ CLAIMS_CSV = "claims.csv"
 CLAIMS_MD = "claims.md"
 
 
-def is_ladder(exp) -> bool:
-    return exp.vary is not None and exp.vary.key == "rung"
-
-
 def rows_of(exp, groups) -> list[claims.Row]:
     """The claims rows of every rung of a run, each against the reference rung L0 (or, if
     the run has no L0, against its first rung, as the rows then say)."""

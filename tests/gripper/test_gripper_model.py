@@ -52,7 +52,7 @@ def test_everything_is_named(path):
 
 def test_scene_names_what_slipmj_reads():
     model = mm.load_model()
-    index = mm.GripperIndex.of(model)
+    index = mm.index_of(model)
     # the bar's top end (5.0 + 1.55 m) passes the pad spheres' tops (3.5 + 0.005 m)
     assert index.usable_slip == pytest.approx(6.55 - 3.505, abs=1e-9)
     assert index.grip_max == 5000.0

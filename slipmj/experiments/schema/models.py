@@ -357,6 +357,12 @@ class Experiment(_Spec):
         return self.sweep.ki
 
     @property
+    def is_ladder(self) -> bool:
+        """A realism-ladder run: ``vary: {rung: [...]}``, one front per rung (its cases carry
+        the rungs' gripper settings; the run writes the claims tables)."""
+        return self.vary is not None and self.vary.key == RUNG_KEY
+
+    @property
     def n_pairs(self) -> int:
         return len(self.kp.values) * len(self.ki.values)
 
@@ -396,7 +402,7 @@ def _broken_rules(e: Experiment):
     order they are reported."""
     one_d, mujoco = e.backend is Backend.ONE_D, e.backend is Backend.MUJOCO
     sweep, search = e.kind is ExperimentKind.SWEEP, e.sweep.method is SweepMethod.SEARCH
-    rung = e.vary is not None and e.vary.key == RUNG_KEY
+    rung = e.is_ladder
     if "robust" in e.figures and e.uncertainty is None:
         yield "uncertainty: missing (the robust figure needs a set)"
     if e.uncertainty is not None and e.vary is not None:
@@ -495,5 +501,5 @@ def _default_figures(e: Experiment) -> tuple[str, ...]:
     if e.vary is None:
         figs: tuple[str, ...] = ("pareto", "gains_vs_objectives")
     else:
-        figs = ("ladder", "fronts") if e.vary.key == RUNG_KEY else ("fronts",)
+        figs = ("ladder", "fronts") if e.is_ladder else ("fronts",)
     return figs + ("feasible",) * (e.bounds is not None) + ("robust",) * (e.uncertainty is not None)
