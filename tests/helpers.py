@@ -1,4 +1,6 @@
-"""Running the ``slipmj`` command in a child process, as a user's shell would."""
+"""What many test modules share: the repository's experiment files, small grids of them,
+the one-line error check, and running the ``slipmj`` command in a child process, as a
+user's shell would."""
 
 from __future__ import annotations
 
@@ -11,6 +13,31 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
+#: The shipped experiment files.
+EXPERIMENTS = REPO / "experiments"
+
+
+def small_grid(kp: int = 3, ki: int = 4, *more: str, duration: float | None = 3.0) -> list[str]:
+    """``--set`` overrides (KEY=VALUE) that shrink a shipped experiment: ``kp`` x ``ki``
+    gains over the file's own range, ``duration`` s (None: the file's), and ``more``."""
+    keys = [f"sweep.kp.num={kp}", f"sweep.ki.num={ki}"]
+    return keys + ([] if duration is None else [f"duration={duration:g}"]) + list(more)
+
+
+def set_options(overrides) -> list[str]:
+    """``["--set", KEY=VALUE, ...]`` for a command line."""
+    return [x for o in overrides for x in ("--set", o)]
+
+
+def error_line(capsys, command: str = "run") -> str:
+    """The one line a failed ``slipmj COMMAND`` printed (nothing on stdout, no
+    traceback), read from ``capsys``."""
+    out, err = capsys.readouterr()
+    assert out == "" and err.count("\n") == 1 and "Traceback" not in err, (out, err)
+    assert err.startswith(f"slipmj {command}: error: "), err
+    return err
+
+
 #: Linux capabilities that let root write where the permission bits say no.
 _CAP_DAC_OVERRIDE, _CAP_DAC_READ_SEARCH = 1, 2
 _PR_CAPBSET_DROP = 24
@@ -36,17 +63,21 @@ def _drop_root_override():
             os._exit(99)
 
 
-def run_slipmj(*args, as_plain_user: bool = False, cwd=None, timeout: float = 120):
+def run_slipmj(
+    *args, as_plain_user: bool = False, cwd=None, timeout: float = 120, env: dict | None = None
+):
     """``python -m slipmj ARGS`` in a child process: CompletedProcess with text output.
 
     ``as_plain_user``: where the tests run as root, the child cannot bypass permission
     bits (so a read-only folder is read-only to it); skips if that cannot be arranged.
+    ``env``: variables added to the child's environment (MuJoCo reads MUJOCO_GL once per
+    process, so a case that changes it needs its own).
     """
     preexec = _drop_root_override if as_plain_user and os.geteuid() == 0 else None
     done = subprocess.run(
         [sys.executable, "-m", "slipmj", *map(str, args)],
         cwd=cwd,
-        env=slipmj_env(),
+        env=slipmj_env(**(env or {})),
         capture_output=True,
         text=True,
         timeout=timeout,

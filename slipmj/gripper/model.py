@@ -20,9 +20,11 @@ is a sphere that touches the bar only through an explicit condim-3 ``<pair>``
 per step (:mod:`slipmj.gripper.friction`); the bar's joint has no frictionloss and no
 code applies a friction force.
 
-:func:`load_model` builds the scene with a :class:`~slipmj.gripper.settings.GripperSettings`
-(finger mass, contact solver, time step) as edits of its ``MjSpec``, and checks the pad
-contacts' frame, on which the pairs' coefficient order depends (:func:`check_contact_frame`).
+:func:`load_model` builds a scene (:mod:`slipmj.gripper.scene`: the bar by default) with a
+:class:`~slipmj.gripper.settings.GripperSettings` (finger mass, contact solver, time step,
+the ladder's mechanisms) as edits of its ``MjSpec``; the scene's index, computed from the
+compiled model, checks the pad contacts' frames and finds which of a pair's coefficients
+lies along the slip.
 """
 
 from __future__ import annotations
@@ -66,7 +68,6 @@ BAR_MARK_SITE = "bar_mark"
 
 
 def load_model(
-    path: str | pathlib.Path | None = None,
     *,
     timestep: float | None = None,
     settings: GripperSettings | None = None,
@@ -75,8 +76,6 @@ def load_model(
     """Compiles a scene with the gripper's settings.
 
     Args:
-      path: an MJCF file to compile as it is (no scene description: e.g. ``gripper.xml``
-        alone), or None for a scene (below).
       timestep: new ``opt.timestep`` in s, or None for the settings' (then the file's);
         it wins over ``settings.timestep``. The pad contacts' time constant
         (``solref[0]``) follows it as ``TIMECONST_STEPS`` steps, the stiffest setting
@@ -91,12 +90,6 @@ def load_model(
         fit the model (:class:`~slipmj.gripper.scene.SceneError`, one line).
     """
     settings = (settings or GripperSettings()).with_timestep(timestep)
-    if path is not None:
-        spec = load_spec(path)
-        apply_settings(spec, settings)
-        model = _compile(spec, path)
-        _apply_pads(model, settings, None)
-        return model
     described = sc.resolve(scene if scene is not None else settings.scene)
     spec = described.spec()
     apply_settings(spec, settings, described)
@@ -135,15 +128,15 @@ def _check_ladder_settings(settings: GripperSettings, index: sc.SceneIndex) -> N
         )
 
 
-def _apply_pads(model: mujoco.MjModel, settings: GripperSettings, scene: Scene | None) -> None:
+def _apply_pads(model: mujoco.MjModel, settings: GripperSettings, scene: Scene) -> None:
     """With ``contact="soft"``, the pads' stated stiffness and damping as solref/solimp
     (:mod:`slipmj.gripper.soft_contact`; it needs the compiled inverse weights)."""
     if not settings.soft:
         return
-    names = PAD_PAIRS if scene is None else [n for p in scene.description.pads for n in p.pairs]
+    names = [n for p in scene.description.pads for n in p.pairs]
     pairs = [i for n in names if (i := mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_PAIR, n)) >= 0]
     geoms = []
-    if scene is not None and scene.description.contacts == "geoms":
+    if scene.description.contacts == "geoms":
         body = _id(model, mujoco.mjtObj.mjOBJ_BODY, scene.description.object.body)
         geoms = [
             (_id(model, mujoco.mjtObj.mjOBJ_GEOM, p.geom), body) for p in scene.description.pads
@@ -181,44 +174,21 @@ def index_of(model: mujoco.MjModel) -> sc.SceneIndex:
     return sc.SceneIndex.of(model, scene_of(model))
 
 
-def load_spec(path: str | pathlib.Path | None = None) -> mujoco.MjSpec:
-    """The packaged bar scene (or the MJCF file ``path``) as an editable ``MjSpec``."""
-    try:
-        if path is None:
-            include = {GRIPPER_FILE: (MODEL_FILES / GRIPPER_FILE).read_bytes()}
-            return mujoco.MjSpec.from_string(
-                (MODEL_FILES / SCENE_FILE).read_text(), include=include
-            )
-        return mujoco.MjSpec.from_file(str(path))
-    except (OSError, ValueError) as err:  # mujoco reports XML errors as ValueError
-        where = path if path is not None else f"the packaged {SCENE_FILE}"
-        raise ModelError(f"{where}: cannot load the MuJoCo model ({str(err).strip()})") from None
-
-
-def apply_settings(
-    spec: mujoco.MjSpec, settings: GripperSettings, scene: Scene | None = None
-) -> None:
-    """Edits ``spec`` for ``settings``: the fingers' mass (the bodies carrying the pads;
-    their inertia scaled with it), the contact solver's options (the scene's solver
-    table) and the time step with the pad contacts' time constant. Without a scene (an
-    MJCF alone) the bar scene's names are used where the file has them. The defaults
+def apply_settings(spec: mujoco.MjSpec, settings: GripperSettings, scene: Scene) -> None:
+    """Edits ``spec`` (``scene``'s) for ``settings``: the fingers' mass (the bodies carrying
+    the pads; their inertia scaled with it), the contact solver's options (the scene's
+    solver table) and the time step with the pad contacts' time constant. The defaults
     reproduce the packaged files exactly (a test checks it)."""
-    if scene is None:
-        solver = sc.bar_solvers()[settings.contact]
-        fingers = [spec.body(n) for n in FINGER_BODIES]
-        pairs = [spec.pair(n) for n in PAD_PAIRS]
-        geoms: list = []
-    else:
-        solver = scene.solver(settings.contact)
-        d = scene.description
-        pads = [spec.geom(p.geom) for p in d.pads]
-        fingers = list({id(g.parent): g.parent for g in pads}.values())
-        pairs = [spec.pair(n) for p in d.pads for n in p.pairs]
-        geoms = pads if d.contacts == "geoms" else []
-        if geoms:  # the pad's coefficient, solref and solimp are the contact's
-            top = max(g.priority for g in spec.body(d.object.body).geoms)
-            for g in geoms:
-                g.priority = max(g.priority, top + 1)
+    solver = scene.solver(settings.contact)
+    d = scene.description
+    pads = [spec.geom(p.geom) for p in d.pads]
+    fingers = list({id(g.parent): g.parent for g in pads}.values())
+    pairs = [spec.pair(n) for p in d.pads for n in p.pairs]
+    geoms = pads if d.contacts == "geoms" else []
+    if geoms:  # the pad's coefficient, solref and solimp are the contact's
+        top = max(g.priority for g in spec.body(d.object.body).geoms)
+        for g in geoms:
+            g.priority = max(g.priority, top + 1)
     spec.option.impratio = solver.impratio
     spec.option.noslip_iterations = solver.noslip_iterations
     for body in fingers:
@@ -229,52 +199,12 @@ def apply_settings(
             body.inertia = [x * scale for x in body.inertia]
             body.mass = settings.finger_mass
     if settings.finger_stiffness is not None:
-        if scene is None:
-            raise InputError("finger_stiffness: needs a scene whose pads sit on a carriage")
         compliance.add_finger_springs(spec, fingers, settings.finger_stiffness, scene.name)
     if settings.timestep is not None:
         spec.option.timestep = settings.timestep
     for item in (*pairs, *geoms):
         if item is not None:
             item.solref = [TIMECONST_STEPS * spec.option.timestep, item.solref[1]]
-
-
-def check_contact_frame(model: mujoco.MjModel) -> None:
-    """Checks that each pad's contact has its first tangent along world y and its second
-    along world z (the slip), the order of the pairs' ``[mu_y, mu_z]``.
-
-    MuJoCo builds the contact frame from the geometry; squeezes the bar at the ``home``
-    keyframe for a few steps and reads it. Raises ModelError otherwise.
-    """
-    data = mujoco.MjData(model)
-    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
-    mujoco.mj_step(model, data, nstep=5)
-    if data.ncon != len(PAD_PAIRS):
-        step = model.opt.timestep
-        # The packaged grasp holds up to 0.05 s steps and loses its pads from 0.1 s on
-        # (measured): past the file's step, the step is the likely cause, so name it.
-        hint = (
-            f" at timestep {step:g} s: the step is too large for the grasp to settle "
-            f"(the model's is {DEFAULT_TIMESTEP:g} s); give a smaller timestep (--dt, "
-            "an experiment's dt)"
-            if step > DEFAULT_TIMESTEP
-            else ""
-        )
-        raise ModelError(
-            f"the pads make {data.ncon} contact(s) with the bar at the home "
-            f"keyframe, expected {len(PAD_PAIRS)}{hint}"
-        )
-    for i in range(data.ncon):
-        frame = np.asarray(data.contact[i].frame).reshape(3, 3)  # rows: normal, t1, t2
-        if not (
-            abs(abs(frame[0, 0]) - 1) < 1e-9
-            and abs(abs(frame[1, 1]) - 1) < 1e-9
-            and abs(abs(frame[2, 2]) - 1) < 1e-9
-        ):
-            raise ModelError(
-                f"pad contact frame {frame.round(6).tolist()} is not (x, y, z): "
-                "the pairs' friction [mu_y, mu_z] would act on the wrong axes"
-            )
 
 
 def _id(model, objtype, name) -> int:

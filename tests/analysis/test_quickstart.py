@@ -5,11 +5,11 @@ from __future__ import annotations
 import base64
 import os
 import re
-from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
+from helpers import EXPERIMENTS
 
 from slipmj.analysis import quickstart
 from slipmj.cli import main
@@ -17,7 +17,6 @@ from slipmj.core.controllers import MPI
 from slipmj.core.results import RunResult
 from slipmj.experiments import schema
 
-EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 GL = os.environ.get("MUJOCO_GL") not in (None, "disable")
 
 

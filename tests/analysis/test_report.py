@@ -6,12 +6,12 @@ import base64
 import json
 import re
 import shutil
-from pathlib import Path
+
+from helpers import EXPERIMENTS
 
 from slipmj.cli import main
 from slipmj.experiments.store import RunFolder
 
-EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 PNG = b"\x89PNG\r\n\x1a\n"
 
 

@@ -8,14 +8,13 @@ import shutil
 from pathlib import Path
 
 import numpy as np
+from helpers import EXPERIMENTS
 
 from slipmj.analysis import report
 from slipmj.cli import main
 from slipmj.core.pareto import quantize
 from slipmj.experiments.store import RunFolder
 from slipmj.gripper import media
-
-EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 
 
 def _run(out: Path, stem: str, *sets: str) -> Path:

@@ -3,16 +3,14 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import EXPERIMENTS
 
 from slipmj.cli import main
 from slipmj.core.feasible import analyse
 from slipmj.experiments.tables import read_table
-
-EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 
 
 @pytest.fixture(scope="module")

@@ -4,24 +4,16 @@ ends in one line and exit status 2 before any work, or in a correct result."""
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import pytest
+from helpers import EXPERIMENTS, error_line
 
 from slipmj import simulation
 from slipmj.cli import main
 from slipmj.core.plant import Plant
 from slipmj.onedim import closed_form, integrator, piecewise_exact
 
-EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 PNG = b"\x89PNG\r\n\x1a\n"
-
-
-def error_line(capsys, command: str) -> str:
-    out, err = capsys.readouterr()
-    assert out == "" and err.count("\n") == 1 and "Traceback" not in err, (out, err)
-    assert err.startswith(f"slipmj {command}: error: "), err
-    return err
 
 
 @pytest.fixture

@@ -4,21 +4,19 @@ member's own run of the exact model, and slipmj feasible on it."""
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import EXPERIMENTS, small_grid
 
 import slipmj
 from slipmj.cli import main
 from slipmj.core.plant import Plant
 from slipmj.experiments.tables import read_table
 
-EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 #: A small set and grid: mu in {0.5, 0.9} x v0 in {1, 2} m/s, 10 x 8 gains, both laws.
 SMALL = [
-    "sweep.kp.num=10",
-    "sweep.ki.num=8",
+    *small_grid(10, 8, duration=None),
     "controller=[mpi, pi]",
     "uncertainty=null",
     "uncertainty.plant.mu=[0.5, 0.9]",

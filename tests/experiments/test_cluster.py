@@ -16,6 +16,7 @@ import time
 from pathlib import Path
 
 import pytest
+from helpers import small_grid
 
 pytest.importorskip("distributed")
 
@@ -27,7 +28,7 @@ from slipmj.experiments.runner import run_experiment  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
 FIG08 = REPO / "experiments" / "fig08_mpi_pareto.yaml"
-SMALL = ["sweep.kp.num=6", "sweep.ki.num=7", "duration=3", "chunk_size=5"]
+SMALL = small_grid(6, 7, "chunk_size=5")
 
 #: A user's PI that ends its own worker process the first time it runs, where the marker
 #: file named by SLIPMJ_TEST_DIE_ONCE does not exist yet (only the workers have that

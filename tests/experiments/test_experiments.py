@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from helpers import EXPERIMENTS, small_grid
 from oracles import pareto_mask_brute_force
 
 from slipmj.cli import main
@@ -28,22 +29,13 @@ from slipmj.experiments.schema import ConfigError
 from slipmj.experiments.tables import read_table
 from slipmj.onedim import closed_form
 
-EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 FILES = sorted(EXPERIMENTS.glob("*.yaml"))
 #: One file per paper figure (Figs. 3-15); fig16 and the noise studies go beyond the paper.
 PAPER_FILES = sorted(p for p in EXPERIMENTS.glob("fig*.yaml") if int(p.name[3:5]) <= 15)
-SMALL = ["sweep.kp.num=3", "sweep.ki.num=4", "duration=3"]
+SMALL = small_grid(3, 4)
 #: Time responses keep their gains; a 1.5 s run keeps their MuJoCo snapshots quick, and
 #: the pictures beside the time series (tests/figures, tests/gripper) are left out here.
 SHORT = ["duration=1.5", "snapshots.series=false"]
-
-
-@pytest.fixture(autouse=True)
-def _close_figures():
-    yield
-    import matplotlib.pyplot as plt
-
-    plt.close("all")
 
 
 def _small(path: Path) -> list[str]:

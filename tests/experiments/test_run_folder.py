@@ -15,25 +15,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import make_read_only, make_writable, run_slipmj
+from helpers import EXPERIMENTS, make_read_only, make_writable, run_slipmj, set_options, small_grid
 
 from slipmj.cli import main
 from slipmj.experiments.store import RunFolder
 from slipmj.experiments.tables import read_table
 
-EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 FIG08 = str(EXPERIMENTS / "fig08_mpi_pareto.yaml")  # MPI and PI
 #: 20 gain pairs in chunks of 7: 3 chunks per controller, the last one short.
-SMALL = [
-    "--set",
-    "sweep.kp.num=4",
-    "--set",
-    "sweep.ki.num=5",
-    "--set",
-    "chunk_size=7",
-    "--quiet",
-    "--no-figures",
-]
+SMALL = [*set_options(small_grid(4, 5, "chunk_size=7", duration=None)), "--quiet", "--no-figures"]
 
 
 def run(out, *extra) -> int:

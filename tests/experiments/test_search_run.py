@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import EXPERIMENTS
 
 from slipmj.core import front_quality
 from slipmj.core.grids import paper_grid
@@ -17,7 +18,6 @@ from slipmj.experiments.runner import estimate, run_experiment
 from slipmj.experiments.store import RunFolder
 from slipmj.onedim import closed_form
 
-EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 SEARCH = ["sweep.method=search", "sweep.budget=100"]
 
 

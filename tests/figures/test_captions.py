@@ -9,11 +9,11 @@ checked against the closed-form floor ``m g / (mu K_I,max)`` the caption states.
 from __future__ import annotations
 
 import re
-from pathlib import Path
 
 import numpy as np
 import pytest
 from figure_checks import duplicated_panels, solid_blocks
+from helpers import EXPERIMENTS, small_grid
 
 from slipmj.experiments import schema
 from slipmj.experiments.plan import cases_of
@@ -22,9 +22,8 @@ from slipmj.figures import captions
 from slipmj.figures import experiment as figures
 from slipmj.figures.canvas import new_figure, panel_title
 
-EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 #: A few gains and short runs: the captions read the config, not the numbers.
-TINY = ["sweep.kp.num=4", "sweep.ki.num=5", "duration=3"]
+TINY = small_grid(4, 5)
 
 
 def _run(tmp_path, stem: str, extra=()):

@@ -23,6 +23,7 @@ from figure_checks import (
     solid_blocks,
     unlabelled_axes,
 )
+from helpers import EXPERIMENTS, small_grid
 
 from slipmj.core.pareto import quantize
 from slipmj.experiments import schema
@@ -31,11 +32,10 @@ from slipmj.experiments.runner import run_experiment
 from slipmj.figures import experiment as figures
 from slipmj.figures.canvas import legend_outside, new_figure
 
-EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 FILES = sorted(EXPERIMENTS.glob("*.yaml"))
 #: Enough gains for fronts with ties and several K_I per K_P, small enough to be quick;
 #: 3 s runs (every MPI run has stopped by 1.6 s).
-REDUCED = ["sweep.kp.num=10", "sweep.ki.num=15", "duration=3"]
+REDUCED = small_grid(10, 15)
 #: Noisy sweeps run the piecewise-exact solver, 100 times the closed form's cost per pair,
 #: but on a coarser grid their gain panels' bars grow into solid blocks that the figure
 #: checks (rightly) refuse, so they take the same grid.

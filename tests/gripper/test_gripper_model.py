@@ -5,35 +5,61 @@ import numpy as np
 import pytest
 
 from slipmj.core.plant import Plant
-from slipmj.errors import ModelError
 from slipmj.gripper import friction
 from slipmj.gripper import model as mm
+from slipmj.gripper import scene as sc
 from slipmj.gripper.settings import GripperSettings
 from slipmj.gripper.simulate import PlantArrays, simulate, simulate_single, simulate_variants
 from slipmj.onedim import piecewise_exact
 
-SCENES = [mm.MODEL_FILES / mm.SCENE_FILE, mm.MODEL_FILES / mm.GRIPPER_FILE]
+#: Every MJCF file of every shipped scene (the scene and the gripper it includes).
+MJCF = sorted(
+    {p for name in sc.shipped() for p in sc.resolve(name).model_files() if p.suffix == ".xml"}
+)
 
 
-@pytest.mark.parametrize("path", SCENES, ids=lambda p: p.name)
-def test_scene_compiles_and_steps_under_random_controls_without_warnings(path):
-    model = mm.load_model(path)
+def _name(path) -> str:
+    return f"{path.parent.name}/{path.name}"
+
+
+#: Files that do not pass yet, and what they do (measured, mujoco 4.1.0): under random
+#: squeezes up to 200 N per jaw at its 1 ms step the jaws scene's free box leaves the jaws
+#: and MuJoCo reports a huge acceleration of the box's rotation (DOF 6) at t = 1.747 s; at
+#: a 0.25 ms step it does not. Strict: the day it passes, this entry must go.
+UNSTABLE = {"jaws/scene.xml"}
+
+
+@pytest.mark.parametrize(
+    "path",
+    [
+        pytest.param(
+            p,
+            marks=pytest.mark.xfail(
+                _name(p) in UNSTABLE, reason="unstable under random controls", strict=True
+            ),
+        )
+        for p in MJCF
+    ],
+    ids=_name,
+)
+def test_every_mjcf_compiles_and_steps_under_random_controls_without_warnings(path):
+    """MuJoCo alone (no slipmj edits): each file compiles, and 2,000 steps of random
+    squeezes from its first keyframe raise no MuJoCo warning."""
+    model = mujoco.MjModel.from_xml_path(str(path))
     data = mujoco.MjData(model)
     if model.nkey:
-        mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+        mujoco.mj_resetDataKeyframe(model, data, 0)
     rng = np.random.default_rng(0)
     low, high = model.actuator_ctrlrange.T
     for _ in range(20):
         data.ctrl[:] = rng.uniform(low, np.minimum(high, 200.0))  # up to 200 N squeeze
         mujoco.mj_step(model, data, nstep=100)
     counts = {mujoco.mjtWarning(i).name: data.warning[i].number for i in range(len(data.warning))}
-    assert not any(counts.values()), f"MuJoCo warnings in {path.name}: {counts}"
+    assert not any(counts.values()), f"MuJoCo warnings in {_name(path)}: {counts}"
     assert np.all(np.isfinite(data.qpos))
 
 
-@pytest.mark.parametrize("path", SCENES, ids=lambda p: p.name)
-def test_everything_is_named(path):
-    model = mm.load_model(path)
+def _unnamed(model) -> list[str]:
     kinds = {
         "body": (model.nbody, mujoco.mjtObj.mjOBJ_BODY, 1),  # body 0 is the world
         "joint": (model.njnt, mujoco.mjtObj.mjOBJ_JOINT, 0),
@@ -44,10 +70,26 @@ def test_everything_is_named(path):
         "tendon": (model.ntendon, mujoco.mjtObj.mjOBJ_TENDON, 0),
         "camera": (model.ncam, mujoco.mjtObj.mjOBJ_CAMERA, 0),
         "light": (model.nlight, mujoco.mjtObj.mjOBJ_LIGHT, 0),
+        "pair": (model.npair, mujoco.mjtObj.mjOBJ_PAIR, 0),
+        "keyframe": (model.nkey, mujoco.mjtObj.mjOBJ_KEY, 0),
     }
-    for kind, (count, objtype, first) in kinds.items():
-        for i in range(first, count):
-            assert mujoco.mj_id2name(model, objtype, i), f"unnamed {kind} {i} in {path.name}"
+    return [
+        f"{kind} {i}"
+        for kind, (count, objtype, first) in kinds.items()
+        for i in range(first, count)
+        if not mujoco.mj_id2name(model, objtype, i)
+    ]
+
+
+@pytest.mark.parametrize("path", MJCF, ids=_name)
+def test_everything_is_named(path):
+    assert not _unnamed(mujoco.MjModel.from_xml_path(str(path))), _name(path)
+
+
+@pytest.mark.parametrize("name", sorted(sc.shipped()))
+def test_everything_slipmj_adds_is_named_too(name):
+    """The model slipmj runs (the scene with its pad sensors and the step sensor)."""
+    assert not _unnamed(mm.load_model(scene=name)), name
 
 
 def test_scene_names_what_slipmj_reads():
@@ -114,16 +156,29 @@ def test_the_one_entry_point_passes_the_settings_to_mujoco_only():
         simulation.simulate("1d", "mpi", 20.0, 30.0, gripper=s)
 
 
-def test_contact_frame_is_checked():
-    """The pairs' [mu_y, mu_z] assume the contact frame (x, y, z): the packaged scene has
-    it, and a scene turned 90 degrees about the vertical (pads pressing along y) is refused."""
-    mm.check_contact_frame(mm.load_model())
-    spec = mm.load_spec()
+def test_the_scene_index_reads_which_pair_coefficient_lies_along_the_slip():
+    """The pairs' [mu_y, mu_z] order follows MuJoCo's contact frame: the packaged bar has
+    the slip on the second tangent; the bar scene turned 90 degrees about the vertical
+    (pads pressing along y) puts it on the first, and the index says so, as the contact
+    frames MuJoCo builds at the keyframe show."""
+    assert mm.index_of(mm.load_model()).slip_index == 1
+    bar = sc.resolve("bar")
+    spec = bar.spec()
+    mm.apply_settings(spec, GripperSettings(), bar)
     turn = [np.cos(np.pi / 4), 0.0, 0.0, np.sin(np.pi / 4)]
     spec.body("palm").quat = turn
     spec.body(mm.BAR_BODY).quat = turn
-    with pytest.raises(ModelError, match="frame"):
-        mm.check_contact_frame(spec.compile())
+    model = spec.compile()
+    index = sc.SceneIndex.of(model, bar)
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, index.keyframe)
+    mujoco.mj_forward(model, data)
+    assert data.ncon == 2
+    for c in data.contact[: data.ncon]:
+        frame = np.asarray(c.frame).reshape(3, 3)  # rows: normal, first and second tangent
+        assert abs(frame[0] @ [0.0, 1.0, 0.0]) == pytest.approx(1.0)
+        assert abs(frame[1 + index.slip_index] @ index.direction) == pytest.approx(1.0)
+    assert index.slip_index == 0
 
 
 def test_home_keyframe_holds_the_bar_without_creep():

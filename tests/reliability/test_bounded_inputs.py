@@ -9,26 +9,19 @@ from pathlib import Path
 
 import pytest
 import yaml
+from helpers import EXPERIMENTS, error_line
 
 from slipmj import safe_input
 from slipmj.cli import main
 from slipmj.errors import ConfigError
 from slipmj.experiments.schema import models as schema
 
-EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 FIG08 = EXPERIMENTS / "fig08_mpi_pareto.yaml"
 SMALL = textwrap.dedent("""\
     name: small
     controller: pi
     sweep: {kp: [10, 20], ki: [30]}
 """)
-
-
-def error_line(capsys, command: str = "run") -> str:
-    out, err = capsys.readouterr()
-    assert out == "" and err.count("\n") == 1 and "Traceback" not in err, (out, err)
-    assert err.startswith(f"slipmj {command}: error: "), err
-    return err
 
 
 def run(capsys, *argv) -> tuple[int, str]:

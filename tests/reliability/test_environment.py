@@ -5,12 +5,9 @@ display is one slipmj line; a MuJoCo message with newlines is one line."""
 from __future__ import annotations
 
 import json
-import os
-import subprocess
-import sys
 
 import pytest
-from helpers import _drop_root_override, make_read_only, make_writable, slipmj_env
+from helpers import make_read_only, make_writable, run_slipmj
 
 pytest.importorskip("mujoco")
 
@@ -18,18 +15,7 @@ pytest.importorskip("mujoco")
 def slipmj(*args, env: dict, as_plain_user: bool = False, timeout: float = 300):
     """``python -m slipmj ARGS`` in a child with ``env`` added (MuJoCo reads MUJOCO_GL
     once per process, so each case needs its own)."""
-    preexec = _drop_root_override if as_plain_user and os.geteuid() == 0 else None
-    done = subprocess.run(
-        [sys.executable, "-m", "slipmj", *map(str, args)],
-        env=slipmj_env(**env),
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-        preexec_fn=preexec,
-    )
-    if preexec is not None and done.returncode == 99:
-        pytest.skip("cannot drop root's permission override here")
-    return done
+    return run_slipmj(*args, env=env, as_plain_user=as_plain_user, timeout=timeout)
 
 
 def test_a_bogus_mujoco_gl_does_not_stop_a_mujoco_simulation():
