@@ -11,8 +11,8 @@ duration: 10.0   # (s), as in the paper
 sweep:
   kp: [10, 20, 30, 40, 55, 70, 85, 100]     # (N s/m)
   ki: [10, 20, 30, 50, 80, 140, 250, 500]   # (N/m)
-# One front per rung (slipmj.ladder.rungs): L2 and L3 need the physics side of issue 19
-# (a build without it refuses this file, naming the rung and the missing field).
+# One front per rung (slipmj.ladder.rungs). slipmj bench --only ladder projects this
+# file's grid, duration and controllers (slipmj/ladder/bench.py holds them too).
 vary:
   rung: [L0, L1, L2, L3-com10mm, L3-com20mm, L3-com40mm, L3-finger, L3-jaws]
 bounds:            # Fig. 15's rectangle, the fig15 file's example bounds

@@ -17,12 +17,16 @@ Units: s, us.
 from __future__ import annotations
 
 import time
-from pathlib import Path
 
 import numpy as np
 
-#: The ladder's experiment file whose sub-grid and duration are projected.
-LADDER_FILE = Path(__file__).resolve().parents[2] / "experiments" / "ladder" / "ladder.yaml"
+#: The ladder experiment projected: experiments/ladder/ladder.yaml's sub-grid, duration
+#: and controllers, built in so that an installed slipmj projects it without the
+#: repository's files (a test checks that the two agree).
+LADDER_KP = (10.0, 20.0, 30.0, 40.0, 55.0, 70.0, 85.0, 100.0)  # (N s/m)
+LADDER_KI = (10.0, 20.0, 30.0, 50.0, 80.0, 140.0, 250.0, 500.0)  # (N/m)
+LADDER_DURATION = 10.0  # (s)
+LADDER_CONTROLLERS = ("pi", "mpi")
 #: Simulated seconds timed per rung.
 BENCH_DURATION = 0.25  # (s)
 #: Steps of each rung's loop left out of the timing (the first calls warm up).
@@ -32,14 +36,10 @@ REPEATS = 3
 
 
 def _grid():
-    """The ladder file's gains and duration (read as YAML: the file names rungs this build
-    may lack, so it is not validated here)."""
-    import yaml
-
-    raw = yaml.safe_load(LADDER_FILE.read_text())
-    kp, ki = (np.asarray(raw["sweep"][k], float) for k in ("kp", "ki"))
-    kk, ii = np.meshgrid(kp, ki, indexing="ij")
-    return kk.ravel(), ii.ravel(), float(raw["duration"]), len(raw["controller"])
+    """The ladder experiment's gains (K_P-major, ``(n,)`` each), duration and number of
+    controllers."""
+    kk, ii = np.meshgrid(LADDER_KP, LADDER_KI, indexing="ij")
+    return kk.ravel(), ii.ravel(), LADDER_DURATION, len(LADDER_CONTROLLERS)
 
 
 def _batch_step(rung, kp, ki, duration: float, nthread: int) -> tuple[float, float]:

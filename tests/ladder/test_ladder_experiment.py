@@ -170,3 +170,14 @@ def test_ladder_cost_times_every_configuration_against_the_bar(capsys):
         assert r["total_us"] >= r["mujoco_us"] > 0, name
     held = rows["patch, state, 0.25 ms / control 1 ms"]
     assert held["per_control_step_us"] == pytest.approx(4 * held["total_us"], rel=1e-12)
+
+
+def test_the_bench_projects_the_ladder_file():
+    """``slipmj bench --only ladder`` carries the ladder file's grid, duration and
+    controllers (a wheel has no experiments/ folder): they must stay the file's."""
+    from slipmj.ladder import bench
+
+    exp = load(FILES / "ladder.yaml")
+    assert exp.kp.values == bench.LADDER_KP and exp.ki.values == bench.LADDER_KI
+    assert exp.duration == bench.LADDER_DURATION
+    assert exp.controller == bench.LADDER_CONTROLLERS
