@@ -13,7 +13,7 @@ def _folder(path):
 
     folder = RunFolder(path)
     exp = from_mapping(folder.config(), str(folder.file("config.yaml")))
-    if exp.vary is None or exp.vary.key != "rung":
+    if not exp.is_ladder:
         raise SlipmjError(f"{path}: config.yaml: vary: expected rung (a ladder run)")
     return folder, exp
 

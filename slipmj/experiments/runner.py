@@ -156,7 +156,7 @@ def _run_locked(
     if exp.uncertainty is not None:
         written += robust_run.write_tables(exp, folder, groups, pool)
     shown = groups
-    if exp.vary is not None and exp.vary.key == "rung":  # the realism ladder's claims
+    if exp.is_ladder:  # the realism ladder's claims
         from slipmj.ladder import run_tables
 
         written += run_tables.write_tables(exp, folder, groups)

@@ -22,10 +22,6 @@ CLAIMS_MD = "claims.md"
 DEFAULT_REFERENCE = "L0"
 
 
-def is_ladder(exp) -> bool:
-    return exp.vary is not None and exp.vary.key == "rung"
-
-
 def is_tight(case) -> bool:
     """True for a rung's case under the solver check's tighter solver."""
     return case.settings is not None and case.settings.solver == "tight"
