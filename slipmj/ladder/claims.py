@@ -236,13 +236,24 @@ class Checked:
 
     @property
     def solver(self) -> str:
-        """holds | solver-sensitive | not checked (no check) | - (not testable in both)."""
+        """holds | solver-sensitive | not checked (no check) | - (not testable in both, or a
+        measure the runs do not report: NaN in both)."""
         row, tight = self.row, self.tight
         if tight is None:
             return UNCHECKED
-        if row.verdict == tight.verdict == NOT_TESTABLE:
+        if row.verdict == tight.verdict == NOT_TESTABLE or _both_nan(row, tight):
             return MEASURE
         return HOLDS if row.verdict == tight.verdict and _agree(row, tight) else SENSITIVE
+
+
+def _both_nan(a: Row, b: Row) -> bool:
+    return (
+        a.tol is not None
+        and isinstance(a.key, float)
+        and isinstance(b.key, float)
+        and math.isnan(a.key)
+        and math.isnan(b.key)
+    )
 
 
 def _agree(a: Row, b: Row) -> bool:
@@ -677,7 +688,8 @@ def to_markdown(
             "with a tighter solver): none of these is a finding yet.\n\n"
         )
         return out + _table(checked, reference, False)
-    out += (check + "\n\n") if check else ""
+    out += (check + " ") if check else ""
+    out += "Measures no rung's runs report (NaN under both solvers) are in claims.csv only.\n\n"
     sections = (
         ("Findings: hold under the tighter solver", HOLDS),
         ("Solver-sensitive: not findings (both values shown)", SENSITIVE),

@@ -294,6 +294,8 @@ def test_solver_check_holds_only_what_both_solvers_give():
         checked = {(c.row.rung, c.row.claim): c for c in claims.solver_check(shipped, tight)}
         assert checked[("L1", FIG3)].solver == claims.SENSITIVE
         assert checked[("L0", FIG3)].solver == claims.HOLDS
+        # the hand-built runs report no rotation: NaN under both, nothing to check
+        assert checked[("L1", "PI: median max_rotation")].solver == claims.MEASURE
         shift = checked[("L1", "MPI: TSD change vs L0 (held gains), median")]
         assert shift.solver == outcome, factor
         assert shift.row.value == "+200 %" and shift.tight.value == f"{100 * (factor - 1):+.3g} %"
@@ -303,6 +305,7 @@ def test_solver_check_holds_only_what_both_solvers_give():
     assert "| L0 | " + FIG3 in findings and "| L1 | " + FIG3 in sensitive
     assert "| L1 | MPI: TSD change vs L0 (held gains), median | - | 0 | +200 % | - |" in sensitive
     assert "+100 %" in sensitive and "Check: tight." in md
+    assert "median max_rotation" not in md  # claims.csv only
     table = list(csv.DictReader(io.StringIO(claims.to_csv(list(checked.values())))))
     fig3 = next(r for r in table if (r["rung"], r["claim"]) == ("L1", FIG3))
     assert (fig3["rung_value"], fig3["verdict"]) == ("{10}", "pass")
