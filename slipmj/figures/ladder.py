@@ -88,10 +88,11 @@ _HATCHES = ["", "//", "..", "xx"]
 
 
 def _draw_holding(ax, groups: Sequence[Group], controllers, labels: Sequence[str]) -> None:
-    """Grouped bars: per rung, each controller's share of gain pairs whose object stayed
-    in the grasp (1 = none dropped), the count dropped written above."""
-    x = np.arange(len(labels))
-    width = 0.8 / max(len(controllers), 1)
+    """Grouped horizontal bars: per rung (top to bottom, in the ladder's order), each
+    controller's share of gain pairs whose object stayed in the grasp (1 = none dropped),
+    the count dropped written at the bar's end."""
+    y = np.arange(len(labels))
+    height = 0.8 / max(len(controllers), 1)
     for j, ctrl in enumerate(controllers):
         shares, drops = [], []
         for label in labels:
@@ -99,21 +100,23 @@ def _draw_holding(ax, groups: Sequence[Group], controllers, labels: Sequence[str
             d = dropped(g.result)
             shares.append(1.0 - float(d.mean()) if d.size else float("nan"))
             drops.append(int(d.sum()))
-        pos = x - 0.4 + width * (j + 0.5)
-        ax.bar(
+        pos = y - 0.4 + height * (j + 0.5)
+        ax.barh(
             pos,
             shares,
-            width,
+            height,
             color="0.75" if j % 2 else "0.45",
             hatch=_HATCHES[j % len(_HATCHES)],
             edgecolor="black",
             label=f"{ctrl.label}: share of its gain pairs that hold",
         )
-        for px, share, count in zip(pos, shares, drops):
-            ax.annotate(f"{count}", (px, share), ha="center", va="bottom", fontsize=7)
-    ax.set_xticks(x, labels, rotation=45, ha="right", fontsize=8)
-    ax.set_ylim(0.0, 1.12)
-    ax.set_xlabel("rung")
-    ax.set_ylabel("gain pairs that hold the object (-)")
-    panel_title(ax, None, "drops: number above each bar")
+        for py, share, count in zip(pos, shares, drops):
+            ax.annotate(f" {count} dropped", (share, py), ha="left", va="center", fontsize=7)
+    ax.set_yticks(y, labels, fontsize=8)
+    ax.invert_yaxis()  # the ladder's order, top down
+    ax.set_xlim(0.0, 1.45)
+    ax.set_xticks([0.0, 0.25, 0.5, 0.75, 1.0])
+    ax.set_ylabel("rung")
+    ax.set_xlabel("gain pairs that hold the object (-)")
+    panel_title(ax, None, "drops: gain pairs that hold, per rung")
     legend_outside(ax, where="below", ncols=1)

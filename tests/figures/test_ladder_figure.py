@@ -61,9 +61,10 @@ def test_every_rung_front_in_one_figure_a_reader_can_trust():
         jaws = [g for g in groups if g.label == "L3-jaws"][j]
         assert set(jaws.result.ki[jaws.front]) <= {30.0, 500.0}
     bars = fig.axes[2]
-    heights = [round(p.get_height(), 6) for p in bars.patches]
-    assert heights == [1.0, 1.0, round(6 / 9, 6)] * 2  # PI's three rungs, then MPI's
-    assert [t.get_text() for t in bars.get_xticklabels()] == ["L0", "L1", "L3-jaws"]
+    widths = [round(p.get_width(), 6) for p in bars.patches]
+    assert widths == [1.0, 1.0, round(6 / 9, 6)] * 2  # PI's three rungs, then MPI's
+    assert [t.get_text() for t in bars.get_yticklabels()] == ["L0", "L1", "L3-jaws"]
+    assert " 3 dropped" in [t.get_text() for t in bars.texts]
     assert not unlabelled_axes(fig), unlabelled_axes(fig)
     assert not missing_from_legends(fig), missing_from_legends(fig)
     assert not legend_overlaps(fig), legend_overlaps(fig)
