@@ -1,5 +1,5 @@
 name: robust_lag
-description: PI and MPI gains for a gripper that knows mu, m, v0 and its actuator lag only as ranges (3 x 3 x 3 x 3 plants, issue 20's speed set; piecewise-exact solver)
+description: PI and MPI gains for a gripper that knows mu, m, v0 and its actuator lag only as ranges (3 x 3 x 3 x 3 plants, the robust speed set; piecewise-exact solver)
 kind: sweep
 backend: 1d
 controller: [pi, mpi]

@@ -177,3 +177,26 @@ def test_strict_docs_build(tmp_path):
     assert out.returncode == 0, out.stderr[-3000:]
     for page in ("reference", "gripper", "changelog", "tutorial"):
         assert (tmp_path / "site" / page / "index.html").is_file(), page
+
+
+def test_the_home_page_lists_every_page_of_the_site():
+    """docs/index.md's "Where to go" links every page of mkdocs.yml's nav (a reader who
+    starts there finds the robust, search, scenes and ladder pages too)."""
+    import yaml
+
+    nav = yaml.safe_load((REPO / "mkdocs.yml").read_text(encoding="utf-8"))["nav"]
+    pages = [next(iter(entry.values())) for entry in nav]
+    index = (REPO / "docs" / "index.md").read_text(encoding="utf-8")
+    linked = set(re.findall(r"\]\(([\w.-]+\.md)(?:#[\w-]*)?\)", index))
+    missing = [p for p in pages if p != "index.md" and p not in linked]
+    assert not missing, f"docs/index.md does not link {missing}"
+
+
+def test_the_layout_page_has_a_row_per_subpackage():
+    """docs/layout.md's table names every subpackage of slipmj/ (ladder/ and search/
+    were missing)."""
+    layout = (REPO / "docs" / "layout.md").read_text(encoding="utf-8")
+    packages = sorted(p.name for p in (REPO / "slipmj").iterdir() if (p / "__init__.py").is_file())
+    assert "ladder" in packages and "search" in packages
+    missing = [p for p in packages if f"| `slipmj/{p}/` |" not in layout]
+    assert not missing, f"docs/layout.md has no row for {missing}"

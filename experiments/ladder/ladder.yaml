@@ -1,5 +1,5 @@
 name: ladder
-description: The realism ladder, PI and MPI on every rung (issue 19, docs/ladder.md)
+description: The realism ladder, PI and MPI on every rung (docs/ladder.md)
 kind: sweep
 backend: mujoco
 controller: [pi, mpi]
@@ -11,7 +11,7 @@ duration: 10.0   # (s), as in the paper
 sweep:
   kp: [10, 20, 30, 40, 55, 70, 85, 100]     # (N s/m)
   ki: [10, 20, 30, 50, 80, 140, 250, 500]   # (N/m)
-# One front per rung (slipmj.ladder.rungs): L2 and L3 need the physics side of issue 19
+# One front per rung (slipmj.ladder.rungs): L2 and L3 need the ladder's physics
 # (a build without it refuses this file, naming the rung and the missing field).
 vary:
   rung: [L0, L1, L2, L3-com10mm, L3-com20mm, L3-com40mm, L3-finger, L3-jaws]

@@ -94,7 +94,7 @@ def bench_exact(quick: bool = False) -> dict:
     return figures
 
 
-#: The uncertainty set of issue 20's speed goal: 3 x 3 x 3 x 3 = 81 plants with actuator lag
+#: The uncertainty set of the robust speed goal: 3 x 3 x 3 x 3 = 81 plants with actuator lag
 #: (mu x mass x v0 x T_act), each solved by the piecewise-exact solver.
 ROBUST_MU = (0.5, 0.7, 0.9)  # (-)
 ROBUST_MASS = (0.8, 1.0, 1.2)  # (kg)
@@ -125,12 +125,12 @@ def _solve_member(args) -> float:
 
 
 def bench_robust_exact(quick: bool = False, workers: int = 2) -> dict:
-    """The piecewise-exact solver on issue 20's 81-member set with T_act, PI and MPI.
+    """The piecewise-exact solver on the 81-member lag set with T_act, PI and MPI.
 
     One member (the nominal plant with T_act = 0.05 s) on the full paper grid, each
     controller (wall and CPU seconds); then the 81 members on a uniform sample of the
     grid, on ``workers`` processes: wall time, the CPU time per run, and the full grid's
-    wall time projected from the sample (issue 20's goal: <= 60 s for both controllers
+    wall time projected from the sample (the goal: <= 60 s for both controllers
     on 2 cores).
     """
     kp, ki = paper_grid()
@@ -162,7 +162,7 @@ def bench_robust_exact(quick: bool = False, workers: int = 2) -> dict:
     return figures
 
 
-#: The search's quality figures: its budget per controller (the issue's goal: epsilon
+#: The search's quality figures: its budget per controller (the goal: epsilon
 #: <= 1.01 with at most 900 of the grid's 44,681 simulations) and the seeds measured.
 SEARCH_BUDGET = 900
 SEARCH_SEEDS = (0,)

@@ -1,4 +1,4 @@
-"""Speed of robust runs (``slipmj bench --only robust``): issue 20's two sets over the
+"""Speed of robust runs (``slipmj bench --only robust``): the two robust speed sets over the
 paper's full grid, both controllers.
 
 * The 5 x 5 x 5 closed-form set (mu x mass x v0, 125 plants): the worst-case reduction
@@ -23,7 +23,7 @@ from slipmj.core.grids import paper_grid
 from slipmj.experiments import robust
 from slipmj.onedim import closed_form
 
-#: The set of issue 20's speed goal (as in experiments/robust_*.yaml).
+#: The set of the robust speed goal (as in experiments/robust_*.yaml).
 SET = {
     "plant.mu": {"min": 0.5, "max": 0.9, "num": 5},
     "plant.mass": {"min": 0.8, "max": 1.2, "num": 5},
@@ -62,7 +62,7 @@ LAG_SET = {
     "plant.v0": [0.5, 1.0, 1.5],
     "plant.tau": [0.02, 0.05, 0.1],
 }
-#: Workers of the lag set's run (issue 20's goal: <= 60 s on 2 cores).
+#: Workers of the lag set's run (the goal: <= 60 s on 2 cores).
 LAG_WORKERS = 2
 
 

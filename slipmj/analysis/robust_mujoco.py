@@ -9,7 +9,7 @@ MuJoCo batch) and compares
 * per member: MuJoCo's MNF and TSD with the exact model's, ``rel = MuJoCo / 1-D - 1``;
 * the worst case: MuJoCo's max over those members with the exact model's max over them.
 
-The cross-validation's tolerances apply (issues 8 and 10): median |rel| <= 1 % and worst
+The tolerances of `slipmj crossval` apply: median |rel| <= 1 % and worst
 <= 3 % (:data:`MEDIAN_TOLERANCE`, :data:`WORST_TOLERANCE`).
 
 The MuJoCo side is any scene the gripper settings make: by default L0 (the bar scene), or

@@ -19,7 +19,7 @@ def register(sub) -> None:
     p.add_argument(
         "--only",
         choices=["1d", "robust", "mujoco", "search", "ladder"],
-        help="one model only (robust: issue 20's uncertainty sets, the 5 x 5 x 5 "
+        help="one model only (robust: the two robust speed sets, the 5 x 5 x 5 "
         "closed-form set and the 81-member set with T_act), or the search's "
         "quality against the 1-D paper grid (epsilon, hypervolume; not run by "
         "default), or each rung of the realism ladder: its cost per step and its "

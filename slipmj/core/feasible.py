@@ -120,7 +120,7 @@ def describe(
             f"  {'K_P (N s/m)':>12} {'K_I (N/m)':>14} {'MNF (N)':>10} {'TSD (m)':>11} "
             f"{'margin':>7}",
         ]
-        # Said in the output itself: the column is not a standard term (issue 24).
+        # Said in the output itself: the column is not a standard term.
         legend = (
             "  margin = max(MNF / max_force, TSD / max_slip), the larger share of a "
             "budget the pair uses"

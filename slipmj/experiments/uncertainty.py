@@ -32,7 +32,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from slipmj.core.plant import Plant, quantity
 from slipmj.errors import InputError, PlantError
 
-#: Plant keys an uncertainty set may cover (issue 20): friction, body, approach, actuator,
+#: Plant keys an uncertainty set may cover: friction, body, approach, actuator,
 #: sensor, disturbance.
 KEYS = (
     "plant.mu",

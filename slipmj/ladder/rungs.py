@@ -2,7 +2,7 @@
 
 A rung is named in an experiment file by ``vary: {rung: [L0, L1, ...]}`` (one front per
 rung, :mod:`slipmj.experiments.schema.models`). L2 and L3 use GripperSettings fields and
-a scene that the physics side of issue 19 adds (``slip_sensor``, ``control_period``,
+a scene that the ladder's physics adds (``slip_sensor``, ``control_period``,
 ``com_offset``, ``finger_stiffness``; the ``patch`` scene): on a build without them
 :func:`unavailable` says why and the rung is "not available on this build".
 
@@ -13,7 +13,7 @@ Every number here is stated physically, not fitted to the paper's results:
   :func:`slipmj.gripper.soft_contact.max_timestep`).
 * L2: control at 1 kHz (zero-order hold, one sample of delay) over a 0.25 ms physics step,
   the slip from MuJoCo's tactile sensor.
-* L3: the box's centre of mass 1, 2, 4 cm off the grasp axis (the issue's offsets); a
+* L3: the box's centre of mass 1, 2, 4 cm off the grasp axis (the offsets docs/ladder.md gives); a
   finger compliance of 1e4 N/m (1 mm at 10 N, a compliant fingertip mount); the second
   gripper (``jaws``: hinged jaws, a free box, two contact points per pad).
 
