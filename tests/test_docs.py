@@ -107,14 +107,27 @@ def test_every_command_line_parses():
     assert seen > 20, "expected the guide's commands to be found"
 
 
+def _run_folder(argv: list[str]) -> str:
+    """Where ``slipmj run`` with ``argv`` writes: ``--out``, else the default folder of
+    the file and its overrides (slipmj.experiments.folder_names, as the command does)."""
+    from slipmj.cli import build_parser
+    from slipmj.experiments import schema
+    from slipmj.experiments.folder_names import default_out_dir, variant_of
+
+    args = build_parser().parse_args(argv)
+    if args.out:
+        return args.out.rstrip("/")
+    overrides = list(args.overrides) + ([f"scene={args.scene}"] if args.scene else [])
+    exp = schema.load(REPO / args.file, overrides)
+    return default_out_dir(exp, variant_of(REPO / args.file, overrides, exp)).as_posix()
+
+
 def test_feasible_comes_after_the_run_that_writes_its_folder():
     for page in PAGES:
         written: set[str] = set()
         for line, argv in _commands(page):
             if argv[:1] == ["run"] and argv[1:2] and argv[1].endswith(".yaml"):
-                name = Path(argv[1]).stem
-                backend = next((a.split("=", 1)[1] for a in argv if a.startswith("backend=")), "1d")
-                written.add(f"runs/{name}_{backend}")
+                written.add(_run_folder(argv))
             if argv[:1] == ["feasible"]:
                 assert argv[1].rstrip("/") in written, (
                     f"{page.name}:{line}: slipmj feasible {argv[1]} before a slipmj run "

@@ -115,7 +115,9 @@ def test_an_experiment_runs_from_any_folder(installed):
         "--no-figures",
     )
     assert out.returncode == 0, out.stderr
-    assert (installed[2] / "runs" / "fig08_mpi_pareto_mujoco" / "results.csv").is_file()
+    # the overrides change the file: the run has a folder of its own, named by them
+    folder = "fig08_mpi_pareto_mujoco_kp-20-40_ki-30_duration-0.3_controller-mpi"
+    assert (installed[2] / "runs" / folder / "results.csv").is_file()
 
 
 def test_the_version_is_written_once(installed):

@@ -7,7 +7,7 @@ import json
 from slipmj.cli.options import UsageError, positive
 from slipmj.core.feasible import analyse_fronts, describe
 from slipmj.errors import DamagedFileError, RunFolderError
-from slipmj.experiments.robust_tables import ROBUST_PARETO
+from slipmj.experiments.robust_tables import judged_front
 from slipmj.experiments.store import CONFIG, PARETO, RunFolder
 
 
@@ -54,9 +54,7 @@ def run(args) -> int:
     # or a cut pareto.csv, is an error naming the file, never a quiet answer.
     config = folder.config(missing_ok=True)
     # A robust run (uncertainty:) is judged by its worst case over the set.
-    robust = folder.has(ROBUST_PARETO)
-    rows = folder.read_table(ROBUST_PARETO if robust else PARETO)
-    members = int(rows[0]["members"]) if robust and rows else None
+    rows, members = judged_front(folder)
     bounds = config.get("bounds") or {}
     if not isinstance(bounds, dict):
         raise DamagedFileError(folder.file(CONFIG), "bounds: expected a mapping")

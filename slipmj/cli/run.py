@@ -5,6 +5,7 @@ from __future__ import annotations
 from slipmj.cli.options import add_force_option, add_scene_option, positive_int
 from slipmj.cli.progress import ProgressBar
 from slipmj.experiments import schema
+from slipmj.experiments.folder_names import variant_of
 from slipmj.experiments.plan import cases_of, controllers_of
 from slipmj.experiments.runner import run_experiment
 
@@ -12,7 +13,14 @@ from slipmj.experiments.runner import run_experiment
 def register(sub) -> None:
     p = sub.add_parser("run", help="run an experiment file (experiments/*.yaml)")
     p.add_argument("file", metavar="FILE.yaml", help="experiment file")
-    p.add_argument("--out", metavar="DIR", help="run folder (runs/<name>_<backend>)")
+    p.add_argument(
+        "--out",
+        metavar="DIR",
+        help="run folder (default runs/<name>_<backend>, with a suffix naming the --set "
+        "overrides that change the file, e.g. runs/fig08_mpi_pareto_1d_method-search; a "
+        "default folder holding a run of other settings is refused, one named here is "
+        "replaced)",
+    )
     p.add_argument(
         "--set",
         dest="overrides",
@@ -52,6 +60,7 @@ def run(args) -> int:
     if args.scene is not None:  # the same as --set scene=...; checked with the file
         overrides.append(f"scene={args.scene}")
     exp = schema.load(args.file, overrides)
+    variant = variant_of(args.file, overrides, exp) if args.out is None else ""
     total = exp.n_pairs * len(controllers_of(exp)) * len(cases_of(exp))
     pool = None
     if args.scheduler or args.workers:
@@ -70,6 +79,7 @@ def run(args) -> int:
                 force=args.force,
                 wait=args.wait,
                 pool=pool,
+                variant=variant,
             )
     finally:
         if pool is not None:

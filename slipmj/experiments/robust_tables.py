@@ -27,6 +27,20 @@ ROBUST_PARETO = "robust_pareto.csv"
 MEMBERS = "members.csv"
 
 
+def judged_front(folder) -> tuple[list[dict], int | None]:
+    """The front a finished run's gains are judged by, as ``slipmj feasible`` and the
+    report read it from ``folder`` (a :class:`~slipmj.experiments.store.RunFolder`): a
+    robust run's robust_pareto.csv (MNF and TSD the worst case over the set) and the
+    number of members of the set (None when the front is empty); else pareto.csv (the
+    run's plant) and None."""
+    from slipmj.experiments.store import PARETO
+
+    if folder.expects(ROBUST_PARETO):
+        rows = folder.read_table(ROBUST_PARETO)
+        return rows, (int(rows[0]["members"]) if rows else None)
+    return folder.read_table(PARETO), None
+
+
 def worst_extras(worst: robust.WorstCase) -> dict[str, np.ndarray]:
     """The worst-case columns as a RunResult's extras (results.csv writes extras)."""
     return dict(worst.columns())

@@ -28,10 +28,11 @@ from pathlib import Path
 from slipmj.core import budget
 from slipmj.core.budget import Estimate
 from slipmj.core.groups import Group
-from slipmj.errors import UnavailableError
+from slipmj.errors import RunFolderError, UnavailableError
 from slipmj.experiments import chunks as chunking
 from slipmj.experiments import products, tables
 from slipmj.experiments.chunks import Chunk, estimate_run, plan
+from slipmj.experiments.folder_names import default_out_dir, other_settings
 from slipmj.experiments.plan import gains_of
 from slipmj.experiments.pool import SerialPool
 from slipmj.experiments.schema import Experiment, ExperimentKind
@@ -63,10 +64,6 @@ class RunOutcome:
     rejected: int = 0  # stored chunks that did not verify, so were computed again
 
 
-def default_out_dir(exp: Experiment) -> Path:
-    return Path("runs") / f"{exp.name}_{exp.backend.value}"
-
-
 def estimate(exp: Experiment) -> Estimate:
     """What running ``exp`` from nothing costs: its grid's chunks
     (:func:`~slipmj.experiments.chunks.estimate_run`) or its search's batches."""
@@ -87,12 +84,16 @@ def run_experiment(
     force: bool = False,
     wait: bool = False,
     pool=None,
+    variant: str = "",
 ) -> RunOutcome:
     """Computes every missing chunk of ``exp``, then writes the tables and figures.
 
     Args:
       exp: the validated experiment.
-      out_dir: the run folder (default :func:`default_out_dir`).
+      out_dir: the run folder. Default: :func:`default_out_dir` of ``exp`` and
+        ``variant``, which refuses to replace a finished run of other settings
+        (:mod:`slipmj.experiments.folder_names`); a folder named here is written
+        whatever ran there.
       progress: optional ``progress(pairs_done, pairs_total)``, called as work advances.
       on_chunk: optional ``on_chunk(chunk, computed)`` after each chunk is stored
         (``computed`` False when it was already there). An exception from it stops
@@ -102,19 +103,24 @@ def run_experiment(
       wait: wait for another writer of the folder to finish instead of refusing.
       pool: where chunks are computed (:mod:`slipmj.experiments.pool`): None for this
         process, or a DaskPool. The files written do not depend on it.
+      variant: what tells this run's default folder from the file's own
+        (:func:`slipmj.experiments.folder_names.variant` of the ``--set`` overrides).
 
     Raises:
       OutputError: the folder cannot be written (before anything is computed).
       LimitError: the run is estimated past a limit (:mod:`slipmj.core.budget`).
-      RunFolderError: another run is writing the folder (and ``wait`` is False).
+      RunFolderError: another run is writing the folder (and ``wait`` is False), or
+        the default folder holds a finished run of other settings.
     """
     t0 = time.perf_counter()
     gl_error = products.choose_gl(exp)  # before a MuJoCo sweep imports mujoco
-    out = Path(out_dir) if out_dir is not None else default_out_dir(exp)
+    out = Path(out_dir) if out_dir is not None else default_out_dir(exp, variant)
     folder = RunFolder(out)
     folder.check_writable()
+    _refuse_other_settings(exp, folder, named=out_dir is not None)
     budget.check(estimate(exp), force=force, disk_free=folder.free_bytes())
     with folder.lock(wait=wait):
+        _refuse_other_settings(exp, folder, named=out_dir is not None)  # as it is now
         if exp.sweep.method is SweepMethod.SEARCH:  # no grid: batches, parts on the pool
             from slipmj.experiments import search_run
 
@@ -123,6 +129,17 @@ def run_experiment(
             )
         return _run_locked(
             exp, folder, t0, progress, on_chunk, figures, gl_error, pool or SerialPool()
+        )
+
+
+def _refuse_other_settings(exp: Experiment, folder: RunFolder, *, named: bool) -> None:
+    """A default folder never takes a run of other settings: the one there would be
+    replaced without the user having asked (a folder they name is theirs)."""
+    why = None if named else other_settings(folder, exp.to_yaml())
+    if why is not None:
+        raise RunFolderError(
+            f"{folder.path}: holds a finished run of other settings ({why}); "
+            f"pass --out {folder.path} to replace it, or another --out to keep both"
         )
 
 

@@ -101,8 +101,23 @@ def caption(fig: Figure, text: str, *, width: int | None = None) -> None:
     """
     if width is None:
         width = int(fig.get_figwidth() * 15)  # ~characters per line at 8 pt
-    lines = [textwrap.fill(p, width) for p in text.split("\n")]
+    lines = [wrap_keeping_math(p, width) for p in text.split("\n")]
     fig.supxlabel("\n".join(lines), fontsize=8, ha="left", x=0.01, color="0.25")
+
+
+#: Stands for a space inside ``$...$`` while a caption is wrapped (never in a caption).
+_MATH_SPACE = "\x00"
+
+
+def wrap_keeping_math(text: str, width: int) -> str:
+    """``text`` wrapped to ``width`` characters, never inside a ``$...$`` formula:
+    matplotlib lays out mathtext line by line, so a formula cut in two shows both halves
+    as raw TeX with their dollar signs."""
+    parts = text.split("$")
+    for k in range(1, len(parts), 2):  # the odd parts lie between dollar signs
+        if k < len(parts) - 1:  # a closed formula
+            parts[k] = parts[k].replace(" ", _MATH_SPACE)
+    return textwrap.fill("$".join(parts), width).replace(_MATH_SPACE, " ")
 
 
 def image_format(path) -> str:

@@ -51,8 +51,10 @@ def _state(plants: Sequence[Plant], name: str, symbol: str, unit: str = "") -> s
     return f"{symbol} = {', '.join(_num(v) for v in vals)}{unit}"
 
 
-def solver(exp, groups: Sequence = ()) -> str:
-    """Which model ran and how it was stepped, e.g. "1-D model solved by ..."."""
+def solver(exp, groups: Sequence = (), cases: Sequence = ()) -> str:
+    """Which model ran and how it was stepped, e.g. "1-D model solved by ...";
+    ``cases``: the run's (default: those of ``groups``), whose own gripper settings (a
+    rung's) win over the experiment's."""
     if exp.backend.value == "1d":
         # which cases each solver ran, so a reader knows which front is exact
         by_method: dict[str, list[str]] = {}
@@ -74,11 +76,31 @@ def solver(exp, groups: Sequence = ()) -> str:
                 text = f"method {m}"
             said.append(text + (f" ({', '.join(cases)})" if len(by_method) > 1 else ""))
         return "Solved by " + " and ".join(said) + "."
+    cases = list(cases) or list({g.case.index: g.case for g in groups}.values())
+    if any(c.settings is not None for c in cases):  # each rung its own scene and solver
+        said: dict[str, list[str]] = {}  # rungs with the same scene and solver share a line
+        for c in cases:
+            s = c.settings or exp.gripper
+            text = _mujoco_solver(
+                getattr(s, "scene", None) or exp.scene or "bar",
+                getattr(s, "contact", "noslip"),
+                getattr(s, "timestep", None) or exp.dt,
+                [g for g in groups if g.case.index == c.index],
+            )
+            said.setdefault(text, []).append(c.label)
+        return (
+            "MuJoCo, per rung: " + "; ".join(f"{', '.join(n)}: {s}" for s, n in said.items()) + "."
+        )
     settings = exp.gripper
     scene = exp.scene or "bar (the default)"
     contact = settings.contact if settings is not None else "noslip"
     timestep = exp.dt or (settings.timestep if settings is not None else None)
-    # what the runs used (MuJoCo results record it), else what the config asks for
+    return f"MuJoCo {_mujoco_solver(scene, contact, timestep, groups)}."
+
+
+def _mujoco_solver(scene: str, contact: str, timestep: float | None, groups: Sequence) -> str:
+    """``scene S, contact mode C, timestep H s``: the step the runs of ``groups`` used
+    (MuJoCo results record it), else the one asked for, else the scene's."""
     used = sorted({float(np.ravel(g.result.extras["timestep"])[0]) for g in groups
                    if "timestep" in g.result.extras})  # fmt: skip
     if used:
@@ -89,7 +111,7 @@ def solver(exp, groups: Sequence = ()) -> str:
         step_text = "the scene's timestep"
     else:
         step_text = f"timestep {timestep:g} s"
-    return f"MuJoCo scene {scene}, contact mode {contact}, {step_text}."
+    return f"scene {scene}, contact mode {contact}, {step_text}"
 
 
 def plant(plants: Sequence[Plant]) -> str:
@@ -174,12 +196,12 @@ def headline(plant: Plant) -> str:
     return ", ".join(parts)
 
 
-def settings(exp, plants: Sequence[Plant], groups: Sequence = ()) -> str:
+def settings(exp, plants: Sequence[Plant], groups: Sequence = (), cases: Sequence = ()) -> str:
     """Every setting that changes this run's numbers (module doc), as caption text;
-    ``plants``: the run's (one per case)."""
+    ``plants``: the run's (one per case); ``cases``: as :func:`solver` takes them."""
     return " ".join(
         [
-            solver(exp, groups),
+            solver(exp, groups, cases),
             plant(plants),
             actuator(plants),
             noise(plants),

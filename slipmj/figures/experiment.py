@@ -67,13 +67,36 @@ def _style(j: int) -> dict:
 # -- what every figure says ------------------------------------------------------------
 
 
-def _title(exp, groups: Sequence[Group]) -> str:
+def _title(exp, groups: Sequence[Group], *, worst: bool = False) -> str:
     head = f"{exp.description or exp.name}  [{_BACKEND.get(exp.backend.value, exp.backend.value)}"
     # where the lag starts changes Fig. 11 threefold: the title says it, not only the caption
     if any(c.plant.tau > 0 for c in cases_in(groups)):
         start = "zero force" if exp.plant.lag_start == "zero" else "the first command"
         head += f", lag from {start}"
+    if worst:
+        head += f", worst case over {len(exp.uncertainty.members)} plants"
+    if exp.sweep.method.value == "search":
+        head += f", {exp.sweep.budget} pairs per controller found by a search"
     return head + "]"
+
+
+def _worst_case(groups: Sequence[Group]) -> list[Group] | None:
+    """A robust run's groups with each gain pair's worst MNF and worst TSD over the set
+    as its metrics and the robust front as its front (the extras
+    :mod:`slipmj.experiments.robust_run` adds); None for any other run."""
+    import dataclasses
+
+    out = []
+    for g in groups:
+        x = g.result.extras
+        if not {"mnf_worst", "tsd_worst", "robust_pareto"} <= set(x):
+            return None
+        mnf, tsd = np.asarray(x["mnf_worst"], float), np.asarray(x["tsd_worst"], float)
+        on = np.flatnonzero(np.asarray(x["robust_pareto"], bool))
+        front = on[np.lexsort((tsd[on], mnf[on]))]
+        result = dataclasses.replace(g.result, mnf=mnf, tsd=tsd)
+        out.append(dataclasses.replace(g, result=result, front=front))
+    return out
 
 
 def _grid_steps(exp) -> str:
@@ -100,8 +123,8 @@ def deviations(exp, cases: Sequence[Case], *, sweep: bool, groups: Sequence[Grou
         )
     else:
         parts.append(
-            "MuJoCo gripper (slipmj/models/gripper): $f_n$ is the total normal "
-            r"force of both pads, $\mu f_n$ the friction."
+            r"MuJoCo gripper: $f_n$ is the total normal force of its pads, $\mu f_n$ the "
+            "friction."
         )
     parts.append(r"$g=9.81$ m/s$^2$ is slipmj's choice (the paper gives none).")
     if sweep and exp.sweep.method.value == "search":
@@ -119,7 +142,7 @@ def deviations(exp, cases: Sequence[Case], *, sweep: bool, groups: Sequence[Grou
             r"$T_{act}$: the unity-gain lag $Tf_n'=u-f_n$ (the paper's eq. 14 prints "
             "a lag of steady-state gain $T$)."
         )
-    parts.append(captions.settings(exp, plants, groups))
+    parts.append(captions.settings(exp, plants, groups, cases))
     return " ".join(parts)
 
 
@@ -214,7 +237,9 @@ def _fsd_note(exp, groups: Sequence[Group]) -> str:
 # -- a sweep's cloud and its gains (Figs. 5, 8) -------------------------------------------
 
 
-def _gain_panel(ax, g: Group, *, norm, letter, ctrl, exp):
+def _gain_panel(ax, g: Group, *, norm, letter, ctrl, exp, robust: bool = False):
+    if exp.sweep.method.value == "search":  # scattered pairs, no grid: a dot each
+        return _found_gains_panel(ax, g, norm=norm, letter=letter, ctrl=ctrl, exp=exp)
     iv = tied.intervals(g.result, g.front)
     bars = tied.draw_bars(ax, iv, tied.grid_step(exp.kp.values), norm=norm)
     ax.set_xlabel(_KP)
@@ -225,7 +250,8 @@ def _gain_panel(ax, g: Group, *, norm, letter, ctrl, exp):
     panel_title(
         ax,
         letter,
-        f"Pareto-optimal gains ({_who(ctrl, g)}): {g.front.size:,} pairs, {n_runs:,} distinct runs",
+        f"{'Robust ' if robust else ''}Pareto-optimal gains ({_who(ctrl, g)}): "
+        f"{g.front.size:,} pairs, {n_runs:,} distinct {'worst cases' if robust else 'runs'}",
     )
     proxy = Line2D([], [], color="0.4", lw=4)
     # what a bar is depends on this front: with no ties every bar is one pair
@@ -236,6 +262,33 @@ def _gain_panel(ax, g: Group, *, norm, letter, ctrl, exp):
     )
     legend_outside(ax, where="below", handles=[proxy], ncols=1, labels=[f"{what}; colour: its MNF"])
     return bars
+
+
+def _found_gains_panel(ax, g: Group, *, norm, letter, ctrl, exp):
+    """A search's Pareto-optimal gains: one dot per pair it found, coloured by MNF (the
+    pairs lie anywhere in the box, so there are no K_I intervals to draw)."""
+    r, f = g.result, g.front
+    dots = ax.scatter(r.kp[f], r.ki[f], c=r.mnf[f], cmap="viridis", norm=norm, s=16, lw=0)
+    ax.set_xlabel(_KP)
+    ax.set_ylabel(_KI)
+    _gain_limits(ax, exp)
+    ax.grid(alpha=0.3)
+    n_runs = distinct_points(_points(r), f)
+    panel_title(
+        ax,
+        letter,
+        f"Pareto-optimal gains ({_who(ctrl, g)}): {f.size:,} of the {r.n:,} pairs the "
+        f"search evaluated, {n_runs:,} distinct runs",
+    )
+    proxy = Line2D([], [], ls="none", marker="o", ms=5, color="0.4")
+    legend_outside(
+        ax,
+        where="below",
+        handles=[proxy],
+        ncols=1,
+        labels=["one dot per Pareto-optimal gain pair the search found; colour: its MNF"],
+    )
+    return dots
 
 
 def _gain_limits(ax, exp):
@@ -274,6 +327,12 @@ def _draw_floors(ax, floors, *, horizontal: bool = False) -> None:
 
 
 def build_pareto(exp, groups: Sequence[Group]):
+    """Figs. 5 and 8; for a robust run every point is a gain pair's worst case over the
+    set and the front its robust front, the nominal plant's front drawn for comparison
+    (the title says so)."""
+    nominal = list(groups)
+    worst = _worst_case(groups) if exp.uncertainty is not None else None
+    groups = worst or nominal
     cols = _by_controller(groups)
     cases = cases_in(groups)
     rows_per_case = len(cols)
@@ -289,23 +348,37 @@ def build_pareto(exp, groups: Sequence[Group]):
             ax_cloud, ax_gain = axes[c * rows_per_case + j]
             paper = j == 0
             # one controller, one colour, line style and marker in every panel
-            plotting.plot_sweep(ax_cloud, g.result, g.front, name=_who(ctrl), **_style(j))
+            # a robust run's points are worst cases and its front the robust one: said
+            name = _who(ctrl) + (" robust (worst case)" if worst is not None else "")
+            plotting.plot_sweep(ax_cloud, g.result, g.front, name=name, **_style(j))
             if paper:  # the paper highlights every controller's front together (Fig. 8a)
                 for k, (other, og) in enumerate(here[1:], start=1):
                     plotting.draw_front(
-                        ax_cloud, og.result, og.front, name=_who(other), **_style(k)
+                        ax_cloud,
+                        og.result,
+                        og.front,
+                        name=_who(other) + (" robust" if worst is not None else ""),
+                        **_style(k),
                     )
-            if paper or ctrl.name == "pi":
+            if worst is not None:  # the same gains on the nominal plant, for comparison
+                ng = next(n for n in nominal if n.controller == ctrl and n.case.index == case.index)
+                tsd, mnf = plotting.front_curve(ng.result, ng.front)
+                ax_cloud.step(
+                    tsd, mnf, where="post", color=_style(j)["colour"], ls=":", lw=1.2,
+                    alpha=0.8, label=f"{_who(ctrl)}: the nominal plant's front (not robust)",
+                )  # fmt: skip
+            elif paper or ctrl.name == "pi":
                 _draw_floors(ax_cloud, floors)
             suffix = f" ({case.label})" if case.label else ""
+            what = "worst-case MNF and TSD" if worst is not None else "MNF and TSD"
             panel_title(
                 ax_cloud,
                 _letter("a", c, len(cases)) if paper else None,
                 (
-                    f"MNF and TSD of every gain pair, "
+                    f"{what} of every gain pair, "
                     f"{'fronts' if len(here) > 1 else 'front'} highlighted"
                     if paper
-                    else f"{_who(ctrl)}: MNF and TSD of every gain pair"
+                    else f"{_who(ctrl)}: {what} of every gain pair"
                 )
                 + suffix,
             )
@@ -318,14 +391,29 @@ def build_pareto(exp, groups: Sequence[Group]):
                 letter=_letter("b", c, len(cases)) if paper else None,
                 ctrl=ctrl,
                 exp=exp,
+                robust=worst is not None,
             )
-            fig.colorbar(bars, ax=ax_gain, label=_MNF)
+            fig.colorbar(
+                bars, ax=ax_gain, label=("worst-case " if worst is not None else "") + _MNF
+            )
     plotting.same_limits(clouds)
-    fig.suptitle(_title(exp, groups))
-    note = captions.pi_floor_text(captions.pi_floors(groups))
+    fig.suptitle(_title(exp, groups, worst=worst is not None))
+    if worst is not None:
+        n = len(exp.uncertainty.members)
+        note = (
+            f"Robust run: every point is a gain pair's worst MNF and worst TSD over the {n} "
+            "plants of the uncertainty set (both maxima, possibly from different plants), "
+            "the front highlighted is the robust front (robust_pareto.csv, what slipmj "
+            "feasible judges), b) its gains; dotted: the same controller's front on the "
+            "nominal plant alone. The robust figure (robust.png) shows the price of "
+            "robustness."
+        )
+    else:
+        note = captions.pi_floor_text(captions.pi_floors(groups))
     caption(
         fig,
-        (note + " " if note else "") + deviations(exp, cases_in(groups), sweep=True, groups=groups),
+        (note + " " if note else "")
+        + deviations(exp, cases_in(nominal), sweep=True, groups=nominal),
     )
     return fig
 
@@ -649,7 +737,7 @@ def build_feasible(exp, groups: Sequence[Group]):
 def build_ladder(exp, groups: Sequence[Group]):
     from slipmj.figures.ladder import build_ladder as build
 
-    return build(exp, groups, deviations(exp, cases_in(groups), sweep=True))
+    return build(exp, groups, deviations(exp, cases_in(groups), sweep=True, groups=groups))
 
 
 BUILD = {

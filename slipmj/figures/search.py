@@ -14,13 +14,19 @@ import numpy as np
 from slipmj.core.choices import KEPT_SAMPLER as KEPT
 from slipmj.core.pareto import pareto_front
 from slipmj.figures.canvas import caption, legend_outside, new_figure, panel_title, save_figure
+from slipmj.figures.runs import MNF_LABEL, TSD_LABEL
 
 _NAMES = {KEPT: "search (TPE + gaps)", "random": "random sample"}
 
 
 def _front_line(ax, points, **kw):
+    """The Pareto front of ``points`` (MNF, TSD) as every other figure draws one: TSD
+    along x, MNF up; a staircase, the least MNF of any point within each TSD (by
+    increasing MNF the TSD falls, so each MNF holds from its TSD up to the previous
+    point's: ``where="pre"``)."""
     idx = pareto_front(points)
-    ax.step(points[idx, 0], points[idx, 1], where="post", **kw)
+    idx = idx[np.argsort(points[idx, 0], kind="stable")]
+    ax.step(points[idx, 1], points[idx, 0], where="pre", **kw)
 
 
 def build(exp, groups, baseline, infos, references):
@@ -34,7 +40,7 @@ def build(exp, groups, baseline, infos, references):
         ref = references.get(key)
         r = g.result
         found = np.column_stack([r.mnf, r.tsd])
-        ax.scatter(r.mnf, r.tsd, s=5, color="0.6", label=f"pairs evaluated ({r.n})", zorder=1)
+        ax.scatter(r.tsd, r.mnf, s=5, color="0.6", label=f"pairs evaluated ({r.n})", zorder=1)
         if ref is not None:
             _front_line(ax, ref, color="k", lw=1.2, label="grid front (reference)", zorder=3)
         _front_line(ax, found, color="C0", lw=1.5, label=_NAMES[KEPT], zorder=4)
@@ -49,9 +55,10 @@ def build(exp, groups, baseline, infos, references):
                 label=_NAMES["random"],
                 zorder=2,
             )
-        ax.set_yscale("log")
-        ax.set_xlabel("MNF (N)")
-        ax.set_ylabel("TSD (m)")
+        ax.set_xscale("log")  # as the fronts of every other figure
+        ax.set_xlabel(TSD_LABEL)
+        ax.set_ylabel(MNF_LABEL)
+        ax.grid(alpha=0.3, which="both")
         who = g.controller.label + (f", {g.case.label}" if g.case.label else "")
         eps = ", ".join(
             f"{_NAMES.get(k, k)} epsilon {info[k]['epsilon']:.4f}"

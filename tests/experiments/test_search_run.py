@@ -149,11 +149,18 @@ def test_the_search_figure_a_reader_can_trust(tmp_path, monkeypatch):
     monkeypatch.syspath_prepend(str(Path(__file__).resolve().parents[1] / "figures"))
     from figure_checks import legend_overlaps, missing_from_legends, unlabelled_axes
 
+    from slipmj.figures import experiment as figures_of
     from slipmj.figures import search as search_figure
+    from slipmj.figures.runs import MNF_LABEL, TSD_LABEL
 
     built = []
     real = search_figure.build
     monkeypatch.setattr(search_figure, "build", lambda *a: built.append(real(*a)) or built[-1])
+    paretos = []
+    real_pareto = figures_of.BUILD["pareto"]
+    monkeypatch.setitem(
+        figures_of.BUILD, "pareto", lambda *a: paretos.append(real_pareto(*a)) or paretos[-1]
+    )
     run_experiment(_load("fig08_mpi_pareto", "sweep.budget=50"), tmp_path)
     (fig,) = built
     fig.canvas.draw()
@@ -162,6 +169,19 @@ def test_the_search_figure_a_reader_can_trust(tmp_path, monkeypatch):
     assert not missing_from_legends(fig), missing_from_legends(fig)
     assert not legend_overlaps(fig), legend_overlaps(fig)
     assert (tmp_path / "figures" / "search.png").stat().st_size > 10_000
+    # the fronts on the axes of every other figure: TSD along x (log), MNF up
+    fronts = [ax for ax in fig.axes if "fronts found" in ax.get_title(loc="left")]
+    assert len(fronts) == 2
+    for ax in fronts:
+        assert (ax.get_xlabel(), ax.get_ylabel(), ax.get_xscale()) == (TSD_LABEL, MNF_LABEL, "log")
+    # its pareto.png says it is a search's, and its gains are dots, not the grid's bars
+    (pareto,) = paretos
+    assert "found by a search" in pareto.get_suptitle(), pareto.get_suptitle()
+    texts = [
+        t.get_text() for ax in pareto.axes if ax.get_legend() for t in ax.get_legend().get_texts()
+    ]
+    assert any(t.startswith("one dot per Pareto-optimal gain pair the search found") for t in texts)
+    assert not any("one bar per set" in t or "one cell per gain pair" in t for t in texts), texts
 
 
 def test_local_workers_compute_the_batches_to_the_same_bit(tmp_path, monkeypatch):

@@ -168,3 +168,53 @@ def test_the_robust_caption_states_the_set_and_the_nominal_run(tmp_path):
     for key, spec in exp.uncertainty.spec.to_dict().items():
         assert f"{key} {spec['min']:g} to {spec['max']:g} ({spec['num']} values)" in text, text
     assert "Nominal run: Solved by" in text and "Ideal actuator" in text
+
+
+def _hand_built_groups(exp):
+    """Groups of ``exp``'s cases and controllers with made-up metrics (no simulation)."""
+    from slipmj.core.controllers import Controller
+    from slipmj.core.groups import Group
+    from slipmj.core.results import RunResult
+    from slipmj.experiments.plan import controllers_of, gains_of
+
+    kp, ki = gains_of(exp)
+    out = []
+    for case in cases_of(exp):
+        for k, ctrl in enumerate(controllers_of(exp)):
+            mnf = kp + ki / 10.0 + case.index
+            n = kp.size
+            result = RunResult(
+                Controller.of(ctrl), kp, ki, mnf, (1.0 + k) / mnf, np.full(n, np.nan),
+                np.ones(n, bool), np.zeros(n, bool), "hand-built", exp.duration,
+            )  # fmt: skip
+            out.append(Group.of(case, ctrl, result))
+    return out
+
+
+@pytest.mark.parametrize("figure", ["ladder", "fronts"])
+def test_a_ladder_caption_names_each_rungs_own_scene_contact_and_step(figure):
+    """The ladder's rungs differ in scene, contact and step: the caption says each rung's,
+    from its settings (slipmj.ladder.rungs), never the experiment's bar and noslip."""
+    from slipmj.ladder.rungs import BY_NAME
+
+    exp = schema.load(
+        EXPERIMENTS / "ladder" / "ladder.yaml",
+        ["vary.rung=[L0, L1, L2, L3-jaws]", "sweep.kp=[10, 55, 100]", "sweep.ki=[10, 30, 500]"],
+    )
+    text = _caption(figures.BUILD[figure](exp, _hand_built_groups(exp)))
+    said = re.search(r"MuJoCo, per rung: (.*?)\.(?: |$)", text)
+    assert said, text
+    per_rung = {}
+    for part in said.group(1).split("; "):
+        names, _, what = part.partition(": ")
+        for name in names.split(", "):
+            per_rung[name] = what
+    assert sorted(per_rung) == ["L0", "L1", "L2", "L3-jaws"], per_rung
+    for name, what in per_rung.items():
+        s = BY_NAME[name].gripper()
+        assert what.startswith(f"scene {s.scene}, contact mode {s.contact}, "), (name, what)
+        step = f"timestep {s.timestep:g} s" if s.timestep else "the scene's timestep"
+        assert what.endswith(step), (name, what)
+    assert per_rung["L1"].startswith("scene bar, contact mode soft")
+    assert per_rung["L2"].startswith("scene patch")
+    assert "scene bar (the default)" not in text and "models/gripper" not in text
