@@ -91,7 +91,8 @@ def test_an_edited_file_is_refused_in_one_line_and_out_replaces(tiny, capsys):
     assert main(["run", "tiny.yaml", "--quiet", "--no-figures"]) == 2
     out, err = capsys.readouterr()
     assert out == "" and err.count("\n") == 1, err
-    assert "runs/tiny_1d: holds a finished run of other settings (duration: 2.0 there, 3.0 here)" in err
+    why = "runs/tiny_1d: holds a finished run of other settings (duration: 2.0 there, 3.0 here)"
+    assert why in err
     assert "--out runs/tiny_1d" in err
     assert _files(grid) == before
     # named by the user: replaced
