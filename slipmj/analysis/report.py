@@ -228,8 +228,7 @@ def _grid(head: list, body: list[list]) -> str:
     than making the page wider than the window."""
     top = "".join(f"<th>{html.escape(str(k))}</th>" for k in head)
     rows = "".join(
-        "<tr>" + "".join(f"<td>{html.escape(_cell(v))}</td>" for v in row) + "</tr>"
-        for row in body
+        "<tr>" + "".join(f"<td>{html.escape(_cell(v))}</td>" for v in row) + "</tr>" for row in body
     )
     return f'<div class="wide"><table><tr>{top}</tr>{rows}</table></div>'
 

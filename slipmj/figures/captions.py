@@ -78,7 +78,7 @@ def solver(exp, groups: Sequence = (), cases: Sequence = ()) -> str:
         return "Solved by " + " and ".join(said) + "."
     cases = list(cases) or list({g.case.index: g.case for g in groups}.values())
     if any(c.settings is not None for c in cases):  # each rung its own scene and solver
-        said: dict[str, list[str]] = {}  # rungs with the same scene and solver share a line
+        by_text: dict[str, list[str]] = {}  # rungs with the same scene and solver share a line
         for c in cases:
             s = c.settings or exp.gripper
             text = _mujoco_solver(
@@ -87,9 +87,11 @@ def solver(exp, groups: Sequence = (), cases: Sequence = ()) -> str:
                 getattr(s, "timestep", None) or exp.dt,
                 [g for g in groups if g.case.index == c.index],
             )
-            said.setdefault(text, []).append(c.label)
+            by_text.setdefault(text, []).append(c.label)
         return (
-            "MuJoCo, per rung: " + "; ".join(f"{', '.join(n)}: {s}" for s, n in said.items()) + "."
+            "MuJoCo, per rung: "
+            + "; ".join(f"{', '.join(n)}: {s}" for s, n in by_text.items())
+            + "."
         )
     settings = exp.gripper
     scene = exp.scene or "bar (the default)"
