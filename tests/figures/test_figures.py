@@ -40,12 +40,19 @@ REDUCED = ["sweep.kp.num=10", "sweep.ki.num=15", "duration=3"]
 #: but on a coarser grid their gain panels' bars grow into solid blocks that the figure
 #: checks (rightly) refuse, so they take the same grid.
 REDUCED_NOISY = REDUCED
+#: A robust run's pareto.png draws the worst case, whose MPI front ties whole columns of
+#: K_I: with 10 values of K_P each bar is a tenth of the panel wide, a block the checks
+#: (rightly) refuse; the paper grid's 91 make each a hairline, 19 half as wide as 10.
+REDUCED_ROBUST = ["sweep.kp.num=19", "sweep.ki.num=15", "duration=3"]
 
 
 def _reduced(path: Path) -> list[str]:
     if "time_response" in path.read_text():
         return []
-    return REDUCED_NOISY if schema.load(path).plant.noise_psd > 0 else REDUCED
+    exp = schema.load(path)
+    if exp.uncertainty is not None:
+        return REDUCED_ROBUST
+    return REDUCED_NOISY if exp.plant.noise_psd > 0 else REDUCED
 
 
 #: The paper's panels (from its captions): letter -> (words of the x label, of the y label).
