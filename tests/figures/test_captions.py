@@ -211,7 +211,7 @@ def test_a_ladder_caption_names_each_rungs_own_scene_contact_and_step(figure):
             per_rung[name] = what
     assert sorted(per_rung) == ["L0", "L1", "L2", "L3-jaws"], per_rung
     for name, what in per_rung.items():
-        s = BY_NAME[name].gripper()
+        s = BY_NAME[name].settings
         assert what.startswith(f"scene {s.scene}, contact mode {s.contact}, "), (name, what)
         step = f"timestep {s.timestep:g} s" if s.timestep else "the scene's timestep"
         assert what.endswith(step), (name, what)
