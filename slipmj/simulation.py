@@ -13,8 +13,6 @@ past the limits of :mod:`slipmj.core.budget` before it starts.
 
 from __future__ import annotations
 
-import functools
-import hashlib
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -175,35 +173,33 @@ _MJ_SECONDS_PER_SIMULATION_STEP = 4e-6
 MJ_BYTES_PER_SIMULATION = 64 * 2**10
 
 
-@functools.lru_cache(maxsize=8)
-def mujoco_timestep(scene: str | None = None) -> float:
-    """The scene's timestep, s (what MuJoCo runs use without ``dt``); None = the bar."""
-    return float(_gripper()[1].load_model(scene=scene).opt.timestep)
+def mujoco_timestep(dt: float | None = None, gripper=None) -> float:
+    """The timestep a MuJoCo run steps at, s: ``dt`` (the call's or the experiment's),
+    else the gripper settings' own, else the scene's (its MJCF's ``option/timestep``,
+    read without compiling the model). The one place this order is written.
+
+    Raises:
+      ModelError: the scene's own timestep is not a number > 0 (one line naming it).
+    """
+    if dt is not None:
+        return float(dt)
+    if gripper is not None and gripper.timestep is not None:
+        return float(gripper.timestep)
+    return _gripper()[1].scene_timestep(gripper.scene if gripper is not None else None)
 
 
-@functools.lru_cache(maxsize=8)
-def mujoco_model_digest(scene: str | None = None) -> str:
-    """SHA-256 of the model files: a stored MuJoCo result is only reused for the model
-    that made it. None: the packaged bar scene's MJCF (the digest it always had); a scene
-    (short name or file): its description and the MJCF files it compiles from."""
-    model = _gripper()[1]
-    digest = hashlib.sha256()
-    if scene is None:
-        for name in (model.SCENE_FILE, model.GRIPPER_FILE):
-            digest.update((model.MODEL_FILES / name).read_bytes())
-    else:
-        from slipmj.gripper import scene as sc
+def mujoco_model_digest(gripper=None) -> str:
+    """SHA-256 of everything the MuJoCo model of ``gripper``'s scene (None: the default
+    bar scene) is compiled from: its description and every MJCF and asset file, read now
+    (:meth:`slipmj.gripper.scene.Scene.digest`), so a stored result is only reused for
+    the model that made it."""
+    from slipmj.gripper import scene as sc
 
-        digest.update(sc.resolve(scene).digest_bytes())
-    return digest.hexdigest()
+    return sc.resolve(gripper.scene if gripper is not None else None).digest()
 
 
 def _mujoco_step(options: Options) -> float:
-    if options.dt is not None:
-        return options.dt
-    if options.gripper is not None and options.gripper.timestep is not None:
-        return options.gripper.timestep
-    return mujoco_timestep()
+    return mujoco_timestep(options.dt, options.gripper)
 
 
 def _mujoco_estimate(n, plant, duration, controller, options: Options) -> Estimate:

@@ -22,15 +22,9 @@ def claims_of_folder(path) -> list:
     exp = from_mapping(folder.config(), str(folder.file("config.yaml")))
     if exp.vary is None or exp.vary.key != "rung":
         raise SlipmjError(f"{path}: config.yaml: vary: expected rung (a ladder run)")
-    steps = {}
-    for case in cases_of(exp):
-        s = case.settings
-        if exp.dt is not None or s.timestep is not None:
-            steps[case.label] = exp.dt or s.timestep
-        else:
-            from slipmj import simulation
+    from slipmj import simulation
 
-            steps[case.label] = simulation.mujoco_timestep(s.scene)
+    steps = {case.label: simulation.mujoco_timestep(exp.dt, case.settings) for case in cases_of(exp)}
     runs = claims.runs_of_rows(folder.read_table(RESULTS), steps, exp.plant.v0, exp.duration)
     reference = REFERENCE if REFERENCE in runs else next(iter(runs))
     return claims.ladder_rows(runs, reference)

@@ -78,7 +78,7 @@ def collect(run_dir) -> RunInfo:
         data = folder.read_bytes(name)
         try:
             info.crossval = json.loads(data.decode("utf-8"))
-        except ValueError as err:  # UnicodeDecodeError is a ValueError too
+        except (ValueError, RecursionError) as err:  # UnicodeDecodeError is a ValueError
             raise DamagedFileError(path / name, f"not valid JSON ({err})") from None
         info.crossval_name = name
     if folder.expects(PARETO):

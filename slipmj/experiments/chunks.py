@@ -24,16 +24,17 @@ from slipmj.core.choices import Backend, Method
 from slipmj.core.controllers import Controller
 from slipmj.core.groups import Case, Group
 from slipmj.core.results import RECORD_DT, RunResult
-from slipmj.errors import SlipmjError
+from slipmj.errors import SlipmjError, one_line
 from slipmj.experiments import sense
-from slipmj.experiments.plan import cases_of, controllers_of, gains_of, gripper_of
+from slipmj.experiments.plan import cases_of, controllers_of, gains_of, gripper_for, gripper_of
 from slipmj.experiments.schema import Experiment, ExperimentKind
 from slipmj.onedim import piecewise_exact
 
 #: Bumped when the content of a part file changes meaning (2: it stores its own key; 3:
 #: MuJoCo's TSD is the trapezoid of its velocity samples and runs end when done; 4: it is
-#: RunResult.to_arrays, every extra and the controller included).
-PART_FORMAT = 4
+#: RunResult.to_arrays, every extra and the controller included; 5: a MuJoCo chunk's key
+#: hashes every file its model is compiled from, and the part a digest of its content).
+PART_FORMAT = 5
 #: Memory per simulation of a run beyond its chunks' own: the gain grid, the metrics
 #: of every group, the CSV text and the figures' points (bytes, generous).
 _MEMORY_PER_SIMULATION = 800
@@ -66,8 +67,8 @@ def plan(exp: Experiment) -> list[Chunk]:
     chunks = []
     # A user's controller is identified by its name, params and source (an edit recomputes).
     identity = {c: c.name if c.builtin else c.fingerprint() for c in controllers_of(exp)}
-    # A MuJoCo result belongs to its model files and its step (the scene's when dt is None).
-    model = _model_key(exp, gripper_of(exp), exp.scene is not None)
+    # A MuJoCo result belongs to its model's files, its step and its gripper settings.
+    model = model_key(exp, gripper_of(exp))  # the rungs' own: below
     for case in cases_of(exp):
         for controller in controllers_of(exp):
             for start in range(0, kp.size, exp.chunk_size):
@@ -80,7 +81,7 @@ def plan(exp: Experiment) -> list[Chunk]:
                     "duration": exp.duration,
                     "method": exp.method.value if exp.backend is Backend.ONE_D else None,
                     "dt": exp.dt,
-                    "model": model if case.settings is None else _model_key(exp, case.settings),
+                    "model": model if case.settings is None else model_key(exp, case.settings),
                     "record": _records(exp),
                     "kp": kp[start:stop].tolist(),
                     "ki": ki[start:stop].tolist(),
@@ -105,36 +106,25 @@ def _numerics(exp: Experiment, plant, ki, controller) -> int | None:
     return piecewise_exact.NUMERICS if method is Method.PIECEWISE_EXACT else None
 
 
-def _model_key(exp: Experiment, gripper, named: bool = True) -> dict | None:
-    """What of the MuJoCo model a chunk's key hashes: the model files, the step and the
-    gripper's settings (:func:`gripper_key`); None for the 1-D backend. ``named``: the
-    settings' scene is hashed by name (False: the bar's files, as the keys always were)."""
+def model_key(exp: Experiment, gripper) -> dict | None:
+    """What of the MuJoCo model a stored result (a chunk, a search's batches) depends on:
+    the digest of every file its scene is compiled from (the description, the MJCF, its
+    includes and assets: :meth:`slipmj.gripper.scene.Scene.digest`), the timestep it is
+    stepped at (:func:`slipmj.simulation.mujoco_timestep`) and every gripper setting;
+    None for the 1-D backend. ``gripper``: the run's GripperSettings, or None (the bar
+    scene's defaults)."""
     if exp.backend is not Backend.MUJOCO:
         return None
-    scene = gripper.scene if gripper is not None and named else None
-    given = () if scene is None else (scene,)  # the bar: the calls as they always were
-    model: dict = {
-        "files": simulation.mujoco_model_digest(*given),
-        "timestep": exp.dt or (gripper and gripper.timestep) or simulation.mujoco_timestep(*given),
+    from slipmj.gripper.settings import GripperSettings  # MuJoCo: only when needed
+
+    settings = gripper if gripper is not None else GripperSettings()
+    fields = dataclasses.asdict(settings)
+    del fields["scene"], fields["timestep"]  # in the digest and the step
+    return {
+        "files": simulation.mujoco_model_digest(settings),
+        "timestep": simulation.mujoco_timestep(exp.dt, settings),
+        "gripper": fields,
     }
-    if gripper is not None:  # a file that names none keeps its old keys
-        model["gripper"] = gripper_key(gripper)
-    return model
-
-
-def gripper_key(gripper) -> dict:
-    """What of a run's GripperSettings its chunk keys hash: the finger mass and contact
-    (as they always did) and every other field that is not at its default (so files that
-    set none keep their old keys); the scene and the step are in the model's files/step."""
-    out = {"finger_mass": gripper.finger_mass, "contact": gripper.contact}
-    default = type(gripper)()
-    for f in dataclasses.fields(gripper):
-        if f.name in out or f.name in ("scene", "timestep"):
-            continue
-        value = getattr(gripper, f.name)
-        if value != getattr(default, f.name):
-            out[f.name] = value
-    return out
 
 
 def estimate_run(exp: Experiment) -> Estimate:
@@ -164,6 +154,7 @@ def estimate_run(exp: Experiment) -> Estimate:
                         dt=exp.dt,
                         ki=ki,
                         controller=controller,
+                        gripper=gripper_for(exp, case),
                     )
                     first = est.what or one.what
                     est = est.then(
@@ -194,8 +185,8 @@ def verify_part(exp: Experiment, chunk: Chunk, part: dict, kp, ki) -> str | None
     n = chunk.n
     try:
         stored = RunResult.from_arrays(part)
-    except (KeyError, ValueError, TypeError) as err:
-        return f"incomplete or damaged ({type(err).__name__}: {err})"
+    except (KeyError, ValueError, TypeError, RecursionError) as err:
+        return f"incomplete or damaged ({type(err).__name__}: {one_line(err)})"
     if stored.controller != chunk.controller or stored.duration != exp.duration:
         return "holds another controller's or duration's results"
     for k in RunResult.METRICS:
@@ -237,7 +228,7 @@ def compute(exp: Experiment, chunk: Chunk, progress=None, nthread: int | None = 
         progress=progress,
         force=True,  # the whole run was checked by estimate_run
         nthread=nthread,
-        gripper=chunk.case.settings if chunk.case.settings is not None else gripper_of(exp),
+        gripper=gripper_for(exp, chunk.case),
     )
     return result.to_arrays()
 

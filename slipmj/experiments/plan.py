@@ -66,6 +66,45 @@ def gripper_of(exp: Experiment):
     return GripperSettings(**chosen)
 
 
+def with_absolute_paths(exp: Experiment) -> Experiment:
+    """``exp`` with every file it names as an absolute path: a user's ``scene:`` (read
+    relative to the experiment file, else to the current folder), a user's controller
+    file (relative to the current folder) and a reference run folder. A run uses and
+    stores this form (its config.yaml), so that the stored config reruns, to the same
+    chunks, from any folder."""
+    changes: dict = {}
+    if exp.scene is not None and not _shipped_scene(exp.scene):
+        beside = Path(exp.source).parent / exp.scene
+        path = beside if not Path(exp.scene).is_absolute() and beside.exists() else Path(exp.scene)
+        changes["scene"] = str(path.resolve())
+    controllers = tuple(_absolute_controller(c) for c in exp.controller)
+    if controllers != exp.controller:
+        changes["controller"] = controllers
+    ref = exp.sweep.reference
+    if ref not in ("auto", "none") and not Path(ref).is_absolute():
+        changes["sweep"] = exp.sweep.model_copy(update={"reference": str(Path(ref).resolve())})
+    return exp.replace(**changes) if changes else exp
+
+
+def _shipped_scene(name: str) -> bool:
+    from slipmj.gripper import scene as sc  # MuJoCo: only for a MuJoCo run's scene
+
+    return name in sc.shipped()
+
+
+def _absolute_controller(name: str) -> str:
+    where, sep, cls = name.rpartition(":")
+    if name in BUILTIN_NAMES or not sep or not where.endswith(".py") or Path(where).is_absolute():
+        return name
+    return f"{Path(where).resolve()}:{cls}"
+
+
+def gripper_for(exp: Experiment, case: Case):
+    """The MuJoCo gripper settings of one case: its rung's, else the file's
+    (:func:`gripper_of`; None where the file names none)."""
+    return case.settings if case.settings is not None else gripper_of(exp)
+
+
 @functools.lru_cache(maxsize=64)
 def _rung_settings(name):
     """The rung's GripperSettings (cached: cases_of() is called often, and the check that

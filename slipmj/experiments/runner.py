@@ -32,7 +32,7 @@ from slipmj.errors import UnavailableError
 from slipmj.experiments import chunks as chunking
 from slipmj.experiments import products, tables
 from slipmj.experiments.chunks import Chunk, estimate_run, plan
-from slipmj.experiments.plan import gains_of
+from slipmj.experiments.plan import gains_of, with_absolute_paths
 from slipmj.experiments.pool import SerialPool
 from slipmj.experiments.schema import Experiment, ExperimentKind
 from slipmj.experiments.schema.models import SweepMethod
@@ -109,6 +109,7 @@ def run_experiment(
       RunFolderError: another run is writing the folder (and ``wait`` is False).
     """
     t0 = time.perf_counter()
+    exp = with_absolute_paths(exp)  # what config.yaml stores: it reruns from anywhere
     gl_error = products.choose_gl(exp)  # before a MuJoCo sweep imports mujoco
     out = Path(out_dir) if out_dir is not None else default_out_dir(exp)
     folder = RunFolder(out)

@@ -34,8 +34,8 @@ from slipmj.core.pareto import pareto_front
 from slipmj.core.results import RunResult
 from slipmj.errors import ConfigError
 from slipmj.experiments import products, tables
-from slipmj.experiments.chunks import gripper_key
-from slipmj.experiments.plan import cases_of, controllers_of, gains_of, gripper_of
+from slipmj.experiments.chunks import model_key
+from slipmj.experiments.plan import cases_of, controllers_of, gains_of, gripper_for
 from slipmj.experiments.pool import SerialPool
 from slipmj.experiments.schema import Experiment
 from slipmj.experiments.schema.models import Baseline
@@ -79,6 +79,7 @@ def estimate(exp: Experiment) -> Estimate:
                 method=exp.method,
                 dt=exp.dt,
                 controller=ctrl,
+                gripper=gripper_for(exp, case) if exp.backend is Backend.MUJOCO else None,
             )
             if _exact_grid(exp, case, ctrl):
                 one = one.then(
@@ -123,21 +124,7 @@ def _exact_grid(exp: Experiment, case, ctrl) -> bool:
 
 def _identity(exp: Experiment, case, ctrl) -> dict:
     """What a search's results depend on besides its settings (as a grid chunk's key)."""
-    model = None
-    if exp.backend is Backend.MUJOCO:  # as a grid chunk's (slipmj.experiments.chunks.plan)
-        gripper = gripper_of(exp)
-        scene = gripper.scene if gripper is not None and exp.scene is not None else None
-        named = () if scene is None else (scene,)  # the bar: the calls as they always were
-        model = {
-            "files": simulation.mujoco_model_digest(*named),
-            "timestep": exp.dt
-            or (gripper and gripper.timestep)
-            or simulation.mujoco_timestep(*named),
-        }
-        if gripper is not None:
-            # every setting a grid chunk's key hashes (the ladder's slip sensor, control
-            # period, com offset, ...): a search's stored batches are of one gripper only
-            model["gripper"] = gripper_key(gripper)
+    model = model_key(exp, gripper_for(exp, case))  # as a grid chunk's
     return {
         "backend": exp.backend.value,
         "controller": ctrl.name if ctrl.builtin else ctrl.fingerprint(),
@@ -153,7 +140,7 @@ def _evaluate(exp: Experiment, case, ctrl, nthread: int | None = None):
     options = (
         {"method": exp.method, "dt": exp.dt}
         if exp.backend is Backend.ONE_D
-        else {"dt": exp.dt, "nthread": nthread, "gripper": gripper_of(exp)}
+        else {"dt": exp.dt, "nthread": nthread, "gripper": gripper_for(exp, case)}
     )
     return simulator(exp.backend, ctrl, case.plant, exp.duration, **options)
 
@@ -207,13 +194,12 @@ def _reference_folder(exp: Experiment, path: Path) -> dict:
     def model(e: Experiment) -> tuple:
         # what decides a run's results besides the gains: a grid of another gripper
         # (the bar against a ladder rung's free box) is not this search's reference
+        # on MuJoCo: the digest of every model file, the step and the gripper settings
         return (
             e.backend,
             e.duration,
-            e.dt,
-            e.scene,  # as the file names it: a relative path reads the same in both
-            e.gripper,
-            [(c.index, c.plant) for c in cases_of(e)],
+            e.dt if e.backend is Backend.ONE_D else None,
+            [(c.index, c.plant, model_key(e, gripper_for(e, c))) for c in cases_of(e)],
         )
 
     if model(ref) != model(exp):

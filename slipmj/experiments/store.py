@@ -84,7 +84,10 @@ _OWN_NAMES = (
     "parts",
     "figures",
     "snapshots",
+    "search",
 )
+#: The folders a run writes into: each must be a real folder inside the run folder.
+SUBFOLDERS = ("parts", "figures", "snapshots", "search")
 #: Bumped when manifest.json changes meaning.
 MANIFEST_FORMAT = 1
 
@@ -141,7 +144,7 @@ class RunFolder:
             raise RunFolderError(f"{self.path}: no such folder")
         if not self.path.is_dir():
             raise RunFolderError(f"{self.path}: is a file, expected a run folder")
-        _no_link(self.file(MANIFEST))
+        self.check_no_links()  # a reader follows no link either
         if self.manifest() is None:
             writer = self.writer()
             if writer is not None:
@@ -166,7 +169,8 @@ class RunFolder:
             return
         for name in _OWN_NAMES:
             _no_link(self.file(name))
-        for sub in (self.parts_dir, self.figures_dir, self.snapshots_dir):
+        for name in SUBFOLDERS:
+            sub = self.file(name)
             if sub.is_dir():
                 with os.scandir(sub) as entries:
                     for entry in entries:
@@ -182,12 +186,28 @@ class RunFolder:
         """
         check_output_folder(self.path)
         self.check_no_links()
-        for sub in (self.parts_dir, self.figures_dir, self.snapshots_dir):
-            if sub.exists():
-                check_output_folder(sub)
+        self.check_ours()
+        for name in SUBFOLDERS:
+            if self.file(name).exists():
+                check_output_folder(self.file(name))
         for name in (CONFIG, RESULTS, PARETO, TIMESERIES, RUN_INFO, MANIFEST):
             if self.file(name).is_dir():
                 raise OutputError(f"{self.file(name)}: is a folder, expected a file name")
+
+    def check_ours(self) -> None:
+        """Raises :class:`RunFolderError` if the folder holds anything and slipmj did not
+        make it (no ``.slipmj`` and no manifest): a user's folder given as ``--out``
+        (or a link to one) would have its files replaced."""
+        if not self.path.is_dir() or self.file(OWNER).is_file() or self.file(MANIFEST).is_file():
+            return
+        with os.scandir(self.path) as entries:
+            held = sorted(e.name for e in entries)
+        if held:
+            shown = ", ".join(held[:3]) + (f" and {len(held) - 3} more" if len(held) > 3 else "")
+            raise RunFolderError(
+                f"{self.path}: not empty ({shown}) and not made by slipmj: slipmj writes "
+                "only into an empty folder or one of its own runs; choose another --out"
+            )
 
     def free_bytes(self) -> float | None:
         """Free bytes on the disk that holds (or will hold) the folder."""
@@ -216,6 +236,7 @@ class RunFolder:
           RunFolderError: another process holds the lock (and ``wait`` is False), the
             lock is a link or not a file, or another command made the folder.
         """
+        self.check_ours()
         self.path.mkdir(parents=True, exist_ok=True)
         self.check_no_links()
         try:
@@ -258,7 +279,7 @@ class RunFolder:
             try:
                 data = json.loads(read_file(marker, limit=4096, follow_links=False))
                 return str(data["command"])
-            except (ValueError, KeyError, TypeError, OSError, NotRegularFile):
+            except (ValueError, KeyError, TypeError, OSError, NotRegularFile, RecursionError):
                 raise DamagedFileError(marker, 'expected {"command": NAME}') from None
         try:
             listed = self._read_manifest_data()
@@ -300,11 +321,13 @@ class RunFolder:
 
     def writer(self) -> str | None:
         """`` (pid N)`` if a run holds the writer lock now, else None (never blocks)."""
-        try:
-            fd = os.open(self.file(LOCK), os.O_RDONLY)
+        try:  # never blocks: a FIFO or a device named .lock opens at once, and is no lock
+            fd = os.open(self.file(LOCK), os.O_RDONLY | os.O_NONBLOCK | os.O_NOFOLLOW)
         except OSError:
             return None
         try:
+            if not stat.S_ISREG(os.fstat(fd).st_mode):
+                return None
             fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
             return None
         except BlockingIOError:
@@ -346,9 +369,12 @@ class RunFolder:
 
     def save_part(self, key: str, arrays: dict) -> None:
         """Stores a finished chunk; ``key`` (its inputs' hash) is stored inside too, so a
-        file copied in under another chunk's name is recognised."""
+        file copied in under another chunk's name is recognised, and the digest of its
+        content (:func:`part_digest`), so a chunk changed since it was written (by hand, a
+        tool, damage that keeps the zip readable) is recognised too."""
         buf = io.BytesIO()
-        np.savez(buf, **arrays, part_key=np.array(key))
+        content = {**arrays, "part_key": np.array(key)}
+        np.savez(buf, **content, part_sha256=np.array(part_digest(content)))
         atomic_write(self.part_path(key), buf.getvalue())
 
     def load_part(self, key: str) -> tuple[dict | None, str | None]:
@@ -366,6 +392,9 @@ class RunFolder:
         # KeyError, struct.error, ...): any failure to read it means "compute it again".
         except Exception as err:  # noqa: BLE001
             return None, f"cannot be read, truncated or damaged ({type(err).__name__})"
+        digest = arrays.pop("part_sha256", None)
+        if digest is None or digest.shape != () or str(digest) != part_digest(arrays):
+            return None, "changed since slipmj wrote it (its content differs from its digest)"
         stored = arrays.pop("part_key", None)
         if stored is None or stored.shape != () or str(stored) != key:
             return None, "holds another chunk (its inputs' hash differs from its name)"
@@ -477,6 +506,10 @@ class RunFolder:
             raise DamagedFileError(
                 path, f"expected format {MANIFEST_FORMAT} with a size and sha256 per file"
             )
+        for name in files:
+            why = name_problem(name)
+            if why is not None:
+                raise DamagedFileError(path, f"lists {name!r}: {why}")
         return files
 
     def manifest(self) -> dict | None:
@@ -504,10 +537,13 @@ class RunFolder:
         """The content of file ``name``, checked against the manifest (where there is one).
 
         Raises:
-          DamagedFileError: the file is missing, cut, or not the one the finished run
-            wrote (it names the file).
+          DamagedFileError: the file is missing, cut, not the one the finished run
+            wrote (it names the file), or ``name`` leads outside the folder.
           RunFolderError: a run is writing the folder right now.
         """
+        why = name_problem(name)
+        if why is not None:
+            raise DamagedFileError(self.file(MANIFEST), f"{name!r}: {why}")
         path = self.file(name)
         manifest = self.manifest()
         try:
@@ -557,11 +593,36 @@ class RunFolder:
         return sorted(folder.glob("*.png")) if folder.is_dir() else []
 
 
+def part_digest(arrays: dict) -> str:
+    """SHA-256 of a chunk's arrays: each one's name, dtype, shape and bytes, by name."""
+    h = hashlib.sha256()
+    for name in sorted(arrays):
+        a = np.ascontiguousarray(arrays[name])
+        h.update(f"{name}\0{a.dtype.str}\0{a.shape}\0".encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
+def name_problem(name: str) -> str | None:
+    """Why ``name`` is not a file name inside a run folder (``figures/fronts.png``), or
+    None: a relative posix path of plain parts, no ``..``, no link among its folders."""
+    parts = name.split("/")
+    if not name or name.startswith("/") or "\\" in name or "\0" in name:
+        return "expected a path relative to the run folder"
+    if any(p in ("", ".", "..") for p in parts):
+        return "expected a path inside the run folder (no '..', '.' or empty parts)"
+    if len(parts) > 2 or (len(parts) == 2 and parts[0] not in SUBFOLDERS):
+        return f"expected a file of the run folder or of {', '.join(SUBFOLDERS)}"
+    return None
+
+
 def _json_object(path: Path, data: bytes) -> dict:
     try:
         value = json.loads(_decode(path, data))
     except ValueError as err:
         raise DamagedFileError(path, f"not valid JSON ({err})") from None
+    except RecursionError:  # JSON nested past Python's recursion limit
+        raise DamagedFileError(path, "not valid JSON (nested too deeply)") from None
     if not isinstance(value, dict):
         raise DamagedFileError(path, "expected a JSON object")
     return value

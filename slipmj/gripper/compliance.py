@@ -27,6 +27,7 @@ import mujoco
 import numpy as np
 
 from slipmj.errors import InputError
+from slipmj.gripper import model_files
 
 #: Name prefix of the finger-spring joints slipmj adds.
 SPRING_PREFIX = "slipmj_finger_spring_"
@@ -39,7 +40,7 @@ def add_finger_springs(spec: mujoco.MjSpec, pad_bodies: list, stiffness: float, 
     """Adds a spring joint to each pad body (``mjsBody``), refusing bodies that are not
     welded to a carriage on a slide joint. The keyframes' qpos (positional) are rebuilt by
     joint name, the new joints at 0."""
-    before = spec.compile()
+    before = model_files.compile_spec(spec)
     keys = {
         k.name: {
             before.joint(j).name: _joint_qpos(before, before.key_qpos[i], j)
@@ -68,7 +69,7 @@ def add_finger_springs(spec: mujoco.MjSpec, pad_bodies: list, stiffness: float, 
             stiffness=[stiffness, 0.0, 0.0],
             damping=[2.0 * math.sqrt(stiffness * m_r), 0.0, 0.0],
         )
-    after = spec.compile()
+    after = model_files.compile_spec(spec)
     for k in spec.keys:
         old = keys[k.name]
         k.qpos = np.concatenate(

@@ -28,13 +28,14 @@ contacts' frame, on which the pairs' coefficient order depends (:func:`check_con
 from __future__ import annotations
 
 import importlib.resources
+import math
 import pathlib
 
 import mujoco
 import numpy as np
 
 from slipmj.errors import InputError, ModelError
-from slipmj.gripper import compliance, soft_contact
+from slipmj.gripper import compliance, model_files, soft_contact
 from slipmj.gripper import scene as sc
 from slipmj.gripper.scene import Scene
 from slipmj.gripper.settings import GripperSettings
@@ -95,6 +96,7 @@ def load_model(
         spec = load_spec(path)
         apply_settings(spec, settings)
         model = _compile(spec, path)
+        check_timestep(float(model.opt.timestep), path)
         _apply_pads(model, settings, None)
         return model
     described = sc.resolve(scene if scene is not None else settings.scene)
@@ -102,6 +104,7 @@ def load_model(
     apply_settings(spec, settings, described)
     spec.add_text(name=SCENE_TEXT, data=str(described.path.resolve()))
     model = _compile(spec, described.model_path)
+    check_timestep(float(model.opt.timestep), described.model_path)
     index = sc.SceneIndex.of(model, described, check=False)
     if settings.finger_stiffness is not None:
         springs = compliance.Springs.of(model, index.grip, index.shares)
@@ -118,6 +121,43 @@ def load_model(
         mujoco.mj_setConst(model, mujoco.MjData(model))
     _apply_pads(model, settings, described)
     return model
+
+
+def scene_timestep(scene: str | pathlib.Path | Scene | None = None) -> float:
+    """The timestep the scene's MJCF gives (``option/timestep``), s, read by parsing its
+    files without compiling the model (so no load check runs). None: the bar.
+
+    Raises:
+      ModelError: the files cannot be read, or the timestep is not a number > 0.
+    """
+    described = sc.resolve(scene)
+    files = described.files()
+    digest = files.digest()
+    step = _SCENE_STEPS.get(digest)
+    if step is None:
+        try:
+            if not described.shipped:
+                model_files.vet(files)
+            step = float(files.spec().option.timestep)
+        except ModelError as err:
+            raise described.fail("model", str(err)) from None
+        check_timestep(step, described.model_path)
+        _SCENE_STEPS[digest] = step
+    return step
+
+
+#: Scene timesteps by the digest of the files read (parsing is the cost).
+_SCENE_STEPS: dict[str, float] = {}
+
+
+def check_timestep(step: float, where) -> None:
+    """Refuses a timestep that is not a finite number > 0 (MuJoCo accepts 0 and
+    negative steps and then never advances), naming ``where`` it came from."""
+    if not (math.isfinite(step) and step > 0):
+        raise ModelError(
+            f"{where}: option timestep {step:g}: expected a number > 0 s (the physics "
+            "step; slipmj's scenes use 1e-3)"
+        )
 
 
 def _check_ladder_settings(settings: GripperSettings, index: sc.SceneIndex) -> None:
@@ -154,7 +194,7 @@ def _apply_pads(model: mujoco.MjModel, settings: GripperSettings, scene: Scene |
 
 def _compile(spec: mujoco.MjSpec, where) -> mujoco.MjModel:
     try:
-        return spec.compile()
+        return model_files.compile_spec(spec)
     except ValueError as err:  # mujoco reports compile errors as ValueError
         raise ModelError(f"{where}: cannot compile the MuJoCo model ({str(err).strip()})") from None
 
@@ -189,7 +229,12 @@ def load_spec(path: str | pathlib.Path | None = None) -> mujoco.MjSpec:
             return mujoco.MjSpec.from_string(
                 (MODEL_FILES / SCENE_FILE).read_text(), include=include
             )
-        return mujoco.MjSpec.from_file(str(path))
+        files = model_files.read(path)
+        if not sc.is_shipped(path):
+            model_files.vet(files)
+        return files.spec()
+    except ModelError:
+        raise
     except (OSError, ValueError) as err:  # mujoco reports XML errors as ValueError
         where = path if path is not None else f"the packaged {SCENE_FILE}"
         raise ModelError(f"{where}: cannot load the MuJoCo model ({str(err).strip()})") from None

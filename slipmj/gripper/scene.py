@@ -30,6 +30,7 @@ Units: m, kg, N, s.
 from __future__ import annotations
 
 import functools
+import hashlib
 import importlib.resources
 import math
 import pathlib
@@ -42,8 +43,9 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from slipmj.errors import ModelError
+from slipmj.gripper import model_files
 from slipmj.gripper.compliance import SPRING_PREFIX
-from slipmj.safe_input import BoundedLoader, NotRegularFile, Refused, read_text
+from slipmj.safe_input import BoundedLoader, NotRegularFile, Refused, read_file, read_text
 
 #: Where the shipped scenes live (package data).
 MODELS = importlib.resources.files("slipmj") / "models"
@@ -181,6 +183,11 @@ class Scene:
     def model_path(self) -> pathlib.Path:
         return self.path.parent / self.description.model
 
+    @property
+    def shipped(self) -> bool:
+        """The scene is one of the package's own (its files are slipmj's)."""
+        return is_shipped(self.model_path)
+
     def fail(self, entry: str, reason: str) -> SceneError:
         return SceneError(self.path, entry, reason)
 
@@ -192,29 +199,35 @@ class Scene:
             )
         return solvers[contact]
 
-    def model_files(self) -> list[pathlib.Path]:
-        """The description and every MJCF file it compiles from (for digests and copies)."""
-        files = [self.path, self.model_path]
-        folder = self.model_path.parent
-        files += sorted(
-            p
-            for p in folder.glob("*.xml")
-            if p != self.model_path and p.name in self.model_path.read_text()
-        )
-        return files
+    def files(self) -> model_files.ModelFiles:
+        """Every MJCF and asset file the scene's model is compiled from, read now under
+        slipmj's rules (:mod:`slipmj.gripper.model_files`)."""
+        try:
+            return model_files.read(self.model_path)
+        except ModelError as err:
+            raise self.fail("model", str(err)) from None
 
-    def digest_bytes(self) -> bytes:
-        return b"".join(p.read_bytes() for p in self.model_files())
+    def digest(self) -> str:
+        """SHA-256 of the description and of every file its model is compiled from:
+        what a stored result of this scene was computed from."""
+        try:
+            description = read_file(self.path, what="a YAML scene description")
+        except (NotRegularFile, OSError) as err:
+            raise self.fail("", f"cannot read the scene description ({err})") from None
+        return hashlib.sha256(description + self.files().digest().encode()).hexdigest()
 
     def spec(self) -> mujoco.MjSpec:
         """The MJCF as an editable spec, with one netforce contact sensor per pad (pad geom
-        against the object's body, world frame) that the loop reads."""
+        against the object's body, world frame) that the loop reads. MuJoCo reads the
+        files from slipmj's copy only; a model that did not ship with slipmj is parsed and
+        compiled once in a bounded child process first (:func:`model_files.vet`)."""
+        files = self.files()
         try:
-            spec = mujoco.MjSpec.from_file(str(self.model_path))
-        except (OSError, ValueError) as err:  # mujoco reports XML errors as ValueError
-            raise self.fail(
-                "model", f"cannot load {self.model_path} ({str(err).strip()})"
-            ) from None
+            if not self.shipped:
+                model_files.vet(files)
+            spec = files.spec()
+        except ModelError as err:
+            raise self.fail("model", str(err)) from None
         d = self.description
         for i, pad in enumerate(d.pads):
             if spec.geom(pad.geom) is None:
@@ -261,6 +274,15 @@ class Scene:
 _CONTACT_DATA = 1 | 2
 _NETFORCE = 3
 _FOUND_FORCE_TORQUE = 1 | 2 | 4
+
+
+def is_shipped(path: str | pathlib.Path) -> bool:
+    """``path`` lies in the package's own models (``slipmj/models``)."""
+    try:
+        pathlib.Path(path).resolve().relative_to(pathlib.Path(str(MODELS)).resolve())
+    except (ValueError, OSError):
+        return False
+    return True
 
 
 def load(path: str | pathlib.Path) -> Scene:

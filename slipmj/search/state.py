@@ -18,15 +18,19 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from slipmj.atomic import atomic_write
+from slipmj.safe_input import NotRegularFile, read_file
 
 #: Bumped when the file's content changes meaning.
 STATE_FORMAT = 1
+#: Largest state file read back, bytes (a batch of 1,000 pairs is about 100 kB).
+MAX_STATE_BYTES = 1 << 30
 
 
 @dataclass(frozen=True)
@@ -89,12 +93,17 @@ def _decode_batch(raw) -> Batch:
 
 def load(path, key: str) -> tuple[list[Batch], str | None]:
     """The batches stored at ``path`` for the search ``key``, and why none are, if so
-    (None: the file is absent or fine)."""
+    (None: the file is absent or fine). The file is read without following a link, as a
+    regular file of at most :data:`MAX_STATE_BYTES`; JSON nested past Python's recursion
+    limit is a damaged file like any other."""
     path = Path(path)
-    if not path.exists():
+    if not os.path.lexists(path):
         return [], None
     try:
-        raw = json.loads(path.read_text(encoding="utf-8"))
+        data = read_file(path, limit=MAX_STATE_BYTES, what="a search state", follow_links=False)
+        raw = json.loads(data.decode("utf-8"))
+        if not isinstance(raw, dict):
+            return [], "cannot be read (expected a JSON object)"
         if raw.get("format") != STATE_FORMAT:
             return [], f"format {raw.get('format')!r}, expected {STATE_FORMAT}"
         if raw.get("key") != key:
@@ -102,5 +111,9 @@ def load(path, key: str) -> tuple[list[Batch], str | None]:
         if raw.get("sha256") != _digest(raw["batches"]):
             return [], "its checksum does not match its content"
         return [_decode_batch(b) for b in raw["batches"]], None
+    except NotRegularFile as err:
+        return [], err.reason
+    except RecursionError:
+        return [], "cannot be read (nested too deeply)"
     except (OSError, ValueError, KeyError, TypeError, AttributeError) as err:
         return [], f"cannot be read ({err})"

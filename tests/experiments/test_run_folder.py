@@ -72,8 +72,10 @@ def parts(folder: Path) -> list[Path]:
     return sorted((folder / "parts").glob("*.npz"))
 
 
-@pytest.mark.parametrize("damage", ["truncated", "another chunk", "NaN"])
+@pytest.mark.parametrize("damage", ["truncated", "another chunk", "edited", "NaN"])
 def test_a_stored_chunk_that_does_not_verify_is_computed_again(folder, finished, capsys, damage):
+    from slipmj.experiments.store import part_digest
+
     victim, other = parts(folder)[0], parts(folder)[1]
     if damage == "truncated":
         victim.write_bytes(victim.read_bytes()[:300])
@@ -81,11 +83,18 @@ def test_a_stored_chunk_that_does_not_verify_is_computed_again(folder, finished,
     elif damage == "another chunk":  # a valid file of another chunk under this name
         shutil.copyfile(other, victim)
         why = "holds another chunk (its inputs' hash differs from its name)"
-    else:
+    elif damage == "edited":  # a plausible hand edit, the key kept: TSD 5 % more
+        with np.load(victim) as data:
+            arrays = dict(data)
+        arrays["tsd"] = arrays["tsd"] * 1.05
+        np.savez(victim, **arrays)
+        why = "changed since slipmj wrote it (its content differs from its digest)"
+    else:  # NaN written by slipmj itself (its digest matches): the sense check finds it
         with np.load(victim) as data:
             arrays = dict(data)
         arrays["mnf"][2] = np.nan
-        np.savez(victim, **arrays)
+        del arrays["part_sha256"]
+        np.savez(victim, **arrays, part_sha256=np.array(part_digest(arrays)))
         why = "holds NaN or infinite mnf for runs that did not diverge"
     capsys.readouterr()
     assert run(folder) == 0
@@ -403,6 +412,6 @@ def test_a_mujoco_chunk_belongs_to_its_model_and_step(monkeypatch):
     assert keys == [c.key for c in chunks.plan(exp)]
     assert set(keys).isdisjoint(c.key for c in chunks.plan(exp.replace(dt=5e-4)))
     one_d = [c.key for c in chunks.plan(exp.replace(backend=Backend.ONE_D))]
-    monkeypatch.setattr(simulation, "mujoco_model_digest", lambda: "another scene")
+    monkeypatch.setattr(simulation, "mujoco_model_digest", lambda *_: "another scene")
     assert set(keys).isdisjoint(c.key for c in chunks.plan(exp))
     assert one_d == [c.key for c in chunks.plan(exp.replace(backend=Backend.ONE_D))]

@@ -50,12 +50,17 @@ def pi_part(folder: Path) -> Path:
 
 
 def edit_part(path: Path, **changes) -> None:
-    """Rewrites a stored chunk with some arrays changed and its hash field kept."""
+    """Rewrites a stored chunk with some arrays changed, its key kept and its content
+    digest made again (as a tool that knew slipmj's format would): what is left to catch
+    such a chunk are the checks for sense. (An edit that keeps the old digest is caught
+    by it: tests/experiments/test_run_folder.py.)"""
+    from slipmj.experiments.store import part_digest
+
     with np.load(path) as d:
-        arrays = {k: d[k] for k in d.files}
+        arrays = {k: d[k] for k in d.files if k != "part_sha256"}
     for k, f in changes.items():
         arrays[k] = f(arrays[k])
-    np.savez(path, **arrays)
+    np.savez(path, **arrays, part_sha256=np.array(part_digest(arrays)))
 
 
 def rerun(folder: Path, capsys) -> tuple[int, str]:
