@@ -38,6 +38,7 @@ from slipmj.cli import (
     run,
     scenes,
     simulate,
+    supervise,
 )
 from slipmj.cli.options import Parser, UsageError
 from slipmj.errors import LimitError, SimulationError, SlipmjError, one_line
@@ -83,6 +84,17 @@ def describe_os_error(err: OSError) -> str:
 
 
 def main(argv=None) -> int:
+    """The command line: ``argv`` (None: this process's own, ``sys.argv[1:]``, then run
+    under :func:`slipmj.cli.supervise.supervised`, so that no code it runs can make it
+    end with status 0 without finishing). Returns the exit status."""
+    if argv is None and supervise.available():
+        words = [a for a in sys.argv[1:] if not a.startswith("-")]
+        prog = f"slipmj {words[0]}" if words else "slipmj"
+        return supervise.supervised(lambda: _main(None), prog)
+    return _main(argv)
+
+
+def _main(argv) -> int:
     prog = "slipmj"
     debug = debugging(argv)
     allocator.keep_freed_memory()  # fewer page faults in the solvers (slipmj.allocator)
@@ -97,7 +109,7 @@ def main(argv=None) -> int:
         return status
 
     try:
-        with warnings.catch_warnings():
+        with supervise.private_stdout(), warnings.catch_warnings():
             warnings.showwarning = show_warning
             args = build_parser().parse_args(argv)
             prog = args.prog = f"slipmj {args.command}"

@@ -80,7 +80,7 @@ def plan(exp: Experiment) -> list[Chunk]:
                     "plant": dataclasses.asdict(case.plant),
                     "duration": exp.duration,
                     "method": exp.method.value if exp.backend is Backend.ONE_D else None,
-                    "dt": exp.dt,
+                    "dt": exp.dt if exp.backend is Backend.ONE_D else None,  # MuJoCo: model
                     "model": model if case.settings is None else model_key(exp, case.settings),
                     "record": _records(exp),
                     "kp": kp[start:stop].tolist(),

@@ -18,13 +18,17 @@ them where the package and the files are installed alike.
 
 from __future__ import annotations
 
+import contextlib
+import logging
 import os
+import signal
 import socket
 import struct
+import warnings
 from collections.abc import Callable, Iterator, Sequence
 
 from slipmj import allocator
-from slipmj.errors import InputError, UnavailableError
+from slipmj.errors import InputError, SlipmjError, UnavailableError
 
 #: Times Dask runs a chunk again after an exception in it (a lost worker does not count:
 #: Dask reschedules those by itself).
@@ -41,6 +45,42 @@ SPAWN_ENVIRON = "distributed.nanny.pre-spawn-environ"
 MAX_WORKERS_PER_CORE = 4
 #: Dask's protocols that reach another process (not inproc); HOST:PORT means tcp.
 SCHEMES = ("tcp", "tls", "ucx", "ws", "wss")
+
+
+def _verbose() -> bool:
+    return os.environ.get("SLIPMJ_DEBUG", "") not in ("", "0")
+
+
+def _quiet_dask_logs() -> None:
+    """Dask's loggers in this process (the client, and a local cluster's scheduler and
+    nannies) at CRITICAL: their warnings and tracebacks (a failed task, a worker lost or
+    restarted, streams closed at Ctrl-C) came before and after slipmj's own one-line
+    error. ``SLIPMJ_DEBUG=1`` (or ``--debug``) keeps them."""
+    if _verbose():
+        return
+    for name in ("distributed", "tornado", "asyncio"):
+        logging.getLogger(name).setLevel(logging.CRITICAL)
+
+
+@contextlib.contextmanager
+def _workers_ignore_ctrl_c():
+    """Local workers start with SIGINT ignored (a disposition a new process inherits, and
+    Python then leaves alone): the terminal's Ctrl-C reaches every process of the
+    command, and workers that took it printed a traceback each after slipmj's own line.
+    slipmj itself still takes it, stops its tasks and closes the cluster."""
+    try:
+        before = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread: leave it
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, before)
+
+
+class WorkerLostError(SlipmjError, RuntimeError):
+    """A task's workers all died while running it (Dask's ``KilledWorker``)."""
 
 
 class SerialPool:
@@ -92,6 +132,7 @@ class DaskPool:
                 "install 'slipmj[distributed]'"
             ) from None
         self._cluster = None
+        _quiet_dask_logs()
         if address is not None:
             check_scheduler(address, timeout=min(timeout, PROBE_TIMEOUT))
         else:
@@ -121,13 +162,32 @@ class DaskPool:
                 # of a lag-set run.
                 mine = allocator.worker_environ()
                 environ = {f"{SPAWN_ENVIRON}.{k}": mine.get(k) for k in allocator.ENVIRON}
-                with dask.config.set({**environ, "distributed.worker.profile.enabled": False}):
-                    self._cluster = LocalCluster(
-                        n_workers=workers,
-                        threads_per_worker=1,
-                        processes=True,
-                        dashboard_address=None,
-                    )
+                with (
+                    dask.config.set(
+                        {
+                            **environ,
+                            "distributed.worker.profile.enabled": False,
+                            # a task whose worker died is run once more, not three times
+                            # (a task that kills its worker would cost four restarts)
+                            "distributed.scheduler.allowed-failures": 1,
+                        }
+                    ),
+                    warnings.catch_warnings(),
+                ):
+                    # its scheduler still serves HTTP (health checks) on 8787 by default,
+                    # and says so when that port is taken: nothing the user needs
+                    warnings.filterwarnings("ignore", message="Port .* is already in use")
+                    with _workers_ignore_ctrl_c():
+                        self._cluster = LocalCluster(
+                            n_workers=workers,
+                            threads_per_worker=1,
+                            processes=True,
+                            dashboard_address=None,
+                            # the workers' own log lines (a task's failure with its
+                            # traceback, a worker's restart) say nothing slipmj's one line
+                            # does not; --debug keeps them
+                            silence_logs=False if _verbose() else logging.CRITICAL,
+                        )
                 self.client = Client(self._cluster)
         except Exception as err:  # noqa: BLE001 - whatever Dask raises (timeouts are OSError)
             self.close()
@@ -149,7 +209,18 @@ class DaskPool:
         }
         try:
             for future in as_completed(futures):
-                yield futures[future], future.result()
+                try:
+                    result = future.result()
+                except Exception as err:  # noqa: BLE001 - Dask's own, by name below
+                    if type(err).__name__ != "KilledWorker":
+                        raise
+                    raise WorkerLostError(
+                        f"task {futures[future] + 1} of {len(futures)}: every Dask worker "
+                        "that ran it died while running it (out of memory, a crash, or code "
+                        "it runs, e.g. a user's controller, ended the worker's process); the "
+                        "chunks finished before it are stored"
+                    ) from None
+                yield futures[future], result
         finally:
             for future in futures:  # a stopped run (Ctrl-C, an error) stops its tasks
                 future.cancel()

@@ -131,7 +131,7 @@ def _identity(exp: Experiment, case, ctrl) -> dict:
         "plant": dataclasses.asdict(case.plant),
         "duration": exp.duration,
         "method": exp.method.value if exp.backend is Backend.ONE_D else None,
-        "dt": exp.dt,
+        "dt": exp.dt if exp.backend is Backend.ONE_D else None,  # MuJoCo: in the model
         "model": model,
     }
 

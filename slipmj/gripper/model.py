@@ -34,7 +34,7 @@ import pathlib
 import mujoco
 import numpy as np
 
-from slipmj.errors import InputError, ModelError
+from slipmj.errors import InputError, ModelError, one_line
 from slipmj.gripper import compliance, model_files, soft_contact
 from slipmj.gripper import scene as sc
 from slipmj.gripper.scene import Scene
@@ -116,9 +116,16 @@ def load_model(
     index = sc.SceneIndex.of(model, described)  # refuses a description that does not fit
     _check_ladder_settings(settings, index)
     if settings.com_offset != 0.0:
+        _check_com_offset(model, index, settings.com_offset)
         shift = compliance.offset_direction(index.direction, index.pad_normals[0])
         model.body_ipos[index.object_body] += settings.com_offset * shift
-        mujoco.mj_setConst(model, mujoco.MjData(model))
+        try:
+            mujoco.mj_setConst(model, mujoco.MjData(model))
+        except mujoco.FatalError as err:  # MuJoCo's own refusal, as one line
+            raise InputError(
+                f"com_offset: {settings.com_offset:g} m: MuJoCo cannot set up the moved "
+                f"centre of mass ({one_line(err)})"
+            ) from None
     _apply_pads(model, settings, described)
     return model
 
@@ -157,6 +164,26 @@ def check_timestep(step: float, where) -> None:
         raise ModelError(
             f"{where}: option timestep {step:g}: expected a number > 0 s (the physics "
             "step; slipmj's scenes use 1e-3)"
+        )
+
+
+def _check_com_offset(model: mujoco.MjModel, index: sc.SceneIndex, offset: float) -> None:
+    """Refuses a centre of mass moved beyond the object's own geoms (farther from its
+    body frame than any point of them): no rigid object has its mass outside itself."""
+    geoms = range(model.ngeom)
+    reach = max(
+        (
+            float(np.linalg.norm(model.geom_pos[g]) + model.geom_rbound[g])
+            for g in geoms
+            if model.geom_bodyid[g] == index.object_body
+        ),
+        default=0.0,
+    )
+    if not (math.isfinite(offset) and abs(offset) <= reach):
+        raise InputError(
+            f"com_offset: {offset:g} m puts the centre of mass outside the object "
+            f"(its geoms reach {reach:.3g} m from its body frame): expected at most "
+            f"{reach:.3g} m in magnitude"
         )
 
 

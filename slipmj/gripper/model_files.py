@@ -47,7 +47,10 @@ from pathlib import Path
 import mujoco
 
 from slipmj.errors import ModelError, one_line
+from slipmj.gripper import mujoco_log
 from slipmj.safe_input import NotRegularFile, read_file
+
+mujoco_log.route()  # MuJoCo's warnings as slipmj's lines, and no MUJOCO_LOG.TXT
 
 #: Largest MJCF file read (the main file or an include), bytes: a hand-written scene is
 #: a few kB; Menagerie's largest model files are under 100 kB.
