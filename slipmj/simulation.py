@@ -13,6 +13,7 @@ past the limits of :mod:`slipmj.core.budget` before it starts.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -41,6 +42,12 @@ class Options:
     nthread: int | None = None
     gripper: Any = None  # a GripperSettings (MuJoCo only)
     end_early: bool = True
+    #: (kp, ki), ``(n,)`` each, for an estimate: MuJoCo's then knows when runs end
+    gains: Any = None
+    #: MuJoCo's estimate measures the step's cost here (True), uses the shipped figures
+    #: (False), or measures only work that the shipped figures put past
+    #: ``CALIBRATE_ABOVE`` (None)
+    calibrate: bool | None = None
 
 
 @dataclass(frozen=True)
@@ -162,15 +169,12 @@ def _gripper():
     return loop, model, simulate
 
 
-#: MuJoCo costs, measured on the project's shared 2-core machine (``slipmj bench --only
-#: mujoco``: 150-230 us of Python per step of a sub-batch, 2.7-3.3 us per
-#: simulation-step, rounded up), and the memory of one simulation's MjData (resident;
-#: most of its arena is never touched). The estimate steps every simulation to the end:
-#: an upper bound, as runs that are done end early (mean 2.18 s of 10 s for the paper's
-#: PI grid, 0.086 s for MPI).
-_MJ_SECONDS_PER_STEP = 2.5e-4
-_MJ_SECONDS_PER_SIMULATION_STEP = 4e-6
+#: Memory of one simulation's MjData (resident; most of its arena is never touched).
 MJ_BYTES_PER_SIMULATION = 64 * 2**10
+#: A MuJoCo estimate past this many seconds with the shipped step costs is made again
+#: with the costs measured on this machine (slipmj.gripper.run_cost.step_cost, about a
+#: second per model and settings): short work is not worth measuring.
+CALIBRATE_ABOVE = 20.0  # (s)
 
 
 def mujoco_timestep(dt: float | None = None, gripper=None) -> float:
@@ -203,11 +207,46 @@ def _mujoco_step(options: Options) -> float:
 
 
 def _mujoco_estimate(n, plant, duration, controller, options: Options) -> Estimate:
+    """Time and memory of ``n`` MuJoCo simulations (slipmj.gripper.run_cost): the step
+    the run will take (:func:`mujoco_timestep`: a scene's own, however small, counts),
+    when each simulation ends (from the exact 1-D model where ``options.gains`` are
+    given, else at ``duration``), what a step costs on this machine (measured where the
+    work is large, :data:`CALIBRATE_ABOVE`), plus the grasp's settling and the model's
+    load check."""
     loop = _gripper()[0]
-    h = _mujoco_step(options)
-    steps = max(1, int(round(duration / h)))
+    from slipmj.gripper import run_cost
+    from slipmj.gripper import scene as sc
+    from slipmj.gripper.settings import GripperSettings
+    from slipmj.gripper.stepping import default_nthread
+
+    h = mujoco_timestep(options.dt, options.gripper)
+    settings = (options.gripper or GripperSettings()).with_timestep(h)
+    steps = max(1, int(round(duration / h)))  # Python ints: a tiny step cannot wrap
     settle = max(1, int(round(loop.SETTLE_TIME / h)))
-    batches = math.ceil(n / loop.SUB_BATCH)
+    check = max(sc.CHECK_STEPS, int(round(sc.CHECK_TIME / h)))
+    nthread = options.nthread or default_nthread()
+    ends = None
+    settled, tail = run_cost.early_ends(settings, h, options.end_early and not options.record)
+    if options.gains is not None and settled:
+        kp, ki = options.gains
+        ends = run_cost.expected_ends(controller, kp, ki, plant, duration, tail=tail)
+
+    def seconds(cost) -> float:
+        batches = run_cost.batch_sizes(n, loop.SUB_BATCH)
+        fixed = sum(cost.batch_seconds(settle, settle * b) for b in batches)
+        fixed += cost.batch_seconds(check, check)  # the load check: one simulation
+        if ends is None or n > MAX_PREDICTED:
+            return fixed + run_cost.full_length_seconds(n, steps, cost, loop.SUB_BATCH)
+        return fixed + run_cost.run_seconds(ends, h, cost, loop.SUB_BATCH)[0]
+
+    cost = run_cost.DEFAULT_COST
+    total = seconds(cost)
+    wanted = options.calibrate or (options.calibrate is None and total > CALIBRATE_ABOVE)
+    # far past the limit, measuring changes nothing; a step the load check refuses
+    # cannot be measured (loading the model says why, in one line)
+    if wanted and total <= 10 * budget.MAX_SECONDS and check <= sc.MAX_CHECK_STEPS:
+        cost = run_cost.step_cost(settings, nthread)
+        total = seconds(cost)
     # the noise value of every step (and its index arrays), each batch's MjData, series
     memory = 4 * FLOAT * (steps + 1) + MJ_BYTES_PER_SIMULATION * min(n, loop.SUB_BATCH)
     if plant.noise_psd > 0:
@@ -215,11 +254,15 @@ def _mujoco_estimate(n, plant, duration, controller, options: Options) -> Estima
     if options.record:
         every = max(1, int(round(RECORD_DT / h)))
         memory += 4 * FLOAT * n * (steps // every + 1)
-    seconds = (steps + settle) * (
-        batches * _MJ_SECONDS_PER_STEP + n * _MJ_SECONDS_PER_SIMULATION_STEP
+    what = (
+        f"{n:,} simulation(s) x {steps:.3g} steps (MuJoCo, timestep {h:g} s over "
+        f"{duration:g} s{', step cost measured' if cost.measured else ''})"
     )
-    what = f"{n:,} simulation(s) x {steps:.3g} steps (MuJoCo, timestep {h:g} s over {duration:g} s)"
-    return Estimate(what, seconds, memory)
+    return Estimate(what, total, memory)
+
+
+#: Most simulations whose ends an estimate predicts one by one (beyond: to the end).
+MAX_PREDICTED = 4_000_000
 
 
 def _mujoco_run(controller, kp, ki, plants, duration, options: Options) -> RunResult:
@@ -408,9 +451,10 @@ def simulate(
         end_early=end_early,
     )
     groups = _plant_groups(plant, n)
-    budget.check(
-        _estimate(backend, n, groups, duration, method, ki, controller, options), force=force
-    )
+    if not force:  # (an estimate may measure MuJoCo's step cost: not when forced)
+        gains = np.broadcast_arrays(np.atleast_1d(kp), np.atleast_1d(ki))
+        one_plant = dataclasses.replace(options, gains=gains) if len(groups) == 1 else options
+        budget.check(_estimate(backend, n, groups, duration, method, ki, controller, one_plant))
     if backend is Backend.MUJOCO:  # one batch, whatever the plants
         return SOLVERS["mujoco"].run(controller, kp, ki, plant, duration, options)
     if len(groups) == 1:
@@ -468,14 +512,24 @@ def estimate(
     ki=1.0,
     controller: Controller | str = PI,
     gripper=None,
+    kp=None,
+    nthread: int | None = None,
+    calibrate: bool | None = None,
 ) -> Estimate:
     """What :func:`simulate` of ``n`` gain pairs would cost, without simulating: the
     estimate of the very solver it would run (:func:`choose_solver`).
 
     ``ki`` (the gains, or any value with their sign) and ``controller`` pick the 1-D
-    solver; a user's controller runs on the integrator at its control period.
+    solver; a user's controller runs on the integrator at its control period. MuJoCo:
+    with ``kp`` and ``ki`` the run's ``(n,)`` gains, the estimate knows when each run
+    ends early; ``calibrate`` (see :class:`Options`) and ``nthread`` as for the run.
     """
-    options = Options(record=record, dt=dt, gripper=gripper)
+    gains = None
+    if kp is not None and np.size(kp) == n and np.size(ki) == n:
+        gains = (np.asarray(kp, float).ravel(), np.asarray(ki, float).ravel())
+    options = Options(
+        record=record, dt=dt, gripper=gripper, gains=gains, calibrate=calibrate, nthread=nthread
+    )
     return _estimate(
         Backend(backend),
         n,

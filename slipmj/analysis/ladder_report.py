@@ -24,7 +24,9 @@ def claims_of_folder(path) -> list:
         raise SlipmjError(f"{path}: config.yaml: vary: expected rung (a ladder run)")
     from slipmj import simulation
 
-    steps = {case.label: simulation.mujoco_timestep(exp.dt, case.settings) for case in cases_of(exp)}
+    steps = {
+        case.label: simulation.mujoco_timestep(exp.dt, case.settings) for case in cases_of(exp)
+    }
     runs = claims.runs_of_rows(folder.read_table(RESULTS), steps, exp.plant.v0, exp.duration)
     reference = REFERENCE if REFERENCE in runs else next(iter(runs))
     return claims.ladder_rows(runs, reference)

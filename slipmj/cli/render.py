@@ -48,9 +48,12 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
-def estimate(args, plant) -> budget.Estimate:
-    """The run, recorded, and every frame of the clip held in memory before it is encoded."""
-    est = simulation.estimate("mujoco", 1, plant, args.duration, record=True, dt=args.timestep)
+def estimate(args, plant, settings=None) -> budget.Estimate:
+    """The run, recorded, and every frame of the clip held in memory before it is encoded
+    (``settings``: the scene's GripperSettings, whose own step counts)."""
+    est = simulation.estimate(
+        "mujoco", 1, plant, args.duration, record=True, dt=args.timestep, gripper=settings
+    )
     if not args.video:
         return est
     frames = math.floor(args.duration * args.fps + 1e-9) + 1
@@ -75,9 +78,11 @@ def run(args) -> int:
         check_output_file(args.video)
     gl_library = select_gl_library()  # before mujoco is imported (the estimate imports it)
     scene = scene_from_args(args)  # imports mujoco: after the GL library is chosen
-    budget.check(estimate(args, plant), force=args.force)
     from slipmj.gripper.render import render_run
     from slipmj.gripper.settings import GripperSettings
+
+    settings = None if scene is None else GripperSettings(scene=scene)
+    budget.check(estimate(args, plant, settings), force=args.force)
 
     beside: Callable[..., Path] | None = None  # draws a frame beside the series, writes a PNG
     if args.series:
@@ -96,7 +101,7 @@ def run(args) -> int:
         fps=args.fps,
         timestep=args.timestep,
         beside=beside,
-        settings=None if scene is None else GripperSettings(scene=scene),
+        settings=settings,
     )
     summary = out.result.summary(0)
     report = {

@@ -4,9 +4,11 @@ from __future__ import annotations
 
 from slipmj.cli.options import add_force_option, add_scene_option, positive_int
 from slipmj.cli.progress import ProgressBar
+from slipmj.core.budget import format_bytes, format_seconds
 from slipmj.experiments import schema
-from slipmj.experiments.plan import cases_of, controllers_of
-from slipmj.experiments.runner import run_experiment
+from slipmj.experiments.chunks import axis_size
+from slipmj.experiments.plan import cases_of, controllers_of, with_absolute_paths
+from slipmj.experiments.runner import estimate, run_experiment
 
 
 def register(sub) -> None:
@@ -43,6 +45,12 @@ def register(sub) -> None:
         metavar="N",
         help="compute the chunks on N local Dask worker processes",
     )
+    p.add_argument(
+        "--estimate",
+        action="store_true",
+        help="print what the run would cost (time, memory, disk; MuJoCo's step cost "
+        "measured on this machine) and compute nothing",
+    )
     add_force_option(p)
     p.set_defaults(func=run)
 
@@ -52,7 +60,10 @@ def run(args) -> int:
     if args.scene is not None:  # the same as --set scene=...; checked with the file
         overrides.append(f"scene={args.scene}")
     exp = schema.load(args.file, overrides)
-    total = exp.n_pairs * len(controllers_of(exp)) * len(cases_of(exp))
+    if args.estimate:
+        return _print_estimate(exp)
+    pairs = axis_size(exp.kp) * axis_size(exp.ki)  # counted, not made
+    total = pairs * len(controllers_of(exp)) * len(cases_of(exp))
     pool = None
     if args.scheduler or args.workers:
         from slipmj.experiments.pool import DaskPool
@@ -83,5 +94,15 @@ def run(args) -> int:
     print(
         f"{exp.name}: {outcome.computed} {unit} computed{again}, {outcome.reused} reused, "
         f"{outcome.seconds:.1f} s -> {outcome.out_dir}"
+    )
+    return 0
+
+
+def _print_estimate(exp) -> int:
+    est = estimate(with_absolute_paths(exp), calibrate=True)
+    print(
+        f"{exp.name}: about {format_seconds(est.seconds)} of computing, "
+        f"{format_bytes(est.memory_bytes)} of memory and {format_bytes(est.disk_bytes)} "
+        f"on disk, from nothing: {est.what.rstrip(',')}"
     )
     return 0

@@ -142,7 +142,8 @@ def run(args) -> int:
         from slipmj.gripper.viewer import view
 
         budget.check(
-            simulation.estimate("mujoco", 1, plant, args.duration, dt=args.dt), force=args.force
+            simulation.estimate("mujoco", 1, plant, args.duration, dt=args.dt, gripper=gripper),
+            force=args.force,
         )
         result = view(
             controller, args.kp, args.ki, plant, args.duration, timestep=args.dt, settings=gripper

@@ -127,54 +127,123 @@ def model_key(exp: Experiment, gripper) -> dict | None:
     }
 
 
-def estimate_run(exp: Experiment) -> Estimate:
-    """Time, peak memory and disk of running ``exp`` from nothing (no grid is made).
+#: Grids of at most this many pairs are estimated chunk by chunk with their gains (a
+#: MuJoCo chunk then knows when its runs end); larger ones by chunk size alone.
+_MAX_PAIRS_BY_CHUNK = 1_000_000
+
+
+def axis_size(axis) -> int:
+    """Gains on a sweep axis, counted without making them (``num``, or the list)."""
+    num = getattr(axis, "num", None)
+    return int(num) if num is not None else len(axis.values)
+
+
+def estimate_run(exp: Experiment, *, calibrate: bool | None = None) -> Estimate:
+    """Time, peak memory and disk of running ``exp`` from nothing, every count a Python
+    integer (nothing wraps) and made before any value is.
 
     Chunks run one after the other, so the peak is that of the largest chunk plus what
     the run holds for the tables (:data:`_MEMORY_PER_SIMULATION`). Each chunk is
-    estimated by the solver that will run it (a user's class: the integrator).
+    estimated by the solver that will run it (a user's class: the integrator), on its
+    case's gripper (a ladder rung's step and settings); a MuJoCo chunk of a grid up to
+    :data:`_MAX_PAIRS_BY_CHUNK` pairs with its own gains, so that its runs' early ends
+    count. ``calibrate``: MuJoCo's step costs measured on this machine (True), the
+    shipped ones (False), or measured for a chunk the shipped ones put past
+    :data:`slipmj.simulation.CALIBRATE_ABOVE` (None; the runner's estimate decides for
+    the whole run, :func:`slipmj.experiments.runner.estimate`). A robust run adds its
+    members (:func:`_members_estimate`).
     """
-    pairs, record = exp.n_pairs, _records(exp)
-    sizes = [(pairs // exp.chunk_size, exp.chunk_size), (1, pairs % exp.chunk_size)]
-    ki = np.asarray(exp.ki.values)
+    n_kp, n_ki = axis_size(exp.kp), axis_size(exp.ki)
+    pairs, record = n_kp * n_ki, _records(exp)
     cases, controllers = cases_of(exp), controllers_of(exp)
     total = pairs * len(cases) * len(controllers)
+    by_chunk = exp.backend is Backend.MUJOCO and pairs <= _MAX_PAIRS_BY_CHUNK
     est = Estimate("")
+    if by_chunk:
+        kp, ki = gains_of(exp)
+        pieces = [
+            (1, start, min(start + exp.chunk_size, pairs))
+            for start in range(0, pairs, exp.chunk_size)
+        ]
+    else:
+        kp = ki = None
+        full, rest = divmod(pairs, exp.chunk_size)
+        pieces = [(count, 0, n) for count, n in ((full, exp.chunk_size), (1, rest)) if count and n]
+    ki_axis = np.asarray(exp.ki.values) if not by_chunk else ki
     for case in cases:
         for controller in controllers:
-            for count, n in sizes:
-                if count and n:
-                    one = simulation.estimate(
-                        exp.backend,
-                        n,
-                        case.plant,
-                        exp.duration,
-                        record=record,
-                        method=exp.method,
-                        dt=exp.dt,
-                        ki=ki,
-                        controller=controller,
-                        gripper=gripper_for(exp, case),
-                    )
-                    first = est.what or one.what
-                    est = est.then(
-                        Estimate(
-                            first, count * one.seconds, one.memory_bytes, count * one.disk_bytes
-                        ),
-                        first,
-                    )
+            for count, start, stop in pieces:
+                gains = {} if kp is None else {"kp": kp[start:stop], "ki": ki[start:stop]}
+                one = simulation.estimate(
+                    exp.backend,
+                    stop - start,
+                    case.plant,
+                    exp.duration,
+                    record=record,
+                    method=exp.method,
+                    dt=exp.dt,
+                    **({"ki": ki_axis} if kp is None else gains),
+                    controller=controller,
+                    gripper=gripper_for(exp, case),
+                    calibrate=calibrate,
+                )
+                first = est.what or one.what
+                est = est.then(
+                    Estimate(first, count * one.seconds, one.memory_bytes, count * one.disk_bytes),
+                    first,
+                )
     disk = _DISK_PER_SIMULATION * total
     if record:  # the series, in the parts and in timeseries.npz
         disk += 2 * 3 * FLOAT * total * (int(exp.duration / RECORD_DT) + 1)
-    grid = f"{len(exp.kp.values)} x {len(exp.ki.values)} gain pairs"
+    grid = f"{n_kp:,} x {n_ki:,} gain pairs (sweep.kp, sweep.ki)"
     if len(cases) > 1:
         grid += f" x {len(cases)} variations"
     if len(controllers) > 1:
         grid += f" x {len(controllers)} controllers"
     what = f"{exp.source}: {grid} = {total:,} simulations, in chunks of {est.what},"
-    return Estimate(
+    out = Estimate(
         what, est.seconds, est.memory_bytes + _MEMORY_PER_SIMULATION * total, est.disk_bytes + disk
     )
+    if exp.uncertainty is not None:
+        members = _members_estimate(exp, pairs, controllers)
+        out = out.then(members, f"{what} and {members.what},")
+    return out
+
+
+def _members_estimate(exp: Experiment, pairs: int, controllers) -> Estimate:
+    """The robust part: every member of the uncertainty set over the whole grid, for
+    every controller (slipmj.experiments.robust_run), each member estimated by the
+    solver that runs it."""
+    assert exp.uncertainty is not None
+    members = exp.uncertainty.members
+    ki = np.asarray(exp.ki.values)
+    est = Estimate("")
+    for controller in controllers:
+        # members that one solver runs alike cost alike: estimated once per kind
+        kinds: dict = {}
+        for m in members:
+            p = m.plant
+            kind = (
+                simulation.choose_solver(exp.backend, exp.method, p, ki, controller).name,
+                p.tau > 0,
+                p.noise_psd > 0,
+                p.noise_dt,
+            )
+            kinds.setdefault(kind, [p, 0])[1] += 1
+        for plant, count in kinds.values():
+            one = simulation.estimate(
+                exp.backend, pairs, plant, exp.duration, method=exp.method, dt=exp.dt,
+                ki=ki, controller=controller,
+            )  # fmt: skip
+            est = est.then(
+                Estimate(one.what, count * one.seconds, one.memory_bytes), est.what or one.what
+            )
+    what = (
+        f"{len(members):,} members (uncertainty) x {pairs:,} gain pairs x "
+        f"{len(controllers)} controller(s) = {len(members) * pairs * len(controllers):,} "
+        "simulations"
+    )
+    return Estimate(what, est.seconds, est.memory_bytes, 0.0)
 
 
 def verify_part(exp: Experiment, chunk: Chunk, part: dict, kp, ki) -> str | None:

@@ -25,8 +25,10 @@ import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
+from slipmj import simulation
 from slipmj.core import budget
 from slipmj.core.budget import Estimate
+from slipmj.core.choices import Backend
 from slipmj.core.groups import Group
 from slipmj.errors import UnavailableError
 from slipmj.experiments import chunks as chunking
@@ -67,14 +69,25 @@ def default_out_dir(exp: Experiment) -> Path:
     return Path("runs") / f"{exp.name}_{exp.backend.value}"
 
 
-def estimate(exp: Experiment) -> Estimate:
+def estimate(exp: Experiment, *, calibrate: bool | None = None) -> Estimate:
     """What running ``exp`` from nothing costs: its grid's chunks
-    (:func:`~slipmj.experiments.chunks.estimate_run`) or its search's batches."""
+    (:func:`~slipmj.experiments.chunks.estimate_run`) or its search's batches.
+
+    MuJoCo's step costs: measured on this machine (``calibrate`` True: about a second a
+    model), the shipped figures (False), or (None) measured only where the shipped
+    figures put the whole run past :data:`slipmj.simulation.CALIBRATE_ABOVE`."""
     if exp.sweep.method is SweepMethod.SEARCH:
         from slipmj.experiments import search_run
 
-        return search_run.estimate(exp)
-    return estimate_run(exp)
+        of = search_run.estimate
+    else:
+        of = estimate_run
+    if calibrate is None and exp.backend is Backend.MUJOCO:
+        rough = of(exp, calibrate=False)
+        if rough.seconds <= simulation.CALIBRATE_ABOVE:
+            return rough
+        calibrate = True
+    return of(exp, calibrate=calibrate)
 
 
 def run_experiment(
@@ -114,7 +127,8 @@ def run_experiment(
     out = Path(out_dir) if out_dir is not None else default_out_dir(exp)
     folder = RunFolder(out)
     folder.check_writable()
-    budget.check(estimate(exp), force=force, disk_free=folder.free_bytes())
+    planned = estimate(exp)
+    budget.check(planned, force=force, disk_free=folder.free_bytes())
     with folder.lock(wait=wait):
         if exp.sweep.method is SweepMethod.SEARCH:  # no grid: batches, parts on the pool
             from slipmj.experiments import search_run
@@ -123,7 +137,7 @@ def run_experiment(
                 folder.path, *search_run.run_locked(exp, folder, t0, progress, figures, pool)
             )
         return _run_locked(
-            exp, folder, t0, progress, on_chunk, figures, gl_error, pool or SerialPool()
+            exp, folder, t0, progress, on_chunk, figures, gl_error, pool or SerialPool(), planned
         )
 
 
@@ -136,6 +150,7 @@ def _run_locked(
     figures: bool,
     gl_error: UnavailableError | None,
     pool,
+    planned: Estimate,
 ) -> RunOutcome:
     config_text = exp.to_yaml()
     same_config = folder.recorded_sha256(CONFIG) == sha256(config_text.encode("utf-8"))
@@ -172,6 +187,9 @@ def _run_locked(
         "reused_chunks": counts["reused"],
         "rejected_chunks": len(counts["rejected"]),
         "rejected": counts["rejected"][:_REJECTED_LISTED],
+        # what the estimate said the whole run would take from nothing (beside the
+        # seconds it took: a stored chunk reused takes none)
+        "estimated_seconds": float(f"{planned.seconds:.4g}"),
     }
 
     def finish(drawn: list[Path], snaps: list[Path]) -> float:

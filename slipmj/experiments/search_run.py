@@ -41,6 +41,7 @@ from slipmj.experiments.schema import Experiment
 from slipmj.experiments.schema.models import Baseline
 from slipmj.experiments.store import CONFIG, PARETO, RESULTS, RUN_INFO, RunFolder
 from slipmj.search import SearchSettings, search, state_file
+from slipmj.search.engine import DEFAULT_BATCH_SIZE
 from slipmj.search.evaluate import simulator
 from slipmj.search.samplers import KEPT, Bounds
 
@@ -50,8 +51,6 @@ BASELINE = "baseline.csv"
 STATE_DIR = "search"
 #: Disk per simulation: its results.csv row and its share of the state file (bytes).
 _DISK_PER_SIMULATION = 600
-#: The sampler's own time per evaluation (TPE over 900 takes ~3.5 s idle), s.
-_SAMPLER_SECONDS = 0.004
 
 
 def bounds_of(exp: Experiment) -> Bounds:
@@ -64,22 +63,39 @@ def samplers_of(exp: Experiment) -> list[str]:
     return [KEPT] + (["random"] if exp.sweep.baseline is Baseline.RANDOM else [])
 
 
-def estimate(exp: Experiment) -> Estimate:
-    """Time, memory and disk of the search's simulations (and the exact 1-D grid of the
-    reference, where ``auto`` computes it)."""
-    runs = exp.sweep.budget * len(samplers_of(exp))
+def estimate(exp: Experiment, *, calibrate: bool | None = None) -> Estimate:
+    """Time, memory and disk of the search: its batches of simulations (each estimated
+    as the batch it is, on a spread of gains over the box for MuJoCo's early ends), the
+    sampler's own work (TPE's grows with the trials it holds:
+    :data:`_SAMPLER_SECONDS_PER_TRIAL`) and memory (:data:`_SAMPLER_BYTES` a trial),
+    and the exact 1-D grid of the reference where ``auto`` computes it. Counts are
+    Python integers; a refusal names ``sweep.budget``."""
+    budget, size = exp.sweep.budget, DEFAULT_BATCH_SIZE
+    samplers = samplers_of(exp)
+    batches = -(-budget // size)  # per sampler
+    kp, ki = _spread(exp, min(size, budget))
     est = Estimate("")
     for case in cases_of(exp):
         for ctrl in controllers_of(exp):
+            mujoco = exp.backend is Backend.MUJOCO
             one = simulation.estimate(
                 exp.backend,
-                runs,
+                kp.size,
                 case.plant,
                 exp.duration,
                 method=exp.method,
                 dt=exp.dt,
                 controller=ctrl,
-                gripper=gripper_for(exp, case) if exp.backend is Backend.MUJOCO else None,
+                ki=ki,
+                kp=kp if mujoco else None,
+                gripper=gripper_for(exp, case) if mujoco else None,
+                calibrate=calibrate,
+            )
+            sampler_seconds = sum(_sampler_seconds(name, budget) for name in samplers)
+            one = Estimate(
+                one.what,
+                len(samplers) * batches * one.seconds + sampler_seconds,
+                one.memory_bytes + _SAMPLER_BYTES * budget,
             )
             if _exact_grid(exp, case, ctrl):
                 one = one.then(
@@ -95,18 +111,41 @@ def estimate(exp: Experiment) -> Estimate:
                 )
             est = est.then(one, est.what or one.what)
     n_cases, n_controllers = len(cases_of(exp)), len(controllers_of(exp))
-    total = runs * n_cases * n_controllers
+    total = budget * len(samplers) * n_cases * n_controllers
     what = (
-        f"{exp.source}: a search of {exp.sweep.budget:,} simulations x "
-        f"{len(samplers_of(exp))} sampler(s) x {n_cases} case(s) x "
-        f"{n_controllers} controller(s) = {total:,} simulations, as {est.what},"
+        f"{exp.source}: a search of {budget:,} simulations (sweep.budget) x "
+        f"{len(samplers)} sampler(s) x {n_cases} case(s) x "
+        f"{n_controllers} controller(s) = {total:,} simulations, in batches of {est.what},"
     )
     return Estimate(
-        what,
-        est.seconds + _SAMPLER_SECONDS * total,
-        est.memory_bytes,
-        est.disk_bytes + _DISK_PER_SIMULATION * total,
+        what, est.seconds, est.memory_bytes, est.disk_bytes + _DISK_PER_SIMULATION * total
     )
+
+
+#: The sampler's time per trial, s: TPE with the constant liar asks each batch from every
+#: trial so far, so its time per trial grows with the trials (measured: 27 ms a trial over
+#: 600, 42 ms over 1,800 at load 15, about 8 times the idle figures below).
+_SAMPLER_SECONDS = 0.0025
+_SAMPLER_SECONDS_PER_TRIAL = 1.5e-6
+#: Memory the sampler holds per trial (Optuna's trials; measured about 5 kB), bytes.
+_SAMPLER_BYTES = 8192
+
+
+def _sampler_seconds(name: str, n: int) -> float:
+    if name == "random":
+        return 1e-5 * n
+    return n * (_SAMPLER_SECONDS + _SAMPLER_SECONDS_PER_TRIAL * n)
+
+
+def _spread(exp: Experiment, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """``n`` gain pairs spread evenly over the search's box (a stand-in for the pairs
+    the search will ask, for the estimate of one batch)."""
+    b = bounds_of(exp)
+    side = max(1, int(np.ceil(np.sqrt(n))))
+    kk, ii = np.meshgrid(
+        np.linspace(b.kp_min, b.kp_max, side), np.linspace(b.ki_min, b.ki_max, side), indexing="ij"
+    )
+    return kk.ravel()[:n], ii.ravel()[:n]
 
 
 def _exact_grid(exp: Experiment, case, ctrl) -> bool:

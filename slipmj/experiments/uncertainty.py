@@ -23,6 +23,7 @@ and every member that is not a valid plant (``mu`` above the nominal ``mu_static
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass
 from typing import Annotated, Any
 
@@ -67,7 +68,8 @@ class Range(_Strict):
 
     min: float
     max: float
-    num: Annotated[int, Field(ge=1)] | None = None
+    # an axis of more values than a set may have members is refused before any is made
+    num: Annotated[int, Field(ge=1, le=MAX_MEMBERS)] | None = None
 
     @model_validator(mode="after")
     def _ordered(self):
@@ -246,7 +248,9 @@ def parse(raw, nominal: Plant = Plant()) -> UncertaintySet:
             except PlantError as err:
                 lines.append(f"{where}: {err.reason}")
     if spec.sample is None and not lines:
-        count = int(np.prod([len(_values(a)) for a in axes.values()]))
+        # counted in Python integers, before any value is made (four axes of 65,536
+        # values once wrapped NumPy's int64 product to 0)
+        count = math.prod(_size(a) for a in axes.values())
         if count > MAX_MEMBERS:
             lines.append(
                 f"uncertainty: the full product has {count:,} members, expected at "
@@ -273,6 +277,12 @@ def parse(raw, nominal: Plant = Plant()) -> UncertaintySet:
         )
         raise UncertaintyError(bad[:_LISTED] + more)
     return UncertaintySet(spec, nominal, tuple(members))
+
+
+def _size(axis) -> int:
+    if isinstance(axis, Range):
+        return 0 if axis.num is None else axis.num  # no num: refused above
+    return len(axis)
 
 
 def _values(axis) -> tuple[float, ...]:

@@ -242,7 +242,9 @@ class ModelFiles:
             spec = mujoco.MjSpec.from_file(posixpath.join(root, self.main.name), vfs=vfs)
         except ValueError as err:  # MuJoCo reports XML errors as ValueError
             _remove(root)
-            raise ModelError(f"{self.main}: cannot load the MuJoCo model ({one_line(err)})") from None
+            raise ModelError(
+                f"{self.main}: cannot load the MuJoCo model ({one_line(err)})"
+            ) from None
         _VFS[spec] = vfs
         weakref.finalize(spec, _remove, root)
         return spec
@@ -418,12 +420,14 @@ def vet(files: ModelFiles) -> None:
                 quiet.logto_file, quiet.logto_console = False, False
                 quiet.set()
             try:
-                compile_spec(files.spec())
+                mujoco.MjData(compile_spec(files.spec()))  # its arena (size/memory) too
                 message, code = b"", 0
             except ModelError as err:
                 message = str(err).encode()
-            except (ValueError, MemoryError) as err:
-                message = f"{files.main}: cannot compile the MuJoCo model ({one_line(err)})".encode()
+            except (ValueError, MemoryError, mujoco.FatalError) as err:
+                message = (
+                    f"{files.main}: cannot compile the MuJoCo model ({one_line(err)})".encode()
+                )
             os.write(write_end, message[:4000])
         finally:
             os._exit(code)
@@ -486,11 +490,10 @@ def _limit_memory(extra: int) -> None:
     except ImportError:
         return
     now = 0
-    with contextlib.suppress(OSError, ValueError):
-        with open("/proc/self/status") as status:
-            for line in status:
-                if line.startswith("VmSize:"):
-                    now = int(line.split()[1]) * 1024
+    with contextlib.suppress(OSError, ValueError), open("/proc/self/status") as status:
+        for line in status:
+            if line.startswith("VmSize:"):
+                now = int(line.split()[1]) * 1024
     if not now:
         return
     with contextlib.suppress(ValueError, OSError):

@@ -57,6 +57,8 @@ CHECK_STEPS = 20
 #: ... and for at least this long (s): a soft pad (contact "soft", rung L1) settles in a
 #: few of its own time constants, 1 / sqrt(k / m) = 2.2 ms at 1e4 N/m on 50 g fingers.
 CHECK_TIME = 0.02  # (s)
+#: Most steps of that check: a timestep under CHECK_TIME / this is refused (s).
+MAX_CHECK_STEPS = 100_000
 #: Contact-sensor name prefix slipmj adds, one sensor per pad.
 SENSOR_PREFIX = "slipmj_pad_force_"
 #: Per-contact sensor name prefix slipmj adds to a free object's pads, one per pad, with
@@ -745,7 +747,15 @@ def _check_contacts(model, index: SceneIndex) -> SceneIndex:
     normals, _, slip_rows = _read_contacts(data, index)
     _check_squeeze(model, index, normals)
     _hold(model, data, index)
-    for _ in range(max(CHECK_STEPS, int(round(CHECK_TIME / model.opt.timestep)))):
+    steps = max(CHECK_STEPS, int(round(CHECK_TIME / model.opt.timestep)))
+    if steps > MAX_CHECK_STEPS:  # a step this small: refused before 10^7 steps are made
+        raise scene.fail(
+            "keyframe",
+            f"timestep {model.opt.timestep:g} s: the load check would take {steps:,} "
+            f"steps (at most {MAX_CHECK_STEPS:,}): expected a timestep of at least "
+            f"{CHECK_TIME / MAX_CHECK_STEPS:g} s",
+        )
+    for _ in range(steps):
         mujoco.mj_step(model, data)
         _hold(model, data, index)
     mujoco.mj_forward(model, data)

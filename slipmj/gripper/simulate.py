@@ -23,14 +23,13 @@ from collections.abc import Callable, Sequence
 import mujoco
 import numpy as np
 
-from slipmj.core import tail_bound
 from slipmj.core.controllers import Controller, gain_arrays
 from slipmj.core.plant import NOMINAL_DURATION, Plant
 from slipmj.core.results import RunResult
 from slipmj.errors import InputError
 from slipmj.gripper import model as mm
-from slipmj.gripper import sanity
-from slipmj.gripper.loop import SUB_BATCH, TAIL_TOL, ClosedLoop
+from slipmj.gripper import run_cost, sanity
+from slipmj.gripper.loop import SUB_BATCH, ClosedLoop
 from slipmj.gripper.plant_arrays import PlantArrays
 from slipmj.gripper.settings import GripperSettings
 from slipmj.gripper.stepping import BatchStepper, SingleStepper, default_nthread
@@ -148,9 +147,7 @@ def _by_expected_end(controller: Controller, kp, ki, params: PlantArrays, durati
     same = all(np.all(getattr(params, k) == getattr(params, k)[0]) for k in PlantArrays.PER_SIM)
     if n <= SUB_BATCH or not same or not controller.builtin:
         return np.arange(n)
-    from slipmj.onedim import closed_form
-
-    plant = Plant(
+    plant = Plant(  # the lag-free, noise-free plant of the first: an order, not a result
         mass=params.mass[0],
         gravity=params.gravity,
         mu=params.mu[0],
@@ -158,14 +155,8 @@ def _by_expected_end(controller: Controller, kp, ki, params: PlantArrays, durati
         v0=params.v0[0],
         disturbance=params.disturbance[0],
     )
-    if not closed_form.applies(plant, ki):
-        return np.arange(n)
-    expected = closed_form.solve(controller, kp, ki, plant, duration).stop_time
-    _, s_slow, _ = tail_bound.pi_modes(kp, ki, plant.mass, plant.mu)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        tail = np.log(1.0 / TAIL_TOL) / np.abs(s_slow)  # s_slow <= 0
-    expected = np.where(np.isfinite(expected), expected, np.minimum(duration, tail))
-    return np.argsort(np.nan_to_num(expected, nan=duration), kind="stable")
+    expected = run_cost.expected_ends(controller, kp, ki, plant, duration)
+    return np.argsort(expected, kind="stable")
 
 
 def _merge(results: list[RunResult], order: np.ndarray) -> RunResult:

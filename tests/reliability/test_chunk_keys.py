@@ -85,7 +85,9 @@ def test_an_asset_file_is_in_the_key(tmp_path, user_scene):
     mesh = user_scene.parent / "sub" / "deco.obj"
     mesh.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n")
     xml = user_scene.parent / "scene.xml"
-    xml.write_text(xml.read_text().replace("<asset>", '<asset><mesh name="deco" file="sub/deco.obj"/>'))
+    xml.write_text(
+        xml.read_text().replace("<asset>", '<asset><mesh name="deco" file="sub/deco.obj"/>')
+    )
     before = keys(experiment(tmp_path))
     mesh.write_text(mesh.read_text().replace("v 1 0 0", "v 2 0 0"))
     assert set(before).isdisjoint(keys(experiment(tmp_path)))

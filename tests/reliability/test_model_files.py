@@ -151,7 +151,7 @@ def test_a_huge_sparse_include_is_refused_by_its_size(user_scene):
 
 def test_a_resource_name_with_a_scheme_is_refused(tmp_path):
     main = tmp_path / "m.xml"
-    main.write_text(f"<mujoco><asset><mesh name='m' file='package://x/m.stl'/></asset></mujoco>")
+    main.write_text("<mujoco><asset><mesh name='m' file='package://x/m.stl'/></asset></mujoco>")
     with pytest.raises(ModelError, match="line 1: mesh file 'package://x/m.stl': a resource"):
         model_files.read(main)
 
