@@ -22,9 +22,8 @@ from dataclasses import dataclass
 
 from slipmj.errors import LimitError
 
-#: Longest estimated compute that runs without ``force``: two days. The estimates assume
-#: no early end, so the paper's full grid on MuJoCo (PI and MPI, ~25 h estimated) and its
-#: three-variation figures (~38 h) still run.
+#: Longest estimated compute that runs without ``force``: two days (MuJoCo estimates
+#: count early ends and the step cost measured on this machine: slipmj.gripper.run_cost).
 MAX_SECONDS = 48 * 3600.0
 #: Share of this machine's physical memory an estimate may claim without ``force``.
 MEMORY_FRACTION = 0.5
