@@ -101,7 +101,10 @@ class GripEntry(_Strict):
 
 
 class SolverEntry(_Strict):
-    """MuJoCo options of one contact solver (models/gripper/README.md derives the bar's).
+    """MuJoCo options of one contact solver (``GripperSettings.contact`` names it); a
+    scene's description is the one place they are written (models/gripper/README.md
+    derives the bar's). A new solver option is a field here and one line of
+    :func:`slipmj.gripper.model.apply_settings`.
 
     ``impratio_stuck``: if given, the impratio of a simulation while its object is stuck
     (written per simulation), ``impratio`` while it slides.
@@ -112,12 +115,15 @@ class SolverEntry(_Strict):
     impratio_stuck: float | None = Field(default=None, gt=0.0)
 
 
-#: The bar scene's solvers (models/gripper/README.md, "Contact friction").
-BAR_SOLVERS = {
-    "noslip": SolverEntry(impratio=1e-4, noslip_iterations=1),  # effective 1e-6
-    "coupled": SolverEntry(impratio=1e4, noslip_iterations=20),  # effective 100
-    "soft": SolverEntry(impratio=1e2, noslip_iterations=0),  # effective 1 (rung L1)
-}
+#: The bar scene's description: its solvers are those of a description that gives none.
+BAR_DESCRIPTION = MODELS / "gripper" / "scene.yaml"
+
+
+@functools.lru_cache(maxsize=1)
+def bar_solvers() -> dict[str, SolverEntry]:
+    """The bar scene's solvers (its description's ``solvers:``; models/gripper/README.md,
+    "Contact friction")."""
+    return dict(load(pathlib.Path(str(BAR_DESCRIPTION))).description.solvers)
 
 
 class SceneFile(_Strict):
@@ -141,7 +147,8 @@ class SceneFile(_Strict):
     #: :func:`slipmj.gripper.friction.tangent_coefficients`); "equal": both tangential
     #: coefficients are the slip's (isotropic friction, the only choice for ``geoms``).
     cross_slip_friction: Literal["lifted", "equal"] = "equal"
-    solvers: dict[str, SolverEntry] = Field(default_factory=lambda: dict(BAR_SOLVERS))
+    #: the contact solvers by name; none given: the bar scene's (:func:`bar_solvers`)
+    solvers: dict[str, SolverEntry] = Field(default_factory=lambda: bar_solvers())
 
     @field_validator("grip")
     @classmethod
@@ -209,14 +216,30 @@ class Scene:
         except ModelError as err:
             raise self.fail("model", str(err)) from None
 
+    def descriptions(self) -> list[pathlib.Path]:
+        """The description, and the bar's where this one takes its solvers from it."""
+        described = [self.path]
+        if "solvers" not in self.description.model_fields_set:
+            described.append(pathlib.Path(str(BAR_DESCRIPTION)))
+        return described
+
+    def model_files(self) -> list[pathlib.Path]:
+        """The descriptions and every MJCF and asset file the model is compiled from, as
+        read (:meth:`files`), absolute."""
+        folder = self.model_path.parent
+        return [*self.descriptions(), *(folder / name for name in self.files().names)]
+
     def digest(self) -> str:
-        """SHA-256 of the description and of every file its model is compiled from:
+        """SHA-256 of the descriptions and of every file the model is compiled from:
         what a stored result of this scene was computed from."""
-        try:
-            description = read_file(self.path, what="a YAML scene description")
-        except (NotRegularFile, OSError) as err:
-            raise self.fail("", f"cannot read the scene description ({err})") from None
-        return hashlib.sha256(description + self.files().digest().encode()).hexdigest()
+        h = hashlib.sha256()
+        for path in self.descriptions():
+            try:
+                h.update(read_file(path, what="a YAML scene description"))
+            except (NotRegularFile, OSError) as err:
+                raise self.fail("", f"cannot read the scene description ({err})") from None
+        h.update(self.files().digest().encode())
+        return h.hexdigest()
 
     def spec(self) -> mujoco.MjSpec:
         """The MJCF as an editable spec, with one netforce contact sensor per pad (pad geom
@@ -426,15 +449,6 @@ class SceneIndex:
     tactile_channel: tuple[int, ...] = field(default=())
     #: free object: each pad's per-contact sensor address (CONE_SLOTS slots of 7)
     cone_sensor_adr: tuple[int, ...] = field(default=())
-
-    # names the bar-only code (bench, render) used
-    @property
-    def bar_dof(self) -> int:
-        return self.obj_dof
-
-    @property
-    def bar_qpos(self) -> int:
-        return self.obj_qpos
 
     @property
     def pads_move_along_slip(self) -> bool:

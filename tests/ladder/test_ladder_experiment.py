@@ -43,18 +43,14 @@ def test_the_soft_file_holds_every_gain_the_claims_need():
     assert min(kp) == 10 and max(kp) == 100 and min(ki) == 10 and max(ki) == 500
     l1 = cases_of(exp)[1].settings
     assert (l1.contact, l1.pad_stiffness, l1.timestep) == ("soft", 1e5, 2.5e-4)
-    assert cases_of(exp)[0].settings == rungs.rung("L0").gripper()
+    assert cases_of(exp)[0].settings == rungs.rung("L0").settings
     assert "ladder" in exp.figures
 
 
-def test_the_full_ladder_validates_or_names_the_missing_rung():
-    try:
-        exp = load(FILES / "ladder.yaml")
-    except ConfigError as err:
-        assert "vary.rung[2]: rung L2 is not available on this build" in str(err)
-        assert "\n" not in str(err)
-    else:  # a build with the physics side of issue 19
-        assert [c.label for c in cases_of(exp)][:3] == ["L0", "L1", "L2"]
+def test_the_full_ladder_validates_with_every_rung():
+    exp = load(FILES / "ladder.yaml")
+    assert [c.label for c in cases_of(exp)] == [r.name for r in rungs.RUNGS]
+    assert [c.settings for c in cases_of(exp)] == [r.settings for r in rungs.RUNGS]
 
 
 @pytest.mark.parametrize(
@@ -82,7 +78,7 @@ def test_each_rung_has_its_own_chunk_keys():
     assert keys == [c.key for c in chunks.plan(load(SOFT, TINY))]  # and stable
 
 
-def test_a_tiny_ladder_runs_with_each_rungs_settings(tmp_path):
+def test_a_tiny_ladder_runs_with_each_rungs_settings(tmp_path, capsys):
     out = tmp_path / "run"
     args = ["run", str(SOFT), "--out", str(out), "--quiet"]
     assert main([*args, *sum((["--set", s] for s in TINY), [])]) == 0
@@ -96,7 +92,7 @@ def test_a_tiny_ladder_runs_with_each_rungs_settings(tmp_path):
     # the reference: each rung's settings run directly
     for r in rows:
         direct = simulate(
-            r["controller"], [10.0], [30.0], duration=0.3, settings=rungs.rung(r["label"]).gripper()
+            r["controller"], [10.0], [30.0], duration=0.3, settings=rungs.rung(r["label"]).settings
         )
         assert r["mnf"] == direct.mnf[0] and r["tsd"] == direct.tsd[0], r
     assert rows[2]["contact_force_rms_dev"] > 0.1 > rows[0]["contact_force_rms_dev"]
@@ -105,7 +101,14 @@ def test_a_tiny_ladder_runs_with_each_rungs_settings(tmp_path):
     assert table[0].startswith("rung,claim,paper,L0,rung_value,verdict")
     assert {line.split(",")[0] for line in table[1:]} == {"L0", "L1"}
     assert claims.to_markdown(report.claims_of_folder(out)) == (out / CLAIMS_MD).read_text()
-    assert report.main([str(tmp_path / "nothing")]) == 2
+    capsys.readouterr()
+    assert main(["ladder", "report", str(out)]) == 0  # the claims again, from results.csv
+    assert capsys.readouterr().out == (out / CLAIMS_MD).read_text()
+    assert main(["ladder", "report", str(out), "--csv"]) == 0
+    assert capsys.readouterr().out == (out / CLAIMS_CSV).read_text()
+    assert main(["ladder", "report", str(tmp_path / "nothing")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("slipmj ladder report: error: ") and err.count("\n") == 1
     np.testing.assert_array_equal([r["kp"] for r in rows], [10.0] * 4)
 
 
@@ -126,13 +129,13 @@ def test_bench_reports_each_available_rung_and_projects_its_experiment():
     assert figures["ladder_L1_timestep_s"] == 2.5e-4
     assert figures["ladder_L0_step_cost_over_L0"] == 1.0
     for r in rungs.RUNGS:
-        if rungs.unavailable(r) is not None:
-            assert figures[f"ladder_{r.name}"].startswith("not available on this build")
+        assert figures[f"ladder_{r.name}_projected_experiment_s"] > 0, r.name
 
 
-def test_the_rung_table_says_what_runs_on_this_build():
-    table = {name: status for name, _, status in rungs.table()}
-    assert list(table) == [
+def test_every_rungs_scene_is_shipped_and_its_settings_are_what_it_says():
+    from slipmj.gripper import scene as sc
+
+    assert [r.name for r in rungs.RUNGS] == [
         "L0",
         "L1",
         "L2",
@@ -142,14 +145,39 @@ def test_the_rung_table_says_what_runs_on_this_build():
         "L3-finger",
         "L3-jaws",
     ]
-    for name in ("L0", "L1", "L3-jaws"):
-        assert table[name] == "available"
-    for name in ("L2", "L3-finger"):  # available once the physics side is merged
-        assert table[name] == "available" or table[name].startswith("not available on this")
-    if table["L2"] == "available":
-        assert rungs.rung("L2").gripper().scene == "patch"
-    else:
-        with pytest.raises(rungs.RungUnavailable, match="rung L2: not available on this build"):
-            rungs.rung("L2").gripper()
+    for r in rungs.RUNGS:
+        assert r.settings.scene in sc.shipped(), r.name
+    assert rungs.rung("L2").settings.scene == "patch"
+    assert rungs.rung("L1").settings.pad() == pytest.approx((1e5, 2 * (1e5 * 0.05) ** 0.5))
     with pytest.raises(Exception, match="rung: expected one of L0, L1"):
         rungs.rung("L9")
+
+
+def test_ladder_cost_times_every_configuration_against_the_bar(capsys):
+    """``slipmj ladder cost``: one row per configuration, the bar's ratio 1, the Python
+    loop costing at least MuJoCo's step, and a control step at 1 ms over a 0.25 ms
+    physics step four physics steps."""
+    import json
+
+    from slipmj.analysis.ladder_cost import CONFIGS
+
+    argv = ["ladder", "cost", "--nsim", "2", "--duration", "0.01", "--rounds", "1", "--json"]
+    assert main(argv) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert list(rows) == list(CONFIGS)
+    assert rows["bar (L0)"]["mujoco_vs_bar"] == rows["bar (L0)"]["total_vs_bar"] == 1.0
+    for name, r in rows.items():
+        assert r["total_us"] >= r["mujoco_us"] > 0, name
+    held = rows["patch, state, 0.25 ms / control 1 ms"]
+    assert held["per_control_step_us"] == pytest.approx(4 * held["total_us"], rel=1e-12)
+
+
+def test_the_bench_projects_the_ladder_file():
+    """``slipmj bench --only ladder`` carries the ladder file's grid, duration and
+    controllers (a wheel has no experiments/ folder): they must stay the file's."""
+    from slipmj.ladder import bench
+
+    exp = load(FILES / "ladder.yaml")
+    assert exp.kp.values == bench.LADDER_KP and exp.ki.values == bench.LADDER_KI
+    assert exp.duration == bench.LADDER_DURATION
+    assert exp.controller == bench.LADDER_CONTROLLERS
