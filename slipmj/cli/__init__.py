@@ -182,6 +182,9 @@ def _main(argv) -> int:
         print("slipmj: interrupted", file=sys.stderr)
         return 130
     except Exception as err:  # noqa: BLE001 - the last guard: one line, never a traceback
+        if type(err).__name__ == "FatalError" and type(err).__module__.startswith("mujoco"):
+            # MuJoCo's own mju_error (it stops the physics), not a bug in slipmj's Python
+            return fail(f"MuJoCo stopped with an error: {err}", 1, err)
         return fail(
             f"unexpected error: {type(err).__name__}: {err} (a bug in slipmj or "
             "below it; --debug shows where)",
