@@ -195,12 +195,17 @@ def estimate_run(exp: Experiment, *, calibrate: bool | None = None) -> Estimate:
     disk = _DISK_PER_SIMULATION * total
     if record:  # the series, in the parts and in timeseries.npz
         disk += 2 * 3 * FLOAT * total * (int(exp.duration / RECORD_DT) + 1)
-    grid = f"{n_kp:,} x {n_ki:,} gain pairs (sweep.kp, sweep.ki)"
+    grid, settings = f"{n_kp} x {n_ki} gain pairs", ["sweep.kp", "sweep.ki"]
     if len(cases) > 1:
         grid += f" x {len(cases)} variations"
+        settings.append("vary")
     if len(controllers) > 1:
         grid += f" x {len(controllers)} controllers"
-    what = f"{exp.source}: {grid} = {total:,} simulations, in chunks of {est.what},"
+        settings.append("controller")
+    what = (
+        f"{exp.source}: {grid} = {total:,} simulations ({' x '.join(settings)}), "
+        f"in chunks of {est.what},"
+    )
     out = Estimate(
         what, est.seconds, est.memory_bytes + _MEMORY_PER_SIMULATION * total, est.disk_bytes + disk
     )

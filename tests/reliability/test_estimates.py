@@ -88,7 +88,7 @@ def test_every_rung_is_estimated_at_its_own_step():
         ["sweep.kp=[10]", "sweep.ki=[30]", "controller=[mpi]"],
     )
     estimate = chunks.estimate_run(exp, calibrate=False)
-    steps = {r.name: r.gripper().timestep or 1e-3 for r in rungs.RUNGS}
+    steps = {r.name: r.settings.timestep or 1e-3 for r in rungs.RUNGS}
     for name, step in steps.items():
         assert f"timestep {step:g} s" in _chunk_what(exp, name), name
     assert estimate.seconds > 0
