@@ -1,5 +1,5 @@
 name: ladder
-description: The realism ladder, PI and MPI on every rung (issue 19, docs/ladder.md)
+description: The realism ladder, PI and MPI on every rung (docs/ladder.md)
 kind: sweep
 backend: mujoco
 controller: [pi, mpi]

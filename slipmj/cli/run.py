@@ -7,6 +7,7 @@ from slipmj.cli.progress import ProgressBar
 from slipmj.core.budget import format_bytes, format_seconds
 from slipmj.experiments import schema
 from slipmj.experiments.chunks import axis_size
+from slipmj.experiments.folder_names import variant_of
 from slipmj.experiments.plan import cases_of, controllers_of, with_absolute_paths
 from slipmj.experiments.runner import estimate, run_experiment
 
@@ -14,7 +15,14 @@ from slipmj.experiments.runner import estimate, run_experiment
 def register(sub) -> None:
     p = sub.add_parser("run", help="run an experiment file (experiments/*.yaml)")
     p.add_argument("file", metavar="FILE.yaml", help="experiment file")
-    p.add_argument("--out", metavar="DIR", help="run folder (runs/<name>_<backend>)")
+    p.add_argument(
+        "--out",
+        metavar="DIR",
+        help="run folder (default runs/<name>_<backend>, with a suffix naming the --set "
+        "overrides that change the file, e.g. runs/fig08_mpi_pareto_1d_method-search; a "
+        "default folder holding a run of other settings is refused, one named here is "
+        "replaced)",
+    )
     p.add_argument(
         "--set",
         dest="overrides",
@@ -62,6 +70,7 @@ def run(args) -> int:
     exp = schema.load(args.file, overrides)
     if args.estimate:
         return _print_estimate(exp)
+    variant = variant_of(args.file, overrides, exp) if args.out is None else ""
     pairs = axis_size(exp.kp) * axis_size(exp.ki)  # counted, not made
     total = pairs * len(controllers_of(exp)) * len(cases_of(exp))
     pool = None
@@ -81,6 +90,7 @@ def run(args) -> int:
                 force=args.force,
                 wait=args.wait,
                 pool=pool,
+                variant=variant,
             )
     finally:
         if pool is not None:
