@@ -32,7 +32,7 @@ def claims_of_folder(path) -> list:
     tight_of: dict[str, str] = {}
     for case in cases_of(exp):
         s = case.settings
-        steps[case.label] = exp.dt or s.timestep or simulation.mujoco_timestep(s.scene)
+        steps[case.label] = simulation.mujoco_timestep(exp.dt, s)
         (tight_of if run_tables.is_tight(case) else rung_of)[case.label] = str(case.value)
     rows = folder.read_table(RESULTS)
     v0, duration = exp.plant.v0, exp.duration

@@ -25,16 +25,17 @@ from slipmj.core.controllers import Controller
 from slipmj.core.groups import Case, Group
 from slipmj.core.results import RECORD_DT, RunResult
 from slipmj.core.versions import software
-from slipmj.errors import SlipmjError
+from slipmj.errors import SlipmjError, one_line
 from slipmj.experiments import sense
-from slipmj.experiments.plan import cases_of, controllers_of, gains_of, gripper_of
+from slipmj.experiments.plan import cases_of, controllers_of, gains_of, gripper_for, gripper_of
 from slipmj.experiments.schema import Experiment, ExperimentKind
 from slipmj.onedim import piecewise_exact
 
 #: Bumped when the content of a part file changes meaning (2: it stores its own key; 3:
 #: MuJoCo's TSD is the trapezoid of its velocity samples and runs end when done; 4: it is
-#: RunResult.to_arrays, every extra and the controller included).
-PART_FORMAT = 4
+#: RunResult.to_arrays, every extra and the controller included; 5: a MuJoCo chunk's key
+#: hashes every file its model is compiled from, and the part a digest of its content).
+PART_FORMAT = 5
 #: Memory per simulation of a run beyond its chunks' own: the gain grid, the metrics
 #: of every group, the CSV text and the figures' points (bytes, generous).
 _MEMORY_PER_SIMULATION = 800
@@ -67,8 +68,8 @@ def plan(exp: Experiment) -> list[Chunk]:
     chunks = []
     # A user's controller is identified by its name, params and source (an edit recomputes).
     identity = {c: c.name if c.builtin else c.fingerprint() for c in controllers_of(exp)}
-    # A MuJoCo result belongs to its model files and its step (the scene's when dt is None).
-    model = _model_key(exp, gripper_of(exp), exp.scene is not None)
+    # A MuJoCo result belongs to its model's files, its step and its gripper settings.
+    model = model_key(exp, gripper_of(exp))  # the rungs' own: below
     for case in cases_of(exp):
         for controller in controllers_of(exp):
             for start in range(0, kp.size, exp.chunk_size):
@@ -80,8 +81,8 @@ def plan(exp: Experiment) -> list[Chunk]:
                     "plant": dataclasses.asdict(case.plant),
                     "duration": exp.duration,
                     "method": exp.method.value if exp.backend is Backend.ONE_D else None,
-                    "dt": exp.dt,
-                    "model": model if case.settings is None else _model_key(exp, case.settings),
+                    "dt": exp.dt if exp.backend is Backend.ONE_D else None,  # MuJoCo: model
+                    "model": model if case.settings is None else model_key(exp, case.settings),
                     "record": _records(exp),
                     "kp": kp[start:stop].tolist(),
                     "ki": ki[start:stop].tolist(),
@@ -106,88 +107,151 @@ def _numerics(exp: Experiment, plant, ki, controller) -> int | None:
     return piecewise_exact.NUMERICS if method is Method.PIECEWISE_EXACT else None
 
 
-def _model_key(exp: Experiment, gripper, named: bool = True) -> dict | None:
-    """What of the MuJoCo model a chunk's key hashes: MuJoCo's version, the model files,
-    the step and the gripper's settings (:func:`gripper_key`); None for the 1-D backend.
-    ``named``: the settings' scene is hashed by name (False: the bar's files, as the keys
-    always were)."""
+def model_key(exp: Experiment, gripper) -> dict | None:
+    """What of the MuJoCo model a stored result (a chunk, a search's batches) depends on:
+    the digest of every file its scene is compiled from (the description, the MJCF, its
+    includes and assets: :meth:`slipmj.gripper.scene.Scene.digest`), the timestep it is
+    stepped at (:func:`slipmj.simulation.mujoco_timestep`) and every gripper setting;
+    None for the 1-D backend. ``gripper``: the run's GripperSettings, or None (the bar
+    scene's defaults)."""
     if exp.backend is not Backend.MUJOCO:
         return None
-    scene = gripper.scene if gripper is not None and named else None
-    given = () if scene is None else (scene,)  # the bar: the calls as they always were
-    model: dict = {
+    from slipmj.gripper.settings import GripperSettings  # MuJoCo: only when needed
+
+    settings = gripper if gripper is not None else GripperSettings()
+    fields = dataclasses.asdict(settings)
+    del fields["scene"], fields["timestep"]  # in the digest and the step
+    return {
         # a MuJoCo result is MuJoCo's version's: another version recomputes it
         "mujoco": software()["mujoco"],
-        "files": simulation.mujoco_model_digest(*given),
-        "timestep": exp.dt or (gripper and gripper.timestep) or simulation.mujoco_timestep(*given),
+        "files": simulation.mujoco_model_digest(settings),
+        "timestep": simulation.mujoco_timestep(exp.dt, settings),
+        "gripper": fields,
     }
-    if gripper is not None:  # a file that names none keeps its old keys
-        model["gripper"] = gripper_key(gripper)
-    return model
 
 
-def gripper_key(gripper) -> dict:
-    """What of a run's GripperSettings its chunk keys hash: the finger mass and contact
-    (as they always did) and every other field that is not at its default (so files that
-    set none keep their old keys); the scene and the step are in the model's files/step."""
-    out = {"finger_mass": gripper.finger_mass, "contact": gripper.contact}
-    default = type(gripper)()
-    for f in dataclasses.fields(gripper):
-        if f.name in out or f.name in ("scene", "timestep"):
-            continue
-        value = getattr(gripper, f.name)
-        if value != getattr(default, f.name):
-            out[f.name] = value
-    return out
+#: Grids of at most this many pairs are estimated chunk by chunk with their gains (a
+#: MuJoCo chunk then knows when its runs end); larger ones by chunk size alone.
+_MAX_PAIRS_BY_CHUNK = 1_000_000
 
 
-def estimate_run(exp: Experiment) -> Estimate:
-    """Time, peak memory and disk of running ``exp`` from nothing (no grid is made).
+def axis_size(axis) -> int:
+    """Gains on a sweep axis, counted without making them (``num``, or the list)."""
+    num = getattr(axis, "num", None)
+    return int(num) if num is not None else len(axis.values)
+
+
+def estimate_run(exp: Experiment, *, calibrate: bool | None = None) -> Estimate:
+    """Time, peak memory and disk of running ``exp`` from nothing, every count a Python
+    integer (nothing wraps) and made before any value is.
 
     Chunks run one after the other, so the peak is that of the largest chunk plus what
     the run holds for the tables (:data:`_MEMORY_PER_SIMULATION`). Each chunk is
-    estimated by the solver that will run it (a user's class: the integrator).
+    estimated by the solver that will run it (a user's class: the integrator), on its
+    case's gripper (a ladder rung's step and settings); a MuJoCo chunk of a grid up to
+    :data:`_MAX_PAIRS_BY_CHUNK` pairs with its own gains, so that its runs' early ends
+    count. ``calibrate``: MuJoCo's step costs measured on this machine (True), the
+    shipped ones (False), or measured for a chunk the shipped ones put past
+    :data:`slipmj.simulation.CALIBRATE_ABOVE` (None; the runner's estimate decides for
+    the whole run, :func:`slipmj.experiments.runner.estimate`). A robust run adds its
+    members (:func:`_members_estimate`).
     """
-    pairs, record = exp.n_pairs, _records(exp)
-    sizes = [(pairs // exp.chunk_size, exp.chunk_size), (1, pairs % exp.chunk_size)]
-    ki = np.asarray(exp.ki.values)
+    n_kp, n_ki = axis_size(exp.kp), axis_size(exp.ki)
+    pairs, record = n_kp * n_ki, _records(exp)
     cases, controllers = cases_of(exp), controllers_of(exp)
     total = pairs * len(cases) * len(controllers)
+    by_chunk = exp.backend is Backend.MUJOCO and pairs <= _MAX_PAIRS_BY_CHUNK
     est = Estimate("")
+    if by_chunk:
+        kp, ki = gains_of(exp)
+        pieces = [
+            (1, start, min(start + exp.chunk_size, pairs))
+            for start in range(0, pairs, exp.chunk_size)
+        ]
+    else:
+        kp = ki = None
+        full, rest = divmod(pairs, exp.chunk_size)
+        pieces = [(count, 0, n) for count, n in ((full, exp.chunk_size), (1, rest)) if count and n]
+    ki_axis = np.asarray(exp.ki.values) if not by_chunk else ki
     for case in cases:
         for controller in controllers:
-            for count, n in sizes:
-                if count and n:
-                    one = simulation.estimate(
-                        exp.backend,
-                        n,
-                        case.plant,
-                        exp.duration,
-                        record=record,
-                        method=exp.method,
-                        dt=exp.dt,
-                        ki=ki,
-                        controller=controller,
-                    )
-                    first = est.what or one.what
-                    est = est.then(
-                        Estimate(
-                            first, count * one.seconds, one.memory_bytes, count * one.disk_bytes
-                        ),
-                        first,
-                    )
+            for count, start, stop in pieces:
+                gains = {} if kp is None else {"kp": kp[start:stop], "ki": ki[start:stop]}
+                one = simulation.estimate(
+                    exp.backend,
+                    stop - start,
+                    case.plant,
+                    exp.duration,
+                    record=record,
+                    method=exp.method,
+                    dt=exp.dt,
+                    **({"ki": ki_axis} if kp is None else gains),
+                    controller=controller,
+                    gripper=gripper_for(exp, case),
+                    calibrate=calibrate,
+                )
+                first = est.what or one.what
+                est = est.then(
+                    Estimate(first, count * one.seconds, one.memory_bytes, count * one.disk_bytes),
+                    first,
+                )
     disk = _DISK_PER_SIMULATION * total
     if record:  # the series, in the parts and in timeseries.npz
         disk += 2 * 3 * FLOAT * total * (int(exp.duration / RECORD_DT) + 1)
-    grid = f"{len(exp.kp.values)} x {len(exp.ki.values)} gain pairs"
+    grid, settings = f"{n_kp} x {n_ki} gain pairs", ["sweep.kp", "sweep.ki"]
     if len(cases) > 1:
         grid += f" x {len(cases)} variations"
+        settings.append("vary")
     if len(controllers) > 1:
         grid += f" x {len(controllers)} controllers"
-    what = f"{exp.source}: {grid} = {total:,} simulations, in chunks of {est.what},"
-    return Estimate(
+        settings.append("controller")
+    what = (
+        f"{exp.source}: {grid} = {total:,} simulations ({' x '.join(settings)}), "
+        f"in chunks of {est.what},"
+    )
+    out = Estimate(
         what, est.seconds, est.memory_bytes + _MEMORY_PER_SIMULATION * total, est.disk_bytes + disk
     )
+    if exp.uncertainty is not None:
+        members = _members_estimate(exp, pairs, controllers)
+        out = out.then(members, f"{what} and {members.what},")
+    return out
+
+
+def _members_estimate(exp: Experiment, pairs: int, controllers) -> Estimate:
+    """The robust part: every member of the uncertainty set over the whole grid, for
+    every controller (slipmj.experiments.robust_run), each member estimated by the
+    solver that runs it."""
+    assert exp.uncertainty is not None
+    members = exp.uncertainty.members
+    ki = np.asarray(exp.ki.values)
+    est = Estimate("")
+    for controller in controllers:
+        # members that one solver runs alike cost alike: estimated once per kind
+        kinds: dict = {}
+        for m in members:
+            p = m.plant
+            kind = (
+                simulation.choose_solver(exp.backend, exp.method, p, ki, controller).name,
+                p.tau > 0,
+                p.noise_psd > 0,
+                p.noise_dt,
+            )
+            kinds.setdefault(kind, [p, 0])[1] += 1
+        for plant, count in kinds.values():
+            one = simulation.estimate(
+                exp.backend, pairs, plant, exp.duration, method=exp.method, dt=exp.dt,
+                ki=ki, controller=controller,
+            )  # fmt: skip
+            est = est.then(
+                Estimate(one.what, count * one.seconds, one.memory_bytes), est.what or one.what
+            )
+    what = (
+        f"{len(members):,} members (uncertainty) x {pairs:,} gain pairs x "
+        f"{len(controllers)} controller(s) = {len(members) * pairs * len(controllers):,} "
+        "simulations"
+    )
+    return Estimate(what, est.seconds, est.memory_bytes, 0.0)
 
 
 def verify_part(exp: Experiment, chunk: Chunk, part: dict, kp, ki) -> str | None:
@@ -198,8 +262,8 @@ def verify_part(exp: Experiment, chunk: Chunk, part: dict, kp, ki) -> str | None
     n = chunk.n
     try:
         stored = RunResult.from_arrays(part)
-    except (KeyError, ValueError, TypeError) as err:
-        return f"incomplete or damaged ({type(err).__name__}: {err})"
+    except (KeyError, ValueError, TypeError, RecursionError) as err:
+        return f"incomplete or damaged ({type(err).__name__}: {one_line(err)})"
     if stored.controller != chunk.controller or stored.duration != exp.duration:
         return "holds another controller's or duration's results"
     for k in RunResult.METRICS:
@@ -241,7 +305,7 @@ def compute(exp: Experiment, chunk: Chunk, progress=None, nthread: int | None = 
         progress=progress,
         force=True,  # the whole run was checked by estimate_run
         nthread=nthread,
-        gripper=chunk.case.settings if chunk.case.settings is not None else gripper_of(exp),
+        gripper=gripper_for(exp, chunk.case),
     )
     return result.to_arrays()
 

@@ -25,15 +25,17 @@ import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
+from slipmj import simulation
 from slipmj.core import budget
 from slipmj.core.budget import Estimate
+from slipmj.core.choices import Backend
 from slipmj.core.groups import Group
 from slipmj.errors import RunFolderError, UnavailableError
 from slipmj.experiments import chunks as chunking
 from slipmj.experiments import products, tables
 from slipmj.experiments.chunks import Chunk, estimate_run, plan
 from slipmj.experiments.folder_names import default_out_dir, other_settings
-from slipmj.experiments.plan import gains_of
+from slipmj.experiments.plan import gains_of, with_absolute_paths
 from slipmj.experiments.pool import SerialPool
 from slipmj.experiments.schema import Experiment, ExperimentKind
 from slipmj.experiments.schema.models import SweepMethod
@@ -64,14 +66,25 @@ class RunOutcome:
     rejected: int = 0  # stored chunks that did not verify, so were computed again
 
 
-def estimate(exp: Experiment) -> Estimate:
+def estimate(exp: Experiment, *, calibrate: bool | None = None) -> Estimate:
     """What running ``exp`` from nothing costs: its grid's chunks
-    (:func:`~slipmj.experiments.chunks.estimate_run`) or its search's batches."""
+    (:func:`~slipmj.experiments.chunks.estimate_run`) or its search's batches.
+
+    MuJoCo's step costs: measured on this machine (``calibrate`` True: about a second a
+    model), the shipped figures (False), or (None) measured only where the shipped
+    figures put the whole run past :data:`slipmj.simulation.CALIBRATE_ABOVE`."""
     if exp.sweep.method is SweepMethod.SEARCH:
         from slipmj.experiments import search_run
 
-        return search_run.estimate(exp)
-    return estimate_run(exp)
+        of = search_run.estimate
+    else:
+        of = estimate_run
+    if calibrate is None and exp.backend is Backend.MUJOCO:
+        rough = of(exp, calibrate=False)
+        if rough.seconds <= simulation.CALIBRATE_ABOVE:
+            return rough
+        calibrate = True
+    return of(exp, calibrate=calibrate)
 
 
 def run_experiment(
@@ -113,12 +126,14 @@ def run_experiment(
         the default folder holds a finished run of other settings.
     """
     t0 = time.perf_counter()
+    exp = with_absolute_paths(exp)  # what config.yaml stores: it reruns from anywhere
     gl_error = products.choose_gl(exp)  # before a MuJoCo sweep imports mujoco
     out = Path(out_dir) if out_dir is not None else default_out_dir(exp, variant)
     folder = RunFolder(out)
     folder.check_writable()
     _refuse_other_settings(exp, folder, named=out_dir is not None)
-    budget.check(estimate(exp), force=force, disk_free=folder.free_bytes())
+    planned = estimate(exp)
+    budget.check(planned, force=force, disk_free=folder.free_bytes())
     with folder.lock(wait=wait):
         _refuse_other_settings(exp, folder, named=out_dir is not None)  # as it is now
         if exp.sweep.method is SweepMethod.SEARCH:  # no grid: batches, parts on the pool
@@ -128,7 +143,7 @@ def run_experiment(
                 folder.path, *search_run.run_locked(exp, folder, t0, progress, figures, pool)
             )
         return _run_locked(
-            exp, folder, t0, progress, on_chunk, figures, gl_error, pool or SerialPool()
+            exp, folder, t0, progress, on_chunk, figures, gl_error, pool or SerialPool(), planned
         )
 
 
@@ -152,6 +167,7 @@ def _run_locked(
     figures: bool,
     gl_error: UnavailableError | None,
     pool,
+    planned: Estimate,
 ) -> RunOutcome:
     config_text = exp.to_yaml()
     same_config = folder.recorded_sha256(CONFIG) == sha256(config_text.encode("utf-8"))
@@ -191,6 +207,9 @@ def _run_locked(
         "reused_chunks": counts["reused"],
         "rejected_chunks": len(counts["rejected"]),
         "rejected": counts["rejected"][:_REJECTED_LISTED],
+        # what the estimate said the whole run would take from nothing (beside the
+        # seconds it took: a stored chunk reused takes none)
+        "estimated_seconds": float(f"{planned.seconds:.4g}"),
     }
 
     def finish(drawn: list[Path], snaps: list[Path]) -> float:

@@ -22,7 +22,7 @@ beside some values of another setting. The schema, the command line and the refe
 then know it; what remains is the code that reads ``settings.name`` (the model's edits in
 :func:`slipmj.gripper.model.apply_settings`, the loop) and a line in the CHANGELOG. A
 setting that changes results must also reach the chunk keys
-(:func:`slipmj.experiments.chunks.gripper_key` hashes every non-default field).
+(:func:`slipmj.experiments.chunks.model_key` hashes every field).
 
 The contact solvers (``CONTACTS``); their MuJoCo options are each scene's own, in its
 description's ``solvers:`` (the bar's: slipmj/models/gripper/scene.yaml; its README
