@@ -9,8 +9,9 @@ estimate_run with the step costs measured now), then its chunks are computed one
 the other in this process and timed. Printed per rung: the step, the estimated and the
 measured seconds and their ratio, and when the runs end: the 1-D model's prediction
 against the loop's own ``ended_at`` (the sum over runs and the latest, s), which does
-not depend on the machine's load. The load average is printed before and after: on a
-shared machine the timings are only as steady as the load.
+not depend on the machine's load (the prediction counts the measured share of stopped
+runs that come to rest, which the estimate's calibration probes). The load average is
+printed before and after: on a shared machine the timings are only as steady as the load.
 """
 
 from __future__ import annotations
@@ -41,9 +42,10 @@ def main() -> None:
     print(f"load average before: {os.getloadavg()[0]:.2f}")
     print(
         "| rung | step (s) | estimated (s) | measured (s) | measured / estimated "
-        "| runs' ends, sum predicted / ended_at (s) | latest predicted / ended_at (s) |"
+        "| runs' ends, sum predicted / ended_at (s) | latest predicted / ended_at (s) "
+        "| stopped runs that settle (probe) |"
     )
-    print("|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|")
     for rung in args.rungs.split(","):
         sets = [
             f"vary.rung=[{rung}]",
@@ -77,10 +79,13 @@ def main() -> None:
             )
             predicted.append(ends)
         pred, real = np.concatenate(predicted), np.concatenate(ended)
+        share = run_cost.step_cost(settings, 2).settled_share  # measured by the estimate above
+        stopped = pred < exp.duration
+        pred = np.where(stopped, share * pred + (1 - share) * exp.duration, pred)
         print(
             f"| {rung} | {step:g} | {estimate.seconds:.1f} | {seconds:.1f} | "
             f"{seconds / estimate.seconds:.2f} | {pred.sum():.2f} / {real.sum():.2f} | "
-            f"{pred.max():.3f} / {real.max():.3f} |",
+            f"{pred.max():.3f} / {real.max():.3f} | {share:.2f} |",
             flush=True,
         )
     print(f"load average after: {os.getloadavg()[0]:.2f}")

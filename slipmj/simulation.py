@@ -237,7 +237,7 @@ def _mujoco_estimate(n, plant, duration, controller, options: Options) -> Estima
         fixed += cost.batch_seconds(check, check)  # the load check: one simulation
         if ends is None or n > MAX_PREDICTED:
             return fixed + run_cost.full_length_seconds(n, steps, cost, loop.SUB_BATCH)
-        return fixed + run_cost.run_seconds(ends, h, cost, loop.SUB_BATCH)[0]
+        return fixed + run_cost.run_seconds(ends, h, cost, loop.SUB_BATCH, duration)[0]
 
     cost = run_cost.DEFAULT_COST
     total = seconds(cost)

@@ -100,6 +100,9 @@ class StepCost:
     batch_step: float
     sim_step: float
     measured: bool = False
+    #: the share of runs that stop and then end settled (measured; 1: every one does,
+    #: as the loop's rule says; a held object that goes on turning or creeping does not)
+    settled_share: float = 1.0
 
     def batch_seconds(self, steps: int, sim_steps: int) -> float:
         """One batch stepped ``steps`` times, for ``sim_steps`` simulation-steps in all."""
@@ -138,9 +141,49 @@ def step_cost(settings, nthread: int) -> StepCost:
     (n1, n2), (t1, t2) = CALIBRATION_SIZES, times
     b = max(0.0, (t2 - t1) / (n2 - n1))
     a = max(0.0, t1 - b * n1)
-    cost = StepCost(batch_step=a, sim_step=b, measured=True)
+    share = _settled_share(model, settings, nthread)
+    cost = StepCost(batch_step=a, sim_step=b, measured=True, settled_share=share)
     _MEASURED[key] = cost
     return cost
+
+
+#: Gain pairs whose MPI runs stop within 0.06 s on the nominal plant (N s/m, N/m): the
+#: probe of whether stopped runs end settled on a model.
+_PROBE_KP = (40.0, 55.0, 55.0, 70.0, 85.0, 100.0, 100.0, 100.0)
+_PROBE_KI = (500.0, 80.0, 500.0, 250.0, 140.0, 10.0, 80.0, 500.0)
+
+
+def _settled_share(model, settings, nthread: int) -> float:
+    """The share of the probe's MPI runs that end settled soon after their 1-D stop: 1
+    where a stopped object comes to rest (the bar, a centred free box), less where a
+    held object goes on turning or creeping (an off-centre load) and so is stepped to the
+    end. Runs for the probe's latest stop + the hold + a few end checks."""
+    from slipmj.core.controllers import MPI
+    from slipmj.gripper.loop import ClosedLoop
+    from slipmj.gripper.plant_arrays import PlantArrays
+    from slipmj.gripper.stepping import BatchStepper
+
+    dt = float(model.opt.timestep)
+    settled, _ = early_ends(settings, dt)
+    if not settled:
+        return 0.0
+    kp, ki = np.array(_PROBE_KP), np.array(_PROBE_KI)
+    stops = expected_ends(MPI, kp, ki, Plant(), 10.0, tail=False)
+    duration = float(stops.max()) + 4 * END_CHECK_DT
+    n = kp.size
+    params = PlantArrays.of(Plant(), n)
+    loop = ClosedLoop(
+        BatchStepper(model, params, n, nthread),
+        MPI.build(kp, ki),
+        params,
+        duration,
+        dt,
+        False,
+        settings=settings,
+    )
+    while loop.advance():
+        pass
+    return float(np.mean(~loop.live))
 
 
 def _time_steps(model, settings, n: int, nthread: int) -> float:
@@ -182,17 +225,33 @@ def batch_sizes(n: int, sub_batch: int) -> list[int]:
 
 
 def run_seconds(
-    ends: np.ndarray, timestep: float, cost: StepCost, sub_batch: int
+    ends: np.ndarray, timestep: float, cost: StepCost, sub_batch: int, duration: float
 ) -> tuple[float, int, int]:
-    """(seconds, batch steps, simulation-steps) of stepping simulations that end at
-    ``ends`` (s, ``(n,)``) at ``timestep``, in sub-batches of ``sub_batch`` grouped by
-    their ends (as :func:`slipmj.gripper.simulate.simulate_variants` groups them)."""
-    steps = np.maximum(1, np.ceil(np.asarray(ends, float) / timestep - 1e-9)).astype(np.int64)
-    steps = np.sort(steps, kind="stable")
+    """(seconds, batch steps, simulation-steps) of stepping simulations predicted to end
+    at ``ends`` (s, ``(n,)``) at ``timestep``, in sub-batches of ``sub_batch`` grouped by
+    their ends (as :func:`slipmj.gripper.simulate.simulate_variants` groups them). Of the
+    runs that stop before ``duration``, the share ``1 - cost.settled_share`` is stepped to the
+    end: each such run counts its expected steps, and a batch holding ``k`` stopped runs
+    lasts the whole run unless all ``k`` settle (probability ``settled_share ** k``)."""
+    ends = np.asarray(ends, float)
+    stopped = ends < duration
+    expected = np.where(
+        stopped, cost.settled_share * ends + (1.0 - cost.settled_share) * duration, ends
+    )
+    steps = np.maximum(1, np.ceil(expected / timestep - 1e-9)).astype(np.int64)
+    settled = np.maximum(1, np.ceil(ends / timestep - 1e-9)).astype(np.int64)
+    order = np.argsort(ends, kind="stable")
+    steps, stopped, settled = steps[order], stopped[order], settled[order]
+    full = max(1, int(np.ceil(duration / timestep - 1e-9)))
     seconds, batch_steps, sim_steps = 0.0, 0, 0
     for i in range(0, steps.size, sub_batch):
         part = steps[i : i + sub_batch]
         longest, total = int(part.max()), int(part.sum())
+        if cost.settled_share < 1.0:
+            all_settle = cost.settled_share ** int(stopped[i : i + sub_batch].sum())
+            longest = int(
+                round(all_settle * settled[i : i + sub_batch].max() + (1 - all_settle) * full)
+            )
         seconds += cost.batch_seconds(longest, total)
         batch_steps += longest
         sim_steps += total

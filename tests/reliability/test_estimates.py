@@ -4,6 +4,7 @@ in Python integers (nothing wraps), refused in one line that names the setting."
 
 from __future__ import annotations
 
+import dataclasses
 import shutil
 import time
 from pathlib import Path
@@ -188,3 +189,38 @@ def test_the_run_records_its_estimate_and_can_print_it(capsys, tmp_path):
 
     info = json.loads((outcome.out_dir / "run.json").read_text())
     assert info["estimated_seconds"] > 0
+
+
+def test_runs_that_do_not_settle_are_counted_to_the_end():
+    """run_seconds against the cases worked by hand: every stopped run settles (a batch
+    lasts its latest end), none does (every batch lasts the run), half do in batches of
+    one (each run's expected steps, 0.5 e + 0.5 D)."""
+    ends = np.array([0.1, 0.2, 0.4, 1.0])  # s; the last one never stops
+    h, duration = 0.01, 1.0
+    one = run_cost.StepCost(batch_step=1.0, sim_step=0.0)
+    all_settle = run_cost.run_seconds(ends, h, one, 2, duration)
+    assert all_settle[1:] == (20 + 100, 10 + 20 + 40 + 100)
+    never = dataclasses.replace(one, settled_share=0.0)
+    assert run_cost.run_seconds(ends, h, never, 2, duration)[1:] == (200, 400)
+    half = dataclasses.replace(one, settled_share=0.5)
+    seconds, batch_steps, sim_steps = run_cost.run_seconds(ends, h, half, 1, duration)
+    assert batch_steps == sim_steps == 55 + 60 + 70 + 100
+    # two stopped runs in one batch: it lasts the run unless both settle (1/4)
+    assert run_cost.run_seconds(ends[:2], h, half, 2, duration)[1] == round(0.25 * 20 + 0.75 * 100)
+
+
+def test_the_probe_of_settling_agrees_with_a_longer_run():
+    """The calibration's probe (eight MPI runs, to just past their latest 1-D stop) gives
+    the share of stopped runs that end settled; the same gains run for 0.6 s on the same
+    rung end early in the same share. On the jaws rung (its free box turns in some
+    grasps) the share is neither 0 nor 1; on the bar every stopped run settles."""
+    from slipmj.core.controllers import MPI
+
+    jaws = rungs.rung("L3-jaws").settings
+    cost = run_cost.step_cost(jaws, 2)
+    kp, ki = np.array(run_cost._PROBE_KP), np.array(run_cost._PROBE_KI)
+    result = simulation.simulate("mujoco", MPI, kp, ki, Plant(), 0.6, gripper=jaws)
+    ended = np.mean(np.asarray(result.extras["ended_at"]) < 0.6 - 1e-9)
+    assert 0 < cost.settled_share < 1
+    assert cost.settled_share == pytest.approx(ended, abs=1 / kp.size + 1e-9)
+    assert run_cost.step_cost(GripperSettings(), 2).settled_share == 1.0
