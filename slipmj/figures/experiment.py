@@ -420,6 +420,28 @@ def build_pareto(exp, groups: Sequence[Group]):
 
 # -- gains against the objectives (Figs. 6, 9) ------------------------------------------
 
+#: Edge colour of a tied set's highest K_I (open markers), unlike any controller's.
+_HIGHEST_KI = "k"
+
+
+def _tie_note(exp, groups: Sequence[Group]) -> str:
+    """Why MPI ties whole ranges of K_I, where a front has ties and the plant is the
+    exact one (Coulomb, no lag, no noise): its force holds K_P v0 from t = 0."""
+    tied_mpi = any(
+        g.controller.name == "mpi" and (tied.intervals(g.result, g.front).count > 1).any()
+        for g in groups
+    )
+    plants = [c.plant for c in cases_in(groups)]
+    if not tied_mpi or not all(p.is_coulomb and p.tau == 0 and p.noise_psd == 0 for p in plants):
+        return ""
+    return (
+        "Why MPI ties: its force is the running maximum of the PI output, which falls from "
+        r"t = 0 when $K_I v_0 < K_P(\mu K_P v_0 - m g - f_d)/m$; MPI then holds "
+        r"$f_n = K_P v_0$ for the whole run whatever $K_I$ is, so all those $K_I$ give one "
+        r"and the same run, with MNF = $K_P v_0$: a2) and b2) draw each tied set's lowest "
+        r"$K_I$ (filled) and highest (open, black)."
+    )
+
 
 def build_gains_vs_objectives(exp, groups: Sequence[Group]):
     cols = _by_controller(groups)
@@ -435,50 +457,31 @@ def build_gains_vs_objectives(exp, groups: Sequence[Group]):
             ties = bool((iv.count > 1).any())
             for col, x in ((2 * j, iv.mnf), (2 * j + 1, iv.tsd)):
                 ax_kp, ax_ki = axes[0, col], axes[1, col]
+                # one glyph, one legend entry: a run's dot in the K_P row and, where one
+                # K_I alone gives that run, in the K_I row (Fig. 6 once listed it twice)
                 ax_kp.plot(
-                    x,
-                    iv.kp,
-                    ls="none",
-                    marker=".",
-                    ms=3,
-                    color=colour,
-                    label=f"{name}: Pareto-optimal $K_P$",
-                )
-                if not ties:  # one K_I per run: a point each
-                    ax_ki.plot(
-                        x,
-                        iv.ki_lo,
-                        ls="none",
-                        marker=".",
-                        ms=3,
-                        color=colour,
-                        label=f"{name}: Pareto-optimal $K_I$",
-                    )
+                    x, iv.kp, ls="none", marker=".", ms=3, color=colour,
+                    label=f"{name}: a Pareto-optimal run's $K_P$ (top)"
+                    + ("" if ties else " and $K_I$ (bottom)"),
+                )  # fmt: skip
+                if not ties:
+                    ax_ki.plot(x, iv.ki_lo, ls="none", marker=".", ms=3, color=colour)
                     continue
                 # A tied set is one x with an interval of K_I (contiguous on the grid).
                 # Bars side by side filled the panel solid (Fig. 9 b); its two ends, as
-                # marker series, say the same and keep the shape visible.
+                # marker series, say the same and keep the shape visible. The ends differ
+                # in colour as well as fill: filled and open of one colour merged into one
+                # band where the sets crowd.
                 ax_ki.plot(
-                    x,
-                    iv.ki_lo,
-                    ls="none",
-                    marker="v",
-                    ms=3,
-                    color=colour,
-                    label=f"{name}: lowest Pareto-optimal $K_I$ of a tied set",
-                )
+                    x, iv.ki_lo, ls="none", marker="v", ms=3.5, color=colour,
+                    label=f"{name}: lowest (or only) $K_I$ of a run (filled)",
+                )  # fmt: skip
                 wide = iv.count > 1
                 ax_ki.plot(
-                    x[wide],
-                    iv.ki_hi[wide],
-                    ls="none",
-                    marker="^",
-                    ms=3,
-                    mfc="none",
-                    mew=0.6,
-                    color=colour,
-                    label=f"{name}: highest $K_I$ of a tied set (all between give the same run)",
-                )
+                    x[wide], iv.ki_hi[wide], ls="none", marker="^", ms=4, mfc="none",
+                    mec=_HIGHEST_KI, mew=0.7,
+                    label=f"{name}: highest $K_I$ of a tied set (open, black)",
+                )  # fmt: skip
         for col, what in ((2 * j, "MNF"), (2 * j + 1, "TSD")):
             letter = ("a" if what == "MNF" else "b") if paper else None
             for row, gain in enumerate(("$K_P$", "$K_I$")):
@@ -515,6 +518,7 @@ def build_gains_vs_objectives(exp, groups: Sequence[Group]):
         "Panels follow the paper's captions of Figs. 6 and 9 (a: against MNF, b: "
         "against TSD; 1: $K_P$, 2: $K_I$); its text (Sec. III-B) names them the other way "
         "round. A tied set: the gain pairs of one $K_P$ with the same MNF and TSD. "
+        + (_tie_note(exp, groups) + " " if _tie_note(exp, groups) else "")
         + (note + " " if note else "")
         + deviations(exp, cases_in(groups), sweep=True, groups=groups),
     )
@@ -590,7 +594,15 @@ def build_fronts(exp, groups: Sequence[Group]):
             ax_a.lines[-1].set_zorder(2 + place)  # thick ones under, thin on top
             curve = plotting.front_curve(g.result, g.front)
             rel_tsd, rel = plotting.relative_to(curve, ref_curve)
-            ax_d.step(rel_tsd, 100 * rel, where="post", label=_case_name(g), **style)
+            if g is ref:  # 0 % by definition: a plain line, under the others
+                ax_d.axhline(
+                    0.0, color=style["color"], lw=1.4, label=f"{_case_name(g)} (the reference: 0 %)"
+                )
+            else:  # solid and thin: a dashed line over a sawtooth of steps reads as hatching
+                ax_d.step(
+                    rel_tsd, 100 * rel, where="post", color=style["color"], lw=1.0,
+                    label=_case_name(g),
+                )  # fmt: skip
             ax_d.lines[-1].set_zorder(2 + place)
             iv = tied.intervals(g.result, g.front)
             ax_b = ax[f"b{j}_{i}"]
@@ -628,12 +640,12 @@ def build_fronts(exp, groups: Sequence[Group]):
         legend_outside(ax_a, where="below", ncols=1)
         ax_d.set_xscale("log")
         ax_d.set_xlabel(_TSD)
-        ax_d.set_ylabel(f"MNF needed, relative to {_case_name(ref)} (%)")
+        ax_d.set_ylabel(f"excess of least MNF over {_case_name(ref)} (%)")
         ax_d.grid(alpha=0.3, which="both")
         panel_title(
             ax_d,
             None,
-            f"{who}: least MNF that keeps TSD within a bound, relative to {_case_name(ref)}",
+            f"{who}: extra force needed to keep TSD within a bound, over {_case_name(ref)}",
         )
         legend_outside(ax_d, where="below", ncols=1)
         ax_e.set_xlabel(_KP)
@@ -654,8 +666,14 @@ def build_fronts(exp, groups: Sequence[Group]):
             r"$|A \cap B|\,/\,|A \cup B|$ of the gain pairs",
         )
     fig.suptitle(_title(exp, groups))
+    ref_name = _case_name(_nominal(exp, cols[0][1]))
     caption(
         fig,
+        "Top right (extra): for each slip bound on the x axis, the least MNF of a "
+        "variation's front whose TSD stays within it, as an excess in % over the least "
+        f"MNF of {ref_name}'s front (positive: that variation needs more force for the same "
+        "slip), where both fronts reach. Its steps of a few % are the grid's: "
+        "each front's least MNF is a staircase over its discrete gain pairs. "
         f"b1)-b{k}): the Pareto-optimal $K_I$ at each $K_P$, one bar per set of $K_I$ that "
         "gives one and the same run (MPI ties most gain pairs), one panel per "
         f"variation; b{k + 1}) overlays every variation's lowest and highest "

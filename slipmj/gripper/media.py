@@ -1,7 +1,9 @@
-"""Writing images and clips: captions on frames, PNG, MP4 and GIF, all atomic."""
+"""Writing images and clips: captions and keys in bands beside a frame, PNG, MP4 and GIF,
+all atomic."""
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any
 
@@ -13,44 +15,92 @@ from slipmj.atomic import atomic_path
 from slipmj.errors import InputError, UnavailableError
 
 
-def caption(frame: np.ndarray, lines: list[str]) -> np.ndarray:
-    """Returns a copy of ``frame`` (H x W x 3 uint8) with ``lines`` written top left."""
-    image = Image.fromarray(frame)
-    draw = ImageDraw.Draw(image)
-    size = max(10, frame.shape[0] // 22)
+def _font(size: int):
     try:
-        font = ImageFont.load_default(size=size)
+        return ImageFont.load_default(size=size)
     except TypeError:  # Pillow < 10.1 has only the small bitmap font
-        font = ImageFont.load_default()
-    y: float = 4  # px; Pillow's stubs type textbbox's corners as floats
+        return ImageFont.load_default()
+
+
+def caption_size(height: int) -> int:
+    """Type size of a frame's caption (px) for a frame ``height`` px tall."""
+    return max(9, height // 26)
+
+
+def key_size(height: int) -> int:
+    """Type size of a frame's key (px): smaller than the caption."""
+    return max(8, height // 36)
+
+
+def _wrap(draw, text: str, font, width: float) -> list[str]:
+    """``text`` in lines that fit ``width`` px, broken at spaces (runs of spaces kept)."""
+    lines, line = [], ""
+    for word in re.findall(r"\S+\s*", text):
+        if line and draw.textlength((line + word).rstrip(), font=font) > width:
+            lines.append(line.rstrip())
+            line = word
+        else:
+            line += word
+    return [*lines, line.rstrip()] if line.strip() else lines
+
+
+def _key_rows(draw, entries, font, size: int, width: int) -> list[list[tuple]]:
+    """The key's entries flowed into rows that fit ``width`` px: each entry a swatch and
+    its text, side by side."""
+    rows: list[list[tuple]] = [[]]
+    x = 6.0
+    for rgb, text in entries:
+        w = size + 4 + draw.textlength(text, font=font) + 14
+        if rows[-1] and x + w > width:
+            rows.append([])
+            x = 6.0
+        rows[-1].append((rgb, text, x))
+        x += w
+    return rows
+
+
+def band_heights(width: int, height: int, lines: list[str], entries) -> tuple[int, int]:
+    """Heights (px) of the caption band above a frame and the key band below it, for a
+    frame ``width`` x ``height`` px in all (:func:`banded`)."""
+    draw = ImageDraw.Draw(Image.new("RGB", (max(width, 1), 1)))
+    cs, ks = caption_size(height), key_size(height)
+    cap = [w for line in lines for w in _wrap(draw, line, _font(cs), width - 12)]
+    top = 4 + len(cap) * (cs + 4) if cap else 0
+    rows = _key_rows(draw, entries, _font(ks), ks, width) if entries else []
+    bottom = 4 + len(rows) * (ks + 4) if rows else 0
+    return top, bottom
+
+
+def banded(image: np.ndarray, lines: list[str], entries, top: int, bottom: int) -> np.ndarray:
+    """``image`` with ``lines`` in a dark band ``top`` px tall above it and the key
+    ``entries`` (``((r, g, b), text)``, a swatch and a text each) in one ``bottom`` px
+    tall below it (:func:`band_heights`), so neither covers the picture; lines that do
+    not fit their band are left out."""
+    h, width = image.shape[:2]
+    height = top + h + bottom
+    frame = Image.new("RGB", (width, height), (12, 12, 16))
+    frame.paste(Image.fromarray(image), (0, top))
+    draw = ImageDraw.Draw(frame)
+    cs, ks = caption_size(height), key_size(height)
+    font = _font(cs)
+    y = 3
     for line in lines:
-        box = draw.textbbox((6, y), line, font=font)
-        draw.rectangle((box[0] - 3, box[1] - 2, box[2] + 3, box[3] + 2), fill=(0, 0, 0))
-        draw.text((6, y), line, fill=(255, 255, 255), font=font)
-        y = box[3] + 5
-    return np.asarray(image)
-
-
-def key(frame: np.ndarray, entries) -> np.ndarray:
-    """A copy of ``frame`` with a key bottom left: a colour swatch and a text per entry of
-    ``entries`` (``((r, g, b), text)``), on a dark box, in smaller type than the caption."""
-    image = Image.fromarray(frame)
-    draw = ImageDraw.Draw(image)
-    size = max(8, frame.shape[0] // 32)
-    try:
-        font = ImageFont.load_default(size=size)
-    except TypeError:  # Pillow < 10.1
-        font = ImageFont.load_default()
-    line = size + 3  # px per entry
-    width = max(draw.textlength(text, font=font) for _, text in entries) + size + 12
-    top = frame.shape[0] - 4 - line * len(entries)
-    draw.rectangle((2, top - 3, 2 + width, frame.shape[0] - 2), fill=(0, 0, 0))
-    for k, (rgb, text) in enumerate(entries):
-        y = top + k * line
-        # a light rim, so a dark swatch shows on the dark box
-        draw.rectangle((6, y + 1, 6 + size - 2, y + size - 1), fill=tuple(rgb), outline=(200,) * 3)
-        draw.text((6 + size + 4, y), text, fill=(255, 255, 255), font=font)
-    return np.asarray(image)
+        for part in _wrap(draw, line, font, width - 12):
+            if y + cs > top:
+                break
+            draw.text((6, y), part, fill=(255, 255, 255), font=font)
+            y += cs + 4
+    font = _font(ks)
+    y = height - bottom + 3
+    for row in _key_rows(draw, entries, font, ks, width) if entries else []:
+        if y + ks > height:
+            break
+        for rgb, text, x in row:
+            # a light rim, so a dark swatch shows on the dark band
+            draw.rectangle((x, y + 1, x + ks - 2, y + ks - 1), fill=tuple(rgb), outline=(200,) * 3)
+            draw.text((x + ks + 4, y), text, fill=(235, 235, 235), font=font)
+        y += ks + 4
+    return np.asarray(frame)
 
 
 def write_png(frame: np.ndarray, path, text: dict[str, str] | None = None) -> Path:

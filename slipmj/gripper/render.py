@@ -7,14 +7,21 @@ applied force); it never steps the simulation. Call
 
 What makes the slip and the grasp visible in every picture:
 
-* a red bar fixed in the world at the height the body's mark had at t = 0, and the
-  mark on the body, both drawn :data:`MARK_OFFSET` below the scene's mark site (which
-  sits on the contacts' height, where a dark band hid them), so the slip is the gap
-  between the two;
-* a caption with the time, the slip distance and the normal force at that instant, and
-  a key of the glyphs (:data:`KEY`). The slip shown is the trapezoid rule of the slip
-  velocity, as MuJoCo's TSD is computed (:mod:`slipmj.gripper.loop`): at the end it is
-  the TSD the commands print, not MuJoCo's Euler slip, 0.5 v0 dt shorter;
+* a red frame around the object, fixed in the world where the body's mark was at
+  t = 0, and the mark on the body, both drawn :data:`MARK_OFFSET` along the slip from
+  the scene's mark site (which sits on the contacts' height, where a dark band hid
+  them), so the slip is the gap between the two;
+* a ruler on the held object, added at render time (never to the model that is
+  simulated): a tick every :func:`ruler_step` along the slip, upstream from the body's
+  mark (its 0), the major ones labelled. Tick k reaches the red frame when the object has
+  slipped k steps, so the tick in the red frame reads the slip in every camera, the
+  close-up too, where the mark itself leaves the frame after some 0.1 s;
+* a caption with the time, the slip distance and the normal force at that instant in a
+  band above the picture, and a key of the glyphs in a band below it (neither covers
+  the grasp), the key built from the scene's own colours and slip direction
+  (:meth:`Painter.key`). The slip shown is the trapezoid rule of the slip velocity, as
+  MuJoCo's TSD is computed (:mod:`slipmj.gripper.loop`): at the end it is the TSD the
+  commands print, not MuJoCo's Euler slip, 0.5 v0 dt shorter;
 * the pads: their box-shaped visual geoms (``pad_*_visual``, group 2); the 5 mm contact
   spheres inside them are collision geoms, hidden, and touch the bar at the boxes' faces;
 * MuJoCo's own contact points (green discs) and contact forces (magenta arrows;
@@ -56,15 +63,18 @@ CONTACT_POINT_RGBA = (0.0, 0.85, 0.2, 1.0)  # green
 MARK_OFFSET = 0.025  # (m): beyond the 15 mm half-height of the pads
 #: Colour of the mark on the body (RGBA): the scene's site, drawn shifted.
 BODY_MARK_RGBA = (0.1, 0.1, 0.1, 1.0)
-#: The key each picture carries: what the glyphs are (RGB 0-255, text).
-KEY = (
-    ((217, 0, 217), "arrow: contact force"),
-    ((0, 217, 51), "disc: contact point"),
-    ((26, 115, 217), "blue: pads"),
-    ((230, 26, 26), "red line: mark height at t = 0"),
-    ((26, 26, 26), "dark band: mark on the body"),
-    ((217, 153, 77), "beige: the body (see-through in close-up)"),
-)
+#: The ruler's ticks (RGBA), and how thick they are along the slip (half, m): minor and
+#: labelled ones; they stand this far off the object's surface (m).
+RULER_RGBA = (0.05, 0.05, 0.05, 1.0)
+RULER_HALF_THICKNESS = (0.0004, 0.0011)  # (m)
+RULER_MARGIN = 0.0004  # (m)
+#: Ticks are not drawn this close to the pads' centre line along the slip (m): between
+#: the 30 mm pads they would hide the contact display. The slip is read at the red frame.
+RULER_PAD_CLEARANCE = 0.017  # (m)
+#: About this many ticks over the run's largest slip (a 1-2-5 step, :func:`ruler_step`).
+RULER_TICKS = 12
+#: A frame keeps its key only while the picture keeps at least this share of its height.
+MIN_PICTURE_SHARE = 0.55  # (-)
 #: Length of the arrow of the run's largest contact force (m): the pad face is 30 mm.
 ARROW_LENGTH = 0.025  # (m)
 #: Arrow shaft width and contact-point disc size drawn in the pictures (m).
@@ -72,10 +82,14 @@ ARROW_WIDTH = 0.0015  # (m)
 CONTACT_SIZE = 0.003  # (m)
 #: Cameras that see the bar translucent (its alpha), so the pad contacts show.
 TRANSLUCENT_CAMERAS = {"closeup": 0.35}
-#: Half-sizes of the initial-height marker (m): wide enough to see in the distant
-#: cameras, a thin line in the close-up (where a slab would hide the contacts).
-MARKER_SIZE = {"closeup": (0.045, 0.0008, 0.0008)}
-MARKER_SIZE_DEFAULT = (0.06, 0.035, 0.002)
+#: The marker of the mark's place at t = 0: a red frame of four rods around the object,
+#: fixed in the world; so it is seen from every side and hides nothing inside it. Half
+#: the rods' thickness (m), in the close-up and in the other cameras; how far the frame
+#: stands off the object and how far its rods reach past the corners (m).
+MARKER_HALF_THICKNESS = {"closeup": 0.0006}
+MARKER_HALF_THICKNESS_DEFAULT = 0.0012  # (m)
+MARKER_STANDOFF = 0.004  # (m)
+MARKER_OVERHANG = 0.012  # (m)
 #: Geoms drawn although their group is hidden by default (none: the pads have visual
 #: geoms of their own).
 SHOWN_GEOMS: tuple[str, ...] = ()
@@ -110,13 +124,155 @@ class Recording:
         return int(np.clip(np.searchsorted(self.t, time - 1e-12), 0, self.t.size - 1))
 
     def moments(self) -> dict[str, float]:
-        """The times worth a picture, s: start, peak force, stop (if any), end."""
+        """The times worth a picture, s: start, peak force (unless at the start: the same
+        picture twice; :meth:`names` says so), stop (if any), end."""
         peak = int(np.argmax(self.normal_force))
-        out = {"start": float(self.t[0]), "peak_force": float(self.t[peak])}
+        out = {"start": float(self.t[0])}
+        if peak > 0:
+            out["peak_force"] = float(self.t[peak])
         if np.isfinite(self.stop_time):
             out["stop"] = float(self.stop_time)
         out["end"] = float(self.t[-1])
         return out
+
+    def names(self) -> dict[str, str]:
+        """What each of :meth:`moments` is called in a picture's caption."""
+        out = {m: m.replace("_", " ") for m in self.moments()}
+        if "peak_force" not in out:  # the force never rose above its start
+            out["start"] = "start = peak force"
+        return out
+
+
+def ruler_step(max_slip: float) -> tuple[float, float]:
+    """The ruler's tick spacing and its labelled spacing (m): a 1, 2 or 5 x 10^k step
+    giving about :data:`RULER_TICKS` ticks over ``max_slip`` (m), at least 1 mm; every
+    5th tick labelled (every 2nd for a 5 x 10^k step)."""
+    raw = max(float(max_slip), 1e-3) / RULER_TICKS
+    power = 10.0 ** np.floor(np.log10(raw))
+    lead = next(m for m in (1.0, 2.0, 5.0, 10.0) if m * power >= raw * (1 - 1e-9))
+    step = max(lead * power, 1e-3)
+    major = step * (2.0 if lead == 5.0 else 5.0)
+    return step, major
+
+
+def shown_rgba(model, geom: int) -> np.ndarray:
+    """The colour a geom is drawn in (RGBA): its material's where the geom's own rgba is
+    MuJoCo's default, else its own."""
+    rgba = model.geom_rgba[geom]
+    mat = int(model.geom_matid[geom])
+    if mat >= 0 and np.allclose(rgba, (0.5, 0.5, 0.5, 1.0)):
+        return model.mat_rgba[mat].copy()
+    return rgba.copy()
+
+
+def _visible(model, geom: int) -> bool:
+    """Drawn by the default scene options (groups 0-2) and not transparent."""
+    return int(model.geom_group[geom]) <= 2 and float(shown_rgba(model, geom)[3]) > 0
+
+
+def _seen_as(model, geom: int) -> int:
+    """The geom a camera shows for ``geom``: itself if visible, else the visible geom of
+    its body nearest to it (a pad's collision sphere inside its visual block)."""
+    if _visible(model, geom):
+        return geom
+    body = model.geom_bodyid[geom]
+    near = [g for g in range(model.ngeom) if model.geom_bodyid[g] == body and _visible(model, g)]
+    if not near:
+        return geom
+    return min(near, key=lambda g: float(np.linalg.norm(model.geom_pos[g] - model.geom_pos[geom])))
+
+
+def object_geom(model, index) -> int:
+    """The geom the cameras show of the held object: the bar's visual copy, else the
+    object's first visible geom, else its first geom that touches the pads."""
+    import mujoco
+
+    visual = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, BAR_VISUAL)
+    if visual >= 0:
+        return visual
+    body = index.object_body
+    shown = [g for g in range(model.ngeom) if model.geom_bodyid[g] == body and _visible(model, g)]
+    return shown[0] if shown else index.object_geoms[0]
+
+
+def scene_key(model, index, object_geom: int, step: float, camera: str) -> list:
+    """What the glyphs of a picture of ``model`` from ``camera`` are, ``[((r, g, b),
+    text)]``, in the scene's own colours: its contact display, its pads' and object's
+    geoms (``object_geom``: the one the cameras show), the marks, and the ruler's
+    ``step`` (m); worded for the scene's slip direction (``index``: the scene's)."""
+    name = model.body(index.object_body).name or "object"
+    pads = sorted({_rgb255(shown_rgba(model, _seen_as(model, g))) for g in index.pad_geoms})
+    vertical = abs(float(np.asarray(index.direction, float)[2])) > 0.9
+    where = "height" if vertical else "place"
+    see_through = " (see-through here)" if camera in TRANSLUCENT_CAMERAS else ""
+    return [
+        (_rgb255(model.vis.rgba.contactforce), "arrow: contact force"),
+        (_rgb255(model.vis.rgba.contactpoint), "disc: contact point"),
+        *((rgb, "pads") for rgb in pads),
+        (_rgb255(shown_rgba(model, object_geom)), f"{name}{see_through}"),
+        (_rgb255(MARKER_RGBA), f"red frame: the mark's {where} at t = 0"),
+        (_rgb255(RULER_RGBA), f"ticks: ruler on the {name} every {1000 * step:g} mm, 0 at its "
+         "mark; the tick in the red frame reads the slip"),
+    ]  # fmt: skip
+
+
+def _rgb255(rgba) -> tuple[int, int, int]:
+    r, g, b = (int(round(255 * float(c))) for c in rgba[:3])
+    return (r, g, b)
+
+
+@dataclass(frozen=True)
+class Ruler:
+    """Ticks on the held object, in its body's frame: centres ``pos`` (n, 3), the frame
+    ``mat`` (3, 3; its third axis along the slip), half-sizes ``size`` (n, 3), and the
+    label of each (empty for minor ticks); ``step``: the spacing (m)."""
+
+    body: int
+    pos: np.ndarray
+    mat: np.ndarray
+    size: np.ndarray
+    labels: tuple[str, ...]
+    step: float
+
+
+def _ruler(model, data, index, mark_world: np.ndarray, max_slip: float) -> Ruler:
+    """The ruler of the object of ``index`` posed in ``data`` (at t = 0): its 0 at the
+    body's drawn mark ``mark_world``, ticks upstream of it to past ``max_slip`` (m)."""
+    body = index.object_body
+    xpos, xmat = data.xpos[body].copy(), data.xmat[body].reshape(3, 3).copy()
+    d = xmat.T @ np.asarray(index.direction, float)  # the slip in the body's frame
+    e1 = np.cross(d, [1.0, 0.0, 0.0] if abs(d[0]) < 0.9 else [0.0, 1.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(d, e1)
+    mat = np.column_stack([e1, e2, d])
+    # the object's cross-section, from its geoms' boxes in the body frame
+    geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] == body]
+    shown = [g for g in geoms if _visible(model, g)] or geoms
+    corners = []
+    for g in shown:
+        import mujoco
+
+        rot = np.zeros(9)
+        mujoco.mju_quat2Mat(rot, model.geom_quat[g])
+        c, h = model.geom_aabb[g, :3], model.geom_aabb[g, 3:]
+        signs = np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T
+        corners.append(model.geom_pos[g] + (c + signs * h) @ rot.reshape(3, 3).T)
+    pts = np.concatenate(corners) if corners else np.zeros((1, 3))
+    across = pts @ np.column_stack([e1, e2])
+    lo, hi = across.min(axis=0), across.max(axis=0)
+    centre = e1 * (lo[0] + hi[0]) / 2 + e2 * (lo[1] + hi[1]) / 2
+    zero = float((xmat.T @ (mark_world - xpos)) @ d)
+    step, major = ruler_step(max_slip)
+    count = int(np.ceil(max(float(max_slip), 0.0) / step)) + 2
+    pos, size, labels = [], [], []
+    for k in range(count + 1):
+        value = k * step
+        labelled = abs(value / major - round(value / major)) < 1e-6
+        pos.append(centre + (zero - value) * d)
+        half = RULER_HALF_THICKNESS[1 if labelled else 0]
+        size.append([(hi[0] - lo[0]) / 2 + RULER_MARGIN, (hi[1] - lo[1]) / 2 + RULER_MARGIN, half])
+        labels.append(f"{1000 * value:g} mm" if labelled else "")
+    return Ruler(body, np.array(pos), mat, np.array(size), tuple(labels), step)
 
 
 class Painter:
@@ -129,7 +285,7 @@ class Painter:
       width, height: image size in pixels (at most the model's offscreen buffer).
     """
 
-    def __init__(self, model, recording: Recording, width: int, height: int):
+    def __init__(self, model, recording: Recording, width: int, height: int, *, key: bool = True):
         import mujoco  # after slipmj.gripper.gl.select_gl_library() has set MUJOCO_GL
 
         from slipmj.gripper.gl import check_gl_value
@@ -142,24 +298,16 @@ class Painter:
             )
         self.model = model
         self.rec = recording
+        self.width, self.height = width, height
         self.data = mujoco.MjData(model)
-        try:
-            self.renderer = mujoco.Renderer(model, height, width)
-        except (mujoco.FatalError, RuntimeError, OSError, ImportError, AttributeError) as err:
-            # A GL library that loads but cannot make a context (no EGL device, a broken
-            # Mesa): what the user can fix is the library, so say which one was used.
-            raise UnavailableError(
-                f"cannot render with MUJOCO_GL={os.environ.get('MUJOCO_GL', '')!r}: {err}"
-            ) from None
         from slipmj.gripper import model as mm
 
-        self.index = ix = mm.index_of(model)  # the scene's object, actuators and slip
+        self.index = mm.index_of(model)  # the scene's object, actuators and slip
+        ix = self.index
         self.mark = model.site(recording.mark_site).id
         self.bar_dof = ix.obj_dof
-        # the geom the translucent cameras change: the bar's visual copy, else the
-        # object's first geom that touches the pads
-        visual = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, BAR_VISUAL)
-        self.bar_geom = visual if visual >= 0 else ix.object_geoms[0]
+        # the geom the translucent cameras change (and the key's colour of the object)
+        self.bar_geom = object_geom(model, ix)
         self.bar_rgba = model.geom_rgba[self.bar_geom].copy()
         matid = int(model.geom_matid[self.bar_geom])
         # a geom's rgba overrides its material's only when it is not MuJoCo's default, so
@@ -179,6 +327,27 @@ class Painter:
         self._scale_arrows()
         self._pose(0)
         self.mark_start = self.data.site_xpos[self.mark].copy() + self.shift
+        slip = np.asarray(recording.slip, float)
+        self.ruler = _ruler(
+            model, self.data, ix, self.mark_start, float(np.nanmax(slip)) if slip.size else 0.0
+        )
+        self.frame_rods = _marker_frame(self.data, self.ruler)
+        # the bands above and below the picture: sized for the longest caption and key
+        template = self.lines(float(recording.t[-1]), "closeup", "start = peak force")
+        self.top, self.bottom = media.band_heights(width, height, template, self.key("closeup"))
+        if height - self.top - self.bottom < MIN_PICTURE_SHARE * height:
+            self.bottom = 0  # a frame too small for its key keeps the picture
+        self.show_key = key and self.bottom > 0
+        if not self.show_key:
+            self.bottom = 0
+        try:
+            self.renderer = mujoco.Renderer(model, height - self.top - self.bottom, width)
+        except (mujoco.FatalError, RuntimeError, OSError, ImportError, AttributeError) as err:
+            # A GL library that loads but cannot make a context (no EGL device, a broken
+            # Mesa): what the user can fix is the library, so say which one was used.
+            raise UnavailableError(
+                f"cannot render with MUJOCO_GL={os.environ.get('MUJOCO_GL', '')!r}: {err}"
+            ) from None
 
     def close(self):
         self.renderer.close()
@@ -229,15 +398,18 @@ class Painter:
         vis.scale.contactheight = 0.3 * CONTACT_SIZE / stat.meansize
 
     def _add_marker(self, camera: str):
+        """The red frame where the mark was at t = 0 (fixed in the world) and the body's
+        mark where it is now."""
         import mujoco
 
         scene = self.renderer.scene
-        shapes = [  # the red world marker, and the body's mark where it is now
-            (MARKER_SIZE.get(camera, MARKER_SIZE_DEFAULT), self.mark_start,
-             _across(self.index.direction), MARKER_RGBA),
-            (self.mark_size, self.data.site_xpos[self.mark] + self.shift,
-             self.data.site_xmat[self.mark].reshape(3, 3), BODY_MARK_RGBA),
-        ]  # fmt: skip
+        half = MARKER_HALF_THICKNESS.get(camera, MARKER_HALF_THICKNESS_DEFAULT)
+        shapes = [
+            (np.array([rod[0] or half, rod[1] or half, half]), pos, mat, MARKER_RGBA)
+            for rod, pos, mat in self.frame_rods
+        ]
+        shapes.append((self.mark_size, self.data.site_xpos[self.mark] + self.shift,
+                       self.data.site_xmat[self.mark].reshape(3, 3), BODY_MARK_RGBA))  # fmt: skip
         for size, pos, mat, rgba in shapes:
             if scene.ngeom >= scene.maxgeom:
                 return
@@ -262,7 +434,31 @@ class Painter:
         self.model.geom_rgba[self.bar_geom] = rgba
         self.renderer.update_scene(self.data, camera=camera, scene_option=self.option)
         self._add_marker(camera)
+        self._add_ruler()
         return self.renderer.render()
+
+    def _add_ruler(self):
+        """The ruler's ticks (:class:`Ruler`) where the object is now: scene geoms only,
+        so the simulated model never has them."""
+        import mujoco
+
+        scene, r = self.renderer.scene, self.ruler
+        xpos = self.data.xpos[r.body]
+        xmat = self.data.xmat[r.body].reshape(3, 3)
+        mat = (xmat @ r.mat).ravel()
+        rgba = np.array(RULER_RGBA, dtype=np.float32)
+        d = np.asarray(self.index.direction, float)
+        contacts = float((self.mark_start - self.shift) @ d)  # the pads' line along the slip
+        for pos, size, label in zip(r.pos, r.size, r.labels):
+            if scene.ngeom >= scene.maxgeom:
+                return
+            world = xpos + xmat @ pos
+            if abs(float(world @ d) - contacts) < RULER_PAD_CLEARANCE:
+                continue  # between the pads: a tick there would hide the contacts
+            geom = scene.geoms[scene.ngeom]
+            mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_BOX, size, world, mat, rgba)
+            geom.label = label
+            scene.ngeom += 1
 
     def lines(self, time: float, camera: str, label: str = "") -> list[str]:
         """The caption of the picture at ``time`` (s): time, camera, slip and f_n."""
@@ -272,10 +468,16 @@ class Painter:
             f"slip {1000 * self.rec.slip[i]:.1f} mm   f_n {self.rec.normal_force[i]:.2f} N",
         ]
 
+    def key(self, camera: str) -> list[tuple[tuple[int, int, int], str]]:
+        """What the glyphs of a picture from ``camera`` are (:func:`scene_key`)."""
+        return scene_key(self.model, self.index, self.bar_geom, self.ruler.step, camera)
+
     def frame(self, time: float, camera: str, label: str = "") -> np.ndarray:
-        """The picture at ``time`` (s) from ``camera``, captioned, (H, W, 3) uint8."""
+        """The picture at ``time`` (s) from ``camera``, its caption in a band above and
+        its key in a band below, (height, width, 3) uint8 as asked for."""
         image = self.render(time, camera)
-        return media.key(media.caption(image, self.lines(time, camera, label)), KEY)
+        entries = self.key(camera) if self.show_key else []
+        return media.banded(image, self.lines(time, camera, label), entries, self.top, self.bottom)
 
 
 def snapshots(
@@ -302,9 +504,10 @@ def snapshots(
     painter = Painter(model, recording, width, height)
     paths = []
     try:
+        names = recording.names()
         for moment, time in recording.moments().items():
             for camera in cameras:
-                name = moment.replace("_", " ")
+                name = names[moment]
                 image = painter.frame(time, camera, label=name)
                 shown = float(recording.t[recording.index_at(time)])
                 text = {
@@ -312,6 +515,7 @@ def snapshots(
                     f"camera {camera}",
                     "Time": f"{shown:.9g}",
                     "Caption": "\n".join(painter.lines(time, camera, label=name)),
+                    "Key": "; ".join(text for _, text in painter.key(camera)),
                 }
                 paths.append(
                     media.write_png(image, out_dir / f"{prefix}{moment}_{camera}.png", text)
@@ -491,6 +695,21 @@ def render_run(
     return RenderOutput(paths, clip_path, frames, result)
 
 
+def _marker_frame(data, ruler: Ruler) -> list[tuple[tuple[float, float], np.ndarray, np.ndarray]]:
+    """The red frame's four rods in the world at t = 0 (``data`` posed there): per rod its
+    two half-lengths across (m; the third, its thickness, is the camera's), centre and
+    rotation, around the ruler's 0 tick (the mark) standing :data:`MARKER_STANDOFF` off."""
+    xpos, xmat = data.xpos[ruler.body], data.xmat[ruler.body].reshape(3, 3)
+    rot = xmat @ ruler.mat  # columns: the two axes across the slip, then the slip
+    centre = xpos + xmat @ ruler.pos[0]
+    a1, a2 = ruler.size[0, 0] + MARKER_STANDOFF, ruler.size[0, 1] + MARKER_STANDOFF
+    rods = []
+    for sign in (-1.0, 1.0):  # along the first axis at +-a2, along the second at +-a1
+        rods.append(((a1 + MARKER_OVERHANG, 0.0), centre + sign * a2 * rot[:, 1], rot))
+        rods.append(((0.0, a2 + MARKER_OVERHANG), centre + sign * a1 * rot[:, 0], rot))
+    return rods  # a rod's zero half-size across is its thickness, the camera's
+
+
 def _object_site(model) -> str:
     """A site on the held object to mark its start (the scene names none): its first."""
     from slipmj.gripper import model as mm
@@ -503,13 +722,3 @@ def _object_site(model) -> str:
             "to mark its start; add one and name it in mark_site"
         )
     return model.site(sites[0]).name
-
-
-def _across(direction: np.ndarray) -> np.ndarray:
-    """A rotation whose third axis is the slip direction: the marker is thin along it."""
-    d = np.asarray(direction, float)
-    if abs(abs(d[2]) - 1.0) < 1e-12:
-        return np.eye(3)
-    x = np.cross([0.0, 0.0, 1.0], d)
-    x /= np.linalg.norm(x)
-    return np.column_stack([x, np.cross(d, x), d])

@@ -203,6 +203,95 @@ def test_fronts_draw_ties_as_intervals(built, runs):
         assert len(bars.get_paths()) < g.front.size, "tied pairs share a bar"
 
 
+FRONTS = [s for s, n in CASES if n == "fronts"]
+GAINS = [s for s, n in CASES if n == "gains_vs_objectives"]
+
+
+@pytest.mark.parametrize("stem", FRONTS)
+def test_the_extra_panel_of_the_fronts_is_an_excess_a_reader_can_read(built, runs, stem):
+    """Figs. 10-16's top-right panel: solid lines (a dash-dot over a sawtooth of a few %
+    read as hatching), an axis that says excess in %, the reference at 0, the panel in
+    the caption, and its numbers the brute-force least MNF of every gain pair whose TSD
+    is within the bound, against the reference's."""
+    fig = built[(stem, "fronts")]
+    exp, groups = runs[stem]
+    extra = [ax for ax in fig.axes if "extra force needed" in ax.get_title(loc="left")]
+    by_controller = figures._by_controller(groups)  # the panels' order
+    assert len(extra) == len(by_controller), [ax.get_title(loc="left") for ax in fig.axes]
+    assert "Top right (extra)" in " ".join(fig._supxlabel.get_text().split())
+    for ax, (_, mine) in zip(extra, by_controller):
+        label = ax.get_ylabel()
+        assert label.startswith("excess of least MNF over ") and label.endswith("(%)"), label
+        assert {line.get_linestyle() for line in ax.lines} == {"-"}
+        ref_line = [ln for ln in ax.lines if "(the reference: 0 %)" in ln.get_label()]
+        assert len(ref_line) == 1 and not np.any(np.asarray(ref_line[0].get_ydata(), float))
+        ref = figures._nominal(exp, mine)
+        for g in mine:
+            if g is ref:
+                continue
+            (line,) = [ln for ln in ax.lines if ln.get_label() == (g.label or "nominal")]
+            x, y = (np.asarray(v, float) for v in line.get_data())
+            for k in np.linspace(0, x.size - 1, 7).astype(int):
+                least = g.result.mnf[g.result.tsd <= x[k]].min()
+                least_ref = ref.result.mnf[ref.result.tsd <= x[k]].min()
+                assert y[k] == pytest.approx(100 * (least / least_ref - 1), rel=1e-9, abs=1e-9)
+
+
+@pytest.mark.parametrize("stem", GAINS)
+def test_gain_plots_tell_every_glyph_apart(built, stem):
+    """Figs. 6 and 9: one legend entry per glyph (Fig. 6 had two identical ones), and a
+    tied set's lowest and highest K_I differ in colour, not only in fill (filled and open
+    of one colour merged into a solid band in a2/b2)."""
+    fig = built[(stem, "gains_vs_objectives")]
+    for ax in fig.axes:
+        legend = ax.get_legend()
+        if legend is None:
+            continue
+        texts = [t.get_text() for t in legend.get_texts()]
+        assert len(set(texts)) == len(texts), texts
+        glyphs = [
+            (h.get_marker(), str(h.get_color()), str(h.get_markerfacecolor()), h.get_linestyle())
+            for h in legend.legend_handles
+            if hasattr(h, "get_marker")
+        ]
+        assert len(set(glyphs)) == len(glyphs), glyphs
+    from matplotlib.colors import to_rgb
+
+    pairs = 0
+    for ax in fig.axes:
+        low = [ln for ln in ax.lines if "lowest (or only)" in ln.get_label()]
+        high = [ln for ln in ax.lines if "highest $K_I$ of a tied set" in ln.get_label()]
+        for lo, hi in zip(low, high):
+            fill = np.array(to_rgb(lo.get_markerfacecolor()))
+            edge = np.array(to_rgb(hi.get_markeredgecolor()))
+            assert np.linalg.norm(fill - edge) > 0.4, (fill, edge)
+            pairs += 1
+    assert pairs or stem == "fig06_pi_pareto_gains", "MPI's tied sets are drawn"
+
+
+def test_mpi_ties_where_its_force_holds_kp_v0_as_the_caption_says(built, runs):
+    """The caption's reason for MPI's ties, checked on every tied set of Fig. 9's MPI
+    front: its MNF is K_P v0 (the PI output's value at t = 0) and each K_I of it makes
+    the PI output fall from t = 0, K_I v0 < K_P (mu K_P v0 - m g - f_d) / m."""
+    from slipmj.figures import gains as tied
+
+    exp, groups = runs["fig09_mpi_pareto_gains"]
+    (g,) = [g for g in groups if g.controller.name == "mpi"]
+    p = g.case.plant
+    iv = tied.intervals(g.result, g.front)
+    wide = iv.count > 1
+    assert wide.sum() > 3, "MPI ties whole ranges of K_I"
+    assert iv.mnf[wide] == pytest.approx(iv.kp[wide] * p.v0, rel=1e-9)
+    falls = (
+        iv.ki_hi[wide] * p.v0 < iv.kp[wide] * (p.mu * iv.kp[wide] * p.v0 - p.driving_force) / p.mass
+    )
+    assert falls.all(), iv.kp[wide][~falls]
+    text = " ".join(
+        built[("fig09_mpi_pareto_gains", "gains_vs_objectives")]._supxlabel.get_text().split()
+    )
+    assert "Why MPI ties" in text and "$f_n = K_P v_0$" in text
+
+
 # -- the checks catch what they are meant to catch ----------------------------------------
 
 

@@ -116,7 +116,8 @@ def test_cli_writes_an_mp4(tmp_path, capsys):
     )
     assert code == 0
     report = json.loads(capsys.readouterr().out)
-    assert report["video_frames"] == 11 and len(report["snapshots"]) == 4
+    # MPI 20/30 holds K_P v0 from t = 0: its peak force is its start, one picture
+    assert report["video_frames"] == 11 and len(report["snapshots"]) == 3
     reader = imageio.get_reader(str(video))
     assert reader.count_frames() == 11
     assert reader.get_data(0).shape == (120, 160, 3)
@@ -178,8 +179,10 @@ def _grasp_fraction(camera: str, width=480, height=360) -> float:
 
 
 def test_the_closeup_is_filled_by_pads_and_bar():
-    """The side camera shows the grasp as a sliver; the close-up is mostly grasp."""
-    assert _grasp_fraction("side") < 0.03
+    """The side camera shows the grasp and the bar below it (the grasp a readable part of
+    the frame, tests/gripper/test_render_slip.py measures its width); the close-up is
+    mostly grasp."""
+    assert 0.03 < _grasp_fraction("side") < 0.3
     assert _grasp_fraction("closeup") > 0.4
 
 
@@ -288,8 +291,9 @@ def test_the_jaws_scene_renders_through_its_description(tmp_path):
         settings=GripperSettings(scene="jaws"),
     )
     names = sorted(p.name for p in out.snapshots)
+    # MPI 20/30: its force peaks at t = 0, so the start is the peak force's picture
     assert names == sorted(
-        f"{m}_{c}.png" for m in ("start", "peak_force", "stop", "end") for c in ("side", "closeup")
+        f"{m}_{c}.png" for m in ("start", "stop", "end") for c in ("side", "closeup")
     )
     assert all(load(p).std() > 10.0 for p in out.snapshots)  # not blank
     assert out.result.tsd[0] == pytest.approx(0.119332, rel=1e-4)

@@ -121,8 +121,11 @@ def test_the_marks_are_drawn_off_the_contacts():
         assert len(contacts) >= 2
         assert np.allclose(contacts[:, 2], site[2], atol=1e-3), "the site: contacts' height"
         scene = painter.renderer.scene
-        drawn = [scene.geoms[k].pos.copy() for k in range(scene.ngeom - 2, scene.ngeom)]
-        for pos in drawn:  # the red marker and the body's mark, last in the scene
+        added = [scene.geoms[k] for k in range(scene.ngeom)]
+        marks = [render.MARKER_RGBA, render.BODY_MARK_RGBA]
+        drawn = [g.pos.copy() for g in added if tuple(np.round(g.rgba, 3)) in marks]
+        assert len(drawn) == 5, "the red frame's four rods and the body's mark"
+        for pos in drawn:
             assert site[2] - pos[2] == pytest.approx(render.MARK_OFFSET, abs=1e-6)  # float32
             assert np.min(np.abs(contacts[:, 2] - pos[2])) > 0.004 + 0.015
         assert painter.model.site_rgba[painter.mark, 3] == 0, "the site itself is hidden"
@@ -131,15 +134,17 @@ def test_the_marks_are_drawn_off_the_contacts():
 
 
 def test_every_picture_carries_a_key(run):
+    """Each picture's key (its PNG's Key text, and a swatch per entry in the band below
+    the picture) is the scene's (tests/gripper/test_render_slip.py checks its colours)."""
     out, _ = run
-    with Image.open(out / "snaps" / "peak_force_side.png") as image:
-        frame = np.asarray(image.convert("RGB"))
-    h = frame.shape[0]
-    # the key: a black box bottom left holding one swatch per entry of render.KEY
-    box = frame[h - 4 - (h // 32 + 3) * len(render.KEY) : h - 2, 2:20]
-    for rgb, text in render.KEY:
-        near = np.linalg.norm(box.astype(float) - rgb, axis=2) < 30
-        assert near.any(), f"no swatch for {text!r}"
+    for name in ("start_side.png", "stop_closeup.png"):
+        with Image.open(out / "snaps" / name) as image:
+            frame = np.asarray(image.convert("RGB")).astype(float)
+            key = image.text["Key"]
+        assert "pads" in key and "red frame" in key and "ticks: ruler on the bar" in key
+        band = frame[int(0.8 * frame.shape[0]) :].reshape(-1, 3)
+        for rgb in [(217, 0, 217), (0, 217, 51), render._rgb255(render.MARKER_RGBA)]:
+            assert (np.linalg.norm(band - rgb, axis=1) < 12).any(), (name, rgb)
 
 
 def test_the_clip_is_the_closeup_and_sped_up_at_rest(run):

@@ -38,8 +38,12 @@
   <worldbody>
     <light name="key" pos="1 -2 6" dir="-0.3 0.6 -1" directional="true"/>
     <geom name="floor" type="plane" size="2 2 0.05" material="grid"/>
-    <camera name="side" pos="0 -1.2 3.6" xyaxes="1 0 0 0 0.08 1" fovy="45"/>
-    <camera name="front" pos="1.2 0 3.6" xyaxes="0 1 0 -0.08 0 1" fovy="45"/>
+    <!-- side, front: 0.42 m from the bar, level with a point 6 cm below the palm: the 14 cm
+         gripper fills a third of the frame's width, and the frame (0.35 m tall at fovy 45) shows
+         the bar from 23 cm below the pads' centres to the palm's top, where the slip of most
+         runs is seen; slipmj render's ruler on the bar reads longer ones at the red bar. -->
+    <camera name="side" pos="0 -0.42 3.44" xyaxes="1 0 0 0 0 1" fovy="45"/>
+    <camera name="front" pos="0.42 0 3.44" xyaxes="0 1 0 0 0 1" fovy="45"/>
     <!-- closeup: the pads and the bar between them fill the frame (about 12 x 9 cm at 4:3, from
          0.22 m, slightly in front and above); it aims at the palm's origin, the pads' centre.
          Snapshots draw MuJoCo's contact points and forces in it (slipmj/gripper/render.py). -->

@@ -20,7 +20,8 @@
   <worldbody>
     <light name="key" pos="1 -2 6" dir="-0.3 0.6 -1" directional="true"/>
     <geom name="floor" type="plane" size="2 2 0.05" material="grid"/>
-    <camera name="side" pos="0 -1.2 3.6" xyaxes="1 0 0 0 0.08 1" fovy="45"/>
+    <!-- side: as scene.xml's, the gripper a third of the frame wide -->
+    <camera name="side" pos="0 -0.42 3.44" xyaxes="1 0 0 0 0 1" fovy="45"/>
     <camera name="closeup" mode="targetbody" target="palm" pos="0.07 -0.2 3.55" fovy="24"/>
     <!-- Centre at z = 5.0 as the box bar's: bottom end 5 cm below the pads. -->
     <body name="bar" pos="0 0 5.0">

@@ -20,7 +20,9 @@
 
   <worldbody>
     <light name="key" pos="0.5 -2 2" dir="-0.2 1 -1" directional="true"/>
-    <camera name="side" pos="0 -1.2 -0.1" xyaxes="1 0 0 0 0.1 1" fovy="45"/>
+    <!-- side: 0.42 m away, level with a point 6 cm below the palm: the 14 cm gripper fills a
+         third of the frame's width, the box seen 23 cm below the pads (as the bar scene's). -->
+    <camera name="side" pos="0 -0.42 -0.06" xyaxes="1 0 0 0 0 1" fovy="45"/>
     <camera name="closeup" mode="targetbody" target="palm" pos="0.12 -0.12 0.05" fovy="30"/>
     <!-- The held box, 30 mm (along the pads' normal, x) x 40 mm x 3.2 m (along the slip, z),
          1 kg, free. Its body frame sits at the pads' centre (so the freejoint's linear

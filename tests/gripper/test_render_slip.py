@@ -1,0 +1,172 @@
+"""The slip made visible: a ruler on the held object whose tick in the red frame reads the
+slip, a side view where the gripper is readable, a key made of the scene's own colours
+and words, no picture twice, and captions and key beside the picture, not over it.
+
+Most checks need no GL: they read the compiled scenes (the ruler's geometry, the
+cameras' projection, the key's colours); the last one renders a frame."""
+
+from __future__ import annotations
+
+import os
+
+import mujoco
+import numpy as np
+import pytest
+
+from slipmj.core.plant import Plant
+from slipmj.gripper import model as mm
+from slipmj.gripper import render
+from slipmj.gripper.settings import GripperSettings
+
+SCENES = ["bar", "bar-capsule", "bar-cylinder", "jaws", "patch"]
+
+
+def _posed(scene: str):
+    model = mm.load_model(settings=GripperSettings(scene=scene))
+    index = mm.index_of(model)
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, index.keyframe)
+    mujoco.mj_forward(model, data)
+    return model, index, data
+
+
+@pytest.mark.parametrize(
+    "slip, step, major",
+    [
+        (0.1193, 0.01, 0.05),
+        (0.48, 0.05, 0.1),
+        (0.02, 0.002, 0.01),
+        (1e-4, 0.001, 0.005),
+        (2.5, 0.5, 1.0),
+    ],
+)
+def test_the_ruler_step_is_a_1_2_5_step_of_about_a_dozen_ticks(slip, step, major):
+    got = render.ruler_step(slip)
+    assert got == pytest.approx((step, major), rel=1e-12)
+    assert 5 <= max(slip, 1e-3) / got[0] <= render.RULER_TICKS or got[0] == 0.001
+
+
+@pytest.mark.parametrize("scene", ["bar", "jaws", "patch"])
+def test_the_tick_in_the_red_frame_reads_the_slip(scene):
+    """Tick k of the ruler is at the red frame's centre (where the mark was at t = 0)
+    once the object has slipped k steps, whatever the slip direction (the bar slips
+    down on a slide joint, the jaws' box along +x on a free joint)."""
+    model, index, data = _posed(scene)
+    site = model.site(index.scene.description.mark_site).id
+    mark = data.site_xpos[site] + render.MARK_OFFSET * np.asarray(index.direction)
+    ruler = render._ruler(model, data, index, mark, max_slip=0.12)
+    (rod, centre, rot), *_ = render._marker_frame(data, ruler)
+    frame_centre = data.xpos[ruler.body] + data.xmat[ruler.body].reshape(3, 3) @ ruler.pos[0]
+    assert np.allclose(rot[:, 2], index.direction, atol=1e-12), "the frame lies across the slip"
+    assert ruler.labels[0] == "0 mm" and ruler.labels[5] == "50 mm" and ruler.labels[1] == ""
+    q0 = data.qpos.copy()
+    for k in (0, 3, 7, 12):
+        slip = k * ruler.step
+        data.qpos[:] = q0
+        if index.free:
+            data.qpos[index.obj_qpos : index.obj_qpos + 3] += slip * np.asarray(index.direction)
+        else:
+            data.qpos[index.obj_qpos] += index.slide_sign * slip
+        mujoco.mj_forward(model, data)
+        tick = data.xpos[ruler.body] + data.xmat[ruler.body].reshape(3, 3) @ ruler.pos[k]
+        assert np.allclose(tick, frame_centre, atol=1e-9), (k, tick, frame_centre)
+    # and the frame's centre is the mark's place at t = 0, along the slip
+    assert float((frame_centre - mark) @ index.direction) == pytest.approx(0.0, abs=1e-9)
+
+
+def _pixel_width(model, data, index, camera: str, width: int = 640, height: int = 480) -> float:
+    """How wide the gripper (every visible geom but the object's and the world's) is in
+    ``camera``'s picture, px (a pinhole projection of its geoms' boxes)."""
+    c = model.camera(camera).id
+    pos, rot = data.cam_xpos[c], data.cam_xmat[c].reshape(3, 3)
+    f = (height / 2) / np.tan(np.radians(model.cam_fovy[c]) / 2)
+    xs = []
+    for g in range(model.ngeom):
+        if model.geom_bodyid[g] in (0, index.object_body) or model.geom_group[g] > 2:
+            continue
+        centre, half = model.geom_aabb[g, :3], model.geom_aabb[g, 3:]
+        for s in np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T:
+            p = rot.T @ (
+                data.geom_xpos[g] + data.geom_xmat[g].reshape(3, 3) @ (centre + s * half) - pos
+            )
+            assert p[2] < 0, "the gripper is in front of the camera"
+            xs.append(width / 2 + f * p[0] / -p[2])
+    return max(xs) - min(xs)
+
+
+@pytest.mark.parametrize("scene", SCENES)
+def test_the_side_view_shows_the_gripper_at_a_readable_size(scene):
+    """At 640 x 480 the gripper spans at least 120 px of the side view (it was some 70 px
+    of the bar scene's and 25 px of the jaws', the 3 m object framed instead)."""
+    model, index, data = _posed(scene)
+    assert _pixel_width(model, data, index, "side") >= 120
+
+
+@pytest.mark.parametrize(
+    "scene, pads, thing, where",
+    [("bar", ["pad_left_visual"], "bar", "height"), ("jaws", ["jaw_upper_pad"], "crate", "place")],
+)
+def test_the_key_is_made_of_the_scenes_own_colours_and_slip(scene, pads, thing, where):
+    model, index, data = _posed(scene)
+    geom = render.object_geom(model, index)
+    key = dict((text, rgb) for rgb, text in render.scene_key(model, index, geom, 0.01, "side"))
+    pad_rgb = {render._rgb255(render.shown_rgba(model, model.geom(p).id)) for p in pads}
+    assert {rgb for text, rgb in key.items() if text == "pads"} == pad_rgb
+    assert key[thing] == render._rgb255(render.shown_rgba(model, geom))
+    assert f"red frame: the mark's {where} at t = 0" in key
+    assert key["arrow: contact force"] == render._rgb255(model.vis.rgba.contactforce)
+    assert any(t.startswith(f"ticks: ruler on the {thing} every 10 mm") for t in key)
+    closeup = [t for _, t in render.scene_key(model, index, geom, 0.01, "closeup")]
+    assert f"{thing} (see-through here)" in closeup
+
+
+def _recording(force):
+    t = np.linspace(0.0, 1.0, force.size)
+    return render.Recording(t, np.zeros((t.size, 1)), t / 10, force, 0.5, "m")
+
+
+def test_a_peak_force_at_the_start_is_one_picture_not_two():
+    held = _recording(np.full(11, 20.0))  # MPI whose output peaks at t = 0: K_P v0 held
+    assert list(held.moments()) == ["start", "stop", "end"]
+    assert held.names()["start"] == "start = peak force"
+    rising = _recording(np.linspace(10.0, 20.0, 11))
+    assert list(rising.moments()) == ["start", "peak_force", "stop", "end"]
+    assert rising.names() == {
+        "start": "start",
+        "peak_force": "peak force",
+        "stop": "stop",
+        "end": "end",
+    }
+
+
+@pytest.mark.skipif(
+    os.environ.get("MUJOCO_GL") in (None, "disable"), reason="no headless OpenGL library"
+)
+def test_caption_and_key_sit_beside_the_picture_not_over_it():
+    """The frame is the size asked for; the picture in it is the rendering itself,
+    uncovered; the caption and key bands take under a quarter of the height, and the
+    key band shows every swatch of the scene's key."""
+    from slipmj.gripper.simulate import simulate_single
+
+    r = simulate_single("mpi", 20.0, 30.0, Plant(), 0.3, record=True)
+    rec = render.Recording(
+        t=r.t,
+        qpos=r.extras["qpos"],
+        slip=r.slip[0],
+        normal_force=r.normal_force[0],
+        stop_time=float(r.stop_time[0]),
+        mark_site=mm.BAR_MARK_SITE,
+        velocity=r.velocity[0],
+    )
+    painter = render.Painter(mm.load_model(), rec, 640, 480)
+    try:
+        frame = painter.frame(0.2, "closeup", label="stop")
+        picture = painter.render(0.2, "closeup")
+        assert frame.shape == (480, 640, 3)
+        assert painter.top + painter.bottom <= 0.25 * 480, (painter.top, painter.bottom)
+        assert np.array_equal(frame[painter.top : painter.top + picture.shape[0]], picture)
+        band = frame[480 - painter.bottom :].reshape(-1, 3).astype(float)
+        for rgb, text in painter.key("closeup"):
+            assert (np.linalg.norm(band - rgb, axis=1) < 12).any(), f"no swatch for {text!r}"
+    finally:
+        painter.close()
