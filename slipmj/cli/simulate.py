@@ -147,9 +147,18 @@ def run(args) -> int:
         from slipmj.figures import captions
 
         title = f"{controller.label}, " + captions.headline(plant)
-        note = " ".join(
-            [captions.plant([plant]), captions.actuator([plant]), captions.noise([plant])]
-        )
+        parts = [captions.plant([plant]), captions.actuator([plant]), captions.noise([plant])]
+        if args.backend == "mujoco":  # which MuJoCo ran: its scene, contact mode and step
+            used = summary.get("gripper", {})
+            step = used.get("timestep")
+            mujoco_is = (
+                f"MuJoCo scene {used.get('scene', 'bar')}, contact mode "
+                f"{used.get('contact', 'noslip')}, timestep "
+                + (f"{float(step):g} s" if step is not None else "the scene's")
+            )
+            title += f" [{mujoco_is}]"
+            parts.insert(0, mujoco_is + "; the 1-D model's answer beside it.")
+        note = " ".join(parts)
         plot_time_response(runs, args.plot, title=title, note=note)
         summary["plot"] = args.plot
     if args.json:

@@ -299,3 +299,16 @@ def test_every_gripper_setting_is_an_option_made_from_its_definition(capsys):
         assert main(["simulate", "--backend", "mujoco", *argv]) == 2
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and fragment in err, err
+def test_a_mujoco_plot_names_its_scene_contact_mode_and_step(tmp_path, capsys):
+    """simulate --plot with MuJoCo says which MuJoCo ran, in its title and caption."""
+    from PIL import Image
+
+    from slipmj.cli import main
+
+    plot = tmp_path / "jaws.png"
+    argv = ["simulate", "--backend", "mujoco", "--scene", "jaws", "--duration", "0.3"]
+    assert main([*argv, "--dt", "0.0005", "--plot", str(plot)]) == 0
+    with Image.open(plot) as image:
+        title, caption = image.text["Title"], image.text["Description"]
+    said = "MuJoCo scene jaws, contact mode noslip, timestep 0.0005 s"
+    assert said in title and said in caption, (title, caption)
