@@ -299,6 +299,8 @@ def test_every_gripper_setting_is_an_option_made_from_its_definition(capsys):
         assert main(["simulate", "--backend", "mujoco", *argv]) == 2
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and fragment in err, err
+
+
 def test_a_mujoco_plot_names_its_scene_contact_mode_and_step(tmp_path, capsys):
     """simulate --plot with MuJoCo says which MuJoCo ran, in its title and caption."""
     from PIL import Image
