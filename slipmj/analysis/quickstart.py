@@ -242,12 +242,17 @@ def run(
             "at "
             + step
             + (
-                "Compare MuJoCo's crosses with the 1-D model's circles: the same gain pairs."
+                ""
                 if whole
-                else "A front on a sample can only lie on or above the front of the whole "
-                "grid: compare MuJoCo's crosses with the 1-D model's circles on the sample, "
-                "the same gain pairs."
-            ),
+                else "A front on a sample can only lie on or above the front of the whole grid. "
+            )
+            + "a) Each front is a line; at a few gain pairs on both fronts the 1-D model's "
+            "open circle holds MuJoCo's cross for the same pair (a cross off its circle's "
+            "centre is a difference you can see). extra: MuJoCo's MNF and TSD against the "
+            "1-D model's for every gain pair"
+            + ("" if whole else " of the sample")
+            + ", one cell per pair: white where the two agree, red where MuJoCo's is higher, "
+            "blue where lower.",
         ),
         out / "two_models.png",
     )

@@ -52,8 +52,8 @@ from slipmj.figures.canvas import (
 
 _TSD = plotting.TSD_LABEL
 _MNF = plotting.MNF_LABEL
-_KP = "$K_P$ (N s/m)"
-_KI = "$K_I$ (N/m)"
+_KP = plotting.KP_LABEL
+_KI = plotting.KI_LABEL
 _BACKEND = {"1d": "1-D model", "mujoco": "MuJoCo gripper"}
 _STYLES = ["-", "--", ":", "-."]
 _MARKERS = ["o", "s", "^", "D"]

@@ -30,6 +30,8 @@ MARGIN = 0.1  # (-)
 TSD_LABEL = "total slip distance TSD (m)"
 MNF_LABEL = "maximum normal force MNF (N)"
 TIME_LABEL = "time $t$ (s)"
+KP_LABEL = "$K_P$ (N s/m)"
+KI_LABEL = "$K_I$ (N/m)"
 SERIES = (
     ("velocity", "slip velocity $v$ (m/s)", "slip velocity"),
     ("slip", r"slip distance $\delta$ (m)", "slip distance"),
@@ -295,7 +297,8 @@ def draw_front(
         points = np.column_stack([result.mnf, result.tsd])
     n_distinct = distinct_points(points, front)
     tsd, mnf = front_curve(result, front)
-    label = f"{name + ' ' if name else ''}Pareto-optimal front: {n_distinct:,} distinct points" + (
+    head = name + ("" if not name or name.endswith("\n") else " ")  # "\n": two lines
+    label = f"{head}Pareto-optimal front: {n_distinct:,} distinct points" + (
         f" ({len(front):,} gain pairs)" if len(front) != n_distinct else ""
     )
     ax.plot(tsd, mnf, ls=ls, marker=marker, ms=ms, lw=lw, color=colour, label=label, alpha=alpha)
