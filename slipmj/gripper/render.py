@@ -15,7 +15,10 @@ What makes the slip and the grasp visible in every picture:
   simulated): a tick every :func:`ruler_step` along the slip, upstream from the body's
   mark (its 0), the major ones labelled. Tick k reaches the red frame when the object has
   slipped k steps, so the tick in the red frame reads the slip in every camera, the
-  close-up too, where the mark itself leaves the frame after some 0.1 s;
+  close-up too, where the mark itself leaves the frame after some 0.1 s. Each camera
+  labels every n-th labelled tick, n the least whose labels do not overlap in its
+  picture at the start and at the end (:func:`label_stride`): an oblique view sees the
+  ruler foreshortened;
 * a caption with the time, the slip distance and the normal force at that instant in a
   band above the picture, and a key of the glyphs in a band below it (neither covers
   the grasp), the key built from the scene's own colours and slip direction
@@ -41,6 +44,7 @@ not draw plots itself.
 
 from __future__ import annotations
 
+import copy
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -73,6 +77,18 @@ RULER_MARGIN = 0.0004  # (m)
 RULER_PAD_CLEARANCE = 0.017  # (m)
 #: About this many ticks over the run's largest slip (a 1-2-5 step, :func:`ruler_step`).
 RULER_TICKS = 12
+#: The box MuJoCo draws a geom's label in, relative to the geom's centre projected into
+#: the picture (px, y down): from x to x + LABEL_CHAR_PX per character, from
+#: LABEL_ABOVE_PX above to LABEL_BELOW_PX above it. Measured at ``mujoco.Renderer``'s
+#: font (mjFONTSCALE_150): "0 mm" 52 x 20 px, "100 mm" 75 x 20 px, 5-25 px above the
+#: point, the same at every picture size (a GL test checks the box holds the label).
+LABEL_CHAR_PX = 13  # (px)
+LABEL_ABOVE_PX, LABEL_BELOW_PX = 27, 3  # (px)
+#: Two labels closer than this (px) read as one: they count as overlapping.
+LABEL_GAP_PX = 10  # (px)
+#: Labelled ticks keep every n-th label, n the first of these whose labels do not
+#: overlap in a camera's picture (oblique views see the ruler foreshortened).
+LABEL_STRIDES = (1, 2, 5, 10, 20, 50, 100)
 #: A frame keeps its key only while the picture keeps at least this share of its height.
 MIN_PICTURE_SHARE = 0.55  # (-)
 #: Length of the arrow of the run's largest contact force (m): the pad face is 30 mm.
@@ -275,6 +291,97 @@ def _ruler(model, data, index, mark_world: np.ndarray, max_slip: float) -> Ruler
     return Ruler(body, np.array(pos), mat, np.array(size), tuple(labels), step)
 
 
+def ruler_ticks(data, ruler: Ruler, index, mark_start: np.ndarray):
+    """The ticks drawn with the object posed in ``data``: ``(k, centre, half-size,
+    label)`` per tick, ``k`` its place on the ruler, its centre in the world (m); ticks
+    between the pads left out (:data:`RULER_PAD_CLEARANCE`: they would hide the
+    contacts). ``mark_start``: the drawn mark at t = 0 (world, m)."""
+    xpos = data.xpos[ruler.body]
+    xmat = data.xmat[ruler.body].reshape(3, 3)
+    d = np.asarray(index.direction, float)
+    # the pads' line along the slip: the mark site's place at t = 0
+    contacts = float((mark_start - MARK_OFFSET * d) @ d)
+    out = []
+    for k, (pos, size, label) in enumerate(zip(ruler.pos, ruler.size, ruler.labels)):
+        world = xpos + xmat @ pos
+        if abs(float(world @ d) - contacts) >= RULER_PAD_CLEARANCE:
+            out.append((k, world, size, label))
+    return out
+
+
+def pixel_of(model, data, camera: int, point, width: int, height: int) -> np.ndarray | None:
+    """Where ``point`` (world, m) lands in ``camera``'s ``width`` x ``height`` picture
+    (px, x right, y down), as MuJoCo renders a camera given by ``fovy`` (perspective, or
+    orthographic with ``fovy`` the view's height in m; a camera given by a sensor size and
+    focal length is taken as its ``fovy``); None behind the camera."""
+    rot = data.cam_xmat[camera].reshape(3, 3)
+    q = rot.T @ (np.asarray(point, float) - data.cam_xpos[camera])
+    import mujoco
+
+    if model.cam_projection[camera] == mujoco.mjtProjection.mjPROJ_ORTHOGRAPHIC:
+        scale = height / float(model.cam_fovy[camera])
+        return np.array([width / 2 + scale * q[0], height / 2 - scale * q[1]])
+    if q[2] >= 0:  # MuJoCo's cameras look along their -z
+        return None
+    f = (height / 2) / np.tan(np.radians(float(model.cam_fovy[camera])) / 2)
+    return np.array([width / 2 + f * q[0] / -q[2], height / 2 - f * q[1] / -q[2]])
+
+
+def label_box(text: str, pixel) -> tuple[float, float, float, float]:
+    """``(x0, x1, y0, y1)``: the box MuJoCo draws ``text`` in as the label of a geom
+    whose centre lands at ``pixel`` (px, y down; :data:`LABEL_CHAR_PX`)."""
+    x, y = float(pixel[0]), float(pixel[1])
+    return x, x + LABEL_CHAR_PX * len(text), y - LABEL_ABOVE_PX, y - LABEL_BELOW_PX
+
+
+def _overlap(a, b, gap: float = LABEL_GAP_PX) -> bool:
+    """Whether boxes ``a`` and ``b`` (x0, x1, y0, y1) come closer than ``gap``."""
+    return a[0] < b[1] + gap and b[0] < a[1] + gap and a[2] < b[3] + gap and b[2] < a[3] + gap
+
+
+def keeps_label(ruler: Ruler, k: int, stride: int) -> bool:
+    """Whether tick ``k`` shows its label when every ``stride``-th labelled tick does,
+    counted along the whole ruler from its 0 (a tick between the pads counts too, so a
+    camera labels the same values whatever the pose)."""
+    if not ruler.labels[k]:
+        return False
+    return (sum(1 for label in ruler.labels[:k] if label)) % stride == 0
+
+
+def shown_labels(model, data, ruler: Ruler, index, mark_start, camera: int, size, stride: int = 1):
+    """``[(label, box)]``: the labels drawn in ``camera``'s picture of ``size`` (width,
+    height px) with the object posed in ``data``, every ``stride``-th labelled tick
+    (:func:`keeps_label`); labels wholly off the picture left out."""
+    width, height = size
+    out = []
+    for k, world, _, label in ruler_ticks(data, ruler, index, mark_start):
+        if not keeps_label(ruler, k, stride):
+            continue
+        pixel = pixel_of(model, data, camera, world, width, height)
+        if pixel is None:
+            continue
+        box = label_box(label, pixel)
+        if box[1] > 0 and box[0] < width and box[3] > 0 and box[2] < height:
+            out.append((label, box))
+    return out
+
+
+def label_stride(model, poses, ruler: Ruler, index, mark_start, camera: int, size) -> int:
+    """The least of :data:`LABEL_STRIDES` whose labels overlap in none of ``poses``
+    (MjData, e.g. posed at the start and at the end of the run) in ``camera``'s picture
+    of ``size`` (width, height px)."""
+
+    def overlaps(data, stride: int) -> bool:
+        shown = shown_labels(model, data, ruler, index, mark_start, camera, size, stride)
+        boxes = [box for _, box in shown]
+        return any(_overlap(a, b) for i, a in enumerate(boxes) for b in boxes[i + 1 :])
+
+    for stride in LABEL_STRIDES:
+        if not any(overlaps(data, stride) for data in poses):
+            return stride
+    return LABEL_STRIDES[-1]
+
+
 class Painter:
     """Renders frames of one model with the initial-height marker, contacts and captions.
 
@@ -332,6 +439,7 @@ class Painter:
             model, self.data, ix, self.mark_start, float(np.nanmax(slip)) if slip.size else 0.0
         )
         self.frame_rods = _marker_frame(self.data, self.ruler)
+        self._strides: dict[str, int] = {}
         # the bands above and below the picture: sized for the longest caption and key
         template = self.lines(float(recording.t[-1]), "closeup", "start = peak force")
         self.top, self.bottom = media.band_heights(width, height, template, self.key("closeup"))
@@ -425,6 +533,7 @@ class Painter:
 
     def render(self, time: float, camera: str) -> np.ndarray:
         """The uncaptioned picture at ``time`` (s) from ``camera``, (H, W, 3) uint8."""
+        stride = self.label_stride(camera)
         i = self.rec.index_at(time)
         self._pose(i)
         rgba = self.bar_rgba
@@ -434,30 +543,45 @@ class Painter:
         self.model.geom_rgba[self.bar_geom] = rgba
         self.renderer.update_scene(self.data, camera=camera, scene_option=self.option)
         self._add_marker(camera)
-        self._add_ruler()
+        self._add_ruler(stride)
         return self.renderer.render()
 
-    def _add_ruler(self):
-        """The ruler's ticks (:class:`Ruler`) where the object is now: scene geoms only,
-        so the simulated model never has them."""
+    def label_stride(self, camera: str) -> int:
+        """Every how many labelled ticks ``camera`` shows a label (:func:`label_stride`,
+        judged at the run's start and end pose; the same in every frame, so a clip's
+        labels do not come and go)."""
+        if camera not in self._strides:
+            poses = []
+            for i in (0, self.rec.t.size - 1):
+                self._pose(i)
+                poses.append(copy.copy(self.data))  # MjData's copy is a deep one
+            self._strides[camera] = label_stride(
+                self.model,
+                poses,
+                self.ruler,
+                self.index,
+                self.mark_start,
+                self.model.camera(camera).id,
+                (self.width, self.height - self.top - self.bottom),
+            )
+        return self._strides[camera]
+
+    def _add_ruler(self, stride: int):
+        """The ruler's ticks (:class:`Ruler`) where the object is now, every ``stride``-th
+        labelled one with its label: scene geoms only, so the simulated model never has
+        them."""
         import mujoco
 
         scene, r = self.renderer.scene, self.ruler
-        xpos = self.data.xpos[r.body]
         xmat = self.data.xmat[r.body].reshape(3, 3)
         mat = (xmat @ r.mat).ravel()
         rgba = np.array(RULER_RGBA, dtype=np.float32)
-        d = np.asarray(self.index.direction, float)
-        contacts = float((self.mark_start - self.shift) @ d)  # the pads' line along the slip
-        for pos, size, label in zip(r.pos, r.size, r.labels):
+        for k, world, size, label in ruler_ticks(self.data, r, self.index, self.mark_start):
             if scene.ngeom >= scene.maxgeom:
                 return
-            world = xpos + xmat @ pos
-            if abs(float(world @ d) - contacts) < RULER_PAD_CLEARANCE:
-                continue  # between the pads: a tick there would hide the contacts
             geom = scene.geoms[scene.ngeom]
             mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_BOX, size, world, mat, rgba)
-            geom.label = label
+            geom.label = label if keeps_label(r, k, stride) else ""
             scene.ngeom += 1
 
     def lines(self, time: float, camera: str, label: str = "") -> list[str]:
@@ -542,8 +666,8 @@ CLIP_HOLD = 0.5  # (s)
 CLIP_SPEEDUP = 10.0  # (-)
 #: A run that never stops has settled once its slip is within this fraction of the end's.
 CLIP_SETTLED = 0.005  # (-)
-#: The camera clips use when the caller names none and the scene has it: in the side
-#: view the gripper is some 25 px wide.
+#: The camera clips use when the caller names none and the scene has it: the one where
+#: the gripper and its contacts fill the frame.
 CLIP_CAMERA = "closeup"
 
 

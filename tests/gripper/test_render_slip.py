@@ -170,3 +170,127 @@ def test_caption_and_key_sit_beside_the_picture_not_over_it():
             assert (np.linalg.norm(band - rgb, axis=1) < 12).any(), f"no swatch for {text!r}"
     finally:
         painter.close()
+
+
+def _slipped(model, index, data, slip: float):
+    """A copy of ``data`` with the object moved ``slip`` (m) along the slip."""
+    out = mujoco.MjData(model)
+    out.qpos[:] = data.qpos
+    if index.free:
+        out.qpos[index.obj_qpos : index.obj_qpos + 3] += slip * np.asarray(index.direction)
+    else:
+        out.qpos[index.obj_qpos] += index.slide_sign * slip
+    mujoco.mj_forward(model, out)
+    return out
+
+
+@pytest.mark.parametrize("scene", SCENES)
+@pytest.mark.parametrize("size", [(640, 377), (320, 160)])
+def test_the_ruler_labels_never_overlap(scene, size):
+    """In every camera, at the start and 0.12 m of slip later, the labels a camera keeps
+    (every n-th, :func:`render.label_stride`) lie at least LABEL_GAP_PX apart in its
+    picture, the 0 tick keeps its label, and a stride is only taken where the labels
+    would overlap without it (the jaws' oblique side view put "50 mm" over "0 mm")."""
+    model, index, data = _posed(scene)
+    site = model.site(index.scene.description.mark_site).id
+    mark = data.site_xpos[site] + render.MARK_OFFSET * np.asarray(index.direction)
+    ruler = render._ruler(model, data, index, mark, max_slip=0.12)
+    poses = [data, _slipped(model, index, data, 0.12)]
+    strides = {}
+    for camera in [model.camera(i).name for i in range(model.ncam)]:
+        c = model.camera(camera).id
+        stride = render.label_stride(model, poses, ruler, index, mark, c, size)
+        strides[camera] = stride
+
+        def gap(pose, n, c=c):  # the least distance between two kept labels' boxes (px)
+            shown = render.shown_labels(model, pose, ruler, index, mark, c, size, n)
+            boxes = [b for _, b in shown]
+            return min(
+                (
+                    max(b[0] - a[1], a[0] - b[1], b[2] - a[3], a[2] - b[3])
+                    for i, a in enumerate(boxes)
+                    for b in boxes[i + 1 :]
+                ),
+                default=np.inf,
+            )
+
+        assert all(gap(pose, stride) >= render.LABEL_GAP_PX for pose in poses), camera
+        if stride > 1:  # the next smaller stride would have put two labels together
+            smaller = render.LABEL_STRIDES[render.LABEL_STRIDES.index(stride) - 1]
+            assert any(gap(pose, smaller) < render.LABEL_GAP_PX for pose in poses), camera
+        start = [t for t, _ in render.shown_labels(model, data, ruler, index, mark, c, size, 1)]
+        kept = [t for t, _ in render.shown_labels(model, data, ruler, index, mark, c, size, stride)]
+        assert ("0 mm" in kept) == ("0 mm" in start), camera
+    if scene == "jaws" and size == (640, 377):
+        assert strides["side"] > 1, strides
+
+
+def test_a_camera_s_pixels_are_where_mujoco_projects():
+    """:func:`render.pixel_of` against MuJoCo's own projection: ``mjv_*`` has none, so
+    against the pinhole of the camera's frame computed from its position and the point
+    it looks at (a targetbody camera looks at its body: that body lands at the centre)."""
+    model, index, data = _posed("jaws")
+    c = model.camera("side").id
+    target = data.xpos[model.cam_targetbodyid[c]]
+    assert render.pixel_of(model, data, c, target, 640, 480) == pytest.approx([320, 240], abs=1e-6)
+    behind = data.cam_xpos[c] + data.cam_xmat[c].reshape(3, 3)[:, 2]  # along +z: behind
+    assert render.pixel_of(model, data, c, behind, 640, 480) is None
+
+
+@pytest.mark.skipif(
+    os.environ.get("MUJOCO_GL") in (None, "disable"), reason="no headless OpenGL library"
+)
+def test_the_label_box_holds_what_mujoco_draws():
+    """Each ruler label, rendered alone (the picture with it against the picture without
+    it), lies inside :func:`render.label_box` at its tick's projected pixel, and fills
+    most of it (the box is the measured one, not a wide guess)."""
+    import dataclasses
+
+    from slipmj.gripper.simulate import simulate_single
+
+    settings = GripperSettings(scene="jaws")
+    r = simulate_single("mpi", 20.0, 30.0, Plant(), 0.3, record=True, settings=settings)
+    model = mm.load_model(settings=settings)
+    rec = render.Recording(
+        t=r.t,
+        qpos=r.extras["qpos"],
+        slip=r.slip[0],
+        normal_force=r.normal_force[0],
+        stop_time=float(r.stop_time[0]),
+        mark_site=mm.index_of(model).scene.description.mark_site,
+        velocity=r.velocity[0],
+    )
+    painter = render.Painter(model, rec, 640, 480)
+    try:
+        labels = painter.ruler.labels
+        size = (painter.width, painter.height - painter.top - painter.bottom)
+        checked = 0
+        for camera in ("side", "closeup"):
+            c = model.camera(camera).id
+            painter._strides[camera] = 1  # every label, one at a time
+            painter.ruler = dataclasses.replace(painter.ruler, labels=("",) * len(labels))
+            blank = painter.render(0.0, camera).astype(int)
+            for k, text in enumerate(labels):
+                if not text:
+                    continue
+                alone = tuple(t if j == k else "" for j, t in enumerate(labels))
+                painter.ruler = dataclasses.replace(painter.ruler, labels=alone)
+                drawn = np.abs(painter.render(0.0, camera).astype(int) - blank).sum(axis=2) > 30
+                ys, xs = np.nonzero(drawn)
+                painter._pose(0)
+                world = (
+                    painter.data.xpos[painter.ruler.body]
+                    + painter.data.xmat[painter.ruler.body].reshape(3, 3) @ painter.ruler.pos[k]
+                )
+                pixel = render.pixel_of(model, painter.data, c, world, *size)
+                x0, x1, y0, y1 = render.label_box(text, pixel)
+                if not xs.size or not (x0 >= 0 and x1 < size[0] and y0 >= 0 and y1 < size[1]):
+                    continue  # off the picture, or between the pads (not drawn)
+                assert x0 - 1 <= xs.min() and xs.max() <= x1 + 1, (camera, text, xs.min(), xs.max())
+                assert y0 - 1 <= ys.min() and ys.max() <= y1 + 1, (camera, text, ys.min(), ys.max())
+                ink = (xs.max() - xs.min() + 1) * (ys.max() - ys.min() + 1)
+                assert ink >= 0.7 * (x1 - x0) * (y1 - y0), (camera, text)
+                checked += 1
+        assert checked >= 4
+    finally:
+        painter.close()
