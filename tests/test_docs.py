@@ -197,12 +197,14 @@ def test_strict_docs_build(tmp_path):
 
 
 def test_the_home_page_lists_every_page_of_the_site():
-    """docs/index.md's "Where to go" links every page of mkdocs.yml's nav (a reader who
-    starts there finds the robust, search, scenes and ladder pages too)."""
+    """docs/index.md's "Where to go" links every page of mkdocs.yml's nav and every page
+    of docs/ the nav does not list (the build puts those under "More"), so a reader who
+    starts there finds the robust, search, scenes and ladder pages too, and a new page."""
     import yaml
 
     nav = yaml.safe_load((REPO / "mkdocs.yml").read_text(encoding="utf-8"))["nav"]
     pages = [next(iter(entry.values())) for entry in nav]
+    pages += sorted(p.name for p in (REPO / "docs").glob("*.md") if p.name not in pages)
     index = (REPO / "docs" / "index.md").read_text(encoding="utf-8")
     linked = set(re.findall(r"\]\(([\w.-]+\.md)(?:#[\w-]*)?\)", index))
     missing = [p for p in pages if p != "index.md" and p not in linked]

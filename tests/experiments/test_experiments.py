@@ -24,7 +24,7 @@ from slipmj.core.plant import Plant
 from slipmj.experiments import chunks as experiment_chunks
 from slipmj.experiments import runner as experiment_runner
 from slipmj.experiments import schema as experiment_config
-from slipmj.experiments.plan import cases_of, controllers_of
+from slipmj.experiments.plan import cases_of, controllers_of, gains_of
 from slipmj.experiments.schema import ConfigError
 from slipmj.experiments.tables import read_table
 from slipmj.onedim import closed_form
@@ -102,10 +102,22 @@ def test_every_file_runs_on_a_small_grid(path, tmp_path):
         png = out / "figures" / f"{fig}.png"
         assert png.is_file() and png.read_bytes()[:4] == b"\x89PNG", png
     if exp.snapshots is not None and os.environ.get("MUJOCO_GL") not in (None, "disable"):
-        # start, peak force, end (and stop where the body stops) for every gain pair
-        snaps = sorted((out / "snapshots").glob("*.png"))
-        per_pair = len(exp.snapshots.cameras) * 3
-        assert len(snaps) >= exp.n_pairs * len(controllers_of(exp)) * per_pair, snaps
+        # start, peak force, end (and stop where the body stops) for every gain pair and
+        # camera; a force that peaks at t = 0 has one picture, "start = peak force"
+        from slipmj.analysis.report import png_text
+
+        snaps = out / "snapshots"
+        names = {p.name for p in snaps.glob("*.png")}
+        assert len(cases_of(exp)) == 1  # the files with snapshots: one case, no label
+        for c in controllers_of(exp):
+            for kp, ki in zip(*gains_of(exp)):
+                for camera in exp.snapshots.cameras:
+                    head = f"{c.name}_kp{kp:g}_ki{ki:g}_"
+                    assert {f"{head}start_{camera}.png", f"{head}end_{camera}.png"} <= names
+                    start = png_text(snaps / f"{head}start_{camera}.png")["Title"]
+                    assert (f"{head}peak_force_{camera}.png" in names) != (
+                        "start = peak force" in start
+                    ), (head, camera, start)
 
 
 # -- numbers against independent references ---------------------------------------------
