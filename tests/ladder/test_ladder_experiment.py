@@ -111,6 +111,24 @@ def test_the_tight_solver_is_ten_times_the_iterations_at_tolerance_1e_12():
     assert mm.load_model(settings=regularised).opt.noslip_iterations == 0
 
 
+def test_every_rungs_tight_solver_is_at_least_as_tight_on_every_knob():
+    """The check never loosens what a scene states: against each rung's shipped model,
+    more (or as many) iterations and noslip sweeps, tolerances no larger, half the step."""
+    from slipmj.experiments.plan import _tightened
+    from slipmj.gripper import model as mm
+    from slipmj.gripper.settings import TIGHT
+
+    for rung in rungs.RUNGS:
+        shipped = mm.load_model(settings=rung.settings)
+        tight = mm.load_model(settings=_tightened(rung.settings))
+        s, t = shipped.opt, tight.opt
+        assert t.iterations == TIGHT.iterations * s.iterations, rung.name
+        assert t.noslip_iterations == TIGHT.noslip_iterations * s.noslip_iterations, rung.name
+        assert t.tolerance == min(s.tolerance, TIGHT.tolerance), rung.name
+        assert t.noslip_tolerance == min(s.noslip_tolerance, TIGHT.noslip_tolerance), rung.name
+        assert t.timestep == TIGHT.step * s.timestep, rung.name
+
+
 def test_a_mujoco_chunk_belongs_to_its_mujoco_version(monkeypatch):
     exp = load(SOFT, TINY)
     before = [c.key for c in chunks.plan(exp)]
