@@ -263,10 +263,10 @@ def apply_settings(spec: mujoco.MjSpec, settings: GripperSettings, scene: Scene)
     spec.option.noslip_iterations = solver.noslip_iterations
     if settings.solver == "tight":  # the solver-sensitivity check (settings.TIGHT)
         spec.option.iterations *= TIGHT.iterations
-        # tighter on every knob: a scene's own tolerance may already be below TIGHT's
-        spec.option.tolerance = min(spec.option.tolerance, TIGHT.tolerance)
+        spec.option.tolerance = min(TIGHT.tolerance, spec.option.tolerance)
         spec.option.noslip_iterations *= TIGHT.noslip_iterations
-        spec.option.noslip_tolerance = min(spec.option.noslip_tolerance, TIGHT.noslip_tolerance)
+        # never looser than the scene's own (the free scenes state 1e-14)
+        spec.option.noslip_tolerance = min(TIGHT.noslip_tolerance, spec.option.noslip_tolerance)
     for body in fingers:
         if body is not None and body.mass != settings.finger_mass:
             # the finger's inertia scales with its mass (for a sliding finger it does not
