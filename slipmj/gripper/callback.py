@@ -110,11 +110,13 @@ class ControlCallbacks:
         if data is not self.data or data.time == self._control_time:
             return
         self._control_time = data.time
-        if self.k == 0:
-            return  # the first step uses reset()'s command, set when the grasp settled
-        v = self.be.velocity.copy()
-        u = self.controller.step(v + self.noise[min(self.k, self.noise.size - 1)], self.dt)
-        self.be.set_ctrl(np.asarray(u, dtype=float))
+        if self.k > 0:  # the first step uses reset()'s command, set when the grasp settled
+            v = self.be.velocity.copy()
+            u = self.controller.step(v + self.noise[min(self.k, self.noise.size - 1)], self.dt)
+            self.be.set_ctrl(np.asarray(u, dtype=float))
+        # through the scene's force map, the actuators' ctrl for this step (as the loop's
+        # stepper does before each mj_step)
+        self.be.apply_drive()
 
     def sensor(self, model: mujoco.MjModel, data: mujoco.MjData, stage) -> None:
         """For ``mujoco.set_mjcb_sensor``: after the step's contact forces, the friction

@@ -211,6 +211,8 @@ class ClosedLoop:
         self.free = bool(backend.index.free)
         self.max_rotation = np.zeros(n)  # rad
         self.u = np.zeros(n)  # the command held until the next control sample, N
+        # per watched geom (not a pad), whether it touched the object while held
+        self.strays = np.zeros((n, len(backend.index.strays)), bool)
         self.series = None
         self.qpos = None  # (nt, nq) joint positions, recorded on a single MjData for rendering
         self.live = np.ones(n, bool)
@@ -263,7 +265,9 @@ class ClosedLoop:
         be.preload_springs(f0)  # finger springs (if any) carry it already
         be.set_disturbance(p.disturbance)
         self._write_friction()  # mu: the bar slides at v0
-        for _ in range(max(1, int(round(SETTLE_TIME / self.dt)))):
+        # a linkage that rings longer than the pads' contact (the load check measured it)
+        settle = max(SETTLE_TIME, be.index.settle_time)
+        for _ in range(max(1, int(round(settle / self.dt)))):
             be.hold(p.v0)
             be.step()
         be.hold(p.v0)
@@ -280,6 +284,7 @@ class ClosedLoop:
             f0 = np.where(zero, 0.0, f0)
         self.mnf = f0.copy()
         self.mnf_command = u0.copy()
+        self.least_command = u0.copy()
         self.mnf_contact = normal.copy()
         self._record(0, p.v0, np.zeros_like(u0), f0, normal)
 
@@ -327,6 +332,14 @@ class ClosedLoop:
             u if self._all_live else np.where(live, u, -np.inf),
             out=self.mnf_command,
         )
+        if be.index.mapped:  # a spring's preload may set a floor under the pads' force
+            np.minimum(
+                self.least_command,
+                u if self._all_live else np.where(live, u, np.inf),
+                out=self.least_command,
+            )
+        if self.strays.shape[1]:
+            self.strays |= be.stray_contacts() & (live & ~self.dropped)[:, None]
         self.contact_sum += normal
         sliding = (v > V_SLIDING) & (force > 0) & live
         dev = (normal - force) / np.where(sliding, force, 1.0)
@@ -421,7 +434,16 @@ class ClosedLoop:
         extras = {
             "tsd_euler": np.where(diverged, np.nan, slip),
             "mnf_command": self.mnf_command.copy(),
-            "saturated": self.mnf_command > be.index.grip_max,
+            # beyond the force the actuators can make the pads press (below it too, where
+            # a spring's preload sets a floor: mapped scenes)
+            "saturated": (self.mnf_command > be.index.grip_max)
+            | (
+                be.index.mapped
+                & (self.least_command < be.index.grip_min - SETTLED_FORCE_TOL * self.mnf_command)
+            ),
+            # which watched geoms (not pads) touched the object while it was held
+            "stray_contact": self.strays.any(axis=1),
+            "stray_geoms": self.strays.copy(),
             "mnf_contact": self.mnf_contact.copy(),
             "contact_force_rms_dev": np.sqrt(self.dev2_sum / np.maximum(self.sliding_steps, 1)),
             "dropped": self.dropped.copy(),

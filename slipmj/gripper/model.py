@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import importlib.resources
 import pathlib
+import weakref
 
 import mujoco
 import numpy as np
@@ -117,6 +118,9 @@ def load_model(
         model.body_ipos[index.object_body] += settings.com_offset * shift
         mujoco.mj_setConst(model, mujoco.MjData(model))
     _apply_pads(model, settings, described)
+    # the index of the model as built (checked again where the edits above changed it)
+    changed = settings.com_offset != 0.0 or settings.soft
+    _INDEXES[model] = sc.SceneIndex.of(model, described) if changed else index
     return model
 
 
@@ -145,9 +149,7 @@ def _apply_pads(model: mujoco.MjModel, settings: GripperSettings, scene: Scene |
     geoms = []
     if scene is not None and scene.description.contacts == "geoms":
         body = _id(model, mujoco.mjtObj.mjOBJ_BODY, scene.description.object.body)
-        geoms = [
-            (_id(model, mujoco.mjtObj.mjOBJ_GEOM, p.geom), body) for p in scene.description.pads
-        ]
+        geoms = [(_id(model, mujoco.mjtObj.mjOBJ_GEOM, name), body) for name in scene.pad_names()]
     stiffness, damping = settings.pad()
     soft_contact.apply(model, stiffness, damping, settings.finger_mass, pairs, geoms)
 
@@ -176,9 +178,20 @@ def scene_of(model: mujoco.MjModel) -> Scene:
     return sc.resolve(path)
 
 
+#: The checked index of each model :func:`load_model` built: the scene's checks (the
+#: force map, the squeezes) run once per model, not once per caller.
+_INDEXES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
 def index_of(model: mujoco.MjModel) -> sc.SceneIndex:
-    """The scene's addresses and directions in a model built by :func:`load_model`."""
-    return sc.SceneIndex.of(model, scene_of(model))
+    """The scene's addresses and directions in a model built by :func:`load_model` (as
+    checked when it was built; a copy of the model is checked again)."""
+    known = _INDEXES.get(model)
+    if known is not None:
+        return known
+    index = sc.SceneIndex.of(model, scene_of(model))
+    _INDEXES[model] = index
+    return index
 
 
 def load_spec(path: str | pathlib.Path | None = None) -> mujoco.MjSpec:
@@ -211,7 +224,7 @@ def apply_settings(
     else:
         solver = scene.solver(settings.contact)
         d = scene.description
-        pads = [spec.geom(p.geom) for p in d.pads]
+        pads = [spec.geom(name) for name in scene.pad_names()]
         fingers = list({id(g.parent): g.parent for g in pads}.values())
         pairs = [spec.pair(n) for p in d.pads for n in p.pairs]
         geoms = pads if d.contacts == "geoms" else []
@@ -219,6 +232,10 @@ def apply_settings(
             top = max(g.priority for g in spec.body(d.object.body).geoms)
             for g in geoms:
                 g.priority = max(g.priority, top + 1)
+                if d.pad_contact is not None:  # the scene's recipe for a published gripper
+                    g.condim = d.pad_contact.condim
+                    g.friction = [g.friction[0], d.pad_contact.torsion, g.friction[2]]
+                    g.solimp = [*d.pad_contact.solimp, *g.solimp[3:]]
     spec.option.impratio = solver.impratio
     spec.option.noslip_iterations = solver.noslip_iterations
     for body in fingers:

@@ -134,3 +134,60 @@ def flag_backwards(result, params: PlantArrays) -> None:
         for values in (result.mnf, result.tsd, result.stop_time, result.extras["tsd_euler"]):
             values[back] = np.nan
         result.finite_slip[back] = False
+
+
+#: The pads' measured contact normal force and the force the model transmits to them may
+#: differ by this fraction of the latter before a run says so (-).
+PAD_FORCE_TOL = 1e-2  # (-)
+
+
+def warn_pad_force(result, settings: GripperSettings, params: PlantArrays) -> None:
+    """One warning where the pads' peak normal force, as their contact sensors measured it
+    (``mnf_contact``), is more than ``PAD_FORCE_TOL`` off the MNF the run reports (the
+    force the actuators make the pads press, through the scene's force map); only for the
+    rigid contact solver (with ``coupled`` and ``soft`` the measured force chatters around
+    it, as documented), and one where, without a lag or saturation, the reported MNF is
+    more than that off the command."""
+    x = result.extras
+    mnf, measured, command = result.mnf, x.get("mnf_contact"), x.get("mnf_command")
+    if measured is None or command is None:
+        return
+    ok = np.isfinite(mnf) & ~np.asarray(x.get("dropped", np.zeros_like(mnf, bool)), bool)
+    if settings.contact == "noslip":
+        off = ok & (np.abs(measured - mnf) > PAD_FORCE_TOL * np.abs(mnf))
+        if off.any():
+            i = int(np.flatnonzero(off)[np.argmax(np.abs(measured - mnf)[off] / mnf[off])])
+            warnings.warn(
+                f"{int(off.sum())} simulation(s): the pads' measured peak normal force is more "
+                f"than {100 * PAD_FORCE_TOL:g} % off the reported MNF (worst: measured "
+                f"{measured[i]:.4g} N, reported {mnf[i]:.4g} N): the scene's force map does not "
+                "describe what the pads press (mnf_contact is the measured one)",
+                stacklevel=3,
+            )
+    tau = np.asarray(params.tau, float)
+    free = ok & (tau == 0) & ~np.asarray(x.get("saturated", np.zeros_like(mnf, bool)), bool)
+    off = free & (np.abs(command - mnf) > PAD_FORCE_TOL * np.abs(command))
+    if off.any():
+        i = int(np.flatnonzero(off)[np.argmax(np.abs(command - mnf)[off] / command[off])])
+        warnings.warn(
+            f"{int(off.sum())} simulation(s): the pads' peak normal force is more than "
+            f"{100 * PAD_FORCE_TOL:g} % off the peak command without a lag or saturation "
+            f"(worst: pads {mnf[i]:.4g} N, command {command[i]:.4g} N): the force map moved "
+            "during the run",
+            stacklevel=3,
+        )
+
+
+def warn_strays(result, labels) -> None:
+    """One warning naming the geoms other than the pads that touched the object while it
+    was held (their friction is the model's own, not slipmj's law)."""
+    touched = np.asarray(result.extras.get("stray_geoms", np.zeros((result.n, 0), bool)))
+    if touched.size == 0 or not touched.any():
+        return
+    names = [label for label, hit in zip(labels, touched.any(axis=0)) if hit]
+    warnings.warn(
+        f"{int(touched.any(axis=1).sum())} simulation(s): {', '.join(names)} touched the held "
+        "object: not a listed pad, so its friction is the model's own, not slipmj's law "
+        "(list it under the scene's pads, or keep it off the object)",
+        stacklevel=3,
+    )

@@ -39,9 +39,11 @@ from typing import Literal
 import mujoco
 import numpy as np
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from slipmj.errors import ModelError
+from slipmj.gripper import compliance, drive
+from slipmj.gripper import force_map as fm
 from slipmj.gripper.compliance import SPRING_PREFIX
 from slipmj.safe_input import BoundedLoader, NotRegularFile, Refused, read_text
 
@@ -63,6 +65,22 @@ CONE_PREFIX = "slipmj_pad_cone_"
 CONE_SLOTS = 4
 #: The user sensor slipmj adds (its callback slot runs the friction law, callback.py).
 USER_SENSOR = "slipmj_step"
+#: The name slipmj gives an unnamed pad (``pads[i]: {body, index}``) in its model.
+PAD_NAME_PREFIX = "slipmj_pad_"
+#: The name slipmj gives an unnamed geom that could touch the object, and the prefix of
+#: the contact sensors (one per such geom, its contacts' count) that watch them.
+STRAY_PREFIX = "slipmj_geom_"
+STRAY_SENSOR_PREFIX = "slipmj_stray_"
+#: The pad forces the load check squeezes with: these fractions of the largest the
+#: actuators can apply, at most ``CHECK_FORCE_TOP`` (N).
+CHECK_FRACTIONS = (0.1, 0.5, 1.0)
+CHECK_FORCE_TOP = 50.0  # (N)
+#: ... each until the pads have pressed it for this many steps in a row (-), at most
+#: this long (s): a linkage rings after its force changes.
+CHECK_STEADY = 10
+CHECK_MAX_TIME = 0.5  # (s)
+#: The joint types (as ints) whose qpos is one number per dof.
+HINGE_SLIDE = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))
 #: A direction within this of a world axis (or of another direction) counts as it (-).
 AXIS_TOL = 1e-6
 #: The grip actuators' force must reach the pads as their total normal force within this
@@ -82,18 +100,52 @@ class ObjectEntry(_Strict):
 
 
 class PadEntry(_Strict):
-    """A pad: a geom on a finger; with ``contacts: pairs``, the ``<pair>``s it touches the
-    object through."""
+    """A pad: a geom on a finger, by name (``geom``), or, for an unnamed geom of a model
+    as published, by its body and its place among that body's geoms (``body``, ``index``
+    from 0, in the file's order; slipmj names it ``slipmj_pad_<i>`` in its copy of the
+    model, the file is not changed); with ``contacts: pairs``, the ``<pair>``s it touches
+    the object through."""
 
-    geom: str
+    geom: str | None = None
+    body: str | None = None
+    index: int | None = Field(default=None, ge=0)
     pairs: tuple[str, ...] = ()
+
+    @model_validator(mode="after")
+    def _named_once(self):
+        if (self.geom is None) == (self.body is None):
+            raise ValueError("expected a geom name, or a body and the geom's index in it")
+        if (self.body is None) != (self.index is None):
+            raise ValueError("expected both body and index (the geom's place in the body)")
+        return self
+
+    def label(self) -> str:
+        """How messages name it."""
+        if self.geom is not None:
+            return repr(self.geom)
+        return f"geom {self.index} of body {self.body!r}"
 
 
 class GripEntry(_Strict):
-    """A grip actuator and its share of the controller's total normal force (-)."""
+    """A grip actuator, its share of the effort (-) and how it is driven
+    (:mod:`slipmj.gripper.drive`): ``target`` (its ctrl set every step so that its force is
+    what the force map asks: a force for a force actuator, a target for a position servo)
+    or ``force`` (a position servo replaced at load by a force actuator on the same
+    transmission, its forcerange as the new ctrlrange)."""
 
     actuator: str
     share: float = Field(gt=0.0, le=1.0)
+    drive: Literal["target", "force"] = "target"
+
+
+class PadContactEntry(_Strict):
+    """The pads' contact settings slipmj writes into its copy of the model (``contacts:
+    geoms``; the pads' priority makes them the contact's): for a gripper as published, whose
+    pads carry settings made for other purposes. The file itself is not changed."""
+
+    condim: Literal[3, 4, 6]
+    torsion: float = Field(gt=0.0)  # m: the torsional friction coefficient
+    solimp: tuple[float, float, float] = (0.99, 0.99, 0.001)
 
 
 class SolverEntry(_Strict):
@@ -138,6 +190,9 @@ class SceneFile(_Strict):
     #: coefficients are the slip's (isotropic friction, the only choice for ``geoms``).
     cross_slip_friction: Literal["lifted", "equal"] = "equal"
     solvers: dict[str, SolverEntry] = Field(default_factory=lambda: dict(BAR_SOLVERS))
+    #: ``contacts: geoms`` only: the pads' condim, torsional coefficient and solimp, written
+    #: into slipmj's copy of the model (None: the model's own)
+    pad_contact: PadContactEntry | None = None
 
     @field_validator("grip")
     @classmethod
@@ -216,31 +271,44 @@ class Scene:
                 "model", f"cannot load {self.model_path} ({str(err).strip()})"
             ) from None
         d = self.description
-        for i, pad in enumerate(d.pads):
-            if spec.geom(pad.geom) is None:
-                raise self.fail(f"pads[{i}].geom", f"the model has no geom named {pad.geom!r}")
         if spec.body(d.object.body) is None:
             raise self.fail("object.body", f"the model has no body named {d.object.body!r}")
-        for i, pad in enumerate(d.pads):
+        names = self._name_pads(spec)
+        self._drive_as_asked(spec)
+        for i, name in enumerate(names):
             spec.add_sensor(
                 name=f"{SENSOR_PREFIX}{i}",
                 type=mujoco.mjtSensor.mjSENS_CONTACT,
                 objtype=mujoco.mjtObj.mjOBJ_GEOM,
-                objname=pad.geom,
+                objname=name,
                 reftype=mujoco.mjtObj.mjOBJ_BODY,
                 refname=d.object.body,
                 intprm=[_CONTACT_DATA, _NETFORCE, 1],
+            )
+        # every other geom that could touch the object: a contact of one of them is
+        # reported (its friction is the model's own, not slipmj's law)
+        for j, geom in enumerate(_stray_candidates(spec, names, d.object.body)):
+            if not geom.name:
+                geom.name = f"{STRAY_PREFIX}{j}"
+            spec.add_sensor(
+                name=f"{STRAY_SENSOR_PREFIX}{j}",
+                type=mujoco.mjtSensor.mjSENS_CONTACT,
+                objtype=mujoco.mjtObj.mjOBJ_GEOM,
+                objname=geom.name,
+                reftype=mujoco.mjtObj.mjOBJ_BODY,
+                refname=d.object.body,
+                intprm=[_FOUND, 0, 1],
             )
         joint = spec.joint(d.object.joint)
         if joint is not None and joint.type == mujoco.mjtJoint.mjJNT_FREE:
             # a free object: each pad's contacts one by one (contact frame), so that the
             # stuck test can see every contact's whole cone use, twist included
-            for i, pad in enumerate(d.pads):
+            for i, name in enumerate(names):
                 spec.add_sensor(
                     name=f"{CONE_PREFIX}{i}",
                     type=mujoco.mjtSensor.mjSENS_CONTACT,
                     objtype=mujoco.mjtObj.mjOBJ_GEOM,
-                    objname=pad.geom,
+                    objname=name,
                     reftype=mujoco.mjtObj.mjOBJ_BODY,
                     refname=d.object.body,
                     intprm=[_FOUND_FORCE_TORQUE, 0, CONE_SLOTS],
@@ -255,9 +323,80 @@ class Scene:
         )
         return spec
 
+    def pad_names(self) -> list[str]:
+        """Each pad's geom name in slipmj's copy of the model (an unnamed pad, given by
+        its body and index, is named ``slipmj_pad_<i>`` there)."""
+        return [
+            p.geom if p.geom is not None else f"{PAD_NAME_PREFIX}{i}"
+            for i, p in enumerate(self.description.pads)
+        ]
+
+    def _name_pads(self, spec: mujoco.MjSpec) -> list[str]:
+        """Checks each pad exists in ``spec`` and names the unnamed ones."""
+        for i, pad in enumerate(self.description.pads):
+            if pad.geom is not None:
+                if spec.geom(pad.geom) is None:
+                    raise self.fail(f"pads[{i}].geom", f"the model has no geom named {pad.geom!r}")
+                continue
+            body = spec.body(pad.body)
+            if body is None:
+                raise self.fail(f"pads[{i}].body", f"the model has no body named {pad.body!r}")
+            geoms = body.geoms
+            if pad.index >= len(geoms):
+                raise self.fail(
+                    f"pads[{i}].index",
+                    f"body {pad.body!r} has {len(geoms)} geoms (index 0 to {len(geoms) - 1})",
+                )
+            geom = geoms[pad.index]
+            if geom.name:
+                raise self.fail(
+                    f"pads[{i}]", f"that geom is named {geom.name!r}: give geom: {geom.name}"
+                )
+            geom.name = f"{PAD_NAME_PREFIX}{i}"
+        return self.pad_names()
+
+    def _drive_as_asked(self, spec: mujoco.MjSpec) -> None:
+        """``drive: force``: the actuator becomes a force actuator (slipmj.gripper.drive)."""
+        for i, entry in enumerate(self.description.grip):
+            actuator = spec.actuator(entry.actuator)
+            if actuator is None:
+                raise self.fail(
+                    f"grip[{i}].actuator", f"the model has no actuator named {entry.actuator!r}"
+                )
+            if entry.drive == "force":
+                try:
+                    drive.to_force_actuator(actuator)
+                except drive.LawError as err:
+                    raise self.fail(
+                        f"grip[{i}].drive", f"actuator {entry.actuator!r}: {err}"
+                    ) from None
+
+
+def _stray_candidates(spec: mujoco.MjSpec, pads: list[str], body: str) -> list:
+    """The spec's geoms, other than the pads and the object's own, that MuJoCo's contact
+    filter (contype / conaffinity, or an explicit pair) lets touch a geom of ``body``."""
+    held = spec.body(body).geoms
+    ends = [(g.contype, g.conaffinity) for g in held]
+    names = {g.name for g in held if g.name}
+    paired = set()
+    for pair in spec.pairs:
+        if pair.geomname1 in names:
+            paired.add(pair.geomname2)
+        if pair.geomname2 in names:
+            paired.add(pair.geomname1)
+    found = []
+    for geom in spec.geoms:
+        if geom.parent.name == body or (geom.name and geom.name in pads):
+            continue
+        touches = any((geom.contype & aff) or (con & geom.conaffinity) for con, aff in ends)
+        if touches or (geom.name and geom.name in paired):
+            found.append(geom)
+    return found
+
 
 # contact sensor intprm: data bits (found = 1, force = 2, torque = 4), reduce (none = 0,
 # netforce = 3), num
+_FOUND = 1
 _CONTACT_DATA = 1 | 2
 _NETFORCE = 3
 _FOUND_FORCE_TORQUE = 1 | 2 | 4
@@ -402,6 +541,40 @@ class SceneIndex:
     tactile_channel: tuple[int, ...] = field(default=())
     #: free object: each pad's per-contact sensor address (CONE_SLOTS slots of 7)
     cone_sensor_adr: tuple[int, ...] = field(default=())
+    #: the grip actuators' laws (slipmj.gripper.drive), in ``grip`` order
+    laws: tuple[drive.ActuatorLaw, ...] = field(default=())
+    #: the force map at the settled keyframe (slipmj.gripper.force_map), and None where it
+    #: is the identity (the actuators' force, shared out, is the pads' total normal force,
+    #: and each is a plain force actuator lagged by MuJoCo: runs use ctrl = share x force)
+    force_map: fm.ForceMap | None = None
+    #: the force map as computed, identity or not (what ``slipmj scenes`` shows)
+    computed_map: fm.ForceMap | None = None
+    pad_frames: fm.PadFrames | None = None
+    #: the least total normal force the actuators can apply at the keyframe, N
+    grip_min: float = 0.0
+    #: the grip actuators' lengths ``(ngrip,)`` and transmissions ``(ngrip, nv)`` at the
+    #: keyframe, and each dof's qpos address (-1: not a hinge or slide), for a servo's
+    #: length ``L0 + M0 (q - q0)`` (exact for joint and fixed-tendon transmissions)
+    length0: np.ndarray | None = None
+    moment0: np.ndarray | None = None
+    dof_qpos: np.ndarray | None = None
+    qpos_key: np.ndarray | None = None
+    #: the keyframe's pose with the pads just touching the object (``(nq,)``): where a
+    #: lag run that starts from zero force puts the fingers at t = 0
+    touch_qpos: np.ndarray | None = None
+    #: per geom other than the pads that could touch the object: (sensordata address of
+    #: its contact count with the object, how messages name it)
+    strays: tuple[tuple[int, str], ...] = field(default=())
+    #: each pad body's mass, kg (what ``slipmj scenes`` shows as the finger masses)
+    finger_masses: tuple[float, ...] = field(default=())
+    #: how long the load check's squeezes took to settle (s): a run settles its grasp
+    #: before t = 0 at least this long (slipmj.gripper.loop)
+    settle_time: float = 0.0
+
+    @property
+    def mapped(self) -> bool:
+        """Runs drive the actuators through the force map (it is not the identity)."""
+        return self.force_map is not None
 
     # names the bar-only code (bench, render) used
     @property
@@ -540,7 +713,8 @@ def _resolve_index(model, scene: Scene, check: bool, impratio_stuck) -> SceneInd
 
     # pads and their contacts
     pad_geoms = tuple(
-        _id(scene, model, obj.mjOBJ_GEOM, p.geom, f"pads[{i}].geom") for i, p in enumerate(d.pads)
+        _id(scene, model, obj.mjOBJ_GEOM, name, f"pads[{i}].geom")
+        for i, name in enumerate(scene.pad_names())
     )
     object_geoms = tuple(int(i) for i in np.flatnonzero(model.geom_bodyid == body))
     for i, gid in enumerate(pad_geoms):
@@ -548,6 +722,10 @@ def _resolve_index(model, scene: Scene, check: bool, impratio_stuck) -> SceneInd
             raise scene.fail(f"pads[{i}].geom", "a pad cannot be a geom of the held object")
     pairs: list[int] = []
     if d.contacts == "pairs":
+        if d.pad_contact is not None:
+            raise scene.fail(
+                "pad_contact", "expected only with contacts: geoms (a pair carries its own)"
+            )
         for i, pad in enumerate(d.pads):
             if not pad.pairs:
                 raise scene.fail(f"pads[{i}].pairs", "contacts: pairs needs the pad's pairs")
@@ -558,7 +736,7 @@ def _resolve_index(model, scene: Scene, check: bool, impratio_stuck) -> SceneInd
                     raise scene.fail(
                         f"pads[{i}].pairs[{j}]",
                         f"pair {name!r} does not join "
-                        f"pad {pad.geom!r} and a geom of {d.object.body!r}",
+                        f"pad {pad.label()} and a geom of {d.object.body!r}",
                     )
                 if model.pair_dim[pid] == 1:
                     raise scene.fail(
@@ -573,7 +751,7 @@ def _resolve_index(model, scene: Scene, check: bool, impratio_stuck) -> SceneInd
             if model.geom_condim[pad_geoms[i]] == 1:
                 raise scene.fail(
                     f"pads[{i}].geom",
-                    f"geom {pad.geom!r} has condim 1: its contacts carry no friction",
+                    f"geom {pad.label()} has condim 1: its contacts carry no friction",
                 )
         if d.cross_slip_friction != "equal":
             raise scene.fail(
@@ -591,10 +769,25 @@ def _resolve_index(model, scene: Scene, check: bool, impratio_stuck) -> SceneInd
         for i, e in enumerate(d.grip)
     )
     shares = tuple(e.share for e in d.grip)
+    laws = []
+    for i, a in enumerate(grip):
+        try:
+            laws.append(drive.law_of(model, a))
+        except drive.LawError as err:
+            raise scene.fail(
+                f"grip[{i}].actuator", f"actuator {d.grip[i].actuator!r}: {err}"
+            ) from None
     tops = [
         model.actuator_ctrlrange[a, 1] if model.actuator_ctrllimited[a] else np.inf for a in grip
     ]
     grip_max = float(min(top / s for top, s in zip(tops, shares)))
+    strays = []
+    for j in range(model.nsensor):
+        sname = model.sensor(j).name
+        if sname.startswith(STRAY_SENSOR_PREFIX):
+            strays.append(
+                (int(model.sensor_adr[j]), _geom_label(model, int(model.sensor_objid[j])))
+            )
 
     # sensors slipmj added (Scene.spec)
     adr = []
@@ -676,8 +869,22 @@ def _resolve_index(model, scene: Scene, check: bool, impratio_stuck) -> SceneInd
         tactile=tactile,
         tactile_channel=channels,
         cone_sensor_adr=tuple(cone_adr),
+        laws=tuple(laws),
+        strays=tuple(strays),
+        finger_masses=tuple(float(model.body_mass[model.geom_bodyid[g]]) for g in pad_geoms),
     )
     return _check_contacts(model, index) if check else index
+
+
+def _geom_label(model, g: int) -> str:
+    """A geom as messages name it: its name, or its place in its body if slipmj named
+    it (an unnamed geom of the user's model)."""
+    name = model.geom(g).name
+    body = int(model.geom_bodyid[g])
+    if name.startswith(STRAY_PREFIX) or name.startswith(PAD_NAME_PREFIX) or not name:
+        place = g - int(model.body_geomadr[body])
+        return f"geom {place} of body {model.body(body).name!r} (unnamed)"
+    return f"geom {name!r} (body {model.body(body).name!r})"
 
 
 def _tactile_sensors(scene: Scene, model, data, d: SceneFile, direction: np.ndarray):
@@ -711,47 +918,263 @@ def _tactile_sensors(scene: Scene, model, data, d: SceneFile, direction: np.ndar
 
 
 def _check_contacts(model, index: SceneIndex) -> SceneIndex:
-    """Reads the contacts at the keyframe: every pad touches the object, the slip is
-    tangent to every contact, the pads' normals, which pair coefficient lies along the
-    slip; each grip actuator squeezes; then, squeezed for ``CHECK_STEPS``, the actuators'
-    force reaches the pads as the total normal force. Returns the index with the normals,
-    the slip index and the contact points per pad filled in."""
+    """Reads the contacts at the keyframe: every pad touches the object and no other geom
+    does, the slip is tangent to every contact, the pads' normals, which pair coefficient
+    lies along the slip; the force map (slipmj.gripper.force_map) and what it says about
+    the linkage and each actuator; the pads just touching (the lag runs' start); then, for
+    each of the pad forces ``CHECK_FRACTIONS``, the actuators driven to it for
+    ``CHECK_TIME`` with the object held: the pads must press it within ``FORCE_MAP_TOL``.
+    Returns the index with all of it filled in."""
     scene, d = index.scene, index.scene.description
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, index.keyframe)
     mujoco.mj_forward(model, data)
     normals, _, slip_rows = _read_contacts(data, index)
-    _check_squeeze(model, index, normals)
-    _hold(model, data, index)
-    for _ in range(max(CHECK_STEPS, int(round(CHECK_TIME / model.opt.timestep)))):
-        mujoco.mj_step(model, data)
-        _hold(model, data, index)
-    mujoco.mj_forward(model, data)
-    _, counts, _ = _read_contacts(data, index, when="squeezed at")
-    # the force map: the applied total (the actuators' forces) is the pads' normal sum
-    applied = float(sum(data.actuator_force[a] for a in index.grip))
-    measured = 0.0
-    for a, n in zip(index.pad_sensor_adr, normals):
-        measured += abs(float(data.sensordata[a : a + 3] @ n))
-    if applied <= 0:
+    _refuse_strays(data, index, f"at keyframe {d.keyframe!r}")
+    frames = fm.PadFrames.of_contacts(model, data, index.pad_geoms, index.object_geoms)
+    computed = fm.compute(
+        model, data, frames, index.grip, _object_dofs(index), free_object=index.free
+    )
+    _check_map(model, index, computed)
+    plain = all(
+        law.filtered and law.gain == 1.0 and law.bias == (0.0, 0.0, 0.0) for law in index.laws
+    )
+    identity = plain and computed.is_identity(index.shares, index.direction)
+    moments = fm.dense_moments(model, data)[list(index.grip)]
+    lengths = np.array([data.actuator_length[a] for a in index.grip])
+    grip = drive.GripDrive(index.laws, index.shares, computed, 1)
+    low, high = (float(x[0]) for x in grip.limits(lengths[None]))
+    if not high > 1e-9:
+        entry = "grip[0].actuator" if len(index.grip) == 1 else "grip"
+        names = ", ".join(repr(e.actuator) for e in d.grip)
+        laws = "; ".join(law.describe() for law in index.laws)
         raise scene.fail(
-            "keyframe",
-            f"the grip actuators apply {applied:g} N at keyframe "
-            f"{d.keyframe!r}: give it a squeezing ctrl (and act)",
+            entry,
+            f"actuator {names} does not squeeze within its range ({laws}) at keyframe "
+            f"{d.keyframe!r}: the most the pads can be made to press is {high:.4g} N",
         )
-    if abs(measured - applied) > FORCE_MAP_TOL * applied:
-        raise scene.fail(
-            "grip",
-            f"the actuators apply {applied:.6g} N but the pads press "
-            f"{measured:.6g} N in total at the keyframe: the actuator force must "
-            "be the total normal force (gear, tendon coefficients, shares)",
-        )
-    return _replace(
+    dof_qpos = np.full(model.nv, -1)
+    for j in range(model.njnt):
+        if int(model.jnt_type[j]) in HINGE_SLIDE:
+            dof_qpos[model.jnt_dofadr[j]] = model.jnt_qposadr[j]
+    index = _replace(
         index,
         pad_normals=normals,
         slip_index=slip_rows.pop() if slip_rows else 1,
-        contact_points=tuple(int(c) for c in counts),
+        pad_frames=frames,
+        computed_map=computed,
+        force_map=None if identity else computed,
+        # the identity keeps the ctrlrange's top, as runs always had it
+        grip_max=index.grip_max if identity else high,
+        grip_min=low,
+        length0=lengths,
+        moment0=moments,
+        dof_qpos=dof_qpos,
+        qpos_key=np.array(data.qpos),
     )
+    index = _replace(index, touch_qpos=_touching_pose(model, index))
+    top = min(high, CHECK_FORCE_TOP)
+    counts, settle = _squeeze_check(model, index, [f * top for f in CHECK_FRACTIONS])
+    return _replace(index, contact_points=tuple(int(c) for c in counts), settle_time=settle)
+
+
+def _object_dofs(index: SceneIndex) -> range:
+    return range(index.obj_dof, index.obj_dof + (6 if index.free else 1))
+
+
+def _check_map(model, index: SceneIndex, computed: fm.ForceMap) -> None:
+    """What the force map says cannot work, each as one line naming the cause."""
+    scene, d = index.scene, index.scene.description
+    key = d.keyframe
+    if computed.loose:
+        joints = sorted(
+            {model.joint(int(model.dof_jntid[j])).name or f"dof {j}" for j in computed.loose}
+        )
+        raise scene.fail(
+            "grip",
+            f"a linkage that cannot squeeze: the grip actuators move joint(s) "
+            f"{', '.join(repr(j) for j in joints)} at keyframe {key!r} and no pad, equality "
+            "constraint or limit holds them",
+        )
+    if not computed.determined:
+        raise scene.fail(
+            "pads",
+            f"the gripper's balance at keyframe {key!r} does not fix the pads' total normal "
+            "force (pads on one link that move at different rates share it as the contacts' "
+            "softness decides): list one pad per rigid pad surface",
+        )
+    per_x = computed.per_share(index.shares)
+    scale = max(float(np.max(np.abs(computed.pad_gain))), 1e-300)
+    if abs(per_x) <= 1e-9 * scale or not np.isfinite(per_x):
+        raise scene.fail(
+            "grip",
+            f"a linkage that cannot squeeze: the grip actuators do not reach the pads at "
+            f"keyframe {key!r} (total pad force per unit effort {per_x:.3g})",
+        )
+    sign = 1.0 if per_x > 0 else -1.0
+    for j, entry in enumerate(d.grip):
+        push = computed.pad_gain[:, j] * sign
+        if push.sum() <= 1e-9 * scale or push.min() < -1e-9 * scale:
+            raise scene.fail(
+                f"grip[{j}].actuator",
+                f"actuator {entry.actuator!r} does not squeeze: with the grip's squeeze it "
+                "pulls pad(s) off the object (pad normal force per unit effort "
+                f"{np.round(push, 6).tolist()} at keyframe {key!r})",
+            )
+
+
+def _refuse_strays(data, index: SceneIndex, when: str) -> None:
+    """Any contact of the object with a geom that is not a listed pad: one line."""
+    scene, d = index.scene, index.scene.description
+    pads, objects = set(index.pad_geoms), set(index.object_geoms)
+    model = data.model
+    for c in data.contact[: data.ncon]:
+        g1, g2 = int(c.geom[0]), int(c.geom[1])
+        other = g2 if g1 in objects else g1 if g2 in objects else None
+        if other is None or other in pads or other in objects:
+            continue
+        raise scene.fail(
+            "pads",
+            f"{_geom_label(model, other)} touches {d.object.body!r} {when} but is not a "
+            "listed pad (its friction would be the model's own, not slipmj's law): list it "
+            "under pads, or move it off the object",
+        )
+
+
+def _touching_pose(model, index: SceneIndex) -> np.ndarray:
+    """The keyframe's pose with every pad just touching the object, at rest: slipmj's
+    finger springs at their rest length, then the gripper's joints moved, the least they
+    must be within the constraints, until no pad penetrates (a few linear steps)."""
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, index.keyframe)
+    springs = [j for j in range(model.njnt) if model.joint(j).name.startswith(SPRING_PREFIX)]
+    for j in springs:
+        data.qpos[model.jnt_qposadr[j]] = 0.0
+    fixed = {int(model.jnt_dofadr[j]) for j in springs} | set(_object_dofs(index))
+    pads = {g: i for i, g in enumerate(index.pad_geoms)}
+    objects = set(index.object_geoms)
+    jacp = np.zeros((3, model.nv))
+    for _ in range(6):
+        mujoco.mj_forward(model, data)
+        depth = np.zeros(len(pads))
+        for c in data.contact[: data.ncon]:
+            g1, g2 = int(c.geom[0]), int(c.geom[1])
+            k = pads.get(g1) if g2 in objects else pads.get(g2) if g1 in objects else None
+            if k is not None:
+                depth[k] = max(depth[k], -float(c.dist))
+        if np.all(depth <= 1e-13):
+            break
+        points, normals = index.pad_frames.world(data)
+        rows = []
+        for k, b in enumerate(index.pad_frames.body):
+            mujoco.mj_jac(model, data, jacp, None, points[k], b)
+            rows.append(normals[k] @ jacp)
+        efc = fm._dense_efc(model, data)
+        keep = efc[np.isin(data.efc_type, fm._CONSTRAINT_ROWS)]
+        system = np.vstack([np.array(rows), keep])
+        system[:, sorted(fixed)] = 0.0
+        target = np.concatenate([-depth, np.zeros(keep.shape[0])])
+        dq = np.linalg.lstsq(system, target, rcond=None)[0]
+        mujoco.mj_integratePos(model, data.qpos, dq, 1.0)
+    return np.array(data.qpos)
+
+
+def _squeeze_check(model, index: SceneIndex, totals) -> tuple[np.ndarray, float]:
+    """Drives the actuators to press each of ``totals`` N in turn (the force map, the
+    object held still and weightless), each until the pads' measured force has matched
+    the map's for ``CHECK_STEADY`` steps (at least ``CHECK_TIME``, at most
+    ``CHECK_MAX_TIME``), and refuses a model whose pads then press otherwise. Returns the
+    contact points per pad at the last force and the longest time a force took to settle
+    (s): a linkage rings for a while after its force changes."""
+    d = index.scene.description
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, index.keyframe)
+    data.act[:] = 0.0
+    springs = compliance.Springs.of(model, index.grip, index.shares)
+    if springs:  # slipmj's finger springs deflected for the first force, as a run does
+        qpos = np.array(data.qpos)[None]
+        compliance.preload(qpos, springs, np.array([totals[0]]))
+        data.qpos[:] = qpos[0]
+    # the object's weight carried for it: the pads only squeeze (a check force too small
+    # to hold the object must not make it slide, which would shake the pads)
+    data.xfrc_applied[index.object_body, :3] = -model.body_mass[index.object_body] * np.asarray(
+        model.opt.gravity
+    )
+    mujoco.mj_forward(model, data)
+    grip = drive.GripDrive(index.laws, index.shares, index.computed_map, 1)
+    dt = float(model.opt.timestep)
+    least = max(CHECK_STEPS, int(round(CHECK_TIME / dt)))
+    most = max(least, int(round(CHECK_MAX_TIME / dt)))
+    loads = np.zeros((1, len(index.pad_geoms), 3))
+    servo = any(not law.filtered for law in index.laws)
+    longest = 0.0
+    measured = applied = 0.0
+    for total in totals:
+        steady = 0
+        for k in range(1, most + 1):
+            _hold(model, data, index)
+            if servo:  # its target follows its length and velocity now
+                mujoco.mj_fwdPosition(model, data)
+                mujoco.mj_fwdVelocity(model, data)
+            efforts = grip.efforts(np.array([total]), loads)[0]
+            for law, e in zip(index.laws, efforts):
+                a = law.actuator
+                length, velocity = data.actuator_length[a], data.actuator_velocity[a]
+                x = law.ctrl_for(e, 0.0, 0.0) if law.filtered else law.ctrl_for(e, length, velocity)
+                data.ctrl[a] = x
+                if law.act_adr >= 0:
+                    data.act[law.act_adr] = x  # charged: no lag in the check
+            mujoco.mj_step(model, data)
+            loads = _pad_loads(data, index)[None]
+            measured = sum(
+                abs(float(data.sensordata[a : a + 3] @ n))
+                for a, n in zip(index.pad_sensor_adr, index.pad_normals)
+            )
+            forces = np.array([[data.actuator_force[a] for a in index.grip]])
+            applied = float(grip.total(forces, loads)[0])
+            close = abs(measured - applied) <= FORCE_MAP_TOL * max(applied, 1e-9)
+            steady = steady + 1 if close else 0
+            if k >= least and steady >= CHECK_STEADY:
+                longest = max(longest, (k - CHECK_STEADY) * dt)
+                break
+        else:
+            _refuse_mismatch(model, index, measured, applied)
+    _hold(model, data, index)
+    mujoco.mj_forward(model, data)
+    _refuse_strays(data, index, f"squeezed at {totals[-1]:.4g} N at keyframe {d.keyframe!r}")
+    _, counts, _ = _read_contacts(data, index, when="squeezed at")
+    return counts, longest
+
+
+def _refuse_mismatch(model, index: SceneIndex, measured: float, applied: float) -> None:
+    scene, d = index.scene, index.scene.description
+    friction = [
+        model.joint(int(model.dof_jntid[j])).name
+        for j in range(model.nv)
+        if model.dof_frictionloss[j] > 0 and j not in _object_dofs(index)
+    ]
+    cause = (
+        f"joint(s) {', '.join(repr(n) for n in friction)} have frictionloss, which takes "
+        "part of the actuators' force"
+        if friction
+        else "the transmission is not what the model's balance says (gear, tendon "
+        "coefficients, soft constraints)"
+    )
+    raise scene.fail(
+        "grip",
+        f"driven to press {applied:.6g} N in total at keyframe {d.keyframe!r}, the pads "
+        f"press {measured:.6g} N after {CHECK_MAX_TIME:g} s: {cause}",
+    )
+
+
+def _pad_loads(data, index: SceneIndex) -> np.ndarray:
+    """Each pad's tangential force on the object (N, ``(npad, 3)``, world frame): its
+    contact sensor's force less the part along its normal."""
+    out = np.zeros((len(index.pad_geoms), 3))
+    for k, (a, n) in enumerate(zip(index.pad_sensor_adr, index.pad_normals)):
+        f = np.array(data.sensordata[a : a + 3])
+        out[k] = f - (f @ n) * n
+    return out
 
 
 def _read_contacts(data, index: SceneIndex, when: str = "at"):
@@ -779,7 +1202,7 @@ def _read_contacts(data, index: SceneIndex, when: str = "at"):
             raise scene.fail(
                 "slip",
                 f"the slip {direction.tolist()} is not tangent to pad "
-                f"{d.pads[k].geom!r}'s contact (normal "
+                f"{d.pads[k].label()}'s contact (normal "
                 f"{np.round(frame[0], 6).tolist()})",
             )
         if index.lifted:
@@ -788,7 +1211,7 @@ def _read_contacts(data, index: SceneIndex, when: str = "at"):
                 raise scene.fail(
                     "cross_slip_friction",
                     f"'lifted' needs a contact tangent "
-                    f"along the slip; pad {d.pads[k].geom!r}'s are "
+                    f"along the slip; pad {d.pads[k].label()}'s are "
                     f"{np.round(frame[1:], 6).tolist()}",
                 )
             slip_rows.add(rows[0] - 1)
@@ -807,7 +1230,7 @@ def _read_contacts(data, index: SceneIndex, when: str = "at"):
             )
             raise scene.fail(
                 f"pads[{k}].geom",
-                f"pad {d.pads[k].geom!r} does not touch "
+                f"pad {d.pads[k].label()} does not touch "
                 f"{d.object.body!r} {when} keyframe {d.keyframe!r}{hint}",
             )
     if len(slip_rows) > 1:
@@ -823,47 +1246,6 @@ def _replace(index: SceneIndex, **changes) -> SceneIndex:
     import dataclasses
 
     return dataclasses.replace(index, **changes)
-
-
-def _check_squeeze(model, index: SceneIndex, normals: np.ndarray) -> None:
-    """Each grip actuator, alone, must accelerate some pad into the object and none away."""
-    scene = index.scene
-    jacp = np.zeros((3, model.nv))
-    springs = [
-        int(model.jnt_dofadr[j])
-        for j in range(model.njnt)
-        if model.joint(j).name.startswith(SPRING_PREFIX)
-    ]
-    for j, a in enumerate(index.grip):
-        data = mujoco.MjData(model)
-        mujoco.mj_resetDataKeyframe(model, data, index.keyframe)
-        data.qvel[:] = 0.0
-        data.ctrl[:] = 0.0
-        data.act[:] = 0.0
-        data.ctrl[a] = 1.0
-        if model.actuator_actadr[a] >= 0:
-            data.act[model.actuator_actadr[a]] = 1.0
-        mujoco.mj_fwdPosition(model, data)
-        mujoco.mj_fwdVelocity(model, data)
-        mujoco.mj_fwdActuation(model, data)
-        qacc = np.zeros(model.nv)
-        mujoco.mj_solveM(model, data, qacc[None], np.array(data.qfrc_actuator)[None])
-        push = []
-        for gid, n in zip(index.pad_geoms, normals):
-            mujoco.mj_jac(model, data, jacp, None, data.geom_xpos[gid], model.geom_bodyid[gid])
-            # a finger spring (slipmj.gripper.compliance) passes the push on only once it
-            # is compressed: the pad moves as its carriage does
-            jacp[:, springs] = 0.0
-            push.append(float(n @ (jacp @ qacc)))
-        scale = max(1e-12, max(abs(p) for p in push))
-        if max(push) <= 1e-9 * scale or min(push) < -1e-9 * scale:
-            name = scene.description.grip[j].actuator
-            raise scene.fail(
-                f"grip[{j}].actuator",
-                f"actuator {name!r} does not squeeze: a "
-                "positive force must push its pad(s) into the object (pad "
-                f"accelerations along their normals {np.round(push, 6).tolist()})",
-            )
 
 
 def _hold(model, data, index: SceneIndex) -> None:

@@ -53,18 +53,23 @@ def _prepare(kp, ki, plants, timestep, duration, settings):
     steps = settings.control_steps(model.opt.timestep)
     sanity.check_loop(kp, ki, params, steps * model.opt.timestep)
     # the load that slips the object: gravity along the scene's slip direction
-    model.opt.gravity[:] = params.gravity * mm.index_of(model).direction
-    return kp, ki, params, model, settings
+    index = mm.index_of(model)
+    model.opt.gravity[:] = params.gravity * index.direction
+    return kp, ki, params, model, settings, index
 
 
-def _finish(result: RunResult, params: PlantArrays, settings: GripperSettings) -> RunResult:
-    """Adds the settings to the extras; warns where a command saturated or a bar went up."""
+def _finish(result: RunResult, params: PlantArrays, settings: GripperSettings, index) -> RunResult:
+    """Adds the settings to the extras; warns where a command saturated, a bar went up,
+    the pads pressed otherwise than reported or a geom other than the pads touched the
+    object."""
     result.extras["finger_mass"] = settings.finger_mass
     result.extras["contact"] = settings.contact
     result.extras["scene"] = settings.scene
     result.extras["slip_sensor"] = settings.slip_sensor
     sanity.warn_saturation(result)
     sanity.flag_backwards(result, params)
+    sanity.warn_pad_force(result, settings, params)
+    sanity.warn_strays(result, [label for _, label in index.strays])
     return result
 
 
@@ -95,7 +100,7 @@ def simulate_variants(
     """
     t0 = time.perf_counter()
     controller = Controller.of(controller)
-    kp, ki, params, model, settings = _prepare(kp, ki, plants, timestep, duration, settings)
+    kp, ki, params, model, settings, index = _prepare(kp, ki, plants, timestep, duration, settings)
     nthread = default_nthread() if nthread is None else int(nthread)
     order = _by_expected_end(controller, kp, ki, params, duration)
     parts = [order[i : i + SUB_BATCH] for i in range(0, order.size, SUB_BATCH)]
@@ -129,7 +134,7 @@ def simulate_variants(
     result.extras["nthread"] = nthread
     if stats is not None:
         stats["seconds"] = stats.get("seconds", 0.0) + time.perf_counter() - t0
-    return _finish(result, params, settings)
+    return _finish(result, params, settings, index)
 
 
 def _by_expected_end(controller: Controller, kp, ki, params: PlantArrays, duration) -> np.ndarray:
@@ -258,7 +263,7 @@ def simulate_single(
     the recorded times (what :mod:`slipmj.render` draws).
     """
     # The gains as (1,) arrays (new names: the parameters are typed as the scalars they are).
-    kps, kis, params, model, settings = _prepare(kp, ki, plant, timestep, duration, settings)
+    kps, kis, params, model, settings, index = _prepare(kp, ki, plant, timestep, duration, settings)
     if kps.shape[0] != 1:
         raise InputError(f"simulate_single runs one gain pair, got {kps.shape[0]}")
     backend = SingleStepper(model, params, callback)
@@ -276,4 +281,4 @@ def simulate_single(
     )
     while loop.advance():
         pass
-    return _finish(loop.result(controller, "mujoco-single", duration), params, settings)
+    return _finish(loop.result(controller, "mujoco-single", duration), params, settings, index)

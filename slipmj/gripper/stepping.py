@@ -14,6 +14,7 @@ import mujoco
 import numpy as np
 
 from slipmj.gripper import compliance
+from slipmj.gripper import drive as gd
 from slipmj.gripper import model as mm
 from slipmj.gripper import scene as sc
 from slipmj.gripper.plant_arrays import PlantArrays
@@ -72,6 +73,15 @@ class _Fields:
         self._pad_force = [sensordata[:, a : a + 3] for a in ix.pad_sensor_adr]
         self._pad_normal = list(zip(self._pad_force, ix.pad_normals))
         self._qpos0 = np.array(self.model.qpos0)
+        # the gripper's hinge and slide joints (all of them: a linkage's own joints move
+        # with its fingers), each (qpos address, dof address)
+        obj = set(range(ix.obj_dof, ix.obj_dof + (6 if ix.free else 1)))
+        self._release = [
+            (int(self.model.jnt_qposadr[j]), int(self.model.jnt_dofadr[j]))
+            for j in range(self.model.njnt)
+            if int(self.model.jnt_type[j]) in sc.HINGE_SLIDE
+            and int(self.model.jnt_dofadr[j]) not in obj
+        ]
         if ix.free:
             self._pos = qpos[:, ix.obj_qpos : ix.obj_qpos + 3]
         # the netforce sensors' "found": how many contact points each pad has
@@ -99,6 +109,69 @@ class _Fields:
         first, last = min(ix.pairs, default=0), max(ix.pairs, default=0)
         contiguous = sorted(ix.pairs) == list(range(first, last + 1))
         self._pairs = slice(first, last + 1) if contiguous else list(ix.pairs)
+        # the contact counts of the geoms other than the pads that could touch the object
+        self._strays = [sensordata[:, a] for a, _ in ix.strays]
+        self._drive = None
+
+    def _setup_drive(self, params: PlantArrays) -> None:
+        """Where the scene's force map is not the identity (scene.SceneIndex.mapped): the
+        grip actuators driven so that the pads press the controller's total normal force
+        (slipmj.gripper.drive), every physics step (:meth:`apply_drive`)."""
+        ix = self.index
+        if not ix.mapped:
+            return
+        n = self._qpos.shape[0]
+        self._drive = gd.GripDrive(ix.laws, ix.shares, ix.force_map, n)
+        self._request = np.zeros(n)
+        self._alpha = gd.lag_factor(params.tau, float(self.model.opt.timestep))
+        # each law's force state where slipmj lags it (no MuJoCo dynamics), N
+        self._lagged = np.zeros((n, len(ix.laws)))
+        cols = np.flatnonzero(np.any(ix.moment0 != 0.0, axis=0) & (ix.dof_qpos >= 0))
+        self._len_cols = cols
+        self._len_qpos = ix.dof_qpos[cols]
+        self._len_q0 = ix.qpos_key[self._len_qpos]
+        self._len_m = ix.moment0[:, cols]  # (ngrip, ncols)
+
+    def _loads(self) -> np.ndarray:
+        """Each pad's tangential force on the object in the step just taken, N, ``(n,
+        npad, 3)`` (its contact sensor less the normal part)."""
+        out = np.empty((self._qpos.shape[0], len(self._pad_normal), 3))
+        for k, (f, nrm) in enumerate(self._pad_normal):
+            out[:, k] = f - np.outer(f @ nrm, nrm)
+        return out
+
+    def _lengths(self) -> tuple[np.ndarray, np.ndarray]:
+        """The grip actuators' lengths and velocities now, ``(n, ngrip)`` each: ``L0 + M0
+        (q - q0)`` and ``M0 qdot`` (exact for joint and fixed-tendon transmissions)."""
+        ix = self.index
+        dq = self._qpos[:, self._len_qpos] - self._len_q0
+        return ix.length0 + dq @ self._len_m.T, self._qvel[:, self._len_cols] @ self._len_m.T
+
+    def apply_drive(self) -> None:
+        """Sets the grip actuators' ctrl for the next physics step from the requested
+        total pad force (``set_ctrl``), the force map and the last step's tangential
+        loads; lags the actuators MuJoCo does not (module doc of slipmj.gripper.drive).
+        Nothing where the force map is the identity (``set_ctrl`` wrote ctrl)."""
+        if self._drive is None:
+            return
+        efforts = self._drive.efforts(self._request, self._loads())
+        lengths = velocities = None
+        for i, law in enumerate(self._drive.laws):
+            if law.filtered:
+                self._ctrl[:, law.actuator] = law.ctrl_for(efforts[:, i], 0.0, 0.0)
+                continue
+            lagged = self._lagged[:, i]
+            lagged += self._alpha * (efforts[:, i] - lagged)
+            if lengths is None:
+                lengths, velocities = self._lengths()
+            self._ctrl[:, law.actuator] = law.ctrl_for(lagged, lengths[:, i], velocities[:, i])
+
+    def stray_contacts(self) -> np.ndarray:
+        """Per simulation and per watched geom, whether it touched the object in the step
+        just taken, ``(n, nstray)`` bool."""
+        if not self._strays:
+            return np.zeros((self._qpos.shape[0], 0), bool)
+        return np.stack([found > 0 for found in self._strays], axis=1)
 
     @property
     def slip(self) -> np.ndarray:
@@ -134,29 +207,61 @@ class _Fields:
 
     @property
     def ctrl(self) -> np.ndarray:
+        if self._drive is not None:
+            return self._request
         return self._ctrl[:, self._grip[0]] / self._shares[0]
 
     def set_ctrl(self, u: np.ndarray) -> None:
-        """The controller's total normal force u (N), shared out over the actuators."""
-        if len(self._grip) == 1:
+        """The controller's total normal force u (N): shared out over the actuators, or,
+        through the force map, what the pads are to press (:meth:`apply_drive`)."""
+        if self._drive is not None:
+            self._request[:] = u
+        elif len(self._grip) == 1:
             self._ctrl[:, self._grip[0]] = u
         else:
             self._ctrl[:, self._grip] = np.asarray(u)[:, None] * self._shares
 
+    def _state_forces(self) -> np.ndarray:
+        """Each grip actuator's force as its state stands (its activation, or slipmj's
+        lag), ``(n, ngrip)``."""
+        out = np.array(self._lagged)
+        for i, law in enumerate(self._drive.laws):
+            if law.filtered:
+                out[:, i] = law.force_of(self._act[:, law.act_adr], 0.0, 0.0)
+        return out
+
     @property
     def act(self) -> np.ndarray:
+        """The total normal force the actuators' state gives, N (without the lag's next
+        step)."""
+        if self._drive is not None:
+            return self._drive.total(self._state_forces(), self._loads())
         total = None
         for a, _ in self._actadr:
             total = self._act[:, a] if total is None else total + self._act[:, a]
         return total if total is not None else self.force
 
     def set_act(self, f: np.ndarray) -> None:
-        """The actuators' state for a total force f (N), each its share."""
+        """The actuators' state for a total normal force f (N): each its share, or what
+        the force map asks of each."""
+        if self._drive is not None:
+            efforts = self._drive.efforts(np.broadcast_to(f, self._request.shape), self._loads())
+            for i, law in enumerate(self._drive.laws):
+                if law.filtered:
+                    self._act[:, law.act_adr] = law.ctrl_for(efforts[:, i], 0.0, 0.0)
+                else:
+                    self._lagged[:, i] = efforts[:, i]
+            return
         for a, share in self._actadr:
             self._act[:, a] = f if share == 1.0 else share * np.asarray(f)
 
     @property
     def force(self) -> np.ndarray:
+        """The applied total normal force of the step just taken, N: the actuators'
+        forces, or, through the force map, the pads' total normal force they make."""
+        if self._drive is not None:
+            forces = self._afrc[:, self._grip]
+            return self._drive.total(forces, self._loads())
         f = self._afrc[:, self._grip[0]]
         for a in self._grip[1:]:
             f = f + self._afrc[:, a]
@@ -255,10 +360,12 @@ class _Fields:
             compliance.preload(self._qpos, self._springs, force)
 
     def release_fingers(self, where: np.ndarray) -> None:
-        """Where True, the joints that move the pads go back to the model's reference
-        position (``qpos0``: the pads just touching), at rest."""
-        for q, dq in zip(self.index.finger_qpos, self.index.finger_dof):
-            self._qpos[:, q] = np.where(where, self._qpos0[q], self._qpos[:, q])
+        """Where True, the gripper's joints go back to the keyframe's pose with the pads
+        just touching the object (``SceneIndex.touch_qpos``), at rest."""
+        ix = self.index
+        touch = ix.touch_qpos if ix.touch_qpos is not None else self._qpos0
+        for q, dq in self._release:
+            self._qpos[:, q] = np.where(where, touch[q], self._qpos[:, q])
             self._qvel[:, dq] = np.where(where, 0.0, self._qvel[:, dq])
 
     def set_friction(self, mu_y: np.ndarray, mu_z: np.ndarray) -> None:
@@ -318,6 +425,7 @@ class BatchStepper(_Fields):
             b.bind("actuator_force"),
             b.bind("sensordata"),
         )
+        self._setup_drive(params)
         self.failed = np.zeros(n, bool)
         self.stats = {"batch_steps": 0, "sim_steps": 0, "step_seconds": 0.0}
 
@@ -331,6 +439,7 @@ class BatchStepper(_Fields):
         from mujoco import batch as mjbatch
 
         stats = self.stats
+        self.apply_drive()
         t0 = time.perf_counter()
         try:
             if live is not None or self.failed.any():
@@ -390,6 +499,7 @@ class SingleStepper(_Fields):
             d.actuator_force[None],
             d.sensordata[None],
         )
+        self._setup_drive(params)
         self.callback = callback
 
     def reset_clock(self):
@@ -397,6 +507,7 @@ class SingleStepper(_Fields):
 
     def step(self, live: np.ndarray | None = None):
         """One timestep (``live``, if given, is ``[True]``: the loop steps only live runs)."""
+        self.apply_drive()
         mujoco.mj_step(self.model, self.data)
         if self.callback is not None:
             self.callback(self.model, self.data)

@@ -245,7 +245,7 @@ def test_an_actuator_that_cannot_squeeze_is_refused(tmp_path):
             f'joint="finger_{side}_slide" coef="0.5"',
             f'joint="finger_{side}_slide" coef="-0.5"',
         )
-    _refused(desc, r"grip\[0\]\.actuator", "actuator 'grip' does not squeeze")
+    _refused(desc, r"grip\[0\]\.actuator", "actuator 'grip' does not squeeze within its range")
 
 
 def test_condim_1_contacts_are_refused(tmp_path):
@@ -258,8 +258,10 @@ def test_condim_1_contacts_are_refused(tmp_path):
     _refused(desc, r"pads\[1\]\.pairs\[0\]", "condim 1: its contacts carry no friction")
 
 
-def test_a_wrong_force_map_is_refused(tmp_path):
-    """A tendon of coefficient 1 per finger puts f_n on each pad: 2 f_n in total."""
+def test_a_tendon_of_other_coefficients_is_driven_through_its_force_map(tmp_path):
+    """A tendon of coefficient 1 per finger puts its force on each pad: 2 N of pad force
+    per N (by hand: 1 + 1). The force map says so, and runs driven through it press the
+    pads as the bar's do: the same results as the bar scene."""
     desc = _copy_bar(tmp_path)
     for side in ("left", "right"):
         _edit_xml(
@@ -267,7 +269,30 @@ def test_a_wrong_force_map_is_refused(tmp_path):
             f'joint="finger_{side}_slide" coef="0.5"',
             f'joint="finger_{side}_slide" coef="1"',
         )
-    _refused(desc, "grip", "apply 20 N but the pads press 40")
+    index = mm.index_of(mm.load_model(scene=str(desc)))
+    assert index.mapped
+    np.testing.assert_allclose(index.force_map.effort_gain, [2.0], rtol=1e-12)
+    assert index.force_map.offset == pytest.approx(0.0, abs=1e-12)
+    assert index.grip_max == pytest.approx(10000.0)  # 5000 N of tendon force
+    kp, ki = gain_grid([10.0, 100.0], [30.0, 500.0])
+    for kind in ("pi", "mpi"):
+        ref = simulate(kind, kp, ki, duration=1.0)
+        got = simulate(kind, kp, ki, duration=1.0, settings=GripperSettings(scene=str(desc)))
+        np.testing.assert_allclose(got.mnf, ref.mnf, rtol=1e-12, err_msg=kind)
+        np.testing.assert_allclose(got.tsd, ref.tsd, rtol=1e-12, err_msg=kind)
+        np.testing.assert_array_equal(got.stop_time, ref.stop_time, err_msg=kind)
+
+
+def test_joint_friction_that_takes_the_squeeze_is_refused(tmp_path):
+    """frictionloss on the finger slides holds part of the actuator's force: the pads
+    press less than the balance says, and the load check names the joints."""
+    desc = _copy_bar(tmp_path)
+    _edit_xml(
+        tmp_path / "gripper.xml",
+        '<joint type="slide" range="-0.01 0.014" damping="0" armature="0"/>',
+        '<joint type="slide" range="-0.01 0.014" damping="0" armature="0" frictionloss="2"/>',
+    )
+    _refused(desc, "grip", "'finger_left_slide', 'finger_right_slide' have frictionloss")
 
 
 # -- a renamed copy gives the same results --
