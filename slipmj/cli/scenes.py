@@ -29,11 +29,10 @@ def summary(scene) -> str:
     import mujoco
 
     from slipmj.gripper import model as mm
-    from slipmj.gripper import scene as sc
 
     d = scene.description
     model = mm.load_model(scene=scene)
-    index = sc.SceneIndex.of(model, scene)
+    index = mm.index_of(model)
     joint = "free" if index.free else "slide"
     kinds = sorted(
         {mujoco.mjtGeom(int(model.geom_type[g])).name[7:].lower() for g in index.object_geoms}
@@ -47,7 +46,9 @@ def summary(scene) -> str:
         f"contacts {d.contacts} ({'+'.join(str(c) for c in counts)} points, "
         f"{model.opt.cone and 'elliptic' or 'pyramidal'} cone, impratio "
         f"{solver.impratio:g}{stuck}, noslip {solver.noslip_iterations}, friction across "
-        f"slip {d.cross_slip_friction}); grip {'+'.join(e.actuator for e in d.grip)}; "
+        f"slip {d.cross_slip_friction}); grip {_grip(index)}; fingers "
+        f"{'/'.join(f'{1e3 * m:.4g}' for m in sorted(set(index.finger_masses)))} g "
+        "(the model's own); "
         f"sensing: {'free-joint velocity' if index.free else 'slide qvel'} along the slip, "
         "pad netforce sensors"
         + (
@@ -57,6 +58,24 @@ def summary(scene) -> str:
             else ""
         )
     )
+
+
+def _grip(index) -> str:
+    """The grip actuators, how each is driven, and the force map where it is not the
+    identity (the pads' force per unit of actuator force, the springs' offset)."""
+    d = index.scene.description
+    parts = [
+        f"{e.actuator} ({law.describe()}; drive {e.drive})" for e, law in zip(d.grip, index.laws)
+    ]
+    text = " + ".join(parts)
+    if index.mapped:
+        computed = index.computed_map
+        gains = "/".join(f"{g:.5g}" for g in computed.effort_gain)
+        text += (
+            f", pads press {gains} N per unit of force + {computed.offset:.4g} N, "
+            f"{index.grip_min:.4g}..{index.grip_max:.4g} N"
+        )
+    return text
 
 
 def _vec(v) -> str:

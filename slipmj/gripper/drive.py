@@ -183,25 +183,27 @@ class GripDrive:
     """The grip actuators of one scene driven by the pads' total normal force, vectorised
     over ``n`` simulations (module doc).
 
-    ``N = effort_gain . e + offset + sum_p load_gain[p] . t_p`` (the force map,
-    :class:`~slipmj.gripper.force_map.ForceMap`, per simulation) with each actuator's force
-    ``e_i = share_i x``. Arrays: ``effort_gain`` ``(n, ngrip)``, ``offset`` ``(n,)``,
-    ``load_gain`` ``(n, npad, 3)``, loads ``t`` ``(n, npad, 3)`` (N, world frame).
+    ``N = effort_gain . e + offset + sum_p slip_gain[p] t_p`` (the force map,
+    :class:`~slipmj.gripper.force_map.ForceMap`, per simulation, with ``t_p`` each pad's
+    friction on the object along the slip) with each actuator's force ``e_i = share_i x``.
+    Arrays: ``effort_gain`` ``(n, ngrip)``, ``offset`` ``(n,)``, ``slip_gain`` ``(n,
+    npad)``, loads ``t`` ``(n, npad)`` (N).
     """
 
-    def __init__(self, laws, shares, force_map, n: int):
+    def __init__(self, laws, shares, force_map, n: int, slip):
         self.laws = tuple(laws)
         self.shares = np.asarray(shares, float)
         self.effort_gain = np.tile(np.asarray(force_map.effort_gain, float), (n, 1))
         self.offset = np.full(n, float(force_map.offset))
-        self.load_gain = np.tile(np.asarray(force_map.load_gain, float), (n, 1, 1))
+        along = np.asarray(force_map.load_gain, float) @ np.asarray(slip, float)
+        self.slip_gain = np.tile(along, (n, 1))
 
     def _loaded(self, loads) -> np.ndarray:
-        return np.einsum("npd,npd->n", self.load_gain, loads)
+        return np.einsum("np,np->n", self.slip_gain, loads)
 
     def efforts(self, total, loads) -> np.ndarray:
         """The actuators' forces ``(n, ngrip)`` that make the pads press ``total`` (N,
-        ``(n,)``) under tangential loads ``loads``."""
+        ``(n,)``) while they hold the object with ``loads`` along the slip."""
         per_x = self.effort_gain @ self.shares
         x = (np.asarray(total, float) - self.offset - self._loaded(loads)) / per_x
         return x[:, None] * self.shares
@@ -212,7 +214,7 @@ class GripDrive:
 
     def limits(self, lengths, velocities=None) -> tuple[np.ndarray, np.ndarray]:
         """The least and largest total pad force (N, ``(n,)``) the actuators can apply at
-        these lengths (``(n, ngrip)``), without tangential loads."""
+        these lengths (``(n, ngrip)``), without friction."""
         n = self.offset.shape[0]
         x_lo, x_hi = np.full(n, -np.inf), np.full(n, np.inf)
         velocities = np.zeros_like(lengths) if velocities is None else velocities

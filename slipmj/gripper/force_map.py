@@ -28,7 +28,12 @@ solved in least squares; the pads' total normal force ``N = sum_p f_p`` is then 
 
 ``a`` (:attr:`ForceMap.effort_gain`) the transmission, ``b`` (:attr:`ForceMap.offset`)
 the springs' preload and the fingers' weight, ``c_p`` (:attr:`ForceMap.load_gain`) how
-a load along the pad's face (friction) loads the linkage. A parallel gripper on slides has
+a load along the pad's face loads the linkage. Runs use its part along the slip, with
+each pad's friction along it from its contact sensor (the previous step's): the load
+the object's weight puts on the pads, which the 1-D model has. The friction across the
+slip is left out: it is the pads' reaction to their own sweep as the linkage moves (a
+parallelogram's pads move along an arc), not a load from outside, and taking it as one
+makes the balance wrong. A parallel gripper on slides has
 ``a = 1`` per unit of a tendon of coefficient 1/2 per finger and ``c = 0``; a parallelogram
 finger of link length ``L`` at angle ``theta`` from the closing direction's normal has
 ``a = 1 / (L cos theta)`` per N m and ``c = tan theta`` along its links' sweep.
@@ -51,6 +56,12 @@ import numpy as np
 #: Relative residual below which the balance holds (-): the least-squares solve is exact
 #: to round-off when it can be.
 BALANCE_TOL = 1e-6
+#: The balance fixes the pads' total if moving force between contact points changes it
+#: by at most this fraction of the force moved (-): points on one rigid pad whose rates
+#: differ because a soft constraint has stretched a little (1e-5 in the four-bar).
+SHARE_TOL = 1e-3
+#: A constraint row smaller than this fraction of the largest acts on nothing (-).
+ROW_TOL = 1e-9
 #: A freedom of the gripper's balance that moves the object's normal balance by less than
 #: this (N per unit of the freedom's scaled size) is left alone (-).
 TIE_TOL = 1e-9
@@ -68,13 +79,21 @@ _CONSTRAINT_ROWS = (
 
 @dataclass(frozen=True)
 class PadFrames:
-    """Where each pad presses, fixed to its body: ``body`` ``(npad,)`` body ids, ``point``
-    ``(npad, 3)`` the mean of its contact points and ``normal`` ``(npad, 3)`` its contact
-    normal (from the pad into the object), both in that body's frame."""
+    """Where the pads press, fixed to their bodies.
+
+    Per pad: ``body`` its body id, ``point`` ``(npad, 3)`` the mean of its contact points
+    and ``normal`` ``(npad, 3)`` its contact normal (from the pad into the object), in
+    that body's frame. Per contact point: ``contacts`` ``(ncon, 3)`` where it is in its
+    pad's body frame, ``contact_pad`` which pad it belongs to. The balance takes each
+    contact point's normal force as an unknown, so that a flat pad pressed on the object
+    at several points is held in its orientation as the object holds it (a pad body on
+    its own hinge, an adaptive fingertip, cannot turn away)."""
 
     body: tuple[int, ...]
     point: np.ndarray
     normal: np.ndarray
+    contacts: np.ndarray
+    contact_pad: tuple[int, ...]
 
     @staticmethod
     def of_contacts(model, data, pad_geoms, object_geoms) -> PadFrames:
@@ -84,6 +103,7 @@ class PadFrames:
         points = np.zeros((len(pads), 3))
         normals = np.zeros((len(pads), 3))
         counts = np.zeros(len(pads))
+        found: list[tuple[int, np.ndarray]] = []
         for c in data.contact[: data.ncon]:
             g1, g2 = int(c.geom[0]), int(c.geom[1])
             if g1 in pads and g2 in objects:
@@ -95,6 +115,7 @@ class PadFrames:
             points[k] += c.pos
             normals[k] += sign * np.asarray(c.frame[:3])
             counts[k] += 1
+            found.append((k, np.array(c.pos)))
         bodies = tuple(int(model.geom_bodyid[g]) for g in pad_geoms)
         local_p, local_n = np.zeros_like(points), np.zeros_like(normals)
         for k, b in enumerate(bodies):
@@ -104,7 +125,11 @@ class PadFrames:
             n = normals[k] / np.linalg.norm(normals[k])
             local_p[k] = rot.T @ (points[k] / counts[k] - data.xpos[b])
             local_n[k] = rot.T @ n
-        return PadFrames(bodies, local_p, local_n)
+        local_c = np.zeros((len(found), 3))
+        for i, (k, pos) in enumerate(found):
+            b = bodies[k]
+            local_c[i] = np.asarray(data.xmat[b]).reshape(3, 3).T @ (pos - data.xpos[b])
+        return PadFrames(bodies, local_p, local_n, local_c, tuple(k for k, _ in found))
 
     def world(self, data) -> tuple[np.ndarray, np.ndarray]:
         """(points, normals) in the world frame at ``data``'s pose, ``(npad, 3)`` each."""
@@ -115,6 +140,15 @@ class PadFrames:
             points[k] = data.xpos[b] + rot @ self.point[k]
             normals[k] = rot @ self.normal[k]
         return points, normals
+
+    def contacts_world(self, data) -> tuple[np.ndarray, np.ndarray]:
+        """(points, normals) of every contact point in the world frame, ``(ncon, 3)``."""
+        _, pad_normals = self.world(data)
+        points = np.zeros_like(self.contacts)
+        for i, k in enumerate(self.contact_pad):
+            b = self.body[k]
+            points[i] = data.xpos[b] + np.asarray(data.xmat[b]).reshape(3, 3) @ self.contacts[i]
+        return points, pad_normals[list(self.contact_pad)]
 
 
 @dataclass(frozen=True)
@@ -261,25 +295,36 @@ def compute(
     mujoco.mj_fwdVelocity(model, work)
     dofs = gripper_dofs(model, work, pads, grip, object_dofs)
     stiffness = _stiffness(model, work, dofs)
-    points, normals = pads.world(work)
-    npad, nf = len(pads.body), dofs.size
+    centres, pad_normals = pads.world(work)
+    points, normals = pads.contacts_world(work)
+    npad, npt, nf = len(pads.body), len(pads.contact_pad), dofs.size
+    owner = np.zeros((npad, npt))  # which pad each contact point belongs to
+    owner[list(pads.contact_pad), np.arange(npt)] = 1.0
     jacp = np.zeros((3, model.nv))
-    pad_jac = np.zeros((npad, 3, nf))
+    pad_jac = np.zeros((npad, 3, nf))  # at the pads' centres: where their friction acts
     for k, b in enumerate(pads.body):
-        mujoco.mj_jac(model, work, jacp, None, points[k], b)
+        mujoco.mj_jac(model, work, jacp, None, centres[k], b)
         pad_jac[k] = jacp[:, dofs]
+    point_jac = np.zeros((npt, 3, nf))
+    for i, k in enumerate(pads.contact_pad):
+        mujoco.mj_jac(model, work, jacp, None, points[i], pads.body[k])
+        point_jac[i] = jacp[:, dofs]
     rows = _dense_efc(model, work)[np.isin(work.efc_type, _CONSTRAINT_ROWS)][:, dofs]
-    rows = rows[np.any(rows != 0.0, axis=1)]
+    # a constraint row that does not act on these dofs (a connect's row along the hinge
+    # axes of a planar linkage is zero to round-off) is dropped: scaled to unit size it
+    # would lock the linkage
+    norms = np.linalg.norm(rows, axis=1)
+    rows = rows[norms > ROW_TOL * norms.max(initial=0.0)]
     nrow = rows.shape[0]
-    normal_rows = np.einsum("kd,kdv->kv", normals, pad_jac)  # (npad, |F|): d(approach)/dq
-    # unknowns z = [f (npad), lambda (nrow), dq (|F|)]; rows: the balance on F, then the
-    # pads kept on the object and the constraints kept closed by dq
-    system = np.zeros((nf + npad + nrow, npad + nrow + nf))
-    system[:nf, :npad] = -normal_rows.T  # the object pushes each pad back along -n
-    system[:nf, npad : npad + nrow] = rows.T  # qfrc_constraint = J^T efc_force
-    system[:nf, npad + nrow :] = -stiffness
-    system[nf : nf + npad, npad + nrow :] = normal_rows
-    system[nf + npad :, npad + nrow :] = rows
+    normal_rows = np.einsum("kd,kdv->kv", normals, point_jac)  # (npt, |F|): d(approach)/dq
+    # unknowns z = [f (npt), lambda (nrow), dq (|F|)]; rows: the balance on F, then the
+    # contact points kept on the object and the constraints kept closed by dq
+    system = np.zeros((nf + npt + nrow, npt + nrow + nf))
+    system[:nf, :npt] = -normal_rows.T  # the object pushes each point back along -n
+    system[:nf, npt : npt + nrow] = rows.T  # qfrc_constraint = J^T efc_force
+    system[:nf, npt + nrow :] = -stiffness
+    system[nf : nf + npt, npt + nrow :] = normal_rows
+    system[nf + npt :, npt + nrow :] = rows
     scale = np.linalg.norm(system, axis=0)
     scale[scale == 0.0] = 1.0
     scaled = system / scale  # columns of unit size
@@ -291,9 +336,9 @@ def compute(
     if free_object and free.shape[1] and npad > 1:
         basis = _normal_basis(normals)
         balance = np.zeros((basis.shape[0], system.shape[1]))
-        balance[:, :npad] = basis @ normals.T  # the pads' push on the object along u
+        balance[:, :npt] = basis @ normals.T  # the points' push on the object along u
         tie = balance @ free
-        # only the freedom the object's balance sees (the shares between pads on one
+        # only the freedom the object's balance sees (the shares between points of one
         # finger cancel in it: left free, as the total does not depend on them)
         u, sv, vh = np.linalg.svd(tie, full_matrices=False)
         keep = sv > TIE_TOL
@@ -305,19 +350,21 @@ def compute(
     # right-hand sides (balance rows only): -M_i per effort, -(spring - gravity) as the
     # offset, +J_p^T per tangential load
     solve = pinv[:, :nf]
-    unknowns_e = solve @ (-moments.T)  # (npad + nrow + |F|, ngrip)
-    pad_gain = unknowns_e[:npad]
+    unknowns_e = solve @ (-moments.T)  # (npt + nrow + |F|, ngrip)
+    pad_gain = owner @ unknowns_e[:npt]
     effort_gain = pad_gain.sum(axis=0)
-    offset = float((solve @ (-rest))[:npad].sum())
-    weights = solve[:npad].sum(axis=0)  # dN / d(balance rhs), (|F|,)
+    offset = float((solve @ (-rest))[:npt].sum())
+    weights = solve[:npt].sum(axis=0)  # dN / d(balance rhs), (|F|,)
     load_gain = np.einsum("kdv,v->kd", pad_jac, weights)
     # only a load along the pad's face is a tangential load (t . n = 0)
-    load_gain -= np.einsum("kd,k->kd", normals, np.einsum("kd,kd->k", normals, load_gain))
-    # the total is fixed iff no freedom left changes the pads' sum
+    load_gain -= np.einsum("kd,k->kd", pad_normals, np.einsum("kd,kd->k", pad_normals, load_gain))
+    # the total is fixed iff no freedom left changes the points' sum: shifting force
+    # between them changes it by at most SHARE_TOL of the force shifted
     determined = True
     for c in free.T:
         in_scaled = np.linalg.norm(c * scale)
-        if abs(c[:npad].sum()) > BALANCE_TOL * np.linalg.norm(c[:npad]) + 1e-12 * in_scaled:
+        shifted = np.abs(c[:npt]).sum()
+        if abs(c[:npt].sum()) > SHARE_TOL * shifted + 1e-12 * in_scaled:
             determined = False
     # where a unit effort is not balanced, a joint moves: the residual per dof
     loose: set[int] = set()

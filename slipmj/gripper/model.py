@@ -150,8 +150,22 @@ def _apply_pads(model: mujoco.MjModel, settings: GripperSettings, scene: Scene |
     if scene is not None and scene.description.contacts == "geoms":
         body = _id(model, mujoco.mjtObj.mjOBJ_BODY, scene.description.object.body)
         geoms = [(_id(model, mujoco.mjtObj.mjOBJ_GEOM, name), body) for name in scene.pad_names()]
-    stiffness, damping = settings.pad()
-    soft_contact.apply(model, stiffness, damping, settings.finger_mass, pairs, geoms)
+    mass = finger_mass(model, settings, scene)
+    stiffness, damping = settings.pad(mass)
+    soft_contact.apply(model, stiffness, damping, mass, pairs, geoms)
+
+
+def finger_mass(model: mujoco.MjModel, settings: GripperSettings, scene: Scene | None) -> float:
+    """Each finger's mass in the built model, kg: the setting, or the mean of the model's
+    own pad-carrying bodies (the bar's fingers without a scene)."""
+    if settings.finger_mass is not None:
+        return settings.finger_mass
+    if scene is None:
+        bodies = [_id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in FINGER_BODIES]
+    else:
+        geoms = [_id(model, mujoco.mjtObj.mjOBJ_GEOM, n) for n in scene.pad_names()]
+        bodies = sorted({int(model.geom_bodyid[g]) for g in geoms})
+    return float(np.mean([model.body_mass[b] for b in bodies]))
 
 
 def _compile(spec: mujoco.MjSpec, where) -> mujoco.MjModel:
@@ -238,7 +252,7 @@ def apply_settings(
                     g.solimp = [*d.pad_contact.solimp, *g.solimp[3:]]
     spec.option.impratio = solver.impratio
     spec.option.noslip_iterations = solver.noslip_iterations
-    for body in fingers:
+    for body in fingers if settings.finger_mass is not None else ():  # else the model's
         if body is not None and body.mass != settings.finger_mass:
             # the finger's inertia scales with its mass (for a sliding finger it does not
             # enter; for a hinged jaw its effective mass at the pad does)

@@ -50,16 +50,17 @@ LOOP_ERROR_PER_RATIO = 0.4  # (-)
 BACKWARDS_SLIP = -1e-9  # (m)
 
 
-def check_plants(params: PlantArrays, settings: GripperSettings) -> None:
-    """Refuses bars too light for the fingers; warns where the coupled solver's y
-    coefficient must be raised. Raises PlantError (key ``mass``)."""
-    light = params.mass < MIN_BAR_TO_FINGER * settings.finger_mass
+def check_plants(params: PlantArrays, settings: GripperSettings, finger_mass: float) -> None:
+    """Refuses bars too light for the fingers (``finger_mass`` kg each, the built model's);
+    warns where the coupled solver's y coefficient must be raised. Raises PlantError (key
+    ``mass``)."""
+    light = params.mass < MIN_BAR_TO_FINGER * finger_mass
     if light.any():
         raise PlantError(
             "mass",
             f"{float(params.mass[light].min()):g} kg is too light for the MuJoCo "
-            f"gripper's {settings.finger_mass:g} kg fingers: the bar must weigh at least "
-            f"{MIN_BAR_TO_FINGER:g} of a finger ({MIN_BAR_TO_FINGER * settings.finger_mass:g} "
+            f"gripper's {finger_mass:g} kg fingers: the bar must weigh at least "
+            f"{MIN_BAR_TO_FINGER:g} of a finger ({MIN_BAR_TO_FINGER * finger_mass:g} "
             "kg), or the contact cannot follow the fingers (models/gripper/README.md); give "
             "lighter fingers (GripperSettings(finger_mass=...))",
         )

@@ -952,7 +952,7 @@ def _check_contacts(model, index: SceneIndex) -> SceneIndex:
     identity = plain and computed.is_identity(index.shares, index.direction)
     moments = fm.dense_moments(model, data)[list(index.grip)]
     lengths = np.array([data.actuator_length[a] for a in index.grip])
-    grip = drive.GripDrive(index.laws, index.shares, computed, 1)
+    grip = drive.GripDrive(index.laws, index.shares, computed, 1, index.direction)
     low, high = (float(x[0]) for x in grip.limits(lengths[None]))
     if not high > 1e-9:
         entry = "grip[0].actuator" if len(index.grip) == 1 else "grip"
@@ -1090,37 +1090,38 @@ def _touching_pose(model, index: SceneIndex) -> np.ndarray:
 
 
 def _squeeze_check(model, index: SceneIndex, totals) -> tuple[np.ndarray, float]:
-    """Drives the actuators to press each of ``totals`` N in turn (the force map, the
-    object held still and weightless), each until the pads' measured force has matched
-    the map's for ``CHECK_STEADY`` steps (at least ``CHECK_TIME``, at most
-    ``CHECK_MAX_TIME``), and refuses a model whose pads then press otherwise. Returns the
-    contact points per pad at the last force and the longest time a force took to settle
-    (s): a linkage rings for a while after its force changes."""
+    """Drives the actuators to press each of ``totals`` N (the force map), each from the
+    keyframe with the object held still and weightless (and slipmj's finger springs
+    deflected for it, as a run starts), until the pads' measured force has matched the
+    map's for ``CHECK_STEADY`` steps (at least ``CHECK_TIME``, at most ``CHECK_MAX_TIME``);
+    refuses a model whose pads then press otherwise. Returns the contact points per pad at
+    the last force and the longest time a force took to settle (s): a linkage rings for a
+    while after its force is set."""
     d = index.scene.description
-    data = mujoco.MjData(model)
-    mujoco.mj_resetDataKeyframe(model, data, index.keyframe)
-    data.act[:] = 0.0
     springs = compliance.Springs.of(model, index.grip, index.shares)
-    if springs:  # slipmj's finger springs deflected for the first force, as a run does
-        qpos = np.array(data.qpos)[None]
-        compliance.preload(qpos, springs, np.array([totals[0]]))
-        data.qpos[:] = qpos[0]
-    # the object's weight carried for it: the pads only squeeze (a check force too small
-    # to hold the object must not make it slide, which would shake the pads)
-    data.xfrc_applied[index.object_body, :3] = -model.body_mass[index.object_body] * np.asarray(
-        model.opt.gravity
-    )
-    mujoco.mj_forward(model, data)
-    grip = drive.GripDrive(index.laws, index.shares, index.computed_map, 1)
+    grip = drive.GripDrive(index.laws, index.shares, index.computed_map, 1, index.direction)
     dt = float(model.opt.timestep)
     least = max(CHECK_STEPS, int(round(CHECK_TIME / dt)))
     most = max(least, int(round(CHECK_MAX_TIME / dt)))
-    loads = np.zeros((1, len(index.pad_geoms), 3))
     servo = any(not law.filtered for law in index.laws)
     longest = 0.0
-    measured = applied = 0.0
+    data = mujoco.MjData(model)
     for total in totals:
+        mujoco.mj_resetDataKeyframe(model, data, index.keyframe)
+        data.act[:] = 0.0
+        if springs:
+            qpos = np.array(data.qpos)[None]
+            compliance.preload(qpos, springs, np.array([total]))
+            data.qpos[:] = qpos[0]
+        # the object's weight carried for it: the pads only squeeze (a check force too
+        # small to hold the object must not make it slide, which would shake the pads)
+        data.xfrc_applied[index.object_body, :3] = -model.body_mass[index.object_body] * np.asarray(
+            model.opt.gravity
+        )
+        mujoco.mj_forward(model, data)
+        loads = np.zeros((1, len(index.pad_geoms)))
         steady = 0
+        measured = applied = 0.0
         for k in range(1, most + 1):
             _hold(model, data, index)
             if servo:  # its target follows its length and velocity now
@@ -1148,7 +1149,7 @@ def _squeeze_check(model, index: SceneIndex, totals) -> tuple[np.ndarray, float]
                 longest = max(longest, (k - CHECK_STEADY) * dt)
                 break
         else:
-            _refuse_mismatch(model, index, measured, applied)
+            _refuse_mismatch(model, data, index, measured, applied)
     _hold(model, data, index)
     mujoco.mj_forward(model, data)
     _refuse_strays(data, index, f"squeezed at {totals[-1]:.4g} N at keyframe {d.keyframe!r}")
@@ -1156,21 +1157,36 @@ def _squeeze_check(model, index: SceneIndex, totals) -> tuple[np.ndarray, float]
     return counts, longest
 
 
-def _refuse_mismatch(model, index: SceneIndex, measured: float, applied: float) -> None:
-    scene, d = index.scene, index.scene.description
+def _refuse_mismatch(model, data, index: SceneIndex, measured: float, applied: float) -> None:
+    """The load check's refusal, naming the likeliest cause."""
+    d = index.scene.description
     friction = [
         model.joint(int(model.dof_jntid[j])).name
         for j in range(model.nv)
         if model.dof_frictionloss[j] > 0 and j not in _object_dofs(index)
     ]
-    cause = (
-        f"joint(s) {', '.join(repr(n) for n in friction)} have frictionloss, which takes "
-        "part of the actuators' force"
-        if friction
-        else "the transmission is not what the model's balance says (gear, tendon "
-        "coefficients, soft constraints)"
-    )
-    raise scene.fail(
+    across = 0.0  # the pads' friction across the slip (their sweep, held by the object)
+    for a, n in zip(index.pad_sensor_adr, index.pad_normals):
+        f = np.array(data.sensordata[a : a + 3])
+        t = f - (f @ n) * n - (f @ index.direction) * index.direction
+        across += float(np.linalg.norm(t))
+    if friction:
+        cause = (
+            f"joint(s) {', '.join(repr(n) for n in friction)} have frictionloss, which takes "
+            "part of the actuators' force"
+        )
+    elif across > FORCE_MAP_TOL * max(measured, applied):
+        cause = (
+            f"the pads' friction across the slip ({across:.3g} N in all) holds the linkage "
+            "where the pads sweep along the object: they press what that friction locks in, "
+            "not what the actuators give (this contact solver holds the sweep; another may not)"
+        )
+    else:
+        cause = (
+            "the transmission is not what the model's balance says (gear, tendon "
+            "coefficients, soft constraints)"
+        )
+    raise index.scene.fail(
         "grip",
         f"driven to press {applied:.6g} N in total at keyframe {d.keyframe!r}, the pads "
         f"press {measured:.6g} N after {CHECK_MAX_TIME:g} s: {cause}",
@@ -1178,13 +1194,11 @@ def _refuse_mismatch(model, index: SceneIndex, measured: float, applied: float) 
 
 
 def _pad_loads(data, index: SceneIndex) -> np.ndarray:
-    """Each pad's tangential force on the object (N, ``(npad, 3)``, world frame): its
-    contact sensor's force less the part along its normal."""
-    out = np.zeros((len(index.pad_geoms), 3))
-    for k, (a, n) in enumerate(zip(index.pad_sensor_adr, index.pad_normals)):
-        f = np.array(data.sensordata[a : a + 3])
-        out[k] = f - (f @ n) * n
-    return out
+    """Each pad's friction on the object along the slip (N, ``(npad,)``), from its
+    contact sensor."""
+    return np.array(
+        [float(data.sensordata[a : a + 3] @ index.direction) for a in index.pad_sensor_adr]
+    )
 
 
 def _read_contacts(data, index: SceneIndex, when: str = "at"):

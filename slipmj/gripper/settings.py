@@ -54,7 +54,8 @@ from slipmj.core.quantity import Quantity, checked, field, quantities
 from slipmj.errors import InputError
 from slipmj.gripper.soft_contact import DEFAULT_PAD_STIFFNESS, critical_damping
 
-#: Each finger's mass in gripper.xml (kg).
+#: Each finger's mass in the bar gripper's gripper.xml (kg); a run keeps the model's own
+#: finger masses unless ``finger_mass`` is given.
 DEFAULT_FINGER_MASS = 0.05  # (kg)
 #: The ways to solve the pads' contact friction (module doc); the first is the default.
 CONTACTS = ("noslip", "coupled", "soft")
@@ -76,8 +77,13 @@ class GripperSettings:
     only once the model is built, so :meth:`control_steps` refuses it then.
     """
 
-    finger_mass: float = field(
-        DEFAULT_FINGER_MASS, "kg", "each finger's mass", low=0, low_open=True
+    finger_mass: float | None = field(
+        None,
+        "kg",
+        "each finger's mass (the bodies that carry the pads; their inertia scales with it)",
+        low=0,
+        low_open=True,
+        none="the model's own",
     )
     contact: str = field(
         CONTACTS[0],
@@ -173,10 +179,11 @@ class GripperSettings:
         """True where the pads are a stated spring-damper (``contact="soft"``)."""
         return self.contact in SOFT_CONTACTS
 
-    def pad(self) -> tuple[float, float]:
-        """The pads' (stiffness N/m, damping N s/m) with the defaults filled in."""
+    def pad(self, finger_mass: float) -> tuple[float, float]:
+        """The pads' (stiffness N/m, damping N s/m) with the defaults filled in, on fingers
+        of ``finger_mass`` kg (the model's, or this setting's)."""
         k = DEFAULT_PAD_STIFFNESS if self.pad_stiffness is None else self.pad_stiffness
-        c = critical_damping(k, self.finger_mass) if self.pad_damping is None else self.pad_damping
+        c = critical_damping(k, finger_mass) if self.pad_damping is None else self.pad_damping
         return k, c
 
     def replace(self, **changes) -> GripperSettings:

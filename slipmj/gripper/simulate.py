@@ -48,12 +48,12 @@ def _prepare(kp, ki, plants, timestep, duration, settings):
             f"duration: expected at least one MuJoCo timestep "
             f"({model.opt.timestep:g} s), got {duration!r} s"
         )
-    sanity.check_plants(params, settings)
+    index = mm.index_of(model)
+    sanity.check_plants(params, settings, mm.finger_mass(model, settings, index.scene))
     # refuses a control period off the step grid; the loop's speed limit is its own step
     steps = settings.control_steps(model.opt.timestep)
     sanity.check_loop(kp, ki, params, steps * model.opt.timestep)
     # the load that slips the object: gravity along the scene's slip direction
-    index = mm.index_of(model)
     model.opt.gravity[:] = params.gravity * index.direction
     return kp, ki, params, model, settings, index
 
@@ -62,7 +62,8 @@ def _finish(result: RunResult, params: PlantArrays, settings: GripperSettings, i
     """Adds the settings to the extras; warns where a command saturated, a bar went up,
     the pads pressed otherwise than reported or a geom other than the pads touched the
     object."""
-    result.extras["finger_mass"] = settings.finger_mass
+    # each finger's mass as run: the setting, or the model's own
+    result.extras["finger_mass"] = float(np.mean(sorted(set(index.finger_masses))))
     result.extras["contact"] = settings.contact
     result.extras["scene"] = settings.scene
     result.extras["slip_sensor"] = settings.slip_sensor

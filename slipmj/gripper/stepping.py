@@ -121,7 +121,7 @@ class _Fields:
         if not ix.mapped:
             return
         n = self._qpos.shape[0]
-        self._drive = gd.GripDrive(ix.laws, ix.shares, ix.force_map, n)
+        self._drive = gd.GripDrive(ix.laws, ix.shares, ix.force_map, n, ix.direction)
         self._request = np.zeros(n)
         self._alpha = gd.lag_factor(params.tau, float(self.model.opt.timestep))
         # each law's force state where slipmj lags it (no MuJoCo dynamics), N
@@ -133,12 +133,10 @@ class _Fields:
         self._len_m = ix.moment0[:, cols]  # (ngrip, ncols)
 
     def _loads(self) -> np.ndarray:
-        """Each pad's tangential force on the object in the step just taken, N, ``(n,
-        npad, 3)`` (its contact sensor less the normal part)."""
-        out = np.empty((self._qpos.shape[0], len(self._pad_normal), 3))
-        for k, (f, nrm) in enumerate(self._pad_normal):
-            out[:, k] = f - np.outer(f @ nrm, nrm)
-        return out
+        """Each pad's friction on the object along the slip in the step just taken, N,
+        ``(n, npad)`` (its contact sensor's force on the slip direction)."""
+        d = self.index.direction
+        return np.stack([_column(f, d) for f in self._pad_force], axis=1)
 
     def _lengths(self) -> tuple[np.ndarray, np.ndarray]:
         """The grip actuators' lengths and velocities now, ``(n, ngrip)`` each: ``L0 + M0

@@ -1,0 +1,28 @@
+# slipmj scene description (docs/scenes.md), written by slipmj import: the gripper's
+# own file is attached as it is by scene.xml.
+name: parallel
+gripper: slipmj parallel gripper, imported from gripper.xml by slipmj import
+model: scene.xml
+object: {body: object, joint: object_free}
+slip: [0, 0, -1]
+contacts: geoms
+pads:
+- {body: gripper/left_finger, index: 2}
+- {body: gripper/left_finger, index: 3}
+- {body: gripper/left_finger, index: 4}
+- {body: gripper/right_finger, index: 2}
+- {body: gripper/right_finger, index: 3}
+- {body: gripper/right_finger, index: 4}
+grip:
+- {actuator: gripper/fingers, share: 1.0, drive: target}
+keyframe: grasp
+cameras: [closeup, side]
+mark_site: object_mark
+cross_slip_friction: equal
+solvers:
+  noslip: {impratio: 1.0e-06, noslip_iterations: 96, impratio_stuck: 10000.0}
+  coupled: {impratio: 100.0, noslip_iterations: 20}
+pad_contact:
+  condim: 4
+  torsion: 0.004
+  solimp: [0.99, 0.99, 0.001]
