@@ -32,6 +32,7 @@ from slipmj.cli import (
     bench,
     crossval,
     feasible,
+    importing,
     quickstart,
     render,
     report,
@@ -43,7 +44,7 @@ from slipmj.cli.options import Parser, UsageError
 from slipmj.errors import LimitError, SimulationError, SlipmjError, one_line
 
 #: The subcommands, in the order ``slipmj --help`` lists them.
-COMMANDS = (quickstart, simulate, run, feasible, report, render, crossval, bench, scenes)
+COMMANDS = (quickstart, simulate, run, feasible, report, render, crossval, bench, scenes, importing)
 
 
 def build_parser() -> Parser:

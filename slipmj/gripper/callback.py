@@ -132,7 +132,9 @@ class ControlCallbacks:
         self.k += 1
         force = be.force.copy()
         normal = be.normal()
-        total = np.abs(be.friction())
+        # as the loop: a free object's every contact's whole cone use, else the friction
+        # along the slip
+        total = be.cone_friction(self.mu_used) if be.per_contact else np.abs(be.friction())
         self.stuck, entered, left = friction.update_stuck(self.stuck, total, normal, self.mu_used)
         t = self.k * self.dt
         self.stuck_since = np.where(entered, t, np.where(left, np.nan, self.stuck_since))

@@ -261,8 +261,8 @@ def inspect(path: str | pathlib.Path, *, width: float | None = None) -> Plan:
         ]
         inner[s] = min(faces) if s > 0 else max(faces)
     gap = inner[1] - inner[-1]
-    if width is None:
-        width = 0.5 * gap
+    if width is None:  # a round number: the MJCF writes it exactly, so the pads touch
+        width = round(0.5 * gap, 4)
     if not (0 < width < gap):
         raise _fail(path, f"--width {width:g} m: expected between 0 and the open gap {gap:.4g} m")
     # the object along the approach axis: over the fingertips, the geoms that come

@@ -170,7 +170,8 @@ def finger_mass(model: mujoco.MjModel, settings: GripperSettings, scene: Scene |
 
 def _compile(spec: mujoco.MjSpec, where) -> mujoco.MjModel:
     try:
-        return spec.compile()
+        with sc.attached_options():
+            return spec.compile()
     except ValueError as err:  # mujoco reports compile errors as ValueError
         raise ModelError(f"{where}: cannot compile the MuJoCo model ({str(err).strip()})") from None
 

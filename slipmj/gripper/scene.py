@@ -29,10 +29,12 @@ Units: m, kg, N, s.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import importlib.resources
 import math
 import pathlib
+import warnings
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -275,7 +277,8 @@ class Scene:
         """The MJCF as an editable spec, with one netforce contact sensor per pad (pad geom
         against the object's body, world frame) that the loop reads."""
         try:
-            spec = mujoco.MjSpec.from_file(str(self.model_path))
+            with attached_options():
+                spec = mujoco.MjSpec.from_file(str(self.model_path))
         except (OSError, ValueError) as err:  # mujoco reports XML errors as ValueError
             raise self.fail(
                 "model", f"cannot load {self.model_path} ({str(err).strip()})"
@@ -380,6 +383,16 @@ class Scene:
                     raise self.fail(
                         f"grip[{i}].drive", f"actuator {entry.actuator!r}: {err}"
                     ) from None
+
+
+@contextlib.contextmanager
+def attached_options():
+    """Hides the Python warning MuJoCo gives when an attached model's own options (its
+    integrator, impratio) differ from the scene's: the scene's win, as they must (they are
+    slipmj's contact recipe), and ``slipmj import`` says so once."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=r"Attach conflict", category=UserWarning)
+        yield
 
 
 def _stray_candidates(spec: mujoco.MjSpec, pads: list[str], body: str) -> list:
