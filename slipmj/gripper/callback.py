@@ -110,6 +110,8 @@ class ControlCallbacks:
         if data is not self.data or data.time == self._control_time:
             return
         self._control_time = data.time
+        if self.k > 0 and self.k % self._loop.check_every == 0:
+            self.be.refresh_map()  # after the same steps as the loop, at the same pose
         if self.k > 0:  # the first step uses reset()'s command, set when the grasp settled
             v = self.be.velocity.copy()
             u = self.controller.step(v + self.noise[min(self.k, self.noise.size - 1)], self.dt)

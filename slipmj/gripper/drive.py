@@ -198,6 +198,12 @@ class GripDrive:
         along = np.asarray(force_map.load_gain, float) @ np.asarray(slip, float)
         self.slip_gain = np.tile(along, (n, 1))
 
+    def set_map(self, i: int, force_map, slip) -> None:
+        """Simulation ``i``'s force map, recomputed at its pose."""
+        self.effort_gain[i] = force_map.effort_gain
+        self.offset[i] = force_map.offset
+        self.slip_gain[i] = np.asarray(force_map.load_gain, float) @ np.asarray(slip, float)
+
     def _loaded(self, loads) -> np.ndarray:
         return np.einsum("np,np->n", self.slip_gain, loads)
 

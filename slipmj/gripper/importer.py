@@ -46,7 +46,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from slipmj.errors import ModelError
+from slipmj.errors import ModelError, one_line
 from slipmj.gripper import drive
 
 #: How long the gripper is driven to each end of its range, and onto the object (s).
@@ -168,7 +168,7 @@ def _load(path: pathlib.Path) -> mujoco.MjModel:
         spec = mujoco.MjSpec.from_file(str(path))
         return spec.compile()
     except (OSError, ValueError) as err:  # mujoco reports XML and compile errors so
-        raise _fail(path, f"cannot load the gripper ({str(err).strip()})") from None
+        raise _fail(path, f"cannot load the gripper ({one_line(err)})") from None
 
 
 def _moving_collision_geoms(model) -> list[int]:

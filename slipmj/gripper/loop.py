@@ -357,6 +357,7 @@ class ClosedLoop:
             if self.series is not None:
                 self._record(self.k // self.record_every, v, x, force, measured)
             if self.k % self.check_every == 0:  # a multiple of record_every
+                be.refresh_map()  # a linkage's force map at its pose (where it moves)
                 self._end_where_done(t, v, force, u, x)
                 if not self.live.any():
                     self.k = self.nstep

@@ -34,7 +34,7 @@ import weakref
 import mujoco
 import numpy as np
 
-from slipmj.errors import InputError, ModelError
+from slipmj.errors import InputError, ModelError, one_line
 from slipmj.gripper import compliance, soft_contact
 from slipmj.gripper import scene as sc
 from slipmj.gripper.scene import Scene
@@ -173,7 +173,7 @@ def _compile(spec: mujoco.MjSpec, where) -> mujoco.MjModel:
         with sc.attached_options():
             return spec.compile()
     except ValueError as err:  # mujoco reports compile errors as ValueError
-        raise ModelError(f"{where}: cannot compile the MuJoCo model ({str(err).strip()})") from None
+        raise ModelError(f"{where}: cannot compile the MuJoCo model ({one_line(err)})") from None
 
 
 #: The custom text element that names a compiled model's scene description (its path).
@@ -220,7 +220,7 @@ def load_spec(path: str | pathlib.Path | None = None) -> mujoco.MjSpec:
         return mujoco.MjSpec.from_file(str(path))
     except (OSError, ValueError) as err:  # mujoco reports XML errors as ValueError
         where = path if path is not None else f"the packaged {SCENE_FILE}"
-        raise ModelError(f"{where}: cannot load the MuJoCo model ({str(err).strip()})") from None
+        raise ModelError(f"{where}: cannot load the MuJoCo model ({one_line(err)})") from None
 
 
 def apply_settings(

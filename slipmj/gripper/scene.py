@@ -43,7 +43,7 @@ import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from slipmj.errors import ModelError
+from slipmj.errors import ModelError, one_line
 from slipmj.gripper import compliance, drive
 from slipmj.gripper import force_map as fm
 from slipmj.gripper.compliance import SPRING_PREFIX
@@ -281,7 +281,7 @@ class Scene:
                 spec = mujoco.MjSpec.from_file(str(self.model_path))
         except (OSError, ValueError) as err:  # mujoco reports XML errors as ValueError
             raise self.fail(
-                "model", f"cannot load {self.model_path} ({str(err).strip()})"
+                "model", f"cannot load {self.model_path} ({one_line(err)})"
             ) from None
         d = self.description
         if spec.body(d.object.body) is None:
@@ -593,6 +593,11 @@ class SceneIndex:
     #: how long the load check's squeezes took to settle (s): a run settles its grasp
     #: before t = 0 at least this long (slipmj.gripper.loop)
     settle_time: float = 0.0
+    #: how fast the force map changes as the pads open (1/m, relative): a run recomputes a
+    #: simulation's map at its pose once its pads have moved far enough to change it by
+    #: more than slipmj.gripper.stepping.MAP_TOL
+    map_sensitivity: float = 0.0
+    pad_rows: np.ndarray | None = None  # (npad, nv): each pad's normal motion per dof
 
     @property
     def mapped(self) -> bool:
@@ -996,6 +1001,10 @@ def _check_contacts(model, index: SceneIndex) -> SceneIndex:
         qpos_key=np.array(data.qpos),
     )
     index = _replace(index, touch_qpos=_touching_pose(model, index))
+    if index.mapped:  # how fast the map moves with the pose: runs recompute it past MAP_TOL
+        index = _replace(
+            index, map_sensitivity=_map_sensitivity(model, index), pad_rows=_pad_rows(model, index)
+        )
     top = min(high, CHECK_FORCE_TOP)
     counts, settle = _squeeze_check(model, index, [f * top for f in CHECK_FRACTIONS])
     return _replace(index, contact_points=tuple(int(c) for c in counts), settle_time=settle)
@@ -1064,6 +1073,24 @@ def _refuse_strays(data, index: SceneIndex, when: str) -> None:
         )
 
 
+def _pad_motion(model, data, index: SceneIndex, outward: np.ndarray, fixed) -> np.ndarray:
+    """The least motion of the gripper's joints (``(nv,)``, none of ``fixed``) that moves
+    each pad ``outward[k]`` m away from the object along its normal and keeps the
+    equality constraints and active limits closed (``data`` after ``mj_forward``)."""
+    jacp = np.zeros((3, model.nv))
+    points, normals = index.pad_frames.world(data)
+    rows = []
+    for k, b in enumerate(index.pad_frames.body):
+        mujoco.mj_jac(model, data, jacp, None, points[k], b)
+        rows.append(normals[k] @ jacp)
+    efc = fm._dense_efc(model, data)
+    keep = efc[np.isin(data.efc_type, fm._CONSTRAINT_ROWS)]
+    system = np.vstack([np.array(rows), keep])
+    system[:, sorted(fixed)] = 0.0
+    target = np.concatenate([-np.asarray(outward, float), np.zeros(keep.shape[0])])
+    return np.linalg.lstsq(system, target, rcond=None)[0]
+
+
 def _touching_pose(model, index: SceneIndex) -> np.ndarray:
     """The keyframe's pose with every pad just touching the object, at rest: slipmj's
     finger springs at their rest length, then the gripper's joints moved, the least they
@@ -1076,7 +1103,6 @@ def _touching_pose(model, index: SceneIndex) -> np.ndarray:
     fixed = {int(model.jnt_dofadr[j]) for j in springs} | set(_object_dofs(index))
     pads = {g: i for i, g in enumerate(index.pad_geoms)}
     objects = set(index.object_geoms)
-    jacp = np.zeros((3, model.nv))
     for _ in range(6):
         mujoco.mj_forward(model, data)
         depth = np.zeros(len(pads))
@@ -1087,19 +1113,50 @@ def _touching_pose(model, index: SceneIndex) -> np.ndarray:
                 depth[k] = max(depth[k], -float(c.dist))
         if np.all(depth <= 1e-13):
             break
-        points, normals = index.pad_frames.world(data)
-        rows = []
-        for k, b in enumerate(index.pad_frames.body):
-            mujoco.mj_jac(model, data, jacp, None, points[k], b)
-            rows.append(normals[k] @ jacp)
-        efc = fm._dense_efc(model, data)
-        keep = efc[np.isin(data.efc_type, fm._CONSTRAINT_ROWS)]
-        system = np.vstack([np.array(rows), keep])
-        system[:, sorted(fixed)] = 0.0
-        target = np.concatenate([-depth, np.zeros(keep.shape[0])])
-        dq = np.linalg.lstsq(system, target, rcond=None)[0]
-        mujoco.mj_integratePos(model, data.qpos, dq, 1.0)
+        mujoco.mj_integratePos(model, data.qpos, _pad_motion(model, data, index, depth, fixed), 1.0)
     return np.array(data.qpos)
+
+
+def _pad_rows(model, index: SceneIndex) -> np.ndarray:
+    """Each pad's motion along its normal per unit of each dof at the keyframe, ``(npad,
+    nv)`` (zero on the object's dofs)."""
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, index.keyframe)
+    mujoco.mj_forward(model, data)
+    jacp = np.zeros((3, model.nv))
+    points, normals = index.pad_frames.world(data)
+    rows = np.zeros((len(points), model.nv))
+    for k, b in enumerate(index.pad_frames.body):
+        mujoco.mj_jac(model, data, jacp, None, points[k], b)
+        rows[k] = normals[k] @ jacp
+    rows[:, list(_object_dofs(index))] = 0.0
+    return rows
+
+
+#: The pads' opening (m) over which the force map's change with the pose is measured.
+MAP_PROBE = 1e-4  # (m)
+
+
+def _map_sensitivity(model, index: SceneIndex) -> float:
+    """How fast the force map changes as the pads open (1/m): the larger relative change
+    of its gain and of its offset (against the check's largest force) between the
+    keyframe and the pose with the pads ``MAP_PROBE`` further out."""
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, index.keyframe)
+    mujoco.mj_forward(model, data)
+    before = index.computed_map
+    dq = _pad_motion(
+        model, data, index, np.full(len(index.pad_geoms), MAP_PROBE), set(_object_dofs(index))
+    )
+    mujoco.mj_integratePos(model, data.qpos, dq, 1.0)
+    after = fm.compute(
+        model, data, index.pad_frames, index.grip, _object_dofs(index), free_object=index.free
+    )
+    gain = before.per_share(index.shares)
+    change = abs(after.per_share(index.shares) - gain) / abs(gain)
+    force = max(min(index.grip_max, CHECK_FORCE_TOP), 1e-9)
+    change = max(change, abs(after.offset - before.offset) / force)
+    return change / MAP_PROBE
 
 
 def _squeeze_check(model, index: SceneIndex, totals) -> tuple[np.ndarray, float]:

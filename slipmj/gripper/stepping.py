@@ -15,11 +15,15 @@ import numpy as np
 
 from slipmj.gripper import compliance
 from slipmj.gripper import drive as gd
+from slipmj.gripper import force_map as fmap
 from slipmj.gripper import model as mm
 from slipmj.gripper import scene as sc
 from slipmj.gripper.plant_arrays import PlantArrays
 from slipmj.gripper.scene import SceneIndex
 
+#: A simulation's force map is recomputed at its pose once its pads have moved enough to
+#: change it by more than this (relative, -): a tenth of the cross-validation's median.
+MAP_TOL = 1e-4  # (-)
 #: MuJoCo warnings that mean a simulation blew up.
 BAD_WARNINGS = tuple(
     int(w)
@@ -131,6 +135,12 @@ class _Fields:
         self._len_qpos = ix.dof_qpos[cols]
         self._len_q0 = ix.qpos_key[self._len_qpos]
         self._len_m = ix.moment0[:, cols]  # (ngrip, ncols)
+        # the pose each simulation's map was computed at (recomputed as the pads move)
+        self._map_pose = np.array(self._qpos)
+        hs = np.flatnonzero(ix.dof_qpos >= 0)
+        self._pose_dofs, self._pose_qpos = hs, ix.dof_qpos[hs]
+        self._pose_rows = ix.pad_rows[:, hs] if ix.pad_rows is not None else None
+        self._scratch = None
 
     def _loads(self) -> np.ndarray:
         """Each pad's friction on the object along the slip in the step just taken, N,
@@ -163,6 +173,30 @@ class _Fields:
             if lengths is None:
                 lengths, velocities = self._lengths()
             self._ctrl[:, law.actuator] = law.ctrl_for(lagged, lengths[:, i], velocities[:, i])
+
+    def refresh_map(self) -> None:
+        """Recomputes the force map of each simulation whose pads have moved, since its map
+        was computed, far enough to change it by more than ``MAP_TOL`` (the scene's
+        measured ``map_sensitivity``); the shipped scenes' maps never move."""
+        ix = self.index
+        if self._drive is None or self._pose_rows is None or ix.map_sensitivity <= 0.0:
+            return
+        dq = self._qpos[:, self._pose_qpos] - self._map_pose[:, self._pose_qpos]
+        moved = np.abs(dq @ self._pose_rows.T).max(axis=1)
+        stale = np.flatnonzero(moved * ix.map_sensitivity > MAP_TOL)
+        if not stale.size:
+            return
+        if self._scratch is None:
+            self._scratch = (mujoco.MjData(self.model), mujoco.MjData(self.model))
+        pose, work = self._scratch
+        objects = range(ix.obj_dof, ix.obj_dof + (6 if ix.free else 1))
+        for i in stale:
+            pose.qpos[:] = self._qpos[i]
+            found = fmap.compute(
+                self.model, pose, ix.pad_frames, ix.grip, objects, free_object=ix.free, scratch=work
+            )
+            self._drive.set_map(int(i), found, ix.direction)
+            self._map_pose[i] = self._qpos[i]
 
     def stray_contacts(self) -> np.ndarray:
         """Per simulation and per watched geom, whether it touched the object in the step

@@ -27,6 +27,6 @@
     <framelinvel objtype="body" objname="object" name="object_velocity" />
   </sensor>
   <keyframe>
-    <key name="grasp" qpos="0.0199997226 0.0199997226 0 0 0 1 0 0 0" ctrl="0" />
+    <key name="grasp" qpos="0.0199997222 0.0199997222 0 0 0 1 0 0 0" ctrl="0" />
   </keyframe>
 </mujoco>

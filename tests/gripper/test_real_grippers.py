@@ -1,0 +1,331 @@
+"""Grippers as they are published: the force map from the actuators to the pads, actuators
+driven through it (position servos included), the checks that see linkages, the import
+step, and the two grippers written here (models/parallel, models/fourbar).
+
+References: closed forms of each transmission (a tendon of coefficient 1/2 per finger, a
+parallelogram finger's 1 / (L cos theta), a spring's torque over its lever), the exact
+1-D model, the pads' own contact sensors, and slipmj's loop against a plain mj_step loop.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import shutil
+import warnings
+
+import mujoco
+import numpy as np
+import pytest
+import yaml
+
+from slipmj.core.controllers import Controller, PIController
+from slipmj.core.plant import Plant
+from slipmj.errors import ModelError
+from slipmj.gripper import importer
+from slipmj.gripper import model as mm
+from slipmj.gripper import scene as sc
+from slipmj.gripper.callback import ControlCallbacks
+from slipmj.gripper.settings import GripperSettings
+from slipmj.gripper.simulate import simulate, simulate_single
+from slipmj.onedim import closed_form
+
+MODELS = sc.MODELS
+#: Link length of the four-bar's parallelogram (m), its follower springs' stiffness (N m /
+#: rad) and rest angle (rad): gripper.xml.
+LINK, SPRING, SPRING_REF = 0.05, 0.06, 1.0
+
+
+@pytest.fixture(scope="module")
+def fourbar():
+    model = mm.load_model(scene="fourbar")
+    return model, mm.index_of(model)
+
+
+@pytest.fixture(scope="module")
+def parallel():
+    model = mm.load_model(scene="parallel")
+    return model, mm.index_of(model)
+
+
+def _joint(model, index, name) -> float:
+    return float(model.key_qpos[index.keyframe, model.joint(name).qposadr[0]])
+
+
+# -- the force map against closed forms --
+
+
+def test_the_parallel_grippers_map_is_its_tendon(parallel):
+    """A tendon of coefficient 1/2 on each finger's opening: a tendon force F puts F/2 on
+    each slide, and closing is a negative force: N = -F, no offset, and the friction along
+    the slip loads no slide."""
+    _, index = parallel
+    m = index.computed_map
+    assert index.mapped  # -1 is not the identity: the actuator is driven through the map
+    np.testing.assert_allclose(m.effort_gain, [-1.0], rtol=1e-9)
+    assert m.offset == pytest.approx(0.0, abs=1e-9)
+    assert np.abs(m.load_gain @ index.direction).max() < 1e-9
+    assert m.pad_gain.shape == (6, 1) and np.all(m.pad_gain * -1 > 0)  # every pad squeezes
+
+
+def test_the_fourbars_map_is_its_parallelogram(fourbar):
+    """Per side a driver torque tau presses the pad with tau / (L cos theta) (the pad moves
+    L cos theta per radian along its normal); the tendon splits its force in halves, so
+    N = F / (L cos theta); each follower spring adds k (ref - theta) / (L cos theta)."""
+    model, index = fourbar
+    theta = _joint(model, index, "gripper/right_driver_joint")
+    follower = _joint(model, index, "gripper/right_follower_joint")
+    gain = 1.0 / (LINK * math.cos(theta))
+    m = index.computed_map
+    np.testing.assert_allclose(m.effort_gain, [gain], rtol=2e-4)
+    spring = 2 * SPRING * (SPRING_REF - follower) / (LINK * math.cos(follower))
+    assert m.offset == pytest.approx(spring, rel=2e-3)
+    # its slope with the pose: d/dtheta of 1/(L cos) is tan(theta)/(L cos), tiny at 0
+    assert 0 < index.map_sensitivity < 10.0  # 1/m: a mm of pad motion moves it < 1 %
+
+
+def test_the_shipped_scenes_maps_are_the_identity():
+    """Where the actuators' force is the pads' (tendon of 1/2 per finger, gear = lever),
+    runs command the actuators as before: their results stay as they were."""
+    for name in ("bar", "bar-capsule", "bar-cylinder", "jaws", "patch"):
+        index = mm.index_of(mm.load_model(scene=name))
+        assert not index.mapped, name
+        np.testing.assert_allclose(index.computed_map.effort_gain, 1.0, rtol=1e-12)
+
+
+# -- runs: the pads press what the controller asks, as their sensors measure it --
+
+
+@pytest.fixture(scope="module")
+def runs():
+    """PI 10/30 and MPI 20/30, and MPI 55/140 with a 50 ms lag from zero force, 1 s, on
+    both grippers; with every warning they gave."""
+    out = {}
+    kp, ki = np.array([10.0, 20.0, 55.0]), np.array([30.0, 30.0, 140.0])
+    for scene in ("parallel", "fourbar"):
+        for kind, plant in (("pi", Plant()), ("mpi", Plant()), ("mpi", Plant(tau=0.05))):
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                r = simulate(kind, kp, ki, plant, 1.0, settings=GripperSettings(scene=scene))
+            out[scene, kind, plant.tau] = (r, [str(w.message) for w in caught])
+    return out
+
+
+@pytest.mark.parametrize("scene", ["parallel", "fourbar"])
+def test_the_reported_mnf_is_the_pads_measured_force(runs, scene):
+    """MNF is the pads' total normal force the actuators make (the map, at the pose); the
+    pads' contact sensors measure the same within 1 % (the warning's tolerance), lag runs
+    included: they start from the keyframe's pose, the pads just touching, and nothing
+    slams. Without a lag or saturation it is the command."""
+    for key, (r, caught) in runs.items():
+        if key[0] != scene:
+            continue
+        np.testing.assert_allclose(r.extras["mnf_contact"], r.mnf, rtol=1e-2, err_msg=str(key))
+        assert not any("measured peak normal force" in w for w in caught), caught
+        assert not r.extras["stray_contact"].any()
+        if key[2] == 0:
+            np.testing.assert_allclose(r.mnf, r.extras["mnf_command"], rtol=1e-9)
+
+
+@pytest.mark.parametrize("scene", ["parallel", "fourbar"])
+def test_both_grippers_agree_with_the_exact_model(runs, scene):
+    """Against the exact 1-D model (closed form, no lag): MNF within 0.1 %, TSD within
+    0.1 %, stops within 3 ms (the parallelogram's transmission changes by under 0.1 % at
+    the pads' motion in a run; the rest is the sampled loop's one step)."""
+    kp, ki = np.array([10.0, 20.0, 55.0]), np.array([30.0, 30.0, 140.0])
+    for kind in ("pi", "mpi"):
+        r, _ = runs[scene, kind, 0.0]
+        ref = closed_form.solve(Controller.of(kind), kp, ki, Plant(), 1.0)
+        np.testing.assert_allclose(r.mnf, ref.mnf, rtol=1e-3, err_msg=kind)
+        np.testing.assert_allclose(r.tsd, ref.tsd, rtol=1e-3, err_msg=kind)
+        stopped = np.isfinite(ref.stop_time)
+        np.testing.assert_array_equal(np.isfinite(r.stop_time), stopped, err_msg=kind)
+        np.testing.assert_allclose(r.stop_time[stopped], ref.stop_time[stopped], atol=3e-3)
+
+
+@pytest.mark.parametrize("scene", ["parallel", "fourbar"])
+def test_the_callback_adapter_gives_the_loops_results(scene):
+    """A plain mj_step loop with the mjcb callbacks against slipmj's loop, a lag run from
+    zero force on a free object: the same numbers (the stuck test of both judges every
+    contact's cone; the drive's ctrl is set at the same point of each step)."""
+    settings, plant = GripperSettings(scene=scene), Plant(tau=0.05)
+    cb = ControlCallbacks(PIController([20.0], [30.0], monotonic=True), plant, duration=0.4,
+                          settings=settings)  # fmt: skip
+    with cb.installed():
+        for _ in range(400):
+            mujoco.mj_step(cb.model, cb.data)
+    got = cb.metrics()
+    ref = simulate_single("mpi", 20.0, 30.0, plant, 0.4, settings=settings, end_early=False)
+    assert got["mnf"] == pytest.approx(float(ref.mnf[0]), rel=1e-12)
+    assert got["tsd"] == pytest.approx(float(ref.tsd[0]), rel=1e-12)
+    assert got["stop_time"] == pytest.approx(float(ref.stop_time[0]), abs=1e-9)
+
+
+def test_a_servo_driven_by_its_target_and_one_made_a_force_actuator_agree(tmp_path):
+    """drive: target (the servo as it comes, its target set every step) and drive: force
+    (replaced at load by a force actuator on the same tendon) press the pads alike; a
+    command past what the pads can be made to press is clamped and marked saturated."""
+    folder = tmp_path / "parallel"
+    shutil.copytree(MODELS / "parallel", folder)
+    raw = yaml.safe_load((folder / "scene.yaml").read_text())
+    raw["name"] = "parallel-force"
+    raw["grip"][0]["drive"] = "force"
+    (folder / "force.yaml").write_text(yaml.safe_dump(raw))
+    kp, ki = np.array([20.0, 300.0]), np.array([30.0, 30.0])
+    kw = dict(duration=0.3)
+    with pytest.warns(UserWarning, match="commanded more than"):
+        target = simulate("mpi", kp, ki, settings=GripperSettings(scene="parallel"), **kw)
+    with pytest.warns(UserWarning, match="commanded more than"):
+        force = simulate(
+            "mpi", kp, ki, settings=GripperSettings(scene=str(folder / "force.yaml")), **kw
+        )
+    np.testing.assert_allclose(force.mnf[0], target.mnf[0], rtol=1e-6)
+    np.testing.assert_allclose(force.tsd[0], target.tsd[0], rtol=1e-6)
+    # K_P 300 at 1 m/s asks 300 N; the servo's target reaches 160 N, its forcerange 200 N
+    assert target.extras["saturated"].tolist() == [False, True]
+    assert force.extras["saturated"].tolist() == [False, True]
+    assert target.mnf[1] == pytest.approx(
+        mm.index_of(mm.load_model(scene="parallel")).grip_max, rel=1e-3
+    )
+    assert force.mnf[1] == pytest.approx(200.0, rel=1e-3)
+
+
+# -- the import step --
+
+
+@pytest.mark.parametrize("name, width", [("parallel", None), ("fourbar", 0.03)])
+def test_the_shipped_grippers_are_the_import_steps_output(tmp_path, name, width):
+    """Their scene.xml and scene.yaml are what slipmj import writes for their gripper.xml,
+    as published, with no hand edit (only the wrapper's path to it differs)."""
+    folder = tmp_path / name
+    folder.mkdir()
+    plan = importer.inspect(MODELS / name / "gripper.xml", width=width)
+    lines = importer.write(plan, folder, name)
+    assert any(line.startswith("force map at the grasp") for line in lines)
+    assert (folder / "scene.yaml").read_text() == (MODELS / name / "scene.yaml").read_text()
+
+    def same(text):
+        return re.sub(r'(file="|from )[^" ]*gripper\.xml', r"\1gripper.xml", text)
+
+    got, shipped = (
+        same((folder / "scene.xml").read_text()),
+        same((MODELS / name / "scene.xml").read_text()),
+    )
+    assert got == shipped
+    # the gripper's file is attached, not copied
+    assert "<attach" in shipped and "<model " in shipped and "right_finger" not in shipped
+
+
+def test_the_import_lists_the_geoms_and_actuators_it_read():
+    """Unnamed pad boxes are found by their body and place, the finger's own box 3 mm
+    behind them is a candidate that is watched, and the position servo is read with its
+    gains and limits."""
+    plan = importer.inspect(MODELS / "parallel" / "gripper.xml")
+    pads = [(c.body, c.index) for c in plan.pads]
+    assert sorted(pads) == sorted(
+        (b, i) for b in ("left_finger", "right_finger") for i in (2, 3, 4)
+    )
+    behind = [c for c in plan.candidates if not c.pad and c.body == "left_finger"]
+    assert len(behind) == 1 and behind[0].gap == pytest.approx(0.003, abs=2e-4)
+    law = plan.actuators[0].law
+    assert law.servo and law.bias[1] == -8000.0 and law.force_range == (-200.0, 200.0)
+    np.testing.assert_array_equal(plan.slip, [1.0, 0.0, 0.0])
+
+
+def test_the_scenes_command_shows_the_models_own_finger_masses(capsys):
+    from slipmj.cli import main
+
+    assert main(["scenes", "parallel", "fourbar"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert "fingers 20 g (the model's own)" in out[0] and "drive target" in out[0]
+    assert "fingers 10 g (the model's own)" in out[1] and "pads press 20.0" in out[1]
+
+
+# -- what cannot work, one line each --
+
+
+def _edited(tmp_path, name, old, new):
+    folder = tmp_path / name
+    shutil.copytree(MODELS / name, folder)
+    text = (folder / "gripper.xml").read_text()
+    assert old in text
+    (folder / "gripper.xml").write_text(text.replace(old, new))
+    return folder / "scene.yaml"
+
+
+def _refusal(path) -> str:
+    with pytest.raises(ModelError) as err:
+        mm.load_model(scene=str(path))
+    message = str(err.value)
+    assert "\n" not in message and message.startswith(f"{path}: "), message
+    return message
+
+
+def test_a_linkage_that_cannot_squeeze_is_refused(tmp_path):
+    """Without the connect constraints each coupler turns freely on its driver: the
+    actuator moves the drivers, and nothing holds the couplers."""
+    desc = _edited(
+        tmp_path, "fourbar", "<equality>\n    <!-- The parallelograms", "<equality>\n    <!--"
+    )
+    text = (desc.parent / "gripper.xml").read_text()
+    text = re.sub(r"<connect [^>]*/>", "", text)
+    (desc.parent / "gripper.xml").write_text(text)
+    message = _refusal(desc)
+    assert "a linkage that cannot squeeze" in message and "coupler_joint" in message
+
+
+def test_a_servo_that_cannot_press_the_pads_is_refused(tmp_path):
+    """A servo whose targets all lie open of the grasp can only pull the fingers apart."""
+    desc = _edited(tmp_path, "parallel", 'gainprm="1.254902 0 0" biasprm="0 -8000 -4"',
+                   'gainprm="1.254902 0 0" biasprm="320 -8000 -4"')  # fmt: skip
+    message = _refusal(desc)
+    assert "does not squeeze within its range" in message and "position servo (kp 8000" in message
+
+
+def test_a_geom_other_than_the_pads_touching_the_object_is_named(tmp_path):
+    """The finger's own box brought level with the pads touches the object at the grasp:
+    refused, named by its body and place (it is unnamed)."""
+    desc = _edited(tmp_path, "parallel", '<geom class="collision" size="0.008 0.005 0.03" pos="0 0.008 0.03"/>',
+                   '<geom class="collision" size="0.008 0.005 0.03" pos="0 0.005 0.03"/>')  # fmt: skip
+    message = _refusal(desc)
+    assert "geom 1 of body 'gripper/left_finger' (unnamed) touches 'object'" in message
+
+
+def test_a_geom_that_touches_during_a_run_is_reported(tmp_path):
+    """A stop placed 50 mm past the crate's leading end: the MPI 20/30 run slips 0.12 m,
+    runs into it, and the warning names it (its friction is the model's own)."""
+    folder = tmp_path / "jaws"
+    shutil.copytree(MODELS / "jaws", folder)
+    text = (folder / "scene.xml").read_text()
+    stop = '<geom name="stopper" type="box" size="0.01 0.05 0.05" pos="1.66 0 0"/>\n    <body name="crate"'
+    (folder / "scene.xml").write_text(text.replace('<body name="crate"', stop, 1))
+    with pytest.warns(
+        UserWarning, match=r"geom 'stopper' \(body 'world'\) touched the held object"
+    ):
+        r = simulate(
+            "mpi",
+            20.0,
+            30.0,
+            duration=0.4,
+            settings=GripperSettings(scene=str(folder / "scene.yaml")),
+        )
+    assert r.extras["stray_contact"].tolist() == [True]
+
+
+def test_a_users_finger_masses_are_kept_and_a_negative_one_refused(tmp_path):
+    """Fingers of 0.5 kg stay 0.5 kg (and the runs say so); -0.05 kg is MuJoCo's own
+    refusal, one line."""
+    desc = _edited(tmp_path, "parallel", 'mass="0.02"', 'mass="0.5"')
+    index = mm.index_of(mm.load_model(scene=str(desc)))
+    assert set(index.finger_masses) == {0.5}
+    r = simulate("mpi", 20.0, 30.0, duration=0.05, settings=GripperSettings(scene=str(desc)))
+    assert r.extras["finger_mass"] == 0.5
+    # given, the setting wins
+    index = mm.index_of(mm.load_model(settings=GripperSettings(scene=str(desc), finger_mass=0.03)))
+    assert set(index.finger_masses) == {0.03}
+    desc = _edited(tmp_path / "neg", "parallel", 'mass="0.02"', 'mass="-0.05"')
+    with pytest.raises(ModelError) as err:
+        mm.load_model(scene=str(desc))
+    message = str(err.value)
+    assert "\n" not in message and message.startswith(f"{desc.parent / 'scene.xml'}: ")
+    assert "cannot compile" in message and "mass and inertia" in message
