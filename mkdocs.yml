@@ -33,6 +33,7 @@ nav:
   - Experiment-file reference: reference.md
   - Beyond the paper: beyond.md
   - Bring your own gripper: scenes.md
+  - Bring a Menagerie gripper: menagerie.md
   - Robust gains: robust.md
   - Robust runs, speed and resume: robust-speed.md
   - Pareto search: search.md

@@ -144,7 +144,7 @@ def law_of(model: mujoco.MjModel, a: int) -> ActuatorLaw:
     return ActuatorLaw(
         actuator=a,
         gain=gain,
-        bias=bias,  # type: ignore[arg-type]
+        bias=bias,
         ctrl_range=ctrl if model.actuator_ctrllimited[a] else None,  # type: ignore[arg-type]
         force_range=force if model.actuator_forcelimited[a] else None,  # type: ignore[arg-type]
         filtered=filtered,

@@ -58,8 +58,10 @@ import numpy as np
 BALANCE_TOL = 1e-6
 #: The balance fixes the pads' total if moving force between contact points changes it
 #: by at most this fraction of the force moved (-): points on one rigid pad whose rates
-#: differ because a soft constraint has stretched a little (1e-5 in the four-bar).
-SHARE_TOL = 1e-3
+#: differ because soft constraints have stretched a little (1e-5 in the four-bar, up to
+#: 3e-3 in a published adaptive gripper whose constraints are softer). It is the load
+#: check's tolerance, which measures the pads' force itself.
+SHARE_TOL = 1e-2
 #: A constraint row smaller than this fraction of the largest acts on nothing (-).
 ROW_TOL = 1e-9
 #: A freedom of the gripper's balance that moves the object's normal balance by less than

@@ -251,34 +251,34 @@ def inspect(path: str | pathlib.Path, *, width: float | None = None) -> Plan:
         raise _fail(path, "cannot tell its approach axis (the fingers sit on the root body)")
     approach = _axis(toward)
     slip = _axis(np.cross(closing, approach))
-    # the inner faces at the open end, each side; the object's width: half the open gap
+    # the fingertips: the geoms that come innermost when the gripper is closed (within
+    # INNER_TOL of each side's innermost face there); a linkage's other links may sit
+    # further in when it is open
+    closed_data = ends[closed][0]
+    faces = {}
+    for g, k in zip(geoms, side):
+        lo, hi = _extent(model, closed_data, g, closing)
+        faces[g] = (k, lo if k > 0 else hi)
+    innermost = {
+        s: (min if s > 0 else max)(f for k, f in faces.values() if k == s) for s in (1, -1)
+    }
+    tips = [g for g, (k, f) in faces.items() if abs(f - innermost[k]) <= INNER_TOL]
+    # the open gap between the fingertips; the object's width: half of it
     inner = {}
     for s in (1, -1):
-        faces = [
+        ends_open = [
             _extent(model, open_data, g, closing)[0 if s > 0 else 1]
             for g, k in zip(geoms, side)
-            if k == s
+            if k == s and g in tips
         ]
-        inner[s] = min(faces) if s > 0 else max(faces)
+        inner[s] = min(ends_open) if s > 0 else max(ends_open)
     gap = inner[1] - inner[-1]
     if width is None:  # a round number: the MJCF writes it exactly, so the pads touch
         width = round(0.5 * gap, 4)
     if not (0 < width < gap):
         raise _fail(path, f"--width {width:g} m: expected between 0 and the open gap {gap:.4g} m")
-    # the object along the approach axis: over the fingertips, the geoms that come
-    # innermost when the gripper is closed (within INNER_TOL of each side's innermost
-    # face there), centred on them
-    closed_data = ends[closed][0]
-    tips = {}
-    for g, k in zip(geoms, side):
-        lo, hi = _extent(model, closed_data, g, closing)
-        tips[g] = (k, lo if k > 0 else hi)
-    innermost = {s: (min if s > 0 else max)(f for k, f in tips.values() if k == s) for s in (1, -1)}
-    reach = [
-        _extent(model, open_data, g, approach)
-        for g, (k, face) in tips.items()
-        if abs(face - innermost[k]) <= INNER_TOL
-    ]
+    # the object along the approach axis: over the fingertips, centred on them
+    reach = [_extent(model, open_data, g, approach) for g in tips]
     low, high = min(r[0] for r in reach), max(r[1] for r in reach)
     centre = centre_open - (centre_open @ closing) * closing
     centre = centre + (0.5 * (low + high) - centre @ approach) * approach
@@ -526,10 +526,12 @@ def _with_gripper(text: str, relative: str, where, quat, plan: Plan) -> str:
     model = ET.Element("model", name="gripper", file=relative.replace(os.sep, "/"))
     asset.insert(0, model)
     world = root.find("worldbody")
+    assert world is not None  # MjSpec.to_xml writes one
     frame = ET.Element("frame", pos=_fmt(where), quat=_fmt(quat))
     ET.SubElement(frame, "attach", model="gripper", prefix=PREFIX)
     world.insert(0, frame)
     sensors = root.find("sensor")
+    assert sensors is not None  # the object's velocity sensor is in it
     for act in plan.actuators:  # the actuators' force (they are the attached model's)
         sensors.insert(
             0, ET.Element("actuatorfrc", name=f"{act.name}_force", actuator=f"{PREFIX}{act.name}")
@@ -562,7 +564,7 @@ def _fmt(values) -> str:
 
 def description(plan: Plan, name: str, drives: dict[str, str], solvers=None) -> dict:
     """The scene description (YAML fields of docs/scenes.md) of the wrapper."""
-    pads = []
+    pads: list[dict[str, object]] = []
     for c in plan.pads:
         if c.name:
             pads.append({"geom": f"{PREFIX}{c.name}"})
@@ -601,16 +603,22 @@ def write(plan: Plan, out: str | pathlib.Path, name: str) -> list[str]:
     drives = {a.name: "target" for a in plan.actuators}
     index = _write_scene(plan, out, name, drives, mm)
     lines = report(plan)
+    forced = None
     if index.grip_max < NEEDED_FORCE and any(a.law.servo for a in plan.actuators):
-        reach = index.grip_max
+        reach, target = index.grip_max, drives
         drives = {a.name: "force" if a.law.servo else "target" for a in plan.actuators}
-        index = _write_scene(plan, out, name, drives, mm)
-        lines.append(
-            f"drive: force: driven by its target the servo presses the pads with at most "
-            f"{reach:.4g} N at the grasp (below {NEEDED_FORCE:g} N), as a force actuator "
-            f"within its forcerange with up to {index.grip_max:.4g} N"
-        )
-    else:
+        forced = _write_scene(plan, out, name, drives, mm)
+        if forced.grip_max > reach * (1 + 1e-6):
+            index = forced
+            lines.append(
+                f"drive: force: driven by its target the servo presses the pads with at most "
+                f"{reach:.4g} N at the grasp (below {NEEDED_FORCE:g} N), as a force actuator "
+                f"within its forcerange with up to {index.grip_max:.4g} N"
+            )
+        else:  # its force range is the limit either way: keep the servo as it is
+            drives, forced = target, None
+            index = _write_scene(plan, out, name, drives, mm)
+    if forced is None:
         lines.append(
             f"drive: target: driven by their targets the actuators press the pads with up to "
             f"{index.grip_max:.4g} N at the grasp"

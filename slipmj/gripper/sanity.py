@@ -185,7 +185,8 @@ def warn_strays(result, labels) -> None:
     touched = np.asarray(result.extras.get("stray_geoms", np.zeros((result.n, 0), bool)))
     if touched.size == 0 or not touched.any():
         return
-    names = [label for label, hit in zip(labels, touched.any(axis=0)) if hit]
+    hits = np.asarray(touched.any(axis=0), bool).tolist()
+    names = [label for label, hit in zip(labels, hits) if hit]
     warnings.warn(
         f"{int(touched.any(axis=1).sum())} simulation(s): {', '.join(names)} touched the held "
         "object: not a listed pad, so its friction is the model's own, not slipmj's law "

@@ -74,8 +74,9 @@ PAD_NAME_PREFIX = "slipmj_pad_"
 STRAY_PREFIX = "slipmj_geom_"
 STRAY_SENSOR_PREFIX = "slipmj_stray_"
 #: The pad forces the load check squeezes with: these fractions of the largest the
-#: actuators can apply, at most ``CHECK_FORCE_TOP`` (N).
-CHECK_FRACTIONS = (0.1, 0.5, 1.0)
+#: actuators can apply, at most ``CHECK_FORCE_TOP`` (N): 10, 25 and 50 N on the shipped
+#: scenes, from the least the paper's grid commands (K_P = 10 N s/m at 1 m/s).
+CHECK_FRACTIONS = (0.2, 0.5, 1.0)
 CHECK_FORCE_TOP = 50.0  # (N)
 #: ... each until the pads have pressed it for this many steps in a row (-), at most
 #: this long (s): a linkage rings after its force changes.
@@ -280,9 +281,7 @@ class Scene:
             with attached_options():
                 spec = mujoco.MjSpec.from_file(str(self.model_path))
         except (OSError, ValueError) as err:  # mujoco reports XML errors as ValueError
-            raise self.fail(
-                "model", f"cannot load {self.model_path} ({one_line(err)})"
-            ) from None
+            raise self.fail("model", f"cannot load {self.model_path} ({one_line(err)})") from None
         d = self.description
         if spec.body(d.object.body) is None:
             raise self.fail("object.body", f"the model has no body named {d.object.body!r}")
@@ -355,6 +354,7 @@ class Scene:
             if body is None:
                 raise self.fail(f"pads[{i}].body", f"the model has no body named {pad.body!r}")
             geoms = body.geoms
+            assert pad.index is not None  # the entry's validator: body and index together
             if pad.index >= len(geoms):
                 raise self.fail(
                     f"pads[{i}].index",
@@ -1077,10 +1077,12 @@ def _pad_motion(model, data, index: SceneIndex, outward: np.ndarray, fixed) -> n
     """The least motion of the gripper's joints (``(nv,)``, none of ``fixed``) that moves
     each pad ``outward[k]`` m away from the object along its normal and keeps the
     equality constraints and active limits closed (``data`` after ``mj_forward``)."""
+    frames = index.pad_frames
+    assert frames is not None  # filled in by the checks before this is called
     jacp = np.zeros((3, model.nv))
-    points, normals = index.pad_frames.world(data)
+    points, normals = frames.world(data)
     rows = []
-    for k, b in enumerate(index.pad_frames.body):
+    for k, b in enumerate(frames.body):
         mujoco.mj_jac(model, data, jacp, None, points[k], b)
         rows.append(normals[k] @ jacp)
     efc = fm._dense_efc(model, data)
@@ -1123,10 +1125,12 @@ def _pad_rows(model, index: SceneIndex) -> np.ndarray:
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, index.keyframe)
     mujoco.mj_forward(model, data)
+    frames = index.pad_frames
+    assert frames is not None  # filled in by the checks before this is called
     jacp = np.zeros((3, model.nv))
-    points, normals = index.pad_frames.world(data)
+    points, normals = frames.world(data)
     rows = np.zeros((len(points), model.nv))
-    for k, b in enumerate(index.pad_frames.body):
+    for k, b in enumerate(frames.body):
         mujoco.mj_jac(model, data, jacp, None, points[k], b)
         rows[k] = normals[k] @ jacp
     rows[:, list(_object_dofs(index))] = 0.0
@@ -1145,6 +1149,7 @@ def _map_sensitivity(model, index: SceneIndex) -> float:
     mujoco.mj_resetDataKeyframe(model, data, index.keyframe)
     mujoco.mj_forward(model, data)
     before = index.computed_map
+    assert before is not None and index.pad_frames is not None  # the checks fill them in
     dq = _pad_motion(
         model, data, index, np.full(len(index.pad_geoms), MAP_PROBE), set(_object_dofs(index))
     )

@@ -125,6 +125,8 @@ class _Fields:
         if not ix.mapped:
             return
         n = self._qpos.shape[0]
+        assert ix.moment0 is not None and ix.dof_qpos is not None and ix.qpos_key is not None
+        assert ix.length0 is not None and ix.pad_frames is not None  # mapped: all filled in
         self._drive = gd.GripDrive(ix.laws, ix.shares, ix.force_map, n, ix.direction)
         self._request = np.zeros(n)
         self._alpha = gd.lag_factor(params.tau, float(self.model.opt.timestep))
@@ -135,12 +137,14 @@ class _Fields:
         self._len_qpos = ix.dof_qpos[cols]
         self._len_q0 = ix.qpos_key[self._len_qpos]
         self._len_m = ix.moment0[:, cols]  # (ngrip, ncols)
-        # the pose each simulation's map was computed at (recomputed as the pads move)
+        # the pose each simulation's map was computed at (recomputed as the pads move), and
+        # where a recomputed one could not be used (the grasp left its linkage's balance)
         self._map_pose = np.array(self._qpos)
+        self.map_lost = np.zeros(n, bool)
         hs = np.flatnonzero(ix.dof_qpos >= 0)
         self._pose_dofs, self._pose_qpos = hs, ix.dof_qpos[hs]
         self._pose_rows = ix.pad_rows[:, hs] if ix.pad_rows is not None else None
-        self._scratch = None
+        self._scratch: tuple[mujoco.MjData, mujoco.MjData] | None = None
 
     def _loads(self) -> np.ndarray:
         """Each pad's friction on the object along the slip in the step just taken, N,
@@ -163,14 +167,15 @@ class _Fields:
         if self._drive is None:
             return
         efforts = self._drive.efforts(self._request, self._loads())
-        lengths = velocities = None
+        lengths: np.ndarray | None = None
+        velocities: np.ndarray | None = None
         for i, law in enumerate(self._drive.laws):
             if law.filtered:
                 self._ctrl[:, law.actuator] = law.ctrl_for(efforts[:, i], 0.0, 0.0)
                 continue
             lagged = self._lagged[:, i]
             lagged += self._alpha * (efforts[:, i] - lagged)
-            if lengths is None:
+            if lengths is None or velocities is None:
                 lengths, velocities = self._lengths()
             self._ctrl[:, law.actuator] = law.ctrl_for(lagged, lengths[:, i], velocities[:, i])
 
@@ -181,6 +186,7 @@ class _Fields:
         ix = self.index
         if self._drive is None or self._pose_rows is None or ix.map_sensitivity <= 0.0:
             return
+        assert ix.pad_frames is not None
         dq = self._qpos[:, self._pose_qpos] - self._map_pose[:, self._pose_qpos]
         moved = np.abs(dq @ self._pose_rows.T).max(axis=1)
         stale = np.flatnonzero(moved * ix.map_sensitivity > MAP_TOL)
@@ -195,7 +201,12 @@ class _Fields:
             found = fmap.compute(
                 self.model, pose, ix.pad_frames, ix.grip, objects, free_object=ix.free, scratch=work
             )
-            self._drive.set_map(int(i), found, ix.direction)
+            old = float(self._drive.effort_gain[i] @ self._drive.shares)
+            new = found.per_share(ix.shares)
+            if found.determined and not found.loose and new * old > 0:
+                self._drive.set_map(int(i), found, ix.direction)
+            else:  # the grasp has left what the balance can describe: keep the last map
+                self.map_lost[i] = True
             self._map_pose[i] = self._qpos[i]
 
     def stray_contacts(self) -> np.ndarray:

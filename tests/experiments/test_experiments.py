@@ -467,8 +467,8 @@ def test_the_files_gripper_block_is_the_gripper_settings():
     raw = yaml.safe_load(GOOD) | {"backend": "mujoco", "gripper": {"contact": "soft"}}
     exp = experiment_config.from_mapping(raw, "f.yaml")
     assert exp.gripper == GripperSettings(contact="soft")
+    # finger_mass None (the model's own) is not written, as every None
     assert yaml.safe_load(exp.to_yaml())["gripper"] == {
-        "finger_mass": 0.05,
         "contact": "soft",
         "slip_sensor": "state",
         "com_offset": 0.0,

@@ -285,8 +285,8 @@ def test_a_servo_that_cannot_press_the_pads_is_refused(tmp_path):
 def test_a_geom_other_than_the_pads_touching_the_object_is_named(tmp_path):
     """The finger's own box brought level with the pads touches the object at the grasp:
     refused, named by its body and place (it is unnamed)."""
-    desc = _edited(tmp_path, "parallel", '<geom class="collision" size="0.008 0.005 0.03" pos="0 0.008 0.03"/>',
-                   '<geom class="collision" size="0.008 0.005 0.03" pos="0 0.005 0.03"/>')  # fmt: skip
+    box = '<geom class="collision" size="0.008 0.005 0.03" pos="0 {} 0.03"/>'
+    desc = _edited(tmp_path, "parallel", box.format("0.008"), box.format("0.005"))
     message = _refusal(desc)
     assert "geom 1 of body 'gripper/left_finger' (unnamed) touches 'object'" in message
 
@@ -297,7 +297,8 @@ def test_a_geom_that_touches_during_a_run_is_reported(tmp_path):
     folder = tmp_path / "jaws"
     shutil.copytree(MODELS / "jaws", folder)
     text = (folder / "scene.xml").read_text()
-    stop = '<geom name="stopper" type="box" size="0.01 0.05 0.05" pos="1.66 0 0"/>\n    <body name="crate"'
+    stop = '<geom name="stopper" type="box" size="0.01 0.05 0.05" pos="1.66 0 0"/>'
+    stop += '\n    <body name="crate"'
     (folder / "scene.xml").write_text(text.replace('<body name="crate"', stop, 1))
     with pytest.warns(
         UserWarning, match=r"geom 'stopper' \(body 'world'\) touched the held object"
