@@ -477,13 +477,22 @@ def wrapper_xml(plan: Plan, out: pathlib.Path) -> str:
     )
     across = turn @ plan.closing
     toward = turn @ plan.approach
-    eye = 0.25 * across + 0.35 * toward + np.array([0.0, 0.0, 0.05])
+    spec.add_texture(
+        name="sky",
+        type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
+        builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
+        rgb1=[0.55, 0.65, 0.8],
+        rgb2=[0.1, 0.12, 0.18],
+        width=256,
+        height=256,
+    )
+    eye = 0.12 * across + 0.16 * toward + np.array([0.0, 0.0, 0.04])
     world.add_camera(
         name="closeup",
         pos=eye.tolist(),
         mode=mujoco.mjtCamLight.mjCAMLIGHT_TARGETBODY,
         targetbody="object",
-        fovy=35,
+        fovy=40,
     )
     side = 1.2 * across + 0.6 * toward + np.array([0.0, 0.0, 0.1])
     world.add_camera(

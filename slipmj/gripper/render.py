@@ -196,10 +196,29 @@ class Painter:
                 d.qvel[ix.obj_dof : ix.obj_dof + 3] = self.rec.velocity[i] * ix.direction
             else:
                 d.qvel[ix.obj_dof] = ix.slide_sign * self.rec.velocity[i]
-        for a, share in zip(ix.grip, ix.shares):  # each actuator its share of f_n
-            if self.model.actuator_actadr[a] >= 0:
-                d.act[self.model.actuator_actadr[a]] = share * self.rec.normal_force[i]
-            d.ctrl[a] = share * self.rec.normal_force[i]
+        if ix.mapped:  # the actuators' states that make the pads press f_n (the force map)
+            from slipmj.gripper import drive
+
+            grip = drive.GripDrive(ix.laws, ix.shares, ix.force_map, 1, ix.direction)
+            efforts = grip.efforts(
+                np.array([self.rec.normal_force[i]]), np.zeros((1, len(ix.pad_geoms)))
+            )[0]
+            mujoco.mj_fwdPosition(self.model, d)
+            mujoco.mj_fwdVelocity(self.model, d)
+            for law, e in zip(ix.laws, efforts):
+                x = law.ctrl_for(
+                    e, d.actuator_length[law.actuator], d.actuator_velocity[law.actuator]
+                )
+                if law.filtered:
+                    x = law.ctrl_for(e, 0.0, 0.0)
+                d.ctrl[law.actuator] = x
+                if law.act_adr >= 0:
+                    d.act[law.act_adr] = x
+        else:
+            for a, share in zip(ix.grip, ix.shares):  # each actuator its share of f_n
+                if self.model.actuator_actadr[a] >= 0:
+                    d.act[self.model.actuator_actadr[a]] = share * self.rec.normal_force[i]
+                d.ctrl[a] = share * self.rec.normal_force[i]
         mujoco.mj_forward(self.model, d)  # contacts and their forces; cameras follow
 
     def contact_forces(self, i: int) -> np.ndarray:

@@ -7,12 +7,13 @@
   </visual>
   <asset>
     <model name="gripper" file="gripper.xml" />
+    <texture type="skybox" colorspace="auto" name="sky" builtin="gradient" rgb1="0.55 0.65 0.8" rgb2="0.1 0.12 0.18" width="256" height="1536" />
   </asset>
   <worldbody>
     <frame pos="-0 0.08 -0" quat="-0.5 -0.5 -0.5 0.5">
       <attach model="gripper" prefix="gripper/" />
     </frame>
-    <camera name="closeup" target="object" pos="0.25 -0.35 0.05" mode="targetbody" fovy="35" />
+    <camera name="closeup" target="object" pos="0.12 -0.16 0.04" mode="targetbody" fovy="40" />
     <camera name="side" target="object" pos="1.2 -0.6 0.1" mode="targetbody" fovy="50" />
     <light name="key" pos="0.6 -1 1.5" dir="-0.259161 0.431934 -0.863868" type="directional" />
     <body name="object">
