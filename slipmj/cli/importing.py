@@ -48,6 +48,7 @@ def run(args) -> int:
     name = args.name or re.sub(r"[^a-z0-9_-]+", "-", out.resolve().name.lower()).strip("-_")
     if not re.fullmatch(r"[a-z0-9][a-z0-9_-]*", name or ""):
         raise InputError(f"--name: expected lower case letters, digits, - and _, got {name!r}")
+    importer.check_out(out)  # before the work: a user's own scene files are not replaced
     plan = importer.inspect(args.gripper, width=args.width)
     for line in importer.write(plan, out, name):
         print(line, flush=True)

@@ -46,6 +46,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from slipmj.atomic import atomic_write, check_output_folder
 from slipmj.errors import ModelError, one_line
 from slipmj.gripper import drive
 
@@ -108,12 +109,10 @@ class Candidate:
 
 @dataclass(frozen=True)
 class Actuator:
-    """A grip actuator: its name, law and the drive the import chose, with why."""
+    """A grip actuator: its name and law."""
 
     name: str
     law: drive.ActuatorLaw
-    drive: str
-    why: str
 
 
 @dataclass(frozen=True)
@@ -155,12 +154,12 @@ class Plan:
         return tuple(c for c in self.candidates if c.pad)
 
 
-class ImportError_(ModelError):
+class GripperImportError(ModelError):
     """A gripper the import cannot read: one line naming the file and the reason."""
 
 
-def _fail(path, reason: str) -> ImportError_:
-    return ImportError_(f"{path}: {reason}")
+def _fail(path, reason: str) -> GripperImportError:
+    return GripperImportError(f"{path}: {reason}")
 
 
 def _load(path: pathlib.Path) -> mujoco.MjModel:
@@ -205,7 +204,7 @@ def _extent(model, data, g: int, axis: np.ndarray) -> tuple[float, float]:
 
 
 def inspect(path: str | pathlib.Path, *, width: float | None = None) -> Plan:
-    """Reads the gripper at ``path`` (module doc). Raises ImportError_ (one line)."""
+    """Reads the gripper at ``path`` (module doc). Raises GripperImportError (one line)."""
     path = pathlib.Path(path)
     model = _load(path)
     if model.nu == 0:
@@ -391,9 +390,7 @@ def _grasp(path, model, laws, geoms, side, axes, width, closed, open_data, centr
     centre = centre + (0.5 * (low + high) - centre @ approach) * approach
     depth = 0.5 * (high - low) + OBJECT_MARGIN
     nq = model.nq
-    actuators = tuple(
-        Actuator(model.actuator(law.actuator).name, law, "target", "") for law in laws
-    )
+    actuators = tuple(Actuator(model.actuator(law.actuator).name, law) for law in laws)
     return Plan(
         path=path,
         model_name=_model_name(path),
@@ -509,7 +506,10 @@ def wrapper_xml(plan: Plan, out: pathlib.Path) -> str:
         objname="object",
     )
     text = spec.to_xml()
-    relative = os.path.relpath(plan.path.resolve(), out.resolve())
+    # relative to the wrapper where they share a folder below the root, else absolute
+    target, here = plan.path.resolve(), out.resolve()
+    shared = os.path.commonpath([target, here]) != os.path.abspath(os.sep)
+    relative = os.path.relpath(target, here) if shared else str(target)
     return _with_gripper(text, relative, where, quat, plan)
 
 
@@ -607,7 +607,8 @@ def write(plan: Plan, out: str | pathlib.Path, name: str) -> list[str]:
     returns the report's lines: what was read, what was chosen and why."""
     from slipmj.gripper import model as mm
 
-    out = pathlib.Path(out)
+    out = check_output_folder(pathlib.Path(out))
+    check_out(out)
     out.mkdir(parents=True, exist_ok=True)
     drives = {a.name: "target" for a in plan.actuators}
     index = _write_scene(plan, out, name, drives, mm)
@@ -663,7 +664,7 @@ def _drop_failing_solvers(plan, out, name, drives, mm) -> list[str]:
             reason = str(err).split(": ", 2)[-1]
             lines.append(f"contact solver {contact!r} left out: {reason}")
     if len(kept) < len(plan.solvers()):
-        (out / "scene.yaml").write_text(_yaml(description(plan, name, drives, kept)))
+        atomic_write(out / "scene.yaml", _yaml(description(plan, name, drives, kept)))
     return lines
 
 
@@ -685,9 +686,28 @@ def summary_lines(index) -> list[str]:
     return lines
 
 
+#: The first line of every file the import writes: a file without it is the user's own,
+#: and the import does not write over it.
+MARK = "written by slipmj import"
+
+
+def check_out(out: pathlib.Path) -> None:
+    """Refuses to write over a scene.xml or scene.yaml the import did not write."""
+    for name in ("scene.xml", "scene.yaml"):
+        path = out / name
+        if path.is_symlink() or (path.exists() and not path.is_file()):
+            raise GripperImportError(f"{path}: not a plain file: the import writes only files")
+        if path.is_file():
+            head = path.read_bytes()[:400].decode("utf-8", errors="replace")
+            if MARK not in head:
+                raise GripperImportError(
+                    f"{path}: exists and was not written by slipmj import: give another --out"
+                )
+
+
 def _write_scene(plan, out, name, drives, mm):
-    (out / "scene.xml").write_text(wrapper_xml(plan, out))
-    (out / "scene.yaml").write_text(_yaml(description(plan, name, drives)))
+    atomic_write(out / "scene.xml", wrapper_xml(plan, out))
+    atomic_write(out / "scene.yaml", _yaml(description(plan, name, drives)))
     from slipmj.gripper import scene as sc
 
     return mm.index_of(mm.load_model(scene=sc.load(out / "scene.yaml")))

@@ -330,3 +330,22 @@ def test_a_users_finger_masses_are_kept_and_a_negative_one_refused(tmp_path):
     message = str(err.value)
     assert "\n" not in message and message.startswith(f"{desc.parent / 'scene.xml'}: ")
     assert "cannot compile" in message and "mass and inertia" in message
+
+
+def test_the_import_does_not_write_over_a_users_scene(tmp_path, capsys):
+    """A scene.xml of the user's own in --out is refused (one line, exit 2) before any
+    work; a bad --name likewise; a gripper that is not MJCF is MuJoCo's one line."""
+    from slipmj.cli import main
+
+    (tmp_path / "scene.xml").write_text("<mujoco/>")
+    gripper = str(MODELS / "parallel" / "gripper.xml")
+    assert main(["import", gripper, "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "scene.xml: exists and was not written by slipmj import" in err
+    assert (tmp_path / "scene.xml").read_text() == "<mujoco/>"
+    assert main(["import", gripper, "--out", str(tmp_path / "a"), "--name", "Bad Name"]) == 2
+    assert "--name: expected lower case" in capsys.readouterr().err
+    (tmp_path / "junk.xml").write_text("not xml")
+    assert main(["import", str(tmp_path / "junk.xml"), "--out", str(tmp_path / "b")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "cannot load the gripper" in err
