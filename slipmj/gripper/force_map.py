@@ -11,18 +11,25 @@ report it.
 and every one coupled to them through an equality constraint, an active joint or tendon
 limit, or a grip actuator's transmission) are in balance:
 
-    sum_i M_i e_i + tau_spring - tau_gravity - sum_p J_p^T n_p f_p - sum_p J_p^T t_p
-        + J_c^T lambda = 0,
+    sum_i M_i e_i + tau_spring - tau_gravity - sum_k J_k^T n_k f_k - sum_p J_p^T t_p
+        + J_c^T lambda - K dq = 0,
 
 with ``e_i`` the grip actuators' forces (``actuator_force``, N or N m) and ``M_i`` their
 transmissions (``actuator_moment``), ``tau_spring`` the joints' springs (``qfrc_passive``
 at rest: stiffness and ``springref``), ``tau_gravity`` the fingers' weight
-(``qfrc_bias`` at rest), ``J_p`` the translational Jacobian of pad ``p`` at its contact
-centre on the columns ``F``, ``n_p`` its contact normal (from the pad into the object),
-``f_p >= 0`` its normal force, ``t_p`` the tangential force it puts on the object (the
-friction, read from its contact sensor), and ``J_c``, ``lambda`` the rows and forces of
-the equality constraints and active limits (``efc_J``). The unknowns ``(f, lambda)`` are
-solved in least squares; the pads' total normal force ``N = sum_p f_p`` is then linear:
+(``qfrc_bias`` at rest), ``J_k`` the translational Jacobian at each pad contact point
+``k`` (found at the keyframe, fixed to its pad's body), ``n_k`` its pad's normal (from
+the pad into the object), ``f_k`` its normal force, ``t_p`` the tangential force pad
+``p`` puts on the object (its friction, from its contact sensor, at its contact centre),
+``J_c``, ``lambda`` the rows and forces of the equality constraints and active limits
+(``efc_J``), and ``K dq`` the springs' answer to a small pose change ``dq`` that keeps every
+contact point on the object and every constraint closed (``J_k n_k . dq = 0``, ``J_c dq =
+0``): a spring between a pad and its carriage then passes the actuator's force on, while a
+spring in a closed linkage, whose pose the pads fix, adds its preload to the pads. The
+unknowns ``(f, lambda, dq)`` are solved in least squares (columns scaled to unit size,
+rows that act on nothing dropped); where the gripper's balance leaves a freedom, a free
+object's own balance along the pads' normals (it is pressed with equal force from both
+sides) settles it. The pads' total normal force ``N = sum_k f_k`` is then linear:
 
     N = a . e + b + sum_p c_p . t_p,
 
@@ -33,15 +40,15 @@ each pad's friction along it from its contact sensor (the previous step's): the 
 the object's weight puts on the pads, which the 1-D model has. The friction across the
 slip is left out: it is the pads' reaction to their own sweep as the linkage moves (a
 parallelogram's pads move along an arc), not a load from outside, and taking it as one
-makes the balance wrong. A parallel gripper on slides has
-``a = 1`` per unit of a tendon of coefficient 1/2 per finger and ``c = 0``; a parallelogram
-finger of link length ``L`` at angle ``theta`` from the closing direction's normal has
-``a = 1 / (L cos theta)`` per N m and ``c = tan theta`` along its links' sweep.
+makes the balance wrong. A parallel gripper on slides has ``a = 1`` per unit of a tendon
+of coefficient 1/2 per finger and ``c = 0``; a parallelogram finger of link length ``L``
+at angle ``theta`` from the closing direction has ``a = 1 / (L cos theta)`` per N m and
+``c = tan theta`` along its links' sweep.
 
-The balance also says what cannot work (:meth:`ForceMap.check`): a total that the balance
-does not fix (the pads' forces can shift between pads that move at different rates, so
-only a weighted sum is set), a joint that the actuators move and nothing holds (a linkage
-that cannot squeeze), an effort that pulls a pad off the object.
+The balance also says what cannot work (:class:`ForceMap`'s ``determined`` and ``loose``,
+read by the scene's checks): a total that the balance does not fix (the pads' forces can
+shift between points that move at different rates, so only a weighted sum is set), a
+joint that the actuators move and nothing holds (a linkage that cannot squeeze).
 
 Units: N, N m, m, rad.
 """
