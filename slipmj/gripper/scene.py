@@ -1233,8 +1233,10 @@ def _squeeze_check(model, index: SceneIndex, totals) -> tuple[np.ndarray, float]
 
 
 def _refuse_mismatch(model, data, index: SceneIndex, measured: float, applied: float) -> None:
-    """The load check's refusal, naming the likeliest cause."""
+    """The load check's refusal, naming the likeliest cause (a pad that lost the object,
+    as at a step too large for the grasp to settle, says so first)."""
     d = index.scene.description
+    _read_contacts(data, index, when="squeezed at")
     friction = [
         model.joint(int(model.dof_jntid[j])).name
         for j in range(model.nv)

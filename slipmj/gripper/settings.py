@@ -179,9 +179,12 @@ class GripperSettings:
         """True where the pads are a stated spring-damper (``contact="soft"``)."""
         return self.contact in SOFT_CONTACTS
 
-    def pad(self, finger_mass: float) -> tuple[float, float]:
+    def pad(self, finger_mass: float | None = None) -> tuple[float, float]:
         """The pads' (stiffness N/m, damping N s/m) with the defaults filled in, on fingers
-        of ``finger_mass`` kg (the model's, or this setting's)."""
+        of ``finger_mass`` kg (the built model's; None: this setting's, else the bar
+        gripper's ``DEFAULT_FINGER_MASS``)."""
+        if finger_mass is None:
+            finger_mass = DEFAULT_FINGER_MASS if self.finger_mass is None else self.finger_mass
         k = DEFAULT_PAD_STIFFNESS if self.pad_stiffness is None else self.pad_stiffness
         c = critical_damping(k, finger_mass) if self.pad_damping is None else self.pad_damping
         return k, c
