@@ -604,15 +604,6 @@ class SceneIndex:
         """Runs drive the actuators through the force map (it is not the identity)."""
         return self.force_map is not None
 
-    # names the bar-only code (bench, render) used
-    @property
-    def bar_dof(self) -> int:
-        return self.obj_dof
-
-    @property
-    def bar_qpos(self) -> int:
-        return self.obj_qpos
-
     @property
     def pads_move_along_slip(self) -> bool:
         return bool(np.any(self.pad_weights != 0.0))
