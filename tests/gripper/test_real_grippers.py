@@ -217,19 +217,44 @@ def test_the_shipped_grippers_are_the_import_steps_output(tmp_path, name, width)
 
 
 def test_the_import_lists_the_geoms_and_actuators_it_read():
-    """Unnamed pad boxes are found by their body and place, the finger's own box 3 mm
-    behind them is a candidate that is watched, and the position servo is read with its
-    gains and limits."""
+    """The pad boxes are found, the finger's own box 3 mm behind them is a candidate that
+    is watched, and the position servo is read with its gains and limits."""
     plan = importer.inspect(MODELS / "parallel" / "gripper.xml")
-    pads = [(c.body, c.index) for c in plan.pads]
-    assert sorted(pads) == sorted(
-        (b, i) for b in ("left_finger", "right_finger") for i in (2, 3, 4)
-    )
+    pads = sorted(c.name for c in plan.pads)
+    assert pads == sorted(f"{s}_pad_{k}" for s in ("left", "right") for k in (1, 2, 3))
     behind = [c for c in plan.candidates if not c.pad and c.body == "left_finger"]
-    assert len(behind) == 1 and behind[0].gap == pytest.approx(0.003, abs=2e-4)
+    assert [c.name for c in behind] == ["left_finger_collision"]
+    assert behind[0].gap == pytest.approx(0.003, abs=2e-4)
     law = plan.actuators[0].law
     assert law.servo and law.bias[1] == -8000.0 and law.force_range == (-200.0, 200.0)
     np.testing.assert_array_equal(plan.slip, [1.0, 0.0, 0.0])
+
+
+def test_unnamed_pads_are_found_by_their_body_and_place(tmp_path):
+    """As Menagerie publishes them: the parallel gripper with its geoms' names taken out
+    imports with its pads given by body and place, runs, and its scene names the watched
+    unnamed geom by its place (the file itself is neither copied nor changed)."""
+    folder = tmp_path / "hand"
+    shutil.copytree(MODELS / "parallel", folder)
+    gripper = folder / "gripper.xml"
+    geoms = r' name="(palm|left|right)_(visual|collision|finger_visual|finger_collision|pad_\d)"'
+    text = re.sub(geoms, "", gripper.read_text())
+    gripper.write_text(text)
+    before = gripper.read_bytes()
+    for name in ("scene.xml", "scene.yaml"):
+        (folder / name).unlink()
+    importer.write(importer.inspect(gripper), folder, "hand")
+    assert gripper.read_bytes() == before
+    raw = yaml.safe_load((folder / "scene.yaml").read_text())
+    assert {"body": "gripper/left_finger", "index": 2} in raw["pads"] and len(raw["pads"]) == 6
+    index = mm.index_of(mm.load_model(scene=str(folder / "scene.yaml")))
+    labels = [label for _, label in index.strays]
+    assert "geom 1 of body 'gripper/left_finger' (unnamed)" in labels
+    r = simulate(
+        "mpi", 20.0, 30.0, duration=0.3, settings=GripperSettings(scene=str(folder / "scene.yaml"))
+    )
+    ref = simulate("mpi", 20.0, 30.0, duration=0.3, settings=GripperSettings(scene="parallel"))
+    np.testing.assert_allclose(r.tsd, ref.tsd, rtol=1e-9)
 
 
 def test_the_scenes_command_shows_the_models_own_finger_masses(capsys):
@@ -284,11 +309,12 @@ def test_a_servo_that_cannot_press_the_pads_is_refused(tmp_path):
 
 def test_a_geom_other_than_the_pads_touching_the_object_is_named(tmp_path):
     """The finger's own box brought level with the pads touches the object at the grasp:
-    refused, named by its body and place (it is unnamed)."""
-    box = '<geom class="collision" size="0.008 0.005 0.03" pos="0 {} 0.03"/>'
+    refused, named."""
+    box = 'name="left_finger_collision" size="0.008 0.005 0.03" pos="0 {} 0.03"/>'
     desc = _edited(tmp_path, "parallel", box.format("0.008"), box.format("0.005"))
     message = _refusal(desc)
-    assert "geom 1 of body 'gripper/left_finger' (unnamed) touches 'object'" in message
+    label = "geom 'gripper/left_finger_collision' (body 'gripper/left_finger')"
+    assert f"{label} touches 'object' at keyframe 'grasp' but is not a listed pad" in message
 
 
 def test_a_geom_that_touches_during_a_run_is_reported(tmp_path):

@@ -46,8 +46,8 @@
   <worldbody>
     <body name="base" childclass="fourbar">
       <inertial pos="0 0 0.01" mass="0.4" diaginertia="1.6e-4 1.6e-4 3e-4"/>
-      <geom class="visual" type="box" size="0.035 0.07 0.01" pos="0 0 0.01" rgba="0.6 0.6 0.62 1"/>
-      <geom class="collision" type="box" size="0.035 0.07 0.01" pos="0 0 0.01"/>
+      <geom class="visual" name="base_visual" type="box" size="0.035 0.07 0.01" pos="0 0 0.01" rgba="0.6 0.6 0.62 1"/>
+      <geom class="collision" name="base_collision" type="box" size="0.035 0.07 0.01" pos="0 0 0.01"/>
 
       <!-- Right finger (+y). Driver hinge at y = 30 mm, follower hinge 15 mm outside it, both
            20 mm above the base's origin; links 50 mm long. A positive angle turns a link
@@ -56,17 +56,17 @@
         <joint name="right_driver_joint" class="driver"/>
         <!-- 10 g link, 50 mm: I = m L^2 / 12 about its middle. -->
         <inertial pos="0 0 0.025" mass="0.01" diaginertia="2.1e-6 2.1e-6 1e-7"/>
-        <geom class="visual" type="capsule" fromto="0 0 0 0 0 0.05" size="0.003"/>
-        <geom class="collision" type="capsule" fromto="0 0 0.005 0 0 0.045" size="0.003"/>
+        <geom class="visual" name="right_driver_visual" type="capsule" fromto="0 0 0 0 0 0.05" size="0.003"/>
+        <geom class="collision" name="right_driver_collision" type="capsule" fromto="0 0 0.005 0 0 0.045" size="0.003"/>
         <!-- The coupler, hinged on the driver's end: it stays parallel to the base (its
              angle is minus the driver's), its far end (y = +15 mm) joined to the follower's
              end by the connect constraint below. -->
         <body name="right_coupler" pos="0 0 0.05">
           <joint name="right_coupler_joint" class="coupler"/>
           <inertial pos="0 0.004 0.012" mass="0.015" diaginertia="1.5e-6 1.5e-6 6e-7"/>
-          <geom class="visual" type="box" size="0.008 0.01 0.003" pos="0 0.006 0"/>
-          <geom class="visual" type="box" size="0.008 0.003 0.015" pos="0 0.004 0.015"/>
-          <geom class="collision" type="box" size="0.008 0.003 0.012" pos="0 0.004 0.015"/>
+          <geom class="visual" name="right_coupler_bar" type="box" size="0.008 0.01 0.003" pos="0 0.006 0"/>
+          <geom class="visual" name="right_coupler_visual" type="box" size="0.008 0.003 0.015" pos="0 0.004 0.015"/>
+          <geom class="collision" name="right_coupler_collision" type="box" size="0.008 0.003 0.012" pos="0 0.004 0.015"/>
           <!-- The fingertip, fixed 30 mm beyond the coupler's hinge: its pad's inner side is
                15 mm inside that point (the capsule's axis 10 mm), 15 mm from the middle when
                the links stand along +z.
@@ -81,21 +81,21 @@
       <body name="right_follower" pos="0 0.045 0.02">
         <joint name="right_follower_joint" class="follower"/>
         <inertial pos="0 0 0.025" mass="0.01" diaginertia="2.1e-6 2.1e-6 1e-7"/>
-        <geom class="visual" type="capsule" fromto="0 0 0 0 0 0.05" size="0.003"/>
+        <geom class="visual" name="right_follower_visual" type="capsule" fromto="0 0 0 0 0 0.05" size="0.003"/>
       </body>
 
       <!-- Left finger (-y): the mirror image, its hinges turning about -x. -->
       <body name="left_driver" pos="0 -0.03 0.02">
         <joint name="left_driver_joint" class="driver" axis="-1 0 0"/>
         <inertial pos="0 0 0.025" mass="0.01" diaginertia="2.1e-6 2.1e-6 1e-7"/>
-        <geom class="visual" type="capsule" fromto="0 0 0 0 0 0.05" size="0.003"/>
-        <geom class="collision" type="capsule" fromto="0 0 0.005 0 0 0.045" size="0.003"/>
+        <geom class="visual" name="left_driver_visual" type="capsule" fromto="0 0 0 0 0 0.05" size="0.003"/>
+        <geom class="collision" name="left_driver_collision" type="capsule" fromto="0 0 0.005 0 0 0.045" size="0.003"/>
         <body name="left_coupler" pos="0 0 0.05">
           <joint name="left_coupler_joint" class="coupler" axis="-1 0 0"/>
           <inertial pos="0 -0.004 0.012" mass="0.015" diaginertia="1.5e-6 1.5e-6 6e-7"/>
-          <geom class="visual" type="box" size="0.008 0.01 0.003" pos="0 -0.006 0"/>
-          <geom class="visual" type="box" size="0.008 0.003 0.015" pos="0 -0.004 0.015"/>
-          <geom class="collision" type="box" size="0.008 0.003 0.012" pos="0 -0.004 0.015"/>
+          <geom class="visual" name="left_coupler_bar" type="box" size="0.008 0.01 0.003" pos="0 -0.006 0"/>
+          <geom class="visual" name="left_coupler_visual" type="box" size="0.008 0.003 0.015" pos="0 -0.004 0.015"/>
+          <geom class="collision" name="left_coupler_collision" type="box" size="0.008 0.003 0.012" pos="0 -0.004 0.015"/>
           <body name="left_tip" pos="0 0 0.03">
             <inertial pos="0 0 0" mass="0.01" diaginertia="7e-7 7e-7 3e-7"/>
             <geom class="pad" name="left_pad" pos="0 0.010 0"/>
@@ -105,7 +105,7 @@
       <body name="left_follower" pos="0 -0.045 0.02">
         <joint name="left_follower_joint" class="follower" axis="-1 0 0"/>
         <inertial pos="0 0 0.025" mass="0.01" diaginertia="2.1e-6 2.1e-6 1e-7"/>
-        <geom class="visual" type="capsule" fromto="0 0 0 0 0 0.05" size="0.003"/>
+        <geom class="visual" name="left_follower_visual" type="capsule" fromto="0 0 0 0 0 0.05" size="0.003"/>
       </body>
     </body>
   </worldbody>

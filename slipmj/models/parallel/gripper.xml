@@ -1,6 +1,6 @@
 <!-- Parallel gripper of slipmj, written in MuJoCo Menagerie's layout (README.md derives every
      number): a palm, two fingers on slide joints coupled by a fixed tendon and an equality
-     constraint, one position servo on the tendon, three unnamed pad boxes per finger. The
+     constraint, one position servo on the tendon, three pad boxes per finger. The
      fingers point along +z from the palm (the approach axis) and close along y.
      Lengths in m, masses in kg, forces in N, times in s. -->
 <mujoco model="slipmj parallel gripper">
@@ -43,29 +43,29 @@
   <worldbody>
     <body name="hand" childclass="parallel">
       <inertial pos="0 0 0.015" mass="0.5" diaginertia="1.1e-4 3.0e-4 3.3e-4"/>
-      <geom class="visual" mesh="palm"/>
-      <geom class="collision" size="0.04 0.02 0.015" pos="0 0 0.015"/>
+      <geom class="visual" name="palm_visual" mesh="palm"/>
+      <geom class="collision" name="palm_collision" size="0.04 0.02 0.015" pos="0 0 0.015"/>
       <!-- Left finger at +y: 20 g, 16 x 10 x 60 mm (its inertia m (b^2 + c^2) / 12). -->
       <body name="left_finger" pos="0 0 0.03">
         <inertial pos="0 0.008 0.03" mass="0.02" diaginertia="6.2e-6 6.4e-6 6.0e-7"/>
         <joint name="left_slide" class="finger"/>
-        <geom class="finger_visual" size="0.008 0.005 0.03" pos="0 0.008 0.03"/>
+        <geom class="finger_visual" name="left_finger_visual" size="0.008 0.005 0.03" pos="0 0.008 0.03"/>
         <!-- The finger's own collision box sits 3 mm behind the pad faces: it never touches
              an object the pads hold (slipmj watches it all the same). -->
-        <geom class="collision" size="0.008 0.005 0.03" pos="0 0.008 0.03"/>
-        <geom class="pad" pos="0 0.002 0.040"/>
-        <geom class="pad" pos="0 0.002 0.050"/>
-        <geom class="pad" pos="0 0.002 0.060"/>
+        <geom class="collision" name="left_finger_collision" size="0.008 0.005 0.03" pos="0 0.008 0.03"/>
+        <geom class="pad" name="left_pad_1" pos="0 0.002 0.040"/>
+        <geom class="pad" name="left_pad_2" pos="0 0.002 0.050"/>
+        <geom class="pad" name="left_pad_3" pos="0 0.002 0.060"/>
       </body>
       <!-- Right finger: the left one turned half a turn about z. -->
       <body name="right_finger" pos="0 0 0.03" quat="0 0 0 1">
         <inertial pos="0 0.008 0.03" mass="0.02" diaginertia="6.2e-6 6.4e-6 6.0e-7"/>
         <joint name="right_slide" class="finger"/>
-        <geom class="finger_visual" size="0.008 0.005 0.03" pos="0 0.008 0.03"/>
-        <geom class="collision" size="0.008 0.005 0.03" pos="0 0.008 0.03"/>
-        <geom class="pad" pos="0 0.002 0.040"/>
-        <geom class="pad" pos="0 0.002 0.050"/>
-        <geom class="pad" pos="0 0.002 0.060"/>
+        <geom class="finger_visual" name="right_finger_visual" size="0.008 0.005 0.03" pos="0 0.008 0.03"/>
+        <geom class="collision" name="right_finger_collision" size="0.008 0.005 0.03" pos="0 0.008 0.03"/>
+        <geom class="pad" name="right_pad_1" pos="0 0.002 0.040"/>
+        <geom class="pad" name="right_pad_2" pos="0 0.002 0.050"/>
+        <geom class="pad" name="right_pad_3" pos="0 0.002 0.060"/>
       </body>
     </body>
   </worldbody>

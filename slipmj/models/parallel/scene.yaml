@@ -7,12 +7,12 @@ object: {body: object, joint: object_free}
 slip: [0, 0, -1]
 contacts: geoms
 pads:
-- {body: gripper/left_finger, index: 2}
-- {body: gripper/left_finger, index: 3}
-- {body: gripper/left_finger, index: 4}
-- {body: gripper/right_finger, index: 2}
-- {body: gripper/right_finger, index: 3}
-- {body: gripper/right_finger, index: 4}
+- {geom: gripper/left_pad_1}
+- {geom: gripper/left_pad_2}
+- {geom: gripper/left_pad_3}
+- {geom: gripper/right_pad_1}
+- {geom: gripper/right_pad_2}
+- {geom: gripper/right_pad_3}
 grip:
 - {actuator: gripper/fingers, share: 1.0, drive: target}
 keyframe: grasp
