@@ -107,14 +107,17 @@ def _batches(plants: dict) -> list[list[str]]:
 
 
 def estimate(
-    kp_grid, ki_grid, plants: dict, duration=NOMINAL_DURATION, *, timestep=None
+    kp_grid, ki_grid, plants: dict, duration=NOMINAL_DURATION, *, timestep=None, settings=None
 ) -> Estimate:
-    """Time and memory of :func:`crossval_variants` (both models), without running it."""
+    """Time and memory of :func:`crossval_variants` (both models), without running it
+    (``settings``: the gripper's, whose scene's own step counts)."""
     n = len(kp_grid) * len(ki_grid)
     est = Estimate("")
     for group in _batches(plants):
         tiled = [plants[label] for label in group for _ in range(n)]
-        one = simulation.estimate("mujoco", len(tiled), tiled, duration, dt=timestep)
+        one = simulation.estimate(
+            "mujoco", len(tiled), tiled, duration, dt=timestep, gripper=settings
+        )
         est = est.then(one, est.what or one.what)
     for plant in plants.values():
         est = est.then(simulation.estimate("1d", n, plant, duration, ki=np.asarray(ki_grid)))
@@ -143,7 +146,10 @@ def crossval_variants(
     Plants that share their noise settings run in one MuJoCo batch. ``force``: run even
     past the limits of :mod:`slipmj.core.budget` (:func:`estimate`).
     """
-    budget.check(estimate(kp_grid, ki_grid, plants, duration, timestep=timestep), force=force)
+    budget.check(
+        estimate(kp_grid, ki_grid, plants, duration, timestep=timestep, settings=settings),
+        force=force,
+    )
     controller = builtin(controller)
     kp, ki = gain_grid(kp_grid, ki_grid)
     n = kp.size

@@ -48,7 +48,8 @@ import numpy as np
 
 from slipmj.atomic import atomic_write, check_output_folder
 from slipmj.errors import ModelError, one_line
-from slipmj.gripper import drive
+from slipmj.gripper import drive, model_files
+from slipmj.safe_input import NotRegularFile, read_file
 
 #: How long the gripper is driven to each end of its range, and onto the object (s).
 SETTLE_TIME = 1.0  # (s)
@@ -162,11 +163,21 @@ def _fail(path, reason: str) -> GripperImportError:
     return GripperImportError(f"{path}: {reason}")
 
 
+def _spec(path: pathlib.Path) -> mujoco.MjSpec:
+    """The user's file parsed by MuJoCo from slipmj's copy of its files (MuJoCo opens
+    none itself), compiled once in a bounded child first (:mod:`model_files`)."""
+    try:
+        files = model_files.read(path)
+        model_files.vet(files)
+        return files.spec()
+    except ModelError as err:
+        raise _fail(path, f"cannot load the gripper ({err})") from None
+
+
 def _load(path: pathlib.Path) -> mujoco.MjModel:
     try:
-        spec = mujoco.MjSpec.from_file(str(path))
-        return spec.compile()
-    except (OSError, ValueError) as err:  # mujoco reports XML and compile errors so
+        return model_files.compile_spec(_spec(path))
+    except ValueError as err:  # mujoco reports compile errors so
         raise _fail(path, f"cannot load the gripper ({one_line(err)})") from None
 
 
@@ -320,7 +331,7 @@ def _grasp(path, model, laws, geoms, side, axes, width, closed, open_data, centr
     closing, approach, slip = axes
     steps = int(round(SETTLE_TIME / SETTLE_DT))
     # a held-still box of that width there; the gripper closed on it
-    spec = mujoco.MjSpec.from_file(str(path))
+    spec = _spec(path)
     body = spec.worldbody.add_body(name="slipmj_probe", pos=centre.tolist())
     frame = np.stack([closing, approach, slip], axis=1)  # local axes as columns
     quat = np.zeros(4)
@@ -336,7 +347,7 @@ def _grasp(path, model, laws, geoms, side, axes, width, closed, open_data, centr
         solref=[2 * SETTLE_DT, 1.0],
         solimp=[0.99, 0.99, 0.001, 0.5, 2.0],
     )
-    probe_model = spec.compile()
+    probe_model = model_files.compile_spec(spec)
     probe_model.opt.gravity[:] = 0.0
     probe_model.opt.timestep = SETTLE_DT
     for law in laws:  # a gentle squeeze: the grasp's pose, not the links' flex under load
@@ -409,8 +420,16 @@ def _grasp(path, model, laws, geoms, side, axes, width, closed, open_data, centr
 
 
 def _model_name(path: pathlib.Path) -> str:
-    root = ET.parse(path).getroot()  # the file parsed as MuJoCo did, for its model name
-    return root.get("model", path.stem)
+    """The ``model`` attribute of the file's ``<mujoco>`` element (its file name without
+    one), read as slipmj reads MJCF (MuJoCo accepts what Python's XML parsers refuse)."""
+    try:
+        text = read_file(path, what="an MJCF file").decode("utf-8", "replace")
+    except (NotRegularFile, OSError) as err:
+        raise _fail(path, f"cannot read the gripper ({err})") from None
+    for tag in model_files.tags(text):
+        if tag.name == "mujoco" and not tag.end:
+            return tag.attributes.get("model", path.stem)
+    return path.stem
 
 
 # -- writing the wrapper and the description --

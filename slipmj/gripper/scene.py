@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import hashlib
 import importlib.resources
 import math
 import pathlib
@@ -43,11 +44,11 @@ import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from slipmj.errors import ModelError, one_line
-from slipmj.gripper import compliance, drive
+from slipmj.errors import ModelError
+from slipmj.gripper import compliance, drive, model_files
 from slipmj.gripper import force_map as fm
 from slipmj.gripper.compliance import SPRING_PREFIX
-from slipmj.safe_input import BoundedLoader, NotRegularFile, Refused, read_text
+from slipmj.safe_input import BoundedLoader, NotRegularFile, Refused, read_file, read_text
 
 #: Where the shipped scenes live (package data).
 MODELS = importlib.resources.files("slipmj") / "models"
@@ -59,6 +60,8 @@ CHECK_STEPS = 20
 #: ... and for at least this long (s): a soft pad (contact "soft", rung L1) settles in a
 #: few of its own time constants, 1 / sqrt(k / m) = 2.2 ms at 1e4 N/m on 50 g fingers.
 CHECK_TIME = 0.02  # (s)
+#: Most steps of that check: a timestep under CHECK_TIME / this is refused (s).
+MAX_CHECK_STEPS = 100_000
 #: Contact-sensor name prefix slipmj adds, one sensor per pad.
 SENSOR_PREFIX = "slipmj_pad_force_"
 #: Per-contact sensor name prefix slipmj adds to a free object's pads, one per pad, with
@@ -246,6 +249,11 @@ class Scene:
     def model_path(self) -> pathlib.Path:
         return self.path.parent / self.description.model
 
+    @property
+    def shipped(self) -> bool:
+        """The scene is one of the package's own (its files are slipmj's)."""
+        return is_shipped(self.model_path)
+
     def fail(self, entry: str, reason: str) -> SceneError:
         return SceneError(self.path, entry, reason)
 
@@ -257,31 +265,52 @@ class Scene:
             )
         return solvers[contact]
 
-    def model_files(self) -> list[pathlib.Path]:
-        """The description, the bar's where this one takes its solvers, and every MJCF file
-        it compiles from (for digests and copies)."""
-        files = [self.path, self.model_path]
-        if "solvers" not in self.description.model_fields_set:
-            files.insert(1, pathlib.Path(str(BAR_DESCRIPTION)))
-        folder = self.model_path.parent
-        files += sorted(
-            p
-            for p in folder.glob("*.xml")
-            if p != self.model_path and p.name in self.model_path.read_text()
-        )
-        return files
+    def files(self) -> model_files.ModelFiles:
+        """Every MJCF and asset file the scene's model is compiled from, read now under
+        slipmj's rules (:mod:`slipmj.gripper.model_files`)."""
+        try:
+            return model_files.read(self.model_path)
+        except ModelError as err:
+            raise self.fail("model", str(err)) from None
 
-    def digest_bytes(self) -> bytes:
-        return b"".join(p.read_bytes() for p in self.model_files())
+    def descriptions(self) -> list[pathlib.Path]:
+        """The description, and the bar's where this one takes its solvers from it."""
+        described = [self.path]
+        if "solvers" not in self.description.model_fields_set:
+            described.append(pathlib.Path(str(BAR_DESCRIPTION)))
+        return described
+
+    def model_files(self) -> list[pathlib.Path]:
+        """The descriptions and every MJCF and asset file the model is compiled from, as
+        read (:meth:`files`), absolute."""
+        folder = self.model_path.parent
+        return [*self.descriptions(), *(folder / name for name in self.files().names)]
+
+    def digest(self) -> str:
+        """SHA-256 of the descriptions and of every file the model is compiled from:
+        what a stored result of this scene was computed from."""
+        h = hashlib.sha256()
+        for path in self.descriptions():
+            try:
+                h.update(read_file(path, what="a YAML scene description"))
+            except (NotRegularFile, OSError) as err:
+                raise self.fail("", f"cannot read the scene description ({err})") from None
+        h.update(self.files().digest().encode())
+        return h.hexdigest()
 
     def spec(self) -> mujoco.MjSpec:
         """The MJCF as an editable spec, with one netforce contact sensor per pad (pad geom
-        against the object's body, world frame) that the loop reads."""
+        against the object's body, world frame) that the loop reads. MuJoCo reads the
+        files from slipmj's copy only; a model that did not ship with slipmj is parsed and
+        compiled once in a bounded child process first (:func:`model_files.vet`)."""
+        files = self.files()
         try:
+            if not self.shipped:
+                model_files.vet(files)
             with attached_options():
-                spec = mujoco.MjSpec.from_file(str(self.model_path))
-        except (OSError, ValueError) as err:  # mujoco reports XML errors as ValueError
-            raise self.fail("model", f"cannot load {self.model_path} ({one_line(err)})") from None
+                spec = files.spec()
+        except ModelError as err:
+            raise self.fail("model", str(err)) from None
         d = self.description
         if spec.body(d.object.body) is None:
             raise self.fail("object.body", f"the model has no body named {d.object.body!r}")
@@ -423,6 +452,15 @@ _FOUND = 1
 _CONTACT_DATA = 1 | 2
 _NETFORCE = 3
 _FOUND_FORCE_TORQUE = 1 | 2 | 4
+
+
+def is_shipped(path: str | pathlib.Path) -> bool:
+    """``path`` lies in the package's own models (``slipmj/models``)."""
+    try:
+        pathlib.Path(path).resolve().relative_to(pathlib.Path(str(MODELS)).resolve())
+    except (ValueError, OSError):
+        return False
+    return True
 
 
 def load(path: str | pathlib.Path) -> Scene:
@@ -949,6 +987,14 @@ def _check_contacts(model, index: SceneIndex) -> SceneIndex:
     mujoco.mj_resetDataKeyframe(model, data, index.keyframe)
     mujoco.mj_forward(model, data)
     normals, _, slip_rows = _read_contacts(data, index)
+    steps = max(CHECK_STEPS, int(round(CHECK_TIME / model.opt.timestep)))
+    if steps > MAX_CHECK_STEPS:  # a step this small: refused before 10^7 steps are made
+        raise scene.fail(
+            "keyframe",
+            f"timestep {model.opt.timestep:g} s: the load check would take {steps:,} "
+            f"steps (at most {MAX_CHECK_STEPS:,}): expected a timestep of at least "
+            f"{CHECK_TIME / MAX_CHECK_STEPS:g} s",
+        )
     _refuse_strays(data, index, f"at keyframe {d.keyframe!r}")
     frames = fm.PadFrames.of_contacts(model, data, index.pad_geoms, index.object_geoms)
     computed = fm.compute(

@@ -216,6 +216,28 @@ def test_the_shipped_grippers_are_the_import_steps_output(tmp_path, name, width)
     assert "<attach" in shipped and "<model " in shipped and "right_finger" not in shipped
 
 
+def test_a_gripper_in_another_folder_is_read_with_its_own_meshdir(tmp_path):
+    """The wrapper names the user's file in its own folder; slipmj reads that file and its
+    meshes (its own meshdir, from its own folder) and MuJoCo is handed those bytes: the
+    model compiles with the user's files gone afterwards, and its palm mesh is there."""
+    from slipmj.gripper import model_files
+
+    user = tmp_path / "menagerie" / "hand"
+    shutil.copytree(MODELS / "parallel", user)
+    for name in ("scene.xml", "scene.yaml"):
+        (user / name).unlink()
+    out = tmp_path / "scenes" / "hand"
+    out.mkdir(parents=True)
+    importer.write(importer.inspect(user / "gripper.xml"), out, "hand")
+    files = model_files.read(out / "scene.xml")
+    assert files.names == ("scene.xml", "../../menagerie/hand/gripper.xml",
+                           "../../menagerie/hand/assets/palm.obj")  # fmt: skip
+    vertices = (user / "assets" / "palm.obj").read_text().count("\nv ")
+    shutil.rmtree(user)
+    model = model_files.compile_spec(files.spec())
+    assert model.nmesh == 1 and model.mesh_vertnum[0] == vertices == 16
+
+
 def test_the_import_lists_the_geoms_and_actuators_it_read():
     """The pad boxes are found, the finger's own box 3 mm behind them is a candidate that
     is watched, and the position servo is read with its gains and limits."""
@@ -354,7 +376,9 @@ def test_a_users_finger_masses_are_kept_and_a_negative_one_refused(tmp_path):
     with pytest.raises(ModelError) as err:
         mm.load_model(scene=str(desc))
     message = str(err.value)
-    assert "\n" not in message and message.startswith(f"{desc.parent / 'scene.xml'}: ")
+    # the first compile (a bounded child's) refuses it, naming the description and the MJCF
+    assert "\n" not in message
+    assert message.startswith(f"{desc}: model: {desc.parent / 'scene.xml'}: ")
     assert "cannot compile" in message and "mass and inertia" in message
 
 
