@@ -1,0 +1,105 @@
+"""The two grippers written here (models/parallel, models/fourbar) through the commands a
+user runs: ``slipmj run`` on an experiment file, ``slipmj crossval``, and the snapshots'
+contact forces (``render``).
+
+References: ``simulate`` itself (the same numbers through the run folder), the exact 1-D
+model (crossval's closed form), the recorded pad force (what the snapshots must draw).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+
+import numpy as np
+import pytest
+import yaml
+
+from slipmj.cli import main
+from slipmj.core.plant import Plant
+from slipmj.experiments.tables import read_table
+from slipmj.gripper.settings import GripperSettings
+from slipmj.gripper.simulate import simulate
+
+KP, KI = [20.0, 55.0], [30.0, 140.0]
+
+
+def test_an_experiment_file_runs_the_fourbar_as_simulate_does(tmp_path, capsys):
+    """``scene: fourbar`` in an experiment file: results.csv holds simulate's MNF and TSD
+    (the pads' force through the map) to the last digit, with the pads' measured peak
+    (``mnf_contact``) within 1 % beside it."""
+    exp = tmp_path / "fourbar.yaml"
+    exp.write_text(yaml.safe_dump({
+        "name": "fourbar", "backend": "mujoco", "scene": "fourbar", "controller": "mpi",
+        "duration": 0.3, "sweep": {"kp": KP, "ki": KI},
+    }))  # fmt: skip
+    assert main(["run", str(exp), "--out", str(tmp_path / "run"), "--quiet", "--no-figures"]) == 0
+    rows = read_table(tmp_path / "run" / "results.csv")
+    table = {k: np.array([float(row[k]) for row in rows]) for k in ("kp", "ki", "mnf", "tsd",
+                                                                  "mnf_contact")}  # fmt: skip
+    kp, ki = np.meshgrid(KP, KI, indexing="ij")
+    order = np.lexsort((table["ki"], table["kp"]))
+    ref = simulate("mpi", kp.ravel(), ki.ravel(), Plant(), 0.3,
+                   settings=GripperSettings(scene="fourbar"))  # fmt: skip
+    np.testing.assert_allclose(table["kp"][order], kp.ravel())
+    np.testing.assert_allclose(table["mnf"][order], ref.mnf, rtol=1e-12)
+    np.testing.assert_allclose(table["tsd"][order], ref.tsd, rtol=1e-12)
+    np.testing.assert_allclose(table["mnf_contact"][order], ref.mnf, rtol=1e-2)
+
+
+def test_crossval_on_the_fourbar_is_within_its_stated_tolerance(tmp_path, capsys):
+    """``slipmj crossval --scene fourbar`` against the exact model: MNF within 0.6 %, TSD
+    within 0.8 %, every stop within 7 ms (docs/menagerie.md's tolerance for the four-bar;
+    the bar's own errors: the sampled loop's one step)."""
+    out = tmp_path / "cv"
+    args = ["crossval", "--scene", "fourbar", "--kp", *map(str, KP), "--ki", *map(str, KI),
+            "--duration", "1", "--out", str(out)]  # fmt: skip
+    assert main(args) == 0
+    rows = json.loads((out / "crossval.json").read_text())["rows"]
+    assert sorted(r["controller"] for r in rows) == ["mpi", "pi"]
+    for row in rows:
+        assert row["n"] == 4 and row["reference"] == "closed-form"
+        assert row["mnf_worst_pct"] < 0.6 and row["tsd_worst_pct"] < 0.8, row
+        assert row["stops_agree"] == 4 and row["stop_error_max_ms"] < 7.0, row
+        assert row["dropped"] == 0 and row["diverged"] == 0
+
+
+@pytest.mark.skipif(
+    os.environ.get("MUJOCO_GL") in (None, "disable"), reason="no headless OpenGL library"
+)
+@pytest.mark.parametrize("scene", ["parallel", "fourbar"])
+def test_the_snapshots_draw_the_pads_recorded_force(tmp_path, scene):
+    """A position servo's ctrl is its target, not a force: the snapshots set each
+    actuator's state from the force map, so MuJoCo's contact forces they draw on the pads
+    add up to the recorded pad force (within 0.1 %) at the start, the middle and the end."""
+    from slipmj.gripper import model as mm
+    from slipmj.gripper import render
+
+    settings = GripperSettings(scene=scene)
+    res = render.render_run("pi", 20.0, 30.0, Plant(), 0.3, tmp_path, cameras=["closeup"],
+                            width=160, height=120, settings=settings)  # fmt: skip
+    r = res.result
+    moments = ("start", "peak_force", "end") + (("stop",) if np.isfinite(r.stop_time[0]) else ())
+    assert sorted(p.name for p in res.snapshots) == sorted(f"{m}_closeup.png" for m in moments)
+    model = mm.load_model(settings=settings)
+    recording = render.Recording(
+        t=r.t, qpos=r.extras["qpos"], slip=r.slip[0], normal_force=r.normal_force[0],
+        stop_time=float(r.stop_time[0]), mark_site=mm.scene_of(model).description.mark_site,
+        velocity=r.velocity[0],
+    )  # fmt: skip
+    painter = render.Painter(model, recording, 160, 120)
+    try:
+        pads, objects = set(painter.index.pad_geoms), set(painter.index.object_geoms)
+        samples = (0, r.t.size // 2, r.t.size - 1)
+        for i in samples:
+            forces = painter.contact_forces(i)
+            drawn = sum(
+                forces[c, 0]
+                for c in range(painter.data.ncon)
+                if {int(g) for g in painter.data.contact[c].geom} & pads
+                and {int(g) for g in painter.data.contact[c].geom} & objects
+            )
+            assert drawn == pytest.approx(float(r.normal_force[0][i]), rel=1e-3), (scene, i)
+        assert r.normal_force[0][samples[0]] > 1.2 * r.normal_force[0][samples[-1]]
+    finally:
+        painter.close()
