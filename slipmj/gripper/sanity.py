@@ -161,8 +161,9 @@ def warn_pad_force(result, settings: GripperSettings, params: PlantArrays) -> No
             warnings.warn(
                 f"{int(off.sum())} simulation(s): the pads' measured peak normal force is more "
                 f"than {100 * PAD_FORCE_TOL:g} % off the reported MNF (worst: measured "
-                f"{measured[i]:.4g} N, reported {mnf[i]:.4g} N): the scene's force map does not "
-                "describe what the pads press (mnf_contact is the measured one)",
+                f"{measured[i]:.4g} N, reported {mnf[i]:.4g} N): a pad bounced at this step, "
+                "or the scene's force map does not describe what the pads press (a smaller "
+                "--timestep tells which; mnf_contact is the measured one)",
                 stacklevel=3,
             )
     tau = np.asarray(params.tau, float)

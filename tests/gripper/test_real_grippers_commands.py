@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import warnings
 
 import numpy as np
 import pytest
@@ -45,6 +46,21 @@ def test_an_experiment_file_runs_the_fourbar_as_simulate_does(tmp_path, capsys):
     np.testing.assert_allclose(table["mnf"][order], ref.mnf, rtol=1e-12)
     np.testing.assert_allclose(table["tsd"][order], ref.tsd, rtol=1e-12)
     np.testing.assert_allclose(table["mnf_contact"][order], ref.mnf, rtol=1e-2)
+
+
+def test_the_fourbars_one_warning_on_the_paper_grid_is_the_step():
+    """PI 100/30 on the four-bar at the 1 ms step: a pad bounces at t = 15 ms as the command
+    falls, and the pads' measured peak is 102.45 N against the map's 100 N (warned, naming
+    the step as a cause); at half the step it is 100.08 N (within 0.1 %), and no warning."""
+    settings, kp, ki = GripperSettings(scene="fourbar"), np.array([100.0]), np.array([30.0])
+    with pytest.warns(UserWarning, match=r"a pad bounced at this step.*a smaller --timestep"):
+        coarse = simulate("pi", kp, ki, Plant(), 0.05, settings=settings)
+    assert coarse.mnf[0] == pytest.approx(100.0, rel=1e-9)
+    assert coarse.extras["mnf_contact"][0] == pytest.approx(102.45, rel=1e-3)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        fine = simulate("pi", kp, ki, Plant(), 0.05, timestep=5e-4, settings=settings)
+    assert fine.extras["mnf_contact"][0] == pytest.approx(100.0, rel=1e-3)
 
 
 def test_crossval_on_the_fourbar_is_within_its_stated_tolerance(tmp_path, capsys):
