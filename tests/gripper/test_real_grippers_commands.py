@@ -95,14 +95,15 @@ def test_the_snapshots_draw_the_pads_recorded_force(tmp_path, scene):
     res = render.render_run("pi", 20.0, 30.0, Plant(), 0.3, tmp_path, cameras=["closeup"],
                             width=160, height=120, settings=settings)  # fmt: skip
     r = res.result
-    moments = ("start", "peak_force", "end") + (("stop",) if np.isfinite(r.stop_time[0]) else ())
-    assert sorted(p.name for p in res.snapshots) == sorted(f"{m}_closeup.png" for m in moments)
     model = mm.load_model(settings=settings)
     recording = render.Recording(
         t=r.t, qpos=r.extras["qpos"], slip=r.slip[0], normal_force=r.normal_force[0],
         stop_time=float(r.stop_time[0]), mark_site=mm.scene_of(model).description.mark_site,
         velocity=r.velocity[0],
     )  # fmt: skip
+    assert sorted(p.name for p in res.snapshots) == sorted(
+        f"{m}_closeup.png" for m in recording.moments()
+    )
     painter = render.Painter(model, recording, 160, 120)
     try:
         pads, objects = set(painter.index.pad_geoms), set(painter.index.object_geoms)
