@@ -41,7 +41,7 @@ from slipmj.errors import InputError, ModelError, one_line
 from slipmj.gripper import compliance, model_files, soft_contact
 from slipmj.gripper import scene as sc
 from slipmj.gripper.scene import Scene
-from slipmj.gripper.settings import GripperSettings
+from slipmj.gripper.settings import TIGHT, GripperSettings
 
 #: The model files ship inside the package (``slipmj/models/gripper/``, package data;
 #: the repository's top-level ``models/`` is a link to ``slipmj/models/``), so a wheel or
@@ -199,8 +199,9 @@ def _check_ladder_settings(settings: GripperSettings, index: sc.SceneIndex) -> N
 
 
 def _apply_pads(model: mujoco.MjModel, settings: GripperSettings, scene: Scene) -> None:
-    """With ``contact="soft"``, the pads' stated stiffness and damping as solref/solimp
-    (:mod:`slipmj.gripper.soft_contact`; it needs the compiled inverse weights)."""
+    """With a soft contact, the pads' stated stiffness and damping as solref/solimp, and
+    their friction rows resolved or regularised (:mod:`slipmj.gripper.soft_contact`; it
+    needs the compiled inverse weights)."""
     if not settings.soft:
         return
     names = [n for p in scene.description.pads for n in p.pairs]
@@ -211,7 +212,7 @@ def _apply_pads(model: mujoco.MjModel, settings: GripperSettings, scene: Scene) 
         geoms = [(_id(model, mujoco.mjtObj.mjOBJ_GEOM, name), body) for name in scene.pad_names()]
     mass = finger_mass(model, settings, scene)
     stiffness, damping = settings.pad(mass)
-    soft_contact.apply(model, stiffness, damping, mass, pairs, geoms)
+    soft_contact.apply(model, stiffness, damping, mass, pairs, geoms, settings.pad_friction)
 
 
 def finger_mass(model: mujoco.MjModel, settings: GripperSettings, scene: Scene) -> float:
@@ -268,9 +269,10 @@ def index_of(model: mujoco.MjModel) -> sc.SceneIndex:
 def apply_settings(spec: mujoco.MjSpec, settings: GripperSettings, scene: Scene) -> None:
     """Edits ``spec`` (``scene``'s) for ``settings``: the fingers' mass where it is given
     (the bodies carrying the pads; their inertia scaled with it; else the model's own), the
-    contact solver's options (the scene's solver table), the pads' contact settings of a
-    published gripper's scene (``pad_contact``) and the time step with the pad contacts'
-    time constant. The defaults reproduce the packaged files exactly (a test checks it)."""
+    contact solver's options (the scene's solver table, tightened with ``solver="tight"``),
+    the pads' contact settings of a published gripper's scene (``pad_contact``) and the time
+    step with the pad contacts' time constant. The defaults reproduce the packaged files
+    exactly (a test checks it)."""
     solver = scene.solver(settings.contact)
     d = scene.description
     pads = [spec.geom(name) for name in scene.pad_names()]
@@ -287,6 +289,11 @@ def apply_settings(spec: mujoco.MjSpec, settings: GripperSettings, scene: Scene)
                 g.solimp = [*d.pad_contact.solimp, *g.solimp[3:]]
     spec.option.impratio = solver.impratio
     spec.option.noslip_iterations = solver.noslip_iterations
+    if settings.solver == "tight":  # the solver-sensitivity check (settings.TIGHT)
+        spec.option.iterations *= TIGHT.iterations
+        spec.option.tolerance = TIGHT.tolerance
+        spec.option.noslip_iterations *= TIGHT.noslip_iterations
+        spec.option.noslip_tolerance = TIGHT.noslip_tolerance
     for body in fingers if settings.finger_mass is not None else ():  # else the model's
         if body is not None and body.mass != settings.finger_mass:
             # the finger's inertia scales with its mass (for a sliding finger it does not
