@@ -105,6 +105,10 @@ def supervised(command: Callable[[], int], prog: str) -> int:
         status = 2
         try:
             status = command()
+        except SystemExit as exc:  # argparse's own exits: --help (0), a usage error (2)
+            code = exc.code
+            status = code if isinstance(code, int) else (0 if code is None else 1)
+            raise
         finally:
             with contextlib.suppress(OSError):
                 os.write(write_end, bytes([int(status) & 0xFF]))

@@ -185,3 +185,25 @@ def test_python_callers_are_not_supervised(capsys):
     pid = os.getpid()
     assert main(["simulate", "--duration", "0.05", "--json"]) == 0
     assert os.getpid() == pid and json.loads(capsys.readouterr().out)["kp"] == 20.0
+
+
+@pytest.mark.parametrize("words", [["--help"], ["run", "--help"], ["quickstart", "--help"]])
+def test_help_is_success_under_the_supervisor(words):
+    """argparse ends ``--help`` with SystemExit(0) before any command runs: the
+    supervised child reports that status, so the parent exits 0 with the help alone."""
+    done = subprocess.run(
+        [sys.executable, "-m", "slipmj", *words],
+        env=slipmj_env(), capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith("usage: slipmj") and done.stderr == "", done.stderr
+
+
+def test_a_usage_error_is_exit_2_with_argparse_line_alone():
+    done = subprocess.run(
+        [sys.executable, "-m", "slipmj", "simulate", "--no-such-flag"],
+        env=slipmj_env(), capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert done.returncode == 2, done.stderr
+    assert "unrecognized arguments: --no-such-flag" in done.stderr
+    assert "before it finished" not in done.stderr, done.stderr
