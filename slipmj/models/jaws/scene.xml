@@ -25,9 +25,11 @@
 
   <worldbody>
     <light name="key" pos="0.5 -2 2" dir="-0.2 1 -1" directional="true"/>
-    <!-- side: aimed at the base from 0.45 m, above and in front of the jaws, so the base does
-         not hide the pads; the box slips to the right, out of the jaws. -->
-    <camera name="side" mode="targetbody" target="base" pos="0.16 -0.42 0.2" fovy="45"/>
+    <!-- side: aimed at the base from 0.33 m, above the jaws and on the base's side, looking past
+         the base onto the arms (from in front of the base, the base hid the pads): the jaws fill
+         half the frame and the box slips to the right, out of them, with slipmj render's ruler
+         on it readable at the red frame. -->
+    <camera name="side" mode="targetbody" target="base" pos="0.09 -0.22 0.24" fovy="45"/>
     <camera name="closeup" mode="targetbody" target="base" pos="0.12 -0.12 0.18" fovy="30"/>
     <!-- Box 3.2 m x 40 mm x 30 mm (half-sizes 1.6 0.02 0.015), long along the slip, its centre
          of mass at the pads (x = 0): as it slips the centre of mass moves downstream (+x, with
