@@ -67,6 +67,8 @@ def solver(exp, groups: Sequence = (), cases: Sequence = ()) -> str:
             by_method = {exp.method.value: []}
         said = []
         for m, cases in by_method.items():
+            if m.startswith("search:") and m.count(":") >= 2:  # "search:SAMPLER:METHOD":
+                m = m.split(":", 2)[2]  # the search itself is the caption's gains' text
             if m in _SOLVERS:
                 text = _SOLVERS[m]
             elif m.startswith("rk4"):  # "rk4 dt=0.0001s [sampled]"

@@ -80,6 +80,17 @@ class _Stop(Exception):
     pass
 
 
+def test_a_search_caption_names_the_solver_not_its_bookkeeping(pi_run):
+    """A search's results carry ``search:SAMPLER:METHOD``; the caption says the solver
+    as a grid run's does (it once read "Solved by method search:tpe-fill:closed-form")."""
+    from slipmj.figures import captions
+
+    outcome, _ = pi_run
+    assert {g.result.method for g in outcome.groups} == {"search:tpe-fill:closed-form"}
+    text = captions.solver(_load("fig05_pi_pareto"), outcome.groups)
+    assert text == "Solved by the piecewise closed form (exact, no time step).", text
+
+
 def test_an_interrupted_search_run_resumes_to_the_same_tables(pi_run, tmp_path):
     _, done = pi_run
     exp = _load("fig05_pi_pareto")
