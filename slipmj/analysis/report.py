@@ -432,14 +432,33 @@ def _settings(config: dict, prefix: str = "") -> dict[str, str]:
     return out
 
 
+#: Settings a heading never names: free text, shown under the heading anyway.
+_UNNAMED_IN_HEADING = ("description",)
+#: A list longer than this is named in a heading by its count and its ends.
+_HEADING_LIST = 4
+
+
 def _differences(base: dict[str, str], other: dict[str, str]) -> list[str]:
-    """``key: value`` for each setting of ``other`` not as in ``base``."""
+    """``key: value`` for each setting of ``other`` not as in ``base`` (a long list as
+    "91 values, 10 .. 100": a heading once spelt out every K_P of a grid)."""
     out = []
     for key in dict.fromkeys([*other, *base]):
-        if base.get(key) != other.get(key):
-            value = other.get(key)
-            out.append(f"{key}: {json.loads(value) if value is not None else 'not set'}")
+        if key in _UNNAMED_IN_HEADING or base.get(key) == other.get(key):
+            continue
+        value = other.get(key)
+        out.append(f"{key}: {_shown(json.loads(value)) if value is not None else 'not set'}")
     return out
+
+
+def _shown(value) -> str:
+    """A setting's value as a heading names it: numbers as ``%g``, long lists by count."""
+    if isinstance(value, list):
+        if len(value) > _HEADING_LIST:
+            return f"{len(value)} values, {_shown(value[0])} .. {_shown(value[-1])}"
+        return "[" + ", ".join(_shown(v) for v in value) + "]"
+    if isinstance(value, float):
+        return f"{value:g}"
+    return str(value)
 
 
 @dataclass(frozen=True)

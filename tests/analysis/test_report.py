@@ -113,3 +113,27 @@ def test_report_errors(tmp_path, capsys):
     assert main(["report", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert "no manifest.json" in err and str(tmp_path) in err and err.count("\n") == 1
+
+
+def test_a_heading_names_a_long_list_by_its_count_and_ends():
+    """Two runs of one experiment differ in their grids: the second section's heading
+    names the list of K_P by its count and ends (it once spelt out all 91 values), and
+    leaves the free-text description to the line under it."""
+    from slipmj.analysis import report
+
+    base = report._settings({
+        "name": "x", "description": "one", "controller": ["mpi", "pi"],
+        "sweep": {"kp": {"start": 10.0, "stop": 100.0, "num": 91}}, "backend": "1d",
+    })  # fmt: skip
+    other = report._settings({
+        "name": "x", "description": "another", "controller": ["mpi"],
+        "sweep": {"kp": {"values": [float(v) for v in range(10, 101)]}}, "backend": "mujoco",
+    })  # fmt: skip
+    assert report._differences(base, other) == [
+        "controller: [mpi]",
+        "sweep.kp.values: 91 values, 10 .. 100",
+        "sweep.kp.start: not set",
+        "sweep.kp.stop: not set",
+        "sweep.kp.num: not set",
+    ]
+    assert report._differences(base, base) == []
