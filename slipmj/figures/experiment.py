@@ -686,10 +686,19 @@ def build_fronts(exp, groups: Sequence[Group]):
 # -- the feasible rectangle (Fig. 15) -----------------------------------------------------
 
 
+#: The height one more variation's title line and legend entry each take (in).
+FEASIBLE_LINE_IN = 0.36
+
+
 def build_feasible(exp, groups: Sequence[Group]):
     F, L = exp.bounds.max_force, exp.bounds.max_slip
     cols = _by_controller(groups)
-    fig, axes = new_figure(1, len(cols), figsize=(9.5 * len(cols), 5.4), squeeze=False, sharey=True)
+    # each variation adds a line to the panel's title and an entry to its legend
+    extra = max(len(gs) for _, gs in cols) - 1
+    height = 5.4 + 2 * FEASIBLE_LINE_IN * extra
+    fig, axes = new_figure(
+        1, len(cols), figsize=(9.5 * len(cols), height), squeeze=False, sharey=True
+    )
     for j, (ctrl, gs) in enumerate(cols):
         ax = axes[0, j]
         verdicts = []
@@ -741,7 +750,10 @@ def build_feasible(exp, groups: Sequence[Group]):
         ax.set_ylabel(_MNF)
         ax.grid(alpha=0.3, which="both")
         legend_outside(ax, where="below", ncols=1)
-        panel_title(ax, None if j else "", f"{ctrl.label}: " + "; ".join(verdicts), fontsize=9)
+        # one verdict per line: on one line the ladder's eight rungs made the title 4,000 px
+        # wide and the layout collapsed the axes
+        verdict = verdicts[0] if len(verdicts) == 1 else "\n" + "\n".join(verdicts)
+        panel_title(ax, None if j else "", f"{ctrl.label}: {verdict}", fontsize=9)
     fig.suptitle(_title(exp, groups))
     caption(
         fig,

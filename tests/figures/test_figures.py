@@ -323,3 +323,29 @@ def test_checks_fail_on_a_missing_legend_or_label():
 
 def test_checks_fail_on_a_missing_panel():
     assert panels(_broken()) == {"a": ["a) test"]}
+
+
+def test_a_feasible_figure_of_several_variations_keeps_its_width(tmp_path):
+    """With several variations (a ladder's rungs) each verdict has its own title line:
+    on one line eight rungs made the saved picture 4,330 px wide for its 1,140 and
+    collapsed its axes. The picture keeps about the width the figure asks for."""
+    from PIL import Image
+
+    from slipmj.figures.canvas import save_figure
+
+    exp = schema.load(
+        EXPERIMENTS / "fig10_mpi_v0.yaml",
+        [*REDUCED, "figures=[feasible]", "bounds.max_force=40", "bounds.max_slip=0.05"],
+    )
+    outcome = run_experiment(exp, tmp_path / "run", figures=False)
+    fig = figures.build_feasible(exp, outcome.groups)
+    width_px = fig.get_size_inches()[0] * 120
+    saved = Image.open(save_figure(fig, tmp_path / "f.png", dpi=120)).size[0]
+    assert saved <= 1.1 * width_px, (saved, width_px)
+    (ax,) = [a for a in fig.axes if a.collections]
+    lines = ax.get_title(loc="left").split("\n")
+    assert len(outcome.groups) > 1 and len(lines) == 1 + len(outcome.groups), lines
+    for g, line in zip(outcome.groups, lines[1:]):
+        assert line.startswith(f"{g.label}: "), line
+    # the figure grows with its lines: the data keep at least a third of its height
+    assert ax.get_position().height > 1 / 3, ax.get_position()
