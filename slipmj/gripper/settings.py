@@ -65,7 +65,8 @@ from slipmj.gripper.soft_contact import (
     critical_damping,
 )
 
-#: Each finger's mass in gripper.xml (kg).
+#: Each finger's mass in the bar gripper's gripper.xml (kg); a run keeps the model's own
+#: finger masses unless ``finger_mass`` is given.
 DEFAULT_FINGER_MASS = 0.05  # (kg)
 #: The ways to solve the pads' contact friction (module doc); the first is the default.
 CONTACTS = ("noslip", "coupled", "soft", "soft-regularised")
@@ -116,8 +117,13 @@ class GripperSettings:
     only once the model is built, so :meth:`control_steps` refuses it then.
     """
 
-    finger_mass: float = field(
-        DEFAULT_FINGER_MASS, "kg", "each finger's mass", low=0, low_open=True
+    finger_mass: float | None = field(
+        None,
+        "kg",
+        "each finger's mass (the bodies that carry the pads; their inertia scales with it)",
+        low=0,
+        low_open=True,
+        none="the model's own",
     )
     contact: str = field(
         CONTACTS[0],
@@ -231,10 +237,14 @@ class GripperSettings:
         "soft", ``soft_contact.REGULARISED`` for "soft-regularised"."""
         return RESOLVED if self.contact == "soft" else REGULARISED
 
-    def pad(self) -> tuple[float, float]:
-        """The pads' (stiffness N/m, damping N s/m) with the defaults filled in."""
+    def pad(self, finger_mass: float | None = None) -> tuple[float, float]:
+        """The pads' (stiffness N/m, damping N s/m) with the defaults filled in, on fingers
+        of ``finger_mass`` kg (the built model's; None: this setting's, else the bar
+        gripper's ``DEFAULT_FINGER_MASS``)."""
+        if finger_mass is None:
+            finger_mass = DEFAULT_FINGER_MASS if self.finger_mass is None else self.finger_mass
         k = DEFAULT_PAD_STIFFNESS if self.pad_stiffness is None else self.pad_stiffness
-        c = critical_damping(k, self.finger_mass) if self.pad_damping is None else self.pad_damping
+        c = critical_damping(k, finger_mass) if self.pad_damping is None else self.pad_damping
         return k, c
 
     def replace(self, **changes) -> GripperSettings:
