@@ -31,7 +31,7 @@ KI = np.array([30.0, 30.0, 140.0, 500.0])
 
 @pytest.mark.parametrize("n", [1, 44_681])
 def test_a_user_controllers_estimate_exceeds_the_built_ins(n):
-    """Issue 23: a user's class was estimated as the closed form (0.09 s for the paper's
+    """A user's class was estimated as the closed form (0.09 s for the paper's
     44,681 pairs); it runs on the integrator every 1e-4 s: 1e5 steps of 10 s."""
     user = simulation.estimate("1d", n, controller=USER_PI)
     built_in = simulation.estimate("1d", n, controller=MPI)

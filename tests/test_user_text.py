@@ -3,7 +3,8 @@
 A user has no access to the project's issue tracker, so "issue 20's goal" or "(issue 19,
 docs/ladder.md)" in a figure title, a help text, a docstring, a docs page or the
 CHANGELOG tells them nothing. This scans every text file users see (the package, its
-models, the experiment files, the docs, README and CHANGELOG) for such references.
+models, the experiment files, the docs, README and CHANGELOG) for such references, and
+the tests too: they are the code a contributor reads to learn why a behaviour exists.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ PLACES = (
     "CHANGELOG.md",
     "mkdocs.yml",
     "pyproject.toml",
+    "tests",
 )
 SUFFIXES = {".py", ".md", ".yaml", ".yml", ".xml", ".toml", ".txt", ".cfg"}
 #: "issue 19", "issues 8 and 10", "issue #3", "the issue's offsets", "(#24)", "round 3 (".
@@ -38,6 +40,8 @@ def _texts():
         path = ROOT / place
         files = [path] if path.is_file() else sorted(path.rglob("*"))
         for f in files:
+            if f == Path(__file__).resolve():
+                continue  # this file's own examples of what is refused
             if f.is_file() and f.suffix in SUFFIXES and "__pycache__" not in f.parts:
                 yield f
 

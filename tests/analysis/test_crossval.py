@@ -6,7 +6,7 @@ and all but the slowest PI stops are within them; the 1-D model runs 4 s too). T
 reference is the closed form, or the piecewise-exact solver with lag or noise (same noise
 realisation, same unity-gain lag from zero force).
 
-Tolerances (issues 8 and 10): median |rel| <= 1 % and worst <= 3 % on MNF and TSD, the
+Tolerances: median |rel| <= 1 % and worst <= 3 % on MNF and TSD, the
 same stop / no-stop answer, stop times within 6 ms, at the scene's 1 ms step. Measured
 with ``slipmj crossval --variations`` (10 s runs, 1 ms): worst MNF 0.66 %, worst TSD
 2.79 % (PI K_P = 100, K_I = 500 at v0 = 3 m/s: the controller's one-step delay), largest
@@ -87,7 +87,7 @@ def test_format_table_has_a_line_per_variation(results):
     assert len(lines) == 2 + len(PAPER_VARIATIONS)
     assert "MNF" in lines[0] and "TSD" in lines[0] and "stops" in lines[0]
     assert "16/16" in lines[2]
-    # the second column names the controller (issue 23: it was headed "kind"), its value
+    # the second column names the controller (it was once headed "kind"), its value
     # starting right under the header
     assert lines[0].split()[1] == "controller"
     at = lines[0].index("controller")

@@ -109,7 +109,7 @@ def test_report_embeds_everything(tmp_path, capsys):
 
 
 def test_report_errors(tmp_path, capsys):
-    # An empty folder has no manifest: refused as not a finished run (issue 22), in one line.
+    # An empty folder has no manifest: refused as not a finished run in one line.
     assert main(["report", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert "no manifest.json" in err and str(tmp_path) in err and err.count("\n") == 1

@@ -120,7 +120,7 @@ def test_listing_merges_k_i_that_give_the_same_run():
 
 def test_margin_column_is_explained_and_is_what_it_says(run_dir, capsys):
     """--help and the table both define margin; each printed margin is that formula of the
-    row's own MNF and TSD (issue 24: the column was unexplained)."""
+    row's own MNF and TSD (the column was once unexplained)."""
     with pytest.raises(SystemExit):
         main(["feasible", "--help"])
     assert "max(MNF / max_force, TSD / max_slip)" in " ".join(capsys.readouterr().out.split())

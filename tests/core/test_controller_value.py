@@ -1,5 +1,5 @@
 """The controller value (slipmj.core.controllers.Controller): equality and hash by value,
-frozen params, and the two experiment runs that used to crash on them (issue 23)."""
+frozen params, and the two experiment runs that used to crash on them."""
 
 from __future__ import annotations
 
@@ -90,7 +90,7 @@ def _run(tmp_path, *overrides, figures: bool = True) -> list[dict]:
 
 
 def test_a_user_class_with_params_runs_an_experiment_with_its_figures(tmp_path):
-    """Issue 23: this ended in StopIteration in figures/experiment.py (the figure looked
+    """This once ended in StopIteration in figures/experiment.py (the figure looked
     its controller up by identity among values built anew on every call). The user's
     MPI is the built-in law sampled every 1e-4 s: within 5e-4 of the closed form."""
     rows = _run(tmp_path, f"controller={USER_PI}", "params={monotonic: true}", "duration=0.4")
@@ -103,7 +103,7 @@ def test_a_user_class_with_params_runs_an_experiment_with_its_figures(tmp_path):
 
 
 def test_list_params_reach_the_class_as_lists(tmp_path):
-    """Issue 23: ``params={w: [1, 2]}`` ended in TypeError (unhashable list) once every
+    """``params={w: [1, 2]}`` ended in TypeError (unhashable list) once every
     chunk was computed. This class holds a constant force F = 10 (w[0] + w[1]) = 30 N,
     so the body stops after v0 / a with a = mu F / m - g (Coulomb): TSD = v0^2 / (2 a)."""
     ctl = tmp_path / "constant.py"

@@ -173,7 +173,7 @@ def test_a_deleted_pareto_csv(folder, capsys):
 
 def test_a_folder_without_manifest_is_refused_by_both_readers(folder, capsys):
     """A folder of an older slipmj, or made by hand (no manifest): refused, not warned
-    about (issue 22: a hand-made folder with MNF -5 N was listed as feasible)."""
+    about (a hand-made folder with MNF -5 N was listed as feasible)."""
     (folder / "manifest.json").unlink()
     (folder / ".slipmj").unlink()  # as an older slipmj left it
     status, got = feasible(folder, capsys)

@@ -1,5 +1,5 @@
 """The piecewise-exact solver (lag, noise, disturbance) against the closed form, the RK4
-integrator at a fine step, designed noise edges, and the values quoted in issue 9."""
+integrator at a fine step, designed noise edges, and the values quoted in FACTS.md."""
 
 import numpy as np
 import pytest
@@ -45,7 +45,7 @@ def _agree(exact, numeric, *, rel=1e-4, stop_abs=1e-4):
     np.testing.assert_allclose(exact.stop_time[both], numeric.stop_time[both], atol=stop_abs)
 
 
-# -- the values quoted in issue 9 and FACTS.md ------------------------------------------------
+# -- the values quoted in FACTS.md -----------------------------------------------------------
 
 
 @pytest.mark.parametrize(
@@ -56,7 +56,7 @@ def _agree(exact, numeric, *, rel=1e-4, stop_abs=1e-4):
         ("command", [(30, 300, 30.0, 0.1, 0.0447, 1e-4), (100, 500, 100, 1, 0.0083, 1e-4)]),
     ],
 )
-def test_issue9_values_for_tau_0_1(start, values):
+def test_the_quoted_values_for_tau_0_1(start, values):
     """T_act = 0.1 s, MPI: from zero force 58.0 N / 0.129 m and 116 N / 0.056 m; charged
     with the first command 30.0 N / 0.0447 m and 100 N / 0.0083 m (to the quoted digits)."""
     kp, ki, mnf, dm, tsd, dt = (np.array(c, float) for c in zip(*values))

@@ -1,4 +1,4 @@
-"""Class 1 of issue 22: inputs that never end or explode. Each ends in one line and exit
+"""Inputs that never end or explode. Each ends in one line and exit
 status 2 before any work (and before memory or time run out), or is read correctly."""
 
 from __future__ import annotations

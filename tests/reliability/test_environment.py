@@ -1,4 +1,4 @@
-"""Class 8 of issue 22: the environment. MUJOCO_GL=bogus matters only to commands that
+"""The environment. MUJOCO_GL=bogus matters only to commands that
 render; an unwritable matplotlib folder prints no raw matplotlib lines; --view without a
 display is one slipmj line; a MuJoCo message with newlines is one line."""
 

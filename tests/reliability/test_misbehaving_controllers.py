@@ -1,4 +1,4 @@
-"""Class 5 of issue 22: a user's controller cannot break slipmj's own output. What it
+"""A user's controller cannot break slipmj's own output. What it
 prints goes to stderr (stdout stays valid ``--json``); ``sys.exit``, ``SystemExit`` and
 exceptions in its file, ``__init__``, ``reset`` or ``step`` end in one line naming the
 class, the method and the exception, exit status 2; ``--debug`` / ``SLIPMJ_DEBUG=1`` add

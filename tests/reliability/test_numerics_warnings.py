@@ -1,4 +1,4 @@
-"""Class 7 of issue 22: no quiet wrong answers from the numerics. A 1-D step too coarse
+"""No quiet wrong answers from the numerics. A 1-D step too coarse
 for the loop warns (calibrated against the closed form), MuJoCo's too-large step names
 --dt, and --method is refused with MuJoCo as --finger-mass is with the 1-D model."""
 
@@ -24,7 +24,7 @@ def simulate(capsys, *argv):
 
 
 def test_a_coarse_integrator_step_warns_and_is_indeed_wrong(capsys):
-    # The issue's case: PI 10/30 at dt 0.5 s. The closed form is the reference.
+    # The reported case: PI 10/30 at dt 0.5 s. The closed form is the reference.
     status, out, err = simulate(
         capsys, "--controller", "pi", "--kp", 10, "--ki", 30, "--method", "integrator", "--dt", 0.5
     )

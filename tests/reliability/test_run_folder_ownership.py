@@ -1,4 +1,4 @@
-"""Class 3 of issue 22: run folders are slipmj's alone. A link inside one is refused and
+"""Run folders are slipmj's alone. A link inside one is refused and
 never followed (nothing outside the folder is written); a command does not write into a
 folder another command made; a run that stops midway leaves a folder readers refuse."""
 

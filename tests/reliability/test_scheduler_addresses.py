@@ -1,4 +1,4 @@
-"""Class 2 of issue 22: a ``--scheduler`` address that answers but is not a Dask scheduler
+"""A ``--scheduler`` address that answers but is not a Dask scheduler
 (an HTTP server, a peer sending garbage, one saying nothing) or is no address at all ends
 in one line, exit status 2, within the probe's timeout. Servers listen on 127.0.0.1 only.
 

@@ -1,4 +1,4 @@
-"""Class 4 of issue 22: stored results are checked for sense, not only for their hash. A
+"""Stored results are checked for sense, not only for their hash. A
 chunk edited with its hash kept is computed again; tables edited with the manifest
 rewritten to match, or a folder without a manifest, are refused."""
 

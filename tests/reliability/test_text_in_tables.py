@@ -1,4 +1,4 @@
-"""Class 6 of issue 22: text that breaks tables. Names and labels with control characters
+"""Text that breaks tables. Names and labels with control characters
 are refused (one line naming the key and the character); every other label is written
 so that the reader reads it back exactly."""
 
