@@ -427,7 +427,8 @@ def simulate(
       gripper: MuJoCo only, a :class:`~slipmj.gripper.settings.GripperSettings` (finger
         mass, contact solver, timestep; ``dt`` wins over its timestep).
       end_early: MuJoCo only: each simulation ends once it is done (stuck and at rest,
-        or PI's tail bound, :mod:`slipmj.gripper.loop`); False steps all to ``duration``.
+        or a PI run that never stops continued in closed form,
+        :mod:`slipmj.gripper.loop`); False steps all to ``duration``.
 
     Raises:
       LimitError: the run would not fit in memory or not finish in

@@ -215,11 +215,17 @@ def run(
     81-member set with T_act: a sample, and without ``quick`` its whole run on 2 local
     Dask workers), MuJoCo (``"mujoco"``), the search's quality (``"search"``,
     not in the default set: it takes a minute), each rung of the realism ladder
-    (``"ladder"``, not in the default set either), or all but those two."""
+    (``"ladder"``, not in the default set either), the paper's whole grid in MuJoCo
+    with its step accounts (``"grid"``, not in the default set: a minute or two idle,
+    every 7th pair with ``quick``), or all but those three."""
     figures = {}
     if only == "search":
         budget = 300 if quick else SEARCH_BUDGET
         return bench_search(budget=budget, seeds=seeds, samplers=samplers)
+    if only == "grid":  # the paper's whole grid in MuJoCo, with its step accounts
+        from slipmj.gripper import bench as mujoco_bench
+
+        return mujoco_bench.bench_grid(quick=quick)
     if only == "ladder":  # each rung of the realism ladder (docs/ladder.md)
         from slipmj.ladder import bench as ladder_bench
 

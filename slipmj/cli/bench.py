@@ -18,12 +18,15 @@ def register(sub) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument(
         "--only",
-        choices=["1d", "robust", "mujoco", "search", "ladder"],
+        choices=["1d", "robust", "mujoco", "search", "ladder", "grid"],
         help="one model only (robust: the two robust speed sets, the 5 x 5 x 5 "
         "closed-form set and the 81-member set with T_act), or the search's "
         "quality against the 1-D paper grid (epsilon, hypervolume; not run by "
         "default), or each rung of the realism ladder: its cost per step and its "
-        "experiment's projected time (docs/ladder.md; not run by default)",
+        "experiment's projected time (docs/ladder.md; not run by default), or the "
+        "paper's whole grid in MuJoCo, PI and MPI: the steps the physics needs against "
+        "those stepped, seconds, and the ratio to mujoco.rollout's rate (not run by "
+        "default; --quick: every 7th pair)",
     )
     p.add_argument(
         "--seeds", type=positive_int, default=1, help="--only search: seeds 0 to N-1 (%(default)s)"
@@ -67,7 +70,7 @@ def _sampler_list(text: str) -> list[str]:
 def run(args) -> int:
     from slipmj.analysis import bench
 
-    if args.only not in ("1d", "robust", "search", "ladder"):
+    if args.only not in ("1d", "robust", "search", "ladder", "grid"):
         # Three ways of stepping --nsim simulations; the batch and the rollout each hold
         # all of them at once (MjData, and the rollout's controls for every step).
         one = simulation.estimate("mujoco", args.nsim, duration=BENCH_DURATION)

@@ -33,8 +33,9 @@ from slipmj.onedim import piecewise_exact
 #: Bumped when the content of a part file changes meaning (2: it stores its own key; 3:
 #: MuJoCo's TSD is the trapezoid of its velocity samples and runs end when done; 4: it is
 #: RunResult.to_arrays, every extra and the controller included; 5: a MuJoCo chunk's key
-#: hashes every file its model is compiled from, and the part a digest of its content).
-PART_FORMAT = 5
+#: hashes every file its model is compiled from, and the part a digest of its content; 6:
+#: MuJoCo's PI runs that never stop are continued exactly, not ended by a 1e-3 bound).
+PART_FORMAT = 6
 #: Memory per simulation of a run beyond its chunks' own: the gain grid, the metrics
 #: of every group, the CSV text and the figures' points (bytes, generous).
 _MEMORY_PER_SIMULATION = 800

@@ -272,3 +272,91 @@ def bench_sweep(
             }
         )
     return figures
+
+
+def step_accounts(result, timestep: float, settle_steps: int) -> dict:
+    """Simulation-steps of a sweep's runs, ``(n,)`` each: ``stepped`` (what the loop
+    stepped: the grasp's settling, then up to each run's end) and ``needed`` (what the
+    physics needs before nothing can change the metrics: the settling, then a run that
+    stops up to its stop, a run continued in closed form up to where MuJoCo's steps
+    became the sliding recurrence, any other up to the duration). ``stepped - needed`` is
+    what the early ending leaves: the held runs' hold and the end check's period."""
+    ended = np.rint(result.extras["ended_at"] / timestep)
+    stop = result.stop_time
+    held = np.isfinite(stop) & (ended < np.rint(result.duration / timestep))
+    needed = np.where(held, np.ceil(np.nan_to_num(stop) / timestep - 1e-9), ended)
+    return {"stepped": settle_steps + ended, "needed": settle_steps + needed}
+
+
+#: Every this many pairs of the paper grid in ``bench_grid(quick=True)`` (6,383 pairs).
+GRID_QUICK_STRIDE = SWEEP_STRIDE
+
+
+def bench_grid(
+    quick: bool = False,
+    nthread: int = 2,
+    *,
+    settings: GripperSettings | None = None,
+    rollout_nsim: int = 256,
+    rollout_duration: float = 0.2,
+) -> dict:
+    """The paper's whole grid in MuJoCo, PI and MPI, through the sweep path
+    (:func:`slipmj.gripper.simulate.simulate_variants`, the path of ``slipmj run
+    experiments/fig08_mpi_pareto.yaml --set backend=mujoco``), with its step accounts.
+
+    Per controller: ``grid_{pi,mpi}_steps_stepped`` and ``_steps_needed``
+    (:func:`step_accounts`; load-independent) and their ratio, ``_steps_full_length``
+    (every run stepped to its 10 s) and the ratio to it, the runs that stopped, were
+    continued, or ran to the end, ``_seconds`` (wall) and ``_cpu_seconds`` (this
+    process, both threads), ``_us_per_sim_step`` (wall over the steps stepped), and
+    ``_over_rollout``: the wall time over the steps stepped at ``mujoco.rollout``'s
+    rate measured in the same run on the same scene (1: the loop costs nothing beyond
+    MuJoCo's own stepping). ``quick``: every ``GRID_QUICK_STRIDE``-th pair, projected
+    to the whole grid (``_projected_grid_s``).
+    """
+    from slipmj.gripper.simulate import simulate_variants
+
+    settings = settings or GripperSettings()
+    model = mm.load_model(settings=settings)
+    dt = float(model.opt.timestep)
+    settle = max(1, int(round(mj_loop.SETTLE_TIME / dt)))
+    stride = GRID_QUICK_STRIDE if quick else 1
+    kp, ki = (g[::stride] for g in paper_grid())
+    settled, initial = _settled_batch(model, rollout_nsim, nthread, rollout_duration)
+    nstep = max(2, int(round(rollout_duration / dt)))
+    rollout = _rollout_rate(model, initial, settled.be.ctrl.copy(), nstep, nthread, Plant())
+    figures: dict = {"grid_pairs": int(kp.size), "grid_stride": stride, "timestep": dt}
+    figures["grid_rollout_steps_per_s"] = rollout
+    total = 0.0
+    for kind in ("pi", "mpi"):
+        stats: dict[str, float] = {}
+        cpu = time.process_time()
+        r = simulate_variants(kind, kp, ki, Plant(), PAPER_DURATION, nthread=nthread, stats=stats)
+        cpu = time.process_time() - cpu
+        steps = step_accounts(r, dt, settle)
+        stepped, needed = float(steps["stepped"].sum()), float(steps["needed"].sum())
+        full = kp.size * (settle + round(PAPER_DURATION / dt))
+        seconds = stats["seconds"]
+        tag = f"grid_{kind}"
+        figures.update(
+            {
+                f"{tag}_steps_stepped": int(stats["sim_steps"]),
+                f"{tag}_steps_needed": int(needed),
+                f"{tag}_stepped_over_needed": stepped / needed,
+                f"{tag}_steps_full_length": int(full),
+                f"{tag}_full_length_over_stepped": full / stepped,
+                f"{tag}_runs_stopped": int(np.isfinite(r.stop_time).sum()),
+                f"{tag}_runs_continued": int(r.extras["continued"].sum()),
+                f"{tag}_runs_to_the_end": int(np.sum(r.extras["ended_at"] >= PAPER_DURATION)),
+                f"{tag}_mean_simulated_s": float(np.mean(r.extras["ended_at"])),
+                f"{tag}_seconds": seconds,
+                f"{tag}_cpu_seconds": cpu,
+                f"{tag}_us_per_sim_step": 1e6 * seconds / stats["sim_steps"],
+                f"{tag}_python_share": 1.0 - stats["step_seconds"] / seconds,
+                f"{tag}_over_rollout": seconds / (stats["sim_steps"] / rollout),
+            }
+        )
+        total += seconds
+    figures["grid_seconds"] = total
+    figures["grid_projected_grid_s"] = total * stride
+    return figures

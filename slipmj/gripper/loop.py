@@ -57,17 +57,21 @@ Each simulation ends on its own, and only the live ones are stepped
   are those at ``duration`` to round-off (measured: at most 2e-11 relative on TSD, 1e-9 on
   MNF with a lag, ``SETTLED_FORCE_TOL``). A user's controller might change its command
   while the bar is held, so its runs are stepped to the end;
-* **tail bound** (``end_early``, not while recording series): for the built-in linear PI
-  without lag, noise or a friction law other than Coulomb, once the slip still to come
-  is provably at most ``TAIL_TOL`` of the slip so far, the force still to come at most
-  ``TAIL_TOL`` above the MNF so far, and the run certainly never sticks, so its stop time
-  stays "none" (:mod:`slipmj.core.tail_bound`: the loop's modes and an energy bound, from
-  the plant and the gains). The over-damped PI runs that never stop approach their final
-  slip ``m g / (mu K_I)`` exponentially; they end here instead of at ``duration`` (never
-  while that slip would take the bar off the pads: a drop is always seen). MNF and TSD
-  are then within ``TAIL_TOL`` of the full-length run's and the stop time is the same
-  (tests check it against full-length runs); ``extras['slip_bound']`` says by how much TSD
-  could still grow. ``contact_force_rms_dev`` counts only the steps taken.
+* **continued** (``end_early``, not while recording series): for the built-in linear PI
+  without lag, noise or a friction law other than Coulomb, on the bar, once MuJoCo's own
+  steps are the sliding loop's affine recurrence (:mod:`slipmj.core.sliding_pi`: over the
+  last end-check interval every step's acceleration was that of the driving force and
+  the friction ``mu`` times the *applied* force, to ``CONTINUE_TOL`` of the driving
+  force: the pads' contact force has settled on the actuator's) and the recurrence says
+  the bar slides to ``duration`` (never sticks), stays on the pads and is never pushed
+  with a command outside the actuator's range, the rest of the run is that recurrence in
+  closed form: the slip and velocity at ``duration`` and the largest command to come.
+  The over-damped PI runs that never stop (two thirds of the paper's grid) end here, in
+  about 0.1-0.3 s of simulated time instead of up to ``duration``. MNF and TSD are then
+  those of the run stepped to ``duration`` within 1e-6 relative (measured: 1e-9 or
+  less; tests check it against full-length runs), the stop time the same (none).
+  ``extras['continued']`` marks those runs; ``contact_force_rms_dev``,
+  ``mnf_contact`` and ``contact_points`` count only the steps taken.
 
 ``end_early=False`` steps every simulation to ``duration`` (neither end applies).
 
@@ -80,8 +84,7 @@ grid's smallest TSD); the trapezoid removes that bias. ``extras`` adds:
 
 * ``tsd_euler``: the bar's slip as MuJoCo integrates it (the joint position), m;
 * ``ended_at``: when the simulation stopped being stepped, s (``duration`` if it ran
-  to the end); ``slip_bound``: the most its TSD could still have grown after that, m (0
-  when it ran to the end or ended settled);
+  to the end); ``continued``: its end computed by the sliding recurrence (above);
 * ``mnf_command``: max of the controller's output (beyond the ctrlrange where it
   saturated; ``saturated`` marks those, and the simulate functions warn);
 * ``mnf_contact``: max of the *measured* normal force, the pads' contact-sensor sum
@@ -95,8 +98,8 @@ grid's smallest TSD); the trapezoid removes that bias. ``extras`` adds:
   (NaN for a slide joint); ``contact_points``: the mean number of pad contact points over
   the sliding steps (NaN if none); ``sensor_delay`` and ``control_period``, s.
 
-With a control period above one step or the tactile sensor, the tail bound (exact only
-for the per-step loop on the state) is not used; the settled end is (a held free object:
+With a control period above one step or the tactile sensor, the continued end (the
+per-step loop on the state only) is not used; the settled end is (a held free object:
 ``V_FROZEN_FREE``, ``W_FROZEN``).
 """
 
@@ -104,7 +107,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from slipmj.core import tail_bound
+from slipmj.core import sliding_pi
 from slipmj.core.controllers import Controller, PIController
 from slipmj.core.noise import BandLimitedWhiteNoise
 from slipmj.core.results import RECORD_DT, RunResult
@@ -129,10 +132,11 @@ V_FROZEN = 1e-12  # (m/s)
 #: Simulations per batch of a large sweep (sorted by when they are expected to end, see
 #: ``slipmj.gripper.simulate``); large enough that mujoco.batch runs at full speed.
 SUB_BATCH = 1024
-#: Relative tolerance of the tail-bound end (-): the slip still to come at most this
-#: fraction of the TSD so far, the force still to come at most this fraction above the
-#: MNF so far. 1e-3 is a tenth of the cross-validation's median agreement (1 %).
-TAIL_TOL = 1e-3  # (-)
+#: The continued end's test of MuJoCo's steps (-): over an end-check interval, every
+#: step's ``|m dv / dt - (F - mu f)|`` at most this fraction of the driving force F (f:
+#: the applied actuator force). It is ``mu |N - f| / F`` for the contact's normal force
+#: N; the continued TSD then moves by about 1e-3 of it (measured), 1e-10 here.
+CONTINUE_TOL = 1e-7  # (-)
 #: How often the loop looks for simulations that are done (s): a multiple of
 #: ``RECORD_DT``; a simulation runs at most this much longer than it needs to, and the
 #: check's own cost stays a few % of the step's.
@@ -165,7 +169,8 @@ class ClosedLoop:
       params: the per-simulation plants.
       duration: run length, s; dt: physics = control step, s.
       record: keep time series every ``RECORD_DT``.
-      end_early: end simulations by the tail bound (never while recording).
+      end_early: continue PI's sliding runs in closed form once MuJoCo's steps
+        are the recurrence (never while recording).
       end_settled: end simulations once settled (only with the built-in controllers;
         False: step all to ``duration``, as a benchmark of the stepping itself wants).
     """
@@ -216,25 +221,30 @@ class ClosedLoop:
         self.live = np.ones(n, bool)
         self._all_live = True  # then every simulation is stepped (no ids to pass)
         self.ended_at = np.full(n, float(duration))
-        self.slip_bound = np.zeros(n)
+        self.continued = np.zeros(n, bool)
+        self.slip_end = np.zeros(n)  # a continued run's slip and velocity at duration
+        self.velocity_end = np.zeros(n)
         self.last_check = np.zeros(n)  # the command at the previous end check, N
         self.ended_index = np.full(n, -1)  # last recorded sample of an ended simulation
         # A user's controller may change its command while the bar is held (a time
         # dependence), so only the built-in law's runs end settled.
         self.end_settled = end_settled and isinstance(controller, PIController)
-        self.tail = None  # (n,) bool: where the tail bound applies
-        # the tail bound is the per-step PI read from the state; a sampled or tactile
-        # loop is another system, so only the settled end (exact on any rung) is kept
-        exact_loop = self.every == 1 and not self.tactile
+        self.continuable = None  # (n,) bool: where the continued end applies
+        # the recurrence is the per-step PI read from the state, on the bar; a sampled
+        # or tactile loop is another system, so only the settled end (exact on any rung)
+        # is kept
+        exact_loop = self.every == 1 and not self.tactile and not self.free
         if end_early and not record and exact_loop and isinstance(controller, PIController):
-            mask = tail_bound.applies(
+            mask = sliding_pi.applies(
                 monotonic=controller.monotonic,
                 tau=params.tau,
                 viscous=params.viscous,
                 stribeck=params.stribeck,
                 noise_psd=params.noise_psd,
             )
-            self.tail = mask if mask.any() else None
+            self.continuable = mask if mask.any() else None
+        self.drive = params.mass * params.gravity + params.disturbance  # F, N
+        self.residual = np.zeros(n)  # the interval's largest recurrence residual / F
         if record:
             nt = self.nstep // self.record_every + 1
             self.series = {k: np.zeros((n, nt)) for k in ("velocity", "slip", "force", "contact")}
@@ -296,6 +306,7 @@ class ClosedLoop:
             return False
         be, p, live = self.be, self.p, self.live
         self._write_friction()
+        mu_step = self.mu_used  # the coefficient of this step
         be.step(None if self._all_live else live)
         self.k += 1
         t = self.k * self.dt
@@ -305,6 +316,11 @@ class ClosedLoop:
         # a free object: every contact's whole cone use (a twist takes part of it), else
         # the friction along the slip
         total_friction = be.cone_friction(self.mu_used) if be.per_contact else np.abs(be.friction())
+        if self.continuable is not None:  # the bar's acceleration against the recurrence's
+            c = self.controller
+            accel = (v - c.last_velocity) * (p.mass / self.dt)
+            miss = np.abs(accel - (self.drive - mu_step * force)) / self.drive
+            np.maximum(self.residual, miss, out=self.residual)
         self.stuck, entered, left = friction.update_stuck(
             self.stuck, total_friction, normal, self.mu_used
         )
@@ -366,20 +382,8 @@ class ClosedLoop:
                 rest = np.abs(v) < V_FROZEN
             done = live & held & steady & rest
         self.last_check = u.copy()
-        bound = np.zeros_like(v)
-        if self.tail is not None:
-            c, p = self.controller, self.p
-            tsd = x + 0.5 * self.dt * (p.v0 - v)
-            state = (c.kp, c.ki, p.mass, p.mu, p.mass * p.gravity + p.disturbance, c.integral, v)
-            # only runs that will not stop later (or their stop time would be lost)
-            tail = self.tail & live & ~done & ~self.stuck & tail_bound.pi_will_not_stop(*state)
-            _, most_force = tail_bound.pi_tail(*state)
-            remaining = tail_bound.pi_creep_remaining(c.ki, p.mu, state[4], c.integral)
-            tail &= (remaining <= TAIL_TOL * tsd) & (most_force <= (1.0 + TAIL_TOL) * self.mnf)
-            # and a bar that would still slip off the pads' end must be seen to drop
-            tail &= tsd + remaining < self.be.index.usable_slip
-            bound = np.where(tail, remaining, 0.0)
-            done |= tail
+        if self.continuable is not None:
+            done |= self._continue_where_sliding(v, x, live & ~done)
         # a blown-up or failed simulation gives NaN metrics whenever it ends: end it now
         done |= live & self.runaway
         failed = getattr(self.be, "failed", None)
@@ -389,8 +393,43 @@ class ClosedLoop:
             self.live = live & ~done
             self._all_live = False
             self.ended_at[done] = t
-            self.slip_bound[done] = bound[done]
             self.ended_index[done] = self.k // self.record_every
+
+    def _continue_where_sliding(self, v, x, live) -> np.ndarray:
+        """Where the rest of the run is the sliding recurrence (the module doc,
+        "continued"): those runs' end state and largest command, stored; True there."""
+        p, c = self.p, self.controller
+        candidates = self.continuable & live & ~self.stuck & (v > 0)
+        candidates &= self.residual <= CONTINUE_TOL
+        self.residual[:] = 0.0
+        ids = np.flatnonzero(candidates)
+        ended = np.zeros_like(live)
+        if ids.size == 0:
+            return ended
+        rest = sliding_pi.continue_sliding(
+            c.kp[ids],
+            c.ki[ids],
+            p.mass[ids],
+            p.mu[ids],
+            self.drive[ids],
+            self.dt,
+            v[ids],
+            c.integral[ids],
+            x[ids],
+            self.nstep - self.k,
+        )
+        # the bar slides to the end, stays on the pads, and the actuator applies every
+        # command as it is (no clamp)
+        ok = rest.ok & (rest.slip <= self.be.index.usable_slip)
+        ok &= (rest.command_min > 0.0) & (rest.command_max <= self.be.index.grip_max)
+        ids = ids[ok]
+        ended[ids] = True
+        self.continued[ids] = True
+        self.slip_end[ids] = rest.slip[ok]
+        self.velocity_end[ids] = rest.velocity[ok]
+        self.mnf[ids] = np.maximum(self.mnf[ids], rest.command_max[ok])
+        self.mnf_command[ids] = np.maximum(self.mnf_command[ids], rest.command_max[ok])
+        return ended
 
     def _fill_ended(self) -> None:
         """The recorded series of an ended simulation keep their last values to the end."""
@@ -409,7 +448,8 @@ class ClosedLoop:
         n = self.mnf.shape[0]
         kp = np.asarray(getattr(c, "kp", np.full(n, np.nan)), dtype=float).copy()
         ki = np.asarray(getattr(c, "ki", np.full(n, np.nan)), dtype=float).copy()
-        slip, v_end = be.slip.copy(), be.velocity.copy()
+        slip = np.where(self.continued, self.slip_end, be.slip)
+        v_end = np.where(self.continued, self.velocity_end, be.velocity)
         self.runaway |= ~np.isfinite(v_end) | (np.abs(v_end) > V_DIVERGED)
         diverged = self.runaway | be.bad_warnings()
         self.dropped |= slip > be.index.usable_slip
@@ -427,7 +467,7 @@ class ClosedLoop:
             "dropped": self.dropped.copy(),
             "timestep": self.dt,
             "ended_at": self.ended_at.copy(),
-            "slip_bound": self.slip_bound.copy(),
+            "continued": self.continued.copy(),
             "max_rotation": self.max_rotation.copy() if self.free else np.full(n, np.nan),
             "contact_points": np.where(
                 self.sliding_steps > 0,

@@ -15,9 +15,9 @@ per-contact stuck test).
 
 * :func:`expected_ends`: when each simulation ends, from the exact 1-D model (the loop's
   early ends are the physics' own: a run ends once it is stuck and at rest, after its
-  1-D stop time plus the loop's hold, or, for PI runs that never stop, by the tail
-  bound after about ``ln(1 / TAIL_TOL)`` slow time constants). Where the early ends do
-  not apply (a user's controller, noise, soft pads that creep, recorded series) or the
+  1-D stop time plus the loop's hold, or, for PI runs that never stop, continued once
+  the pads have settled, after about ``CONTINUED_AFTER`` fast time constants). Where the
+  early ends do not apply (a user's controller, noise, soft pads that creep, recorded series) or the
   closed form does not (lag, a friction law, plants that differ), every simulation is
   taken to run to the end: an upper bound.
 * :func:`step_cost`: ``a`` and ``b`` measured here and now for the model and settings of
@@ -35,10 +35,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from slipmj.core import tail_bound
+from slipmj.core import sliding_pi
 from slipmj.core.controllers import Controller, PIController
 from slipmj.core.plant import Plant
-from slipmj.gripper.loop import END_CHECK_DT, SETTLED_HOLD, TAIL_TOL
+from slipmj.gripper.loop import END_CHECK_DT, SETTLED_HOLD
 
 #: Contact settings whose held object creeps, so that it never comes to rest and its run
 #: is stepped to the end (docs/ladder.md: soft pads, 34.7 mm/s).
@@ -47,8 +47,8 @@ CREEPING_CONTACTS = ("soft",)
 
 def early_ends(settings, timestep: float, end_early: bool = True) -> tuple[bool, bool]:
     """Which of the loop's early ends apply to a run on ``settings`` at ``timestep``:
-    ``(settled, tail)`` (:mod:`slipmj.gripper.loop`: the tail bound is the per-step PI
-    on the state; pads that creep never settle)."""
+    ``(settled, tail)`` (:mod:`slipmj.gripper.loop`: the continued end, ``tail``, is
+    the per-step PI on the state; pads that creep never settle)."""
     if not end_early or settings.contact in CREEPING_CONTACTS:
         return False, False
     per_step = settings.control_steps(timestep) == 1 and settings.slip_sensor == "state"
@@ -85,11 +85,17 @@ def expected_ends(
     # stuck at its stop, then held SETTLED_HOLD, seen at the next end check
     ends = np.where(np.isfinite(stop), stop + SETTLED_HOLD + END_CHECK_DT, np.inf)
     if tail and controller.name == "pi":
-        _, s_slow, _ = tail_bound.pi_modes(kp, ki, plant.mass, plant.mu)
+        s_fast, _, _ = sliding_pi.pi_modes(kp, ki, plant.mass, plant.mu)
         with np.errstate(divide="ignore", invalid="ignore"):
-            tail = np.log(1.0 / TAIL_TOL) / np.abs(s_slow)  # s_slow <= 0
+            tail = CONTINUED_AFTER / np.abs(s_fast)
         ends = np.where(np.isfinite(ends), ends, tail)
     return np.minimum(np.nan_to_num(ends, nan=duration, posinf=duration), duration)
+
+
+#: A PI run that never stops is continued in closed form once the pads' contact force
+#: has settled on the actuator's: after about this many of the loop's fast time
+#: constants ``1 / |s_fast|`` (measured on the paper grid) (-).
+CONTINUED_AFTER = 9.0  # (-)
 
 
 @dataclass(frozen=True)

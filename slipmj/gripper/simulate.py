@@ -109,8 +109,8 @@ def simulate_variants(
             duration,
             model.opt.timestep,
             record,
-            # PI's tail bound is the 1-D Coulomb plant's: not exact on soft pads (their
-            # normal force chatters); "settled" stays exact (nothing can change any more)
+            # the continued end is the rigid Coulomb recurrence's: not for soft pads
+            # (they creep); "settled" stays exact (nothing can change any more)
             end_early=end_early and not settings.soft,
             end_settled=end_early,
             settings=settings,
@@ -138,8 +138,8 @@ def _by_expected_end(controller: Controller, kp, ki, params: PlantArrays, durati
     stepped until its last one has ended, and fewer live simulations keep MuJoCo's
     threads less busy for the same Python work per step: so simulations that end at
     similar times go together. The 1-D model's closed form gives the stop time; a PI run
-    that never stops ends by the tail bound, after about ``ln(1 / TAIL_TOL)`` times its
-    slow time constant (the slower root of ``m s^2 + mu K_P s + mu K_I``). The order
+    that never stops is continued after about ``CONTINUED_AFTER`` times its fast time
+    constant (:mod:`slipmj.gripper.run_cost`). The order
     changes no result, only the run time; where the closed form does not apply (lag,
     noise, plants that differ) the order stays as given.
     """
@@ -196,7 +196,7 @@ def simulate(
         1e-3 s).
       progress: called with the fraction done, about 100 times.
       settings: finger mass, contact solver, time step (default: the packaged model).
-      end_early: let each simulation end once it is done (settled, or PI's tail bound;
+      end_early: let each simulation end once it is done (settled, or PI continued;
         False: every simulation is stepped to ``duration``).
 
     Returns:
@@ -204,9 +204,10 @@ def simulate(
       the slip at the end, ``stop_time`` the start of the final stuck interval or NaN;
       extras (:mod:`slipmj.gripper.loop`): ``tsd_euler``, ``mnf_command``,
       ``saturated``, ``mnf_contact``, ``contact_force_rms_dev``, ``dropped``,
-      ``ended_at``, ``slip_bound`` (all ``(n,)``), and ``finger_mass``, ``contact``,
-      ``timestep``. Each simulation ends once it is done (settled, or PI's tail bound:
-      its metrics then within ``TAIL_TOL`` of the full run's, see the loop's doc).
+      ``ended_at``, ``continued`` (all ``(n,)``), and ``finger_mass``, ``contact``,
+      ``timestep``. Each simulation ends once it is done (settled, or a PI run that
+      never stops continued in closed form: its MNF and TSD then those of the full run
+      within 1e-6 relative, see the loop's doc).
 
     Warns:
       UserWarning: some command exceeded the actuator's range (it was clamped).

@@ -1,12 +1,12 @@
-"""Each MuJoCo simulation ends once it is done, and that changes no result beyond the
-stated tolerance.
+"""Each MuJoCo simulation ends once it is done, and that changes MNF and TSD by at most
+1e-6 relative and the stop time not at all.
 
 Reference: the same simulations stepped to the full duration (``end_early=False``), in
 the same batch layout. Pairs: a uniform sample of the paper grid
 plus the corners and the borderline stops of Figs. 3-4, at the scene's step; 10 s PI runs
-(the creeping ones end by the tail bound, late) and 5 s MPI runs (every MPI run ends
-settled by 1.54 s: the other 3.5 s show that a held bar does not creep, at half the
-cost of the full 10 s reference).
+(the ones that never stop are continued in closed form, the slowest creeping for the
+whole 10 s) and 5 s MPI runs (every MPI run ends settled by 1.54 s: the other 3.5 s show
+that a held bar does not creep, at half the cost of the full 10 s reference).
 """
 
 import numpy as np
@@ -40,16 +40,19 @@ def runs(request):
     return kind, early, full
 
 
-def test_ended_runs_keep_their_metrics_within_the_tolerance(runs):
+#: The early ends' promise: MNF and TSD those of the run stepped to the end within this (-).
+EXACT = 1e-6
+
+
+def test_ended_runs_keep_their_metrics_within_1e_6(runs):
     kind, early, full = runs
     assert np.all(full.extras["ended_at"] == DURATION[kind])
-    tol = loop.TAIL_TOL
-    gap = full.tsd - early.tsd
-    assert np.all(gap >= -1e-12) and np.all(gap <= early.extras["slip_bound"] + 1e-9)
-    assert np.all(early.extras["slip_bound"] <= tol * early.tsd)
-    np.testing.assert_allclose(early.mnf, full.mnf, rtol=tol)
+    assert not full.extras["continued"].any()
+    np.testing.assert_allclose(early.tsd, full.tsd, rtol=EXACT, atol=0)
+    np.testing.assert_allclose(early.mnf, full.mnf, rtol=EXACT, atol=0)
     np.testing.assert_array_equal(early.stop_time, full.stop_time)
     np.testing.assert_array_equal(early.finite_slip, full.finite_slip)
+    np.testing.assert_array_equal(early.extras["dropped"], full.extras["dropped"])
 
 
 def test_settled_runs_are_exact_and_the_others_untouched(runs):
@@ -58,36 +61,48 @@ def test_settled_runs_are_exact_and_the_others_untouched(runs):
     where none ended (stepping only the live simulations does not disturb them)."""
     kind, early, full = runs
     ended = early.extras["ended_at"] < DURATION[kind]
-    settled = ended & (early.extras["slip_bound"] == 0)
+    continued = early.extras["continued"]
+    settled = ended & ~continued
     whole = ~ended
     for key in ("mnf", "tsd", "stop_time"):
         a, b = getattr(early, key), getattr(full, key)
         np.testing.assert_array_equal(a[settled | whole], b[settled | whole], err_msg=key)
     if kind == "mpi":  # MPI always stops: every run ends settled, soon
         assert np.all(settled) and np.max(early.extras["ended_at"]) < 2.0
-    else:  # PI: the stopping ones settle, the creeping ones end by the tail bound
-        assert settled.sum() >= 20 and (ended & ~settled).sum() >= 30 and whole.sum() >= 3
+    else:  # PI: the stopping ones settle, the creeping ones are continued
+        assert settled.sum() >= 20 and continued.sum() >= 50
+        assert np.all(np.isnan(early.stop_time[continued]))
 
 
 def test_ending_early_saves_most_of_the_steps(runs):
     kind, early, full = runs
     saved = 1 - early.extras["ended_at"].sum() / full.extras["ended_at"].sum()
-    assert saved > {"pi": 0.6, "mpi": 0.95}[kind], saved
+    assert saved > {"pi": 0.95, "mpi": 0.95}[kind], saved
 
 
-def test_the_tail_bound_waits_while_series_are_recorded():
+def test_continued_runs_end_once_the_pads_have_settled(runs):
+    """A run is continued once MuJoCo's steps are the sliding recurrence: the pads'
+    contact force settled on the actuator's, within the loop's fast time constants
+    (0.035-0.4 s on the paper grid, measured), never at the first look."""
+    kind, early, _ = runs
+    if kind == "pi":
+        ended = early.extras["ended_at"][early.extras["continued"]]
+        assert np.all(ended >= 2 * loop.END_CHECK_DT) and np.all(ended < 0.6), ended.max()
+
+
+def test_the_continued_end_waits_while_series_are_recorded():
     """Recorded series are filled with their last value after an end, which is only
-    exact for a settled run: with ``record=True`` the tail bound does not end runs."""
+    exact for a settled run: with ``record=True`` no run is continued."""
     r = simulate("pi", [100.0, 10.0], [50.0, 30.0], duration=3.0, record=True)
-    assert r.extras["ended_at"][0] == 3.0 and r.extras["slip_bound"][0] == 0.0
+    assert r.extras["ended_at"][0] == 3.0 and not r.extras["continued"][0]
     assert r.extras["ended_at"][1] < 3.0  # PI 10/30 stops at 0.95 s and settles
     np.testing.assert_array_equal(r.slip[1, -5:], r.slip[1, -1])
 
 
 def test_a_bar_that_would_slip_off_the_pads_is_seen_to_drop():
     """PI whose final slip m g / (mu K_I) (with a disturbance) lies just past the pads'
-    end: the tail bound must not end it before the drop (found in review: it reported a
-    held bar with TSD 3.044 m where the full run drops it)."""
+    end: it must not be continued past the drop (an earlier early end reported a held
+    bar with TSD 3.044 m where the full run drops it)."""
     from slipmj.core.plant import Plant
 
     plant = Plant(disturbance=90.19)
