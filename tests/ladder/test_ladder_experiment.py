@@ -60,10 +60,6 @@ def test_the_full_ladder_validates_with_every_rung():
         ({"backend": "1d"}, "expected only with backend mujoco"),
         ({"gripper": {"contact": "soft"}}, "gripper: expected none beside vary.rung"),
         ({"vary": {"plant.v0": [1, 2]}, "figures": ["ladder"]}, "expected ladder only with"),
-        (
-            {"sweep": {"kp": [10, 20], "ki": [10, 30], "method": "search"}},
-            "sweep.method: expected grid with vary.rung",
-        ),
     ],
 )
 def test_refusals_are_one_line(changes, message):
@@ -181,3 +177,36 @@ def test_the_bench_projects_the_ladder_file():
     assert exp.kp.values == bench.LADDER_KP and exp.ki.values == bench.LADDER_KI
     assert exp.duration == bench.LADDER_DURATION
     assert exp.controller == bench.LADDER_CONTROLLERS
+
+
+def test_a_search_runs_on_every_rung_with_its_own_settings(tmp_path):
+    """``sweep.method: search`` with ``vary.rung`` (ladder_search.yaml): one search per
+    rung and controller, each simulated with its rung's settings (the reference:
+    simulate with those settings on the gains the search asked), each with its own
+    stored state; the same seed asks the same first batch on every rung."""
+    from slipmj.experiments.runner import run_experiment
+
+    exp = load(
+        FILES / "ladder_search.yaml",
+        [
+            "duration=0.05",
+            "sweep.budget=3",
+            "controller=[mpi]",
+            "vary.rung=[L0, L3-jaws]",
+            "figures=[ladder]",
+        ],
+    )
+    assert [c.label for c in cases_of(exp)] == ["L0", "L3-jaws"]
+    out = tmp_path / "run"
+    run_experiment(exp, out, figures=False)
+    rows = read_table(out / "results.csv")
+    gains = {}
+    for label in ("L0", "L3-jaws"):
+        mine = [r for r in rows if r["label"] == label]
+        kp, ki = np.array([r["kp"] for r in mine]), np.array([r["ki"] for r in mine])
+        direct = simulate("mpi", kp, ki, duration=0.05, settings=rungs.rung(label).settings)
+        np.testing.assert_array_equal([r["mnf"] for r in mine], direct.mnf)
+        np.testing.assert_array_equal([r["tsd"] for r in mine], direct.tsd)
+        gains[label] = (kp, ki)
+    np.testing.assert_array_equal(gains["L0"][0], gains["L3-jaws"][0])
+    assert len(list((out / "search").iterdir())) == 2  # a state per rung

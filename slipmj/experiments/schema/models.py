@@ -445,8 +445,6 @@ def _broken_rules(e: Experiment):
     for key in ("scene", "gripper"):
         if rung and getattr(e, key) is not None:
             yield f"{key}: expected none beside vary.rung (each rung sets its own)"
-    if rung and search:
-        yield "sweep.method: expected grid with vary.rung (a search runs one gripper)"
     if search and not sweep:
         yield "sweep.method: expected grid for a time_response (a search is for sweeps)"
     for axis in ("kp", "ki"):
