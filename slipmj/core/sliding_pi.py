@@ -14,16 +14,19 @@ multiplied each step by ``I + D``, with
 
     D = [[-c K_P, -c K_I], [dt (1 - c K_P / 2), -dt c K_I / 2]],    c = mu dt / m,
 
-whose trace is ``-c (K_P + dt K_I / 2)`` and determinant ``c dt K_I``. Where the two
-eigenvalues ``delta_1 < delta_2 < 0`` of ``D`` are real and distinct (the over-damped
-loop), ``v_j = a_1 l_1^j + a_2 l_2^j`` with ``l_i = 1 + delta_i``; a sum of two
-exponentials changes sign at most once and has at most one extremum, so over the
-``M`` steps still to come
+whose trace is ``-c (K_P + dt K_I / 2)`` and determinant ``c dt K_I``. With its two
+eigenvalues ``delta_i`` apart, ``v_j = a_1 l_1^j + a_2 l_2^j`` with ``l_i = 1 + delta_i``,
+and over the ``M`` steps still to come:
 
-* the bar never stops (never sticks) iff ``v_0 > 0`` and ``v_M > 0``;
+* real modes (the over-damped loop): a sum of two exponentials changes sign at most once
+  and has at most one extremum, so the bar never stops (never sticks) iff ``v_0 > 0``
+  and ``v_M > 0``;
+* complex modes (the loop oscillates): ``v_j = 2 |a| r^j cos(j theta + phi)``, positive
+  to the end iff ``M theta + phi < pi / 2``; the phase then spans less than ``pi``, so
+  the command, of the same form, has at most one extremum too;
 * the slip still to come is ``dt sum_j v_j``, two geometric series;
 * the largest and smallest commands are among ``u_0``, ``u_{M-1}`` and the integer
-  neighbours of the one interior extremum of ``u_j`` (also two exponentials).
+  neighbours of the one interior extremum of ``u_j``.
 
 :func:`continue_sliding` gives those, exact to round-off for the recurrence. Whether
 MuJoCo's own steps *are* that recurrence is the loop's to check from its steps (the
@@ -62,9 +65,9 @@ def pi_modes(kp, ki, mass, mu) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return (-damping - root) / (2 * mass), (-damping + root) / (2 * mass), disc
 
 
-#: Least separation of the two discrete modes, ``(delta_2 - delta_1) / |delta_1|`` (-):
-#: closer modes (the loop at critical damping) make the two-exponential form lose
-#: digits (about 1e-16 over this), so such runs are not continued.
+#: Least separation of the two discrete modes, ``|delta_2 - delta_1| / |delta_1|`` (-):
+#: closer modes (the loop at critical damping) make the two-mode form lose digits (about
+#: 1e-16 over this), so such runs are not continued.
 MODE_GAP = 1e-3  # (-)
 
 
@@ -73,8 +76,8 @@ class Continuation:
     """What the rest of a sliding run does, ``(n,)`` arrays (:func:`continue_sliding`).
 
     Attributes:
-      ok: True where the modes are real and apart (``MODE_GAP``) and the bar slides to
-        the end (v > 0 at every step to come): the other fields hold there.
+      ok: True where the modes are apart (``MODE_GAP``) and the bar slides to the end
+        (v > 0 at every step to come): the other fields hold there.
       slip: the slip after the last step, m; velocity: the velocity then, m/s.
       command_max, command_min: the largest and smallest command of the steps to come
         (the one already set included), N.
@@ -114,11 +117,12 @@ def continue_sliding(kp, ki, mass, mu, drive, dt: float, velocity, integral, sli
         trace = d11 + d22  # < 0
         det = c * dt * ki  # > 0 (K_I > 0)
         disc = trace * trace - 4.0 * det
-        root = np.sqrt(np.maximum(disc, 0.0))
-        delta1 = 0.5 * (trace - root)  # the faster (more negative), no cancellation
+        root = np.sqrt(disc.astype(complex))  # imaginary where the loop oscillates
+        delta1 = 0.5 * (trace - root)  # the faster where real; no cancellation
         delta2 = det / delta1  # the product of the roots is det
-        apart = (disc > 0) & (ki > 0) & (delta2 - delta1 >= MODE_GAP * np.abs(delta1))
-        apart &= delta1 > -1.0  # both l_i in (0, 1)
+        spiral = disc < 0  # complex conjugate modes
+        apart = (disc != 0) & (ki > 0) & (np.sqrt(np.abs(disc)) >= MODE_GAP * np.abs(delta1))
+        apart &= np.where(spiral, np.abs(1.0 + delta1) < 1.0, delta1.real > -1.0)
         e = h - drive / (mu * ki)  # h - h*
         gap = delta1 - delta2
         # the spectral projectors of D on (v, e): coefficients of l_1^j and l_2^j
@@ -136,23 +140,38 @@ def continue_sliding(kp, ki, mass, mu, drive, dt: float, velocity, integral, sli
         def series(delta, log):
             return (1.0 + delta) * -np.expm1(m_steps * log) / -delta
 
-        travel = dt * (a1 * series(delta1, log1) + a2 * series(delta2, log2))
-        v_end = a1 * power(log1, m_steps) + a2 * power(log2, m_steps)
+        travel = (dt * (a1 * series(delta1, log1) + a2 * series(delta2, log2))).real
+        v_end = (a1 * power(log1, m_steps) + a2 * power(log2, m_steps)).real
         u_star = drive / mu
 
         def command(j):
-            return u_star + g1 * power(log1, j) + g2 * power(log2, j)
+            return (u_star + g1 * power(log1, j) + g2 * power(log2, j)).real
 
         last = np.maximum(m_steps - 1.0, 0.0)
-        # the interior extremum of g1 l1^j + g2 l2^j: g1 log1 l1^j = -g2 log2 l2^j
-        ratio = -(g2 * log2) / (g1 * log1)
-        inner = np.where(ratio > 0, np.log(np.where(ratio > 0, ratio, 1.0)) / (log1 - log2), 0.0)
+        # real modes: the interior extremum of g1 l1^j + g2 l2^j, g1 log1 l1^j = -g2 log2 l2^j
+        ratio = (-(g2 * log2) / (g1 * log1)).real
+        inner = np.where(
+            ratio > 0, np.log(np.where(ratio > 0, ratio, 1.0)) / (log1 - log2).real, 0.0
+        )
+        # complex modes: v_j = 2 |a| r^j cos(j theta + phi) with the mode of theta > 0; it
+        # stays positive to the end iff M theta + phi < pi / 2 (v_0 > 0: |phi| < pi / 2),
+        # a phase span under pi, so the command 2 |g| r^j cos(j theta + psi) has at most
+        # one extremum there, where tan(j theta + psi) = ln r / theta
+        upper = delta1.imag > 0
+        lam = np.where(upper, 1.0 + delta1, 1.0 + delta2)
+        theta = np.angle(lam)
+        phi = np.angle(np.where(upper, a1, a2))
+        psi = np.angle(np.where(upper, g1, g2))
+        alpha = np.arctan(np.log(np.abs(lam)) / theta)
+        turn = alpha + np.ceil((psi - alpha) / np.pi) * np.pi  # the first phase >= psi
+        inner = np.where(spiral, (turn - psi) / theta, inner)
         inner = np.where(np.isfinite(inner), inner, 0.0)
         candidates = [np.zeros_like(last), last]
         for j in (np.floor(inner), np.ceil(inner)):
             candidates.append(np.clip(j, 0.0, last))
         values = np.stack([command(j) for j in candidates])
-        ok = apart & (v > 0) & (v_end > 0) & np.isfinite(travel) & np.all(np.isfinite(values), 0)
+        slides = np.where(spiral, m_steps * theta + phi < 0.5 * np.pi, v_end > 0)
+        ok = apart & (v > 0) & slides & np.isfinite(travel) & np.all(np.isfinite(values), 0)
     return Continuation(
         ok=ok,
         slip=x + travel,

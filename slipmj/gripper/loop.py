@@ -399,11 +399,13 @@ class ClosedLoop:
         """Where the rest of the run is the sliding recurrence (the module doc,
         "continued"): those runs' end state and largest command, stored; True there."""
         p, c = self.p, self.controller
+        ended = np.zeros_like(live)
+        if self.k >= self.nstep:  # nothing left to continue
+            return ended
         candidates = self.continuable & live & ~self.stuck & (v > 0)
         candidates &= self.residual <= CONTINUE_TOL
         self.residual[:] = 0.0
         ids = np.flatnonzero(candidates)
-        ended = np.zeros_like(live)
         if ids.size == 0:
             return ended
         rest = sliding_pi.continue_sliding(

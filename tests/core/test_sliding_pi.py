@@ -1,7 +1,7 @@
 """The closed-form continuation of the sliding PI recurrence against the recurrence
 itself, stepped one step at a time (the brute-force reference, written out here).
 
-Random over-damped and under-damped loops, plants and states, up to 5,000 steps: the
+Random over-damped and oscillating loops, plants and states, up to 5,000 steps: the
 continuation must say "slides to the end" exactly where every stepped velocity stays
 positive (never where one does not), and there give the end slip and velocity and the
 largest and smallest command to round-off.
@@ -50,9 +50,11 @@ def test_slides_to_the_end_only_where_every_step_slides(cases):
     args, got, (_, _, _, _, positive) = cases
     assert not np.any(got.ok & ~positive)
     _, _, disc = sliding_pi.pi_modes(*args[:2], args[2], args[3])
-    # over-damped loops that slide to the end are all recognised (the modes are apart)
-    assert np.all(got.ok[positive & (disc > 0.05 * (args[3] * args[0]) ** 2)])
+    # loops that slide to the end are all recognised where their modes are apart: the
+    # over-damped (real modes) and the oscillating ones whose first zero lies beyond
+    assert np.all(got.ok[positive & (np.abs(disc) > 0.05 * (args[3] * args[0]) ** 2)])
     assert got.ok.sum() > 100 and (~got.ok).sum() > 50
+    assert (got.ok & (disc < 0)).sum() >= 5  # oscillating ones among them
 
 
 def test_end_state_and_commands_to_round_off(cases):

@@ -4,14 +4,15 @@
 Reference: the same simulations stepped to the full duration (``end_early=False``), in
 the same batch layout. Pairs: a uniform sample of the paper grid
 plus the corners and the borderline stops of Figs. 3-4, at the scene's step; 10 s PI runs
-(the ones that never stop are continued in closed form, the slowest creeping for the
-whole 10 s) and 5 s MPI runs (every MPI run ends settled by 1.54 s: the other 3.5 s show
-that a held bar does not creep, at half the cost of the full 10 s reference).
+(the ones that never stop are continued in closed form) and 5 s MPI runs (every MPI run
+ends settled by 1.54 s: the other 3.5 s show that a held bar does not creep, at half the
+cost of the full 10 s reference).
 """
 
 import numpy as np
 import pytest
 
+from slipmj.core import sliding_pi
 from slipmj.core.grids import paper_grid
 from slipmj.gripper import loop
 from slipmj.gripper.simulate import simulate
@@ -22,9 +23,12 @@ DURATION = {"pi": 10.0, "mpi": 5.0}  # (s)
 def _pairs():
     kp, ki = paper_grid()
     kp, ki = kp[::541], ki[::541]  # 83 pairs over every K_P row
+    # and two loops just under critical damping: 17/51 oscillates so slowly that it is
+    # continued at 5.6 s, 22/87 comes to rest at 2.2 s with friction on its cone (neither
+    # stuck nor continued: stepped to the end)
     extra_kp, extra_ki = (
-        [10.0, 10.0, 10.0, 100.0, 100.0, 30.0],
-        [10.0, 20.0, 30.0, 10.0, 500.0, 30.0],
+        [10.0, 10.0, 10.0, 100.0, 100.0, 30.0, 17.0, 22.0],
+        [10.0, 20.0, 30.0, 10.0, 500.0, 30.0, 51.0, 87.0],
     )
     return np.concatenate([kp, extra_kp]), np.concatenate([ki, extra_ki])
 
@@ -86,8 +90,15 @@ def test_continued_runs_end_once_the_pads_have_settled(runs):
     (0.035-0.4 s on the paper grid, measured), never at the first look."""
     kind, early, _ = runs
     if kind == "pi":
-        ended = early.extras["ended_at"][early.extras["continued"]]
-        assert np.all(ended >= 2 * loop.END_CHECK_DT) and np.all(ended < 0.6), ended.max()
+        continued = early.extras["continued"]
+        ended = early.extras["ended_at"]
+        assert np.all(ended[continued] >= 2 * loop.END_CHECK_DT)
+        _, _, disc = sliding_pi.pi_modes(KP, KI, 1.0, 0.7)
+        over_damped = continued & (disc > 0)
+        assert np.all(ended[over_damped] < 0.6), ended[over_damped].max()
+        # the slowly oscillating 17/51 is continued too, before the end
+        slow = (KP == 17.0) & (KI == 51.0)
+        assert continued[slow].all() and np.all(ended[slow] < DURATION["pi"])
 
 
 def test_the_continued_end_waits_while_series_are_recorded():
