@@ -42,11 +42,10 @@ def register(sub) -> None:
 
 
 def report(args) -> int:
-    from slipmj.analysis.ladder_report import claims_of_folder
-    from slipmj.ladder import claims
+    from slipmj.analysis.ladder_report import report_of_folder
 
-    rows = claims_of_folder(args.run)
-    print(claims.to_csv(rows) if args.csv else claims.to_markdown(rows), end="")
+    csv_text, md_text = report_of_folder(args.run)
+    print(csv_text if args.csv else md_text, end="")
     return 0
 
 

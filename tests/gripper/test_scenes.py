@@ -495,7 +495,7 @@ def test_each_scenes_solvers_are_its_descriptions_and_its_mjcf_holds_the_default
     assert raw.opt.impratio == solvers["noslip"].impratio
     assert raw.opt.noslip_iterations == solvers["noslip"].noslip_iterations
     for contact, solver in solvers.items():
-        step = 2.5e-4 if contact == "soft" else None  # a soft pad's step (rung L1's)
+        step = 2.5e-4 if contact.startswith("soft") else None  # a soft pad's step (rung L1's)
         built = mm.load_model(settings=GripperSettings(scene=name, contact=contact, timestep=step))
         assert built.opt.impratio == solver.impratio, contact
         assert built.opt.noslip_iterations == solver.noslip_iterations, contact
