@@ -41,8 +41,8 @@ from slipmj.core.plant import Plant
 from slipmj.gripper.loop import END_CHECK_DT, SETTLED_HOLD
 
 #: Contact settings whose held object creeps, so that it never comes to rest and its run
-#: is stepped to the end (docs/ladder.md: soft pads, 34.7 mm/s).
-CREEPING_CONTACTS = ("soft",)
+#: is stepped to the end (docs/ladder.md: the regularised soft pads, 34.7 mm/s).
+CREEPING_CONTACTS = ("soft-regularised",)
 
 
 def early_ends(settings, timestep: float, end_early: bool = True) -> tuple[bool, bool]:

@@ -109,9 +109,10 @@ def simulate_variants(
             duration,
             model.opt.timestep,
             record,
-            # the continued end is the rigid Coulomb recurrence's: not for soft pads
-            # (they creep); "settled" stays exact (nothing can change any more)
-            end_early=end_early and not settings.soft,
+            # the continued end is the Coulomb recurrence's: not for the regularised soft
+            # pads (they creep; soft pads with Coulomb friction pass its test, and the
+            # test decides per run); "settled" stays exact (nothing can change any more)
+            end_early=end_early and settings.contact not in run_cost.CREEPING_CONTACTS,
             end_settled=end_early,
             settings=settings,
         )
@@ -262,7 +263,7 @@ def simulate_single(
         duration,
         model.opt.timestep,
         record,
-        end_early=end_early and not settings.soft,  # as simulate_variants
+        end_early=end_early and settings.contact not in run_cost.CREEPING_CONTACTS,  # as above
         end_settled=end_early,
         settings=settings,
     )

@@ -138,3 +138,24 @@ def test_a_users_controller_is_stepped_to_the_end():
     assert np.all(got.extras["ended_at"] == 2.0)
     for key in ("mnf", "tsd", "stop_time"):
         np.testing.assert_array_equal(getattr(got, key), getattr(built_in, key))
+
+
+def test_soft_pads_with_coulomb_friction_are_continued_exactly_too():
+    """L1's soft pads hold by Coulomb friction (noslip), so once the pads' spring has
+    settled MuJoCo's steps pass the recurrence's test and the PI runs that never stop are
+    continued there too; the regularised soft pads creep and never are. Reference: the
+    same runs on L1 stepped to the end, 3 s."""
+    from slipmj.ladder import rungs
+
+    settings = rungs.rung("L1").settings
+    kp, ki = np.array([100.0, 50.0, 30.0, 60.0, 10.0]), np.array([10.0, 100.0, 50.0, 30.0, 30.0])
+    early = simulate("pi", kp, ki, duration=3.0, settings=settings)
+    full = simulate("pi", kp, ki, duration=3.0, settings=settings, end_early=False)
+    assert early.extras["continued"].sum() >= 3
+    np.testing.assert_allclose(early.tsd, full.tsd, rtol=EXACT, atol=0)
+    np.testing.assert_allclose(early.mnf, full.mnf, rtol=EXACT, atol=0)
+    np.testing.assert_array_equal(early.stop_time, full.stop_time)
+    creeping = simulate(
+        "pi", kp[:1], ki[:1], duration=0.2, settings=settings.replace(contact="soft-regularised")
+    )
+    assert not creeping.extras["continued"].any()
