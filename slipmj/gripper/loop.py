@@ -63,13 +63,14 @@ Each simulation ends on its own, and only the live ones are stepped
   last end-check interval every step's acceleration was that of the driving force and
   the friction ``mu`` times the *applied* force, to ``CONTINUE_TOL`` of the driving
   force: the pads' contact force has settled on the actuator's) and the recurrence says
-  the bar slides to ``duration`` (never sticks), stays on the pads and is never pushed
-  with a command outside the actuator's range, the rest of the run is that recurrence in
-  closed form: the slip and velocity at ``duration`` and the largest command to come.
+  the bar slides to ``duration`` (never sticks), stays on the pads, is never pushed with
+  a command outside the actuator's range and has its largest force behind it, the rest of
+  the run is that recurrence in closed form: the slip and velocity at ``duration``.
   The over-damped PI runs that never stop (two thirds of the paper's grid) end here, in
-  about 0.1-0.3 s of simulated time instead of up to ``duration``. MNF and TSD are then
-  those of the run stepped to ``duration`` within 1e-6 relative (measured: 1e-9 or
-  less; tests check it against full-length runs), the stop time the same (none).
+  about 0.1-0.7 s of simulated time instead of up to ``duration``. MNF is then MuJoCo's
+  own and TSD that of the run stepped to ``duration`` within 1e-6 relative (measured:
+  1e-10 or less; tests check both against full-length runs), the stop time the same
+  (none).
   ``extras['continued']`` marks those runs; ``contact_force_rms_dev``,
   ``mnf_contact`` and ``contact_points`` count only the steps taken.
 
@@ -421,16 +422,16 @@ class ClosedLoop:
             self.nstep - self.k,
         )
         # the bar slides to the end, stays on the pads, and the actuator applies every
-        # command as it is (no clamp)
+        # command as it is (no clamp); and the largest force is behind it, so that MNF
+        # stays MuJoCo's own, bit for bit
         ok = rest.ok & (rest.slip <= self.be.index.usable_slip)
         ok &= (rest.command_min > 0.0) & (rest.command_max <= self.be.index.grip_max)
+        ok &= rest.command_max <= self.mnf[ids]
         ids = ids[ok]
         ended[ids] = True
         self.continued[ids] = True
         self.slip_end[ids] = rest.slip[ok]
         self.velocity_end[ids] = rest.velocity[ok]
-        self.mnf[ids] = np.maximum(self.mnf[ids], rest.command_max[ok])
-        self.mnf_command[ids] = np.maximum(self.mnf_command[ids], rest.command_max[ok])
         return ended
 
     def _fill_ended(self) -> None:
