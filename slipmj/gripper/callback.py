@@ -110,11 +110,15 @@ class ControlCallbacks:
         if data is not self.data or data.time == self._control_time:
             return
         self._control_time = data.time
-        if self.k == 0:
-            return  # the first step uses reset()'s command, set when the grasp settled
-        v = self.be.velocity.copy()
-        u = self.controller.step(v + self.noise[min(self.k, self.noise.size - 1)], self.dt)
-        self.be.set_ctrl(np.asarray(u, dtype=float))
+        if self.k > 0 and self.k % self._loop.check_every == 0:
+            self.be.refresh_map()  # after the same steps as the loop, at the same pose
+        if self.k > 0:  # the first step uses reset()'s command, set when the grasp settled
+            v = self.be.velocity.copy()
+            u = self.controller.step(v + self.noise[min(self.k, self.noise.size - 1)], self.dt)
+            self.be.set_ctrl(np.asarray(u, dtype=float))
+        # through the scene's force map, the actuators' ctrl for this step (as the loop's
+        # stepper does before each mj_step)
+        self.be.apply_drive()
 
     def sensor(self, model: mujoco.MjModel, data: mujoco.MjData, stage) -> None:
         """For ``mujoco.set_mjcb_sensor``: after the step's contact forces, the friction
@@ -130,7 +134,9 @@ class ControlCallbacks:
         self.k += 1
         force = be.force.copy()
         normal = be.normal()
-        total = np.abs(be.friction())
+        # as the loop: a free object's every contact's whole cone use, else the friction
+        # along the slip
+        total = be.cone_friction(self.mu_used) if be.per_contact else np.abs(be.friction())
         self.stuck, entered, left = friction.update_stuck(self.stuck, total, normal, self.mu_used)
         t = self.k * self.dt
         self.stuck_since = np.where(entered, t, np.where(left, np.nan, self.stuck_since))
