@@ -473,8 +473,11 @@ def _broken_rules(e: Experiment):
         )
     if e.ladder is not None and e.ladder.solver_check and e.dt is not None:
         yield "dt: expected none beside ladder.solver_check (the check halves each rung's step)"
-    if rung and search:
-        yield "sweep.method: expected grid with vary.rung (a search runs one gripper)"
+    if e.ladder is not None and e.ladder.solver_check and search:
+        yield (
+            "ladder.solver_check: expected only with sweep.method grid (the check reruns "
+            "each rung's grid)"
+        )
     if search and not sweep:
         yield "sweep.method: expected grid for a time_response (a search is for sweeps)"
     for axis in ("kp", "ki"):
