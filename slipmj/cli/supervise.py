@@ -105,6 +105,9 @@ def supervised(command: Callable[[], int], prog: str) -> int:
         status = 2
         try:
             status = command()
+        except SystemExit as err:  # argparse's own exit: --help (0), a usage error (2)
+            status = _exit_status(err.code)
+            raise
         finally:
             with contextlib.suppress(OSError):
                 os.write(write_end, bytes([int(status) & 0xFF]))
@@ -115,6 +118,13 @@ def supervised(command: Callable[[], int], prog: str) -> int:
     finally:
         os.close(read_end)
         signal.pthread_sigmask(signal.SIG_SETMASK, old_mask)
+
+
+def _exit_status(code) -> int:
+    """The status Python exits with for ``sys.exit(code)``."""
+    if code is None:
+        return 0
+    return code if isinstance(code, int) else 1
 
 
 def _die_with_parent() -> None:

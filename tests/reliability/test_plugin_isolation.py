@@ -178,6 +178,24 @@ def test_killing_the_command_kills_the_work_and_frees_the_folder(plugin, tmp_pat
     assert proc.returncode == -signal.SIGTERM
 
 
+@pytest.mark.parametrize(
+    "args, code, words",
+    [
+        (["--help"], 0, "usage: slipmj"),
+        (["run", "--help"], 0, "usage: slipmj run"),
+        (["simulate", "--bogus"], 2, "unrecognized arguments: --bogus"),
+        ([], 2, "the following arguments are required"),
+    ],
+)
+def test_argparse_s_own_exits_keep_their_status(args, code, words):
+    """--help (exit 0) and a usage error (exit 2) end the supervised command through
+    argparse's sys.exit, which is a finished command, not one a plug-in cut short."""
+    done = run_slipmj(*args, timeout=60)
+    assert done.returncode == code, done.stderr
+    assert words in (done.stdout if code == 0 else done.stderr)
+    assert "before it finished" not in done.stderr and "Traceback" not in done.stderr
+
+
 def test_python_callers_are_not_supervised(capsys):
     """``main([...])`` from Python runs in the caller's process (no fork)."""
     from slipmj.cli import main
