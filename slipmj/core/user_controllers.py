@@ -19,7 +19,9 @@ import hashlib
 import importlib
 import importlib.util
 import inspect
+import os
 import sys
+import weakref
 from pathlib import Path
 
 import numpy as np
@@ -56,23 +58,36 @@ class user_code:  # noqa: N801 - used as a context manager, like contextlib's
     slipmj's own output: what it prints goes to stderr (stdout may be ``--json``), and an
     exception or ``sys.exit`` in it becomes :class:`~slipmj.errors.ControllerError`, one
     line naming ``name``, ``method`` and the exception. slipmj's own errors (raised by
-    the checks inside) and Ctrl-C pass unchanged.
+    the checks inside) and Ctrl-C pass unchanged. A working folder it changes
+    (``os.chdir``) is changed back, so that slipmj's relative paths (``--out runs/x``)
+    still name the folders the user meant and nothing is written elsewhere.
 
-    Cheap enough for every control step: two attribute writes and a ``try``.
+    ``home``: a descriptor of the working folder to return to, held by the caller (a
+    control step then costs two attribute writes, a ``try`` and one system call);
+    without one, the folder is opened here and closed again.
     """
 
-    __slots__ = ("name", "method", "_stdout")
+    __slots__ = ("name", "method", "_stdout", "_home", "_own")
 
-    def __init__(self, name: str, method: str):
-        self.name, self.method = name, method
+    def __init__(self, name: str, method: str, home: int | None = None):
+        self.name, self.method, self._home = name, method, home
 
     def __enter__(self):
         self._stdout = sys.stdout
         sys.stdout = sys.stderr
+        self._own = self._home is None
+        if self._own:
+            self._home = working_folder()
         return self
 
     def __exit__(self, kind, err, tb) -> None:
         sys.stdout = self._stdout
+        if self._home is not None:
+            with contextlib.suppress(OSError):
+                os.fchdir(self._home)
+            if self._own:
+                os.close(self._home)
+                self._home = None
         if err is None or isinstance(err, (SlipmjError, KeyboardInterrupt)):
             return
         if isinstance(err, SystemExit):
@@ -85,6 +100,14 @@ class user_code:  # noqa: N801 - used as a context manager, like contextlib's
         else:
             return  # GeneratorExit and the like: Python's own business
         raise ControllerError(f"controller: {self.name}: {self.method} {what}") from err
+
+
+def working_folder() -> int | None:
+    """A descriptor of the current working folder (None where it cannot be opened)."""
+    try:
+        return os.open(".", os.O_RDONLY)
+    except OSError:
+        return None
 
 
 def load_class(name: str):
@@ -165,6 +188,9 @@ class CheckedController:
         self.inner, self.name = inner, name
         self.kp, self.ki = kp, ki
         self.n = kp.shape[0]
+        self._home = working_folder()  # returned to after every call (user_code)
+        if self._home is not None:
+            weakref.finalize(self, os.close, self._home)
 
     def _checked(self, force, method: str) -> np.ndarray:
         try:
@@ -189,9 +215,9 @@ class CheckedController:
         return force
 
     def reset(self, velocity) -> np.ndarray:
-        with user_code(self.name, "reset"):
+        with user_code(self.name, "reset", self._home):
             return self._checked(self.inner.reset(np.array(velocity, dtype=float)), "reset")
 
     def step(self, velocity, dt: float) -> np.ndarray:
-        with user_code(self.name, "step"):
+        with user_code(self.name, "step", self._home):
             return self._checked(self.inner.step(np.array(velocity, dtype=float), dt), "step")

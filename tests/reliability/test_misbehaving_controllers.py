@@ -1,4 +1,4 @@
-"""Class 5 of issue 22: a user's controller cannot break slipmj's own output. What it
+"""A user's controller cannot break slipmj's own output. What it
 prints goes to stderr (stdout stays valid ``--json``); ``sys.exit``, ``SystemExit`` and
 exceptions in its file, ``__init__``, ``reset`` or ``step`` end in one line naming the
 class, the method and the exception, exit status 2; ``--debug`` / ``SLIPMJ_DEBUG=1`` add
@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import math
 import textwrap
+from pathlib import Path
 
 import pytest
 
@@ -42,6 +43,10 @@ BAD = textwrap.dedent('''
                 sys.exit(3)
             if self.what == "raise":
                 raise ValueError("boom\\nsecond line")
+            if self.what == "chdir":  # slipmj's relative paths must keep their folder
+                import os
+                os.makedirs("elsewhere", exist_ok=True)
+                os.chdir("elsewhere")
             if self.what == "print":
                 print("NOISE from", here)
                 sys.stdout.write("more NOISE\\n")
@@ -222,3 +227,28 @@ def test_an_unforeseen_error_is_one_line(monkeypatch, capsys):
     err = capsys.readouterr().err
     assert status == 2 and err.count("\n") == 1 and "Traceback" not in err
     assert "unexpected error: KeyError: 'deep inside'" in err, err
+
+
+@pytest.mark.parametrize("where", ["__init__", "reset", "step"])
+def test_a_controller_that_changes_the_working_folder_moves_no_output(
+    bad, tmp_path, capsys, monkeypatch, where
+):
+    """A controller that calls os.chdir: the run folder given as a relative --out is
+    written where the user meant, nothing appears in the folder it changed to, and the
+    working folder is slipmj's again after each call."""
+    monkeypatch.chdir(tmp_path)
+    exp = tmp_path / "exp.yaml"
+    exp.write_text(
+        f"name: c\ncontroller: ['{bad()}']\nparams: {{where: {where}, what: chdir}}\n"
+        "duration: 0.02\nsweep: {kp: [10, 20], ki: [0]}\n"
+    )
+    assert main(["run", "exp.yaml", "--out", "run", "--quiet", "--no-figures"]) == 0, (
+        capsys.readouterr().err
+    )
+    assert (tmp_path / "run" / "manifest.json").is_file()
+    assert (tmp_path / "elsewhere").is_dir() and not any((tmp_path / "elsewhere").iterdir())
+    assert Path.cwd() == tmp_path
+    status, _, err = simulate(capsys, bad(), "--param", f"where={where}", "--param", "what=chdir",
+                              "--plot", "v.png")  # fmt: skip
+    assert status == 0 and (tmp_path / "v.png").is_file(), err
+    assert not (tmp_path / "elsewhere" / "v.png").exists()
