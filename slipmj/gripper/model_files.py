@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import math
 import os
 import posixpath
 import re
@@ -145,11 +146,16 @@ class References:
     dirs: dict  # meshdir / texturedir / assetdir, as given
     strippath: bool | None
     replicated: int  # elements <replicate> creates in this file (nested counts multiplied)
+    elements: int = 0  # the elements written in this file
+    #: per include: how many copies of it the <replicate> elements around it make
+    copies: tuple[int, ...] = ()
 
 
 def references(text: str) -> References:
     """The files an MJCF text names (:class:`References`)."""
     includes, files, dirs = [], [], {}
+    copies: list[int] = []
+    elements = 0
     strippath = None
     stack: list[tuple[str, int]] = []  # open elements: (name, replicate count or 1)
     counted: list[int] = [0]  # elements inside each open replicate, innermost last
@@ -166,8 +172,10 @@ def references(text: str) -> References:
                     break
             continue
         counted[-1] += 1
+        elements += 1
         if tag.name == "include" and "file" in tag.attributes:
             includes.append((tag.attributes["file"], tag.line))
+            copies.append(math.prod(c for n, c in stack if n == "replicate"))
         else:
             for key, value in tag.attributes.items():
                 if key in _FILE_ATTRIBUTES and value:
@@ -190,7 +198,9 @@ def references(text: str) -> References:
             inner = counted.pop()
             replicated += inner * (count - 1)
             counted[-1] += inner * count
-    return References(tuple(includes), tuple(files), dirs, strippath, replicated)
+    return References(
+        tuple(includes), tuple(files), dirs, strippath, replicated, elements, tuple(copies)
+    )
 
 
 def _count(text: str) -> int:
@@ -243,9 +253,10 @@ class ModelFiles:
         except ValueError as err:  # MuJoCo reports XML errors as ValueError
             _remove(root)
             raise ModelError(
-                f"{self.main}: cannot load the MuJoCo model ({one_line(err)})"
+                f"{self.main}: cannot load the MuJoCo model "
+                f"({one_line(_as_named(err, root, self.main.parent))})"
             ) from None
-        _VFS[spec] = vfs
+        _VFS[spec] = (vfs, root, self.main.parent)
         weakref.finalize(spec, _remove, root)
         return spec
 
@@ -266,7 +277,8 @@ def _remove(root: str) -> None:
     shutil.rmtree(root, ignore_errors=True)
 
 
-#: The VFS each parsed spec compiles with (it reads its meshes when compiled).
+#: The VFS each parsed spec compiles with (it reads its meshes when compiled), its
+#: private root folder and the user's folder that root stands for.
 _VFS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
@@ -276,8 +288,20 @@ def compile_spec(spec: mujoco.MjSpec) -> mujoco.MjModel:
     Raises:
       ValueError: MuJoCo's compile error.
     """
-    vfs = _VFS.get(spec)
-    return spec.compile() if vfs is None else spec.compile(vfs=vfs)
+    given = _VFS.get(spec)
+    if given is None:
+        return spec.compile()
+    vfs, root, folder = given
+    try:
+        return spec.compile(vfs=vfs)
+    except ValueError as err:
+        raise ValueError(_as_named(err, root, folder)) from None
+
+
+def _as_named(err: Exception, root: str, folder: Path) -> str:
+    """MuJoCo's message with the private folder's name replaced by the user's folder
+    (a file MuJoCo names is one of the user's)."""
+    return str(err).replace(root.rstrip("/") + "/", str(folder).rstrip("/") + "/")
 
 
 def read(main: str | Path) -> ModelFiles:
@@ -324,14 +348,16 @@ def read(main: str | Path) -> ModelFiles:
 
     scanned: list[tuple[Path, References]] = []
     replicated = 0
-    pending = [(main, main.name, "")]  # (file, its name as given, where it is named)
+    # (file, its name as given, where it is named, the copies <replicate> makes of it)
+    pending = [(main, main.name, "", 1)]
     while pending:
-        path, value, where = pending.pop(0)
+        path, value, where, copies = pending.pop(0)
         data = take(path, value, MAX_MJCF_BYTES, "an MJCF file", where)
         if data is None:
             continue
         refs = references(text_of(path, data))
-        replicated += refs.replicated
+        # an include inside a <replicate> is copied with all it holds
+        replicated += copies * refs.replicated + (copies - 1) * refs.elements
         if replicated > MAX_REPLICATED:
             raise ModelError(
                 f"{path}: <replicate> would create {replicated:,} elements or more, "
@@ -339,7 +365,7 @@ def read(main: str | Path) -> ModelFiles:
                 "parser takes time quadratic in their number)"
             )
         scanned.append((path, refs))
-        for value, line in refs.includes:
+        for (value, line), inner in zip(refs.includes, refs.copies, strict=True):
             where = f"{path}: line {line}: include {value!r}"
             _no_scheme(value, where)
             # MuJoCo looks an include up beside the file that includes it, then beside
@@ -347,7 +373,7 @@ def read(main: str | Path) -> ModelFiles:
             found = [c for c in _candidates(folder, path.parent, value) if _exists(c)]
             if not found:
                 raise ModelError(f"{where}: no such file (looked beside {main.name})")
-            pending.extend((c, value, f"{path}: line {line}") for c in found)
+            pending.extend((c, value, f"{path}: line {line}", copies * inner) for c in found)
 
     dirs: dict = {}
     strippath = False

@@ -180,6 +180,33 @@ def test_replicate_is_counted_before_mujoco_parses(tmp_path):
     assert model_files.compile_spec(files.spec()).nbody == 11
 
 
+def test_replicate_counts_what_an_include_inside_it_holds(tmp_path):
+    """An include inside a <replicate> is copied with all it holds: 300 copies of a file
+    of 100 bodies (30,000 bodies: MuJoCo took over a minute, then its step ran out of
+    stack) are refused at once; where it is allowed, the count covers every element
+    MuJoCo makes (its compiled model's bodies and geoms)."""
+    body = '<body pos="{} 0 0"><geom size=".01"/></body>'
+    (tmp_path / "many.xml").write_text(
+        "<mujoco>" + "".join(body.format(i) for i in range(100)) + "</mujoco>"
+    )
+    main = tmp_path / "m.xml"
+    main.write_text(
+        '<mujoco><worldbody><replicate count="300" offset="0 0 1">'
+        '<include file="many.xml"/></replicate></worldbody></mujoco>'
+    )
+    t0 = time.monotonic()
+    with pytest.raises(ModelError, match=r"many.xml: <replicate> would create 60,\d{3} elements"):
+        model_files.read(main)
+    assert time.monotonic() - t0 < 1.0
+    (tmp_path / "many.xml").write_text(f"<mujoco>{body.format(0)}{body.format(1)}</mujoco>")
+    main.write_text(main.read_text().replace('count="300"', 'count="3"'))
+    files = model_files.read(main)
+    model = model_files.compile_spec(files.spec())
+    made = (model.nbody - 1) + model.ngeom - 2 * 2  # copies beyond the 2 bodies, 2 geoms
+    counted = model_files.references(main.read_text()).replicated + 2 * 5  # + the include's
+    assert (model.nbody, model.ngeom) == (7, 6) and counted >= made
+
+
 @pytest.mark.parametrize(
     "asset",
     [
@@ -237,3 +264,14 @@ def test_a_zero_timestep_is_refused_in_one_line(user_scene):
 def test_a_centre_of_mass_far_outside_the_object_is_refused_in_one_line():
     done = simulate("patch", "--com-offset", "1e6")
     one_error_line(done, "com_offset: 1e+06 m puts the centre of mass outside the object")
+
+
+def test_mujoco_s_messages_name_the_user_s_files_not_slipmj_s_copy(tmp_path):
+    """MuJoCo compiles from slipmj's private copy; a message of its that names a file
+    names the user's (a mesh without an extension: MuJoCo finds no decoder)."""
+    (tmp_path / "m").write_bytes(b"solid x\nendsolid x\n")
+    main = tmp_path / "m.xml"
+    main.write_text(f"<mujoco><asset><mesh name='m' file='m'/></asset>{EMPTY_WORLD}</mujoco>")
+    with pytest.raises(ValueError, match="no decoder") as err:
+        model_files.compile_spec(model_files.read(main).spec())
+    assert f"'{tmp_path / 'm'}'" in str(err.value) and "slipmj-model-" not in str(err.value)
