@@ -169,6 +169,11 @@ def run(args) -> int:
     return 0
 
 
+def _number(value) -> str:
+    """A summary's number; None is one that is not a number (the JSON summary's null)."""
+    return "not a number" if value is None else f"{value:.6g}"
+
+
 def format_summary(s: dict, reference=None) -> str:
     stop = (
         "never (still slipping at the end)" if s["stop_time"] is None else f"{s['stop_time']:.6g} s"
@@ -176,8 +181,8 @@ def format_summary(s: dict, reference=None) -> str:
     lines = [
         f"{s['controller_label']} on the {s['backend']} model ({s['method']}), "
         f"K_P = {s['kp']:g} N s/m, K_I = {s['ki']:g} N/m, {s['duration']:g} s",
-        f"  maximum normal force MNF  {s['mnf']:.6g} N",
-        f"  total slip distance TSD   {s['tsd']:.6g} m",
+        f"  maximum normal force MNF  {_number(s['mnf'])} N",
+        f"  total slip distance TSD   {_number(s['tsd'])} m",
         f"  stop time                 {stop}",
         f"  finite slip distance      {'yes' if s['finite_slip'] else 'no'}",
     ]

@@ -68,6 +68,11 @@ NOMINAL_DURATION = 10.0  # length of one run (s)
 #: noise" with a power spectral density and gives no sample time: 0.1 s is slipmj's
 #: choice (``noise_dt`` changes it; experiments/noise_dt_mpi.yaml shows its effect).
 DEFAULT_NOISE_DT = 0.1  # (s)
+#: Shortest actuator lag a plant may have, s (0, no lag, aside): a thousandth of the
+#: loop's fastest time scale on the paper's grid (m / (mu K_P) >= 14 ms). Below about
+#: 1e-10 s the piecewise-exact solver's event walk did not end, and at 1e-20 s it gave
+#: a wrong answer (TSD 0.80 m where the lag-free plant slips 0.12 m).
+MIN_TAU = 1e-6  # (s)
 #: Initial states of the actuator lag (see the module doc); the first is the default.
 LAG_STARTS = ("zero", "command")
 #: Friction laws (see the module doc); the first, the paper's, is the default.
@@ -149,6 +154,13 @@ class Plant:
             checked(self)
         except FieldError as err:
             raise PlantError(err.key, err.reason) from None
+        if 0 < self.tau < MIN_TAU:
+            raise PlantError(
+                "tau",
+                f"expected 0 (an ideal actuator) or at least {MIN_TAU:g} s, got {self.tau!r} "
+                "(a lag that short changes nothing the loop can see, and the exact solver's "
+                "exponentials in t / T_act lose their precision)",
+            )
         if self.mu_static < self.mu:
             raise PlantError(
                 "mu_static",

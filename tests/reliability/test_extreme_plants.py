@@ -1,0 +1,45 @@
+"""Plants at the edge of what the solvers can answer: refused in one line, never a hang,
+a silently wrong answer or an "unexpected error"."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+
+from slipmj import simulation
+from slipmj.cli import main
+from slipmj.cli.simulate import format_summary
+from slipmj.core.plant import MIN_TAU, Plant
+from slipmj.errors import PlantError
+
+
+@pytest.mark.parametrize("tau", ["1e-12", "1e-20", "1e-300"])
+def test_a_lag_too_short_to_resolve_is_one_line(capsys, tau):
+    """T_act = 1e-12 s made the piecewise-exact walk run without end, 1e-20 s gave TSD
+    0.80 m (the lag-free plant: 0.12 m), 1e-300 s a NaN that ended in a TypeError."""
+    t0 = time.monotonic()
+    assert main(["simulate", "--tau", tau]) == 2
+    assert time.monotonic() - t0 < 10
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("slipmj simulate: error: argument --tau: expected 0 (an ideal")
+    assert "\n" not in err and f"at least {MIN_TAU:g} s" in err
+
+
+def test_the_shortest_lag_allowed_answers_as_the_ideal_actuator():
+    """At T_act = MIN_TAU the piecewise-exact answer is the lag-free closed form's within
+    1e-4 relative (the lag delays the force by about T_act)."""
+    lagged = simulation.simulate("1d", "mpi", [20.0, 55.0], [30.0, 80.0], Plant(tau=MIN_TAU))
+    ideal = simulation.simulate("1d", "mpi", [20.0, 55.0], [30.0, 80.0], Plant())
+    assert lagged.method != ideal.method  # two independent solvers
+    assert lagged.mnf == pytest.approx(ideal.mnf, rel=1e-4)
+    assert lagged.tsd == pytest.approx(ideal.tsd, rel=1e-4)
+    with pytest.raises(PlantError, match="tau"):
+        Plant(tau=MIN_TAU / 2)
+
+
+def test_a_summary_without_a_number_is_printed_not_a_crash():
+    summary = {"controller_label": "MPI", "backend": "1d", "method": "piecewise-exact",
+               "kp": 20.0, "ki": 30.0, "duration": 10.0, "mnf": 0.0, "tsd": None,
+               "stop_time": None, "finite_slip": True}  # fmt: skip
+    assert "total slip distance TSD   not a number m" in format_summary(summary)
