@@ -98,13 +98,29 @@ def study(
 
 
 def study_file(
-    path, overrides=(), *, adaptive: str | None = None, adaptive_corners=True, chosen=None
+    path,
+    overrides=(),
+    *,
+    adaptive: str | None = None,
+    adaptive_corners=True,
+    chosen=None,
+    force: bool = False,
 ) -> tuple[str, list[RobustStudy]]:
     """(the figure's title, a :func:`study` per controller) of an experiment file with an
     ``uncertainty:`` set (:func:`slipmj.experiments.robust_run.load_robust`), over its
     gains, for its bounds; ``adaptive`` runs beside MPI only, on the set's corners
-    (``adaptive_corners``) or every member."""
+    (``adaptive_corners``) or every member.
+
+    Raises:
+      LimitError: the study (the file's run: its grid times the set's members, and the
+        nominal plant) is past the limits :func:`slipmj.core.budget.check` keeps, unless
+        ``force``; before anything is computed.
+    """
+    from slipmj.core import budget
+    from slipmj.experiments import runner
+
     exp = load_robust(path, overrides)
+    budget.check(runner.estimate(exp), force=force)
     uset = exp.uncertainty
     kp, ki = gains_of(exp)
     bounds = (exp.bounds.max_force, exp.bounds.max_slip) if exp.bounds else None

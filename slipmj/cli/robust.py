@@ -15,7 +15,7 @@ from __future__ import annotations
 import json
 
 from slipmj.atomic import atomic_write, check_output_file
-from slipmj.cli.options import Parser, positive
+from slipmj.cli.options import Parser, add_force_option, positive
 
 
 def _add_file(p) -> None:
@@ -48,6 +48,7 @@ def register(sub) -> None:
     )
     s.add_argument("--chosen", nargs=2, type=float, metavar=("KP", "KI"), help="the cloud's pair")
     s.add_argument("--out", required=True, help="the figure (PNG); a .json beside it")
+    add_force_option(s)
     s.set_defaults(func=study)
     v = tools.add_parser(
         "verify", help="chosen gains in MuJoCo at the set's members: does the worst case hold?"
@@ -87,6 +88,7 @@ def study(args) -> int:
         adaptive=args.adaptive,
         adaptive_corners=args.adaptive_members == "corners",
         chosen=args.chosen,
+        force=args.force,
     )
     summaries = [s.summary() for s in studies]
     save_figure(build_robust(studies, title=title), args.out)

@@ -126,6 +126,21 @@ def test_robust_members_times_the_grid_are_counted(capsys, tmp_path):
     assert "10,000 members (uncertainty) x 2,000,000 gain pairs" in err, err
 
 
+def test_a_robust_study_is_estimated_before_it_starts(capsys, tmp_path):
+    """`slipmj robust study` runs the file's grid on every member too: the same file as
+    above is refused before any simulation, naming the members (it once ran for hours)."""
+    exp = tmp_path / "exp.yaml"
+    exp.write_text(
+        "name: r\ncontroller: [mpi]\nplant: {tau: 0.05}\nduration: 10\n"
+        "sweep: {kp: {start: 10, stop: 100, num: 2000}, ki: {start: 10, stop: 500, num: 1000}}\n"
+        "uncertainty:\n  plant.mu: {min: 0.5, max: 0.9, num: 100}\n"
+        "  plant.mass: {min: 0.8, max: 1.2, num: 100}\n"
+    )
+    err = refused(capsys, "robust", "study", exp, "--out", tmp_path / "r.png")
+    assert "10,000 members (uncertainty) x 2,000,000 gain pairs" in err, err
+    assert not (tmp_path / "r.png").exists()
+
+
 def test_uncertainty_axes_are_counted_in_integers_before_they_are_made(capsys, tmp_path):
     exp = tmp_path / "exp.yaml"
     axes = {f"plant.{k}": {"min": 0.5, "max": 0.9, "num": 10_000} for k in ("mu", "mass")}
