@@ -254,9 +254,13 @@ def _mujoco_estimate(n, plant, duration, controller, options: Options) -> Estima
     if options.record:
         every = max(1, int(round(RECORD_DT / h)))
         memory += 4 * FLOAT * n * (steps // every + 1)
+    noise = ""
+    if plant.noise_psd > 0:
+        noise = f", {sample_count(plant.noise_dt, duration):.3g} noise samples (noise_dt "
+        noise += f"{plant.noise_dt:g} s)"
     what = (
         f"{n:,} simulation(s) x {steps:.3g} steps (MuJoCo, timestep {h:g} s over "
-        f"{duration:g} s{', step cost measured' if cost.measured else ''})"
+        f"{duration:g} s{noise}{', step cost measured' if cost.measured else ''})"
     )
     return Estimate(what, total, memory)
 

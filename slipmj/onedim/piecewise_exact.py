@@ -133,6 +133,7 @@ def estimate(
     memory = FLOAT * (n * (_ARRAYS_PER_PAIR + 3 * nt) + samples)  # + the noise realisation
     what = (
         f"{n:,} simulation(s) (1-D piecewise-exact, up to {intervals:,} intervals each"
+        f"{f', {samples:,} noise samples (noise_dt {plant.noise_dt:g} s)' if samples else ''}"
         f"{f', {nt:,} recorded samples' if nt else ''})"
     )
     return Estimate(what, seconds, memory)

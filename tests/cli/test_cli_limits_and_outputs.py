@@ -157,7 +157,12 @@ def test_a_31623_x_31623_grid_is_refused_with_its_estimate(tmp_path, capsys, no_
         ),
         (
             ["--noise-dt", "1e-9", "--noise-psd", "1e-5"],
-            "(1-D piecewise-exact, up to 10,000,000,009 intervals each) would",
+            "(1-D piecewise-exact, up to 10,000,000,009 intervals each, 10,000,000,001 noise "
+            "samples (noise_dt 1e-09 s)) would",
+        ),
+        (
+            ["--noise-dt", "1e-9", "--noise-psd", "1e-5", "--backend", "mujoco"],
+            "over 10 s, 1e+10 noise samples (noise_dt 1e-09 s)) would need about",
         ),
         (["--dt", "1e-12", "--method", "integrator"], "x 1e+13 steps (1-D RK4, dt 1e-12 s"),
         (["--dt", "1e-12", "--backend", "mujoco"], "x 1e+13 steps (MuJoCo, timestep 1e-12 s"),
@@ -166,6 +171,7 @@ def test_a_31623_x_31623_grid_is_refused_with_its_estimate(tmp_path, capsys, no_
         "duration 1e7 with lag, RK4",
         "noise-dt 1e-9, RK4",
         "noise-dt 1e-9, exact",
+        "noise-dt 1e-9, MuJoCo",
         "dt 1e-12",
         "mujoco dt 1e-12",
     ],
