@@ -33,10 +33,8 @@ dicts and compare with ``==`` wherever they were made.
 from __future__ import annotations
 
 import hashlib
-import inspect
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
@@ -175,21 +173,29 @@ class Controller:
 
     def fingerprint(self) -> dict:
         """What identifies the controller's behaviour, for chunk keys: the name, the params
-        and, for a user's class, the SHA-256 of its source file (an edited controller is a
-        new computation). JSON-ready."""
+        and, for a user's class, the SHA-256 of its source files (its own and the user's
+        modules it imports: :func:`slipmj.core.user_controllers.source_files`; an edited
+        controller is a new computation). JSON-ready."""
         if self.builtin:
             return {"name": self.name}
-        from slipmj.core.user_controllers import load_class
+        from slipmj.core.user_controllers import load_class, source_files
 
         cls = load_class(self.name)
-        try:
-            source = Path(inspect.getfile(cls)).read_bytes()
-        except (OSError, TypeError):
-            source = self.name.encode()
+        h = hashlib.sha256()
+        files = source_files(cls)
+        for file in files:  # its own file, then the user's modules it imports
+            try:
+                data = file.read_bytes()
+            except OSError:
+                data = b""
+            h.update(f"{file}\0{len(data)}\0".encode() if file != files[0] else b"")
+            h.update(data)
+        if not files:
+            h.update(self.name.encode())
         return {
             "name": self.name,
             "params": self.params.thaw(),
-            "source_sha256": hashlib.sha256(source).hexdigest(),
+            "source_sha256": h.hexdigest(),
         }
 
     def build(self, kp, ki) -> Any:

@@ -131,6 +131,41 @@ def load_class(name: str):
     return cls
 
 
+#: The user's own modules each loaded controller module imported (module name -> files).
+_IMPORTED: dict[str, tuple[Path, ...]] = {}
+
+
+def source_files(cls) -> tuple[Path, ...]:
+    """The files a user's class ``cls`` comes from: its module's file and the files of
+    the user's own modules that loading it imported (not the standard library's or
+    installed packages', which the environment versions), in a fixed order. A chunk's
+    key hashes them, so editing a helper module the controller imports computes again;
+    files the controller opens itself are not among them."""
+    files = []
+    with contextlib.suppress(OSError, TypeError):
+        files.append(Path(inspect.getfile(cls)))
+    files.extend(_IMPORTED.get(cls.__module__, ()))
+    return tuple(dict.fromkeys(files))
+
+
+def _users_files(before: set) -> tuple[Path, ...]:
+    """Files of the modules imported since ``before`` (names in sys.modules) that are the
+    user's own: not in the standard library, site-packages or slipmj."""
+    import sysconfig
+
+    skip = {Path(p).resolve() for k, p in sysconfig.get_paths().items() if k != "scripts"}
+    skip.add(Path(__file__).resolve().parents[1])  # slipmj itself
+    found = []
+    for name in sorted(set(sys.modules) - before):
+        file = getattr(sys.modules.get(name), "__file__", None)
+        if not file or not file.endswith(".py"):
+            continue
+        path = Path(file).resolve()
+        if not any(path.is_relative_to(s) for s in skip):
+            found.append(path)
+    return tuple(found)
+
+
 def _load_file(path: str):
     file = Path(path)
     if not file.is_file():
@@ -143,18 +178,23 @@ def _load_file(path: str):
     # A path ending in .py (the only kind that reaches here) always gets a spec with a loader.
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
+    before = set(sys.modules)
     with _loading(path, imports_pass=False):
         spec.loader.exec_module(module)
     sys.modules[key] = module
+    _IMPORTED[key] = _users_files(before)
     return module
 
 
 def _import(module_name: str):
+    before = set(sys.modules)
     try:
         with _loading(module_name, imports_pass=True):
             module = importlib.import_module(module_name)
     except ImportError as err:
         raise InputError(f"controller: cannot import {module_name} ({one_line(err)})") from None
+    if module_name in set(sys.modules) - before:
+        _IMPORTED[module_name] = _users_files(before)
     return module
 
 

@@ -110,9 +110,9 @@ def model_key(exp: Experiment, gripper) -> dict | None:
     """What of the MuJoCo model a stored result (a chunk, a search's batches) depends on:
     the digest of every file its scene is compiled from (the description, the MJCF, its
     includes and assets: :meth:`slipmj.gripper.scene.Scene.digest`), the timestep it is
-    stepped at (:func:`slipmj.simulation.mujoco_timestep`) and every gripper setting;
-    None for the 1-D backend. ``gripper``: the run's GripperSettings, or None (the bar
-    scene's defaults)."""
+    stepped at (:func:`slipmj.simulation.mujoco_timestep`), every gripper setting and
+    MuJoCo's version; None for the 1-D backend. ``gripper``: the run's GripperSettings,
+    or None (the bar scene's defaults)."""
     if exp.backend is not Backend.MUJOCO:
         return None
     from slipmj.gripper.settings import GripperSettings  # MuJoCo: only when needed
@@ -120,10 +120,13 @@ def model_key(exp: Experiment, gripper) -> dict | None:
     settings = gripper if gripper is not None else GripperSettings()
     fields = dataclasses.asdict(settings)
     del fields["scene"], fields["timestep"]  # in the digest and the step
+    import mujoco
+
     return {
         "files": simulation.mujoco_model_digest(settings),
         "timestep": simulation.mujoco_timestep(exp.dt, settings),
         "gripper": fields,
+        "mujoco": mujoco.__version__,  # another engine is another computation
     }
 
 

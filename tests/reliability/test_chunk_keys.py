@@ -6,6 +6,7 @@ its content digest (tests/experiments/test_run_folder.py) and computed again."""
 from __future__ import annotations
 
 import shutil
+import sys
 from pathlib import Path
 
 import pytest
@@ -99,3 +100,47 @@ def test_the_step_and_every_gripper_setting_are_in_the_key(tmp_path, user_scene)
     assert set(base).isdisjoint(keys(experiment(tmp_path, gripper={"finger_mass": 0.04})))
     # the scene's own step written out gives the same key: the key holds the step used
     assert base == keys(experiment(tmp_path, dt=1e-3))
+
+
+def test_the_mujoco_version_is_in_the_key(tmp_path, user_scene, monkeypatch):
+    """A MuJoCo chunk belongs to the engine that computed it: another version of MuJoCo
+    (another contact solver, another rounding) computes it again."""
+    import mujoco
+
+    base = keys(experiment(tmp_path))
+    monkeypatch.setattr(mujoco, "__version__", mujoco.__version__ + ".other")
+    assert set(base).isdisjoint(keys(experiment(tmp_path)))
+
+
+def test_a_module_the_user_s_controller_imports_is_in_the_key(tmp_path, monkeypatch):
+    """A controller whose gain factor lives in a helper module beside it: editing the
+    helper makes new keys (it once kept the old chunk's answer), editing nothing keeps
+    them; numpy, imported too, is not the user's and not hashed."""
+    pkg = tmp_path / "mine"
+    pkg.mkdir()
+    (pkg / "helper_for_keys.py").write_text("GAIN = 1.0\n")
+    (pkg / "ctl_for_keys.py").write_text(
+        "import numpy as np\nimport helper_for_keys\n\n\nclass C:\n"
+        "    def __init__(self, kp, ki):\n"
+        "        self.kp = np.asarray(kp, float) * helper_for_keys.GAIN\n"
+        "    def reset(self, v):\n        return self.kp * v\n"
+        "    def step(self, v, dt):\n        return self.kp * v\n"
+    )
+    monkeypatch.syspath_prepend(str(pkg))
+    from slipmj.core import user_controllers
+
+    def fresh_keys() -> list[str]:
+        for name in [n for n in sys.modules if "for_keys" in n]:
+            monkeypatch.delitem(sys.modules, name)  # a new process's import
+        raw = {"name": "k", "controller": f"{pkg / 'ctl_for_keys.py'}:C", "duration": 0.05,
+               "sweep": {"kp": [20.0], "ki": [30.0]}}  # fmt: skip
+        return keys(schema.from_mapping(raw))
+
+    first = fresh_keys()
+    assert first == fresh_keys()
+    cls = user_controllers.load_class(f"{pkg / 'ctl_for_keys.py'}:C")
+    assert [p.name for p in user_controllers.source_files(cls)] == [
+        "ctl_for_keys.py", "helper_for_keys.py"
+    ]  # fmt: skip
+    (pkg / "helper_for_keys.py").write_text("GAIN = 3.0\n")
+    assert set(first).isdisjoint(fresh_keys())
