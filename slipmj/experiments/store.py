@@ -469,13 +469,11 @@ class RunFolder:
             + "\n",
         )
 
-    def _read_own(self, name: str) -> bytes:
+    def _read_own(self, name: str, limit: int = MAX_RUN_FILE_BYTES) -> bytes:
         """File ``name`` of the folder, read without following a link, bounded."""
         path = self.file(name)
         try:
-            return read_file(
-                path, limit=MAX_RUN_FILE_BYTES, follow_links=False, what="a file slipmj wrote"
-            )
+            return read_file(path, limit=limit, follow_links=False, what="a file slipmj wrote")
         except NotRegularFile as err:
             raise DamagedFileError(
                 path, f"{err.reason}; a run folder's files are slipmj's alone"
@@ -546,6 +544,18 @@ class RunFolder:
             raise DamagedFileError(self.file(MANIFEST), f"{name!r}: {why}")
         path = self.file(name)
         manifest = self.manifest()
+        want = manifest.get(name) if manifest is not None else None
+        if want is not None:  # a file larger than the run wrote is not read at all
+            try:
+                info = os.lstat(path)
+            except OSError:
+                info = None  # (reading it says why)
+            if info is not None and stat.S_ISREG(info.st_mode) and info.st_size > want["bytes"]:
+                self._mismatch(
+                    path,
+                    f"changed since the run wrote it ({info.st_size:,} bytes, where the run "
+                    f"wrote {want['bytes']:,})",
+                )
         try:
             data = self._read_own(name)
         except FileNotFoundError:
@@ -554,7 +564,6 @@ class RunFolder:
             raise
         if manifest is None:
             return data
-        want = manifest.get(name)
         if want is None:
             self._mismatch(path, f"not written by the run that {MANIFEST} records")
         elif len(data) < want["bytes"]:

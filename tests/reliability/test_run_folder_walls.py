@@ -8,6 +8,7 @@ import hashlib
 import json
 import os
 import shutil
+import time
 from pathlib import Path
 
 import pytest
@@ -137,6 +138,39 @@ def test_a_fifo_lock_never_blocks_a_reader(tmp_path, finished):
         done = run_slipmj(*args, timeout=60)
         assert done.returncode == 2, done.stderr
         assert "stopped before it finished" in error_line(done.stderr)
+
+
+@pytest.mark.parametrize("name", ["results.csv", "pareto.csv", "manifest.json", "run.json"])
+def test_a_fifo_among_a_finished_folder_s_files_never_blocks(tmp_path, capsys, finished, name):
+    """A FIFO in place of a table, the manifest or run.json: the reader that needs it
+    (report reads run.json, feasible the rest) says so in one line, at once."""
+    folder = tmp_path / "run"
+    shutil.copytree(finished, folder)
+    (folder / name).unlink()
+    os.mkfifo(folder / name)
+    if name == "run.json":
+        args = ["report", str(folder), "--out", str(tmp_path / "page.html")]
+    else:
+        args = ["feasible", str(folder), "--max-force", "40", "--max-slip", "0.1"]
+    t0 = time.monotonic()
+    assert main(args) == 2
+    assert time.monotonic() - t0 < 30
+    line = error_line(capsys.readouterr().err)
+    assert any(w in line for w in ("a FIFO (named pipe)", "no manifest.json", "no pareto")), line
+
+
+def test_a_huge_sparse_table_is_refused_by_its_size_unread(tmp_path, capsys, finished):
+    """A results.csv grown to 2 GB (sparse): refused by its size against the manifest's,
+    at once; it was read and hashed whole before (20 s)."""
+    folder = tmp_path / "run"
+    shutil.copytree(finished, folder)
+    wrote = (folder / "results.csv").stat().st_size
+    with open(folder / "results.csv", "r+b") as f:
+        f.truncate(2 << 30)
+    assert main(["feasible", str(folder), "--max-force", "40", "--max-slip", "0.1"]) == 2
+    line = error_line(capsys.readouterr().err)
+    want = f"(2,147,483,648 bytes, where the run wrote {wrote:,})"
+    assert f"results.csv: changed since the run wrote it {want}" in line
 
 
 def test_the_stored_config_reruns_from_any_folder(tmp_path):
