@@ -232,8 +232,8 @@ def _mujoco_estimate(n, plant, duration, controller, options: Options) -> Estima
         ends = run_cost.expected_ends(controller, kp, ki, plant, duration, tail=tail)
 
     def seconds(cost) -> float:
-        batches = run_cost.batch_sizes(n, loop.SUB_BATCH)
-        fixed = sum(cost.batch_seconds(settle, settle * b) for b in batches)
+        batches = -(-n // loop.SUB_BATCH)  # each settles the grasp once, for all it holds
+        fixed = cost.batch_seconds(settle * batches, settle * n)
         fixed += cost.batch_seconds(check, check)  # the load check: one simulation
         if ends is None or n > MAX_PREDICTED:
             return fixed + run_cost.full_length_seconds(n, steps, cost, loop.SUB_BATCH)
@@ -497,9 +497,10 @@ def _estimate(
     if backend is Backend.MUJOCO:
         return SOLVERS["mujoco"].estimate(n, groups[0][0], duration, controller, options)
     est = Estimate("")
-    for plant, idx in groups:
-        solver = choose_solver(backend, method, plant, _rows(ki, idx, n), controller)
-        one = solver.estimate(idx.size, plant, duration, controller, options)
+    for plant, idx in groups:  # idx None: every simulation (nothing made for them)
+        rows = ki if idx is None else _rows(ki, idx, n)
+        solver = choose_solver(backend, method, plant, rows, controller)
+        one = solver.estimate(n if idx is None else idx.size, plant, duration, controller, options)
         est = est.then(one, est.what or one.what)
     return est
 
@@ -534,10 +535,12 @@ def estimate(
     options = Options(
         record=record, dt=dt, gripper=gripper, gains=gains, calibrate=calibrate, nthread=nthread
     )
+    # one plant: no index array of n (an estimate makes nothing the size of the work)
+    groups = [(plant, None)] if isinstance(plant, Plant) else _plant_groups(plant, n)
     return _estimate(
         Backend(backend),
         n,
-        _plant_groups(plant, n),
+        groups,
         duration,
         method,
         ki,

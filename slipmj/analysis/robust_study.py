@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from slipmj import simulation
+from slipmj.errors import InputError
 from slipmj.experiments import robust
 from slipmj.experiments.plan import controllers_of, gains_of
 from slipmj.experiments.robust import Adaptive, RobustStudy, chosen_pair
@@ -64,15 +65,12 @@ def study(
     the ``adaptive`` controller's worst case over ``adaptive_members`` (default: every
     member) at ``adaptive_pairs`` pairs spread along the robust front."""
     kp, ki = np.asarray(kp, float), np.asarray(ki, float)
+    hits = np.flatnonzero((kp == chosen[0]) & (ki == chosen[1])) if chosen is not None else None
+    if hits is not None and not hits.size:  # before the work
+        raise InputError(f"--chosen: ({chosen[0]:g}, {chosen[1]:g}) is not a gain pair of the grid")
     nominal = simulation.simulate("1d", controller, kp, ki, uset.nominal, duration, force=True)
     worst = robust.worst_case(controller, kp, ki, uset, duration, progress=progress)
-    if chosen is None:
-        i = chosen_pair(worst, bounds)
-    else:
-        hits = np.flatnonzero((kp == chosen[0]) & (ki == chosen[1]))
-        if not hits.size:
-            raise ValueError(f"chosen: ({chosen[0]:g}, {chosen[1]:g}) is not on the gain grid")
-        i = int(hits[0])
+    i = chosen_pair(worst, bounds) if hits is None else int(hits[0])
     cloud = robust.member_table(controller, kp[i : i + 1], ki[i : i + 1], uset, duration)
     price = robust.price_of_robustness(nominal.mnf, nominal.tsd, worst, slips)
     adapt = None

@@ -74,7 +74,8 @@ def run(args) -> int:
         steps = max(1, round(BENCH_DURATION / simulation.mujoco_timestep()))
         memory = 2 * args.nsim * (simulation.MJ_BYTES_PER_SIMULATION + budget.FLOAT * steps)
         budget.check(
-            budget.Estimate(f"a benchmark of {one.what}", 3 * one.seconds, memory), force=args.force
+            budget.Estimate(f"a benchmark of {one.what} (--nsim)", 3 * one.seconds, memory),
+            force=args.force,
         )
     figures = bench.run(
         only=args.only,

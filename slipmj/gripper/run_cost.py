@@ -219,11 +219,6 @@ def _time_steps(model, settings, n: int, nthread: int) -> float:
     return (time.perf_counter() - t0) / max(1, steps)
 
 
-def batch_sizes(n: int, sub_batch: int) -> list[int]:
-    """The sizes of the sub-batches ``n`` simulations are stepped in."""
-    return [min(sub_batch, n - i) for i in range(0, n, sub_batch)] if n else []
-
-
 def run_seconds(
     ends: np.ndarray, timestep: float, cost: StepCost, sub_batch: int, duration: float
 ) -> tuple[float, int, int]:

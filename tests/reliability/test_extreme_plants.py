@@ -43,3 +43,26 @@ def test_a_summary_without_a_number_is_printed_not_a_crash():
                "kp": 20.0, "ki": 30.0, "duration": 10.0, "mnf": 0.0, "tsd": None,
                "stop_time": None, "finite_slip": True}  # fmt: skip
     assert "total slip distance TSD   not a number m" in format_summary(summary)
+
+
+def test_a_chosen_pair_off_the_grid_is_one_line_before_the_work(capsys, tmp_path):
+    """`robust study --chosen` with a pair the grid lacks: one line naming the option
+    (it was an "unexpected error: ValueError" after the whole study had run)."""
+    exp = tmp_path / "exp.yaml"
+    exp.write_text(
+        "name: r\ncontroller: [mpi]\nsweep: {kp: [10, 20], ki: [30]}\n"
+        "uncertainty:\n  plant.mu: {min: 0.5, max: 0.9, num: 2}\n"
+    )
+    args = ["robust", "study", str(exp), "--chosen", "1", "1", "--out", str(tmp_path / "r.png")]
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == "slipmj robust study: error: --chosen: (1, 1) is not a gain pair of the grid"
+
+
+def test_an_estimate_makes_nothing_the_size_of_the_work(capsys):
+    """`bench --nsim 1e11`: refused by its estimate naming --nsim (the estimate itself
+    once made an index array of 1e11 and ran out of memory)."""
+    assert main(["bench", "--only", "mujoco", "--nsim", "100000000000"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "a benchmark of 100,000,000,000 simulation(s)" in err and "(--nsim)" in err
+    assert "out of memory" not in err
