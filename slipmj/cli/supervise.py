@@ -105,8 +105,9 @@ def supervised(command: Callable[[], int], prog: str) -> int:
         status = 2
         try:
             status = command()
-        except SystemExit as err:  # argparse's own exit: --help (0), a usage error (2)
-            status = _exit_status(err.code)
+        except SystemExit as exc:  # argparse's own exits: --help (0), a usage error (2)
+            code = exc.code
+            status = code if isinstance(code, int) else (0 if code is None else 1)
             raise
         finally:
             with contextlib.suppress(OSError):
@@ -118,13 +119,6 @@ def supervised(command: Callable[[], int], prog: str) -> int:
     finally:
         os.close(read_end)
         signal.pthread_sigmask(signal.SIG_SETMASK, old_mask)
-
-
-def _exit_status(code) -> int:
-    """The status Python exits with for ``sys.exit(code)``."""
-    if code is None:
-        return 0
-    return code if isinstance(code, int) else 1
 
 
 def _die_with_parent() -> None:

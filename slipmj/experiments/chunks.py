@@ -24,6 +24,7 @@ from slipmj.core.choices import Backend, Method
 from slipmj.core.controllers import Controller
 from slipmj.core.groups import Case, Group
 from slipmj.core.results import RECORD_DT, RunResult
+from slipmj.core.versions import software
 from slipmj.errors import SlipmjError, one_line
 from slipmj.experiments import sense
 from slipmj.experiments.plan import cases_of, controllers_of, gains_of, gripper_for, gripper_of
@@ -120,13 +121,12 @@ def model_key(exp: Experiment, gripper) -> dict | None:
     settings = gripper if gripper is not None else GripperSettings()
     fields = dataclasses.asdict(settings)
     del fields["scene"], fields["timestep"]  # in the digest and the step
-    import mujoco
-
     return {
+        # a MuJoCo result is MuJoCo's version's: another version recomputes it
+        "mujoco": software()["mujoco"],
         "files": simulation.mujoco_model_digest(settings),
         "timestep": simulation.mujoco_timestep(exp.dt, settings),
         "gripper": fields,
-        "mujoco": mujoco.__version__,  # another engine is another computation
     }
 
 

@@ -38,11 +38,17 @@ derives them), the one place those numbers are written:
   speed, so force-controlled fingers bounce and the normal force chatters; how far the
   results move from Coulomb's grows with the finger mass (``slipmj crossval
   --finger-mass ... --contact coupled`` measures it).
-* ``"soft"``: MuJoCo's standard soft contact, the realism ladder's rung L1
-  (docs/ladder.md): no noslip pass, effective impratio 1 (MuJoCo's default), and the pads'
-  solref/solimp from a stated ``pad_stiffness`` (N/m) and ``pad_damping`` (N s/m)
-  (:mod:`slipmj.gripper.soft_contact` derives the conversion). The normal force is a
-  spring-damper's, so it chatters, and a held object creeps.
+* ``"soft"``: pads of a stated normal ``pad_stiffness`` (N/m) and ``pad_damping`` (N s/m),
+  the realism ladder's rung L1 (docs/ladder.md), with Coulomb friction: the pads' friction
+  rows get a damping the step resolves (``b dt = 1``) and the scene's noslip recipe
+  computes the friction without softness, so a held object does not creep and the
+  normal force is the pad's spring-damper (:mod:`slipmj.gripper.soft_contact`).
+* ``"soft-regularised"``: the same pads with MuJoCo's regularised friction (no noslip
+  pass, effective impratio 1, the friction rows reusing the normal row's damping, which
+  no step resolves): a held object creeps at ``W / (n c)`` (34.7 mm/s for the 1 kg bar on
+  the default pad) at any squeeze, and the normal force chatters. That is a property of
+  MuJoCo's regularisation at this damping, not of soft fingers; kept to show what the
+  regularised model does (modeling.rst, "Slow slippage").
 """
 
 from __future__ import annotations
@@ -52,18 +58,52 @@ from dataclasses import dataclass
 
 from slipmj.core.quantity import Quantity, checked, field, quantities
 from slipmj.errors import InputError
-from slipmj.gripper.soft_contact import DEFAULT_PAD_STIFFNESS, critical_damping
+from slipmj.gripper.soft_contact import (
+    DEFAULT_PAD_STIFFNESS,
+    REGULARISED,
+    RESOLVED,
+    critical_damping,
+)
 
 #: Each finger's mass in gripper.xml (kg).
 DEFAULT_FINGER_MASS = 0.05  # (kg)
 #: The ways to solve the pads' contact friction (module doc); the first is the default.
-CONTACTS = ("noslip", "coupled", "soft")
+CONTACTS = ("noslip", "coupled", "soft", "soft-regularised")
 #: The contact solvers that take the pads' stiffness and damping.
-SOFT_CONTACTS = ("soft",)
+SOFT_CONTACTS = ("soft", "soft-regularised")
+#: How hard MuJoCo's solvers work (the first is the default): "shipped", the scene's
+#: options; "tight", the solver-sensitivity check's (:data:`TIGHT`).
+SOLVERS = ("shipped", "tight")
 #: Where the controller's slip velocity comes from (the first is the default):
 #: "state": the object's velocity relative to the pads, from qvel through the scene;
 #: "tactile": the scene's MuJoCo tactile sensors (slipmj.gripper.tactile).
 SLIP_SENSORS = ("state", "tactile")
+
+
+@dataclass(frozen=True)
+class TightSolver:
+    """The solver-sensitivity check's solver (``solver="tight"``): a finding of a MuJoCo
+    run must hold with more iterations, a smaller tolerance and half the step.
+
+    Attributes:
+      iterations: factor on the main solver's iterations (-).
+      tolerance: the main solver's tolerance (-).
+      noslip_iterations: factor on the scene's noslip passes (-; none stay none: adding a
+        noslip pass would change the contact model, not its convergence).
+      noslip_tolerance: noslip's tolerance (-).
+      step: factor on the time step of the check (-; applied by :meth:`tightened`, the
+        timestep being its own setting).
+    """
+
+    iterations: int = 10
+    tolerance: float = 1e-12
+    noslip_iterations: int = 10
+    noslip_tolerance: float = 1e-12
+    step: float = 0.5
+
+
+#: The solver-sensitivity check's numbers, in this one place.
+TIGHT = TightSolver()
 
 
 @dataclass(frozen=True)
@@ -83,8 +123,10 @@ class GripperSettings:
         CONTACTS[0],
         "",
         "contact solver: noslip (Coulomb friction), coupled (MuJoCo's standard friction, "
-        "chatters more with heavier fingers) or soft (MuJoCo's soft contact, pads of "
-        "pad_stiffness: needs a 2.5e-4 s step; docs/ladder.md)",
+        "chatters more with heavier fingers), soft (pads of pad_stiffness and "
+        "pad_damping, Coulomb friction: needs a 2.5e-4 s step; docs/ladder.md) or "
+        "soft-regularised (the same pads with MuJoCo's regularised friction: a held "
+        "object creeps)",
         choices=CONTACTS,
     )
     timestep: float | None = field(
@@ -136,7 +178,7 @@ class GripperSettings:
     pad_stiffness: float | None = field(
         None,
         "N/m",
-        "contact soft: each pad's normal stiffness",
+        "contact soft or soft-regularised: each pad's normal stiffness",
         low=0,
         low_open=True,
         none=f"{DEFAULT_PAD_STIFFNESS:g} N/m",
@@ -145,10 +187,20 @@ class GripperSettings:
     pad_damping: float | None = field(
         None,
         "N s/m",
-        "contact soft: each pad's damping",
+        "contact soft or soft-regularised: each pad's damping",
         low=0,
         none="critical damping of the finger's mass, 2 sqrt(k m_finger)",
         only_with=("contact", SOFT_CONTACTS),
+    )
+
+    solver: str = field(
+        SOLVERS[0],
+        "",
+        "how hard MuJoCo's solvers work: shipped (the scene's options) or tight (the "
+        f"solver-sensitivity check's: {TIGHT.iterations}x the iterations, tolerance "
+        f"{TIGHT.tolerance:g} on the main solver and noslip, {TIGHT.noslip_iterations}x the "
+        "noslip passes; the check also halves the step)",
+        choices=SOLVERS,
     )
 
     def __post_init__(self):
@@ -170,8 +222,14 @@ class GripperSettings:
 
     @property
     def soft(self) -> bool:
-        """True where the pads are a stated spring-damper (``contact="soft"``)."""
+        """True where the pads are a stated spring-damper (``SOFT_CONTACTS``)."""
         return self.contact in SOFT_CONTACTS
+
+    @property
+    def pad_friction(self) -> str:
+        """How a soft pad's friction rows are solved: ``soft_contact.RESOLVED`` for
+        "soft", ``soft_contact.REGULARISED`` for "soft-regularised"."""
+        return RESOLVED if self.contact == "soft" else REGULARISED
 
     def pad(self) -> tuple[float, float]:
         """The pads' (stiffness N/m, damping N s/m) with the defaults filled in."""
@@ -182,6 +240,13 @@ class GripperSettings:
     def replace(self, **changes) -> GripperSettings:
         """A copy with some fields changed (validated again)."""
         return dataclasses.replace(self, **changes)
+
+    def tightened(self, scene_timestep: float) -> GripperSettings:
+        """These settings under the solver-sensitivity check: ``solver="tight"`` and
+        ``TIGHT.step`` times the step (``scene_timestep`` s where the settings give none);
+        the control period, a stated sample rate, stays."""
+        step = self.timestep if self.timestep is not None else scene_timestep
+        return self.replace(solver="tight", timestep=TIGHT.step * step)
 
     def with_timestep(self, timestep: float | None) -> GripperSettings:
         """These settings, with ``timestep`` if it is not None (an explicit argument

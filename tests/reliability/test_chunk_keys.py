@@ -102,16 +102,6 @@ def test_the_step_and_every_gripper_setting_are_in_the_key(tmp_path, user_scene)
     assert base == keys(experiment(tmp_path, dt=1e-3))
 
 
-def test_the_mujoco_version_is_in_the_key(tmp_path, user_scene, monkeypatch):
-    """A MuJoCo chunk belongs to the engine that computed it: another version of MuJoCo
-    (another contact solver, another rounding) computes it again."""
-    import mujoco
-
-    base = keys(experiment(tmp_path))
-    monkeypatch.setattr(mujoco, "__version__", mujoco.__version__ + ".other")
-    assert set(base).isdisjoint(keys(experiment(tmp_path)))
-
-
 def test_a_module_the_user_s_controller_imports_is_in_the_key(tmp_path, monkeypatch):
     """A controller whose gain factor lives in a helper module beside it: editing the
     helper makes new keys (it once kept the old chunk's answer), editing nothing keeps

@@ -179,21 +179,18 @@ def test_killing_the_command_kills_the_work_and_frees_the_folder(plugin, tmp_pat
 
 
 @pytest.mark.parametrize(
-    "args, code, words",
+    "args, words",
     [
-        (["--help"], 0, "usage: slipmj"),
-        (["run", "--help"], 0, "usage: slipmj run"),
-        (["simulate", "--bogus"], 2, "unrecognized arguments: --bogus"),
-        ([], 2, "the following arguments are required"),
+        (["simulate", "--bogus"], "unrecognized arguments: --bogus"),
+        ([], "the following arguments are required"),
     ],
 )
-def test_argparse_s_own_exits_keep_their_status(args, code, words):
-    """--help (exit 0) and a usage error (exit 2) end the supervised command through
-    argparse's sys.exit, which is a finished command, not one a plug-in cut short."""
+def test_a_usage_error_is_its_own_line_under_the_supervisor(args, words):
+    """A usage error ends the supervised command through argparse's sys.exit(2): its
+    line alone, not also one about a command cut short (--help: below)."""
     done = run_slipmj(*args, timeout=60)
-    assert done.returncode == code, done.stderr
-    assert words in (done.stdout if code == 0 else done.stderr)
-    assert "before it finished" not in done.stderr and "Traceback" not in done.stderr
+    assert done.returncode == 2 and words in done.stderr, done.stderr
+    assert len(done.stderr.strip().splitlines()) == 1 and "before it finished" not in done.stderr
 
 
 def test_python_callers_are_not_supervised(capsys):
@@ -203,3 +200,25 @@ def test_python_callers_are_not_supervised(capsys):
     pid = os.getpid()
     assert main(["simulate", "--duration", "0.05", "--json"]) == 0
     assert os.getpid() == pid and json.loads(capsys.readouterr().out)["kp"] == 20.0
+
+
+@pytest.mark.parametrize("words", [["--help"], ["run", "--help"], ["quickstart", "--help"]])
+def test_help_is_success_under_the_supervisor(words):
+    """argparse ends ``--help`` with SystemExit(0) before any command runs: the
+    supervised child reports that status, so the parent exits 0 with the help alone."""
+    done = subprocess.run(
+        [sys.executable, "-m", "slipmj", *words],
+        env=slipmj_env(), capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith("usage: slipmj") and done.stderr == "", done.stderr
+
+
+def test_a_usage_error_is_exit_2_with_argparse_line_alone():
+    done = subprocess.run(
+        [sys.executable, "-m", "slipmj", "simulate", "--no-such-flag"],
+        env=slipmj_env(), capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert done.returncode == 2, done.stderr
+    assert "unrecognized arguments: --no-such-flag" in done.stderr
+    assert "before it finished" not in done.stderr, done.stderr
