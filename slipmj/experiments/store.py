@@ -50,6 +50,7 @@ import json
 import os
 import shutil
 import stat
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -388,6 +389,15 @@ class RunFolder:
         if not path.is_file():
             return None, None
         try:
+            # what it would unpack to, from the zip's directory, before anything is
+            # unpacked (a chunk of 1 MB may hold gigabytes of zeros)
+            with zipfile.ZipFile(path) as packed:
+                unpacked = sum(info.file_size for info in packed.infolist())
+            if unpacked > MAX_RUN_FILE_BYTES:
+                return None, (
+                    f"would unpack to {unpacked:,} bytes, more than the "
+                    f"{MAX_RUN_FILE_BYTES:,} slipmj reads back"
+                )
             with np.load(path, allow_pickle=False) as data:
                 arrays = {k: data[k] for k in data.files}
         # A damaged zip fails in many ways (BadZipFile, EOFError, zlib.error, ValueError,

@@ -147,6 +147,21 @@ DAMAGES = {
 }
 
 
+def test_a_chunk_that_would_unpack_past_the_bound_is_not_unpacked(folder, capsys, monkeypatch):
+    """A chunk of a few kB that unpacks to more than slipmj reads back (a zip of zeros):
+    judged from the zip's directory, computed again, never unpacked."""
+    from slipmj.experiments import store
+
+    victim = parts(folder)[0]
+    np.savez_compressed(victim, mnf=np.zeros(1 << 18))  # 2 MiB of zeros in about 2 kB
+    assert victim.stat().st_size < 1 << 14
+    monkeypatch.setattr(store, "MAX_RUN_FILE_BYTES", 1 << 20)
+    monkeypatch.setattr(np, "load", lambda *a, **k: pytest.fail("unpacked"), raising=True)
+    arrays, why = RunFolder(folder).load_part(victim.stem)
+    assert arrays is None and why.startswith("would unpack to 2,097,"), why
+    assert why.endswith("bytes, more than the 1,048,576 slipmj reads back")
+
+
 @pytest.mark.parametrize("case", DAMAGES, ids=list(DAMAGES))
 def test_damaged_files_are_named_by_feasible_and_report(folder, capsys, case):
     name, damage, words = DAMAGES[case]
