@@ -49,6 +49,7 @@ def main() -> None:
     for rung in args.rungs.split(","):
         sets = [
             f"vary.rung=[{rung}]",
+            f"ladder.reference={rung}",
             f"sweep.kp=[{args.kp}]",
             f"sweep.ki=[{args.ki}]",
             f"duration={args.duration}",
