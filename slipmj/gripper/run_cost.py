@@ -17,9 +17,11 @@ per-contact stuck test).
   early ends are the physics' own: a run ends once it is stuck and at rest, after its
   1-D stop time plus the loop's hold, or, for PI runs that never stop, by the tail
   bound after about ``ln(1 / TAIL_TOL)`` slow time constants). Where the early ends do
-  not apply (a user's controller, noise, soft pads that creep, recorded series) or the
-  closed form does not (lag, a friction law, plants that differ), every simulation is
-  taken to run to the end: an upper bound.
+  not apply (a user's controller, noise, recorded series) or the closed form does not
+  (lag, a friction law, plants that differ), every simulation is taken to run to the
+  end: an upper bound. Of the runs that stop, the share whose object then comes to rest
+  on the model is measured (:func:`step_cost`'s probe; pads that creep or a load that
+  turns keep the others going to the end).
 * :func:`step_cost`: ``a`` and ``b`` measured here and now for the model and settings of
   the run (the closed loop stepped for :data:`CALIBRATION_STEPS` steps at two batch
   sizes, sliding), once per model, settings and thread count in a process.
@@ -40,16 +42,13 @@ from slipmj.core.controllers import Controller, PIController
 from slipmj.core.plant import Plant
 from slipmj.gripper.loop import END_CHECK_DT, SETTLED_HOLD, TAIL_TOL
 
-#: Contact settings whose held object creeps, so that it never comes to rest and its run
-#: is stepped to the end (docs/ladder.md: soft pads, 34.7 mm/s).
-CREEPING_CONTACTS = ("soft",)
-
 
 def early_ends(settings, timestep: float, end_early: bool = True) -> tuple[bool, bool]:
     """Which of the loop's early ends apply to a run on ``settings`` at ``timestep``:
     ``(settled, tail)`` (:mod:`slipmj.gripper.loop`: the tail bound is the per-step PI
-    on the state; pads that creep never settle)."""
-    if not end_early or settings.contact in CREEPING_CONTACTS:
+    on the state). Whether a stopped object does come to rest on a model (pads that
+    creep, a load that turns) is measured, not assumed: :attr:`StepCost.settled_share`."""
+    if not end_early:
         return False, False
     per_step = settings.control_steps(timestep) == 1 and settings.slip_sensor == "state"
     return True, per_step

@@ -224,18 +224,22 @@ def test_runs_that_do_not_settle_are_counted_to_the_end():
     assert run_cost.run_seconds(ends[:2], h, half, 2, duration)[1] == round(0.25 * 20 + 0.75 * 100)
 
 
-def test_the_probe_of_settling_agrees_with_a_longer_run():
+@pytest.mark.parametrize("rung, share", [("L3-jaws", (0, 1)), ("L1", (1, 1))])
+def test_the_probe_of_settling_agrees_with_a_longer_run(rung, share):
     """The calibration's probe (eight MPI runs, to just past their latest 1-D stop) gives
-    the share of stopped runs that end settled; the same gains run for 0.6 s on the same
+    the share of stopped runs that end settled; the same gains run for 0.4 s on the same
     rung end early in the same share. On the jaws rung (its free box turns in some
-    grasps) the share is neither 0 nor 1; on the bar every stopped run settles."""
+    grasps) the share is neither 0 nor 1; the soft pads of L1 come to rest (they were
+    once assumed to creep, and its runs estimated to the end); on the bar every stopped
+    run settles."""
     from slipmj.core.controllers import MPI
 
-    jaws = rungs.rung("L3-jaws").settings
-    cost = run_cost.step_cost(jaws, 2)
+    settings = rungs.rung(rung).settings
+    cost = run_cost.step_cost(settings, 2)
     kp, ki = np.array(run_cost._PROBE_KP), np.array(run_cost._PROBE_KI)
-    result = simulation.simulate("mujoco", MPI, kp, ki, Plant(), 0.6, gripper=jaws)
-    ended = np.mean(np.asarray(result.extras["ended_at"]) < 0.6 - 1e-9)
-    assert 0 < cost.settled_share < 1
+    result = simulation.simulate("mujoco", MPI, kp, ki, Plant(), 0.4, gripper=settings)
+    ended = np.mean(np.asarray(result.extras["ended_at"]) < 0.4 - 1e-9)
+    low, high = share
+    assert (low < cost.settled_share < high) if low < high else cost.settled_share == low
     assert cost.settled_share == pytest.approx(ended, abs=1 / kp.size + 1e-9)
     assert run_cost.step_cost(GripperSettings(), 2).settled_share == 1.0
