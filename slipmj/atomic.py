@@ -12,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import os
 import secrets
+import stat
 from pathlib import Path
 
 from slipmj.errors import OutputError
@@ -28,10 +29,27 @@ def _nearest_existing(folder: Path) -> Path:
     return folder
 
 
+def _kind(path: Path) -> str:
+    """ "a file", or what else ``path`` is (a FIFO, a device, a socket)."""
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        return "a file"
+    for test, name in (
+        (stat.S_ISFIFO, "a FIFO (named pipe)"),
+        (stat.S_ISCHR, "a character device"),
+        (stat.S_ISBLK, "a block device"),
+        (stat.S_ISSOCK, "a socket"),
+    ):
+        if test(mode):
+            return name
+    return "a file"
+
+
 def _check_folder(folder: Path, what: str) -> None:
     existing = _nearest_existing(folder)
     if not existing.is_dir():
-        raise OutputError(f"{existing}: is a file, expected a folder ({what})")
+        raise OutputError(f"{existing}: is {_kind(existing)}, expected a folder ({what})")
     # A real probe, not os.access: it also sees read-only mounts and ACLs, and is right
     # for root (whose access() says yes to everything but read-only mounts).
     probe = existing / f".probe-{secrets.token_hex(6)}"
@@ -63,7 +81,7 @@ def check_output_folder(path) -> Path:
     """Raises :class:`OutputError` unless ``path`` is, or can be made as, a writable folder."""
     path = Path(path)
     if path.exists() and not path.is_dir():
-        raise OutputError(f"{path}: is a file, expected a folder")
+        raise OutputError(f"{path}: is {_kind(path)}, expected a folder")
     _check_folder(path, "an output folder")
     return path
 

@@ -8,6 +8,7 @@ Every run here is the 1-D closed form on a 4 x 5 grid (a fraction of a second).
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import threading
 import time
@@ -296,6 +297,14 @@ def test_a_reader_during_the_final_writes_is_told_a_run_is_writing(folder, capsy
 
 
 # -- places that cannot be written -----------------------------------------------------------
+
+
+def test_out_that_is_a_fifo_is_named_so(tmp_path, capsys):
+    path = tmp_path / "pipe"
+    os.mkfifo(path)
+    assert run(path) == 2
+    err = one_error_line(capsys.readouterr().err)
+    assert err == f"slipmj run: error: {path}: is a FIFO (named pipe), expected a folder\n"
 
 
 def test_out_that_is_a_file(tmp_path, capsys):
