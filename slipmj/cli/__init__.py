@@ -32,6 +32,7 @@ from slipmj.cli import (
     bench,
     crossval,
     feasible,
+    importing,
     ladder,
     quickstart,
     render,
@@ -56,6 +57,7 @@ COMMANDS = (
     crossval,
     bench,
     scenes,
+    importing,
     robust,
     ladder,
 )

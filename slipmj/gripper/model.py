@@ -32,6 +32,7 @@ from __future__ import annotations
 import importlib.resources
 import math
 import pathlib
+import weakref
 
 import mujoco
 import numpy as np
@@ -119,6 +120,9 @@ def load_model(
                 f"centre of mass ({one_line(err)})"
             ) from None
     _apply_pads(model, settings, described)
+    # the index of the model as built (checked again where the edits above changed it)
+    changed = settings.com_offset != 0.0 or settings.soft
+    _INDEXES[model] = sc.SceneIndex.of(model, described) if changed else index
     return model
 
 
@@ -205,20 +209,28 @@ def _apply_pads(model: mujoco.MjModel, settings: GripperSettings, scene: Scene) 
     geoms = []
     if scene.description.contacts == "geoms":
         body = _id(model, mujoco.mjtObj.mjOBJ_BODY, scene.description.object.body)
-        geoms = [
-            (_id(model, mujoco.mjtObj.mjOBJ_GEOM, p.geom), body) for p in scene.description.pads
-        ]
-    stiffness, damping = settings.pad()
-    soft_contact.apply(
-        model, stiffness, damping, settings.finger_mass, pairs, geoms, settings.pad_friction
-    )
+        geoms = [(_id(model, mujoco.mjtObj.mjOBJ_GEOM, name), body) for name in scene.pad_names()]
+    mass = finger_mass(model, settings, scene)
+    stiffness, damping = settings.pad(mass)
+    soft_contact.apply(model, stiffness, damping, mass, pairs, geoms, settings.pad_friction)
+
+
+def finger_mass(model: mujoco.MjModel, settings: GripperSettings, scene: Scene) -> float:
+    """Each finger's mass in the built model, kg: the setting, or the mean of the model's
+    own pad-carrying bodies."""
+    if settings.finger_mass is not None:
+        return settings.finger_mass
+    geoms = [_id(model, mujoco.mjtObj.mjOBJ_GEOM, n) for n in scene.pad_names()]
+    bodies = sorted({int(model.geom_bodyid[g]) for g in geoms})
+    return float(np.mean([model.body_mass[b] for b in bodies]))
 
 
 def _compile(spec: mujoco.MjSpec, where) -> mujoco.MjModel:
     try:
-        return model_files.compile_spec(spec)
+        with sc.attached_options():
+            return model_files.compile_spec(spec)
     except ValueError as err:  # mujoco reports compile errors as ValueError
-        raise ModelError(f"{where}: cannot compile the MuJoCo model ({str(err).strip()})") from None
+        raise ModelError(f"{where}: cannot compile the MuJoCo model ({one_line(err)})") from None
 
 
 #: The custom text element that names a compiled model's scene description (its path).
@@ -238,20 +250,32 @@ def scene_of(model: mujoco.MjModel) -> Scene:
     return sc.resolve(path)
 
 
+#: The checked index of each model :func:`load_model` built: the scene's checks (the
+#: force map, the squeezes) run once per model, not once per caller.
+_INDEXES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
 def index_of(model: mujoco.MjModel) -> sc.SceneIndex:
-    """The scene's addresses and directions in a model built by :func:`load_model`."""
-    return sc.SceneIndex.of(model, scene_of(model))
+    """The scene's addresses and directions in a model built by :func:`load_model` (as
+    checked when it was built; a copy of the model is checked again)."""
+    known = _INDEXES.get(model)
+    if known is not None:
+        return known
+    index = sc.SceneIndex.of(model, scene_of(model))
+    _INDEXES[model] = index
+    return index
 
 
 def apply_settings(spec: mujoco.MjSpec, settings: GripperSettings, scene: Scene) -> None:
-    """Edits ``spec`` (``scene``'s) for ``settings``: the fingers' mass (the bodies carrying
-    the pads; their inertia scaled with it), the contact solver's options (the scene's
-    solver table, tightened with ``solver="tight"``) and the time step with the pad
-    contacts' time constant. The defaults reproduce the packaged files exactly (a test
-    checks it)."""
+    """Edits ``spec`` (``scene``'s) for ``settings``: the fingers' mass where it is given
+    (the bodies carrying the pads; their inertia scaled with it; else the model's own), the
+    contact solver's options (the scene's solver table, tightened with ``solver="tight"``),
+    the pads' contact settings of a published gripper's scene (``pad_contact``) and the time
+    step with the pad contacts' time constant. The defaults reproduce the packaged files
+    exactly (a test checks it)."""
     solver = scene.solver(settings.contact)
     d = scene.description
-    pads = [spec.geom(p.geom) for p in d.pads]
+    pads = [spec.geom(name) for name in scene.pad_names()]
     fingers = list({id(g.parent): g.parent for g in pads}.values())
     pairs = [spec.pair(n) for p in d.pads for n in p.pairs]
     geoms = pads if d.contacts == "geoms" else []
@@ -259,6 +283,10 @@ def apply_settings(spec: mujoco.MjSpec, settings: GripperSettings, scene: Scene)
         top = max(g.priority for g in spec.body(d.object.body).geoms)
         for g in geoms:
             g.priority = max(g.priority, top + 1)
+            if d.pad_contact is not None:  # the scene's recipe for a published gripper
+                g.condim = d.pad_contact.condim
+                g.friction = [g.friction[0], d.pad_contact.torsion, g.friction[2]]
+                g.solimp = [*d.pad_contact.solimp, *g.solimp[3:]]
     spec.option.impratio = solver.impratio
     spec.option.noslip_iterations = solver.noslip_iterations
     if settings.solver == "tight":  # the solver-sensitivity check (settings.TIGHT)
@@ -266,7 +294,7 @@ def apply_settings(spec: mujoco.MjSpec, settings: GripperSettings, scene: Scene)
         spec.option.tolerance = TIGHT.tolerance
         spec.option.noslip_iterations *= TIGHT.noslip_iterations
         spec.option.noslip_tolerance = TIGHT.noslip_tolerance
-    for body in fingers:
+    for body in fingers if settings.finger_mass is not None else ():  # else the model's
         if body is not None and body.mass != settings.finger_mass:
             # the finger's inertia scales with its mass (for a sliding finger it does not
             # enter; for a hinged jaw its effective mass at the pad does)
