@@ -112,9 +112,9 @@ def model_key(exp: Experiment, gripper) -> dict | None:
     """What of the MuJoCo model a stored result (a chunk, a search's batches) depends on:
     the digest of every file its scene is compiled from (the description, the MJCF, its
     includes and assets: :meth:`slipmj.gripper.scene.Scene.digest`), the timestep it is
-    stepped at (:func:`slipmj.simulation.mujoco_timestep`) and every gripper setting;
-    None for the 1-D backend. ``gripper``: the run's GripperSettings, or None (the bar
-    scene's defaults)."""
+    stepped at (:func:`slipmj.simulation.mujoco_timestep`), every gripper setting and
+    MuJoCo's version; None for the 1-D backend. ``gripper``: the run's GripperSettings,
+    or None (the bar scene's defaults)."""
     if exp.backend is not Backend.MUJOCO:
         return None
     from slipmj.gripper.settings import GripperSettings  # MuJoCo: only when needed

@@ -17,9 +17,11 @@ per-contact stuck test).
   early ends are the physics' own: a run ends once it is stuck and at rest, after its
   1-D stop time plus the loop's hold, or, for PI runs that never stop, continued once
   the pads have settled, after about ``CONTINUED_AFTER`` fast time constants). Where the
-  early ends do not apply (a user's controller, noise, soft pads that creep, recorded series) or the
-  closed form does not (lag, a friction law, plants that differ), every simulation is
-  taken to run to the end: an upper bound.
+  early ends do not apply (a user's controller, noise, soft pads that creep, recorded
+  series) or the closed form does not (lag, a friction law, plants that differ), every
+  simulation is taken to run to the end: an upper bound. Of the runs that stop, the
+  share whose object then comes to rest on the model is measured (:func:`step_cost`'s
+  probe; a load that turns keeps the others going to the end).
 * :func:`step_cost`: ``a`` and ``b`` measured here and now for the model and settings of
   the run (the closed loop stepped for :data:`CALIBRATION_STEPS` steps at two batch
   sizes, sliding), once per model, settings and thread count in a process.
@@ -223,11 +225,6 @@ def _time_steps(model, settings, n: int, nthread: int) -> float:
     while loop.advance():
         steps += 1
     return (time.perf_counter() - t0) / max(1, steps)
-
-
-def batch_sizes(n: int, sub_batch: int) -> list[int]:
-    """The sizes of the sub-batches ``n`` simulations are stepped in."""
-    return [min(sub_batch, n - i) for i in range(0, n, sub_batch)] if n else []
 
 
 def run_seconds(

@@ -8,6 +8,7 @@ Every run here is the 1-D closed form on a 4 x 5 grid (a fraction of a second).
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import threading
 import time
@@ -147,6 +148,21 @@ DAMAGES = {
 }
 
 
+def test_a_chunk_that_would_unpack_past_the_bound_is_not_unpacked(folder, capsys, monkeypatch):
+    """A chunk of a few kB that unpacks to more than slipmj reads back (a zip of zeros):
+    judged from the zip's directory, computed again, never unpacked."""
+    from slipmj.experiments import store
+
+    victim = parts(folder)[0]
+    np.savez_compressed(victim, mnf=np.zeros(1 << 18))  # 2 MiB of zeros in about 2 kB
+    assert victim.stat().st_size < 1 << 14
+    monkeypatch.setattr(store, "MAX_RUN_FILE_BYTES", 1 << 20)
+    monkeypatch.setattr(np, "load", lambda *a, **k: pytest.fail("unpacked"), raising=True)
+    arrays, why = RunFolder(folder).load_part(victim.stem)
+    assert arrays is None and why.startswith("would unpack to 2,097,"), why
+    assert why.endswith("bytes, more than the 1,048,576 slipmj reads back")
+
+
 @pytest.mark.parametrize("case", DAMAGES, ids=list(DAMAGES))
 def test_damaged_files_are_named_by_feasible_and_report(folder, capsys, case):
     name, damage, words = DAMAGES[case]
@@ -281,6 +297,14 @@ def test_a_reader_during_the_final_writes_is_told_a_run_is_writing(folder, capsy
 
 
 # -- places that cannot be written -----------------------------------------------------------
+
+
+def test_out_that_is_a_fifo_is_named_so(tmp_path, capsys):
+    path = tmp_path / "pipe"
+    os.mkfifo(path)
+    assert run(path) == 2
+    err = one_error_line(capsys.readouterr().err)
+    assert err == f"slipmj run: error: {path}: is a FIFO (named pipe), expected a folder\n"
 
 
 def test_out_that_is_a_file(tmp_path, capsys):

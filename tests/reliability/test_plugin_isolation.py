@@ -178,6 +178,21 @@ def test_killing_the_command_kills_the_work_and_frees_the_folder(plugin, tmp_pat
     assert proc.returncode == -signal.SIGTERM
 
 
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (["simulate", "--bogus"], "unrecognized arguments: --bogus"),
+        ([], "the following arguments are required"),
+    ],
+)
+def test_a_usage_error_is_its_own_line_under_the_supervisor(args, words):
+    """A usage error ends the supervised command through argparse's sys.exit(2): its
+    line alone, not also one about a command cut short (--help: below)."""
+    done = run_slipmj(*args, timeout=60)
+    assert done.returncode == 2 and words in done.stderr, done.stderr
+    assert len(done.stderr.strip().splitlines()) == 1 and "before it finished" not in done.stderr
+
+
 def test_python_callers_are_not_supervised(capsys):
     """``main([...])`` from Python runs in the caller's process (no fork)."""
     from slipmj.cli import main
