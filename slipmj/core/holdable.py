@@ -25,11 +25,14 @@ reproduce (a held object needs ``s* <= 1``; an object that a solver lets slip al
 ``s* < 1`` is the solver's, not the grasp's).
 
 Method: for a fixed ``s`` the constraints are convex (second-order cones and an affine
-set), so :func:`least_cone_use` bisects on ``s``; each test maximises the smallest slack
-``z`` of the cones (``||w_i|| <= s n_i - z``, ``n_i >= z``) by a log-barrier Newton
-method on the affine set's null space (Boyd & Vandenberghe, *Convex Optimization*,
-sections 4.2.5 and 11.3): ``z* > 0`` is a strictly feasible point, and a barrier gap
-``nu / t`` below ``-z`` proves that none exists. NumPy only.
+set). :func:`least_cone_use` first finds a point strictly inside the cones shrunk by
+some ``s`` (doubling ``s``), then runs Dinkelbach's iteration for the largest ratio
+``||w_i|| / n_i`` (Crouzeix, Ferland and Schaible, 1985): at ``s`` = the point's own use,
+it maximises the common slack ``z`` of ``||w_i|| <= s n_i - z c_i`` (``c`` the point's
+normal forces), which moves to a point of smaller use, until no slack is left. Each
+maximisation is a log-barrier Newton method on the affine set's null space (Boyd and
+Vandenberghe, *Convex Optimization*, sections 4.2.5 and 11.3). NumPy only; 0.05-0.3 s
+for the 8 contacts of the patch scene.
 
 Units: N, m, N m.
 """

@@ -228,6 +228,12 @@ def apply_settings(
             scale = settings.finger_mass / body.mass if body.mass > 0 else 1.0
             body.inertia = [x * scale for x in body.inertia]
             body.mass = settings.finger_mass
+    if settings.com_offset != 0.0 and scene is not None:
+        # load_model moves the object's centre of mass after compiling: a body compiled as
+        # "simple" (inertial frame = body frame) would refuse that
+        body = spec.body(scene.description.object.body)
+        if body is not None:
+            body.simple = 0  # MJCF's simple="false"
     if settings.finger_stiffness is not None:
         if scene is None:
             raise InputError("finger_stiffness: needs a scene whose pads sit on a carriage")
