@@ -17,9 +17,11 @@ Every control step (= every physics step, ``timestep``), for each simulation:
    force, and from the pads' netforce contact sensors (one per pad, over all its contact
    points) the total normal force N and the total friction F along the slip of the step
    just taken;
-3. stuck or sliding, from F against the cone of the coefficient that step used
-   (:func:`slipmj.gripper.friction.update_stuck`), and the coefficient for the next step
-   (:func:`slipmj.gripper.friction.coefficient`: mu_static stuck, mu sliding);
+3. stuck or sliding: a slide object from F against the cone of the coefficient that step
+   used (:func:`slipmj.gripper.friction.update_stuck`), a free object from its contacts'
+   sliding speeds and cone uses (:func:`slipmj.gripper.friction.update_stuck_at_rest`);
+   then the coefficient for the next step (:func:`slipmj.gripper.friction.coefficient`:
+   mu_static stuck, mu sliding);
 4. the controller sees ``v + w(t)`` (band-limited white noise, one realisation shared by
    every simulation) and its output becomes ``ctrl``, the requested total normal force;
    MuJoCo clamps it to the actuator's ctrlrange.
@@ -34,9 +36,12 @@ per-step loop's one step of delay (N = 1 is that loop, bit for bit). With
 the slip, one physics step old), never the state; the friction law keeps reading the
 state, as physics does. ``extras['sensor_delay']`` = the sensor's lag (0, or one physics
 step for the tactile sensor) + half the control period (the hold's mean delay), s. A
-free object's stuck test uses every pad contact's whole cone use
-(:meth:`~slipmj.gripper.stepping.BatchStepper.cone_friction`), so a box that slides
-while it turns counts as sliding.
+free object is stuck once its pad contacts are at rest
+(:meth:`~slipmj.gripper.stepping.BatchStepper.contact_speed`): its cones cannot tell,
+since a box that slides while it turns has a contact inside its cone at the turn's
+centre, and a box at rest under a load at the kinetic limit has every contact on its
+cone. The free-object scenes solve the friction to a stated noslip tolerance
+(``scene.yaml``, ``solvers.noslip``) so that "at rest" is the solver's converged answer.
 
 Start of the grasp (t = 0): the bar slips at v0 and the controller's first output is
 ``u0 = K_P (v0 + w(0))``. Before t = 0 the contact is settled for ``SETTLE_TIME`` with
@@ -51,12 +56,23 @@ the released contact does not throw them off; the lag builds the force up from n
 Each simulation ends on its own, and only the live ones are stepped
 (``BatchStepper.step(live)``):
 
+* **released** (every scene): the object leaves the grasp on the first step whose slip
+  passes the scene's usable slip (the object's trailing end past the pads' leading end,
+  computed from the geometry, :class:`slipmj.gripper.scene.SceneIndex`). The run ends
+  on that step: ``dropped`` is set, ``extras['release_slip']`` is the slip there (m), and
+  MNF and TSD are those up to the release, never a fall;
+
 * **settled** (the built-in PI and MPI): stuck for ``SETTLED_HOLD``, at rest
   (|v| < ``V_FROZEN``), the actuator force on a command that no longer changes, and no
   noise: nothing can change any more (a held bar does not creep, README), so the metrics
   are those at ``duration`` to round-off (measured: at most 2e-11 relative on TSD, 1e-9 on
-  MNF with a lag, ``SETTLED_FORCE_TOL``). A user's controller might change its command
-  while the bar is held, so its runs are stepped to the end;
+  MNF with a lag, ``SETTLED_FORCE_TOL``). A free object must also be held with margin:
+  its contacts at rest (``V_FROZEN_FREE``, ``W_FROZEN``) and every contact's cone use of
+  the step at most ``1 - HOLD_MARGIN`` at mu_static, so its own contact forces hold it
+  inside every cone; its creep (1e-12 m/s) cannot use up that margin, and its metrics
+  are those at ``duration`` within 1e-6 (tests check MNF and TSD against runs stepped to
+  the end). A user's controller might change its command while the object is held, so
+  its runs are stepped to the end;
 * **tail bound** (``end_early``, not while recording series): for the built-in linear PI
   without lag, noise or a friction law other than Coulomb, once the slip still to come
   is provably at most ``TAIL_TOL`` of the slip so far, the force still to come at most
@@ -90,14 +106,23 @@ grid's smallest TSD); the trapezoid removes that bias. ``extras`` adds:
 * ``contact_force_rms_dev``: rms over the sliding steps (v > 1 mm/s) of
   (contact normal force - applied force) / applied force, step by step: how much the
   contact force chatters (0 with the noslip solver);
-* ``dropped`` (the bar slipped past the pads), ``timestep``;
+* ``dropped`` (the object left the grasp: the run ended there), ``release_slip`` (its
+  slip on that step, m; NaN where held), ``timestep``;
 * ``max_rotation``: a free object's largest rotation from its start orientation, rad
   (NaN for a slide joint); ``contact_points``: the mean number of pad contact points over
-  the sliding steps (NaN if none); ``sensor_delay`` and ``control_period``, s.
+  the sliding steps (NaN if none); ``contact_points_min``: the fewest over the run's
+  steps (pads walking off a turned object's face); ``sensor_delay`` and
+  ``control_period``, s;
+* ``max_cone_use``: a free object's largest contact cone use in its last step (-): below
+  1 where its contact forces hold it, 1 where it slides; NaN where it dropped or for a
+  slide object;
+* ``noslip_capped_steps``: steps whose solver iterations passed the scene's noslip cap
+  (its sweeps did not reach the tolerance; MuJoCo counts the main solver's iterations in
+  the same number, so this is an upper bound); 0 for the bar's single pass.
 
-With a control period above one step or the tactile sensor, the tail bound (exact only
-for the per-step loop on the state) is not used; the settled end is (a held free object:
-``V_FROZEN_FREE``, ``W_FROZEN``).
+With a control period above one step, the tactile sensor or an off-centre load, the
+tail bound (exact only for the per-step loop on the 1-D plant) is not used; the settled
+end is.
 """
 
 from __future__ import annotations
@@ -147,6 +172,10 @@ V_FROZEN_FREE = 1e-9  # (m/s)
 #: A held free object turning slower than this counts as at rest (rad/s): 1e-8 rad more
 #: over 10 s.
 W_FROZEN = 1e-9  # (rad/s)
+#: A held free object ends its run only if MuJoCo's own contact forces hold it with this
+#: margin: every contact's cone use at most 1 - HOLD_MARGIN (-). Its creep (1e-12 m/s)
+#: could not use up the margin in a 10 s run.
+HOLD_MARGIN = 1e-3  # (-)
 #: Slip speed above which a step counts as sliding for ``contact_force_rms_dev``.
 V_SLIDING = 1e-3  # (m/s)
 
@@ -210,6 +239,12 @@ class ClosedLoop:
         self.points_sum = np.zeros(n)  # pad contact points summed over the sliding steps
         self.free = bool(backend.index.free)
         self.max_rotation = np.zeros(n)  # rad
+        self.points_min = np.full(n, np.inf)  # the fewest pad contact points while live
+        self.release_slip = np.full(n, np.nan)  # m, where the object left the grasp
+        # steps whose noslip sweeps reached the model's cap (not converged to its
+        # tolerance); a cap of 1 (the bar: one exact pass) is not counted
+        self.noslip_cap = int(backend.model.opt.noslip_iterations)
+        self.capped_steps = np.zeros(n, int)
         self.u = np.zeros(n)  # the command held until the next control sample, N
         self.series = None
         self.qpos = None  # (nt, nq) joint positions, recorded on a single MjData for rendering
@@ -225,7 +260,8 @@ class ClosedLoop:
         self.tail = None  # (n,) bool: where the tail bound applies
         # the tail bound is the per-step PI read from the state; a sampled or tactile
         # loop is another system, so only the settled end (exact on any rung) is kept
-        exact_loop = self.every == 1 and not self.tactile
+        # and a turning (off-centre) object is not the 1-D plant either
+        exact_loop = self.every == 1 and not self.tactile and settings.com_offset == 0.0
         if end_early and not record and exact_loop and isinstance(controller, PIController):
             mask = tail_bound.applies(
                 monotonic=controller.monotonic,
@@ -302,12 +338,23 @@ class ClosedLoop:
         v = be.velocity.copy()
         force = be.force.copy()  # applied during the step just taken
         normal = self._normal()
-        # a free object: every contact's whole cone use (a twist takes part of it), else
-        # the friction along the slip
-        total_friction = be.cone_friction(self.mu_used) if be.per_contact else np.abs(be.friction())
-        self.stuck, entered, left = friction.update_stuck(
-            self.stuck, total_friction, normal, self.mu_used
-        )
+        # a free object: stuck once its contacts are at rest (its cones cannot tell, see
+        # friction.update_stuck_at_rest); a slide object: its friction against the cone
+        if be.per_contact:
+            total_use = be.cone_friction(self.mu_used) / np.where(
+                normal > 0, self.mu_used * normal, 1.0
+            )
+            self.stuck, entered, left = friction.update_stuck_at_rest(
+                self.stuck,
+                be.contact_speed(),
+                normal,
+                total_use,
+                be.max_cone_use(self.mu_used),
+            )
+        else:
+            self.stuck, entered, left = friction.update_stuck(
+                self.stuck, np.abs(be.friction()), normal, self.mu_used
+            )
         if entered.any() or left.any():
             self.stuck_since = np.where(entered, t, np.where(left, np.nan, self.stuck_since))
         self.mu_used = friction.coefficient(self.stuck, np.abs(v), p, normal)
@@ -332,15 +379,29 @@ class ClosedLoop:
         dev = (normal - force) / np.where(sliding, force, 1.0)
         self.dev2_sum += np.where(sliding, dev * dev, 0.0)
         self.sliding_steps += sliding
-        self.points_sum += np.where(sliding, be.contact_points(), 0.0)
+        points = be.contact_points()
+        self.points_sum += np.where(sliding, points, 0.0)
+        np.minimum(self.points_min, np.where(live, points, np.inf), out=self.points_min)
+        if self.noslip_cap > 1:
+            self.capped_steps += live & (be.solver_iterations() > self.noslip_cap)
+        # the object leaves the grasp: the run ends on that step (module doc, "Ending")
+        slip = be.slip
+        released = live & (slip > be.index.usable_slip)
+        if released.any():
+            self.dropped |= released
+            self.release_slip[released] = slip[released]
+            self._end(released, t, np.zeros_like(slip))
+            live = self.live
+            if not live.any():
+                self.k = self.nstep
+                return False
         if self.k % self.record_every == 0:
             # a blown-up state stays blown up: checking once an interval is enough
             self.runaway |= ~np.isfinite(v) | (np.abs(v) > V_DIVERGED)
             measured = self.contact_sum / self.record_every  # the interval's mean
             self.contact_sum[:] = 0.0
             np.maximum(self.mnf_contact, measured, out=self.mnf_contact)
-            x = be.slip.copy()
-            self.dropped |= x > be.index.usable_slip
+            x = slip.copy()
             if self.series is not None:
                 self._record(self.k // self.record_every, v, x, force, measured)
             if self.k % self.check_every == 0:  # a multiple of record_every
@@ -360,8 +421,13 @@ class ClosedLoop:
             steady = (np.abs(force - u) <= SETTLED_FORCE_TOL * scale) & (
                 np.abs(u - self.last_check) <= SETTLED_FORCE_TOL * scale
             )
-            if self.free:  # a held free box creeps a little; an off-centre one may turn
-                rest = (np.abs(v) < V_FROZEN_FREE) & (self.be.angular_speed() < W_FROZEN)
+            if self.free:  # held with margin by its own contact forces, at rest
+                be = self.be
+                rest = (
+                    (be.contact_speed() < V_FROZEN_FREE)
+                    & (be.angular_speed() < W_FROZEN)
+                    & (be.max_cone_use(self.mu_used) <= 1.0 - HOLD_MARGIN)
+                )
             else:
                 rest = np.abs(v) < V_FROZEN
             done = live & held & steady & rest
@@ -386,11 +452,16 @@ class ClosedLoop:
         if failed is not None:
             done |= live & failed
         if done.any():
-            self.live = live & ~done
-            self._all_live = False
-            self.ended_at[done] = t
-            self.slip_bound[done] = bound[done]
-            self.ended_index[done] = self.k // self.record_every
+            self._end(done, t, bound)
+
+    def _end(self, done: np.ndarray, t: float, bound: np.ndarray) -> None:
+        """Stops stepping the simulations ``done`` at time ``t`` (s); ``bound``: how much
+        their TSD could still have grown (m)."""
+        self.live = self.live & ~done
+        self._all_live = False
+        self.ended_at[done] = t
+        self.slip_bound[done] = bound[done]
+        self.ended_index[done] = self.k // self.record_every
 
     def _fill_ended(self) -> None:
         """The recorded series of an ended simulation keep their last values to the end."""
@@ -413,6 +484,7 @@ class ClosedLoop:
         self.runaway |= ~np.isfinite(v_end) | (np.abs(v_end) > V_DIVERGED)
         diverged = self.runaway | be.bad_warnings()
         self.dropped |= slip > be.index.usable_slip
+        worst_cone = be.max_cone_use(self.mu_used) if be.per_contact else np.full(n, np.nan)
         # Euler: slip_N = dt sum_{k=1..N} v_k, so the trapezoid of v_0..v_N is this
         tsd = np.where(diverged, np.nan, slip + 0.5 * self.dt * (p.v0 - v_end))
         mnf = np.where(diverged, np.nan, self.mnf)
@@ -429,6 +501,10 @@ class ClosedLoop:
             "ended_at": self.ended_at.copy(),
             "slip_bound": self.slip_bound.copy(),
             "max_rotation": self.max_rotation.copy() if self.free else np.full(n, np.nan),
+            "release_slip": self.release_slip.copy(),
+            "max_cone_use": np.where(self.dropped | diverged, np.nan, worst_cone),
+            "contact_points_min": np.where(np.isfinite(self.points_min), self.points_min, np.nan),
+            "noslip_capped_steps": self.capped_steps.copy(),
             "contact_points": np.where(
                 self.sliding_steps > 0,
                 self.points_sum / np.maximum(self.sliding_steps, 1),

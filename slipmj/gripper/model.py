@@ -221,6 +221,8 @@ def apply_settings(
                 g.priority = max(g.priority, top + 1)
     spec.option.impratio = solver.impratio
     spec.option.noslip_iterations = solver.noslip_iterations
+    if solver.noslip_tolerance is not None:
+        spec.option.noslip_tolerance = solver.noslip_tolerance
     for body in fingers:
         if body is not None and body.mass != settings.finger_mass:
             # the finger's inertia scales with its mass (for a sliding finger it does not

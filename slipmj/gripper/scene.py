@@ -100,12 +100,16 @@ class SolverEntry(_Strict):
     """MuJoCo options of one contact solver (models/gripper/README.md derives the bar's).
 
     ``impratio_stuck``: if given, the impratio of a simulation while its object is stuck
-    (written per simulation), ``impratio`` while it slides.
+    (written per simulation), ``impratio`` while it slides. ``noslip_tolerance``: MuJoCo's
+    ``option/noslip_tolerance`` (the noslip sweeps stop once a sweep lowers the scaled
+    cost by less), or None for the MJCF's; with it ``noslip_iterations`` is a cap that
+    converged sweeps stay below (the free-object scenes, docs/ladder-physics.md).
     """
 
     impratio: float = Field(gt=0.0)
     noslip_iterations: int = Field(ge=0)
     impratio_stuck: float | None = Field(default=None, gt=0.0)
+    noslip_tolerance: float | None = Field(default=None, ge=0.0)
 
 
 #: The bar scene's solvers (models/gripper/README.md, "Contact friction").

@@ -61,9 +61,21 @@ class _Fields:
     geom_friction: np.ndarray  # (n, ngeom, 3)
     _impratio: Any  # (n,) per-simulation impratio (a batch field, or the one model's)
 
-    def _bind(self, qpos, qvel, ctrl, act, qfrc_applied, actuator_force, sensordata):
+    def _bind(
+        self,
+        qpos,
+        qvel,
+        ctrl,
+        act,
+        qfrc_applied,
+        actuator_force,
+        sensordata,
+        geom_xpos=None,
+        solver_niter=None,
+    ):
         ix = self.index
         self._qpos, self._qvel, self._ctrl, self._act = qpos, qvel, ctrl, act
+        self._geom_xpos, self._solver_niter = geom_xpos, solver_niter
         self._qfrc, self._afrc = qfrc_applied, actuator_force
         self._grip = list(ix.grip)
         self._shares = np.array(ix.shares)
@@ -91,6 +103,8 @@ class _Fields:
         ]
         # each pad geom's torsional coefficient (it wins the contact's: pad priority), m
         self._torsion = [float(self.model.geom_friction[g, 1]) for g in ix.pad_geoms]
+        # the pads' normals per pad geom (into the object), for the contact speeds
+        self._pad_normal_of_geom = np.asarray(ix.pad_normals, float)
         if ix.free:
             self._quat = qpos[:, ix.obj_qpos + 3 : ix.obj_qpos + 7]
             self._omega = qvel[:, ix.obj_dof + 3 : ix.obj_dof + 6]
@@ -211,6 +225,57 @@ class _Fields:
             total += used.sum(axis=1)
         return mu[:, 0] * total
 
+    def max_cone_use(self, mu: np.ndarray) -> np.ndarray:
+        """A free object's largest cone use over its pad contacts, ``(n,)`` (-):
+        ``|(f_1 / mu, f_2 / mu, tau / mu_t)| / f_n`` of each contact of the step just
+        taken (0 where none touches). Below 1 at every contact, MuJoCo's own contact
+        forces hold the object inside every cone: a held load with this margin."""
+        mu = np.asarray(mu, float)[:, None]
+        worst = np.zeros(self._qpos.shape[0])
+        for slots, mu_t in zip(self._cones, self._torsion):
+            found = slots[:, :, 0] > 0
+            f = slots[:, :, 1:4]
+            tau = slots[:, :, 4]
+            used = np.sqrt((f[:, :, 1] ** 2 + f[:, :, 2] ** 2) / mu**2 + (tau / mu_t) ** 2)
+            normal = np.abs(f[:, :, 0])
+            ratio = np.where(found & (normal > 0), used / np.where(normal > 0, normal, 1.0), 0.0)
+            np.maximum(worst, ratio.max(axis=1), out=worst)
+        return worst
+
+    def contact_speed(self) -> np.ndarray:
+        """A free object's largest sliding speed at its pad contacts, m/s, ``(n,)``: over
+        the pad geoms' centres p, ``|v_o + omega x (p - x_o)|`` without its part along
+        that pad's normal (the pads move along their normals only, as the scenes' squeeze
+        does), ``v_o``, ``x_o`` the body origin's velocity and position, ``omega`` its
+        angular velocity. 0 at every contact: the object moves with the pads (held)."""
+        ix = self.index
+        q = self._quat
+        w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+        # the body frame's axes (columns of R) from its unit quaternion
+        rot = np.stack(
+            [
+                np.stack([1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)], 1),
+                np.stack([2 * (x * y - w * z), 1 - 2 * (x * x + z * z), 2 * (y * z + w * x)], 1),
+                np.stack([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)], 1),
+            ],
+            axis=2,
+        )  # (n, 3, 3): world = rot @ local
+        omega = np.einsum("nij,nj->ni", rot, self._omega)
+        v_o = self._qvel[:, ix.obj_dof : ix.obj_dof + 3]
+        worst = np.zeros(self._qpos.shape[0])
+        for k, g in enumerate(ix.pad_geoms):
+            lever = self._geom_xpos[:, g] - self._pos
+            v = v_o + np.cross(omega, lever)
+            normal = self._pad_normal_of_geom[k]
+            v = v - (v @ normal)[:, None] * normal
+            np.maximum(worst, np.sqrt((v * v).sum(axis=1)), out=worst)
+        return worst
+
+    def solver_iterations(self) -> np.ndarray:
+        """MuJoCo's solver iterations of the step just taken, ``(n,)``: the main solver's
+        and noslip's sweeps together (MuJoCo counts both in ``solver_niter``)."""
+        return np.asarray(self._solver_niter[:, 0])
+
     def contact_points(self) -> np.ndarray:
         """The pads' contact points with the object in the step just taken, ``(n,)``."""
         total = self._pad_found[0].copy()
@@ -317,6 +382,8 @@ class BatchStepper(_Fields):
             b.bind("qfrc_applied"),
             b.bind("actuator_force"),
             b.bind("sensordata"),
+            b.bind("geom_xpos"),
+            b.bind("solver_niter"),
         )
         self.failed = np.zeros(n, bool)
         self.stats = {"batch_steps": 0, "sim_steps": 0, "step_seconds": 0.0}
@@ -389,6 +456,8 @@ class SingleStepper(_Fields):
             d.qfrc_applied[None],
             d.actuator_force[None],
             d.sensordata[None],
+            d.geom_xpos[None],
+            d.solver_niter[None],
         )
         self.callback = callback
 

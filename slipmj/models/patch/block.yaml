@@ -1,0 +1,29 @@
+# slipmj scene description of block.xml (fields: docs/scenes.md).
+name: block
+gripper: the patch gripper holding a real 100 mm, 1 kg block that can leave the grasp
+model: block.xml
+object:
+  body: block
+  joint: block_free          # a free 100 mm block
+slip: [0, 0, -1]             # world -z, along gravity
+contacts: geoms              # any contact between a pad point and the box
+pads:                        # four contact points per pad (README.md)
+  - geom: pad_left_pp
+  - geom: pad_left_pm
+  - geom: pad_left_mp
+  - geom: pad_left_mm
+  - geom: pad_right_pp
+  - geom: pad_right_pm
+  - geom: pad_right_mp
+  - geom: pad_right_mm
+grip:
+  - actuator: grip           # a tendon of coefficient 0.5 per finger: its force is the total
+    share: 1.0               # normal force
+tactile: [pad_left_tactile, pad_right_tactile]
+keyframe: home
+cameras: [side, closeup]
+mark_site: block_mark
+cross_slip_friction: equal   # isotropic: the free box may move across the slip
+solvers:
+  noslip: {impratio: 1.0e-6, noslip_iterations: 20000, noslip_tolerance: 1.0e-18, impratio_stuck: 1.0e+4}
+  coupled: {impratio: 100, noslip_iterations: 20}
