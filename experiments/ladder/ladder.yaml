@@ -14,7 +14,7 @@ sweep:
 # One front per rung (slipmj.ladder.rungs): L2 and L3 need the physics side of issue 19
 # (a build without it refuses this file, naming the rung and the missing field).
 vary:
-  rung: [L0, L1, L2, L3-com10mm, L3-com20mm, L3-com40mm, L3-finger, L3-jaws]
+  rung: [L0, L1, L2, L3-block, L3-block-com10mm, L3-block-com15mm, L3-finger, L3-jaws]
 bounds:            # Fig. 15's rectangle, the fig15 file's example bounds
   max_force: 40.0  # (N)
   max_slip: 0.05   # (m)

@@ -88,4 +88,9 @@ def run(args) -> int:
     else:
         for key, value in figures.items():
             print(f"{key:40s} {value}")
+        if args.only == "ladder":  # where each rung's step goes, as a table
+            from slipmj.ladder import bench as ladder_bench
+
+            print()
+            print(ladder_bench.profile_table(figures))
     return 0

@@ -32,13 +32,13 @@ import numpy as np
 #: friction of a sliding contact is on the cone to round-off; a held bar at its
 #: borderline stop (PI 10/20) sits at 99.99 % of it, so 1e-3 would call it sliding.
 CONE_TOL = 1e-6  # (-)
-#: A free object's contacts slower than this count as at rest: stuck (m/s). Converged, a
-#: held object's contacts move at 1e-12 m/s or less, a sliding one's at g dt or more
-#: (:func:`update_stuck_at_rest`).
-V_STICK = 1e-8  # (m/s)
-#: ... and slower than this with its friction inside the cones (m/s): the residue of a
-#: slowly converging stop (1 % of the last speed, below 1e-4 m/s at a 1 ms step).
+#: A free object sticks only with its contacts slower than this (m/s): a box that slides
+#: while it turns has a contact inside its cone at the turn's centre
+#: (:func:`update_stuck_free`); a stop leaves 1e-4 m/s or less (1 % of the last speed).
 V_SLOW = 1e-3  # (m/s)
+#: ... and only where the step cut its contacts' speed to this fraction or less: a stop
+#: leaves 1 % or less, a creeping object loses 2 % a step or less (-).
+STOP_DROP = 0.5  # (-)
 #: The pair's y coefficient is this times its z (slip) coefficient (models/gripper/README.md).
 MU_Y_FACTOR = 10.0  # (-)
 #: noslip's 2-D cone solve gives up unless mu_y^2 mu_z^2 / m_bar >= 1 (kg^-1 kg); the y
@@ -107,50 +107,47 @@ def update_stuck(
     return (stuck | entered) & ~left, entered, left
 
 
-def update_stuck_at_rest(
+def update_stuck_free(
     stuck: np.ndarray,
     speed: np.ndarray,
+    speed_before: np.ndarray,
     normal: np.ndarray,
     total_use: np.ndarray,
-    worst_use: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The stuck state of a free object after a step, from its contacts' sliding speeds
-    and cone uses.
+    """The stuck state of a free object after a step, from its contacts' cone use and
+    sliding speeds.
 
-    A free object held at several points can have a contact inside its cone while it
-    still slides (the contact at the centre of its turn) and every contact on its cone
-    while at rest (a load at the kinetic limit), so the cones alone do not tell a held
-    object from a moving one; its contact speeds do. With the friction solved to the
-    scenes' noslip tolerance a held object's contacts move at 1e-12 m/s or less, a
-    sliding one's at ``g dt`` (2.5e-3 m/s at 0.25 ms) or more. The step that stops an
-    object whose friction converges slowly (the 3.2 m stick, inertia 0.85 kg m^2 over
-    15 mm levers) leaves a residue of about 1 % of its last speed, falling 100-fold a
-    step (measured), with its friction already inside the cones. So:
-
-    * it sticks on the first step whose largest contact speed is below ``V_STICK``, or
-      below ``V_SLOW`` with its friction strictly inside the cones (the total cone use
-      ``total_use`` below ``1 - CONE_TOL``): the velocity's zero crossing;
-    * it slides again once a contact moves faster than ``V_SLOW``, or faster than
-      ``V_STICK`` with some contact on its (static) cone (``worst_use`` at least
-      ``1 - CONE_TOL``).
+    As for a slide object, it sticks where its friction ends strictly inside its cones
+    (the total cone use ``total_use`` below ``1 - CONE_TOL``): the velocity's zero
+    crossing, in the step in which the friction can stop it. Two guards keep the cones'
+    false signals out. A box that slides while it turns has a contact inside its cone at
+    the centre of its turn: so the contacts must also be nearly at rest (the largest
+    contact speed below ``V_SLOW``). A creeping object (an over-damped PI approaching its
+    final slip) never crosses zero, its speed only shrinks by ``exp(-lambda dt)``
+    (0.98-0.9999 a step) while the solver's tolerance may let a contact dip inside its
+    cone: so the stop must be a drop of the speed within the step to below
+    ``STOP_DROP`` of the speed before it (a stop leaves 1 % or less, measured). It
+    slides again once its friction reaches the static cone (``total_use`` at least
+    ``1 - CONE_TOL``) or a contact moves faster than ``V_SLOW``.
 
     Args:
       stuck: before the step, ``(n,)`` bool.
-      speed: the largest sliding speed over the pad contacts after the step, m/s, ``(n,)``.
+      speed, speed_before: the largest sliding speed over the pad contacts after the step
+        and after the one before, m/s, ``(n,)``.
       normal: the pads' total normal force in that step, N, ``(n,)`` (no contact: no
         change).
-      total_use: the contacts' summed cone use over their summed normal force in that
-        step, ``(n,)`` (-): 1 when every contact is on its cone.
-      worst_use: the largest cone use of any contact in that step, ``(n,)`` (-).
+      total_use: the contacts' summed cone use (``|(f_1/mu, f_2/mu, tau/mu_t)|``) over
+        their summed normal force in that step, ``(n,)`` (-): 1 when every contact is on
+        its cone.
 
     Returns:
       ``(stuck, entered, left)`` as :func:`update_stuck`.
     """
     touching = normal > 0.0
     inside = total_use < 1.0 - CONE_TOL
-    at_rest = (speed < V_STICK) | ((speed < V_SLOW) & inside)
-    breaking = (speed >= V_SLOW) | ((speed >= V_STICK) & (worst_use >= 1.0 - CONE_TOL))
-    entered = ~stuck & at_rest & touching
+    stops = inside & (speed < V_SLOW) & (speed <= STOP_DROP * speed_before)
+    breaking = ~inside | (speed > V_SLOW)
+    entered = ~stuck & stops & touching
     left = stuck & breaking & touching
     return (stuck | entered) & ~left, entered, left
 

@@ -19,7 +19,7 @@ Every control step (= every physics step, ``timestep``), for each simulation:
    just taken;
 3. stuck or sliding: a slide object from F against the cone of the coefficient that step
    used (:func:`slipmj.gripper.friction.update_stuck`), a free object from its contacts'
-   sliding speeds and cone uses (:func:`slipmj.gripper.friction.update_stuck_at_rest`);
+   cone uses and sliding speeds (:func:`slipmj.gripper.friction.update_stuck_free`);
    then the coefficient for the next step (:func:`slipmj.gripper.friction.coefficient`:
    mu_static stuck, mu sliding);
 4. the controller sees ``v + w(t)`` (band-limited white noise, one realisation shared by
@@ -36,12 +36,11 @@ per-step loop's one step of delay (N = 1 is that loop, bit for bit). With
 the slip, one physics step old), never the state; the friction law keeps reading the
 state, as physics does. ``extras['sensor_delay']`` = the sensor's lag (0, or one physics
 step for the tactile sensor) + half the control period (the hold's mean delay), s. A
-free object is stuck once its pad contacts are at rest
-(:meth:`~slipmj.gripper.stepping.BatchStepper.contact_speed`): its cones cannot tell,
-since a box that slides while it turns has a contact inside its cone at the turn's
-centre, and a box at rest under a load at the kinetic limit has every contact on its
-cone. The free-object scenes solve the friction to a stated noslip tolerance
-(``scene.yaml``, ``solvers.noslip``) so that "at rest" is the solver's converged answer.
+free object sticks where its friction ends inside its cones in a step that stopped its
+contacts (:func:`slipmj.gripper.friction.update_stuck_free`): its cones alone cannot
+tell, since a box that slides while it turns has a contact inside its cone at the
+turn's centre. The free-object scenes solve the friction to a stated noslip tolerance
+(``scene.yaml``, ``solvers.noslip``) so that the cones are the solver's converged answer.
 
 Start of the grasp (t = 0): the bar slips at v0 and the controller's first output is
 ``u0 = K_P (v0 + w(0))``. Before t = 0 the contact is settled for ``SETTLE_TIME`` with
@@ -85,7 +84,10 @@ Each simulation ends on its own, and only the live ones are stepped
   (tests check it against full-length runs); ``extras['slip_bound']`` says by how much TSD
   could still grow. ``contact_force_rms_dev`` counts only the steps taken.
 
-``end_early=False`` steps every simulation to ``duration`` (neither end applies).
+``end_early=False`` steps every simulation to ``duration`` unless it is released (neither
+the settled end nor the tail bound applies); ``end_at_release=False`` steps a released
+object on through its fall too (its MNF and TSD then count the fall: a reference for the
+release's test, and what the loop did before it ended there).
 
 Metrics: MNF is the maximum of the *applied* normal force: the actuator force after its
 lag and the actuator's clamp (the paper's f_n; the command itself when tau = 0 and the
@@ -176,6 +178,12 @@ W_FROZEN = 1e-9  # (rad/s)
 #: margin: every contact's cone use at most 1 - HOLD_MARGIN (-). Its creep (1e-12 m/s)
 #: could not use up the margin in a 10 s run.
 HOLD_MARGIN = 1e-3  # (-)
+#: A free object's next step may stop it where its contact speed would reach zero within
+#: this many steps at the last step's deceleration: there noslip gets the scene's
+#: near-stop cap, so that the stop is solved to the tolerance (-).
+NEAR_STOP_STEPS = 3.0  # (-)
+#: ... and for this long after it stuck (the stop's residue falls 100-fold a step), s.
+NEAR_STOP_HOLD = 2e-3  # (s)
 #: Slip speed above which a step counts as sliding for ``contact_force_rms_dev``.
 V_SLIDING = 1e-3  # (m/s)
 
@@ -195,6 +203,7 @@ class ClosedLoop:
       duration: run length, s; dt: physics = control step, s.
       record: keep time series every ``RECORD_DT``.
       end_early: end simulations by the tail bound (never while recording).
+      end_at_release: end a simulation on the step its object leaves the grasp.
       end_settled: end simulations once settled (only with the built-in controllers;
         False: step all to ``duration``, as a benchmark of the stepping itself wants).
     """
@@ -209,6 +218,7 @@ class ClosedLoop:
         record: bool,
         end_early: bool = True,
         end_settled: bool = True,
+        end_at_release: bool = True,
         settings: GripperSettings | None = None,
     ):
         self.be, self.p, self.dt = backend, params, dt
@@ -240,6 +250,9 @@ class ClosedLoop:
         self.free = bool(backend.index.free)
         self.max_rotation = np.zeros(n)  # rad
         self.points_min = np.full(n, np.inf)  # the fewest pad contact points while live
+        self.speed_before = np.full(n, np.inf)  # a free object's contact speed, m/s
+        self.near_stop = np.zeros(n, bool)  # the next step may stop it (noslip's cap)
+        self.cap_near_stop = self.near_stop
         self.release_slip = np.full(n, np.nan)  # m, where the object left the grasp
         # steps whose noslip sweeps reached the model's cap (not converged to its
         # tolerance); a cap of 1 (the bar: one exact pass) is not counted
@@ -257,6 +270,7 @@ class ClosedLoop:
         # A user's controller may change its command while the bar is held (a time
         # dependence), so only the built-in law's runs end settled.
         self.end_settled = end_settled and isinstance(controller, PIController)
+        self.end_at_release = end_at_release
         self.tail = None  # (n,) bool: where the tail bound applies
         # the tail bound is the per-step PI read from the state; a sampled or tactile
         # loop is another system, so only the settled end (exact on any rung) is kept
@@ -288,6 +302,8 @@ class ClosedLoop:
         else:  # both tangents carry the slip's coefficient (a free object may move across)
             self.be.set_friction(self.mu_used, self.mu_used)
         self.be.set_impratio(self.stuck)
+        self.be.set_noslip_cap(self.near_stop)
+        self.cap_near_stop = self.near_stop.copy()  # what the coming step is solved with
 
     def _settle(self):
         be, p = self.be, self.p
@@ -344,19 +360,23 @@ class ClosedLoop:
             total_use = be.cone_friction(self.mu_used) / np.where(
                 normal > 0, self.mu_used * normal, 1.0
             )
-            self.stuck, entered, left = friction.update_stuck_at_rest(
-                self.stuck,
-                be.contact_speed(),
-                normal,
-                total_use,
-                be.max_cone_use(self.mu_used),
+            speed = be.contact_speed()
+            self.stuck, entered, left = friction.update_stuck_free(
+                self.stuck, speed, self.speed_before, normal, total_use
             )
+            # the next step may stop the object: its speed reaches zero within
+            # NEAR_STOP_STEPS steps at this step's deceleration (or it stuck moments ago)
+            slowing = self.speed_before - speed
+            self.near_stop = (slowing > 0) & (speed < NEAR_STOP_STEPS * slowing)
+            self.speed_before = speed
         else:
             self.stuck, entered, left = friction.update_stuck(
                 self.stuck, np.abs(be.friction()), normal, self.mu_used
             )
         if entered.any() or left.any():
             self.stuck_since = np.where(entered, t, np.where(left, np.nan, self.stuck_since))
+        if be.per_contact:  # and the stop's settling steps: converge them too
+            self.near_stop |= self.stuck & (t - self.stuck_since < NEAR_STOP_HOLD)
         self.mu_used = friction.coefficient(self.stuck, np.abs(v), p, normal)
         if self.k % self.every == 0:  # a control sample; between samples the command holds
             measured = be.tactile_velocity() if self.tactile else v
@@ -382,19 +402,24 @@ class ClosedLoop:
         points = be.contact_points()
         self.points_sum += np.where(sliding, points, 0.0)
         np.minimum(self.points_min, np.where(live, points, np.inf), out=self.points_min)
-        if self.noslip_cap > 1:
-            self.capped_steps += live & (be.solver_iterations() > self.noslip_cap)
+        if self.noslip_cap > 1:  # the cap this step had (the near-stop one, or not)
+            ix = be.index
+            cap = self.noslip_cap
+            if ix.noslip_near_stop is not None:
+                cap = np.where(self.cap_near_stop, ix.noslip_near_stop, ix.noslip_sliding)
+            self.capped_steps += live & (be.solver_iterations() > cap)
         # the object leaves the grasp: the run ends on that step (module doc, "Ending")
         slip = be.slip
-        released = live & (slip > be.index.usable_slip)
+        released = live & ~self.dropped & (slip > be.index.usable_slip)
         if released.any():
             self.dropped |= released
             self.release_slip[released] = slip[released]
-            self._end(released, t, np.zeros_like(slip))
-            live = self.live
-            if not live.any():
-                self.k = self.nstep
-                return False
+            if self.end_at_release:
+                self._end(released, t, np.zeros_like(slip))
+                live = self.live
+                if not live.any():
+                    self.k = self.nstep
+                    return False
         if self.k % self.record_every == 0:
             # a blown-up state stays blown up: checking once an interval is enough
             self.runaway |= ~np.isfinite(v) | (np.abs(v) > V_DIVERGED)

@@ -102,14 +102,18 @@ class SolverEntry(_Strict):
     ``impratio_stuck``: if given, the impratio of a simulation while its object is stuck
     (written per simulation), ``impratio`` while it slides. ``noslip_tolerance``: MuJoCo's
     ``option/noslip_tolerance`` (the noslip sweeps stop once a sweep lowers the scaled
-    cost by less), or None for the MJCF's; with it ``noslip_iterations`` is a cap that
-    converged sweeps stay below (the free-object scenes, docs/ladder-physics.md).
+    cost by less), or None for the MJCF's; ``noslip_iterations`` is then the cap on the
+    sweeps of a step, and ``noslip_iterations_near_stop``, if given, the cap written per
+    simulation on the steps that may stop the object (its speed would reach zero within
+    a few steps at its deceleration, or it stuck moments ago): there the sweeps run to
+    the tolerance (the free-object scenes, docs/ladder-physics.md).
     """
 
     impratio: float = Field(gt=0.0)
     noslip_iterations: int = Field(ge=0)
     impratio_stuck: float | None = Field(default=None, gt=0.0)
     noslip_tolerance: float | None = Field(default=None, ge=0.0)
+    noslip_iterations_near_stop: int | None = Field(default=None, ge=1)
 
 
 #: The bar scene's solvers (models/gripper/README.md, "Contact friction").
@@ -369,6 +373,8 @@ class SceneIndex:
       keyframe: the keyframe id.
       impratio, impratio_stuck: the contact solver's impratio while sliding and stuck
         (None: never changed).
+      noslip_sliding, noslip_near_stop: the noslip sweeps' cap on ordinary steps and on
+        the steps that may stop the object (None: the model's, never changed).
     """
 
     scene: Scene
@@ -396,6 +402,8 @@ class SceneIndex:
     keyframe: int
     impratio: float
     impratio_stuck: float | None = None
+    noslip_sliding: int | None = None
+    noslip_near_stop: int | None = None
     object_geoms: tuple[int, ...] = field(default=())
     contact_points: tuple[int, ...] = field(default=())  # per pad, at the settled keyframe
     #: per tactile sensor: (sensordata address, taxel count); its data are the taxels'
@@ -676,6 +684,13 @@ def _resolve_index(model, scene: Scene, check: bool, impratio_stuck) -> SceneInd
         keyframe=key,
         impratio=float(model.opt.impratio),
         impratio_stuck=impratio_stuck if impratio_stuck is not None else solver.impratio_stuck,
+        # the near-stop cap belongs to the noslip solver: only where the model has its cap
+        noslip_sliding=solver.noslip_iterations,
+        noslip_near_stop=(
+            solver.noslip_iterations_near_stop
+            if int(model.opt.noslip_iterations) == solver.noslip_iterations
+            else None
+        ),
         object_geoms=tuple(reach),
         tactile=tactile,
         tactile_channel=channels,

@@ -60,6 +60,7 @@ class _Fields:
     pair_friction: np.ndarray  # (n, npair, 5)
     geom_friction: np.ndarray  # (n, ngeom, 3)
     _impratio: Any  # (n,) per-simulation impratio (a batch field, or the one model's)
+    _noslip_cap: Any  # (n,) per-simulation noslip cap (likewise)
 
     def _bind(
         self,
@@ -339,6 +340,13 @@ class _Fields:
         else:
             self.geom_friction[:, list(ix.pad_geoms), 0] = mu_z[:, None]
 
+    def set_noslip_cap(self, near_stop: np.ndarray) -> None:
+        """The noslip sweeps' cap per simulation: the scene's ``noslip_near_stop`` where
+        ``near_stop`` (``(n,)`` bool), its ordinary cap elsewhere (if the scene has one)."""
+        ix = self.index
+        if ix.noslip_near_stop is not None and ix.noslip_sliding is not None:
+            self._noslip_cap[:] = np.where(near_stop, ix.noslip_near_stop, ix.noslip_sliding)
+
     def set_impratio(self, stuck: np.ndarray) -> None:
         """The scene's impratio per simulation: ``impratio_stuck`` where stuck (if the
         scene's solver has one)."""
@@ -372,6 +380,8 @@ class BatchStepper(_Fields):
             self.geom_friction = b.expand("geom_friction")
         if ix.impratio_stuck is not None:
             self._impratio = b.expand("opt.impratio")
+        if ix.noslip_near_stop is not None:
+            self._noslip_cap = b.expand("opt.noslip_iterations")
         b.reset(keyframe=ix.keyframe)
         self._time = b.bind("time")
         self._bind(
@@ -420,11 +430,11 @@ class BatchStepper(_Fields):
 class _OptionView:
     """``[:] = values`` on a model option, as a batch's expanded ``(1,)`` field."""
 
-    def __init__(self, opt, name: str):
-        self.opt, self.name = opt, name
+    def __init__(self, opt, name: str, kind=float):
+        self.opt, self.name, self.kind = opt, name, kind
 
     def __setitem__(self, key, values) -> None:
-        setattr(self.opt, self.name, float(np.asarray(values).reshape(-1)[0]))
+        setattr(self.opt, self.name, self.kind(np.asarray(values).reshape(-1)[0]))
 
 
 class SingleStepper(_Fields):
@@ -446,6 +456,7 @@ class SingleStepper(_Fields):
         self.pair_friction = m.pair_friction[None]
         self.geom_friction = m.geom_friction[None]
         self._impratio = _OptionView(m.opt, "impratio")
+        self._noslip_cap = _OptionView(m.opt, "noslip_iterations", int)
         mujoco.mj_resetDataKeyframe(m, d, ix.keyframe)
         mujoco.mj_forward(m, d)  # as Batch.reset's default stage
         self._bind(

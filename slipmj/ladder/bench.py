@@ -9,7 +9,13 @@ drifts within a run). Reported per
 rung: the wall time per batch step and per simulation-step, its ratio to L0's (same run,
 same load), and the projected wall time of the rung's experiment: both controllers, the
 batch stepped to the file's duration (plus the settling). That projection is an upper
-bound: on L0 most runs end early (settled), on the soft rung none do (a held bar creeps).
+bound: on L0 most runs end early (settled), on the soft rung none do (a held bar creeps),
+on the block rungs most runs end when the block leaves the grasp.
+
+Beside it, each rung's step profile (:mod:`slipmj.ladder.profile`): MuJoCo's stage timers
+on one ``MjData`` (collision, constraint setup, main solver, noslip, the rest) and noslip's
+sweeps per step; with the batch's MuJoCo and Python shares they make the table that
+``slipmj bench --only ladder`` prints (:func:`profile_table`).
 
 Units: s, us.
 """
@@ -42,9 +48,10 @@ def _grid():
     return kk.ravel(), ii.ravel(), float(raw["duration"]), len(raw["controller"])
 
 
-def _batch_step(rung, kp, ki, duration: float, nthread: int) -> tuple[float, float]:
-    """(wall seconds per batch step, the rung's timestep) of the closed loop (PI) over
-    ``kp``, ``ki`` in one batch for ``duration`` simulated seconds, no early end."""
+def _batch_step(rung, kp, ki, duration: float, nthread: int) -> tuple[float, float, float]:
+    """(wall seconds per batch step, of which inside MuJoCo's step, the rung's timestep)
+    of the closed loop (PI) over ``kp``, ``ki`` in one batch for ``duration`` simulated
+    seconds, no early end."""
     from slipmj.core.controllers import PIController
     from slipmj.core.plant import Plant
     from slipmj.gripper import loop as mj_loop
@@ -66,15 +73,18 @@ def _batch_step(rung, kp, ki, duration: float, nthread: int) -> tuple[float, flo
         False,
         end_early=False,
         end_settled=False,
+        end_at_release=False,  # every simulation is stepped: the stepping is timed
     )
     for _ in range(min(WARM_STEPS, run.nstep // 2)):  # first calls warm up, untimed
         run.advance()
     done = backend.stats["sim_steps"]  # the settling's and the warm-up's, untimed
+    inside = backend.stats["step_seconds"]
     t0 = time.perf_counter()
     while run.advance():
         pass
     wall = time.perf_counter() - t0
-    return wall / ((backend.stats["sim_steps"] - done) / kp.size), dt
+    batch_steps = (backend.stats["sim_steps"] - done) / kp.size
+    return wall / batch_steps, (backend.stats["step_seconds"] - inside) / batch_steps, dt
 
 
 def bench(
@@ -98,10 +108,12 @@ def bench(
             figures[f"ladder_{rung.name}"] = f"not available on this build ({why})"
     # rounds over every rung, the best of each kept: a shared machine's load changes
     # within a run, and each round meets it on every rung alike
+    mujoco_part: dict[str, float] = {}
     for _ in range(repeats):
         for rung in available:
-            cost, dt = _batch_step(rung, kp, ki, duration, nthread)
-            per_step[rung.name] = min(per_step.get(rung.name, np.inf), cost)
+            cost, inside, dt = _batch_step(rung, kp, ki, duration, nthread)
+            if cost < per_step.get(rung.name, np.inf):
+                per_step[rung.name], mujoco_part[rung.name] = cost, inside
             figures[f"ladder_{rung.name}_timestep_s"] = dt
     for rung in available:
         dt = figures[f"ladder_{rung.name}_timestep_s"]
@@ -110,7 +122,19 @@ def bench(
         tag = f"ladder_{rung.name}"
         figures[f"{tag}_us_per_batch_step"] = round(1e6 * cost, 1)
         figures[f"{tag}_us_per_simulation_step"] = round(1e6 * cost / kp.size, 2)
+        figures[f"{tag}_mujoco_us_per_simulation_step"] = round(
+            1e6 * mujoco_part[rung.name] / kp.size, 2
+        )
         figures[f"{tag}_projected_experiment_s"] = round(ncontrollers * steps * cost, 0)
+    # where one step goes: MuJoCo's stage timers on one MjData (slipmj.ladder.profile)
+    from slipmj.ladder import profile
+
+    for rung in available:
+        row = profile.profile_rung(rung, duration=min(duration, profile.PROFILE_DURATION))
+        for stage in (*profile.STAGES, "sweeps"):
+            unit = "" if stage == "sweeps" else "_us"
+            key = "noslip_sweeps_per_step" if stage == "sweeps" else f"profile_{stage}"
+            figures[f"ladder_{rung.name}_{key}{unit}"] = round(row[stage], 2)
     if "L0" in per_step:
         for name, cost in per_step.items():
             figures[f"ladder_{name}_step_cost_over_L0"] = round(cost / per_step["L0"], 2)
@@ -120,3 +144,23 @@ def bench(
                 2,
             )
     return figures
+
+
+def profile_table(figures: dict) -> str:
+    """The per-rung profile of :func:`bench`'s figures as a Markdown table
+    (:func:`slipmj.ladder.profile.table`)."""
+    from slipmj.ladder import profile, rungs
+
+    profiles, batch = {}, {}
+    for r in rungs.RUNGS:
+        tag = f"ladder_{r.name}"
+        if f"{tag}_us_per_simulation_step" not in figures:
+            continue
+        row = {s: figures[f"{tag}_profile_{s}_us"] for s in profile.STAGES}
+        row["sweeps"] = figures[f"{tag}_noslip_sweeps_per_step"]
+        profiles[r.name] = row
+        batch[r.name] = {
+            "total_us": figures[f"{tag}_us_per_simulation_step"],
+            "mujoco_us": figures[f"{tag}_mujoco_us_per_simulation_step"],
+        }
+    return profile.table(profiles, batch)

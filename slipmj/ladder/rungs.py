@@ -13,8 +13,13 @@ Every number here is stated physically, not fitted to the paper's results:
   :func:`slipmj.gripper.soft_contact.max_timestep`).
 * L2: control at 1 kHz (zero-order hold, one sample of delay) over a 0.25 ms physics step,
   the slip from MuJoCo's tactile sensor.
-* L3: the box's centre of mass 1, 2, 4 cm off the grasp axis (the issue's offsets); a
-  finger compliance of 1e4 N/m (1 mm at 10 N, a compliant fingertip mount); the second
+* L2 holds the ``patch`` scene's 3.2 m, 1 kg stick (inertia 0.85 kg m^2 about the pad
+  normal): long enough that the paper's slowest PI (1.40 m of slip) stays in the grasp,
+  and centred, so that it reduces to the 1-D model.
+* L3: a real object, the ``block`` scene's 100 mm, 1 kg block (its own inertia, 9.7e-4
+  kg m^2), which leaves the grasp after 40.5 mm of slip (a drop is an outcome), centred
+  and with its centre of mass 10 and 15 mm off the grasp axis (inside its 40 mm width);
+  a finger compliance of 1e4 N/m (1 mm at 10 N, a compliant fingertip mount); the second
   gripper (``jaws``: hinged jaws, a free box, two contact points per pad).
 
 Units: m, N/m, N s/m, s.
@@ -89,6 +94,11 @@ _L2 = {
     "timestep": FINE_STEP,
 }
 _L2_TEXT = "patch scene, tactile slip, 1 kHz control over 0.25 ms physics"
+#: The real-object rungs: L2's gripper, sensor and control on the 100 mm block.
+_BLOCK = {**_L2, "scene": "block"}
+_BLOCK_TEXT = "block scene (100 mm, 1 kg), tactile slip, 1 kHz control over 0.25 ms"
+#: The block's centre of mass off the grasp axis (m): inside its 40 mm width.
+BLOCK_OFFSETS = (0.01, 0.015)  # (m)
 
 #: The ladder, in order (docs/ladder.md has the table).
 RUNGS: tuple[Rung, ...] = (
@@ -106,18 +116,26 @@ RUNGS: tuple[Rung, ...] = (
     ),
     Rung(
         "L2",
-        "free box between flat pads, patch contact, condim 4, " + _L2_TEXT,
+        "free 3.2 m, 1 kg stick between flat pads (centred: the 1-D model's plant), patch "
+        "contact, condim 4, " + _L2_TEXT,
         dict(_L2),
         _L2_TEXT,
     ),
+    Rung(
+        "L3-block",
+        "L2 with a real object: a free 100 mm, 1 kg block that leaves the grasp after "
+        "40.5 mm of slip",
+        {**_BLOCK},
+        _BLOCK_TEXT,
+    ),
     *(
         Rung(
-            f"L3-com{round(1000 * off)}mm",
-            f"L2 with the box's centre of mass {100 * off:g} cm off the grasp axis",
-            {**_L2, "com_offset": off},
-            f"L2, com offset {100 * off:g} cm",
+            f"L3-block-com{round(1000 * off)}mm",
+            f"L3-block with the block's centre of mass {1000 * off:g} mm off the grasp axis",
+            {**_BLOCK, "com_offset": off},
+            f"{_BLOCK_TEXT}, com offset {1000 * off:g} mm",
         )
-        for off in (0.01, 0.02, 0.04)
+        for off in BLOCK_OFFSETS
     ),
     Rung(
         "L3-finger",

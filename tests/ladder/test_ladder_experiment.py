@@ -112,7 +112,7 @@ def test_a_tiny_ladder_runs_with_each_rungs_settings(tmp_path):
 def test_bench_reports_each_available_rung_and_projects_its_experiment():
     """The projection is the measured batch step times the experiment's steps (both
     controllers, 10 s at the rung's step plus the settling); rungs this build lacks say why."""
-    from slipmj.ladder import bench
+    from slipmj.ladder import bench, profile
 
     figures = bench.bench(duration=0.01, repeats=1)
     assert figures["ladder_pairs"] == 64
@@ -125,6 +125,20 @@ def test_bench_reports_each_available_rung_and_projects_its_experiment():
         )
     assert figures["ladder_L1_timestep_s"] == 2.5e-4
     assert figures["ladder_L0_step_cost_over_L0"] == 1.0
+    # the profile: the bar's one noslip pass a step, more sweeps on a free object
+    assert figures["ladder_L0_noslip_sweeps_per_step"] == 1.0
+    assert figures["ladder_L1_noslip_sweeps_per_step"] == 0.0  # soft contact: no noslip
+    assert figures["ladder_L2_noslip_sweeps_per_step"] > 1.0
+    for name in ("L0", "L2"):
+        stages = [figures[f"ladder_{name}_profile_{s}_us"] for s in profile.STAGES]
+        assert min(stages) >= 0.0 and sum(stages) > 0.0
+        assert (
+            0
+            < figures[f"ladder_{name}_mujoco_us_per_simulation_step"]
+            < figures[f"ladder_{name}_us_per_simulation_step"]
+        )
+    table = bench.profile_table(figures).splitlines()
+    assert len(table) == 2 + sum(rungs.unavailable(r) is None for r in rungs.RUNGS)
     for r in rungs.RUNGS:
         if rungs.unavailable(r) is not None:
             assert figures[f"ladder_{r.name}"].startswith("not available on this build")
@@ -136,9 +150,9 @@ def test_the_rung_table_says_what_runs_on_this_build():
         "L0",
         "L1",
         "L2",
-        "L3-com10mm",
-        "L3-com20mm",
-        "L3-com40mm",
+        "L3-block",
+        "L3-block-com10mm",
+        "L3-block-com15mm",
         "L3-finger",
         "L3-jaws",
     ]

@@ -25,5 +25,6 @@ cameras: [side, closeup]
 mark_site: box_mark
 cross_slip_friction: equal   # isotropic: the free box may move across the slip
 solvers:
-  noslip: {impratio: 1.0e-6, noslip_iterations: 20000, noslip_tolerance: 1.0e-14, impratio_stuck: 1.0e+4}
+  noslip: {impratio: 1.0e-6, noslip_iterations: 30, noslip_iterations_near_stop: 20000,
+           noslip_tolerance: 1.0e-14, impratio_stuck: 1.0e+4}
   coupled: {impratio: 100, noslip_iterations: 20}

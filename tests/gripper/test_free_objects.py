@@ -1,0 +1,166 @@
+"""Free objects held by friction alone (docs/ladder-physics.md): the torsion a patch grasp
+holds against its closed form and the solver-free check, a held off-centre block against
+the check, the release of a block that slips out of the grasp against the same run
+stepped through its fall, and the early end of every free-object rung against runs
+stepped to the end."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from slipmj.core.controllers import Controller
+from slipmj.core.holdable import least_cone_use
+from slipmj.core.plant import Plant
+from slipmj.gripper import grasp_hold
+from slipmj.gripper import model as mm
+from slipmj.gripper.loop import ClosedLoop
+from slipmj.gripper.plant_arrays import PlantArrays
+from slipmj.gripper.settings import GripperSettings
+from slipmj.gripper.simulate import simulate
+from slipmj.gripper.stepping import SingleStepper
+from slipmj.ladder import rungs
+
+#: The patch pads' points: (+-7.5, +-7.5) mm from the pad's centre; torsion 4 mm.
+LEVER = np.hypot(0.0075, 0.0075)  # (m)
+MU_T = 0.004  # (m)
+
+
+def _squeezed_block(mu: float, impratio: float | None):
+    """The block scene at 0.25 ms without gravity, squeezed with 20 N and settled, at the
+    sliding coefficient ``mu`` (and the stuck impratio, if given)."""
+    model = mm.load_model(settings=GripperSettings(scene="block", timestep=2.5e-4))
+    index = mm.index_of(model)
+    model.opt.gravity[:] = 0.0
+    if impratio is not None:
+        model.opt.impratio = impratio
+    model.geom_friction[list(index.pad_geoms), 0] = mu
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, index.keyframe)
+    for _ in range(40):
+        mujoco.mj_step(model, data)
+    data.qvel[index.obj_dof : index.obj_dof + 6] = 0.0
+    return model, index, data
+
+
+def _twist_rate(torque: float, mu: float, impratio: float | None) -> float:
+    """The block's turn rate (rad/s) after 50 ms of a torque (N m) about the pads' normal."""
+    model, index, data = _squeezed_block(mu, impratio)
+    data.qfrc_applied[index.obj_dof + 3] = torque  # the body's x: the pads' normal
+    for _ in range(200):
+        mujoco.mj_step(model, data)
+    return float(abs(data.qvel[index.obj_dof + 3]))
+
+
+@pytest.mark.parametrize("mu", [0.7, 1.0])
+def test_a_patch_holds_the_torsion_of_its_closed_form(mu):
+    """Four points per pad at lever r hold f_n sqrt((mu r)^2 + mu_t^2) about the pads'
+    normal (0.1687 N m at mu 0.7 and 20 N, 0.2267 at 1.0; mu f_n r alone is 12 % low):
+    MuJoCo's contacts hold 0.5 % below it and turn 0.5 % above it (with the stuck
+    impratio, as a held object has it), and the solver-free check of the same contacts
+    gives the same capacity."""
+    capacity = 20.0 * np.sqrt((mu * LEVER) ** 2 + MU_T**2)
+    assert 20.0 * mu * LEVER / capacity == pytest.approx({0.7: 0.880, 1.0: 0.936}[mu], abs=1e-3)
+    assert _twist_rate(0.995 * capacity, mu, 1e4) < 1e-12
+    assert _twist_rate(1.005 * capacity, mu, 1e4) > 1e-2
+    model, index, data = _squeezed_block(mu, None)
+    mujoco.mj_forward(model, data)
+    contacts, _ = grasp_hold.grasp_contacts(model, data, index, mu)
+    hold = least_cone_use(contacts, np.zeros(3), np.array([capacity, 0.0, 0.0]))
+    assert hold.cone_use == pytest.approx(1.0, abs=1e-4)  # the contact points' 1 um offsets
+
+
+def _run(settings, kind, kp, ki, duration, **ends):
+    model = mm.load_model(settings=settings)
+    params = PlantArrays.of(Plant(), 1)
+    model.opt.gravity[:] = params.gravity * mm.index_of(model).direction
+    stepper = SingleStepper(model, params)
+    controller = Controller.of(kind)
+    loop = ClosedLoop(
+        stepper,
+        controller.build(np.array([kp]), np.array([ki])),
+        params,
+        duration,
+        model.opt.timestep,
+        record=False,
+        settings=settings,
+        **ends,
+    )
+    return model, stepper, loop, controller
+
+
+def test_a_held_off_centre_block_is_holdable_by_the_solver_free_check():
+    """MPI 55/140 holds the block with its centre of mass 10 mm off the axis (after a
+    swing of 0.28 rad). Its own contact forces are a holding set, so the least cone use
+    (at mu_static) with MuJoCo's normal forces is at most theirs, and with the pads'
+    forces spread freely at most that."""
+    settings = rungs.rung("L3-block-com10mm").gripper()
+    model, stepper, loop, _ = _run(settings, "mpi", 55.0, 140.0, 0.3, end_settled=False)
+    while loop.advance():
+        pass
+    assert loop.stuck[0] and loop.max_rotation[0] > 0.2
+    own = float(stepper.max_cone_use(loop.mu_used)[0])  # MuJoCo's contacts, mu_static 1
+    mujoco.mj_forward(model, stepper.data)
+    hold = grasp_hold.hold_of(model, stepper.data, stepper.index, 1.0)
+    assert hold.spread.cone_use <= own + 1e-6 and own < 1.0
+    assert hold.free.cone_use <= hold.spread.cone_use + 1e-6
+    assert hold.free.holdable and hold.free.cone_use > 0.05
+
+
+def test_a_block_that_slips_out_is_released_at_the_usable_slip():
+    """MPI 20/30 slips 0.119 m in the 1-D model, more than the block's 40.5 mm: the run
+    ends on the step its slip passes the usable slip, with that step's MNF and TSD, the
+    same as the run stepped on through the fall had there."""
+    settings = rungs.rung("L3-block").gripper()
+    model, stepper, loop, controller = _run(settings, "mpi", 20.0, 30.0, 0.5)
+    usable, dt = stepper.index.usable_slip, model.opt.timestep
+    assert usable == pytest.approx(0.0405)
+    while loop.advance():
+        pass
+    early = loop.result(controller, "mujoco-single", 0.5)
+    release = early.extras["release_slip"][0]
+    v = stepper.velocity[0]
+    assert early.extras["dropped"][0] and not early.finite_slip[0]
+    assert 0.0 < release - usable <= v * dt + 1e-12
+    assert early.extras["ended_at"][0] < 0.1
+    # the reference: the same run stepped on, its metrics taken where it passed the slip
+    _, ref_stepper, ref, _ = _run(settings, "mpi", 20.0, 30.0, 0.5, end_at_release=False)
+    at_release = None
+    while ref.advance():
+        if at_release is None and ref_stepper.slip[0] > usable:
+            tsd = ref_stepper.slip[0] + 0.5 * dt * (1.0 - ref_stepper.velocity[0])
+            at_release = (ref.mnf[0], tsd)
+    full = ref.result(controller, "mujoco-single", 0.5)
+    assert early.mnf[0] == at_release[0] and early.tsd[0] == pytest.approx(at_release[1], 1e-12)
+    assert full.tsd[0] > 5.0 * early.tsd[0]  # the fall the released run does not count
+
+
+FREE_RUNGS = ("L2", "L3-block", "L3-block-com10mm", "L3-block-com15mm", "L3-finger", "L3-jaws")
+#: Gains that hold the object soon on every free rung, and one that drops the block.
+KP, KI = [100.0, 55.0, 40.0, 20.0], [30.0, 140.0, 80.0, 30.0]
+
+
+@pytest.mark.parametrize("name", FREE_RUNGS)
+def test_held_free_objects_end_early_with_the_full_runs_metrics(name):
+    """A held object ends its run once it is stuck with margin and at rest; its MNF and TSD
+    are then those of the run stepped to the end within 1e-6, with the same stop."""
+    settings = rungs.rung(name).gripper()
+    early = simulate("mpi", KP, KI, duration=0.4, settings=settings)
+    full = simulate("mpi", KP, KI, duration=0.4, settings=settings, end_early=False)
+    ended = early.extras["ended_at"] < 0.4
+    assert ended[:2].all()  # MPI 100/30 and 55/140 hold every object within 0.1 s
+    np.testing.assert_array_equal(early.extras["dropped"], full.extras["dropped"])
+    np.testing.assert_array_equal(early.stop_time, full.stop_time)
+    np.testing.assert_allclose(early.mnf, full.mnf, rtol=1e-6)
+    np.testing.assert_allclose(early.tsd, full.tsd, rtol=1e-6)
+    assert not early.diverged.any()
+
+
+def test_a_grasp_without_contact_is_refused():
+    model = mm.load_model(settings=GripperSettings(scene="block"))
+    data = mujoco.MjData(model)
+    data.qpos[:2] = -0.005  # both fingers 5 mm open: no pad touches
+    mujoco.mj_forward(model, data)
+    with pytest.raises(ValueError, match="no pad touches"):
+        grasp_hold.grasp_contacts(model, data, mm.index_of(model), 0.7)
