@@ -46,7 +46,7 @@ import numpy as np
 from slipmj.core.plant import Plant
 from slipmj.gripper import friction
 from slipmj.gripper import model as mm
-from slipmj.gripper.loop import ClosedLoop
+from slipmj.gripper.loop import NEAR_STOP_HOLD, NEAR_STOP_STEPS, ClosedLoop
 from slipmj.gripper.plant_arrays import PlantArrays
 from slipmj.gripper.settings import GripperSettings
 from slipmj.gripper.stepping import SingleStepper
@@ -130,15 +130,46 @@ class ControlCallbacks:
         self.k += 1
         force = be.force.copy()
         normal = be.normal()
-        total = np.abs(be.friction())
-        self.stuck, entered, left = friction.update_stuck(self.stuck, total, normal, self.mu_used)
         t = self.k * self.dt
+        loop = self._loop
+        if be.per_contact:  # a free object: the loop's rule, on the state after this step
+            total_use = be.cone_friction(self.mu_used) / np.where(
+                normal > 0, self.mu_used * normal, 1.0
+            )
+            contact = be.contact_speed(self._after_step())
+            self.stuck, entered, left = friction.update_stuck_free(
+                self.stuck, contact, loop.speed_before, normal, total_use
+            )
+            slowing = loop.speed_before - contact
+            loop.near_stop = (slowing > 0) & (contact < NEAR_STOP_STEPS * slowing)
+            loop.speed_before = contact
+        else:
+            total = np.abs(be.friction())
+            self.stuck, entered, left = friction.update_stuck(
+                self.stuck, total, normal, self.mu_used
+            )
         self.stuck_since = np.where(entered, t, np.where(left, np.nan, self.stuck_since))
+        if be.per_contact:
+            loop.near_stop |= self.stuck & (t - self.stuck_since < NEAR_STOP_HOLD)
         speed = np.abs(be.velocity + self.dt * self._acceleration())  # after this step
         self.mu_used = friction.coefficient(self.stuck, speed, p, normal)
-        self._loop.mu_used, self._loop.stuck = self.mu_used, self.stuck
-        self._loop._write_friction()  # the coefficient and impratio of the next step
+        loop.mu_used, loop.stuck = self.mu_used, self.stuck
+        loop._write_friction()  # the coefficient, impratio and noslip cap of the next step
         np.maximum(self.mnf, force, out=self.mnf)
+
+    def _after_step(self):
+        """The free object's (qvel, origin, quat) at the end of the step being taken, as
+        MuJoCo's Euler step will make them: ``qvel + dt qacc``, then the position moved by
+        the new velocity (``mj_integratePos``)."""
+        ix, d = self.index, self.data
+        qvel = np.array(d.qvel) + self.dt * np.array(d.qacc)
+        pos = (
+            np.array(d.qpos[ix.obj_qpos : ix.obj_qpos + 3])
+            + self.dt * qvel[ix.obj_dof : ix.obj_dof + 3]
+        )
+        quat = np.array(d.qpos[ix.obj_qpos + 3 : ix.obj_qpos + 7])
+        mujoco.mju_quatIntegrate(quat, qvel[ix.obj_dof + 3 : ix.obj_dof + 6], self.dt)
+        return qvel[None], pos[None], quat[None]
 
     def _acceleration(self) -> np.ndarray:
         ix, qacc = self.index, self.data.qacc

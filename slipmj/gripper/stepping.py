@@ -243,14 +243,16 @@ class _Fields:
             np.maximum(worst, ratio.max(axis=1), out=worst)
         return worst
 
-    def contact_speed(self) -> np.ndarray:
+    def contact_speed(self, state=None) -> np.ndarray:
         """A free object's largest sliding speed at its pad contacts, m/s, ``(n,)``: over
         the pad geoms' centres p, ``|v_o + omega x (p - x_o)|`` without its part along
         that pad's normal (the pads move along their normals only, as the scenes' squeeze
         does), ``v_o``, ``x_o`` the body origin's velocity and position, ``omega`` its
-        angular velocity. 0 at every contact: the object moves with the pads (held)."""
+        angular velocity. 0 at every contact: the object moves with the pads (held).
+        ``state``: ``(qvel, origin, quat)`` to use instead of the live ones (the MuJoCo
+        callbacks' state after the step they are in)."""
         ix = self.index
-        q = self._quat
+        qvel, pos, q = (self._qvel, self._pos, self._quat) if state is None else state
         w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
         # the body frame's axes (columns of R) from its unit quaternion
         rot = np.stack(
@@ -261,11 +263,11 @@ class _Fields:
             ],
             axis=2,
         )  # (n, 3, 3): world = rot @ local
-        omega = np.einsum("nij,nj->ni", rot, self._omega)
-        v_o = self._qvel[:, ix.obj_dof : ix.obj_dof + 3]
+        omega = np.einsum("nij,nj->ni", rot, qvel[:, ix.obj_dof + 3 : ix.obj_dof + 6])
+        v_o = qvel[:, ix.obj_dof : ix.obj_dof + 3]
         worst = np.zeros(self._qpos.shape[0])
         for k, g in enumerate(ix.pad_geoms):
-            lever = self._geom_xpos[:, g] - self._pos
+            lever = self._geom_xpos[:, g] - pos
             v = v_o + np.cross(omega, lever)
             normal = self._pad_normal_of_geom[k]
             v = v - (v @ normal)[:, None] * normal

@@ -1,0 +1,264 @@
+"""The measured quantities behind the free-object rungs' findings (docs/ladder-physics.md),
+each against its closed form or the solver-free check:
+
+* **torsion**: the torque about the pads' normal at which a squeezed block starts to turn,
+  found by bisection in MuJoCo (the stuck settings), against ``f_n sqrt((mu r)^2 +
+  mu_t^2)`` (four points per pad at lever ``r``, torsional coefficient ``mu_t``) and the
+  solver-free check (:mod:`slipmj.core.holdable`), at mu and at mu_static;
+* **twist**: gravity's torque about the pads' normal through their centre on an
+  off-centre block during a run, against ``m g (e cos(theta) - (d + s) sin(theta))``
+  (``e`` the centre of mass's offset, ``d`` its depth below the pads at the start, ``s``
+  the slip along the block, ``theta`` its turn) and with the pads' own drift across the
+  block ``y_c``: ``m g ((e + y_c) cos(theta) - (d + s) sin(theta))``;
+* **tactile**: what the tactile sensor reports against the slip at the pads' centre
+  (signed), and the sideways slip at the pad points (``omega x lever`` across the slip,
+  which its channels do not carry);
+* **face**: where the pad points sit on the block's face (its half width and half length)
+  when the first of them loses contact, in a run whose block turns out of the grasp.
+
+    python3 -m slipmj.analysis.grasp_physics [--json]
+
+Units: N, m, N m, rad, m/s.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+
+import mujoco
+import numpy as np
+
+from slipmj.core.controllers import Controller
+from slipmj.core.holdable import least_cone_use
+from slipmj.core.plant import Plant
+from slipmj.gripper import grasp_hold
+from slipmj.gripper import model as mm
+from slipmj.gripper.loop import ClosedLoop
+from slipmj.gripper.plant_arrays import PlantArrays
+from slipmj.gripper.settings import GripperSettings
+from slipmj.gripper.stepping import SingleStepper
+
+#: The patch pads: four points at (+-7.5, +-7.5) mm, torsion 4 mm; the keyframe's squeeze.
+LEVER = math.hypot(0.0075, 0.0075)  # (m)
+SQUEEZE = 20.0  # (N)
+#: The block's face (m): half width across the slip, half length along it.
+FACE_HALF = (0.02, 0.05)  # (m)
+
+
+def _squeezed(mu: float):
+    """The block at 0.25 ms without gravity, squeezed with 20 N, settled, at rest, with the
+    stuck impratio (a held object's) and the pads' coefficient ``mu``."""
+    model = mm.load_model(settings=GripperSettings(scene="block", timestep=2.5e-4))
+    index = mm.index_of(model)
+    model.opt.gravity[:] = 0.0
+    model.opt.impratio = float(index.impratio_stuck or model.opt.impratio)
+    model.geom_friction[list(index.pad_geoms), 0] = mu
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, index.keyframe)
+    for _ in range(40):
+        mujoco.mj_step(model, data)
+    data.qvel[index.obj_dof : index.obj_dof + 6] = 0.0
+    return model, index, data
+
+
+def _turns(torque: float, mu: float) -> bool:
+    model, index, data = _squeezed(mu)
+    data.qfrc_applied[index.obj_dof + 3] = torque  # about the block's x: the pads' normal
+    for _ in range(200):  # 50 ms
+        mujoco.mj_step(model, data)
+    return abs(float(data.qvel[index.obj_dof + 3])) > 1e-6
+
+
+def torsion(mu: float, steps: int = 12) -> dict:
+    """The torsion a squeezed block holds: MuJoCo's onset (bisection between 0.9 and 1.1 of
+    the closed form), the closed form, ``mu f_n r`` (the lever alone) and the solver-free
+    check's capacity, N m."""
+    closed = SQUEEZE * math.sqrt((mu * LEVER) ** 2 + 0.004**2)
+    low, high = 0.9 * closed, 1.1 * closed
+    assert not _turns(low, mu) and _turns(high, mu)
+    for _ in range(steps):
+        mid = 0.5 * (low + high)
+        low, high = (low, mid) if _turns(mid, mu) else (mid, high)
+    model, index, data = _squeezed(mu)
+    mujoco.mj_forward(model, data)
+    contacts, _ = grasp_hold.grasp_contacts(model, data, index, mu)
+    unit = least_cone_use(contacts, np.zeros(3), np.array([1.0, 0.0, 0.0])).cone_use
+    return {
+        "mu": mu,
+        "mujoco_onset_Nm": 0.5 * (low + high),
+        "closed_form_Nm": closed,
+        "lever_only_Nm": mu * SQUEEZE * LEVER,
+        "check_Nm": 1.0 / unit,
+    }
+
+
+def _run(settings: GripperSettings, kind: str, kp: float, ki: float, duration: float):
+    model = mm.load_model(settings=settings)
+    params = PlantArrays.of(Plant(), 1)
+    model.opt.gravity[:] = params.gravity * mm.index_of(model).direction
+    stepper = SingleStepper(model, params)
+    loop = ClosedLoop(
+        stepper,
+        Controller.of(kind).build(np.array([kp]), np.array([ki])),
+        params,
+        duration,
+        model.opt.timestep,
+        record=False,
+        end_settled=False,
+        settings=settings,
+    )
+    return model, stepper, loop
+
+
+def _turn_about_x(quat) -> float:
+    """The signed angle of a rotation about world x from its quaternion (rad)."""
+    return 2.0 * math.atan2(float(quat[1]), float(quat[0]))
+
+
+def twist_and_tactile(offset: float = 0.01, kind: str = "mpi", kp=55.0, ki=140.0) -> dict:
+    """Gravity's twist on the off-centre block against its closed form, and the tactile
+    sensor against the signed slip at the pads' centre and the sideways slip, over one run
+    (MPI 55/140 with the centre of mass ``offset`` m off the axis; held after a swing)."""
+    settings = GripperSettings(
+        scene="block",
+        slip_sensor="tactile",
+        control_period=1e-3,
+        timestep=2.5e-4,
+        com_offset=offset,
+    )
+    model, stepper, loop = _run(settings, kind, kp, ki, 0.3)
+    ix, data = stepper.index, stepper.data
+    body = ix.object_body
+    mass = float(model.body_mass[body])
+    g = float(np.linalg.norm(model.opt.gravity))
+    ipos = np.array(model.body_ipos[body])  # the centre of mass in the body frame
+    e, depth = -float(ipos[1]), -float(ipos[2])  # offset along -y (cross(slip, normal))
+    pads = list(ix.pad_geoms)
+    worst_twist = worst_full = tactile_err = sideways = along = upward = across = 0.0
+    turns = []
+    qvel = np.array(data.qvel)
+    while loop.advance():
+        mujoco.mj_kinematics(model, data)
+        centre = data.geom_xpos[pads].mean(axis=0)
+        # gravity's moment about the pads' normal (world x) through their centre
+        weight = mass * np.asarray(model.opt.gravity)
+        measured = float(np.cross(data.xipos[body] - centre, weight)[0])
+        theta = _turn_about_x(data.qpos[ix.obj_qpos + 3 : ix.obj_qpos + 7])
+        # the slip along the block: the pads' centre in the block's frame (and how far
+        # across the block it has moved)
+        local = data.xmat[body].reshape(3, 3).T @ (centre - data.xpos[body])
+        slip = float(local[2])
+        across = max(across, abs(float(local[1])))
+        # the pads' centre at (y_c, s) in the block's frame: lever (e + y_c) across it
+        formula = mass * g * (e * math.cos(theta) - (depth + slip) * math.sin(theta))
+        full = formula + mass * g * float(local[1]) * math.cos(theta)
+        worst_twist = max(worst_twist, abs(measured - formula))
+        worst_full = max(worst_full, abs(measured - full))
+        turns.append(abs(theta))
+        # the sensor reads the state before the step: compare with that state's slip
+        omega = data.xmat[body].reshape(3, 3) @ qvel[ix.obj_dof + 3 : ix.obj_dof + 6]
+        v_o = qvel[ix.obj_dof : ix.obj_dof + 3]
+        at_centre = float((v_o + np.cross(omega, centre - data.xpos[body])) @ ix.direction)
+        reading = float(stepper.tactile_velocity()[0])
+        tactile_err = max(tactile_err, abs(reading - at_centre))
+        if at_centre < 0:
+            upward = max(upward, -at_centre)
+        for p in data.geom_xpos[pads]:
+            v = v_o + np.cross(omega, p - data.xpos[body])
+            sideways = max(sideways, abs(float(v[1])))
+            along = max(along, abs(float(v @ ix.direction)))
+        qvel = np.array(data.qvel)
+    return {
+        "offset_m": offset,
+        "gains": f"{kind.upper()} {kp:g}/{ki:g}",
+        "largest_turn_rad": max(turns),
+        "twist_initial_Nm": mass * g * e,
+        "twist_formula_worst_error_Nm": worst_twist,
+        "twist_with_pads_across_worst_error_Nm": worst_full,
+        "pads_across_block_largest_m": across,
+        "tactile_worst_error_m_s": tactile_err,
+        "slip_upward_largest_m_s": upward,
+        "sideways_slip_largest_m_s": sideways,
+        "along_slip_largest_m_s": along,
+        "held": bool(loop.stuck[0]),
+    }
+
+
+def face(offset: float = 0.015, kind: str = "pi", kp=100.0, ki=500.0) -> dict:
+    """Where the pad points sit on the block's face (block frame, m) when the first of them
+    loses contact, in a run whose block turns (PI 100/500, 15 mm off-centre)."""
+    settings = GripperSettings(
+        scene="block",
+        slip_sensor="tactile",
+        control_period=1e-3,
+        timestep=2.5e-4,
+        com_offset=offset,
+    )
+    model, stepper, loop = _run(settings, kind, kp, ki, 1.0)
+    ix, data = stepper.index, stepper.data
+    body, pads = ix.object_body, list(ix.pad_geoms)
+    full = int(sum(ix.contact_points))
+    found = None
+    fewest = full
+    while loop.advance():
+        points = int(stepper.contact_points()[0])
+        fewest = min(fewest, points)
+        if found is None and points < full:
+            mujoco.mj_kinematics(model, data)
+            rot = data.xmat[body].reshape(3, 3)
+            local = (data.geom_xpos[pads] - data.xpos[body]) @ rot  # in the block's frame
+            found = {
+                "time_s": loop.k * loop.dt,
+                "turn_rad": abs(_turn_about_x(data.qpos[ix.obj_qpos + 3 : ix.obj_qpos + 7])),
+                "slip_m": float(stepper.slip[0]),
+                "pad_points_across_m": float(np.abs(local[:, 1]).max()),
+                "pad_points_along_m": float(np.abs(local[:, 2]).max()),
+            }
+    return {
+        "offset_m": offset,
+        "gains": f"{kind.upper()} {kp:g}/{ki:g}",
+        "face_half_width_m": FACE_HALF[0],
+        "face_half_length_m": FACE_HALF[1],
+        "first_loss": found,
+        "fewest_points": fewest,
+        "points_at_start": full,
+        "dropped": bool(loop.dropped[0]),
+    }
+
+
+def measure() -> dict:
+    return {
+        "torsion": [torsion(0.7), torsion(1.0)],
+        "twist_and_tactile": [twist_and_tactile(0.01), twist_and_tactile(0.015)],
+        "face": face(),
+    }
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(
+        prog="python3 -m slipmj.analysis.grasp_physics", description=__doc__.split("\n")[0]
+    )
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    args = p.parse_args(argv)
+    figures = measure()
+    if args.json:
+        print(json.dumps(figures))
+        return 0
+    for section, value in figures.items():
+        for row in value if isinstance(value, list) else [value]:
+            print(section + ": " + ", ".join(f"{k} {_fmt(v)}" for k, v in row.items()))
+    return 0
+
+
+def _fmt(v) -> str:
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{k} {_fmt(x)}" for k, x in v.items()) + "}"
+    return str(v)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
