@@ -81,7 +81,11 @@ def _commands(page: Path) -> list[tuple[int, list[str]]]:
     """(line, argv after 'slipmj') of each slipmj command line in the page's bash blocks."""
     out = []
     for line, code in blocks(page, "bash"):
-        for i, text in enumerate(code.splitlines()):
+        lines = code.splitlines()
+        for i, text in enumerate(lines):
+            while text.endswith("\\") and i + 1 < len(lines):  # a command over several lines
+                i += 1
+                text = text[:-1] + " " + lines[i]
             text = text.split(" #", 1)[0].split("|", 1)[0].split("&", 1)[0].strip()
             if text.startswith("slipmj "):
                 out.append((line + 1 + i, shlex.split(text)[1:]))
@@ -107,14 +111,27 @@ def test_every_command_line_parses():
     assert seen > 20, "expected the guide's commands to be found"
 
 
+def _run_folder(argv: list[str]) -> str:
+    """Where ``slipmj run`` with ``argv`` writes: ``--out``, else the default folder of
+    the file and its overrides (slipmj.experiments.folder_names, as the command does)."""
+    from slipmj.cli import build_parser
+    from slipmj.experiments import schema
+    from slipmj.experiments.folder_names import default_out_dir, variant_of
+
+    args = build_parser().parse_args(argv)
+    if args.out:
+        return args.out.rstrip("/")
+    overrides = list(args.overrides) + ([f"scene={args.scene}"] if args.scene else [])
+    exp = schema.load(REPO / args.file, overrides)
+    return default_out_dir(exp, variant_of(REPO / args.file, overrides, exp)).as_posix()
+
+
 def test_feasible_comes_after_the_run_that_writes_its_folder():
     for page in PAGES:
         written: set[str] = set()
         for line, argv in _commands(page):
             if argv[:1] == ["run"] and argv[1:2] and argv[1].endswith(".yaml"):
-                name = Path(argv[1]).stem
-                backend = next((a.split("=", 1)[1] for a in argv if a.startswith("backend=")), "1d")
-                written.add(f"runs/{name}_{backend}")
+                written.add(_run_folder(argv))
             if argv[:1] == ["feasible"]:
                 assert argv[1].rstrip("/") in written, (
                     f"{page.name}:{line}: slipmj feasible {argv[1]} before a slipmj run "
@@ -177,3 +194,26 @@ def test_strict_docs_build(tmp_path):
     assert out.returncode == 0, out.stderr[-3000:]
     for page in ("reference", "gripper", "changelog", "tutorial"):
         assert (tmp_path / "site" / page / "index.html").is_file(), page
+
+
+def test_the_home_page_lists_every_page_of_the_site():
+    """docs/index.md's "Where to go" links every page of mkdocs.yml's nav (a reader who
+    starts there finds the robust, search, scenes and ladder pages too)."""
+    import yaml
+
+    nav = yaml.safe_load((REPO / "mkdocs.yml").read_text(encoding="utf-8"))["nav"]
+    pages = [next(iter(entry.values())) for entry in nav]
+    index = (REPO / "docs" / "index.md").read_text(encoding="utf-8")
+    linked = set(re.findall(r"\]\(([\w.-]+\.md)(?:#[\w-]*)?\)", index))
+    missing = [p for p in pages if p != "index.md" and p not in linked]
+    assert not missing, f"docs/index.md does not link {missing}"
+
+
+def test_the_layout_page_has_a_row_per_subpackage():
+    """docs/layout.md's table names every subpackage of slipmj/ (ladder/ and search/
+    were missing)."""
+    layout = (REPO / "docs" / "layout.md").read_text(encoding="utf-8")
+    packages = sorted(p.name for p in (REPO / "slipmj").iterdir() if (p / "__init__.py").is_file())
+    assert "ladder" in packages and "search" in packages
+    missing = [p for p in packages if f"| `slipmj/{p}/` |" not in layout]
+    assert not missing, f"docs/layout.md has no row for {missing}"

@@ -24,7 +24,7 @@ earlier model.
   ``min(nsim, loop_sims)`` simulations and scaled;
 * ``loop_scalar_steps_per_s``: the leanest such loop, a scalar Python PI without NumPy.
 
-Run ``python -m slipmj.gripper.bench`` (or ``slipmj bench --only mujoco``) to print them.
+``slipmj bench --only mujoco`` prints them.
 """
 
 from __future__ import annotations
@@ -42,10 +42,9 @@ from slipmj.gripper import friction
 from slipmj.gripper import loop as mj_loop
 from slipmj.gripper import model as mm
 from slipmj.gripper.loop import ClosedLoop
-from slipmj.gripper.model import GripperIndex
 from slipmj.gripper.plant_arrays import PlantArrays
 from slipmj.gripper.settings import GripperSettings
-from slipmj.gripper.stepping import BatchStepper, SingleStepper, default_nthread
+from slipmj.gripper.stepping import BatchStepper, SingleStepper
 
 #: The paper's grid: K_P 10..100 step 1 (91) x K_I 10..500 step 1 (491).
 PAPER_GRID_PAIRS = 91 * 491  # 44,681
@@ -115,7 +114,7 @@ def bench(
     loop_rate = looped / elapsed
 
     # The leanest Python loop: scalar Python PI and friction coefficient, no NumPy.
-    bar, pairs = backend.index.bar_dof, list(backend.index.pairs)
+    bar, pairs = backend.index.obj_dof, list(backend.index.pairs)
     d = mujoco.MjData(model)
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS  # initial's
     t0 = time.perf_counter()
@@ -181,7 +180,7 @@ def _rollout_rate(model, initial, u0, nstep: int, nthread: int, plant: Plant) ->
     from mujoco import rollout
 
     model = copy.copy(model)  # its pair friction is changed here
-    index = GripperIndex.of(model)
+    index = mm.index_of(model)
     mu_y, mu_z = friction.tangent_coefficients(
         np.array([plant.mu]), friction.y_floor(np.array([plant.mass]))
     )
@@ -273,24 +272,3 @@ def bench_sweep(
             }
         )
     return figures
-
-
-def main() -> None:
-    import argparse
-
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--nsim", type=int, default=1000)
-    parser.add_argument("--duration", type=float, default=0.5)
-    parser.add_argument("--nthread", type=int, default=default_nthread())
-    parser.add_argument("--stride", type=int, default=SWEEP_STRIDE)
-    args = parser.parse_args()
-    figures = {
-        **bench(args.nsim, args.duration, args.nthread),
-        **bench_sweep(args.stride, args.nthread),
-    }
-    for key, value in figures.items():
-        print(f"{key:>40}: {value:.4g}" if isinstance(value, float) else f"{key:>40}: {value}")
-
-
-if __name__ == "__main__":
-    main()

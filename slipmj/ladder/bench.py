@@ -1,7 +1,7 @@
 """``slipmj bench --only ladder``: each rung's cost per simulation-step and the projected
 time of its part of the ladder experiment, measured side by side in one run.
 
-For every rung available on this build, the ladder file's whole sub-grid (one batch, as
+For every rung, the ladder file's whole sub-grid (one batch, as
 the experiment runs it) is stepped closed-loop (PI, the paper's nominal plant) for
 ``duration`` simulated seconds with no early end, so every step is timed; the rungs take
 turns for ``REPEATS`` rounds and each keeps its best (the load of a shared machine
@@ -23,12 +23,16 @@ Units: s, us.
 from __future__ import annotations
 
 import time
-from pathlib import Path
 
 import numpy as np
 
-#: The ladder's experiment file whose sub-grid and duration are projected.
-LADDER_FILE = Path(__file__).resolve().parents[2] / "experiments" / "ladder" / "ladder.yaml"
+#: The ladder experiment projected: experiments/ladder/ladder.yaml's sub-grid, duration
+#: and controllers, built in so that an installed slipmj projects it without the
+#: repository's files (a test checks that the two agree).
+LADDER_KP = (10.0, 20.0, 30.0, 40.0, 55.0, 70.0, 85.0, 100.0)  # (N s/m)
+LADDER_KI = (10.0, 20.0, 30.0, 50.0, 80.0, 140.0, 250.0, 500.0)  # (N/m)
+LADDER_DURATION = 10.0  # (s)
+LADDER_CONTROLLERS = ("pi", "mpi")
 #: Simulated seconds timed per rung.
 BENCH_DURATION = 0.25  # (s)
 #: Steps of each rung's loop left out of the timing (the first calls warm up).
@@ -38,14 +42,10 @@ REPEATS = 3
 
 
 def _grid():
-    """The ladder file's gains and duration (read as YAML: the file names rungs this build
-    may lack, so it is not validated here)."""
-    import yaml
-
-    raw = yaml.safe_load(LADDER_FILE.read_text())
-    kp, ki = (np.asarray(raw["sweep"][k], float) for k in ("kp", "ki"))
-    kk, ii = np.meshgrid(kp, ki, indexing="ij")
-    return kk.ravel(), ii.ravel(), float(raw["duration"]), len(raw["controller"])
+    """The ladder experiment's gains (K_P-major, ``(n,)`` each), duration and number of
+    controllers."""
+    kk, ii = np.meshgrid(LADDER_KP, LADDER_KI, indexing="ij")
+    return kk.ravel(), ii.ravel(), LADDER_DURATION, len(LADDER_CONTROLLERS)
 
 
 def _batch_step(rung, kp, ki, duration: float, nthread: int) -> tuple[float, float, float]:
@@ -59,7 +59,7 @@ def _batch_step(rung, kp, ki, duration: float, nthread: int) -> tuple[float, flo
     from slipmj.gripper.plant_arrays import PlantArrays
     from slipmj.gripper.stepping import BatchStepper
 
-    model = mm.load_model(settings=rung.gripper())
+    model = mm.load_model(settings=rung.settings)
     dt = float(model.opt.timestep)
     params = PlantArrays.of(Plant(), kp.size)
     model.opt.gravity[:] = params.gravity * mm.index_of(model).direction
@@ -90,7 +90,7 @@ def _batch_step(rung, kp, ki, duration: float, nthread: int) -> tuple[float, flo
 def bench(
     duration: float = BENCH_DURATION, nthread: int | None = None, repeats: int = REPEATS
 ) -> dict:
-    """The figures of every rung (module doc); unavailable rungs are listed with why."""
+    """The figures of every rung (module doc)."""
     from slipmj.gripper import loop as mj_loop
     from slipmj.gripper.stepping import default_nthread
     from slipmj.ladder import rungs
@@ -99,23 +99,16 @@ def bench(
     nthread = default_nthread() if nthread is None else nthread
     figures: dict = {"ladder_pairs": int(kp.size), "ladder_bench_simulated_s": duration}
     per_step: dict[str, float] = {}
-    available = []
-    for rung in rungs.RUNGS:
-        why = rungs.unavailable(rung)
-        if why is None:
-            available.append(rung)
-        else:
-            figures[f"ladder_{rung.name}"] = f"not available on this build ({why})"
     # rounds over every rung, the best of each kept: a shared machine's load changes
     # within a run, and each round meets it on every rung alike
     mujoco_part: dict[str, float] = {}
     for _ in range(repeats):
-        for rung in available:
+        for rung in rungs.RUNGS:
             cost, inside, dt = _batch_step(rung, kp, ki, duration, nthread)
             if cost < per_step.get(rung.name, np.inf):
                 per_step[rung.name], mujoco_part[rung.name] = cost, inside
             figures[f"ladder_{rung.name}_timestep_s"] = dt
-    for rung in available:
+    for rung in rungs.RUNGS:
         dt = figures[f"ladder_{rung.name}_timestep_s"]
         cost = per_step[rung.name]
         steps = exp_duration / dt + round(mj_loop.SETTLE_TIME / dt)
@@ -129,7 +122,7 @@ def bench(
     # where one step goes: MuJoCo's stage timers on one MjData (slipmj.ladder.profile)
     from slipmj.ladder import profile
 
-    for rung in available:
+    for rung in rungs.RUNGS:
         row = profile.profile_rung(rung, duration=min(duration, profile.PROFILE_DURATION))
         for stage in (*profile.STAGES, "sweeps"):
             unit = "" if stage == "sweeps" else "_us"
