@@ -16,15 +16,13 @@ each against its closed form or the solver-free check:
 * **face**: where the pad points sit on the block's face (its half width and half length)
   when the first of them loses contact, in a run whose block turns out of the grasp.
 
-    python3 -m slipmj.analysis.grasp_physics [--json]
+    slipmj ladder physics [--json]
 
 Units: N, m, N m, rad, m/s.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
 import math
 
 import mujoco
@@ -236,20 +234,13 @@ def measure() -> dict:
     }
 
 
-def main(argv=None) -> int:
-    p = argparse.ArgumentParser(
-        prog="python3 -m slipmj.analysis.grasp_physics", description=__doc__.split("\n")[0]
-    )
-    p.add_argument("--json", action="store_true", help="print one JSON object")
-    args = p.parse_args(argv)
-    figures = measure()
-    if args.json:
-        print(json.dumps(figures))
-        return 0
+def lines(figures: dict) -> list[str]:
+    """:func:`measure`'s figures, one line per measurement."""
+    out = []
     for section, value in figures.items():
         for row in value if isinstance(value, list) else [value]:
-            print(section + ": " + ", ".join(f"{k} {_fmt(v)}" for k, v in row.items()))
-    return 0
+            out.append(section + ": " + ", ".join(f"{k} {_fmt(v)}" for k, v in row.items()))
+    return out
 
 
 def _fmt(v) -> str:
@@ -258,7 +249,3 @@ def _fmt(v) -> str:
     if isinstance(v, dict):
         return "{" + ", ".join(f"{k} {_fmt(x)}" for k, x in v.items()) + "}"
     return str(v)
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -4,7 +4,9 @@
   recomputed from its results.csv (the run itself writes claims.md and claims.csv,
   :mod:`slipmj.ladder.run_tables`);
 * ``slipmj ladder cost``: each ladder mechanism's cost per simulation-step against the
-  bar scene, measured side by side in one run (:mod:`slipmj.analysis.ladder_cost`).
+  bar scene, measured side by side in one run (:mod:`slipmj.analysis.ladder_cost`);
+* ``slipmj ladder physics``: the measured quantities behind the free-object rungs'
+  findings, each against its closed form (:mod:`slipmj.analysis.grasp_physics`).
 """
 
 from __future__ import annotations
@@ -15,7 +17,9 @@ from slipmj.cli.options import Parser, positive, positive_int
 
 
 def register(sub) -> None:
-    p = sub.add_parser("ladder", help="the realism ladder: a run's claims, its mechanisms' cost")
+    p = sub.add_parser(
+        "ladder", help="the realism ladder: a run's claims, its mechanisms' cost and physics"
+    )
     tools = p.add_subparsers(dest="subcommand", required=True, parser_class=Parser, metavar="TOOL")
     r = tools.add_parser(
         "report", help="the claims table of a finished ladder run, from its results.csv"
@@ -39,6 +43,13 @@ def register(sub) -> None:
     )
     c.add_argument("--json", action="store_true", help="print one JSON object")
     c.set_defaults(func=cost)
+    g = tools.add_parser(
+        "physics",
+        help="the free objects' torsion, twist, tactile sensing and grasp face, each "
+        "measured against its closed form (docs/ladder-physics.md)",
+    )
+    g.add_argument("--json", action="store_true", help="print one JSON object")
+    g.set_defaults(func=physics)
 
 
 def report(args) -> int:
@@ -63,4 +74,15 @@ def cost(args) -> int:
             f"{name:56s} {r['mujoco_us']:10.2f} {r['mujoco_vs_bar']:6.2f} "
             f"{r['total_us']:9.2f} {r['total_vs_bar']:6.2f}"
         )
+    return 0
+
+
+def physics(args) -> int:
+    from slipmj.analysis import grasp_physics
+
+    figures = grasp_physics.measure()
+    if args.json:
+        print(json.dumps(figures))
+        return 0
+    print("\n".join(grasp_physics.lines(figures)))
     return 0

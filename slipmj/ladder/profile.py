@@ -62,7 +62,7 @@ def profile_rung(rung, duration: float = PROFILE_DURATION, gains=GAINS) -> dict[
     from slipmj.gripper.plant_arrays import PlantArrays
     from slipmj.gripper.stepping import SingleStepper
 
-    settings = rung.gripper()
+    settings = rung.settings
     total = dict.fromkeys(STAGES, 0.0)
     sweeps = 0.0
     steps = 0
@@ -121,10 +121,10 @@ def profile_rung(rung, duration: float = PROFILE_DURATION, gains=GAINS) -> dict[
 
 
 def profile(duration: float = PROFILE_DURATION) -> dict[str, dict[str, float]]:
-    """Every available rung's profile (:func:`profile_rung`), by rung name."""
+    """Every rung's profile (:func:`profile_rung`), by rung name."""
     from slipmj.ladder import rungs
 
-    return {r.name: profile_rung(r, duration) for r in rungs.RUNGS if rungs.unavailable(r) is None}
+    return {r.name: profile_rung(r, duration) for r in rungs.RUNGS}
 
 
 def table(profiles: dict[str, dict[str, float]], batch: dict[str, dict[str, float]]) -> str:

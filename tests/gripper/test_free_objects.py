@@ -95,7 +95,7 @@ def test_a_held_off_centre_block_is_holdable_by_the_solver_free_check():
     swing of 0.28 rad). Its own contact forces are a holding set, so the least cone use
     (at mu_static) with MuJoCo's normal forces is at most theirs, and with the pads'
     forces spread freely at most that."""
-    settings = rungs.rung("L3-block-com10mm").gripper()
+    settings = rungs.rung("L3-block-com10mm").settings
     model, stepper, loop, _ = _run(settings, "mpi", 55.0, 140.0, 0.3, end_settled=False)
     while loop.advance():
         pass
@@ -112,7 +112,7 @@ def test_a_block_that_slips_out_is_released_at_the_usable_slip():
     """MPI 20/30 slips 0.119 m in the 1-D model, more than the block's 40.5 mm: the run
     ends on the step its slip passes the usable slip, with that step's MNF and TSD, the
     same as the run stepped on through the fall had there."""
-    settings = rungs.rung("L3-block").gripper()
+    settings = rungs.rung("L3-block").settings
     model, stepper, loop, controller = _run(settings, "mpi", 20.0, 30.0, 0.5)
     usable, dt = stepper.index.usable_slip, model.opt.timestep
     assert usable == pytest.approx(0.0405)
@@ -145,7 +145,7 @@ KP, KI = [100.0, 55.0, 40.0, 20.0], [30.0, 140.0, 80.0, 30.0]
 def test_held_free_objects_end_early_with_the_full_runs_metrics(name):
     """A held object ends its run once it is stuck with margin and at rest; its MNF and TSD
     are then those of the run stepped to the end within 1e-6, with the same stop."""
-    settings = rungs.rung(name).gripper()
+    settings = rungs.rung(name).settings
     early = simulate("mpi", KP, KI, duration=0.4, settings=settings)
     full = simulate("mpi", KP, KI, duration=0.4, settings=settings, end_early=False)
     ended = early.extras["ended_at"] < 0.4

@@ -494,6 +494,8 @@ def test_each_scenes_solvers_are_its_descriptions_and_its_mjcf_holds_the_default
     raw = mujoco.MjModel.from_xml_path(str(scene.model_path))
     assert raw.opt.impratio == solvers["noslip"].impratio
     assert raw.opt.noslip_iterations == solvers["noslip"].noslip_iterations
+    if solvers["noslip"].noslip_tolerance is not None:
+        assert raw.opt.noslip_tolerance == solvers["noslip"].noslip_tolerance
     for contact, solver in solvers.items():
         step = 2.5e-4 if contact == "soft" else None  # a soft pad's step (rung L1's)
         built = mm.load_model(settings=GripperSettings(scene=name, contact=contact, timestep=step))

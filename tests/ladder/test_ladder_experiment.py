@@ -141,7 +141,7 @@ def test_bench_reports_each_available_rung_and_projects_its_experiment():
             < figures[f"ladder_{name}_us_per_simulation_step"]
         )
     table = bench.profile_table(figures).splitlines()
-    assert len(table) == 2 + sum(rungs.unavailable(r) is None for r in rungs.RUNGS)
+    assert len(table) == 2 + len(rungs.RUNGS)
     for r in rungs.RUNGS:
         assert figures[f"ladder_{r.name}_projected_experiment_s"] > 0, r.name
 

@@ -5,12 +5,14 @@
   <include file="gripper.xml"/>
 
   <!-- The free-box recipe (README.md; slip FACTS "Prototype of a free-box rung"): elliptic
-       cone; impratio 1e-6 and 10 noslip passes while the box slides (the main solver's friction
-       so soft that it never pushes the pads apart, noslip makes it Coulomb on 4 coupled
-       contacts); while it is stuck slipmj raises impratio to 1e4 per simulation (scene.yaml,
-       impratio_stuck), so the Newton solver itself holds the box without creep. -->
+       cone; impratio 1e-6 while the box slides (the main solver's friction so soft that it
+       never pushes the pads apart), and noslip, which makes it Coulomb on 4 coupled contacts,
+       solved to the tolerance 1e-14: at most 30 sweeps a step, and 20,000 on the steps that
+       may stop the box (slipmj writes that cap per simulation, scene.yaml); while it is stuck
+       slipmj raises impratio to 1e4 per simulation (impratio_stuck), so the Newton solver
+       itself holds the box without creep. -->
   <option timestep="1e-3" integrator="Euler" cone="elliptic" impratio="1e-6"
-          noslip_iterations="10" gravity="9.81 0 0"/>
+          noslip_iterations="30" noslip_tolerance="1e-14" gravity="9.81 0 0"/>
 
   <visual>
     <global offwidth="1280" offheight="960" azimuth="200" elevation="-20"/>

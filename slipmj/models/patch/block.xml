@@ -4,11 +4,13 @@
 <mujoco model="slip_patch block">
   <include file="gripper.xml"/>
 
-  <!-- The free-box recipe (as scene.xml): elliptic cone; impratio 1e-6 and noslip while the
-       block slides; while it is stuck slipmj raises impratio to 1e4 per simulation
-       (block.yaml, impratio_stuck). -->
+  <!-- The free-box recipe (as scene.xml): elliptic cone; impratio 1e-6 while the block
+       slides, noslip solved to the tolerance 1e-14 with at most 300 sweeps a step (its
+       creeping runs need them, README.md) and 20,000 on the steps that may stop it (slipmj
+       writes that cap per simulation, block.yaml); while it is stuck slipmj raises impratio
+       to 1e4 per simulation (impratio_stuck). -->
   <option timestep="1e-3" integrator="Euler" cone="elliptic" impratio="1e-6"
-          noslip_iterations="10" gravity="0 0 -9.81"/>
+          noslip_iterations="300" noslip_tolerance="1e-14" gravity="0 0 -9.81"/>
 
   <visual>
     <global offwidth="1280" offheight="960" azimuth="120" elevation="-15"/>

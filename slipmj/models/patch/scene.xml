@@ -4,10 +4,12 @@
   <include file="gripper.xml"/>
 
   <!-- The free-box recipe (slip FACTS "Prototype of a free-box rung"; models/jaws/README.md):
-       elliptic cone; impratio 1e-6 and 10 noslip passes while the box slides; while it is
-       stuck slipmj raises impratio to 1e4 per simulation (scene.yaml, impratio_stuck). -->
+       elliptic cone; impratio 1e-6 while the box slides, noslip solved to the tolerance 1e-14
+       with at most 30 sweeps a step and 20,000 on the steps that may stop the box (slipmj
+       writes that cap per simulation, scene.yaml); while it is stuck slipmj raises impratio
+       to 1e4 per simulation (impratio_stuck). README.md says why. -->
   <option timestep="1e-3" integrator="Euler" cone="elliptic" impratio="1e-6"
-          noslip_iterations="10" gravity="0 0 -9.81"/>
+          noslip_iterations="30" noslip_tolerance="1e-14" gravity="0 0 -9.81"/>
 
   <visual>
     <global offwidth="1280" offheight="960" azimuth="120" elevation="-15"/>
