@@ -56,10 +56,12 @@ Each simulation ends on its own, and only the live ones are stepped
 (``BatchStepper.step(live)``):
 
 * **released** (every scene): the object leaves the grasp on the first step whose slip
-  passes the scene's usable slip (the object's trailing end past the pads' leading end,
-  computed from the geometry, :class:`slipmj.gripper.scene.SceneIndex`). The run ends
-  on that step: ``dropped`` is set, ``extras['release_slip']`` is the slip there (m), and
-  MNF and TSD are those up to the release, never a fall;
+  through the grasp passes the scene's usable slip (the object's trailing end past the
+  pads' leading end, computed from the geometry, :class:`slipmj.gripper.scene.SceneIndex`;
+  a free object's slip is taken along its own axis, so a turned one leaves when its end
+  passes the pads, :meth:`~slipmj.gripper.stepping.BatchStepper.slip_in_grasp`). The run
+  ends on that step: ``dropped`` is set, ``extras['release_slip']`` is that slip there (m),
+  and MNF and TSD are those up to the release, never a fall;
 
 * **settled** (the built-in PI and MPI): stuck for ``SETTLED_HOLD``, at rest
   (|v| < ``V_FROZEN``), the actuator force on a command that no longer changes, and no
@@ -410,10 +412,11 @@ class ClosedLoop:
             self.capped_steps += live & (be.solver_iterations() > cap)
         # the object leaves the grasp: the run ends on that step (module doc, "Ending")
         slip = be.slip
-        released = live & ~self.dropped & (slip > be.index.usable_slip)
+        through = be.slip_in_grasp()  # along the object: a turned one leaves sooner
+        released = live & ~self.dropped & (through > be.index.usable_slip)
         if released.any():
             self.dropped |= released
-            self.release_slip[released] = slip[released]
+            self.release_slip[released] = through[released]
             if self.end_at_release:
                 self._end(released, t, np.zeros_like(slip))
                 live = self.live
@@ -508,7 +511,7 @@ class ClosedLoop:
         slip, v_end = be.slip.copy(), be.velocity.copy()
         self.runaway |= ~np.isfinite(v_end) | (np.abs(v_end) > V_DIVERGED)
         diverged = self.runaway | be.bad_warnings()
-        self.dropped |= slip > be.index.usable_slip
+        self.dropped |= be.slip_in_grasp() > be.index.usable_slip
         worst_cone = be.max_cone_use(self.mu_used) if be.per_contact else np.full(n, np.nan)
         # Euler: slip_N = dt sum_{k=1..N} v_k, so the trapezoid of v_0..v_N is this
         tsd = np.where(diverged, np.nan, slip + 0.5 * self.dt * (p.v0 - v_end))

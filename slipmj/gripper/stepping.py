@@ -108,6 +108,13 @@ class _Fields:
         self._pad_normal_of_geom = np.asarray(ix.pad_normals, float)
         if ix.free:
             self._quat = qpos[:, ix.obj_qpos + 3 : ix.obj_qpos + 7]
+            # the slip direction and the pads' centre in the object's frame at the start
+            turn0 = np.zeros(9)
+            mujoco.mju_quat2Mat(turn0, np.asarray(ix.start_quat, float))
+            turn0 = turn0.reshape(3, 3)
+            self._slip_axis = turn0.T @ ix.direction
+            centre0 = np.asarray(geom_xpos[0, list(ix.pad_geoms)], float).mean(axis=0)
+            self._centre0 = turn0.T @ (centre0 - np.asarray(ix.start_pos))
             self._omega = qvel[:, ix.obj_dof + 3 : ix.obj_dof + 6]
             # the inverse of the start orientation (a unit quaternion's conjugate)
             self._quat0_inv = np.asarray(ix.start_quat, float) * [1.0, -1.0, -1.0, -1.0]
@@ -122,6 +129,29 @@ class _Fields:
             return (self._pos - ix.start_pos) @ ix.direction
         x = self._qpos[:, ix.obj_qpos]
         return x if ix.slide_sign > 0 else -x
+
+    def slip_in_grasp(self) -> np.ndarray:
+        """How far the object has slipped through the grasp, m, ``(n,)``: for a free
+        object, the pads' centre's travel along the object's own slip axis (its body
+        frame's slip direction at the start), so that a turned object leaves the grasp
+        when its end passes the pads, not when its origin has dropped by the usable slip;
+        for a slide object, its slip."""
+        ix = self.index
+        if not ix.free:
+            return self.slip
+        q = self._quat
+        w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+        rot = np.stack(
+            [
+                np.stack([1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)], 1),
+                np.stack([2 * (x * y - w * z), 1 - 2 * (x * x + z * z), 2 * (y * z + w * x)], 1),
+                np.stack([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)], 1),
+            ],
+            axis=2,
+        )  # (n, 3, 3): world = rot @ local
+        centre = self._geom_xpos[:, list(ix.pad_geoms)].mean(axis=1)
+        local = np.einsum("nji,nj->ni", rot, centre - self._pos)  # rot^T (c - x_o)
+        return -(local - self._centre0) @ self._slip_axis
 
     @property
     def velocity(self) -> np.ndarray:

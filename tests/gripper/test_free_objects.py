@@ -128,7 +128,7 @@ def test_a_block_that_slips_out_is_released_at_the_usable_slip():
     _, ref_stepper, ref, _ = _run(settings, "mpi", 20.0, 30.0, 0.5, end_at_release=False)
     at_release = None
     while ref.advance():
-        if at_release is None and ref_stepper.slip[0] > usable:
+        if at_release is None and ref_stepper.slip_in_grasp()[0] > usable:
             tsd = ref_stepper.slip[0] + 0.5 * dt * (1.0 - ref_stepper.velocity[0])
             at_release = (ref.mnf[0], tsd)
     full = ref.result(controller, "mujoco-single", 0.5)

@@ -35,11 +35,16 @@ PATCH = GripperSettings(scene="patch")
 AGREE_MEDIAN = 2e-3
 AGREE_WORST = 1e-2
 AGREE_STOP = 2e-3  # (s)
-#: A centred box turns by at most 1.3e-6 rad (measured: PI 10/10, 2 s of sliding at 1 ms,
-#: about the pad normal and the box's long axis; the same with 10-100 noslip passes and
-#: noslip tolerances 1e-6-1e-14, so it is not the solver's convergence; 2.6e-7 rad for PI
-#: 10/30, FACTS 2.4e-7). Not machine round-off: the bound is 4x the measured worst.
-CENTRED_ROTATION = 5e-6  # (rad)
+#: A centred box turns only by what the noslip solve leaves. Where it stops, at most
+#: 3.5e-11 rad (measured: this test's gains, 2 s at 1 ms; the stop steps solved with up
+#: to 20,000 sweeps, the scene's near-stop cap); MuJoCo's default tolerance 1e-6 left
+#: 1.85e-7 rad (PI 10/10) and a cap of 1,000 at the stop 1.2e-8 rad (MPI 100/30). Where it
+#: creeps to its final slip (PI 100/500, which never stops) the sweeps reach their cap of
+#: 30 on the creep's steps and it turns by 5.5e-9 rad before the tail bound ends it (1.4e-7
+#: over 2 s stepped to the end; 4.1e-8 with 100 sweeps, 1.2e-8 with 300): that residue
+#: falls with the cap, so it is the solver's, and it moves TSD by 1e-8 or less.
+CENTRED_ROTATION = 1e-9  # (rad)
+CREEP_ROTATION = 2e-8  # (rad)
 
 
 @pytest.mark.parametrize("kind", ["pi", "mpi"])
@@ -55,7 +60,9 @@ def test_patch_scene_agrees_with_the_exact_model(kind):
     assert not r.extras["dropped"].any() and not r.diverged.any()
     # every pad point touches while sliding; centred, the box barely turns
     np.testing.assert_array_equal(r.extras["contact_points"], 8.0)
-    assert r.extras["max_rotation"].max() < CENTRED_ROTATION
+    stops = np.isfinite(e.stop_time)
+    assert r.extras["max_rotation"][stops].max() < CENTRED_ROTATION
+    assert np.all(r.extras["max_rotation"][~stops] < CREEP_ROTATION)  # PI's creeping runs
 
 
 # -- the tactile sensor against the box's velocity --
