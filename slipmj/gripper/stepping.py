@@ -414,6 +414,9 @@ class BatchStepper(_Fields):
             self._impratio = b.expand("opt.impratio")
         if ix.noslip_near_stop is not None:
             self._noslip_cap = b.expand("opt.noslip_iterations")
+        # the outputs are bound before the reset: a batch copies out only the outputs
+        # bound when it computes, and _bind reads the pads' positions at the keyframe
+        outputs = {name: b.bind(name) for name in ("geom_xpos", "solver_niter")}
         b.reset(keyframe=ix.keyframe)
         self._time = b.bind("time")
         self._bind(
@@ -424,8 +427,8 @@ class BatchStepper(_Fields):
             b.bind("qfrc_applied"),
             b.bind("actuator_force"),
             b.bind("sensordata"),
-            b.bind("geom_xpos"),
-            b.bind("solver_niter"),
+            outputs["geom_xpos"],
+            outputs["solver_niter"],
         )
         self.failed = np.zeros(n, bool)
         self.stats = {"batch_steps": 0, "sim_steps": 0, "step_seconds": 0.0}
