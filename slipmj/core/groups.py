@@ -46,10 +46,15 @@ class Group:
 
     @classmethod
     def of(cls, case: Case, controller: Controller, result: RunResult) -> Group:
-        """The group of ``result``, its Pareto front (MNF and TSD minimised) computed."""
-        return cls(
-            case, controller, result, pareto_front(np.column_stack([result.mnf, result.tsd]))
-        )
+        """The group of ``result``, its Pareto front (MNF and TSD minimised) computed over
+        the runs that kept the object: a dropped run (``extras['dropped']``, MuJoCo) ends
+        where the object left the grasp, so its small TSD is the slip at the release, not
+        a stop, and it is never on the front."""
+        points = np.column_stack([result.mnf, result.tsd]).astype(float)
+        dropped = result.extras.get("dropped")
+        if dropped is not None and np.shape(dropped) == (result.n,):
+            points[np.asarray(dropped, bool)] = np.nan  # pareto_front skips NaN rows
+        return cls(case, controller, result, pareto_front(points))
 
     @property
     def label(self) -> str:

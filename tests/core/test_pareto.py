@@ -60,3 +60,39 @@ def test_distinct_points_counts_each_objective_pair_once():
 
     points = np.array([[1.0, 5.0], [1.0, 5.0], [2.0, 4.0], [1.0, 5.0 * (1 + 1e-15)]])
     assert distinct_points(points, pareto_front(points)) == 2
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_a_groups_front_leaves_out_the_runs_that_dropped_the_object(seed):
+    """A dropped run ends where the object left the grasp, so its TSD is no stop's: the
+    group's front is the brute-force front of the runs that kept the object, and a drop
+    with the lowest MNF and TSD of all is not on it."""
+    from slipmj.core.controllers import Controller
+    from slipmj.core.groups import Case, Group
+    from slipmj.core.plant import Plant
+    from slipmj.core.results import RunResult
+
+    rng = np.random.default_rng(seed)
+    n = 60
+    mnf, tsd = rng.random(n) + 0.1, rng.random(n) + 0.1
+    dropped = rng.random(n) < 0.3
+    mnf[0], tsd[0], dropped[0] = 0.01, 0.01, True  # it would dominate every other run
+    result = RunResult(
+        controller=Controller.of("pi"),
+        kp=rng.random(n),
+        ki=rng.random(n),
+        mnf=mnf,
+        tsd=tsd,
+        stop_time=np.full(n, np.nan),
+        finite_slip=~dropped,
+        diverged=np.zeros(n, bool),
+        method="test",
+        duration=1.0,
+        extras={"dropped": dropped},
+    )
+    group = Group.of(Case(0, "", None, Plant()), Controller.of("pi"), result)
+    kept = np.column_stack([mnf, tsd])
+    kept[dropped] = np.nan
+    want = np.flatnonzero(pareto_mask_brute_force(kept))
+    assert sorted(group.front) == list(want) and 0 not in group.front
+    assert not dropped[group.front].any()
