@@ -184,9 +184,12 @@ def twist_and_tactile(offset: float = 0.01, kind: str = "mpi", kp=55.0, ki=140.0
     }
 
 
-def face(offset: float = 0.015, kind: str = "pi", kp=100.0, ki=500.0) -> dict:
+def face(
+    offset: float = 0.015, kind: str = "pi", kp=100.0, ki=500.0, duration: float = 1.0
+) -> dict:
     """Where the pad points sit on the block's face (block frame, m) when the first of them
-    loses contact, in a run whose block turns (PI 100/500, 15 mm off-centre)."""
+    loses contact, in a run of ``duration`` s whose block turns (PI 100/500, 15 mm
+    off-centre: the first point goes at 0.1 s)."""
     settings = GripperSettings(
         scene="block",
         slip_sensor="tactile",
@@ -194,7 +197,7 @@ def face(offset: float = 0.015, kind: str = "pi", kp=100.0, ki=500.0) -> dict:
         timestep=2.5e-4,
         com_offset=offset,
     )
-    model, stepper, loop = _run(settings, kind, kp, ki, 1.0)
+    model, stepper, loop = _run(settings, kind, kp, ki, duration)
     ix, data = stepper.index, stepper.data
     body, pads = ix.object_body, list(ix.pad_geoms)
     full = int(sum(ix.contact_points))
