@@ -74,17 +74,18 @@ Each simulation ends on its own, and only the live ones are stepped
   are those at ``duration`` within 1e-6 (tests check MNF and TSD against runs stepped to
   the end). A user's controller might change its command while the object is held, so
   its runs are stepped to the end;
-* **tail bound** (``end_early``, not while recording series): for the built-in linear PI
-  without lag, noise or a friction law other than Coulomb, once the slip still to come
-  is provably at most ``TAIL_TOL`` of the slip so far, the force still to come at most
-  ``TAIL_TOL`` above the MNF so far, and the run certainly never sticks, so its stop time
-  stays "none" (:mod:`slipmj.core.tail_bound`: the loop's modes and an energy bound, from
-  the plant and the gains). The over-damped PI runs that never stop approach their final
-  slip ``m g / (mu K_I)`` exponentially; they end here instead of at ``duration`` (never
-  while that slip would take the bar off the pads: a drop is always seen). MNF and TSD
-  are then within ``TAIL_TOL`` of the full-length run's and the stop time is the same
-  (tests check it against full-length runs); ``extras['slip_bound']`` says by how much TSD
-  could still grow. ``contact_force_rms_dev`` counts only the steps taken.
+* **tail bound** (``end_early``, not while recording series; a slide object only): for
+  the built-in linear PI without lag, noise or a friction law other than Coulomb, once
+  the slip still to come is provably at most ``TAIL_TOL`` of the slip so far, the force
+  still to come at most ``TAIL_TOL`` above the MNF so far, and the run certainly never
+  sticks, so its stop time stays "none" (:mod:`slipmj.core.tail_bound`: the loop's modes
+  and an energy bound, from the plant and the gains). The over-damped PI runs that never
+  stop approach their final slip ``m g / (mu K_I)`` exponentially; they end here instead
+  of at ``duration`` (never while that slip would take the bar off the pads: a drop is
+  always seen). MNF and TSD are then within ``TAIL_TOL`` of the full-length run's and
+  the stop time is the same (tests check it against full-length runs);
+  ``extras['slip_bound']`` says by how much TSD could still grow.
+  ``contact_force_rms_dev`` counts only the steps taken.
 
 ``end_early=False`` steps every simulation to ``duration`` unless it is released (neither
 the settled end nor the tail bound applies); ``end_at_release=False`` steps a released
@@ -124,9 +125,9 @@ grid's smallest TSD); the trapezoid removes that bias. ``extras`` adds:
   (its sweeps did not reach the tolerance; MuJoCo counts the main solver's iterations in
   the same number, so this is an upper bound); 0 for the bar's single pass.
 
-With a control period above one step, the tactile sensor or an off-centre load, the
-tail bound (exact only for the per-step loop on the 1-D plant) is not used; the settled
-end is.
+With a control period above one step, the tactile sensor or a free object, the tail
+bound (a bound only for the per-step loop on the 1-D plant, and within ``TAIL_TOL``, not
+exact) is not used; the settled end and the release are, and both are exact.
 """
 
 from __future__ import annotations
@@ -274,10 +275,11 @@ class ClosedLoop:
         self.end_settled = end_settled and isinstance(controller, PIController)
         self.end_at_release = end_at_release
         self.tail = None  # (n,) bool: where the tail bound applies
-        # the tail bound is the per-step PI read from the state; a sampled or tactile
-        # loop is another system, so only the settled end (exact on any rung) is kept
-        # and a turning (off-centre) object is not the 1-D plant either
-        exact_loop = self.every == 1 and not self.tactile and settings.com_offset == 0.0
+        # the tail bound is the per-step PI read from the state on the 1-D plant; a
+        # sampled or tactile loop is another system, and a free object is not that plant
+        # (it may turn) and its early end must be exact (its bound left 4.4e-4 of TSD on
+        # the jaws, PI 30/140), so only the settled end is kept there
+        exact_loop = self.every == 1 and not self.tactile and not self.free
         if end_early and not record and exact_loop and isinstance(controller, PIController):
             mask = tail_bound.applies(
                 monotonic=controller.monotonic,

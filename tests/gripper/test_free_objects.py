@@ -157,6 +157,21 @@ def test_held_free_objects_end_early_with_the_full_runs_metrics(name):
     assert not early.diverged.any()
 
 
+def test_a_creeping_pi_on_a_free_object_is_stepped_to_the_end():
+    """PI 30/140 creeps in the jaws and never sticks: the 1-D plant's tail bound would end
+    it at 0.915 s with TSD 4.4e-4 short; a free object ends only held or released, so its
+    MNF and TSD are those of the run stepped to the end within 1e-6, as are those of the
+    PI runs that stick (10/500, 55/500)."""
+    kp, ki = [30.0, 10.0, 55.0], [140.0, 500.0, 500.0]
+    settings = rungs.rung("L3-jaws").settings
+    early = simulate("pi", kp, ki, duration=1.0, settings=settings)
+    full = simulate("pi", kp, ki, duration=1.0, settings=settings, end_early=False)
+    assert np.isnan(early.stop_time[0]) and (early.extras["ended_at"][1:] < 0.5).all()
+    np.testing.assert_array_equal(early.stop_time, full.stop_time)
+    np.testing.assert_allclose(early.mnf, full.mnf, rtol=1e-6)
+    np.testing.assert_allclose(early.tsd, full.tsd, rtol=1e-6)
+
+
 def test_a_grasp_without_contact_is_refused():
     model = mm.load_model(settings=GripperSettings(scene="block"))
     data = mujoco.MjData(model)

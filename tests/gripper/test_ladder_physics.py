@@ -40,11 +40,12 @@ AGREE_STOP = 2e-3  # (s)
 #: to 20,000 sweeps, the scene's near-stop cap); MuJoCo's default tolerance 1e-6 left
 #: 1.85e-7 rad (PI 10/10) and a cap of 1,000 at the stop 1.2e-8 rad (MPI 100/30). Where it
 #: creeps to its final slip (PI 100/500, which never stops) the sweeps reach their cap of
-#: 30 on the creep's steps and it turns by 5.5e-9 rad before the tail bound ends it (1.4e-7
-#: over 2 s stepped to the end; 4.1e-8 with 100 sweeps, 1.2e-8 with 300): that residue
-#: falls with the cap, so it is the solver's, and it moves TSD by 1e-8 or less.
+#: 30 on the creep's steps, and a free object's run is stepped to its end (the 1-D plant's
+#: tail bound, which used to end it after 5.5e-9 rad, is not exact for it): it turns by
+#: 1.37e-7 rad over the 2 s (4.1e-8 with 100 sweeps, 1.2e-8 with 300). That residue falls
+#: with the cap, so it is the solver's, and it moves TSD by 1e-8 or less.
 CENTRED_ROTATION = 1e-9  # (rad)
-CREEP_ROTATION = 2e-8  # (rad)
+CREEP_ROTATION = 1.5e-7  # (rad)
 
 
 @pytest.mark.parametrize("kind", ["pi", "mpi"])
