@@ -47,18 +47,25 @@ class Group:
     @classmethod
     def of(cls, case: Case, controller: Controller, result: RunResult) -> Group:
         """The group of ``result``, its Pareto front (MNF and TSD minimised) computed over
-        the runs that kept the object: a dropped run (``extras['dropped']``, MuJoCo) ends
-        where the object left the grasp, so its small TSD is the slip at the release, not
-        a stop, and it is never on the front."""
+        the runs that held the object: a MuJoCo run whose object left the grasp
+        (``extras["dropped"]``) is an outcome of its own, never on a front."""
         points = np.column_stack([result.mnf, result.tsd]).astype(float)
-        dropped = result.extras.get("dropped")
-        if dropped is not None and np.shape(dropped) == (result.n,):
-            points[np.asarray(dropped, bool)] = np.nan  # pareto_front skips NaN rows
+        points[dropped(result)] = np.nan  # rows with a NaN are never on the front
         return cls(case, controller, result, pareto_front(points))
 
     @property
     def label(self) -> str:
         return self.case.label
+
+
+def dropped(result: RunResult) -> np.ndarray:
+    """True where the object left the grasp (a MuJoCo run's ``extras["dropped"]``), else
+    False, ``(n,)``."""
+    value = result.extras.get("dropped")
+    n = np.asarray(result.mnf).shape[0]
+    if value is None or np.ndim(value) != 1 or np.shape(value)[0] != n:
+        return np.zeros(n, bool)
+    return np.asarray(value, dtype=bool)
 
 
 def cases_in(groups: Sequence[Group]) -> list[Case]:

@@ -40,7 +40,7 @@ from slipmj.errors import InputError, ModelError, one_line
 from slipmj.gripper import compliance, model_files, soft_contact
 from slipmj.gripper import scene as sc
 from slipmj.gripper.scene import Scene
-from slipmj.gripper.settings import GripperSettings
+from slipmj.gripper.settings import TIGHT, GripperSettings
 
 #: The model files ship inside the package (``slipmj/models/gripper/``, package data;
 #: the repository's top-level ``models/`` is a link to ``slipmj/models/``), so a wheel or
@@ -195,8 +195,9 @@ def _check_ladder_settings(settings: GripperSettings, index: sc.SceneIndex) -> N
 
 
 def _apply_pads(model: mujoco.MjModel, settings: GripperSettings, scene: Scene) -> None:
-    """With ``contact="soft"``, the pads' stated stiffness and damping as solref/solimp
-    (:mod:`slipmj.gripper.soft_contact`; it needs the compiled inverse weights)."""
+    """With a soft contact, the pads' stated stiffness and damping as solref/solimp, and
+    their friction rows resolved or regularised (:mod:`slipmj.gripper.soft_contact`; it
+    needs the compiled inverse weights)."""
     if not settings.soft:
         return
     names = [n for p in scene.description.pads for n in p.pairs]
@@ -208,7 +209,9 @@ def _apply_pads(model: mujoco.MjModel, settings: GripperSettings, scene: Scene) 
             (_id(model, mujoco.mjtObj.mjOBJ_GEOM, p.geom), body) for p in scene.description.pads
         ]
     stiffness, damping = settings.pad()
-    soft_contact.apply(model, stiffness, damping, settings.finger_mass, pairs, geoms)
+    soft_contact.apply(
+        model, stiffness, damping, settings.finger_mass, pairs, geoms, settings.pad_friction
+    )
 
 
 def _compile(spec: mujoco.MjSpec, where) -> mujoco.MjModel:
@@ -243,8 +246,9 @@ def index_of(model: mujoco.MjModel) -> sc.SceneIndex:
 def apply_settings(spec: mujoco.MjSpec, settings: GripperSettings, scene: Scene) -> None:
     """Edits ``spec`` (``scene``'s) for ``settings``: the fingers' mass (the bodies carrying
     the pads; their inertia scaled with it), the contact solver's options (the scene's
-    solver table) and the time step with the pad contacts' time constant. The defaults
-    reproduce the packaged files exactly (a test checks it)."""
+    solver table, tightened with ``solver="tight"``) and the time step with the pad
+    contacts' time constant. The defaults reproduce the packaged files exactly (a test
+    checks it)."""
     solver = scene.solver(settings.contact)
     d = scene.description
     pads = [spec.geom(p.geom) for p in d.pads]
@@ -259,6 +263,12 @@ def apply_settings(spec: mujoco.MjSpec, settings: GripperSettings, scene: Scene)
     spec.option.noslip_iterations = solver.noslip_iterations
     if solver.noslip_tolerance is not None:
         spec.option.noslip_tolerance = solver.noslip_tolerance
+    if settings.solver == "tight":  # the solver-sensitivity check (settings.TIGHT)
+        spec.option.iterations *= TIGHT.iterations
+        spec.option.tolerance = min(TIGHT.tolerance, spec.option.tolerance)
+        spec.option.noslip_iterations *= TIGHT.noslip_iterations
+        # never looser than the scene's own (the free scenes state 1e-14)
+        spec.option.noslip_tolerance = min(TIGHT.noslip_tolerance, spec.option.noslip_tolerance)
     for body in fingers:
         if body is not None and body.mass != settings.finger_mass:
             # the finger's inertia scales with its mass (for a sliding finger it does not

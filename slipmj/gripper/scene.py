@@ -531,6 +531,16 @@ def _collides(model, g: int) -> bool:
     return bool(model.geom_contype[g] or model.geom_conaffinity[g])
 
 
+def _near_stop_cap(cap: int, solver: SolverEntry) -> int | None:
+    """The noslip cap on a free object's near-stop steps for a model whose cap is ``cap``:
+    the scene's ``noslip_iterations_near_stop`` times ``cap / noslip_iterations`` where
+    that is a whole number, else None (another solver: the model's cap throughout)."""
+    near, base = solver.noslip_iterations_near_stop, solver.noslip_iterations
+    if near is None or base <= 0 or cap % base != 0 or cap == 0:
+        return None
+    return near * (cap // base)
+
+
 def _resolve_index(model, scene: Scene, check: bool, impratio_stuck) -> SceneIndex:
     d = scene.description
     obj = mujoco.mjtObj
@@ -722,13 +732,11 @@ def _resolve_index(model, scene: Scene, check: bool, impratio_stuck) -> SceneInd
         keyframe=key,
         impratio=float(model.opt.impratio),
         impratio_stuck=impratio_stuck if impratio_stuck is not None else solver.impratio_stuck,
-        # the near-stop cap belongs to the noslip solver: only where the model has its cap
-        noslip_sliding=solver.noslip_iterations,
-        noslip_near_stop=(
-            solver.noslip_iterations_near_stop
-            if int(model.opt.noslip_iterations) == solver.noslip_iterations
-            else None
-        ),
+        # the near-stop cap belongs to the noslip solver: only where the model has the
+        # scene's cap or a whole multiple of it (the solver check's tighter solver), and
+        # then as many times the scene's near-stop cap
+        noslip_sliding=int(model.opt.noslip_iterations),
+        noslip_near_stop=_near_stop_cap(int(model.opt.noslip_iterations), solver),
         object_geoms=tuple(reach),
         tactile=tactile,
         tactile_channel=channels,

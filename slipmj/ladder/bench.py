@@ -9,13 +9,19 @@ drifts within a run). Reported per
 rung: the wall time per batch step and per simulation-step, its ratio to L0's (same run,
 same load), and the projected wall time of the rung's experiment: both controllers, the
 batch stepped to the file's duration (plus the settling). That projection is an upper
-bound: on L0 most runs end early (settled), on the soft rung none do (a held bar creeps),
-on the block rungs most runs end when the block leaves the grasp.
+bound: on L0 and L1 most MPI runs end early (settled), on the block rungs most runs end
+when the block leaves the grasp.
 
 Beside it, each rung's step profile (:mod:`slipmj.ladder.profile`): MuJoCo's stage timers
 on one ``MjData`` (collision, constraint setup, main solver, noslip, the rest) and noslip's
 sweeps per step; with the batch's MuJoCo and Python shares they make the table that
 ``slipmj bench --only ladder`` prints (:func:`profile_table`).
+
+Beside the rungs it times ``L1-regularised``: L1's pads with MuJoCo's regularised friction
+(``contact="soft-regularised"``, the setting L1 had before its friction rows were
+resolved), so the cost of the resolved friction (its noslip pass) is a side-by-side ratio.
+``..._mujoco_share`` is the part of the wall time spent inside MuJoCo's batch step (the
+rest is the loop's Python and NumPy work per step).
 
 Units: s, us.
 """
@@ -48,10 +54,10 @@ def _grid():
     return kk.ravel(), ii.ravel(), LADDER_DURATION, len(LADDER_CONTROLLERS)
 
 
-def _batch_step(rung, kp, ki, duration: float, nthread: int) -> tuple[float, float, float]:
-    """(wall seconds per batch step, of which inside MuJoCo's step, the rung's timestep)
-    of the closed loop (PI) over ``kp``, ``ki`` in one batch for ``duration`` simulated
-    seconds, no early end."""
+def _batch_step(rung, kp, ki, duration: float, nthread: int) -> tuple[float, float, float, float]:
+    """(wall seconds per batch step, of which inside MuJoCo's step, the rung's timestep, the
+    share of the wall time inside MuJoCo's step) of the closed loop (PI) over ``kp``,
+    ``ki`` in one batch for ``duration`` simulated seconds, no early end."""
     from slipmj.core.controllers import PIController
     from slipmj.core.plant import Plant
     from slipmj.gripper import loop as mj_loop
@@ -84,7 +90,21 @@ def _batch_step(rung, kp, ki, duration: float, nthread: int) -> tuple[float, flo
         pass
     wall = time.perf_counter() - t0
     batch_steps = (backend.stats["sim_steps"] - done) / kp.size
-    return wall / batch_steps, (backend.stats["step_seconds"] - inside) / batch_steps, dt
+    inside_s = backend.stats["step_seconds"] - inside
+    return wall / batch_steps, inside_s / batch_steps, dt, inside_s / wall
+
+
+def _timed_rungs():
+    """The rungs, and L1 with MuJoCo's regularised friction (module doc)."""
+    from slipmj.ladder import rungs
+
+    l1 = rungs.rung("L1")
+    regularised = rungs.Rung(
+        "L1-regularised",
+        "L1's pads with MuJoCo's regularised friction",
+        l1.settings.replace(contact="soft-regularised"),
+    )
+    return (*rungs.RUNGS, regularised)
 
 
 def bench(
@@ -93,22 +113,23 @@ def bench(
     """The figures of every rung (module doc)."""
     from slipmj.gripper import loop as mj_loop
     from slipmj.gripper.stepping import default_nthread
-    from slipmj.ladder import rungs
 
     kp, ki, exp_duration, ncontrollers = _grid()
     nthread = default_nthread() if nthread is None else nthread
     figures: dict = {"ladder_pairs": int(kp.size), "ladder_bench_simulated_s": duration}
     per_step: dict[str, float] = {}
+    timed = _timed_rungs()
     # rounds over every rung, the best of each kept: a shared machine's load changes
     # within a run, and each round meets it on every rung alike
     mujoco_part: dict[str, float] = {}
     for _ in range(repeats):
-        for rung in rungs.RUNGS:
-            cost, inside, dt = _batch_step(rung, kp, ki, duration, nthread)
+        for rung in timed:
+            cost, mujoco, dt, share = _batch_step(rung, kp, ki, duration, nthread)
             if cost < per_step.get(rung.name, np.inf):
-                per_step[rung.name], mujoco_part[rung.name] = cost, inside
+                per_step[rung.name], mujoco_part[rung.name] = cost, mujoco
+                figures[f"ladder_{rung.name}_mujoco_share"] = round(share, 2)
             figures[f"ladder_{rung.name}_timestep_s"] = dt
-    for rung in rungs.RUNGS:
+    for rung in timed:
         dt = figures[f"ladder_{rung.name}_timestep_s"]
         cost = per_step[rung.name]
         steps = exp_duration / dt + round(mj_loop.SETTLE_TIME / dt)
@@ -120,7 +141,7 @@ def bench(
         )
         figures[f"{tag}_projected_experiment_s"] = round(ncontrollers * steps * cost, 0)
     # where one step goes: MuJoCo's stage timers on one MjData (slipmj.ladder.profile)
-    from slipmj.ladder import profile
+    from slipmj.ladder import profile, rungs
 
     for rung in rungs.RUNGS:
         row = profile.profile_rung(rung, duration=min(duration, profile.PROFILE_DURATION))
