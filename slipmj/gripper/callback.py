@@ -136,7 +136,11 @@ class ControlCallbacks:
         normal = be.normal()
         t = self.k * self.dt
         loop = self._loop
-        if be.per_contact:  # a free object: the loop's rule, on the state after this step
+        if be.per_contact and not loop.stop_rule:  # the loop's rule: the summed cones
+            self.stuck, entered, left = friction.update_stuck(
+                self.stuck, be.cone_friction(self.mu_used), normal, self.mu_used
+            )
+        elif be.per_contact:  # a free object: the loop's rule, on the state after this step
             total_use = be.cone_friction(self.mu_used) / np.where(
                 normal > 0, self.mu_used * normal, 1.0
             )
@@ -153,7 +157,7 @@ class ControlCallbacks:
                 self.stuck, total, normal, self.mu_used
             )
         self.stuck_since = np.where(entered, t, np.where(left, np.nan, self.stuck_since))
-        if be.per_contact:
+        if loop.stop_rule:
             loop.near_stop |= self.stuck & (t - self.stuck_since < NEAR_STOP_HOLD)
         speed = np.abs(be.velocity + self.dt * self._acceleration())  # after this step
         self.mu_used = friction.coefficient(self.stuck, speed, p, normal)

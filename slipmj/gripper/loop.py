@@ -251,6 +251,10 @@ class ClosedLoop:
         self.sliding_steps = np.zeros(n)
         self.points_sum = np.zeros(n)  # pad contact points summed over the sliding steps
         self.free = bool(backend.index.free)
+        # the free objects' stop rule reads converged cones: the scenes whose noslip is
+        # solved to a stated tolerance, with its near-stop cap; another free scene (no
+        # tolerance stated) keeps the summed cone rule
+        self.stop_rule = self.free and backend.index.noslip_near_stop is not None
         self.max_rotation = np.zeros(n)  # rad
         self.points_min = np.full(n, np.inf)  # the fewest pad contact points while live
         self.speed_before = np.full(n, np.inf)  # a free object's contact speed, m/s
@@ -365,7 +369,11 @@ class ClosedLoop:
         normal = self._normal()
         # a free object: stuck once its contacts are at rest (its cones cannot tell, see
         # friction.update_stuck_at_rest); a slide object: its friction against the cone
-        if be.per_contact:
+        if be.per_contact and not self.stop_rule:  # cones not solved to a tolerance
+            self.stuck, entered, left = friction.update_stuck(
+                self.stuck, be.cone_friction(self.mu_used), normal, self.mu_used
+            )
+        elif be.per_contact:
             total_use = be.cone_friction(self.mu_used) / np.where(
                 normal > 0, self.mu_used * normal, 1.0
             )
@@ -384,7 +392,7 @@ class ClosedLoop:
             )
         if entered.any() or left.any():
             self.stuck_since = np.where(entered, t, np.where(left, np.nan, self.stuck_since))
-        if be.per_contact:  # and the stop's settling steps: converge them too
+        if self.stop_rule:  # and the stop's settling steps: converge them too
             self.near_stop |= self.stuck & (t - self.stuck_since < NEAR_STOP_HOLD)
         self.mu_used = friction.coefficient(self.stuck, np.abs(v), p, normal)
         if self.k % self.every == 0:  # a control sample; between samples the command holds
