@@ -65,8 +65,11 @@ def test_the_full_ladder_validates_with_every_rung():
         ({"gripper": {"contact": "soft"}}, "gripper: expected none beside vary.rung"),
         ({"vary": {"plant.v0": [1, 2]}, "figures": ["ladder"]}, "expected ladder only with"),
         (
-            {"sweep": {"kp": [10, 20], "ki": [10, 30], "method": "search"}},
-            "sweep.method: expected grid with vary.rung",
+            {
+                "sweep": {"kp": [10, 20], "ki": [10, 30], "method": "search"},
+                "ladder": {"solver_check": True},
+            },
+            "ladder.solver_check: expected only with sweep.method grid",
         ),
         ({"ladder": {"reference": "L2"}}, "ladder.reference: expected one of the run's rungs"),
         ({"ladder": {"solver_check": True}, "dt": 2.5e-4}, "dt: expected none beside ladder"),
@@ -109,6 +112,24 @@ def test_the_tight_solver_is_ten_times_the_iterations_at_tolerance_1e_12():
     assert tight.opt.noslip_tolerance == 1e-12
     regularised = GripperSettings(contact="soft-regularised", timestep=2.5e-4, solver="tight")
     assert mm.load_model(settings=regularised).opt.noslip_iterations == 0
+
+
+def test_every_rungs_tight_solver_is_at_least_as_tight_on_every_knob():
+    """The check never loosens what a scene states: against each rung's shipped model,
+    more (or as many) iterations and noslip sweeps, tolerances no larger, half the step."""
+    from slipmj.experiments.plan import _tightened
+    from slipmj.gripper import model as mm
+    from slipmj.gripper.settings import TIGHT
+
+    for rung in rungs.RUNGS:
+        shipped = mm.load_model(settings=rung.settings)
+        tight = mm.load_model(settings=_tightened(rung.settings))
+        s, t = shipped.opt, tight.opt
+        assert t.iterations == TIGHT.iterations * s.iterations, rung.name
+        assert t.noslip_iterations == TIGHT.noslip_iterations * s.noslip_iterations, rung.name
+        assert t.tolerance == min(s.tolerance, TIGHT.tolerance), rung.name
+        assert t.noslip_tolerance == min(s.noslip_tolerance, TIGHT.noslip_tolerance), rung.name
+        assert t.timestep == TIGHT.step * s.timestep, rung.name
 
 
 def test_a_mujoco_chunk_belongs_to_its_mujoco_version(monkeypatch):
@@ -285,3 +306,36 @@ def test_the_bench_projects_the_ladder_file():
     assert exp.kp.values == bench.LADDER_KP and exp.ki.values == bench.LADDER_KI
     assert exp.duration == bench.LADDER_DURATION
     assert exp.controller == bench.LADDER_CONTROLLERS
+
+
+def test_a_search_runs_on_every_rung_with_its_own_settings(tmp_path):
+    """``sweep.method: search`` with ``vary.rung`` (ladder_search.yaml): one search per
+    rung and controller, each simulated with its rung's settings (the reference:
+    simulate with those settings on the gains the search asked), each with its own
+    stored state; the same seed asks the same first batch on every rung."""
+    from slipmj.experiments.runner import run_experiment
+
+    exp = load(
+        FILES / "ladder_search.yaml",
+        [
+            "duration=0.05",
+            "sweep.budget=3",
+            "controller=[mpi]",
+            "vary.rung=[L0, L3-jaws]",
+            "figures=[ladder]",
+        ],
+    )
+    assert [c.label for c in cases_of(exp)] == ["L0", "L3-jaws"]
+    out = tmp_path / "run"
+    run_experiment(exp, out, figures=False)
+    rows = read_table(out / "results.csv")
+    gains = {}
+    for label in ("L0", "L3-jaws"):
+        mine = [r for r in rows if r["label"] == label]
+        kp, ki = np.array([r["kp"] for r in mine]), np.array([r["ki"] for r in mine])
+        direct = simulate("mpi", kp, ki, duration=0.05, settings=rungs.rung(label).settings)
+        np.testing.assert_array_equal([r["mnf"] for r in mine], direct.mnf)
+        np.testing.assert_array_equal([r["tsd"] for r in mine], direct.tsd)
+        gains[label] = (kp, ki)
+    np.testing.assert_array_equal(gains["L0"][0], gains["L3-jaws"][0])
+    assert len(list((out / "search").iterdir())) == 2  # a state per rung
