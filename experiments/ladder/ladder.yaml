@@ -14,7 +14,7 @@ sweep:
 # One front per rung (slipmj.ladder.rungs). slipmj bench --only ladder projects this
 # file's grid, duration and controllers (slipmj/ladder/bench.py holds them too).
 vary:
-  rung: [L0, L1, L2, L3-com10mm, L3-com20mm, L3-com40mm, L3-finger, L3-jaws]
+  rung: [L0, L1, L2, L3-block, L3-block-com10mm, L3-block-com15mm, L3-finger, L3-jaws]
 # The claims' reference rung; `--set ladder.solver_check=true` reruns every rung with the
 # tighter solver (the shipped rungs' chunks are reused) and claims.md then says what holds.
 ladder: {reference: L0}

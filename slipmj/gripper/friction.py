@@ -32,6 +32,13 @@ import numpy as np
 #: friction of a sliding contact is on the cone to round-off; a held bar at its
 #: borderline stop (PI 10/20) sits at 99.99 % of it, so 1e-3 would call it sliding.
 CONE_TOL = 1e-6  # (-)
+#: A free object sticks only with its contacts slower than this (m/s): a box that slides
+#: while it turns has a contact inside its cone at the turn's centre
+#: (:func:`update_stuck_free`); a stop leaves 1e-4 m/s or less (1 % of the last speed).
+V_SLOW = 1e-3  # (m/s)
+#: ... and only where the step cut its contacts' speed to this fraction or less: a stop
+#: leaves 1 % or less, a creeping object loses 2 % a step or less (-).
+STOP_DROP = 0.5  # (-)
 #: The pair's y coefficient is this times its z (slip) coefficient (models/gripper/README.md).
 MU_Y_FACTOR = 10.0  # (-)
 #: noslip's 2-D cone solve gives up unless mu_y^2 mu_z^2 / m_bar >= 1 (kg^-1 kg); the y
@@ -97,6 +104,51 @@ def update_stuck(
     sliding = on_cone(friction, normal, mu_used)
     entered = ~stuck & ~sliding
     left = stuck & sliding & (normal > 0.0)  # a step without contact changes nothing
+    return (stuck | entered) & ~left, entered, left
+
+
+def update_stuck_free(
+    stuck: np.ndarray,
+    speed: np.ndarray,
+    speed_before: np.ndarray,
+    normal: np.ndarray,
+    total_use: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The stuck state of a free object after a step, from its contacts' cone use and
+    sliding speeds.
+
+    As for a slide object, it sticks where its friction ends strictly inside its cones
+    (the total cone use ``total_use`` below ``1 - CONE_TOL``): the velocity's zero
+    crossing, in the step in which the friction can stop it. Two guards keep the cones'
+    false signals out. A box that slides while it turns has a contact inside its cone at
+    the centre of its turn: so the contacts must also be nearly at rest (the largest
+    contact speed below ``V_SLOW``). A creeping object (an over-damped PI approaching its
+    final slip) never crosses zero, its speed only shrinks by ``exp(-lambda dt)``
+    (0.98-0.9999 a step) while the solver's tolerance may let a contact dip inside its
+    cone: so the stop must be a drop of the speed within the step to below
+    ``STOP_DROP`` of the speed before it (a stop leaves 1 % or less, measured). It
+    slides again once its friction reaches the static cone (``total_use`` at least
+    ``1 - CONE_TOL``) or a contact moves faster than ``V_SLOW``.
+
+    Args:
+      stuck: before the step, ``(n,)`` bool.
+      speed, speed_before: the largest sliding speed over the pad contacts after the step
+        and after the one before, m/s, ``(n,)``.
+      normal: the pads' total normal force in that step, N, ``(n,)`` (no contact: no
+        change).
+      total_use: the contacts' summed cone use (``|(f_1/mu, f_2/mu, tau/mu_t)|``) over
+        their summed normal force in that step, ``(n,)`` (-): 1 when every contact is on
+        its cone.
+
+    Returns:
+      ``(stuck, entered, left)`` as :func:`update_stuck`.
+    """
+    touching = normal > 0.0
+    inside = total_use < 1.0 - CONE_TOL
+    stops = inside & (speed < V_SLOW) & (speed <= STOP_DROP * speed_before)
+    breaking = ~inside | (speed > V_SLOW)
+    entered = ~stuck & stops & touching
+    left = stuck & breaking & touching
     return (stuck | entered) & ~left, entered, left
 
 

@@ -17,9 +17,11 @@ Every control step (= every physics step, ``timestep``), for each simulation:
    force, and from the pads' netforce contact sensors (one per pad, over all its contact
    points) the total normal force N and the total friction F along the slip of the step
    just taken;
-3. stuck or sliding, from F against the cone of the coefficient that step used
-   (:func:`slipmj.gripper.friction.update_stuck`), and the coefficient for the next step
-   (:func:`slipmj.gripper.friction.coefficient`: mu_static stuck, mu sliding);
+3. stuck or sliding: a slide object from F against the cone of the coefficient that step
+   used (:func:`slipmj.gripper.friction.update_stuck`), a free object from its contacts'
+   cone uses and sliding speeds (:func:`slipmj.gripper.friction.update_stuck_free`);
+   then the coefficient for the next step (:func:`slipmj.gripper.friction.coefficient`:
+   mu_static stuck, mu sliding);
 4. the controller sees ``v + w(t)`` (band-limited white noise, one realisation shared by
    every simulation) and its output becomes ``ctrl``, the requested total normal force;
    MuJoCo clamps it to the actuator's ctrlrange.
@@ -34,9 +36,11 @@ per-step loop's one step of delay (N = 1 is that loop, bit for bit). With
 the slip, one physics step old), never the state; the friction law keeps reading the
 state, as physics does. ``extras['sensor_delay']`` = the sensor's lag (0, or one physics
 step for the tactile sensor) + half the control period (the hold's mean delay), s. A
-free object's stuck test uses every pad contact's whole cone use
-(:meth:`~slipmj.gripper.stepping.BatchStepper.cone_friction`), so a box that slides
-while it turns counts as sliding.
+free object sticks where its friction ends inside its cones in a step that stopped its
+contacts (:func:`slipmj.gripper.friction.update_stuck_free`): its cones alone cannot
+tell, since a box that slides while it turns has a contact inside its cone at the
+turn's centre. The free-object scenes solve the friction to a stated noslip tolerance
+(``scene.yaml``, ``solvers.noslip``) so that the cones are the solver's converged answer.
 
 Start of the grasp (t = 0): the bar slips at v0 and the controller's first output is
 ``u0 = K_P (v0 + w(0))``. Before t = 0 the contact is settled for ``SETTLE_TIME`` with
@@ -51,12 +55,25 @@ the released contact does not throw them off; the lag builds the force up from n
 Each simulation ends on its own, and only the live ones are stepped
 (``BatchStepper.step(live)``):
 
+* **released** (every scene): the object leaves the grasp on the first step whose slip
+  through the grasp passes the scene's usable slip (the object's trailing end past the
+  pads' leading end, computed from the geometry, :class:`slipmj.gripper.scene.SceneIndex`;
+  a free object's slip is taken along its own axis, so a turned one leaves when its end
+  passes the pads, :meth:`~slipmj.gripper.stepping.BatchStepper.slip_in_grasp`). The run
+  ends on that step: ``dropped`` is set, ``extras['release_slip']`` is that slip there (m),
+  and MNF and TSD are those up to the release, never a fall;
+
 * **settled** (the built-in PI and MPI): stuck for ``SETTLED_HOLD``, at rest
   (|v| < ``V_FROZEN``), the actuator force on a command that no longer changes, and no
   noise: nothing can change any more (a held bar does not creep, README), so the metrics
   are those at ``duration`` to round-off (measured: at most 2e-11 relative on TSD, 1e-9 on
-  MNF with a lag, ``SETTLED_FORCE_TOL``). A user's controller might change its command
-  while the bar is held, so its runs are stepped to the end;
+  MNF with a lag, ``SETTLED_FORCE_TOL``). A free object must also be held with margin:
+  its contacts at rest (``V_FROZEN_FREE``, ``W_FROZEN``) and every contact's cone use of
+  the step at most ``1 - HOLD_MARGIN`` at mu_static, so its own contact forces hold it
+  inside every cone; its creep (1e-12 m/s) cannot use up that margin, and its metrics
+  are those at ``duration`` within 1e-6 (tests check MNF and TSD against runs stepped to
+  the end). A user's controller might change its command while the object is held, so
+  its runs are stepped to the end;
 * **continued** (``end_early``, not while recording series): for the built-in linear PI
   without lag, noise or a friction law other than Coulomb, on the bar, once MuJoCo's own
   steps are the sliding loop's affine recurrence (:mod:`slipmj.core.sliding_pi`: over the
@@ -74,7 +91,10 @@ Each simulation ends on its own, and only the live ones are stepped
   ``extras['continued']`` marks those runs; ``contact_force_rms_dev``,
   ``mnf_contact`` and ``contact_points`` count only the steps taken.
 
-``end_early=False`` steps every simulation to ``duration`` (neither end applies).
+``end_early=False`` steps every simulation to ``duration`` unless it is released (neither
+the settled end nor the continued end applies); ``end_at_release=False`` steps a released
+object on through its fall too (its MNF and TSD then count the fall: a reference for the
+release's test, and what the loop did before it ended there).
 
 Metrics: MNF is the maximum of the *applied* normal force: the actuator force after its
 lag and the actuator's clamp (the paper's f_n; the command itself when tau = 0 and the
@@ -94,14 +114,23 @@ grid's smallest TSD); the trapezoid removes that bias. ``extras`` adds:
 * ``contact_force_rms_dev``: rms over the sliding steps (v > 1 mm/s) of
   (contact normal force - applied force) / applied force, step by step: how much the
   contact force chatters (0 with the noslip solver);
-* ``dropped`` (the bar slipped past the pads), ``timestep``;
+* ``dropped`` (the object left the grasp: the run ended there), ``release_slip`` (its
+  slip on that step, m; NaN where held), ``timestep``;
 * ``max_rotation``: a free object's largest rotation from its start orientation, rad
   (NaN for a slide joint); ``contact_points``: the mean number of pad contact points over
-  the sliding steps (NaN if none); ``sensor_delay`` and ``control_period``, s.
+  the sliding steps (NaN if none); ``contact_points_min``: the fewest over the run's
+  steps (pads walking off a turned object's face); ``sensor_delay`` and
+  ``control_period``, s;
+* ``max_cone_use``: a free object's largest contact cone use in its last step (-): below
+  1 where its contact forces hold it, 1 where it slides; NaN where it dropped or for a
+  slide object;
+* ``noslip_capped_steps``: steps whose solver iterations passed the scene's noslip cap
+  (its sweeps did not reach the tolerance; MuJoCo counts the main solver's iterations in
+  the same number, so this is an upper bound); 0 for the bar's single pass.
 
-With a control period above one step or the tactile sensor, the continued end (the
-per-step loop on the state only) is not used; the settled end is (a held free object:
-``V_FROZEN_FREE``, ``W_FROZEN``).
+With a control period above one step, the tactile sensor or a free object, the continued
+end (the per-step loop on the bar's state only) is not used; the settled end (a held
+free object: held with margin, above) and the release are, and both are exact.
 """
 
 from __future__ import annotations
@@ -152,6 +181,16 @@ V_FROZEN_FREE = 1e-9  # (m/s)
 #: A held free object turning slower than this counts as at rest (rad/s): 1e-8 rad more
 #: over 10 s.
 W_FROZEN = 1e-9  # (rad/s)
+#: A held free object ends its run only if MuJoCo's own contact forces hold it with this
+#: margin: every contact's cone use at most 1 - HOLD_MARGIN (-). Its creep (1e-12 m/s)
+#: could not use up the margin in a 10 s run.
+HOLD_MARGIN = 1e-3  # (-)
+#: A free object's next step may stop it where its contact speed would reach zero within
+#: this many steps at the last step's deceleration: there noslip gets the scene's
+#: near-stop cap, so that the stop is solved to the tolerance (-).
+NEAR_STOP_STEPS = 3.0  # (-)
+#: ... and for this long after it stuck (the stop's residue falls 100-fold a step), s.
+NEAR_STOP_HOLD = 2e-3  # (s)
 #: Slip speed above which a step counts as sliding for ``contact_force_rms_dev``.
 V_SLIDING = 1e-3  # (m/s)
 
@@ -172,6 +211,7 @@ class ClosedLoop:
       record: keep time series every ``RECORD_DT``.
       end_early: continue PI's sliding runs in closed form once MuJoCo's steps
         are the recurrence (never while recording).
+      end_at_release: end a simulation on the step its object leaves the grasp.
       end_settled: end simulations once settled (only with the built-in controllers;
         False: step all to ``duration``, as a benchmark of the stepping itself wants).
     """
@@ -186,6 +226,7 @@ class ClosedLoop:
         record: bool,
         end_early: bool = True,
         end_settled: bool = True,
+        end_at_release: bool = True,
         settings: GripperSettings | None = None,
     ):
         self.be, self.p, self.dt = backend, params, dt
@@ -215,7 +256,20 @@ class ClosedLoop:
         self.sliding_steps = np.zeros(n)
         self.points_sum = np.zeros(n)  # pad contact points summed over the sliding steps
         self.free = bool(backend.index.free)
+        # the free objects' stop rule reads converged cones: the scenes whose noslip is
+        # solved to a stated tolerance, with its near-stop cap; another free scene (no
+        # tolerance stated) keeps the summed cone rule
+        self.stop_rule = self.free and backend.index.noslip_near_stop is not None
         self.max_rotation = np.zeros(n)  # rad
+        self.points_min = np.full(n, np.inf)  # the fewest pad contact points while live
+        self.speed_before = np.full(n, np.inf)  # a free object's contact speed, m/s
+        self.near_stop = np.zeros(n, bool)  # the next step may stop it (noslip's cap)
+        self.cap_near_stop = self.near_stop
+        self.release_slip = np.full(n, np.nan)  # m, where the object left the grasp
+        # steps whose noslip sweeps reached the model's cap (not converged to its
+        # tolerance); a cap of 1 (the bar: one exact pass) is not counted
+        self.noslip_cap = int(backend.model.opt.noslip_iterations)
+        self.capped_steps = np.zeros(n, int)
         self.u = np.zeros(n)  # the command held until the next control sample, N
         # per watched geom (not a pad), whether it touched the object while held
         self.strays = np.zeros((n, len(backend.index.strays)), bool)
@@ -232,10 +286,11 @@ class ClosedLoop:
         # A user's controller may change its command while the bar is held (a time
         # dependence), so only the built-in law's runs end settled.
         self.end_settled = end_settled and isinstance(controller, PIController)
+        self.end_at_release = end_at_release
         self.continuable = None  # (n,) bool: where the continued end applies
         # the recurrence is the per-step PI read from the state, on the bar; a sampled
-        # or tactile loop is another system, so only the settled end (exact on any rung)
-        # is kept
+        # or tactile loop is another system, and a free object is not that plant (it may
+        # turn), so only the settled end (exact on any rung) is kept there
         exact_loop = self.every == 1 and not self.tactile and not self.free
         if end_early and not record and exact_loop and isinstance(controller, PIController):
             mask = sliding_pi.applies(
@@ -265,6 +320,8 @@ class ClosedLoop:
         else:  # both tangents carry the slip's coefficient (a free object may move across)
             self.be.set_friction(self.mu_used, self.mu_used)
         self.be.set_impratio(self.stuck)
+        self.be.set_noslip_cap(self.near_stop)
+        self.cap_near_stop = self.near_stop.copy()  # what the coming step is solved with
 
     def _settle(self):
         be, p = self.be, self.p
@@ -319,19 +376,38 @@ class ClosedLoop:
         v = be.velocity.copy()
         force = be.force.copy()  # applied during the step just taken
         normal = self._normal()
-        # a free object: every contact's whole cone use (a twist takes part of it), else
-        # the friction along the slip
-        total_friction = be.cone_friction(self.mu_used) if be.per_contact else np.abs(be.friction())
         if self.continuable is not None:  # the bar's acceleration against the recurrence's
             c = self.controller
             accel = (v - c.last_velocity) * (p.mass / self.dt)
             miss = np.abs(accel - (self.drive - mu_step * force)) / self.drive
             np.maximum(self.residual, miss, out=self.residual)
-        self.stuck, entered, left = friction.update_stuck(
-            self.stuck, total_friction, normal, self.mu_used
-        )
+        # a free object: stuck once its contacts are at rest (its cones cannot tell, see
+        # friction.update_stuck_at_rest); a slide object: its friction against the cone
+        if be.per_contact and not self.stop_rule:  # cones not solved to a tolerance
+            self.stuck, entered, left = friction.update_stuck(
+                self.stuck, be.cone_friction(self.mu_used), normal, self.mu_used
+            )
+        elif be.per_contact:
+            total_use = be.cone_friction(self.mu_used) / np.where(
+                normal > 0, self.mu_used * normal, 1.0
+            )
+            speed = be.contact_speed()
+            self.stuck, entered, left = friction.update_stuck_free(
+                self.stuck, speed, self.speed_before, normal, total_use
+            )
+            # the next step may stop the object: its speed reaches zero within
+            # NEAR_STOP_STEPS steps at this step's deceleration (or it stuck moments ago)
+            slowing = self.speed_before - speed
+            self.near_stop = (slowing > 0) & (speed < NEAR_STOP_STEPS * slowing)
+            self.speed_before = speed
+        else:
+            self.stuck, entered, left = friction.update_stuck(
+                self.stuck, np.abs(be.friction()), normal, self.mu_used
+            )
         if entered.any() or left.any():
             self.stuck_since = np.where(entered, t, np.where(left, np.nan, self.stuck_since))
+        if self.stop_rule:  # and the stop's settling steps: converge them too
+            self.near_stop |= self.stuck & (t - self.stuck_since < NEAR_STOP_HOLD)
         self.mu_used = friction.coefficient(self.stuck, np.abs(v), p, normal)
         if self.k % self.every == 0:  # a control sample; between samples the command holds
             measured = be.tactile_velocity() if self.tactile else v
@@ -362,15 +438,35 @@ class ClosedLoop:
         dev = (normal - force) / np.where(sliding, force, 1.0)
         self.dev2_sum += np.where(sliding, dev * dev, 0.0)
         self.sliding_steps += sliding
-        self.points_sum += np.where(sliding, be.contact_points(), 0.0)
+        points = be.contact_points()
+        self.points_sum += np.where(sliding, points, 0.0)
+        np.minimum(self.points_min, np.where(live, points, np.inf), out=self.points_min)
+        if self.noslip_cap > 1:  # the cap this step had (the near-stop one, or not)
+            ix = be.index
+            cap = self.noslip_cap
+            if ix.noslip_near_stop is not None:
+                cap = np.where(self.cap_near_stop, ix.noslip_near_stop, ix.noslip_sliding)
+            self.capped_steps += live & (be.solver_iterations() > cap)
+        # the object leaves the grasp: the run ends on that step (module doc, "Ending")
+        slip = be.slip
+        through = be.slip_in_grasp()  # along the object: a turned one leaves sooner
+        released = live & ~self.dropped & (through > be.index.usable_slip)
+        if released.any():
+            self.dropped |= released
+            self.release_slip[released] = through[released]
+            if self.end_at_release:
+                self._end(released, t)
+                live = self.live
+                if not live.any():
+                    self.k = self.nstep
+                    return False
         if self.k % self.record_every == 0:
             # a blown-up state stays blown up: checking once an interval is enough
             self.runaway |= ~np.isfinite(v) | (np.abs(v) > V_DIVERGED)
             measured = self.contact_sum / self.record_every  # the interval's mean
             self.contact_sum[:] = 0.0
             np.maximum(self.mnf_contact, measured, out=self.mnf_contact)
-            x = be.slip.copy()
-            self.dropped |= x > be.index.usable_slip
+            x = slip.copy()
             if self.series is not None:
                 self._record(self.k // self.record_every, v, x, force, measured)
             if self.k % self.check_every == 0:  # a multiple of record_every
@@ -391,8 +487,13 @@ class ClosedLoop:
             steady = (np.abs(force - u) <= SETTLED_FORCE_TOL * scale) & (
                 np.abs(u - self.last_check) <= SETTLED_FORCE_TOL * scale
             )
-            if self.free:  # a held free box creeps a little; an off-centre one may turn
-                rest = (np.abs(v) < V_FROZEN_FREE) & (self.be.angular_speed() < W_FROZEN)
+            if self.free:  # held with margin by its own contact forces, at rest
+                be = self.be
+                rest = (
+                    (be.contact_speed() < V_FROZEN_FREE)
+                    & (be.angular_speed() < W_FROZEN)
+                    & (be.max_cone_use(self.mu_used) <= 1.0 - HOLD_MARGIN)
+                )
             else:
                 rest = np.abs(v) < V_FROZEN
             done = live & held & steady & rest
@@ -405,10 +506,14 @@ class ClosedLoop:
         if failed is not None:
             done |= live & failed
         if done.any():
-            self.live = live & ~done
-            self._all_live = False
-            self.ended_at[done] = t
-            self.ended_index[done] = self.k // self.record_every
+            self._end(done, t)
+
+    def _end(self, done: np.ndarray, t: float) -> None:
+        """Stops stepping the simulations ``done`` at time ``t`` (s)."""
+        self.live = self.live & ~done
+        self._all_live = False
+        self.ended_at[done] = t
+        self.ended_index[done] = self.k // self.record_every
 
     def _continue_where_sliding(self, v, x, live) -> np.ndarray:
         """Where the rest of the run is the sliding recurrence (the module doc,
@@ -469,7 +574,8 @@ class ClosedLoop:
         v_end = np.where(self.continued, self.velocity_end, be.velocity)
         self.runaway |= ~np.isfinite(v_end) | (np.abs(v_end) > V_DIVERGED)
         diverged = self.runaway | be.bad_warnings()
-        self.dropped |= slip > be.index.usable_slip
+        self.dropped |= be.slip_in_grasp() > be.index.usable_slip
+        worst_cone = be.max_cone_use(self.mu_used) if be.per_contact else np.full(n, np.nan)
         # Euler: slip_N = dt sum_{k=1..N} v_k, so the trapezoid of v_0..v_N is this
         tsd = np.where(diverged, np.nan, slip + 0.5 * self.dt * (p.v0 - v_end))
         mnf = np.where(diverged, np.nan, self.mnf)
@@ -495,6 +601,10 @@ class ClosedLoop:
             "ended_at": self.ended_at.copy(),
             "continued": self.continued.copy(),
             "max_rotation": self.max_rotation.copy() if self.free else np.full(n, np.nan),
+            "release_slip": self.release_slip.copy(),
+            "max_cone_use": np.where(self.dropped | diverged, np.nan, worst_cone),
+            "contact_points_min": np.where(np.isfinite(self.points_min), self.points_min, np.nan),
+            "noslip_capped_steps": self.capped_steps.copy(),
             "contact_points": np.where(
                 self.sliding_steps > 0,
                 self.points_sum / np.maximum(self.sliding_steps, 1),

@@ -289,6 +289,8 @@ def apply_settings(spec: mujoco.MjSpec, settings: GripperSettings, scene: Scene)
                 g.solimp = [*d.pad_contact.solimp, *g.solimp[3:]]
     spec.option.impratio = solver.impratio
     spec.option.noslip_iterations = solver.noslip_iterations
+    if solver.noslip_tolerance is not None:
+        spec.option.noslip_tolerance = solver.noslip_tolerance
     if settings.solver == "tight":  # the solver-sensitivity check (settings.TIGHT)
         spec.option.iterations *= TIGHT.iterations
         spec.option.tolerance = min(TIGHT.tolerance, spec.option.tolerance)
@@ -302,6 +304,12 @@ def apply_settings(spec: mujoco.MjSpec, settings: GripperSettings, scene: Scene)
             scale = settings.finger_mass / body.mass if body.mass > 0 else 1.0
             body.inertia = [x * scale for x in body.inertia]
             body.mass = settings.finger_mass
+    if settings.com_offset != 0.0 and scene is not None:
+        # load_model moves the object's centre of mass after compiling: a body compiled as
+        # "simple" (inertial frame = body frame) would refuse that
+        body = spec.body(scene.description.object.body)
+        if body is not None:
+            body.simple = 0  # MJCF's simple="false"
     if settings.finger_stiffness is not None:
         compliance.add_finger_springs(spec, fingers, settings.finger_stiffness, scene.name)
     if settings.timestep is not None:

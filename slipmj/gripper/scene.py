@@ -161,12 +161,20 @@ class SolverEntry(_Strict):
     :func:`slipmj.gripper.model.apply_settings`.
 
     ``impratio_stuck``: if given, the impratio of a simulation while its object is stuck
-    (written per simulation), ``impratio`` while it slides.
+    (written per simulation), ``impratio`` while it slides. ``noslip_tolerance``: MuJoCo's
+    ``option/noslip_tolerance`` (the noslip sweeps stop once a sweep lowers the scaled
+    cost by less), or None for the MJCF's; ``noslip_iterations`` is then the cap on the
+    sweeps of a step, and ``noslip_iterations_near_stop``, if given, the cap written per
+    simulation on the steps that may stop the object (its speed would reach zero within
+    a few steps at its deceleration, or it stuck moments ago): there the sweeps run to
+    the tolerance (the free-object scenes, docs/ladder-physics.md).
     """
 
     impratio: float = Field(gt=0.0)
     noslip_iterations: int = Field(ge=0)
     impratio_stuck: float | None = Field(default=None, gt=0.0)
+    noslip_tolerance: float | None = Field(default=None, ge=0.0)
+    noslip_iterations_near_stop: int | None = Field(default=None, ge=1)
 
 
 #: The bar scene's description: its solvers are those of a description that gives none.
@@ -565,6 +573,8 @@ class SceneIndex:
       keyframe: the keyframe id.
       impratio, impratio_stuck: the contact solver's impratio while sliding and stuck
         (None: never changed).
+      noslip_sliding, noslip_near_stop: the noslip sweeps' cap on ordinary steps and on
+        the steps that may stop the object (None: the model's, never changed).
     """
 
     scene: Scene
@@ -592,6 +602,8 @@ class SceneIndex:
     keyframe: int
     impratio: float
     impratio_stuck: float | None = None
+    noslip_sliding: int | None = None
+    noslip_near_stop: int | None = None
     object_geoms: tuple[int, ...] = field(default=())
     contact_points: tuple[int, ...] = field(default=())  # per pad, at the settled keyframe
     #: per tactile sensor: (sensordata address, taxel count); its data are the taxels'
@@ -709,6 +721,16 @@ def geom_extent(model, data, g: int, d: np.ndarray) -> tuple[float, float]:
 
 def _collides(model, g: int) -> bool:
     return bool(model.geom_contype[g] or model.geom_conaffinity[g])
+
+
+def _near_stop_cap(cap: int, solver: SolverEntry) -> int | None:
+    """The noslip cap on a free object's near-stop steps for a model whose cap is ``cap``:
+    the scene's ``noslip_iterations_near_stop`` times ``cap / noslip_iterations`` where
+    that is a whole number, else None (another solver: the model's cap throughout)."""
+    near, base = solver.noslip_iterations_near_stop, solver.noslip_iterations
+    if near is None or base <= 0 or cap % base != 0 or cap == 0:
+        return None
+    return near * (cap // base)
 
 
 def _resolve_index(model, scene: Scene, check: bool, impratio_stuck) -> SceneIndex:
@@ -922,6 +944,11 @@ def _resolve_index(model, scene: Scene, check: bool, impratio_stuck) -> SceneInd
         keyframe=key,
         impratio=float(model.opt.impratio),
         impratio_stuck=impratio_stuck if impratio_stuck is not None else solver.impratio_stuck,
+        # the near-stop cap belongs to the noslip solver: only where the model has the
+        # scene's cap or a whole multiple of it (the solver check's tighter solver), and
+        # then as many times the scene's near-stop cap
+        noslip_sliding=int(model.opt.noslip_iterations),
+        noslip_near_stop=_near_stop_cap(int(model.opt.noslip_iterations), solver),
         object_geoms=tuple(reach),
         tactile=tactile,
         tactile_channel=channels,

@@ -65,10 +65,23 @@ class _Fields:
     pair_friction: np.ndarray  # (n, npair, 5)
     geom_friction: np.ndarray  # (n, ngeom, 3)
     _impratio: Any  # (n,) per-simulation impratio (a batch field, or the one model's)
+    _noslip_cap: Any  # (n,) per-simulation noslip cap (likewise)
 
-    def _bind(self, qpos, qvel, ctrl, act, qfrc_applied, actuator_force, sensordata):
+    def _bind(
+        self,
+        qpos,
+        qvel,
+        ctrl,
+        act,
+        qfrc_applied,
+        actuator_force,
+        sensordata,
+        geom_xpos=None,
+        solver_niter=None,
+    ):
         ix = self.index
         self._qpos, self._qvel, self._ctrl, self._act = qpos, qvel, ctrl, act
+        self._geom_xpos, self._solver_niter = geom_xpos, solver_niter
         self._qfrc, self._afrc = qfrc_applied, actuator_force
         self._grip = list(ix.grip)
         self._shares = np.array(ix.shares)
@@ -105,8 +118,17 @@ class _Fields:
         ]
         # each pad geom's torsional coefficient (it wins the contact's: pad priority), m
         self._torsion = [float(self.model.geom_friction[g, 1]) for g in ix.pad_geoms]
+        # the pads' normals per pad geom (into the object), for the contact speeds
+        self._pad_normal_of_geom = np.asarray(ix.pad_normals, float)
         if ix.free:
             self._quat = qpos[:, ix.obj_qpos + 3 : ix.obj_qpos + 7]
+            # the slip direction and the pads' centre in the object's frame at the start
+            turn0 = np.zeros(9)
+            mujoco.mju_quat2Mat(turn0, np.asarray(ix.start_quat, float))
+            turn0 = turn0.reshape(3, 3)
+            self._slip_axis = turn0.T @ ix.direction
+            centre0 = np.asarray(geom_xpos[0, list(ix.pad_geoms)], float).mean(axis=0)
+            self._centre0 = turn0.T @ (centre0 - np.asarray(ix.start_pos))
             self._omega = qvel[:, ix.obj_dof + 3 : ix.obj_dof + 6]
             # the inverse of the start orientation (a unit quaternion's conjugate)
             self._quat0_inv = np.asarray(ix.start_quat, float) * [1.0, -1.0, -1.0, -1.0]
@@ -223,6 +245,29 @@ class _Fields:
             return (self._pos - ix.start_pos) @ ix.direction
         x = self._qpos[:, ix.obj_qpos]
         return x if ix.slide_sign > 0 else -x
+
+    def slip_in_grasp(self) -> np.ndarray:
+        """How far the object has slipped through the grasp, m, ``(n,)``: for a free
+        object, the pads' centre's travel along the object's own slip axis (its body
+        frame's slip direction at the start), so that a turned object leaves the grasp
+        when its end passes the pads, not when its origin has dropped by the usable slip;
+        for a slide object, its slip."""
+        ix = self.index
+        if not ix.free:
+            return self.slip
+        q = self._quat
+        w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+        rot = np.stack(
+            [
+                np.stack([1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)], 1),
+                np.stack([2 * (x * y - w * z), 1 - 2 * (x * x + z * z), 2 * (y * z + w * x)], 1),
+                np.stack([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)], 1),
+            ],
+            axis=2,
+        )  # (n, 3, 3): world = rot @ local
+        centre = self._geom_xpos[:, list(ix.pad_geoms)].mean(axis=1)
+        local = np.einsum("nji,nj->ni", rot, centre - self._pos)  # rot^T (c - x_o)
+        return -(local - self._centre0) @ self._slip_axis
 
     @property
     def velocity(self) -> np.ndarray:
@@ -359,6 +404,59 @@ class _Fields:
             total += used.sum(axis=1)
         return mu[:, 0] * total
 
+    def max_cone_use(self, mu: np.ndarray) -> np.ndarray:
+        """A free object's largest cone use over its pad contacts, ``(n,)`` (-):
+        ``|(f_1 / mu, f_2 / mu, tau / mu_t)| / f_n`` of each contact of the step just
+        taken (0 where none touches). Below 1 at every contact, MuJoCo's own contact
+        forces hold the object inside every cone: a held load with this margin."""
+        mu = np.asarray(mu, float)[:, None]
+        worst = np.zeros(self._qpos.shape[0])
+        for slots, mu_t in zip(self._cones, self._torsion):
+            found = slots[:, :, 0] > 0
+            f = slots[:, :, 1:4]
+            tau = slots[:, :, 4]
+            used = np.sqrt((f[:, :, 1] ** 2 + f[:, :, 2] ** 2) / mu**2 + (tau / mu_t) ** 2)
+            normal = np.abs(f[:, :, 0])
+            ratio = np.where(found & (normal > 0), used / np.where(normal > 0, normal, 1.0), 0.0)
+            np.maximum(worst, ratio.max(axis=1), out=worst)
+        return worst
+
+    def contact_speed(self, state=None) -> np.ndarray:
+        """A free object's largest sliding speed at its pad contacts, m/s, ``(n,)``: over
+        the pad geoms' centres p, ``|v_o + omega x (p - x_o)|`` without its part along
+        that pad's normal (the pads move along their normals only, as the scenes' squeeze
+        does), ``v_o``, ``x_o`` the body origin's velocity and position, ``omega`` its
+        angular velocity. 0 at every contact: the object moves with the pads (held).
+        ``state``: ``(qvel, origin, quat)`` to use instead of the live ones (the MuJoCo
+        callbacks' state after the step they are in)."""
+        ix = self.index
+        qvel, pos, q = (self._qvel, self._pos, self._quat) if state is None else state
+        w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+        # the body frame's axes (columns of R) from its unit quaternion
+        rot = np.stack(
+            [
+                np.stack([1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)], 1),
+                np.stack([2 * (x * y - w * z), 1 - 2 * (x * x + z * z), 2 * (y * z + w * x)], 1),
+                np.stack([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)], 1),
+            ],
+            axis=2,
+        )  # (n, 3, 3): world = rot @ local
+        omega = np.einsum("nij,nj->ni", rot, qvel[:, ix.obj_dof + 3 : ix.obj_dof + 6])
+        v_o = qvel[:, ix.obj_dof : ix.obj_dof + 3]
+        worst = np.zeros(self._qpos.shape[0])
+        for k, g in enumerate(ix.pad_geoms):
+            lever = self._geom_xpos[:, g] - pos
+            v = v_o + np.cross(omega, lever)
+            normal = self._pad_normal_of_geom[k]
+            v = v - (v @ normal)[:, None] * normal
+            np.maximum(worst, np.sqrt((v * v).sum(axis=1)), out=worst)
+        return worst
+
+    def solver_iterations(self) -> np.ndarray:
+        """MuJoCo's solver iterations of the step just taken, ``(n,)``: the main solver's
+        and noslip's sweeps together (MuJoCo counts both in ``solver_niter``)."""
+        return np.asarray(self._solver_niter[:, 0])
+
     def contact_points(self) -> np.ndarray:
         """The pads' contact points with the object in the step just taken, ``(n,)``."""
         total = self._pad_found[0].copy()
@@ -424,6 +522,13 @@ class _Fields:
         else:
             self.geom_friction[:, list(ix.pad_geoms), 0] = mu_z[:, None]
 
+    def set_noslip_cap(self, near_stop: np.ndarray) -> None:
+        """The noslip sweeps' cap per simulation: the scene's ``noslip_near_stop`` where
+        ``near_stop`` (``(n,)`` bool), its ordinary cap elsewhere (if the scene has one)."""
+        ix = self.index
+        if ix.noslip_near_stop is not None and ix.noslip_sliding is not None:
+            self._noslip_cap[:] = np.where(near_stop, ix.noslip_near_stop, ix.noslip_sliding)
+
     def set_impratio(self, stuck: np.ndarray) -> None:
         """The scene's impratio per simulation: ``impratio_stuck`` where stuck (if the
         scene's solver has one)."""
@@ -457,6 +562,11 @@ class BatchStepper(_Fields):
             self.geom_friction = b.expand("geom_friction")
         if ix.impratio_stuck is not None:
             self._impratio = b.expand("opt.impratio")
+        if ix.noslip_near_stop is not None:
+            self._noslip_cap = b.expand("opt.noslip_iterations")
+        # the outputs are bound before the reset: a batch copies out only the outputs
+        # bound when it computes, and _bind reads the pads' positions at the keyframe
+        outputs = {name: b.bind(name) for name in ("geom_xpos", "solver_niter")}
         b.reset(keyframe=ix.keyframe)
         self._time = b.bind("time")
         self._bind(
@@ -467,6 +577,8 @@ class BatchStepper(_Fields):
             b.bind("qfrc_applied"),
             b.bind("actuator_force"),
             b.bind("sensordata"),
+            outputs["geom_xpos"],
+            outputs["solver_niter"],
         )
         self._setup_drive(params)
         self.failed = np.zeros(n, bool)
@@ -505,11 +617,11 @@ class BatchStepper(_Fields):
 class _OptionView:
     """``[:] = values`` on a model option, as a batch's expanded ``(1,)`` field."""
 
-    def __init__(self, opt, name: str):
-        self.opt, self.name = opt, name
+    def __init__(self, opt, name: str, kind=float):
+        self.opt, self.name, self.kind = opt, name, kind
 
     def __setitem__(self, key, values) -> None:
-        setattr(self.opt, self.name, float(np.asarray(values).reshape(-1)[0]))
+        setattr(self.opt, self.name, self.kind(np.asarray(values).reshape(-1)[0]))
 
 
 class SingleStepper(_Fields):
@@ -531,6 +643,7 @@ class SingleStepper(_Fields):
         self.pair_friction = m.pair_friction[None]
         self.geom_friction = m.geom_friction[None]
         self._impratio = _OptionView(m.opt, "impratio")
+        self._noslip_cap = _OptionView(m.opt, "noslip_iterations", int)
         mujoco.mj_resetDataKeyframe(m, d, ix.keyframe)
         mujoco.mj_forward(m, d)  # as Batch.reset's default stage
         self._bind(
@@ -541,6 +654,8 @@ class SingleStepper(_Fields):
             d.qfrc_applied[None],
             d.actuator_force[None],
             d.sensordata[None],
+            d.geom_xpos[None],
+            d.solver_niter[None],
         )
         self._setup_drive(params)
         self.callback = callback

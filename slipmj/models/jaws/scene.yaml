@@ -20,7 +20,8 @@ cameras: [side, closeup]
 mark_site: crate_mark
 cross_slip_friction: equal   # isotropic: the free box may move across the slip
 solvers:
-  noslip: {impratio: 1.0e-6, noslip_iterations: 10, impratio_stuck: 1.0e+4}
+  noslip: {impratio: 1.0e-6, noslip_iterations: 30, noslip_iterations_near_stop: 20000,
+           noslip_tolerance: 1.0e-14, impratio_stuck: 1.0e+4}
   coupled: {impratio: 100, noslip_iterations: 20}
   # soft pads: noslip's recipe, the pads' impedance chosen so that their friction rows
   # are resolved (b dt = 1; slipmj/gripper/soft_contact.py)
