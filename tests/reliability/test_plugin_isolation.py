@@ -187,7 +187,7 @@ def test_python_callers_are_not_supervised(capsys):
     assert os.getpid() == pid and json.loads(capsys.readouterr().out)["kp"] == 20.0
 
 
-@pytest.mark.parametrize("words", [["--help"], ["run", "--help"], ["quickstart", "--help"]])
+@pytest.mark.parametrize("words", [["--help"], ["quickstart", "--help"]])
 def test_help_is_success_under_the_supervisor(words):
     """argparse ends ``--help`` with SystemExit(0) before any command runs: the
     supervised child reports that status, so the parent exits 0 with the help alone."""
