@@ -58,9 +58,6 @@ NOTES: dict[str, str] = {
     "numeric plant field (`plant.v0`, `plant.tau`, `plant.mass`, `plant.noise_dt`, "
     "`plant.seed`, ...), `plant.friction` with law names, or `plant.friction_scale`, "
     "which multiplies both `mu` and `mu_static`.",
-    "vary.key": "`plant.<field>` or `plant.friction_scale` (the mapping's key in the file).",
-    "vary.values": "The values, distinct; numbers, or names for `plant.friction`.",
-    "vary.labels": "One label per value, distinct (default: the field's symbol, value and unit).",
     "bounds": "Optional: the feasible rectangle of the paper's Sec. V, read by the "
     "`feasible` figure and by `slipmj feasible`.",
     "bounds.max_force": "Largest normal force the gripper may apply, N.",
@@ -222,6 +219,38 @@ def _quantity_type(prefix: str, field: str, fallback: str) -> str:
     return q.kind
 
 
+def _vary_section() -> str:
+    """The keys ``vary`` may hold and what each one's values are (the schema's own list)."""
+    from slipmj.core.plant import quantity
+    from slipmj.experiments.schema.models import RUNG_KEY, VARY_KEYS
+    from slipmj.ladder.rungs import BY_NAME
+
+    rows = [
+        "One key, its values given as a list (`{plant.v0: [1, 2]}`, a single value meaning a "
+        "list of one) or as `{values: [...], labels: [...]}`: the values distinct, and one "
+        "label per value, distinct (default: the field's symbol, value and unit). Each value "
+        "must make a valid plant with the file's `plant`.",
+        "",
+        "| key | values |",
+        "|---|---|",
+    ]
+    for key in VARY_KEYS:
+        if key == RUNG_KEY:
+            what = "rungs of the realism ladder (MuJoCo only): " + ", ".join(
+                f"`{n}`" for n in BY_NAME
+            )
+        elif key == "plant.friction_scale":
+            what = "numbers: factors on both `mu` and `mu_static`"
+        else:
+            q = quantity(key.split(".", 1)[1])
+            if q.choices:
+                what = "names: " + ", ".join(f"`{c}`" for c in q.choices)
+            else:
+                what = ("integers" if q.integer else "numbers") + (f" ({q.unit})" if q.unit else "")
+        rows.append(f"| `{key}` | {what} |")
+    return "\n".join(rows)
+
+
 def _cell(text: str) -> str:
     return " ".join(text.split()).replace("|", "\\|")
 
@@ -314,6 +343,9 @@ def reference_markdown() -> str:
         except (KeyError, StopIteration):
             continue  # the schema no longer has this section
         lines += ["", f"## {title}", ""]
+        if path == "vary":  # a mapping of one key: what each key takes
+            lines += [_vary_section(), ""]
+            continue
         if path == "sweep.kp":  # a union: each form of the axis
             lines += [
                 "A mapping `{start, stop, num}` (`num` values evenly spaced from "

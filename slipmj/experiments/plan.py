@@ -24,7 +24,9 @@ from slipmj.ladder import rungs
 def controllers_of(exp: Experiment) -> tuple[Controller, ...]:
     """The controllers as values: PI, MPI, or a user's class with ``params`` (equal on
     every call, so they key dicts and compare with ``==``)."""
-    return tuple(Controller(c, {} if c in BUILTIN_NAMES else exp.params) for c in exp.controller)
+    return tuple(
+        Controller(c, {} if c in BUILTIN_NAMES else exp.params or {}) for c in exp.controller
+    )
 
 
 def gains_of(exp: Experiment):

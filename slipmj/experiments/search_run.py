@@ -38,7 +38,7 @@ from slipmj.experiments.chunks import gripper_key
 from slipmj.experiments.plan import cases_of, controllers_of, gains_of, gripper_of
 from slipmj.experiments.pool import SerialPool
 from slipmj.experiments.schema import Experiment
-from slipmj.experiments.schema.models import Baseline
+from slipmj.experiments.schema.models import Baseline, SweepMethod
 from slipmj.experiments.store import CONFIG, PARETO, RESULTS, RUN_INFO, RunFolder
 from slipmj.search import SearchSettings, search, state_file
 from slipmj.search.evaluate import simulator
@@ -201,7 +201,7 @@ def _reference_folder(exp: Experiment, path: Path) -> dict:
         raise ConfigError(
             exp.source, key, f"{path}: expected a finished grid run ({err})"
         ) from None
-    if ref.sweep.search_dict():
+    if ref.sweep.method is not SweepMethod.GRID:
         raise ConfigError(exp.source, key, f"{path}: is a search run, expected a grid run")
 
     def model(e: Experiment) -> tuple:

@@ -3,14 +3,18 @@
 A check that needs slipmj's own words raises :class:`Invalid` with the key it concerns
 (relative to the value it checks); :func:`message` reads it back. Everything else is
 pydantic's own error (its ``type``, ``loc`` and ``ctx``), reworded:
-``expected a number, got str 'fast'``.
+``expected a number, got str 'fast'``; an unknown key (``extra="forbid"``) lists the keys
+its model knows (:func:`known_at`).
 """
 
 from __future__ import annotations
 
+import typing
 import unicodedata
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
+
+from pydantic import BaseModel, Tag
 
 from slipmj.experiments.uncertainty import UncertaintyError
 
@@ -59,22 +63,62 @@ _WHAT = {
     "finite_number": "a finite number",
     "int_from_float": "an integer",
 }
-#: Tags of the gain axis' tagged union: in an error's location, not the file's.
-_TAGS = ("range", "values")
+#: Tags of the tagged unions (a gain axis' forms, a vary entry's): in an error's location,
+#: not the file's.
+_TAGS = {"sweep": ("range", "values"), "vary": ("list", "mapping")}
+
+
+def _file_loc(loc) -> tuple:
+    """The location without the tag of a tagged union, which is not a key of the file."""
+    if len(loc) >= 3 and loc[2] in _TAGS.get(loc[0], ()):
+        return loc[:2] + loc[3:]
+    return tuple(loc)
 
 
 def _path(loc) -> str:
     """``("sweep", "kp", "range", "num")`` -> ``"sweep.kp.num"``; list indices as ``[i]``."""
-    if len(loc) >= 3 and loc[0] == "sweep" and loc[2] in _TAGS:
-        loc = loc[:2] + loc[3:]  # the tag of the gain-axis union is not a key of the file
     out = ""
-    for part in loc:
+    for part in _file_loc(loc):
         out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
     return out
 
 
-def message(error: Mapping[str, Any]) -> tuple[str, str]:
-    """(key path, reason) of one pydantic error."""
+def _models(annotation) -> dict:
+    """Tag (or None) -> each pydantic model an annotation holds, through Annotated,
+    Optional and unions."""
+    found: dict = {}
+    args, tag = typing.get_args(annotation), None
+    if typing.get_origin(annotation) is typing.Annotated:
+        tag = next((m.tag for m in annotation.__metadata__ if isinstance(m, Tag)), None)
+        args = args[:1]
+    elif isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return {None: annotation}
+    for arg in args:
+        for t, model in _models(arg).items():
+            found[tag if tag is not None else t] = model
+    return found
+
+
+def known_at(model: type[BaseModel], loc) -> tuple[str, ...]:
+    """The keys the model at ``loc`` (a pydantic error's location below ``model``, the
+    unknown key last) knows, in order; () where the location leaves the models."""
+    union: dict = {}
+    for part in loc[:-1]:
+        if isinstance(part, int):
+            continue
+        if part in union:  # the tag of the union the previous key holds
+            model, union = union[part], {}
+            continue
+        fields = {f.alias or n: f for n, f in model.model_fields.items()}
+        union = _models(fields[part].annotation) if part in fields else {}
+        if not union:
+            return ()
+        model = next(iter(union.values()))
+    return tuple(f.alias or n for n, f in model.model_fields.items() if not f.exclude)
+
+
+def message(error: Mapping[str, Any], model: type[BaseModel] | None = None) -> tuple[str, str]:
+    """(key path, reason) of one pydantic error of ``model`` (which words an unknown key)."""
     kind, ctx, given = error["type"], error.get("ctx") or {}, error.get("input")
     key, cause = _path(error["loc"]), ctx.get("error")
     if isinstance(cause, UncertaintyError):  # every bad entry of the set, one line each
@@ -86,6 +130,9 @@ def message(error: Mapping[str, Any]) -> tuple[str, str]:
         return key, cause.reason
     if kind == "missing":
         return key, "missing (required key)"
+    if kind == "extra_forbidden":
+        known = known_at(model, error["loc"]) if model is not None else ()
+        return key, f"unknown key (expected one of: {', '.join(known)})"
     if kind in ("greater_than", "greater_than_equal"):
         bound = ctx.get("gt", ctx.get("ge"))
         what = "an integer" if isinstance(bound, int) else "a number"
@@ -112,5 +159,10 @@ def message(error: Mapping[str, Any]) -> tuple[str, str]:
 def first(errors: Sequence[Mapping[str, Any]]) -> Mapping[str, Any]:
     """The error to report: an unknown key first (a misspelt key also makes its right
     spelling "missing"; the unknown key says what happened)."""
-    unknown = (e for e in errors if str((e.get("ctx") or {}).get("error")).startswith("unknown"))
+    unknown = (
+        e
+        for e in errors
+        if e["type"] == "extra_forbidden"
+        or str((e.get("ctx") or {}).get("error")).startswith("unknown")
+    )
     return next(unknown, errors[0])

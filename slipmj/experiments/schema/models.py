@@ -1,14 +1,17 @@
 """The experiment schema: pydantic models, strict (no strings read as numbers, no booleans
-as integers), frozen, and closed (an unknown key is an error that lists the known ones).
+as integers), frozen, and closed (``extra="forbid"``: an unknown key is an error that
+:mod:`.messages` words with the known ones).
 
-Pydantic checks types, bounds and required keys (:mod:`.messages` words its errors);
-what it cannot say (a key's meaning depends on another's) raises :class:`~.messages.Invalid`.
+Pydantic checks types, bounds, required and unknown keys (:mod:`.messages` words its
+errors); what it cannot say (a key's meaning depends on another's) raises
+:class:`~.messages.Invalid`. The plant and the gripper are the dataclasses whose fields
+describe themselves (:mod:`slipmj.core.quantity`); they are read by their own checks.
 """
 
 from __future__ import annotations
 
 from enum import Enum
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any, Generic, Literal, TypeVar
 
 import numpy as np
 import yaml
@@ -18,9 +21,13 @@ from pydantic import (
     ConfigDict,
     Discriminator,
     Field,
+    RootModel,
     Strict,
     Tag,
+    create_model,
+    field_serializer,
     field_validator,
+    model_serializer,
     model_validator,
 )
 
@@ -68,13 +75,6 @@ class _Spec(BaseModel):
     model_config = ConfigDict(
         strict=True, frozen=True, allow_inf_nan=False, extra="forbid", arbitrary_types_allowed=True
     )
-
-    @model_validator(mode="before")
-    @classmethod
-    def _closed(cls, value):
-        if isinstance(value, dict):  # what extra="forbid" refuses, with the known keys
-            known_keys(value, [k for k, f in cls.model_fields.items() if not f.exclude])
-        return value
 
 
 _Gain = Annotated[float, Field(ge=0)]
@@ -158,18 +158,128 @@ class Sweep(_Spec):
     baseline: Annotated[Baseline, _Choice] = Baseline.RANDOM
     reference: str = "auto"  # auto | none | a finished grid run's folder
 
-    def search_dict(self) -> dict:
-        """The search's settings, as the config records them (nothing for a grid)."""
-        grid = self.method is SweepMethod.GRID
-        return {} if grid else self.model_dump(mode="json", exclude={"kp", "ki"})
+    @model_serializer(mode="wrap")
+    def _as_file(self, dump):
+        """A grid's file form is its gains; a search's holds its settings too."""
+        out = dump(self)
+        return out if self.method is SweepMethod.SEARCH else {k: out[k] for k in ("kp", "ki")}
 
 
-class Variation(_Spec):
-    """One front per value of ``key`` (``plant.v0``, ``plant.friction_scale``, ...)."""
+# -- vary: one front per value of one key -------------------------------------------------
 
-    key: str
-    values: tuple[float | str, ...]  # str for a choice field (plant.friction)
-    labels: tuple[str, ...]
+_Item = TypeVar("_Item")
+_Items = Annotated[tuple[_Item, ...], Field(strict=False, min_length=1)]  # _Item: strict
+
+
+class _VaryList(RootModel[_Items[_Item]], Generic[_Item]):
+    """``vary: {plant.mass: [1.0, 1.5]}`` (or a single value): the values alone."""
+
+    model_config = ConfigDict(frozen=True)
+
+    @property
+    def values(self):
+        return self.root
+
+    @property
+    def labels(self):
+        return None
+
+
+class _VaryMapping(_Spec, Generic[_Item]):
+    """``vary: {plant.mass: {values: [...], labels: [...]}}``."""
+
+    values: _Items[_Item]
+    labels: Annotated[tuple[Annotated[str, Strict()], ...], Field(strict=False)] | None = None
+
+
+def _vary_tag(value):
+    """The form of one ``vary`` entry: a mapping, else a list (a single value: a list of one)."""
+    return "mapping" if isinstance(value, (dict, _VaryMapping)) else "list"
+
+
+def _item_type(key: str):
+    """What one value of ``vary``'s ``key`` is: a rung's name, a choice field's name, an
+    integer (``plant.seed``) or a number (no string read as one)."""
+    if key == RUNG_KEY:
+        return Literal[tuple(rungs.BY_NAME)]
+    field = key.split(".", 1)[1]
+    q = quantity(field) if field in PLANT_FIELDS else None
+    if q is not None and q.choices:
+        return Literal[q.choices]
+    return Annotated[int if q is not None and q.integer else float, Strict()]
+
+
+def _entry(key: str):
+    item = _item_type(key)
+    one = BeforeValidator(lambda v: v if isinstance(v, (list, dict)) else [v])
+    either = (
+        Annotated[_VaryList[item], Tag("list")]  # type: ignore[valid-type]
+        | Annotated[_VaryMapping[item], Tag("mapping")]  # type: ignore[valid-type]
+    )
+    return Annotated[either, Discriminator(_vary_tag), one] | None, Field(None, alias=key)
+
+
+class _VaryBase(_Spec):
+    """One front per value of one key (``plant.v0``, ``plant.friction_scale``, ``rung``...):
+    a mapping of that one key to its values."""
+
+    @model_validator(mode="after")
+    def _one_key(self):
+        given = [
+            f.alias for n, f in type(self).model_fields.items() if getattr(self, n) is not None
+        ]
+        if len(given) != 1:
+            raise Invalid("", f"expected one key, got {len(given)} ({', '.join(given)})")
+        labels, values = self.labels, self.values
+        if len(labels) != len(values):
+            got = show(list(labels))
+            raise Invalid(
+                f"{self.key}.labels",
+                f"expected a list of {len(values)} strings, one per value, got {got}",
+            )
+        for i, label in enumerate(labels):  # a carriage return once broke the run's pareto.csv
+            plain_text(label, f"{self.key}.labels[{i}]", "a label")
+        if len(set(labels)) != len(values) or len(set(values)) != len(values):
+            raise Invalid(self.key, "expected distinct values (and labels)")
+        return self
+
+    @property
+    def _entry(self):
+        return next(v for n in type(self).model_fields if (v := getattr(self, n)) is not None)
+
+    @property
+    def key(self) -> str:
+        return next(
+            f.alias or n for n, f in type(self).model_fields.items() if getattr(self, n) is not None
+        )
+
+    @property
+    def at(self) -> str:
+        """Where the values are in the file: ``plant.mass`` or ``plant.mass.values``."""
+        return self.key + (".values" if isinstance(self._entry, _VaryMapping) else "")
+
+    @property
+    def values(self) -> tuple:
+        """Names (a rung, a choice field), else numbers as floats."""
+        given = self._entry.values
+        return tuple(given) if isinstance(given[0], str) else tuple(float(v) for v in given)
+
+    @property
+    def labels(self) -> tuple[str, ...]:
+        """The labels given, or each value's symbol, value and unit."""
+        given = self._entry.labels
+        return tuple(given) if given is not None else tuple(self._label(v) for v in self.values)
+
+    def _label(self, value) -> str:
+        if self.key == RUNG_KEY:
+            return str(value)
+        field = self.key.split(".", 1)[1]
+        if field == "friction_scale":
+            return f"friction x {value:g}"
+        if isinstance(value, str):
+            return f"{field} {value}"
+        q = quantity(field)
+        return f"{q.symbol or field} = {value:g} {q.unit}".strip()
 
     def apply(self, plant: Plant, value) -> Plant:
         if self.key == RUNG_KEY:  # a rung changes the gripper, not the plant
@@ -179,9 +289,29 @@ class Variation(_Spec):
             return plant.scaled_friction(value)
         return plant.replace(**{field: int(value) if field == "seed" else value})
 
-    def to_dict(self) -> dict:
+    @model_serializer
+    def _as_file(self) -> dict:
+        """The resolved file form: the key, its values and their labels."""
         values = [int(v) if self.key == "plant.seed" else v for v in self.values]
         return {self.key: {"values": values, "labels": list(self.labels)}}
+
+
+def _vary_mapping(value):
+    """``vary:`` is a mapping of one key to its values; empty, none."""
+    if value is None or value == {} or isinstance(value, (dict, _VaryBase)):
+        return value or None
+    raise Invalid("", f"expected a mapping of one key to its values, got {show(value)}")
+
+
+if TYPE_CHECKING:
+    Variation = _VaryBase
+else:  # a field per key of VARY_KEYS (aliased: the key holds a dot), each of its own type
+    Variation = create_model(
+        "Variation",
+        __base__=_VaryBase,
+        __doc__=_VaryBase.__doc__,
+        **{key.replace(".", "_"): _entry(key) for key in VARY_KEYS},
+    )
 
 
 class Bounds(_Spec):
@@ -265,11 +395,12 @@ class Experiment(_Spec):
     kind: Annotated[ExperimentKind, _Choice] = ExperimentKind.SWEEP
     backend: Annotated[Backend, _Choice] = Backend.ONE_D
     controller: Annotated[tuple[str, ...], Field(min_length=1), BeforeValidator(_controllers_form)]
-    params: dict[str, Any] = Field(default_factory=dict)  # for a user's controller class
+    #: for a user's controller class; none (or ``{}``): no keyword arguments
+    params: Annotated[dict[str, Any] | None, BeforeValidator(lambda v: v or None)] = None
     plant: Annotated[Plant, BeforeValidator(_plant_form)] = Plant()
     duration: _Positive = NOMINAL_DURATION
     sweep: Sweep
-    vary: Variation | None = None
+    vary: Annotated[Variation | None, BeforeValidator(_vary_mapping)] = None
     bounds: Bounds | None = None
     # The plants the gains must hold for (slipmj.experiments.uncertainty), around ``plant``.
     uncertainty: UncertaintySet | None = None
@@ -289,6 +420,8 @@ class Experiment(_Spec):
     @field_validator("params")
     @classmethod
     def _params(cls, value):
+        if value is None:
+            return None
         try:
             FrozenParams(value)  # what the controller value will hold: plain data only
         except InputError as err:
@@ -296,42 +429,16 @@ class Experiment(_Spec):
             raise Invalid(where.removeprefix("params").lstrip("."), reason) from None
         return value
 
-    @field_validator("vary", mode="before")
+    @field_validator("vary")
     @classmethod
-    def _vary_form(cls, value, info):
-        """``{plant.mass: [..]}`` or ``{plant.mass: {values: [..], labels: [..]}}``."""
-        if value is None or value == {}:
-            return None
-        if not isinstance(value, dict):
-            raise Invalid("", f"expected a mapping of one key to its values, got {show(value)}")
-        known_keys(value, VARY_KEYS)
-        if len(value) != 1:
-            raise Invalid("", f"expected one key, got {len(value)} ({', '.join(value)})")
-        ((key, spec),) = value.items()
-        spec, at = (spec, f"{key}.values") if isinstance(spec, dict) else ({"values": spec}, key)
-        known_keys(spec, ("values", "labels"), f"{key}.")
-        if "values" not in spec:
-            raise Invalid(at, "missing (expected a list of numbers)")
-        values = _vary_values(key, spec["values"], at)
-        labels = spec.get("labels")
-        labels = [_default_label(key, v) for v in values] if labels is None else labels
-        strings = isinstance(labels, list) and all(isinstance(x, str) for x in labels)
-        if not strings or len(labels) != len(values):
-            raise Invalid(
-                f"{key}.labels",
-                f"expected a list of {len(values)} strings, one per value, got {show(labels)}",
-            )
-        for i, label in enumerate(labels):  # a carriage return once broke the run's pareto.csv
-            plain_text(label, f"{key}.labels[{i}]", "a label")
-        if len(set(labels)) != len(values) or len(set(values)) != len(values):
-            raise Invalid(key, "expected distinct values (and labels)")
-        variation = Variation(key=key, values=values, labels=tuple(labels))
-        for i, v in enumerate(values):
+    def _vary_fits_the_plant(cls, vary, info):
+        """Each value of ``vary`` makes a valid plant (``plant.mass: [-1]`` does not)."""
+        for i, v in enumerate(() if vary is None else vary.values):
             try:
-                variation.apply(info.data.get("plant", Plant()), v)
+                vary.apply(info.data.get("plant", Plant()), v)
             except PlantError as err:
-                raise Invalid(f"{at}[{i}]", f"plant.{err.key}: {err.reason}") from None
-        return variation
+                raise Invalid(f"{vary.at}[{i}]", f"plant.{err.key}: {err.reason}") from None
+        return vary
 
     @field_validator("uncertainty", mode="before")
     @classmethod
@@ -341,12 +448,13 @@ class Experiment(_Spec):
 
     @model_validator(mode="after")
     def _consistent(self):
-        object.__setattr__(self, "figures", self.figures or _default_figures(self))
-        broken = next(_broken_rules(self), None)
+        """The rules between keys, checked on the figures the run draws (the file's, or
+        its kind's defaults), which the validated experiment then holds, each once."""
+        drawn = self.model_copy(update={"figures": self.figures or _default_figures(self)})
+        broken = next(_broken_rules(drawn), None)
         if broken is not None:
-            raise Invalid(*broken.split(": ", 1))
-        object.__setattr__(self, "figures", tuple(dict.fromkeys(self.figures)))
-        return self
+            raise Invalid(*broken)
+        return drawn.model_copy(update={"figures": tuple(dict.fromkeys(drawn.figures))})
 
     @property
     def kp(self) -> GainRange | GainValues:
@@ -366,25 +474,15 @@ class Experiment(_Spec):
     def n_pairs(self) -> int:
         return len(self.kp.values) * len(self.ki.values)
 
+    @field_serializer("uncertainty")
+    def _set_as_file(self, uset: UncertaintySet | None):
+        return None if uset is None else uset.spec.to_dict()
+
     def to_dict(self) -> dict:
-        """The resolved config as plain data; :func:`from_mapping` reads it back unchanged."""
-        out = self.model_dump(
-            mode="json",
-            exclude={k: True for k in ("vary", "plant", "sweep", "uncertainty")}
-            | {"gripper": {"scene"}},
-            exclude_none=True,
-        )
-        if not self.params:
-            del out["params"]
-        out["plant"] = self.plant.to_dict()
-        out["sweep"] = self.sweep.model_dump(mode="json", include={"kp", "ki"})
-        out["sweep"].update(self.sweep.search_dict())
-        out["dt"] = self.dt
-        if self.vary is not None:
-            out["vary"] = self.vary.to_dict()
-        if self.uncertainty is not None:
-            out["uncertainty"] = self.uncertainty.spec.to_dict()
-        return out
+        """The resolved config as plain data (:func:`from_mapping` reads it back unchanged):
+        every key the run depends on, none that is null, the gripper without the scene (the
+        file's own ``scene:``)."""
+        return self.model_dump(mode="json", exclude_none=True, exclude={"gripper": {"scene"}})
 
     def to_yaml(self) -> str:
         return yaml.safe_dump(self.to_dict(), sort_keys=False)
@@ -398,101 +496,73 @@ class Experiment(_Spec):
 
 
 def _broken_rules(e: Experiment):
-    """``"key: what was expected"`` for each rule between keys that ``e`` breaks, in the
+    """``(key, what was expected)`` for each rule between keys that ``e`` breaks, in the
     order they are reported."""
     one_d, mujoco = e.backend is Backend.ONE_D, e.backend is Backend.MUJOCO
     sweep, search = e.kind is ExperimentKind.SWEEP, e.sweep.method is SweepMethod.SEARCH
     rung = e.is_ladder
     if "robust" in e.figures and e.uncertainty is None:
-        yield "uncertainty: missing (the robust figure needs a set)"
+        yield "uncertainty", "missing (the robust figure needs a set)"
     if e.uncertainty is not None and e.vary is not None:
-        yield "uncertainty: expected no vary beside it (the set already varies the plant)"
+        yield "uncertainty", "expected no vary beside it (the set already varies the plant)"
     if e.uncertainty is not None and not (one_d and sweep):
         yield (
-            "uncertainty: expected only in a sweep on the 1d backend "
-            "(check chosen gains in MuJoCo with slipmj robust verify)"
+            "uncertainty",
+            (
+                "expected only in a sweep on the 1d backend "
+                "(check chosen gains in MuJoCo with slipmj robust verify)"
+            ),
         )
     if not sweep and e.n_pairs > MAX_TIME_RESPONSE_PAIRS:
         yield (
-            f"sweep: expected at most {MAX_TIME_RESPONSE_PAIRS} gain pairs "
-            f"for a time_response, got {e.n_pairs}"
+            "sweep",
+            (
+                f"expected at most {MAX_TIME_RESPONSE_PAIRS} gain pairs "
+                f"for a time_response, got {e.n_pairs}"
+            ),
         )
     allowed = FIGURES[e.kind]
     for i, f in enumerate(e.figures):
         if f not in allowed:
             yield (
-                f"figures[{i}]: expected one of {', '.join(allowed)} "
-                f"for kind {e.kind.value}, got {show(f)}"
+                f"figures[{i}]",
+                (f"expected one of {', '.join(allowed)} for kind {e.kind.value}, got {show(f)}"),
             )
     if "ladder" in e.figures and not rung:
-        yield "figures: expected ladder only with vary.rung (one front per rung)"
+        yield "figures", "expected ladder only with vary.rung (one front per rung)"
     if "feasible" in e.figures and e.bounds is None:
-        yield "bounds: missing (the feasible figure needs max_force and max_slip)"
+        yield "bounds", "missing (the feasible figure needs max_force and max_slip)"
     if e.snapshots is not None and sweep:
         yield (
-            "snapshots: expected only in a time_response experiment (one picture set per gain pair)"
+            "snapshots",
+            ("expected only in a time_response experiment (one picture set per gain pair)"),
         )
     if e.method is not Method.AUTO and not one_d:
         yield (
-            "method: expected only with backend 1d (MuJoCo has one solver; its step is dt), "
-            f"got {e.method.value}"
+            "method",
+            (
+                "expected only with backend 1d (MuJoCo has one solver; its step is dt), "
+                f"got {e.method.value}"
+            ),
         )
     for key in ("scene", "gripper"):
         if getattr(e, key) is not None and not mujoco:
-            yield f"{key}: expected only with backend mujoco"
+            yield key, "expected only with backend mujoco"
     if rung and not mujoco:
-        yield "vary.rung: expected only with backend mujoco"
+        yield "vary.rung", "expected only with backend mujoco"
     for key in ("scene", "gripper"):
         if rung and getattr(e, key) is not None:
-            yield f"{key}: expected none beside vary.rung (each rung sets its own)"
+            yield key, "expected none beside vary.rung (each rung sets its own)"
     if rung and search:
-        yield "sweep.method: expected grid with vary.rung (a search runs one gripper)"
+        yield "sweep.method", "expected grid with vary.rung (a search runs one gripper)"
     if search and not sweep:
-        yield "sweep.method: expected grid for a time_response (a search is for sweeps)"
+        yield "sweep.method", "expected grid for a time_response (a search is for sweeps)"
     for axis in ("kp", "ki"):
         values = getattr(e.sweep, axis).values
         if search and not min(values) < max(values):
-            yield f"sweep.{axis}: expected a range (min < max) for method search, got one value"
+            yield f"sweep.{axis}", "expected a range (min < max) for method search, got one value"
     if e.params and all(c in BUILTIN_NAMES for c in e.controller):
-        yield "params: expected only with a user's controller class (pi and mpi take none)"
-
-
-def _vary_values(key: str, value, at: str) -> tuple:
-    """The values ``vary`` gives ``key``, one meaning a list of one: rung names, a choice
-    field's names, or numbers (integers for
-    ``plant.seed``, kept as floats)."""
-    field = key.split(".", 1)[-1]
-    if key == RUNG_KEY:
-        choices = tuple(rungs.BY_NAME)
-    else:
-        choices = quantity(field).choices if field in PLANT_FIELDS else ()
-    items = value if isinstance(value, list) else [value]
-    number = isinstance(value, (int, float)) and not isinstance(value, bool)
-    if not items or not (choices or number or isinstance(value, list)):
-        what = "names" if choices else "numbers"
-        raise Invalid(at, f"expected a non-empty list of {what}, got {show(value)}")
-    integer = key == "plant.seed"
-    for i, v in enumerate(items):
-        if choices:
-            ok, want = isinstance(v, str) and v in choices, f"one of {', '.join(choices)}"
-        else:
-            number = isinstance(v, int if integer else (int, float)) and not isinstance(v, bool)
-            ok, want = number and bool(np.isfinite(v)), "an integer" if integer else "a number"
-        if not ok:
-            raise Invalid(f"{at}[{i}]", f"expected {want}, got {show(v)}")
-    return tuple(items) if choices else tuple(float(v) for v in items)
-
-
-def _default_label(key: str, value: float) -> str:
-    if key == RUNG_KEY:
-        return str(value)
-    field = key.split(".", 1)[1]
-    if field == "friction_scale":
-        return f"friction x {value:g}"
-    if isinstance(value, str):
-        return f"{field} {value}"
-    q = quantity(field)
-    return f"{q.symbol or field} = {value:g} {q.unit}".strip()
+        yield "params", "expected only with a user's controller class (pi and mpi take none)"
 
 
 def _default_figures(e: Experiment) -> tuple[str, ...]:

@@ -35,7 +35,7 @@ def from_mapping(raw, source: str = "<string>", *, overridden=()) -> Experiment:
     try:
         return Experiment.model_validate(raw).replace(source=str(source))
     except ValidationError as err:
-        key, reason = message(first(err.errors(include_url=False)))
+        key, reason = message(first(err.errors(include_url=False)), Experiment)
         if not key and "\n" in reason:  # every bad entry, each naming the file, in one line
             reason = reason.replace("\n", f"; {source}: ")
         if any(key == o or key.startswith((o + ".", o + "[")) for o in overridden):
