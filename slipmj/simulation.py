@@ -412,9 +412,8 @@ def simulate(
         end_early=end_early,
     )
     groups = _plant_groups(plant, n)
-    budget.check(
-        _estimate(backend, n, groups, duration, method, ki, controller, options), force=force
-    )
+    if not force:  # a forced call (a run's chunk, checked whole before it) costs nothing more
+        budget.check(_estimate(backend, n, groups, duration, method, ki, controller, options))
     if backend is Backend.MUJOCO:  # one batch, whatever the plants
         return SOLVERS["mujoco"].run(controller, kp, ki, plant, duration, options)
     if len(groups) == 1:

@@ -72,13 +72,14 @@ def bench(
       dict with the four rates, their ratios and the setup.
     """
     settings = settings or GripperSettings()
-    model = mm.load_model(settings=settings)
+    loaded = mm.load(settings=settings)
+    model = loaded.model
     dt = model.opt.timestep
     nstep = int(round(duration / dt))
     plant = Plant()
 
     # Batch, closed loop: settle every grasp (untimed), then time the control loop.
-    loop, initial = _settled_batch(model, nsim, nthread, duration)
+    loop, initial = _settled_batch(loaded, nsim, nthread, duration)
     backend, (kp, ki) = loop.be, (loop.controller.kp, loop.controller.ki)
     u0 = backend.ctrl.copy()
     done = backend.stats["sim_steps"]  # the settling's
@@ -87,7 +88,7 @@ def bench(
         pass
     batch_rate = (backend.stats["sim_steps"] - done) / (time.perf_counter() - t0)
 
-    rollout_rate = _rollout_rate(model, initial, u0, nstep, nthread, plant)
+    rollout_rate = _rollout_rate(loaded, initial, u0, nstep, nthread, plant)
 
     # Per-simulation Python loop: simulate_single's mj_step loop with the package's
     # PIController, one simulation after the other (settling untimed).
@@ -95,7 +96,8 @@ def bench(
     elapsed, looped = 0.0, 0
     one_plant = PlantArrays.of(plant, 1)
     for i in range(nloop):
-        single = SingleStepper(mm.load_model(settings=settings), one_plant, None)
+        own = mm.load(settings=settings)  # each run changes its model's friction
+        single = SingleStepper(own.model, own.index, one_plant, None)
         one = ClosedLoop(
             single,
             PIController(kp[i : i + 1], ki[i : i + 1], monotonic=True),
@@ -147,7 +149,7 @@ def bench(
     }
 
 
-def _settled_batch(model, nsim: int, nthread: int, duration: float):
+def _settled_batch(loaded: mm.Loaded, nsim: int, nthread: int, duration: float):
     """``nsim`` MPI grasps (random gains, the nominal plant) settled in a batch, as
     :func:`slipmj.gripper.simulate.simulate` starts them: their ClosedLoop, which steps
     every simulation to ``duration``, and their t = 0 states ``(nsim, nstate)``
@@ -155,7 +157,8 @@ def _settled_batch(model, nsim: int, nthread: int, duration: float):
     rng = np.random.default_rng(0)
     kp, ki = rng.uniform(10, 100, nsim), rng.uniform(10, 500, nsim)
     params = PlantArrays.of(Plant(), nsim)
-    backend = BatchStepper(model, params, nsim, nthread)
+    model = loaded.model
+    backend = BatchStepper(model, loaded.index, params, nsim, nthread)
     loop = ClosedLoop(
         backend,
         PIController(kp, ki, monotonic=True),
@@ -173,14 +176,14 @@ def _settled_batch(model, nsim: int, nthread: int, duration: float):
     return loop, initial
 
 
-def _rollout_rate(model, initial, u0, nstep: int, nthread: int, plant: Plant) -> float:
+def _rollout_rate(loaded: mm.Loaded, initial, u0, nstep: int, nthread: int, plant: Plant) -> float:
     """Simulation-steps per second of ``mujoco.rollout``, open loop from ``initial``:
     each grasp's first command held, the pairs' friction of the sliding start (one model,
     so one value: mu). Brute force's speed."""
     from mujoco import rollout
 
-    model = copy.copy(model)  # its pair friction is changed here
-    index = mm.index_of(model)
+    model = copy.copy(loaded.model)  # its pair friction is changed here
+    index = loaded.index
     mu_y, mu_z = friction.tangent_coefficients(
         np.array([plant.mu]), friction.y_floor(np.array([plant.mass]))
     )
@@ -234,19 +237,20 @@ def bench_sweep(
     from slipmj.gripper.simulate import simulate_variants
 
     settings = settings or GripperSettings()
-    model = mm.load_model(settings=settings)
-    dt = model.opt.timestep
-    fine = mm.load_model(settings=settings.replace(timestep=FINE_TIMESTEP))
+    loaded = mm.load(settings=settings)
+    dt = loaded.model.opt.timestep
+    fine = mm.load(settings=settings.replace(timestep=FINE_TIMESTEP))
     kp, ki = paper_grid()
     kp, ki = kp[::stride], ki[::stride]
     plant = Plant()
     figures = {"timestep": dt, "nthread": nthread, "grid_pairs": PAPER_GRID_PAIRS}
     brute = {}
-    for name, m in (("", model), ("_fine", fine)):
-        nstep = max(2, int(round(rollout_duration / m.opt.timestep)))
-        settled, initial = _settled_batch(m, rollout_nsim, nthread, rollout_duration)
-        rate = _rollout_rate(m, initial, settled.be.ctrl.copy(), nstep, nthread, plant)
-        steps = PAPER_DURATION / m.opt.timestep + int(round(mj_loop.SETTLE_TIME / m.opt.timestep))
+    for name, one in (("", loaded), ("_fine", fine)):
+        step = one.model.opt.timestep
+        nstep = max(2, int(round(rollout_duration / step)))
+        settled, initial = _settled_batch(one, rollout_nsim, nthread, rollout_duration)
+        rate = _rollout_rate(one, initial, settled.be.ctrl.copy(), nstep, nthread, plant)
+        steps = PAPER_DURATION / step + int(round(mj_loop.SETTLE_TIME / step))
         brute[name] = PAPER_GRID_PAIRS * steps / rate
         figures[f"brute_force{name}_rollout_steps_per_s"] = rate
         figures[f"brute_force{name}_grid_min"] = brute[name] / 60.0

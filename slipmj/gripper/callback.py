@@ -75,11 +75,12 @@ class ControlCallbacks:
         settings: GripperSettings | None = None,
     ):
         settings = settings or GripperSettings()
-        self.model = model = mm.load_model(settings=settings)
+        loaded = mm.load(settings=settings)
+        self.model = model = loaded.model
         self.params = params = PlantArrays.of(plant, 1)
-        self.index = ix = mm.index_of(model)
+        self.index = ix = loaded.index
         model.opt.gravity[:] = params.gravity * ix.direction
-        self.be = SingleStepper(model, params)
+        self.be = SingleStepper(model, ix, params)
         self.data = self.be.data
         self.dt = float(model.opt.timestep)
         # the loop's own start: settle the grasp, then t = 0 (no callbacks installed yet)

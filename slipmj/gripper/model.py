@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import importlib.resources
 import pathlib
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -67,13 +68,34 @@ CAMERAS = ("side", "front", "closeup")
 BAR_MARK_SITE = "bar_mark"
 
 
+@dataclass(frozen=True)
+class Loaded:
+    """A compiled scene and its index (:class:`~slipmj.gripper.scene.SceneIndex`: the
+    object, pads, actuators and slip resolved against the model and checked), made once by
+    :func:`load` and handed to whatever steps, renders or reads it."""
+
+    model: mujoco.MjModel
+    index: sc.SceneIndex
+    settings: GripperSettings
+
+
 def load_model(
     *,
     timestep: float | None = None,
     settings: GripperSettings | None = None,
     scene: str | pathlib.Path | Scene | None = None,
 ) -> mujoco.MjModel:
-    """Compiles a scene with the gripper's settings.
+    """The model of :func:`load` (same arguments), for a caller that needs no index."""
+    return load(timestep=timestep, settings=settings, scene=scene).model
+
+
+def load(
+    *,
+    timestep: float | None = None,
+    settings: GripperSettings | None = None,
+    scene: str | pathlib.Path | Scene | None = None,
+) -> Loaded:
+    """Compiles a scene with the gripper's settings, and resolves its index once.
 
     Args:
       timestep: new ``opt.timestep`` in s, or None for the settings' (then the file's);
@@ -85,6 +107,10 @@ def load_model(
       scene: a :class:`~slipmj.gripper.scene.Scene`, a shipped scene's short name or a
         description / MJCF file; None = ``settings.scene`` (default the bar).
 
+    Returns:
+      The model, its index (of the model as returned: after the centre-of-mass offset and
+      the soft pads) and the settings it was built with (the timestep given included).
+
     Raises:
       ModelError: the file cannot be read or compiled, or the scene description does not
         fit the model (:class:`~slipmj.gripper.scene.SceneError`, one line).
@@ -93,7 +119,6 @@ def load_model(
     described = sc.resolve(scene if scene is not None else settings.scene)
     spec = described.spec()
     apply_settings(spec, settings, described)
-    spec.add_text(name=SCENE_TEXT, data=str(described.path.resolve()))
     model = _compile(spec, described.model_path)
     index = sc.SceneIndex.of(model, described, check=False)
     if settings.finger_stiffness is not None:
@@ -110,7 +135,9 @@ def load_model(
         model.body_ipos[index.object_body] += settings.com_offset * shift
         mujoco.mj_setConst(model, mujoco.MjData(model))
     _apply_pads(model, settings, described)
-    return model
+    if settings.com_offset != 0.0 or settings.soft:  # the index of the model as it now is
+        index = sc.SceneIndex.of(model, described)
+    return Loaded(model, index, settings)
 
 
 def _check_ladder_settings(settings: GripperSettings, index: sc.SceneIndex) -> None:
@@ -150,28 +177,6 @@ def _compile(spec: mujoco.MjSpec, where) -> mujoco.MjModel:
         return spec.compile()
     except ValueError as err:  # mujoco reports compile errors as ValueError
         raise ModelError(f"{where}: cannot compile the MuJoCo model ({str(err).strip()})") from None
-
-
-#: The custom text element that names a compiled model's scene description (its path).
-SCENE_TEXT = "slipmj_scene"
-
-
-def scene_of(model: mujoco.MjModel) -> Scene:
-    """The scene a model was compiled from by :func:`load_model`."""
-    i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TEXT, SCENE_TEXT)
-    if i < 0:
-        raise ModelError(
-            "this model was not built by slipmj.gripper.model.load_model (no "
-            "scene description attached)"
-        )
-    start = int(model.text_adr[i])
-    path = bytes(model.text_data[start : start + int(model.text_size[i]) - 1]).decode()
-    return sc.resolve(path)
-
-
-def index_of(model: mujoco.MjModel) -> sc.SceneIndex:
-    """The scene's addresses and directions in a model built by :func:`load_model`."""
-    return sc.SceneIndex.of(model, scene_of(model))
 
 
 def apply_settings(spec: mujoco.MjSpec, settings: GripperSettings, scene: Scene) -> None:

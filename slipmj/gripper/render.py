@@ -123,14 +123,17 @@ class Painter:
     """Renders frames of one model with the initial-height marker, contacts and captions.
 
     Args:
-      model: the compiled scene; the painter shows its pads (``SHOWN_GEOMS``) and sets
-        its force-arrow scale, so give it a model of its own (``render_run`` does).
+      loaded: the compiled scene and its index (:func:`slipmj.gripper.model.load`); the
+        painter shows its pads (``SHOWN_GEOMS``) and sets its force-arrow scale, so give
+        it a model of its own (``render_run`` does).
       recording: the trajectory to draw.
       width, height: image size in pixels (at most the model's offscreen buffer).
     """
 
-    def __init__(self, model, recording: Recording, width: int, height: int):
+    def __init__(self, loaded, recording: Recording, width: int, height: int):
         import mujoco  # after slipmj.gripper.gl.select_gl_library() has set MUJOCO_GL
+
+        model = loaded.model
 
         from slipmj.gripper.gl import check_gl_value
 
@@ -151,9 +154,7 @@ class Painter:
             raise UnavailableError(
                 f"cannot render with MUJOCO_GL={os.environ.get('MUJOCO_GL', '')!r}: {err}"
             ) from None
-        from slipmj.gripper import model as mm
-
-        self.index = ix = mm.index_of(model)  # the scene's object, actuators and slip
+        self.index = ix = loaded.index  # the scene's object, actuators and slip
         self.mark = model.site(recording.mark_site).id
         self.bar_dof = ix.obj_dof
         # the geom the translucent cameras change: the bar's visual copy, else the
@@ -279,7 +280,7 @@ class Painter:
 
 
 def snapshots(
-    model,
+    loaded,
     recording: Recording,
     out_dir,
     *,
@@ -299,7 +300,7 @@ def snapshots(
       title: what the run is (e.g. its controller and gains), for ``beside``'s title.
     """
     out_dir = Path(out_dir)
-    painter = Painter(model, recording, width, height)
+    painter = Painter(loaded, recording, width, height)
     paths = []
     try:
         for moment, time in recording.moments().items():
@@ -370,7 +371,7 @@ def clip_times(recording: Recording, fps: float, end: float) -> list[tuple[float
 
 
 def clip(
-    model, recording: Recording, path, *, camera, fps=30.0, width=640, height=480, duration=None
+    loaded, recording: Recording, path, *, camera, fps=30.0, width=640, height=480, duration=None
 ) -> tuple[Path, int]:
     """Writes the run as a clip at ``fps`` frames per simulated second while anything
     moves, then sped up (:func:`clip_times`: the frames say so).
@@ -379,7 +380,7 @@ def clip(
     """
     end = float(recording.t[-1] if duration is None else duration)
     times = clip_times(recording, fps, end)
-    painter = Painter(model, recording, width, height)
+    painter = Painter(loaded, recording, width, height)
     fast = f"x{CLIP_SPEEDUP:g} speed: at rest"
     try:
         frames = [painter.frame(t, camera, label=fast if sped else "") for t, sped in times]
@@ -442,8 +443,9 @@ def render_run(
     result = simulate_single(
         controller, kp, ki, plant, duration, record=True, timestep=timestep, settings=settings
     )
-    model = mm.load_model(timestep=timestep, settings=settings)
-    scene = mm.scene_of(model).description
+    loaded = mm.load(timestep=timestep, settings=settings)
+    model = loaded.model
+    scene = loaded.index.scene.description
     names = [model.camera(i).name for i in range(model.ncam)]
     cameras = list(cameras or scene.cameras or names)
     unknown = [c for c in [*cameras, *([clip_camera] if clip_camera else [])] if c not in names]
@@ -461,12 +463,12 @@ def render_run(
         slip=result.slip[0] + 0.5 * step * (plant.v0 - result.velocity[0]),
         normal_force=result.normal_force[0],
         stop_time=float(result.stop_time[0]),
-        mark_site=scene.mark_site or _object_site(model),
+        mark_site=scene.mark_site or _object_site(loaded),
         velocity=result.velocity[0],
     )
     who = f"{result.controller.label}, K_P = {kp:g} N s/m, K_I = {ki:g} N/m (MuJoCo)"
     paths = snapshots(
-        model,
+        loaded,
         recording,
         out_dir,
         cameras=cameras,
@@ -479,7 +481,7 @@ def render_run(
     clip_path, frames = None, 0
     if video is not None:
         clip_path, frames = clip(
-            model,
+            loaded,
             recording,
             video,
             camera=clip_camera or (CLIP_CAMERA if CLIP_CAMERA in cameras else cameras[0]),
@@ -491,15 +493,13 @@ def render_run(
     return RenderOutput(paths, clip_path, frames, result)
 
 
-def _object_site(model) -> str:
+def _object_site(loaded) -> str:
     """A site on the held object to mark its start (the scene names none): its first."""
-    from slipmj.gripper import model as mm
-
-    body = mm.index_of(model).object_body
+    model, body = loaded.model, loaded.index.object_body
     sites = [i for i in range(model.nsite) if model.site_bodyid[i] == body]
     if not sites:
         raise InputError(
-            f"{mm.scene_of(model).path}: mark_site: the held object has no site "
+            f"{loaded.index.scene.path}: mark_site: the held object has no site "
             "to mark its start; add one and name it in mark_site"
         )
     return model.site(sites[0]).name

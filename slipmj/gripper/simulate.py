@@ -41,8 +41,8 @@ def _prepare(kp, ki, plants, timestep, duration, settings):
     if not (duration > 0 and math.isfinite(duration)):
         raise InputError(f"duration: expected a number > 0 s, got {duration!r}")
     params = PlantArrays.of(plants, kp.shape[0])
-    settings = (settings or GripperSettings()).with_timestep(timestep)
-    model = mm.load_model(settings=settings)
+    loaded = mm.load(settings=(settings or GripperSettings()).with_timestep(timestep))
+    model, settings = loaded.model, loaded.settings
     if round(duration / model.opt.timestep) < 1:  # zero steps would report the start as a result
         raise InputError(
             f"duration: expected at least one MuJoCo timestep "
@@ -53,8 +53,8 @@ def _prepare(kp, ki, plants, timestep, duration, settings):
     steps = settings.control_steps(model.opt.timestep)
     sanity.check_loop(kp, ki, params, steps * model.opt.timestep)
     # the load that slips the object: gravity along the scene's slip direction
-    model.opt.gravity[:] = params.gravity * mm.index_of(model).direction
-    return kp, ki, params, model, settings
+    model.opt.gravity[:] = params.gravity * loaded.index.direction
+    return kp, ki, params, loaded
 
 
 def _finish(result: RunResult, params: PlantArrays, settings: GripperSettings) -> RunResult:
@@ -95,14 +95,15 @@ def simulate_variants(
     """
     t0 = time.perf_counter()
     controller = Controller.of(controller)
-    kp, ki, params, model, settings = _prepare(kp, ki, plants, timestep, duration, settings)
+    kp, ki, params, loaded = _prepare(kp, ki, plants, timestep, duration, settings)
+    model, settings = loaded.model, loaded.settings
     nthread = default_nthread() if nthread is None else int(nthread)
     order = _by_expected_end(controller, kp, ki, params, duration)
     parts = [order[i : i + SUB_BATCH] for i in range(0, order.size, SUB_BATCH)]
     results = []
     for j, idx in enumerate(parts):
         sub = params.subset(idx)
-        backend = BatchStepper(model, sub, idx.size, nthread)
+        backend = BatchStepper(model, loaded.index, sub, idx.size, nthread)
         loop = ClosedLoop(
             backend,
             controller.build(kp[idx], ki[idx]),
@@ -258,10 +259,11 @@ def simulate_single(
     the recorded times (what :mod:`slipmj.render` draws).
     """
     # The gains as (1,) arrays (new names: the parameters are typed as the scalars they are).
-    kps, kis, params, model, settings = _prepare(kp, ki, plant, timestep, duration, settings)
+    kps, kis, params, loaded = _prepare(kp, ki, plant, timestep, duration, settings)
+    model, settings = loaded.model, loaded.settings
     if kps.shape[0] != 1:
         raise InputError(f"simulate_single runs one gain pair, got {kps.shape[0]}")
-    backend = SingleStepper(model, params, callback)
+    backend = SingleStepper(model, loaded.index, params, callback)
     controller = Controller.of(controller)
     loop = ClosedLoop(
         backend,

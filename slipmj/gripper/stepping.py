@@ -14,7 +14,6 @@ import mujoco
 import numpy as np
 
 from slipmj.gripper import compliance
-from slipmj.gripper import model as mm
 from slipmj.gripper import scene as sc
 from slipmj.gripper.plant_arrays import PlantArrays
 from slipmj.gripper.scene import SceneIndex
@@ -283,14 +282,21 @@ class _Fields:
 
 
 class BatchStepper(_Fields):
-    """n simulations in one ``mujoco.batch.Batch``; fields are live (n, ...) arrays
-    (see ``_Fields``). :meth:`step` advances every simulation that has not failed by one
-    timestep."""
+    """n simulations of ``model`` (its ``index``: :func:`slipmj.gripper.model.load`) in one
+    ``mujoco.batch.Batch``; fields are live (n, ...) arrays (see ``_Fields``). :meth:`step`
+    advances every simulation that has not failed by one timestep."""
 
-    def __init__(self, model: mujoco.MjModel, params: PlantArrays, n: int, nthread: int):
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        index: sc.SceneIndex,
+        params: PlantArrays,
+        n: int,
+        nthread: int,
+    ):
         from mujoco import batch as mjbatch
 
-        self.index = ix = mm.index_of(model)
+        self.index = ix = index
         self.model = model
         self.batch = b = mjbatch.Batch(model, n, nthread=nthread)
         b.body(model.body(ix.object_body).name).mass = params.mass[:, None]
@@ -361,13 +367,16 @@ class _OptionView:
 
 
 class SingleStepper(_Fields):
-    """One simulation on one ``MjData`` stepped with ``mj_step``; the same attributes as
+    """One simulation of ``model`` (its ``index``: :func:`slipmj.gripper.model.load`) on
+    one ``MjData`` stepped with ``mj_step``; the same attributes as
     :class:`BatchStepper`, as ``(1,)`` views, and ``data`` / ``model`` for a viewer or a
     renderer. ``callback(model, data)`` runs after every step. The model is this run's
     own: its pair friction is rewritten every step."""
 
-    def __init__(self, model: mujoco.MjModel, params: PlantArrays, callback=None):
-        self.index = ix = mm.index_of(model)
+    def __init__(
+        self, model: mujoco.MjModel, index: sc.SceneIndex, params: PlantArrays, callback=None
+    ):
+        self.index = ix = index
         self.model = m = model
         if ix.free:
             m.body_inertia[ix.object_body] *= params.mass[0] / m.body_mass[ix.object_body]

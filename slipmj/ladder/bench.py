@@ -52,11 +52,12 @@ def _batch_step(rung, kp, ki, duration: float, nthread: int) -> tuple[float, flo
     from slipmj.gripper.plant_arrays import PlantArrays
     from slipmj.gripper.stepping import BatchStepper
 
-    model = mm.load_model(settings=rung.settings)
+    loaded = mm.load(settings=rung.settings)
+    model = loaded.model
     dt = float(model.opt.timestep)
     params = PlantArrays.of(Plant(), kp.size)
-    model.opt.gravity[:] = params.gravity * mm.index_of(model).direction
-    backend = BatchStepper(model, params, kp.size, nthread)
+    model.opt.gravity[:] = params.gravity * loaded.index.direction
+    backend = BatchStepper(model, loaded.index, params, kp.size, nthread)
     run = mj_loop.ClosedLoop(
         backend,
         PIController(kp, ki),

@@ -93,8 +93,8 @@ def test_everything_slipmj_adds_is_named_too(name):
 
 
 def test_scene_names_what_slipmj_reads():
-    model = mm.load_model()
-    index = mm.index_of(model)
+    loaded = mm.load()
+    model, index = loaded.model, loaded.index
     # the bar's top end (5.0 + 1.55 m) passes the pad spheres' tops (3.5 + 0.005 m)
     assert index.usable_slip == pytest.approx(6.55 - 3.505, abs=1e-9)
     assert index.grip_max == 5000.0
@@ -161,7 +161,7 @@ def test_the_scene_index_reads_which_pair_coefficient_lies_along_the_slip():
     the slip on the second tangent; the bar scene turned 90 degrees about the vertical
     (pads pressing along y) puts it on the first, and the index says so, as the contact
     frames MuJoCo builds at the keyframe show."""
-    assert mm.index_of(mm.load_model()).slip_index == 1
+    assert mm.load().index.slip_index == 1
     bar = sc.resolve("bar")
     spec = bar.spec()
     mm.apply_settings(spec, GripperSettings(), bar)

@@ -70,9 +70,10 @@ TWIST_SPEED = 5e-3  # (m/s)
 
 
 def _stepped(settings, kp, ki, duration):
-    model = mm.load_model(settings=settings)
+    loaded = mm.load(settings=settings)
+    model = loaded.model
     params = PlantArrays.of(Plant(), 1)
-    be = SingleStepper(model, params)
+    be = SingleStepper(model, loaded.index, params)
     loop = ClosedLoop(
         be,
         PIController([kp], [ki]),
@@ -244,8 +245,8 @@ DEFLECTION_TOL = 1e-3
 
 @pytest.mark.parametrize("stiffness, squeeze", [(5e3, 30.0), (2e4, 12.0)])
 def test_finger_spring_deflects_by_the_pad_force_over_its_stiffness(stiffness, squeeze):
-    model = mm.load_model(settings=PATCH.replace(finger_stiffness=stiffness))
-    ix = mm.index_of(model)
+    loaded = mm.load(settings=PATCH.replace(finger_stiffness=stiffness))
+    model, ix = loaded.model, loaded.index
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, ix.keyframe)
     q = [model.joint(f"slipmj_finger_spring_pad_{side}").qposadr[0] for side in ("left", "right")]

@@ -196,7 +196,7 @@ def _painter(result, camera_size=(160, 120)):
         mark_site=mm.BAR_MARK_SITE,
         velocity=result.velocity[0],
     )
-    return Painter(mm.load_model(), rec, *camera_size)
+    return Painter(mm.load(), rec, *camera_size)
 
 
 def test_contact_forces_drawn_are_the_applied_grip(rendered):

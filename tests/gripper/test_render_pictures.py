@@ -69,7 +69,7 @@ def _contact_pixels(time: float, camera="closeup"):
         mark_site=mm.BAR_MARK_SITE,
         velocity=r.velocity[0],
     )
-    painter = render.Painter(mm.load_model(), rec, 320, 240)
+    painter = render.Painter(mm.load(), rec, 320, 240)
     try:
         shown = painter.render(time, camera).astype(float)
         for flag in (mujoco.mjtVisFlag.mjVIS_CONTACTPOINT, mujoco.mjtVisFlag.mjVIS_CONTACTFORCE):
@@ -113,7 +113,7 @@ def test_the_marks_are_drawn_off_the_contacts():
         mark_site=mm.BAR_MARK_SITE,
         velocity=r.velocity[0],
     )
-    painter = render.Painter(mm.load_model(), rec, 160, 120)
+    painter = render.Painter(mm.load(), rec, 160, 120)
     try:
         painter.render(0.0, "closeup")
         contacts = np.array([painter.data.contact[i].pos for i in range(painter.data.ncon)])

@@ -48,7 +48,7 @@ def test_the_shipped_scenes_are_listed_by_short_name():
     ],
 )
 def test_usable_slip_is_computed_from_the_geometry(name, usable):
-    index = mm.index_of(mm.load_model(scene=name))
+    index = mm.load(scene=name).index
     assert index.usable_slip == pytest.approx(usable, abs=1e-12)
 
 
@@ -118,11 +118,11 @@ def _surface_points(kind, s, u, corners):
 def test_index_reads_the_bar_scene_as_the_old_constants_did():
     """What was hard-coded (pad normal world x, slip world z down, friction index 1, two
     contacts) now comes out of the compiled model."""
-    index = mm.index_of(mm.load_model())
+    index = mm.load().index
     np.testing.assert_array_equal(index.direction, [0.0, 0.0, -1.0])
     np.testing.assert_array_equal(index.pad_normals, [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])
     assert index.slip_index == 1 and index.contact_points == (1, 1) and not index.free
-    jaws = mm.index_of(mm.load_model(scene="jaws"))
+    jaws = mm.load(scene="jaws").index
     np.testing.assert_array_equal(jaws.direction, [1.0, 0.0, 0.0])
     np.testing.assert_array_equal(jaws.pad_normals, [[0.0, 0.0, -1.0], [0.0, 0.0, 1.0]])
     assert jaws.free and jaws.contact_points == (2, 2) and not jaws.pads_move_along_slip
@@ -470,7 +470,7 @@ def test_the_worked_example_of_the_docs_runs_as_printed(tmp_path):
     (tmp_path / "scene.yaml").write_text(printed("name: lab-cup"))
     shutil.copy(Path(__file__).parent / "data" / "lab_gripper.xml", tmp_path / "gripper.xml")
     settings = GripperSettings(scene=str(tmp_path / "scene.yaml"))
-    index = mm.index_of(mm.load_model(settings=settings))
+    index = mm.load(settings=settings).index
     assert index.usable_slip == pytest.approx(0.19)  # the cup's top 0.2 m, the pads' 0.01 m
     mpi = simulate("mpi", 20.0, 30.0, duration=1.0, settings=settings)
     exact = closed_form.solve("mpi", 20.0, 30.0, Plant(), 1.0)

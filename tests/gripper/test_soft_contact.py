@@ -53,7 +53,7 @@ def test_held_bar_creeps_at_load_over_friction_damping():
     _, c = settings.pad()
     assert c == pytest.approx(2.0 * np.sqrt(1e5 * 0.05))
     bar_mass = float(model.body("bar").mass[0])
-    creep = abs(float(data.qvel[mm.index_of(model).obj_dof]))
+    creep = abs(float(data.qvel[model.joint(mm.BAR_JOINT).dofadr[0]]))
     assert creep == pytest.approx(bar_mass * 9.81 / (2.0 * c), rel=1e-2)
 
 
