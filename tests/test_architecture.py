@@ -173,3 +173,21 @@ def test_public_api_is_explicit():
     assert "simulate" in slipmj.__all__ and "load_experiment" in slipmj.__all__
     for name in slipmj.__all__:
         assert hasattr(slipmj, name), name
+
+
+def test_the_layout_page_shows_every_package_and_module():
+    """docs/layout.md's table names every subpackage and every module of slipmj, so that a
+    reader finds each (a new one must be added there)."""
+    text = (PACKAGE.parent / "docs" / "layout.md").read_text(encoding="utf-8")
+    table = text.split("## Where each concept")[0]
+    for path in sorted(PACKAGE.rglob("*.py")):
+        rel = path.relative_to(PACKAGE)
+        if rel.name in ("__init__.py", "__main__.py") or "__pycache__" in rel.parts:
+            continue
+        if len(rel.parts) == 1:
+            assert f"`slipmj/{rel.name}`" in table, rel
+        else:
+            assert f"`slipmj/{rel.parts[0]}/`" in table, rel.parts[0]
+            # a module by its name (``schema/``'s by the subpackage's)
+            name = rel.parts[1] if len(rel.parts) > 2 else rel.stem
+            assert f"`{name}`" in table or f"`{name}/`" in table, rel

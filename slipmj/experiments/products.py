@@ -15,6 +15,7 @@ from pathlib import Path
 
 from slipmj.core.groups import Group
 from slipmj.errors import UnavailableError
+from slipmj.experiments import catalog
 from slipmj.experiments.plan import cases_of, controllers_of, gains_of, gripper_of
 from slipmj.experiments.schema import Experiment
 from slipmj.experiments.store import RunFolder
@@ -38,14 +39,13 @@ def choose_gl(exp: Experiment) -> UnavailableError | None:
 
 
 def figures(exp: Experiment, groups: Sequence[Group], folder: RunFolder) -> list[Path]:
-    """Draws the figures ``exp`` names (:mod:`slipmj.figures.experiment`, and the robust
-    one: :mod:`slipmj.experiments.robust_run`) into figures/."""
-    from slipmj.experiments import robust_run
-    from slipmj.figures import experiment as figures_of
+    """Draws the figures ``exp`` names (:mod:`slipmj.experiments.catalog`, the table of
+    them) into figures/, in that order; returns their paths."""
+    from slipmj.figures.canvas import save_figure
 
     return [
-        *figures_of.draw(exp, groups, folder.figures_dir),
-        *robust_run.draw(exp, groups, folder.figures_dir),
+        save_figure(catalog.BY_NAME[name].build(exp, groups), folder.figures_dir / f"{name}.png")
+        for name in exp.figures
     ]
 
 

@@ -5,7 +5,8 @@ controller, :func:`add_worst_case` streams the set's members over the same gain 
 (:func:`slipmj.experiments.robust.worst_case`, one member's metrics in memory at a time) and adds
 the worst-case columns to the group's results (results.csv); :func:`write_tables` writes
 ``robust_pareto.csv`` and ``members.csv`` (:mod:`slipmj.experiments.robust_tables`), and
-:func:`draw`, if asked, the ``robust`` figure (:mod:`slipmj.figures.robust`).
+:func:`build` the ``robust`` figure (:mod:`slipmj.figures.robust`), which a run draws if
+its file names it (:mod:`slipmj.experiments.catalog`).
 
 The worst case is computed in *member chunks* (:func:`member_chunks`: consecutive
 members, about :data:`RUNS_PER_CHUNK` runs each), each stored in ``parts/`` as soon as it
@@ -24,7 +25,6 @@ import hashlib
 import json
 import warnings
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
@@ -33,7 +33,6 @@ from slipmj.experiments import robust, robust_tables
 from slipmj.experiments.plan import cases_of, gains_of
 from slipmj.experiments.pool import SerialPool
 
-ROBUST_FIGURE = "robust"
 #: Bumped when a member chunk's part changes meaning, or the solvers' numbers change by
 #: round-off (2: piecewise_exact.NUMERICS 2).
 MEMBER_PART_FORMAT = 2
@@ -265,11 +264,10 @@ def write_tables(exp, folder, groups, pool=None) -> list[str]:
     return [robust_tables.ROBUST_PARETO, robust_tables.MEMBERS]
 
 
-def draw(exp, groups, fig_dir) -> list[Path]:
-    """The robust figure (:mod:`slipmj.figures.robust`) if ``exp.figures`` names it."""
-    if ROBUST_FIGURE not in exp.figures or exp.uncertainty is None:
-        return []
-    from slipmj.figures.canvas import save_figure
+def build(exp, groups):
+    """The robust figure (:mod:`slipmj.figures.robust`) of a run's ``groups``: for each
+    controller its nominal and robust fronts, the price of robustness and the cloud of
+    the set's members at the pair its bounds choose."""
     from slipmj.figures.robust import build_robust
 
     bounds = (exp.bounds.max_force, exp.bounds.max_slip) if exp.bounds else None
@@ -290,6 +288,7 @@ def draw(exp, groups, fig_dir) -> list[Path]:
             g.result.mnf, g.result.tsd, w, _slips(g.result.tsd, w.tsd_worst)
         )
         studies.append(robust.RobustStudy(g.controller.name, g.result, w, price, i, cloud))
+    from slipmj.experiments.catalog import view_of
     from slipmj.figures.captions import settings
 
     ranges = [
@@ -299,9 +298,10 @@ def draw(exp, groups, fig_dir) -> list[Path]:
         for key, v in exp.uncertainty.spec.to_dict().items()
     ]
     plants = [c.plant for c in cases_of(exp)]
-    note = f"Uncertainty set: {', '.join(ranges)}. Nominal run: " + settings(exp, plants, groups)
-    fig = build_robust(studies, title=f"{exp.name}: {exp.description}", note=note)
-    return [save_figure(fig, Path(fig_dir) / f"{ROBUST_FIGURE}.png")]
+    note = f"Uncertainty set: {', '.join(ranges)}. Nominal run: " + settings(
+        view_of(exp), plants, groups
+    )
+    return build_robust(studies, title=f"{exp.name}: {exp.description}", note=note)
 
 
 def _slips(*tsds) -> np.ndarray:

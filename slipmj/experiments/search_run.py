@@ -412,12 +412,13 @@ def run_locked(
     finish([])  # the numbers are one finished run now, whatever the drawing does
     drawn: list[Path] = []
     if figures:
+        from slipmj.experiments.catalog import view_of
         from slipmj.figures import search as search_figure
 
         drawn = products.figures(exp, groups, folder)
-        drawn.append(
+        drawn.append(  # a search's own figure, beside those its file names
             search_figure.draw(
-                exp, groups, baseline, infos, references, folder.figures_dir / "search.png"
+                view_of(exp), groups, baseline, infos, references, folder.figures_dir / "search.png"
             )
         )
     seconds = finish(drawn) if drawn else time.perf_counter() - t0

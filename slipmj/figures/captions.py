@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from slipmj.core.plant import DEFAULT_NOISE_DT, Plant
+from slipmj.figures.view import RunView
 
 #: How a 1-D result's ``method`` is described: no exact solver has a time step.
 _SOLVERS = {
@@ -51,9 +52,9 @@ def _state(plants: Sequence[Plant], name: str, symbol: str, unit: str = "") -> s
     return f"{symbol} = {', '.join(_num(v) for v in vals)}{unit}"
 
 
-def solver(exp, groups: Sequence = ()) -> str:
+def solver(run: RunView, groups: Sequence = ()) -> str:
     """Which model ran and how it was stepped, e.g. "1-D model solved by ..."."""
-    if exp.backend.value == "1d":
+    if run.backend == "1d":
         # which cases each solver ran, so a reader knows which front is exact
         by_method: dict[str, list[str]] = {}
         for g in groups:
@@ -62,7 +63,7 @@ def solver(exp, groups: Sequence = ()) -> str:
             if label not in by_method[g.result.method]:
                 by_method[g.result.method].append(label)
         if not by_method:
-            by_method = {exp.method.value: []}
+            by_method = {run.method: []}
         said = []
         for m, cases in by_method.items():
             if m in _SOLVERS:
@@ -74,10 +75,10 @@ def solver(exp, groups: Sequence = ()) -> str:
                 text = f"method {m}"
             said.append(text + (f" ({', '.join(cases)})" if len(by_method) > 1 else ""))
         return "Solved by " + " and ".join(said) + "."
-    settings = exp.gripper
-    scene = exp.scene or "bar (the default)"
+    settings = run.gripper
+    scene = run.scene or "bar (the default)"
     contact = settings.contact if settings is not None else "noslip"
-    timestep = exp.dt or (settings.timestep if settings is not None else None)
+    timestep = run.dt or (settings.timestep if settings is not None else None)
     # what the runs used (MuJoCo results record it), else what the config asks for
     used = sorted({float(np.ravel(g.result.extras["timestep"])[0]) for g in groups
                    if "timestep" in g.result.extras})  # fmt: skip
@@ -174,16 +175,16 @@ def headline(plant: Plant) -> str:
     return ", ".join(parts)
 
 
-def settings(exp, plants: Sequence[Plant], groups: Sequence = ()) -> str:
+def settings(run: RunView, plants: Sequence[Plant], groups: Sequence = ()) -> str:
     """Every setting that changes this run's numbers (module doc), as caption text;
     ``plants``: the run's (one per case)."""
     return " ".join(
         [
-            solver(exp, groups),
+            solver(run, groups),
             plant(plants),
             actuator(plants),
             noise(plants),
-            f"Each run lasts {exp.duration:g} s.",
+            f"Each run lasts {run.duration:g} s.",
         ]
     )
 

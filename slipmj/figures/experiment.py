@@ -1,9 +1,11 @@
 """Figures of an experiment run (paper Figs. 3-15), drawn from finished results.
 
 Nothing here simulates: every function reads the :class:`~slipmj.core.groups.Group`
-list of a run (results per variation and controller, with their Pareto fronts). Each
+list of a run (results per variation and controller, with their Pareto fronts) and what
+the figures know of its experiment (:class:`~slipmj.figures.view.RunView`). Each
 ``build_*`` returns one Figure holding all panels of the paper's figure, lettered as the
-paper letters them; :func:`draw` writes them through
+paper letters them; the run draws those its file names
+(:mod:`slipmj.experiments.catalog`, the table of every figure) through
 :func:`slipmj.figures.canvas.save_figure` (atomic). The first controller of an
 experiment is the paper's; panels for the others are titled ``extra:``. TSD axes are
 logarithmic, as in the paper.
@@ -29,7 +31,6 @@ Tied gain pairs (the same MNF and TSD) are drawn as intervals of K_I
 from __future__ import annotations
 
 from collections.abc import Sequence
-from pathlib import Path
 
 import numpy as np
 from matplotlib.colors import Normalize
@@ -47,8 +48,8 @@ from slipmj.figures.canvas import (
     new_figure,
     new_mosaic,
     panel_title,
-    save_figure,
 )
+from slipmj.figures.view import RunView
 
 _TSD = plotting.TSD_LABEL
 _MNF = plotting.MNF_LABEL
@@ -67,18 +68,18 @@ def _style(j: int) -> dict:
 # -- what every figure says ------------------------------------------------------------
 
 
-def _title(exp, groups: Sequence[Group]) -> str:
-    head = f"{exp.description or exp.name}  [{_BACKEND.get(exp.backend.value, exp.backend.value)}"
+def _title(run: RunView, groups: Sequence[Group]) -> str:
+    head = f"{run.title}  [{_BACKEND.get(run.backend, run.backend)}"
     # where the lag starts changes Fig. 11 threefold: the title says it, not only the caption
     if any(c.plant.tau > 0 for c in cases_in(groups)):
-        start = "zero force" if exp.plant.lag_start == "zero" else "the first command"
+        start = "zero force" if run.plant.lag_start == "zero" else "the first command"
         head += f", lag from {start}"
     return head + "]"
 
 
-def _grid_steps(exp) -> str:
+def _grid_steps(run: RunView) -> str:
     steps = []
-    for name, axis, unit in (("K_P", exp.kp.values, "N s/m"), ("K_I", exp.ki.values, "N/m")):
+    for name, axis, unit in (("K_P", run.kp, "N s/m"), ("K_I", run.ki, "N/m")):
         d = np.unique(np.round(np.diff(axis), 9))
         steps.append(
             f"${name}$ step {d[0]:g} {unit}" if d.size == 1 else f"{len(axis)} values of ${name}$"
@@ -86,13 +87,15 @@ def _grid_steps(exp) -> str:
     return ", ".join(steps)
 
 
-def deviations(exp, cases: Sequence[Case], *, sweep: bool, groups: Sequence[Group] = ()) -> str:
+def deviations(
+    run: RunView, cases: Sequence[Case], *, sweep: bool, groups: Sequence[Group] = ()
+) -> str:
     """The caption: where this figure's model departs from, or adds to, the paper, and
     every setting of this run that changes its numbers (:mod:`slipmj.figures.captions`);
     ``cases``: the run's, ``groups``: the results the solver's line reads."""
     plants = [c.plant for c in cases]
     parts = []
-    if exp.backend.value == "1d":
+    if run.backend == "1d":
         parts.append(
             r"1-D model. Stick test $\mu_{st}f_n\geq|mg+f_d|$, a correction: the "
             r"paper's eq. 5 tests $|f_d|$ alone, which with $f_d=0$ would let a held "
@@ -104,14 +107,14 @@ def deviations(exp, cases: Sequence[Case], *, sweep: bool, groups: Sequence[Grou
             r"force of both pads, $\mu f_n$ the friction."
         )
     parts.append(r"$g=9.81$ m/s$^2$ is slipmj's choice (the paper gives none).")
-    if sweep and exp.sweep.method.value == "search":
+    if sweep and run.searched:
         parts.append(
-            f"Gains: {exp.sweep.budget} pairs per controller found by a search "
+            f"Gains: {run.budget} pairs per controller found by a search "
             "(sweep.method: search, docs/search.md) in the grid's ranges, not a grid."
         )
     elif sweep:
         parts.append(
-            f"Gain grid: {_grid_steps(exp)} (the step is slipmj's choice; the paper "
+            f"Gain grid: {_grid_steps(run)} (the step is slipmj's choice; the paper "
             "gives only the ranges)."
         )
     if any(p.tau > 0 for p in plants):
@@ -119,7 +122,7 @@ def deviations(exp, cases: Sequence[Case], *, sweep: bool, groups: Sequence[Grou
             r"$T_{act}$: the unity-gain lag $Tf_n'=u-f_n$ (the paper's eq. 14 prints "
             "a lag of steady-state gain $T$)."
         )
-    parts.append(captions.settings(exp, plants, groups))
+    parts.append(captions.settings(run, plants, groups))
     return " ".join(parts)
 
 
@@ -135,25 +138,15 @@ def _who(ctrl, g: Group | None = None) -> str:
     return ctrl.label + (f", {g.label}" if g is not None and g.label else "")
 
 
-def _nominal(exp, gs: Sequence[Group]) -> Group:
+def _nominal(run: RunView, gs: Sequence[Group]) -> Group:
     """The group of the unvaried plant (the experiment's own), else the first."""
-    return next((g for g in gs if g.case.plant == exp.plant), gs[0])
-
-
-def draw(exp, groups: Sequence[Group], fig_dir) -> list[Path]:
-    """Draws every figure named in ``exp.figures`` into ``fig_dir``; returns the paths."""
-    fig_dir = Path(fig_dir)
-    return [
-        save_figure(BUILD[name](exp, groups), fig_dir / f"{name}.png")
-        for name in exp.figures
-        if name in BUILD
-    ]  # "robust": experiments.robust_run
+    return next((g for g in gs if g.case.plant == run.plant), gs[0])
 
 
 # -- time responses (Figs. 3, 4, 7) ---------------------------------------------------------
 
 
-def build_time_response(exp, groups: Sequence[Group]):
+def build_time_response(run: RunView, groups: Sequence[Group]):
     cols = _by_controller(groups)
     ncol = len(cols)
     if ncol == 1:  # a) b) / c) d), as a page would print them
@@ -189,21 +182,21 @@ def build_time_response(exp, groups: Sequence[Group]):
         labels=texts + [marker_text] + list(points),
         ncols=1,
     )
-    fig.suptitle(_title(exp, groups))
+    fig.suptitle(_title(run, groups))
     caption(
         fig,
         f"Each run is shown until it has stopped (FTC, marked) or its slip is within "
         f"{100 * plotting.SETTLED_FRACTION:g} % of its TSD. "
-        + _fsd_note(exp, groups)
+        + _fsd_note(run, groups)
         + " "
-        + deviations(exp, cases_in(groups), sweep=False, groups=groups),
+        + deviations(run, cases_in(groups), sweep=False, groups=groups),
     )
     return fig
 
 
-def _fsd_note(exp, groups: Sequence[Group]) -> str:
+def _fsd_note(run: RunView, groups: Sequence[Group]) -> str:
     plants = [c.plant for c in cases_in(groups)]
-    if exp.backend.value == "1d" and all(p.tau == 0 and p.noise_psd == 0 for p in plants):
+    if run.backend == "1d" and all(p.tau == 0 and p.noise_psd == 0 for p in plants):
         return (
             "Finite slip is proven here: with K_I > 0 the sliding phase is eq. 13, "
             "whose positive coefficients make v decay exponentially."
@@ -214,12 +207,12 @@ def _fsd_note(exp, groups: Sequence[Group]) -> str:
 # -- a sweep's cloud and its gains (Figs. 5, 8) -------------------------------------------
 
 
-def _gain_panel(ax, g: Group, *, norm, letter, ctrl, exp):
+def _gain_panel(ax, g: Group, *, norm, letter, ctrl, run: RunView):
     iv = tied.intervals(g.result, g.front)
-    bars = tied.draw_bars(ax, iv, tied.grid_step(exp.kp.values), norm=norm)
+    bars = tied.draw_bars(ax, iv, tied.grid_step(run.kp), norm=norm)
     ax.set_xlabel(_KP)
     ax.set_ylabel(_KI)
-    _gain_limits(ax, exp)
+    _gain_limits(ax, run)
     ax.grid(alpha=0.3)
     n_runs = distinct_points(_points(g.result), g.front)
     panel_title(
@@ -238,8 +231,8 @@ def _gain_panel(ax, g: Group, *, norm, letter, ctrl, exp):
     return bars
 
 
-def _gain_limits(ax, exp):
-    kp, ki = exp.kp.values, exp.ki.values
+def _gain_limits(ax, run: RunView):
+    kp, ki = run.kp, run.ki
     dkp = (max(kp) - min(kp)) / 50 or 1.0
     dki = (max(ki) - min(ki)) / 50 or 1.0
     ax.set_xlim(min(kp) - dkp, max(kp) + dkp)
@@ -273,7 +266,7 @@ def _draw_floors(ax, floors, *, horizontal: bool = False) -> None:
         )
 
 
-def build_pareto(exp, groups: Sequence[Group]):
+def build_pareto(run: RunView, groups: Sequence[Group]):
     cols = _by_controller(groups)
     cases = cases_in(groups)
     rows_per_case = len(cols)
@@ -317,15 +310,15 @@ def build_pareto(exp, groups: Sequence[Group]):
                 norm=norm,
                 letter=_letter("b", c, len(cases)) if paper else None,
                 ctrl=ctrl,
-                exp=exp,
+                run=run,
             )
             fig.colorbar(bars, ax=ax_gain, label=_MNF)
     plotting.same_limits(clouds)
-    fig.suptitle(_title(exp, groups))
+    fig.suptitle(_title(run, groups))
     note = captions.pi_floor_text(captions.pi_floors(groups))
     caption(
         fig,
-        (note + " " if note else "") + deviations(exp, cases_in(groups), sweep=True, groups=groups),
+        (note + " " if note else "") + deviations(run, cases_in(groups), sweep=True, groups=groups),
     )
     return fig
 
@@ -333,7 +326,7 @@ def build_pareto(exp, groups: Sequence[Group]):
 # -- gains against the objectives (Figs. 6, 9) ------------------------------------------
 
 
-def build_gains_vs_objectives(exp, groups: Sequence[Group]):
+def build_gains_vs_objectives(run: RunView, groups: Sequence[Group]):
     cols = _by_controller(groups)
     fig, axes = new_figure(2, 2 * len(cols), figsize=(6.2 * len(cols) * 2 / 1.6, 9), squeeze=False)
     tsd_axes: list = []
@@ -420,7 +413,7 @@ def build_gains_vs_objectives(exp, groups: Sequence[Group]):
     for ax_list in (mnf_axes, tsd_axes):  # every controller on the same scales
         plotting.same_limits(ax_list[0::2])
         plotting.same_limits(ax_list[1::2])
-    fig.suptitle(_title(exp, groups))
+    fig.suptitle(_title(run, groups))
     note = captions.pi_floor_text(captions.pi_floors(groups))
     caption(
         fig,
@@ -428,7 +421,7 @@ def build_gains_vs_objectives(exp, groups: Sequence[Group]):
         "against TSD; 1: $K_P$, 2: $K_I$); its text (Sec. III-B) names them the other way "
         "round. A tied set: the gain pairs of one $K_P$ with the same MNF and TSD. "
         + (note + " " if note else "")
-        + deviations(exp, cases_in(groups), sweep=True, groups=groups),
+        + deviations(run, cases_in(groups), sweep=True, groups=groups),
     )
     return fig
 
@@ -472,7 +465,7 @@ def _fronts_mosaic(n_ctrl: int, k: int) -> tuple[list[list[str]], int, int]:
     return mosaic, ncol, rows
 
 
-def build_fronts(exp, groups: Sequence[Group]):
+def build_fronts(run: RunView, groups: Sequence[Group]):
     cols = _by_controller(groups)
     k = len(cases_in(groups))
     mosaic, ncol, rows = _fronts_mosaic(len(cols), k)
@@ -480,7 +473,7 @@ def build_fronts(exp, groups: Sequence[Group]):
     for j, (ctrl, gs) in enumerate(cols):
         paper = j == 0
         who = ctrl.label
-        ref = _nominal(exp, gs)
+        ref = _nominal(run, gs)
         # the reference case looks the same in every figure: first colour, solid, under
         order = [ref] + [g for g in gs if g is not ref]
         ref_curve = plotting.front_curve(ref.result, ref.front)
@@ -506,10 +499,10 @@ def build_fronts(exp, groups: Sequence[Group]):
             ax_d.lines[-1].set_zorder(2 + place)
             iv = tied.intervals(g.result, g.front)
             ax_b = ax[f"b{j}_{i}"]
-            tied.draw_bars(ax_b, iv, tied.grid_step(exp.kp.values), colour=style["color"])
+            tied.draw_bars(ax_b, iv, tied.grid_step(run.kp), colour=style["color"])
             ax_b.set_xlabel(_KP)
             ax_b.set_ylabel(_KI)
-            _gain_limits(ax_b, exp)
+            _gain_limits(ax_b, run)
             ax_b.grid(alpha=0.3)
             panel_title(
                 ax_b,
@@ -550,7 +543,7 @@ def build_fronts(exp, groups: Sequence[Group]):
         legend_outside(ax_d, where="below", ncols=1)
         ax_e.set_xlabel(_KP)
         ax_e.set_ylabel(_KI)
-        _gain_limits(ax_e, exp)
+        _gain_limits(ax_e, run)
         ax_e.grid(alpha=0.3)
         panel_title(
             ax_e,
@@ -565,14 +558,14 @@ def build_fronts(exp, groups: Sequence[Group]):
             title=f"shared with {_case_name(ref)}:\n"
             r"$|A \cap B|\,/\,|A \cup B|$ of the gain pairs",
         )
-    fig.suptitle(_title(exp, groups))
+    fig.suptitle(_title(run, groups))
     caption(
         fig,
         f"b1)-b{k}): the Pareto-optimal $K_I$ at each $K_P$, one bar per set of $K_I$ that "
         "gives one and the same run (MPI ties most gain pairs), one panel per "
         f"variation; b{k + 1}) overlays every variation's lowest and highest "
         "Pareto-optimal $K_I$ per $K_P$. "
-        + deviations(exp, cases_in(groups), sweep=True, groups=groups),
+        + deviations(run, cases_in(groups), sweep=True, groups=groups),
     )
     return fig
 
@@ -580,8 +573,9 @@ def build_fronts(exp, groups: Sequence[Group]):
 # -- the feasible rectangle (Fig. 15) -----------------------------------------------------
 
 
-def build_feasible(exp, groups: Sequence[Group]):
-    F, L = exp.bounds.max_force, exp.bounds.max_slip
+def build_feasible(run: RunView, groups: Sequence[Group]):
+    assert run.bounds is not None  # the schema: the feasible figure needs bounds
+    F, L = run.bounds
     cols = _by_controller(groups)
     fig, axes = new_figure(1, len(cols), figsize=(9.5 * len(cols), 5.4), squeeze=False, sharey=True)
     for j, (ctrl, gs) in enumerate(cols):
@@ -636,27 +630,17 @@ def build_feasible(exp, groups: Sequence[Group]):
         ax.grid(alpha=0.3, which="both")
         legend_outside(ax, where="below", ncols=1)
         panel_title(ax, None if j else "", f"{ctrl.label}: " + "; ".join(verdicts), fontsize=9)
-    fig.suptitle(_title(exp, groups))
+    fig.suptitle(_title(run, groups))
     caption(
         fig,
         "The bounds are examples (the paper gives no numbers): the largest force the "
         "gripper may apply and the body length. "
-        + deviations(exp, cases_in(groups), sweep=True, groups=groups),
+        + deviations(run, cases_in(groups), sweep=True, groups=groups),
     )
     return fig
 
 
-def build_ladder(exp, groups: Sequence[Group]):
+def build_ladder(run: RunView, groups: Sequence[Group]):
     from slipmj.figures.ladder import build_ladder as build
 
-    return build(exp, groups, deviations(exp, cases_in(groups), sweep=True))
-
-
-BUILD = {
-    "ladder": build_ladder,
-    "time_response": build_time_response,
-    "pareto": build_pareto,
-    "gains_vs_objectives": build_gains_vs_objectives,
-    "fronts": build_fronts,
-    "feasible": build_feasible,
-}
+    return build(run, groups, deviations(run, cases_in(groups), sweep=True))

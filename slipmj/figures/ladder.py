@@ -10,6 +10,7 @@ from collections.abc import Sequence
 from slipmj.core.groups import Group, cases_in, controllers_in
 from slipmj.figures import runs as plotting
 from slipmj.figures.canvas import caption, legend_outside, new_figure, panel_title
+from slipmj.figures.view import RunView
 
 _STYLES = ["-", "--", ":", "-."]
 _MARKERS = ["o", "s", "^", "D", "v", "P", "X", "*"]
@@ -23,7 +24,7 @@ def rung_caption(labels: Sequence[str]) -> str:
     return "Rungs: " + "; ".join(parts) + "." if parts else ""
 
 
-def build_ladder(exp, groups: Sequence[Group], note: str = ""):
+def build_ladder(run: RunView, groups: Sequence[Group], note: str = ""):
     """The figure; ``note``: the caption's closing text (what the model departs from)."""
     controllers = controllers_in(groups)
     fig, axes = new_figure(
@@ -54,13 +55,13 @@ def build_ladder(exp, groups: Sequence[Group], note: str = ""):
         ax.grid(alpha=0.3, which="both")
         panel_title(ax, None, f"{ctrl.label}: Pareto-optimal front of every rung")
         legend_outside(ax, where="below", ncols=1)
-    fig.suptitle(f"{exp.description or exp.name}  [MuJoCo, realism ladder]")
-    grid = f"{len(exp.kp.values)} x {len(exp.ki.values)} gain pairs"
+    fig.suptitle(f"{run.title}  [MuJoCo, realism ladder]")
+    grid = f"{len(run.kp)} x {len(run.ki)} gain pairs"
     caption(
         fig,
         f"{rung_caption(labels)} Gains: a sub-grid of the paper's ({grid}; K_P "
-        f"{', '.join(f'{v:g}' for v in exp.kp.values)} N s/m; K_I "
-        f"{', '.join(f'{v:g}' for v in exp.ki.values)} N/m), {exp.duration:g} s runs. "
+        f"{', '.join(f'{v:g}' for v in run.kp)} N s/m; K_I "
+        f"{', '.join(f'{v:g}' for v in run.ki)} N/m), {run.duration:g} s runs. "
         "The claims table (claims.md in the run folder) checks the paper's Figs. 3, 4, 7, 8 "
         "and 15 on each rung. " + note,
     )

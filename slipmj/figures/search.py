@@ -14,6 +14,7 @@ import numpy as np
 from slipmj.core.choices import KEPT_SAMPLER as KEPT
 from slipmj.core.pareto import pareto_front
 from slipmj.figures.canvas import caption, legend_outside, new_figure, panel_title, save_figure
+from slipmj.figures.view import RunView
 
 _NAMES = {KEPT: "search (TPE + gaps)", "random": "random sample"}
 
@@ -23,7 +24,7 @@ def _front_line(ax, points, **kw):
     ax.step(points[idx, 0], points[idx, 1], where="post", **kw)
 
 
-def build(exp, groups, baseline, infos, references):
+def build(run: RunView, groups, baseline, infos, references):
     """The figure: one row per (case, controller) of ``groups`` (the search's) with the
     matching ``baseline`` group, run.json's ``infos`` and the reference points."""
     rows = len(groups)
@@ -88,8 +89,7 @@ def build(exp, groups, baseline, infos, references):
         )
         legend_outside(ax_hv, where="below", ncols=2)
     fig.suptitle(
-        f"{exp.description or exp.name}: multi-objective search, budget "
-        f"{exp.sweep.budget} per controller, seed {exp.sweep.seed}"
+        f"{run.title}: multi-objective search, budget {run.budget} per controller, seed {run.seed}"
     )
     caption(
         fig,
@@ -101,6 +101,6 @@ def build(exp, groups, baseline, infos, references):
     return fig
 
 
-def draw(exp, groups, baseline, infos, references, path) -> Path:
+def draw(run: RunView, groups, baseline, infos, references, path) -> Path:
     """Builds the figure and writes it to ``path`` atomically."""
-    return save_figure(build(exp, groups, baseline, infos, references), path)
+    return save_figure(build(run, groups, baseline, infos, references), path)

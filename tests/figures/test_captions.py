@@ -16,6 +16,7 @@ from figure_checks import duplicated_panels, solid_blocks
 from helpers import EXPERIMENTS, small_grid
 
 from slipmj.experiments import schema
+from slipmj.experiments.catalog import view_of
 from slipmj.experiments.plan import cases_of
 from slipmj.experiments.runner import run_experiment
 from slipmj.figures import captions
@@ -43,7 +44,7 @@ def test_fig11_caption_says_where_the_lag_starts(tmp_path):
     texts, titles = {}, {}
     for start in ("zero", "command"):
         exp, groups = _run(tmp_path, "fig11_mpi_actuator_lag", [f"plant.lag_start={start}"])
-        fig = figures.build_fronts(exp, groups)
+        fig = figures.build_fronts(view_of(exp), groups)
         texts[start] = captions.plain(_caption(fig))
         titles[start] = fig.get_suptitle()
         assert "T_act = 0, 0.05, 0.1 s" in texts[start], texts[start]
@@ -57,7 +58,7 @@ def test_fig11_caption_says_where_the_lag_starts(tmp_path):
 
 def test_noise_captions_state_each_hold_and_never_simulink(tmp_path):
     exp, groups = _run(tmp_path, "noise_dt_mpi")
-    text = captions.plain(_caption(figures.build_fronts(exp, groups)))
+    text = captions.plain(_caption(figures.build_fronts(view_of(exp), groups)))
     assert "Simulink" not in text
     # every hold of the run, in the legend's order, and what the paper leaves open
     holds = ", ".join(f"{c.plant.noise_dt:g}" for c in cases_of(exp))
@@ -65,16 +66,16 @@ def test_noise_captions_state_each_hold_and_never_simulink(tmp_path):
     assert f"T_s = {holds} s" in text, text
     assert "no sample time and no seed" in text and "zero mean" in text
     exp, groups = _run(tmp_path, "noise_seed_mpi")
-    text = captions.plain(_caption(figures.build_fronts(exp, groups)))
+    text = captions.plain(_caption(figures.build_fronts(view_of(exp), groups)))
     assert "T_s = 0.001 s" in text and "seeds 0, 1, 2, 3, 4" in text, text
     exp, groups = _run(tmp_path, "fig14_mpi_noise")
-    text = captions.plain(_caption(figures.build_fronts(exp, groups)))
+    text = captions.plain(_caption(figures.build_fronts(view_of(exp), groups)))
     assert "PSD = 0, 1e-05, 0.0001" in text and "T_s = 0.1 s (slipmj's default" in text
 
 
 def test_the_caption_names_the_friction_law_and_the_solver(tmp_path):
     exp, groups = _run(tmp_path, "fig16_mpi_friction_laws")
-    text = captions.plain(_caption(figures.build_fronts(exp, groups)))
+    text = captions.plain(_caption(figures.build_fronts(view_of(exp), groups)))
     assert "Coulomb friction (the paper's) / Stribeck friction (v_s = 0.01 m/s)" in text, text
     # Stribeck is not linear between events: it runs on the integrator, whose step is said
     methods = {g.result.method for g in groups}
@@ -92,11 +93,11 @@ def test_a_mujoco_caption_names_the_scene_and_its_timestep(tmp_path):
     exp, groups = _run(
         tmp_path, "fig08_mpi_pareto", ["backend=mujoco", "sweep.kp.num=2", "sweep.ki.num=2"]
     )
-    text = captions.solver(exp, groups)
+    text = captions.solver(view_of(exp), groups)
     assert f"timestep {mujoco_timestep(None):g} s (the scene's)" in text, text
     assert "scene bar (the default)" in text and "contact mode noslip" in text
     exp = schema.load(EXPERIMENTS / "fig08_mpi_pareto.yaml", ["backend=mujoco", "dt=0.0005"])
-    assert "timestep 0.0005 s" in captions.solver(exp)
+    assert "timestep 0.0005 s" in captions.solver(view_of(exp))
 
 
 def test_the_pi_front_ends_at_its_closed_form_floor(tmp_path):
@@ -115,7 +116,7 @@ def test_the_pi_front_ends_at_its_closed_form_floor(tmp_path):
     at = np.abs(tsd - floor) <= captions.FLOOR_TOLERANCE * floor
     assert f.mnf == pytest.approx(group.result.mnf[group.front][at].min())
     for build in (figures.build_pareto, figures.build_gains_vs_objectives):
-        fig = build(exp, groups)
+        fig = build(view_of(exp), groups)
         text = captions.plain(_caption(fig))
         assert "= 28.03 mm" in text and "approaches zero" in text, text
         lines = [ln for ax in fig.axes for ln in ax.lines if "floor" in ln.get_label()]

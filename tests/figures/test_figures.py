@@ -26,10 +26,9 @@ from figure_checks import (
 from helpers import EXPERIMENTS, small_grid
 
 from slipmj.core.pareto import quantize
-from slipmj.experiments import schema
+from slipmj.experiments import catalog, schema
 from slipmj.experiments.plan import cases_of, controllers_of
 from slipmj.experiments.runner import run_experiment
-from slipmj.figures import experiment as figures
 from slipmj.figures.canvas import legend_outside, new_figure
 
 FILES = sorted(EXPERIMENTS.glob("*.yaml"))
@@ -77,7 +76,12 @@ def runs(tmp_path_factory):
 
 # The robust figure needs the set's member runs: slipmj.experiments.robust_run draws it
 # (tests/cli/test_cli_robust.py checks the run's picture).
-CASES = [(p.stem, name) for p in FILES for name in schema.load(p).figures if name in figures.BUILD]
+CASES = [
+    (p.stem, name)
+    for p in FILES
+    for name in schema.load(p).figures
+    if not catalog.BY_NAME[name].takes_experiment
+]
 
 
 @pytest.fixture(scope="module")
@@ -86,7 +90,7 @@ def built(runs):
     out = {}
     for stem, name in CASES:
         exp, groups = runs[stem]
-        fig = figures.BUILD[name](exp, groups)
+        fig = catalog.BY_NAME[name].build(exp, groups)
         fig.canvas.draw()
         out[(stem, name)] = fig
     return out

@@ -8,9 +8,9 @@ from figure_checks import legend_overlaps, missing_from_legends, panels, unlabel
 from slipmj.core.controllers import Controller
 from slipmj.core.groups import Group
 from slipmj.core.results import RunResult
+from slipmj.experiments.catalog import BY_NAME as FIGURES
 from slipmj.experiments.plan import cases_of, controllers_of, gains_of
 from slipmj.experiments.schema import load
-from slipmj.figures.experiment import BUILD
 from slipmj.figures.ladder import rung_caption
 from slipmj.ladder.rungs import BY_NAME
 from tests.helpers import REPO
@@ -44,7 +44,7 @@ def _groups(exp):
 
 def test_every_rung_front_in_one_figure_a_reader_can_trust():
     exp = load(SOFT, ["sweep.kp=[10, 55, 100]", "sweep.ki=[10, 30, 500]"])
-    fig = BUILD["ladder"](exp, _groups(exp))
+    fig = FIGURES["ladder"].build(exp, _groups(exp))
     titles = panels(fig)["extra"]
     assert len(titles) == 2 and "PI" in titles[0] and "MPI" in titles[1]
     for ax in fig.axes:  # one front per rung, named in the legend

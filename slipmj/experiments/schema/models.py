@@ -37,6 +37,7 @@ from slipmj.core.plant import FIELDS as PLANT_FIELDS
 from slipmj.core.plant import NOMINAL_DURATION, Plant, quantity
 from slipmj.core.user_controllers import load_class
 from slipmj.errors import FieldError, InputError, PlantError
+from slipmj.experiments import catalog
 from slipmj.experiments.schema.messages import Invalid, known_keys, plain_text, show
 from slipmj.experiments.uncertainty import UncertaintySet
 from slipmj.experiments.uncertainty import parse as parse_uncertainty
@@ -57,9 +58,8 @@ class ExperimentKind(str, Enum):
     TIME_RESPONSE = "time_response"  # a few gain pairs with their time series
 
 
-#: Figures each kind can draw (slipmj.figures.experiment draws them).
-_SWEEP_FIGURES = ("pareto", "gains_vs_objectives", "fronts", "feasible", "robust", "ladder")
-FIGURES = {ExperimentKind.TIME_RESPONSE: ("time_response",), ExperimentKind.SWEEP: _SWEEP_FIGURES}
+#: Figures each kind can draw (the one table of them: slipmj.experiments.catalog).
+FIGURES = {kind: catalog.names(kind.value) for kind in ExperimentKind}
 #: What ``vary`` may change: plant fields, the friction scale, and (MuJoCo) the rung of
 #: the realism ladder: its scene and gripper settings (slipmj.ladder.rungs).
 RUNG_KEY = "rung"
@@ -450,7 +450,7 @@ class Experiment(_Spec):
     def _consistent(self):
         """The rules between keys, checked on the figures the run draws (the file's, or
         its kind's defaults), which the validated experiment then holds, each once."""
-        drawn = self.model_copy(update={"figures": self.figures or _default_figures(self)})
+        drawn = self.model_copy(update={"figures": self.figures or catalog.defaults(self)})
         broken = next(_broken_rules(drawn), None)
         if broken is not None:
             raise Invalid(*broken)
@@ -501,8 +501,6 @@ def _broken_rules(e: Experiment):
     one_d, mujoco = e.backend is Backend.ONE_D, e.backend is Backend.MUJOCO
     sweep, search = e.kind is ExperimentKind.SWEEP, e.sweep.method is SweepMethod.SEARCH
     rung = e.is_ladder
-    if "robust" in e.figures and e.uncertainty is None:
-        yield "uncertainty", "missing (the robust figure needs a set)"
     if e.uncertainty is not None and e.vary is not None:
         yield "uncertainty", "expected no vary beside it (the set already varies the plant)"
     if e.uncertainty is not None and not (one_d and sweep):
@@ -528,10 +526,7 @@ def _broken_rules(e: Experiment):
                 f"figures[{i}]",
                 (f"expected one of {', '.join(allowed)} for kind {e.kind.value}, got {show(f)}"),
             )
-    if "ladder" in e.figures and not rung:
-        yield "figures", "expected ladder only with vary.rung (one front per rung)"
-    if "feasible" in e.figures and e.bounds is None:
-        yield "bounds", "missing (the feasible figure needs max_force and max_slip)"
+    yield from catalog.unmet(e)  # what each figure named needs of the file
     if e.snapshots is not None and sweep:
         yield (
             "snapshots",
@@ -563,13 +558,3 @@ def _broken_rules(e: Experiment):
             yield f"sweep.{axis}", "expected a range (min < max) for method search, got one value"
     if e.params and all(c in BUILTIN_NAMES for c in e.controller):
         yield "params", "expected only with a user's controller class (pi and mpi take none)"
-
-
-def _default_figures(e: Experiment) -> tuple[str, ...]:
-    if e.kind is ExperimentKind.TIME_RESPONSE:
-        return ("time_response",)
-    if e.vary is None:
-        figs: tuple[str, ...] = ("pareto", "gains_vs_objectives")
-    else:
-        figs = ("ladder", "fronts") if e.is_ladder else ("fronts",)
-    return figs + ("feasible",) * (e.bounds is not None) + ("robust",) * (e.uncertainty is not None)
