@@ -13,12 +13,13 @@ from slipmj.cli.options import (
     UsageError,
     add_force_option,
     add_gain_options,
+    add_gripper_options,
     add_plant_options,
     add_scene_option,
+    gripper_from_args,
     plant_from_args,
     positive,
     positive_int,
-    scene_from_args,
 )
 from slipmj.core import budget
 
@@ -41,8 +42,8 @@ def register(sub) -> None:
         help="also each snapshot beside the run's slip velocity, slip and f_n, "
         "with a cursor at its instant (*_series.png)",
     )
-    p.add_argument("--timestep", type=positive, default=None, help="MuJoCo timestep, s")
     add_scene_option(p)
+    add_gripper_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     add_force_option(p)
     p.set_defaults(func=run)
@@ -74,10 +75,9 @@ def run(args) -> int:
     if args.video:
         check_output_file(args.video)
     gl_library = select_gl_library()  # before mujoco is imported (the estimate imports it)
-    scene = scene_from_args(args)  # imports mujoco: after the GL library is chosen
+    settings = gripper_from_args(args)  # a scene imports mujoco: after the GL library
     budget.check(estimate(args, plant), force=args.force)
     from slipmj.gripper.render import render_run
-    from slipmj.gripper.settings import GripperSettings
 
     beside: Callable[..., Path] | None = None  # draws a frame beside the series, writes a PNG
     if args.series:
@@ -96,7 +96,7 @@ def run(args) -> int:
         fps=args.fps,
         timestep=args.timestep,
         beside=beside,
-        settings=None if scene is None else GripperSettings(scene=scene),
+        settings=settings,
     )
     summary = out.result.summary(0)
     report = {
