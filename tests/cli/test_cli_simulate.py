@@ -272,10 +272,13 @@ def test_every_gripper_setting_is_an_option_made_from_its_definition(capsys):
     from slipmj.gripper.settings import SETTINGS, GripperSettings
 
     parser = build_parser()
-    simulate = parser._subparsers._group_actions[0].choices["simulate"]
-    flags = {f for action in simulate._actions for f in action.option_strings}
-    for name in set(SETTINGS) - {"scene", "timestep"}:
-        assert "--" + name.replace("_", "-") in flags, name
+    commands = parser._subparsers._group_actions[0].choices
+    for command in ("simulate", "render", "crossval"):  # the commands that run MuJoCo
+        flags = {f for action in commands[command]._actions for f in action.option_strings}
+        step = {"simulate": "--dt"}.get(command, "--timestep")  # simulate's step is --dt
+        for name in set(SETTINGS) - {"timestep"}:
+            assert "--" + name.replace("_", "-") in flags, (command, name)
+        assert step in flags, command
     given = {
         "finger_mass": 0.02,
         "contact": "soft",
