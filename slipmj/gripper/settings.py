@@ -19,10 +19,9 @@ from it are made: the experiment file's ``gripper:`` block
 with its range (``low``, ``low_open``, ``integer``, ``choices``), ``none="what None
 means"`` if it may be None and ``only_with=(other_field, values)`` if it applies only
 beside some values of another setting. The schema, the command line and the reference
-then know it; what remains is the code that reads ``settings.name`` (the model's edits in
-:func:`slipmj.gripper.model.apply_settings`, the loop) and a line in the CHANGELOG. A
-setting that changes results must also reach the chunk keys
-(:func:`slipmj.experiments.chunks.gripper_key` hashes every non-default field).
+then know it, and a run's chunk keys hash every setting (:mod:`slipmj.experiments.chunks`);
+what remains is the code that reads ``settings.name`` (the model's edits in
+:func:`slipmj.gripper.model.apply_settings`, the loop) and a line in the CHANGELOG.
 
 The contact solvers (``CONTACTS``); their MuJoCo options are each scene's own, in its
 description's ``solvers:`` (the bar's: slipmj/models/gripper/scene.yaml; its README
