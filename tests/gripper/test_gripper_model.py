@@ -22,10 +22,13 @@ def _name(path) -> str:
     return f"{path.parent.name}/{path.name}"
 
 
-#: Files that do not pass yet, and what they do (measured, mujoco 4.1.0): under random
-#: squeezes up to 200 N per jaw at its 1 ms step the jaws scene's free box leaves the jaws
-#: and MuJoCo reports a huge acceleration of the box's rotation (DOF 6) at t = 1.747 s; at
-#: a 0.25 ms step it does not. Strict: the day it passes, this entry must go.
+#: Files that do not pass yet, and what they do (measured, mujoco 4.1.0): in the jaws
+#: scene, unequal random squeezes (up to 200 N per jaw) throw the free crate out of the
+#: jaws by t = 0.4 s, spinning at 125 rad/s about its long axis (inertia 2.1e-4 against
+#: 0.85 kg m^2 about the others); Euler's explicit step of that free rotation at 1 ms
+#: grows until MuJoCo reports a huge acceleration (DOF 6, t = 1.747 s) and resets the
+#: data. At a 0.25 ms step it stays bounded over the 2 s. Strict: the day it passes,
+#: this entry must go.
 UNSTABLE = {"jaws/scene.xml"}
 
 
