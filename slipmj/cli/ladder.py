@@ -4,7 +4,8 @@
   recomputed from its results.csv (the run itself writes claims.md and claims.csv,
   :mod:`slipmj.ladder.run_tables`);
 * ``slipmj ladder cost``: each ladder mechanism's cost per simulation-step against the
-  bar scene, measured side by side in one run (:mod:`slipmj.analysis.ladder_cost`).
+  bar scene, measured side by side in one run (:mod:`slipmj.analysis.ladder_cost`);
+* ``slipmj ladder rungs``: the rungs and their settings (:mod:`slipmj.ladder.rungs`).
 """
 
 from __future__ import annotations
@@ -39,6 +40,15 @@ def register(sub) -> None:
     )
     c.add_argument("--json", action="store_true", help="print one JSON object")
     c.set_defaults(func=cost)
+    t = tools.add_parser("rungs", help="the rungs and the gripper settings of each")
+    t.set_defaults(func=rungs)
+
+
+def rungs(args) -> int:
+    from slipmj.ladder.rungs import table
+
+    print(table(), end="")
+    return 0
 
 
 def report(args) -> int:

@@ -24,7 +24,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from slipmj.errors import InputError
-from slipmj.gripper.settings import GripperSettings
+from slipmj.gripper.settings import SETTINGS, GripperSettings
 
 #: The physics step of the rungs that need a finer one than the scenes' 1 ms (s).
 FINE_STEP = 2.5e-4  # (s)
@@ -98,6 +98,26 @@ RUNGS: tuple[Rung, ...] = (
 BY_NAME = {r.name: r for r in RUNGS}
 #: The rung every other is compared with.
 REFERENCE = "L0"
+
+
+def settings_text(settings: GripperSettings) -> str:
+    """The settings that differ from the defaults, each with its unit from the settings'
+    one definition: ``scene patch, slip_sensor tactile, timestep 0.00025 s``."""
+    default = GripperSettings()
+    parts = []
+    for name, q in SETTINGS.items():
+        value = getattr(settings, name)
+        if value != getattr(default, name):
+            shown = f"{value:g}" if isinstance(value, float) else str(value)
+            parts.append(f"{name} {shown}" + (f" {q.unit}" if q.unit else ""))
+    return ", ".join(parts) or "the defaults (bar, noslip)"
+
+
+def table() -> str:
+    """The ladder as a Markdown table: each rung's name, what it is and its settings."""
+    rows = ["| rung | what it is | settings |", "|---|---|---|"]
+    rows += [f"| {r.name} | {r.description} | {settings_text(r.settings)} |" for r in RUNGS]
+    return "\n".join(rows) + "\n"
 
 
 def rung(name: str) -> Rung:

@@ -181,3 +181,14 @@ def test_the_bench_projects_the_ladder_file():
     assert exp.kp.values == bench.LADDER_KP and exp.ki.values == bench.LADDER_KI
     assert exp.duration == bench.LADDER_DURATION
     assert exp.controller == bench.LADDER_CONTROLLERS
+
+
+def test_slipmj_ladder_rungs_prints_each_rungs_settings_with_their_units(capsys):
+    from slipmj.gripper.settings import GripperSettings
+
+    text = rungs.settings_text(GripperSettings(contact="soft", pad_stiffness=2e4, timestep=5e-4))
+    assert text == "contact soft, timestep 0.0005 s, pad_stiffness 20000 N/m"
+    assert main(["ladder", "rungs"]) == 0
+    rows = capsys.readouterr().out.splitlines()[2:]
+    assert [row.split(" | ")[0].lstrip("| ") for row in rows] == [r.name for r in rungs.RUNGS]
+    assert rows[1].endswith("| contact soft, timestep 0.00025 s, pad_stiffness 100000 N/m |")
