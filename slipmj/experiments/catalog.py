@@ -82,7 +82,7 @@ FIGURES: tuple[Figure, ...] = (
     Figure(
         "ladder",
         SWEEP,
-        "slipmj.figures.ladder:build_ladder",
+        f"{_PAPER}:build_ladder",  # slipmj.figures.ladder's, with the paper's caption
         needs=(
             "figures",
             lambda e: e.is_ladder,
