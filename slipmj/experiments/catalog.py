@@ -143,6 +143,7 @@ def view_of(exp) -> RunView:
         budget=exp.sweep.budget if search else 0,
         seed=exp.sweep.seed if search else 0,
         bounds=None if exp.bounds is None else (exp.bounds.max_force, exp.bounds.max_slip),
+        members=0 if exp.uncertainty is None else len(exp.uncertainty.members),
         scene=exp.scene,
         gripper=exp.gripper,
     )

@@ -29,6 +29,8 @@ class RunView:
       searched: the gains were found by a search (``sweep.method: search``), not a grid;
         ``budget`` simulations per controller and case, from ``seed``.
       bounds: the feasible rectangle ``(max_force N, max_slip m)``, or None.
+      members: the plants of its uncertainty set (0: none; the figures then show the
+        worst case over them).
       scene: the MuJoCo scene the file names, or None (the bar).
       gripper: the MuJoCo gripper's settings the file gives, or None.
     """
@@ -46,6 +48,7 @@ class RunView:
     budget: int = 0
     seed: int = 0
     bounds: tuple[float, float] | None = None
+    members: int = 0
     scene: str | None = None
     gripper: GripperSettings | None = None
 
