@@ -441,6 +441,20 @@ def test_bad_override_names_the_key(tmp_path, capsys):
     assert "cannot read the file" in capsys.readouterr().err
 
 
+def test_every_experiment_pickles_for_a_pools_workers():
+    """A chunk's task carries its experiment to a Dask worker: every shipped file (vary's
+    entries, a ladder's rungs, an uncertainty set, a user's params) pickles and comes back
+    equal."""
+    import pickle
+
+    files = [*FILES, *sorted((EXPERIMENTS / "ladder").glob("*.yaml"))]
+    for p in files:
+        exp = experiment_config.load(p)
+        assert pickle.loads(pickle.dumps(exp)) == exp, p.name
+    labelled = experiment_config.load(FILES[0], ["vary.plant.v0={values: [1, 2], labels: [a, b]}"])
+    assert pickle.loads(pickle.dumps(labelled)).vary.labels == ("a", "b")
+
+
 def test_resolved_config_round_trips():
     for p in FILES:
         exp = experiment_config.load(p)

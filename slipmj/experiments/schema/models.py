@@ -10,12 +10,14 @@ describe themselves (:mod:`slipmj.core.quantity`); they are read by their own ch
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from enum import Enum
 from typing import TYPE_CHECKING, Annotated, Any, Generic, Literal, TypeVar
 
 import numpy as np
 import yaml
 from pydantic import (
+    AfterValidator,
     BaseModel,
     BeforeValidator,
     ConfigDict,
@@ -176,20 +178,29 @@ class _VaryList(RootModel[_Items[_Item]], Generic[_Item]):
 
     model_config = ConfigDict(frozen=True)
 
-    @property
-    def values(self):
-        return self.root
-
-    @property
-    def labels(self):
-        return None
-
 
 class _VaryMapping(_Spec, Generic[_Item]):
     """``vary: {plant.mass: {values: [...], labels: [...]}}``."""
 
     values: _Items[_Item]
     labels: Annotated[tuple[Annotated[str, Strict()], ...], Field(strict=False)] | None = None
+
+
+@dataclass(frozen=True)
+class _Given:
+    """One ``vary`` entry as validated (plain data, so that an experiment pickles for a
+    pool's workers): its values, its labels (None: the defaults), and its form."""
+
+    values: tuple
+    labels: tuple[str, ...] | None
+    mapping: bool  # given as {values: ..., labels: ...}
+
+
+def _given(entry) -> _Given:
+    if isinstance(entry, _VaryMapping):
+        labels = None if entry.labels is None else tuple(entry.labels)
+        return _Given(tuple(entry.values), labels, True)
+    return _Given(tuple(entry.root), None, False)
 
 
 def _vary_tag(value):
@@ -216,7 +227,8 @@ def _entry(key: str):
         Annotated[_VaryList[item], Tag("list")]  # type: ignore[valid-type]
         | Annotated[_VaryMapping[item], Tag("mapping")]  # type: ignore[valid-type]
     )
-    return Annotated[either, Discriminator(_vary_tag), one] | None, Field(None, alias=key)
+    entry = Annotated[either, Discriminator(_vary_tag), one, AfterValidator(_given)]
+    return entry | None, Field(None, alias=key)
 
 
 class _VaryBase(_Spec):
@@ -256,7 +268,7 @@ class _VaryBase(_Spec):
     @property
     def at(self) -> str:
         """Where the values are in the file: ``plant.mass`` or ``plant.mass.values``."""
-        return self.key + (".values" if isinstance(self._entry, _VaryMapping) else "")
+        return self.key + (".values" if self._entry.mapping else "")
 
     @property
     def values(self) -> tuple:
