@@ -40,6 +40,7 @@ from slipmj.cli import (
     run,
     scenes,
     simulate,
+    supervise,
 )
 from slipmj.cli.options import Parser, UsageError
 from slipmj.errors import LimitError, SimulationError, SlipmjError, one_line
@@ -112,6 +113,17 @@ def describe_os_error(err: OSError) -> str:
 
 
 def main(argv=None) -> int:
+    """The command line: ``argv`` (None: this process's own, ``sys.argv[1:]``, then run
+    under :func:`slipmj.cli.supervise.supervised`, so that no code it runs can make it
+    end with status 0 without finishing). Returns the exit status."""
+    if argv is None and supervise.available():
+        words = [a for a in sys.argv[1:] if not a.startswith("-")]
+        prog = f"slipmj {words[0]}" if words else "slipmj"
+        return supervise.supervised(lambda: _main(None), prog)
+    return _main(argv)
+
+
+def _main(argv) -> int:
     prog = "slipmj"
     debug = debugging(argv)
     allocator.keep_freed_memory()  # fewer page faults in the solvers (slipmj.allocator)
@@ -126,7 +138,7 @@ def main(argv=None) -> int:
         return status
 
     try:
-        with warnings.catch_warnings():
+        with supervise.private_stdout(), warnings.catch_warnings():
             warnings.showwarning = show_warning
             args = build_parser().parse_args(argv)
             prog = args.prog = command_name(args)
@@ -170,6 +182,9 @@ def main(argv=None) -> int:
         print("slipmj: interrupted", file=sys.stderr)
         return 130
     except Exception as err:  # noqa: BLE001 - the last guard: one line, never a traceback
+        if type(err).__name__ == "FatalError" and type(err).__module__.startswith("mujoco"):
+            # MuJoCo's own mju_error (it stops the physics), not a bug in slipmj's Python
+            return fail(f"MuJoCo stopped with an error: {err}", 1, err)
         return fail(
             f"unexpected error: {type(err).__name__}: {err} (a bug in slipmj or "
             "below it; --debug shows where)",

@@ -49,9 +49,12 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
-def estimate(args, plant) -> budget.Estimate:
-    """The run, recorded, and every frame of the clip held in memory before it is encoded."""
-    est = simulation.estimate("mujoco", 1, plant, args.duration, record=True, dt=args.timestep)
+def estimate(args, plant, settings=None) -> budget.Estimate:
+    """The run, recorded, and every frame of the clip held in memory before it is encoded
+    (``settings``: the gripper's settings, whose scene's own step counts)."""
+    est = simulation.estimate(
+        "mujoco", 1, plant, args.duration, record=True, dt=args.timestep, gripper=settings
+    )
     if not args.video:
         return est
     frames = math.floor(args.duration * args.fps + 1e-9) + 1
@@ -76,7 +79,7 @@ def run(args) -> int:
         check_output_file(args.video)
     gl_library = select_gl_library()  # before mujoco is imported (the estimate imports it)
     settings = gripper_from_args(args)  # a scene imports mujoco: after the GL library
-    budget.check(estimate(args, plant), force=args.force)
+    budget.check(estimate(args, plant, settings), force=args.force)
     from slipmj.gripper.render import render_run
 
     beside: Callable[..., Path] | None = None  # draws a frame beside the series, writes a PNG

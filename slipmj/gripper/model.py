@@ -30,14 +30,15 @@ lies along the slip.
 from __future__ import annotations
 
 import importlib.resources
+import math
 import pathlib
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
-from slipmj.errors import InputError, ModelError
-from slipmj.gripper import compliance, soft_contact
+from slipmj.errors import InputError, ModelError, one_line
+from slipmj.gripper import compliance, model_files, soft_contact
 from slipmj.gripper import scene as sc
 from slipmj.gripper.scene import Scene
 from slipmj.gripper.settings import GripperSettings
@@ -120,6 +121,7 @@ def load(
     spec = described.spec()
     apply_settings(spec, settings, described)
     model = _compile(spec, described.model_path)
+    check_timestep(float(model.opt.timestep), described.model_path)
     index = sc.SceneIndex.of(model, described, check=False)
     if settings.finger_stiffness is not None:
         springs = compliance.Springs.of(model, index.grip, index.shares)
@@ -131,13 +133,77 @@ def load(
     index = sc.SceneIndex.of(model, described)  # refuses a description that does not fit
     _check_ladder_settings(settings, index)
     if settings.com_offset != 0.0:
+        _check_com_offset(model, index, settings.com_offset)
         shift = compliance.offset_direction(index.direction, index.pad_normals[0])
         model.body_ipos[index.object_body] += settings.com_offset * shift
-        mujoco.mj_setConst(model, mujoco.MjData(model))
+        try:
+            mujoco.mj_setConst(model, mujoco.MjData(model))
+        except mujoco.FatalError as err:  # MuJoCo's own refusal, as one line
+            raise InputError(
+                f"com_offset: {settings.com_offset:g} m: MuJoCo cannot set up the moved "
+                f"centre of mass ({one_line(err)})"
+            ) from None
     _apply_pads(model, settings, described)
     if settings.com_offset != 0.0 or settings.soft:  # the index of the model as it now is
         index = sc.SceneIndex.of(model, described)
     return Loaded(model, index, settings)
+
+
+def scene_timestep(scene: str | pathlib.Path | Scene | None = None) -> float:
+    """The timestep the scene's MJCF gives (``option/timestep``), s, read by parsing its
+    files without compiling the model (so no load check runs). None: the bar.
+
+    Raises:
+      ModelError: the files cannot be read, or the timestep is not a number > 0.
+    """
+    described = sc.resolve(scene)
+    files = described.files()
+    digest = files.digest()
+    step = _SCENE_STEPS.get(digest)
+    if step is None:
+        try:
+            if not described.shipped:
+                model_files.vet(files)
+            step = float(files.spec().option.timestep)
+        except ModelError as err:
+            raise described.fail("model", str(err)) from None
+        check_timestep(step, described.model_path)
+        _SCENE_STEPS[digest] = step
+    return step
+
+
+#: Scene timesteps by the digest of the files read (parsing is the cost).
+_SCENE_STEPS: dict[str, float] = {}
+
+
+def check_timestep(step: float, where) -> None:
+    """Refuses a timestep that is not a finite number > 0 (MuJoCo accepts 0 and
+    negative steps and then never advances), naming ``where`` it came from."""
+    if not (math.isfinite(step) and step > 0):
+        raise ModelError(
+            f"{where}: option timestep {step:g}: expected a number > 0 s (the physics "
+            "step; slipmj's scenes use 1e-3)"
+        )
+
+
+def _check_com_offset(model: mujoco.MjModel, index: sc.SceneIndex, offset: float) -> None:
+    """Refuses a centre of mass moved beyond the object's own geoms (farther from its
+    body frame than any point of them): no rigid object has its mass outside itself."""
+    geoms = range(model.ngeom)
+    reach = max(
+        (
+            float(np.linalg.norm(model.geom_pos[g]) + model.geom_rbound[g])
+            for g in geoms
+            if model.geom_bodyid[g] == index.object_body
+        ),
+        default=0.0,
+    )
+    if not (math.isfinite(offset) and abs(offset) <= reach):
+        raise InputError(
+            f"com_offset: {offset:g} m puts the centre of mass outside the object "
+            f"(its geoms reach {reach:.3g} m from its body frame): expected at most "
+            f"{reach:.3g} m in magnitude"
+        )
 
 
 def _check_ladder_settings(settings: GripperSettings, index: sc.SceneIndex) -> None:
@@ -174,7 +240,7 @@ def _apply_pads(model: mujoco.MjModel, settings: GripperSettings, scene: Scene) 
 
 def _compile(spec: mujoco.MjSpec, where) -> mujoco.MjModel:
     try:
-        return spec.compile()
+        return model_files.compile_spec(spec)
     except ValueError as err:  # mujoco reports compile errors as ValueError
         raise ModelError(f"{where}: cannot compile the MuJoCo model ({str(err).strip()})") from None
 
