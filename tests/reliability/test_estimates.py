@@ -83,20 +83,22 @@ def test_the_load_check_refuses_a_step_it_cannot_take():
 def test_every_rung_is_estimated_at_its_own_step():
     """The estimate of a rung's chunk steps at the rung's step (0.25 ms on six rungs):
     4 times L0's steps, not L0's (the estimate once passed no gripper)."""
-    exp = schema.load(
-        Path(__file__).resolve().parents[2] / "experiments" / "ladder" / "ladder.yaml",
-        ["sweep.kp=[10]", "sweep.ki=[30]", "controller=[mpi]"],
-    )
-    estimate = chunks.estimate_run(exp, calibrate=False)
+    estimate = chunks.estimate_run(_ladder(), calibrate=False)
     steps = {r.name: r.settings.timestep or 1e-3 for r in rungs.RUNGS}
     for name, step in steps.items():
-        assert f"timestep {step:g} s" in _chunk_what(exp, name), name
+        assert f"timestep {step:g} s" in _chunk_what(name), name
     assert estimate.seconds > 0
 
 
-def _chunk_what(exp, rung: str) -> str:
-    one = exp.replace(vary=exp.vary.model_copy(update={"values": (rung,), "labels": (rung,)}))
-    return chunks.estimate_run(one, calibrate=False).what
+def _ladder(*overrides: str):
+    return schema.load(
+        Path(__file__).resolve().parents[2] / "experiments" / "ladder" / "ladder.yaml",
+        ["sweep.kp=[10]", "sweep.ki=[30]", "controller=[mpi]", *overrides],
+    )
+
+
+def _chunk_what(rung: str) -> str:
+    return chunks.estimate_run(_ladder(f"vary.rung=[{rung}]"), calibrate=False).what
 
 
 def test_the_estimate_knows_when_runs_end():
