@@ -161,12 +161,13 @@ def test_a_robust_report_lists_the_worst_case_gains_slipmj_feasible_lists(runs, 
 
 def test_a_robust_pareto_figure_draws_the_robust_front(tmp_path):
     from slipmj.experiments import schema
+    from slipmj.experiments.catalog import view_of
     from slipmj.experiments.runner import run_experiment
     from slipmj.figures import experiment as figures_of
 
     exp = schema.load(EXPERIMENTS / "robust_mpi.yaml", [g for g in GRID if g != "--set"])
     outcome = run_experiment(exp, tmp_path / "r", figures=False)
-    fig = figures_of.build_pareto(exp, outcome.groups)
+    fig = figures_of.build_pareto(view_of(exp), outcome.groups)
     assert fig.get_suptitle().endswith("worst case over 125 plants]"), fig.get_suptitle()
     ax = fig.axes[0]
     front = next(
