@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from slipmj.experiments import chunks, schema
-from slipmj.experiments.plan import cases_of, gains_of, gripper_for
+from slipmj.experiments.plan import RunPlan
 from slipmj.gripper import run_cost
 from slipmj.simulation import mujoco_timestep
 
@@ -53,19 +53,20 @@ def main() -> None:
             "figures=[]",
         ]
         exp = schema.load(LADDER, sets)
-        estimate = chunks.estimate_run(exp, calibrate=True)
-        kp, ki = gains_of(exp)
+        work = RunPlan.of(exp)
+        estimate = chunks.estimate_run(work, calibrate=True)
+        kp, ki = work.gains
         predicted, ended = [], []
         t0 = time.perf_counter()
-        for chunk in chunks.plan(exp):
-            part = chunks.compute(exp, chunk)
+        for chunk in chunks.plan(work):
+            part = chunks.compute(work, chunk)
             ended.append(np.asarray(part["extra_ended_at"], float))
         seconds = time.perf_counter() - t0
-        case = cases_of(exp)[0]
-        settings = gripper_for(exp, case)
+        case = work.cases[0]
+        settings = work.gripper_for(case)
         step = mujoco_timestep(exp.dt, settings)
         settled, tail = run_cost.early_ends(settings, step)
-        for chunk in chunks.plan(exp):
+        for chunk in chunks.plan(work):
             ends = run_cost.expected_ends(
                 chunk.controller,
                 kp[chunk.start : chunk.stop],

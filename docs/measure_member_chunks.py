@@ -26,14 +26,15 @@ ONE = r"""
 import sys, time
 import numpy as np
 from slipmj.experiments import robust, robust_run
-from slipmj.experiments.plan import controllers_of, gains_of
+from slipmj.experiments.plan import RunPlan
 from slipmj.experiments.schema.overrides import load
 from slipmj.onedim import compiled_walk, piecewise_exact
 k, out = int(sys.argv[1]), sys.argv[2]
 compiled_walk.warm()
 exp = load("experiments/robust_lag.yaml")
-kp, ki = gains_of(exp)
-chunks = [robust_run.member_chunks(exp, c, kp, ki)[k] for c in dict.fromkeys(controllers_of(exp))]
+work = RunPlan.of(exp)
+kp, ki = work.gains
+chunks = [robust_run.member_chunks(exp, c, kp, ki)[k] for c in dict.fromkeys(work.controllers)]
 piecewise_exact.solve("pi", kp[:50], ki[:50], exp.uncertainty.members[chunks[0].start].plant)
 kept = {}
 if out:
@@ -44,7 +45,7 @@ if out:
         return r
     robust.run_member = run_member
 t = time.process_time()
-robust_run.compute_member_chunks(exp, chunks)
+robust_run.compute_member_chunks(exp, kp, ki, chunks)
 print(piecewise_exact.__file__, time.process_time() - t)
 if out:
     np.savez(out, **kept)

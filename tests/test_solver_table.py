@@ -20,6 +20,7 @@ from slipmj.core.controllers import MPI, PI, Controller
 from slipmj.core.plant import Plant
 from slipmj.errors import InputError, LimitError, NotApplicableError
 from slipmj.experiments import chunks, schema
+from slipmj.experiments.plan import RunPlan
 from slipmj.onedim import piecewise_exact
 
 REPO = Path(__file__).resolve().parents[1]
@@ -44,7 +45,8 @@ def test_a_user_controllers_estimate_exceeds_the_built_ins(n):
 def test_an_experiment_with_a_user_controller_is_estimated_as_it_runs():
     mpi = schema.load(FIG08, ["controller=mpi"])
     user = schema.load(FIG08, [f"controller='{USER_PI.name}'", "params={monotonic: true}"])
-    assert chunks.estimate_run(user).seconds > 100 * chunks.estimate_run(mpi).seconds
+    user_s, mpi_s = (chunks.estimate_run(RunPlan.of(e)).seconds for e in (user, mpi))
+    assert user_s > 100 * mpi_s
 
 
 CASES = [  # controller, plant, the solver auto picks, the method its result names

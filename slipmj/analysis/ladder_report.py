@@ -9,7 +9,7 @@ from slipmj.errors import SlipmjError
 
 def claims_of_folder(path) -> list:
     """The claims rows of the run folder ``path`` (a ladder experiment's)."""
-    from slipmj.experiments.plan import cases_of
+    from slipmj.experiments.plan import RunPlan
     from slipmj.experiments.schema import from_mapping
     from slipmj.experiments.store import RESULTS, RunFolder
     from slipmj.ladder import claims
@@ -21,9 +21,8 @@ def claims_of_folder(path) -> list:
         raise SlipmjError(f"{path}: config.yaml: vary: expected rung (a ladder run)")
     from slipmj import simulation
 
-    steps = {
-        case.label: simulation.mujoco_timestep(exp.dt, case.settings) for case in cases_of(exp)
-    }
+    cases = RunPlan.of(exp).cases
+    steps = {case.label: simulation.mujoco_timestep(exp.dt, case.settings) for case in cases}
     runs = claims.runs_of_rows(folder.read_table(RESULTS), steps, exp.plant.v0, exp.duration)
     reference = REFERENCE if REFERENCE in runs else next(iter(runs))
     return claims.ladder_rows(runs, reference)

@@ -30,7 +30,7 @@ import numpy as np
 from slipmj.analysis.crossval import crossval_variants
 from slipmj.core.plant import NOMINAL_DURATION
 from slipmj.errors import InputError
-from slipmj.experiments.plan import controllers_of
+from slipmj.experiments.plan import RunPlan
 from slipmj.experiments.robust_run import load_robust
 from slipmj.experiments.uncertainty import UncertaintySet
 
@@ -168,7 +168,7 @@ def verify_file(
     kp, ki = np.array(gains, float).reshape(-1, 2).T
     members = uset.corners() if corners else list(uset.members)
     out = []
-    for c in controllers_of(exp):
+    for c in RunPlan.of(exp).controllers:
         r = verify(
             c,
             kp,

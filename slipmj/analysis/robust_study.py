@@ -18,7 +18,7 @@ import numpy as np
 
 from slipmj import simulation
 from slipmj.experiments import robust
-from slipmj.experiments.plan import controllers_of, gains_of
+from slipmj.experiments.plan import RunPlan
 from slipmj.experiments.robust import Adaptive, RobustStudy, chosen_pair
 from slipmj.experiments.robust_run import load_robust
 from slipmj.experiments.uncertainty import UncertaintySet
@@ -105,11 +105,12 @@ def study_file(
     gains, for its bounds; ``adaptive`` runs beside MPI only, on the set's corners
     (``adaptive_corners``) or every member."""
     exp = load_robust(path, overrides)
+    work = RunPlan.of(exp)
     uset = exp.uncertainty
-    kp, ki = gains_of(exp)
+    kp, ki = work.gains
     bounds = (exp.bounds.max_force, exp.bounds.max_slip) if exp.bounds else None
     studies = []
-    for c in controllers_of(exp):
+    for c in work.controllers:
         name = str(getattr(c, "value", c))
         studies.append(
             study(

@@ -13,7 +13,8 @@ class ProgressBar:
     """``[#####.....]  45%  20100/44681 pairs  12 s``, redrawn in place.
 
     Args:
-      total: number of units of work (gain pairs) the bar counts to.
+      total: number of units of work (gain pairs) the bar counts to; :meth:`update` may
+        set it instead (a run counts its own work, from its plan).
       label: text before the bar.
       stream: where to draw (stderr).
       enabled: None = only when ``stream`` is a TTY.
@@ -22,7 +23,7 @@ class ProgressBar:
 
     def __init__(
         self,
-        total: int,
+        total: int = 1,
         label: str = "",
         *,
         stream=None,
@@ -42,8 +43,11 @@ class ProgressBar:
         self._start = time.monotonic()
         self._last_draw = -1.0
 
-    def update(self, done: float) -> None:
-        """Sets the amount of work done so far (units of ``total``)."""
+    def update(self, done: float, total: int | None = None) -> None:
+        """Sets the amount of work done so far (units of ``total``, which ``total`` sets
+        where given)."""
+        if total is not None:
+            self.total = max(int(total), 1)
         self.done = min(max(float(done), 0.0), self.total)
         now = time.monotonic()
         if self.enabled and (now - self._last_draw >= self.min_interval or self.done >= self.total):

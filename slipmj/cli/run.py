@@ -6,9 +6,8 @@ from slipmj.cli.options import add_force_option, add_scene_option, positive_int
 from slipmj.cli.progress import ProgressBar
 from slipmj.core.budget import format_bytes, format_seconds
 from slipmj.experiments import schema
-from slipmj.experiments.chunks import axis_size
 from slipmj.experiments.folder_names import variant_of
-from slipmj.experiments.plan import cases_of, controllers_of, with_absolute_paths
+from slipmj.experiments.plan import with_absolute_paths
 from slipmj.experiments.runner import estimate, run_experiment
 
 
@@ -71,8 +70,6 @@ def run(args) -> int:
     if args.estimate:
         return _print_estimate(exp)
     variant = variant_of(args.file, overrides, exp) if args.out is None else ""
-    pairs = axis_size(exp.kp) * axis_size(exp.ki)  # counted, not made
-    total = pairs * len(controllers_of(exp)) * len(cases_of(exp))
     pool = None
     if args.scheduler or args.workers:
         from slipmj.experiments.pool import DaskPool
@@ -81,11 +78,12 @@ def run(args) -> int:
     try:
         if pool is not None and not args.quiet:
             print(f"{exp.name}: chunks on {pool.describe()}")
-        with ProgressBar(total, exp.name, enabled=False if args.quiet else None) as bar:
+        # the run counts its own work (its plan): the bar takes the total from it
+        with ProgressBar(label=exp.name, enabled=False if args.quiet else None) as bar:
             outcome = run_experiment(
                 exp,
                 args.out,
-                progress=lambda done, _total: bar.update(done),
+                progress=bar.update,
                 figures=not args.no_figures,
                 force=args.force,
                 wait=args.wait,

@@ -26,7 +26,7 @@ from slipmj.core.groups import Case, Group
 from slipmj.core.results import RECORD_DT, RunResult
 from slipmj.errors import SlipmjError, one_line
 from slipmj.experiments import sense
-from slipmj.experiments.plan import cases_of, controllers_of, gains_of, gripper_for, gripper_of
+from slipmj.experiments.plan import RunPlan
 from slipmj.experiments.schema import Experiment, ExperimentKind
 from slipmj.onedim import piecewise_exact
 
@@ -61,16 +61,16 @@ def _records(exp: Experiment) -> bool:
     return exp.kind is ExperimentKind.TIME_RESPONSE
 
 
-def plan(exp: Experiment) -> list[Chunk]:
-    """The chunks of ``exp`` in the order they are computed."""
-    kp, ki = gains_of(exp)
+def plan(work: RunPlan) -> list[Chunk]:
+    """The chunks of a run's plan in the order they are computed."""
+    exp, (kp, ki) = work.exp, work.gains
     chunks = []
     # A user's controller is identified by its name, params and source (an edit recomputes).
-    identity = {c: c.name if c.builtin else c.fingerprint() for c in controllers_of(exp)}
+    identity = {c: c.name if c.builtin else c.fingerprint() for c in work.controllers}
     # A MuJoCo result belongs to its model's files, its step and its gripper settings.
-    model = model_key(exp, gripper_of(exp))  # the rungs' own: below
-    for case in cases_of(exp):
-        for controller in controllers_of(exp):
+    model = model_key(exp, work.gripper)  # the rungs' own: below
+    for case in work.cases:
+        for controller in work.controllers:
             for start in range(0, kp.size, exp.chunk_size):
                 stop = min(start + exp.chunk_size, kp.size)
                 ident = {
@@ -138,8 +138,8 @@ def axis_size(axis) -> int:
     return int(num) if num is not None else len(axis.values)
 
 
-def estimate_run(exp: Experiment, *, calibrate: bool | None = None) -> Estimate:
-    """Time, peak memory and disk of running ``exp`` from nothing, every count a Python
+def estimate_run(work: RunPlan, *, calibrate: bool | None = None) -> Estimate:
+    """Time, peak memory and disk of running a plan's experiment from nothing, every count a Python
     integer (nothing wraps) and made before any value is.
 
     Chunks run one after the other, so the peak is that of the largest chunk plus what
@@ -153,27 +153,27 @@ def estimate_run(exp: Experiment, *, calibrate: bool | None = None) -> Estimate:
     the whole run, :func:`slipmj.experiments.runner.estimate`). A robust run adds its
     members (:func:`_members_estimate`).
     """
+    exp = work.exp
     n_kp, n_ki = axis_size(exp.kp), axis_size(exp.ki)
     pairs, record = n_kp * n_ki, _records(exp)
-    cases, controllers = cases_of(exp), controllers_of(exp)
+    cases, controllers = work.cases, work.controllers
     total = pairs * len(cases) * len(controllers)
     by_chunk = exp.backend is Backend.MUJOCO and pairs <= _MAX_PAIRS_BY_CHUNK
     est = Estimate("")
+    made = work.gains if by_chunk else None  # (a larger grid is never made)
     if by_chunk:
-        kp, ki = gains_of(exp)
         pieces = [
             (1, start, min(start + exp.chunk_size, pairs))
             for start in range(0, pairs, exp.chunk_size)
         ]
     else:
-        kp = ki = None
         full, rest = divmod(pairs, exp.chunk_size)
         pieces = [(count, 0, n) for count, n in ((full, exp.chunk_size), (1, rest)) if count and n]
-    ki_axis = np.asarray(exp.ki.values) if not by_chunk else ki
     for case in cases:
         for controller in controllers:
             for count, start, stop in pieces:
-                gains = {} if kp is None else {"kp": kp[start:stop], "ki": ki[start:stop]}
+                kp = None if made is None else made[0][start:stop]
+                ki = np.asarray(exp.ki.values) if made is None else made[1][start:stop]
                 one = simulation.estimate(
                     exp.backend,
                     stop - start,
@@ -182,9 +182,10 @@ def estimate_run(exp: Experiment, *, calibrate: bool | None = None) -> Estimate:
                     record=record,
                     method=exp.method,
                     dt=exp.dt,
-                    **({"ki": ki_axis} if kp is None else gains),
+                    kp=kp,
+                    ki=ki,
                     controller=controller,
-                    gripper=gripper_for(exp, case),
+                    gripper=work.gripper_for(case),
                     calibrate=calibrate,
                 )
                 first = est.what or one.what
@@ -285,10 +286,10 @@ def verify_part(exp: Experiment, chunk: Chunk, part: dict, kp, ki) -> str | None
     return sense.check_part(exp, chunk, stored)  # a kept hash proves no physics
 
 
-def compute(exp: Experiment, chunk: Chunk, progress=None, nthread: int | None = None) -> dict:
+def compute(work: RunPlan, chunk: Chunk, progress=None, nthread: int | None = None) -> dict:
     """The arrays of one chunk (what its part file holds: :meth:`RunResult.to_arrays`);
     runs on a pool's worker too."""
-    kp, ki = gains_of(exp)
+    exp, (kp, ki) = work.exp, work.gains
     result = simulation.simulate(
         exp.backend,
         chunk.controller,
@@ -302,12 +303,12 @@ def compute(exp: Experiment, chunk: Chunk, progress=None, nthread: int | None = 
         progress=progress,
         force=True,  # the whole run was checked by estimate_run
         nthread=nthread,
-        gripper=gripper_for(exp, chunk.case),
+        gripper=work.gripper_for(chunk.case),
     )
     return result.to_arrays()
 
 
-def groups(exp: Experiment, chunks: list[Chunk], parts: list[dict]) -> list[Group]:
+def groups(work: RunPlan, chunks: list[Chunk], parts: list[dict]) -> list[Group]:
     """The results of every (case, controller), from the parts of ``chunks`` (plan order,
     whatever order they were computed in), each with its Pareto front."""
     by: dict[tuple, list] = {}
@@ -317,6 +318,6 @@ def groups(exp: Experiment, chunks: list[Chunk], parts: list[dict]) -> list[Grou
         Group.of(
             case, ctrl, RunResult.concat([RunResult.from_arrays(p) for p in by[(case.index, ctrl)]])
         )
-        for case in cases_of(exp)
-        for ctrl in controllers_of(exp)
+        for case in work.cases
+        for ctrl in work.controllers
     ]

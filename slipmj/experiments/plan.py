@@ -1,16 +1,19 @@
 """The plan of a run: what a validated :class:`~slipmj.experiments.schema.Experiment` asks
 to compute.
 
-The schema describes and validates the file; this module reads it as work: every
-controller (:func:`controllers_of`) on every case (:func:`cases_of`, one per value of
-``vary``) over the gain grid (:func:`gains_of`), on the MuJoCo gripper of
-:func:`gripper_of` where the file names one. :func:`slipmj.experiments.chunks.plan` cuts
-that work into chunks.
+The schema describes and validates the file; this module reads it as work, once: a
+:class:`RunPlan` holds every controller on every case (one per value of ``vary``) over
+the gain grid, on the MuJoCo gripper the file names. A run makes it where it starts and
+hands it down; :func:`slipmj.experiments.chunks.plan` cuts that work into chunks.
 """
 
 from __future__ import annotations
 
+import functools
+from dataclasses import dataclass
 from pathlib import Path
+
+import numpy as np
 
 from slipmj.core.controllers import BUILTIN_NAMES, Controller
 from slipmj.core.grids import gain_grid
@@ -21,25 +24,75 @@ from slipmj.gripper.settings import GripperSettings
 from slipmj.ladder import rungs
 
 
-def controllers_of(exp: Experiment) -> tuple[Controller, ...]:
-    """The controllers as values: PI, MPI, or a user's class with ``params`` (equal on
-    every call, so they key dicts and compare with ``==``)."""
-    return tuple(
-        Controller(c, {} if c in BUILTIN_NAMES else exp.params or {}) for c in exp.controller
-    )
+@dataclass(frozen=True, eq=False)
+class RunPlan:
+    """What a validated experiment asks to compute, worked out once and handed down.
+
+    Made by :meth:`of` where a run (or an estimate, a figure study) starts; everything
+    below it reads these fields instead of working them out of ``exp`` again.
+
+    Attributes:
+      exp: the validated experiment.
+      cases: one per value of ``vary`` (its plant, and a rung's gripper settings), or the
+        plant alone.
+      controllers: PI, MPI, or a user's class with ``params`` (equal on every call, so
+        they key dicts and compare with ``==``).
+
+    The gain grid (:attr:`gains`) and the file's gripper (:attr:`gripper`) are worked out
+    when first read: a grid too large to make is counted and refused first, and a
+    progress count needs no MuJoCo.
+    """
+
+    exp: Experiment
+    cases: tuple[Case, ...]
+    controllers: tuple[Controller, ...]
+
+    @classmethod
+    def of(cls, exp: Experiment) -> RunPlan:
+        """The plan of ``exp``."""
+        controllers = tuple(
+            Controller(c, {} if c in BUILTIN_NAMES else exp.params or {}) for c in exp.controller
+        )
+        return cls(exp, _cases(exp), controllers)
+
+    @functools.cached_property
+    def gains(self) -> tuple[np.ndarray, np.ndarray]:
+        """All (kp, ki) pairs, K_P-major, each ``(n,)``; made on first use, so that an
+        estimate counts a grid too large to make before it refuses it."""
+        return gain_grid(self.exp.kp.values, self.exp.ki.values)
+
+    @functools.cached_property
+    def gripper(self) -> GripperSettings | None:
+        """The MuJoCo gripper's settings the file names (``scene`` and ``gripper``), or
+        None where it names neither; a scene path is read relative to the file."""
+        exp = self.exp
+        if exp.scene is None and exp.gripper is None:
+            return None
+        from slipmj.gripper import scene as sc  # MuJoCo itself: only when needed
+
+        settings = exp.gripper or GripperSettings()
+        if exp.scene is not None:
+            name = exp.scene
+            if name not in sc.shipped() and not Path(name).is_absolute():
+                beside = Path(exp.source).parent / name
+                name = str(beside.resolve()) if beside.exists() else name
+            try:
+                sc.resolve(name)
+            except sc.SceneError as err:
+                raise ConfigError(exp.source, "scene", str(err)) from None
+            settings = settings.replace(scene=name)
+        return settings
+
+    def gripper_for(self, case: Case) -> GripperSettings | None:
+        """The MuJoCo gripper settings of one case: its rung's, else the file's
+        (:attr:`gripper`; None where the file names none)."""
+        return case.settings if case.settings is not None else self.gripper
 
 
-def gains_of(exp: Experiment):
-    """All (kp, ki) pairs, K_P-major, each ``(n,)``."""
-    return gain_grid(exp.kp.values, exp.ki.values)
-
-
-def cases_of(exp: Experiment) -> list[Case]:
-    """One case per value of ``vary`` (its plant, and a rung's gripper settings), or the
-    plant alone."""
+def _cases(exp: Experiment) -> tuple[Case, ...]:
     if exp.vary is None:
-        return [Case(0, "", None, exp.plant)]
-    return [
+        return (Case(0, "", None, exp.plant),)
+    return tuple(
         Case(
             i,
             label,
@@ -48,28 +101,7 @@ def cases_of(exp: Experiment) -> list[Case]:
             rungs.BY_NAME[str(v)].settings if exp.is_ladder else None,
         )
         for i, (label, v) in enumerate(zip(exp.vary.labels, exp.vary.values))
-    ]
-
-
-def gripper_of(exp: Experiment):
-    """The MuJoCo gripper's settings (``scene`` and ``gripper``), or None when the file
-    names neither. A scene path is read relative to the experiment file."""
-    if exp.scene is None and exp.gripper is None:
-        return None
-    from slipmj.gripper import scene as sc  # MuJoCo itself: only when needed
-
-    settings = exp.gripper or GripperSettings()
-    if exp.scene is not None:
-        name = exp.scene
-        if name not in sc.shipped() and not Path(name).is_absolute():
-            beside = Path(exp.source).parent / name
-            name = str(beside.resolve()) if beside.exists() else name
-        try:
-            sc.resolve(name)
-        except sc.SceneError as err:
-            raise ConfigError(exp.source, "scene", str(err)) from None
-        settings = settings.replace(scene=name)
-    return settings
+    )
 
 
 def with_absolute_paths(exp: Experiment) -> Experiment:
@@ -103,9 +135,3 @@ def _absolute_controller(name: str) -> str:
     if name in BUILTIN_NAMES or not sep or not where.endswith(".py") or Path(where).is_absolute():
         return name
     return f"{Path(where).resolve()}:{cls}"
-
-
-def gripper_for(exp: Experiment, case: Case):
-    """The MuJoCo gripper settings of one case: its rung's, else the file's
-    (:func:`gripper_of`; None where the file names none)."""
-    return case.settings if case.settings is not None else gripper_of(exp)

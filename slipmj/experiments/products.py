@@ -16,7 +16,7 @@ from pathlib import Path
 from slipmj.core.groups import Group
 from slipmj.errors import UnavailableError
 from slipmj.experiments import catalog
-from slipmj.experiments.plan import cases_of, controllers_of, gains_of, gripper_of
+from slipmj.experiments.plan import RunPlan
 from slipmj.experiments.schema import Experiment
 from slipmj.experiments.store import RunFolder
 
@@ -50,7 +50,7 @@ def figures(exp: Experiment, groups: Sequence[Group], folder: RunFolder) -> list
 
 
 def snapshots(
-    exp: Experiment, folder: RunFolder, *, reuse: bool, gl_error: UnavailableError | None = None
+    work: RunPlan, folder: RunFolder, *, reuse: bool, gl_error: UnavailableError | None = None
 ) -> list[Path]:
     """Renders the MuJoCo grasp of every (case, controller, gain pair) into snapshots/.
 
@@ -59,6 +59,7 @@ def snapshots(
     pictures are there already is not rendered again; otherwise they show another run.
     ``gl_error``: why no GL library works (:func:`choose_gl`), then there are none.
     """
+    exp = work.exp
     if exp.snapshots is None:
         return []
     if gl_error is not None:
@@ -74,9 +75,9 @@ def snapshots(
 
     snap_dir = folder.snapshots_dir
     written: list[Path] = []
-    kp_all, ki_all = gains_of(exp)
-    for case in cases_of(exp):
-        for ctrl in controllers_of(exp):
+    kp_all, ki_all = work.gains
+    for case in work.cases:
+        for ctrl in work.controllers:
             for kp, ki in zip(kp_all, ki_all):
                 tag = f"{case.label + '_' if case.label else ''}{ctrl.name}_kp{kp:g}_ki{ki:g}_"
                 tag = re.sub(r"[^A-Za-z0-9_.+-]+", "-", tag)  # a safe file name
@@ -97,7 +98,7 @@ def snapshots(
                     height=exp.snapshots.height,
                     beside=beside,
                     timestep=exp.dt,
-                    settings=case.settings or gripper_of(exp),
+                    settings=work.gripper_for(case),
                 )
                 written.extend(result.snapshots)
     return written

@@ -28,9 +28,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from slipmj.core.groups import cases_in
 from slipmj.errors import InputError
 from slipmj.experiments import robust, robust_tables
-from slipmj.experiments.plan import cases_of, gains_of
 from slipmj.experiments.pool import SerialPool
 
 #: Bumped when a member chunk's part changes meaning, or the solvers' numbers change by
@@ -109,11 +109,10 @@ def _verify(part: dict, chunk: MemberChunk, n: int) -> str | None:
     return None
 
 
-def compute_member_chunks(exp, chunks: list[MemberChunk]) -> list[dict[str, np.ndarray]]:
+def compute_member_chunks(exp, kp, ki, chunks: list[MemberChunk]) -> list[dict[str, np.ndarray]]:
     """The folds of member chunks of the same members (one per controller) over the whole
-    gain grid, solved together (:func:`slipmj.experiments.robust.fold_many`); runs on a
-    pool's worker too."""
-    kp, ki = gains_of(exp)
+    gain grid ``kp``, ``ki``, solved together (:func:`slipmj.experiments.robust.fold_many`);
+    runs on a pool's worker too."""
     first = chunks[0]
     return robust.fold_many(
         [c.controller for c in chunks],
@@ -152,7 +151,7 @@ def fold(exp, controllers, kp, ki, folder=None, pool=None) -> list[dict[str, np.
     for k in range(len(plans[0])):
         todo = [ci for ci in range(len(controllers)) if (ci, k) not in parts]
         if todo:
-            tasks.append((exp, [plans[ci][k] for ci in todo]))
+            tasks.append((exp, kp, ki, [plans[ci][k] for ci in todo]))
             owners.append([(ci, k) for ci in todo])
     for j, folds in (pool or SerialPool()).run(compute_member_chunks, tasks):
         assert isinstance(folds, list)  # compute_member_chunks' list of folds
@@ -169,13 +168,14 @@ def fold(exp, controllers, kp, ki, folder=None, pool=None) -> list[dict[str, np.
     return out
 
 
-def add_worst_case(exp, groups, folder=None, pool=None) -> list:
+def add_worst_case(work, groups, folder=None, pool=None) -> list:
     """The groups with the worst-case columns (:data:`slipmj.experiments.robust.WORST_COLUMNS`)
     in their results' extras: results.csv writes them, :func:`worst_of` reads them.
-    ``folder``: the run folder whose ``parts/`` keeps the member chunks, ``pool`` where
-    they are computed (:func:`fold`)."""
+    ``work``: the run's :class:`~slipmj.experiments.plan.RunPlan`; ``folder``: the run
+    folder whose ``parts/`` keeps the member chunks, ``pool`` where they are computed
+    (:func:`fold`)."""
+    exp, (kp, ki) = work.exp, work.gains
     uset = exp.uncertainty
-    kp, ki = gains_of(exp)
     controllers = list(dict.fromkeys(g.controller for g in groups))
     folds = dict(zip(controllers, fold(exp, controllers, kp, ki, folder, pool)))
     out = []
@@ -297,7 +297,7 @@ def build(exp, groups):
         else f"{key} {v}"
         for key, v in exp.uncertainty.spec.to_dict().items()
     ]
-    plants = [c.plant for c in cases_of(exp)]
+    plants = [c.plant for c in cases_in(groups)]
     note = f"Uncertainty set: {', '.join(ranges)}. Nominal run: " + settings(
         view_of(exp), plants, groups
     )

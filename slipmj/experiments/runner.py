@@ -35,7 +35,7 @@ from slipmj.experiments import chunks as chunking
 from slipmj.experiments import products, tables
 from slipmj.experiments.chunks import Chunk, estimate_run, plan
 from slipmj.experiments.folder_names import default_out_dir, other_settings
-from slipmj.experiments.plan import gains_of, with_absolute_paths
+from slipmj.experiments.plan import RunPlan, with_absolute_paths
 from slipmj.experiments.pool import SerialPool
 from slipmj.experiments.schema import Experiment, ExperimentKind
 from slipmj.experiments.schema.models import SweepMethod
@@ -73,6 +73,11 @@ def estimate(exp: Experiment, *, calibrate: bool | None = None) -> Estimate:
     MuJoCo's step costs: measured on this machine (``calibrate`` True: about a second a
     model), the shipped figures (False), or (None) measured only where the shipped
     figures put the whole run past :data:`slipmj.simulation.CALIBRATE_ABOVE`."""
+    return _estimate(RunPlan.of(exp), calibrate)
+
+
+def _estimate(work: RunPlan, calibrate: bool | None) -> Estimate:
+    exp = work.exp
     if exp.sweep.method is SweepMethod.SEARCH:
         from slipmj.experiments import search_run
 
@@ -80,11 +85,11 @@ def estimate(exp: Experiment, *, calibrate: bool | None = None) -> Estimate:
     else:
         of = estimate_run
     if calibrate is None and exp.backend is Backend.MUJOCO:
-        rough = of(exp, calibrate=False)
+        rough = of(work, calibrate=False)
         if rough.seconds <= simulation.CALIBRATE_ABOVE:
             return rough
         calibrate = True
-    return of(exp, calibrate=calibrate)
+    return of(work, calibrate=calibrate)
 
 
 def run_experiment(
@@ -132,7 +137,8 @@ def run_experiment(
     folder = RunFolder(out)
     folder.check_writable()
     _refuse_other_settings(exp, folder, named=out_dir is not None)
-    planned = estimate(exp)
+    work = RunPlan.of(exp)  # the cases, controllers, gains and gripper: worked out once
+    planned = _estimate(work, None)
     budget.check(planned, force=force, disk_free=folder.free_bytes())
     with folder.lock(wait=wait):
         _refuse_other_settings(exp, folder, named=out_dir is not None)  # as it is now
@@ -140,10 +146,10 @@ def run_experiment(
             from slipmj.experiments import search_run
 
             return RunOutcome(
-                folder.path, *search_run.run_locked(exp, folder, t0, progress, figures, pool)
+                folder.path, *search_run.run_locked(work, folder, t0, progress, figures, pool)
             )
         return _run_locked(
-            exp, folder, t0, progress, on_chunk, figures, gl_error, pool or SerialPool(), planned
+            work, folder, t0, progress, on_chunk, figures, gl_error, pool or SerialPool(), planned
         )
 
 
@@ -159,7 +165,7 @@ def _refuse_other_settings(exp: Experiment, folder: RunFolder, *, named: bool) -
 
 
 def _run_locked(
-    exp: Experiment,
+    work: RunPlan,
     folder: RunFolder,
     t0: float,
     progress,
@@ -169,15 +175,16 @@ def _run_locked(
     pool,
     planned: Estimate,
 ) -> RunOutcome:
+    exp = work.exp
     config_text = exp.to_yaml()
     same_config = folder.recorded_sha256(CONFIG) == sha256(config_text.encode("utf-8"))
-    todo = plan(exp)
-    parts, counts = _parts(exp, folder, todo, progress, on_chunk, pool)
-    groups = chunking.groups(exp, todo, parts)
+    todo = plan(work)
+    parts, counts = _parts(work, folder, todo, progress, on_chunk, pool)
+    groups = chunking.groups(work, todo, parts)
     if exp.uncertainty is not None:  # the worst case over the set (slipmj.experiments.robust)
         from slipmj.experiments import robust_run
 
-        groups = robust_run.add_worst_case(exp, groups, folder, pool)
+        groups = robust_run.add_worst_case(work, groups, folder, pool)
     # Everything below is written only now, and the manifest after the numbers: until
     # it is, readers see the previous finished run (or files that do not match it).
     vary_key = exp.vary.key if exp.vary else ""
@@ -226,7 +233,7 @@ def _run_locked(
 
     finish([], [])  # the numbers are one finished run now, whatever the drawing does
     drawn = products.figures(exp, groups, folder) if figures else []
-    snaps = products.snapshots(exp, folder, reuse=same_config, gl_error=gl_error)
+    snaps = products.snapshots(work, folder, reuse=same_config, gl_error=gl_error)
     seconds = finish(drawn, snaps) if drawn or snaps else time.perf_counter() - t0
     return RunOutcome(
         folder.path,
@@ -240,11 +247,11 @@ def _run_locked(
 
 
 def _parts(
-    exp: Experiment, folder: RunFolder, todo: list[Chunk], progress, on_chunk, pool
+    work: RunPlan, folder: RunFolder, todo: list[Chunk], progress, on_chunk, pool
 ) -> tuple[list[dict], dict]:
     """The part of every chunk: stored ones that verify, the others computed on ``pool``
     and stored as each finishes (an interrupted run resumes from them)."""
-    kp, ki = gains_of(exp)
+    kp, ki = work.gains
     total = sum(c.n for c in todo)
     done = 0
     counts: dict = {"computed": 0, "reused": 0, "rejected": []}
@@ -262,7 +269,7 @@ def _parts(
     for i, chunk in enumerate(todo):  # what is stored and verifies is reused
         part, why = folder.load_part(chunk.key)
         if part is not None:
-            why = chunking.verify_part(exp, chunk, part, kp, ki)
+            why = chunking.verify_part(work.exp, chunk, part, kp, ki)
         if why is not None:
             name = folder.part_path(chunk.key).relative_to(folder.path)
             counts["rejected"].append(f"{name}: {why}")
@@ -273,7 +280,7 @@ def _parts(
     missing = [i for i, part in enumerate(parts) if part is None]
     tasks = [
         (
-            exp,
+            work,
             todo[i],
             _progress_within(pool, progress, done, todo, missing, k, total),
             pool.nthread,

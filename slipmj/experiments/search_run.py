@@ -35,7 +35,7 @@ from slipmj.core.results import RunResult
 from slipmj.errors import ConfigError
 from slipmj.experiments import products, tables
 from slipmj.experiments.chunks import model_key
-from slipmj.experiments.plan import cases_of, controllers_of, gains_of, gripper_for
+from slipmj.experiments.plan import RunPlan
 from slipmj.experiments.pool import SerialPool
 from slipmj.experiments.schema import Experiment
 from slipmj.experiments.schema.models import Baseline, SweepMethod
@@ -63,20 +63,21 @@ def samplers_of(exp: Experiment) -> list[str]:
     return [KEPT] + (["random"] if exp.sweep.baseline is Baseline.RANDOM else [])
 
 
-def estimate(exp: Experiment, *, calibrate: bool | None = None) -> Estimate:
+def estimate(work: RunPlan, *, calibrate: bool | None = None) -> Estimate:
     """Time, memory and disk of the search: its batches of simulations (each estimated
     as the batch it is, on a spread of gains over the box for MuJoCo's early ends), the
     sampler's own work (TPE's grows with the trials it holds:
     :data:`_SAMPLER_SECONDS_PER_TRIAL`) and memory (:data:`_SAMPLER_BYTES` a trial),
     and the exact 1-D grid of the reference where ``auto`` computes it. Counts are
     Python integers; a refusal names ``sweep.budget``."""
+    exp = work.exp
     budget, size = exp.sweep.budget, DEFAULT_BATCH_SIZE
     samplers = samplers_of(exp)
     batches = -(-budget // size)  # per sampler
     kp, ki = _spread(exp, min(size, budget))
     est = Estimate("")
-    for case in cases_of(exp):
-        for ctrl in controllers_of(exp):
+    for case in work.cases:
+        for ctrl in work.controllers:
             mujoco = exp.backend is Backend.MUJOCO
             one = simulation.estimate(
                 exp.backend,
@@ -88,7 +89,7 @@ def estimate(exp: Experiment, *, calibrate: bool | None = None) -> Estimate:
                 controller=ctrl,
                 ki=ki,
                 kp=kp if mujoco else None,
-                gripper=gripper_for(exp, case) if mujoco else None,
+                gripper=work.gripper_for(case) if mujoco else None,
                 calibrate=calibrate,
             )
             sampler_seconds = sum(_sampler_seconds(name, budget) for name in samplers)
@@ -110,7 +111,7 @@ def estimate(exp: Experiment, *, calibrate: bool | None = None) -> Estimate:
                     one.what,
                 )
             est = est.then(one, est.what or one.what)
-    n_cases, n_controllers = len(cases_of(exp)), len(controllers_of(exp))
+    n_cases, n_controllers = len(work.cases), len(work.controllers)
     total = budget * len(samplers) * n_cases * n_controllers
     what = (
         f"{exp.source}: a search of {budget:,} simulations (sweep.budget) x "
@@ -161,9 +162,10 @@ def _exact_grid(exp: Experiment, case, ctrl) -> bool:
     )
 
 
-def _identity(exp: Experiment, case, ctrl) -> dict:
+def _identity(work: RunPlan, case, ctrl) -> dict:
     """What a search's results depend on besides its settings (as a grid chunk's key)."""
-    model = model_key(exp, gripper_for(exp, case))  # as a grid chunk's
+    exp = work.exp
+    model = model_key(exp, work.gripper_for(case))  # as a grid chunk's
     return {
         "backend": exp.backend.value,
         "controller": ctrl.name if ctrl.builtin else ctrl.fingerprint(),
@@ -175,32 +177,33 @@ def _identity(exp: Experiment, case, ctrl) -> dict:
     }
 
 
-def _evaluate(exp: Experiment, case, ctrl, nthread: int | None = None):
+def _evaluate(work: RunPlan, case, ctrl, nthread: int | None = None):
+    exp = work.exp
     options = (
         {"method": exp.method, "dt": exp.dt}
         if exp.backend is Backend.ONE_D
-        else {"dt": exp.dt, "nthread": nthread, "gripper": gripper_for(exp, case)}
+        else {"dt": exp.dt, "nthread": nthread, "gripper": work.gripper_for(case)}
     )
     return simulator(exp.backend, ctrl, case.plant, exp.duration, **options)
 
 
-def evaluate_part(exp: Experiment, case, ctrl, kp, ki, nthread: int | None) -> dict:
+def evaluate_part(work: RunPlan, case, ctrl, kp, ki, nthread: int | None) -> dict:
     """One part of a batch, on a pool's worker: :func:`_evaluate` of these pairs."""
-    return _evaluate(exp, case, ctrl, nthread)(kp, ki)
+    return _evaluate(work, case, ctrl, nthread)(kp, ki)
 
 
-def _pooled(exp: Experiment, case, ctrl, pool):
+def _pooled(work: RunPlan, case, ctrl, pool):
     """The search's ``evaluate`` on ``pool``: each batch split into one part per worker,
     the parts computed at once and joined in order. Every simulation's result depends on
     its own gain pair only (tests/experiments/test_search_run.py checks it for the
     1-D methods, ..._mujoco for MuJoCo), so the split changes no bit, and the search,
     which asks each batch from all before it, stays the same whatever the pool."""
     if isinstance(pool, SerialPool):
-        return _evaluate(exp, case, ctrl)
+        return _evaluate(work, case, ctrl)
 
     def evaluate(kp, ki) -> dict:
         parts = np.array_split(np.arange(kp.size), max(1, min(pool.workers(), kp.size)))
-        tasks = [(exp, case, ctrl, kp[i], ki[i], pool.nthread) for i in parts]
+        tasks = [(work, case, ctrl, kp[i], ki[i], pool.nthread) for i in parts]
         out: list = [None] * len(tasks)
         for j, part in pool.run(evaluate_part, tasks):
             out[j] = part
@@ -212,12 +215,13 @@ def _pooled(exp: Experiment, case, ctrl, pool):
 # -- the reference front ------------------------------------------------------------
 
 
-def _reference_folder(exp: Experiment, path: Path) -> dict:
+def _reference_folder(work: RunPlan, path: Path) -> dict:
     """(case index, controller value) -> (n, 2) MNF, TSD of a finished grid run at
     ``path``, checked to be this experiment's grid (same backend, plants, duration, and on
     MuJoCo the same step and gripper: scene and settings, e.g. a ladder rung's)."""
     from slipmj.experiments import schema
 
+    exp = work.exp
     folder = RunFolder(path)
     key = "sweep.reference"
     try:
@@ -230,18 +234,19 @@ def _reference_folder(exp: Experiment, path: Path) -> dict:
     if ref.sweep.method is not SweepMethod.GRID:
         raise ConfigError(exp.source, key, f"{path}: is a search run, expected a grid run")
 
-    def model(e: Experiment) -> tuple:
+    def model(plan: RunPlan) -> tuple:
         # what decides a run's results besides the gains: a grid of another gripper
         # (the bar against a ladder rung's free box) is not this search's reference
         # on MuJoCo: the digest of every model file, the step and the gripper settings
+        e = plan.exp
         return (
             e.backend,
             e.duration,
             e.dt if e.backend is Backend.ONE_D else None,
-            [(c.index, c.plant, model_key(e, gripper_for(e, c))) for c in cases_of(e)],
+            [(c.index, c.plant, model_key(e, plan.gripper_for(c))) for c in plan.cases],
         )
 
-    if model(ref) != model(exp):
+    if model(RunPlan.of(ref)) != model(work):
         raise ConfigError(
             exp.source,
             key,
@@ -255,20 +260,21 @@ def _reference_folder(exp: Experiment, path: Path) -> dict:
     return {k: np.asarray(v, dtype=float) for k, v in out.items()}
 
 
-def _references(exp: Experiment) -> tuple[dict, str]:
+def _references(work: RunPlan) -> tuple[dict, str]:
     """The reference points of every (case, controller) and what they are."""
+    exp = work.exp
     ref = exp.sweep.reference
     if ref == "none":
         return {}, "none"
     if ref != "auto":
         path = Path(ref)
-        return _reference_folder(exp, path), f"grid run {path.as_posix()}"
+        return _reference_folder(work, path), f"grid run {path.as_posix()}"
     out = {}
-    kp, ki = gains_of(exp)
-    for case in cases_of(exp):
-        for ctrl in controllers_of(exp):
+    kp, ki = work.gains
+    for case in work.cases:
+        for ctrl in work.controllers:
             if _exact_grid(exp, case, ctrl):
-                r = _evaluate(exp, case, ctrl)(kp, ki)
+                r = _evaluate(work, case, ctrl)(kp, ki)
                 out[(case.index, ctrl.name)] = np.column_stack([r["mnf"], r["tsd"]])
     return out, "grid (exact 1-D)" if out else "none"
 
@@ -349,7 +355,7 @@ def _as_group(exp: Experiment, case, ctrl, r) -> Group:
 
 
 def run_locked(
-    exp: Experiment, folder: RunFolder, t0: float, progress, figures: bool, pool=None
+    work: RunPlan, folder: RunFolder, t0: float, progress, figures: bool, pool=None
 ) -> tuple[list[Group], int, int, float, list[Path]]:
     """Runs (or resumes) every search of ``exp`` in ``folder`` (locked by the caller) and
     writes its tables, figures, run.json and manifest. ``pool``
@@ -357,19 +363,20 @@ def run_locked(
     the files do not depend on it. Returns the search's groups, the batches computed
     and reused, the seconds since ``t0`` and the figures drawn (the runner's
     RunOutcome)."""
+    exp = work.exp
     pool = pool or SerialPool()
 
-    references, ref_source = _references(exp)
+    references, ref_source = _references(work)
     bounds = bounds_of(exp)
     samplers = samplers_of(exp)
     per = exp.sweep.budget
-    total = per * len(samplers) * len(cases_of(exp)) * len(controllers_of(exp))
+    total = per * len(samplers) * len(work.cases) * len(work.controllers)
     state_dir = folder.path / STATE_DIR
     groups, baseline, infos = [], [], []
     done = reused = computed = 0
-    for case in cases_of(exp):
-        for ctrl in controllers_of(exp):
-            identity = _identity(exp, case, ctrl)
+    for case in work.cases:
+        for ctrl in work.controllers:
+            identity = _identity(work, case, ctrl)
             found = {}
             for name in samplers:
                 settings = SearchSettings(bounds, per, seed=exp.sweep.seed, sampler=name)
@@ -380,7 +387,7 @@ def run_locked(
                         progress(start + n, total)
 
                 r = search(
-                    _pooled(exp, case, ctrl, pool),
+                    _pooled(work, case, ctrl, pool),
                     settings,
                     identity=identity,
                     state_path=state_file(state_dir, settings, identity),

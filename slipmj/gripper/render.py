@@ -156,7 +156,6 @@ class Painter:
             ) from None
         self.index = ix = loaded.index  # the scene's object, actuators and slip
         self.mark = model.site(recording.mark_site).id
-        self.bar_dof = ix.obj_dof
         # the geom the translucent cameras change: the bar's visual copy, else the
         # object's first geom that touches the pads
         visual = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, BAR_VISUAL)

@@ -196,7 +196,7 @@ FIG11 = Path(__file__).resolve().parents[2] / "experiments" / "fig11_mpi_actuato
 
 def test_lag_start_option_and_experiment_key(capsys, tmp_path):
     from slipmj.experiments import schema as experiment_config
-    from slipmj.experiments.plan import cases_of
+    from slipmj.experiments.plan import RunPlan
 
     assert main(["simulate", "--kp", "30", "--ki", "300", "--tau", "0.1", "--json"]) == 0
     zero = capsys.readouterr().out
@@ -222,7 +222,7 @@ def test_lag_start_option_and_experiment_key(capsys, tmp_path):
     assert main(["simulate", "--lag-start", "full"]) == 2
     assert "argument --lag-start: invalid choice" in capsys.readouterr().err
     exp = experiment_config.load(FIG11)
-    assert [c.plant.lag_start for c in cases_of(exp)] == ["zero"] * 3
+    assert [c.plant.lag_start for c in RunPlan.of(exp).cases] == ["zero"] * 3
     exp = experiment_config.load(FIG11, ["plant.lag_start=command"])
     assert exp.plant.lag_start == "command"
     with pytest.raises(experiment_config.ConfigError, match="plant.lag_start: expected one of"):

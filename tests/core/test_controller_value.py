@@ -14,7 +14,7 @@ from slipmj.core.controllers import MPI, PI, Controller, FrozenParams, PIControl
 from slipmj.core.plant import Plant
 from slipmj.errors import InputError
 from slipmj.experiments import schema
-from slipmj.experiments.plan import controllers_of
+from slipmj.experiments.plan import RunPlan
 from slipmj.experiments.tables import read_table
 from slipmj.onedim import closed_form
 
@@ -65,8 +65,8 @@ def test_frozen_params_cannot_change():
 
 def test_an_experiment_s_controllers_are_equal_on_every_call():
     exp = schema.load(FIG08, [f"controller=[mpi, '{USER_PI}']", "params={monotonic: true}"])
-    assert controllers_of(exp) == controllers_of(exp)
-    assert controllers_of(exp) == (MPI, Controller(USER_PI, {"monotonic": True}))
+    assert RunPlan.of(exp).controllers == RunPlan.of(exp).controllers
+    assert RunPlan.of(exp).controllers == (MPI, Controller(USER_PI, {"monotonic": True}))
 
 
 def _run(tmp_path, *overrides, figures: bool = True) -> list[dict]:

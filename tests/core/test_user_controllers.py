@@ -22,7 +22,7 @@ from slipmj.core.controllers import PI, Controller, SlipController
 from slipmj.core.user_controllers import load_class
 from slipmj.errors import InputError, SimulationError
 from slipmj.experiments import schema
-from slipmj.experiments.plan import controllers_of
+from slipmj.experiments.plan import RunPlan
 from slipmj.experiments.tables import read_table
 
 REPO = Path(__file__).resolve().parents[2]
@@ -190,9 +190,10 @@ def test_an_experiment_runs_a_user_controller_and_an_edit_recomputes(tmp_path):
     for kp in (10.0, 20.0):
         assert by[(name, kp)]["tsd"] == pytest.approx(by[("pi", kp)]["tsd"], rel=5e-4)
     exp = schema.load(out / "config.yaml")
-    assert controllers_of(exp)[1] == Controller(name)
+    assert RunPlan.of(exp).controllers[1] == Controller(name)
     from slipmj.experiments.chunks import plan
 
-    keys = {c.key for c in plan(exp)}
+    keys = {c.key for c in plan(RunPlan.of(exp))}
     ctl.write_text(ctl.read_text() + "\n# edited\n")
-    assert {c.key for c in plan(exp)} & keys == {c.key for c in plan(exp) if c.controller == PI}
+    edited = plan(RunPlan.of(exp))
+    assert {c.key for c in edited} & keys == {c.key for c in edited if c.controller == PI}

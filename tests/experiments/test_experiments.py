@@ -24,7 +24,7 @@ from slipmj.core.plant import Plant
 from slipmj.experiments import chunks as experiment_chunks
 from slipmj.experiments import runner as experiment_runner
 from slipmj.experiments import schema as experiment_config
-from slipmj.experiments.plan import cases_of, controllers_of
+from slipmj.experiments.plan import RunPlan
 from slipmj.experiments.schema import ConfigError
 from slipmj.experiments.tables import read_table
 from slipmj.onedim import closed_form
@@ -93,7 +93,7 @@ def test_every_file_runs_on_a_small_grid(path, tmp_path):
     want = experiment_config.load(path, _small(path))
     assert exp.replace(source="") == want.replace(source="")
     rows = read_table(out / "results.csv")
-    assert len(rows) == exp.n_pairs * len(controllers_of(exp)) * len(cases_of(exp))
+    assert len(rows) == exp.n_pairs * len(RunPlan.of(exp).controllers) * len(RunPlan.of(exp).cases)
     for key in ("kp", "ki", "mnf", "tsd", "stop_time", "finite_slip", "diverged"):
         assert key in rows[0]
     assert all(math.isfinite(r["mnf"]) and math.isfinite(r["tsd"]) for r in rows)
@@ -105,7 +105,7 @@ def test_every_file_runs_on_a_small_grid(path, tmp_path):
         # start, peak force, end (and stop where the body stops) for every gain pair
         snaps = sorted((out / "snapshots").glob("*.png"))
         per_pair = len(exp.snapshots.cameras) * 3
-        assert len(snaps) >= exp.n_pairs * len(controllers_of(exp)) * per_pair, snaps
+        assert len(snaps) >= exp.n_pairs * len(RunPlan.of(exp).controllers) * per_pair, snaps
 
 
 # -- numbers against independent references ---------------------------------------------
@@ -184,12 +184,12 @@ def test_pareto_table_equals_brute_force_over_the_csv(tmp_path):
 
 def test_vary_applies_to_the_plant():
     exp = experiment_config.load(EXPERIMENTS / "fig13_mpi_friction.yaml")
-    plants = [c.plant for c in cases_of(exp)]
-    assert [c.label.split()[0] for c in cases_of(exp)] == ["Model-", "Model_n", "Model+"]
+    plants = [c.plant for c in RunPlan.of(exp).cases]
+    assert [c.label.split()[0] for c in RunPlan.of(exp).cases] == ["Model-", "Model_n", "Model+"]
     np.testing.assert_allclose([p.mu for p in plants], [0.56, 0.7, 0.84], rtol=1e-12)
     np.testing.assert_allclose([p.mu_static for p in plants], [0.8, 1.0, 1.2], rtol=1e-12)
     exp = experiment_config.load(EXPERIMENTS / "fig14_mpi_noise.yaml")
-    assert [c.plant.noise_psd for c in cases_of(exp)] == [0.0, 1e-5, 1e-4]
+    assert [c.plant.noise_psd for c in RunPlan.of(exp).cases] == [0.0, 1e-5, 1e-4]
 
 
 # -- resume -------------------------------------------------------------------------------
@@ -199,7 +199,7 @@ def test_interrupted_run_resumes_without_recomputing(tmp_path, monkeypatch):
     exp = experiment_config.load(
         EXPERIMENTS / "fig12_mpi_mass.yaml", ["sweep.kp.num=5", "sweep.ki.num=6", "chunk_size=10"]
     )
-    chunks = experiment_chunks.plan(exp)
+    chunks = experiment_chunks.plan(RunPlan.of(exp))
     assert len(chunks) == 9  # 3 masses x ceil(30 / 10)
     calls = []
     real = experiment_chunks.simulation.simulate
@@ -248,6 +248,33 @@ def test_interrupted_run_resumes_without_recomputing(tmp_path, monkeypatch):
     assert (tmp_path / "fresh" / "results.csv").read_text() == first
 
 
+def test_a_run_works_its_plan_out_once(tmp_path, monkeypatch):
+    """The cases, controllers and gain grid are worked out once per run (estimate,
+    chunk keys, computing, grouping and drawing all read that one plan)."""
+    from slipmj.experiments import plan
+
+    exp = experiment_config.load(
+        EXPERIMENTS / "fig13_mpi_friction.yaml",
+        ["sweep.kp.num=3", "sweep.ki.num=4", "chunk_size=5"],
+    )
+    calls = {"cases": 0, "grid": 0}
+    cases, grid = plan._cases, plan.gain_grid
+
+    def counted_cases(e):
+        calls["cases"] += 1
+        return cases(e)
+
+    def counted_grid(*a):
+        calls["grid"] += 1
+        return grid(*a)
+
+    monkeypatch.setattr(plan, "_cases", counted_cases)
+    monkeypatch.setattr(plan, "gain_grid", counted_grid)
+    outcome = experiment_runner.run_experiment(exp, tmp_path / "run", figures=False)
+    assert outcome.computed == 3 * 3  # 3 cases x ceil(12 / 5) chunks: the plan was used
+    assert calls == {"cases": 1, "grid": 1}
+
+
 def test_cli_interrupt_then_resume(tmp_path, monkeypatch, capsys):
     """``slipmj run`` stopped by Ctrl-C exits 130; the rerun reports what it reused."""
     path = str(EXPERIMENTS / "fig05_pi_pareto.yaml")
@@ -285,8 +312,8 @@ def test_cli_interrupt_then_resume(tmp_path, monkeypatch, capsys):
 def test_changed_input_is_a_new_chunk(tmp_path):
     a = experiment_config.load(EXPERIMENTS / "fig05_pi_pareto.yaml", SMALL)
     b = experiment_config.load(EXPERIMENTS / "fig05_pi_pareto.yaml", SMALL + ["plant.mass=1.1"])
-    assert {c.key for c in experiment_chunks.plan(a)}.isdisjoint(
-        c.key for c in experiment_chunks.plan(b)
+    assert {c.key for c in experiment_chunks.plan(RunPlan.of(a))}.isdisjoint(
+        c.key for c in experiment_chunks.plan(RunPlan.of(b))
     )
 
 
@@ -298,14 +325,14 @@ def test_a_change_of_the_exact_solvers_numerics_recomputes_its_chunks_only(monke
 
     lag = experiment_config.load(EXPERIMENTS / "fig11_mpi_actuator_lag.yaml", SMALL)
     nominal = experiment_config.load(EXPERIMENTS / "fig05_pi_pareto.yaml", SMALL)
-    before = [(c.case.plant.tau, c.key) for c in experiment_chunks.plan(lag)]
-    before_nominal = [c.key for c in experiment_chunks.plan(nominal)]
+    before = [(c.case.plant.tau, c.key) for c in experiment_chunks.plan(RunPlan.of(lag))]
+    before_nominal = [c.key for c in experiment_chunks.plan(RunPlan.of(nominal))]
     monkeypatch.setattr(piecewise_exact, "NUMERICS", piecewise_exact.NUMERICS + 1)
-    after = [(c.case.plant.tau, c.key) for c in experiment_chunks.plan(lag)]
+    after = [(c.case.plant.tau, c.key) for c in experiment_chunks.plan(RunPlan.of(lag))]
     assert {tau for tau, _ in before} == {0.0, 0.05, 0.1}
     for (tau, old), (_, new) in zip(before, after, strict=True):
         assert (old != new) == (tau > 0), tau
-    assert [c.key for c in experiment_chunks.plan(nominal)] == before_nominal
+    assert [c.key for c in experiment_chunks.plan(RunPlan.of(nominal))] == before_nominal
 
 
 def _key(**ident) -> str:
@@ -333,11 +360,11 @@ def test_shipped_files_keep_their_chunk_keys():
         for start in range(0, len(kp), 5000)  # the default chunk_size
     ]
     exp = experiment_config.load(EXPERIMENTS / "fig12_mpi_mass.yaml")
-    assert [c.key for c in experiment_chunks.plan(exp)] == want
+    assert [c.key for c in experiment_chunks.plan(RunPlan.of(exp))] == want
     fig03 = dict(common, controller="pi", plant=dataclasses.asdict(Plant()), record=True)
     want = [_key(**fig03, kp=[10.0, 20.0, 30.0], ki=[30.0, 30.0, 30.0])]
     exp = experiment_config.load(EXPERIMENTS / "fig03_pi_kp.yaml")
-    assert [c.key for c in experiment_chunks.plan(exp)] == want
+    assert [c.key for c in experiment_chunks.plan(RunPlan.of(exp))] == want
 
 
 # -- --set ----------------------------------------------------------------------------------
@@ -358,7 +385,7 @@ def test_overrides_by_dotted_path():
     )
     assert exp.backend.value == "mujoco" and exp.kp.values == (10.0, 32.5, 55.0, 77.5, 100.0)
     assert exp.plant.mass == 1.2 and exp.plant.noise_psd == 1e-5
-    assert [c.name for c in controllers_of(exp)] == ["pi", "mpi"]
+    assert [c.name for c in RunPlan.of(exp).controllers] == ["pi", "mpi"]
     assert exp.vary.key == "plant.tau" and exp.vary.values == (0.0, 0.05)
     assert exp.ki.values == (30.0, 40.0)
     assert experiment_config.load(EXPERIMENTS / "fig10_mpi_v0.yaml", ["vary=null"]).vary is None

@@ -12,7 +12,7 @@ from slipmj.core.pareto import pareto_front
 from slipmj.core.plant import Plant
 from slipmj.errors import InputError
 from slipmj.experiments import robust
-from slipmj.experiments.plan import cases_of, controllers_of, gains_of
+from slipmj.experiments.plan import RunPlan
 from slipmj.experiments.uncertainty import parse
 
 REPO = Path(__file__).resolve().parents[2]
@@ -223,8 +223,8 @@ def test_an_interrupted_robust_run_resumes_to_identical_tables(tmp_path, monkeyp
     stop_after = 8  # members 0-2 for both controllers, then one member into the next chunks
     with pytest.raises(KeyboardInterrupt):
         runner.run_experiment(exp, out, figures=False)
-    kp, ki = gains_of(exp)
-    assert len(robust_run.member_chunks(exp, controllers_of(exp)[0], kp, ki)) == 3
+    kp, ki = RunPlan.of(exp).gains
+    assert len(robust_run.member_chunks(exp, RunPlan.of(exp).controllers[0], kp, ki)) == 3
     assert len(list((out / "parts").glob("*.npz"))) == 2 + 2  # nominal chunks + 2 member chunks
     assert not (out / "results.csv").exists()
 
@@ -343,10 +343,11 @@ def test_the_bench_s_lag_set_is_experiments_robust_lag_yaml():
     assert [m.plant for m in built.uncertainty.members] == [
         m.plant for m in shipped.uncertainty.members
     ]
-    for a, b in zip(gains_of(built), gains_of(shipped)):
+    for a, b in zip(RunPlan.of(built).gains, RunPlan.of(shipped).gains):
         np.testing.assert_array_equal(a, b)
-    assert controllers_of(built) == controllers_of(shipped)
-    assert [c.plant for c in cases_of(built)] == [c.plant for c in cases_of(shipped)]
+    assert RunPlan.of(built).controllers == RunPlan.of(shipped).controllers
+    plants = [[c.plant for c in RunPlan.of(e).cases] for e in (built, shipped)]
+    assert plants[0] == plants[1]
     assert (built.duration, built.bounds, built.method) == (
         shipped.duration,
         shipped.bounds,

@@ -18,6 +18,7 @@ import pytest
 from helpers import EXPERIMENTS, make_read_only, make_writable, run_slipmj, set_options, small_grid
 
 from slipmj.cli import main
+from slipmj.experiments.plan import RunPlan
 from slipmj.experiments.store import RunFolder
 from slipmj.experiments.tables import read_table
 
@@ -398,10 +399,10 @@ def test_a_mujoco_chunk_belongs_to_its_model_and_step(monkeypatch):
     from slipmj.experiments import chunks, schema
 
     exp = schema.load(FIG08).replace(backend=Backend.MUJOCO)
-    keys = [c.key for c in chunks.plan(exp)]
-    assert keys == [c.key for c in chunks.plan(exp)]
-    assert set(keys).isdisjoint(c.key for c in chunks.plan(exp.replace(dt=5e-4)))
-    one_d = [c.key for c in chunks.plan(exp.replace(backend=Backend.ONE_D))]
+    keys = [c.key for c in chunks.plan(RunPlan.of(exp))]
+    assert keys == [c.key for c in chunks.plan(RunPlan.of(exp))]
+    assert set(keys).isdisjoint(c.key for c in chunks.plan(RunPlan.of(exp.replace(dt=5e-4))))
+    one_d = [c.key for c in chunks.plan(RunPlan.of(exp.replace(backend=Backend.ONE_D)))]
     monkeypatch.setattr(simulation, "mujoco_model_digest", lambda *_: "another scene")
-    assert set(keys).isdisjoint(c.key for c in chunks.plan(exp))
-    assert one_d == [c.key for c in chunks.plan(exp.replace(backend=Backend.ONE_D))]
+    assert set(keys).isdisjoint(c.key for c in chunks.plan(RunPlan.of(exp)))
+    assert one_d == [c.key for c in chunks.plan(RunPlan.of(exp.replace(backend=Backend.ONE_D)))]

@@ -13,7 +13,7 @@ from slipmj.core.grids import paper_grid
 from slipmj.core.pareto import pareto_front
 from slipmj.errors import ConfigError
 from slipmj.experiments import schema
-from slipmj.experiments.plan import cases_of, gripper_of
+from slipmj.experiments.plan import RunPlan
 from slipmj.experiments.runner import estimate, run_experiment
 from slipmj.experiments.store import RunFolder
 from slipmj.onedim import closed_form
@@ -271,9 +271,9 @@ def test_a_mujoco_search_runs_the_scene_it_names(tmp_path):
         run_experiment(exp, tmp_path / scene, figures=False)
         rows = RunFolder(tmp_path / scene).read_table("results.csv")
         kp, ki = np.array([r["kp"] for r in rows]), np.array([r["ki"] for r in rows])
-        (case,) = cases_of(exp)
+        (case,) = RunPlan.of(exp).cases
         direct = simulation.simulate(
-            "mujoco", "pi", kp, ki, case.plant, 0.3, gripper=gripper_of(exp)
+            "mujoco", "pi", kp, ki, case.plant, 0.3, gripper=RunPlan.of(exp).gripper
         )
         np.testing.assert_array_equal(
             _points(rows, "pi"), np.column_stack([direct.mnf, direct.tsd])
@@ -318,6 +318,7 @@ def test_a_search_rerun_with_another_ladder_setting_simulates_again(tmp_path):
         assert info["computed_batches"] == computed, (offset, info)
     rows = RunFolder(out).read_table("results.csv")
     kp, ki = np.array([r["kp"] for r in rows]), np.array([r["ki"] for r in rows])
-    (case,) = cases_of(exp)
-    direct = simulation.simulate("mujoco", "pi", kp, ki, case.plant, 0.05, gripper=gripper_of(exp))
+    work = RunPlan.of(exp)
+    (case,) = work.cases
+    direct = simulation.simulate("mujoco", "pi", kp, ki, case.plant, 0.05, gripper=work.gripper)
     np.testing.assert_array_equal(_points(rows, "pi"), np.column_stack([direct.mnf, direct.tsd]))

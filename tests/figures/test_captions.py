@@ -17,7 +17,7 @@ from helpers import EXPERIMENTS, small_grid
 
 from slipmj.experiments import catalog, schema
 from slipmj.experiments.catalog import view_of
-from slipmj.experiments.plan import cases_of
+from slipmj.experiments.plan import RunPlan
 from slipmj.experiments.runner import run_experiment
 from slipmj.figures import captions
 from slipmj.figures import experiment as figures
@@ -61,7 +61,7 @@ def test_noise_captions_state_each_hold_and_never_simulink(tmp_path):
     text = captions.plain(_caption(figures.build_fronts(view_of(exp), groups)))
     assert "Simulink" not in text
     # every hold of the run, in the legend's order, and what the paper leaves open
-    holds = ", ".join(f"{c.plant.noise_dt:g}" for c in cases_of(exp))
+    holds = ", ".join(f"{c.plant.noise_dt:g}" for c in RunPlan.of(exp).cases)
     assert holds == "0.1, 0.01, 0.001"
     assert f"T_s = {holds} s" in text, text
     assert "no sample time and no seed" in text and "zero mean" in text
@@ -175,12 +175,12 @@ def _hand_built_groups(exp):
     from slipmj.core.controllers import Controller
     from slipmj.core.groups import Group
     from slipmj.core.results import RunResult
-    from slipmj.experiments.plan import controllers_of, gains_of
+    from slipmj.experiments.plan import RunPlan
 
-    kp, ki = gains_of(exp)
+    kp, ki = RunPlan.of(exp).gains
     out = []
-    for case in cases_of(exp):
-        for k, ctrl in enumerate(controllers_of(exp)):
+    for case in RunPlan.of(exp).cases:
+        for k, ctrl in enumerate(RunPlan.of(exp).controllers):
             mnf = kp + ki / 10.0 + case.index
             n = kp.size
             result = RunResult(

@@ -27,7 +27,7 @@ from helpers import EXPERIMENTS, small_grid
 
 from slipmj.core.pareto import quantize
 from slipmj.experiments import catalog, schema
-from slipmj.experiments.plan import cases_of, controllers_of
+from slipmj.experiments.plan import RunPlan
 from slipmj.experiments.runner import run_experiment
 from slipmj.figures.canvas import legend_outside, new_figure
 
@@ -127,7 +127,7 @@ def test_figure_a_reader_can_trust(built, runs, stem, name):
         assert any(
             xword in _words(ax.get_xlabel()) and yword in _words(ax.get_ylabel()) for ax in axes
         ), f"{stem}/{name}: panel {letter}) should plot {yword} against {xword}"
-    if len(controllers_of(exp)) > 1:
+    if len(RunPlan.of(exp).controllers) > 1:
         assert found.get("extra"), f"{stem}/{name}: the second controller's panels are extra"
     letters = set(found) - {"extra", ""}
     assert letters <= set(PAPER_PANELS[name]), f"{stem}/{name}: letters the paper lacks: {letters}"
@@ -200,7 +200,7 @@ def test_fronts_draw_ties_as_intervals(built, runs):
     exp, groups = runs["fig10_mpi_v0"]
     b_panels = [ax for ax in fig.axes if re.match(r"^b\d\) MPI, ", ax.get_title(loc="left"))]
     assert [ax.get_title(loc="left").split(":")[0] for ax in b_panels] == [
-        f"b{i + 1}) MPI, {c.label}" for i, c in enumerate(cases_of(exp))
+        f"b{i + 1}) MPI, {c.label}" for i, c in enumerate(RunPlan.of(exp).cases)
     ]
     for ax, g in zip(b_panels, groups):
         bars = ax.collections[0]

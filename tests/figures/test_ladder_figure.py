@@ -9,7 +9,7 @@ from slipmj.core.controllers import Controller
 from slipmj.core.groups import Group
 from slipmj.core.results import RunResult
 from slipmj.experiments.catalog import BY_NAME as FIGURES
-from slipmj.experiments.plan import cases_of, controllers_of, gains_of
+from slipmj.experiments.plan import RunPlan
 from slipmj.experiments.schema import load
 from slipmj.figures.ladder import rung_caption
 from slipmj.ladder.rungs import BY_NAME
@@ -19,10 +19,10 @@ SOFT = REPO / "experiments" / "ladder" / "ladder_soft.yaml"
 
 
 def _groups(exp):
-    kp, ki = gains_of(exp)
+    kp, ki = RunPlan.of(exp).gains
     out = []
-    for case in cases_of(exp):
-        for k, ctrl in enumerate(controllers_of(exp)):
+    for case in RunPlan.of(exp).cases:
+        for k, ctrl in enumerate(RunPlan.of(exp).controllers):
             mnf = kp + ki / 10.0 + case.index
             tsd = (1.0 + k + case.index) / mnf
             n = kp.size

@@ -285,7 +285,7 @@ def test_ladder_settings_are_refused_where_the_scene_cannot_carry_them():
 
 def test_experiment_files_take_the_ladder_settings_into_the_chunk_keys():
     from slipmj.experiments import runner, schema
-    from slipmj.experiments.plan import gripper_of
+    from slipmj.experiments.plan import RunPlan
 
     base = {
         "name": "s",
@@ -303,16 +303,16 @@ def test_experiment_files_take_the_ladder_settings_into_the_chunk_keys():
         "finger_stiffness": 2e4,
     }
     plain = schema.from_mapping(base)
-    keys = {"plain": runner.plan(plain)[0].key}
+    keys = {"plain": runner.plan(RunPlan.of(plain))[0].key}
     for name, value in ladder.items():
         exp = schema.from_mapping({**base, "gripper": {"finger_mass": 0.05, name: value}})
-        assert getattr(gripper_of(exp), name) == value
-        keys[name] = runner.plan(exp)[0].key
+        assert getattr(RunPlan.of(exp).gripper, name) == value
+        keys[name] = runner.plan(RunPlan.of(exp))[0].key
     assert len(set(keys.values())) == 5
     # the defaults, written out, keep the key of a file that does not name them
     defaults = {"slip_sensor": "state", "control_period": None, "com_offset": 0.0}
     same = schema.from_mapping({**base, "gripper": {"finger_mass": 0.05, **defaults}})
-    assert runner.plan(same)[0].key == keys["plain"]
+    assert runner.plan(RunPlan.of(same))[0].key == keys["plain"]
 
 
 def test_simulate_command_takes_the_ladder_settings(capsys):

@@ -387,7 +387,7 @@ def test_scenes_agree_with_the_bar_where_their_physics_are_the_same(kind):
 def test_experiment_files_take_scene_and_gripper_keys_into_the_chunk_keys(tmp_path):
     from slipmj.errors import ConfigError
     from slipmj.experiments import runner, schema
-    from slipmj.experiments.plan import gripper_of
+    from slipmj.experiments.plan import RunPlan
 
     base = {
         "name": "s",
@@ -399,12 +399,12 @@ def test_experiment_files_take_scene_and_gripper_keys_into_the_chunk_keys(tmp_pa
     plain = schema.from_mapping(base)
     jaws = schema.from_mapping({**base, "scene": "jaws"})
     light = schema.from_mapping({**base, "gripper": {"finger_mass": 0.01}})
-    assert gripper_of(plain) is None
-    assert gripper_of(jaws).scene == "jaws"
-    assert gripper_of(light).finger_mass == 0.01
-    keys = {e.name: runner.plan(e)[0].key for e in (plain,)}
-    keys["jaws"] = runner.plan(jaws)[0].key
-    keys["light"] = runner.plan(light)[0].key
+    assert RunPlan.of(plain).gripper is None
+    assert RunPlan.of(jaws).gripper.scene == "jaws"
+    assert RunPlan.of(light).gripper.finger_mass == 0.01
+    keys = {e.name: runner.plan(RunPlan.of(e))[0].key for e in (plain,)}
+    keys["jaws"] = runner.plan(RunPlan.of(jaws))[0].key
+    keys["light"] = runner.plan(RunPlan.of(light))[0].key
     assert len(set(keys.values())) == 3
     for bad, key in [
         ({**base, "backend": "1d", "scene": "jaws"}, "scene"),
@@ -412,7 +412,7 @@ def test_experiment_files_take_scene_and_gripper_keys_into_the_chunk_keys(tmp_pa
         ({**base, "scene": "nowhere"}, "scene"),
     ]:
         with pytest.raises(ConfigError) as err:
-            gripper_of(schema.from_mapping(bad))
+            _ = RunPlan.of(schema.from_mapping(bad)).gripper
         assert f": {key}" in str(err.value) and "\n" not in str(err.value)
 
 

@@ -12,7 +12,7 @@ import pytest
 import yaml
 
 from slipmj.errors import InputError, ModelError
-from slipmj.experiments.plan import gripper_of
+from slipmj.experiments.plan import RunPlan
 from slipmj.experiments.schema import from_mapping
 from slipmj.gripper import model as mm
 from slipmj.gripper import soft_contact
@@ -89,7 +89,7 @@ controller: pi
 sweep: {kp: [10], ki: [30]}
 gripper: {contact: soft, pad_stiffness: 2.0e+4, timestep: 2.5e-4}
 """
-    settings = gripper_of(from_mapping(yaml.safe_load(text)))
+    settings = RunPlan.of(from_mapping(yaml.safe_load(text))).gripper
     assert (settings.contact, settings.pad_stiffness, settings.pad_damping) == ("soft", 2e4, None)
     with pytest.raises(Exception, match="pad_stiffness"):
         from_mapping(yaml.safe_load(text.replace("contact: soft", "contact: noslip")))

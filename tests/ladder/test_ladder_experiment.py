@@ -11,7 +11,7 @@ import yaml
 from slipmj.analysis import ladder_report as report
 from slipmj.cli import main
 from slipmj.experiments import chunks
-from slipmj.experiments.plan import cases_of
+from slipmj.experiments.plan import RunPlan
 from slipmj.experiments.schema import ConfigError, from_mapping, load
 from slipmj.experiments.tables import read_table
 from slipmj.gripper.simulate import simulate
@@ -41,16 +41,16 @@ def test_the_soft_file_holds_every_gain_the_claims_need():
     kp, ki = set(exp.kp.values), set(exp.ki.values)
     assert {10, 20, 30, 55, 100} <= kp and {10, 20, 30} <= ki
     assert min(kp) == 10 and max(kp) == 100 and min(ki) == 10 and max(ki) == 500
-    l1 = cases_of(exp)[1].settings
+    l1 = RunPlan.of(exp).cases[1].settings
     assert (l1.contact, l1.pad_stiffness, l1.timestep) == ("soft", 1e5, 2.5e-4)
-    assert cases_of(exp)[0].settings == rungs.rung("L0").settings
+    assert RunPlan.of(exp).cases[0].settings == rungs.rung("L0").settings
     assert "ladder" in exp.figures
 
 
 def test_the_full_ladder_validates_with_every_rung():
     exp = load(FILES / "ladder.yaml")
-    assert [c.label for c in cases_of(exp)] == [r.name for r in rungs.RUNGS]
-    assert [c.settings for c in cases_of(exp)] == [r.settings for r in rungs.RUNGS]
+    assert [c.label for c in RunPlan.of(exp).cases] == [r.name for r in rungs.RUNGS]
+    assert [c.settings for c in RunPlan.of(exp).cases] == [r.settings for r in rungs.RUNGS]
 
 
 @pytest.mark.parametrize(
@@ -73,9 +73,9 @@ def test_refusals_are_one_line(changes, message):
 
 def test_each_rung_has_its_own_chunk_keys():
     exp = load(SOFT, TINY)
-    keys = [c.key for c in chunks.plan(exp)]
+    keys = [c.key for c in chunks.plan(RunPlan.of(exp))]
     assert len(set(keys)) == len(keys) == 4  # 2 rungs x 2 controllers
-    assert keys == [c.key for c in chunks.plan(load(SOFT, TINY))]  # and stable
+    assert keys == [c.key for c in chunks.plan(RunPlan.of(load(SOFT, TINY)))]  # and stable
 
 
 def test_a_tiny_ladder_runs_with_each_rungs_settings(tmp_path, capsys):

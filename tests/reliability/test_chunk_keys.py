@@ -12,6 +12,7 @@ import pytest
 import yaml
 
 from slipmj.experiments import chunks, runner, schema
+from slipmj.experiments.plan import RunPlan
 from slipmj.gripper import scene as sc
 
 BAR = Path(str(sc.MODELS)) / "gripper"
@@ -45,7 +46,7 @@ def experiment(tmp_path: Path, **extra) -> schema.Experiment:
 
 
 def keys(exp) -> list[str]:
-    return [c.key for c in chunks.plan(exp)]
+    return [c.key for c in chunks.plan(RunPlan.of(exp))]
 
 
 def test_an_edited_include_in_a_subfolder_gives_new_keys_and_a_new_result(tmp_path, user_scene):

@@ -16,6 +16,7 @@ from slipmj import simulation
 from slipmj.cli import main
 from slipmj.core.plant import Plant
 from slipmj.experiments import chunks, runner, schema
+from slipmj.experiments.plan import RunPlan
 from slipmj.gripper import run_cost
 from slipmj.gripper import scene as sc
 from slipmj.gripper.settings import GripperSettings
@@ -83,7 +84,7 @@ def test_the_load_check_refuses_a_step_it_cannot_take():
 def test_every_rung_is_estimated_at_its_own_step():
     """The estimate of a rung's chunk steps at the rung's step (0.25 ms on six rungs):
     4 times L0's steps, not L0's (the estimate once passed no gripper)."""
-    estimate = chunks.estimate_run(_ladder(), calibrate=False)
+    estimate = chunks.estimate_run(RunPlan.of(_ladder()), calibrate=False)
     steps = {r.name: r.settings.timestep or 1e-3 for r in rungs.RUNGS}
     for name, step in steps.items():
         assert f"timestep {step:g} s" in _chunk_what(name), name
@@ -98,7 +99,7 @@ def _ladder(*overrides: str):
 
 
 def _chunk_what(rung: str) -> str:
-    return chunks.estimate_run(_ladder(f"vary.rung=[{rung}]"), calibrate=False).what
+    return chunks.estimate_run(RunPlan.of(_ladder(f"vary.rung=[{rung}]")), calibrate=False).what
 
 
 def test_the_estimate_knows_when_runs_end():

@@ -381,7 +381,7 @@ def _controllers_form(value):
 
 
 #: The keys of ``gripper:``: every gripper setting but the scene, which is the file's own
-#: ``scene:`` (a path in it is read relative to the file; plan.gripper_of joins them).
+#: ``scene:`` (a path in it is read relative to the file; RunPlan.gripper joins them).
 GRIPPER_KEYS = tuple(k for k in SETTINGS if k != "scene")
 
 
