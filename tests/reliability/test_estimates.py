@@ -169,7 +169,7 @@ def test_a_search_is_estimated_batch_by_batch():
         "mujoco", 50, Plant(), 1.0, controller="mpi", calibrate=False,
         kp=search_run._spread(exp, 50)[0], ki=search_run._spread(exp, 50)[1],
     )  # fmt: skip
-    total = search_run.estimate(exp, calibrate=False).seconds
+    total = search_run.estimate(RunPlan.of(exp), calibrate=False).seconds
     sampler = search_run._sampler_seconds("tpe", 900)
     assert total == pytest.approx(18 * one_batch.seconds + sampler, rel=1e-9)
 
