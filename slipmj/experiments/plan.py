@@ -90,9 +90,12 @@ class RunPlan:
 
 
 def _cases(exp: Experiment) -> tuple[Case, ...]:
+    """One case per value of ``vary``, or the plant alone. A ladder with
+    ``ladder.solver_check`` has each rung twice: as it is, then (after every rung) under
+    the tighter solver (:func:`tight_label`)."""
     if exp.vary is None:
         return (Case(0, "", None, exp.plant),)
-    return tuple(
+    cases = [
         Case(
             i,
             label,
@@ -101,7 +104,27 @@ def _cases(exp: Experiment) -> tuple[Case, ...]:
             rungs.BY_NAME[str(v)].settings if exp.is_ladder else None,
         )
         for i, (label, v) in enumerate(zip(exp.vary.labels, exp.vary.values))
-    )
+    ]
+    if exp.is_ladder and exp.ladder is not None and exp.ladder.solver_check:
+        n = len(cases)
+        cases += [
+            Case(n + c.index, tight_label(c.label), c.value, c.plant, _tightened(c.settings))
+            for c in cases
+        ]
+    return tuple(cases)
+
+
+def tight_label(label: str) -> str:
+    """The label of a rung's case under the solver-sensitivity check."""
+    return f"{label} (tight solver)"
+
+
+def _tightened(settings):
+    """A rung's settings under the tighter solver, at half its step (the scene's step is
+    read from its model where the rung gives none)."""
+    from slipmj import simulation
+
+    return settings.tightened(simulation.mujoco_timestep(None, settings))
 
 
 def with_absolute_paths(exp: Experiment) -> Experiment:

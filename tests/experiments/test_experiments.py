@@ -102,10 +102,23 @@ def test_every_file_runs_on_a_small_grid(path, tmp_path):
         png = out / "figures" / f"{fig}.png"
         assert png.is_file() and png.read_bytes()[:4] == b"\x89PNG", png
     if exp.snapshots is not None and os.environ.get("MUJOCO_GL") not in (None, "disable"):
-        # start, peak force, end (and stop where the body stops) for every gain pair
-        snaps = sorted((out / "snapshots").glob("*.png"))
-        per_pair = len(exp.snapshots.cameras) * 3
-        assert len(snaps) >= exp.n_pairs * len(RunPlan.of(exp).controllers) * per_pair, snaps
+        # start, peak force, end (and stop where the body stops) for every gain pair and
+        # camera; a force that peaks at t = 0 has one picture, "start = peak force"
+        from slipmj.analysis.report import png_text
+
+        snaps = out / "snapshots"
+        names = {p.name for p in snaps.glob("*.png")}
+        work = RunPlan.of(exp)
+        assert len(work.cases) == 1  # the files with snapshots: one case, no label
+        for c in work.controllers:
+            for kp, ki in zip(*work.gains):
+                for camera in exp.snapshots.cameras:
+                    head = f"{c.name}_kp{kp:g}_ki{ki:g}_"
+                    assert {f"{head}start_{camera}.png", f"{head}end_{camera}.png"} <= names
+                    start = png_text(snaps / f"{head}start_{camera}.png")["Title"]
+                    assert (f"{head}peak_force_{camera}.png" in names) != (
+                        "start = peak force" in start
+                    ), (head, camera, start)
 
 
 # -- numbers against independent references ---------------------------------------------
@@ -505,6 +518,7 @@ def test_the_files_gripper_block_is_the_gripper_settings():
         "contact": "soft",
         "slip_sensor": "state",
         "com_offset": 0.0,
+        "solver": "shipped",
     }
     for gripper, message in (
         ({"finger_mass": -1}, "f.yaml: gripper.finger_mass: expected a value > 0 kg, got -1"),
