@@ -100,7 +100,8 @@ def _ladder(*overrides: str):
 
 
 def _chunk_what(rung: str) -> str:
-    return chunks.estimate_run(RunPlan.of(_ladder(f"vary.rung=[{rung}]")), calibrate=False).what
+    one = _ladder(f"vary.rung=[{rung}]", f"ladder.reference={rung}")
+    return chunks.estimate_run(RunPlan.of(one), calibrate=False).what
 
 
 def test_the_estimate_knows_when_runs_end():
