@@ -343,7 +343,7 @@ def test_a_feasible_figure_of_several_variations_keeps_its_width(tmp_path):
         [*REDUCED, "figures=[feasible]", "bounds.max_force=40", "bounds.max_slip=0.05"],
     )
     outcome = run_experiment(exp, tmp_path / "run", figures=False)
-    fig = figures.build_feasible(exp, outcome.groups)
+    fig = figures.build_feasible(catalog.view_of(exp), outcome.groups)
     width_px = fig.get_size_inches()[0] * 120
     saved = Image.open(save_figure(fig, tmp_path / "f.png", dpi=120)).size[0]
     assert saved <= 1.1 * width_px, (saved, width_px)
