@@ -232,31 +232,40 @@ def _apply_pads(model: mujoco.MjModel, settings: GripperSettings, scene: Scene) 
     geoms = []
     if scene.description.contacts == "geoms":
         body = _id(model, mujoco.mjtObj.mjOBJ_BODY, scene.description.object.body)
-        geoms = [
-            (_id(model, mujoco.mjtObj.mjOBJ_GEOM, p.geom), body) for p in scene.description.pads
-        ]
-    stiffness, damping = settings.pad()
-    soft_contact.apply(
-        model, stiffness, damping, settings.finger_mass, pairs, geoms, settings.pad_friction
-    )
+        geoms = [(_id(model, mujoco.mjtObj.mjOBJ_GEOM, name), body) for name in scene.pad_names()]
+    mass = finger_mass(model, settings, scene)
+    stiffness, damping = settings.pad(mass)
+    soft_contact.apply(model, stiffness, damping, mass, pairs, geoms, settings.pad_friction)
+
+
+def finger_mass(model: mujoco.MjModel, settings: GripperSettings, scene: Scene) -> float:
+    """Each finger's mass in the built model, kg: the setting, or the mean of the model's
+    own pad-carrying bodies."""
+    if settings.finger_mass is not None:
+        return settings.finger_mass
+    geoms = [_id(model, mujoco.mjtObj.mjOBJ_GEOM, n) for n in scene.pad_names()]
+    bodies = sorted({int(model.geom_bodyid[g]) for g in geoms})
+    return float(np.mean([model.body_mass[b] for b in bodies]))
 
 
 def _compile(spec: mujoco.MjSpec, where) -> mujoco.MjModel:
     try:
-        return model_files.compile_spec(spec)
+        with sc.attached_options():
+            return model_files.compile_spec(spec)
     except ValueError as err:  # mujoco reports compile errors as ValueError
-        raise ModelError(f"{where}: cannot compile the MuJoCo model ({str(err).strip()})") from None
+        raise ModelError(f"{where}: cannot compile the MuJoCo model ({one_line(err)})") from None
 
 
 def apply_settings(spec: mujoco.MjSpec, settings: GripperSettings, scene: Scene) -> None:
-    """Edits ``spec`` (``scene``'s) for ``settings``: the fingers' mass (the bodies carrying
-    the pads; their inertia scaled with it), the contact solver's options (the scene's
-    solver table, tightened with ``solver="tight"``) and the time step with the pad
-    contacts' time constant. The defaults reproduce the packaged files exactly (a test
-    checks it)."""
+    """Edits ``spec`` (``scene``'s) for ``settings``: the fingers' mass where it is given
+    (the bodies carrying the pads; their inertia scaled with it; else the model's own), the
+    contact solver's options (the scene's solver table, tightened with ``solver="tight"``),
+    the pads' contact settings of a published gripper's scene (``pad_contact``) and the time
+    step with the pad contacts' time constant. The defaults reproduce the packaged files
+    exactly (a test checks it)."""
     solver = scene.solver(settings.contact)
     d = scene.description
-    pads = [spec.geom(p.geom) for p in d.pads]
+    pads = [spec.geom(name) for name in scene.pad_names()]
     fingers = list({id(g.parent): g.parent for g in pads}.values())
     pairs = [spec.pair(n) for p in d.pads for n in p.pairs]
     geoms = pads if d.contacts == "geoms" else []
@@ -264,6 +273,10 @@ def apply_settings(spec: mujoco.MjSpec, settings: GripperSettings, scene: Scene)
         top = max(g.priority for g in spec.body(d.object.body).geoms)
         for g in geoms:
             g.priority = max(g.priority, top + 1)
+            if d.pad_contact is not None:  # the scene's recipe for a published gripper
+                g.condim = d.pad_contact.condim
+                g.friction = [g.friction[0], d.pad_contact.torsion, g.friction[2]]
+                g.solimp = [*d.pad_contact.solimp, *g.solimp[3:]]
     spec.option.impratio = solver.impratio
     spec.option.noslip_iterations = solver.noslip_iterations
     if settings.solver == "tight":  # the solver-sensitivity check (settings.TIGHT)
@@ -271,7 +284,7 @@ def apply_settings(spec: mujoco.MjSpec, settings: GripperSettings, scene: Scene)
         spec.option.tolerance = TIGHT.tolerance
         spec.option.noslip_iterations *= TIGHT.noslip_iterations
         spec.option.noslip_tolerance = TIGHT.noslip_tolerance
-    for body in fingers:
+    for body in fingers if settings.finger_mass is not None else ():  # else the model's
         if body is not None and body.mass != settings.finger_mass:
             # the finger's inertia scales with its mass (for a sliding finger it does not
             # enter; for a hinged jaw its effective mass at the pad does)

@@ -293,9 +293,9 @@ def read(main: str | Path) -> ModelFiles:
     absolute: dict[str, str] = {}
     total = [0]
 
-    def take(path: Path, value: str, limit: int, what: str, where: str) -> bytes | None:
+    def take(path: Path, absolute_path: bool, limit: int, what: str, where: str) -> bytes | None:
         name = Path(os.path.relpath(path, folder)).as_posix()
-        if os.path.isabs(value):
+        if absolute_path:  # MuJoCo looks it up by this path
             absolute.setdefault(path.as_posix(), name)
         if name in contents:
             return None
@@ -322,51 +322,66 @@ def read(main: str | Path) -> ModelFiles:
         except UnicodeDecodeError as err:
             raise ModelError(f"{path}: not UTF-8 text (byte {err.start}): expected MJCF") from None
 
-    scanned: list[tuple[Path, References]] = []
     replicated = 0
-    pending = [(main, main.name, "")]  # (file, its name as given, where it is named)
-    while pending:
-        path, value, where = pending.pop(0)
-        data = take(path, value, MAX_MJCF_BYTES, "an MJCF file", where)
-        if data is None:
-            continue
-        refs = references(text_of(path, data))
-        replicated += refs.replicated
-        if replicated > MAX_REPLICATED:
-            raise ModelError(
-                f"{path}: <replicate> would create {replicated:,} elements or more, "
-                f"more than the {MAX_REPLICATED:,} a model may have from it (MuJoCo's "
-                "parser takes time quadratic in their number)"
-            )
-        scanned.append((path, refs))
-        for value, line in refs.includes:
-            where = f"{path}: line {line}: include {value!r}"
-            _no_scheme(value, where)
-            # MuJoCo looks an include up beside the file that includes it, then beside
-            # the main file (its documented place)
-            found = [c for c in _candidates(folder, path.parent, value) if _exists(c)]
-            if not found:
-                raise ModelError(f"{where}: no such file (looked beside {main.name})")
-            pending.extend((c, value, f"{path}: line {line}") for c in found)
+    # Each model file is its own scope: the main file, and every sub-model (``<model
+    # file=...>``), which MuJoCo parses as a model of its own: its includes, meshdir and
+    # assets are looked up from its own folder.
+    scopes = [(main, False, "")]  # (file, named by an absolute path, where it is named)
+    while scopes:
+        scope, scope_absolute, scope_where = scopes.pop(0)
+        scanned: list[tuple[Path, References]] = []
+        pending = [(scope, scope_absolute, scope_where)]
+        while pending:
+            path, is_absolute, where = pending.pop(0)
+            data = take(path, is_absolute, MAX_MJCF_BYTES, "an MJCF file", where)
+            if data is None:
+                continue
+            refs = references(text_of(path, data))
+            replicated += refs.replicated
+            if replicated > MAX_REPLICATED:
+                raise ModelError(
+                    f"{path}: <replicate> would create {replicated:,} elements or more, "
+                    f"more than the {MAX_REPLICATED:,} a model may have from it (MuJoCo's "
+                    "parser takes time quadratic in their number)"
+                )
+            scanned.append((path, refs))
+            for value, line in refs.includes:
+                where = f"{path}: line {line}: include {value!r}"
+                _no_scheme(value, where)
+                # MuJoCo looks an include up beside the file that includes it, then beside
+                # the main file (its documented place)
+                found = [c for c in _candidates(scope.parent, path.parent, value) if _exists(c)]
+                if not found:
+                    raise ModelError(f"{where}: no such file (looked beside {scope.name})")
+                absolute_include = scope_absolute or os.path.isabs(value)
+                pending.extend((c, absolute_include, f"{path}: line {line}") for c in found)
 
-    dirs: dict = {}
-    strippath = False
-    for _, refs in scanned:
-        dirs.update(refs.dirs)
-        if refs.strippath is not None:
-            strippath = refs.strippath
-    prefixes = {""} | {d for d in dirs.values() if d}
-    for path, refs in scanned:
-        for element, value, line in refs.files:
-            where = f"{path}: line {line}: {element} file {value!r}"
-            _no_scheme(value, where)
-            names = {value, posixpath.basename(value)} if strippath else {value}
-            for v in names:
-                for prefix in prefixes:
-                    joined = v if posixpath.isabs(v) else posixpath.join(prefix, v)
-                    for c in _candidates(folder, path.parent, joined):
-                        if _exists(c):
-                            take(c, joined, MAX_ASSET_BYTES, f"a {element} file", where)
+        dirs: dict = {}
+        strippath = False
+        for _, refs in scanned:
+            dirs.update(refs.dirs)
+            if refs.strippath is not None:
+                strippath = refs.strippath
+        prefixes = {""} | {d for d in dirs.values() if d}
+        for path, refs in scanned:
+            for element, value, line in refs.files:
+                where = f"{path}: line {line}: {element} file {value!r}"
+                _no_scheme(value, where)
+                if element == "model":  # a sub-model: a scope of its own, read next
+                    found = [c for c in _candidates(scope.parent, path.parent, value) if _exists(c)]
+                    if not found:
+                        raise ModelError(f"{where}: no such file (looked beside {scope.name})")
+                    sub_absolute = scope_absolute or os.path.isabs(value)
+                    scopes.extend((c, sub_absolute, where) for c in found)
+                    continue
+                names = {value, posixpath.basename(value)} if strippath else {value}
+                for v in names:
+                    for prefix in prefixes:
+                        joined = v if posixpath.isabs(v) else posixpath.join(prefix, v)
+                        absolute_asset = scope_absolute or posixpath.isabs(joined)
+                        for c in _candidates(scope.parent, path.parent, joined):
+                            if _exists(c):
+                                take(c, absolute_asset, MAX_ASSET_BYTES, f"a {element} file", where)
     return ModelFiles(main, contents, tuple(absolute.items()))
 
 
