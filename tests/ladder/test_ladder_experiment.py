@@ -65,8 +65,11 @@ def test_the_full_ladder_validates_with_every_rung():
         ({"gripper": {"contact": "soft"}}, "gripper: expected none beside vary.rung"),
         ({"vary": {"plant.v0": [1, 2]}, "figures": ["ladder"]}, "expected ladder only with"),
         (
-            {"sweep": {"kp": [10, 20], "ki": [10, 30], "method": "search"}},
-            "sweep.method: expected grid with vary.rung",
+            {
+                "sweep": {"kp": [10, 20], "ki": [10, 30], "method": "search"},
+                "ladder": {"solver_check": True},
+            },
+            "ladder.solver_check: expected only with sweep.method grid",
         ),
         ({"ladder": {"reference": "L2"}}, "ladder.reference: expected one of the run's rungs"),
         ({"ladder": {"solver_check": True}, "dt": 2.5e-4}, "dt: expected none beside ladder"),
@@ -299,3 +302,36 @@ def test_slipmj_ladder_rungs_prints_each_rungs_settings_with_their_units(capsys)
     rows = capsys.readouterr().out.splitlines()[2:]
     assert [row.split(" | ")[0].lstrip("| ") for row in rows] == [r.name for r in rungs.RUNGS]
     assert rows[1].endswith("| contact soft, timestep 0.00025 s, pad_stiffness 100000 N/m |")
+
+
+def test_a_search_runs_on_every_rung_with_its_own_settings(tmp_path):
+    """``sweep.method: search`` with ``vary.rung`` (ladder_search.yaml): one search per
+    rung and controller, each simulated with its rung's settings (the reference:
+    simulate with those settings on the gains the search asked), each with its own
+    stored state; the same seed asks the same first batch on every rung."""
+    from slipmj.experiments.runner import run_experiment
+
+    exp = load(
+        FILES / "ladder_search.yaml",
+        [
+            "duration=0.05",
+            "sweep.budget=3",
+            "controller=[mpi]",
+            "vary.rung=[L0, L3-jaws]",
+            "figures=[ladder]",
+        ],
+    )
+    assert [c.label for c in RunPlan.of(exp).cases] == ["L0", "L3-jaws"]
+    out = tmp_path / "run"
+    run_experiment(exp, out, figures=False)
+    rows = read_table(out / "results.csv")
+    gains = {}
+    for label in ("L0", "L3-jaws"):
+        mine = [r for r in rows if r["label"] == label]
+        kp, ki = np.array([r["kp"] for r in mine]), np.array([r["ki"] for r in mine])
+        direct = simulate("mpi", kp, ki, duration=0.05, settings=rungs.rung(label).settings)
+        np.testing.assert_array_equal([r["mnf"] for r in mine], direct.mnf)
+        np.testing.assert_array_equal([r["tsd"] for r in mine], direct.tsd)
+        gains[label] = (kp, ki)
+    np.testing.assert_array_equal(gains["L0"][0], gains["L3-jaws"][0])
+    assert len(list((out / "search").iterdir())) == 2  # a state per rung
