@@ -48,8 +48,8 @@ FACE_HALF = (0.02, 0.05)  # (m)
 def _squeezed(mu: float):
     """The block at 0.25 ms without gravity, squeezed with 20 N, settled, at rest, with the
     stuck impratio (a held object's) and the pads' coefficient ``mu``."""
-    model = mm.load_model(settings=GripperSettings(scene="block", timestep=2.5e-4))
-    index = mm.index_of(model)
+    loaded = mm.load(settings=GripperSettings(scene="block", timestep=2.5e-4))
+    model, index = loaded.model, loaded.index
     model.opt.gravity[:] = 0.0
     model.opt.impratio = float(index.impratio_stuck or model.opt.impratio)
     model.geom_friction[list(index.pad_geoms), 0] = mu
@@ -93,10 +93,11 @@ def torsion(mu: float, steps: int = 12) -> dict:
 
 
 def _run(settings: GripperSettings, kind: str, kp: float, ki: float, duration: float):
-    model = mm.load_model(settings=settings)
+    loaded = mm.load(settings=settings)
+    model, index = loaded.model, loaded.index
     params = PlantArrays.of(Plant(), 1)
-    model.opt.gravity[:] = params.gravity * mm.index_of(model).direction
-    stepper = SingleStepper(model, params)
+    model.opt.gravity[:] = params.gravity * index.direction
+    stepper = SingleStepper(model, index, params)
     loop = ClosedLoop(
         stepper,
         Controller.of(kind).build(np.array([kp]), np.array([ki])),

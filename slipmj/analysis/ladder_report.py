@@ -22,7 +22,7 @@ def claims_of_folder(path) -> list:
     """The claims rows of the run folder ``path`` (a ladder experiment's), with the solver
     check where the run has one (:class:`slipmj.ladder.claims.Checked`)."""
     from slipmj import simulation
-    from slipmj.experiments.plan import cases_of
+    from slipmj.experiments.plan import RunPlan
     from slipmj.experiments.store import RESULTS
     from slipmj.ladder import claims, run_tables
 
@@ -30,7 +30,7 @@ def claims_of_folder(path) -> list:
     steps: dict[str, float] = {}
     rung_of: dict[str, str] = {}
     tight_of: dict[str, str] = {}
-    for case in cases_of(exp):
+    for case in RunPlan.of(exp).cases:
         s = case.settings
         steps[case.label] = simulation.mujoco_timestep(exp.dt, s)
         (tight_of if run_tables.is_tight(case) else rung_of)[case.label] = str(case.value)

@@ -19,7 +19,7 @@ import numpy as np
 from slipmj import simulation
 from slipmj.errors import InputError
 from slipmj.experiments import robust
-from slipmj.experiments.plan import controllers_of, gains_of
+from slipmj.experiments.plan import RunPlan
 from slipmj.experiments.robust import Adaptive, RobustStudy, chosen_pair
 from slipmj.experiments.robust_run import load_robust
 from slipmj.experiments.uncertainty import UncertaintySet
@@ -118,12 +118,13 @@ def study_file(
     from slipmj.experiments import runner
 
     exp = load_robust(path, overrides)
+    work = RunPlan.of(exp)
     budget.check(runner.estimate(exp), force=force)
     uset = exp.uncertainty
-    kp, ki = gains_of(exp)
+    kp, ki = work.gains
     bounds = (exp.bounds.max_force, exp.bounds.max_slip) if exp.bounds else None
     studies = []
-    for c in controllers_of(exp):
+    for c in work.controllers:
         name = str(getattr(c, "value", c))
         studies.append(
             study(

@@ -5,6 +5,7 @@
   :mod:`slipmj.ladder.run_tables`);
 * ``slipmj ladder cost``: each ladder mechanism's cost per simulation-step against the
   bar scene, measured side by side in one run (:mod:`slipmj.analysis.ladder_cost`);
+* ``slipmj ladder rungs``: the rungs and their settings (:mod:`slipmj.ladder.rungs`);
 * ``slipmj ladder physics``: the measured quantities behind the free-object rungs'
   findings, each against its closed form (:mod:`slipmj.analysis.grasp_physics`).
 """
@@ -50,6 +51,15 @@ def register(sub) -> None:
     )
     g.add_argument("--json", action="store_true", help="print one JSON object")
     g.set_defaults(func=physics)
+    t = tools.add_parser("rungs", help="the rungs and the gripper settings of each")
+    t.set_defaults(func=rungs)
+
+
+def rungs(args) -> int:
+    from slipmj.ladder.rungs import table
+
+    print(table(), end="")
+    return 0
 
 
 def report(args) -> int:

@@ -31,8 +31,8 @@ def summary(scene) -> str:
     from slipmj.gripper import model as mm
 
     d = scene.description
-    model = mm.load_model(scene=scene)
-    index = mm.index_of(model)
+    loaded = mm.load(scene=scene)
+    model, index = loaded.model, loaded.index
     joint = "free" if index.free else "slide"
     kinds = sorted(
         {mujoco.mjtGeom(int(model.geom_type[g])).name[7:].lower() for g in index.object_geoms}

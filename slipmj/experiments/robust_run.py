@@ -5,7 +5,8 @@ controller, :func:`add_worst_case` streams the set's members over the same gain 
 (:func:`slipmj.experiments.robust.worst_case`, one member's metrics in memory at a time) and adds
 the worst-case columns to the group's results (results.csv); :func:`write_tables` writes
 ``robust_pareto.csv`` and ``members.csv`` (:mod:`slipmj.experiments.robust_tables`), and
-:func:`draw`, if asked, the ``robust`` figure (:mod:`slipmj.figures.robust`).
+:func:`build` the ``robust`` figure (:mod:`slipmj.figures.robust`), which a run draws if
+its file names it (:mod:`slipmj.experiments.catalog`).
 
 The worst case is computed in *member chunks* (:func:`member_chunks`: consecutive
 members, about :data:`RUNS_PER_CHUNK` runs each), each stored in ``parts/`` as soon as it
@@ -24,16 +25,14 @@ import hashlib
 import json
 import warnings
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
+from slipmj.core.groups import cases_in
 from slipmj.errors import InputError
 from slipmj.experiments import robust, robust_tables
-from slipmj.experiments.plan import cases_of, gains_of
 from slipmj.experiments.pool import SerialPool
 
-ROBUST_FIGURE = "robust"
 #: Bumped when a member chunk's part changes meaning, or the solvers' numbers change by
 #: round-off (2: piecewise_exact.NUMERICS 2).
 MEMBER_PART_FORMAT = 2
@@ -110,11 +109,10 @@ def _verify(part: dict, chunk: MemberChunk, n: int) -> str | None:
     return None
 
 
-def compute_member_chunks(exp, chunks: list[MemberChunk]) -> list[dict[str, np.ndarray]]:
+def compute_member_chunks(exp, kp, ki, chunks: list[MemberChunk]) -> list[dict[str, np.ndarray]]:
     """The folds of member chunks of the same members (one per controller) over the whole
-    gain grid, solved together (:func:`slipmj.experiments.robust.fold_many`); runs on a
-    pool's worker too."""
-    kp, ki = gains_of(exp)
+    gain grid ``kp``, ``ki``, solved together (:func:`slipmj.experiments.robust.fold_many`);
+    runs on a pool's worker too."""
     first = chunks[0]
     return robust.fold_many(
         [c.controller for c in chunks],
@@ -153,7 +151,7 @@ def fold(exp, controllers, kp, ki, folder=None, pool=None) -> list[dict[str, np.
     for k in range(len(plans[0])):
         todo = [ci for ci in range(len(controllers)) if (ci, k) not in parts]
         if todo:
-            tasks.append((exp, [plans[ci][k] for ci in todo]))
+            tasks.append((exp, kp, ki, [plans[ci][k] for ci in todo]))
             owners.append([(ci, k) for ci in todo])
     for j, folds in (pool or SerialPool()).run(compute_member_chunks, tasks):
         assert isinstance(folds, list)  # compute_member_chunks' list of folds
@@ -170,13 +168,14 @@ def fold(exp, controllers, kp, ki, folder=None, pool=None) -> list[dict[str, np.
     return out
 
 
-def add_worst_case(exp, groups, folder=None, pool=None) -> list:
+def add_worst_case(work, groups, folder=None, pool=None) -> list:
     """The groups with the worst-case columns (:data:`slipmj.experiments.robust.WORST_COLUMNS`)
     in their results' extras: results.csv writes them, :func:`worst_of` reads them.
-    ``folder``: the run folder whose ``parts/`` keeps the member chunks, ``pool`` where
-    they are computed (:func:`fold`)."""
+    ``work``: the run's :class:`~slipmj.experiments.plan.RunPlan`; ``folder``: the run
+    folder whose ``parts/`` keeps the member chunks, ``pool`` where they are computed
+    (:func:`fold`)."""
+    exp, (kp, ki) = work.exp, work.gains
     uset = exp.uncertainty
-    kp, ki = gains_of(exp)
     controllers = list(dict.fromkeys(g.controller for g in groups))
     folds = dict(zip(controllers, fold(exp, controllers, kp, ki, folder, pool)))
     out = []
@@ -265,11 +264,10 @@ def write_tables(exp, folder, groups, pool=None) -> list[str]:
     return [robust_tables.ROBUST_PARETO, robust_tables.MEMBERS]
 
 
-def draw(exp, groups, fig_dir) -> list[Path]:
-    """The robust figure (:mod:`slipmj.figures.robust`) if ``exp.figures`` names it."""
-    if ROBUST_FIGURE not in exp.figures or exp.uncertainty is None:
-        return []
-    from slipmj.figures.canvas import save_figure
+def build(exp, groups):
+    """The robust figure (:mod:`slipmj.figures.robust`) of a run's ``groups``: for each
+    controller its nominal and robust fronts, the price of robustness and the cloud of
+    the set's members at the pair its bounds choose."""
     from slipmj.figures.robust import build_robust
 
     bounds = (exp.bounds.max_force, exp.bounds.max_slip) if exp.bounds else None
@@ -290,6 +288,7 @@ def draw(exp, groups, fig_dir) -> list[Path]:
             g.result.mnf, g.result.tsd, w, _slips(g.result.tsd, w.tsd_worst)
         )
         studies.append(robust.RobustStudy(g.controller.name, g.result, w, price, i, cloud))
+    from slipmj.experiments.catalog import view_of
     from slipmj.figures.captions import settings
 
     ranges = [
@@ -298,10 +297,11 @@ def draw(exp, groups, fig_dir) -> list[Path]:
         else f"{key} {v}"
         for key, v in exp.uncertainty.spec.to_dict().items()
     ]
-    plants = [c.plant for c in cases_of(exp)]
-    note = f"Uncertainty set: {', '.join(ranges)}. Nominal run: " + settings(exp, plants, groups)
-    fig = build_robust(studies, title=f"{exp.name}: {exp.description}", note=note)
-    return [save_figure(fig, Path(fig_dir) / f"{ROBUST_FIGURE}.png")]
+    plants = [c.plant for c in cases_in(groups)]
+    note = f"Uncertainty set: {', '.join(ranges)}. Nominal run: " + settings(
+        view_of(exp), plants, groups
+    )
+    return build_robust(studies, title=f"{exp.name}: {exp.description}", note=note)
 
 
 def _slips(*tsds) -> np.ndarray:

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from slipmj.core.plant import DEFAULT_NOISE_DT, Plant
+from slipmj.figures.view import RunView
 
 #: How a 1-D result's ``method`` is described: no exact solver has a time step.
 _SOLVERS = {
@@ -51,11 +52,11 @@ def _state(plants: Sequence[Plant], name: str, symbol: str, unit: str = "") -> s
     return f"{symbol} = {', '.join(_num(v) for v in vals)}{unit}"
 
 
-def solver(exp, groups: Sequence = (), cases: Sequence = ()) -> str:
+def solver(run: RunView, groups: Sequence = (), cases: Sequence = ()) -> str:
     """Which model ran and how it was stepped, e.g. "1-D model solved by ...";
     ``cases``: the run's (default: those of ``groups``), whose own gripper settings (a
     rung's) win over the experiment's."""
-    if exp.backend.value == "1d":
+    if run.backend == "1d":
         # which cases each solver ran, so a reader knows which front is exact
         by_method: dict[str, list[str]] = {}
         for g in groups:
@@ -64,7 +65,7 @@ def solver(exp, groups: Sequence = (), cases: Sequence = ()) -> str:
             if label not in by_method[g.result.method]:
                 by_method[g.result.method].append(label)
         if not by_method:
-            by_method = {exp.method.value: []}
+            by_method = {run.method: []}
         said = []
         for m, cases in by_method.items():
             if m.startswith("search:") and m.count(":") >= 2:  # "search:SAMPLER:METHOD":
@@ -82,11 +83,11 @@ def solver(exp, groups: Sequence = (), cases: Sequence = ()) -> str:
     if any(c.settings is not None for c in cases):  # each rung its own scene and solver
         by_text: dict[str, list[str]] = {}  # rungs with the same scene and solver share a line
         for c in cases:
-            s = c.settings or exp.gripper
+            s = c.settings or run.gripper
             text = _mujoco_solver(
-                getattr(s, "scene", None) or exp.scene or "bar",
+                getattr(s, "scene", None) or run.scene or "bar",
                 getattr(s, "contact", "noslip"),
-                getattr(s, "timestep", None) or exp.dt,
+                getattr(s, "timestep", None) or run.dt,
                 [g for g in groups if g.case.index == c.index],
             )
             by_text.setdefault(text, []).append(c.label)
@@ -95,10 +96,10 @@ def solver(exp, groups: Sequence = (), cases: Sequence = ()) -> str:
             + "; ".join(f"{', '.join(n)}: {s}" for s, n in by_text.items())
             + "."
         )
-    settings = exp.gripper
-    scene = exp.scene or "bar (the default)"
+    settings = run.gripper
+    scene = run.scene or "bar (the default)"
     contact = settings.contact if settings is not None else "noslip"
-    timestep = exp.dt or (settings.timestep if settings is not None else None)
+    timestep = run.dt or (settings.timestep if settings is not None else None)
     return f"MuJoCo {_mujoco_solver(scene, contact, timestep, groups)}."
 
 
@@ -200,16 +201,18 @@ def headline(plant: Plant) -> str:
     return ", ".join(parts)
 
 
-def settings(exp, plants: Sequence[Plant], groups: Sequence = (), cases: Sequence = ()) -> str:
+def settings(
+    run: RunView, plants: Sequence[Plant], groups: Sequence = (), cases: Sequence = ()
+) -> str:
     """Every setting that changes this run's numbers (module doc), as caption text;
     ``plants``: the run's (one per case); ``cases``: as :func:`solver` takes them."""
     return " ".join(
         [
-            solver(exp, groups, cases),
+            solver(run, groups, cases),
             plant(plants),
             actuator(plants),
             noise(plants),
-            f"Each run lasts {exp.duration:g} s.",
+            f"Each run lasts {run.duration:g} s.",
         ]
     )
 

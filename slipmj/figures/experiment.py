@@ -1,9 +1,11 @@
 """Figures of an experiment run (paper Figs. 3-15), drawn from finished results.
 
 Nothing here simulates: every function reads the :class:`~slipmj.core.groups.Group`
-list of a run (results per variation and controller, with their Pareto fronts). Each
+list of a run (results per variation and controller, with their Pareto fronts) and what
+the figures know of its experiment (:class:`~slipmj.figures.view.RunView`). Each
 ``build_*`` returns one Figure holding all panels of the paper's figure, lettered as the
-paper letters them; :func:`draw` writes them through
+paper letters them; the run draws those its file names
+(:mod:`slipmj.experiments.catalog`, the table of every figure) through
 :func:`slipmj.figures.canvas.save_figure` (atomic). The first controller of an
 experiment is the paper's; panels for the others are titled ``extra:``. TSD axes are
 logarithmic, as in the paper.
@@ -29,7 +31,6 @@ Tied gain pairs (the same MNF and TSD) are drawn as intervals of K_I
 from __future__ import annotations
 
 from collections.abc import Sequence
-from pathlib import Path
 
 import numpy as np
 from matplotlib.colors import Normalize
@@ -47,8 +48,8 @@ from slipmj.figures.canvas import (
     new_figure,
     new_mosaic,
     panel_title,
-    save_figure,
 )
+from slipmj.figures.view import RunView
 
 _TSD = plotting.TSD_LABEL
 _MNF = plotting.MNF_LABEL
@@ -67,16 +68,16 @@ def _style(j: int) -> dict:
 # -- what every figure says ------------------------------------------------------------
 
 
-def _title(exp, groups: Sequence[Group], *, worst: bool = False) -> str:
-    head = f"{exp.description or exp.name}  [{_BACKEND.get(exp.backend.value, exp.backend.value)}"
+def _title(run: RunView, groups: Sequence[Group], *, worst: bool = False) -> str:
+    head = f"{run.title}  [{_BACKEND.get(run.backend, run.backend)}"
     # where the lag starts changes Fig. 11 threefold: the title says it, not only the caption
     if any(c.plant.tau > 0 for c in cases_in(groups)):
-        start = "zero force" if exp.plant.lag_start == "zero" else "the first command"
+        start = "zero force" if run.plant.lag_start == "zero" else "the first command"
         head += f", lag from {start}"
     if worst:
-        head += f", worst case over {len(exp.uncertainty.members)} plants"
-    if exp.sweep.method.value == "search":
-        head += f", {exp.sweep.budget} pairs per controller found by a search"
+        head += f", worst case over {run.members} plants"
+    if run.searched:
+        head += f", {run.budget} pairs per controller found by a search"
     return head + "]"
 
 
@@ -99,9 +100,9 @@ def _worst_case(groups: Sequence[Group]) -> list[Group] | None:
     return out
 
 
-def _grid_steps(exp) -> str:
+def _grid_steps(run: RunView) -> str:
     steps = []
-    for name, axis, unit in (("K_P", exp.kp.values, "N s/m"), ("K_I", exp.ki.values, "N/m")):
+    for name, axis, unit in (("K_P", run.kp, "N s/m"), ("K_I", run.ki, "N/m")):
         d = np.unique(np.round(np.diff(axis), 9))
         steps.append(
             f"${name}$ step {d[0]:g} {unit}" if d.size == 1 else f"{len(axis)} values of ${name}$"
@@ -109,13 +110,15 @@ def _grid_steps(exp) -> str:
     return ", ".join(steps)
 
 
-def deviations(exp, cases: Sequence[Case], *, sweep: bool, groups: Sequence[Group] = ()) -> str:
+def deviations(
+    run: RunView, cases: Sequence[Case], *, sweep: bool, groups: Sequence[Group] = ()
+) -> str:
     """The caption: where this figure's model departs from, or adds to, the paper, and
     every setting of this run that changes its numbers (:mod:`slipmj.figures.captions`);
     ``cases``: the run's, ``groups``: the results the solver's line reads."""
     plants = [c.plant for c in cases]
     parts = []
-    if exp.backend.value == "1d":
+    if run.backend == "1d":
         parts.append(
             r"1-D model. Stick test $\mu_{st}f_n\geq|mg+f_d|$, a correction: the "
             r"paper's eq. 5 tests $|f_d|$ alone, which with $f_d=0$ would let a held "
@@ -127,14 +130,14 @@ def deviations(exp, cases: Sequence[Case], *, sweep: bool, groups: Sequence[Grou
             "friction."
         )
     parts.append(r"$g=9.81$ m/s$^2$ is slipmj's choice (the paper gives none).")
-    if sweep and exp.sweep.method.value == "search":
+    if sweep and run.searched:
         parts.append(
-            f"Gains: {exp.sweep.budget} pairs per controller found by a search "
+            f"Gains: {run.budget} pairs per controller found by a search "
             "(sweep.method: search, docs/search.md) in the grid's ranges, not a grid."
         )
     elif sweep:
         parts.append(
-            f"Gain grid: {_grid_steps(exp)} (the step is slipmj's choice; the paper "
+            f"Gain grid: {_grid_steps(run)} (the step is slipmj's choice; the paper "
             "gives only the ranges)."
         )
     if any(p.tau > 0 for p in plants):
@@ -142,7 +145,7 @@ def deviations(exp, cases: Sequence[Case], *, sweep: bool, groups: Sequence[Grou
             r"$T_{act}$: the unity-gain lag $Tf_n'=u-f_n$ (the paper's eq. 14 prints "
             "a lag of steady-state gain $T$)."
         )
-    parts.append(captions.settings(exp, plants, groups, cases))
+    parts.append(captions.settings(run, plants, groups, cases))
     return " ".join(parts)
 
 
@@ -158,25 +161,15 @@ def _who(ctrl, g: Group | None = None) -> str:
     return ctrl.label + (f", {g.label}" if g is not None and g.label else "")
 
 
-def _nominal(exp, gs: Sequence[Group]) -> Group:
+def _nominal(run: RunView, gs: Sequence[Group]) -> Group:
     """The group of the unvaried plant (the experiment's own), else the first."""
-    return next((g for g in gs if g.case.plant == exp.plant), gs[0])
-
-
-def draw(exp, groups: Sequence[Group], fig_dir) -> list[Path]:
-    """Draws every figure named in ``exp.figures`` into ``fig_dir``; returns the paths."""
-    fig_dir = Path(fig_dir)
-    return [
-        save_figure(BUILD[name](exp, groups), fig_dir / f"{name}.png")
-        for name in exp.figures
-        if name in BUILD
-    ]  # "robust": experiments.robust_run
+    return next((g for g in gs if g.case.plant == run.plant), gs[0])
 
 
 # -- time responses (Figs. 3, 4, 7) ---------------------------------------------------------
 
 
-def build_time_response(exp, groups: Sequence[Group]):
+def build_time_response(run: RunView, groups: Sequence[Group]):
     cols = _by_controller(groups)
     ncol = len(cols)
     if ncol == 1:  # a) b) / c) d), as a page would print them
@@ -212,21 +205,21 @@ def build_time_response(exp, groups: Sequence[Group]):
         labels=texts + [marker_text] + list(points),
         ncols=1,
     )
-    fig.suptitle(_title(exp, groups))
+    fig.suptitle(_title(run, groups))
     caption(
         fig,
         f"Each run is shown until it has stopped (FTC, marked) or its slip is within "
         f"{100 * plotting.SETTLED_FRACTION:g} % of its TSD. "
-        + _fsd_note(exp, groups)
+        + _fsd_note(run, groups)
         + " "
-        + deviations(exp, cases_in(groups), sweep=False, groups=groups),
+        + deviations(run, cases_in(groups), sweep=False, groups=groups),
     )
     return fig
 
 
-def _fsd_note(exp, groups: Sequence[Group]) -> str:
+def _fsd_note(run: RunView, groups: Sequence[Group]) -> str:
     plants = [c.plant for c in cases_in(groups)]
-    if exp.backend.value == "1d" and all(p.tau == 0 and p.noise_psd == 0 for p in plants):
+    if run.backend == "1d" and all(p.tau == 0 and p.noise_psd == 0 for p in plants):
         return (
             "Finite slip is proven here: with K_I > 0 the sliding phase is eq. 13, "
             "whose positive coefficients make v decay exponentially."
@@ -237,14 +230,14 @@ def _fsd_note(exp, groups: Sequence[Group]) -> str:
 # -- a sweep's cloud and its gains (Figs. 5, 8) -------------------------------------------
 
 
-def _gain_panel(ax, g: Group, *, norm, letter, ctrl, exp, robust: bool = False):
-    if exp.sweep.method.value == "search":  # scattered pairs, no grid: a dot each
-        return _found_gains_panel(ax, g, norm=norm, letter=letter, ctrl=ctrl, exp=exp)
+def _gain_panel(ax, g: Group, *, norm, letter, ctrl, run, robust: bool = False):
+    if run.searched:  # scattered pairs, no grid: a dot each
+        return _found_gains_panel(ax, g, norm=norm, letter=letter, ctrl=ctrl, run=run)
     iv = tied.intervals(g.result, g.front)
-    bars = tied.draw_bars(ax, iv, tied.grid_step(exp.kp.values), norm=norm)
+    bars = tied.draw_bars(ax, iv, tied.grid_step(run.kp), norm=norm)
     ax.set_xlabel(_KP)
     ax.set_ylabel(_KI)
-    _gain_limits(ax, exp)
+    _gain_limits(ax, run)
     ax.grid(alpha=0.3)
     n_runs = distinct_points(_points(g.result), g.front)
     panel_title(
@@ -264,14 +257,14 @@ def _gain_panel(ax, g: Group, *, norm, letter, ctrl, exp, robust: bool = False):
     return bars
 
 
-def _found_gains_panel(ax, g: Group, *, norm, letter, ctrl, exp):
+def _found_gains_panel(ax, g: Group, *, norm, letter, ctrl, run):
     """A search's Pareto-optimal gains: one dot per pair it found, coloured by MNF (the
     pairs lie anywhere in the box, so there are no K_I intervals to draw)."""
     r, f = g.result, g.front
     dots = ax.scatter(r.kp[f], r.ki[f], c=r.mnf[f], cmap="viridis", norm=norm, s=16, lw=0)
     ax.set_xlabel(_KP)
     ax.set_ylabel(_KI)
-    _gain_limits(ax, exp)
+    _gain_limits(ax, run)
     ax.grid(alpha=0.3)
     n_runs = distinct_points(_points(r), f)
     panel_title(
@@ -291,8 +284,8 @@ def _found_gains_panel(ax, g: Group, *, norm, letter, ctrl, exp):
     return dots
 
 
-def _gain_limits(ax, exp):
-    kp, ki = exp.kp.values, exp.ki.values
+def _gain_limits(ax, run: RunView):
+    kp, ki = run.kp, run.ki
     dkp = (max(kp) - min(kp)) / 50 or 1.0
     dki = (max(ki) - min(ki)) / 50 or 1.0
     ax.set_xlim(min(kp) - dkp, max(kp) + dkp)
@@ -326,12 +319,12 @@ def _draw_floors(ax, floors, *, horizontal: bool = False) -> None:
         )
 
 
-def build_pareto(exp, groups: Sequence[Group]):
+def build_pareto(run: RunView, groups: Sequence[Group]):
     """Figs. 5 and 8; for a robust run every point is a gain pair's worst case over the
     set and the front its robust front, the nominal plant's front drawn for comparison
     (the title says so)."""
     nominal = list(groups)
-    worst = _worst_case(groups) if exp.uncertainty is not None else None
+    worst = _worst_case(groups) if run.members else None
     groups = worst or nominal
     cols = _by_controller(groups)
     cases = cases_in(groups)
@@ -390,16 +383,16 @@ def build_pareto(exp, groups: Sequence[Group]):
                 norm=norm,
                 letter=_letter("b", c, len(cases)) if paper else None,
                 ctrl=ctrl,
-                exp=exp,
+                run=run,
                 robust=worst is not None,
             )
             fig.colorbar(
                 bars, ax=ax_gain, label=("worst-case " if worst is not None else "") + _MNF
             )
     plotting.same_limits(clouds)
-    fig.suptitle(_title(exp, groups, worst=worst is not None))
+    fig.suptitle(_title(run, groups, worst=worst is not None))
     if worst is not None:
-        n = len(exp.uncertainty.members)
+        n = run.members
         note = (
             f"Robust run: every point is a gain pair's worst MNF and worst TSD over the {n} "
             "plants of the uncertainty set (both maxima, possibly from different plants), "
@@ -413,7 +406,7 @@ def build_pareto(exp, groups: Sequence[Group]):
     caption(
         fig,
         (note + " " if note else "")
-        + deviations(exp, cases_in(nominal), sweep=True, groups=nominal),
+        + deviations(run, cases_in(nominal), sweep=True, groups=nominal),
     )
     return fig
 
@@ -424,7 +417,7 @@ def build_pareto(exp, groups: Sequence[Group]):
 _HIGHEST_KI = "k"
 
 
-def _tie_note(exp, groups: Sequence[Group]) -> str:
+def _tie_note(groups: Sequence[Group]) -> str:
     """Why MPI ties whole ranges of K_I, where a front has ties and the plant is the
     exact one (Coulomb, no lag, no noise): its force holds K_P v0 from t = 0."""
     tied_mpi = any(
@@ -443,7 +436,7 @@ def _tie_note(exp, groups: Sequence[Group]) -> str:
     )
 
 
-def build_gains_vs_objectives(exp, groups: Sequence[Group]):
+def build_gains_vs_objectives(run: RunView, groups: Sequence[Group]):
     cols = _by_controller(groups)
     fig, axes = new_figure(2, 2 * len(cols), figsize=(6.2 * len(cols) * 2 / 1.6, 9), squeeze=False)
     tsd_axes: list = []
@@ -511,16 +504,17 @@ def build_gains_vs_objectives(exp, groups: Sequence[Group]):
     for ax_list in (mnf_axes, tsd_axes):  # every controller on the same scales
         plotting.same_limits(ax_list[0::2])
         plotting.same_limits(ax_list[1::2])
-    fig.suptitle(_title(exp, groups))
+    fig.suptitle(_title(run, groups))
     note = captions.pi_floor_text(captions.pi_floors(groups))
+    tie_note = _tie_note(groups)
     caption(
         fig,
         "Panels follow the paper's captions of Figs. 6 and 9 (a: against MNF, b: "
         "against TSD; 1: $K_P$, 2: $K_I$); its text (Sec. III-B) names them the other way "
         "round. A tied set: the gain pairs of one $K_P$ with the same MNF and TSD. "
-        + (_tie_note(exp, groups) + " " if _tie_note(exp, groups) else "")
+        + (tie_note + " " if tie_note else "")
         + (note + " " if note else "")
-        + deviations(exp, cases_in(groups), sweep=True, groups=groups),
+        + deviations(run, cases_in(groups), sweep=True, groups=groups),
     )
     return fig
 
@@ -564,7 +558,7 @@ def _fronts_mosaic(n_ctrl: int, k: int) -> tuple[list[list[str]], int, int]:
     return mosaic, ncol, rows
 
 
-def build_fronts(exp, groups: Sequence[Group]):
+def build_fronts(run: RunView, groups: Sequence[Group]):
     cols = _by_controller(groups)
     k = len(cases_in(groups))
     mosaic, ncol, rows = _fronts_mosaic(len(cols), k)
@@ -572,7 +566,7 @@ def build_fronts(exp, groups: Sequence[Group]):
     for j, (ctrl, gs) in enumerate(cols):
         paper = j == 0
         who = ctrl.label
-        ref = _nominal(exp, gs)
+        ref = _nominal(run, gs)
         # the reference case looks the same in every figure: first colour, solid, under
         order = [ref] + [g for g in gs if g is not ref]
         ref_curve = plotting.front_curve(ref.result, ref.front)
@@ -606,10 +600,10 @@ def build_fronts(exp, groups: Sequence[Group]):
             ax_d.lines[-1].set_zorder(2 + place)
             iv = tied.intervals(g.result, g.front)
             ax_b = ax[f"b{j}_{i}"]
-            tied.draw_bars(ax_b, iv, tied.grid_step(exp.kp.values), colour=style["color"])
+            tied.draw_bars(ax_b, iv, tied.grid_step(run.kp), colour=style["color"])
             ax_b.set_xlabel(_KP)
             ax_b.set_ylabel(_KI)
-            _gain_limits(ax_b, exp)
+            _gain_limits(ax_b, run)
             ax_b.grid(alpha=0.3)
             panel_title(
                 ax_b,
@@ -650,7 +644,7 @@ def build_fronts(exp, groups: Sequence[Group]):
         legend_outside(ax_d, where="below", ncols=1)
         ax_e.set_xlabel(_KP)
         ax_e.set_ylabel(_KI)
-        _gain_limits(ax_e, exp)
+        _gain_limits(ax_e, run)
         ax_e.grid(alpha=0.3)
         panel_title(
             ax_e,
@@ -665,8 +659,8 @@ def build_fronts(exp, groups: Sequence[Group]):
             title=f"shared with {_case_name(ref)}:\n"
             r"$|A \cap B|\,/\,|A \cup B|$ of the gain pairs",
         )
-    fig.suptitle(_title(exp, groups))
-    ref_name = _case_name(_nominal(exp, cols[0][1]))
+    fig.suptitle(_title(run, groups))
+    ref_name = _case_name(_nominal(run, cols[0][1]))
     caption(
         fig,
         "Top right (extra): for each slip bound on the x axis, the least MNF of a "
@@ -678,7 +672,7 @@ def build_fronts(exp, groups: Sequence[Group]):
         "gives one and the same run (MPI ties most gain pairs), one panel per "
         f"variation; b{k + 1}) overlays every variation's lowest and highest "
         "Pareto-optimal $K_I$ per $K_P$. "
-        + deviations(exp, cases_in(groups), sweep=True, groups=groups),
+        + deviations(run, cases_in(groups), sweep=True, groups=groups),
     )
     return fig
 
@@ -690,8 +684,9 @@ def build_fronts(exp, groups: Sequence[Group]):
 FEASIBLE_LINE_IN = 0.36
 
 
-def build_feasible(exp, groups: Sequence[Group]):
-    F, L = exp.bounds.max_force, exp.bounds.max_slip
+def build_feasible(run: RunView, groups: Sequence[Group]):
+    assert run.bounds is not None  # the schema: the feasible figure needs bounds
+    F, L = run.bounds
     cols = _by_controller(groups)
     # each variation adds a line to the panel's title and an entry to its legend
     extra = max(len(gs) for _, gs in cols) - 1
@@ -754,27 +749,17 @@ def build_feasible(exp, groups: Sequence[Group]):
         # wide and the layout collapsed the axes
         verdict = verdicts[0] if len(verdicts) == 1 else "\n" + "\n".join(verdicts)
         panel_title(ax, None if j else "", f"{ctrl.label}: {verdict}", fontsize=9)
-    fig.suptitle(_title(exp, groups))
+    fig.suptitle(_title(run, groups))
     caption(
         fig,
         "The bounds are examples (the paper gives no numbers): the largest force the "
         "gripper may apply and the body length. "
-        + deviations(exp, cases_in(groups), sweep=True, groups=groups),
+        + deviations(run, cases_in(groups), sweep=True, groups=groups),
     )
     return fig
 
 
-def build_ladder(exp, groups: Sequence[Group]):
+def build_ladder(run: RunView, groups: Sequence[Group]):
     from slipmj.figures.ladder import build_ladder as build
 
-    return build(exp, groups, deviations(exp, cases_in(groups), sweep=True, groups=groups))
-
-
-BUILD = {
-    "ladder": build_ladder,
-    "time_response": build_time_response,
-    "pareto": build_pareto,
-    "gains_vs_objectives": build_gains_vs_objectives,
-    "fronts": build_fronts,
-    "feasible": build_feasible,
-}
+    return build(run, groups, deviations(run, cases_in(groups), sweep=True, groups=groups))

@@ -15,6 +15,7 @@ from slipmj.core.choices import KEPT_SAMPLER as KEPT
 from slipmj.core.pareto import pareto_front
 from slipmj.figures.canvas import caption, legend_outside, new_figure, panel_title, save_figure
 from slipmj.figures.runs import MNF_LABEL, TSD_LABEL
+from slipmj.figures.view import RunView
 
 _NAMES = {KEPT: "search (TPE + gaps)", "random": "random sample"}
 
@@ -29,7 +30,7 @@ def _front_line(ax, points, **kw):
     ax.step(points[idx, 1], points[idx, 0], where="pre", **kw)
 
 
-def build(exp, groups, baseline, infos, references):
+def build(run: RunView, groups, baseline, infos, references):
     """The figure: one row per (case, controller) of ``groups`` (the search's) with the
     matching ``baseline`` group, run.json's ``infos`` and the reference points."""
     rows = len(groups)
@@ -95,8 +96,7 @@ def build(exp, groups, baseline, infos, references):
         )
         legend_outside(ax_hv, where="below", ncols=2)
     fig.suptitle(
-        f"{exp.description or exp.name}: multi-objective search, budget "
-        f"{exp.sweep.budget} per controller, seed {exp.sweep.seed}"
+        f"{run.title}: multi-objective search, budget {run.budget} per controller, seed {run.seed}"
     )
     caption(
         fig,
@@ -108,6 +108,6 @@ def build(exp, groups, baseline, infos, references):
     return fig
 
 
-def draw(exp, groups, baseline, infos, references, path) -> Path:
+def draw(run: RunView, groups, baseline, infos, references, path) -> Path:
     """Builds the figure and writes it to ``path`` atomically."""
-    return save_figure(build(exp, groups, baseline, infos, references), path)
+    return save_figure(build(run, groups, baseline, infos, references), path)

@@ -729,7 +729,7 @@ def _write_scene(plan, out, name, drives, mm):
     atomic_write(out / "scene.yaml", _yaml(description(plan, name, drives)))
     from slipmj.gripper import scene as sc
 
-    return mm.index_of(mm.load_model(scene=sc.load(out / "scene.yaml")))
+    return mm.load(scene=sc.load(out / "scene.yaml")).index
 
 
 def _yaml(raw: dict) -> str:

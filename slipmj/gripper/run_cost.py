@@ -141,15 +141,15 @@ def step_cost(settings, nthread: int) -> StepCost:
     key = (sc.resolve(settings.scene).digest(), settings, nthread)
     if key in _MEASURED:
         return _MEASURED[key]
-    model = mm.load_model(settings=settings)
-    model.opt.gravity[:] = Plant().gravity * mm.index_of(model).direction
+    loaded = mm.load(settings=settings)
+    loaded.model.opt.gravity[:] = Plant().gravity * loaded.index.direction
     times = []
     for n in CALIBRATION_SIZES:
-        times.append(min(_time_steps(model, settings, n, nthread) for _ in range(2)))
+        times.append(min(_time_steps(loaded, n, nthread) for _ in range(2)))
     (n1, n2), (t1, t2) = CALIBRATION_SIZES, times
     b = max(0.0, (t2 - t1) / (n2 - n1))
     a = max(0.0, t1 - b * n1)
-    share = _settled_share(model, settings, nthread)
+    share = _settled_share(loaded, nthread)
     cost = StepCost(batch_step=a, sim_step=b, measured=True, settled_share=share)
     _MEASURED[key] = cost
     return cost
@@ -161,7 +161,7 @@ _PROBE_KP = (40.0, 55.0, 55.0, 70.0, 85.0, 100.0, 100.0, 100.0)
 _PROBE_KI = (500.0, 80.0, 500.0, 250.0, 140.0, 10.0, 80.0, 500.0)
 
 
-def _settled_share(model, settings, nthread: int) -> float:
+def _settled_share(loaded, nthread: int) -> float:
     """The share of the probe's MPI runs that end settled soon after their 1-D stop: 1
     where a stopped object comes to rest (the bar, a centred free box), less where a
     held object goes on turning or creeping (an off-centre load) and so is stepped to the
@@ -171,6 +171,7 @@ def _settled_share(model, settings, nthread: int) -> float:
     from slipmj.gripper.plant_arrays import PlantArrays
     from slipmj.gripper.stepping import BatchStepper
 
+    model, settings = loaded.model, loaded.settings
     dt = float(model.opt.timestep)
     settled, _ = early_ends(settings, dt)
     if not settled:
@@ -181,7 +182,7 @@ def _settled_share(model, settings, nthread: int) -> float:
     n = kp.size
     params = PlantArrays.of(Plant(), n)
     loop = ClosedLoop(
-        BatchStepper(model, params, n, nthread),
+        BatchStepper(model, loaded.index, params, n, nthread),
         MPI.build(kp, ki),
         params,
         duration,
@@ -194,7 +195,7 @@ def _settled_share(model, settings, nthread: int) -> float:
     return float(np.mean(~loop.live))
 
 
-def _time_steps(model, settings, n: int, nthread: int) -> float:
+def _time_steps(loaded, n: int, nthread: int) -> float:
     """Wall seconds per batch step of the closed loop over ``n`` simulations."""
     from slipmj.gripper.loop import ClosedLoop
     from slipmj.gripper.plant_arrays import PlantArrays
@@ -203,7 +204,8 @@ def _time_steps(model, settings, n: int, nthread: int) -> float:
     kp = np.linspace(10.0, 100.0, n)
     ki = np.linspace(10.0, 500.0, n)[::-1]
     params = PlantArrays.of(Plant(), n)
-    backend = BatchStepper(model, params, n, nthread)
+    model, settings = loaded.model, loaded.settings
+    backend = BatchStepper(model, loaded.index, params, n, nthread)
     dt = float(model.opt.timestep)
     warm = 5
     duration = (warm + CALIBRATION_STEPS) * dt

@@ -67,12 +67,13 @@ def profile_rung(rung, duration: float = PROFILE_DURATION, gains=GAINS) -> dict[
     sweeps = 0.0
     steps = 0
     T = mujoco.mjtTimer
-    model = mm.load_model(settings=settings)  # one model: every run has the same plant
+    loaded = mm.load(settings=settings)  # one model: every run has the same plant
+    model, index = loaded.model, loaded.index
     params = PlantArrays.of(Plant(), 1)
-    model.opt.gravity[:] = params.gravity * mm.index_of(model).direction
+    model.opt.gravity[:] = params.gravity * index.direction
     for kind in ("pi", "mpi"):
         for kp, ki in gains:
-            stepper = SingleStepper(model, params)
+            stepper = SingleStepper(model, index, params)
             data = stepper.data
             loop = ClosedLoop(
                 stepper,

@@ -196,7 +196,7 @@ FIG11 = Path(__file__).resolve().parents[2] / "experiments" / "fig11_mpi_actuato
 
 def test_lag_start_option_and_experiment_key(capsys, tmp_path):
     from slipmj.experiments import schema as experiment_config
-    from slipmj.experiments.plan import cases_of
+    from slipmj.experiments.plan import RunPlan
 
     assert main(["simulate", "--kp", "30", "--ki", "300", "--tau", "0.1", "--json"]) == 0
     zero = capsys.readouterr().out
@@ -222,7 +222,7 @@ def test_lag_start_option_and_experiment_key(capsys, tmp_path):
     assert main(["simulate", "--lag-start", "full"]) == 2
     assert "argument --lag-start: invalid choice" in capsys.readouterr().err
     exp = experiment_config.load(FIG11)
-    assert [c.plant.lag_start for c in cases_of(exp)] == ["zero"] * 3
+    assert [c.plant.lag_start for c in RunPlan.of(exp).cases] == ["zero"] * 3
     exp = experiment_config.load(FIG11, ["plant.lag_start=command"])
     assert exp.plant.lag_start == "command"
     with pytest.raises(experiment_config.ConfigError, match="plant.lag_start: expected one of"):
@@ -272,10 +272,13 @@ def test_every_gripper_setting_is_an_option_made_from_its_definition(capsys):
     from slipmj.gripper.settings import SETTINGS, GripperSettings
 
     parser = build_parser()
-    simulate = parser._subparsers._group_actions[0].choices["simulate"]
-    flags = {f for action in simulate._actions for f in action.option_strings}
-    for name in set(SETTINGS) - {"scene", "timestep"}:
-        assert "--" + name.replace("_", "-") in flags, name
+    commands = parser._subparsers._group_actions[0].choices
+    for command in ("simulate", "render", "crossval"):  # the commands that run MuJoCo
+        flags = {f for action in commands[command]._actions for f in action.option_strings}
+        step = {"simulate": "--dt"}.get(command, "--timestep")  # simulate's step is --dt
+        for name in set(SETTINGS) - {"timestep"}:
+            assert "--" + name.replace("_", "-") in flags, (command, name)
+        assert step in flags, command
     given = {
         "finger_mass": 0.02,
         "contact": "soft",

@@ -26,8 +26,8 @@ from figure_checks import (
 from helpers import EXPERIMENTS, small_grid
 
 from slipmj.core.pareto import quantize
-from slipmj.experiments import schema
-from slipmj.experiments.plan import cases_of, controllers_of
+from slipmj.experiments import catalog, schema
+from slipmj.experiments.plan import RunPlan
 from slipmj.experiments.runner import run_experiment
 from slipmj.figures import experiment as figures
 from slipmj.figures.canvas import legend_outside, new_figure
@@ -84,7 +84,12 @@ def runs(tmp_path_factory):
 
 # The robust figure needs the set's member runs: slipmj.experiments.robust_run draws it
 # (tests/cli/test_cli_robust.py checks the run's picture).
-CASES = [(p.stem, name) for p in FILES for name in schema.load(p).figures if name in figures.BUILD]
+CASES = [
+    (p.stem, name)
+    for p in FILES
+    for name in schema.load(p).figures
+    if not catalog.BY_NAME[name].takes_experiment
+]
 
 
 @pytest.fixture(scope="module")
@@ -93,7 +98,7 @@ def built(runs):
     out = {}
     for stem, name in CASES:
         exp, groups = runs[stem]
-        fig = figures.BUILD[name](exp, groups)
+        fig = catalog.BY_NAME[name].build(exp, groups)
         fig.canvas.draw()
         out[(stem, name)] = fig
     return out
@@ -123,7 +128,7 @@ def test_figure_a_reader_can_trust(built, runs, stem, name):
         assert any(
             xword in _words(ax.get_xlabel()) and yword in _words(ax.get_ylabel()) for ax in axes
         ), f"{stem}/{name}: panel {letter}) should plot {yword} against {xword}"
-    if len(controllers_of(exp)) > 1:
+    if len(RunPlan.of(exp).controllers) > 1:
         assert found.get("extra"), f"{stem}/{name}: the second controller's panels are extra"
     letters = set(found) - {"extra", ""}
     assert letters <= set(PAPER_PANELS[name]), f"{stem}/{name}: letters the paper lacks: {letters}"
@@ -196,7 +201,7 @@ def test_fronts_draw_ties_as_intervals(built, runs):
     exp, groups = runs["fig10_mpi_v0"]
     b_panels = [ax for ax in fig.axes if re.match(r"^b\d\) MPI, ", ax.get_title(loc="left"))]
     assert [ax.get_title(loc="left").split(":")[0] for ax in b_panels] == [
-        f"b{i + 1}) MPI, {c.label}" for i, c in enumerate(cases_of(exp))
+        f"b{i + 1}) MPI, {c.label}" for i, c in enumerate(RunPlan.of(exp).cases)
     ]
     for ax, g in zip(b_panels, groups):
         bars = ax.collections[0]
@@ -225,7 +230,7 @@ def test_the_extra_panel_of_the_fronts_is_an_excess_a_reader_can_read(built, run
         assert {line.get_linestyle() for line in ax.lines} == {"-"}
         ref_line = [ln for ln in ax.lines if "(the reference: 0 %)" in ln.get_label()]
         assert len(ref_line) == 1 and not np.any(np.asarray(ref_line[0].get_ydata(), float))
-        ref = figures._nominal(exp, mine)
+        ref = figures._nominal(catalog.view_of(exp), mine)
         for g in mine:
             if g is ref:
                 continue
@@ -338,7 +343,7 @@ def test_a_feasible_figure_of_several_variations_keeps_its_width(tmp_path):
         [*REDUCED, "figures=[feasible]", "bounds.max_force=40", "bounds.max_slip=0.05"],
     )
     outcome = run_experiment(exp, tmp_path / "run", figures=False)
-    fig = figures.build_feasible(exp, outcome.groups)
+    fig = figures.build_feasible(catalog.view_of(exp), outcome.groups)
     width_px = fig.get_size_inches()[0] * 120
     saved = Image.open(save_figure(fig, tmp_path / "f.png", dpi=120)).size[0]
     assert saved <= 1.1 * width_px, (saved, width_px)

@@ -9,9 +9,9 @@ from figure_checks import legend_overlaps, missing_from_legends, panels, unlabel
 from slipmj.core.controllers import Controller
 from slipmj.core.groups import Group
 from slipmj.core.results import RunResult
-from slipmj.experiments.plan import cases_of, controllers_of, gains_of
+from slipmj.experiments.catalog import BY_NAME as FIGURES
+from slipmj.experiments.plan import RunPlan
 from slipmj.experiments.schema import load
-from slipmj.figures.experiment import BUILD
 from slipmj.figures.ladder import rung_caption
 from slipmj.ladder.rungs import BY_NAME
 from tests.helpers import REPO
@@ -20,10 +20,10 @@ SOFT = REPO / "experiments" / "ladder" / "ladder_soft.yaml"
 
 
 def _groups(exp):
-    kp, ki = gains_of(exp)
+    kp, ki = RunPlan.of(exp).gains
     out = []
-    for case in cases_of(exp):
-        for k, ctrl in enumerate(controllers_of(exp)):
+    for case in RunPlan.of(exp).cases:
+        for k, ctrl in enumerate(RunPlan.of(exp).controllers):
             mnf = kp + ki / 10.0 + case.index
             tsd = (1.0 + k + case.index) / mnf
             n = kp.size
@@ -47,7 +47,7 @@ def _groups(exp):
 
 def test_every_rung_front_in_one_figure_a_reader_can_trust():
     exp = load(SOFT, ["sweep.kp=[10, 55, 100]", "sweep.ki=[10, 30, 500]"])
-    fig = BUILD["ladder"](exp, _groups(exp))
+    fig = FIGURES["ladder"].build(exp, _groups(exp))
     titles = panels(fig)["extra"]
     assert len(titles) == 3 and "PI" in titles[0] and "MPI" in titles[1]
     assert "drops" in titles[2]

@@ -30,8 +30,8 @@ MU_T = 0.004  # (m)
 def _squeezed_block(mu: float, impratio: float | None):
     """The block scene at 0.25 ms without gravity, squeezed with 20 N and settled, at the
     sliding coefficient ``mu`` (and the stuck impratio, if given)."""
-    model = mm.load_model(settings=GripperSettings(scene="block", timestep=2.5e-4))
-    index = mm.index_of(model)
+    loaded = mm.load(settings=GripperSettings(scene="block", timestep=2.5e-4))
+    model, index = loaded.model, loaded.index
     model.opt.gravity[:] = 0.0
     if impratio is not None:
         model.opt.impratio = impratio
@@ -72,10 +72,11 @@ def test_a_patch_holds_the_torsion_of_its_closed_form(mu):
 
 
 def _run(settings, kind, kp, ki, duration, **ends):
-    model = mm.load_model(settings=settings)
+    loaded = mm.load(settings=settings)
+    model, index = loaded.model, loaded.index
     params = PlantArrays.of(Plant(), 1)
-    model.opt.gravity[:] = params.gravity * mm.index_of(model).direction
-    stepper = SingleStepper(model, params)
+    model.opt.gravity[:] = params.gravity * index.direction
+    stepper = SingleStepper(model, index, params)
     controller = Controller.of(kind)
     loop = ClosedLoop(
         stepper,
@@ -173,9 +174,10 @@ def test_a_creeping_pi_on_a_free_object_is_stepped_to_the_end():
 
 
 def test_a_grasp_without_contact_is_refused():
-    model = mm.load_model(settings=GripperSettings(scene="block"))
+    loaded = mm.load(settings=GripperSettings(scene="block"))
+    model, index = loaded.model, loaded.index
     data = mujoco.MjData(model)
     data.qpos[:2] = -0.005  # both fingers 5 mm open: no pad touches
     mujoco.mj_forward(model, data)
     with pytest.raises(ValueError, match="no pad touches"):
-        grasp_hold.grasp_contacts(model, data, mm.index_of(model), 0.7)
+        grasp_hold.grasp_contacts(model, data, index, 0.7)

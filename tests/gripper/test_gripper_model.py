@@ -22,10 +22,13 @@ def _name(path) -> str:
     return f"{path.parent.name}/{path.name}"
 
 
-#: Files that do not pass yet, and what they do (measured, mujoco 4.1.0): under random
-#: squeezes up to 200 N per jaw at its 1 ms step the jaws scene's free box leaves the jaws
-#: and MuJoCo reports a huge acceleration of the box's rotation (DOF 6) at t = 1.747 s; at
-#: a 0.25 ms step it does not. Strict: the day it passes, this entry must go.
+#: Files that do not pass yet, and what they do (measured, mujoco 4.1.0): in the jaws
+#: scene, unequal random squeezes (up to 200 N per jaw) throw the free crate out of the
+#: jaws by t = 0.4 s, spinning at 125 rad/s about its long axis (inertia 2.1e-4 against
+#: 0.85 kg m^2 about the others); Euler's explicit step of that free rotation at 1 ms
+#: grows until MuJoCo reports a huge acceleration (DOF 6, t = 1.747 s) and resets the
+#: data. At a 0.25 ms step it stays bounded over the 2 s. Strict: the day it passes,
+#: this entry must go.
 UNSTABLE = {"jaws/scene.xml"}
 
 
@@ -93,8 +96,8 @@ def test_everything_slipmj_adds_is_named_too(name):
 
 
 def test_scene_names_what_slipmj_reads():
-    model = mm.load_model()
-    index = mm.index_of(model)
+    loaded = mm.load()
+    model, index = loaded.model, loaded.index
     # the bar's top end (5.0 + 1.55 m) passes the pad spheres' tops (3.5 + 0.005 m)
     assert index.usable_slip == pytest.approx(6.55 - 3.505, abs=1e-9)
     assert index.grip_max == 5000.0
@@ -161,7 +164,7 @@ def test_the_scene_index_reads_which_pair_coefficient_lies_along_the_slip():
     the slip on the second tangent; the bar scene turned 90 degrees about the vertical
     (pads pressing along y) puts it on the first, and the index says so, as the contact
     frames MuJoCo builds at the keyframe show."""
-    assert mm.index_of(mm.load_model()).slip_index == 1
+    assert mm.load().index.slip_index == 1
     bar = sc.resolve("bar")
     spec = bar.spec()
     mm.apply_settings(spec, GripperSettings(), bar)

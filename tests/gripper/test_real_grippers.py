@@ -38,14 +38,14 @@ LINK, SPRING, SPRING_REF = 0.05, 0.06, 1.0
 
 @pytest.fixture(scope="module")
 def fourbar():
-    model = mm.load_model(scene="fourbar")
-    return model, mm.index_of(model)
+    loaded = mm.load(scene="fourbar")
+    return loaded.model, loaded.index
 
 
 @pytest.fixture(scope="module")
 def parallel():
-    model = mm.load_model(scene="parallel")
-    return model, mm.index_of(model)
+    loaded = mm.load(scene="parallel")
+    return loaded.model, loaded.index
 
 
 def _joint(model, index, name) -> float:
@@ -88,7 +88,7 @@ def test_the_shipped_scenes_maps_are_the_identity():
     """Where the actuators' force is the pads' (tendon of 1/2 per finger, gear = lever),
     runs command the actuators as before: their results stay as they were."""
     for name in ("bar", "bar-capsule", "bar-cylinder", "jaws", "patch"):
-        index = mm.index_of(mm.load_model(scene=name))
+        index = mm.load(scene=name).index
         assert not index.mapped, name
         np.testing.assert_allclose(index.computed_map.effort_gain, 1.0, rtol=1e-12)
 
@@ -184,9 +184,7 @@ def test_a_servo_driven_by_its_target_and_one_made_a_force_actuator_agree(tmp_pa
     # K_P 300 at 1 m/s asks 300 N; the servo's target reaches 160 N, its forcerange 200 N
     assert target.extras["saturated"].tolist() == [False, True]
     assert force.extras["saturated"].tolist() == [False, True]
-    assert target.mnf[1] == pytest.approx(
-        mm.index_of(mm.load_model(scene="parallel")).grip_max, rel=1e-3
-    )
+    assert target.mnf[1] == pytest.approx(mm.load(scene="parallel").index.grip_max, rel=1e-3)
     assert force.mnf[1] == pytest.approx(200.0, rel=1e-3)
 
 
@@ -269,7 +267,7 @@ def test_unnamed_pads_are_found_by_their_body_and_place(tmp_path):
     assert gripper.read_bytes() == before
     raw = yaml.safe_load((folder / "scene.yaml").read_text())
     assert {"body": "gripper/left_finger", "index": 2} in raw["pads"] and len(raw["pads"]) == 6
-    index = mm.index_of(mm.load_model(scene=str(folder / "scene.yaml")))
+    index = mm.load(scene=str(folder / "scene.yaml")).index
     labels = [label for _, label in index.strays]
     assert "geom 1 of body 'gripper/left_finger' (unnamed)" in labels
     r = simulate(
@@ -365,12 +363,12 @@ def test_a_users_finger_masses_are_kept_and_a_negative_one_refused(tmp_path):
     """Fingers of 0.5 kg stay 0.5 kg (and the runs say so); -0.05 kg is MuJoCo's own
     refusal, one line."""
     desc = _edited(tmp_path, "parallel", 'mass="0.02"', 'mass="0.5"')
-    index = mm.index_of(mm.load_model(scene=str(desc)))
+    index = mm.load(scene=str(desc)).index
     assert set(index.finger_masses) == {0.5}
     r = simulate("mpi", 20.0, 30.0, duration=0.05, settings=GripperSettings(scene=str(desc)))
     assert r.extras["finger_mass"] == 0.5
     # given, the setting wins
-    index = mm.index_of(mm.load_model(settings=GripperSettings(scene=str(desc), finger_mass=0.03)))
+    index = mm.load(settings=GripperSettings(scene=str(desc), finger_mass=0.03)).index
     assert set(index.finger_masses) == {0.03}
     desc = _edited(tmp_path / "neg", "parallel", 'mass="0.02"', 'mass="-0.05"')
     with pytest.raises(ModelError) as err:

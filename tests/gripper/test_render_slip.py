@@ -22,8 +22,8 @@ SCENES = ["bar", "bar-capsule", "bar-cylinder", "jaws", "patch"]
 
 
 def _posed(scene: str):
-    model = mm.load_model(settings=GripperSettings(scene=scene))
-    index = mm.index_of(model)
+    loaded = mm.load(settings=GripperSettings(scene=scene))
+    model, index = loaded.model, loaded.index
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, index.keyframe)
     mujoco.mj_forward(model, data)
@@ -158,7 +158,7 @@ def test_caption_and_key_sit_beside_the_picture_not_over_it():
         mark_site=mm.BAR_MARK_SITE,
         velocity=r.velocity[0],
     )
-    painter = render.Painter(mm.load_model(), rec, 640, 480)
+    painter = render.Painter(mm.load(), rec, 640, 480)
     try:
         frame = painter.frame(0.2, "closeup", label="stop")
         picture = painter.render(0.2, "closeup")
@@ -250,17 +250,18 @@ def test_the_label_box_holds_what_mujoco_draws():
 
     settings = GripperSettings(scene="jaws")
     r = simulate_single("mpi", 20.0, 30.0, Plant(), 0.3, record=True, settings=settings)
-    model = mm.load_model(settings=settings)
+    loaded = mm.load(settings=settings)
+    model = loaded.model
     rec = render.Recording(
         t=r.t,
         qpos=r.extras["qpos"],
         slip=r.slip[0],
         normal_force=r.normal_force[0],
         stop_time=float(r.stop_time[0]),
-        mark_site=mm.index_of(model).scene.description.mark_site,
+        mark_site=loaded.index.scene.description.mark_site,
         velocity=r.velocity[0],
     )
-    painter = render.Painter(model, rec, 640, 480)
+    painter = render.Painter(loaded, rec, 640, 480)
     try:
         labels = painter.ruler.labels
         size = (painter.width, painter.height - painter.top - painter.bottom)

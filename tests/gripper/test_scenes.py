@@ -48,7 +48,7 @@ def test_the_shipped_scenes_are_listed_by_short_name():
     ],
 )
 def test_usable_slip_is_computed_from_the_geometry(name, usable):
-    index = mm.index_of(mm.load_model(scene=name))
+    index = mm.load(scene=name).index
     assert index.usable_slip == pytest.approx(usable, abs=1e-12)
 
 
@@ -118,11 +118,11 @@ def _surface_points(kind, s, u, corners):
 def test_index_reads_the_bar_scene_as_the_old_constants_did():
     """What was hard-coded (pad normal world x, slip world z down, friction index 1, two
     contacts) now comes out of the compiled model."""
-    index = mm.index_of(mm.load_model())
+    index = mm.load().index
     np.testing.assert_array_equal(index.direction, [0.0, 0.0, -1.0])
     np.testing.assert_array_equal(index.pad_normals, [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])
     assert index.slip_index == 1 and index.contact_points == (1, 1) and not index.free
-    jaws = mm.index_of(mm.load_model(scene="jaws"))
+    jaws = mm.load(scene="jaws").index
     np.testing.assert_array_equal(jaws.direction, [1.0, 0.0, 0.0])
     np.testing.assert_array_equal(jaws.pad_normals, [[0.0, 0.0, -1.0], [0.0, 0.0, 1.0]])
     assert jaws.free and jaws.contact_points == (2, 2) and not jaws.pads_move_along_slip
@@ -269,7 +269,7 @@ def test_a_tendon_of_other_coefficients_is_driven_through_its_force_map(tmp_path
             f'joint="finger_{side}_slide" coef="0.5"',
             f'joint="finger_{side}_slide" coef="1"',
         )
-    index = mm.index_of(mm.load_model(scene=str(desc)))
+    index = mm.load(scene=str(desc)).index
     assert index.mapped
     np.testing.assert_allclose(index.force_map.effort_gain, [2.0], rtol=1e-12)
     assert index.force_map.offset == pytest.approx(0.0, abs=1e-12)
@@ -412,7 +412,7 @@ def test_scenes_agree_with_the_bar_where_their_physics_are_the_same(kind):
 def test_experiment_files_take_scene_and_gripper_keys_into_the_chunk_keys(tmp_path):
     from slipmj.errors import ConfigError
     from slipmj.experiments import runner, schema
-    from slipmj.experiments.plan import gripper_of
+    from slipmj.experiments.plan import RunPlan
 
     base = {
         "name": "s",
@@ -424,12 +424,12 @@ def test_experiment_files_take_scene_and_gripper_keys_into_the_chunk_keys(tmp_pa
     plain = schema.from_mapping(base)
     jaws = schema.from_mapping({**base, "scene": "jaws"})
     light = schema.from_mapping({**base, "gripper": {"finger_mass": 0.01}})
-    assert gripper_of(plain) is None
-    assert gripper_of(jaws).scene == "jaws"
-    assert gripper_of(light).finger_mass == 0.01
-    keys = {e.name: runner.plan(e)[0].key for e in (plain,)}
-    keys["jaws"] = runner.plan(jaws)[0].key
-    keys["light"] = runner.plan(light)[0].key
+    assert RunPlan.of(plain).gripper is None
+    assert RunPlan.of(jaws).gripper.scene == "jaws"
+    assert RunPlan.of(light).gripper.finger_mass == 0.01
+    keys = {e.name: runner.plan(RunPlan.of(e))[0].key for e in (plain,)}
+    keys["jaws"] = runner.plan(RunPlan.of(jaws))[0].key
+    keys["light"] = runner.plan(RunPlan.of(light))[0].key
     assert len(set(keys.values())) == 3
     for bad, key in [
         ({**base, "backend": "1d", "scene": "jaws"}, "scene"),
@@ -437,7 +437,7 @@ def test_experiment_files_take_scene_and_gripper_keys_into_the_chunk_keys(tmp_pa
         ({**base, "scene": "nowhere"}, "scene"),
     ]:
         with pytest.raises(ConfigError) as err:
-            gripper_of(schema.from_mapping(bad))
+            _ = RunPlan.of(schema.from_mapping(bad)).gripper
         assert f": {key}" in str(err.value) and "\n" not in str(err.value)
 
 
@@ -495,7 +495,7 @@ def test_the_worked_example_of_the_docs_runs_as_printed(tmp_path):
     (tmp_path / "scene.yaml").write_text(printed("name: lab-cup"))
     shutil.copy(Path(__file__).parent / "data" / "lab_gripper.xml", tmp_path / "gripper.xml")
     settings = GripperSettings(scene=str(tmp_path / "scene.yaml"))
-    index = mm.index_of(mm.load_model(settings=settings))
+    index = mm.load(settings=settings).index
     assert index.usable_slip == pytest.approx(0.19)  # the cup's top 0.2 m, the pads' 0.01 m
     mpi = simulate("mpi", 20.0, 30.0, duration=1.0, settings=settings)
     exact = closed_form.solve("mpi", 20.0, 30.0, Plant(), 1.0)

@@ -16,7 +16,7 @@ import pytest
 import yaml
 
 from slipmj.errors import InputError, ModelError
-from slipmj.experiments.plan import gripper_of
+from slipmj.experiments.plan import RunPlan
 from slipmj.experiments.schema import from_mapping
 from slipmj.gripper import model as mm
 from slipmj.gripper import soft_contact
@@ -30,14 +30,15 @@ MPI_20_30_STOP, MPI_20_30_TSD = 0.238663, 0.119332  # (s), (m)
 
 
 def _squeezed(settings: GripperSettings, force: float, gravity: float, seconds: float):
-    model = mm.load_model(settings=settings)
+    loaded = mm.load(settings=settings)
+    model = loaded.model
     model.opt.gravity[:] = [0.0, 0.0, -gravity]
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
     data.ctrl[:] = force
     data.act[:] = force
     mujoco.mj_step(model, data, nstep=int(round(seconds / DT)))
-    return model, data
+    return model, data, loaded.index
 
 
 @pytest.mark.parametrize("contact", ["soft", "soft-regularised"])
@@ -47,7 +48,7 @@ def test_static_squeeze_presses_each_pad_in_by_force_over_stiffness(stiffness, c
     penetration is 10 N / k within 1e-6, and the pads press 20 N in total, whichever way
     the friction rows are solved (they do not touch the normal row)."""
     settings = GripperSettings(contact=contact, pad_stiffness=stiffness, timestep=DT)
-    _, data = _squeezed(settings, 20.0, 0.0, 0.3)
+    _, data, _ = _squeezed(settings, 20.0, 0.0, 0.3)
     depth = np.array([-data.contact[i].dist for i in range(data.ncon)])
     assert data.ncon == 2
     np.testing.assert_allclose(depth, 10.0 / stiffness, rtol=1e-6)
@@ -59,8 +60,7 @@ def test_held_bar_does_not_creep_on_soft_pads():
     bar slips less than 0.1 mm/s x 5 s, and ends slower than the loop's "at rest" speed
     V_FROZEN (1e-12 m/s; measured 4e-19), so the settled early end is exact on this
     rung. The regularised contact creeps 34.7 mm/s here (the next test)."""
-    model, data = _squeezed(GripperSettings(contact="soft", timestep=DT), 20.0, 9.81, 0.3)
-    ix = mm.index_of(model)
+    model, data, ix = _squeezed(GripperSettings(contact="soft", timestep=DT), 20.0, 9.81, 0.3)
     start = float(data.qpos[ix.obj_qpos])
     mujoco.mj_step(model, data, nstep=int(round(5.0 / DT)))
     assert abs(float(data.qpos[ix.obj_qpos]) - start) < 1e-4 * 5.0
@@ -72,11 +72,11 @@ def test_regularised_held_bar_creeps_at_load_over_friction_damping():
     m g / (2 c), c = 2 sqrt(k m_finger) the default critical damping, impratio_eff 1,
     within 1 % (modeling.rst, "Slow slippage")."""
     settings = GripperSettings(contact="soft-regularised", timestep=DT)
-    model, data = _squeezed(settings, 20.0, 9.81, 0.3)
+    model, data, _ = _squeezed(settings, 20.0, 9.81, 0.3)
     _, c = settings.pad()
     assert c == pytest.approx(2.0 * np.sqrt(1e5 * 0.05))
     bar_mass = float(model.body("bar").mass[0])
-    creep = abs(float(data.qvel[mm.index_of(model).obj_dof]))
+    creep = abs(float(data.qvel[model.joint(mm.BAR_JOINT).dofadr[0]]))
     assert creep == pytest.approx(bar_mass * 9.81 / (2.0 * c), rel=1e-2)
 
 
@@ -142,9 +142,9 @@ def test_dynamic_contacts_resolve_their_friction_through_the_impedance():
     stiffness' and damping' still make k and c (solref = (-k (1 - d) A_hat, -c (1 - d)
     A_hat)); an undamped pad cannot do that and is refused in one line."""
     settings = GripperSettings(scene="jaws", contact="soft", timestep=DT)
-    model = mm.load_model(settings=settings)
+    loaded = mm.load(settings=settings)
+    model, ix = loaded.model, loaded.index
     k, c = settings.pad()
-    ix = mm.index_of(model)
     for g in ix.pad_geoms:
         a_hat = soft_contact.inverse_weight(model, int(model.geom_bodyid[g]), ix.object_body)
         d = model.geom_solimp[g][0]
@@ -195,11 +195,11 @@ controller: pi
 sweep: {kp: [10], ki: [30]}
 gripper: {contact: soft, pad_stiffness: 2.0e+4, timestep: 2.5e-4}
 """
-    settings = gripper_of(from_mapping(yaml.safe_load(text)))
+    settings = RunPlan.of(from_mapping(yaml.safe_load(text))).gripper
     assert (settings.contact, settings.pad_stiffness, settings.pad_damping) == ("soft", 2e4, None)
-    regularised = gripper_of(
+    regularised = RunPlan.of(
         from_mapping(yaml.safe_load(text.replace("contact: soft", "contact: soft-regularised")))
-    )
+    ).gripper
     assert regularised.contact == "soft-regularised" and regularised.pad_stiffness == 2e4
     with pytest.raises(Exception, match="pad_stiffness"):
         from_mapping(yaml.safe_load(text.replace("contact: soft", "contact: noslip")))

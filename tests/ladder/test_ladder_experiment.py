@@ -15,7 +15,7 @@ from slipmj.analysis import ladder_report as report
 from slipmj.cli import main
 from slipmj.core.versions import software
 from slipmj.experiments import chunks
-from slipmj.experiments.plan import cases_of
+from slipmj.experiments.plan import RunPlan
 from slipmj.experiments.schema import ConfigError, from_mapping, load
 from slipmj.experiments.tables import read_table
 from slipmj.gripper.simulate import simulate
@@ -45,16 +45,16 @@ def test_the_soft_file_holds_every_gain_the_claims_need():
     kp, ki = set(exp.kp.values), set(exp.ki.values)
     assert {10, 20, 30, 55, 100} <= kp and {10, 20, 30} <= ki
     assert min(kp) == 10 and max(kp) == 100 and min(ki) == 10 and max(ki) == 500
-    l1 = cases_of(exp)[1].settings
+    l1 = RunPlan.of(exp).cases[1].settings
     assert (l1.contact, l1.pad_stiffness, l1.timestep) == ("soft", 1e5, 2.5e-4)
-    assert cases_of(exp)[0].settings == rungs.rung("L0").settings
+    assert RunPlan.of(exp).cases[0].settings == rungs.rung("L0").settings
     assert "ladder" in exp.figures
 
 
 def test_the_full_ladder_validates_with_every_rung():
     exp = load(FILES / "ladder.yaml")
-    assert [c.label for c in cases_of(exp)] == [r.name for r in rungs.RUNGS]
-    assert [c.settings for c in cases_of(exp)] == [r.settings for r in rungs.RUNGS]
+    assert [c.label for c in RunPlan.of(exp).cases] == [r.name for r in rungs.RUNGS]
+    assert [c.settings for c in RunPlan.of(exp).cases] == [r.settings for r in rungs.RUNGS]
 
 
 @pytest.mark.parametrize(
@@ -87,14 +87,14 @@ def test_refusals_are_one_line(changes, message):
 
 def test_the_solver_check_adds_each_rung_under_the_tight_solver_at_half_its_step():
     exp = load(SOFT, [*TINY, "ladder.solver_check=true"])
-    cases = cases_of(exp)
+    cases = RunPlan.of(exp).cases
     assert [c.label for c in cases] == ["L0", "L1", "L0 (tight solver)", "L1 (tight solver)"]
     assert [c.value for c in cases] == ["L0", "L1", "L0", "L1"]
     l0, l1, t0, t1 = (c.settings for c in cases)
     assert (t0.solver, t0.timestep) == ("tight", 5e-4)  # the bar scene's 1 ms, halved
     assert (t1.solver, t1.timestep) == ("tight", 1.25e-4)  # L1's 0.25 ms, halved
     assert t1.replace(solver="shipped", timestep=2.5e-4) == l1
-    keys = [c.key for c in chunks.plan(exp)]
+    keys = [c.key for c in chunks.plan(RunPlan.of(exp))]
     assert len(set(keys)) == len(keys) == 8
 
 
@@ -134,17 +134,17 @@ def test_every_rungs_tight_solver_is_at_least_as_tight_on_every_knob():
 
 def test_a_mujoco_chunk_belongs_to_its_mujoco_version(monkeypatch):
     exp = load(SOFT, TINY)
-    before = [c.key for c in chunks.plan(exp)]
+    before = [c.key for c in chunks.plan(RunPlan.of(exp))]
     other = {**chunks.software(), "mujoco": "0.0.0"}
     monkeypatch.setattr(chunks, "software", lambda: other)
-    assert not set(before) & {c.key for c in chunks.plan(exp)}
+    assert not set(before) & {c.key for c in chunks.plan(RunPlan.of(exp))}
 
 
 def test_each_rung_has_its_own_chunk_keys():
     exp = load(SOFT, TINY)
-    keys = [c.key for c in chunks.plan(exp)]
+    keys = [c.key for c in chunks.plan(RunPlan.of(exp))]
     assert len(set(keys)) == len(keys) == 4  # 2 rungs x 2 controllers
-    assert keys == [c.key for c in chunks.plan(load(SOFT, TINY))]  # and stable
+    assert keys == [c.key for c in chunks.plan(RunPlan.of(load(SOFT, TINY)))]  # and stable
 
 
 def test_a_tiny_ladder_runs_with_each_rungs_settings(tmp_path, capsys):
@@ -308,6 +308,17 @@ def test_the_bench_projects_the_ladder_file():
     assert exp.controller == bench.LADDER_CONTROLLERS
 
 
+def test_slipmj_ladder_rungs_prints_each_rungs_settings_with_their_units(capsys):
+    from slipmj.gripper.settings import GripperSettings
+
+    text = rungs.settings_text(GripperSettings(contact="soft", pad_stiffness=2e4, timestep=5e-4))
+    assert text == "contact soft, timestep 0.0005 s, pad_stiffness 20000 N/m"
+    assert main(["ladder", "rungs"]) == 0
+    rows = capsys.readouterr().out.splitlines()[2:]
+    assert [row.split(" | ")[0].lstrip("| ") for row in rows] == [r.name for r in rungs.RUNGS]
+    assert rows[1].endswith("| contact soft, timestep 0.00025 s, pad_stiffness 100000 N/m |")
+
+
 def test_a_search_runs_on_every_rung_with_its_own_settings(tmp_path):
     """``sweep.method: search`` with ``vary.rung`` (ladder_search.yaml): one search per
     rung and controller, each simulated with its rung's settings (the reference:
@@ -325,7 +336,7 @@ def test_a_search_runs_on_every_rung_with_its_own_settings(tmp_path):
             "figures=[ladder]",
         ],
     )
-    assert [c.label for c in cases_of(exp)] == ["L0", "L3-jaws"]
+    assert [c.label for c in RunPlan.of(exp).cases] == ["L0", "L3-jaws"]
     out = tmp_path / "run"
     run_experiment(exp, out, figures=False)
     rows = read_table(out / "results.csv")

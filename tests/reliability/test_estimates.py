@@ -17,6 +17,7 @@ from slipmj import simulation
 from slipmj.cli import main
 from slipmj.core.plant import Plant
 from slipmj.experiments import chunks, runner, schema
+from slipmj.experiments.plan import RunPlan
 from slipmj.gripper import run_cost
 from slipmj.gripper import scene as sc
 from slipmj.gripper.settings import GripperSettings
@@ -84,20 +85,23 @@ def test_the_load_check_refuses_a_step_it_cannot_take():
 def test_every_rung_is_estimated_at_its_own_step():
     """The estimate of a rung's chunk steps at the rung's step (0.25 ms on six rungs):
     4 times L0's steps, not L0's (the estimate once passed no gripper)."""
-    exp = schema.load(
-        Path(__file__).resolve().parents[2] / "experiments" / "ladder" / "ladder.yaml",
-        ["sweep.kp=[10]", "sweep.ki=[30]", "controller=[mpi]"],
-    )
-    estimate = chunks.estimate_run(exp, calibrate=False)
+    estimate = chunks.estimate_run(RunPlan.of(_ladder()), calibrate=False)
     steps = {r.name: r.settings.timestep or 1e-3 for r in rungs.RUNGS}
     for name, step in steps.items():
-        assert f"timestep {step:g} s" in _chunk_what(exp, name), name
+        assert f"timestep {step:g} s" in _chunk_what(name), name
     assert estimate.seconds > 0
 
 
-def _chunk_what(exp, rung: str) -> str:
-    one = exp.replace(vary=exp.vary.model_copy(update={"values": (rung,), "labels": (rung,)}))
-    return chunks.estimate_run(one, calibrate=False).what
+def _ladder(*overrides: str):
+    return schema.load(
+        Path(__file__).resolve().parents[2] / "experiments" / "ladder" / "ladder.yaml",
+        ["sweep.kp=[10]", "sweep.ki=[30]", "controller=[mpi]", *overrides],
+    )
+
+
+def _chunk_what(rung: str) -> str:
+    one = _ladder(f"vary.rung=[{rung}]", f"ladder.reference={rung}")
+    return chunks.estimate_run(RunPlan.of(one), calibrate=False).what
 
 
 def test_the_estimate_knows_when_runs_end():
@@ -182,7 +186,7 @@ def test_a_search_is_estimated_batch_by_batch():
         "mujoco", 50, Plant(), 1.0, controller="mpi", calibrate=False,
         kp=search_run._spread(exp, 50)[0], ki=search_run._spread(exp, 50)[1],
     )  # fmt: skip
-    total = search_run.estimate(exp, calibrate=False).seconds
+    total = search_run.estimate(RunPlan.of(exp), calibrate=False).seconds
     sampler = search_run._sampler_seconds("tpe", 900)
     assert total == pytest.approx(18 * one_batch.seconds + sampler, rel=1e-9)
 
