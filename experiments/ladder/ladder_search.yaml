@@ -18,7 +18,7 @@ sweep:
   baseline: none   # the random sample of the same budget doubles the cost; docs/search.md has it
   reference: none  # no grid on these rungs; a rung's grid run folder can be named here
 vary:
-  rung: [L0, L1, L2, L3-com10mm, L3-com20mm, L3-com40mm, L3-finger, L3-jaws]
+  rung: [L0, L1, L2, L3-block, L3-block-com10mm, L3-block-com15mm, L3-finger, L3-jaws]
 bounds:            # Fig. 15's rectangle, the fig15 file's example bounds
   max_force: 40.0  # (N)
   max_slip: 0.05   # (m)

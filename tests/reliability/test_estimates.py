@@ -228,14 +228,15 @@ def test_runs_that_do_not_settle_are_counted_to_the_end():
     assert run_cost.run_seconds(ends[:2], h, half, 2, duration)[1] == round(0.25 * 20 + 0.75 * 100)
 
 
-@pytest.mark.parametrize("rung, share", [("L3-jaws", (0, 1)), ("L1", (1, 1))])
+@pytest.mark.parametrize("rung, share", [("L3-jaws", (1, 1)), ("L1", (1, 1))])
 def test_the_probe_of_settling_agrees_with_a_longer_run(rung, share):
     """The calibration's probe (eight MPI runs, to just past their latest 1-D stop) gives
     the share of stopped runs that end settled; the same gains run for 0.4 s on the same
-    rung end early in the same share. On the jaws rung (its free box turns in some
-    grasps) the share is neither 0 nor 1; the soft pads of L1 come to rest (they were
-    once assumed to creep, and its runs estimated to the end); on the bar every stopped
-    run settles."""
+    rung end early in the same share. On the jaws rung every stopped run now settles
+    (its free box is stuck by the converged stop rule; under the solver's unconverged
+    noslip some went on turning); the soft pads of L1 come to rest (they were once
+    assumed to creep, and its runs estimated to the end); on the bar every stopped run
+    settles."""
     from slipmj.core.controllers import MPI
 
     settings = rungs.rung(rung).settings
