@@ -321,14 +321,15 @@ def bench_grid(
     from slipmj.gripper.simulate import simulate_variants
 
     settings = settings or GripperSettings()
-    model = mm.load_model(settings=settings)
+    loaded = mm.load(settings=settings)
+    model = loaded.model
     dt = float(model.opt.timestep)
     settle = max(1, int(round(mj_loop.SETTLE_TIME / dt)))
     stride = GRID_QUICK_STRIDE if quick else 1
     kp, ki = (g[::stride] for g in paper_grid())
-    settled, initial = _settled_batch(model, rollout_nsim, nthread, rollout_duration)
+    settled, initial = _settled_batch(loaded, rollout_nsim, nthread, rollout_duration)
     nstep = max(2, int(round(rollout_duration / dt)))
-    rollout = _rollout_rate(model, initial, settled.be.ctrl.copy(), nstep, nthread, Plant())
+    rollout = _rollout_rate(loaded, initial, settled.be.ctrl.copy(), nstep, nthread, Plant())
     figures: dict = {"grid_pairs": int(kp.size), "grid_stride": stride, "timestep": dt}
     figures["grid_rollout_steps_per_s"] = rollout
     total = 0.0
