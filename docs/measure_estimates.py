@@ -29,7 +29,7 @@ from slipmj.gripper import run_cost
 from slipmj.simulation import mujoco_timestep
 
 LADDER = Path(__file__).resolve().parents[1] / "experiments" / "ladder" / "ladder.yaml"
-RUNGS = "L0,L1,L2,L3-com10mm,L3-com20mm,L3-com40mm,L3-finger,L3-jaws"
+RUNGS = "L0,L1,L2,L3-block,L3-block-com10mm,L3-block-com15mm,L3-finger,L3-jaws"
 
 
 def main() -> None:
