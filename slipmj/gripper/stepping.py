@@ -49,6 +49,20 @@ def _column(block: np.ndarray, vec: np.ndarray) -> np.ndarray:
     return block @ vec
 
 
+def _rotations(q: np.ndarray) -> np.ndarray:
+    """The rotation matrices ``(n, 3, 3)`` of unit quaternions ``q`` ``(n, 4)`` (w, x, y,
+    z): world = rot @ local, the body frame's axes as columns."""
+    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+    return np.stack(
+        [
+            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)], 1),
+            np.stack([2 * (x * y - w * z), 1 - 2 * (x * x + z * z), 2 * (y * z + w * x)], 1),
+            np.stack([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)], 1),
+        ],
+        axis=2,
+    )
+
+
 class _Fields:
     """What both steppers expose, per simulation, ``(n,)`` arrays read through the scene
     (:class:`slipmj.gripper.scene.SceneIndex`): ``slip`` (m) and ``velocity`` (m/s) along
@@ -254,16 +268,7 @@ class _Fields:
         ix = self.index
         if not ix.free:
             return self.slip
-        q = self._quat
-        w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-        rot = np.stack(
-            [
-                np.stack([1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)], 1),
-                np.stack([2 * (x * y - w * z), 1 - 2 * (x * x + z * z), 2 * (y * z + w * x)], 1),
-                np.stack([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)], 1),
-            ],
-            axis=2,
-        )  # (n, 3, 3): world = rot @ local
+        rot = _rotations(self._quat)  # (n, 3, 3): world = rot @ local
         centre = self._geom_xpos[:, list(ix.pad_geoms)].mean(axis=1)
         local = np.einsum("nji,nj->ni", rot, centre - self._pos)  # rot^T (c - x_o)
         return -(local - self._centre0) @ self._slip_axis
@@ -430,16 +435,7 @@ class _Fields:
         callbacks' state after the step they are in)."""
         ix = self.index
         qvel, pos, q = (self._qvel, self._pos, self._quat) if state is None else state
-        w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-        # the body frame's axes (columns of R) from its unit quaternion
-        rot = np.stack(
-            [
-                np.stack([1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)], 1),
-                np.stack([2 * (x * y - w * z), 1 - 2 * (x * x + z * z), 2 * (y * z + w * x)], 1),
-                np.stack([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)], 1),
-            ],
-            axis=2,
-        )  # (n, 3, 3): world = rot @ local
+        rot = _rotations(q)  # (n, 3, 3): world = rot @ local
         omega = np.einsum("nij,nj->ni", rot, qvel[:, ix.obj_dof + 3 : ix.obj_dof + 6])
         v_o = qvel[:, ix.obj_dof : ix.obj_dof + 3]
         worst = np.zeros(self._qpos.shape[0])
