@@ -5,13 +5,15 @@
 
 For each rung the ladder file (experiments/ladder/ladder.yaml) is narrowed to the rung and
 the sub-grid, estimated as `slipmj run` estimates it (slipmj.experiments.chunks.
-estimate_run with the step costs measured now), then its chunks are computed one after
-the other in this process and timed. Printed per rung: the step, the estimated and the
-measured seconds and their ratio, and when the runs end: the 1-D model's prediction
-against the loop's own ``ended_at`` (the sum over runs and the latest, s), which does
-not depend on the machine's load (the prediction counts the measured share of stopped
-runs that come to rest, which the estimate's calibration probes). The load average is
-printed before and after: on a shared machine the timings are only as steady as the load.
+estimate_run with the step costs and the runs' ends measured now: the estimate's own
+seconds are printed beside it), then its chunks are computed one after the other in this
+process and timed. Printed per rung: the step, the estimated and the measured seconds,
+their ratio and whether it lies inside [0.7, 1.3], and when the runs end: the 1-D model's
+prediction, the estimate's (where the load turns the object, the prediction scaled by
+the probe of a few gains on the model, slipmj.gripper.end_probe) and the loop's own
+``ended_at`` (the sum over runs and the latest, s), which do not depend on the machine's
+load. The load average is printed
+before and after: on a shared machine the timings are only as steady as the load.
 """
 
 from __future__ import annotations
@@ -25,10 +27,13 @@ import numpy as np
 
 from slipmj.experiments import chunks, schema
 from slipmj.experiments.plan import RunPlan
-from slipmj.gripper import run_cost
+from slipmj.gripper import end_probe, run_cost
+from slipmj.gripper.stepping import default_nthread
 from slipmj.simulation import mujoco_timestep
 
 LADDER = Path(__file__).resolve().parents[1] / "experiments" / "ladder" / "ladder.yaml"
+#: The band the estimate must hit: measured / estimated (-).
+LOW, HIGH = 0.7, 1.3
 RUNGS = "L0,L1,L2,L3-block,L3-block-com10mm,L3-block-com15mm,L3-finger,L3-jaws"
 
 
@@ -41,11 +46,12 @@ def main() -> None:
     args = p.parse_args()
     print(f"load average before: {os.getloadavg()[0]:.2f}")
     print(
-        "| rung | step (s) | estimated (s) | measured (s) | measured / estimated "
-        "| runs' ends, sum predicted / ended_at (s) | latest predicted / ended_at (s) "
-        "| stopped runs that settle (probe) |"
+        "| rung | step (s) | estimated (s) | measured (s) | measured / estimated | inside "
+        f"[{LOW}, {HIGH}] | the estimate's own (s) | runs' ends, sum 1-D / estimated / "
+        "ended_at (s) | latest 1-D / estimated / ended_at (s) |"
     )
-    print("|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|")
+    inside_all = True
     for rung in args.rungs.split(","):
         sets = [
             f"vary.rung=[{rung}]",
@@ -57,39 +63,39 @@ def main() -> None:
         ]
         exp = schema.load(LADDER, sets)
         work = RunPlan.of(exp)
+        t0 = time.perf_counter()
         estimate = chunks.estimate_run(work, calibrate=True)
+        own = time.perf_counter() - t0
         kp, ki = work.gains
-        predicted, ended = [], []
+        one_d, probed, ended = [], [], []
         t0 = time.perf_counter()
         for chunk in chunks.plan(work):
             part = chunks.compute(work, chunk)
             ended.append(np.asarray(part["extra_ended_at"], float))
         seconds = time.perf_counter() - t0
         case = work.cases[0]
-        settings = work.gripper_for(case)
-        step = mujoco_timestep(exp.dt, settings)
-        settled, tail = run_cost.early_ends(settings, step)
+        step = mujoco_timestep(exp.dt, work.gripper_for(case))
+        settings = work.gripper_for(case).with_timestep(step)
+        rules = run_cost.end_rules(settings)
         for chunk in chunks.plan(work):
-            ends = run_cost.expected_ends(
-                chunk.controller,
-                kp[chunk.start : chunk.stop],
-                ki[chunk.start : chunk.stop],
-                case.plant,
-                exp.duration,
-                settled=settled,
-                tail=tail,
-            )
-            predicted.append(ends)
-        pred, real = np.concatenate(predicted), np.concatenate(ended)
-        share = run_cost.step_cost(settings, 2).settled_share  # measured by the estimate above
-        stopped = pred < exp.duration
-        pred = np.where(stopped, share * pred + (1 - share) * exp.duration, pred)
+            gains = kp[chunk.start : chunk.stop], ki[chunk.start : chunk.stop]
+            args_ = (chunk.controller, *gains, case.plant, exp.duration)
+            one_d.append(run_cost.expected_ends(*args_, rules))
+            if rules.turns:  # the estimate's own probe (made above, reused from its cache)
+                probed.append(end_probe.probed_ends(*args_, settings, rules, default_nthread())[0])
+            else:
+                probed.append(one_d[-1])
+        pred, est, real = (np.concatenate(x) for x in (one_d, probed, ended))
+        ratio = seconds / estimate.seconds
+        inside = LOW <= ratio <= HIGH
+        inside_all &= inside
         print(
-            f"| {rung} | {step:g} | {estimate.seconds:.1f} | {seconds:.1f} | "
-            f"{seconds / estimate.seconds:.2f} | {pred.sum():.2f} / {real.sum():.2f} | "
-            f"{pred.max():.3f} / {real.max():.3f} | {share:.2f} |",
+            f"| {rung} | {step:g} | {estimate.seconds:.1f} | {seconds:.1f} | {ratio:.2f} | "
+            f"{'yes' if inside else 'NO'} | {own:.1f} | {pred.sum():.2f} / {est.sum():.2f} / "
+            f"{real.sum():.2f} | {pred.max():.3f} / {est.max():.3f} / {real.max():.3f} |",
             flush=True,
         )
+    print(f"every rung inside [{LOW}, {HIGH}]: {'yes' if inside_all else 'NO'}")
     print(f"load average after: {os.getloadavg()[0]:.2f}")
 
 

@@ -225,27 +225,43 @@ def _mujoco_estimate(n, plant, duration, controller, options: Options) -> Estima
     settle = max(1, int(round(loop.SETTLE_TIME / h)))
     check = max(sc.CHECK_STEPS, int(round(sc.CHECK_TIME / h)))
     nthread = options.nthread or default_nthread()
-    ends = None
-    settled, tail = run_cost.early_ends(settings, h, options.end_early and not options.record)
-    if options.gains is not None and settled:
+    loadable = check <= sc.MAX_CHECK_STEPS  # a step the load check refuses: not loaded
+    predicted = options.gains is not None and n <= MAX_PREDICTED
+    ends, rules, probe = None, None, None
+    if predicted:
+        early, record = options.end_early, options.record
+        # the object's release and free joint are read from the compiled model; where it
+        # cannot be loaded here (the run will say why), no release and no continued end
+        rules = (
+            run_cost.end_rules(settings, end_early=early, record=record)
+            if loadable
+            else run_cost.EndRules.of(settings, h, True, math.inf, end_early=early, record=record)
+        )
         kp, ki = options.gains
-        ends = run_cost.expected_ends(controller, kp, ki, plant, duration, tail=tail)
+        ends = run_cost.expected_ends(controller, kp, ki, plant, duration, rules)
 
     def seconds(cost) -> float:
         batches = -(-n // loop.SUB_BATCH)  # each settles the grasp once, for all it holds
         fixed = cost.batch_seconds(settle * batches, settle * n)
         fixed += cost.batch_seconds(check, check)  # the load check: one simulation
-        if ends is None or n > MAX_PREDICTED:
+        if ends is None:
             return fixed + run_cost.full_length_seconds(n, steps, cost, loop.SUB_BATCH)
-        return fixed + run_cost.run_seconds(ends, h, cost, loop.SUB_BATCH, duration)[0]
+        return fixed + run_cost.run_seconds(ends, h, cost, loop.SUB_BATCH)[0]
 
     cost = run_cost.DEFAULT_COST
     total = seconds(cost)
     wanted = options.calibrate or (options.calibrate is None and total > CALIBRATE_ABOVE)
     # far past the limit, measuring changes nothing; a step the load check refuses
     # cannot be measured (loading the model says why, in one line)
-    if wanted and total <= 10 * budget.MAX_SECONDS and check <= sc.MAX_CHECK_STEPS:
+    if wanted and total <= 10 * budget.MAX_SECONDS and loadable:
         cost = run_cost.step_cost(settings, nthread)
+        if rules is not None and rules.turns:  # and when a load that turns ends its runs
+            from slipmj.gripper import end_probe
+
+            ends, probe = end_probe.probed_ends(
+                controller, kp, ki, plant, duration, settings, rules, nthread,
+                record=options.record, end_early=options.end_early,
+            )  # fmt: skip
         total = seconds(cost)
     # the noise value of every step (and its index arrays), each batch's MjData, series
     memory = 4 * FLOAT * (steps + 1) + MJ_BYTES_PER_SIMULATION * min(n, loop.SUB_BATCH)
@@ -258,9 +274,14 @@ def _mujoco_estimate(n, plant, duration, controller, options: Options) -> Estima
     if plant.noise_psd > 0:
         noise = f", {sample_count(plant.noise_dt, duration):.3g} noise samples (noise_dt "
         noise += f"{plant.noise_dt:g} s)"
+    measured = ", step cost measured" if cost.measured else ""
+    if probe is not None:
+        measured += (
+            f", ends probed ({probe.kp.size} runs over {probe.horizon:g} s, {probe.seconds:.2g} s)"
+        )
     what = (
         f"{n:,} simulation(s) x {steps:.3g} steps (MuJoCo, timestep {h:g} s over "
-        f"{duration:g} s{noise}{', step cost measured' if cost.measured else ''})"
+        f"{duration:g} s{noise}{measured})"
     )
     return Estimate(what, total, memory)
 

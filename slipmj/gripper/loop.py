@@ -195,6 +195,16 @@ NEAR_STOP_HOLD = 2e-3  # (s)
 V_SLIDING = 1e-3  # (m/s)
 
 
+def continued_end_applies(settings: GripperSettings, timestep: float, free: bool) -> bool:
+    """Whether the continued end can apply on ``settings`` at ``timestep`` (s) to an object
+    on a free joint (``free``) or a slide joint: the recurrence is the per-step PI read
+    from the state, on the bar; a sampled or tactile loop is another system, and a free
+    object is not that plant (it may turn), so only the settled end (exact on any rung) is
+    kept there. The loop and the estimate (:mod:`slipmj.gripper.run_cost`) both ask here."""
+    per_step = settings.control_steps(timestep) == 1 and settings.slip_sensor != "tactile"
+    return per_step and not free
+
+
 class ClosedLoop:
     """The controller and the contact friction law between physics steps, on a stepper.
 
@@ -288,10 +298,7 @@ class ClosedLoop:
         self.end_settled = end_settled and isinstance(controller, PIController)
         self.end_at_release = end_at_release
         self.continuable = None  # (n,) bool: where the continued end applies
-        # the recurrence is the per-step PI read from the state, on the bar; a sampled
-        # or tactile loop is another system, and a free object is not that plant (it may
-        # turn), so only the settled end (exact on any rung) is kept there
-        exact_loop = self.every == 1 and not self.tactile and not self.free
+        exact_loop = continued_end_applies(settings, dt, self.free)
         if end_early and not record and exact_loop and isinstance(controller, PIController):
             mask = sliding_pi.applies(
                 monotonic=controller.monotonic,

@@ -13,15 +13,17 @@ simulation, split over the batch's threads). Both depend on the scene and its se
 the free-box rungs cost 3-4 times the bar per step (more contacts, noslip passes, the
 per-contact stuck test).
 
-* :func:`expected_ends`: when each simulation ends, from the exact 1-D model (the loop's
-  early ends are the physics' own: a run ends once it is stuck and at rest, after its
-  1-D stop time plus the loop's hold, or, for PI runs that never stop, continued once
-  the pads have settled, after about ``CONTINUED_AFTER`` fast time constants). Where the
-  early ends do not apply (a user's controller, noise, soft pads that creep, recorded
-  series) or the closed form does not (lag, a friction law, plants that differ), every
-  simulation is taken to run to the end: an upper bound. Of the runs that stop, the
-  share whose object then comes to rest on the model is measured (:func:`step_cost`'s
-  probe; a load that turns keeps the others going to the end).
+* :func:`expected_ends`: when each simulation ends, from the exact 1-D model and the
+  loop's end rules for the run's model (:class:`EndRules`, :func:`end_rules`: a run
+  ends once it is stuck and at rest, after its 1-D stop time plus the loop's hold; a PI
+  run that never stops on the bar's per-step loop is continued once the pads have
+  settled, after about ``CONTINUED_AFTER`` fast time constants; a run whose slip passes
+  the object's usable slip is released there). Where the early ends do not apply (a
+  user's controller, noise, soft pads that creep) or the closed form does not (lag, a
+  friction law, plants that differ), every simulation is taken to run to the end or to
+  its release. What the 1-D model cannot know (an off-centre load that turns, drops
+  sooner or settles later) a short run of a few of the gains on the model itself
+  measures (:mod:`slipmj.gripper.end_probe`).
 * :func:`step_cost`: ``a`` and ``b`` measured here and now for the model and settings of
   the run (the closed loop stepped for :data:`CALIBRATION_STEPS` steps at two batch
   sizes, sliding), once per model, settings and thread count in a process.
@@ -40,21 +42,103 @@ import numpy as np
 from slipmj.core import sliding_pi
 from slipmj.core.controllers import Controller, PIController
 from slipmj.core.plant import Plant
-from slipmj.gripper.loop import END_CHECK_DT, SETTLED_HOLD
+from slipmj.gripper.loop import END_CHECK_DT, SETTLED_HOLD, continued_end_applies
 
 #: Contact settings whose held object creeps, so that it never comes to rest and its run
 #: is stepped to the end (docs/ladder.md: the regularised soft pads, 34.7 mm/s).
 CREEPING_CONTACTS = ("soft-regularised",)
 
 
-def early_ends(settings, timestep: float, end_early: bool = True) -> tuple[bool, bool]:
-    """Which of the loop's early ends apply to a run on ``settings`` at ``timestep``:
-    ``(settled, tail)`` (:mod:`slipmj.gripper.loop`: the continued end, ``tail``, is
-    the per-step PI on the state; pads that creep never settle)."""
-    if not end_early or settings.contact in CREEPING_CONTACTS:
-        return False, False
-    per_step = settings.control_steps(timestep) == 1 and settings.slip_sensor == "state"
-    return True, per_step
+@dataclass(frozen=True)
+class EndRules:
+    """Which of the loop's ends can end a run early (:mod:`slipmj.gripper.loop`):
+    ``settled`` (a run that stops ends once held at rest), ``continued`` (a PI run that
+    never stops, on the bar's per-step loop: continued in closed form) and
+    ``usable_slip``, the slip at which the object leaves the grasp and its run ends (m;
+    inf: none known); ``turns``: the load can turn a free object in the grasp (its
+    centre of mass is off the line through the pads), which the 1-D model does not
+    describe, so its ends are measured (:mod:`slipmj.gripper.end_probe`). The
+    defaults: the bar's loop, no release."""
+
+    settled: bool = True
+    continued: bool = True
+    usable_slip: float = math.inf
+    turns: bool = False
+
+    @staticmethod
+    def of(
+        settings,
+        timestep: float,
+        free: bool,
+        usable_slip: float,
+        *,
+        lever_arm: float = 0.0,
+        end_early: bool = True,
+        record: bool = False,
+    ) -> EndRules:
+        """The rules of a run on ``settings`` at ``timestep`` (s) holding an object on a
+        free joint (``free``) or a slide joint, which leaves the grasp after
+        ``usable_slip`` (m) and whose centre of mass lies ``lever_arm`` (m) off the line
+        through the pads (:func:`lever_arm`); ``end_early`` and ``record`` as the
+        run's. Pads that creep never settle; the continued end is never taken while
+        recording."""
+        early = end_early and settings.contact not in CREEPING_CONTACTS
+        continued = early and not record and continued_end_applies(settings, timestep, free)
+        turns = free and abs(lever_arm) > CENTRED_WITHIN
+        return EndRules(early, continued, float(usable_slip), turns)
+
+
+#: A centre of mass this close to the line through the pads counts as on it (m): the
+#: shipped scenes' centred objects sit on it to round-off, the off-centre rungs 10 mm off.
+CENTRED_WITHIN = 1e-6  # (m)
+
+
+def lever_arm(loaded) -> float:
+    """How far the held object's centre of mass lies off the line through the pads'
+    centres, in the pads' plane across the slip, at the scene's keyframe (m): the arm of
+    the load's torque about the pads' normal, which turns a free object in the grasp."""
+    import mujoco
+
+    model, index = loaded.model, loaded.index
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, index.keyframe)
+    mujoco.mj_kinematics(model, data)
+    arm = data.xipos[index.object_body] - data.geom_xpos[list(index.pad_geoms)].mean(axis=0)
+    across = np.cross(index.direction, index.pad_normals[0])
+    return float(arm @ across / np.linalg.norm(across))
+
+
+#: The scenes' objects as the rules need them: (model digest, settings) -> (free,
+#: usable slip, lever arm), read from the compiled model once per process.
+_OBJECTS: dict = {}
+
+
+def end_rules(settings, *, end_early: bool = True, record: bool = False) -> EndRules:
+    """:meth:`EndRules.of` for a run on ``settings`` (at its own timestep), the object
+    read from its compiled model (once per model and settings in a process)."""
+    from slipmj.gripper import model as mm
+    from slipmj.gripper import scene as sc
+
+    key = (sc.resolve(settings.scene).digest(), settings)
+    if key not in _OBJECTS:
+        loaded = mm.load(settings=settings)
+        index = loaded.index
+        _OBJECTS[key] = (bool(index.free), float(index.usable_slip), lever_arm(loaded))
+    free, usable, arm = _OBJECTS[key]
+    return EndRules.of(
+        settings,
+        float(settings.timestep),
+        free,
+        usable,
+        lever_arm=arm,
+        end_early=end_early,
+        record=record,
+    )
+
+
+#: The kinds of a predicted end (:func:`predicted_ends`): stepped to the run's end, ended
+#: settled after its stop, continued in closed form, released (the object left the grasp).
+TO_THE_END, SETTLED, CONTINUED, RELEASED = 0, 1, 2, 3
 
 
 def expected_ends(
@@ -63,35 +147,60 @@ def expected_ends(
     ki,
     plant: Plant,
     duration: float,
-    *,
-    settled: bool = True,
-    tail: bool = True,
+    rules: EndRules = EndRules(),
 ) -> np.ndarray:
-    """When each simulation is expected to end, s, ``(n,)`` (module doc).
+    """When each simulation is expected to end, s, ``(n,)`` (module doc): its 1-D stop
+    plus the loop's hold where ``rules.settled``, a PI run's continued end where
+    ``rules.continued``, and where its 1-D slip reaches ``rules.usable_slip`` (its
+    release), whichever comes first; ``duration`` where none applies.
 
     Args:
       controller: the run's controller; kp, ki: its gains, ``(n,)`` each.
       plant: the plant of every simulation.
       duration: the run's length, s.
-      settled, tail: which early ends apply (:func:`early_ends`).
+      rules: which ends apply (:func:`end_rules`).
     """
+    return predicted_ends(controller, kp, ki, plant, duration, rules)[0]
+
+
+def predicted_ends(
+    controller: Controller,
+    kp,
+    ki,
+    plant: Plant,
+    duration: float,
+    rules: EndRules = EndRules(),
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`expected_ends` and the kind of each end (:data:`TO_THE_END`,
+    :data:`SETTLED`, :data:`CONTINUED`, :data:`RELEASED`), ``(n,)`` each."""
     kp, ki = np.broadcast_arrays(np.atleast_1d(np.asarray(kp, float)), np.atleast_1d(ki))
-    full = np.full(kp.shape, float(duration))
-    if not settled or not controller.builtin or plant.noise_psd > 0:
-        return full
+    ends = np.full(kp.shape, float(duration))
+    kinds = np.full(kp.shape, TO_THE_END)
+    if not controller.builtin or plant.noise_psd > 0:
+        return ends, kinds
     from slipmj.onedim import closed_form
 
     if not closed_form.applies(plant, ki):
-        return full
-    stop = np.asarray(closed_form.solve(controller, kp, ki, plant, duration).stop_time, float)
-    # stuck at its stop, then held SETTLED_HOLD, seen at the next end check
-    ends = np.where(np.isfinite(stop), stop + SETTLED_HOLD + END_CHECK_DT, np.inf)
-    if tail and controller.name == "pi":
-        s_fast, _, _ = sliding_pi.pi_modes(kp, ki, plant.mass, plant.mu)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            tail = CONTINUED_AFTER / np.abs(s_fast)
-        ends = np.where(np.isfinite(ends), ends, tail)
-    return np.minimum(np.nan_to_num(ends, nan=duration, posinf=duration), duration)
+        return ends, kinds
+    if rules.settled:
+        stop = np.asarray(closed_form.solve(controller, kp, ki, plant, duration).stop_time, float)
+        # stuck at its stop, then held SETTLED_HOLD, seen at the next end check
+        stops = np.isfinite(stop) & (stop + SETTLED_HOLD + END_CHECK_DT < duration)
+        ends = np.where(stops, stop + SETTLED_HOLD + END_CHECK_DT, ends)
+        kinds = np.where(stops, SETTLED, kinds)
+        if rules.continued and controller.name == "pi":
+            s_fast, _, _ = sliding_pi.pi_modes(kp, ki, plant.mass, plant.mu)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                tail = CONTINUED_AFTER / np.abs(s_fast)
+            goes_on = ~np.isfinite(stop) & np.isfinite(tail) & (tail < duration)
+            ends = np.where(goes_on, tail, ends)
+            kinds = np.where(goes_on, CONTINUED, kinds)
+    if math.isfinite(rules.usable_slip):  # released on the step its slip passes the pads
+        leaves = closed_form.time_to_slip(controller, kp, ki, plant, rules.usable_slip, duration)
+        sooner = leaves < ends
+        ends = np.where(sooner, leaves, ends)
+        kinds = np.where(sooner, RELEASED, kinds)
+    return ends, kinds
 
 
 #: A PI run that never stops is continued in closed form once the pads' contact force
@@ -108,9 +217,6 @@ class StepCost:
     batch_step: float
     sim_step: float
     measured: bool = False
-    #: the share of runs that stop and then end settled (measured; 1: every one does,
-    #: as the loop's rule says; a held object that goes on turning or creeping does not)
-    settled_share: float = 1.0
 
     def batch_seconds(self, steps: int, sim_steps: int) -> float:
         """One batch stepped ``steps`` times, for ``sim_steps`` simulation-steps in all."""
@@ -149,50 +255,9 @@ def step_cost(settings, nthread: int) -> StepCost:
     (n1, n2), (t1, t2) = CALIBRATION_SIZES, times
     b = max(0.0, (t2 - t1) / (n2 - n1))
     a = max(0.0, t1 - b * n1)
-    share = _settled_share(loaded, nthread)
-    cost = StepCost(batch_step=a, sim_step=b, measured=True, settled_share=share)
+    cost = StepCost(batch_step=a, sim_step=b, measured=True)
     _MEASURED[key] = cost
     return cost
-
-
-#: Gain pairs whose MPI runs stop within 0.06 s on the nominal plant (N s/m, N/m): the
-#: probe of whether stopped runs end settled on a model.
-_PROBE_KP = (40.0, 55.0, 55.0, 70.0, 85.0, 100.0, 100.0, 100.0)
-_PROBE_KI = (500.0, 80.0, 500.0, 250.0, 140.0, 10.0, 80.0, 500.0)
-
-
-def _settled_share(loaded, nthread: int) -> float:
-    """The share of the probe's MPI runs that end settled soon after their 1-D stop: 1
-    where a stopped object comes to rest (the bar, a centred free box), less where a
-    held object goes on turning or creeping (an off-centre load) and so is stepped to the
-    end. Runs for the probe's latest stop + the hold + a few end checks."""
-    from slipmj.core.controllers import MPI
-    from slipmj.gripper.loop import ClosedLoop
-    from slipmj.gripper.plant_arrays import PlantArrays
-    from slipmj.gripper.stepping import BatchStepper
-
-    model, settings = loaded.model, loaded.settings
-    dt = float(model.opt.timestep)
-    settled, _ = early_ends(settings, dt)
-    if not settled:
-        return 0.0
-    kp, ki = np.array(_PROBE_KP), np.array(_PROBE_KI)
-    stops = expected_ends(MPI, kp, ki, Plant(), 10.0, tail=False)
-    duration = float(stops.max()) + 4 * END_CHECK_DT
-    n = kp.size
-    params = PlantArrays.of(Plant(), n)
-    loop = ClosedLoop(
-        BatchStepper(model, loaded.index, params, n, nthread),
-        MPI.build(kp, ki),
-        params,
-        duration,
-        dt,
-        False,
-        settings=settings,
-    )
-    while loop.advance():
-        pass
-    return float(np.mean(~loop.live))
 
 
 def _time_steps(loaded, n: int, nthread: int) -> float:
@@ -229,34 +294,17 @@ def _time_steps(loaded, n: int, nthread: int) -> float:
     return (time.perf_counter() - t0) / max(1, steps)
 
 
-def run_seconds(
-    ends: np.ndarray, timestep: float, cost: StepCost, sub_batch: int, duration: float
-) -> tuple[float, int, int]:
-    """(seconds, batch steps, simulation-steps) of stepping simulations predicted to end
-    at ``ends`` (s, ``(n,)``) at ``timestep``, in sub-batches of ``sub_batch`` grouped by
-    their ends (as :func:`slipmj.gripper.simulate.simulate_variants` groups them). Of the
-    runs that stop before ``duration``, the share ``1 - cost.settled_share`` is stepped to the
-    end: each such run counts its expected steps, and a batch holding ``k`` stopped runs
-    lasts the whole run unless all ``k`` settle (probability ``settled_share ** k``)."""
-    ends = np.asarray(ends, float)
-    stopped = ends < duration
-    expected = np.where(
-        stopped, cost.settled_share * ends + (1.0 - cost.settled_share) * duration, ends
-    )
-    steps = np.maximum(1, np.ceil(expected / timestep - 1e-9)).astype(np.int64)
-    settled = np.maximum(1, np.ceil(ends / timestep - 1e-9)).astype(np.int64)
-    order = np.argsort(ends, kind="stable")
-    steps, stopped, settled = steps[order], stopped[order], settled[order]
-    full = max(1, int(np.ceil(duration / timestep - 1e-9)))
+def run_seconds(ends: np.ndarray, timestep: float, cost: StepCost, sub_batch: int):
+    """(seconds, batch steps, simulation-steps) of stepping simulations that end at
+    ``ends`` (s, ``(n,)``) at ``timestep``, in sub-batches of ``sub_batch`` grouped by
+    their ends (as :func:`slipmj.gripper.simulate.simulate_variants` groups them): each
+    sub-batch is stepped until its latest run ends."""
+    steps = np.maximum(1, np.ceil(np.asarray(ends, float) / timestep - 1e-9)).astype(np.int64)
+    steps = np.sort(steps, kind="stable")
     seconds, batch_steps, sim_steps = 0.0, 0, 0
     for i in range(0, steps.size, sub_batch):
         part = steps[i : i + sub_batch]
         longest, total = int(part.max()), int(part.sum())
-        if cost.settled_share < 1.0:
-            all_settle = cost.settled_share ** int(stopped[i : i + sub_batch].sum())
-            longest = int(
-                round(all_settle * settled[i : i + sub_batch].max() + (1 - all_settle) * full)
-            )
         seconds += cost.batch_seconds(longest, total)
         batch_steps += longest
         sim_steps += total

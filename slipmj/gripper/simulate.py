@@ -103,26 +103,31 @@ def simulate_variants(
     kp, ki, params, loaded = _prepare(kp, ki, plants, timestep, duration, settings)
     model, settings = loaded.model, loaded.settings
     nthread = default_nthread() if nthread is None else int(nthread)
-    order = _by_expected_end(controller, kp, ki, params, duration)
+    rules = run_cost.EndRules.of(
+        settings,
+        float(model.opt.timestep),
+        loaded.index.free,
+        loaded.index.usable_slip,
+        end_early=end_early,
+        record=record,
+    )
+    order = _by_expected_end(controller, kp, ki, params, duration, rules)
     parts = [order[i : i + SUB_BATCH] for i in range(0, order.size, SUB_BATCH)]
     results = []
     for j, idx in enumerate(parts):
         sub = params.subset(idx)
-        backend = BatchStepper(model, loaded.index, sub, idx.size, nthread)
-        loop = ClosedLoop(
-            backend,
-            controller.build(kp[idx], ki[idx]),
+        loop = closed_loop(
+            loaded,
+            controller,
+            kp[idx],
+            ki[idx],
             sub,
             duration,
-            model.opt.timestep,
-            record,
-            # the continued end is the Coulomb recurrence's: not for the regularised soft
-            # pads (they creep; soft pads with Coulomb friction pass its test, and the
-            # test decides per run); "settled" stays exact (nothing can change any more)
-            end_early=end_early and settings.contact not in run_cost.CREEPING_CONTACTS,
-            end_settled=end_early,
-            settings=settings,
+            nthread,
+            record=record,
+            end_early=end_early,
         )
+        backend = loop.be
         every = max(1, loop.nstep // 100)
         while loop.advance():
             if progress is not None and loop.k % every == 0:
@@ -139,15 +144,50 @@ def simulate_variants(
     return _finish(result, params, settings, loaded.index)
 
 
-def _by_expected_end(controller: Controller, kp, ki, params: PlantArrays, duration) -> np.ndarray:
+def closed_loop(
+    loaded: mm.Loaded,
+    controller: Controller,
+    kp,
+    ki,
+    params: PlantArrays,
+    duration: float,
+    nthread: int,
+    *,
+    record: bool = False,
+    end_early: bool = True,
+) -> ClosedLoop:
+    """The closed loop of one batch of a run on ``loaded`` (its gravity set by
+    :func:`_prepare`): the gains ``kp``, ``ki`` and plants ``params`` over ``duration``
+    s, stepped on ``nthread`` threads; what :func:`simulate_variants` steps, and what the
+    estimate's probe of when runs end steps (:mod:`slipmj.gripper.end_probe`)."""
+    model, settings = loaded.model, loaded.settings
+    return ClosedLoop(
+        BatchStepper(model, loaded.index, params, kp.size, nthread),
+        controller.build(kp, ki),
+        params,
+        duration,
+        model.opt.timestep,
+        record,
+        # the continued end is the Coulomb recurrence's: not for the regularised soft
+        # pads (they creep; soft pads with Coulomb friction pass its test, and the test
+        # decides per run); "settled" stays exact (nothing can change any more)
+        end_early=end_early and settings.contact not in run_cost.CREEPING_CONTACTS,
+        end_settled=end_early,
+        settings=settings,
+    )
+
+
+def _by_expected_end(
+    controller: Controller, kp, ki, params: PlantArrays, duration, rules: run_cost.EndRules
+) -> np.ndarray:
     """Simulation indices sorted by when each is expected to end.
 
     Each simulation ends on its own (:mod:`slipmj.gripper.loop`), but a sub-batch is
     stepped until its last one has ended, and fewer live simulations keep MuJoCo's
     threads less busy for the same Python work per step: so simulations that end at
-    similar times go together. The 1-D model's closed form gives the stop time; a PI run
-    that never stops is continued after about ``CONTINUED_AFTER`` times its fast time
-    constant (:mod:`slipmj.gripper.run_cost`). The order
+    similar times go together: the estimate's ends (:func:`slipmj.gripper.run_cost.
+    expected_ends` under the run's ``rules``: the 1-D stop, the continued end, the
+    release). The order
     changes no result, only the run time; where the closed form does not apply (lag,
     noise, plants that differ) the order stays as given.
     """
@@ -163,7 +203,7 @@ def _by_expected_end(controller: Controller, kp, ki, params: PlantArrays, durati
         v0=params.v0[0],
         disturbance=params.disturbance[0],
     )
-    expected = run_cost.expected_ends(controller, kp, ki, plant, duration)
+    expected = run_cost.expected_ends(controller, kp, ki, plant, duration, rules)
     return np.argsort(expected, kind="stable")
 
 

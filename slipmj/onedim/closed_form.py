@@ -293,6 +293,45 @@ def general(controller: Controller, kp, ki, plant: Plant, T: float):
     return mnf, tsd, stop, t_zero, hold
 
 
+#: Bisection steps of :func:`time_to_slip`: the time to 2**-50 of the run's length.
+_SLIP_BISECTIONS = 50
+
+
+def time_to_slip(controller: Controller | str, kp, ki, plant: Plant, distance: float, T: float):
+    """When each run's slip first reaches ``distance`` (m), s, ``(n,)``; inf where it never
+    does within ``T`` s (its TSD is shorter). The slip grows while the body slides and is
+    frozen once it stops, so the crossing is found by bisection on :func:`general`'s own
+    formulas, to ``T * 2**-50``."""
+    controller = builtin(controller)
+    kp, ki = (np.atleast_1d(np.asarray(g, dtype=float)) for g in (kp, ki))
+    kp, ki = (np.array(g) for g in np.broadcast_arrays(kp, ki))
+    check_applicable(plant, ki)
+    _, tsd, _, t_zero, hold = general(controller, kp, ki, plant, float(T))
+    out = np.full(kp.shape, np.inf)
+    reach = np.flatnonzero(tsd >= distance)
+    if reach.size == 0:
+        return out
+    slide = _Sliding(kp[reach], ki[reach], plant)
+    t_zero = t_zero[reach]
+    if hold is not None:
+        holds, t_h, _, v_h, x_h, decel, t_rest = (np.asarray(a)[reach] for a in hold)
+
+    def slip(t):
+        x = slide.slip(np.minimum(t, t_zero))
+        if hold is None:
+            return x
+        dt = np.clip(t, t_h, t_rest) - t_h
+        return np.where(holds & (t > t_h), x_h + v_h * dt - 0.5 * decel * dt**2, x)
+
+    lo, hi = np.zeros(reach.size), np.full(reach.size, float(T))
+    for _ in range(_SLIP_BISECTIONS):
+        mid = 0.5 * (lo + hi)
+        past = slip(mid) >= distance
+        hi, lo = np.where(past, mid, hi), np.where(past, lo, mid)
+    out[reach] = hi
+    return out
+
+
 # -- the same metrics, one damping regime at a time ----------------------------------------
 #
 # Every metric of a gain pair depends on that pair alone, so the grid can be cut by damping

@@ -148,3 +148,30 @@ def test_metrics_are_the_general_formulas_bit_for_bit(kind, plant):
     for want, got, joint in zip(reference, fast, both):
         np.testing.assert_array_equal(got, want)
         np.testing.assert_array_equal(joint, want)
+
+
+@pytest.mark.parametrize("controller", ["pi", "mpi"])
+def test_the_time_a_slip_is_reached_against_the_integrator(controller):
+    """time_to_slip (bisection on the closed form) against the RK4 integrator's slip
+    series, interpolated between its 1 ms samples, to 2e-5 s; inf where the TSD is
+    shorter (MPI at K_P 55, 100 stops within 18 mm): the block's 40.5 mm usable slip."""
+    from slipmj import simulation
+
+    kp = np.array([10.0, 55.0, 100.0, 10.0, 55.0])
+    ki = np.array([10.0, 10.0, 10.0, 500.0, 500.0])
+    distance, duration = 0.0405, 0.5
+    got = closed_form.time_to_slip(controller, kp, ki, Plant(), distance, duration)
+    ref = simulation.simulate(
+        "1d", controller, kp, ki, Plant(), duration, record=True, method="integrator"
+    )
+    for i in range(kp.size):
+        slip = ref.slip[i]
+        if slip[-1] < distance:
+            assert got[i] == np.inf, (kp[i], ki[i])
+            continue
+        j = int(np.argmax(slip >= distance))  # first sample past it; interpolate back
+        t = ref.t[j - 1] + (distance - slip[j - 1]) / (slip[j] - slip[j - 1]) * (
+            ref.t[j] - ref.t[j - 1]
+        )
+        assert got[i] == pytest.approx(t, abs=2e-5), (kp[i], ki[i])
+    assert np.isfinite(got).sum() == (4 if controller == "pi" else 2)

@@ -4,7 +4,6 @@ in Python integers (nothing wraps), refused in one line that names the setting."
 
 from __future__ import annotations
 
-import dataclasses
 import shutil
 import time
 from pathlib import Path
@@ -210,41 +209,12 @@ def test_the_run_records_its_estimate_and_can_print_it(capsys, tmp_path):
     assert info["estimated_seconds"] > 0
 
 
-def test_runs_that_do_not_settle_are_counted_to_the_end():
-    """run_seconds against the cases worked by hand: every stopped run settles (a batch
-    lasts its latest end), none does (every batch lasts the run), half do in batches of
-    one (each run's expected steps, 0.5 e + 0.5 D)."""
-    ends = np.array([0.1, 0.2, 0.4, 1.0])  # s; the last one never stops
-    h, duration = 0.01, 1.0
+def test_a_batch_lasts_its_latest_run():
+    """run_seconds against the cases worked by hand: sub-batches of two grouped by their
+    ends, each stepped until its latest run ends (20 then 100 steps at 10 ms), every
+    run counting its own steps."""
+    ends = np.array([0.4, 0.1, 1.0, 0.2])  # s
     one = run_cost.StepCost(batch_step=1.0, sim_step=0.0)
-    all_settle = run_cost.run_seconds(ends, h, one, 2, duration)
-    assert all_settle[1:] == (20 + 100, 10 + 20 + 40 + 100)
-    never = dataclasses.replace(one, settled_share=0.0)
-    assert run_cost.run_seconds(ends, h, never, 2, duration)[1:] == (200, 400)
-    half = dataclasses.replace(one, settled_share=0.5)
-    seconds, batch_steps, sim_steps = run_cost.run_seconds(ends, h, half, 1, duration)
-    assert batch_steps == sim_steps == 55 + 60 + 70 + 100
-    # two stopped runs in one batch: it lasts the run unless both settle (1/4)
-    assert run_cost.run_seconds(ends[:2], h, half, 2, duration)[1] == round(0.25 * 20 + 0.75 * 100)
-
-
-@pytest.mark.parametrize("rung, share", [("L3-jaws", (1, 1)), ("L1", (1, 1))])
-def test_the_probe_of_settling_agrees_with_a_longer_run(rung, share):
-    """The calibration's probe (eight MPI runs, to just past their latest 1-D stop) gives
-    the share of stopped runs that end settled; the same gains run for 0.4 s on the same
-    rung end early in the same share. On the jaws rung every stopped run now settles
-    (its free box is stuck by the converged stop rule; under the solver's unconverged
-    noslip some went on turning); the soft pads of L1 come to rest (they were once
-    assumed to creep, and its runs estimated to the end); on the bar every stopped run
-    settles."""
-    from slipmj.core.controllers import MPI
-
-    settings = rungs.rung(rung).settings
-    cost = run_cost.step_cost(settings, 2)
-    kp, ki = np.array(run_cost._PROBE_KP), np.array(run_cost._PROBE_KI)
-    result = simulation.simulate("mujoco", MPI, kp, ki, Plant(), 0.4, gripper=settings)
-    ended = np.mean(np.asarray(result.extras["ended_at"]) < 0.4 - 1e-9)
-    low, high = share
-    assert (low < cost.settled_share < high) if low < high else cost.settled_share == low
-    assert cost.settled_share == pytest.approx(ended, abs=1 / kp.size + 1e-9)
-    assert run_cost.step_cost(GripperSettings(), 2).settled_share == 1.0
+    assert run_cost.run_seconds(ends, 0.01, one, 2) == (120.0, 20 + 100, 10 + 20 + 40 + 100)
+    both = run_cost.StepCost(batch_step=1.0, sim_step=0.5)
+    assert run_cost.run_seconds(ends, 0.01, both, 4)[0] == 100 + 0.5 * 170
