@@ -116,6 +116,13 @@ def check_part(exp, chunk, stored) -> str | None:
     )
 
 
+def _dropped(row) -> bool:
+    """True where a results.csv row's object left the grasp (its ``dropped`` is 1; a
+    table without the column, or an empty or NaN cell, holds none)."""
+    value = row.get("dropped")
+    return isinstance(value, (int, float)) and value == value and value != 0
+
+
 def _groups(rows) -> dict:
     out = defaultdict(list)
     for r in rows:
@@ -201,8 +208,10 @@ def check_tables(
                 pareto_path,
                 f"a front of case {key[0]}, controller {key[1]} that {results_path.name} lacks",
             )
-        # the front as the run computed it (slipmj.core.groups): of all the group's rows
+        # the front as the run computed it (slipmj.core.groups.Group.of): of the group's
+        # rows whose object stayed in the grasp (a dropped run is on no front)
         points = np.array([[r["mnf"], r["tsd"]] for r in full], dtype=float).reshape(-1, 2)
+        points[[_dropped(r) for r in full]] = np.nan
         front = pareto_front(points)
         want = sorted((full[i]["kp"], full[i]["ki"], full[i]["mnf"], full[i]["tsd"]) for i in front)
         got = sorted((r["kp"], r["ki"], r["mnf"], r["tsd"]) for r in rows)
