@@ -1,6 +1,6 @@
-"""The claims table of a finished ladder run, recomputed from its results.csv
-(``slipmj ladder report RUN [--csv]``; the run itself writes claims.md and claims.csv,
-:mod:`slipmj.ladder.run_tables`)."""
+"""The claims table of a finished ladder run, a grid's or a search's, recomputed from its
+results.csv (``slipmj ladder report RUN [--csv]``; the run itself writes claims.md and
+claims.csv, :mod:`slipmj.ladder.run_tables`)."""
 
 from __future__ import annotations
 
@@ -39,7 +39,11 @@ def claims_of_folder(path) -> list:
     runs = claims.runs_of_rows(rows, rung_of, steps, v0, duration)
     tight = claims.runs_of_rows(rows, tight_of, steps, v0, duration) if tight_of else None
     return run_tables.checked_rows(
-        runs, tight, run_tables.reference_of(exp), run_tables.bounds_of(exp)
+        runs,
+        tight,
+        run_tables.reference_of(exp),
+        run_tables.bounds_of(exp),
+        run_tables.searched(exp),
     )
 
 

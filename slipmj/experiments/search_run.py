@@ -14,7 +14,8 @@ figures (:mod:`slipmj.core.front_quality`) of both against the reference front
 it exactly, so it costs seconds; a folder is a finished grid run of the same
 experiment, e.g. a MuJoCo grid run once; ``none``: quality against the union of what
 this run evaluated), and each one's hypervolume and epsilon after every batch; the
-figure ``search.png`` draws them.
+figure ``search.png`` draws them. A ladder run (``vary: {rung: [...]}``) also writes
+claims.csv and claims.md from each rung's search (:mod:`slipmj.ladder.run_tables`).
 """
 
 from __future__ import annotations
@@ -329,10 +330,13 @@ def _group_info(case, ctrl, found: dict, reference, source: str) -> dict:
 # -- the run ---------------------------------------------------------------------------
 
 
-def _as_group(exp: Experiment, case, ctrl, r) -> Group:
+def _as_group(work: RunPlan, case, ctrl, r) -> Group:
+    exp = work.exp
     a = r.arrays
-    extras = {k[len("extra_") :]: v for k, v in a.items() if k.startswith("extra_")}
+    extras: dict = {k[len("extra_") :]: v for k, v in a.items() if k.startswith("extra_")}
     extras["batch"] = r.batch.astype(np.int64)  # a whole number in results.csv
+    if exp.backend is Backend.MUJOCO:  # the physics step, as a grid's results carry it
+        extras["timestep"] = simulation.mujoco_timestep(exp.dt, work.gripper_for(case))
     method = (
         exp.backend.value
         if exp.backend is Backend.MUJOCO
@@ -397,9 +401,9 @@ def run_locked(
                 done += r.n
                 reused += r.reused
                 computed += r.evaluated
-            groups.append(_as_group(exp, case, ctrl, found[KEPT]))
+            groups.append(_as_group(work, case, ctrl, found[KEPT]))
             if "random" in found:
-                baseline.append(_as_group(exp, case, ctrl, found["random"]))
+                baseline.append(_as_group(work, case, ctrl, found["random"]))
             infos.append(
                 _group_info(case, ctrl, found, references.get((case.index, ctrl.name)), ref_source)
             )
@@ -411,6 +415,10 @@ def run_locked(
     if baseline:
         folder.write_table(BASELINE, tables.results_table(baseline, vary_key))
         written.append(BASELINE)
+    if exp.is_ladder:  # the realism ladder's claims, from each rung's search's samples
+        from slipmj.ladder import run_tables
+
+        written += run_tables.write_tables(exp, folder, groups)
     info = {
         "name": exp.name,
         "backend": exp.backend.value,

@@ -3,7 +3,8 @@ per controller (PI, MPI), drawn from the groups of an experiment with ``vary: {r
 [...]}`` (``figures: [ladder]``, docs/ladder.md), and a last panel with the share of gain
 pairs that hold the object on each rung: a dropped run (the object left the grasp) is an
 outcome of its own, on no front (:meth:`slipmj.core.groups.Group.of`). The caption names
-each rung's deciding settings (:data:`slipmj.ladder.rungs.RUNGS`)."""
+each rung's deciding settings (:data:`slipmj.ladder.rungs.RUNGS`) and where the gains
+come from: the stated sub-grid, or (``sweep.method: search``) each rung's own search."""
 
 from __future__ import annotations
 
@@ -71,27 +72,47 @@ def build_ladder(run: RunView, groups: Sequence[Group], note: str = ""):
         ax.grid(alpha=0.3, which="both")
         panel_title(ax, None, f"{ctrl.label}: Pareto-optimal front of every rung")
         legend_outside(ax, where="below", ncols=1)
-    _draw_holding(axes[0, n], groups, controllers, labels)
+    _draw_holding(axes[0, n], groups, controllers, labels, searched=run.searched)
     fig.suptitle(f"{run.title}  [MuJoCo, realism ladder]")
-    grid = f"{len(run.kp)} x {len(run.ki)} gain pairs"
     caption(
         fig,
-        f"{rung_caption(labels)} Gains: a sub-grid of the paper's ({grid}; K_P "
-        f"{', '.join(f'{v:g}' for v in run.kp)} N s/m; K_I "
-        f"{', '.join(f'{v:g}' for v in run.ki)} N/m), {run.duration:g} s runs. "
+        f"{rung_caption(labels)} {_gains_text(run)} "
         "The claims table (claims.md in the run folder) checks the paper's Figs. 3, 4, 7, 8 "
         "and 15 on each rung. " + note,
     )
     return fig
 
 
+def _gains_text(run: RunView) -> str:
+    """Where the fronts' gains come from: the stated sub-grid, or each rung's search."""
+    if run.searched:
+        return (
+            f"Gains: found by a search on each rung and controller ({run.budget:,} "
+            f"simulations each, seed {run.seed}) over the paper's box, K_P "
+            f"{min(run.kp):g}-{max(run.kp):g} N s/m, K_I {min(run.ki):g}-{max(run.ki):g} "
+            f"N/m; {run.duration:g} s runs. Each front is that of the pairs its search "
+            "evaluated; the drops panel counts those pairs (a search crowds near the front, "
+            "so its share is not a grid's)."
+        )
+    grid = f"{len(run.kp)} x {len(run.ki)} gain pairs"
+    return (
+        f"Gains: a sub-grid of the paper's ({grid}; K_P "
+        f"{', '.join(f'{v:g}' for v in run.kp)} N s/m; K_I "
+        f"{', '.join(f'{v:g}' for v in run.ki)} N/m), {run.duration:g} s runs."
+    )
+
+
 _HATCHES = ["", "//", "..", "xx"]
 
 
-def _draw_holding(ax, groups: Sequence[Group], controllers, labels: Sequence[str]) -> None:
+def _draw_holding(
+    ax, groups: Sequence[Group], controllers, labels: Sequence[str], searched: bool = False
+) -> None:
     """Grouped horizontal bars: per rung (top to bottom, in the ladder's order), each
     controller's share of gain pairs whose object stayed in the grasp (1 = none dropped),
-    the count dropped written at the bar's end."""
+    the count dropped written at the bar's end; ``searched``: of the pairs each search
+    evaluated."""
+    pairs = "searched gain pairs" if searched else "gain pairs"
     y = np.arange(len(labels))
     height = 0.8 / max(len(controllers), 1)
     for j, ctrl in enumerate(controllers):
@@ -109,7 +130,7 @@ def _draw_holding(ax, groups: Sequence[Group], controllers, labels: Sequence[str
             color="0.75" if j % 2 else "0.45",
             hatch=_HATCHES[j % len(_HATCHES)],
             edgecolor="black",
-            label=f"{ctrl.label}: share of its gain pairs that hold",
+            label=f"{ctrl.label}: share of its {pairs} that hold",
         )
         for py, share, count in zip(pos, shares, drops):
             ax.annotate(f" {count} dropped", (share, py), ha="left", va="center", fontsize=7)
@@ -118,6 +139,6 @@ def _draw_holding(ax, groups: Sequence[Group], controllers, labels: Sequence[str
     ax.set_xlim(0.0, 1.45)
     ax.set_xticks([0.0, 0.25, 0.5, 0.75, 1.0])
     ax.set_ylabel("rung")
-    ax.set_xlabel("gain pairs that hold the object (-)")
-    panel_title(ax, None, "drops: gain pairs that hold, per rung")
+    ax.set_xlabel(f"{pairs} that hold the object (-)")
+    panel_title(ax, None, f"drops: {pairs} that hold, per rung")
     legend_outside(ax, where="below", ncols=1)

@@ -38,6 +38,21 @@ the stop claims list them apart (a dropped run never counts as stopped).
 the experiment has no ``bounds:``), the front tests where a controller holds nothing. Such
 a row is neither a pass nor a fail.
 
+**From a search** (``sweep.method: search``, ``searched=True``): each rung and controller
+has its own samples, the gains its search asked (the same seed asks the same first
+batches on every rung: TPE's random start, so those pairs are shared). The fronts, the
+dominance, Fig. 15, the share that holds, the least MNF within the bounds and the
+explaining medians are computed from each rung's samples as from a grid's pairs. The MNF
+and TSD changes are on the gain pairs both searches ran (every pair, on a grid). The
+claims on named gains (Figs. 3, 4, 7) are not testable unless both searches ran those
+exact pairs (a search samples a continuous box: in practice never), the clustering is not
+testable (a search's samples crowd near its front, so their median gap measures the
+sampler, not the controller) and neither is the share of the reference's Pareto gains
+(each rung's front is made of its own gains); in their place each controller's front is
+compared with the reference's by the epsilon indicator both ways (the rung's front
+against the reference's: > 1 where the reference's is ahead somewhere; the reference's
+against the rung's: > 1 where the rung's is).
+
 **The solver check** (:func:`solver_check`): the same rows computed from every rung rerun
 with the tighter solver (:data:`slipmj.gripper.settings.TIGHT`, the tight rung against the
 tight reference). A claim *holds* where both give the same verdict on the same gains; a
@@ -280,12 +295,15 @@ def _stop_claim(rung, name, paper, ref, runs, axis, needed, extra, other, expect
     def pair(v):
         return (v, other) if axis == "kp" else (other, v)
 
-    missing = [v for v in needed if runs.index(*pair(v)) is None]
+    def ran(v) -> bool:  # on the rung and on the reference (a search's samples differ)
+        return runs.index(*pair(v)) is not None and ref.index(*pair(v)) is not None
+
+    missing = [v for v in needed if not ran(v)]
     if missing:
         label = "K_P" if axis == "kp" else "K_I"
         why = f"gains missing: {label} {', '.join(f'{v:g}' for v in missing)}"
         return Row(rung, name, paper, why, why, NOT_TESTABLE, key=None)
-    values = [*needed, *(v for v in extra if runs.index(*pair(v)) is not None)]
+    values = [*needed, *(v for v in extra if ran(v))]
 
     def outcome(r: Runs):
         idx = [r.index(*pair(v)) for v in values]
@@ -330,8 +348,21 @@ def _least_force(runs: Runs, max_slip: float) -> float:
     return float(runs.mnf[ok].min()) if ok.any() else math.nan
 
 
+def _pair(runs: Runs, i) -> tuple[float, float]:
+    return round(float(runs.kp[i]), 9), round(float(runs.ki[i]), 9)
+
+
 def _pairs(runs: Runs, idx) -> set:
-    return {(round(float(runs.kp[i]), 9), round(float(runs.ki[i]), 9)) for i in idx}
+    return {_pair(runs, i) for i in idx}
+
+
+def common_pairs(runs: Runs, ref: Runs) -> tuple[np.ndarray, np.ndarray]:
+    """Indices ``(i, j)`` with ``runs``' pair ``i[k]`` equal to ``ref``'s ``j[k]``: the gain
+    pairs both ran, in ``runs``' order (on a grid: every pair, each at its own index)."""
+    at = {_pair(ref, j): j for j in range(ref.kp.size)}
+    both = [(i, at[p]) for i, p in ((i, _pair(runs, i)) for i in range(runs.kp.size)) if p in at]
+    i, j = (np.array(x, dtype=int) for x in zip(*both)) if both else (np.zeros(0, int),) * 2
+    return i, j
 
 
 def _median(values: np.ndarray) -> float:
@@ -341,9 +372,11 @@ def _median(values: np.ndarray) -> float:
 
 
 def _changes(runs: Runs, ref: Runs, metric: str) -> np.ndarray:
-    """Relative change ``rung / reference - 1`` of ``metric`` on the gains both hold."""
-    a, b = getattr(runs, metric), getattr(ref, metric)
-    both = runs.held & ref.held & np.isfinite(a) & np.isfinite(b) & (b != 0)
+    """Relative change ``rung / reference - 1`` of ``metric`` on the gains both ran and
+    both hold (NaN on the others), one value per pair both ran."""
+    i, j = common_pairs(runs, ref)
+    a, b = getattr(runs, metric)[i], getattr(ref, metric)[j]
+    both = runs.held[i] & ref.held[j] & np.isfinite(a) & np.isfinite(b) & (b != 0)
     return np.where(both, a / np.where(b != 0, b, 1.0) - 1.0, np.nan)
 
 
@@ -362,12 +395,14 @@ def claim_rows(
     ref_mpi: Runs,
     bounds: Bounds | None = None,
     reference: str = "L0",
+    searched: bool = False,
 ) -> list[Row]:
     """Every claim and measure of ``rung`` (module doc); ``ref_*``: the ``reference``
-    rung on the same gains; ``bounds``: the experiment's (None: Fig. 15 and the least MNF
-    are not testable)."""
+    rung on the same gains (``searched``: each rung's own search's samples, module doc);
+    ``bounds``: the experiment's (None: Fig. 15 and the least MNF are not testable)."""
     for what, a, b in (("pi", pi, ref_pi), ("mpi", mpi, ref_mpi)):
-        if not (np.array_equal(a.kp, b.kp) and np.array_equal(a.ki, b.ki)):
+        same = np.array_equal(a.kp, b.kp) and np.array_equal(a.ki, b.ki)
+        if not (same or searched):
             raise InputError(f"{rung} {what}: expected the reference rung's gains, got others")
     rows = [
         _stop_claim(
@@ -408,10 +443,10 @@ def claim_rows(
         ),
     ]
     rows.append(_dominance(rung, pi, mpi, ref_pi, ref_mpi))
-    rows.append(_clustering(rung, pi, mpi, ref_pi, ref_mpi))
+    rows.append(_clustering(rung, pi, mpi, ref_pi, ref_mpi, searched))
     rows.append(_fig15(rung, mpi, ref_mpi, bounds))
     for name, runs, ref in (("PI", pi, ref_pi), ("MPI", mpi, ref_mpi)):
-        rows += _measures(rung, name, runs, ref, bounds, reference)
+        rows += _measures(rung, name, runs, ref, bounds, reference, searched)
     return rows
 
 
@@ -438,8 +473,14 @@ def _dominance(rung, pi, mpi, ref_pi, ref_mpi) -> Row:
     )
 
 
-def _clustering(rung, pi, mpi, ref_pi, ref_mpi) -> Row:
+#: Why the clustering is not testable on a search's samples.
+SAMPLER_GAPS = "a search's samples crowd near its front: their gaps measure the sampler"
+
+
+def _clustering(rung, pi, mpi, ref_pi, ref_mpi, searched: bool = False) -> Row:
     name = "fig8: median front gap ln D, MPI < PI (PI / MPI)"
+    if searched:
+        return Row(rung, name, "MPI < PI", SAMPLER_GAPS, SAMPLER_GAPS, NOT_TESTABLE)
     gaps = [
         (_median(front_gap(p.points())), _median(front_gap(m.points())))
         for p, m in ((ref_pi, ref_mpi), (pi, mpi))
@@ -480,7 +521,25 @@ def _fig15(rung, mpi: Runs, ref_mpi: Runs, bounds: Bounds | None) -> Row:
     return Row(rung, name, "feasible (an arc inside)", counts[0], counts[1], verdict, key=verdict)
 
 
-def _measures(rung, name, runs: Runs, ref: Runs, bounds, reference) -> list[Row]:
+def _front_points(runs: Runs) -> np.ndarray:
+    return runs.points()[runs.front()]
+
+
+def _front_epsilon(rung, name, runs: Runs, ref: Runs, reference) -> Row:
+    """The rung's front against the reference's and back (epsilon both ways, module
+    doc): a search's fronts compared where its gains are not the reference's."""
+    claim = f"{name}: epsilon of the front against {reference}'s / of {reference}'s against it"
+    mine, theirs = _front_points(runs), _front_points(ref)
+    if not (len(mine) and len(theirs)):
+        why = "a rung holds no gain pair"
+        return Row(rung, claim, "-", why, why, NOT_TESTABLE)
+    ahead = front_quality.epsilon(mine, theirs)  # > 1: the reference's front is ahead
+    behind = front_quality.epsilon(theirs, mine)  # > 1: this rung's front is ahead
+    value = f"{_fmt(ahead, digits=6)} / {_fmt(behind, digits=6)}"
+    return Row(rung, claim, "-", "1 / 1", value, MEASURE, key=ahead, tol=(SHIFT_RTOL, 0.0))
+
+
+def _measures(rung, name, runs: Runs, ref: Runs, bounds, reference, searched=False) -> list[Row]:
     rows = []
     n = runs.kp.size
     held = float(np.mean(runs.held)) if n else math.nan
@@ -496,16 +555,25 @@ def _measures(rung, name, runs: Runs, ref: Runs, bounds, reference) -> list[Row]
             tol=(0.0, SHARE_FLOOR),
         )
     )
+    gains = "held gains both searches ran" if searched else "held gains"
     for metric, unit_name in (("tsd", "TSD"), ("mnf", "MNF")):
         change = _changes(runs, ref, metric)
         for what, value in (("median", _median(change)), ("worst", _worst(change))):
+            claim = f"{name}: {unit_name} change vs {reference} ({gains}), {what}"
+            if searched and not np.isfinite(change).any():
+                why = "no held gain pair both searches ran"
+                rows.append(Row(rung, claim, "-", "0", why, NOT_TESTABLE))
+                continue
+            shown = _pct(value)
+            if searched:
+                shown += f" ({int(np.isfinite(change).sum())} pairs)"
             rows.append(
                 Row(
                     rung,
-                    f"{name}: {unit_name} change vs {reference} (held gains), {what}",
+                    claim,
                     "-",
                     "0",
-                    _pct(value),
+                    shown,
                     MEASURE,
                     key=value,
                     tol=(SHIFT_RTOL, CHANGE_FLOOR),
@@ -539,18 +607,24 @@ def _measures(rung, name, runs: Runs, ref: Runs, bounds, reference) -> list[Row]
         )
     kept = _pairs(ref, ref.front())
     share = len(kept & _pairs(runs, runs.front())) / len(kept) if kept else math.nan
-    rows.append(
-        Row(
-            rung,
-            f"{name}: share of {reference}'s Pareto gains still Pareto",
-            "-",
-            "1",
-            _fmt(share, digits=3),
-            MEASURE,
-            key=share,
-            tol=(0.0, SHARE_FLOOR),
+    claim = f"{name}: share of {reference}'s Pareto gains still Pareto"
+    if searched:  # each front is made of its own search's gains: compared as fronts
+        why = "a search's fronts hold its own gains (the epsilon row compares the fronts)"
+        rows.append(Row(rung, claim, "-", "1", why, NOT_TESTABLE))
+        rows.append(_front_epsilon(rung, name, runs, ref, reference))
+    else:
+        rows.append(
+            Row(
+                rung,
+                claim,
+                "-",
+                "1",
+                _fmt(share, digits=3),
+                MEASURE,
+                key=share,
+                tol=(0.0, SHARE_FLOOR),
+            )
         )
-    )
     for extra in (*EXPLAINING, "creep_speed", "creep_slip"):
         values, base_values = (
             (getattr(r, extra)() if extra.startswith("creep") else r.extra(extra))
@@ -576,9 +650,11 @@ def ladder_rows(
     runs: Mapping[str, Mapping[str, Runs]],
     reference: str = "L0",
     bounds: Bounds | None = None,
+    searched: bool = False,
 ) -> list[Row]:
     """The rows of every rung in ``runs`` (``{rung: {"pi": Runs, "mpi": Runs}}``), each
-    against ``reference``'s (which is itself a rung: its rows check the paper on it)."""
+    against ``reference``'s (which is itself a rung: its rows check the paper on it);
+    ``searched``: the runs are each rung's search's samples (module doc)."""
     if reference not in runs:
         raise InputError(f"rungs: expected the reference rung {reference} among {', '.join(runs)}")
     for name, by in runs.items():
@@ -589,7 +665,9 @@ def ladder_rows(
     return [
         row
         for name, by in runs.items()
-        for row in claim_rows(name, by["pi"], by["mpi"], ref["pi"], ref["mpi"], bounds, reference)
+        for row in claim_rows(
+            name, by["pi"], by["mpi"], ref["pi"], ref["mpi"], bounds, reference, searched
+        )
     ]
 
 
@@ -659,11 +737,13 @@ def to_markdown(
     reference: str = "L0",
     bounds: Bounds | None = None,
     check: str = "",
+    search: str = "",
 ) -> str:
     """claims.md: a header (software versions, reference rung, bounds, the solver check),
     then with the check the findings (what holds), the solver-sensitive rows (both values)
     and what is not testable; without it one table, none of it yet a finding.
-    ``check``: one sentence saying what the tighter solver was."""
+    ``check``: one sentence saying what the tighter solver was; ``search``: one saying
+    what searched the gains (empty: a grid)."""
     from slipmj.core.versions import line
 
     checked = _checked(rows)
@@ -677,7 +757,14 @@ def to_markdown(
         "# The paper's claims on each rung of the realism ladder",
         "",
         f"Computed with {line(versions)}." if versions else "",
-        f"Reference rung: {reference} (each value beside the reference's on the same gains).",
+        (
+            f"Reference rung: {reference} (each value beside the reference's own search; "
+            "the MNF and TSD changes on the gain pairs both searches ran)."
+            if search
+            else f"Reference rung: {reference} (each value beside the reference's on the same "
+            "gains)."
+        ),
+        *([search] if search else []),
         f"Fig. 15's rectangle: {rect}.",
         "",
     ]

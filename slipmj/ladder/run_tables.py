@@ -6,6 +6,8 @@ The reference rung is the experiment's ``ladder.reference`` (L0 by default), Fig
 rectangle its ``bounds:``. With ``ladder.solver_check`` the run holds every rung twice,
 as it is and under the tighter solver (the cases whose settings have ``solver="tight"``);
 the claims are computed on each and joined (:func:`slipmj.ladder.claims.solver_check`).
+A search's run (``sweep.method: search``) writes them from each rung's search's samples
+(:mod:`slipmj.ladder.claims`, "From a search").
 """
 
 from __future__ import annotations
@@ -36,6 +38,24 @@ def reference_of(exp) -> str:
     return exp.ladder.reference if exp.ladder is not None else DEFAULT_REFERENCE
 
 
+def searched(exp) -> bool:
+    """True if the gains of ``exp`` are found by a search, one per rung and controller."""
+    return exp.sweep.method.value == "search"
+
+
+def search_sentence(exp) -> str:
+    """What searched the gains, in one sentence (claims.md); empty for a grid."""
+    if not searched(exp):
+        return ""
+    kp, ki = exp.kp.values, exp.ki.values
+    return (
+        f"Gains: each rung's own search ({exp.sweep.budget:,} simulations per controller, "
+        f"seed {exp.sweep.seed}, K_P {min(kp):g}-{max(kp):g} N s/m, K_I {min(ki):g}-"
+        f"{max(ki):g} N/m): fronts, dominance, Fig. 15 and the measures from its samples; "
+        "the claims on named gains and the clustering are not testable on a search."
+    )
+
+
 def bounds_of(exp) -> claims.Bounds | None:
     b = exp.bounds
     return None if b is None else claims.Bounds(b.max_force, b.max_slip)
@@ -60,10 +80,12 @@ def checked_rows(
     tight: Mapping[str, Mapping[str, claims.Runs]] | None,
     reference: str,
     bounds: claims.Bounds | None,
+    searched: bool = False,
 ) -> list[claims.Checked]:
-    """The rows of the rungs as they are, each beside its tight-solver row."""
-    rows = claims.ladder_rows(runs, reference, bounds)
-    tight_rows = None if not tight else claims.ladder_rows(tight, reference, bounds)
+    """The rows of the rungs as they are, each beside its tight-solver row; ``searched``:
+    each rung's runs are its search's samples."""
+    rows = claims.ladder_rows(runs, reference, bounds, searched)
+    tight_rows = None if not tight else claims.ladder_rows(tight, reference, bounds, searched)
     return claims.solver_check(rows, tight_rows)
 
 
@@ -72,7 +94,7 @@ def rows_of(exp, groups) -> list[claims.Checked]:
     rung, with the solver check where the run has one."""
     runs = claims.runs_of_groups(shipped(groups))
     tight = claims.runs_of_groups([g for g in groups if is_tight(g.case)])
-    return checked_rows(runs, tight or None, reference_of(exp), bounds_of(exp))
+    return checked_rows(runs, tight or None, reference_of(exp), bounds_of(exp), searched(exp))
 
 
 def render(exp, rows: Sequence[claims.Checked], versions=None) -> tuple[str, str]:
@@ -81,7 +103,9 @@ def render(exp, rows: Sequence[claims.Checked], versions=None) -> tuple[str, str
     reference = reference_of(exp)
     return (
         claims.to_csv(rows, versions, reference),
-        claims.to_markdown(rows, versions, reference, bounds_of(exp), check_sentence()),
+        claims.to_markdown(
+            rows, versions, reference, bounds_of(exp), check_sentence(), search_sentence(exp)
+        ),
     )
 
 

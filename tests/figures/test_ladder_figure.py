@@ -19,8 +19,8 @@ from tests.helpers import REPO
 SOFT = REPO / "experiments" / "ladder" / "ladder_soft.yaml"
 
 
-def _groups(exp):
-    kp, ki = RunPlan.of(exp).gains
+def _groups(exp, gains=None):
+    kp, ki = RunPlan.of(exp).gains if gains is None else gains
     out = []
     for case in RunPlan.of(exp).cases:
         for k, ctrl in enumerate(RunPlan.of(exp).controllers):
@@ -73,3 +73,19 @@ def test_every_rung_front_in_one_figure_a_reader_can_trust():
         assert f"{name}: {BY_NAME[name].deciding}" in text
     assert "1e5 N/m" in text and "0.25 ms" in text and "9.81" in text
     assert rung_caption(["L0"]) == f"Rungs: L0: {BY_NAME['L0'].deciding}."
+
+
+def test_a_searchs_ladder_figure_says_its_gains_were_searched():
+    """From ``ladder_search.yaml``: the caption names the search (budget, seed, the box)
+    instead of a sub-grid's values, and the drops panel counts the searched pairs."""
+    exp = load(REPO / "experiments" / "ladder" / "ladder_search.yaml", ["vary.rung=[L0, L3-jaws]"])
+    rng = np.random.default_rng(3)
+    gains = (10 + 90 * rng.random(7), np.append(10 + 490 * rng.random(6), 10.0))
+    fig = FIGURES["ladder"].build(exp, _groups(exp, gains))
+    text = " ".join(fig._supxlabel.get_text().split())
+    assert "found by a search on each rung and controller (900 simulations each, seed 0)" in text
+    assert "K_P 10-100 N s/m, K_I 10-500 N/m" in text and "sub-grid" not in text
+    assert "drops" in panels(fig)["extra"][2] and "searched gain pairs" in panels(fig)["extra"][2]
+    assert " 1 dropped" in [t.get_text() for t in fig.axes[2].texts]  # K_I 10 on L3-jaws
+    assert not missing_from_legends(fig), missing_from_legends(fig)
+    assert not legend_overlaps(fig), legend_overlaps(fig)

@@ -311,3 +311,88 @@ def test_solver_check_holds_only_what_both_solvers_give():
     assert (fig3["rung_value"], fig3["verdict"]) == ("{10}", "pass")
     assert (fig3["tight_value"], fig3["tight_verdict"]) == ("{10, 20}", "fail")
     assert (fig3["solver_check"], fig3["reference_rung"]) == ("solver-sensitive", "L0")
+
+
+def _front_epsilon_brute_force(found: Runs, reference: Runs) -> float:
+    """max over the reference front's p of min over found's front q of max(q_m/p_m, q_s/p_s)."""
+    q = found.points()[found.front()]
+    return max(
+        float(np.min(np.maximum(q[:, 0] / m, q[:, 1] / s)))
+        for m, s in reference.points()[reference.front()]
+    )
+
+
+def test_a_search_rungs_own_samples_give_the_fronts_claims_and_say_what_is_not_testable():
+    """From a search each rung has its own gains. The reference is the paper rung; the
+    rung's search ran 12 of its 20 pairs (those with K_P >= 30: none of the named gains)
+    plus 3 pairs of its own, with PI slipping twice as far on every pair. By construction:
+    the named-gain claims and the clustering are not testable, the TSD change is +100 %
+    on the 12 pairs both ran (worst too), MNF 0 %, the fronts are compared both ways by
+    the epsilon indicator (brute force over the fronts), dominance and the least MNF come
+    from the rung's samples; the same runs on a grid are refused (other gains)."""
+    pi0, mpi0 = _paper_rung()
+    shared = pi0.kp >= 30.0
+    extra_kp, extra_ki = np.array([33.3, 44.4, 77.7]), np.array([11.1, 222.2, 333.3])
+
+    def searched_rung(ref: Runs, tsd_factor: float) -> Runs:
+        kp = np.concatenate([ref.kp[shared], extra_kp])
+        ki = np.concatenate([ref.ki[shared], extra_ki])
+        mnf = kp + ki / 10.0
+        tsd = np.concatenate([tsd_factor * ref.tsd[shared], tsd_factor * 10.0 / mnf[-3:]])
+        return Runs(kp, ki, mnf, tsd, np.ones(kp.size, bool))
+
+    pi, mpi = searched_rung(pi0, 2.0), searched_rung(mpi0, 1.0)
+    rows = _by_claim(claims.claim_rows("Ls", pi, mpi, pi0, mpi0, BOUNDS, searched=True))
+    for claim in (FIG3, FIG4, FIG7):
+        assert rows[claim].verdict == claims.NOT_TESTABLE, claim
+        assert rows[claim].value.startswith("gains missing: "), rows[claim].value
+    assert rows[CLUSTER].verdict == claims.NOT_TESTABLE
+    assert rows[CLUSTER].value == claims.SAMPLER_GAPS
+    both = "held gains both searches ran"
+    for what in ("median", "worst"):
+        tsd = rows[f"PI: TSD change vs L0 ({both}), {what}"]
+        assert tsd.key == pytest.approx(1.0) and tsd.value == "+100 % (12 pairs)"
+        assert rows[f"MPI: TSD change vs L0 ({both}), {what}"].key == pytest.approx(0.0)
+        assert rows[f"PI: MNF change vs L0 ({both}), {what}"].key == pytest.approx(0.0)
+    for name, runs, ref in (("PI", pi, pi0), ("MPI", mpi, mpi0)):
+        kept = rows[f"{name}: share of L0's Pareto gains still Pareto"]
+        assert kept.verdict == claims.NOT_TESTABLE
+        eps = rows[f"{name}: epsilon of the front against L0's / of L0's against it"]
+        ahead, behind = (float(x) for x in eps.value.split(" / "))
+        assert ahead == pytest.approx(_front_epsilon_brute_force(runs, ref), rel=1e-5)
+        assert behind == pytest.approx(_front_epsilon_brute_force(ref, runs), rel=1e-5)
+        assert eps.key == pytest.approx(_front_epsilon_brute_force(runs, ref), rel=1e-12)
+    # the least MNF within 5 cm, from the rung's own samples: MPI's TSD = 1 / MNF is inside
+    # from 20 N, and its least MNF sampled is K_P 30 / K_I 10's 31 N (L0's 21 N); PI's
+    # TSD 20 (1 + K_I / 140) / MNF is never inside
+    least = rows["MPI: least MNF with TSD <= 5 cm"]
+    assert least.key == 31.0 and least.reference == "21 N"
+    assert math.isnan(rows["PI: least MNF with TSD <= 5 cm"].key)
+    # PI's front is L0's K_P >= 30 part slipping twice as far: L0's front is ahead
+    pi_eps = rows["PI: epsilon of the front against L0's / of L0's against it"]
+    assert pi_eps.key > 1.5
+    dom = float(rows[DOMINATES].value)
+    assert dom == pytest.approx(_epsilon_brute_force(mpi, pi), rel=1e-5)
+    # the reference rung against itself: every front measure 1, no change
+    self_rows = _by_claim(claims.claim_rows("L0", pi0, mpi0, pi0, mpi0, BOUNDS, searched=True))
+    assert self_rows["MPI: epsilon of the front against L0's / of L0's against it"].value == "1 / 1"
+    with pytest.raises(InputError, match="reference rung's gains"):
+        claims.claim_rows("Ls", pi, mpi, pi0, mpi0, BOUNDS)
+
+
+def test_a_search_that_shares_no_pair_with_the_reference_says_so():
+    pi0, mpi0 = _paper_rung()
+    moved = [Runs(r.kp + 0.5, r.ki, r.mnf, r.tsd, r.stopped) for r in (pi0, mpi0)]
+    rows = _by_claim(claims.claim_rows("Ls", *moved, pi0, mpi0, BOUNDS, searched=True))
+    row = rows["PI: TSD change vs L0 (held gains both searches ran), median"]
+    assert row.verdict == claims.NOT_TESTABLE
+    assert row.value == "no held gain pair both searches ran"
+
+
+def test_common_pairs_match_gain_pairs_not_positions():
+    pi0, _ = _paper_rung()
+    order = np.arange(pi0.kp.size)[::-1]
+    flipped = Runs(pi0.kp[order], pi0.ki[order], pi0.mnf[order], pi0.tsd[order], pi0.stopped)
+    i, j = claims.common_pairs(flipped, pi0)
+    np.testing.assert_array_equal(i, np.arange(pi0.kp.size))
+    np.testing.assert_array_equal(j, order)
