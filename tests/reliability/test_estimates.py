@@ -4,6 +4,7 @@ in Python integers (nothing wraps), refused in one line that names the setting."
 
 from __future__ import annotations
 
+import json
 import shutil
 import time
 from pathlib import Path
@@ -14,6 +15,7 @@ import yaml
 
 from slipmj import simulation
 from slipmj.cli import main
+from slipmj.core import budget
 from slipmj.core.plant import Plant
 from slipmj.experiments import chunks, runner, schema
 from slipmj.experiments.plan import RunPlan
@@ -218,3 +220,52 @@ def test_a_batch_lasts_its_latest_run():
     assert run_cost.run_seconds(ends, 0.01, one, 2) == (120.0, 20 + 100, 10 + 20 + 40 + 100)
     both = run_cost.StepCost(batch_step=1.0, sim_step=0.5)
     assert run_cost.run_seconds(ends, 0.01, both, 4)[0] == 100 + 0.5 * 170
+
+
+def _counted(monkeypatch) -> dict:
+    """Counts the budget check, the plan's estimate, the estimate of the grid and of each
+    chunk while a command runs."""
+    counts = {"check": 0, "plan": 0, "grid": 0, "chunk": 0}
+    for name, owner, attr in (
+        ("check", budget, "check"),
+        ("plan", runner, "_estimate"),
+        ("grid", runner, "estimate_run"),
+        ("chunk", simulation, "estimate"),
+    ):
+
+        def counting(*args, _of=getattr(owner, attr), _name=name, **kwargs):
+            counts[_name] += 1
+            return _of(*args, **kwargs)
+
+        monkeypatch.setattr(owner, attr, counting)
+    return counts
+
+
+def test_a_run_checks_its_budget_once(monkeypatch, tmp_path, capsys):
+    """Following `slipmj run` of a 1-D grid (2 controllers in 2 chunks each): one budget
+    check, one estimate of the plan, one per controller's chunks (no chunk is simulated
+    through the checked entry point again: it is computed with the whole run checked)."""
+    exp = tmp_path / "exp.yaml"
+    exp.write_text(
+        "name: e\ncontroller: [pi, mpi]\nchunk_size: 2\nsweep: {kp: [10, 20], ki: [30, 80]}\n"
+    )
+    counts = _counted(monkeypatch)
+    assert main(["run", str(exp), "--out", str(tmp_path / "run"), "--quiet", "--no-figures"]) == 0
+    assert counts == {"check": 1, "plan": 1, "grid": 1, "chunk": 2}
+
+
+def test_a_mujoco_run_with_measured_costs_checks_its_budget_once(monkeypatch, tmp_path, capsys):
+    """A MuJoCo run whose shipped-cost estimate passes CALIBRATE_ABOVE (here: any) is
+    estimated again with its step costs measured: still one budget check and one plan
+    estimate, each chunk estimated twice (shipped, then measured)."""
+    exp = tmp_path / "exp.yaml"
+    exp.write_text(
+        "name: m\nbackend: mujoco\ncontroller: [pi, mpi]\nduration: 0.05\n"
+        "sweep: {kp: [10, 20], ki: [30]}\n"
+    )
+    monkeypatch.setattr(simulation, "CALIBRATE_ABOVE", 0.0)
+    counts = _counted(monkeypatch)
+    assert main(["run", str(exp), "--out", str(tmp_path / "run"), "--quiet", "--no-figures"]) == 0
+    assert counts == {"check": 1, "plan": 1, "grid": 2, "chunk": 4}
+    info = json.loads((tmp_path / "run" / "run.json").read_text())
+    assert info["estimated_seconds"] > 0
