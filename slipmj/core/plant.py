@@ -82,6 +82,36 @@ FRICTION_LAWS = ("coulomb", "stribeck")
 DEFAULT_V_STRIBECK = 0.01  # (m/s)
 
 
+#: Upper bounds of the plant's fields, each where a larger value is no longer a grasp a
+#: gripper makes (and the solvers' arithmetic would leave the range their results are
+#: checked in: 1e300 kg gave TSD 0 m, a viscous 1e300 N s/m a TSD that is not a number).
+#: Mass: 10 t, beyond any gripper's payload (the heaviest industrial arms lift about 2 t)
+#: (kg).
+MAX_MASS = 1e4  # (kg)
+#: Gravity: 1,000 m/s^2, 40 times Jupiter's surface gravity (m/s^2).
+MAX_GRAVITY = 1e3  # (m/s^2)
+#: Friction coefficients: 10, beyond any dry contact's (soft rubber on a rough surface
+#: reaches about 4) (-).
+MAX_MU = 10.0  # (-)
+#: Slip speeds (v0, the Stribeck velocity): 100 m/s, ten times a body's speed after a
+#: second of free fall (the paper's v0: 1-3 m/s) (m/s).
+MAX_SPEED = 100.0  # (m/s)
+#: Viscous friction: 1e6 N s/m, which stops a 1 kg body's slip within a microsecond (a
+#: lubricated contact's is below 1e3 N s/m) (N s/m).
+MAX_VISCOUS = 1e6  # (N s/m)
+#: The constant extra force: 1e6 N either way, 100 times the largest mass's weight (N).
+MAX_DISTURBANCE = 1e6  # (N)
+#: Actuator time constant: 100 s, ten times the paper's runs; an actuator that slow
+#: does not act within them (the paper's: 0.05, 0.1 s) (s).
+MAX_TAU = 100.0  # (s)
+#: Sensor noise PSD: 1 (m/s)^2/Hz, 10^4 times the paper's largest (1e-4); held 0.1 s its
+#: samples' standard deviation is already 3.2 m/s, three times the initial slip: a
+#: sensor that reads noise only ((m/s)^2/Hz).
+MAX_NOISE_PSD = 1.0  # ((m/s)^2/Hz)
+#: The noise's hold time: 100 s, ten times the paper's runs (one sample for all) (s).
+MAX_NOISE_DT = 100.0  # (s)
+
+
 @dataclass(frozen=True)
 class Plant:
     """Body, friction, actuator and sensor of one simulation (SI units throughout).
@@ -90,12 +120,25 @@ class Plant:
     (:func:`quantity`), and ``mu_static >= mu``. Errors are :class:`PlantError`.
     """
 
-    mass: float = field(NOMINAL_MASS, "kg", "body mass m", low=0, low_open=True, symbol="$m$")
+    mass: float = field(
+        NOMINAL_MASS, "kg", "body mass m", low=0, low_open=True, high=MAX_MASS, symbol="$m$"
+    )
     gravity: float = field(
-        NOMINAL_GRAVITY, "m/s^2", "gravitational acceleration g", low=0, symbol="$g$"
+        NOMINAL_GRAVITY,
+        "m/s^2",
+        "gravitational acceleration g",
+        low=0,
+        high=MAX_GRAVITY,
+        symbol="$g$",
     )
     mu: float = field(
-        NOMINAL_MU, "", "sliding friction coefficient", low=0, low_open=True, symbol=r"$\mu$"
+        NOMINAL_MU,
+        "",
+        "sliding friction coefficient",
+        low=0,
+        low_open=True,
+        high=MAX_MU,
+        symbol=r"$\mu$",
     )
     mu_static: float = field(
         NOMINAL_MU_STATIC,
@@ -103,6 +146,7 @@ class Plant:
         "static friction coefficient (>= mu)",
         low=0,
         low_open=True,
+        high=MAX_MU,
         symbol=r"$\mu_{st}$",
     )
     friction: str = field(
@@ -119,15 +163,35 @@ class Plant:
         "Stribeck velocity of the stribeck law",
         low=0,
         low_open=True,
+        high=MAX_SPEED,
         symbol="$v_s$",
     )
     viscous: float = field(
-        0.0, "N s/m", "viscous friction coefficient sigma_2, any law", low=0, symbol=r"$\sigma_2$"
+        0.0,
+        "N s/m",
+        "viscous friction coefficient sigma_2, any law",
+        low=0,
+        high=MAX_VISCOUS,
+        symbol=r"$\sigma_2$",
     )
-    v0: float = field(NOMINAL_V0, "m/s", "initial slip velocity", low=0, symbol="$v_0$")
-    disturbance: float = field(0.0, "N", "constant extra force along the slip", symbol="$f_d$")
+    v0: float = field(
+        NOMINAL_V0, "m/s", "initial slip velocity", low=0, high=MAX_SPEED, symbol="$v_0$"
+    )
+    disturbance: float = field(
+        0.0,
+        "N",
+        "constant extra force along the slip",
+        low=-MAX_DISTURBANCE,
+        high=MAX_DISTURBANCE,
+        symbol="$f_d$",
+    )
     tau: float = field(
-        0.0, "s", "actuator time constant T_act; 0 = ideal actuator", low=0, symbol="$T_{act}$"
+        0.0,
+        "s",
+        "actuator time constant T_act; 0 = ideal actuator",
+        low=0,
+        high=MAX_TAU,
+        symbol="$T_{act}$",
     )
     lag_start: str = field(
         LAG_STARTS[0],
@@ -137,7 +201,12 @@ class Plant:
         symbol="lag start",
     )
     noise_psd: float = field(
-        0.0, "(m/s)^2/Hz", "velocity-sensor noise PSD (paper: 1e-5, 1e-4)", low=0, symbol="PSD"
+        0.0,
+        "(m/s)^2/Hz",
+        "velocity-sensor noise PSD (paper: 1e-5, 1e-4)",
+        low=0,
+        high=MAX_NOISE_PSD,
+        symbol="PSD",
     )
     noise_dt: float = field(
         DEFAULT_NOISE_DT,
@@ -145,6 +214,7 @@ class Plant:
         "sample (hold) time of the noise",
         low=0,
         low_open=True,
+        high=MAX_NOISE_DT,
         symbol=r"$T_s$",
     )
     seed: int = field(0, "", "seed of the noise generator", low=0, integer=True, symbol="seed")

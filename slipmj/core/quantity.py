@@ -27,6 +27,8 @@ class Quantity:
       unit: SI unit ("" for dimensionless).
       help: one phrase for option help and messages.
       low: lower bound, or None; ``low_open`` makes it strict (> instead of >=).
+      high: upper bound (inclusive), or None: where a larger value is no longer the
+        physics the field describes (its reason is stated beside the field).
       integer: the value must be an integer (the seed).
       choices: the value is one of these names instead of a number (lag_start).
       text: the value is any non-empty text instead of a number (a scene's name or file).
@@ -42,6 +44,7 @@ class Quantity:
     help: str
     low: float | None = None
     low_open: bool = False
+    high: float | None = None
     integer: bool = False
     choices: tuple[str, ...] = ()
     text: bool = False
@@ -74,12 +77,15 @@ class Quantity:
             op = ">" if self.low_open else ">="
             unit = f" {self.unit}" if self.unit else ""
             raise FieldError(key, f"expected a value {op} {self.low:g}{unit}, got {value!r}")
+        if self.high is not None and value > self.high:
+            unit = f" {self.unit}" if self.unit else ""
+            raise FieldError(key, f"expected a value <= {self.high:g}{unit}, got {value!r}")
         return int(value) if self.integer else float(value)
 
     @property
     def kind(self) -> str:
-        """``number > 0``, ``integer >= 0``, ``one of a, b``, ``text``; ``or null`` where
-        None is allowed (for references and help)."""
+        """``number > 0, <= 1e+04``, ``integer >= 0``, ``one of a, b``, ``text``; ``or
+        null`` where None is allowed (for references and help)."""
         if self.choices:
             text = "one of " + ", ".join(self.choices)
         elif self.text:
@@ -88,6 +94,8 @@ class Quantity:
             text = "integer" if self.integer else "number"
             if self.low is not None:
                 text += f" {'>' if self.low_open else '>='} {self.low:g}"
+            if self.high is not None:
+                text += f"{',' if self.low is not None else ''} <= {self.high:g}"
         return text + (" or null" if self.none else "")
 
 

@@ -61,7 +61,7 @@ from slipmj.core.versions import software
 from slipmj.errors import DamagedFileError, OutputError, RunFolderError
 from slipmj.experiments.tables import decode_utf8 as _decode
 from slipmj.experiments.tables import parse_table
-from slipmj.safe_input import BoundedLoader, NotRegularFile, Refused, read_file
+from slipmj.safe_input import BoundedLoader, NotRegularFile, Refused, file_kind, read_file
 
 CONFIG = "config.yaml"
 RESULTS = "results.csv"
@@ -386,8 +386,12 @@ class RunFolder:
         path = self.part_path(key)
         if path.is_symlink():
             return None, "a symbolic link (not followed: a run folder's files are its own)"
-        if not path.is_file():
+        try:
+            mode = path.lstat().st_mode
+        except FileNotFoundError:
             return None, None
+        if not stat.S_ISREG(mode):  # never opened: a FIFO would block the run
+            return None, f"{file_kind(mode)}, not a regular file"
         try:
             # what it would unpack to, from the zip's directory, before anything is
             # unpacked (a chunk of 1 MB may hold gigabytes of zeros)

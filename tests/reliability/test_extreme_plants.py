@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import time
 
+import numpy as np
 import pytest
 
 from slipmj import simulation
@@ -66,3 +67,54 @@ def test_an_estimate_makes_nothing_the_size_of_the_work(capsys):
     err = capsys.readouterr().err.strip()
     assert "a benchmark of 100,000,000,000 simulation(s)" in err and "(--nsim)" in err
     assert "out of memory" not in err
+
+
+#: Each bounded plant field past its bound, and the bound the refusal names.
+_PAST_BOUNDS = [
+    ("mass", "--mass", 1e300, "10000 kg"),
+    ("viscous", "--viscous", 1e300, "1e+06 N s/m"),
+    ("noise_psd", "--noise-psd", 1e300, "1 (m/s)^2/Hz"),
+    ("gravity", "--gravity", 1e300, "1000 m/s^2"),
+    ("mu_static", "--mu-static", 1e300, "10"),
+    ("v0", "--v0", 1e300, "100 m/s"),
+    ("tau", "--tau", 1e300, "100 s"),
+    ("disturbance", "--disturbance", -1e300, ">= -1e+06 N"),
+]
+
+
+@pytest.mark.parametrize("key, option, value, bound", _PAST_BOUNDS)
+def test_a_plant_past_its_field_s_bound_is_one_line(capsys, key, option, value, bound):
+    """--mass 1e300 gave TSD 0 m, --viscous 1e300 a TSD that is not a number, --noise-psd
+    1e300 a negative TSD, all with exit 0: each field's bound (slipmj.core.plant, its
+    reason beside it) refuses them in one line naming the option and the bound, from the
+    command line as from the Plant itself."""
+    assert main(["simulate", f"{option}={value!r}"]) == 2  # (a negative value too)
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"slipmj simulate: error: argument {option}: expected a value ")
+    assert "\n" not in err and bound in err, err
+    with pytest.raises(PlantError, match=key):
+        Plant(**{key: value})
+
+
+def test_a_plant_at_its_bounds_is_answered(capsys):
+    """At every bound the plant is made and the 1-D model answers with numbers (the
+    heaviest body never stops: its TSD is the slip at the run's end)."""
+    from slipmj.core import plant as pl
+    from slipmj.core.quantity import quantities
+
+    bounded = {k: q.high for k, q in quantities(Plant).items() if q.high is not None}
+    assert bounded["mass"] == pl.MAX_MASS and bounded["noise_psd"] == pl.MAX_NOISE_PSD
+    for key, high in bounded.items():
+        plant = Plant(**{key: high, **({"mu_static": high} if key == "mu" else {})})
+        result = simulation.simulate("1d", "mpi", [20.0], [30.0], plant, 1.0)
+        assert np.all(np.isfinite(result.mnf)) and np.all(np.isfinite(result.tsd)), key
+
+
+def test_a_bound_reaches_an_experiment_file(capsys, tmp_path):
+    """The schema's plant block is checked by the same bound: `--set plant.mass=1e300`
+    is one line naming the key path."""
+    exp = tmp_path / "exp.yaml"
+    exp.write_text("name: e\ncontroller: [pi]\nsweep: {kp: [10], ki: [30]}\n")
+    assert main(["run", str(exp), "--set", "plant.mass=1e300", "--estimate"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "plant.mass" in err and "<= 10000 kg" in err, err

@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 
 from slipmj.cli import main
+from slipmj.experiments import runner, schema
 from tests.helpers import run_slipmj
 
 SMALL = (
@@ -201,3 +202,25 @@ def test_the_stored_config_reruns_from_any_folder(tmp_path):
                        "--no-figures", cwd=tmp_path)  # fmt: skip
     assert again.returncode == 0, again.stderr
     assert "0 chunk(s) computed" in again.stdout and "2 reused" in again.stdout, again.stdout
+
+
+def test_a_fifo_in_place_of_a_chunk_is_named_and_computed_again(tmp_path, finished):
+    """A FIFO where a chunk file should be: the rerun says so in one warning naming its
+    path (it was computed again silently) and replaces it with the chunk, never blocking
+    on it."""
+    folder = tmp_path / "run"
+    shutil.copytree(finished, folder)
+    (folder / "manifest.json").unlink()  # an unfinished run: it resumes
+    part = sorted((folder / "parts").glob("*.npz"))[0]
+    part.unlink()
+    os.mkfifo(part)
+    exp = tmp_path / "exp.yaml"
+    exp.write_text(SMALL)
+    t0 = time.monotonic()
+    with pytest.warns(UserWarning) as caught:
+        outcome = runner.run_experiment(schema.load(exp), folder, figures=False)
+    assert time.monotonic() - t0 < 30 and outcome.computed == 1
+    lines = [str(w.message) for w in caught if str(part) in str(w.message)]
+    why = "a FIFO (named pipe), not a regular file; computing it again"
+    assert len(lines) == 1 and why in lines[0], lines
+    assert "\n" not in lines[0] and part.is_file() and not part.is_symlink()
