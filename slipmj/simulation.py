@@ -246,7 +246,8 @@ def _mujoco_estimate(n, plant, duration, controller, options: Options) -> Estima
         fixed += cost.batch_seconds(check, check)  # the load check: one simulation
         if ends is None:
             return fixed + run_cost.full_length_seconds(n, steps, cost, loop.SUB_BATCH)
-        return fixed + run_cost.run_seconds(ends, h, cost, loop.SUB_BATCH)[0]
+        late = None if probe is None else (probe.horizon, probe.late_cost(cost))
+        return fixed + run_cost.run_seconds(ends, h, cost, loop.SUB_BATCH, late)[0]
 
     cost = run_cost.DEFAULT_COST
     total = seconds(cost)

@@ -26,6 +26,11 @@ log K_I over the chunk's span; any kind where none is probed): its end is p time
 scale, at most D. The probed gains are, for each kind of predicted end present, the one
 nearest that kind's centre, then those farthest from the gains already picked.
 
+The runs still going at H are stepped on, and what their steps cost is timed over the
+horizon's last :data:`LATE_SHARE` (:meth:`Probe.late_cost`): the estimate counts the
+steps after H at that cost (a block that turns costs more per step than one that
+slides: its noslip sweeps run to their cap).
+
 The probe costs at most H of stepping for a few runs, once per model, controller, plant
 and gains in a process; :attr:`Probe.seconds` is its wall time (the estimate reports
 it; docs/measure_estimates.py prints it beside the run's).
@@ -52,6 +57,9 @@ PROBE_RUNS = 6
 #: and turns to 0.44 s where the 1-D model stops it at 0.12 s); a run predicted to end
 #: by half of it and still going is taken to go on to the end.
 PROBE_HORIZON = 0.6  # (s)
+#: The share of the horizon at its end over which a step of the runs still going is
+#: timed (-).
+LATE_SHARE = 0.1  # (-)
 
 
 @dataclass(frozen=True)
@@ -67,6 +75,20 @@ class Probe:
     horizon: float
     duration: float
     seconds: float
+    #: wall seconds per batch step over the last :data:`LATE_SHARE` of the horizon and
+    #: the runs live then (their mean), where some were still stepped at the horizon:
+    #: what a step of the runs that go on costs (a turning block's noslip sweeps cost
+    #: more than a sliding one's); None where all had ended
+    late_step: float | None = None
+    late_live: float = 0.0
+
+    def late_cost(self, cost: run_cost.StepCost) -> run_cost.StepCost:
+        """``cost`` with the simulation-step cost the runs still going at the horizon
+        were measured at (the batch step's own kept), at least ``cost``'s."""
+        if self.late_step is None or self.late_live <= 0:
+            return cost
+        sim_step = (self.late_step - cost.batch_step) / self.late_live
+        return run_cost.StepCost(cost.batch_step, max(cost.sim_step, sim_step), True)
 
     def scales(self) -> np.ndarray:
         """Each probed gain's measured end over its predicted one (module doc), ``(k,)``."""
@@ -189,7 +211,17 @@ def _measure(
     loop = simulate.closed_loop(loaded, controller, kp, ki, params, duration, nthread,
                                 record=record, end_early=end_early)  # fmt: skip
     last = int(round(h / float(loaded.model.opt.timestep)))
+    late_from = last - max(1, int(LATE_SHARE * last))
+    late_t0, live_sum = 0.0, 0
     while loop.k < last and loop.advance():  # (it stops by itself once all have ended)
-        pass
+        if loop.k == late_from:
+            late_t0 = time.perf_counter()
+        elif loop.k > late_from:
+            live_sum += int(loop.live.sum())
+    late_step, late_live = None, 0.0
+    if loop.k == last and loop.live.any() and last > late_from:
+        late_step = (time.perf_counter() - late_t0) / (last - late_from)
+        late_live = live_sum / (last - late_from)
     measured = np.where(loop.live, np.nan, loop.ended_at)
-    return Probe(kp, ki, predicted, measured, h, float(duration), time.perf_counter() - t0)
+    seconds = time.perf_counter() - t0
+    return Probe(kp, ki, predicted, measured, h, float(duration), seconds, late_step, late_live)

@@ -294,18 +294,30 @@ def _time_steps(loaded, n: int, nthread: int) -> float:
     return (time.perf_counter() - t0) / max(1, steps)
 
 
-def run_seconds(ends: np.ndarray, timestep: float, cost: StepCost, sub_batch: int):
+def run_seconds(
+    ends: np.ndarray,
+    timestep: float,
+    cost: StepCost,
+    sub_batch: int,
+    late: tuple[float, StepCost] | None = None,
+):
     """(seconds, batch steps, simulation-steps) of stepping simulations that end at
     ``ends`` (s, ``(n,)``) at ``timestep``, in sub-batches of ``sub_batch`` grouped by
     their ends (as :func:`slipmj.gripper.simulate.simulate_variants` groups them): each
-    sub-batch is stepped until its latest run ends."""
+    sub-batch is stepped until its latest run ends. ``late``: ``(t, cost)``, the steps
+    after ``t`` s cost ``cost`` (:meth:`slipmj.gripper.end_probe.Probe.late_cost`)."""
     steps = np.maximum(1, np.ceil(np.asarray(ends, float) / timestep - 1e-9)).astype(np.int64)
     steps = np.sort(steps, kind="stable")
+    split = int(steps.max()) if late is None else int(round(late[0] / timestep))
+    after = cost if late is None else late[1]
     seconds, batch_steps, sim_steps = 0.0, 0, 0
     for i in range(0, steps.size, sub_batch):
         part = steps[i : i + sub_batch]
         longest, total = int(part.max()), int(part.sum())
-        seconds += cost.batch_seconds(longest, total)
+        early = np.minimum(part, split)
+        first, first_total = int(early.max()), int(early.sum())
+        seconds += cost.batch_seconds(first, first_total)
+        seconds += after.batch_seconds(longest - first, total - first_total)
         batch_steps += longest
         sim_steps += total
     return seconds, batch_steps, sim_steps

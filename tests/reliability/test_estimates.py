@@ -220,6 +220,26 @@ def test_a_batch_lasts_its_latest_run():
     assert run_cost.run_seconds(ends, 0.01, one, 2) == (120.0, 20 + 100, 10 + 20 + 40 + 100)
     both = run_cost.StepCost(batch_step=1.0, sim_step=0.5)
     assert run_cost.run_seconds(ends, 0.01, both, 4)[0] == 100 + 0.5 * 170
+    # the steps after 0.3 s at the cost the probe measured for the runs still going then
+    # (3 s a simulation-step): 30 batch steps and 10 + 20 + 30 + 30 simulation-steps
+    # before it, 70 and 10 + 70 after
+    late = (0.3, run_cost.StepCost(batch_step=1.0, sim_step=3.0))
+    assert run_cost.run_seconds(ends, 0.01, both, 4, late)[0] == 30 + 0.5 * 90 + 70 + 3 * 80
+
+
+def test_the_probe_s_late_cost_keeps_the_batch_step():
+    """The late cost attributes what the probe's last steps cost beyond the batch step
+    to its live runs, never below the calibration's; without runs still going (all
+    ended), the calibration's cost."""
+    from slipmj.gripper.end_probe import Probe
+
+    cost = run_cost.StepCost(batch_step=1e-3, sim_step=2e-5, measured=True)
+    ends = np.array([0.1, np.nan])
+    probe = Probe(np.ones(2), np.ones(2), ends, ends, 0.6, 2.0, 1.0, 1.4e-3, 2.0)
+    assert probe.late_cost(cost) == run_cost.StepCost(1e-3, pytest.approx(2e-4), True)
+    cheap = Probe(np.ones(2), np.ones(2), ends, ends, 0.6, 2.0, 1.0, 1.01e-3, 2.0)
+    assert cheap.late_cost(cost).sim_step == 2e-5
+    assert Probe(np.ones(2), np.ones(2), ends, ends, 0.6, 2.0, 1.0).late_cost(cost) is cost
 
 
 def _counted(monkeypatch) -> dict:
