@@ -283,7 +283,8 @@ def test_the_scenes_command_shows_the_models_own_finger_masses(capsys):
     assert main(["scenes", "parallel", "fourbar"]) == 0
     out = capsys.readouterr().out.splitlines()
     assert "fingers 20 g (the model's own)" in out[0] and "drive target" in out[0]
-    assert "fingers 10 g (the model's own)" in out[1] and "pads press 20.0" in out[1]
+    assert "fingers 10 g (the model's own)" in out[1]
+    assert "pads press 20 N per unit of force + 2.4 N" in out[1]
 
 
 # -- what cannot work, one line each --

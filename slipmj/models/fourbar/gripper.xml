@@ -126,11 +126,21 @@
   </tendon>
 
   <equality>
-    <!-- The parallelograms: each follower's end pinned to its coupler's far end. -->
+    <!-- The parallelograms: each follower's end pinned to its coupler's far end. A pin of a
+         real linkage is far stiffer than the rubber pad, and so must these be: MuJoCo's
+         soft constraint gives at rest r = a_u (1 - d) timeconst^2 (modeling.rst, "Solver
+         parameters"), and on these 10-25 g links a_u is large. With the impedance d = 0.99
+         of the pads the pins let a pad give 6.3 um per N of its force, 14 times its
+         contact's 0.46 um/N: when the command falls fast (PI K_P = 100, 100 N to 45 N in
+         15 ms) the linkage's stored deflection unwinds, the pads leave the object for one
+         step and slam back (the pads' force read 102.5 N against 100 N, at every step size:
+         slipmj scales the pads' timeconst with the step). d = 0.999 makes that 0.63 um/N
+         (no pad leaves, 0.993 already holds); timeconst 2 ms is refsafe's least at the 1 ms
+         step, so the impedance is the knob (README.md, "The linkage's pins"). -->
     <connect body1="right_follower" body2="right_coupler" anchor="0 0 0.05" solref="0.002 1"
-             solimp="0.99 0.99 0.001"/>
+             solimp="0.999 0.999 0.001"/>
     <connect body1="left_follower" body2="left_coupler" anchor="0 0 0.05" solref="0.002 1"
-             solimp="0.99 0.99 0.001"/>
+             solimp="0.999 0.999 0.001"/>
     <!-- Both drivers turn together (the gear train). -->
     <joint joint1="right_driver_joint" joint2="left_driver_joint" solref="0.002 1"
            solimp="0.99 0.99 0.001"/>

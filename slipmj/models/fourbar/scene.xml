@@ -10,7 +10,7 @@
     <texture type="skybox" colorspace="auto" name="sky" builtin="gradient" rgb1="0.55 0.65 0.8" rgb2="0.1 0.12 0.18" width="256" height="1536" />
   </asset>
   <worldbody>
-    <frame pos="-0 0.100010839 -0" quat="-0.5 -0.5 -0.5 0.5">
+    <frame pos="-0 0.100001086 -0" quat="-0.5 -0.5 -0.5 0.5">
       <attach model="gripper" prefix="gripper/" />
     </frame>
     <camera name="closeup" target="object" pos="0.12 -0.16 0.04" mode="targetbody" fovy="40" />
@@ -28,6 +28,6 @@
     <framelinvel objtype="body" objname="object" name="object_velocity" />
   </sensor>
   <keyframe>
-    <key name="grasp" qpos="0.000698347469 -0.00178524897 0.000736342599 0.000698347469 -0.00178524897 0.000736342599 0 0 0 1 0 0 0" ctrl="255" />
+    <key name="grasp" qpos="0.000111278812 -0.000219921626 0.000115044451 0.000111278812 -0.000219921626 0.000115044451 0 0 0 1 0 0 0" ctrl="255" />
   </keyframe>
 </mujoco>
