@@ -84,7 +84,10 @@ def crossval(
       the same stop / no-stop answer), ``stop_error_max``, ``stop_error_median`` (s, over
       the pairs where both stop; NaN if none); ``contact_force_rms_dev`` (``(n,)``, how
       much MuJoCo's contact force chatters, see :mod:`slipmj.gripper.loop`);
-      ``dropped``, ``diverged``, ``timestep``, ``duration``, ``finger_mass``, ``contact``.
+      ``pad_force_rel`` (``(n,)``: the pads' measured peak normal force, their contact
+      sensors' ``mnf_contact``, relative to the MNF reported, minus 1), ``worst_pad_force``
+      (of its |value|) and ``worst_pad_force_at``; ``dropped``, ``diverged``, ``timestep``,
+      ``duration``, ``finger_mass``, ``contact``.
     """
     return crossval_variants(
         controller,
@@ -202,7 +205,13 @@ def crossval_variants(
                 }
             )
         row.update(_stops(sim.stop_time, ref.stop_time))
+        # what the pads' contact sensors measured against the MNF reported (the force map's)
+        pads = sim.extras["mnf_contact"] / sim.mnf - 1.0
+        worst = int(np.nanargmax(np.abs(pads))) if np.isfinite(pads).any() else 0
         row.update(
+            pad_force_rel=pads,
+            worst_pad_force=float(np.abs(pads[worst])),
+            worst_pad_force_at=(float(kp[worst]), float(ki[worst])),
             contact_force_rms_dev=sim.extras["contact_force_rms_dev"],
             dropped=sim.extras["dropped"],
             diverged=sim.diverged,
@@ -275,7 +284,8 @@ def _ms(x) -> float | None:
 def summary_rows(results: dict) -> list[dict]:
     """One flat, JSON-ready row per variation of ``{label: crossval result}``: median and
     worst |rel| (%) of MNF, TSD and MuJoCo's Euler slip, where the worst are, the stops'
-    agreement and time error (ms), and the contact force's chatter."""
+    agreement and time error (ms), the pads' measured peak force against the MNF reported
+    (worst |rel|, %) and the contact force's chatter."""
     rows = []
     for label, r in results.items():
         row = {
@@ -301,6 +311,8 @@ def summary_rows(results: dict) -> list[dict]:
                 "stops_both": r["stops_both"],
                 "stop_error_max_ms": _ms(r["stop_error_max"]),
                 "stop_error_median_ms": _ms(r["stop_error_median"]),
+                "pad_force_worst_pct": _pct(r["worst_pad_force"]),
+                "pad_force_worst_at": list(r["worst_pad_force_at"]),
                 "contact_force_rms_dev_median": float(np.median(r["contact_force_rms_dev"])),
                 "dropped": int(np.sum(r["dropped"])),
                 "diverged": int(np.sum(r["diverged"])),
@@ -313,7 +325,8 @@ def summary_rows(results: dict) -> list[dict]:
 def format_table(results) -> str:
     """A plain-text table of one or several :func:`crossval` results (or a dict of them):
     one line per variation, |rel| in %, stops as agreeing / all and the largest stop-time
-    error, the median rms chatter of the contact force relative to the applied force."""
+    error, the worst |rel| of the pads' measured peak force against the MNF reported (%),
+    the median rms chatter of the contact force relative to the applied force."""
     if isinstance(results, dict) and "controller" in results:
         results = {"": results}
     elif not isinstance(results, dict):
@@ -327,7 +340,7 @@ def format_table(results) -> str:
     head = (
         f"{'variation':<{width}} {'controller':<{cw}} {'n':>3}  {'MNF med / worst %':>17}  "
         f"{'TSD med / worst %':>17} {'(at K_P, K_I)':>13}  {'Euler slip %':>15}  "
-        f"{'stops':>5} {'err ms':>6}  {'chatter':>7}  1-D reference"
+        f"{'stops':>5} {'err ms':>6}  {'pads %':>6}  {'chatter':>7}  1-D reference"
     )
     lines = [head, "-" * len(head)]
 
@@ -337,11 +350,12 @@ def format_table(results) -> str:
     for r in rows:
         at = "({:g}, {:g})".format(*r["tsd_worst_at"])
         err = "-" if r["stop_error_max_ms"] is None else f"{r['stop_error_max_ms']:.2f}"
+        pads = "-" if r["pad_force_worst_pct"] is None else f"{r['pad_force_worst_pct']:.3f}"
         flags = "".join(f"  {r[k]} {k}" for k in ("dropped", "diverged") if r[k])
         lines.append(
             f"{r['variation']:<{width}} {r['controller']:<{cw}} {r['n']:>3}  "
             f"{pair(r, 'mnf'):>17}  {pair(r, 'tsd'):>17} {at:>13}  "
-            f"{pair(r, 'tsd_euler'):>15}  {r['stops_agree']:>2}/{r['n']:<2} {err:>6}  "
+            f"{pair(r, 'tsd_euler'):>15}  {r['stops_agree']:>2}/{r['n']:<2} {err:>6}  {pads:>6}  "
             f"{r['contact_force_rms_dev_median']:>7.2g}  {r['reference']}{flags}"
         )
     return "\n".join(lines)

@@ -119,7 +119,9 @@ grid's smallest TSD); the trapezoid removes that bias. ``extras`` adds:
 * ``max_rotation``: a free object's largest rotation from its start orientation, rad
   (NaN for a slide joint); ``contact_points``: the mean number of pad contact points over
   the sliding steps (NaN if none); ``contact_points_min``: the fewest over the run's
-  steps (pads walking off a turned object's face); ``sensor_delay`` and
+  steps (pads walking off a turned object's face); ``pad_off_steps``: the steps on which
+  some pad touched the object at no point while the actuators pressed it and the object
+  was held (a pad that bounced off, or walked off a turned object's face); ``sensor_delay`` and
   ``control_period``, s;
 * ``max_cone_use``: a free object's largest contact cone use in its last step (-): below
   1 where its contact forces hold it, 1 where it slides; NaN where it dropped or for a
@@ -262,6 +264,7 @@ class ClosedLoop:
         self.stop_rule = self.free and backend.index.noslip_near_stop is not None
         self.max_rotation = np.zeros(n)  # rad
         self.points_min = np.full(n, np.inf)  # the fewest pad contact points while live
+        self.pad_off_steps = np.zeros(n, int)  # steps a pad pressed by the drive left the object
         self.speed_before = np.full(n, np.inf)  # a free object's contact speed, m/s
         self.near_stop = np.zeros(n, bool)  # the next step may stop it (noslip's cap)
         self.cap_near_stop = self.near_stop
@@ -441,6 +444,9 @@ class ClosedLoop:
         points = be.contact_points()
         self.points_sum += np.where(sliding, points, 0.0)
         np.minimum(self.points_min, np.where(live, points, np.inf), out=self.points_min)
+        # a pad off the object while the actuators press it: it bounced (a held object's
+        # pads never leave it; a dropped one's do, and that is counted as dropped)
+        self.pad_off_steps += be.pads_off() & (force > 0) & live & ~self.dropped
         if self.noslip_cap > 1:  # the cap this step had (the near-stop one, or not)
             ix = be.index
             cap = self.noslip_cap
@@ -604,6 +610,7 @@ class ClosedLoop:
             "release_slip": self.release_slip.copy(),
             "max_cone_use": np.where(self.dropped | diverged, np.nan, worst_cone),
             "contact_points_min": np.where(np.isfinite(self.points_min), self.points_min, np.nan),
+            "pad_off_steps": self.pad_off_steps.copy(),
             "noslip_capped_steps": self.capped_steps.copy(),
             "contact_points": np.where(
                 self.sliding_steps > 0,

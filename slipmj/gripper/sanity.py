@@ -158,12 +158,20 @@ def warn_pad_force(result, settings: GripperSettings, params: PlantArrays) -> No
         off = ok & (np.abs(measured - mnf) > PAD_FORCE_TOL * np.abs(mnf))
         if off.any():
             i = int(np.flatnonzero(off)[np.argmax(np.abs(measured - mnf)[off] / mnf[off])])
+            bounced = int(np.asarray(x.get("pad_off_steps", np.zeros_like(mnf)))[i])
+            cause = (
+                f"a pad left the object on {bounced} step(s) while pressed and came back: a "
+                "bounce (a collision, or a linkage that gives more under load than its pads' "
+                "contact: stiffen its equality constraints' solimp, docs/menagerie.md)"
+                if bounced
+                else "the pads never left the object: the scene's force map does not "
+                "describe what they press"
+            )
             warnings.warn(
                 f"{int(off.sum())} simulation(s): the pads' measured peak normal force is more "
                 f"than {100 * PAD_FORCE_TOL:g} % off the reported MNF (worst: measured "
-                f"{measured[i]:.4g} N, reported {mnf[i]:.4g} N): a pad bounced at this step, "
-                "or the scene's force map does not describe what the pads press (a smaller "
-                "--timestep tells which; mnf_contact is the measured one)",
+                f"{measured[i]:.4g} N, reported {mnf[i]:.4g} N): {cause}; mnf_contact is "
+                "the measured one",
                 stacklevel=3,
             )
     tau = np.asarray(params.tau, float)

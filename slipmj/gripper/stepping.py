@@ -459,6 +459,14 @@ class _Fields:
             total += found
         return total
 
+    def pads_off(self) -> np.ndarray:
+        """Where some pad touches the object at no point in the step just taken, ``(n,)``
+        bool (a pad that left it)."""
+        off = self._pad_found[0] == 0
+        for found in self._pad_found[1:]:
+            off = off | (found == 0)
+        return off
+
     def tactile_velocity(self) -> np.ndarray:
         """The slip velocity the scene's tactile sensors report, m/s, ``(n,)``: the mean,
         over every taxel in contact (depth > 0) of every sensor, of its speed along the

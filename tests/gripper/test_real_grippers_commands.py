@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import warnings
 
 import numpy as np
@@ -19,6 +20,7 @@ import yaml
 from slipmj.cli import main
 from slipmj.core.plant import Plant
 from slipmj.experiments.tables import read_table
+from slipmj.gripper import scene as sc
 from slipmj.gripper.settings import GripperSettings
 from slipmj.gripper.simulate import simulate
 
@@ -48,25 +50,52 @@ def test_an_experiment_file_runs_the_fourbar_as_simulate_does(tmp_path, capsys):
     np.testing.assert_allclose(table["mnf_contact"][order], ref.mnf, rtol=1e-2)
 
 
-def test_the_fourbars_one_warning_on_the_paper_grid_is_the_step():
-    """PI 100/30 on the four-bar at the 1 ms step: a pad bounces at t = 15 ms as the command
-    falls, and the pads' measured peak is 102.45 N against the map's 100 N (warned, naming
-    the step as a cause); at half the step it is 100.08 N (within 0.1 %), and no warning."""
-    settings, kp, ki = GripperSettings(scene="fourbar"), np.array([100.0]), np.array([30.0])
-    with pytest.warns(UserWarning, match=r"a pad bounced at this step.*a smaller --timestep"):
-        coarse = simulate("pi", kp, ki, Plant(), 0.05, settings=settings)
-    assert coarse.mnf[0] == pytest.approx(100.0, rel=1e-9)
-    assert coarse.extras["mnf_contact"][0] == pytest.approx(102.45, rel=1e-3)
+@pytest.mark.parametrize("timestep", [1e-3, 5e-4])
+def test_the_fourbars_pads_press_the_reported_force_where_the_command_falls_fastest(timestep):
+    """The paper grid's worst case for the linkage: K_P = 100 drops the command from 100 N to
+    45 N in 15 ms. With pins as soft as the pads (connect impedance 0.99) the linkage's
+    stored deflection unwound faster than the pads' contact: a pad left the object for a
+    step and slammed back (measured peak 102.45 N at 1 ms, per-step 121 N at 0.5 ms,
+    chatter 0.05). With the stiffer pins the pads' contact sensors, independent of the force
+    map, measure the reported MNF within 0.1 % (the warning's tolerance is 1 %) and the
+    step-by-step chatter stays below 1e-3, at the scene's step and at half of it."""
+    settings = GripperSettings(scene="fourbar")
+    kp, ki = np.array([100.0, 100.0, 100.0]), np.array([10.0, 30.0, 500.0])
     with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        fine = simulate("pi", kp, ki, Plant(), 0.05, timestep=5e-4, settings=settings)
-    assert fine.extras["mnf_contact"][0] == pytest.approx(100.0, rel=1e-3)
+        warnings.simplefilter("error")  # no "measured peak normal force" warning
+        r = simulate("pi", kp, ki, Plant(), 0.05, timestep=timestep, settings=settings)
+    np.testing.assert_allclose(r.mnf, 100.0, rtol=1e-9)
+    np.testing.assert_allclose(r.extras["mnf_contact"], r.mnf, rtol=1e-3)
+    assert np.all(r.extras["contact_force_rms_dev"] < 1e-3), r.extras["contact_force_rms_dev"]
+
+
+def test_pins_as_soft_as_the_pads_bounce_and_the_warning_names_it(tmp_path):
+    """The cause, kept measurable: the same four-bar with its connect pins at the pads'
+    impedance (0.99, 10 times the give) loses the pads for one step at t = 15 ms as PI
+    100/30's command falls, and they slam back: the measured peak is 102.45 N against
+    100 N, and the one warning names the bounce (a pad off the object while pressed), not
+    the force map."""
+    folder = tmp_path / "fourbar"
+    shutil.copytree(sc.MODELS / "fourbar", folder)
+    gripper = folder / "gripper.xml"
+    text = gripper.read_text()
+    assert text.count('solimp="0.999 0.999 0.001"') == 2  # the two connect pins
+    gripper.write_text(text.replace('solimp="0.999 0.999 0.001"', 'solimp="0.99 0.99 0.001"'))
+    settings = GripperSettings(scene=str(folder / "scene.yaml"))
+    with pytest.warns(
+        UserWarning,
+        match=r"a pad left the object on 1 step\(s\) while pressed and came back: a bounce",
+    ):
+        r = simulate("pi", [100.0], [30.0], Plant(), 0.05, settings=settings)
+    assert r.extras["pad_off_steps"].tolist() == [1]
+    assert r.extras["mnf_contact"][0] == pytest.approx(102.45, rel=1e-3)
 
 
 def test_crossval_on_the_fourbar_is_within_its_stated_tolerance(tmp_path, capsys):
     """``slipmj crossval --scene fourbar`` against the exact model: MNF within 0.6 %, TSD
-    within 0.8 %, every stop within 7 ms (docs/menagerie.md's tolerance for the four-bar;
-    the bar's own errors: the sampled loop's one step)."""
+    within 0.8 %, every stop within 2 ms, the pads' measured peak within 0.1 % of the MNF
+    reported (docs/menagerie.md's tolerance for the four-bar; the bar's own errors: the
+    sampled loop's one step)."""
     out = tmp_path / "cv"
     args = ["crossval", "--scene", "fourbar", "--kp", *map(str, KP), "--ki", *map(str, KI),
             "--duration", "1", "--out", str(out)]  # fmt: skip
@@ -76,7 +105,8 @@ def test_crossval_on_the_fourbar_is_within_its_stated_tolerance(tmp_path, capsys
     for row in rows:
         assert row["n"] == 4 and row["reference"] == "closed-form"
         assert row["mnf_worst_pct"] < 0.6 and row["tsd_worst_pct"] < 0.8, row
-        assert row["stops_agree"] == 4 and row["stop_error_max_ms"] < 7.0, row
+        assert row["stops_agree"] == 4 and row["stop_error_max_ms"] < 2.0, row
+        assert row["pad_force_worst_pct"] < 0.1, row
         assert row["dropped"] == 0 and row["diverged"] == 0
 
 
