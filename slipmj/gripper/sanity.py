@@ -161,8 +161,8 @@ def warn_pad_force(result, settings: GripperSettings, params: PlantArrays) -> No
             bounced = int(np.asarray(x.get("pad_off_steps", np.zeros_like(mnf)))[i])
             cause = (
                 f"a pad left the object on {bounced} step(s) while pressed and came back: a "
-                "bounce (a collision, or a linkage that gives more under load than its pads' "
-                "contact: stiffen its equality constraints' solimp, docs/menagerie.md)"
+                "bounce (a collision, a fingertip that rocks, or a linkage that gives more "
+                "under load than its pads' contact: docs/menagerie.md)"
                 if bounced
                 else "the pads never left the object: the scene's force map does not "
                 "describe what they press"
