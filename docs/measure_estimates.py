@@ -2,6 +2,7 @@
 
     python3 docs/measure_estimates.py                      # every rung, a 3 x 3 sub-grid, 2 s
     python3 docs/measure_estimates.py --rungs L0,L2 --duration 10 --kp 10,55,100 --ki 10,80,500
+    python3 docs/measure_estimates.py --estimate-only --full   # the ladder's own grid, 10 s
 
 For each rung the ladder file (experiments/ladder/ladder.yaml) is narrowed to the rung and
 the sub-grid, estimated as `slipmj run` estimates it (slipmj.experiments.chunks.
@@ -43,8 +44,18 @@ def main() -> None:
     p.add_argument("--kp", default="10,55,100", help="K_P values, N s/m")
     p.add_argument("--ki", default="10,80,500", help="K_I values, N/m")
     p.add_argument("--duration", type=float, default=2.0, help="s")
+    p.add_argument("--full", action="store_true", help="the ladder file's own grid and duration")
+    p.add_argument(
+        "--estimate-only",
+        action="store_true",
+        help="print each rung's estimate and the estimate's own seconds; run nothing",
+    )
     args = p.parse_args()
     print(f"load average before: {os.getloadavg()[0]:.2f}")
+    if args.estimate_only:
+        _estimates_only(args)
+        print(f"load average after: {os.getloadavg()[0]:.2f}")
+        return
     print(
         "| rung | step (s) | estimated (s) | measured (s) | measured / estimated | inside "
         f"[{LOW}, {HIGH}] | the estimate's own (s) | runs' ends, sum 1-D / estimated / "
@@ -53,15 +64,7 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|---|---|")
     inside_all = True
     for rung in args.rungs.split(","):
-        sets = [
-            f"vary.rung=[{rung}]",
-            f"ladder.reference={rung}",
-            f"sweep.kp=[{args.kp}]",
-            f"sweep.ki=[{args.ki}]",
-            f"duration={args.duration}",
-            "figures=[]",
-        ]
-        exp = schema.load(LADDER, sets)
+        exp = schema.load(LADDER, _sets(args, rung))
         work = RunPlan.of(exp)
         t0 = time.perf_counter()
         estimate = chunks.estimate_run(work, calibrate=True)
@@ -97,6 +100,32 @@ def main() -> None:
         )
     print(f"every rung inside [{LOW}, {HIGH}]: {'yes' if inside_all else 'NO'}")
     print(f"load average after: {os.getloadavg()[0]:.2f}")
+
+
+def _sets(args, rung: str) -> list[str]:
+    """The ladder file narrowed to ``rung`` (and the sub-grid, unless ``--full``)."""
+    sets = [f"vary.rung=[{rung}]", f"ladder.reference={rung}", "figures=[]"]
+    if not args.full:
+        sets += [f"sweep.kp=[{args.kp}]", f"sweep.ki=[{args.ki}]", f"duration={args.duration}"]
+    return sets
+
+
+def _estimates_only(args) -> None:
+    """Each rung's estimate, and what making it cost (the step-cost calibration and,
+    where the load turns the object, the probe of when runs end), s."""
+    print("| rung | estimated (s) | the estimate's own (s) | own / estimated | ends probed |")
+    print("|---|---|---|---|---|")
+    for rung in args.rungs.split(","):
+        work = RunPlan.of(schema.load(LADDER, _sets(args, rung)))
+        t0 = time.perf_counter()
+        estimate = chunks.estimate_run(work, calibrate=True)
+        own = time.perf_counter() - t0
+        probed = "yes" if "ends probed" in estimate.what else "no"
+        print(
+            f"| {rung} | {estimate.seconds:.1f} | {own:.1f} | {own / estimate.seconds:.1%} | "
+            f"{probed} |",
+            flush=True,
+        )
 
 
 if __name__ == "__main__":
