@@ -8,12 +8,12 @@ For each rung the ladder file (experiments/ladder/ladder.yaml) is narrowed to th
 the sub-grid, estimated as `slipmj run` estimates it (slipmj.experiments.chunks.
 estimate_run with the step costs and the runs' ends measured now: the estimate's own
 seconds are printed beside it), then its chunks are computed one after the other in this
-process and timed. Printed per rung: the step, the estimated and the measured seconds,
-their ratio and whether it lies inside [0.7, 1.3], and when the runs end: the 1-D model's
-prediction, the estimate's (where the load turns the object, the prediction scaled by
-the probe of a few gains on the model, slipmj.gripper.end_probe) and the loop's own
-``ended_at`` (the sum over runs and the latest, s), which do not depend on the machine's
-load. The load average is printed
+process and timed (``--repeat N``: N times, the quickest kept). Printed per rung: the
+step, the estimated and the measured seconds, their ratio and whether it lies inside
+[0.7, 1.3], and when the runs end: the 1-D model's prediction, the estimate's (where the
+load turns the object, the prediction scaled by the probe of a few gains on the model,
+slipmj.gripper.end_probe) and the loop's own ``ended_at`` (the sum over runs and the
+latest, s), which do not depend on the machine's load. The load average is printed
 before and after: on a shared machine the timings are only as steady as the load.
 """
 
@@ -46,6 +46,13 @@ def main() -> None:
     p.add_argument("--duration", type=float, default=2.0, help="s")
     p.add_argument("--full", action="store_true", help="the ladder file's own grid and duration")
     p.add_argument(
+        "--repeat",
+        type=int,
+        default=1,
+        help="run each rung this many times and keep the quickest (as the estimate's "
+        "calibration keeps its quickest timing): steadier on a shared machine",
+    )
+    p.add_argument(
         "--estimate-only",
         action="store_true",
         help="print each rung's estimate and the estimate's own seconds; run nothing",
@@ -71,11 +78,15 @@ def main() -> None:
         own = time.perf_counter() - t0
         kp, ki = work.gains
         one_d, probed, ended = [], [], []
-        t0 = time.perf_counter()
-        for chunk in chunks.plan(work):
-            part = chunks.compute(work, chunk)
-            ended.append(np.asarray(part["extra_ended_at"], float))
-        seconds = time.perf_counter() - t0
+        times = []
+        for _ in range(args.repeat):  # the same work each time: the quickest is kept
+            ended = []
+            t0 = time.perf_counter()
+            for chunk in chunks.plan(work):
+                part = chunks.compute(work, chunk)
+                ended.append(np.asarray(part["extra_ended_at"], float))
+            times.append(time.perf_counter() - t0)
+        seconds = min(times)
         case = work.cases[0]
         step = mujoco_timestep(exp.dt, work.gripper_for(case))
         settings = work.gripper_for(case).with_timestep(step)
