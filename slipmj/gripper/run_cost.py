@@ -230,6 +230,9 @@ class StepCost:
 DEFAULT_COST = StepCost(batch_step=6e-4, sim_step=4e-6)
 #: Steps timed per batch size in a calibration (after a warm-up of a few steps).
 CALIBRATION_STEPS = 40
+#: Timings of each batch size; the quickest is kept: on a shared machine a short timing
+#: is often cut into by other work, and the quickest is the one least cut into (-).
+CALIBRATION_REPEATS = 5
 #: Batch sizes of a calibration (two sizes separate ``a`` from ``b``).
 CALIBRATION_SIZES = (4, 32)
 #: Calibrations of this process: (model digest, settings, step, threads) -> StepCost.
@@ -239,8 +242,8 @@ _MEASURED: dict = {}
 def step_cost(settings, nthread: int) -> StepCost:
     """``a`` and ``b`` of the closed loop on ``settings``' model (its own step), measured
     now: PI over the paper's gain range, the nominal plant, sliding, no early end; each
-    size timed twice and the quicker kept. Cached per model content, settings and
-    threads."""
+    size timed :data:`CALIBRATION_REPEATS` times and the quickest kept. Cached per model
+    content, settings and threads."""
     from slipmj.gripper import model as mm
     from slipmj.gripper import scene as sc
 
@@ -251,7 +254,7 @@ def step_cost(settings, nthread: int) -> StepCost:
     loaded.model.opt.gravity[:] = Plant().gravity * loaded.index.direction
     times = []
     for n in CALIBRATION_SIZES:
-        times.append(min(_time_steps(loaded, n, nthread) for _ in range(2)))
+        times.append(min(_time_steps(loaded, n, nthread) for _ in range(CALIBRATION_REPEATS)))
     (n1, n2), (t1, t2) = CALIBRATION_SIZES, times
     b = max(0.0, (t2 - t1) / (n2 - n1))
     a = max(0.0, t1 - b * n1)
