@@ -2,17 +2,18 @@
 
     python3 docs/measure_estimates.py                      # every rung, a 3 x 3 sub-grid, 2 s
     python3 docs/measure_estimates.py --rungs L0,L2 --duration 10 --kp 10,55,100 --ki 10,80,500
+    python3 docs/measure_estimates.py --estimate-only --full   # the ladder's own grid, 10 s
 
 For each rung the ladder file (experiments/ladder/ladder.yaml) is narrowed to the rung and
 the sub-grid, estimated as `slipmj run` estimates it (slipmj.experiments.chunks.
 estimate_run with the step costs and the runs' ends measured now: the estimate's own
 seconds are printed beside it), then its chunks are computed one after the other in this
-process and timed. Printed per rung: the step, the estimated and the measured seconds,
-their ratio and whether it lies inside [0.7, 1.3], and when the runs end: the 1-D model's
-prediction, the estimate's (where the load turns the object, the prediction scaled by
-the probe of a few gains on the model, slipmj.gripper.end_probe) and the loop's own
-``ended_at`` (the sum over runs and the latest, s), which do not depend on the machine's
-load. The load average is printed
+process and timed (``--repeat N``: N times, the quickest kept). Printed per rung: the
+step, the estimated and the measured seconds, their ratio and whether it lies inside
+[0.7, 1.3], and when the runs end: the 1-D model's prediction, the estimate's (where the
+load turns the object, the prediction scaled by the probe of a few gains on the model,
+slipmj.gripper.end_probe) and the loop's own ``ended_at`` (the sum over runs and the
+latest, s), which do not depend on the machine's load. The load average is printed
 before and after: on a shared machine the timings are only as steady as the load.
 """
 
@@ -43,8 +44,25 @@ def main() -> None:
     p.add_argument("--kp", default="10,55,100", help="K_P values, N s/m")
     p.add_argument("--ki", default="10,80,500", help="K_I values, N/m")
     p.add_argument("--duration", type=float, default=2.0, help="s")
+    p.add_argument("--full", action="store_true", help="the ladder file's own grid and duration")
+    p.add_argument(
+        "--repeat",
+        type=int,
+        default=1,
+        help="run each rung this many times and keep the quickest (as the estimate's "
+        "calibration keeps its quickest timing): steadier on a shared machine",
+    )
+    p.add_argument(
+        "--estimate-only",
+        action="store_true",
+        help="print each rung's estimate and the estimate's own seconds; run nothing",
+    )
     args = p.parse_args()
     print(f"load average before: {os.getloadavg()[0]:.2f}")
+    if args.estimate_only:
+        _estimates_only(args)
+        print(f"load average after: {os.getloadavg()[0]:.2f}")
+        return
     print(
         "| rung | step (s) | estimated (s) | measured (s) | measured / estimated | inside "
         f"[{LOW}, {HIGH}] | the estimate's own (s) | runs' ends, sum 1-D / estimated / "
@@ -53,26 +71,22 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|---|---|")
     inside_all = True
     for rung in args.rungs.split(","):
-        sets = [
-            f"vary.rung=[{rung}]",
-            f"ladder.reference={rung}",
-            f"sweep.kp=[{args.kp}]",
-            f"sweep.ki=[{args.ki}]",
-            f"duration={args.duration}",
-            "figures=[]",
-        ]
-        exp = schema.load(LADDER, sets)
+        exp = schema.load(LADDER, _sets(args, rung))
         work = RunPlan.of(exp)
         t0 = time.perf_counter()
         estimate = chunks.estimate_run(work, calibrate=True)
         own = time.perf_counter() - t0
         kp, ki = work.gains
         one_d, probed, ended = [], [], []
-        t0 = time.perf_counter()
-        for chunk in chunks.plan(work):
-            part = chunks.compute(work, chunk)
-            ended.append(np.asarray(part["extra_ended_at"], float))
-        seconds = time.perf_counter() - t0
+        times = []
+        for _ in range(args.repeat):  # the same work each time: the quickest is kept
+            ended = []
+            t0 = time.perf_counter()
+            for chunk in chunks.plan(work):
+                part = chunks.compute(work, chunk)
+                ended.append(np.asarray(part["extra_ended_at"], float))
+            times.append(time.perf_counter() - t0)
+        seconds = min(times)
         case = work.cases[0]
         step = mujoco_timestep(exp.dt, work.gripper_for(case))
         settings = work.gripper_for(case).with_timestep(step)
@@ -97,6 +111,32 @@ def main() -> None:
         )
     print(f"every rung inside [{LOW}, {HIGH}]: {'yes' if inside_all else 'NO'}")
     print(f"load average after: {os.getloadavg()[0]:.2f}")
+
+
+def _sets(args, rung: str) -> list[str]:
+    """The ladder file narrowed to ``rung`` (and the sub-grid, unless ``--full``)."""
+    sets = [f"vary.rung=[{rung}]", f"ladder.reference={rung}", "figures=[]"]
+    if not args.full:
+        sets += [f"sweep.kp=[{args.kp}]", f"sweep.ki=[{args.ki}]", f"duration={args.duration}"]
+    return sets
+
+
+def _estimates_only(args) -> None:
+    """Each rung's estimate, and what making it cost (the step-cost calibration and,
+    where the load turns the object, the probe of when runs end), s."""
+    print("| rung | estimated (s) | the estimate's own (s) | own / estimated | ends probed |")
+    print("|---|---|---|---|---|")
+    for rung in args.rungs.split(","):
+        work = RunPlan.of(schema.load(LADDER, _sets(args, rung)))
+        t0 = time.perf_counter()
+        estimate = chunks.estimate_run(work, calibrate=True)
+        own = time.perf_counter() - t0
+        probed = "yes" if "ends probed" in estimate.what else "no"
+        print(
+            f"| {rung} | {estimate.seconds:.1f} | {own:.1f} | {own / estimate.seconds:.1%} | "
+            f"{probed} |",
+            flush=True,
+        )
 
 
 if __name__ == "__main__":
