@@ -43,9 +43,12 @@ AGREE_STOP = 2e-3  # (s)
 #: 30 on the creep's steps, and a free object's run is stepped to its end (the 1-D plant's
 #: tail bound, which used to end it after 5.5e-9 rad, is not exact for it): it turns by
 #: 1.37e-7 rad over the 2 s (4.1e-8 with 100 sweeps, 1.2e-8 with 300). That residue falls
-#: with the cap, so it is the solver's, and it moves TSD by 1e-8 or less.
+#: with the cap, so it is the solver's, and it moves TSD by 1e-8 or less: the tight
+#: solver (10x the sweeps, tolerance 1e-12) must bring it under CREEP_ROTATION_TIGHT
+#: (1.16e-8 rad measured), the bound this test held when the tail bound ended the run.
 CENTRED_ROTATION = 1e-9  # (rad)
 CREEP_ROTATION = 1.5e-7  # (rad)
+CREEP_ROTATION_TIGHT = 2e-8  # (rad)
 
 
 @pytest.mark.parametrize("kind", ["pi", "mpi"])
@@ -64,6 +67,22 @@ def test_patch_scene_agrees_with_the_exact_model(kind):
     stops = np.isfinite(e.stop_time)
     assert r.extras["max_rotation"][stops].max() < CENTRED_ROTATION
     assert np.all(r.extras["max_rotation"][~stops] < CREEP_ROTATION)  # PI's creeping runs
+
+
+def test_a_creeping_centred_box_turns_only_by_what_noslip_leaves():
+    """The rotation of a centred box that creeps to its final slip (PI 100/500 never
+    stops) falls with noslip's sweeps: the solver's residue, not a twist of the grasp."""
+    kp, ki = np.array([100.0]), np.array([500.0])
+    runs = {
+        solver: simulate(
+            "pi", kp, ki, duration=2.0, settings=GripperSettings(scene="patch", solver=solver)
+        )
+        for solver in ("shipped", "tight")
+    }
+    shipped, tight = (runs[s].extras["max_rotation"][0] for s in ("shipped", "tight"))
+    assert shipped < CREEP_ROTATION
+    assert tight < CREEP_ROTATION_TIGHT and tight < shipped / 5.0
+    np.testing.assert_allclose(runs["tight"].tsd, runs["shipped"].tsd, rtol=1e-7)
 
 
 # -- the tactile sensor against the box's velocity --
