@@ -28,41 +28,19 @@ import math
 import mujoco
 import numpy as np
 
-from slipmj.core.controllers import Controller
 from slipmj.core.holdable import least_cone_use
-from slipmj.core.plant import Plant
 from slipmj.gripper import grasp_hold
-from slipmj.gripper import model as mm
-from slipmj.gripper.loop import ClosedLoop
-from slipmj.gripper.plant_arrays import PlantArrays
 from slipmj.gripper.settings import GripperSettings
-from slipmj.gripper.stepping import SingleStepper
+from slipmj.gripper.single_run import SQUEEZE, in_body_frame, single_run, squeezed_block
 
-#: The patch pads: four points at (+-7.5, +-7.5) mm, torsion 4 mm; the keyframe's squeeze.
+#: The patch pads: four points at (+-7.5, +-7.5) mm, torsion 4 mm.
 LEVER = math.hypot(0.0075, 0.0075)  # (m)
-SQUEEZE = 20.0  # (N)
 #: The block's face (m): half width across the slip, half length along it.
 FACE_HALF = (0.02, 0.05)  # (m)
 
 
-def _squeezed(mu: float):
-    """The block at 0.25 ms without gravity, squeezed with 20 N, settled, at rest, with the
-    stuck impratio (a held object's) and the pads' coefficient ``mu``."""
-    loaded = mm.load(settings=GripperSettings(scene="block", timestep=2.5e-4))
-    model, index = loaded.model, loaded.index
-    model.opt.gravity[:] = 0.0
-    model.opt.impratio = float(index.impratio_stuck or model.opt.impratio)
-    model.geom_friction[list(index.pad_geoms), 0] = mu
-    data = mujoco.MjData(model)
-    mujoco.mj_resetDataKeyframe(model, data, index.keyframe)
-    for _ in range(40):
-        mujoco.mj_step(model, data)
-    data.qvel[index.obj_dof : index.obj_dof + 6] = 0.0
-    return model, index, data
-
-
 def _turns(torque: float, mu: float) -> bool:
-    model, index, data = _squeezed(mu)
+    model, index, data = squeezed_block(mu, stuck=True)
     data.qfrc_applied[index.obj_dof + 3] = torque  # about the block's x: the pads' normal
     for _ in range(200):  # 50 ms
         mujoco.mj_step(model, data)
@@ -79,7 +57,7 @@ def torsion(mu: float, steps: int = 12) -> dict:
     for _ in range(steps):
         mid = 0.5 * (low + high)
         low, high = (low, mid) if _turns(mid, mu) else (mid, high)
-    model, index, data = _squeezed(mu)
+    model, index, data = squeezed_block(mu, stuck=True)
     mujoco.mj_forward(model, data)
     contacts, _ = grasp_hold.grasp_contacts(model, data, index, mu)
     unit = least_cone_use(contacts, np.zeros(3), np.array([1.0, 0.0, 0.0])).cone_use
@@ -93,22 +71,8 @@ def torsion(mu: float, steps: int = 12) -> dict:
 
 
 def _run(settings: GripperSettings, kind: str, kp: float, ki: float, duration: float):
-    loaded = mm.load(settings=settings)
-    model, index = loaded.model, loaded.index
-    params = PlantArrays.of(Plant(), 1)
-    model.opt.gravity[:] = params.gravity * index.direction
-    stepper = SingleStepper(model, index, params)
-    loop = ClosedLoop(
-        stepper,
-        Controller.of(kind).build(np.array([kp]), np.array([ki])),
-        params,
-        duration,
-        model.opt.timestep,
-        record=False,
-        end_settled=False,
-        settings=settings,
-    )
-    return model, stepper, loop
+    run = single_run(settings, kind, kp, ki, duration, end_settled=False)
+    return run.model, run.stepper, run.loop
 
 
 def _turn_about_x(quat) -> float:
@@ -147,7 +111,7 @@ def twist_and_tactile(offset: float = 0.01, kind: str = "mpi", kp=55.0, ki=140.0
         theta = _turn_about_x(data.qpos[ix.obj_qpos + 3 : ix.obj_qpos + 7])
         # the slip along the block: the pads' centre in the block's frame (and how far
         # across the block it has moved)
-        local = data.xmat[body].reshape(3, 3).T @ (centre - data.xpos[body])
+        local = in_body_frame(data, body, centre)
         slip = float(local[2])
         across = max(across, abs(float(local[1])))
         # the pads' centre at (y_c, s) in the block's frame: lever (e + y_c) across it
@@ -209,8 +173,7 @@ def face(
         fewest = min(fewest, points)
         if found is None and points < full:
             mujoco.mj_kinematics(model, data)
-            rot = data.xmat[body].reshape(3, 3)
-            local = (data.geom_xpos[pads] - data.xpos[body]) @ rot  # in the block's frame
+            local = in_body_frame(data, body, data.geom_xpos[pads])
             found = {
                 "time_s": loop.k * loop.dt,
                 "turn_rad": abs(_turn_about_x(data.qpos[ix.obj_qpos + 3 : ix.obj_qpos + 7])),

@@ -29,7 +29,6 @@ from __future__ import annotations
 import time
 
 import mujoco
-import numpy as np
 
 #: (K_P, K_I) pairs profiled per controller: sub-grid corners and its middle (N s/m, N/m).
 GAINS = ((10.0, 10.0), (30.0, 80.0), (55.0, 140.0), (100.0, 500.0))
@@ -55,12 +54,8 @@ def _timer(data: mujoco.MjData, which) -> float:
 def profile_rung(rung, duration: float = PROFILE_DURATION, gains=GAINS) -> dict[str, float]:
     """The rung's per-step time by stage (module doc), us per simulation-step, and
     ``sweeps`` (noslip sweeps per step) and ``steps`` (steps profiled)."""
-    from slipmj.core.controllers import Controller
-    from slipmj.core.plant import Plant
     from slipmj.gripper import model as mm
-    from slipmj.gripper.loop import ClosedLoop
-    from slipmj.gripper.plant_arrays import PlantArrays
-    from slipmj.gripper.stepping import SingleStepper
+    from slipmj.gripper.single_run import single_run
 
     settings = rung.settings
     total = dict.fromkeys(STAGES, 0.0)
@@ -68,22 +63,11 @@ def profile_rung(rung, duration: float = PROFILE_DURATION, gains=GAINS) -> dict[
     steps = 0
     T = mujoco.mjtTimer
     loaded = mm.load(settings=settings)  # one model: every run has the same plant
-    model, index = loaded.model, loaded.index
-    params = PlantArrays.of(Plant(), 1)
-    model.opt.gravity[:] = params.gravity * index.direction
+    model = loaded.model
     for kind in ("pi", "mpi"):
         for kp, ki in gains:
-            stepper = SingleStepper(model, index, params)
-            data = stepper.data
-            loop = ClosedLoop(
-                stepper,
-                Controller.of(kind).build(np.array([kp]), np.array([ki])),
-                params,
-                duration,
-                model.opt.timestep,
-                record=False,
-                settings=settings,
-            )
+            run = single_run(settings, kind, kp, ki, duration, loaded=loaded)
+            data, loop = run.stepper.data, run.loop
             scratch = mujoco.MjData(model)
             while loop.k < loop.nstep:  # a single run: stepped until it ends
                 # the main solver alone, on a copy of the state this step starts from

@@ -10,16 +10,12 @@ import mujoco
 import numpy as np
 import pytest
 
-from slipmj.core.controllers import Controller
 from slipmj.core.holdable import least_cone_use
-from slipmj.core.plant import Plant
 from slipmj.gripper import grasp_hold
 from slipmj.gripper import model as mm
-from slipmj.gripper.loop import ClosedLoop
-from slipmj.gripper.plant_arrays import PlantArrays
 from slipmj.gripper.settings import GripperSettings
 from slipmj.gripper.simulate import simulate
-from slipmj.gripper.stepping import SingleStepper
+from slipmj.gripper.single_run import single_run, squeezed_block
 from slipmj.ladder import rungs
 
 #: The patch pads' points: (+-7.5, +-7.5) mm from the pad's centre; torsion 4 mm.
@@ -27,26 +23,10 @@ LEVER = np.hypot(0.0075, 0.0075)  # (m)
 MU_T = 0.004  # (m)
 
 
-def _squeezed_block(mu: float, impratio: float | None):
-    """The block scene at 0.25 ms without gravity, squeezed with 20 N and settled, at the
-    sliding coefficient ``mu`` (and the stuck impratio, if given)."""
-    loaded = mm.load(settings=GripperSettings(scene="block", timestep=2.5e-4))
-    model, index = loaded.model, loaded.index
-    model.opt.gravity[:] = 0.0
-    if impratio is not None:
-        model.opt.impratio = impratio
-    model.geom_friction[list(index.pad_geoms), 0] = mu
-    data = mujoco.MjData(model)
-    mujoco.mj_resetDataKeyframe(model, data, index.keyframe)
-    for _ in range(40):
-        mujoco.mj_step(model, data)
-    data.qvel[index.obj_dof : index.obj_dof + 6] = 0.0
-    return model, index, data
-
-
-def _twist_rate(torque: float, mu: float, impratio: float | None) -> float:
-    """The block's turn rate (rad/s) after 50 ms of a torque (N m) about the pads' normal."""
-    model, index, data = _squeezed_block(mu, impratio)
+def _twist_rate(torque: float, mu: float) -> float:
+    """The block's turn rate (rad/s) after 50 ms of a torque (N m) about the pads' normal,
+    held (the stuck impratio)."""
+    model, index, data = squeezed_block(mu, stuck=True)
     data.qfrc_applied[index.obj_dof + 3] = torque  # the body's x: the pads' normal
     for _ in range(200):
         mujoco.mj_step(model, data)
@@ -62,9 +42,9 @@ def test_a_patch_holds_the_torsion_of_its_closed_form(mu):
     gives the same capacity."""
     capacity = 20.0 * np.sqrt((mu * LEVER) ** 2 + MU_T**2)
     assert 20.0 * mu * LEVER / capacity == pytest.approx({0.7: 0.880, 1.0: 0.936}[mu], abs=1e-3)
-    assert _twist_rate(0.995 * capacity, mu, 1e4) < 1e-12
-    assert _twist_rate(1.005 * capacity, mu, 1e4) > 1e-2
-    model, index, data = _squeezed_block(mu, None)
+    assert _twist_rate(0.995 * capacity, mu) < 1e-12
+    assert _twist_rate(1.005 * capacity, mu) > 1e-2
+    model, index, data = squeezed_block(mu)
     mujoco.mj_forward(model, data)
     contacts, _ = grasp_hold.grasp_contacts(model, data, index, mu)
     hold = least_cone_use(contacts, np.zeros(3), np.array([capacity, 0.0, 0.0]))
@@ -72,23 +52,8 @@ def test_a_patch_holds_the_torsion_of_its_closed_form(mu):
 
 
 def _run(settings, kind, kp, ki, duration, **ends):
-    loaded = mm.load(settings=settings)
-    model, index = loaded.model, loaded.index
-    params = PlantArrays.of(Plant(), 1)
-    model.opt.gravity[:] = params.gravity * index.direction
-    stepper = SingleStepper(model, index, params)
-    controller = Controller.of(kind)
-    loop = ClosedLoop(
-        stepper,
-        controller.build(np.array([kp]), np.array([ki])),
-        params,
-        duration,
-        model.opt.timestep,
-        record=False,
-        settings=settings,
-        **ends,
-    )
-    return model, stepper, loop, controller
+    run = single_run(settings, kind, kp, ki, duration, **ends)
+    return run.model, run.stepper, run.loop, run.controller
 
 
 def test_a_held_off_centre_block_is_holdable_by_the_solver_free_check():
