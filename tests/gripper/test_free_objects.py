@@ -146,3 +146,33 @@ def test_a_grasp_without_contact_is_refused():
     mujoco.mj_forward(model, data)
     with pytest.raises(ValueError, match="no pad touches"):
         grasp_hold.grasp_contacts(model, data, index, 0.7)
+
+
+@pytest.mark.parametrize(
+    ("name", "offset"), [("L3-block-com10mm", 0.01), ("L3-block-com15mm", 0.015)]
+)
+def test_an_off_centre_block_falls_by_its_slip_and_its_swing(name, offset):
+    """An off-centre block swings about the pads while it slides: its centre of mass,
+    level with the pads' centre at the start and ``e`` across it, falls by the slip at the
+    pads plus ``e sin(theta)`` (rigid-body kinematics; theta its turn about the pads'
+    normal). So the slip at the pads, which decides whether the block leaves the grasp,
+    is shorter than on the centred block (MPI 55/30: 16.58 mm at 10 mm, 15.51 mm at 15 mm,
+    against 17.43 mm) while the centre of mass falls farther (19.27, 22.50 mm). Measured:
+    within 0.15 mm; the pads' drift across the block is the rest."""
+    run = single_run(rungs.rung(name).settings, "mpi", 55.0, 30.0, 0.15, end_settled=False)
+    data, ix = run.stepper.data, run.index
+    mujoco.mj_kinematics(run.model, data)
+    com0 = data.xipos[ix.object_body].copy()
+    while run.loop.advance():
+        pass
+    mujoco.mj_kinematics(run.model, data)
+    quat = data.qpos[ix.obj_qpos + 3 : ix.obj_qpos + 7]
+    theta = 2.0 * np.arctan2(abs(quat[1]), quat[0])
+    fall = float((data.xipos[ix.object_body] - com0) @ ix.direction)
+    slip = float(run.stepper.slip[0])
+    assert run.loop.stuck[0] and theta > 0.2
+    assert fall == pytest.approx(slip + offset * np.sin(theta), abs=1.5e-4)
+    centred = simulate(
+        "mpi", [55.0], [30.0], duration=0.3, settings=rungs.rung("L3-block").settings
+    )
+    assert slip < centred.tsd[0] - 5e-4 < fall
