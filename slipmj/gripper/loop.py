@@ -175,6 +175,11 @@ CONTINUE_TOL = 1e-7  # (-)
 END_CHECK_DT = 5e-3  # (s)
 #: The actuator force counts as settled within this fraction of the command.
 SETTLED_FORCE_TOL = 1e-9  # (-)
+
+#: A command this fraction of the top of the pads' range above it is at the top, not
+#: beyond it: the force map's products round (an imported hand whose actuator ends at
+#: 100 N computes its top as 99.99999999999999 N, and K_P = 100 at 1 m/s asks 100 N).
+RANGE_TOL = 1e-9  # (-)
 #: A held free box creeps: 9.9e-12 m/s 20 ms after MPI 20/30's stop on the patch scene
 #: (Newton's solver holding 8 coupled contacts at impratio 1e4; measured). Below this it
 #: counts as at rest: over a 10 s run it could slip 1e-8 m more, 1e-6 of the grid's least
@@ -195,6 +200,12 @@ NEAR_STOP_STEPS = 3.0  # (-)
 NEAR_STOP_HOLD = 2e-3  # (s)
 #: Slip speed above which a step counts as sliding for ``contact_force_rms_dev``.
 V_SLIDING = 1e-3  # (m/s)
+
+
+def beyond_top(command: np.ndarray, top: float) -> np.ndarray:
+    """Where a command (N) asks more than the pads can be made to press (``top``, N),
+    past rounding (``RANGE_TOL``): a saturated run."""
+    return np.asarray(command) > top + RANGE_TOL * abs(top)
 
 
 class ClosedLoop:
@@ -592,7 +603,7 @@ class ClosedLoop:
             "mnf_command": self.mnf_command.copy(),
             # beyond the force the actuators can make the pads press (below it too, where
             # a spring's preload sets a floor: mapped scenes)
-            "saturated": (self.mnf_command > be.index.grip_max)
+            "saturated": beyond_top(self.mnf_command, be.index.grip_max)
             | (
                 be.index.mapped
                 & (self.least_command < be.index.grip_min - SETTLED_FORCE_TOL * self.mnf_command)

@@ -188,6 +188,18 @@ def test_a_servo_driven_by_its_target_and_one_made_a_force_actuator_agree(tmp_pa
     assert force.mnf[1] == pytest.approx(200.0, rel=1e-3)
 
 
+def test_a_command_at_the_top_of_the_range_is_not_saturated():
+    """K_P = 100 at 1 m/s asks 100 N of a hand whose actuator ends at 100 N; its map's
+    products give the top as 99.99999999999999 N (Menagerie's Franka hand, imported): that
+    rounding is the top, not a saturation; a micronewton more is one."""
+    from slipmj.gripper.loop import beyond_top
+
+    top = 99.99999999999999  # 100 N less one unit in the last place
+    assert top < 100.0
+    assert beyond_top(np.array([100.0, 99.0]), top).tolist() == [False, False]
+    assert beyond_top(np.array([100.0 + 1e-6, 100.0]), 100.0).tolist() == [True, False]
+
+
 # -- the import step --
 
 
