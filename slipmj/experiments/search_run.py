@@ -9,7 +9,9 @@ stopped and ends with the same result (:mod:`slipmj.search.engine` verifies it).
 
 Files: results.csv holds every pair the search evaluated (grid columns plus ``batch``);
 pareto.csv the front found; baseline.csv the random sample's pairs; run.json the quality
-figures (:mod:`slipmj.core.front_quality`) of both against the reference front
+figures (:mod:`slipmj.core.front_quality`) of both against the reference front (and
+``reference_epsilon``: the reference's points against the found front, epsilon the other
+way)
 (``sweep.reference``: ``auto`` is the experiment's own grid where the 1-D model solves
 it exactly, so it costs seconds; a folder is a finished grid run of the same
 experiment, e.g. a MuJoCo grid run once; ``none``: quality against the union of what
@@ -322,6 +324,9 @@ def _group_info(case, ctrl, found: dict, reference, source: str) -> dict:
             entry.update(
                 {k: round(v, 6) for k, v in front_quality.quality(points, reference).items()}
             )
+            # the other way: the reference against the found front (> 1 where the search
+            # found a point the reference's front does not reach)
+            entry["reference_epsilon"] = round(front_quality.epsilon(reference, points), 6)
             entry["curve"] = _curve(points, r.batch, reference)
         info[name] = entry
     return info

@@ -59,6 +59,10 @@ def test_tables_and_quality_match_an_independent_computation(pi_run):
     assert info["reference"] == "grid (exact 1-D)" and info["budget"] == 100
     for k in ("epsilon", "hypervolume_ratio", "front_distance"):
         assert group["tpe-fill"][k] == pytest.approx(expected[k], abs=1e-6), k
+    # and the other way: the grid's points against the found front (> 1: a found pair
+    # between the grid's values beats the grid's front there)
+    back = front_quality.epsilon(np.column_stack([grid.mnf, grid.tsd]), found)
+    assert group["tpe-fill"]["reference_epsilon"] == pytest.approx(back, abs=1e-6)
     assert group["tpe-fill"]["curve"][-1] == [
         100,
         group["tpe-fill"]["hypervolume_ratio"],
