@@ -133,6 +133,7 @@ class _Fields:
         self._torsion = [float(self.model.geom_friction[g, 1]) for g in ix.pad_geoms]
         # the pads' normals per pad geom (into the object), for the contact speeds
         self._pad_normal_of_geom = np.asarray(ix.pad_normals, float)
+        self._pad_geom_list = list(ix.pad_geoms)
         if ix.free:
             self._quat = qpos[:, ix.obj_qpos + 3 : ix.obj_qpos + 7]
             # the slip direction and the pads' centre in the object's frame at the start
@@ -438,14 +439,24 @@ class _Fields:
         rot = _rotations(q)  # (n, 3, 3): world = rot @ local
         omega = np.einsum("nij,nj->ni", rot, qvel[:, ix.obj_dof + 3 : ix.obj_dof + 6])
         v_o = qvel[:, ix.obj_dof : ix.obj_dof + 3]
-        worst = np.zeros(self._qpos.shape[0])
-        for k, g in enumerate(ix.pad_geoms):
-            lever = self._geom_xpos[:, g] - pos
-            v = v_o + np.cross(omega, lever)
-            normal = self._pad_normal_of_geom[k]
-            v = v - (v @ normal)[:, None] * normal
-            np.maximum(worst, np.sqrt((v * v).sum(axis=1)), out=worst)
-        return worst
+        # every pad geom at once, (n, G, 3): the loop's cost per step is NumPy's per call
+        # (np.cross on (n, 3) costs ~70 us of set-up, 8 pads a step: half of a free
+        # object's step at small batches); the cross product written out, same operations
+        lever = self._geom_xpos[:, self._pad_geom_list] - pos[:, None, :]
+        w = omega[:, None, :]
+        v = v_o[:, None, :] + np.stack(
+            [
+                w[..., 1] * lever[..., 2] - w[..., 2] * lever[..., 1],
+                w[..., 2] * lever[..., 0] - w[..., 0] * lever[..., 2],
+                w[..., 0] * lever[..., 1] - w[..., 1] * lever[..., 0],
+            ],
+            axis=-1,
+        )
+        normal = self._pad_normal_of_geom  # (G, 3)
+        along = v[..., 0] * normal[:, 0] + v[..., 1] * normal[:, 1] + v[..., 2] * normal[:, 2]
+        v = v - along[..., None] * normal
+        speed = np.sqrt(v[..., 0] * v[..., 0] + v[..., 1] * v[..., 1] + v[..., 2] * v[..., 2])
+        return speed.max(axis=1) if speed.shape[1] else np.zeros(self._qpos.shape[0])
 
     def solver_iterations(self) -> np.ndarray:
         """MuJoCo's solver iterations of the step just taken, ``(n,)``: the main solver's
