@@ -5,6 +5,7 @@ claims table and the ladder figure."""
 import csv
 import io
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -83,6 +84,17 @@ def test_the_full_ladder_validates_with_every_rung():
 def test_refusals_are_one_line(changes, message):
     with pytest.raises(ConfigError, match=message.replace("[", r"\[").replace("]", r"\]")):
         from_mapping(_raw(**changes), "ladder_soft.yaml")
+
+
+def test_the_default_reference_not_among_the_rungs_is_refused_before_anything_runs():
+    # (a ladder search of one rung once ran its whole search, then failed on the claims)
+    raw = _raw(vary={"rung": ["L1", "L3-jaws"]})
+    del raw["ladder"]
+    want = "ladder.reference: expected one of the run's rungs (L1, L3-jaws), got L0 (the default"
+    with pytest.raises(ConfigError, match=re.escape(want)):
+        from_mapping(raw, "ladder_soft.yaml")
+    raw["ladder"] = {"reference": "L1"}
+    assert from_mapping(raw, "ladder_soft.yaml").ladder.reference == "L1"
 
 
 def test_the_solver_check_adds_each_rung_under_the_tight_solver_at_half_its_step():

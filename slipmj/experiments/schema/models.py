@@ -576,16 +576,14 @@ def _broken_rules(e: Experiment):
             yield key, "expected none beside vary.rung (each rung sets its own)"
     if e.ladder is not None and not rung:
         yield "ladder", "expected only with vary.rung (the realism ladder's claims)"
-    if (
-        rung
-        and e.vary is not None
-        and e.ladder is not None
-        and e.ladder.reference not in e.vary.values
-    ):
+    # the claims' reference rung, given or the default (L0): checked before anything
+    # runs, not when the claims are written at the end of a long run
+    reference = e.ladder.reference if e.ladder is not None else Ladder().reference
+    if rung and e.vary is not None and reference not in e.vary.values:
+        got = show(reference) if e.ladder is not None else f"{reference} (the default)"
         yield (
             "ladder.reference",
-            f"expected one of the run's rungs ({', '.join(map(str, e.vary.values))}), "
-            f"got {show(e.ladder.reference)}",
+            f"expected one of the run's rungs ({', '.join(map(str, e.vary.values))}), got {got}",
         )
     if e.ladder is not None and e.ladder.solver_check and e.dt is not None:
         yield "dt", "expected none beside ladder.solver_check (the check halves each rung's step)"
