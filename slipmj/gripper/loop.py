@@ -119,7 +119,9 @@ grid's smallest TSD); the trapezoid removes that bias. ``extras`` adds:
 * ``max_rotation``: a free object's largest rotation from its start orientation, rad
   (NaN for a slide joint); ``contact_points``: the mean number of pad contact points over
   the sliding steps (NaN if none); ``contact_points_min``: the fewest over the run's
-  steps (pads walking off a turned object's face); ``sensor_delay`` and
+  steps (pads walking off a turned object's face); ``pad_off_steps``: the steps on which
+  some pad touched the object at no point while the actuators pressed it and the object
+  was held (a pad that bounced off, or walked off a turned object's face); ``sensor_delay`` and
   ``control_period``, s;
 * ``max_cone_use``: a free object's largest contact cone use in its last step (-): below
   1 where its contact forces hold it, 1 where it slides; NaN where it dropped or for a
@@ -173,6 +175,11 @@ CONTINUE_TOL = 1e-7  # (-)
 END_CHECK_DT = 5e-3  # (s)
 #: The actuator force counts as settled within this fraction of the command.
 SETTLED_FORCE_TOL = 1e-9  # (-)
+
+#: A command this fraction of the top of the pads' range above it is at the top, not
+#: beyond it: the force map's products round (an imported hand whose actuator ends at
+#: 100 N computes its top as 99.99999999999999 N, and K_P = 100 at 1 m/s asks 100 N).
+RANGE_TOL = 1e-9  # (-)
 #: A held free box creeps: 9.9e-12 m/s 20 ms after MPI 20/30's stop on the patch scene
 #: (Newton's solver holding 8 coupled contacts at impratio 1e4; measured). Below this it
 #: counts as at rest: over a 10 s run it could slip 1e-8 m more, 1e-6 of the grid's least
@@ -193,6 +200,12 @@ NEAR_STOP_STEPS = 3.0  # (-)
 NEAR_STOP_HOLD = 2e-3  # (s)
 #: Slip speed above which a step counts as sliding for ``contact_force_rms_dev``.
 V_SLIDING = 1e-3  # (m/s)
+
+
+def beyond_top(command: np.ndarray, top: float) -> np.ndarray:
+    """Where a command (N) asks more than the pads can be made to press (``top``, N),
+    past rounding (``RANGE_TOL``): a saturated run."""
+    return np.asarray(command) > top + RANGE_TOL * abs(top)
 
 
 class ClosedLoop:
@@ -262,6 +275,7 @@ class ClosedLoop:
         self.stop_rule = self.free and backend.index.noslip_near_stop is not None
         self.max_rotation = np.zeros(n)  # rad
         self.points_min = np.full(n, np.inf)  # the fewest pad contact points while live
+        self.pad_off_steps = np.zeros(n, int)  # steps a pad pressed by the drive left the object
         self.speed_before = np.full(n, np.inf)  # a free object's contact speed, m/s
         self.near_stop = np.zeros(n, bool)  # the next step may stop it (noslip's cap)
         self.cap_near_stop = self.near_stop
@@ -441,6 +455,9 @@ class ClosedLoop:
         points = be.contact_points()
         self.points_sum += np.where(sliding, points, 0.0)
         np.minimum(self.points_min, np.where(live, points, np.inf), out=self.points_min)
+        # a pad off the object while the actuators press it: it bounced (a held object's
+        # pads never leave it; a dropped one's do, and that is counted as dropped)
+        self.pad_off_steps += be.pads_off() & (force > 0) & live & ~self.dropped
         if self.noslip_cap > 1:  # the cap this step had (the near-stop one, or not)
             ix = be.index
             cap = self.noslip_cap
@@ -586,7 +603,7 @@ class ClosedLoop:
             "mnf_command": self.mnf_command.copy(),
             # beyond the force the actuators can make the pads press (below it too, where
             # a spring's preload sets a floor: mapped scenes)
-            "saturated": (self.mnf_command > be.index.grip_max)
+            "saturated": beyond_top(self.mnf_command, be.index.grip_max)
             | (
                 be.index.mapped
                 & (self.least_command < be.index.grip_min - SETTLED_FORCE_TOL * self.mnf_command)
@@ -604,6 +621,7 @@ class ClosedLoop:
             "release_slip": self.release_slip.copy(),
             "max_cone_use": np.where(self.dropped | diverged, np.nan, worst_cone),
             "contact_points_min": np.where(np.isfinite(self.points_min), self.points_min, np.nan),
+            "pad_off_steps": self.pad_off_steps.copy(),
             "noslip_capped_steps": self.capped_steps.copy(),
             "contact_points": np.where(
                 self.sliding_steps > 0,
