@@ -75,8 +75,8 @@ class Probe:
     horizon: float
     duration: float
     seconds: float
-    #: wall seconds per batch step over the last :data:`LATE_SHARE` of the horizon and
-    #: the runs live then (their mean), where some were still stepped at the horizon:
+    #: wall seconds of the median batch step over the last :data:`LATE_SHARE` of the
+    #: horizon and the runs live then (their mean), where some were still stepped at the horizon:
     #: what a step of the runs that go on costs (a turning block's noslip sweeps cost
     #: more than a sliding one's); None where all had ended
     late_step: float | None = None
@@ -212,16 +212,20 @@ def _measure(
                                 record=record, end_early=end_early)  # fmt: skip
     last = int(round(h / float(loaded.model.opt.timestep)))
     late_from = last - max(1, int(LATE_SHARE * last))
-    late_t0, live_sum = 0.0, 0
-    while loop.k < last and loop.advance():  # (it stops by itself once all have ended)
-        if loop.k == late_from:
-            late_t0 = time.perf_counter()
-        elif loop.k > late_from:
+    steps, live_sum = [], 0
+    while loop.k < last:  # (it stops by itself once all have ended)
+        t = time.perf_counter()
+        if not loop.advance():
+            break
+        if loop.k > late_from:
+            steps.append(time.perf_counter() - t)
             live_sum += int(loop.live.sum())
     late_step, late_live = None, 0.0
-    if loop.k == last and loop.live.any() and last > late_from:
-        late_step = (time.perf_counter() - late_t0) / (last - late_from)
-        late_live = live_sum / (last - late_from)
+    if loop.k == last and loop.live.any() and steps:
+        # the median step: a step that other work cut into on a shared machine takes
+        # many times its own time, and those are few
+        late_step = float(np.median(steps))
+        late_live = live_sum / len(steps)
     measured = np.where(loop.live, np.nan, loop.ended_at)
     seconds = time.perf_counter() - t0
     return Probe(kp, ki, predicted, measured, h, float(duration), seconds, late_step, late_live)
