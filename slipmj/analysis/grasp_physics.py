@@ -75,6 +75,18 @@ def _run(settings: GripperSettings, kind: str, kp: float, ki: float, duration: f
     return run.model, run.stepper, run.loop
 
 
+def _off_centre_block(offset: float) -> GripperSettings:
+    """The block rungs' settings (0.25 ms physics, tactile slip, 1 kHz control) with the
+    centre of mass ``offset`` m across the grasp axis."""
+    return GripperSettings(
+        scene="block",
+        slip_sensor="tactile",
+        control_period=1e-3,
+        timestep=2.5e-4,
+        com_offset=offset,
+    )
+
+
 def _turn_about_x(quat) -> float:
     """The signed angle of a rotation about world x from its quaternion (rad)."""
     return 2.0 * math.atan2(float(quat[1]), float(quat[0]))
@@ -84,13 +96,7 @@ def twist_and_tactile(offset: float = 0.01, kind: str = "mpi", kp=55.0, ki=140.0
     """Gravity's twist on the off-centre block against its closed form, and the tactile
     sensor against the signed slip at the pads' centre and the sideways slip, over one run
     (MPI 55/140 with the centre of mass ``offset`` m off the axis; held after a swing)."""
-    settings = GripperSettings(
-        scene="block",
-        slip_sensor="tactile",
-        control_period=1e-3,
-        timestep=2.5e-4,
-        com_offset=offset,
-    )
+    settings = _off_centre_block(offset)
     model, stepper, loop = _run(settings, kind, kp, ki, 0.3)
     ix, data = stepper.index, stepper.data
     body = ix.object_body
@@ -155,13 +161,7 @@ def face(
     """Where the pad points sit on the block's face (block frame, m) when the first of them
     loses contact, in a run of ``duration`` s whose block turns (PI 100/500, 15 mm
     off-centre: the first point goes at 0.1 s)."""
-    settings = GripperSettings(
-        scene="block",
-        slip_sensor="tactile",
-        control_period=1e-3,
-        timestep=2.5e-4,
-        com_offset=offset,
-    )
+    settings = _off_centre_block(offset)
     model, stepper, loop = _run(settings, kind, kp, ki, duration)
     ix, data = stepper.index, stepper.data
     body, pads = ix.object_body, list(ix.pad_geoms)

@@ -86,6 +86,21 @@ _CONSTRAINT_ROWS = (
 )
 
 
+def pad_contacts(data, pad_geoms, object_geoms):
+    """The pad-object contacts of ``data``: ``(i, k, sign)`` per contact, ``i`` its index
+    in ``data.contact``, ``k`` the position of its pad geom in ``pad_geoms`` and ``sign``
+    +1 where the contact frame's normal points from the pad into the object (MuJoCo's
+    normal points from geom1 to geom2), -1 where the object is geom1."""
+    pads = {g: k for k, g in enumerate(pad_geoms)}
+    objects = set(object_geoms)
+    for i in range(data.ncon):
+        g1, g2 = (int(g) for g in data.contact[i].geom)
+        if g1 in pads and g2 in objects:
+            yield i, pads[g1], 1.0
+        elif g2 in pads and g1 in objects:
+            yield i, pads[g2], -1.0
+
+
 @dataclass(frozen=True)
 class PadFrames:
     """Where the pads press, fixed to their bodies.
@@ -107,20 +122,12 @@ class PadFrames:
     @staticmethod
     def of_contacts(model, data, pad_geoms, object_geoms) -> PadFrames:
         """From the pad-object contacts in ``data`` (every pad must have one)."""
-        pads = {g: i for i, g in enumerate(pad_geoms)}
-        objects = set(object_geoms)
-        points = np.zeros((len(pads), 3))
-        normals = np.zeros((len(pads), 3))
-        counts = np.zeros(len(pads))
+        points = np.zeros((len(pad_geoms), 3))
+        normals = np.zeros((len(pad_geoms), 3))
+        counts = np.zeros(len(pad_geoms))
         found: list[tuple[int, np.ndarray]] = []
-        for c in data.contact[: data.ncon]:
-            g1, g2 = int(c.geom[0]), int(c.geom[1])
-            if g1 in pads and g2 in objects:
-                k, sign = pads[g1], 1.0
-            elif g2 in pads and g1 in objects:
-                k, sign = pads[g2], -1.0
-            else:
-                continue
+        for i, k, sign in pad_contacts(data, pad_geoms, object_geoms):
+            c = data.contact[i]
             points[k] += c.pos
             normals[k] += sign * np.asarray(c.frame[:3])
             counts[k] += 1

@@ -21,6 +21,7 @@ import mujoco
 import numpy as np
 
 from slipmj.core.holdable import Contacts, Hold, least_cone_use
+from slipmj.gripper.force_map import pad_contacts
 from slipmj.gripper.scene import SceneIndex
 
 
@@ -40,20 +41,13 @@ def grasp_contacts(
     """The pad-object contacts of ``data`` (positions and forces from its last forward
     pass) at sliding coefficient ``mu``, and the normal force each carries (N, ``(k,)``).
     Each pad body is one pad (its points share its force)."""
-    pads = {g: int(model.geom_bodyid[g]) for g in index.pad_geoms}
-    bodies = sorted(set(pads.values()))
-    objects = set(index.object_geoms)
+    pad_bodies = [int(model.geom_bodyid[g]) for g in index.pad_geoms]
+    bodies = sorted(set(pad_bodies))
     points, normals, tangents, torsion, pad, carried = [], [], [], [], [], []
     force = np.zeros(6)
-    for i in range(data.ncon):
+    for i, k, into in pad_contacts(data, index.pad_geoms, index.object_geoms):
         c = data.contact[i]
-        g1, g2 = int(c.geom[0]), int(c.geom[1])
-        if g1 in pads and g2 in objects:
-            into, body = 1.0, pads[g1]  # the frame's normal points from geom1 to geom2
-        elif g2 in pads and g1 in objects:
-            into, body = -1.0, pads[g2]
-        else:
-            continue
+        body = pad_bodies[k]
         frame = np.asarray(c.frame).reshape(3, 3)
         mujoco.mj_contactForce(model, data, i, force)
         points.append(np.array(c.pos))

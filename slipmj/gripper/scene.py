@@ -1346,20 +1346,12 @@ def _read_contacts(data, index: SceneIndex, when: str = "at"):
     """(normals ``(npad, 3)``, contact points per pad, the set of pair coefficient indices
     along the slip) of the pad-object contacts in ``data``; refuses what cannot work."""
     scene, d = index.scene, index.scene.description
-    pads = {g: i for i, g in enumerate(index.pad_geoms)}
-    objects = set(index.object_geoms)
-    normals = np.zeros((len(pads), 3))
-    counts = np.zeros(len(pads), int)
+    normals = np.zeros((len(index.pad_geoms), 3))
+    counts = np.zeros(len(index.pad_geoms), int)
     slip_rows: set[int] = set()
     direction = index.direction
-    for c in data.contact[: data.ncon]:
-        g1, g2 = int(c.geom[0]), int(c.geom[1])
-        if g1 in pads and g2 in objects:
-            k, sign = pads[g1], 1.0
-        elif g2 in pads and g1 in objects:
-            k, sign = pads[g2], -1.0
-        else:
-            continue
+    for i, k, sign in fm.pad_contacts(data, index.pad_geoms, index.object_geoms):
+        c = data.contact[i]
         frame = np.asarray(c.frame).reshape(3, 3)  # rows: normal (geom1 -> geom2), t1, t2
         if c.dim == 1:
             raise scene.fail(f"pads[{k}].geom", "its contacts have condim 1: no friction")
