@@ -91,10 +91,44 @@ Each simulation ends on its own, and only the live ones are stepped
   ``extras['continued']`` marks those runs; ``contact_force_rms_dev``,
   ``mnf_contact`` and ``contact_points`` count only the steps taken.
 
+* **decaying** (``end_early``, not while recording): for the built-in linear PI without
+  lag, noise or a friction law other than Coulomb, on a free object, where the continued
+  end does not apply. An over-damped PI run that never stops slides ever slower towards
+  the slip where ``mu K_I`` times it holds the weight: once its fast modes have died, the
+  whole closed loop (the object on its cones, the pads, the sampled controller, the tactile
+  sensor: linear while every contact slides the same way) is one geometric mode, each
+  end-check interval's slip the fraction q of the one before. Where the last
+  ``DECAY_INTERVALS`` increments agree with one q to ``DECAY_RATIO_TOL`` of ``1 - q``, the
+  applied force falls at every check (the largest is behind), the rest of the slip (the
+  geometric sum to ``duration``) is at most ``DECAY_TAIL`` of the slip so far and keeps
+  the object in the grasp, the run ends there with that sum added: the slip at
+  ``duration``, the stop time none (it never stops), MNF MuJoCo's own. Measured on the
+  block (PI 100/500): q = 0.97327557 per 5 ms (5.417 /s; the 1-D slow root 5.420 /s),
+  MuJoCo's increments on it to 8 digits until noslip reaches its per-step cap (1.45 s,
+  3e-5 m/s); the run ends at 0.73 s instead of 10 s, its TSD that of the run stepped to
+  1.4 s within 1.4e-13 (tests). Stepped on past the cap, unconverged noslip lets the
+  block creep: 1.3e-5 m more TSD by 10 s and a stop reported at 8.4 s with the shipped
+  solver, 1.1e-6 m and no stop with the tight one: a solver setting, which the decaying
+  end does not carry. An object that turns a little while it slides (the jaws' box,
+  1e-6 rad/s) ends the same way where its slip is geometric; ``max_rotation``, like the
+  counts of a continued run, covers the steps taken.
+
+* **resting** (``end_early``, not while recording; the built-in controllers, no noise):
+  a free object can come to rest on its cones without the stop the stuck test looks for
+  (a swing that dies out slowly leaves the off-centre block at its kinetic limit, every
+  contact on its cone, creeping at 6e-11 m/s and turning at 2.4e-9 rad/s: it never
+  sticks, as the paper's creeping PI never stops). It ends where its slip over each of
+  the last ``DECAY_INTERVALS`` end checks was no more than the one before, its slip and
+  contact speeds are below ``V_FROZEN_FREE`` (over a 10 s run 1e-8 m more at most, 1e-6
+  of the grid's least TSD), its turn over the rest of the run stays under ``REST_TURN``,
+  the actuator force is on its command, and the command's drift at its present pace
+  stays below the largest force so far. Its metrics are those of now, its stop time
+  none, as the run stepped to the end has them (tests).
+
 ``end_early=False`` steps every simulation to ``duration`` unless it is released (neither
-the settled end nor the continued end applies); ``end_at_release=False`` steps a released
-object on through its fall too (its MNF and TSD then count the fall: a reference for the
-release's test, and what the loop did before it ended there).
+the settled end nor the continued, decaying or resting end applies); ``end_at_release=False``
+steps a released object on through its fall too (its MNF and TSD then count the fall:
+a reference for the release's test, and what the loop did before it ended there).
 
 Metrics: MNF is the maximum of the *applied* normal force: the actuator force after its
 lag and the actuator's clamp (the paper's f_n; the command itself when tau = 0 and the
@@ -105,7 +139,8 @@ grid's smallest TSD); the trapezoid removes that bias. ``extras`` adds:
 
 * ``tsd_euler``: the bar's slip as MuJoCo integrates it (the joint position), m;
 * ``ended_at``: when the simulation stopped being stepped, s (``duration`` if it ran
-  to the end); ``continued``: its end computed by the sliding recurrence (above);
+  to the end); ``continued``: its end computed, by the sliding recurrence on the bar or
+  by the decaying slide's geometric sum on a free object (above);
 * ``mnf_command``: max of the controller's output (beyond the ctrlrange where it
   saturated; ``saturated`` marks those, and the simulate functions warn);
 * ``mnf_contact``: max of the *measured* normal force, the pads' contact-sensor sum
@@ -132,7 +167,8 @@ grid's smallest TSD); the trapezoid removes that bias. ``extras`` adds:
 
 With a control period above one step, the tactile sensor or a free object, the continued
 end (the per-step loop on the bar's state only) is not used; the settled end (a held
-free object: held with margin, above) and the release are, and both are exact.
+free object: held with margin, above), the decaying end (a free object) and the release
+are, and each is exact.
 """
 
 from __future__ import annotations
@@ -198,6 +234,20 @@ HOLD_MARGIN = 1e-3  # (-)
 NEAR_STOP_STEPS = 3.0  # (-)
 #: ... and for this long after it stuck (the stop's residue falls 100-fold a step), s.
 NEAR_STOP_HOLD = 2e-3  # (s)
+#: The decaying end (module doc): the slip increments over this many end-check
+#: intervals in a row, each this fraction of the one before (-).
+DECAY_INTERVALS = 4
+#: ... agree with one ratio q to this fraction of 1 - q (-): the slide is then one
+#: geometric mode (MuJoCo's own increments agree to 4e-8 of 1 - q on the block; a second
+#: mode of relative size a moves them by about a / 3).
+DECAY_RATIO_TOL = 1e-6  # (-)
+#: ... and the rest of the slip, that mode's geometric sum, is at most this fraction of
+#: the slip so far (-): the sum's error (DECAY_RATIO_TOL of it) is then 1e-8 of TSD.
+DECAY_TAIL = 1e-2  # (-)
+#: The resting end (module doc): a free object at rest on its cones turns by at most this
+#: over the rest of its run (rad): ``max_rotation`` moves by that or less (the off-centre
+#: blocks turn 0.2-1.2 rad).
+REST_TURN = 1e-7  # (rad)
 #: Slip speed above which a step counts as sliding for ``contact_force_rms_dev``.
 V_SLIDING = 1e-3  # (m/s)
 
@@ -322,6 +372,24 @@ class ClosedLoop:
                 noise_psd=params.noise_psd,
             )
             self.continuable = mask if mask.any() else None
+        # the decaying end (module doc): the free objects' over-damped PI slides
+        self.decaying = None  # (n,) bool: where it may apply
+        if end_early and not record and self.free and isinstance(controller, PIController):
+            mask = sliding_pi.applies(
+                monotonic=controller.monotonic,
+                tau=params.tau,
+                viscous=params.viscous,
+                stribeck=params.stribeck,
+                noise_psd=params.noise_psd,
+            )
+            self.decaying = mask if mask.any() else None
+        # the resting end (module doc): a free object's built-in run without noise
+        self.resting = (
+            end_early and not record and self.free and self.end_settled and params.noise_psd == 0
+        )
+        # the slip and applied force at the last DECAY_INTERVALS + 1 end checks, oldest first
+        self.slip_checks = np.full((n, DECAY_INTERVALS + 1), np.nan)
+        self.force_checks = np.full((n, DECAY_INTERVALS + 1), np.nan)
         self.drive = params.mass * params.gravity + params.disturbance  # F, N
         self.residual = np.zeros(n)  # the interval's largest recurrence residual / F
         if record:
@@ -524,6 +592,12 @@ class ClosedLoop:
         self.last_check = u.copy()
         if self.continuable is not None:
             done |= self._continue_where_sliding(v, x, live & ~done)
+        if self.decaying is not None or self.resting:
+            self._remember_checks(x)
+        if self.decaying is not None:
+            done |= self._sum_where_decaying(x, live & ~done)
+        if self.resting:
+            done |= self._end_where_resting(u, live & ~done)
         # a blown-up or failed simulation gives NaN metrics whenever it ends: end it now
         done |= live & self.runaway
         failed = getattr(self.be, "failed", None)
@@ -531,6 +605,12 @@ class ClosedLoop:
             done |= live & failed
         if done.any():
             self._end(done, t)
+
+    def end_now(self, done: np.ndarray) -> None:
+        """Stops stepping the simulations ``done`` (``(n,)`` bool) here: the step cost's
+        calibration (:mod:`slipmj.gripper.run_cost`) times the loop as a run steps it once
+        its first simulations have ended, only the live ones stepped."""
+        self._end(np.asarray(done, bool), self.k * self.dt)
 
     def _end(self, done: np.ndarray, t: float) -> None:
         """Stops stepping the simulations ``done`` at time ``t`` (s)."""
@@ -575,6 +655,65 @@ class ClosedLoop:
         self.continued[ids] = True
         self.slip_end[ids] = rest.slip[ok]
         self.velocity_end[ids] = rest.velocity[ok]
+        return ended
+
+    def _remember_checks(self, x) -> None:
+        """This end check's slip ``x`` (m) and applied force, the oldest forgotten."""
+        self.slip_checks = np.roll(self.slip_checks, -1, axis=1)
+        self.force_checks = np.roll(self.force_checks, -1, axis=1)
+        self.slip_checks[:, -1] = x
+        self.force_checks[:, -1] = self.be.force
+
+    def _end_where_resting(self, u, live) -> np.ndarray:
+        """Where a free object rests on its cones without having stuck (the module doc,
+        "resting"): True there; its metrics are those of now."""
+        be = self.be
+        left = (self.nstep - self.k) * self.dt  # s
+        step = np.diff(self.slip_checks, axis=1)  # the intervals' slip, m
+        with np.errstate(invalid="ignore"):
+            slowing = np.all(np.abs(step[:, 1:]) <= np.abs(step[:, :-1]), axis=1)
+        ok = live & ~self.stuck & ~self.dropped & slowing
+        ok &= np.abs(step[:, -1]) / END_CHECK_DT <= V_FROZEN_FREE
+        ok &= be.contact_speed() <= V_FROZEN_FREE
+        ok &= be.angular_speed() * left <= REST_TURN
+        # the command's drift at this pace over the rest stays under the largest force
+        drift = np.abs(np.diff(self.force_checks[:, -2:], axis=1))[:, 0]
+        ok &= np.abs(be.force - u) <= SETTLED_FORCE_TOL * np.maximum(np.abs(u), 1.0)
+        ok &= be.force + drift * (left / END_CHECK_DT) < self.mnf
+        return ok
+
+    def _sum_where_decaying(self, x, live) -> np.ndarray:
+        """Where the rest of a free object's slide is one geometric mode (the module doc,
+        "decaying"): its slip and velocity at ``duration`` stored; True there."""
+        be = self.be
+        ended = np.zeros_like(live)
+        steps_left = self.nstep - self.k
+        if steps_left <= 0:
+            return ended
+        candidates = self.decaying & live & ~self.stuck & ~self.dropped
+        ids = np.flatnonzero(candidates)
+        if ids.size == 0:
+            return ended
+        step = np.diff(self.slip_checks[ids], axis=1)  # the intervals' slip, m
+        with np.errstate(invalid="ignore", divide="ignore"):
+            q = step[:, 1:] / step[:, :-1]
+        q_last = q[:, -1]
+        ok = np.all(step > 0, axis=1) & np.all(np.isfinite(q), axis=1) & (q_last < 1.0)
+        spread = q.max(axis=1) - q.min(axis=1)
+        ok &= spread <= DECAY_RATIO_TOL * (1.0 - q_last)
+        ok &= np.all(np.diff(self.force_checks[ids], axis=1) < 0, axis=1)  # largest behind
+        # the geometric sum over the intervals left (a part interval at the end pro rata)
+        intervals, part = divmod(steps_left, self.check_every)
+        q_safe = np.where(ok, q_last, 0.5)
+        tail = step[:, -1] * q_safe * (1.0 - q_safe**intervals) / (1.0 - q_safe)
+        tail += step[:, -1] * q_safe ** (intervals + 1) * (part / self.check_every)
+        ok &= tail <= DECAY_TAIL * x[ids]
+        ok &= be.slip_in_grasp()[ids] + tail <= be.index.usable_slip
+        ids, tail, q_safe = ids[ok], tail[ok], q_safe[ok]
+        ended[ids] = True
+        self.continued[ids] = True
+        self.slip_end[ids] = x[ids] + tail
+        self.velocity_end[ids] = be.velocity[ids] * q_safe ** (steps_left / self.check_every)
         return ended
 
     def _fill_ended(self) -> None:

@@ -42,7 +42,14 @@ import numpy as np
 from slipmj.core import sliding_pi
 from slipmj.core.controllers import Controller, PIController
 from slipmj.core.plant import Plant
-from slipmj.gripper.loop import END_CHECK_DT, SETTLED_HOLD, continued_end_applies
+from slipmj.gripper.loop import (
+    DECAY_INTERVALS,
+    DECAY_RATIO_TOL,
+    DECAY_TAIL,
+    END_CHECK_DT,
+    SETTLED_HOLD,
+    continued_end_applies,
+)
 
 #: Contact settings whose held object creeps, so that it never comes to rest and its run
 #: is stepped to the end (docs/ladder.md: the regularised soft pads, 34.7 mm/s).
@@ -53,7 +60,8 @@ CREEPING_CONTACTS = ("soft-regularised",)
 class EndRules:
     """Which of the loop's ends can end a run early (:mod:`slipmj.gripper.loop`):
     ``settled`` (a run that stops ends once held at rest), ``continued`` (a PI run that
-    never stops, on the bar's per-step loop: continued in closed form) and
+    never stops, on the bar's per-step loop: continued in closed form), ``decaying`` (such
+    a run on a free object: ended on its slow mode's geometric sum) and
     ``usable_slip``, the slip at which the object leaves the grasp and its run ends (m;
     inf: none known); ``turns``: the load can turn a free object in the grasp (its
     centre of mass is off the line through the pads), which the 1-D model does not
@@ -64,6 +72,7 @@ class EndRules:
     continued: bool = True
     usable_slip: float = math.inf
     turns: bool = False
+    decaying: bool = False
 
     @staticmethod
     def of(
@@ -85,7 +94,8 @@ class EndRules:
         early = end_early and settings.contact not in CREEPING_CONTACTS
         continued = early and not record and continued_end_applies(settings, timestep, free)
         turns = free and abs(lever_arm) > CENTRED_WITHIN
-        return EndRules(early, continued, float(usable_slip), turns)
+        decaying = early and not record and free
+        return EndRules(early, continued, float(usable_slip), turns, decaying)
 
 
 #: A centre of mass this close to the line through the pads counts as on it (m): the
@@ -195,6 +205,11 @@ def predicted_ends(
             goes_on = ~np.isfinite(stop) & np.isfinite(tail) & (tail < duration)
             ends = np.where(goes_on, tail, ends)
             kinds = np.where(goes_on, CONTINUED, kinds)
+        if rules.decaying and controller.name == "pi" and plant.tau == 0:
+            decayed = decaying_end(kp, ki, plant)
+            goes_on = ~np.isfinite(stop) & (decayed < ends)
+            ends = np.where(goes_on, decayed, ends)
+            kinds = np.where(goes_on, CONTINUED, kinds)
     if math.isfinite(rules.usable_slip):  # released on the step its slip passes the pads
         leaves = closed_form.time_to_slip(controller, kp, ki, plant, rules.usable_slip, duration)
         sooner = leaves < ends
@@ -207,6 +222,40 @@ def predicted_ends(
 #: has settled on the actuator's: after about this many of the loop's fast time
 #: constants ``1 / |s_fast|`` (measured on the paper grid) (-).
 CONTINUED_AFTER = 9.0  # (-)
+
+
+def decaying_end(kp, ki, plant: Plant) -> np.ndarray:
+    """When the loop's decaying end (:mod:`slipmj.gripper.loop`) ends a PI run that never
+    stops, s, ``(n,)`` (inf where the loop is not over-damped: it stops instead), from the
+    1-D sliding loop ``x(t) = x* + c_s e^(s_s t) + c_f e^(s_f t)`` from ``x = 0`` at ``v0``
+    (``x* = drive / (mu K_I)``): the end-check interval's slip is ``alpha q^j + beta r^j``
+    (``q, r = e^(s Delta)``); the fast mode's part in the ratios of successive intervals
+    falls under ``DECAY_RATIO_TOL (1 - q)`` and the slow mode's geometric rest under
+    ``DECAY_TAIL x*``, and ``DECAY_INTERVALS`` more intervals are seen to agree. The
+    actuator's top is not modelled (a saturated start shifts the end a little)."""
+    kp, ki = np.broadcast_arrays(np.asarray(kp, float), np.asarray(ki, float))
+    s_fast, s_slow, disc = sliding_pi.pi_modes(kp, ki, plant.mass, plant.mu)
+    ends = np.full(kp.shape, math.inf)
+    ok = (disc > 0) & (ki > 0) & (s_slow < 0)
+    if not ok.any():
+        return ends
+    s_f, s_s, k_i = s_fast[ok], s_slow[ok], ki[ok]
+    x_star = (plant.mass * plant.gravity + plant.disturbance) / (plant.mu * k_i)
+    c_s = (plant.v0 + s_f * x_star) / (s_s - s_f)
+    c_f = -x_star - c_s
+    step = END_CHECK_DT
+    q, r = np.exp(s_s * step), np.exp(s_f * step)
+    alpha = np.abs(c_s * (q - 1.0) / q)  # the interval's slip j intervals in, m
+    beta = np.abs(c_f * (r - 1.0) / r)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        # the fast mode's spread of the ratios: (beta / alpha) (r / q)^j |r - q| (1 - r / q)
+        first = beta / alpha * np.abs(r - q) * (1.0 - r / q)
+        j_modes = np.log(DECAY_RATIO_TOL * (1.0 - q) / first) / np.log(r / q)
+        # the rest alpha q^(j+1) / (1 - q) under DECAY_TAIL x*
+        j_tail = np.log(DECAY_TAIL * x_star * (1.0 - q) / (alpha * q)) / np.log(q)
+    j = np.maximum(np.nan_to_num(j_modes, nan=0.0) + DECAY_INTERVALS, j_tail)
+    ends[ok] = np.where(np.isfinite(j), np.ceil(np.maximum(j, 0.0)) * step, math.inf)
+    return ends
 
 
 @dataclass(frozen=True)
@@ -228,7 +277,8 @@ class StepCost:
 #: free-box rungs (3-4 times the bar per step). Used only for work too small for a
 #: calibration to matter (slipmj.simulation.CALIBRATE_ABOVE).
 DEFAULT_COST = StepCost(batch_step=6e-4, sim_step=4e-6)
-#: Steps timed per batch size in a calibration (after a warm-up of a few steps).
+#: Steps timed per batch size in a calibration (at least; whole end-check intervals, after
+#: a warm-up of one).
 CALIBRATION_STEPS = 40
 #: Timings of each batch size; the quickest is kept: on a shared machine a short timing
 #: is often cut into by other work, and the quickest is the one least cut into (-).
@@ -269,27 +319,26 @@ def _time_steps(loaded, n: int, nthread: int) -> float:
     from slipmj.gripper.plant_arrays import PlantArrays
     from slipmj.gripper.stepping import BatchStepper
 
-    kp = np.linspace(10.0, 100.0, n)
-    ki = np.linspace(10.0, 500.0, n)[::-1]
-    params = PlantArrays.of(Plant(), n)
+    # one simulation more, ended after the warm-up: a run steps only its live ones once
+    # its first have ended (most of its steps), which costs what stepping all does not
+    # (measured: less on the bar, more on a free object)
+    kp = np.linspace(10.0, 100.0, n + 1)
+    ki = np.linspace(10.0, 500.0, n + 1)[::-1]
+    params = PlantArrays.of(Plant(), n + 1)
     model, settings = loaded.model, loaded.settings
-    backend = BatchStepper(model, loaded.index, params, n, nthread)
+    backend = BatchStepper(model, loaded.index, params, n + 1, nthread)
     dt = float(model.opt.timestep)
-    warm = 5
-    duration = (warm + CALIBRATION_STEPS) * dt
-    loop = ClosedLoop(
-        backend,
-        PIController(kp, ki),
-        params,
-        duration,
-        dt,
-        False,
-        end_early=False,
-        end_settled=False,
-        settings=settings,
-    )
+    # the loop as a run has it, end checks on (none ends this soon after the start): the
+    # warm-up holds one check, whose first call pays one-off costs, and the timed steps
+    # whole check intervals, so that the checks count as often as in a run
+    every = max(1, int(round(END_CHECK_DT / dt)))
+    warm = every
+    timed = every * max(1, math.ceil(CALIBRATION_STEPS / every))
+    loop = ClosedLoop(backend, PIController(kp, ki), params, (warm + timed) * dt, dt, False,
+                      settings=settings)  # fmt: skip
     for _ in range(warm):
         loop.advance()
+    loop.end_now(np.arange(n + 1) == n)
     t0 = time.perf_counter()
     steps = 0
     while loop.advance():

@@ -31,10 +31,11 @@ def _stepped_ends(settings, kp, ki, duration) -> np.ndarray:
 
 
 def test_a_free_object_s_pi_runs_are_not_continued():
-    """The jaws hold a free box: the loop never continues its PI runs in closed form, so
-    those that never stop run to the end (the estimate once ended them after nine fast
-    time constants, 0.13-0.24 s); the one that stops ends at its 1-D stop plus the hold.
-    Against the runs stepped, within one end check."""
+    """The jaws hold a free box: the loop never continues its PI runs by the bar's
+    recurrence, so those that never stop and whose slow mode is still far from its end
+    run to the end (the estimate once ended them after nine fast time constants,
+    0.13-0.24 s); the one that stops ends at its 1-D stop plus the hold. Against the runs
+    stepped, within one end check."""
     settings = _settings("L3-jaws")
     rules = run_cost.end_rules(settings)
     assert rules.settled and not rules.continued and not rules.turns
@@ -43,6 +44,22 @@ def test_a_free_object_s_pi_runs_are_not_continued():
     assert predicted[0] == predicted[2] == duration
     ended = _stepped_ends(settings, kp, ki, duration)
     np.testing.assert_allclose(ended, predicted, atol=END_CHECK_DT + 1e-9)
+
+
+def test_a_free_object_s_decaying_pi_slide_ends_where_its_1d_modes_say():
+    """PI 100/500, 80/500 and 70/400 never stop; the loop ends them once their slow
+    mode's geometric rest is 1 % of the slip and the fast mode has left the ratios
+    (0.725, 0.495 and 0.565 s in the jaws): the 1-D modes predict 0.72, 0.485, 0.555 s.
+    Against the runs stepped, within 30 ms."""
+    settings = _settings("L3-jaws")
+    rules = run_cost.end_rules(settings)
+    assert rules.decaying and not rules.continued
+    kp, ki, duration = np.array([100.0, 80.0, 70.0]), np.array([500.0, 500.0, 400.0]), 1.4
+    predicted, kinds = run_cost.predicted_ends(PI, kp, ki, Plant(), duration, rules)
+    assert list(kinds) == [run_cost.CONTINUED] * 3
+    ended = _stepped_ends(settings, kp, ki, duration)
+    assert (ended < 0.8).all()
+    np.testing.assert_allclose(ended, predicted, atol=0.03)
 
 
 def test_a_block_that_leaves_the_grasp_ends_where_its_slip_passes_the_pads():
@@ -62,10 +79,10 @@ def test_a_block_that_leaves_the_grasp_ends_where_its_slip_passes_the_pads():
 
 def test_an_off_centre_load_is_measured_by_the_probe():
     """The 15 mm off-centre block turns in the grasp: its runs drop sooner or settle
-    later than the 1-D model says (which puts the latest end at the run's 1 s; they all
-    end by 0.46 s). The probe steps 3 of the 9 gains and scales the rest; against the
-    same 9 runs stepped: the sum of their ends within 30 % (the estimate's band), the
-    latest within 10 %."""
+    later than the 1-D model says (which puts the latest end at 0.72 s, PI 100/500's
+    decaying end; they all end by 0.46 s). The probe steps 3 of the 9 gains and scales
+    the rest; against the same 9 runs stepped: the sum of their ends within 30 % (the
+    estimate's band), the latest within 10 %."""
     settings = _settings("L3-block-com15mm")
     rules = run_cost.end_rules(settings)
     assert rules.turns
@@ -76,7 +93,7 @@ def test_an_off_centre_load_is_measured_by_the_probe():
         probed, probe = end_probe.probed_ends(PI, KP, KI, Plant(), duration, settings, rules, 2)
     assert probe.kp.size == 3 and probe.horizon == end_probe.PROBE_HORIZON
     ended = _stepped_ends(settings, KP, KI, duration)
-    assert one_d.max() == duration > 2 * ended.max()  # what the probe has to find
+    assert one_d.max() > 1.5 * ended.max()  # what the probe has to find
     assert probed.sum() == pytest.approx(ended.sum(), rel=0.3)
     assert probed.max() == pytest.approx(ended.max(), rel=0.1)
     for one_kp, one_ki, m in zip(probe.kp, probe.ki, probe.measured):  # its own: the same

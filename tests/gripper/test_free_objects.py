@@ -123,19 +123,51 @@ def test_held_free_objects_end_early_with_the_full_runs_metrics(name):
     assert not early.diverged.any()
 
 
-def test_a_creeping_pi_on_a_free_object_is_stepped_to_the_end():
-    """PI 30/140 creeps in the jaws and never sticks: the 1-D plant's tail bound would end
-    it at 0.915 s with TSD 4.4e-4 short; a free object ends only held or released, so its
-    MNF and TSD are those of the run stepped to the end within 1e-6, as are those of the
-    PI runs that stick (10/500, 55/500)."""
-    kp, ki = [30.0, 10.0, 55.0], [140.0, 500.0, 500.0]
-    settings = rungs.rung("L3-jaws").settings
-    early = simulate("pi", kp, ki, duration=1.0, settings=settings)
-    full = simulate("pi", kp, ki, duration=1.0, settings=settings, end_early=False)
-    assert np.isnan(early.stop_time[0]) and (early.extras["ended_at"][1:] < 0.5).all()
-    np.testing.assert_array_equal(early.stop_time, full.stop_time)
-    np.testing.assert_allclose(early.mnf, full.mnf, rtol=1e-6)
+def test_a_decaying_pi_slide_on_a_free_object_ends_on_its_geometric_sum():
+    """PI 100/500 never stops (its slow root, 5.42 /s on the block): MuJoCo's slip
+    increments shrink by q = 0.9733 per 5 ms to 8 digits, so its run ends near 0.7 s with
+    the geometric sum of the rest added; MNF and TSD are those of the run stepped to the end
+    within 1e-6 (measured 1.4e-13 on the block, 7.5e-10 in the jaws), no stop in either.
+    On the block the shipped noslip meets its tolerance on every step of the stepped run
+    (none capped), so the reference is MuJoCo's converged physics. PI 30/140's two modes
+    (7 and 14 /s) are still both alive at 1 s: the increments do not agree on one ratio
+    and it is stepped to the end; PI 55/500 sticks and ends settled."""
+    for name, kp, ki in (
+        ("L3-block", [100.0, 55.0], [500.0, 500.0]),
+        ("L3-jaws", [100.0, 80.0, 30.0], [500.0, 500.0, 140.0]),
+    ):
+        settings = rungs.rung(name).settings
+        early = simulate("pi", kp, ki, duration=1.4, settings=settings)
+        full = simulate("pi", kp, ki, duration=1.4, settings=settings, end_early=False)
+        summed = early.extras["continued"]
+        assert summed[0] and early.extras["ended_at"][0] < 0.8, name
+        if name == "L3-jaws":
+            assert summed[1] and not summed[2] and early.extras["ended_at"][2] == 1.4
+        else:  # converged to the tolerance on every step it took
+            assert full.extras["noslip_capped_steps"][0] == 0
+            assert np.isfinite(early.stop_time[1]) and early.extras["ended_at"][1] < 0.2
+        assert np.isnan(early.stop_time[summed]).all()
+        np.testing.assert_array_equal(early.stop_time, full.stop_time)
+        np.testing.assert_array_equal(early.mnf, full.mnf)
+        np.testing.assert_allclose(early.tsd, full.tsd, rtol=1e-6)
+
+
+def test_a_swing_that_dies_out_on_the_cones_ends_at_rest():
+    """The block 10 mm off-centre under PI 100/500 and 55/500 swings 0.89 rad and comes to
+    rest at its kinetic limit (every contact on its cone, 6e-11 m/s, 2.4e-9 rad/s) without
+    the stop the stuck test looks for, so it never sticks: it ends at rest before 0.6 s,
+    with no stop, and its MNF, TSD and largest rotation are those of the run stepped to
+    2 s within 1e-6 (measured 3e-9)."""
+    settings = rungs.rung("L3-block-com10mm").settings
+    kp, ki = [100.0, 55.0], [500.0, 500.0]
+    early = simulate("pi", kp, ki, duration=2.0, settings=settings)
+    full = simulate("pi", kp, ki, duration=2.0, settings=settings, end_early=False)
+    assert (early.extras["ended_at"] < 0.6).all() and not early.extras["continued"].any()
+    assert np.isnan(early.stop_time).all() and np.isnan(full.stop_time).all()
+    assert (full.extras["max_cone_use"] > 1.0 - 1e-9).all()  # on its cones to the end
+    np.testing.assert_array_equal(early.mnf, full.mnf)
     np.testing.assert_allclose(early.tsd, full.tsd, rtol=1e-6)
+    np.testing.assert_allclose(early.extras["max_rotation"], full.extras["max_rotation"], rtol=1e-6)
 
 
 def test_a_grasp_without_contact_is_refused():

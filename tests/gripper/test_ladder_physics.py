@@ -40,9 +40,9 @@ AGREE_STOP = 2e-3  # (s)
 #: to 20,000 sweeps, the scene's near-stop cap); MuJoCo's default tolerance 1e-6 left
 #: 1.85e-7 rad (PI 10/10) and a cap of 1,000 at the stop 1.2e-8 rad (MPI 100/30). Where it
 #: creeps to its final slip (PI 100/500, which never stops) the sweeps reach their cap of
-#: 30 on the creep's steps, and a free object's run is stepped to its end (the 1-D plant's
-#: tail bound, which used to end it after 5.5e-9 rad, is not exact for it): it turns by
-#: 1.37e-7 rad over the 2 s (4.1e-8 with 100 sweeps, 1.2e-8 with 300). That residue falls
+#: 30 on the creep's steps: stepped to its end it turns by 1.37e-7 rad over the 2 s
+#: (4.1e-8 with 100 sweeps, 1.2e-8 with 300; the loop's decaying end stops it at 0.73 s,
+#: before the sweeps reach their cap, after 4.9e-11 rad). That residue falls
 #: with the cap, so it is the solver's, and it moves TSD by 1e-8 or less: the tight
 #: solver (10x the sweeps, tolerance 1e-12) must bring it under CREEP_ROTATION_TIGHT
 #: (1.16e-8 rad measured), the bound this test held when the tail bound ended the run.
@@ -75,7 +75,12 @@ def test_a_creeping_centred_box_turns_only_by_what_noslip_leaves():
     kp, ki = np.array([100.0]), np.array([500.0])
     runs = {
         solver: simulate(
-            "pi", kp, ki, duration=2.0, settings=GripperSettings(scene="patch", solver=solver)
+            "pi",
+            kp,
+            ki,
+            duration=2.0,
+            settings=GripperSettings(scene="patch", solver=solver),
+            end_early=False,  # through the creep's steps (the decaying end stops before)
         )
         for solver in ("shipped", "tight")
     }

@@ -54,7 +54,12 @@ PLUGIN = textwrap.dedent('''
                     ctypes.string_at(0)
                 if self.what == "sleep":
                     open(self.ready, "w").close()
-                    time.sleep(60)
+                    # work that runs Python between short waits, as a controller's does: a
+                    # signal that the kernel hands to another of the process's threads
+                    # (MuJoCo's, a pool's) is acted on by the main thread only between
+                    # bytecodes, so one 60 s sleep could hide it for 60 s
+                    for _ in range(600):
+                        time.sleep(0.1)
             return self.kp * velocity
 ''')
 
