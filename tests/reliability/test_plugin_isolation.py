@@ -130,6 +130,10 @@ def test_a_run_a_plugin_ends_leaves_an_unfinished_folder_and_exit_2(plugin, tmp_
     assert feasible.returncode == 2 and "stopped before it finished" in feasible.stderr
 
 
+def _default_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _started(plugin, tmp_path, *args):
     """``slipmj run`` of a sweep whose controller sleeps at its fifth step, once it has
     got there (the work is under way)."""
@@ -139,9 +143,14 @@ def _started(plugin, tmp_path, *args):
         f"name: p\ncontroller: ['{plugin}']\nparams: {{what: sleep, ready: '{ready}'}}\n"
         "duration: 0.05\nsweep: {kp: [10], ki: [30]}\n"
     )
+    # started as from a terminal, SIGINT at its default: a process started with SIGINT
+    # ignored (nohup, a non-interactive shell's background job, a test worker whose
+    # parent ignores it) keeps it ignored, as POSIX has it, and Python then never raises
+    # KeyboardInterrupt: the forwarding under test would have nothing to deliver to
     proc = subprocess.Popen(
         [sys.executable, "-m", "slipmj", "run", str(exp), "--out", str(tmp_path / "run"), *args],
         env=slipmj_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        preexec_fn=_default_sigint,
     )  # fmt: skip
     deadline = time.monotonic() + 120
     while not ready.exists():
