@@ -97,9 +97,11 @@ Each simulation ends on its own, and only the live ones are stepped
   the slip where ``mu K_I`` times it holds the weight: once its fast modes have died, the
   whole closed loop (the object on its cones, the pads, the sampled controller, the tactile
   sensor: linear while every contact slides the same way) is one geometric mode, each
-  end-check interval's slip the fraction q of the one before. Where the last
-  ``DECAY_INTERVALS`` increments agree with one q to ``DECAY_RATIO_TOL`` of ``1 - q``, the
-  applied force falls at every check (the largest is behind), the rest of the slip (the
+  end-check interval's slip the fraction q of the one before; near critical damping a
+  second mode lives as long as the solver stays converged, and the increments are two
+  modes, ``A q^j + B r^j``. Where the last ``DECAY_INTERVALS`` increments are one or two
+  such modes (:mod:`slipmj.core.slide_tail`: one ratio to 1e-6 of ``1 - q``, or the
+  two-mode recurrence to 1e-7 of each increment), the applied force falls at every check (the largest is behind), the rest of the slip (the
   geometric sum to ``duration``) is at most ``DECAY_TAIL`` of the slip so far and keeps
   the object in the grasp, the run ends there with that sum added: the slip at
   ``duration``, the stop time none (it never stops), MNF MuJoCo's own. Measured on the
@@ -175,7 +177,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from slipmj.core import sliding_pi
+from slipmj.core import slide_tail, sliding_pi
 from slipmj.core.controllers import Controller, PIController
 from slipmj.core.noise import BandLimitedWhiteNoise
 from slipmj.core.results import RECORD_DT, RunResult
@@ -235,14 +237,11 @@ NEAR_STOP_STEPS = 3.0  # (-)
 #: ... and for this long after it stuck (the stop's residue falls 100-fold a step), s.
 NEAR_STOP_HOLD = 2e-3  # (s)
 #: The decaying end (module doc): the slip increments over this many end-check
-#: intervals in a row, each this fraction of the one before (-).
-DECAY_INTERVALS = 4
-#: ... agree with one ratio q to this fraction of 1 - q (-): the slide is then one
-#: geometric mode (MuJoCo's own increments agree to 4e-8 of 1 - q on the block; a second
-#: mode of relative size a moves them by about a / 3).
-DECAY_RATIO_TOL = 1e-6  # (-)
-#: ... and the rest of the slip, that mode's geometric sum, is at most this fraction of
-#: the slip so far (-): the sum's error (DECAY_RATIO_TOL of it) is then 1e-8 of TSD.
+#: intervals in a row are one or two geometric modes (:mod:`slipmj.core.slide_tail`; MuJoCo's
+#: own increments follow one mode to 4e-8 of 1 - q on the block) (-).
+DECAY_INTERVALS = 7
+#: ... and the rest of the slip, the modes' sum, is at most this fraction of the slip so
+#: far (-): the sum's error (1e-6 of it or less, the modes' tolerances) is then 1e-8 of TSD.
 DECAY_TAIL = 1e-2  # (-)
 #: The resting end (module doc): a free object at rest on its cones turns by at most this
 #: over the rest of its run (rad): ``max_rotation`` moves by that or less (the off-centre
@@ -683,8 +682,8 @@ class ClosedLoop:
         return ok
 
     def _sum_where_decaying(self, x, live) -> np.ndarray:
-        """Where the rest of a free object's slide is one geometric mode (the module doc,
-        "decaying"): its slip and velocity at ``duration`` stored; True there."""
+        """Where the rest of a free object's slide is one or two geometric modes (the
+        module doc, "decaying"): its slip and velocity at ``duration`` stored; True there."""
         be = self.be
         ended = np.zeros_like(live)
         steps_left = self.nstep - self.k
@@ -694,26 +693,17 @@ class ClosedLoop:
         ids = np.flatnonzero(candidates)
         if ids.size == 0:
             return ended
-        step = np.diff(self.slip_checks[ids], axis=1)  # the intervals' slip, m
-        with np.errstate(invalid="ignore", divide="ignore"):
-            q = step[:, 1:] / step[:, :-1]
-        q_last = q[:, -1]
-        ok = np.all(step > 0, axis=1) & np.all(np.isfinite(q), axis=1) & (q_last < 1.0)
-        spread = q.max(axis=1) - q.min(axis=1)
-        ok &= spread <= DECAY_RATIO_TOL * (1.0 - q_last)
-        ok &= np.all(np.diff(self.force_checks[ids], axis=1) < 0, axis=1)  # largest behind
-        # the geometric sum over the intervals left (a part interval at the end pro rata)
         intervals, part = divmod(steps_left, self.check_every)
-        q_safe = np.where(ok, q_last, 0.5)
-        tail = step[:, -1] * q_safe * (1.0 - q_safe**intervals) / (1.0 - q_safe)
-        tail += step[:, -1] * q_safe ** (intervals + 1) * (part / self.check_every)
-        ok &= tail <= DECAY_TAIL * x[ids]
-        ok &= be.slip_in_grasp()[ids] + tail <= be.index.usable_slip
-        ids, tail, q_safe = ids[ok], tail[ok], q_safe[ok]
-        ended[ids] = True
-        self.continued[ids] = True
-        self.slip_end[ids] = x[ids] + tail
-        self.velocity_end[ids] = be.velocity[ids] * q_safe ** (steps_left / self.check_every)
+        rest = slide_tail.rest_of_slide(
+            np.diff(self.slip_checks[ids], axis=1), intervals, part / self.check_every
+        )
+        ok = rest.ok & np.all(np.diff(self.force_checks[ids], axis=1) < 0, axis=1)  # max behind
+        ok &= rest.slip <= DECAY_TAIL * x[ids]
+        ok &= be.slip_in_grasp()[ids] + rest.slip <= be.index.usable_slip
+        ended[ids[ok]] = True
+        self.continued[ids[ok]] = True
+        self.slip_end[ids[ok]] = x[ids[ok]] + rest.slip[ok]
+        self.velocity_end[ids[ok]] = be.velocity[ids[ok]] * rest.speed_factor[ok]
         return ended
 
     def _fill_ended(self) -> None:

@@ -39,12 +39,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from slipmj.core import sliding_pi
+from slipmj.core import slide_tail, sliding_pi
 from slipmj.core.controllers import Controller, PIController
 from slipmj.core.plant import Plant
 from slipmj.gripper.loop import (
     DECAY_INTERVALS,
-    DECAY_RATIO_TOL,
     DECAY_TAIL,
     END_CHECK_DT,
     SETTLED_HOLD,
@@ -229,16 +228,40 @@ def decaying_end(kp, ki, plant: Plant) -> np.ndarray:
     stops, s, ``(n,)`` (inf where the loop is not over-damped: it stops instead), from the
     1-D sliding loop ``x(t) = x* + c_s e^(s_s t) + c_f e^(s_f t)`` from ``x = 0`` at ``v0``
     (``x* = drive / (mu K_I)``): the end-check interval's slip is ``alpha q^j + beta r^j``
-    (``q, r = e^(s Delta)``); the fast mode's part in the ratios of successive intervals
-    falls under ``DECAY_RATIO_TOL (1 - q)`` and the slow mode's geometric rest under
-    ``DECAY_TAIL x*``, and ``DECAY_INTERVALS`` more intervals are seen to agree. The
-    actuator's top is not modelled (a saturated start shifts the end a little)."""
+    (``q, r = e^(s Delta)``). It ends once the modes' rest is under ``DECAY_TAIL x*``,
+    where the fast mode is still large enough to be fitted (:mod:`slipmj.core.slide_tail`)
+    or has left the ratios; in between, once it has. The actuator's top is not modelled
+    (a saturated start shifts the end a little)."""
     kp, ki = np.broadcast_arrays(np.asarray(kp, float), np.asarray(ki, float))
     s_fast, s_slow, disc = sliding_pi.pi_modes(kp, ki, plant.mass, plant.mu)
     ends = np.full(kp.shape, math.inf)
     ok = (disc > 0) & (ki > 0) & (s_slow < 0)
     if not ok.any():
         return ends
+    s_f, s_s, k_i = s_fast[ok], s_slow[ok], ki[ok]
+    x_star = (plant.mass * plant.gravity + plant.disturbance) / (plant.mu * k_i)
+    c_s = (plant.v0 + s_f * x_star) / (s_s - s_f)
+    c_f = -x_star - c_s
+    step = END_CHECK_DT
+    q, r = np.exp(s_s * step), np.exp(s_f * step)
+    alpha, beta = c_s * (q - 1.0), c_f * (r - 1.0)  # the increments alpha q^j + beta r^j, m
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        # the rest |alpha| q^(j+1) / (1 - q) under DECAY_TAIL x*
+        j_tail = np.log(DECAY_TAIL * x_star * (1.0 - q) / (np.abs(alpha) * q)) / np.log(q)
+        # and the fast mode's under it too (near critical damping they nearly cancel)
+        j_fast = np.log(DECAY_TAIL * x_star * (1.0 - r) / (np.abs(beta) * r)) / np.log(r)
+        j_tail = np.fmax(np.nan_to_num(j_tail, nan=0.0), np.nan_to_num(j_fast, nan=0.0))
+        j_tail = np.ceil(np.maximum(j_tail, DECAY_INTERVALS))
+        # there: is the fast mode seen (the two-mode fit), or gone from the ratios?
+        d = [alpha * q ** (j_tail + k) + beta * r ** (j_tail + k) for k in range(3)]
+        seen = np.abs(d[1] ** 2 - d[0] * d[2]) > slide_tail.SECOND_MODE_SEEN * d[1] ** 2
+        # the fast mode's spread of the ratios: (beta / alpha) (r / q)^j |r - q| (1 - r / q)
+        first = np.abs(beta / alpha) * np.abs(r - q) * (1.0 - r / q)
+        j_one = np.log(slide_tail.RATIO_TOL * (1.0 - q) / first) / np.log(r / q)
+        j_one = np.nan_to_num(j_one, nan=0.0) + DECAY_INTERVALS
+    j = np.where(seen, j_tail, np.maximum(j_tail, j_one))
+    ends[ok] = np.where(np.isfinite(j), np.ceil(j) * step, math.inf)
+    return ends
     s_f, s_s, k_i = s_fast[ok], s_slow[ok], ki[ok]
     x_star = (plant.mass * plant.gravity + plant.disturbance) / (plant.mu * k_i)
     c_s = (plant.v0 + s_f * x_star) / (s_s - s_f)

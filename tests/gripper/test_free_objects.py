@@ -123,6 +123,21 @@ def test_held_free_objects_end_early_with_the_full_runs_metrics(name):
     assert not early.diverged.any()
 
 
+def test_a_near_critical_pi_slide_ends_on_its_two_modes_sum():
+    """Near critical damping (PI 61/464, 51/361 on the block: rates 9.9 and 33 /s) the fast
+    mode still lives when noslip first reaches its cap (0.6 s) and one mode never fits
+    while the solver is converged; the two-mode fit ends the runs at 0.17-0.21 s, their
+    TSD that of the runs stepped to 0.55 s (no capped step) within 1e-7 (measured 7e-9)."""
+    settings = rungs.rung("L3-block").settings
+    kp, ki = [61.124, 50.77], [463.54, 360.89]
+    early = simulate("pi", kp, ki, duration=0.55, settings=settings)
+    full = simulate("pi", kp, ki, duration=0.55, settings=settings, end_early=False)
+    assert early.extras["continued"].all() and (early.extras["ended_at"] < 0.25).all()
+    assert (full.extras["noslip_capped_steps"] == 0).all()
+    np.testing.assert_array_equal(early.mnf, full.mnf)
+    np.testing.assert_allclose(early.tsd, full.tsd, rtol=1e-7)
+
+
 def test_a_decaying_pi_slide_on_a_free_object_ends_on_its_geometric_sum():
     """PI 100/500 never stops (its slow root, 5.42 /s on the block): MuJoCo's slip
     increments shrink by q = 0.9733 per 5 ms to 8 digits, so its run ends near 0.7 s with
@@ -130,11 +145,13 @@ def test_a_decaying_pi_slide_on_a_free_object_ends_on_its_geometric_sum():
     within 1e-6 (measured 1.4e-13 on the block, 7.5e-10 in the jaws), no stop in either.
     On the block the shipped noslip meets its tolerance on every step of the stepped run
     (none capped), so the reference is MuJoCo's converged physics. PI 30/140's two modes
-    (7 and 14 /s) are still both alive at 1 s: the increments do not agree on one ratio
-    and it is stepped to the end; PI 55/500 sticks and ends settled."""
+    (7 and 14 /s) are both alive at 1 s: it ends on the two modes' sum at 0.59 s. PI
+    100/30's slow mode (0.3 /s) leaves far more than 1 % of its slip to come until the
+    run's own end is near: it ends at 1.385 s, three checks before it. PI 55/500 sticks
+    and ends settled."""
     for name, kp, ki in (
         ("L3-block", [100.0, 55.0], [500.0, 500.0]),
-        ("L3-jaws", [100.0, 80.0, 30.0], [500.0, 500.0, 140.0]),
+        ("L3-jaws", [100.0, 80.0, 30.0, 100.0], [500.0, 500.0, 140.0, 30.0]),
     ):
         settings = rungs.rung(name).settings
         early = simulate("pi", kp, ki, duration=1.4, settings=settings)
@@ -142,7 +159,8 @@ def test_a_decaying_pi_slide_on_a_free_object_ends_on_its_geometric_sum():
         summed = early.extras["continued"]
         assert summed[0] and early.extras["ended_at"][0] < 0.8, name
         if name == "L3-jaws":
-            assert summed[1] and not summed[2] and early.extras["ended_at"][2] == 1.4
+            assert summed[1] and summed[2] and early.extras["ended_at"][2] < 1.4
+            assert early.extras["ended_at"][3] > 1.35
         else:  # converged to the tolerance on every step it took
             assert full.extras["noslip_capped_steps"][0] == 0
             assert np.isfinite(early.stop_time[1]) and early.extras["ended_at"][1] < 0.2
