@@ -67,7 +67,6 @@ def rest_of_slide(
     ``k >= 4``), over ``intervals`` more whole intervals and a part interval ``part``
     (0..1) (module doc)."""
     d = np.asarray(increments, float)
-    n = d.shape[0]
     ok = np.all(d > 0, axis=1) & np.all(np.isfinite(d), axis=1)
     safe = np.where(ok[:, None], d, 1.0)
     ratios = safe[:, 1:] / safe[:, :-1]
@@ -100,7 +99,8 @@ def rest_of_slide(
     b = np.where(two, d3 - a, 0.0)
     two &= a > 0
     qs, rs = np.where(two, q, 0.5), np.where(two, r, 0.5)
-    slip = np.where(two, _geometric(a, qs, intervals, part) + _geometric(b, rs, intervals, part), slip)
+    both = _geometric(a, qs, intervals, part) + _geometric(b, rs, intervals, part)
+    slip = np.where(two, both, slip)
     slow = np.where(two, qs, slow)
     with np.errstate(invalid="ignore", divide="ignore"):
         end = a * qs ** (intervals + part) + b * rs ** (intervals + part)

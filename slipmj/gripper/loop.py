@@ -101,9 +101,10 @@ Each simulation ends on its own, and only the live ones are stepped
   second mode lives as long as the solver stays converged, and the increments are two
   modes, ``A q^j + B r^j``. Where the last ``DECAY_INTERVALS`` increments are one or two
   such modes (:mod:`slipmj.core.slide_tail`: one ratio to 1e-6 of ``1 - q``, or the
-  two-mode recurrence to 1e-7 of each increment), the applied force falls at every check (the largest is behind), the rest of the slip (the
-  geometric sum to ``duration``) is at most ``DECAY_TAIL`` of the slip so far and keeps
-  the object in the grasp, the run ends there with that sum added: the slip at
+  two-mode recurrence to 1e-7 of each increment), the applied force falls at every
+  check (the largest is behind), the rest of the slip (the modes' sum to ``duration``)
+  is at most ``DECAY_TAIL`` of the slip so far and keeps the object in the grasp, the
+  run ends there with that sum added: the slip at
   ``duration``, the stop time none (it never stops), MNF MuJoCo's own. Measured on the
   block (PI 100/500): q = 0.97327557 per 5 ms (5.417 /s; the 1-D slow root 5.420 /s),
   MuJoCo's increments on it to 8 digits until noslip reaches its per-step cap (1.45 s,

@@ -262,23 +262,6 @@ def decaying_end(kp, ki, plant: Plant) -> np.ndarray:
     j = np.where(seen, j_tail, np.maximum(j_tail, j_one))
     ends[ok] = np.where(np.isfinite(j), np.ceil(j) * step, math.inf)
     return ends
-    s_f, s_s, k_i = s_fast[ok], s_slow[ok], ki[ok]
-    x_star = (plant.mass * plant.gravity + plant.disturbance) / (plant.mu * k_i)
-    c_s = (plant.v0 + s_f * x_star) / (s_s - s_f)
-    c_f = -x_star - c_s
-    step = END_CHECK_DT
-    q, r = np.exp(s_s * step), np.exp(s_f * step)
-    alpha = np.abs(c_s * (q - 1.0) / q)  # the interval's slip j intervals in, m
-    beta = np.abs(c_f * (r - 1.0) / r)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        # the fast mode's spread of the ratios: (beta / alpha) (r / q)^j |r - q| (1 - r / q)
-        first = beta / alpha * np.abs(r - q) * (1.0 - r / q)
-        j_modes = np.log(DECAY_RATIO_TOL * (1.0 - q) / first) / np.log(r / q)
-        # the rest alpha q^(j+1) / (1 - q) under DECAY_TAIL x*
-        j_tail = np.log(DECAY_TAIL * x_star * (1.0 - q) / (alpha * q)) / np.log(q)
-    j = np.maximum(np.nan_to_num(j_modes, nan=0.0) + DECAY_INTERVALS, j_tail)
-    ends[ok] = np.where(np.isfinite(j), np.ceil(np.maximum(j, 0.0)) * step, math.inf)
-    return ends
 
 
 @dataclass(frozen=True)
