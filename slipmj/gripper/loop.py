@@ -120,13 +120,15 @@ Each simulation ends on its own, and only the live ones are stepped
   a free object can come to rest on its cones without the stop the stuck test looks for
   (a swing that dies out slowly leaves the off-centre block at its kinetic limit, every
   contact on its cone, creeping at 6e-11 m/s and turning at 2.4e-9 rad/s: it never
-  sticks, as the paper's creeping PI never stops). It ends where its slip over each of
+  sticks, as the paper's creeping PI never stops), or stick with a contact on the edge of
+  its static cone (PI 46.9/410.8 on that block), so not held with margin. Either ends
+  where its slip over each of
   the last ``DECAY_INTERVALS`` end checks was no more than the one before, its slip and
   contact speeds are below ``V_FROZEN_FREE`` (over a 10 s run 1e-8 m more at most, 1e-6
   of the grid's least TSD), its turn over the rest of the run stays under ``REST_TURN``,
   the actuator force is on its command, and the command's drift at its present pace
   stays below the largest force so far. Its metrics are those of now, its stop time
-  none, as the run stepped to the end has them (tests).
+  its own (none where it never stuck), as the run stepped to the end has them (tests).
 
 ``end_early=False`` steps every simulation to ``duration`` unless it is released (neither
 the settled end nor the continued, decaying or resting end applies); ``end_at_release=False``
@@ -672,7 +674,7 @@ class ClosedLoop:
         step = np.diff(self.slip_checks, axis=1)  # the intervals' slip, m
         with np.errstate(invalid="ignore"):
             slowing = np.all(np.abs(step[:, 1:]) <= np.abs(step[:, :-1]), axis=1)
-        ok = live & ~self.stuck & ~self.dropped & slowing
+        ok = live & ~self.dropped & slowing  # stuck or not: at its cone's edge it may be
         ok &= np.abs(step[:, -1]) / END_CHECK_DT <= V_FROZEN_FREE
         ok &= be.contact_speed() <= V_FROZEN_FREE
         ok &= be.angular_speed() * left <= REST_TURN

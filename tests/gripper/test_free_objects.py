@@ -173,15 +173,18 @@ def test_a_decaying_pi_slide_on_a_free_object_ends_on_its_geometric_sum():
 def test_a_swing_that_dies_out_on_the_cones_ends_at_rest():
     """The block 10 mm off-centre under PI 100/500 and 55/500 swings 0.89 rad and comes to
     rest at its kinetic limit (every contact on its cone, 6e-11 m/s, 2.4e-9 rad/s) without
-    the stop the stuck test looks for, so it never sticks: it ends at rest before 0.6 s,
-    with no stop, and its MNF, TSD and largest rotation are those of the run stepped to
-    2 s within 1e-6 (measured 3e-9)."""
+    the stop the stuck test looks for, so it never sticks; PI 46.9/410.8 sticks at 0.174 s
+    with a contact on the edge of its static cone, so it is not held with margin. Each
+    ends at rest before 0.6 s, with the stop of the run stepped to 2 s (none, none,
+    0.174 s), and its MNF, TSD and largest rotation are that run's within 1e-6 (measured
+    3e-9)."""
     settings = rungs.rung("L3-block-com10mm").settings
-    kp, ki = [100.0, 55.0], [500.0, 500.0]
+    kp, ki = [100.0, 55.0, 46.9], [500.0, 500.0, 410.8]
     early = simulate("pi", kp, ki, duration=2.0, settings=settings)
     full = simulate("pi", kp, ki, duration=2.0, settings=settings, end_early=False)
     assert (early.extras["ended_at"] < 0.6).all() and not early.extras["continued"].any()
-    assert np.isnan(early.stop_time).all() and np.isnan(full.stop_time).all()
+    assert np.isnan(early.stop_time[:2]).all() and early.stop_time[2] < 0.2
+    np.testing.assert_array_equal(early.stop_time, full.stop_time)
     assert (full.extras["max_cone_use"] > 1.0 - 1e-9).all()  # on its cones to the end
     np.testing.assert_array_equal(early.mnf, full.mnf)
     np.testing.assert_allclose(early.tsd, full.tsd, rtol=1e-6)
