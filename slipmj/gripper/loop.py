@@ -675,6 +675,10 @@ class ClosedLoop:
         with np.errstate(invalid="ignore"):
             slowing = np.all(np.abs(step[:, 1:]) <= np.abs(step[:, :-1]), axis=1)
         ok = live & ~self.dropped & slowing  # stuck or not: at its cone's edge it may be
+        # a stuck one held as long as the settled end holds it (that end's time, if it has
+        # the margin)
+        with np.errstate(invalid="ignore"):
+            ok &= ~self.stuck | (self.k * self.dt - self.stuck_since >= SETTLED_HOLD)
         ok &= np.abs(step[:, -1]) / END_CHECK_DT <= V_FROZEN_FREE
         ok &= be.contact_speed() <= V_FROZEN_FREE
         ok &= be.angular_speed() * left <= REST_TURN
