@@ -1,6 +1,6 @@
 """How close the run estimate comes to the run: every ladder rung, estimated, then run.
 
-    python3 docs/measure_estimates.py                      # every rung, a 3 x 3 sub-grid, 2 s
+    python3 docs/measure_estimates.py                      # every rung, a 3 x 3 sub-grid, 10 s
     python3 docs/measure_estimates.py --rungs L0,L2 --duration 10 --kp 10,55,100 --ki 10,80,500
     python3 docs/measure_estimates.py --estimate-only --full   # the ladder's own grid, 10 s
 
@@ -43,7 +43,9 @@ def main() -> None:
     p.add_argument("--rungs", default=RUNGS)
     p.add_argument("--kp", default="10,55,100", help="K_P values, N s/m")
     p.add_argument("--ki", default="10,80,500", help="K_I values, N/m")
-    p.add_argument("--duration", type=float, default=2.0, help="s")
+    # the paper's 10 s, as the runs have it: 2 s runs take a few seconds per rung, which
+    # this machine times no better than +-30 % (the same work 2.4-3.6 s within an hour)
+    p.add_argument("--duration", type=float, default=10.0, help="s")
     p.add_argument("--full", action="store_true", help="the ladder file's own grid and duration")
     p.add_argument(
         "--repeat",
