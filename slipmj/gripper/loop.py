@@ -364,27 +364,22 @@ class ClosedLoop:
         self.end_settled = end_settled and isinstance(controller, PIController)
         self.end_at_release = end_at_release
         self.continuable = None  # (n,) bool: where the continued end applies
-        exact_loop = continued_end_applies(settings, dt, self.free)
-        if end_early and not record and exact_loop and isinstance(controller, PIController):
-            mask = sliding_pi.applies(
+        self.decaying = None  # (n,) bool: where the decaying end applies (a free object)
+        if end_early and not record and isinstance(controller, PIController):
+            # the built-in linear PI without lag, noise or another friction law: the bar's
+            # sliding recurrence, or a free object's slide of geometric modes
+            linear = sliding_pi.applies(
                 monotonic=controller.monotonic,
                 tau=params.tau,
                 viscous=params.viscous,
                 stribeck=params.stribeck,
                 noise_psd=params.noise_psd,
             )
-            self.continuable = mask if mask.any() else None
-        # the decaying end (module doc): the free objects' over-damped PI slides
-        self.decaying = None  # (n,) bool: where it may apply
-        if end_early and not record and self.free and isinstance(controller, PIController):
-            mask = sliding_pi.applies(
-                monotonic=controller.monotonic,
-                tau=params.tau,
-                viscous=params.viscous,
-                stribeck=params.stribeck,
-                noise_psd=params.noise_psd,
-            )
-            self.decaying = mask if mask.any() else None
+            mask = linear if linear.any() else None
+            if continued_end_applies(settings, dt, self.free):
+                self.continuable = mask
+            elif self.free:
+                self.decaying = mask
         # the resting end (module doc): a free object's built-in run without noise
         self.resting = (
             end_early and not record and self.free and self.end_settled and params.noise_psd == 0
@@ -576,16 +571,17 @@ class ClosedLoop:
         live = self.live
         scale = np.maximum(np.abs(u), 1.0)
         done = np.zeros_like(live)
+        speed = spin = held = on_command = None  # what the resting end reads too
         if self.p.noise_psd == 0 and self.end_settled:
             held = self.stuck & (t - self.stuck_since >= SETTLED_HOLD)
-            steady = (np.abs(force - u) <= SETTLED_FORCE_TOL * scale) & (
-                np.abs(u - self.last_check) <= SETTLED_FORCE_TOL * scale
-            )
+            on_command = np.abs(force - u) <= SETTLED_FORCE_TOL * scale
+            steady = on_command & (np.abs(u - self.last_check) <= SETTLED_FORCE_TOL * scale)
             if self.free:  # held with margin by its own contact forces, at rest
                 be = self.be
+                speed, spin = be.contact_speed(), be.angular_speed()
                 rest = (
-                    (be.contact_speed() < V_FROZEN_FREE)
-                    & (be.angular_speed() < W_FROZEN)
+                    (speed < V_FROZEN_FREE)
+                    & (spin < W_FROZEN)
                     & (be.max_cone_use(self.mu_used) <= 1.0 - HOLD_MARGIN)
                 )
             else:
@@ -598,8 +594,8 @@ class ClosedLoop:
             self._remember_checks(x)
         if self.decaying is not None:
             done |= self._sum_where_decaying(x, live & ~done)
-        if self.resting:
-            done |= self._end_where_resting(u, live & ~done)
+        if self.resting:  # (it implies the settled branch above ran, on a free object)
+            done |= self._end_where_resting(live & ~done, held, on_command, speed, spin)
         # a blown-up or failed simulation gives NaN metrics whenever it ends: end it now
         done |= live & self.runaway
         failed = getattr(self.be, "failed", None)
@@ -666,9 +662,11 @@ class ClosedLoop:
         self.slip_checks[:, -1] = x
         self.force_checks[:, -1] = self.be.force
 
-    def _end_where_resting(self, u, live) -> np.ndarray:
+    def _end_where_resting(self, live, held, on_command, speed, spin) -> np.ndarray:
         """Where a free object rests on its cones without having stuck (the module doc,
-        "resting"): True there; its metrics are those of now."""
+        "resting"): True there; its metrics are those of now. ``held``, ``on_command``,
+        ``speed`` and ``spin`` are the settled end's (stuck for its hold; the actuator
+        force on its command; the contact speed, m/s, and the angular speed, rad/s)."""
         be = self.be
         left = (self.nstep - self.k) * self.dt  # s
         step = np.diff(self.slip_checks, axis=1)  # the intervals' slip, m
@@ -677,14 +675,11 @@ class ClosedLoop:
         ok = live & ~self.dropped & slowing  # stuck or not: at its cone's edge it may be
         # a stuck one held as long as the settled end holds it (that end's time, if it has
         # the margin)
-        with np.errstate(invalid="ignore"):
-            ok &= ~self.stuck | (self.k * self.dt - self.stuck_since >= SETTLED_HOLD)
+        ok &= ~self.stuck | held
         ok &= np.abs(step[:, -1]) / END_CHECK_DT <= V_FROZEN_FREE
-        ok &= be.contact_speed() <= V_FROZEN_FREE
-        ok &= be.angular_speed() * left <= REST_TURN
+        ok &= (speed <= V_FROZEN_FREE) & (spin * left <= REST_TURN) & on_command
         # the command's drift at this pace over the rest stays under the largest force
         drift = np.abs(np.diff(self.force_checks[:, -2:], axis=1))[:, 0]
-        ok &= np.abs(be.force - u) <= SETTLED_FORCE_TOL * np.maximum(np.abs(u), 1.0)
         ok &= be.force + drift * (left / END_CHECK_DT) < self.mnf
         return ok
 
