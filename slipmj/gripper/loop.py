@@ -42,6 +42,20 @@ tell, since a box that slides while it turns has a contact inside its cone at th
 turn's centre. The free-object scenes solve the friction to a stated noslip tolerance
 (``scene.yaml``, ``solvers.noslip``) so that the cones are the solver's converged answer.
 
+Converged near rest: a free object's noslip sweeps are capped per step (the scene's
+``noslip_iterations``: 30-300, which a sliding object meets in 8-20 sweeps) and raised
+to the scene's near-stop cap (20,000) on the steps that may stop it: where its contact
+speed reaches zero within ``NEAR_STOP_STEPS`` steps at the last step's deceleration, and
+for ``NEAR_STOP_HOLD`` after it stuck. An object that comes to rest without that
+deceleration (the off-centre block's swing dying out on its cones' edge; an over-damped
+PI's creep) needs more sweeps than the sliding cap: the block 10 and 15 mm off-centre
+400-600 a step. Capped there, it crept on the solver's residue (6.6e-8 m/s and
+2.8e-6 rad/s on the 15 mm block, PI 44.5/450.2, to the end of the run). So from the
+first step whose sweeps reach the sliding cap while its contacts are slower than
+``V_CONVERGED``, each step gets the near-stop cap until they are faster again: that run
+then comes to rest at 1.3e-10 m/s and 5.6e-9 rad/s, as with ten times the sweeps
+(``solver="tight"`` at the same step: the same slip to 1e-9 m).
+
 Start of the grasp (t = 0): the bar slips at v0 and the controller's first output is
 ``u0 = K_P (v0 + w(0))``. Before t = 0 the contact is settled for ``SETTLE_TIME`` with
 the actuator charged (activation = u0, clamped to the ctrlrange) and the bar held at
@@ -123,9 +137,12 @@ Each simulation ends on its own, and only the live ones are stepped
   sticks, as the paper's creeping PI never stops), or stick with a contact on the edge of
   its static cone (PI 46.9/410.8 on that block), so not held with margin. Either ends
   where its slip over each of
-  the last ``DECAY_INTERVALS`` end checks was no more than the one before, its slip and
+  the last ``DECAY_INTERVALS`` end checks was no more than the one before (to the
+  solver's noise at rest, ``REST_PACE_NOISE``: stuck on its cone's edge, PI 48/408.6,
+  the 10 mm block creeps 5e-12 m/s, each check's slip within 1 % of the last), its slip and
   contact speeds are below ``V_FROZEN_FREE`` (over a 10 s run 1e-8 m more at most, 1e-6
-  of the grid's least TSD), its turn over the rest of the run stays under ``REST_TURN``,
+  of the grid's least TSD), its turn over the rest of the run at its present rate stays
+  under ``REST_TURN`` or ``REST_TURN_SHARE`` of its largest rotation so far,
   the actuator force is on its command, and the command's drift at its present pace
   stays below the largest force so far. Its metrics are those of now, its stop time
   its own (none where it never stuck), as the run stepped to the end has them (tests).
@@ -247,9 +264,22 @@ DECAY_INTERVALS = 7
 #: far (-): the sum's error (1e-6 of it or less, the modes' tolerances) is then 1e-8 of TSD.
 DECAY_TAIL = 1e-2  # (-)
 #: The resting end (module doc): a free object at rest on its cones turns by at most this
-#: over the rest of its run (rad): ``max_rotation`` moves by that or less (the off-centre
-#: blocks turn 0.2-1.2 rad).
+#: over the rest of its run (rad), or by ``REST_TURN_SHARE`` of its largest rotation so
+#: far where that is more: ``max_rotation`` moves by that or less, as TSD by 1e-6 of itself
+#: (the off-centre blocks turn 0.2-1.2 rad; at rest on its cones' edge the 10 mm one,
+#: PI 38.1/500, turns on at a steady 2.8e-8 rad/s, its noslip converged in 8,500 sweeps a
+#: step: 2.6e-7 rad over the rest of a 10 s run, 4e-7 of its 0.67 rad).
 REST_TURN = 1e-7  # (rad)
+REST_TURN_SHARE = 1e-6  # (-)
+#: A free object slower than this (its largest contact speed) whose step ran noslip to
+#: the sliding cap gets the near-stop cap until it is faster again (m/s): noslip converges
+#: in 8-20 sweeps while it slides faster (the block, measured), so only a stop or a rest
+#: on the cones' edge needs more.
+V_CONVERGED = 1e-3  # (m/s)
+#: ... and its slip over an end check may exceed the one before by this pace times the
+#: interval (m/s): the solver's noise at rest (stuck on its cone's edge the 10 mm
+#: off-centre block creeps 5.02-5.08e-12 m/s from one check to the next, measured).
+REST_PACE_NOISE = 1e-12  # (m/s)
 #: Slip speed above which a step counts as sliding for ``contact_force_rms_dev``.
 V_SLIDING = 1e-3  # (m/s)
 
@@ -340,6 +370,7 @@ class ClosedLoop:
         self.pad_off_steps = np.zeros(n, int)  # steps a pad pressed by the drive left the object
         self.speed_before = np.full(n, np.inf)  # a free object's contact speed, m/s
         self.near_stop = np.zeros(n, bool)  # the next step may stop it (noslip's cap)
+        self.converging = np.zeros(n, bool)  # slow, and noslip reached the sliding cap
         self.cap_near_stop = self.near_stop
         self.release_slip = np.full(n, np.nan)  # m, where the object left the grasp
         # steps whose noslip sweeps reached the model's cap (not converged to its
@@ -467,6 +498,7 @@ class ClosedLoop:
             accel = (v - c.last_velocity) * (p.mass / self.dt)
             miss = np.abs(accel - (self.drive - mu_step * force)) / self.drive
             np.maximum(self.residual, miss, out=self.residual)
+        capped = self._capped(live)  # noslip not converged in this step
         # a free object: stuck once its contacts are at rest (its cones cannot tell, see
         # friction.update_stuck_at_rest); a slide object: its friction against the cone
         if be.per_contact and not self.stop_rule:  # cones not solved to a tolerance
@@ -486,6 +518,12 @@ class ClosedLoop:
             slowing = self.speed_before - speed
             self.near_stop = (slowing > 0) & (speed < NEAR_STOP_STEPS * slowing)
             self.speed_before = speed
+            # a slow object whose step ran noslip to the sliding cap is solved with the
+            # near-stop cap until it moves fast again: at rest on its cones' edge the
+            # off-centre block needs 400-600 sweeps, and capped at 300 it creeps on the
+            # solver's residue (module doc, "Converged near rest")
+            self.converging = (self.converging | capped) & (speed < V_CONVERGED)
+            self.near_stop |= self.converging
         else:
             self.stuck, entered, left = friction.update_stuck(
                 self.stuck, np.abs(be.friction()), normal, self.mu_used
@@ -530,12 +568,7 @@ class ClosedLoop:
         # a pad off the object while the actuators press it: it bounced (a held object's
         # pads never leave it; a dropped one's do, and that is counted as dropped)
         self.pad_off_steps += be.pads_off() & (force > 0) & live & ~self.dropped
-        if self.noslip_cap > 1:  # the cap this step had (the near-stop one, or not)
-            ix = be.index
-            cap = self.noslip_cap
-            if ix.noslip_near_stop is not None:
-                cap = np.where(self.cap_near_stop, ix.noslip_near_stop, ix.noslip_sliding)
-            self.capped_steps += live & (be.solver_iterations() > cap)
+        self.capped_steps += capped
         # the object leaves the grasp: the run ends on that step (module doc, "Ending")
         slip = be.slip
         through = be.slip_in_grasp()  # along the object: a turned one leaves sooner
@@ -565,6 +598,18 @@ class ClosedLoop:
                     self.k = self.nstep
                     return False
         return True
+
+    def _capped(self, live: np.ndarray) -> np.ndarray:
+        """Where the step just taken ran noslip's sweeps to the cap it had (the near-stop
+        cap or the sliding one): not converged to the scene's tolerance, ``(n,)`` bool; a
+        cap of 1 (the bar: one exact pass) never counts."""
+        if self.noslip_cap <= 1:
+            return np.zeros_like(live)
+        ix = self.be.index
+        cap = self.noslip_cap
+        if ix.noslip_near_stop is not None:
+            cap = np.where(self.cap_near_stop, ix.noslip_near_stop, ix.noslip_sliding)
+        return live & (self.be.solver_iterations() > cap)
 
     def _end_where_done(self, t, v, force, u, x) -> None:
         """Ends the live simulations that are done (see the module doc)."""
@@ -670,14 +715,16 @@ class ClosedLoop:
         be = self.be
         left = (self.nstep - self.k) * self.dt  # s
         step = np.diff(self.slip_checks, axis=1)  # the intervals' slip, m
+        grow = REST_PACE_NOISE * END_CHECK_DT  # what the solver's noise may add, m
         with np.errstate(invalid="ignore"):
-            slowing = np.all(np.abs(step[:, 1:]) <= np.abs(step[:, :-1]), axis=1)
+            slowing = np.all(np.abs(step[:, 1:]) <= np.abs(step[:, :-1]) + grow, axis=1)
         ok = live & ~self.dropped & slowing  # stuck or not: at its cone's edge it may be
         # a stuck one held as long as the settled end holds it (that end's time, if it has
         # the margin)
         ok &= ~self.stuck | held
         ok &= np.abs(step[:, -1]) / END_CHECK_DT <= V_FROZEN_FREE
-        ok &= (speed <= V_FROZEN_FREE) & (spin * left <= REST_TURN) & on_command
+        turn = np.maximum(REST_TURN, REST_TURN_SHARE * self.max_rotation)  # rad
+        ok &= (speed <= V_FROZEN_FREE) & (spin * left <= turn) & on_command
         # the command's drift at this pace over the rest stays under the largest force
         drift = np.abs(np.diff(self.force_checks[:, -2:], axis=1))[:, 0]
         ok &= be.force + drift * (left / END_CHECK_DT) < self.mnf

@@ -173,19 +173,65 @@ def test_a_decaying_pi_slide_on_a_free_object_ends_on_its_geometric_sum():
 def test_a_swing_that_dies_out_on_the_cones_ends_at_rest():
     """The block 10 mm off-centre under PI 100/500 and 55/500 swings 0.89 rad and comes to
     rest at its kinetic limit (every contact on its cone, 6e-11 m/s, 2.4e-9 rad/s) without
-    the stop the stuck test looks for, so it never sticks; PI 46.9/410.8 sticks at 0.174 s
-    with a contact on the edge of its static cone, so it is not held with margin. Each
-    ends at rest before 0.6 s, with the stop of the run stepped to 2 s (none, none,
-    0.174 s), and its MNF, TSD and largest rotation are that run's within 1e-6 (measured
-    3e-9)."""
+    the stop the stuck test looks for, so it never sticks; PI 46.9/410.8 and 48/408.6
+    stick at 0.174-0.175 s with a contact on the edge of its static cone, so they are not
+    held with margin (48/408.6 then creeps at 5e-12 m/s, its slip per check repeating to
+    1 %: the solver's noise, not a slide). Each ends at rest before 0.6 s, with the stop
+    of the run stepped to 2 s, and its MNF, TSD and largest rotation are that run's
+    within 1e-6 (measured 3e-9)."""
     settings = rungs.rung("L3-block-com10mm").settings
-    kp, ki = [100.0, 55.0, 46.9], [500.0, 500.0, 410.8]
+    kp, ki = [100.0, 55.0, 46.9, 48.0], [500.0, 500.0, 410.8, 408.6]
     early = simulate("pi", kp, ki, duration=2.0, settings=settings)
     full = simulate("pi", kp, ki, duration=2.0, settings=settings, end_early=False)
     assert (early.extras["ended_at"] < 0.6).all() and not early.extras["continued"].any()
-    assert np.isnan(early.stop_time[:2]).all() and early.stop_time[2] < 0.2
+    assert np.isnan(early.stop_time[:2]).all() and (early.stop_time[2:] < 0.2).all()
     np.testing.assert_array_equal(early.stop_time, full.stop_time)
     assert (full.extras["max_cone_use"] > 1.0 - 1e-9).all()  # on its cones to the end
+    np.testing.assert_array_equal(early.mnf, full.mnf)
+    np.testing.assert_allclose(early.tsd, full.tsd, rtol=1e-6)
+    np.testing.assert_allclose(early.extras["max_rotation"], full.extras["max_rotation"], rtol=1e-6)
+
+
+def test_a_block_coming_to_rest_on_its_cones_is_solved_to_its_tolerance():
+    """The block 15 mm off-centre under PI 44.5/450.2 swings 1.06 rad and its swing dies
+    out on its cones' edge at 0.5 s, where noslip needs about 600 sweeps a step: the
+    sliding cap (300) is reached once, and from there the near-stop cap converges it. It
+    comes to rest as under the tight solver at the same step (ten times the sweeps and
+    iterations, tolerance 1e-12): slip within 1e-9 m, no capped step there; its run ends
+    at rest before 0.6 s with the metrics of the run stepped to 1 s. Capped at 300
+    throughout it crept at 6.6e-8 m/s and 2.8e-6 rad/s to the end of the run."""
+    settings = rungs.rung("L3-block-com15mm").settings
+    kp, ki = [44.5], [450.2]
+    early = simulate("pi", kp, ki, duration=1.0, settings=settings)
+    full = simulate("pi", kp, ki, duration=1.0, settings=settings, end_early=False)
+    tight = simulate(
+        "pi", kp, ki, duration=1.0, settings=settings.replace(solver="tight"), end_early=False
+    )
+    assert full.extras["noslip_capped_steps"][0] == 1  # the step that hands over
+    assert tight.extras["noslip_capped_steps"][0] == 0
+    assert full.tsd[0] == pytest.approx(tight.tsd[0], abs=1e-9)
+    turned = full.extras["max_rotation"][0], tight.extras["max_rotation"][0]
+    assert turned[0] == pytest.approx(turned[1], abs=1e-7)
+    assert early.extras["ended_at"][0] < 0.6 and np.isnan(early.stop_time[0])
+    np.testing.assert_array_equal(early.mnf, full.mnf)
+    np.testing.assert_allclose(early.tsd, full.tsd, rtol=1e-6)
+    np.testing.assert_allclose(early.extras["max_rotation"], full.extras["max_rotation"], rtol=1e-6)
+
+
+@pytest.mark.slow
+def test_a_block_turning_on_at_rest_ends_within_its_share_of_rotation():
+    """At rest on its cones' edge the 10 mm off-centre block under PI 38.1/500 turns on at
+    a steady 2.8e-8 rad/s (its contacts 6e-10 m/s, noslip converged in 8,500 sweeps a
+    step): it ends at rest before 0.6 s, where its turn over the rest of the run is under
+    1e-6 of its 0.67 rad, and its MNF, TSD and largest rotation are those of the run
+    stepped to 5 s within 1e-6 (about a minute of stepping)."""
+    settings = rungs.rung("L3-block-com10mm").settings
+    kp, ki = [38.135], [499.975]
+    early = simulate("pi", kp, ki, duration=5.0, settings=settings)
+    full = simulate("pi", kp, ki, duration=5.0, settings=settings, end_early=False)
+    assert early.extras["ended_at"][0] < 0.6 and not early.extras["continued"][0]
+    assert np.isnan(early.stop_time[0]) and np.isnan(full.stop_time[0])
+    assert full.extras["noslip_capped_steps"][0] <= 2  # converged through the rest
     np.testing.assert_array_equal(early.mnf, full.mnf)
     np.testing.assert_allclose(early.tsd, full.tsd, rtol=1e-6)
     np.testing.assert_allclose(early.extras["max_rotation"], full.extras["max_rotation"], rtol=1e-6)
