@@ -12,6 +12,7 @@ import pytest
 
 from slipmj.core.holdable import least_cone_use
 from slipmj.gripper import grasp_hold
+from slipmj.gripper import loop as loop_module
 from slipmj.gripper import model as mm
 from slipmj.gripper.settings import GripperSettings
 from slipmj.gripper.simulate import simulate
@@ -216,6 +217,31 @@ def test_a_block_coming_to_rest_on_its_cones_is_solved_to_its_tolerance():
     np.testing.assert_array_equal(early.mnf, full.mnf)
     np.testing.assert_allclose(early.tsd, full.tsd, rtol=1e-6)
     np.testing.assert_allclose(early.extras["max_rotation"], full.extras["max_rotation"], rtol=1e-6)
+
+
+def test_a_stop_the_near_stop_cap_cannot_resolve_goes_back_to_the_sliding_cap():
+    """Near critical damping the centred block under PI 64/500 slows to 1e-5 m/s by 0.3 s,
+    where noslip needs 5,000 to more than 20,000 sweeps a step for seconds: the near-stop
+    cap it gets from its first capped step lasts ``CONVERGE_TIME``, and then the run goes
+    back to the sliding cap (300), each step costing 300 sweeps again and not 20,000, its
+    capped steps counting the creep."""
+    settings = rungs.rung("L3-block").settings
+    run = single_run(settings, "pi", 63.955, 499.999, 0.6, end_early=False)
+    be, loop = run.stepper, run.loop
+    near, capped, slow = [], [], []
+    while loop.advance():
+        near.append(bool(loop.cap_near_stop[0]))  # the cap this step had
+        capped.append(int(loop.capped_steps[0]))
+        slow.append(float(be.contact_speed()[0]) < loop_module.V_CONVERGED)
+    near, capped, slow = np.array(near), np.diff(capped, prepend=0) > 0, np.array(slow)
+    first = np.flatnonzero(capped & ~near)[0]  # the step that hands over
+    converging = np.flatnonzero(near[first + 1 :]) + first + 1
+    assert converging.size > 0 and slow[first:].all()
+    span = (converging[-1] - first) * run.model.opt.timestep  # s
+    assert span <= loop_module.CONVERGE_TIME + 2 * run.model.opt.timestep
+    after = np.arange(converging[-1] + 1, near.size)
+    assert after.size > 400 and not near[after].any()  # the sliding cap again
+    assert capped[after].mean() > 0.9  # and its steps counted as capped
 
 
 @pytest.mark.slow
