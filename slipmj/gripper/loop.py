@@ -52,12 +52,14 @@ PI's creep) needs more sweeps than the sliding cap: the block 10 and 15 mm off-c
 400-600 a step. Capped there, it crept on the solver's residue (6.6e-8 m/s and
 2.8e-6 rad/s on the 15 mm block, PI 44.5/450.2, to the end of the run). So from the
 first step whose sweeps reach the sliding cap while its contacts are slower than
-``V_CONVERGED``, each step gets the near-stop cap until they are faster again: that run
-then comes to rest at 1.3e-10 m/s and 5.6e-9 rad/s, as with ten times the sweeps
-(``solver="tight"`` at the same step: the same slip to 1e-9 m). Where the near-stop cap
-has not brought the object to rest within ``CONVERGE_TIME`` (near critical damping the
-centred block's approach to a stop, PI 64/500, needs 5,000 to more than 20,000 sweeps a
-step for seconds), the run goes back to the sliding cap and creeps on it (2.5e-6 m/s) as
+``V_CONVERGED``, each step gets the near-stop cap until they are faster again, for at
+most ``CONVERGE_TIME``: that run then comes to rest at 1.3e-10 m/s and 5.6e-9 rad/s, as
+with ten times the sweeps (``solver="tight"`` at the same step: the same slip to 1e-9
+m). Where the near-stop cap
+has not brought the object to rest within ``CONVERGE_TIME``, or fell short on
+``UNRESOLVED_STEPS`` steps in a row (near critical damping the centred block's approach
+to a stop, PI 63/495 and 64/500, needs 5,000 to more than 20,000 sweeps a step for
+seconds), the run goes back to the sliding cap and creeps on it (2.5e-6 m/s) as
 before; ``noslip_capped_steps`` counts those steps.
 
 Start of the grasp (t = 0): the bar slips at v0 and the controller's first output is
@@ -285,10 +287,13 @@ V_CONVERGED = 1e-3  # (m/s)
 #: off-centre block creeps 5.02-5.08e-12 m/s from one check to the next, measured).
 REST_PACE_NOISE = 1e-12  # (m/s)
 #: ... for at most this long (s), then the sliding cap again until it is faster: the rests
-#: it resolves come within 35 ms (the off-centre blocks, 390-8,500 sweeps a step, measured);
-#: the approach to a stop near critical damping does not (the centred block, PI 63/495:
-#: 5,500 sweeps a step on average for seconds, some steps short at 20,000).
-CONVERGE_TIME = 0.05  # (s)
+#: it resolves come within 0.25 s of the first capped step (the off-centre blocks, 390-8,500
+#: sweeps a step, measured); the approach to a stop near critical damping does not (the
+#: centred block, PI 63/495: 5,500 sweeps a step on average for seconds).
+CONVERGE_TIME = 0.3  # (s)
+#: ... or until this many steps in a row ran to the near-stop cap unconverged (-): the
+#: centred block under PI 64/500 from 0.36 s on, every step.
+UNRESOLVED_STEPS = 10
 #: Slip speed above which a step counts as sliding for ``contact_force_rms_dev``.
 V_SLIDING = 1e-3  # (m/s)
 
@@ -381,7 +386,8 @@ class ClosedLoop:
         self.near_stop = np.zeros(n, bool)  # the next step may stop it (noslip's cap)
         self.converging = np.zeros(n, bool)  # slow, and noslip reached the sliding cap
         self.converge_since = np.full(n, np.nan)  # s, when converging began
-        self.unresolved = np.zeros(n, bool)  # slow, and converging for CONVERGE_TIME
+        self.unresolved = np.zeros(n, bool)  # slow, and converging did not resolve it
+        self.near_cap_short = np.zeros(n, int)  # steps in a row the near-stop cap fell short
         self.cap_near_stop = self.near_stop
         self.release_slip = np.full(n, np.nan)  # m, where the object left the grasp
         # steps whose noslip sweeps reached the model's cap (not converged to its
@@ -533,13 +539,17 @@ class ClosedLoop:
             # near-stop cap until it moves fast again: at rest on its cones' edge the
             # off-centre block needs 400-600 sweeps, and capped at 300 it creeps on the
             # solver's residue (module doc, "Converged near rest")
-            # ... for at most CONVERGE_TIME: near critical damping the block's approach
-            # to a stop needs 5,000 to more than 20,000 a step for seconds (PI 63/495):
-            # that run goes back to the sliding cap, and its capped steps say so
+            # ... for at most CONVERGE_TIME, and until the near-stop cap falls short on
+            # UNRESOLVED_STEPS steps in a row: near critical damping the block's approach
+            # to a stop needs 5,000 to more than 20,000 a step for seconds (PI 63/495,
+            # 64/500): that run goes back to the sliding cap, and its capped steps say so
             slow = speed < V_CONVERGED
             start = capped & slow & ~self.converging & ~self.unresolved
             self.converge_since = np.where(start, t, self.converge_since)
+            short = capped & self.cap_near_stop
+            self.near_cap_short = np.where(short, self.near_cap_short + 1, 0)
             over = self.converging & (t - self.converge_since > CONVERGE_TIME)
+            over |= self.near_cap_short >= UNRESOLVED_STEPS
             self.unresolved = (self.unresolved | over) & slow
             self.converging = (self.converging | start) & slow & ~self.unresolved
             self.near_stop |= self.converging

@@ -221,10 +221,11 @@ def test_a_block_coming_to_rest_on_its_cones_is_solved_to_its_tolerance():
 
 def test_a_stop_the_near_stop_cap_cannot_resolve_goes_back_to_the_sliding_cap():
     """Near critical damping the centred block under PI 64/500 slows to 1e-5 m/s by 0.3 s,
-    where noslip needs 5,000 to more than 20,000 sweeps a step for seconds: the near-stop
-    cap it gets from its first capped step lasts ``CONVERGE_TIME``, and then the run goes
-    back to the sliding cap (300), each step costing 300 sweeps again and not 20,000, its
-    capped steps counting the creep."""
+    and from 0.36 s on 20,000 noslip sweeps a step do not converge: the near-stop cap it
+    gets from its first capped step lasts until ``UNRESOLVED_STEPS`` such steps in a row
+    (at most ``CONVERGE_TIME``), and then the run goes back to the sliding cap (300),
+    each step costing 300 sweeps again and not 20,000, its capped steps counting the
+    creep."""
     settings = rungs.rung("L3-block").settings
     run = single_run(settings, "pi", 63.955, 499.999, 0.6, end_early=False)
     be, loop = run.stepper, run.loop
