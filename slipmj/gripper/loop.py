@@ -56,7 +56,8 @@ first step whose sweeps reach the sliding cap while its contacts are slower than
 most ``CONVERGE_TIME``: that run then comes to rest at 1.3e-10 m/s and 5.6e-9 rad/s, as
 with ten times the sweeps (``solver="tight"`` at the same step: the same slip to 1e-9
 m). Where the near-stop cap
-has not brought the object to rest within ``CONVERGE_TIME``, or fell short on
+has not brought the object to rest (``V_FROZEN_FREE``) within ``CONVERGE_TIME``, or
+fell short on
 ``UNRESOLVED_STEPS`` steps in a row (near critical damping the centred block's approach
 to a stop, PI 63/495 and 64/500, needs 5,000 to more than 20,000 sweeps a step for
 seconds), the run goes back to the sliding cap and creeps on it (2.5e-6 m/s) as
@@ -286,10 +287,11 @@ V_CONVERGED = 1e-3  # (m/s)
 #: interval (m/s): the solver's noise at rest (stuck on its cone's edge the 10 mm
 #: off-centre block creeps 5.02-5.08e-12 m/s from one check to the next, measured).
 REST_PACE_NOISE = 1e-12  # (m/s)
-#: ... for at most this long (s), then the sliding cap again until it is faster: the rests
-#: it resolves come within 0.25 s of the first capped step (the off-centre blocks, 390-8,500
-#: sweeps a step, measured); the approach to a stop near critical damping does not (the
-#: centred block, PI 63/495: 5,500 sweeps a step on average for seconds).
+#: ... for at most this long unless it has come to rest (s), then the sliding cap again
+#: until it is faster: the rests it resolves come within 0.25 s of the first capped step
+#: (the off-centre blocks, 390-8,500 sweeps a step, measured); the approach to a stop near
+#: critical damping does not (the centred block, PI 63/495: 5,500 sweeps a step on
+#: average for seconds), nor does an over-damped creep (which the decaying end takes).
 CONVERGE_TIME = 0.3  # (s)
 #: ... or until this many steps in a row ran to the near-stop cap unconverged (-): the
 #: centred block under PI 64/500 from 0.36 s on, every step.
@@ -549,6 +551,7 @@ class ClosedLoop:
             short = capped & self.cap_near_stop
             self.near_cap_short = np.where(short, self.near_cap_short + 1, 0)
             over = self.converging & (t - self.converge_since > CONVERGE_TIME)
+            over &= speed > V_FROZEN_FREE  # come to rest: it stays converged
             over |= self.near_cap_short >= UNRESOLVED_STEPS
             self.unresolved = (self.unresolved | over) & slow
             self.converging = (self.converging | start) & slow & ~self.unresolved

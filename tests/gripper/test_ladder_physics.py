@@ -39,15 +39,18 @@ AGREE_STOP = 2e-3  # (s)
 #: 3.5e-11 rad (measured: this test's gains, 2 s at 1 ms; the stop steps solved with up
 #: to 20,000 sweeps, the scene's near-stop cap); MuJoCo's default tolerance 1e-6 left
 #: 1.85e-7 rad (PI 10/10) and a cap of 1,000 at the stop 1.2e-8 rad (MPI 100/30). Where it
-#: creeps to its final slip (PI 100/500, which never stops) its sweeps reach the sliding
-#: cap of 30 at 0.6 s; capped there it turned by 1.37e-7 rad over 2 s (4.1e-8 with 100
-#: sweeps, 1.2e-8 with 300: the solver's residue). The near-stop cap now converges the
-#: creep from its first capped step: 1.51e-9 rad over the 2 s, and the tight solver
-#: (10x the sweeps, tolerance 1e-12) the same within 1.4e-4 (measured).
+#: creeps to its final slip (PI 100/500, which never stops) the sweeps reach their cap of
+#: 30 on the creep's steps: stepped to its end it turns by 1.37e-7 rad over the 2 s
+#: (4.1e-8 with 100 sweeps, 1.2e-8 with 300; the loop's decaying end stops it at 0.73 s,
+#: before the sweeps reach their cap, after 4.9e-11 rad). That residue falls
+#: with the cap, so it is the solver's, and it moves TSD by 1e-8 or less: the tight
+#: solver (10x the sweeps, tolerance 1e-12) must bring it under CREEP_ROTATION_TIGHT
+#: (7.0e-9 rad measured). The near-stop cap that converges a slow object's rest (the loop's
+#: "Converged near rest") does not take this creep: it gives up after 0.3 s of a creep
+#: that never comes to rest, as the decaying end takes such a run long before.
 CENTRED_ROTATION = 1e-9  # (rad)
-CREEP_ROTATION = 3e-9  # (rad)
-#: The shipped solver's creep against the tight one's (-).
-CREEP_AGREE = 1e-3
+CREEP_ROTATION = 1.5e-7  # (rad)
+CREEP_ROTATION_TIGHT = 2e-8  # (rad)
 
 
 @pytest.mark.parametrize("kind", ["pi", "mpi"])
@@ -68,10 +71,9 @@ def test_patch_scene_agrees_with_the_exact_model(kind):
     assert np.all(r.extras["max_rotation"][~stops] < CREEP_ROTATION)  # PI's creeping runs
 
 
-def test_a_creeping_centred_box_is_solved_to_its_tolerance_through_the_creep():
-    """A centred box that creeps to its final slip (PI 100/500 never stops) reaches the
-    sliding cap of noslip's sweeps once; the near-stop cap then converges every step of
-    the creep, so its rotation and TSD are the tight solver's, not a residue."""
+def test_a_creeping_centred_box_turns_only_by_what_noslip_leaves():
+    """The rotation of a centred box that creeps to its final slip (PI 100/500 never
+    stops) falls with noslip's sweeps: the solver's residue, not a twist of the grasp."""
     kp, ki = np.array([100.0]), np.array([500.0])
     runs = {
         solver: simulate(
@@ -85,9 +87,8 @@ def test_a_creeping_centred_box_is_solved_to_its_tolerance_through_the_creep():
         for solver in ("shipped", "tight")
     }
     shipped, tight = (runs[s].extras["max_rotation"][0] for s in ("shipped", "tight"))
-    assert runs["shipped"].extras["noslip_capped_steps"][0] == 1  # the step that hands over
     assert shipped < CREEP_ROTATION
-    assert tight == pytest.approx(shipped, rel=CREEP_AGREE)
+    assert tight < CREEP_ROTATION_TIGHT and tight < shipped / 5.0
     np.testing.assert_allclose(runs["tight"].tsd, runs["shipped"].tsd, rtol=1e-7)
 
 
