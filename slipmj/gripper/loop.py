@@ -47,21 +47,20 @@ Converged near rest: a free object's noslip sweeps are capped per step (the scen
 to the scene's near-stop cap (20,000) on the steps that may stop it: where its contact
 speed reaches zero within ``NEAR_STOP_STEPS`` steps at the last step's deceleration, and
 for ``NEAR_STOP_HOLD`` after it stuck. An object that comes to rest without that
-deceleration (the off-centre block's swing dying out on its cones' edge; an over-damped
-PI's creep) needs more sweeps than the sliding cap: the block 10 and 15 mm off-centre
-400-600 a step. Capped there, it crept on the solver's residue (6.6e-8 m/s and
-2.8e-6 rad/s on the 15 mm block, PI 44.5/450.2, to the end of the run). So from the
-first step whose sweeps reach the sliding cap while its contacts are slower than
-``V_CONVERGED``, each step gets the near-stop cap until they are faster again, for at
-most ``CONVERGE_TIME``: that run then comes to rest at 1.3e-10 m/s and 5.6e-9 rad/s, as
-with ten times the sweeps (``solver="tight"`` at the same step: the same slip to 1e-9
-m). Where the near-stop cap
-has not brought the object to rest (``V_FROZEN_FREE``) within ``CONVERGE_TIME``, or
-fell short on
-``UNRESOLVED_STEPS`` steps in a row (near critical damping the centred block's approach
-to a stop, PI 63/495 and 64/500, needs 5,000 to more than 20,000 sweeps a step for
-seconds), the run goes back to the sliding cap and creeps on it (2.5e-6 m/s) as
-before; ``noslip_capped_steps`` counts those steps.
+deceleration (the off-centre block's swing dying out on its cones' edge) needs more
+sweeps than the sliding cap: the block 10 and 15 mm off-centre 390-8,500 a step. Capped
+there, it crept on the solver's residue (6.6e-8 m/s and 2.8e-6 rad/s on the 15 mm block,
+PI 44.5/450.2, to the end of the run). So from the first step whose sweeps reach the
+sliding cap while its contacts are slower than ``V_CONVERGED``, each step gets the
+near-stop cap until they are faster again: that run then comes to rest at 1.3e-10 m/s
+and 5.6e-9 rad/s, as with ten times the sweeps (``solver="tight"`` at the same step: the
+same slip to 1e-9 m). The rule gives up, and the run goes back to the sliding cap and
+creeps on it as before (``noslip_capped_steps`` counts those steps), where the object
+has not come to rest (``V_FROZEN_FREE``) within ``CONVERGE_TIME`` or the near-stop cap
+fell short on ``UNRESOLVED_STEPS`` steps in a row: near critical damping the centred
+block's approach to a stop (PI 63/495, 64/500) needs 5,000 to more than 20,000 sweeps a
+step for seconds, and an over-damped creep never comes to rest (the decaying end takes
+it before its sweeps reach the cap).
 
 Start of the grasp (t = 0): the bar slips at v0 and the controller's first output is
 ``u0 = K_P (v0 + w(0))``. Before t = 0 the contact is settled for ``SETTLE_TIME`` with
@@ -277,6 +276,7 @@ DECAY_TAIL = 1e-2  # (-)
 #: PI 38.1/500, turns on at a steady 2.8e-8 rad/s, its noslip converged in 8,500 sweeps a
 #: step: 2.6e-7 rad over the rest of a 10 s run, 4e-7 of its 0.67 rad).
 REST_TURN = 1e-7  # (rad)
+#: ... the share of its largest rotation so far (-).
 REST_TURN_SHARE = 1e-6  # (-)
 #: A free object slower than this (its largest contact speed) whose step ran noslip to
 #: the sliding cap gets the near-stop cap until it is faster again (m/s): noslip converges
@@ -538,13 +538,11 @@ class ClosedLoop:
             self.near_stop = (slowing > 0) & (speed < NEAR_STOP_STEPS * slowing)
             self.speed_before = speed
             # a slow object whose step ran noslip to the sliding cap is solved with the
-            # near-stop cap until it moves fast again: at rest on its cones' edge the
-            # off-centre block needs 400-600 sweeps, and capped at 300 it creeps on the
-            # solver's residue (module doc, "Converged near rest")
-            # ... for at most CONVERGE_TIME, and until the near-stop cap falls short on
-            # UNRESOLVED_STEPS steps in a row: near critical damping the block's approach
-            # to a stop needs 5,000 to more than 20,000 a step for seconds (PI 63/495,
-            # 64/500): that run goes back to the sliding cap, and its capped steps say so
+            # near-stop cap until it moves fast again (at rest on its cones' edge the
+            # off-centre block needs 390-8,500 sweeps; capped at 300 it creeps on the
+            # solver's residue), unless it has not come to rest within CONVERGE_TIME or
+            # the near-stop cap fell short UNRESOLVED_STEPS steps in a row (module doc,
+            # "Converged near rest")
             slow = speed < V_CONVERGED
             start = capped & slow & ~self.converging & ~self.unresolved
             self.converge_since = np.where(start, t, self.converge_since)
