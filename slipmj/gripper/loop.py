@@ -386,8 +386,9 @@ class ClosedLoop:
         self.pad_off_steps = np.zeros(n, int)  # steps a pad pressed by the drive left the object
         self.speed_before = np.full(n, np.inf)  # a free object's contact speed, m/s
         self.near_stop = np.zeros(n, bool)  # the next step may stop it (noslip's cap)
-        self.converging = np.zeros(n, bool)  # slow, and noslip reached the sliding cap
-        self.converge_since = np.full(n, np.nan)  # s, when converging began
+        # s: when a slow object's noslip reached the sliding cap and it began to get the
+        # near-stop cap (module doc, "Converged near rest"); NaN where it does not
+        self.converge_since = np.full(n, np.nan)
         self.unresolved = np.zeros(n, bool)  # slow, and converging did not resolve it
         self.near_cap_short = np.zeros(n, int)  # steps in a row the near-stop cap fell short
         self.cap_near_stop = self.near_stop
@@ -396,6 +397,7 @@ class ClosedLoop:
         # tolerance); a cap of 1 (the bar: one exact pass) is not counted
         self.noslip_cap = int(backend.model.opt.noslip_iterations)
         self.capped_steps = np.zeros(n, int)
+        self._never_capped = np.zeros(n, bool)
         self.u = np.zeros(n)  # the command held until the next control sample, N
         # per watched geom (not a pad), whether it touched the object while held
         self.strays = np.zeros((n, len(backend.index.strays)), bool)
@@ -517,7 +519,8 @@ class ClosedLoop:
             accel = (v - c.last_velocity) * (p.mass / self.dt)
             miss = np.abs(accel - (self.drive - mu_step * force)) / self.drive
             np.maximum(self.residual, miss, out=self.residual)
-        capped = self._capped(live)  # noslip not converged in this step
+        # noslip not converged in this step (never on the bar's one exact pass: no work)
+        capped = self._capped(live) if self.noslip_cap > 1 else self._never_capped
         # a free object: stuck once its contacts are at rest (its cones cannot tell, see
         # friction.update_stuck_at_rest); a slide object: its friction against the cone
         if be.per_contact and not self.stop_rule:  # cones not solved to a tolerance
@@ -544,16 +547,17 @@ class ClosedLoop:
             # the near-stop cap fell short UNRESOLVED_STEPS steps in a row (module doc,
             # "Converged near rest")
             slow = speed < V_CONVERGED
-            start = capped & slow & ~self.converging & ~self.unresolved
-            self.converge_since = np.where(start, t, self.converge_since)
+            since = self.converge_since  # NaN where it is not converging
+            start = capped & slow & np.isnan(since) & ~self.unresolved
+            since = np.where(start, t, since)
             short = capped & self.cap_near_stop
             self.near_cap_short = np.where(short, self.near_cap_short + 1, 0)
-            over = self.converging & (t - self.converge_since > CONVERGE_TIME)
-            over &= speed > V_FROZEN_FREE  # come to rest: it stays converged
+            with np.errstate(invalid="ignore"):
+                over = (t - since > CONVERGE_TIME) & (speed > V_FROZEN_FREE)  # at rest: stays
             over |= self.near_cap_short >= UNRESOLVED_STEPS
             self.unresolved = (self.unresolved | over) & slow
-            self.converging = (self.converging | start) & slow & ~self.unresolved
-            self.near_stop |= self.converging
+            self.converge_since = np.where(slow & ~self.unresolved, since, np.nan)
+            self.near_stop |= np.isfinite(self.converge_since)
         else:
             self.stuck, entered, left = friction.update_stuck(
                 self.stuck, np.abs(be.friction()), normal, self.mu_used
@@ -598,7 +602,8 @@ class ClosedLoop:
         # a pad off the object while the actuators press it: it bounced (a held object's
         # pads never leave it; a dropped one's do, and that is counted as dropped)
         self.pad_off_steps += be.pads_off() & (force > 0) & live & ~self.dropped
-        self.capped_steps += capped
+        if self.noslip_cap > 1:
+            self.capped_steps += capped
         # the object leaves the grasp: the run ends on that step (module doc, "Ending")
         slip = be.slip
         through = be.slip_in_grasp()  # along the object: a turned one leaves sooner
@@ -631,10 +636,8 @@ class ClosedLoop:
 
     def _capped(self, live: np.ndarray) -> np.ndarray:
         """Where the step just taken ran noslip's sweeps to the cap it had (the near-stop
-        cap or the sliding one): not converged to the scene's tolerance, ``(n,)`` bool; a
-        cap of 1 (the bar: one exact pass) never counts."""
-        if self.noslip_cap <= 1:
-            return np.zeros_like(live)
+        cap or the sliding one): not converged to the scene's tolerance, ``(n,)`` bool.
+        Only for a cap above 1 (the bar's one pass is exact)."""
         ix = self.be.index
         cap = self.noslip_cap
         if ix.noslip_near_stop is not None:

@@ -251,7 +251,7 @@ def test_a_block_turning_on_at_rest_ends_within_its_share_of_rotation():
     a steady 2.8e-8 rad/s (its contacts 6e-10 m/s, noslip converged in 8,500 sweeps a
     step): it ends at rest before 0.6 s, where its turn over the rest of the run is under
     1e-6 of its 0.67 rad, and its MNF, TSD and largest rotation are those of the run
-    stepped to 5 s within 1e-6 (about a minute of stepping)."""
+    stepped to 5 s within 1e-6 (that run takes about 4.5 minutes here)."""
     settings = rungs.rung("L3-block-com10mm").settings
     kp, ki = [38.135], [499.975]
     early = simulate("pi", kp, ki, duration=5.0, settings=settings)
